@@ -1,0 +1,36 @@
+// Shared helpers for the thin `swarmloc` subcommands: exit codes and error output.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+#include "swarmloc/hal/result.hpp"
+
+namespace swarmloc::app {
+
+// Exit codes shared by every subcommand.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailure = 1,   // the operation failed (device error, bad input data)
+  kExitUsage = 2,     // bad command line (CLI11 also uses 2 here... see main.cpp)
+  kExitNoDevice = 3,  // the device or file could not be opened
+};
+
+// Ends the subcommand with `code` (caught in main; CLI11 prints nothing for it).
+[[noreturn]] void exit_with(int code);
+
+// Prints an error the way every subcommand does: with --json one object
+// {"error": kind, "message": ...} on stdout, else "swarmloc <cmd>: message" on stderr.
+void print_error(bool json, std::string_view command, std::string_view kind,
+                 std::string_view message, const nlohmann::json& extra = nullptr);
+void print_error(bool json, std::string_view command, const hal::Error& error);
+
+// Pretty JSON for --json output (one object per line when `compact`).
+void print_json(const nlohmann::json& j, bool compact = false);
+
+// Parses "0x62", "98", "0b1100010" into an integer in [lo, hi]; throws CLI::ValidationError.
+long long parse_integer(std::string_view text, long long lo, long long hi, std::string_view what);
+
+}  // namespace swarmloc::app

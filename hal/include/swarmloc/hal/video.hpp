@@ -1,0 +1,81 @@
+// A video source (V4L2 camera, or a mock serving rendered/loaded frames).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "swarmloc/hal/clock.hpp"
+#include "swarmloc/hal/result.hpp"
+
+namespace swarmloc::hal {
+
+enum class PixelFormat : std::uint8_t { yuyv, uyvy, mjpeg, bgr24, gray8 };
+std::string_view to_string(PixelFormat f) noexcept;
+
+struct FrameInterval {
+  std::uint32_t numerator = 1;     // seconds per frame = numerator / denominator
+  std::uint32_t denominator = 30;
+  [[nodiscard]] double fps() const { return numerator ? double(denominator) / numerator : 0.0; }
+};
+
+struct VideoMode {
+  PixelFormat format = PixelFormat::yuyv;
+  std::uint32_t width = 0;
+  std::uint32_t height = 0;
+  std::vector<FrameInterval> intervals;
+};
+
+struct VideoConfig {
+  PixelFormat format = PixelFormat::uyvy;
+  std::uint32_t width = 1920;
+  std::uint32_t height = 1080;
+  FrameInterval interval{1, 30};
+  std::uint32_t buffer_count = 4;  // >= 3 so the driver always has one to fill
+};
+
+// A frame borrowed from the source: valid until the next next_frame() or stop().
+struct FrameView {
+  std::span<const std::uint8_t> data;
+  PixelFormat format = PixelFormat::yuyv;
+  std::uint32_t width = 0;
+  std::uint32_t height = 0;
+  std::uint32_t stride = 0;       // bytes per row (0 for compressed formats)
+  TimePoint timestamp{};          // kernel monotonic time (uvcvideo: start of exposure)
+  std::uint32_t sequence = 0;     // driver sequence number
+  std::uint32_t dropped_before = 0;  // frames lost since the previous frame handed out
+};
+
+enum class VideoControl : std::uint8_t {
+  auto_exposure,               // 0 = manual, 1 = auto
+  exposure_absolute,           // 100 µs units (V4L2_CID_EXPOSURE_ABSOLUTE)
+  auto_white_balance,          // 0 / 1
+  white_balance_temperature,   // kelvin
+  gain,
+  brightness,
+};
+
+struct VideoStats {
+  std::uint64_t frames = 0;
+  std::uint64_t dropped = 0;        // from sequence gaps
+  std::uint64_t skipped_stale = 0;  // queued frames drained unprocessed in favour of a newer one
+};
+
+class VideoSource {
+ public:
+  virtual ~VideoSource() = default;
+  // Every format × size × interval the device offers (enumerated, never assumed).
+  virtual Result<std::vector<VideoMode>> modes() = 0;
+  virtual Status start(const VideoConfig& config) = 0;
+  // The newest frame available before `deadline`: older queued frames are drained and
+  // counted as skipped_stale, so a slow consumer never processes a stale frame.
+  virtual Result<FrameView> next_frame(TimePoint deadline) = 0;
+  virtual void stop() = 0;
+  virtual Status set_control(VideoControl control, std::int32_t value) = 0;
+  virtual Result<std::int32_t> get_control(VideoControl control) = 0;
+  [[nodiscard]] virtual VideoStats stats() const = 0;
+  [[nodiscard]] virtual std::string describe() const = 0;
+};
+
+}  // namespace swarmloc::hal

@@ -1,0 +1,30 @@
+#include "swarmloc/hal/byte_stream.hpp"
+
+namespace swarmloc::hal {
+
+Status ByteStream::write(std::span<const std::uint8_t> data) {
+  if (data.empty()) return {};
+  auto r = do_write(data);
+  if (r) stats_.bytes_written += data.size();
+  return r;
+}
+
+Result<std::size_t> ByteStream::read_some(std::span<std::uint8_t> buffer, TimePoint deadline) {
+  if (buffer.empty()) return make_error(ErrorKind::invalid_argument, "read_some into an empty buffer");
+  auto r = do_read_some(buffer, deadline);
+  if (r) {
+    stats_.bytes_read += *r;
+  } else if (r.error().kind == ErrorKind::timeout) {
+    ++stats_.read_timeouts;
+  }
+  return r;
+}
+
+Status ByteStream::flush_input() {
+  auto r = do_flush_input();
+  if (!r) return std::move(r).error();
+  stats_.flushed_bytes += *r;
+  return {};
+}
+
+}  // namespace swarmloc::hal

@@ -1,0 +1,34 @@
+#include "swarmloc/hal/clock.hpp"
+
+#include <cerrno>
+#include <ctime>
+
+namespace swarmloc::hal {
+
+TimePoint SystemClock::now() const {
+  return std::chrono::time_point_cast<Duration>(std::chrono::steady_clock::now());
+}
+
+void SystemClock::sleep_until(TimePoint t) {
+  const auto ns = t.time_since_epoch().count();
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
+  // libstdc++'s steady_clock is CLOCK_MONOTONIC; restart after signals.
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+SystemClock& SystemClock::instance() {
+  static SystemClock clock;
+  return clock;
+}
+
+void ManualClock::advance_to(TimePoint t) {
+  const auto target = t.time_since_epoch().count();
+  auto cur = now_ns_.load();
+  while (cur < target && !now_ns_.compare_exchange_weak(cur, target)) {
+  }
+}
+
+}  // namespace swarmloc::hal

@@ -1,0 +1,29 @@
+# Catch2 v2 tests, mirroring the source folders. Each test case is its own ctest entry.
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_library(swarmloc_catch_main STATIC catch_main.cpp)
+target_link_libraries(swarmloc_catch_main PUBLIC Catch2::Catch2)
+
+# swarmloc_add_test(<name> SOURCES a.cpp ... LIBS lib ... [LABELS l ...])
+function(swarmloc_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE swarmloc_catch_main ${T_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    SWARMLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SWARMLOC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  swarmloc_target(${name})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  catch_discover_tests(${name} TEST_PREFIX "${name}: "
+    PROPERTIES LABELS "${T_LABELS}" TIMEOUT 120
+    DISCOVERY_TIMEOUT 30)
+endfunction()
+
+foreach(dir hal devices/dynamixel devices/lidar_lite_v3 devices/camera core plugins apps)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
