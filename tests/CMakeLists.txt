@@ -22,8 +22,12 @@ function(swarmloc_add_test name)
     DISCOVERY_TIMEOUT 30)
 endfunction()
 
-foreach(dir hal devices/dynamixel devices/lidar_lite_v3 devices/camera core plugins apps)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+# Test folders are one or two levels deep (tests/hal, tests/devices/dynamixel, tests/core/sim);
+# a folder with a CMakeLists.txt is a leaf.
+file(GLOB _test_lists RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
+  */CMakeLists.txt */*/CMakeLists.txt)
+list(SORT _test_lists)
+foreach(f IN LISTS _test_lists)
+  get_filename_component(dir ${f} DIRECTORY)
+  add_subdirectory(${dir})
 endforeach()

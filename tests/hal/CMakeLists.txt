@@ -1,4 +1,2 @@
-swarmloc_add_test(test_hal SOURCES
-  test_result.cpp
-  test_clock.cpp
-  LIBS swarmloc_hal)
+file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+swarmloc_add_test(test_hal SOURCES ${_sources} LIBS swarmloc_hal)
