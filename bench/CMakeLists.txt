@@ -1,0 +1,12 @@
+# Google Benchmark binaries (opt-in: -DSWARMLOC_BENCHMARKS=ON, or the `bench` preset).
+# Each bench/bench_<name>.cpp becomes one executable bench_<name> in ${PROJECT_BINARY_DIR}/bin.
+find_package(benchmark REQUIRED)
+file(GLOB _bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src IN LISTS _bench_sources)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark swarmloc_core swarmloc_devices swarmloc_hal)
+  target_compile_definitions(${name} PRIVATE SWARMLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  swarmloc_target(${name})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+endforeach()
