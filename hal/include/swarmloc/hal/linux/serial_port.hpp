@@ -1,0 +1,57 @@
+// termios serial port backend of ByteStream (U2D2 / FTDI ttyUSB, ttyACM) and pseudo-terminals
+// for simulators: the XL430 simulator sits on the master side of a pty and the real driver
+// opens the slave with open_serial_port, so the termios code is tested byte for byte.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "swarmloc/hal/byte_stream.hpp"
+#include "swarmloc/hal/result.hpp"
+
+namespace swarmloc::hal::sys {
+
+struct SerialOptions {
+  std::uint32_t baud = 57600;           // any rate: standard Bxxx, else termios2 BOTHER
+  bool exclusive = true;                // TIOCEXCL + flock(LOCK_EX|LOCK_NB): 2nd user -> busy "port in use"
+  std::optional<int> ftdi_latency_ms;   // set the ftdi_sio latency timer via sysfs when given
+};
+
+// Opens `path` raw 8N1 (no flow control, no line processing, no modem control) at
+// options.baud. Errors: not_found (no such port), busy "port in use" (another swarmloc or a
+// second open while exclusive), unsupported (not a tty, or the driver refused the baud rate,
+// or ftdi_latency_ms on a port that is not ftdi_sio), io with errno otherwise (EACCES: not in
+// group dialout).
+Result<std::unique_ptr<ByteStream>> open_serial_port(const std::string& path,
+                                                     const SerialOptions& options = {});
+
+// The ftdi_sio latency timer of a tty (/sys/bus/usb-serial/devices/ttyUSBn/latency_timer),
+// not_found/unsupported when the port is not an FTDI port.
+Result<int> ftdi_latency_timer_ms(const std::string& tty_path);
+// Sets it (1..255 ms; the U2D2 wants 1, the kernel default is 16). Needs write access to sysfs
+// (root, or the udev rule in udev/ which sets it at plug-in).
+Status set_ftdi_latency_timer_ms(const std::string& tty_path, int latency_ms);
+
+// The same two with the sysfs mount point given (tests build a fake tree; chroots).
+// `tty_path` is resolved through symlinks (/dev/swarmloc/dxl -> /dev/ttyUSB0) to its name.
+Result<int> ftdi_latency_timer_ms(const std::string& tty_path, const std::string& sysfs_root);
+Status set_ftdi_latency_timer_ms(const std::string& tty_path, int latency_ms,
+                                 const std::string& sysfs_root);
+
+// True when glibc's termios has a Bxxx constant for `baud` (set with cfsetspeed); other rates
+// (250000, 4.5 Mbit/s, ...) go through termios2 BOTHER. Either way open_serial_port reads the
+// rate back and fails when the driver set something else.
+[[nodiscard]] bool is_standard_baud(std::uint32_t baud) noexcept;
+
+struct PtyPair { std::unique_ptr<ByteStream> master; std::string slave_path; };
+// A pseudo-terminal: the master side as a ByteStream (for simulators), the slave path to
+// open with open_serial_port (raw mode set on the master so bytes pass untouched).
+// The master keeps one slave descriptor open of its own so that the simulator neither sees a
+// hang-up before the client opens the slave nor between a client's close and reopen; the
+// client side (the slave opened with open_serial_port) sees `disconnected` once the master
+// is destroyed, like a serial adapter being unplugged.
+Result<PtyPair> open_pty_master();
+
+}  // namespace swarmloc::hal::sys
