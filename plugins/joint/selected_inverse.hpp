@@ -1,0 +1,81 @@
+// Entries of H⁻¹ on the sparsity pattern of its LDLᵀ factor (Takahashi, Fagan & Chen 1973),
+// without forming the dense inverse. The marginal covariance of a pose is a 3×3 block of H⁻¹
+// whose entries are all in that pattern (H has them, and L's pattern contains H's), so a
+// 1000-unit swarm gets its covariances in about the cost of one factorization instead of 3000
+// solves.
+//
+// Recursion, for A = L D Lᵀ with unit-lower L, column j from last to first, rows i in struct(L:,j):
+//   Z(i,j) = -Σ_{k ∈ struct(L:,j)} L(k,j) Z(i,k)
+//   Z(j,j) = 1/D(j) - Σ_{k ∈ struct(L:,j)} L(k,j) Z(k,j)
+// Every Z(i,k) needed is in the pattern: struct(L:,j) is a clique of the filled graph.
+#pragma once
+
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <vector>
+
+namespace swarmloc::joint {
+
+using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+using Ldlt = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>>;
+
+class SelectedInverse {
+ public:
+  // `ldlt` must hold a successful factorization. Returns false if a pivot is not positive
+  // (the matrix is not positive definite: a direction of the state is not observed).
+  bool compute(const Ldlt& ldlt) {
+    const SparseMatrix& l = ldlt.matrixL().nestedExpression();
+    const auto& d = ldlt.vectorD();
+    const int n = static_cast<int>(l.cols());
+    perm_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) perm_[static_cast<std::size_t>(i)] = ldlt.permutationP().indices()(i);
+    outer_.assign(l.outerIndexPtr(), l.outerIndexPtr() + n + 1);
+    inner_.assign(l.innerIndexPtr(), l.innerIndexPtr() + outer_.back());
+    const double* lx = l.valuePtr();
+    lower_.assign(inner_.size(), 0.0);
+    diag_.assign(static_cast<std::size_t>(n), 0.0);
+    for (int j = n - 1; j >= 0; --j) {
+      const double dj = d(j);
+      if (!(dj > 0.0)) return false;
+      const int begin = outer_[static_cast<std::size_t>(j)];
+      const int end = outer_[static_cast<std::size_t>(j) + 1];
+      for (int a = begin; a < end; ++a) {
+        const int i = inner_[static_cast<std::size_t>(a)];
+        double sum = 0.0;
+        for (int b = begin; b < end; ++b) {
+          sum += lx[b] * permuted(i, inner_[static_cast<std::size_t>(b)]);
+        }
+        lower_[static_cast<std::size_t>(a)] = -sum;
+      }
+      double sum = 0.0;
+      for (int b = begin; b < end; ++b) sum += lx[b] * lower_[static_cast<std::size_t>(b)];
+      diag_[static_cast<std::size_t>(j)] = 1.0 / dj - sum;
+    }
+    return true;
+  }
+
+  // (H⁻¹)(a, b) in the original (unpermuted) numbering; (a, b) must be a nonzero of H.
+  [[nodiscard]] double at(int a, int b) const {
+    return permuted(perm_[static_cast<std::size_t>(a)], perm_[static_cast<std::size_t>(b)]);
+  }
+
+ private:
+  [[nodiscard]] double permuted(int r, int c) const {
+    if (r == c) return diag_[static_cast<std::size_t>(r)];
+    if (r < c) std::swap(r, c);
+    const auto first = inner_.begin() + outer_[static_cast<std::size_t>(c)];
+    const auto last = inner_.begin() + outer_[static_cast<std::size_t>(c) + 1];
+    const auto it = std::lower_bound(first, last, r);
+    if (it == last || *it != r) return 0.0;  // outside the filled pattern: not needed
+    return lower_[static_cast<std::size_t>(it - inner_.begin())];
+  }
+
+  std::vector<int> perm_;  // original index -> permuted index
+  std::vector<int> outer_;
+  std::vector<int> inner_;
+  std::vector<double> lower_;
+  std::vector<double> diag_;
+};
+
+}  // namespace swarmloc::joint
