@@ -1,0 +1,29 @@
+// Versioned JSON payloads for transport messages.
+//
+//   {"v": 1, "kind": "measurement", "unit": "S1", "epoch": 7, "seq": 42, "t": 12.5,
+//    "target": "S2", "rho": 2558.4, "theta": -2.3623, "sigma_rho": 10.0, "sigma_theta": 0.002}
+//   {"v": 1, "kind": "pose", "unit": "S2", ..., "x": 1, "y": 2, "phi": 0.3,
+//    "cov": [9 numbers] (or [4 numbers] when "phi" is absent), "known": false}
+//   {"v": 1, "kind": "schedule", "unit": "S2", ..., "slots": [{"target": "S1", "start": 3.0, "end": 3.5}]}
+//
+// decode() validates everything a network peer could get wrong or forge — size, schema
+// version, kind, ids, finite numbers, ranges, array sizes — and rejects with a reason that
+// names the field (hal::ErrorKind::protocol). It never throws.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "swarmloc/hal/result.hpp"
+#include "swarmloc/transport/messages.hpp"
+
+namespace swarmloc::transport {
+
+// Fails (invalid_argument, naming the field) when the message would not pass decode().
+hal::Result<std::string> encode(const Message& message);
+hal::Result<Message> decode(std::string_view payload);
+
+// The checks decode() applies, usable on a message built in-process.
+hal::Status validate(const Message& message);
+
+}  // namespace swarmloc::transport

@@ -1,0 +1,318 @@
+#include "swarmloc/transport/codec.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+namespace swarmloc::transport {
+namespace {
+
+using nlohmann::json;
+using hal::ErrorKind;
+
+// Plausibility bounds: far beyond anything physical (LIDAR-Lite v3 reads at most 40 m),
+// tight enough that an overflowed or forged number is refused.
+constexpr double kMaxRangeMm = 100'000.0;
+constexpr double kMaxCoordinateMm = 1e9;
+constexpr double kMaxTimeS = 1e10;
+constexpr double kAngleSlack = 1e-9;
+
+hal::Error bad(ErrorKind kind, std::string_view kind_name, std::string_view field, std::string why) {
+  return hal::make_error(kind, fmt::format("{}.{}: {}", kind_name, field, why));
+}
+
+// ---- checks shared by validate() and decode() --------------------------------------------
+
+struct Checker {
+  ErrorKind error_kind;
+  std::string_view kind_name;
+
+  hal::Status id(std::string_view field, std::string_view v, bool allow_empty = false) const {
+    if (allow_empty && v.empty()) return {};
+    if (!is_valid_id(v))
+      return bad(error_kind, kind_name, field,
+                 fmt::format("'{}' is not an id (1-{} of [A-Za-z0-9_-])", v.substr(0, 40), kMaxIdLength));
+    return {};
+  }
+  hal::Status number(std::string_view field, double v, double lo, double hi, bool lo_open = false) const {
+    if (!std::isfinite(v)) return bad(error_kind, kind_name, field, "must be a finite number");
+    if (v < lo || (lo_open && v == lo) || v > hi)
+      return bad(error_kind, kind_name, field,
+                 fmt::format("{} is outside {}{}, {}]", v, lo_open ? "(" : "[", lo, hi));
+    return {};
+  }
+  hal::Status header(const Header& h) const {
+    SWARMLOC_TRY(id("unit", h.unit));
+    return number("t", h.t, 0.0, kMaxTimeS);
+  }
+};
+
+hal::Status check(const Checker& c, const Measurement& m) {
+  SWARMLOC_TRY(c.header(m.header));
+  SWARMLOC_TRY(c.id("target", m.target));
+  if (m.target == m.header.unit) return bad(c.error_kind, c.kind_name, "target", "a unit cannot measure itself");
+  SWARMLOC_TRY(c.number("rho", m.rho, 0.0, kMaxRangeMm, true));
+  SWARMLOC_TRY(c.number("theta", m.theta, -std::numbers::pi - kAngleSlack, std::numbers::pi + kAngleSlack));
+  SWARMLOC_TRY(c.number("sigma_rho", m.sigma_rho, 0.0, kMaxRangeMm, true));
+  return c.number("sigma_theta", m.sigma_theta, 0.0, 2 * std::numbers::pi, true);
+}
+
+hal::Status check(const Checker& c, const PoseEstimate& p) {
+  SWARMLOC_TRY(c.header(p.header));
+  SWARMLOC_TRY(c.number("x", p.x, -kMaxCoordinateMm, kMaxCoordinateMm));
+  SWARMLOC_TRY(c.number("y", p.y, -kMaxCoordinateMm, kMaxCoordinateMm));
+  const int n = p.has_orientation ? 3 : 2;
+  if (p.has_orientation)
+    SWARMLOC_TRY(c.number("phi", p.phi, -std::numbers::pi - kAngleSlack, std::numbers::pi + kAngleSlack));
+  for (int r = 0; r < n; ++r) {
+    for (int k = 0; k < n; ++k) {
+      const double v = p.cov[static_cast<std::size_t>(r * 3 + k)];
+      const std::string field = fmt::format("cov[{}][{}]", r, k);
+      if (!std::isfinite(v)) return bad(c.error_kind, c.kind_name, field, "must be a finite number");
+      if (r == k && v < 0) return bad(c.error_kind, c.kind_name, field, fmt::format("variance {} is negative", v));
+      const double w = p.cov[static_cast<std::size_t>(k * 3 + r)];
+      if (std::abs(v - w) > 1e-9 * (1.0 + std::abs(v) + std::abs(w)))
+        return bad(c.error_kind, c.kind_name, field, "covariance is not symmetric");
+    }
+  }
+  return {};
+}
+
+hal::Status check(const Checker& c, const Schedule& s) {
+  SWARMLOC_TRY(c.header(s.header));
+  if (s.slots.size() > kMaxScheduleSlots)
+    return bad(c.error_kind, c.kind_name, "slots",
+               fmt::format("{} slots, at most {} allowed", s.slots.size(), kMaxScheduleSlots));
+  for (std::size_t i = 0; i < s.slots.size(); ++i) {
+    const auto& slot = s.slots[i];
+    const std::string prefix = fmt::format("slots[{}]", i);
+    SWARMLOC_TRY(c.id(prefix + ".target", slot.target, true));
+    SWARMLOC_TRY(c.number(prefix + ".start", slot.start, 0.0, kMaxTimeS));
+    SWARMLOC_TRY(c.number(prefix + ".end", slot.end, slot.start, kMaxTimeS, true));
+  }
+  return {};
+}
+
+hal::Status check_any(ErrorKind error_kind, const Message& m) {
+  const Checker c{error_kind, to_string(kind_of(m))};
+  return std::visit([&](const auto& v) { return check(c, v); }, m);
+}
+
+// ---- JSON field readers (decode side) ----------------------------------------------------
+
+struct Reader {
+  const json& j;
+  std::string_view kind_name;
+
+  hal::Error missing(std::string_view field) const {
+    return bad(ErrorKind::protocol, kind_name, field, "missing");
+  }
+  hal::Result<double> number(std::string_view field) const {
+    auto it = j.find(field);
+    if (it == j.end()) return missing(field);
+    if (!it->is_number()) return bad(ErrorKind::protocol, kind_name, field, "must be a number");
+    return it->get<double>();
+  }
+  hal::Result<std::uint64_t> count(std::string_view field) const {
+    auto it = j.find(field);
+    if (it == j.end()) return missing(field);
+    if (!it->is_number_unsigned())
+      return bad(ErrorKind::protocol, kind_name, field, "must be a non-negative integer");
+    return it->get<std::uint64_t>();
+  }
+  hal::Result<std::string> text(std::string_view field) const {
+    auto it = j.find(field);
+    if (it == j.end()) return missing(field);
+    if (!it->is_string()) return bad(ErrorKind::protocol, kind_name, field, "must be a string");
+    return it->get<std::string>();
+  }
+};
+
+hal::Result<Header> read_header(const Reader& r) {
+  Header h;
+  auto unit = r.text("unit");
+  if (!unit) return std::move(unit).error();
+  h.unit = std::move(*unit);
+  if (r.j.contains("epoch")) {
+    auto epoch = r.count("epoch");
+    if (!epoch) return std::move(epoch).error();
+    h.epoch = *epoch;
+  }
+  auto seq = r.count("seq");
+  if (!seq) return std::move(seq).error();
+  h.seq = *seq;
+  auto t = r.number("t");
+  if (!t) return std::move(t).error();
+  h.t = *t;
+  return h;
+}
+
+#define SWARMLOC_READ(dst, expr)                          \
+  do {                                                    \
+    auto swarmloc_rd_ = (expr);                           \
+    if (!swarmloc_rd_) return std::move(swarmloc_rd_).error(); \
+    dst = std::move(*swarmloc_rd_);                       \
+  } while (0)
+
+hal::Result<Message> read_measurement(const Reader& r) {
+  Measurement m;
+  SWARMLOC_READ(m.header, read_header(r));
+  SWARMLOC_READ(m.target, r.text("target"));
+  SWARMLOC_READ(m.rho, r.number("rho"));
+  SWARMLOC_READ(m.theta, r.number("theta"));
+  SWARMLOC_READ(m.sigma_rho, r.number("sigma_rho"));
+  SWARMLOC_READ(m.sigma_theta, r.number("sigma_theta"));
+  return Message{std::move(m)};
+}
+
+hal::Result<Message> read_pose(const Reader& r) {
+  PoseEstimate p;
+  SWARMLOC_READ(p.header, read_header(r));
+  SWARMLOC_READ(p.x, r.number("x"));
+  SWARMLOC_READ(p.y, r.number("y"));
+  p.has_orientation = r.j.contains("phi");
+  if (p.has_orientation) SWARMLOC_READ(p.phi, r.number("phi"));
+  if (r.j.contains("known")) {
+    if (!r.j["known"].is_boolean()) return bad(ErrorKind::protocol, r.kind_name, "known", "must be true or false");
+    p.known = r.j["known"].get<bool>();
+  }
+  auto it = r.j.find("cov");
+  if (it == r.j.end()) return r.missing("cov");
+  const std::size_t n = p.has_orientation ? 3 : 2;
+  if (!it->is_array() || it->size() != n * n)
+    return bad(ErrorKind::protocol, r.kind_name, "cov",
+               fmt::format("must be an array of {} numbers ({}x{} row-major{})", n * n, n, n,
+                           p.has_orientation ? "" : ", no phi given"));
+  for (std::size_t i = 0; i < n * n; ++i) {
+    const auto& v = (*it)[i];
+    if (!v.is_number()) return bad(ErrorKind::protocol, r.kind_name, fmt::format("cov[{}]", i), "must be a number");
+    p.cov[(i / n) * 3 + i % n] = v.get<double>();
+  }
+  return Message{std::move(p)};
+}
+
+hal::Result<Message> read_schedule(const Reader& r) {
+  Schedule s;
+  SWARMLOC_READ(s.header, read_header(r));
+  auto it = r.j.find("slots");
+  if (it == r.j.end()) return r.missing("slots");
+  if (!it->is_array()) return bad(ErrorKind::protocol, r.kind_name, "slots", "must be an array");
+  if (it->size() > kMaxScheduleSlots)
+    return bad(ErrorKind::protocol, r.kind_name, "slots",
+               fmt::format("{} slots, at most {} allowed", it->size(), kMaxScheduleSlots));
+  for (std::size_t i = 0; i < it->size(); ++i) {
+    const json& js = (*it)[i];
+    const std::string name = fmt::format("schedule.slots[{}]", i);
+    if (!js.is_object()) return hal::make_error(ErrorKind::protocol, name + ": must be an object");
+    const Reader sr{js, name};
+    ScheduleSlot slot;
+    if (js.contains("target")) SWARMLOC_READ(slot.target, sr.text("target"));
+    SWARMLOC_READ(slot.start, sr.number("start"));
+    SWARMLOC_READ(slot.end, sr.number("end"));
+    s.slots.push_back(std::move(slot));
+  }
+  return Message{std::move(s)};
+}
+
+#undef SWARMLOC_READ
+
+// ---- encode ------------------------------------------------------------------------------
+
+void write_header(json& j, MessageKind kind, const Header& h) {
+  j["v"] = kSchemaVersion;
+  j["kind"] = to_string(kind);
+  j["unit"] = h.unit;
+  j["epoch"] = h.epoch;
+  j["seq"] = h.seq;
+  j["t"] = h.t;
+}
+
+json to_json(const Measurement& m) {
+  json j;
+  write_header(j, MessageKind::measurement, m.header);
+  j["target"] = m.target;
+  j["rho"] = m.rho;
+  j["theta"] = m.theta;
+  j["sigma_rho"] = m.sigma_rho;
+  j["sigma_theta"] = m.sigma_theta;
+  return j;
+}
+
+json to_json(const PoseEstimate& p) {
+  json j;
+  write_header(j, MessageKind::pose, p.header);
+  j["x"] = p.x;
+  j["y"] = p.y;
+  const std::size_t n = p.has_orientation ? 3 : 2;
+  if (p.has_orientation) j["phi"] = p.phi;
+  json cov = json::array();
+  for (std::size_t r = 0; r < n; ++r)
+    for (std::size_t c = 0; c < n; ++c) cov.push_back(p.cov[r * 3 + c]);
+  j["cov"] = std::move(cov);
+  j["known"] = p.known;
+  return j;
+}
+
+json to_json(const Schedule& s) {
+  json j;
+  write_header(j, MessageKind::schedule, s.header);
+  json slots = json::array();
+  for (const auto& slot : s.slots) {
+    json js{{"start", slot.start}, {"end", slot.end}};
+    if (!slot.target.empty()) js["target"] = slot.target;
+    slots.push_back(std::move(js));
+  }
+  j["slots"] = std::move(slots);
+  return j;
+}
+
+}  // namespace
+
+hal::Status validate(const Message& message) {
+  return check_any(ErrorKind::invalid_argument, message);
+}
+
+hal::Result<std::string> encode(const Message& message) {
+  SWARMLOC_TRY(validate(message));
+  std::string out = std::visit([](const auto& v) { return to_json(v).dump(); }, message);
+  if (out.size() > kMaxPayloadBytes)
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("{}: payload of {} bytes exceeds {} bytes",
+                                       to_string(kind_of(message)), out.size(), kMaxPayloadBytes));
+  return out;
+}
+
+hal::Result<Message> decode(std::string_view payload) {
+  if (payload.size() > kMaxPayloadBytes)
+    return hal::make_error(ErrorKind::protocol,
+                           fmt::format("payload of {} bytes exceeds {} bytes", payload.size(), kMaxPayloadBytes));
+  const json j = json::parse(payload.begin(), payload.end(), nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return hal::make_error(ErrorKind::protocol, "payload is not valid JSON");
+  if (!j.is_object()) return hal::make_error(ErrorKind::protocol, "payload is not a JSON object");
+  auto v = j.find("v");
+  if (v == j.end()) return hal::make_error(ErrorKind::protocol, "v: schema version missing");
+  if (!v->is_number_integer() || v->get<std::int64_t>() != kSchemaVersion)
+    return hal::make_error(ErrorKind::protocol,
+                           fmt::format("v: unsupported schema version {} (this build reads {})",
+                                       v->dump(), kSchemaVersion));
+  auto k = j.find("kind");
+  if (k == j.end() || !k->is_string()) return hal::make_error(ErrorKind::protocol, "kind: missing or not a string");
+  const std::string kind = k->get<std::string>();
+  hal::Result<Message> m = hal::make_error(ErrorKind::protocol, "");
+  if (kind == "measurement") {
+    m = read_measurement(Reader{j, "measurement"});
+  } else if (kind == "pose") {
+    m = read_pose(Reader{j, "pose"});
+  } else if (kind == "schedule") {
+    m = read_schedule(Reader{j, "schedule"});
+  } else {
+    return hal::make_error(ErrorKind::protocol, fmt::format("kind: unknown message kind '{}'", kind.substr(0, 40)));
+  }
+  if (!m) return m;
+  SWARMLOC_TRY(check_any(ErrorKind::protocol, *m));
+  return m;
+}
+
+}  // namespace swarmloc::transport

@@ -1,0 +1,272 @@
+// MQTT backend: the only swarmloc core file that includes a vendor header (mosquitto.h).
+#include "swarmloc/transport/mqtt.hpp"
+
+#include <fmt/format.h>
+#include <mosquitto.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <vector>
+
+#include "swarmloc/transport/codec.hpp"
+
+namespace swarmloc::transport {
+
+bool mqtt_available() noexcept { return true; }
+
+namespace {
+
+constexpr int kQos = 1;  // at least once; duplicates are filtered by (epoch, seq)
+
+hal::Error mosq_error(std::string what, int rc) {
+  const hal::ErrorKind kind = rc == MOSQ_ERR_NO_CONN || rc == MOSQ_ERR_CONN_LOST ? hal::ErrorKind::disconnected
+                              : rc == MOSQ_ERR_INVAL                             ? hal::ErrorKind::invalid_argument
+                                                                                 : hal::ErrorKind::io;
+  return hal::make_error(kind, fmt::format("mqtt: {}: {}", what, mosquitto_strerror(rc)));
+}
+
+void init_library_once() {
+  static std::once_flag once;
+  std::call_once(once, [] { mosquitto_lib_init(); });
+}
+
+}  // namespace
+
+struct MqttTransport::Impl {
+  struct Sub {
+    MessageKind kind;
+    std::string unit;
+    std::string topic;
+    Handler handler;
+  };
+  struct Pending {
+    std::string topic;
+    std::string payload;
+    int mid = -1;  // -1: not handed to libmosquitto on the current connection
+  };
+
+  MqttConfig config;
+  mosquitto* mosq = nullptr;
+
+  mutable std::mutex mutex;
+  std::condition_variable changed;
+  bool is_connected = false;
+  int pending_subacks = 0;
+  std::vector<Sub> subs;
+  std::deque<Pending> outbox;
+  std::deque<Message> inbox;
+  TransportStats stats;
+
+  // Both called with `mutex` held.
+  void send_locked(Pending& p) {
+    int mid = 0;
+    const int rc = mosquitto_publish(mosq, &mid, p.topic.c_str(), static_cast<int>(p.payload.size()),
+                                     p.payload.data(), kQos, false);
+    p.mid = rc == MOSQ_ERR_SUCCESS ? mid : -1;  // on failure it is resent after the next connect
+  }
+  void subscribe_locked(const Sub& s) {
+    int mid = 0;
+    if (mosquitto_subscribe(mosq, &mid, s.topic.c_str(), kQos) == MOSQ_ERR_SUCCESS) ++pending_subacks;
+  }
+
+  void on_connect(int rc) {
+    std::lock_guard lock(mutex);
+    if (rc != 0) {
+      stats.last_rejection = fmt::format("broker refused connection: {}", mosquitto_connack_string(rc));
+      return;
+    }
+    is_connected = true;
+    ++stats.connects;
+    pending_subacks = 0;
+    for (const Sub& s : subs) subscribe_locked(s);
+    // Everything not yet acknowledged goes again: at least once across the outage.
+    for (Pending& p : outbox) send_locked(p);
+    changed.notify_all();
+  }
+  void on_disconnect() {
+    std::lock_guard lock(mutex);
+    is_connected = false;
+    for (Pending& p : outbox) p.mid = -1;
+    changed.notify_all();
+  }
+  void on_publish(int mid) {
+    std::lock_guard lock(mutex);
+    auto it = std::find_if(outbox.begin(), outbox.end(), [&](const Pending& p) { return p.mid == mid; });
+    if (it != outbox.end()) outbox.erase(it);
+    stats.outbox_size = outbox.size();
+    changed.notify_all();
+  }
+  void on_subscribe() {
+    std::lock_guard lock(mutex);
+    if (pending_subacks > 0) --pending_subacks;
+    changed.notify_all();
+  }
+  void on_message(const mosquitto_message* msg) {
+    const std::string_view topic = msg->topic ? msg->topic : "";
+    const std::string_view payload(static_cast<const char*>(msg->payload),
+                                   static_cast<std::size_t>(std::max(msg->payloadlen, 0)));
+    auto decoded = decode(payload);
+    std::string reason;
+    if (!decoded) {
+      reason = decoded.error().message;
+    } else {
+      // The topic names the stream; a payload claiming another unit or kind is refused so a
+      // client allowed on one topic cannot speak for another unit.
+      const std::string expected = topic_for(config.swarm, header_of(*decoded).unit, kind_of(*decoded));
+      if (topic != expected) reason = fmt::format("payload is for {} but arrived on {}", expected, topic);
+    }
+    std::lock_guard lock(mutex);
+    if (!reason.empty()) {
+      ++stats.rejected;
+      stats.last_rejection = fmt::format("{}: {}", topic.substr(0, 128), reason);
+      return;
+    }
+    if (inbox.size() >= config.inbox_capacity) {
+      inbox.pop_front();
+      ++stats.inbox_dropped;
+    }
+    inbox.push_back(std::move(*decoded));
+    changed.notify_all();
+  }
+};
+
+namespace {
+MqttTransport::Impl* impl_of(void* obj) { return static_cast<MqttTransport::Impl*>(obj); }
+}  // namespace
+
+hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConfig& config) {
+  if (!is_valid_id(config.client_id))
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           fmt::format("mqtt.client_id: '{}' is not an id ([A-Za-z0-9_-], 1-32)", config.client_id));
+  if (!is_valid_id(config.swarm))
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           fmt::format("mqtt.swarm: '{}' is not an id ([A-Za-z0-9_-], 1-32)", config.swarm));
+  if (config.port < 1 || config.port > 65535)
+    return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("mqtt.port: {} is not a TCP port", config.port));
+  if (config.host.empty()) return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.host: empty");
+  if (config.outbox_capacity == 0 || config.inbox_capacity == 0)
+    return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.outbox_capacity/inbox_capacity: must be > 0");
+  if (config.keepalive_s < 5)
+    return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.keepalive_s: must be >= 5 (libmosquitto minimum)");
+
+  init_library_once();
+  auto impl = std::make_unique<Impl>();
+  impl->config = config;
+  impl->mosq = mosquitto_new(config.client_id.c_str(), config.clean_session, impl.get());
+  if (!impl->mosq) return hal::errno_error("mqtt: mosquitto_new", errno);
+  mosquitto_int_option(impl->mosq, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V311);
+  mosquitto_connect_callback_set(impl->mosq, [](mosquitto*, void* obj, int rc) { impl_of(obj)->on_connect(rc); });
+  mosquitto_disconnect_callback_set(impl->mosq, [](mosquitto*, void* obj, int) { impl_of(obj)->on_disconnect(); });
+  mosquitto_publish_callback_set(impl->mosq, [](mosquitto*, void* obj, int mid) { impl_of(obj)->on_publish(mid); });
+  mosquitto_subscribe_callback_set(impl->mosq,
+                                   [](mosquitto*, void* obj, int, int, const int*) { impl_of(obj)->on_subscribe(); });
+  mosquitto_message_callback_set(
+      impl->mosq, [](mosquitto*, void* obj, const mosquitto_message* m) { impl_of(obj)->on_message(m); });
+  mosquitto_reconnect_delay_set(impl->mosq, std::max(1u, config.reconnect_delay_s),
+                                std::max(config.reconnect_delay_s, config.reconnect_delay_max_s), true);
+  if (!config.username.empty()) {
+    const int rc = mosquitto_username_pw_set(impl->mosq, config.username.c_str(),
+                                             config.password.empty() ? nullptr : config.password.c_str());
+    if (rc != MOSQ_ERR_SUCCESS) {
+      mosquitto_destroy(impl->mosq);
+      return mosq_error("username_pw_set", rc);
+    }
+  }
+  // A refused first attempt is not fatal: the network thread keeps retrying with back-off,
+  // the same as after a lost connection.
+  const int crc = mosquitto_connect_async(impl->mosq, config.host.c_str(), config.port, config.keepalive_s);
+  if (crc == MOSQ_ERR_INVAL) {
+    mosquitto_destroy(impl->mosq);
+    return mosq_error(fmt::format("connect to {}:{}", config.host, config.port), crc);
+  }
+  const int lrc = mosquitto_loop_start(impl->mosq);
+  if (lrc != MOSQ_ERR_SUCCESS) {
+    mosquitto_destroy(impl->mosq);
+    return mosq_error("loop_start", lrc);
+  }
+  return std::unique_ptr<MqttTransport>(new MqttTransport(std::move(impl)));
+}
+
+MqttTransport::MqttTransport(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+MqttTransport::~MqttTransport() {
+  if (!impl_ || !impl_->mosq) return;
+  mosquitto_disconnect(impl_->mosq);
+  mosquitto_loop_stop(impl_->mosq, false);
+  mosquitto_destroy(impl_->mosq);
+}
+
+hal::Status MqttTransport::publish(const Message& message) {
+  auto payload = encode(message);
+  if (!payload) return std::move(payload).error();
+  Impl& d = *impl_;
+  std::lock_guard lock(d.mutex);
+  if (d.outbox.size() >= d.config.outbox_capacity) {
+    // Bounded memory during a long outage: the oldest unacknowledged message goes first
+    // (counted), the receiver sees it as a gap in the sequence.
+    d.outbox.pop_front();
+    ++d.stats.outbox_dropped;
+  }
+  d.outbox.push_back(Impl::Pending{topic_for(d.config.swarm, header_of(message).unit, kind_of(message)),
+                                   std::move(*payload), -1});
+  if (d.is_connected) d.send_locked(d.outbox.back());
+  ++d.stats.published;
+  d.stats.outbox_size = d.outbox.size();
+  return {};
+}
+
+hal::Status MqttTransport::subscribe(MessageKind kind, const std::string& unit, Handler handler) {
+  if (!unit.empty() && !is_valid_id(unit))
+    return hal::make_error(hal::ErrorKind::invalid_argument, "subscribe: '" + unit + "' is not a unit id");
+  if (!handler) return hal::make_error(hal::ErrorKind::invalid_argument, "subscribe: empty handler");
+  Impl& d = *impl_;
+  std::lock_guard lock(d.mutex);
+  d.subs.push_back(Impl::Sub{kind, unit, topic_for(d.config.swarm, unit.empty() ? "+" : unit, kind), std::move(handler)});
+  if (d.is_connected) d.subscribe_locked(d.subs.back());
+  return {};
+}
+
+std::size_t MqttTransport::poll(std::chrono::milliseconds max_wait) {
+  Impl& d = *impl_;
+  std::deque<Message> batch;
+  std::vector<Impl::Sub> subs;
+  {
+    std::unique_lock lock(d.mutex);
+    if (d.inbox.empty() && max_wait.count() > 0) d.changed.wait_for(lock, max_wait, [&] { return !d.inbox.empty(); });
+    batch.swap(d.inbox);
+    subs = d.subs;
+  }
+  for (const Message& m : batch) {
+    const MessageKind kind = kind_of(m);
+    const std::string& unit = header_of(m).unit;
+    for (const auto& s : subs)
+      if (s.kind == kind && (s.unit.empty() || s.unit == unit)) s.handler(m);
+  }
+  std::lock_guard lock(d.mutex);
+  d.stats.delivered += batch.size();
+  return batch.size();
+}
+
+bool MqttTransport::connected() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->is_connected;
+}
+
+TransportStats MqttTransport::stats() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->stats;
+}
+
+bool MqttTransport::wait_connected(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(impl_->mutex);
+  return impl_->changed.wait_for(lock, timeout, [&] { return impl_->is_connected && impl_->pending_subacks == 0; });
+}
+
+bool MqttTransport::flush(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(impl_->mutex);
+  return impl_->changed.wait_for(lock, timeout, [&] { return impl_->outbox.empty(); });
+}
+
+}  // namespace swarmloc::transport

@@ -1,0 +1,188 @@
+// Integration tests against a real Mosquitto broker started per test case on loopback.
+#include <catch2/catch.hpp>
+#include <mosquitto.h>
+
+#include <map>
+#include <set>
+#include <thread>
+
+#include "broker.hpp"
+#include "swarmloc/transport/mqtt.hpp"
+#include "swarmloc/transport/sequence.hpp"
+
+using namespace swarmloc::transport;
+using namespace std::chrono_literals;
+using swarmloc::test::Broker;
+
+namespace {
+
+#define REQUIRE_BROKER(b)                                                                          \
+  if (Broker::binary().empty()) {                                                                  \
+    WARN("SKIPPED: mosquitto binary not installed (scripts/install-deps installs it)");            \
+    return;                                                                                        \
+  }                                                                                                \
+  REQUIRE((b).start())
+
+std::unique_ptr<MqttTransport> client(const Broker& b, const std::string& id, std::size_t outbox = 1024) {
+  MqttConfig c;
+  c.port = b.port();
+  c.client_id = id;
+  c.swarm = "test";
+  c.outbox_capacity = outbox;
+  auto t = MqttTransport::create(c);
+  REQUIRE(t.ok());
+  return std::move(t).value();
+}
+
+Measurement meas(const std::string& unit, std::uint64_t seq) {
+  Measurement m;
+  m.header = {unit, 1, seq, 1.0 + 0.05 * static_cast<double>(seq)};
+  m.target = "L1";
+  m.rho = 1500.0 + static_cast<double>(seq);
+  m.theta = 0.25;
+  m.sigma_rho = 12.0;
+  m.sigma_theta = 0.002;
+  return m;
+}
+
+// Polls until `pred` holds or `timeout` passes.
+template <class Pred>
+bool poll_until(Transport& t, Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    t.poll(20ms);
+  }
+  return true;
+}
+
+void raw_publish(int port, const std::string& topic, const std::string& payload) {
+  mosquitto_lib_init();
+  mosquitto* m = mosquitto_new("raw-injector", true, nullptr);
+  REQUIRE(m);
+  REQUIRE(mosquitto_connect(m, "127.0.0.1", port, 10) == MOSQ_ERR_SUCCESS);
+  int mid = 0;
+  REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1, false) ==
+          MOSQ_ERR_SUCCESS);
+  for (int i = 0; i < 20; ++i) mosquitto_loop(m, 10, 1);
+  mosquitto_disconnect(m);
+  mosquitto_destroy(m);
+}
+
+}  // namespace
+
+TEST_CASE("mqtt: a config with a bad client id or port is refused, naming the key") {
+  MqttConfig c;
+  c.client_id = "has space";
+  CHECK_THAT(MqttTransport::create(c).error().message, Catch::Contains("mqtt.client_id"));
+  c.client_id = "ok";
+  c.port = 70000;
+  CHECK_THAT(MqttTransport::create(c).error().message, Catch::Contains("mqtt.port"));
+}
+
+TEST_CASE("mqtt: measurements from a unit reach the base on swarmloc/<swarm>/<unit>/measurement") {
+  Broker broker;
+  REQUIRE_BROKER(broker);
+  auto base = client(broker, "base");
+  std::vector<Measurement> got;
+  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }).ok());
+  REQUIRE(base->wait_connected(3s));
+  auto s1 = client(broker, "S1");
+  REQUIRE(s1->wait_connected(3s));
+  for (std::uint64_t i = 0; i < 5; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
+  REQUIRE(s1->flush(3s));
+  REQUIRE(poll_until(*base, [&] { return got.size() == 5; }, 3s));
+  CHECK(got[4].header.seq == 4);
+  CHECK(got[4].rho == 1504.0);
+  CHECK(s1->stats().outbox_size == 0);
+}
+
+TEST_CASE("mqtt: an invalid payload or one spoofing another unit's topic is dropped and counted") {
+  Broker broker;
+  REQUIRE_BROKER(broker);
+  auto base = client(broker, "base");
+  int delivered = 0;
+  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message&) { ++delivered; }).ok());
+  REQUIRE(base->wait_connected(3s));
+  raw_publish(broker.port(), "swarmloc/test/S1/measurement", "{\"v\": 1, \"kind\": \"measurement\"");
+  // A well-formed S2 measurement sent on S1's topic.
+  raw_publish(broker.port(), "swarmloc/test/S1/measurement",
+              R"({"v":1,"kind":"measurement","unit":"S2","seq":0,"t":1,"target":"L1","rho":1000,"theta":0,"sigma_rho":10,"sigma_theta":0.002})");
+  REQUIRE(poll_until(*base, [&] { return base->stats().rejected == 2; }, 3s));
+  CHECK(delivered == 0);
+  CHECK_THAT(base->stats().last_rejection, Catch::Contains("arrived on swarmloc/test/S1/measurement"));
+}
+
+TEST_CASE("mqtt: broker stopped and restarted mid-run, the base sees every measurement exactly once") {
+  Broker broker;
+  REQUIRE_BROKER(broker);
+  auto base = client(broker, "base");
+  SequenceTracker tracker;
+  std::map<std::string, std::set<std::uint64_t>> seen;
+  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) {
+    if (is_new(tracker.observe(m))) {
+      const auto& h = header_of(m);
+      CHECK(seen[h.unit].insert(h.seq).second);
+    }
+  }).ok());
+  REQUIRE(base->wait_connected(3s));
+  const std::vector<std::string> ids{"U1", "U2", "U3"};
+  std::vector<std::unique_ptr<MqttTransport>> units;
+  for (const auto& id : ids) {
+    units.push_back(client(broker, id));
+    REQUIRE(units.back()->wait_connected(3s));
+  }
+  constexpr std::uint64_t kPerPhase = 20;
+  auto publish_phase = [&](std::uint64_t phase) {
+    for (std::uint64_t i = 0; i < kPerPhase; ++i)
+      for (std::size_t u = 0; u < units.size(); ++u)
+        REQUIRE(units[u]->publish(meas(ids[u], phase * kPerPhase + i)).ok());
+  };
+  publish_phase(0);
+  for (auto& u : units) REQUIRE(u->flush(3s));
+  broker.stop();
+  publish_phase(1);  // broker down: queued in the outboxes
+  for (auto& u : units) CHECK(u->stats().outbox_size >= kPerPhase);
+  REQUIRE(broker.start());
+  publish_phase(2);
+  for (auto& u : units) REQUIRE(u->flush(6s));
+  const std::size_t total = 3 * kPerPhase;
+  const bool all = poll_until(*base, [&] {
+    std::size_t n = 0;
+    for (const auto& [k, v] : seen) n += v.size();
+    return n == ids.size() * total;
+  }, 6s);
+  const auto t = tracker.totals();
+  INFO("accepted " << t.accepted << " duplicates " << t.duplicates << " missing " << t.missing
+                   << " base connects " << base->stats().connects);
+  CHECK(t.accepted == ids.size() * total);
+  CHECK(t.missing == 0);
+  CHECK(base->stats().connects >= 2);
+  for (const auto& id : ids)
+    for (std::uint64_t q = 0; q < total; ++q)
+      if (!seen[id].count(q)) UNSCOPED_INFO("missing " << id << " seq " << q);
+  CHECK(all);
+}
+
+TEST_CASE("mqtt: a long outage overflows the bounded outbox, the loss shows as a gap") {
+  Broker broker;
+  REQUIRE_BROKER(broker);
+  auto base = client(broker, "base");
+  SequenceTracker tracker;
+  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) { tracker.observe(m); }).ok());
+  REQUIRE(base->wait_connected(3s));
+  auto s1 = client(broker, "S1", 5);
+  REQUIRE(s1->wait_connected(3s));
+  REQUIRE(s1->publish(meas("S1", 0)).ok());
+  REQUIRE(s1->flush(3s));
+  broker.stop();
+  for (std::uint64_t i = 1; i <= 10; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
+  CHECK(s1->stats().outbox_dropped == 5);
+  CHECK(s1->stats().outbox_size == 5);
+  REQUIRE(broker.start());
+  REQUIRE(s1->flush(6s));
+  REQUIRE(poll_until(*base, [&] { return tracker.totals().accepted == 6; }, 6s));
+  const auto s = tracker.stats("S1", MessageKind::measurement);
+  CHECK(s.missing == 5);  // seq 1..5 were dropped by the outbox
+  CHECK(s.next_expected == 11);
+}
