@@ -1,0 +1,162 @@
+#include "swarmloc/dynamixel/sim/sim_bus.hpp"
+
+#include <algorithm>
+
+namespace swarmloc::dxl::sim {
+
+SimXl430& SimBus::add(std::uint8_t id) {
+  std::lock_guard lock(mutex_);
+  auto& s = servos_[id];
+  s = std::make_unique<SimXl430>(id);
+  return *s;
+}
+
+SimXl430* SimBus::servo(std::uint8_t id) {
+  std::lock_guard lock(mutex_);
+  auto it = servos_.find(id);
+  return it == servos_.end() ? nullptr : it->second.get();
+}
+
+void SimBus::remove(std::uint8_t id) {
+  std::lock_guard lock(mutex_);
+  servos_.erase(id);
+}
+
+std::vector<std::uint8_t> SimBus::ids() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::uint8_t> out;
+  for (const auto& [id, s] : servos_) out.push_back(id);
+  return out;
+}
+
+void SimBus::advance_to(hal::TimePoint t) {
+  std::lock_guard lock(mutex_);
+  for (auto& [id, s] : servos_) s->advance_to(t);
+}
+
+bool SimBus::hears(const SimXl430& s, std::uint32_t line_baud) const {
+  return line_baud == 0 || s.baud() == line_baud;
+}
+
+std::vector<TimedBytes> SimBus::receive(std::span<const std::uint8_t> bytes, hal::TimePoint t,
+                                        std::uint32_t line_baud) {
+  std::lock_guard lock(mutex_);
+  std::vector<TimedBytes> out;
+  parser_.feed(bytes);
+  while (auto f = parser_.next()) {
+    if (f->instruction == static_cast<std::uint8_t>(Instruction::status)) continue;
+    dispatch(*f, t, line_baud, out);
+  }
+  // A Write to ID (7) moves the servo to its new address.
+  for (auto it = servos_.begin(); it != servos_.end();) {
+    if (it->second->id() != it->first) {
+      auto s = std::move(it->second);
+      it = servos_.erase(it);
+      const std::uint8_t nid = s->id();
+      servos_[nid] = std::move(s);
+      it = servos_.begin();
+    } else {
+      ++it;
+    }
+  }
+  return out;
+}
+
+void SimBus::dispatch(const FrameView& f, hal::TimePoint t, std::uint32_t line_baud,
+                      std::vector<TimedBytes>& out) {
+  unstuff_into(f.body, unstuffed_);
+  const std::span<const std::uint8_t> p = unstuffed_;
+  const auto ins = static_cast<Instruction>(f.instruction);
+  const bool broadcast = f.id == kBroadcastId;
+  for (auto& [id, s] : servos_) s->advance_to(t);
+
+  // The bus is half-duplex: status packets follow each other, each after its servo's
+  // Return Delay Time, each taking its wire time at the servo's baud rate.
+  hal::TimePoint cursor = t;
+  auto emit = [&](SimXl430& s, SimReply r) {
+    cursor += r.delay;
+    cursor += hal::Duration{wire_time_ns(r.bytes.size(), s.baud())};
+    out.push_back(TimedBytes{cursor, std::move(r.bytes)});
+  };
+  auto usable = [&](std::uint8_t id) -> SimXl430* {
+    auto it = servos_.find(id);
+    if (it == servos_.end() || !hears(*it->second, line_baud) || !it->second->responsive(t)) return nullptr;
+    return it->second.get();
+  };
+  const auto u16 = [&](std::size_t i) { return static_cast<std::uint16_t>(p[i] | (p[i + 1] << 8)); };
+
+  switch (ins) {
+    case Instruction::sync_read:
+    case Instruction::fast_sync_read: {
+      if (!broadcast || p.size() < 5) return;
+      const std::uint16_t addr = u16(0), len = u16(2);
+      if (ins == Instruction::sync_read) {
+        for (std::size_t i = 4; i < p.size(); ++i)
+          if (auto* s = usable(p[i]))
+            if (auto r = s->handle_group_read(addr, len, t)) emit(*s, std::move(*r));
+        return;
+      }
+      // One combined packet, not stuffed; each slot but the last is followed by the running
+      // CRC of everything from the first header byte.
+      std::vector<std::uint8_t> raw{0xFF, 0xFF, 0xFD, 0x00, kBroadcastId, 0x00, 0x00,
+                                    static_cast<std::uint8_t>(Instruction::status)};
+      SimXl430* first = nullptr;
+      std::size_t slots = 0;
+      for (std::size_t i = 4; i < p.size(); ++i) {
+        auto* s = usable(p[i]);
+        if (!s) continue;
+        auto slot = s->fast_slot(addr, len, t);
+        if (!slot) continue;
+        if (slots > 0) put_u16(raw, crc16(raw));
+        raw.insert(raw.end(), slot->begin(), slot->end());
+        if (!first) first = s;
+        ++slots;
+      }
+      if (!first) return;
+      const std::size_t l = raw.size() - kHeaderSize + 2;
+      raw[5] = static_cast<std::uint8_t>(l & 0xFF);
+      raw[6] = static_cast<std::uint8_t>(l >> 8);
+      put_u16(raw, crc16(raw));
+      emit(*first, SimReply{std::move(raw), first->return_delay()});
+      return;
+    }
+    case Instruction::bulk_read: {
+      if (!broadcast) return;
+      for (std::size_t i = 0; i + 5 <= p.size(); i += 5)
+        if (auto* s = usable(p[i]))
+          if (auto r = s->handle_group_read(u16(i + 1), u16(i + 3), t)) emit(*s, std::move(*r));
+      return;
+    }
+    case Instruction::sync_write: {
+      if (!broadcast || p.size() < 4) return;
+      const std::uint16_t addr = u16(0), len = u16(2);
+      for (std::size_t i = 4; len > 0 && i + 1 + len <= p.size(); i += 1 + len)
+        if (auto* s = usable(p[i])) s->apply_group_write(addr, p.subspan(i + 1, len));
+      return;
+    }
+    case Instruction::bulk_write: {
+      if (!broadcast) return;
+      for (std::size_t i = 0; i + 5 <= p.size();) {
+        const std::uint16_t addr = u16(i + 1), len = u16(i + 3);
+        if (i + 5 + len > p.size()) return;
+        if (auto* s = usable(p[i])) s->apply_group_write(addr, p.subspan(i + 5, len));
+        i += 5 + len;
+      }
+      return;
+    }
+    default:
+      break;
+  }
+  if (broadcast) {
+    // Broadcast: every servo executes; only Ping is answered, in ID order.
+    for (auto& [id, s] : servos_) {
+      if (!hears(*s, line_baud) || !s->responsive(t)) continue;
+      if (auto r = s->handle(ins, true, p, t)) emit(*s, std::move(*r));
+    }
+    return;
+  }
+  if (auto* s = usable(f.id))
+    if (auto r = s->handle(ins, false, p, t)) emit(*s, std::move(*r));
+}
+
+}  // namespace swarmloc::dxl::sim
