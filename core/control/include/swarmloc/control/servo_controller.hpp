@@ -1,0 +1,104 @@
+// Servo controller (thesis §3.3.3): keep a detected landmark on the calibrated image column
+// p_c so the LiDAR hits it, and sweep the head to search when nothing is detected.
+//
+// Track: goal = encoder(t_image) + bearing(p) in steps, where the encoder value is read from the
+// time-stamped buffer at the image's timestamp (the image is older than the newest encoder
+// reading: the head may have moved since). The thesis's (p - p_c)·F/R is the small-angle form
+// of the pinhole bearing used here.
+// Improvement asked for by thesis §6.3: an alpha-beta predictor on the target's absolute
+// bearing compensates the detector latency and the target's angular velocity, so a moving
+// landmark stays centred instead of trailing by (latency x speed).
+// Search: step-and-dwell. Rotate one step (a fraction of the FOV so consecutive views overlap),
+// wait until the head has settled, dwell long enough for the detector to converge, repeat;
+// ceil(2 pi / step) steps cover the full circle.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "swarmloc/control/head_servo.hpp"
+#include "swarmloc/control/measurement_buffer.hpp"
+#include "swarmloc/vision/detector.hpp"
+
+namespace swarmloc::control {
+
+struct ControllerConfig {
+  int image_width = 1920;
+  double hfov_rad = 60.2 * 3.14159265358979323846 / 180.0;  // See3CAM_130 (thesis §3.2.1)
+  double centre_column_px = 959.5;  // p_c, calibrated with the laser spot (thesis §3.4.1)
+  // Servo steps grow counter-clockwise seen from above (XL430 horn up), image x grows to the
+  // right (clockwise): a landmark right of p_c needs fewer steps.
+  int image_x_to_steps_sign = -1;
+  // search
+  double search_step_rad = 0.8 * 60.2 * 3.14159265358979323846 / 180.0;  // 20 % overlap
+  Duration dwell = std::chrono::milliseconds(700);  // thesis: "stops for a while" to converge
+  int settle_tolerance_steps = 3;
+  Duration lost_timeout = std::chrono::milliseconds(500);  // keep tracking through short losses
+  // predictor (alpha-beta on the target bearing, steps and steps/s)
+  bool predict = true;
+  double alpha = 0.6;
+  double beta = 0.15;
+  Duration command_latency = std::chrono::milliseconds(20);  // bus write + servo response
+  int deadband_steps = 1;  // smaller corrections are not sent
+
+  [[nodiscard]] hal::Status validate() const;
+};
+
+enum class ControlMode : std::uint8_t { search, track };
+std::string_view to_string(ControlMode m) noexcept;
+
+struct ControlStep {
+  ControlMode mode = ControlMode::search;
+  std::optional<std::int32_t> goal_steps;  // set when a command was sent this step
+  double target_steps = 0;                 // track: estimated target bearing at t_image
+  double error_rad = 0;                    // track: bearing of the landmark from p_c
+};
+
+class ServoController {
+ public:
+  ServoController(HeadServo& servo, const MeasurementBuffer& encoder, ControllerConfig config);
+
+  // One controller update per detector output (the thesis runs the controller at the
+  // detector's rate). `now` is the current time; the detection carries the image time.
+  hal::Result<ControlStep> update(const vision::Detection& detection, hal::TimePoint now);
+
+  // Bearing (rad, CCW positive) of image column p relative to the laser axis at p_c.
+  [[nodiscard]] double column_to_bearing_rad(double p) const;
+  [[nodiscard]] ControlMode mode() const noexcept { return mode_; }
+  [[nodiscard]] int search_steps_per_revolution() const;
+  [[nodiscard]] const ControllerConfig& config() const noexcept { return config_; }
+
+ private:
+  hal::Result<ControlStep> track(const vision::Detection& d, hal::TimePoint now);
+  hal::Result<ControlStep> search(hal::TimePoint now);
+  hal::Status command(std::int32_t goal, ControlStep& step);
+
+  HeadServo& servo_;
+  const MeasurementBuffer& encoder_;
+  ControllerConfig config_;
+  double focal_px_;
+  ControlMode mode_ = ControlMode::search;
+  std::optional<hal::TimePoint> last_detection_;
+  // alpha-beta state: unwrapped target bearing (steps) at filter_time_, rate in steps/s
+  bool filter_init_ = false;
+  double theta_ = 0, omega_ = 0;
+  hal::TimePoint filter_time_{};
+  std::optional<std::int32_t> last_goal_;
+  // search state
+  bool search_slewing_ = false;
+  std::optional<hal::TimePoint> settled_at_;
+  std::int32_t search_goal_ = 0;
+};
+
+// LiDAR readings taken while the head is still turning hit the background beside the
+// landmark: the thesis's positive outliers (§5.1.2). A reading at t is valid only when the
+// encoder's rate over the preceding window is below the limit.
+struct SlewGate {
+  // 0.2 rad/s: above tracking a 0.15 m/s robot crossing at 1 m (0.15 rad/s), far below a
+  // search slew (the XL430 turns at several rad/s)
+  double max_rate_steps_per_s = 130.0;
+  Duration window = std::chrono::milliseconds(30);
+  [[nodiscard]] bool head_still(const MeasurementBuffer& encoder, hal::TimePoint t) const;
+};
+
+}  // namespace swarmloc::control
