@@ -1,0 +1,452 @@
+#include "tracker.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <unordered_set>
+
+namespace swarmloc::tracker {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Angles live in [-π, π) (thesis §4.3); innovations are wrapped.
+double wrap_angle(double a) { return a - 2.0 * kPi * std::floor((a + kPi) / (2.0 * kPi)); }
+
+// State layout within a track.
+constexpr int kX = 0;
+constexpr int kY = 1;
+constexpr int kVx = 2;
+constexpr int kVy = 3;
+constexpr int kPhi = 4;
+constexpr int kOmega = 5;
+
+bool validate(const swl_problem& p, std::string& error) {
+  if ((p.unit_count > 0 && p.units == nullptr) || (p.landmark_count > 0 && p.landmarks == nullptr) ||
+      (p.measurement_count > 0 && p.measurements == nullptr)) {
+    error = "problem arrays are NULL";
+    return false;
+  }
+  if (!std::isfinite(p.t)) return error = "problem t is not finite", false;
+  std::unordered_set<std::string> ids;
+  for (std::uint32_t i = 0; i < p.unit_count + p.landmark_count; ++i) {
+    const bool unit = i < p.unit_count;
+    const char* id = unit ? p.units[i].id : p.landmarks[i - p.unit_count].id;
+    const std::string where = unit ? "unit " + std::to_string(i) : "landmark " + std::to_string(i - p.unit_count);
+    if (id == nullptr || id[0] == '\0') return error = where + ": id is missing", false;
+    if (!ids.insert(id).second) return error = where + " (" + id + "): duplicate id", false;
+    if (!unit || p.units[i].known == 0) continue;
+    for (double v : p.units[i].pose) {
+      if (!std::isfinite(v)) return error = where + " (" + id + "): pose is not finite", false;
+    }
+    for (double v : p.units[i].cov) {
+      if (!std::isfinite(v)) return error = where + " (" + id + "): cov is not finite", false;
+    }
+  }
+  for (std::uint32_t k = 0; k < p.measurement_count; ++k) {
+    const swl_measurement& m = p.measurements[k];
+    const std::string where = "measurement " + std::to_string(k) + ": ";
+    if (m.from >= p.unit_count) return error = where + "from is not a unit index", false;
+    if (m.to >= p.unit_count + p.landmark_count) {
+      return error = where + "to is not a unit or landmark index", false;
+    }
+    if (m.to == m.from) return error = where + "a unit cannot measure itself", false;
+    if (!std::isfinite(m.rho) || m.rho < 0.0) return error = where + "rho must be finite and >= 0", false;
+    if (!std::isfinite(m.theta)) return error = where + "theta is not finite", false;
+    if (!std::isfinite(m.sigma_rho) || !(m.sigma_rho > 0.0)) {
+      return error = where + "sigma_rho must be finite and > 0", false;
+    }
+    if (!std::isfinite(m.sigma_theta) || !(m.sigma_theta > 0.0)) {
+      return error = where + "sigma_theta must be finite and > 0", false;
+    }
+    if (!std::isfinite(m.t)) return error = where + "t is not finite", false;
+  }
+  return true;
+}
+
+std::string node_key(const swl_problem& p, std::uint32_t node) {
+  return node < p.unit_count ? "u:" + std::string(p.units[node].id)
+                             : "l:" + std::string(p.landmarks[node - p.unit_count].id);
+}
+
+Eigen::Matrix3d known_cov(const swl_unit& u) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(u.cov);
+}
+
+// Predicts a (state, covariance) pair forward by dt with the constant-velocity model:
+// F = [1 dt; 0 1] on (x, vx), (y, vy), (φ, ω); Q the white-noise-acceleration blocks
+// q·[dt³/3 dt²/2; dt²/2 dt]. F P Fᵀ is done by row and column operations: O(n²).
+template <class Tracks>
+void predict_state(const Tracks& tracks, const Options& o, double dt, Eigen::VectorXd& x,
+                   Eigen::MatrixXd& p) {
+  if (!(dt > 0.0)) return;
+  struct Pair {
+    int a, b;
+    double q;
+  };
+  std::vector<Pair> pairs;
+  for (const auto& t : tracks) {
+    pairs.push_back({t.offset + kX, t.offset + kVx, o.accel_noise});
+    pairs.push_back({t.offset + kY, t.offset + kVy, o.accel_noise});
+    if (t.unit) pairs.push_back({t.offset + kPhi, t.offset + kOmega, o.heading_noise});
+  }
+  for (const Pair& q : pairs) {
+    x(q.a) += dt * x(q.b);
+    p.row(q.a) += dt * p.row(q.b);
+  }
+  for (const Pair& q : pairs) p.col(q.a) += dt * p.col(q.b);
+  for (const Pair& q : pairs) {
+    p(q.a, q.a) += q.q * dt * dt * dt / 3.0;
+    p(q.a, q.b) += q.q * dt * dt / 2.0;
+    p(q.b, q.a) += q.q * dt * dt / 2.0;
+    p(q.b, q.b) += q.q * dt;
+  }
+  for (const auto& t : tracks) {
+    if (t.unit) x(t.offset + kPhi) = wrap_angle(x(t.offset + kPhi));
+  }
+}
+
+bool positive_number(const nlohmann::json& v, double& out) {
+  if (!v.is_number()) return false;
+  const double d = v.get<double>();
+  if (!std::isfinite(d) || !(d > 0.0)) return false;
+  out = d;
+  return true;
+}
+
+}  // namespace
+
+bool parse_options(const char* params_json, Options& options, std::string& error) {
+  options = Options{};
+  if (params_json == nullptr || params_json[0] == '\0') return true;
+  const nlohmann::json j = nlohmann::json::parse(params_json, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) {
+    error = "params: not a JSON object";
+    return false;
+  }
+  for (const auto& [key, value] : j.items()) {
+    double* target = nullptr;
+    if (key == "accel_noise") target = &options.accel_noise;
+    if (key == "heading_noise") target = &options.heading_noise;
+    if (key == "initial_speed_sigma") target = &options.initial_speed_sigma;
+    if (key == "initial_turn_sigma") target = &options.initial_turn_sigma;
+    if (key == "gate") target = &options.gate;
+    if (target != nullptr) {
+      if (!positive_number(value, *target)) {
+        error = "params." + key + ": expected a finite number > 0";
+        return false;
+      }
+      continue;
+    }
+    if (key == "reinit_after") {
+      if (!value.is_number_integer() || value.get<long long>() < 1 || value.get<long long>() > 1000000) {
+        error = "params.reinit_after: expected an integer >= 1";
+        return false;
+      }
+      options.reinit_after = value.get<int>();
+      continue;
+    }
+    error = "params." + key + ": unknown parameter (known: accel_noise, heading_noise, " +
+            "initial_speed_sigma, initial_turn_sigma, gate, reinit_after)";
+    return false;
+  }
+  return true;
+}
+
+int Tracker::find(const std::string& key) const {
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    if (tracks_[i].key == key) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void Tracker::remove_track(int index) {
+  const Track gone = tracks_[static_cast<std::size_t>(index)];
+  const int size = gone.unit ? 6 : 4;
+  const int n = static_cast<int>(x_.size());
+  std::vector<int> keep;
+  for (int i = 0; i < n; ++i) {
+    if (i < gone.offset || i >= gone.offset + size) keep.push_back(i);
+  }
+  const Eigen::VectorXd x = x_(keep);
+  const Eigen::MatrixXd p = p_(keep, keep);
+  x_ = x;
+  p_ = p;
+  tracks_.erase(tracks_.begin() + index);
+  for (Track& t : tracks_) {
+    if (t.offset > gone.offset) t.offset -= size;
+  }
+}
+
+int Tracker::add_track(const std::string& key, bool unit, const Eigen::Vector2d& position,
+                       const Eigen::Matrix2d& cov, const Eigen::MatrixXd& cross) {
+  const int n = static_cast<int>(x_.size());
+  const int size = unit ? 6 : 4;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n + size);
+  Eigen::MatrixXd p = Eigen::MatrixXd::Zero(n + size, n + size);
+  x.head(n) = x_;
+  p.topLeftCorner(n, n) = p_;
+  x.segment<2>(n) = position;
+  p.block<2, 2>(n, n) = cov;
+  if (cross.cols() == n && n > 0) {
+    p.block(n, 0, 2, n) = cross;
+    p.block(0, n, n, 2) = cross.transpose();
+  }
+  const double sv = options_.initial_speed_sigma;
+  p(n + kVx, n + kVx) = p(n + kVy, n + kVy) = sv * sv;
+  if (unit) {
+    p(n + kPhi, n + kPhi) = kPi * kPi;  // placeholder until a bearing fixes the heading
+    p(n + kOmega, n + kOmega) = options_.initial_turn_sigma * options_.initial_turn_sigma;
+  }
+  x_ = std::move(x);
+  p_ = std::move(p);
+  tracks_.push_back({key, unit, false, n, 0});
+  return static_cast<int>(tracks_.size()) - 1;
+}
+
+void Tracker::predict(double t) {
+  if (!std::isfinite(time_)) {
+    time_ = t;
+    return;
+  }
+  predict_state(tracks_, options_, t - time_, x_, p_);
+  time_ = std::max(time_, t);
+}
+
+void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
+  const swl_unit& from_unit = problem.units[m.from];
+  const bool from_known = from_unit.known != 0;
+  const bool to_is_unit = m.to < problem.unit_count;
+  const bool to_known = to_is_unit && problem.units[m.to].known != 0;
+  const std::string to_key = node_key(problem, m.to);
+  const int from_track = from_known ? -1 : find(node_key(problem, m.from));
+  int to_track = to_known ? -1 : find(to_key);
+  const bool from_full =
+      from_known || (from_track >= 0 && tracks_[static_cast<std::size_t>(from_track)].has_heading);
+  const bool to_positioned = to_known || to_track >= 0;
+
+  // The measuring end as (x, y, φ) with its covariance and, when tracked, its state indices.
+  Eigen::Vector3d from_pose = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d from_cov = Eigen::Matrix3d::Zero();
+  std::array<int, 3> from_idx = {-1, -1, -1};
+  if (from_known) {
+    from_pose = Eigen::Vector3d(from_unit.pose[0], from_unit.pose[1], from_unit.pose[2]);
+    from_cov = known_cov(from_unit);
+  } else if (from_track >= 0) {
+    const int o = tracks_[static_cast<std::size_t>(from_track)].offset;
+    from_idx = {o + kX, o + kY, o + kPhi};
+    from_pose = Eigen::Vector3d(x_(o + kX), x_(o + kY), x_(o + kPhi));
+    from_cov = p_(std::vector<int>(from_idx.begin(), from_idx.end()),
+                  std::vector<int>(from_idx.begin(), from_idx.end()));
+  }
+
+  auto initialise_target = [&]() {
+    // Polar conversion (eq. 4.35) with its first-order covariance, and the cross-covariance
+    // with the measuring unit's state when that is tracked.
+    const double beta = from_pose.z() + m.theta;
+    const Eigen::Vector2d dir(std::cos(beta), std::sin(beta));
+    Eigen::Matrix<double, 2, 3> g;
+    g << 1, 0, -m.rho * dir.y(), 0, 1, m.rho * dir.x();
+    Eigen::Matrix2d jz;
+    jz << dir.x(), -m.rho * dir.y(), dir.y(), m.rho * dir.x();
+    const Eigen::Matrix2d r =
+        Eigen::Vector2d(m.sigma_rho * m.sigma_rho, m.sigma_theta * m.sigma_theta).asDiagonal();
+    const Eigen::Matrix2d cov = jz * r * jz.transpose() + g * from_cov * g.transpose();
+    Eigen::MatrixXd cross;
+    if (from_track >= 0) {
+      cross = g * p_(std::vector<int>(from_idx.begin(), from_idx.end()), Eigen::all);
+    }
+    add_track(to_key, to_is_unit, from_pose.head<2>() + m.rho * dir, cov, cross);
+  };
+
+  if (from_full && !to_positioned) {
+    initialise_target();
+    ++stats_.fused;
+    return;
+  }
+  if (!from_known && from_track >= 0 && !from_full && to_positioned) {
+    // First bearing from a positioned unit to a positioned node fixes its heading (eq. 4.49).
+    Eigen::Vector2d target;
+    double target_var = 0.0;
+    if (to_known) {
+      target = {problem.units[m.to].pose[0], problem.units[m.to].pose[1]};
+      target_var = known_cov(problem.units[m.to]).topLeftCorner<2, 2>().trace();
+    } else {
+      const int o = tracks_[static_cast<std::size_t>(to_track)].offset;
+      target = x_.segment<2>(o);
+      target_var = p_.block<2, 2>(o, o).trace();
+    }
+    const Eigen::Vector2d d = target - from_pose.head<2>();
+    const double q = std::max(d.squaredNorm(), 1.0);
+    Track& t = tracks_[static_cast<std::size_t>(from_track)];
+    const int o = t.offset;
+    x_(o + kPhi) = wrap_angle(std::atan2(d.y(), d.x()) - m.theta);
+    p_.row(o + kPhi).setZero();
+    p_.col(o + kPhi).setZero();
+    p_.row(o + kOmega).setZero();
+    p_.col(o + kOmega).setZero();
+    // Conservative: the full position traces stand in for their lateral parts.
+    p_(o + kPhi, o + kPhi) = m.sigma_theta * m.sigma_theta + (from_cov.topLeftCorner<2, 2>().trace() + target_var) / q;
+    p_(o + kOmega, o + kOmega) = options_.initial_turn_sigma * options_.initial_turn_sigma;
+    t.has_heading = true;
+    ++stats_.fused;
+    return;
+  }
+  if (!from_full || !to_positioned) {
+    ++stats_.unusable;
+    return;
+  }
+
+  // EKF update on (ρ, θ) over (x_i, y_i, φ_i, x_j, y_j).
+  Eigen::Vector2d target;
+  Eigen::Matrix2d target_cov = Eigen::Matrix2d::Zero();
+  std::array<int, 2> to_idx = {-1, -1};
+  if (to_known) {
+    target = {problem.units[m.to].pose[0], problem.units[m.to].pose[1]};
+    target_cov = known_cov(problem.units[m.to]).topLeftCorner<2, 2>();
+  } else {
+    const int o = tracks_[static_cast<std::size_t>(to_track)].offset;
+    to_idx = {o + kX, o + kY};
+    target = x_.segment<2>(o);
+  }
+  const Eigen::Vector2d d = target - from_pose.head<2>();
+  const double q = std::max(d.squaredNorm(), 1e-12);
+  const double r = std::sqrt(q);
+  Eigen::Matrix<double, 2, 5> h;
+  h << -d.x() / r, -d.y() / r, 0.0, d.x() / r, d.y() / r,  //
+      d.y() / q, -d.x() / q, -1.0, -d.y() / q, d.x() / q;
+  Eigen::Matrix2d s =
+      Eigen::Vector2d(m.sigma_rho * m.sigma_rho, m.sigma_theta * m.sigma_theta).asDiagonal();
+  if (from_known) s += h.leftCols<3>() * from_cov * h.leftCols<3>().transpose();
+  if (to_known) s += h.rightCols<2>() * target_cov * h.rightCols<2>().transpose();
+  std::vector<int> idx;
+  std::vector<int> col;
+  for (int k = 0; k < 3; ++k) {
+    if (from_idx[static_cast<std::size_t>(k)] >= 0) {
+      idx.push_back(from_idx[static_cast<std::size_t>(k)]);
+      col.push_back(k);
+    }
+  }
+  for (int k = 0; k < 2; ++k) {
+    if (to_idx[static_cast<std::size_t>(k)] >= 0) {
+      idx.push_back(to_idx[static_cast<std::size_t>(k)]);
+      col.push_back(3 + k);
+    }
+  }
+  if (idx.empty()) {
+    ++stats_.unusable;  // both ends known: nothing to estimate
+    return;
+  }
+  const Eigen::MatrixXd hl = h(Eigen::all, col);
+  const Eigen::MatrixXd pht = p_(Eigen::all, idx) * hl.transpose();  // n × 2
+  s += hl * pht(idx, Eigen::all);
+  const Eigen::Vector2d innovation(m.rho - r,
+                                   wrap_angle(m.theta - (std::atan2(d.y(), d.x()) - from_pose.z())));
+  const Eigen::Matrix2d s_inv = s.inverse();
+  const double d2 = innovation.dot(s_inv * innovation);
+  Track* blamed = to_track >= 0 ? &tracks_[static_cast<std::size_t>(to_track)]
+                                : (from_track >= 0 ? &tracks_[static_cast<std::size_t>(from_track)] : nullptr);
+  if (!(d2 <= options_.gate)) {
+    ++stats_.gated;
+    if (blamed != nullptr && ++blamed->rejections >= options_.reinit_after && to_track >= 0) {
+      // The measured node's track disagrees with everything seen lately: restart it here.
+      remove_track(to_track);
+      if (from_track >= 0) {
+        const int f = find(node_key(problem, m.from));
+        const int o = tracks_[static_cast<std::size_t>(f)].offset;
+        from_idx = {o + kX, o + kY, o + kPhi};
+      }
+      initialise_target();
+      ++stats_.reinitialised;
+    }
+    return;
+  }
+  const Eigen::MatrixXd k = pht * s_inv;
+  x_ += k * innovation;
+  p_ -= k * s * k.transpose();
+  p_ = 0.5 * (p_ + p_.transpose()).eval();
+  for (const Track& t : tracks_) {
+    if (t.unit) x_(t.offset + kPhi) = wrap_angle(x_(t.offset + kPhi));
+  }
+  if (blamed != nullptr) blamed->rejections = 0;
+  ++stats_.fused;
+}
+
+bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& error) {
+  if (!validate(problem, error)) return false;
+  if ((problem.unit_count > 0 && out.units == nullptr) ||
+      (problem.landmark_count > 0 && out.landmarks == nullptr)) {
+    error = "solution arrays are NULL";
+    return false;
+  }
+  // A unit known in this problem is an anchor now, not a track.
+  for (std::uint32_t i = 0; i < problem.unit_count; ++i) {
+    if (problem.units[i].known == 0) continue;
+    const int t = find(node_key(problem, i));
+    if (t >= 0) remove_track(t);
+  }
+  std::vector<std::uint32_t> order;
+  for (std::uint32_t k = 0; k < problem.measurement_count; ++k) {
+    if (problem.measurements[k].t > watermark_) {
+      order.push_back(k);
+    } else {
+      ++stats_.stale;
+    }
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return problem.measurements[a].t < problem.measurements[b].t;
+  });
+  double newest = watermark_;
+  for (std::uint32_t k : order) {
+    const swl_measurement& m = problem.measurements[k];
+    if (m.t > time_ || !std::isfinite(time_)) predict(m.t);
+    process(problem, m);
+    newest = std::max(newest, m.t);
+  }
+  watermark_ = newest;
+
+  Eigen::VectorXd x = x_;
+  Eigen::MatrixXd p = p_;
+  if (std::isfinite(time_)) predict_state(tracks_, options_, problem.t - time_, x, p);
+  for (std::uint32_t i = 0; i < problem.unit_count; ++i) {
+    swl_unit_estimate& e = out.units[i];
+    e = swl_unit_estimate{};
+    const swl_unit& u = problem.units[i];
+    if (u.known != 0) {
+      e.resolution = SWL_FULL_POSE;
+      std::copy(u.pose, u.pose + 3, e.pose);
+      std::copy(u.cov, u.cov + 9, e.cov);
+      continue;
+    }
+    const int t = find(node_key(problem, i));
+    if (t < 0) continue;
+    const Track& track = tracks_[static_cast<std::size_t>(t)];
+    const int o = track.offset;
+    e.resolution = track.has_heading ? SWL_FULL_POSE : SWL_POSITION_ONLY;
+    const std::array<int, 3> idx = {o + kX, o + kY, o + kPhi};
+    const int n = track.has_heading ? 3 : 2;
+    for (int r = 0; r < n; ++r) {
+      e.pose[r] = x(idx[static_cast<std::size_t>(r)]);
+      for (int c = 0; c < n; ++c) e.cov[r * 3 + c] = p(idx[static_cast<std::size_t>(r)], idx[static_cast<std::size_t>(c)]);
+    }
+  }
+  for (std::uint32_t i = 0; i < problem.landmark_count; ++i) {
+    swl_landmark_estimate& e = out.landmarks[i];
+    e = swl_landmark_estimate{};
+    const int t = find(node_key(problem, problem.unit_count + i));
+    if (t < 0) continue;
+    const int o = tracks_[static_cast<std::size_t>(t)].offset;
+    e.resolution = SWL_POSITION_ONLY;
+    e.position[0] = x(o + kX);
+    e.position[1] = x(o + kY);
+    e.cov[0] = p(o + kX, o + kX);
+    e.cov[1] = p(o + kX, o + kY);
+    e.cov[2] = p(o + kY, o + kX);
+    e.cov[3] = p(o + kY, o + kY);
+  }
+  return true;
+}
+
+}  // namespace swarmloc::tracker

@@ -1,0 +1,86 @@
+// Moving units and landmarks over time (issue 8; thesis §5.2 tracks a moving landmark, §6.3
+// asks for filtering): one extended Kalman filter over the stacked constant-velocity states of
+// every tracked node, fed by timestamped range-bearing measurements, with Mahalanobis gating.
+//
+// A stacked filter rather than one per node: a measurement between two tracked units couples
+// their errors, and dropping that cross-covariance is exactly the double counting the thesis
+// scheme suffers from (§4.3). For the swarm sizes of a base station (tens of nodes) the dense
+// covariance is small.
+//
+// State per unit: x, y [mm], vx, vy [mm/s], φ [rad], ω [rad/s]; per landmark: x, y, vx, vy.
+// Known units (pose given in the problem) are not tracked; their pose and covariance enter
+// each measurement they take part in.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "swarmloc/estimator/estimator_abi.h"
+
+namespace swarmloc::tracker {
+
+struct Options {
+  // Continuous white-noise acceleration densities of the constant-velocity model.
+  double accel_noise = 2500.0;    // mm²/s³ (≈ 50 mm/s² over a second)
+  double heading_noise = 1e-3;    // rad²/s³
+  double initial_speed_sigma = 300.0;  // mm/s: a new track's velocity prior
+  double initial_turn_sigma = 0.5;     // rad/s
+  // Mahalanobis gate on the 2-D (ρ, θ) innovation: χ²(2) at 0.999 (thesis outliers: missed
+  // landmarks, 1 cm weak returns).
+  double gate = 13.82;
+  // After this many consecutive gated measurements of one node the track is restarted from the
+  // newest one (it was initialised on an outlier, or the node jumped).
+  int reinit_after = 5;
+};
+
+bool parse_options(const char* params_json, Options& options, std::string& error);
+
+struct Stats {
+  std::uint64_t fused = 0;
+  std::uint64_t gated = 0;       // rejected by the Mahalanobis gate
+  std::uint64_t stale = 0;       // at or before the time already fused in an earlier call
+  std::uint64_t unusable = 0;    // neither end had enough state to use it (yet)
+  std::uint64_t reinitialised = 0;
+};
+
+class Tracker {
+ public:
+  explicit Tracker(Options options) : options_(options) {}
+
+  // Fuses the problem's measurements that are newer than anything fused by earlier calls, in
+  // time order, then writes every node's estimate at problem.t (predicted; never earlier than
+  // the newest fused measurement) into `out`. Returns false with a message naming the field on
+  // bad input.
+  bool solve(const swl_problem& problem, swl_solution& out, std::string& error);
+
+  [[nodiscard]] const Stats& stats() const { return stats_; }
+  [[nodiscard]] double time() const { return time_; }
+
+ private:
+  struct Track {
+    std::string key;
+    bool unit = false;
+    bool has_heading = false;
+    int offset = 0;
+    int rejections = 0;
+  };
+  int find(const std::string& key) const;
+  void remove_track(int index);
+  int add_track(const std::string& key, bool unit, const Eigen::Vector2d& p,
+                const Eigen::Matrix2d& cov, const Eigen::MatrixXd& cross);
+  void predict(double t);
+  void process(const swl_problem& problem, const swl_measurement& m);
+
+  Options options_;
+  std::vector<Track> tracks_;
+  Eigen::VectorXd x_;
+  Eigen::MatrixXd p_;
+  double time_ = -std::numeric_limits<double>::infinity();
+  double watermark_ = -std::numeric_limits<double>::infinity();
+  Stats stats_;
+};
+
+}  // namespace swarmloc::tracker

@@ -1,0 +1,2 @@
+swarmloc_add_test(test_tracker SOURCES test_tracker.cpp LIBS swarmloc_tracker_filter ${CMAKE_DL_LIBS})
+add_dependencies(test_tracker swarmloc_estimator_tracker)

@@ -1,0 +1,278 @@
+// The `tracker` estimator (issue 8): a stacked constant-velocity EKF over timestamped
+// range-bearing measurements with Mahalanobis gating.
+#include <Eigen/Dense>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <dlfcn.h>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tracker.hpp"
+
+using swarmloc::tracker::Options;
+using swarmloc::tracker::Tracker;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+double wrap(double a) { return a - 2.0 * kPi * std::floor((a + kPi) / (2.0 * kPi)); }
+
+struct Pose {
+  double x, y, phi;
+};
+
+// Two known units watch things move (thesis §5.2: a landmark moving at 0.1 m/s).
+struct Scene {
+  std::vector<std::string> ids = {"S1", "S2", "U", "L"};
+  std::vector<swl_unit> units;
+  std::vector<swl_landmark> landmarks;
+  std::vector<swl_measurement> measurements;
+  std::vector<swl_unit_estimate> unit_out;
+  std::vector<swl_landmark_estimate> landmark_out;
+  swl_problem problem{};
+  swl_solution solution{};
+  double sigma_rho = 25.0;
+  double sigma_theta = 0.002;
+
+  Scene() {
+    units = {{ids[0].c_str(), 1, {0.0, 0.0, 0.5}, {}},
+             {ids[1].c_str(), 1, {4000.0, 0.0, 2.0}, {}},
+             {ids[2].c_str(), 0, {}, {}}};
+    landmarks = {{ids[3].c_str()}};
+    unit_out.resize(3);
+    landmark_out.resize(1);
+  }
+  static Pose landmark_at(double t) { return {1500.0 + 100.0 * t, 2500.0 + 30.0 * t, 0.0}; }
+  static Pose unit_at(double t) {
+    // A unit driving a slow arc while turning at 0.05 rad/s.
+    return {2500.0 - 80.0 * t, 4000.0 + 50.0 * t, wrap(-1.0 + 0.05 * t)};
+  }
+  void add(unsigned from, unsigned to, const Pose& a, const Pose& b, double t, std::mt19937_64* rng) {
+    std::normal_distribution<double> n01(0.0, 1.0);
+    swl_measurement m{};
+    m.from = from;
+    m.to = to;
+    m.rho = std::hypot(b.x - a.x, b.y - a.y);
+    m.theta = wrap(std::atan2(b.y - a.y, b.x - a.x) - a.phi);
+    if (rng != nullptr) {
+      m.rho += sigma_rho * n01(*rng);
+      m.theta = wrap(m.theta + sigma_theta * n01(*rng));
+    }
+    m.sigma_rho = sigma_rho;
+    m.sigma_theta = sigma_theta;
+    m.t = t;
+    measurements.push_back(m);
+  }
+  Pose known(unsigned i) const { return {units[i].pose[0], units[i].pose[1], units[i].pose[2]}; }
+  // 10 Hz: both known units see the landmark and the moving unit; the unit sees both back.
+  void record(double t0, double t1, std::mt19937_64* rng) {
+    for (double t = t0; t < t1 - 1e-9; t += 0.1) {
+      for (unsigned k : {0u, 1u}) {
+        add(k, 3, known(k), landmark_at(t), t, rng);
+        add(k, 2, known(k), unit_at(t), t, rng);
+        add(2, k, unit_at(t), known(k), t + 0.05, rng);
+      }
+    }
+  }
+  swl_problem& view(double t) {
+    problem = {3, units.data(), 1, landmarks.data(), static_cast<uint32_t>(measurements.size()),
+               measurements.data(), t};
+    solution = {unit_out.data(), landmark_out.data()};
+    return problem;
+  }
+};
+
+void solve_ok(Tracker& tracker, Scene& s, double t) {
+  std::string error;
+  const bool ok = tracker.solve(s.view(t), s.solution, error);
+  INFO(error);
+  REQUIRE(ok);
+}
+
+double landmark_nees(const Scene& s, const Pose& truth) {
+  const auto& e = s.landmark_out[0];
+  const Eigen::Vector2d d(e.position[0] - truth.x, e.position[1] - truth.y);
+  const Eigen::Matrix2d c = Eigen::Map<const Eigen::Matrix<double, 2, 2, Eigen::RowMajor>>(e.cov);
+  return d.dot(c.ldlt().solve(d));
+}
+
+}  // namespace
+
+TEST_CASE("a landmark moving at 0.1 m/s is tracked within its claimed uncertainty") {
+  std::mt19937_64 rng(1);
+  double nees_sum = 0.0;
+  int count = 0;
+  const int runs = 20;
+  for (int run = 0; run < runs; ++run) {
+    Scene s;
+    s.record(0.0, 20.0, &rng);
+    Tracker tracker{Options{}};
+    solve_ok(tracker, s, 20.0);
+    const Pose truth = Scene::landmark_at(20.0);
+    const auto& e = s.landmark_out[0];
+    REQUIRE(e.resolution == SWL_POSITION_ONLY);
+    CHECK(std::hypot(e.position[0] - truth.x, e.position[1] - truth.y) < 40.0);
+    nees_sum += landmark_nees(s, truth);
+    ++count;
+    CHECK(tracker.stats().gated <= 4);  // a 0.1 % gate on ~1200 good measurements
+  }
+  // Mean NEES of 20 independent runs; χ²(40)/20 has its 99.9 % quantile at about 3.7.
+  CHECK(nees_sum / count < 3.7);
+  CHECK(nees_sum / count > 0.8);
+}
+
+TEST_CASE("a moving unit is tracked in position and heading, including its turn") {
+  std::mt19937_64 rng(2);
+  Scene s;
+  s.record(0.0, 15.0, &rng);
+  Tracker tracker{Options{}};
+  solve_ok(tracker, s, 15.0);
+  const Pose truth = Scene::unit_at(15.0);
+  const auto& e = s.unit_out[2];
+  REQUIRE(e.resolution == SWL_FULL_POSE);
+  CHECK(std::hypot(e.pose[0] - truth.x, e.pose[1] - truth.y) < 40.0);
+  CHECK(std::abs(wrap(e.pose[2] - truth.phi)) < 0.005);
+  CHECK(e.cov[8] > 0.0);
+  CHECK(e.cov[8] < 0.005 * 0.005);
+  // Known units pass through unchanged.
+  CHECK(s.unit_out[0].resolution == SWL_FULL_POSE);
+  CHECK(s.unit_out[0].pose[2] == 0.5);
+}
+
+TEST_CASE("the estimate is predicted forward to the requested time") {
+  Scene s;
+  s.record(0.0, 10.0, nullptr);
+  Tracker tracker{Options{}};
+  solve_ok(tracker, s, 9.95);
+  const double x_now = s.landmark_out[0].position[0];
+  const double var_now = s.landmark_out[0].cov[0];
+  solve_ok(tracker, s, 14.95);  // nothing new: only prediction
+  // 5 s at the estimated 100 mm/s.
+  CHECK(s.landmark_out[0].position[0] - x_now == Approx(500.0).margin(10.0));
+  CHECK(s.landmark_out[0].cov[0] > var_now);
+  CHECK(tracker.stats().stale == s.measurements.size());
+}
+
+TEST_CASE("feeding overlapping windows fuses each measurement once, as one batch does") {
+  std::mt19937_64 rng(3);
+  Scene all;
+  all.record(0.0, 12.0, &rng);
+  Tracker batch{Options{}};
+  solve_ok(batch, all, 12.0);
+
+  Scene windowed;
+  Tracker incremental{Options{}};
+  // Windows of 4 s, sliding by 2 s: every measurement is offered twice.
+  for (double start = -2.0; start < 12.0; start += 2.0) {
+    windowed.measurements.clear();
+    for (const auto& m : all.measurements) {
+      if (m.t >= start && m.t < start + 4.0) windowed.measurements.push_back(m);
+    }
+    solve_ok(incremental, windowed, std::min(start + 4.0, 12.0));
+  }
+  CHECK(incremental.stats().fused == batch.stats().fused);
+  CHECK(windowed.landmark_out[0].position[0] == Approx(all.landmark_out[0].position[0]).margin(1e-6));
+  CHECK(windowed.unit_out[2].pose[2] == Approx(all.unit_out[2].pose[2]).margin(1e-9));
+}
+
+TEST_CASE("outliers are gated out: missed-landmark ranges and 1 cm weak returns") {
+  std::mt19937_64 rng(4);
+  Scene clean;
+  clean.record(0.0, 10.0, &rng);
+  Scene dirty = clean;
+  int injected = 0;
+  for (std::size_t k = 10; k < dirty.measurements.size(); k += 17) {
+    dirty.measurements[k].rho = (k % 2 == 0) ? dirty.measurements[k].rho + 2000.0 : 63.0;
+    ++injected;
+  }
+  Tracker a{Options{}};
+  Tracker b{Options{}};
+  solve_ok(a, clean, 10.0);
+  solve_ok(b, dirty, 10.0);
+  CHECK(b.stats().gated >= static_cast<std::uint64_t>(injected));
+  CHECK(b.stats().gated <= static_cast<std::uint64_t>(injected) + 3);
+  const auto& lc = clean.landmark_out[0];
+  const auto& ld = dirty.landmark_out[0];
+  CHECK(std::hypot(lc.position[0] - ld.position[0], lc.position[1] - ld.position[1]) < 5.0);
+  // Without a gate (threshold huge) the same outliers drag the track off.
+  Options open;
+  open.gate = 1e12;
+  Tracker c{open};
+  Scene dirty2 = dirty;
+  solve_ok(c, dirty2, 10.0);
+  CHECK(c.stats().gated == 0);
+  const auto& lo = dirty2.landmark_out[0];
+  CHECK(std::hypot(lc.position[0] - lo.position[0], lc.position[1] - lo.position[1]) > 20.0);
+}
+
+TEST_CASE("a track started on an outlier is restarted after repeated rejections") {
+  Scene s;
+  s.record(0.0, 5.0, nullptr);
+  // The very first landmark reading is a missed-landmark range: 3 m too long.
+  for (auto& m : s.measurements) {
+    if (m.to == 3) {
+      m.rho += 3000.0;
+      break;
+    }
+  }
+  Tracker tracker{Options{}};
+  solve_ok(tracker, s, 5.0);
+  CHECK(tracker.stats().reinitialised == 1);
+  const Pose truth = Scene::landmark_at(5.0);
+  CHECK(std::hypot(s.landmark_out[0].position[0] - truth.x, s.landmark_out[0].position[1] - truth.y) < 5.0);
+}
+
+TEST_CASE("nodes nobody can see are unresolved; a unit seen but blind is position only") {
+  Scene s;
+  s.units[2].known = 0;
+  s.add(0, 2, s.known(0), Scene::unit_at(0), 0.0, nullptr);
+  Tracker tracker{Options{}};
+  solve_ok(tracker, s, 0.0);
+  CHECK(s.unit_out[2].resolution == SWL_POSITION_ONLY);
+  CHECK(s.unit_out[2].cov[8] == 0.0);
+  CHECK(s.landmark_out[0].resolution == SWL_UNRESOLVED);
+}
+
+TEST_CASE("tracker input and params errors name the field") {
+  Scene s;
+  s.record(0.0, 0.2, nullptr);
+  s.measurements[1].t = std::nan("");
+  Tracker tracker{Options{}};
+  std::string error;
+  CHECK_FALSE(tracker.solve(s.view(1.0), s.solution, error));
+  CHECK(error == "measurement 1: t is not finite");
+  Options o;
+  CHECK_FALSE(swarmloc::tracker::parse_options(R"({"gate": -1})", o, error));
+  CHECK(error.find("params.gate") != std::string::npos);
+  CHECK_FALSE(swarmloc::tracker::parse_options(R"({"speed": 1})", o, error));
+  CHECK(error.find("params.speed") != std::string::npos);
+  CHECK(swarmloc::tracker::parse_options(R"({"accel_noise": 100, "reinit_after": 3})", o, error));
+  CHECK(o.accel_noise == 100.0);
+  CHECK(o.reinit_after == 3);
+}
+
+TEST_CASE("the tracker plugin loads by file name and keeps state between calls") {
+  const std::string path = std::string(SWARMLOC_BINARY_DIR) + "/plugins/libswarmloc_estimator_tracker.so";
+  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  INFO(path);
+  REQUIRE(handle != nullptr);
+  auto entry = reinterpret_cast<swl_estimator_entry_fn>(dlsym(handle, SWARMLOC_ESTIMATOR_ENTRY_POINT));
+  REQUIRE(entry != nullptr);
+  const swl_estimator_api* api = entry();
+  CHECK(api->abi_version == SWARMLOC_ESTIMATOR_ABI_VERSION);
+  CHECK(std::string(api->name) == "tracker");
+  CHECK(api->create(R"({"gate": "wide"})") == nullptr);
+  CHECK(std::string(api->last_error(nullptr)).find("params.gate") != std::string::npos);
+  swl_estimator* est = api->create("{}");
+  REQUIRE(est != nullptr);
+  Scene s;
+  s.record(0.0, 2.0, nullptr);
+  CHECK(api->solve(est, &s.view(2.0), &s.solution) == 0);
+  const double first = s.landmark_out[0].position[0];
+  s.measurements.clear();
+  CHECK(api->solve(est, &s.view(4.0), &s.solution) == 0);  // no data: prediction only
+  CHECK(s.landmark_out[0].position[0] == Approx(first + 200.0).margin(15.0));
+  api->destroy(est);
+  dlclose(handle);
+}
