@@ -1,0 +1,1 @@
+swarmloc_add_test(test_accuracy SOURCES test_accuracy.cpp LIBS swarmloc_accuracy)
