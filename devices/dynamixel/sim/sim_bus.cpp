@@ -97,25 +97,28 @@ void SimBus::dispatch(const FrameView& f, hal::TimePoint t, std::uint32_t line_b
         return;
       }
       // One combined packet, not stuffed; each slot but the last is followed by the running
-      // CRC of everything from the first header byte.
-      std::vector<std::uint8_t> raw{0xFF, 0xFF, 0xFD, 0x00, kBroadcastId, 0x00, 0x00,
-                                    static_cast<std::uint8_t>(Instruction::status)};
+      // CRC of everything from the first header byte (LEN included, so LEN comes first).
       SimXl430* first = nullptr;
-      std::size_t slots = 0;
+      std::vector<std::vector<std::uint8_t>> slots;
       for (std::size_t i = 4; i < p.size(); ++i) {
         auto* s = usable(p[i]);
         if (!s) continue;
         auto slot = s->fast_slot(addr, len, t);
         if (!slot) continue;
-        if (slots > 0) put_u16(raw, crc16(raw));
-        raw.insert(raw.end(), slot->begin(), slot->end());
         if (!first) first = s;
-        ++slots;
+        slots.push_back(std::move(*slot));
       }
       if (!first) return;
-      const std::size_t l = raw.size() - kHeaderSize + 2;
-      raw[5] = static_cast<std::uint8_t>(l & 0xFF);
-      raw[6] = static_cast<std::uint8_t>(l >> 8);
+      std::size_t l = 1 + 2;  // instruction + final CRC
+      for (const auto& sl : slots) l += sl.size();
+      l += 2 * (slots.size() - 1);
+      std::vector<std::uint8_t> raw{0xFF, 0xFF, 0xFD, 0x00, kBroadcastId,
+                                    static_cast<std::uint8_t>(l & 0xFF), static_cast<std::uint8_t>(l >> 8),
+                                    static_cast<std::uint8_t>(Instruction::status)};
+      for (std::size_t k = 0; k < slots.size(); ++k) {
+        if (k > 0) put_u16(raw, crc16(raw));
+        raw.insert(raw.end(), slots[k].begin(), slots[k].end());
+      }
       put_u16(raw, crc16(raw));
       emit(*first, SimReply{std::move(raw), first->return_delay()});
       return;

@@ -166,7 +166,7 @@ std::optional<SimReply> SimXl430::reply_locked(ServoError err, std::span<const s
   const std::uint8_t srl = table_[reg::status_return_level.address];
   // Status Return Level: 0 = Ping only, 1 = Ping and Read, 2 = everything.
   if (!is_ping && (srl == 0 || (srl == 1 && !is_read_or_ping))) return std::nullopt;
-  SimReply r{encode_status(table_[reg::id.address], error_byte(err), params),
+  SimReply r{encode_status(reply_id_, error_byte(err), params),
              std::chrono::microseconds(2 * table_[reg::return_delay_time.address])};
   apply_faults(r);
   if (r.bytes.empty()) return std::nullopt;
@@ -233,6 +233,7 @@ std::optional<SimReply> SimXl430::handle(Instruction ins, bool broadcast,
                                          std::span<const std::uint8_t> p, hal::TimePoint t) {
   Lock lock(mutex_);
   ++handled_;
+  reply_id_ = table_[reg::id.address];
   std::optional<SimReply> out;
   const auto addr = [&] { return static_cast<std::uint16_t>(p[0] | (p[1] << 8)); };
   switch (ins) {
@@ -325,6 +326,7 @@ std::optional<SimReply> SimXl430::handle_group_read(std::uint16_t address, std::
                                                     hal::TimePoint) {
   Lock lock(mutex_);
   ++handled_;
+  reply_id_ = table_[reg::id.address];
   if (length == 0 || address + length > kControlTableSize)
     return reply_locked(ServoError::access, {}, true, false);
   return reply_locked(ServoError::none, read_locked(address, length), true, false);

@@ -258,7 +258,8 @@ hal::Result<std::vector<PingInfo>> Bus::scan(std::uint8_t max_id) {
     SWARMLOC_TRY(send(kBroadcastId, Instruction::ping, {}));
     // Each servo answers in its own slot, in ID order: wait for all slots up to max_id.
     const std::size_t slots = static_cast<std::size_t>(max_id) + 1;
-    const auto deadline = deadline_after_send(slots * status_wire_bytes(3), slots);
+    // A ping reply is always 14 bytes (model and firmware never need stuffing).
+    const auto deadline = deadline_after_send(slots * 14, slots);
     parser_.set_max_length(max_status_len(3));
     const std::uint64_t bad_before = parser_.stats().crc_errors + parser_.stats().bad_headers;
     for (;;) {

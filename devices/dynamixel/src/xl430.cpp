@@ -23,6 +23,7 @@ Xl430::Xl430(Bus& bus, std::uint8_t id, AngleMap angles) : bus_(bus), id_(id), a
 hal::Status Xl430::check_reply(const hal::Result<Reply>& r, const Register* item) {
   if (!r) return r.error();
   alert_ = r->alert();
+  last_error_ = r->servo_error();
   if (r->ok()) return {};
   std::string what = item ? std::string(item->name) + " (address " + std::to_string(item->address) + ")" : "";
   auto e = r->check().error();
@@ -48,16 +49,20 @@ hal::Result<std::int64_t> Xl430::read(const Register& r) {
 }
 
 hal::Status Xl430::write(const Register& r, std::int64_t value) {
+  last_error_ = ServoError::none;
   SWARMLOC_TRY(validate_write(r, value));
   if (r.area() == Area::eeprom) {
     auto torque = read(reg::torque_enable);
     if (!torque) return std::move(torque).error();
-    if (*torque != 0)
+    if (*torque != 0) {
+      // Not sent: it is exactly what the servo would refuse with, so report that number.
+      last_error_ = ServoError::access;
       return make_error(ErrorKind::invalid_argument,
                         "refusing to write " + std::string(r.name) + " (EEPROM, address " +
                             std::to_string(r.address) + ") on ID " + std::to_string(id_) +
                             " while torque is on: the EEPROM is locked and the servo would "
                             "answer Access Error; set torque_enable 0 first");
+    }
   }
   std::vector<std::uint8_t> data;
   put_le(data, static_cast<std::uint32_t>(value), r.size);

@@ -6,7 +6,6 @@
 #include "swarmloc/dynamixel/angle.hpp"
 
 using namespace swarmloc::dxl;
-using Catch::Approx;
 constexpr double kPi = std::numbers::pi;
 
 TEST_CASE("the default zero step 2048 maps 0..4095 onto [-pi, pi)") {

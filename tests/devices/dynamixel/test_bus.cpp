@@ -418,12 +418,15 @@ TEST_CASE("sync write and bulk write reach every servo, byte-exact") {
   CHECK(bad.error().message.find("ID 1") != std::string::npos);
 }
 
-TEST_CASE("Status Return Level 1: writes are not answered, reads are") {
+TEST_CASE("Status Return Level 1: writes are not answered but reads are") {
   SimFixture f;
-  REQUIRE(f.bus.write(1, reg::status_return_level.address, Bytes{1})->ok());
+  // The servo applies the new level before it answers, so this write is not answered.
+  REQUIRE(f.bus.write(1, reg::status_return_level.address, Bytes{1}).ok() == false);
+  CHECK(f.servo(1).peek(reg::status_return_level.address, 1) == 1);
   BusOptions o = f.options;
   o.status_return_level = 1;
   f.set_options(o);
+  const auto timeouts_before = f.bus.stats().timeouts;
   auto w = f.bus.write(1, reg::led.address, Bytes{1});
   REQUIRE(w.ok());
   CHECK_FALSE(w->confirmed);
@@ -431,7 +434,7 @@ TEST_CASE("Status Return Level 1: writes are not answered, reads are") {
   auto r = f.bus.read(1, reg::led.address, 1);
   REQUIRE(r.ok());
   CHECK(r->value() == 1);
-  CHECK(f.bus.stats().timeouts == 0);
+  CHECK(f.bus.stats().timeouts == timeouts_before);
 }
 
 TEST_CASE("a servo at another baud rate stays silent") {

@@ -150,7 +150,7 @@ TEST_CASE("pty: the port is opened exclusively") {
 }
 
 TEST_CASE("pty: a babbling line cannot stretch the deadline") {
-  PtyFixture f({});
+  PtyFixture f(std::vector<std::uint8_t>{});
   BusOptions o = f.bus->options();
   o.retries = 0;
   o.margin = 5ms;
@@ -159,7 +159,10 @@ TEST_CASE("pty: a babbling line cannot stretch the deadline") {
   std::atomic<bool> stop{false};
   std::thread babbler([&] {
     const std::vector<std::uint8_t> junk(64, 0x42);
-    while (!stop) (void)f.pty.master->write(junk);
+    while (!stop) {
+      (void)f.pty.master->write(junk);
+      std::this_thread::sleep_for(100us);  // ~640 kB/s: far more than a 1 Mbit/s line
+    }
   });
   const auto t0 = f.clock.now();
   auto p = f.bus->ping(1);

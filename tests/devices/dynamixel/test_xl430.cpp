@@ -8,11 +8,10 @@ using namespace swarmloc::dxl;
 using namespace std::chrono_literals;
 using dxltest::SimFixture;
 using swarmloc::hal::ErrorKind;
-using Catch::Approx;
 
 TEST_CASE("the control table has every XL430 item with size and access") {
   const auto t = xl430_control_table();
-  CHECK(t.size() == 52 + 112);
+  CHECK(t.size() == 21 + 30 + 112);  // EEPROM + RAM items + 56 indirect address/data pairs
   const Register* pp = find_register("present_position");
   REQUIRE(pp);
   CHECK(pp->address == 132);

@@ -40,6 +40,9 @@ class Xl430 {
   [[nodiscard]] const AngleMap& angles() const noexcept { return angles_; }
   // Alert bit of the last status packet: the servo reports a hardware error.
   [[nodiscard]] bool alert() const noexcept { return alert_; }
+  // Error number of the last status packet (none when it was accepted), for tools that
+  // report the servo's own code.
+  [[nodiscard]] ServoError last_servo_error() const noexcept { return last_error_; }
 
   // Pings and checks the model number.
   hal::Result<PingInfo> probe();
@@ -85,6 +88,7 @@ class Xl430 {
   std::uint8_t id_;
   AngleMap angles_;
   bool alert_ = false;
+  ServoError last_error_ = ServoError::none;
 };
 
 }  // namespace swarmloc::dxl

@@ -98,6 +98,8 @@ class SimXl430 {
   // Validates and applies a write of `data` at `address`; returns the error number.
   ServoError write_locked(std::uint16_t address, std::span<const std::uint8_t> data, bool apply);
   void after_write(std::uint16_t address, std::size_t length);
+  // Replies come from the ID the instruction was addressed to (`reply_id_`), even when the
+  // instruction changed the ID.
   std::optional<SimReply> reply_locked(ServoError err, std::span<const std::uint8_t> params,
                                        bool is_read_or_ping, bool is_ping);
   std::vector<std::uint8_t> read_locked(std::uint16_t address, std::uint16_t length) const;
@@ -115,6 +117,7 @@ class SimXl430 {
   std::optional<std::pair<std::uint16_t, std::vector<std::uint8_t>>> registered_;
   std::deque<Fault> faults_;
   std::uint64_t handled_ = 0;
+  std::uint8_t reply_id_ = 1;
   double time_ms_ = 0;  // for Realtime Tick
 };
 
