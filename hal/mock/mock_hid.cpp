@@ -17,7 +17,7 @@ Status MockHidDevice::write(std::span<const std::uint8_t> report) {
       fail_next_write_ = false;
       return make_error(ErrorKind::io, name_ + ": injected write failure");
     }
-    written_.emplace_back(report.begin(), report.end());
+    if (logging_) written_.emplace_back(report.begin(), report.end());
     responder = responder_;
   }
   // The responder runs unlocked so it may itself inspect the device (written()).
@@ -84,6 +84,11 @@ void MockHidDevice::fail_next_write() {
 void MockHidDevice::set_responder(HidResponder responder) {
   std::lock_guard lock(mutex_);
   responder_ = std::move(responder);
+}
+
+void MockHidDevice::set_logging(bool on) {
+  std::lock_guard lock(mutex_);
+  logging_ = on;
 }
 
 void MockHidEnumerator::add(HidDeviceInfo info, Factory factory) {

@@ -138,9 +138,12 @@ Status LidarLiteV3::write_reg(std::uint8_t r, std::uint8_t value) {
 Status LidarLiteV3::read_regs(std::uint8_t r, std::span<std::uint8_t> out) {
   // "This device does not work with repeated START conditions": pointer write, STOP, read.
   const std::uint8_t pointer = out.size() > 1 ? static_cast<std::uint8_t>(r | reg::kAutoIncrement) : r;
-  if (auto s = hal::read_registers(bus_, address_, pointer, out, config_.io_timeout,
-                                   hal::I2cFraming::stop_between);
-      !s) {
+  Status s;
+  for (unsigned attempt = 0; attempt <= config_.read_retries; ++attempt) {
+    s = hal::read_registers(bus_, address_, pointer, out, config_.io_timeout, hal::I2cFraming::stop_between);
+    if (s || s.error().kind == ErrorKind::invalid_argument) break;
+  }
+  if (!s) {
     hal::Error e = std::move(s).error();
     e.message = "LIDAR-Lite at " + hex2(address_) + ": reading register " + hex2(r) + ": " + e.message;
     return e;

@@ -120,6 +120,9 @@ struct LidarConfig {
   Duration startup_time = std::chrono::milliseconds{22};  // "re-initialization takes ~22 ms"
   Duration power_off_time = std::chrono::milliseconds{20};  // hold POWER_EN low this long
   unsigned failures_before_recovery = 3;  // consecutive failures that trigger a recovery
+  // Extra attempts for a failed register read (reads are idempotent until the next
+  // acquisition command, so a retried read never returns an older measurement).
+  unsigned read_retries = 2;
 };
 
 // Checks a config: names the offending field.

@@ -47,6 +47,8 @@ class MockHidDevice final : public HidDevice {
   // The next write fails with an io error (EPIPE from hidraw).
   void fail_next_write();
   void set_responder(HidResponder responder);
+  // Long benchmark runs turn the record of written reports off (it grows forever).
+  void set_logging(bool on);
 
  private:
   mutable std::mutex mutex_;
@@ -57,6 +59,7 @@ class MockHidDevice final : public HidDevice {
   std::size_t drop_replies_ = 0;
   bool disconnected_ = false;
   bool fail_next_write_ = false;
+  bool logging_ = true;
 };
 
 // An enumerator over a fixed set of mock devices; open() calls the factory registered for

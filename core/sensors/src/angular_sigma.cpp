@@ -1,0 +1,203 @@
+#include "swarmloc/sensors/angular_sigma.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+namespace swarmloc::sensors {
+
+using hal::ErrorKind;
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// Message text without a formatting library (this target links only hal and yaml-cpp).
+template <class... A>
+std::string cat(const A&... parts) {
+  std::ostringstream os;
+  (os << ... << parts);
+  return os.str();
+}
+
+// θ' = ((θ + π) mod 2π) − π (§3.4.2.2), floored so negatives wrap too. Kept local so this
+// library does not depend on core/geometry.
+double wrap(double a) {
+  double r = std::fmod(a + kPi, 2.0 * kPi);
+  if (r < 0.0) r += 2.0 * kPi;
+  r -= kPi;
+  return r >= kPi ? r - 2.0 * kPi : r;
+}
+
+struct CircularStats {
+  double mean = 0.0;
+  double sample_sigma = 0.0;
+};
+
+// Mean on the circle (atan2 of the summed unit vectors), σ from the wrapped residuals.
+hal::Result<CircularStats> circular_stats(std::span<const double> theta, std::string_view what) {
+  double s = 0.0;
+  double c = 0.0;
+  for (double t : theta) {
+    if (!std::isfinite(t)) return hal::make_error(ErrorKind::invalid_argument, cat(what, ": a non-finite bearing"));
+    s += std::sin(t);
+    c += std::cos(t);
+  }
+  if (std::hypot(s, c) < 1e-9 * static_cast<double>(theta.size()))
+    return hal::make_error(ErrorKind::invalid_argument,
+                           cat(what, ": bearings spread over the whole circle have no mean"));
+  CircularStats st;
+  st.mean = wrap(std::atan2(s, c));
+  if (theta.size() > 1) {
+    double ss = 0.0;
+    for (double t : theta) {
+      const double r = wrap(t - st.mean);
+      ss += r * r;
+    }
+    st.sample_sigma = std::sqrt(ss / static_cast<double>(theta.size() - 1));
+  }
+  return st;
+}
+
+}  // namespace
+
+double BearingEstimate::sigma_rad() const { return std::sqrt(variance_rad2); }
+
+hal::Status AngularSigmaModel::validate() const {
+  for (const auto& p : sigma_rad.points())
+    if (!(p.y > 0.0) || !std::isfinite(p.y))
+      return hal::make_error(ErrorKind::invalid_argument,
+                             cat("angular sigma table of ", unit.empty() ? "unit" : unit, ": σ at ", p.x, " mm must be > 0, got ", p.y));
+  return {};
+}
+
+hal::Result<BearingEstimate> AngularSigmaModel::estimate(std::span<const double> theta_rad,
+                                                         double distance_mm) const {
+  if (theta_rad.empty())
+    return hal::make_error(ErrorKind::invalid_argument, "bearing estimate: no readings");
+  if (!std::isfinite(distance_mm))
+    return hal::make_error(ErrorKind::invalid_argument, "bearing estimate: non-finite distance");
+  auto st = circular_stats(theta_rad, "bearing estimate");
+  if (!st) return std::move(st).error();
+  const double sigma = sigma_at(distance_mm);
+  BearingEstimate e;
+  e.n = theta_rad.size();
+  e.theta_rad = st->mean;
+  e.variance_rad2 = sigma * sigma / static_cast<double>(e.n);  // eq. 3.6
+  return e;
+}
+
+namespace {
+AngularSigmaModel thesis_model(std::string unit, std::vector<InterpolatedTable::Point> pts) {
+  AngularSigmaModel m;
+  m.unit = std::move(unit);
+  m.sigma_rad = InterpolatedTable::create(std::move(pts), "thesis angular sigma").value();
+  return m;
+}
+}  // namespace
+
+AngularSigmaModel AngularSigmaModel::thesis_sensor1() {
+  // Distances on the 609.6 mm tile grid of Fig. 3.18, σ per the text of §3.4.2.2.
+  return thesis_model("S1", {{304.8, 0.0045}, {609.6, 0.0024}, {1219.2, 0.0018}, {2438.4, 0.0019},
+                             {3657.6, 0.0020}, {4876.8, 0.0021}, {6096.0, 0.0023},
+                             {7315.2, 0.0026}, {8534.4, 0.0030}});
+}
+
+AngularSigmaModel AngularSigmaModel::thesis_sensor2() {
+  return thesis_model("S2", {{304.8, 0.0050}, {609.6, 0.0026}, {1219.2, 0.0019}, {2438.4, 0.0020},
+                             {3657.6, 0.0021}, {4876.8, 0.0022}, {6096.0, 0.0024},
+                             {7315.2, 0.0027}, {8534.4, 0.0030}});
+}
+
+hal::Result<AngularSigmaModel> characterize_angular(std::string unit,
+                                                    std::span<const AngularSample> samples,
+                                                    std::size_t min_readings) {
+  if (samples.empty())
+    return hal::make_error(ErrorKind::invalid_argument, "angular characterization: no positions");
+  std::vector<const AngularSample*> sorted;
+  for (const auto& s : samples) sorted.push_back(&s);
+  std::sort(sorted.begin(), sorted.end(),
+            [](const AngularSample* a, const AngularSample* b) { return a->distance_mm < b->distance_mm; });
+  std::vector<InterpolatedTable::Point> pts;
+  for (const auto* s : sorted) {
+    const std::string what = cat("angular characterization at ", s->distance_mm, " mm");
+    if (!std::isfinite(s->distance_mm) || s->distance_mm <= 0.0)
+      return hal::make_error(ErrorKind::invalid_argument, what + ": distance must be > 0");
+    if (s->theta_rad.size() < std::max<std::size_t>(min_readings, 2))
+      return hal::make_error(ErrorKind::invalid_argument,
+                             cat(what, ": ", s->theta_rad.size(), " readings, at least ", std::max<std::size_t>(min_readings, 2), " needed"));
+    auto st = circular_stats(s->theta_rad, what);
+    if (!st) return std::move(st).error();
+    if (!(st->sample_sigma > 0.0))
+      return hal::make_error(ErrorKind::invalid_argument,
+                             what + ": all readings equal, σ would be 0 (use more readings)");
+    pts.push_back({s->distance_mm, st->sample_sigma});
+  }
+  auto table = InterpolatedTable::create(std::move(pts), "angular characterization");
+  if (!table) return std::move(table).error();
+  AngularSigmaModel m;
+  m.unit = std::move(unit);
+  m.sigma_rad = std::move(*table);
+  return m;
+}
+
+std::string to_yaml(const AngularSigmaModel& m) {
+  YAML::Emitter out;
+  out << YAML::BeginMap << YAML::Key << "unit" << YAML::Value << m.unit;
+  out << YAML::Key << "sigma_rad" << YAML::Value << YAML::BeginSeq;
+  for (const auto& p : m.sigma_rad.points())
+    out << YAML::Flow << YAML::BeginSeq << p.x << p.y << YAML::EndSeq;
+  out << YAML::EndSeq << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+hal::Result<AngularSigmaModel> angular_sigma_from_yaml(const std::string& text, std::string_view source) {
+  auto bad = [&](std::string_view key, std::string_view what) {
+    return hal::make_error(ErrorKind::invalid_argument, cat(source, ": ", key, ": ", what));
+  };
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return hal::make_error(ErrorKind::invalid_argument, cat(source, ": not valid YAML: ", e.what()));
+  }
+  if (!root.IsMap()) return bad("(document)", "must be a mapping {unit, sigma_rad}");
+  AngularSigmaModel m;
+  if (auto u = root["unit"]) {
+    if (!u.IsScalar()) return bad("unit", "must be a string");
+    m.unit = u.Scalar();
+  }
+  const auto table = root["sigma_rad"];
+  if (!table) return bad("sigma_rad", "missing");
+  if (!table.IsSequence() || table.size() == 0) return bad("sigma_rad", "must be a non-empty list of [mm, rad]");
+  std::vector<InterpolatedTable::Point> pts;
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    const auto row = table[i];
+    const std::string key = cat("sigma_rad[", i, "]");
+    if (!row.IsSequence() || row.size() != 2) return bad(key, "must be [distance_mm, sigma_rad]");
+    try {
+      pts.push_back({row[0].as<double>(), row[1].as<double>()});
+    } catch (const YAML::Exception&) {
+      return bad(key, "must hold two numbers");
+    }
+  }
+  auto t = InterpolatedTable::create(std::move(pts), cat(source, ": sigma_rad"));
+  if (!t) return std::move(t).error();
+  m.sigma_rad = std::move(*t);
+  SWARMLOC_TRY(m.validate());
+  return m;
+}
+
+hal::Result<AngularSigmaModel> load_angular_sigma(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) return hal::make_error(ErrorKind::not_found, cat(path.string(), ": cannot open"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return angular_sigma_from_yaml(ss.str(), path.string());
+}
+
+}  // namespace swarmloc::sensors

@@ -1,0 +1,50 @@
+// An MCP2221A emulator for MockHidDevice: answers the HID I2C command set (status/set
+// parameters, write, write-no-stop, read, read-repeated-start, get data) by running the
+// transfers on an I2cBus behind it (the mock bus with simulated targets). It lets the same
+// driver code run over "USB" in tests exactly as it would over a real bridge.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "swarmloc/hal/i2c.hpp"
+#include "swarmloc/hal/mock/mock_hid.hpp"
+
+namespace swarmloc::hal::mock {
+
+class Mcp2221Emulator {
+ public:
+  explicit Mcp2221Emulator(I2cBus& downstream) : bus_(downstream) {}
+
+  // The answer to one output report (always one 64-byte input report).
+  std::vector<HidReport> respond(std::span<const std::uint8_t> report);
+  // A MockHidDevice wired to this emulator (the emulator must outlive it).
+  std::unique_ptr<MockHidDevice> make_device(std::string name = "mock MCP2221");
+
+  // --- test face ---
+  // The next `n` Get I2C Data commands answer "not ready yet" (0x41) before the data.
+  void delay_read_data(unsigned n) { not_ready_ = n; }
+  [[nodiscard]] std::uint8_t divider() const { return divider_; }
+  [[nodiscard]] unsigned cancels() const { return cancels_; }
+
+ private:
+  I2cBus& bus_;
+  std::uint8_t divider_ = 117;  // 100 kHz after power-up
+  std::uint8_t state_ = 0;      // I2C engine state (0 idle)
+  bool address_nack_ = false;
+  std::uint16_t write_total_ = 0;
+  std::uint8_t write_addr_ = 0;
+  std::uint8_t write_cmd_ = 0;
+  std::vector<std::uint8_t> write_buf_;
+  std::vector<std::uint8_t> held_write_;  // from a write-no-stop, for a repeated-start read
+  std::uint8_t held_addr_ = 0;
+  std::vector<std::uint8_t> read_buf_;
+  std::size_t read_pos_ = 0;
+  bool read_nack_ = false;
+  bool read_pending_ = false;
+  unsigned not_ready_ = 0;
+  unsigned cancels_ = 0;
+};
+
+}  // namespace swarmloc::hal::mock
