@@ -1,10 +1,11 @@
 // The conventional full-frame detector, for comparison with the particle detector in tests and
-// benchmarks: cvtColor -> HSV -> inRange per section -> connected components -> the largest
+// benchmarks: cvtColor -> HSV -> inRange per section -> contours + moments -> the largest
 // upper blob sitting on a lower blob. It reads every pixel of every frame, which is what the
 // sampling detector avoids.
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "swarmloc/vision/detector.hpp"
 
@@ -30,7 +31,12 @@ class OpenCvBaselineDetector final : public Detector {
   OpenCvBaselineConfig config_;
   // Reused between frames: OpenCV reallocates only when the frame size changes.
   cv::Mat bgr_, hsv_, upper_, lower_, tmp_;
-  cv::Mat labels_u_, stats_u_, cent_u_, labels_l_, stats_l_, cent_l_;
+  struct Blob {
+    cv::Rect box;
+    double area, cx, cy;  // contour area and centroid from its moments
+  };
+  std::vector<std::vector<cv::Point>> contours_;
+  std::vector<Blob> upper_blobs_, lower_blobs_;
 };
 
 }  // namespace swarmloc::vision
