@@ -1,0 +1,105 @@
+// Scenario reports: report.json (metrics), CSVs of every estimate and measurement, SVG plots
+// (estimates vs truth with 2σ covariance ellipses as in thesis Figs. 5.3–5.6, RMSE vs
+// distance with the 0.25–1 % bounds of Figs. 5.7–5.10, tracking traces as in Fig. 5.23)
+// and a Table 5.4-style text table of inter-calibration results.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "swarmloc/hal/result.hpp"
+#include "swarmloc/sim/types.hpp"
+
+namespace swarmloc::sim {
+
+struct EstimateRecord {
+  std::string trial;       // e.g. "trial-1" or "speed-100"
+  std::string group;       // what repeats: a grid position "p17", a time step, ...
+  std::string estimator;   // "S1", "S2" (individual), "collaborative", a plugin name...
+  std::string target;      // the unit or landmark estimated
+  double t = 0.0;
+  Vec2 truth{}, estimate{};
+  std::optional<double> truth_phi, estimate_phi;
+  std::array<double, 4> cov{};  // 2x2 position covariance, row-major (mm²)
+  double range_mm = 0.0;   // distance the % error is taken against
+};
+
+struct MeasurementRecord {
+  std::string trial, from, to;
+  double t = 0.0;
+  double rho = 0.0, theta = 0.0, sigma_rho = 0.0, sigma_theta = 0.0;
+  double true_rho = 0.0, true_theta = 0.0;
+};
+
+struct UnitMarker {  // drawn on the estimate plots
+  std::string trial, id;
+  Pose2 pose;
+  bool known = false;
+};
+
+// One row of the Table 5.4-style table.
+struct InterCalibrationRow {
+  std::string trial;
+  int n = 0;
+  double u_mean = 0, u_err = 0, v_mean = 0, v_err = 0;
+  double position_rmse_mm = 0, distance_mm = 0;
+  double phi_mean = 0, phi_err = 0, phi_sigma = 0, phi_rmse = 0;
+};
+
+// Per-group RMSE of position errors (eq. 5.2) for one estimator in one trial.
+struct GroupRmse {
+  std::string trial, group, estimator;
+  double range_mm = 0, rmse_mm = 0;
+  std::size_t n = 0;
+  [[nodiscard]] double pct() const { return range_mm > 0 ? 100.0 * rmse_mm / range_mm : 0.0; }
+};
+std::vector<GroupRmse> group_rmse(const std::vector<EstimateRecord>& estimates);
+// Median of RMSE / range [%] over groups of `estimator` with range <= max_range_mm (the
+// thesis's working range of 8 m); nullopt without any such group.
+std::optional<double> median_rmse_pct(const std::vector<GroupRmse>& rmse, const std::string& estimator,
+                                      double max_range_mm = 8000.0);
+// Rows for the Table 5.4 format from repeated inter-calibrated poses of one unit (eq. 5.3, 5.4).
+InterCalibrationRow inter_calibration_row(const std::string& trial, const std::vector<Pose2>& estimates, Pose2 truth,
+                                          double distance_mm);
+std::string inter_calibration_table(const std::vector<InterCalibrationRow>& rows);
+
+class Report {
+ public:
+  explicit Report(std::string scenario) : scenario_(std::move(scenario)) {}
+
+  void add(EstimateRecord e) { estimates_.push_back(std::move(e)); }
+  void add(MeasurementRecord m) { measurements_.push_back(std::move(m)); }
+  void add(UnitMarker u) { markers_.push_back(std::move(u)); }
+  void add(InterCalibrationRow r) { table_.push_back(std::move(r)); }
+  // Metrics go to report.json under "metrics" as given (JSON text of a value).
+  void set_metric(const std::string& key, double value) { numbers_[key] = value; }
+  void set_metric_json(const std::string& key, std::string json_value) { json_[key] = std::move(json_value); }
+  // A reference path drawn under the tracking plot of `trial` (the robot's true track).
+  void add_truth_path(const std::string& trial, std::vector<Vec2> path) { paths_[trial] = std::move(path); }
+
+  // {"scenario": ..., "metrics": {...}} as JSON text.
+  [[nodiscard]] std::string metrics_json() const;
+
+  // Writes report.json, estimates.csv, measurements.csv, estimates_<trial>.svg,
+  // rmse_<trial>.svg (when groups repeat), tracking_<trial>.svg (when a truth path was
+  // given), inter_calibration.txt (when rows were added). Returns the files written.
+  hal::Result<std::vector<std::filesystem::path>> write(const std::filesystem::path& dir) const;
+
+  [[nodiscard]] const std::vector<EstimateRecord>& estimates() const { return estimates_; }
+
+ private:
+  std::string scenario_;
+  std::vector<EstimateRecord> estimates_;
+  std::vector<MeasurementRecord> measurements_;
+  std::vector<UnitMarker> markers_;
+  std::vector<InterCalibrationRow> table_;
+  std::map<std::string, double> numbers_;
+  std::map<std::string, std::string> json_;
+  std::map<std::string, std::vector<Vec2>> paths_;
+};
+
+}  // namespace swarmloc::sim

@@ -1,0 +1,295 @@
+#include "swarmloc/sim/report.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <set>
+
+namespace swarmloc::sim {
+namespace {
+
+using hal::ErrorKind;
+
+const char* colour_of(const std::string& estimator, std::size_t index) {
+  static constexpr const char* kPalette[] = {"#2ca02c", "#1f77b4", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"};
+  if (estimator == "collaborative") return "#d62728";  // red, as in the thesis figures
+  return kPalette[index % std::size(kPalette)];
+}
+
+// Plot frame mapping data coordinates to an SVG canvas.
+struct Canvas {
+  double x0, x1, y0, y1;  // data range
+  double w = 800, h = 600, m = 60;
+  [[nodiscard]] double sx(double x) const { return m + (x - x0) / (x1 - x0) * (w - 2 * m); }
+  [[nodiscard]] double sy(double y) const { return h - m - (y - y0) / (y1 - y0) * (h - 2 * m); }
+  [[nodiscard]] double scale() const { return (w - 2 * m) / (x1 - x0); }
+};
+
+std::string svg_header(const Canvas& c, const std::string& title) {
+  return fmt::format(
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" font-family=\"sans-serif\" font-size=\"12\">\n"
+      "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{}\" y=\"20\" font-size=\"15\">{}</text>\n",
+      c.w, c.h, c.m, title);
+}
+
+std::string axes(const Canvas& c, const std::string& xlabel, const std::string& ylabel, double tick) {
+  std::string s;
+  for (double x = std::ceil(c.x0 / tick) * tick; x <= c.x1 + 1e-9; x += tick)
+    s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#ddd\"/>"
+                     "<text x=\"{0:.1f}\" y=\"{3:.1f}\" text-anchor=\"middle\">{4:g}</text>\n",
+                     c.sx(x), c.sy(c.y0), c.sy(c.y1), c.sy(c.y0) + 15, x);
+  const double ytick = tick * (c.y1 - c.y0) / (c.x1 - c.x0) > 0 ? tick : tick;
+  for (double y = std::ceil(c.y0 / ytick) * ytick; y <= c.y1 + 1e-9; y += ytick)
+    s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#ddd\"/>"
+                     "<text x=\"{3:.1f}\" y=\"{1:.1f}\" text-anchor=\"end\">{4:g}</text>\n",
+                     c.sx(c.x0), c.sy(y), c.sx(c.x1), c.sx(c.x0) - 4, y);
+  s += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"black\"/>\n", c.m, c.m,
+                   c.w - 2 * c.m, c.h - 2 * c.m);
+  s += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", c.w / 2, c.h - 15, xlabel);
+  s += fmt::format("<text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">{}</text>\n", c.h / 2,
+                   c.h / 2, ylabel);
+  return s;
+}
+
+std::string legend(const std::vector<std::pair<std::string, std::string>>& entries, const Canvas& c) {
+  std::string s;
+  double y = c.m + 15;
+  for (const auto& [name, colour] : entries) {
+    s += fmt::format("<circle cx=\"{}\" cy=\"{}\" r=\"4\" fill=\"{}\"/><text x=\"{}\" y=\"{}\">{}</text>\n", c.w - c.m - 110,
+                     y - 4, colour, c.w - c.m - 100, y, name);
+    y += 16;
+  }
+  return s;
+}
+
+// 2σ ellipse of a 2x2 covariance (eigen-decomposition in closed form).
+std::string ellipse(const Canvas& c, Vec2 centre, const std::array<double, 4>& cov, const char* colour) {
+  const double a = cov[0], b = 0.5 * (cov[1] + cov[2]), d = cov[3];
+  if (!(a >= 0 && d >= 0) || a + d <= 0) return "";
+  const double tr = 0.5 * (a + d), disc = std::sqrt(std::max(0.0, 0.25 * (a - d) * (a - d) + b * b));
+  const double l1 = tr + disc, l2 = std::max(0.0, tr - disc);
+  const double angle = 0.5 * std::atan2(2 * b, a - d) * 180.0 / std::numbers::pi;
+  return fmt::format(
+      "<ellipse cx=\"{:.1f}\" cy=\"{:.1f}\" rx=\"{:.2f}\" ry=\"{:.2f}\" transform=\"rotate({:.2f} {:.1f} {:.1f})\" "
+      "fill=\"none\" stroke=\"{}\" stroke-opacity=\"0.6\"/>\n",
+      c.sx(centre.x), c.sy(centre.y), 2 * std::sqrt(l1) * c.scale(), 2 * std::sqrt(l2) * c.scale(), -angle,
+      c.sx(centre.x), c.sy(centre.y), colour);
+}
+
+hal::Status write_file(const std::filesystem::path& p, const std::string& text, std::vector<std::filesystem::path>& out) {
+  std::ofstream f(p);
+  f << text;
+  if (!f) return hal::errno_error(fmt::format("report: writing {}", p.string()), errno);
+  out.push_back(p);
+  return {};
+}
+
+std::string csv_escape(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string r = "\"";
+  for (char ch : s) r += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return r + "\"";
+}
+
+}  // namespace
+
+std::vector<GroupRmse> group_rmse(const std::vector<EstimateRecord>& estimates) {
+  struct Acc {
+    double sum2 = 0, range = 0;
+    std::size_t n = 0;
+  };
+  std::map<std::tuple<std::string, std::string, std::string>, Acc> acc;
+  for (const auto& e : estimates) {
+    auto& a = acc[{e.trial, e.group, e.estimator}];
+    const double err = distance(e.estimate, e.truth);  // eq. 5.1
+    a.sum2 += err * err;
+    a.range += e.range_mm;
+    ++a.n;
+  }
+  std::vector<GroupRmse> out;
+  for (const auto& [k, a] : acc)
+    out.push_back({std::get<0>(k), std::get<1>(k), std::get<2>(k), a.range / a.n, std::sqrt(a.sum2 / a.n), a.n});
+  return out;
+}
+
+std::optional<double> median_rmse_pct(const std::vector<GroupRmse>& rmse, const std::string& estimator, double max_range_mm) {
+  std::vector<double> v;
+  for (const auto& g : rmse)
+    if (g.estimator == estimator && g.range_mm > 0 && g.range_mm <= max_range_mm) v.push_back(g.pct());
+  if (v.empty()) return std::nullopt;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+InterCalibrationRow inter_calibration_row(const std::string& trial, const std::vector<Pose2>& est, Pose2 truth,
+                                          double distance_mm) {
+  InterCalibrationRow r;
+  r.trial = trial;
+  r.n = static_cast<int>(est.size());
+  r.distance_mm = distance_mm;
+  if (est.empty()) return r;
+  double su = 0, sv = 0, ss = 0, sc = 0, se2 = 0, sphi2 = 0;
+  for (const auto& p : est) {
+    su += p.x;
+    sv += p.y;
+    ss += std::sin(p.phi);
+    sc += std::cos(p.phi);
+    se2 += std::pow(distance(p.position(), truth.position()), 2);
+    sphi2 += std::pow(wrap_angle(p.phi - truth.phi), 2);
+  }
+  const double n = static_cast<double>(est.size());
+  r.u_mean = su / n;
+  r.v_mean = sv / n;
+  r.u_err = r.u_mean - truth.x;  // eq. 5.3 on the average
+  r.v_err = r.v_mean - truth.y;
+  r.phi_mean = std::atan2(ss, sc);  // circular mean: never average angles across ±π
+  r.phi_err = wrap_angle(r.phi_mean - truth.phi);
+  double var = 0;
+  for (const auto& p : est) var += std::pow(wrap_angle(p.phi - r.phi_mean), 2);
+  r.phi_sigma = est.size() > 1 ? std::sqrt(var / (n - 1)) : 0.0;
+  r.position_rmse_mm = std::sqrt(se2 / n);  // eq. 5.4
+  r.phi_rmse = std::sqrt(sphi2 / n);
+  return r;
+}
+
+std::string inter_calibration_table(const std::vector<InterCalibrationRow>& rows) {
+  std::string s = fmt::format("{:<10} {:>5} | {:>9} {:>8} | {:>9} {:>8} | {:>16} | {:>8} {:>8} {:>7} {:>7}\n", "Trial", "N",
+                              "u mu", "u eps", "v mu", "v eps", "Pos. RMSE (mm)", "phi mu", "phi eps", "sigma", "RMSE");
+  s += std::string(s.size() - 1, '-') + "\n";
+  for (const auto& r : rows) {
+    const std::string rmse =
+        fmt::format("{:.1f}({:.1f}%)", r.position_rmse_mm, r.distance_mm > 0 ? 100 * r.position_rmse_mm / r.distance_mm : 0.0);
+    s += fmt::format("{:<10} {:>5} | {:>9.1f} {:>8.1f} | {:>9.1f} {:>8.1f} | {:>16} | {:>8.4f} {:>8.4f} {:>7.4f} {:>7.4f}\n",
+                     r.trial, r.n, r.u_mean, r.u_err, r.v_mean, r.v_err, rmse, r.phi_mean, r.phi_err, r.phi_sigma,
+                     r.phi_rmse);
+  }
+  return s;
+}
+
+std::string Report::metrics_json() const {
+  nlohmann::json m = nlohmann::json::object();
+  for (const auto& [k, v] : numbers_) m[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+  for (const auto& [k, v] : json_) {
+    auto j = nlohmann::json::parse(v, nullptr, false);
+    m[k] = j.is_discarded() ? nlohmann::json(v) : j;
+  }
+  return nlohmann::json{{"scenario", scenario_}, {"metrics", m}}.dump(2);
+}
+
+hal::Result<std::vector<std::filesystem::path>> Report::write(const std::filesystem::path& dir) const {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return hal::make_error(ErrorKind::io, fmt::format("report: cannot create {}: {}", dir.string(), ec.message()));
+  std::vector<std::filesystem::path> out;
+  SWARMLOC_TRY(write_file(dir / "report.json", metrics_json() + "\n", out));
+
+  std::string csv = "trial,group,estimator,target,t,true_x,true_y,est_x,est_y,true_phi,est_phi,cov_xx,cov_xy,cov_yy,range_mm,error_mm\n";
+  for (const auto& e : estimates_)
+    csv += fmt::format("{},{},{},{},{:.4f},{:.2f},{:.2f},{:.2f},{:.2f},{},{},{:.4g},{:.4g},{:.4g},{:.1f},{:.2f}\n",
+                       csv_escape(e.trial), csv_escape(e.group), csv_escape(e.estimator), csv_escape(e.target), e.t,
+                       e.truth.x, e.truth.y, e.estimate.x, e.estimate.y,
+                       e.truth_phi ? fmt::format("{:.5f}", *e.truth_phi) : "",
+                       e.estimate_phi ? fmt::format("{:.5f}", *e.estimate_phi) : "", e.cov[0], e.cov[1], e.cov[3],
+                       e.range_mm, distance(e.estimate, e.truth));
+  SWARMLOC_TRY(write_file(dir / "estimates.csv", csv, out));
+  csv = "trial,from,to,t,rho,theta,sigma_rho,sigma_theta,true_rho,true_theta,error_rho,error_theta\n";
+  for (const auto& m : measurements_)
+    csv += fmt::format("{},{},{},{:.4f},{:.2f},{:.5f},{:.3f},{:.5f},{:.2f},{:.5f},{:.2f},{:.5f}\n", csv_escape(m.trial),
+                       csv_escape(m.from), csv_escape(m.to), m.t, m.rho, m.theta, m.sigma_rho, m.sigma_theta, m.true_rho,
+                       m.true_theta, m.rho - m.true_rho, wrap_angle(m.theta - m.true_theta));
+  SWARMLOC_TRY(write_file(dir / "measurements.csv", csv, out));
+
+  std::set<std::string> trials;
+  for (const auto& e : estimates_) trials.insert(e.trial);
+  std::vector<std::string> estimators;
+  for (const auto& e : estimates_)
+    if (std::find(estimators.begin(), estimators.end(), e.estimator) == estimators.end()) estimators.push_back(e.estimator);
+  auto est_colour = [&](const std::string& name) {
+    return colour_of(name, static_cast<std::size_t>(std::find(estimators.begin(), estimators.end(), name) - estimators.begin()));
+  };
+  std::vector<std::pair<std::string, std::string>> keyed;
+  for (const auto& e : estimators) keyed.emplace_back(e, est_colour(e));
+  const auto rmse = group_rmse(estimates_);
+
+  for (const auto& trial : trials) {
+    // Estimates vs truth, equal axis scale, tile grid, unit markers, 2σ ellipses.
+    double x0 = std::numeric_limits<double>::max(), x1 = -x0, y0 = x0, y1 = -x0;
+    auto grow = [&](Vec2 p) {
+      x0 = std::min(x0, p.x); x1 = std::max(x1, p.x); y0 = std::min(y0, p.y); y1 = std::max(y1, p.y);
+    };
+    for (const auto& e : estimates_)
+      if (e.trial == trial) { grow(e.truth); grow(e.estimate); }
+    for (const auto& u : markers_)
+      if (u.trial == trial) grow(u.pose.position());
+    if (paths_.count(trial))
+      for (auto p : paths_.at(trial)) grow(p);
+    const double pad = 500, span = std::max(x1 - x0, y1 - y0) + 2 * pad;
+    Canvas c{x0 - pad, x0 - pad + span, y0 - pad, y0 - pad + span, 800, 800, 60};
+    std::string svg = svg_header(c, fmt::format("{} {}: estimates vs truth (2σ ellipses)", scenario_, trial));
+    svg += axes(c, "x (mm)", "y (mm)", 304.8 * std::max(1.0, std::round(span / 304.8 / 16)));
+    if (paths_.count(trial)) {
+      std::string pts;
+      for (auto p : paths_.at(trial)) pts += fmt::format("{:.1f},{:.1f} ", c.sx(p.x), c.sy(p.y));
+      svg += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"black\" stroke-width=\"1.5\"/>\n", pts);
+    }
+    for (const auto& e : estimates_) {
+      if (e.trial != trial) continue;
+      const char* col = est_colour(e.estimator);
+      svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" fill=\"{}\"/>\n", c.sx(e.estimate.x), c.sy(e.estimate.y), col);
+      svg += ellipse(c, e.estimate, e.cov, col);
+      if (distance(e.estimate, e.truth) > 304.8)  // outliers joined to their truth, as in Figs. 5.3–5.6
+        svg += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-dasharray=\"4 3\"/>\n",
+                           c.sx(e.estimate.x), c.sy(e.estimate.y), c.sx(e.truth.x), c.sy(e.truth.y), col);
+    }
+    std::set<std::pair<double, double>> truths;
+    for (const auto& e : estimates_)
+      if (e.trial == trial && !paths_.count(trial)) truths.insert({e.truth.x, e.truth.y});
+    for (const auto& [tx, ty] : truths)
+      svg += fmt::format("<path d=\"M{0:.1f} {1:.1f}h8M{2:.1f} {3:.1f}v8\" stroke=\"black\"/>\n", c.sx(tx) - 4, c.sy(ty),
+                         c.sx(tx), c.sy(ty) - 4);
+    for (const auto& u : markers_) {
+      if (u.trial != trial) continue;
+      const double px = c.sx(u.pose.x), py = c.sy(u.pose.y), L = 18;
+      svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"6\" fill=\"{}\" stroke=\"black\"/>"
+                         "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"black\" stroke-width=\"2\"/>"
+                         "<text x=\"{:.1f}\" y=\"{:.1f}\">{}</text>\n",
+                         px, py, u.known ? "#444" : "white", px, py, px + L * std::cos(u.pose.phi), py - L * std::sin(u.pose.phi),
+                         px + 8, py - 8, u.id);
+    }
+    svg += legend(keyed, c) + "</svg>\n";
+    const std::string stem = paths_.count(trial) ? "tracking_" : "estimates_";
+    SWARMLOC_TRY(write_file(dir / (stem + trial + ".svg"), svg, out));
+
+    // RMSE vs distance with the thesis's 0.25/0.5/0.75/1 % bounds, zoomed to 0..200 mm.
+    std::vector<GroupRmse> rows;
+    for (const auto& g : rmse)
+      if (g.trial == trial && g.n > 1) rows.push_back(g);
+    if (rows.empty()) continue;
+    double rmax = 0;
+    for (const auto& g : rows) rmax = std::max(rmax, g.range_mm);
+    Canvas r{0, std::max(1000.0, std::ceil(rmax / 1000) * 1000), 0, 200, 800, 500, 60};
+    std::string s = svg_header(r, fmt::format("{} {}: position RMSE vs distance", scenario_, trial));
+    s += axes(r, "distance to the sensor (mm)", "RMSE (mm)", 1000);
+    for (double p : {0.25, 0.5, 0.75, 1.0}) {
+      const double xe = std::min(r.x1, 200.0 / (p / 100));
+      s += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#888\" stroke-dasharray=\"6 4\"/>"
+                       "<text x=\"{:.1f}\" y=\"{:.1f}\" fill=\"#555\">{}%</text>\n",
+                       r.sx(0), r.sy(0), r.sx(xe), r.sy(xe * p / 100), r.sx(xe) - 30, r.sy(xe * p / 100) - 4, p);
+    }
+    for (const auto& g : rows)
+      if (g.rmse_mm <= 200)
+        s += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"/>\n", r.sx(g.range_mm), r.sy(g.rmse_mm),
+                         est_colour(g.estimator));
+    s += legend(keyed, r) + "</svg>\n";
+    SWARMLOC_TRY(write_file(dir / ("rmse_" + trial + ".svg"), s, out));
+  }
+  if (!table_.empty()) SWARMLOC_TRY(write_file(dir / "inter_calibration.txt", inter_calibration_table(table_), out));
+  return out;
+}
+
+}  // namespace swarmloc::sim

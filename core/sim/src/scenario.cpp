@@ -1,0 +1,504 @@
+#include "swarmloc/sim/scenario.hpp"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <fstream>
+#include <random>
+#include <set>
+#include <sstream>
+
+namespace swarmloc::sim {
+
+std::string_view to_string(ExperimentKind k) noexcept {
+  switch (k) {
+    case ExperimentKind::stationary_grid: return "stationary_grid";
+    case ExperimentKind::tracking: return "tracking";
+    case ExperimentKind::inter_calibration: return "inter_calibration";
+    case ExperimentKind::network: return "network";
+    case ExperimentKind::swarm: return "swarm";
+  }
+  return "unknown";
+}
+
+namespace {
+
+using hal::ErrorKind;
+
+// Thrown only inside this file and turned into a hal::Error at the entry points.
+struct ParseError {
+  std::string message;
+};
+
+struct Ctx {
+  std::string file;
+
+  [[noreturn]] void fail(const YAML::Node& n, const std::string& path, const std::string& why) const {
+    const int line = n.IsDefined() && n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
+    throw ParseError{line > 0 ? fmt::format("{}:{}: {}: {}", file, line, path, why)
+                              : fmt::format("{}: {}: {}", file, path, why)};
+  }
+  void keys(const YAML::Node& n, const std::string& path, std::initializer_list<std::string_view> allowed) const {
+    if (!n.IsMap()) fail(n, path, "expected a map");
+    for (const auto& kv : n) {
+      const auto k = kv.first.as<std::string>();
+      if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
+        std::string list;
+        for (auto a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+        fail(kv.first, path.empty() ? k : path + "." + k, fmt::format("unknown key (known: {})", list));
+      }
+    }
+  }
+  double number(const YAML::Node& n, const std::string& path) const {
+    if (!n.IsDefined()) fail(n, path, "missing");
+    if (!n.IsScalar()) fail(n, path, "expected a number");
+    try {
+      const double v = n.as<double>();
+      if (!std::isfinite(v)) fail(n, path, "must be finite");
+      return v;
+    } catch (const YAML::Exception&) {
+      fail(n, path, fmt::format("expected a number, got '{}'", n.Scalar()));
+    }
+  }
+  double number_or(const YAML::Node& parent, const std::string& key, const std::string& path, double fallback) const {
+    const YAML::Node n = parent[key];
+    return n.IsDefined() ? number(n, path + "." + key) : fallback;
+  }
+  double positive(const YAML::Node& parent, const std::string& key, const std::string& path, double fallback) const {
+    const double v = number_or(parent, key, path, fallback);
+    if (!(v > 0)) fail(parent[key], path + "." + key, fmt::format("must be > 0, got {}", v));
+    return v;
+  }
+  int integer(const YAML::Node& n, const std::string& path, int lo, int hi) const {
+    const double v = number(n, path);
+    if (v != std::floor(v) || v < lo || v > hi) fail(n, path, fmt::format("expected an integer in [{}, {}]", lo, hi));
+    return static_cast<int>(v);
+  }
+  std::string text(const YAML::Node& n, const std::string& path) const {
+    if (!n.IsDefined()) fail(n, path, "missing");
+    if (!n.IsScalar()) fail(n, path, "expected a string");
+    return n.Scalar();
+  }
+  bool boolean(const YAML::Node& n, const std::string& path) const {
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(n, path, "expected true or false");
+    }
+  }
+  std::vector<double> numbers(const YAML::Node& n, const std::string& path, std::size_t count, const char* shape) const {
+    if (!n.IsDefined()) fail(n, path, "missing");
+    if (!n.IsSequence() || (count && n.size() != count)) fail(n, path, fmt::format("expected {}", shape));
+    std::vector<double> v;
+    for (std::size_t i = 0; i < n.size(); ++i) v.push_back(number(n[i], fmt::format("{}[{}]", path, i)));
+    return v;
+  }
+  Vec2 vec2(const YAML::Node& n, const std::string& path) const {
+    auto v = numbers(n, path, 2, "[x, y] in mm");
+    return {v[0], v[1]};
+  }
+  Pose2 pose(const YAML::Node& n, const std::string& path) const {
+    auto v = numbers(n, path, 3, "[x, y, phi] (mm, mm, rad)");
+    return {v[0], v[1], v[2]};
+  }
+  std::string id(const YAML::Node& n, const std::string& path) const {
+    std::string s = text(n, path);
+    const bool ok = !s.empty() && s.size() <= 32 && std::all_of(s.begin(), s.end(), [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+    });
+    if (!ok) fail(n, path, fmt::format("'{}' is not an id (1-32 of [A-Za-z0-9_-])", s));
+    return s;
+  }
+  Table table(const YAML::Node& n, const std::string& path) const {
+    if (!n.IsSequence()) fail(n, path, "expected a list of [distance_mm, sigma] pairs");
+    std::vector<std::pair<double, double>> pts;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      auto p = numbers(n[i], fmt::format("{}[{}]", path, i), 2, "[distance_mm, sigma]");
+      if (!(p[1] > 0)) fail(n[i], fmt::format("{}[{}]", path, i), "sigma must be > 0");
+      pts.emplace_back(p[0], p[1]);
+    }
+    auto t = Table::create(std::move(pts), path);
+    if (!t) fail(n, path, t.error().message);
+    return *t;
+  }
+  Hsv colour(const YAML::Node& n, const std::string& path) const {
+    if (n.IsSequence()) {
+      auto v = numbers(n, path, 3, "a colour name or [h, s, v] (h 0..179)");
+      if (v[0] < 0 || v[0] > 179 || v[1] < 0 || v[1] > 255 || v[2] < 0 || v[2] > 255)
+        fail(n, path, "h must be in [0, 179], s and v in [0, 255]");
+      return {static_cast<int>(v[0]), static_cast<int>(v[1]), static_cast<int>(v[2])};
+    }
+    auto c = colour_by_name(text(n, path));
+    if (!c) fail(n, path, c.error().message);
+    return *c;
+  }
+  LandmarkLook look(const YAML::Node& parent, const std::string& path) const {
+    LandmarkLook l;
+    const YAML::Node c = parent["colours"];
+    if (c.IsDefined()) {
+      if (!c.IsSequence() || c.size() != 2) fail(c, path + ".colours", "expected [top, bottom]");
+      l.top = colour(c[0], path + ".colours[0]");
+      l.bottom = colour(c[1], path + ".colours[1]");
+    }
+    l.radius_mm = positive(parent, "radius_mm", path, kLandmarkRadiusMm);
+    l.height_mm = positive(parent, "height_mm", path, kLandmarkHeightMm);
+    return l;
+  }
+  UnitNoise noise(const YAML::Node& n, const std::string& path) const {
+    if (!n.IsDefined()) return *noise_preset("thesis-S2");
+    if (n.IsScalar()) {
+      auto p = noise_preset(n.Scalar());
+      if (!p) fail(n, path, p.error().message);
+      return *p;
+    }
+    keys(n, path, {"preset", "lidar_k", "lidar_b_cm", "lidar_sigma_cm", "angle_sigma_rad", "weak_return_rate"});
+    UnitNoise u = *noise_preset("thesis-S2");
+    if (n["preset"]) {
+      auto p = noise_preset(text(n["preset"], path + ".preset"));
+      if (!p) fail(n["preset"], path + ".preset", p.error().message);
+      u = *p;
+    }
+    u.lidar_k = positive(n, "lidar_k", path, u.lidar_k);
+    u.lidar_b_cm = number_or(n, "lidar_b_cm", path, u.lidar_b_cm);
+    if (n["lidar_sigma_cm"]) u.lidar_sigma_cm = table(n["lidar_sigma_cm"], path + ".lidar_sigma_cm");
+    if (n["angle_sigma_rad"]) u.angle_sigma_rad = table(n["angle_sigma_rad"], path + ".angle_sigma_rad");
+    u.weak_return_rate = number_or(n, "weak_return_rate", path, u.weak_return_rate);
+    if (u.weak_return_rate < 0 || u.weak_return_rate > 1) fail(n["weak_return_rate"], path + ".weak_return_rate", "must be in [0, 1]");
+    u.name = "custom";
+    return u;
+  }
+};
+
+RobotSpec parse_robot(const Ctx& c, const YAML::Node& n, const std::string& path) {
+  c.keys(n, path, {"id", "carries", "mount_mm", "path"});
+  RobotSpec r;
+  r.id = c.id(n["id"], path + ".id");
+  r.carries = c.id(n["carries"], path + ".carries");
+  if (n["mount_mm"]) r.mount_mm = c.vec2(n["mount_mm"], path + ".mount_mm");
+  const YAML::Node p = n["path"];
+  const std::string pp = path + ".path";
+  if (!p.IsDefined()) c.fail(n, pp, "missing");
+  c.keys(p, pp, {"waypoints", "zigzag", "max_speed_mm_s", "accel_mm_s2", "turn_rate_rad_s", "dwell_s"});
+  r.profile.max_speed_mm_s = c.positive(p, "max_speed_mm_s", pp, r.profile.max_speed_mm_s);
+  r.profile.accel_mm_s2 = c.positive(p, "accel_mm_s2", pp, r.profile.accel_mm_s2);
+  r.profile.turn_rate_rad_s = c.positive(p, "turn_rate_rad_s", pp, r.profile.turn_rate_rad_s);
+  r.profile.dwell_s = c.number_or(p, "dwell_s", pp, r.profile.dwell_s);
+  if (p["waypoints"] && p["zigzag"]) c.fail(p, pp, "give either waypoints or zigzag, not both");
+  if (p["waypoints"]) {
+    const YAML::Node w = p["waypoints"];
+    if (!w.IsSequence()) c.fail(w, pp + ".waypoints", "expected a list of [x, y]");
+    for (std::size_t i = 0; i < w.size(); ++i) r.waypoints.push_back(c.vec2(w[i], fmt::format("{}.waypoints[{}]", pp, i)));
+  } else if (p["zigzag"]) {
+    const YAML::Node z = p["zigzag"];
+    const std::string zp = pp + ".zigzag";
+    c.keys(z, zp, {"start", "leg_mm", "step_mm", "legs"});
+    const Vec2 start = c.vec2(z["start"], zp + ".start");
+    const double leg = c.positive(z, "leg_mm", zp, 0), step = c.positive(z, "step_mm", zp, 0);
+    const int legs = c.integer(z["legs"], zp + ".legs", 1, 1000);
+    auto path_or = Path::zigzag(start, leg, step, legs, r.profile);
+    if (!path_or) c.fail(z, zp, path_or.error().message);
+    r.waypoints = path_or->waypoints();
+  } else {
+    c.fail(p, pp, "needs waypoints or zigzag");
+  }
+  auto check = Path::create(r.waypoints, r.profile);
+  if (!check) c.fail(p, pp, check.error().message);
+  return r;
+}
+
+Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
+  const std::string path = "experiment";
+  Experiment e;
+  if (!n.IsDefined()) return e;
+  c.keys(n, path, {"kind", "landmark", "grid", "measurements_per_position", "max_range_mm", "robot", "speeds_mm_s",
+                   "sample_hz", "known", "unknown", "measurement_counts", "rounds", "duration_s"});
+  const std::string kind = c.text(n["kind"], path + ".kind");
+  if (kind == "stationary_grid") e.kind = ExperimentKind::stationary_grid;
+  else if (kind == "tracking") e.kind = ExperimentKind::tracking;
+  else if (kind == "inter_calibration") e.kind = ExperimentKind::inter_calibration;
+  else if (kind == "network") e.kind = ExperimentKind::network;
+  else if (kind == "swarm") e.kind = ExperimentKind::swarm;
+  else c.fail(n["kind"], path + ".kind", fmt::format("'{}' unknown (stationary_grid, tracking, inter_calibration, network, swarm)", kind));
+  if (n["landmark"]) e.landmark = c.id(n["landmark"], path + ".landmark");
+  if (n["grid"]) {
+    const YAML::Node g = n["grid"];
+    c.keys(g, path + ".grid", {"x0", "dx", "nx", "y0", "dy", "ny"});
+    e.x0 = c.number(g["x0"], path + ".grid.x0");
+    e.y0 = c.number(g["y0"], path + ".grid.y0");
+    e.dx = c.positive(g, "dx", path + ".grid", 609.6);
+    e.dy = c.positive(g, "dy", path + ".grid", 609.6);
+    e.nx = c.integer(g["nx"], path + ".grid.nx", 1, 1000);
+    e.ny = c.integer(g["ny"], path + ".grid.ny", 1, 1000);
+  }
+  if (n["measurements_per_position"]) e.measurements_per_position = c.integer(n["measurements_per_position"], path + ".measurements_per_position", 1, 100000);
+  e.max_range_mm = c.positive(n, "max_range_mm", path, e.max_range_mm);
+  if (n["robot"]) e.robot = c.id(n["robot"], path + ".robot");
+  if (n["speeds_mm_s"]) {
+    e.speeds_mm_s = c.numbers(n["speeds_mm_s"], path + ".speeds_mm_s", 0, "a list of speeds in mm/s");
+    for (double s : e.speeds_mm_s)
+      if (!(s > 0)) c.fail(n["speeds_mm_s"], path + ".speeds_mm_s", "speeds must be > 0");
+  }
+  e.sample_hz = c.positive(n, "sample_hz", path, e.sample_hz);
+  if (n["known"]) e.known = c.id(n["known"], path + ".known");
+  if (n["unknown"]) e.unknown = c.id(n["unknown"], path + ".unknown");
+  if (n["measurement_counts"]) {
+    const YAML::Node m = n["measurement_counts"];
+    if (!m.IsSequence()) c.fail(m, path + ".measurement_counts", "expected a list of integers");
+    for (std::size_t i = 0; i < m.size(); ++i)
+      e.measurement_counts.push_back(c.integer(m[i], fmt::format("{}.measurement_counts[{}]", path, i), 1, 1000000));
+  }
+  if (n["rounds"]) e.rounds = c.integer(n["rounds"], path + ".rounds", 1, 1000000);
+  e.duration_s = c.number_or(n, "duration_s", path, 0.0);
+  // Required fields per kind.
+  auto need = [&](bool ok, const char* what) {
+    if (!ok) c.fail(n, path, fmt::format("kind {} needs {}", kind, what));
+  };
+  switch (e.kind) {
+    case ExperimentKind::stationary_grid: need(!e.landmark.empty() && e.nx > 0, "landmark and grid"); break;
+    case ExperimentKind::tracking: need(!e.robot.empty() && !e.speeds_mm_s.empty(), "robot and speeds_mm_s"); break;
+    case ExperimentKind::inter_calibration:
+      need(!e.known.empty() && !e.unknown.empty() && !e.measurement_counts.empty(), "known, unknown and measurement_counts");
+      break;
+    case ExperimentKind::network: break;
+    case ExperimentKind::swarm: need(e.duration_s > 0, "duration_s > 0"); break;
+  }
+  return e;
+}
+
+Scenario parse(const Ctx& c, const YAML::Node& root) {
+  c.keys(root, "", {"name", "description", "seed", "world", "units", "landmarks", "robots", "trials", "swarm", "experiment"});
+  Scenario s;
+  s.name = c.text(root["name"], "name");
+  if (s.name.empty() || std::any_of(s.name.begin(), s.name.end(), [](char ch) {
+        return !(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.');
+      }))
+    c.fail(root["name"], "name", fmt::format("'{}' is not a scenario name ([A-Za-z0-9._-])", s.name));
+  if (root["description"]) s.description = c.text(root["description"], "description");
+  if (root["seed"]) s.seed = static_cast<std::uint64_t>(c.integer(root["seed"], "seed", 0, 2147483647));
+  if (const YAML::Node w = root["world"]) {
+    c.keys(w, "world", {"tile_mm", "room", "camera"});
+    if (w["tile_mm"] && std::abs(c.number(w["tile_mm"], "world.tile_mm") - kTileMm) > 1e-9)
+      c.fail(w["tile_mm"], "world.tile_mm", "the floor grid is the thesis's 304.8 mm tile");
+    if (const YAML::Node r = w["room"]) {
+      c.keys(r, "world.room", {"x_min", "y_min", "x_max", "y_max", "reflectance", "wall", "floor"});
+      s.room.x_min = c.number(r["x_min"], "world.room.x_min");
+      s.room.y_min = c.number(r["y_min"], "world.room.y_min");
+      s.room.x_max = c.number(r["x_max"], "world.room.x_max");
+      s.room.y_max = c.number(r["y_max"], "world.room.y_max");
+      if (s.room.x_max <= s.room.x_min || s.room.y_max <= s.room.y_min) c.fail(r, "world.room", "max must exceed min");
+      s.room.reflectance = c.positive(r, "reflectance", "world.room", s.room.reflectance);
+      if (r["wall"]) s.room.wall = c.colour(r["wall"], "world.room.wall");
+      if (r["floor"]) s.room.floor = c.colour(r["floor"], "world.room.floor");
+    }
+    if (const YAML::Node cam = w["camera"]) {
+      c.keys(cam, "world.camera", {"width", "height", "hfov_deg", "height_mm", "noise_sigma"});
+      if (cam["width"]) s.camera.width = static_cast<std::uint32_t>(c.integer(cam["width"], "world.camera.width", 16, 8192));
+      if (cam["height"]) s.camera.height = static_cast<std::uint32_t>(c.integer(cam["height"], "world.camera.height", 16, 8192));
+      if (s.camera.width % 2) c.fail(cam["width"], "world.camera.width", "must be even (UYVY pairs pixels)");
+      if (cam["hfov_deg"]) {
+        const double h = c.number(cam["hfov_deg"], "world.camera.hfov_deg");
+        if (h <= 1 || h >= 179) c.fail(cam["hfov_deg"], "world.camera.hfov_deg", "must be in (1, 179)");
+        s.camera.hfov_rad = h * std::numbers::pi / 180.0;
+      }
+      s.camera.height_mm = c.number_or(cam, "height_mm", "world.camera", s.camera.height_mm);
+      s.camera.noise_sigma = c.number_or(cam, "noise_sigma", "world.camera", s.camera.noise_sigma);
+    }
+  }
+  std::set<std::string> ids;
+  auto unique = [&](const YAML::Node& n, const std::string& path, const std::string& id) {
+    if (!ids.insert(id).second) c.fail(n, path, fmt::format("id '{}' used twice", id));
+  };
+  if (const YAML::Node us = root["units"]) {
+    if (!us.IsSequence()) c.fail(us, "units", "expected a list");
+    for (std::size_t i = 0; i < us.size(); ++i) {
+      const std::string p = fmt::format("units[{}]", i);
+      const YAML::Node n = us[i];
+      c.keys(n, p, {"id", "pose", "known", "colours", "radius_mm", "height_mm", "noise", "servo_zero_step"});
+      UnitSpec u;
+      u.id = c.id(n["id"], p + ".id");
+      unique(n["id"], p + ".id", u.id);
+      if (n["pose"]) u.pose = c.pose(n["pose"], p + ".pose");
+      if (n["known"]) u.known = c.boolean(n["known"], p + ".known");
+      u.look = c.look(n, p);
+      u.noise = c.noise(n["noise"], p + ".noise");
+      if (n["servo_zero_step"]) u.noise.servo_zero_step = c.integer(n["servo_zero_step"], p + ".servo_zero_step", 0, 4095);
+      s.units.push_back(std::move(u));
+    }
+  }
+  if (const YAML::Node ls = root["landmarks"]) {
+    if (!ls.IsSequence()) c.fail(ls, "landmarks", "expected a list");
+    for (std::size_t i = 0; i < ls.size(); ++i) {
+      const std::string p = fmt::format("landmarks[{}]", i);
+      const YAML::Node n = ls[i];
+      c.keys(n, p, {"id", "position", "colours", "radius_mm", "height_mm"});
+      LandmarkSpec l;
+      l.id = c.id(n["id"], p + ".id");
+      unique(n["id"], p + ".id", l.id);
+      if (n["position"]) l.position = c.vec2(n["position"], p + ".position");
+      l.look = c.look(n, p);
+      s.landmarks.push_back(std::move(l));
+    }
+  }
+  if (const YAML::Node rs = root["robots"]) {
+    if (!rs.IsSequence()) c.fail(rs, "robots", "expected a list");
+    std::set<std::string> carried;
+    for (std::size_t i = 0; i < rs.size(); ++i) {
+      const std::string p = fmt::format("robots[{}]", i);
+      RobotSpec r = parse_robot(c, rs[i], p);
+      if (!ids.count(r.carries)) c.fail(rs[i]["carries"], p + ".carries", fmt::format("'{}' is no unit or landmark", r.carries));
+      if (!carried.insert(r.carries).second) c.fail(rs[i]["carries"], p + ".carries", fmt::format("'{}' already rides a robot", r.carries));
+      s.robots.push_back(std::move(r));
+    }
+  }
+  if (const YAML::Node ts = root["trials"]) {
+    if (!ts.IsSequence()) c.fail(ts, "trials", "expected a list");
+    for (std::size_t i = 0; i < ts.size(); ++i) {
+      const std::string p = fmt::format("trials[{}]", i);
+      const YAML::Node n = ts[i];
+      c.keys(n, p, {"name", "poses", "approx_poses"});
+      Trial t;
+      t.name = c.id(n["name"], p + ".name");
+      for (const char* key : {"poses", "approx_poses"}) {
+        const YAML::Node m = n[key];
+        if (!m.IsDefined()) continue;
+        if (!m.IsMap()) c.fail(m, p + "." + key, "expected a map of unit id to [x, y, phi]");
+        for (const auto& kv : m) {
+          const std::string uid = kv.first.as<std::string>();
+          const std::string up = fmt::format("{}.{}.{}", p, key, uid);
+          if (std::none_of(s.units.begin(), s.units.end(), [&](const auto& u) { return u.id == uid; }))
+            c.fail(kv.first, up, "no such unit");
+          (std::string(key) == "poses" ? t.poses : t.approx_poses)[uid] = c.pose(kv.second, up);
+        }
+      }
+      s.trials.push_back(std::move(t));
+    }
+  }
+  if (const YAML::Node w = root["swarm"]) {
+    c.keys(w, "swarm", {"count", "known", "area", "speed_mm_s", "waypoints", "seed"});
+    SwarmSpec sw;
+    sw.count = c.integer(w["count"], "swarm.count", 2, 1000);
+    sw.known = c.integer(w["known"], "swarm.known", 1, sw.count - 1);
+    auto a = c.numbers(w["area"], "swarm.area", 4, "[x_min, y_min, x_max, y_max] in mm");
+    if (a[2] <= a[0] || a[3] <= a[1]) c.fail(w["area"], "swarm.area", "max must exceed min");
+    sw.x_min = a[0]; sw.y_min = a[1]; sw.x_max = a[2]; sw.y_max = a[3];
+    sw.speed_mm_s = c.positive(w, "speed_mm_s", "swarm", sw.speed_mm_s);
+    if (w["waypoints"]) sw.waypoints = c.integer(w["waypoints"], "swarm.waypoints", 2, 10000);
+    sw.seed = w["seed"] ? static_cast<std::uint64_t>(c.integer(w["seed"], "swarm.seed", 0, 2147483647)) : s.seed;
+    s.swarm = sw;
+  }
+  s.experiment = parse_experiment(c, root["experiment"]);
+  const Experiment& e = s.experiment;
+  auto exists = [&](const std::string& id, const char* key) {
+    if (!id.empty() && !ids.count(id)) c.fail(root["experiment"][key], std::string("experiment.") + key, fmt::format("'{}' is no unit or landmark", id));
+  };
+  exists(e.landmark, "landmark");
+  exists(e.known, "known");
+  exists(e.unknown, "unknown");
+  if (!e.robot.empty() && std::none_of(s.robots.begin(), s.robots.end(), [&](const auto& r) { return r.id == e.robot; }))
+    c.fail(root["experiment"]["robot"], "experiment.robot", fmt::format("'{}' is no robot", e.robot));
+  return s;
+}
+
+}  // namespace
+
+hal::Result<Scenario> parse_scenario(std::string_view yaml_text, const std::filesystem::path& name_for_errors) {
+  const Ctx c{name_for_errors.string()};
+  try {
+    const YAML::Node root = YAML::Load(std::string(yaml_text));
+    if (!root.IsMap()) return hal::make_error(ErrorKind::invalid_argument, c.file + ": expected a YAML map at the top");
+    Scenario s = parse(c, root);
+    s.file = name_for_errors;
+    return s;
+  } catch (const ParseError& e) {
+    return hal::make_error(ErrorKind::invalid_argument, e.message);
+  } catch (const YAML::Exception& e) {
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("{}:{}: YAML: {}", c.file, e.mark.line + 1, e.msg));
+  }
+}
+
+hal::Result<Scenario> load_scenario(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) return hal::make_error(ErrorKind::not_found, fmt::format("{}: cannot open scenario file", file.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_scenario(ss.str(), file);
+}
+
+hal::Result<Scenario> find_scenario(std::string_view name_or_file, const std::vector<std::filesystem::path>& search_dirs) {
+  const std::filesystem::path p(name_or_file);
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(p, ec)) return load_scenario(p);
+  std::string looked;
+  for (const auto& d : search_dirs) {
+    const auto f = d / (std::string(name_or_file) + ".yaml");
+    if (std::filesystem::is_regular_file(f, ec)) return load_scenario(f);
+    looked += (looked.empty() ? "" : ", ") + f.string();
+  }
+  return hal::make_error(ErrorKind::not_found, fmt::format("scenario '{}' not found (looked in: {})", name_or_file, looked));
+}
+
+hal::Result<World> Scenario::build_world(std::size_t trial, std::optional<double> robot_speed_mm_s) const {
+  World w(room, camera);
+  const Trial* t = trials.empty() ? nullptr : &trials[std::min(trial, trials.size() - 1)];
+  auto carrier_for = [&](const std::string& id) -> hal::Result<std::optional<Carrier>> {
+    for (const auto& r : robots) {
+      if (r.carries != id) continue;
+      SpeedProfile prof = r.profile;
+      if (robot_speed_mm_s) prof.max_speed_mm_s = *robot_speed_mm_s;
+      auto path = Path::create(r.waypoints, prof);
+      if (!path) return std::move(path).error();
+      return std::optional<Carrier>(Carrier{std::move(*path), r.mount_mm, 0.0});
+    }
+    return std::optional<Carrier>{};
+  };
+  for (UnitSpec u : units) {
+    if (t && t->poses.count(u.id)) u.pose = t->poses.at(u.id);
+    auto c = carrier_for(u.id);
+    if (!c) return std::move(c).error();
+    u.carrier = std::move(*c);
+    SWARMLOC_TRY(w.add_unit(std::move(u)));
+  }
+  for (LandmarkSpec l : landmarks) {
+    auto c = carrier_for(l.id);
+    if (!c) return std::move(c).error();
+    l.carrier = std::move(*c);
+    SWARMLOC_TRY(w.add_landmark(std::move(l)));
+  }
+  if (swarm) {
+    // Generated swarm: the first `known` units stand still as anchors on a ring, the rest
+    // drive random waypoint tours through the area.
+    std::mt19937_64 rng(swarm->seed);
+    std::uniform_real_distribution<double> ux(swarm->x_min, swarm->x_max), uy(swarm->y_min, swarm->y_max),
+        uphi(-std::numbers::pi, std::numbers::pi);
+    static constexpr std::array<const char*, 7> kPalette{"red", "green", "blue", "yellow", "magenta", "cyan", "orange"};
+    for (int i = 0; i < swarm->count; ++i) {
+      UnitSpec u;
+      u.id = fmt::format("U{:02d}", i + 1);
+      u.look.top = *colour_by_name(kPalette[static_cast<std::size_t>(i) % kPalette.size()]);
+      u.look.bottom = *colour_by_name(kPalette[static_cast<std::size_t>(i / 7 + 2) % kPalette.size()]);
+      u.noise = i % 2 ? thesis_sensor1() : thesis_sensor2();
+      u.known = i < swarm->known;
+      if (u.known) {
+        const double a = 2 * std::numbers::pi * i / swarm->known;
+        const double cx = 0.5 * (swarm->x_min + swarm->x_max), cy = 0.5 * (swarm->y_min + swarm->y_max);
+        u.pose = {cx + 0.45 * (swarm->x_max - swarm->x_min) * std::cos(a), cy + 0.45 * (swarm->y_max - swarm->y_min) * std::sin(a),
+                  wrap_angle(a + std::numbers::pi)};
+      } else {
+        std::vector<Vec2> wp;
+        for (int k = 0; k < swarm->waypoints; ++k) wp.push_back({ux(rng), uy(rng)});
+        SpeedProfile prof;
+        prof.max_speed_mm_s = swarm->speed_mm_s;
+        auto path = Path::create(std::move(wp), prof);
+        if (!path) return std::move(path).error();
+        u.carrier = Carrier{std::move(*path), {0.0, 0.0}, 0.0};
+        u.pose.phi = uphi(rng);
+      }
+      SWARMLOC_TRY(w.add_unit(std::move(u)));
+    }
+  }
+  return w;
+}
+
+}  // namespace swarmloc::sim

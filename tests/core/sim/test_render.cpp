@@ -1,0 +1,114 @@
+#include <catch2/catch.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <vector>
+
+#include "swarmloc/sim/world.hpp"
+
+using namespace swarmloc::sim;
+using swarmloc::hal::PixelFormat;
+
+namespace {
+World scene() {
+  CameraModel cam;
+  cam.noise_sigma = 2.0;
+  World w(Room{}, cam);
+  UnitSpec s1;
+  s1.id = "S1";
+  REQUIRE(w.add_unit(s1).ok());
+  LandmarkSpec near;
+  near.id = "NEAR";
+  near.position = {2000, 0};
+  near.look.top = *colour_by_name("green");
+  near.look.bottom = *colour_by_name("magenta");
+  LandmarkSpec far;
+  far.id = "FAR";
+  far.position = {4000, 30};
+  far.look.top = *colour_by_name("red");
+  far.look.bottom = *colour_by_name("blue");
+  LandmarkSpec side;
+  side.id = "SIDE";
+  side.position = {3000, -600};
+  side.look.top = *colour_by_name("red");
+  side.look.bottom = *colour_by_name("blue");
+  REQUIRE(w.add_landmark(near).ok());
+  REQUIRE(w.add_landmark(far).ok());
+  REQUIRE(w.add_landmark(side).ok());
+  return w;
+}
+
+// Hue distance on OpenCV's 0..179 circle (red sits at both ends).
+int hue_diff(int a, int b) {
+  const int d = std::abs(a - b) % 180;
+  return std::min(d, 180 - d);
+}
+
+cv::Vec3b hsv_at(const cv::Mat& bgr, int u, int v) {
+  cv::Mat px = bgr(cv::Rect(u, v, 1, 1)).clone(), hsv;
+  cv::cvtColor(px, hsv, cv::COLOR_BGR2HSV);
+  return hsv.at<cv::Vec3b>(0, 0);
+}
+}  // namespace
+
+TEST_CASE("render: landmarks appear where the pinhole model puts them, with both colour sections") {
+  World w = scene();
+  std::vector<std::uint8_t> buf(1920 * 1080 * 3);
+  std::mt19937_64 rng(1);
+  REQUIRE(w.render("S1", 0.0, buf, PixelFormat::bgr24, 1920 * 3, rng).ok());
+  cv::Mat img(1080, 1920, CV_8UC3, buf.data());
+  const double f = w.camera().focal_px();
+  CHECK(f == Approx(960 / std::tan(30.1 * std::numbers::pi / 180)));
+  // SIDE is to the right (negative y = right of the camera).
+  const double u_side = *w.project_u("S1", 0.0, {3000, -600});
+  CHECK(u_side == Approx(960 + f * 600 / 3000));
+  const int us = static_cast<int>(u_side);
+  const int top_row = static_cast<int>(540 - f * 50 / 3000.0), bottom_row = static_cast<int>(540 + f * 50 / 3000.0);
+  CHECK(hue_diff(hsv_at(img, us, top_row)[0], 0) <= 4);        // red top
+  CHECK(hue_diff(hsv_at(img, us, bottom_row)[0], 118) <= 4);   // blue bottom
+  // Background above the horizon is the wall, not a landmark colour.
+  CHECK(hsv_at(img, 100, 100)[1] < 80);
+}
+
+TEST_CASE("render: the nearer landmark occludes the farther one") {
+  World w = scene();
+  std::vector<std::uint8_t> buf(1920 * 1080 * 3);
+  std::mt19937_64 rng(2);
+  REQUIRE(w.render("S1", 0.0, buf, PixelFormat::bgr24, 1920 * 3, rng).ok());
+  cv::Mat img(1080, 1920, CV_8UC3, buf.data());
+  const int u = static_cast<int>(*w.project_u("S1", 0.0, {4000, 30}));
+  const int row = static_cast<int>(540 - w.camera().focal_px() * 50 / 4000.0);
+  CHECK(hue_diff(hsv_at(img, u, row)[0], 60) <= 4);  // NEAR's green, not FAR's red
+}
+
+TEST_CASE("render: turning the head moves the landmark the other way in the image") {
+  World w = scene();
+  const double u0 = *w.project_u("S1", 0.0, {3000, -600});
+  const double u1 = *w.project_u("S1", -0.1, {3000, -600});
+  CHECK(u1 < u0);
+  CHECK_FALSE(w.project_u("S1", std::numbers::pi, {3000, -600}).has_value());
+}
+
+TEST_CASE("render: UYVY output decodes (BT.601) to the same colours as the BGR output") {
+  World w = scene();
+  std::vector<std::uint8_t> bgr(1920 * 1080 * 3), uyvy(1920 * 1080 * 2);
+  std::mt19937_64 rng(3);
+  REQUIRE(w.render("S1", 0.0, bgr, PixelFormat::bgr24, 1920 * 3, rng).ok());
+  REQUIRE(w.render("S1", 0.0, uyvy, PixelFormat::uyvy, 1920 * 2, rng).ok());
+  cv::Mat decoded;
+  cv::cvtColor(cv::Mat(1080, 1920, CV_8UC2, uyvy.data()), decoded, cv::COLOR_YUV2BGR_UYVY);
+  cv::Mat ref(1080, 1920, CV_8UC3, bgr.data());
+  const int u = static_cast<int>(*w.project_u("S1", 0.0, {3000, -600})) & ~1;
+  const int row = static_cast<int>(540 - w.camera().focal_px() * 50 / 3000.0);
+  CHECK(hue_diff(hsv_at(decoded, u, row)[0], hsv_at(ref, u, row)[0]) <= 4);
+  CHECK(std::abs(hsv_at(decoded, 100, 900)[2] - hsv_at(ref, 100, 900)[2]) <= 16);
+}
+
+TEST_CASE("render: a too-small buffer, short stride or unsupported format is refused") {
+  World w = scene();
+  std::mt19937_64 rng(4);
+  std::vector<std::uint8_t> small(100);
+  CHECK_THAT(w.render("S1", 0, small, PixelFormat::bgr24, 1920 * 3, rng).error().message, Catch::Contains("buffer"));
+  std::vector<std::uint8_t> buf(1920 * 1080 * 3);
+  CHECK_THAT(w.render("S1", 0, buf, PixelFormat::bgr24, 100, rng).error().message, Catch::Contains("stride"));
+  CHECK_THAT(w.render("S1", 0, buf, PixelFormat::mjpeg, 1920 * 3, rng).error().message, Catch::Contains("unsupported"));
+}

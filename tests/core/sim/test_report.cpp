@@ -1,0 +1,84 @@
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "swarmloc/sim/report.hpp"
+
+using namespace swarmloc::sim;
+
+namespace {
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+}  // namespace
+
+TEST_CASE("report: RMSE per position and the median percentage within the working range") {
+  std::vector<EstimateRecord> e;
+  // Position p1 at 2 m: errors 10 and 0 -> RMSE sqrt(50) = 7.07 mm = 0.354 %.
+  e.push_back({"t1", "p1", "S1", "L1", 0, {2000, 0}, {2010, 0}, {}, {}, {}, 2000});
+  e.push_back({"t1", "p1", "S1", "L1", 0, {2000, 0}, {2000, 0}, {}, {}, {}, 2000});
+  // p2 at 4 m: error 40 -> 1 %; p3 at 9 m is beyond 8 m and ignored.
+  e.push_back({"t1", "p2", "S1", "L1", 0, {4000, 0}, {4000, 40}, {}, {}, {}, 4000});
+  e.push_back({"t1", "p3", "S1", "L1", 0, {9000, 0}, {9500, 0}, {}, {}, {}, 9000});
+  const auto g = group_rmse(e);
+  REQUIRE(g.size() == 3);
+  CHECK(g[0].rmse_mm == Approx(std::sqrt(50.0)));
+  CHECK(*median_rmse_pct(g, "S1") == Approx((0.35355 + 1.0) / 2).epsilon(1e-3));
+  CHECK_FALSE(median_rmse_pct(g, "S2").has_value());
+}
+
+TEST_CASE("report: the Table 5.4 row uses the average pose, the circular mean angle and eq. 5.4 RMSE") {
+  const Pose2 truth{100, 200, 3.1};
+  std::vector<Pose2> est{{110, 200, 3.13}, {90, 210, -3.13}};  // angles straddle ±π
+  const auto r = inter_calibration_row("trial-1", est, truth, 5000);
+  CHECK(r.n == 2);
+  CHECK(r.u_mean == Approx(100));
+  CHECK(r.v_err == Approx(5));
+  CHECK(std::abs(r.phi_mean) == Approx(std::numbers::pi).margin(1e-9));
+  CHECK(r.position_rmse_mm == Approx(std::sqrt((100 + 100 + 100) / 2.0)));
+  const std::string table = inter_calibration_table({r});
+  CHECK_THAT(table, Catch::Contains("trial-1"));
+  CHECK_THAT(table, Catch::Contains("%)"));
+}
+
+TEST_CASE("report: writes report.json, CSVs and SVG plots a browser can open") {
+  Report rep("thesis-5.1");
+  rep.add(UnitMarker{"trial-1", "S1", {-91.6, -104.2, -0.0074}, true});
+  for (int i = 0; i < 3; ++i)
+    rep.add(EstimateRecord{"trial-1", "p1", i ? "S1" : "collaborative", "L1", 0, {2000, 500}, {2000.0 + i, 505}, {}, {},
+                           {100, 10, 10, 400}, 2000});
+  rep.add(MeasurementRecord{"trial-1", "S1", "L1", 0.5, 2010, 0.25, 12, 0.002, 2000, 0.249});
+  rep.add(InterCalibrationRow{"trial-1", 1});
+  rep.set_metric("individual_rmse_pct_S1", 0.61);
+  rep.set_metric_json("tracked_fraction", R"({"100": 0.95})");
+  const auto dir = std::filesystem::temp_directory_path() / "swarmloc-report-test";
+  std::filesystem::remove_all(dir);
+  auto files = rep.write(dir);
+  REQUIRE(files.ok());
+  for (const char* f : {"report.json", "estimates.csv", "measurements.csv", "estimates_trial-1.svg", "rmse_trial-1.svg",
+                        "inter_calibration.txt"})
+    CHECK(std::filesystem::exists(dir / f));
+  const auto j = nlohmann::json::parse(slurp(dir / "report.json"));
+  CHECK(j["scenario"] == "thesis-5.1");
+  CHECK(j["metrics"]["individual_rmse_pct_S1"] == 0.61);
+  CHECK(j["metrics"]["tracked_fraction"]["100"] == 0.95);
+  const std::string svg = slurp(dir / "estimates_trial-1.svg");
+  CHECK_THAT(svg, Catch::StartsWith("<svg"));
+  CHECK_THAT(svg, Catch::Contains("<ellipse"));
+  CHECK_THAT(slurp(dir / "rmse_trial-1.svg"), Catch::Contains("0.25%"));
+  CHECK_THAT(slurp(dir / "measurements.csv"), Catch::Contains("trial-1,S1,L1,0.5000,2010.00"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("report: an unwritable directory is an error naming it") {
+  Report rep("x");
+  auto r = rep.write("/proc/swarmloc-cannot-write-here");
+  REQUIRE_FALSE(r.ok());
+  CHECK_THAT(r.error().message, Catch::Contains("/proc/swarmloc-cannot-write-here"));
+}

@@ -1,0 +1,96 @@
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+
+#include "swarmloc/sim/scenario.hpp"
+
+using namespace swarmloc::sim;
+
+namespace {
+const std::filesystem::path kDir = std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios";
+
+std::string error_of(const std::string& yaml) {
+  auto s = parse_scenario(yaml, "bad.yaml");
+  REQUIRE_FALSE(s.ok());
+  return s.error().message;
+}
+}  // namespace
+
+TEST_CASE("scenario: every shipped scenario loads and builds its world") {
+  for (const char* name : {"thesis-5.1", "thesis-5.2", "thesis-5.3", "fig-3.1", "swarm"}) {
+    INFO(name);
+    auto s = find_scenario(name, {kDir});
+    if (!s) FAIL(s.error().message);
+    CHECK(s->name == name);
+    const std::size_t trials = std::max<std::size_t>(1, s->trials.size());
+    for (std::size_t t = 0; t < trials; ++t) REQUIRE(s->build_world(t).ok());
+  }
+}
+
+TEST_CASE("scenario: thesis-5.1 carries the Table 5.1 poses and a 90-position grid") {
+  auto s = find_scenario("thesis-5.1", {kDir});
+  REQUIRE(s.ok());
+  REQUIRE(s->trials.size() == 4);
+  CHECK(s->trials[3].poses.at("S2").y == Approx(2334.9));
+  CHECK(s->trials[0].approx_poses.at("S2").y == Approx(509.6));
+  CHECK(s->experiment.kind == ExperimentKind::stationary_grid);
+  CHECK(s->experiment.nx * s->experiment.ny == 90);
+  auto w = s->build_world(1);
+  REQUIRE(w.ok());
+  CHECK(w->unit_pose("S1")->phi == Approx(-0.0100));
+  CHECK(w->unit("S1")->noise.servo_zero_step == 2037);
+}
+
+TEST_CASE("scenario: thesis-5.3 reproduces the Table 5.3 ground-truth distances") {
+  auto s = find_scenario("thesis-5.3", {kDir});
+  REQUIRE(s.ok());
+  // Table 5.3 gives 4663.9 mm for trial 3, but the Table 5.2 poses it is derived from are
+  // 4716.0 mm apart; the poses are the simulator truth.
+  const double expected[] = {2561.5, 3738.6, 4716.0, 6674.7, 9716.7};
+  for (std::size_t t = 0; t < 5; ++t) {
+    auto w = s->build_world(t);
+    REQUIRE(w.ok());
+    CHECK(distance(w->unit_pose("S1")->position(), w->unit_pose("S2")->position()) == Approx(expected[t]).margin(0.2));
+  }
+}
+
+TEST_CASE("scenario: thesis-5.2 puts the landmark on the zig-zag robot and honours the speed") {
+  auto s = find_scenario("thesis-5.2", {kDir});
+  REQUIRE(s.ok());
+  auto slow = s->build_world(0, 100.0), fast = s->build_world(0, 150.0);
+  REQUIRE(slow.ok());
+  REQUIRE(fast.ok());
+  slow->advance(std::chrono::seconds{20});
+  fast->advance(std::chrono::seconds{20});
+  const Vec2 start{914.4, -609.6 - 220.8};
+  CHECK(distance(*slow->landmark_position("L1"), start) < distance(*fast->landmark_position("L1"), start));
+}
+
+TEST_CASE("scenario: the swarm block generates units, the first ones known and static") {
+  auto s = find_scenario("swarm", {kDir});
+  REQUIRE(s.ok());
+  auto w = s->build_world();
+  REQUIRE(w.ok());
+  REQUIRE(w->units().size() == 20);
+  CHECK(w->units()[0].known);
+  CHECK_FALSE(w->units()[4].known);
+  CHECK(w->units()[4].carrier.has_value());
+}
+
+TEST_CASE("scenario: errors name the file, the line and the key") {
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, pose: [1, 2]}\n"),
+             Catch::Contains("bad.yaml:3: units[0].pose: expected [x, y, phi]"));
+  CHECK_THAT(error_of("name: x\nunitz: []\n"), Catch::Contains("bad.yaml:2: unitz: unknown key"));
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, noise: thesis-S7}\n"), Catch::Contains("units[0].noise: noise preset 'thesis-S7' unknown"));
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1}\n  - {id: S1}\n"), Catch::Contains("units[1].id: id 'S1' used twice"));
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, colours: [red, mauve]}\n"), Catch::Contains("units[0].colours[1]: colour 'mauve' unknown"));
+  CHECK_THAT(error_of("name: x\nexperiment: {kind: tracking}\n"), Catch::Contains("experiment: kind tracking needs robot"));
+  CHECK_THAT(error_of("name: x\nexperiment: {kind: inter_calibration, known: S1, unknown: S2, measurement_counts: [1]}\n"),
+             Catch::Contains("experiment.known: 'S1' is no unit or landmark"));
+  CHECK_THAT(error_of("name: x\nworld: {tile_mm: 300}\n"), Catch::Contains("world.tile_mm"));
+  CHECK_THAT(error_of("name: x\nunits: [\n"), Catch::Contains("bad.yaml"));
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, pose: [0, 0, zero]}\n"), Catch::Contains("units[0].pose[2]: expected a number"));
+  auto missing = find_scenario("no-such", {kDir});
+  REQUIRE_FALSE(missing.ok());
+  CHECK_THAT(missing.error().message, Catch::Contains("no-such.yaml"));
+}
