@@ -1,0 +1,91 @@
+// The video double behaves like the V4L2 backend the camera code is written against.
+#include <catch2/catch.hpp>
+
+#include "swarmloc/hal/mock/mock_video.hpp"
+
+using namespace swarmloc::hal;
+using namespace std::chrono_literals;
+
+namespace {
+std::vector<VideoMode> one_mode() {
+  return {VideoMode{PixelFormat::uyvy, 64, 32, {{1, 30}, {1, 15}}}};
+}
+Status fill(std::uint32_t seq, TimePoint, const VideoConfig& c, mock::MockFrame& out) {
+  out.stride = c.width * 2;
+  out.data.assign(std::size_t{out.stride} * c.height, static_cast<std::uint8_t>(seq));
+  return {};
+}
+VideoConfig cfg() { return VideoConfig{PixelFormat::uyvy, 64, 32, {1, 30}, 4}; }
+}  // namespace
+
+TEST_CASE("mock video delivers frames at the frame interval with monotonic timestamps") {
+  ManualClock clock;
+  mock::MockVideoSource cam(clock, one_mode(), fill);
+  REQUIRE(cam.start(cfg()).ok());
+  const TimePoint t0 = clock.now();
+  auto f1 = cam.next_frame(clock.now() + 1s);
+  REQUIRE(f1.ok());
+  CHECK(f1->sequence == 0);
+  CHECK(f1->timestamp - t0 >= 33ms);
+  CHECK(f1->data[0] == 0);
+  auto f2 = cam.next_frame(clock.now() + 1s);
+  REQUIRE(f2.ok());
+  CHECK(f2->sequence == 1);
+  CHECK(f2->timestamp > f1->timestamp);
+  CHECK(f2->dropped_before == 0);
+}
+
+TEST_CASE("a slow consumer gets only the newest frame; older ones count as stale") {
+  ManualClock clock;
+  mock::MockVideoSource cam(clock, one_mode(), fill);
+  REQUIRE(cam.start(cfg()).ok());
+  REQUIRE(cam.next_frame(clock.now() + 1s).ok());
+  clock.advance(140ms);  // four frame times of processing
+  auto f = cam.next_frame(clock.now());
+  REQUIRE(f.ok());
+  CHECK(f->sequence == 4);
+  CHECK(f->dropped_before == 0);
+  CHECK(cam.stats().skipped_stale == 3);
+}
+
+TEST_CASE("lost frames show up as sequence gaps and dropped counts") {
+  ManualClock clock;
+  mock::MockVideoSource cam(clock, one_mode(), fill);
+  REQUIRE(cam.start(cfg()).ok());
+  REQUIRE(cam.next_frame(clock.now() + 1s).ok());
+  cam.drop_next(2);
+  auto f = cam.next_frame(clock.now() + 1s);
+  REQUIRE(f.ok());
+  CHECK(f->sequence == 3);
+  CHECK(f->dropped_before == 2);
+  CHECK(cam.stats().dropped == 2);
+}
+
+TEST_CASE("mock video times out, refuses modes it does not offer, and unplugs") {
+  ManualClock clock;
+  mock::MockVideoSource cam(clock, one_mode(), fill);
+  VideoConfig bad = cfg();
+  bad.width = 1920;
+  CHECK(cam.start(bad).error().kind == ErrorKind::unsupported);
+  bad = cfg();
+  bad.buffer_count = 2;
+  CHECK(cam.start(bad).error().kind == ErrorKind::invalid_argument);
+  REQUIRE(cam.start(cfg()).ok());
+  CHECK(cam.next_frame(clock.now() + 10ms).error().kind == ErrorKind::timeout);
+  cam.disconnect();
+  CHECK(cam.next_frame(clock.now() + 1s).error().kind == ErrorKind::disconnected);
+  CHECK(cam.modes().error().kind == ErrorKind::disconnected);
+  cam.reconnect();
+  REQUIRE(cam.start(cfg()).ok());
+  CHECK(cam.start_count() == 2);
+  CHECK(cam.next_frame(clock.now() + 1s).ok());
+}
+
+TEST_CASE("mock video controls read back and unknown ones are unsupported") {
+  ManualClock clock;
+  mock::MockVideoSource cam(clock, one_mode(), fill);
+  REQUIRE(cam.set_control(VideoControl::exposure_absolute, 100).ok());
+  CHECK(cam.get_control(VideoControl::exposure_absolute).value() == 100);
+  cam.set_supported_controls({VideoControl::exposure_absolute});
+  CHECK(cam.set_control(VideoControl::gain, 3).error().kind == ErrorKind::unsupported);
+}
