@@ -1,0 +1,94 @@
+// V4L2 capture backend (uvcvideo: See3CAM_130, generic UVC cameras): mmap streaming with
+// >= 3 buffers, poll + drain-to-newest, kernel monotonic timestamps, sequence-gap accounting.
+// Every path that started streaming ends with STREAMOFF, munmap and REQBUFS(0); ENODEV (unplug)
+// maps to `disconnected` so the caller can reopen without restarting the process.
+//
+// The system calls go through V4l2Sys so tests can put a fake driver underneath; the default
+// is the real kernel.
+#pragma once
+
+#include <sys/types.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "swarmloc/hal/video.hpp"
+
+struct pollfd;
+
+namespace swarmloc::hal::sys {
+
+struct V4l2Sys {
+  virtual ~V4l2Sys() = default;
+  virtual int open(const char* path, int flags) = 0;
+  virtual int close(int fd) = 0;
+  virtual int ioctl(int fd, unsigned long request, void* arg) = 0;  // returns -1 + errno
+  virtual void* mmap(std::size_t length, int fd, off_t offset) = 0;  // MAP_FAILED on error
+  virtual int munmap(void* addr, std::size_t length) = 0;
+  virtual int poll(pollfd* fds, unsigned nfds, int timeout_ms) = 0;
+};
+// The kernel.
+V4l2Sys& kernel_v4l2();
+
+// V4L2 fourcc <-> swarmloc pixel format (0 / nullopt when not one of ours).
+std::uint32_t to_fourcc(PixelFormat f) noexcept;
+bool from_fourcc(std::uint32_t fourcc, PixelFormat& out) noexcept;
+
+struct V4l2DeviceInfo {
+  std::string path;
+  std::string card;    // VIDIOC_QUERYCAP card name, e.g. "See3CAM_130"
+  std::string driver;  // "uvcvideo"
+  std::string bus_info;
+};
+
+class V4l2VideoSource final : public VideoSource {
+ public:
+  // Opens `path` (O_RDWR | O_NONBLOCK) and checks it is a streaming capture device.
+  static Result<std::unique_ptr<V4l2VideoSource>> open(const std::string& path,
+                                                      V4l2Sys& sys = kernel_v4l2());
+  ~V4l2VideoSource() override;
+  V4l2VideoSource(const V4l2VideoSource&) = delete;
+  V4l2VideoSource& operator=(const V4l2VideoSource&) = delete;
+
+  Result<std::vector<VideoMode>> modes() override;
+  Status start(const VideoConfig& config) override;
+  Result<FrameView> next_frame(TimePoint deadline) override;
+  void stop() override;
+  Status set_control(VideoControl control, std::int32_t value) override;
+  Result<std::int32_t> get_control(VideoControl control) override;
+  [[nodiscard]] VideoStats stats() const override { return stats_; }
+  [[nodiscard]] std::string describe() const override;
+  [[nodiscard]] const V4l2DeviceInfo& info() const { return info_; }
+  // Whether the last frame's timestamp was start-of-exposure (uvcvideo) rather than end of frame.
+  [[nodiscard]] bool timestamps_start_of_exposure() const { return soe_; }
+
+ private:
+  V4l2VideoSource(V4l2Sys& sys, int fd, V4l2DeviceInfo info);
+  Status xioctl(unsigned long request, void* arg, const char* name);
+  void release_buffers();
+  Error fail(const char* what, int err);
+
+  struct Buffer {
+    void* addr = nullptr;
+    std::size_t length = 0;
+  };
+  V4l2Sys& sys_;
+  int fd_ = -1;
+  V4l2DeviceInfo info_;
+  std::vector<Buffer> buffers_;
+  bool streaming_ = false;
+  VideoConfig config_{};
+  std::uint32_t stride_ = 0;
+  int held_ = -1;  // buffer index lent out with the last FrameView, queued back on next call
+  bool have_sequence_ = false;
+  std::uint32_t last_sequence_ = 0;
+  bool soe_ = false;
+  VideoStats stats_{};
+};
+
+// /dev/video* nodes that are capture devices, with their names.
+Result<std::vector<V4l2DeviceInfo>> list_v4l2_devices(V4l2Sys& sys = kernel_v4l2());
+
+}  // namespace swarmloc::hal::sys
