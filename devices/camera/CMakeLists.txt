@@ -1,6 +1,6 @@
 # swarmloc_camera: camera mode selection, colour-control locking, frame decoding and the
 # See3CAM HID extension controls, on top of hal::VideoSource / hal::HidDevice.
-add_library(swarmloc_camera src/camera.cpp src/see3cam.cpp)
+add_library(swarmloc_camera src/camera.cpp src/camera_session.cpp src/see3cam.cpp)
 target_include_directories(swarmloc_camera PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(swarmloc_camera SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(swarmloc_camera PUBLIC swarmloc_hal opencv_core PRIVATE opencv_imgproc opencv_imgcodecs)

@@ -1,0 +1,58 @@
+// A camera that survives being unplugged: opens through a factory, enumerates the modes, picks
+// one, locks the colour controls and streams; when a call reports `disconnected` (ENODEV) it
+// drops the device and reopens it on later calls (at most every reopen_interval) without the
+// process restarting. Frames come out stamped at mid-exposure.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+
+#include "swarmloc/camera/camera.hpp"
+#include "swarmloc/hal/clock.hpp"
+
+namespace swarmloc::camera {
+
+using VideoFactory = std::function<hal::Result<std::unique_ptr<hal::VideoSource>>()>;
+
+struct SessionConfig {
+  ModeRequest mode{};
+  std::optional<ColourLock> colour_lock = ColourLock{};  // nullopt: leave the camera's auto modes
+  bool timestamps_start_of_exposure = true;               // uvcvideo: yes (SOE flag)
+  std::uint32_t buffer_count = 4;
+  hal::Duration reopen_interval = std::chrono::seconds(1);
+};
+
+class CameraSession {
+ public:
+  CameraSession(VideoFactory factory, SessionConfig config, hal::Clock& clock);
+  ~CameraSession();
+
+  // Opens and starts the camera (also called implicitly by next_frame after an unplug).
+  hal::Status open();
+  // The newest frame, timestamp moved to mid-exposure. While unplugged: `disconnected` errors,
+  // and a reopen attempt whenever reopen_interval has passed.
+  hal::Result<hal::FrameView> next_frame(hal::TimePoint deadline);
+  void close();
+
+  [[nodiscard]] bool is_open() const { return source_ != nullptr; }
+  [[nodiscard]] const hal::VideoConfig& video_config() const { return video_; }
+  [[nodiscard]] const std::vector<hal::VideoMode>& modes() const { return modes_; }
+  [[nodiscard]] int reconnects() const { return reconnects_; }
+  [[nodiscard]] hal::VideoStats stats() const;
+
+ private:
+  VideoFactory factory_;
+  SessionConfig config_;
+  hal::Clock& clock_;
+  std::unique_ptr<hal::VideoSource> source_;
+  std::vector<hal::VideoMode> modes_;
+  hal::VideoConfig video_{};
+  std::int32_t exposure_100us_ = 0;
+  std::optional<hal::TimePoint> last_attempt_;
+  bool ever_opened_ = false;
+  int reconnects_ = 0;
+  hal::VideoStats carried_{};  // stats of sources lost to unplugs
+};
+
+}  // namespace swarmloc::camera

@@ -1,0 +1,74 @@
+#include "swarmloc/camera/camera_session.hpp"
+
+namespace swarmloc::camera {
+
+CameraSession::CameraSession(VideoFactory factory, SessionConfig config, hal::Clock& clock)
+    : factory_(std::move(factory)), config_(std::move(config)), clock_(clock) {}
+
+CameraSession::~CameraSession() { close(); }
+
+void CameraSession::close() {
+  if (!source_) return;
+  const auto s = source_->stats();
+  carried_.frames += s.frames;
+  carried_.dropped += s.dropped;
+  carried_.skipped_stale += s.skipped_stale;
+  source_->stop();
+  source_.reset();
+}
+
+hal::VideoStats CameraSession::stats() const {
+  hal::VideoStats s = carried_;
+  if (source_) {
+    const auto now = source_->stats();
+    s.frames += now.frames;
+    s.dropped += now.dropped;
+    s.skipped_stale += now.skipped_stale;
+  }
+  return s;
+}
+
+hal::Status CameraSession::open() {
+  close();
+  last_attempt_ = clock_.now();
+  auto src = factory_();
+  if (!src) return std::move(src).error();
+  auto modes = (*src)->modes();  // enumerated at every (re)open: a replug may change the USB link
+  if (!modes) return std::move(modes).error();
+  auto cfg = choose_mode(*modes, config_.mode);
+  if (!cfg) return std::move(cfg).error();
+  cfg->buffer_count = config_.buffer_count;
+  exposure_100us_ = 0;
+  if (config_.colour_lock) {
+    SWARMLOC_TRY(lock_colour_controls(**src, *config_.colour_lock));
+    exposure_100us_ = config_.colour_lock->exposure_100us;
+  }
+  SWARMLOC_TRY((*src)->start(*cfg));
+  source_ = std::move(*src);
+  modes_ = std::move(*modes);
+  video_ = *cfg;
+  if (ever_opened_) ++reconnects_;
+  ever_opened_ = true;
+  return {};
+}
+
+hal::Result<hal::FrameView> CameraSession::next_frame(hal::TimePoint deadline) {
+  if (!source_) {
+    if (last_attempt_ && clock_.now() - *last_attempt_ < config_.reopen_interval)
+      return hal::make_error(hal::ErrorKind::disconnected, "camera: unplugged, waiting to reopen");
+    SWARMLOC_TRY(open());
+  }
+  auto f = source_->next_frame(deadline);
+  if (!f) {
+    if (f.error().kind == hal::ErrorKind::disconnected) {
+      close();  // STREAMOFF/munmap happen in the source; reopen later
+      last_attempt_ = clock_.now();
+    }
+    return std::move(f).error();
+  }
+  if (config_.timestamps_start_of_exposure && exposure_100us_ > 0)
+    f->timestamp = mid_exposure(f->timestamp, exposure_100us_);
+  return f;
+}
+
+}  // namespace swarmloc::camera
