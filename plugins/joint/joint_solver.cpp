@@ -106,60 +106,150 @@ struct Node {
 
 Eigen::Vector2d direction(double angle) { return {std::cos(angle), std::sin(angle)}; }
 
+// Consensus of candidate values: the candidate agreeing (within the gates) with the most others
+// wins, and the mean of those that agree with it is returned. A missed-landmark range or a
+// 1 cm weak return makes a candidate that nobody else supports, so one outlier cannot start
+// the solve in the wrong basin (the thesis §5.1.2 outliers). `distance` is the disagreement.
+template <class T, class Distance, class Mean>
+T consensus(const std::vector<T>& candidates, const std::vector<double>& gates,
+            const Distance& distance, const Mean& mean) {
+  std::size_t best = 0;
+  int best_support = -1;
+  for (std::size_t a = 0; a < candidates.size(); ++a) {
+    int support = 0;
+    for (std::size_t b = 0; b < candidates.size(); ++b) {
+      if (distance(candidates[a], candidates[b]) <= std::max(gates[a], gates[b])) ++support;
+    }
+    if (support > best_support || (support == best_support && gates[a] < gates[best])) {
+      best = a;
+      best_support = support;
+    }
+  }
+  std::vector<T> inliers;
+  for (std::size_t b = 0; b < candidates.size(); ++b) {
+    if (distance(candidates[best], candidates[b]) <= std::max(gates[best], gates[b])) {
+      inliers.push_back(candidates[b]);
+    }
+  }
+  return mean(inliers);
+}
+
+Eigen::Vector2d mean_point(const std::vector<Eigen::Vector2d>& v) {
+  Eigen::Vector2d s = Eigen::Vector2d::Zero();
+  for (const auto& x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+double circular_mean(const std::vector<double>& v) {
+  double s = 0.0;
+  double c = 0.0;
+  for (double a : v) {
+    s += std::sin(a);
+    c += std::cos(a);
+  }
+  return wrap_angle(std::atan2(s, c));
+}
+
 // Sequential initialiser (our own, not the gaussian plugin: no plugin loads another). It also
 // decides what is observable, by the same chain of reasoning as thesis Fig. 3.1:
 //  1. a node measured by a unit with a full pose gets a position (eq. 4.35);
 //  2. a positioned unit that measures a positioned node gets a heading (eq. 4.49);
 //  3. an unpositioned unit that measures two or more distinct positioned nodes gets its full
 //     pose by 2-D Procrustes (resection: its own ranges and bearings fix it rigidly).
-// Repeated until nothing changes. Estimates from several sources are averaged (circularly for
-// headings); Gauss-Newton then does the real fusion.
+// Repeated until nothing changes. Several candidates for one value are combined by consensus
+// (above); Gauss-Newton then does the real fusion.
 void initialise(const swl_problem& p, std::vector<Node>& nodes) {
   std::vector<std::vector<std::uint32_t>> outgoing(p.unit_count);
   for (std::uint32_t k = 0; k < p.measurement_count; ++k) {
     outgoing[p.measurements[k].from].push_back(k);
   }
   const std::size_t n = nodes.size();
-  std::vector<Eigen::Vector2d> sum(n);
-  std::vector<int> count(n);
+  std::vector<std::vector<Eigen::Vector2d>> points(n);
+  std::vector<std::vector<double>> point_gates(n);
+  struct BearingLine {
+    Eigen::Vector2d origin;
+    double angle;
+    double sigma;  // lateral σ at the target, mm
+  };
+  std::vector<std::vector<BearingLine>> lines(n);
+  const auto point_distance = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - b).norm();
+  };
+  const auto angle_distance = [](double a, double b) { return std::abs(wrap_angle(a - b)); };
   bool changed = true;
   while (changed) {
     changed = false;
-    std::fill(sum.begin(), sum.end(), Eigen::Vector2d::Zero());
-    std::fill(count.begin(), count.end(), 0);
+    for (auto& v : points) v.clear();
+    for (auto& v : point_gates) v.clear();
+    for (auto& v : lines) v.clear();
     for (std::uint32_t k = 0; k < p.measurement_count; ++k) {
       const swl_measurement& m = p.measurements[k];
       const Node& from = nodes[m.from];
       if (!from.has_position || !from.has_heading || nodes[m.to].has_position) continue;
-      sum[m.to] += from.p + m.rho * direction(from.phi + m.theta);
-      ++count[m.to];
+      points[m.to].push_back(from.p + m.rho * direction(from.phi + m.theta));
+      // 4σ of this candidate plus slack for the error already in its source.
+      point_gates[m.to].push_back(4.0 * (m.sigma_rho + m.rho * m.sigma_theta) + 50.0);
+      lines[m.to].push_back({from.p, from.phi + m.theta, std::max(m.rho, 1.0) * m.sigma_theta});
     }
+    // Bearing lines from two or more directions fix a point without any range: the answer
+    // when the ranges disagree with no majority (one of two readings is an outlier).
     for (std::size_t j = 0; j < n; ++j) {
-      if (count[j] == 0) continue;
-      nodes[j].p = sum[j] / count[j];
+      if (lines[j].size() < 2) continue;
+      Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d b = Eigen::Vector2d::Zero();
+      Eigen::Matrix2d shape = Eigen::Matrix2d::Zero();
+      for (const BearingLine& l : lines[j]) {
+        const Eigen::Vector2d normal(-std::sin(l.angle), std::cos(l.angle));
+        const Eigen::Matrix2d nn = normal * normal.transpose();
+        a += nn / (l.sigma * l.sigma);
+        b += nn * l.origin / (l.sigma * l.sigma);
+        shape += nn;
+      }
+      // Lines within ~15° of each other intersect too vaguely to help.
+      if (shape.selfadjointView<Eigen::Lower>().eigenvalues().minCoeff() <
+          0.065 * static_cast<double>(lines[j].size())) {
+        continue;
+      }
+      points[j].push_back(a.ldlt().solve(b));
+      point_gates[j].push_back(*std::max_element(point_gates[j].begin(), point_gates[j].end()));
+    }
+    // Nodes with the most candidates go first (up to three: enough for a consensus), so that
+    // a node is not started from a single, possibly outlying, reading while more are coming.
+    std::size_t wanted = 0;
+    for (const auto& v : points) wanted = std::max(wanted, std::min<std::size_t>(v.size(), 3));
+    for (std::size_t j = 0; j < n; ++j) {
+      if (points[j].empty() || points[j].size() < wanted) continue;
+      nodes[j].p = consensus(points[j], point_gates[j], point_distance, mean_point);
       nodes[j].has_position = true;
       changed = true;
+    }
+    std::vector<std::vector<std::uint32_t>> seen_by(p.unit_count);
+    std::size_t wanted_headings = 0;
+    for (std::uint32_t u = 0; u < p.unit_count; ++u) {
+      if (nodes[u].has_heading) continue;
+      for (std::uint32_t k : outgoing[u]) {
+        if (nodes[p.measurements[k].to].has_position) seen_by[u].push_back(k);
+      }
+      if (nodes[u].has_position) {
+        wanted_headings = std::max(wanted_headings, std::min<std::size_t>(seen_by[u].size(), 3));
+      }
     }
     for (std::uint32_t u = 0; u < p.unit_count; ++u) {
       Node& unit = nodes[u];
       if (unit.has_heading) continue;
-      std::vector<std::uint32_t> seen;
-      for (std::uint32_t k : outgoing[u]) {
-        const swl_measurement& m = p.measurements[k];
-        if (nodes[m.to].has_position) seen.push_back(k);
-      }
+      const std::vector<std::uint32_t>& seen = seen_by[u];
       if (seen.empty()) continue;
       if (unit.has_position) {
-        double s = 0.0;
-        double c = 0.0;
+        if (seen.size() < wanted_headings) continue;
+        std::vector<double> headings;
+        std::vector<double> gates;
         for (std::uint32_t k : seen) {
           const swl_measurement& m = p.measurements[k];
           const Eigen::Vector2d d = nodes[m.to].p - unit.p;
-          const double heading = std::atan2(d.y(), d.x()) - m.theta;
-          s += std::sin(heading);
-          c += std::cos(heading);
+          headings.push_back(std::atan2(d.y(), d.x()) - m.theta);
+          gates.push_back(4.0 * m.sigma_theta + 100.0 / std::max(d.norm(), 100.0));
         }
-        unit.phi = wrap_angle(std::atan2(s, c));
+        unit.phi = consensus(headings, gates, angle_distance, circular_mean);
         unit.has_heading = true;
         changed = true;
         continue;

@@ -383,6 +383,7 @@ hal::Result<Report> run_monte_carlo(const Problem& topology, const Truth& truth,
   }
   Report report;
   report.trials = options.trials;
+  std::vector<double> trial_nees_per_dof;
   std::mt19937_64 rng(options.seed);
   for (int t = 0; t < options.trials; ++t) {
     const Problem sample = sample_problem(topology, truth, rng, options.outliers);
@@ -391,6 +392,8 @@ hal::Result<Report> run_monte_carlo(const Problem& topology, const Truth& truth,
       if (report.failed_trials++ == 0) report.first_failure = solution.error().describe();
       continue;
     }
+    double trial_nees = 0.0;
+    double trial_dof = 0.0;
     for (Acc& a : acc) {
       const bool full = a.bound->resolution == Resolution::full_pose;
       Eigen::Vector3d err = Eigen::Vector3d::Zero();
@@ -423,9 +426,13 @@ hal::Result<Report> run_monte_carlo(const Problem& topology, const Truth& truth,
         continue;
       }
       const Eigen::VectorXd e = err.head(dof);
-      a.nees += e.dot(llt.solve(e));
+      const double nees = e.dot(llt.solve(e));
+      a.nees += nees;
       ++a.nees_count;
+      trial_nees += nees;
+      trial_dof += dof;
     }
+    if (trial_dof > 0.0) trial_nees_per_dof.push_back(trial_nees / trial_dof);
   }
   if (report.failed_trials == options.trials) {
     return make_error(ErrorKind::protocol, "every trial failed; first: " + report.first_failure);
@@ -473,6 +480,16 @@ hal::Result<Report> run_monte_carlo(const Problem& topology, const Truth& truth,
     report.crlb_position_mm = std::sqrt(sum_trace / count);
     report.ratio_position = std::sqrt(sum_mse / sum_trace);
   }
+  if (trial_nees_per_dof.size() > 1) {
+    const double k = static_cast<double>(trial_nees_per_dof.size());
+    double mean = 0.0;
+    for (double v : trial_nees_per_dof) mean += v / k;
+    double var = 0.0;
+    for (double v : trial_nees_per_dof) var += (v - mean) * (v - mean) / (k - 1.0);
+    const double half = 1.959964 * std::sqrt(var / k);
+    report.nees_per_dof_ci_low = mean - half;
+    report.nees_per_dof_ci_high = mean + half;
+  }
   if (sum_dof > 0.0) {
     report.nees_per_dof = sum_nees / sum_dof;
     report.nees_per_dof_low = chi2_quantile(0.025, sum_dof) / sum_dof;
@@ -511,6 +528,7 @@ nlohmann::json report_to_json(const Report& r) {
             {"ratio_position", r.ratio_position},
             {"nees_per_dof", r.nees_per_dof},
             {"nees_per_dof_band_95", {r.nees_per_dof_low, r.nees_per_dof_high}},
+            {"nees_per_dof_ci_95", {r.nees_per_dof_ci_low, r.nees_per_dof_ci_high}},
             {"nodes_nees_in_band", r.nodes_nees_in_band},
             {"nodes", r.nodes.size()}}},
           {"nodes", nodes}};

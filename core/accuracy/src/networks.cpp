@@ -85,7 +85,7 @@ Network fig31_network(const NoiseModel& noise) {
 }
 
 Network random_network(int units, std::uint64_t seed, const NoiseModel& noise, double range_mm,
-                       int anchors) {
+                       int anchors, int min_neighbours) {
   std::mt19937_64 rng(seed);
   // Mean neighbours ≈ density·π·range² = 8.
   const double side = std::sqrt(units * geometry::kPi * range_mm * range_mm / 8.0);
@@ -121,12 +121,19 @@ Network random_network(int units, std::uint64_t seed, const NoiseModel& noise, d
     for (std::size_t i = 0; i < poses.size(); ++i) {
       add_unit(n, "U" + std::to_string(i + 1), poses[i], known[i]);
     }
+    std::vector<int> neighbours(poses.size(), 0);
     for (std::uint32_t a = 0; a < poses.size(); ++a) {
       for (std::uint32_t b = a + 1; b < poses.size(); ++b) {
-        if ((poses[a].position() - poses[b].position()).norm() <= range_mm) mutual(n, a, b, noise);
+        if ((poses[a].position() - poses[b].position()).norm() <= range_mm) {
+          mutual(n, a, b, noise);
+          ++neighbours[a];
+          ++neighbours[b];
+        }
       }
     }
-    if (all_resolved(n)) return n;
+    const bool connected_enough = std::all_of(neighbours.begin(), neighbours.end(),
+                                              [&](int k) { return k >= min_neighbours; });
+    if (connected_enough && all_resolved(n)) return n;
   }
   return {};  // unreachable for sensible parameters
 }
@@ -165,7 +172,8 @@ Network shared_heading_network(double sigma_phi_rad, int landmarks, int repeats,
                                const NoiseModel& noise) {
   Network n;
   add_unit(n, "K", {0.0, 0.0, 0.4}, true);
-  n.problem.units[0].pose->cov(2, 2) = sigma_phi_rad * sigma_phi_rad;
+  // Position known to 1 mm: a proper prior, so K is a 3-dof state like any surveyed unit.
+  n.problem.units[0].pose->cov = Eigen::Vector3d(1.0, 1.0, sigma_phi_rad * sigma_phi_rad).asDiagonal();
   NoiseModel repeated = noise;
   repeated.repeats = repeats;
   for (int i = 0; i < landmarks; ++i) {

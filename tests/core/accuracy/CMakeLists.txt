@@ -1,1 +1,10 @@
 swarmloc_add_test(test_accuracy SOURCES test_accuracy.cpp LIBS swarmloc_accuracy)
+
+# Plugins loaded by name through the loader: the plugin libraries must be built first.
+swarmloc_add_test(test_accuracy_plugins SOURCES test_accuracy_plugins.cpp
+  LIBS swarmloc_accuracy swarmloc_estimator)
+foreach(plugin joint tracker gaussian)
+  if(TARGET swarmloc_estimator_${plugin})
+    add_dependencies(test_accuracy_plugins swarmloc_estimator_${plugin})
+  endif()
+endforeach()

@@ -20,6 +20,7 @@ Network single_landmark(int repeats, double sigma_phi = 0.0) {
   noise.sigma_rho_mm = 20.0;
   noise.sigma_theta_rad = 0.003;
   Network n = accuracy::shared_heading_network(sigma_phi, 1, repeats, noise);
+  if (sigma_phi == 0.0) n.problem.units[0].pose->cov.setZero();  // exact anchor
   return n;
 }
 
@@ -92,7 +93,9 @@ TEST_CASE("a shared heading error does not average out over repeated bearings") 
   auto bound = accuracy::cramer_rao_bound(n.problem, n.truth);
   REQUIRE(bound.ok());
   const double rho = n.truth.landmarks[0].norm();
-  const double expected = 20.0 * 20.0 / 25.0 + rho * rho * (0.003 * 0.003 / 25.0 + sigma_phi * sigma_phi);
+  // K's position prior (1 mm per axis) adds its 2 mm² to the landmark's trace.
+  const double expected =
+      2.0 + 20.0 * 20.0 / 25.0 + rho * rho * (0.003 * 0.003 / 25.0 + sigma_phi * sigma_phi);
   const auto& l = bound->landmarks[0];
   CHECK(l.cov(0, 0) + l.cov(1, 1) == Approx(expected).epsilon(1e-6));
   CHECK(l.cov(0, 0) + l.cov(1, 1) > rho * rho * sigma_phi * sigma_phi);
@@ -128,7 +131,7 @@ TEST_CASE("fresh draws scatter around the truth with the stated sigma, priors in
     sum_sq += e * e;
     const double dphi = geometry::angle_diff(p.units[0].pose->mean.phi_rad, n.truth.units[0].phi_rad);
     phi_sq += dphi * dphi;
-    CHECK(p.units[0].pose->mean.x_mm == 0.0);  // exact in position
+    CHECK(std::abs(p.units[0].pose->mean.x_mm) < 6.0);  // 1 mm position prior
   }
   CHECK(std::abs(sum / draws) < 4 * 20.0 / std::sqrt(draws));
   CHECK(std::sqrt(sum_sq / draws) == Approx(20.0).epsilon(0.05));
@@ -171,12 +174,16 @@ TEST_CASE("an estimator at the bound scores ratio 1 and NEES 2; an overconfident
   CHECK(s.nees_low < 2.0);
   CHECK(s.nees_high > 2.0);
   CHECK(good->nodes_nees_in_band == 1);
+  CHECK(good->nees_per_dof_ci_low < 1.0);
+  CHECK(good->nees_per_dof_ci_high > 1.0);
+  CHECK(good->nees_per_dof_ci_high - good->nees_per_dof_ci_low < 0.15);
   CHECK(good->ratio_position == Approx(s.ratio_position));
 
   auto over = accuracy::run_monte_carlo(n.problem, n.truth, polar_estimator(0.25), o);
   REQUIRE(over.ok());
   CHECK(over->nodes[0].nees_mean == Approx(8.0).margin(0.6));
   CHECK(over->nodes_nees_in_band == 0);
+  CHECK(over->nees_per_dof_ci_low > 3.0);
   CHECK(over->nodes[0].ratio_position == Approx(1.0).margin(0.05));  // same error, wrong claim
 
   const auto j = accuracy::report_to_json(*good);

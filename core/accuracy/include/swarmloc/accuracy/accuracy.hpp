@@ -112,8 +112,13 @@ struct Report {
   double crlb_position_mm = 0.0;  // √(Σ trace / count)
   double ratio_position = 0.0;
   double nees_per_dof = 0.0;      // Σ NEES / Σ dof over all nodes and trials (ideal 1)
-  double nees_per_dof_low = 0.0;  // 95 % band for that pooled mean, nodes taken independent
+  double nees_per_dof_low = 0.0;  // 95 % χ² band for that pooled mean, nodes taken independent
   double nees_per_dof_high = 0.0;
+  // Errors of nodes in one network are correlated, which widens the spread of the pooled mean
+  // beyond the χ² band above; this 95 % interval comes from the trial-to-trial spread of the
+  // per-trial NEES/dof instead (trials are independent), so it holds either way.
+  double nees_per_dof_ci_low = 0.0;
+  double nees_per_dof_ci_high = 0.0;
   int nodes_nees_in_band = 0;
 };
 

@@ -27,10 +27,13 @@ struct NoiseModel {
 // `units` units placed uniformly at random (at least 600 mm apart: LiDAR-Lite minimum range)
 // in a square sized for a mean of about eight neighbours within `range_mm`; every pair within
 // range measures both ways; the `anchors` units nearest the corners and centre are known
-// exactly. Random headings. Deterministic in `seed`; every unit is resolvable (the layout is
-// re-drawn until it is).
+// exactly. Random headings. Deterministic in `seed`; the layout is re-drawn until every unit
+// is resolvable and has at least `min_neighbours` neighbours. (A unit with one neighbour has
+// just the two ranges of that pair along its line of sight: if one is an outlier, no estimator
+// can tell which, so outlier studies need min_neighbours ≥ 2, and 3 leaves a margin.)
 [[nodiscard]] Network random_network(int units, std::uint64_t seed, const NoiseModel& noise = {},
-                                     double range_mm = 3500.0, int anchors = 3);
+                                     double range_mm = 3500.0, int anchors = 3,
+                                     int min_neighbours = 3);
 
 // A cols × rows grid with `spacing_mm` (jittered by ±10 %), mutual measurements between grid
 // neighbours plus `extra_pairs` random diagonal pairs, anchors at the four corners. The
@@ -38,7 +41,7 @@ struct NoiseModel {
 [[nodiscard]] Network grid_network(int cols, int rows, double spacing_mm, int extra_pairs,
                                    std::uint64_t seed, const NoiseModel& noise = {});
 
-// The thesis's shared-heading point (facts §2.3.3): one unit K at a known position whose
+// The thesis's shared-heading point (facts §2.3.3): one unit K at a position known to 1 mm whose
 // heading is known only to σφ, measuring `landmarks` landmarks `repeats` times each. Every
 // bearing K takes shares K's heading error, so repeating them cannot shrink it.
 [[nodiscard]] Network shared_heading_network(double sigma_phi_rad, int landmarks, int repeats,
