@@ -44,13 +44,19 @@ TEST_CASE("scenario: thesis-5.1 carries the Table 5.1 poses and a 90-position gr
 TEST_CASE("scenario: thesis-5.3 reproduces the Table 5.3 ground-truth distances") {
   auto s = find_scenario("thesis-5.3", {kDir});
   REQUIRE(s.ok());
-  // Table 5.3 gives 4663.9 mm for trial 3, but the Table 5.2 poses it is derived from are
-  // 4716.0 mm apart; the poses are the simulator truth.
-  const double expected[] = {2561.5, 3738.6, 4716.0, 6674.7, 9716.7};
+  // Trial 3 uses S1 y = 1359.0 (Table 5.2 prints 1539.0, a transposition: 1359.0 gives
+  // Table 5.3's distance and theta_21). Table 5.3's angles agree with the poses to ~1.5 mrad,
+  // except trial 3's theta_12 (-0.4323 printed, the poses give -0.4023 either way).
+  const double expected[] = {2561.5, 3738.6, 4663.9, 6674.7, 9716.7};
+  const double theta12[] = {-2.3584, -0.8659, -0.4323, -0.8472, -1.0129};
+  const double theta21[] = {-0.3717, 0.0410, 1.3387, 1.1867, 1.3635};
   for (std::size_t t = 0; t < 5; ++t) {
     auto w = s->build_world(t);
     REQUIRE(w.ok());
-    CHECK(distance(w->unit_pose("S1")->position(), w->unit_pose("S2")->position()) == Approx(expected[t]).margin(0.2));
+    const Pose2 s1 = *w->unit_pose("S1"), s2 = *w->unit_pose("S2");
+    CHECK(distance(s1.position(), s2.position()) == Approx(expected[t]).margin(0.2));
+    if (t != 2) CHECK(wrap_angle(bearing(s1.position(), s2.position()) - s1.phi) == Approx(theta12[t]).margin(2e-3));
+    CHECK(wrap_angle(bearing(s2.position(), s1.position()) - s2.phi) == Approx(theta21[t]).margin(2e-3));
   }
 }
 
