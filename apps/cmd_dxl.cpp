@@ -1,0 +1,490 @@
+// `swarmloc dxl`: bring-up tool for Dynamixel Protocol 2.0 servos (XL430-W250-T) behind a U2D2,
+// or against the in-process simulator with --port sim:1,2. Thin: parse, wire, print.
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <ctime>
+#include <fmt/format.h>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "swarmloc/dynamixel/bus.hpp"
+#include "swarmloc/dynamixel/control_table.hpp"
+#include "swarmloc/dynamixel/sim/sim_bus.hpp"
+#include "swarmloc/dynamixel/sim/sim_stream.hpp"
+#include "swarmloc/dynamixel/xl430.hpp"
+#include "swarmloc/hal/clock.hpp"
+#include "swarmloc/hal/linux/serial_port.hpp"
+
+namespace swarmloc::app {
+
+namespace {
+
+using dxl::Bus;
+using dxl::BusOptions;
+using hal::ErrorKind;
+using json = nlohmann::json;
+constexpr std::string_view kCmd = "dxl";
+
+struct Options {
+  std::string port;
+  std::uint32_t baud = 57600;
+  int timeout_ms = -1;
+  int retries = 2;
+  int latency_ms = -1;
+  bool json = false;
+};
+
+struct Connection {
+  std::unique_ptr<dxl::sim::SimBus> sim;
+  std::unique_ptr<hal::ByteStream> stream;
+  std::unique_ptr<Bus> bus;
+};
+
+std::string_view kind_name(const hal::Error& e) {
+  switch (e.kind) {
+    case ErrorKind::timeout: return "timeout";
+    case ErrorKind::crc: return "crc";
+    case ErrorKind::invalid_argument: return "usage";
+    case ErrorKind::not_found: return "usage";
+    default: return "io";
+  }
+}
+
+[[noreturn]] void fail(const Options& o, const hal::Error& e, int code = kExitFailure) {
+  print_error(o.json, kCmd, kind_name(e), e.describe());
+  exit_with(code);
+}
+
+[[noreturn]] void fail_usage(const Options& o, const std::string& message) {
+  print_error(o.json, kCmd, "usage", message);
+  exit_with(kExitUsage);
+}
+
+// A servo refusal: {"error":"servo","message":...,"code":N}.
+void check_servo(const Options& o, const dxl::Reply& r) {
+  if (r.ok()) return;
+  print_error(o.json, kCmd, "servo", r.check().error().message,
+              json{{"code", static_cast<int>(r.servo_error())}});
+  exit_with(kExitFailure);
+}
+
+void warn_alert(const Options& o, std::uint8_t id, bool alert) {
+  if (alert && !o.json)
+    std::cerr << "swarmloc dxl: warning: ID " << int(id)
+              << " reports a hardware error (alert bit); see `swarmloc dxl get " << int(id)
+              << " hardware_error_status`, clear it with `reboot`\n";
+}
+
+std::uint8_t parse_id(const Options& o, const std::string& s, bool broadcast_ok = false) {
+  try {
+    const long long v = parse_integer(s, 0, 254, "ID");
+    if (v == dxl::kBroadcastId && broadcast_ok) return dxl::kBroadcastId;
+    if (v > dxl::kMaxId) throw CLI::ValidationError("ID", "'" + s + "' is not a servo ID (0..252)");
+    return static_cast<std::uint8_t>(v);
+  } catch (const CLI::ValidationError& e) {
+    fail_usage(o, e.what());
+  }
+}
+
+long long parse_num(const Options& o, const std::string& s, long long lo, long long hi, std::string_view what) {
+  try {
+    return parse_integer(s, lo, hi, what);
+  } catch (const CLI::ValidationError& e) {
+    fail_usage(o, e.what());
+  }
+}
+
+const dxl::Register& parse_name(const Options& o, const std::string& name) {
+  const dxl::Register* r = dxl::find_register(name);
+  if (!r) fail_usage(o, "no control-table item named '" + name + "' (e.g. present_position, torque_enable, id)");
+  return *r;
+}
+
+Connection connect(const Options& o) {
+  Connection c;
+  hal::Clock& clock = hal::SystemClock::instance();
+  BusOptions bo;
+  bo.baud = o.baud;
+  bo.retries = o.retries;
+  if (o.timeout_ms >= 0) bo.fixed_timeout = std::chrono::milliseconds(o.timeout_ms);
+  if (o.port.rfind("sim:", 0) == 0) {
+    // In-process simulator: "sim:" = one servo with ID 1, "sim:1,2,5" = those IDs.
+    c.sim = std::make_unique<dxl::sim::SimBus>();
+    std::string list = o.port.substr(4);
+    if (list.empty()) list = "1";
+    std::size_t pos = 0;
+    while (pos <= list.size()) {
+      const std::size_t comma = std::min(list.find(',', pos), list.size());
+      auto& s = c.sim->add(parse_id(o, list.substr(pos, comma - pos)));
+      if (auto code = dxl::code_from_baud(o.baud)) s.poke(dxl::reg::baud_rate.address, 1, *code);
+      pos = comma + 1;
+    }
+    c.stream = std::make_unique<dxl::sim::SimStream>(*c.sim, clock, o.baud);
+  } else {
+    auto s = hal::sys::open_serial_port(o.port, {o.baud, true, std::nullopt});
+    if (!s) fail(o, s.error(), kExitNoDevice);
+    c.stream = std::move(*s);
+    if (o.latency_ms >= 0) {
+      bo.adapter_latency = std::chrono::milliseconds(o.latency_ms);
+    } else if (auto lat = hal::sys::ftdi_latency_timer_ms(o.port); lat.ok()) {
+      bo.adapter_latency = std::chrono::milliseconds(*lat);
+      if (*lat > 2)
+        std::cerr << "swarmloc dxl: warning: " << o.port << " is an FTDI port with a " << *lat
+                  << " ms latency timer: every reply can wait that long. Set it to 1 ms with the "
+                     "udev rule in udev/ or: echo 1 | sudo tee "
+                     "/sys/bus/usb-serial/devices/<ttyUSBn>/latency_timer\n";
+    }
+  }
+  c.bus = std::make_unique<Bus>(*c.stream, clock, bo);
+  return c;
+}
+
+json value_json(const dxl::Reply& r, const dxl::Register* item) {
+  if (r.data.size() > 4) return r.data;
+  if (item && item->is_signed && item->size == r.data.size()) return r.signed_value();
+  return r.value();
+}
+
+std::string physical(const dxl::Register& r, long long v) {
+  if (r.unit_name.empty() || r.unit == 1.0) return r.unit_name.empty() ? "" : fmt::format(" {}", r.unit_name);
+  return fmt::format(" ({:.4g} {})", static_cast<double>(v) * r.unit, r.unit_name);
+}
+
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop = true; }
+
+void print_ping(const Options& o, const dxl::PingInfo& p, json* list) {
+  json j{{"id", p.id}, {"model", p.model}, {"firmware", p.firmware}};
+  if (p.alert()) j["alert"] = true;
+  if (list) {
+    list->push_back(j);
+    return;
+  }
+  if (o.json) {
+    print_json(j, true);
+  } else {
+    std::cout << fmt::format("ID {:3}  model {}{}  firmware {}{}\n", p.id, p.model,
+                             p.model == dxl::Xl430::kModelNumber ? " (XL430-W250)" : "", p.firmware,
+                             p.alert() ? "  ALERT: hardware error" : "");
+  }
+}
+
+}  // namespace
+
+void register_dxl(CLI::App& root) {
+  auto o = std::make_shared<Options>();
+  auto* app = root.add_subcommand("dxl", "Dynamixel Protocol 2.0 bring-up: scan, read/write the control table, monitor, bench");
+  app->add_option("--port", o->port, "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID")->required();
+  app->add_option("--baud", o->baud, "baud rate (57600 is the XL430 factory setting)")->capture_default_str();
+  app->add_option("--timeout-ms", o->timeout_ms, "fixed reply timeout (default: computed from baud, sizes and latency)");
+  app->add_option("--retries", o->retries, "extra attempts after a timeout or corrupt reply")->capture_default_str()->check(CLI::Range(0, 20));
+  app->add_option("--latency-ms", o->latency_ms, "adapter latency (default: read from the FTDI latency timer)");
+  app->add_flag("--json", o->json, "machine-readable output");
+  app->require_subcommand(1);
+
+  auto* scan = app->add_subcommand("scan", "broadcast ping: list every servo on the bus");
+  auto max_id = std::make_shared<int>(dxl::kMaxId);
+  scan->add_option("--max-id", *max_id, "highest ID to wait for")->check(CLI::Range(0, 252));
+  scan->callback([o, max_id] {
+    auto c = connect(*o);
+    auto r = c.bus->scan(static_cast<std::uint8_t>(*max_id));
+    if (!r) fail(*o, r.error());
+    json list = json::array();
+    for (const auto& p : *r) print_ping(*o, p, o->json ? &list : nullptr);
+    if (o->json) print_json(list, true);
+    else if (r->empty()) std::cout << "no servo answered at " << o->baud << " baud (try --baud 1000000, check power)\n";
+  });
+
+  auto* ping = app->add_subcommand("ping", "ping one servo");
+  auto id_s = std::make_shared<std::string>();
+  ping->add_option("ID", *id_s)->required();
+  ping->callback([o, id_s] {
+    const auto id = parse_id(*o, *id_s);
+    auto c = connect(*o);
+    auto p = c.bus->ping(id);
+    if (!p) fail(*o, p.error());
+    print_ping(*o, *p, nullptr);
+  });
+
+  auto* read = app->add_subcommand("read", "read LEN bytes at ADDR");
+  auto args = std::make_shared<std::vector<std::string>>();
+  read->add_option("ID ADDR LEN", *args)->required()->expected(3);
+  read->callback([o, args] {
+    const auto id = parse_id(*o, (*args)[0]);
+    const auto addr = static_cast<std::uint16_t>(parse_num(*o, (*args)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
+    const auto len = static_cast<std::uint16_t>(parse_num(*o, (*args)[2], 1, 1000, "LEN"));
+    auto c = connect(*o);
+    auto r = c.bus->read(id, addr, len);
+    if (!r) fail(*o, r.error());
+    check_servo(*o, *r);
+    warn_alert(*o, id, r->alert());
+    const dxl::Register* item = dxl::find_register_at(addr);
+    if (item && item->size != len) item = nullptr;
+    json j{{"id", id}, {"address", addr}, {"length", len}, {"value", value_json(*r, item)}};
+    if (item) j["name"] = item->name;
+    if (r->alert()) j["alert"] = true;
+    if (o->json) print_json(j, true);
+    else std::cout << j["value"].dump() << (item ? "  (" + std::string(item->name) + ")" : "") << "\n";
+  });
+
+  auto* write = app->add_subcommand("write", "write VALUE (LEN = 1, 2 or 4 bytes) at ADDR");
+  auto wargs = std::make_shared<std::vector<std::string>>();
+  write->add_option("ID ADDR LEN VALUE", *wargs)->required()->expected(4);
+  write->callback([o, wargs] {
+    const auto id = parse_id(*o, (*wargs)[0], true);
+    const auto addr = static_cast<std::uint16_t>(parse_num(*o, (*wargs)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
+    const auto len = parse_num(*o, (*wargs)[2], 1, 4, "LEN");
+    if (len == 3) fail_usage(*o, "LEN must be 1, 2 or 4");
+    const long long lo = -(1LL << (8 * len - 1)), hi = (1LL << (8 * len)) - 1;
+    const auto value = parse_num(*o, (*wargs)[3], lo, hi, "VALUE");
+    std::vector<std::uint8_t> data;
+    dxl::put_le(data, static_cast<std::uint32_t>(value), static_cast<std::size_t>(len));
+    auto c = connect(*o);
+    auto r = c.bus->write(id, addr, data);
+    if (!r) fail(*o, r.error());
+    check_servo(*o, *r);
+    warn_alert(*o, id, r->alert());
+    json j{{"id", id}, {"address", addr}, {"length", len}, {"value", value}, {"confirmed", r->confirmed}};
+    if (o->json) print_json(j, true);
+    else std::cout << "ok" << (r->confirmed ? "" : " (not confirmed: broadcast or status return level < 2)") << "\n";
+  });
+
+  auto* get = app->add_subcommand("get", "read a control-table item by name");
+  auto gargs = std::make_shared<std::vector<std::string>>();
+  get->add_option("ID NAME", *gargs)->required()->expected(2);
+  get->callback([o, gargs] {
+    const auto id = parse_id(*o, (*gargs)[0]);
+    const auto& item = parse_name(*o, (*gargs)[1]);
+    auto c = connect(*o);
+    auto r = c.bus->read(id, item.address, item.size);
+    if (!r) fail(*o, r.error());
+    check_servo(*o, *r);
+    warn_alert(*o, id, r->alert());
+    const long long v = item.is_signed ? r->signed_value() : static_cast<long long>(r->value());
+    json j{{"id", id}, {"name", item.name}, {"address", item.address}, {"length", item.size}, {"value", v}};
+    if (r->alert()) j["alert"] = true;
+    if (o->json) {
+      print_json(j, true);
+      return;
+    }
+    std::cout << item.name << " = " << v << physical(item, v);
+    if (item.address == dxl::reg::hardware_error_status.address)
+      std::cout << "  [" << dxl::HardwareError{static_cast<std::uint8_t>(v)}.describe() << "]";
+    if (item.address == dxl::reg::operating_mode.address && dxl::is_valid_operating_mode(v))
+      std::cout << "  [" << dxl::to_string(static_cast<dxl::OperatingMode>(v)) << "]";
+    if (item.address == dxl::reg::baud_rate.address)
+      if (auto b = dxl::baud_from_code(static_cast<std::uint8_t>(v))) std::cout << "  [" << *b << " baud]";
+    std::cout << "\n";
+  });
+
+  auto* set = app->add_subcommand("set", "write a control-table item by name (checks range and the EEPROM lock)");
+  auto sargs = std::make_shared<std::vector<std::string>>();
+  set->add_option("ID NAME VALUE", *sargs)->required()->expected(3);
+  set->callback([o, sargs] {
+    const auto id = parse_id(*o, (*sargs)[0]);
+    const auto& item = parse_name(*o, (*sargs)[1]);
+    const auto value = parse_num(*o, (*sargs)[2], item.min, item.max, item.name);
+    auto c = connect(*o);
+    dxl::Xl430 servo(*c.bus, id);
+    if (auto s = servo.write(item, value); !s) {
+      const auto& e = s.error();
+      if (servo.last_servo_error() != dxl::ServoError::none) {
+        print_error(o->json, kCmd, "servo", e.message,
+                    json{{"code", static_cast<int>(servo.last_servo_error())}});
+        exit_with(kExitFailure);
+      }
+      fail(*o, e);
+    }
+    warn_alert(*o, id, servo.alert());
+    json j{{"id", id}, {"name", item.name}, {"address", item.address}, {"length", item.size}, {"value", value}};
+    if (o->json) print_json(j, true);
+    else std::cout << item.name << " = " << value << physical(item, value) << "\n";
+  });
+
+  auto* sread = app->add_subcommand("sync-read", "read one item from several servos in one transaction");
+  auto srargs = std::make_shared<std::vector<std::string>>();
+  auto fast = std::make_shared<bool>(false);
+  sread->add_option("NAME ID...", *srargs)->required()->expected(2, 253);
+  sread->add_flag("--fast", *fast, "use Fast Sync Read (0x8A, firmware 45+)");
+  sread->callback([o, srargs, fast] {
+    const auto& item = parse_name(*o, (*srargs)[0]);
+    std::vector<std::uint8_t> ids;
+    for (std::size_t i = 1; i < srargs->size(); ++i) ids.push_back(parse_id(*o, (*srargs)[i]));
+    auto c = connect(*o);
+    auto r = *fast ? c.bus->fast_sync_read(item.address, item.size, ids)
+                   : c.bus->sync_read(item.address, item.size, ids);
+    if (!r) fail(*o, r.error());
+    json list = json::array();
+    bool all_ok = true;
+    for (const auto& res : *r) {
+      json j{{"id", res.id}};
+      if (!res.reply.ok()) {
+        all_ok = false;
+        j["error"] = kind_name(res.reply.error());
+        j["message"] = res.reply.error().describe();
+      } else if (!res.reply->ok()) {
+        all_ok = false;
+        j["error"] = "servo";
+        j["message"] = res.reply->check().error().message;
+        j["code"] = static_cast<int>(res.reply->servo_error());
+      } else {
+        j["value"] = value_json(*res.reply, &item);
+        if (res.reply->alert()) j["alert"] = true;
+      }
+      list.push_back(j);
+    }
+    if (o->json) {
+      print_json(list, true);
+    } else {
+      for (const auto& j : list)
+        std::cout << fmt::format("ID {:3}  {}\n", j["id"].get<int>(),
+                                 j.contains("value") ? item.name.data() + std::string(" = ") + j["value"].dump()
+                                                     : j["message"].get<std::string>());
+    }
+    if (!all_ok) exit_with(kExitFailure);
+  });
+
+  auto* swrite = app->add_subcommand("sync-write", "write one item on several servos: NAME ID=VALUE...");
+  auto swargs = std::make_shared<std::vector<std::string>>();
+  swrite->add_option("NAME ID=VALUE...", *swargs)->required()->expected(2, 253);
+  swrite->callback([o, swargs] {
+    const auto& item = parse_name(*o, (*swargs)[0]);
+    if (!item.writable()) fail_usage(*o, std::string(item.name) + " is read-only");
+    std::vector<dxl::SyncWriteItem> items;
+    for (std::size_t i = 1; i < swargs->size(); ++i) {
+      const std::string& a = (*swargs)[i];
+      const auto eq = a.find('=');
+      if (eq == std::string::npos) fail_usage(*o, "'" + a + "' is not ID=VALUE");
+      dxl::SyncWriteItem it;
+      it.id = parse_id(*o, a.substr(0, eq));
+      const auto v = parse_num(*o, a.substr(eq + 1), item.min, item.max, item.name);
+      dxl::put_le(it.data, static_cast<std::uint32_t>(v), item.size);
+      items.push_back(std::move(it));
+    }
+    auto c = connect(*o);
+    if (auto s = c.bus->sync_write(item.address, item.size, items); !s) fail(*o, s.error());
+    if (o->json) print_json(json{{"name", item.name}, {"count", items.size()}}, true);
+    else std::cout << "ok (sync write is never answered; read back to check)\n";
+  });
+
+  auto* reboot = app->add_subcommand("reboot", "reboot a servo (clears a hardware-error shutdown)");
+  auto rid = std::make_shared<std::string>();
+  reboot->add_option("ID", *rid)->required();
+  reboot->callback([o, rid] {
+    const auto id = parse_id(*o, *rid, true);
+    auto c = connect(*o);
+    auto r = c.bus->reboot(id);
+    if (!r) fail(*o, r.error());
+    check_servo(*o, *r);
+    if (o->json) print_json(json{{"id", id}, {"rebooted", true}}, true);
+    else std::cout << "ok\n";
+  });
+
+  auto* monitor = app->add_subcommand("monitor", "stream position/velocity/load/temperature/voltage");
+  auto margs = std::make_shared<std::vector<std::string>>();
+  auto rate = std::make_shared<double>(10.0);
+  auto count = std::make_shared<int>(0);
+  auto zero = std::make_shared<int>(dxl::kDefaultZeroStep);
+  monitor->add_option("ID...", *margs)->required()->expected(1, 253);
+  monitor->add_option("--zero-step", *zero, "encoder step of 0 rad (per-unit calibration, e.g. 2037)")
+      ->capture_default_str()->check(CLI::Range(0, 4095));
+  monitor->add_option("--rate-hz", *rate, "samples per second")->capture_default_str()->check(CLI::Range(0.1, 1000.0));
+  monitor->add_option("--count", *count, "stop after N samples (0 = until Ctrl-C)");
+  monitor->callback([o, margs, rate, count, zero] {
+    std::vector<std::uint8_t> ids;
+    for (const auto& s : *margs) ids.push_back(parse_id(*o, s));
+    auto c = connect(*o);
+    hal::Clock& clock = hal::SystemClock::instance();
+    g_stop = false;
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    const auto period = std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / *rate));
+    auto next = clock.now();
+    const auto t0 = next;
+    if (!o->json) std::cout << "    t[s]   ID  position  angle[rad]  velocity[rpm]  load[%]  temp[C]  voltage[V]\n";
+    for (int n = 0; (*count == 0 || n < *count) && !g_stop; ++n) {
+      auto r = c.bus->sync_read(dxl::kFeedbackAddress, dxl::kFeedbackLength, ids);
+      if (!r) fail(*o, r.error());
+      const double t = std::chrono::duration<double>(clock.now() - t0).count();
+      for (const auto& res : *r) {
+        if (!res.reply.ok() || !res.reply->ok()) {
+          const std::string msg = res.reply.ok() ? res.reply->check().error().message : res.reply.error().describe();
+          if (o->json) print_json(json{{"t", t}, {"id", res.id}, {"error", res.reply.ok() ? "servo" : kind_name(res.reply.error())}, {"message", msg}}, true);
+          else std::cout << fmt::format("{:8.3f}  {:3}  {}\n", t, res.id, msg);
+          continue;
+        }
+        const auto fb = dxl::decode_feedback(res.reply->data, res.reply->alert());
+        const dxl::AngleMap map(*zero);
+        if (o->json) {
+          print_json(json{{"t", t}, {"id", res.id}, {"position", fb.position}, {"angle_rad", map.to_rad(fb.position)},
+                          {"velocity_rpm", fb.velocity * 0.229}, {"load_percent", fb.load * 0.1},
+                          {"temperature_c", fb.temperature}, {"voltage_v", fb.input_voltage * 0.1}, {"alert", fb.alert}},
+                     true);
+        } else {
+          std::cout << fmt::format("{:8.3f}  {:3}  {:8}  {:10.4f}  {:13.2f}  {:7.1f}  {:7}  {:10.1f}{}\n", t, res.id,
+                                   fb.position, map.to_rad(fb.position), fb.velocity * 0.229, fb.load * 0.1,
+                                   fb.temperature, fb.input_voltage * 0.1, fb.alert ? "  ALERT" : "");
+        }
+      }
+      std::cout.flush();
+      next += period;
+      clock.sleep_until(next);
+    }
+  });
+
+  auto* bench = app->add_subcommand("bench", "round trips/s and CPU time per transaction");
+  auto bargs = std::make_shared<std::vector<std::string>>();
+  auto iterations = std::make_shared<int>(1000);
+  bench->add_option("ID...", *bargs)->required()->expected(1, 253);
+  bench->add_option("--count", *iterations, "transactions per measurement")->capture_default_str()->check(CLI::Range(1, 10000000));
+  bench->callback([o, bargs, iterations] {
+    std::vector<std::uint8_t> ids;
+    for (const auto& s : *bargs) ids.push_back(parse_id(*o, s));
+    auto c = connect(*o);
+    hal::Clock& clock = hal::SystemClock::instance();
+    json results = json::array();
+    auto measure = [&](const std::string& what, auto&& txn) {
+      int failures = 0;
+      const double cpu0 = cpu_seconds();
+      const auto t0 = clock.now();
+      for (int i = 0; i < *iterations; ++i) failures += txn() ? 0 : 1;
+      const double wall = std::chrono::duration<double>(clock.now() - t0).count();
+      const double cpu = cpu_seconds() - cpu0;
+      const double n = *iterations;
+      json j{{"transaction", what}, {"count", *iterations}, {"failures", failures},
+             {"round_trips_per_s", n / wall}, {"wall_us", wall / n * 1e6}, {"cpu_us", cpu / n * 1e6}};
+      if (!o->json)
+        std::cout << fmt::format("{:28} {:9.0f} round trips/s  {:8.1f} us wall  {:6.2f} us CPU per transaction  ({} failed)\n",
+                                 what, n / wall, wall / n * 1e6, cpu / n * 1e6, failures);
+      results.push_back(j);
+    };
+    measure("read 4 bytes ID " + std::to_string(ids[0]), [&] {
+      auto r = c.bus->read(ids[0], dxl::reg::present_position.address, 4);
+      return r.ok() && r->ok();
+    });
+    measure("sync read 4 bytes x " + std::to_string(ids.size()) + " IDs", [&] {
+      auto r = c.bus->sync_read(dxl::reg::present_position.address, 4, ids);
+      if (!r) return false;
+      for (const auto& x : *r)
+        if (!x.reply.ok()) return false;
+      return true;
+    });
+    if (o->json) print_json(results, true);
+    if (o->port.rfind("sim:", 0) == 0 && !o->json)
+      std::cout << "(sim: runs the simulator in this process, so its CPU time is included)\n";
+  });
+}
+
+}  // namespace swarmloc::app
