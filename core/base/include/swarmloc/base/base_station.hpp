@@ -1,0 +1,135 @@
+// The base station (issue 7, DESIGN.md §5): collects every unit's measurements (sequence
+// accounting: a duplicate or a stale epoch is dropped, a gap counted), keeps a sliding window,
+// runs the estimator plugin named in base.yaml at a set rate, publishes every unit's pose and
+// covariance back, and publishes the LiDAR schedule so no two facing units fire at once
+// (§5.3.1: two LIDAR-Lites aimed at each other corrupt each other's readings).
+//
+// base.yaml:
+//   swarm: lab
+//   transport: {kind: mqtt, host: 127.0.0.1, port: 1883}
+//   estimator: {plugin: gaussian, params: {}}
+//   rate_hz: 1          # estimator runs
+//   window_s: 60        # measurements older than this leave the window
+//   max_measurements: 20000
+//   schedule: {slot_s: 0.5, horizon_slots: 8, enabled: true}
+//   units:
+//     - {id: S1, known: true, pose: [0, 0, 0], targets: [S2, S3]}
+//     - {id: S2, targets: [S1]}
+//   landmarks: [L1]
+#pragma once
+
+#include <deque>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "swarmloc/estimation/problem.hpp"
+#include "swarmloc/estimator/config.hpp"
+#include "swarmloc/estimator/plugin.hpp"
+#include "swarmloc/hal/clock.hpp"
+#include "swarmloc/runtime/log.hpp"
+#include "swarmloc/transport/sequence.hpp"
+#include "swarmloc/transport/transport.hpp"
+
+namespace swarmloc::base {
+
+struct BaseUnit {
+  std::string id;
+  std::optional<geometry::PoseGaussian> pose;  // known (anchor) units
+  std::vector<std::string> targets;            // whom its LiDAR may point at (schedule)
+};
+
+struct BaseConfig {
+  std::string swarm = "default";
+  std::filesystem::path source;
+  std::string transport_kind = "in_process";
+  std::string host = "127.0.0.1";
+  int port = 1883;
+  estimator::EstimatorSelection estimator;
+  double rate_hz = 1.0;
+  double window_s = 60.0;
+  std::size_t max_measurements = 20000;
+  bool schedule_enabled = true;
+  double slot_s = 0.5;
+  int horizon_slots = 8;
+  std::vector<BaseUnit> units;
+  std::vector<std::string> landmarks;
+
+  [[nodiscard]] hal::Status validate() const;
+};
+
+hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::string_view source);
+hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file);
+
+// Greedy colouring of the "may face each other" graph (A targets B and B targets A): units of
+// one group may fire together, groups take turns. Deterministic (config order).
+std::vector<std::vector<std::string>> lidar_groups(const std::vector<BaseUnit>& units);
+
+struct BaseStats {
+  std::uint64_t received = 0;
+  std::uint64_t accepted = 0;
+  std::uint64_t duplicates = 0;
+  std::uint64_t stale = 0;
+  std::uint64_t unknown_unit = 0;   // a measurement from a unit not in the config: dropped
+  std::uint64_t solves = 0;
+  std::uint64_t solve_failures = 0;
+  std::uint64_t poses_published = 0;
+  std::uint64_t schedules_published = 0;
+  std::uint64_t window_evicted = 0;
+};
+
+class BaseStation {
+ public:
+  BaseStation(BaseConfig config, estimator::Estimator estimator, transport::Transport& transport,
+              hal::Clock& clock, runtime::LogSink log = runtime::stderr_sink());
+
+  hal::Status start();  // subscribes to every unit's measurements
+  // Polls the transport, publishes schedules and runs the estimator when due; returns the
+  // next time something is due.
+  hal::TimePoint step();
+  // Runs the estimator on the window now and publishes poses.
+  hal::Result<estimation::Solution> solve_now();
+  // The estimator on any measurement set (the simulator's per-position estimates).
+  hal::Result<estimation::Solution> solve(const std::vector<transport::Measurement>& measurements);
+  // The problem the window makes (units of the config + landmarks named or seen).
+  [[nodiscard]] estimation::Problem problem_of(const std::vector<transport::Measurement>& measurements) const;
+
+  [[nodiscard]] const std::deque<transport::Measurement>& window() const { return window_; }
+  [[nodiscard]] const BaseStats& stats() const { return stats_; }
+  [[nodiscard]] const transport::SequenceTracker& sequences() const { return tracker_; }
+  [[nodiscard]] const std::optional<estimation::Solution>& last_solution() const { return last_; }
+  [[nodiscard]] const estimation::Problem& last_problem() const { return last_problem_; }
+  [[nodiscard]] const BaseConfig& config() const { return config_; }
+  [[nodiscard]] std::string_view estimator_name() const { return estimator_.name(); }
+  // Every accepted measurement (the simulator records them).
+  void set_measurement_listener(std::function<void(const transport::Measurement&)> l) { listener_ = std::move(l); }
+  void clear_window() { window_.clear(); }
+
+ private:
+  void on_measurement(const transport::Measurement& m);
+  void publish_schedules(hal::TimePoint now);
+  void publish_poses(const estimation::Problem& p, const estimation::Solution& s);
+  [[nodiscard]] double seconds(hal::TimePoint t) const;
+
+  BaseConfig config_;
+  estimator::Estimator estimator_;
+  transport::Transport& transport_;
+  hal::Clock& clock_;
+  runtime::LogSink log_;
+  transport::SequenceTracker tracker_;
+  std::deque<transport::Measurement> window_;
+  std::vector<std::vector<std::string>> groups_;
+  std::set<std::string> unit_ids_;
+  hal::TimePoint next_solve_{}, next_schedule_{};
+  std::uint64_t pose_seq_ = 0, schedule_seq_ = 0, epoch_ = 0;
+  std::optional<estimation::Solution> last_;
+  estimation::Problem last_problem_;
+  BaseStats stats_;
+  std::function<void(const transport::Measurement&)> listener_;
+};
+
+}  // namespace swarmloc::base

@@ -1,0 +1,352 @@
+#include "swarmloc/base/base_station.hpp"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "swarmloc/transport/messages.hpp"
+
+namespace swarmloc::base {
+
+namespace {
+
+using hal::ErrorKind;
+using namespace std::chrono_literals;
+
+// A measurement in flight across a slot boundary must not overlap the next group's first
+// reading: the last part of every slot is a guard (one LIDAR-Lite acquisition is < 20 ms).
+constexpr double kGuardFraction = 0.1;
+
+hal::Duration secs(double s) {
+  return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(s));
+}
+
+}  // namespace
+
+hal::Status BaseConfig::validate() const {
+  const std::string src = source.empty() ? std::string("base config") : source.string();
+  auto bad = [&](const std::string& key, const std::string& why) {
+    return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}: {}", src, key, why));
+  };
+  if (!transport::is_valid_id(swarm)) return bad("swarm", fmt::format("'{}' is not a valid id", swarm));
+  if (transport_kind != "in_process" && transport_kind != "mqtt")
+    return bad("transport.kind", fmt::format("'{}' unknown (in_process, mqtt)", transport_kind));
+  if (port < 1 || port > 65535) return bad("transport.port", "must be in 1..65535");
+  if (!(rate_hz > 0 && rate_hz <= 100)) return bad("rate_hz", "must be in (0, 100]");
+  if (!(window_s > 0)) return bad("window_s", "must be > 0");
+  if (max_measurements < 1) return bad("max_measurements", "must be >= 1");
+  if (!(slot_s > 0.02)) return bad("schedule.slot_s", "must be > 0.02 (a LiDAR reading takes up to 20 ms)");
+  if (horizon_slots < 1 || horizon_slots > static_cast<int>(transport::kMaxScheduleSlots))
+    return bad("schedule.horizon_slots", fmt::format("must be in 1..{}", transport::kMaxScheduleSlots));
+  if (units.empty()) return bad("units", "at least one unit is needed");
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < units.size(); ++i) {
+    if (!transport::is_valid_id(units[i].id)) return bad(fmt::format("units[{}].id", i), fmt::format("'{}' is not a valid id", units[i].id));
+    if (!ids.insert(units[i].id).second) return bad(fmt::format("units[{}].id", i), fmt::format("duplicate '{}'", units[i].id));
+  }
+  for (std::size_t i = 0; i < landmarks.size(); ++i) {
+    if (!transport::is_valid_id(landmarks[i])) return bad(fmt::format("landmarks[{}]", i), fmt::format("'{}' is not a valid id", landmarks[i]));
+    if (!ids.insert(landmarks[i]).second) return bad(fmt::format("landmarks[{}]", i), fmt::format("'{}' is already a unit or landmark", landmarks[i]));
+  }
+  for (std::size_t i = 0; i < units.size(); ++i)
+    for (std::size_t j = 0; j < units[i].targets.size(); ++j)
+      if (!ids.count(units[i].targets[j]))
+        return bad(fmt::format("units[{}].targets[{}]", i, j), fmt::format("'{}' is neither a unit nor a landmark", units[i].targets[j]));
+  return {};
+}
+
+hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::string_view source) {
+  const std::string src(source);
+  auto bad = [&](const std::string& key, const std::string& why) {
+    return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}: {}", src, key, why));
+  };
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(yaml_text));
+  } catch (const YAML::Exception& e) {
+    return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: not valid YAML: {}", src, e.what()));
+  }
+  if (!root.IsMap()) return bad("(top level)", "must be a mapping");
+  static const std::set<std::string> kTop{"swarm", "transport", "estimator", "rate_hz", "window_s",
+                                          "max_measurements", "schedule", "units", "landmarks"};
+  for (const auto& kv : root)
+    if (!kTop.count(kv.first.as<std::string>()))
+      return bad(kv.first.as<std::string>(), "unknown key (swarm, transport, estimator, rate_hz, window_s, max_measurements, schedule, units, landmarks)");
+  BaseConfig c;
+  c.source = src;
+  std::string key;
+  try {
+    key = "swarm";
+    if (root["swarm"]) c.swarm = root["swarm"].as<std::string>();
+    if (const auto t = root["transport"]) {
+      for (const auto& kv : t)
+        if (const auto k = kv.first.as<std::string>(); k != "kind" && k != "host" && k != "port")
+          return bad("transport." + k, "unknown key (kind, host, port)");
+      key = "transport.kind";
+      if (t["kind"]) c.transport_kind = t["kind"].as<std::string>();
+      key = "transport.host";
+      if (t["host"]) c.host = t["host"].as<std::string>();
+      key = "transport.port";
+      if (t["port"]) c.port = t["port"].as<int>();
+    }
+    key = "rate_hz";
+    if (root["rate_hz"]) c.rate_hz = root["rate_hz"].as<double>();
+    key = "window_s";
+    if (root["window_s"]) c.window_s = root["window_s"].as<double>();
+    key = "max_measurements";
+    if (root["max_measurements"]) c.max_measurements = root["max_measurements"].as<std::size_t>();
+    if (const auto s = root["schedule"]) {
+      for (const auto& kv : s)
+        if (const auto k = kv.first.as<std::string>(); k != "slot_s" && k != "horizon_slots" && k != "enabled")
+          return bad("schedule." + k, "unknown key (slot_s, horizon_slots, enabled)");
+      key = "schedule.slot_s";
+      if (s["slot_s"]) c.slot_s = s["slot_s"].as<double>();
+      key = "schedule.horizon_slots";
+      if (s["horizon_slots"]) c.horizon_slots = s["horizon_slots"].as<int>();
+      key = "schedule.enabled";
+      if (s["enabled"]) c.schedule_enabled = s["enabled"].as<bool>();
+    }
+    key = "units";
+    const auto us = root["units"];
+    if (!us || !us.IsSequence()) return bad("units", "missing or not a list of {id, known, pose, targets}");
+    for (std::size_t i = 0; i < us.size(); ++i) {
+      const auto prefix = fmt::format("units[{}]", i);
+      for (const auto& kv : us[i])
+        if (const auto k = kv.first.as<std::string>(); k != "id" && k != "known" && k != "pose" && k != "cov" && k != "targets")
+          return bad(prefix + "." + k, "unknown key (id, known, pose, cov, targets)");
+      BaseUnit u;
+      key = prefix + ".id";
+      if (!us[i]["id"]) return bad(key, "missing");
+      u.id = us[i]["id"].as<std::string>();
+      key = prefix + ".known";
+      const bool known = us[i]["known"] ? us[i]["known"].as<bool>() : static_cast<bool>(us[i]["pose"]);
+      if (known) {
+        key = prefix + ".pose";
+        const auto p = us[i]["pose"];
+        if (!p || !p.IsSequence() || p.size() != 3) return bad(key, "a known unit needs pose: [x_mm, y_mm, phi_rad]");
+        geometry::PoseGaussian g;
+        g.mean = {p[0].as<double>(), p[1].as<double>(), p[2].as<double>()};
+        if (const auto cv = us[i]["cov"]) {
+          key = prefix + ".cov";
+          if (!cv.IsSequence() || cv.size() != 3) return bad(key, "must be [var_x, var_y, var_phi]");
+          g.cov = Eigen::Vector3d(cv[0].as<double>(), cv[1].as<double>(), cv[2].as<double>()).asDiagonal();
+        }
+        u.pose = g;
+      }
+      key = prefix + ".targets";
+      if (const auto ts = us[i]["targets"]) {
+        if (!ts.IsSequence()) return bad(key, "must be a list of ids");
+        for (const auto& t : ts) u.targets.push_back(t.as<std::string>());
+      }
+      c.units.push_back(std::move(u));
+    }
+    key = "landmarks";
+    if (const auto ls = root["landmarks"]) {
+      if (!ls.IsSequence()) return bad(key, "must be a list of ids");
+      for (const auto& l : ls) c.landmarks.push_back(l.as<std::string>());
+    }
+  } catch (const YAML::Exception&) {
+    return bad(key, "has the wrong type");
+  }
+  auto sel = estimator::estimator_selection_from_yaml(root, src);
+  if (!sel) return std::move(sel).error();
+  c.estimator = std::move(sel).value();
+  SWARMLOC_TRY(c.validate());
+  return c;
+}
+
+hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) return hal::errno_error(fmt::format("cannot open base config '{}'", file.string()), errno);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_base_config(ss.str(), file.string());
+}
+
+std::vector<std::vector<std::string>> lidar_groups(const std::vector<BaseUnit>& units) {
+  auto targets = [&](const BaseUnit& a, const std::string& b) {
+    return a.targets.empty() || std::find(a.targets.begin(), a.targets.end(), b) != a.targets.end();
+  };
+  std::vector<std::vector<std::string>> groups;
+  std::vector<int> colour(units.size(), -1);
+  for (std::size_t i = 0; i < units.size(); ++i) {
+    for (int c = 0;; ++c) {
+      bool clash = false;
+      for (std::size_t j = 0; j < i && !clash; ++j)
+        clash = colour[j] == c && targets(units[i], units[j].id) && targets(units[j], units[i].id);
+      if (!clash) {
+        colour[i] = c;
+        if (static_cast<std::size_t>(c) >= groups.size()) groups.resize(static_cast<std::size_t>(c) + 1);
+        groups[static_cast<std::size_t>(c)].push_back(units[i].id);
+        break;
+      }
+    }
+  }
+  return groups;
+}
+
+BaseStation::BaseStation(BaseConfig config, estimator::Estimator estimator, transport::Transport& transport,
+                         hal::Clock& clock, runtime::LogSink log)
+    : config_(std::move(config)),
+      estimator_(std::move(estimator)),
+      transport_(transport),
+      clock_(clock),
+      log_(log ? std::move(log) : runtime::null_sink()) {
+  for (const auto& u : config_.units) unit_ids_.insert(u.id);
+  groups_ = lidar_groups(config_.units);
+  epoch_ = static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
+double BaseStation::seconds(hal::TimePoint t) const { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
+
+hal::Status BaseStation::start() {
+  SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::measurement, "", [this](const transport::Message& m) {
+    on_measurement(std::get<transport::Measurement>(m));
+  }));
+  const auto now = clock_.now();
+  next_schedule_ = now;
+  next_solve_ = now + secs(1.0 / config_.rate_hz);
+  std::string g;
+  for (const auto& grp : groups_) g += fmt::format("{}[{}]", g.empty() ? "" : " ", fmt::join(grp, ","));
+  log_(runtime::LogLevel::info, "base",
+       fmt::format("started: {} units, estimator {}, LiDAR groups {}", config_.units.size(), estimator_.name(), g));
+  return {};
+}
+
+void BaseStation::on_measurement(const transport::Measurement& m) {
+  ++stats_.received;
+  if (!unit_ids_.count(m.header.unit)) {
+    ++stats_.unknown_unit;
+    return;
+  }
+  const auto a = tracker_.observe(transport::MessageKind::measurement, m.header);
+  if (a == transport::Arrival::duplicate) {
+    ++stats_.duplicates;
+    return;
+  }
+  if (a == transport::Arrival::stale_epoch) {
+    ++stats_.stale;
+    return;
+  }
+  ++stats_.accepted;
+  window_.push_back(m);
+  while (window_.size() > config_.max_measurements) {
+    window_.pop_front();
+    ++stats_.window_evicted;
+  }
+  if (listener_) listener_(m);
+}
+
+estimation::Problem BaseStation::problem_of(const std::vector<transport::Measurement>& ms) const {
+  estimation::Problem p;
+  std::map<std::string, std::uint32_t> index;
+  for (const auto& u : config_.units) {
+    index[u.id] = static_cast<std::uint32_t>(p.units.size());
+    p.units.push_back({u.id, u.pose});
+  }
+  std::vector<std::string> landmarks = config_.landmarks;
+  for (const auto& m : ms)
+    if (!index.count(m.target) && std::find(landmarks.begin(), landmarks.end(), m.target) == landmarks.end())
+      landmarks.push_back(m.target);
+  for (const auto& l : landmarks) {
+    index[l] = static_cast<std::uint32_t>(p.units.size() + p.landmarks.size());
+    p.landmarks.push_back({l});
+  }
+  for (const auto& m : ms) {
+    auto f = index.find(m.header.unit);
+    if (f == index.end() || f->second >= p.units.size()) continue;
+    p.measurements.push_back({f->second, index.at(m.target), m.rho, m.theta, m.sigma_rho, m.sigma_theta, m.header.t});
+    p.t_s = std::max(p.t_s, m.header.t);
+  }
+  return p;
+}
+
+hal::Result<estimation::Solution> BaseStation::solve(const std::vector<transport::Measurement>& ms) {
+  return estimator_.solve(problem_of(ms));
+}
+
+hal::Result<estimation::Solution> BaseStation::solve_now() {
+  const double horizon = seconds(clock_.now()) - config_.window_s;
+  while (!window_.empty() && window_.front().header.t < horizon) {
+    window_.pop_front();
+    ++stats_.window_evicted;
+  }
+  std::vector<transport::Measurement> ms(window_.begin(), window_.end());
+  auto problem = problem_of(ms);
+  auto s = estimator_.solve(problem);
+  if (!s) {
+    ++stats_.solve_failures;
+    log_(runtime::LogLevel::warn, "base", fmt::format("estimator {}: {}", estimator_.name(), s.error().describe()));
+    return s;
+  }
+  ++stats_.solves;
+  last_problem_ = problem;
+  last_ = *s;
+  publish_poses(problem, *s);
+  return s;
+}
+
+void BaseStation::publish_poses(const estimation::Problem& p, const estimation::Solution& s) {
+  for (std::size_t i = 0; i < p.units.size(); ++i) {
+    const auto& e = s.units[i];
+    if (e.resolution == estimation::Resolution::unresolved) continue;
+    transport::PoseEstimate msg;
+    msg.header = {p.units[i].id, epoch_, pose_seq_++, seconds(clock_.now())};
+    msg.x = e.pose.mean.x_mm;
+    msg.y = e.pose.mean.y_mm;
+    msg.phi = e.pose.mean.phi_rad;
+    msg.has_orientation = e.resolution == estimation::Resolution::full_pose;
+    msg.known = p.units[i].pose.has_value();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) msg.cov[static_cast<std::size_t>(3 * r + c)] = e.pose.cov(r, c);
+    if (!msg.has_orientation) {
+      msg.phi = 0;
+      msg.cov = {e.pose.cov(0, 0), e.pose.cov(0, 1), 0, e.pose.cov(1, 0), e.pose.cov(1, 1), 0, 0, 0, 0};
+    }
+    if (transport_.publish(msg)) ++stats_.poses_published;
+  }
+}
+
+void BaseStation::publish_schedules(hal::TimePoint now) {
+  if (!config_.schedule_enabled || groups_.empty()) return;
+  const double t = seconds(now);
+  const double slot = config_.slot_s;
+  const auto k0 = static_cast<long long>(std::floor(t / slot));
+  std::map<std::string, std::vector<transport::ScheduleSlot>> per_unit;
+  for (int k = 0; k < config_.horizon_slots; ++k) {
+    const long long n = k0 + k;
+    const auto& group = groups_[static_cast<std::size_t>(n % static_cast<long long>(groups_.size()))];
+    const double start = static_cast<double>(n) * slot;
+    // With a single group nobody faces anybody: the slots join up without guards.
+    const double end = start + slot * (groups_.size() == 1 ? 1.0 : 1.0 - kGuardFraction);
+    for (const auto& id : group) per_unit[id].push_back({"", start, end});
+  }
+  for (auto& [id, slots] : per_unit) {
+    transport::Schedule s;
+    s.header = {id, epoch_, schedule_seq_++, t};
+    s.slots = std::move(slots);
+    if (transport_.publish(s)) ++stats_.schedules_published;
+  }
+}
+
+hal::TimePoint BaseStation::step() {
+  transport_.poll(std::chrono::milliseconds(0));
+  const auto now = clock_.now();
+  if (now >= next_schedule_) {
+    publish_schedules(now);
+    // Republish well before the horizon runs out, so a lost schedule costs nothing.
+    next_schedule_ = now + secs(config_.slot_s * std::max(1, config_.horizon_slots / 2));
+  }
+  if (now >= next_solve_) {
+    (void)solve_now();
+    next_solve_ = now + secs(1.0 / config_.rate_hz);
+  }
+  return std::min(next_schedule_, next_solve_);
+}
+
+}  // namespace swarmloc::base

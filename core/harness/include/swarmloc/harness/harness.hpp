@@ -1,0 +1,106 @@
+// The whole swarm on simulated hardware (issue 7): for each World unit its simulated devices
+// (sim_devices.hpp) with the REAL drivers, detector, servo controller and unit runtime on top,
+// an in-process transport bus, and the base station with its estimator plugin — all on the
+// world's ManualClock, so simulated time runs as fast as the CPU allows (or paced to the wall
+// clock with `realtime`).
+//
+// Scenario runners reproduce the thesis experiments through that stack and fill a
+// sim::Report: stationary_grid (§5.1), tracking (§5.2), inter_calibration (§5.3), network
+// (Fig. 3.1) and swarm.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "swarmloc/base/base_station.hpp"
+#include "swarmloc/harness/sim_devices.hpp"
+#include "swarmloc/runtime/unit_runtime.hpp"
+#include "swarmloc/sim/report.hpp"
+#include "swarmloc/sim/scenario.hpp"
+#include "swarmloc/sim/world.hpp"
+#include "swarmloc/transport/in_process.hpp"
+
+namespace swarmloc::harness {
+
+struct UnitPlan {
+  std::string id;
+  std::vector<std::string> targets;  // unit or landmark ids, in visiting order
+  int readings_per_target = 10;
+  bool require_schedule = true;
+};
+
+struct HarnessOptions {
+  std::string plugin = "gaussian";
+  std::string plugin_params = "{}";
+  std::uint64_t seed = 1;
+  bool realtime = false;
+  double exposure_ms = 10.0;
+  double target_timeout_s = 20.0;
+  runtime::LogSink log = runtime::null_sink();
+};
+
+// The unit.yaml a world unit would have: its characterization (LiDAR model and σ tables from
+// its noise preset, the zero step), the targets' colour models from their looks.
+runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec& unit, const UnitPlan& plan,
+                                    const HarnessOptions& options);
+// The colour box the detector uses for a landmark colour (hue ±5, a saturation/value floor).
+vision::HsvRange colour_range(const sim::Hsv& c);
+
+class Harness {
+ public:
+  // Builds devices and runtimes for the planned units (others stay passive landmarks).
+  static hal::Result<std::unique_ptr<Harness>> create(sim::World& world, std::vector<UnitPlan> plans,
+                                                      HarnessOptions options);
+  ~Harness();
+
+  // configure + activate every runtime, start the base station.
+  hal::Status start();
+  // Steps units and the base until `done()` is true or `max` simulated time has passed.
+  // Returns whether `done()` became true.
+  hal::Result<bool> run_until(const std::function<bool()>& done, hal::Duration max);
+
+  [[nodiscard]] sim::World& world() { return world_; }
+  [[nodiscard]] base::BaseStation& base() { return *base_; }
+  [[nodiscard]] runtime::UnitRuntime& runtime(std::string_view id);
+  [[nodiscard]] SimUnitDevices& devices(std::string_view id);
+  [[nodiscard]] std::vector<std::string> unit_ids() const;
+
+ private:
+  struct Unit;
+  Harness(sim::World& world, HarnessOptions options);
+  sim::World& world_;
+  HarnessOptions options_;
+  std::shared_ptr<transport::InProcessBus> bus_;
+  std::vector<std::unique_ptr<Unit>> units_;
+  std::unique_ptr<transport::InProcessEndpoint> base_endpoint_;
+  std::unique_ptr<base::BaseStation> base_;
+};
+
+struct RunOptions {
+  std::optional<std::uint64_t> seed;  // overrides the scenario's
+  std::string plugin = "gaussian";
+  std::string plugin_params = "{}";
+  bool realtime = false;
+  // Smoke tests: keep every n-th grid position / trial / speed, and cap measurement counts.
+  int subsample = 1;
+  int max_measurements = 0;  // 0 = as the scenario says
+  int threads = 0;           // 0 = hardware concurrency
+  std::function<void(double fraction, const std::string& what)> progress;
+  runtime::LogSink log = runtime::null_sink();
+};
+
+struct RunSummary {
+  double simulated_s = 0;
+  std::uint64_t measurements = 0;
+  std::uint64_t frames = 0;
+  std::uint64_t duplicates = 0;
+  std::uint64_t missing = 0;
+};
+
+// Runs the scenario's experiment through the full stack and fills `report`.
+hal::Result<RunSummary> run_scenario(const sim::Scenario& scenario, const RunOptions& options, sim::Report& report);
+
+}  // namespace swarmloc::harness

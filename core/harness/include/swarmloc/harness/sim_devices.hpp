@@ -1,0 +1,130 @@
+// The simulated hardware of one world unit, at each device's own protocol level, behind the
+// HAL mocks (DESIGN.md §5): the XL430 twin on a SimStream (1 Mbaud, Protocol 2.0 packets),
+// the LIDAR-Lite twin on a MockI2cBus with its POWER_EN line, and a camera that renders the
+// world from the head's current angle. The real drivers (dxl::Xl430, lidar::LidarLiteV3) talk
+// to them exactly as to hardware; the wiring to the world happens at two seams only:
+//   - before a render and before a LiDAR acquisition the servo twin's shaft angle is read and
+//     given to World::set_head_angle (the head the camera and the beam turn with);
+//   - the acquisition command (ACQ_COMMAND 0x03/0x04) on the I2C bus casts the beam in the
+//     world and loads its range (and weak return / interference, §5.1.2, §5.3.1) into the twin.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "swarmloc/dynamixel/bus.hpp"
+#include "swarmloc/dynamixel/sim/sim_bus.hpp"
+#include "swarmloc/dynamixel/sim/sim_stream.hpp"
+#include "swarmloc/dynamixel/xl430.hpp"
+#include "swarmloc/hal/i2c.hpp"
+#include "swarmloc/hal/mock/mock_gpio.hpp"
+#include "swarmloc/hal/mock/mock_i2c.hpp"
+#include "swarmloc/hal/video.hpp"
+#include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
+#include "swarmloc/lidar_lite_v3/sim/lidar_lite_v3_sim.hpp"
+#include "swarmloc/sim/world.hpp"
+
+namespace swarmloc::harness {
+
+inline constexpr std::uint32_t kServoBaud = 1'000'000;  // the thesis units' bus rate
+
+// A camera twin: renders World::render at the head angle when a frame is asked for. Frames
+// exist at the configured interval on the world clock; the newest one before the deadline is
+// rendered (older ones counted as skipped, as the V4L2 backend drains stale buffers).
+class SimCamera final : public hal::VideoSource {
+ public:
+  SimCamera(sim::World& world, std::string unit, std::function<double()> head_angle, double exposure_ms,
+            std::uint64_t seed);
+  hal::Result<std::vector<hal::VideoMode>> modes() override;
+  hal::Status start(const hal::VideoConfig& config) override;
+  hal::Result<hal::FrameView> next_frame(hal::TimePoint deadline) override;
+  void stop() override { streaming_ = false; }
+  hal::Status set_control(hal::VideoControl control, std::int32_t value) override;
+  hal::Result<std::int32_t> get_control(hal::VideoControl control) override;
+  [[nodiscard]] hal::VideoStats stats() const override { return stats_; }
+  [[nodiscard]] std::string describe() const override { return "sim:camera " + unit_; }
+  void set_unplugged(bool on) { unplugged_ = on; }  // test face: the camera goes away
+
+ private:
+  sim::World& world_;
+  std::string unit_;
+  std::function<double()> head_angle_;
+  hal::Duration half_exposure_;
+  std::mt19937_64 rng_;
+  hal::VideoConfig config_;
+  bool streaming_ = false;
+  bool unplugged_ = false;
+  std::vector<std::uint8_t> buffer_;
+  std::uint32_t sequence_ = 0;
+  hal::TimePoint start_{};
+  std::int64_t last_index_ = -1;
+  hal::VideoStats stats_;
+};
+
+// The I2C seam between the LiDAR driver and its twin: forwards every transfer to the mock bus
+// and runs `on_acquire` just before an acquisition command reaches the twin.
+class WorldLidarBus final : public hal::I2cBus {
+ public:
+  WorldLidarBus(hal::I2cBus& inner, std::function<void()> on_acquire)
+      : inner_(inner), on_acquire_(std::move(on_acquire)) {}
+  hal::Status transfer(std::uint8_t addr7, std::span<const std::uint8_t> write, std::span<std::uint8_t> read,
+                       hal::Duration timeout, hal::I2cFraming framing) override;
+  [[nodiscard]] std::string describe() const override { return inner_.describe(); }
+
+ private:
+  hal::I2cBus& inner_;
+  std::function<void()> on_acquire_;
+};
+
+// Everything simulated for one unit, plus the real drivers on top of it.
+class SimUnitDevices {
+ public:
+  SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms, std::uint64_t seed);
+  SimUnitDevices(const SimUnitDevices&) = delete;
+  SimUnitDevices& operator=(const SimUnitDevices&) = delete;
+
+  [[nodiscard]] dxl::Xl430& servo() { return *servo_; }
+  [[nodiscard]] lidar::LidarLiteV3& lidar() { return *lidar_; }
+  [[nodiscard]] SimCamera& camera() { return *camera_; }
+  // Test faces of the twins.
+  [[nodiscard]] dxl::sim::SimXl430& servo_twin() { return *servo_twin_; }
+  [[nodiscard]] lidar::sim::LidarLiteV3Sim& lidar_twin() { return lidar_twin_; }
+  [[nodiscard]] hal::mock::MockI2cBus& i2c() { return i2c_; }
+
+  // Advances the servo twin to now and gives its shaft angle to the world; returns it (rad).
+  double sync_head();
+  // When this unit's LiDAR last fired (interference needs to know who is firing).
+  [[nodiscard]] hal::TimePoint last_fire() const { return last_fire_; }
+  // Other units' devices, to set their firing flags before this one's beam is cast.
+  void set_peers(std::vector<SimUnitDevices*> peers) { peers_ = std::move(peers); }
+  [[nodiscard]] const std::string& id() const { return id_; }
+  [[nodiscard]] std::uint64_t acquisitions() const { return acquisitions_; }
+
+ private:
+  void on_acquire();
+
+  sim::World& world_;
+  std::string id_;
+  int zero_step_;
+  sim::UnitNoise noise_;
+  std::mt19937_64 rng_;
+  dxl::sim::SimBus sim_bus_;
+  dxl::sim::SimXl430* servo_twin_;
+  std::unique_ptr<dxl::sim::SimStream> stream_;
+  std::unique_ptr<dxl::Bus> bus_;
+  std::unique_ptr<dxl::Xl430> servo_;
+  hal::mock::MockI2cBus i2c_;
+  lidar::sim::LidarLiteV3Sim lidar_twin_;
+  hal::mock::MockGpioLine power_;
+  std::unique_ptr<WorldLidarBus> lidar_bus_;
+  std::unique_ptr<lidar::LidarLiteV3> lidar_;
+  std::unique_ptr<SimCamera> camera_;
+  hal::TimePoint last_fire_{};
+  std::vector<SimUnitDevices*> peers_;
+  std::uint64_t acquisitions_ = 0;
+};
+
+}  // namespace swarmloc::harness

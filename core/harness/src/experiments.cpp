@@ -1,0 +1,610 @@
+// Scenario runners: the thesis experiments through the full simulated stack.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numeric>
+#include <thread>
+
+#include "swarmloc/harness/harness.hpp"
+
+namespace swarmloc::harness {
+
+namespace {
+
+using hal::ErrorKind;
+using namespace std::chrono_literals;
+using transport::Measurement;
+
+hal::Duration secs(double s) { return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(s)); }
+
+// Everything one independent part of a run (a trial, a speed) produces; merged in order.
+struct Part {
+  std::vector<sim::EstimateRecord> estimates;
+  std::vector<sim::MeasurementRecord> measurements;
+  std::vector<sim::UnitMarker> markers;
+  std::vector<sim::InterCalibrationRow> rows;
+  std::map<std::string, std::vector<sim::Vec2>> paths;
+  std::map<std::string, double> numbers;  // per-part metrics, merged by key
+  RunSummary summary;
+  std::optional<hal::Error> error;
+};
+
+// Runs fn(i) for i in [0, n) on up to `threads` threads; parts come back in index order.
+std::vector<Part> run_parts(std::size_t n, int threads, const std::function<Part(std::size_t)>& fn) {
+  std::vector<Part> parts(n);
+  const auto workers = static_cast<std::size_t>(std::max(1, threads));
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i; (i = next++) < n;) parts[i] = fn(i);
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t w = 1; w < std::min(workers, n); ++w) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  return parts;
+}
+
+HarnessOptions harness_options(const RunOptions& o, std::uint64_t seed) {
+  HarnessOptions h;
+  h.plugin = o.plugin;
+  h.plugin_params = o.plugin_params;
+  h.seed = seed;
+  h.realtime = o.realtime;
+  h.log = o.log;
+  return h;
+}
+
+sim::MeasurementRecord record_of(const sim::World& world, const std::string& trial, const Measurement& m) {
+  sim::MeasurementRecord r;
+  r.trial = trial;
+  r.from = m.header.unit;
+  r.to = m.target;
+  r.t = world.time_s();
+  r.rho = m.rho;
+  r.theta = m.theta;
+  r.sigma_rho = m.sigma_rho;
+  r.sigma_theta = m.sigma_theta;
+  const auto p = world.unit_pose(m.header.unit);
+  const auto q = world.landmark_position(m.target);
+  if (p && q) {
+    r.true_rho = sim::distance(p->position(), *q);
+    r.true_theta = sim::wrap_angle(sim::bearing(p->position(), *q) - p->phi);
+  }
+  return r;
+}
+
+// The landmark estimate of `id` in a solution, if resolved.
+std::optional<geometry::Gaussian2> landmark_estimate(const estimation::Problem& p, const estimation::Solution& s,
+                                                     const std::string& id) {
+  for (std::size_t i = 0; i < p.landmarks.size(); ++i)
+    if (p.landmarks[i].id == id && s.landmarks[i].resolution != estimation::Resolution::unresolved)
+      return s.landmarks[i].position;
+  for (std::size_t i = 0; i < p.units.size(); ++i)
+    if (p.units[i].id == id && s.units[i].resolution != estimation::Resolution::unresolved)
+      return s.units[i].pose.position();
+  return std::nullopt;
+}
+
+std::optional<estimation::UnitEstimate> unit_estimate(const estimation::Problem& p, const estimation::Solution& s,
+                                                      const std::string& id) {
+  for (std::size_t i = 0; i < p.units.size(); ++i)
+    if (p.units[i].id == id && s.units[i].resolution != estimation::Resolution::unresolved) return s.units[i];
+  return std::nullopt;
+}
+
+sim::EstimateRecord estimate_record(std::string trial, std::string group, std::string estimator, std::string target,
+                                    double t, sim::Vec2 truth, const geometry::Gaussian2& g, double range) {
+  sim::EstimateRecord r;
+  r.trial = std::move(trial);
+  r.group = std::move(group);
+  r.estimator = std::move(estimator);
+  r.target = std::move(target);
+  r.t = t;
+  r.truth = truth;
+  r.estimate = {g.mean.x(), g.mean.y()};
+  r.cov = {g.cov(0, 0), g.cov(0, 1), g.cov(1, 0), g.cov(1, 1)};
+  r.range_mm = range;
+  return r;
+}
+
+void add_markers(const sim::World& world, const std::string& trial, Part& part) {
+  for (const auto& u : world.units()) part.markers.push_back({trial, u.id, *world.unit_pose(u.id), u.known});
+}
+
+RunSummary summarize(Harness& h, const sim::World& world) {
+  RunSummary s;
+  s.simulated_s = world.time_s();
+  for (const auto& id : h.unit_ids()) {
+    s.measurements += h.runtime(id).stats().measurements;
+    s.frames += h.runtime(id).stats().frames;
+  }
+  const auto totals = h.base().sequences().totals();
+  s.duplicates = totals.duplicates;
+  s.missing = totals.missing;
+  return s;
+}
+
+std::string json_map(const std::map<std::string, double>& m) {
+  std::string s = "{";
+  for (const auto& [k, v] : m) s += fmt::format("{}\"{}\": {:.6g}", s.size() > 1 ? ", " : "", k, v);
+  return s + "}";
+}
+
+// ---- §5.1 stationary grid ---------------------------------------------------------------------
+
+Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions& o, std::uint64_t seed,
+                      std::atomic<int>& done_positions, int total_positions) {
+  Part part;
+  auto w = sc.build_world(trial);
+  if (!w) return part.error = w.error(), part;
+  sim::World& world = *w;
+  const auto& e = sc.experiment;
+  const std::string trial_name = sc.trials.empty() ? "trial-1" : sc.trials[trial].name;
+  int k = e.measurements_per_position;
+  if (o.max_measurements > 0) k = std::min(k, o.max_measurements);
+  std::vector<UnitPlan> plans;
+  for (const auto& u : world.units()) plans.push_back({u.id, {e.landmark}, k, true});
+  auto h = Harness::create(world, plans, harness_options(o, seed + 101 * trial));
+  if (!h) return part.error = h.error(), part;
+  Harness& harness = **h;
+  if (auto s = harness.start(); !s) return part.error = s.error(), part;
+  add_markers(world, trial_name, part);
+
+  std::map<std::string, std::vector<Measurement>> got;
+  for (const auto& u : plans)
+    harness.runtime(u.id).set_measurement_listener([&got, &part, &world, &trial_name](const Measurement& m) {
+      got[m.header.unit].push_back(m);
+      part.measurements.push_back(record_of(world, trial_name, m));
+    });
+  const int step = std::max(1, o.subsample);
+  for (int iy = 0; iy < e.ny; iy += step) {
+    for (int ix = 0; ix < e.nx; ix += step) {
+      const sim::Vec2 pos{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
+      if (auto s = world.place_landmark(e.landmark, pos); !s) return part.error = s.error(), part;
+      got.clear();
+      // The operator moved the landmark: every unit takes a fresh set of K (§5.1.1).
+      for (const auto& u : plans) harness.runtime(u.id).restart_cycle(0);
+      auto r = harness.run_until(
+          [&] {
+            return std::all_of(plans.begin(), plans.end(), [&](const UnitPlan& u) {
+              return static_cast<int>(got[u.id].size()) >= k;
+            });
+          },
+          30s);
+      if (!r) return part.error = r.error(), part;
+      const std::string group = fmt::format("x{:02d}y{:02d}", ix, iy);
+      double mean_range = 0;
+      for (const auto& u : plans) mean_range += sim::distance(world.unit_pose(u.id)->position(), pos) / plans.size();
+      // Individual estimates (eq. 4.18/4.35): one per measurement of one unit.
+      for (const auto& u : plans) {
+        const double range = sim::distance(world.unit_pose(u.id)->position(), pos);
+        for (const auto& m : got[u.id]) {
+          const std::vector<Measurement> one{m};
+          auto problem = harness.base().problem_of(one);
+          auto sol = harness.base().solve(one);
+          if (!sol) continue;
+          if (auto g = landmark_estimate(problem, *sol, e.landmark))
+            part.estimates.push_back(estimate_record(trial_name, group, u.id, e.landmark, m.header.t, pos, *g, range));
+        }
+      }
+      // Collaborative (eq. 4.41): the k-th measurement of every unit together.
+      std::size_t n = SIZE_MAX;
+      for (const auto& u : plans) n = std::min(n, got[u.id].size());
+      for (std::size_t i = 0; i < n && plans.size() > 1; ++i) {
+        std::vector<Measurement> ms;
+        for (const auto& u : plans) ms.push_back(got[u.id][i]);
+        auto problem = harness.base().problem_of(ms);
+        auto sol = harness.base().solve(ms);
+        if (!sol) continue;
+        if (auto g = landmark_estimate(problem, *sol, e.landmark))
+          part.estimates.push_back(estimate_record(trial_name, group, "collaborative", e.landmark, ms[0].header.t, pos, *g, mean_range));
+      }
+      const int d = ++done_positions;
+      if (o.progress) o.progress(static_cast<double>(d) / total_positions, fmt::format("{} {}", trial_name, group));
+    }
+  }
+  part.summary = summarize(harness, world);
+  return part;
+}
+
+// ---- §5.3 inter-calibration -------------------------------------------------------------------
+
+Part intercal_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions& o, std::uint64_t seed,
+                    std::atomic<int>& done_trials, int total) {
+  Part part;
+  auto w = sc.build_world(trial);
+  if (!w) return part.error = w.error(), part;
+  sim::World& world = *w;
+  const auto& e = sc.experiment;
+  const std::string trial_name = sc.trials.empty() ? "trial-1" : sc.trials[trial].name;
+  int k = e.measurement_counts.empty() ? 100 : *std::max_element(e.measurement_counts.begin(), e.measurement_counts.end());
+  if (o.max_measurements > 0) k = std::min(k, o.max_measurements);
+  std::vector<UnitPlan> plans{{e.known, {e.unknown}, k, true}, {e.unknown, {e.known}, k, true}};
+  auto h = Harness::create(world, plans, harness_options(o, seed + 37 * trial));
+  if (!h) return part.error = h.error(), part;
+  Harness& harness = **h;
+  if (auto s = harness.start(); !s) return part.error = s.error(), part;
+  add_markers(world, trial_name, part);
+  std::map<std::string, std::vector<Measurement>> got;
+  for (const auto& u : plans)
+    harness.runtime(u.id).set_measurement_listener([&](const Measurement& m) {
+      if (static_cast<int>(got[m.header.unit].size()) < k) {
+        got[m.header.unit].push_back(m);
+        part.measurements.push_back(record_of(world, trial_name, m));
+      }
+    });
+  auto r = harness.run_until(
+      [&] { return static_cast<int>(std::min(got[e.known].size(), got[e.unknown].size())) >= k; }, 600s);
+  if (!r) return part.error = r.error(), part;
+  const auto truth = *world.unit_pose(e.unknown);
+  const double dist = sim::distance(truth.position(), world.unit_pose(e.known)->position());
+  const std::size_t n_pairs = std::min(got[e.known].size(), got[e.unknown].size());
+  std::vector<int> counts = e.measurement_counts.empty() ? std::vector<int>{k} : e.measurement_counts;
+  for (int n : counts) {
+    n = std::min(n, static_cast<int>(n_pairs));
+    if (n <= 0) continue;
+    std::vector<sim::Pose2> poses;
+    for (std::size_t c = 0; (c + 1) * static_cast<std::size_t>(n) <= n_pairs; ++c) {
+      std::vector<Measurement> ms;
+      for (std::size_t i = c * n; i < (c + 1) * n; ++i) {
+        ms.push_back(got[e.known][i]);
+        ms.push_back(got[e.unknown][i]);
+      }
+      auto problem = harness.base().problem_of(ms);
+      auto sol = harness.base().solve(ms);
+      if (!sol) continue;
+      auto u = unit_estimate(problem, *sol, e.unknown);
+      if (!u || u->resolution != estimation::Resolution::full_pose) continue;
+      poses.push_back({u->pose.mean.x_mm, u->pose.mean.y_mm, u->pose.mean.phi_rad});
+      auto rec = estimate_record(trial_name, fmt::format("N={}", n), std::string(harness.base().estimator_name()),
+                                 e.unknown, ms.back().header.t, truth.position(), u->pose.position(), dist);
+      rec.truth_phi = truth.phi;
+      rec.estimate_phi = u->pose.mean.phi_rad;
+      part.estimates.push_back(rec);
+    }
+    part.rows.push_back(sim::inter_calibration_row(fmt::format("{} N={}", trial_name, n), poses, truth, dist));
+    if (n == std::min(k, static_cast<int>(n_pairs)) && !poses.empty()) {
+      part.numbers["position_error_mm"] = sim::distance(poses.front().position(), truth.position());
+      part.numbers["orientation_error_rad"] = std::abs(sim::wrap_angle(poses.front().phi - truth.phi));
+    }
+  }
+  part.summary = summarize(harness, world);
+  const int d = ++done_trials;
+  if (o.progress) o.progress(static_cast<double>(d) / total, trial_name);
+  return part;
+}
+
+// ---- §5.2 tracking ----------------------------------------------------------------------------
+
+Part tracking_speed(const sim::Scenario& sc, double speed, const RunOptions& o, std::uint64_t seed,
+                    std::atomic<int>& done, int total) {
+  Part part;
+  auto w = sc.build_world(0, speed);
+  if (!w) return part.error = w.error(), part;
+  sim::World& world = *w;
+  const auto& e = sc.experiment;
+  const std::string trial_name = fmt::format("speed-{:.0f}", speed);
+  const sim::LandmarkSpec* lm = nullptr;
+  for (const auto& l : world.landmarks())
+    if (l.id == e.landmark) lm = &l;
+  if (!lm || !lm->carrier) {
+    part.error = hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: tracking needs landmark '{}' on a robot", sc.name, e.landmark));
+    return part;
+  }
+  const sim::Carrier carrier = *lm->carrier;
+  double duration = carrier.start_s + carrier.path.duration_s();
+  if (o.subsample > 1) duration /= o.subsample;
+  std::vector<UnitPlan> plans;
+  for (const auto& u : world.units()) plans.push_back({u.id, {e.landmark}, 1 << 30, true});
+  auto h = Harness::create(world, plans, harness_options(o, seed + static_cast<std::uint64_t>(speed)));
+  if (!h) return part.error = h.error(), part;
+  Harness& harness = **h;
+  if (auto s = harness.start(); !s) return part.error = s.error(), part;
+  add_markers(world, trial_name, part);
+  const double t0 = std::chrono::duration<double>(world.clock().now().time_since_epoch()).count() - world.time_s();
+  auto truth_at = [&](double t_abs) { return carrier.path.pose_at(t_abs - t0 - carrier.start_s).apply(carrier.mount_mm); };
+  const auto bins = static_cast<std::size_t>(std::ceil(duration));
+  std::map<std::string, std::vector<char>> tracked;
+  std::vector<char> any(bins, 0);
+  std::map<std::string, double> max_range;
+  for (const auto& u : plans) tracked[u.id].assign(bins, 0);
+  for (const auto& u : plans)
+    harness.runtime(u.id).set_measurement_listener([&](const Measurement& m) {
+      part.measurements.push_back(record_of(world, trial_name, m));
+      const std::vector<Measurement> one{m};
+      auto problem = harness.base().problem_of(one);
+      auto sol = harness.base().solve(one);
+      if (!sol) return;
+      auto g = landmark_estimate(problem, *sol, e.landmark);
+      if (!g) return;
+      const sim::Vec2 truth = truth_at(m.header.t);
+      const double range = sim::distance(world.unit_pose(m.header.unit)->position(), truth);
+      const double t_rel = m.header.t - t0;
+      const auto bin = static_cast<std::size_t>(std::max(0.0, t_rel));
+      part.estimates.push_back(estimate_record(trial_name, fmt::format("t{:04d}", bin), m.header.unit, e.landmark,
+                                               t_rel, truth, *g, range));
+      // Tracked: the estimate is within 3 % of range (≥ 10 cm) of the robot's landmark.
+      const double err = std::hypot(g->mean.x() - truth.x, g->mean.y() - truth.y);
+      if (bin < bins && err <= std::max(100.0, 0.03 * range)) {
+        tracked[m.header.unit][bin] = 1;
+        any[bin] = 1;
+        max_range[m.header.unit] = std::max(max_range[m.header.unit], range);
+      }
+    });
+  double last_progress = 0;
+  auto r = harness.run_until(
+      [&] {
+        const double t = world.time_s();
+        if (o.progress && t - last_progress > 5) {
+          last_progress = t;
+          o.progress((done + t / duration) / total, fmt::format("{} t={:.0f}/{:.0f} s", trial_name, t, duration));
+        }
+        return t >= duration;
+      },
+      secs(duration + 1));
+  if (!r) return part.error = r.error(), part;
+  std::vector<sim::Vec2> path;
+  for (double t = 0; t <= duration; t += 0.5) path.push_back(carrier.path.pose_at(t - carrier.start_s).apply(carrier.mount_mm));
+  part.paths[trial_name] = std::move(path);
+  const auto frac = [](const std::vector<char>& v) {
+    return v.empty() ? 0.0 : static_cast<double>(std::count(v.begin(), v.end(), 1)) / v.size();
+  };
+  part.numbers["tracked_fraction"] = frac(any);
+  for (const auto& u : plans) {
+    part.numbers["tracked_fraction." + u.id] = frac(tracked[u.id]);
+    part.numbers["max_tracked_range_mm." + u.id] = max_range[u.id];
+  }
+  part.summary = summarize(harness, world);
+  ++done;
+  return part;
+}
+
+// ---- Fig. 3.1 network and the swarm -----------------------------------------------------------
+
+Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t seed) {
+  Part part;
+  auto w = sc.build_world(0);
+  if (!w) return part.error = w.error(), part;
+  sim::World& world = *w;
+  const auto& e = sc.experiment;
+  const bool swarm = e.kind == sim::ExperimentKind::swarm;
+  const std::string trial_name = swarm ? "swarm" : "network";
+  const int k = o.max_measurements > 0 ? std::min(10, o.max_measurements) : 10;
+  // Who measures whom: the network's neighbours within the working range (the operator's
+  // plan); a swarm unit takes its three nearest at the start.
+  std::vector<UnitPlan> plans;
+  for (const auto& u : world.units()) {
+    std::vector<std::pair<double, std::string>> near;
+    const auto p = world.unit_pose(u.id)->position();
+    for (const auto& v : world.units())
+      if (v.id != u.id) {
+        const double d = sim::distance(p, world.unit_pose(v.id)->position());
+        if (d <= e.max_range_mm) near.push_back({d, v.id});
+      }
+    std::sort(near.begin(), near.end());
+    if (swarm && near.size() > 3) near.resize(3);
+    UnitPlan plan{u.id, {}, k, true};
+    for (const auto& [d, id] : near) plan.targets.push_back(id);
+    if (!plan.targets.empty()) plans.push_back(std::move(plan));
+  }
+  auto h = Harness::create(world, plans, harness_options(o, seed));
+  if (!h) return part.error = h.error(), part;
+  Harness& harness = **h;
+  if (auto s = harness.start(); !s) return part.error = s.error(), part;
+  add_markers(world, trial_name, part);
+  for (const auto& u : plans)
+    harness.runtime(u.id).set_measurement_listener(
+        [&](const Measurement& m) { part.measurements.push_back(record_of(world, trial_name, m)); });
+  const int visits = std::max(1, e.rounds / 10);
+  double duration = swarm ? (e.duration_s > 0 ? e.duration_s : 120.0) : 900.0;
+  if (o.subsample > 1 && swarm) duration /= o.subsample;
+  std::size_t total_visits = 0;
+  for (const auto& p : plans) total_visits += p.targets.size() * static_cast<std::size_t>(visits);
+  double last_solve = 0;
+  auto record_solution = [&](double t) {
+    auto sol = harness.base().solve_now();
+    if (!sol) return;
+    const auto& problem = harness.base().last_problem();
+    for (const auto& spec : world.units()) {
+      if (spec.known) continue;
+      auto u = unit_estimate(problem, *sol, spec.id);
+      if (!u) continue;
+      const auto truth = *world.unit_pose(spec.id);
+      double nearest = 1e18;
+      for (const auto& a : world.units())
+        if (a.id != spec.id) nearest = std::min(nearest, sim::distance(truth.position(), world.unit_pose(a.id)->position()));
+      auto rec = estimate_record(trial_name, swarm ? fmt::format("t{:04.0f}", t) : spec.id, std::string(harness.base().estimator_name()),
+                                 spec.id, t, truth.position(), u->pose.position(), nearest);
+      if (u->resolution == estimation::Resolution::full_pose) {
+        rec.truth_phi = truth.phi;
+        rec.estimate_phi = u->pose.mean.phi_rad;
+      }
+      part.estimates.push_back(rec);
+    }
+  };
+  auto r = harness.run_until(
+      [&] {
+        const double t = world.time_s();
+        if (swarm) {
+          if (t - last_solve >= 5.0) {  // the base's estimate every 5 s, scored against the truth then
+            last_solve = t;
+            record_solution(t);
+            if (o.progress) o.progress(t / duration, fmt::format("swarm t={:.0f}/{:.0f} s", t, duration));
+          }
+          return t >= duration;
+        }
+        std::size_t visited = 0;
+        for (const auto& p : plans) {
+          const auto& st = harness.runtime(p.id).stats();
+          visited += std::min<std::size_t>(st.targets_completed + st.targets_timed_out, p.targets.size() * visits);
+        }
+        if (o.progress && t - last_solve >= 5.0) {
+          last_solve = t;
+          o.progress(static_cast<double>(visited) / std::max<std::size_t>(1, total_visits), fmt::format("network t={:.0f} s", t));
+        }
+        return visited >= total_visits;
+      },
+      secs(duration));
+  if (!r) return part.error = r.error(), part;
+  if (swarm) {
+    // Sliding window: the base estimates moving units from the last few seconds only.
+  } else {
+    record_solution(world.time_s());
+    for (const auto& rec : part.estimates) {
+      part.numbers["position_error_mm." + rec.target] = std::hypot(rec.estimate.x - rec.truth.x, rec.estimate.y - rec.truth.y);
+      if (rec.estimate_phi) part.numbers["orientation_error_rad." + rec.target] = std::abs(sim::wrap_angle(*rec.estimate_phi - *rec.truth_phi));
+    }
+    std::size_t unresolved = 0;
+    for (const auto& spec : world.units())
+      if (!spec.known && !unit_estimate(harness.base().last_problem(), *harness.base().last_solution(), spec.id)) ++unresolved;
+    part.numbers["unresolved"] = static_cast<double>(unresolved);
+  }
+  part.summary = summarize(harness, world);
+  return part;
+}
+
+void merge(sim::Report& report, std::vector<Part>& parts, RunSummary& total) {
+  for (auto& p : parts) {
+    for (auto& e : p.estimates) report.add(std::move(e));
+    for (auto& m : p.measurements) report.add(std::move(m));
+    for (auto& m : p.markers) report.add(std::move(m));
+    for (auto& r : p.rows) report.add(std::move(r));
+    for (auto& [k, v] : p.paths) report.add_truth_path(k, std::move(v));
+    total.simulated_s += p.summary.simulated_s;
+    total.measurements += p.summary.measurements;
+    total.frames += p.summary.frames;
+    total.duplicates += p.summary.duplicates;
+    total.missing += p.summary.missing;
+  }
+}
+
+std::optional<hal::Error> first_error(const std::vector<Part>& parts) {
+  for (const auto& p : parts)
+    if (p.error) return p.error;
+  return std::nullopt;
+}
+
+}  // namespace
+
+hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& o, sim::Report& report) {
+  const std::uint64_t seed = o.seed.value_or(sc.seed);
+  const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  RunSummary total;
+  const auto& e = sc.experiment;
+  const int step = std::max(1, o.subsample);
+  auto trial_indices = [&] {
+    std::vector<std::size_t> idx;
+    const std::size_t n = std::max<std::size_t>(1, sc.trials.size());
+    for (std::size_t i = 0; i < n; i += static_cast<std::size_t>(step)) idx.push_back(i);
+    return idx;
+  };
+  switch (e.kind) {
+    case sim::ExperimentKind::stationary_grid: {
+      const auto idx = trial_indices();
+      const int per_trial = ((e.nx + step - 1) / step) * ((e.ny + step - 1) / step);
+      std::atomic<int> done{0};
+      auto parts = run_parts(idx.size(), threads, [&](std::size_t i) {
+        return stationary_trial(sc, idx[i], o, seed, done, per_trial * static_cast<int>(idx.size()));
+      });
+      if (auto err = first_error(parts)) return *err;
+      merge(report, parts, total);
+      const auto rmse = sim::group_rmse(report.estimates());
+      std::map<std::string, double> individual;
+      for (const auto& u : sc.units)
+        if (auto m = sim::median_rmse_pct(rmse, u.id, e.max_range_mm)) individual[u.id] = *m;
+      report.set_metric_json("individual_rmse_pct", json_map(individual));
+      if (auto m = sim::median_rmse_pct(rmse, "collaborative", e.max_range_mm)) report.set_metric("collaborative_rmse_pct", *m);
+      std::map<std::string, double> per_trial_collab;
+      for (std::size_t i = 0; i < idx.size(); ++i) {
+        const std::string name = sc.trials.empty() ? "trial-1" : sc.trials[idx[i]].name;
+        std::vector<sim::GroupRmse> sub;
+        for (const auto& g : rmse)
+          if (g.trial == name) sub.push_back(g);
+        if (auto m = sim::median_rmse_pct(sub, "collaborative", e.max_range_mm)) per_trial_collab[name] = *m;
+      }
+      report.set_metric_json("collaborative_rmse_pct_by_trial", json_map(per_trial_collab));
+      break;
+    }
+    case sim::ExperimentKind::inter_calibration: {
+      const auto idx = trial_indices();
+      std::atomic<int> done{0};
+      auto parts = run_parts(idx.size(), threads, [&](std::size_t i) {
+        return intercal_trial(sc, idx[i], o, seed, done, static_cast<int>(idx.size()));
+      });
+      if (auto err = first_error(parts)) return *err;
+      std::map<std::string, double> pos, ori;
+      for (std::size_t i = 0; i < idx.size(); ++i) {
+        const std::string name = sc.trials.empty() ? "trial-1" : sc.trials[idx[i]].name;
+        if (parts[i].numbers.count("position_error_mm")) pos[name] = parts[i].numbers["position_error_mm"];
+        if (parts[i].numbers.count("orientation_error_rad")) ori[name] = parts[i].numbers["orientation_error_rad"];
+      }
+      merge(report, parts, total);
+      report.set_metric_json("position_error_mm", json_map(pos));
+      report.set_metric_json("orientation_error_rad", json_map(ori));
+      break;
+    }
+    case sim::ExperimentKind::tracking: {
+      std::vector<double> speeds = e.speeds_mm_s.empty() ? std::vector<double>{100.0} : e.speeds_mm_s;
+      std::atomic<int> done{0};
+      auto parts = run_parts(speeds.size(), threads, [&](std::size_t i) {
+        return tracking_speed(sc, speeds[i], o, seed, done, static_cast<int>(speeds.size()));
+      });
+      if (auto err = first_error(parts)) return *err;
+      std::map<std::string, double> frac;
+      std::map<std::string, double> by_unit, ranges;
+      for (std::size_t i = 0; i < speeds.size(); ++i) {
+        const std::string key = fmt::format("{:.0f}", speeds[i]);
+        frac[key] = parts[i].numbers["tracked_fraction"];
+        for (const auto& [k, v] : parts[i].numbers) {
+          if (k.rfind("tracked_fraction.", 0) == 0) by_unit[key + "." + k.substr(17)] = v;
+          if (k.rfind("max_tracked_range_mm.", 0) == 0) ranges[key + "." + k.substr(21)] = v;
+        }
+      }
+      merge(report, parts, total);
+      report.set_metric_json("tracked_fraction", json_map(frac));
+      report.set_metric_json("tracked_fraction_by_unit", json_map(by_unit));
+      report.set_metric_json("max_tracked_range_mm", json_map(ranges));
+      break;
+    }
+    case sim::ExperimentKind::network:
+    case sim::ExperimentKind::swarm: {
+      std::vector<Part> parts;
+      parts.push_back(network_run(sc, o, seed));
+      if (auto err = first_error(parts)) return *err;
+      std::map<std::string, double> pos, ori;
+      for (const auto& [k, v] : parts[0].numbers) {
+        if (k.rfind("position_error_mm.", 0) == 0) pos[k.substr(18)] = v;
+        if (k.rfind("orientation_error_rad.", 0) == 0) ori[k.substr(22)] = v;
+      }
+      const double unresolved = parts[0].numbers["unresolved"];
+      merge(report, parts, total);
+      if (e.kind == sim::ExperimentKind::network) {
+        report.set_metric_json("position_error_mm", json_map(pos));
+        report.set_metric_json("orientation_error_rad", json_map(ori));
+        report.set_metric("unresolved", unresolved);
+      }
+      double se = 0;
+      std::size_t n = 0;
+      for (const auto& r : report.estimates()) {
+        se += std::pow(r.estimate.x - r.truth.x, 2) + std::pow(r.estimate.y - r.truth.y, 2);
+        ++n;
+      }
+      if (n) report.set_metric("position_rmse_mm", std::sqrt(se / n));
+      report.set_metric("estimates", static_cast<double>(n));
+      break;
+    }
+  }
+  report.set_metric("measurements", static_cast<double>(total.measurements));
+  report.set_metric("frames", static_cast<double>(total.frames));
+  report.set_metric("simulated_s", total.simulated_s);
+  report.set_metric("duplicates", static_cast<double>(total.duplicates));
+  report.set_metric("missing", static_cast<double>(total.missing));
+  report.set_metric_json("plugin", fmt::format("\"{}\"", o.plugin));
+  return total;
+}
+
+}  // namespace swarmloc::harness

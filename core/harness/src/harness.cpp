@@ -1,0 +1,192 @@
+#include "swarmloc/harness/harness.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
+namespace swarmloc::harness {
+
+namespace {
+using hal::ErrorKind;
+using namespace std::chrono_literals;
+}  // namespace
+
+vision::HsvRange colour_range(const sim::Hsv& c) {
+  // ±5 hue units keeps the thesis palette apart (pink 168 vs red 0, magenta 155); lighting and
+  // sensor noise move S and V far more than H, so those get generous floors.
+  const int lo = (c.h + 180 - 5) % 180, hi = (c.h + 5) % 180;
+  vision::HsvRange r;
+  r.h_min = static_cast<std::uint8_t>(lo);
+  r.h_max = static_cast<std::uint8_t>(hi);
+  r.s_min = static_cast<std::uint8_t>(std::max(60, c.s - 110));
+  r.s_max = 255;
+  r.v_min = static_cast<std::uint8_t>(std::max(40, c.v - 120));
+  r.v_max = 255;
+  return r;
+}
+
+runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec& unit, const UnitPlan& plan,
+                                    const HarnessOptions& options) {
+  runtime::UnitConfig c;
+  c.unit = unit.id;
+  c.servo_endpoint = {"sim", "", {}};
+  c.lidar_endpoint = {"sim", "", {}};
+  c.camera_endpoint = {"sim", "", {}};
+  c.zero_step = unit.noise.servo_zero_step;  // the calibrated zero step (§3.4.2.2)
+  c.require_schedule = plan.require_schedule;
+  c.readings_per_target = plan.readings_per_target;
+  c.target_timeout_s = options.target_timeout_s;
+  c.exposure_ms = options.exposure_ms;
+  c.camera_width = world.camera().width;
+  c.camera_height = world.camera().height;
+  c.controller.image_width = static_cast<int>(world.camera().width);
+  c.controller.hfov_rad = world.camera().hfov_rad;
+  c.controller.centre_column_px = (world.camera().width - 1) / 2.0;
+  c.detector.seed = options.seed * 1000003 + std::hash<std::string>{}(unit.id) % 1000;
+  // The unit's own characterization (§3.4.2): in simulation the twin follows the same model.
+  c.lidar_model.unit = unit.id;
+  c.lidar_model.k = unit.noise.lidar_k;
+  c.lidar_model.b = unit.noise.lidar_b_cm;
+  std::vector<sensors::InterpolatedTable::Point> rs, as;
+  for (const auto& [x, y] : unit.noise.lidar_sigma_cm.points()) rs.push_back({x, y});
+  for (const auto& [x, y] : unit.noise.angle_sigma_rad.points()) as.push_back({x, y});
+  if (auto t = sensors::InterpolatedTable::create(rs, "lidar sigma"); t && !rs.empty()) c.lidar_model.sigma_cm = *t;
+  if (auto t = sensors::InterpolatedTable::create(as, "angle sigma"); t && !as.empty()) c.angle_sigma_rad = *t;
+  for (const auto& id : plan.targets) {
+    runtime::TargetConfig t;
+    t.id = id;
+    const sim::LandmarkLook* look = nullptr;
+    if (const auto* u = world.unit(id)) look = &u->look;
+    for (const auto& l : world.landmarks())
+      if (l.id == id) look = &l.look;
+    if (look) {
+      t.colours.upper = colour_range(look->top);
+      t.colours.lower = colour_range(look->bottom);
+      t.radius_mm = look->radius_mm;
+    }
+    c.targets.push_back(std::move(t));
+  }
+  return c;
+}
+
+struct Harness::Unit {
+  std::string id;
+  std::unique_ptr<SimUnitDevices> devices;
+  std::unique_ptr<transport::InProcessEndpoint> endpoint;
+  std::unique_ptr<runtime::UnitRuntime> runtime;
+  hal::TimePoint next{};
+};
+
+Harness::Harness(sim::World& world, HarnessOptions options)
+    : world_(world), options_(std::move(options)), bus_(transport::InProcessBus::create()) {}
+
+Harness::~Harness() {
+  for (auto& u : units_) u->runtime->stop();
+}
+
+hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::vector<UnitPlan> plans,
+                                                      HarnessOptions options) {
+  std::unique_ptr<Harness> h(new Harness(world, std::move(options)));
+  base::BaseConfig bc;
+  bc.rate_hz = 1.0;
+  bc.window_s = 1e6;  // the experiments choose their own measurement sets
+  bc.max_measurements = 1'000'000;
+  bc.slot_s = 0.5;
+  std::uint64_t k = 0;
+  for (const auto& plan : plans) {
+    const sim::UnitSpec* spec = world.unit(plan.id);
+    if (!spec) return hal::make_error(ErrorKind::not_found, fmt::format("harness: unit '{}' not in the world", plan.id));
+    auto u = std::make_unique<Unit>();
+    u->id = plan.id;
+    u->devices = std::make_unique<SimUnitDevices>(world, *spec, h->options_.exposure_ms, h->options_.seed * 7777 + ++k);
+    u->endpoint = h->bus_->connect(plan.id);
+    auto cfg = unit_config_for(world, *spec, plan, h->options_);
+    if (auto s = cfg.validate(); !s) return std::move(s).error();
+    runtime::UnitDevices dev{&u->devices->servo(), &u->devices->lidar(), &u->devices->camera()};
+    u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint, world.clock(), h->options_.log);
+    h->units_.push_back(std::move(u));
+  }
+  for (const auto& spec : world.units()) {
+    base::BaseUnit bu;
+    bu.id = spec.id;
+    if (spec.known) {
+      auto p = world.unit_pose(spec.id);
+      geometry::PoseGaussian g;
+      g.mean = {p->x, p->y, p->phi};
+      bu.pose = g;
+    }
+    for (const auto& plan : plans)
+      if (plan.id == spec.id) bu.targets = plan.targets;
+    bc.units.push_back(std::move(bu));
+  }
+  for (const auto& l : world.landmarks()) bc.landmarks.push_back(l.id);
+  for (auto& u : h->units_) {
+    std::vector<SimUnitDevices*> peers;
+    for (auto& o : h->units_)
+      if (o != u) peers.push_back(o->devices.get());
+    u->devices->set_peers(std::move(peers));
+  }
+  auto est = estimator::Estimator::open(h->options_.plugin, h->options_.plugin_params);
+  if (!est) return std::move(est).error();
+  h->base_endpoint_ = h->bus_->connect("base", 1 << 20);
+  h->base_ = std::make_unique<base::BaseStation>(std::move(bc), std::move(est).value(), *h->base_endpoint_,
+                                                 world.clock(), h->options_.log);
+  return h;
+}
+
+hal::Status Harness::start() {
+  SWARMLOC_TRY(base_->start());
+  (void)base_->step();  // the first schedule goes out before any unit wants to fire
+  for (auto& u : units_) {
+    SWARMLOC_TRY(u->runtime->configure());
+    SWARMLOC_TRY(u->runtime->activate());
+    u->next = world_.clock().now();
+  }
+  return {};
+}
+
+hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Duration max) {
+  auto& clock = world_.clock();
+  const auto until = clock.now() + max;
+  const auto wall0 = std::chrono::steady_clock::now();
+  const auto sim0 = clock.now();
+  while (!done()) {
+    if (clock.now() >= until) return false;
+    hal::TimePoint next = base_->step();
+    for (auto& u : units_) {
+      if (clock.now() >= u->next) {
+        auto r = u->runtime->step();
+        if (!r) return std::move(r).error();
+        u->next = *r;
+      }
+      next = std::min(next, u->next);
+    }
+    if (options_.realtime) {
+      std::this_thread::sleep_until(wall0 + (std::max(next, clock.now()) - sim0));
+    }
+    clock.advance_to(std::min(next, until));
+  }
+  return true;
+}
+
+runtime::UnitRuntime& Harness::runtime(std::string_view id) {
+  for (auto& u : units_)
+    if (u->id == id) return *u->runtime;
+  return *units_.front()->runtime;
+}
+
+SimUnitDevices& Harness::devices(std::string_view id) {
+  for (auto& u : units_)
+    if (u->id == id) return *u->devices;
+  return *units_.front()->devices;
+}
+
+std::vector<std::string> Harness::unit_ids() const {
+  std::vector<std::string> ids;
+  for (const auto& u : units_) ids.push_back(u->id);
+  return ids;
+}
+
+}  // namespace swarmloc::harness

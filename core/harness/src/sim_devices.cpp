@@ -1,0 +1,168 @@
+#include "swarmloc/harness/sim_devices.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "swarmloc/lidar_lite_v3/registers.hpp"
+
+namespace swarmloc::harness {
+
+namespace {
+
+using namespace std::chrono_literals;
+using hal::ErrorKind;
+
+constexpr hal::Duration kCameraFrame = std::chrono::nanoseconds(33'333'333);  // ~30 fps (§3.2.1)
+// A LiDAR counts as firing for this long after its acquisition command (one 20 Hz period
+// plus margin): what the other unit's receiver would see.
+constexpr hal::Duration kFiringWindow = 60ms;
+
+}  // namespace
+
+// ---- camera ---------------------------------------------------------------------------------
+
+SimCamera::SimCamera(sim::World& world, std::string unit, std::function<double()> head_angle, double exposure_ms,
+                     std::uint64_t seed)
+    : world_(world),
+      unit_(std::move(unit)),
+      head_angle_(std::move(head_angle)),
+      half_exposure_(std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(exposure_ms / 2))),
+      rng_(seed) {}
+
+hal::Result<std::vector<hal::VideoMode>> SimCamera::modes() {
+  hal::VideoMode m;
+  m.format = hal::PixelFormat::uyvy;  // the See3CAM_130's uncompressed format
+  m.width = world_.camera().width;
+  m.height = world_.camera().height;
+  m.intervals = {{1, 30}};
+  return std::vector<hal::VideoMode>{m};
+}
+
+hal::Status SimCamera::start(const hal::VideoConfig& config) {
+  if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
+  if (config.width != world_.camera().width || config.height != world_.camera().height)
+    return hal::make_error(ErrorKind::unsupported,
+                           fmt::format("{}: {}x{} not offered (the world camera is {}x{})", describe(), config.width,
+                                       config.height, world_.camera().width, world_.camera().height));
+  config_ = config;
+  config_.format = hal::PixelFormat::uyvy;
+  buffer_.assign(static_cast<std::size_t>(config_.width) * config_.height * 2, 0);
+  streaming_ = true;
+  start_ = world_.clock().now();
+  last_index_ = -1;
+  return {};
+}
+
+hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
+  if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
+  if (!streaming_) return hal::make_error(ErrorKind::invalid_argument, describe() + ": not streaming");
+  auto now = world_.clock().now();
+  std::int64_t index = (now - start_) / kCameraFrame;
+  if (index <= last_index_) {  // no new frame yet: wait for the next one
+    const hal::TimePoint next = start_ + (last_index_ + 1) * kCameraFrame;
+    if (next > deadline) return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
+    world_.clock().advance_to(next);
+    index = last_index_ + 1;
+  }
+  if (last_index_ >= 0 && index > last_index_ + 1) stats_.skipped_stale += static_cast<std::uint64_t>(index - last_index_ - 1);
+  last_index_ = index;
+  // The frame is rendered at the current head angle and time: its mid-exposure instant is now.
+  const double head = head_angle_();
+  const std::uint32_t stride = config_.width * 2;
+  SWARMLOC_TRY(world_.render(unit_, head, buffer_, hal::PixelFormat::uyvy, stride, rng_));
+  ++stats_.frames;
+  hal::FrameView f;
+  f.data = buffer_;
+  f.format = hal::PixelFormat::uyvy;
+  f.width = config_.width;
+  f.height = config_.height;
+  f.stride = stride;
+  f.timestamp = world_.clock().now() - half_exposure_;  // uvcvideo: start of exposure
+  f.sequence = ++sequence_;
+  return f;
+}
+
+hal::Status SimCamera::set_control(hal::VideoControl, std::int32_t) { return {}; }
+hal::Result<std::int32_t> SimCamera::get_control(hal::VideoControl control) {
+  if (control == hal::VideoControl::exposure_absolute)
+    return static_cast<std::int32_t>(std::chrono::duration_cast<std::chrono::microseconds>(2 * half_exposure_).count() / 100);
+  return 0;
+}
+
+// ---- LiDAR seam -----------------------------------------------------------------------------
+
+hal::Status WorldLidarBus::transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
+                                    std::span<std::uint8_t> read, hal::Duration timeout, hal::I2cFraming framing) {
+  if (write.size() == 2 && write[0] == lidar::reg::ACQ_COMMAND &&
+      (write[1] == lidar::reg::kCmdMeasureNoCorrection || write[1] == lidar::reg::kCmdMeasureWithCorrection))
+    on_acquire_();
+  return inner_.transfer(addr7, write, read, timeout, framing);
+}
+
+// ---- one unit -------------------------------------------------------------------------------
+
+SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms, std::uint64_t seed)
+    : world_(world),
+      id_(spec.id),
+      zero_step_(spec.noise.servo_zero_step),
+      noise_(spec.noise),
+      rng_(seed),
+      servo_twin_(&sim_bus_.add(1)),
+      i2c_(world.clock(), "sim:" + spec.id),
+      lidar_twin_(world.clock(), static_cast<std::uint16_t>(0x5a00 + (seed & 0xff)), seed ^ 0x11d4),
+      power_(world.clock(), "sim:POWER_EN " + spec.id) {
+  // Baud Rate (8) code 3 = 1 Mbps; the head starts where its zero step points.
+  servo_twin_->poke(dxl::reg::baud_rate.address, 1, 3);
+  servo_twin_->set_present_position_steps(zero_step_);
+  stream_ = std::make_unique<dxl::sim::SimStream>(sim_bus_, world.clock(), kServoBaud);
+  dxl::BusOptions bo;
+  bo.baud = kServoBaud;
+  bo.adapter_latency = 1ms;  // U2D2 with the udev latency rule
+  bus_ = std::make_unique<dxl::Bus>(*stream_, world.clock(), bo);
+  servo_ = std::make_unique<dxl::Xl430>(*bus_, 1, dxl::AngleMap(zero_step_));
+
+  i2c_.set_logging(false);  // a long run would otherwise keep every transfer
+  i2c_.attach(lidar_twin_);
+  std::vector<std::pair<double, double>> sigma;
+  for (const auto& p : noise_.lidar_sigma_cm.points()) sigma.push_back(p);
+  if (sigma.empty()) sigma.push_back({0.0, 2.5});
+  lidar_twin_.set_unit_model(noise_.lidar_k, noise_.lidar_b_cm, sigma);
+  lidar_twin_.follow_power_line(power_);
+  lidar_bus_ = std::make_unique<WorldLidarBus>(i2c_, [this] { on_acquire(); });
+  lidar_ = std::make_unique<lidar::LidarLiteV3>(*lidar_bus_, world.clock(), lidar::LidarConfig{}, &power_);
+  camera_ = std::make_unique<SimCamera>(world, id_, [this] { return sync_head(); }, exposure_ms, seed ^ 0xca3e7a);
+}
+
+double SimUnitDevices::sync_head() {
+  sim_bus_.advance_to(world_.clock().now());
+  const double angle = (servo_twin_->present_position_steps() - zero_step_) * std::numbers::pi / 2048.0;
+  (void)world_.set_head_angle(id_, angle);
+  return sim::wrap_angle(angle);
+}
+
+void SimUnitDevices::on_acquire() {
+  const auto now = world_.clock().now();
+  const double head = sync_head();
+  for (auto* p : peers_) (void)world_.set_lidar_firing(p->id(), now - p->last_fire() < kFiringWindow);
+  last_fire_ = now;
+  ++acquisitions_;
+  auto beam = world_.cast_beam(id_, head);
+  if (!beam) return;
+  double range = beam->range_mm;
+  double weak = 0.0;
+  if (beam->weak) {
+    weak = 1.0;
+  } else if (beam->interfered) {
+    // The other LiDAR's pulses correlate anywhere in the window (§5.3.1).
+    range = std::uniform_real_distribution<double>(10.0, std::max(20.0, range))(rng_);
+  } else if (beam->landmark_fraction > 0.5 && noise_.weak_return_rate > 0) {
+    weak = std::min(1.0, noise_.weak_return_rate * std::pow(range / 5000.0, 2));
+  }
+  lidar_twin_.set_weak_return_probability(weak);
+  lidar_twin_.set_true_range_mm(std::clamp(range, lidar::sim::LidarLiteV3Sim::kMinRangeMm, lidar::sim::LidarLiteV3Sim::kMaxRangeMm));
+}
+
+}  // namespace swarmloc::harness

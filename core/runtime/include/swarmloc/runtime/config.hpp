@@ -1,0 +1,105 @@
+// unit.yaml: everything one sensor unit's runtime needs (issue 7). The same file format runs
+// a unit on a Jetson with real devices and in `swarmloc sim`: the endpoint strings select the
+// backends (STYLE.md "choose backends at run time from config"):
+//
+//   unit: S1
+//   swarm: lab
+//   transport: {kind: mqtt, host: 127.0.0.1, port: 1883}     # or in_process (sim only)
+//   servo:  {endpoint: "serial:/dev/swarmloc/dxl?baud=1000000", id: 1, zero_step: 2037}
+//   lidar:  {endpoint: "i2c:/dev/i2c-1", rate_hz: 20, require_schedule: true,
+//            model: {k: 0.1007, b: 2.6578, sigma_cm: [[500, 4], [1000, 2], ...]}}
+//   camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 10}
+//   detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}
+//   angle_sigma_rad: [[1000, 0.002], [8000, 0.003]]
+//   measure: {readings_per_target: 10, lock_frames: 3, lock_error_rad: 0.004, target_timeout_s: 30}
+//   targets:
+//     - {id: S2, upper: {hue: [84, 96]}, lower: {hue: [149, 161]}, radius_mm: 53}
+//   sim: {scenario: fig-3.1, seed: 1}                         # worlds for sim: endpoints
+//
+// Every error names the file and the key ("unit.yaml: lidar.model.k: must be a number").
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "swarmloc/control/servo_controller.hpp"
+#include "swarmloc/hal/result.hpp"
+#include "swarmloc/sensors/interpolated_table.hpp"
+#include "swarmloc/sensors/lidar_model.hpp"
+#include "swarmloc/vision/particle_detector.hpp"
+
+namespace swarmloc::runtime {
+
+// "serial:/dev/swarmloc/dxl?baud=1000000" -> {scheme serial, path /dev/swarmloc/dxl, {baud: 1000000}}
+struct Endpoint {
+  std::string scheme;  // serial, i2c, mcp2221, v4l2, sim
+  std::string path;
+  std::map<std::string, std::string> params;
+  [[nodiscard]] std::string str() const;
+};
+// Known schemes only; `what` names the config key in errors.
+hal::Result<Endpoint> parse_endpoint(std::string_view text, std::string_view what);
+
+struct TargetConfig {
+  std::string id;
+  vision::LandmarkColours colours;
+  bool colours_given = false;  // false: a simulator may take them from its world's landmark
+  double radius_mm = sensors::kLandmarkRadiusMm;
+};
+
+struct TransportConfig {
+  std::string kind = "in_process";  // in_process | mqtt
+  std::string host = "127.0.0.1";
+  int port = 1883;
+  std::string username, password;
+};
+
+struct UnitConfig {
+  std::string unit;
+  std::string swarm = "default";
+  std::filesystem::path source;  // file it came from ("" when built in code)
+  TransportConfig transport;
+
+  Endpoint servo_endpoint{"sim", "", {}};
+  int servo_id = 1;
+  int zero_step = 2048;              // encoder step at 0 rad (thesis: 2037 S1, 2052 S2)
+  std::uint32_t servo_profile_velocity = 0;  // 0.229 rpm units, 0 = as fast as it can
+
+  Endpoint lidar_endpoint{"sim", "", {}};
+  double lidar_rate_hz = 20.0;       // thesis §3.2.2
+  bool require_schedule = true;      // fire only inside the base station's slots
+  sensors::LidarModel lidar_model;   // f⁻¹ and σ table (§3.4.2.1)
+
+  Endpoint camera_endpoint{"sim", "", {}};
+  std::uint32_t camera_width = 1920, camera_height = 1080;
+  double exposure_ms = 10.0;         // frame time + exposure/2 = mid-exposure (§3.3.1)
+
+  double encoder_rate_hz = 100.0;    // XL430 feedback rate used in the thesis
+  double detector_rate_hz = 10.0;    // thesis: detector at 10 Hz
+  int acquire_iterations = 3;        // detector passes per frame until locked (the thesis
+                                     // iterates on the last image while no new one arrived)
+  vision::ParticleDetectorConfig detector;
+  control::ControllerConfig controller;
+
+  sensors::InterpolatedTable angle_sigma_rad{0.002};  // σθ over distance (§3.4.2.2)
+
+  int readings_per_target = 10;      // K (§5.1.1: 10 per position)
+  int lock_frames = 3;               // consecutive centred detections before measuring
+  double lock_error_rad = 0.004;     // "centred": |bearing from p_c| below this
+  double target_timeout_s = 30.0;    // give up on a target not found in this time
+  std::vector<TargetConfig> targets;
+
+  // sim: endpoints in `swarmloc unit` simulate this scenario's world for this unit.
+  std::string sim_scenario;
+  std::uint64_t sim_seed = 1;
+
+  [[nodiscard]] hal::Status validate() const;
+};
+
+hal::Result<UnitConfig> parse_unit_config(std::string_view yaml_text, std::string_view source);
+hal::Result<UnitConfig> load_unit_config(const std::filesystem::path& file);
+
+}  // namespace swarmloc::runtime

@@ -1,0 +1,172 @@
+// The per-unit pipeline (DESIGN.md §5, issue 7): camera frame -> detector -> servo controller;
+// encoder (100 Hz) and LiDAR (20 Hz, only inside the base station's slots) samples into
+// time-stamped buffers; at the image's mid-exposure time: ρ = f⁻¹(LiDAR) + R (§3.4.2.1),
+// θ = encoder(t_image) + pixel bearing (§3.3.3), σρ/σθ from the unit's characterization
+// tables, target id, timestamp, sequence number -> publish.
+//
+// A unit with several targets cycles through them: search, acquire (lock_frames centred
+// detections), take K readings, next. A target not found within target_timeout is skipped.
+//
+// Lifecycle (STYLE.md, after ros2_control): unconfigured -configure-> inactive -activate->
+// active -(device error)-> error -recover-> active | -stop-> finished. Nothing is commanded
+// while inactive; every transition is logged. The runtime is driven by step(): it runs every
+// task due at the clock's time and returns when the next one is due, so `swarmloc unit`
+// sleeps on the SystemClock between steps and the simulator advances a ManualClock instead.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "swarmloc/control/head_servo.hpp"
+#include "swarmloc/control/measurement_buffer.hpp"
+#include "swarmloc/control/servo_controller.hpp"
+#include "swarmloc/dynamixel/xl430.hpp"
+#include "swarmloc/hal/clock.hpp"
+#include "swarmloc/hal/video.hpp"
+#include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
+#include "swarmloc/runtime/config.hpp"
+#include "swarmloc/runtime/log.hpp"
+#include "swarmloc/transport/transport.hpp"
+#include "swarmloc/vision/particle_detector.hpp"
+
+namespace swarmloc::runtime {
+
+enum class State : std::uint8_t { unconfigured, inactive, active, error, finished };
+std::string_view to_string(State s) noexcept;
+
+enum class TargetPhase : std::uint8_t { search, acquire, measure };
+std::string_view to_string(TargetPhase p) noexcept;
+
+// The XL430 as the controller's HeadServo (position mode, 0..4095).
+class Xl430HeadServo final : public control::HeadServo {
+ public:
+  explicit Xl430HeadServo(dxl::Xl430& servo) : servo_(servo) {}
+  hal::Result<std::int32_t> present_position_steps() override { return servo_.present_position_steps(); }
+  hal::Status set_goal_position_steps(std::int32_t steps) override { return servo_.set_goal_position_steps(steps); }
+  [[nodiscard]] dxl::Xl430& device() { return servo_; }
+
+ private:
+  dxl::Xl430& servo_;
+};
+
+struct UnitDevices {
+  dxl::Xl430* servo = nullptr;
+  lidar::LidarLiteV3* lidar = nullptr;
+  hal::VideoSource* camera = nullptr;
+};
+
+struct RuntimeStats {
+  std::uint64_t frames = 0;
+  std::uint64_t detections = 0;
+  std::uint64_t encoder_samples = 0;
+  std::uint64_t lidar_readings = 0;
+  std::uint64_t lidar_invalid = 0;       // weak return, device-invalid, or taken while slewing
+  std::uint64_t lidar_not_scheduled = 0; // periods skipped: outside the base's slots
+  std::uint64_t measurements = 0;        // published
+  std::uint64_t measurements_dropped = 0;  // image times with no valid LiDAR/encoder data
+  std::uint64_t publish_failures = 0;
+  std::uint64_t targets_completed = 0;
+  std::uint64_t targets_timed_out = 0;
+  std::uint64_t device_errors = 0;
+  std::uint64_t recoveries = 0;
+};
+
+class UnitRuntime {
+ public:
+  UnitRuntime(UnitConfig config, UnitDevices devices, transport::Transport& transport, hal::Clock& clock,
+              LogSink log = stderr_sink());
+  ~UnitRuntime();
+  UnitRuntime(const UnitRuntime&) = delete;
+  UnitRuntime& operator=(const UnitRuntime&) = delete;
+
+  // unconfigured -> inactive: validates the config, builds one detector per target, probes
+  // and initializes the LiDAR, pings the servo, subscribes to its schedule and pose.
+  hal::Status configure();
+  // inactive -> active: position mode, torque on, camera streaming.
+  hal::Status activate();
+  // Runs every task due now; returns the time the next one is due. In `error` it attempts a
+  // recovery (re-activating the devices) at most once per second.
+  hal::Result<hal::TimePoint> step();
+  // Steps until `until` (sleeping on the clock in between) or until stop().
+  hal::Status run_until(hal::TimePoint until);
+  // -> finished: torque off, camera stopped. Idempotent.
+  void stop();
+
+  [[nodiscard]] State state() const noexcept { return state_; }
+  [[nodiscard]] const RuntimeStats& stats() const noexcept { return stats_; }
+  [[nodiscard]] const UnitConfig& config() const noexcept { return config_; }
+  [[nodiscard]] const std::string& current_target() const;
+  [[nodiscard]] TargetPhase phase() const noexcept { return phase_; }
+  [[nodiscard]] std::uint64_t epoch() const noexcept { return epoch_; }
+  // The newest pose of this unit the base station published, if any.
+  [[nodiscard]] const std::optional<transport::PoseEstimate>& last_pose() const noexcept { return pose_; }
+  // Whether the LiDAR may fire at `t` (always, when the config does not require a schedule).
+  [[nodiscard]] bool lidar_allowed(hal::TimePoint t) const;
+
+  // Restarts the target cycle at target `index` (a new K readings): the simulator's
+  // "the landmark was moved" (§5.1.1) and an operator's re-measure.
+  void restart_cycle(std::size_t index = 0);
+  // Called for every published measurement (the simulator records truth beside it).
+  void set_measurement_listener(std::function<void(const transport::Measurement&)> listener) {
+    listener_ = std::move(listener);
+  }
+
+ private:
+  struct PendingImage {
+    hal::TimePoint t;       // mid-exposure
+    double bearing_rad;     // pixel bearing from p_c
+    std::size_t target;
+  };
+  void transition(State to, std::string_view why);
+  void log(LogLevel level, const std::string& line) const;
+  void device_error(const hal::Error& e, std::string_view what);
+  hal::Status do_activate();
+  hal::Status sample_encoder(hal::TimePoint now);
+  hal::Status sample_lidar(hal::TimePoint now);
+  hal::Status process_frame(hal::TimePoint now);
+  void resolve_pending(hal::TimePoint now);
+  void next_target(bool completed);
+  void set_phase(TargetPhase p);
+  [[nodiscard]] double seconds(hal::TimePoint t) const;
+
+  UnitConfig config_;
+  UnitDevices devices_;
+  transport::Transport& transport_;
+  hal::Clock& clock_;
+  LogSink log_;
+  State state_ = State::unconfigured;
+  std::unique_ptr<Xl430HeadServo> head_;
+  control::MeasurementBuffer encoder_;
+  control::MeasurementBuffer lidar_;
+  std::unique_ptr<control::ServoController> controller_;
+  control::SlewGate slew_gate_;
+  std::vector<std::unique_ptr<vision::ParticleDetector>> detectors_;
+  dxl::AngleMap angles_;
+
+  hal::Duration encoder_period_, lidar_period_, detector_period_;
+  hal::TimePoint next_encoder_{}, next_lidar_{}, next_frame_{}, next_recovery_{};
+
+  std::size_t target_ = 0;
+  TargetPhase phase_ = TargetPhase::search;
+  hal::TimePoint target_started_{};
+  int locked_ = 0;
+  int encoder_failures_ = 0;
+  int readings_ = 0;  // published for the current target visit
+  std::deque<PendingImage> pending_;
+
+  std::vector<transport::ScheduleSlot> slots_;
+  std::optional<transport::PoseEstimate> pose_;
+  std::uint64_t epoch_ = 0;
+  std::uint64_t seq_ = 0;
+  std::uint32_t last_frame_sequence_ = 0;
+  bool have_frame_ = false;
+  RuntimeStats stats_;
+  std::function<void(const transport::Measurement&)> listener_;
+};
+
+}  // namespace swarmloc::runtime

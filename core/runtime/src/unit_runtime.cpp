@@ -1,0 +1,405 @@
+#include "swarmloc/runtime/unit_runtime.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "swarmloc/dynamixel/angle.hpp"
+#include "swarmloc/vision/image.hpp"
+
+namespace swarmloc::runtime {
+
+namespace {
+
+using namespace std::chrono_literals;
+using hal::ErrorKind;
+
+hal::Duration period_of(double hz) {
+  return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / hz));
+}
+
+// A pending image waits at most this long for the LiDAR sample after it (two 20 Hz periods
+// plus the acquisition time); older ones are dropped as "no data".
+constexpr hal::Duration kPendingLimit = 300ms;
+// Consecutive encoder read failures before the unit declares a device error.
+constexpr int kEncoderFailuresForError = 5;
+
+}  // namespace
+
+std::string_view to_string(State s) noexcept {
+  switch (s) {
+    case State::unconfigured: return "unconfigured";
+    case State::inactive: return "inactive";
+    case State::active: return "active";
+    case State::error: return "error";
+    case State::finished: return "finished";
+  }
+  return "?";
+}
+
+std::string_view to_string(TargetPhase p) noexcept {
+  switch (p) {
+    case TargetPhase::search: return "search";
+    case TargetPhase::acquire: return "acquire";
+    case TargetPhase::measure: return "measure";
+  }
+  return "?";
+}
+
+UnitRuntime::UnitRuntime(UnitConfig config, UnitDevices devices, transport::Transport& transport, hal::Clock& clock,
+                         LogSink log)
+    : config_(std::move(config)),
+      devices_(devices),
+      transport_(transport),
+      clock_(clock),
+      log_(log ? std::move(log) : null_sink()),
+      angles_(config_.zero_step) {}
+
+UnitRuntime::~UnitRuntime() { stop(); }
+
+double UnitRuntime::seconds(hal::TimePoint t) const {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
+
+void UnitRuntime::log(LogLevel level, const std::string& line) const { log_(level, config_.unit, line); }
+
+void UnitRuntime::transition(State to, std::string_view why) {
+  log(to == State::error ? LogLevel::warn : LogLevel::info,
+      fmt::format("{} -> {}{}{}", to_string(state_), to_string(to), why.empty() ? "" : ": ", why));
+  state_ = to;
+}
+
+const std::string& UnitRuntime::current_target() const { return config_.targets[target_].id; }
+
+hal::Status UnitRuntime::configure() {
+  if (state_ != State::unconfigured)
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("unit {}: configure() in state {}", config_.unit, to_string(state_)));
+  SWARMLOC_TRY(config_.validate());
+  if (!devices_.servo || !devices_.lidar || !devices_.camera)
+    return hal::make_error(ErrorKind::invalid_argument, fmt::format("unit {}: servo, lidar and camera are all needed", config_.unit));
+
+  encoder_period_ = period_of(config_.encoder_rate_hz);
+  lidar_period_ = period_of(config_.lidar_rate_hz);
+  detector_period_ = period_of(config_.detector_rate_hz);
+  control::BufferConfig enc;
+  enc.period = control::kStepsPerRev;  // steps live on the circle
+  enc.max_gap = 3 * encoder_period_ + 5ms;
+  control::BufferConfig lid;
+  lid.max_gap = lidar_period_ * 5 / 2;  // one missed reading is interpolated over, two are a dropout
+  auto e = control::MeasurementBuffer::create(enc);
+  if (!e) return std::move(e).error();
+  encoder_ = std::move(e).value();
+  auto l = control::MeasurementBuffer::create(lid);
+  if (!l) return std::move(l).error();
+  lidar_ = std::move(l).value();
+
+  detectors_.clear();
+  for (std::size_t i = 0; i < config_.targets.size(); ++i) {
+    vision::ParticleDetectorConfig dc = config_.detector;
+    dc.colours = config_.targets[i].colours;
+    dc.seed = config_.detector.seed + 7919 * i;
+    auto d = vision::ParticleDetector::create(dc);
+    if (!d) return hal::make_error(ErrorKind::invalid_argument,
+                                   fmt::format("unit {}: detector for target {}: {}", config_.unit, config_.targets[i].id, d.error().message));
+    detectors_.push_back(std::make_unique<vision::ParticleDetector>(std::move(d).value()));
+  }
+
+  if (auto p = devices_.servo->probe(); !p)
+    return hal::make_error(p.error().kind, fmt::format("unit {}: servo: {}", config_.unit, p.error().describe()));
+  if (auto s = devices_.lidar->initialize(); !s)
+    return hal::make_error(s.error().kind, fmt::format("unit {}: lidar: {}", config_.unit, s.error().describe()));
+
+  SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::schedule, config_.unit, [this](const transport::Message& m) {
+    const auto& s = std::get<transport::Schedule>(m);
+    slots_ = s.slots;
+  }));
+  SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::pose, config_.unit, [this](const transport::Message& m) {
+    pose_ = std::get<transport::PoseEstimate>(m);
+  }));
+  // A new epoch per run: the base tells a restarted unit's seq 0 from a duplicate.
+  epoch_ = static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  seq_ = 0;
+  head_ = std::make_unique<Xl430HeadServo>(*devices_.servo);
+  controller_ = std::make_unique<control::ServoController>(*head_, encoder_, config_.controller);
+  transition(State::inactive, fmt::format("{} targets, lidar {}, servo id {}", config_.targets.size(),
+                                          devices_.lidar->address(), config_.servo_id));
+  return {};
+}
+
+hal::Status UnitRuntime::do_activate() {
+  auto& s = *devices_.servo;
+  SWARMLOC_TRY(s.set_torque(false));
+  SWARMLOC_TRY(s.set_operating_mode(dxl::OperatingMode::position));
+  SWARMLOC_TRY(s.set_profile(config_.servo_profile_velocity, 0));
+  SWARMLOC_TRY(s.set_torque(true));
+  devices_.camera->stop();
+  hal::VideoConfig vc;
+  vc.width = config_.camera_width;
+  vc.height = config_.camera_height;
+  SWARMLOC_TRY(devices_.camera->start(vc));
+  const auto now = clock_.now();
+  next_encoder_ = next_lidar_ = now;
+  next_frame_ = now + encoder_period_;  // one encoder reading first: the controller needs it
+  return {};
+}
+
+hal::Status UnitRuntime::activate() {
+  if (state_ != State::inactive)
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("unit {}: activate() in state {}", config_.unit, to_string(state_)));
+  if (auto s = do_activate(); !s) {
+    transition(State::error, s.error().describe());
+    return s;
+  }
+  restart_cycle(0);
+  transition(State::active, fmt::format("tracking {}", current_target()));
+  return {};
+}
+
+void UnitRuntime::stop() {
+  if (state_ == State::finished || state_ == State::unconfigured) return;
+  if (state_ == State::active || state_ == State::error) {
+    (void)devices_.servo->set_torque(false);
+    devices_.camera->stop();
+  }
+  transition(State::finished, fmt::format("{} measurements published", stats_.measurements));
+}
+
+void UnitRuntime::device_error(const hal::Error& e, std::string_view what) {
+  ++stats_.device_errors;
+  transition(State::error, fmt::format("{}: {}", what, e.describe()));
+  next_recovery_ = clock_.now();
+}
+
+bool UnitRuntime::lidar_allowed(hal::TimePoint t) const {
+  if (!config_.require_schedule) return true;
+  const double s = seconds(t);
+  const std::string& target = config_.targets[target_].id;
+  return std::any_of(slots_.begin(), slots_.end(), [&](const transport::ScheduleSlot& slot) {
+    return slot.start <= s && s < slot.end && (slot.target.empty() || slot.target == target);
+  });
+}
+
+void UnitRuntime::set_phase(TargetPhase p) {
+  if (p == phase_) return;
+  log(LogLevel::debug, fmt::format("{}: {} -> {}", current_target(), to_string(phase_), to_string(p)));
+  phase_ = p;
+}
+
+void UnitRuntime::restart_cycle(std::size_t index) {
+  target_ = index % config_.targets.size();
+  readings_ = 0;
+  locked_ = 0;
+  pending_.clear();
+  phase_ = TargetPhase::search;
+  target_started_ = clock_.now();
+}
+
+void UnitRuntime::next_target(bool completed) {
+  if (completed) {
+    ++stats_.targets_completed;
+  } else {
+    ++stats_.targets_timed_out;
+    log(LogLevel::info, fmt::format("{}: not found within {} s, next target", current_target(), config_.target_timeout_s));
+  }
+  restart_cycle(target_ + 1);
+  if (config_.targets.size() > 1) detectors_[target_]->reset();
+}
+
+hal::Status UnitRuntime::sample_encoder(hal::TimePoint) {
+  auto s = control::sample_encoder(*head_, encoder_, clock_);
+  if (!s) {
+    // One lost status packet is the bus's business (it retried already); a run of them is
+    // a servo that went away.
+    if (++encoder_failures_ >= kEncoderFailuresForError) {
+      encoder_failures_ = 0;
+      return s;
+    }
+    return {};
+  }
+  encoder_failures_ = 0;
+  ++stats_.encoder_samples;
+  return {};
+}
+
+hal::Status UnitRuntime::sample_lidar(hal::TimePoint now) {
+  if (phase_ == TargetPhase::search) return {};  // nothing to range: do not light up the room
+  if (!lidar_allowed(now)) {
+    ++stats_.lidar_not_scheduled;
+    return {};
+  }
+  auto m = devices_.lidar->measure();
+  if (!m) {
+    // The driver counts consecutive failures and power-cycles the LiDAR itself; a failed
+    // reading only leaves a gap in the buffer, which no image time interpolates across.
+    ++stats_.lidar_invalid;
+    log(LogLevel::debug, fmt::format("lidar: {}", m.error().describe()));
+    return {};
+  }
+  ++stats_.lidar_readings;
+  if (!lidar_.empty() && m->time <= lidar_.newest().t) return {};
+  // Readings taken while the head turns hit the background beside the landmark (§5.1.2).
+  const bool valid = m->valid && m->distance_cm > 1 && slew_gate_.head_still(encoder_, m->time);
+  if (!valid) ++stats_.lidar_invalid;
+  return lidar_.push(m->time, static_cast<double>(m->distance_cm), valid);
+}
+
+hal::Status UnitRuntime::process_frame(hal::TimePoint now) {
+  auto frame = devices_.camera->next_frame(now + 2 * detector_period_);
+  if (!frame) return std::move(frame).error();
+  if (have_frame_ && frame->sequence == last_frame_sequence_) return {};  // nothing new
+  have_frame_ = true;
+  last_frame_sequence_ = frame->sequence;
+  ++stats_.frames;
+  auto image = vision::view_of(*frame);
+  if (!image) return std::move(image).error();
+  // uvcvideo stamps the start of exposure; the measurement belongs to its middle (§3.3.1).
+  const hal::TimePoint t_image =
+      frame->timestamp + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(config_.exposure_ms / 2));
+  auto& detector = *detectors_[target_];
+  auto det = detector.detect(*image, t_image);
+  if (!det) return std::move(det).error();
+  // Until the target is locked, iterate on the same image (the thesis's detector keeps
+  // iterating on the last image while no new one has arrived).
+  for (int k = 1; k < config_.acquire_iterations && phase_ != TargetPhase::measure; ++k) {
+    det = detector.detect(*image, t_image);
+    if (!det) return std::move(det).error();
+  }
+  if (det->detected) ++stats_.detections;
+  auto ctl = controller_->update(*det, now);
+  if (!ctl) {
+    log(LogLevel::debug, fmt::format("controller: {}", ctl.error().describe()));
+    return {};
+  }
+  if (!det->detected || ctl->mode != control::ControlMode::track) {
+    locked_ = 0;
+    if (ctl->mode == control::ControlMode::search) set_phase(TargetPhase::search);
+  } else {
+    const bool centred = std::abs(ctl->error_rad) < config_.lock_error_rad;
+    locked_ = centred ? locked_ + 1 : 0;
+    if (locked_ >= config_.lock_frames) {
+      set_phase(TargetPhase::measure);
+      pending_.push_back({t_image, ctl->error_rad, target_});
+    } else if (phase_ != TargetPhase::measure || !centred) {
+      set_phase(TargetPhase::acquire);
+    }
+  }
+  if (now - target_started_ > std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(config_.target_timeout_s)))
+    next_target(false);
+  return {};
+}
+
+void UnitRuntime::resolve_pending(hal::TimePoint now) {
+  while (!pending_.empty()) {
+    const PendingImage p = pending_.front();
+    if (p.target != target_) {
+      pending_.pop_front();
+      continue;
+    }
+    const control::Lookup enc = encoder_.at(p.t);
+    const control::Lookup lid = lidar_.at(p.t);
+    const bool waiting = (!enc && enc.reason() == control::NoData::future) ||
+                         (!lid && (lid.reason() == control::NoData::future || lid.reason() == control::NoData::empty));
+    if (waiting && now - p.t < kPendingLimit) return;  // the sample after the image is yet to come
+    pending_.pop_front();
+    if (!enc || !lid) {
+      ++stats_.measurements_dropped;
+      continue;
+    }
+    const auto& target = config_.targets[p.target];
+    const auto& model = config_.lidar_model;
+    const double d_mm = model.to_mm(lid.value());                 // f⁻¹ (§3.4.2.1)
+    transport::Measurement m;
+    m.header.unit = config_.unit;
+    m.header.epoch = epoch_;
+    m.header.seq = seq_;
+    m.header.t = seconds(p.t);
+    m.target = target.id;
+    m.rho = d_mm + target.radius_mm;                              // ρ = d + R (DESIGN.md §4)
+    m.theta = dxl::wrap_angle((enc.value() - config_.zero_step) * dxl::kRadPerStep + p.bearing_rad);
+    m.sigma_rho = model.sigma_mm(d_mm);                           // σ_dM / k
+    m.sigma_theta = config_.angle_sigma_rad.at(d_mm);
+    if (auto s = transport_.publish(m); !s) {
+      ++stats_.publish_failures;
+      log(LogLevel::warn, fmt::format("publish: {}", s.error().describe()));
+      continue;
+    }
+    ++seq_;
+    ++stats_.measurements;
+    if (listener_) listener_(m);
+    if (++readings_ >= config_.readings_per_target) {
+      next_target(true);
+      return;
+    }
+  }
+}
+
+hal::Result<hal::TimePoint> UnitRuntime::step() {
+  const auto now = clock_.now();
+  switch (state_) {
+    case State::unconfigured:
+    case State::finished:
+      return hal::make_error(ErrorKind::invalid_argument,
+                             fmt::format("unit {}: step() in state {}", config_.unit, to_string(state_)));
+    case State::inactive:
+      transport_.poll(std::chrono::milliseconds(0));
+      return now + 100ms;
+    case State::error:
+      transport_.poll(std::chrono::milliseconds(0));
+      if (now >= next_recovery_) {
+        if (auto s = do_activate(); s) {
+          ++stats_.recoveries;
+          encoder_.clear();
+          lidar_.clear();
+          restart_cycle(target_);
+          transition(State::active, "recovered");
+          return clock_.now();
+        } else {
+          log(LogLevel::warn, fmt::format("recovery failed: {}", s.error().describe()));
+          next_recovery_ = now + 1s;
+        }
+      }
+      return next_recovery_;
+    case State::active: break;
+  }
+  transport_.poll(std::chrono::milliseconds(0));
+  auto advance = [&](hal::TimePoint& next, hal::Duration period) {
+    next += period;
+    if (next <= now) next = now + period;  // fell behind: skip, do not burst
+  };
+  if (now >= next_encoder_) {
+    advance(next_encoder_, encoder_period_);
+    if (auto s = sample_encoder(now); !s) {
+      device_error(s.error(), "servo");
+      return next_recovery_;
+    }
+  }
+  if (now >= next_lidar_) {
+    advance(next_lidar_, lidar_period_);
+    if (auto s = sample_lidar(clock_.now()); !s) log(LogLevel::debug, fmt::format("lidar buffer: {}", s.error().describe()));
+  }
+  if (now >= next_frame_) {
+    advance(next_frame_, detector_period_);
+    if (auto s = process_frame(clock_.now()); !s) {
+      device_error(s.error(), "camera");
+      return next_recovery_;
+    }
+  }
+  resolve_pending(clock_.now());
+  return std::min({next_encoder_, next_lidar_, next_frame_});
+}
+
+hal::Status UnitRuntime::run_until(hal::TimePoint until) {
+  while (state_ != State::finished && clock_.now() < until) {
+    auto next = step();
+    if (!next) return std::move(next).error();
+    clock_.sleep_until(std::min(*next, until));
+  }
+  return {};
+}
+
+}  // namespace swarmloc::runtime
