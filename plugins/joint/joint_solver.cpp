@@ -243,6 +243,26 @@ void initialise(const swl_problem& p, std::vector<Node>& nodes) {
         if (seen.size() < wanted_headings) continue;
         std::vector<double> headings;
         std::vector<double> gates;
+        // Inter-calibration with a unit that has a full pose and measured us back (eq. 4.49):
+        // φ_C = π + φ_i + θ_iC − θ_Ci uses no position, so the lateral error of our own
+        // position (large where chains from different anchors meet) does not leak into φ.
+        for (std::uint32_t k : seen) {
+          const swl_measurement& m = p.measurements[k];
+          if (m.to >= p.unit_count || !nodes[m.to].has_heading) continue;
+          for (std::uint32_t r : outgoing[m.to]) {
+            const swl_measurement& back = p.measurements[r];
+            if (back.to != u) continue;
+            headings.push_back(kPi + nodes[m.to].phi + back.theta - m.theta);
+            gates.push_back(4.0 * std::hypot(m.sigma_theta, back.sigma_theta) + 0.01);
+            break;
+          }
+        }
+        if (!headings.empty()) {
+          unit.phi = consensus(headings, gates, angle_distance, circular_mean);
+          unit.has_heading = true;
+          changed = true;
+          continue;
+        }
         for (std::uint32_t k : seen) {
           const swl_measurement& m = p.measurements[k];
           const Eigen::Vector2d d = nodes[m.to].p - unit.p;
