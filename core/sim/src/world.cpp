@@ -71,7 +71,8 @@ hal::Result<Hsv> colour_by_name(std::string_view name) {
 }
 
 World::World(Room room, CameraModel camera)
-    : room_(room), camera_(camera), clock_(std::make_unique<hal::ManualClock>()), start_(clock_->now()) {
+    : room_(room), camera_(camera), clock_(std::make_unique<hal::ManualClock>()), start_(clock_->now()),
+      head_mutex_(std::make_unique<std::mutex>()) {
   // Pixel noise is read from a fixed table at a random offset per row: a frame gets fresh
   // looking noise for the cost of one add per byte (a frame must render in a few ms).
   std::mt19937_64 rng(0x5eed);
@@ -92,6 +93,7 @@ hal::Status World::add_unit(UnitSpec unit) {
   if (id_taken(units_, landmarks_, unit.id))
     return hal::make_error(ErrorKind::invalid_argument, fmt::format("unit '{}': id already used", unit.id));
   units_.push_back(std::move(unit));
+  std::lock_guard lock(*head_mutex_);
   head_angle_.push_back(0.0);
   firing_.push_back(false);
   return {};
@@ -150,6 +152,7 @@ hal::Status World::set_head_angle(std::string_view id, double angle_rad) {
   const UnitSpec* u = unit(id);
   if (!u) return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
   if (!std::isfinite(angle_rad)) return hal::make_error(ErrorKind::invalid_argument, "head angle: not finite");
+  std::lock_guard lock(*head_mutex_);
   head_angle_[static_cast<std::size_t>(u - units_.data())] = wrap_angle(angle_rad);
   return {};
 }
@@ -157,13 +160,16 @@ hal::Status World::set_head_angle(std::string_view id, double angle_rad) {
 hal::Status World::set_lidar_firing(std::string_view id, bool firing) {
   const UnitSpec* u = unit(id);
   if (!u) return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
+  std::lock_guard lock(*head_mutex_);
   firing_[static_cast<std::size_t>(u - units_.data())] = firing;
   return {};
 }
 
 double World::head_angle(std::string_view id) const {
   const UnitSpec* u = unit(id);
-  return u ? head_angle_[static_cast<std::size_t>(u - units_.data())] : 0.0;
+  if (!u) return 0.0;
+  std::lock_guard lock(*head_mutex_);
+  return head_angle_[static_cast<std::size_t>(u - units_.data())];
 }
 
 std::vector<World::Cylinder> World::cylinders_except(std::string_view id) const {
@@ -224,15 +230,22 @@ hal::Result<BeamResult> World::cast_beam(std::string_view id, double head_angle_
 
   // Two LiDARs facing each other interfere (§5.3.1): this beam points at another unit whose
   // own firing beam points back here.
+  std::vector<double> heads;
+  std::vector<bool> firing;
+  {
+    std::lock_guard lock(*head_mutex_);
+    heads = head_angle_;
+    firing = firing_;
+  }
   for (std::size_t k = 0; k < units_.size(); ++k) {
     const UnitSpec& other = units_[k];
-    if (other.id == id || !firing_[k]) continue;
+    if (other.id == id || !firing[k]) continue;
     const Pose2 op = *unit_pose(other.id);
     const double dist = distance(o, op.position());
     if (dist < 1.0) continue;
     const double tol = 0.5 * kBeamDivergenceRad + std::atan(other.look.radius_mm / dist);
     const bool we_aim = std::abs(wrap_angle(centre - bearing(o, op.position()))) < tol;
-    const bool they_aim = std::abs(wrap_angle(op.phi + head_angle_[k] - bearing(op.position(), o))) < tol;
+    const bool they_aim = std::abs(wrap_angle(op.phi + heads[k] - bearing(op.position(), o))) < tol;
     if (we_aim && they_aim) r.interfered = true;
   }
   return r;

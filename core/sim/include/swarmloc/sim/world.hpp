@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <random>
 #include <span>
@@ -116,6 +117,8 @@ class World {
   hal::Status set_unit_pose(std::string_view id, Pose2 pose);
 
   // Head state, written by the servo twin: angle in the unit frame and whether the LiDAR fires.
+  // These three may be called from any thread while others query the world; adding
+  // entities, place_landmark and set_unit_pose must not overlap queries.
   hal::Status set_head_angle(std::string_view unit, double angle_rad);
   hal::Status set_lidar_firing(std::string_view unit, bool firing);
   [[nodiscard]] double head_angle(std::string_view unit) const;
@@ -155,6 +158,7 @@ class World {
   hal::TimePoint start_;
   std::vector<UnitSpec> units_;
   std::vector<LandmarkSpec> landmarks_;
+  std::unique_ptr<std::mutex> head_mutex_;  // guards head_angle_ and firing_ (pointer: World moves)
   std::vector<double> head_angle_;
   std::vector<bool> firing_;
   mutable std::vector<std::int8_t> noise_;  // precomputed pixel noise (render)
