@@ -37,27 +37,29 @@ hal::Status only_keys(const json& obj, const std::string& field,
   return {};
 }
 
+// Field names are built only when reporting an error (a 4000-measurement problem has 24000
+// fields on the good path).
 hal::Result<double> number(const json& obj, const std::string& field, const char* key,
                            std::optional<double> fallback = std::nullopt) {
-  const std::string name = field.empty() ? key : field + "." + key;
+  auto name = [&] { return field.empty() ? std::string(key) : field + "." + key; };
   auto it = obj.find(key);
   if (it == obj.end()) {
     if (fallback) return *fallback;
-    return bad(name, "missing");
+    return bad(name(), "missing");
   }
-  if (!it->is_number()) return bad(name, fmt::format("must be a number, got {}", type_name(*it)));
+  if (!it->is_number()) return bad(name(), fmt::format("must be a number, got {}", type_name(*it)));
   const double v = it->get<double>();
-  if (!std::isfinite(v)) return bad(name, "must be a finite number");
+  if (!std::isfinite(v)) return bad(name(), "must be a finite number");
   return v;
 }
 
 hal::Result<std::string> string_field(const json& obj, const std::string& field, const char* key) {
-  const std::string name = field + "." + key;
+  auto name = [&] { return field + "." + key; };
   auto it = obj.find(key);
-  if (it == obj.end()) return bad(name, "missing");
-  if (!it->is_string()) return bad(name, fmt::format("must be a string, got {}", type_name(*it)));
+  if (it == obj.end()) return bad(name(), "missing");
+  if (!it->is_string()) return bad(name(), fmt::format("must be a string, got {}", type_name(*it)));
   auto s = it->get<std::string>();
-  if (s.empty()) return bad(name, "must be a non-empty string");
+  if (s.empty()) return bad(name(), "must be a non-empty string");
   return s;
 }
 
