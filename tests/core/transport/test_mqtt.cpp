@@ -176,12 +176,18 @@ TEST_CASE("mqtt: a long outage overflows the bounded outbox, the loss shows as a
   REQUIRE(s1->publish(meas("S1", 0)).ok());
   REQUIRE(s1->flush(3s));
   broker.stop();
+  // Messages handed to libmosquitto before it notices the outage are kept and resent by it
+  // too; wait until the client knows, so all ten go only to the bounded outbox.
+  REQUIRE(poll_until(*s1, [&] { return !s1->connected(); }, 3s));
   for (std::uint64_t i = 1; i <= 10; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
   CHECK(s1->stats().outbox_dropped == 5);
   CHECK(s1->stats().outbox_size == 5);
   REQUIRE(broker.start());
   REQUIRE(s1->flush(6s));
-  REQUIRE(poll_until(*base, [&] { return tracker.totals().accepted == 6; }, 6s));
+  const bool all = poll_until(*base, [&] { return tracker.totals().accepted == 6; }, 6s);
+  INFO("accepted " << tracker.totals().accepted << ", base connects " << base->stats().connects << ", s1 connects "
+                   << s1->stats().connects << ", s1 outbox " << s1->stats().outbox_size);
+  REQUIRE(all);
   const auto s = tracker.stats("S1", MessageKind::measurement);
   CHECK(s.missing == 5);  // seq 1..5 were dropped by the outbox
   CHECK(s.next_expected == 11);
