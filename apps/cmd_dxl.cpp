@@ -165,6 +165,13 @@ double cpu_seconds() {
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
 
+// An unanswered instruction (sync write, broadcast, Status Return Level < 2) is on its way
+// when write() returns; give it its wire time before the port is closed, so the next program
+// opening the port (which flushes it) cannot cut it off.
+void let_request_leave(Bus& bus) {
+  hal::SystemClock::instance().sleep_for(bus.reply_window(bus.last_request_bytes(), 0, 0));
+}
+
 void print_ping(const Options& o, const dxl::PingInfo& p, json* list) {
   json j{{"id", p.id}, {"model", p.model}, {"firmware", p.firmware}};
   if (p.alert()) j["alert"] = true;
@@ -254,6 +261,7 @@ void register_dxl(CLI::App& root) {
     auto c = connect(*o);
     auto r = c.bus->write(id, addr, data);
     if (!r) fail(*o, r.error());
+    if (!r->confirmed) let_request_leave(*c.bus);
     check_servo(*o, *r);
     warn_alert(*o, id, r->alert());
     json j{{"id", id}, {"address", addr}, {"length", len}, {"value", value}, {"confirmed", r->confirmed}};
@@ -375,6 +383,7 @@ void register_dxl(CLI::App& root) {
     }
     auto c = connect(*o);
     if (auto s = c.bus->sync_write(item.address, item.size, items); !s) fail(*o, s.error());
+    let_request_leave(*c.bus);
     if (o->json) print_json(json{{"name", item.name}, {"count", items.size()}}, true);
     else std::cout << "ok (sync write is never answered; read back to check)\n";
   });
@@ -387,6 +396,7 @@ void register_dxl(CLI::App& root) {
     auto c = connect(*o);
     auto r = c.bus->reboot(id);
     if (!r) fail(*o, r.error());
+    if (!r->confirmed) let_request_leave(*c.bus);
     check_servo(*o, *r);
     if (o->json) print_json(json{{"id", id}, {"rebooted", true}}, true);
     else std::cout << "ok\n";

@@ -123,7 +123,9 @@ hal::Status Bus::send(std::uint8_t id, Instruction ins, std::span<const std::uin
                           std::to_string(params.size() + 10) + " bytes, more than a servo accepts");
   drain_if_needed();
   // Anything still buffered is stale: it belongs to no request we are waiting for.
-  SWARMLOC_TRY(stream_.flush_input());
+  if (options_.always_flush || !input_clean_ || parser_.buffered() > 0)
+    SWARMLOC_TRY(stream_.flush_input());
+  input_clean_ = false;
   parser_.clear();
   encode_instruction_into(tx_, id, ins, params);
   SWARMLOC_TRY(stream_.write(tx_));
@@ -214,6 +216,7 @@ hal::Result<Reply> Bus::transact(std::uint8_t id, Instruction ins,
     SWARMLOC_TRY(send(id, ins, params));
     if (id == kBroadcastId || !answers(answered_at)) return Reply{id, 0, {}, false};
     const Want want{id, reply_params};
+    const std::uint64_t strays_before = stats_.stray_packets;
     std::vector<std::optional<Reply>> got(1);
     std::uint64_t corrupt = 0;
     const auto deadline = deadline_after_send(status_wire_bytes(reply_params), 1);
@@ -225,6 +228,7 @@ hal::Result<Reply> Bus::transact(std::uint8_t id, Instruction ins,
                                               std::string(to_string(ins)) + " packet");
         continue;
       }
+      input_clean_ = corrupt == 0 && stats_.stray_packets == strays_before && parser_.buffered() == 0;
       return std::move(*got[0]);
     }
     need_drain_ = true;
@@ -392,6 +396,7 @@ hal::Result<std::vector<IdResult>> Bus::group_read(Instruction ins, std::vector<
     if (fast) reply_bytes += 8;
     std::vector<std::optional<Reply>> got(wants.size());
     std::uint64_t corrupt = 0;
+    const std::uint64_t strays_before = stats_.stray_packets;
     const auto deadline = deadline_after_send(reply_bytes, wants.size());
     if (fast)
       SWARMLOC_TRY(collect_fast(wants, items[0].length, got, deadline, corrupt));
@@ -416,6 +421,8 @@ hal::Result<std::vector<IdResult>> Bus::group_read(Instruction ins, std::vector<
       }
       still.push_back(i);
     }
+    input_clean_ = still.empty() && corrupt == 0 && stats_.stray_packets == strays_before &&
+                   parser_.buffered() == 0;
     pending = std::move(still);
   }
   return results;
@@ -532,7 +539,9 @@ hal::Status Bus::sync_write(std::uint16_t address, std::uint16_t length,
     params_.push_back(it.id);
     params_.insert(params_.end(), it.data.begin(), it.data.end());
   }
-  return send(kBroadcastId, Instruction::sync_write, params_);
+  SWARMLOC_TRY(send(kBroadcastId, Instruction::sync_write, params_));
+  input_clean_ = true;  // never answered (e-manual: no status packet for Sync Write)
+  return {};
 }
 
 hal::Status Bus::bulk_write(std::span<const BulkWriteItem> items) {
@@ -550,7 +559,9 @@ hal::Status Bus::bulk_write(std::span<const BulkWriteItem> items) {
     put_u16(params_, static_cast<std::uint16_t>(it.data.size()));
     params_.insert(params_.end(), it.data.begin(), it.data.end());
   }
-  return send(kBroadcastId, Instruction::bulk_write, params_);
+  SWARMLOC_TRY(send(kBroadcastId, Instruction::bulk_write, params_));
+  input_clean_ = true;  // never answered
+  return {};
 }
 
 }  // namespace swarmloc::dxl

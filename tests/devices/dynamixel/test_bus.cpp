@@ -458,3 +458,27 @@ TEST_CASE("bad arguments are refused before anything is sent") {
   CHECK(f.bus.sync_read(132, 4, dup).error().message.find("twice") != std::string::npos);
   CHECK(f.bus.stats().transactions == 0);
 }
+
+TEST_CASE("input is flushed before a request after a failed transaction") {
+  SimFixture f;
+  BusOptions o = f.options;
+  o.retries = 0;
+  f.set_options(o);
+  REQUIRE_FALSE(f.bus.ping(9).ok());
+  // A stale answer from ID 1 that arrived after the failure must not answer the next ping.
+  f.stream.push_bytes(encode_status(1, 0, hex("24 04 01")), f.clock.now());
+  auto p = f.bus.ping(1);
+  REQUIRE(p.ok());
+  CHECK(p->firmware == 46);  // the simulator's, not the stale packet's 1
+  CHECK(f.bus.stats().drained_bytes + f.stream.stats().flushed_bytes > 0);
+}
+
+TEST_CASE("after a clean transaction unsolicited noise is parsed over, not mistaken") {
+  SimFixture f;
+  REQUIRE(f.bus.ping(1).ok());
+  f.stream.push_bytes(hex("00 FF FF FD 00 01 30 00 55 13"), f.clock.now());
+  f.servo(1).set_present_position_steps(321);
+  auto r = f.bus.read(1, reg::present_position.address, 4);
+  REQUIRE(r.ok());
+  CHECK(r->value() == 321);
+}

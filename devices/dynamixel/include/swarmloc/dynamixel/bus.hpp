@@ -38,6 +38,11 @@ struct BusOptions {
   // Status Return Level (68) the servos are configured with: 2 = every instruction is
   // answered, 1 = only Ping and Read, 0 = only Ping.
   std::uint8_t status_return_level = 2;
+  // Input is flushed before a request whenever the previous transaction did not end cleanly
+  // (timeout, corrupt or stray packet, leftover bytes, unanswered instruction). After a clean
+  // one nothing stale can be pending on a sane bus, so the flush (a system call) is skipped;
+  // set this to flush before every request anyway (e.g. while hunting duplicate IDs).
+  bool always_flush = false;
 };
 
 struct PingInfo {
@@ -104,6 +109,8 @@ class Bus {
   void set_options(const BusOptions& options);
   [[nodiscard]] BusStats stats() const;
   [[nodiscard]] hal::ByteStream& stream() noexcept { return stream_; }
+  // Size of the last instruction packet sent (to wait for an unanswered one to leave).
+  [[nodiscard]] std::size_t last_request_bytes() const noexcept { return last_request_bytes_; }
 
   // Time allowed, after the request has been handed to the driver, for `replies` status
   // packets totalling `reply_bytes` to arrive: request wire time + per reply (return delay +
@@ -173,6 +180,9 @@ class Bus {
   FrameParser parser_;
   BusStats stats_;
   bool need_drain_ = false;
+  // True after a transaction that consumed exactly what it expected: nothing stale can be
+  // buffered, so the next one skips the flush (one system call less per transaction).
+  bool input_clean_ = false;
   std::size_t last_request_bytes_ = 0;
   hal::TimePoint last_send_time_{};
   std::vector<std::uint8_t> tx_;
