@@ -24,4 +24,5 @@ add_dependencies(test_estimator_loader ${_plugin_targets})
 target_compile_definitions(test_estimator_loader PRIVATE
   SWARMLOC_TEST_PLUGIN_DIR="${_test_plugin_dir}")
 
-swarmloc_add_test(test_estimator_json SOURCES test_problem_json.cpp LIBS swarmloc_estimator)
+swarmloc_add_test(test_estimator_json SOURCES test_problem_json.cpp test_calibration_json.cpp
+  LIBS swarmloc_estimator)
