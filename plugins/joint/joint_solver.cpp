@@ -517,7 +517,7 @@ class Problem {
           whitened = std::max(whitened, std::abs(step(v)) *
                                             std::sqrt(h_.valuePtr()[diagonal_slot_[static_cast<std::size_t>(v)]]));
         }
-        if (whitened < options_.step_tolerance || actual <= 1e-14 * (1.0 + cost)) break;
+        if (whitened < options_.step_tolerance || actual <= 1e-10 * (1.0 + cost)) break;
       } else {
         nodes_ = saved;
         lambda *= nu;

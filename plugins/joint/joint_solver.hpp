@@ -23,7 +23,7 @@ struct Options {
   double loss_scale = 3.0;
   int max_iterations = 50;
   // Stop when the step is below this fraction of the measurement noise (whitened units).
-  double step_tolerance = 1e-6;
+  double step_tolerance = 1e-4;
   // Frame of this unit is the world frame when no unit is known (thesis §3.1). Empty: the
   // first unit of the problem.
   std::string gauge_unit;

@@ -35,22 +35,47 @@ class SelectedInverse {
     const double* lx = l.valuePtr();
     lower_.assign(inner_.size(), 0.0);
     diag_.assign(static_cast<std::size_t>(n), 0.0);
+    // pos[i] = index of row i within the current column's structure, or -1: a dense scatter
+    // map, so each needed Z(i, k) is read by scanning column k once instead of searching.
+    std::vector<int> pos(static_cast<std::size_t>(n), -1);
+    std::vector<double> sum;
     for (int j = n - 1; j >= 0; --j) {
       const double dj = d(j);
       if (!(dj > 0.0)) return false;
       const int begin = outer_[static_cast<std::size_t>(j)];
       const int end = outer_[static_cast<std::size_t>(j) + 1];
-      for (int a = begin; a < end; ++a) {
-        const int i = inner_[static_cast<std::size_t>(a)];
-        double sum = 0.0;
-        for (int b = begin; b < end; ++b) {
-          sum += lx[b] * permuted(i, inner_[static_cast<std::size_t>(b)]);
-        }
-        lower_[static_cast<std::size_t>(a)] = -sum;
+      const int m = end - begin;
+      if (m == 0) {
+        diag_[static_cast<std::size_t>(j)] = 1.0 / dj;
+        continue;
       }
-      double sum = 0.0;
-      for (int b = begin; b < end; ++b) sum += lx[b] * lower_[static_cast<std::size_t>(b)];
-      diag_[static_cast<std::size_t>(j)] = 1.0 / dj - sum;
+      const int last_row = inner_[static_cast<std::size_t>(end - 1)];
+      for (int a = 0; a < m; ++a) pos[static_cast<std::size_t>(inner_[static_cast<std::size_t>(begin + a)])] = a;
+      sum.assign(static_cast<std::size_t>(m), 0.0);
+      // s_a = Σ_b L(r_b, j) Z(r_a, r_b) over the rows r of column j.
+      for (int b = 0; b < m; ++b) {
+        const int rb = inner_[static_cast<std::size_t>(begin + b)];
+        const double lb = lx[begin + b];
+        sum[static_cast<std::size_t>(b)] += lb * diag_[static_cast<std::size_t>(rb)];
+        const int cb = outer_[static_cast<std::size_t>(rb)];
+        const int ce = outer_[static_cast<std::size_t>(rb) + 1];
+        for (int e = cb; e < ce; ++e) {
+          const int i = inner_[static_cast<std::size_t>(e)];
+          if (i > last_row) break;
+          const int a = pos[static_cast<std::size_t>(i)];
+          if (a < 0) continue;
+          const double z = lower_[static_cast<std::size_t>(e)];  // Z(i, r_b), i = r_a > r_b
+          sum[static_cast<std::size_t>(a)] += lb * z;
+          sum[static_cast<std::size_t>(b)] += lx[begin + a] * z;
+        }
+      }
+      double diagonal = 1.0 / dj;
+      for (int a = 0; a < m; ++a) {
+        lower_[static_cast<std::size_t>(begin + a)] = -sum[static_cast<std::size_t>(a)];
+        diagonal += lx[begin + a] * sum[static_cast<std::size_t>(a)];
+        pos[static_cast<std::size_t>(inner_[static_cast<std::size_t>(begin + a)])] = -1;
+      }
+      diag_[static_cast<std::size_t>(j)] = diagonal;
     }
     return true;
   }
