@@ -227,6 +227,7 @@ Status LidarLiteV3::apply_configuration() {
   SWARMLOC_TRY(write_reg(reg::ACQ_CONFIG_REG, p.acq_config));
   SWARMLOC_TRY(write_reg(reg::THRESHOLD_BYPASS, config_.threshold_bypass.value_or(p.threshold_bypass)));
   since_correction_ = 0;  // the receiver bias is unknown after a power-up
+  learned_busy_[0] = learned_busy_[1] = Duration::zero();
   return {};
 }
 
@@ -269,6 +270,7 @@ Status LidarLiteV3::apply_preset(Preset p) {
   SWARMLOC_TRY(write_reg(reg::SIG_COUNT_VAL, r.sig_count_val));
   SWARMLOC_TRY(write_reg(reg::ACQ_CONFIG_REG, r.acq_config));
   SWARMLOC_TRY(write_reg(reg::THRESHOLD_BYPASS, r.threshold_bypass));
+  learned_busy_[0] = learned_busy_[1] = Duration::zero();  // the acquisition time changes with the preset
   config_.preset = p;
   config_.threshold_bypass.reset();
   return {};
@@ -322,9 +324,12 @@ Status LidarLiteV3::change_address(std::uint8_t new_addr7, bool disable_default)
 
 // ---- acquisition -----------------------------------------------------------------------
 
-Status LidarLiteV3::wait_until_ready(DeviceStatus& status, TimePoint& ready_at) {
+Status LidarLiteV3::wait_until_ready(DeviceStatus& status, TimePoint& ready_at, TimePoint first_poll) {
   const TimePoint deadline = clock_.now() + config_.busy_timeout;
+  if (first_poll > clock_.now()) clock_.sleep_until(std::min(first_poll, deadline));
+  polls_ = 0;
   for (;;) {
+    ++polls_;
     auto st = read_reg(reg::STATUS);
     if (!st) return std::move(st).error();
     status = DeviceStatus{*st};
@@ -344,7 +349,21 @@ Result<Measurement> LidarLiteV3::acquire(bool bias_correction) {
                          bias_correction ? reg::kCmdMeasureWithCorrection : reg::kCmdMeasureNoCorrection));
   Measurement m;
   m.bias_corrected = bias_correction;
-  SWARMLOC_TRY(wait_until_ready(m.status, m.time));
+  const TimePoint commanded = clock_.now();
+  Duration& learned = learned_busy_[bias_correction ? 1 : 0];
+  const TimePoint first_poll = config_.adaptive_first_poll ? commanded + learned * 9 / 10 : commanded;
+  if (auto w = wait_until_ready(m.status, m.time, first_poll); !w) {
+    learned = Duration::zero();
+    return std::move(w).error();
+  }
+  if (polls_ == 1 && learned > Duration::zero()) {
+    // Ready at the first look: we slept past the end (by timer overshoot, or the unit got
+    // faster). The elapsed time is only an upper bound, so shrink instead of adopting it —
+    // adopting it would let overshoot feed back into ever longer sleeps.
+    learned = learned * 15 / 16;
+  } else {
+    learned = std::min<Duration>(m.time - commanded, config_.busy_timeout / 2);
+  }
   std::array<std::uint8_t, 2> d{};
   SWARMLOC_TRY(read_regs(reg::FULL_DELAY_HIGH, d));
   m.distance_cm = static_cast<std::uint16_t>((d[0] << 8) | d[1]);

@@ -79,6 +79,67 @@ TEST_CASE("lidar: busy polling waits out the simulated acquisition time on the c
   CHECK(std::count(log.begin(), log.end(), "W 62 [01] P R 62 [21] P") >= 5);
 }
 
+TEST_CASE("lidar: after the first measurement the driver sleeps the learned busy time and polls only a few times") {
+  Rig r;
+  r.sim.set_true_range_mm(2000);
+  LidarLiteV3 dev(r.bus, r.clock);
+  auto polls_of_next = [&](bool correct) {
+    r.bus.clear_log();
+    auto m = dev.measure(correct);
+    REQUIRE(m.ok());
+    CHECK(m->distance_cm >= 200);  // + the receiver bias until the first correction
+    CHECK(m->distance_cm <= 202);
+    const auto log = r.log();
+    return std::count_if(log.begin(), log.end(), [](const std::string& s) { return s.rfind("W 62 [01] P", 0) == 0; });
+  };
+  const auto first = polls_of_next(false);
+  CHECK(first >= 10);
+  for (int i = 0; i < 5; ++i) CHECK(polls_of_next(false) <= 4);
+  CHECK(polls_of_next(true) >= 10);  // bias-corrected acquisitions are learned separately
+  CHECK(polls_of_next(true) <= 4);
+  // A preset change forgets the estimate (the acquisition time changes).
+  REQUIRE(dev.apply_preset(Preset::maximum_range).ok());
+  CHECK(polls_of_next(false) >= 40);
+  CHECK(polls_of_next(false) <= 7);  // 10 % of a ~4.9 ms acquisition at 100 us per poll
+
+  LidarConfig plain;
+  plain.adaptive_first_poll = false;
+  LidarLiteV3 dev2(r.bus, r.clock, plain);
+  REQUIRE(dev2.measure(false).ok());
+  r.bus.clear_log();
+  REQUIRE(dev2.measure(false).ok());
+  const auto log = r.log();
+  CHECK(std::count_if(log.begin(), log.end(), [](const std::string& s) { return s.rfind("W 62 [01] P", 0) == 0; }) >= 10);
+}
+
+namespace {
+// A clock whose sleeps overshoot, like a loaded host's clock_nanosleep.
+class OvershootClock final : public hal::Clock {
+ public:
+  explicit OvershootClock(hal::Duration overshoot) : overshoot_(overshoot) {}
+  [[nodiscard]] hal::TimePoint now() const override { return inner_.now(); }
+  void sleep_until(hal::TimePoint t) override { inner_.advance_to(t + overshoot_); }
+
+ private:
+  hal::ManualClock inner_;
+  hal::Duration overshoot_;
+};
+}  // namespace
+
+TEST_CASE("lidar: sleep overshoot does not feed back into ever longer first-poll sleeps") {
+  OvershootClock clock(1ms);
+  MockI2cBus bus(clock);
+  LidarLiteV3Sim sim(clock);
+  bus.attach(sim);
+  LidarLiteV3 dev(bus, clock);
+  for (int i = 0; i < 100; ++i) REQUIRE(dev.measure().ok());
+  const auto t0 = clock.now();
+  for (int i = 0; i < 100; ++i) REQUIRE(dev.measure().ok());
+  const auto per = (clock.now() - t0) / 100;
+  // One acquisition plus a few overshooting sleeps; a runaway estimate would reach ~10 ms.
+  CHECK(per < sim.acquisition_time(false) + 4ms);
+}
+
 TEST_CASE("lidar: bias correction once every 100 measurements by default") {
   Rig r;
   LidarLiteV3 dev(r.bus, r.clock);

@@ -7,6 +7,7 @@
 // register read is a pointer write, STOP, then a separate read — never a repeated START.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -123,6 +124,10 @@ struct LidarConfig {
   // Extra attempts for a failed register read (reads are idempotent until the next
   // acquisition command, so a retried read never returns an older measurement).
   unsigned read_retries = 2;
+  // Sleep most of the previous acquisition's busy time before the first STATUS poll, so a
+  // measurement costs a couple of polls instead of dozens (less bus traffic, less timer
+  // overshoot on a real clock). The estimate re-learns itself every measurement.
+  bool adaptive_first_poll = true;
 };
 
 // Checks a config: names the offending field.
@@ -184,7 +189,7 @@ class LidarLiteV3 {
   Status write_reg(std::uint8_t r, std::uint8_t value);
   Status read_regs(std::uint8_t r, std::span<std::uint8_t> out);
   Result<std::uint8_t> read_reg(std::uint8_t r);
-  Status wait_until_ready(DeviceStatus& status, TimePoint& ready_at);
+  Status wait_until_ready(DeviceStatus& status, TimePoint& ready_at, TimePoint first_poll);
   Status apply_configuration();
   Status change_address_locked(std::uint8_t new_addr7, bool disable_default);
   Result<Measurement> acquire(bool bias_correction);
@@ -198,6 +203,8 @@ class LidarLiteV3 {
   hal::GpioLine* power_;
   std::uint8_t address_ = reg::kDefaultAddress;
   unsigned since_correction_ = 0;  // 0 = the next scheduled acquisition is corrected
+  std::array<Duration, 2> learned_busy_{};  // busy time estimate without / with bias correction
+  unsigned polls_ = 0;                      // STATUS reads of the current acquisition
   LidarStats stats_;
   std::vector<RecoveryEvent> recoveries_;
   std::function<void(const RecoveryEvent&)> listener_;
