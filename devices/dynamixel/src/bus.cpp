@@ -157,7 +157,19 @@ hal::Status Bus::collect(std::span<const Want> wants, std::vector<std::optional<
   parser_.set_max_length(max_len);
 
   std::size_t remaining = 0;
-  for (const auto& g : got) remaining += g ? 0 : 1;
+  std::size_t min_bytes = 0;  // the shortest the awaited replies can be on the wire
+  for (std::size_t i = 0; i < got.size(); ++i)
+    if (!got[i]) {
+      ++remaining;
+      min_bytes += kMinStatusSize + wants[i].params;
+    }
+  // None of the replies can be complete before the request and their bytes have crossed the
+  // wire: sleep until then instead of waking up for every fragment (matters for group reads).
+  const hal::TimePoint earliest = last_send_time_ +
+                                  hal::Duration{wire_time_ns(last_request_bytes_ + min_bytes, options_.baud)};
+  // (A single reply comes in one piece on a healthy link: then the poll alone wakes us once.)
+  if (remaining > 1 && clock_.now() + std::chrono::microseconds(50) < earliest)
+    clock_.sleep_until(std::min(earliest, deadline));
   while (remaining > 0) {
     while (remaining > 0) {
       auto f = parser_.next();
