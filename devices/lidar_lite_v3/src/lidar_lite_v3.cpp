@@ -119,7 +119,7 @@ Status validate(const LidarConfig& c) {
 
 LidarLiteV3::LidarLiteV3(hal::I2cBus& bus, hal::Clock& clock, LidarConfig config,
                          hal::GpioLine* power_enable)
-    : bus_(bus), clock_(clock), config_(std::move(config)), power_(power_enable) {}
+    : bus_(bus), clock_(clock), config_(std::move(config)), power_(power_enable), address_(config_.address) {}
 
 // ---- register access (bus discipline lives here and nowhere else) ----------------------
 

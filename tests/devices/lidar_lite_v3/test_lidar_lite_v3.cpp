@@ -319,6 +319,17 @@ TEST_CASE("lidar: probe reads STATUS, serial and versions") {
   CHECK(contains(r.log(), "W 62 [96] P R 62 [be ef] P"));
 }
 
+TEST_CASE("lidar: probe talks to the configured address without initializing") {
+  Rig r;
+  LidarConfig cfg;
+  cfg.address = 0x66;
+  LidarLiteV3 dev(r.bus, r.clock, cfg);
+  CHECK(dev.address() == 0x66);
+  CHECK_FALSE(dev.probe().ok());  // the unit is still at 0x62
+  REQUIRE(dev.initialize().ok());
+  CHECK(dev.probe().ok());
+}
+
 TEST_CASE("lidar: probe of an empty address names the bus") {
   hal::ManualClock clock;
   MockI2cBus bus(clock, "empty");
