@@ -156,9 +156,13 @@ Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptio
 
   std::map<std::string, std::vector<Measurement>> got;
   for (const auto& u : plans)
-    harness.runtime(u.id).set_measurement_listener([&got, &part, &world, &trial_name](const Measurement& m) {
-      got[m.header.unit].push_back(m);
+    harness.runtime(u.id).set_measurement_listener([&got, &part, &world, &trial_name, &harness, k](const Measurement& m) {
+      auto& mine = got[m.header.unit];
+      if (static_cast<int>(mine.size()) >= k) return;
+      mine.push_back(m);
       part.measurements.push_back(record_of(world, trial_name, m));
+      // K readings taken: this unit waits until the landmark is moved (§5.1.1).
+      if (static_cast<int>(mine.size()) >= k) harness.set_paused(m.header.unit, true);
     });
   const int step = std::max(1, o.subsample);
   for (int iy = 0; iy < e.ny; iy += step) {
@@ -167,7 +171,10 @@ Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptio
       if (auto s = world.place_landmark(e.landmark, pos); !s) return part.error = s.error(), part;
       got.clear();
       // The operator moved the landmark: every unit takes a fresh set of K (§5.1.1).
-      for (const auto& u : plans) harness.runtime(u.id).restart_cycle(0);
+      for (const auto& u : plans) {
+        harness.set_paused(u.id, false);
+        harness.runtime(u.id).restart_cycle(0);
+      }
       auto r = harness.run_until(
           [&] {
             return std::all_of(plans.begin(), plans.end(), [&](const UnitPlan& u) {

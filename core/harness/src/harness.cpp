@@ -77,6 +77,7 @@ struct Harness::Unit {
   std::unique_ptr<transport::InProcessEndpoint> endpoint;
   std::unique_ptr<runtime::UnitRuntime> runtime;
   hal::TimePoint next{};
+  bool paused = false;
 };
 
 Harness::Harness(sim::World& world, HarnessOptions options)
@@ -156,6 +157,7 @@ hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Dur
     if (clock.now() >= until) return false;
     hal::TimePoint next = base_->step();
     for (auto& u : units_) {
+      if (u->paused) continue;
       if (clock.now() >= u->next) {
         auto r = u->runtime->step();
         if (!r) return std::move(r).error();
@@ -169,6 +171,14 @@ hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Dur
     clock.advance_to(std::min(next, until));
   }
   return true;
+}
+
+void Harness::set_paused(std::string_view id, bool paused) {
+  for (auto& u : units_)
+    if (u->id == id && u->paused != paused) {
+      u->paused = paused;
+      if (!paused) u->next = world_.clock().now();
+    }
 }
 
 runtime::UnitRuntime& Harness::runtime(std::string_view id) {

@@ -211,7 +211,15 @@ void UnitRuntime::next_target(bool completed) {
 }
 
 hal::Status UnitRuntime::sample_encoder(hal::TimePoint) {
-  auto s = control::sample_encoder(*head_, encoder_, clock_);
+  auto pos = head_->present_position_steps();
+  hal::Status s;
+  if (pos) {
+    const auto t = clock_.now();
+    // Two reads within one clock tick (a simulated bus) carry no new information.
+    if (encoder_.empty() || t > encoder_.newest().t) s = encoder_.push(t, static_cast<double>(*pos));
+  } else {
+    s = std::move(pos).error();
+  }
   if (!s) {
     // One lost status packet is the bus's business (it retried already); a run of them is
     // a servo that went away.
@@ -243,7 +251,9 @@ hal::Status UnitRuntime::sample_lidar(hal::TimePoint now) {
   ++stats_.lidar_readings;
   if (!lidar_.empty() && m->time <= lidar_.newest().t) return {};
   // Readings taken while the head turns hit the background beside the landmark (§5.1.2).
-  const bool valid = m->valid && m->distance_cm > 1 && slew_gate_.head_still(encoder_, m->time);
+  // The reading completes after the newest encoder sample: judge the head's motion up to it.
+  const hal::TimePoint judged = encoder_.empty() ? m->time : std::min(m->time, encoder_.newest().t);
+  const bool valid = m->valid && m->distance_cm > 1 && slew_gate_.head_still(encoder_, judged);
   if (!valid) ++stats_.lidar_invalid;
   return lidar_.push(m->time, static_cast<double>(m->distance_cm), valid);
 }
@@ -260,6 +270,11 @@ hal::Status UnitRuntime::process_frame(hal::TimePoint now) {
   // uvcvideo stamps the start of exposure; the measurement belongs to its middle (§3.3.1).
   const hal::TimePoint t_image =
       frame->timestamp + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(config_.exposure_ms / 2));
+  // The controller and the measurement read the encoder AT the image time: make sure a
+  // sample after it exists (the 100 Hz task may be up to one period behind the frame).
+  if (encoder_.empty() || encoder_.newest().t < t_image) {
+    if (auto s = sample_encoder(now); !s) return s;
+  }
   auto& detector = *detectors_[target_];
   auto det = detector.detect(*image, t_image);
   if (!det) return std::move(det).error();

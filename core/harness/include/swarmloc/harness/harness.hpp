@@ -62,6 +62,10 @@ class Harness {
   // Returns whether `done()` became true.
   hal::Result<bool> run_until(const std::function<bool()>& done, hal::Duration max);
 
+  // A paused unit is not stepped (its operator has it wait: the §5.1 procedure takes K
+  // readings per landmark position, then the landmark is moved). Resuming restarts its cycle.
+  void set_paused(std::string_view id, bool paused);
+
   [[nodiscard]] sim::World& world() { return world_; }
   [[nodiscard]] base::BaseStation& base() { return *base_; }
   [[nodiscard]] runtime::UnitRuntime& runtime(std::string_view id);

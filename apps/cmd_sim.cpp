@@ -1,0 +1,149 @@
+// `swarmloc sim --scenario NAME|FILE [--out DIR] [--seed N] [--json] [--realtime] [--plugin P]`:
+// the project's main job (issue 7). Builds the scenario's world, gives every unit simulated
+// devices behind the HAL mocks, runs the real drivers, detector, controller, unit runtime,
+// in-process transport and base station with the estimator plugin, and writes the report
+// (report.json, CSVs, SVG plots, the Table 5.4-style table) to --out.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <mutex>
+
+#include "cli.hpp"
+#include "swarmloc/harness/harness.hpp"
+#include "swarmloc/sim/report.hpp"
+#include "swarmloc/sim/scenario.hpp"
+
+namespace swarmloc::app {
+
+namespace {
+
+constexpr const char* kCmd = "sim";
+
+struct SimOptions {
+  std::string scenario;
+  std::string out;
+  long long seed = -1;
+  bool json = false;
+  bool realtime = false;
+  std::string plugin = "gaussian";
+  std::string params = "{}";
+  int subsample = 1;
+  int max_measurements = 0;
+  int threads = 0;
+  bool verbose = false;
+};
+
+// Where scenario names are looked up: $SWARMLOC_SCENARIO_PATH, ./scenarios, the source tree,
+// the install tree.
+std::vector<std::filesystem::path> scenario_dirs() {
+  std::vector<std::filesystem::path> dirs;
+  if (const char* env = std::getenv("SWARMLOC_SCENARIO_PATH")) {
+    std::string s = env;
+    for (std::size_t start = 0;;) {
+      const auto colon = s.find(':', start);
+      if (colon > start) dirs.emplace_back(s.substr(start, colon - start));
+      if (colon == std::string::npos) break;
+      start = colon + 1;
+    }
+  }
+  dirs.emplace_back("scenarios");
+  dirs.emplace_back(std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios");
+#ifdef SWARMLOC_DATA_DIR
+  dirs.emplace_back(std::filesystem::path(SWARMLOC_DATA_DIR) / "scenarios");
+#endif
+  return dirs;
+}
+
+void run(const SimOptions& o) {
+  auto scenario = sim::find_scenario(o.scenario, scenario_dirs());
+  if (!scenario) {
+    print_error(o.json, kCmd, scenario.error());
+    exit_with(kExitUsage);
+  }
+  harness::RunOptions ro;
+  if (o.seed >= 0) ro.seed = static_cast<std::uint64_t>(o.seed);
+  ro.plugin = o.plugin;
+  ro.plugin_params = o.params;
+  ro.realtime = o.realtime;
+  ro.subsample = o.subsample;
+  ro.max_measurements = o.max_measurements;
+  ro.threads = o.threads;
+  if (o.verbose) ro.log = runtime::stderr_sink(runtime::LogLevel::info);
+  const bool tty = isatty(STDERR_FILENO) != 0 && !o.json;
+  std::mutex progress_mutex;
+  if (tty) {
+    ro.progress = [&progress_mutex](double f, const std::string& what) {
+      std::lock_guard lock(progress_mutex);
+      const int width = 30;
+      const int fill = static_cast<int>(std::clamp(f, 0.0, 1.0) * width);
+      fmt::print(stderr, "\r  [{}{}] {:5.1f} %  {:<40}", std::string(static_cast<std::size_t>(fill), '#'),
+                 std::string(static_cast<std::size_t>(width - fill), '.'), 100 * f, what.substr(0, 40));
+      std::fflush(stderr);
+    };
+    fmt::print(stderr, "swarmloc sim: {} - {}\n", scenario->name, scenario->description);
+  }
+  sim::Report report(scenario->name);
+  const auto wall0 = std::chrono::steady_clock::now();
+  auto summary = harness::run_scenario(*scenario, ro, report);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (tty) fmt::print(stderr, "\n");
+  if (!summary) {
+    print_error(o.json, kCmd, summary.error());
+    exit_with(kExitFailure);
+  }
+  report.set_metric("wall_s", wall);
+  std::vector<std::filesystem::path> files;
+  if (!o.out.empty()) {
+    auto w = report.write(o.out);
+    if (!w) {
+      print_error(o.json, kCmd, w.error());
+      exit_with(kExitFailure);
+    }
+    files = std::move(w).value();
+  }
+  if (o.json) {
+    auto j = nlohmann::json::parse(report.metrics_json(), nullptr, false);
+    if (!o.out.empty()) j["out"] = std::filesystem::absolute(o.out).string();
+    print_json(j);
+    return;
+  }
+  const auto j = nlohmann::json::parse(report.metrics_json(), nullptr, false);
+  fmt::print("scenario {}: {:.0f} s simulated in {:.1f} s wall, {} measurements through the stack ({} frames)\n",
+             scenario->name, summary->simulated_s, wall, summary->measurements, summary->frames);
+  if (j.is_object() && j.contains("metrics"))
+    for (const auto& [k, v] : j["metrics"].items())
+      if (k != "measurements" && k != "frames" && k != "simulated_s" && k != "wall_s") fmt::print("  {:<28} {}\n", k, v.dump());
+  if (!o.out.empty()) {
+    fmt::print("report: {}\n", (std::filesystem::absolute(o.out) / "report.json").string());
+    for (const auto& f : files)
+      if (f.extension() == ".svg" || f.extension() == ".png" || f.extension() == ".txt") fmt::print("  plot/table: {}\n", f.string());
+  } else {
+    fmt::print("(no --out DIR given: no report or plots written)\n");
+  }
+}
+
+}  // namespace
+
+void register_sim(CLI::App& root) {
+  auto o = std::make_shared<SimOptions>();
+  auto* cmd = root.add_subcommand(kCmd, "Run a scenario on simulated hardware through the whole stack (the main job)");
+  cmd->add_option("--scenario", o->scenario, "Scenario name (scenarios/<name>.yaml) or file")->required();
+  cmd->add_option("--out", o->out, "Directory for report.json, CSVs and plots");
+  cmd->add_option("--seed", o->seed, "Random seed (default: the scenario's)")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--json", o->json, "Print the report.json metrics on stdout");
+  cmd->add_flag("--realtime", o->realtime, "Pace simulated time to the wall clock");
+  cmd->add_option("--plugin", o->plugin, "Estimator plugin of the base station (gaussian, joint, ...)");
+  cmd->add_option("--params", o->params, "Estimator parameters as a JSON object");
+  cmd->add_option("--subsample", o->subsample, "Keep every n-th grid position/trial (quick looks, tests)")->check(CLI::PositiveNumber);
+  cmd->add_option("--max-measurements", o->max_measurements, "Cap measurements per position/pair (quick looks, tests)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", o->threads, "Worker threads for independent trials (default: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("-v,--verbose", o->verbose, "Log every unit's and the base station's transitions on stderr");
+  cmd->callback([o] { run(*o); });
+}
+
+}  // namespace swarmloc::app

@@ -1,0 +1,140 @@
+// `swarmloc unit --config unit.yaml`: one sensor unit's runtime (issue 7). The endpoints in the
+// config choose the backends; with `sim:` endpoints the unit simulates its devices in the
+// world of `sim.scenario`, paced to the monotonic clock so it can talk to a real base station
+// through a real broker (the MQTT integration test runs three of these).
+#include <fmt/format.h>
+
+#include <atomic>
+#include <csignal>
+#include <memory>
+
+#include "cli.hpp"
+#include "swarmloc/harness/harness.hpp"
+#include "swarmloc/harness/sim_devices.hpp"
+#include "swarmloc/runtime/config.hpp"
+#include "swarmloc/runtime/unit_runtime.hpp"
+#include "swarmloc/sim/scenario.hpp"
+#include "swarmloc/transport/mqtt.hpp"
+
+namespace swarmloc::app {
+
+namespace {
+
+constexpr const char* kCmd = "unit";
+std::atomic<bool> g_stop{false};
+void on_unit_signal(int) { g_stop = true; }
+
+struct UnitOptions {
+  std::string config;
+  double duration_s = 0;
+  long long max_measurements = 0;
+  bool json = false;
+  bool quiet = false;
+};
+
+std::vector<std::filesystem::path> scenario_dirs() {
+  return {"scenarios", std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios"};
+}
+
+[[noreturn]] void fail(const UnitOptions& o, const hal::Error& e, int code) {
+  print_error(o.json, kCmd, e);
+  exit_with(code);
+}
+
+void run(const UnitOptions& o) {
+  auto cfg = runtime::load_unit_config(o.config);
+  if (!cfg) fail(o, cfg.error(), kExitUsage);
+  const std::string src = o.config;
+  auto bad = [&](const std::string& key, const std::string& why) {
+    return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("{}: {}: {}", src, key, why));
+  };
+  const bool all_sim = cfg->servo_endpoint.scheme == "sim" && cfg->lidar_endpoint.scheme == "sim" &&
+                       cfg->camera_endpoint.scheme == "sim";
+  if (!all_sim) {
+    // The servo and LiDAR backends exist (termios, i2c-dev, MCP2221); the camera's V4L2
+    // backend is not in this tree yet, and a unit without frames measures nothing.
+    if (cfg->camera_endpoint.scheme != "sim")
+      fail(o, bad("camera.endpoint", fmt::format("'{}': no V4L2 capture backend in this build", cfg->camera_endpoint.str())), kExitNoDevice);
+    fail(o, bad("servo.endpoint", "mixing simulated and real devices is not supported: use sim: for all three"), kExitUsage);
+  }
+  if (cfg->sim_scenario.empty()) fail(o, bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate"), kExitUsage);
+  auto sc = sim::find_scenario(cfg->sim_scenario, scenario_dirs());
+  if (!sc) fail(o, bad("sim.scenario", sc.error().message), kExitUsage);
+  auto world = sc->build_world(0);
+  if (!world) fail(o, world.error(), kExitFailure);
+  const sim::UnitSpec* spec = world->unit(cfg->unit);
+  if (!spec) fail(o, bad("unit", fmt::format("'{}' is not a unit of scenario {}", cfg->unit, sc->name)), kExitUsage);
+  // Colours not given in the config are the world's landmark looks (what an operator would write).
+  harness::UnitPlan plan{cfg->unit, {}, cfg->readings_per_target, cfg->require_schedule};
+  for (const auto& t : cfg->targets) plan.targets.push_back(t.id);
+  const auto from_world = harness::unit_config_for(*world, *spec, plan, {});
+  for (std::size_t i = 0; i < cfg->targets.size(); ++i)
+    if (!cfg->targets[i].colours_given) cfg->targets[i].colours = from_world.targets[i].colours;
+  if (cfg->lidar_model.k == sensors::LidarModel{}.k && cfg->lidar_model.b == 0.0) cfg->lidar_model = from_world.lidar_model;
+
+  // The world's clock follows the monotonic clock: timestamps and schedule slots mean the
+  // same thing as in the base station's process.
+  auto& clock = world->clock();
+  clock.advance_to(hal::SystemClock::instance().now());
+  harness::SimUnitDevices devices(*world, *spec, cfg->exposure_ms, cfg->sim_seed);
+
+  std::unique_ptr<transport::Transport> transport;
+  if (cfg->transport.kind != "mqtt") fail(o, bad("transport.kind", "a unit process needs mqtt (in_process is for `swarmloc sim`)"), kExitUsage);
+  transport::MqttConfig mc;
+  mc.host = cfg->transport.host;
+  mc.port = cfg->transport.port;
+  mc.client_id = "unit-" + cfg->unit;
+  mc.swarm = cfg->swarm;
+  mc.username = cfg->transport.username;
+  mc.password = cfg->transport.password;
+  auto mq = transport::MqttTransport::create(mc);
+  if (!mq) fail(o, mq.error(), kExitNoDevice);
+  auto* mqtt = mq->get();
+  transport = std::move(mq).value();
+
+  runtime::UnitRuntime rt(*cfg, {&devices.servo(), &devices.lidar(), &devices.camera()}, *transport, clock,
+                          o.quiet ? runtime::null_sink() : runtime::stderr_sink());
+  if (auto s = rt.configure(); !s) fail(o, s.error(), kExitFailure);
+  if (auto s = rt.activate(); !s) fail(o, s.error(), kExitFailure);
+  std::signal(SIGINT, on_unit_signal);
+  std::signal(SIGTERM, on_unit_signal);
+  auto& wall = hal::SystemClock::instance();
+  const auto end = o.duration_s > 0 ? wall.now() + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(o.duration_s))
+                                    : hal::TimePoint::max();
+  while (!g_stop && wall.now() < end &&
+         (o.max_measurements <= 0 || rt.stats().measurements < static_cast<std::uint64_t>(o.max_measurements))) {
+    auto next = rt.step();
+    if (!next) fail(o, next.error(), kExitFailure);
+    const auto wake = std::min({*next, end, wall.now() + std::chrono::milliseconds(50)});
+    if (wake > wall.now()) wall.sleep_until(wake);
+    clock.advance_to(wall.now());
+  }
+  // Everything published is handed to the broker before the process goes.
+  const bool flushed = mqtt->flush(std::chrono::seconds(10));
+  rt.stop();
+  const auto& st = rt.stats();
+  nlohmann::json j{{"unit", cfg->unit},         {"epoch", rt.epoch()},          {"measurements", st.measurements},
+                   {"frames", st.frames},        {"lidar_readings", st.lidar_readings},
+                   {"device_errors", st.device_errors}, {"recoveries", st.recoveries}, {"flushed", flushed},
+                   {"outbox_dropped", transport->stats().outbox_dropped}};
+  if (o.json)
+    print_json(j, true);
+  else
+    fmt::print("unit {}: {} measurements published ({} frames), outbox {}\n", cfg->unit, st.measurements, st.frames,
+               flushed ? "flushed" : "NOT flushed");
+}
+
+}  // namespace
+
+void register_unit(CLI::App& root) {
+  auto o = std::make_shared<UnitOptions>();
+  auto* cmd = root.add_subcommand(kCmd, "Run one sensor unit's runtime (devices chosen by the config's endpoints)");
+  cmd->add_option("--config", o->config, "unit.yaml")->required();
+  cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (default: until SIGINT/SIGTERM)");
+  cmd->add_option("--max-measurements", o->max_measurements, "Stop after publishing this many measurements");
+  cmd->add_flag("--json", o->json, "Print the final statistics as JSON");
+  cmd->add_flag("-q,--quiet", o->quiet, "No lifecycle log on stderr");
+  cmd->callback([o] { run(*o); });
+}
+
+}  // namespace swarmloc::app

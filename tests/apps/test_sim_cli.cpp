@@ -1,0 +1,79 @@
+// `swarmloc sim|unit|base` as a user runs them: exit codes, --json metrics, errors naming keys.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace {
+
+struct Run {
+  int code = -1;
+  std::string out;
+};
+
+Run swarmloc(const std::string& args) {
+  const std::string cmd = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc " + args + " 2>&1";
+  Run r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+  const int st = ::pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::filesystem::path temp_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("swarmloc-test-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("swarmloc sim --json prints the scenario's metrics and writes the report") {
+  const auto out = temp_dir("sim");
+  const auto r = swarmloc("sim --scenario thesis-5.3 --subsample 5 --max-measurements 4 --threads 1 --json --out " + out.string());
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  CHECK(j["scenario"] == "thesis-5.3");
+  CHECK(j["metrics"]["position_error_mm"].contains("trial-1"));
+  CHECK(j["metrics"]["orientation_error_rad"].contains("trial-1"));
+  CHECK(std::filesystem::exists(out / "report.json"));
+  CHECK(std::filesystem::exists(out / "measurements.csv"));
+  CHECK(std::filesystem::exists(out / "inter_calibration.txt"));
+  std::filesystem::remove_all(out);
+}
+
+TEST_CASE("swarmloc sim names an unknown scenario and exits 2") {
+  const auto r = swarmloc("sim --scenario no-such-scenario");
+  CHECK(r.code == 2);
+  CHECK_THAT(r.out, Catch::Contains("no-such-scenario"));
+}
+
+TEST_CASE("swarmloc unit and base name the bad key of their config") {
+  const auto dir = temp_dir("cfg");
+  {
+    std::ofstream f(dir / "unit.yaml");
+    f << "unit: S1\nlidar: {rate_hz: lots}\ntargets: [{id: S2}]\n";
+  }
+  auto r = swarmloc("unit --config " + (dir / "unit.yaml").string());
+  CHECK(r.code == 2);
+  CHECK_THAT(r.out, Catch::Contains("unit.yaml: lidar.rate_hz"));
+  {
+    std::ofstream f(dir / "base.yaml");
+    f << "units: [{id: S1, known: true}]\n";
+  }
+  r = swarmloc("base --config " + (dir / "base.yaml").string());
+  CHECK(r.code == 2);
+  CHECK_THAT(r.out, Catch::Contains("base.yaml: units[0].pose"));
+  std::filesystem::remove_all(dir);
+}

@@ -1,0 +1,128 @@
+// The MQTT integration test of issue 7: a private Mosquitto broker on loopback, `swarmloc base`
+// and three `swarmloc unit` processes (simulated devices in the fig-3.1 world, paced to the
+// monotonic clock). The broker is stopped and restarted mid-run; at the end the base must have
+// accepted every measurement each unit published exactly once (by sequence number: nothing
+// missing, every resent duplicate dropped).
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "broker.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Process {
+  pid_t pid = -1;
+  fs::path out;
+};
+
+Process spawn(const std::vector<std::string>& args, const fs::path& out) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const std::string err = out.string() + ".err";
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> a = args;
+  std::vector<char*> argv;
+  for (auto& s : a) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  Process p;
+  p.out = out;
+  REQUIRE(posix_spawn(&p.pid, argv[0], &fa, nullptr, argv.data(), environ) == 0);
+  posix_spawn_file_actions_destroy(&fa);
+  return p;
+}
+
+nlohmann::json finish(const Process& p) {
+  int st = 0;
+  REQUIRE(::waitpid(p.pid, &st, 0) == p.pid);
+  std::ifstream f(p.out);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::ifstream e(p.out.string() + ".err");
+  std::stringstream es;
+  es << e.rdbuf();
+  INFO(p.out.string() << ": " << ss.str() << es.str().substr(0, 2000));
+  REQUIRE(WIFEXITED(st));
+  REQUIRE(WEXITSTATUS(st) == 0);
+  return nlohmann::json::parse(ss.str());
+}
+
+}  // namespace
+
+TEST_CASE("broker + base + 3 units on loopback: a broker restart loses and duplicates nothing") {
+  swarmloc::test::Broker broker;
+  if (swarmloc::test::Broker::binary().empty()) {
+    WARN("SKIPPED: mosquitto binary not installed (scripts/install-deps installs it)");
+    return;
+  }
+  REQUIRE(broker.start());
+  const fs::path dir = fs::temp_directory_path() / ("swarmloc-mqtt-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string transport = "transport: {kind: mqtt, host: 127.0.0.1, port: " + std::to_string(broker.port()) + "}\n";
+  {
+    std::ofstream b(dir / "base.yaml");
+    b << "swarm: itest\n" << transport
+      << "rate_hz: 1\nschedule: {slot_s: 0.5}\n"
+         "units:\n"
+         "  - {id: S1, known: true, pose: [0, 0, 0.6], targets: [S2, S3]}\n"
+         "  - {id: S2, targets: [S1, S3]}\n"
+         "  - {id: S3, targets: [S1, S2]}\n";
+  }
+  const std::vector<std::pair<std::string, std::string>> units{{"S1", "[{id: S2}, {id: S3}]"},
+                                                               {"S2", "[{id: S1}, {id: S3}]"},
+                                                               {"S3", "[{id: S1}, {id: S2}]"}};
+  for (const auto& [id, targets] : units) {
+    std::ofstream u(dir / ("unit-" + id + ".yaml"));
+    u << "unit: " << id << "\nswarm: itest\n" << transport
+      << "sim: {scenario: fig-3.1, seed: 3}\nmeasure: {readings_per_target: 5, target_timeout_s: 10}\n"
+      << "detector: {particles: 2000}\ntargets: " << targets << "\n";
+  }
+  const std::string bin = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc";
+  auto base = spawn({bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "16", "--json", "-q"}, dir / "base.json");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::vector<Process> procs;
+  for (const auto& [id, targets] : units)
+    procs.push_back(spawn({bin, "unit", "--config", (dir / ("unit-" + id + ".yaml")).string(), "--duration", "11",
+                           "--json", "-q"},
+                          dir / ("unit-" + id + ".json")));
+  std::this_thread::sleep_for(std::chrono::seconds(5));
+  broker.stop();  // mid-run: units keep measuring into their outboxes
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  REQUIRE(broker.start());  // same port, persistence kept the base's queued messages
+  std::vector<nlohmann::json> unit_stats;
+  for (const auto& p : procs) unit_stats.push_back(finish(p));
+  const auto b = finish(base);
+  INFO(b.dump());
+  std::uint64_t published = 0;
+  for (const auto& u : unit_stats) {
+    INFO(u.dump());
+    const std::string id = u["unit"];
+    CHECK(u["flushed"] == true);
+    CHECK(u["outbox_dropped"] == 0);
+    published += u["measurements"].get<std::uint64_t>();
+    // Exactly once: every seq number of the unit's epoch accepted, none missing.
+    CHECK(b["units"][id]["accepted"] == u["measurements"]);
+    CHECK(b["units"][id]["missing"] == 0);
+    CHECK(b["units"][id]["epoch"] == u["epoch"]);
+  }
+  CHECK(published > 20);
+  CHECK(b["accepted"] == published);
+  CHECK(b["connects"].get<int>() >= 2);  // it did reconnect after the restart
+  fs::remove_all(dir);
+}

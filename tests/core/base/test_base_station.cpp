@@ -1,0 +1,107 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "swarmloc/base/base_station.hpp"
+#include "swarmloc/transport/in_process.hpp"
+
+using namespace swarmloc;
+using namespace std::chrono_literals;
+
+namespace {
+
+base::BaseUnit unit(std::string id, std::vector<std::string> targets, std::optional<geometry::Pose2> pose = std::nullopt) {
+  base::BaseUnit u;
+  u.id = std::move(id);
+  u.targets = std::move(targets);
+  if (pose) u.pose = geometry::PoseGaussian{*pose, Eigen::Matrix3d::Zero()};
+  return u;
+}
+
+transport::Measurement meas(std::string from, std::string to, std::uint64_t seq, double rho, double theta,
+                            std::uint64_t epoch = 1) {
+  transport::Measurement m;
+  m.header = {std::move(from), epoch, seq, 10.0 + 0.1 * static_cast<double>(seq)};
+  m.target = std::move(to);
+  m.rho = rho;
+  m.theta = theta;
+  m.sigma_rho = 20;
+  m.sigma_theta = 0.002;
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("LiDAR groups: units that aim at each other never share a group") {
+  const auto g = base::lidar_groups({unit("S1", {"S2"}), unit("S2", {"S1"}), unit("S3", {"L1"}), unit("S4", {"S3"})});
+  REQUIRE(g.size() == 2);
+  CHECK(g[0] == std::vector<std::string>{"S1", "S3", "S4"});
+  CHECK(g[1] == std::vector<std::string>{"S2"});
+  // Units measuring only a landmark may all fire together.
+  CHECK(base::lidar_groups({unit("S1", {"L1"}), unit("S2", {"L1"})}).size() == 1);
+}
+
+TEST_CASE("base.yaml errors name the file and key") {
+  auto r = base::parse_base_config("units: [{id: S1, known: true}]\n", "base.yaml");
+  REQUIRE_FALSE(r.ok());
+  CHECK_THAT(r.error().message, Catch::Contains("base.yaml: units[0].pose"));
+  auto r2 = base::parse_base_config("units: [{id: S1, targets: [S9]}]\n", "base.yaml");
+  REQUIRE_FALSE(r2.ok());
+  CHECK_THAT(r2.error().message, Catch::Contains("units[0].targets[0]"));
+  auto r3 = base::parse_base_config("rate_hz: fast\nunits: [{id: S1}]\n", "base.yaml");
+  REQUIRE_FALSE(r3.ok());
+  CHECK_THAT(r3.error().message, Catch::Contains("base.yaml: rate_hz"));
+  auto ok = base::parse_base_config(
+      "swarm: lab\nestimator: {plugin: joint}\nschedule: {slot_s: 0.25}\nunits: [{id: S1, pose: [0, 0, 0], targets: [S2]}, {id: S2}]\n",
+      "base.yaml");
+  REQUIRE(ok.ok());
+  CHECK(ok->estimator.plugin == "joint");
+  CHECK(ok->units[0].pose.has_value());
+  CHECK_FALSE(ok->units[1].pose.has_value());
+  CHECK(ok->slot_s == Approx(0.25));
+}
+
+TEST_CASE("the base counts every measurement once, drops duplicates and publishes poses and schedules") {
+  hal::ManualClock clock;
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S2");
+  base::BaseConfig cfg;
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
+  auto est = estimator::Estimator::open("gaussian");
+  REQUIRE(est.ok());
+  base::BaseStation b(cfg, std::move(est).value(), *ep, clock, runtime::null_sink());
+  REQUIRE(b.start().ok());
+  std::vector<transport::PoseEstimate> poses;
+  std::vector<transport::Schedule> schedules;
+  REQUIRE(unit_ep->subscribe(transport::MessageKind::pose, "S2", [&](const transport::Message& m) {
+                   poses.push_back(std::get<transport::PoseEstimate>(m));
+                 }).ok());
+  REQUIRE(unit_ep->subscribe(transport::MessageKind::schedule, "S2", [&](const transport::Message& m) {
+                   schedules.push_back(std::get<transport::Schedule>(m));
+                 }).ok());
+  // S2 stands at (2000, 0) facing -x: S1 sees it at 0 rad, S2 sees S1 at 0 rad.
+  for (std::uint64_t i = 0; i < 5; ++i) {
+    REQUIRE(unit_ep->publish(meas("S1", "S2", i, 2000, 0.0)).ok());
+    REQUIRE(unit_ep->publish(meas("S2", "S1", i, 2000, 0.0)).ok());
+  }
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 3, 2000, 0.0)).ok());  // a resend after a reconnect
+  REQUIRE(unit_ep->publish(meas("S9", "S1", 0, 2000, 0.0)).ok());  // not in the config
+  (void)b.step();
+  CHECK(b.stats().accepted == 10);
+  CHECK(b.stats().duplicates == 1);
+  CHECK(b.stats().unknown_unit == 1);
+  CHECK(b.window().size() == 10);
+  clock.advance(2s);
+  (void)b.step();
+  unit_ep->poll(0ms);
+  REQUIRE(b.last_solution().has_value());
+  REQUIRE_FALSE(poses.empty());
+  CHECK(poses.back().x == Approx(2000).margin(5));
+  CHECK(poses.back().y == Approx(0).margin(5));
+  CHECK(std::abs(std::remainder(poses.back().phi - 3.14159265358979, 2 * 3.14159265358979)) < 0.01);
+  CHECK(poses.back().has_orientation);
+  REQUIRE_FALSE(schedules.empty());
+  // S1 and S2 face each other: S2's slots never overlap S1's group and leave guards.
+  for (const auto& s : schedules.back().slots) CHECK(s.end - s.start < cfg.slot_s);
+}

@@ -1,0 +1,61 @@
+// Scenario smoke tests at reduced size: the shipped scenarios through the whole simulated stack
+// (devices behind the HAL mocks, real drivers, detector, controller, runtime, in-process
+// transport, base station with the gaussian plugin).
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+
+#include "swarmloc/harness/harness.hpp"
+#include "swarmloc/sim/scenario.hpp"
+
+using namespace swarmloc;
+
+namespace {
+
+sim::Scenario scenario(const std::string& name) {
+  auto s = sim::load_scenario(std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios" / (name + ".yaml"));
+  REQUIRE(s.ok());
+  return std::move(s).value();
+}
+
+nlohmann::json metrics(const sim::Report& r) { return nlohmann::json::parse(r.metrics_json())["metrics"]; }
+
+}  // namespace
+
+TEST_CASE("thesis-5.3 (one trial, 10 pairs): S2 is inter-calibrated against S1 to Table 5.4's order") {
+  auto sc = scenario("thesis-5.3");
+  harness::RunOptions o;
+  o.subsample = 5;  // trial-1 only
+  o.max_measurements = 10;
+  o.threads = 1;
+  sim::Report report(sc.name);
+  auto s = harness::run_scenario(sc, o, report);
+  REQUIRE(s.ok());
+  const auto m = metrics(report);
+  INFO(m.dump());
+  REQUIRE(m["position_error_mm"].contains("trial-1"));
+  CHECK(m["position_error_mm"]["trial-1"].get<double>() < 60.0);   // Table 5.4: tens of mm at 2.6 m
+  CHECK(m["orientation_error_rad"]["trial-1"].get<double>() < 0.03);
+  CHECK(s->measurements >= 20);
+  CHECK(s->duplicates == 0);
+}
+
+TEST_CASE("thesis-5.1 (a few grid positions, 3 readings): individual and collaborative RMSE within thesis bounds") {
+  auto sc = scenario("thesis-5.1");
+  sc.experiment.nx = 3;
+  sc.experiment.ny = 1;
+  harness::RunOptions o;
+  o.subsample = 4;  // trial-1; positions x0, x0 + 4 dx
+  o.max_measurements = 3;
+  o.threads = 1;
+  sim::Report report(sc.name);
+  auto s = harness::run_scenario(sc, o, report);
+  REQUIRE(s.ok());
+  const auto m = metrics(report);
+  INFO(m.dump());
+  REQUIRE(m.contains("collaborative_rmse_pct"));
+  CHECK(m["individual_rmse_pct"]["S1"].get<double>() < 1.5);
+  CHECK(m["individual_rmse_pct"]["S2"].get<double>() < 1.5);
+  CHECK(m["collaborative_rmse_pct"].get<double>() < 1.0);
+}

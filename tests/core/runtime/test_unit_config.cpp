@@ -1,0 +1,99 @@
+#include <catch2/catch.hpp>
+
+#include "swarmloc/runtime/config.hpp"
+
+using namespace swarmloc;
+using runtime::parse_unit_config;
+
+namespace {
+
+const char* kGood = R"(
+unit: S1
+swarm: lab
+transport: {kind: mqtt, host: 127.0.0.1, port: 1884}
+servo: {endpoint: "serial:/dev/swarmloc/dxl?baud=1000000", id: 1, zero_step: 2037}
+lidar: {endpoint: "i2c:/dev/i2c-1", rate_hz: 20, model: {k: 0.1007, b: 2.6578, sigma_cm: [[500, 4], [1000, 2], [8000, 6]]}}
+camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 8}
+angle_sigma_rad: [[1000, 0.002], [8000, 0.003]]
+measure: {readings_per_target: 5}
+targets:
+  - {id: S2, upper: {hue: [84, 96]}, lower: {hue: [149, 161]}}
+)";
+
+std::string with(const std::string& from, const std::string& to) {
+  std::string s = kGood;
+  const auto at = s.find(from);
+  REQUIRE(at != std::string::npos);
+  return s.replace(at, from.size(), to);
+}
+
+}  // namespace
+
+TEST_CASE("a complete unit.yaml is read with its endpoints, model and targets") {
+  auto c = parse_unit_config(kGood, "unit.yaml");
+  REQUIRE(c.ok());
+  CHECK(c->unit == "S1");
+  CHECK(c->transport.kind == "mqtt");
+  CHECK(c->transport.port == 1884);
+  CHECK(c->servo_endpoint.scheme == "serial");
+  CHECK(c->servo_endpoint.path == "/dev/swarmloc/dxl");
+  CHECK(c->servo_endpoint.params.at("baud") == "1000000");
+  CHECK(c->lidar_endpoint.scheme == "i2c");
+  CHECK(c->camera_endpoint.path == "/dev/video0");
+  CHECK(c->zero_step == 2037);
+  CHECK(c->lidar_model.k == Approx(0.1007));
+  CHECK(c->lidar_model.sigma_cm.at(1000) == Approx(2.0));
+  CHECK(c->angle_sigma_rad.at(8000) == Approx(0.003));
+  CHECK(c->readings_per_target == 5);
+  REQUIRE(c->targets.size() == 1);
+  CHECK(c->targets[0].colours.upper.h_min == 84);
+  CHECK(c->targets[0].radius_mm == Approx(53.0));
+}
+
+TEST_CASE("unit-config errors name the file and the key") {
+  struct Case {
+    std::string text;
+    std::string key;
+  };
+  const std::vector<Case> cases{
+      {with("k: 0.1007", "k: fast"), "unit.yaml: lidar.model.k"},
+      {with("zero_step: 2037", "zero_step: 5000"), "unit.yaml: servo.zero_step"},
+      {with("rate_hz: 20", "rate_hz: 20, speed: 3"), "unit.yaml: lidar.speed"},
+      {with("\"i2c:/dev/i2c-1\"", "\"spi:/dev/spidev0\""), "lidar.endpoint"},
+      {with("kind: mqtt", "kind: carrier-pigeon"), "unit.yaml: transport.kind"},
+      {with("readings_per_target: 5", "readings_per_target: 0"), "unit.yaml: measure.readings_per_target"},
+      {with("[[1000, 0.002], [8000, 0.003]]", "[[1000, 0.002], [800, 0.003]]"), "unit.yaml: angle_sigma_rad"},
+      {with("id: S2", "id: S1"), "unit.yaml: targets[0].id"},
+      {with("hue: [84, 96]", "hue: [84, 300]"), "targets[0]"},
+      {with("unit: S1", "unit: S/1"), "unit.yaml: unit"},
+  };
+  for (const auto& c : cases) {
+    auto r = parse_unit_config(c.text, "unit.yaml");
+    INFO(c.key);
+    REQUIRE_FALSE(r.ok());
+    CHECK_THAT(r.error().message, Catch::Contains(c.key));
+  }
+}
+
+TEST_CASE("a unit config without targets or unit id is refused") {
+  auto r = parse_unit_config("unit: S1\n", "u.yaml");
+  REQUIRE_FALSE(r.ok());
+  CHECK_THAT(r.error().message, Catch::Contains("u.yaml: targets"));
+  auto r2 = parse_unit_config("targets: [{id: S2}]\n", "u.yaml");
+  REQUIRE_FALSE(r2.ok());
+  CHECK_THAT(r2.error().message, Catch::Contains("u.yaml: unit"));
+}
+
+TEST_CASE("endpoint strings: scheme, path and parameters") {
+  auto e = runtime::parse_endpoint("serial:/dev/ttyUSB0?baud=57600&latency=1", "servo.endpoint");
+  REQUIRE(e.ok());
+  CHECK(e->params.at("latency") == "1");
+  CHECK(e->str() == "serial:/dev/ttyUSB0?baud=57600&latency=1");
+  CHECK(runtime::parse_endpoint("mcp2221:", "lidar.endpoint").ok());
+  CHECK(runtime::parse_endpoint("sim:", "camera.endpoint").ok());
+  auto bad = runtime::parse_endpoint("serial:", "servo.endpoint");
+  REQUIRE_FALSE(bad.ok());
+  CHECK_THAT(bad.error().message, Catch::Contains("servo.endpoint"));
+  CHECK_FALSE(runtime::parse_endpoint("/dev/ttyUSB0", "x").ok());
+  CHECK_FALSE(runtime::parse_endpoint("serial:/dev/x?baud", "x").ok());
+}
