@@ -166,3 +166,37 @@ TEST_CASE("joint at the bound on a 50-unit random network, 500 trials", "[.slow]
     print("random50 gaussian", monte_carlo(n, g, 500, 99));
   }
 }
+
+TEST_CASE("on the two-unit problem of Table 5.4 (trial 1, N = 1) joint agrees with gaussian") {
+  auto gaussian = estimator::Estimator::open("gaussian");
+  if (!gaussian) {
+    WARN("gaussian plugin not available: " << gaussian.error().describe());
+    return;
+  }
+  // Table 5.2 trial 1: Sensor 1 at [2571.6, 1079.4, -0.8113]; Table 5.5/5.6 N = 1 readings.
+  estimation::Problem p;
+  p.units.resize(2);
+  p.units[0].id = "S1";
+  p.units[0].pose = geometry::PoseGaussian{{2571.6, 1079.4, -0.8113}, Eigen::Matrix3d::Zero()};
+  p.units[1].id = "S2";
+  p.measurements = {{0, 1, 2558.4, -2.3623, 28.75, 0.002, 0.0}, {1, 0, 2563.0, -0.3651, 20.0, 0.0025, 0.0}};
+  auto joint = estimator::Estimator::open("joint");
+  REQUIRE(joint.ok());
+  auto a = joint->solve(p);
+  auto b = gaussian->solve(p);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  const auto& ja = a->units[1].pose;
+  const auto& gb = b->units[1].pose;
+  CHECK(ja.mean.x_mm == Approx(gb.mean.x_mm).margin(1e-6));
+  CHECK(ja.mean.y_mm == Approx(gb.mean.y_mm).margin(1e-6));
+  CHECK(ja.mean.phi_rad == Approx(gb.mean.phi_rad).margin(1e-9));
+  // Table 5.4 prints [11.5, 1161.5, 0.3330] from inputs rounded to 0.1 mm / 1e-4 rad.
+  CHECK(ja.mean.x_mm == Approx(11.5).margin(1.5));
+  CHECK(ja.mean.y_mm == Approx(1161.5).margin(1.5));
+  CHECK(ja.mean.phi_rad == Approx(0.3330).margin(2e-4));
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 2; ++c) CHECK(ja.cov(r, c) == Approx(gb.cov(r, c)).epsilon(1e-3).margin(1e-9));
+  }
+  CHECK(ja.cov(2, 2) == Approx(gb.cov(2, 2)).epsilon(1e-3));
+}
