@@ -211,7 +211,10 @@ void register_dxl(CLI::App& root) {
     json list = json::array();
     for (const auto& p : *r) print_ping(*o, p, o->json ? &list : nullptr);
     if (o->json) print_json(list, true);
-    else if (r->empty()) std::cout << "no servo answered at " << o->baud << " baud (try --baud 1000000, check power)\n";
+    else if (r->empty())
+      std::cout << "no servo answered at " << o->baud
+                << " baud: check the servo power and the TTL cable, then try the other rates "
+                   "(9600 57600 115200 1000000 2000000 3000000 4000000 4500000)\n";
   });
 
   auto* ping = app->add_subcommand("ping", "ping one servo");
