@@ -1,0 +1,46 @@
+// "No per-frame heap allocation in the detector loop" (issue 6), checked by counting every
+// operator new in this test binary while detect() runs.
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "swarmloc/vision/particle_detector.hpp"
+#include "swarmloc/vision/render.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace swarmloc::vision;
+
+TEST_CASE("the particle detector does not allocate per frame") {
+  Scene s;
+  s.noise_sigma = 4;
+  RenderedLandmark l;
+  const PixelSize size = landmark_size_px(3.0);
+  l.width_px = size.width_px;
+  l.height_px = size.height_px;
+  s.landmark = l;
+  auto frame = render_frame(s, PixelFormat::uyvy);
+  REQUIRE(frame.ok());
+  const ImageView img = frame->view();
+  ParticleDetector det(ParticleDetectorConfig{});
+  REQUIRE(det.detect(img, {}).ok());  // first frame initialises the particles
+  const long before = g_allocations.load();
+  REQUIRE(before > 0);  // the hook sees allocations (the frame buffer, the particles)
+  bool detected = false;
+  for (int i = 0; i < 20; ++i) detected = det.detect(img, {}).value().detected;
+  const long during = g_allocations.load() - before;
+  CHECK(detected);
+  CHECK(during == 0);
+}
