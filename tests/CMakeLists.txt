@@ -17,6 +17,12 @@ function(swarmloc_add_test name)
   if(NOT T_LABELS)
     set(T_LABELS unit)
   endif()
+  # Catch.cmake (CMake 3.25) flattens a list inside PROPERTIES, so each extra label would
+  # become a property name of its own: one label per test executable.
+  list(LENGTH T_LABELS _n)
+  if(_n GREATER 1)
+    message(FATAL_ERROR "swarmloc_add_test(${name}): one label only, got '${T_LABELS}'")
+  endif()
   catch_discover_tests(${name} TEST_PREFIX "${name}: "
     PROPERTIES LABELS "${T_LABELS}" TIMEOUT 120
     DISCOVERY_TIMEOUT 30)

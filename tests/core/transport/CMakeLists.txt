@@ -6,5 +6,5 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_transport_mqtt
   SOURCES test_mqtt.cpp broker.cpp
   LIBS swarmloc_transport PkgConfig::MOSQUITTO
-  LABELS unit mqtt)
+  LABELS mqtt)
 endif()
