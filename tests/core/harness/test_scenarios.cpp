@@ -41,12 +41,11 @@ TEST_CASE("thesis-5.3 (one trial, 10 pairs): S2 is inter-calibrated against S1 t
   CHECK(s->duplicates == 0);
 }
 
-TEST_CASE("thesis-5.1 (a few grid positions, 3 readings): individual and collaborative RMSE within thesis bounds") {
+TEST_CASE("thesis-5.1 (4 positions from 0.75 to 8 m with 3 readings): individual and collaborative RMSE within thesis bounds") {
   auto sc = scenario("thesis-5.1");
-  sc.experiment.nx = 3;
-  sc.experiment.ny = 1;
+  sc.experiment.ny = 1;  // one row: x0 + {0, 4, 8, 12} x 609.6 mm
   harness::RunOptions o;
-  o.subsample = 4;  // trial-1; positions x0, x0 + 4 dx
+  o.subsample = 4;  // trial-1 only
   o.max_measurements = 3;
   o.threads = 1;
   sim::Report report(sc.name);

@@ -83,14 +83,14 @@ struct Rig {
     s.slots = {{"", from_s, to_s}};
     REQUIRE(base->publish(s).ok());
   }
-  [[nodiscard]] double now_s() const {
+  [[nodiscard]] double now_s() {
     return std::chrono::duration<double>(world.clock().now().time_since_epoch()).count();
   }
 };
 
 }  // namespace
 
-TEST_CASE("lifecycle: configure -> activate -> stop, each transition logged; no step before configure") {
+TEST_CASE("lifecycle: configure then activate then stop with each transition logged and no step before configure") {
   Rig rig;
   CHECK(rig.rt->state() == runtime::State::unconfigured);
   CHECK_FALSE(rig.rt->step().ok());
@@ -151,7 +151,7 @@ TEST_CASE("measurements carry rho = f^-1(reading) + R and theta = encoder + pixe
   CHECK(rig.rt->stats().targets_completed >= 1);  // K = 5 readings, then the (only) target again
 }
 
-TEST_CASE("a camera that goes away puts the unit in error; it recovers when the camera is back") {
+TEST_CASE("a camera that goes away puts the unit in error and it recovers when the camera is back") {
   Rig rig(false);
   REQUIRE(rig.rt->configure().ok());
   REQUIRE(rig.rt->activate().ok());
