@@ -6,7 +6,7 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_sim_cli_mqtt
   SOURCES test_sim_cli_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
   LIBS nlohmann_json::nlohmann_json
-  LABELS integration mqtt)
+  LABELS integration)
 target_include_directories(test_sim_cli_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_sim_cli_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
