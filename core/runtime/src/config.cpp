@@ -243,7 +243,7 @@ hal::Result<UnitConfig> parse_unit_config(std::string_view yaml_text, std::strin
     SWARMLOC_CFG(r.get(s, "servo", "profile_velocity", c.servo_profile_velocity));
   }
   if (const auto l = root["lidar"]) {
-    SWARMLOC_CFG(r.only(l, "lidar", {"endpoint", "rate_hz", "require_schedule", "model"}));
+    SWARMLOC_CFG(r.only(l, "lidar", {"endpoint", "rate_hz", "require_schedule", "model", "power_en"}));
     SWARMLOC_CFG(endpoint(l, "lidar", c.lidar_endpoint));
     SWARMLOC_CFG(r.get(l, "lidar", "rate_hz", c.lidar_rate_hz));
     SWARMLOC_CFG(r.get(l, "lidar", "require_schedule", c.require_schedule));
@@ -255,6 +255,17 @@ hal::Result<UnitConfig> parse_unit_config(std::string_view yaml_text, std::strin
       SWARMLOC_CFG(r.get(m, "lidar.model", "b", c.lidar_model.b));
       SWARMLOC_CFG(r.get(m, "lidar.model", "landmark_radius_mm", c.lidar_model.landmark_radius_mm));
       SWARMLOC_CFG(r.table(m["sigma_cm"], "lidar.model.sigma_cm", c.lidar_model.sigma_cm));
+    }
+    if (const auto g = l["power_en"]) {
+      SWARMLOC_CFG(r.only(g, "lidar.power_en", {"chip", "line", "active_low"}));
+      if (!g["chip"]) return r.error("lidar.power_en.chip", "missing (gpiochip0, /dev/gpiochip0 or a chip label)");
+      if (!g["line"]) return r.error("lidar.power_en.line", "missing (line offset on the chip)");
+      GpioLineConfig gl;
+      SWARMLOC_CFG(r.get(g, "lidar.power_en", "chip", gl.chip));
+      SWARMLOC_CFG(r.get(g, "lidar.power_en", "line", gl.line));
+      SWARMLOC_CFG(r.get(g, "lidar.power_en", "active_low", gl.active_low));
+      if (gl.chip.empty()) return r.error("lidar.power_en.chip", "must not be empty");
+      c.lidar_power_en = gl;
     }
   }
   if (const auto cam = root["camera"]) {

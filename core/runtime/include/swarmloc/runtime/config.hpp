@@ -7,7 +7,8 @@
 //   transport: {kind: mqtt, host: 127.0.0.1, port: 1883}     # or in_process (sim only)
 //   servo:  {endpoint: "serial:/dev/swarmloc/dxl?baud=1000000", id: 1, zero_step: 2037}
 //   lidar:  {endpoint: "i2c:/dev/i2c-1", rate_hz: 20, require_schedule: true,
-//            model: {k: 0.1007, b: 2.6578, sigma_cm: [[500, 4], [1000, 2], ...]}}
+//            model: {k: 0.1007, b: 2.6578, sigma_cm: [[500, 4], [1000, 2], ...]},
+//            power_en: {chip: gpiochip0, line: 17, active_low: false}}   # optional
 //   camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 10}
 //   detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}
 //   angle_sigma_rad: [[1000, 0.002], [8000, 0.003]]
@@ -43,6 +44,14 @@ struct Endpoint {
 // Known schemes only; `what` names the config key in errors.
 hal::Result<Endpoint> parse_endpoint(std::string_view text, std::string_view what);
 
+// A GPIO line given as {chip: gpiochip0, line: 17, active_low: false}: the LIDAR-Lite's POWER_EN
+// (the driver power-cycles a locked-up unit through it, manual "POWER_EN").
+struct GpioLineConfig {
+  std::string chip;   // anything gpiod_chip_open_lookup takes: gpiochip0, /dev/gpiochip0, a label
+  unsigned line = 0;  // offset on that chip
+  bool active_low = false;
+};
+
 struct TargetConfig {
   std::string id;
   vision::LandmarkColours colours;
@@ -72,6 +81,7 @@ struct UnitConfig {
   double lidar_rate_hz = 20.0;       // thesis §3.2.2
   bool require_schedule = true;      // fire only inside the base station's slots
   sensors::LidarModel lidar_model;   // f⁻¹ and σ table (§3.4.2.1)
+  std::optional<GpioLineConfig> lidar_power_en;  // real hardware only; none: reset command instead
 
   Endpoint camera_endpoint{"sim", "", {}};
   std::uint32_t camera_width = 1920, camera_height = 1080;
