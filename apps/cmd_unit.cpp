@@ -1,17 +1,21 @@
 // `swarmloc unit --config unit.yaml`: one sensor unit's runtime (issue 7). The endpoints in the
 // config choose the backends; with `sim:` endpoints the unit simulates its devices in the
 // world of `sim.scenario`, paced to the monotonic clock so it can talk to a real base station
-// through a real broker (the MQTT integration test runs three of these).
+// through a real broker (the MQTT integration test runs three of these). With serial:, i2c: /
+// mcp2221: and v4l2: endpoints it runs the real XL430, LIDAR-Lite and camera
+// (runtime::HardwareDevices, configs/unit-jetson.yaml).
 #include <fmt/format.h>
 
 #include <atomic>
 #include <csignal>
+#include <functional>
 #include <memory>
 
 #include "cli.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/runtime/config.hpp"
+#include "swarmloc/runtime/hardware.hpp"
 #include "swarmloc/runtime/unit_runtime.hpp"
 #include "swarmloc/sim/scenario.hpp"
 #include "swarmloc/transport/mqtt.hpp"
@@ -41,59 +45,28 @@ std::vector<std::filesystem::path> scenario_dirs() {
   exit_with(code);
 }
 
-void run(const UnitOptions& o) {
-  auto cfg = runtime::load_unit_config(o.config);
-  if (!cfg) fail(o, cfg.error(), kExitUsage);
+// Transport, lifecycle and the step loop: the same for simulated and real devices. `advance`
+// moves a simulated world's clock to the wall clock after every sleep (nothing for hardware).
+void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::UnitDevices devices, hal::Clock& clock,
+              const std::function<void()>& advance) {
   const std::string src = o.config;
-  auto bad = [&](const std::string& key, const std::string& why) {
-    return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("{}: {}: {}", src, key, why));
-  };
-  const bool all_sim = cfg->servo_endpoint.scheme == "sim" && cfg->lidar_endpoint.scheme == "sim" &&
-                       cfg->camera_endpoint.scheme == "sim";
-  if (!all_sim) {
-    // The servo and LiDAR backends exist (termios, i2c-dev, MCP2221); the camera's V4L2
-    // backend is not in this tree yet, and a unit without frames measures nothing.
-    if (cfg->camera_endpoint.scheme != "sim")
-      fail(o, bad("camera.endpoint", fmt::format("'{}': no V4L2 capture backend in this build", cfg->camera_endpoint.str())), kExitNoDevice);
-    fail(o, bad("servo.endpoint", "mixing simulated and real devices is not supported: use sim: for all three"), kExitUsage);
-  }
-  if (cfg->sim_scenario.empty()) fail(o, bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate"), kExitUsage);
-  auto sc = sim::find_scenario(cfg->sim_scenario, scenario_dirs());
-  if (!sc) fail(o, bad("sim.scenario", sc.error().message), kExitUsage);
-  auto world = sc->build_world(0);
-  if (!world) fail(o, world.error(), kExitFailure);
-  const sim::UnitSpec* spec = world->unit(cfg->unit);
-  if (!spec) fail(o, bad("unit", fmt::format("'{}' is not a unit of scenario {}", cfg->unit, sc->name)), kExitUsage);
-  // Colours not given in the config are the world's landmark looks (what an operator would write).
-  harness::UnitPlan plan{cfg->unit, {}, cfg->readings_per_target, cfg->require_schedule};
-  for (const auto& t : cfg->targets) plan.targets.push_back(t.id);
-  const auto from_world = harness::unit_config_for(*world, *spec, plan, {});
-  for (std::size_t i = 0; i < cfg->targets.size(); ++i)
-    if (!cfg->targets[i].colours_given) cfg->targets[i].colours = from_world.targets[i].colours;
-  if (cfg->lidar_model.k == sensors::LidarModel{}.k && cfg->lidar_model.b == 0.0) cfg->lidar_model = from_world.lidar_model;
-
-  // The world's clock follows the monotonic clock: timestamps and schedule slots mean the
-  // same thing as in the base station's process.
-  auto& clock = world->clock();
-  clock.advance_to(hal::SystemClock::instance().now());
-  harness::SimUnitDevices devices(*world, *spec, cfg->exposure_ms, cfg->sim_seed);
-
-  std::unique_ptr<transport::Transport> transport;
-  if (cfg->transport.kind != "mqtt") fail(o, bad("transport.kind", "a unit process needs mqtt (in_process is for `swarmloc sim`)"), kExitUsage);
+  if (cfg.transport.kind != "mqtt")
+    fail(o, hal::make_error(hal::ErrorKind::invalid_argument,
+                            fmt::format("{}: transport.kind: a unit process needs mqtt (in_process is for `swarmloc sim`)", src)),
+         kExitUsage);
   transport::MqttConfig mc;
-  mc.host = cfg->transport.host;
-  mc.port = cfg->transport.port;
-  mc.client_id = "unit-" + cfg->unit;
-  mc.swarm = cfg->swarm;
-  mc.username = cfg->transport.username;
-  mc.password = cfg->transport.password;
+  mc.host = cfg.transport.host;
+  mc.port = cfg.transport.port;
+  mc.client_id = "unit-" + cfg.unit;
+  mc.swarm = cfg.swarm;
+  mc.username = cfg.transport.username;
+  mc.password = cfg.transport.password;
   auto mq = transport::MqttTransport::create(mc);
   if (!mq) fail(o, mq.error(), kExitNoDevice);
   auto* mqtt = mq->get();
-  transport = std::move(mq).value();
+  std::unique_ptr<transport::Transport> transport = std::move(mq).value();
 
-  runtime::UnitRuntime rt(*cfg, {&devices.servo(), &devices.lidar(), &devices.camera()}, *transport, clock,
-                          o.quiet ? runtime::null_sink() : runtime::stderr_sink());
+  runtime::UnitRuntime rt(cfg, devices, *transport, clock, o.quiet ? runtime::null_sink() : runtime::stderr_sink());
   if (auto s = rt.configure(); !s) fail(o, s.error(), kExitFailure);
   if (auto s = rt.activate(); !s) fail(o, s.error(), kExitFailure);
   std::signal(SIGINT, on_unit_signal);
@@ -107,21 +80,74 @@ void run(const UnitOptions& o) {
     if (!next) fail(o, next.error(), kExitFailure);
     const auto wake = std::min({*next, end, wall.now() + std::chrono::milliseconds(50)});
     if (wake > wall.now()) wall.sleep_until(wake);
-    clock.advance_to(wall.now());
+    advance();
   }
   // Everything published is handed to the broker before the process goes.
   const bool flushed = mqtt->flush(std::chrono::seconds(10));
   rt.stop();
   const auto& st = rt.stats();
-  nlohmann::json j{{"unit", cfg->unit},         {"epoch", rt.epoch()},          {"measurements", st.measurements},
+  nlohmann::json j{{"unit", cfg.unit},         {"epoch", rt.epoch()},          {"measurements", st.measurements},
                    {"frames", st.frames},        {"lidar_readings", st.lidar_readings},
                    {"device_errors", st.device_errors}, {"recoveries", st.recoveries}, {"flushed", flushed},
                    {"outbox_dropped", transport->stats().outbox_dropped}};
   if (o.json)
     print_json(j, true);
   else
-    fmt::print("unit {}: {} measurements published ({} frames), outbox {}\n", cfg->unit, st.measurements, st.frames,
+    fmt::print("unit {}: {} measurements published ({} frames), outbox {}\n", cfg.unit, st.measurements, st.frames,
                flushed ? "flushed" : "NOT flushed");
+}
+
+// Real devices: the endpoints' backends (termios, i2c-dev / MCP2221, libgpiod, V4L2), on the
+// monotonic clock. A device that cannot be opened stops the unit naming key and device.
+void run_hardware(const UnitOptions& o, const runtime::UnitConfig& cfg) {
+  auto& clock = hal::SystemClock::instance();
+  auto hw = runtime::HardwareDevices::open(cfg, clock);
+  if (!hw) {
+    const auto k = hw.error().kind;
+    fail(o, hw.error(), k == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice);
+  }
+  run_unit(o, cfg, (*hw)->devices(), clock, [] {});
+}
+
+void run_simulated(const UnitOptions& o, runtime::UnitConfig cfg) {
+  const std::string src = o.config;
+  auto bad = [&](const std::string& key, const std::string& why) {
+    return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("{}: {}: {}", src, key, why));
+  };
+  if (cfg.sim_scenario.empty()) fail(o, bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate"), kExitUsage);
+  auto sc = sim::find_scenario(cfg.sim_scenario, scenario_dirs());
+  if (!sc) fail(o, bad("sim.scenario", sc.error().message), kExitUsage);
+  auto world = sc->build_world(0);
+  if (!world) fail(o, world.error(), kExitFailure);
+  const sim::UnitSpec* spec = world->unit(cfg.unit);
+  if (!spec) fail(o, bad("unit", fmt::format("'{}' is not a unit of scenario {}", cfg.unit, sc->name)), kExitUsage);
+  // Colours not given in the config are the world's landmark looks (what an operator would write).
+  harness::UnitPlan plan{cfg.unit, {}, cfg.readings_per_target, cfg.require_schedule};
+  for (const auto& t : cfg.targets) plan.targets.push_back(t.id);
+  const auto from_world = harness::unit_config_for(*world, *spec, plan, {});
+  for (std::size_t i = 0; i < cfg.targets.size(); ++i)
+    if (!cfg.targets[i].colours_given) cfg.targets[i].colours = from_world.targets[i].colours;
+  if (cfg.lidar_model.k == sensors::LidarModel{}.k && cfg.lidar_model.b == 0.0) cfg.lidar_model = from_world.lidar_model;
+
+  // The world's clock follows the monotonic clock: timestamps and schedule slots mean the
+  // same thing as in the base station's process.
+  auto& clock = world->clock();
+  clock.advance_to(hal::SystemClock::instance().now());
+  harness::SimUnitDevices devices(*world, *spec, cfg.exposure_ms, cfg.sim_seed);
+  run_unit(o, cfg, {&devices.servo(), &devices.lidar(), &devices.camera()}, clock,
+           [&clock] { clock.advance_to(hal::SystemClock::instance().now()); });
+}
+
+void run(const UnitOptions& o) {
+  auto cfg = runtime::load_unit_config(o.config);
+  if (!cfg) fail(o, cfg.error(), kExitUsage);
+  // sim: for all three, or real backends for all three (the simulated ones share one world).
+  auto simulated = runtime::all_simulated(*cfg);
+  if (!simulated) fail(o, simulated.error(), kExitUsage);
+  if (*simulated)
+    run_simulated(o, std::move(cfg).value());
+  else
+    run_hardware(o, *cfg);
 }
 
 }  // namespace
