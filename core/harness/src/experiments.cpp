@@ -55,6 +55,7 @@ HarnessOptions harness_options(const RunOptions& o, std::uint64_t seed) {
   h.seed = seed;
   h.realtime = o.realtime;
   h.log = o.log;
+  if (o.window_s > 0) h.window_s = o.window_s;
   return h;
 }
 
@@ -170,6 +171,10 @@ Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptio
       const sim::Vec2 pos{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
       if (auto s = world.place_landmark(e.landmark, pos); !s) return part.error = s.error(), part;
       got.clear();
+      // The landmark moved: the base's window holds the previous position's readings, which
+      // the estimates below do not use; without this its once-a-second solve goes over every
+      // reading of the trial so far (quadratic in the grid size).
+      harness.base().clear_window();
       // The operator moved the landmark: every unit takes a fresh set of K (§5.1.1).
       for (const auto& u : plans) {
         harness.set_paused(u.id, false);
@@ -398,7 +403,10 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
     for (const auto& [d, id] : near) plan.targets.push_back(id);
     if (!plan.targets.empty()) plans.push_back(std::move(plan));
   }
-  auto h = Harness::create(world, plans, harness_options(o, seed));
+  auto ho = harness_options(o, seed);
+  // Moving units: the base forgets measurements older than the window (where a unit was).
+  if (swarm && !(o.window_s > 0)) ho.window_s = kSwarmWindowS;
+  auto h = Harness::create(world, plans, ho);
   if (!h) return part.error = h.error(), part;
   Harness& harness = **h;
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
@@ -457,9 +465,8 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
       },
       secs(duration));
   if (!r) return part.error = r.error(), part;
-  if (swarm) {
-    // Sliding window: the base estimates moving units from the last few seconds only.
-  } else {
+  // A swarm was scored every 5 s above; a static network once, on the whole window.
+  if (!swarm) {
     record_solution(world.time_s());
     for (const auto& rec : part.estimates) {
       part.numbers["position_error_mm." + rec.target] = std::hypot(rec.estimate.x - rec.truth.x, rec.estimate.y - rec.truth.y);

@@ -92,7 +92,7 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
   std::unique_ptr<Harness> h(new Harness(world, std::move(options)));
   base::BaseConfig bc;
   bc.rate_hz = 1.0;
-  bc.window_s = 1e6;  // the experiments choose their own measurement sets
+  bc.window_s = h->options_.window_s;
   bc.max_measurements = 1'000'000;
   bc.slot_s = 0.5;
   std::uint64_t k = 0;

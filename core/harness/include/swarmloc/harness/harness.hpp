@@ -39,6 +39,10 @@ struct HarnessOptions {
   bool realtime = false;
   double exposure_ms = 10.0;
   double target_timeout_s = 20.0;
+  // The base's sliding window (BaseConfig::window_s). The static experiments choose their own
+  // measurement sets, so their window is unbounded; a moving swarm needs a short one, or
+  // measurements of where a unit was spoil where it is.
+  double window_s = 1e6;
   runtime::LogSink log = runtime::null_sink();
 };
 
@@ -92,6 +96,9 @@ struct RunOptions {
   int subsample = 1;
   int max_measurements = 0;  // 0 = as the scenario says
   int threads = 0;           // 0 = hardware concurrency
+  // The base's sliding window in s; 0 = the experiment's own (unbounded for the static
+  // experiments, kSwarmWindowS for the moving swarm).
+  double window_s = 0;
   std::function<void(double fraction, const std::string& what)> progress;
   runtime::LogSink log = runtime::null_sink();
 };
@@ -103,6 +110,10 @@ struct RunSummary {
   std::uint64_t duplicates = 0;
   std::uint64_t missing = 0;
 };
+
+// A swarm unit at 100 mm/s moves 1 m in 10 s: a window of that length keeps the measurements
+// of where it is now, and still holds a full round of each unit's three targets.
+inline constexpr double kSwarmWindowS = 10.0;
 
 // Runs the scenario's experiment through the full stack and fills `report`.
 hal::Result<RunSummary> run_scenario(const sim::Scenario& scenario, const RunOptions& options, sim::Report& report);
