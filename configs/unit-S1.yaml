@@ -3,6 +3,7 @@
 #   servo:  serial:/dev/swarmloc/dxl?baud=1000000   (U2D2, udev/70-swarmloc.rules)
 #   lidar:  i2c:/dev/i2c-1                          (or mcp2221: on a desk)
 #   camera: v4l2:/dev/video0
+# (all three real, none sim: — configs/unit-jetson.yaml is a complete hardware config).
 # With sim: endpoints `swarmloc unit` simulates this unit's devices in the scenario's world.
 unit: S1
 swarm: lab
