@@ -1,2 +1,2 @@
 swarmloc_add_test(test_harness SOURCES test_scenarios.cpp LIBS swarmloc_harness nlohmann_json::nlohmann_json)
-add_dependencies(test_harness swarmloc_estimator_gaussian)
+add_dependencies(test_harness swarmloc_estimator_gaussian swarmloc_estimator_tracker)

@@ -4,6 +4,8 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "swarmloc/harness/harness.hpp"
@@ -57,4 +59,30 @@ TEST_CASE("thesis-5.1 (4 positions from 0.75 to 8 m with 3 readings): individual
   CHECK(m["individual_rmse_pct"]["S1"].get<double>() < 1.5);
   CHECK(m["individual_rmse_pct"]["S2"].get<double>() < 1.5);
   CHECK(m["collaborative_rmse_pct"].get<double>() < 1.0);
+}
+
+// A reduced swarm: 5 units (2 known) in a 5 x 5 m area at the scenario's speed, 20 s, scored by
+// the base every 5 s through its sliding window (kSwarmWindowS). A regression guard: today the best
+// estimate is 0.3 m off and the RMSE 1.6 m (see docs/runtime.md, "swarm").
+TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sliding window") {
+  auto sc = scenario("swarm");
+  sc.swarm->count = 5;
+  sc.swarm->known = 2;
+  sc.swarm->x_max = 5000;
+  sc.swarm->y_max = 5000;
+  sc.experiment.duration_s = 20;
+  harness::RunOptions o;
+  o.threads = 1;
+  sim::Report report(sc.name);
+  auto s = harness::run_scenario(sc, o, report);
+  REQUIRE(s.ok());
+  const auto m = metrics(report);
+  INFO(m.dump());
+  REQUIRE(m.contains("position_rmse_mm"));
+  CHECK(m["estimates"].get<double>() >= 3);
+  double best = 1e18;
+  for (const auto& r : report.estimates()) best = std::min(best, std::hypot(r.estimate.x - r.truth.x, r.estimate.y - r.truth.y));
+  CHECK(best < 600.0);  // 307 mm measured with the gaussian plugin
+  CHECK(m["position_rmse_mm"].get<double>() < 3000.0);  // 1645 mm measured
+  CHECK(s->duplicates == 0);
 }
