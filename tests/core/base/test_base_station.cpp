@@ -105,3 +105,28 @@ TEST_CASE("the base counts every measurement once, drops duplicates and publishe
   // S1 and S2 face each other: S2's slots never overlap S1's group and leave guards.
   for (const auto& s : schedules.back().slots) CHECK(s.end - s.start < cfg.slot_s);
 }
+
+TEST_CASE("the base's sliding window forgets measurements older than window_s before it solves") {
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  base::BaseConfig cfg;
+  cfg.window_s = 3;  // a moving swarm: where a unit was 3 s ago is not where it is
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
+  auto est = estimator::Estimator::open("gaussian");
+  REQUIRE(est.ok());
+  base::BaseStation b(cfg, std::move(est).value(), *ep, clock, runtime::null_sink());
+  REQUIRE(b.start().ok());
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 0, 2000, 0.0)).ok());   // t = 10.0 s
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 30, 3000, 0.0)).ok());  // t = 13.0 s
+  ep->poll(0ms);
+  REQUIRE(b.window().size() == 2);
+  clock.advance(4500ms);  // now 14.5 s: the horizon is 11.5 s
+  auto s = b.solve_now();
+  REQUIRE(s.ok());
+  REQUIRE(b.window().size() == 1);
+  CHECK(b.window().front().header.seq == 30);
+  CHECK(b.stats().window_evicted == 1);
+  CHECK(b.last_problem().measurements.size() == 1);
+}
