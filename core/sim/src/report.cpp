@@ -38,15 +38,27 @@ std::string svg_header(const Canvas& c, const std::string& title) {
 
 std::string axes(const Canvas& c, const std::string& xlabel, const std::string& ylabel, double tick) {
   std::string s;
-  for (double x = std::ceil(c.x0 / tick) * tick; x <= c.x1 + 1e-9; x += tick)
-    s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#ddd\"/>"
-                     "<text x=\"{0:.1f}\" y=\"{3:.1f}\" text-anchor=\"middle\">{4:g}</text>\n",
-                     c.sx(x), c.sy(c.y0), c.sy(c.y1), c.sy(c.y0) + 15, x);
-  const double ytick = tick * (c.y1 - c.y0) / (c.x1 - c.x0) > 0 ? tick : tick;
-  for (double y = std::ceil(c.y0 / ytick) * ytick; y <= c.y1 + 1e-9; y += ytick)
-    s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#ddd\"/>"
-                     "<text x=\"{3:.1f}\" y=\"{1:.1f}\" text-anchor=\"end\">{4:g}</text>\n",
-                     c.sx(c.x0), c.sy(y), c.sx(c.x1), c.sx(c.x0) - 4, y);
+  // Grid lines at every tick; a label only every `every`-th line so labels stay >= 55 px
+  // apart. Ticks are integer multiples (no accumulated rounding: 0 prints as 0).
+  const double tick_px = std::abs(c.sx(tick) - c.sx(0.0));
+  const long every = std::max(1L, static_cast<long>(std::ceil(55.0 / std::max(tick_px, 1e-9))));
+  const auto label = [](double v) { return std::abs(v) < 1e-6 ? 0.0 : std::round(v * 10.0) / 10.0; };
+  for (long k = static_cast<long>(std::ceil(c.x0 / tick)); k * tick <= c.x1 + 1e-9; ++k) {
+    const double x = k * tick;
+    s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#ddd\"/>\n",
+                     c.sx(x), c.sy(c.y0), c.sy(c.y1));
+    if (k % every == 0)
+      s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\">{:g}</text>\n", c.sx(x),
+                       c.sy(c.y0) + 15, label(x));
+  }
+  for (long k = static_cast<long>(std::ceil(c.y0 / tick)); k * tick <= c.y1 + 1e-9; ++k) {
+    const double y = k * tick;
+    s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#ddd\"/>\n",
+                     c.sx(c.x0), c.sy(y), c.sx(c.x1));
+    if (k % every == 0)
+      s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\">{:g}</text>\n", c.sx(c.x0) - 4, c.sy(y),
+                       label(y));
+  }
   s += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"black\"/>\n", c.m, c.m,
                    c.w - 2 * c.m, c.h - 2 * c.m);
   s += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", c.w / 2, c.h - 15, xlabel);
