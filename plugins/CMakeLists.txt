@@ -1,5 +1,23 @@
 # Estimator plugins: each folder builds one shared library
 # libswarmloc_estimator_<name>.so into ${SWARMLOC_PLUGIN_BUILD_DIR}.
+
+# swarmloc_add_plugin(<name> SOURCES ... [LIBS ...]): the MODULE library
+# libswarmloc_estimator_<name>.so, hidden visibility (only the C entry point is exported),
+# no undefined symbols, built into the plugin build dir and installed to the plugin dir.
+function(swarmloc_add_plugin name)
+  cmake_parse_arguments(P "" "" "SOURCES;LIBS" ${ARGN})
+  set(target swarmloc_estimator_${name})
+  add_library(${target} MODULE ${P_SOURCES})
+  target_link_libraries(${target} PRIVATE ${P_LIBS})
+  set_target_properties(${target} PROPERTIES
+    PREFIX "lib"
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+    LIBRARY_OUTPUT_DIRECTORY ${SWARMLOC_PLUGIN_BUILD_DIR})
+  target_link_options(${target} PRIVATE -Wl,--no-undefined)
+  swarmloc_target(${target})
+  install(TARGETS ${target} LIBRARY DESTINATION ${SWARMLOC_PLUGIN_INSTALL_DIR})
+endfunction()
+
 file(GLOB _plugin_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} *)
 foreach(p IN LISTS _plugin_dirs)
   if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${p} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${p}/CMakeLists.txt)

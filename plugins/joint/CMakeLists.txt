@@ -9,12 +9,4 @@ set_target_properties(swarmloc_joint_solver PROPERTIES
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 swarmloc_target(swarmloc_joint_solver)
 
-add_library(swarmloc_estimator_joint MODULE joint_plugin.cpp)
-target_link_libraries(swarmloc_estimator_joint PRIVATE swarmloc_joint_solver)
-set_target_properties(swarmloc_estimator_joint PROPERTIES
-  PREFIX "lib"
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
-  LIBRARY_OUTPUT_DIRECTORY ${SWARMLOC_PLUGIN_BUILD_DIR})
-target_link_options(swarmloc_estimator_joint PRIVATE -Wl,--no-undefined)
-swarmloc_target(swarmloc_estimator_joint)
-install(TARGETS swarmloc_estimator_joint LIBRARY DESTINATION ${SWARMLOC_PLUGIN_INSTALL_DIR})
+swarmloc_add_plugin(joint SOURCES joint_plugin.cpp LIBS swarmloc_joint_solver)
