@@ -11,6 +11,10 @@ swarm:
   area: [0, 0, 12000, 12000]
   speed_mm_s: 100
   waypoints: 8
+# Moving units need an estimator with a motion model: the constant-velocity EKF (plugins/
+# tracker). `swarmloc sim --plugin NAME` overrides it.
+estimator:
+  plugin: tracker
 experiment:
   kind: swarm
   duration_s: 300

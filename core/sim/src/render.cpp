@@ -1,7 +1,8 @@
 // Camera twin: a pinhole view (60.2° HFOV, 1920x1080) of the landmarks as flat-shaded
 // cylinders with their two colour sections, nearest drawn last (occlusion), over a wall /
-// floor background, with pixel noise. Only each cylinder's screen rectangle is drawn, so a
-// frame costs a few milliseconds.
+// floor background with the floor's 304.8 mm tile lines, with pixel noise. Only each
+// cylinder's screen rectangle and the pixels the tile lines cross are drawn, so a frame costs
+// a few milliseconds.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -34,6 +35,15 @@ Bgr hsv_to_bgr(Hsv c, double value_scale = 1.0) {
   const double m = v - cc;
   return {b + m, g + m, r + m};
 }
+
+// The thesis lab's floor: 304.8 mm (1 ft) tiles (§5.1.1 places the landmark on their grid),
+// their joints a few millimetres of slightly darker grout. Only the value drops, hue and the
+// floor's low saturation stay, so no line can pass for a landmark's saturated colour.
+constexpr double kGroutMm = 3.0;
+constexpr double kGroutDarkening = 0.25;  // at full pixel coverage
+// Rows whose footprint makes the grout cover less than this of a pixel are left plain: the
+// lines fade into the floor towards the horizon instead of aliasing into moiré.
+constexpr double kMinCoverage = 0.02;
 
 std::uint8_t u8(double v) { return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L)); }
 
@@ -93,9 +103,55 @@ hal::Status World::render(std::string_view id, double head_angle_rad, std::span<
   for (std::uint32_t v = 0; v < H; ++v)
     std::memcpy(buffer.data() + static_cast<std::size_t>(v) * stride, (v < cy ? wall_row : floor_row).data(), W * bpp);
 
-  // Cylinders, far to near so nearer ones cover farther ones.
   const double a = pose->phi + head_angle_rad;
   const double ca = std::cos(a), sa = std::sin(a);
+
+  // Floor tile lines x = k·T and y = k·T. Row v (pixel centre) sees the floor at forward
+  // distance Z = f·h / (v + ½ − cy) (h: optical centre above the floor); along the row the
+  // floor point moves by −(Z/f)·left per pixel, and from row to row by dZ/dv·(fwd + x_n·left).
+  // A line covers a pixel by the grout width over the pixel's footprint across it, which
+  // fades the far lines instead of aliasing them.
+  const Bgr floor_bgr = hsv_to_bgr(room_.floor);
+  const double dir_fwd[2] = {ca, sa}, dir_left[2] = {-sa, ca}, cam[2] = {pose->x, pose->y};
+  for (std::uint32_t v = static_cast<std::uint32_t>(std::ceil(cy)); v < H; ++v) {
+    const double dv = v + 0.5 - cy;
+    if (dv <= 0) continue;
+    const double z = f * camera_.height_mm / dv, dz_dv = z / dv;
+    std::uint8_t* row = buffer.data() + static_cast<std::size_t>(v) * stride;
+    for (int axis = 0; axis < 2; ++axis) {
+      const double p0 = cam[axis] + z * dir_fwd[axis] + z * (cx - 0.5) / f * dir_left[axis];  // at u = 0
+      const double g = -z / f * dir_left[axis];                                           // per pixel
+      const double span_lo = std::min(p0, p0 + g * W), span_hi = std::max(p0, p0 + g * W);
+      // The row's footprint across the line, at its smallest (image centre) and largest (edge).
+      const double foot_min = dz_dv * std::abs(dir_fwd[axis]);
+      const double foot_max = dz_dv * (std::abs(dir_fwd[axis]) + 0.5 * W / f * std::abs(dir_left[axis]));
+      if (kGroutMm / (std::abs(g) + foot_min) < kMinCoverage) continue;
+      const auto k0 = static_cast<long>(std::ceil((span_lo - foot_max) / kTileMm));
+      const auto k1 = static_cast<long>(std::floor((span_hi + foot_max) / kTileMm));
+      if (k1 - k0 > static_cast<long>(W)) continue;  // sub-pixel tiles: nothing to draw
+      for (long k = k0; k <= k1; ++k) {
+        const double line = static_cast<double>(k) * kTileMm;
+        double u_lo = 0, u_hi = W, foot = foot_max;
+        if (std::abs(g) > 1e-12) {
+          const double u_star = (line - p0) / g;
+          foot = dz_dv * std::abs(dir_fwd[axis] + (cx - 0.5 - u_star) / f * dir_left[axis]);
+          const double half = std::max(0.5, 0.5 * (kGroutMm + foot) / std::abs(g));
+          u_lo = u_star - half;
+          u_hi = u_star + half;
+        } else if (std::abs(p0 - line) > 0.5 * (kGroutMm + foot)) {
+          continue;
+        }
+        const double coverage = kGroutMm / (std::abs(g) + foot);
+        if (coverage < kMinCoverage) continue;
+        const double shade = 1.0 - kGroutDarkening * std::min(1.0, coverage);
+        const Bgr grout{floor_bgr.b * shade, floor_bgr.g * shade, floor_bgr.r * shade};
+        const long first = std::max(0L, std::lround(u_lo)), last = std::min(static_cast<long>(W) - 1, std::lround(u_hi) - 1);
+        for (long u = first; u <= last; ++u) put_pixel(row, static_cast<std::uint32_t>(u), format, grout);
+      }
+    }
+  }
+
+  // Cylinders, far to near so nearer ones cover farther ones.
   struct Item {
     double fwd, left;
     const LandmarkLook* look;

@@ -9,6 +9,8 @@
 #include <set>
 #include <sstream>
 
+#include "swarmloc/estimator/config.hpp"
+
 namespace swarmloc::sim {
 
 std::string_view to_string(ExperimentKind k) noexcept {
@@ -267,7 +269,8 @@ Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
 }
 
 Scenario parse(const Ctx& c, const YAML::Node& root) {
-  c.keys(root, "", {"name", "description", "seed", "world", "units", "landmarks", "robots", "trials", "swarm", "experiment"});
+  c.keys(root, "", {"name", "description", "seed", "world", "units", "landmarks", "robots", "trials", "swarm", "experiment",
+                    "estimator"});
   Scenario s;
   s.name = c.text(root["name"], "name");
   if (s.name.empty() || std::any_of(s.name.begin(), s.name.end(), [](char ch) {
@@ -386,6 +389,16 @@ Scenario parse(const Ctx& c, const YAML::Node& root) {
     if (w["waypoints"]) sw.waypoints = c.integer(w["waypoints"], "swarm.waypoints", 2, 10000);
     sw.seed = w["seed"] ? static_cast<std::uint64_t>(c.integer(w["seed"], "swarm.seed", 0, 2147483647)) : s.seed;
     s.swarm = sw;
+  }
+  if (const YAML::Node est = root["estimator"]) {
+    c.keys(est, "estimator", {"plugin", "params"});
+    EstimatorChoice choice;
+    choice.plugin = c.id(est["plugin"], "estimator.plugin");  // a library name: libswarmloc_estimator_<plugin>.so
+    if (const YAML::Node p = est["params"]; p && !p.IsNull()) {
+      if (!p.IsMap()) c.fail(p, "estimator.params", "expected a map of plugin parameters");
+      choice.params_json = estimator::yaml_to_json(p);
+    }
+    s.estimator = std::move(choice);
   }
   s.experiment = parse_experiment(c, root["experiment"]);
   const Experiment& e = s.experiment;

@@ -112,3 +112,46 @@ TEST_CASE("render: a too-small buffer, short stride or unsupported format is ref
   CHECK_THAT(w.render("S1", 0, buf, PixelFormat::bgr24, 100, rng).error().message, Catch::Contains("stride"));
   CHECK_THAT(w.render("S1", 0, buf, PixelFormat::mjpeg, 1920 * 3, rng).error().message, Catch::Contains("unsupported"));
 }
+
+TEST_CASE("render: the floor shows the 304.8 mm tile lines below the horizon, darker but no landmark colour") {
+  CameraModel cam;
+  cam.noise_sigma = 0.0;
+  World w(Room{}, cam);
+  UnitSpec s1;
+  s1.id = "S1";  // at the origin, looking along +x
+  REQUIRE(w.add_unit(s1).ok());
+  std::vector<std::uint8_t> buf(1920 * 1080 * 3);
+  std::mt19937_64 rng(3);
+  REQUIRE(w.render("S1", 0.0, buf, PixelFormat::bgr24, 1920 * 3, rng).ok());
+  cv::Mat img(1080, 1920, CV_8UC3, buf.data());
+  const double f = w.camera().focal_px(), h = w.camera().height_mm;
+  auto value = [&](int u, int v) { return static_cast<int>(hsv_at(img, u, v)[2]); };
+  const int plain = value(700, 1000);  // floor between the lines
+  // The line x = 2·304.8 runs across the view: a row band at v = cy + f·h / 609.6.
+  const int v_line = static_cast<int>(540 + f * h / (2 * kTileMm) - 0.5);
+  CHECK(value(1200, v_line) < plain - 15);
+  CHECK(value(1200, v_line + 8) == plain);
+  CHECK(value(1200, v_line - 8) == plain);
+  // The line y = +304.8 (left of the camera) recedes towards the vanishing point:
+  // u = cx − (T/h)·(v + ½ − cy) − ½ on every floor row.
+  for (int v : {700, 800, 1000}) {
+    INFO(v);
+    const int u_line = static_cast<int>(std::lround(960 - kTileMm / h * (v + 0.5 - 540) - 0.5));
+    if (u_line < 20) continue;
+    CHECK(value(u_line, v) < plain - 15);
+    CHECK(value(u_line + 15, v) == plain);
+    CHECK(value(u_line - 15, v) == plain);
+  }
+  // Far lines fade instead of aliasing; the wall above the horizon has none.
+  CHECK(value(1200, 545) >= plain - 6);
+  for (int u = 0; u < 1920; u += 7) REQUIRE(value(u, 300) == value(0, 300));
+  // Grout keeps the floor's hue and low saturation: no landmark colour box (saturation ≥ 60)
+  // can take it.
+  cv::Mat hsv;
+  cv::cvtColor(img(cv::Rect(0, 541, 1920, 539)), hsv, cv::COLOR_BGR2HSV);
+  std::vector<cv::Mat> channels;
+  cv::split(hsv, channels);
+  double max_sat = 0;
+  cv::minMaxLoc(channels[1], nullptr, &max_sat);
+  CHECK(max_sat < 60);
+}

@@ -100,3 +100,34 @@ TEST_CASE("scenario: errors name the file, the line and the key") {
   REQUIRE_FALSE(missing.ok());
   CHECK_THAT(missing.error().message, Catch::Contains("no-such.yaml"));
 }
+
+TEST_CASE("scenario: the estimator key selects the base's plugin and its params as JSON") {
+  auto s = parse_scenario("name: x\nestimator:\n  plugin: tracker\n  params: {accel_noise: 4000, reinit_after: 3}\n", "e.yaml");
+  REQUIRE(s.ok());
+  REQUIRE(s->estimator.has_value());
+  CHECK(s->estimator->plugin == "tracker");
+  CHECK(s->estimator->params_json == R"({"accel_noise":4000,"reinit_after":3})");
+  auto none = parse_scenario("name: x\n", "e.yaml");
+  REQUIRE(none.ok());
+  CHECK_FALSE(none->estimator.has_value());
+  auto bare = parse_scenario("name: x\nestimator: {plugin: joint}\n", "e.yaml");
+  REQUIRE(bare.ok());
+  CHECK(bare->estimator->params_json == "{}");
+}
+
+TEST_CASE("scenario: a bad estimator key names the file, the line and the key") {
+  CHECK_THAT(error_of("name: x\nestimator: {params: {}}\n"), Catch::Contains("bad.yaml: estimator.plugin: missing"));
+  CHECK_THAT(error_of("name: x\nestimator: {plugin: tracker, gate: 3}\n"), Catch::Contains("bad.yaml:2: estimator.gate: unknown key"));
+  CHECK_THAT(error_of("name: x\nestimator: {plugin: [a, b]}\n"), Catch::Contains("estimator.plugin: expected a string"));
+  CHECK_THAT(error_of("name: x\nestimator: {plugin: ../evil}\n"), Catch::Contains("estimator.plugin: '../evil' is not an id"));
+  CHECK_THAT(error_of("name: x\nestimator: {plugin: tracker, params: [1, 2]}\n"),
+             Catch::Contains("estimator.params: expected a map of plugin parameters"));
+  CHECK_THAT(error_of("name: x\nestimator: tracker\n"), Catch::Contains("bad.yaml:2: estimator: expected a map"));
+}
+
+TEST_CASE("scenario: swarm.yaml selects the tracker, the estimator for moving units") {
+  auto s = find_scenario("swarm", {kDir});
+  REQUIRE(s.ok());
+  REQUIRE(s->estimator.has_value());
+  CHECK(s->estimator->plugin == "tracker");
+}

@@ -60,6 +60,14 @@ struct SwarmSpec {  // `swarm:` generates moving units instead of listing them
   std::uint64_t seed = 1;
 };
 
+// `estimator: {plugin: NAME, params: {...}}`: the base station's estimator for this scenario
+// (`swarmloc sim --plugin` overrides it). params is kept as JSON text; the plugin checks it
+// when the harness opens it.
+struct EstimatorChoice {
+  std::string plugin;
+  std::string params_json = "{}";
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -72,6 +80,7 @@ struct Scenario {
   std::vector<RobotSpec> robots;
   std::vector<Trial> trials;
   std::optional<SwarmSpec> swarm;
+  std::optional<EstimatorChoice> estimator;
   Experiment experiment;
 
   // A world at trial `trial` (index into trials; ignored when there are none).
