@@ -4,7 +4,8 @@ add_library(swarmloc_transport
   src/messages.cpp
   src/codec.cpp
   src/sequence.cpp
-  src/in_process.cpp)
+  src/in_process.cpp
+  src/mqtt_credentials.cpp)
 target_include_directories(swarmloc_transport PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_transport

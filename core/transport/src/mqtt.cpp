@@ -5,9 +5,11 @@
 #include <mosquitto.h>
 
 #include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
+#include <thread>
 #include <vector>
 
 #include "swarmloc/transport/codec.hpp"
@@ -25,6 +27,37 @@ hal::Error mosq_error(std::string what, int rc) {
                               : rc == MOSQ_ERR_INVAL                             ? hal::ErrorKind::invalid_argument
                                                                                  : hal::ErrorKind::io;
   return hal::make_error(kind, fmt::format("mqtt: {}: {}", what, mosquitto_strerror(rc)));
+}
+
+// An encrypted client key would make OpenSSL prompt on the terminal from the network thread;
+// refuse it instead (the key file must be unencrypted, readable only by the unit's user).
+int no_key_passphrase(char*, int, int, void*) { return 0; }
+
+hal::Status configure_tls(mosquitto* mosq, const MqttConfig& config) {
+  const auto& t = config.tls;
+  if (!t.enabled()) {
+    if (!t.cert_file.empty() || !t.key_file.empty() || !t.version.empty())
+      return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.tls.ca_file: missing: TLS settings given without the CA");
+    return {};
+  }
+  if (t.cert_file.empty() != t.key_file.empty())
+    return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.tls: a client certificate needs both cert_file and key_file");
+  if (!t.version.empty() && t.version != "tlsv1.2" && t.version != "tlsv1.3")
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           fmt::format("mqtt.tls.version: '{}' unknown (tlsv1.2, tlsv1.3)", t.version));
+  int rc = mosquitto_tls_set(mosq, t.ca_file.c_str(), nullptr, t.cert_file.empty() ? nullptr : t.cert_file.c_str(),
+                             t.key_file.empty() ? nullptr : t.key_file.c_str(), no_key_passphrase);
+  if (rc != MOSQ_ERR_SUCCESS)
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           fmt::format("mqtt.tls: ca_file '{}'{}: {}", t.ca_file,
+                                       t.cert_file.empty() ? "" : fmt::format(", cert_file '{}', key_file '{}'", t.cert_file, t.key_file),
+                                       rc == MOSQ_ERR_INVAL ? "a file cannot be read" : mosquitto_strerror(rc)));
+  // SSL_VERIFY_PEER (1): the handshake fails unless the broker's chain verifies against ca_file.
+  rc = mosquitto_tls_opts_set(mosq, 1, t.version.empty() ? nullptr : t.version.c_str(), nullptr);
+  if (rc != MOSQ_ERR_SUCCESS) return mosq_error("tls_opts_set", rc);
+  rc = mosquitto_tls_insecure_set(mosq, !t.verify_hostname);
+  if (rc != MOSQ_ERR_SUCCESS) return mosq_error("tls_insecure_set", rc);
+  return {};
 }
 
 void init_library_once() {
@@ -50,6 +83,33 @@ struct MqttTransport::Impl {
   MqttConfig config;
   mosquitto* mosq = nullptr;
 
+  // Our own network thread instead of mosquitto_loop_start: libmosquitto's loop gives up for
+  // good on an error it deems fatal (MOSQ_ERR_TLS: a certificate that does not verify), which
+  // would leave a unit silently offline until restarted. This loop waits the longest back-off
+  // and tries again, so a broker whose certificate is fixed is picked up like after an outage.
+  std::thread network;
+  std::atomic<bool> stopping{false};
+  std::mutex stop_mutex;
+  std::condition_variable stop_cv;
+
+  void network_loop() {
+    while (!stopping) {
+      const int rc = mosquitto_loop_forever(mosq, 100, 1);
+      if (stopping) break;
+      if (rc != MOSQ_ERR_TLS) {  // a TLS failure was already reported through the log callback
+        std::lock_guard lock(mutex);
+        stats.last_connect_error = fmt::format("broker {}:{}: {}", config.host, config.port, mosquitto_strerror(rc));
+      }
+      {
+        std::unique_lock lock(stop_mutex);
+        stop_cv.wait_for(lock, std::chrono::seconds(std::max({1u, config.reconnect_delay_s, config.reconnect_delay_max_s})),
+                         [&] { return stopping.load(); });
+      }
+      if (stopping) break;
+      (void)mosquitto_reconnect(mosq);  // a failure shows in the next loop_forever, which retries
+    }
+  }
+
   mutable std::mutex mutex;
   std::condition_variable changed;
   bool is_connected = false;
@@ -74,7 +134,19 @@ struct MqttTransport::Impl {
   void on_connect(int rc) {
     std::lock_guard lock(mutex);
     if (rc != 0) {
-      stats.last_rejection = fmt::format("broker refused connection: {}", mosquitto_connack_string(rc));
+      // MQTT 3.1.1 CONNACK 4 = bad user name or password, 5 = not authorised (mosquitto 2.0
+      // answers 5 for both an anonymous client and a wrong password). libmosquitto drops the
+      // connection and retries after the back-off; the reason is kept for the operator.
+      const bool auth = rc == 4 || rc == 5;
+      if (auth) ++stats.auth_failures;
+      stats.last_connect_error =
+          auth ? fmt::format("broker {}:{} refused {}: {} (check transport.username and password_file against the "
+                             "broker's password file)",
+                             config.host, config.port,
+                             config.username.empty() ? std::string("an anonymous client") : "user '" + config.username + "'",
+                             mosquitto_connack_string(rc))
+               : fmt::format("broker {}:{} refused the connection: {}", config.host, config.port, mosquitto_connack_string(rc));
+      changed.notify_all();
       return;
     }
     is_connected = true;
@@ -103,23 +175,43 @@ struct MqttTransport::Impl {
     if (pending_subacks > 0) --pending_subacks;
     changed.notify_all();
   }
+  // libmosquitto reports a failed TLS handshake only through its log (MOSQ_LOG_ERR, "OpenSSL
+  // Error[0]: ...certificate verify failed"); the connection attempt then fails and is retried.
+  void on_log(int level, const char* text) {
+    if (level != MOSQ_LOG_ERR || text == nullptr) return;
+    const std::string_view t(text);
+    if (t.find("OpenSSL") == std::string_view::npos && t.find("TLS") == std::string_view::npos) return;
+    std::lock_guard lock(mutex);
+    ++stats.tls_failures;
+    const bool verify = t.find("certificate verify failed") != std::string_view::npos;
+    stats.last_connect_error =
+        fmt::format("TLS with broker {}:{}: {}{}", config.host, config.port, t.substr(0, 200),
+                    verify ? " (the broker's certificate is not signed by transport.ca_file, or does not name the host)"
+                           : "");
+    changed.notify_all();
+  }
   void on_message(const mosquitto_message* msg) {
     const std::string_view topic = msg->topic ? msg->topic : "";
     const std::string_view payload(static_cast<const char*>(msg->payload),
                                    static_cast<std::size_t>(std::max(msg->payloadlen, 0)));
     auto decoded = decode(payload);
     std::string reason;
+    bool spoof = false;
     if (!decoded) {
       reason = decoded.error().message;
     } else {
       // The topic names the stream; a payload claiming another unit or kind is refused so a
       // client allowed on one topic cannot speak for another unit.
       const std::string expected = topic_for(config.swarm, header_of(*decoded).unit, kind_of(*decoded));
-      if (topic != expected) reason = fmt::format("payload is for {} but arrived on {}", expected, topic);
+      if (topic != expected) {
+        reason = fmt::format("payload is for {} but arrived on {}", expected, topic.substr(0, 128));
+        spoof = true;
+      }
     }
     std::lock_guard lock(mutex);
     if (!reason.empty()) {
       ++stats.rejected;
+      if (spoof) ++stats.spoofed;
       stats.last_rejection = fmt::format("{}: {}", topic.substr(0, 128), reason);
       return;
     }
@@ -166,6 +258,8 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
       impl->mosq, [](mosquitto*, void* obj, const mosquitto_message* m) { impl_of(obj)->on_message(m); });
   mosquitto_reconnect_delay_set(impl->mosq, std::max(1u, config.reconnect_delay_s),
                                 std::max(config.reconnect_delay_s, config.reconnect_delay_max_s), true);
+  mosquitto_log_callback_set(impl->mosq,
+                             [](mosquitto*, void* obj, int level, const char* text) { impl_of(obj)->on_log(level, text); });
   if (!config.username.empty()) {
     const int rc = mosquitto_username_pw_set(impl->mosq, config.username.c_str(),
                                              config.password.empty() ? nullptr : config.password.c_str());
@@ -173,6 +267,13 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
       mosquitto_destroy(impl->mosq);
       return mosq_error("username_pw_set", rc);
     }
+  } else if (!config.password.empty()) {
+    mosquitto_destroy(impl->mosq);
+    return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.username: missing: a password needs a user name");
+  }
+  if (auto s = configure_tls(impl->mosq, config); !s) {
+    mosquitto_destroy(impl->mosq);
+    return s.error();
   }
   // A refused first attempt is not fatal: the network thread keeps retrying with back-off,
   // the same as after a lost connection.
@@ -181,11 +282,10 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
     mosquitto_destroy(impl->mosq);
     return mosq_error(fmt::format("connect to {}:{}", config.host, config.port), crc);
   }
-  const int lrc = mosquitto_loop_start(impl->mosq);
-  if (lrc != MOSQ_ERR_SUCCESS) {
-    mosquitto_destroy(impl->mosq);
-    return mosq_error("loop_start", lrc);
-  }
+  // publish()/subscribe() run on the caller's thread while the network thread loops.
+  mosquitto_threaded_set(impl->mosq, true);
+  Impl* raw = impl.get();
+  impl->network = std::thread([raw] { raw->network_loop(); });
   return std::unique_ptr<MqttTransport>(new MqttTransport(std::move(impl)));
 }
 
@@ -193,8 +293,13 @@ MqttTransport::MqttTransport(std::unique_ptr<Impl> impl) : impl_(std::move(impl)
 
 MqttTransport::~MqttTransport() {
   if (!impl_ || !impl_->mosq) return;
-  mosquitto_disconnect(impl_->mosq);
-  mosquitto_loop_stop(impl_->mosq, false);
+  {
+    std::lock_guard lock(impl_->stop_mutex);
+    impl_->stopping = true;
+  }
+  impl_->stop_cv.notify_all();
+  mosquitto_disconnect(impl_->mosq);  // makes loop_forever return (state "disconnecting")
+  if (impl_->network.joinable()) impl_->network.join();
   mosquitto_destroy(impl_->mosq);
 }
 

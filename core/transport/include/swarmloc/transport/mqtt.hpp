@@ -9,12 +9,25 @@
 //
 // Received payloads are decoded on the network thread; a payload that fails validation, or
 // whose unit/kind does not match the topic it came on, is dropped and counted (stats().rejected,
-// last_rejection), never delivered.
+// last_rejection), never delivered. With the shipped broker ACL (deploy/mosquitto) the topic's
+// unit level is the authenticated client, so that check is what stops a unit speaking for
+// another (stats().spoofed; docs/security.md).
+//
+// Security (docs/security.md): user name + password (mosquitto_username_pw_set), TLS with the
+// broker's certificate verified against `tls.ca_file` and, by default, its host name
+// (mosquitto_tls_set / mosquitto_tls_opts_set). A connection the broker refuses for its
+// credentials (CONNACK 4 "bad user name or password", 5 "not authorised") or that fails TLS
+// verification is retried with the same back-off as an outage, so a fixed broker is picked up
+// without a restart, but it is counted (stats().auth_failures / tls_failures) with the reason in
+// stats().last_connect_error; `swarmloc unit` and `swarmloc base` stop on it when they have
+// never been connected (a misconfigured unit says so instead of waiting forever).
 #pragma once
 
 #include <chrono>
+#include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/transport/transport.hpp"
@@ -33,8 +46,45 @@ struct MqttConfig {
   unsigned reconnect_delay_s = 1;     // libmosquitto's reconnect back-off (whole seconds)
   unsigned reconnect_delay_max_s = 4;
   std::string username;               // optional broker credentials
-  std::string password;
+  std::string password;               // never logged, never in an error message
+  struct Tls {
+    std::string ca_file;              // PEM CA the broker's certificate must chain to; set = TLS on
+    std::string cert_file;            // optional client certificate (PEM) ...
+    std::string key_file;             // ... and its unencrypted key (PEM): both or neither
+    std::string version;              // "tlsv1.2" | "tlsv1.3" | "" (libmosquitto default: 1.2 and up)
+    bool verify_hostname = true;      // the certificate must name `host` (subjectAltName)
+    [[nodiscard]] bool enabled() const { return !ca_file.empty(); }
+  } tls;
 };
+
+// The broker-security keys of unit.yaml and base.yaml, under `transport:` (docs/security.md):
+//   username: S1
+//   password_file: secrets/S1      # first line = the password (preferred over `password:`)
+//   ca_file: ca.crt                # TLS on; the broker's certificate is verified against it
+//   cert_file: S1.crt              # optional client certificate, with key_file
+//   key_file: S1.key
+//   tls_version: tlsv1.2           # optional: tlsv1.2 | tlsv1.3
+//   verify_hostname: true          # default; false only for a broker addressed by a name its
+//                                  # certificate does not carry (then anyone with a cert from
+//                                  # the CA can pose as the broker)
+struct MqttCredentials {
+  std::string username;
+  std::string password;
+  std::string password_file;
+  MqttConfig::Tls tls;
+};
+
+// Checks the keys without touching the file system: a password needs a user name, password and
+// password_file exclude each other, cert_file and key_file go together and need ca_file, the
+// TLS version is known. Errors read "<where>.<key>: <why>" (where = "unit.yaml: transport").
+hal::Status check_credentials(const MqttCredentials& credentials, std::string_view where);
+
+// check_credentials, then resolves relative paths against `config_dir` (the config file's
+// folder), checks every file can be read, reads the password from password_file (first line,
+// trailing CR/LF removed, must not be empty) and fills `out`'s username, password and tls.
+// A failure names the key and the file, never the password.
+hal::Status apply_credentials(const MqttCredentials& credentials, const std::filesystem::path& config_dir,
+                              std::string_view where, MqttConfig& out);
 
 // Whether this build has the MQTT backend (libmosquitto was found at configure time).
 bool mqtt_available() noexcept;

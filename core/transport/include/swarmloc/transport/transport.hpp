@@ -28,6 +28,10 @@ struct TransportStats {
   std::uint64_t outbox_size = 0;    // published, not yet acknowledged by the broker
   std::uint64_t connects = 0;       // successful (re)connections
   std::string last_rejection;       // reason of the newest rejected payload
+  std::uint64_t spoofed = 0;        // rejected: payload's unit/kind is not its topic's (part of `rejected`)
+  std::uint64_t auth_failures = 0;  // connections the broker refused for the credentials (CONNACK 4/5)
+  std::uint64_t tls_failures = 0;   // TLS errors while connecting (certificate not verified, ...)
+  std::string last_connect_error;   // why the newest failed connection attempt failed (no secrets)
 };
 
 class Transport {

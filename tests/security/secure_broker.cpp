@@ -1,0 +1,233 @@
+#include "secure_broker.hpp"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <pwd.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace swarmloc::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+int free_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  int port = 0;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0)
+    port = ntohs(a.sin_port);
+  ::close(fd);
+  return port;
+}
+
+bool accepts(int port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  const bool ok = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+  ::close(fd);
+  return ok;
+}
+
+std::string find_tool(const char* name) {
+  for (const char* d : {"/usr/sbin/", "/usr/bin/", "/usr/local/sbin/", "/usr/local/bin/"}) {
+    const std::string p = std::string(d) + name;
+    if (::access(p.c_str(), X_OK) == 0) return p;
+  }
+  return "";
+}
+
+// Runs argv, stdout+stderr into `log`; true on exit status 0.
+bool run(std::vector<std::string> args, const fs::path& log) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
+  std::vector<char*> argv;
+  for (auto& s : args) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = ::posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) return false;
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  return WIFEXITED(st) && WEXITSTATUS(st) == 0;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// The shipped config with this broker's paths and port; every other line as shipped.
+bool write_config(const fs::path& shipped, const fs::path& out, const fs::path& dir, int port) {
+  std::ifstream in(shipped);
+  if (!in) return false;
+  std::ofstream o(out);
+  const fs::path creds = dir / "creds";
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    if (key == "listener") line = "listener " + std::to_string(port) + " 127.0.0.1";
+    else if (key == "cafile") line = "cafile " + (creds / "ca.crt").string();
+    else if (key == "certfile") line = "certfile " + (creds / "server.crt").string();
+    else if (key == "keyfile") line = "keyfile " + (creds / "server.key").string();
+    else if (key == "password_file") line = "password_file " + (creds / "passwd").string();
+    else if (key == "acl_file") line = "acl_file " + (dir / "acl").string();
+    else if (key == "persistence_location") line = "persistence_location " + dir.string() + "/";
+    else if (key == "log_dest") line = "log_dest stderr";
+    o << line << "\n";
+  }
+  return true;
+}
+
+// Credentials from the shipped script, made once per build tree and script version (making
+// them costs ~1 s of openssl runs, every test case is a process of its own): creds/ is the
+// script's output (server certificate names "localhost" only, so a client reaching the broker
+// as 127.0.0.1 must fail host-name verification), rogue/ca.crt an unrelated CA.
+fs::path credentials_cache(std::string& error) {
+  const fs::path script = fs::path(SWARMLOC_SOURCE_DIR) / "scripts/mqtt-credentials";
+  std::error_code ec;
+  const auto stamp = std::to_string(fs::file_size(script, ec)) + "-" +
+                     std::to_string(fs::last_write_time(script, ec).time_since_epoch().count());
+  const fs::path root = fs::path(SWARMLOC_BINARY_DIR) / "tests/security";
+  const fs::path cache = root / ("credentials-" + stamp);
+  if (fs::exists(cache / "rogue/ca.crt")) return cache;
+  fs::create_directories(root, ec);
+  const fs::path tmp = root / ("credentials-tmp-" + std::to_string(::getpid()));
+  fs::remove_all(tmp, ec);
+  fs::create_directories(tmp / "rogue", ec);
+  const fs::path log = tmp / "setup.log";
+  if (!run({"/bin/bash", script.string(), "--out", (tmp / "creds").string(), "--host", "localhost", "S1", "S2", "S3", "S9"},
+           log) ||
+      !run({find_tool("openssl"), "req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes",
+            "-keyout", (tmp / "rogue/ca.key").string(), "-out", (tmp / "rogue/ca.crt").string(), "-subj",
+            "/CN=rogue CA", "-days", "2"},
+           log)) {
+    error = "scripts/mqtt-credentials / openssl failed: " + slurp(log);
+    return {};
+  }
+  // Parallel test processes race here; rename is atomic and the loser uses the winner's copy.
+  fs::rename(tmp, cache, ec);
+  if (ec) fs::remove_all(tmp, ec);
+  return cache;
+}
+
+}  // namespace
+
+std::string SecureBroker::missing_tool() {
+  for (const char* t : {"mosquitto", "mosquitto_passwd", "openssl"})
+    if (find_tool(t).empty()) return t;
+  return "";
+}
+
+SecureBroker::SecureBroker() {
+  char tmpl[] = "/tmp/swarmloc-secure-broker-XXXXXX";
+  if (!::mkdtemp(tmpl)) {
+    error_ = "mkdtemp failed";
+    return;
+  }
+  dir_ = tmpl;
+  port_ = free_port();
+  std::error_code ec;
+  const fs::path cache = credentials_cache(error_);
+  if (cache.empty()) return;
+  fs::copy(cache, dir_, fs::copy_options::recursive, ec);
+  if (ec) {
+    error_ = "cannot copy " + cache.string() + ": " + ec.message();
+    return;
+  }
+  fs::copy_file(fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.acl", dir_ / "acl", ec);
+  if (ec || !write_config(fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.conf", dir_ / "mosquitto.conf", dir_,
+                          port_)) {
+    error_ = "cannot copy the shipped deploy/mosquitto files";
+    return;
+  }
+  // Started as root, mosquitto drops to its own user before it reads the key and password file
+  // (which the script made 0600): hand them over, as docs/security.md tells an installer to.
+  if (::geteuid() == 0) {
+    if (const passwd* pw = ::getpwnam("mosquitto")) {
+      for (const auto& e : fs::recursive_directory_iterator(dir_))
+        if (::chown(e.path().c_str(), pw->pw_uid, pw->pw_gid) != 0) error_ = "chown " + e.path().string() + " failed";
+      if (::chown(dir_.c_str(), pw->pw_uid, pw->pw_gid) != 0) error_ = "chown failed";
+    }
+  }
+}
+
+SecureBroker::~SecureBroker() {
+  stop();
+  std::error_code ec;
+  if (!dir_.empty()) fs::remove_all(dir_, ec);
+}
+
+std::string SecureBroker::password(const std::string& user) const {
+  std::ifstream f(password_file(user));
+  std::string line;
+  std::getline(f, line);
+  return line;
+}
+
+std::string SecureBroker::log() const { return slurp(dir_ / "broker.log"); }
+
+bool SecureBroker::start() {
+  const std::string bin = find_tool("mosquitto");
+  if (bin.empty() || !error_.empty() || port_ == 0) return false;
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  const std::string log = (dir_ / "broker.log").string();
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  std::string a0 = bin, a1 = "-c", a2 = (dir_ / "mosquitto.conf").string();
+  char* argv[] = {a0.data(), a1.data(), a2.data(), nullptr};
+  const int rc = ::posix_spawn(&pid_, bin.c_str(), &fa, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) {
+    pid_ = -1;
+    return false;
+  }
+  for (int i = 0; i < 300; ++i) {  // up to 3 s
+    if (accepts(port_)) return true;
+    int st = 0;
+    if (::waitpid(pid_, &st, WNOHANG) == pid_) {  // exited: bad config, unreadable file
+      pid_ = -1;
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds{10});
+  }
+  return false;
+}
+
+void SecureBroker::stop() {
+  if (pid_ <= 0) return;
+  ::kill(pid_, SIGTERM);
+  int status = 0;
+  ::waitpid(pid_, &status, 0);
+  pid_ = -1;
+}
+
+}  // namespace swarmloc::test

@@ -1,0 +1,336 @@
+// The shipped broker lock-down (deploy/mosquitto, docs/security.md) against the cases of the
+// threat model: who may connect (password, TLS with a verified broker certificate and host
+// name) and what an authenticated unit may do (ACL: its own measurement topic out, its own
+// pose and schedule in). The base side also refuses a payload whose unit is not its topic's.
+#include <catch2/catch.hpp>
+#include <mosquitto.h>
+
+#include <thread>
+
+#include "secure_broker.hpp"
+#include "swarmloc/transport/codec.hpp"
+#include "swarmloc/transport/mqtt.hpp"
+#include "swarmloc/transport/sequence.hpp"
+
+using namespace swarmloc::transport;
+using namespace std::chrono_literals;
+using swarmloc::test::SecureBroker;
+
+namespace {
+
+#define REQUIRE_SECURE_BROKER(b)                                                                   \
+  if (const auto missing = SecureBroker::missing_tool(); !missing.empty()) {                       \
+    WARN("SKIPPED: " << missing << " not installed (scripts/install-deps installs it)");           \
+    return;                                                                                        \
+  }                                                                                                \
+  INFO((b).setup_error());                                                                         \
+  REQUIRE((b).start())
+
+const char* const kSwarm = "sec";
+
+MqttConfig config_for(const SecureBroker& b, const std::string& user, const std::string& client_id = "") {
+  MqttConfig c;
+  c.host = "localhost";  // the name the server certificate carries
+  c.port = b.port();
+  c.client_id = client_id.empty() ? (user.empty() ? "anon" : user) : client_id;
+  c.swarm = kSwarm;
+  c.keepalive_s = 5;
+  c.reconnect_delay_s = 1;
+  c.reconnect_delay_max_s = 1;
+  if (!user.empty()) {
+    c.username = user;
+    c.password = b.password(user);
+  }
+  c.tls.ca_file = b.ca_file().string();
+  return c;
+}
+
+std::unique_ptr<MqttTransport> make(const MqttConfig& c) {
+  auto t = MqttTransport::create(c);
+  INFO((t ? std::string() : t.error().describe()));
+  REQUIRE(t.ok());
+  return std::move(t).value();
+}
+
+template <class Pred>
+bool wait_for(Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(10ms);
+  }
+  return true;
+}
+
+template <class Pred>
+bool poll_until(Transport& t, Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    t.poll(20ms);
+  }
+  return true;
+}
+
+Measurement meas(const std::string& unit, std::uint64_t seq, const std::string& target = "L1") {
+  Measurement m;
+  m.header = {unit, 7, seq, 1.0 + 0.05 * static_cast<double>(seq)};
+  m.target = target;
+  m.rho = 1500.0 + static_cast<double>(seq);
+  m.theta = 0.25;
+  m.sigma_rho = 12.0;
+  m.sigma_theta = 0.002;
+  return m;
+}
+
+PoseEstimate pose(const std::string& unit, std::uint64_t seq) {
+  PoseEstimate p;
+  p.header = {unit, 3, seq, 2.0};
+  p.x = 100;
+  p.y = 200;
+  p.phi = 0.5;
+  p.cov = {1, 0, 0, 0, 1, 0, 0, 0, 0.01};
+  return p;
+}
+
+Schedule schedule(const std::string& unit, std::uint64_t seq) {
+  Schedule s;
+  s.header = {unit, 3, seq, 2.0};
+  s.slots = {{"", 2.0, 2.5}};
+  return s;
+}
+
+// A raw libmosquitto client (TLS + password) publishing an arbitrary payload on an arbitrary
+// topic: what a compromised unit could send, bypassing our encoder's topic = unit rule.
+void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic, const std::string& payload) {
+  mosquitto_lib_init();
+  mosquitto* m = mosquitto_new(nullptr, true, nullptr);
+  REQUIRE(m);
+  REQUIRE(mosquitto_username_pw_set(m, user.c_str(), b.password(user).c_str()) == MOSQ_ERR_SUCCESS);
+  REQUIRE(mosquitto_tls_set(m, b.ca_file().c_str(), nullptr, nullptr, nullptr, nullptr) == MOSQ_ERR_SUCCESS);
+  REQUIRE(mosquitto_connect(m, "localhost", b.port(), 5) == MOSQ_ERR_SUCCESS);
+  int mid = 0;
+  REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1, false) ==
+          MOSQ_ERR_SUCCESS);
+  for (int i = 0; i < 20; ++i) mosquitto_loop(m, 20, 1);  // CONNACK, PUBLISH, PUBACK
+  mosquitto_disconnect(m);
+  mosquitto_destroy(m);
+}
+
+}  // namespace
+
+TEST_CASE("an anonymous client is refused by the shipped broker, counted as an auth failure with the reason") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto t = make(config_for(b, ""));
+  REQUIRE(wait_for([&] { return t->stats().auth_failures > 0; }, 3s));
+  CHECK_FALSE(t->connected());
+  CHECK(t->stats().connects == 0);
+  CHECK_THAT(t->stats().last_connect_error, Catch::Contains("anonymous") && Catch::Contains("not authori"));
+}
+
+TEST_CASE("a wrong password is refused and the error names the user but never the password") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto c = config_for(b, "S1");
+  c.password = "not-the-password-of-S1";
+  auto t = make(c);
+  REQUIRE(wait_for([&] { return t->stats().auth_failures > 0; }, 3s));
+  CHECK_FALSE(t->connected());
+  const auto e = t->stats().last_connect_error;
+  CHECK_THAT(e, Catch::Contains("user 'S1'") && Catch::Contains("password_file"));
+  CHECK_THAT(e, !Catch::Contains("not-the-password-of-S1"));
+  // Another unit's (valid) password is no better: the broker checks the pair.
+  c.password = b.password("S2");
+  auto t2 = make(c);
+  REQUIRE(wait_for([&] { return t2->stats().auth_failures > 0; }, 3s));
+  CHECK(t2->stats().connects == 0);
+}
+
+TEST_CASE("an auth refusal is retried with back-off and every refusal is counted") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto c = config_for(b, "S1");
+  c.password = "wrong";
+  auto t = make(c);
+  // reconnect_delay 1 s: a second refusal arrives within ~1-2 s, so a broker whose password
+  // file is fixed (SIGHUP) is picked up without restarting the unit.
+  REQUIRE(wait_for([&] { return t->stats().auth_failures >= 2; }, 4s));
+  CHECK_FALSE(t->connected());
+}
+
+TEST_CASE("a client that trusts another CA fails TLS verification and never connects") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto c = config_for(b, "S1");
+  c.tls.ca_file = b.rogue_ca_file().string();
+  auto t = make(c);
+  REQUIRE(wait_for([&] { return t->stats().tls_failures > 0; }, 3s));
+  CHECK_THAT(t->stats().last_connect_error, Catch::Contains("certificate verify failed") && Catch::Contains("ca_file"));
+  std::this_thread::sleep_for(300ms);
+  CHECK(t->stats().connects == 0);
+  CHECK(t->stats().auth_failures == 0);  // it never got as far as sending the password
+  // ... and keeps retrying (the loop did not die on the TLS error): a second failure follows.
+  CHECK(wait_for([&] { return t->stats().tls_failures >= 2; }, 4s));
+}
+
+TEST_CASE("a client without TLS gets nowhere: the shipped broker has no plaintext listener") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto c = config_for(b, "S1");
+  c.tls = {};
+  auto t = make(c);
+  std::this_thread::sleep_for(800ms);
+  CHECK_FALSE(t->connected());
+  CHECK(t->stats().connects == 0);
+}
+
+TEST_CASE("the broker host name is verified: its certificate names localhost so 127.0.0.1 fails unless told not to check") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto c = config_for(b, "S1");
+  c.host = "127.0.0.1";
+  auto t = make(c);
+  REQUIRE(wait_for([&] { return t->stats().tls_failures > 0; }, 3s));
+  CHECK(t->stats().connects == 0);
+  c.tls.verify_hostname = false;
+  c.client_id = "S1b";
+  auto loose = make(c);
+  CHECK(loose->wait_connected(3s));
+  // Correct name, correct CA, correct password: in.
+  auto good = make(config_for(b, "S1"));
+  CHECK(good->wait_connected(3s));
+  CHECK(good->stats().auth_failures == 0);
+  CHECK(good->stats().tls_failures == 0);
+}
+
+TEST_CASE("ACL: a unit publishing on another unit's measurement topic is not delivered while its own arrive exactly once") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto base = make(config_for(b, "base"));
+  std::vector<Measurement> got;
+  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
+  REQUIRE(base->wait_connected(3s));
+  auto s1 = make(config_for(b, "S1"));
+  auto s2 = make(config_for(b, "S2"));
+  REQUIRE(s1->wait_connected(3s));
+  REQUIRE(s2->wait_connected(3s));
+  for (std::uint64_t i = 0; i < 10; ++i) {
+    REQUIRE(s1->publish(meas("S1", i, "S2")));
+    REQUIRE(s2->publish(meas("S2", i, "S1")));
+    // S2 forging S1's stream: same epoch, seq numbers S1 has not used yet, other values.
+    auto forged = meas("S1", 100 + i, "S3");
+    forged.rho = 999.0;
+    REQUIRE(s2->publish(forged));
+  }
+  // The broker acknowledges the denied publishes too (MQTT 3.1.1 has no PUBACK failure code):
+  // the forger cannot even tell it was dropped.
+  REQUIRE(s1->flush(3s));
+  REQUIRE(s2->flush(3s));
+  REQUIRE(poll_until(*base, [&] { return got.size() >= 20; }, 3s));
+  base->poll(300ms);  // anything late would show up now
+  SequenceTracker tracker;
+  std::map<std::string, int> per_unit;
+  for (const auto& m : got) {
+    CHECK(is_new(tracker.observe(MessageKind::measurement, m.header)));
+    CHECK(m.rho != 999.0);
+    ++per_unit[m.header.unit];
+  }
+  CHECK(got.size() == 20);
+  CHECK(per_unit["S1"] == 10);
+  CHECK(per_unit["S2"] == 10);
+  CHECK(tracker.stats("S1", MessageKind::measurement).missing == 0);
+  CHECK(tracker.stats("S1", MessageKind::measurement).next_expected == 10);
+  CHECK(base->stats().rejected == 0);
+}
+
+TEST_CASE("ACL: a unit reads only its own pose and schedule and no unit's measurements") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto s2 = make(config_for(b, "S2"));
+  std::vector<Message> got;
+  // S2 asks for everyone's poses, schedules and measurements; the broker grants the
+  // subscription (mosquitto 2.0 filters at delivery), so the test is what arrives.
+  for (auto k : {MessageKind::pose, MessageKind::schedule, MessageKind::measurement})
+    REQUIRE(s2->subscribe(k, "", [&](const Message& m) { got.push_back(m); }));
+  REQUIRE(s2->subscribe(MessageKind::pose, "S1", [&](const Message& m) { got.push_back(m); }));
+  REQUIRE(s2->wait_connected(3s));
+  auto base = make(config_for(b, "base"));
+  auto s1 = make(config_for(b, "S1"));
+  REQUIRE(base->wait_connected(3s));
+  REQUIRE(s1->wait_connected(3s));
+  for (std::uint64_t i = 0; i < 3; ++i) {
+    REQUIRE(base->publish(pose("S1", 2 * i)));
+    REQUIRE(base->publish(pose("S2", 2 * i + 1)));
+    REQUIRE(base->publish(schedule("S1", 2 * i)));
+    REQUIRE(base->publish(schedule("S2", 2 * i + 1)));
+    REQUIRE(s1->publish(meas("S1", i, "S2")));
+  }
+  REQUIRE(base->flush(3s));
+  REQUIRE(s1->flush(3s));
+  REQUIRE(poll_until(*s2, [&] { return got.size() >= 6; }, 3s));
+  s2->poll(300ms);
+  int poses = 0, schedules = 0;
+  for (const auto& m : got) {
+    CHECK(header_of(m).unit == "S2");
+    CHECK(kind_of(m) != MessageKind::measurement);
+    poses += kind_of(m) == MessageKind::pose;
+    schedules += kind_of(m) == MessageKind::schedule;
+  }
+  CHECK(poses == 3);
+  CHECK(schedules == 3);
+}
+
+TEST_CASE("ACL: a unit cannot write poses or schedules - not even its own") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto s1 = make(config_for(b, "S1"));
+  std::vector<Message> got;
+  REQUIRE(s1->subscribe(MessageKind::pose, "S1", [&](const Message& m) { got.push_back(m); }));
+  REQUIRE(s1->subscribe(MessageKind::schedule, "S1", [&](const Message& m) { got.push_back(m); }));
+  REQUIRE(s1->wait_connected(3s));
+  auto s2 = make(config_for(b, "S2"));
+  REQUIRE(s2->wait_connected(3s));
+  // S2 tries to move S1 (pose) and to make it fire at will (schedule); S1 itself tries too.
+  REQUIRE(s2->publish(pose("S1", 0)));
+  REQUIRE(s2->publish(schedule("S1", 0)));
+  REQUIRE(s1->publish(pose("S1", 1)));
+  REQUIRE(s2->flush(3s));
+  REQUIRE(s1->flush(3s));
+  s1->poll(500ms);
+  CHECK(got.empty());
+  // The base may.
+  auto base = make(config_for(b, "base"));
+  REQUIRE(base->wait_connected(3s));
+  REQUIRE(base->publish(pose("S1", 5)));
+  REQUIRE(poll_until(*s1, [&] { return got.size() == 1; }, 3s));
+}
+
+TEST_CASE("a payload claiming unit S1 on S2's own topic passes the ACL but the base drops and counts it as spoofed") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto base = make(config_for(b, "base"));
+  std::vector<Measurement> got;
+  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
+  REQUIRE(base->wait_connected(3s));
+  auto payload = encode(meas("S1", 0, "S3"));
+  REQUIRE(payload.ok());
+  raw_publish(b, "S2", std::string("swarmloc/") + kSwarm + "/S2/measurement", *payload);
+  auto legit = encode(meas("S2", 0, "S3"));
+  REQUIRE(legit.ok());
+  raw_publish(b, "S2", std::string("swarmloc/") + kSwarm + "/S2/measurement", *legit);
+  REQUIRE(poll_until(*base, [&] { return got.size() == 1; }, 3s));
+  REQUIRE(wait_for([&] { return base->stats().rejected == 1; }, 1s));
+  CHECK(got[0].header.unit == "S2");
+  CHECK(base->stats().spoofed == 1);
+  CHECK_THAT(base->stats().last_rejection, Catch::Contains("S1/measurement") && Catch::Contains("arrived on swarmloc/sec/S2"));
+  // A client id is no identity: the broker forces it to the user name (use_username_as_clientid),
+  // so S2 connecting as client "S1" does not take over S1's session.
+  auto s1 = make(config_for(b, "S1"));
+  REQUIRE(s1->wait_connected(3s));
+  auto impostor = make(config_for(b, "S2", "S1"));
+  REQUIRE(impostor->wait_connected(3s));
+  std::this_thread::sleep_for(300ms);
+  CHECK(s1->connected());
+  CHECK(s1->stats().connects == 1);
+}
