@@ -193,7 +193,10 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
       cancel_quietly();
       return make_error(ErrorKind::nack, describe() + ": address " + hex2(addr7) + " not acknowledged");
     }
-    const bool data_ready = in[1] == 0x00 && in[3] != 127 &&
+    // A report that claims data but carries none (length byte 0) is "not there yet" too:
+    // taking it as progress let a chip stuck answering 0x55/0 bytes spin this loop forever,
+    // past the deadline (found by fuzz/fuzz_mcp2221.cpp).
+    const bool data_ready = in[1] == 0x00 && in[3] != 127 && in[3] != 0 &&
                             (in[2] == mcp2221::kEngineReadComplete || in[2] == mcp2221::kEngineReadPartial);
     if (data_ready) {
       const std::size_t n = std::min<std::size_t>({in[3], out.size() - got, mcp2221::kMaxChunk});

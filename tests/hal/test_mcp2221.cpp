@@ -112,6 +112,35 @@ TEST_CASE("mcp2221: Get I2C Data is polled until the bytes are there") {
   CHECK(std::count(c.begin(), c.end(), std::uint8_t{0x40}) == 4);
 }
 
+// Regression (found by fuzz/fuzz_mcp2221.cpp): a chip that keeps answering Get I2C Data with
+// "read complete" but a data length of 0 made read_phase loop without ever checking its
+// deadline. Now it polls at the poll interval and gives up at the deadline like any other
+// not-ready answer.
+TEST_CASE("mcp2221: Get I2C Data answers with no bytes end in a timeout at the deadline, not a spin") {
+  ManualClock clock;
+  std::size_t polls = 0;
+  auto dev = std::make_unique<MockHidDevice>([&](std::span<const std::uint8_t> out) -> std::vector<HidReport> {
+    HidReport r(64, 0);
+    r[0] = out[0];
+    if (out[0] == 0x40) {
+      if (++polls > 10'000) return {};  // the old code never stopped: cut it off as a lost reply
+      r[2] = 0x55;  // read complete ...
+      r[3] = 0;     // ... with 0 data bytes
+    }
+    return {r};
+  });
+  Mcp2221I2c bus(std::move(dev), clock, "stuck");
+  std::array<std::uint8_t, 2> out{0xff, 0xff};
+  const auto t0 = clock.now();
+  auto s = bus.transfer(0x62, {}, out, 10ms, I2cFraming::stop_between);
+  REQUIRE_FALSE(s.ok());
+  CHECK(s.error().kind == ErrorKind::timeout);
+  CHECK_THAT(s.error().message, Catch::Contains("0 of 2 bytes"));
+  CHECK(polls < 100);  // 10 ms / 200 us poll interval, plus the first poll
+  CHECK(clock.now() - t0 >= 10ms);
+  CHECK(out == std::array<std::uint8_t, 2>{0, 0});
+}
+
 TEST_CASE("mcp2221: an address NACK is a nack error and the engine is cancelled") {
   Bridge b;
   auto s = write_register(*b.bus, 0x30, 0x00, 0x01, 10ms);
