@@ -7,6 +7,7 @@ add_library(swarmloc_sim
   src/world.cpp
   src/render.cpp
   src/scenario.cpp
+  src/faults.cpp
   src/report.cpp)
 target_include_directories(swarmloc_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

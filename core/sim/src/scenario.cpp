@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "faults_yaml.hpp"
 #include "swarmloc/estimator/config.hpp"
 
 namespace swarmloc::sim {
@@ -270,7 +271,7 @@ Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
 
 Scenario parse(const Ctx& c, const YAML::Node& root) {
   c.keys(root, "", {"name", "description", "seed", "world", "units", "landmarks", "robots", "trials", "swarm", "experiment",
-                    "estimator"});
+                    "estimator", "faults"});
   Scenario s;
   s.name = c.text(root["name"], "name");
   if (s.name.empty() || std::any_of(s.name.begin(), s.name.end(), [](char ch) {
@@ -399,6 +400,16 @@ Scenario parse(const Ctx& c, const YAML::Node& root) {
       choice.params_json = estimator::yaml_to_json(p);
     }
     s.estimator = std::move(choice);
+  }
+  if (const YAML::Node f = root["faults"]) {  // issue 9: fault injection (faults.hpp)
+    auto list = detail::parse_fault_list(f, c.file);
+    if (!list) throw ParseError{list.error().message};
+    s.faults = std::move(list).value();
+    if (!s.swarm) {  // generated swarm units are named only when the world is built
+      std::vector<std::string> unit_ids;
+      for (const auto& u : s.units) unit_ids.push_back(u.id);
+      if (auto ok = check_fault_units(s.faults, unit_ids); !ok) throw ParseError{ok.error().message};
+    }
   }
   s.experiment = parse_experiment(c, root["experiment"]);
   const Experiment& e = s.experiment;

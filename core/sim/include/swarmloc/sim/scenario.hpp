@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "swarmloc/hal/result.hpp"
+#include "swarmloc/sim/faults.hpp"
 #include "swarmloc/sim/world.hpp"
 
 namespace swarmloc::sim {
@@ -81,6 +82,7 @@ struct Scenario {
   std::vector<Trial> trials;
   std::optional<SwarmSpec> swarm;
   std::optional<EstimatorChoice> estimator;
+  std::vector<FaultSpec> faults;  // issue 9: injected at their times (faults.hpp)
   Experiment experiment;
 
   // A world at trial `trial` (index into trials; ignored when there are none).
