@@ -48,7 +48,7 @@ std::vector<Part> run_parts(std::size_t n, int threads, const std::function<Part
   return parts;
 }
 
-HarnessOptions harness_options(const RunOptions& o, std::uint64_t seed) {
+HarnessOptions harness_options(const sim::Scenario& sc, const RunOptions& o, std::uint64_t seed) {
   HarnessOptions h;
   h.plugin = o.plugin;
   h.plugin_params = o.plugin_params;
@@ -56,6 +56,8 @@ HarnessOptions harness_options(const RunOptions& o, std::uint64_t seed) {
   h.realtime = o.realtime;
   h.log = o.log;
   if (o.window_s > 0) h.window_s = o.window_s;
+  h.faults = sc.faults;  // the scenario's, then the run's (swarmloc sim --faults)
+  h.faults.insert(h.faults.end(), o.faults.begin(), o.faults.end());
   return h;
 }
 
@@ -126,6 +128,7 @@ RunSummary summarize(Harness& h, const sim::World& world) {
   const auto totals = h.base().sequences().totals();
   s.duplicates = totals.duplicates;
   s.missing = totals.missing;
+  s.faults = h.fault_records();
   return s;
 }
 
@@ -149,7 +152,7 @@ Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptio
   if (o.max_measurements > 0) k = std::min(k, o.max_measurements);
   std::vector<UnitPlan> plans;
   for (const auto& u : world.units()) plans.push_back({u.id, {e.landmark}, k, true});
-  auto h = Harness::create(world, plans, harness_options(o, seed + 101 * trial));
+  auto h = Harness::create(world, plans, harness_options(sc, o, seed + 101 * trial));
   if (!h) return part.error = h.error(), part;
   Harness& harness = **h;
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
@@ -236,7 +239,7 @@ Part intercal_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions
   int k = e.measurement_counts.empty() ? 100 : *std::max_element(e.measurement_counts.begin(), e.measurement_counts.end());
   if (o.max_measurements > 0) k = std::min(k, o.max_measurements);
   std::vector<UnitPlan> plans{{e.known, {e.unknown}, k, true}, {e.unknown, {e.known}, k, true}};
-  auto h = Harness::create(world, plans, harness_options(o, seed + 37 * trial));
+  auto h = Harness::create(world, plans, harness_options(sc, o, seed + 37 * trial));
   if (!h) return part.error = h.error(), part;
   Harness& harness = **h;
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
@@ -312,7 +315,7 @@ Part tracking_speed(const sim::Scenario& sc, double speed, const RunOptions& o, 
   if (o.subsample > 1) duration /= o.subsample;
   std::vector<UnitPlan> plans;
   for (const auto& u : world.units()) plans.push_back({u.id, {e.landmark}, 1 << 30, true});
-  auto h = Harness::create(world, plans, harness_options(o, seed + static_cast<std::uint64_t>(speed)));
+  auto h = Harness::create(world, plans, harness_options(sc, o, seed + static_cast<std::uint64_t>(speed)));
   if (!h) return part.error = h.error(), part;
   Harness& harness = **h;
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
@@ -403,7 +406,7 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
     for (const auto& [d, id] : near) plan.targets.push_back(id);
     if (!plan.targets.empty()) plans.push_back(std::move(plan));
   }
-  auto ho = harness_options(o, seed);
+  auto ho = harness_options(sc, o, seed);
   // Moving units: the base forgets measurements older than the window (where a unit was).
   if (swarm && !(o.window_s > 0)) ho.window_s = kSwarmWindowS;
   auto h = Harness::create(world, plans, ho);
@@ -493,6 +496,7 @@ void merge(sim::Report& report, std::vector<Part>& parts, RunSummary& total) {
     total.frames += p.summary.frames;
     total.duplicates += p.summary.duplicates;
     total.missing += p.summary.missing;
+    total.faults.insert(total.faults.end(), p.summary.faults.begin(), p.summary.faults.end());
   }
 }
 
@@ -617,6 +621,13 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
   report.set_metric("simulated_s", total.simulated_s);
   report.set_metric("duplicates", static_cast<double>(total.duplicates));
   report.set_metric("missing", static_cast<double>(total.missing));
+  if (!sc.faults.empty() || !o.faults.empty()) {  // issue 9: each fault, when the unit recovered, what it cost
+    report.set_metric_json("faults", faults_json(total.faults));
+    report.set_metric("faults_injected", static_cast<double>(std::count_if(
+                                             total.faults.begin(), total.faults.end(), [](const auto& f) { return f.injected; })));
+    report.set_metric("faults_recovered", static_cast<double>(std::count_if(
+                                              total.faults.begin(), total.faults.end(), [](const auto& f) { return f.recovered_s.has_value(); })));
+  }
   report.set_metric_json("plugin", fmt::format("\"{}\"", o.plugin));
   return total;
 }

@@ -73,6 +73,7 @@ runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec
 
 struct Harness::Unit {
   std::string id;
+  runtime::UnitConfig config;  // to start it again (restart_unit)
   std::unique_ptr<SimUnitDevices> devices;
   std::unique_ptr<transport::InProcessEndpoint> endpoint;
   std::unique_ptr<runtime::UnitRuntime> runtime;
@@ -106,6 +107,7 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
     auto cfg = unit_config_for(world, *spec, plan, h->options_);
     if (auto s = cfg.validate(); !s) return std::move(s).error();
     runtime::UnitDevices dev{&u->devices->servo(), &u->devices->lidar(), &u->devices->camera()};
+    u->config = cfg;
     u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint, world.clock(), h->options_.log);
     h->units_.push_back(std::move(u));
   }
@@ -128,6 +130,12 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
     for (auto& o : h->units_)
       if (o != u) peers.push_back(o->devices.get());
     u->devices->set_peers(std::move(peers));
+  }
+  if (!h->options_.faults.empty()) {
+    std::vector<std::string> ids;
+    for (const auto& plan : plans) ids.push_back(plan.id);
+    SWARMLOC_TRY(sim::check_fault_units(h->options_.faults, ids));
+    h->faults_ = std::make_unique<FaultInjector>(h->options_.faults);
   }
   auto est = estimator::Estimator::open(h->options_.plugin, h->options_.plugin_params);
   if (!est) return std::move(est).error();
@@ -155,7 +163,12 @@ hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Dur
   const auto sim0 = clock.now();
   while (!done()) {
     if (clock.now() >= until) return false;
+    if (faults_) SWARMLOC_TRY(faults_->on_step(*this));
     hal::TimePoint next = base_->step();
+    if (faults_) {
+      faults_->watch(*this);
+      next = std::min(next, faults_->next_due(*this));
+    }
     for (auto& u : units_) {
       if (u->paused) continue;
       if (clock.now() >= u->next) {
@@ -179,6 +192,29 @@ void Harness::set_paused(std::string_view id, bool paused) {
       u->paused = paused;
       if (!paused) u->next = world_.clock().now();
     }
+}
+
+hal::Status Harness::restart_unit(std::string_view id) {
+  for (auto& u : units_) {
+    if (u->id != id) continue;
+    auto listener = u->runtime->measurement_listener();
+    u->runtime.reset();  // the old process is gone, its endpoint with it
+    u->endpoint.reset();
+    u->endpoint = bus_->connect(u->id);
+    runtime::UnitDevices dev{&u->devices->servo(), &u->devices->lidar(), &u->devices->camera()};
+    u->runtime = std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, world_.clock(), options_.log);
+    if (listener) u->runtime->set_measurement_listener(std::move(listener));
+    SWARMLOC_TRY(u->runtime->configure());
+    SWARMLOC_TRY(u->runtime->activate());
+    u->next = world_.clock().now();
+    return {};
+  }
+  return hal::make_error(ErrorKind::not_found, fmt::format("harness: restart of unit '{}': no such unit", id));
+}
+
+const std::vector<FaultRecord>& Harness::fault_records() const {
+  static const std::vector<FaultRecord> none;
+  return faults_ ? faults_->records() : none;
 }
 
 runtime::UnitRuntime& Harness::runtime(std::string_view id) {

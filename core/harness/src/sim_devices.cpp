@@ -59,16 +59,24 @@ hal::Status SimCamera::start(const hal::VideoConfig& config) {
 hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
   if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
   if (!streaming_) return hal::make_error(ErrorKind::invalid_argument, describe() + ": not streaming");
-  auto now = world_.clock().now();
-  std::int64_t index = (now - start_) / kCameraFrame;
-  if (index <= last_index_) {  // no new frame yet: wait for the next one
-    const hal::TimePoint next = start_ + (last_index_ + 1) * kCameraFrame;
-    if (next > deadline) return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
-    world_.clock().advance_to(next);
-    index = last_index_ + 1;
+  std::int64_t index = 0;
+  for (;;) {
+    auto now = world_.clock().now();
+    index = (now - start_) / kCameraFrame;
+    if (index <= last_index_) {  // no new frame yet: wait for the next one
+      const hal::TimePoint next = start_ + (last_index_ + 1) * kCameraFrame;
+      if (next > deadline) return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
+      world_.clock().advance_to(next);
+      index = last_index_ + 1;
+    }
+    if (last_index_ >= 0 && index > last_index_ + 1) stats_.skipped_stale += static_cast<std::uint64_t>(index - last_index_ - 1);
+    last_index_ = index;
+    if (drop_pending_ == 0) break;
+    // A lost frame: it existed (its sequence number is gone) but never reaches the host.
+    --drop_pending_;
+    ++sequence_;
+    ++stats_.dropped;
   }
-  if (last_index_ >= 0 && index > last_index_ + 1) stats_.skipped_stale += static_cast<std::uint64_t>(index - last_index_ - 1);
-  last_index_ = index;
   // The frame is rendered at the current head angle and time: its mid-exposure instant is now.
   const double head = head_angle_();
   const std::uint32_t stride = config_.width * 2;

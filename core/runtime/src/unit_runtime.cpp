@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 
@@ -119,9 +120,18 @@ hal::Status UnitRuntime::configure() {
   SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::pose, config_.unit, [this](const transport::Message& m) {
     pose_ = std::get<transport::PoseEstimate>(m);
   }));
-  // A new epoch per run: the base tells a restarted unit's seq 0 from a duplicate.
-  epoch_ = static_cast<std::uint64_t>(
+  // A new epoch per run: the base tells a restarted unit's seq 0 from a duplicate. Wall-clock
+  // microseconds order the runs of a process across restarts; within one process two runtimes
+  // configured in the same microsecond (a harness restarting a unit) still get distinct,
+  // increasing epochs.
+  static std::atomic<std::uint64_t> last_epoch{0};
+  const std::uint64_t now_us = static_cast<std::uint64_t>(
       std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  std::uint64_t prev = last_epoch.load(), next = 0;
+  do {
+    next = std::max(now_us, prev + 1);
+  } while (!last_epoch.compare_exchange_weak(prev, next));
+  epoch_ = next;
   seq_ = 0;
   head_ = std::make_unique<Xl430HeadServo>(*devices_.servo);
   controller_ = std::make_unique<control::ServoController>(*head_, encoder_, config_.controller);
@@ -219,6 +229,17 @@ hal::Status UnitRuntime::sample_encoder(hal::TimePoint) {
     if (encoder_.empty() || t > encoder_.newest().t) s = encoder_.push(t, static_cast<double>(*pos));
   } else {
     s = std::move(pos).error();
+  }
+  if (s && devices_.servo->alert()) {
+    // The status packet's alert bit: Hardware Error Status is non-zero. An overload or
+    // overheating shutdown turns the torque off, so the head no longer follows its goal; the
+    // encoder still reads true, but nothing tracks. Only a REBOOT clears it (e-manual
+    // "Shutdown"); the recovery path does that and re-applies the configuration.
+    ++stats_.servo_hardware_errors;
+    servo_reboot_needed_ = true;
+    auto hw = devices_.servo->hardware_error();
+    return hal::make_error(ErrorKind::protocol,
+                           fmt::format("hardware error status: {}", hw ? hw->describe() : "unreadable: " + hw.error().describe()));
   }
   if (!s) {
     // One lost status packet is the bus's business (it retried already); a run of them is
@@ -345,6 +366,7 @@ void UnitRuntime::resolve_pending(hal::TimePoint now) {
     }
     ++seq_;
     ++stats_.measurements;
+    last_measurement_ = m;
     if (listener_) listener_(m);
     if (++readings_ >= config_.readings_per_target) {
       next_target(true);
@@ -366,7 +388,17 @@ hal::Result<hal::TimePoint> UnitRuntime::step() {
     case State::error:
       transport_.poll(std::chrono::milliseconds(0));
       if (now >= next_recovery_) {
-        if (auto s = do_activate(); s) {
+        hal::Status s;
+        if (servo_reboot_needed_) {
+          s = devices_.servo->clear_hardware_error(clock_);
+          if (s) {
+            ++stats_.servo_reboots;
+            servo_reboot_needed_ = false;
+            log(LogLevel::info, "servo rebooted: hardware error cleared");
+          }
+        }
+        if (s) s = do_activate();  // the reboot reset RAM: mode, profile, torque again
+        if (s) {
           ++stats_.recoveries;
           encoder_.clear();
           lidar_.clear();
@@ -400,7 +432,7 @@ hal::Result<hal::TimePoint> UnitRuntime::step() {
   if (now >= next_frame_) {
     advance(next_frame_, detector_period_);
     if (auto s = process_frame(clock_.now()); !s) {
-      device_error(s.error(), "camera");
+      device_error(s.error(), servo_reboot_needed_ ? "servo" : "camera");  // the frame task reads the encoder too
       return next_recovery_;
     }
   }

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "swarmloc/base/base_station.hpp"
+#include "swarmloc/harness/fault_injector.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/runtime/unit_runtime.hpp"
 #include "swarmloc/sim/report.hpp"
@@ -44,6 +45,9 @@ struct HarnessOptions {
   // measurements of where a unit was spoil where it is.
   double window_s = 1e6;
   runtime::LogSink log = runtime::null_sink();
+  // Injected at their world times while run_until steps (fault_injector.hpp); every fault
+  // must name a planned unit.
+  std::vector<sim::FaultSpec> faults;
 };
 
 // The unit.yaml a world unit would have: its characterization (LiDAR model and σ tables from
@@ -69,6 +73,12 @@ class Harness {
   // A paused unit is not stepped (its operator has it wait: the §5.1 procedure takes K
   // readings per landmark position, then the landmark is moved). Resuming restarts its cycle.
   void set_paused(std::string_view id, bool paused);
+  // A unit process killed and started again, in-process: its runtime is destroyed (pending
+  // images and queued messages die with it) and a new one configured and activated on the
+  // same devices with a fresh transport endpoint; it publishes under a new epoch.
+  hal::Status restart_unit(std::string_view id);
+  // What every scheduled fault did so far (empty without faults).
+  [[nodiscard]] const std::vector<FaultRecord>& fault_records() const;
 
   [[nodiscard]] sim::World& world() { return world_; }
   [[nodiscard]] base::BaseStation& base() { return *base_; }
@@ -85,6 +95,7 @@ class Harness {
   std::vector<std::unique_ptr<Unit>> units_;
   std::unique_ptr<transport::InProcessEndpoint> base_endpoint_;
   std::unique_ptr<base::BaseStation> base_;
+  std::unique_ptr<FaultInjector> faults_;
 };
 
 struct RunOptions {
@@ -101,6 +112,8 @@ struct RunOptions {
   double window_s = 0;
   std::function<void(double fraction, const std::string& what)> progress;
   runtime::LogSink log = runtime::null_sink();
+  // Faults injected on top of the scenario's `faults:` (each trial's world gets them all).
+  std::vector<sim::FaultSpec> faults;
 };
 
 struct RunSummary {
@@ -109,6 +122,7 @@ struct RunSummary {
   std::uint64_t frames = 0;
   std::uint64_t duplicates = 0;
   std::uint64_t missing = 0;
+  std::vector<FaultRecord> faults;  // every injected fault and its recovery
 };
 
 // A swarm unit at 100 mm/s moves 1 m in 10 s: a window of that length keeps the measurements

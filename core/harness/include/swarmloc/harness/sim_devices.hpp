@@ -9,6 +9,7 @@
 //     world and loads its range (and weak return / interference, §5.1.2, §5.3.1) into the twin.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <random>
@@ -47,6 +48,10 @@ class SimCamera final : public hal::VideoSource {
   [[nodiscard]] hal::VideoStats stats() const override { return stats_; }
   [[nodiscard]] std::string describe() const override { return "sim:camera " + unit_; }
   void set_unplugged(bool on) { unplugged_ = on; }  // test face: the camera goes away
+  [[nodiscard]] bool unplugged() const { return unplugged_; }
+  // Test face: the next `n` frames are lost on the way (USB bandwidth, a full queue): their
+  // sequence numbers are used up, so the host sees the gap (VideoStats::dropped).
+  void drop_frames(int n) { drop_pending_ += std::max(0, n); }
 
  private:
   sim::World& world_;
@@ -61,6 +66,7 @@ class SimCamera final : public hal::VideoSource {
   std::uint32_t sequence_ = 0;
   hal::TimePoint start_{};
   std::int64_t last_index_ = -1;
+  int drop_pending_ = 0;
   hal::VideoStats stats_;
 };
 
@@ -93,6 +99,7 @@ class SimUnitDevices {
   [[nodiscard]] dxl::sim::SimXl430& servo_twin() { return *servo_twin_; }
   [[nodiscard]] lidar::sim::LidarLiteV3Sim& lidar_twin() { return lidar_twin_; }
   [[nodiscard]] hal::mock::MockI2cBus& i2c() { return i2c_; }
+  [[nodiscard]] dxl::Bus& servo_bus() { return *bus_; }  // its retry/timeout counters
 
   // Advances the servo twin to now and gives its shaft angle to the world; returns it (rad).
   double sync_head();

@@ -74,6 +74,10 @@ struct RuntimeStats {
   std::uint64_t targets_timed_out = 0;
   std::uint64_t device_errors = 0;
   std::uint64_t recoveries = 0;
+  // The servo's alert bit (Hardware Error Status != 0, e.g. overload): the unit reboots it
+  // (REBOOT is the only way out of a shutdown, e-manual "Shutdown") and re-applies its config.
+  std::uint64_t servo_hardware_errors = 0;
+  std::uint64_t servo_reboots = 0;
 };
 
 class UnitRuntime {
@@ -103,6 +107,8 @@ class UnitRuntime {
   [[nodiscard]] const std::string& current_target() const;
   [[nodiscard]] TargetPhase phase() const noexcept { return phase_; }
   [[nodiscard]] std::uint64_t epoch() const noexcept { return epoch_; }
+  // The newest measurement this runtime published, if any (fault recovery watches it).
+  [[nodiscard]] const std::optional<transport::Measurement>& last_measurement() const noexcept { return last_measurement_; }
   // The newest pose of this unit the base station published, if any.
   [[nodiscard]] const std::optional<transport::PoseEstimate>& last_pose() const noexcept { return pose_; }
   // Whether the LiDAR may fire at `t` (always, when the config does not require a schedule).
@@ -114,6 +120,10 @@ class UnitRuntime {
   // Called for every published measurement (the simulator records truth beside it).
   void set_measurement_listener(std::function<void(const transport::Measurement&)> listener) {
     listener_ = std::move(listener);
+  }
+  // The listener, so a restarted runtime (the harness's process restart) keeps reporting.
+  [[nodiscard]] const std::function<void(const transport::Measurement&)>& measurement_listener() const {
+    return listener_;
   }
 
  private:
@@ -156,11 +166,13 @@ class UnitRuntime {
   hal::TimePoint target_started_{};
   int locked_ = 0;
   int encoder_failures_ = 0;
+  bool servo_reboot_needed_ = false;  // a hardware error was seen: reboot before re-activating
   int readings_ = 0;  // published for the current target visit
   std::deque<PendingImage> pending_;
 
   std::vector<transport::ScheduleSlot> slots_;
   std::optional<transport::PoseEstimate> pose_;
+  std::optional<transport::Measurement> last_measurement_;
   std::uint64_t epoch_ = 0;
   std::uint64_t seq_ = 0;
   std::uint32_t last_frame_sequence_ = 0;
