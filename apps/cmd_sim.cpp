@@ -2,7 +2,8 @@
 // the project's main job (issue 7). Builds the scenario's world, gives every unit simulated
 // devices behind the HAL mocks, runs the real drivers, detector, controller, unit runtime,
 // in-process transport and base station with the estimator plugin, and writes the report
-// (report.json, CSVs, SVG plots, the Table 5.4-style table) to --out.
+// (report.json, CSVs, SVG plots, the Table 5.4-style table) to --out. `--faults FILE` injects
+// faults at simulated times on top of the scenario's `faults:` (issue 9, docs/reliability.md).
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -15,6 +16,7 @@
 
 #include "cli.hpp"
 #include "swarmloc/harness/harness.hpp"
+#include "swarmloc/sim/faults.hpp"
 #include "swarmloc/sim/report.hpp"
 #include "swarmloc/sim/scenario.hpp"
 
@@ -36,6 +38,8 @@ struct SimOptions {
   int max_measurements = 0;
   int threads = 0;
   bool verbose = false;
+  std::string faults;           // --faults FILE: added to the scenario's `faults:`
+  bool no_scenario_faults = false;  // --no-scenario-faults: the file's list replaces them
 };
 
 // Where scenario names are looked up: $SWARMLOC_SCENARIO_PATH, ./scenarios, the source tree,
@@ -64,6 +68,23 @@ void run(const SimOptions& o) {
   if (!scenario) {
     print_error(o.json, kCmd, scenario.error());
     exit_with(kExitUsage);
+  }
+  if (o.no_scenario_faults) scenario->faults.clear();
+  if (!o.faults.empty()) {
+    auto extra = sim::load_faults(o.faults);
+    if (!extra) {
+      print_error(o.json, kCmd, extra.error());
+      exit_with(kExitUsage);
+    }
+    scenario->faults.insert(scenario->faults.end(), extra->begin(), extra->end());
+  }
+  if (!scenario->swarm && !scenario->faults.empty()) {  // swarm unit ids exist once the world is built
+    std::vector<std::string> ids;
+    for (const auto& u : scenario->units) ids.push_back(u.id);
+    if (auto s = sim::check_fault_units(scenario->faults, ids); !s) {
+      print_error(o.json, kCmd, s.error());
+      exit_with(kExitUsage);
+    }
   }
   harness::RunOptions ro;
   if (o.seed >= 0) ro.seed = static_cast<std::uint64_t>(o.seed);
@@ -117,7 +138,23 @@ void run(const SimOptions& o) {
              scenario->name, summary->simulated_s, wall, summary->measurements, summary->frames);
   if (j.is_object() && j.contains("metrics"))
     for (const auto& [k, v] : j["metrics"].items())
-      if (k != "measurements" && k != "frames" && k != "simulated_s" && k != "wall_s") fmt::print("  {:<28} {}\n", k, v.dump());
+      if (k != "measurements" && k != "frames" && k != "simulated_s" && k != "wall_s" && k != "faults")
+        fmt::print("  {:<28} {}\n", k, v.dump());
+  if (j.is_object() && j.contains("metrics") && j["metrics"].contains("faults")) {
+    fmt::print("faults:\n");
+    for (const auto& f : j["metrics"]["faults"]) {
+      const std::string what = fmt::format("{} {} {}", f.value("unit", ""), f.value("device", ""), f.value("kind", ""));
+      if (!f.value("injected", false)) {
+        fmt::print("  {:>7.2f} s  {:<28} not reached (the run ended first)\n", f.value("at_s", 0.0), what);
+      } else if (f["recovered_s"].is_null()) {
+        fmt::print("  {:>7.2f} s  {:<28} NOT RECOVERED by the end of the run\n", f.value("injected_s", 0.0), what);
+      } else {
+        fmt::print("  {:>7.2f} s  {:<28} recovered after {:.2f} s, {} images dropped, base: {} missing, {} duplicates ({})\n",
+                   f.value("injected_s", 0.0), what, f.value("recovery_s", 0.0), f.value("images_dropped", 0),
+                   f.value("base_missing", 0), f.value("base_duplicates", 0), f.value("mechanism", ""));
+      }
+    }
+  }
   if (!o.out.empty()) {
     fmt::print("report: {}\n", (std::filesystem::absolute(o.out) / "report.json").string());
     for (const auto& f : files)
@@ -142,6 +179,9 @@ void register_sim(CLI::App& root) {
   cmd->add_option("--subsample", o->subsample, "Keep every n-th grid position/trial (quick looks, tests)")->check(CLI::PositiveNumber);
   cmd->add_option("--max-measurements", o->max_measurements, "Cap measurements per position/pair (quick looks, tests)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--threads", o->threads, "Worker threads for independent trials (default: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--faults", o->faults,
+                  "YAML file with a 'faults:' list, added to the scenario's (docs/simulator.md, docs/reliability.md)");
+  cmd->add_flag("--no-scenario-faults", o->no_scenario_faults, "Ignore the scenario's own 'faults:' (with --faults: replace them)");
   cmd->add_flag("-v,--verbose", o->verbose, "Log every unit's and the base station's transitions on stderr");
   cmd->callback([o] { run(*o); });
 }
