@@ -7,6 +7,7 @@
 #include <csignal>
 #include <memory>
 
+#include "broker_watch.hpp"
 #include "cli.hpp"
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/transport/mqtt.hpp"
@@ -17,6 +18,36 @@ namespace {
 
 constexpr const char* kCmd = "base";
 std::atomic<bool> g_stop{false};
+
+// Logs rejected messages as they happen (a spoofing unit or a stray one shows in the log, not
+// only in the final statistics), at most once a second per reason.
+class RejectionLog {
+ public:
+  void check(const transport::TransportStats& ts, const base::BaseStats& bs, const runtime::LogSink& log, bool now_anyway = false) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!now_anyway && now - last_ < std::chrono::seconds(1)) return;
+    if (ts.spoofed > spoofed_)
+      log(runtime::LogLevel::warn, "base",
+          fmt::format("dropped {} payload(s) whose unit is not their topic's ({} in all): {}", ts.spoofed - spoofed_, ts.spoofed,
+                      ts.last_rejection));
+    if (ts.rejected - ts.spoofed > invalid_)
+      log(runtime::LogLevel::warn, "base",
+          fmt::format("dropped {} invalid payload(s) ({} in all), newest: {}", ts.rejected - ts.spoofed - invalid_,
+                      ts.rejected - ts.spoofed, ts.last_rejection));
+    if (bs.unknown_unit > unknown_)
+      log(runtime::LogLevel::warn, "base",
+          fmt::format("dropped {} measurement(s) from units not in the config ({} in all)", bs.unknown_unit - unknown_,
+                      bs.unknown_unit));
+    spoofed_ = ts.spoofed;
+    invalid_ = ts.rejected - ts.spoofed;
+    unknown_ = bs.unknown_unit;
+    last_ = now;
+  }
+
+ private:
+  std::uint64_t spoofed_ = 0, invalid_ = 0, unknown_ = 0;
+  std::chrono::steady_clock::time_point last_{};
+};
 void on_base_signal(int) { g_stop = true; }
 
 struct BaseOptions {
@@ -55,14 +86,25 @@ void run(const BaseOptions& o) {
   mc.client_id = "base";
   mc.swarm = cfg->swarm;
   mc.inbox_capacity = 1 << 16;
+  // Credentials and TLS files (docs/security.md): a missing or unreadable file is named with its key.
+  if (auto s = transport::apply_credentials(cfg->credentials, std::filesystem::path(o.config).parent_path(),
+                                            o.config + ": transport", mc);
+      !s) {
+    print_error(o.json, kCmd, s.error());
+    exit_with(kExitUsage);
+  }
+  const auto log = o.quiet ? runtime::null_sink() : runtime::stderr_sink();
+  if (!mc.username.empty() && !mc.tls.enabled())
+    log(runtime::LogLevel::warn, "mqtt", "transport.username without transport.ca_file: the password crosses the network in clear text");
   auto mq = transport::MqttTransport::create(mc);
   if (!mq) {
     print_error(o.json, kCmd, mq.error());
     exit_with(kExitNoDevice);
   }
   auto& clock = hal::SystemClock::instance();
-  base::BaseStation station(*cfg, std::move(est).value(), **mq, clock,
-                            o.quiet ? runtime::null_sink() : runtime::stderr_sink());
+  base::BaseStation station(*cfg, std::move(est).value(), **mq, clock, log);
+  BrokerWatch watch(kCmd);
+  RejectionLog rejections;
   if (auto s = station.start(); !s) {
     print_error(o.json, kCmd, s.error());
     exit_with(kExitFailure);
@@ -76,8 +118,14 @@ void run(const BaseOptions& o) {
     // Wait on the transport, not on a sleep: measurements are taken in as they arrive.
     const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - clock.now());
     (*mq)->poll(std::clamp(wait, std::chrono::milliseconds(0), std::chrono::milliseconds(100)));
+    if (auto e = watch.check(**mq, log)) {
+      print_error(o.json, kCmd, *e);
+      exit_with(kExitFailure);
+    }
+    rejections.check((*mq)->stats(), station.stats(), log);
   }
   (*mq)->poll(std::chrono::milliseconds(0));
+  rejections.check((*mq)->stats(), station.stats(), log, true);
   nlohmann::json units = nlohmann::json::object();
   for (const auto& u : cfg->units) {
     const auto s = station.sequences().stats(u.id, transport::MessageKind::measurement);
@@ -85,14 +133,21 @@ void run(const BaseOptions& o) {
                    {"late", s.late},         {"restarts", s.restarts},     {"epoch", s.epoch}};
   }
   const auto& st = station.stats();
+  const auto ts = (*mq)->stats();
+  // Dropped before the window, per reason (docs/security.md): payloads that fail validation,
+  // payloads whose unit is not their topic's (a unit speaking for another), units not in base.yaml.
+  const nlohmann::json rejected{{"invalid", ts.rejected - ts.spoofed}, {"spoofed", ts.spoofed}, {"unknown_unit", st.unknown_unit}};
   nlohmann::json j{{"received", st.received},       {"accepted", st.accepted}, {"duplicates", st.duplicates},
                    {"stale", st.stale},             {"unknown_unit", st.unknown_unit}, {"solves", st.solves},
                    {"poses_published", st.poses_published}, {"schedules_published", st.schedules_published},
-                   {"connects", (*mq)->stats().connects}, {"units", units}};
+                   {"connects", ts.connects}, {"rejected", rejected}, {"auth_failures", ts.auth_failures},
+                   {"tls_failures", ts.tls_failures}, {"units", units}};
   if (o.json)
     print_json(j, true);
   else
-    fmt::print("base: {} measurements accepted, {} duplicates dropped, {} estimator runs\n", st.accepted, st.duplicates, st.solves);
+    fmt::print("base: {} measurements accepted, {} duplicates dropped, {} estimator runs; rejected: {} invalid, {} spoofed, "
+               "{} from unknown units\n",
+               st.accepted, st.duplicates, st.solves, ts.rejected - ts.spoofed, ts.spoofed, st.unknown_unit);
 }
 
 }  // namespace

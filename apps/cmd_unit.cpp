@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 
+#include "broker_watch.hpp"
 #include "cli.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
@@ -59,14 +60,21 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   mc.port = cfg.transport.port;
   mc.client_id = "unit-" + cfg.unit;
   mc.swarm = cfg.swarm;
-  mc.username = cfg.transport.username;
-  mc.password = cfg.transport.password;
+  // Credentials and TLS files (docs/security.md): a missing or unreadable file stops the unit
+  // here, naming the key and the file.
+  if (auto s = transport::apply_credentials(cfg.transport.credentials(), cfg.source.parent_path(), src + ": transport", mc); !s)
+    fail(o, s.error(), kExitUsage);
+  const auto log = o.quiet ? runtime::null_sink() : runtime::stderr_sink();
+  if (!mc.username.empty() && !mc.tls.enabled())
+    log(runtime::LogLevel::warn, "mqtt",
+        "transport.username without transport.ca_file: the password crosses the network in clear text");
   auto mq = transport::MqttTransport::create(mc);
   if (!mq) fail(o, mq.error(), kExitNoDevice);
   auto* mqtt = mq->get();
   std::unique_ptr<transport::Transport> transport = std::move(mq).value();
+  BrokerWatch watch(kCmd);
 
-  runtime::UnitRuntime rt(cfg, devices, *transport, clock, o.quiet ? runtime::null_sink() : runtime::stderr_sink());
+  runtime::UnitRuntime rt(cfg, devices, *transport, clock, log);
   if (auto s = rt.configure(); !s) fail(o, s.error(), kExitFailure);
   if (auto s = rt.activate(); !s) fail(o, s.error(), kExitFailure);
   std::signal(SIGINT, on_unit_signal);
@@ -81,6 +89,10 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
     const auto wake = std::min({*next, end, wall.now() + std::chrono::milliseconds(50)});
     if (wake > wall.now()) wall.sleep_until(wake);
     advance();
+    // Refused credentials or a broker certificate that does not verify: stop before the first
+    // connection (a misconfigured unit says so), keep retrying after one (the broker may be
+    // being re-keyed); either way the reason is logged once per new failure.
+    if (auto e = watch.check(*mqtt, log)) fail(o, *e, kExitFailure);
   }
   // Everything published is handed to the broker before the process goes.
   const bool flushed = mqtt->flush(std::chrono::seconds(10));
@@ -89,7 +101,8 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   nlohmann::json j{{"unit", cfg.unit},         {"epoch", rt.epoch()},          {"measurements", st.measurements},
                    {"frames", st.frames},        {"lidar_readings", st.lidar_readings},
                    {"device_errors", st.device_errors}, {"recoveries", st.recoveries}, {"flushed", flushed},
-                   {"outbox_dropped", transport->stats().outbox_dropped}};
+                   {"outbox_dropped", transport->stats().outbox_dropped},
+                   {"auth_failures", transport->stats().auth_failures}, {"tls_failures", transport->stats().tls_failures}};
   if (o.json)
     print_json(j, true);
   else

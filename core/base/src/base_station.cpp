@@ -36,6 +36,7 @@ hal::Status BaseConfig::validate() const {
   if (transport_kind != "in_process" && transport_kind != "mqtt")
     return bad("transport.kind", fmt::format("'{}' unknown (in_process, mqtt)", transport_kind));
   if (port < 1 || port > 65535) return bad("transport.port", "must be in 1..65535");
+  SWARMLOC_TRY(transport::check_credentials(credentials, src + ": transport"));
   if (!(rate_hz > 0 && rate_hz <= 100)) return bad("rate_hz", "must be in (0, 100]");
   if (!(window_s > 0)) return bad("window_s", "must be > 0");
   if (max_measurements < 1) return bad("max_measurements", "must be >= 1");
@@ -83,15 +84,29 @@ hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::strin
     key = "swarm";
     if (root["swarm"]) c.swarm = root["swarm"].as<std::string>();
     if (const auto t = root["transport"]) {
+      static const std::set<std::string> kTransport{"kind",      "host",     "port",        "username",
+                                                    "password",  "password_file", "ca_file", "cert_file",
+                                                    "key_file",  "tls_version", "verify_hostname"};
       for (const auto& kv : t)
-        if (const auto k = kv.first.as<std::string>(); k != "kind" && k != "host" && k != "port")
-          return bad("transport." + k, "unknown key (kind, host, port)");
+        if (const auto k = kv.first.as<std::string>(); !kTransport.count(k))
+          return bad("transport." + k, "unknown key (kind, host, port, username, password, password_file, ca_file, "
+                                       "cert_file, key_file, tls_version, verify_hostname)");
       key = "transport.kind";
       if (t["kind"]) c.transport_kind = t["kind"].as<std::string>();
       key = "transport.host";
       if (t["host"]) c.host = t["host"].as<std::string>();
       key = "transport.port";
       if (t["port"]) c.port = t["port"].as<int>();
+      auto& cr = c.credentials;
+      for (auto [name, field] : {std::pair{"username", &cr.username}, {"password", &cr.password},
+                                 {"password_file", &cr.password_file}, {"ca_file", &cr.tls.ca_file},
+                                 {"cert_file", &cr.tls.cert_file}, {"key_file", &cr.tls.key_file},
+                                 {"tls_version", &cr.tls.version}}) {
+        key = std::string("transport.") + name;
+        if (t[name]) *field = t[name].as<std::string>();
+      }
+      key = "transport.verify_hostname";
+      if (t["verify_hostname"]) cr.tls.verify_hostname = t["verify_hostname"].as<bool>();
     }
     key = "rate_hz";
     if (root["rate_hz"]) c.rate_hz = root["rate_hz"].as<double>();

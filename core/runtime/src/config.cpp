@@ -171,6 +171,7 @@ hal::Status UnitConfig::validate() const {
   if (transport.kind != "in_process" && transport.kind != "mqtt")
     return bad("transport.kind", fmt::format("'{}' unknown (in_process, mqtt)", transport.kind));
   if (transport.port < 1 || transport.port > 65535) return bad("transport.port", "must be in 1..65535");
+  SWARMLOC_TRY(transport::check_credentials(transport.credentials(), src + ": transport"));
   if (servo_id < 0 || servo_id > 252) return bad("servo.id", "must be in 0..252");
   if (zero_step < 0 || zero_step > 4095) return bad("servo.zero_step", "must be in 0..4095");
   if (!(lidar_rate_hz > 0 && lidar_rate_hz <= 500)) return bad("lidar.rate_hz", "must be in (0, 500]");
@@ -219,12 +220,19 @@ hal::Result<UnitConfig> parse_unit_config(std::string_view yaml_text, std::strin
   SWARMLOC_CFG(r.get(root, "", "encoder_rate_hz", c.encoder_rate_hz));
 
   if (const auto t = root["transport"]) {
-    SWARMLOC_CFG(r.only(t, "transport", {"kind", "host", "port", "username", "password"}));
+    SWARMLOC_CFG(r.only(t, "transport", {"kind", "host", "port", "username", "password", "password_file", "ca_file",
+                                         "cert_file", "key_file", "tls_version", "verify_hostname"}));
     SWARMLOC_CFG(r.get(t, "transport", "kind", c.transport.kind));
     SWARMLOC_CFG(r.get(t, "transport", "host", c.transport.host));
     SWARMLOC_CFG(r.get(t, "transport", "port", c.transport.port));
     SWARMLOC_CFG(r.get(t, "transport", "username", c.transport.username));
     SWARMLOC_CFG(r.get(t, "transport", "password", c.transport.password));
+    SWARMLOC_CFG(r.get(t, "transport", "password_file", c.transport.password_file));
+    SWARMLOC_CFG(r.get(t, "transport", "ca_file", c.transport.tls.ca_file));
+    SWARMLOC_CFG(r.get(t, "transport", "cert_file", c.transport.tls.cert_file));
+    SWARMLOC_CFG(r.get(t, "transport", "key_file", c.transport.tls.key_file));
+    SWARMLOC_CFG(r.get(t, "transport", "tls_version", c.transport.tls.version));
+    SWARMLOC_CFG(r.get(t, "transport", "verify_hostname", c.transport.tls.verify_hostname));
   }
   auto endpoint = [&](const YAML::Node& n, const std::string& key, Endpoint& out) -> std::optional<hal::Error> {
     std::string text;

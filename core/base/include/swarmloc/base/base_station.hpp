@@ -7,6 +7,8 @@
 // base.yaml:
 //   swarm: lab
 //   transport: {kind: mqtt, host: 127.0.0.1, port: 1883}
+//              # broker security (docs/security.md): username: base, password_file: secrets/base,
+//              # ca_file: ca.crt, [cert_file, key_file, tls_version, verify_hostname]
 //   estimator: {plugin: gaussian, params: {}}
 //   rate_hz: 1          # estimator runs
 //   window_s: 60        # measurements older than this leave the window
@@ -32,6 +34,7 @@
 #include "swarmloc/estimator/plugin.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/runtime/log.hpp"
+#include "swarmloc/transport/mqtt.hpp"
 #include "swarmloc/transport/sequence.hpp"
 #include "swarmloc/transport/transport.hpp"
 
@@ -49,6 +52,7 @@ struct BaseConfig {
   std::string transport_kind = "in_process";
   std::string host = "127.0.0.1";
   int port = 1883;
+  transport::MqttCredentials credentials;  // transport.username, password_file, ca_file, ... (paths as written)
   estimator::EstimatorSelection estimator;
   double rate_hz = 1.0;
   double window_s = 60.0;

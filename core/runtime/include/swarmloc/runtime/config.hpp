@@ -5,6 +5,8 @@
 //   unit: S1
 //   swarm: lab
 //   transport: {kind: mqtt, host: 127.0.0.1, port: 1883}     # or in_process (sim only)
+//              # broker security (docs/security.md): username: S1, password_file: secrets/S1,
+//              # ca_file: ca.crt, [cert_file, key_file, tls_version, verify_hostname]
 //   servo:  {endpoint: "serial:/dev/swarmloc/dxl?baud=1000000", id: 1, zero_step: 2037}
 //   lidar:  {endpoint: "i2c:/dev/i2c-1", rate_hz: 20, require_schedule: true,
 //            model: {k: 0.1007, b: 2.6578, sigma_cm: [[500, 4], [1000, 2], ...]},
@@ -30,6 +32,7 @@
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/sensors/interpolated_table.hpp"
 #include "swarmloc/sensors/lidar_model.hpp"
+#include "swarmloc/transport/mqtt.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
 
 namespace swarmloc::runtime {
@@ -64,6 +67,11 @@ struct TransportConfig {
   std::string host = "127.0.0.1";
   int port = 1883;
   std::string username, password;
+  // Relative paths are relative to the config file's folder; read when the unit connects
+  // (transport::apply_credentials), so a missing file is named with its key then.
+  std::string password_file;
+  transport::MqttConfig::Tls tls;  // keys ca_file, cert_file, key_file, tls_version, verify_hostname
+  [[nodiscard]] transport::MqttCredentials credentials() const { return {username, password, password_file, tls}; }
 };
 
 struct UnitConfig {
