@@ -96,10 +96,8 @@ struct MqttTransport::Impl {
     while (!stopping) {
       const int rc = mosquitto_loop_forever(mosq, 100, 1);
       if (stopping) break;
-      if (rc != MOSQ_ERR_TLS) {  // a TLS failure was already reported through the log callback
-        std::lock_guard lock(mutex);
-        stats.last_connect_error = fmt::format("broker {}:{}: {}", config.host, config.port, mosquitto_strerror(rc));
-      }
+      if (rc != MOSQ_ERR_TLS)  // a TLS failure was already reported through the log callback
+        note_connect_error(false, false, fmt::format("broker {}:{}: {}", config.host, config.port, mosquitto_strerror(rc)));
       {
         std::unique_lock lock(stop_mutex);
         stop_cv.wait_for(lock, std::chrono::seconds(std::max({1u, config.reconnect_delay_s, config.reconnect_delay_max_s})),
@@ -117,7 +115,19 @@ struct MqttTransport::Impl {
   std::vector<Sub> subs;
   std::deque<Pending> outbox;
   std::deque<Message> inbox;
-  TransportStats stats;
+  TransportStats stats;  // without the connect-error fields below
+
+  // Connection failures have a mutex of their own: the log callback may run inside any
+  // libmosquitto call, including those made with `mutex` held, and must never wait for it.
+  mutable std::mutex error_mutex;
+  std::uint64_t auth_failures = 0, tls_failures = 0;
+  std::string last_connect_error;
+  void note_connect_error(bool auth, bool tls, std::string message) {
+    std::lock_guard lock(error_mutex);
+    auth_failures += auth ? 1 : 0;
+    tls_failures += tls ? 1 : 0;
+    last_connect_error = std::move(message);
+  }
 
   // Both called with `mutex` held.
   void send_locked(Pending& p) {
@@ -132,23 +142,23 @@ struct MqttTransport::Impl {
   }
 
   void on_connect(int rc) {
-    std::lock_guard lock(mutex);
     if (rc != 0) {
       // MQTT 3.1.1 CONNACK 4 = bad user name or password, 5 = not authorised (mosquitto 2.0
       // answers 5 for both an anonymous client and a wrong password). libmosquitto drops the
       // connection and retries after the back-off; the reason is kept for the operator.
       const bool auth = rc == 4 || rc == 5;
-      if (auth) ++stats.auth_failures;
-      stats.last_connect_error =
+      note_connect_error(
+          auth, false,
           auth ? fmt::format("broker {}:{} refused {}: {} (check transport.username and password_file against the "
                              "broker's password file)",
                              config.host, config.port,
                              config.username.empty() ? std::string("an anonymous client") : "user '" + config.username + "'",
                              mosquitto_connack_string(rc))
-               : fmt::format("broker {}:{} refused the connection: {}", config.host, config.port, mosquitto_connack_string(rc));
+               : fmt::format("broker {}:{} refused the connection: {}", config.host, config.port, mosquitto_connack_string(rc)));
       changed.notify_all();
       return;
     }
+    std::lock_guard lock(mutex);
     is_connected = true;
     ++stats.connects;
     pending_subacks = 0;
@@ -181,14 +191,12 @@ struct MqttTransport::Impl {
     if (level != MOSQ_LOG_ERR || text == nullptr) return;
     const std::string_view t(text);
     if (t.find("OpenSSL") == std::string_view::npos && t.find("TLS") == std::string_view::npos) return;
-    std::lock_guard lock(mutex);
-    ++stats.tls_failures;
     const bool verify = t.find("certificate verify failed") != std::string_view::npos;
-    stats.last_connect_error =
-        fmt::format("TLS with broker {}:{}: {}{}", config.host, config.port, t.substr(0, 200),
-                    verify ? " (the broker's certificate is not signed by transport.ca_file, or does not name the host)"
-                           : "");
-    changed.notify_all();
+    note_connect_error(false, true,
+                       fmt::format("TLS with broker {}:{}: {}{}", config.host, config.port, t.substr(0, 200),
+                                   verify ? " (the broker's certificate is not signed by transport.ca_file, or does not "
+                                            "name the host)"
+                                          : ""));
   }
   void on_message(const mosquitto_message* msg) {
     const std::string_view topic = msg->topic ? msg->topic : "";
@@ -360,8 +368,16 @@ bool MqttTransport::connected() const {
 }
 
 TransportStats MqttTransport::stats() const {
-  std::lock_guard lock(impl_->mutex);
-  return impl_->stats;
+  TransportStats s;
+  {
+    std::lock_guard lock(impl_->mutex);
+    s = impl_->stats;
+  }
+  std::lock_guard lock(impl_->error_mutex);
+  s.auth_failures = impl_->auth_failures;
+  s.tls_failures = impl_->tls_failures;
+  s.last_connect_error = impl_->last_connect_error;
+  return s;
 }
 
 bool MqttTransport::wait_connected(std::chrono::milliseconds timeout) {
