@@ -10,3 +10,13 @@ swarmloc_add_test(test_sim_cli_mqtt
 target_include_directories(test_sim_cli_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_sim_cli_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
+if(MOSQUITTO_FOUND)
+# Issue 9: a `swarmloc unit` process SIGKILLed and restarted mid-run (new epoch, nothing of the
+# new run lost); shares the process helpers (process.hpp) with test_sim_cli_mqtt.
+swarmloc_add_test(test_faults_mqtt
+  SOURCES test_faults_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS mqtt)
+target_include_directories(test_faults_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
+add_dependencies(test_faults_mqtt swarmloc swarmloc_estimator_gaussian)
+endif()

@@ -6,62 +6,20 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <thread>
 
 #include "broker.hpp"
-
-extern char** environ;
+#include "process.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Process {
-  pid_t pid = -1;
-  fs::path out;
-};
-
-Process spawn(const std::vector<std::string>& args, const fs::path& out) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  const std::string err = out.string() + ".err";
-  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<std::string> a = args;
-  std::vector<char*> argv;
-  for (auto& s : a) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  Process p;
-  p.out = out;
-  REQUIRE(posix_spawn(&p.pid, argv[0], &fa, nullptr, argv.data(), environ) == 0);
-  posix_spawn_file_actions_destroy(&fa);
-  return p;
-}
-
-nlohmann::json finish(const Process& p) {
-  int st = 0;
-  REQUIRE(::waitpid(p.pid, &st, 0) == p.pid);
-  std::ifstream f(p.out);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  std::ifstream e(p.out.string() + ".err");
-  std::stringstream es;
-  es << e.rdbuf();
-  INFO(p.out.string() << ": " << ss.str() << es.str().substr(0, 2000));
-  REQUIRE(WIFEXITED(st));
-  REQUIRE(WEXITSTATUS(st) == 0);
-  return nlohmann::json::parse(ss.str());
-}
+using swarmloc::test::finish;
+using swarmloc::test::Process;
+using swarmloc::test::spawn;
 
 }  // namespace
 

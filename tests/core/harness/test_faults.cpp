@@ -177,7 +177,9 @@ TEST_CASE("fault: dropped, corrupt, garbled and late Dynamixel replies are retri
 }
 
 TEST_CASE("fault: a servo overload shutdown is noticed by its alert bit, the servo rebooted and re-configured") {
-  Rig rig({fault(3.0, sim::FaultType::dxl_overload)});
+  const auto kind = GENERATE(sim::FaultType::dxl_overload, sim::FaultType::dxl_overheat);  // both Shutdown bits
+  INFO(sim::kind_name(kind));
+  Rig rig({fault(3.0, kind)});
   rig.run_to(2.99);
   rig.turn_unit(0.05);  // only a servo with torque can re-centre the landmark
   rig.run_to(7.0);
@@ -197,7 +199,9 @@ TEST_CASE("fault: a servo overload shutdown is noticed by its alert bit, the ser
 }
 
 TEST_CASE("fault: a locked-up LiDAR is power-cycled through POWER_EN and no reading from before it passes as fresh") {
-  Rig rig({fault(3.0, sim::FaultType::lidar_hang)});
+  const auto kind = GENERATE(sim::FaultType::lidar_hang, sim::FaultType::lidar_stuck_busy);
+  INFO(sim::kind_name(kind));
+  Rig rig({fault(3.0, kind)});
   rig.run_to(3.0);
   // Radially away by 600 mm (same bearing): a pre-lock-up reading reported later reads 600 mm short.
   const double k = (std::hypot(kLandmarkX, kLandmarkY) + 600) / std::hypot(kLandmarkX, kLandmarkY);

@@ -1,0 +1,75 @@
+// Test helpers for tests that run `swarmloc` processes: spawn one with stdout/stderr to files,
+// wait for it and parse its --json output, or kill it hard (a crashed or power-cut unit).
+#pragma once
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+extern char** environ;
+
+namespace swarmloc::test {
+
+struct Process {
+  pid_t pid = -1;
+  std::filesystem::path out;  // stdout; stderr goes to out + ".err"
+};
+
+inline Process spawn(const std::vector<std::string>& args, const std::filesystem::path& out) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const std::string err = out.string() + ".err";
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> a = args;
+  std::vector<char*> argv;
+  for (auto& s : a) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  Process p;
+  p.out = out;
+  REQUIRE(posix_spawn(&p.pid, argv[0], &fa, nullptr, argv.data(), environ) == 0);
+  posix_spawn_file_actions_destroy(&fa);
+  return p;
+}
+
+inline std::string slurp(const std::filesystem::path& f) {
+  std::ifstream in(f);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Waits for a normal exit with status 0 and parses its stdout as JSON.
+inline nlohmann::json finish(const Process& p) {
+  int st = 0;
+  REQUIRE(::waitpid(p.pid, &st, 0) == p.pid);
+  const std::string out = slurp(p.out), err = slurp(p.out.string() + ".err");
+  INFO(p.out.string() << ": " << out << err.substr(0, 2000));
+  REQUIRE(WIFEXITED(st));
+  REQUIRE(WEXITSTATUS(st) == 0);
+  return nlohmann::json::parse(out);
+}
+
+// SIGKILL: no handler runs, nothing is flushed (what a crash or a pulled plug does).
+inline void kill_hard(const Process& p) {
+  REQUIRE(::kill(p.pid, SIGKILL) == 0);
+  int st = 0;
+  REQUIRE(::waitpid(p.pid, &st, 0) == p.pid);
+  REQUIRE(WIFSIGNALED(st));
+  CHECK(WTERMSIG(st) == SIGKILL);
+}
+
+inline std::string swarmloc_binary() { return std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc"; }
+
+}  // namespace swarmloc::test
