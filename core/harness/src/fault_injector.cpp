@@ -147,10 +147,8 @@ hal::Status FaultInjector::inject(Harness& h, FaultRecord& r) {
 void FaultInjector::end(Harness& h, FaultRecord& r) {
   auto& d = h.devices(r.spec.unit);
   if (r.spec.type == FaultType::camera_unplug) d.camera().set_unplugged(false);
+  // The twin has no per-fault removal: this also disarms a hang/stuck-busy injected meanwhile.
   if (r.spec.type == FaultType::lidar_nack_every) d.lidar_twin().clear_faults();
-  if (r.spec.type == FaultType::camera_drop) {
-    // The fault is over once its frames have been lost; the unit still has to see one.
-  }
 }
 
 hal::Status FaultInjector::on_step(Harness& h) {
