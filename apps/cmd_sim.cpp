@@ -32,8 +32,8 @@ struct SimOptions {
   long long seed = -1;
   bool json = false;
   bool realtime = false;
-  std::string plugin = "gaussian";
-  std::string params = "{}";
+  std::string plugin;  // empty: the scenario's estimator (else gaussian)
+  std::string params;  // empty: the chosen plugin's params from the scenario, else {}
   int subsample = 1;
   int max_measurements = 0;
   int threads = 0;
@@ -174,8 +174,8 @@ void register_sim(CLI::App& root) {
   cmd->add_option("--seed", o->seed, "Random seed (default: the scenario's)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", o->json, "Print the report.json metrics on stdout");
   cmd->add_flag("--realtime", o->realtime, "Pace simulated time to the wall clock");
-  cmd->add_option("--plugin", o->plugin, "Estimator plugin of the base station (gaussian, joint, ...)");
-  cmd->add_option("--params", o->params, "Estimator parameters as a JSON object");
+  cmd->add_option("--plugin", o->plugin, "Estimator plugin of the base station (gaussian, joint, tracker, ...; default: the scenario's estimator, else gaussian)");
+  cmd->add_option("--params", o->params, "Estimator parameters as a JSON object (default: the scenario's, for its plugin)");
   cmd->add_option("--subsample", o->subsample, "Keep every n-th grid position/trial (quick looks, tests)")->check(CLI::PositiveNumber);
   cmd->add_option("--max-measurements", o->max_measurements, "Cap measurements per position/pair (quick looks, tests)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--threads", o->threads, "Worker threads for independent trials (default: all cores)")->check(CLI::NonNegativeNumber);

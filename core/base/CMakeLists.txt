@@ -1,6 +1,6 @@
 # swarmloc_base: the base station (issue 7): measurement window with sequence accounting,
 # the estimator plugin at a set rate, pose publication and the LiDAR schedule.
-add_library(swarmloc_base src/base_station.cpp)
+add_library(swarmloc_base src/base_station.cpp src/assignment.cpp)
 target_include_directories(swarmloc_base PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_base
   PUBLIC swarmloc_hal swarmloc_transport swarmloc_estimator swarmloc_estimation swarmloc_runtime yaml-cpp

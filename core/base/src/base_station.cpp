@@ -43,6 +43,12 @@ hal::Status BaseConfig::validate() const {
   if (!(slot_s > 0.02)) return bad("schedule.slot_s", "must be > 0.02 (a LiDAR reading takes up to 20 ms)");
   if (horizon_slots < 1 || horizon_slots > static_cast<int>(transport::kMaxScheduleSlots))
     return bad("schedule.horizon_slots", fmt::format("must be in 1..{}", transport::kMaxScheduleSlots));
+  if (assignment.enabled) {
+    SWARMLOC_TRY(assignment.validate(src));
+    // One slot per assigned target per horizon slot must fit in one schedule message.
+    if (static_cast<std::size_t>(horizon_slots * assignment.targets_per_unit) > transport::kMaxScheduleSlots)
+      return bad("assignment.targets_per_unit", fmt::format("times schedule.horizon_slots must be at most {}", transport::kMaxScheduleSlots));
+  }
   if (units.empty()) return bad("units", "at least one unit is needed");
   std::set<std::string> ids;
   for (std::size_t i = 0; i < units.size(); ++i) {
@@ -73,7 +79,7 @@ hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::strin
   }
   if (!root.IsMap()) return bad("(top level)", "must be a mapping");
   static const std::set<std::string> kTop{"swarm", "transport", "estimator", "rate_hz", "window_s",
-                                          "max_measurements", "schedule", "units", "landmarks"};
+                                          "max_measurements", "schedule", "units", "landmarks", "assignment"};
   for (const auto& kv : root)
     if (!kTop.count(kv.first.as<std::string>()))
       return bad(kv.first.as<std::string>(), "unknown key (swarm, transport, estimator, rate_hz, window_s, max_measurements, schedule, units, landmarks)");
@@ -124,6 +130,26 @@ hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::strin
       if (s["horizon_slots"]) c.horizon_slots = s["horizon_slots"].as<int>();
       key = "schedule.enabled";
       if (s["enabled"]) c.schedule_enabled = s["enabled"].as<bool>();
+    }
+    if (const auto a = root["assignment"]) {
+      static const std::set<std::string> kKeys{"enabled", "targets_per_unit", "period_s", "min_range_mm", "max_range_mm",
+                                               "clearance_mm", "hysteresis", "max_speed_mm_s"};
+      if (!a.IsMap()) return bad("assignment", "must be a mapping");
+      for (const auto& kv : a)
+        if (!kKeys.count(kv.first.as<std::string>()))
+          return bad("assignment." + kv.first.as<std::string>(),
+                     "unknown key (enabled, targets_per_unit, period_s, min_range_mm, max_range_mm, clearance_mm, hysteresis, max_speed_mm_s)");
+      auto& ac = c.assignment;
+      key = "assignment.enabled";
+      ac.enabled = a["enabled"] ? a["enabled"].as<bool>() : true;
+      key = "assignment.targets_per_unit";
+      if (a["targets_per_unit"]) ac.targets_per_unit = a["targets_per_unit"].as<int>();
+      for (auto [name, field] : {std::pair{"period_s", &ac.period_s}, {"min_range_mm", &ac.min_range_mm},
+                                 {"max_range_mm", &ac.max_range_mm}, {"clearance_mm", &ac.clearance_mm},
+                                 {"hysteresis", &ac.hysteresis}, {"max_speed_mm_s", &ac.max_speed_mm_s}}) {
+        key = std::string("assignment.") + name;
+        if (a[name]) *field = a[name].as<double>();
+      }
     }
     key = "units";
     const auto us = root["units"];
@@ -212,7 +238,19 @@ BaseStation::BaseStation(BaseConfig config, estimator::Estimator estimator, tran
       clock_(clock),
       log_(log ? std::move(log) : runtime::null_sink()) {
   for (const auto& u : config_.units) unit_ids_.insert(u.id);
-  groups_ = lidar_groups(config_.units);
+  if (config_.assignment.enabled) {
+    // Until the base has estimates, the plan is each unit's first candidates (its config
+    // lists them in order of preference, e.g. nearest first at deployment).
+    std::vector<BaseUnit> planned = config_.units;
+    for (auto& u : planned) {
+      if (u.targets.size() > static_cast<std::size_t>(config_.assignment.targets_per_unit))
+        u.targets.resize(static_cast<std::size_t>(config_.assignment.targets_per_unit));
+      assigned_[u.id] = u.targets;
+    }
+    groups_ = lidar_groups(planned);
+  } else {
+    groups_ = lidar_groups(config_.units);
+  }
   epoch_ = static_cast<std::uint64_t>(
       std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
 }
@@ -226,6 +264,7 @@ hal::Status BaseStation::start() {
   const auto now = clock_.now();
   next_schedule_ = now;
   next_solve_ = now + secs(1.0 / config_.rate_hz);
+  next_assignment_ = now + secs(config_.assignment.period_s);
   std::string g;
   for (const auto& grp : groups_) g += fmt::format("{}[{}]", g.empty() ? "" : " ", fmt::join(grp, ","));
   log_(runtime::LogLevel::info, "base",
@@ -303,7 +342,62 @@ hal::Result<estimation::Solution> BaseStation::solve_now() {
   last_problem_ = problem;
   last_ = *s;
   publish_poses(problem, *s);
+  if (config_.assignment.enabled) remember_estimates(problem, *s);
   return s;
+}
+
+void BaseStation::remember_estimates(const estimation::Problem& p, const estimation::Solution& s) {
+  const double t = seconds(clock_.now());
+  for (std::size_t i = 0; i < p.units.size(); ++i) {
+    if (s.units[i].resolution == estimation::Resolution::unresolved) continue;
+    seen_[p.units[i].id] = {s.units[i].pose, s.units[i].resolution == estimation::Resolution::full_pose, t};
+  }
+}
+
+void BaseStation::reassign() {
+  const auto& ac = config_.assignment;
+  const double now = seconds(clock_.now());
+  std::vector<NodeState> nodes;
+  std::vector<AssignedUnit> units;
+  for (const auto& u : config_.units) {
+    NodeState n;
+    n.id = u.id;
+    n.known = u.pose.has_value();
+    if (u.pose) {
+      n.has_position = n.has_heading = true;
+      n.x_mm = u.pose->mean.x_mm;
+      n.y_mm = u.pose->mean.y_mm;
+      n.sigma_mm = std::sqrt(std::max(0.0, u.pose->cov.topLeftCorner<2, 2>().trace()));
+    } else if (auto f = seen_.find(u.id); f != seen_.end()) {
+      n.has_position = true;
+      n.has_heading = f->second.has_heading;
+      n.x_mm = f->second.pose.mean.x_mm;
+      n.y_mm = f->second.pose.mean.y_mm;
+      // An estimate the estimator no longer updates ages at the fastest the robots drive.
+      n.sigma_mm = std::hypot(std::sqrt(std::max(0.0, f->second.pose.cov.topLeftCorner<2, 2>().trace())),
+                              ac.max_speed_mm_s * (now - f->second.t));
+    }
+    nodes.push_back(n);
+    auto cur = assigned_.find(u.id);
+    units.push_back({u.id, u.targets, cur != assigned_.end() ? cur->second : u.targets});
+  }
+  const auto lists = assign_targets(units, nodes, ac);
+  ++stats_.assignments;
+  bool changed = false;
+  for (std::size_t i = 0; i < units.size(); ++i) {
+    auto& slot = assigned_[units[i].id];
+    if (slot != lists[i]) {
+      if (!slot.empty() || !lists[i].empty()) ++stats_.retargets;
+      slot = lists[i];
+      changed = true;
+    }
+  }
+  if (!changed) return;
+  // Facing pairs follow the new targets (§5.3.1); the schedule goes out now.
+  std::vector<BaseUnit> assigned_units = config_.units;
+  for (auto& u : assigned_units) u.targets = assigned_[u.id];
+  groups_ = lidar_groups(assigned_units);
+  next_schedule_ = clock_.now();
 }
 
 void BaseStation::publish_poses(const estimation::Problem& p, const estimation::Solution& s) {
@@ -339,7 +433,15 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
     const double start = static_cast<double>(n) * slot;
     // With a single group nobody faces anybody: the slots join up without guards.
     const double end = start + slot * (groups_.size() == 1 ? 1.0 : 1.0 - kGuardFraction);
-    for (const auto& id : group) per_unit[id].push_back({"", start, end});
+    for (const auto& id : group) {
+      auto a = assigned_.find(id);
+      if (!config_.assignment.enabled || a == assigned_.end() || a->second.empty()) {
+        per_unit[id].push_back({"", start, end});
+        continue;
+      }
+      // The assignment rides on the schedule: the unit may fire at exactly these targets.
+      for (const auto& target : a->second) per_unit[id].push_back({target, start, end});
+    }
   }
   for (auto& [id, slots] : per_unit) {
     transport::Schedule s;
@@ -361,7 +463,16 @@ hal::TimePoint BaseStation::step() {
     (void)solve_now();
     next_solve_ = now + secs(1.0 / config_.rate_hz);
   }
-  return std::min(next_schedule_, next_solve_);
+  if (config_.assignment.enabled && now >= next_assignment_) {
+    reassign();
+    next_assignment_ = now + secs(config_.assignment.period_s);
+    if (now >= next_schedule_) {  // a changed assignment goes out at once
+      publish_schedules(now);
+      next_schedule_ = now + secs(config_.slot_s * std::max(1, config_.horizon_slots / 2));
+    }
+  }
+  if (!config_.assignment.enabled) return std::min(next_schedule_, next_solve_);
+  return std::min({next_schedule_, next_solve_, next_assignment_});
 }
 
 }  // namespace swarmloc::base

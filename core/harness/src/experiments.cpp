@@ -390,7 +390,9 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
   const std::string trial_name = swarm ? "swarm" : "network";
   const int k = o.max_measurements > 0 ? std::min(10, o.max_measurements) : 10;
   // Who measures whom: the network's neighbours within the working range (the operator's
-  // plan); a swarm unit takes its three nearest at the start.
+  // plan). A swarm unit can detect every other unit (it has their colours) and the base
+  // assigns it targets from its estimates as they move; its initial plan is its nearest ones
+  // at deployment, the order its candidates are listed in.
   std::vector<UnitPlan> plans;
   for (const auto& u : world.units()) {
     std::vector<std::pair<double, std::string>> near;
@@ -400,8 +402,12 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
         const double d = sim::distance(p, world.unit_pose(v.id)->position());
         if (d <= e.max_range_mm) near.push_back({d, v.id});
       }
+    if (swarm) {
+      near.clear();
+      for (const auto& v : world.units())
+        if (v.id != u.id) near.push_back({sim::distance(p, world.unit_pose(v.id)->position()), v.id});
+    }
     std::sort(near.begin(), near.end());
-    if (swarm && near.size() > 3) near.resize(3);
     UnitPlan plan{u.id, {}, k, true};
     for (const auto& [d, id] : near) plan.targets.push_back(id);
     if (!plan.targets.empty()) plans.push_back(std::move(plan));
@@ -409,6 +415,11 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
   auto ho = harness_options(sc, o, seed);
   // Moving units: the base forgets measurements older than the window (where a unit was).
   if (swarm && !(o.window_s > 0)) ho.window_s = kSwarmWindowS;
+  if (swarm) {
+    ho.assignment.enabled = true;
+    ho.assignment.max_range_mm = e.max_range_mm;
+    ho.target_timeout_s = kSwarmTargetTimeoutS;
+  }
   auto h = Harness::create(world, plans, ho);
   if (!h) return part.error = h.error(), part;
   Harness& harness = **h;
@@ -508,7 +519,25 @@ std::optional<hal::Error> first_error(const std::vector<Part>& parts) {
 
 }  // namespace
 
-hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& o, sim::Report& report) {
+sim::EstimatorChoice resolve_estimator(const sim::Scenario& sc, const RunOptions& o) {
+  sim::EstimatorChoice c = sc.estimator.value_or(sim::EstimatorChoice{"gaussian", "{}"});
+  if (!o.plugin.empty() && o.plugin != c.plugin) c = {o.plugin, "{}"};
+  if (!o.plugin_params.empty()) c.params_json = o.plugin_params;
+  return c;
+}
+
+hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& options, sim::Report& report) {
+  RunOptions o = options;
+  const auto chosen = resolve_estimator(sc, options);
+  o.plugin = chosen.plugin;
+  o.plugin_params = chosen.params_json;
+  // Only the scenario's choice can fail to load here without the user having typed it: say
+  // where it came from.
+  const bool from_file = sc.estimator && options.plugin.empty() && options.plugin_params.empty();
+  if (auto est = estimator::Estimator::open(o.plugin, o.plugin_params); !est) {
+    if (!from_file) return std::move(est).error();
+    return hal::make_error(est.error().kind, fmt::format("{}: estimator: {}", sc.file.string(), est.error().message));
+  }
   const std::uint64_t seed = o.seed.value_or(sc.seed);
   const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   RunSummary total;

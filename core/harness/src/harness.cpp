@@ -96,6 +96,7 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
   bc.window_s = h->options_.window_s;
   bc.max_measurements = 1'000'000;
   bc.slot_s = 0.5;
+  bc.assignment = h->options_.assignment;
   std::uint64_t k = 0;
   for (const auto& plan : plans) {
     const sim::UnitSpec* spec = world.unit(plan.id);

@@ -116,6 +116,7 @@ hal::Status UnitRuntime::configure() {
   SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::schedule, config_.unit, [this](const transport::Message& m) {
     const auto& s = std::get<transport::Schedule>(m);
     slots_ = s.slots;
+    apply_assignment(slots_);
   }));
   SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::pose, config_.unit, [this](const transport::Message& m) {
     pose_ = std::get<transport::PoseEstimate>(m);
@@ -200,8 +201,51 @@ void UnitRuntime::set_phase(TargetPhase p) {
   phase_ = p;
 }
 
+std::vector<std::string> UnitRuntime::active_targets() const {
+  std::vector<std::string> ids;
+  for (std::size_t i : active_) ids.push_back(config_.targets[i].id);
+  return ids;
+}
+
+void UnitRuntime::apply_assignment(const std::vector<transport::ScheduleSlot>& slots) {
+  std::vector<std::size_t> wanted;
+  bool unknown = false;
+  for (const auto& slot : slots) {
+    if (slot.target.empty()) continue;
+    std::size_t i = 0;
+    while (i < config_.targets.size() && config_.targets[i].id != slot.target) ++i;
+    if (i == config_.targets.size()) {
+      unknown = true;  // no colour model for it: this unit cannot find it
+      continue;
+    }
+    if (std::find(wanted.begin(), wanted.end(), i) == wanted.end()) wanted.push_back(i);
+  }
+  if (unknown) ++stats_.unknown_assigned;
+  if (wanted.empty()) {  // no named target (or none it knows): its own cycle over every target
+    for (std::size_t i = 0; i < config_.targets.size(); ++i) wanted.push_back(i);
+  }
+  if (wanted == active_) return;
+  active_ = std::move(wanted);
+  ++stats_.retargets;
+  log(LogLevel::info, fmt::format("targets: {}", fmt::join(active_targets(), ", ")));
+  if (auto it = std::find(active_.begin(), active_.end(), target_); it != active_.end()) {
+    cycle_pos_ = static_cast<std::size_t>(it - active_.begin());  // the current visit goes on
+    return;
+  }
+  if (state_ == State::unconfigured) return;
+  cycle_pos_ = 0;
+  restart_cycle(active_.front());
+  detectors_[target_]->reset();
+}
+
 void UnitRuntime::restart_cycle(std::size_t index) {
-  target_ = index % config_.targets.size();
+  if (active_.empty())
+    for (std::size_t i = 0; i < config_.targets.size(); ++i) active_.push_back(i);
+  index %= config_.targets.size();
+  auto it = std::find(active_.begin(), active_.end(), index);
+  if (it == active_.end()) it = active_.begin();
+  cycle_pos_ = static_cast<std::size_t>(it - active_.begin());
+  target_ = *it;
   readings_ = 0;
   locked_ = 0;
   pending_.clear();
@@ -216,8 +260,9 @@ void UnitRuntime::next_target(bool completed) {
     ++stats_.targets_timed_out;
     log(LogLevel::info, fmt::format("{}: not found within {} s, next target", current_target(), config_.target_timeout_s));
   }
-  restart_cycle(target_ + 1);
-  if (config_.targets.size() > 1) detectors_[target_]->reset();
+  const std::size_t before = target_;
+  restart_cycle(active_[(cycle_pos_ + 1) % active_.size()]);
+  if (target_ != before) detectors_[target_]->reset();
 }
 
 hal::Status UnitRuntime::sample_encoder(hal::TimePoint) {

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 
@@ -85,4 +86,72 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   CHECK(best < 600.0);  // 307 mm measured with the gaussian plugin
   CHECK(m["position_rmse_mm"].get<double>() < 3000.0);  // 1645 mm measured
   CHECK(s->duplicates == 0);
+}
+
+namespace {
+// Two units (one anchor) for 2 s of simulated time on a small camera: cheap enough to run on
+// the wall clock.
+sim::Scenario tiny_swarm(double duration_s) {
+  auto s = sim::parse_scenario(
+      "name: tiny\nworld:\n  camera: {width: 320, height: 180}\n"
+      "swarm: {count: 2, known: 1, area: [0, 0, 3000, 3000], speed_mm_s: 100, waypoints: 3}\n"
+      "experiment: {kind: swarm, duration_s: " + std::to_string(duration_s) + "}\n",
+      "tiny.yaml");
+  REQUIRE(s.ok());
+  return std::move(s).value();
+}
+
+double run_wall_s(const sim::Scenario& sc, bool realtime, harness::RunSummary& summary) {
+  harness::RunOptions o;
+  o.threads = 1;
+  o.realtime = realtime;
+  sim::Report report(sc.name);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto s = harness::run_scenario(sc, o, report);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  REQUIRE(s.ok());
+  summary = *s;
+  return wall;
+}
+}  // namespace
+
+TEST_CASE("--realtime paces simulated time to the wall clock; without it the run is faster than real time") {
+  const auto sc = tiny_swarm(1.5);
+  harness::RunSummary fast, paced;
+  const double wall_fast = run_wall_s(sc, false, fast);
+  const double wall_paced = run_wall_s(sc, true, paced);
+  INFO("fast " << wall_fast << " s wall, paced " << wall_paced << " s wall for " << paced.simulated_s << " s simulated");
+  REQUIRE(paced.simulated_s == Approx(1.5).margin(0.05));
+  CHECK(wall_paced >= 0.95 * paced.simulated_s);  // never ahead of the wall clock
+  CHECK(wall_paced <= paced.simulated_s + 1.0);   // and not far behind it (a loaded CI machine)
+  CHECK(wall_fast < 0.6 * fast.simulated_s);
+  CHECK(paced.frames > 0);
+}
+
+TEST_CASE("the scenario's estimator key chooses the base's plugin; --plugin overrides it; a bad one names file and key") {
+  auto sc = tiny_swarm(0.5);
+  sc.estimator = sim::EstimatorChoice{"tracker", R"({"accel_noise": 3000})"};
+  harness::RunOptions o;
+  CHECK(harness::resolve_estimator(sc, o).plugin == "tracker");
+  CHECK(harness::resolve_estimator(sc, o).params_json == R"({"accel_noise": 3000})");
+  o.plugin = "gaussian";  // another plugin: the scenario's params are not for it
+  CHECK(harness::resolve_estimator(sc, o).plugin == "gaussian");
+  CHECK(harness::resolve_estimator(sc, o).params_json == "{}");
+  o.plugin_params = R"({"refine_within_wave": true})";
+  CHECK(harness::resolve_estimator(sc, o).params_json == R"({"refine_within_wave": true})");
+  sim::Scenario plain = sc;
+  plain.estimator.reset();
+  CHECK(harness::resolve_estimator(plain, harness::RunOptions{}).plugin == "gaussian");
+
+  harness::RunOptions run;
+  run.threads = 1;
+  sim::Report report(sc.name);
+  REQUIRE(harness::run_scenario(sc, run, report).ok());
+  CHECK(nlohmann::json::parse(report.metrics_json())["metrics"]["plugin"] == "tracker");
+  sc.estimator = sim::EstimatorChoice{"tracker", R"({"no_such_param": 1})"};
+  sim::Report bad(sc.name);
+  auto r = harness::run_scenario(sc, run, bad);
+  REQUIRE_FALSE(r.ok());
+  CHECK_THAT(r.error().message, Catch::Contains("tiny.yaml: estimator:"));
+  CHECK_THAT(r.error().message, Catch::Contains("no_such_param"));
 }

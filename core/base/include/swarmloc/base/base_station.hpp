@@ -14,6 +14,7 @@
 //   window_s: 60        # measurements older than this leave the window
 //   max_measurements: 20000
 //   schedule: {slot_s: 0.5, horizon_slots: 8, enabled: true}
+//   assignment: {enabled: false, targets_per_unit: 3, period_s: 5}   # assignment.hpp
 //   units:
 //     - {id: S1, known: true, pose: [0, 0, 0], targets: [S2, S3]}
 //     - {id: S2, targets: [S1]}
@@ -29,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "swarmloc/base/assignment.hpp"
 #include "swarmloc/estimation/problem.hpp"
 #include "swarmloc/estimator/config.hpp"
 #include "swarmloc/estimator/plugin.hpp"
@@ -43,7 +45,8 @@ namespace swarmloc::base {
 struct BaseUnit {
   std::string id;
   std::optional<geometry::PoseGaussian> pose;  // known (anchor) units
-  std::vector<std::string> targets;            // whom its LiDAR may point at (schedule)
+  std::vector<std::string> targets;            // whom its LiDAR may point at (schedule);
+                                               // with assignment: whom it can detect
 };
 
 struct BaseConfig {
@@ -60,6 +63,7 @@ struct BaseConfig {
   bool schedule_enabled = true;
   double slot_s = 0.5;
   int horizon_slots = 8;
+  AssignmentConfig assignment;
   std::vector<BaseUnit> units;
   std::vector<std::string> landmarks;
 
@@ -84,6 +88,8 @@ struct BaseStats {
   std::uint64_t poses_published = 0;
   std::uint64_t schedules_published = 0;
   std::uint64_t window_evicted = 0;
+  std::uint64_t assignments = 0;     // assignment rounds run
+  std::uint64_t retargets = 0;       // units whose target list changed in a round
 };
 
 class BaseStation {
@@ -112,11 +118,16 @@ class BaseStation {
   // Every accepted measurement (the simulator records them).
   void set_measurement_listener(std::function<void(const transport::Measurement&)> l) { listener_ = std::move(l); }
   void clear_window() { window_.clear(); }
+  // The targets each unit is told to range now (assignment enabled), by unit id.
+  [[nodiscard]] const std::map<std::string, std::vector<std::string>>& assignment() const { return assigned_; }
+  // Runs an assignment round now (also done every assignment.period_s by step()).
+  void reassign();
 
  private:
   void on_measurement(const transport::Measurement& m);
   void publish_schedules(hal::TimePoint now);
   void publish_poses(const estimation::Problem& p, const estimation::Solution& s);
+  void remember_estimates(const estimation::Problem& p, const estimation::Solution& s);
   [[nodiscard]] double seconds(hal::TimePoint t) const;
 
   BaseConfig config_;
@@ -134,6 +145,15 @@ class BaseStation {
   estimation::Problem last_problem_;
   BaseStats stats_;
   std::function<void(const transport::Measurement&)> listener_;
+  // Assignment: the newest estimate of every unit and when it was made (s), the lists sent.
+  struct Seen {
+    geometry::PoseGaussian pose;
+    bool has_heading = false;
+    double t = 0;
+  };
+  std::map<std::string, Seen> seen_;
+  std::map<std::string, std::vector<std::string>> assigned_;
+  hal::TimePoint next_assignment_{};
 };
 
 }  // namespace swarmloc::base

@@ -44,6 +44,9 @@ struct HarnessOptions {
   // measurement sets, so their window is unbounded; a moving swarm needs a short one, or
   // measurements of where a unit was spoil where it is.
   double window_s = 1e6;
+  // The base re-chooses targets from its estimates (the moving swarm); plans then list every
+  // target a unit can detect, in order of preference (the first ones are the initial plan).
+  base::AssignmentConfig assignment;
   runtime::LogSink log = runtime::null_sink();
   // Injected at their world times while run_until steps (fault_injector.hpp); every fault
   // must name a planned unit.
@@ -100,8 +103,11 @@ class Harness {
 
 struct RunOptions {
   std::optional<std::uint64_t> seed;  // overrides the scenario's
-  std::string plugin = "gaussian";
-  std::string plugin_params = "{}";
+  // The base's estimator: empty = the scenario's `estimator:` (else gaussian). A plugin other
+  // than the scenario's starts from empty params (the scenario's are for its own plugin);
+  // non-empty plugin_params replace the params either way.
+  std::string plugin;
+  std::string plugin_params;
   bool realtime = false;
   // Smoke tests: keep every n-th grid position / trial / speed, and cap measurement counts.
   int subsample = 1;
@@ -128,6 +134,12 @@ struct RunSummary {
 // A swarm unit at 100 mm/s moves 1 m in 10 s: a window of that length keeps the measurements
 // of where it is now, and still holds a full round of each unit's three targets.
 inline constexpr double kSwarmWindowS = 10.0;
+// A swarm unit gives up on an assigned target it cannot find after one full search sweep and
+// a bit (8 steps of ≈ 1 s): the base reassigns every few seconds anyway.
+inline constexpr double kSwarmTargetTimeoutS = 12.0;
+
+// The estimator a run uses: the command line's over the scenario's over gaussian.
+sim::EstimatorChoice resolve_estimator(const sim::Scenario& scenario, const RunOptions& options);
 
 // Runs the scenario's experiment through the full stack and fills `report`.
 hal::Result<RunSummary> run_scenario(const sim::Scenario& scenario, const RunOptions& options, sim::Report& report);

@@ -6,6 +6,10 @@
 //
 // A unit with several targets cycles through them: search, acquire (lock_frames centred
 // detections), take K readings, next. A target not found within target_timeout is skipped.
+// Target selection: when the base's schedule slots name targets (its assignment, see
+// core/base assignment.hpp), the unit cycles through exactly those of its configured targets,
+// in the order named, finishing the current visit if that target stays named; slots that name
+// none leave it cycling through all its configured targets.
 //
 // Lifecycle (STYLE.md, after ros2_control): unconfigured -configure-> inactive -activate->
 // active -(device error)-> error -recover-> active | -stop-> finished. Nothing is commanded
@@ -74,6 +78,8 @@ struct RuntimeStats {
   std::uint64_t targets_timed_out = 0;
   std::uint64_t device_errors = 0;
   std::uint64_t recoveries = 0;
+  std::uint64_t retargets = 0;            // target cycles changed by the base's assignment
+  std::uint64_t unknown_assigned = 0;     // schedules naming a target the config has no colours for
   // The servo's alert bit (Hardware Error Status != 0, e.g. overload): the unit reboots it
   // (REBOOT is the only way out of a shutdown, e-manual "Shutdown") and re-applies its config.
   std::uint64_t servo_hardware_errors = 0;
@@ -114,9 +120,12 @@ class UnitRuntime {
   // Whether the LiDAR may fire at `t` (always, when the config does not require a schedule).
   [[nodiscard]] bool lidar_allowed(hal::TimePoint t) const;
 
-  // Restarts the target cycle at target `index` (a new K readings): the simulator's
-  // "the landmark was moved" (§5.1.1) and an operator's re-measure.
+  // Restarts the target cycle at configured target `index` (a new K readings): the simulator's
+  // "the landmark was moved" (§5.1.1) and an operator's re-measure. A target outside the
+  // assigned cycle restarts at the cycle's first.
   void restart_cycle(std::size_t index = 0);
+  // The configured targets the unit cycles through now, in order (ids).
+  [[nodiscard]] std::vector<std::string> active_targets() const;
   // Called for every published measurement (the simulator records truth beside it).
   void set_measurement_listener(std::function<void(const transport::Measurement&)> listener) {
     listener_ = std::move(listener);
@@ -141,6 +150,7 @@ class UnitRuntime {
   hal::Status process_frame(hal::TimePoint now);
   void resolve_pending(hal::TimePoint now);
   void next_target(bool completed);
+  void apply_assignment(const std::vector<transport::ScheduleSlot>& slots);
   void set_phase(TargetPhase p);
   [[nodiscard]] double seconds(hal::TimePoint t) const;
 
@@ -179,6 +189,8 @@ class UnitRuntime {
   bool have_frame_ = false;
   RuntimeStats stats_;
   std::function<void(const transport::Measurement&)> listener_;
+  std::vector<std::size_t> active_;  // indices into config_.targets, the cycle's order
+  std::size_t cycle_pos_ = 0;        // target_ == active_[cycle_pos_]
 };
 
 }  // namespace swarmloc::runtime

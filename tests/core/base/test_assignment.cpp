@@ -1,0 +1,181 @@
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "swarmloc/base/assignment.hpp"
+#include "swarmloc/base/base_station.hpp"
+#include "swarmloc/transport/in_process.hpp"
+
+using namespace swarmloc;
+using namespace std::chrono_literals;
+
+namespace {
+
+base::NodeState placed(std::string id, double x, double y, double sigma = 0, bool known = false) {
+  base::NodeState n;
+  n.id = std::move(id);
+  n.known = known;
+  n.has_position = n.has_heading = true;
+  n.x_mm = x;
+  n.y_mm = y;
+  n.sigma_mm = sigma;
+  return n;
+}
+
+base::NodeState unplaced(std::string id) {
+  base::NodeState n;
+  n.id = std::move(id);
+  return n;
+}
+
+base::AssignmentConfig config(int k) {
+  base::AssignmentConfig c;
+  c.enabled = true;
+  c.targets_per_unit = k;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("assignment: a unit gets the targets in range that pin it best, anchors and near ones first") {
+  // U1 at the origin; A1 an anchor 3 m away, U2 1 m away but uncertain by 400 mm, U3 at 2 m
+  // and well known (a reading of it is as good as one of A1), U4 beyond the 8 m working range.
+  const std::vector<base::NodeState> nodes{placed("U1", 0, 0, 50), placed("A1", 3000, 0, 0, true),
+                                           placed("U2", 0, 1000, 400), placed("U3", 0, -2000, 10),
+                                           placed("U4", 9000, 0, 0, true)};
+  const auto lists = base::assign_targets({{"U1", {}, {}}}, nodes, config(2));
+  REQUIRE(lists.size() == 1);
+  CHECK(lists[0] == std::vector<std::string>{"A1", "U3"});
+}
+
+TEST_CASE("assignment: only candidates the unit can detect, none nearer than the LiDAR's 0.5 m") {
+  const std::vector<base::NodeState> nodes{placed("U1", 0, 0), placed("A1", 300, 0, 0, true), placed("A2", 2000, 0, 0, true),
+                                           placed("A3", 0, 2500, 0, true)};
+  const auto lists = base::assign_targets({{"U1", {"A1", "A3"}, {}}}, nodes, config(3));
+  CHECK(lists[0] == std::vector<std::string>{"A3"});
+}
+
+TEST_CASE("assignment: a landmark on the sight line blocks it") {
+  CHECK(base::sight_blocked(0, 0, 4000, 0, 2000, 100, 150));
+  CHECK_FALSE(base::sight_blocked(0, 0, 4000, 0, 2000, 200, 150));
+  CHECK_FALSE(base::sight_blocked(0, 0, 4000, 0, 4100, 0, 150));  // behind the target
+  const std::vector<base::NodeState> nodes{placed("U1", 0, 0), placed("A1", 4000, 0, 0, true), placed("U2", 2000, 50, 500),
+                                           placed("A2", 0, 5000, 0, true)};
+  const auto lists = base::assign_targets({{"U1", {"A1", "A2"}, {}}}, nodes, config(2));
+  CHECK(lists[0] == std::vector<std::string>{"A2"});
+}
+
+TEST_CASE("assignment: a current target is kept over a slightly better newcomer (hysteresis)") {
+  const std::vector<base::NodeState> nodes{placed("U1", 0, 0), placed("A1", 4000, 0, 0, true), placed("A2", 0, 3800, 0, true)};
+  CHECK(base::assign_targets({{"U1", {}, {}}}, nodes, config(1))[0] == std::vector<std::string>{"A2"});
+  CHECK(base::assign_targets({{"U1", {}, {"A1"}}}, nodes, config(1))[0] == std::vector<std::string>{"A1"});
+  // ... but not over a much better one.
+  const std::vector<base::NodeState> closer{placed("U1", 0, 0), placed("A1", 7000, 0, 0, true), placed("A2", 0, 1000, 0, true)};
+  CHECK(base::assign_targets({{"U1", {}, {"A1"}}}, closer, config(1))[0] == std::vector<std::string>{"A2"});
+}
+
+TEST_CASE("assignment: a unit the base cannot place keeps its plan") {
+  const std::vector<base::NodeState> nodes{unplaced("U1"), placed("A1", 4000, 0, 0, true)};
+  CHECK(base::assign_targets({{"U1", {}, {"A1", "A9"}}}, nodes, config(3))[0] == std::vector<std::string>{"A1", "A9"});
+}
+
+TEST_CASE("assignment: an estimated unit nobody measures is given to the best-placed unit with a full pose") {
+  // U1 and U2 both prefer the anchors; U3 is measured by nobody, so the one nearer to it
+  // (U2) gives up its worst choice for it.
+  const std::vector<base::NodeState> nodes{placed("A1", 0, 0, 0, true),      placed("A2", 1000, 0, 0, true),
+                                           placed("U1", 0, 1000, 20),        placed("U2", 1000, 1000, 20),
+                                           placed("U3", 3000, 1000, 300)};
+  const std::vector<base::AssignedUnit> units{{"A1", {"A2"}, {}}, {"A2", {"A1"}, {}}, {"U1", {"A1", "A2"}, {}},
+                                              {"U2", {"A1", "A2", "U3"}, {}}};
+  const auto lists = base::assign_targets(units, nodes, config(2));
+  CHECK(lists[2] == std::vector<std::string>{"A1", "A2"});
+  CHECK(lists[3] == std::vector<std::string>{"A2", "U3"});
+}
+
+TEST_CASE("assignment config: bad values name the key") {
+  auto c = config(0);
+  auto s = c.validate("base.yaml");
+  REQUIRE_FALSE(s.ok());
+  CHECK_THAT(s.error().message, Catch::Contains("base.yaml: assignment.targets_per_unit"));
+  auto r = base::parse_base_config("assignment: {period: 5}\nunits: [{id: S1}]\n", "base.yaml");
+  REQUIRE_FALSE(r.ok());
+  CHECK_THAT(r.error().message, Catch::Contains("base.yaml: assignment.period: unknown key"));
+  auto r2 = base::parse_base_config("assignment: {max_range_mm: 100}\nunits: [{id: S1}]\n", "base.yaml");
+  REQUIRE_FALSE(r2.ok());
+  CHECK_THAT(r2.error().message, Catch::Contains("assignment.max_range_mm: must exceed min_range_mm"));
+  auto ok = base::parse_base_config("assignment: {targets_per_unit: 2, period_s: 3}\nunits: [{id: S1}]\n", "base.yaml");
+  REQUIRE(ok.ok());
+  CHECK(ok->assignment.enabled);
+  CHECK(ok->assignment.targets_per_unit == 2);
+  CHECK(ok->assignment.period_s == Approx(3));
+}
+
+TEST_CASE("the base's assignment rides on the schedule: slots name the targets, and follow the estimates") {
+  hal::ManualClock clock;
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("U1");
+  auto a2_ep = bus->connect("A2");
+  base::BaseConfig cfg;
+  cfg.assignment = config(1);
+  cfg.assignment.period_s = 2.0;
+  auto anchor = [](std::string id, double x, double y) {
+    base::BaseUnit u;
+    u.id = std::move(id);
+    u.pose = geometry::PoseGaussian{geometry::Pose2{x, y, 0}, Eigen::Matrix3d::Zero()};
+    return u;
+  };
+  base::BaseUnit u1;
+  u1.id = "U1";
+  u1.targets = {"A1", "A2"};  // the plan until the base has an estimate: A1
+  cfg.units = {anchor("A1", -2000, 0), anchor("A2", 6000, 0), u1};
+  auto est = estimator::Estimator::open("gaussian");
+  REQUIRE(est.ok());
+  base::BaseStation b(cfg, std::move(est).value(), *ep, clock, runtime::null_sink());
+  std::vector<transport::Schedule> schedules;
+  REQUIRE(unit_ep->subscribe(transport::MessageKind::schedule, "U1", [&](const transport::Message& m) {
+                   schedules.push_back(std::get<transport::Schedule>(m));
+                 }).ok());
+  REQUIRE(b.start().ok());
+  (void)b.step();
+  unit_ep->poll(0ms);
+  REQUIRE_FALSE(schedules.empty());
+  for (const auto& s : schedules.back().slots) CHECK(s.target == "A1");
+  // A2 sees U1 1 m behind it, at (5000, 0): the base places U1 there, and its next round
+  // swaps A1, 7 m away, for the anchor at 1 m.
+  for (std::uint64_t i = 0; i < 5; ++i) {
+    transport::Measurement m;
+    m.header = {"A2", 1, i, 1.0 + 0.1 * static_cast<double>(i)};
+    m.target = "U1";
+    m.rho = 1000;
+    m.theta = -3.14159;
+    m.sigma_rho = 20;
+    m.sigma_theta = 0.002;
+    REQUIRE(a2_ep->publish(m).ok());
+  }
+  for (int i = 0; i < 40; ++i) {
+    clock.advance(100ms);
+    (void)b.step();
+  }
+  unit_ep->poll(0ms);
+  REQUIRE(b.assignment().at("U1") == std::vector<std::string>{"A2"});
+  CHECK(b.stats().retargets >= 1);
+  for (const auto& s : schedules.back().slots) CHECK(s.target == "A2");
+}
+
+TEST_CASE("assignment: a unit nobody can place is handed to an anchor to search for, one per searcher, until found") {
+  const std::vector<base::NodeState> nodes{placed("A1", 0, 0, 0, true), placed("A2", 3000, 0, 0, true),
+                                           placed("U1", 1500, 1500, 30), unplaced("U2"), unplaced("U3")};
+  const std::vector<base::AssignedUnit> units{{"A1", {}, {}}, {"A2", {}, {}}, {"U1", {}, {}}};
+  auto lists = base::assign_targets(units, nodes, config(2));
+  // Each anchor searches for one of them; U1 (estimated, not exact) is not needed.
+  CHECK(lists[0].back() == "U2");
+  CHECK(lists[1].back() == "U3");
+  CHECK(std::count(lists[2].begin(), lists[2].end(), "U2") + std::count(lists[2].begin(), lists[2].end(), "U3") == 0);
+  // Next round: the searches go on (no churn between the two).
+  const std::vector<base::AssignedUnit> again{{"A1", {}, lists[0]}, {"A2", {}, lists[1]}, {"U1", {}, lists[2]}};
+  lists = base::assign_targets(again, nodes, config(2));
+  CHECK(lists[0].back() == "U2");
+  CHECK(lists[1].back() == "U3");
+}

@@ -1,0 +1,133 @@
+// Target selection: the base's assignment reaches the unit as schedule slots that name targets;
+// the unit cycles through exactly those of its configured targets.
+#include <catch2/catch.hpp>
+
+#include "swarmloc/harness/harness.hpp"
+#include "swarmloc/harness/sim_devices.hpp"
+#include "swarmloc/runtime/unit_runtime.hpp"
+#include "swarmloc/sim/world.hpp"
+#include "swarmloc/transport/in_process.hpp"
+
+using namespace swarmloc;
+using namespace std::chrono_literals;
+
+namespace {
+
+sim::World two_landmarks() {
+  sim::World w;
+  sim::UnitSpec u;
+  u.id = "S1";
+  u.pose = {0, 0, 0.0};
+  u.noise = *sim::noise_preset("thesis-S2");
+  u.known = true;
+  u.look.top = *sim::colour_by_name("cyan");
+  u.look.bottom = *sim::colour_by_name("magenta");
+  REQUIRE(w.add_unit(u).ok());
+  sim::LandmarkSpec a;
+  a.id = "L1";
+  a.position = {3000, 300};
+  a.look.top = *sim::colour_by_name("red");
+  a.look.bottom = *sim::colour_by_name("blue");
+  REQUIRE(w.add_landmark(a).ok());
+  sim::LandmarkSpec b;
+  b.id = "L2";
+  b.position = {2500, -900};
+  b.look.top = *sim::colour_by_name("green");
+  b.look.bottom = *sim::colour_by_name("yellow");
+  REQUIRE(w.add_landmark(b).ok());
+  return w;
+}
+
+struct Rig {
+  sim::World world = two_landmarks();
+  harness::SimUnitDevices dev{world, *world.unit("S1"), 10.0, 11};
+  std::shared_ptr<transport::InProcessBus> bus = transport::InProcessBus::create();
+  std::unique_ptr<transport::InProcessEndpoint> ep = bus->connect("S1");
+  std::unique_ptr<transport::InProcessEndpoint> base = bus->connect("base");
+  std::vector<transport::Measurement> got;
+  std::unique_ptr<runtime::UnitRuntime> rt;
+  std::uint64_t seq = 0;
+
+  Rig() {
+    harness::HarnessOptions ho;
+    harness::UnitPlan plan{"S1", {"L1", "L2"}, 3, true};
+    auto cfg = harness::unit_config_for(world, *world.unit("S1"), plan, ho);
+    rt = std::make_unique<runtime::UnitRuntime>(cfg, runtime::UnitDevices{&dev.servo(), &dev.lidar(), &dev.camera()}, *ep,
+                                                world.clock(), runtime::null_sink());
+    REQUIRE(base->subscribe(transport::MessageKind::measurement, "", [this](const transport::Message& m) {
+                  got.push_back(std::get<transport::Measurement>(m));
+                }).ok());
+    REQUIRE(rt->configure().ok());
+    REQUIRE(rt->activate().ok());
+  }
+  [[nodiscard]] double now_s() { return std::chrono::duration<double>(world.clock().now().time_since_epoch()).count(); }
+  // The base's schedule: one open window, one slot per named target ("" = any target).
+  void schedule(const std::vector<std::string>& targets, double length_s = 60) {
+    transport::Schedule s;
+    s.header = {"S1", 1, seq++, now_s()};
+    for (const auto& t : targets) s.slots.push_back({t, now_s(), now_s() + length_s});
+    REQUIRE(base->publish(s).ok());
+  }
+  void run_for(hal::Duration d) {
+    const auto until = world.clock().now() + d;
+    while (world.clock().now() < until) {
+      auto next = rt->step();
+      REQUIRE(next.ok());
+      base->poll(0ms);
+      world.clock().advance_to(std::min(*next, until));
+    }
+  }
+};
+
+}  // namespace
+
+TEST_CASE("target selection: slots naming no target leave the unit cycling through all it knows") {
+  Rig rig;
+  rig.schedule({""});
+  rig.run_for(100ms);
+  CHECK(rig.rt->active_targets() == std::vector<std::string>{"L1", "L2"});
+  CHECK(rig.rt->stats().retargets == 0);
+}
+
+TEST_CASE("target selection: the targets the schedule names become the unit's cycle, and only they are measured") {
+  Rig rig;
+  rig.schedule({"L2"});
+  rig.run_for(100ms);
+  CHECK(rig.rt->active_targets() == std::vector<std::string>{"L2"});
+  CHECK(rig.rt->current_target() == "L2");
+  CHECK(rig.rt->stats().retargets == 1);
+  rig.run_for(15s);
+  REQUIRE(rig.got.size() >= 3);
+  for (const auto& m : rig.got) CHECK(m.target == "L2");
+  // The base moves it on to L1: what it measures from then on is L1.
+  rig.schedule({"L1"});
+  rig.run_for(100ms);
+  const std::size_t before = rig.got.size();
+  CHECK(rig.rt->current_target() == "L1");
+  rig.run_for(15s);
+  REQUIRE(rig.got.size() >= before + 3);
+  for (std::size_t i = before; i < rig.got.size(); ++i) CHECK(rig.got[i].target == "L1");
+}
+
+TEST_CASE("target selection: a visit in progress goes on when its target stays named") {
+  Rig rig;
+  rig.schedule({"L1"});
+  rig.run_for(100ms);
+  REQUIRE(rig.rt->current_target() == "L1");
+  rig.schedule({"L2", "L1"});
+  rig.run_for(100ms);
+  CHECK(rig.rt->active_targets() == std::vector<std::string>{"L2", "L1"});
+  CHECK(rig.rt->current_target() == "L1");
+}
+
+TEST_CASE("target selection: a named target the unit has no colours for is counted and ignored") {
+  Rig rig;
+  rig.schedule({"L9", "L2"});
+  rig.run_for(100ms);
+  CHECK(rig.rt->active_targets() == std::vector<std::string>{"L2"});
+  CHECK(rig.rt->stats().unknown_assigned == 1);
+  rig.schedule({"L9"});  // nothing it knows: back to its own cycle
+  rig.run_for(100ms);
+  CHECK(rig.rt->active_targets() == std::vector<std::string>{"L1", "L2"});
+  CHECK(rig.rt->stats().unknown_assigned == 2);
+}
