@@ -96,10 +96,10 @@ HardwareOpeners HardwareOpeners::linux_defaults() {
     return hal::sys::open_serial_port(path, {s.baud, true, s.ftdi_latency_ms});
   };
   o.i2c = [](const std::string& path) { return hal::sys::open_i2c_dev(path); };
-  o.mcp2221 = [](const std::string& serial, hal::Clock& clock) -> hal::Result<std::unique_ptr<hal::I2cBus>> {
+  o.mcp2221 = [](const std::string& serial_number, hal::Clock& clock) -> hal::Result<std::unique_ptr<hal::I2cBus>> {
     auto hid = hal::sys::make_hidapi_enumerator();
     if (!hid) return std::move(hid).error();
-    auto dev = hal::open_mcp2221(**hid, clock, serial);
+    auto dev = hal::open_mcp2221(**hid, clock, serial_number);
     if (!dev) return std::move(dev).error();
     return std::unique_ptr<hal::I2cBus>(std::move(dev).value());
   };
