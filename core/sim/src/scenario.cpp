@@ -496,12 +496,19 @@ hal::Result<World> Scenario::build_world(std::size_t trial, std::optional<double
     std::mt19937_64 rng(swarm->seed);
     std::uniform_real_distribution<double> ux(swarm->x_min, swarm->x_max), uy(swarm->y_min, swarm->y_max),
         uphi(-std::numbers::pi, std::numbers::pi);
-    static constexpr std::array<const char*, 7> kPalette{"red", "green", "blue", "yellow", "magenta", "cyan", "orange"};
+    // Every unit's (top, bottom) pair is distinct and never one colour twice: a single-colour
+    // landmark's detector locks onto the lower half of any landmark with that colour below
+    // (a same-coloured block half the height, seen as one twice as far), and the swarm's
+    // first palette measured 13-16 % of its readings on the wrong unit that way. Orange sits
+    // 12 hue units from red, too near for the ±5 colour boxes under shading: left out.
+    // 6 colours give 30 distinct ordered pairs; beyond that, pairs repeat.
+    static constexpr std::array<const char*, 6> kPalette{"red", "green", "blue", "yellow", "magenta", "cyan"};
     for (int i = 0; i < swarm->count; ++i) {
       UnitSpec u;
       u.id = fmt::format("U{:02d}", i + 1);
-      u.look.top = *colour_by_name(kPalette[static_cast<std::size_t>(i) % kPalette.size()]);
-      u.look.bottom = *colour_by_name(kPalette[static_cast<std::size_t>(i / 7 + 2) % kPalette.size()]);
+      const auto n = kPalette.size(), ui = static_cast<std::size_t>(i);
+      u.look.top = *colour_by_name(kPalette[ui % n]);
+      u.look.bottom = *colour_by_name(kPalette[(ui % n + 1 + (ui / n) % (n - 1)) % n]);
       u.noise = i % 2 ? thesis_sensor1() : thesis_sensor2();
       u.known = i < swarm->known;
       if (u.known) {

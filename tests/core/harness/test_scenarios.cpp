@@ -63,8 +63,10 @@ TEST_CASE("thesis-5.1 (4 positions from 0.75 to 8 m with 3 readings): individual
 }
 
 // A reduced swarm: 5 units (2 known) in a 5 x 5 m area at the scenario's speed, 20 s, scored by
-// the base every 5 s through its sliding window (kSwarmWindowS). A regression guard: today the best
-// estimate is 0.3 m off and the RMSE 1.6 m (see docs/runtime.md, "swarm").
+// the base every 5 s with the scenario's estimator (the tracker) and the base's target
+// assignment. A regression guard (docs/runtime.md, "swarm"): measured best 66 mm, RMSE 165 mm,
+// no reading on the wrong unit; before distinct two-colour looks and the assignment it was
+// 1.9 m / 2.1 m.
 TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sliding window") {
   auto sc = scenario("swarm");
   sc.swarm->count = 5;
@@ -83,8 +85,14 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   CHECK(m["estimates"].get<double>() >= 3);
   double best = 1e18;
   for (const auto& r : report.estimates()) best = std::min(best, std::hypot(r.estimate.x - r.truth.x, r.estimate.y - r.truth.y));
-  CHECK(best < 600.0);  // 307 mm measured with the gaussian plugin
-  CHECK(m["position_rmse_mm"].get<double>() < 3000.0);  // 1645 mm measured
+  CHECK(best < 150.0);
+  CHECK(m["position_rmse_mm"].get<double>() < 400.0);
+  CHECK(m["plugin"] == "tracker");
+  // Identity: every reading is of the unit it names (a wrong one is metres off).
+  for (const auto& r : report.measurements()) {
+    INFO(r.from << " -> " << r.to << " at " << r.t);
+    CHECK(std::abs(r.rho - r.true_rho) < 300.0);
+  }
   CHECK(s->duplicates == 0);
 }
 

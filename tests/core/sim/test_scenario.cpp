@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <set>
 
 #include "swarmloc/sim/scenario.hpp"
 
@@ -81,6 +82,14 @@ TEST_CASE("scenario: the swarm block generates units, the first ones known and s
   CHECK(w->units()[0].known);
   CHECK_FALSE(w->units()[4].known);
   CHECK(w->units()[4].carrier.has_value());
+  // Every look is its own ordered pair of two different colours: no detector can take one
+  // unit's lower half (or a landmark with the same sections) for another unit.
+  std::set<std::pair<int, int>> looks;
+  for (const auto& u : w->units()) {
+    INFO(u.id);
+    CHECK(u.look.top.h != u.look.bottom.h);
+    CHECK(looks.insert({u.look.top.h, u.look.bottom.h}).second);
+  }
 }
 
 TEST_CASE("scenario: errors name the file, the line and the key") {

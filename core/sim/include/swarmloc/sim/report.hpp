@@ -90,6 +90,7 @@ class Report {
   hal::Result<std::vector<std::filesystem::path>> write(const std::filesystem::path& dir) const;
 
   [[nodiscard]] const std::vector<EstimateRecord>& estimates() const { return estimates_; }
+  [[nodiscard]] const std::vector<MeasurementRecord>& measurements() const { return measurements_; }
 
  private:
   std::string scenario_;
