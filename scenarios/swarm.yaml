@@ -11,10 +11,14 @@ swarm:
   area: [0, 0, 12000, 12000]
   speed_mm_s: 100
   waypoints: 8
-# Moving units need an estimator with a motion model: the constant-velocity EKF (plugins/
-# tracker). `swarmloc sim --plugin NAME` overrides it.
+# Moving units need an estimator with a motion model: the EKF of plugins/tracker. Its
+# velocity reverts to zero with tau = 8 s (a robot that stops at its waypoints; a starved
+# track then drifts at most v·tau ≈ 0.8 m instead of coasting on), its heading follows the
+# robots' 0.6 rad/s on-the-spot turns (heading_noise), and one visit's 10 readings cannot
+# restart a track on their own (reinit_after 15). `swarmloc sim --plugin NAME` overrides it.
 estimator:
   plugin: tracker
+  params: {velocity_tau_s: 8, heading_noise: 0.1, reinit_after: 15}
 experiment:
   kind: swarm
   duration_s: 300

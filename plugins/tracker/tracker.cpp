@@ -85,18 +85,33 @@ void predict_state(const Tracks& tracks, const Options& o, double dt, Eigen::Vec
   struct Pair {
     int a, b;
     double q;
+    bool velocity;  // a position/velocity pair (mean reversion applies), else heading/turn rate
   };
   std::vector<Pair> pairs;
   for (const auto& t : tracks) {
-    pairs.push_back({t.offset + kX, t.offset + kVx, o.accel_noise});
-    pairs.push_back({t.offset + kY, t.offset + kVy, o.accel_noise});
-    if (t.unit) pairs.push_back({t.offset + kPhi, t.offset + kOmega, o.heading_noise});
+    pairs.push_back({t.offset + kX, t.offset + kVx, o.accel_noise, true});
+    pairs.push_back({t.offset + kY, t.offset + kVy, o.accel_noise, true});
+    if (t.unit) pairs.push_back({t.offset + kPhi, t.offset + kOmega, o.heading_noise, false});
+  }
+  // With velocity mean reversion the (position, velocity) transition is
+  // [1 τ(1−a); 0 a], a = e^(−dt/τ) (ω keeps the constant-rate model).
+  const double a = o.velocity_tau_s > 0.0 ? std::exp(-dt / o.velocity_tau_s) : 1.0;
+  const double lead = o.velocity_tau_s > 0.0 ? o.velocity_tau_s * (1.0 - a) : dt;
+  for (const Pair& q : pairs) {
+    const bool damped = q.velocity && o.velocity_tau_s > 0.0;
+    const double step = damped ? lead : dt;
+    x(q.a) += step * x(q.b);
+    p.row(q.a) += step * p.row(q.b);
+    if (damped) {
+      x(q.b) *= a;
+      p.row(q.b) *= a;
+    }
   }
   for (const Pair& q : pairs) {
-    x(q.a) += dt * x(q.b);
-    p.row(q.a) += dt * p.row(q.b);
+    const bool damped = q.velocity && o.velocity_tau_s > 0.0;
+    p.col(q.a) += (damped ? lead : dt) * p.col(q.b);
+    if (damped) p.col(q.b) *= a;
   }
-  for (const Pair& q : pairs) p.col(q.a) += dt * p.col(q.b);
   for (const Pair& q : pairs) {
     p(q.a, q.a) += q.q * dt * dt * dt / 3.0;
     p(q.a, q.b) += q.q * dt * dt / 2.0;
@@ -133,6 +148,7 @@ bool parse_options(const char* params_json, Options& options, std::string& error
     if (key == "initial_speed_sigma") target = &options.initial_speed_sigma;
     if (key == "initial_turn_sigma") target = &options.initial_turn_sigma;
     if (key == "gate") target = &options.gate;
+    if (key == "velocity_tau_s") target = &options.velocity_tau_s;
     if (target != nullptr) {
       if (!positive_number(value, *target)) {
         error = "params." + key + ": expected a finite number > 0";
@@ -149,7 +165,7 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       continue;
     }
     error = "params." + key + ": unknown parameter (known: accel_noise, heading_noise, " +
-            "initial_speed_sigma, initial_turn_sigma, gate, reinit_after)";
+            "initial_speed_sigma, initial_turn_sigma, gate, velocity_tau_s, reinit_after)";
     return false;
   }
   return true;

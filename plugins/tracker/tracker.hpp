@@ -28,6 +28,13 @@ struct Options {
   double heading_noise = 1e-3;    // rad²/s³
   double initial_speed_sigma = 300.0;  // mm/s: a new track's velocity prior
   double initial_turn_sigma = 0.5;     // rad/s
+  // Velocity mean reversion (0 = off, pure constant velocity): the velocity decays towards
+  // zero with this time constant between updates (v ← v·e^(−dt/τ)). A robot that stops and
+  // turns at its waypoints is not a constant-velocity target: a starved track would coast on
+  // at its old speed without bound, with τ it travels at most v·τ. With accel_noise q the
+  // stationary speed spread is sqrt(q·τ/2): τ = 8 s and q = 2500 give 100 mm/s, the swarm's
+  // robot speed.
+  double velocity_tau_s = 0.0;
   // Mahalanobis gate on the 2-D (ρ, θ) innovation: χ²(2) at 0.999 (thesis outliers: missed
   // landmarks, 1 cm weak returns).
   double gate = 13.82;

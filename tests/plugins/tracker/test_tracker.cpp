@@ -276,3 +276,28 @@ TEST_CASE("the tracker plugin loads by file name and keeps state between calls")
   api->destroy(est);
   dlclose(handle);
 }
+
+TEST_CASE("with velocity mean reversion a starved track travels at most v·tau instead of coasting on") {
+  Scene s;
+  s.record(0.0, 10.0, nullptr);
+  Options damped;
+  damped.velocity_tau_s = 8.0;
+  Tracker cv{Options{}}, ou{damped};
+  solve_ok(cv, s, 9.95);
+  const double x0 = s.landmark_out[0].position[0];
+  solve_ok(ou, s, 9.95);
+  const double x0_ou = s.landmark_out[0].position[0];
+  CHECK(x0_ou == Approx(x0).margin(20.0));  // while updated, both follow the landmark
+  solve_ok(cv, s, 49.95);
+  const double cv_travel = s.landmark_out[0].position[0] - x0;
+  solve_ok(ou, s, 49.95);
+  const double ou_travel = s.landmark_out[0].position[0] - x0_ou;
+  CHECK(cv_travel == Approx(4000.0).margin(50.0));                    // 40 s at 100 mm/s
+  CHECK(ou_travel == Approx(100.0 * 8.0 * (1 - std::exp(-5.0))).margin(60.0));  // v·τ·(1 − e^(−40/8))
+  std::string error;
+  Options o;
+  CHECK_FALSE(swarmloc::tracker::parse_options(R"({"velocity_tau_s": -1})", o, error));
+  CHECK(error == "params.velocity_tau_s: expected a finite number > 0");
+  REQUIRE(swarmloc::tracker::parse_options(R"({"velocity_tau_s": 8})", o, error));
+  CHECK(o.velocity_tau_s == 8.0);
+}
