@@ -66,7 +66,7 @@ hal::Status BaseConfig::validate() const {
   return {};
 }
 
-hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::string_view source) {
+static hal::Result<BaseConfig> parse_base_config_throwing(std::string_view yaml_text, std::string_view source) {
   const std::string src(source);
   auto bad = [&](const std::string& key, const std::string& why) {
     return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}: {}", src, key, why));
@@ -198,6 +198,18 @@ hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::strin
   c.estimator = std::move(sel).value();
   SWARMLOC_TRY(c.validate());
   return c;
+}
+
+// yaml-cpp throws from as<>() on shapes the checks above do not expect (a mapping or a
+// sequence used as a key, "{kind: mqtt, {a: 1}}"); an uncaught one terminated the process
+// (found by fuzz/fuzz_base_config.cpp). Every such exception becomes an error naming the file and line.
+hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::string_view source) {
+  try {
+    return parse_base_config_throwing(yaml_text, source);
+  } catch (const YAML::Exception& e) {
+    const std::string where = e.mark.is_null() ? std::string(source) : fmt::format("{}:{}", source, e.mark.line + 1);
+    return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}", where, e.msg));
+  }
 }
 
 hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file) {

@@ -58,10 +58,20 @@ json to_json(const YAML::Node& n) {
 
 }  // namespace
 
-std::string yaml_to_json(const YAML::Node& node) { return to_json(node).dump(); }
+// json::dump() throws type_error 316 on a string that is not UTF-8 (a YAML file may hold any
+// bytes); an uncaught one terminated the base and the simulator (found by
+// fuzz/fuzz_base_config.cpp). It is rethrown as a YAML error with the node's position, which
+// every YAML reader already turns into "file:line: ..." errors.
+std::string yaml_to_json(const YAML::Node& node) {
+  try {
+    return to_json(node).dump();
+  } catch (const json::exception& e) {
+    throw YAML::Exception(node.Mark(), fmt::format("params must be UTF-8 text ({})", e.what()));
+  }
+}
 
-hal::Result<EstimatorSelection> estimator_selection_from_yaml(const YAML::Node& root,
-                                                              std::string_view source) {
+static hal::Result<EstimatorSelection> estimator_selection_throwing(const YAML::Node& root,
+                                                                   std::string_view source) {
   auto bad = [&](std::string_view key, std::string_view what) {
     return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}: {}", source, key, what));
   };
@@ -88,6 +98,18 @@ hal::Result<EstimatorSelection> estimator_selection_from_yaml(const YAML::Node& 
     sel.params_json = yaml_to_json(params);
   }
   return sel;
+}
+
+// yaml-cpp's as<>() throws on a non-scalar key and yaml_to_json on non-UTF-8 params: both
+// become an error naming the file (and line), never an exception out of a loader.
+hal::Result<EstimatorSelection> estimator_selection_from_yaml(const YAML::Node& root,
+                                                              std::string_view source) {
+  try {
+    return estimator_selection_throwing(root, source);
+  } catch (const YAML::Exception& e) {
+    const std::string where = e.mark.is_null() ? std::string(source) : fmt::format("{}:{}", source, e.mark.line + 1);
+    return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: estimator: {}", where, e.msg));
+  }
 }
 
 hal::Result<EstimatorSelection> estimator_selection_from_yaml_file(const std::filesystem::path& file) {

@@ -200,7 +200,7 @@ hal::Status UnitConfig::validate() const {
   return {};
 }
 
-hal::Result<UnitConfig> parse_unit_config(std::string_view yaml_text, std::string_view source) {
+static hal::Result<UnitConfig> parse_unit_config_throwing(std::string_view yaml_text, std::string_view source) {
   const std::string src(source);
   Reader r(src);
   YAML::Node root;
@@ -346,6 +346,18 @@ hal::Result<UnitConfig> parse_unit_config(std::string_view yaml_text, std::strin
   c.lidar_model.unit = c.unit;
   SWARMLOC_TRY(c.validate());
   return c;
+}
+
+// yaml-cpp throws from as<>() on shapes the checks above do not expect (a mapping or a
+// sequence used as a key, "{kind: mqtt, {a: 1}}"); an uncaught one terminated the process
+// (found by fuzz/fuzz_unit_config.cpp). Every such exception becomes an error naming the file and line.
+hal::Result<UnitConfig> parse_unit_config(std::string_view yaml_text, std::string_view source) {
+  try {
+    return parse_unit_config_throwing(yaml_text, source);
+  } catch (const YAML::Exception& e) {
+    const std::string where = e.mark.is_null() ? std::string(source) : fmt::format("{}:{}", source, e.mark.line + 1);
+    return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}", where, e.msg));
+  }
 }
 
 hal::Result<UnitConfig> load_unit_config(const std::filesystem::path& file) {

@@ -130,3 +130,19 @@ TEST_CASE("the base's sliding window forgets measurements older than window_s be
   CHECK(b.stats().window_evicted == 1);
   CHECK(b.last_problem().measurements.size() == 1);
 }
+
+// Regressions found by fuzz/fuzz_base_config.cpp (inputs kept in fuzz/corpus/base_config/):
+// both used to throw out of parse_base_config and terminate `swarmloc base`.
+TEST_CASE("base config: estimator params that are not UTF-8 are an error naming the file, not a crash") {
+  const std::string yaml = "estimator:\n  plugin: gaussian\n  params: {refine\x92\xa0: true}\nunits: [{id: S1, known: true, pose: [0, 0, 0]}]\n";
+  auto r = base::parse_base_config(yaml, "base.yaml");
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().kind == hal::ErrorKind::invalid_argument);
+  CHECK_THAT(r.error().message, Catch::StartsWith("base.yaml:3: estimator: params must be UTF-8 text"));
+}
+
+TEST_CASE("base config: a mapping used as a key is an error naming the file and line, not a crash") {
+  auto r = base::parse_base_config("units: [{id: S1}]\n? {a: 1}\n: 2\n", "base.yaml");
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().message == "base.yaml:2: bad conversion");
+}

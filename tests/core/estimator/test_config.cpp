@@ -58,3 +58,13 @@ TEST_CASE("command-line plugin and params override the config") {
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("--params: must be a JSON object"));
 }
+
+// Regression found by fuzz/fuzz_base_config.cpp: nlohmann::json::dump() throws on strings that
+// are not UTF-8, and the exception escaped every loader that reads estimator params.
+TEST_CASE("estimator params that are not UTF-8 are refused naming the file and line") {
+  auto root = YAML::Load("estimator:\n  plugin: joint\n  params: {name: \"caf\xe9\"}\n");
+  auto sel = estimator_selection_from_yaml(root, "base.yaml");
+  REQUIRE_FALSE(sel.ok());
+  CHECK_THAT(sel.error().message, Catch::StartsWith("base.yaml:3: estimator: params must be UTF-8 text"));
+  CHECK_THROWS_AS(yaml_to_json(root["estimator"]["params"]), YAML::Exception);
+}

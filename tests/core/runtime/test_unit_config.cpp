@@ -97,3 +97,12 @@ TEST_CASE("endpoint strings: scheme, path and parameters") {
   CHECK_FALSE(runtime::parse_endpoint("/dev/ttyUSB0", "x").ok());
   CHECK_FALSE(runtime::parse_endpoint("serial:/dev/x?baud", "x").ok());
 }
+
+// Regression found by fuzz/fuzz_unit_config.cpp (fuzz/corpus/unit_config/regression-mapping-as-key.yaml):
+// yaml-cpp threw a bad conversion out of parse_unit_config and `swarmloc unit` terminated.
+TEST_CASE("unit config: a mapping used as a key is an error naming the file and line, not a crash") {
+  auto r = parse_unit_config("unit: S1\nswarm: lab\ntransport: {kind: mqtt, {hue: [149, 161]}, radius_mm: 53}\n", "unit.yaml");
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().kind == hal::ErrorKind::invalid_argument);
+  CHECK_THAT(r.error().message, Catch::StartsWith("unit.yaml:3: "));
+}
