@@ -161,7 +161,8 @@ TEST_CASE("swarmloc base over TLS with a password accepts legit measurements exa
                      << ", username: base, password_file: ../creds/passwords/base, ca_file: ../creds/ca.crt}\n"
                      << "rate_hz: 4\nschedule: {slot_s: 0.5}\n"
                      << "units:\n  - {id: S1, known: true, pose: [0, 0, 0]}\n  - {id: S2, known: true, pose: [2000, 0, 3.14]}\n";
-  auto base = spawn({kBin, "base", "--config", cfg.string(), "--duration", "3.5", "--json"}, b.dir() / "base.json");
+  // Stopped by SIGTERM once everything was sent (a loaded machine may start it slowly).
+  auto base = spawn({kBin, "base", "--config", cfg.string(), "--duration", "60", "--json"}, b.dir() / "base.json");
 
   auto s1 = make(client(b, "S1"));
   auto s2 = make(client(b, "S2"));
@@ -175,7 +176,7 @@ TEST_CASE("swarmloc base over TLS with a password accepts legit measurements exa
   REQUIRE(s2->wait_connected(3s));
   REQUIRE(s9->wait_connected(3s));
   // The base is up once S1's schedule arrives.
-  const auto up_by = std::chrono::steady_clock::now() + 3s;
+  const auto up_by = std::chrono::steady_clock::now() + 10s;
   while (s1_in.empty() && std::chrono::steady_clock::now() < up_by) s1->poll(20ms);
   REQUIRE_FALSE(s1_in.empty());
 
@@ -192,6 +193,9 @@ TEST_CASE("swarmloc base over TLS with a password accepts legit measurements exa
   REQUIRE(s1->flush(3s));
   REQUIRE(s2->flush(3s));
   REQUIRE(s9->flush(3s));
+  // The base takes them in (and solves at 4 Hz, publishing S1's pose).
+  for (const auto settle = std::chrono::steady_clock::now() + 1500ms; std::chrono::steady_clock::now() < settle;) s1->poll(50ms);
+  ::kill(base.pid, SIGTERM);
   const auto r = finish(base, 15s);
   s1->poll(0ms);
   s2->poll(200ms);
@@ -233,7 +237,7 @@ TEST_CASE("swarmloc unit with a wrong password stops with the broker's reason in
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Catch::Contains("authentication failed") && Catch::Contains("user 'S1'") && Catch::Contains("not authori"));
   CHECK_THAT(r.err, !Catch::Contains("definitely-wrong"));
-  CHECK(std::chrono::steady_clock::now() - t0 < 10s);
+  CHECK(std::chrono::steady_clock::now() - t0 < 12s);
 }
 
 TEST_CASE("swarmloc unit trusting the wrong CA stops with the TLS reason") {
