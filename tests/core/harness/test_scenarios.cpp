@@ -123,7 +123,7 @@ double run_wall_s(const sim::Scenario& sc, bool realtime, harness::RunSummary& s
 }
 }  // namespace
 
-TEST_CASE("--realtime paces simulated time to the wall clock; without it the run is faster than real time") {
+TEST_CASE("realtime pacing: a paced run takes its simulated time on the wall clock, an unpaced one runs faster") {
   const auto sc = tiny_swarm(1.5);
   harness::RunSummary fast, paced;
   const double wall_fast = run_wall_s(sc, false, fast);
@@ -136,7 +136,7 @@ TEST_CASE("--realtime paces simulated time to the wall clock; without it the run
   CHECK(paced.frames > 0);
 }
 
-TEST_CASE("the scenario's estimator key chooses the base's plugin; --plugin overrides it; a bad one names file and key") {
+TEST_CASE("the scenario estimator key chooses the base plugin, the command line overrides it, a bad one names file and key") {
   auto sc = tiny_swarm(0.5);
   sc.estimator = sim::EstimatorChoice{"tracker", R"({"accel_noise": 3000})"};
   harness::RunOptions o;
