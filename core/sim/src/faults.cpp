@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "faults_yaml.hpp"
+#include "yaml_reader.hpp"
 
 namespace swarmloc::sim {
 
@@ -47,41 +48,11 @@ const KindInfo& info(FaultType t) {
   return kKinds[0];
 }
 
-struct Failure {
-  std::string message;
-};
-
-struct Parser {
-  std::string file;
-
-  [[noreturn]] void fail(const YAML::Node& n, const std::string& path, const std::string& why) const {
-    const int line = n.IsDefined() && n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
-    throw Failure{line > 0 ? fmt::format("{}:{}: {}: {}", file, line, path, why) : fmt::format("{}: {}: {}", file, path, why)};
-  }
-  double number(const YAML::Node& n, const std::string& path) const {
-    if (!n.IsScalar()) fail(n, path, "expected a number");
-    try {
-      const double v = n.as<double>();
-      if (!std::isfinite(v)) fail(n, path, "must be finite");
-      return v;
-    } catch (const YAML::Exception&) {
-      fail(n, path, fmt::format("expected a number, got '{}'", n.Scalar()));
-    }
-  }
-  std::string text(const YAML::Node& n, const std::string& path) const {
-    if (!n.IsScalar()) fail(n, path, "expected a string");
-    return n.Scalar();
-  }
-
+struct Parser : detail::YamlReader {
   FaultSpec entry(const YAML::Node& n, std::size_t index) const {
     const std::string p = fmt::format("faults[{}]", index);
     if (!n.IsMap()) fail(n, p, "expected a map like {at: 12.0, unit: S2, device: dynamixel, kind: corrupt, count: 5}");
-    static constexpr std::string_view allowed[] = {"at", "unit", "device", "kind", "count", "duration", "delay_ms", "every"};
-    for (const auto& kv : n) {
-      const auto k = kv.first.as<std::string>();
-      if (std::find(std::begin(allowed), std::end(allowed), k) == std::end(allowed))
-        fail(kv.first, p + "." + k, "unknown key (known: at, unit, device, kind, count, duration, delay_ms, every)");
-    }
+    keys(n, p, {"at", "unit", "device", "kind", "count", "duration", "delay_ms", "every"});
     for (const char* required : {"at", "unit", "device", "kind"})
       if (!n[required]) fail(n, p + "." + required, "missing");
     FaultSpec f;
@@ -111,11 +82,7 @@ struct Parser {
     refuse("duration", k->duration);
     refuse("delay_ms", k->delay);
     refuse("every", k->every);
-    if (n["count"]) {
-      const double c = number(n["count"], p + ".count");
-      if (c != std::floor(c) || c < 1 || c > 1'000'000) fail(n["count"], p + ".count", "expected an integer in [1, 1000000]");
-      f.count = static_cast<int>(c);
-    }
+    if (n["count"]) f.count = integer(n["count"], p + ".count", 1, 1'000'000);
     if (k->duration) {
       if (!n["duration"]) fail(n, p + ".duration", "missing (seconds the fault lasts)");
       f.duration_s = number(n["duration"], p + ".duration");
@@ -128,9 +95,7 @@ struct Parser {
     }
     if (k->every) {
       if (!n["every"]) fail(n, p + ".every", "missing (every n-th transaction is NACKed)");
-      const double e = number(n["every"], p + ".every");
-      if (e != std::floor(e) || e < 1 || e > 1000) fail(n["every"], p + ".every", "expected an integer in [1, 1000]");
-      f.every = static_cast<int>(e);
+      f.every = integer(n["every"], p + ".every", 1, 1000);
     }
     return f;
   }
@@ -154,7 +119,7 @@ FaultDevice device_of(FaultType t) noexcept { return info(t).device; }
 namespace detail {
 
 hal::Result<std::vector<FaultSpec>> parse_fault_list(const YAML::Node& list, const std::string& file) {
-  const Parser p{file};
+  const Parser p{{file}};
   try {
     if (!list.IsSequence()) p.fail(list, "faults", "expected a list of {at, unit, device, kind, ...}");
     std::vector<FaultSpec> out;
@@ -162,7 +127,7 @@ hal::Result<std::vector<FaultSpec>> parse_fault_list(const YAML::Node& list, con
     // Applied in time order; equal times keep the order written.
     std::stable_sort(out.begin(), out.end(), [](const FaultSpec& a, const FaultSpec& b) { return a.at_s < b.at_s; });
     return out;
-  } catch (const Failure& f) {
+  } catch (const detail::ParseError& f) {
     return hal::make_error(ErrorKind::invalid_argument, f.message);
   } catch (const YAML::Exception& e) {
     return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}:{}: faults: {}", file, e.mark.line + 1, e.msg));

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "faults_yaml.hpp"
+#include "yaml_reader.hpp"
 #include "swarmloc/estimator/config.hpp"
 
 namespace swarmloc::sim {
@@ -29,74 +30,9 @@ namespace {
 
 using hal::ErrorKind;
 
-// Thrown only inside this file and turned into a hal::Error at the entry points.
-struct ParseError {
-  std::string message;
-};
+using detail::ParseError;
 
-struct Ctx {
-  std::string file;
-
-  [[noreturn]] void fail(const YAML::Node& n, const std::string& path, const std::string& why) const {
-    const int line = n.IsDefined() && n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
-    throw ParseError{line > 0 ? fmt::format("{}:{}: {}: {}", file, line, path, why)
-                              : fmt::format("{}: {}: {}", file, path, why)};
-  }
-  void keys(const YAML::Node& n, const std::string& path, std::initializer_list<std::string_view> allowed) const {
-    if (!n.IsMap()) fail(n, path, "expected a map");
-    for (const auto& kv : n) {
-      const auto k = kv.first.as<std::string>();
-      if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
-        std::string list;
-        for (auto a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        fail(kv.first, path.empty() ? k : path + "." + k, fmt::format("unknown key (known: {})", list));
-      }
-    }
-  }
-  double number(const YAML::Node& n, const std::string& path) const {
-    if (!n.IsDefined()) fail(n, path, "missing");
-    if (!n.IsScalar()) fail(n, path, "expected a number");
-    try {
-      const double v = n.as<double>();
-      if (!std::isfinite(v)) fail(n, path, "must be finite");
-      return v;
-    } catch (const YAML::Exception&) {
-      fail(n, path, fmt::format("expected a number, got '{}'", n.Scalar()));
-    }
-  }
-  double number_or(const YAML::Node& parent, const std::string& key, const std::string& path, double fallback) const {
-    const YAML::Node n = parent[key];
-    return n.IsDefined() ? number(n, path + "." + key) : fallback;
-  }
-  double positive(const YAML::Node& parent, const std::string& key, const std::string& path, double fallback) const {
-    const double v = number_or(parent, key, path, fallback);
-    if (!(v > 0)) fail(parent[key], path + "." + key, fmt::format("must be > 0, got {}", v));
-    return v;
-  }
-  int integer(const YAML::Node& n, const std::string& path, int lo, int hi) const {
-    const double v = number(n, path);
-    if (v != std::floor(v) || v < lo || v > hi) fail(n, path, fmt::format("expected an integer in [{}, {}]", lo, hi));
-    return static_cast<int>(v);
-  }
-  std::string text(const YAML::Node& n, const std::string& path) const {
-    if (!n.IsDefined()) fail(n, path, "missing");
-    if (!n.IsScalar()) fail(n, path, "expected a string");
-    return n.Scalar();
-  }
-  bool boolean(const YAML::Node& n, const std::string& path) const {
-    try {
-      return n.as<bool>();
-    } catch (const YAML::Exception&) {
-      fail(n, path, "expected true or false");
-    }
-  }
-  std::vector<double> numbers(const YAML::Node& n, const std::string& path, std::size_t count, const char* shape) const {
-    if (!n.IsDefined()) fail(n, path, "missing");
-    if (!n.IsSequence() || (count && n.size() != count)) fail(n, path, fmt::format("expected {}", shape));
-    std::vector<double> v;
-    for (std::size_t i = 0; i < n.size(); ++i) v.push_back(number(n[i], fmt::format("{}[{}]", path, i)));
-    return v;
-  }
+struct Ctx : detail::YamlReader {
   Vec2 vec2(const YAML::Node& n, const std::string& path) const {
     auto v = numbers(n, path, 2, "[x, y] in mm");
     return {v[0], v[1]};
@@ -427,7 +363,7 @@ Scenario parse(const Ctx& c, const YAML::Node& root) {
 }  // namespace
 
 hal::Result<Scenario> parse_scenario(std::string_view yaml_text, const std::filesystem::path& name_for_errors) {
-  const Ctx c{name_for_errors.string()};
+  const Ctx c{{name_for_errors.string()}};
   try {
     const YAML::Node root = YAML::Load(std::string(yaml_text));
     if (!root.IsMap()) return hal::make_error(ErrorKind::invalid_argument, c.file + ": expected a YAML map at the top");
