@@ -10,6 +10,8 @@ function(swarmloc_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE swarmloc_catch_main ${T_LIBS})
+  # Shared test helpers: #include "support/loopback.hpp", "apps/process.hpp".
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     SWARMLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SWARMLOC_BINARY_DIR="${PROJECT_BINARY_DIR}")

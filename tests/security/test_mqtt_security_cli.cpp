@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "apps/process.hpp"
 #include "secure_broker.hpp"
 #include "swarmloc/transport/codec.hpp"
 #include "swarmloc/transport/mqtt.hpp"
@@ -25,7 +26,10 @@ extern char** environ;
 
 using namespace swarmloc::transport;
 using namespace std::chrono_literals;
+using swarmloc::test::Process;
 using swarmloc::test::SecureBroker;
+using swarmloc::test::slurp;
+using swarmloc::test::spawn;
 namespace fs = std::filesystem;
 
 namespace {
@@ -39,35 +43,6 @@ namespace {
   REQUIRE((b).start())
 
 const std::string kBin = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc";
-
-struct Process {
-  pid_t pid = -1;
-  fs::path out;
-};
-
-Process spawn(const std::vector<std::string>& args, const fs::path& out) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  const std::string err = out.string() + ".err";
-  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<std::string> a = args;
-  std::vector<char*> argv;
-  for (auto& s : a) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  Process p;
-  p.out = out;
-  REQUIRE(posix_spawn(&p.pid, argv[0], &fa, nullptr, argv.data(), environ) == 0);
-  posix_spawn_file_actions_destroy(&fa);
-  return p;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 struct Finished {
   int code = -1;
