@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cstring>
+#include <memory>
 
 #include "swarmloc/dynamixel/control_table.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
@@ -57,7 +58,8 @@ struct Bench {
   hal::sys::PtyPair pty;
   std::unique_ptr<dxl::sim::SimServer> server;
   lidar::sim::LidarLiteV3Sim lidar_twin{clock};
-  hal::mock::MockVideoSource* last_camera = nullptr;
+  hal::mock::MockVideoSource* last_camera = nullptr;  // valid while camera_alive
+  std::weak_ptr<int> camera_alive;
   int video_opens = 0;
   std::string video_path, i2c_path;
   runtime::HardwareOpeners openers = runtime::HardwareOpeners::linux_defaults();
@@ -83,7 +85,13 @@ struct Bench {
     openers.video = [this](const std::string& path) -> hal::Result<std::unique_ptr<hal::VideoSource>> {
       video_path = path;
       ++video_opens;
-      auto v = std::make_unique<hal::mock::MockVideoSource>(clock, small_modes(), grey, path);
+      // The generator lives exactly as long as the source: its token tells a test when the
+      // unit has closed (destroyed) the camera, after which last_camera dangles.
+      auto token = std::make_shared<int>(0);
+      camera_alive = token;
+      hal::mock::FrameGenerator gen = [g = grey, token](std::uint32_t seq, hal::TimePoint t, const hal::VideoConfig& c,
+                                                        hal::mock::MockFrame& out) { return g(seq, t, c, out); };
+      auto v = std::make_unique<hal::mock::MockVideoSource>(clock, small_modes(), std::move(gen), path);
       last_camera = v.get();
       return std::unique_ptr<hal::VideoSource>(std::move(v));
     };
@@ -199,7 +207,7 @@ TEST_CASE("the wired devices run the unit runtime: configure pings and initializ
   CHECK(rt.stats().encoder_samples >= 10);
   CHECK(rt.stats().device_errors == 0);
   rt.stop();
-  CHECK_FALSE(b.last_camera->streaming());
+  CHECK(b.camera_alive.expired());  // stop() released the camera (stopped streaming and closed it)
   CHECK(b.twin->peek(dxl::reg::torque_enable.address, 1) == 0);
 }
 
