@@ -1,6 +1,8 @@
 #include "secure_broker.hpp"
 
+#include <catch2/catch.hpp>
 #include <fcntl.h>
+#include <mosquitto.h>
 #include <pwd.h>
 #include <signal.h>
 #include <spawn.h>
@@ -202,6 +204,21 @@ void SecureBroker::stop() {
   int status = 0;
   ::waitpid(pid_, &status, 0);
   pid_ = -1;
+}
+
+void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic, const std::string& payload) {
+  mosquitto_lib_init();
+  mosquitto* m = mosquitto_new(nullptr, true, nullptr);
+  REQUIRE(m);
+  REQUIRE(mosquitto_username_pw_set(m, user.c_str(), b.password(user).c_str()) == MOSQ_ERR_SUCCESS);
+  REQUIRE(mosquitto_tls_set(m, b.ca_file().c_str(), nullptr, nullptr, nullptr, nullptr) == MOSQ_ERR_SUCCESS);
+  REQUIRE(mosquitto_connect(m, "localhost", b.port(), 5) == MOSQ_ERR_SUCCESS);
+  int mid = 0;
+  REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1, false) ==
+          MOSQ_ERR_SUCCESS);
+  for (int i = 0; i < 20; ++i) mosquitto_loop(m, 20, 1);  // CONNACK, PUBLISH, PUBACK
+  mosquitto_disconnect(m);
+  mosquitto_destroy(m);
 }
 
 }  // namespace swarmloc::test

@@ -15,6 +15,7 @@
 using namespace swarmloc::transport;
 using namespace std::chrono_literals;
 using swarmloc::test::SecureBroker;
+using swarmloc::test::raw_publish;
 
 namespace {
 
@@ -98,23 +99,6 @@ Schedule schedule(const std::string& unit, std::uint64_t seq) {
   s.header = {unit, 3, seq, 2.0};
   s.slots = {{"", 2.0, 2.5}};
   return s;
-}
-
-// A raw libmosquitto client (TLS + password) publishing an arbitrary payload on an arbitrary
-// topic: what a compromised unit could send, bypassing our encoder's topic = unit rule.
-void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic, const std::string& payload) {
-  mosquitto_lib_init();
-  mosquitto* m = mosquitto_new(nullptr, true, nullptr);
-  REQUIRE(m);
-  REQUIRE(mosquitto_username_pw_set(m, user.c_str(), b.password(user).c_str()) == MOSQ_ERR_SUCCESS);
-  REQUIRE(mosquitto_tls_set(m, b.ca_file().c_str(), nullptr, nullptr, nullptr, nullptr) == MOSQ_ERR_SUCCESS);
-  REQUIRE(mosquitto_connect(m, "localhost", b.port(), 5) == MOSQ_ERR_SUCCESS);
-  int mid = 0;
-  REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1, false) ==
-          MOSQ_ERR_SUCCESS);
-  for (int i = 0; i < 20; ++i) mosquitto_loop(m, 20, 1);  // CONNACK, PUBLISH, PUBACK
-  mosquitto_disconnect(m);
-  mosquitto_destroy(m);
 }
 
 }  // namespace

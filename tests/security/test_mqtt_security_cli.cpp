@@ -28,6 +28,7 @@ using namespace swarmloc::transport;
 using namespace std::chrono_literals;
 using swarmloc::test::Process;
 using swarmloc::test::SecureBroker;
+using swarmloc::test::raw_publish;
 using swarmloc::test::slurp;
 using swarmloc::test::spawn;
 namespace fs = std::filesystem;
@@ -96,21 +97,6 @@ Measurement meas(const std::string& unit, std::uint64_t seq, const std::string& 
   m.sigma_rho = 20.0;
   m.sigma_theta = 0.002;
   return m;
-}
-
-void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic, const std::string& payload) {
-  mosquitto_lib_init();
-  mosquitto* m = mosquitto_new(nullptr, true, nullptr);
-  REQUIRE(m);
-  REQUIRE(mosquitto_username_pw_set(m, user.c_str(), b.password(user).c_str()) == MOSQ_ERR_SUCCESS);
-  REQUIRE(mosquitto_tls_set(m, b.ca_file().c_str(), nullptr, nullptr, nullptr, nullptr) == MOSQ_ERR_SUCCESS);
-  REQUIRE(mosquitto_connect(m, "localhost", b.port(), 5) == MOSQ_ERR_SUCCESS);
-  int mid = 0;
-  REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1, false) ==
-          MOSQ_ERR_SUCCESS);
-  for (int i = 0; i < 20; ++i) mosquitto_loop(m, 20, 1);
-  mosquitto_disconnect(m);
-  mosquitto_destroy(m);
 }
 
 // A unit.yaml for `swarmloc unit` in the fig-3.1 world, secrets given relative to its folder.
