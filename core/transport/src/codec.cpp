@@ -91,6 +91,14 @@ hal::Status check(const Checker& c, const Schedule& s) {
     SWARMLOC_TRY(c.id(prefix + ".target", slot.target, true));
     SWARMLOC_TRY(c.number(prefix + ".start", slot.start, 0.0, kMaxTimeS));
     SWARMLOC_TRY(c.number(prefix + ".end", slot.end, slot.start, kMaxTimeS, true));
+    if (slot.hint) {
+      if (slot.target.empty())
+        return bad(c.error_kind, c.kind_name, prefix + ".hint", "a pointing hint needs a named target");
+      SWARMLOC_TRY(c.number(prefix + ".hint.bearing", slot.hint->bearing, -std::numbers::pi - kAngleSlack,
+                            std::numbers::pi + kAngleSlack));
+      // σ > π says nothing a blind search does not: the base leaves such a hint out.
+      SWARMLOC_TRY(c.number(prefix + ".hint.sigma", slot.hint->sigma, 0.0, std::numbers::pi, true));
+    }
   }
   return {};
 }
@@ -211,6 +219,17 @@ hal::Result<Message> read_schedule(const Reader& r) {
     if (js.contains("target")) SWARMLOC_READ(slot.target, sr.text("target"));
     SWARMLOC_READ(slot.start, sr.number("start"));
     SWARMLOC_READ(slot.end, sr.number("end"));
+    // Optional within v1: a sender without hints omits it, and a receiver built before it
+    // ignores the unknown key (decode() only reads the fields it knows).
+    if (auto h = js.find("hint"); h != js.end()) {
+      if (!h->is_object()) return hal::make_error(ErrorKind::protocol, name + ".hint: must be an object {bearing, sigma}");
+      const std::string hint_name = name + ".hint";
+      const Reader hr{*h, hint_name};
+      PointingHint hint;
+      SWARMLOC_READ(hint.bearing, hr.number("bearing"));
+      SWARMLOC_READ(hint.sigma, hr.number("sigma"));
+      slot.hint = hint;
+    }
     s.slots.push_back(std::move(slot));
   }
   return Message{std::move(s)};
@@ -262,6 +281,7 @@ json to_json(const Schedule& s) {
   for (const auto& slot : s.slots) {
     json js{{"start", slot.start}, {"end", slot.end}};
     if (!slot.target.empty()) js["target"] = slot.target;
+    if (slot.hint) js["hint"] = {{"bearing", slot.hint->bearing}, {"sigma", slot.hint->sigma}};
     slots.push_back(std::move(js));
   }
   j["slots"] = std::move(slots);

@@ -99,6 +99,66 @@ TEST_CASE("schedule slots round-trip, an empty target means any target") {
   CHECK(r.slots[1].end == 12.0);
 }
 
+TEST_CASE("a schedule slot's pointing hint round-trips, and a slot without one stays without") {
+  Schedule s;
+  s.header = {"S2", 0, 5, 10.0};
+  s.slots = {{"S1", 10.0, 10.5, PointingHint{-1.5707963, 0.05}}, {"L1", 10.0, 10.5}, {"", 11.0, 12.0}};
+  const auto text = encode(s);
+  REQUIRE(text.ok());
+  const json j = json::parse(*text);
+  CHECK(j["slots"][0]["hint"]["bearing"] == Approx(-1.5707963));
+  CHECK(j["slots"][0]["hint"]["sigma"] == Approx(0.05));
+  CHECK_FALSE(j["slots"][1].contains("hint"));  // absent, not null: old receivers see what they always saw
+  auto back = decode(*text);
+  REQUIRE(back.ok());
+  const auto& r = std::get<Schedule>(*back);
+  REQUIRE(r.slots.size() == 3);
+  REQUIRE(r.slots[0].hint.has_value());
+  CHECK(r.slots[0].hint->bearing == -1.5707963);
+  CHECK(r.slots[0].hint->sigma == 0.05);
+  CHECK_FALSE(r.slots[1].hint.has_value());
+  CHECK_FALSE(r.slots[2].hint.has_value());
+  // A v1 payload written before hints existed decodes as it always did.
+  auto old = decode(R"({"v":1,"kind":"schedule","unit":"S2","epoch":3,"seq":1,"t":2.0,"slots":[{"target":"S1","start":3.0,"end":3.5}]})");
+  REQUIRE(old.ok());
+  CHECK_FALSE(std::get<Schedule>(*old).slots[0].hint.has_value());
+}
+
+TEST_CASE("a pointing hint that is not finite, out of range, has sigma <= 0 or no target is rejected, naming it") {
+  auto encoded = [](PointingHint h, std::string target = "S1") {
+    Schedule s;
+    s.header = {"S2", 0, 0, 1.0};
+    s.slots = {{"S1", 1.0, 2.0}, {std::move(target), 1.0, 2.0, h}};
+    return encode(s);
+  };
+  CHECK(encoded({3.14159, 0.1}).ok());
+  CHECK(encoded({-3.14159, 3.14159}).ok());  // sigma up to pi
+  CHECK_THAT(encoded({std::nan(""), 0.1}).error().message, Catch::Contains("schedule.slots[1].hint.bearing: must be a finite number"));
+  CHECK_THAT(encoded({4.0, 0.1}).error().message, Catch::Contains("schedule.slots[1].hint.bearing"));
+  CHECK_THAT(encoded({0.5, 0.0}).error().message, Catch::Contains("schedule.slots[1].hint.sigma"));
+  CHECK_THAT(encoded({0.5, -0.2}).error().message, Catch::Contains("schedule.slots[1].hint.sigma"));
+  CHECK_THAT(encoded({0.5, std::numeric_limits<double>::infinity()}).error().message,
+             Catch::Contains("schedule.slots[1].hint.sigma: must be a finite number"));
+  CHECK_THAT(encoded({0.5, 4.0}).error().message, Catch::Contains("schedule.slots[1].hint.sigma"));
+  CHECK_THAT(encoded({0.5, 0.1}, "").error().message, Catch::Contains("schedule.slots[1].hint: a pointing hint needs a named target"));
+  // The same on the receiving side, as protocol errors.
+  auto payload = [](const json& hint) {
+    json j = json::parse(R"({"v":1,"kind":"schedule","unit":"S2","seq":1,"t":2.0,"slots":[{"target":"S1","start":3.0,"end":3.5}]})");
+    j["slots"][0]["hint"] = hint;
+    return decode(j.dump());
+  };
+  CHECK(payload({{"bearing", 0.2}, {"sigma", 0.1}}).ok());
+  auto r = payload({{"bearing", 0.2}, {"sigma", 0}});
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().kind == swarmloc::hal::ErrorKind::protocol);
+  CHECK_THAT(r.error().message, Catch::Contains("schedule.slots[0].hint.sigma"));
+  CHECK_THAT(payload({{"bearing", 0.2}}).error().message, Catch::Contains("schedule.slots[0].hint.sigma: missing"));
+  CHECK_THAT(payload({{"bearing", "left"}, {"sigma", 0.1}}).error().message,
+             Catch::Contains("schedule.slots[0].hint.bearing: must be a number"));
+  CHECK_THAT(payload(json::array({0.2, 0.1})).error().message, Catch::Contains("schedule.slots[0].hint: must be an object"));
+  CHECK_THAT(payload({{"bearing", -7.0}, {"sigma", 0.1}}).error().message, Catch::Contains("schedule.slots[0].hint.bearing"));
+}
+
 TEST_CASE("decode rejects other schema versions with the version in the reason") {
   auto r = decode(with("v", 2));
   REQUIRE_FALSE(r.ok());

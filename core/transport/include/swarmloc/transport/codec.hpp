@@ -4,7 +4,12 @@
 //    "target": "S2", "rho": 2558.4, "theta": -2.3623, "sigma_rho": 10.0, "sigma_theta": 0.002}
 //   {"v": 1, "kind": "pose", "unit": "S2", ..., "x": 1, "y": 2, "phi": 0.3,
 //    "cov": [9 numbers] (or [4 numbers] when "phi" is absent), "known": false}
-//   {"v": 1, "kind": "schedule", "unit": "S2", ..., "slots": [{"target": "S1", "start": 3.0, "end": 3.5}]}
+//   {"v": 1, "kind": "schedule", "unit": "S2", ..., "slots": [{"target": "S1", "start": 3.0, "end": 3.5,
+//    "hint": {"bearing": -1.5708, "sigma": 0.05}}]}          ("target" and "hint" optional)
+//
+// Versioning: "v" changes when a field changes meaning or becomes required; an optional field
+// added within a version (the slot's "hint") is ignored by receivers that predate it, and
+// payloads without it decode as before.
 //
 // decode() validates everything a network peer could get wrong or forge — size, schema
 // version, kind, ids, finite numbers, ranges, array sizes — and rejects with a reason that

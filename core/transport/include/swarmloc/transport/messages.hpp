@@ -6,8 +6,10 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -55,11 +57,25 @@ struct PoseEstimate {
   bool known = false;       // true for an anchor unit whose pose was given, not estimated
 };
 
+// Where the base expects a slot's target, seen from the unit (the moving swarm, issue 7): the
+// unit's search for it starts at this bearing instead of sweeping blind. Optional within
+// schema v1: a receiver that does not know it ignores it.
+struct PointingHint {
+  double bearing = 0.0;     // rad, in the unit's body frame (as Measurement::theta), [-pi, pi)
+  double sigma = 0.0;       // rad, 1-sigma of that bearing, in (0, pi]
+};
+
 // One window during which the unit may fire its LiDAR; an empty target means any target.
 struct ScheduleSlot {
+  ScheduleSlot() = default;
+  // Not an aggregate, so {target, start, end} without a hint stays warning-free.
+  ScheduleSlot(std::string target_id, double start_s, double end_s, std::optional<PointingHint> pointing = std::nullopt)
+      : target(std::move(target_id)), start(start_s), end(end_s), hint(pointing) {}
+
   std::string target;
   double start = 0.0;       // seconds, base clock
   double end = 0.0;         // seconds, > start
+  std::optional<PointingHint> hint;  // only for a named target
 };
 
 struct Schedule {
