@@ -47,6 +47,8 @@ hal::Status ControllerConfig::validate() const {
     return bad("dwell, lost_timeout and command_latency must be >= 0");
   if (!(alpha > 0 && alpha <= 1) || !(beta >= 0 && beta < 2))
     return bad("predictor gains must satisfy 0 < alpha <= 1, 0 <= beta < 2");
+  if (!(hint_sigmas > 0 && std::isfinite(hint_sigmas)))
+    return bad("hint_sigmas must be > 0 (the hinted region is +-hint_sigmas x sigma)");
   if (settle_tolerance_steps < 0 || deadband_steps < 0)
     return bad("settle_tolerance_steps and deadband_steps must be >= 0");
   return {};
@@ -78,10 +80,34 @@ hal::Status ServoController::command(std::int32_t goal, ControlStep& step) {
   return {};
 }
 
+void ServoController::set_search_hint(std::optional<SearchHint> hint) {
+  hint_ = hint;
+  if (!hint) return;  // no hint: everything goes on as it would have
+  // A hint comes with a new visit: the track hold and the predictor state belong to the
+  // previous target, and a search in progress starts over at the hint.
+  last_detection_.reset();
+  filter_init_ = false;
+  if (mode_ == ControlMode::search) {
+    search_slewing_ = false;
+    settled_at_.reset();
+  }
+}
+
+int ServoController::hinted_stops(double sigma_rad) const {
+  // Stops at 0, +1, -1, +2, -2 ... search steps cover +-k steps around the hint; k reaches
+  // hint_sigmas·σ (a stop sees ±HFOV/2 around it, wider than the step). Never more stops
+  // than a full revolution takes: with a vague hint the alternating sweep is the whole circle.
+  const double k = std::ceil(config_.hint_sigmas * sigma_rad / config_.search_step_rad - 1e-9);
+  const double stops = 2 * std::max(1.0, k) + 1;
+  return static_cast<int>(std::min<double>(stops, search_steps_per_revolution()));
+}
+
 hal::Result<ControlStep> ServoController::update(const vision::Detection& d, hal::TimePoint now) {
   if (d.detected) {
     last_detection_ = d.timestamp;
     if (mode_ != ControlMode::track) {
+      if (hint_stop_ == 0) ++stats_.found_at_hint;  // seen at (or on the way to) the hinted stop
+      hint_stop_ = -1;
       mode_ = ControlMode::track;
       filter_init_ = false;
     }
@@ -144,7 +170,26 @@ hal::Result<ControlStep> ServoController::search(hal::TimePoint now) {
     return hal::make_error(hal::ErrorKind::not_found, "servo controller: no encoder reading yet");
   const double present = encoder_.newest().value;
   const double step_steps = config_.search_step_rad * kStepsPerRad;
-  if (!search_slewing_ && !settled_at_) {  // entering search: dwell where we are first
+  if (!search_slewing_ && !settled_at_) {  // entering search
+    ++stats_.searches;
+    search_dir_ = 1;
+    if (hint_) {  // go to where the target should be first
+      ++stats_.hinted;
+      hint_centre_ = hint_->goal_steps;
+      hint_stops_ = hinted_stops(hint_->sigma_rad);
+      hint_stop_ = 0;
+      hint_.reset();  // one hinted search per hint
+      search_goal_ = wrap_goal(hint_centre_);
+      if (std::abs(wrap_steps_half(present - search_goal_)) <= config_.settle_tolerance_steps) {
+        settled_at_ = now;  // already there: dwell
+        return step;
+      }
+      search_slewing_ = true;
+      last_goal_.reset();
+      SWARMLOC_TRY(command(search_goal_, step));
+      return step;
+    }
+    hint_stop_ = -1;  // blind: dwell where we are first
     search_goal_ = wrap_goal(present);
     settled_at_ = now;
     return step;
@@ -157,7 +202,23 @@ hal::Result<ControlStep> ServoController::search(hal::TimePoint now) {
     return step;
   }
   if (now - *settled_at_ >= config_.dwell) {
-    search_goal_ = wrap_goal(search_goal_ + step_steps);
+    if (hint_stop_ >= 0 && hint_stop_ + 1 < hint_stops_) {
+      // Outward from the hint, alternately left and right: +1, -1, +2, -2 ... steps.
+      ++hint_stop_;
+      const int k = (hint_stop_ + 1) / 2;
+      const int side = hint_stop_ % 2 == 1 ? 1 : -1;
+      search_goal_ = wrap_goal(hint_centre_ + side * k * step_steps);
+    } else {
+      if (hint_stop_ >= 0) {
+        // The hinted region is exhausted: the blind sweep goes on from the last stop, outward
+        // (away from the hint), so the sectors not looked at yet come first; it then keeps
+        // sweeping the full circle like a search that had no hint.
+        ++stats_.hint_exhausted;
+        search_dir_ = hint_stop_ % 2 == 1 ? 1 : -1;
+        hint_stop_ = -1;
+      }
+      search_goal_ = wrap_goal(search_goal_ + search_dir_ * step_steps);
+    }
     search_slewing_ = true;
     settled_at_.reset();
     last_goal_.reset();  // always send a search step

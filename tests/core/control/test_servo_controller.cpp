@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <numbers>
+#include <vector>
 
 #include "swarmloc/control/servo_controller.hpp"
 
@@ -34,6 +35,7 @@ class SimServo final : public HeadServo {
     if (steps < 0 || steps > 4095)
       return hal::make_error(hal::ErrorKind::invalid_argument, "goal out of range");
     goal_ = steps;
+    goals.push_back(steps);
     ++commands;
     return {};
   }
@@ -43,6 +45,7 @@ class SimServo final : public HeadServo {
   }
   double pos_, goal_, speed_;
   int commands = 0;
+  std::vector<std::int32_t> goals;  // every goal sent, in order
 };
 
 struct Harness {
@@ -234,4 +237,115 @@ TEST_CASE("controller configuration is validated") {
   c = {};
   c.alpha = 0;
   CHECK_FALSE(c.validate().ok());
+}
+
+// ---- pointing hint (the moving swarm: the base knows roughly where the target is) ----------
+
+namespace {
+
+// Time until the controller tracks the target, or nullopt within `limit`.
+std::optional<hal::Duration> time_to_track(Harness& h, hal::Duration limit) {
+  const auto t0 = h.clock.now();
+  while (h.clock.now() - t0 < limit) {
+    h.run_for(50ms);
+    if (h.ctl.mode() == ControlMode::track) return h.clock.now() - t0;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+TEST_CASE("pointing hint: the search goes straight to the hinted bearing and finds the target there") {
+  Harness h(1000, 1000 + 2048);  // directly behind: the blind sweep's worst case
+  h.ctl.set_search_hint(SearchHint{1000 + 2048 + 30, 0.05});  // 2.6 deg off, well inside the view
+  const auto hinted = time_to_track(h, 10s);
+  REQUIRE(hinted);
+  REQUIRE_FALSE(h.servo.goals.empty());
+  CHECK(h.servo.goals.front() == 1000 + 2048 + 30);  // the first command is the hint itself
+  CHECK(h.ctl.search_stats().searches == 1);
+  CHECK(h.ctl.search_stats().hinted == 1);
+  CHECK(h.ctl.search_stats().found_at_hint == 1);
+  CHECK(h.ctl.search_stats().hint_exhausted == 0);
+  h.run_for(1500ms);
+  CHECK(h.head_error() <= 2.0);
+
+  Harness blind(1000, 1000 + 2048);
+  const auto without = time_to_track(blind, 15s);
+  REQUIRE(without);
+  CHECK(blind.ctl.search_stats().hinted == 0);
+  CAPTURE(hinted->count(), without->count());
+  CHECK(*hinted < *without / 2);  // one slew instead of four stops with their dwells
+}
+
+TEST_CASE("pointing hint: unseen at the hint, the search tries +-1, +-2 steps around it, then sweeps blind") {
+  Harness h(2048, 0);
+  h.converge_frames = 1 << 30;  // the detector never fires: watch the whole plan
+  const double c = 1000, sigma = 0.5;
+  const double s = h.cfg.search_step_rad * kStepsPerRad;  // 548 steps
+  REQUIRE(h.ctl.hinted_stops(sigma) == 5);                // 3σ = 1.5 rad: ±2 steps
+  h.ctl.set_search_hint(SearchHint{c, sigma});
+  h.run_for(14s);
+  const std::vector<double> offsets{0, 1, -1, 2, -2, /* blind, outward from -2: */ -3, -4, -5};
+  REQUIRE(h.servo.goals.size() >= offsets.size());
+  for (std::size_t i = 0; i < offsets.size(); ++i) {
+    INFO("stop " << i);
+    CHECK(std::abs(wrap_half(h.servo.goals[i] - (c + offsets[i] * s))) <= 1.0);
+  }
+  CHECK(h.ctl.search_stats().hinted == 1);
+  CHECK(h.ctl.search_stats().found_at_hint == 0);
+  CHECK(h.ctl.search_stats().hint_exhausted == 1);
+  // After the hinted region the sweep goes on round the full circle, one step at a time.
+  for (std::size_t i = offsets.size(); i < h.servo.goals.size(); ++i)
+    CHECK(std::abs(std::abs(wrap_half(h.servo.goals[i] - h.servo.goals[i - 1])) - s) <= 1.0);
+}
+
+TEST_CASE("pointing hint: a wrong hint still finds the target within the hinted stops plus one revolution") {
+  // The target is opposite the hint: the hinted region (±1 step for σ = 0.1) is searched in
+  // vain, then the blind sweep from there covers the circle: never lost for good.
+  // (Target at the 0/4095 endpoint, which the position-mode head does not slew across.)
+  Harness far(2048, 0);  // target 180 deg from the head and from the hint
+  const int n = far.ctl.search_steps_per_revolution();
+  far.ctl.set_search_hint(SearchHint{2048, 0.1});
+  const auto t = time_to_track(far, (3 + n) * 1500ms);
+  REQUIRE(t);
+  CHECK(far.ctl.search_stats().hint_exhausted == 1);
+  CHECK(far.ctl.search_stats().found_at_hint == 0);
+}
+
+TEST_CASE("pointing hint: a vague hint's alternating sweep is capped at one revolution; no hint changes nothing") {
+  Harness h(2048, 2048);
+  const int n = h.ctl.search_steps_per_revolution();
+  CHECK(h.ctl.hinted_stops(0.01) == 3);  // the hint and one step either side at least
+  CHECK(h.ctl.hinted_stops(1.0) == n);
+  CHECK(h.ctl.hinted_stops(3.0) == n);
+  // A hint handed to a search in progress starts it over at the hint.
+  Harness s(1000, 1000 + 2048);
+  s.converge_frames = 1 << 30;
+  s.run_for(2s);  // blind: dwelt at 1000, stepped on
+  REQUIRE(s.ctl.mode() == ControlMode::search);
+  const auto sent = s.servo.goals.size();
+  s.ctl.set_search_hint(SearchHint{3500, 0.05});
+  s.run_for(200ms);
+  REQUIRE(s.servo.goals.size() == sent + 1);
+  CHECK(s.servo.goals.back() == 3500);
+  CHECK(s.ctl.search_stats().searches == 2);
+  // nullopt leaves the search alone.
+  s.ctl.set_search_hint(std::nullopt);
+  s.run_for(100ms);
+  CHECK(s.servo.goals.back() == 3500);
+  CHECK(s.ctl.search_stats().hinted == 1);
+}
+
+TEST_CASE("pointing hint: a hint ends the track hold on the previous target at once") {
+  Harness h(2048, 2048 + 100);
+  h.run_for(1s);
+  REQUIRE(h.ctl.mode() == ControlMode::track);
+  vision::Detection lost;
+  lost.timestamp = h.clock.now();
+  h.ctl.set_search_hint(SearchHint{3000, 0.05});  // the next visit's target, elsewhere
+  auto r = h.ctl.update(lost, h.clock.now() + 50ms);  // within lost_timeout
+  REQUIRE(r.ok());
+  CHECK(r->mode == ControlMode::search);
+  REQUIRE(r->goal_steps);
+  CHECK(*r->goal_steps == 3000);
 }

@@ -11,6 +11,10 @@
 // Search: step-and-dwell. Rotate one step (a fraction of the FOV so consecutive views overlap),
 // wait until the head has settled, dwell long enough for the detector to converge, repeat;
 // ceil(2 pi / step) steps cover the full circle.
+// Pointing hint (the moving swarm, issue 7): when the base station knows roughly where the
+// target is, the search goes there first, dwells, then tries ±1, ±2 … steps alternately
+// around it until ±hint_sigmas·σ are covered, and only then sweeps blind — on from the last
+// hinted stop, outward, then round the full circle like a search without a hint.
 #pragma once
 
 #include <cstdint>
@@ -33,6 +37,9 @@ struct ControllerConfig {
   double search_step_rad = 0.8 * 60.2 * 3.14159265358979323846 / 180.0;  // 20 % overlap
   Duration dwell = std::chrono::milliseconds(700);  // thesis: "stops for a while" to converge
   int settle_tolerance_steps = 3;
+  // A hinted search covers ±hint_sigmas·σ around the hint before it sweeps blind (3σ: a
+  // Gaussian bearing error lies inside 99.7 % of the time).
+  double hint_sigmas = 3.0;
   Duration lost_timeout = std::chrono::milliseconds(500);  // keep tracking through short losses
   // predictor (alpha-beta on the target bearing, steps and steps/s)
   bool predict = true;
@@ -54,6 +61,19 @@ struct ControlStep {
   double error_rad = 0;                    // track: bearing of the landmark from p_c
 };
 
+// Where a search should start: the head position with the target expected on p_c.
+struct SearchHint {
+  double goal_steps = 0;  // encoder steps (any real number: wrapped onto 0..4095)
+  double sigma_rad = 0;   // 1-σ of the expected bearing, > 0
+};
+
+struct SearchStats {
+  std::uint64_t searches = 0;        // searches started
+  std::uint64_t hinted = 0;          // ... of them at a pointing hint
+  std::uint64_t found_at_hint = 0;   // hinted ones that saw the target at the first (hinted) stop
+  std::uint64_t hint_exhausted = 0;  // hinted ones that covered the hinted region and went on blind
+};
+
 class ServoController {
  public:
   ServoController(HeadServo& servo, const MeasurementBuffer& encoder, ControllerConfig config);
@@ -67,6 +87,14 @@ class ServoController {
   [[nodiscard]] ControlMode mode() const noexcept { return mode_; }
   [[nodiscard]] int search_steps_per_revolution() const;
   [[nodiscard]] const ControllerConfig& config() const noexcept { return config_; }
+
+  // The next search starts at `hint` (a search in progress starts over there). A hint comes
+  // with a new visit, so it also ends a track hold (lost_timeout) on the previous target.
+  // nullopt: the blind search, and nothing else changes. A hint is used by one search.
+  void set_search_hint(std::optional<SearchHint> hint);
+  [[nodiscard]] const SearchStats& search_stats() const noexcept { return stats_; }
+  // Stops a hinted search makes before it sweeps blind (hint, ±1, ±2 ...; at most a revolution).
+  [[nodiscard]] int hinted_stops(double sigma_rad) const;
 
  private:
   hal::Result<ControlStep> track(const vision::Detection& d, hal::TimePoint now);
@@ -88,6 +116,12 @@ class ServoController {
   bool search_slewing_ = false;
   std::optional<hal::TimePoint> settled_at_;
   std::int32_t search_goal_ = 0;
+  int search_dir_ = 1;               // +1 counter-clockwise; a fallback after a hint may go -1
+  std::optional<SearchHint> hint_;   // for the next search
+  double hint_centre_ = 0;           // steps, the running hinted search's centre
+  int hint_stops_ = 0;               // its number of stops
+  int hint_stop_ = -1;               // index of the current hinted stop; -1: blind
+  SearchStats stats_;
 };
 
 // LiDAR readings taken while the head is still turning hit the background beside the
