@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include "swarmloc/transport/messages.hpp"
@@ -26,6 +27,29 @@ hal::Duration secs(double s) {
 }
 
 }  // namespace
+
+std::optional<transport::PointingHint> pointing_hint(const HintNode& unit, const HintNode& target, double max_speed_mm_s) {
+  if (!unit.has_heading) return std::nullopt;  // a bearing in its frame needs its heading
+  const double dx = target.x_mm - unit.x_mm, dy = target.y_mm - unit.y_mm;
+  const double d2 = dx * dx + dy * dy;
+  if (!(d2 >= 1.0)) return std::nullopt;  // on top of each other: no direction
+  const double bearing = std::remainder(std::atan2(dy, dx) - unit.phi_rad, 2 * std::numbers::pi);
+  // First order: theta = atan2(yt - yu, xt - xu) - phi_u. Its gradient is (dy, -dx)/d² and
+  // -1 in the unit's (x, y, phi), (-dy, dx)/d² in the target's (x, y): a position error
+  // counts only across the line of sight, divided by the distance.
+  const Eigen::RowVector3d ju(dy / d2, -dx / d2, -1.0);
+  const Eigen::RowVector2d jt(-dy / d2, dx / d2);
+  double var = (ju * unit.cov * ju.transpose())(0, 0) +
+               (jt * target.cov.topLeftCorner<2, 2>() * jt.transpose())(0, 0);
+  // An estimate made age_s ago: either end may have driven max_speed·age since, across the
+  // line of sight at worst (the same allowance the assignment ages its estimates with).
+  const double mu = max_speed_mm_s * std::max(0.0, unit.age_s), mt = max_speed_mm_s * std::max(0.0, target.age_s);
+  var += (mu * mu + mt * mt) / d2;
+  // No hint is sharper than one encoder step (2π/4096), and a receiver refuses σ = 0.
+  const double sigma = std::max(std::sqrt(std::max(0.0, var)), 2 * std::numbers::pi / 4096.0);
+  if (!(sigma <= kMaxHintSigmaRad)) return std::nullopt;  // no better than a blind search
+  return transport::PointingHint{bearing < std::numbers::pi ? bearing : -std::numbers::pi, sigma};
+}
 
 hal::Status BaseConfig::validate() const {
   const std::string src = source.empty() ? std::string("base config") : source.string();
@@ -364,6 +388,24 @@ void BaseStation::remember_estimates(const estimation::Problem& p, const estimat
     if (s.units[i].resolution == estimation::Resolution::unresolved) continue;
     seen_[p.units[i].id] = {s.units[i].pose, s.units[i].resolution == estimation::Resolution::full_pose, t};
   }
+  // Landmarks too: a unit assigned to one gets a pointing hint towards it.
+  for (std::size_t i = 0; i < p.landmarks.size() && i < s.landmarks.size(); ++i) {
+    if (s.landmarks[i].resolution == estimation::Resolution::unresolved) continue;
+    geometry::PoseGaussian g;
+    g.mean = {s.landmarks[i].position.mean.x(), s.landmarks[i].position.mean.y(), 0.0};
+    g.cov = Eigen::Matrix3d::Zero();
+    g.cov.topLeftCorner<2, 2>() = s.landmarks[i].position.cov;
+    seen_[p.landmarks[i].id] = {g, false, t};
+  }
+}
+
+std::optional<HintNode> BaseStation::hint_node(const std::string& id, double now) const {
+  for (const auto& u : config_.units)
+    if (u.id == id && u.pose) return HintNode{u.pose->mean.x_mm, u.pose->mean.y_mm, u.pose->mean.phi_rad, u.pose->cov, true, 0.0};
+  auto f = seen_.find(id);
+  if (f == seen_.end()) return std::nullopt;
+  const auto& g = f->second.pose;
+  return HintNode{g.mean.x_mm, g.mean.y_mm, g.mean.phi_rad, g.cov, f->second.has_heading, now - f->second.t};
 }
 
 void BaseStation::reassign() {
@@ -439,6 +481,17 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
   const double slot = config_.slot_s;
   const auto k0 = static_cast<long long>(std::floor(t / slot));
   std::map<std::string, std::vector<transport::ScheduleSlot>> per_unit;
+  // Each assigned (unit, target) pair's pointing hint, worked out once per schedule.
+  std::map<std::pair<std::string, std::string>, std::optional<transport::PointingHint>> hints;
+  auto hint_for = [&](const std::string& unit, const std::string& target) {
+    const auto key = std::pair{unit, target};
+    if (auto f = hints.find(key); f != hints.end()) return f->second;
+    std::optional<transport::PointingHint> h;
+    const auto u = hint_node(unit, t), g = hint_node(target, t);
+    if (u && g) h = pointing_hint(*u, *g, config_.assignment.max_speed_mm_s);
+    ++(h ? stats_.hints_sent : stats_.hints_withheld);
+    return hints[key] = h;
+  };
   for (int k = 0; k < config_.horizon_slots; ++k) {
     const long long n = k0 + k;
     const auto& group = groups_[static_cast<std::size_t>(n % static_cast<long long>(groups_.size()))];
@@ -452,7 +505,8 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
         continue;
       }
       // The assignment rides on the schedule: the unit may fire at exactly these targets.
-      for (const auto& target : a->second) per_unit[id].push_back({target, start, end});
+      // Each slot also says where the target should be (its search starts there).
+      for (const auto& target : a->second) per_unit[id].push_back({target, start, end, hint_for(id, target)});
     }
   }
   for (auto& [id, slots] : per_unit) {

@@ -146,3 +146,105 @@ TEST_CASE("base config: a mapping used as a key is an error naming the file and 
   REQUIRE_FALSE(r.ok());
   CHECK(r.error().message == "base.yaml:2: bad conversion");
 }
+
+// ---- pointing hints: where each assigned target should be, seen from the unit ----------------
+
+namespace {
+
+base::HintNode node(double x, double y, double phi, bool heading, double var_xy = 0, double var_phi = 0, double age = 0) {
+  base::HintNode n;
+  n.x_mm = x;
+  n.y_mm = y;
+  n.phi_rad = phi;
+  n.has_heading = heading;
+  n.cov = Eigen::Vector3d(var_xy, var_xy, var_phi).asDiagonal();
+  n.age_s = age;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("pointing hint: the bearing is the target's direction in the unit's body frame") {
+  constexpr double pi = 3.14159265358979323846;
+  // Unit at the origin facing +y; a target at (1000, 0) is to its right: -pi/2.
+  auto h = base::pointing_hint(node(0, 0, pi / 2, true), node(1000, 0, 0, false), 150);
+  REQUIRE(h);
+  CHECK(h->bearing == Approx(-pi / 2).margin(1e-12));
+  CHECK(h->sigma == Approx(2 * pi / 4096));  // exact poses: one encoder step, never 0
+  // Behind it: +-pi, always inside [-pi, pi).
+  h = base::pointing_hint(node(0, 0, 0, true), node(-2000, 0, 0, false), 150);
+  REQUIRE(h);
+  CHECK(std::abs(h->bearing) == Approx(pi));
+  CHECK(h->bearing < pi);
+  h = base::pointing_hint(node(500, 500, -pi / 4, true), node(1500, 1500, 0, false), 150);
+  REQUIRE(h);
+  CHECK(h->bearing == Approx(pi / 2));
+}
+
+TEST_CASE("pointing hint: sigma from the positions across the line of sight, the heading and the age") {
+  constexpr double pi = 3.14159265358979323846;
+  // Target 100 mm (1σ) uncertain at 1000 mm: 0.1 rad. Only the across component counts:
+  // the same uncertainty along the line of sight alone changes nothing.
+  auto h = base::pointing_hint(node(0, 0, 0, true), node(1000, 0, 0, false, 100 * 100), 0);
+  REQUIRE(h);
+  CHECK(h->sigma == Approx(0.1));
+  base::HintNode along = node(1000, 0, 0, false);
+  along.cov(0, 0) = 300 * 300;
+  CHECK(base::pointing_hint(node(0, 0, 0, true), along, 0)->sigma == Approx(2 * pi / 4096));
+  // The unit's own position counts the same way, its heading one for one.
+  h = base::pointing_hint(node(0, 0, 0, true, 100 * 100, 0.05 * 0.05), node(1000, 0, 0, false, 100 * 100), 0);
+  REQUIRE(h);
+  CHECK(h->sigma == Approx(std::sqrt(0.01 + 0.01 + 0.0025)));
+  // An estimate 2 s old of robots driving up to 150 mm/s: 300 mm across at each end.
+  h = base::pointing_hint(node(0, 0, 0, true, 0, 0, 2.0), node(3000, 0, 0, false, 0, 0, 2.0), 150);
+  REQUIRE(h);
+  CHECK(h->sigma == Approx(std::sqrt(2.0) * 300 / 3000));
+}
+
+TEST_CASE("pointing hint: left out without the unit's heading, at zero distance, or when too vague to help") {
+  CHECK_FALSE(base::pointing_hint(node(0, 0, 0, false), node(1000, 0, 0, false), 150));
+  CHECK_FALSE(base::pointing_hint(node(0, 0, 0, true), node(0, 0, 0, false), 150));
+  // 800 mm across at 600 mm: no better than a blind search.
+  CHECK_FALSE(base::pointing_hint(node(0, 0, 0, true), node(600, 0, 0, false, 800 * 800), 150));
+  CHECK_FALSE(base::pointing_hint(node(0, 0, 0, true, 0, 0, 30.0), node(2000, 0, 0, false), 150));
+}
+
+TEST_CASE("the base attaches a pointing hint to each assigned slot whose geometry it knows") {
+  constexpr double pi = 3.14159265358979323846;
+  hal::ManualClock clock;
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  base::BaseConfig cfg;
+  cfg.assignment.enabled = true;
+  cfg.assignment.targets_per_unit = 2;
+  // S1 known at the origin facing +y, S2 known at (1000, 0); S3 not placed yet.
+  cfg.units = {unit("S1", {"S2", "S3"}, geometry::Pose2{0, 0, pi / 2}), unit("S2", {"S1"}, geometry::Pose2{1000, 0, pi}),
+               unit("S3", {"S1"})};
+  auto est = estimator::Estimator::open("gaussian");
+  REQUIRE(est.ok());
+  base::BaseStation b(cfg, std::move(est).value(), *ep, clock, runtime::null_sink());
+  std::vector<transport::Schedule> schedules;
+  REQUIRE(unit_ep->subscribe(transport::MessageKind::schedule, "S1", [&](const transport::Message& m) {
+                   schedules.push_back(std::get<transport::Schedule>(m));
+                 }).ok());
+  REQUIRE(b.start().ok());
+  (void)b.step();
+  unit_ep->poll(0ms);
+  REQUIRE_FALSE(schedules.empty());
+  int to_s2 = 0, to_s3 = 0;
+  for (const auto& s : schedules.back().slots) {
+    if (s.target == "S2") {
+      ++to_s2;
+      REQUIRE(s.hint);
+      CHECK(s.hint->bearing == Approx(-pi / 2));
+    } else if (s.target == "S3") {
+      ++to_s3;
+      CHECK_FALSE(s.hint);  // nothing known of S3: its search stays blind
+    }
+  }
+  CHECK(to_s2 > 0);
+  CHECK(to_s3 > 0);
+  CHECK(b.stats().hints_sent >= 1);
+  CHECK(b.stats().hints_withheld >= 1);
+}

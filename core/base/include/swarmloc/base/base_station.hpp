@@ -15,6 +15,8 @@
 //   max_measurements: 20000
 //   schedule: {slot_s: 0.5, horizon_slots: 8, enabled: true}
 //   assignment: {enabled: false, targets_per_unit: 3, period_s: 5}   # assignment.hpp
+//               # assigned targets go out as named slots, each with a pointing hint when the
+//               # base has the unit's full pose and the target's position (pointing_hint())
 //   units:
 //     - {id: S1, known: true, pose: [0, 0, 0], targets: [S2, S3]}
 //     - {id: S2, targets: [S1]}
@@ -77,6 +79,24 @@ hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file);
 // one group may fire together, groups take turns. Deterministic (config order).
 std::vector<std::vector<std::string>> lidar_groups(const std::vector<BaseUnit>& units);
 
+// A node as the pointing hint sees it: the newest estimate, and how old it is.
+struct HintNode {
+  double x_mm = 0, y_mm = 0, phi_rad = 0;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();  // over (x, y, phi); only 2x2 used for a target
+  bool has_heading = false;
+  double age_s = 0;  // since the estimate was made (0: a known unit)
+};
+
+// A hint wider than this is left out: its ±3σ region is the whole circle anyway.
+inline constexpr double kMaxHintSigmaRad = 1.0;
+
+// Where `unit` should see `target`, in its body frame (as a Measurement's theta):
+// bearing = atan2(target - unit) - phi_unit, wrapped to [-pi, pi); σ to first order from both
+// position covariances across the line of sight / distance, the unit's heading variance and
+// cross terms, plus max_speed·age of motion of either end across the line of sight; floored
+// at one encoder step. nullopt without the unit's heading, at zero distance, or σ > kMaxHintSigmaRad.
+std::optional<transport::PointingHint> pointing_hint(const HintNode& unit, const HintNode& target, double max_speed_mm_s);
+
 struct BaseStats {
   std::uint64_t received = 0;
   std::uint64_t accepted = 0;
@@ -90,6 +110,8 @@ struct BaseStats {
   std::uint64_t window_evicted = 0;
   std::uint64_t assignments = 0;     // assignment rounds run
   std::uint64_t retargets = 0;       // units whose target list changed in a round
+  std::uint64_t hints_sent = 0;      // (unit, assigned target) pairs of a schedule with a pointing hint
+  std::uint64_t hints_withheld = 0;  // ... without (no heading, no estimate, or too vague)
 };
 
 class BaseStation {
@@ -128,6 +150,8 @@ class BaseStation {
   void publish_schedules(hal::TimePoint now);
   void publish_poses(const estimation::Problem& p, const estimation::Solution& s);
   void remember_estimates(const estimation::Problem& p, const estimation::Solution& s);
+  // A known unit's given pose, else the newest estimate of a unit or landmark (seen_).
+  [[nodiscard]] std::optional<HintNode> hint_node(const std::string& id, double now) const;
   [[nodiscard]] double seconds(hal::TimePoint t) const;
 
   BaseConfig config_;
@@ -145,7 +169,7 @@ class BaseStation {
   estimation::Problem last_problem_;
   BaseStats stats_;
   std::function<void(const transport::Measurement&)> listener_;
-  // Assignment: the newest estimate of every unit and when it was made (s), the lists sent.
+  // Assignment: the newest estimate of every unit and landmark and when it was made (s), the lists sent.
   struct Seen {
     geometry::PoseGaussian pose;
     bool has_heading = false;
