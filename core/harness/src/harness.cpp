@@ -86,6 +86,42 @@ Harness::Harness(sim::World& world, HarnessOptions options)
 
 Harness::~Harness() {
   for (auto& u : units_) u->runtime->stop();
+  if (units_.empty()) return;
+  const auto t = runtime_totals();
+  options_.log(runtime::LogLevel::info, "harness",
+               fmt::format("searches: {}, {} at a pointing hint ({} found at the hinted stop, {} went on blind); "
+                           "visits: {} completed, {} timed out",
+                           t.searches, t.hinted_searches, t.hint_first_stop_hits, t.hint_fallbacks, t.targets_completed,
+                           t.targets_timed_out));
+}
+
+runtime::RuntimeStats Harness::runtime_totals() const {
+  runtime::RuntimeStats t;
+  for (const auto& u : units_) {
+    const auto& s = u->runtime->stats();
+    t.frames += s.frames;
+    t.detections += s.detections;
+    t.encoder_samples += s.encoder_samples;
+    t.lidar_readings += s.lidar_readings;
+    t.lidar_invalid += s.lidar_invalid;
+    t.lidar_not_scheduled += s.lidar_not_scheduled;
+    t.measurements += s.measurements;
+    t.measurements_dropped += s.measurements_dropped;
+    t.publish_failures += s.publish_failures;
+    t.targets_completed += s.targets_completed;
+    t.targets_timed_out += s.targets_timed_out;
+    t.device_errors += s.device_errors;
+    t.recoveries += s.recoveries;
+    t.retargets += s.retargets;
+    t.unknown_assigned += s.unknown_assigned;
+    t.servo_hardware_errors += s.servo_hardware_errors;
+    t.servo_reboots += s.servo_reboots;
+    t.searches += s.searches;
+    t.hinted_searches += s.hinted_searches;
+    t.hint_first_stop_hits += s.hint_first_stop_hits;
+    t.hint_fallbacks += s.hint_fallbacks;
+  }
+  return t;
 }
 
 hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::vector<UnitPlan> plans,

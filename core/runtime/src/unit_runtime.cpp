@@ -117,6 +117,8 @@ hal::Status UnitRuntime::configure() {
     const auto& s = std::get<transport::Schedule>(m);
     slots_ = s.slots;
     apply_assignment(slots_);
+    // A visit still searching blind gets the hint that arrived meanwhile (once per visit).
+    if (!visit_hinted_ && phase_ == TargetPhase::search && state_ == State::active) arm_search_hint();
   }));
   SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::pose, config_.unit, [this](const transport::Message& m) {
     pose_ = std::get<transport::PoseEstimate>(m);
@@ -251,6 +253,25 @@ void UnitRuntime::restart_cycle(std::size_t index) {
   pending_.clear();
   phase_ = TargetPhase::search;
   target_started_ = clock_.now();
+  visit_hinted_ = false;
+  if (controller_) arm_search_hint();
+}
+
+void UnitRuntime::arm_search_hint() {
+  const std::string& id = config_.targets[target_].id;
+  auto slot = std::find_if(slots_.begin(), slots_.end(),
+                           [&](const transport::ScheduleSlot& s) { return s.target == id && s.hint; });
+  if (slot == slots_.end()) {
+    controller_->set_search_hint(std::nullopt);
+    return;
+  }
+  // The inverse of the measurement's θ = (enc − zero_step)·kRadPerStep + pixel bearing
+  // (resolve_pending): with the target on p_c the head stands at zero_step + θ/kRadPerStep.
+  control::SearchHint h;
+  h.goal_steps = config_.zero_step + slot->hint->bearing / dxl::kRadPerStep;
+  h.sigma_rad = slot->hint->sigma;
+  controller_->set_search_hint(h);
+  visit_hinted_ = true;
 }
 
 void UnitRuntime::next_target(bool completed) {
@@ -352,6 +373,11 @@ hal::Status UnitRuntime::process_frame(hal::TimePoint now) {
   }
   if (det->detected) ++stats_.detections;
   auto ctl = controller_->update(*det, now);
+  const auto& searched = controller_->search_stats();
+  stats_.searches = searched.searches;
+  stats_.hinted_searches = searched.hinted;
+  stats_.hint_first_stop_hits = searched.found_at_hint;
+  stats_.hint_fallbacks = searched.hint_exhausted;
   if (!ctl) {
     log(LogLevel::debug, fmt::format("controller: {}", ctl.error().describe()));
     return {};

@@ -2,6 +2,8 @@
 // the unit cycles through exactly those of its configured targets.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/runtime/unit_runtime.hpp"
@@ -35,6 +37,12 @@ sim::World two_landmarks() {
   b.look.top = *sim::colour_by_name("green");
   b.look.bottom = *sim::colour_by_name("yellow");
   REQUIRE(w.add_landmark(b).ok());
+  sim::LandmarkSpec c;  // behind the unit, to its right: the blind sweep's long way round
+  c.id = "L3";
+  c.position = {-2500, -1500};
+  c.look.top = *sim::colour_by_name("orange");
+  c.look.bottom = *sim::colour_by_name("purple");
+  REQUIRE(w.add_landmark(c).ok());
   return w;
 }
 
@@ -48,9 +56,9 @@ struct Rig {
   std::unique_ptr<runtime::UnitRuntime> rt;
   std::uint64_t seq = 0;
 
-  Rig() {
+  explicit Rig(std::vector<std::string> targets = {"L1", "L2"}) {
     harness::HarnessOptions ho;
-    harness::UnitPlan plan{"S1", {"L1", "L2"}, 3, true};
+    harness::UnitPlan plan{"S1", std::move(targets), 3, true};
     auto cfg = harness::unit_config_for(world, *world.unit("S1"), plan, ho);
     rt = std::make_unique<runtime::UnitRuntime>(cfg, runtime::UnitDevices{&dev.servo(), &dev.lidar(), &dev.camera()}, *ep,
                                                 world.clock(), runtime::null_sink());
@@ -66,6 +74,12 @@ struct Rig {
     transport::Schedule s;
     s.header = {"S1", 1, seq++, now_s()};
     for (const auto& t : targets) s.slots.push_back({t, now_s(), now_s() + length_s});
+    REQUIRE(base->publish(s).ok());
+  }
+  void schedule_slots(std::vector<transport::ScheduleSlot> slots) {
+    transport::Schedule s;
+    s.header = {"S1", 1, seq++, now_s()};
+    s.slots = std::move(slots);
     REQUIRE(base->publish(s).ok());
   }
   void run_for(hal::Duration d) {
@@ -130,4 +144,51 @@ TEST_CASE("target selection: a named target the unit has no colours for is count
   rig.run_for(100ms);
   CHECK(rig.rt->active_targets() == std::vector<std::string>{"L1", "L2"});
   CHECK(rig.rt->stats().unknown_assigned == 2);
+}
+
+TEST_CASE("target selection: a slot's pointing hint starts the search at the target, sooner than a blind sweep") {
+  // L3 stands at (-2500, -1500) of S1 (at the origin, facing +x): bearing -2.60 rad. The
+  // base's hint is a little off (0.08 rad), as an estimate would be.
+  const double bearing = std::atan2(-1500.0, -2500.0) + 0.08;
+  auto first_measurement_s = [&](bool hinted, runtime::RuntimeStats& stats) {
+    Rig rig({"L1", "L2", "L3"});
+    std::optional<transport::PointingHint> hint;
+    if (hinted) hint = transport::PointingHint{bearing, 0.05};
+    const double t0 = rig.now_s();
+    rig.schedule_slots({{"L3", t0, t0 + 60, hint}});
+    while (rig.got.empty() && rig.now_s() - t0 < 30) rig.run_for(100ms);
+    stats = rig.rt->stats();
+    REQUIRE_FALSE(rig.got.empty());
+    CHECK(rig.got.front().target == "L3");
+    return rig.got.front().header.t - t0;
+  };
+  runtime::RuntimeStats with_hint, blind;
+  const double t_hint = first_measurement_s(true, with_hint);
+  const double t_blind = first_measurement_s(false, blind);
+  CAPTURE(t_hint, t_blind);
+  CHECK(t_hint + 2.0 < t_blind);  // the blind sweep needs four stops (≈ 1 s each) to get there
+  CHECK(with_hint.hinted_searches == 1);
+  CHECK(with_hint.hint_first_stop_hits == 1);
+  CHECK(with_hint.hint_fallbacks == 0);
+  CHECK(blind.hinted_searches == 0);
+  CHECK(blind.searches >= 1);
+}
+
+TEST_CASE("target selection: a hint that arrives while the visit searches blind restarts the search there") {
+  const double bearing = std::atan2(-1500.0, -2500.0);
+  Rig rig({"L1", "L2", "L3"});
+  const double t0 = rig.now_s();
+  rig.schedule_slots({{"L3", t0, t0 + 60}});
+  rig.run_for(500ms);
+  REQUIRE(rig.rt->current_target() == "L3");
+  REQUIRE(rig.rt->phase() == runtime::TargetPhase::search);
+  rig.schedule_slots({{"L3", t0, t0 + 60, transport::PointingHint{bearing, 0.05}}});
+  rig.run_for(100ms);
+  CHECK(rig.rt->stats().hinted_searches == 1);
+  while (rig.got.empty() && rig.now_s() - t0 < 20) rig.run_for(100ms);
+  CHECK(rig.rt->stats().hint_first_stop_hits == 1);
+  // Once per visit: a later schedule with the same hint does not restart a search again.
+  rig.schedule_slots({{"L3", t0, t0 + 60, transport::PointingHint{bearing, 0.05}}});
+  rig.run_for(100ms);
+  CHECK(rig.rt->stats().hinted_searches == 1);
 }

@@ -88,6 +88,9 @@ class Harness {
   [[nodiscard]] runtime::UnitRuntime& runtime(std::string_view id);
   [[nodiscard]] SimUnitDevices& devices(std::string_view id);
   [[nodiscard]] std::vector<std::string> unit_ids() const;
+  // Every runtime's RuntimeStats summed, over the runtimes alive now (a restarted unit's count
+  // from its restart). Searches, hints and visits are logged at info when the harness ends.
+  [[nodiscard]] runtime::RuntimeStats runtime_totals() const;
 
  private:
   struct Unit;

@@ -9,7 +9,8 @@
 // Target selection: when the base's schedule slots name targets (its assignment, see
 // core/base assignment.hpp), the unit cycles through exactly those of its configured targets,
 // in the order named, finishing the current visit if that target stays named; slots that name
-// none leave it cycling through all its configured targets.
+// none leave it cycling through all its configured targets. A slot's pointing hint (the
+// base's expected bearing of the target) starts the visit's search there (servo_controller.hpp).
 //
 // Lifecycle (STYLE.md, after ros2_control): unconfigured -configure-> inactive -activate->
 // active -(device error)-> error -recover-> active | -stop-> finished. Nothing is commanded
@@ -84,6 +85,13 @@ struct RuntimeStats {
   // (REBOOT is the only way out of a shutdown, e-manual "Shutdown") and re-applies its config.
   std::uint64_t servo_hardware_errors = 0;
   std::uint64_t servo_reboots = 0;
+  // Searches (one per visit that had to look for its target) and the base's pointing hints:
+  // searches started at a hint, how many saw the target at that first stop, how many covered
+  // the hinted region in vain and went on with the blind sweep.
+  std::uint64_t searches = 0;
+  std::uint64_t hinted_searches = 0;
+  std::uint64_t hint_first_stop_hits = 0;
+  std::uint64_t hint_fallbacks = 0;
 };
 
 class UnitRuntime {
@@ -151,6 +159,8 @@ class UnitRuntime {
   void resolve_pending(hal::TimePoint now);
   void next_target(bool completed);
   void apply_assignment(const std::vector<transport::ScheduleSlot>& slots);
+  // Hands the controller the current target's pointing hint from the schedule (or none).
+  void arm_search_hint();
   void set_phase(TargetPhase p);
   [[nodiscard]] double seconds(hal::TimePoint t) const;
 
@@ -191,6 +201,7 @@ class UnitRuntime {
   std::function<void(const transport::Measurement&)> listener_;
   std::vector<std::size_t> active_;  // indices into config_.targets, the cycle's order
   std::size_t cycle_pos_ = 0;        // target_ == active_[cycle_pos_]
+  bool visit_hinted_ = false;        // the current visit's search was given a hint
 };
 
 }  // namespace swarmloc::runtime
