@@ -5,7 +5,9 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <unordered_map>
 #include <unordered_set>
+#include <utility>
 
 namespace swarmloc::tracker {
 namespace {
@@ -123,6 +125,14 @@ void predict_state(const Tracks& tracks, const Options& o, double dt, Eigen::Vec
   }
 }
 
+bool nonnegative_number(const nlohmann::json& v, double& out) {
+  if (!v.is_number()) return false;
+  const double d = v.get<double>();
+  if (!std::isfinite(d) || d < 0.0) return false;
+  out = d;
+  return true;
+}
+
 bool positive_number(const nlohmann::json& v, double& out) {
   if (!v.is_number()) return false;
   const double d = v.get<double>();
@@ -156,6 +166,13 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       }
       continue;
     }
+    if (key == "bootstrap_window_s" || key == "drop_sigma_mm") {
+      if (!nonnegative_number(value, key == "drop_sigma_mm" ? options.drop_sigma_mm : options.bootstrap_window_s)) {
+        error = "params." + key + ": expected a finite number >= 0 (0 turns it off)";
+        return false;
+      }
+      continue;
+    }
     if (key == "reinit_after") {
       if (!value.is_number_integer() || value.get<long long>() < 1 || value.get<long long>() > 1000000) {
         error = "params.reinit_after: expected an integer >= 1";
@@ -165,7 +182,8 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       continue;
     }
     error = "params." + key + ": unknown parameter (known: accel_noise, heading_noise, " +
-            "initial_speed_sigma, initial_turn_sigma, gate, velocity_tau_s, reinit_after)";
+            "initial_speed_sigma, initial_turn_sigma, gate, velocity_tau_s, reinit_after, " +
+            "bootstrap_window_s, drop_sigma_mm)";
     return false;
   }
   return true;
@@ -196,29 +214,34 @@ void Tracker::remove_track(int index) {
   }
 }
 
-int Tracker::add_track(const std::string& key, bool unit, const Eigen::Vector2d& position,
-                       const Eigen::Matrix2d& cov, const Eigen::MatrixXd& cross) {
+int Tracker::add_track(const std::string& key, bool unit, const Eigen::VectorXd& mean,
+                       const Eigen::MatrixXd& cov, const Eigen::MatrixXd& cross) {
   const int n = static_cast<int>(x_.size());
   const int size = unit ? 6 : 4;
+  const bool heading = unit && mean.size() == 3;
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n + size);
   Eigen::MatrixXd p = Eigen::MatrixXd::Zero(n + size, n + size);
   x.head(n) = x_;
   p.topLeftCorner(n, n) = p_;
-  x.segment<2>(n) = position;
-  p.block<2, 2>(n, n) = cov;
+  std::vector<int> at = {n + kX, n + kY};
+  if (heading) at.push_back(n + kPhi);
+  x(at) = mean;
+  p(at, at) = cov;
   if (cross.cols() == n && n > 0) {
-    p.block(n, 0, 2, n) = cross;
-    p.block(0, n, n, 2) = cross.transpose();
+    p(at, Eigen::seqN(0, n)) = cross;
+    p(Eigen::seqN(0, n), at) = cross.transpose();
   }
   const double sv = options_.initial_speed_sigma;
   p(n + kVx, n + kVx) = p(n + kVy, n + kVy) = sv * sv;
   if (unit) {
-    p(n + kPhi, n + kPhi) = kPi * kPi;  // placeholder until a bearing fixes the heading
+    // Without a bearing the heading is unknown: the whole circle, until a reading fixes it.
+    if (!heading) p(n + kPhi, n + kPhi) = kPi * kPi;
     p(n + kOmega, n + kOmega) = options_.initial_turn_sigma * options_.initial_turn_sigma;
   }
   x_ = std::move(x);
   p_ = std::move(p);
-  tracks_.push_back({key, unit, false, n, 0});
+  tracks_.push_back({key, unit, heading, n, 0});
+  if (unit) placed_.push_back(key);
   return static_cast<int>(tracks_.size()) - 1;
 }
 
@@ -307,10 +330,18 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
     p_(o + kPhi, o + kPhi) = m.sigma_theta * m.sigma_theta + (from_cov.topLeftCorner<2, 2>().trace() + target_var) / q;
     p_(o + kOmega, o + kOmega) = options_.initial_turn_sigma * options_.initial_turn_sigma;
     t.has_heading = true;
+    placed_.push_back(t.key);
     ++stats_.fused;
     return;
   }
   if (!from_full || !to_positioned) {
+    // An untracked unit's second reading of a placed node may place it; otherwise the reading
+    // waits (bootstrap_window_s) for an end to be placed.
+    if (!from_known && from_track < 0 && to_positioned && two_point(problem, m)) {
+      ++stats_.fused;
+      return;
+    }
+    keep(problem, m);
     ++stats_.unusable;
     return;
   }
@@ -390,6 +421,158 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
   ++stats_.fused;
 }
 
+swl_measurement Tracker::aged(const swl_measurement& m, double age) const {
+  // What the motion model lets both ends move and turn in `age` seconds goes into the
+  // reading's noise: position a·q·age³/3 + (v·age)² per end, v the model's typical speed
+  // (the stationary spread sqrt(q·τ/2) with mean reversion), heading q_φ·age³/3.
+  swl_measurement out = m;
+  if (!(age > 0.0)) return out;
+  const double q = options_.accel_noise;
+  const double v = options_.velocity_tau_s > 0.0 ? std::sqrt(q * options_.velocity_tau_s / 2.0) : options_.initial_speed_sigma;
+  const double pos_var = q * age * age * age / 3.0 + v * v * age * age;
+  const double head_var = options_.heading_noise * age * age * age / 3.0;
+  out.sigma_rho = std::sqrt(m.sigma_rho * m.sigma_rho + 2.0 * pos_var);
+  out.sigma_theta = std::sqrt(m.sigma_theta * m.sigma_theta + 2.0 * pos_var / std::max(m.rho * m.rho, 1.0) + head_var);
+  return out;
+}
+
+void Tracker::keep(const swl_problem& problem, const swl_measurement& m) {
+  if (!(options_.bootstrap_window_s > 0.0)) return;
+  const double horizon = m.t - options_.bootstrap_window_s;
+  std::erase_if(pending_, [&](const Pending& p) { return p.m.t < horizon; });
+  constexpr std::size_t kMaxPending = 1024;  // a bound whatever the swarm does
+  if (pending_.size() >= kMaxPending) pending_.erase(pending_.begin());
+  pending_.push_back({node_key(problem, m.from), node_key(problem, m.to), m});
+}
+
+// Places an untracked unit U from two of its own readings, `m` of node A now and a kept one
+// of another node B, when both are placed: in U's frame the two readings are the points
+// a = ρ_a(cos θ_a, sin θ_a) and b; the rigid motion taking (a, b) onto (A, B) is U's pose,
+// φ = atan2(B − A) − atan2(b − a) and p = ((A − R a) + (B − R b))/2. This is the thesis's
+// inter-calibration (eq. 3.5/3.6, a unit's pose from readings between placed ends) with two
+// placed targets instead of one mutual pair. The covariance is first order in the readings
+// and the targets' positions, with the cross-covariance to the targets' tracks.
+bool Tracker::two_point(const swl_problem& problem, const swl_measurement& m) {
+  if (!(options_.bootstrap_window_s > 0.0)) return false;
+  const std::string from = node_key(problem, m.from);
+  const std::string a_key = node_key(problem, m.to);
+  struct Target {
+    Eigen::Vector2d p;
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    int offset = -1;  // tracked: its state offset
+  };
+  auto target_of = [&](const std::string& key, std::uint32_t index, Target& t) {
+    if (index < problem.unit_count && problem.units[index].known != 0) {
+      t.p = {problem.units[index].pose[0], problem.units[index].pose[1]};
+      t.cov = known_cov(problem.units[index]).topLeftCorner<2, 2>();
+      return true;
+    }
+    const int k = find(key);
+    if (k < 0) return false;
+    t.offset = tracks_[static_cast<std::size_t>(k)].offset;
+    t.p = x_.segment<2>(t.offset);
+    t.cov = p_.block<2, 2>(t.offset, t.offset);
+    return true;
+  };
+  Target a, b;
+  if (!target_of(a_key, m.to, a)) return false;
+  // The newest kept reading by U of another placed node.
+  for (auto it = pending_.rbegin(); it != pending_.rend(); ++it) {
+    if (it->from != from || it->to == a_key || m.t - it->m.t > options_.bootstrap_window_s) continue;
+    const auto bi = index_.find(it->to);
+    if (bi == index_.end() || !target_of(it->to, bi->second, b)) continue;
+    const swl_measurement mb = aged(it->m, m.t - it->m.t);
+    // z = (ρa, θa, ρb, θb, Ax, Ay, Bx, By) → (x, y, φ).
+    auto pose_of = [](const Eigen::Matrix<double, 8, 1>& z) {
+      const Eigen::Vector2d pa(z(0) * std::cos(z(1)), z(0) * std::sin(z(1)));
+      const Eigen::Vector2d pb(z(2) * std::cos(z(3)), z(2) * std::sin(z(3)));
+      const Eigen::Vector2d wa(z(4), z(5)), wb(z(6), z(7));
+      const double phi = wrap_angle(std::atan2(wb.y() - wa.y(), wb.x() - wa.x()) - std::atan2(pb.y() - pa.y(), pb.x() - pa.x()));
+      const Eigen::Rotation2Dd r(phi);
+      const Eigen::Vector2d p = 0.5 * ((wa - r * pa) + (wb - r * pb));
+      return Eigen::Vector3d(p.x(), p.y(), phi);
+    };
+    Eigen::Matrix<double, 8, 1> z;
+    z << m.rho, m.theta, mb.rho, mb.theta, a.p.x(), a.p.y(), b.p.x(), b.p.y();
+    const Eigen::Vector2d pa(m.rho * std::cos(m.theta), m.rho * std::sin(m.theta));
+    const Eigen::Vector2d pb(mb.rho * std::cos(mb.theta), mb.rho * std::sin(mb.theta));
+    const double baseline = (pb - pa).norm();
+    constexpr double kMinBaselineMm = 500.0;  // shorter, and the heading is the targets' noise
+    if (baseline < kMinBaselineMm) continue;
+    // The two readings must agree with the targets' distance: a wrong identification, or a
+    // unit that turned between them, fails here (3σ).
+    const double len_var = m.sigma_rho * m.sigma_rho + mb.sigma_rho * mb.sigma_rho + std::pow(m.rho * m.sigma_theta, 2) +
+                           std::pow(mb.rho * mb.sigma_theta, 2) + a.cov.trace() + b.cov.trace();
+    const double dl = (b.p - a.p).norm() - baseline;
+    if (dl * dl > 9.0 * len_var) continue;
+    const Eigen::Vector3d pose = pose_of(z);
+    Eigen::Matrix<double, 3, 8> j;
+    const Eigen::Matrix<double, 8, 1> step = (Eigen::Matrix<double, 8, 1>() << 1e-2, 1e-6, 1e-2, 1e-6, 1e-2, 1e-2, 1e-2, 1e-2).finished();
+    for (int c = 0; c < 8; ++c) {
+      Eigen::Matrix<double, 8, 1> hi = z, lo = z;
+      hi(c) += step(c);
+      lo(c) -= step(c);
+      Eigen::Vector3d d = pose_of(hi) - pose_of(lo);
+      d.z() = wrap_angle(d.z());
+      j.col(c) = d / (2.0 * step(c));
+    }
+    const Eigen::Vector4d r(m.sigma_rho * m.sigma_rho, m.sigma_theta * m.sigma_theta, mb.sigma_rho * mb.sigma_rho,
+                            mb.sigma_theta * mb.sigma_theta);
+    Eigen::Matrix3d cov = j.leftCols<4>() * r.asDiagonal() * j.leftCols<4>().transpose();
+    std::vector<int> idx;
+    std::vector<int> col;
+    const Target* ts[2] = {&a, &b};
+    for (int e = 0; e < 2; ++e) {
+      if (ts[e]->offset >= 0) {
+        idx.insert(idx.end(), {ts[e]->offset + kX, ts[e]->offset + kY});
+        col.insert(col.end(), {4 + 2 * e, 5 + 2 * e});
+      } else {
+        cov += j.middleCols<2>(4 + 2 * e) * ts[e]->cov * j.middleCols<2>(4 + 2 * e).transpose();
+      }
+    }
+    Eigen::MatrixXd cross;
+    if (!idx.empty()) {
+      const Eigen::MatrixXd jt = j(Eigen::all, col);
+      cov += jt * p_(idx, idx) * jt.transpose();
+      cross = jt * p_(idx, Eigen::all);
+    }
+    pending_.erase(std::next(it).base());
+    add_track(from, true, pose, cov, cross);
+    ++stats_.bootstrapped;
+    return true;
+  }
+  return false;
+}
+
+// Readings kept for lack of a placed end, fused now that `placed_` names units that have one:
+// newest first, each with its noise grown by its age (aged()).
+void Tracker::replay(const swl_problem& problem) {
+  // Each round consumes the readings of the units placed in the round before; a reading that
+  // is still unusable is kept again by process(). Bounded: a unit is placed at most once per
+  // round and the rounds stop when nothing new is placed.
+  for (int round = 0; round < 8 && !placed_.empty(); ++round) {
+    const std::vector<std::string> placed = std::exchange(placed_, {});
+    std::vector<Pending> mine;
+    std::erase_if(pending_, [&](const Pending& p) {
+      const bool hit = std::find(placed.begin(), placed.end(), p.from) != placed.end() ||
+                       std::find(placed.begin(), placed.end(), p.to) != placed.end();
+      if (hit) mine.push_back(p);
+      return hit;
+    });
+    for (auto it = mine.rbegin(); it != mine.rend(); ++it) {
+      const auto f = index_.find(it->from), t = index_.find(it->to);
+      if (f == index_.end() || t == index_.end() || f->second >= problem.unit_count || f->second == t->second) continue;  // gone from the problem
+      swl_measurement m = aged(it->m, time_ - it->m.t);
+      m.from = f->second;
+      m.to = t->second;
+      const auto before = stats_.fused;
+      process(problem, m);
+      if (stats_.fused > before) ++stats_.replayed;
+    }
+  }
+  placed_.clear();
+}
+
 bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& error) {
   if (!validate(problem, error)) return false;
   if ((problem.unit_count > 0 && out.units == nullptr) ||
@@ -397,6 +580,8 @@ bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& 
     error = "solution arrays are NULL";
     return false;
   }
+  index_.clear();
+  for (std::uint32_t i = 0; i < problem.unit_count + problem.landmark_count; ++i) index_[node_key(problem, i)] = i;
   // A unit known in this problem is an anchor now, not a track.
   for (std::uint32_t i = 0; i < problem.unit_count; ++i) {
     if (problem.units[i].known == 0) continue;
@@ -419,9 +604,19 @@ bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& 
     const swl_measurement& m = problem.measurements[k];
     if (m.t > time_ || !std::isfinite(time_)) predict(m.t);
     process(problem, m);
+    if (!placed_.empty()) replay(problem);
     newest = std::max(newest, m.t);
   }
   watermark_ = newest;
+  if (options_.drop_sigma_mm > 0.0) {
+    for (int i = static_cast<int>(tracks_.size()) - 1; i >= 0; --i) {
+      const int o = tracks_[static_cast<std::size_t>(i)].offset;
+      if (std::sqrt(p_(o + kX, o + kX) + p_(o + kY, o + kY)) > options_.drop_sigma_mm) {
+        remove_track(i);
+        ++stats_.dropped;
+      }
+    }
+  }
 
   Eigen::VectorXd x = x_;
   Eigen::MatrixXd p = p_;

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "swarmloc/estimator/estimator_abi.h"
@@ -41,6 +42,16 @@ struct Options {
   // After this many consecutive gated measurements of one node the track is restarted from the
   // newest one (it was initialised on an outlier, or the node jumped).
   int reinit_after = 5;
+  // Bootstrap of a unit nobody has placed yet (the moving swarm, issue 7). Readings that no
+  // track can use yet are kept this long (s; 0 = off): two readings by an untracked unit of
+  // two placed nodes place it with its heading (the two-point alignment in tracker.cpp), and
+  // when a unit gets a position or a heading by other means its kept readings are replayed,
+  // their noise grown by what the motion model allows over their age.
+  double bootstrap_window_s = 3.0;
+  // A track whose position σ (sqrt of the covariance trace) grows beyond this is dropped
+  // (mm; 0 = never): the node reads unresolved, so the base has it searched for again, rather
+  // than a guess metres off being reported.
+  double drop_sigma_mm = 0.0;
 };
 
 bool parse_options(const char* params_json, Options& options, std::string& error);
@@ -51,6 +62,9 @@ struct Stats {
   std::uint64_t stale = 0;       // at or before the time already fused in an earlier call
   std::uint64_t unusable = 0;    // neither end had enough state to use it (yet)
   std::uint64_t reinitialised = 0;
+  std::uint64_t bootstrapped = 0;  // units placed by the two-point alignment
+  std::uint64_t replayed = 0;      // kept readings fused once an end was placed
+  std::uint64_t dropped = 0;       // tracks dropped past drop_sigma_mm
 };
 
 class Tracker {
@@ -74,12 +88,27 @@ class Tracker {
     int offset = 0;
     int rejections = 0;
   };
+  // A reading kept for the bootstrap, by node key (problem indices change between calls).
+  struct Pending {
+    std::string from, to;
+    swl_measurement m;
+  };
   int find(const std::string& key) const;
   void remove_track(int index);
-  int add_track(const std::string& key, bool unit, const Eigen::Vector2d& p,
-                const Eigen::Matrix2d& cov, const Eigen::MatrixXd& cross);
+  // `mean` is (x, y) or (x, y, φ), `cov` its covariance and `cross` its covariance with the
+  // state so far (rows as mean, or empty).
+  int add_track(const std::string& key, bool unit, const Eigen::VectorXd& mean,
+                const Eigen::MatrixXd& cov, const Eigen::MatrixXd& cross);
   void predict(double t);
   void process(const swl_problem& problem, const swl_measurement& m);
+  void keep(const swl_problem& problem, const swl_measurement& m);
+  bool two_point(const swl_problem& problem, const swl_measurement& m);
+  void replay(const swl_problem& problem);
+  [[nodiscard]] swl_measurement aged(const swl_measurement& m, double age) const;
+
+  std::vector<Pending> pending_;
+  std::unordered_map<std::string, std::uint32_t> index_;  // node key → index in this call's problem
+  std::vector<std::string> placed_;  // units placed or given a heading since the last replay
 
   Options options_;
   std::vector<Track> tracks_;

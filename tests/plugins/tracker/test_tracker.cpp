@@ -301,3 +301,94 @@ TEST_CASE("with velocity mean reversion a starved track travels at most v·tau i
   REQUIRE(swarmloc::tracker::parse_options(R"({"velocity_tau_s": 8})", o, error));
   CHECK(o.velocity_tau_s == 8.0);
 }
+
+TEST_CASE("an untracked unit that ranges two placed units is placed with its heading (two-point alignment)") {
+  Scene s;
+  const Pose u{1800.0, 3000.0, 0.7};
+  std::mt19937_64 rng(5);
+  // U ranges S1, then S2 one second later; nobody ranges U.
+  s.add(2, 0, u, s.known(0), 1.0, &rng);
+  s.add(2, 1, u, s.known(1), 2.0, &rng);
+  Tracker tracker{Options{}};
+  solve_ok(tracker, s, 2.0);
+  REQUIRE(s.unit_out[2].resolution == SWL_FULL_POSE);
+  CHECK(tracker.stats().bootstrapped == 1);
+  const auto& e = s.unit_out[2];
+  const Eigen::Vector3d d(e.pose[0] - u.x, e.pose[1] - u.y, wrap(e.pose[2] - u.phi));
+  const Eigen::Matrix3d c = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(e.cov);
+  CHECK(std::hypot(d.x(), d.y()) < 100.0);
+  CHECK(std::abs(d.z()) < 0.02);
+  CHECK(d.dot(c.ldlt().solve(d)) < 16.27);  // χ²(3) at 0.999: the claimed covariance holds
+  // Once placed, its readings update it like any other (EKF): the next ones are fused.
+  s.add(2, 0, u, s.known(0), 2.5, &rng);
+  solve_ok(tracker, s, 2.5);
+  CHECK(tracker.stats().fused == 2);
+}
+
+TEST_CASE("two readings that disagree with the targets' distance do not place a unit") {
+  Scene s;
+  const Pose u{1800.0, 3000.0, 0.7};
+  s.add(2, 0, u, s.known(0), 1.0, nullptr);
+  s.add(2, 1, u, s.known(1), 1.2, nullptr);
+  s.measurements[1].rho += 600.0;  // e.g. a wrong identification: not S2's range
+  Tracker tracker{Options{}};
+  solve_ok(tracker, s, 1.2);
+  CHECK(s.unit_out[2].resolution == SWL_UNRESOLVED);
+  CHECK(tracker.stats().bootstrapped == 0);
+  CHECK(tracker.stats().unusable == 2);
+  // Readings further apart than bootstrap_window_s are not paired either.
+  Scene late;
+  late.add(2, 0, u, late.known(0), 1.0, nullptr);
+  late.add(2, 1, u, late.known(1), 5.0, nullptr);
+  Options o;
+  o.bootstrap_window_s = 3.0;
+  Tracker t2{o};
+  solve_ok(t2, late, 5.0);
+  CHECK(late.unit_out[2].resolution == SWL_UNRESOLVED);
+}
+
+TEST_CASE("a unit's reading kept before anyone placed it fixes its heading once someone does (replay)") {
+  const Pose u{1800.0, 3000.0, 0.7};
+  for (double window : {3.0, 0.0}) {
+    Scene s;
+    // U ranges S1 first (no track of U yet: nothing to fuse it into), then S1 ranges U.
+    s.add(2, 0, u, s.known(0), 1.0, nullptr);
+    s.add(0, 2, s.known(0), u, 1.5, nullptr);
+    Options o;
+    o.bootstrap_window_s = window;
+    Tracker tracker{o};
+    solve_ok(tracker, s, 1.5);
+    if (window > 0) {
+      REQUIRE(s.unit_out[2].resolution == SWL_FULL_POSE);
+      CHECK(tracker.stats().replayed == 1);
+      CHECK(std::abs(wrap(s.unit_out[2].pose[2] - u.phi)) < 0.01);
+    } else {
+      CHECK(s.unit_out[2].resolution == SWL_POSITION_ONLY);  // off: the early reading is lost
+      CHECK(tracker.stats().replayed == 0);
+    }
+  }
+}
+
+TEST_CASE("a track starved past drop_sigma_mm is dropped: unresolved, not a guess metres off") {
+  Scene s;
+  s.record(0.0, 5.0, nullptr);
+  Options o;
+  o.drop_sigma_mm = 1500.0;
+  Tracker tracker{o};
+  solve_ok(tracker, s, 5.0);
+  REQUIRE(s.landmark_out[0].resolution == SWL_POSITION_ONLY);
+  // Only the unit is seen from now on: the landmark's σ grows with time until it goes.
+  for (double t = 5.0; t < 40.0; t += 0.5) s.add(0, 2, s.known(0), Scene::unit_at(t), t, nullptr);
+  solve_ok(tracker, s, 40.0);
+  CHECK(s.landmark_out[0].resolution == SWL_UNRESOLVED);
+  CHECK(tracker.stats().dropped == 1);
+  CHECK(s.unit_out[2].resolution != SWL_UNRESOLVED);
+  std::string error;
+  CHECK_FALSE(swarmloc::tracker::parse_options(R"({"drop_sigma_mm": -1})", o, error));
+  CHECK(error == "params.drop_sigma_mm: expected a finite number >= 0 (0 turns it off)");
+  CHECK_FALSE(swarmloc::tracker::parse_options(R"({"bootstrap_window_s": "3"})", o, error));
+  CHECK(error == "params.bootstrap_window_s: expected a finite number >= 0 (0 turns it off)");
+  REQUIRE(swarmloc::tracker::parse_options(R"({"bootstrap_window_s": 0, "drop_sigma_mm": 2000})", o, error));
+  CHECK(o.bootstrap_window_s == 0.0);
+  CHECK(o.drop_sigma_mm == 2000.0);
+}
