@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "swarmloc/transport/messages.hpp"
 
 namespace swarmloc::base {
+
 
 hal::Status AssignmentConfig::validate(std::string_view source) const {
   auto bad = [&](const char* key, const std::string& why) {
@@ -50,6 +52,9 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
         if (n.id != u.id) ids.push_back(n.id);
     return ids;
   };
+  auto contains = [](const std::vector<std::string>& list, const std::string& id) {
+    return std::find(list.begin(), list.end(), id) != list.end();
+  };
   auto visible = [&](const NodeState& a, const NodeState& b) {
     const double d = std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
     if (d < c.min_range_mm || d > c.max_range_mm) return false;
@@ -59,30 +64,61 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
         return false;
     return true;
   };
-  auto cost = [&](const NodeState& a, const NodeState& b) {
-    const double d = std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
+  // The measurement's own position error at range d.
+  auto measurement_var = [&](double d) {
     // DESIGN.md §6: the LIDAR-Lite's σ ≈ 2.5 cm below 5 m grows to ~10 cm beyond (at 8 m here).
     const double s_rho = c.sigma_rho_mm * (1.0 + 3.0 * std::clamp((d - 5000.0) / 3000.0, 0.0, 1.0));
-    const double sm2 = s_rho * s_rho + std::pow(c.sigma_theta_rad * d, 2);
-    return std::sqrt(sm2 + b.sigma_mm * b.sigma_mm);
+    return s_rho * s_rho + std::pow(c.sigma_theta_rad * d, 2);
+  };
+  auto cost = [&](const NodeState& a, const NodeState& b) {
+    const double d = std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
+    return std::sqrt(measurement_var(d) + b.sigma_mm * b.sigma_mm);
+  };
+  // What one reading a → b is worth: the information it brings each end that is estimated,
+  // as for a scalar Gaussian, log(1 + σ²/r): σ² the end's position variance, r the reading's
+  // error at that range plus the other end's variance. A reading places b only when a has a
+  // heading; a reading by a unit without one is what fixes that heading (eq. 4.49), with the
+  // prior a uniform angle (variance π²/3) and the bearing error σ_θ² + (σ_a² + σ_b²)/d² (a far
+  // target fixes a heading better, a near one pins a position better). No estimate is better
+  // than one reading (σ ≥ σ_ρ); an anchor's is its given covariance.
+  auto benefit = [&](const NodeState& a, const NodeState& b) {
+    const double d = std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
+    const double m = measurement_var(d);
+    auto var = [&](const NodeState& n) { return std::pow(n.known ? n.sigma_mm : std::max(n.sigma_mm, c.sigma_rho_mm), 2); };
+    const double va = var(a), vb = var(b);
+    double g = 0;
+    if (!a.known) {
+      g += std::log1p(va / (m + vb));
+      if (!a.has_heading) {
+        const double bearing_var = c.sigma_theta_rad * c.sigma_theta_rad + (va + vb) / std::max(d * d, 1.0);
+        g += std::log1p(std::numbers::pi * std::numbers::pi / 3.0 / bearing_var);
+      }
+    }
+    if (!b.known && a.has_heading) g += std::log1p(vb / (m + va));
+    return g;
+  };
+  // A reading from a unit with a full pose is what starts, fixes or restores the other end.
+  auto covered = [&](const std::vector<std::vector<std::string>>& out, const std::string& id) {
+    for (std::size_t i = 0; i < units.size(); ++i) {
+      const NodeState* me = node(units[i].id);
+      if (me && me->has_heading && contains(out[i], id)) return true;
+    }
+    return false;
   };
 
   std::vector<std::vector<std::string>> out(units.size());
   for (std::size_t i = 0; i < units.size(); ++i) {
     const AssignedUnit& u = units[i];
     const NodeState* me = node(u.id);
-    if (!me || !me->has_position) {
-      out[i] = u.current;  // nothing to reason from: keep what it does
-      if (out[i].size() > k) out[i].resize(k);
-      continue;
-    }
+    if (!me || !me->has_position) continue;  // the bootstrap pass below gives it its plan
     std::vector<std::pair<double, std::string>> ranked;
     for (const auto& id : candidates_of(u)) {
       const NodeState* t = node(id);
       if (!t || !t->has_position || id == u.id || !visible(*me, *t)) continue;
-      double score = cost(*me, *t);
-      if (std::find(u.current.begin(), u.current.end(), id) != u.current.end()) score *= c.hysteresis;
-      ranked.emplace_back(score, id);
+      double worth = benefit(*me, *t);
+      if (!(worth > 0)) continue;  // an anchor ranging an anchor learns nothing
+      if (contains(u.current, id)) worth /= c.hysteresis;
+      ranked.emplace_back(-worth, id);
     }
     std::sort(ranked.begin(), ranked.end());
     // A search for a unit the base cannot place yet goes on until it is found (or times out
@@ -90,28 +126,24 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
     std::string searching;
     for (const auto& id : u.current)
       if (const NodeState* t = node(id); t && !t->known && !t->has_position && searching.empty()) searching = id;
-    const std::size_t placed_slots = searching.empty() ? k : k - 1;
+    const std::size_t placed_slots = searching.empty() || !me->has_heading ? k : k - 1;
     for (std::size_t r = 0; r < ranked.size() && r < placed_slots; ++r) out[i].push_back(ranked[r].second);
     if (!searching.empty() && me->has_heading) out[i].push_back(searching);
-    // Nothing placeable in view: better its old plan than an idle LiDAR.
+    // Nothing worth ranging in view: better its old plan than an idle LiDAR.
     if (out[i].empty()) out[i] = u.current;
     if (out[i].size() > k) out[i].resize(k);
   }
 
-  // Coverage: an estimated (not anchor) unit nobody measures loses its track first; give it to
-  // the placed unit with a full pose that sees it best.
+  // Coverage: an estimated (not anchor) unit no full-pose unit measures loses its track first;
+  // give it to the placed unit with a full pose that sees it best.
   for (const auto& n : nodes) {
-    if (n.known || !n.has_position) continue;
-    bool covered = false;
-    for (const auto& list : out) covered = covered || std::find(list.begin(), list.end(), n.id) != list.end();
-    if (covered) continue;
+    if (n.known || !n.has_position || covered(out, n.id)) continue;
     double best = std::numeric_limits<double>::infinity();
     std::size_t who = units.size();
     for (std::size_t i = 0; i < units.size(); ++i) {
       const NodeState* me = node(units[i].id);
       if (!me || !me->has_heading || me->id == n.id) continue;
-      const auto cands = candidates_of(units[i]);
-      if (std::find(cands.begin(), cands.end(), n.id) == cands.end() || !visible(*me, n)) continue;
+      if (!contains(candidates_of(units[i]), n.id) || !visible(*me, n)) continue;
       // The measuring end's own uncertainty carries into the target's estimate.
       const double score = std::hypot(cost(*me, n), me->sigma_mm);
       if (score < best) best = score, who = i;
@@ -122,35 +154,65 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
     else list.push_back(n.id);
   }
 
-  // Bootstrap: a unit the base cannot place gets a track only when a placed unit with a full
-  // pose measures it (its own readings need its heading). Where it is nobody knows, but a
-  // search sweep finds it within range: each such unit nobody looks for is handed to a placed
-  // unit not already searching, anchors first (exact poses), then the best-known.
+  // Bootstrap: a unit the base cannot place gets a position only when a unit with a full pose
+  // measures it, and a heading when it then measures a placed node (eq. 4.47–4.49, the
+  // inter-calibration of §3.3). Where it is nobody knows, but a search sweep finds it within
+  // range: each such unit no full-pose unit looks for is handed to a placed unit not already
+  // searching, anchors first (exact poses), then the best-known; among equals the one that
+  // lists it earliest (its plan lists candidates nearest first at deployment). The unplaced
+  // unit in turn searches for its searcher, so the two readings that place it come together.
   auto unplaced_target = [&](const std::vector<std::string>& list) {
     return std::any_of(list.begin(), list.end(), [&](const std::string& id) {
       const NodeState* t = node(id);
       return t && !t->known && !t->has_position;
     });
   };
+  std::vector<std::string> searcher_of(units.size());
   for (const auto& n : nodes) {
     if (n.known || n.has_position) continue;
-    bool covered = false;
-    for (const auto& list : out) covered = covered || std::find(list.begin(), list.end(), n.id) != list.end();
-    if (covered) continue;
     std::size_t who = units.size();
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < units.size(); ++i) {
+    for (std::size_t i = 0; i < units.size() && who == units.size(); ++i) {
       const NodeState* me = node(units[i].id);
-      if (!me || !me->has_heading || me->id == n.id || unplaced_target(out[i])) continue;
-      const auto cands = candidates_of(units[i]);
-      if (std::find(cands.begin(), cands.end(), n.id) == cands.end()) continue;
-      const double score = me->known ? -1.0 : me->sigma_mm;
-      if (score < best) best = score, who = i;
+      if (me && me->has_heading && contains(out[i], n.id)) who = i;  // already searching for it
     }
-    if (who == units.size()) continue;
-    auto& list = out[who];
-    if (list.size() >= k) list.back() = n.id;
-    else list.push_back(n.id);
+    if (who == units.size()) {
+      std::pair<double, std::size_t> best{std::numeric_limits<double>::infinity(), 0};
+      for (std::size_t i = 0; i < units.size(); ++i) {
+        const NodeState* me = node(units[i].id);
+        if (!me || !me->has_heading || me->id == n.id || unplaced_target(out[i])) continue;
+        const auto cands = candidates_of(units[i]);
+        const auto at = std::find(cands.begin(), cands.end(), n.id);
+        if (at == cands.end()) continue;
+        const std::pair<double, std::size_t> score{me->known ? -1.0 : me->sigma_mm, static_cast<std::size_t>(at - cands.begin())};
+        if (score < best) best = score, who = i;
+      }
+      if (who == units.size()) continue;
+      auto& list = out[who];
+      if (list.size() >= k) list.back() = n.id;
+      else list.push_back(n.id);
+    }
+    for (std::size_t j = 0; j < units.size(); ++j)
+      if (units[j].id == n.id) searcher_of[j] = units[who].id;
+  }
+  // The plan of a unit the base cannot place: its searcher first, then the placed nodes of its
+  // current plan, then its other placed candidates in the order it lists them. A reading of a
+  // placed node fixes its heading as soon as it has a position; until anything is placed it
+  // keeps its plan.
+  for (std::size_t i = 0; i < units.size(); ++i) {
+    const NodeState* me = node(units[i].id);
+    if (me && me->has_position) continue;
+    std::vector<std::string> list;
+    auto add = [&](const std::string& id) {
+      const NodeState* t = node(id);
+      if (list.size() < k && t && t->has_position && id != units[i].id && !contains(list, id) &&
+          contains(candidates_of(units[i]), id))
+        list.push_back(id);
+    };
+    if (!searcher_of[i].empty()) add(searcher_of[i]);
+    for (const auto& id : units[i].current) add(id);
+    for (const auto& id : candidates_of(units[i])) add(id);
+    out[i] = list.empty() ? units[i].current : list;
+    if (out[i].size() > k) out[i].resize(k);
   }
   return out;
 }

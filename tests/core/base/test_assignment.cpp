@@ -38,15 +38,33 @@ base::AssignmentConfig config(int k) {
 
 }  // namespace
 
-TEST_CASE("assignment: a unit gets the targets in range that pin it best, anchors and near ones first") {
-  // U1 at the origin; A1 an anchor 3 m away, U2 1 m away but uncertain by 400 mm, U3 at 2 m
-  // and well known (a reading of it is as good as one of A1), U4 beyond the 8 m working range.
+TEST_CASE("assignment: a unit gets the targets in range its readings are worth most to: the uncertain, then anchors and near ones") {
+  // U1 at the origin, known to 50 mm; A1 an anchor 3 m away, U2 1 m away but uncertain by
+  // 400 mm (U1's reading places it: worth most), U3 at 2 m and well known (a reading of it
+  // is nearly as good as one of A1), U4 beyond the 8 m working range.
   const std::vector<base::NodeState> nodes{placed("U1", 0, 0, 50), placed("A1", 3000, 0, 0, true),
                                            placed("U2", 0, 1000, 400), placed("U3", 0, -2000, 10),
                                            placed("U4", 9000, 0, 0, true)};
-  const auto lists = base::assign_targets({{"U1", {}, {}}}, nodes, config(2));
+  auto lists = base::assign_targets({{"U1", {}, {}}}, nodes, config(3));
   REQUIRE(lists.size() == 1);
-  CHECK(lists[0] == std::vector<std::string>{"A1", "U3"});
+  CHECK(lists[0] == std::vector<std::string>{"U2", "A1", "U3"});
+  // With two slots U3 still gets one: nobody else measures it (the coverage pass).
+  lists = base::assign_targets({{"U1", {}, {}}}, nodes, config(2));
+  CHECK(lists[0] == std::vector<std::string>{"U2", "U3"});
+  // An anchor ranging an anchor learns nothing: A1 is given the estimated units only, the most
+  // uncertain first, and never U4.
+  lists = base::assign_targets({{"A1", {}, {}}}, nodes, config(4));
+  CHECK(lists[0] == std::vector<std::string>{"U2", "U1", "U3"});
+}
+
+TEST_CASE("assignment: a unit without a heading is sent to a far anchor (a bearing fixes a heading better far away)") {
+  base::NodeState u = placed("U1", 0, 0, 30);
+  u.has_heading = false;
+  const std::vector<base::NodeState> nodes{u, placed("A1", 1000, 0, 0, true), placed("A2", 0, 6000, 0, true)};
+  CHECK(base::assign_targets({{"U1", {}, {}}}, nodes, config(1))[0] == std::vector<std::string>{"A2"});
+  // With a heading, the near anchor pins its position better.
+  const std::vector<base::NodeState> full{placed("U1", 0, 0, 30), nodes[1], nodes[2]};
+  CHECK(base::assign_targets({{"U1", {}, {}}}, full, config(1))[0] == std::vector<std::string>{"A1"});
 }
 
 TEST_CASE("assignment: only candidates the unit can detect, none nearer than the LiDAR's 0.5 m") {
@@ -75,22 +93,33 @@ TEST_CASE("assignment: a current target is kept over a slightly better newcomer 
   CHECK(base::assign_targets({{"U1", {}, {"A1"}}}, closer, config(1))[0] == std::vector<std::string>{"A2"});
 }
 
-TEST_CASE("assignment: a unit the base cannot place keeps its plan") {
-  const std::vector<base::NodeState> nodes{unplaced("U1"), placed("A1", 4000, 0, 0, true)};
-  CHECK(base::assign_targets({{"U1", {}, {"A1", "A9"}}}, nodes, config(3))[0] == std::vector<std::string>{"A1", "A9"});
+TEST_CASE("assignment: a unit the base cannot place ranges its searcher, then the placed nodes of its plan") {
+  // Nothing placed that it lists: it keeps its plan.
+  const std::vector<base::NodeState> none{unplaced("U1"), unplaced("U2")};
+  CHECK(base::assign_targets({{"U1", {"U2"}, {"U2"}}}, none, config(3))[0] == std::vector<std::string>{"U2"});
+  // A1 is handed U1 to search for; U1 ranges A1 back (the mutual pair that places it with its
+  // heading), then the placed nodes of its plan (A2), never the unplaced U2 it cannot use.
+  const std::vector<base::NodeState> nodes{unplaced("U1"), unplaced("U2"), placed("A1", 4000, 0, 0, true),
+                                           placed("A2", 0, 4000, 0, true)};
+  const std::vector<base::AssignedUnit> units{{"U1", {"U2", "A2", "A1"}, {"U2", "A2"}}, {"A1", {"U1"}, {}}, {"A2", {}, {}}};
+  const auto lists = base::assign_targets(units, nodes, config(3));
+  CHECK(lists[1] == std::vector<std::string>{"U1"});
+  CHECK(lists[0] == std::vector<std::string>{"A1", "A2"});
+  CHECK(lists[2] == std::vector<std::string>{"U2"});  // A2 searches for the other one
 }
 
 TEST_CASE("assignment: an estimated unit nobody measures is given to the best-placed unit with a full pose") {
   // U1 and U2 both prefer the anchors; U3 is measured by nobody, so the one nearer to it
   // (U2) gives up its worst choice for it.
+  // U1 and U2 are uncertain themselves (500 mm), so the anchors are worth more to them than
+  // the well-known U3 (30 mm).
   const std::vector<base::NodeState> nodes{placed("A1", 0, 0, 0, true),      placed("A2", 1000, 0, 0, true),
-                                           placed("U1", 0, 1000, 20),        placed("U2", 1000, 1000, 20),
-                                           placed("U3", 3000, 1000, 300)};
-  const std::vector<base::AssignedUnit> units{{"A1", {"A2"}, {}}, {"A2", {"A1"}, {}}, {"U1", {"A1", "A2"}, {}},
-                                              {"U2", {"A1", "A2", "U3"}, {}}};
+                                           placed("U1", 0, 1000, 500),       placed("U2", 1000, 1000, 500),
+                                           placed("U3", 3000, 1000, 30)};
+  const std::vector<base::AssignedUnit> units{{"U1", {"A1", "A2"}, {}}, {"U2", {"A1", "A2", "U3"}, {}}};
   const auto lists = base::assign_targets(units, nodes, config(2));
-  CHECK(lists[2] == std::vector<std::string>{"A1", "A2"});
-  CHECK(lists[3] == std::vector<std::string>{"A2", "U3"});
+  CHECK(lists[0] == std::vector<std::string>{"A1", "A2"});
+  CHECK(lists[1] == std::vector<std::string>{"A2", "U3"});
 }
 
 TEST_CASE("assignment config: bad values name the key") {
@@ -129,7 +158,7 @@ TEST_CASE("the base's assignment rides on the schedule: slots name the targets, 
   base::BaseUnit u1;
   u1.id = "U1";
   u1.targets = {"A1", "A2"};  // the plan until the base has an estimate: A1
-  cfg.units = {anchor("A1", -2000, 0), anchor("A2", 6000, 0), u1};
+  cfg.units = {anchor("A1", -4000, 0), anchor("A2", 6000, 0), u1};
   auto est = estimator::Estimator::open("gaussian");
   REQUIRE(est.ok());
   base::BaseStation b(cfg, std::move(est).value(), *ep, clock, runtime::null_sink());
@@ -143,7 +172,7 @@ TEST_CASE("the base's assignment rides on the schedule: slots name the targets, 
   REQUIRE_FALSE(schedules.empty());
   for (const auto& s : schedules.back().slots) CHECK(s.target == "A1");
   // A2 sees U1 1 m behind it, at (5000, 0): the base places U1 there, and its next round
-  // swaps A1, 7 m away, for the anchor at 1 m.
+  // swaps A1, 9 m away (beyond the 8 m working range), for the anchor at 1 m.
   for (std::uint64_t i = 0; i < 5; ++i) {
     transport::Measurement m;
     m.header = {"A2", 1, i, 1.0 + 0.1 * static_cast<double>(i)};

@@ -10,18 +10,25 @@
 //
 // The choice, per unit i with a position estimate: among the targets i can detect (its
 // configured candidates), those within [min_range, max_range] of i whose line of sight no
-// other unit's landmark blocks, ordered by how well a measurement of them pins i:
-//   cost(i → j) = sqrt(σ_m(d_ij)² + σ_j²)
-// with σ_m(d) = sqrt(σ_ρ(d)² + (σ_θ·d)²) the measurement's own position error at range d
-// (DESIGN.md §6: σ_ρ ≈ 25 mm below 5 m, rising to ~100 mm at 8 m; σ_θ ≈ 0.002 rad) and σ_j the target's position uncertainty
-// (0 for an anchor). The current targets get a hysteresis bonus so a unit is not sent back and
-// forth between two similar choices (each switch costs a search and an acquisition).
-// A unit the base cannot place keeps its current targets. Then a coverage pass: an estimated
-// unit that nobody targets is given to the best-placed unit with a full pose that can see it
-// (a measurement FROM a placed unit is what starts or restores a track of an unplaced one).
-// Last the bootstrap: a unit the base cannot place at all is handed to a placed unit that is
-// not searching for another one, anchors first; its search sweep finds it wherever it is in
-// range, and that unit keeps looking for it (one such target per unit) until it is placed.
+// other unit's landmark blocks, ordered by what a reading i → j is worth: the information it
+// brings each estimated end, log(1 + σ²/r) as for a scalar Gaussian, with σ² the end's
+// position variance and r the reading's own error at that range,
+//   σ_m(d)² = σ_ρ(d)² + (σ_θ·d)²
+// (DESIGN.md §6: σ_ρ ≈ 25 mm below 5 m, rising to ~100 mm at 8 m; σ_θ ≈ 0.002 rad), plus the
+// other end's variance. A reading places j only when i has a heading; a unit without one
+// gains its heading from it (a far target fixes a heading better). So an anchor is sent to
+// the most uncertain units in view and never to another anchor, an uncertain unit to the
+// anchors. The current targets' worth is divided by the hysteresis so a unit is not sent back
+// and forth between two similar choices (each switch costs a search and an acquisition).
+// Then a coverage pass: an estimated unit that no full-pose unit targets is given to the
+// best-placed unit with a full pose that can see it (a measurement FROM a placed unit is what
+// starts or restores a track of an unplaced one).
+// Last the bootstrap: a unit the base cannot place at all is handed to a placed unit with a
+// full pose that is not searching for another one, anchors first; its search sweep finds it
+// wherever it is in range, and that unit keeps looking for it (one such target per unit)
+// until it is placed. The unplaced unit itself ranges its searcher first (the mutual pair
+// that places it with its heading, §3.3), then the placed nodes it lists: two readings of
+// placed nodes place it on their own (the tracker's two-point alignment).
 #pragma once
 
 #include <map>
