@@ -7,6 +7,7 @@
 #include <map>
 #include <mutex>
 #include <numeric>
+#include <set>
 #include <thread>
 
 #include "swarmloc/harness/harness.hpp"
@@ -425,6 +426,8 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
   Harness& harness = **h;
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
   add_markers(world, trial_name, part);
+  part.numbers["unknown_units"] = static_cast<double>(
+      std::count_if(world.units().begin(), world.units().end(), [](const auto& u) { return !u.known; }));
   for (const auto& u : plans)
     harness.runtime(u.id).set_measurement_listener(
         [&](const Measurement& m) { part.measurements.push_back(record_of(world, trial_name, m)); });
@@ -628,6 +631,7 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
         if (k.rfind("orientation_error_rad.", 0) == 0) ori[k.substr(22)] = v;
       }
       const double unresolved = parts[0].numbers["unresolved"];
+      const auto unknown = static_cast<std::size_t>(parts[0].numbers["unknown_units"]);
       merge(report, parts, total);
       if (e.kind == sim::ExperimentKind::network) {
         report.set_metric_json("position_error_mm", json_map(pos));
@@ -642,6 +646,26 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
       }
       if (n) report.set_metric("position_rmse_mm", std::sqrt(se / n));
       report.set_metric("estimates", static_cast<double>(n));
+      if (e.kind == sim::ExperimentKind::swarm) {
+        // The RMSE alone rewards an estimator that reports few units: how many of the unknown
+        // units had an estimate at the scoring times, the median error, and the share within
+        // 1 % of the range to the nearest unit (the thesis's accuracy band, §5.1).
+        std::set<std::string> instants;
+        std::vector<double> errors;
+        std::size_t within = 0;
+        for (const auto& r : report.estimates()) {
+          instants.insert(r.group);
+          errors.push_back(std::hypot(r.estimate.x - r.truth.x, r.estimate.y - r.truth.y));
+          if (errors.back() <= 0.01 * r.range_mm) ++within;
+        }
+        const std::size_t scored = instants.size() * unknown;
+        report.set_metric("estimated_fraction", scored ? static_cast<double>(n) / static_cast<double>(scored) : 0.0);
+        if (!errors.empty()) {
+          std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2), errors.end());
+          report.set_metric("median_error_mm", errors[errors.size() / 2]);
+          report.set_metric("within_1pct_fraction", static_cast<double>(within) / static_cast<double>(errors.size()));
+        }
+      }
       break;
     }
   }
