@@ -23,6 +23,7 @@ hal::Status AssignmentConfig::validate(std::string_view source) const {
   if (!(clearance_mm >= 0)) return bad("clearance_mm", "must be >= 0");
   if (!(hysteresis > 0 && hysteresis <= 1)) return bad("hysteresis", "must be in (0, 1]");
   if (!(max_speed_mm_s >= 0)) return bad("max_speed_mm_s", "must be >= 0");
+  if (!(lost_sigma_mm > 0)) return bad("lost_sigma_mm", "must be > 0");
   if (!(sigma_rho_mm > 0) || !(sigma_theta_rad > 0)) return bad("sigma_rho_mm", "sigmas must be > 0");
   return {};
 }
@@ -37,9 +38,12 @@ bool sight_blocked(double ax, double ay, double bx, double by, double px, double
 }
 
 std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedUnit>& units,
-                                                     const std::vector<NodeState>& nodes,
+                                                     const std::vector<NodeState>& given,
                                                      const AssignmentConfig& c) {
   const auto k = static_cast<std::size_t>(c.targets_per_unit);
+  std::vector<NodeState> nodes = given;
+  for (auto& n : nodes)
+    if (!n.known && n.has_position && n.sigma_mm > c.lost_sigma_mm) n.has_position = n.has_heading = false;  // lost
   auto node = [&](const std::string& id) -> const NodeState* {
     for (const auto& n : nodes)
       if (n.id == id) return &n;

@@ -157,12 +157,13 @@ static hal::Result<BaseConfig> parse_base_config_throwing(std::string_view yaml_
     }
     if (const auto a = root["assignment"]) {
       static const std::set<std::string> kKeys{"enabled", "targets_per_unit", "period_s", "min_range_mm", "max_range_mm",
-                                               "clearance_mm", "hysteresis", "max_speed_mm_s"};
+                                               "clearance_mm", "hysteresis", "max_speed_mm_s", "lost_sigma_mm"};
       if (!a.IsMap()) return bad("assignment", "must be a mapping");
       for (const auto& kv : a)
         if (!kKeys.count(kv.first.as<std::string>()))
           return bad("assignment." + kv.first.as<std::string>(),
-                     "unknown key (enabled, targets_per_unit, period_s, min_range_mm, max_range_mm, clearance_mm, hysteresis, max_speed_mm_s)");
+                     "unknown key (enabled, targets_per_unit, period_s, min_range_mm, max_range_mm, clearance_mm, hysteresis, "
+                     "max_speed_mm_s, lost_sigma_mm)");
       auto& ac = c.assignment;
       key = "assignment.enabled";
       ac.enabled = a["enabled"] ? a["enabled"].as<bool>() : true;
@@ -170,7 +171,8 @@ static hal::Result<BaseConfig> parse_base_config_throwing(std::string_view yaml_
       if (a["targets_per_unit"]) ac.targets_per_unit = a["targets_per_unit"].as<int>();
       for (auto [name, field] : {std::pair{"period_s", &ac.period_s}, {"min_range_mm", &ac.min_range_mm},
                                  {"max_range_mm", &ac.max_range_mm}, {"clearance_mm", &ac.clearance_mm},
-                                 {"hysteresis", &ac.hysteresis}, {"max_speed_mm_s", &ac.max_speed_mm_s}}) {
+                                 {"hysteresis", &ac.hysteresis}, {"max_speed_mm_s", &ac.max_speed_mm_s},
+                                 {"lost_sigma_mm", &ac.lost_sigma_mm}}) {
         key = std::string("assignment.") + name;
         if (a[name]) *field = a[name].as<double>();
       }

@@ -208,3 +208,23 @@ TEST_CASE("assignment: a unit nobody can place is handed to an anchor to search 
   CHECK(lists[0].back() == "U2");
   CHECK(lists[1].back() == "U3");
 }
+
+TEST_CASE("assignment: a unit whose estimate aged past lost_sigma_mm is searched for like an unplaced one") {
+  // U1's last estimate puts it 9 m from A1 (beyond the working range), but it is 2.5 m
+  // uncertain: it is lost, and A1 is sent to find it by a sweep.
+  const std::vector<base::NodeState> nodes{placed("A1", 0, 0, 0, true), placed("U1", 9000, 0, 2500)};
+  const std::vector<base::AssignedUnit> units{{"A1", {}, {}}, {"U1", {}, {}}};
+  auto lists = base::assign_targets(units, nodes, config(2));
+  CHECK(lists[0] == std::vector<std::string>{"U1"});
+  CHECK(lists[1] == std::vector<std::string>{"A1"});  // and U1 ranges its searcher back
+  // Known to 1.5 m it is still placed: out of range, nobody is sent.
+  const std::vector<base::NodeState> placed_nodes{nodes[0], placed("U1", 9000, 0, 1500)};
+  lists = base::assign_targets(units, placed_nodes, config(2));
+  CHECK(lists[0].empty());
+  auto c = config(2);
+  c.lost_sigma_mm = 0;
+  CHECK_THAT(c.validate("base.yaml").error().message, Catch::Contains("assignment.lost_sigma_mm: must be > 0"));
+  auto ok = base::parse_base_config("assignment: {lost_sigma_mm: 3000}\nunits: [{id: S1}]\n", "base.yaml");
+  REQUIRE(ok.ok());
+  CHECK(ok->assignment.lost_sigma_mm == Approx(3000));
+}

@@ -49,6 +49,10 @@ struct AssignmentConfig {
   double clearance_mm = 150.0;   // a sight line closer than this to another landmark is blocked
   double hysteresis = 0.7;       // a current target's cost is scaled by this when compared
   double max_speed_mm_s = 150.0; // ages an estimate that stopped being updated (thesis robots ≤ 0.15 m/s)
+  // An estimated node this uncertain (σ, aged) is lost: no search can be aimed at it nor its
+  // range judged, so it is treated as unplaced (the bootstrap has it searched for). A quarter
+  // of the 8 m working range.
+  double lost_sigma_mm = 2000.0;
   double sigma_rho_mm = 25.0;    // measurement model of the cost (DESIGN.md §6)
   double sigma_theta_rad = 0.002;
 
