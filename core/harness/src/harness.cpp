@@ -90,9 +90,10 @@ Harness::~Harness() {
   const auto t = runtime_totals();
   options_.log(runtime::LogLevel::info, "harness",
                fmt::format("searches: {}, {} at a pointing hint ({} found at the hinted stop, {} went on blind); "
-                           "visits: {} completed, {} timed out",
+                           "visits: {} completed, {} timed out; base: {} hints sent, {} withheld",
                            t.searches, t.hinted_searches, t.hint_first_stop_hits, t.hint_fallbacks, t.targets_completed,
-                           t.targets_timed_out));
+                           t.targets_timed_out, base_ ? base_->stats().hints_sent : 0,
+                           base_ ? base_->stats().hints_withheld : 0));
 }
 
 runtime::RuntimeStats Harness::runtime_totals() const {
