@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <tuple>
 
 #include "swarmloc/transport/messages.hpp"
 
@@ -162,9 +163,11 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
   // measures it, and a heading when it then measures a placed node (eq. 4.47–4.49, the
   // inter-calibration of §3.3). Where it is nobody knows, but a search sweep finds it within
   // range: each such unit no full-pose unit looks for is handed to a placed unit not already
-  // searching, anchors first (exact poses), then the best-known; among equals the one that
-  // lists it earliest (its plan lists candidates nearest first at deployment). The unplaced
-  // unit in turn searches for its searcher, so the two readings that place it come together.
+  // searching: first one it ranged lately (it is in that one's range and sight: the base saw
+  // the reading), newest first; else anchors first (exact poses), then the best-known, among
+  // equals the one that lists it earliest (its plan lists candidates nearest first at
+  // deployment). The unplaced unit in turn ranges its searcher, so the two readings that
+  // place it come together.
   auto unplaced_target = [&](const std::vector<std::string>& list) {
     return std::any_of(list.begin(), list.end(), [&](const std::string& id) {
       const NodeState* t = node(id);
@@ -180,16 +183,24 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
       if (me && me->has_heading && contains(out[i], n.id)) who = i;  // already searching for it
     }
     if (who == units.size()) {
-      std::pair<double, std::size_t> best{std::numeric_limits<double>::infinity(), 0};
-      for (std::size_t i = 0; i < units.size(); ++i) {
+      auto free_searcher = [&](std::size_t i) {
         const NodeState* me = node(units[i].id);
-        if (!me || !me->has_heading || me->id == n.id || unplaced_target(out[i])) continue;
+        return me && me->has_heading && me->id != n.id && !unplaced_target(out[i]) && contains(candidates_of(units[i]), n.id);
+      };
+      for (const auto& seen : n.ranged)
+        for (std::size_t i = 0; i < units.size() && who == units.size(); ++i)
+          if (units[i].id == seen && free_searcher(i)) who = i;
+      std::size_t pick = units.size();
+      std::tuple<double, std::size_t> best{std::numeric_limits<double>::infinity(), 0};
+      for (std::size_t i = 0; i < units.size() && who == units.size(); ++i) {
+        if (!free_searcher(i)) continue;
+        const NodeState* me = node(units[i].id);
         const auto cands = candidates_of(units[i]);
-        const auto at = std::find(cands.begin(), cands.end(), n.id);
-        if (at == cands.end()) continue;
-        const std::pair<double, std::size_t> score{me->known ? -1.0 : me->sigma_mm, static_cast<std::size_t>(at - cands.begin())};
-        if (score < best) best = score, who = i;
+        const auto at = static_cast<std::size_t>(std::find(cands.begin(), cands.end(), n.id) - cands.begin());
+        const std::tuple<double, std::size_t> score{me->known ? -1.0 : me->sigma_mm, at};
+        if (score < best) best = score, pick = i;
       }
+      if (who == units.size()) who = pick;
       if (who == units.size()) continue;
       auto& list = out[who];
       if (list.size() >= k) list.back() = n.id;

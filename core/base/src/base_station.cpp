@@ -433,6 +433,9 @@ void BaseStation::reassign() {
       n.sigma_mm = std::hypot(std::sqrt(std::max(0.0, f->second.pose.cov.topLeftCorner<2, 2>().trace())),
                               ac.max_speed_mm_s * (now - f->second.t));
     }
+    for (auto m = window_.rbegin(); m != window_.rend(); ++m)
+      if (m->header.unit == u.id && std::find(n.ranged.begin(), n.ranged.end(), m->target) == n.ranged.end())
+        n.ranged.push_back(m->target);
     nodes.push_back(n);
     auto cur = assigned_.find(u.id);
     units.push_back({u.id, u.targets, cur != assigned_.end() ? cur->second : u.targets});
@@ -492,6 +495,7 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
     const auto u = hint_node(unit, t), g = hint_node(target, t);
     if (u && g) h = pointing_hint(*u, *g, config_.assignment.max_speed_mm_s);
     ++(h ? stats_.hints_sent : stats_.hints_withheld);
+    if (!h) ++(!u || !u->has_heading ? stats_.hints_no_heading : !g ? stats_.hints_no_target : stats_.hints_too_vague);
     return hints[key] = h;
   };
   for (int k = 0; k < config_.horizon_slots; ++k) {

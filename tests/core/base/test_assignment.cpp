@@ -228,3 +228,19 @@ TEST_CASE("assignment: a unit whose estimate aged past lost_sigma_mm is searched
   REQUIRE(ok.ok());
   CHECK(ok->assignment.lost_sigma_mm == Approx(3000));
 }
+
+TEST_CASE("assignment: an unplaced unit is searched for by a unit it ranged lately (it is in its range and sight)") {
+  base::NodeState u1 = unplaced("U1");
+  u1.ranged = {"A2", "A1"};  // newest first: it ranged A2 last
+  const std::vector<base::NodeState> nodes{placed("A1", 0, 0, 0, true), placed("A2", 8000, 0, 0, true), u1};
+  const std::vector<base::AssignedUnit> units{{"A1", {}, {}}, {"A2", {}, {}}, {"U1", {}, {}}};
+  auto lists = base::assign_targets(units, nodes, config(2));
+  CHECK(lists[1] == std::vector<std::string>{"U1"});  // A2, not the first anchor
+  CHECK(lists[0].empty());
+  CHECK(lists[2].front() == "A2");  // and U1 ranges A2 back
+  // Without such a reading the first anchor that lists it searches.
+  const std::vector<base::NodeState> blind{nodes[0], nodes[1], unplaced("U1")};
+  lists = base::assign_targets(units, blind, config(2));
+  CHECK(lists[0] == std::vector<std::string>{"U1"});
+  CHECK(lists[1].empty());
+}

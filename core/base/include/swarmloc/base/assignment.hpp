@@ -24,7 +24,8 @@
 // best-placed unit with a full pose that can see it (a measurement FROM a placed unit is what
 // starts or restores a track of an unplaced one).
 // Last the bootstrap: a unit the base cannot place at all is handed to a placed unit with a
-// full pose that is not searching for another one, anchors first; its search sweep finds it
+// full pose that is not searching for another one: one it ranged lately if any (it is in range
+// and in sight of it), else anchors first; its search sweep finds it
 // wherever it is in range, and that unit keeps looking for it (one such target per unit)
 // until it is placed. The unplaced unit itself ranges its searcher first (the mutual pair
 // that places it with its heading, §3.3), then the placed nodes it lists: two readings of
@@ -67,6 +68,9 @@ struct NodeState {
   bool has_heading = false;    // full pose (it can be the measuring end of a useful reading)
   double x_mm = 0, y_mm = 0;
   double sigma_mm = 0;         // sqrt(trace of the position covariance), aged
+  // Whom it ranged lately (the base's window), newest first: proof that it sees them, and is
+  // in their range, whether or not anyone can place it.
+  std::vector<std::string> ranged;
 };
 
 struct AssignedUnit {
