@@ -88,12 +88,14 @@ Harness::~Harness() {
   for (auto& u : units_) u->runtime->stop();
   if (units_.empty()) return;
   const auto t = runtime_totals();
+  const base::BaseStats b = base_ ? base_->stats() : base::BaseStats{};
   options_.log(runtime::LogLevel::info, "harness",
                fmt::format("searches: {}, {} at a pointing hint ({} found at the hinted stop, {} went on blind); "
-                           "visits: {} completed, {} timed out; base: {} hints sent, {} withheld",
+                           "visits: {} completed, {} timed out; base: {} hints sent, {} withheld ({} without the unit's "
+                           "heading, {} without the target's position, {} too vague)",
                            t.searches, t.hinted_searches, t.hint_first_stop_hits, t.hint_fallbacks, t.targets_completed,
-                           t.targets_timed_out, base_ ? base_->stats().hints_sent : 0,
-                           base_ ? base_->stats().hints_withheld : 0));
+                           t.targets_timed_out, b.hints_sent, b.hints_withheld, b.hints_no_heading, b.hints_no_target,
+                           b.hints_too_vague));
 }
 
 runtime::RuntimeStats Harness::runtime_totals() const {

@@ -247,4 +247,10 @@ TEST_CASE("the base attaches a pointing hint to each assigned slot whose geometr
   CHECK(to_s3 > 0);
   CHECK(b.stats().hints_sent >= 1);
   CHECK(b.stats().hints_withheld >= 1);
+  // S1 -> S3: no position of S3; S3 -> S1: no heading of S3 (S2 -> S1 has its hint).
+  CHECK(b.stats().hints_withheld == 2);
+  CHECK(b.stats().hints_no_target == 1);
+  CHECK(b.stats().hints_no_heading == 1);
+  CHECK(b.stats().hints_too_vague == 0);
+  CHECK(b.stats().hints_sent == 2);
 }

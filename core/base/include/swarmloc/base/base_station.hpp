@@ -111,7 +111,10 @@ struct BaseStats {
   std::uint64_t assignments = 0;     // assignment rounds run
   std::uint64_t retargets = 0;       // units whose target list changed in a round
   std::uint64_t hints_sent = 0;      // (unit, assigned target) pairs of a schedule with a pointing hint
-  std::uint64_t hints_withheld = 0;  // ... without (no heading, no estimate, or too vague)
+  std::uint64_t hints_withheld = 0;  // ... without, because:
+  std::uint64_t hints_no_heading = 0;  //   the base has no full pose of the unit
+  std::uint64_t hints_no_target = 0;   //   ... no position of the target
+  std::uint64_t hints_too_vague = 0;   //   sigma > kMaxHintSigmaRad (or the two coincide)
 };
 
 class BaseStation {
