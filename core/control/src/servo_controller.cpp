@@ -8,6 +8,9 @@ namespace swarmloc::control {
 
 namespace {
 constexpr double kStepsPerRad = kStepsPerRev / (2 * std::numbers::pi);
+// A hinted bearing within this fraction of the half field of view is looked at from where the
+// head stands (the image's outer part is left for the landmark's own width and the hint's error).
+constexpr double kHintInViewFraction = 0.5;
 
 double wrap_steps_half(double d) {  // into [-2048, 2048)
   d = std::fmod(d + kStepsPerRev / 2.0, kStepsPerRev);
@@ -105,6 +108,9 @@ int ServoController::hinted_stops(double sigma_rad) const {
 hal::Result<ControlStep> ServoController::update(const vision::Detection& d, hal::TimePoint now) {
   if (d.detected) {
     last_detection_ = d.timestamp;
+    // Found without a search: the hint is spent. A later loss searches from where the
+    // target was lost, not from where it was expected before.
+    hint_.reset();
     if (mode_ != ControlMode::track) {
       if (hint_stop_ == 0) ++stats_.found_at_hint;  // seen at (or on the way to) the hinted stop
       hint_stop_ = -1;
@@ -180,8 +186,11 @@ hal::Result<ControlStep> ServoController::search(hal::TimePoint now) {
       hint_stop_ = 0;
       hint_.reset();  // one hinted search per hint
       search_goal_ = wrap_goal(hint_centre_);
-      if (std::abs(wrap_steps_half(present - search_goal_)) <= config_.settle_tolerance_steps) {
-        settled_at_ = now;  // already there: dwell
+      // Already in view (well inside the image, the detector needs the whole cylinder):
+      // the first stop is where the head stands, no slew.
+      if (std::abs(wrap_steps_half(present - hint_centre_)) <= kHintInViewFraction * config_.hfov_rad / 2 * kStepsPerRad) {
+        search_goal_ = wrap_goal(present);
+        settled_at_ = now;
         return step;
       }
       search_slewing_ = true;

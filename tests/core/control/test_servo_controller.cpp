@@ -312,6 +312,18 @@ TEST_CASE("pointing hint: a wrong hint still finds the target within the hinted 
   CHECK(far.ctl.search_stats().found_at_hint == 0);
 }
 
+TEST_CASE("pointing hint: a hinted bearing already in view is the first stop where the head stands") {
+  Harness h(2048, 0);
+  h.converge_frames = 1 << 30;
+  h.ctl.set_search_hint(SearchHint{2048 + 150, 0.05});  // 13 deg off the axis: in the image
+  h.run_for(300ms);
+  CHECK(h.ctl.search_stats().hinted == 1);
+  CHECK(h.servo.goals.empty());  // no slew: it dwells and looks
+  h.run_for(1s);
+  REQUIRE_FALSE(h.servo.goals.empty());  // then the sweep goes on around the hint, not the head
+  CHECK(h.servo.goals.front() == 2048 + 150 + static_cast<int>(std::lround(h.cfg.search_step_rad * kStepsPerRad)));
+}
+
 TEST_CASE("pointing hint: a vague hint's alternating sweep is capped at one revolution; no hint changes nothing") {
   Harness h(2048, 2048);
   const int n = h.ctl.search_steps_per_revolution();
@@ -348,4 +360,20 @@ TEST_CASE("pointing hint: a hint ends the track hold on the previous target at o
   CHECK(r->mode == ControlMode::search);
   REQUIRE(r->goal_steps);
   CHECK(*r->goal_steps == 3000);
+}
+
+TEST_CASE("pointing hint: a target found without searching spends the hint; a later loss searches blind") {
+  Harness h(2048, 2048 + 100);
+  h.run_for(1s);
+  REQUIRE(h.ctl.mode() == ControlMode::track);
+  // The next visit is to the same target, still in view (a unit with one target): the
+  // detections go on, the hint is never used.
+  h.ctl.set_search_hint(SearchHint{3500, 0.05});
+  h.run_for(500ms);
+  REQUIRE(h.ctl.mode() == ControlMode::track);
+  h.target_steps += 2048;  // it vanishes behind the unit
+  h.run_for(1500ms);
+  REQUIRE(h.ctl.mode() == ControlMode::search);
+  CHECK(h.ctl.search_stats().hinted == 0);
+  for (const auto g : h.servo.goals) CHECK(g != 3500);
 }
