@@ -8,9 +8,6 @@ namespace swarmloc::control {
 
 namespace {
 constexpr double kStepsPerRad = kStepsPerRev / (2 * std::numbers::pi);
-// A hinted bearing within this fraction of the half field of view is looked at from where the
-// head stands (the image's outer part is left for the landmark's own width and the hint's error).
-constexpr double kHintInViewFraction = 0.5;
 
 double wrap_steps_half(double d) {  // into [-2048, 2048)
   d = std::fmod(d + kStepsPerRev / 2.0, kStepsPerRev);
@@ -186,11 +183,8 @@ hal::Result<ControlStep> ServoController::search(hal::TimePoint now) {
       hint_stop_ = 0;
       hint_.reset();  // one hinted search per hint
       search_goal_ = wrap_goal(hint_centre_);
-      // Already in view (well inside the image, the detector needs the whole cylinder):
-      // the first stop is where the head stands, no slew.
-      if (std::abs(wrap_steps_half(present - hint_centre_)) <= kHintInViewFraction * config_.hfov_rad / 2 * kStepsPerRad) {
-        search_goal_ = wrap_goal(present);
-        settled_at_ = now;
+      if (std::abs(wrap_steps_half(present - search_goal_)) <= config_.settle_tolerance_steps) {
+        settled_at_ = now;  // already there: dwell
         return step;
       }
       search_slewing_ = true;

@@ -312,16 +312,17 @@ TEST_CASE("pointing hint: a wrong hint still finds the target within the hinted 
   CHECK(far.ctl.search_stats().found_at_hint == 0);
 }
 
-TEST_CASE("pointing hint: a hinted bearing already in view is the first stop where the head stands") {
+TEST_CASE("pointing hint: even a hinted bearing already in the image is slewed onto and centred") {
+  // Measured in the 20-unit swarm: looking from where the head stood when the hint was within
+  // 15 deg found fewer targets at the first stop (34 of 45 against 39 of 47): a target near
+  // the image edge is detected less reliably than one on the axis.
   Harness h(2048, 0);
   h.converge_frames = 1 << 30;
-  h.ctl.set_search_hint(SearchHint{2048 + 150, 0.05});  // 13 deg off the axis: in the image
+  h.ctl.set_search_hint(SearchHint{2048 + 150, 0.05});
   h.run_for(300ms);
   CHECK(h.ctl.search_stats().hinted == 1);
-  CHECK(h.servo.goals.empty());  // no slew: it dwells and looks
-  h.run_for(1s);
-  REQUIRE_FALSE(h.servo.goals.empty());  // then the sweep goes on around the hint, not the head
-  CHECK(h.servo.goals.front() == 2048 + 150 + static_cast<int>(std::lround(h.cfg.search_step_rad * kStepsPerRad)));
+  REQUIRE(h.servo.goals.size() == 1);
+  CHECK(h.servo.goals.front() == 2048 + 150);
 }
 
 TEST_CASE("pointing hint: a vague hint's alternating sweep is capped at one revolution; no hint changes nothing") {

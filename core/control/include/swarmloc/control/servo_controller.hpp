@@ -12,11 +12,11 @@
 // wait until the head has settled, dwell long enough for the detector to converge, repeat;
 // ceil(2 pi / step) steps cover the full circle.
 // Pointing hint (the moving swarm, issue 7): when the base station knows roughly where the
-// target is, the search goes there first (or looks from where the head stands, when the hint
-// is well inside the image already), dwells, then tries ±1, ±2 … steps alternately around it
-// until ±hint_sigmas·σ are covered, and only then sweeps blind — on from the last hinted
-// stop, outward, then round the full circle like a search without a hint. A hint is spent by
-// one search, or when the target is seen without one.
+// target is, the search slews onto it first (even when it is in the image already: a target
+// centred is detected more reliably than one near the edge), dwells, then tries ±1, ±2 …
+// steps alternately around it until ±hint_sigmas·σ are covered, and only then sweeps blind —
+// on from the last hinted stop, outward, then round the full circle like a search without a
+// hint. A hint is spent by one search, or when the target is seen without one.
 #pragma once
 
 #include <cstdint>
