@@ -15,10 +15,13 @@ swarm:
 # velocity reverts to zero with tau = 8 s (a robot that stops at its waypoints; a starved
 # track then drifts at most v·tau ≈ 0.8 m instead of coasting on), its heading follows the
 # robots' 0.6 rad/s on-the-spot turns (heading_noise), and one visit's 10 readings cannot
-# restart a track on their own (reinit_after 15). `swarmloc sim --plugin NAME` overrides it.
+# restart a track on their own (reinit_after 15). A unit nobody has placed is placed from two
+# of its readings of placed units up to 5 s apart, or its early readings replayed once someone
+# places it (bootstrap_window_s); a track starved past 1.5 m is dropped, so the base has the unit
+# searched for again (drop_sigma_mm). `swarmloc sim --plugin NAME` overrides it.
 estimator:
   plugin: tracker
-  params: {velocity_tau_s: 8, heading_noise: 0.1, reinit_after: 15}
+  params: {velocity_tau_s: 8, heading_noise: 0.1, reinit_after: 15, bootstrap_window_s: 5, drop_sigma_mm: 1500}
 experiment:
   kind: swarm
   duration_s: 300

@@ -226,7 +226,13 @@ void UnitRuntime::apply_assignment(const std::vector<transport::ScheduleSlot>& s
   if (wanted.empty()) {  // no named target (or none it knows): its own cycle over every target
     for (std::size_t i = 0; i < config_.targets.size(); ++i) wanted.push_back(i);
   }
-  if (wanted == active_) return;
+  // The same targets re-ranked (the base orders them by worth, which shifts from one
+  // assignment to the next) change nothing: the cycle keeps its order.
+  auto sorted = [](std::vector<std::size_t> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  if (sorted(wanted) == sorted(active_)) return;
   active_ = std::move(wanted);
   ++stats_.retargets;
   log(LogLevel::info, fmt::format("targets: {}", fmt::join(active_targets(), ", ")));
@@ -279,7 +285,11 @@ void UnitRuntime::next_target(bool completed) {
     ++stats_.targets_completed;
   } else {
     ++stats_.targets_timed_out;
-    log(LogLevel::info, fmt::format("{}: not found within {} s, next target", current_target(), config_.target_timeout_s));
+    if (readings_ == 0)
+      log(LogLevel::info, fmt::format("{}: not found within {} s, next target", current_target(), config_.target_timeout_s));
+    else
+      log(LogLevel::info, fmt::format("{}: {} of {} readings within {} s, next target", current_target(), readings_,
+                                      config_.readings_per_target, config_.target_timeout_s));
   }
   const std::size_t before = target_;
   restart_cycle(active_[(cycle_pos_ + 1) % active_.size()]);

@@ -192,3 +192,16 @@ TEST_CASE("target selection: a hint that arrives while the visit searches blind 
   rig.run_for(100ms);
   CHECK(rig.rt->stats().hinted_searches == 1);
 }
+
+TEST_CASE("target selection: the same targets re-ranked by the base change nothing, the cycle keeps its order") {
+  Rig rig({"L1", "L2", "L3"});
+  rig.schedule({"L1", "L2"});
+  rig.run_for(100ms);
+  REQUIRE(rig.rt->current_target() == "L1");
+  const auto retargets = rig.rt->stats().retargets;
+  rig.schedule({"L2", "L1"});
+  rig.run_for(100ms);
+  CHECK(rig.rt->stats().retargets == retargets);
+  CHECK(rig.rt->active_targets() == std::vector<std::string>{"L1", "L2"});
+  CHECK(rig.rt->current_target() == "L1");
+}
