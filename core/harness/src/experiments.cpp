@@ -495,6 +495,14 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
     part.numbers["unresolved"] = static_cast<double>(unresolved);
   }
   part.summary = summarize(harness, world);
+  if (swarm) {  // where the units' time went (the end-of-run log line, issue 7)
+    const auto t = harness.runtime_totals();
+    part.numbers["searches"] = static_cast<double>(t.searches);
+    part.numbers["hinted_searches"] = static_cast<double>(t.hinted_searches);
+    part.numbers["hint_first_stop_hits"] = static_cast<double>(t.hint_first_stop_hits);
+    part.numbers["visits_completed"] = static_cast<double>(t.targets_completed);
+    part.numbers["visits_timed_out"] = static_cast<double>(t.targets_timed_out);
+  }
   return part;
 }
 
@@ -632,6 +640,9 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
       }
       const double unresolved = parts[0].numbers["unresolved"];
       const auto unknown = static_cast<std::size_t>(parts[0].numbers["unknown_units"]);
+      std::map<std::string, double> search;
+      for (const char* key : {"searches", "hinted_searches", "hint_first_stop_hits", "visits_completed", "visits_timed_out"})
+        if (parts[0].numbers.count(key)) search[key] = parts[0].numbers[key];
       merge(report, parts, total);
       if (e.kind == sim::ExperimentKind::network) {
         report.set_metric_json("position_error_mm", json_map(pos));
@@ -660,6 +671,7 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
         }
         const std::size_t scored = instants.size() * unknown;
         report.set_metric("estimated_fraction", scored ? static_cast<double>(n) / static_cast<double>(scored) : 0.0);
+        for (const auto& [key, v] : search) report.set_metric(key, v);
         if (!errors.empty()) {
           std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2), errors.end());
           report.set_metric("median_error_mm", errors[errors.size() / 2]);

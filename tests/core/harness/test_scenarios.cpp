@@ -88,6 +88,14 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   CHECK(best < 150.0);
   CHECK(m["position_rmse_mm"].get<double>() < 400.0);
   CHECK(m["plugin"] == "tracker");
+  // Where the time went: searches, some of them at a pointing hint, and the visits' outcome.
+  REQUIRE(m.contains("hinted_searches"));
+  CHECK(m["searches"].get<double>() > 0);
+  CHECK(m["hinted_searches"].get<double>() <= m["searches"].get<double>());
+  CHECK(m["hint_first_stop_hits"].get<double>() <= m["hinted_searches"].get<double>());
+  CHECK(m["visits_completed"].get<double>() + m["visits_timed_out"].get<double>() > 0);
+  CHECK(m["estimated_fraction"].get<double>() > 0.0);
+  CHECK(m["estimated_fraction"].get<double>() <= 1.0);
   // Identity: every reading is of the unit it names (a wrong one is metres off).
   for (const auto& r : report.measurements()) {
     INFO(r.from << " -> " << r.to << " at " << r.t);
