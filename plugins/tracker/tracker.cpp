@@ -423,8 +423,8 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
 
 swl_measurement Tracker::aged(const swl_measurement& m, double age) const {
   // What the motion model lets both ends move and turn in `age` seconds goes into the
-  // reading's noise: position a·q·age³/3 + (v·age)² per end, v the model's typical speed
-  // (the stationary spread sqrt(q·τ/2) with mean reversion), heading q_φ·age³/3.
+  // reading's noise: position variance q·age³/3 + (v·age)² per end, v the model's typical
+  // speed (the stationary spread sqrt(q·τ/2) with mean reversion), heading q_φ·age³/3.
   swl_measurement out = m;
   if (!(age > 0.0)) return out;
   const double q = options_.accel_noise;
@@ -494,9 +494,8 @@ bool Tracker::two_point(const swl_problem& problem, const swl_measurement& m) {
     };
     Eigen::Matrix<double, 8, 1> z;
     z << m.rho, m.theta, mb.rho, mb.theta, a.p.x(), a.p.y(), b.p.x(), b.p.y();
-    const Eigen::Vector2d pa(m.rho * std::cos(m.theta), m.rho * std::sin(m.theta));
-    const Eigen::Vector2d pb(mb.rho * std::cos(mb.theta), mb.rho * std::sin(mb.theta));
-    const double baseline = (pb - pa).norm();
+    const double baseline = std::hypot(mb.rho * std::cos(mb.theta) - m.rho * std::cos(m.theta),
+                                       mb.rho * std::sin(mb.theta) - m.rho * std::sin(m.theta));
     constexpr double kMinBaselineMm = 500.0;  // shorter, and the heading is the targets' noise
     if (baseline < kMinBaselineMm) continue;
     // The two readings must agree with the targets' distance: a wrong identification, or a
