@@ -6,6 +6,7 @@
 #include "swarmloc/base/assignment.hpp"
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/transport/in_process.hpp"
+#include "base_rig.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -159,13 +160,10 @@ TEST_CASE("the base's assignment rides on the schedule: slots name the targets, 
   u1.id = "U1";
   u1.targets = {"A1", "A2"};  // the plan until the base has an estimate: A1
   cfg.units = {anchor("A1", -4000, 0), anchor("A2", 6000, 0), u1};
-  auto est = estimator::Estimator::open("gaussian");
-  REQUIRE(est.ok());
-  base::BaseStation b(cfg, std::move(est).value(), *ep, clock, runtime::null_sink());
+  auto base_station = test::gaussian_base(cfg, *ep, clock);
+  base::BaseStation& b = *base_station;
   std::vector<transport::Schedule> schedules;
-  REQUIRE(unit_ep->subscribe(transport::MessageKind::schedule, "U1", [&](const transport::Message& m) {
-                   schedules.push_back(std::get<transport::Schedule>(m));
-                 }).ok());
+  test::record_schedules(*unit_ep, "U1", schedules);
   REQUIRE(b.start().ok());
   (void)b.step();
   unit_ep->poll(0ms);

@@ -4,6 +4,7 @@
 
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/transport/in_process.hpp"
+#include "base_rig.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -68,18 +69,15 @@ TEST_CASE("the base counts every measurement once, drops duplicates and publishe
   auto unit_ep = bus->connect("S2");
   base::BaseConfig cfg;
   cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
-  auto est = estimator::Estimator::open("gaussian");
-  REQUIRE(est.ok());
-  base::BaseStation b(cfg, std::move(est).value(), *ep, clock, runtime::null_sink());
+  auto base_station = test::gaussian_base(cfg, *ep, clock);
+  base::BaseStation& b = *base_station;
   REQUIRE(b.start().ok());
   std::vector<transport::PoseEstimate> poses;
   std::vector<transport::Schedule> schedules;
   REQUIRE(unit_ep->subscribe(transport::MessageKind::pose, "S2", [&](const transport::Message& m) {
                    poses.push_back(std::get<transport::PoseEstimate>(m));
                  }).ok());
-  REQUIRE(unit_ep->subscribe(transport::MessageKind::schedule, "S2", [&](const transport::Message& m) {
-                   schedules.push_back(std::get<transport::Schedule>(m));
-                 }).ok());
+  test::record_schedules(*unit_ep, "S2", schedules);
   // S2 stands at (2000, 0) facing -x: S1 sees it at 0 rad, S2 sees S1 at 0 rad.
   for (std::uint64_t i = 0; i < 5; ++i) {
     REQUIRE(unit_ep->publish(meas("S1", "S2", i, 2000, 0.0)).ok());
@@ -114,9 +112,8 @@ TEST_CASE("the base's sliding window forgets measurements older than window_s be
   base::BaseConfig cfg;
   cfg.window_s = 3;  // a moving swarm: where a unit was 3 s ago is not where it is
   cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
-  auto est = estimator::Estimator::open("gaussian");
-  REQUIRE(est.ok());
-  base::BaseStation b(cfg, std::move(est).value(), *ep, clock, runtime::null_sink());
+  auto base_station = test::gaussian_base(cfg, *ep, clock);
+  base::BaseStation& b = *base_station;
   REQUIRE(b.start().ok());
   REQUIRE(unit_ep->publish(meas("S1", "S2", 0, 2000, 0.0)).ok());   // t = 10.0 s
   REQUIRE(unit_ep->publish(meas("S1", "S2", 30, 3000, 0.0)).ok());  // t = 13.0 s
@@ -221,13 +218,10 @@ TEST_CASE("the base attaches a pointing hint to each assigned slot whose geometr
   // S1 known at the origin facing +y, S2 known at (1000, 0); S3 not placed yet.
   cfg.units = {unit("S1", {"S2", "S3"}, geometry::Pose2{0, 0, pi / 2}), unit("S2", {"S1"}, geometry::Pose2{1000, 0, pi}),
                unit("S3", {"S1"})};
-  auto est = estimator::Estimator::open("gaussian");
-  REQUIRE(est.ok());
-  base::BaseStation b(cfg, std::move(est).value(), *ep, clock, runtime::null_sink());
+  auto base_station = test::gaussian_base(cfg, *ep, clock);
+  base::BaseStation& b = *base_station;
   std::vector<transport::Schedule> schedules;
-  REQUIRE(unit_ep->subscribe(transport::MessageKind::schedule, "S1", [&](const transport::Message& m) {
-                   schedules.push_back(std::get<transport::Schedule>(m));
-                 }).ok());
+  test::record_schedules(*unit_ep, "S1", schedules);
   REQUIRE(b.start().ok());
   (void)b.step();
   unit_ep->poll(0ms);
