@@ -74,12 +74,25 @@ runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec
 struct Harness::Unit {
   std::string id;
   runtime::UnitConfig config;  // to start it again (restart_unit)
+  // The unit's own time line: its runtime and its devices' blocking I/O (bus transactions,
+  // LiDAR acquisitions, waits for a frame) advance it, not the world clock. It is brought up
+  // to the world clock before each step. With one shared clock, every unit's I/O would take
+  // every other unit's time: 20 units sampled their encoders at 29 Hz instead of 100.
+  std::unique_ptr<hal::ManualClock> clock;
   std::unique_ptr<SimUnitDevices> devices;
   std::unique_ptr<transport::InProcessEndpoint> endpoint;
   std::unique_ptr<runtime::UnitRuntime> runtime;
   hal::TimePoint next{};
   bool paused = false;
 };
+
+hal::Status Harness::in_unit_time(Unit& u, const std::function<hal::Status()>& work) {
+  u.clock->advance_to(world_.clock().now());
+  world_.set_view_clock(u.clock.get());
+  auto s = work();
+  world_.set_view_clock(nullptr);
+  return s;
+}
 
 Harness::Harness(sim::World& world, HarnessOptions options)
     : world_(world), options_(std::move(options)), bus_(transport::InProcessBus::create()) {}
@@ -142,13 +155,15 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
     if (!spec) return hal::make_error(ErrorKind::not_found, fmt::format("harness: unit '{}' not in the world", plan.id));
     auto u = std::make_unique<Unit>();
     u->id = plan.id;
-    u->devices = std::make_unique<SimUnitDevices>(world, *spec, h->options_.exposure_ms, h->options_.seed * 7777 + ++k);
+    u->clock = std::make_unique<hal::ManualClock>(world.clock().now());
+    u->devices = std::make_unique<SimUnitDevices>(world, *spec, h->options_.exposure_ms, h->options_.seed * 7777 + ++k,
+                                                  u->clock.get());
     u->endpoint = h->bus_->connect(plan.id);
     auto cfg = unit_config_for(world, *spec, plan, h->options_);
     if (auto s = cfg.validate(); !s) return std::move(s).error();
     runtime::UnitDevices dev{&u->devices->servo(), &u->devices->lidar(), &u->devices->camera()};
     u->config = cfg;
-    u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint, world.clock(), h->options_.log);
+    u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint, *u->clock, h->options_.log);
     h->units_.push_back(std::move(u));
   }
   for (const auto& spec : world.units()) {
@@ -189,9 +204,11 @@ hal::Status Harness::start() {
   SWARMLOC_TRY(base_->start());
   (void)base_->step();  // the first schedule goes out before any unit wants to fire
   for (auto& u : units_) {
-    SWARMLOC_TRY(u->runtime->configure());
-    SWARMLOC_TRY(u->runtime->activate());
-    u->next = world_.clock().now();
+    SWARMLOC_TRY(in_unit_time(*u, [&]() -> hal::Status {
+      auto configured = u->runtime->configure();
+      return configured ? u->runtime->activate() : configured;
+    }));
+    u->next = u->clock->now();
   }
   return {};
 }
@@ -212,7 +229,11 @@ hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Dur
     for (auto& u : units_) {
       if (u->paused) continue;
       if (clock.now() >= u->next) {
-        auto r = u->runtime->step();
+        hal::Result<hal::TimePoint> r = hal::TimePoint{};
+        (void)in_unit_time(*u, [&] {
+          r = u->runtime->step();
+          return hal::Status{};
+        });
         if (!r) return std::move(r).error();
         u->next = *r;
       }
@@ -242,11 +263,13 @@ hal::Status Harness::restart_unit(std::string_view id) {
     u->endpoint.reset();
     u->endpoint = bus_->connect(u->id);
     runtime::UnitDevices dev{&u->devices->servo(), &u->devices->lidar(), &u->devices->camera()};
-    u->runtime = std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, world_.clock(), options_.log);
+    u->runtime = std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, *u->clock, options_.log);
     if (listener) u->runtime->set_measurement_listener(std::move(listener));
-    SWARMLOC_TRY(u->runtime->configure());
-    SWARMLOC_TRY(u->runtime->activate());
-    u->next = world_.clock().now();
+    SWARMLOC_TRY(in_unit_time(*u, [&]() -> hal::Status {
+      auto configured = u->runtime->configure();
+      return configured ? u->runtime->activate() : configured;
+    }));
+    u->next = u->clock->now();
     return {};
   }
   return hal::make_error(ErrorKind::not_found, fmt::format("harness: restart of unit '{}': no such unit", id));

@@ -24,9 +24,10 @@ constexpr hal::Duration kFiringWindow = 60ms;
 
 // ---- camera ---------------------------------------------------------------------------------
 
-SimCamera::SimCamera(sim::World& world, std::string unit, std::function<double()> head_angle, double exposure_ms,
-                     std::uint64_t seed)
+SimCamera::SimCamera(sim::World& world, hal::ManualClock& clock, std::string unit, std::function<double()> head_angle,
+                     double exposure_ms, std::uint64_t seed)
     : world_(world),
+      clock_(clock),
       unit_(std::move(unit)),
       head_angle_(std::move(head_angle)),
       half_exposure_(std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(exposure_ms / 2))),
@@ -51,7 +52,7 @@ hal::Status SimCamera::start(const hal::VideoConfig& config) {
   config_.format = hal::PixelFormat::uyvy;
   buffer_.assign(static_cast<std::size_t>(config_.width) * config_.height * 2, 0);
   streaming_ = true;
-  start_ = world_.clock().now();
+  start_ = clock_.now();
   last_index_ = -1;
   return {};
 }
@@ -61,12 +62,12 @@ hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
   if (!streaming_) return hal::make_error(ErrorKind::invalid_argument, describe() + ": not streaming");
   std::int64_t index = 0;
   for (;;) {
-    auto now = world_.clock().now();
+    auto now = clock_.now();
     index = (now - start_) / kCameraFrame;
     if (index <= last_index_) {  // no new frame yet: wait for the next one
       const hal::TimePoint next = start_ + (last_index_ + 1) * kCameraFrame;
       if (next > deadline) return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
-      world_.clock().advance_to(next);
+      clock_.advance_to(next);
       index = last_index_ + 1;
     }
     if (last_index_ >= 0 && index > last_index_ + 1) stats_.skipped_stale += static_cast<std::uint64_t>(index - last_index_ - 1);
@@ -88,7 +89,7 @@ hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
   f.width = config_.width;
   f.height = config_.height;
   f.stride = stride;
-  f.timestamp = world_.clock().now() - half_exposure_;  // uvcvideo: start of exposure
+  f.timestamp = clock_.now() - half_exposure_;  // uvcvideo: start of exposure
   f.sequence = ++sequence_;
   return f;
 }
@@ -112,24 +113,26 @@ hal::Status WorldLidarBus::transfer(std::uint8_t addr7, std::span<const std::uin
 
 // ---- one unit -------------------------------------------------------------------------------
 
-SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms, std::uint64_t seed)
+SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms, std::uint64_t seed,
+                               hal::ManualClock* clock)
     : world_(world),
+      clock_(clock ? *clock : world.clock()),
       id_(spec.id),
       zero_step_(spec.noise.servo_zero_step),
       noise_(spec.noise),
       rng_(seed),
       servo_twin_(&sim_bus_.add(1)),
-      i2c_(world.clock(), "sim:" + spec.id),
-      lidar_twin_(world.clock(), static_cast<std::uint16_t>(0x5a00 + (seed & 0xff)), seed ^ 0x11d4),
-      power_(world.clock(), "sim:POWER_EN " + spec.id) {
+      i2c_(clock_, "sim:" + spec.id),
+      lidar_twin_(clock_, static_cast<std::uint16_t>(0x5a00 + (seed & 0xff)), seed ^ 0x11d4),
+      power_(clock_, "sim:POWER_EN " + spec.id) {
   // Baud Rate (8) code 3 = 1 Mbps; the head starts where its zero step points.
   servo_twin_->poke(dxl::reg::baud_rate.address, 1, 3);
   servo_twin_->set_present_position_steps(zero_step_);
-  stream_ = std::make_unique<dxl::sim::SimStream>(sim_bus_, world.clock(), kServoBaud);
+  stream_ = std::make_unique<dxl::sim::SimStream>(sim_bus_, clock_, kServoBaud);
   dxl::BusOptions bo;
   bo.baud = kServoBaud;
   bo.adapter_latency = 1ms;  // U2D2 with the udev latency rule
-  bus_ = std::make_unique<dxl::Bus>(*stream_, world.clock(), bo);
+  bus_ = std::make_unique<dxl::Bus>(*stream_, clock_, bo);
   servo_ = std::make_unique<dxl::Xl430>(*bus_, 1, dxl::AngleMap(zero_step_));
 
   i2c_.set_logging(false);  // a long run would otherwise keep every transfer
@@ -140,19 +143,19 @@ SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, dou
   lidar_twin_.set_unit_model(noise_.lidar_k, noise_.lidar_b_cm, sigma);
   lidar_twin_.follow_power_line(power_);
   lidar_bus_ = std::make_unique<WorldLidarBus>(i2c_, [this] { on_acquire(); });
-  lidar_ = std::make_unique<lidar::LidarLiteV3>(*lidar_bus_, world.clock(), lidar::LidarConfig{}, &power_);
-  camera_ = std::make_unique<SimCamera>(world, id_, [this] { return sync_head(); }, exposure_ms, seed ^ 0xca3e7a);
+  lidar_ = std::make_unique<lidar::LidarLiteV3>(*lidar_bus_, clock_, lidar::LidarConfig{}, &power_);
+  camera_ = std::make_unique<SimCamera>(world, clock_, id_, [this] { return sync_head(); }, exposure_ms, seed ^ 0xca3e7a);
 }
 
 double SimUnitDevices::sync_head() {
-  sim_bus_.advance_to(world_.clock().now());
+  sim_bus_.advance_to(clock_.now());
   const double angle = (servo_twin_->present_position_steps() - zero_step_) * std::numbers::pi / 2048.0;
   (void)world_.set_head_angle(id_, angle);
   return sim::wrap_angle(angle);
 }
 
 void SimUnitDevices::on_acquire() {
-  const auto now = world_.clock().now();
+  const auto now = clock_.now();
   const double head = sync_head();
   for (auto* p : peers_) (void)world_.set_lidar_firing(p->id(), now - p->last_fire() < kFiringWindow);
   last_fire_ = now;

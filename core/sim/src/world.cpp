@@ -81,7 +81,9 @@ World::World(Room room, CameraModel camera)
   for (auto& v : noise_) v = static_cast<std::int8_t>(std::clamp(std::lround(n(rng)), -100L, 100L));
 }
 
-double World::time_s() const { return std::chrono::duration<double>(clock_->now() - start_).count(); }
+double World::time_s() const {
+  return std::chrono::duration<double>((view_ ? view_->now() : clock_->now()) - start_).count();
+}
 
 static bool id_taken(const std::vector<UnitSpec>& u, const std::vector<LandmarkSpec>& l, std::string_view id) {
   return std::any_of(u.begin(), u.end(), [&](const auto& x) { return x.id == id; }) ||

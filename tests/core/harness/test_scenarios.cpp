@@ -96,11 +96,18 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   CHECK(m["visits_completed"].get<double>() + m["visits_timed_out"].get<double>() > 0);
   CHECK(m["estimated_fraction"].get<double>() > 0.0);
   CHECK(m["estimated_fraction"].get<double>() <= 1.0);
-  // Identity: every reading is of the unit it names (a wrong one is metres off).
+  // Identity: every reading is of the unit it names. Another unit stands at another bearing;
+  // a beam that grazes the right cylinder's edge reads long (the background mixes in,
+  // §5.1.2), but at the bearing of that cylinder, and such readings are rare.
+  std::size_t long_reads = 0;
   for (const auto& r : report.measurements()) {
-    INFO(r.from << " -> " << r.to << " at " << r.t);
-    CHECK(std::abs(r.rho - r.true_rho) < 300.0);
+    INFO(r.from << " -> " << r.to << " at " << r.t << ": rho " << r.rho << " (true " << r.true_rho << "), theta "
+                << r.theta << " (true " << r.true_theta << ")");
+    CHECK(std::abs(sim::wrap_angle(r.theta - r.true_theta)) < 0.05);
+    CHECK(r.rho - r.true_rho > -300.0);
+    if (std::abs(r.rho - r.true_rho) > 150.0) ++long_reads;
   }
+  CHECK(static_cast<double>(long_reads) <= 0.05 * static_cast<double>(report.measurements().size()));
   CHECK(s->duplicates == 0);
 }
 

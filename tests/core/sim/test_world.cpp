@@ -155,6 +155,14 @@ TEST_CASE("sim: a robot carries its landmark at [-220.8, 0] and stops to turn at
   w.advance(std::chrono::seconds{5});
   CHECK(w.time_s() == Approx(5.0));
   CHECK(w.landmark_position("L1")->y == Approx(path->pose_at(5).y - 220.8));
+  // Seen from a unit's own clock 2 s ahead (Harness::in_unit_time), the robot is further on;
+  // without it, the world clock again.
+  swarmloc::hal::ManualClock unit_clock(w.clock().now() + std::chrono::seconds{2});
+  w.set_view_clock(&unit_clock);
+  CHECK(w.time_s() == Approx(7.0));
+  CHECK(w.landmark_position("L1")->y == Approx(path->pose_at(7).y - 220.8));
+  w.set_view_clock(nullptr);
+  CHECK(w.time_s() == Approx(5.0));
 }
 
 TEST_CASE("sim: unknown ids and duplicate ids are refused by name") {

@@ -95,6 +95,8 @@ class Harness {
  private:
   struct Unit;
   Harness(sim::World& world, HarnessOptions options);
+  // Runs `work` on the unit's clock, brought up to the world clock, with the world seen at it.
+  hal::Status in_unit_time(Unit& u, const std::function<hal::Status()>& work);
   sim::World& world_;
   HarnessOptions options_;
   std::shared_ptr<transport::InProcessBus> bus_;

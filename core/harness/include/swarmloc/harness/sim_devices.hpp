@@ -33,12 +33,12 @@ namespace swarmloc::harness {
 inline constexpr std::uint32_t kServoBaud = 1'000'000;  // the thesis units' bus rate
 
 // A camera twin: renders World::render at the head angle when a frame is asked for. Frames
-// exist at the configured interval on the world clock; the newest one before the deadline is
+// exist at the configured interval on the unit's clock; the newest one before the deadline is
 // rendered (older ones counted as skipped, as the V4L2 backend drains stale buffers).
 class SimCamera final : public hal::VideoSource {
  public:
-  SimCamera(sim::World& world, std::string unit, std::function<double()> head_angle, double exposure_ms,
-            std::uint64_t seed);
+  SimCamera(sim::World& world, hal::ManualClock& clock, std::string unit, std::function<double()> head_angle,
+            double exposure_ms, std::uint64_t seed);
   hal::Result<std::vector<hal::VideoMode>> modes() override;
   hal::Status start(const hal::VideoConfig& config) override;
   hal::Result<hal::FrameView> next_frame(hal::TimePoint deadline) override;
@@ -55,6 +55,7 @@ class SimCamera final : public hal::VideoSource {
 
  private:
   sim::World& world_;
+  hal::ManualClock& clock_;
   std::string unit_;
   std::function<double()> head_angle_;
   hal::Duration half_exposure_;
@@ -85,10 +86,14 @@ class WorldLidarBus final : public hal::I2cBus {
   std::function<void()> on_acquire_;
 };
 
-// Everything simulated for one unit, plus the real drivers on top of it.
+// Everything simulated for one unit, plus the real drivers on top of it. Its devices keep
+// time on `clock` (default: the world clock). Device I/O blocks: a bus transaction or a wait
+// for a frame sleeps on that clock. A harness running many units gives each its own clock,
+// so one unit's I/O does not take the others' time (their hardware runs in parallel).
 class SimUnitDevices {
  public:
-  SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms, std::uint64_t seed);
+  SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms, std::uint64_t seed,
+                 hal::ManualClock* clock = nullptr);
   SimUnitDevices(const SimUnitDevices&) = delete;
   SimUnitDevices& operator=(const SimUnitDevices&) = delete;
 
@@ -100,6 +105,7 @@ class SimUnitDevices {
   [[nodiscard]] lidar::sim::LidarLiteV3Sim& lidar_twin() { return lidar_twin_; }
   [[nodiscard]] hal::mock::MockI2cBus& i2c() { return i2c_; }
   [[nodiscard]] dxl::Bus& servo_bus() { return *bus_; }  // its retry/timeout counters
+  [[nodiscard]] hal::ManualClock& clock() { return clock_; }  // the clock its devices keep time on
 
   // Advances the servo twin to now and gives its shaft angle to the world; returns it (rad).
   double sync_head();
@@ -114,6 +120,7 @@ class SimUnitDevices {
   void on_acquire();
 
   sim::World& world_;
+  hal::ManualClock& clock_;
   std::string id_;
   int zero_step_;
   sim::UnitNoise noise_;

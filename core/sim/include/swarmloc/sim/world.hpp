@@ -99,7 +99,11 @@ class World {
   hal::Status add_landmark(LandmarkSpec landmark);
 
   [[nodiscard]] hal::ManualClock& clock() { return *clock_; }
-  [[nodiscard]] double time_s() const;            // since the world started
+  [[nodiscard]] double time_s() const;            // since the world started, at the view clock
+  // The instant the world is looked at. A harness that gives each unit its own clock (its
+  // device I/O takes that unit's time, not everyone's) points this at the unit it steps, so
+  // poses, beams and renders are that unit's now; nullptr (the default) is the world clock.
+  void set_view_clock(const hal::Clock* clock) { view_ = clock; }
   void advance(hal::Duration dt) { clock_->advance(dt); }
 
   [[nodiscard]] const std::vector<UnitSpec>& units() const { return units_; }
@@ -155,6 +159,7 @@ class World {
   Room room_;
   CameraModel camera_;
   std::unique_ptr<hal::ManualClock> clock_;  // owned via pointer so a World can move
+  const hal::Clock* view_ = nullptr;
   hal::TimePoint start_;
   std::vector<UnitSpec> units_;
   std::vector<LandmarkSpec> landmarks_;
