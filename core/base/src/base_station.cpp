@@ -498,22 +498,51 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
     if (!h) ++(!u || !u->has_heading ? stats_.hints_no_heading : !g ? stats_.hints_no_target : stats_.hints_too_vague);
     return hints[key] = h;
   };
-  for (int k = 0; k < config_.horizon_slots; ++k) {
+  if (config_.assignment.enabled) {
+    // Targets assigned: only a pair that ranges each other can face each other (§5.3.1; a
+    // unit's LiDAR fires only at its current target). Such a pair takes turns, slot by slot
+    // (the lower id the even slots), each slot's end a guard; every other target is open in
+    // every slot. Whole-unit groups would close a unit's LiDAR for all its targets whenever
+    // any one of them faces it (four groups: 25 % of the time for every target).
+    // A unit with no list fires at any of its targets, so it may face anyone: it gets the odd
+    // slots, one such unit at a time, and whoever ranges it the even ones.
+    auto targets_of = [&](const std::string& id) -> const std::vector<std::string>* {
+      auto a = assigned_.find(id);
+      return a == assigned_.end() || a->second.empty() ? nullptr : &a->second;
+    };
+    std::vector<std::string> open;
+    for (const auto& u : config_.units)
+      if (!targets_of(u.id)) open.push_back(u.id);
+    for (const auto& u : config_.units) {
+      const auto* mine = targets_of(u.id);
+      for (int k = 0; k < config_.horizon_slots; ++k) {
+        const long long n = k0 + k;
+        const double start = static_cast<double>(n) * slot;
+        if (!mine) {
+          const auto turn = static_cast<std::size_t>(std::find(open.begin(), open.end(), u.id) - open.begin());
+          if (n % 2 == 1 && static_cast<std::size_t>((n / 2) % static_cast<long long>(open.size())) == turn)
+            per_unit[u.id].push_back({"", start, start + slot * (1.0 - kGuardFraction)});
+          continue;
+        }
+        for (const auto& target : *mine) {
+          const auto* theirs = targets_of(target);
+          const bool any = !theirs && std::find(open.begin(), open.end(), target) != open.end();
+          const bool facing = any || (theirs && std::find(theirs->begin(), theirs->end(), u.id) != theirs->end());
+          const int side = any ? 0 : (u.id < target ? 0 : 1);
+          if (facing && (n + side) % 2 != 0) continue;
+          const double end = start + slot * (facing ? 1.0 - kGuardFraction : 1.0);
+          per_unit[u.id].push_back({target, start, end, hint_for(u.id, target)});
+        }
+      }
+    }
+  }
+  for (int k = 0; k < config_.horizon_slots && !config_.assignment.enabled; ++k) {
     const long long n = k0 + k;
     const auto& group = groups_[static_cast<std::size_t>(n % static_cast<long long>(groups_.size()))];
     const double start = static_cast<double>(n) * slot;
     // With a single group nobody faces anybody: the slots join up without guards.
     const double end = start + slot * (groups_.size() == 1 ? 1.0 : 1.0 - kGuardFraction);
-    for (const auto& id : group) {
-      auto a = assigned_.find(id);
-      if (!config_.assignment.enabled || a == assigned_.end() || a->second.empty()) {
-        per_unit[id].push_back({"", start, end});
-        continue;
-      }
-      // The assignment rides on the schedule: the unit may fire at exactly these targets.
-      // Each slot also says where the target should be (its search starts there).
-      for (const auto& target : a->second) per_unit[id].push_back({target, start, end, hint_for(id, target)});
-    }
+    for (const auto& id : group) per_unit[id].push_back({"", start, end});
   }
   for (auto& [id, slots] : per_unit) {
     transport::Schedule s;

@@ -1,6 +1,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <map>
+#include <memory>
 
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/transport/in_process.hpp"
@@ -40,6 +42,58 @@ TEST_CASE("LiDAR groups: units that aim at each other never share a group") {
   CHECK(g[1] == std::vector<std::string>{"S2"});
   // Units measuring only a landmark may all fire together.
   CHECK(base::lidar_groups({unit("S1", {"L1"}), unit("S2", {"L1"})}).size() == 1);
+}
+
+TEST_CASE("assigned schedule: a pair that ranges each other takes turns, every other target is open all the time") {
+  hal::ManualClock clock;
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  base::BaseConfig cfg;
+  cfg.assignment.enabled = true;
+  cfg.assignment.targets_per_unit = 2;
+  // S1 and S2 range each other; S1 ranges S3, which does not range it back; S3 ranges S4, and
+  // S4 has no list (it cycles over everything, so it may face anyone); S5 has no list either.
+  cfg.units = {unit("S1", {"S2", "S3"}), unit("S2", {"S1"}), unit("S3", {"S4"}), unit("S4", {}), unit("S5", {})};
+  auto b = test::gaussian_base(cfg, *ep, clock);
+  std::map<std::string, std::vector<transport::Schedule>> got;
+  std::vector<std::unique_ptr<transport::InProcessEndpoint>> eps;
+  for (const auto& u : cfg.units) {
+    eps.push_back(bus->connect(u.id));
+    test::record_schedules(*eps.back(), u.id, got[u.id]);
+  }
+  REQUIRE(b->start().ok());
+  (void)b->step();
+  for (auto& e : eps) e->poll(0ms);
+  auto slots = [&](const std::string& unit_id, const std::string& target) {
+    REQUIRE_FALSE(got[unit_id].empty());
+    std::vector<transport::ScheduleSlot> out;
+    for (const auto& s : got[unit_id].back().slots)
+      if (s.target == target) out.push_back(s);
+    return out;
+  };
+  auto overlap = [](const std::vector<transport::ScheduleSlot>& a, const std::vector<transport::ScheduleSlot>& c) {
+    for (const auto& x : a)
+      for (const auto& y : c)
+        if (x.start < y.end && y.start < x.end) return true;
+    return false;
+  };
+  auto open_time = [](const std::vector<transport::ScheduleSlot>& a) {
+    double t = 0;
+    for (const auto& x : a) t += x.end - x.start;
+    return t;
+  };
+  const double horizon = cfg.slot_s * cfg.horizon_slots;
+  const auto s1_s2 = slots("S1", "S2"), s2_s1 = slots("S2", "S1");
+  CHECK_FALSE(overlap(s1_s2, s2_s1));
+  CHECK(open_time(s1_s2) == Approx(0.45 * horizon));  // every other slot, less its 10 % guard
+  CHECK(open_time(s2_s1) == Approx(0.45 * horizon));
+  CHECK(open_time(slots("S1", "S3")) == Approx(horizon));  // S3 never aims at S1
+  const auto s3_s4 = slots("S3", "S4"), s4_any = slots("S4", ""), s5_any = slots("S5", "");
+  CHECK_FALSE(s3_s4.empty());
+  CHECK_FALSE(s4_any.empty());
+  CHECK_FALSE(s5_any.empty());
+  CHECK_FALSE(overlap(s3_s4, s4_any));
+  CHECK_FALSE(overlap(s4_any, s5_any));  // two units without a list never fire together
 }
 
 TEST_CASE("base.yaml errors name the file and key") {
