@@ -502,6 +502,12 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
     part.numbers["hint_first_stop_hits"] = static_cast<double>(t.hint_first_stop_hits);
     part.numbers["visits_completed"] = static_cast<double>(t.targets_completed);
     part.numbers["visits_timed_out"] = static_cast<double>(t.targets_timed_out);
+    part.numbers["detections"] = static_cast<double>(t.detections);
+    part.numbers["encoder_samples"] = static_cast<double>(t.encoder_samples);
+    part.numbers["lidar_readings"] = static_cast<double>(t.lidar_readings);
+    part.numbers["lidar_invalid"] = static_cast<double>(t.lidar_invalid);
+    part.numbers["lidar_not_scheduled"] = static_cast<double>(t.lidar_not_scheduled);
+    part.numbers["measurements_dropped"] = static_cast<double>(t.measurements_dropped);
   }
   return part;
 }
@@ -641,7 +647,8 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
       const double unresolved = parts[0].numbers["unresolved"];
       const auto unknown = static_cast<std::size_t>(parts[0].numbers["unknown_units"]);
       std::map<std::string, double> search;
-      for (const char* key : {"searches", "hinted_searches", "hint_first_stop_hits", "visits_completed", "visits_timed_out"})
+      for (const char* key : {"searches", "hinted_searches", "hint_first_stop_hits", "visits_completed", "visits_timed_out",
+                              "detections", "encoder_samples", "lidar_readings", "lidar_invalid", "lidar_not_scheduled", "measurements_dropped"})
         if (parts[0].numbers.count(key)) search[key] = parts[0].numbers[key];
       merge(report, parts, total);
       if (e.kind == sim::ExperimentKind::network) {
