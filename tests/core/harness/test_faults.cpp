@@ -13,6 +13,7 @@
 
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/sim/world.hpp"
+#include "support/sim_world.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -36,12 +37,7 @@ sim::World small_world() {
   u.look.top = *sim::colour_by_name("cyan");
   u.look.bottom = *sim::colour_by_name("magenta");
   REQUIRE(w.add_unit(u).ok());
-  sim::LandmarkSpec l;
-  l.id = "L1";
-  l.position = {kLandmarkX, kLandmarkY};
-  l.look.top = *sim::colour_by_name("red");
-  l.look.bottom = *sim::colour_by_name("blue");
-  REQUIRE(w.add_landmark(l).ok());
+  test::add_landmark(w, "L1", {kLandmarkX, kLandmarkY}, "red", "blue");
   return w;
 }
 

@@ -8,6 +8,7 @@
 
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/sim/world.hpp"
+#include "support/sim_world.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -29,12 +30,7 @@ TEST_CASE("harness: eight units each sample their encoder at 100 Hz and see 10 f
     REQUIRE(world.add_unit(u).ok());
     plans.push_back({u.id, {"L1"}, 1000, true});
   }
-  sim::LandmarkSpec l;
-  l.id = "L1";
-  l.position = {3000, 2100};
-  l.look.top = *sim::colour_by_name("red");
-  l.look.bottom = *sim::colour_by_name("blue");
-  REQUIRE(world.add_landmark(l).ok());
+  test::add_landmark(world, "L1", {3000, 2100}, "red", "blue");
   auto made = harness::Harness::create(world, plans, {});
   REQUIRE(made.ok());
   auto& h = **made;

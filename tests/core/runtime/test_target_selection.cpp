@@ -9,6 +9,7 @@
 #include "swarmloc/runtime/unit_runtime.hpp"
 #include "swarmloc/sim/world.hpp"
 #include "swarmloc/transport/in_process.hpp"
+#include "support/sim_world.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -25,24 +26,9 @@ sim::World two_landmarks() {
   u.look.top = *sim::colour_by_name("cyan");
   u.look.bottom = *sim::colour_by_name("magenta");
   REQUIRE(w.add_unit(u).ok());
-  sim::LandmarkSpec a;
-  a.id = "L1";
-  a.position = {3000, 300};
-  a.look.top = *sim::colour_by_name("red");
-  a.look.bottom = *sim::colour_by_name("blue");
-  REQUIRE(w.add_landmark(a).ok());
-  sim::LandmarkSpec b;
-  b.id = "L2";
-  b.position = {2500, -900};
-  b.look.top = *sim::colour_by_name("green");
-  b.look.bottom = *sim::colour_by_name("yellow");
-  REQUIRE(w.add_landmark(b).ok());
-  sim::LandmarkSpec c;  // behind the unit, to its right: the blind sweep's long way round
-  c.id = "L3";
-  c.position = {-2500, -1500};
-  c.look.top = *sim::colour_by_name("orange");
-  c.look.bottom = *sim::colour_by_name("purple");
-  REQUIRE(w.add_landmark(c).ok());
+  test::add_landmark(w, "L1", {3000, 300}, "red", "blue");
+  test::add_landmark(w, "L2", {2500, -900}, "green", "yellow");
+  test::add_landmark(w, "L3", {-2500, -1500}, "orange", "purple");  // behind the unit, to its right: the blind sweep's long way round
   return w;
 }
 

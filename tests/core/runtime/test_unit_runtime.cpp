@@ -9,6 +9,7 @@
 #include "swarmloc/runtime/unit_runtime.hpp"
 #include "swarmloc/sim/world.hpp"
 #include "swarmloc/transport/in_process.hpp"
+#include "support/sim_world.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -26,12 +27,7 @@ sim::World small_world() {
   u.look.top = *sim::colour_by_name("cyan");
   u.look.bottom = *sim::colour_by_name("magenta");
   REQUIRE(w.add_unit(u).ok());
-  sim::LandmarkSpec l;
-  l.id = "L1";
-  l.position = {3000, 600};
-  l.look.top = *sim::colour_by_name("red");
-  l.look.bottom = *sim::colour_by_name("blue");
-  REQUIRE(w.add_landmark(l).ok());
+  test::add_landmark(w, "L1", {3000, 600}, "red", "blue");
   return w;
 }
 
