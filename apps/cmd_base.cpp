@@ -103,7 +103,7 @@ void run(const BaseOptions& o) {
   }
   auto& clock = hal::SystemClock::instance();
   base::BaseStation station(*cfg, std::move(est).value(), **mq, clock, log);
-  BrokerWatch watch(kCmd);
+  BrokerWatch watch(kCmd, mc.username);
   RejectionLog rejections;
   if (auto s = station.start(); !s) {
     print_error(o.json, kCmd, s.error());

@@ -72,7 +72,7 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   if (!mq) fail(o, mq.error(), kExitNoDevice);
   auto* mqtt = mq->get();
   std::unique_ptr<transport::Transport> transport = std::move(mq).value();
-  BrokerWatch watch(kCmd);
+  BrokerWatch watch(kCmd, mc.username);
 
   runtime::UnitRuntime rt(cfg, devices, *transport, clock, log);
   if (auto s = rt.configure(); !s) fail(o, s.error(), kExitFailure);

@@ -18,6 +18,7 @@
 
 #include "broker.hpp"
 #include "process.hpp"
+#include "support/refusing_broker.hpp"
 
 namespace fs = std::filesystem;
 using namespace swarmloc::test;
@@ -84,5 +85,34 @@ TEST_CASE("broker + base + 2 units: a unit SIGKILLed and restarted resumes under
   CHECK(s2["accepted"].get<std::uint64_t>() >= u2["measurements"].get<std::uint64_t>());
   CHECK(first_run_delivered >= 1);  // it had been measuring for 5 s before the kill
   CHECK(b["accepted"] == b["units"]["S1"]["accepted"].get<std::uint64_t>() + s2["accepted"].get<std::uint64_t>());
+  fs::remove_all(dir);
+}
+
+TEST_CASE("swarmloc unit whose schedule subscription the broker refuses stops, naming the topic and the user") {
+  RefusingBroker broker;
+  const fs::path dir = fs::temp_directory_path() / ("swarmloc-refused-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  {
+    std::ofstream u(dir / "unit.yaml");
+    u << "unit: S1\nswarm: ftest\ntransport: {kind: mqtt, host: 127.0.0.1, port: " << broker.port() << "}\n"
+      << "sim: {scenario: fig-3.1, seed: 3}\ndetector: {particles: 500}\ntargets: [{id: S2}]\n";
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto u = spawn({swarmloc_binary(), "unit", "--config", (dir / "unit.yaml").string(), "--duration", "20", "-q"}, dir / "unit.out");
+  int st = 0;
+  while (::waitpid(u.pid, &st, WNOHANG) != u.pid) {
+    if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(15)) {
+      kill_hard(u);
+      FAIL("swarmloc unit still running 15 s after the broker refused its subscription");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const std::string err = slurp(dir / "unit.out.err");
+  INFO(err);
+  REQUIRE(WIFEXITED(st));
+  CHECK(WEXITSTATUS(st) == 1);
+  CHECK_THAT(err, Catch::Contains("refused the subscription to 'swarmloc/ftest/S1/") &&
+                      Catch::Contains("this client"));
+  CHECK(broker.subscribes() >= 1);
   fs::remove_all(dir);
 }

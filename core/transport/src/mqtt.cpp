@@ -8,6 +8,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <map>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -112,6 +113,7 @@ struct MqttTransport::Impl {
   std::condition_variable changed;
   bool is_connected = false;
   int pending_subacks = 0;
+  std::map<int, std::string> subscribing;  // message id -> topic, until its SUBACK
   std::vector<Sub> subs;
   std::deque<Pending> outbox;
   std::deque<Message> inbox;
@@ -138,7 +140,9 @@ struct MqttTransport::Impl {
   }
   void subscribe_locked(const Sub& s) {
     int mid = 0;
-    if (mosquitto_subscribe(mosq, &mid, s.topic.c_str(), kQos) == MOSQ_ERR_SUCCESS) ++pending_subacks;
+    if (mosquitto_subscribe(mosq, &mid, s.topic.c_str(), kQos) != MOSQ_ERR_SUCCESS) return;
+    ++pending_subacks;
+    subscribing[mid] = s.topic;
   }
 
   void on_connect(int rc) {
@@ -162,6 +166,7 @@ struct MqttTransport::Impl {
     is_connected = true;
     ++stats.connects;
     pending_subacks = 0;
+    subscribing.clear();
     for (const Sub& s : subs) subscribe_locked(s);
     // Everything not yet acknowledged goes again: at least once across the outage.
     for (Pending& p : outbox) send_locked(p);
@@ -180,9 +185,17 @@ struct MqttTransport::Impl {
     stats.outbox_size = outbox.size();
     changed.notify_all();
   }
-  void on_subscribe() {
+  void on_subscribe(int mid, int qos_count, const int* granted) {
     std::lock_guard lock(mutex);
+    auto it = subscribing.find(mid);
+    if (it == subscribing.end()) return;  // a SUBACK for a subscription of an earlier connection
     if (pending_subacks > 0) --pending_subacks;
+    // One topic per SUBSCRIBE: one return code, 0x80 = failure (MQTT 3.1.1 §3.9.3).
+    if (qos_count < 1 || granted == nullptr || granted[0] >= 0x80) {
+      ++stats.subscriptions_refused;
+      stats.last_refused_subscription = it->second;
+    }
+    subscribing.erase(it);
     changed.notify_all();
   }
   // libmosquitto reports a failed TLS handshake only through its log (MOSQ_LOG_ERR, "OpenSSL
@@ -261,7 +274,9 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
   mosquitto_disconnect_callback_set(impl->mosq, [](mosquitto*, void* obj, int) { impl_of(obj)->on_disconnect(); });
   mosquitto_publish_callback_set(impl->mosq, [](mosquitto*, void* obj, int mid) { impl_of(obj)->on_publish(mid); });
   mosquitto_subscribe_callback_set(impl->mosq,
-                                   [](mosquitto*, void* obj, int, int, const int*) { impl_of(obj)->on_subscribe(); });
+                                   [](mosquitto*, void* obj, int mid, int qos_count, const int* granted) {
+                                     impl_of(obj)->on_subscribe(mid, qos_count, granted);
+                                   });
   mosquitto_message_callback_set(
       impl->mosq, [](mosquitto*, void* obj, const mosquitto_message* m) { impl_of(obj)->on_message(m); });
   mosquitto_reconnect_delay_set(impl->mosq, std::max(1u, config.reconnect_delay_s),

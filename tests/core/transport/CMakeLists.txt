@@ -4,7 +4,7 @@ swarmloc_add_test(test_transport
 if(MOSQUITTO_FOUND)
 # Talks to a real Mosquitto broker it starts itself on a free loopback port.
 swarmloc_add_test(test_transport_mqtt
-  SOURCES test_mqtt.cpp broker.cpp
+  SOURCES test_mqtt.cpp test_mqtt_suback.cpp broker.cpp
   LIBS swarmloc_transport PkgConfig::MOSQUITTO
   LABELS mqtt)
 endif()

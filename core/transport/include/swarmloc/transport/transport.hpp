@@ -32,6 +32,10 @@ struct TransportStats {
   std::uint64_t auth_failures = 0;  // connections the broker refused for the credentials (CONNACK 4/5)
   std::uint64_t tls_failures = 0;   // TLS errors while connecting (certificate not verified, ...)
   std::string last_connect_error;   // why the newest failed connection attempt failed (no secrets)
+  // Subscriptions the broker refused (SUBACK 0x80, MQTT 3.1.1 §3.9.3: its ACL may not let this
+  // client read the topic; Mosquitto's acl_file filters deliveries instead, other brokers refuse).
+  std::uint64_t subscriptions_refused = 0;
+  std::string last_refused_subscription;  // the topic of the newest refused one
 };
 
 class Transport {
