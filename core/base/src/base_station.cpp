@@ -279,14 +279,14 @@ BaseStation::BaseStation(BaseConfig config, estimator::Estimator estimator, tran
   if (config_.assignment.enabled) {
     // Until the base has estimates, the plan is each unit's first candidates (its config
     // lists them in order of preference, e.g. nearest first at deployment).
-    std::vector<BaseUnit> planned = config_.units;
-    for (auto& u : planned) {
-      if (u.targets.size() > static_cast<std::size_t>(config_.assignment.targets_per_unit))
-        u.targets.resize(static_cast<std::size_t>(config_.assignment.targets_per_unit));
-      assigned_[u.id] = u.targets;
+    for (const auto& u : config_.units) {
+      auto& first = assigned_[u.id];
+      first.assign(u.targets.begin(),
+                   u.targets.begin() + static_cast<std::ptrdiff_t>(std::min(
+                                           u.targets.size(), static_cast<std::size_t>(config_.assignment.targets_per_unit))));
     }
-    groups_ = lidar_groups(planned);
   } else {
+    // Without assignment every unit may range any of its targets: whole units take turns.
     groups_ = lidar_groups(config_.units);
   }
   epoch_ = static_cast<std::uint64_t>(
@@ -305,8 +305,11 @@ hal::Status BaseStation::start() {
   next_assignment_ = now + secs(config_.assignment.period_s);
   std::string g;
   for (const auto& grp : groups_) g += fmt::format("{}[{}]", g.empty() ? "" : " ", fmt::join(grp, ","));
+  const std::string lidar = !config_.schedule_enabled  ? "LiDAR unscheduled"
+                            : config_.assignment.enabled ? "LiDAR turns per assigned facing pair"
+                                                         : fmt::format("LiDAR groups {}", g);
   log_(runtime::LogLevel::info, "base",
-       fmt::format("started: {} units, estimator {}, LiDAR groups {}", config_.units.size(), estimator_.name(), g));
+       fmt::format("started: {} units, estimator {}, {}", config_.units.size(), estimator_.name(), lidar));
   return {};
 }
 
@@ -453,9 +456,6 @@ void BaseStation::reassign() {
   }
   if (!changed) return;
   // Facing pairs follow the new targets (§5.3.1); the schedule goes out now.
-  std::vector<BaseUnit> assigned_units = config_.units;
-  for (auto& u : assigned_units) u.targets = assigned_[u.id];
-  groups_ = lidar_groups(assigned_units);
   next_schedule_ = clock_.now();
 }
 
@@ -481,7 +481,7 @@ void BaseStation::publish_poses(const estimation::Problem& p, const estimation::
 }
 
 void BaseStation::publish_schedules(hal::TimePoint now) {
-  if (!config_.schedule_enabled || groups_.empty()) return;
+  if (!config_.schedule_enabled || (!config_.assignment.enabled && groups_.empty())) return;
   const double t = seconds(now);
   const double slot = config_.slot_s;
   const auto k0 = static_cast<long long>(std::floor(t / slot));
@@ -510,23 +510,24 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
       auto a = assigned_.find(id);
       return a == assigned_.end() || a->second.empty() ? nullptr : &a->second;
     };
-    std::vector<std::string> open;
+    std::vector<std::string> listless;
     for (const auto& u : config_.units)
-      if (!targets_of(u.id)) open.push_back(u.id);
+      if (!targets_of(u.id)) listless.push_back(u.id);
     for (const auto& u : config_.units) {
       const auto* mine = targets_of(u.id);
       for (int k = 0; k < config_.horizon_slots; ++k) {
         const long long n = k0 + k;
         const double start = static_cast<double>(n) * slot;
         if (!mine) {
-          const auto turn = static_cast<std::size_t>(std::find(open.begin(), open.end(), u.id) - open.begin());
-          if (n % 2 == 1 && static_cast<std::size_t>((n / 2) % static_cast<long long>(open.size())) == turn)
+          const auto turn =
+              static_cast<std::size_t>(std::find(listless.begin(), listless.end(), u.id) - listless.begin());
+          if (n % 2 == 1 && static_cast<std::size_t>((n / 2) % static_cast<long long>(listless.size())) == turn)
             per_unit[u.id].push_back({"", start, start + slot * (1.0 - kGuardFraction)});
           continue;
         }
         for (const auto& target : *mine) {
           const auto* theirs = targets_of(target);
-          const bool any = !theirs && std::find(open.begin(), open.end(), target) != open.end();
+          const bool any = !theirs && std::find(listless.begin(), listless.end(), target) != listless.end();
           const bool facing = any || (theirs && std::find(theirs->begin(), theirs->end(), u.id) != theirs->end());
           const int side = any ? 0 : (u.id < target ? 0 : 1);
           if (facing && (n + side) % 2 != 0) continue;
@@ -535,14 +536,16 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
         }
       }
     }
-  }
-  for (int k = 0; k < config_.horizon_slots && !config_.assignment.enabled; ++k) {
-    const long long n = k0 + k;
-    const auto& group = groups_[static_cast<std::size_t>(n % static_cast<long long>(groups_.size()))];
-    const double start = static_cast<double>(n) * slot;
-    // With a single group nobody faces anybody: the slots join up without guards.
-    const double end = start + slot * (groups_.size() == 1 ? 1.0 : 1.0 - kGuardFraction);
-    for (const auto& id : group) per_unit[id].push_back({"", start, end});
+  } else {
+    // No assignment: whole-unit groups take turns, slot by slot.
+    for (int k = 0; k < config_.horizon_slots; ++k) {
+      const long long n = k0 + k;
+      const auto& group = groups_[static_cast<std::size_t>(n % static_cast<long long>(groups_.size()))];
+      const double start = static_cast<double>(n) * slot;
+      // With a single group nobody faces anybody: the slots join up without guards.
+      const double end = start + slot * (groups_.size() == 1 ? 1.0 : 1.0 - kGuardFraction);
+      for (const auto& id : group) per_unit[id].push_back({"", start, end});
+    }
   }
   for (auto& [id, slots] : per_unit) {
     transport::Schedule s;

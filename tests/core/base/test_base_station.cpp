@@ -96,6 +96,29 @@ TEST_CASE("assigned schedule: a pair that ranges each other takes turns, every o
   CHECK_FALSE(overlap(s4_any, s5_any));  // two units without a list never fire together
 }
 
+TEST_CASE("the start line names the LiDAR turns the base will run") {
+  hal::ManualClock clock;
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto start_line = [&](const base::BaseConfig& cfg) {
+    std::string line;
+    auto b = test::gaussian_base(cfg, *ep, clock, [&](runtime::LogLevel, std::string_view, std::string_view msg) {
+      if (msg.starts_with("started:")) line = msg;
+    });
+    REQUIRE(b->start().ok());
+    return line;
+  };
+  base::BaseConfig cfg;
+  cfg.units = {unit("S1", {"S2"}), unit("S2", {"S1"})};
+  CHECK_THAT(start_line(cfg), Catch::Contains("LiDAR groups [S1] [S2]"));
+  cfg.assignment.enabled = true;  // the groups are not used: say what is
+  const auto assigned = start_line(cfg);
+  CHECK_THAT(assigned, Catch::Contains("LiDAR turns per assigned facing pair"));
+  CHECK_THAT(assigned, !Catch::Contains("groups"));
+  cfg.schedule_enabled = false;
+  CHECK_THAT(start_line(cfg), Catch::Contains("LiDAR unscheduled"));
+}
+
 TEST_CASE("base.yaml errors name the file and key") {
   auto r = base::parse_base_config("units: [{id: S1, known: true}]\n", "base.yaml");
   REQUIRE_FALSE(r.ok());

@@ -164,7 +164,7 @@ class BaseStation {
   runtime::LogSink log_;
   transport::SequenceTracker tracker_;
   std::deque<transport::Measurement> window_;
-  std::vector<std::vector<std::string>> groups_;
+  std::vector<std::vector<std::string>> groups_;  // whole-unit LiDAR turns; only without assignment
   std::set<std::string> unit_ids_;
   hal::TimePoint next_solve_{}, next_schedule_{};
   std::uint64_t pose_seq_ = 0, schedule_seq_ = 0, epoch_ = 0;
