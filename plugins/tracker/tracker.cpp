@@ -24,6 +24,8 @@ constexpr int kVx = 2;
 constexpr int kVy = 3;
 constexpr int kPhi = 4;
 constexpr int kOmega = 5;
+// The longest prediction step between two nonholonomic pseudo-measurements (s).
+constexpr double kConstraintStepS = 0.25;
 
 bool validate(const swl_problem& p, std::string& error) {
   if ((p.unit_count > 0 && p.units == nullptr) || (p.landmark_count > 0 && p.landmarks == nullptr) ||
@@ -166,8 +168,12 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       }
       continue;
     }
-    if (key == "bootstrap_window_s" || key == "drop_sigma_mm") {
-      if (!nonnegative_number(value, key == "drop_sigma_mm" ? options.drop_sigma_mm : options.bootstrap_window_s)) {
+    double* optional = key == "drop_sigma_mm"          ? &options.drop_sigma_mm
+                       : key == "bootstrap_window_s" ? &options.bootstrap_window_s
+                       : key == "nonholonomic_noise" ? &options.nonholonomic_noise
+                                                     : nullptr;
+    if (optional != nullptr) {
+      if (!nonnegative_number(value, *optional)) {
         error = "params." + key + ": expected a finite number >= 0 (0 turns it off)";
         return false;
       }
@@ -183,7 +189,7 @@ bool parse_options(const char* params_json, Options& options, std::string& error
     }
     error = "params." + key + ": unknown parameter (known: accel_noise, heading_noise, " +
             "initial_speed_sigma, initial_turn_sigma, gate, velocity_tau_s, reinit_after, " +
-            "bootstrap_window_s, drop_sigma_mm)";
+            "bootstrap_window_s, drop_sigma_mm, nonholonomic_noise)";
     return false;
   }
   return true;
@@ -250,8 +256,52 @@ void Tracker::predict(double t) {
     time_ = t;
     return;
   }
-  predict_state(tracks_, options_, t - time_, x_, p_);
+  advance(t - time_, x_, p_);
   time_ = std::max(time_, t);
+}
+
+void Tracker::advance(double dt, Eigen::VectorXd& x, Eigen::MatrixXd& p) {
+  if (!(dt > 0.0)) return;
+  if (!(options_.nonholonomic_noise > 0.0)) {
+    predict_state(tracks_, options_, dt, x, p);
+    return;
+  }
+  // The constraint holds all along, not only at the end of a long gap: apply it in steps
+  // short enough for the linearisation (a robot turns 0.15 rad in one at 0.6 rad/s).
+  const int steps = static_cast<int>(std::ceil(dt / kConstraintStepS));
+  for (int i = 0; i < steps; ++i) {
+    predict_state(tracks_, options_, dt / steps, x, p);
+    constrain_lateral_speed(dt / steps, x, p);
+  }
+}
+
+void Tracker::constrain_lateral_speed(double dt, Eigen::VectorXd& x, Eigen::MatrixXd& p) {
+  const double r = options_.nonholonomic_noise / dt;
+  const bool filter = &x == &x_;  // not the output's copy: count what the filter fused
+  for (const Track& t : tracks_) {
+    if (!t.unit || !t.has_heading) continue;
+    const int o = t.offset;
+    const double phi = x(o + kPhi), vx = x(o + kVx), vy = x(o + kVy);
+    const double c = std::cos(phi), s = std::sin(phi);
+    // h(x) = −vx·sin φ + vy·cos φ; ∂h/∂vx = −sin φ, ∂h/∂vy = cos φ, ∂h/∂φ = −(vx·cos φ + vy·sin φ).
+    const std::array<int, 3> idx = {o + kVx, o + kVy, o + kPhi};
+    const Eigen::Vector3d h(-s, c, -(vx * c + vy * s));
+    const Eigen::VectorXd pht = p(Eigen::all, idx) * h;  // n
+    const double innovation = -(-vx * s + vy * c);
+    const double var = h.dot(pht(idx)) + r;
+    if (!(innovation * innovation / var <= options_.gate)) {
+      if (filter) ++stats_.constraints_gated;
+      continue;
+    }
+    const Eigen::VectorXd k = pht / var;
+    x += k * innovation;
+    p -= var * k * k.transpose();
+    p = 0.5 * (p + p.transpose()).eval();
+    if (filter) ++stats_.constraints;
+  }
+  for (const Track& t : tracks_) {
+    if (t.unit) x(t.offset + kPhi) = wrap_angle(x(t.offset + kPhi));
+  }
 }
 
 void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
@@ -619,7 +669,7 @@ bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& 
 
   Eigen::VectorXd x = x_;
   Eigen::MatrixXd p = p_;
-  if (std::isfinite(time_)) predict_state(tracks_, options_, problem.t - time_, x, p);
+  if (std::isfinite(time_)) advance(problem.t - time_, x, p);
   for (std::uint32_t i = 0; i < problem.unit_count; ++i) {
     swl_unit_estimate& e = out.units[i];
     e = swl_unit_estimate{};

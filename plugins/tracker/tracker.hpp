@@ -52,6 +52,13 @@ struct Options {
   // (mm; 0 = never): the node reads unresolved, so the base has it searched for again, rather
   // than a guess metres off being reported.
   double drop_sigma_mm = 0.0;
+  // Units on differential-drive robots (0 = off): the unit's frame faces the robot's way of
+  // travel and sits on its axis of rotation, so it never moves sideways; it drives along φ
+  // and turns on the spot. Each prediction over dt then fuses the pseudo-measurement
+  // "lateral speed −vx·sin φ + vy·cos φ = 0" with variance q/dt, q this density (mm²/s): a
+  // white-noise lateral speed, so how often it is applied does not change what it claims.
+  // It ties the heading to the track's motion between visits, and the motion to the heading.
+  double nonholonomic_noise = 0.0;
 };
 
 bool parse_options(const char* params_json, Options& options, std::string& error);
@@ -65,6 +72,8 @@ struct Stats {
   std::uint64_t bootstrapped = 0;  // units placed by the two-point alignment
   std::uint64_t replayed = 0;      // kept readings fused once an end was placed
   std::uint64_t dropped = 0;       // tracks dropped past drop_sigma_mm
+  std::uint64_t constraints = 0;     // nonholonomic pseudo-measurements fused
+  std::uint64_t constraints_gated = 0;  // ... and rejected by the gate (a heading far off the motion)
 };
 
 class Tracker {
@@ -100,6 +109,11 @@ class Tracker {
   int add_track(const std::string& key, bool unit, const Eigen::VectorXd& mean,
                 const Eigen::MatrixXd& cov, const Eigen::MatrixXd& cross);
   void predict(double t);
+  // Moves (x, p) — the filter's or a copy of it — forward by dt: the motion model, and with
+  // Options::nonholonomic_noise its pseudo-measurement along the way.
+  void advance(double dt, Eigen::VectorXd& x, Eigen::MatrixXd& p);
+  // The nonholonomic pseudo-measurement over dt on each unit track with a heading.
+  void constrain_lateral_speed(double dt, Eigen::VectorXd& x, Eigen::MatrixXd& p);
   void process(const swl_problem& problem, const swl_measurement& m);
   void keep(const swl_problem& problem, const swl_measurement& m);
   bool two_point(const swl_problem& problem, const swl_measurement& m);

@@ -392,3 +392,81 @@ TEST_CASE("a track starved past drop_sigma_mm is dropped: unresolved, not a gues
   CHECK(o.bootstrap_window_s == 0.0);
   CHECK(o.drop_sigma_mm == 2000.0);
 }
+
+namespace {
+
+// A differential-drive robot (the swarm's): it drives along its heading at 100 mm/s and turns
+// on the spot at 0.6 rad/s, here a quarter turn at t = 20 s.
+Pose diff_drive_at(double t) {
+  const double phi0 = 0.3, turn = kPi / 2, rate = 0.6, t_turn = 20.0, t_turned = t_turn + turn / rate;
+  const double x0 = 1500.0, y0 = 1500.0, v = 100.0;
+  if (t <= t_turn) return {x0 + v * t * std::cos(phi0), y0 + v * t * std::sin(phi0), phi0};
+  const double xt = x0 + v * t_turn * std::cos(phi0), yt = y0 + v * t_turn * std::sin(phi0);
+  if (t <= t_turned) return {xt, yt, phi0 + rate * (t - t_turn)};
+  const double phi = phi0 + turn;
+  return {xt + v * (t - t_turned) * std::cos(phi), yt + v * (t - t_turned) * std::sin(phi), phi};
+}
+
+struct GapErrors {
+  double position_rms = 0.0;  // at the end of each straight 4 s gap between visits, predicted
+  double heading_rms = 0.0;
+  double last_position = 0.0;  // after the last visit
+};
+
+// Visits like the swarm's: for 1 s in every 5 s, S1 ranges U and U ranges S2 at 10 Hz; in
+// between nobody sees U, and the estimate is only predicted.
+GapErrors visit_gaps(const Options& o) {
+  std::mt19937_64 rng(11);
+  Scene s;
+  Tracker tracker{o};
+  double pos = 0.0, head = 0.0;
+  int gaps = 0;
+  for (int visit = 0; visit < 8; ++visit) {
+    const double t0 = 5.0 * visit;
+    // The gap that just ended, once the track has settled; not the one with the quarter turn
+    // (nobody saw it: any model is a quarter turn off until the next visit).
+    if (visit >= 2 && visit != 5) {
+      solve_ok(tracker, s, t0);
+      const Pose truth = diff_drive_at(t0);
+      const auto& e = s.unit_out[2];
+      pos += std::pow(std::hypot(e.pose[0] - truth.x, e.pose[1] - truth.y), 2);
+      head += std::pow(wrap(e.pose[2] - truth.phi), 2);
+      ++gaps;
+    }
+    for (double t = t0; t < t0 + 1.0 - 1e-9; t += 0.1) {
+      s.add(0, 2, s.known(0), diff_drive_at(t), t, &rng);
+      s.add(2, 1, diff_drive_at(t + 0.05), s.known(1), t + 0.05, &rng);
+    }
+  }
+  solve_ok(tracker, s, 36.0);
+  const Pose truth = diff_drive_at(36.0);
+  GapErrors g;
+  g.position_rms = std::sqrt(pos / gaps);
+  g.heading_rms = std::sqrt(head / gaps);
+  g.last_position = std::hypot(s.unit_out[2].pose[0] - truth.x, s.unit_out[2].pose[1] - truth.y);
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("a differential-drive unit holds its line between visits with the nonholonomic constraint, turns included") {
+  Options free;
+  free.velocity_tau_s = 20.0;
+  free.heading_noise = 0.1;  // the swarm's: heading free enough for 0.6 rad/s turns
+  Options drive = free;
+  drive.nonholonomic_noise = 1000.0;
+  const GapErrors a = visit_gaps(free), b = visit_gaps(drive);
+  INFO("without: " << a.position_rms << " mm, " << a.heading_rms << " rad; with: " << b.position_rms << " mm, "
+                   << b.heading_rms << " rad, " << b.last_position << " mm after the turn");
+  // Between visits the free heading and velocity wander apart (the model lets the robot slide
+  // sideways); tied together the track keeps to its line. (Here 157 mm without, 69 mm with.)
+  CHECK(b.position_rms < 0.6 * a.position_rms);
+  CHECK(b.heading_rms <= a.heading_rms);
+  CHECK(b.last_position < 40.0);  // the quarter turn at 20 s did not derail it
+  std::string error;
+  Options o;
+  REQUIRE(swarmloc::tracker::parse_options(R"({"nonholonomic_noise": 1000})", o, error));
+  CHECK(o.nonholonomic_noise == 1000.0);
+  CHECK_FALSE(swarmloc::tracker::parse_options(R"({"nonholonomic_noise": -1})", o, error));
+  CHECK(error == "params.nonholonomic_noise: expected a finite number >= 0 (0 turns it off)");
+}
