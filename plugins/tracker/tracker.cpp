@@ -26,6 +26,10 @@ constexpr int kPhi = 4;
 constexpr int kOmega = 5;
 // The longest prediction step between two nonholonomic pseudo-measurements (s).
 constexpr double kConstraintStepS = 0.25;
+// ... and the largest heading σ it is applied at (rad).
+constexpr double kConstraintMaxHeadingSigma = 0.2;
+// A unit's heading σ beyond which its next reading restarts the heading (rad).
+constexpr double kHeadingLostSigma = 0.5;
 
 bool validate(const swl_problem& p, std::string& error) {
   if ((p.unit_count > 0 && p.units == nullptr) || (p.landmark_count > 0 && p.landmarks == nullptr) ||
@@ -281,6 +285,10 @@ void Tracker::constrain_lateral_speed(double dt, Eigen::VectorXd& x, Eigen::Matr
   for (const Track& t : tracks_) {
     if (!t.unit || !t.has_heading) continue;
     const int o = t.offset;
+    // Linearised about a heading that may be far off (an unseen turn), the update can as
+    // well turn the heading back to front as put it right: no sideways speed holds either
+    // way. Wait for the readings to pin the heading first.
+    if (!(p(o + kPhi, o + kPhi) <= kConstraintMaxHeadingSigma * kConstraintMaxHeadingSigma)) continue;
     const double phi = x(o + kPhi), vx = x(o + kVx), vy = x(o + kVy);
     const double c = std::cos(phi), s = std::sin(phi);
     // h(x) = −vx·sin φ + vy·cos φ; ∂h/∂vx = −sin φ, ∂h/∂vy = cos φ, ∂h/∂φ = −(vx·cos φ + vy·sin φ).
@@ -312,6 +320,17 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
   const std::string to_key = node_key(problem, m.to);
   const int from_track = from_known ? -1 : find(node_key(problem, m.from));
   int to_track = to_known ? -1 : find(to_key);
+  if (from_track >= 0) {
+    // A heading that grew this vague between visits is no prior to linearise about: an EKF
+    // update would take any innovation, a quarter turn included. Start it afresh from this
+    // reading (eq. 4.49, below), as for a unit that never had one.
+    Track& t = tracks_[static_cast<std::size_t>(from_track)];
+    const int o = t.offset;
+    if (t.has_heading && !(p_(o + kPhi, o + kPhi) <= kHeadingLostSigma * kHeadingLostSigma)) {
+      t.has_heading = false;
+      ++stats_.headings_restarted;
+    }
+  }
   const bool from_full =
       from_known || (from_track >= 0 && tracks_[static_cast<std::size_t>(from_track)].has_heading);
   const bool to_positioned = to_known || to_track >= 0;
@@ -443,11 +462,14 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
                                    wrap_angle(m.theta - (std::atan2(d.y(), d.x()) - from_pose.z())));
   const Eigen::Matrix2d s_inv = s.inverse();
   const double d2 = innovation.dot(s_inv * innovation);
-  Track* blamed = to_track >= 0 ? &tracks_[static_cast<std::size_t>(to_track)]
-                                : (from_track >= 0 ? &tracks_[static_cast<std::size_t>(from_track)] : nullptr);
+  // Rejections count against the measured node only. A unit's own readings of an anchor do
+  // not clear them: one range and bearing leaves a unit a circle of (position, heading) pairs
+  // around the anchor, so a unit that slid along it keeps fusing its own readings while every
+  // anchor reading of it is gated (the swarm at seed 7: 30 in a row, 9 m off).
+  Track* blamed = to_track >= 0 ? &tracks_[static_cast<std::size_t>(to_track)] : nullptr;
   if (!(d2 <= options_.gate)) {
     ++stats_.gated;
-    if (blamed != nullptr && ++blamed->rejections >= options_.reinit_after && to_track >= 0) {
+    if (blamed != nullptr && ++blamed->rejections >= options_.reinit_after) {
       // The measured node's track disagrees with everything seen lately: restart it here.
       remove_track(to_track);
       if (from_track >= 0) {

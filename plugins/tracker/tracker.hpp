@@ -72,6 +72,7 @@ struct Stats {
   std::uint64_t bootstrapped = 0;  // units placed by the two-point alignment
   std::uint64_t replayed = 0;      // kept readings fused once an end was placed
   std::uint64_t dropped = 0;       // tracks dropped past drop_sigma_mm
+  std::uint64_t headings_restarted = 0;  // a heading σ past 0.5 rad: restarted from a reading
   std::uint64_t constraints = 0;     // nonholonomic pseudo-measurements fused
   std::uint64_t constraints_gated = 0;  // ... and rejected by the gate (a heading far off the motion)
 };
