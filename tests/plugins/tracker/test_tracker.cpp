@@ -525,3 +525,29 @@ TEST_CASE("a heading grown vague between visits restarts from the next reading, 
   CHECK(std::abs(wrap(s.unit_out[2].pose[2] - after.phi)) < 0.01);
   CHECK(tracker.stats().gated <= 1);
 }
+
+TEST_CASE("the nonholonomic constraint waits for a pinned heading: none through a long unseen gap") {
+  // About a heading σ past 0.2 rad the update could turn a heading back to front (no sideways
+  // speed holds either way), so it is skipped until readings pin the heading again.
+  Options o;
+  o.heading_noise = 0.1;
+  o.nonholonomic_noise = 1000.0;
+  Tracker tracker{o};
+  Scene s;
+  std::mt19937_64 rng(14);
+  for (double t = 0.0; t < 2.0; t += 0.1) {
+    s.add(0, 2, s.known(0), diff_drive_at(t), t, &rng);
+    s.add(2, 1, diff_drive_at(t + 0.05), s.known(1), t + 0.05, &rng);
+  }
+  solve_ok(tracker, s, 2.0);
+  const auto pinned = tracker.stats().constraints;
+  CHECK(pinned > 10);  // 0.1 s apart while the visit lasts: each step fused
+  // 10 s with nobody seeing U: 40 steps of 0.25 s, then a reading of the landmark (not of U)
+  // moves the filter on. Within a second or so U's heading σ passes 0.2 rad.
+  s.add(0, 3, s.known(0), Scene::landmark_at(12.0), 12.0, &rng);
+  solve_ok(tracker, s, 12.0);
+  const auto gap = tracker.stats().constraints - pinned;
+  INFO(gap << " of 40 steps constrained");
+  CHECK(gap > 0);
+  CHECK(gap < 10);
+}
