@@ -303,11 +303,11 @@ hal::Status BaseStation::start() {
   next_schedule_ = now;
   next_solve_ = now + secs(1.0 / config_.rate_hz);
   next_assignment_ = now + secs(config_.assignment.period_s);
-  std::string g;
-  for (const auto& grp : groups_) g += fmt::format("{}[{}]", g.empty() ? "" : " ", fmt::join(grp, ","));
-  const std::string lidar = !config_.schedule_enabled  ? "LiDAR unscheduled"
-                            : config_.assignment.enabled ? "LiDAR turns per assigned facing pair"
-                                                         : fmt::format("LiDAR groups {}", g);
+  std::string lidar = !config_.schedule_enabled  ? "LiDAR unscheduled"
+                      : config_.assignment.enabled ? "LiDAR turns per assigned facing pair"
+                                                   : "LiDAR groups";
+  if (config_.schedule_enabled && !config_.assignment.enabled)
+    for (const auto& grp : groups_) lidar += fmt::format(" [{}]", fmt::join(grp, ","));
   log_(runtime::LogLevel::info, "base",
        fmt::format("started: {} units, estimator {}, {}", config_.units.size(), estimator_.name(), lidar));
   return {};

@@ -112,8 +112,7 @@ struct MqttTransport::Impl {
   mutable std::mutex mutex;
   std::condition_variable changed;
   bool is_connected = false;
-  int pending_subacks = 0;
-  std::map<int, std::string> subscribing;  // message id -> topic, until its SUBACK
+  std::map<int, std::string> subscribing;  // message id -> topic, until its SUBACK (pending while non-empty)
   std::vector<Sub> subs;
   std::deque<Pending> outbox;
   std::deque<Message> inbox;
@@ -141,7 +140,6 @@ struct MqttTransport::Impl {
   void subscribe_locked(const Sub& s) {
     int mid = 0;
     if (mosquitto_subscribe(mosq, &mid, s.topic.c_str(), kQos) != MOSQ_ERR_SUCCESS) return;
-    ++pending_subacks;
     subscribing[mid] = s.topic;
   }
 
@@ -165,7 +163,6 @@ struct MqttTransport::Impl {
     std::lock_guard lock(mutex);
     is_connected = true;
     ++stats.connects;
-    pending_subacks = 0;
     subscribing.clear();
     for (const Sub& s : subs) subscribe_locked(s);
     // Everything not yet acknowledged goes again: at least once across the outage.
@@ -189,7 +186,6 @@ struct MqttTransport::Impl {
     std::lock_guard lock(mutex);
     auto it = subscribing.find(mid);
     if (it == subscribing.end()) return;  // a SUBACK for a subscription of an earlier connection
-    if (pending_subacks > 0) --pending_subacks;
     // One topic per SUBSCRIBE: one return code, 0x80 = failure (MQTT 3.1.1 §3.9.3).
     if (qos_count < 1 || granted == nullptr || granted[0] >= 0x80) {
       ++stats.subscriptions_refused;
@@ -397,7 +393,7 @@ TransportStats MqttTransport::stats() const {
 
 bool MqttTransport::wait_connected(std::chrono::milliseconds timeout) {
   std::unique_lock lock(impl_->mutex);
-  return impl_->changed.wait_for(lock, timeout, [&] { return impl_->is_connected && impl_->pending_subacks == 0; });
+  return impl_->changed.wait_for(lock, timeout, [&] { return impl_->is_connected && impl_->subscribing.empty(); });
 }
 
 bool MqttTransport::flush(std::chrono::milliseconds timeout) {
