@@ -24,6 +24,26 @@ SystemClock& SystemClock::instance() {
   return clock;
 }
 
+TimePoint RealtimeClock::now() const {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return TimePoint{Duration{static_cast<Duration::rep>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec}};
+}
+
+void RealtimeClock::sleep_until(TimePoint t) {
+  const auto ns = t.time_since_epoch().count();
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
+  while (clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+RealtimeClock& RealtimeClock::instance() {
+  static RealtimeClock clock;
+  return clock;
+}
+
 void ManualClock::advance_to(TimePoint t) {
   const auto target = t.time_since_epoch().count();
   auto cur = now_ns_.load();

@@ -18,6 +18,8 @@ constexpr double kMaxRangeMm = 100'000.0;
 constexpr double kMaxCoordinateMm = 1e9;
 constexpr double kMaxTimeS = 1e10;
 constexpr double kAngleSlack = 1e-9;
+// A crystal is ±100 ppm at worst; a fitted drift beyond ±10 % is no clock.
+constexpr double kMaxDriftPpm = 1e5;
 
 hal::Error bad(ErrorKind kind, std::string_view kind_name, std::string_view field, std::string why) {
   return hal::make_error(kind, fmt::format("{}.{}: {}", kind_name, field, why));
@@ -101,6 +103,22 @@ hal::Status check(const Checker& c, const Schedule& s) {
     }
   }
   return {};
+}
+
+hal::Status check(const Checker& c, const TimeRequest& r) {
+  SWARMLOC_TRY(c.header(r.header));
+  const SyncReport& s = r.sync;
+  SWARMLOC_TRY(c.number("sync.offset_s", s.offset_s, -kMaxTimeS, kMaxTimeS));
+  SWARMLOC_TRY(c.number("sync.sigma_s", s.sigma_s, 0.0, kMaxTimeS));
+  SWARMLOC_TRY(c.number("sync.rtt_s", s.rtt_s, 0.0, kMaxTimeS));
+  SWARMLOC_TRY(c.number("sync.drift_ppm", s.drift_ppm, -kMaxDriftPpm, kMaxDriftPpm));
+  return c.number("sync.age_s", s.age_s, 0.0, kMaxTimeS);
+}
+
+hal::Status check(const Checker& c, const TimeReply& r) {
+  SWARMLOC_TRY(c.header(r.header));
+  // The request arrived before the reply left (both on the base's clock).
+  return c.number("t2", r.t2, 0.0, r.header.t);
 }
 
 hal::Status check_any(ErrorKind error_kind, const Message& m) {
@@ -235,6 +253,37 @@ hal::Result<Message> read_schedule(const Reader& r) {
   return Message{std::move(s)};
 }
 
+hal::Result<Message> read_time_request(const Reader& r) {
+  TimeRequest q;
+  SWARMLOC_READ(q.header, read_header(r));
+  auto it = r.j.find("sync");
+  if (it == r.j.end()) return r.missing("sync");
+  if (!it->is_object()) return bad(ErrorKind::protocol, r.kind_name, "sync", "must be an object");
+  const std::string name = std::string(r.kind_name) + ".sync";
+  const Reader sr{*it, name};
+  SyncReport& s = q.sync;
+  auto synced = it->find("synced");
+  if (synced == it->end()) return sr.missing("synced");
+  if (!synced->is_boolean()) return bad(ErrorKind::protocol, name, "synced", "must be true or false");
+  s.synced = synced->get<bool>();
+  SWARMLOC_READ(s.offset_s, sr.number("offset_s"));
+  SWARMLOC_READ(s.sigma_s, sr.number("sigma_s"));
+  SWARMLOC_READ(s.rtt_s, sr.number("rtt_s"));
+  SWARMLOC_READ(s.drift_ppm, sr.number("drift_ppm"));
+  SWARMLOC_READ(s.age_s, sr.number("age_s"));
+  SWARMLOC_READ(s.samples, sr.count("samples"));
+  return Message{std::move(q)};
+}
+
+hal::Result<Message> read_time_reply(const Reader& r) {
+  TimeReply p;
+  SWARMLOC_READ(p.header, read_header(r));
+  SWARMLOC_READ(p.request_epoch, r.count("request_epoch"));
+  SWARMLOC_READ(p.request_seq, r.count("request_seq"));
+  SWARMLOC_READ(p.t2, r.number("t2"));
+  return Message{std::move(p)};
+}
+
 #undef SWARMLOC_READ
 
 // ---- encode ------------------------------------------------------------------------------
@@ -288,6 +337,24 @@ json to_json(const Schedule& s) {
   return j;
 }
 
+json to_json(const TimeRequest& q) {
+  json j;
+  write_header(j, MessageKind::time_request, q.header);
+  const SyncReport& s = q.sync;
+  j["sync"] = {{"synced", s.synced}, {"offset_s", s.offset_s}, {"sigma_s", s.sigma_s}, {"rtt_s", s.rtt_s},
+               {"drift_ppm", s.drift_ppm}, {"age_s", s.age_s}, {"samples", s.samples}};
+  return j;
+}
+
+json to_json(const TimeReply& p) {
+  json j;
+  write_header(j, MessageKind::time_reply, p.header);
+  j["request_epoch"] = p.request_epoch;
+  j["request_seq"] = p.request_seq;
+  j["t2"] = p.t2;
+  return j;
+}
+
 }  // namespace
 
 hal::Status validate(const Message& message) {
@@ -327,6 +394,10 @@ hal::Result<Message> decode(std::string_view payload) {
     m = read_pose(Reader{j, "pose"});
   } else if (kind == "schedule") {
     m = read_schedule(Reader{j, "schedule"});
+  } else if (kind == "time_request") {
+    m = read_time_request(Reader{j, "time_request"});
+  } else if (kind == "time_reply") {
+    m = read_time_reply(Reader{j, "time_reply"});
   } else {
     return hal::make_error(ErrorKind::protocol, fmt::format("kind: unknown message kind '{}'", kind.substr(0, 40)));
   }

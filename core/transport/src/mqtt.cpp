@@ -208,6 +208,9 @@ struct MqttTransport::Impl {
                                           : ""));
   }
   void on_message(const mosquitto_message* msg) {
+    // The receive time, first: the time exchange's t2/t4 must not include decoding or the wait
+    // for the next poll().
+    const hal::TimePoint received = (config.receive_clock ? *config.receive_clock : hal::SystemClock::instance()).now();
     const std::string_view topic = msg->topic ? msg->topic : "";
     const std::string_view payload(static_cast<const char*>(msg->payload),
                                    static_cast<std::size_t>(std::max(msg->payloadlen, 0)));
@@ -236,6 +239,7 @@ struct MqttTransport::Impl {
       inbox.pop_front();
       ++stats.inbox_dropped;
     }
+    header_of(*decoded).received = received;
     inbox.push_back(std::move(*decoded));
     changed.notify_all();
   }

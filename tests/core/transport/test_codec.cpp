@@ -231,3 +231,60 @@ TEST_CASE("topics follow swarmloc/<swarm>/<unit>/<kind>") {
   CHECK_FALSE(is_valid_id("a+b"));
   CHECK_FALSE(is_valid_id(std::string(33, 'a')));
 }
+
+TEST_CASE("time request and reply survive encode and decode; the receive stamp never crosses the wire") {
+  TimeRequest q;
+  q.header = {"S2", 7, 3, 0.0};
+  q.header.received = swarmloc::hal::TimePoint{std::chrono::seconds{99}};
+  q.sync = {true, 3600.25, 0.0002, 0.018, -42.5, 1.5, 12};
+  auto text = encode(q);
+  REQUIRE(text.ok());
+  CHECK(text->find("received") == std::string::npos);
+  auto d = decode(*text);
+  REQUIRE(d.ok());
+  REQUIRE(kind_of(*d) == MessageKind::time_request);
+  const auto& rq = std::get<TimeRequest>(*d);
+  CHECK(rq.header.received == swarmloc::hal::TimePoint{});
+  CHECK(rq.sync.synced);
+  CHECK(rq.sync.offset_s == 3600.25);
+  CHECK(rq.sync.drift_ppm == -42.5);
+  CHECK(rq.sync.samples == 12);
+
+  TimeReply r;
+  r.header = {"S2", 99, 12, 5021.250731};
+  r.request_epoch = 7;
+  r.request_seq = 3;
+  r.t2 = 5021.250702;
+  auto rd = decode(*encode(r));
+  REQUIRE(rd.ok());
+  const auto& rr = std::get<TimeReply>(*rd);
+  CHECK(rr.request_epoch == 7);
+  CHECK(rr.request_seq == 3);
+  CHECK(rr.t2 == 5021.250702);
+  CHECK(rr.header.t == 5021.250731);
+}
+
+TEST_CASE("a time reply sent before its request arrived, or a sync report with a negative sigma, is refused") {
+  TimeReply r;
+  r.header = {"S2", 99, 12, 10.0};
+  r.t2 = 10.5;  // t2 > t3
+  auto e = encode(r);
+  REQUIRE_FALSE(e.ok());
+  CHECK_THAT(e.error().message, Catch::Contains("time_reply.t2"));
+  json j = json::parse(*encode(TimeReply{{"S2", 99, 12, 10.0}, 1, 1, 9.0}));
+  j["t2"] = 11.0;
+  auto d = decode(j.dump());
+  REQUIRE_FALSE(d.ok());
+  CHECK(d.error().kind == swarmloc::hal::ErrorKind::protocol);
+  TimeRequest q;
+  q.header = {"S2", 7, 3, 0.0};
+  q.sync.sigma_s = -1;
+  auto qe = encode(q);
+  REQUIRE_FALSE(qe.ok());
+  CHECK_THAT(qe.error().message, Catch::Contains("sync.sigma_s"));
+  json jq = json::parse(*encode(TimeRequest{{"S2", 7, 3, 0.0}, {}}));
+  jq["sync"].erase("synced");
+  auto dq = decode(jq.dump());
+  REQUIRE_FALSE(dq.ok());
+  CHECK_THAT(dq.error().message, Catch::Contains("synced: missing"));
+}

@@ -97,3 +97,62 @@ TEST_CASE("in-process: a handler may publish while being polled") {
   s1->poll(std::chrono::milliseconds{0});
   CHECK(schedules == 1);
 }
+
+TEST_CASE("in-process network: deliveries are held for the latency, in order per pair, stamped on arrival") {
+  using namespace std::chrono_literals;
+  swarmloc::hal::ManualClock net{swarmloc::hal::TimePoint{100s}};
+  swarmloc::hal::ManualClock base_clock{swarmloc::hal::TimePoint{5000s}};
+  auto bus = InProcessBus::create();
+  bus->set_network(net, LinkModel{0.010, 0.004, 0.0, 0.2, 7});
+  auto base = bus->connect("base", 4096, &base_clock);
+  auto s1 = bus->connect("S1");
+  std::vector<std::uint64_t> seqs;
+  std::vector<swarmloc::hal::TimePoint> stamps;
+  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) {
+    seqs.push_back(header_of(m).seq);
+    stamps.push_back(header_of(m).received);
+  }).ok());
+  for (std::uint64_t i = 0; i < 50; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
+  CHECK(bus->release_due() == 0);  // nothing arrives at once
+  REQUIRE(bus->next_due());
+  CHECK(*bus->next_due() >= net.now() + 6ms);
+  CHECK(*bus->next_due() <= net.now() + 14ms);
+  CHECK(base->poll(0ms) == 0);
+  while (auto due = bus->next_due()) {
+    net.advance_to(*due);
+    base_clock.advance_to(swarmloc::hal::TimePoint{5000s} + (*due - swarmloc::hal::TimePoint{100s}));
+    bus->release_due();
+  }
+  CHECK(base->poll(0ms) == 50);
+  std::vector<std::uint64_t> want(50);
+  for (std::uint64_t i = 0; i < 50; ++i) want[i] = i;
+  CHECK(seqs == want);  // jitter never reorders one sender's stream
+  // Stamped with the receiver's clock when the network delivered them, not when polled.
+  CHECK(stamps.front() >= swarmloc::hal::TimePoint{5000s} + 6ms);
+  CHECK(stamps.back() <= swarmloc::hal::TimePoint{5000s} + 14ms);
+}
+
+TEST_CASE("in-process network: a lost segment arrives a retransmission later, and a closed endpoint's deliveries die") {
+  using namespace std::chrono_literals;
+  swarmloc::hal::ManualClock net;
+  auto bus = InProcessBus::create();
+  bus->set_network(net, LinkModel{0.001, 0.0, 0.5, 0.2, 1});
+  auto base = bus->connect("base");
+  auto s1 = bus->connect("S1");
+  int got = 0;
+  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message&) { ++got; }).ok());
+  for (std::uint64_t i = 0; i < 40; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
+  CHECK(bus->retransmitted() > 5);
+  CHECK(bus->retransmitted() < 35);
+  net.advance(50ms);
+  bus->release_due();
+  base->poll(0ms);
+  CHECK(got < 40);  // the first retransmitted one holds back everything after it
+  net.advance(1s);
+  bus->release_due();
+  base->poll(0ms);
+  CHECK(got == 40);
+  for (std::uint64_t i = 40; i < 45; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
+  base.reset();
+  CHECK_FALSE(bus->next_due());
+}

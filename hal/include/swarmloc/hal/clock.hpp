@@ -28,6 +28,16 @@ class SystemClock final : public Clock {
   static SystemClock& instance();
 };
 
+// CLOCK_REALTIME as a Clock: the swarm's time base where a deployment keeps every machine's
+// realtime clock disciplined (chrony, linuxptp) and the config says `time: {source: system}`.
+// Its TimePoint is nanoseconds since the Unix epoch; it may step when an operator sets it.
+class RealtimeClock final : public Clock {
+ public:
+  [[nodiscard]] TimePoint now() const override;
+  void sleep_until(TimePoint t) override;
+  static RealtimeClock& instance();
+};
+
 // A clock that only moves when told to: sleep_until() jumps straight to the target, so a
 // simulation runs as fast as the CPU allows and tests are deterministic. Thread-safe.
 class ManualClock final : public Clock {

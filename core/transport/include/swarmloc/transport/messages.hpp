@@ -1,11 +1,16 @@
-// The three kinds of message a swarm exchanges (DESIGN.md §5, issue 7):
-//   unit -> base : measurement (one range-bearing sample to a target)
-//   base -> unit : pose (the base's estimate of a unit) and schedule (when its LiDAR may fire)
-// Lengths in millimetres, angles in radians, times in seconds on the monotonic clock.
+// The kinds of message a swarm exchanges (docs/runtime.md):
+//   unit -> base : measurement (one range-bearing sample to a target), time_request
+//   base -> unit : pose (the base's estimate of a unit), schedule (when its LiDAR may fire),
+//                  time_reply
+// Lengths in millimetres, angles in radians. Every time on the wire is swarm time: seconds on
+// the base station's clock. A unit converts its own clock's times to swarm time with the
+// offset and drift it estimates from time_request / time_reply exchanges (core/timesync).
 #pragma once
 
 #include <array>
 #include <cstdint>
+
+#include "swarmloc/hal/clock.hpp"
 #include <optional>
 #include <string>
 #include <string_view>
@@ -25,7 +30,7 @@ inline constexpr std::size_t kMaxPayloadBytes = 8192;
 inline constexpr std::size_t kMaxIdLength = 32;
 inline constexpr std::size_t kMaxScheduleSlots = 64;
 
-enum class MessageKind : std::uint8_t { measurement, pose, schedule };
+enum class MessageKind : std::uint8_t { measurement, pose, schedule, time_request, time_reply };
 std::string_view to_string(MessageKind kind) noexcept;
 
 // Every message belongs to one stream (unit, kind); `epoch` identifies one run of the
@@ -35,7 +40,12 @@ struct Header {
   std::string unit;         // the unit the stream is about (sender for measurements)
   std::uint64_t epoch = 0;
   std::uint64_t seq = 0;
-  double t = 0.0;           // seconds, monotonic clock of the sender (image time for measurements)
+  double t = 0.0;           // seconds, swarm time (image time for measurements)
+  // Local, never encoded: the receiver's clock when its transport took the message off the
+  // network (MQTT: on the network thread; in-process: at the modelled arrival). Zero on a
+  // message that was not received. The time exchange's t4 is read from it, so the time a
+  // message waits in the inbox for poll() does not count as network delay.
+  hal::TimePoint received{};
 };
 
 struct Measurement {
@@ -83,7 +93,36 @@ struct Schedule {
   std::vector<ScheduleSlot> slots;
 };
 
-using Message = std::variant<Measurement, PoseEstimate, Schedule>;
+// How well a unit's clock is tied to the base's (core/timesync), as the unit reports it in
+// every time_request: the base shows it per unit.
+struct SyncReport {
+  bool synced = false;
+  double offset_s = 0.0;     // swarm time - unit clock, at the newest sample
+  double sigma_s = 0.0;      // 1-sigma of that offset, s
+  double rtt_s = 0.0;        // round trip of the newest accepted exchange, s
+  double drift_ppm = 0.0;    // unit clock rate error against the base's (fitted)
+  double age_s = 0.0;        // since the newest accepted sample (unit clock)
+  std::uint64_t samples = 0; // accepted exchanges in the fit
+};
+
+// unit -> base: "what time is it?" (NTP's four timestamps, RFC 5905 §8). The unit keeps its
+// send time t1 to itself, keyed by header.seq, so nothing on the wire is on its clock; header.t
+// is the unit's current swarm-time estimate (0 while unsynced).
+struct TimeRequest {
+  Header header;            // header.unit = the asking unit, epoch = its run
+  SyncReport sync;          // the unit's sync state when it asked
+};
+
+// base -> unit: the request's receive time t2 (the request's arrival at the base) and, in
+// header.t, the reply's send time t3, both on the base's clock.
+struct TimeReply {
+  Header header;            // header.unit = the asking unit, epoch = the BASE's run
+  std::uint64_t request_epoch = 0;  // the request's header.epoch and seq, echoed
+  std::uint64_t request_seq = 0;
+  double t2 = 0.0;          // s, base clock, when the request arrived
+};
+
+using Message = std::variant<Measurement, PoseEstimate, Schedule, TimeRequest, TimeReply>;
 
 MessageKind kind_of(const Message& m) noexcept;
 const Header& header_of(const Message& m) noexcept;

@@ -29,6 +29,7 @@
 #include <string>
 #include <string_view>
 
+#include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/transport/transport.hpp"
 
@@ -45,6 +46,9 @@ struct MqttConfig {
   std::size_t inbox_capacity = 4096;  // received, not yet polled; beyond: oldest dropped, counted
   unsigned reconnect_delay_s = 1;     // libmosquitto's reconnect back-off (whole seconds)
   unsigned reconnect_delay_max_s = 4;
+  // Stamps every received message (Header::received) on the network thread; nullptr = the
+  // monotonic clock. A base on `time: {source: system}` passes the realtime clock.
+  const hal::Clock* receive_clock = nullptr;
   std::string username;               // optional broker credentials
   std::string password;               // never logged, never in an error message
   struct Tls {
