@@ -10,6 +10,7 @@
 #include "broker_watch.hpp"
 #include "cli.hpp"
 #include "swarmloc/base/base_station.hpp"
+#include "swarmloc/hal/linux/kernel_clock.hpp"
 #include "swarmloc/transport/mqtt.hpp"
 
 namespace swarmloc::app {
@@ -50,6 +51,43 @@ class RejectionLog {
 };
 void on_base_signal(int) { g_stop = true; }
 
+double seconds_of(hal::TimePoint t) { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
+
+// A unit's sync state as it reported it (docs/runtime.md "Time").
+nlohmann::json sync_json(const timesync::UnitSyncInfo& i, double now_s) {
+  const auto& r = i.report;
+  return {{"synced", r.synced},       {"offset_s", r.offset_s}, {"sigma_ms", r.sigma_s * 1e3},
+          {"rtt_ms", r.rtt_s * 1e3},  {"drift_ppm", r.drift_ppm}, {"sample_age_s", r.age_s},
+          {"samples", r.samples},     {"requests", i.requests}, {"last_request_age_s", now_s - i.last_request_s}};
+}
+
+// `time: {source: system}`: the base's swarm time is only as good as the realtime clock's
+// discipline. Says so when the kernel reports it unsynchronized or looser than max_error_ms
+// (the units then refuse to measure, so the base must say why nothing arrives).
+class SystemTimeWatch {
+ public:
+  explicit SystemTimeWatch(double max_error_ms) : max_error_ms_(max_error_ms) {}
+  void check(const runtime::LogSink& log, bool now_anyway = false) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!now_anyway && now - last_ < std::chrono::seconds(30)) return;
+    last_ = now;
+    auto s = hal::sys::read_kernel_clock_status();
+    if (!s)
+      log(runtime::LogLevel::warn, "base", "time.source system: " + s.error().describe());
+    else if (!s->synchronized)
+      log(runtime::LogLevel::warn, "base",
+          "time.source system: the kernel reports the realtime clock unsynchronized (is chrony/ntpd/phc2sys running?)");
+    else if (s->max_error_s * 1e3 > max_error_ms_)
+      log(runtime::LogLevel::warn, "base",
+          fmt::format("time.source system: realtime clock max error {:.1f} ms > time.max_error_ms {:.1f}", s->max_error_s * 1e3,
+                      max_error_ms_));
+  }
+
+ private:
+  double max_error_ms_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
 struct BaseOptions {
   std::string config;
   std::optional<std::string> plugin, params;
@@ -86,6 +124,12 @@ void run(const BaseOptions& o) {
   mc.client_id = "base";
   mc.swarm = cfg->swarm;
   mc.inbox_capacity = 1 << 16;
+  // Swarm time is this clock (docs/runtime.md "Time"): the monotonic clock, or the realtime
+  // clock a deployment disciplines with chrony or linuxptp. Receive stamps are taken on it too.
+  const bool system_time = cfg->time_source == "system";
+  hal::Clock& clock = system_time ? static_cast<hal::Clock&>(hal::RealtimeClock::instance())
+                                  : static_cast<hal::Clock&>(hal::SystemClock::instance());
+  mc.receive_clock = &clock;
   // Credentials and TLS files (docs/security.md): a missing or unreadable file is named with its key.
   if (auto s = transport::apply_credentials(cfg->credentials, std::filesystem::path(o.config).parent_path(),
                                             o.config + ": transport", mc);
@@ -101,7 +145,8 @@ void run(const BaseOptions& o) {
     print_error(o.json, kCmd, mq.error());
     exit_with(kExitNoDevice);
   }
-  auto& clock = hal::SystemClock::instance();
+  SystemTimeWatch system_watch(cfg->time_max_error_ms);
+  if (system_time) system_watch.check(log, true);
   base::BaseStation station(*cfg, std::move(est).value(), **mq, clock, log);
   BrokerWatch watch(kCmd, mc.username);
   RejectionLog rejections;
@@ -123,6 +168,7 @@ void run(const BaseOptions& o) {
       exit_with(kExitFailure);
     }
     rejections.check((*mq)->stats(), station.stats(), log);
+    if (system_time) system_watch.check(log);
   }
   (*mq)->poll(std::chrono::milliseconds(0));
   rejections.check((*mq)->stats(), station.stats(), log, true);
@@ -131,6 +177,8 @@ void run(const BaseOptions& o) {
     const auto s = station.sequences().stats(u.id, transport::MessageKind::measurement);
     units[u.id] = {{"accepted", s.accepted}, {"duplicates", s.duplicates}, {"missing", s.missing},
                    {"late", s.late},         {"restarts", s.restarts},     {"epoch", s.epoch}};
+    const auto& sync = station.time_server().units();
+    if (auto f = sync.find(u.id); f != sync.end()) units[u.id]["time_sync"] = sync_json(f->second, seconds_of(clock.now()));
   }
   const auto& st = station.stats();
   const auto ts = (*mq)->stats();
@@ -141,7 +189,10 @@ void run(const BaseOptions& o) {
                    {"stale", st.stale},             {"unknown_unit", st.unknown_unit}, {"solves", st.solves},
                    {"poses_published", st.poses_published}, {"schedules_published", st.schedules_published},
                    {"connects", ts.connects}, {"rejected", rejected}, {"auth_failures", ts.auth_failures},
-                   {"tls_failures", ts.tls_failures}, {"units", units}};
+                   {"tls_failures", ts.tls_failures}, {"units", units},
+                   {"time", {{"source", cfg->time_source}, {"epoch", station.epoch()},
+                             {"replies", station.time_server().replies()},
+                             {"unknown_unit", station.time_server().unknown()}}}};
   if (o.json)
     print_json(j, true);
   else

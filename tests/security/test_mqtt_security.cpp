@@ -318,3 +318,37 @@ TEST_CASE("a payload claiming unit S1 on S2's own topic passes the ACL but the b
   CHECK(s1->connected());
   CHECK(s1->stats().connects == 1);
 }
+
+TEST_CASE("ACL: time sync - a unit asks only as itself, and only the base can answer it") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto base = make(config_for(b, "base"));
+  std::vector<TimeRequest> asked;
+  REQUIRE(base->subscribe(MessageKind::time_request, "", [&](const Message& m) { asked.push_back(std::get<TimeRequest>(m)); }));
+  auto s1 = make(config_for(b, "S1"));
+  std::vector<TimeReply> answered;
+  REQUIRE(s1->subscribe(MessageKind::time_reply, "S1", [&](const Message& m) { answered.push_back(std::get<TimeReply>(m)); }));
+  auto s2 = make(config_for(b, "S2"));
+  std::vector<Message> overheard;
+  REQUIRE(s2->subscribe(MessageKind::time_reply, "S1", [&](const Message& m) { overheard.push_back(m); }));
+  REQUIRE(base->wait_connected(3s));
+  REQUIRE(s1->wait_connected(3s));
+  REQUIRE(s2->wait_connected(3s));
+  REQUIRE(s1->publish(TimeRequest{{"S1", 1, 0, 0.0}, {}}));
+  REQUIRE(s2->publish(TimeRequest{{"S1", 1, 1, 0.0}, {}}));      // S2 asking as S1: the ACL drops it
+  REQUIRE(s2->publish(TimeReply{{"S1", 66, 0, 10.0}, 1, 0, 9.0}));  // S2 answering for the base: dropped
+  REQUIRE(s1->flush(3s));
+  REQUIRE(s2->flush(3s));
+  REQUIRE(poll_until(*base, [&] { return !asked.empty(); }, 3s));
+  base->poll(300ms);
+  REQUIRE(asked.size() == 1);
+  CHECK(asked[0].header.seq == 0);
+  CHECK(asked[0].header.received != swarmloc::hal::TimePoint{});  // stamped on the network thread
+  REQUIRE(base->publish(TimeReply{{"S1", 77, 0, 20.0}, 1, 0, 19.5}));
+  REQUIRE(poll_until(*s1, [&] { return !answered.empty(); }, 3s));
+  s1->poll(300ms);
+  REQUIRE(answered.size() == 1);
+  CHECK(answered[0].header.epoch == 77);  // the base's, not S2's forged 66
+  s2->poll(300ms);
+  CHECK(overheard.empty());
+}

@@ -61,6 +61,9 @@ hal::Status BaseConfig::validate() const {
     return bad("transport.kind", fmt::format("'{}' unknown (in_process, mqtt)", transport_kind));
   if (port < 1 || port > 65535) return bad("transport.port", "must be in 1..65535");
   SWARMLOC_TRY(transport::check_credentials(credentials, src + ": transport"));
+  if (time_source != "in_band" && time_source != "system")
+    return bad("time.source", fmt::format("'{}' unknown (in_band, system)", time_source));
+  if (!(time_max_error_ms > 0)) return bad("time.max_error_ms", "must be > 0");
   if (!(rate_hz > 0 && rate_hz <= 100)) return bad("rate_hz", "must be in (0, 100]");
   if (!(window_s > 0)) return bad("window_s", "must be > 0");
   if (max_measurements < 1) return bad("max_measurements", "must be >= 1");
@@ -102,11 +105,12 @@ static hal::Result<BaseConfig> parse_base_config_throwing(std::string_view yaml_
     return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: not valid YAML: {}", src, e.what()));
   }
   if (!root.IsMap()) return bad("(top level)", "must be a mapping");
-  static const std::set<std::string> kTop{"swarm", "transport", "estimator", "rate_hz", "window_s",
-                                          "max_measurements", "schedule", "units", "landmarks", "assignment"};
+  static const std::set<std::string> kTop{"swarm",    "transport", "estimator", "rate_hz",    "window_s", "max_measurements",
+                                          "schedule", "units",     "landmarks", "assignment", "time"};
   for (const auto& kv : root)
     if (!kTop.count(kv.first.as<std::string>()))
-      return bad(kv.first.as<std::string>(), "unknown key (swarm, transport, estimator, rate_hz, window_s, max_measurements, schedule, units, landmarks)");
+      return bad(kv.first.as<std::string>(), "unknown key (swarm, transport, estimator, rate_hz, window_s, max_measurements, "
+                                             "schedule, units, landmarks, assignment, time)");
   BaseConfig c;
   c.source = src;
   std::string key;
@@ -137,6 +141,16 @@ static hal::Result<BaseConfig> parse_base_config_throwing(std::string_view yaml_
       }
       key = "transport.verify_hostname";
       if (t["verify_hostname"]) cr.tls.verify_hostname = t["verify_hostname"].as<bool>();
+    }
+    if (const auto tm = root["time"]) {
+      if (!tm.IsMap()) return bad("time", "must be a mapping {source, max_error_ms}");
+      for (const auto& kv : tm)
+        if (const auto k = kv.first.as<std::string>(); k != "source" && k != "max_error_ms")
+          return bad("time." + k, "unknown key (source, max_error_ms)");
+      key = "time.source";
+      if (tm["source"]) c.time_source = tm["source"].as<std::string>();
+      key = "time.max_error_ms";
+      if (tm["max_error_ms"]) c.time_max_error_ms = tm["max_error_ms"].as<double>();
     }
     key = "rate_hz";
     if (root["rate_hz"]) c.rate_hz = root["rate_hz"].as<double>();
@@ -291,7 +305,10 @@ BaseStation::BaseStation(BaseConfig config, estimator::Estimator estimator, tran
   }
   epoch_ = static_cast<std::uint64_t>(
       std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  time_server_ = std::make_unique<timesync::TimeServer>(transport_, clock_, epoch_,
+                                                        [this](const std::string& id) { return unit_ids_.count(id) > 0; });
 }
+
 
 double BaseStation::seconds(hal::TimePoint t) const { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
 
@@ -299,6 +316,7 @@ hal::Status BaseStation::start() {
   SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::measurement, "", [this](const transport::Message& m) {
     on_measurement(std::get<transport::Measurement>(m));
   }));
+  SWARMLOC_TRY(time_server_->start());
   const auto now = clock_.now();
   next_schedule_ = now;
   next_solve_ = now + secs(1.0 / config_.rate_hz);

@@ -188,6 +188,7 @@ hal::Status UnitConfig::validate() const {
   if (!(lock_error_rad > 0)) return bad("measure.lock_error_rad", "must be > 0");
   if (!(target_timeout_s > 0)) return bad("measure.target_timeout_s", "must be > 0");
   if (targets.empty()) return bad("targets", "at least one target is needed");
+  SWARMLOC_TRY(time.validate(src));
   std::set<std::string> seen;
   for (std::size_t i = 0; i < targets.size(); ++i) {
     const auto key = fmt::format("targets[{}]", i);
@@ -213,7 +214,7 @@ static hal::Result<UnitConfig> parse_unit_config_throwing(std::string_view yaml_
   UnitConfig c;
   c.source = src;
   SWARMLOC_CFG(r.only(root, "", {"unit", "swarm", "transport", "servo", "lidar", "camera", "detector",
-                                 "controller", "angle_sigma_rad", "measure", "targets", "sim", "encoder_rate_hz"}));
+                                 "controller", "angle_sigma_rad", "measure", "targets", "sim", "encoder_rate_hz", "time"}));
   if (!root["unit"]) return r.error("unit", "missing (the unit's id, e.g. S1)");
   SWARMLOC_CFG(r.get(root, "", "unit", c.unit));
   SWARMLOC_CFG(r.get(root, "", "swarm", c.swarm));
@@ -337,6 +338,18 @@ static hal::Result<UnitConfig> parse_unit_config_throwing(std::string_view yaml_
       t.colours_given = ts[i]["upper"] || ts[i]["lower"];
       c.targets.push_back(std::move(t));
     }
+  }
+  if (const auto t = root["time"]) {
+    SWARMLOC_CFG(r.only(t, "time", {"source", "period_s", "fast_period_s", "stale_after_s", "min_samples", "max_error_ms"}));
+    SWARMLOC_CFG(r.get(t, "time", "source", c.time.source));
+    SWARMLOC_CFG(r.get(t, "time", "period_s", c.time.period_s));
+    SWARMLOC_CFG(r.get(t, "time", "fast_period_s", c.time.fast_period_s));
+    SWARMLOC_CFG(r.get(t, "time", "stale_after_s", c.time.stale_after_s));
+    SWARMLOC_CFG(r.get(t, "time", "max_error_ms", c.time.max_error_ms));
+    int min_samples = static_cast<int>(c.time.fit.min_samples);
+    SWARMLOC_CFG(r.get(t, "time", "min_samples", min_samples));
+    if (min_samples < 1) return r.error("time.min_samples", "must be >= 1");
+    c.time.fit.min_samples = static_cast<std::size_t>(min_samples);
   }
   if (const auto s = root["sim"]) {
     SWARMLOC_CFG(r.only(s, "sim", {"scenario", "seed"}));

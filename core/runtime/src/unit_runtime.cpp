@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "swarmloc/dynamixel/angle.hpp"
+#include "swarmloc/hal/linux/kernel_clock.hpp"
 #include "swarmloc/vision/image.hpp"
 
 namespace swarmloc::runtime {
@@ -26,6 +27,16 @@ hal::Duration period_of(double hz) {
 constexpr hal::Duration kPendingLimit = 300ms;
 // Consecutive encoder read failures before the unit declares a device error.
 constexpr int kEncoderFailuresForError = 5;
+// While the unit cannot measure for want of time sync or a schedule, it says why this often.
+constexpr hal::Duration kWaitingReminder = 30s;
+// Synced but no schedule slot for this long: the LiDAR is held and the log says so.
+constexpr hal::Duration kNoScheduleGrace = 5s;
+
+hal::Result<timesync::KernelClock> kernel_clock() {
+  auto s = hal::sys::read_kernel_clock_status();
+  if (!s) return std::move(s).error();
+  return timesync::KernelClock{s->synchronized, s->max_error_s, s->est_error_s, s->freq_ppm};
+}
 
 }  // namespace
 
@@ -59,10 +70,6 @@ UnitRuntime::UnitRuntime(UnitConfig config, UnitDevices devices, transport::Tran
       angles_(config_.zero_step) {}
 
 UnitRuntime::~UnitRuntime() { stop(); }
-
-double UnitRuntime::seconds(hal::TimePoint t) const {
-  return std::chrono::duration<double>(t.time_since_epoch()).count();
-}
 
 void UnitRuntime::log(LogLevel level, const std::string& line) const { log_(level, config_.unit, line); }
 
@@ -136,6 +143,16 @@ hal::Status UnitRuntime::configure() {
   } while (!last_epoch.compare_exchange_weak(prev, next));
   epoch_ = next;
   seq_ = 0;
+  if (config_.time.source == "system") {
+    time_ = std::make_unique<timesync::SystemTimeSource>(config_.time, clock_, hal::RealtimeClock::instance(), kernel_clock);
+  } else {
+    auto in_band = std::make_unique<timesync::InBandTimeSync>(
+        config_.time, config_.unit, epoch_, transport_, clock_, [this](const std::string& line) { log(LogLevel::warn, line); });
+    SWARMLOC_TRY(in_band->subscribe());
+    time_ = std::move(in_band);
+  }
+  sync_state_ = timesync::SyncState::waiting;
+  next_reminder_ = clock_.now();
   head_ = std::make_unique<Xl430HeadServo>(*devices_.servo);
   controller_ = std::make_unique<control::ServoController>(*head_, encoder_, config_.controller);
   transition(State::inactive, fmt::format("{} targets, lidar {}, servo id {}", config_.targets.size(),
@@ -188,9 +205,46 @@ void UnitRuntime::device_error(const hal::Error& e, std::string_view what) {
   next_recovery_ = clock_.now();
 }
 
+bool UnitRuntime::synced(hal::TimePoint t) const { return time_ && time_->state(t) == timesync::SyncState::synced; }
+
+transport::SyncReport UnitRuntime::sync_report() const {
+  return time_ ? time_->report(clock_.now()) : transport::SyncReport{};
+}
+
+timesync::SyncState UnitRuntime::sync_state() const {
+  return time_ ? time_->state(clock_.now()) : timesync::SyncState::waiting;
+}
+
+std::optional<double> UnitRuntime::swarm_seconds(hal::TimePoint t) const {
+  if (!synced(clock_.now())) return std::nullopt;
+  return time_->to_swarm(t);
+}
+
+void UnitRuntime::watch_sync(hal::TimePoint now) {
+  const auto state = time_->state(now);
+  const bool changed = state != sync_state_;
+  if (changed || (state != timesync::SyncState::synced && now >= next_reminder_)) {
+    log(state == timesync::SyncState::synced ? LogLevel::info : LogLevel::warn, time_->describe(now));
+    next_reminder_ = now + kWaitingReminder;
+  }
+  if (changed && state == timesync::SyncState::synced) synced_since_ = now;
+  sync_state_ = state;
+  // Synced, the schedule required, and no slot has ever come: say why the LiDAR stays dark.
+  if (state == timesync::SyncState::synced && config_.require_schedule && slots_.empty() &&
+      now - synced_since_ >= kNoScheduleGrace && now >= next_schedule_reminder_) {
+    log(LogLevel::warn, fmt::format("LiDAR held: no schedule from the base for swarm '{}' yet (lidar.require_schedule: "
+                                    "the LiDAR fires only inside the base's slots)",
+                                    config_.swarm));
+    next_schedule_reminder_ = now + kWaitingReminder;
+  }
+}
+
 bool UnitRuntime::lidar_allowed(hal::TimePoint t) const {
   if (!config_.require_schedule) return true;
-  const double s = seconds(t);
+  // Slots are in swarm time: without it no slot can be told open (swarm_time.hpp).
+  const auto swarm = swarm_seconds(t);
+  if (!swarm) return false;
+  const double s = *swarm;
   const std::string& target = config_.targets[target_].id;
   return std::any_of(slots_.begin(), slots_.end(), [&](const transport::ScheduleSlot& slot) {
     return slot.start <= s && s < slot.end && (slot.target.empty() || slot.target == target);
@@ -334,7 +388,7 @@ hal::Status UnitRuntime::sample_encoder(hal::TimePoint) {
 hal::Status UnitRuntime::sample_lidar(hal::TimePoint now) {
   if (phase_ == TargetPhase::search) return {};  // nothing to range: do not light up the room
   if (!lidar_allowed(now)) {
-    ++stats_.lidar_not_scheduled;
+    ++(synced(now) || !config_.require_schedule ? stats_.lidar_not_scheduled : stats_.lidar_unsynced);
     return {};
   }
   auto m = devices_.lidar->measure();
@@ -427,6 +481,13 @@ void UnitRuntime::resolve_pending(hal::TimePoint now) {
       ++stats_.measurements_dropped;
       continue;
     }
+    // Never published with a time that is not swarm time: a reading taken before the unit
+    // could tell it is dropped and counted.
+    const auto t_swarm = swarm_seconds(p.t);
+    if (!t_swarm || *t_swarm < 0) {
+      ++stats_.measurements_unsynced;
+      continue;
+    }
     const auto& target = config_.targets[p.target];
     const auto& model = config_.lidar_model;
     const double d_mm = model.to_mm(lid.value());                 // f⁻¹ (§3.4.2.1)
@@ -434,7 +495,7 @@ void UnitRuntime::resolve_pending(hal::TimePoint now) {
     m.header.unit = config_.unit;
     m.header.epoch = epoch_;
     m.header.seq = seq_;
-    m.header.t = seconds(p.t);
+    m.header.t = *t_swarm;
     m.target = target.id;
     m.rho = d_mm + target.radius_mm;                              // ρ = d + R (DESIGN.md §4)
     m.theta = dxl::wrap_angle((enc.value() - config_.zero_step) * dxl::kRadPerStep + p.bearing_rad);
@@ -465,9 +526,10 @@ hal::Result<hal::TimePoint> UnitRuntime::step() {
                              fmt::format("unit {}: step() in state {}", config_.unit, to_string(state_)));
     case State::inactive:
       transport_.poll(std::chrono::milliseconds(0));
-      return now + 100ms;
+      return std::min(now + 100ms, sync_step(now));
     case State::error:
       transport_.poll(std::chrono::milliseconds(0));
+      (void)sync_step(now);
       if (now >= next_recovery_) {
         hal::Status s;
         if (servo_reboot_needed_) {
@@ -495,6 +557,7 @@ hal::Result<hal::TimePoint> UnitRuntime::step() {
     case State::active: break;
   }
   transport_.poll(std::chrono::milliseconds(0));
+  const hal::TimePoint next_sync = sync_step(now);
   auto advance = [&](hal::TimePoint& next, hal::Duration period) {
     next += period;
     if (next <= now) next = now + period;  // fell behind: skip, do not burst
@@ -518,7 +581,13 @@ hal::Result<hal::TimePoint> UnitRuntime::step() {
     }
   }
   resolve_pending(clock_.now());
-  return std::min({next_encoder_, next_lidar_, next_frame_});
+  return std::min({next_encoder_, next_lidar_, next_frame_, next_sync});
+}
+
+hal::TimePoint UnitRuntime::sync_step(hal::TimePoint now) {
+  const hal::TimePoint next = time_->step(now);
+  watch_sync(now);
+  return next;
 }
 
 hal::Status UnitRuntime::run_until(hal::TimePoint until) {

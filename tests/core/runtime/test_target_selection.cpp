@@ -8,6 +8,7 @@
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/runtime/unit_runtime.hpp"
 #include "swarmloc/sim/world.hpp"
+#include "swarmloc/timesync/time_server.hpp"
 #include "swarmloc/transport/in_process.hpp"
 #include "support/sim_world.hpp"
 
@@ -38,6 +39,8 @@ struct Rig {
   std::shared_ptr<transport::InProcessBus> bus = transport::InProcessBus::create();
   std::unique_ptr<transport::InProcessEndpoint> ep = bus->connect("S1");
   std::unique_ptr<transport::InProcessEndpoint> base = bus->connect("base");
+  // The base's swarm-time responder: the unit measures only once it can tell swarm time.
+  timesync::TimeServer time_server{*base, world.clock(), 1};
   std::vector<transport::Measurement> got;
   std::unique_ptr<runtime::UnitRuntime> rt;
   std::uint64_t seq = 0;
@@ -48,6 +51,7 @@ struct Rig {
     auto cfg = harness::unit_config_for(world, *world.unit("S1"), plan, ho);
     rt = std::make_unique<runtime::UnitRuntime>(cfg, runtime::UnitDevices{&dev.servo(), &dev.lidar(), &dev.camera()}, *ep,
                                                 world.clock(), runtime::null_sink());
+    REQUIRE(time_server.start().ok());
     REQUIRE(base->subscribe(transport::MessageKind::measurement, "", [this](const transport::Message& m) {
                   got.push_back(std::get<transport::Measurement>(m));
                 }).ok());

@@ -17,6 +17,9 @@
 //   assignment: {enabled: false, targets_per_unit: 3, period_s: 5}   # assignment.hpp
 //               # assigned targets go out as named slots, each with a pointing hint when the
 //               # base has the unit's full pose and the target's position (pointing_hint())
+//   time: {source: in_band}   # the base's monotonic clock is swarm time and it answers every
+//                             # unit's time_request; or {source: system, max_error_ms: 50}: swarm
+//                             # time is CLOCK_REALTIME (chrony / linuxptp), units on system too
 //   units:
 //     - {id: S1, known: true, pose: [0, 0, 0], targets: [S2, S3]}
 //     - {id: S2, targets: [S1]}
@@ -38,6 +41,7 @@
 #include "swarmloc/estimator/plugin.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/runtime/log.hpp"
+#include "swarmloc/timesync/time_server.hpp"
 #include "swarmloc/transport/mqtt.hpp"
 #include "swarmloc/transport/sequence.hpp"
 #include "swarmloc/transport/transport.hpp"
@@ -66,6 +70,8 @@ struct BaseConfig {
   double slot_s = 0.5;
   int horizon_slots = 8;
   AssignmentConfig assignment;
+  std::string time_source = "in_band";  // in_band | system (time.source)
+  double time_max_error_ms = 50.0;      // system: warn while the kernel's maxerror is larger
   std::vector<BaseUnit> units;
   std::vector<std::string> landmarks;
 
@@ -122,7 +128,8 @@ class BaseStation {
   BaseStation(BaseConfig config, estimator::Estimator estimator, transport::Transport& transport,
               hal::Clock& clock, runtime::LogSink log = runtime::stderr_sink());
 
-  hal::Status start();  // subscribes to every unit's measurements
+  // `clock` is swarm time: every time the base sends or compares is on it.
+  hal::Status start();  // subscribes to every unit's measurements and time requests
   // Polls the transport, publishes schedules and runs the estimator when due; returns the
   // next time something is due.
   hal::TimePoint step();
@@ -135,6 +142,10 @@ class BaseStation {
 
   [[nodiscard]] const std::deque<transport::Measurement>& window() const { return window_; }
   [[nodiscard]] const BaseStats& stats() const { return stats_; }
+  // The swarm-time responder: each unit's sync state as it reported it in its newest request,
+  // replies sent, requests from units not in the config.
+  [[nodiscard]] const timesync::TimeServer& time_server() const { return *time_server_; }
+  [[nodiscard]] std::uint64_t epoch() const { return epoch_; }
   [[nodiscard]] const transport::SequenceTracker& sequences() const { return tracker_; }
   [[nodiscard]] const std::optional<estimation::Solution>& last_solution() const { return last_; }
   [[nodiscard]] const estimation::Problem& last_problem() const { return last_problem_; }
@@ -171,6 +182,7 @@ class BaseStation {
   std::optional<estimation::Solution> last_;
   estimation::Problem last_problem_;
   BaseStats stats_;
+  std::unique_ptr<timesync::TimeServer> time_server_;
   std::function<void(const transport::Measurement&)> listener_;
   // Assignment: the newest estimate of every unit and landmark and when it was made (s), the lists sent.
   struct Seen {

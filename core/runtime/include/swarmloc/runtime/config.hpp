@@ -18,6 +18,8 @@
 //   targets:
 //     - {id: S2, upper: {hue: [84, 96]}, lower: {hue: [149, 161]}, radius_mm: 53}
 //   sim: {scenario: fig-3.1, seed: 1}                         # worlds for sim: endpoints
+//   time: {source: in_band, period_s: 2, fast_period_s: 0.1, stale_after_s: 60, min_samples: 8}
+//         # or {source: system, max_error_ms: 50} (swarm_time.hpp, docs/runtime.md "Time")
 //
 // Every error names the file and the key ("unit.yaml: lidar.model.k: must be a number").
 #pragma once
@@ -32,6 +34,7 @@
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/sensors/interpolated_table.hpp"
 #include "swarmloc/sensors/lidar_model.hpp"
+#include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/transport/mqtt.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
 
@@ -109,6 +112,8 @@ struct UnitConfig {
   double lock_error_rad = 0.004;     // "centred": |bearing from p_c| below this
   double target_timeout_s = 30.0;    // give up on a target not found in this time
   std::vector<TargetConfig> targets;
+
+  timesync::TimeSyncConfig time;     // how this unit tells swarm time
 
   // sim: endpoints in `swarmloc unit` simulate this scenario's world for this unit.
   std::string sim_scenario;

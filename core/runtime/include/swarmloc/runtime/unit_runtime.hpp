@@ -2,7 +2,13 @@
 // encoder (100 Hz) and LiDAR (20 Hz, only inside the base station's slots) samples into
 // time-stamped buffers; at the image's mid-exposure time: ρ = f⁻¹(LiDAR) + R (§3.4.2.1),
 // θ = encoder(t_image) + pixel bearing (§3.3.3), σρ/σθ from the unit's characterization
-// tables, target id, timestamp, sequence number -> publish.
+// tables, target id, timestamp in swarm time, sequence number -> publish.
+//
+// Time (core/timesync swarm_time.hpp): every device time stays on the unit's clock; the image
+// time is converted to swarm time once, at publish, and schedule slots are read in swarm time.
+// Until the unit can tell swarm time (in-band exchanges with the base, or a disciplined system
+// clock) its LiDAR stays dark under the schedule and nothing is published; the log says so
+// ("waiting for time sync with base ...") when it starts waiting and every 30 s after.
 //
 // A unit with several targets cycles through them: search, acquire (lock_frames centred
 // detections), take K readings, next. A target not found within target_timeout is skipped.
@@ -36,6 +42,7 @@
 #include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
 #include "swarmloc/runtime/config.hpp"
 #include "swarmloc/runtime/log.hpp"
+#include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/transport/transport.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
 
@@ -74,6 +81,8 @@ struct RuntimeStats {
   std::uint64_t lidar_not_scheduled = 0; // periods skipped: outside the base's slots
   std::uint64_t measurements = 0;        // published
   std::uint64_t measurements_dropped = 0;  // image times with no valid LiDAR/encoder data
+  std::uint64_t measurements_unsynced = 0; // readings dropped: no swarm time for their image time
+  std::uint64_t lidar_unsynced = 0;        // LiDAR periods skipped: no swarm time to read the slots in
   std::uint64_t publish_failures = 0;
   std::uint64_t targets_completed = 0;
   std::uint64_t targets_timed_out = 0;
@@ -127,6 +136,12 @@ class UnitRuntime {
   [[nodiscard]] const std::optional<transport::PoseEstimate>& last_pose() const noexcept { return pose_; }
   // Whether the LiDAR may fire at `t` (always, when the config does not require a schedule).
   [[nodiscard]] bool lidar_allowed(hal::TimePoint t) const;
+  // Swarm time: the state, the quality (as sent to the base), a local time converted (nullopt
+  // unless synced), the source itself (nullptr before configure()).
+  [[nodiscard]] timesync::SyncState sync_state() const;
+  [[nodiscard]] transport::SyncReport sync_report() const;
+  [[nodiscard]] std::optional<double> swarm_seconds(hal::TimePoint t) const;
+  [[nodiscard]] const timesync::SwarmTime* swarm_time() const { return time_.get(); }
 
   // Restarts the target cycle at configured target `index` (a new K readings): the simulator's
   // "the landmark was moved" (§5.1.1) and an operator's re-measure. A target outside the
@@ -162,7 +177,10 @@ class UnitRuntime {
   // Hands the controller the current target's pointing hint from the schedule (or none).
   void arm_search_hint();
   void set_phase(TargetPhase p);
-  [[nodiscard]] double seconds(hal::TimePoint t) const;
+  [[nodiscard]] bool synced(hal::TimePoint t) const;
+  // The swarm-time source's turn: sends what is due, logs state changes; returns when next due.
+  hal::TimePoint sync_step(hal::TimePoint now);
+  void watch_sync(hal::TimePoint now);
 
   UnitConfig config_;
   UnitDevices devices_;
@@ -202,6 +220,9 @@ class UnitRuntime {
   std::vector<std::size_t> active_;  // indices into config_.targets, the cycle's order
   std::size_t cycle_pos_ = 0;        // target_ == active_[cycle_pos_]
   bool visit_hinted_ = false;        // the current visit's search was given a hint
+  std::unique_ptr<timesync::SwarmTime> time_;
+  timesync::SyncState sync_state_ = timesync::SyncState::waiting;
+  hal::TimePoint next_reminder_{}, synced_since_{}, next_schedule_reminder_{};
 };
 
 }  // namespace swarmloc::runtime
