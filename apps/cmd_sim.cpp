@@ -40,6 +40,7 @@ struct SimOptions {
   bool verbose = false;
   std::string faults;           // --faults FILE: added to the scenario's `faults:`
   bool no_scenario_faults = false;  // --no-scenario-faults: the file's list replaces them
+  bool ideal_deployment = false;    // --ideal-deployment: one clock, no network (sim::DeploymentSpec::ideal)
 };
 
 // Where scenario names are looked up: $SWARMLOC_SCENARIO_PATH, ./scenarios, the source tree,
@@ -94,6 +95,7 @@ void run(const SimOptions& o) {
   ro.subsample = o.subsample;
   ro.max_measurements = o.max_measurements;
   ro.threads = o.threads;
+  if (o.ideal_deployment) ro.deployment = sim::DeploymentSpec::ideal();
   if (o.verbose) ro.log = runtime::stderr_sink(runtime::LogLevel::info);
   const bool tty = isatty(STDERR_FILENO) != 0 && !o.json;
   std::mutex progress_mutex;
@@ -181,6 +183,9 @@ void register_sim(CLI::App& root) {
   cmd->add_option("--threads", o->threads, "Worker threads for independent trials (default: all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--faults", o->faults,
                   "YAML file with a 'faults:' list, added to the scenario's (docs/simulator.md, docs/reliability.md)");
+  cmd->add_flag("--ideal-deployment", o->ideal_deployment,
+                "One clock for every unit and the base, no network delay (the test rig; for comparison with the "
+                "scenario's `deployment:`, which by default models separate machines)");
   cmd->add_flag("--no-scenario-faults", o->no_scenario_faults, "Ignore the scenario's own 'faults:' (with --faults: replace them)");
   cmd->add_flag("-v,--verbose", o->verbose, "Log every unit's and the base station's transitions on stderr");
   cmd->callback([o] { run(*o); });

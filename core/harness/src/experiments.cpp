@@ -57,6 +57,7 @@ HarnessOptions harness_options(const sim::Scenario& sc, const RunOptions& o, std
   h.realtime = o.realtime;
   h.log = o.log;
   if (o.window_s > 0) h.window_s = o.window_s;
+  h.deployment = o.deployment ? *o.deployment : sc.deployment;
   h.faults = sc.faults;  // the scenario's, then the run's (swarmloc sim --faults)
   h.faults.insert(h.faults.end(), o.faults.begin(), o.faults.end());
   return h;
@@ -130,7 +131,26 @@ RunSummary summarize(Harness& h, const sim::World& world) {
   s.duplicates = totals.duplicates;
   s.missing = totals.missing;
   s.faults = h.fault_records();
+  s.sync_errors_s = h.sync_errors().all;
+  s.measurements_unsynced = h.runtime_totals().measurements_unsynced;
+  s.retransmitted = h.retransmitted();
   return s;
+}
+
+// report.json "time_sync": how well the units told swarm time, against the simulator's truth.
+std::string sync_json(const sim::DeploymentSpec& d, const RunSummary& total) {
+  std::vector<double> abs_ms;
+  for (double e : total.sync_errors_s) abs_ms.push_back(std::abs(e) * 1e3);
+  std::sort(abs_ms.begin(), abs_ms.end());
+  auto q = [&](double p) {
+    return abs_ms.empty() ? 0.0 : abs_ms[std::min(abs_ms.size() - 1, static_cast<std::size_t>(p * static_cast<double>(abs_ms.size())))];
+  };
+  return fmt::format(
+      "{{\"deployment\": {{\"clock_offset_s\": {}, \"clock_drift_ppm\": {}, \"latency_ms\": {}, \"jitter_ms\": {}, \"loss\": {}}}, "
+      "\"error_median_ms\": {:.4f}, \"error_p95_ms\": {:.4f}, \"error_max_ms\": {:.4f}, \"samples\": {}, "
+      "\"measurements_unsynced\": {}, \"retransmitted\": {}}}",
+      d.clock_offset_s, d.clock_drift_ppm, d.latency_ms, d.jitter_ms, d.loss, q(0.5), q(0.95),
+      abs_ms.empty() ? 0.0 : abs_ms.back(), abs_ms.size(), total.measurements_unsynced, total.retransmitted);
 }
 
 std::string json_map(const std::map<std::string, double>& m) {
@@ -525,6 +545,9 @@ void merge(sim::Report& report, std::vector<Part>& parts, RunSummary& total) {
     total.duplicates += p.summary.duplicates;
     total.missing += p.summary.missing;
     total.faults.insert(total.faults.end(), p.summary.faults.begin(), p.summary.faults.end());
+    total.sync_errors_s.insert(total.sync_errors_s.end(), p.summary.sync_errors_s.begin(), p.summary.sync_errors_s.end());
+    total.measurements_unsynced += p.summary.measurements_unsynced;
+    total.retransmitted += p.summary.retransmitted;
   }
 }
 
@@ -701,6 +724,7 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
                                               total.faults.begin(), total.faults.end(), [](const auto& f) { return f.recovered_s.has_value(); })));
   }
   report.set_metric_json("plugin", fmt::format("\"{}\"", o.plugin));
+  report.set_metric_json("time_sync", sync_json(o.deployment ? *o.deployment : sc.deployment, total));
   return total;
 }
 

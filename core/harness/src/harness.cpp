@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <random>
 #include <thread>
 
 namespace swarmloc::harness {
@@ -11,7 +13,37 @@ namespace swarmloc::harness {
 namespace {
 using hal::ErrorKind;
 using namespace std::chrono_literals;
+
+// A clock that is a function of another: a unit's clock as its network interface sees it (the
+// world's time mapped to the unit's), or the world as a unit's devices see it (the unit's time
+// mapped back). Only read, never slept on.
+class MappedClock final : public hal::Clock {
+ public:
+  MappedClock(const hal::Clock& source, std::function<hal::TimePoint(hal::TimePoint)> map)
+      : source_(source), map_(std::move(map)) {}
+  [[nodiscard]] hal::TimePoint now() const override { return map_(source_.now()); }
+  void sleep_until(hal::TimePoint) override {}
+
+ private:
+  const hal::Clock& source_;
+  std::function<hal::TimePoint(hal::TimePoint)> map_;
+};
+
+double seconds_of(hal::TimePoint t) { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
 }  // namespace
+
+hal::TimePoint ClockModel::local_of(hal::TimePoint world) const {
+  const auto since = (world - w0).count();
+  const auto skew = static_cast<hal::Duration::rep>(std::llround(drift * static_cast<double>(since)));
+  return world + offset + hal::Duration{skew};
+}
+
+hal::TimePoint ClockModel::world_of(hal::TimePoint local) const {
+  const auto d = static_cast<double>((local - w0 - offset).count());
+  hal::TimePoint w = w0 + hal::Duration{static_cast<hal::Duration::rep>(std::ceil(d / (1.0 + drift)))};
+  while (local_of(w) < local) w += hal::Duration{1};  // rounding: never short of `local`
+  return w;
+}
 
 vision::HsvRange colour_range(const sim::Hsv& c) {
   // ±5 hue units keeps the thesis palette apart (pink 168 vs red 0, magenta 155); lighting and
@@ -79,6 +111,9 @@ struct Harness::Unit {
   // to the world clock before each step. With one shared clock, every unit's I/O would take
   // every other unit's time: 20 units sampled their encoders at 29 Hz instead of 100.
   std::unique_ptr<hal::ManualClock> clock;
+  ClockModel model;                       // its clock against the world's (the base's)
+  std::unique_ptr<MappedClock> nic;       // its clock at the world's now: receive stamps
+  std::unique_ptr<MappedClock> world_view;  // the world at its clock's now: what its devices see
   std::unique_ptr<SimUnitDevices> devices;
   std::unique_ptr<transport::InProcessEndpoint> endpoint;
   std::unique_ptr<runtime::UnitRuntime> runtime;
@@ -87,8 +122,8 @@ struct Harness::Unit {
 };
 
 hal::Status Harness::in_unit_time(Unit& u, const std::function<hal::Status()>& work) {
-  u.clock->advance_to(world_.clock().now());
-  world_.set_view_clock(u.clock.get());
+  u.clock->advance_to(u.model.local_of(world_.clock().now()));
+  world_.set_view_clock(u.world_view.get());
   auto s = work();
   world_.set_view_clock(nullptr);
   return s;
@@ -123,6 +158,8 @@ runtime::RuntimeStats Harness::runtime_totals() const {
     t.lidar_not_scheduled += s.lidar_not_scheduled;
     t.measurements += s.measurements;
     t.measurements_dropped += s.measurements_dropped;
+    t.measurements_unsynced += s.measurements_unsynced;
+    t.lidar_unsynced += s.lidar_unsynced;
     t.publish_failures += s.publish_failures;
     t.targets_completed += s.targets_completed;
     t.targets_timed_out += s.targets_timed_out;
@@ -149,16 +186,31 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
   bc.max_measurements = 1'000'000;
   bc.slot_s = 0.5;
   bc.assignment = h->options_.assignment;
+  const auto& dep = h->options_.deployment;
+  std::mt19937_64 clock_rng(h->options_.seed * 0x9e3779b97f4a7c15ULL + 0x5c10c);
+  std::uniform_real_distribution<double> unit_interval(-1.0, 1.0);
+  if (dep.latency_ms > 0 || dep.jitter_ms > 0 || dep.loss > 0)
+    h->bus_->set_network(world.clock(), transport::LinkModel{dep.latency_ms * 1e-3, dep.jitter_ms * 1e-3, dep.loss, 0.2,
+                                                             h->options_.seed * 31 + 7});
   std::uint64_t k = 0;
   for (const auto& plan : plans) {
     const sim::UnitSpec* spec = world.unit(plan.id);
     if (!spec) return hal::make_error(ErrorKind::not_found, fmt::format("harness: unit '{}' not in the world", plan.id));
     auto u = std::make_unique<Unit>();
     u->id = plan.id;
-    u->clock = std::make_unique<hal::ManualClock>(world.clock().now());
+    // Two draws per unit whatever the deployment, so a unit's offset does not depend on
+    // whether drift is modelled.
+    const double offset_draw = unit_interval(clock_rng), drift_draw = unit_interval(clock_rng);
+    u->model.w0 = world.clock().now();
+    u->model.offset = std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(offset_draw * dep.clock_offset_s));
+    u->model.drift = drift_draw * dep.clock_drift_ppm * 1e-6;
+    u->clock = std::make_unique<hal::ManualClock>(u->model.local_of(world.clock().now()));
+    const ClockModel model = u->model;
+    u->nic = std::make_unique<MappedClock>(world.clock(), [model](hal::TimePoint w) { return model.local_of(w); });
+    u->world_view = std::make_unique<MappedClock>(*u->clock, [model](hal::TimePoint l) { return model.world_of(l); });
     u->devices = std::make_unique<SimUnitDevices>(world, *spec, h->options_.exposure_ms, h->options_.seed * 7777 + ++k,
                                                   u->clock.get());
-    u->endpoint = h->bus_->connect(plan.id);
+    u->endpoint = h->bus_->connect(plan.id, 4096, u->nic.get());
     auto cfg = unit_config_for(world, *spec, plan, h->options_);
     if (auto s = cfg.validate(); !s) return std::move(s).error();
     runtime::UnitDevices dev{&u->devices->servo(), &u->devices->lidar(), &u->devices->camera()};
@@ -194,7 +246,7 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
   }
   auto est = estimator::Estimator::open(h->options_.plugin, h->options_.plugin_params);
   if (!est) return std::move(est).error();
-  h->base_endpoint_ = h->bus_->connect("base", 1 << 20);
+  h->base_endpoint_ = h->bus_->connect("base", 1 << 20, &world.clock());
   h->base_ = std::make_unique<base::BaseStation>(std::move(bc), std::move(est).value(), *h->base_endpoint_,
                                                  world.clock(), h->options_.log);
   return h;
@@ -220,6 +272,11 @@ hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Dur
   const auto sim0 = clock.now();
   while (!done()) {
     if (clock.now() >= until) return false;
+    bus_->release_due();
+    if (clock.now() >= next_sync_sample_) {
+      sample_sync_errors();
+      next_sync_sample_ = clock.now() + 1s;
+    }
     if (faults_) SWARMLOC_TRY(faults_->on_step(*this));
     hal::TimePoint next = base_->step();
     if (faults_) {
@@ -228,7 +285,8 @@ hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Dur
     }
     for (auto& u : units_) {
       if (u->paused) continue;
-      if (clock.now() >= u->next) {
+      const hal::TimePoint due = u->model.world_of(u->next);
+      if (clock.now() >= due) {
         hal::Result<hal::TimePoint> r = hal::TimePoint{};
         (void)in_unit_time(*u, [&] {
           r = u->runtime->step();
@@ -237,8 +295,9 @@ hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Dur
         if (!r) return std::move(r).error();
         u->next = *r;
       }
-      next = std::min(next, u->next);
+      next = std::min(next, u->model.world_of(u->next));
     }
+    if (const auto d = bus_->next_due()) next = std::min(next, *d);
     if (options_.realtime) {
       std::this_thread::sleep_until(wall0 + (std::max(next, clock.now()) - sim0));
     }
@@ -251,7 +310,7 @@ void Harness::set_paused(std::string_view id, bool paused) {
   for (auto& u : units_)
     if (u->id == id && u->paused != paused) {
       u->paused = paused;
-      if (!paused) u->next = world_.clock().now();
+      if (!paused) u->next = u->model.local_of(world_.clock().now());
     }
 }
 
@@ -261,7 +320,7 @@ hal::Status Harness::restart_unit(std::string_view id) {
     auto listener = u->runtime->measurement_listener();
     u->runtime.reset();  // the old process is gone, its endpoint with it
     u->endpoint.reset();
-    u->endpoint = bus_->connect(u->id);
+    u->endpoint = bus_->connect(u->id, 4096, u->nic.get());
     runtime::UnitDevices dev{&u->devices->servo(), &u->devices->lidar(), &u->devices->camera()};
     u->runtime = std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, *u->clock, options_.log);
     if (listener) u->runtime->set_measurement_listener(std::move(listener));
@@ -273,6 +332,25 @@ hal::Status Harness::restart_unit(std::string_view id) {
     return {};
   }
   return hal::make_error(ErrorKind::not_found, fmt::format("harness: restart of unit '{}': no such unit", id));
+}
+
+void Harness::sample_sync_errors() {
+  for (auto& u : units_) {
+    if (u->paused) continue;
+    const hal::TimePoint local = u->clock->now();
+    const auto estimate = u->runtime->swarm_seconds(local);
+    if (!estimate) continue;
+    // The truth: the base's clock (the world's) at the instant the unit's clock reads `local`.
+    const double err = *estimate - seconds_of(u->model.world_of(local));
+    sync_errors_.all.push_back(err);
+    sync_errors_.per_unit[u->id].push_back(err);
+  }
+}
+
+const ClockModel& Harness::clock_model(std::string_view id) const {
+  for (const auto& u : units_)
+    if (u->id == id) return u->model;
+  return units_.front()->model;
 }
 
 const std::vector<FaultRecord>& Harness::fault_records() const {

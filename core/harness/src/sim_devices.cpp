@@ -18,7 +18,7 @@ using hal::ErrorKind;
 constexpr hal::Duration kCameraFrame = std::chrono::nanoseconds(33'333'333);  // ~30 fps (§3.2.1)
 // A LiDAR counts as firing for this long after its acquisition command (one 20 Hz period
 // plus margin): what the other unit's receiver would see.
-constexpr hal::Duration kFiringWindow = 60ms;
+constexpr double kFiringWindowS = 0.060;
 
 }  // namespace
 
@@ -155,10 +155,13 @@ double SimUnitDevices::sync_head() {
 }
 
 void SimUnitDevices::on_acquire() {
-  const auto now = clock_.now();
+  // World time, not this unit's clock: every unit keeps its own (hours apart, ppm off), and
+  // whether two LiDARs fire together is a fact of the world.
+  const double now_s = world_.time_s();
   const double head = sync_head();
-  for (auto* p : peers_) (void)world_.set_lidar_firing(p->id(), now - p->last_fire() < kFiringWindow);
-  last_fire_ = now;
+  for (auto* p : peers_)
+    (void)world_.set_lidar_firing(p->id(), p->last_fire_s() && now_s - *p->last_fire_s() < kFiringWindowS);
+  last_fire_s_ = now_s;
   ++acquisitions_;
   auto beam = world_.cast_beam(id_, head);
   if (!beam) return;

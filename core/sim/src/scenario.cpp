@@ -207,7 +207,7 @@ Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
 
 Scenario parse(const Ctx& c, const YAML::Node& root) {
   c.keys(root, "", {"name", "description", "seed", "world", "units", "landmarks", "robots", "trials", "swarm", "experiment",
-                    "estimator", "faults"});
+                    "estimator", "faults", "deployment"});
   Scenario s;
   s.name = c.text(root["name"], "name");
   if (s.name.empty() || std::any_of(s.name.begin(), s.name.end(), [](char ch) {
@@ -337,7 +337,26 @@ Scenario parse(const Ctx& c, const YAML::Node& root) {
     }
     s.estimator = std::move(choice);
   }
-  if (const YAML::Node f = root["faults"]) {  // issue 9: fault injection (faults.hpp)
+  if (const YAML::Node d = root["deployment"]) {
+    if (d.IsScalar()) {
+      if (d.as<std::string>() != "ideal") c.fail(d, "deployment", "expected a map or 'ideal'");
+      s.deployment = DeploymentSpec::ideal();
+    } else {
+      c.keys(d, "deployment", {"clock_offset_s", "clock_drift_ppm", "latency_ms", "jitter_ms", "loss"});
+      auto& dp = s.deployment;
+      auto bounded = [&](const char* key, double v, double hi) {
+        const double x = c.number_or(d, key, "deployment", v);
+        if (!(x >= 0 && x <= hi)) c.fail(d[key], std::string("deployment.") + key, fmt::format("must be in [0, {}]", hi));
+        return x;
+      };
+      dp.clock_offset_s = bounded("clock_offset_s", dp.clock_offset_s, 24 * 3600.0);
+      dp.clock_drift_ppm = bounded("clock_drift_ppm", dp.clock_drift_ppm, 1000.0);
+      dp.latency_ms = bounded("latency_ms", dp.latency_ms, 1000.0);
+      dp.jitter_ms = bounded("jitter_ms", dp.jitter_ms, 1000.0);
+      dp.loss = bounded("loss", dp.loss, 0.5);
+    }
+  }
+  if (const YAML::Node f = root["faults"]) {  // fault injection (faults.hpp)
     auto list = detail::parse_fault_list(f, c.file);
     if (!list) throw ParseError{list.error().message};
     s.faults = std::move(list).value();

@@ -71,7 +71,7 @@ hal::Result<Hsv> colour_by_name(std::string_view name) {
 }
 
 World::World(Room room, CameraModel camera)
-    : room_(room), camera_(camera), clock_(std::make_unique<hal::ManualClock>()), start_(clock_->now()),
+    : room_(room), camera_(camera), clock_(std::make_unique<hal::ManualClock>(hal::TimePoint{kWorldClockStart})), start_(clock_->now()),
       head_mutex_(std::make_unique<std::mutex>()) {
   // Pixel noise is read from a fixed table at a random offset per row: a frame gets fresh
   // looking noise for the cost of one add per byte (a frame must render in a few ms).

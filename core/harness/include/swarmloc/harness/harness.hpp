@@ -1,8 +1,13 @@
-// The whole swarm on simulated hardware (issue 7): for each World unit its simulated devices
+// The whole swarm on simulated hardware: for each World unit its simulated devices
 // (sim_devices.hpp) with the REAL drivers, detector, servo controller and unit runtime on top,
-// an in-process transport bus, and the base station with its estimator plugin — all on the
-// world's ManualClock, so simulated time runs as fast as the CPU allows (or paced to the wall
-// clock with `realtime`).
+// an in-process transport bus, and the base station with its estimator plugin. Simulated time
+// runs as fast as the CPU allows (or paced to the wall clock with `realtime`).
+//
+// Separate machines (HarnessOptions::deployment): the world's ManualClock is the base's clock;
+// each unit keeps its own clock, hours off and ppm fast or slow, that its device I/O advances;
+// the bus delays every message by the modelled network. So the whole swarm-time path (time
+// requests, offset and drift fits, conversions at publish and on schedule slots) runs in every
+// scenario, and nothing the units and the base would not share on robots is shared here.
 //
 // Scenario runners reproduce the thesis experiments through that stack and fill a
 // sim::Report: stationary_grid (§5.1), tracking (§5.2), inter_calibration (§5.3), network
@@ -10,6 +15,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -51,6 +57,26 @@ struct HarnessOptions {
   // Injected at their world times while run_until steps (fault_injector.hpp); every fault
   // must name a planned unit.
   std::vector<sim::FaultSpec> faults;
+  // Clocks and network of separate machines (scenario `deployment:`); ideal() = one clock.
+  sim::DeploymentSpec deployment;
+};
+
+// A unit's clock against the world's (the base's): local = w + offset + drift·(w − w0).
+struct ClockModel {
+  hal::TimePoint w0{};
+  hal::Duration offset{};
+  double drift = 0.0;  // rate error, e.g. 50e-6
+  [[nodiscard]] hal::TimePoint local_of(hal::TimePoint world) const;
+  // The earliest world time whose local time is at or after `local` (so stepping a unit at
+  // world_of(t) never finds its clock short of t).
+  [[nodiscard]] hal::TimePoint world_of(hal::TimePoint local) const;
+};
+
+// The error of each synced unit's swarm-time estimate against the truth, sampled once a
+// simulated second: seconds (estimate − truth).
+struct SyncErrors {
+  std::vector<double> all;
+  std::map<std::string, std::vector<double>> per_unit;
 };
 
 // The unit.yaml a world unit would have: its characterization (LiDAR model and σ tables from
@@ -91,10 +117,15 @@ class Harness {
   // Every runtime's RuntimeStats summed, over the runtimes alive now (a restarted unit's count
   // from its restart). Searches, hints and visits are logged at info when the harness ends.
   [[nodiscard]] runtime::RuntimeStats runtime_totals() const;
+  // Swarm time against the truth (what the simulator alone can know).
+  [[nodiscard]] const SyncErrors& sync_errors() const { return sync_errors_; }
+  [[nodiscard]] const ClockModel& clock_model(std::string_view id) const;
+  [[nodiscard]] std::uint64_t retransmitted() const { return bus_->retransmitted(); }
 
  private:
   struct Unit;
   Harness(sim::World& world, HarnessOptions options);
+  void sample_sync_errors();
   // Runs `work` on the unit's clock, brought up to the world clock, with the world seen at it.
   hal::Status in_unit_time(Unit& u, const std::function<hal::Status()>& work);
   sim::World& world_;
@@ -104,6 +135,8 @@ class Harness {
   std::unique_ptr<transport::InProcessEndpoint> base_endpoint_;
   std::unique_ptr<base::BaseStation> base_;
   std::unique_ptr<FaultInjector> faults_;
+  SyncErrors sync_errors_;
+  hal::TimePoint next_sync_sample_{};
 };
 
 struct RunOptions {
@@ -125,6 +158,8 @@ struct RunOptions {
   runtime::LogSink log = runtime::null_sink();
   // Faults injected on top of the scenario's `faults:` (each trial's world gets them all).
   std::vector<sim::FaultSpec> faults;
+  // Overrides the scenario's `deployment:` (swarmloc sim --deployment ideal).
+  std::optional<sim::DeploymentSpec> deployment;
 };
 
 struct RunSummary {
@@ -134,6 +169,11 @@ struct RunSummary {
   std::uint64_t duplicates = 0;
   std::uint64_t missing = 0;
   std::vector<FaultRecord> faults;  // every injected fault and its recovery
+  // Swarm time: each synced unit's error against the truth, once a simulated second (s), the
+  // readings dropped for want of it, and the deliveries the network model retransmitted.
+  std::vector<double> sync_errors_s;
+  std::uint64_t measurements_unsynced = 0;
+  std::uint64_t retransmitted = 0;
 };
 
 // A swarm unit at 100 mm/s moves 1 m in 10 s: a window of that length keeps the measurements

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -109,8 +110,8 @@ class SimUnitDevices {
 
   // Advances the servo twin to now and gives its shaft angle to the world; returns it (rad).
   double sync_head();
-  // When this unit's LiDAR last fired (interference needs to know who is firing).
-  [[nodiscard]] hal::TimePoint last_fire() const { return last_fire_; }
+  // When this unit's LiDAR last fired, in world seconds (interference needs to know who is firing).
+  [[nodiscard]] std::optional<double> last_fire_s() const { return last_fire_s_; }
   // Other units' devices, to set their firing flags before this one's beam is cast.
   void set_peers(std::vector<SimUnitDevices*> peers) { peers_ = std::move(peers); }
   [[nodiscard]] const std::string& id() const { return id_; }
@@ -136,7 +137,7 @@ class SimUnitDevices {
   std::unique_ptr<WorldLidarBus> lidar_bus_;
   std::unique_ptr<lidar::LidarLiteV3> lidar_;
   std::unique_ptr<SimCamera> camera_;
-  hal::TimePoint last_fire_{};
+  std::optional<double> last_fire_s_;
   std::vector<SimUnitDevices*> peers_;
   std::uint64_t acquisitions_ = 0;
 };

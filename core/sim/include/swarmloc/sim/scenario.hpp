@@ -61,6 +61,24 @@ struct SwarmSpec {  // `swarm:` generates moving units instead of listing them
   std::uint64_t seed = 1;
 };
 
+// `deployment:` the units and the base are separate machines (docs/simulator.md): each unit's
+// monotonic clock starts at its own offset from the base's (drawn uniformly in ±clock_offset_s)
+// and runs fast or slow by its own rate error (uniformly in ±clock_drift_ppm); every message
+// takes latency ± jitter one way, and a fraction `loss` of them a TCP retransmission (200 ms)
+// more. The defaults are a LAN of separately booted computers; `deployment: ideal` is the
+// test rig (one clock, no latency), for comparison only.
+struct DeploymentSpec {
+  double clock_offset_s = 6 * 3600.0;
+  double clock_drift_ppm = 50.0;
+  double latency_ms = 3.0;
+  double jitter_ms = 2.0;
+  double loss = 0.002;
+  static DeploymentSpec ideal() { return {0, 0, 0, 0, 0}; }
+  [[nodiscard]] bool is_ideal() const {
+    return clock_offset_s == 0 && clock_drift_ppm == 0 && latency_ms == 0 && jitter_ms == 0 && loss == 0;
+  }
+};
+
 // `estimator: {plugin: NAME, params: {...}}`: the base station's estimator for this scenario
 // (`swarmloc sim --plugin` overrides it). params is kept as JSON text; the plugin checks it
 // when the harness opens it.
@@ -82,7 +100,8 @@ struct Scenario {
   std::vector<Trial> trials;
   std::optional<SwarmSpec> swarm;
   std::optional<EstimatorChoice> estimator;
-  std::vector<FaultSpec> faults;  // issue 9: injected at their times (faults.hpp)
+  std::vector<FaultSpec> faults;  // injected at their times (faults.hpp)
+  DeploymentSpec deployment;
   Experiment experiment;
 
   // A world at trial `trial` (index into trials; ignored when there are none).

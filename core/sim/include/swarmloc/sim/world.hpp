@@ -30,6 +30,10 @@ inline constexpr double kLandmarkHeightMm = 200.0;
 inline constexpr Vec2 kRobotMountMm{-220.8, 0.0};  // landmark on the Turtlebot (§5.2.1)
 inline constexpr double kBeamDivergenceRad = 0.008;  // LIDAR-Lite v3
 inline constexpr double kLidarMaxRangeMm = 40'000.0;
+// The world's clock is the base station's: a machine up for 12 h when the run starts, so a
+// unit's clock may be hours behind it as well as ahead (HarnessOptions::deployment) and still
+// be a monotonic clock, never negative.
+inline constexpr hal::Duration kWorldClockStart = std::chrono::hours{12};
 
 // A colour in OpenCV HSV: hue 0..179, saturation and value 0..255.
 struct Hsv {
