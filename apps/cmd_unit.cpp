@@ -1,7 +1,9 @@
-// `swarmloc unit --config unit.yaml`: one sensor unit's runtime (issue 7). The endpoints in the
-// config choose the backends; with `sim:` endpoints the unit simulates its devices in the
-// world of `sim.scenario`, paced to the monotonic clock so it can talk to a real base station
-// through a real broker (the MQTT integration test runs three of these). With serial:, i2c: /
+// `swarmloc unit --config unit.yaml`: one sensor unit's runtime. The endpoints in the config
+// choose the backends; with `sim:` endpoints the unit simulates its devices in the world of
+// `sim.scenario`: its devices keep time on this process's monotonic clock, the world is seen
+// at the realtime clock (the one clock separate processes, machines and time namespaces share),
+// so several unit processes see one world and talk to a real base station through a real broker
+// (the MQTT integration tests run three of these, each in its own time namespace). With serial:, i2c: /
 // mcp2221: and v4l2: endpoints it runs the real XL430, LIDAR-Lite and camera
 // (runtime::HardwareDevices, configs/unit-jetson.yaml).
 #include <fmt/format.h>
@@ -35,6 +37,24 @@ struct UnitOptions {
   long long max_measurements = 0;
   bool json = false;
   bool quiet = false;
+};
+
+// The instant a `swarmloc unit` process looks at its simulated world: the realtime clock's
+// seconds since the Unix epoch are world seconds, so every process on every machine agrees on
+// where a robot is. The unit clock may run ahead of the monotonic clock by simulated device
+// I/O (a bus transaction, a LiDAR acquisition); the world is seen that much later too.
+class SharedWorldView final : public hal::Clock {
+ public:
+  SharedWorldView(sim::World& world, const hal::ManualClock& unit) : start_(world.clock().now()), unit_(unit) {}
+  [[nodiscard]] hal::TimePoint now() const override {
+    const auto realtime = hal::RealtimeClock::instance().now().time_since_epoch();
+    return start_ + realtime + (unit_.now() - hal::SystemClock::instance().now());
+  }
+  void sleep_until(hal::TimePoint) override {}  // only looked at, never slept on
+
+ private:
+  hal::TimePoint start_;
+  const hal::ManualClock& unit_;
 };
 
 std::vector<std::filesystem::path> scenario_dirs() {
@@ -98,7 +118,26 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   const bool flushed = mqtt->flush(std::chrono::seconds(10));
   rt.stop();
   const auto& st = rt.stats();
+  const auto sync = rt.sync_report();
+  const auto* source = rt.swarm_time();
+  nlohmann::json time{{"source", cfg.time.source},
+                      {"state", timesync::to_string(rt.sync_state())},
+                      {"offset_s", sync.offset_s},
+                      {"sigma_ms", sync.sigma_s * 1e3},
+                      {"rtt_ms", sync.rtt_s * 1e3},
+                      {"drift_ppm", sync.drift_ppm},
+                      {"sample_age_s", sync.age_s},
+                      {"samples", sync.samples}};
+  if (source) {
+    const auto& c = source->counters();
+    time["requests"] = c.requests;
+    time["replies"] = c.replies;
+    time["rejected"] = c.rejected;
+    time["base_restarts"] = c.base_restarts;
+  }
   nlohmann::json j{{"unit", cfg.unit},         {"epoch", rt.epoch()},          {"measurements", st.measurements},
+                   {"measurements_unsynced", st.measurements_unsynced}, {"lidar_unsynced", st.lidar_unsynced},
+                   {"lidar_not_scheduled", st.lidar_not_scheduled}, {"time_sync", time},
                    {"frames", st.frames},        {"lidar_readings", st.lidar_readings},
                    {"device_errors", st.device_errors}, {"recoveries", st.recoveries}, {"flushed", flushed},
                    {"outbox_dropped", transport->stats().outbox_dropped},
@@ -106,8 +145,8 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   if (o.json)
     print_json(j, true);
   else
-    fmt::print("unit {}: {} measurements published ({} frames), outbox {}\n", cfg.unit, st.measurements, st.frames,
-               flushed ? "flushed" : "NOT flushed");
+    fmt::print("unit {}: {} measurements published ({} frames), outbox {}; {}\n", cfg.unit, st.measurements, st.frames,
+               flushed ? "flushed" : "NOT flushed", source ? source->describe(clock.now()) : "no time source");
 }
 
 // Real devices: the endpoints' backends (termios, i2c-dev / MCP2221, libgpiod, V4L2), on the
@@ -142,13 +181,15 @@ void run_simulated(const UnitOptions& o, runtime::UnitConfig cfg) {
     if (!cfg.targets[i].colours_given) cfg.targets[i].colours = from_world.targets[i].colours;
   if (cfg.lidar_model.k == sensors::LidarModel{}.k && cfg.lidar_model.b == 0.0) cfg.lidar_model = from_world.lidar_model;
 
-  // The world's clock follows the monotonic clock: timestamps and schedule slots mean the
-  // same thing as in the base station's process.
-  auto& clock = world->clock();
-  clock.advance_to(hal::SystemClock::instance().now());
-  harness::SimUnitDevices devices(*world, *spec, cfg.exposure_ms, cfg.sim_seed);
+  // The devices run on this process's monotonic clock (its own, in a time namespace or on
+  // another machine); the world is seen at the realtime clock, which every process shares.
+  hal::ManualClock clock(hal::SystemClock::instance().now());
+  SharedWorldView view(*world, clock);
+  world->set_view_clock(&view);
+  harness::SimUnitDevices devices(*world, *spec, cfg.exposure_ms, cfg.sim_seed, &clock);
   run_unit(o, cfg, {&devices.servo(), &devices.lidar(), &devices.camera()}, clock,
            [&clock] { clock.advance_to(hal::SystemClock::instance().now()); });
+  world->set_view_clock(nullptr);
 }
 
 void run(const UnitOptions& o) {

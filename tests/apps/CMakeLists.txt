@@ -20,3 +20,13 @@ swarmloc_add_test(test_faults_mqtt
 target_include_directories(test_faults_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_faults_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
+if(MOSQUITTO_FOUND)
+# Broker + base + 3 unit processes, each in its own time namespace (clocks hours apart), one
+# unit rebooted mid-run: swarm time over the real broker.
+swarmloc_add_test(test_timens_mqtt
+  SOURCES test_timens_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS integration)
+target_include_directories(test_timens_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
+add_dependencies(test_timens_mqtt swarmloc swarmloc_estimator_gaussian)
+endif()
