@@ -4,8 +4,12 @@
 #include <fmt/format.h>
 #include <mosquitto.h>
 
+#include <netdb.h>
+
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <condition_variable>
 #include <deque>
 #include <map>
@@ -84,29 +88,101 @@ struct MqttTransport::Impl {
   MqttConfig config;
   mosquitto* mosq = nullptr;
 
-  // Our own network thread instead of mosquitto_loop_start: libmosquitto's loop gives up for
-  // good on an error it deems fatal (MOSQ_ERR_TLS: a certificate that does not verify), which
-  // would leave a unit silently offline until restarted. This loop waits the longest back-off
-  // and tries again, so a broker whose certificate is fixed is picked up like after an outage.
+  // Our own network thread and reconnect loop around mosquitto_loop, instead of
+  // mosquitto_loop_start / loop_forever: libmosquitto's loop gives up for good on an error it
+  // deems fatal (MOSQ_ERR_TLS: a certificate that does not verify), which would leave a unit
+  // silently offline until restarted, and it retries a refused or unresolvable reconnect inside
+  // itself without telling anyone why. Here every failed attempt is counted with its reason
+  // (host, port, refused / unknown host / timeout / TLS / auth) and retried with a doubling
+  // back-off, so a broker that comes up, or whose certificate is fixed, is picked up like after
+  // an outage, and the process above can say what is wrong.
   std::thread network;
   std::atomic<bool> stopping{false};
   std::mutex stop_mutex;
   std::condition_variable stop_cv;
+  std::atomic<bool> attempt_connected{false};  // the current attempt got its CONNACK
+  std::atomic<int> disconnect_errno{0};       // errno as on_disconnect saw it (before libmosquitto closes the socket)
 
-  void network_loop() {
+  // `rc`, `err`: the first attempt's (mosquitto_connect_async's return code and errno).
+  void network_loop(int rc, int err) {
+    const unsigned first_delay = std::max(1u, config.reconnect_delay_s);
+    const unsigned max_delay = std::max(first_delay, config.reconnect_delay_max_s);
+    unsigned delay = first_delay;
+    auto started = std::chrono::steady_clock::now();
     while (!stopping) {
-      const int rc = mosquitto_loop_forever(mosq, 100, 1);
-      if (stopping) break;
-      if (rc != MOSQ_ERR_TLS)  // a TLS failure was already reported through the log callback
-        note_connect_error(false, false, fmt::format("broker {}:{}: {}", config.host, config.port, mosquitto_strerror(rc)));
-      {
-        std::unique_lock lock(stop_mutex);
-        stop_cv.wait_for(lock, std::chrono::seconds(std::max({1u, config.reconnect_delay_s, config.reconnect_delay_max_s})),
-                         [&] { return stopping.load(); });
+      bool timed_out = false;
+      if (rc == MOSQ_ERR_SUCCESS) {
+        errno = 0;
+        rc = mosquitto_loop(mosq, 100, 1);
+        const int loop_errno = errno;
+        const int callback_errno = disconnect_errno.exchange(0);
+        err = rc != MOSQ_ERR_ERRNO ? 0 : callback_errno != 0 ? callback_errno : loop_errno;
+        if (rc == MOSQ_ERR_SUCCESS) {
+          if (attempt_connected) {
+            delay = first_delay;
+            continue;
+          }
+          // A TCP connect nobody answers stays pending for minutes; a port that accepts but
+          // is no broker never sends a CONNACK.
+          if (std::chrono::steady_clock::now() - started < std::chrono::seconds(std::max(1u, config.attempt_timeout_s)))
+            continue;
+          timed_out = true;
+        }
       }
       if (stopping) break;
-      (void)mosquitto_reconnect(mosq);  // a failure shows in the next loop_forever, which retries
+      const bool lost = attempt_connected.exchange(false);
+      if (lost) {
+        delay = first_delay;  // an outage after a connection: try again soon
+      } else {
+        note_attempt_failed(timed_out ? fmt::format("cannot reach broker {}:{}: timeout: no answer within {} s", config.host,
+                                                    config.port, std::max(1u, config.attempt_timeout_s))
+                                      : describe_failure(rc, err),
+                            rc == MOSQ_ERR_TLS, delay);
+      }
+      {
+        std::unique_lock lock(stop_mutex);
+        stop_cv.wait_for(lock, std::chrono::seconds(delay), [&] { return stopping.load(); });
+      }
+      if (stopping) break;
+      if (!lost) delay = std::min(2 * delay, max_delay);
+      {
+        std::lock_guard lock(error_mutex);
+        attempt_reason = false;
+      }
+      started = std::chrono::steady_clock::now();
+      // Asynchronous: a pending TCP connect must not keep the thread from seeing `stopping`.
+      errno = 0;
+      rc = mosquitto_reconnect_async(mosq);
+      err = errno;
     }
+  }
+
+  std::string describe_failure(int rc, int err) const {
+    std::string why;
+    switch (rc) {
+      case MOSQ_ERR_EAI:
+        // getaddrinfo's code, which libmosquitto leaves in errno.
+        why = err == EAI_NONAME || err == EAI_NODATA || err == EAI_FAIL
+                  ? fmt::format("unknown host '{}' (DNS: {})", config.host, gai_strerror(err))
+                  : fmt::format("DNS lookup of '{}' failed: {}", config.host, gai_strerror(err));
+        break;
+      case MOSQ_ERR_ERRNO:
+        why = err == ECONNREFUSED ? std::string("connection refused")
+              : err == ETIMEDOUT  ? std::string("timeout: the TCP connection was not answered")
+              : err != 0          ? std::string(std::strerror(err))
+                                  : std::string(mosquitto_strerror(rc));
+        break;
+      case MOSQ_ERR_TLS:
+        return fmt::format("TLS with broker {}:{}: the handshake failed", config.host, config.port);
+      case MOSQ_ERR_CONN_REFUSED:
+        why = "the broker refused the connection";
+        break;
+      default:
+        why = mosquitto_strerror(rc);
+    }
+    if (!why.empty() && why[0] >= 'A' && why[0] <= 'Z' && (why.size() < 2 || (why[1] >= 'a' && why[1] <= 'z')))
+      why[0] = static_cast<char>(why[0] - 'A' + 'a');  // "Network is unreachable" reads as part of the sentence
+    return fmt::format("cannot reach broker {}:{}: {}", config.host, config.port, why);
   }
 
   mutable std::mutex mutex;
@@ -121,13 +197,28 @@ struct MqttTransport::Impl {
   // Connection failures have a mutex of their own: the log callback may run inside any
   // libmosquitto call, including those made with `mutex` held, and must never wait for it.
   mutable std::mutex error_mutex;
-  std::uint64_t auth_failures = 0, tls_failures = 0;
+  std::uint64_t auth_failures = 0, tls_failures = 0, connect_failures = 0;
+  unsigned retry_delay_s = 0;
   std::string last_connect_error;
+  bool attempt_reason = false;  // a callback already said why the current attempt failed
   void note_connect_error(bool auth, bool tls, std::string message) {
     std::lock_guard lock(error_mutex);
     auth_failures += auth ? 1 : 0;
     tls_failures += tls ? 1 : 0;
     last_connect_error = std::move(message);
+    attempt_reason = true;
+  }
+  // The network loop's verdict on an attempt; the reason from the CONNACK or the TLS log, when
+  // there was one, is more precise than the loop's return code and is kept.
+  void note_attempt_failed(std::string reason, bool tls, unsigned next_delay_s) {
+    std::lock_guard lock(error_mutex);
+    ++connect_failures;
+    retry_delay_s = next_delay_s;
+    if (!attempt_reason) {
+      tls_failures += tls ? 1 : 0;
+      last_connect_error = std::move(reason);
+    }
+    attempt_reason = false;
   }
 
   // Both called with `mutex` held.
@@ -160,6 +251,11 @@ struct MqttTransport::Impl {
       changed.notify_all();
       return;
     }
+    attempt_connected = true;
+    {
+      std::lock_guard lock(error_mutex);
+      retry_delay_s = 0;
+    }
     std::lock_guard lock(mutex);
     is_connected = true;
     ++stats.connects;
@@ -169,7 +265,8 @@ struct MqttTransport::Impl {
     for (Pending& p : outbox) send_locked(p);
     changed.notify_all();
   }
-  void on_disconnect() {
+  void on_disconnect(int rc) {
+    if (rc == MOSQ_ERR_ERRNO) disconnect_errno = errno;
     std::lock_guard lock(mutex);
     is_connected = false;
     for (Pending& p : outbox) p.mid = -1;
@@ -267,7 +364,7 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
   if (!impl->mosq) return hal::errno_error("mqtt: mosquitto_new", errno);
   mosquitto_int_option(impl->mosq, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V311);
   mosquitto_connect_callback_set(impl->mosq, [](mosquitto*, void* obj, int rc) { impl_of(obj)->on_connect(rc); });
-  mosquitto_disconnect_callback_set(impl->mosq, [](mosquitto*, void* obj, int) { impl_of(obj)->on_disconnect(); });
+  mosquitto_disconnect_callback_set(impl->mosq, [](mosquitto*, void* obj, int rc) { impl_of(obj)->on_disconnect(rc); });
   mosquitto_publish_callback_set(impl->mosq, [](mosquitto*, void* obj, int mid) { impl_of(obj)->on_publish(mid); });
   mosquitto_subscribe_callback_set(impl->mosq,
                                    [](mosquitto*, void* obj, int mid, int qos_count, const int* granted) {
@@ -294,9 +391,11 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
     mosquitto_destroy(impl->mosq);
     return s.error();
   }
-  // A refused first attempt is not fatal: the network thread keeps retrying with back-off,
-  // the same as after a lost connection.
+  // A refused or unresolvable first attempt is not fatal: the network thread reports it and
+  // keeps retrying with back-off, the same as after a lost connection.
+  errno = 0;
   const int crc = mosquitto_connect_async(impl->mosq, config.host.c_str(), config.port, config.keepalive_s);
+  const int cerr = errno;
   if (crc == MOSQ_ERR_INVAL) {
     mosquitto_destroy(impl->mosq);
     return mosq_error(fmt::format("connect to {}:{}", config.host, config.port), crc);
@@ -304,7 +403,7 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
   // publish()/subscribe() run on the caller's thread while the network thread loops.
   mosquitto_threaded_set(impl->mosq, true);
   Impl* raw = impl.get();
-  impl->network = std::thread([raw] { raw->network_loop(); });
+  impl->network = std::thread([raw, crc, cerr] { raw->network_loop(crc, cerr); });
   return std::unique_ptr<MqttTransport>(new MqttTransport(std::move(impl)));
 }
 
@@ -388,6 +487,8 @@ TransportStats MqttTransport::stats() const {
   s.auth_failures = impl_->auth_failures;
   s.tls_failures = impl_->tls_failures;
   s.last_connect_error = impl_->last_connect_error;
+  s.connect_failures = impl_->connect_failures;
+  s.retry_delay_s = impl_->retry_delay_s;
   return s;
 }
 
@@ -398,7 +499,7 @@ bool MqttTransport::wait_connected(std::chrono::milliseconds timeout) {
 
 bool MqttTransport::flush(std::chrono::milliseconds timeout) {
   std::unique_lock lock(impl_->mutex);
-  return impl_->changed.wait_for(lock, timeout, [&] { return impl_->outbox.empty(); });
+  return impl_->changed.wait_for(lock, timeout, [&] { return impl_->stats.connects > 0 && impl_->outbox.empty(); });
 }
 
 }  // namespace swarmloc::transport

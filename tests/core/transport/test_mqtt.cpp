@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "broker.hpp"
+#include "support/unreachable_port.hpp"
 #include "swarmloc/transport/mqtt.hpp"
 #include "swarmloc/transport/sequence.hpp"
 
@@ -78,6 +79,77 @@ TEST_CASE("mqtt: a config with a bad client id or port is refused, naming the ke
   c.client_id = "ok";
   c.port = 70000;
   CHECK_THAT(MqttTransport::create(c).error().message, Catch::Contains("mqtt.port"));
+}
+
+namespace {
+
+std::unique_ptr<MqttTransport> unreachable(const std::string& host, int port, unsigned attempt_timeout_s = 10) {
+  MqttConfig c;
+  c.host = host;
+  c.port = port;
+  c.client_id = "S1";
+  c.swarm = "test";
+  c.attempt_timeout_s = attempt_timeout_s;
+  auto t = MqttTransport::create(c);
+  REQUIRE(t.ok());
+  return std::move(t).value();
+}
+
+template <class Pred>
+bool wait_for(Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(20ms);
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("mqtt: a refused connection is counted with host, port and 'connection refused', and retried with a growing back-off") {
+  swarmloc::test::UnreachablePort closed;
+  auto t = unreachable("127.0.0.1", closed.port());
+  REQUIRE(wait_for([&] { return t->stats().connect_failures >= 1; }, 1s));
+  const auto first = t->stats();
+  CHECK(first.last_connect_error == "cannot reach broker 127.0.0.1:" + std::to_string(closed.port()) + ": connection refused");
+  CHECK(first.retry_delay_s == 1);
+  CHECK(first.connects == 0);
+  CHECK(first.auth_failures == 0);
+  CHECK(first.tls_failures == 0);
+  // Attempts at 0, 1 and 3 s: the back-off doubles up to reconnect_delay_max_s (4 s).
+  REQUIRE(wait_for([&] { return t->stats().connect_failures >= 3; }, 5s));
+  CHECK(t->stats().retry_delay_s == 4);
+  CHECK_FALSE(t->connected());
+}
+
+TEST_CASE("mqtt: a host name that does not resolve is reported as an unknown host") {
+  auto t = unreachable("no-such-host.invalid", 1883);
+  REQUIRE(wait_for([&] { return t->stats().connect_failures >= 1; }, 5s));
+  const auto e = t->stats().last_connect_error;
+  INFO(e);
+  CHECK_THAT(e, Catch::StartsWith("cannot reach broker no-such-host.invalid:1883: "));
+  // NXDOMAIN from a resolver; without one (an offline machine) the lookup itself fails.
+  CHECK_THAT(e, Catch::Contains("unknown host 'no-such-host.invalid'") || Catch::Contains("DNS lookup of 'no-such-host.invalid' failed"));
+}
+
+TEST_CASE("mqtt: a port that accepts but never answers CONNECT is a timeout after attempt_timeout_s, then retried") {
+  swarmloc::test::UnreachablePort silent(true);
+  auto t = unreachable("127.0.0.1", silent.port(), 1);
+  std::this_thread::sleep_for(500ms);
+  CHECK(t->stats().connect_failures == 0);  // still waiting for the CONNACK
+  REQUIRE(wait_for([&] { return t->stats().connect_failures >= 1; }, 3s));
+  CHECK(t->stats().last_connect_error ==
+        "cannot reach broker 127.0.0.1:" + std::to_string(silent.port()) + ": timeout: no answer within 1 s");
+  REQUIRE(wait_for([&] { return t->stats().connect_failures >= 2; }, 4s));
+  CHECK(t->stats().connects == 0);
+}
+
+TEST_CASE("mqtt: flush() is false for a client that never connected, even with nothing published") {
+  swarmloc::test::UnreachablePort closed;
+  auto t = unreachable("127.0.0.1", closed.port());
+  CHECK_FALSE(t->flush(300ms));
+  CHECK(t->stats().outbox_size == 0);
 }
 
 TEST_CASE("mqtt: measurements from a unit reach the base on swarmloc/<swarm>/<unit>/measurement") {

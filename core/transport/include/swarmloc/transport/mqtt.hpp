@@ -21,6 +21,13 @@
 // without a restart, but it is counted (stats().auth_failures / tls_failures) with the reason in
 // stats().last_connect_error; `swarmloc unit` and `swarmloc base` stop on it when they have
 // never been connected (a misconfigured unit says so instead of waiting forever).
+//
+// Reaching the broker: every failed attempt is counted (stats().connect_failures) with its
+// reason in stats().last_connect_error, "cannot reach broker <host>:<port>: <reason>", the
+// reason one of "connection refused", "unknown host '<host>' (DNS: ...)", "timeout: ...", or the
+// system's words for anything else (host unreachable, ...); stats().retry_delay_s is the
+// back-off before the next attempt. The network thread retries for as long as the transport
+// lives; deciding when to give up is the caller's (transport.connect_timeout_s in the apps).
 #pragma once
 
 #include <chrono>
@@ -43,8 +50,11 @@ struct MqttConfig {
   bool clean_session = false;
   std::size_t outbox_capacity = 1024; // unacknowledged messages kept; beyond: oldest dropped, counted
   std::size_t inbox_capacity = 4096;  // received, not yet polled; beyond: oldest dropped, counted
-  unsigned reconnect_delay_s = 1;     // libmosquitto's reconnect back-off (whole seconds)
-  unsigned reconnect_delay_max_s = 4;
+  unsigned reconnect_delay_s = 1;     // back-off before the first retry, doubled per failed attempt ...
+  unsigned reconnect_delay_max_s = 4; // ... up to this (whole seconds); back to the first after a connection
+  // A connection attempt still without the broker's CONNACK after this long (a TCP SYN nobody
+  // answers, a port that accepts but is no MQTT broker) is abandoned as a timeout and retried.
+  unsigned attempt_timeout_s = 10;
   std::string username;               // optional broker credentials
   std::string password;               // never logged, never in an error message
   struct Tls {
@@ -106,7 +116,9 @@ class MqttTransport final : public Transport {
 
   // True once connected (and subscriptions acknowledged), false after `timeout`.
   bool wait_connected(std::chrono::milliseconds timeout);
-  // True once every published message was acknowledged by the broker.
+  // True once every published message was acknowledged by the broker, false after `timeout`.
+  // Never true without a connection having been made: an empty outbox of a client that never
+  // reached the broker delivered nothing (its subscriptions were never made either).
   bool flush(std::chrono::milliseconds timeout);
 
   struct Impl;

@@ -32,6 +32,8 @@ struct TransportStats {
   std::uint64_t auth_failures = 0;  // connections the broker refused for the credentials (CONNACK 4/5)
   std::uint64_t tls_failures = 0;   // TLS errors while connecting (certificate not verified, ...)
   std::string last_connect_error;   // why the newest failed connection attempt failed (no secrets)
+  std::uint64_t connect_failures = 0;  // connection attempts that did not end in a connection
+  unsigned retry_delay_s = 0;       // back-off before the next attempt (while not connected)
   // Subscriptions the broker refused (SUBACK 0x80, MQTT 3.1.1 §3.9.3: its ACL may not let this
   // client read the topic; Mosquitto's acl_file filters deliveries instead, other brokers refuse).
   std::uint64_t subscriptions_refused = 0;
