@@ -60,6 +60,8 @@ hal::Status BaseConfig::validate() const {
   if (transport_kind != "in_process" && transport_kind != "mqtt")
     return bad("transport.kind", fmt::format("'{}' unknown (in_process, mqtt)", transport_kind));
   if (port < 1 || port > 65535) return bad("transport.port", "must be in 1..65535");
+  if (!(connect_timeout_s >= 0 && std::isfinite(connect_timeout_s)))
+    return bad("transport.connect_timeout_s", "must be >= 0 (seconds without a first connection; 0 = wait forever)");
   SWARMLOC_TRY(transport::check_credentials(credentials, src + ": transport"));
   if (!(rate_hz > 0 && rate_hz <= 100)) return bad("rate_hz", "must be in (0, 100]");
   if (!(window_s > 0)) return bad("window_s", "must be > 0");
@@ -116,11 +118,11 @@ static hal::Result<BaseConfig> parse_base_config_throwing(std::string_view yaml_
     if (const auto t = root["transport"]) {
       static const std::set<std::string> kTransport{"kind",      "host",     "port",        "username",
                                                     "password",  "password_file", "ca_file", "cert_file",
-                                                    "key_file",  "tls_version", "verify_hostname"};
+                                                    "key_file",  "tls_version", "verify_hostname", "connect_timeout_s"};
       for (const auto& kv : t)
         if (const auto k = kv.first.as<std::string>(); !kTransport.count(k))
           return bad("transport." + k, "unknown key (kind, host, port, username, password, password_file, ca_file, "
-                                       "cert_file, key_file, tls_version, verify_hostname)");
+                                       "cert_file, key_file, tls_version, verify_hostname, connect_timeout_s)");
       key = "transport.kind";
       if (t["kind"]) c.transport_kind = t["kind"].as<std::string>();
       key = "transport.host";
@@ -137,6 +139,8 @@ static hal::Result<BaseConfig> parse_base_config_throwing(std::string_view yaml_
       }
       key = "transport.verify_hostname";
       if (t["verify_hostname"]) cr.tls.verify_hostname = t["verify_hostname"].as<bool>();
+      key = "transport.connect_timeout_s";
+      if (t["connect_timeout_s"]) c.connect_timeout_s = t["connect_timeout_s"].as<double>();
     }
     key = "rate_hz";
     if (root["rate_hz"]) c.rate_hz = root["rate_hz"].as<double>();

@@ -171,6 +171,8 @@ hal::Status UnitConfig::validate() const {
   if (transport.kind != "in_process" && transport.kind != "mqtt")
     return bad("transport.kind", fmt::format("'{}' unknown (in_process, mqtt)", transport.kind));
   if (transport.port < 1 || transport.port > 65535) return bad("transport.port", "must be in 1..65535");
+  if (!(transport.connect_timeout_s >= 0))
+    return bad("transport.connect_timeout_s", "must be >= 0 (seconds without a first connection; 0 = wait forever)");
   SWARMLOC_TRY(transport::check_credentials(transport.credentials(), src + ": transport"));
   if (servo_id < 0 || servo_id > 252) return bad("servo.id", "must be in 0..252");
   if (zero_step < 0 || zero_step > 4095) return bad("servo.zero_step", "must be in 0..4095");
@@ -221,7 +223,7 @@ static hal::Result<UnitConfig> parse_unit_config_throwing(std::string_view yaml_
 
   if (const auto t = root["transport"]) {
     SWARMLOC_CFG(r.only(t, "transport", {"kind", "host", "port", "username", "password", "password_file", "ca_file",
-                                         "cert_file", "key_file", "tls_version", "verify_hostname"}));
+                                         "cert_file", "key_file", "tls_version", "verify_hostname", "connect_timeout_s"}));
     SWARMLOC_CFG(r.get(t, "transport", "kind", c.transport.kind));
     SWARMLOC_CFG(r.get(t, "transport", "host", c.transport.host));
     SWARMLOC_CFG(r.get(t, "transport", "port", c.transport.port));
@@ -233,6 +235,7 @@ static hal::Result<UnitConfig> parse_unit_config_throwing(std::string_view yaml_
     SWARMLOC_CFG(r.get(t, "transport", "key_file", c.transport.tls.key_file));
     SWARMLOC_CFG(r.get(t, "transport", "tls_version", c.transport.tls.version));
     SWARMLOC_CFG(r.get(t, "transport", "verify_hostname", c.transport.tls.verify_hostname));
+    SWARMLOC_CFG(r.get(t, "transport", "connect_timeout_s", c.transport.connect_timeout_s));
   }
   auto endpoint = [&](const YAML::Node& n, const std::string& key, Endpoint& out) -> std::optional<hal::Error> {
     std::string text;

@@ -139,6 +139,25 @@ TEST_CASE("base.yaml errors name the file and key") {
   CHECK(ok->slot_s == Approx(0.25));
 }
 
+TEST_CASE("base.yaml transport.connect_timeout_s: 30 s unless given, 0 waits forever, a bad value names file and key") {
+  const std::string units = "units: [{id: S1}]\n";
+  auto d = base::parse_base_config(units, "base.yaml");
+  REQUIRE(d.ok());
+  CHECK(d->connect_timeout_s == Approx(30.0));
+  auto z = base::parse_base_config("transport: {kind: mqtt, connect_timeout_s: 0}\n" + units, "base.yaml");
+  REQUIRE(z.ok());
+  CHECK(z->connect_timeout_s == 0.0);
+  auto f = base::parse_base_config("transport: {connect_timeout_s: 2.5}\n" + units, "base.yaml");
+  REQUIRE(f.ok());
+  CHECK(f->connect_timeout_s == Approx(2.5));
+  for (const std::string bad : {"-1", "soon", ".inf", "[1, 2]"}) {
+    auto c = base::parse_base_config("transport: {connect_timeout_s: " + bad + "}\n" + units, "base.yaml");
+    INFO(bad);
+    REQUIRE_FALSE(c.ok());
+    CHECK_THAT(c.error().message, Catch::Contains("base.yaml: transport.connect_timeout_s"));
+  }
+}
+
 TEST_CASE("the base counts every measurement once, drops duplicates and publishes poses and schedules") {
   hal::ManualClock clock;
   auto bus = transport::InProcessBus::create();

@@ -84,6 +84,24 @@ TEST_CASE("a unit config without targets or unit id is refused") {
   CHECK_THAT(r2.error().message, Catch::Contains("u.yaml: unit"));
 }
 
+TEST_CASE("transport.connect_timeout_s: 30 s unless given, 0 waits forever, a bad value names file and key") {
+  auto d = parse_unit_config(kGood, "unit.yaml");
+  REQUIRE(d.ok());
+  CHECK(d->transport.connect_timeout_s == Approx(30.0));
+  for (const auto& [text, seconds] : std::vector<std::pair<std::string, double>>{{"0", 0.0}, {"2.5", 2.5}, {"600", 600.0}}) {
+    auto c = parse_unit_config(with("port: 1884}", "port: 1884, connect_timeout_s: " + text + "}"), "unit.yaml");
+    INFO(text);
+    REQUIRE(c.ok());
+    CHECK(c->transport.connect_timeout_s == Approx(seconds));
+  }
+  for (const std::string bad : {"-1", "soon", ".nan", "[1, 2]"}) {
+    auto c = parse_unit_config(with("port: 1884}", "port: 1884, connect_timeout_s: " + bad + "}"), "unit.yaml");
+    INFO(bad);
+    REQUIRE_FALSE(c.ok());
+    CHECK_THAT(c.error().message, Catch::Contains("unit.yaml: transport.connect_timeout_s"));
+  }
+}
+
 TEST_CASE("endpoint strings: scheme, path and parameters") {
   auto e = runtime::parse_endpoint("serial:/dev/ttyUSB0?baud=57600&latency=1", "servo.endpoint");
   REQUIRE(e.ok());

@@ -7,6 +7,7 @@
 // base.yaml:
 //   swarm: lab
 //   transport: {kind: mqtt, host: 127.0.0.1, port: 1883}
+//              # connect_timeout_s: 30 (give up without a first connection after; 0 = never)
 //              # broker security (docs/security.md): username: base, password_file: secrets/base,
 //              # ca_file: ca.crt, [cert_file, key_file, tls_version, verify_hostname]
 //   estimator: {plugin: gaussian, params: {}}
@@ -58,6 +59,7 @@ struct BaseConfig {
   std::string host = "127.0.0.1";
   int port = 1883;
   transport::MqttCredentials credentials;  // transport.username, password_file, ca_file, ... (paths as written)
+  double connect_timeout_s = 30;           // transport.connect_timeout_s: no first connection within it stops the base; 0 = never
   estimator::EstimatorSelection estimator;
   double rate_hz = 1.0;
   double window_s = 60.0;

@@ -5,6 +5,7 @@
 //   unit: S1
 //   swarm: lab
 //   transport: {kind: mqtt, host: 127.0.0.1, port: 1883}     # or in_process (sim only)
+//              # connect_timeout_s: 30 (give up without a first connection after; 0 = never)
 //              # broker security (docs/security.md): username: S1, password_file: secrets/S1,
 //              # ca_file: ca.crt, [cert_file, key_file, tls_version, verify_hostname]
 //   servo:  {endpoint: "serial:/dev/swarmloc/dxl?baud=1000000", id: 1, zero_step: 2037}
@@ -71,6 +72,9 @@ struct TransportConfig {
   // (transport::apply_credentials), so a missing file is named with its key then.
   std::string password_file;
   transport::MqttConfig::Tls tls;  // keys ca_file, cert_file, key_file, tls_version, verify_hostname
+  // `swarmloc unit` stops when no connection was made within this long (0: waits forever);
+  // once connected it retries through any outage.
+  double connect_timeout_s = 30;
   [[nodiscard]] transport::MqttCredentials credentials() const { return {username, password, password_file, tls}; }
 };
 
