@@ -15,7 +15,7 @@ enum ExitCode : int {
   kExitOk = 0,
   kExitFailure = 1,   // the operation failed (device error, bad input data)
   kExitUsage = 2,     // bad command line (CLI11 also uses 2 here... see main.cpp)
-  kExitNoDevice = 3,  // the device or file could not be opened
+  kExitNoDevice = 3,  // the device or file could not be opened, or the MQTT broker never reached
 };
 
 // Ends the subcommand with `code` (caught in main; CLI11 prints nothing for it).

@@ -103,7 +103,7 @@ void run(const BaseOptions& o) {
   }
   auto& clock = hal::SystemClock::instance();
   base::BaseStation station(*cfg, std::move(est).value(), **mq, clock, log);
-  BrokerWatch watch(kCmd, mc.username);
+  BrokerWatch watch(kCmd, mc, std::chrono::duration<double>(cfg->connect_timeout_s));
   RejectionLog rejections;
   if (auto s = station.start(); !s) {
     print_error(o.json, kCmd, s.error());
@@ -118,9 +118,11 @@ void run(const BaseOptions& o) {
     // Wait on the transport, not on a sleep: measurements are taken in as they arrive.
     const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - clock.now());
     (*mq)->poll(std::clamp(wait, std::chrono::milliseconds(0), std::chrono::milliseconds(100)));
-    if (auto e = watch.check(**mq, log)) {
-      print_error(o.json, kCmd, *e);
-      exit_with(kExitFailure);
+    // The unit's rules (broker_watch.hpp): unreachable reasons logged, refused credentials and
+    // no connection within transport.connect_timeout_s stop the base before its first connection.
+    if (auto stop = watch.check(**mq, log)) {
+      print_error(o.json, kCmd, stop->error);
+      exit_with(stop->exit_code);
     }
     rejections.check((*mq)->stats(), station.stats(), log);
   }
@@ -140,8 +142,16 @@ void run(const BaseOptions& o) {
   nlohmann::json j{{"received", st.received},       {"accepted", st.accepted}, {"duplicates", st.duplicates},
                    {"stale", st.stale},             {"unknown_unit", st.unknown_unit}, {"solves", st.solves},
                    {"poses_published", st.poses_published}, {"schedules_published", st.schedules_published},
-                   {"connects", ts.connects}, {"rejected", rejected}, {"auth_failures", ts.auth_failures},
+                   {"connected", ts.connects > 0}, {"connects", ts.connects}, {"connect_failures", ts.connect_failures},
+                   {"rejected", rejected}, {"auth_failures", ts.auth_failures},
                    {"tls_failures", ts.tls_failures}, {"units", units}};
+  if (!ts.last_connect_error.empty()) j["last_connect_error"] = ts.last_connect_error;
+  // A run that never reached the broker heard nothing and published nothing: exit 3, as when
+  // transport.connect_timeout_s ends the wait, not 0 with empty statistics.
+  if (auto e = watch.never_connected(**mq)) {
+    print_error(o.json, kCmd, hal::to_string(e->kind), e->describe(), j);
+    exit_with(kExitNoDevice);
+  }
   if (o.json)
     print_json(j, true);
   else

@@ -72,7 +72,7 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   if (!mq) fail(o, mq.error(), kExitNoDevice);
   auto* mqtt = mq->get();
   std::unique_ptr<transport::Transport> transport = std::move(mq).value();
-  BrokerWatch watch(kCmd, mc.username);
+  BrokerWatch watch(kCmd, mc, std::chrono::duration<double>(cfg.transport.connect_timeout_s));
 
   runtime::UnitRuntime rt(cfg, devices, *transport, clock, log);
   if (auto s = rt.configure(); !s) fail(o, s.error(), kExitFailure);
@@ -89,25 +89,44 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
     const auto wake = std::min({*next, end, wall.now() + std::chrono::milliseconds(50)});
     if (wake > wall.now()) wall.sleep_until(wake);
     advance();
-    // Refused credentials or a broker certificate that does not verify: stop before the first
-    // connection (a misconfigured unit says so), keep retrying after one (the broker may be
-    // being re-keyed); either way the reason is logged once per new failure.
-    if (auto e = watch.check(*mqtt, log)) fail(o, *e, kExitFailure);
+    // Each failed connection attempt is logged with host, port and reason. Refused credentials
+    // or a broker certificate that does not verify stop the unit before the first connection
+    // (a misconfigured unit says so), and so does no connection within
+    // transport.connect_timeout_s; after one it keeps retrying (an outage, a re-keyed broker).
+    if (auto stop = watch.check(*mqtt, log)) fail(o, stop->error, stop->exit_code);
   }
-  // Everything published is handed to the broker before the process goes.
-  const bool flushed = mqtt->flush(std::chrono::seconds(10));
+  // Everything published is handed to the broker before the process goes; a unit that never
+  // reached it has nothing to wait for (and an empty outbox is no proof of delivery).
+  const bool ever_connected = transport->stats().connects > 0;
+  const bool flushed = ever_connected && mqtt->flush(std::chrono::seconds(10));
   rt.stop();
   const auto& st = rt.stats();
+  const auto ts = transport->stats();
   nlohmann::json j{{"unit", cfg.unit},         {"epoch", rt.epoch()},          {"measurements", st.measurements},
                    {"frames", st.frames},        {"lidar_readings", st.lidar_readings},
-                   {"device_errors", st.device_errors}, {"recoveries", st.recoveries}, {"flushed", flushed},
-                   {"outbox_dropped", transport->stats().outbox_dropped},
-                   {"auth_failures", transport->stats().auth_failures}, {"tls_failures", transport->stats().tls_failures}};
-  if (o.json)
-    print_json(j, true);
-  else
-    fmt::print("unit {}: {} measurements published ({} frames), outbox {}\n", cfg.unit, st.measurements, st.frames,
-               flushed ? "flushed" : "NOT flushed");
+                   {"device_errors", st.device_errors}, {"recoveries", st.recoveries},
+                   {"connected", ever_connected}, {"connects", ts.connects}, {"connect_failures", ts.connect_failures},
+                   {"flushed", flushed},         {"unacknowledged", ts.outbox_size},
+                   {"outbox_dropped", ts.outbox_dropped},
+                   {"auth_failures", ts.auth_failures}, {"tls_failures", ts.tls_failures}};
+  if (!ts.last_connect_error.empty()) j["last_connect_error"] = ts.last_connect_error;
+  // Not delivered is a failed run: never connected exits 3 (like a device that cannot be
+  // opened), connected but messages left unacknowledged exits 1.
+  std::optional<hal::Error> undelivered = watch.never_connected(*mqtt);
+  if (!undelivered && !flushed)
+    undelivered = hal::make_error(hal::ErrorKind::timeout,
+                                  fmt::format("mqtt: {} message(s) not acknowledged by broker {} within 10 s after the run",
+                                              ts.outbox_size, watch.broker()));
+  if (!o.json)
+    fmt::print("unit {}: {} measurements published ({} frames), {}\n", cfg.unit, st.measurements, st.frames,
+               !ever_connected ? "never connected to the broker"
+               : flushed       ? "outbox flushed"
+                               : fmt::format("outbox NOT flushed ({} unacknowledged)", ts.outbox_size));
+  if (undelivered) {
+    print_error(o.json, kCmd, hal::to_string(undelivered->kind), undelivered->describe(), j);
+    exit_with(ever_connected ? kExitFailure : kExitNoDevice);
+  }
+  if (o.json) print_json(j, true);
 }
 
 // Real devices: the endpoints' backends (termios, i2c-dev / MCP2221, libgpiod, V4L2), on the

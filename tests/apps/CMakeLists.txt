@@ -20,3 +20,8 @@ swarmloc_add_test(test_faults_mqtt
 target_include_directories(test_faults_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_faults_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
+if(MOSQUITTO_FOUND)
+# A broker that is not there (refused loopback port, a .invalid host name): no broker needed.
+swarmloc_add_test(test_broker_reach SOURCES test_broker_reach.cpp LIBS nlohmann_json::nlohmann_json LABELS mqtt)
+add_dependencies(test_broker_reach swarmloc)
+endif()
