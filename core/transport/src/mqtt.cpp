@@ -177,6 +177,13 @@ struct MqttTransport::Impl {
       case MOSQ_ERR_CONN_REFUSED:
         why = "the broker refused the connection";
         break;
+#if LIBMOSQUITTO_VERSION_NUMBER >= 2000000
+      case MOSQ_ERR_KEEPALIVE:
+        // libmosquitto's own give-up on a connection that stays silent past keepalive_s: when
+        // it beats attempt_timeout_s to it, it is the same timeout.
+        why = fmt::format("timeout: no answer within {} s", config.keepalive_s);
+        break;
+#endif
       default:
         why = mosquitto_strerror(rc);
     }
