@@ -152,6 +152,24 @@ TEST_CASE("mqtt: flush() is false for a client that never connected, even with n
   CHECK(t->stats().outbox_size == 0);
 }
 
+TEST_CASE("mqtt: flush() is false while what was published during an outage is unacknowledged, true once it is") {
+  Broker broker;
+  REQUIRE_BROKER(broker);
+  auto s1 = client(broker, "S1");
+  REQUIRE(s1->wait_connected(3s));
+  broker.stop();
+  REQUIRE(wait_for([&] { return !s1->connected(); }, 3s));
+  REQUIRE(s1->publish(meas("S1", 0)).ok());
+  CHECK_FALSE(s1->flush(300ms));
+  CHECK(s1->stats().outbox_size == 1);
+  // Connected before: the outage is retried (refused meanwhile) and the outbox goes after it.
+  REQUIRE(wait_for([&] { return s1->stats().connect_failures >= 1; }, 3s));
+  CHECK_THAT(s1->stats().last_connect_error, Catch::EndsWith(": connection refused"));
+  REQUIRE(broker.start());
+  CHECK(s1->flush(6s));
+  CHECK(s1->stats().connects == 2);
+}
+
 TEST_CASE("mqtt: measurements from a unit reach the base on swarmloc/<swarm>/<unit>/measurement") {
   Broker broker;
   REQUIRE_BROKER(broker);
