@@ -379,8 +379,6 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
                                    });
   mosquitto_message_callback_set(
       impl->mosq, [](mosquitto*, void* obj, const mosquitto_message* m) { impl_of(obj)->on_message(m); });
-  mosquitto_reconnect_delay_set(impl->mosq, std::max(1u, config.reconnect_delay_s),
-                                std::max(config.reconnect_delay_s, config.reconnect_delay_max_s), true);
   mosquitto_log_callback_set(impl->mosq,
                              [](mosquitto*, void* obj, int level, const char* text) { impl_of(obj)->on_log(level, text); });
   if (!config.username.empty()) {
