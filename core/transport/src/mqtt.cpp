@@ -435,6 +435,18 @@ hal::Status MqttTransport::publish(const Message& message) {
   if (!payload) return std::move(payload).error();
   Impl& d = *impl_;
   std::lock_guard lock(d.mutex);
+  const MessageKind kind = kind_of(message);
+  if (kind == MessageKind::time_request || kind == MessageKind::time_reply) {
+    // A time exchange is worth something only now: QoS 0, never queued or resent (a request
+    // resent after an outage would only measure the outage), and refused while disconnected.
+    if (!d.is_connected)
+      return hal::make_error(hal::ErrorKind::disconnected, fmt::format("mqtt: {}: not connected to the broker", to_string(kind)));
+    const std::string topic = topic_for(d.config.swarm, header_of(message).unit, kind);
+    const int rc = mosquitto_publish(d.mosq, nullptr, topic.c_str(), static_cast<int>(payload->size()), payload->data(), 0, false);
+    if (rc != MOSQ_ERR_SUCCESS) return mosq_error("publish " + topic, rc);
+    ++d.stats.published;
+    return {};
+  }
   if (d.outbox.size() >= d.config.outbox_capacity) {
     // Bounded memory during a long outage: the oldest unacknowledged message goes first
     // (counted), the receiver sees it as a gap in the sequence.
