@@ -144,7 +144,9 @@ void open_session(const Options& o, Session& s) {
     if (colon == std::string::npos || colon == 0)
       throw CLI::ValidationError("--power-gpio", "'" + o.power_gpio + "' is not CHIP:LINE (e.g. gpiochip0:17)");
     const auto line = static_cast<unsigned>(parse_integer(o.power_gpio.substr(colon + 1), 0, 1023, "--power-gpio"));
-    auto g = hal::sys::open_gpio_line(o.power_gpio.substr(0, colon), line, "swarmloc-lidar");
+    // Requested driving the unit on: the line never drops to its pull on the way.
+    auto g = hal::sys::open_gpio_line(o.power_gpio.substr(0, colon), line, "swarmloc-lidar", false,
+                                      hal::sys::GpioStart::active);
     if (!g) fail(o, g.error(), kExitNoDevice);
     s.owned_power = std::move(*g);
     s.power = s.owned_power.get();
@@ -169,7 +171,7 @@ void do_probe(const Options& o, bool info) {
   Session s;
   open_session(o, s);
   if (s.power) {
-    // Power the unit (a released POWER_EN would also power it, through its pull-up).
+    // Power the unit (already requested active; a released POWER_EN would also power it, through its pull-up).
     if (auto p = s.power->set_active(true); !p) fail(o, p.error(), kExitNoDevice);
     s.clock->sleep_for(s.dev->config().startup_time);
   }

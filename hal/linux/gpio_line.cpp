@@ -19,18 +19,18 @@ class GpiodKernelLine final : public GpiodLineKernel {
   GpiodKernelLine(const GpiodKernelLine&) = delete;
   GpiodKernelLine& operator=(const GpiodKernelLine&) = delete;
   ~GpiodKernelLine() override {
-    // Closing the chip releases every line requested through it.
+    // Closing the chip ends the request; the kernel leaves the pin's direction and level.
     gpiod_chip_close(chip_);
   }
 
-  Status request_input() override {
-    if (gpiod_line_request_input_flags(line_, consumer_.c_str(), flags()) != 0)
-      return request_error("input", errno);
+  Status request_as_is() override {
+    const gpiod_line_request_config config{consumer_.c_str(), GPIOD_LINE_REQUEST_DIRECTION_AS_IS, flags()};
+    if (gpiod_line_request(line_, &config, 0) != 0) return request_error("as it is", errno);
     return {};
   }
   Status request_output(bool active) override {
     if (gpiod_line_request_output_flags(line_, consumer_.c_str(), flags(), active ? 1 : 0) != 0)
-      return request_error("output", errno);
+      return request_error("an output", errno);
     return {};
   }
   Status set_value(bool active) override {
@@ -38,19 +38,38 @@ class GpiodKernelLine final : public GpiodLineKernel {
       return errno_error("cannot set " + name_, errno);
     return {};
   }
-  void release() override { gpiod_line_release(line_); }
+  Status set_input() override { return set_config(GPIOD_LINE_REQUEST_DIRECTION_INPUT, 0, "an input"); }
+  Status set_output(bool active) override {
+    return set_config(GPIOD_LINE_REQUEST_DIRECTION_OUTPUT, active ? 1 : 0, "an output");
+  }
+  [[nodiscard]] bool is_output() const override {
+    // The cached line info may predate the request; refresh it (GPIO_GET_LINEINFO_IOCTL).
+    (void)gpiod_line_update(line_);
+    return gpiod_line_direction(line_) == GPIOD_LINE_DIRECTION_OUTPUT;
+  }
   [[nodiscard]] std::string name() const override { return name_; }
 
  private:
   [[nodiscard]] int flags() const { return active_low_ ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0; }
 
-  Error request_error(const char* direction, int err) const {
+  Status set_config(int direction, int value, const char* what) {
+    if (gpiod_line_set_config(line_, direction, flags(), value) == 0) return {};
+    const int err = errno;
+    // GPIOHANDLE_SET_CONFIG_IOCTL arrived in Linux 5.5; older kernels answer EINVAL/ENOTTY.
+    if (err == EINVAL || err == ENOTTY)
+      return Error{ErrorKind::unsupported, err,
+                   "cannot turn " + name_ + " into " + what +
+                       " while holding it (needs Linux >= 5.5: GPIOHANDLE_SET_CONFIG_IOCTL)"};
+    return errno_error("cannot turn " + name_ + " into " + std::string(what), err);
+  }
+
+  Error request_error(const char* how, int err) const {
     if (err == EBUSY) {
       const char* holder = gpiod_line_consumer(line_);
       return Error{ErrorKind::busy, err,
                    name_ + " is in use by '" + (holder ? holder : "another process") + "'"};
     }
-    return errno_error(std::string("cannot request ") + name_ + " as " + direction, err);
+    return errno_error(std::string("cannot request ") + name_ + " as " + how, err);
   }
 
   gpiod_chip* chip_;
@@ -60,69 +79,59 @@ class GpiodKernelLine final : public GpiodLineKernel {
   std::string name_;
 };
 
+// The line stays requested for the object's lifetime; every change of direction or level is
+// made on the held request, and destruction leaves the level as it is (no release to input).
 class GpiodOutputLine final : public GpioLine {
  public:
   explicit GpiodOutputLine(std::unique_ptr<GpiodLineKernel> kernel) : kernel_(std::move(kernel)) {}
-  ~GpiodOutputLine() override {
-    if (requested_) kernel_->release();
-  }
 
-  Status init() {
-    SWARMLOC_TRY(kernel_->request_input());
-    requested_ = true;
+  Status init(GpioStart start) {
+    if (start == GpioStart::as_is) {
+      SWARMLOC_TRY(kernel_->request_as_is());
+      driving_ = kernel_->is_output();
+      return {};
+    }
+    SWARMLOC_TRY(kernel_->request_output(start == GpioStart::active));
+    driving_ = true;
     return {};
   }
 
   Status set_active(bool active) override {
     if (driving_) return kernel_->set_value(active);
-    // A v1 line request fixes the direction: switching means releasing and requesting
-    // again, with the wanted level as the initial value so the line never glitches.
-    if (requested_) kernel_->release();
-    requested_ = false;
-    if (auto r = kernel_->request_output(active); !r) {
-      (void)reacquire_input();  // try not to lose the line; the first error is the one reported
-      return r;
-    }
-    requested_ = true;
+    SWARMLOC_TRY(kernel_->set_output(active));
     driving_ = true;
     return {};
   }
 
   Status release() override {
-    if (!driving_ && requested_) return {};  // already an input
-    if (requested_) kernel_->release();
-    requested_ = false;
+    if (!driving_) return {};
+    SWARMLOC_TRY(kernel_->set_input());
     driving_ = false;
-    return reacquire_input();
-  }
-
-  [[nodiscard]] std::string describe() const override {
-    return "gpiod " + kernel_->name() + (driving_ ? " (output)" : " (released)");
-  }
-
- private:
-  Status reacquire_input() {
-    SWARMLOC_TRY(kernel_->request_input());
-    requested_ = true;
     return {};
   }
 
+  [[nodiscard]] std::string describe() const override {
+    return "gpiod " + kernel_->name() + (driving_ ? " (output)" : " (input, not driven)");
+  }
+
+ private:
   std::unique_ptr<GpiodLineKernel> kernel_;
-  bool requested_ = false;
   bool driving_ = false;
 };
 
 }  // namespace
 
-Result<std::unique_ptr<GpioLine>> make_gpiod_line(std::unique_ptr<GpiodLineKernel> kernel) {
+Result<std::unique_ptr<GpioLine>> make_gpiod_line(std::unique_ptr<GpiodLineKernel> kernel,
+                                                  GpioStart start) {
   if (!kernel) return make_error(ErrorKind::invalid_argument, "no gpiod line");
   auto line = std::make_unique<GpiodOutputLine>(std::move(kernel));
-  SWARMLOC_TRY(line->init());
+  SWARMLOC_TRY(line->init(start));
   return std::unique_ptr<GpioLine>(std::move(line));
 }
 
 Result<std::unique_ptr<GpioLine>> open_gpio_line(const std::string& chip, unsigned offset,
-                                                 const std::string& consumer, bool active_low) {
+                                                 const std::string& consumer, bool active_low,
+                                                 GpioStart start) {
   if (chip.empty()) return make_error(ErrorKind::invalid_argument, "GPIO chip name is empty");
   if (consumer.empty())
     return make_error(ErrorKind::invalid_argument, "GPIO consumer label is empty");
@@ -154,7 +163,7 @@ Result<std::unique_ptr<GpioLine>> open_gpio_line(const std::string& chip, unsign
   std::string name = chip_name + " line " + std::to_string(offset);
   if (active_low) name += " (active-low)";
   return make_gpiod_line(
-      std::make_unique<GpiodKernelLine>(c, l, consumer, active_low, std::move(name)));
+      std::make_unique<GpiodKernelLine>(c, l, consumer, active_low, std::move(name)), start);
 }
 
 }  // namespace swarmloc::hal::sys

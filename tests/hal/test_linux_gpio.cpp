@@ -11,92 +11,150 @@ using namespace swarmloc::hal::sys;
 
 namespace {
 
-struct LineLog {
-  std::vector<std::string> calls;
+// The pin as the kernel keeps it: a request does not change it unless it says so, and the
+// end of a request (the fake's destruction) leaves it exactly as it is.
+struct Pin {
+  Pin() = default;
+  Pin(bool driven_, bool level_) : driven(driven_), level(level_) {}
+  bool driven = false;  // output
+  bool level = false;   // logical level while driven
   bool requested = false;
-  int fail_output_errno = 0;
+  std::vector<std::string> calls;
+  int fail_config_errno = 0;
 };
 
 class FakeLine final : public GpiodLineKernel {
  public:
-  explicit FakeLine(LineLog& log) : log_(log) {}
-  Status request_input() override {
-    REQUIRE_FALSE(log_.requested);  // libgpiod v1 refuses a second request of a held line
-    log_.calls.push_back("input");
-    log_.requested = true;
+  explicit FakeLine(Pin& pin) : pin_(pin) {}
+  ~FakeLine() override {
+    pin_.calls.push_back("close");
+    pin_.requested = false;
+  }
+  Status request_as_is() override {
+    REQUIRE_FALSE(pin_.requested);  // libgpiod v1 refuses a second request of a held line
+    pin_.calls.push_back("request as-is");
+    pin_.requested = true;
     return {};
   }
   Status request_output(bool active) override {
-    REQUIRE_FALSE(log_.requested);
-    if (log_.fail_output_errno != 0) {
-      log_.calls.push_back("output failed");
-      return errno_error("request", log_.fail_output_errno);
-    }
-    log_.calls.push_back(active ? "output 1" : "output 0");
-    log_.requested = true;
+    REQUIRE_FALSE(pin_.requested);
+    pin_.calls.push_back(active ? "request output 1" : "request output 0");
+    pin_.requested = pin_.driven = true;
+    pin_.level = active;
     return {};
   }
   Status set_value(bool active) override {
-    REQUIRE(log_.requested);
-    log_.calls.push_back(active ? "set 1" : "set 0");
+    REQUIRE(pin_.requested);
+    REQUIRE(pin_.driven);  // gpiod_line_set_value on an input fails in the kernel
+    pin_.calls.push_back(active ? "set 1" : "set 0");
+    pin_.level = active;
     return {};
   }
-  void release() override {
-    REQUIRE(log_.requested);
-    log_.calls.push_back("release");
-    log_.requested = false;
+  Status set_input() override {
+    REQUIRE(pin_.requested);
+    if (pin_.fail_config_errno != 0) return errno_error("set_config", pin_.fail_config_errno);
+    pin_.calls.push_back("config input");
+    pin_.driven = false;
+    return {};
   }
+  Status set_output(bool active) override {
+    REQUIRE(pin_.requested);
+    if (pin_.fail_config_errno != 0) return errno_error("set_config", pin_.fail_config_errno);
+    pin_.calls.push_back(active ? "config output 1" : "config output 0");
+    pin_.driven = true;
+    pin_.level = active;
+    return {};
+  }
+  [[nodiscard]] bool is_output() const override { return pin_.driven; }
   [[nodiscard]] std::string name() const override { return "gpiochip9 line 4"; }
 
  private:
-  LineLog& log_;
+  Pin& pin_;
 };
 
 using Calls = std::vector<std::string>;
 
+std::unique_ptr<GpioLine> open_fake(Pin& pin, GpioStart start) {
+  auto line = make_gpiod_line(std::make_unique<FakeLine>(pin), start);
+  REQUIRE(line.ok());
+  return std::move(line).value();
+}
+
 }  // namespace
 
-TEST_CASE("opening a gpiod line holds it as an input without driving it") {
-  LineLog log;
+TEST_CASE("opening a line 'as is' keeps the level a previous run left it driving") {
+  Pin pin{true, true};  // the last process powered the LiDAR and exited
+  auto line = open_fake(pin, GpioStart::as_is);
+  CHECK(pin.calls == Calls{"request as-is"});
+  CHECK(pin.driven);
+  CHECK(pin.level);
+  CHECK_THAT(line->describe(), Catch::Contains("gpiochip9 line 4") && Catch::Contains("output"));
+  REQUIRE(line->set_active(false).ok());  // already an output: only the value changes
+  CHECK(pin.calls == Calls{"request as-is", "set 0"});
+}
+
+TEST_CASE("opening at a configured level drives it from the request on") {
+  Pin pin;  // undriven: the pull decides until the request
+  auto line = open_fake(pin, GpioStart::active);
+  CHECK(pin.calls == Calls{"request output 1"});
+  CHECK(pin.driven);
+  CHECK(pin.level);
+  Pin other{true, true};
+  auto off = open_fake(other, GpioStart::inactive);
+  CHECK(other.calls == Calls{"request output 0"});
+  CHECK_FALSE(other.level);
+}
+
+TEST_CASE("closing a driven line leaves it driven at its level: a restart does not cut the power") {
+  Pin pin;
   {
-    auto line = make_gpiod_line(std::make_unique<FakeLine>(log));
-    REQUIRE(line.ok());
-    CHECK(log.calls == Calls{"input"});
-    CHECK_THAT((*line)->describe(), Catch::Contains("gpiochip9 line 4") && Catch::Contains("released"));
+    auto line = open_fake(pin, GpioStart::active);
+    REQUIRE(line->set_active(false).ok());
+    REQUIRE(line->set_active(true).ok());
   }
-  CHECK(log.calls == Calls{"input", "release"});  // destroyed: the line goes back
+  CHECK(pin.calls == Calls{"request output 1", "set 0", "set 1", "close"});
+  CHECK(pin.driven);
+  CHECK(pin.level);
+  // The next run opens it as it is and never drops it.
+  auto again = open_fake(pin, GpioStart::as_is);
+  CHECK(pin.driven);
+  CHECK(pin.level);
 }
 
-TEST_CASE("the first set_active re-requests the line as an output at the wanted level") {
-  LineLog log;
-  auto line = std::move(make_gpiod_line(std::make_unique<FakeLine>(log))).value();
-  REQUIRE(line->set_active(false).ok());
+TEST_CASE("release and re-drive change the held line's direction in place, never releasing it") {
+  Pin pin;
+  auto line = open_fake(pin, GpioStart::active);
+  REQUIRE(line->release().ok());
+  CHECK_FALSE(pin.driven);
+  CHECK(pin.requested);  // still ours: no window for another consumer
+  CHECK_THAT(line->describe(), Catch::Contains("not driven"));
+  REQUIRE(line->release().ok());  // idempotent
   REQUIRE(line->set_active(true).ok());
   REQUIRE(line->set_active(false).ok());
-  CHECK(log.calls == Calls{"input", "release", "output 0", "set 1", "set 0"});
-  CHECK_THAT(line->describe(), Catch::Contains("output"));
+  CHECK(pin.calls == Calls{"request output 1", "config input", "config output 1", "set 0"});
 }
 
-TEST_CASE("release hands the line back to its pull as an input, and is idempotent") {
-  LineLog log;
-  auto line = std::move(make_gpiod_line(std::make_unique<FakeLine>(log))).value();
+TEST_CASE("an input left by a previous run is turned into an output in place at the wanted level") {
+  Pin pin;
+  auto line = open_fake(pin, GpioStart::as_is);
+  CHECK_THAT(line->describe(), Catch::Contains("not driven"));
   REQUIRE(line->set_active(true).ok());
-  REQUIRE(line->release().ok());
-  REQUIRE(line->release().ok());
-  CHECK(log.calls == Calls{"input", "release", "output 1", "release", "input"});
-  REQUIRE(line->set_active(true).ok());  // and can drive again
-  CHECK(log.calls.back() == "output 1");
+  CHECK(pin.calls == Calls{"request as-is", "config output 1"});
+  CHECK(pin.level);
 }
 
-TEST_CASE("a refused output request reports the error and keeps the line as input") {
-  LineLog log;
-  auto line = std::move(make_gpiod_line(std::make_unique<FakeLine>(log))).value();
-  log.fail_output_errno = EBUSY;
+TEST_CASE("a refused direction change is reported and the line stays held as it was") {
+  Pin pin;
+  auto line = open_fake(pin, GpioStart::as_is);
+  pin.fail_config_errno = EINVAL;
   auto r = line->set_active(true);
   REQUIRE_FALSE(r.ok());
-  CHECK(r.error().kind == ErrorKind::busy);
-  CHECK(log.calls == Calls{"input", "release", "output failed", "input"});
-  CHECK(log.requested);
+  CHECK(pin.requested);
+  CHECK_FALSE(pin.driven);
+  CHECK(pin.calls == Calls{"request as-is"});
+  pin.fail_config_errno = 0;
+  REQUIRE(line->set_active(true).ok());  // a later attempt still works on the same request
+  CHECK(pin.driven);
 }
 
 TEST_CASE("opening a GPIO chip that does not exist names it") {

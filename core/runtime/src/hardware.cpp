@@ -104,7 +104,8 @@ HardwareOpeners HardwareOpeners::linux_defaults() {
     return std::unique_ptr<hal::I2cBus>(std::move(dev).value());
   };
   o.gpio = [](const GpioLineConfig& g) {
-    return hal::sys::open_gpio_line(g.chip, g.line, "swarmloc lidar POWER_EN", g.active_low);
+    return hal::sys::open_gpio_line(g.chip, g.line, "swarmloc lidar POWER_EN", g.active_low,
+                                    g.initial_active ? hal::sys::GpioStart::active : hal::sys::GpioStart::inactive);
   };
   o.video = [](const std::string& path) -> hal::Result<std::unique_ptr<hal::VideoSource>> {
     auto v = hal::sys::V4l2VideoSource::open(path);

@@ -53,6 +53,9 @@ struct GpioLineConfig {
   std::string chip;   // anything gpiod_chip_open_lookup takes: gpiochip0, /dev/gpiochip0, a label
   unsigned line = 0;  // offset on that chip
   bool active_low = false;
+  // The logical level the line is requested at, so opening never lets it fall to its pull.
+  // POWER_EN: active (unit powered), the level the driver sets first anyway.
+  bool initial_active = true;
 };
 
 struct TargetConfig {
