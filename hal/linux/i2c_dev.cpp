@@ -1,4 +1,4 @@
-// i2c-dev backend (DESIGN.md §3). The kernel ABI is in linux/i2c-dev.h and linux/i2c.h.
+// i2c-dev backend. The kernel ABI is in linux/i2c-dev.h and linux/i2c.h.
 #include "swarmloc/hal/linux/i2c_dev.hpp"
 
 #include <fcntl.h>
@@ -43,11 +43,6 @@ class KernelI2cDev final : public I2cDevKernel {
       return errno_error("I2C_FUNCS on " + path_, err);
     }
     return funcs;
-  }
-
-  Status set_timeout_10ms(unsigned long units) override {
-    if (::ioctl(fd_.get(), I2C_TIMEOUT, units) != 0) return errno_error("I2C_TIMEOUT on " + path_, errno);
-    return {};
   }
 
   Status rdwr(std::span<const I2cMessage> messages) override {
@@ -99,10 +94,11 @@ class I2cDevBus final : public I2cBus {
     if (write.empty() && read.empty() && (funcs_ & kI2cFuncSmbusQuick) == 0)
       return make_error(ErrorKind::unsupported,
                         kernel_->path() + " cannot send an empty (address-only) message");
+    // i2c-dev has no per-transfer timeout (see i2c_dev.hpp): the adapter driver bounds the
+    // transfer, and `timeout` is the caller's deadline, checked here only for sense.
     if (timeout <= Duration::zero())
       return make_error(ErrorKind::invalid_argument, "I2C timeout must be positive");
 
-    if (auto r = apply_timeout(timeout); !r) return r;
     // struct i2c_msg wants a mutable buffer even for writes; the kernel only reads it.
     write_copy_.assign(write.begin(), write.end());
     Status r = run(addr7, read, framing);
@@ -136,15 +132,6 @@ class I2cDevBus final : public I2cBus {
     return kernel_->rdwr(second);
   }
 
-  Status apply_timeout(Duration timeout) {
-    // I2C_TIMEOUT counts 10 ms units (converted to jiffies by the kernel); round up.
-    const auto units = static_cast<unsigned long>((timeout.count() + 9'999'999) / 10'000'000);
-    if (units == timeout_units_) return {};
-    SWARMLOC_TRY(kernel_->set_timeout_10ms(units));
-    timeout_units_ = units;
-    return {};
-  }
-
   static std::string what(std::uint8_t addr7, std::size_t w, std::size_t r, I2cFraming framing) {
     std::string s = "transfer to " + hex_addr(addr7) + " (write " + std::to_string(w) +
                     ", read " + std::to_string(r);
@@ -154,7 +141,6 @@ class I2cDevBus final : public I2cBus {
 
   std::unique_ptr<I2cDevKernel> kernel_;
   unsigned long funcs_;
-  unsigned long timeout_units_ = 0;  // 0: not set by us yet (the adapter default applies)
   std::vector<std::uint8_t> write_copy_;
 };
 

@@ -21,7 +21,6 @@ struct Recorded {
 
 struct KernelLog {
   std::vector<std::vector<Recorded>> transactions;  // one entry per I2C_RDWR call
-  std::vector<unsigned long> timeouts;
   std::deque<int> fail_errno;                        // errno for the next rdwr calls (0 = ok)
   std::uint8_t read_fill = 0xA5;
 };
@@ -30,10 +29,6 @@ class FakeKernel final : public I2cDevKernel {
  public:
   FakeKernel(KernelLog& log, unsigned long funcs) : log_(log), funcs_(funcs) {}
   Result<unsigned long> functionality() override { return funcs_; }
-  Status set_timeout_10ms(unsigned long units) override {
-    log_.timeouts.push_back(units);
-    return {};
-  }
   Status rdwr(std::span<const I2cMessage> messages) override {
     std::vector<Recorded> t;
     for (const auto& m : messages)
@@ -173,17 +168,17 @@ TEST_CASE("a failed pointer write in stop-between framing skips the read") {
   CHECK_THAT(r.error().message, Catch::Contains("stop between"));
 }
 
-TEST_CASE("the adapter timeout is set in 10 ms units, rounded up, only when it changes") {
+TEST_CASE("a transfer's timeout is the caller's: any positive one gives the same single I2C_RDWR") {
   KernelLog log;
   auto bus = make_bus(log);
   std::array<std::uint8_t, 1> out{};
   REQUIRE(bus->transfer(0x62, {}, out, 25ms).ok());
-  REQUIRE(bus->transfer(0x62, {}, out, 30ms).ok());  // still 3 units: no ioctl
   REQUIRE(bus->transfer(0x62, {}, out, 1ms).ok());
-  CHECK(log.timeouts == std::vector<unsigned long>{3, 1});
+  CHECK(log.transactions.size() == 2);  // the seam has no adapter-wide I2C_TIMEOUT to touch
   auto zero = bus->transfer(0x62, {}, out, 0ms);
   REQUIRE_FALSE(zero.ok());
   CHECK(zero.error().kind == ErrorKind::invalid_argument);
+  CHECK(log.transactions.size() == 2);
 }
 
 TEST_CASE("an SMBus-only adapter is refused at open") {

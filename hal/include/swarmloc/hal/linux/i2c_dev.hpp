@@ -2,6 +2,13 @@
 // transfer. Repeated-start framing is one I2C_RDWR with two messages; stop_between (the
 // LIDAR-Lite v3) is two I2C_RDWR calls with one message each, so the adapter sends a STOP
 // after the register pointer write.
+//
+// No transfer sets I2C_TIMEOUT: it is adapter-wide (i2c-dev writes adapter->timeout, shared
+// by every user of the bus, kernel drivers included) and many adapter drivers ignore it.
+// Each I2C_RDWR is bounded by the adapter driver itself (adapter->timeout, 1 s unless the
+// driver sets another, i2c_register_adapter; plus its retries). The `timeout` a caller passes
+// is honoured by the caller's own deadline between transfers (the LIDAR-Lite driver's busy
+// polling), not inside one transfer.
 #pragma once
 
 #include <cstdint>
@@ -37,7 +44,6 @@ class I2cDevKernel {
  public:
   virtual ~I2cDevKernel() = default;
   virtual Result<unsigned long> functionality() = 0;          // ioctl I2C_FUNCS
-  virtual Status set_timeout_10ms(unsigned long units) = 0;   // ioctl I2C_TIMEOUT (10 ms units)
   // ioctl I2C_RDWR: the messages as one combined transaction (repeated STARTs, one STOP).
   virtual Status rdwr(std::span<const I2cMessage> messages) = 0;
   [[nodiscard]] virtual std::string path() const = 0;
