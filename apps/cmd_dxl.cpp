@@ -44,6 +44,7 @@ struct Connection {
   std::unique_ptr<dxl::sim::SimBus> sim;
   std::unique_ptr<hal::ByteStream> stream;
   std::unique_ptr<Bus> bus;
+  std::string wire_note;  // FTDI: " (FT232H divisor gives ... baud)", else empty
 };
 
 std::string_view kind_name(const hal::Error& e) {
@@ -130,6 +131,13 @@ Connection connect(const Options& o) {
     auto s = hal::sys::open_serial_port(o.port, {o.baud, true, std::nullopt});
     if (!s) fail(o, s.error(), kExitNoDevice);
     c.stream = std::move(*s);
+    // ftdi_sio reports the requested rate back; the chip's divisor may round it.
+    if (auto ftdi = hal::sys::ftdi_baud(o.port, o.baud); ftdi.ok()) {
+      c.wire_note = " (" + ftdi->describe() + ")";
+      if (ftdi->off())
+        std::cerr << "swarmloc dxl: warning: " << o.port << " runs at " << ftdi->wire << " baud, not "
+                  << o.baud << ": " << ftdi->describe() << "; more than 2 % off, servos may not understand it\n";
+    }
     if (o.latency_ms >= 0) {
       bo.adapter_latency = std::chrono::milliseconds(o.latency_ms);
     } else if (auto lat = hal::sys::ftdi_latency_timer_ms(o.port); lat.ok()) {
@@ -212,8 +220,8 @@ void register_dxl(CLI::App& root) {
     for (const auto& p : *r) print_ping(*o, p, o->json ? &list : nullptr);
     if (o->json) print_json(list, true);
     else if (r->empty())
-      std::cout << "no servo answered at " << o->baud
-                << " baud: check the servo power and the TTL cable, then try the other rates "
+      std::cout << "no servo answered at " << o->baud << " baud" << c.wire_note
+                << ": check the servo power and the TTL cable, then try the other rates "
                    "(9600 57600 115200 1000000 2000000 3000000 4000000 4500000)\n";
   });
 

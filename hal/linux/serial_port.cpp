@@ -1,4 +1,4 @@
-// termios serial backend and pseudo-terminals (DESIGN.md §3).
+// termios serial backend and pseudo-terminals.
 #include "swarmloc/hal/linux/serial_port.hpp"
 
 #include <fcntl.h>
@@ -13,6 +13,7 @@
 #include <cerrno>
 #include <chrono>
 #include <climits>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -46,8 +47,8 @@ struct BaudCode {
   speed_t code;
 };
 
-// Every Bxxx constant glibc's <termios.h> offers; the kernel's B4500000 is not among them, so
-// 4.5 Mbit/s (an XL430 rate) takes the BOTHER path.
+// Every Bxxx constant glibc's <termios.h> offers. Neither glibc nor the kernel's termbits
+// defines one above B4000000, so 4.5 Mbit/s (an XL430 rate) takes the BOTHER path.
 constexpr std::array<BaudCode, 30> kStandardBauds{{
     {50, B50},           {75, B75},           {110, B110},         {134, B134},
     {150, B150},         {200, B200},         {300, B300},         {600, B600},
@@ -68,6 +69,10 @@ std::optional<speed_t> standard_baud_code(std::uint32_t baud) {
 // A tty or pty master descriptor as a ByteStream. Non-blocking descriptor (VMIN = VTIME = 0
 // plus O_NONBLOCK) and ppoll(2) for every wait, so a read sleeps in the kernel until a byte
 // arrives or the absolute deadline passes; nothing busy-polls.
+// With VMIN = VTIME = 0, n_tty_read returns 0, not EAGAIN, when nothing is queued (its zero
+// timeout ends the wait before the O_NONBLOCK check), so a read of 0 bytes is not an end of
+// file: a hung-up tty (USB adapter unplugged) shows as POLLHUP/POLLERR, a pty whose other
+// side closed as EIO.
 class FdStream final : public ByteStream {
  public:
   FdStream(UniqueFd fd, std::string description, std::uint32_t baud, UniqueFd keep_alive = {})
@@ -129,13 +134,11 @@ class FdStream final : public ByteStream {
       // only when nothing is left.
       const ssize_t n = ::read(fd_.get(), buffer.data(), buffer.size());
       if (n > 0) return static_cast<std::size_t>(n);
-      if (n == 0)
-        return make_error(ErrorKind::disconnected, description_ + " hung up (end of file)");
-      if (errno == EINTR) continue;
-      if (errno == EAGAIN) {
+      if (n < 0 && errno == EINTR) continue;
+      if (n == 0 || errno == EAGAIN) {
         if ((p.revents & (POLLHUP | POLLERR)) != 0)
           return make_error(ErrorKind::disconnected, description_ + " hung up");
-        continue;  // woken without data (another reader won the race): wait again
+        continue;  // woken without data (another reader won the race, a flush): wait again
       }
       return stream_errno("read from " + description_, errno);
     }
@@ -205,7 +208,110 @@ Result<std::string> latency_timer_file(const std::string& tty_path, const std::s
   return file;
 }
 
+// The USB device directory (the one holding bcdDevice) above an ftdi_sio tty in sysfs.
+Result<std::filesystem::path> ftdi_usb_device_dir(const std::string& tty_path, const std::string& sysfs_root) {
+  auto name = tty_kernel_name(tty_path);
+  if (!name) return std::move(name).error();
+  const std::filesystem::path port = std::filesystem::path(sysfs_root) / "bus/usb-serial/devices" / *name;
+  std::error_code ec;
+  std::filesystem::path dir = std::filesystem::canonical(port, ec);
+  if (ec) return make_error(ErrorKind::unsupported, tty_path + " is not an FTDI (ftdi_sio) port: no " + port.string());
+  for (int up = 0; up < 4 && dir.has_parent_path() && dir != dir.root_path(); ++up) {
+    dir = dir.parent_path();
+    if (std::filesystem::exists(dir / "bcdDevice", ec)) return dir;
+  }
+  return make_error(ErrorKind::unsupported, "no USB device (bcdDevice) above " + port.string());
+}
+
+std::optional<unsigned> read_number(const std::filesystem::path& file, int base) {
+  std::ifstream in(file);
+  std::string text;
+  if (!in || !std::getline(in, text)) return std::nullopt;
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long v = std::strtoul(text.c_str(), &end, base);  // skips sysfs's "%2d" padding
+  if (errno != 0 || end == text.c_str() || v > 0xFFFF) return std::nullopt;
+  return static_cast<unsigned>(v);
+}
+
+// DIV_ROUND_CLOSEST for positive values.
+std::uint64_t div_round_closest(std::uint64_t x, std::uint64_t d) { return (x + d / 2) / d; }
+
+// Divisor in eighths, clamped to the 17 bits the chips take (ftdi_232bm/2232h_baud_base_to_divisor).
+std::uint32_t rate_from_eighths(std::uint64_t eighths_clock, std::uint32_t baud) {
+  std::uint64_t divisor3 = div_round_closest(eighths_clock, baud);
+  divisor3 = std::clamp<std::uint64_t>(divisor3, 1, 0x1FFFF);
+  return static_cast<std::uint32_t>(div_round_closest(eighths_clock, divisor3));
+}
+
 }  // namespace
+
+std::optional<FtdiChip> ftdi_chip_from_descriptor(std::uint16_t bcd_device, unsigned interfaces) {
+  using enum FtdiBaudClock;
+  if (interfaces > 1) {
+    switch (bcd_device) {
+      case 0x0700: return FtdiChip{"FT2232H", hi_speed_12mhz};
+      case 0x0800: return FtdiChip{"FT4232H", hi_speed_12mhz};
+      case 0x2800: return FtdiChip{"FT2233HP", hi_speed_12mhz};
+      case 0x2900: return FtdiChip{"FT4233HP", hi_speed_12mhz};
+      case 0x3000: return FtdiChip{"FT2232HP", hi_speed_12mhz};
+      case 0x3100: return FtdiChip{"FT4232HP", hi_speed_12mhz};
+      case 0x3600: return FtdiChip{"FT4232HA", hi_speed_12mhz};
+      default: return FtdiChip{"FT2232C", bm_3mhz};
+    }
+  }
+  if (bcd_device == 0x3200) return FtdiChip{"FT233HP", hi_speed_12mhz};
+  if (bcd_device == 0x3300) return FtdiChip{"FT232HP", hi_speed_12mhz};
+  if (bcd_device < 0x0400) return std::nullopt;  // SIO, FT232AM: other divisor rules
+  if (bcd_device < 0x0600) return FtdiChip{"FT232B", bm_3mhz};
+  if (bcd_device < 0x0900) return FtdiChip{"FT232R", bm_3mhz};
+  if (bcd_device < 0x1000) return FtdiChip{"FT232H", hi_speed_12mhz};
+  if (bcd_device < 0x2800) return FtdiChip{"FT-X", bm_3mhz};
+  return std::nullopt;
+}
+
+std::uint32_t ftdi_wire_baud(FtdiBaudClock clock, std::uint32_t requested) noexcept {
+  // 3 MHz and 12 MHz in eighths of a divisor: rate = clock * 8 / divisor3.
+  constexpr std::uint64_t kBm = 24'000'000;   // 48 MHz / (2 * baud) in ftdi_232bm_baud_base_to_divisor
+  constexpr std::uint64_t kHs = 96'000'000;   // 8 * 120 MHz / (10 * baud) in ftdi_2232h_...
+  if (requested == 0) return 0;
+  if (clock == FtdiBaudClock::bm_3mhz) {
+    if (requested > 3'000'000) requested = 9600;  // "Baud rate too high!": ftdi_sio uses 9600
+    return rate_from_eighths(kBm, requested);
+  }
+  if (requested > 12'000'000) requested = 9600;
+  if (requested < 1200) return rate_from_eighths(kBm, requested);  // the divide-by-2.5 path
+  return rate_from_eighths(kHs, requested);
+}
+
+std::string FtdiBaud::describe() const {
+  std::array<char, 96> buf{};
+  std::snprintf(buf.data(), buf.size(), "%s divisor gives %u baud (%+.1f %%)", chip.name.c_str(),
+                static_cast<unsigned>(wire), error() * 100.0);
+  return buf.data();
+}
+
+Result<FtdiBaud> ftdi_baud(const std::string& tty_path, std::uint32_t requested, const std::string& sysfs_root) {
+  if (requested == 0) return make_error(ErrorKind::invalid_argument, "baud rate 0 for " + tty_path);
+  auto dir = ftdi_usb_device_dir(tty_path, sysfs_root);
+  if (!dir) return std::move(dir).error();
+  const auto bcd = read_number(*dir / "bcdDevice", 16);
+  const auto interfaces = read_number(*dir / "bNumInterfaces", 10);
+  if (!bcd || !interfaces)
+    return make_error(ErrorKind::protocol, "cannot read bcdDevice/bNumInterfaces in " + dir->string());
+  auto chip = ftdi_chip_from_descriptor(static_cast<std::uint16_t>(*bcd), *interfaces);
+  if (!chip) {
+    std::array<char, 8> hex{};
+    std::snprintf(hex.data(), hex.size(), "%04x", *bcd);
+    return make_error(ErrorKind::unsupported,
+                      tty_path + ": FTDI chip with bcdDevice " + hex.data() + " has no known divisor rules");
+  }
+  FtdiBaud b;
+  b.chip = std::move(*chip);
+  b.requested = requested;
+  b.wire = ftdi_wire_baud(b.chip.clock, requested);
+  return b;
+}
 
 bool is_standard_baud(std::uint32_t baud) noexcept { return standard_baud_code(baud).has_value(); }
 
@@ -321,6 +427,11 @@ Result<std::unique_ptr<ByteStream>> open_serial_port(const std::string& path,
 
   std::string description = "serial " + path + " at " + std::to_string(actual) + " baud";
   if (!code) description += " (BOTHER)";
+  // ftdi_sio wrote the requested rate back: the divisor's rounding is only seen by computing it.
+  if (auto ftdi = ftdi_baud(path, actual); ftdi.ok()) {
+    description += ", " + ftdi->describe();
+    if (ftdi->off()) description += " WARNING: more than 2 % from the requested rate, 8N1 framing may fail";
+  }
   return std::unique_ptr<ByteStream>(
       std::make_unique<FdStream>(std::move(fd), std::move(description), actual));
 }

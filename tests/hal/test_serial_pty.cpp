@@ -3,6 +3,8 @@
 #include <signal.h>
 
 #include <array>
+#include <atomic>
+#include <functional>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <numeric>
@@ -166,6 +168,40 @@ TEST_CASE("a hang-up of the far side is reported as disconnected") {
   auto w = (*client)->write(bytes("ping"));
   REQUIRE_FALSE(w.ok());
   CHECK(w.error().kind == ErrorKind::disconnected);
+}
+
+TEST_CASE_METHOD(PtyFixture, "a reader woken for a byte another reader took waits on, it is not a hang-up") {
+  // Two descriptors on one tty share its input queue: both are woken for each byte, one
+  // gets it and the other's read finds nothing, which with VMIN = VTIME = 0 returns 0.
+  SerialOptions shared;
+  shared.exclusive = false;
+  auto a = open_client(shared);
+  auto b = open_client(shared);
+  constexpr int kBytes = 300;  // the race is lost by one reader in a share of the rounds
+  std::atomic<int> received{0};
+  std::atomic<bool> done{false};
+  std::vector<std::string> errors[2];
+  const auto reader = [&](ByteStream& s, std::vector<std::string>& errs) {
+    std::array<std::uint8_t, 4> buf{};
+    while (!done) {
+      auto r = s.read_some(buf, now() + 20ms);
+      if (r) received += static_cast<int>(*r);
+      else if (r.error().kind != ErrorKind::timeout) errs.push_back(r.error().describe());
+    }
+  };
+  std::thread ta(reader, std::ref(*a), std::ref(errors[0]));
+  std::thread tb(reader, std::ref(*b), std::ref(errors[1]));
+  for (int i = 0; i < kBytes; ++i) {
+    REQUIRE(pty.master->write(bytes("x")).ok());
+    std::this_thread::sleep_for(500us);
+  }
+  for (int i = 0; i < 200 && received < kBytes; ++i) std::this_thread::sleep_for(5ms);
+  done = true;
+  ta.join();
+  tb.join();
+  CHECK(errors[0].empty());
+  CHECK(errors[1].empty());
+  CHECK(received == kBytes);
 }
 
 TEST_CASE_METHOD(PtyFixture, "a second exclusive open of the same port is busy: port in use") {
