@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 
@@ -111,7 +112,13 @@ Result<std::unique_ptr<V4l2VideoSource>> V4l2VideoSource::open(const std::string
 }
 
 std::string V4l2VideoSource::describe() const {
-  return info_.path + " (" + info_.card + ", " + info_.driver + ")";
+  std::string s = info_.path + " (" + info_.card + ", " + info_.driver + ")";
+  if (streaming_) {
+    char fps[32];
+    std::snprintf(fps, sizeof fps, "%.2f", interval_.fps());
+    s += std::string(", ") + fps + " fps" + (interval_kept_ ? " (the driver's rate: no VIDIOC_S_PARM)" : "");
+  }
+  return s;
 }
 
 Error V4l2VideoSource::fail(const char* what, int err) {
@@ -196,12 +203,27 @@ Status V4l2VideoSource::start(const VideoConfig& config) {
                           " " + std::to_string(config.width) + "x" + std::to_string(config.height) + " to " +
                           std::to_string(fmt.fmt.pix.width) + "x" + std::to_string(fmt.fmt.pix.height));
   stride_ = config.format == PixelFormat::mjpeg ? 0 : fmt.fmt.pix.bytesperline;
+  min_bytes_ = config.format == PixelFormat::mjpeg ? 0 : fmt.fmt.pix.bytesperline * fmt.fmt.pix.height;
 
+  // S_PARM is optional for a capture driver (ENOTTY) and some refuse it (EINVAL): then the
+  // driver's own rate stands. Otherwise the driver may round the interval: read it back.
   v4l2_streamparm parm{};
   parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   parm.parm.capture.timeperframe.numerator = config.interval.numerator;
   parm.parm.capture.timeperframe.denominator = config.interval.denominator;
-  SWARMLOC_TRY(xioctl(VIDIOC_S_PARM, &parm, "VIDIOC_S_PARM"));
+  interval_kept_ = false;
+  interval_ = config.interval;
+  if (sys_.ioctl(fd_, VIDIOC_S_PARM, &parm) == -1) {
+    const int err = errno;
+    if (err != ENOTTY && err != EINVAL) return fail("VIDIOC_S_PARM", err);
+    interval_kept_ = true;
+  }
+  v4l2_streamparm got{};
+  got.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  if (sys_.ioctl(fd_, VIDIOC_G_PARM, &got) == 0 && got.parm.capture.timeperframe.denominator != 0)
+    interval_ = {got.parm.capture.timeperframe.numerator, got.parm.capture.timeperframe.denominator};
+  else if (!interval_kept_)
+    interval_ = {parm.parm.capture.timeperframe.numerator, parm.parm.capture.timeperframe.denominator};
 
   v4l2_requestbuffers req{};
   req.count = config.buffer_count;
@@ -283,11 +305,12 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
       return fail("poll", errno);
     }
     if (r == 0) return make_error(ErrorKind::timeout, info_.path + ": no frame before the deadline");
-    // POLLERR (uvcvideo on unplug) falls through: DQBUF then fails with ENODEV -> disconnected
+    // POLLERR (uvcvideo on unplug) falls through: DQBUF finds the queue cancelled, and the
+    // next ioctl on the unregistered node (our VIDIOC_QBUF) fails with ENODEV -> disconnected.
     // Drain: keep the newest buffer, give the older ones straight back (never a stale frame).
     v4l2_buffer newest{};
     bool got = false;
-    std::uint32_t skipped = 0, lost = 0;
+    std::uint32_t skipped = 0, lost = 0, corrupt = 0;
     for (;;) {
       v4l2_buffer b{};
       b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -298,14 +321,23 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
         if (got) {  // put back what we hold before reporting
           sys_.ioctl(fd_, VIDIOC_QBUF, &newest);
         }
+        // A queue cancelled by the unplug answers DQBUF with EIO (vb2: queue in error state).
+        if (err == EIO && (p.revents & POLLERR))
+          return Error{ErrorKind::disconnected, err, info_.path + ": VIDIOC_DQBUF: the device went away"};
         return fail("VIDIOC_DQBUF", err);
       }
       if (have_sequence_ && b.sequence > last_sequence_ + 1) lost += b.sequence - last_sequence_ - 1;
       last_sequence_ = b.sequence;
       have_sequence_ = true;
-      if (b.flags & V4L2_BUF_FLAG_ERROR) {  // corrupt frame: a loss, not a frame
-        ++lost;
-        SWARMLOC_TRY(xioctl(VIDIOC_QBUF, &b, "VIDIOC_QBUF"));
+      // Delivered but unusable (the driver flagged it, or fewer bytes than a whole frame: the
+      // rest of the buffer holds an older frame's rows). Counted apart from sequence gaps.
+      if ((b.flags & V4L2_BUF_FLAG_ERROR) || b.bytesused < min_bytes_ || b.bytesused == 0) {
+        ++corrupt;
+        if (auto q = xioctl(VIDIOC_QBUF, &b, "VIDIOC_QBUF"); !q) {
+          if (got) sys_.ioctl(fd_, VIDIOC_QBUF, &newest);
+          stats_.corrupt += corrupt;
+          return std::move(q).error();
+        }
         continue;
       }
       if (got) {
@@ -316,6 +348,7 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
       got = true;
     }
     stats_.dropped += lost;
+    stats_.corrupt += corrupt;
     stats_.skipped_stale += skipped;
     if (!got) {
       if (SystemClock::instance().now() >= deadline)
@@ -354,8 +387,15 @@ Status V4l2VideoSource::set_control(VideoControl control, std::int32_t value) {
     c.value = value ? V4L2_EXPOSURE_APERTURE_PRIORITY : V4L2_EXPOSURE_MANUAL;
   if (sys_.ioctl(fd_, VIDIOC_S_CTRL, &c) == -1) {
     const int err = errno;
-    if (err == EINVAL) return make_error(ErrorKind::unsupported, info_.path + ": control not supported by this camera");
-    return fail("VIDIOC_S_CTRL", err);
+    if (err != EINVAL) return fail("VIDIOC_S_CTRL", err);
+    // EINVAL means either "no such control" or "value not supported" (a menu item the driver
+    // does not offer, e.g. EXPOSURE_AUTO's aperture priority on some UVC cameras): ask.
+    v4l2_queryctrl q{};
+    q.id = c.id;
+    if (sys_.ioctl(fd_, VIDIOC_QUERYCTRL, &q) == -1 || (q.flags & V4L2_CTRL_FLAG_DISABLED))
+      return make_error(ErrorKind::unsupported, info_.path + ": control not supported by this camera");
+    return Error{ErrorKind::invalid_argument, err,
+                 info_.path + ": " + cstr(q.name, sizeof q.name) + " does not accept the value " + std::to_string(c.value)};
   }
   return {};
 }

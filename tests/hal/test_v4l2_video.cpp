@@ -6,6 +6,7 @@
 #include <poll.h>
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <deque>
@@ -26,6 +27,11 @@ struct FakeDriver final : sys::V4l2Sys {
   std::map<std::uint32_t, std::uint32_t> seq_of;
   std::uint32_t sequence = 0;
   bool streaming = false, unplugged = false, fail_streamon = false;
+  int s_parm_errno = 0;                     // ENOTTY: a driver without S_PARM
+  v4l2_fract accepted_interval{1, 30};      // what G_PARM reports
+  std::map<std::uint32_t, std::uint32_t> short_by;   // buffer index -> bytes missing at DQBUF
+  std::map<std::uint32_t, bool> error_flag;          // buffer index -> V4L2_BUF_FLAG_ERROR at DQBUF
+  std::map<std::uint32_t, std::vector<int>> menus{{V4L2_CID_EXPOSURE_AUTO, {V4L2_EXPOSURE_MANUAL, V4L2_EXPOSURE_APERTURE_PRIORITY}}};
   int mapped = 0, streamoffs = 0, closed = 0;
   std::uint32_t ts_flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
   std::map<std::uint32_t, int> ctrls{{V4L2_CID_EXPOSURE_ABSOLUTE, 156}, {V4L2_CID_EXPOSURE_AUTO, 3}};
@@ -99,7 +105,23 @@ struct FakeDriver final : sys::V4l2Sys {
         height = f->fmt.pix.height;
         return 0;
       }
-      case VIDIOC_S_PARM: return 0;
+      case VIDIOC_S_PARM: {
+        if (s_parm_errno != 0) return errno = s_parm_errno, -1;
+        auto* p = static_cast<v4l2_streamparm*>(arg);
+        p->parm.capture.timeperframe = accepted_interval;  // the driver rounds to what it can do
+        return 0;
+      }
+      case VIDIOC_G_PARM: {
+        auto* p = static_cast<v4l2_streamparm*>(arg);
+        p->parm.capture.timeperframe = accepted_interval;
+        return 0;
+      }
+      case VIDIOC_QUERYCTRL: {
+        auto* q = static_cast<v4l2_queryctrl*>(arg);
+        if (!ctrls.count(q->id)) return errno = EINVAL, -1;
+        std::strcpy(reinterpret_cast<char*>(q->name), "Auto Exposure");
+        return 0;
+      }
       case VIDIOC_REQBUFS: {
         auto* r = static_cast<v4l2_requestbuffers*>(arg);
         REQUIRE(r->memory == V4L2_MEMORY_MMAP);
@@ -130,8 +152,8 @@ struct FakeDriver final : sys::V4l2Sys {
         b->index = done.front();
         done.pop_front();
         b->sequence = seq_of[b->index];
-        b->bytesused = static_cast<std::uint32_t>(bufs[b->index].size());
-        b->flags = ts_flags;
+        b->bytesused = static_cast<std::uint32_t>(bufs[b->index].size()) - short_by[b->index];
+        b->flags = ts_flags | (error_flag[b->index] ? V4L2_BUF_FLAG_ERROR : 0u);
         b->timestamp = {100, static_cast<long>(b->sequence) * 33333};
         return 0;
       }
@@ -148,6 +170,8 @@ struct FakeDriver final : sys::V4l2Sys {
       case VIDIOC_S_CTRL: {
         auto* c = static_cast<v4l2_control*>(arg);
         if (!ctrls.count(c->id)) return errno = EINVAL, -1;
+        if (menus.count(c->id) && std::find(menus[c->id].begin(), menus[c->id].end(), c->value) == menus[c->id].end())
+          return errno = EINVAL, -1;  // a menu item this camera does not offer
         ctrls[c->id] = c->value;
         return 0;
       }
@@ -221,6 +245,66 @@ TEST_CASE("v4l2: sequence gaps are counted as dropped frames") {
   CHECK(f->sequence == 3);
   CHECK(f->dropped_before == 2);
   CHECK(cam->stats().dropped == 2);
+}
+
+TEST_CASE("v4l2: flagged and short buffers are counted as corrupt, not dropped, and never handed out") {
+  FakeDriver drv;
+  auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
+  REQUIRE(cam->start(small()).ok());
+  drv.capture(1);
+  REQUIRE(cam->next_frame(SystemClock::instance().now() + 100ms).ok());  // holds buffer 0
+  drv.error_flag[1] = true;  // the next two buffers: one flagged, one with rows missing
+  drv.short_by[2] = 64 * 2 * 5;
+  drv.capture(2);
+  auto none = cam->next_frame(SystemClock::instance().now() + 20ms);
+  REQUIRE_FALSE(none.ok());
+  CHECK(none.error().kind == ErrorKind::timeout);
+  CHECK(cam->stats().corrupt == 2);
+  CHECK(cam->stats().dropped == 0);  // no sequence was skipped: the frames came, unusable
+  drv.capture(1);
+  auto f = cam->next_frame(SystemClock::instance().now() + 100ms);
+  REQUIRE(f.ok());
+  CHECK(f->sequence == 3);
+  CHECK(f->dropped_before == 0);
+  CHECK(f->data.size() == 64u * 32u * 2u);
+}
+
+TEST_CASE("v4l2: the frame interval the driver accepted is read back") {
+  FakeDriver drv;
+  drv.accepted_interval = {1, 15};  // asked for 30 fps, the driver can do 15
+  auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
+  REQUIRE(cam->start(small()).ok());
+  CHECK(cam->interval().denominator == 15);
+  CHECK_FALSE(cam->interval_from_driver());
+  CHECK_THAT(cam->describe(), Catch::Contains("15.00 fps"));
+}
+
+TEST_CASE("v4l2: a driver without S_PARM keeps its own rate and says so") {
+  for (const int err : {ENOTTY, EINVAL}) {
+    FakeDriver drv;
+    drv.s_parm_errno = err;
+    drv.accepted_interval = {1, 25};
+    auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
+    REQUIRE(cam->start(small()).ok());
+    CHECK(cam->interval_from_driver());
+    CHECK(cam->interval().denominator == 25);
+    CHECK_THAT(cam->describe(), Catch::Contains("no VIDIOC_S_PARM"));
+  }
+  FakeDriver broken;
+  broken.s_parm_errno = EIO;
+  auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", broken).value());
+  CHECK_FALSE(cam->start(small()).ok());
+}
+
+TEST_CASE("v4l2: a menu value the camera does not offer is an invalid value, not a missing control") {
+  FakeDriver drv;
+  drv.menus[V4L2_CID_EXPOSURE_AUTO] = {V4L2_EXPOSURE_MANUAL};  // no aperture priority
+  auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
+  auto r = cam->set_control(VideoControl::auto_exposure, 1);
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().kind == ErrorKind::invalid_argument);
+  CHECK_THAT(r.error().message, Catch::Contains("does not accept"));
+  CHECK(cam->set_control(VideoControl::auto_exposure, 0).ok());
 }
 
 TEST_CASE("v4l2: no frame before the deadline is a timeout") {

@@ -44,11 +44,17 @@ hal::Status lock_colour_controls(hal::VideoSource& source, const ColourLock& loc
   SWARMLOC_TRY(source.set_control(VideoControl::exposure_absolute, lock.exposure_100us));
   SWARMLOC_TRY(source.set_control(VideoControl::auto_white_balance, 0));
   SWARMLOC_TRY(source.set_control(VideoControl::white_balance_temperature, lock.white_balance_k));
+  // A driver may clamp or round a value without an error: read both back.
   auto e = source.get_control(VideoControl::exposure_absolute);
   if (!e) return std::move(e).error();
   if (*e != lock.exposure_100us)
     return hal::make_error(hal::ErrorKind::protocol, "camera: exposure reads back " + std::to_string(*e) +
                                                          " after setting " + std::to_string(lock.exposure_100us));
+  auto wb = source.get_control(VideoControl::white_balance_temperature);
+  if (!wb) return std::move(wb).error();
+  if (*wb != lock.white_balance_k)
+    return hal::make_error(hal::ErrorKind::protocol, "camera: white balance reads back " + std::to_string(*wb) +
+                                                         " K after setting " + std::to_string(lock.white_balance_k) + " K");
   return {};
 }
 
@@ -59,6 +65,14 @@ hal::TimePoint mid_exposure(hal::TimePoint soe, std::int32_t exposure_100us) {
 hal::Status decode_to_bgr(const hal::FrameView& f, cv::Mat& out) {
   auto* p = const_cast<std::uint8_t*>(f.data.data());  // header only, never written
   const auto h = static_cast<int>(f.height), w = static_cast<int>(f.width);
+  // Only f.data is this frame: rows past it would be an older frame's, never decode them.
+  if (f.format != hal::PixelFormat::mjpeg) {
+    const std::size_t bpp = f.format == hal::PixelFormat::bgr24 ? 3 : f.format == hal::PixelFormat::gray8 ? 1 : 2;
+    const std::size_t need = f.height == 0 ? 0 : std::size_t{f.stride} * (f.height - 1) + bpp * f.width;
+    if (f.data.size() < need || f.stride < bpp * f.width)
+      return hal::make_error(hal::ErrorKind::protocol, "camera: short frame " + std::to_string(f.sequence) + ": " +
+                                                           std::to_string(f.data.size()) + " of " + std::to_string(need) + " bytes");
+  }
   switch (f.format) {
     case hal::PixelFormat::mjpeg: {
       const cv::Mat raw(1, static_cast<int>(f.data.size()), CV_8UC1, p);

@@ -12,6 +12,7 @@ void CameraSession::close() {
   const auto s = source_->stats();
   carried_.frames += s.frames;
   carried_.dropped += s.dropped;
+  carried_.corrupt += s.corrupt;
   carried_.skipped_stale += s.skipped_stale;
   source_->stop();
   source_.reset();
@@ -23,6 +24,7 @@ hal::VideoStats CameraSession::stats() const {
     const auto now = source_->stats();
     s.frames += now.frames;
     s.dropped += now.dropped;
+    s.corrupt += now.corrupt;
     s.skipped_stale += now.skipped_stale;
   }
   return s;

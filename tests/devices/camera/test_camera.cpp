@@ -1,5 +1,6 @@
 // Camera setup over the HAL: mode choice from enumerated modes, colour lock, decoding, and the
 // See3CAM HID protocol against a HID double answering like qtcam says the camera does.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -47,6 +48,40 @@ TEST_CASE("lock_colour_controls turns auto exposure and white balance off and se
   CHECK(lock_colour_controls(cam, ColourLock{}).error().kind == hal::ErrorKind::unsupported);
 }
 
+namespace {
+// A camera whose driver clamps white balance to 2800..6500 K without an error, as UVC
+// cameras do with out-of-range values.
+class ClampingCamera final : public hal::VideoSource {
+ public:
+  explicit ClampingCamera(hal::VideoSource& inner) : inner_(inner) {}
+  hal::Result<std::vector<hal::VideoMode>> modes() override { return inner_.modes(); }
+  hal::Status start(const hal::VideoConfig& c) override { return inner_.start(c); }
+  hal::Result<hal::FrameView> next_frame(hal::TimePoint d) override { return inner_.next_frame(d); }
+  void stop() override { inner_.stop(); }
+  hal::Status set_control(hal::VideoControl c, std::int32_t v) override {
+    if (c == hal::VideoControl::white_balance_temperature) v = std::clamp(v, 2800, 6500);
+    return inner_.set_control(c, v);
+  }
+  hal::Result<std::int32_t> get_control(hal::VideoControl c) override { return inner_.get_control(c); }
+  [[nodiscard]] hal::VideoStats stats() const override { return inner_.stats(); }
+  [[nodiscard]] std::string describe() const override { return "clamping " + inner_.describe(); }
+
+ private:
+  hal::VideoSource& inner_;
+};
+}  // namespace
+
+TEST_CASE("lock_colour_controls refuses a white balance the camera silently changed") {
+  hal::ManualClock clock;
+  hal::mock::MockVideoSource mock(clock, {}, nullptr);
+  ClampingCamera cam(mock);
+  REQUIRE(lock_colour_controls(cam, ColourLock{120, 4600}).ok());
+  auto r = lock_colour_controls(cam, ColourLock{120, 9000});
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().kind == hal::ErrorKind::protocol);
+  CHECK_THAT(r.error().message, Catch::Contains("6500") && Catch::Contains("9000"));
+}
+
 TEST_CASE("mid_exposure adds half the exposure to the start-of-exposure stamp") {
   const hal::TimePoint soe{10s};
   CHECK(mid_exposure(soe, 150) == soe + 7500us);  // 15 ms exposure
@@ -77,6 +112,22 @@ TEST_CASE("decode_to_bgr decodes MJPEG and converts UYVY; corrupt JPEG is an err
   f.stride = 128;
   REQUIRE(decode_to_bgr(f, out).ok());
   CHECK(out.type() == CV_8UC3);
+}
+
+TEST_CASE("decode_to_bgr refuses a short frame instead of decoding rows it does not have") {
+  std::vector<std::uint8_t> uyvy(64 * 32 * 2, 128);
+  hal::FrameView f;
+  f.data = std::span<const std::uint8_t>(uyvy).first(64 * 2 * 20);  // 20 of 32 rows arrived
+  f.format = PixelFormat::uyvy;
+  f.width = 64;
+  f.height = 32;
+  f.stride = 128;
+  f.sequence = 7;
+  cv::Mat out;
+  auto r = decode_to_bgr(f, out);
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().kind == hal::ErrorKind::protocol);
+  CHECK_THAT(r.error().message, Catch::Contains("short frame 7"));
 }
 
 TEST_CASE("load_image_bgr names a missing or undecodable file") {

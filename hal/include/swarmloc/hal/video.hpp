@@ -58,7 +58,8 @@ enum class VideoControl : std::uint8_t {
 
 struct VideoStats {
   std::uint64_t frames = 0;
-  std::uint64_t dropped = 0;        // from sequence gaps
+  std::uint64_t dropped = 0;        // from sequence gaps: frames the driver never delivered
+  std::uint64_t corrupt = 0;        // delivered but unusable: V4L2_BUF_FLAG_ERROR or short (bytesused)
   std::uint64_t skipped_stale = 0;  // queued frames drained unprocessed in favour of a newer one
 };
 

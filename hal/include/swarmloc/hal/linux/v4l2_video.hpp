@@ -1,7 +1,10 @@
 // V4L2 capture backend (uvcvideo: See3CAM_130, generic UVC cameras): mmap streaming with
 // >= 3 buffers, poll + drain-to-newest, kernel monotonic timestamps, sequence-gap accounting.
-// Every path that started streaming ends with STREAMOFF, munmap and REQBUFS(0); ENODEV (unplug)
-// maps to `disconnected` so the caller can reopen without restarting the process.
+// Every path that started streaming ends with STREAMOFF, munmap and REQBUFS(0). On unplug
+// uvcvideo unregisters the node, and the next ioctl (re-queueing a buffer, VIDIOC_QBUF) fails
+// with ENODEV; that maps to `disconnected` so the caller can reopen without restarting.
+// Only the first bytesused bytes of a buffer are handed out: a short frame (fewer bytes than
+// the format's rows) is counted as corrupt and skipped, never padded with a previous frame's rows.
 //
 // The system calls go through V4l2Sys so tests can put a fake driver underneath; the default
 // is the real kernel.
@@ -61,6 +64,10 @@ class V4l2VideoSource final : public VideoSource {
   [[nodiscard]] VideoStats stats() const override { return stats_; }
   [[nodiscard]] std::string describe() const override;
   [[nodiscard]] const V4l2DeviceInfo& info() const { return info_; }
+  // The frame interval the driver accepted (VIDIOC_G_PARM after S_PARM), or its own when it has
+  // no S_PARM (interval_from_driver()).
+  [[nodiscard]] FrameInterval interval() const { return interval_; }
+  [[nodiscard]] bool interval_from_driver() const { return interval_kept_; }
   // Whether the last frame's timestamp was start-of-exposure (uvcvideo) rather than end of frame.
   [[nodiscard]] bool timestamps_start_of_exposure() const { return soe_; }
 
@@ -81,6 +88,9 @@ class V4l2VideoSource final : public VideoSource {
   bool streaming_ = false;
   VideoConfig config_{};
   std::uint32_t stride_ = 0;
+  std::uint32_t min_bytes_ = 0;  // bytes of a whole uncompressed frame; 0 for MJPEG
+  FrameInterval interval_{};
+  bool interval_kept_ = false;
   int held_ = -1;  // buffer index lent out with the last FrameView, queued back on next call
   bool have_sequence_ = false;
   std::uint32_t last_sequence_ = 0;
