@@ -182,7 +182,8 @@ hal::Status UnitConfig::validate() const {
   if (auto s = detector.validate(); !s) return bad("detector", s.error().message);
   if (auto s = controller.validate(); !s) return bad("controller", s.error().message);
   if (camera_width < 16 || camera_height < 16) return bad("camera.width", "camera size must be at least 16x16");
-  if (!(exposure_ms >= 0 && exposure_ms < 1000)) return bad("camera.exposure_ms", "must be in [0, 1000)");
+  // V4L2 exposure is in 100 µs units: below 0.1 ms the camera would be told 0 (no exposure).
+  if (!(exposure_ms >= 0.1 && exposure_ms < 1000)) return bad("camera.exposure_ms", "must be in [0.1, 1000) ms");
   if (readings_per_target < 1) return bad("measure.readings_per_target", "must be >= 1");
   if (lock_frames < 1) return bad("measure.lock_frames", "must be >= 1");
   if (!(lock_error_rad > 0)) return bad("measure.lock_error_rad", "must be > 0");

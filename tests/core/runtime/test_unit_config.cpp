@@ -66,6 +66,8 @@ TEST_CASE("unit-config errors name the file and the key") {
       {with("id: S2", "id: S1"), "unit.yaml: targets[0].id"},
       {with("hue: [84, 96]", "hue: [84, 300]"), "targets[0]"},
       {with("unit: S1", "unit: S/1"), "unit.yaml: unit"},
+      {with("exposure_ms: 8", "exposure_ms: 0"), "unit.yaml: camera.exposure_ms"},  // no exposure at all
+      {with("exposure_ms: 8", "exposure_ms: 0.04"), "unit.yaml: camera.exposure_ms"},  // 0 in 100 µs units
   };
   for (const auto& c : cases) {
     auto r = parse_unit_config(c.text, "unit.yaml");
