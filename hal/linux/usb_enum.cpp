@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cerrno>
+#include <chrono>
 #include <climits>
 #include <fstream>
 #include <utility>
@@ -59,6 +60,18 @@ int hid_timeout_ms(Duration timeout) noexcept {
   if (timeout <= Duration::zero()) return 0;
   const auto ms = (timeout.count() + 999'999) / 1'000'000;
   return ms > INT_MAX ? INT_MAX : static_cast<int>(ms);
+}
+
+HidFailure classify_hid_error(std::string_view text) noexcept {
+  const auto has = [text](std::string_view what) { return text.find(what) != std::string_view::npos; };
+  // poll(2)/read(2) hit by a signal: strerror(EINTR).
+  if (has("Interrupted system call")) return HidFailure::interrupted;
+  // hidraw on unplug: poll reports POLLERR/POLLHUP ("device disconnected"), read returns EIO
+  // or ENODEV, a write EPIPE/ESHUTDOWN.
+  if (has("disconnect") || has("No such device") || has("Input/output error") || has("Broken pipe") ||
+      has("shutdown"))
+    return HidFailure::disconnected;
+  return HidFailure::other;
 }
 
 namespace {
@@ -151,7 +164,7 @@ class HidapiDevice final : public HidDevice {
     if (report.empty()) return make_error(ErrorKind::invalid_argument, "empty HID report for " + path_);
     const auto buf = hid_output_buffer(report);
     const int n = hid_write(dev_, buf.data(), buf.size());
-    if (n < 0) return failure("hid_write", errno);
+    if (n < 0) return failure("hid_write");
     if (static_cast<std::size_t>(n) != buf.size())
       return make_error(ErrorKind::io, "hid_write to " + path_ + " sent " + std::to_string(n) +
                                            " of " + std::to_string(buf.size()) + " bytes");
@@ -160,19 +173,24 @@ class HidapiDevice final : public HidDevice {
 
   Result<std::size_t> read(std::span<std::uint8_t> report, Duration timeout) override {
     if (report.empty()) return make_error(ErrorKind::invalid_argument, "empty HID read buffer for " + path_);
-    const int n = hid_read_timeout(dev_, report.data(), report.size(), hid_timeout_ms(timeout));
-    if (n < 0) return failure("hid_read_timeout", errno);
-    if (n == 0) return make_error(ErrorKind::timeout, "no input report from " + path_ + " in time");
-    return static_cast<std::size_t>(n);
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      const auto left = std::chrono::duration_cast<Duration>(deadline - std::chrono::steady_clock::now());
+      const int n = hid_read_timeout(dev_, report.data(), report.size(), hid_timeout_ms(left));
+      if (n > 0) return static_cast<std::size_t>(n);
+      if (n == 0) return make_error(ErrorKind::timeout, "no input report from " + path_ + " in time");
+      // A signal ends hidapi's poll with EINTR: wait again for what is left of the timeout.
+      if (classify_hid_error(hid_error_text(dev_)) == HidFailure::interrupted && left > Duration::zero()) continue;
+      return failure("hid_read_timeout");
+    }
   }
 
   [[nodiscard]] std::string describe() const override { return "hidraw " + path_; }
 
  private:
-  Error failure(const char* call, int err) const {
+  Error failure(const char* call) const {
     const std::string text = hid_error_text(dev_);
-    // hidraw reports an unplugged device as ENODEV / a poll error "device disconnected".
-    const bool gone = err == ENODEV || err == EPIPE || text.find("disconnect") != std::string::npos;
+    const bool gone = classify_hid_error(text) == HidFailure::disconnected;
     return Error{gone ? ErrorKind::disconnected : ErrorKind::io, 0,
                  std::string(call) + " on " + path_ + ": " + text};
   }

@@ -6,6 +6,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "swarmloc/hal/clock.hpp"
@@ -33,5 +34,10 @@ std::vector<std::uint8_t> hid_output_buffer(std::span<const std::uint8_t> report
 // A Duration as hid_read_timeout's milliseconds, rounded up (never 0 for a positive wait,
 // never -1 = "forever" for a past deadline).
 int hid_timeout_ms(Duration timeout) noexcept;
+// What a hidapi failure was, from hid_error()'s text: hidapi's hidraw backend keeps the
+// reason only as text (strerror or its own message) and errno may be changed by its cleanup
+// before it returns, so errno is not a reliable classifier.
+enum class HidFailure : std::uint8_t { interrupted, disconnected, other };
+HidFailure classify_hid_error(std::string_view text) noexcept;
 
 }  // namespace swarmloc::hal::sys
