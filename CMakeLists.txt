@@ -34,7 +34,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Threads REQUIRED)
 
-# Plugins are found at run time in the build tree first (DESIGN.md §4).
+# Plugins are found at run time in the build tree first.
 set(SWARMLOC_PLUGIN_BUILD_DIR "${PROJECT_BINARY_DIR}/plugins")
 set(SWARMLOC_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_FULL_LIBDIR}/swarmloc/plugins")
 

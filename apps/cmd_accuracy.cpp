@@ -1,4 +1,4 @@
-// `swarmloc accuracy`: how close an estimator plugin comes to the Cramér–Rao bound (issue 8).
+// `swarmloc accuracy`: how close an estimator plugin comes to the Cramér–Rao bound.
 //   swarmloc accuracy --input problem.json --truth truth.json --plugin P --trials N [--json]
 //   swarmloc accuracy --network fig3.1|random50 --plugin P --trials N [--export DIR]
 // Re-draws every measurement (and every known unit's prior) from the truth with the σ the
@@ -141,7 +141,7 @@ void register_accuracy(CLI::App& root) {
   auto args = std::make_shared<AccuracyArgs>();
   CLI::App* cmd = root.add_subcommand(
       "accuracy", "Monte-Carlo an estimator plugin against the Cramér-Rao bound (RMSE/√CRLB, NEES)");
-  cmd->add_option("--input", args->input, "problem.json (DESIGN.md §4); its ρ, θ are ignored");
+  cmd->add_option("--input", args->input, "problem.json (docs/estimation.md); its ρ, θ are ignored");
   cmd->add_option("--truth", args->truth, "truth.json: true poses of units and landmarks by id");
   cmd->add_option("--network", args->network, "built-in network instead of files: fig3.1, random50");
   cmd->add_option("--export", args->export_dir, "also write the problem.json and truth.json used");

@@ -1,4 +1,4 @@
-// `swarmloc base --config base.yaml`: the base station (issue 7) on a real broker: collects
+// `swarmloc base --config base.yaml`: the base station on a real broker: collects
 // measurements with sequence accounting, runs the configured estimator plugin at its rate,
 // publishes poses and the LiDAR schedule.
 #include <fmt/format.h>

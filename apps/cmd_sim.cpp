@@ -1,9 +1,9 @@
 // `swarmloc sim --scenario NAME|FILE [--out DIR] [--seed N] [--json] [--realtime] [--plugin P]`:
-// the project's main job (issue 7). Builds the scenario's world, gives every unit simulated
+// the project's main job. Builds the scenario's world, gives every unit simulated
 // devices behind the HAL mocks, runs the real drivers, detector, controller, unit runtime,
 // in-process transport and base station with the estimator plugin, and writes the report
 // (report.json, CSVs, SVG plots, the Table 5.4-style table) to --out. `--faults FILE` injects
-// faults at simulated times on top of the scenario's `faults:` (issue 9, docs/reliability.md).
+// faults at simulated times on top of the scenario's `faults:` (docs/reliability.md).
 #include <fmt/format.h>
 #include <unistd.h>
 

@@ -1,6 +1,6 @@
 // Thesis §3.3.2 detector on a 1920x1080 UYVY frame, 4000 particles, one core, against the
 // OpenCV full-frame baseline (cvtColor -> inRange -> connected components) on the same frame.
-// Target (issue 6): particle detector <= 1.5 ms median per frame, >= 4x faster than baseline.
+// Target: particle detector <= 1.5 ms median per frame, >= 4x faster than baseline.
 #include <benchmark/benchmark.h>
 
 #include <opencv2/core/utility.hpp>

@@ -1,4 +1,4 @@
-// Estimation benchmarks (issue 5): the network solve of 1000 units / 4000 measurements (goal
+// Estimation benchmarks: the network solve of 1000 units / 4000 measurements (goal
 // ≤ 10 ms on one core), the same through the plugin ABI, and the JSON contract both ways.
 // `bench_estimation --write-problem FILE` writes that problem as `swarmloc estimate` input,
 // for the end-to-end CLI timing (goal ≤ 100 ms including JSON):

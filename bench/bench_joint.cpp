@@ -1,4 +1,4 @@
-// Speed and accuracy of the `joint` estimator (issue 8).
+// Speed and accuracy of the `joint` estimator.
 //   cmake -DSWARMLOC_BENCHMARKS=ON ...; build bench_joint and the estimator plugins, then
 //   taskset -c 0 build/<dir>/bin/bench_joint
 // Speed: 1000 units / 4000 measurements (40 × 25 grid, 2 m spacing, random headings, four

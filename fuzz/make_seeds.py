@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes the binary seed corpora (corpus/dxl_packet, dxl_bus, mcp2221); the Dynamixel ones from the e-manual's
-byte-exact packets (/work/shared/facts/dynamixel.md §1.5) and replies built with the same
+byte-exact example packets (Protocol 2.0 instruction and status packets) and replies built with the same
 CRC-16 (poly 0x8005, init 0). Run once; the output is checked in."""
 import os
 

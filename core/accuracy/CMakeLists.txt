@@ -1,4 +1,4 @@
-# swarmloc_accuracy: Cramér–Rao bound, fresh-noise Monte-Carlo, RMSE/√CRLB and NEES (issue 8).
+# swarmloc_accuracy: Cramér–Rao bound, fresh-noise Monte-Carlo, RMSE/√CRLB and NEES.
 add_library(swarmloc_accuracy STATIC src/accuracy.cpp src/networks.cpp)
 target_include_directories(swarmloc_accuracy PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

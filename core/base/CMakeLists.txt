@@ -1,4 +1,4 @@
-# swarmloc_base: the base station (issue 7): measurement window with sequence accounting,
+# swarmloc_base: the base station: measurement window with sequence accounting,
 # the estimator plugin at a set rate, pose publication and the LiDAR schedule.
 add_library(swarmloc_base src/base_station.cpp src/assignment.cpp)
 target_include_directories(swarmloc_base PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -1,5 +1,5 @@
 # swarmloc_estimator: the plugin loader (dlopen by name), the C++ Estimator wrapper, the JSON
-# problem/solution contract of DESIGN.md §4 and the config selection helper.
+# problem/solution contract of `swarmloc estimate` (docs/estimation.md) and the config selection helper.
 # swarmloc_estimator_abi: the C++ <-> C ABI struct conversions, small enough for plugins.
 
 add_library(swarmloc_estimator_abi STATIC src/abi_convert.cpp)

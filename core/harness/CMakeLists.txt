@@ -1,6 +1,6 @@
 # swarmloc_harness: every World unit's simulated devices behind the HAL mocks with the real
 # drivers, detector, controller, runtime, transport and base station on top, and the runners
-# of the thesis experiments (issue 7).
+# of the thesis experiments.
 add_library(swarmloc_harness src/sim_devices.cpp src/harness.cpp src/experiments.cpp src/fault_injector.cpp)
 target_include_directories(swarmloc_harness PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_harness

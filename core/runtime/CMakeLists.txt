@@ -1,4 +1,4 @@
-# swarmloc_runtime: the per-unit pipeline (issue 7, DESIGN.md §5): unit.yaml, endpoint strings,
+# swarmloc_runtime: the per-unit pipeline: unit.yaml, endpoint strings,
 # lifecycle, camera -> detector -> controller -> buffered LiDAR/encoder -> measurement -> publish.
 add_library(swarmloc_runtime src/log.cpp src/config.cpp src/unit_runtime.cpp src/hardware.cpp)
 target_include_directories(swarmloc_runtime PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

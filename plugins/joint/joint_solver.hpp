@@ -1,5 +1,5 @@
 // Joint maximum-a-posteriori estimation of every unknown unit pose and landmark position at once
-// (issue 8). The thesis scheme (ch. 4) localizes units one after another and fuses earlier
+//. The thesis scheme (ch. 4) localizes units one after another and fuses earlier
 // estimates as if they were independent (§4.3 says so); here every range and bearing is one
 // factor of a single sparse least-squares problem, so shared heading errors and correlations
 // through the network are kept.

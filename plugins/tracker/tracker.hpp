@@ -1,4 +1,4 @@
-// Moving units and landmarks over time (issue 8; thesis §5.2 tracks a moving landmark, §6.3
+// Moving units and landmarks over time (thesis §5.2 tracks a moving landmark, §6.3
 // asks for filtering): one extended Kalman filter over the stacked constant-velocity states of
 // every tracked node, fed by timestamped range-bearing measurements, with Mahalanobis gating.
 //
@@ -42,7 +42,7 @@ struct Options {
   // After this many consecutive gated measurements of one node the track is restarted from the
   // newest one (it was initialised on an outlier, or the node jumped).
   int reinit_after = 5;
-  // Bootstrap of a unit nobody has placed yet (the moving swarm, issue 7). Readings that no
+  // Bootstrap of a unit nobody has placed yet (the moving swarm). Readings that no
   // track can use yet are kept this long (s; 0 = off): two readings by an untracked unit of
   // two placed nodes place it with its heading (the two-point alignment in tracker.cpp), and
   // when a unit gets a position or a heading by other means its kept readings are replayed,

@@ -2,7 +2,7 @@
 swarmloc_add_test(test_sim_cli SOURCES test_sim_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_sim_cli swarmloc swarmloc_estimator_gaussian)
 if(MOSQUITTO_FOUND)
-# Broker + base + 3 unit processes on loopback, the broker restarted mid-run (issue 7).
+# Broker + base + 3 unit processes on loopback, the broker restarted mid-run.
 swarmloc_add_test(test_sim_cli_mqtt
   SOURCES test_sim_cli_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
   LIBS nlohmann_json::nlohmann_json

@@ -1,4 +1,4 @@
-// The MQTT integration test of issue 7: a private Mosquitto broker on loopback, `swarmloc base`
+// The MQTT integration test: a private Mosquitto broker on loopback, `swarmloc base`
 // and three `swarmloc unit` processes (simulated devices in the fig-3.1 world, paced to the
 // monotonic clock). The broker is stopped and restarted mid-run; at the end the base must have
 // accepted every measurement each unit published exactly once (by sequence number: nothing

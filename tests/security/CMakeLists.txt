@@ -1,4 +1,4 @@
-# Transport security (issue 9, docs/security.md): the shipped broker config and ACL, started on a
+# Transport security (docs/security.md): the shipped broker config and ACL, started on a
 # free loopback port with credentials from scripts/mqtt-credentials, attacked by the cases the
 # threat model names. Needs mosquitto, mosquitto_passwd and openssl (scripts/install-deps).
 swarmloc_add_test(test_mqtt_security_config

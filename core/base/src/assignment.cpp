@@ -71,7 +71,7 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
   };
   // The measurement's own position error at range d.
   auto measurement_var = [&](double d) {
-    // DESIGN.md §6: the LIDAR-Lite's σ ≈ 2.5 cm below 5 m grows to ~10 cm beyond (at 8 m here).
+    // the LIDAR-Lite's σ ≈ 2.5 cm below 5 m grows to ~10 cm beyond (at 8 m here).
     const double s_rho = c.sigma_rho_mm * (1.0 + 3.0 * std::clamp((d - 5000.0) / 3000.0, 0.0, 1.0));
     return s_rho * s_rho + std::pow(c.sigma_theta_rad * d, 2);
   };

@@ -515,7 +515,7 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
     part.numbers["unresolved"] = static_cast<double>(unresolved);
   }
   part.summary = summarize(harness, world);
-  if (swarm) {  // where the units' time went (the end-of-run log line, issue 7)
+  if (swarm) {  // where the units' time went (the end-of-run log line)
     const auto t = harness.runtime_totals();
     part.numbers["searches"] = static_cast<double>(t.searches);
     part.numbers["hinted_searches"] = static_cast<double>(t.hinted_searches);
@@ -716,7 +716,7 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
   report.set_metric("simulated_s", total.simulated_s);
   report.set_metric("duplicates", static_cast<double>(total.duplicates));
   report.set_metric("missing", static_cast<double>(total.missing));
-  if (!sc.faults.empty() || !o.faults.empty()) {  // issue 9: each fault, when the unit recovered, what it cost
+  if (!sc.faults.empty() || !o.faults.empty()) {  // each fault, when the unit recovered, what it cost
     report.set_metric_json("faults", faults_json(total.faults));
     report.set_metric("faults_injected", static_cast<double>(std::count_if(
                                              total.faults.begin(), total.faults.end(), [](const auto& f) { return f.injected; })));

@@ -497,7 +497,7 @@ void UnitRuntime::resolve_pending(hal::TimePoint now) {
     m.header.seq = seq_;
     m.header.t = *t_swarm;
     m.target = target.id;
-    m.rho = d_mm + target.radius_mm;                              // ρ = d + R (DESIGN.md §4)
+    m.rho = d_mm + target.radius_mm;                              // ρ = d + R (docs/estimation.md)
     m.theta = dxl::wrap_angle((enc.value() - config_.zero_step) * dxl::kRadPerStep + p.bearing_rad);
     m.sigma_rho = model.sigma_mm(d_mm);                           // σ_dM / k
     m.sigma_theta = config_.angle_sigma_rad.at(d_mm);

@@ -54,7 +54,7 @@ hal::Result<Hsv> colour_by_name(std::string_view name) {
     std::string_view name;
     Hsv hsv;
   };
-  // OpenCV hue scale (0..179), the detector's (DESIGN.md §6).
+  // OpenCV hue scale (0..179), the detector's.
   static constexpr std::array<Named, 9> kColours{{{"red", {0, 230, 200}},
                                                   {"orange", {12, 230, 220}},
                                                   {"yellow", {28, 220, 220}},

@@ -1,4 +1,4 @@
-// Cramér–Rao bound, fresh-noise Monte-Carlo, RMSE/√CRLB and NEES (issue 8), checked against
+// Cramér–Rao bound, fresh-noise Monte-Carlo, RMSE/√CRLB and NEES, checked against
 // closed forms and against estimators whose answer is known.
 #include <catch2/catch.hpp>
 #include <cmath>

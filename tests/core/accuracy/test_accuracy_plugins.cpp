@@ -1,4 +1,4 @@
-// The estimator plugins against the Cramér–Rao bound (issue 8), loaded by name through the
+// The estimator plugins against the Cramér–Rao bound, loaded by name through the
 // plugin loader exactly as `swarmloc accuracy` and the base station load them.
 //
 // The ≥ 500-trial targets on the 50-unit network are hidden here ("[.slow]": run with

@@ -53,7 +53,7 @@ inline constexpr std::array<GroundTruth, 5> kTable53{{
 
 // σ's for the merged range: eq. 4.47 weighs ρ<1,2> by σ<2,1>²/(σ<1,2>² + σ<2,1>²). The
 // thesis' σ(d) come from Fig. 3.16, which is only plotted, so σ<1,2> is fixed at 25 mm
-// (≈ 2.5 cm, DESIGN.md §6) and σ<2,1> chosen so that eq. 4.47 gives Table 5.5's ρm{1,2}.
+// (≈ 2.5 cm) and σ<2,1> chosen so that eq. 4.47 gives Table 5.5's ρm{1,2}.
 inline constexpr double kSigmaRho12 = 25.0;
 inline double sigma_rho_21(const InterCalibrationRow& r) {
   const double w = (r.rho_m12 - r.rho_21) / (r.rho_12 - r.rho_21);  // weight of ρ<1,2>

@@ -1,4 +1,4 @@
-# Loader test plugins: built in this test's build folder, never installed (STYLE.md "Plugins").
+# Loader test plugins: built in this test's build folder, never installed.
 set(_test_plugin_dir ${CMAKE_CURRENT_BINARY_DIR}/plugins)
 set(_variants echo nosym badabi failcreate badanswer)
 set(_i 0)

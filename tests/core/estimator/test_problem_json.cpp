@@ -10,7 +10,7 @@ using namespace swarmloc::estimator;
 using nlohmann::json;
 
 namespace {
-// The example of DESIGN.md §4.
+// The example problem of docs/estimation.md.
 const char* kExample = R"({ "units": [
     {"id": "S1", "pose": {"x": 0, "y": 0, "phi": 0}, "cov": [[0,0,0],[0,0,0],[0,0,0]]},
     {"id": "S2"} ],
@@ -27,7 +27,7 @@ std::string error_of(const json& j) {
 }
 }  // namespace
 
-TEST_CASE("the DESIGN.md example problem parses") {
+TEST_CASE("the documented example problem parses") {
   auto p = parse_problem(kExample);
   REQUIRE(p.ok());
   REQUIRE(p->units.size() == 2);

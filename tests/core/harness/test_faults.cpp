@@ -1,4 +1,4 @@
-// Faults injected end to end (issue 9): each through the scheduled fault list of the harness
+// Faults injected end to end: each through the scheduled fault list of the harness
 // into the simulated device behind the HAL mock, with the real driver, runtime and base station
 // on top. Each case shows that the unit recovers on its own (its counters say how), that every
 // measurement before and after agrees with the world's truth AT ITS OWN TIMESTAMP (the world

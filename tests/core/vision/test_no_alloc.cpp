@@ -1,4 +1,4 @@
-// "No per-frame heap allocation in the detector loop" (issue 6), checked by counting every
+// "No per-frame heap allocation in the detector loop", checked by counting every
 // operator new in this test binary while detect() runs.
 #include <catch2/catch.hpp>
 

@@ -1,4 +1,4 @@
-// The `joint` MAP estimator (issue 8), driven through its C++ solver and, at the end, as a
+// The `joint` MAP estimator, driven through its C++ solver and, at the end, as a
 // plugin loaded by name.
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>

@@ -1,4 +1,4 @@
-// The `tracker` estimator (issue 8): a stacked constant-velocity EKF over timestamped
+// The `tracker` estimator: a stacked constant-velocity EKF over timestamped
 // range-bearing measurements with Mahalanobis gating.
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>

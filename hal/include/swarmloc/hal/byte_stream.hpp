@@ -1,5 +1,5 @@
 // A byte stream (serial port, pty, in-memory pipe): public wrapper keeps the statistics,
-// backends implement the protected raw I/O (STYLE.md, after ArduPilot's UARTDriver).
+// backends implement the protected raw I/O (after ArduPilot's UARTDriver).
 #pragma once
 
 #include <cstddef>

@@ -1,4 +1,4 @@
-// Time is passed in (STYLE.md): drivers take a Clock& and never sample a global clock.
+// Time is passed in: drivers take a Clock& and never sample a global clock.
 #pragma once
 
 #include <atomic>

@@ -1,4 +1,4 @@
-// I2C: one core primitive (transfer) per bus, register helpers on top (STYLE.md).
+// I2C: one core primitive (transfer) per bus, register helpers on top.
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-// Errors as values (DESIGN.md §3, STYLE.md): every HAL and device call returns a Result.
+// Errors as values: every HAL and device call returns a Result.
 #pragma once
 
 #include <cassert>

@@ -24,7 +24,7 @@ struct UsbDeviceInfo {
   std::string role;  // what swarmloc knows it as ("U2D2 Dynamixel adapter"), empty if unknown
 };
 
-// The USB devices swarmloc knows by VID:PID (device ids are data, STYLE.md).
+// The USB devices swarmloc knows by VID:PID (device ids are data).
 struct KnownUsbDevice {
   std::uint16_t vendor_id;
   std::uint16_t product_id;

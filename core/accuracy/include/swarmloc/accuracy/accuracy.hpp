@@ -1,10 +1,10 @@
-// How close an estimator comes to the physical limit (issue 8): the Cramér–Rao bound of a
+// How close an estimator comes to the physical limit: the Cramér–Rao bound of a
 // problem from the Fisher information of all its measurements at the true poses, and a
 // Monte-Carlo that re-draws every measurement (and every known unit's prior) with fresh noise,
 // runs an estimator and compares its RMSE with √CRLB and its claimed covariance with its actual
 // error (NEES).
 //
-// Model (the one every estimator here assumes, DESIGN.md §4): a measurement from unit i to
+// Model (the one every estimator here assumes): a measurement from unit i to
 // node j is ρ = ‖pⱼ − pᵢ‖ + N(0, σρ²), θ = wrap(atan2(pⱼ − pᵢ) − φᵢ + N(0, σθ²)); a known unit
 // with covariance Σ reports its pose as truth + N(0, Σ); one with a zero covariance is exact.
 #pragma once

@@ -15,7 +15,7 @@ struct Network {
 };
 
 struct NoiseModel {
-  double sigma_rho_mm = 25.0;      // LiDAR-Lite v3 below 5 m (thesis §3.4.2, DESIGN.md §6)
+  double sigma_rho_mm = 25.0;      // LiDAR-Lite v3 below 5 m (thesis §3.4.2)
   double sigma_theta_rad = 0.002;  // angular σ, mostly ~0.002 rad (thesis §3.4.2)
   int repeats = 1;                 // independent samples of every directed pair
 };

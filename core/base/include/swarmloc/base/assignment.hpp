@@ -1,10 +1,10 @@
-// Base-side target assignment (issue 7, the moving swarm): every few seconds the base station
+// Base-side target assignment (the moving swarm): every few seconds the base station
 // re-chooses whom each unit ranges, from its own latest pose estimates, and tells the unit by
 // naming those targets in the unit's schedule slots ("in this window you may fire at A, B or
 // C"). A unit restricts its target cycle to the targets its schedule names (runtime).
 //
-// Why the base and not the unit: a unit reads only its own pose and schedule (the broker's ACL,
-// issue 9), so it cannot know where the others are; the base sees the whole graph, so it can
+// Why the base and not the unit: a unit reads only its own pose and schedule (the broker's ACL),
+// so it cannot know where the others are; the base sees the whole graph, so it can
 // make sure every estimated unit is measured by someone, and it already owns the LiDAR
 // schedule, whose groups (no two facing units fire together, §5.3.1) must follow the targets.
 //
@@ -14,7 +14,7 @@
 // brings each estimated end, log(1 + σ²/r) as for a scalar Gaussian, with σ² the end's
 // position variance and r the reading's own error at that range,
 //   σ_m(d)² = σ_ρ(d)² + (σ_θ·d)²
-// (DESIGN.md §6: σ_ρ ≈ 25 mm below 5 m, rising to ~100 mm at 8 m; σ_θ ≈ 0.002 rad), plus the
+// (σ_ρ ≈ 25 mm below 5 m, rising to ~100 mm at 8 m; σ_θ ≈ 0.002 rad), plus the
 // other end's variance. A reading places j only when i has a heading; a unit without one
 // gains its heading from it (a far target fixes a heading better). So an anchor is sent to
 // the most uncertain units in view and never to another anchor, an uncertain unit to the
@@ -54,7 +54,7 @@ struct AssignmentConfig {
   // range judged, so it is treated as unplaced (the bootstrap has it searched for). A quarter
   // of the 8 m working range.
   double lost_sigma_mm = 2000.0;
-  double sigma_rho_mm = 25.0;    // measurement model of the cost (DESIGN.md §6)
+  double sigma_rho_mm = 25.0;    // measurement model of the cost
   double sigma_theta_rad = 0.002;
 
   [[nodiscard]] hal::Status validate(std::string_view source) const;

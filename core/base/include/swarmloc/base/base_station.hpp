@@ -1,4 +1,4 @@
-// The base station (issue 7, DESIGN.md §5): collects every unit's measurements (sequence
+// The base station: collects every unit's measurements (sequence
 // accounting: a duplicate or a stale epoch is dropped, a gap counted), keeps a sliding window,
 // runs the estimator plugin named in base.yaml at a set rate, publishes every unit's pose and
 // covariance back, and publishes the LiDAR schedule so no two facing units fire at once

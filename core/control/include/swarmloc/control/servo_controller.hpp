@@ -11,7 +11,7 @@
 // Search: step-and-dwell. Rotate one step (a fraction of the FOV so consecutive views overlap),
 // wait until the head has settled, dwell long enough for the detector to converge, repeat;
 // ceil(2 pi / step) steps cover the full circle.
-// Pointing hint (the moving swarm, issue 7): when the base station knows roughly where the
+// Pointing hint (the moving swarm): when the base station knows roughly where the
 // target is, the search slews onto it first (even when it is in the image already: a target
 // centred is detected more reliably than one near the edge), dwells, then tries ±1, ±2 …
 // steps alternately around it until ±hint_sigmas·σ are covered, and only then sweeps blind —

@@ -1,4 +1,4 @@
-// The collaborative-localization problem every estimator solves (DESIGN.md §4), in C++ form:
+// The collaborative-localization problem every estimator solves, in C++ form:
 // units (some with known poses), standalone landmarks and range-bearing measurements between
 // them. The JSON reader (swarmloc/estimator/problem_json.hpp) and the plugin ABI conversion
 // both produce and consume exactly these types.

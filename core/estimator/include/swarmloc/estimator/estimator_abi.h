@@ -1,4 +1,4 @@
-/* swarmloc estimator plugin ABI (DESIGN.md §4).
+/* swarmloc estimator plugin ABI.
  *
  * A plugin is a shared library libswarmloc_estimator_<name>.so exporting one C function,
  * swarmloc_estimator_api(), which returns a pointer to a static, versioned table of

@@ -1,4 +1,4 @@
-// Estimator plugins (DESIGN.md §4, STYLE.md "Plugins"): a shared library
+// Estimator plugins: a shared library
 // libswarmloc_estimator_<name>.so exporting swarmloc_estimator_api(), found by name in
 //   1. each directory of $SWARMLOC_PLUGIN_PATH (colon-separated), in order,
 //   2. the build tree's plugin directory (SWARMLOC_PLUGIN_BUILD_DIR),

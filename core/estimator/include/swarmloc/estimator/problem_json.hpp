@@ -1,4 +1,4 @@
-// The JSON contract of `swarmloc estimate` (DESIGN.md §4): problem in, solution out.
+// The JSON contract of `swarmloc estimate`: problem in, solution out.
 // Lengths in millimetres, angles in radians. Every error names the offending field, e.g.
 // "measurements[2].sigma_theta: must be > 0, got 0" or "units[1].id: duplicate id 'S2'".
 #pragma once

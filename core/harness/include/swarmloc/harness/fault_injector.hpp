@@ -1,4 +1,4 @@
-// Fault injection through the whole simulated stack (issue 9). A FaultInjector holds a
+// Fault injection through the whole simulated stack. A FaultInjector holds a
 // schedule of sim::FaultSpec and, as the harness steps simulated time, applies each at its
 // time to the unit's simulated device (the XL430 twin's reply faults and hardware errors, the
 // LIDAR-Lite twin's lock-up and NACK storms, the camera twin's lost frames and unplug), or

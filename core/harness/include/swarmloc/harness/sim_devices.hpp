@@ -1,5 +1,5 @@
 // The simulated hardware of one world unit, at each device's own protocol level, behind the
-// HAL mocks (DESIGN.md §5): the XL430 twin on a SimStream (1 Mbaud, Protocol 2.0 packets),
+// HAL mocks: the XL430 twin on a SimStream (1 Mbaud, Protocol 2.0 packets),
 // the LIDAR-Lite twin on a MockI2cBus with its POWER_EN line, and a camera that renders the
 // world from the head's current angle. The real drivers (dxl::Xl430, lidar::LidarLiteV3) talk
 // to them exactly as to hardware; the wiring to the world happens at two seams only:

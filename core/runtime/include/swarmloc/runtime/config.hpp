@@ -1,6 +1,6 @@
-// unit.yaml: everything one sensor unit's runtime needs (issue 7). The same file format runs
+// unit.yaml: everything one sensor unit's runtime needs. The same file format runs
 // a unit on a Jetson with real devices and in `swarmloc sim`: the endpoint strings select the
-// backends (STYLE.md "choose backends at run time from config"):
+// backends at run time:
 //
 //   unit: S1
 //   swarm: lab

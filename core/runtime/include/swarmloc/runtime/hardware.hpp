@@ -1,5 +1,5 @@
-// The real device backends behind a unit.yaml's endpoints (DESIGN.md §5, STYLE.md "choose
-// backends at run time from config"):
+// The real device backends behind a unit.yaml's endpoints, chosen at run time from the
+// config:
 //
 //   servo.endpoint  serial:/dev/swarmloc/dxl?baud=1000000[&latency_ms=1]  termios -> dxl::Bus -> Xl430
 //   lidar.endpoint  i2c:/dev/i2c-1                    i2c-dev  -> LidarLiteV3 (+ lidar.power_en GPIO)

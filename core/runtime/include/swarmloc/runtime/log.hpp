@@ -1,4 +1,4 @@
-// A tiny log seam for the runtime and the base station (STYLE.md: "each transition logged").
+// A tiny log seam for the runtime and the base station (each transition logged).
 // Lines go to a sink the caller chooses: stderr for `swarmloc unit|base`, a silent or
 // collecting sink for `swarmloc sim` and the tests. No global logger.
 #pragma once

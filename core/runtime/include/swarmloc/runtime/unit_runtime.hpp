@@ -1,4 +1,4 @@
-// The per-unit pipeline (DESIGN.md §5, issue 7): camera frame -> detector -> servo controller;
+// The per-unit pipeline: camera frame -> detector -> servo controller;
 // encoder (100 Hz) and LiDAR (20 Hz, only inside the base station's slots) samples into
 // time-stamped buffers; at the image's mid-exposure time: ρ = f⁻¹(LiDAR) + R (§3.4.2.1),
 // θ = encoder(t_image) + pixel bearing (§3.3.3), σρ/σθ from the unit's characterization
@@ -18,7 +18,7 @@
 // none leave it cycling through all its configured targets. A slot's pointing hint (the
 // base's expected bearing of the target) starts the visit's search there (servo_controller.hpp).
 //
-// Lifecycle (STYLE.md, after ros2_control): unconfigured -configure-> inactive -activate->
+// Lifecycle (after ros2_control): unconfigured -configure-> inactive -activate->
 // active -(device error)-> error -recover-> active | -stop-> finished. Nothing is commanded
 // while inactive; every transition is logged. The runtime is driven by step(): it runs every
 // task due at the clock's time and returns when the next one is due, so `swarmloc unit`

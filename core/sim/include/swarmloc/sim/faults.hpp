@@ -1,4 +1,4 @@
-// Fault schedules (issue 9): what goes wrong, on which unit's device, at which simulated time.
+// Fault schedules: what goes wrong, on which unit's device, at which simulated time.
 // They come from a scenario's `faults:` list or from a file given to `swarmloc sim --faults`
 // (a YAML map with one `faults:` list); the harness (core/harness, fault_injector.hpp) applies
 // them to the simulated devices and watches the unit recover. Syntax: docs/simulator.md.

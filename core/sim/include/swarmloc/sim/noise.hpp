@@ -1,4 +1,4 @@
-// Per-unit sensor noise, from the thesis characterization (§3.4.2, DESIGN.md §6).
+// Per-unit sensor noise, from the thesis characterization (§3.4.2).
 //
 // LiDAR: d_M[cm] = k·d[mm] + b + N(0, σ_dM(d)²) (eq. 3.1), σ_dM linearly interpolated from
 // a table over the true distance (Fig. 3.16: minimum near 1014.4 mm, local maxima near

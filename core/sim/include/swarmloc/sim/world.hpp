@@ -23,7 +23,7 @@
 
 namespace swarmloc::sim {
 
-// Thesis facts (DESIGN.md §6).
+// Thesis facts.
 inline constexpr double kTileMm = 304.8;
 inline constexpr double kLandmarkRadiusMm = 53.0;
 inline constexpr double kLandmarkHeightMm = 200.0;
@@ -177,7 +177,7 @@ class World {
 // bearing plus angular error, the beam is cast from there (so partial hits and their bias
 // happen), the reading goes through the unit's LiDAR model and is mapped back to mm.
 struct SyntheticMeasurement {
-  double rho_mm = 0.0;        // d_m + R: centre to centre (DESIGN.md §4)
+  double rho_mm = 0.0;        // d_m + R: centre to centre
   double theta_rad = 0.0;
   double sigma_rho_mm = 0.0;
   double sigma_theta_rad = 0.0;

@@ -67,7 +67,7 @@ struct PoseEstimate {
   bool known = false;       // true for an anchor unit whose pose was given, not estimated
 };
 
-// Where the base expects a slot's target, seen from the unit (the moving swarm, issue 7): the
+// Where the base expects a slot's target, seen from the unit (the moving swarm): the
 // unit's search for it starts at this bearing instead of sweeping blind. Optional within
 // schema v1: a receiver that does not know it ignores it.
 struct PointingHint {

@@ -1,4 +1,4 @@
-// MQTT transport on libmosquitto (DESIGN.md §5): one topic per unit and message kind,
+// MQTT transport on libmosquitto: one topic per unit and message kind,
 // swarmloc/<swarm>/<unit>/measurement|pose|schedule, QoS 1, versioned JSON payloads.
 //
 // Delivery is at least once: every published message stays in a bounded outbox until the

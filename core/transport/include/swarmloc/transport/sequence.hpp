@@ -3,8 +3,8 @@
 // A sender numbers each stream 0, 1, 2, ... within an epoch (one run of the sender). QoS 1
 // and the outbox resend after a reconnect deliver at least once, so the receiver sees
 // duplicates and, across a reconnect, late arrivals that fill an earlier gap. The tracker
-// classifies every arrival and keeps the counts a base station reports (issue 9: "nothing
-// lost or duplicated beyond what the fault destroyed").
+// classifies every arrival and keeps the counts a base station reports (nothing
+// lost or duplicated beyond what a fault destroyed).
 #pragma once
 
 #include <cstdint>

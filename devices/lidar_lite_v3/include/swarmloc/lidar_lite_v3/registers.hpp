@@ -1,5 +1,5 @@
 // LIDAR-Lite v3 register map (Garmin "LIDAR-Lite v3 Operation Manual and Technical
-// Specifications", register table; see /work/shared/facts/lidarlite.md §1.2). Bit fields sit
+// Specifications", register table). Bit fields sit
 // beside their register.
 #pragma once
 

@@ -2,7 +2,7 @@
 // Level, Return Delay Time, position dynamics with profile velocity/acceleration and a
 // P-controller, hardware-error shutdown, and fault injection on its replies.
 //
-// Two faces (STYLE.md "The emulator sits beside its driver"): the bus face (`handle`, used by
+// Two faces (the emulator sits beside its driver): the bus face (`handle`, used by
 // SimBus) and the test face below it. The model knows nothing of any world: a world simulator
 // drives it through step()/set_present_load() and reads present_position_steps().
 #pragma once
