@@ -344,10 +344,12 @@ static hal::Result<UnitConfig> parse_unit_config_throwing(std::string_view yaml_
     }
   }
   if (const auto t = root["time"]) {
-    SWARMLOC_CFG(r.only(t, "time", {"source", "period_s", "fast_period_s", "stale_after_s", "min_samples", "max_error_ms"}));
+    SWARMLOC_CFG(r.only(t, "time", {"source", "period_s", "warmup_period_s", "fast_period_s", "stale_after_s", "min_samples",
+                                    "max_error_ms"}));
     SWARMLOC_CFG(r.get(t, "time", "source", c.time.source));
     SWARMLOC_CFG(r.get(t, "time", "period_s", c.time.period_s));
     SWARMLOC_CFG(r.get(t, "time", "fast_period_s", c.time.fast_period_s));
+    SWARMLOC_CFG(r.get(t, "time", "warmup_period_s", c.time.warmup_period_s));
     SWARMLOC_CFG(r.get(t, "time", "stale_after_s", c.time.stale_after_s));
     SWARMLOC_CFG(r.get(t, "time", "max_error_ms", c.time.max_error_ms));
     int min_samples = static_cast<int>(c.time.fit.min_samples);

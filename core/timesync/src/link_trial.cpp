@@ -26,7 +26,7 @@ LinkTrialResult run_link_trial(const LinkTrialSpec& spec, const ClockSyncConfig&
       d += spec.leg_jitter_s * unit(rng);
     return d;
   };
-  for (double tau = spec.fast_period_s; tau < spec.duration_s; tau += sync.synced() ? spec.period_s : spec.fast_period_s) {
+  for (double tau = spec.pace.fast_s; tau < spec.duration_s; tau += spec.pace.next_s(sync)) {
     if (sync.synced()) {
       const double c = client(tau);
       r.errors_s.push_back(*sync.to_reference(c) - reference(tau));

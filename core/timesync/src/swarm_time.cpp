@@ -28,6 +28,8 @@ hal::Status TimeSyncConfig::validate(std::string_view where) const {
   if (source != "in_band" && source != "system") return bad("source", fmt::format("'{}' unknown (in_band, system)", source));
   if (!(period_s >= 0.05 && period_s <= 60)) return bad("period_s", "must be in [0.05, 60]");
   if (!(fast_period_s >= 0.01 && fast_period_s <= period_s)) return bad("fast_period_s", "must be in [0.01, period_s]");
+  if (!(warmup_period_s >= fast_period_s && warmup_period_s <= period_s))
+    return bad("warmup_period_s", "must be in [fast_period_s, period_s]");
   if (!(stale_after_s >= 2 * period_s)) return bad("stale_after_s", "must be at least 2 x period_s");
   if (!(max_error_ms > 0)) return bad("max_error_ms", "must be > 0");
   if (fit.min_samples < 1 || fit.min_samples > fit.window) return bad("min_samples", fmt::format("must be in 1..{}", fit.window));
@@ -67,8 +69,7 @@ hal::TimePoint InBandTimeSync::step(hal::TimePoint now) {
     ++counters_.requests;
   }
   ++seq_;
-  const double period = state(now) == SyncState::synced ? config_.period_s : config_.fast_period_s;
-  next_request_ = now + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(period));
+  next_request_ = now + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(config_.pace().next_s(sync_)));
   return next_request_;
 }
 

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/sim/scenario.hpp"
@@ -109,6 +110,43 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   }
   CHECK(static_cast<double>(long_reads) <= 0.05 * static_cast<double>(report.measurements().size()));
   CHECK(s->duplicates == 0);
+}
+
+TEST_CASE("fig-3.1 on separate machines, clocks 12 h apart and 20 ms round trips: synced within 1.5 ms and localized as on one clock") {
+  auto sc = scenario("fig-3.1");
+  sc.experiment.rounds = 3;
+  sim::DeploymentSpec far;
+  far.clock_offset_s = 12 * 3600.0;
+  far.clock_drift_ppm = 100;
+  far.latency_ms = 10;
+  far.jitter_ms = 5;
+  far.loss = 0.01;
+  auto run = [&](std::optional<sim::DeploymentSpec> d) {
+    harness::RunOptions o;
+    o.threads = 1;
+    o.deployment = d;
+    sim::Report report(sc.name);
+    auto s = harness::run_scenario(sc, o, report);
+    REQUIRE(s.ok());
+    return metrics(report);
+  };
+  const auto apart = run(far);
+  const auto one_clock = run(sim::DeploymentSpec::ideal());
+  INFO("separate machines: " << apart.dump() << "\none clock: " << one_clock.dump());
+  const auto& ts = apart["time_sync"];
+  CHECK(ts["deployment"]["clock_offset_s"] == 43200.0);
+  CHECK(ts["samples"].get<double>() > 50);  // every unit, once a simulated second
+  // These 48 s are the warm-up, while the 100 ppm drift is still being learnt (steady state is
+  // under 1 ms at the 95th percentile: test_clock_sync, bench_timesync).
+  CHECK(ts["error_median_ms"].get<double>() < 0.5);
+  CHECK(ts["error_p95_ms"].get<double>() < 1.5);
+  CHECK(ts["retransmitted"].get<double>() > 0);
+  CHECK(one_clock["time_sync"]["error_max_ms"].get<double>() < 0.01);
+  CHECK(apart["measurements"].get<double>() >= 0.8 * one_clock["measurements"].get<double>());
+  for (const char* id : {"S2", "S3", "S5"}) {
+    CHECK(apart["position_error_mm"][id].get<double>() < 40.0);
+    CHECK(apart["position_error_mm"][id].get<double>() < one_clock["position_error_mm"][id].get<double>() + 25.0);
+  }
 }
 
 namespace {

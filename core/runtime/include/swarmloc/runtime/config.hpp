@@ -19,7 +19,8 @@
 //   targets:
 //     - {id: S2, upper: {hue: [84, 96]}, lower: {hue: [149, 161]}, radius_mm: 53}
 //   sim: {scenario: fig-3.1, seed: 1}                         # worlds for sim: endpoints
-//   time: {source: in_band, period_s: 2, fast_period_s: 0.1, stale_after_s: 60, min_samples: 8}
+//   time: {source: in_band, period_s: 2, warmup_period_s: 0.5, fast_period_s: 0.1, stale_after_s: 60,
+//          min_samples: 8}
 //         # or {source: system, max_error_ms: 50} (swarm_time.hpp, docs/runtime.md "Time")
 //
 // Every error names the file and the key ("unit.yaml: lidar.model.k: must be a number").

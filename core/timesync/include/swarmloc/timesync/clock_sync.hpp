@@ -85,4 +85,18 @@ class ClockSync {
   double newest_delay_ = 0;
 };
 
+// When to ask again: every `fast_s` until synced, every `warmup_s` until the fit holds
+// `warmup_samples` (the drift is learnt from them: on a 20 +- 10 ms link this halves the error of
+// the first minute), then every `steady_s`.
+struct ExchangePace {
+  double fast_s = 0.1;
+  double warmup_s = 0.5;
+  std::size_t warmup_samples = 64;
+  double steady_s = 2.0;
+  [[nodiscard]] double next_s(const ClockSync& sync) const {
+    if (!sync.synced()) return fast_s;
+    return sync.samples() < warmup_samples ? warmup_s : steady_s;
+  }
+};
+
 }  // namespace swarmloc::timesync

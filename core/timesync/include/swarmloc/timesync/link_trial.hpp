@@ -1,9 +1,9 @@
 // ClockSync on a modelled link, for its tests and its accuracy benchmark: a client clock
 // offset and drifting from the reference, exchanges every period over legs with random delay,
 // a share of them delayed far more (a retransmission, a busy broker), optionally a step of the
-// reference clock (a base restarted on another machine). Exchanges come every fast_period_s
-// until synced and every period_s after, as the unit's client sends them; the error is read
-// just before each exchange once synced, where the fit has extrapolated longest.
+// reference clock (a base restarted on another machine). Exchanges come at the pace the unit's
+// client sends them (ExchangePace); the error is read just before each exchange once synced,
+// where the fit has extrapolated longest.
 #pragma once
 
 #include <cstdint>
@@ -23,8 +23,7 @@ struct LinkTrialSpec {
   double outlier_fraction = 0.0;  // exchanges whose one leg is delayed by outlier_s more
   double outlier_s = 0.2;
   double hold_s = 0.0005;         // reference's time between receive and reply
-  double period_s = 2.0;          // between exchanges once synced ...
-  double fast_period_s = 0.1;     // ... and until then (as InBandTimeSync)
+  ExchangePace pace;              // as InBandTimeSync asks
   double duration_s = 1800.0;
   std::optional<double> step_at_s;  // the reference clock jumps by step_s at this time
   double step_s = 0.0;

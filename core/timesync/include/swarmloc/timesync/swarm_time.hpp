@@ -4,8 +4,8 @@
 // and LiDAR samples) stay on the unit's own monotonic clock and are converted once, when a
 // measurement is published; schedule slots are compared in swarm time against the converted
 // local time, so the newest fit applies to them too. Two sources (unit.yaml `time:`):
-//   - in_band (default): a time_request every `period_s` (every `fast_period_s` until synced),
-//     answered by the base's TimeServer; ClockSync fits offset and drift (clock_sync.hpp).
+//   - in_band (default): a time_request every `period_s` (every `fast_period_s` until synced,
+//     every `warmup_period_s` while the drift is learnt), answered by the base's TimeServer; ClockSync fits offset and drift (clock_sync.hpp).
 //     A reply from a new base epoch (the base restarted) starts the fit again.
 //   - system: the deployment disciplines every machine's realtime clock (chrony, linuxptp); swarm
 //     time is CLOCK_REALTIME, valid only while the kernel reports it synchronized within
@@ -31,12 +31,14 @@ namespace swarmloc::timesync {
 
 struct TimeSyncConfig {
   std::string source = "in_band";  // in_band | system
-  double period_s = 2.0;           // in_band: one exchange this often once synced ...
-  double fast_period_s = 0.1;      // ... and this often until then
+  double period_s = 2.0;           // in_band: one exchange this often once the drift is learnt ...
+  double warmup_period_s = 0.5;    // ... this often while it is (the first 64 accepted samples) ...
+  double fast_period_s = 0.1;      // ... and this often until synced
   double stale_after_s = 60.0;     // in_band: no accepted sample for this long = not synced
   double max_error_ms = 50.0;      // system: the kernel's maxerror must be at most this
   ClockSyncConfig fit;             // min_samples etc. (clock_sync.hpp)
 
+  [[nodiscard]] ExchangePace pace() const { return {fast_period_s, warmup_period_s, ExchangePace{}.warmup_samples, period_s}; }
   // Errors read "<where>.time.<key>: <why>".
   [[nodiscard]] hal::Status validate(std::string_view where) const;
 };
