@@ -286,15 +286,42 @@ void V4l2VideoSource::release_buffers() {
 
 void V4l2VideoSource::stop() { release_buffers(); }
 
+// STREAMOFF clears vb2's error flag (__vb2_queue_cancel) and returns every buffer to us, so all
+// of them are queued again before STREAMON. On an unregistered node (unplugged) these ioctls
+// fail with ENODEV: `disconnected`, and the caller reopens.
+Status V4l2VideoSource::restart_stream() {
+  held_ = -1;
+  int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  if (sys_.ioctl(fd_, VIDIOC_STREAMOFF, &type) == -1) return fail("VIDIOC_STREAMOFF (restart after EIO)", errno);
+  for (std::uint32_t i = 0; i < buffers_.size(); ++i) {
+    v4l2_buffer b{};
+    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    b.memory = V4L2_MEMORY_MMAP;
+    b.index = i;
+    if (sys_.ioctl(fd_, VIDIOC_QBUF, &b) == -1) return fail("VIDIOC_QBUF (restart after EIO)", errno);
+  }
+  if (sys_.ioctl(fd_, VIDIOC_STREAMON, &type) == -1) return fail("VIDIOC_STREAMON (restart after EIO)", errno);
+  have_sequence_ = false;  // drivers count sequence numbers from 0 again after STREAMON
+  ++stats_.stream_restarts;
+  return {};
+}
+
 Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
   if (!streaming_) return make_error(ErrorKind::invalid_argument, info_.path + ": not streaming");
+  bool restarted = false;
   if (held_ >= 0) {  // the caller is done with the previous frame: give it back to the driver
     v4l2_buffer b{};
     b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     b.memory = V4L2_MEMORY_MMAP;
     b.index = static_cast<std::uint32_t>(held_);
     held_ = -1;
-    SWARMLOC_TRY(xioctl(VIDIOC_QBUF, &b, "VIDIOC_QBUF"));
+    if (sys_.ioctl(fd_, VIDIOC_QBUF, &b) == -1) {
+      const int err = errno;
+      if (err != EIO) return fail("VIDIOC_QBUF", err);
+      // vb2 refuses QBUF with EIO too while q->error is set (vb2_core_qbuf).
+      restarted = true;
+      SWARMLOC_TRY(restart_stream());
+    }
   }
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - SystemClock::instance().now());
@@ -309,7 +336,7 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
     // next ioctl on the unregistered node (our VIDIOC_QBUF) fails with ENODEV -> disconnected.
     // Drain: keep the newest buffer, give the older ones straight back (never a stale frame).
     v4l2_buffer newest{};
-    bool got = false;
+    bool got = false, queue_error = false;
     std::uint32_t skipped = 0, lost = 0, corrupt = 0;
     for (;;) {
       v4l2_buffer b{};
@@ -318,12 +345,15 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
       if (sys_.ioctl(fd_, VIDIOC_DQBUF, &b) == -1) {
         if (errno == EAGAIN) break;
         const int err = errno;
+        // vb2 with q->error set: EIO from every DQBUF (and QBUF) until STREAMOFF. The buffer we
+        // hold comes back with the STREAMOFF of the restart, so it is not queued here.
+        if (err == EIO && !restarted) {
+          queue_error = true;
+          break;
+        }
         if (got) {  // put back what we hold before reporting
           sys_.ioctl(fd_, VIDIOC_QBUF, &newest);
         }
-        // A queue cancelled by the unplug answers DQBUF with EIO (vb2: queue in error state).
-        if (err == EIO && (p.revents & POLLERR))
-          return Error{ErrorKind::disconnected, err, info_.path + ": VIDIOC_DQBUF: the device went away"};
         return fail("VIDIOC_DQBUF", err);
       }
       if (have_sequence_ && b.sequence > last_sequence_ + 1) lost += b.sequence - last_sequence_ - 1;
@@ -350,6 +380,11 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
     stats_.dropped += lost;
     stats_.corrupt += corrupt;
     stats_.skipped_stale += skipped;
+    if (queue_error) {  // once per call: a queue that fails again right away is reported
+      restarted = true;
+      SWARMLOC_TRY(restart_stream());
+      continue;
+    }
     if (!got) {
       if (SystemClock::instance().now() >= deadline)
         return make_error(ErrorKind::timeout, info_.path + ": no frame before the deadline");

@@ -1,5 +1,6 @@
 // The V4L2 backend against a fake driver beneath its system calls: buffer lifecycle (mmap,
-// QBUF/DQBUF, STREAMOFF + munmap on every path), drain-to-newest, sequence gaps, ENODEV.
+// QBUF/DQBUF, STREAMOFF + munmap on every path), drain-to-newest, sequence gaps, ENODEV,
+// a queue in error (EIO) restarted in place.
 #include <catch2/catch.hpp>
 #include <fcntl.h>
 #include <linux/videodev2.h>
@@ -27,6 +28,11 @@ struct FakeDriver final : sys::V4l2Sys {
   std::map<std::uint32_t, std::uint32_t> seq_of;
   std::uint32_t sequence = 0;
   bool streaming = false, unplugged = false, fail_streamon = false;
+  // vb2's q->error: POLLERR, EIO from DQBUF and QBUF until STREAMOFF clears it.
+  bool queue_error = false;
+  bool error_again_on_streamon = false;  // a queue that fails again as soon as it restarts
+  bool unplug_with_eio = false;          // the driver set q->error before the node went away (gspca)
+  int streamons = 0;
   int s_parm_errno = 0;                     // ENOTTY: a driver without S_PARM
   v4l2_fract accepted_interval{1, 30};      // what G_PARM reports
   std::map<std::uint32_t, std::uint32_t> short_by;   // buffer index -> bytes missing at DQBUF
@@ -60,13 +66,15 @@ struct FakeDriver final : sys::V4l2Sys {
   }
   int munmap(void*, std::size_t) override { return --mapped, 0; }
   int poll(pollfd* fds, unsigned, int) override {
-    if (unplugged) return fds[0].revents = POLLERR, 1;
+    if (unplugged || queue_error) return fds[0].revents = POLLERR, 1;
     if (done.empty()) return 0;
     fds[0].revents = POLLIN;
     return 1;
   }
   int ioctl(int, unsigned long req, void* arg) override {
+    if (unplugged && unplug_with_eio && req == VIDIOC_DQBUF) return errno = EIO, -1;
     if (unplugged && req != VIDIOC_STREAMOFF && req != VIDIOC_REQBUFS) return errno = ENODEV, -1;
+    if (queue_error && (req == VIDIOC_QBUF || req == VIDIOC_DQBUF)) return errno = EIO, -1;
     switch (req) {
       case VIDIOC_QUERYCAP: {
         auto* c = static_cast<v4l2_capability*>(arg);
@@ -160,10 +168,13 @@ struct FakeDriver final : sys::V4l2Sys {
       case VIDIOC_STREAMON:
         if (fail_streamon) return errno = EIO, -1;
         streaming = true;
+        ++streamons;
+        queue_error = error_again_on_streamon;
         return 0;
       case VIDIOC_STREAMOFF:
         ++streamoffs;
         streaming = false;
+        queue_error = false;
         queued.clear();
         done.clear();
         return 0;
@@ -328,6 +339,65 @@ TEST_CASE("v4l2: unplug gives disconnected, and stop unmaps everything") {
   CHECK(drv.mapped == 0);
   CHECK(drv.streamoffs == 1);
   CHECK(drv.bufs.empty());  // REQBUFS(0)
+}
+
+TEST_CASE("v4l2: a queue in error (EIO) is restarted in place and frames flow again") {
+  FakeDriver drv;
+  auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
+  REQUIRE(cam->start(small()).ok());
+  drv.capture(1);
+  REQUIRE(cam->next_frame(SystemClock::instance().now() + 100ms).ok());  // a buffer is held
+
+  // Re-queueing the held buffer meets the error first (vb2 refuses QBUF with EIO too).
+  drv.queue_error = true;
+  auto f = cam->next_frame(SystemClock::instance().now() + 5ms);
+  REQUIRE_FALSE(f.ok());
+  CHECK(f.error().kind == ErrorKind::timeout);  // restarted: nothing captured since
+  CHECK(drv.streamoffs == 1);
+  CHECK(drv.streamons == 2);
+  CHECK(drv.queued.size() == 4);  // every buffer queued again, the held one too
+  drv.capture(1);
+  auto g = cam->next_frame(SystemClock::instance().now() + 100ms);
+  REQUIRE(g.ok());
+
+  // No buffer held: DQBUF meets it (poll says POLLERR).
+  drv.capture(1);
+  drv.queue_error = true;
+  REQUIRE(cam->next_frame(SystemClock::instance().now() + 100ms).error().kind == ErrorKind::timeout);
+  drv.capture(1);
+  CHECK(cam->next_frame(SystemClock::instance().now() + 100ms).ok());
+  CHECK(cam->stats().stream_restarts == 2);
+  CHECK(drv.streamoffs == 2);
+}
+
+TEST_CASE("v4l2: a queue that fails again right after its restart is an I/O error, restarted once per call") {
+  FakeDriver drv;
+  auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
+  REQUIRE(cam->start(small()).ok());
+  drv.error_again_on_streamon = true;
+  drv.queue_error = true;
+  auto f = cam->next_frame(SystemClock::instance().now() + 100ms);
+  REQUIRE_FALSE(f.ok());
+  CHECK(f.error().kind == ErrorKind::io);
+  CHECK_THAT(f.error().message, Catch::Contains("VIDIOC_DQBUF"));
+  CHECK(cam->stats().stream_restarts == 1);
+  drv.error_again_on_streamon = false;
+  CHECK(cam->next_frame(SystemClock::instance().now() + 5ms).error().kind == ErrorKind::timeout);
+  CHECK(cam->stats().stream_restarts == 2);
+}
+
+TEST_CASE("v4l2: EIO from a node that went away is disconnected, not a restart") {
+  FakeDriver drv;
+  auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
+  REQUIRE(cam->start(small()).ok());
+  drv.unplugged = true;
+  drv.unplug_with_eio = true;
+  auto f = cam->next_frame(SystemClock::instance().now() + 100ms);
+  REQUIRE_FALSE(f.ok());
+  CHECK(f.error().kind == ErrorKind::disconnected);  // the restart's QBUF: ENODEV
+  CHECK(cam->stats().stream_restarts == 0);
+  cam->stop();
+  CHECK(drv.mapped == 0);
 }
 
 TEST_CASE("v4l2: a failed STREAMON leaves nothing mapped; too few buffers is refused") {

@@ -61,6 +61,12 @@ struct VideoStats {
   std::uint64_t dropped = 0;        // from sequence gaps: frames the driver never delivered
   std::uint64_t corrupt = 0;        // delivered but unusable: V4L2_BUF_FLAG_ERROR or short (bytesused)
   std::uint64_t skipped_stale = 0;  // queued frames drained unprocessed in favour of a newer one
+  // The queue went into error (VIDIOC_DQBUF: EIO) and streaming was restarted in place:
+  // VIDIOC_STREAMOFF, every buffer queued again, VIDIOC_STREAMON.
+  std::uint64_t stream_restarts = 0;
+  // The device delivered nothing for camera.reopen_after_timeouts deadlines in a row and was
+  // closed and opened again (counted by camera::CameraSession; a source alone reports 0).
+  std::uint64_t timeout_reopens = 0;
 };
 
 class VideoSource {

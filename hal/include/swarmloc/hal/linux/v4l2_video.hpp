@@ -3,6 +3,11 @@
 // Every path that started streaming ends with STREAMOFF, munmap and REQBUFS(0). On unplug
 // uvcvideo unregisters the node, and the next ioctl (re-queueing a buffer, VIDIOC_QBUF) fails
 // with ENODEV; that maps to `disconnected` so the caller can reopen without restarting.
+// A queue in error (videobuf2's q->error, set by vb2_queue_error) answers every VIDIOC_DQBUF
+// with EIO and poll() with POLLERR until VIDIOC_STREAMOFF clears it: next_frame() then
+// restarts streaming in place (STREAMOFF, every buffer queued again, STREAMON; counted as
+// VideoStats::stream_restarts). Whether the node is still there decides between the two: a
+// restart on an unplugged node fails with ENODEV, which is `disconnected`.
 // Only the first bytesused bytes of a buffer are handed out: a short frame (fewer bytes than
 // the format's rows) is counted as corrupt and skipped, never padded with a previous frame's rows.
 //
@@ -75,6 +80,7 @@ class V4l2VideoSource final : public VideoSource {
   V4l2VideoSource(V4l2Sys& sys, int fd, V4l2DeviceInfo info);
   Status xioctl(unsigned long request, void* arg, const char* name);
   void release_buffers();
+  Status restart_stream();
   Error fail(const char* what, int err);
 
   struct Buffer {
