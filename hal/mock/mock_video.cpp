@@ -65,8 +65,16 @@ Result<FrameView> MockVideoSource::next_frame(TimePoint deadline) {
   std::unique_lock lock(mutex_);
   if (disconnected_) return unplugged(name_);
   if (!streaming_) return make_error(ErrorKind::invalid_argument, name_ + ": not streaming");
+  if (queue_error_) restart_stream_locked();
   for (;;) {
     const TimePoint now = clock_.now();
+    if (stalled_) {
+      if (now < deadline) {
+        lock.unlock();
+        clock_.sleep_until(deadline);
+      }
+      return make_error(ErrorKind::timeout, name_ + ": no frame before the deadline");
+    }
     // frame k (k >= 1) is captured at start + k * interval
     const std::int64_t newest = (now - start_time_) / interval_;
     if (newest > delivered_) {
@@ -131,6 +139,17 @@ Result<FrameView> MockVideoSource::next_frame(TimePoint deadline) {
 void MockVideoSource::stop() {
   std::lock_guard lock(mutex_);
   streaming_ = false;
+  stalled_ = false;  // closing the device ends the stall: the next start() streams again
+  queue_error_ = false;
+}
+
+void MockVideoSource::restart_stream_locked() {
+  queue_error_ = false;
+  start_time_ = clock_.now();
+  delivered_ = 0;
+  have_sequence_ = false;
+  dropped_indices_.clear();
+  ++stats_.stream_restarts;
 }
 
 Status MockVideoSource::set_control(VideoControl control, std::int32_t value) {
@@ -165,6 +184,14 @@ void MockVideoSource::disconnect() {
   std::lock_guard lock(mutex_);
   disconnected_ = true;
   streaming_ = false;
+}
+void MockVideoSource::queue_error() {
+  std::lock_guard lock(mutex_);
+  queue_error_ = true;
+}
+void MockVideoSource::stall() {
+  std::lock_guard lock(mutex_);
+  stalled_ = true;
 }
 void MockVideoSource::reconnect() {
   std::lock_guard lock(mutex_);

@@ -81,6 +81,36 @@ TEST_CASE("mock video times out, refuses modes it does not offer, and unplugs") 
   CHECK(cam.next_frame(clock.now() + 1s).ok());
 }
 
+TEST_CASE("mock video: a queue error is cleared by a stream restart and frames flow again") {
+  ManualClock clock;
+  mock::MockVideoSource cam(clock, one_mode(), fill);
+  REQUIRE(cam.start(cfg()).ok());
+  REQUIRE(cam.next_frame(clock.now() + 1s).ok());
+  cam.queue_error();
+  auto f = cam.next_frame(clock.now() + 1s);
+  REQUIRE(f.ok());
+  CHECK(f->sequence == 0);  // a new stream counts from 0
+  CHECK(cam.stats().stream_restarts == 1);
+  CHECK(cam.start_count() == 1);  // restarted in place, not reopened
+  CHECK(cam.next_frame(clock.now() + 1s).ok());
+  CHECK(cam.stats().stream_restarts == 1);
+}
+
+TEST_CASE("mock video: a stall times out at every deadline until the device is stopped and started") {
+  ManualClock clock;
+  mock::MockVideoSource cam(clock, one_mode(), fill);
+  REQUIRE(cam.start(cfg()).ok());
+  cam.stall();
+  for (int i = 0; i < 3; ++i) {
+    const TimePoint deadline = clock.now() + 200ms;
+    CHECK(cam.next_frame(deadline).error().kind == ErrorKind::timeout);
+    CHECK(clock.now() == deadline);  // it waited like a poll() that saw nothing
+  }
+  cam.stop();
+  REQUIRE(cam.start(cfg()).ok());
+  CHECK(cam.next_frame(clock.now() + 1s).ok());
+}
+
 TEST_CASE("mock video controls read back and unknown ones are unsupported") {
   ManualClock clock;
   mock::MockVideoSource cam(clock, one_mode(), fill);

@@ -14,6 +14,7 @@ void CameraSession::close() {
   carried_.dropped += s.dropped;
   carried_.corrupt += s.corrupt;
   carried_.skipped_stale += s.skipped_stale;
+  carried_.stream_restarts += s.stream_restarts;
   source_->stop();
   source_.reset();
 }
@@ -26,12 +27,22 @@ hal::VideoStats CameraSession::stats() const {
     s.dropped += now.dropped;
     s.corrupt += now.corrupt;
     s.skipped_stale += now.skipped_stale;
+    s.stream_restarts += now.stream_restarts;
   }
+  s.timeout_reopens = timeout_reopens_;
   return s;
 }
 
 hal::Status CameraSession::open() {
+  SWARMLOC_TRY(start_source());
+  if (ever_opened_) ++reconnects_;
+  ever_opened_ = true;
+  return {};
+}
+
+hal::Status CameraSession::start_source() {
   close();
+  timeouts_in_a_row_ = 0;
   last_attempt_ = clock_.now();
   auto src = factory_();
   if (!src) return std::move(src).error();
@@ -49,8 +60,6 @@ hal::Status CameraSession::open() {
   source_ = std::move(*src);
   modes_ = std::move(*modes);
   video_ = *cfg;
-  if (ever_opened_) ++reconnects_;
-  ever_opened_ = true;
   return {};
 }
 
@@ -61,10 +70,20 @@ hal::Result<hal::FrameView> CameraSession::next_frame(hal::TimePoint deadline) {
     SWARMLOC_TRY(open());
   }
   auto f = source_->next_frame(deadline);
+  if (f) timeouts_in_a_row_ = 0;
   if (!f) {
     if (f.error().kind == hal::ErrorKind::disconnected) {
       close();  // STREAMOFF/munmap happen in the source; reopen later
       last_attempt_ = clock_.now();
+    } else if (f.error().kind == hal::ErrorKind::timeout && config_.reopen_after_timeouts > 0 &&
+               ++timeouts_in_a_row_ >= config_.reopen_after_timeouts) {
+      // Plugged in but silent, and the driver says nothing more: close and open the node again
+      // (a new STREAMON submits the transfers again; the modes are enumerated again).
+      hal::Error e = std::move(f).error();
+      e.message += " (" + std::to_string(config_.reopen_after_timeouts) + " in a row: camera reopened)";
+      ++timeout_reopens_;
+      if (auto s = start_source(); !s) e.message += "; the reopen failed: " + s.error().describe();
+      return e;
     }
     return std::move(f).error();
   }

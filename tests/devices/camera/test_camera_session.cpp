@@ -22,7 +22,13 @@ class Borrowed final : public hal::VideoSource {
   // like a freshly opened device: counts start at zero
   [[nodiscard]] hal::VideoStats stats() const override {
     auto v = s_.stats();
-    return {v.frames - base_.frames, v.dropped - base_.dropped, v.skipped_stale - base_.skipped_stale};
+    hal::VideoStats d;
+    d.frames = v.frames - base_.frames;
+    d.dropped = v.dropped - base_.dropped;
+    d.corrupt = v.corrupt - base_.corrupt;
+    d.skipped_stale = v.skipped_stale - base_.skipped_stale;
+    d.stream_restarts = v.stream_restarts - base_.stream_restarts;
+    return d;
   }
   [[nodiscard]] std::string describe() const override { return s_.describe(); }
 
@@ -79,4 +85,73 @@ TEST_CASE("camera session picks a mode, stamps mid-exposure and survives an unpl
   CHECK(cam.reconnects() == 1);
   CHECK(mock.start_count() == 2);
   CHECK(cam.stats().frames == 2);
+}
+
+namespace {
+struct OneMock {
+  hal::ManualClock clock;
+  hal::mock::MockVideoSource mock{clock, {{hal::PixelFormat::uyvy, 640, 480, {{1, 30}}}}, fill};
+  VideoFactory factory = [this]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
+    return std::unique_ptr<hal::VideoSource>(new Borrowed(mock));
+  };
+  SessionConfig config(int reopen_after) {
+    SessionConfig c;
+    c.mode.width = 640;
+    c.mode.height = 480;
+    c.reopen_after_timeouts = reopen_after;
+    return c;
+  }
+};
+}  // namespace
+
+TEST_CASE("camera session: a stalled camera is reopened after reopen_after_timeouts timeouts in a row") {
+  OneMock m;
+  CameraSession cam(m.factory, m.config(3), m.clock);
+  REQUIRE(cam.open().ok());
+  REQUIRE(cam.next_frame(m.clock.now() + 1s).ok());
+  m.mock.stall();
+  for (int i = 0; i < 2; ++i) CHECK(cam.next_frame(m.clock.now() + 100ms).error().kind == hal::ErrorKind::timeout);
+  CHECK(m.mock.start_count() == 1);
+  auto third = cam.next_frame(m.clock.now() + 100ms);
+  REQUIRE_FALSE(third.ok());
+  CHECK(third.error().kind == hal::ErrorKind::timeout);
+  CHECK_THAT(third.error().message, Catch::Contains("3 in a row: camera reopened"));
+  CHECK(m.mock.start_count() == 2);
+  CHECK(cam.is_open());
+  REQUIRE(cam.next_frame(m.clock.now() + 1s).ok());  // frames flow again
+  CHECK(cam.stats().timeout_reopens == 1);
+  CHECK(cam.stats().frames == 2);
+  CHECK(cam.reconnects() == 0);  // not an unplug
+}
+
+TEST_CASE("camera session: timeouts with frames between them never add up to a reopen") {
+  OneMock m;
+  CameraSession cam(m.factory, m.config(2), m.clock);
+  REQUIRE(cam.open().ok());
+  for (int i = 0; i < 4; ++i) {
+    CHECK(cam.next_frame(m.clock.now() + 1ms).error().kind == hal::ErrorKind::timeout);
+    CHECK(cam.next_frame(m.clock.now() + 1s).ok());
+  }
+  CHECK(m.mock.start_count() == 1);
+  CHECK(cam.stats().timeout_reopens == 0);
+}
+
+TEST_CASE("camera session: reopen_after_timeouts 0 never reopens") {
+  OneMock m;
+  CameraSession cam(m.factory, m.config(0), m.clock);
+  REQUIRE(cam.open().ok());
+  m.mock.stall();
+  for (int i = 0; i < 20; ++i) CHECK(cam.next_frame(m.clock.now() + 100ms).error().kind == hal::ErrorKind::timeout);
+  CHECK(m.mock.start_count() == 1);
+}
+
+TEST_CASE("camera session: a queue error is restarted in place by the source, counted, and not a reopen") {
+  OneMock m;
+  CameraSession cam(m.factory, m.config(3), m.clock);
+  REQUIRE(cam.open().ok());
+  REQUIRE(cam.next_frame(m.clock.now() + 1s).ok());
+  m.mock.queue_error();
+  REQUIRE(cam.next_frame(m.clock.now() + 1s).ok());
+  CHECK(cam.stats().stream_restarts == 1);
+  CHECK(m.mock.start_count() == 1);
 }

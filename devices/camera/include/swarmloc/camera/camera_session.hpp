@@ -1,7 +1,11 @@
 // A camera that survives being unplugged: opens through a factory, enumerates the modes, picks
 // one, locks the colour controls and streams; when a call reports `disconnected` (ENODEV) it
 // drops the device and reopens it on later calls (at most every reopen_interval) without the
-// process restarting. Frames come out stamped at mid-exposure.
+// process restarting. A camera that stops delivering without an unplug (uvcvideo after a USB
+// transfer error: the queue cancelled without the disconnect flag, no URB resubmitted, so
+// nothing but timeouts follow) is closed and reopened after reopen_after_timeouts deadlines
+// in a row without a frame. (A videobuf2 queue error, EIO, is restarted in place by the V4L2
+// source and never reaches the session.) Frames come out stamped at mid-exposure.
 #pragma once
 
 #include <functional>
@@ -21,6 +25,7 @@ struct SessionConfig {
   bool timestamps_start_of_exposure = true;               // uvcvideo: yes (SOE flag)
   std::uint32_t buffer_count = 4;
   hal::Duration reopen_interval = std::chrono::seconds(1);
+  int reopen_after_timeouts = 5;  // consecutive next_frame timeouts before a reopen; 0: never
 };
 
 class CameraSession {
@@ -31,14 +36,16 @@ class CameraSession {
   // Opens and starts the camera (also called implicitly by next_frame after an unplug).
   hal::Status open();
   // The newest frame, timestamp moved to mid-exposure. While unplugged: `disconnected` errors,
-  // and a reopen attempt whenever reopen_interval has passed.
+  // and a reopen attempt whenever reopen_interval has passed. The timeout that completes
+  // reopen_after_timeouts in a row is still returned, with the device reopened behind it.
   hal::Result<hal::FrameView> next_frame(hal::TimePoint deadline);
   void close();
 
   [[nodiscard]] bool is_open() const { return source_ != nullptr; }
   [[nodiscard]] const hal::VideoConfig& video_config() const { return video_; }
   [[nodiscard]] const std::vector<hal::VideoMode>& modes() const { return modes_; }
-  [[nodiscard]] int reconnects() const { return reconnects_; }
+  [[nodiscard]] int reconnects() const { return reconnects_; }  // reopens after an unplug
+  // VideoStats of every source opened so far, with timeout_reopens counted by the session.
   [[nodiscard]] hal::VideoStats stats() const;
 
  private:
@@ -52,7 +59,10 @@ class CameraSession {
   std::optional<hal::TimePoint> last_attempt_;
   bool ever_opened_ = false;
   int reconnects_ = 0;
-  hal::VideoStats carried_{};  // stats of sources lost to unplugs
+  int timeouts_in_a_row_ = 0;
+  std::uint64_t timeout_reopens_ = 0;
+  hal::VideoStats carried_{};  // stats of sources closed (unplugs, reopens)
+  hal::Status start_source();
 };
 
 }  // namespace swarmloc::camera

@@ -3,7 +3,12 @@
 // already-decoded image (hal has no image codecs: devices/camera loads files, core/vision
 // renders scenes). Behaves like the V4L2 backend: only the newest frame is handed out, older
 // ones count as skipped_stale; injected losses show up as sequence gaps; a disconnect fails
-// every call with `disconnected` until reconnect().
+// every call with `disconnected` until reconnect(). Two faults of a stream that stops without an
+// unplug: a queue error (videobuf2's q->error: EIO from every VIDIOC_DQBUF until STREAMOFF),
+// which the source clears itself by restarting streaming in place, as V4l2VideoSource does
+// (counted in VideoStats::stream_restarts); and a stall (uvcvideo after a transfer error other
+// than an unplug: the queue is cancelled without the disconnect flag and no URB is resubmitted),
+// which times out at every deadline until the device is stopped and started again.
 #pragma once
 
 #include <cstdint>
@@ -43,6 +48,8 @@ class MockVideoSource final : public VideoSource {
   void drop_next(std::uint32_t frames);  // the next frames are lost (driver had no buffer)
   void disconnect();                     // unplugged: everything fails with `disconnected`
   void reconnect();                      // plugged back in: stopped, start() works again
+  void queue_error();                    // the next DQBUF fails with EIO: a stream restart clears it
+  void stall();                          // no more frames until stop() and start()
   [[nodiscard]] bool streaming() const;
   [[nodiscard]] int start_count() const;
   // Controls the device does not know fail with `unsupported`.
@@ -57,7 +64,10 @@ class MockVideoSource final : public VideoSource {
   VideoConfig config_{};
   bool streaming_ = false;
   bool disconnected_ = false;
+  bool queue_error_ = false;
+  bool stalled_ = false;
   int starts_ = 0;
+  void restart_stream_locked();  // STREAMOFF + re-queue + STREAMON: a fresh start time and sequence
   TimePoint start_time_{};
   Duration interval_{};
   std::int64_t delivered_ = 0;  // index of the last frame handed out (0 = none)
