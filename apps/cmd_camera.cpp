@@ -142,7 +142,12 @@ void cmd_capture(const CommonOptions& o, int count, const std::string& out_dir) 
   for (int i = 0; i < count;) {
     auto f = cam.next_frame(hal::SystemClock::instance().now() + std::chrono::seconds(2));
     if (!f) {
-      if (f.error().kind == hal::ErrorKind::disconnected) continue;  // the session reopens
+      // The session reopens after an unplug, and after camera.reopen_after_timeouts timeouts.
+      if (f.error().kind == hal::ErrorKind::disconnected) continue;
+      if (f.error().kind == hal::ErrorKind::timeout) {
+        if (!o.json) fmt::print(stderr, "camera capture: {}\n", f.error().describe());
+        continue;
+      }
       print_error(o.json, "camera capture", f.error());
       exit_with(kExitFailure);
     }
@@ -160,12 +165,15 @@ void cmd_capture(const CommonOptions& o, int count, const std::string& out_dir) 
   }
   const auto st = cam.stats();
   if (o.json)
-    print_json({{"frames", st.frames}, {"dropped", st.dropped}, {"skipped_stale", st.skipped_stale},
-                {"reconnects", cam.reconnects()}},
+    print_json({{"frames", st.frames}, {"dropped", st.dropped}, {"corrupt", st.corrupt},
+                {"skipped_stale", st.skipped_stale}, {"reconnects", cam.reconnects()},
+                {"stream_restarts", st.stream_restarts}, {"timeout_reopens", st.timeout_reopens}},
                true);
   else
-    fmt::print("{} frames written to {} ({} dropped, {} stale skipped, {} reconnects)\n", count, out_dir,
-               st.dropped, st.skipped_stale, cam.reconnects());
+    fmt::print("{} frames written to {} ({} dropped, {} corrupt, {} stale skipped, {} reconnects, {} stream restarts, "
+               "{} reopens after timeouts)\n",
+               count, out_dir, st.dropped, st.corrupt, st.skipped_stale, cam.reconnects(), st.stream_restarts,
+               st.timeout_reopens);
 }
 
 void cmd_info(bool json) {

@@ -149,6 +149,10 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
                    {"outbox_dropped", ts.outbox_dropped},
                    {"auth_failures", ts.auth_failures}, {"tls_failures", ts.tls_failures}};
   if (!ts.last_connect_error.empty()) j["last_connect_error"] = ts.last_connect_error;
+  const auto cs = devices.camera->stats();
+  j["camera"] = {{"frames", cs.frames},           {"dropped", cs.dropped},
+                 {"corrupt", cs.corrupt},         {"skipped_stale", cs.skipped_stale},
+                 {"stream_restarts", cs.stream_restarts}, {"timeout_reopens", cs.timeout_reopens}};
   // Not delivered is a failed run: never connected exits 3 (like a device that cannot be
   // opened), connected but messages left unacknowledged exits 1.
   std::optional<hal::Error> undelivered = watch.never_connected(*mqtt);
