@@ -186,6 +186,8 @@ hal::Status UnitConfig::validate() const {
   if (camera_width < 16 || camera_height < 16) return bad("camera.width", "camera size must be at least 16x16");
   // V4L2 exposure is in 100 µs units: below 0.1 ms the camera would be told 0 (no exposure).
   if (!(exposure_ms >= 0.1 && exposure_ms < 1000)) return bad("camera.exposure_ms", "must be in [0.1, 1000) ms");
+  if (camera_reopen_after_timeouts < 0 || camera_reopen_after_timeouts > 1000)
+    return bad("camera.reopen_after_timeouts", "must be in 0..1000 (timeouts in a row before a reopen; 0 = never)");
   if (readings_per_target < 1) return bad("measure.readings_per_target", "must be >= 1");
   if (lock_frames < 1) return bad("measure.lock_frames", "must be >= 1");
   if (!(lock_error_rad > 0)) return bad("measure.lock_error_rad", "must be > 0");
@@ -270,7 +272,7 @@ static hal::Result<UnitConfig> parse_unit_config_throwing(std::string_view yaml_
       SWARMLOC_CFG(r.table(m["sigma_cm"], "lidar.model.sigma_cm", c.lidar_model.sigma_cm));
     }
     if (const auto g = l["power_en"]) {
-      SWARMLOC_CFG(r.only(g, "lidar.power_en", {"chip", "line", "active_low"}));
+      SWARMLOC_CFG(r.only(g, "lidar.power_en", {"chip", "line", "active_low", "start"}));
       if (!g["chip"]) return r.error("lidar.power_en.chip", "missing (gpiochip0, /dev/gpiochip0 or a chip label)");
       if (!g["line"]) return r.error("lidar.power_en.line", "missing (line offset on the chip)");
       GpioLineConfig gl;
@@ -278,15 +280,23 @@ static hal::Result<UnitConfig> parse_unit_config_throwing(std::string_view yaml_
       SWARMLOC_CFG(r.get(g, "lidar.power_en", "line", gl.line));
       SWARMLOC_CFG(r.get(g, "lidar.power_en", "active_low", gl.active_low));
       if (gl.chip.empty()) return r.error("lidar.power_en.chip", "must not be empty");
+      std::string start = "on";
+      SWARMLOC_CFG(r.get(g, "lidar.power_en", "start", start));
+      if (start == "on") gl.start = GpioStartLevel::on;
+      else if (start == "off") gl.start = GpioStartLevel::off;
+      else if (start == "as_is") gl.start = GpioStartLevel::as_is;
+      else return r.error("lidar.power_en.start", fmt::format("'{}' unknown (as_is, on, off)", start));
       c.lidar_power_en = gl;
     }
   }
   if (const auto cam = root["camera"]) {
-    SWARMLOC_CFG(r.only(cam, "camera", {"endpoint", "width", "height", "exposure_ms", "hfov_deg", "centre_column_px"}));
+    SWARMLOC_CFG(r.only(cam, "camera", {"endpoint", "width", "height", "exposure_ms", "hfov_deg", "centre_column_px",
+                                        "reopen_after_timeouts"}));
     SWARMLOC_CFG(endpoint(cam, "camera", c.camera_endpoint));
     SWARMLOC_CFG(r.get(cam, "camera", "width", c.camera_width));
     SWARMLOC_CFG(r.get(cam, "camera", "height", c.camera_height));
     SWARMLOC_CFG(r.get(cam, "camera", "exposure_ms", c.exposure_ms));
+    SWARMLOC_CFG(r.get(cam, "camera", "reopen_after_timeouts", c.camera_reopen_after_timeouts));
     double hfov_deg = c.controller.hfov_rad * 180.0 / std::numbers::pi;
     SWARMLOC_CFG(r.get(cam, "camera", "hfov_deg", hfov_deg));
     c.controller.hfov_rad = hfov_deg * std::numbers::pi / 180.0;

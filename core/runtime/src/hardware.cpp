@@ -104,8 +104,10 @@ HardwareOpeners HardwareOpeners::linux_defaults() {
     return std::unique_ptr<hal::I2cBus>(std::move(dev).value());
   };
   o.gpio = [](const GpioLineConfig& g) {
-    return hal::sys::open_gpio_line(g.chip, g.line, "swarmloc lidar POWER_EN", g.active_low,
-                                    g.initial_active ? hal::sys::GpioStart::active : hal::sys::GpioStart::inactive);
+    const hal::sys::GpioStart start = g.start == GpioStartLevel::on    ? hal::sys::GpioStart::active
+                                      : g.start == GpioStartLevel::off ? hal::sys::GpioStart::inactive
+                                                                       : hal::sys::GpioStart::as_is;
+    return hal::sys::open_gpio_line(g.chip, g.line, "swarmloc lidar POWER_EN", g.active_low, start);
   };
   o.video = [](const std::string& path) -> hal::Result<std::unique_ptr<hal::VideoSource>> {
     auto v = hal::sys::V4l2VideoSource::open(path);
@@ -128,6 +130,7 @@ SessionVideoSource::SessionVideoSource(camera::VideoFactory factory, const UnitC
         lock.exposure_100us = static_cast<std::int32_t>(config.exposure_ms * 10.0 + 0.5);  // V4L2: 100 µs units
         sc.colour_lock = lock;
         sc.timestamps_start_of_exposure = false;  // the runtime adds exposure/2 itself
+        sc.reopen_after_timeouts = config.camera_reopen_after_timeouts;
         return sc;
       }()),
       session_(std::move(factory), session_config_, clock),

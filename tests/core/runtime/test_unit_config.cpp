@@ -126,3 +126,44 @@ TEST_CASE("unit config: a mapping used as a key is an error naming the file and 
   CHECK(r.error().kind == hal::ErrorKind::invalid_argument);
   CHECK_THAT(r.error().message, Catch::StartsWith("unit.yaml:3: "));
 }
+
+TEST_CASE("lidar.power_en.start: on unless given, as_is and off read, anything else names file and key") {
+  const std::string pe = "sigma_cm: [[500, 4], [1000, 2], [8000, 6]]}}";
+  auto d = parse_unit_config(with(pe, pe.substr(0, pe.size() - 1) + ", power_en: {chip: gpiochip0, line: 17}}"), "unit.yaml");
+  REQUIRE(d.ok());
+  REQUIRE(d->lidar_power_en);
+  CHECK(d->lidar_power_en->start == runtime::GpioStartLevel::on);
+  for (const auto& [text, level] : std::vector<std::pair<std::string, runtime::GpioStartLevel>>{
+           {"on", runtime::GpioStartLevel::on}, {"off", runtime::GpioStartLevel::off}, {"as_is", runtime::GpioStartLevel::as_is}}) {
+    auto c = parse_unit_config(
+        with(pe, pe.substr(0, pe.size() - 1) + ", power_en: {chip: gpiochip0, line: 17, start: " + text + "}}"), "unit.yaml");
+    INFO(text);
+    REQUIRE(c.ok());
+    CHECK(c->lidar_power_en->start == level);
+  }
+  for (const std::string bad : {"high", "1", "[on]", "ON"}) {
+    auto c = parse_unit_config(
+        with(pe, pe.substr(0, pe.size() - 1) + ", power_en: {chip: gpiochip0, line: 17, start: " + bad + "}}"), "unit.yaml");
+    INFO(bad);
+    REQUIRE_FALSE(c.ok());
+    CHECK_THAT(c.error().message, Catch::Contains("unit.yaml: lidar.power_en.start"));
+  }
+}
+
+TEST_CASE("camera.reopen_after_timeouts: 5 unless given, 0 never, a bad value names file and key") {
+  auto d = parse_unit_config(kGood, "unit.yaml");
+  REQUIRE(d.ok());
+  CHECK(d->camera_reopen_after_timeouts == 5);
+  for (const auto& [text, n] : std::vector<std::pair<std::string, int>>{{"0", 0}, {"1", 1}, {"12", 12}}) {
+    auto c = parse_unit_config(with("exposure_ms: 8}", "exposure_ms: 8, reopen_after_timeouts: " + text + "}"), "unit.yaml");
+    INFO(text);
+    REQUIRE(c.ok());
+    CHECK(c->camera_reopen_after_timeouts == n);
+  }
+  for (const std::string bad : {"-1", "2.5", "often", "100000"}) {
+    auto c = parse_unit_config(with("exposure_ms: 8}", "exposure_ms: 8, reopen_after_timeouts: " + bad + "}"), "unit.yaml");
+    INFO(bad);
+    REQUIRE_FALSE(c.ok());
+    CHECK_THAT(c.error().message, Catch::Contains("unit.yaml: camera.reopen_after_timeouts"));
+  }
+}

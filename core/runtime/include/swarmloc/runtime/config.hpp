@@ -11,8 +11,11 @@
 //   servo:  {endpoint: "serial:/dev/swarmloc/dxl?baud=1000000", id: 1, zero_step: 2037}
 //   lidar:  {endpoint: "i2c:/dev/i2c-1", rate_hz: 20, require_schedule: true,
 //            model: {k: 0.1007, b: 2.6578, sigma_cm: [[500, 4], [1000, 2], ...]},
-//            power_en: {chip: gpiochip0, line: 17, active_low: false}}   # optional
-//   camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 10}
+//            power_en: {chip: gpiochip0, line: 17, active_low: false, start: on}}   # optional
+//            # start: the level POWER_EN is requested at: on (default: unit powered), off
+//            # (unpowered until the driver powers it) or as_is (the line keeps what it has)
+//   camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 10,
+//            reopen_after_timeouts: 5}  # timeouts in a row before a camera is reopened; 0: never
 //   detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}
 //   angle_sigma_rad: [[1000, 0.002], [8000, 0.003]]
 //   measure: {readings_per_target: 10, lock_frames: 3, lock_error_rad: 0.004, target_timeout_s: 30}
@@ -53,13 +56,17 @@ hal::Result<Endpoint> parse_endpoint(std::string_view text, std::string_view wha
 
 // A GPIO line given as {chip: gpiochip0, line: 17, active_low: false}: the LIDAR-Lite's POWER_EN
 // (the driver power-cycles a locked-up unit through it, manual "POWER_EN").
+// on / off: requested as an output at the active / inactive logical level; as_is: requested
+// with the direction and level the line already has (a previous run's, or its pull's).
+enum class GpioStartLevel : std::uint8_t { as_is, on, off };
+
 struct GpioLineConfig {
   std::string chip;   // anything gpiod_chip_open_lookup takes: gpiochip0, /dev/gpiochip0, a label
   unsigned line = 0;  // offset on that chip
   bool active_low = false;
-  // The logical level the line is requested at, so opening never lets it fall to its pull.
-  // POWER_EN: active (unit powered), the level the driver sets first anyway.
-  bool initial_active = true;
+  // The logical level the line is requested at (lidar.power_en.start), so opening never lets
+  // it fall to its pull. POWER_EN: `on` (unit powered), the level the driver sets first anyway.
+  GpioStartLevel start = GpioStartLevel::on;
 };
 
 struct TargetConfig {
@@ -104,6 +111,7 @@ struct UnitConfig {
   Endpoint camera_endpoint{"sim", "", {}};
   std::uint32_t camera_width = 1920, camera_height = 1080;
   double exposure_ms = 10.0;         // frame time + exposure/2 = mid-exposure (§3.3.1)
+  int camera_reopen_after_timeouts = 5;  // camera.reopen_after_timeouts (CameraSession); 0: never
 
   double encoder_rate_hz = 100.0;    // XL430 feedback rate used in the thesis
   double detector_rate_hz = 10.0;    // thesis: detector at 10 Hz
