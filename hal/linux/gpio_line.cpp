@@ -3,7 +3,10 @@
 
 #include <gpiod.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstring>
+#include <filesystem>
 #include <utility>
 
 namespace swarmloc::hal::sys {
@@ -129,14 +132,83 @@ Result<std::unique_ptr<GpioLine>> make_gpiod_line(std::unique_ptr<GpiodLineKerne
   return std::unique_ptr<GpioLine>(std::move(line));
 }
 
+namespace {
+
+bool all_digits(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+class KernelGpioChips final : public GpioChipDirectory {
+ public:
+  [[nodiscard]] std::vector<std::string> chip_paths() const override {
+    std::vector<std::pair<unsigned long, std::string>> found;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator("/dev", ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("gpiochip", 0) == 0 && all_digits(name.substr(8)))
+        found.emplace_back(std::stoul(name.substr(8)), e.path().string());
+    }
+    std::sort(found.begin(), found.end());
+    std::vector<std::string> out;
+    for (auto& f : found) out.push_back(std::move(f.second));
+    return out;
+  }
+  [[nodiscard]] Result<std::string> label(const std::string& path) const override {
+    // Opening a chip only reads its info (GPIO_GET_CHIPINFO_IOCTL); no line is requested.
+    gpiod_chip* c = gpiod_chip_open(path.c_str());
+    if (c == nullptr) return errno_error(path, errno);
+    std::string l = gpiod_chip_label(c);
+    gpiod_chip_close(c);
+    return l;
+  }
+};
+
+}  // namespace
+
+const GpioChipDirectory& kernel_gpio_chips() {
+  static const KernelGpioChips k;
+  return k;
+}
+
+Result<std::string> find_gpio_chip(const std::string& chip, const GpioChipDirectory& chips) {
+  if (chip.empty()) return make_error(ErrorKind::invalid_argument, "GPIO chip name is empty");
+  if (all_digits(chip)) return "/dev/gpiochip" + chip;
+  if (chip.rfind("/dev/", 0) == 0) return chip;
+  const std::vector<std::string> paths = chips.chip_paths();
+  if (std::find(paths.begin(), paths.end(), "/dev/" + chip) != paths.end()) return "/dev/" + chip;
+  std::string seen, unreadable;
+  int first_errno = 0;
+  for (const auto& p : paths) {
+    auto l = chips.label(p);
+    if (l && *l == chip) return p;
+    if (l) {
+      seen += (seen.empty() ? "" : ", ") + p + " '" + *l + "'";
+    } else {
+      if (first_errno == 0) first_errno = l.error().sys_errno;
+      const int err = l.error().sys_errno;
+      unreadable += (unreadable.empty() ? "" : "; ") + p + ": " + (err != 0 ? std::strerror(err) : l.error().message);
+    }
+  }
+  std::string msg = "no GPIO chip '" + chip + "'";
+  msg += seen.empty() ? " (no chip could be read" : " (chips: " + seen;
+  if (!unreadable.empty()) {
+    msg += "; not readable, so the label may be on one of them: " + unreadable;
+    if (first_errno == EACCES) msg += " (is the user in group gpio? see docs/udev.md)";
+  }
+  msg += ")";
+  return make_error(ErrorKind::not_found, std::move(msg));
+}
+
 Result<std::unique_ptr<GpioLine>> open_gpio_line(const std::string& chip, unsigned offset,
                                                  const std::string& consumer, bool active_low,
                                                  GpioStart start) {
   if (chip.empty()) return make_error(ErrorKind::invalid_argument, "GPIO chip name is empty");
   if (consumer.empty())
     return make_error(ErrorKind::invalid_argument, "GPIO consumer label is empty");
+  auto path = find_gpio_chip(chip);
+  if (!path) return std::move(path).error();
   errno = 0;
-  gpiod_chip* c = gpiod_chip_open_lookup(chip.c_str());
+  gpiod_chip* c = gpiod_chip_open(path->c_str());
   if (c == nullptr) {
     const int err = errno != 0 ? errno : ENOENT;
     if (err == ENOENT || err == ENODEV || err == ENOTTY)

@@ -1,6 +1,8 @@
 // The libgpiod backend's direction state machine through its seam, and its open errors.
+#include <algorithm>
 #include <cerrno>
 #include <catch2/catch.hpp>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -165,4 +167,66 @@ TEST_CASE("opening a GPIO chip that does not exist names it") {
   CHECK(open_gpio_line("/dev/swarmloc-no-gpiochip", 3).error().kind == ErrorKind::not_found);
   CHECK(open_gpio_line("", 0).error().kind == ErrorKind::invalid_argument);
   CHECK(open_gpio_line("gpiochip0", 0, "").error().kind == ErrorKind::invalid_argument);
+}
+
+namespace {
+// /dev/gpiochip* as find_gpio_chip sees it: a label per readable chip, an errno per unreadable one.
+struct FakeChips final : GpioChipDirectory {
+  std::vector<std::pair<std::string, std::string>> labels;  // path -> label
+  std::vector<std::pair<std::string, int>> unreadable;      // path -> errno of the open
+  mutable int opened = 0;
+  [[nodiscard]] std::vector<std::string> chip_paths() const override {
+    std::vector<std::string> out;
+    for (const auto& l : labels) out.push_back(l.first);
+    for (const auto& u : unreadable) out.push_back(u.first);
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+  [[nodiscard]] Result<std::string> label(const std::string& path) const override {
+    ++opened;
+    for (const auto& u : unreadable)
+      if (u.first == path) return errno_error(path, u.second);
+    for (const auto& l : labels)
+      if (l.first == path) return l.second;
+    return errno_error(path, ENOENT);
+  }
+};
+}  // namespace
+
+TEST_CASE("gpio chip by label: an unreadable chip before it does not hide the label") {
+  FakeChips chips;
+  chips.unreadable = {{"/dev/gpiochip0", EACCES}};
+  chips.labels = {{"/dev/gpiochip1", "tegra-gpio-aon"}, {"/dev/gpiochip2", "tegra-gpio"}};
+  auto p = find_gpio_chip("tegra-gpio", chips);
+  REQUIRE(p.ok());
+  CHECK(*p == "/dev/gpiochip2");
+}
+
+TEST_CASE("gpio chip by label: not found names the chips read and the ones that could not be, and why") {
+  FakeChips chips;
+  chips.labels = {{"/dev/gpiochip0", "max77620-gpio"}};
+  chips.unreadable = {{"/dev/gpiochip1", EACCES}, {"/dev/gpiochip2", EBUSY}};
+  auto p = find_gpio_chip("tegra-gpio", chips);
+  REQUIRE_FALSE(p.ok());
+  CHECK(p.error().kind == ErrorKind::not_found);
+  const std::string& m = p.error().message;
+  CHECK_THAT(m, Catch::Contains("no GPIO chip 'tegra-gpio'"));
+  CHECK_THAT(m, Catch::Contains("/dev/gpiochip0 'max77620-gpio'"));
+  CHECK_THAT(m, Catch::Contains(std::string("/dev/gpiochip1: ") + std::strerror(EACCES)));
+  CHECK_THAT(m, Catch::Contains(std::string("/dev/gpiochip2: ") + std::strerror(EBUSY)));
+  CHECK_THAT(m, Catch::Contains("group gpio"));
+}
+
+TEST_CASE("gpio chip by number, path or node name needs no label scan") {
+  FakeChips chips;
+  chips.labels = {{"/dev/gpiochip0", "a"}, {"/dev/gpiochip1", "b"}};
+  CHECK(find_gpio_chip("1", chips).value() == "/dev/gpiochip1");
+  CHECK(find_gpio_chip("/dev/gpiochip0", chips).value() == "/dev/gpiochip0");
+  CHECK(find_gpio_chip("gpiochip1", chips).value() == "/dev/gpiochip1");
+  CHECK(chips.opened == 0);
+  CHECK(find_gpio_chip("b", chips).value() == "/dev/gpiochip1");
+  CHECK(find_gpio_chip("", chips).error().kind == ErrorKind::invalid_argument);
+  auto none = find_gpio_chip("c", chips);
+  REQUIRE_FALSE(none.ok());
+  CHECK_THAT(none.error().message, !Catch::Contains("not readable"));
 }

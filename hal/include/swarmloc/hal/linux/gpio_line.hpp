@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "swarmloc/hal/gpio.hpp"
 #include "swarmloc/hal/result.hpp"
@@ -31,13 +32,34 @@ enum class GpioStart : std::uint8_t {
   active,    // drive the active level from the request on
 };
 
-// `chip` is anything gpiod_chip_open_lookup takes: "gpiochip0", "/dev/gpiochip0", a chip label
-// ("tegra-gpio") or a number ("0"). Errors: not_found (no such chip), invalid_argument (offset
-// beyond the chip), busy (line held by another consumer, named), io/EACCES (group gpio).
+// `chip` is what gpiod_chip_open_lookup takes: "gpiochip0", "/dev/gpiochip0", a chip label
+// ("tegra-gpio") or a number ("0"), but a label is looked up by find_gpio_chip, not libgpiod
+// (see there). Errors: not_found (no such chip; for a label, naming the chips that could not
+// be read and why), invalid_argument (offset beyond the chip), busy (line held by another
+// consumer, named), io/EACCES (group gpio).
 Result<std::unique_ptr<GpioLine>> open_gpio_line(const std::string& chip, unsigned offset,
                                                  const std::string& consumer = "swarmloc",
                                                  bool active_low = false,
                                                  GpioStart start = GpioStart::as_is);
+
+// ---- The chip scan behind a lookup by label. libgpiod 1.6's gpiod_chip_open_by_label walks
+// the chips with gpiod_chip_iter_new, which opens every /dev/gpiochip* up front and gives up
+// on the first one it cannot open (EACCES on one chip): the label is then "not found", and
+// gpiod_chip_open_lookup goes on to try the label as a device name. So the chips are scanned
+// here, one at a time, and the ones that could not be read are kept for the error. ----
+class GpioChipDirectory {
+ public:
+  virtual ~GpioChipDirectory() = default;
+  [[nodiscard]] virtual std::vector<std::string> chip_paths() const = 0;  // /dev/gpiochipN, by N
+  // The chip's label (gpiod_chip_open + gpiod_chip_label), or the errno of the failed open.
+  [[nodiscard]] virtual Result<std::string> label(const std::string& path) const = 0;
+};
+// /dev and libgpiod.
+const GpioChipDirectory& kernel_gpio_chips();
+
+// The device node `chip` names: a number N is /dev/gpiochipN, a path is itself, "gpiochipN" is
+// /dev/gpiochipN when that node exists; anything else is a label, matched against every chip.
+Result<std::string> find_gpio_chip(const std::string& chip, const GpioChipDirectory& chips = kernel_gpio_chips());
 
 // ---- The seam: the libgpiod calls on one line, so the request and direction sequence is
 // tested without a gpiochip. Values are logical (active-low inversion is done by libgpiod).
