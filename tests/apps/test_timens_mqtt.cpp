@@ -86,7 +86,7 @@ TEST_CASE("base and units in their own time namespaces, hours apart, one unit re
                                     std::to_string(duration_s), "--json", "-q"}),
                  dir / (who + ".json"));
   };
-  auto base = spawn(in_namespace("base", {bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "19", "--json", "-q"}),
+  auto base = spawn(in_namespace("base", {bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "22", "--json", "-q"}),
                     dir / "base.json");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   auto s1 = unit("S1", "S1", 15);
@@ -95,7 +95,7 @@ TEST_CASE("base and units in their own time namespaces, hours apart, one unit re
   std::this_thread::sleep_for(std::chrono::seconds(7));
   stop_gracefully(s2, namespaces);  // the robot is rebooted: its unit process stops ...
   const auto u2_first = finish(s2);
-  auto s2_again = unit("S2", "S2-again", 8);  // ... and comes back on a new boot's clock
+  auto s2_again = unit("S2", "S2-again", 10);  // ... and comes back on a new boot's clock
   const auto u1 = finish(s1), u3 = finish(s3), u2_second = finish(s2_again);
   const auto b = finish(base);
   INFO("base: " << b.dump() << "\nS1: " << u1.dump() << "\nS2: " << u2_first.dump() << "\nS2 again: " << u2_second.dump()

@@ -114,7 +114,9 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
 
 TEST_CASE("fig-3.1 on separate machines, clocks 12 h apart and 20 ms round trips: synced within 1.5 ms and localized as on one clock") {
   auto sc = scenario("fig-3.1");
-  sc.experiment.rounds = 3;
+  sc.experiment.rounds = 1;  // ~16 s simulated on a 640x360 camera: cheap enough for the sanitizer builds
+  sc.camera.width = 640;
+  sc.camera.height = 360;
   sim::DeploymentSpec far;
   far.clock_offset_s = 12 * 3600.0;
   far.clock_drift_ppm = 100;
@@ -135,9 +137,9 @@ TEST_CASE("fig-3.1 on separate machines, clocks 12 h apart and 20 ms round trips
   INFO("separate machines: " << apart.dump() << "\none clock: " << one_clock.dump());
   const auto& ts = apart["time_sync"];
   CHECK(ts["deployment"]["clock_offset_s"] == 43200.0);
-  CHECK(ts["samples"].get<double>() > 50);  // every unit, once a simulated second
-  // These 48 s are the warm-up, while the 100 ppm drift is still being learnt (steady state is
-  // under 1 ms at the 95th percentile: test_clock_sync, bench_timesync).
+  CHECK(ts["samples"].get<double>() > 20);  // every unit, once a simulated second
+  // These seconds are the warm-up, while the 100 ppm drift is still being learnt (steady state
+  // is under 1 ms at the 95th percentile: test_clock_sync, bench_timesync).
   CHECK(ts["error_median_ms"].get<double>() < 0.5);
   CHECK(ts["error_p95_ms"].get<double>() < 1.5);
   CHECK(ts["retransmitted"].get<double>() > 0);
