@@ -5,18 +5,25 @@
 
 namespace swarmloc::hal {
 
+namespace {
+// An absolute sleep on `clock`, restarted after signals.
+void sleep_until_on(clockid_t clock, TimePoint t) {
+  const auto ns = t.time_since_epoch().count();
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
+  while (clock_nanosleep(clock, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+}  // namespace
+
 TimePoint SystemClock::now() const {
   return std::chrono::time_point_cast<Duration>(std::chrono::steady_clock::now());
 }
 
 void SystemClock::sleep_until(TimePoint t) {
-  const auto ns = t.time_since_epoch().count();
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
-  // libstdc++'s steady_clock is CLOCK_MONOTONIC; restart after signals.
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
+  // libstdc++'s steady_clock is CLOCK_MONOTONIC.
+  sleep_until_on(CLOCK_MONOTONIC, t);
 }
 
 SystemClock& SystemClock::instance() {
@@ -30,14 +37,7 @@ TimePoint RealtimeClock::now() const {
   return TimePoint{Duration{static_cast<Duration::rep>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec}};
 }
 
-void RealtimeClock::sleep_until(TimePoint t) {
-  const auto ns = t.time_since_epoch().count();
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
-  while (clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
+void RealtimeClock::sleep_until(TimePoint t) { sleep_until_on(CLOCK_REALTIME, t); }
 
 RealtimeClock& RealtimeClock::instance() {
   static RealtimeClock clock;

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,29 @@ inline void kill_hard(const Process& p) {
   REQUIRE(::waitpid(p.pid, &st, 0) == p.pid);
   REQUIRE(WIFSIGNALED(st));
   CHECK(WTERMSIG(st) == SIGKILL);
+}
+
+// base.yaml and unit-S1/S2/S3.yaml in `dir` for a three-unit swarm of the fig-3.1 world (S1 an
+// anchor, every unit ranging the other two) on the broker at 127.0.0.1:`port`.
+inline void write_three_unit_swarm(const std::filesystem::path& dir, const std::string& swarm, int port) {
+  const std::string transport = "transport: {kind: mqtt, host: 127.0.0.1, port: " + std::to_string(port) + "}\n";
+  {
+    std::ofstream b(dir / "base.yaml");
+    b << "swarm: " << swarm << "\n" << transport
+      << "rate_hz: 1\nschedule: {slot_s: 0.5}\n"
+         "units:\n"
+         "  - {id: S1, known: true, pose: [0, 0, 0.6], targets: [S2, S3]}\n"
+         "  - {id: S2, targets: [S1, S3]}\n"
+         "  - {id: S3, targets: [S1, S2]}\n";
+  }
+  const std::vector<std::pair<std::string, std::string>> units{
+      {"S1", "[{id: S2}, {id: S3}]"}, {"S2", "[{id: S1}, {id: S3}]"}, {"S3", "[{id: S1}, {id: S2}]"}};
+  for (const auto& [id, targets] : units) {
+    std::ofstream u(dir / ("unit-" + id + ".yaml"));
+    u << "unit: " << id << "\nswarm: " << swarm << "\n" << transport
+      << "sim: {scenario: fig-3.1, seed: 3}\nmeasure: {readings_per_target: 5, target_timeout_s: 10}\n"
+      << "detector: {particles: 2000}\ntargets: " << targets << "\n";
+  }
 }
 
 inline std::string swarmloc_binary() { return std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc"; }

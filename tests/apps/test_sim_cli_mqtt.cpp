@@ -32,30 +32,13 @@ TEST_CASE("broker + base + 3 units on loopback: a broker restart loses and dupli
   REQUIRE(broker.start());
   const fs::path dir = fs::temp_directory_path() / ("swarmloc-mqtt-" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const std::string transport = "transport: {kind: mqtt, host: 127.0.0.1, port: " + std::to_string(broker.port()) + "}\n";
-  {
-    std::ofstream b(dir / "base.yaml");
-    b << "swarm: itest\n" << transport
-      << "rate_hz: 1\nschedule: {slot_s: 0.5}\n"
-         "units:\n"
-         "  - {id: S1, known: true, pose: [0, 0, 0.6], targets: [S2, S3]}\n"
-         "  - {id: S2, targets: [S1, S3]}\n"
-         "  - {id: S3, targets: [S1, S2]}\n";
-  }
-  const std::vector<std::pair<std::string, std::string>> units{{"S1", "[{id: S2}, {id: S3}]"},
-                                                               {"S2", "[{id: S1}, {id: S3}]"},
-                                                               {"S3", "[{id: S1}, {id: S2}]"}};
-  for (const auto& [id, targets] : units) {
-    std::ofstream u(dir / ("unit-" + id + ".yaml"));
-    u << "unit: " << id << "\nswarm: itest\n" << transport
-      << "sim: {scenario: fig-3.1, seed: 3}\nmeasure: {readings_per_target: 5, target_timeout_s: 10}\n"
-      << "detector: {particles: 2000}\ntargets: " << targets << "\n";
-  }
+  swarmloc::test::write_three_unit_swarm(dir, "itest", broker.port());
+  const std::vector<std::string> units{"S1", "S2", "S3"};
   const std::string bin = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc";
   auto base = spawn({bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "16", "--json", "-q"}, dir / "base.json");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   std::vector<Process> procs;
-  for (const auto& [id, targets] : units)
+  for (const auto& id : units)
     procs.push_back(spawn({bin, "unit", "--config", (dir / ("unit-" + id + ".yaml")).string(), "--duration", "11",
                            "--json", "-q"},
                           dir / ("unit-" + id + ".json")));

@@ -52,25 +52,7 @@ TEST_CASE("base and units in their own time namespaces, hours apart, one unit re
   REQUIRE(broker.start());
   const fs::path dir = fs::temp_directory_path() / ("swarmloc-timens-" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const std::string transport = "transport: {kind: mqtt, host: 127.0.0.1, port: " + std::to_string(broker.port()) + "}\n";
-  {
-    std::ofstream b(dir / "base.yaml");
-    b << "swarm: tns\n" << transport
-      << "rate_hz: 1\nschedule: {slot_s: 0.5}\n"
-         "units:\n"
-         "  - {id: S1, known: true, pose: [0, 0, 0.6], targets: [S2, S3]}\n"
-         "  - {id: S2, targets: [S1, S3]}\n"
-         "  - {id: S3, targets: [S1, S2]}\n";
-  }
-  const std::vector<std::pair<std::string, std::string>> units{{"S1", "[{id: S2}, {id: S3}]"},
-                                                               {"S2", "[{id: S1}, {id: S3}]"},
-                                                               {"S3", "[{id: S1}, {id: S2}]"}};
-  for (const auto& [id, targets] : units) {
-    std::ofstream u(dir / ("unit-" + id + ".yaml"));
-    u << "unit: " << id << "\nswarm: tns\n" << transport
-      << "sim: {scenario: fig-3.1, seed: 3}\nmeasure: {readings_per_target: 5, target_timeout_s: 10}\n"
-      << "detector: {particles: 2000}\ntargets: " << targets << "\n";
-  }
+  write_three_unit_swarm(dir, "tns", broker.port());
   // Monotonic offsets (s) of each process's namespace: the base 2 h up; S1 booted 2 h after it,
   // S2 2 h before it, S3 1 h after; S2's second run another boot, 8 h up.
   const std::map<std::string, long> offset{{"base", 7200}, {"S1", 0}, {"S2", 14400}, {"S3", 3600}, {"S2-again", 28800}};
