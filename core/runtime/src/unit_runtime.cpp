@@ -388,7 +388,7 @@ hal::Status UnitRuntime::sample_encoder(hal::TimePoint) {
 hal::Status UnitRuntime::sample_lidar(hal::TimePoint now) {
   if (phase_ == TargetPhase::search) return {};  // nothing to range: do not light up the room
   if (!lidar_allowed(now)) {
-    ++(synced(now) || !config_.require_schedule ? stats_.lidar_not_scheduled : stats_.lidar_unsynced);
+    ++(synced(now) ? stats_.lidar_not_scheduled : stats_.lidar_unsynced);  // only a required schedule says no
     return {};
   }
   auto m = devices_.lidar->measure();

@@ -57,13 +57,13 @@ struct Rig {
   std::vector<transport::Measurement> got;
   std::unique_ptr<runtime::UnitRuntime> rt;
 
-  explicit Rig(bool require_schedule = true, int k = 5) {
+  explicit Rig(bool require_schedule = true, int k = 5, bool base_answers_time = true) {
     harness::HarnessOptions ho;
     harness::UnitPlan plan{"S1", {"L1"}, k, require_schedule};
     auto cfg = harness::unit_config_for(world, *world.unit("S1"), plan, ho);
     rt = std::make_unique<runtime::UnitRuntime>(cfg, runtime::UnitDevices{&dev.servo(), &dev.lidar(), &dev.camera()}, *ep,
                                                 world.clock(), log.sink());
-    REQUIRE(time_server.start().ok());
+    if (base_answers_time) REQUIRE(time_server.start().ok());
     REQUIRE(base->subscribe(transport::MessageKind::measurement, "", [this](const transport::Message& m) {
                   got.push_back(std::get<transport::Measurement>(m));
                 }).ok());
@@ -167,4 +167,36 @@ TEST_CASE("a camera that goes away puts the unit in error and it recovers when t
   CHECK(rig.rt->stats().recoveries == 1);
   CHECK(rig.log.has("active -> error: camera"));
   CHECK(rig.log.has("error -> active: recovered"));
+}
+
+TEST_CASE("without swarm time the unit does not fire or publish, says it waits for the base, and measures once synced") {
+  Rig rig(true, 5, /*base_answers_time=*/false);
+  REQUIRE(rig.rt->configure().ok());
+  REQUIRE(rig.rt->activate().ok());
+  rig.grant(rig.now_s(), rig.now_s() + 60.0);  // a slot is open, but the unit cannot tell it is
+  rig.run_for(3s);
+  CHECK(rig.rt->sync_state() == timesync::SyncState::waiting);
+  CHECK(rig.dev.acquisitions() == 0);
+  CHECK(rig.rt->stats().lidar_unsynced > 0);
+  CHECK(rig.got.empty());
+  CHECK(rig.log.has("S1: waiting for time sync with base: no reply to"));
+  REQUIRE(rig.time_server.start().ok());  // the base comes up
+  rig.run_for(4s);
+  CHECK(rig.rt->sync_state() == timesync::SyncState::synced);
+  CHECK(rig.log.has("S1: time synced with base"));
+  CHECK(rig.dev.acquisitions() > 0);
+  REQUIRE_FALSE(rig.got.empty());
+  // One clock in this rig: the swarm time published is the clock's own time, to the sync's error.
+  CHECK(std::abs(rig.got.back().header.t - rig.now_s()) < 1.0);
+}
+
+TEST_CASE("a unit without a required schedule still publishes nothing without swarm time: its readings are counted as unsynced") {
+  Rig rig(false, 5, /*base_answers_time=*/false);
+  REQUIRE(rig.rt->configure().ok());
+  REQUIRE(rig.rt->activate().ok());
+  rig.run_for(5s);
+  CHECK(rig.dev.acquisitions() > 0);  // it ranges ...
+  CHECK(rig.rt->stats().measurements_unsynced > 0);  // ... but drops what it cannot stamp
+  CHECK(rig.rt->stats().measurements == 0);
+  CHECK(rig.got.empty());
 }
