@@ -136,7 +136,7 @@ std::string InBandTimeSync::describe(hal::TimePoint now) const {
   switch (state(now)) {
     case SyncState::waiting:
       if (counters_.replies == 0)
-        return fmt::format("waiting for time sync with base: no reply to {} time requests (is `swarmloc base` running "
+        return fmt::format("waiting for time sync with base: no reply yet to {} time request(s) (is `swarmloc base` running "
                            "for this swarm, and can this unit reach it?)",
                            counters_.requests);
       return fmt::format("waiting for time sync with base: {} of {} samples", r.samples, config_.fit.min_samples);

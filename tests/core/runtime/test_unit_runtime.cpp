@@ -179,7 +179,7 @@ TEST_CASE("without swarm time the unit does not fire or publish, says it waits f
   CHECK(rig.dev.acquisitions() == 0);
   CHECK(rig.rt->stats().lidar_unsynced > 0);
   CHECK(rig.got.empty());
-  CHECK(rig.log.has("S1: waiting for time sync with base: no reply to"));
+  CHECK(rig.log.has("S1: waiting for time sync with base: no reply yet to"));
   REQUIRE(rig.time_server.start().ok());  // the base comes up
   rig.run_for(4s);
   CHECK(rig.rt->sync_state() == timesync::SyncState::synced);

@@ -104,7 +104,7 @@ TEST_CASE("no base: the unit keeps asking, stays unsynced and says it has had no
   CHECK(link.sync.counters().requests >= 10);
   CHECK(link.sync.state(link.unit_clock.now()) == timesync::SyncState::waiting);
   CHECK_FALSE(link.sync.to_swarm(link.unit_clock.now()));
-  CHECK_THAT(link.sync.describe(link.unit_clock.now()), Catch::Contains("no reply to"));
+  CHECK_THAT(link.sync.describe(link.unit_clock.now()), Catch::Contains("no reply yet to"));
 }
 
 TEST_CASE("replies are refused from a base that does not know the unit, and go stale when the base goes silent") {
