@@ -373,6 +373,7 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
     v.stride = stride_;
     v.timestamp = TimePoint{std::chrono::seconds(newest.timestamp.tv_sec) +
                             std::chrono::microseconds(newest.timestamp.tv_usec)};
+    v.timestamp_source = soe_ ? TimestampSource::start_of_exposure : TimestampSource::end_of_frame;
     v.sequence = newest.sequence;
     v.dropped_before = lost;
     return v;

@@ -13,4 +13,12 @@ std::string_view to_string(PixelFormat f) noexcept {
   return "?";
 }
 
+std::string_view to_string(TimestampSource s) noexcept {
+  switch (s) {
+    case TimestampSource::start_of_exposure: return "start-of-exposure";
+    case TimestampSource::end_of_frame: return "end-of-frame";
+  }
+  return "?";
+}
+
 }  // namespace swarmloc::hal

@@ -218,6 +218,7 @@ TEST_CASE("v4l2: streaming hands out the newest frame with monotonic timestamps"
   CHECK(f->stride == 128);
   CHECK(f->data.size() == 64u * 32 * 2);
   CHECK(cam->timestamps_start_of_exposure());
+  CHECK(f->timestamp_source == TimestampSource::start_of_exposure);
   CHECK(f->timestamp == TimePoint{100s});
   // three frames arrive while we process: only the newest is handed out, the others re-queued
   drv.capture(3);
@@ -357,6 +358,18 @@ TEST_CASE("v4l2: a size the driver adjusts is refused, naming both sizes") {
   REQUIRE_FALSE(s.ok());
   CHECK(s.error().kind == ErrorKind::unsupported);
   CHECK_THAT(s.error().message, Catch::Contains("4224x32") && Catch::Contains("1920x32"));
+}
+
+TEST_CASE("v4l2: a driver stamping the end of the frame is told apart by its buffer flags") {
+  FakeDriver drv;
+  drv.ts_flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_TSTAMP_SRC_EOF;
+  auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
+  REQUIRE(cam->start(small()).ok());
+  drv.capture(1);
+  auto f = cam->next_frame(SystemClock::instance().now() + 100ms);
+  REQUIRE(f.ok());
+  CHECK(f->timestamp_source == TimestampSource::end_of_frame);
+  CHECK_FALSE(cam->timestamps_start_of_exposure());
 }
 
 TEST_CASE("v4l2: non-monotonic timestamps are refused") {

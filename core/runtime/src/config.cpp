@@ -186,6 +186,10 @@ hal::Status UnitConfig::validate() const {
   if (camera_width < 16 || camera_height < 16) return bad("camera.width", "camera size must be at least 16x16");
   // V4L2 exposure is in 100 µs units: below 0.1 ms the camera would be told 0 (no exposure).
   if (!(exposure_ms >= 0.1 && exposure_ms < 1000)) return bad("camera.exposure_ms", "must be in [0.1, 1000) ms");
+  // Stamp minus mid-exposure: negative would be a driver stamping before the exposure started;
+  // beyond a second no camera delivers, it is a unit mistake (seconds for milliseconds).
+  if (camera_latency_ms && !(*camera_latency_ms > -1000 && *camera_latency_ms < 1000))
+    return bad("camera.latency_ms", "must be in (-1000, 1000) ms (stamp minus mid-exposure, `swarmloc camera latency`)");
   if (readings_per_target < 1) return bad("measure.readings_per_target", "must be >= 1");
   if (lock_frames < 1) return bad("measure.lock_frames", "must be >= 1");
   if (!(lock_error_rad > 0)) return bad("measure.lock_error_rad", "must be > 0");
@@ -282,11 +286,16 @@ static hal::Result<UnitConfig> parse_unit_config_throwing(std::string_view yaml_
     }
   }
   if (const auto cam = root["camera"]) {
-    SWARMLOC_CFG(r.only(cam, "camera", {"endpoint", "width", "height", "exposure_ms", "hfov_deg", "centre_column_px"}));
+    SWARMLOC_CFG(r.only(cam, "camera", {"endpoint", "width", "height", "exposure_ms", "latency_ms", "hfov_deg", "centre_column_px"}));
     SWARMLOC_CFG(endpoint(cam, "camera", c.camera_endpoint));
     SWARMLOC_CFG(r.get(cam, "camera", "width", c.camera_width));
     SWARMLOC_CFG(r.get(cam, "camera", "height", c.camera_height));
     SWARMLOC_CFG(r.get(cam, "camera", "exposure_ms", c.exposure_ms));
+    if (cam["latency_ms"]) {
+      double latency_ms = 0;
+      SWARMLOC_CFG(r.get(cam, "camera", "latency_ms", latency_ms));
+      c.camera_latency_ms = latency_ms;
+    }
     double hfov_deg = c.controller.hfov_rad * 180.0 / std::numbers::pi;
     SWARMLOC_CFG(r.get(cam, "camera", "hfov_deg", hfov_deg));
     c.controller.hfov_rad = hfov_deg * std::numbers::pi / 180.0;

@@ -127,7 +127,7 @@ SessionVideoSource::SessionVideoSource(camera::VideoFactory factory, const UnitC
         camera::ColourLock lock;
         lock.exposure_100us = static_cast<std::int32_t>(config.exposure_ms * 10.0 + 0.5);  // V4L2: 100 µs units
         sc.colour_lock = lock;
-        sc.timestamps_start_of_exposure = false;  // the runtime adds exposure/2 itself
+        sc.stamp_mid_exposure = false;  // the runtime moves the stamp itself (camera.latency_ms)
         return sc;
       }()),
       session_(std::move(factory), session_config_, clock),

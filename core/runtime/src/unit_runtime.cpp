@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "swarmloc/camera/camera.hpp"
 #include "swarmloc/dynamixel/angle.hpp"
 #include "swarmloc/hal/linux/kernel_clock.hpp"
 #include "swarmloc/vision/image.hpp"
@@ -418,9 +419,13 @@ hal::Status UnitRuntime::process_frame(hal::TimePoint now) {
   ++stats_.frames;
   auto image = vision::view_of(*frame);
   if (!image) return std::move(image).error();
-  // uvcvideo stamps the start of exposure; the measurement belongs to its middle (§3.3.1).
+  // The measurement belongs to the middle of the exposure (§3.3.1). uvcvideo stamps the first
+  // USB payload, not the start of exposure its flag claims: only a calibrated offset
+  // (camera.latency_ms) finds the middle; without one the flag is believed.
+  const auto ms = [](double v) { return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(v)); };
   const hal::TimePoint t_image =
-      frame->timestamp + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(config_.exposure_ms / 2));
+      camera::image_time(*frame, ms(config_.exposure_ms),
+                         config_.camera_latency_ms ? std::optional<hal::Duration>(ms(*config_.camera_latency_ms)) : std::nullopt);
   // The controller and the measurement read the encoder AT the image time: make sure a
   // sample after it exists (the 100 Hz task may be up to one period behind the frame).
   if (encoder_.empty() || encoder_.newest().t < t_image) {

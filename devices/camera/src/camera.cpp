@@ -62,6 +62,13 @@ hal::TimePoint mid_exposure(hal::TimePoint soe, std::int32_t exposure_100us) {
   return soe + std::chrono::microseconds(50LL * exposure_100us);
 }
 
+hal::TimePoint image_time(const hal::FrameView& frame, hal::Duration exposure,
+                          std::optional<hal::Duration> calibrated_latency) {
+  if (calibrated_latency) return frame.timestamp - *calibrated_latency;
+  return frame.timestamp_source == hal::TimestampSource::start_of_exposure ? frame.timestamp + exposure / 2
+                                                                           : frame.timestamp - exposure / 2;
+}
+
 hal::Status decode_to_bgr(const hal::FrameView& f, cv::Mat& out) {
   auto* p = const_cast<std::uint8_t*>(f.data.data());  // header only, never written
   const auto h = static_cast<int>(f.height), w = static_cast<int>(f.width);

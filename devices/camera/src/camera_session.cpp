@@ -68,8 +68,8 @@ hal::Result<hal::FrameView> CameraSession::next_frame(hal::TimePoint deadline) {
     }
     return std::move(f).error();
   }
-  if (config_.timestamps_start_of_exposure && exposure_100us_ > 0)
-    f->timestamp = mid_exposure(f->timestamp, exposure_100us_);
+  if (config_.stamp_mid_exposure && exposure_100us_ > 0)
+    f->timestamp = image_time(*f, std::chrono::microseconds(100LL * exposure_100us_), config_.latency);
   return f;
 }
 

@@ -77,6 +77,22 @@ TEST_CASE("unit-config errors name the file and the key") {
   }
 }
 
+TEST_CASE("camera.latency_ms is absent until calibrated, read when given, refused when absurd") {
+  auto d = parse_unit_config(kGood, "unit.yaml");
+  REQUIRE(d.ok());
+  CHECK_FALSE(d->camera_latency_ms.has_value());
+  auto c = parse_unit_config(with("exposure_ms: 8", "exposure_ms: 8, latency_ms: 29.5"), "unit.yaml");
+  REQUIRE(c.ok());
+  REQUIRE(c->camera_latency_ms.has_value());
+  CHECK(*c->camera_latency_ms == Approx(29.5));
+  for (const std::string bad : {"30000", "late", ".inf"}) {
+    auto r = parse_unit_config(with("exposure_ms: 8", "exposure_ms: 8, latency_ms: " + bad), "unit.yaml");
+    INFO(bad);
+    REQUIRE_FALSE(r.ok());
+    CHECK_THAT(r.error().message, Catch::Contains("unit.yaml: camera.latency_ms"));
+  }
+}
+
 TEST_CASE("a unit config without targets or unit id is refused") {
   auto r = parse_unit_config("unit: S1\n", "u.yaml");
   REQUIRE_FALSE(r.ok());

@@ -87,6 +87,18 @@ TEST_CASE("mid_exposure adds half the exposure to the start-of-exposure stamp") 
   CHECK(mid_exposure(soe, 150) == soe + 7500us);  // 15 ms exposure
 }
 
+TEST_CASE("image_time believes the driver's timestamp-source flag only without a calibrated latency") {
+  hal::FrameView f;
+  f.timestamp = hal::TimePoint{10s};
+  f.timestamp_source = hal::TimestampSource::start_of_exposure;
+  CHECK(image_time(f, 10ms, std::nullopt) == hal::TimePoint{10s} + 5ms);
+  f.timestamp_source = hal::TimestampSource::end_of_frame;  // the opposite correction
+  CHECK(image_time(f, 10ms, std::nullopt) == hal::TimePoint{10s} - 5ms);
+  // uvcvideo: SOE claimed, stamped 30 ms after mid-exposure (first USB payload): calibrated wins
+  f.timestamp_source = hal::TimestampSource::start_of_exposure;
+  CHECK(image_time(f, 10ms, hal::Duration{30ms}) == hal::TimePoint{10s} - 30ms);
+}
+
 TEST_CASE("decode_to_bgr decodes MJPEG and converts UYVY; corrupt JPEG is an error") {
   cv::Mat img(32, 64, CV_8UC3, cv::Scalar(40, 160, 220));
   std::vector<std::uint8_t> jpeg;

@@ -35,6 +35,13 @@ struct VideoConfig {
   std::uint32_t buffer_count = 4;  // >= 3 so the driver always has one to fill
 };
 
+// Which instant of a frame the driver says its timestamp is (V4L2_BUF_FLAG_TSTAMP_SRC_*).
+// What a driver claims, not a measurement: uvcvideo sets start_of_exposure as a constant for
+// every queue (uvc_queue_init) while its stamp is the host's time at the frame's first USB
+// payload (uvc_video_decode_start), an exposure plus the camera's latency after the start.
+enum class TimestampSource : std::uint8_t { start_of_exposure, end_of_frame };
+std::string_view to_string(TimestampSource s) noexcept;
+
 // A frame borrowed from the source: valid until the next next_frame() or stop().
 struct FrameView {
   std::span<const std::uint8_t> data;
@@ -42,7 +49,8 @@ struct FrameView {
   std::uint32_t width = 0;
   std::uint32_t height = 0;
   std::uint32_t stride = 0;       // bytes per row (0 for compressed formats)
-  TimePoint timestamp{};          // kernel monotonic time (uvcvideo: start of exposure)
+  TimePoint timestamp{};          // kernel monotonic time (uvcvideo: first USB payload received)
+  TimestampSource timestamp_source = TimestampSource::start_of_exposure;  // the driver's claim
   std::uint32_t sequence = 0;     // driver sequence number
   std::uint32_t dropped_before = 0;  // frames lost since the previous frame handed out
 };

@@ -12,7 +12,10 @@
 //   lidar:  {endpoint: "i2c:/dev/i2c-1", rate_hz: 20, require_schedule: true,
 //            model: {k: 0.1007, b: 2.6578, sigma_cm: [[500, 4], [1000, 2], ...]},
 //            power_en: {chip: gpiochip0, line: 17, active_low: false}}   # optional
-//   camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 10}
+//   camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 10,
+//            latency_ms: 30.2}   # driver stamp − mid-exposure, from `swarmloc camera latency`;
+//            # absent: the driver's timestamp-source flag is believed (SOE: stamp + exposure/2),
+//            # which for uvcvideo is an exposure plus the camera's latency late (bringup-camera.md)
 //   detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}
 //   angle_sigma_rad: [[1000, 0.002], [8000, 0.003]]
 //   measure: {readings_per_target: 10, lock_frames: 3, lock_error_rad: 0.004, target_timeout_s: 30}
@@ -103,7 +106,9 @@ struct UnitConfig {
 
   Endpoint camera_endpoint{"sim", "", {}};
   std::uint32_t camera_width = 1920, camera_height = 1080;
-  double exposure_ms = 10.0;         // frame time + exposure/2 = mid-exposure (§3.3.1)
+  double exposure_ms = 10.0;         // the image belongs to its mid-exposure instant (§3.3.1)
+  // Calibrated driver stamp − mid-exposure (camera.latency_ms): t_image = stamp − latency.
+  std::optional<double> camera_latency_ms;
 
   double encoder_rate_hz = 100.0;    // XL430 feedback rate used in the thesis
   double detector_rate_hz = 10.0;    // thesis: detector at 10 Hz

@@ -38,6 +38,14 @@ hal::Status lock_colour_controls(hal::VideoSource& source, const ColourLock& loc
 // to read the encoder and LiDAR buffers at.
 hal::TimePoint mid_exposure(hal::TimePoint start_of_exposure, std::int32_t exposure_100us);
 
+// The image's mid-exposure instant from the driver's stamp. With a calibrated offset
+// (unit.yaml camera.latency_ms, measured by `swarmloc camera latency`) it is stamp − latency,
+// whatever the driver claims. Without one, the driver's timestamp-source flag is taken at its
+// word: start of exposure + exposure/2, or end of frame − exposure/2. For uvcvideo that word is
+// wrong by the camera's readout/USB latency plus half the exposure (docs/bringup-camera.md).
+hal::TimePoint image_time(const hal::FrameView& frame, hal::Duration exposure,
+                          std::optional<hal::Duration> calibrated_latency);
+
 // Converts any frame to BGR (MJPEG decoded with OpenCV); `out` is reused between calls.
 hal::Status decode_to_bgr(const hal::FrameView& frame, cv::Mat& out);
 

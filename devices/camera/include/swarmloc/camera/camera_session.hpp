@@ -1,7 +1,7 @@
 // A camera that survives being unplugged: opens through a factory, enumerates the modes, picks
 // one, locks the colour controls and streams; when a call reports `disconnected` (ENODEV) it
 // drops the device and reopens it on later calls (at most every reopen_interval) without the
-// process restarting. Frames come out stamped at mid-exposure.
+// process restarting. Frames come out stamped at mid-exposure (see SessionConfig).
 #pragma once
 
 #include <functional>
@@ -18,7 +18,10 @@ using VideoFactory = std::function<hal::Result<std::unique_ptr<hal::VideoSource>
 struct SessionConfig {
   ModeRequest mode{};
   std::optional<ColourLock> colour_lock = ColourLock{};  // nullopt: leave the camera's auto modes
-  bool timestamps_start_of_exposure = true;               // uvcvideo: yes (SOE flag)
+  // Move each stamp to mid-exposure (image_time): by `latency` (stamp − mid-exposure, from
+  // `swarmloc camera latency`) when given, else by what the frame's timestamp-source flag claims.
+  bool stamp_mid_exposure = true;
+  std::optional<hal::Duration> latency;
   std::uint32_t buffer_count = 4;
   hal::Duration reopen_interval = std::chrono::seconds(1);
 };
