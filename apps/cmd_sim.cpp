@@ -40,6 +40,7 @@ struct SimOptions {
   bool verbose = false;
   std::string faults;           // --faults FILE: added to the scenario's `faults:`
   bool no_scenario_faults = false;  // --no-scenario-faults: the file's list replaces them
+  std::string camera_latency = "calibrated";  // --camera-latency
   bool ideal_deployment = false;    // --ideal-deployment: one clock, no network (sim::DeploymentSpec::ideal)
 };
 
@@ -92,6 +93,7 @@ void run(const SimOptions& o) {
   ro.plugin = o.plugin;
   ro.plugin_params = o.params;
   ro.realtime = o.realtime;
+  ro.camera_latency_calibrated = o.camera_latency == "calibrated";
   ro.subsample = o.subsample;
   ro.max_measurements = o.max_measurements;
   ro.threads = o.threads;
@@ -183,6 +185,12 @@ void register_sim(CLI::App& root) {
   cmd->add_option("--threads", o->threads, "Worker threads for independent trials (default: all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--faults", o->faults,
                   "YAML file with a 'faults:' list, added to the scenario's (docs/simulator.md, docs/reliability.md)");
+  cmd->add_option("--camera-latency", o->camera_latency,
+                  "calibrated: each unit's camera.latency_ms is its camera's true stamp delay, as after "
+                  "`swarmloc camera latency`; uncalibrated: absent, the runtime believes uvcvideo's start-of-exposure "
+                  "flag (the frames are then read an exposure plus the camera latency late)")
+      ->check(CLI::IsMember({"calibrated", "uncalibrated"}))
+      ->capture_default_str();
   cmd->add_flag("--ideal-deployment", o->ideal_deployment,
                 "One clock for every unit and the base, no network delay (the test rig; for comparison with the "
                 "scenario's `deployment:`, which by default models separate machines)");

@@ -55,6 +55,7 @@ HarnessOptions harness_options(const sim::Scenario& sc, const RunOptions& o, std
   h.plugin_params = o.plugin_params;
   h.seed = seed;
   h.realtime = o.realtime;
+  h.camera_latency_calibrated = o.camera_latency_calibrated;
   h.log = o.log;
   if (o.window_s > 0) h.window_s = o.window_s;
   h.deployment = o.deployment ? *o.deployment : sc.deployment;

@@ -71,6 +71,8 @@ runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec
   c.readings_per_target = plan.readings_per_target;
   c.target_timeout_s = options.target_timeout_s;
   c.exposure_ms = options.exposure_ms;
+  if (options.camera_latency_calibrated)
+    c.camera_latency_ms = options.exposure_ms / 2 + unit.noise.camera_latency_ms;  // what `camera latency` finds
   c.camera_width = world.camera().width;
   c.camera_height = world.camera().height;
   c.controller.image_width = static_cast<int>(world.camera().width);

@@ -15,7 +15,6 @@ namespace {
 using namespace std::chrono_literals;
 using hal::ErrorKind;
 
-constexpr hal::Duration kCameraFrame = std::chrono::nanoseconds(33'333'333);  // ~30 fps (§3.2.1)
 // A LiDAR counts as firing for this long after its acquisition command (one 20 Hz period
 // plus margin): what the other unit's receiver would see.
 constexpr double kFiringWindowS = 0.060;
@@ -24,14 +23,24 @@ constexpr double kFiringWindowS = 0.060;
 
 // ---- camera ---------------------------------------------------------------------------------
 
-SimCamera::SimCamera(sim::World& world, hal::ManualClock& clock, std::string unit, std::function<double()> head_angle,
-                     double exposure_ms, std::uint64_t seed)
+SimCamera::SimCamera(sim::World& world, hal::ManualClock& clock, std::string unit,
+                     std::function<double(hal::TimePoint)> head_angle_at, Timing timing, std::uint64_t seed)
     : world_(world),
       clock_(clock),
       unit_(std::move(unit)),
-      head_angle_(std::move(head_angle)),
-      half_exposure_(std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(exposure_ms / 2))),
+      head_angle_at_(std::move(head_angle_at)),
+      timing_(timing),
+      seed_(seed),
       rng_(seed) {}
+
+hal::Duration SimCamera::stamp_delay(std::int64_t index) const {
+  // Drawn from the frame's index, not in delivery order: a frame's stamp is the same whenever
+  // (and whether) the host asks for it.
+  std::mt19937_64 g(seed_ ^ (static_cast<std::uint64_t>(index) * 0x9e3779b97f4a7c15ULL));
+  const double jitter = timing_.latency_jitter_ms > 0 ? std::normal_distribution<double>(0.0, timing_.latency_jitter_ms)(g) : 0.0;
+  const double ms = timing_.exposure_ms / 2 + std::max(0.0, timing_.latency_ms + jitter);
+  return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(ms));
+}
 
 hal::Result<std::vector<hal::VideoMode>> SimCamera::modes() {
   hal::VideoMode m;
@@ -60,12 +69,18 @@ hal::Status SimCamera::start(const hal::VideoConfig& config) {
 hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
   if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
   if (!streaming_) return hal::make_error(ErrorKind::invalid_argument, describe() + ": not streaming");
+  const hal::Duration mean_delay =
+      std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(mean_stamp_delay_ms()));
+  auto delivered = [&](std::int64_t k) { return mid_exposure(k) + stamp_delay(k); };
   std::int64_t index = 0;
   for (;;) {
-    auto now = clock_.now();
-    index = (now - start_) / kCameraFrame;
+    const auto now = clock_.now();
+    // The newest frame whose first payload has reached the host: from the mean delay one
+    // frame too late at most (the jitter is far below a frame), then back to the first one in.
+    index = std::max<std::int64_t>(-1, (now - start_ + kFrame - mean_delay) / kFrame);
+    while (index >= 0 && delivered(index) > now) --index;
     if (index <= last_index_) {  // no new frame yet: wait for the next one
-      const hal::TimePoint next = start_ + (last_index_ + 1) * kCameraFrame;
+      const hal::TimePoint next = delivered(last_index_ + 1);
       if (next > deadline) return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
       clock_.advance_to(next);
       index = last_index_ + 1;
@@ -78,10 +93,14 @@ hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
     ++sequence_;
     ++stats_.dropped;
   }
-  // The frame is rendered at the current head angle and time: its mid-exposure instant is now.
-  const double head = head_angle_();
+  // The image shows the head and the world at its mid-exposure instant, which is past by now.
+  const hal::TimePoint mid = mid_exposure(index);
+  const double head = head_angle_at_(mid);
   const std::uint32_t stride = config_.width * 2;
-  SWARMLOC_TRY(world_.render(unit_, head, buffer_, hal::PixelFormat::uyvy, stride, rng_));
+  world_.set_look_back(clock_.now() - mid);
+  const auto rendered = world_.render(unit_, head, buffer_, hal::PixelFormat::uyvy, stride, rng_);
+  world_.set_look_back({});
+  SWARMLOC_TRY(rendered);
   ++stats_.frames;
   hal::FrameView f;
   f.data = buffer_;
@@ -89,15 +108,15 @@ hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
   f.width = config_.width;
   f.height = config_.height;
   f.stride = stride;
-  f.timestamp = clock_.now() - half_exposure_;  // uvcvideo: start of exposure
+  f.timestamp = delivered(index);  // uvcvideo: the host's time at the first payload
+  f.timestamp_source = hal::TimestampSource::start_of_exposure;  // what uvc_queue_init claims
   f.sequence = ++sequence_;
   return f;
 }
 
 hal::Status SimCamera::set_control(hal::VideoControl, std::int32_t) { return {}; }
 hal::Result<std::int32_t> SimCamera::get_control(hal::VideoControl control) {
-  if (control == hal::VideoControl::exposure_absolute)
-    return static_cast<std::int32_t>(std::chrono::duration_cast<std::chrono::microseconds>(2 * half_exposure_).count() / 100);
+  if (control == hal::VideoControl::exposure_absolute) return static_cast<std::int32_t>(std::lround(timing_.exposure_ms * 10));
   return 0;
 }
 
@@ -132,7 +151,8 @@ SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, dou
   dxl::BusOptions bo;
   bo.baud = kServoBaud;
   bo.adapter_latency = 1ms;  // U2D2 with the udev latency rule
-  bus_ = std::make_unique<dxl::Bus>(*stream_, clock_, bo);
+  sampled_stream_ = std::make_unique<HeadSamplingStream>(*stream_, [this] { (void)sync_head(); });
+  bus_ = std::make_unique<dxl::Bus>(*sampled_stream_, clock_, bo);
   servo_ = std::make_unique<dxl::Xl430>(*bus_, 1, dxl::AngleMap(zero_step_));
 
   i2c_.set_logging(false);  // a long run would otherwise keep every transfer
@@ -144,14 +164,32 @@ SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, dou
   lidar_twin_.follow_power_line(power_);
   lidar_bus_ = std::make_unique<WorldLidarBus>(i2c_, [this] { on_acquire(); });
   lidar_ = std::make_unique<lidar::LidarLiteV3>(*lidar_bus_, clock_, lidar::LidarConfig{}, &power_);
-  camera_ = std::make_unique<SimCamera>(world, clock_, id_, [this] { return sync_head(); }, exposure_ms, seed ^ 0xca3e7a);
+  SimCamera::Timing timing{exposure_ms, spec.noise.camera_latency_ms, spec.noise.camera_latency_jitter_ms};
+  camera_ = std::make_unique<SimCamera>(world, clock_, id_, [this](hal::TimePoint t) { return head_angle_at(t); }, timing,
+                                        seed ^ 0xca3e7a);
 }
 
 double SimUnitDevices::sync_head() {
-  sim_bus_.advance_to(clock_.now());
+  const auto now = clock_.now();
+  sim_bus_.advance_to(now);
   const double angle = (servo_twin_->present_position_steps() - zero_step_) * std::numbers::pi / 2048.0;
   (void)world_.set_head_angle(id_, angle);
+  if (!head_history_.empty() && head_history_.back().first == now) head_history_.back().second = angle;
+  else head_history_.emplace_back(now, angle);
+  while (head_history_.size() > 2 && now - head_history_.front().first > std::chrono::seconds(1)) head_history_.pop_front();
   return sim::wrap_angle(angle);
+}
+
+double SimUnitDevices::head_angle_at(hal::TimePoint t) {
+  const double now_angle = sync_head();
+  const auto after = std::lower_bound(head_history_.begin(), head_history_.end(), t,
+                                      [](const auto& s, hal::TimePoint x) { return s.first < x; });
+  if (after == head_history_.end()) return now_angle;
+  if (after == head_history_.begin() || after->first == t) return sim::wrap_angle(after->second);
+  const auto& [t1, a1] = *after;
+  const auto& [t0, a0] = *std::prev(after);
+  const double w = std::chrono::duration<double>(t - t0).count() / std::chrono::duration<double>(t1 - t0).count();
+  return sim::wrap_angle(a0 + w * (a1 - a0));
 }
 
 void SimUnitDevices::on_acquire() {

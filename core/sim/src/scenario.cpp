@@ -254,7 +254,8 @@ Scenario parse(const Ctx& c, const YAML::Node& root) {
     for (std::size_t i = 0; i < us.size(); ++i) {
       const std::string p = fmt::format("units[{}]", i);
       const YAML::Node n = us[i];
-      c.keys(n, p, {"id", "pose", "known", "colours", "radius_mm", "height_mm", "noise", "servo_zero_step"});
+      c.keys(n, p, {"id", "pose", "known", "colours", "radius_mm", "height_mm", "noise", "servo_zero_step",
+                    "camera_latency_ms", "camera_latency_jitter_ms"});
       UnitSpec u;
       u.id = c.id(n["id"], p + ".id");
       unique(n["id"], p + ".id", u.id);
@@ -263,6 +264,12 @@ Scenario parse(const Ctx& c, const YAML::Node& root) {
       u.look = c.look(n, p);
       u.noise = c.noise(n["noise"], p + ".noise");
       if (n["servo_zero_step"]) u.noise.servo_zero_step = c.integer(n["servo_zero_step"], p + ".servo_zero_step", 0, 4095);
+      u.noise.camera_latency_ms = c.number_or(n, "camera_latency_ms", p, u.noise.camera_latency_ms);
+      if (!(u.noise.camera_latency_ms >= 0 && u.noise.camera_latency_ms <= 500))
+        c.fail(n["camera_latency_ms"], p + ".camera_latency_ms", "must be in [0, 500] ms");
+      u.noise.camera_latency_jitter_ms = c.number_or(n, "camera_latency_jitter_ms", p, u.noise.camera_latency_jitter_ms);
+      if (!(u.noise.camera_latency_jitter_ms >= 0 && u.noise.camera_latency_jitter_ms <= 50))
+        c.fail(n["camera_latency_jitter_ms"], p + ".camera_latency_jitter_ms", "must be in [0, 50] ms");
       s.units.push_back(std::move(u));
     }
   }

@@ -82,7 +82,7 @@ World::World(Room room, CameraModel camera)
 }
 
 double World::time_s() const {
-  return std::chrono::duration<double>((view_ ? view_->now() : clock_->now()) - start_).count();
+  return std::chrono::duration<double>((view_ ? view_->now() : clock_->now()) - look_back_ - start_).count();
 }
 
 static bool id_taken(const std::vector<UnitSpec>& u, const std::vector<LandmarkSpec>& l, std::string_view id) {

@@ -45,6 +45,10 @@ struct HarnessOptions {
   std::uint64_t seed = 1;
   bool realtime = false;
   double exposure_ms = 10.0;
+  // Each unit's camera.latency_ms is its camera's true stamp delay (exposure/2 + latency), as
+  // if it had run `swarmloc camera latency`; false leaves it absent: the runtime believes the
+  // driver's start-of-exposure flag, as every unit did before that calibration existed.
+  bool camera_latency_calibrated = true;
   double target_timeout_s = 20.0;
   // The base's sliding window (BaseConfig::window_s). The static experiments choose their own
   // measurement sets, so their window is unbounded; a moving swarm needs a short one, or
@@ -147,6 +151,7 @@ struct RunOptions {
   std::string plugin;
   std::string plugin_params;
   bool realtime = false;
+  bool camera_latency_calibrated = true;  // HarnessOptions::camera_latency_calibrated
   // Smoke tests: keep every n-th grid position / trial / speed, and cap measurement counts.
   int subsample = 1;
   int max_measurements = 0;  // 0 = as the scenario says

@@ -11,6 +11,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <deque>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
@@ -33,13 +35,23 @@ namespace swarmloc::harness {
 
 inline constexpr std::uint32_t kServoBaud = 1'000'000;  // the thesis units' bus rate
 
-// A camera twin: renders World::render at the head angle when a frame is asked for. Frames
-// exist at the configured interval on the unit's clock; the newest one before the deadline is
-// rendered (older ones counted as skipped, as the V4L2 backend drains stale buffers).
+// The camera twin renders World::render for the newest frame delivered by the deadline (older
+// ones counted as skipped, as the V4L2 backend drains stale buffers).
+// The camera twin. A frame is exposed around its mid-exposure instant on a 30 fps grid and
+// shows the world and the head there; it is stamped and handed out the way uvcvideo does it:
+// at the host's time when its first USB payload arrives, the end of exposure plus the camera's
+// latency later (per frame: latency_ms + N(0, jitter_ms²)), while the buffer claims
+// V4L2_BUF_FLAG_TSTAMP_SRC_SOE. The runtime learns the offset only from calibration.
 class SimCamera final : public hal::VideoSource {
  public:
-  SimCamera(sim::World& world, hal::ManualClock& clock, std::string unit, std::function<double()> head_angle,
-            double exposure_ms, std::uint64_t seed);
+  struct Timing {
+    double exposure_ms = 10.0;
+    double latency_ms = 25.0;
+    double latency_jitter_ms = 2.0;
+  };
+  // head_angle_at(t): the head's angle (rad) at an instant no later than the clock's now.
+  SimCamera(sim::World& world, hal::ManualClock& clock, std::string unit,
+            std::function<double(hal::TimePoint)> head_angle_at, Timing timing, std::uint64_t seed);
   hal::Result<std::vector<hal::VideoMode>> modes() override;
   hal::Status start(const hal::VideoConfig& config) override;
   hal::Result<hal::FrameView> next_frame(hal::TimePoint deadline) override;
@@ -53,13 +65,21 @@ class SimCamera final : public hal::VideoSource {
   // Test face: the next `n` frames are lost on the way (USB bandwidth, a full queue): their
   // sequence numbers are used up, so the host sees the gap (VideoStats::dropped).
   void drop_frames(int n) { drop_pending_ += std::max(0, n); }
+  // Test face: the truth the driver's stamp is late by, stamp − mid-exposure, of frame `index`
+  // (exposure/2 + that frame's latency) and on average.
+  [[nodiscard]] hal::Duration stamp_delay(std::int64_t index) const;
+  [[nodiscard]] double mean_stamp_delay_ms() const { return timing_.exposure_ms / 2 + timing_.latency_ms; }
 
  private:
+  [[nodiscard]] hal::TimePoint mid_exposure(std::int64_t index) const { return start_ + index * kFrame; }
+  static constexpr hal::Duration kFrame = std::chrono::nanoseconds(33'333'333);  // ~30 fps (§3.2.1)
+
   sim::World& world_;
   hal::ManualClock& clock_;
   std::string unit_;
-  std::function<double()> head_angle_;
-  hal::Duration half_exposure_;
+  std::function<double(hal::TimePoint)> head_angle_at_;
+  Timing timing_;
+  std::uint64_t seed_;
   std::mt19937_64 rng_;
   hal::VideoConfig config_;
   bool streaming_ = false;
@@ -87,6 +107,31 @@ class WorldLidarBus final : public hal::I2cBus {
   std::function<void()> on_acquire_;
 };
 
+// The servo line as the driver sees it, with the head's angle sampled after every read: the
+// history a late-delivered frame's mid-exposure angle is interpolated from.
+class HeadSamplingStream final : public hal::ByteStream {
+ public:
+  HeadSamplingStream(hal::ByteStream& inner, std::function<void()> after_read)
+      : inner_(inner), after_read_(std::move(after_read)) {}
+  [[nodiscard]] std::string describe() const override { return inner_.describe(); }
+
+ protected:
+  hal::Status do_write(std::span<const std::uint8_t> data) override { return inner_.write(data); }
+  hal::Result<std::size_t> do_read_some(std::span<std::uint8_t> buffer, hal::TimePoint deadline) override {
+    auto r = inner_.read_some(buffer, deadline);
+    after_read_();
+    return r;
+  }
+  hal::Result<std::size_t> do_flush_input() override {
+    SWARMLOC_TRY(inner_.flush_input());
+    return std::size_t{0};
+  }
+
+ private:
+  hal::ByteStream& inner_;
+  std::function<void()> after_read_;
+};
+
 // Everything simulated for one unit, plus the real drivers on top of it. Its devices keep
 // time on `clock` (default: the world clock). Device I/O blocks: a bus transaction or a wait
 // for a frame sleeps on that clock. A harness running many units gives each its own clock,
@@ -109,7 +154,11 @@ class SimUnitDevices {
   [[nodiscard]] hal::ManualClock& clock() { return clock_; }  // the clock its devices keep time on
 
   // Advances the servo twin to now and gives its shaft angle to the world; returns it (rad).
+  // Every call is kept (a second's worth) for head_angle_at.
   double sync_head();
+  // The head's angle at `t` <= now, interpolated between the angles sync_head saw (every servo
+  // transaction calls it): what a frame exposed at `t` shows.
+  double head_angle_at(hal::TimePoint t);
   // When this unit's LiDAR last fired, in world seconds (interference needs to know who is firing).
   [[nodiscard]] std::optional<double> last_fire_s() const { return last_fire_s_; }
   // Other units' devices, to set their firing flags before this one's beam is cast.
@@ -129,6 +178,7 @@ class SimUnitDevices {
   dxl::sim::SimBus sim_bus_;
   dxl::sim::SimXl430* servo_twin_;
   std::unique_ptr<dxl::sim::SimStream> stream_;
+  std::unique_ptr<HeadSamplingStream> sampled_stream_;
   std::unique_ptr<dxl::Bus> bus_;
   std::unique_ptr<dxl::Xl430> servo_;
   hal::mock::MockI2cBus i2c_;
@@ -137,6 +187,7 @@ class SimUnitDevices {
   std::unique_ptr<WorldLidarBus> lidar_bus_;
   std::unique_ptr<lidar::LidarLiteV3> lidar_;
   std::unique_ptr<SimCamera> camera_;
+  std::deque<std::pair<hal::TimePoint, double>> head_history_;
   std::optional<double> last_fire_s_;
   std::vector<SimUnitDevices*> peers_;
   std::uint64_t acquisitions_ = 0;

@@ -38,6 +38,10 @@ struct UnitNoise {
   Table angle_sigma_rad;         // σ_θ [rad] over distance [mm]
   double weak_return_rate = 0.0; // chance a cylinder return at >= 5 m reads 1 cm (scaled by (d/5 m)² below)
   int servo_zero_step = 2048;    // encoder step at 0 rad (2037 S1, 2052 S2, §3.4.2.2)
+  // The camera's readout + ISP + USB latency: uvcvideo stamps a frame when its first payload
+  // reaches the host, this long after the end of exposure (per frame: mean ± N(0, jitter²)).
+  double camera_latency_ms = 25.0;
+  double camera_latency_jitter_ms = 2.0;
 
   // σ of the range after mapping back to millimetres: σ_dm = σ_dM / k (§3.4.2.1).
   [[nodiscard]] double range_sigma_mm(double d_mm) const { return lidar_sigma_cm.at(d_mm) / lidar_k; }

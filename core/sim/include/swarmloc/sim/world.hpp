@@ -108,6 +108,9 @@ class World {
   // device I/O takes that unit's time, not everyone's) points this at the unit it steps, so
   // poses, beams and renders are that unit's now; nullptr (the default) is the world clock.
   void set_view_clock(const hal::Clock* clock) { view_ = clock; }
+  // Looks at the world this long before the view clock's now: a camera frame delivered late
+  // shows the world at its mid-exposure instant (SimCamera). 0 = now.
+  void set_look_back(hal::Duration d) { look_back_ = d; }
   void advance(hal::Duration dt) { clock_->advance(dt); }
 
   [[nodiscard]] const std::vector<UnitSpec>& units() const { return units_; }
@@ -170,6 +173,7 @@ class World {
   std::unique_ptr<std::mutex> head_mutex_;  // guards head_angle_ and firing_ (pointer: World moves)
   std::vector<double> head_angle_;
   std::vector<bool> firing_;
+  hal::Duration look_back_{};
   mutable std::vector<std::int8_t> noise_;  // precomputed pixel noise (render)
 };
 
