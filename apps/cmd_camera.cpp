@@ -1,16 +1,30 @@
-// swarmloc camera list | formats | capture | info | calibrate-centre: camera bring-up
-// (V4L2 + See3CAM HID) and the camera-centre calibration of thesis §3.4.1.
+// swarmloc camera list | formats | capture | info | calibrate-centre | latency: camera bring-up
+// (V4L2 + See3CAM HID), the camera-centre calibration of thesis §3.4.1, and the calibration of
+// the driver's frame-stamp offset with the unit's own head and a landmark.
 #include <fmt/core.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <numbers>
+#include <regex>
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli.hpp"
 #include "swarmloc/camera/camera_session.hpp"
+#include "swarmloc/control/head_servo.hpp"
+#include "swarmloc/control/measurement_buffer.hpp"
+#include "swarmloc/control/servo_controller.hpp"
+#include "swarmloc/dynamixel/angle.hpp"
+#include "swarmloc/harness/harness.hpp"
+#include "swarmloc/harness/sim_devices.hpp"
+#include "swarmloc/runtime/config.hpp"
+#include "swarmloc/runtime/hardware.hpp"
+#include "swarmloc/sim/scenario.hpp"
 #include "swarmloc/camera/see3cam.hpp"
 #include "swarmloc/hal/linux/usb_enum.hpp"
 #include "swarmloc/hal/linux/v4l2_video.hpp"
@@ -287,6 +301,334 @@ void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int 
                write ? " -> camera.centre_column_px in " + config : "");
 }
 
+
+// ---- camera latency -------------------------------------------------------------------------
+//
+// The driver's stamp is late by δ = stamp − mid-exposure (uvcvideo: exposure/2 plus the
+// camera's latency, docs/bringup-camera.md). With the landmark and the unit still, the head
+// sweeping at ω puts the landmark at a bearing read at the stamp of
+//   θ = (enc(stamp) − zero_step)·kRadPerStep + pixel bearing = θ0 + ω·δ,
+// because the encoder has turned ω·δ further than it had when the image was exposed: the
+// sweeps in both directions at several speeds fit θ0 and δ by least squares.
+
+struct LatencyOptions {
+  std::string config;
+  std::string target;
+  double sweep_deg = 10;
+  std::vector<double> speeds_deg_s{15, 30, 45};
+  int sweeps = 2;
+  bool write = false;
+  bool json = false;
+};
+
+struct LatencySample {
+  double omega_rad_s = 0;
+  double bearing_rad = 0;
+};
+
+struct LatencyFit {
+  double latency_ms = 0, sigma_ms = 0, theta0_rad = 0, residual_mrad = 0;
+  std::size_t samples = 0;
+};
+
+// θ = θ0 + ω·δ by ordinary least squares; σ of δ from the residuals.
+std::optional<LatencyFit> fit_latency(const std::vector<LatencySample>& s) {
+  if (s.size() < 10) return std::nullopt;
+  double mw = 0, mb = 0;
+  for (const auto& x : s) mw += x.omega_rad_s, mb += x.bearing_rad;
+  mw /= static_cast<double>(s.size());
+  mb /= static_cast<double>(s.size());
+  double sww = 0, swb = 0;
+  for (const auto& x : s) sww += (x.omega_rad_s - mw) * (x.omega_rad_s - mw), swb += (x.omega_rad_s - mw) * (x.bearing_rad - mb);
+  if (!(sww > 0)) return std::nullopt;
+  const double delta = swb / sww;
+  double rss = 0;
+  for (const auto& x : s) {
+    const double r = x.bearing_rad - (mb + delta * (x.omega_rad_s - mw));
+    rss += r * r;
+  }
+  const double var = rss / static_cast<double>(s.size() - 2);
+  LatencyFit f;
+  f.latency_ms = delta * 1e3;
+  f.sigma_ms = std::sqrt(var / sww) * 1e3;
+  f.theta0_rad = mb - delta * mw;
+  f.residual_mrad = std::sqrt(var) * 1e3;
+  f.samples = s.size();
+  return f;
+}
+
+// Rewrites camera.latency_ms in place (its line, or a new one under `camera:`), keeping every
+// other line, comment and the key order of the file as the operator wrote it.
+hal::Status write_latency_key(const std::string& path, double latency_ms) {
+  std::ifstream in(path);
+  if (!in) return hal::make_error(hal::ErrorKind::not_found, path + ": cannot read");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  const std::string value = fmt::format("{:.1f}", latency_ms);
+  const auto indent_of = [](const std::string& l) { return l.find_first_not_of(' '); };
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const std::string& l = lines[i];
+    if (l.rfind("camera:", 0) != 0) continue;
+    const auto rest = l.find_first_not_of(' ', 7);
+    if (rest != std::string::npos && l[rest] == '{') {  // flow map: camera: {endpoint: ..., exposure_ms: 10}
+      const auto close = l.find('}', rest);
+      if (close == std::string::npos)
+        return hal::make_error(hal::ErrorKind::unsupported, path + ": camera: a flow map over several lines; add latency_ms: " + value + " by hand");
+      std::string body = l.substr(rest + 1, close - rest - 1);
+      const std::regex key(R"((^|,)\s*latency_ms\s*:\s*[^,]*)");
+      if (std::regex_search(body, key)) body = std::regex_replace(body, key, "$1 latency_ms: " + value);
+      else body += ", latency_ms: " + value;
+      lines[i] = l.substr(0, rest + 1) + body + l.substr(close);
+    } else {  // block map: the key among the indented lines below
+      std::size_t j = i + 1, insert_at = i + 1;
+      std::string pad = "  ";
+      bool done = false;
+      for (; j < lines.size(); ++j) {
+        const auto ind = indent_of(lines[j]);
+        if (ind == std::string::npos || lines[j][ind] == '#') continue;
+        if (ind == 0) break;
+        pad = lines[j].substr(0, ind);
+        insert_at = j + 1;
+        if (lines[j].compare(ind, 11, "latency_ms:") == 0) {
+          const auto hash = lines[j].find(" #");
+          lines[j] = pad + "latency_ms: " + value + (hash != std::string::npos ? lines[j].substr(hash) : "");
+          done = true;
+          break;
+        }
+      }
+      if (!done) lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(insert_at), pad + "latency_ms: " + value);
+    }
+    std::ofstream out(path, std::ios::trunc);
+    for (const auto& x : lines) out << x << "\n";
+    if (!out) return hal::make_error(hal::ErrorKind::io, path + ": cannot write");
+    return {};
+  }
+  return hal::make_error(hal::ErrorKind::not_found, path + ": no camera: section to write latency_ms into");
+}
+
+std::vector<std::filesystem::path> latency_scenario_dirs() {
+  return {"scenarios", std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios"};
+}
+
+// The sweeps themselves, on whichever devices the config's endpoints chose.
+hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::UnitConfig& cfg, runtime::UnitDevices dev,
+                                        hal::Clock& clock, std::size_t target) {
+  using namespace std::chrono_literals;
+  const std::string& src = o.config;
+  const std::string& target_id = cfg.targets[target].id;
+  auto& servo = *dev.servo;
+  auto& cam = *dev.camera;
+  auto named = [&](std::string_view what, const hal::Error& e) {
+    return hal::make_error(e.kind, fmt::format("{}: {}: {}", src, what, e.describe()));
+  };
+  if (auto p = servo.probe(); !p) return named("servo", p.error());
+  for (auto s : {servo.set_torque(false), servo.set_operating_mode(dxl::OperatingMode::position), servo.set_profile(0, 0),
+                 servo.set_torque(true)})
+    if (!s) return named("servo", s.error());
+  cam.stop();
+  hal::VideoConfig vc;
+  vc.width = cfg.camera_width;
+  vc.height = cfg.camera_height;
+  if (auto s = cam.start(vc); !s) return named("camera", s.error());
+  vision::ParticleDetectorConfig dc = cfg.detector;
+  dc.colours = cfg.targets[target].colours;
+  auto detector = vision::ParticleDetector::create(dc);
+  if (!detector) return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("{}: targets[{}]: {}", src, target, detector.error().message));
+  control::BufferConfig bc;
+  bc.period = control::kStepsPerRev;  // steps live on the circle
+  bc.max_gap = 35ms;                  // three missed 100 Hz reads
+  bc.max_age = 3s;
+  auto enc = control::MeasurementBuffer::create(bc);
+  if (!enc) return std::move(enc).error();
+
+  // ω is measured over ±kSlope around the stamp: a 1-step (1.5 mrad) encoder quantum over
+  // 50 ms is 0.03 rad/s, small beside the sweep speeds.
+  constexpr hal::Duration kTick = 10ms, kSlope = 50ms;
+  // Detector passes per frame. The particles trail a landmark moving across the image and the
+  // trail reads as latency: in the simulator 1 pass gave +8.5 ms, 3 passes +2.6 ms, 10 passes
+  // within 0.1 ms of 40 passes.
+  constexpr int kPasses = 10;
+  struct Seen {
+    hal::TimePoint stamp;
+    double pixel_bearing_rad;
+    bool sweeping;
+  };
+  std::deque<Seen> seen;
+  std::vector<LatencySample> samples;
+  std::vector<double> still;
+  std::uint64_t frames = 0;
+  const auto angle_at = [&](hal::TimePoint t) -> std::optional<double> {
+    auto l = enc->at(t);
+    if (!l) return std::nullopt;
+    return (l.value() - cfg.zero_step) * dxl::kRadPerStep;
+  };
+  const auto resolve = [&] {
+    while (!seen.empty() && !enc->empty() && enc->newest().t >= seen.front().stamp + kSlope) {
+      const Seen s = seen.front();
+      seen.pop_front();
+      const auto h = angle_at(s.stamp), h0 = angle_at(s.stamp - kSlope), h1 = angle_at(s.stamp + kSlope);
+      if (!h || !h0 || !h1) continue;
+      const double bearing = dxl::wrap_angle(*h + s.pixel_bearing_rad);
+      const double secs = std::chrono::duration<double>(kSlope).count();
+      const double w0 = dxl::wrap_angle(*h - *h0) / secs, w1 = dxl::wrap_angle(*h1 - *h) / secs;
+      if (!s.sweeping) {
+        still.push_back(bearing);
+      } else if (std::abs(w1 - w0) < 0.15 * std::max(std::abs(w0), std::abs(w1)) && std::abs(w0 + w1) > 0.1) {
+        samples.push_back({(w0 + w1) / 2, bearing});  // steady speed only: no turn-around in the window
+      }
+    }
+  };
+  // Encoder at 100 Hz, every frame through the detector, until `done` or `timeout`.
+  const auto run = [&](bool sweeping, std::optional<std::int32_t> goal, hal::Duration timeout) -> hal::Status {
+    const auto end = clock.now() + timeout;
+    hal::TimePoint next = clock.now();
+    int settled = 0;
+    while (clock.now() < end) {
+      auto p = servo.present_position_steps();
+      if (!p) return named("servo", p.error());
+      const auto t = clock.now();
+      if (enc->empty() || t > enc->newest().t) SWARMLOC_TRY(enc->push(t, static_cast<double>(*p)));
+      next += kTick;
+      auto f = cam.next_frame(std::max(next, clock.now()));
+      if (f) {
+        ++frames;
+        auto view = vision::view_of(*f);
+        if (!view) return named("camera", view.error());
+        hal::Result<vision::Detection> d = hal::make_error(hal::ErrorKind::not_found, "");
+        // Several passes per frame: the particles settle on this image.
+        for (int k = 0; k < kPasses; ++k) d = detector->detect(*view, f->timestamp);
+        if (!d) return named("detector", d.error());
+        if (d->detected) seen.push_back({f->timestamp, control::column_to_bearing_rad(cfg.controller, d->x), sweeping});
+      } else if (f.error().kind != hal::ErrorKind::timeout) {
+        return named("camera", f.error());
+      }
+      resolve();
+      if (goal) settled = std::abs(*p - *goal) <= 2 ? settled + 1 : 0;
+      if (goal && settled >= 5) return {};
+      clock.sleep_until(next);
+    }
+    if (goal) return hal::make_error(hal::ErrorKind::timeout, fmt::format("{}: servo: goal step {} not reached", src, *goal));
+    return {};
+  };
+
+  // The landmark where the head stands: its bearing fixes the sweep's centre.
+  SWARMLOC_TRY(run(false, std::nullopt, 1500ms));
+  if (still.size() < 10)
+    return hal::make_error(hal::ErrorKind::not_found,
+                           fmt::format("{}: target {} seen in {} of {} frames with the head still: it must be in view "
+                                       "(turn the head towards it, e.g. with `swarmloc dxl`), and lit",
+                                       src, target_id, still.size(), frames));
+  double centre = 0;
+  for (double b : still) centre += b;
+  centre /= static_cast<double>(still.size());
+  const double amp = o.sweep_deg * std::numbers::pi / 180;
+  const auto goal_steps = [&](double head_rad) {
+    return static_cast<std::int32_t>(std::lround(cfg.zero_step + dxl::wrap_angle(head_rad) / dxl::kRadPerStep));
+  };
+  const std::int32_t lo = goal_steps(centre - amp), hi = goal_steps(centre + amp);
+  for (int round = 0; round < o.sweeps; ++round) {
+    for (double v_deg : o.speeds_deg_s) {
+      const double v = v_deg * std::numbers::pi / 180;
+      // Profile Velocity (112) is in 0.229 rpm units (e-manual); 0 = as fast as it can.
+      const auto units = static_cast<std::uint32_t>(std::max(1L, std::lround(v / (0.229 * 2 * std::numbers::pi / 60))));
+      if (auto s = servo.set_profile(0, 0); !s) return named("servo", s.error());
+      if (auto s = servo.set_goal_position_steps(lo); !s) return named("servo", s.error());
+      SWARMLOC_TRY(run(false, lo, 5s));
+      if (auto s = servo.set_profile(units, 0); !s) return named("servo", s.error());
+      const auto sweep_time = std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(4 * amp / v + 3));
+      for (std::int32_t g : {hi, lo}) {
+        if (auto s = servo.set_goal_position_steps(g); !s) return named("servo", s.error());
+        SWARMLOC_TRY(run(true, g, sweep_time));
+      }
+    }
+  }
+  SWARMLOC_TRY(run(false, std::nullopt, 2 * kSlope));  // the encoder after the last frames
+  cam.stop();
+  auto fit = fit_latency(samples);
+  if (!fit)
+    return hal::make_error(hal::ErrorKind::not_found,
+                           fmt::format("{}: target {} seen in only {} frames at a steady sweep speed; need 10", src, target_id,
+                                       samples.size()));
+  return *fit;
+}
+
+void cmd_latency(const LatencyOptions& o) {
+  constexpr const char* kCmd = "camera latency";
+  auto cfg = runtime::load_unit_config(o.config);
+  if (!cfg) {
+    print_error(o.json, kCmd, cfg.error());
+    exit_with(kExitUsage);
+  }
+  std::size_t target = 0;
+  if (!o.target.empty()) {
+    const auto it = std::find_if(cfg->targets.begin(), cfg->targets.end(), [&](const auto& t) { return t.id == o.target; });
+    if (it == cfg->targets.end()) {
+      print_error(o.json, kCmd, "invalid_argument", fmt::format("{}: targets: no target '{}'", o.config, o.target));
+      exit_with(kExitUsage);
+    }
+    target = static_cast<std::size_t>(it - cfg->targets.begin());
+  }
+  auto simulated = runtime::all_simulated(*cfg);
+  if (!simulated) {
+    print_error(o.json, kCmd, simulated.error());
+    exit_with(kExitUsage);
+  }
+  hal::Result<LatencyFit> fit = hal::make_error(hal::ErrorKind::unsupported, "");
+  if (*simulated) {
+    // The unit's simulated devices in the world of sim.scenario, on the world clock.
+    auto bad = [&](const std::string& key, const std::string& why) {
+      print_error(o.json, kCmd, "invalid_argument", fmt::format("{}: {}: {}", o.config, key, why));
+      exit_with(kExitUsage);
+    };
+    if (cfg->sim_scenario.empty()) bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate");
+    auto sc = sim::find_scenario(cfg->sim_scenario, latency_scenario_dirs());
+    if (!sc) bad("sim.scenario", sc.error().message);
+    auto world = sc->build_world(0);
+    if (!world) {
+      print_error(o.json, kCmd, world.error());
+      exit_with(kExitFailure);
+    }
+    const sim::UnitSpec* spec = world->unit(cfg->unit);
+    if (!spec) bad("unit", fmt::format("'{}' is not a unit of scenario {}", cfg->unit, sc->name));
+    harness::UnitPlan plan{cfg->unit, {}, cfg->readings_per_target, cfg->require_schedule};
+    for (const auto& t : cfg->targets) plan.targets.push_back(t.id);
+    const auto from_world = harness::unit_config_for(*world, *spec, plan, {});
+    for (std::size_t i = 0; i < cfg->targets.size(); ++i)
+      if (!cfg->targets[i].colours_given) cfg->targets[i].colours = from_world.targets[i].colours;
+    harness::SimUnitDevices devices(*world, *spec, cfg->exposure_ms, cfg->sim_seed);
+    fit = measure_latency(o, *cfg, {&devices.servo(), &devices.lidar(), &devices.camera()}, world->clock(), target);
+  } else {
+    auto& clock = hal::SystemClock::instance();
+    auto hw = runtime::HardwareDevices::open(*cfg, clock);
+    if (!hw) {
+      print_error(o.json, kCmd, hw.error());
+      exit_with(hw.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice);
+    }
+    fit = measure_latency(o, *cfg, (*hw)->devices(), clock, target);
+  }
+  if (!fit) {
+    print_error(o.json, kCmd, fit.error());
+    exit_with(fit.error().kind == hal::ErrorKind::not_found ? kExitFailure : kExitNoDevice);
+  }
+  if (o.write) {
+    if (auto s = write_latency_key(o.config, fit->latency_ms); !s) {
+      print_error(o.json, kCmd, s.error());
+      exit_with(kExitFailure);
+    }
+  }
+  if (o.json) {
+    print_json({{"latency_ms", fit->latency_ms}, {"sigma_ms", fit->sigma_ms}, {"theta0_rad", fit->theta0_rad},
+                {"residual_mrad", fit->residual_mrad}, {"samples", fit->samples}, {"target", cfg->targets[target].id},
+                {"written", o.write}, {"config", o.config}},
+               true);
+  } else {
+    fmt::print("camera latency (driver stamp - mid-exposure) = {:.1f} ms (sigma {:.1f} ms) from {} frames of {} "
+               "(bearing residual {:.2f} mrad){}\n",
+               fit->latency_ms, fit->sigma_ms, fit->samples, cfg->targets[target].id, fit->residual_mrad,
+               o.write ? " -> camera.latency_ms in " + o.config : "");
+  }
+}
+
 }  // namespace
 
 void register_camera(CLI::App& root) {
@@ -333,6 +675,33 @@ void register_camera(CLI::App& root) {
   calib->add_option("--config", k->config, "Unit config (landmark colours; p_c is written here)");
   calib->add_flag("--write", k->write, "Write camera.centre_column_px into --config");
   calib->callback([ko, k] { cmd_calibrate_centre(*ko, k->image, k->frames, k->config, k->write); });
+
+  auto lo = std::make_shared<LatencyOptions>();
+  auto* lat = cam->add_subcommand(
+      "latency",
+      "Calibrate camera.latency_ms, the offset from the driver's frame stamp to the image's mid-exposure instant");
+  lat->footer(
+      "Procedure: the head sweeps +-SWEEP degrees around a landmark (a target of the config) at each speed,\n"
+      "in both directions, while the encoder is read at 100 Hz and every frame goes through the detector.\n"
+      "The landmark's bearing at the frame's stamp, (enc(stamp) - zero_step)*kRadPerStep + pixel bearing,\n"
+      "reads theta0 + omega*latency: a least-squares fit over the sweep speeds omega gives the latency and\n"
+      "its sigma. Assumptions: the unit and the landmark stay still; the landmark is in view where the head\n"
+      "stands when the command starts (turn it there with `swarmloc dxl`) and within +-SWEEP of the centre\n"
+      "of the image; the servo keeps the profile speed; the lighting does not change. The result holds for\n"
+      "this camera, driver (uvcvideo hwtimestamps) and exposure: measure again after changing any of them.\n"
+      "With sim: endpoints it runs on the simulated devices of the config's sim.scenario world.");
+  lat->add_option("--config", lo->config, "unit.yaml (endpoints, zero step, camera, targets)")->required()->check(CLI::ExistingFile);
+  lat->add_option("--target", lo->target, "Target id to sweep across (default: the config's first)");
+  lat->add_option("--sweep-deg", lo->sweep_deg, "Sweep amplitude, degrees either side of the landmark")
+      ->check(CLI::Range(2.0, 25.0))
+      ->capture_default_str();
+  lat->add_option("--speeds", lo->speeds_deg_s, "Sweep speeds, deg/s (XL430 profile velocity)")
+      ->check(CLI::Range(2.0, 120.0))
+      ->capture_default_str();
+  lat->add_option("--sweeps", lo->sweeps, "Back-and-forth sweeps per speed")->check(CLI::Range(1, 20))->capture_default_str();
+  lat->add_flag("--write", lo->write, "Write camera.latency_ms into --config (its comments and key order kept)");
+  lat->add_flag("--json", lo->json, "JSON output");
+  lat->callback([lo] { cmd_latency(*lo); });
 }
 
 }  // namespace swarmloc::app

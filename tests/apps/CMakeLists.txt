@@ -1,6 +1,8 @@
 # Tests that run the `swarmloc` executable itself (exit codes, --json output, processes).
 swarmloc_add_test(test_sim_cli SOURCES test_sim_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_sim_cli swarmloc swarmloc_estimator_gaussian)
+swarmloc_add_test(test_camera_latency_cli SOURCES test_camera_latency_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_camera_latency_cli swarmloc)
 if(MOSQUITTO_FOUND)
 # Broker + base + 3 unit processes on loopback, the broker restarted mid-run (issue 7).
 swarmloc_add_test(test_sim_cli_mqtt

@@ -58,14 +58,16 @@ ServoController::ServoController(HeadServo& servo, const MeasurementBuffer& enco
                                  ControllerConfig config)
     : servo_(servo),
       encoder_(encoder),
-      config_(config),
-      focal_px_((config.image_width / 2.0) / std::tan(config.hfov_rad / 2.0)) {}
+      config_(config) {}
 
-double ServoController::column_to_bearing_rad(double p) const {
-  const double c = (config_.image_width - 1) / 2.0;  // optical axis (principal point)
-  const double b = std::atan((p - c) / focal_px_) - std::atan((config_.centre_column_px - c) / focal_px_);
+double column_to_bearing_rad(const ControllerConfig& config, double p) {
+  const double focal_px = (config.image_width / 2.0) / std::tan(config.hfov_rad / 2.0);
+  const double c = (config.image_width - 1) / 2.0;  // optical axis (principal point)
+  const double b = std::atan((p - c) / focal_px) - std::atan((config.centre_column_px - c) / focal_px);
   return -b;  // image x to the right = clockwise = negative bearing
 }
+
+double ServoController::column_to_bearing_rad(double p) const { return control::column_to_bearing_rad(config_, p); }
 
 int ServoController::search_steps_per_revolution() const {
   return static_cast<int>(std::ceil(2 * std::numbers::pi / config_.search_step_rad - 1e-9));

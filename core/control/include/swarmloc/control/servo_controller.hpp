@@ -53,6 +53,10 @@ struct ControllerConfig {
   [[nodiscard]] hal::Status validate() const;
 };
 
+// Bearing (rad, CCW positive) of image column p relative to the laser axis at p_c: the pixel
+// term of the measurement θ = (enc − zero_step)·kRadPerStep + bearing.
+[[nodiscard]] double column_to_bearing_rad(const ControllerConfig& config, double p);
+
 enum class ControlMode : std::uint8_t { search, track };
 std::string_view to_string(ControlMode m) noexcept;
 
@@ -106,7 +110,6 @@ class ServoController {
   HeadServo& servo_;
   const MeasurementBuffer& encoder_;
   ControllerConfig config_;
-  double focal_px_;
   ControlMode mode_ = ControlMode::search;
   std::optional<hal::TimePoint> last_detection_;
   // alpha-beta state: unwrapped target bearing (steps) at filter_time_, rate in steps/s
