@@ -185,8 +185,13 @@ void FaultInjector::watch(Harness& h) {
       const auto& rt = h.runtime(r.spec.unit);
       const auto& last = rt.last_measurement();
       const bool fresh = last && rt.epoch() == last->header.epoch && last->header.t - clock_offset_s(h) >= r.ended_s;
-      if (rt.state() == runtime::State::active && fresh &&
-          (r.spec.type == FaultType::process_restart || rt.stats().measurements > r.published_before)) {
+      // A restarted process has recovered once the base accepts its new epoch: its first
+      // measurement may be published a network delay before the base reads it.
+      const bool published = r.spec.type == FaultType::process_restart
+                                 ? h.base().sequences().stats(r.spec.unit, transport::MessageKind::measurement).restarts >
+                                       at_injection_[i].base_restarts
+                                 : rt.stats().measurements > r.published_before;
+      if (rt.state() == runtime::State::active && fresh && published) {
         r.recovered_s = now;
         const Counters a = counters(h, r.spec.unit);
         const Counters& b = at_injection_[i];
