@@ -22,7 +22,9 @@ lidar:
     b: 2.6578
     sigma_cm: [[300, 4.0], [1014, 1.6], [2500, 2.2], [4062, 3.0], [5000, 2.6], [6196, 4.2], [7500, 3.6], [8634, 5.5]]
 # Exposure and white balance are locked at start (colour model of the detector); an unplugged
-# camera is reopened once a second without restarting the unit.
+# camera is reopened once a second without restarting the unit. Before the first run, with a
+# landmark in view: `swarmloc camera latency --config unit-jetson.yaml --write` adds
+# camera.latency_ms (uvcvideo's stamp is an exposure plus the camera's latency late).
 camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 10}
 detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}
 angle_sigma_rad: [[500, 0.003], [2000, 0.002], [6000, 0.0022], [8000, 0.003]]
