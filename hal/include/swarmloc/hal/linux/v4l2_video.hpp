@@ -68,7 +68,8 @@ class V4l2VideoSource final : public VideoSource {
   // no S_PARM (interval_from_driver()).
   [[nodiscard]] FrameInterval interval() const { return interval_; }
   [[nodiscard]] bool interval_from_driver() const { return interval_kept_; }
-  // Whether the last frame's timestamp was start-of-exposure (uvcvideo) rather than end of frame.
+  // Whether the driver flagged the last frame's timestamp start-of-exposure rather than end of
+  // frame (uvcvideo always does, as a constant: FrameView::timestamp_source).
   [[nodiscard]] bool timestamps_start_of_exposure() const { return soe_; }
 
  private:
