@@ -15,6 +15,9 @@
 //            # start: the level POWER_EN is requested at: on (default: unit powered), off
 //            # (unpowered until the driver powers it) or as_is (the line keeps what it has)
 //   camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 10,
+//            latency_ms: 30.2,   # driver stamp − mid-exposure, from `swarmloc camera latency`;
+//            # absent: the driver's timestamp-source flag is believed (SOE: stamp + exposure/2),
+//            # which for uvcvideo is an exposure plus the camera's latency late (bringup-camera.md)
 //            reopen_after_timeouts: 5}  # timeouts in a row before a camera is reopened; 0: never
 //   detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}
 //   angle_sigma_rad: [[1000, 0.002], [8000, 0.003]]
@@ -111,7 +114,9 @@ struct UnitConfig {
 
   Endpoint camera_endpoint{"sim", "", {}};
   std::uint32_t camera_width = 1920, camera_height = 1080;
-  double exposure_ms = 10.0;         // frame time + exposure/2 = mid-exposure (§3.3.1)
+  double exposure_ms = 10.0;         // the image belongs to its mid-exposure instant (§3.3.1)
+  // Calibrated driver stamp − mid-exposure (camera.latency_ms): t_image = stamp − latency.
+  std::optional<double> camera_latency_ms;
   int camera_reopen_after_timeouts = 5;  // camera.reopen_after_timeouts (CameraSession); 0: never
 
   double encoder_rate_hz = 100.0;    // XL430 feedback rate used in the thesis

@@ -22,7 +22,10 @@ using VideoFactory = std::function<hal::Result<std::unique_ptr<hal::VideoSource>
 struct SessionConfig {
   ModeRequest mode{};
   std::optional<ColourLock> colour_lock = ColourLock{};  // nullopt: leave the camera's auto modes
-  bool timestamps_start_of_exposure = true;               // uvcvideo: yes (SOE flag)
+  // Move each stamp to mid-exposure (image_time): by `latency` (stamp − mid-exposure, from
+  // `swarmloc camera latency`) when given, else by what the frame's timestamp-source flag claims.
+  bool stamp_mid_exposure = true;
+  std::optional<hal::Duration> latency;
   std::uint32_t buffer_count = 4;
   hal::Duration reopen_interval = std::chrono::seconds(1);
   int reopen_after_timeouts = 5;  // consecutive next_frame timeouts before a reopen; 0: never
