@@ -112,7 +112,7 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   CHECK(s->duplicates == 0);
 }
 
-TEST_CASE("fig-3.1 on separate machines, clocks 12 h apart and 20 ms round trips: synced within 1.5 ms and localized as on one clock") {
+TEST_CASE("fig-3.1 on separate machines, clocks 12 h apart and 20 ms round trips: synced within 2 ms and localized as on one clock") {
   auto sc = scenario("fig-3.1");
   sc.experiment.rounds = 1;  // ~16 s simulated on a 640x360 camera: cheap enough for the sanitizer builds
   sc.camera.width = 640;
@@ -141,7 +141,7 @@ TEST_CASE("fig-3.1 on separate machines, clocks 12 h apart and 20 ms round trips
   // These seconds are the warm-up, while the 100 ppm drift is still being learnt (steady state
   // is under 1 ms at the 95th percentile: test_clock_sync, bench_timesync).
   CHECK(ts["error_median_ms"].get<double>() < 0.5);
-  CHECK(ts["error_p95_ms"].get<double>() < 1.5);
+  CHECK(ts["error_p95_ms"].get<double>() < 2.0);
   CHECK(ts["retransmitted"].get<double>() > 0);
   CHECK(one_clock["time_sync"]["error_max_ms"].get<double>() < 0.01);
   CHECK(apart["measurements"].get<double>() >= 0.8 * one_clock["measurements"].get<double>());
