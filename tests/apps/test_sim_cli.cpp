@@ -53,6 +53,23 @@ TEST_CASE("swarmloc sim --json prints the scenario's metrics and writes the repo
   std::filesystem::remove_all(out);
 }
 
+TEST_CASE("swarmloc sim models separate machines by default and --ideal-deployment gives one clock") {
+  const std::string run = "sim --scenario thesis-5.3 --subsample 5 --max-measurements 4 --threads 1 --json";
+  const auto apart = swarmloc(run);
+  const auto one = swarmloc(run + " --ideal-deployment");
+  INFO(apart.out << one.out);
+  REQUIRE(apart.code == 0);
+  REQUIRE(one.code == 0);
+  const auto a = nlohmann::json::parse(apart.out)["metrics"]["time_sync"];
+  const auto o = nlohmann::json::parse(one.out)["metrics"]["time_sync"];
+  CHECK(a["deployment"]["clock_offset_s"] == 21600.0);
+  CHECK(a["deployment"]["latency_ms"] == 3.0);
+  CHECK(a["samples"].get<double>() > 0);
+  CHECK(a["error_max_ms"].get<double>() > 0.0);  // separate clocks: sync has something to do
+  CHECK(o["deployment"]["clock_offset_s"] == 0.0);
+  CHECK(o["error_max_ms"].get<double>() < 0.01);
+}
+
 TEST_CASE("swarmloc sim names an unknown scenario and exits 2") {
   const auto r = swarmloc("sim --scenario no-such-scenario");
   CHECK(r.code == 2);
