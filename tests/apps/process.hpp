@@ -11,6 +11,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -92,6 +94,23 @@ inline void write_three_unit_swarm(const std::filesystem::path& dir, const std::
       << "sim: {scenario: fig-3.1, seed: 3}\nmeasure: {readings_per_target: 5, target_timeout_s: 10}\n"
       << "detector: {particles: 2000}\ntargets: " << targets << "\n";
   }
+}
+
+// `swarmloc ARGS 2>&1` through the shell: its exit code and everything it printed.
+struct Run {
+  int code = -1;
+  std::string out;
+};
+inline Run run_swarmloc(const std::string& args) {
+  const std::string cmd = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc " + args + " 2>&1";
+  Run r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+  const int st = ::pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
 }
 
 inline std::string swarmloc_binary() { return std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc"; }

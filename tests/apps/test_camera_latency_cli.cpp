@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include "process.hpp"
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -14,22 +16,8 @@
 
 namespace {
 
-struct Run {
-  int code = -1;
-  std::string out;
-};
-
-Run swarmloc(const std::string& args) {
-  const std::string cmd = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc " + args + " 2>&1";
-  Run r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-  const int st = ::pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+using swarmloc::test::Run;
+using swarmloc::test::run_swarmloc;
 
 std::string read(const std::filesystem::path& p) {
   std::ifstream f(p);
@@ -61,7 +49,7 @@ std::filesystem::path unit_dir(const std::string& name) {
 
 TEST_CASE("camera latency recovers the simulated camera's stamp offset and writes it into unit.yaml") {
   const auto d = unit_dir("latency");
-  const auto r = swarmloc("camera latency --config " + (d / "unit.yaml").string() + " --sweeps 1 --write --json");
+  const auto r = run_swarmloc("camera latency --config " + (d / "unit.yaml").string() + " --sweeps 1 --write --json");
   INFO(r.out);
   REQUIRE(r.code == 0);
   const auto j = nlohmann::json::parse(r.out);
@@ -74,7 +62,7 @@ TEST_CASE("camera latency recovers the simulated camera's stamp offset and write
   CHECK_THAT(written, Catch::Contains("camera: {endpoint: \"sim:\", width: 1920, height: 1080, exposure_ms: 10, latency_ms: 4"));
   CHECK_THAT(written, Catch::Contains("targets:\n  - {id: S2}"));  // the order of the keys too
   // A unit that reads the written file gets the calibrated offset (the key parses).
-  const auto again = swarmloc("camera latency --config " + (d / "unit.yaml").string() + " --sweeps 1 --speeds 30 --json");
+  const auto again = run_swarmloc("camera latency --config " + (d / "unit.yaml").string() + " --sweeps 1 --speeds 30 --json");
   INFO(again.out);
   CHECK(again.code == 0);
   std::filesystem::remove_all(d);
@@ -83,11 +71,11 @@ TEST_CASE("camera latency recovers the simulated camera's stamp offset and write
 TEST_CASE("camera latency refuses a landmark that is not in view, naming it") {
   const auto d = unit_dir("latency-view");
   // S3 is 40 degrees off S1's head: outside the 60 degree field of view.
-  const auto r = swarmloc("camera latency --config " + (d / "unit.yaml").string() + " --target S3");
+  const auto r = run_swarmloc("camera latency --config " + (d / "unit.yaml").string() + " --target S3");
   INFO(r.out);
   CHECK(r.code == 1);
   CHECK_THAT(r.out, Catch::Contains("target S3") && Catch::Contains("in view"));
-  const auto bad = swarmloc("camera latency --config " + (d / "unit.yaml").string() + " --target S9");
+  const auto bad = run_swarmloc("camera latency --config " + (d / "unit.yaml").string() + " --target S9");
   CHECK(bad.code == 2);
   CHECK_THAT(bad.out, Catch::Contains("no target 'S9'"));
   std::filesystem::remove_all(d);

@@ -2,6 +2,8 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include "process.hpp"
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -12,22 +14,8 @@
 
 namespace {
 
-struct Run {
-  int code = -1;
-  std::string out;
-};
-
-Run swarmloc(const std::string& args) {
-  const std::string cmd = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc " + args + " 2>&1";
-  Run r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-  const int st = ::pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+using swarmloc::test::Run;
+using swarmloc::test::run_swarmloc;
 
 std::filesystem::path temp_dir(const std::string& name) {
   auto d = std::filesystem::temp_directory_path() / ("swarmloc-test-" + name + "-" + std::to_string(::getpid()));
@@ -40,7 +28,7 @@ std::filesystem::path temp_dir(const std::string& name) {
 
 TEST_CASE("swarmloc sim --json prints the scenario's metrics and writes the report") {
   const auto out = temp_dir("sim");
-  const auto r = swarmloc("sim --scenario thesis-5.3 --subsample 5 --max-measurements 4 --threads 1 --json --out " + out.string());
+  const auto r = run_swarmloc("sim --scenario thesis-5.3 --subsample 5 --max-measurements 4 --threads 1 --json --out " + out.string());
   INFO(r.out);
   REQUIRE(r.code == 0);
   const auto j = nlohmann::json::parse(r.out);
@@ -55,8 +43,8 @@ TEST_CASE("swarmloc sim --json prints the scenario's metrics and writes the repo
 
 TEST_CASE("swarmloc sim models separate machines by default and --ideal-deployment gives one clock") {
   const std::string run = "sim --scenario thesis-5.3 --subsample 5 --max-measurements 4 --threads 1 --json";
-  const auto apart = swarmloc(run);
-  const auto one = swarmloc(run + " --ideal-deployment");
+  const auto apart = run_swarmloc(run);
+  const auto one = run_swarmloc(run + " --ideal-deployment");
   INFO(apart.out << one.out);
   REQUIRE(apart.code == 0);
   REQUIRE(one.code == 0);
@@ -71,7 +59,7 @@ TEST_CASE("swarmloc sim models separate machines by default and --ideal-deployme
 }
 
 TEST_CASE("swarmloc sim names an unknown scenario and exits 2") {
-  const auto r = swarmloc("sim --scenario no-such-scenario");
+  const auto r = run_swarmloc("sim --scenario no-such-scenario");
   CHECK(r.code == 2);
   CHECK_THAT(r.out, Catch::Contains("no-such-scenario"));
 }
@@ -82,14 +70,14 @@ TEST_CASE("swarmloc unit and base name the bad key of their config") {
     std::ofstream f(dir / "unit.yaml");
     f << "unit: S1\nlidar: {rate_hz: lots}\ntargets: [{id: S2}]\n";
   }
-  auto r = swarmloc("unit --config " + (dir / "unit.yaml").string());
+  auto r = run_swarmloc("unit --config " + (dir / "unit.yaml").string());
   CHECK(r.code == 2);
   CHECK_THAT(r.out, Catch::Contains("unit.yaml: lidar.rate_hz"));
   {
     std::ofstream f(dir / "base.yaml");
     f << "units: [{id: S1, known: true}]\n";
   }
-  r = swarmloc("base --config " + (dir / "base.yaml").string());
+  r = run_swarmloc("base --config " + (dir / "base.yaml").string());
   CHECK(r.code == 2);
   CHECK_THAT(r.out, Catch::Contains("base.yaml: units[0].pose"));
   std::filesystem::remove_all(dir);
