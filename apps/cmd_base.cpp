@@ -11,6 +11,7 @@
 #include "cli.hpp"
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/hal/linux/kernel_clock.hpp"
+#include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/transport/mqtt.hpp"
 
 namespace swarmloc::app {
@@ -50,8 +51,6 @@ class RejectionLog {
   std::chrono::steady_clock::time_point last_{};
 };
 void on_base_signal(int) { g_stop = true; }
-
-double seconds_of(hal::TimePoint t) { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
 
 // A unit's sync state as it reported it (docs/runtime.md "Time").
 nlohmann::json sync_json(const timesync::UnitSyncInfo& i, double now_s) {
@@ -180,7 +179,7 @@ void run(const BaseOptions& o) {
     units[u.id] = {{"accepted", s.accepted}, {"duplicates", s.duplicates}, {"missing", s.missing},
                    {"late", s.late},         {"restarts", s.restarts},     {"epoch", s.epoch}};
     const auto& sync = station.time_server().units();
-    if (auto f = sync.find(u.id); f != sync.end()) units[u.id]["time_sync"] = sync_json(f->second, seconds_of(clock.now()));
+    if (auto f = sync.find(u.id); f != sync.end()) units[u.id]["time_sync"] = sync_json(f->second, timesync::seconds_of(clock.now()));
   }
   const auto& st = station.stats();
   const auto ts = (*mq)->stats();

@@ -15,6 +15,7 @@
 
 #include "broker_watch.hpp"
 #include "cli.hpp"
+#include "swarmloc/hal/mapped_clock.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/runtime/config.hpp"
@@ -43,19 +44,12 @@ struct UnitOptions {
 // seconds since the Unix epoch are world seconds, so every process on every machine agrees on
 // where a robot is. The unit clock may run ahead of the monotonic clock by simulated device
 // I/O (a bus transaction, a LiDAR acquisition); the world is seen that much later too.
-class SharedWorldView final : public hal::Clock {
- public:
-  SharedWorldView(sim::World& world, const hal::ManualClock& unit) : start_(world.clock().now()), unit_(unit) {}
-  [[nodiscard]] hal::TimePoint now() const override {
-    const auto realtime = hal::RealtimeClock::instance().now().time_since_epoch();
-    return start_ + realtime + (unit_.now() - hal::SystemClock::instance().now());
-  }
-  void sleep_until(hal::TimePoint) override {}  // only looked at, never slept on
-
- private:
-  hal::TimePoint start_;
-  const hal::ManualClock& unit_;
-};
+hal::MappedClock shared_world_view(sim::World& world, const hal::ManualClock& unit) {
+  const hal::TimePoint start = world.clock().now();
+  return hal::MappedClock(unit, [start](hal::TimePoint local) {
+    return start + hal::RealtimeClock::instance().now().time_since_epoch() + (local - hal::SystemClock::instance().now());
+  });
+}
 
 std::vector<std::filesystem::path> scenario_dirs() {
   return {"scenarios", std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios"};
@@ -208,7 +202,7 @@ void run_simulated(const UnitOptions& o, runtime::UnitConfig cfg) {
   // The devices run on this process's monotonic clock (its own, in a time namespace or on
   // another machine); the world is seen at the realtime clock, which every process shares.
   hal::ManualClock clock(hal::SystemClock::instance().now());
-  SharedWorldView view(*world, clock);
+  hal::MappedClock view = shared_world_view(*world, clock);
   world->set_view_clock(&view);
   harness::SimUnitDevices devices(*world, *spec, cfg.exposure_ms, cfg.sim_seed, &clock);
   run_unit(o, cfg, {&devices.servo(), &devices.lidar(), &devices.camera()}, clock,

@@ -16,7 +16,6 @@
 
 namespace {
 
-using swarmloc::test::Run;
 using swarmloc::test::run_swarmloc;
 
 std::string read(const std::filesystem::path& p) {

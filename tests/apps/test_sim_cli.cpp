@@ -14,7 +14,6 @@
 
 namespace {
 
-using swarmloc::test::Run;
 using swarmloc::test::run_swarmloc;
 
 std::filesystem::path temp_dir(const std::string& name) {

@@ -1,5 +1,7 @@
 #include "swarmloc/harness/harness.hpp"
 
+#include "swarmloc/hal/mapped_clock.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -14,22 +16,6 @@ namespace {
 using hal::ErrorKind;
 using namespace std::chrono_literals;
 
-// A clock that is a function of another: a unit's clock as its network interface sees it (the
-// world's time mapped to the unit's), or the world as a unit's devices see it (the unit's time
-// mapped back). Only read, never slept on.
-class MappedClock final : public hal::Clock {
- public:
-  MappedClock(const hal::Clock& source, std::function<hal::TimePoint(hal::TimePoint)> map)
-      : source_(source), map_(std::move(map)) {}
-  [[nodiscard]] hal::TimePoint now() const override { return map_(source_.now()); }
-  void sleep_until(hal::TimePoint) override {}
-
- private:
-  const hal::Clock& source_;
-  std::function<hal::TimePoint(hal::TimePoint)> map_;
-};
-
-double seconds_of(hal::TimePoint t) { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
 }  // namespace
 
 hal::TimePoint ClockModel::local_of(hal::TimePoint world) const {
@@ -114,8 +100,8 @@ struct Harness::Unit {
   // every other unit's time: 20 units sampled their encoders at 29 Hz instead of 100.
   std::unique_ptr<hal::ManualClock> clock;
   ClockModel model;                       // its clock against the world's (the base's)
-  std::unique_ptr<MappedClock> nic;       // its clock at the world's now: receive stamps
-  std::unique_ptr<MappedClock> world_view;  // the world at its clock's now: what its devices see
+  std::unique_ptr<hal::MappedClock> nic;       // its clock at the world's now: receive stamps
+  std::unique_ptr<hal::MappedClock> world_view;  // the world at its clock's now: what its devices see
   std::unique_ptr<SimUnitDevices> devices;
   std::unique_ptr<transport::InProcessEndpoint> endpoint;
   std::unique_ptr<runtime::UnitRuntime> runtime;
@@ -208,8 +194,8 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
     u->model.drift = drift_draw * dep.clock_drift_ppm * 1e-6;
     u->clock = std::make_unique<hal::ManualClock>(u->model.local_of(world.clock().now()));
     const ClockModel model = u->model;
-    u->nic = std::make_unique<MappedClock>(world.clock(), [model](hal::TimePoint w) { return model.local_of(w); });
-    u->world_view = std::make_unique<MappedClock>(*u->clock, [model](hal::TimePoint l) { return model.world_of(l); });
+    u->nic = std::make_unique<hal::MappedClock>(world.clock(), [model](hal::TimePoint w) { return model.local_of(w); });
+    u->world_view = std::make_unique<hal::MappedClock>(*u->clock, [model](hal::TimePoint l) { return model.world_of(l); });
     u->devices = std::make_unique<SimUnitDevices>(world, *spec, h->options_.exposure_ms, h->options_.seed * 7777 + ++k,
                                                   u->clock.get());
     u->endpoint = h->bus_->connect(plan.id, 4096, u->nic.get());
@@ -343,7 +329,7 @@ void Harness::sample_sync_errors() {
     const auto estimate = u->runtime->swarm_seconds(local);
     if (!estimate) continue;
     // The truth: the base's clock (the world's) at the instant the unit's clock reads `local`.
-    const double err = *estimate - seconds_of(u->model.world_of(local));
+    const double err = *estimate - timesync::seconds_of(u->model.world_of(local));
     sync_errors_.all.push_back(err);
     sync_errors_.per_unit[u->id].push_back(err);
   }

@@ -58,9 +58,9 @@ hal::Status InBandTimeSync::subscribe() {
 hal::TimePoint InBandTimeSync::step(hal::TimePoint now) {
   if (now < next_request_) return next_request_;
   transport::TimeRequest q;
-  const auto swarm = state(now) == SyncState::synced ? to_swarm(now) : std::nullopt;
-  q.header = {unit_, epoch_, seq_, swarm ? std::max(0.0, *swarm) : 0.0, {}};
   q.sync = report(now);
+  const auto swarm = q.sync.synced ? to_swarm(now) : std::nullopt;
+  q.header = {unit_, epoch_, seq_, swarm ? std::max(0.0, *swarm) : 0.0, {}};
   // t1 as close to the hand-over as the transport allows: nothing of this unit's work between.
   const hal::TimePoint t1 = clock_.now();
   if (transport_.publish(q)) {

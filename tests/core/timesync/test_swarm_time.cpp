@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "swarmloc/hal/mapped_clock.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/timesync/time_server.hpp"
 #include "swarmloc/transport/in_process.hpp"
@@ -14,21 +15,14 @@ using namespace std::chrono_literals;
 namespace {
 
 // Another machine's clock: the world's plus a fixed offset.
-class OffsetClock final : public hal::Clock {
- public:
-  OffsetClock(const hal::ManualClock& world, hal::Duration offset) : world_(world), offset_(offset) {}
-  [[nodiscard]] hal::TimePoint now() const override { return world_.now() + offset_; }
-  void sleep_until(hal::TimePoint) override {}
-
- private:
-  const hal::ManualClock& world_;
-  hal::Duration offset_;
-};
+hal::MappedClock offset_clock(const hal::ManualClock& world, hal::Duration offset) {
+  return hal::MappedClock(world, [offset](hal::TimePoint t) { return t + offset; });
+}
 
 struct Link {
   hal::ManualClock world{hal::TimePoint{20000s}};
   std::shared_ptr<transport::InProcessBus> bus = transport::InProcessBus::create();
-  OffsetClock unit_clock{world, -std::chrono::duration_cast<hal::Duration>(3h)};  // booted 3 h after the base
+  hal::MappedClock unit_clock = offset_clock(world, -std::chrono::duration_cast<hal::Duration>(3h));  // booted 3 h after the base
   std::unique_ptr<transport::InProcessEndpoint> unit_ep = bus->connect("S1", 4096, &unit_clock);
   std::vector<std::string> notices;
   timesync::InBandTimeSync sync{{}, "S1", 5, *unit_ep, unit_clock,
@@ -85,7 +79,7 @@ TEST_CASE("a base restart (a new epoch, another clock) is detected and the unit 
     REQUIRE(link.sync.state(link.unit_clock.now()) == timesync::SyncState::synced);
   }
   // The base comes back on a machine whose clock is 500 s ahead of the first one's.
-  OffsetClock base2_clock(link.world, 500s);
+  hal::MappedClock base2_clock = offset_clock(link.world, 500s);
   auto base2_ep = link.bus->connect("base", 4096, &base2_clock);
   timesync::TimeServer server2(*base2_ep, base2_clock, 78);
   REQUIRE(server2.start().ok());
