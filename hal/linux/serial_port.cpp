@@ -47,7 +47,7 @@ struct BaudCode {
   speed_t code;
 };
 
-// Every Bxxx constant glibc's <termios.h> offers. Neither glibc nor the kernel's termbits
+// Every B<rate> constant glibc's <termios.h> offers. Neither glibc nor the kernel's termbits
 // defines one above B4000000, so 4.5 Mbit/s (an XL430 rate) takes the BOTHER path.
 constexpr std::array<BaudCode, 30> kStandardBauds{{
     {50, B50},           {75, B75},           {110, B110},         {134, B134},
