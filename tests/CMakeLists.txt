@@ -5,9 +5,14 @@ include(Catch)
 add_library(swarmloc_catch_main STATIC catch_main.cpp)
 target_link_libraries(swarmloc_catch_main PUBLIC Catch2::Catch2)
 
-# swarmloc_add_test(<name> SOURCES a.cpp ... LIBS lib ... [LABELS l ...])
+# swarmloc_add_test(<name> SOURCES a.cpp ... LIBS lib ... [LABELS l] [THREADS])
+# THREADS: the executable (or a process it starts) runs more than one thread: a worker pool,
+# libmosquitto's network thread, a pty simulator's thread, a test's own threads. Only those
+# can have a data race, so only those are built and run by the TSan job
+# (scripts/test-sanitizers tsan; target swarmloc_threaded_tests, list in
+# <build>/threaded-tests.txt).
 function(swarmloc_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "THREADS" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE swarmloc_catch_main ${T_LIBS})
   # Shared test helpers: #include "support/loopback.hpp", "apps/process.hpp".
@@ -28,6 +33,9 @@ function(swarmloc_add_test name)
   catch_discover_tests(${name} TEST_PREFIX "${name}: "
     PROPERTIES LABELS "${T_LABELS}" TIMEOUT 120
     DISCOVERY_TIMEOUT 30)
+  if(T_THREADS)
+    set_property(GLOBAL APPEND PROPERTY SWARMLOC_THREADED_TESTS ${name})
+  endif()
 endfunction()
 
 # Test folders are one or two levels deep (tests/hal, tests/devices/dynamixel, tests/core/sim);
@@ -39,3 +47,9 @@ foreach(f IN LISTS _test_lists)
   get_filename_component(dir ${f} DIRECTORY)
   add_subdirectory(${dir})
 endforeach()
+
+get_property(_threaded GLOBAL PROPERTY SWARMLOC_THREADED_TESTS)
+add_custom_target(swarmloc_threaded_tests)
+add_dependencies(swarmloc_threaded_tests ${_threaded})
+list(JOIN _threaded "\n" _threaded_lines)
+file(WRITE ${PROJECT_BINARY_DIR}/threaded-tests.txt "${_threaded_lines}\n")

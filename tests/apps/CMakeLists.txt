@@ -8,17 +8,17 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_sim_cli_mqtt
   SOURCES test_sim_cli_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
   LIBS nlohmann_json::nlohmann_json
-  LABELS integration)
+  LABELS integration THREADS)
 target_include_directories(test_sim_cli_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_sim_cli_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
 if(MOSQUITTO_FOUND)
-# Issue 9: a `swarmloc unit` process SIGKILLed and restarted mid-run (new epoch, nothing of the
+# A `swarmloc unit` process SIGKILLed and restarted mid-run (new epoch, nothing of the
 # new run lost); shares the process helpers (process.hpp) with test_sim_cli_mqtt.
 swarmloc_add_test(test_faults_mqtt
   SOURCES test_faults_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
   LIBS nlohmann_json::nlohmann_json
-  LABELS mqtt)
+  LABELS mqtt THREADS)
 target_include_directories(test_faults_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_faults_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
@@ -28,12 +28,12 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_timens_mqtt
   SOURCES test_timens_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
   LIBS nlohmann_json::nlohmann_json
-  LABELS integration)
+  LABELS integration THREADS)
 target_include_directories(test_timens_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_timens_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
 if(MOSQUITTO_FOUND)
 # A broker that is not there (refused loopback port, a .invalid host name): no broker needed.
-swarmloc_add_test(test_broker_reach SOURCES test_broker_reach.cpp LIBS nlohmann_json::nlohmann_json LABELS mqtt)
+swarmloc_add_test(test_broker_reach SOURCES test_broker_reach.cpp LIBS nlohmann_json::nlohmann_json LABELS mqtt THREADS)
 add_dependencies(test_broker_reach swarmloc)
 endif()

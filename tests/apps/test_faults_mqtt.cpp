@@ -1,4 +1,4 @@
-// Issue 9, "a unit process killed and restarted", over MQTT: a private Mosquitto broker on
+// A unit process killed and restarted, over MQTT: a private Mosquitto broker on
 // loopback, `swarmloc base` and two `swarmloc unit` processes (simulated devices in the fig-3.1
 // world, paced to the monotonic clock). S2 is SIGKILLed mid-run (no handler, nothing flushed)
 // and started again, as a watchdog would. The restarted process publishes under a new epoch

@@ -1,2 +1,2 @@
 file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-swarmloc_add_test(test_hal SOURCES ${_sources} LIBS swarmloc_hal)
+swarmloc_add_test(test_hal SOURCES ${_sources} LIBS swarmloc_hal THREADS)

@@ -8,11 +8,11 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_mqtt_security
   SOURCES test_mqtt_security.cpp secure_broker.cpp
   LIBS swarmloc_transport PkgConfig::MOSQUITTO
-  LABELS mqtt)
+  LABELS mqtt THREADS)
 # The executables against that broker: base and unit processes (their exit codes, --json, log).
 swarmloc_add_test(test_mqtt_security_cli
   SOURCES test_mqtt_security_cli.cpp secure_broker.cpp
   LIBS swarmloc_transport PkgConfig::MOSQUITTO nlohmann_json::nlohmann_json
-  LABELS mqtt)
+  LABELS mqtt THREADS)
 add_dependencies(test_mqtt_security_cli swarmloc swarmloc_estimator_gaussian)
 endif()

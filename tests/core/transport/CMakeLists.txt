@@ -6,5 +6,5 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_transport_mqtt
   SOURCES test_mqtt.cpp test_mqtt_suback.cpp broker.cpp
   LIBS swarmloc_transport PkgConfig::MOSQUITTO
-  LABELS mqtt)
+  LABELS mqtt THREADS)
 endif()

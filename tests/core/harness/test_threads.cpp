@@ -1,0 +1,72 @@
+// A scenario's trials run on a pool of worker threads (RunOptions::threads). The pool must give
+// the same report as one thread, trial by trial, and call the caller's progress and log
+// callbacks only from the workers it started. Its own executable so that the TSan job (which
+// runs only the tests that start threads) builds this and not the rest of the harness tests.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "swarmloc/harness/harness.hpp"
+#include "swarmloc/sim/scenario.hpp"
+
+using namespace swarmloc;
+
+namespace {
+
+struct Run {
+  nlohmann::json metrics;
+  harness::RunSummary summary;
+  std::set<std::thread::id> progress_threads;
+  std::size_t log_lines = 0;
+};
+
+Run run_thesis_5_1(int threads) {
+  auto loaded = sim::load_scenario(std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios" / "thesis-5.1.yaml");
+  REQUIRE(loaded.ok());
+  auto sc = std::move(loaded).value();
+  sc.experiment.ny = 1;  // one row of four positions
+  Run run;
+  std::mutex m;
+  harness::RunOptions o;
+  o.subsample = 2;  // trial-1 and trial-3: two trials, so two workers have one each
+  o.max_measurements = 3;
+  o.threads = threads;
+  o.progress = [&](double, const std::string&) {
+    std::lock_guard lock(m);
+    run.progress_threads.insert(std::this_thread::get_id());
+  };
+  o.log = [&](runtime::LogLevel, std::string_view, std::string_view) {
+    std::lock_guard lock(m);
+    ++run.log_lines;
+  };
+  sim::Report report(sc.name);
+  auto s = harness::run_scenario(sc, o, report);
+  REQUIRE(s.ok());
+  run.summary = *s;
+  run.metrics = nlohmann::json::parse(report.metrics_json())["metrics"];
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("thesis-5.1 on two worker threads gives the report of one thread, trial by trial") {
+  const auto one = run_thesis_5_1(1);
+  const auto two = run_thesis_5_1(2);
+  INFO("1 thread: " << one.metrics.dump() << "\n2 threads: " << two.metrics.dump());
+  REQUIRE(one.metrics.contains("collaborative_rmse_pct"));
+  CHECK(one.metrics == two.metrics);
+  CHECK(one.summary.measurements == two.summary.measurements);
+  CHECK(one.summary.measurements > 0);
+  CHECK(one.summary.frames == two.summary.frames);
+  CHECK(one.summary.duplicates == 0);
+  CHECK(two.summary.duplicates == 0);
+  // One thread reports progress from the caller's thread only; two from the caller's and a
+  // worker's (both trials call progress at least once).
+  CHECK(one.progress_threads.size() == 1);
+  CHECK(two.progress_threads.size() == 2);
+  CHECK(one.log_lines == two.log_lines);
+}
