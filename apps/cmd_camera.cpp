@@ -604,7 +604,7 @@ void cmd_latency(const LatencyOptions& o) {
     for (std::size_t i = 0; i < cfg->targets.size(); ++i)
       if (!cfg->targets[i].colours_given) cfg->targets[i].colours = from_world.targets[i].colours;
     harness::SimUnitDevices devices(*world, *spec, cfg->exposure_ms, cfg->sim_seed);
-    fit = measure_latency(o, *cfg, {&devices.servo(), &devices.lidar(), &devices.camera()}, world->clock(), target);
+    fit = measure_latency(o, *cfg, devices.attach(*cfg), world->clock(), target);
   } else {
     auto& clock = hal::SystemClock::instance();
     auto hw = runtime::HardwareDevices::open(*cfg, clock);

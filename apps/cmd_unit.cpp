@@ -138,6 +138,7 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
                    {"lidar_not_scheduled", st.lidar_not_scheduled}, {"time_sync", time},
                    {"frames", st.frames},        {"lidar_readings", st.lidar_readings},
                    {"device_errors", st.device_errors}, {"recoveries", st.recoveries},
+                   {"frame_timeouts", st.frame_timeouts}, {"camera_reopens", st.camera_reopens},
                    {"connected", ever_connected}, {"connects", ts.connects}, {"connect_failures", ts.connect_failures},
                    {"flushed", flushed},         {"unacknowledged", ts.outbox_size},
                    {"outbox_dropped", ts.outbox_dropped},
@@ -205,7 +206,7 @@ void run_simulated(const UnitOptions& o, runtime::UnitConfig cfg) {
   hal::MappedClock view = shared_world_view(*world, clock);
   world->set_view_clock(&view);
   harness::SimUnitDevices devices(*world, *spec, cfg.exposure_ms, cfg.sim_seed, &clock);
-  run_unit(o, cfg, {&devices.servo(), &devices.lidar(), &devices.camera()}, clock,
+  run_unit(o, cfg, devices.attach(cfg), clock,
            [&clock] { clock.advance_to(hal::SystemClock::instance().now()); });
   world->set_view_clock(nullptr);
 }

@@ -77,6 +77,9 @@ FaultInjector::Counters FaultInjector::counters(Harness& h, const std::string& u
   c.lidar_recoveries = ls.recoveries;
   c.lidar_failures = ls.failures;
   c.camera_dropped = d.camera().stats().dropped;
+  c.camera_restarts = d.camera().stats().stream_restarts;
+  c.camera_reopens = d.session() ? d.session()->stats().timeout_reopens : 0;
+  c.frame_timeouts = rt.stats().frame_timeouts;
   const auto seq = h.base().sequences().stats(unit, transport::MessageKind::measurement);
   c.base_missing = seq.missing + seq.abandoned;
   c.base_duplicates = seq.duplicates;
@@ -108,6 +111,13 @@ std::string FaultInjector::mechanism(const FaultRecord& r, const Counters& b, co
       return fmt::format("{} frames lost (sequence gap), detector continued on the next", a.camera_dropped - b.camera_dropped);
     case FaultType::camera_unplug:
       return fmt::format("error -> camera restarted once back: {} unit recoveries", a.runtime_recoveries - b.runtime_recoveries);
+    case FaultType::camera_queue_error:
+      return fmt::format("EIO -> streaming restarted in place: {} stream restarts, {} unit recoveries",
+                         a.camera_restarts - b.camera_restarts, a.runtime_recoveries - b.runtime_recoveries);
+    case FaultType::camera_stall:
+      return fmt::format("no frames -> camera session reopened the device after {} timeouts: {} reopens, {} unit recoveries",
+                         a.frame_timeouts - b.frame_timeouts, a.camera_reopens - b.camera_reopens,
+                         a.runtime_recoveries - b.runtime_recoveries);
     case FaultType::process_restart:
       return fmt::format("new runtime, epoch {} -> {}; base saw {} restart(s)", b.epoch, a.epoch, a.base_restarts - b.base_restarts);
   }
@@ -139,6 +149,8 @@ hal::Status FaultInjector::inject(Harness& h, FaultRecord& r) {
     case FaultType::lidar_stuck_busy: d.lidar_twin().inject({lidar::sim::FaultKind::stuck_busy, 0}); break;
     case FaultType::camera_drop: d.camera().drop_frames(n); break;
     case FaultType::camera_unplug: d.camera().set_unplugged(true); break;
+    case FaultType::camera_queue_error: d.camera().queue_error(); break;
+    case FaultType::camera_stall: d.camera().stall(); break;
     case FaultType::process_restart: SWARMLOC_TRY(h.restart_unit(r.spec.unit)); break;
   }
   return {};

@@ -201,7 +201,7 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
     u->endpoint = h->bus_->connect(plan.id, 4096, u->nic.get());
     auto cfg = unit_config_for(world, *spec, plan, h->options_);
     if (auto s = cfg.validate(); !s) return std::move(s).error();
-    runtime::UnitDevices dev{&u->devices->servo(), &u->devices->lidar(), &u->devices->camera()};
+    runtime::UnitDevices dev = u->devices->attach(cfg);
     u->config = cfg;
     u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint, *u->clock, h->options_.log);
     h->units_.push_back(std::move(u));
@@ -309,7 +309,7 @@ hal::Status Harness::restart_unit(std::string_view id) {
     u->runtime.reset();  // the old process is gone, its endpoint with it
     u->endpoint.reset();
     u->endpoint = bus_->connect(u->id, 4096, u->nic.get());
-    runtime::UnitDevices dev{&u->devices->servo(), &u->devices->lidar(), &u->devices->camera()};
+    runtime::UnitDevices dev = u->devices->attach(u->config);  // the new process opens the camera anew
     u->runtime = std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, *u->clock, options_.log);
     if (listener) u->runtime->set_measurement_listener(std::move(listener));
     SWARMLOC_TRY(in_unit_time(*u, [&]() -> hal::Status {

@@ -31,7 +31,13 @@ SimCamera::SimCamera(sim::World& world, hal::ManualClock& clock, std::string uni
       head_angle_at_(std::move(head_angle_at)),
       timing_(timing),
       seed_(seed),
-      rng_(seed) {}
+      rng_(seed) {
+  using C = hal::VideoControl;
+  controls_[static_cast<std::size_t>(C::auto_exposure)] = 1;
+  controls_[static_cast<std::size_t>(C::exposure_absolute)] = static_cast<std::int32_t>(std::lround(timing_.exposure_ms * 10));
+  controls_[static_cast<std::size_t>(C::auto_white_balance)] = 1;
+  controls_[static_cast<std::size_t>(C::white_balance_temperature)] = 4600;
+}
 
 hal::Duration SimCamera::stamp_delay(std::int64_t index) const {
   // Drawn from the frame's index, not in delivery order: a frame's stamp is the same whenever
@@ -61,14 +67,28 @@ hal::Status SimCamera::start(const hal::VideoConfig& config) {
   config_.format = hal::PixelFormat::uyvy;
   buffer_.assign(static_cast<std::size_t>(config_.width) * config_.height * 2, 0);
   streaming_ = true;
+  stalled_ = false;  // opened again: the driver submits its transfers anew
+  queue_error_pending_ = false;
   start_ = clock_.now();
   last_index_ = -1;
+  sequence_ = 0;
   return {};
 }
 
 hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
   if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
   if (!streaming_) return hal::make_error(ErrorKind::invalid_argument, describe() + ": not streaming");
+  if (stalled_) {  // nothing arrives: the call blocks until its deadline
+    if (deadline > clock_.now()) clock_.advance_to(deadline);
+    return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
+  }
+  if (queue_error_pending_) {  // EIO from DQBUF: STREAMOFF, every buffer queued again, STREAMON
+    queue_error_pending_ = false;
+    ++stats_.stream_restarts;
+    start_ = clock_.now();
+    last_index_ = -1;
+    sequence_ = 0;
+  }
   const hal::Duration mean_delay =
       std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(mean_stamp_delay_ms()));
   auto delivered = [&](std::int64_t k) { return mid_exposure(k) + stamp_delay(k); };
@@ -81,7 +101,10 @@ hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
     while (index >= 0 && delivered(index) > now) --index;
     if (index <= last_index_) {  // no new frame yet: wait for the next one
       const hal::TimePoint next = delivered(last_index_ + 1);
-      if (next > deadline) return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
+      if (next > deadline) {  // the call blocks until its deadline
+        if (deadline > clock_.now()) clock_.advance_to(deadline);
+        return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
+      }
       clock_.advance_to(next);
       index = last_index_ + 1;
     }
@@ -114,10 +137,34 @@ hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
   return f;
 }
 
-hal::Status SimCamera::set_control(hal::VideoControl, std::int32_t) { return {}; }
+hal::Status SimCamera::set_control(hal::VideoControl control, std::int32_t value) {
+  if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
+  const auto i = static_cast<std::size_t>(control);
+  if (i >= controls_.size()) return hal::make_error(ErrorKind::unsupported, describe() + ": no such control");
+  if (control == hal::VideoControl::exposure_absolute) {
+    if (value < 1) return hal::make_error(ErrorKind::invalid_argument, describe() + ": exposure below 100 us");
+    timing_.exposure_ms = value / 10.0;
+  }
+  controls_[i] = value;
+  return {};
+}
+
 hal::Result<std::int32_t> SimCamera::get_control(hal::VideoControl control) {
-  if (control == hal::VideoControl::exposure_absolute) return static_cast<std::int32_t>(std::lround(timing_.exposure_ms * 10));
-  return 0;
+  if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
+  const auto i = static_cast<std::size_t>(control);
+  if (i >= controls_.size()) return hal::make_error(ErrorKind::unsupported, describe() + ": no such control");
+  return controls_[i];
+}
+
+hal::VideoStats SimCameraNode::stats() const {
+  const auto now = camera_.stats();
+  hal::VideoStats s;
+  s.frames = now.frames - at_open_.frames;
+  s.dropped = now.dropped - at_open_.dropped;
+  s.corrupt = now.corrupt - at_open_.corrupt;
+  s.skipped_stale = now.skipped_stale - at_open_.skipped_stale;
+  s.stream_restarts = now.stream_restarts - at_open_.stream_restarts;
+  return s;
 }
 
 // ---- LiDAR seam -----------------------------------------------------------------------------
@@ -167,6 +214,16 @@ SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, dou
   SimCamera::Timing timing{exposure_ms, spec.noise.camera_latency_ms, spec.noise.camera_latency_jitter_ms};
   camera_ = std::make_unique<SimCamera>(world, clock_, id_, [this](hal::TimePoint t) { return head_angle_at(t); }, timing,
                                         seed ^ 0xca3e7a);
+}
+
+runtime::UnitDevices SimUnitDevices::attach(const runtime::UnitConfig& config) {
+  session_.reset();
+  camera::VideoFactory open_node = [this]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
+    if (camera_->unplugged()) return hal::make_error(ErrorKind::not_found, camera_->describe() + ": no such device (unplugged)");
+    return std::unique_ptr<hal::VideoSource>(std::make_unique<SimCameraNode>(*camera_));
+  };
+  session_ = std::make_unique<runtime::SessionVideoSource>(std::move(open_node), config, clock_);
+  return {servo_.get(), lidar_.get(), session_.get()};
 }
 
 double SimUnitDevices::sync_head() {

@@ -412,10 +412,30 @@ hal::Status UnitRuntime::sample_lidar(hal::TimePoint now) {
 
 hal::Status UnitRuntime::process_frame(hal::TimePoint now) {
   auto frame = devices_.camera->next_frame(now + 2 * detector_period_);
+  if (!frame && frame.error().kind == ErrorKind::timeout) {
+    // A late frame, or a camera gone silent: the session below counts them and reopens the
+    // device when there are enough in a row (its error message then says so).
+    ++stats_.frame_timeouts;
+    ++timeouts_in_a_row_;
+    const auto reopens = devices_.camera->stats().timeout_reopens;
+    if (reopens > stats_.camera_reopens) {
+      stats_.camera_reopens = reopens;
+      log(LogLevel::warn, fmt::format("camera: {}", frame.error().describe()));
+    } else {
+      log(LogLevel::debug, fmt::format("camera: {} ({} in a row)", frame.error().describe(), timeouts_in_a_row_));
+    }
+    return {};
+  }
   if (!frame) return std::move(frame).error();
-  if (have_frame_ && frame->sequence == last_frame_sequence_) return {};  // nothing new
+  if (timeouts_in_a_row_ >= 2)
+    log(LogLevel::info, fmt::format("camera: frames again after {} timeouts in a row", timeouts_in_a_row_));
+  timeouts_in_a_row_ = 0;
+  // A source hands each frame out once; this guards one that does not. Sequence numbers
+  // start again at 0 after a stream restart or reopen, so the stamp decides too.
+  if (have_frame_ && frame->sequence == last_frame_sequence_ && frame->timestamp == last_frame_stamp_) return {};
   have_frame_ = true;
   last_frame_sequence_ = frame->sequence;
+  last_frame_stamp_ = frame->timestamp;
   ++stats_.frames;
   auto image = vision::view_of(*frame);
   if (!image) return std::move(image).error();

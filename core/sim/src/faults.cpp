@@ -38,6 +38,8 @@ constexpr KindInfo kKinds[] = {
     {FaultType::lidar_stuck_busy,   FaultDevice::lidar,     "stuck-busy",     false, false, false, false},
     {FaultType::camera_drop,        FaultDevice::camera,    "drop",           true,  false, false, false},
     {FaultType::camera_unplug,      FaultDevice::camera,    "unplug",         false, true,  false, false},
+    {FaultType::camera_queue_error, FaultDevice::camera,    "queue-error",    false, false, false, false},
+    {FaultType::camera_stall,       FaultDevice::camera,    "stall",          false, false, false, false},
     {FaultType::process_restart,    FaultDevice::process,   "restart",        false, false, false, false},
 };
 // clang-format on

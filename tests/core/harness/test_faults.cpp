@@ -235,7 +235,7 @@ TEST_CASE("fault: a LiDAR NACK storm is ridden out and measuring resumes when it
 
 TEST_CASE("fault: lost camera frames leave a sequence gap and the unit measures on") {
   // 4 frames (133 ms) fit in the runtime's frame wait (two detector periods, 200 ms); a longer
-  // gap is a camera timeout, handled as the unplug case below.
+  // gap is a frame timeout (below).
   auto f = fault(3.0, sim::FaultType::camera_drop);
   f.count = 4;
   Rig rig({f});
@@ -247,6 +247,65 @@ TEST_CASE("fault: lost camera frames leave a sequence gap and the unit measures 
   CHECK(rig.h->runtime("S1").stats().device_errors == 0);
   CHECK(*r.recovery_s() < 1.5);
   CHECK(rig.published_after(3.5) >= 5);
+  rig.check_measurements();
+  rig.check_base();
+}
+
+TEST_CASE("fault: frames lost for longer than the frame wait are timeouts, counted, not a device error") {
+  auto f = fault(3.0, sim::FaultType::camera_drop);
+  f.count = 12;  // 400 ms: two frame waits go by without a frame
+  Rig rig({f});
+  rig.run_to(6.0);
+  const auto& rt = rig.h->runtime("S1");
+  CHECK(rig.h->devices("S1").camera().stats().dropped == 12);
+  CHECK(rt.stats().frame_timeouts >= 1);
+  CHECK(rt.stats().camera_reopens == 0);  // fewer than camera.reopen_after_timeouts in a row
+  CHECK(rt.stats().device_errors == 0);
+  CHECK(rt.stats().recoveries == 0);
+  CHECK(*rig.record().recovery_s() < 1.5);
+  rig.check_measurements();
+  rig.check_base();
+}
+
+TEST_CASE("fault: a capture queue error (EIO) restarts streaming in place, the unit never leaves active") {
+  Rig rig({fault(3.0, sim::FaultType::camera_queue_error)});
+  rig.run_to(2.99);
+  rig.turn_unit(-0.03);
+  rig.run_to(6.0);
+  const auto& r = rig.record();
+  const auto& rt = rig.h->runtime("S1");
+  CHECK(rig.h->devices("S1").camera().stats().stream_restarts == 1);
+  CHECK(rig.h->devices("S1").session()->stats().stream_restarts == 1);  // what `unit --json` reports
+  CHECK(rt.stats().device_errors == 0);
+  CHECK(rt.stats().recoveries == 0);
+  CHECK_THAT(r.mechanism, Catch::Contains("1 stream restarts, 0 unit recoveries"));
+  CHECK(*r.recovery_s() < 1.5);
+  CHECK(rig.published_after(3.5) >= 5);
+  rig.check_measurements();
+  rig.check_base();
+}
+
+TEST_CASE("fault: a camera that stalls without an unplug is reopened by the camera session after its timeouts in a row") {
+  Rig rig({fault(3.0, sim::FaultType::camera_stall)});
+  rig.run_to(3.0);
+  rig.turn_unit(0.04);  // it comes back to a changed scene
+  rig.run_to(3.5);
+  auto& dev = rig.h->devices("S1");
+  CHECK(dev.camera().stalled());
+  CHECK(rig.h->runtime("S1").state() == runtime::State::active);  // silence is not an error
+  rig.run_to(8.0);
+  const auto& r = rig.record();
+  const auto& rt = rig.h->runtime("S1");
+  CHECK_FALSE(dev.camera().stalled());
+  // camera.reopen_after_timeouts (5) deadlines of two detector periods each, then a reopen.
+  CHECK(rt.stats().frame_timeouts == 5);
+  CHECK(rt.stats().camera_reopens == 1);
+  CHECK(dev.session()->stats().timeout_reopens == 1);
+  CHECK(rt.stats().device_errors == 0);
+  CHECK(rt.stats().recoveries == 0);
+  CHECK_THAT(r.mechanism, Catch::Contains("after 5 timeouts: 1 reopens, 0 unit recoveries"));
+  CHECK(*r.recovery_s() < 3.0);
+  CHECK(rig.published_after(4.5) >= 5);
   rig.check_measurements();
   rig.check_base();
 }

@@ -57,6 +57,14 @@ TEST_CASE("faults: every device and kind of the scenario syntax parses, sorted b
   CHECK(s->faults[7].duration_s == 2.0);
   CHECK(s->faults[8].type == sim::FaultType::process_restart);
   CHECK(sim::kind_name(s->faults[4].type) == "corrupt-length");
+  auto camera = sim::parse_faults(
+      "faults:\n  - {at: 1, unit: S1, device: camera, kind: queue-error}\n  - {at: 2, unit: S1, device: camera, kind: stall}\n",
+      "c.yaml");
+  if (!camera) FAIL(camera.error().message);
+  REQUIRE(camera->size() == 2);
+  CHECK((*camera)[0].type == sim::FaultType::camera_queue_error);
+  CHECK((*camera)[1].type == sim::FaultType::camera_stall);
+  CHECK(sim::kind_name((*camera)[0].type) == "queue-error");
   CHECK(s->faults[8].origin == "tiny.yaml: faults[3]");  // the index as written
 }
 
@@ -76,6 +84,12 @@ TEST_CASE("faults: a bad entry names the file, the index and the key") {
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: dynamixel, kind: late}"), Catch::Contains("faults[0].delay_ms: missing"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: lidar, kind: nack-every, duration: 1}"),
              Catch::Contains("faults[0].every: missing"));
+  CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: stall, duration: 2}"),
+             Catch::Contains("faults[0].duration: not used by a camera stall fault"));
+  CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: queue-error, count: 2}"),
+             Catch::Contains("faults[0].count: not used by a camera queue-error fault"));
+  CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: freeze}"),
+             Catch::Contains("'freeze' is no camera fault (known: drop, unplug, queue-error, stall)"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: lidar, kind: hang, when: 3}"),
              Catch::Contains("faults[0].when: unknown key"));
   auto second = sim::parse_faults("faults:\n  - {at: 1, unit: S1, device: lidar, kind: hang}\n  - {at: 2, unit: S1, device: lidar}\n",

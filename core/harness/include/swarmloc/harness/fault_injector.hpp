@@ -61,7 +61,8 @@ class FaultInjector {
   struct Counters {  // the recovery mechanisms' counters at injection
     std::uint64_t bus_retries = 0, bus_timeouts = 0, bus_corrupt = 0, bus_stray = 0, bus_drained = 0;
     std::uint64_t servo_reboots = 0, runtime_recoveries = 0, lidar_recoveries = 0, lidar_failures = 0;
-    std::uint64_t camera_dropped = 0, dropped = 0, base_missing = 0, base_duplicates = 0, base_restarts = 0;
+    std::uint64_t camera_dropped = 0, camera_restarts = 0, camera_reopens = 0, frame_timeouts = 0;
+    std::uint64_t dropped = 0, base_missing = 0, base_duplicates = 0, base_restarts = 0;
     std::uint64_t epoch = 0;
   };
   hal::Status inject(Harness& h, FaultRecord& r);

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -29,15 +30,15 @@
 #include "swarmloc/hal/video.hpp"
 #include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
 #include "swarmloc/lidar_lite_v3/sim/lidar_lite_v3_sim.hpp"
+#include "swarmloc/runtime/hardware.hpp"
 #include "swarmloc/sim/world.hpp"
 
 namespace swarmloc::harness {
 
 inline constexpr std::uint32_t kServoBaud = 1'000'000;  // the thesis units' bus rate
 
-// The camera twin renders World::render for the newest frame delivered by the deadline (older
-// ones counted as skipped, as the V4L2 backend drains stale buffers).
-// The camera twin. A frame is exposed around its mid-exposure instant on a 30 fps grid and
+// The camera twin (and its V4L2 source): renders World::render for the newest frame delivered
+// by the deadline (older ones counted as skipped, as the V4L2 backend drains stale buffers). A frame is exposed around its mid-exposure instant on a 30 fps grid and
 // shows the world and the head there; it is stamped and handed out the way uvcvideo does it:
 // at the host's time when its first USB payload arrives, the end of exposure plus the camera's
 // latency later (per frame: latency_ms + N(0, jitter_ms²)), while the buffer claims
@@ -56,6 +57,8 @@ class SimCamera final : public hal::VideoSource {
   hal::Status start(const hal::VideoConfig& config) override;
   hal::Result<hal::FrameView> next_frame(hal::TimePoint deadline) override;
   void stop() override { streaming_ = false; }
+  // The UVC controls, kept as set (auto modes on at power-up); the exposure also sets the
+  // exposure the frames are timed with.
   hal::Status set_control(hal::VideoControl control, std::int32_t value) override;
   hal::Result<std::int32_t> get_control(hal::VideoControl control) override;
   [[nodiscard]] hal::VideoStats stats() const override { return stats_; }
@@ -65,6 +68,16 @@ class SimCamera final : public hal::VideoSource {
   // Test face: the next `n` frames are lost on the way (USB bandwidth, a full queue): their
   // sequence numbers are used up, so the host sees the gap (VideoStats::dropped).
   void drop_frames(int n) { drop_pending_ += std::max(0, n); }
+  // Test face: the capture queue goes into error. The next next_frame() does what the V4L2
+  // source does on VIDIOC_DQBUF's EIO: streaming restarted in place (VideoStats::
+  // stream_restarts), the frames in flight lost, sequence numbers from 0 again, the first new
+  // frame one exposure and latency after the restart.
+  void queue_error() { queue_error_pending_ = true; }
+  // Test face: frames stop without an unplug (uvcvideo after a USB transfer error): every
+  // next_frame() waits out its deadline and times out, until the device is stopped and
+  // started again (closed and reopened).
+  void stall() { stalled_ = true; }
+  [[nodiscard]] bool stalled() const { return stalled_; }
   // Test face: the truth the driver's stamp is late by, stamp − mid-exposure, of frame `index`
   // (exposure/2 + that frame's latency) and on average.
   [[nodiscard]] hal::Duration stamp_delay(std::int64_t index) const;
@@ -89,7 +102,33 @@ class SimCamera final : public hal::VideoSource {
   hal::TimePoint start_{};
   std::int64_t last_index_ = -1;
   int drop_pending_ = 0;
+  bool queue_error_pending_ = false;
+  bool stalled_ = false;
+  std::array<std::int32_t, 6> controls_{};  // by hal::VideoControl
   hal::VideoStats stats_;
+};
+
+// One open of the camera's device node, as a V4L2 source: what a camera::CameraSession's
+// factory hands out (refused while the camera is unplugged: the node is gone). Closing it
+// stops the stream; its stats count from its own open, as a fresh V4L2 source's do.
+class SimCameraNode final : public hal::VideoSource {
+ public:
+  explicit SimCameraNode(SimCamera& camera) : camera_(camera), at_open_(camera.stats()) {}
+  ~SimCameraNode() override { camera_.stop(); }
+  SimCameraNode(const SimCameraNode&) = delete;
+  SimCameraNode& operator=(const SimCameraNode&) = delete;
+  hal::Result<std::vector<hal::VideoMode>> modes() override { return camera_.modes(); }
+  hal::Status start(const hal::VideoConfig& config) override { return camera_.start(config); }
+  hal::Result<hal::FrameView> next_frame(hal::TimePoint deadline) override { return camera_.next_frame(deadline); }
+  void stop() override { camera_.stop(); }
+  hal::Status set_control(hal::VideoControl c, std::int32_t v) override { return camera_.set_control(c, v); }
+  hal::Result<std::int32_t> get_control(hal::VideoControl c) override { return camera_.get_control(c); }
+  [[nodiscard]] hal::VideoStats stats() const override;
+  [[nodiscard]] std::string describe() const override { return camera_.describe(); }
+
+ private:
+  SimCamera& camera_;
+  hal::VideoStats at_open_;
 };
 
 // The I2C seam between the LiDAR driver and its twin: forwards every transfer to the mock bus
@@ -145,7 +184,13 @@ class SimUnitDevices {
 
   [[nodiscard]] dxl::Xl430& servo() { return *servo_; }
   [[nodiscard]] lidar::LidarLiteV3& lidar() { return *lidar_; }
-  [[nodiscard]] SimCamera& camera() { return *camera_; }
+  [[nodiscard]] SimCamera& camera() { return *camera_; }  // the device itself (its test faces)
+  // The devices a unit process opens with `config`: the servo, the LiDAR and the camera
+  // through a camera session (runtime::SessionVideoSource, as `swarmloc unit` opens a V4L2
+  // camera), so the session's reopen after an unplug or a stall runs here too. Each call is a
+  // new process's open: the previous session is closed first.
+  runtime::UnitDevices attach(const runtime::UnitConfig& config);
+  [[nodiscard]] runtime::SessionVideoSource* session() { return session_.get(); }
   // Test faces of the twins.
   [[nodiscard]] dxl::sim::SimXl430& servo_twin() { return *servo_twin_; }
   [[nodiscard]] lidar::sim::LidarLiteV3Sim& lidar_twin() { return lidar_twin_; }
@@ -187,6 +232,7 @@ class SimUnitDevices {
   std::unique_ptr<WorldLidarBus> lidar_bus_;
   std::unique_ptr<lidar::LidarLiteV3> lidar_;
   std::unique_ptr<SimCamera> camera_;
+  std::unique_ptr<runtime::SessionVideoSource> session_;
   std::deque<std::pair<hal::TimePoint, double>> head_history_;
   std::optional<double> last_fire_s_;
   std::vector<SimUnitDevices*> peers_;

@@ -86,6 +86,11 @@ struct RuntimeStats {
   std::uint64_t publish_failures = 0;
   std::uint64_t targets_completed = 0;
   std::uint64_t targets_timed_out = 0;
+  // Frame deadlines (two detector periods) that passed without a frame. Not a device error:
+  // the camera session decides when silence means a stalled camera and reopens it
+  // (camera.reopen_after_timeouts); the unit goes on with its other tasks meanwhile.
+  std::uint64_t frame_timeouts = 0;
+  std::uint64_t camera_reopens = 0;       // by the camera session after that many timeouts in a row
   std::uint64_t device_errors = 0;
   std::uint64_t recoveries = 0;
   std::uint64_t retargets = 0;            // target cycles changed by the base's assignment
@@ -214,7 +219,9 @@ class UnitRuntime {
   std::uint64_t epoch_ = 0;
   std::uint64_t seq_ = 0;
   std::uint32_t last_frame_sequence_ = 0;
+  hal::TimePoint last_frame_stamp_{};
   bool have_frame_ = false;
+  std::uint32_t timeouts_in_a_row_ = 0;
   RuntimeStats stats_;
   std::function<void(const transport::Measurement&)> listener_;
   std::vector<std::size_t> active_;  // indices into config_.targets, the cycle's order

@@ -33,6 +33,10 @@ enum class FaultType : std::uint8_t {
   // camera
   camera_drop,         // the next `count` frames never reach the host
   camera_unplug,       // the device disappears for `duration_s`, then comes back
+  camera_queue_error,  // the capture queue goes into error (VIDIOC_DQBUF: EIO), the frames in
+                       // flight are lost; the V4L2 source restarts streaming in place
+  camera_stall,        // frames stop without an unplug (uvcvideo after a USB transfer error:
+                       // no URB resubmitted) until the device is closed and opened again
   // process
   process_restart,     // the unit's runtime is destroyed and a new one started (new epoch)
 };
