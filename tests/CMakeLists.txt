@@ -30,7 +30,10 @@ function(swarmloc_add_test name)
   if(_n GREATER 1)
     message(FATAL_ERROR "swarmloc_add_test(${name}): one label only, got '${T_LABELS}'")
   endif()
+  # --warn NoTests: a test whose name does not reach Catch intact (a ';' splits it into two
+  # CMake list items) matches no test case and FAILS instead of passing with nothing run.
   catch_discover_tests(${name} TEST_PREFIX "${name}: "
+    EXTRA_ARGS --warn NoTests
     PROPERTIES LABELS "${T_LABELS}" TIMEOUT 120
     DISCOVERY_TIMEOUT 30)
   if(T_THREADS)

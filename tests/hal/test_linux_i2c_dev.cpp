@@ -189,7 +189,7 @@ TEST_CASE("an SMBus-only adapter is refused at open") {
   CHECK_THAT(bus.error().message, Catch::Contains("SMBus-only") && Catch::Contains("/dev/i2c-fake"));
 }
 
-TEST_CASE("an address-only probe needs SMBus quick support; oversize messages are refused") {
+TEST_CASE("an address-only probe needs SMBus quick support, oversize messages are refused") {
   KernelLog log;
   auto bus = make_bus(log, kI2cFuncI2c);
   auto probe = bus->transfer(0x62, {}, {}, 10ms);

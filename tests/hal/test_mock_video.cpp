@@ -35,7 +35,7 @@ TEST_CASE("mock video delivers frames at the frame interval with monotonic times
   CHECK(f2->dropped_before == 0);
 }
 
-TEST_CASE("a slow consumer gets only the newest frame; older ones count as stale") {
+TEST_CASE("a slow consumer gets only the newest frame, older ones count as stale") {
   ManualClock clock;
   mock::MockVideoSource cam(clock, one_mode(), fill);
   REQUIRE(cam.start(cfg()).ok());

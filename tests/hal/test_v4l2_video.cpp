@@ -401,7 +401,7 @@ TEST_CASE("v4l2: EIO from a node that went away is disconnected, not a restart")
   CHECK(drv.mapped == 0);
 }
 
-TEST_CASE("v4l2: a failed STREAMON leaves nothing mapped; too few buffers is refused") {
+TEST_CASE("v4l2: a failed STREAMON leaves nothing mapped, too few buffers is refused") {
   FakeDriver drv;
   auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
   drv.fail_streamon = true;
@@ -451,7 +451,7 @@ TEST_CASE("v4l2: non-monotonic timestamps are refused") {
   CHECK(cam->next_frame(SystemClock::instance().now() + 100ms).error().kind == ErrorKind::protocol);
 }
 
-TEST_CASE("v4l2: controls map to UVC control ids; unknown ones are unsupported") {
+TEST_CASE("v4l2: controls map to UVC control ids, unknown ones are unsupported") {
   FakeDriver drv;
   auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
   REQUIRE(cam->set_control(VideoControl::auto_exposure, 0).ok());

@@ -157,7 +157,7 @@ TEST_CASE("outliers are injected at the requested rate, as long misses and 1 cm 
   CHECK(missed > 0);
 }
 
-TEST_CASE("an estimator at the bound scores ratio 1 and NEES 2; an overconfident one fails the band") {
+TEST_CASE("an estimator at the bound scores ratio 1 and NEES 2, an overconfident one fails the band") {
   const Network n = single_landmark(4);
   accuracy::MonteCarloOptions o;
   o.trials = 2000;
@@ -191,7 +191,7 @@ TEST_CASE("an estimator at the bound scores ratio 1 and NEES 2; an overconfident
   CHECK(j.at("nodes").at(0).at("nees_band_95").size() == 2);
 }
 
-TEST_CASE("failing trials are counted; all failing is an error") {
+TEST_CASE("failing trials are counted, all failing is an error") {
   const Network n = single_landmark(1);
   accuracy::MonteCarloOptions o;
   o.trials = 10;

@@ -172,7 +172,7 @@ TEST_CASE("the predictor keeps a moving landmark centred better than the thesis 
   CHECK(with < 3.0);  // steps: < 0.27 deg behind a target turning at 5.7 deg/s
 }
 
-TEST_CASE("a short loss holds the goal; a long one starts the search") {
+TEST_CASE("a short loss holds the goal, a long one starts the search") {
   Harness h(2048, 2048 + 100);
   h.run_for(1s);
   REQUIRE(h.ctl.mode() == ControlMode::track);
@@ -325,7 +325,7 @@ TEST_CASE("pointing hint: even a hinted bearing already in the image is slewed o
   CHECK(h.servo.goals.front() == 2048 + 150);
 }
 
-TEST_CASE("pointing hint: a vague hint's alternating sweep is capped at one revolution; no hint changes nothing") {
+TEST_CASE("pointing hint: a vague hint's alternating sweep is capped at one revolution, no hint changes nothing") {
   Harness h(2048, 2048);
   const int n = h.ctl.search_steps_per_revolution();
   CHECK(h.ctl.hinted_stops(0.01) == 3);  // the hint and one step either side at least
@@ -363,7 +363,7 @@ TEST_CASE("pointing hint: a hint ends the track hold on the previous target at o
   CHECK(*r->goal_steps == 3000);
 }
 
-TEST_CASE("pointing hint: a target found without searching spends the hint; a later loss searches blind") {
+TEST_CASE("pointing hint: a target found without searching spends the hint, a later loss searches blind") {
   Harness h(2048, 2048 + 100);
   h.run_for(1s);
   REQUIRE(h.ctl.mode() == ControlMode::track);

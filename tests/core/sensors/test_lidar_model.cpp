@@ -148,7 +148,7 @@ TEST_CASE("sensors: a constant integer reading keeps the rounding floor as sigma
   CHECK(c->model.sigma_cm.at(1500) == Approx(1.0 / std::sqrt(12.0)));
 }
 
-TEST_CASE("sensors: characterization CSV with header, comments, valid column; errors name the line") {
+TEST_CASE("sensors: characterization CSV with header, comments, valid column, errors name the line") {
   std::istringstream in("# recorded with swarmloc lidar read --record\ntrue_mm,reading_cm,valid\n404.8,43,1\n404.8,1,0\n\n709.6, 74 ,1\n");
   auto s = read_characterization_csv(in, "rec.csv");
   REQUIRE(s.ok());

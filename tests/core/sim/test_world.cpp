@@ -80,7 +80,7 @@ TEST_CASE("sim: two LiDARs firing straight at each other interfere, one at a tim
   CHECK_FALSE(w.cast_beam("S1", 0.0)->interfered);
 }
 
-TEST_CASE("sim: LiDAR readings follow d_M = k d + b with the unit's sigma; weak returns read 1 cm") {
+TEST_CASE("sim: LiDAR readings follow d_M = k d + b with the unit's sigma, weak returns read 1 cm") {
   World w = two_units(3053);
   const UnitSpec& s1 = *w.unit("S1");
   auto beam = *w.cast_beam("S1", 0.0);
@@ -126,7 +126,7 @@ TEST_CASE("sim: synthetic measurements are unbiased within a few mm and quantize
   CHECK(std::abs(synthesize_measurement(w, "S1", "S2", rng)->true_theta_rad) < 1e-12);
 }
 
-TEST_CASE("sim: a robot carries its landmark at [-220.8, 0] and stops to turn at corners") {
+TEST_CASE("sim: a robot carries its landmark at (-220.8, 0) and stops to turn at corners") {
   SpeedProfile prof;
   prof.max_speed_mm_s = 100;
   prof.accel_mm_s2 = 100;

@@ -232,7 +232,7 @@ TEST_CASE("topics follow swarmloc/<swarm>/<unit>/<kind>") {
   CHECK_FALSE(is_valid_id(std::string(33, 'a')));
 }
 
-TEST_CASE("time request and reply survive encode and decode; the receive stamp never crosses the wire") {
+TEST_CASE("time request and reply survive encode and decode, the receive stamp never crosses the wire") {
   TimeRequest q;
   q.header = {"S2", 7, 3, 0.0};
   q.header.received = swarmloc::hal::TimePoint{std::chrono::seconds{99}};

@@ -41,7 +41,7 @@ TEST_CASE("streams are per unit and per kind") {
   CHECK(t.totals().duplicates == 0);
 }
 
-TEST_CASE("a restarted sender (new epoch) starts over; the old epoch's stragglers are stale") {
+TEST_CASE("a restarted sender (new epoch) starts over, the old epoch's stragglers are stale") {
   SequenceTracker t;
   t.observe(MessageKind::measurement, h(0, 5));
   t.observe(MessageKind::measurement, h(2, 5));  // gap at 1

@@ -99,7 +99,7 @@ TEST_CASE("image_time believes the driver's timestamp-source flag only without a
   CHECK(image_time(f, 10ms, hal::Duration{30ms}) == hal::TimePoint{10s} - 30ms);
 }
 
-TEST_CASE("decode_to_bgr decodes MJPEG and converts UYVY; corrupt JPEG is an error") {
+TEST_CASE("decode_to_bgr decodes MJPEG and converts UYVY, corrupt JPEG is an error") {
   cv::Mat img(32, 64, CV_8UC3, cv::Scalar(40, 160, 220));
   std::vector<std::uint8_t> jpeg;
   REQUIRE(cv::imencode(".jpg", img, jpeg));

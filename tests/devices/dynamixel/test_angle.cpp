@@ -8,7 +8,7 @@
 using namespace swarmloc::dxl;
 constexpr double kPi = std::numbers::pi;
 
-TEST_CASE("the default zero step 2048 maps 0..4095 onto [-pi, pi)") {
+TEST_CASE("the default zero step 2048 maps 0..4095 onto -pi (included) to pi (excluded)") {
   const AngleMap m;
   CHECK(m.to_rad(2048) == 0.0);
   CHECK(m.to_rad(0) == Approx(-kPi));
@@ -40,14 +40,14 @@ TEST_CASE("every step round-trips through the angle") {
   }
 }
 
-TEST_CASE("multi-turn readings wrap; the unwrapped angle keeps the turns") {
+TEST_CASE("multi-turn readings wrap, the unwrapped angle keeps the turns") {
   const AngleMap m;
   CHECK(m.to_rad(2048 + 4096 * 3) == Approx(0.0).margin(1e-12));
   CHECK(m.to_rad(2048 - 4096 * 2 + 1024) == Approx(kPi / 2));
   CHECK(m.to_unwrapped_rad(2048 + 4096) == Approx(2 * kPi));
 }
 
-TEST_CASE("wrap_angle returns [-pi, pi) and differences go the short way") {
+TEST_CASE("wrap_angle returns -pi (included) to pi (excluded) and differences go the short way") {
   CHECK(wrap_angle(kPi) == Approx(-kPi));
   CHECK(wrap_angle(-kPi) == Approx(-kPi));
   CHECK(wrap_angle(3 * kPi / 2) == Approx(-kPi / 2));

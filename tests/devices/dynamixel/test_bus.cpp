@@ -21,7 +21,7 @@ Bytes le32(std::uint32_t v) {
 }
 }  // namespace
 
-TEST_CASE("ping returns model and firmware; the reply arrives after wire time and return delay") {
+TEST_CASE("ping returns model and firmware, the reply arrives after wire time and return delay") {
   SimFixture f;
   const auto t0 = f.clock.now();
   auto p = f.bus.ping(1);
@@ -216,7 +216,7 @@ TEST_CASE("the servo answers Access Error to an EEPROM write while torque is on"
   CHECK(f.servo(1).peek(reg::return_delay_time.address, 1) == 0);
 }
 
-TEST_CASE("reg write takes effect only on action; action without reg write is refused") {
+TEST_CASE("reg write takes effect only on action, action without reg write is refused") {
   SimFixture f;
   auto rw = f.bus.reg_write(1, reg::led.address, Bytes{1});
   REQUIRE(rw.ok());
@@ -241,7 +241,7 @@ TEST_CASE("broadcast reg write and action move every servo, unanswered") {
   CHECK(f.servo(2).peek(reg::led.address, 1) == 1);
 }
 
-TEST_CASE("reboot clears a hardware error; the alert bit is reported beside the data") {
+TEST_CASE("reboot clears a hardware error, the alert bit is reported beside the data") {
   SimFixture f;
   f.servo(1).set_present_position_steps(1800);
   REQUIRE(f.bus.write(1, reg::torque_enable.address, Bytes{1})->ok());
@@ -307,7 +307,7 @@ TEST_CASE("scan finds every servo with one broadcast ping, in ID order") {
   CHECK(quick->size() == 3);
 }
 
-TEST_CASE("sync read reports one result per ID; a missing servo fails only its own entry") {
+TEST_CASE("sync read reports one result per ID, a missing servo fails only its own entry") {
   SimFixture f({1, 2, 4});
   f.servo(1).set_present_position_steps(100);
   f.servo(2).set_present_position_steps(200);

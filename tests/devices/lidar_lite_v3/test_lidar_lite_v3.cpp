@@ -517,22 +517,30 @@ TEST_CASE("lidar: a failed recovery is logged as failed and tried again later") 
   CHECK_FALSE(ev[0].detail.empty());
 }
 
-TEST_CASE("lidar: occasional NACKs on reads are retried; without retries they are failures") {
+TEST_CASE("lidar: occasional NACKs on reads are retried, without retries they are failures") {
   Rig r;
   r.sim.inject(Fault{FaultKind::nack_every, 7});
   LidarConfig cfg;
   cfg.failures_before_recovery = 1000;
 
-  SECTION("with the default retries every measurement succeeds") {
+  SECTION("with the default retries every acquisition started gives its measurement") {
     LidarLiteV3 dev(r.bus, r.clock, cfg);
+    int failed = 0;
     for (int i = 0; i < 30; ++i) {
       auto m = dev.measure();
-      // A NACKed acquisition command is not retried (it would restart the acquisition);
-      // everything else is.
-      if (!m) CHECK(m.error().message.find("writing") != std::string::npos);
+      // A NACKed acquisition command is not retried (a retry could restart an acquisition
+      // already under way); everything else is, so the only failures are those writes.
+      if (!m) {
+        ++failed;
+        CHECK(m.error().message.find("writing") != std::string::npos);
+      }
     }
-    CHECK(dev.stats().measurements >= 25);
-    CHECK(r.sim.stats().nacks > 30);
+    const auto acquisitions = r.sim.stats().acquisitions;
+    INFO(failed << " failed, " << acquisitions << " acquisitions, " << r.sim.stats().nacks << " NACKs");
+    CHECK(dev.stats().measurements == acquisitions);  // every read NACK was retried
+    CHECK(dev.stats().measurements + static_cast<std::uint64_t>(failed) == 30);
+    CHECK(failed < 12);  // one transaction in 7 NACKed, the command being one of ~3-4 per measurement
+    CHECK(r.sim.stats().nacks > 20);
   }
   SECTION("with no retries they fail, and are counted") {
     cfg.read_retries = 0;

@@ -217,7 +217,7 @@ TEST_CASE("with no unit known the solution is in the frame of the named gauge un
   CHECK(error.find("S9") != std::string::npos);
 }
 
-TEST_CASE("units seen but blind get position only; unconnected nodes stay unresolved") {
+TEST_CASE("units seen but blind get position only, unconnected nodes stay unresolved") {
   Network net;
   net.add_unit("K", {0, 0, 0}, true);
   net.add_unit("Blind", {2000, 500, 1.0}, false);  // measured, measures nothing

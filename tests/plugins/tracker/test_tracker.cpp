@@ -223,7 +223,7 @@ TEST_CASE("a track started on an outlier is restarted after repeated rejections"
   CHECK(std::hypot(s.landmark_out[0].position[0] - truth.x, s.landmark_out[0].position[1] - truth.y) < 5.0);
 }
 
-TEST_CASE("nodes nobody can see are unresolved; a unit seen but blind is position only") {
+TEST_CASE("nodes nobody can see are unresolved, a unit seen but blind is position only") {
   Scene s;
   s.units[2].known = 0;
   s.add(0, 2, s.known(0), Scene::unit_at(0), 0.0, nullptr);
