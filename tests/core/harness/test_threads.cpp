@@ -28,12 +28,17 @@ Run run_thesis_5_1(int threads) {
   auto loaded = sim::load_scenario(std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios" / "thesis-5.1.yaml");
   REQUIRE(loaded.ok());
   auto sc = std::move(loaded).value();
-  sc.experiment.ny = 1;  // one row of four positions
+  // Small enough for the TSan job: one row of three positions (two kept by the subsample), a
+  // quarter-size image (the detector and controller work in pixels of whatever size).
+  sc.experiment.nx = 3;
+  sc.experiment.ny = 1;
+  sc.camera.width /= 2;
+  sc.camera.height /= 2;
   Run run;
   std::mutex m;
   harness::RunOptions o;
   o.subsample = 2;  // trial-1 and trial-3: two trials, so two workers have one each
-  o.max_measurements = 3;
+  o.max_measurements = 2;
   o.threads = threads;
   o.progress = [&](double, const std::string&) {
     std::lock_guard lock(m);
