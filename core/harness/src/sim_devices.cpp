@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "swarmloc/hal/borrowed_video.hpp"
 #include "swarmloc/lidar_lite_v3/registers.hpp"
 
 namespace swarmloc::harness {
@@ -156,17 +157,6 @@ hal::Result<std::int32_t> SimCamera::get_control(hal::VideoControl control) {
   return controls_[i];
 }
 
-hal::VideoStats SimCameraNode::stats() const {
-  const auto now = camera_.stats();
-  hal::VideoStats s;
-  s.frames = now.frames - at_open_.frames;
-  s.dropped = now.dropped - at_open_.dropped;
-  s.corrupt = now.corrupt - at_open_.corrupt;
-  s.skipped_stale = now.skipped_stale - at_open_.skipped_stale;
-  s.stream_restarts = now.stream_restarts - at_open_.stream_restarts;
-  return s;
-}
-
 // ---- LiDAR seam -----------------------------------------------------------------------------
 
 hal::Status WorldLidarBus::transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
@@ -220,7 +210,7 @@ runtime::UnitDevices SimUnitDevices::attach(const runtime::UnitConfig& config) {
   session_.reset();
   camera::VideoFactory open_node = [this]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
     if (camera_->unplugged()) return hal::make_error(ErrorKind::not_found, camera_->describe() + ": no such device (unplugged)");
-    return std::unique_ptr<hal::VideoSource>(std::make_unique<SimCameraNode>(*camera_));
+    return std::unique_ptr<hal::VideoSource>(std::make_unique<hal::BorrowedVideoSource>(*camera_));
   };
   session_ = std::make_unique<runtime::SessionVideoSource>(std::move(open_node), config, clock_);
   return {servo_.get(), lidar_.get(), session_.get()};

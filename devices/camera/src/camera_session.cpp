@@ -9,27 +9,15 @@ CameraSession::~CameraSession() { close(); }
 
 void CameraSession::close() {
   if (!source_) return;
-  const auto s = source_->stats();
-  carried_.frames += s.frames;
-  carried_.dropped += s.dropped;
-  carried_.corrupt += s.corrupt;
-  carried_.skipped_stale += s.skipped_stale;
-  carried_.stream_restarts += s.stream_restarts;
+  carried_ += source_->stats();
   source_->stop();
   source_.reset();
 }
 
 hal::VideoStats CameraSession::stats() const {
   hal::VideoStats s = carried_;
-  if (source_) {
-    const auto now = source_->stats();
-    s.frames += now.frames;
-    s.dropped += now.dropped;
-    s.corrupt += now.corrupt;
-    s.skipped_stale += now.skipped_stale;
-    s.stream_restarts += now.stream_restarts;
-  }
-  s.timeout_reopens = timeout_reopens_;
+  if (source_) s += source_->stats();
+  s.timeout_reopens = timeout_reopens_;  // the session's own count (a source reports none)
   return s;
 }
 

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include "swarmloc/camera/camera_session.hpp"
+#include "swarmloc/hal/borrowed_video.hpp"
 #include "swarmloc/hal/mock/mock_video.hpp"
 
 using namespace swarmloc;
@@ -9,33 +10,9 @@ using namespace swarmloc::camera;
 using namespace std::chrono_literals;
 
 namespace {
-// The factory hands out views of one mock camera that the test unplugs and replugs.
-class Borrowed final : public hal::VideoSource {
- public:
-  explicit Borrowed(hal::VideoSource& s) : s_(s), base_(s.stats()) {}
-  hal::Result<std::vector<hal::VideoMode>> modes() override { return s_.modes(); }
-  hal::Status start(const hal::VideoConfig& c) override { return s_.start(c); }
-  hal::Result<hal::FrameView> next_frame(hal::TimePoint d) override { return s_.next_frame(d); }
-  void stop() override { s_.stop(); }
-  hal::Status set_control(hal::VideoControl c, std::int32_t v) override { return s_.set_control(c, v); }
-  hal::Result<std::int32_t> get_control(hal::VideoControl c) override { return s_.get_control(c); }
-  // like a freshly opened device: counts start at zero
-  [[nodiscard]] hal::VideoStats stats() const override {
-    auto v = s_.stats();
-    hal::VideoStats d;
-    d.frames = v.frames - base_.frames;
-    d.dropped = v.dropped - base_.dropped;
-    d.corrupt = v.corrupt - base_.corrupt;
-    d.skipped_stale = v.skipped_stale - base_.skipped_stale;
-    d.stream_restarts = v.stream_restarts - base_.stream_restarts;
-    return d;
-  }
-  [[nodiscard]] std::string describe() const override { return s_.describe(); }
-
- private:
-  hal::VideoSource& s_;
-  hal::VideoStats base_;
-};
+// The factory hands out opens of one mock camera (hal::BorrowedVideoSource) that the test
+// unplugs and replugs.
+using Borrowed = hal::BorrowedVideoSource;
 
 hal::Status fill(std::uint32_t, hal::TimePoint, const hal::VideoConfig& c, hal::mock::MockFrame& f) {
   f.stride = c.width * 2;

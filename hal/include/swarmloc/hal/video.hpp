@@ -75,6 +75,27 @@ struct VideoStats {
   // The device delivered nothing for camera.reopen_after_timeouts deadlines in a row and was
   // closed and opened again (counted by camera::CameraSession; a source alone reports 0).
   std::uint64_t timeout_reopens = 0;
+
+  // Counter arithmetic: a session adds up the sources it closed; a source opened on a device
+  // that outlives it counts from its open.
+  VideoStats& operator+=(const VideoStats& o) noexcept {
+    frames += o.frames;
+    dropped += o.dropped;
+    corrupt += o.corrupt;
+    skipped_stale += o.skipped_stale;
+    stream_restarts += o.stream_restarts;
+    timeout_reopens += o.timeout_reopens;
+    return *this;
+  }
+  friend VideoStats operator-(VideoStats a, const VideoStats& b) noexcept {
+    a.frames -= b.frames;
+    a.dropped -= b.dropped;
+    a.corrupt -= b.corrupt;
+    a.skipped_stale -= b.skipped_stale;
+    a.stream_restarts -= b.stream_restarts;
+    a.timeout_reopens -= b.timeout_reopens;
+    return a;
+  }
 };
 
 class VideoSource {

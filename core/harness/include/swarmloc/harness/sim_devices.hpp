@@ -108,29 +108,6 @@ class SimCamera final : public hal::VideoSource {
   hal::VideoStats stats_;
 };
 
-// One open of the camera's device node, as a V4L2 source: what a camera::CameraSession's
-// factory hands out (refused while the camera is unplugged: the node is gone). Closing it
-// stops the stream; its stats count from its own open, as a fresh V4L2 source's do.
-class SimCameraNode final : public hal::VideoSource {
- public:
-  explicit SimCameraNode(SimCamera& camera) : camera_(camera), at_open_(camera.stats()) {}
-  ~SimCameraNode() override { camera_.stop(); }
-  SimCameraNode(const SimCameraNode&) = delete;
-  SimCameraNode& operator=(const SimCameraNode&) = delete;
-  hal::Result<std::vector<hal::VideoMode>> modes() override { return camera_.modes(); }
-  hal::Status start(const hal::VideoConfig& config) override { return camera_.start(config); }
-  hal::Result<hal::FrameView> next_frame(hal::TimePoint deadline) override { return camera_.next_frame(deadline); }
-  void stop() override { camera_.stop(); }
-  hal::Status set_control(hal::VideoControl c, std::int32_t v) override { return camera_.set_control(c, v); }
-  hal::Result<std::int32_t> get_control(hal::VideoControl c) override { return camera_.get_control(c); }
-  [[nodiscard]] hal::VideoStats stats() const override;
-  [[nodiscard]] std::string describe() const override { return camera_.describe(); }
-
- private:
-  SimCamera& camera_;
-  hal::VideoStats at_open_;
-};
-
 // The I2C seam between the LiDAR driver and its twin: forwards every transfer to the mock bus
 // and runs `on_acquire` just before an acquisition command reaches the twin.
 class WorldLidarBus final : public hal::I2cBus {
