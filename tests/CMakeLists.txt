@@ -2,8 +2,16 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
+# The optimization level of the test code itself (the test sources, Catch's main and what a
+# test compiles in), after the build type's: e.g. -O0 in the sanitizer builds and -O1 in
+# scripts/test. The libraries and executables under test keep the build type's level; the
+# tests' own code is glue around them, and at -O2 half the build's compile time went to it
+# (Catch's assertion macros expand to a lot for the optimizer). Empty: the build type's level.
+set(SWARMLOC_TEST_OPTIMIZE "" CACHE STRING "Optimization flag for the test sources only (e.g. -O0, -O1); empty = the build type's")
+
 add_library(swarmloc_catch_main STATIC catch_main.cpp)
 target_link_libraries(swarmloc_catch_main PUBLIC Catch2::Catch2)
+target_compile_options(swarmloc_catch_main PRIVATE ${SWARMLOC_TEST_OPTIMIZE})
 
 # swarmloc_add_test(<name> SOURCES a.cpp ... LIBS lib ... [LABELS l] [THREADS])
 # THREADS: the executable (or a process it starts) runs more than one thread: a worker pool,
@@ -15,6 +23,7 @@ function(swarmloc_add_test name)
   cmake_parse_arguments(T "THREADS" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE swarmloc_catch_main ${T_LIBS})
+  target_compile_options(${name} PRIVATE ${SWARMLOC_TEST_OPTIMIZE})
   # Shared test helpers: #include "support/loopback.hpp", "apps/process.hpp".
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE

@@ -4,11 +4,15 @@ add_dependencies(test_sim_cli swarmloc swarmloc_estimator_gaussian)
 swarmloc_add_test(test_camera_latency_cli SOURCES test_camera_latency_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_camera_latency_cli swarmloc)
 if(MOSQUITTO_FOUND)
+# The three whole-swarm process tests below run threads (libmosquitto's, in every process) but
+# are not THREADS: they count what a fixed stretch of wall-clock time delivers, and at TSan's
+# speed the units measure almost nothing in it (docs/hardening.md). Their threads run under
+# TSan in test_broker_reach and tests/security; they run under ASan.
 # Broker + base + 3 unit processes on loopback, the broker restarted mid-run.
 swarmloc_add_test(test_sim_cli_mqtt
   SOURCES test_sim_cli_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
   LIBS nlohmann_json::nlohmann_json
-  LABELS integration THREADS)
+  LABELS integration)
 target_include_directories(test_sim_cli_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_sim_cli_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
@@ -18,7 +22,7 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_faults_mqtt
   SOURCES test_faults_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
   LIBS nlohmann_json::nlohmann_json
-  LABELS mqtt THREADS)
+  LABELS mqtt)
 target_include_directories(test_faults_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_faults_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
@@ -28,7 +32,7 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_timens_mqtt
   SOURCES test_timens_mqtt.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
   LIBS nlohmann_json::nlohmann_json
-  LABELS integration THREADS)
+  LABELS integration)
 target_include_directories(test_timens_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
 add_dependencies(test_timens_mqtt swarmloc swarmloc_estimator_gaussian)
 endif()
