@@ -70,25 +70,31 @@ hal::Status SimCamera::start(const hal::VideoConfig& config) {
   streaming_ = true;
   stalled_ = false;  // opened again: the driver submits its transfers anew
   queue_error_pending_ = false;
+  restart_stream();
+  return {};
+}
+
+// STREAMON: a new frame grid from now, sequence numbers from 0 (as uvcvideo counts them).
+void SimCamera::restart_stream() {
   start_ = clock_.now();
   last_index_ = -1;
   sequence_ = 0;
-  return {};
+}
+
+// A blocking wait that found no frame returns at its deadline.
+hal::Result<hal::FrameView> SimCamera::wait_out(hal::TimePoint deadline) {
+  if (deadline > clock_.now()) clock_.advance_to(deadline);
+  return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
 }
 
 hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
   if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
   if (!streaming_) return hal::make_error(ErrorKind::invalid_argument, describe() + ": not streaming");
-  if (stalled_) {  // nothing arrives: the call blocks until its deadline
-    if (deadline > clock_.now()) clock_.advance_to(deadline);
-    return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
-  }
+  if (stalled_) return wait_out(deadline);  // nothing arrives
   if (queue_error_pending_) {  // EIO from DQBUF: STREAMOFF, every buffer queued again, STREAMON
     queue_error_pending_ = false;
     ++stats_.stream_restarts;
-    start_ = clock_.now();
-    last_index_ = -1;
-    sequence_ = 0;
+    restart_stream();
   }
   const hal::Duration mean_delay =
       std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(mean_stamp_delay_ms()));
@@ -102,10 +108,7 @@ hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
     while (index >= 0 && delivered(index) > now) --index;
     if (index <= last_index_) {  // no new frame yet: wait for the next one
       const hal::TimePoint next = delivered(last_index_ + 1);
-      if (next > deadline) {  // the call blocks until its deadline
-        if (deadline > clock_.now()) clock_.advance_to(deadline);
-        return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
-      }
+      if (next > deadline) return wait_out(deadline);
       clock_.advance_to(next);
       index = last_index_ + 1;
     }

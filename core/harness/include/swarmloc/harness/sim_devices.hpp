@@ -85,6 +85,8 @@ class SimCamera final : public hal::VideoSource {
 
  private:
   [[nodiscard]] hal::TimePoint mid_exposure(std::int64_t index) const { return start_ + index * kFrame; }
+  void restart_stream();
+  hal::Result<hal::FrameView> wait_out(hal::TimePoint deadline);
   static constexpr hal::Duration kFrame = std::chrono::nanoseconds(33'333'333);  // ~30 fps (§3.2.1)
 
   sim::World& world_;
