@@ -26,7 +26,7 @@ def status(id_, err, params):
     c = crc16(pkt)
     return pkt + bytes([c & 0xFF, c >> 8])
 
-def fast_reply(items):  # [(id, err, data)], running CRC after every slot (facts §1.4)
+def fast_reply(items):  # [(id, err, data)], running CRC after every slot (Fast Sync Read, protocol 2.0 e-manual)
     length = 1 + sum(2 + len(d) + 2 for _, _, d in items)
     pkt = bytearray([0xFF, 0xFF, 0xFD, 0x00, 0xFE, length & 0xFF, length >> 8, 0x55])
     for id_, err, d in items:

@@ -55,7 +55,7 @@ struct Bound {
   Eigen::MatrixXd fisher;  // over the state, for tests and diagnostics
 };
 
-// CRLB = F⁻¹, F = Σₘ Jₘᵀ Rₘ⁻¹ Jₘ + Σ_priors Σ⁻¹ at the truth (facts §2.1). Fails when a
+// CRLB = F⁻¹, F = Σₘ Jₘᵀ Rₘ⁻¹ Jₘ + Σ_priors Σ⁻¹ at the truth (Chang & Sahai 2006). Fails when a
 // resolved node is still not determined (degenerate geometry), naming it.
 [[nodiscard]] hal::Result<Bound> cramer_rao_bound(const estimation::Problem& problem,
                                                   const Truth& truth);
