@@ -9,10 +9,10 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
-#include <cstdio>
 #include <utility>
 #include <vector>
 
+#include "swarmloc/hal/hex.hpp"
 #include "unique_fd.hpp"
 
 namespace swarmloc::hal::sys {
@@ -23,12 +23,6 @@ static_assert(kI2cFuncSmbusQuick == I2C_FUNC_SMBUS_QUICK);
 static_assert(kI2cDevMaxMessageBytes == 8192);
 
 namespace {
-
-std::string hex_addr(std::uint8_t addr7) {
-  std::array<char, 8> buf{};
-  std::snprintf(buf.data(), buf.size(), "0x%02x", addr7);
-  return buf.data();
-}
 
 class KernelI2cDev final : public I2cDevKernel {
  public:
@@ -85,11 +79,11 @@ class I2cDevBus final : public I2cBus {
     // 0x00-0x02 and 0x78-0x7f are reserved (general call, CBUS, HS-mode, 10-bit prefix).
     if (addr7 < 0x03 || addr7 > 0x77)
       return make_error(ErrorKind::invalid_argument,
-                        "I2C address " + hex_addr(addr7) + " on " + kernel_->path() +
+                        "I2C address " + hex_byte(addr7) + " on " + kernel_->path() +
                             " is outside 0x03..0x77");
     if (write.size() > kI2cDevMaxMessageBytes || read.size() > kI2cDevMaxMessageBytes)
       return make_error(ErrorKind::invalid_argument,
-                        "I2C message to " + hex_addr(addr7) + " longer than " +
+                        "I2C message to " + hex_byte(addr7) + " longer than " +
                             std::to_string(kI2cDevMaxMessageBytes) + " bytes (i2c-dev limit)");
     if (write.empty() && read.empty() && (funcs_ & kI2cFuncSmbusQuick) == 0)
       return make_error(ErrorKind::unsupported,
@@ -133,7 +127,7 @@ class I2cDevBus final : public I2cBus {
   }
 
   static std::string what(std::uint8_t addr7, std::size_t w, std::size_t r, I2cFraming framing) {
-    std::string s = "transfer to " + hex_addr(addr7) + " (write " + std::to_string(w) +
+    std::string s = "transfer to " + hex_byte(addr7) + " (write " + std::to_string(w) +
                     ", read " + std::to_string(r);
     if (w > 0 && r > 0) s += framing == I2cFraming::stop_between ? ", stop between" : ", repeated start";
     return s + ")";

@@ -1,8 +1,9 @@
 #include "swarmloc/hal/mock/mock_i2c.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <limits>
+
+#include "swarmloc/hal/hex.hpp"
 
 namespace swarmloc::hal::mock {
 
@@ -10,26 +11,18 @@ namespace {
 
 std::string hex_bytes(const std::vector<std::uint8_t>& bytes) {
   std::string s = "[";
-  char buf[4];
   for (std::size_t i = 0; i < bytes.size(); ++i) {
-    std::snprintf(buf, sizeof buf, "%02x", bytes[i]);
     if (i) s += ' ';
-    s += buf;
+    s += hex_digits(bytes[i]);
   }
   return s + "]";
-}
-
-std::string hex_addr(std::uint8_t a) {
-  char buf[4];
-  std::snprintf(buf, sizeof buf, "%02x", a);
-  return buf;
 }
 
 }  // namespace
 
 std::string to_string(const I2cTransaction& t) {
   std::string s;
-  const std::string a = hex_addr(t.addr7);
+  const std::string a = hex_digits(t.addr7);
   if (!t.written.empty() || t.read_requested == 0) s += "W " + a + " " + hex_bytes(t.written);
   if (t.read_requested > 0) {
     if (!s.empty()) s += t.repeated_start ? " Sr " : " P ";
@@ -108,12 +101,12 @@ Result<I2cTarget*> MockI2cBus::route(std::uint8_t addr7) {
     // Two devices acknowledging one address corrupt each other's data on a real bus; the
     // mock refuses instead of picking one.
     if (found != nullptr && found != a.target)
-      return make_error(ErrorKind::protocol, "two targets answer address 0x" + hex_addr(addr7) +
+      return make_error(ErrorKind::protocol, "two targets answer address " + hex_byte(addr7) +
                                                  " on mock bus '" + name_ + "'");
     found = a.target;
   }
   if (found == nullptr)
-    return make_error(ErrorKind::nack, "no target acknowledges address 0x" + hex_addr(addr7) +
+    return make_error(ErrorKind::nack, "no target acknowledges address " + hex_byte(addr7) +
                                            " on mock bus '" + name_ + "'");
   return found;
 }
@@ -123,7 +116,7 @@ Status MockI2cBus::do_transfer(std::uint8_t addr7, std::span<const std::uint8_t>
                                I2cTransaction& entry) {
   if (auto fault = take_fault(addr7))
     return make_error(*fault, "injected " + std::string(to_string(*fault)) + " on mock bus '" +
-                                  name_ + "' (address 0x" + hex_addr(addr7) + ")");
+                                  name_ + "' (address " + hex_byte(addr7) + ")");
   auto target = route(addr7);
   if (!target) return std::move(target).error();
   if (!write.empty()) SWARMLOC_TRY((*target)->on_write(addr7, write, !repeated_start));
@@ -143,7 +136,7 @@ Status MockI2cBus::do_transfer(std::uint8_t addr7, std::span<const std::uint8_t>
 
 Status MockI2cBus::transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
                             std::span<std::uint8_t> read, Duration timeout, I2cFraming framing) {
-  if (addr7 > 0x7f) return make_error(ErrorKind::invalid_argument, "I2C address 0x" + hex_addr(addr7) + " is not 7-bit");
+  if (addr7 > 0x7f) return make_error(ErrorKind::invalid_argument, "I2C address " + hex_byte(addr7) + " is not 7-bit");
   if (timeout <= Duration::zero())
     return make_error(ErrorKind::invalid_argument, "I2C transfer timeout must be positive");
   const bool repeated_start = framing == I2cFraming::repeated_start && !write.empty() && !read.empty();

@@ -1,19 +1,14 @@
 #include "swarmloc/hal/mcp2221_i2c.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <fstream>
 #include <system_error>
+
+#include "swarmloc/hal/hex.hpp"
 
 namespace swarmloc::hal {
 
 namespace {
-
-std::string hex2(unsigned v) {
-  char buf[8];
-  std::snprintf(buf, sizeof buf, "0x%02x", v);
-  return buf;
-}
 
 constexpr std::uint8_t addr_write(std::uint8_t addr7) { return static_cast<std::uint8_t>(addr7 << 1); }
 // The datasheet asks for the read bit set in the address byte of read commands.
@@ -70,14 +65,14 @@ Result<Mcp2221I2c::Report> Mcp2221I2c::command(const Report& out, TimePoint dead
     auto n = device_->read(in, left);
     if (!n) {
       Error e = std::move(n).error();
-      e.message = describe() + ": no answer to command " + hex2(out[0]) + ": " + e.message;
+      e.message = describe() + ": no answer to command " + hex_byte(out[0]) + ": " + e.message;
       return e;
     }
     // A reply to an earlier, timed-out command may still be queued: skip it.
     if (*n >= 1 && in[0] == out[0]) return in;
     if (clock_.now() >= deadline)
-      return make_error(ErrorKind::protocol, describe() + ": answers to command " + hex2(out[0]) +
-                                                 " echo " + hex2(in[0]) + " instead");
+      return make_error(ErrorKind::protocol, describe() + ": answers to command " + hex_byte(out[0]) +
+                                                 " echo " + hex_byte(in[0]) + " instead");
   }
 }
 
@@ -134,14 +129,14 @@ Status Mcp2221I2c::wait_write_done(std::uint8_t addr7, TimePoint deadline) {
     if (!s) return std::move(s).error();
     if (s->address_nack) {
       cancel_quietly();
-      return make_error(ErrorKind::nack, describe() + ": address " + hex2(addr7) + " not acknowledged");
+      return make_error(ErrorKind::nack, describe() + ": address " + hex_byte(addr7) + " not acknowledged");
     }
     if (s->i2c_state == 0) return {};
     if (clock_.now() >= deadline) {
       cancel_quietly();
-      return make_error(ErrorKind::timeout, describe() + ": write to " + hex2(addr7) +
+      return make_error(ErrorKind::timeout, describe() + ": write to " + hex_byte(addr7) +
                                                 " not finished before the deadline (engine state " +
-                                                hex2(s->i2c_state) + ", SCL " + (s->scl_high ? "high" : "LOW") +
+                                                hex_byte(s->i2c_state) + ", SCL " + (s->scl_high ? "high" : "LOW") +
                                                 ", SDA " + (s->sda_high ? "high" : "LOW") + ")");
     }
     clock_.sleep_for(kPollInterval);
@@ -162,7 +157,7 @@ Status Mcp2221I2c::write_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<c
       // 0x01: the engine is still sending the previous chunk; offer this one again.
       if (clock_.now() >= deadline) {
         cancel_quietly();
-        return make_error(ErrorKind::busy, describe() + ": I2C engine busy, write to " + hex2(addr7) + " refused");
+        return make_error(ErrorKind::busy, describe() + ": I2C engine busy, write to " + hex_byte(addr7) + " refused");
       }
       clock_.sleep_for(kPollInterval);
     }
@@ -180,7 +175,7 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
   if (!r) return std::move(r).error();
   if ((*r)[1] != 0x00) {
     cancel_quietly();
-    return make_error(ErrorKind::busy, describe() + ": I2C engine busy, read from " + hex2(addr7) + " refused");
+    return make_error(ErrorKind::busy, describe() + ": I2C engine busy, read from " + hex_byte(addr7) + " refused");
   }
   std::size_t got = 0;
   Report get{};
@@ -191,7 +186,7 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
     const Report& in = *d;
     if (in[2] == mcp2221::kEngineAddressNack) {
       cancel_quietly();
-      return make_error(ErrorKind::nack, describe() + ": address " + hex2(addr7) + " not acknowledged");
+      return make_error(ErrorKind::nack, describe() + ": address " + hex_byte(addr7) + " not acknowledged");
     }
     // A report that claims data but carries none (length byte 0) is "not there yet" too:
     // taking it as progress let a chip stuck answering 0x55/0 bytes spin this loop forever,
@@ -207,7 +202,7 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
     // 0x41 / 127: the data is not there yet.
     if (clock_.now() >= deadline) {
       cancel_quietly();
-      return make_error(ErrorKind::timeout, describe() + ": read from " + hex2(addr7) + " returned " +
+      return make_error(ErrorKind::timeout, describe() + ": read from " + hex_byte(addr7) + " returned " +
                                                 std::to_string(got) + " of " + std::to_string(out.size()) +
                                                 " bytes before the deadline");
     }
@@ -218,7 +213,7 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
 
 Status Mcp2221I2c::transfer(std::uint8_t addr7, std::span<const std::uint8_t> write, std::span<std::uint8_t> read,
                             Duration timeout, I2cFraming framing) {
-  if (addr7 > 0x7f) return make_error(ErrorKind::invalid_argument, "I2C address " + hex2(addr7) + " is not 7-bit");
+  if (addr7 > 0x7f) return make_error(ErrorKind::invalid_argument, "I2C address " + hex_byte(addr7) + " is not 7-bit");
   const TimePoint deadline = clock_.now() + timeout;
   Status s;
   const bool combined = framing == I2cFraming::repeated_start && !write.empty() && !read.empty();

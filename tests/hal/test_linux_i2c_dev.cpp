@@ -117,14 +117,14 @@ TEST_CASE("reserved and out-of-range I2C addresses are refused before the bus is
   auto bus = make_bus(log);
   std::array<std::uint8_t, 1> out{};
   for (const std::uint8_t bad : {0x00, 0x02, 0x78, 0x7f, 0x80, 0xff}) {
-    auto r = bus->transfer(bad, {}, out, 10ms);
+    auto r = bus->transfer(bad, {}, out, 10ms, I2cFraming::stop_between);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().kind == ErrorKind::invalid_argument);
     CHECK_THAT(r.error().message, Catch::Contains("0x03..0x77"));
   }
   CHECK(log.transactions.empty());
-  CHECK(bus->transfer(0x03, {}, out, 10ms).ok());
-  CHECK(bus->transfer(0x77, {}, out, 10ms).ok());
+  CHECK(bus->transfer(0x03, {}, out, 10ms, I2cFraming::stop_between).ok());
+  CHECK(bus->transfer(0x77, {}, out, 10ms, I2cFraming::stop_between).ok());
 }
 
 TEST_CASE("an unacknowledged address is a nack naming the bus and the address") {
@@ -133,7 +133,7 @@ TEST_CASE("an unacknowledged address is a nack naming the bus and the address") 
   std::array<std::uint8_t, 2> out{};
   for (const int err : {ENXIO, EREMOTEIO}) {
     log.fail_errno.push_back(err);
-    auto r = read_registers(*bus, 0x62, 0x8f, out, 20ms);
+    auto r = read_registers(*bus, 0x62, 0x8f, out, 20ms, I2cFraming::repeated_start);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().kind == ErrorKind::nack);
     CHECK(r.error().sys_errno == err);
@@ -151,7 +151,7 @@ TEST_CASE("errno from I2C_RDWR maps to timeout, busy and disconnected") {
       {ENODEV, ErrorKind::disconnected}, {EIO, ErrorKind::io}};
   for (const auto& [err, kind] : cases) {
     log.fail_errno.push_back(err);
-    auto r = bus->transfer(0x62, {}, out, 20ms);
+    auto r = bus->transfer(0x62, {}, out, 20ms, I2cFraming::stop_between);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().kind == kind);
   }
@@ -172,10 +172,10 @@ TEST_CASE("a transfer's timeout is the caller's: any positive one gives the same
   KernelLog log;
   auto bus = make_bus(log);
   std::array<std::uint8_t, 1> out{};
-  REQUIRE(bus->transfer(0x62, {}, out, 25ms).ok());
-  REQUIRE(bus->transfer(0x62, {}, out, 1ms).ok());
+  REQUIRE(bus->transfer(0x62, {}, out, 25ms, I2cFraming::stop_between).ok());
+  REQUIRE(bus->transfer(0x62, {}, out, 1ms, I2cFraming::stop_between).ok());
   CHECK(log.transactions.size() == 2);  // the seam has no adapter-wide I2C_TIMEOUT to touch
-  auto zero = bus->transfer(0x62, {}, out, 0ms);
+  auto zero = bus->transfer(0x62, {}, out, 0ms, I2cFraming::stop_between);
   REQUIRE_FALSE(zero.ok());
   CHECK(zero.error().kind == ErrorKind::invalid_argument);
   CHECK(log.transactions.size() == 2);
@@ -192,18 +192,18 @@ TEST_CASE("an SMBus-only adapter is refused at open") {
 TEST_CASE("an address-only probe needs SMBus quick support, oversize messages are refused") {
   KernelLog log;
   auto bus = make_bus(log, kI2cFuncI2c);
-  auto probe = bus->transfer(0x62, {}, {}, 10ms);
+  auto probe = bus->transfer(0x62, {}, {}, 10ms, I2cFraming::stop_between);
   REQUIRE_FALSE(probe.ok());
   CHECK(probe.error().kind == ErrorKind::unsupported);
   std::vector<std::uint8_t> big(kI2cDevMaxMessageBytes + 1);
-  auto r = bus->transfer(0x62, {}, big, 10ms);
+  auto r = bus->transfer(0x62, {}, big, 10ms, I2cFraming::stop_between);
   REQUIRE_FALSE(r.ok());
   CHECK(r.error().kind == ErrorKind::invalid_argument);
   CHECK(log.transactions.empty());
 
   KernelLog log2;
   auto quick = make_bus(log2);
-  REQUIRE(quick->transfer(0x62, {}, {}, 10ms).ok());
+  REQUIRE(quick->transfer(0x62, {}, {}, 10ms, I2cFraming::stop_between).ok());
   REQUIRE(log2.transactions.size() == 1);
   CHECK(log2.transactions[0][0].length == 0);
 }

@@ -149,7 +149,7 @@ TEST_CASE("mcp2221: an address NACK is a nack error and the engine is cancelled"
   CHECK(s.error().message.find("0x30") != std::string::npos);
   CHECK(b.emu.cancels() == 1);
   std::array<std::uint8_t, 1> out{0xff};
-  auto r = b.bus->transfer(0x30, {}, out, 10ms);
+  auto r = b.bus->transfer(0x30, {}, out, 10ms, I2cFraming::stop_between);
   REQUIRE_FALSE(r.ok());
   CHECK(r.error().kind == ErrorKind::nack);
   CHECK(out[0] == 0);
@@ -188,7 +188,7 @@ TEST_CASE("mcp2221: writes longer than 60 bytes go out in chunks carrying the to
   std::vector<std::uint8_t> data(70);
   for (std::size_t i = 0; i < data.size(); ++i) data[i] = static_cast<std::uint8_t>(i);
   data[0] = 0x80;  // register pointer 0 with auto-increment
-  REQUIRE(b.bus->transfer(0x62, data, {}, 10ms).ok());
+  REQUIRE(b.bus->transfer(0x62, data, {}, 10ms, I2cFraming::stop_between).ok());
   auto w = b.hid->written();
   std::vector<HidReport> writes;
   for (auto& r : w)

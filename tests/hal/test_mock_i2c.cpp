@@ -33,7 +33,7 @@ TEST_CASE("mock I2C: an address nobody answers NACKs and is logged as such") {
   ManualClock clock;
   MockI2cBus bus(clock);
   std::array<std::uint8_t, 1> out{0xaa};
-  auto s = read_registers(bus, 0x62, 0x01, out, 1ms);
+  auto s = read_registers(bus, 0x62, 0x01, out, 1ms, I2cFraming::repeated_start);
   REQUIRE_FALSE(s.ok());
   CHECK(s.error().kind == ErrorKind::nack);
   CHECK(s.error().message.find("0x62") != std::string::npos);
@@ -53,7 +53,7 @@ TEST_CASE("mock I2C: register writes and reads reach the target at its address")
   auto v = read_register(bus, 0x40, 0x10, 1ms, I2cFraming::stop_between);
   REQUIRE(v.ok());
   CHECK(*v == 0x5a);
-  CHECK_FALSE(read_register(bus, 0x41, 0x10, 1ms).ok());
+  CHECK_FALSE(read_register(bus, 0x41, 0x10, 1ms, I2cFraming::repeated_start).ok());
 }
 
 TEST_CASE("mock I2C: the log distinguishes a repeated START from a STOP between") {

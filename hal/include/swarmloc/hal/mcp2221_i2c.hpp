@@ -64,7 +64,7 @@ class Mcp2221I2c final : public I2cBus {
   Mcp2221I2c(std::unique_ptr<HidDevice> device, Clock& clock, std::string label = {});
 
   Status transfer(std::uint8_t addr7, std::span<const std::uint8_t> write, std::span<std::uint8_t> read,
-                  Duration timeout, I2cFraming framing = I2cFraming::repeated_start) override;
+                  Duration timeout, I2cFraming framing) override;
   [[nodiscard]] std::string describe() const override;
 
   Result<Mcp2221Status> status();

@@ -64,8 +64,7 @@ class MockI2cBus final : public I2cBus {
   explicit MockI2cBus(Clock& clock, std::string name = "mock");
 
   Status transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
-                  std::span<std::uint8_t> read, Duration timeout,
-                  I2cFraming framing = I2cFraming::repeated_start) override;
+                  std::span<std::uint8_t> read, Duration timeout, I2cFraming framing) override;
   [[nodiscard]] std::string describe() const override { return "mock I2C bus '" + name_ + "'"; }
 
   // A target fixed at one address (the bus checks the address and still asks the target

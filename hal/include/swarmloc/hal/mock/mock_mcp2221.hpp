@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "swarmloc/hal/i2c.hpp"
@@ -29,6 +30,12 @@ class Mcp2221Emulator {
   [[nodiscard]] unsigned cancels() const { return cancels_; }
 
  private:
+  // One handler per HID command (MCP2221A datasheet, "Command Set"); each fills `out`.
+  void status_set_parameters(std::span<const std::uint8_t> in, HidReport& out);
+  void write_data(std::span<const std::uint8_t> in, HidReport& out);  // 0x90 / 0x94
+  void read_data(std::span<const std::uint8_t> in, HidReport& out);   // 0x91 / 0x93
+  void get_data(HidReport& out);                                       // 0x40
+
   I2cBus& bus_;
   std::uint8_t divider_ = 117;  // 100 kHz after power-up
   std::uint8_t state_ = 0;      // I2C engine state (0 idle)
