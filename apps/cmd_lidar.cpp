@@ -13,6 +13,7 @@
 #include <string>
 
 #include "cli.hpp"
+#include "swarmloc/hal/hex.hpp"
 #include "swarmloc/hal/linux/gpio_line.hpp"
 #include "swarmloc/hal/linux/i2c_dev.hpp"
 #include "swarmloc/hal/linux/usb_enum.hpp"
@@ -27,6 +28,7 @@ namespace swarmloc::app {
 
 namespace {
 
+using hal::hex_byte;
 using nlohmann::json;
 constexpr const char* kCmd = "lidar";
 
@@ -64,8 +66,6 @@ struct Options {
   print_error(o.json, kCmd, e);
   exit_with(code);
 }
-
-std::string hex2(unsigned v) { return fmt::format("0x{:02x}", v); }
 
 // Everything a device command needs, kept alive together.
 struct Session {
@@ -177,29 +177,29 @@ void do_probe(const Options& o, bool info) {
   }
   auto p = s.dev->probe();
   if (!p) fail(o, p.error(), kExitNoDevice);
-  json j{{"bus", s.bus->describe()},     {"address", hex2(p->address)},
+  json j{{"bus", s.bus->describe()},     {"address", hex_byte(p->address)},
          {"unit_id", fmt::format("0x{:04x}", p->unit_id)}, {"status", status_json(p->status)},
          {"hardware_version", p->hardware_version}, {"software_version", p->software_version}};
   if (info) {
     json regs;
-    for (auto [name, r] : {std::pair{"SIG_COUNT_VAL", lidar::reg::SIG_COUNT_VAL},
-                           std::pair{"ACQ_CONFIG_REG", lidar::reg::ACQ_CONFIG_REG},
-                           std::pair{"THRESHOLD_BYPASS", lidar::reg::THRESHOLD_BYPASS},
-                           std::pair{"OUTER_LOOP_COUNT", lidar::reg::OUTER_LOOP_COUNT},
-                           std::pair{"REF_COUNT_VAL", lidar::reg::REF_COUNT_VAL},
-                           std::pair{"MEASURE_DELAY", lidar::reg::MEASURE_DELAY},
-                           std::pair{"I2C_CONFIG", lidar::reg::I2C_CONFIG},
-                           std::pair{"POWER_CONTROL", lidar::reg::POWER_CONTROL}}) {
+    for (auto [name, r] : {std::pair{"SIG_COUNT_VAL", lidar::reg::kSigCountVal},
+                           std::pair{"ACQ_CONFIG_REG", lidar::reg::kAcqConfigReg},
+                           std::pair{"THRESHOLD_BYPASS", lidar::reg::kThresholdBypass},
+                           std::pair{"OUTER_LOOP_COUNT", lidar::reg::kOuterLoopCount},
+                           std::pair{"REF_COUNT_VAL", lidar::reg::kRefCountVal},
+                           std::pair{"MEASURE_DELAY", lidar::reg::kMeasureDelay},
+                           std::pair{"I2C_CONFIG", lidar::reg::kI2cConfig},
+                           std::pair{"POWER_CONTROL", lidar::reg::kPowerControl}}) {
       auto v = s.dev->read_register(r);
       if (!v) fail(o, v.error());
-      regs[name] = hex2(*v);
+      regs[name] = hex_byte(*v);
     }
     j["registers"] = regs;
     std::string matches = "custom";
     for (auto preset : lidar::all_presets()) {
       const auto pr = lidar::preset_registers(preset);
-      if (regs["SIG_COUNT_VAL"] == hex2(pr.sig_count_val) && regs["ACQ_CONFIG_REG"] == hex2(pr.acq_config) &&
-          regs["THRESHOLD_BYPASS"] == hex2(pr.threshold_bypass))
+      if (regs["SIG_COUNT_VAL"] == hex_byte(pr.sig_count_val) && regs["ACQ_CONFIG_REG"] == hex_byte(pr.acq_config) &&
+          regs["THRESHOLD_BYPASS"] == hex_byte(pr.threshold_bypass))
         matches = std::string(to_string(preset));
     }
     j["preset"] = matches;
@@ -210,7 +210,7 @@ void do_probe(const Options& o, bool info) {
     print_json(j, true);
     return;
   }
-  std::cout << fmt::format("LIDAR-Lite v3 at {} on {}\n  serial {}  hw {}  sw {}\n  status: {}\n", hex2(p->address),
+  std::cout << fmt::format("LIDAR-Lite v3 at {} on {}\n  serial {}  hw {}  sw {}\n  status: {}\n", hex_byte(p->address),
                            s.bus->describe(), j["unit_id"].get<std::string>(), p->hardware_version,
                            p->software_version, p->status.describe());
   if (info) {
@@ -288,11 +288,11 @@ void do_preset(const Options& o) {
   if (auto st = s.dev->apply_preset(*p); !st) fail(o, st.error());
   const auto r = lidar::preset_registers(*p);
   if (o.json) {
-    print_json({{"preset", to_string(*p)}, {"SIG_COUNT_VAL", hex2(r.sig_count_val)},
-                {"ACQ_CONFIG_REG", hex2(r.acq_config)}, {"THRESHOLD_BYPASS", hex2(r.threshold_bypass)}}, true);
+    print_json({{"preset", to_string(*p)}, {"SIG_COUNT_VAL", hex_byte(r.sig_count_val)},
+                {"ACQ_CONFIG_REG", hex_byte(r.acq_config)}, {"THRESHOLD_BYPASS", hex_byte(r.threshold_bypass)}}, true);
   } else {
     std::cout << fmt::format("preset {}: SIG_COUNT_VAL={} ACQ_CONFIG_REG={} THRESHOLD_BYPASS={} (lost on power cycle)\n",
-                             to_string(*p), hex2(r.sig_count_val), hex2(r.acq_config), hex2(r.threshold_bypass));
+                             to_string(*p), hex_byte(r.sig_count_val), hex_byte(r.acq_config), hex_byte(r.threshold_bypass));
   }
 }
 
@@ -302,9 +302,9 @@ void do_set_address(const Options& o) {
   open_session(o, s);
   if (auto st = s.dev->change_address(addr, !o.keep_default); !st) fail(o, st.error());
   if (o.json) {
-    print_json({{"address", hex2(addr)}, {"default_address_disabled", !o.keep_default}, {"volatile", true}}, true);
+    print_json({{"address", hex_byte(addr)}, {"default_address_disabled", !o.keep_default}, {"volatile", true}}, true);
   } else {
-    std::cout << fmt::format("unit now answers at {}{}; the change is lost on power cycle or reset\n", hex2(addr),
+    std::cout << fmt::format("unit now answers at {}{}; the change is lost on power cycle or reset\n", hex_byte(addr),
                              o.keep_default ? " and 0x62" : " only");
   }
 }

@@ -164,7 +164,7 @@ hal::Result<std::int32_t> SimCamera::get_control(hal::VideoControl control) {
 
 hal::Status WorldLidarBus::transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
                                     std::span<std::uint8_t> read, hal::Duration timeout, hal::I2cFraming framing) {
-  if (write.size() == 2 && write[0] == lidar::reg::ACQ_COMMAND &&
+  if (write.size() == 2 && write[0] == lidar::reg::kAcqCommand &&
       (write[1] == lidar::reg::kCmdMeasureNoCorrection || write[1] == lidar::reg::kCmdMeasureWithCorrection))
     on_acquire_();
   return inner_.transfer(addr7, write, read, timeout, framing);

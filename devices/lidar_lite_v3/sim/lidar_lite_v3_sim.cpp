@@ -67,9 +67,9 @@ LidarLiteV3Sim::LidarLiteV3Sim(hal::Clock& clock, std::uint16_t serial, std::uin
       clock_(clock),
       serial_(serial),
       rng_(seed) {
-  for (std::uint8_t r : {reg::STATUS, reg::VELOCITY, reg::PEAK_CORR, reg::NOISE_PEAK, reg::SIGNAL_STRENGTH,
-                         reg::FULL_DELAY_HIGH, reg::FULL_DELAY_LOW, reg::LAST_DELAY_HIGH, reg::LAST_DELAY_LOW,
-                         reg::UNIT_ID_HIGH, reg::UNIT_ID_LOW, reg::HARDWARE_VERSION, reg::SOFTWARE_VERSION})
+  for (std::uint8_t r : {reg::kStatus, reg::kVelocity, reg::kPeakCorr, reg::kNoisePeak, reg::kSignalStrength,
+                         reg::kFullDelayHigh, reg::kFullDelayLow, reg::kLastDelayHigh, reg::kLastDelayLow,
+                         reg::kUnitIdHigh, reg::kUnitIdLow, reg::kHardwareVersion, reg::kSoftwareVersion})
     set_writable(r, false);
   load_defaults();
   ready_at_ = clock_.now();  // constructed "already powered and started"
@@ -77,16 +77,16 @@ LidarLiteV3Sim::LidarLiteV3Sim(hal::Clock& clock, std::uint16_t serial, std::uin
 
 void LidarLiteV3Sim::load_defaults() {
   for (int r = 0; r < 256; ++r) set_reg(static_cast<std::uint8_t>(r), 0);
-  set_reg(reg::STATUS, reg::kStatusHealth);
-  set_reg(reg::SIG_COUNT_VAL, 0x80);
-  set_reg(reg::ACQ_CONFIG_REG, 0x08);
-  set_reg(reg::OUTER_LOOP_COUNT, 0x01);
-  set_reg(reg::REF_COUNT_VAL, 0x05);
-  set_reg(reg::MEASURE_DELAY, 0x14);
-  set_reg(reg::UNIT_ID_HIGH, static_cast<std::uint8_t>(serial_ >> 8));
-  set_reg(reg::UNIT_ID_LOW, static_cast<std::uint8_t>(serial_ & 0xff));
-  set_reg(reg::HARDWARE_VERSION, kHardwareVersion);
-  set_reg(reg::SOFTWARE_VERSION, kSoftwareVersion);
+  set_reg(reg::kStatus, reg::kStatusHealth);
+  set_reg(reg::kSigCountVal, 0x80);
+  set_reg(reg::kAcqConfigReg, 0x08);
+  set_reg(reg::kOuterLoopCount, 0x01);
+  set_reg(reg::kRefCountVal, 0x05);
+  set_reg(reg::kMeasureDelay, 0x14);
+  set_reg(reg::kUnitIdHigh, static_cast<std::uint8_t>(serial_ >> 8));
+  set_reg(reg::kUnitIdLow, static_cast<std::uint8_t>(serial_ & 0xff));
+  set_reg(reg::kHardwareVersion, kHardwareVersion);
+  set_reg(reg::kSoftwareVersion, kSoftwareVersion);
   busy_ = false;
   secondary_unlocked_ = false;
   secondary_enabled_ = false;
@@ -136,8 +136,8 @@ Status LidarLiteV3Sim::on_read(std::uint8_t addr7, std::span<std::uint8_t> out, 
 }
 
 hal::Duration LidarLiteV3Sim::acquisition_time_locked(bool bias_correction) const {
-  const std::uint8_t acq = reg(reg::ACQ_CONFIG_REG);
-  double counts = reg(reg::SIG_COUNT_VAL);
+  const std::uint8_t acq = reg(reg::kAcqConfigReg);
+  double counts = reg(reg::kSigCountVal);
   const bool quick_termination = (acq & reg::kAcqQuickTerminationDisabled) == 0;
   if (quick_termination && true_range_mm_ < kStrongReturnMm) counts *= kQuickTerminationFactor;
   hal::Duration t = kAcqOverhead + hal::Duration{static_cast<hal::Duration::rep>(
@@ -199,20 +199,20 @@ void LidarLiteV3Sim::finish_acquisition_if_due() {
     if (d < 300.0) status |= reg::kStatusSignalOverflow;
   }
   const int velocity = std::clamp(static_cast<int>(cm) - static_cast<int>(last_distance_cm_), -128, 127);
-  set_reg(reg::LAST_DELAY_HIGH, reg(reg::FULL_DELAY_HIGH));
-  set_reg(reg::LAST_DELAY_LOW, reg(reg::FULL_DELAY_LOW));
-  set_reg(reg::FULL_DELAY_HIGH, static_cast<std::uint8_t>(cm >> 8));
-  set_reg(reg::FULL_DELAY_LOW, static_cast<std::uint8_t>(cm & 0xff));
-  set_reg(reg::SIGNAL_STRENGTH, strength);
-  set_reg(reg::VELOCITY, static_cast<std::uint8_t>(static_cast<std::int8_t>(velocity)));
-  set_reg(reg::STATUS, status);
+  set_reg(reg::kLastDelayHigh, reg(reg::kFullDelayHigh));
+  set_reg(reg::kLastDelayLow, reg(reg::kFullDelayLow));
+  set_reg(reg::kFullDelayHigh, static_cast<std::uint8_t>(cm >> 8));
+  set_reg(reg::kFullDelayLow, static_cast<std::uint8_t>(cm & 0xff));
+  set_reg(reg::kSignalStrength, strength);
+  set_reg(reg::kVelocity, static_cast<std::uint8_t>(static_cast<std::int8_t>(velocity)));
+  set_reg(reg::kStatus, status);
   last_distance_cm_ = cm;
 }
 
 Status LidarLiteV3Sim::write_register(std::uint8_t r, std::uint8_t value) {
   finish_acquisition_if_due();
   switch (r) {
-    case reg::ACQ_COMMAND:
+    case reg::kAcqCommand:
       if (value == reg::kCmdReset) {
         ++stats_.resets;
         load_defaults();
@@ -222,8 +222,8 @@ Status LidarLiteV3Sim::write_register(std::uint8_t r, std::uint8_t value) {
         start_acquisition(value == reg::kCmdMeasureWithCorrection);
       }
       return {};
-    case reg::I2C_SEC_ADDR: {
-      const std::uint16_t unlocked = static_cast<std::uint16_t>((reg(reg::I2C_ID_HIGH) << 8) | reg(reg::I2C_ID_LOW));
+    case reg::kI2cSecAddr: {
+      const std::uint16_t unlocked = static_cast<std::uint16_t>((reg(reg::kI2cIdHigh) << 8) | reg(reg::kI2cIdLow));
       // Accepted only after the serial number was written back, and only even addresses.
       if (unlocked == serial_ && (value & 1U) == 0 && value >= 0x08 && value <= 0x77) {
         secondary_address_ = value;
@@ -231,7 +231,7 @@ Status LidarLiteV3Sim::write_register(std::uint8_t r, std::uint8_t value) {
       }
       return RegisterFileTarget::write_register(r, value);
     }
-    case reg::I2C_CONFIG:
+    case reg::kI2cConfig:
       if (secondary_unlocked_) secondary_enabled_ = true;
       default_disabled_ = secondary_enabled_ && (value & reg::kI2cConfigDisableDefault) != 0;
       return RegisterFileTarget::write_register(r, value);
@@ -242,13 +242,13 @@ Status LidarLiteV3Sim::write_register(std::uint8_t r, std::uint8_t value) {
 
 std::uint8_t LidarLiteV3Sim::read_register(std::uint8_t r) {
   finish_acquisition_if_due();
-  if (r == reg::STATUS) {
-    std::uint8_t s = reg(reg::STATUS) & static_cast<std::uint8_t>(~reg::kStatusBusy);
+  if (r == reg::kStatus) {
+    std::uint8_t s = reg(reg::kStatus) & static_cast<std::uint8_t>(~reg::kStatusBusy);
     if (busy_) s |= reg::kStatusBusy;
     return s;
   }
   // Write-only registers read as 0 (post-2018 units answer 0x00 for undefined registers).
-  if (r == reg::I2C_ID_HIGH || r == reg::I2C_ID_LOW || r == reg::I2C_SEC_ADDR) return 0;
+  if (r == reg::kI2cIdHigh || r == reg::kI2cIdLow || r == reg::kI2cSecAddr) return 0;
   return reg(r);
 }
 

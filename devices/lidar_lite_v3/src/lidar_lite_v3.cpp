@@ -2,20 +2,16 @@
 
 #include <array>
 #include <charconv>
-#include <cstdio>
+
+#include "swarmloc/hal/hex.hpp"
 
 namespace swarmloc::lidar {
 
 using hal::ErrorKind;
+using hal::hex_byte;
 using hal::make_error;
 
 namespace {
-
-std::string hex2(std::uint8_t v) {
-  char buf[8];
-  std::snprintf(buf, sizeof buf, "0x%02x", v);
-  return buf;
-}
 
 constexpr std::array<Preset, 6> kPresets{
     Preset::balanced,         Preset::short_range_high_speed, Preset::default_range_higher_speed,
@@ -104,9 +100,9 @@ std::string_view to_string(RecoveryEvent::Kind k) noexcept {
 Status validate(const LidarConfig& c) {
   auto bad = [](const std::string& m) { return make_error(ErrorKind::invalid_argument, "LIDAR-Lite config: " + m); };
   if (c.address < 0x08 || c.address > 0x77)
-    return bad("address " + hex2(c.address) + " is outside the 7-bit range 0x08..0x77");
+    return bad("address " + hex_byte(c.address) + " is outside the 7-bit range 0x08..0x77");
   if (c.address != reg::kDefaultAddress && (c.address & 1U) != 0)
-    return bad("address " + hex2(c.address) + " is odd; the LIDAR-Lite v3 only takes even addresses");
+    return bad("address " + hex_byte(c.address) + " is odd; the LIDAR-Lite v3 only takes even addresses");
   if (c.bias_correction_period == 0) return bad("bias_correction_period must be >= 1");
   if (c.io_timeout <= Duration::zero()) return bad("io_timeout must be positive");
   if (c.busy_timeout <= Duration::zero()) return bad("busy_timeout must be positive");
@@ -119,76 +115,61 @@ Status validate(const LidarConfig& c) {
 
 LidarLiteV3::LidarLiteV3(hal::I2cBus& bus, hal::Clock& clock, LidarConfig config,
                          hal::GpioLine* power_enable)
-    : bus_(bus), clock_(clock), config_(std::move(config)), power_(power_enable), address_(config_.address) {}
-
-// ---- register access (bus discipline lives here and nowhere else) ----------------------
-
-Status LidarLiteV3::write_reg(std::uint8_t r, std::uint8_t value) {
-  // One 3-byte burst (address, register, value, STOP): since the Aug-2018 FPGA change a
-  // write with fewer than three bytes cannot set a register.
-  if (auto s = hal::write_register(bus_, address_, r, value, config_.io_timeout); !s) {
-    hal::Error e = std::move(s).error();
-    e.message = "LIDAR-Lite at " + hex2(address_) + ": writing " + hex2(value) + " to register " + hex2(r) +
-                ": " + e.message;
-    return e;
-  }
-  return {};
+    : clock_(clock),
+      config_(std::move(config)),
+      power_(power_enable),
+      // "This device does not work with repeated START conditions" (Operation Manual p. 6):
+      // pointer write, STOP, read. A write is one [reg, value] burst: since the Aug-2018 FPGA
+      // change a write with fewer than three bytes cannot set a register.
+      dev_(bus, config_.address, hal::I2cFraming::stop_between, config_.io_timeout, "LIDAR-Lite") {
+  dev_.set_read_retries(config_.read_retries);
 }
 
-Status LidarLiteV3::read_regs(std::uint8_t r, std::span<std::uint8_t> out) {
-  // "This device does not work with repeated START conditions": pointer write, STOP, read.
-  const std::uint8_t pointer = out.size() > 1 ? static_cast<std::uint8_t>(r | reg::kAutoIncrement) : r;
-  Status s;
-  for (unsigned attempt = 0; attempt <= config_.read_retries; ++attempt) {
-    s = hal::read_registers(bus_, address_, pointer, out, config_.io_timeout, hal::I2cFraming::stop_between);
-    if (s || s.error().kind == ErrorKind::invalid_argument) break;
-  }
-  if (!s) {
-    hal::Error e = std::move(s).error();
-    e.message = "LIDAR-Lite at " + hex2(address_) + ": reading register " + hex2(r) + ": " + e.message;
-    return e;
-  }
-  return {};
+std::uint8_t LidarLiteV3::address() const {
+  std::lock_guard lock(mutex_);
+  return dev_.address();
 }
 
-Result<std::uint8_t> LidarLiteV3::read_reg(std::uint8_t r) {
-  std::array<std::uint8_t, 1> v{};
-  SWARMLOC_TRY(read_regs(r, v));
-  return v[0];
+// ---- register access -------------------------------------------------------------------
+
+Result<std::array<std::uint8_t, 2>> LidarLiteV3::read_pair(std::uint8_t high_reg) {
+  std::array<std::uint8_t, 2> v{};
+  SWARMLOC_TRY(dev_.read_registers(reg::auto_increment(high_reg), v));
+  return v;
 }
 
 Result<std::uint8_t> LidarLiteV3::read_register(std::uint8_t r) {
   std::lock_guard lock(mutex_);
-  return read_reg(r);
+  return dev_.read_register(r);
 }
 
 Status LidarLiteV3::write_register(std::uint8_t r, std::uint8_t value) {
   std::lock_guard lock(mutex_);
-  return write_reg(r, value);
+  return dev_.write_register(r, value);
 }
 
 Result<DeviceStatus> LidarLiteV3::read_status() {
   std::lock_guard lock(mutex_);
-  auto v = read_reg(reg::STATUS);
+  auto v = dev_.read_register(reg::kStatus);
   if (!v) return std::move(v).error();
   return DeviceStatus{*v};
 }
 
 Result<std::uint16_t> LidarLiteV3::read_unit_id() {
   std::lock_guard lock(mutex_);
-  std::array<std::uint8_t, 2> id{};
-  SWARMLOC_TRY(read_regs(reg::UNIT_ID_HIGH, id));
-  return static_cast<std::uint16_t>((id[0] << 8) | id[1]);
+  auto id = read_pair(reg::kUnitIdHigh);
+  if (!id) return std::move(id).error();
+  return static_cast<std::uint16_t>(((*id)[0] << 8) | (*id)[1]);
 }
 
 Result<std::uint8_t> LidarLiteV3::read_signal_strength() {
   std::lock_guard lock(mutex_);
-  return read_reg(reg::SIGNAL_STRENGTH);
+  return dev_.read_register(reg::kSignalStrength);
 }
 
 Result<std::int8_t> LidarLiteV3::read_velocity_cm() {
   std::lock_guard lock(mutex_);
-  auto v = read_reg(reg::VELOCITY);
+  auto v = dev_.read_register(reg::kVelocity);
   if (!v) return std::move(v).error();
   return static_cast<std::int8_t>(*v);
 }
@@ -198,34 +179,38 @@ Result<std::int8_t> LidarLiteV3::read_velocity_cm() {
 Result<ProbeInfo> LidarLiteV3::probe() {
   std::lock_guard lock(mutex_);
   ProbeInfo info;
-  info.address = address_;
-  auto st = read_reg(reg::STATUS);
+  info.address = dev_.address();
+  auto st = dev_.read_register(reg::kStatus);
   if (!st) {
     hal::Error e = std::move(st).error();
-    e.message = "no LIDAR-Lite v3 answers on " + bus_.describe() + ": " + e.message;
+    e.message = "no LIDAR-Lite v3 answers on " + dev_.bus().describe() + ": " + e.message;
     return e;
   }
   info.status = DeviceStatus{*st};
-  std::array<std::uint8_t, 2> id{};
-  SWARMLOC_TRY(read_regs(reg::UNIT_ID_HIGH, id));
-  info.unit_id = static_cast<std::uint16_t>((id[0] << 8) | id[1]);
-  auto hw = read_reg(reg::HARDWARE_VERSION);
+  auto id = read_pair(reg::kUnitIdHigh);
+  if (!id) return std::move(id).error();
+  info.unit_id = static_cast<std::uint16_t>(((*id)[0] << 8) | (*id)[1]);
+  auto hw = dev_.read_register(reg::kHardwareVersion);
   if (!hw) return std::move(hw).error();
   info.hardware_version = *hw;
-  auto sw = read_reg(reg::SOFTWARE_VERSION);
+  auto sw = dev_.read_register(reg::kSoftwareVersion);
   if (!sw) return std::move(sw).error();
   info.software_version = *sw;
   return info;
+}
+
+Status LidarLiteV3::write_preset(Preset p, std::optional<std::uint8_t> threshold_bypass) {
+  const PresetRegisters r = preset_registers(p);
+  SWARMLOC_TRY(dev_.write_register(reg::kSigCountVal, r.sig_count_val));
+  SWARMLOC_TRY(dev_.write_register(reg::kAcqConfigReg, r.acq_config));
+  return dev_.write_register(reg::kThresholdBypass, threshold_bypass.value_or(r.threshold_bypass));
 }
 
 Status LidarLiteV3::apply_configuration() {
   // After power-up or reset the unit is at 0x62 with default registers.
   if (config_.address != reg::kDefaultAddress)
     SWARMLOC_TRY(change_address_locked(config_.address, config_.disable_default_address));
-  const PresetRegisters p = preset_registers(config_.preset);
-  SWARMLOC_TRY(write_reg(reg::SIG_COUNT_VAL, p.sig_count_val));
-  SWARMLOC_TRY(write_reg(reg::ACQ_CONFIG_REG, p.acq_config));
-  SWARMLOC_TRY(write_reg(reg::THRESHOLD_BYPASS, config_.threshold_bypass.value_or(p.threshold_bypass)));
+  SWARMLOC_TRY(write_preset(config_.preset, config_.threshold_bypass));
   since_correction_ = 0;  // the receiver bias is unknown after a power-up
   learned_busy_[0] = learned_busy_[1] = Duration::zero();
   return {};
@@ -240,36 +225,30 @@ Status LidarLiteV3::initialize() {
   }
   // The unit may already sit at the configured address (a previous run moved it and it was
   // not power-cycled since); otherwise it is at the default.
-  address_ = config_.address;
+  dev_.set_address(config_.address);
   if (config_.address != reg::kDefaultAddress) {
-    if (read_reg(reg::STATUS)) {
-      const PresetRegisters p = preset_registers(config_.preset);
-      SWARMLOC_TRY(write_reg(reg::SIG_COUNT_VAL, p.sig_count_val));
-      SWARMLOC_TRY(write_reg(reg::ACQ_CONFIG_REG, p.acq_config));
-      SWARMLOC_TRY(write_reg(reg::THRESHOLD_BYPASS, config_.threshold_bypass.value_or(p.threshold_bypass)));
+    if (dev_.read_register(reg::kStatus)) {
+      SWARMLOC_TRY(write_preset(config_.preset, config_.threshold_bypass));
       since_correction_ = 0;
       return {};
     }
-    address_ = reg::kDefaultAddress;
+    dev_.set_address(reg::kDefaultAddress);
   }
   return apply_configuration();
 }
 
 Status LidarLiteV3::reset() {
   std::lock_guard lock(mutex_);
-  SWARMLOC_TRY(write_reg(reg::ACQ_COMMAND, reg::kCmdReset));
+  SWARMLOC_TRY(dev_.write_register(reg::kAcqCommand, reg::kCmdReset));
   // The reset reloads the default address too.
-  address_ = reg::kDefaultAddress;
+  dev_.set_address(reg::kDefaultAddress);
   clock_.sleep_for(config_.startup_time);
   return apply_configuration();
 }
 
 Status LidarLiteV3::apply_preset(Preset p) {
   std::lock_guard lock(mutex_);
-  const PresetRegisters r = preset_registers(p);
-  SWARMLOC_TRY(write_reg(reg::SIG_COUNT_VAL, r.sig_count_val));
-  SWARMLOC_TRY(write_reg(reg::ACQ_CONFIG_REG, r.acq_config));
-  SWARMLOC_TRY(write_reg(reg::THRESHOLD_BYPASS, r.threshold_bypass));
+  SWARMLOC_TRY(write_preset(p, std::nullopt));
   learned_busy_[0] = learned_busy_[1] = Duration::zero();  // the acquisition time changes with the preset
   config_.preset = p;
   config_.threshold_bypass.reset();
@@ -278,7 +257,7 @@ Status LidarLiteV3::apply_preset(Preset p) {
 
 Status LidarLiteV3::set_threshold_bypass(std::uint8_t value) {
   std::lock_guard lock(mutex_);
-  SWARMLOC_TRY(write_reg(reg::THRESHOLD_BYPASS, value));
+  SWARMLOC_TRY(dev_.write_register(reg::kThresholdBypass, value));
   config_.threshold_bypass = value;
   return {};
 }
@@ -286,29 +265,30 @@ Status LidarLiteV3::set_threshold_bypass(std::uint8_t value) {
 Status LidarLiteV3::change_address_locked(std::uint8_t new_addr7, bool disable_default) {
   if (new_addr7 < 0x08 || new_addr7 > 0x77 || (new_addr7 & 1U) != 0)
     return make_error(ErrorKind::invalid_argument,
-                      "LIDAR-Lite address " + hex2(new_addr7) +
+                      "LIDAR-Lite address " + hex_byte(new_addr7) +
                           " is not allowed: it must be an even 7-bit address in 0x08..0x76");
-  std::array<std::uint8_t, 2> id{};
-  SWARMLOC_TRY(read_regs(reg::UNIT_ID_HIGH, id));
-  SWARMLOC_TRY(write_reg(reg::I2C_ID_HIGH, id[0]));
-  SWARMLOC_TRY(write_reg(reg::I2C_ID_LOW, id[1]));
-  SWARMLOC_TRY(write_reg(reg::I2C_SEC_ADDR, new_addr7));
+  auto serial = read_pair(reg::kUnitIdHigh);
+  if (!serial) return std::move(serial).error();
+  const std::array<std::uint8_t, 2> id = *serial;
+  SWARMLOC_TRY(dev_.write_register(reg::kI2cIdHigh, id[0]));
+  SWARMLOC_TRY(dev_.write_register(reg::kI2cIdLow, id[1]));
+  SWARMLOC_TRY(dev_.write_register(reg::kI2cSecAddr, new_addr7));
   // Enables the secondary address; written through the address in use.
-  SWARMLOC_TRY(write_reg(reg::I2C_CONFIG, 0x00));
-  const std::uint8_t old = address_;
-  address_ = new_addr7;
+  SWARMLOC_TRY(dev_.write_register(reg::kI2cConfig, 0x00));
+  const std::uint8_t old = dev_.address();
+  dev_.set_address(new_addr7);
   if (disable_default) {
     // "configure the non-default address first, then use it to write this register"
-    if (auto s = write_reg(reg::I2C_CONFIG, reg::kI2cConfigDisableDefault); !s) {
-      address_ = old;
+    if (auto s = dev_.write_register(reg::kI2cConfig, reg::kI2cConfigDisableDefault); !s) {
+      dev_.set_address(old);
       hal::Error e = std::move(s).error();
-      e.message = "the unit did not answer at its new address " + hex2(new_addr7) + " (serial " +
-                  hex2(id[0]) + hex2(id[1]).substr(2) + "): " + e.message;
+      e.message = "the unit did not answer at its new address " + hex_byte(new_addr7) + " (serial " +
+                  hex_byte(id[0]) + hal::hex_digits(id[1]) + "): " + e.message;
       return e;
     }
-  } else if (!read_reg(reg::STATUS)) {
-    address_ = old;
-    return make_error(ErrorKind::nack, "the unit did not answer at its new address " + hex2(new_addr7));
+  } else if (!dev_.read_register(reg::kStatus)) {
+    dev_.set_address(old);
+    return make_error(ErrorKind::nack, "the unit did not answer at its new address " + hex_byte(new_addr7));
   }
   return {};
 }
@@ -330,23 +310,23 @@ Status LidarLiteV3::wait_until_ready(DeviceStatus& status, TimePoint& ready_at, 
   polls_ = 0;
   for (;;) {
     ++polls_;
-    auto st = read_reg(reg::STATUS);
+    auto st = dev_.read_register(reg::kStatus);
     if (!st) return std::move(st).error();
     status = DeviceStatus{*st};
     ready_at = clock_.now();
     if (!status.busy()) return {};
     if (ready_at >= deadline)
       return make_error(ErrorKind::timeout,
-                        "LIDAR-Lite at " + hex2(address_) + ": busy bit still set " +
+                        "LIDAR-Lite at " + hex_byte(dev_.address()) + ": busy bit still set " +
                             std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(config_.busy_timeout).count()) +
-                            " ms after the acquisition command (STATUS " + hex2(status.raw) + ")");
+                            " ms after the acquisition command (STATUS " + hex_byte(status.raw) + ")");
     clock_.sleep_for(config_.busy_poll_interval);
   }
 }
 
 Result<Measurement> LidarLiteV3::acquire(bool bias_correction) {
-  SWARMLOC_TRY(write_reg(reg::ACQ_COMMAND,
-                         bias_correction ? reg::kCmdMeasureWithCorrection : reg::kCmdMeasureNoCorrection));
+  SWARMLOC_TRY(dev_.write_register(
+      reg::kAcqCommand, bias_correction ? reg::kCmdMeasureWithCorrection : reg::kCmdMeasureNoCorrection));
   Measurement m;
   m.bias_corrected = bias_correction;
   const TimePoint commanded = clock_.now();
@@ -364,10 +344,10 @@ Result<Measurement> LidarLiteV3::acquire(bool bias_correction) {
   } else {
     learned = std::min<Duration>(m.time - commanded, config_.busy_timeout / 2);
   }
-  std::array<std::uint8_t, 2> d{};
-  SWARMLOC_TRY(read_regs(reg::FULL_DELAY_HIGH, d));
-  m.distance_cm = static_cast<std::uint16_t>((d[0] << 8) | d[1]);
-  auto ss = read_reg(reg::SIGNAL_STRENGTH);
+  auto d = read_pair(reg::kFullDelayHigh);
+  if (!d) return std::move(d).error();
+  m.distance_cm = static_cast<std::uint16_t>(((*d)[0] << 8) | (*d)[1]);
+  auto ss = dev_.read_register(reg::kSignalStrength);
   if (!ss) return std::move(ss).error();
   m.signal_strength = *ss;
 
@@ -385,41 +365,48 @@ Result<Measurement> LidarLiteV3::acquire(bool bias_correction) {
   return m;
 }
 
-Result<Measurement> LidarLiteV3::measure() {
-  bool correct = false;
-  {
+Result<Measurement> LidarLiteV3::measure() { return measure_then_notify(std::nullopt); }
+
+Result<Measurement> LidarLiteV3::measure(bool bias_correction) { return measure_then_notify(bias_correction); }
+
+Result<Measurement> LidarLiteV3::measure_then_notify(std::optional<bool> bias_correction) {
+  std::optional<RecoveryEvent> recovery;
+  auto m = [&] {
     std::lock_guard lock(mutex_);
-    correct = since_correction_ == 0;
-  }
-  return measure(correct);
+    return measure_locked(bias_correction, recovery);
+  }();
+  notify(recovery);
+  return m;
 }
 
-Result<Measurement> LidarLiteV3::measure(bool bias_correction) {
-  std::lock_guard lock(mutex_);
-  auto m = acquire(bias_correction);
+Result<Measurement> LidarLiteV3::measure_locked(std::optional<bool> bias_correction,
+                                                std::optional<RecoveryEvent>& recovery) {
+  const bool correct = bias_correction.value_or(since_correction_ == 0);
+  auto m = acquire(correct);
   if (!m) {
     hal::Error e = std::move(m).error();
-    record_failure(e);
+    record_failure(e, recovery);
     return e;
   }
   stats_.consecutive_failures = 0;
   ++stats_.measurements;
   if (!m->valid) ++stats_.invalid;
-  if (bias_correction) ++stats_.bias_corrections;
-  since_correction_ = bias_correction ? 1 : since_correction_ + 1;
+  if (correct) ++stats_.bias_corrections;
+  since_correction_ = correct ? 1 : since_correction_ + 1;
   if (since_correction_ >= config_.bias_correction_period) since_correction_ = 0;
   return m;
 }
 
-void LidarLiteV3::record_failure(const hal::Error& error) {
+void LidarLiteV3::record_failure(const hal::Error& error, std::optional<RecoveryEvent>& recovery) {
   ++stats_.failures;
   ++stats_.consecutive_failures;
-  if (stats_.consecutive_failures >= config_.failures_before_recovery) recover(error.describe());
+  if (stats_.consecutive_failures >= config_.failures_before_recovery)
+    recovery = recover(error.describe());
 }
 
 // ---- recovery --------------------------------------------------------------------------
 
-void LidarLiteV3::recover(const std::string& cause) {
+RecoveryEvent LidarLiteV3::recover(const std::string& cause) {
   RecoveryEvent ev;
   ev.cause = cause;
   ev.kind = power_ != nullptr ? RecoveryEvent::Kind::power_cycle : RecoveryEvent::Kind::reset;
@@ -434,10 +421,10 @@ void LidarLiteV3::recover(const std::string& cause) {
       s = power_->set_active(true);
     }
   } else {
-    s = write_reg(reg::ACQ_COMMAND, reg::kCmdReset);
+    s = dev_.write_register(reg::kAcqCommand, reg::kCmdReset);
   }
   if (s) {
-    address_ = reg::kDefaultAddress;
+    dev_.set_address(reg::kDefaultAddress);
     clock_.sleep_for(config_.startup_time);
     s = apply_configuration();
   }
@@ -448,16 +435,30 @@ void LidarLiteV3::recover(const std::string& cause) {
   // the next scheduled one is bias-corrected.
   since_correction_ = 0;
   recoveries_.push_back(ev);
-  if (listener_) listener_(ev);
+  return ev;
+}
+
+void LidarLiteV3::notify(const std::optional<RecoveryEvent>& recovery) {
+  if (!recovery) return;
+  std::function<void(const RecoveryEvent&)> listener;
+  {
+    std::lock_guard lock(mutex_);
+    listener = listener_;
+  }
+  if (listener) listener(*recovery);
 }
 
 Status LidarLiteV3::power_cycle(std::string cause) {
-  std::lock_guard lock(mutex_);
-  if (power_ == nullptr)
-    return make_error(ErrorKind::unsupported, "LIDAR-Lite at " + hex2(address_) + ": no POWER_EN line configured");
-  recover(cause);
-  const RecoveryEvent& ev = recoveries_.back();
-  if (!ev.succeeded) return make_error(ErrorKind::io, "power cycle did not bring the LIDAR-Lite back: " + ev.detail);
+  std::optional<RecoveryEvent> ev;
+  {
+    std::lock_guard lock(mutex_);
+    if (power_ == nullptr)
+      return make_error(ErrorKind::unsupported,
+                        "LIDAR-Lite at " + hex_byte(dev_.address()) + ": no POWER_EN line configured");
+    ev = recover(cause);
+  }
+  notify(ev);
+  if (!ev->succeeded) return make_error(ErrorKind::io, "power cycle did not bring the LIDAR-Lite back: " + ev->detail);
   return {};
 }
 

@@ -2,6 +2,7 @@
 // checked on the bus log, behaviour through the simulator's test face.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <future>
 #include <numeric>
 
 #include "swarmloc/hal/mock/mock_gpio.hpp"
@@ -488,6 +489,60 @@ TEST_CASE("lidar: the first measurement after a recovery is bias-corrected") {
   CHECK(m->bias_corrected);
 }
 
+namespace {
+
+// A recovery listener that calls back into the driver (dev.stats()), as a logger that
+// reports the totals would. The call runs on another thread with a bounded wait: a driver
+// that called its listener while holding its own lock would block that call (the wait times
+// out and the case fails) instead of deadlocking the test on its own thread.
+struct StatsFromListener {
+  explicit StatsFromListener(LidarLiteV3& d) : dev(d) {}
+  LidarLiteV3& dev;
+  std::future<lidar::LidarStats> pending;  // outlives the listener call
+  int calls = 0;
+  bool answered = false;
+  std::uint64_t recoveries_seen = 0;
+
+  void listen() {
+    dev.set_recovery_listener([this](const lidar::RecoveryEvent&) {
+      ++calls;
+      pending = std::async(std::launch::async, [this] { return dev.stats(); });
+      answered = pending.wait_for(2s) == std::future_status::ready;
+      if (answered) recoveries_seen = pending.get().recoveries;
+    });
+  }
+};
+
+}  // namespace
+
+TEST_CASE("lidar: the recovery listener runs unlocked and may call stats() (measure path)") {
+  Rig r;
+  LidarConfig cfg;
+  cfg.failures_before_recovery = 1;
+  LidarLiteV3 dev(r.bus, r.clock, cfg, &r.power);
+  REQUIRE(dev.initialize().ok());
+  StatsFromListener probe(dev);
+  probe.listen();
+  r.sim.inject(Fault{FaultKind::hang_after, 0});
+  REQUIRE_FALSE(dev.measure().ok());
+  REQUIRE(probe.calls == 1);
+  CHECK(probe.answered);
+  CHECK(probe.recoveries_seen == 1);  // the event is handed out after the stats are updated
+  CHECK(dev.measure().ok());
+}
+
+TEST_CASE("lidar: the recovery listener runs unlocked and may call stats() (power_cycle)") {
+  Rig r;
+  LidarLiteV3 dev(r.bus, r.clock, {}, &r.power);
+  REQUIRE(dev.initialize().ok());
+  StatsFromListener probe(dev);
+  probe.listen();
+  REQUIRE(dev.power_cycle("test").ok());
+  REQUIRE(probe.calls == 1);
+  CHECK(probe.answered);
+  CHECK(probe.recoveries_seen == 1);
+}
+
 TEST_CASE("lidar: without a power line, recovery falls back to a reset command") {
   Rig r;
   LidarConfig cfg;
@@ -555,7 +610,8 @@ TEST_CASE("lidar: occasional NACKs on reads are retried, without retries they ar
 TEST_CASE("lidar: a repeated-START read gets zeros from the simulated unit") {
   Rig r;
   std::array<std::uint8_t, 2> out{};
-  REQUIRE(hal::read_registers(r.bus, 0x62, 0x96, out, 1ms, hal::I2cFraming::repeated_start).ok());
+  hal::I2cDevice sr(r.bus, 0x62, hal::I2cFraming::repeated_start, 1ms);
+  REQUIRE(sr.read_registers(0x96, out).ok());
   CHECK(out == std::array<std::uint8_t, 2>{0, 0});
   CHECK(r.sim.stats().repeated_start_reads == 1);
 }

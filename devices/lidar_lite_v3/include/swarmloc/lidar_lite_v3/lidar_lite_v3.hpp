@@ -3,8 +3,10 @@
 // bias-correction schedule, STATUS decoding, address change by serial number, and recovery
 // by power-cycling through POWER_EN.
 //
-// Bus discipline (Garmin LLv3 I2C guidelines): a register write is one [reg, value] burst; a
-// register read is a pointer write, STOP, then a separate read — never a repeated START.
+// Bus discipline (Operation Manual, "I2C Protocol Operation", p. 6; Garmin LLv3 I2C
+// guidelines): a register write is one [reg, value] burst; a register read is a pointer
+// write, STOP, then a separate read — never a repeated START. The driver's hal::I2cDevice is
+// bound to STOP-between framing once, so no call site can choose otherwise.
 #pragma once
 
 #include <array>
@@ -178,30 +180,38 @@ class LidarLiteV3 {
   // Power-cycles through POWER_EN and re-applies the configuration (counted as a recovery).
   Status power_cycle(std::string cause = "requested");
 
-  [[nodiscard]] std::uint8_t address() const { return address_; }
+  [[nodiscard]] std::uint8_t address() const;
   [[nodiscard]] const LidarConfig& config() const { return config_; }
   [[nodiscard]] LidarStats stats() const;
   [[nodiscard]] std::vector<RecoveryEvent> recoveries() const;
-  // Called for every recovery as it happens (the CLI logs it).
+  // Called for every recovery, after the driver has released its lock (so the listener may
+  // call back into the driver: stats(), recoveries()); the CLI logs it.
   void set_recovery_listener(std::function<void(const RecoveryEvent&)> listener);
 
  private:
-  Status write_reg(std::uint8_t r, std::uint8_t value);
-  Status read_regs(std::uint8_t r, std::span<std::uint8_t> out);
-  Result<std::uint8_t> read_reg(std::uint8_t r);
+  // A high/low register pair read in one auto-incremented transfer (high byte first).
+  Result<std::array<std::uint8_t, 2>> read_pair(std::uint8_t high_reg);
+  // SIG_COUNT_VAL, ACQ_CONFIG_REG, THRESHOLD_BYPASS in the order of Garmin's configure().
+  Status write_preset(Preset p, std::optional<std::uint8_t> threshold_bypass);
   Status wait_until_ready(DeviceStatus& status, TimePoint& ready_at, TimePoint first_poll);
   Status apply_configuration();
   Status change_address_locked(std::uint8_t new_addr7, bool disable_default);
   Result<Measurement> acquire(bool bias_correction);
-  void record_failure(const hal::Error& error);
-  void recover(const std::string& cause);
+  // Measures under the lock, then hands a recovery it caused to the listener unlocked.
+  Result<Measurement> measure_then_notify(std::optional<bool> bias_correction);
+  // nullopt: the manufacturer's schedule decides, under the same lock as the acquisition.
+  Result<Measurement> measure_locked(std::optional<bool> bias_correction,
+                                     std::optional<RecoveryEvent>& recovery);
+  void record_failure(const hal::Error& error, std::optional<RecoveryEvent>& recovery);
+  RecoveryEvent recover(const std::string& cause);
+  // Hands a recovery to the listener; called with mutex_ released.
+  void notify(const std::optional<RecoveryEvent>& recovery);
 
   mutable std::mutex mutex_;  // held across whole register operations (Garmin: split writes)
-  hal::I2cBus& bus_;
   hal::Clock& clock_;
   LidarConfig config_;
   hal::GpioLine* power_;
-  std::uint8_t address_ = reg::kDefaultAddress;
+  hal::I2cDevice dev_;  // the unit's current address, STOP-between framing, io_timeout
   unsigned since_correction_ = 0;  // 0 = the next scheduled acquisition is corrected
   std::array<Duration, 2> learned_busy_{};  // busy time estimate without / with bias correction
   unsigned polls_ = 0;                      // STATUS reads of the current acquisition
