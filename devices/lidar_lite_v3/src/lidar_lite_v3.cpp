@@ -325,8 +325,8 @@ Status LidarLiteV3::wait_until_ready(DeviceStatus& status, TimePoint& ready_at, 
 }
 
 Result<Measurement> LidarLiteV3::acquire(bool bias_correction) {
-  SWARMLOC_TRY(dev_.write_register(
-      reg::kAcqCommand, bias_correction ? reg::kCmdMeasureWithCorrection : reg::kCmdMeasureNoCorrection));
+  SWARMLOC_TRY(dev_.write_register(reg::kAcqCommand, bias_correction ? reg::kCmdMeasureWithCorrection
+                                                                     : reg::kCmdMeasureNoCorrection));
   Measurement m;
   m.bias_corrected = bias_correction;
   const TimePoint commanded = clock_.now();
@@ -367,7 +367,9 @@ Result<Measurement> LidarLiteV3::acquire(bool bias_correction) {
 
 Result<Measurement> LidarLiteV3::measure() { return measure_then_notify(std::nullopt); }
 
-Result<Measurement> LidarLiteV3::measure(bool bias_correction) { return measure_then_notify(bias_correction); }
+Result<Measurement> LidarLiteV3::measure(bool bias_correction) {
+  return measure_then_notify(bias_correction);
+}
 
 Result<Measurement> LidarLiteV3::measure_then_notify(std::optional<bool> bias_correction) {
   std::optional<RecoveryEvent> recovery;

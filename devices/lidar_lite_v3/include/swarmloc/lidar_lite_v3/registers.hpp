@@ -13,7 +13,7 @@ namespace swarmloc::lidar::reg {
 inline constexpr std::uint8_t kDefaultAddress = 0x62;
 
 inline constexpr std::uint8_t kAcqCommand = 0x00;                // ACQ_COMMAND (write only)
-inline constexpr std::uint8_t kCmdReset = 0x00;                  // reload all defaults, incl. the address
+inline constexpr std::uint8_t kCmdReset = 0x00;                  // all defaults, incl. the address
 inline constexpr std::uint8_t kCmdMeasureNoCorrection = 0x03;
 inline constexpr std::uint8_t kCmdMeasureWithCorrection = 0x04;  // with receiver bias correction
 
@@ -26,7 +26,7 @@ inline constexpr std::uint8_t kStatusSecondaryReturn = 1U << 4;
 inline constexpr std::uint8_t kStatusHealth = 1U << 5;         // 1 = reference and receiver bias ok
 inline constexpr std::uint8_t kStatusProcessError = 1U << 6;
 
-inline constexpr std::uint8_t kSigCountVal = 0x02;   // SIG_COUNT_VAL: max acquisition count, default 0x80
+inline constexpr std::uint8_t kSigCountVal = 0x02;   // SIG_COUNT_VAL: max acq. count, default 0x80
 inline constexpr std::uint8_t kAcqConfigReg = 0x04;  // ACQ_CONFIG_REG, default 0x08
 inline constexpr std::uint8_t kAcqDisableReference = 1U << 6;
 inline constexpr std::uint8_t kAcqUseMeasureDelay = 1U << 5;
