@@ -15,8 +15,9 @@ configure_file(commands.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/commands.cpp @ONLY)
 
 add_executable(swarmloc main.cpp cli.cpp ${_cmd_sources} ${CMAKE_CURRENT_BINARY_DIR}/commands.cpp)
 target_include_directories(swarmloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(swarmloc PRIVATE swarmloc_hal swarmloc_devices swarmloc_core
-                      CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(swarmloc PRIVATE swarmloc_hal swarmloc_hal_linux swarmloc_hal_mock
+                      swarmloc_devices swarmloc_dynamixel_sim swarmloc_lidar_lite_v3_sim
+                      swarmloc_core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(swarmloc PRIVATE
   SWARMLOC_VERSION="${PROJECT_VERSION}"
   SWARMLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -5,7 +5,9 @@ file(GLOB _bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.c
 foreach(src IN LISTS _bench_sources)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE benchmark::benchmark swarmloc_core swarmloc_devices swarmloc_hal)
+  target_link_libraries(${name} PRIVATE benchmark::benchmark swarmloc_core swarmloc_devices
+                        swarmloc_dynamixel_sim swarmloc_lidar_lite_v3_sim swarmloc_hal swarmloc_hal_linux
+                        swarmloc_hal_mock)
   target_compile_definitions(${name} PRIVATE SWARMLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   swarmloc_target(${name})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

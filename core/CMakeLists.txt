@@ -1,18 +1,19 @@
-# swarmloc_core: hardware-free logic. Never includes a Linux or vendor header.
-# Each part (geometry, estimator, estimation, sensors, vision, control, runtime, transport,
-# sim, ...) is a folder with its own CMakeLists.txt defining swarmloc_<part> and linking it
-# into swarmloc_core. Order matters only for parts other parts link to.
+# swarmloc_core: hardware-free logic. Never includes a Linux or vendor header (the unit
+# runtime reaches the hardware through swarmloc_hal_linux, the harness through the mocks and
+# the device simulators). Each part is a folder with its own CMakeLists.txt defining
+# swarmloc_<part> and linking it into swarmloc_core; a new part adds its folder here.
+# target_link_libraries resolves target names at generate time, so the order is free.
 add_library(swarmloc_core INTERFACE)
-set(_ordered geometry estimator estimation sensors vision control transport timesync runtime sim)
-file(GLOB _all RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS */CMakeLists.txt)
-foreach(f IN LISTS _all)
-  get_filename_component(d ${f} DIRECTORY)
-  if(NOT d IN_LIST _ordered)
-    list(APPEND _ordered ${d})
-  endif()
-endforeach()
-foreach(part IN LISTS _ordered)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
-    add_subdirectory(${part})
-  endif()
-endforeach()
+add_subdirectory(accuracy)
+add_subdirectory(base)
+add_subdirectory(control)
+add_subdirectory(estimation)
+add_subdirectory(estimator)
+add_subdirectory(geometry)
+add_subdirectory(harness)
+add_subdirectory(runtime)
+add_subdirectory(sensors)
+add_subdirectory(sim)
+add_subdirectory(timesync)
+add_subdirectory(transport)
+add_subdirectory(vision)

@@ -1,7 +1,6 @@
-# swarmloc_devices: one folder per device, each with its driver and its simulated twin.
+# One folder per device, each with its driver library and, where it has one, its simulated
+# twin as a separate library (swarmloc_<device>_sim). swarmloc_devices: the drivers only.
 add_library(swarmloc_devices INTERFACE)
-foreach(dev dynamixel lidar_lite_v3 camera)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dev}/CMakeLists.txt)
-    add_subdirectory(${dev})
-  endif()
-endforeach()
+add_subdirectory(dynamixel)
+add_subdirectory(lidar_lite_v3)
+add_subdirectory(camera)

@@ -18,9 +18,7 @@ function(swarmloc_add_plugin name)
   install(TARGETS ${target} LIBRARY DESTINATION ${SWARMLOC_PLUGIN_INSTALL_DIR})
 endfunction()
 
-file(GLOB _plugin_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} *)
-foreach(p IN LISTS _plugin_dirs)
-  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${p} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${p}/CMakeLists.txt)
-    add_subdirectory(${p})
-  endif()
-endforeach()
+# One folder per plugin; a new plugin adds its folder here.
+add_subdirectory(gaussian)
+add_subdirectory(joint)
+add_subdirectory(tracker)

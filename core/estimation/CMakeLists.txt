@@ -2,8 +2,11 @@
 # landmark position, inter-calibration, collaborative pose, the network solve of Fig. 3.1),
 # repeated-measurement merging (eq. 3.5/3.6), sensor pose calibration (eq. 3.7-3.11) and the
 # angular σ(d) table of §3.4.2.2. Eigen only; position independent so plugins can link it.
-file(GLOB _estimation_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(swarmloc_estimation STATIC ${_estimation_sources})
+add_library(swarmloc_estimation STATIC
+  src/calibration.cpp
+  src/network.cpp
+  src/thesis.cpp
+  src/validate.cpp)
 target_include_directories(swarmloc_estimation PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

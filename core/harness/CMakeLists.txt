@@ -7,5 +7,8 @@ target_link_libraries(swarmloc_harness
   PUBLIC swarmloc_runtime swarmloc_base swarmloc_sim swarmloc_dynamixel swarmloc_lidar_lite_v3
          swarmloc_transport swarmloc_hal Threads::Threads
   PRIVATE fmt::fmt nlohmann_json::nlohmann_json)
+# The simulated devices behind the HAL mocks (sim_devices.hpp exposes them).
+target_link_libraries(swarmloc_harness
+  PUBLIC swarmloc_dynamixel_sim swarmloc_lidar_lite_v3_sim swarmloc_hal_mock)
 swarmloc_target(swarmloc_harness)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_harness)

@@ -6,5 +6,7 @@ target_link_libraries(swarmloc_runtime
   PUBLIC swarmloc_hal swarmloc_control swarmloc_vision swarmloc_sensors swarmloc_transport swarmloc_timesync
          swarmloc_dynamixel swarmloc_lidar_lite_v3 swarmloc_camera yaml-cpp
   PRIVATE fmt::fmt)
+# hardware.cpp opens the Linux backends its endpoint strings name (i2c-dev, serial, GPIO, V4L2).
+target_link_libraries(swarmloc_runtime PRIVATE swarmloc_hal_linux)
 swarmloc_target(swarmloc_runtime)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_runtime)

@@ -1,2 +1,20 @@
-file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-swarmloc_add_test(test_hal SOURCES ${_sources} LIBS swarmloc_hal THREADS)
+swarmloc_add_test(test_hal
+  SOURCES
+    test_clock.cpp
+    test_i2c_device.cpp
+    test_kernel_clock.cpp
+    test_linux_device_scan.cpp
+    test_linux_gpio.cpp
+    test_linux_i2c_dev.cpp
+    test_linux_udev_rules.cpp
+    test_linux_usb.cpp
+    test_mcp2221.cpp
+    test_mock_gpio.cpp
+    test_mock_i2c.cpp
+    test_mock_video.cpp
+    test_result.cpp
+    test_serial_ftdi_sysfs.cpp
+    test_serial_pty.cpp
+    test_v4l2_video.cpp
+  LIBS swarmloc_hal swarmloc_hal_linux swarmloc_hal_mock
+  THREADS)

@@ -1,4 +1,5 @@
 swarmloc_add_test(test_runtime
   SOURCES test_unit_config.cpp test_unit_runtime.cpp test_hardware.cpp test_target_selection.cpp
-  LIBS swarmloc_runtime swarmloc_harness)
+  LIBS swarmloc_runtime swarmloc_harness swarmloc_hal_linux swarmloc_hal_mock swarmloc_dynamixel_sim
+       swarmloc_lidar_lite_v3_sim)
 add_dependencies(test_runtime swarmloc_estimator_gaussian)
