@@ -127,7 +127,7 @@ Status LidarLiteV3Sim::on_read(std::uint8_t addr7, std::span<std::uint8_t> out, 
   std::lock_guard lock(mutex_);
   SWARMLOC_TRY(count_transaction());
   if (after_repeated_start) {
-    // Field reports: with repeated START the v3 answers zeros (facts §3.1).
+    // The manual forbids repeated START (p. 6); field reports: the v3 then answers zeros.
     ++stats_.repeated_start_reads;
     std::fill(out.begin(), out.end(), std::uint8_t{0});
     return {};
