@@ -3,7 +3,7 @@
 # sim, ...) is a folder with its own CMakeLists.txt defining swarmloc_<part> and linking it
 # into swarmloc_core. Order matters only for parts other parts link to.
 add_library(swarmloc_core INTERFACE)
-set(_ordered geometry estimator estimation sensors vision control transport timesync runtime sim)
+set(_ordered config geometry estimator estimation sensors vision control transport timesync runtime sim)
 file(GLOB _all RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS */CMakeLists.txt)
 foreach(f IN LISTS _all)
   get_filename_component(d ${f} DIRECTORY)

@@ -1,0 +1,1 @@
+swarmloc_add_test(test_config SOURCES test_yaml_reader.cpp LIBS swarmloc_config)
