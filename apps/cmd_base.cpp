@@ -112,14 +112,12 @@ void run(const BaseOptions& o) {
     print_error(o.json, kCmd, est.error());
     exit_with(kExitFailure);
   }
-  if (cfg->transport_kind != "mqtt") {
+  if (cfg->transport.kind != transport::TransportKind::mqtt) {
     print_error(o.json, kCmd, "invalid_argument",
                 fmt::format("{}: transport.kind: a base process needs mqtt (in_process is for `swarmloc sim`)", o.config));
     exit_with(kExitUsage);
   }
   transport::MqttConfig mc;
-  mc.host = cfg->host;
-  mc.port = cfg->port;
   mc.client_id = "base";
   mc.swarm = cfg->swarm;
   mc.inbox_capacity = 1 << 16;
@@ -129,10 +127,9 @@ void run(const BaseOptions& o) {
   hal::Clock& clock = system_time ? static_cast<hal::Clock&>(hal::RealtimeClock::instance())
                                   : static_cast<hal::Clock&>(hal::SystemClock::instance());
   mc.receive_clock = &clock;
-  // Credentials and TLS files (docs/security.md): a missing or unreadable file is named with its key.
-  if (auto s = transport::apply_credentials(cfg->credentials, std::filesystem::path(o.config).parent_path(),
-                                            o.config + ": transport", mc);
-      !s) {
+  // Broker, credentials and TLS files (docs/security.md): a missing or unreadable file is named
+  // with its key.
+  if (auto s = cfg->transport.apply(std::filesystem::path(o.config).parent_path(), o.config, mc); !s) {
     print_error(o.json, kCmd, s.error());
     exit_with(kExitUsage);
   }
@@ -147,7 +144,7 @@ void run(const BaseOptions& o) {
   SystemTimeWatch system_watch(cfg->time_max_error_ms);
   if (system_time) system_watch.check(log, true);
   base::BaseStation station(*cfg, std::move(est).value(), **mq, clock, log);
-  BrokerWatch watch(kCmd, mc, std::chrono::duration<double>(cfg->connect_timeout_s));
+  BrokerWatch watch(kCmd, mc, std::chrono::duration<double>(cfg->transport.connect_timeout_s));
   RejectionLog rejections;
   if (auto s = station.start(); !s) {
     print_error(o.json, kCmd, s.error());

@@ -65,19 +65,16 @@ std::vector<std::filesystem::path> scenario_dirs() {
 void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::UnitDevices devices, hal::Clock& clock,
               const std::function<void()>& advance) {
   const std::string src = o.config;
-  if (cfg.transport.kind != "mqtt")
+  if (cfg.transport.kind != transport::TransportKind::mqtt)
     fail(o, hal::make_error(hal::ErrorKind::invalid_argument,
                             fmt::format("{}: transport.kind: a unit process needs mqtt (in_process is for `swarmloc sim`)", src)),
          kExitUsage);
   transport::MqttConfig mc;
-  mc.host = cfg.transport.host;
-  mc.port = cfg.transport.port;
   mc.client_id = "unit-" + cfg.unit;
   mc.swarm = cfg.swarm;
-  // Credentials and TLS files (docs/security.md): a missing or unreadable file stops the unit
-  // here, naming the key and the file.
-  if (auto s = transport::apply_credentials(cfg.transport.credentials(), cfg.source.parent_path(), src + ": transport", mc); !s)
-    fail(o, s.error(), kExitUsage);
+  // Broker, credentials and TLS files (docs/security.md): a missing or unreadable file stops
+  // the unit here, naming the key and the file.
+  if (auto s = cfg.transport.apply(cfg.source.parent_path(), src, mc); !s) fail(o, s.error(), kExitUsage);
   const auto log = o.quiet ? runtime::null_sink() : runtime::stderr_sink();
   if (!mc.username.empty() && !mc.tls.enabled())
     log(runtime::LogLevel::warn, "mqtt",
@@ -198,7 +195,7 @@ void run_simulated(const UnitOptions& o, runtime::UnitConfig cfg) {
   const auto from_world = harness::unit_config_for(*world, *spec, plan, {});
   for (std::size_t i = 0; i < cfg.targets.size(); ++i)
     if (!cfg.targets[i].colours_given) cfg.targets[i].colours = from_world.targets[i].colours;
-  if (cfg.lidar_model.k == sensors::LidarModel{}.k && cfg.lidar_model.b == 0.0) cfg.lidar_model = from_world.lidar_model;
+  if (!cfg.lidar_model) cfg.lidar_model = from_world.lidar_model;
 
   // The devices run on this process's monotonic clock (its own, in a time namespace or on
   // another machine); the world is seen at the realtime clock, which every process shares.

@@ -5,11 +5,12 @@ add_library(swarmloc_transport
   src/codec.cpp
   src/sequence.cpp
   src/in_process.cpp
-  src/mqtt_credentials.cpp)
+  src/mqtt_credentials.cpp
+  src/config.cpp)
 target_include_directories(swarmloc_transport PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_transport
-  PUBLIC swarmloc_hal
+  PUBLIC swarmloc_hal swarmloc_config
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 # The MQTT backend is the only file that includes a vendor header (mosquitto.h).
 if(MOSQUITTO_FOUND)

@@ -117,7 +117,8 @@ TEST_CASE("swarmloc unit and base name a broker host that does not resolve as an
   const std::string transport = "host: no-such-host.invalid, port: 1883, connect_timeout_s: 1";
   const auto unit = write_unit(dir.path(), transport);
   const auto base = write_base(dir.path(), transport);
-  for (const auto& [cmd, cfg] : {std::pair{"unit", unit}, std::pair{"base", base}}) {
+  // transport: is line 3 of the unit's file and line 2 of the base's.
+  for (const auto& [cmd, cfg, line] : {std::tuple{"unit", unit, 3}, std::tuple{"base", base, 2}}) {
     const auto e = run({swarmloc_binary(), cmd, "--config", cfg.string()}, dir.path() / (std::string(cmd) + ".out"),
                        std::chrono::seconds(20));
     INFO(cmd << ": " << e.err);
@@ -174,11 +175,12 @@ TEST_CASE("a negative transport.connect_timeout_s stops unit and base at start, 
   const std::string transport = "host: 127.0.0.1, port: 1883, connect_timeout_s: -5";
   const auto unit = write_unit(dir.path(), transport);
   const auto base = write_base(dir.path(), transport);
-  for (const auto& [cmd, cfg] : {std::pair{"unit", unit}, std::pair{"base", base}}) {
+  // transport: is line 3 of the unit's file and line 2 of the base's.
+  for (const auto& [cmd, cfg, line] : {std::tuple{"unit", unit, 3}, std::tuple{"base", base, 2}}) {
     const auto e = run({swarmloc_binary(), cmd, "--config", cfg.string()}, dir.path() / (std::string(cmd) + ".out"),
                        std::chrono::seconds(20));
     INFO(cmd << ": " << e.err);
     CHECK(e.code == 2);
-    CHECK_THAT(e.err, Catch::Contains(cfg.string() + ": transport.connect_timeout_s: must be >= 0"));
+    CHECK_THAT(e.err, Catch::Contains(cfg.string() + ":" + std::to_string(line) + ": transport.connect_timeout_s: must be >= 0"));
   }
 }

@@ -71,13 +71,13 @@ TEST_CASE("swarmloc unit and base name the bad key of their config") {
   }
   auto r = run_swarmloc("unit --config " + (dir / "unit.yaml").string());
   CHECK(r.code == 2);
-  CHECK_THAT(r.out, Catch::Contains("unit.yaml: lidar.rate_hz"));
+  CHECK_THAT(r.out, Catch::Contains("unit.yaml:2: lidar.rate_hz"));
   {
     std::ofstream f(dir / "base.yaml");
     f << "units: [{id: S1, known: true}]\n";
   }
   r = run_swarmloc("base --config " + (dir / "base.yaml").string());
   CHECK(r.code == 2);
-  CHECK_THAT(r.out, Catch::Contains("base.yaml: units[0].pose"));
+  CHECK_THAT(r.out, Catch::Contains("base.yaml:1: units[0].pose"));
   std::filesystem::remove_all(dir);
 }

@@ -49,9 +49,9 @@ runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec
                                     const HarnessOptions& options) {
   runtime::UnitConfig c;
   c.unit = unit.id;
-  c.servo_endpoint = {"sim", "", {}};
-  c.lidar_endpoint = {"sim", "", {}};
-  c.camera_endpoint = {"sim", "", {}};
+  c.servo_endpoint = {runtime::EndpointScheme::sim, "", {}};
+  c.lidar_endpoint = {runtime::EndpointScheme::sim, "", {}};
+  c.camera_endpoint = {runtime::EndpointScheme::sim, "", {}};
   c.zero_step = unit.noise.servo_zero_step;  // the calibrated zero step (§3.4.2.2)
   c.require_schedule = plan.require_schedule;
   c.readings_per_target = plan.readings_per_target;
@@ -66,13 +66,14 @@ runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec
   c.controller.centre_column_px = (world.camera().width - 1) / 2.0;
   c.detector.seed = options.seed * 1000003 + std::hash<std::string>{}(unit.id) % 1000;
   // The unit's own characterization (§3.4.2): in simulation the twin follows the same model.
-  c.lidar_model.unit = unit.id;
-  c.lidar_model.k = unit.noise.lidar_k;
-  c.lidar_model.b = unit.noise.lidar_b_cm;
+  auto& model = c.lidar_model.emplace();
+  model.unit = unit.id;
+  model.k = unit.noise.lidar_k;
+  model.b = unit.noise.lidar_b_cm;
   std::vector<sensors::InterpolatedTable::Point> rs, as;
   for (const auto& [x, y] : unit.noise.lidar_sigma_cm.points()) rs.push_back({x, y});
   for (const auto& [x, y] : unit.noise.angle_sigma_rad.points()) as.push_back({x, y});
-  if (auto t = sensors::InterpolatedTable::create(rs, "lidar sigma"); t && !rs.empty()) c.lidar_model.sigma_cm = *t;
+  if (auto t = sensors::InterpolatedTable::create(rs, "lidar sigma"); t && !rs.empty()) model.sigma_cm = *t;
   if (auto t = sensors::InterpolatedTable::create(as, "angle sigma"); t && !as.empty()) c.angle_sigma_rad = *t;
   for (const auto& id : plan.targets) {
     runtime::TargetConfig t;

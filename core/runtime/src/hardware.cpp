@@ -78,11 +78,11 @@ hal::Result<SerialSettings> serial_settings(const Endpoint& e, std::string_view 
 }
 
 hal::Result<bool> all_simulated(const UnitConfig& c) {
-  const bool servo = c.servo_endpoint.scheme == "sim";
+  const bool servo = c.servo_endpoint.scheme == EndpointScheme::sim;
   const std::string src = source_of(c);
   struct Key { const char* name; const Endpoint* e; };
   for (const Key k : {Key{"lidar.endpoint", &c.lidar_endpoint}, Key{"camera.endpoint", &c.camera_endpoint}})
-    if ((k.e->scheme == "sim") != servo)
+    if ((k.e->scheme == EndpointScheme::sim) != servo)
       return hal::make_error(ErrorKind::invalid_argument,
                              fmt::format("{}: {}: '{}' with servo.endpoint '{}': simulated and real devices cannot be "
                                          "mixed (the simulated ones share one world); use sim: for all three or none",
@@ -175,7 +175,7 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
   {
     const std::string what = src + ": servo.endpoint";
     const Endpoint& e = c.servo_endpoint;
-    if (e.scheme != "serial")
+    if (e.scheme != EndpointScheme::serial)
       return invalid(what, fmt::format("'{}': the XL430 is on a serial port (serial:/dev/...?baud=1000000)", e.str()));
     auto s = serial_settings(e, what);
     if (!s) return std::move(s).error();
@@ -197,10 +197,10 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
     const std::string what = src + ": lidar.endpoint";
     const Endpoint& e = c.lidar_endpoint;
     hal::Result<std::unique_ptr<hal::I2cBus>> bus = invalid(what, "unset");
-    if (e.scheme == "i2c") {
+    if (e.scheme == EndpointScheme::i2c) {
       SWARMLOC_TRY(only_params(e, what, {}));
       bus = openers.i2c(e.path);
-    } else if (e.scheme == "mcp2221") {
+    } else if (e.scheme == EndpointScheme::mcp2221) {
       SWARMLOC_TRY(only_params(e, what, {}));
       bus = openers.mcp2221(e.path, clock);  // path = the adapter's USB serial number, empty = the only one
     } else {
@@ -226,7 +226,7 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
   {
     const std::string what = src + ": camera.endpoint";
     const Endpoint& e = c.camera_endpoint;
-    if (e.scheme != "v4l2") return invalid(what, fmt::format("'{}': the camera is a V4L2 device (v4l2:/dev/videoN)", e.str()));
+    if (e.scheme != EndpointScheme::v4l2) return invalid(what, fmt::format("'{}': the camera is a V4L2 device (v4l2:/dev/videoN)", e.str()));
     SWARMLOC_TRY(only_params(e, what, {}));
     auto probe = openers.video(e.path);
     if (!probe) return open_failed(what, e, probe.error());

@@ -514,7 +514,7 @@ void UnitRuntime::resolve_pending(hal::TimePoint now) {
       continue;
     }
     const auto& target = config_.targets[p.target];
-    const auto& model = config_.lidar_model;
+    const auto& model = config_.lidar_model_or_default();
     const double d_mm = model.to_mm(lid.value());                 // f⁻¹ (§3.4.2.1)
     transport::Measurement m;
     m.header.unit = config_.unit;

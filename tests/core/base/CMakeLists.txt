@@ -1,2 +1,2 @@
-swarmloc_add_test(test_base SOURCES test_base_station.cpp test_assignment.cpp LIBS swarmloc_base)
+swarmloc_add_test(test_base SOURCES test_base_station.cpp test_assignment.cpp test_base_config.cpp LIBS swarmloc_base)
 add_dependencies(test_base swarmloc_estimator_gaussian)

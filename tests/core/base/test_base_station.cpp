@@ -122,13 +122,13 @@ TEST_CASE("the start line names the LiDAR turns the base will run") {
 TEST_CASE("base.yaml errors name the file and key") {
   auto r = base::parse_base_config("units: [{id: S1, known: true}]\n", "base.yaml");
   REQUIRE_FALSE(r.ok());
-  CHECK_THAT(r.error().message, Catch::Contains("base.yaml: units[0].pose"));
+  CHECK_THAT(r.error().message, Catch::Contains("base.yaml:1: units[0].pose"));
   auto r2 = base::parse_base_config("units: [{id: S1, targets: [S9]}]\n", "base.yaml");
   REQUIRE_FALSE(r2.ok());
   CHECK_THAT(r2.error().message, Catch::Contains("units[0].targets[0]"));
   auto r3 = base::parse_base_config("rate_hz: fast\nunits: [{id: S1}]\n", "base.yaml");
   REQUIRE_FALSE(r3.ok());
-  CHECK_THAT(r3.error().message, Catch::Contains("base.yaml: rate_hz"));
+  CHECK_THAT(r3.error().message, Catch::Contains("base.yaml:1: rate_hz: expected a number, got 'fast'"));
   auto ok = base::parse_base_config(
       "swarm: lab\nestimator: {plugin: joint}\nschedule: {slot_s: 0.25}\nunits: [{id: S1, pose: [0, 0, 0], targets: [S2]}, {id: S2}]\n",
       "base.yaml");
@@ -143,18 +143,18 @@ TEST_CASE("base.yaml transport.connect_timeout_s: 30 s unless given, 0 waits for
   const std::string units = "units: [{id: S1}]\n";
   auto d = base::parse_base_config(units, "base.yaml");
   REQUIRE(d.ok());
-  CHECK(d->connect_timeout_s == Approx(30.0));
+  CHECK(d->transport.connect_timeout_s == Approx(30.0));
   auto z = base::parse_base_config("transport: {kind: mqtt, connect_timeout_s: 0}\n" + units, "base.yaml");
   REQUIRE(z.ok());
-  CHECK(z->connect_timeout_s == 0.0);
+  CHECK(z->transport.connect_timeout_s == 0.0);
   auto f = base::parse_base_config("transport: {connect_timeout_s: 2.5}\n" + units, "base.yaml");
   REQUIRE(f.ok());
-  CHECK(f->connect_timeout_s == Approx(2.5));
+  CHECK(f->transport.connect_timeout_s == Approx(2.5));
   for (const std::string bad : {"-1", "soon", ".inf", "[1, 2]"}) {
     auto c = base::parse_base_config("transport: {connect_timeout_s: " + bad + "}\n" + units, "base.yaml");
     INFO(bad);
     REQUIRE_FALSE(c.ok());
-    CHECK_THAT(c.error().message, Catch::Contains("base.yaml: transport.connect_timeout_s"));
+    CHECK_THAT(c.error().message, Catch::Contains("base.yaml:1: transport.connect_timeout_s"));
   }
 }
 
@@ -237,7 +237,7 @@ TEST_CASE("base config: estimator params that are not UTF-8 are an error naming 
 TEST_CASE("base config: a mapping used as a key is an error naming the file and line, not a crash") {
   auto r = base::parse_base_config("units: [{id: S1}]\n? {a: 1}\n: 2\n", "base.yaml");
   REQUIRE_FALSE(r.ok());
-  CHECK(r.error().message == "base.yaml:2: bad conversion");
+  CHECK(r.error().message == "base.yaml:2: (top level): a key must be a plain word, not a list or a map");
 }
 
 // ---- pointing hints: where each assigned target should be, seen from the unit ----------------

@@ -160,7 +160,7 @@ TEST_CASE("lidar.power_en names a GPIO line and its errors name the key") {
                              "}\ntargets: [{id: S2}]\n";
     auto r = runtime::parse_unit_config(yaml, "unit.yaml");
     REQUIRE_FALSE(r.ok());
-    CHECK_THAT(r.error().message, Contains(std::string("unit.yaml: ") + key));
+    CHECK_THAT(r.error().message, Contains(std::string("unit.yaml:2: ") + key));  // lidar: is line 2
   }
 }
 

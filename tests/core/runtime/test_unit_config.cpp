@@ -33,16 +33,18 @@ TEST_CASE("a complete unit.yaml is read with its endpoints, model and targets") 
   auto c = parse_unit_config(kGood, "unit.yaml");
   REQUIRE(c.ok());
   CHECK(c->unit == "S1");
-  CHECK(c->transport.kind == "mqtt");
+  CHECK(c->transport.kind == transport::TransportKind::mqtt);
   CHECK(c->transport.port == 1884);
-  CHECK(c->servo_endpoint.scheme == "serial");
+  CHECK(c->servo_endpoint.scheme == runtime::EndpointScheme::serial);
   CHECK(c->servo_endpoint.path == "/dev/swarmloc/dxl");
   CHECK(c->servo_endpoint.params.at("baud") == "1000000");
-  CHECK(c->lidar_endpoint.scheme == "i2c");
+  CHECK(c->lidar_endpoint.scheme == runtime::EndpointScheme::i2c);
   CHECK(c->camera_endpoint.path == "/dev/video0");
   CHECK(c->zero_step == 2037);
-  CHECK(c->lidar_model.k == Approx(0.1007));
-  CHECK(c->lidar_model.sigma_cm.at(1000) == Approx(2.0));
+  REQUIRE(c->lidar_model.has_value());
+  CHECK(c->lidar_model->k == Approx(0.1007));
+  CHECK(c->lidar_model->unit == "S1");
+  CHECK(c->lidar_model->sigma_cm.at(1000) == Approx(2.0));
   CHECK(c->angle_sigma_rad.at(8000) == Approx(0.003));
   CHECK(c->readings_per_target == 5);
   REQUIRE(c->targets.size() == 1);
@@ -50,24 +52,24 @@ TEST_CASE("a complete unit.yaml is read with its endpoints, model and targets") 
   CHECK(c->targets[0].radius_mm == Approx(53.0));
 }
 
-TEST_CASE("unit-config errors name the file and the key") {
+TEST_CASE("unit-config errors name the file, the line and the key") {
   struct Case {
     std::string text;
     std::string key;
   };
   const std::vector<Case> cases{
-      {with("k: 0.1007", "k: fast"), "unit.yaml: lidar.model.k"},
-      {with("zero_step: 2037", "zero_step: 5000"), "unit.yaml: servo.zero_step"},
-      {with("rate_hz: 20", "rate_hz: 20, speed: 3"), "unit.yaml: lidar.speed"},
-      {with("\"i2c:/dev/i2c-1\"", "\"spi:/dev/spidev0\""), "lidar.endpoint"},
-      {with("kind: mqtt", "kind: carrier-pigeon"), "unit.yaml: transport.kind"},
-      {with("readings_per_target: 5", "readings_per_target: 0"), "unit.yaml: measure.readings_per_target"},
-      {with("[[1000, 0.002], [8000, 0.003]]", "[[1000, 0.002], [800, 0.003]]"), "unit.yaml: angle_sigma_rad"},
-      {with("id: S2", "id: S1"), "unit.yaml: targets[0].id"},
-      {with("hue: [84, 96]", "hue: [84, 300]"), "targets[0]"},
-      {with("unit: S1", "unit: S/1"), "unit.yaml: unit"},
-      {with("exposure_ms: 8", "exposure_ms: 0"), "unit.yaml: camera.exposure_ms"},  // no exposure at all
-      {with("exposure_ms: 8", "exposure_ms: 0.04"), "unit.yaml: camera.exposure_ms"},  // 0 in 100 µs units
+      {with("k: 0.1007", "k: fast"), "unit.yaml:6: lidar.model.k: expected a number, got 'fast'"},
+      {with("zero_step: 2037", "zero_step: 5000"), "unit.yaml:5: servo.zero_step: must be in 0..4095"},
+      {with("rate_hz: 20", "rate_hz: 20, speed: 3"), "unit.yaml:6: lidar.speed: unknown key"},
+      {with("\"i2c:/dev/i2c-1\"", "\"spi:/dev/spidev0\""), "unit.yaml:6: lidar.endpoint: unknown endpoint scheme 'spi'"},
+      {with("kind: mqtt", "kind: carrier-pigeon"), "unit.yaml:4: transport.kind: 'carrier-pigeon' unknown (in_process, mqtt)"},
+      {with("readings_per_target: 5", "readings_per_target: 0"), "unit.yaml:9: measure.readings_per_target"},
+      {with("[[1000, 0.002], [8000, 0.003]]", "[[1000, 0.002], [800, 0.003]]"), "unit.yaml:8: angle_sigma_rad"},
+      {with("id: S2", "id: S1"), "unit.yaml:11: targets[0].id: a unit cannot measure itself"},
+      {with("hue: [84, 96]", "hue: [84, 300]"), "unit.yaml:11: targets[0]"},
+      {with("unit: S1", "unit: S/1"), "unit.yaml:2: unit"},
+      {with("exposure_ms: 8", "exposure_ms: 0"), "unit.yaml:7: camera.exposure_ms"},  // no exposure at all
+      {with("exposure_ms: 8", "exposure_ms: 0.04"), "unit.yaml:7: camera.exposure_ms"},  // 0 in 100 µs units
   };
   for (const auto& c : cases) {
     auto r = parse_unit_config(c.text, "unit.yaml");
@@ -89,7 +91,7 @@ TEST_CASE("camera.latency_ms is absent until calibrated, read when given, refuse
     auto r = parse_unit_config(with("exposure_ms: 8", "exposure_ms: 8, latency_ms: " + bad), "unit.yaml");
     INFO(bad);
     REQUIRE_FALSE(r.ok());
-    CHECK_THAT(r.error().message, Catch::Contains("unit.yaml: camera.latency_ms"));
+    CHECK_THAT(r.error().message, Catch::Contains("unit.yaml:7: camera.latency_ms"));
   }
 }
 
@@ -116,7 +118,7 @@ TEST_CASE("transport.connect_timeout_s: 30 s unless given, 0 waits forever, a ba
     auto c = parse_unit_config(with("port: 1884}", "port: 1884, connect_timeout_s: " + bad + "}"), "unit.yaml");
     INFO(bad);
     REQUIRE_FALSE(c.ok());
-    CHECK_THAT(c.error().message, Catch::Contains("unit.yaml: transport.connect_timeout_s"));
+    CHECK_THAT(c.error().message, Catch::Contains("unit.yaml:4: transport.connect_timeout_s"));
   }
 }
 
@@ -162,7 +164,7 @@ TEST_CASE("lidar.power_en.start: on unless given, as_is and off read, anything e
         with(pe, pe.substr(0, pe.size() - 1) + ", power_en: {chip: gpiochip0, line: 17, start: " + bad + "}}"), "unit.yaml");
     INFO(bad);
     REQUIRE_FALSE(c.ok());
-    CHECK_THAT(c.error().message, Catch::Contains("unit.yaml: lidar.power_en.start"));
+    CHECK_THAT(c.error().message, Catch::Contains("unit.yaml:6: lidar.power_en.start"));
   }
 }
 
@@ -180,6 +182,6 @@ TEST_CASE("camera.reopen_after_timeouts: 5 unless given, 0 never, a bad value na
     auto c = parse_unit_config(with("exposure_ms: 8}", "exposure_ms: 8, reopen_after_timeouts: " + bad + "}"), "unit.yaml");
     INFO(bad);
     REQUIRE_FALSE(c.ok());
-    CHECK_THAT(c.error().message, Catch::Contains("unit.yaml: camera.reopen_after_timeouts"));
+    CHECK_THAT(c.error().message, Catch::Contains("unit.yaml:7: camera.reopen_after_timeouts"));
   }
 }

@@ -4,27 +4,7 @@
 // covariance back, and publishes the LiDAR schedule so no two facing units fire at once
 // (§5.3.1: two LIDAR-Lites aimed at each other corrupt each other's readings).
 //
-// base.yaml:
-//   swarm: lab
-//   transport: {kind: mqtt, host: 127.0.0.1, port: 1883}
-//              # connect_timeout_s: 30 (give up without a first connection after; 0 = never)
-//              # broker security (docs/security.md): username: base, password_file: secrets/base,
-//              # ca_file: ca.crt, [cert_file, key_file, tls_version, verify_hostname]
-//   estimator: {plugin: gaussian, params: {}}
-//   rate_hz: 1          # estimator runs
-//   window_s: 60        # measurements older than this leave the window
-//   max_measurements: 20000
-//   schedule: {slot_s: 0.5, horizon_slots: 8, enabled: true}
-//   assignment: {enabled: false, targets_per_unit: 3, period_s: 5}   # assignment.hpp
-//               # assigned targets go out as named slots, each with a pointing hint when the
-//               # base has the unit's full pose and the target's position (pointing_hint())
-//   time: {source: in_band}   # the base's monotonic clock is swarm time and it answers every
-//                             # unit's time_request; or {source: system, max_error_ms: 50}: swarm
-//                             # time is CLOCK_REALTIME (chrony / linuxptp), units on system too
-//   units:
-//     - {id: S1, known: true, pose: [0, 0, 0], targets: [S2, S3]}
-//     - {id: S2, targets: [S1]}
-//   landmarks: [L1]
+// base.yaml is read by config.hpp (keys: docs/runtime.md "base.yaml").
 #pragma once
 
 #include <deque>
@@ -37,6 +17,7 @@
 #include <vector>
 
 #include "swarmloc/base/assignment.hpp"
+#include "swarmloc/base/config.hpp"
 #include "swarmloc/estimation/problem.hpp"
 #include "swarmloc/estimator/config.hpp"
 #include "swarmloc/estimator/plugin.hpp"
@@ -48,40 +29,6 @@
 #include "swarmloc/transport/transport.hpp"
 
 namespace swarmloc::base {
-
-struct BaseUnit {
-  std::string id;
-  std::optional<geometry::PoseGaussian> pose;  // known (anchor) units
-  std::vector<std::string> targets;            // whom its LiDAR may point at (schedule);
-                                               // with assignment: whom it can detect
-};
-
-struct BaseConfig {
-  std::string swarm = "default";
-  std::filesystem::path source;
-  std::string transport_kind = "in_process";
-  std::string host = "127.0.0.1";
-  int port = 1883;
-  transport::MqttCredentials credentials;  // transport.username, password_file, ca_file, ... (paths as written)
-  double connect_timeout_s = 30;           // transport.connect_timeout_s: no first connection within it stops the base; 0 = never
-  estimator::EstimatorSelection estimator;
-  double rate_hz = 1.0;
-  double window_s = 60.0;
-  std::size_t max_measurements = 20000;
-  bool schedule_enabled = true;
-  double slot_s = 0.5;
-  int horizon_slots = 8;
-  AssignmentConfig assignment;
-  std::string time_source = "in_band";  // in_band | system (time.source)
-  double time_max_error_ms = 50.0;      // system: warn while the kernel's maxerror is larger
-  std::vector<BaseUnit> units;
-  std::vector<std::string> landmarks;
-
-  [[nodiscard]] hal::Status validate() const;
-};
-
-hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::string_view source);
-hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file);
 
 // Greedy colouring of the "may face each other" graph (A targets B and B targets A): units of
 // one group may fire together, groups take turns. Deterministic (config order).

@@ -29,7 +29,8 @@
 //          min_samples: 8}
 //         # or {source: system, max_error_ms: 50} (swarm_time.hpp, docs/runtime.md "Time")
 //
-// Every error names the file and the key ("unit.yaml: lidar.model.k: must be a number").
+// Every error names the file, the line and the key ("unit.yaml:5: lidar.model.k: expected a
+// number, got 'fast'"); unknown keys are refused (swarmloc/config/yaml_reader.hpp).
 #pragma once
 
 #include <filesystem>
@@ -38,19 +39,29 @@
 #include <string>
 #include <vector>
 
+#include "swarmloc/config/yaml_reader.hpp"
 #include "swarmloc/control/servo_controller.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/sensors/interpolated_table.hpp"
 #include "swarmloc/sensors/lidar_model.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
-#include "swarmloc/transport/mqtt.hpp"
+#include "swarmloc/transport/config.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
 
 namespace swarmloc::runtime {
 
+// Which backend an endpoint string selects (hardware.hpp opens each; sim: the simulator's).
+enum class EndpointScheme : std::uint8_t { serial, i2c, mcp2221, v4l2, sim };
+inline constexpr config::Name<EndpointScheme> kEndpointSchemes[] = {{"serial", EndpointScheme::serial},
+                                                                   {"i2c", EndpointScheme::i2c},
+                                                                   {"mcp2221", EndpointScheme::mcp2221},
+                                                                   {"v4l2", EndpointScheme::v4l2},
+                                                                   {"sim", EndpointScheme::sim}};
+std::string_view to_string(EndpointScheme scheme) noexcept;
+
 // "serial:/dev/swarmloc/dxl?baud=1000000" -> {scheme serial, path /dev/swarmloc/dxl, {baud: 1000000}}
 struct Endpoint {
-  std::string scheme;  // serial, i2c, mcp2221, v4l2, sim
+  EndpointScheme scheme = EndpointScheme::sim;
   std::string path;
   std::map<std::string, std::string> params;
   [[nodiscard]] std::string str() const;
@@ -80,39 +91,26 @@ struct TargetConfig {
   double radius_mm = sensors::kLandmarkRadiusMm;
 };
 
-struct TransportConfig {
-  std::string kind = "in_process";  // in_process | mqtt
-  std::string host = "127.0.0.1";
-  int port = 1883;
-  std::string username, password;
-  // Relative paths are relative to the config file's folder; read when the unit connects
-  // (transport::apply_credentials), so a missing file is named with its key then.
-  std::string password_file;
-  transport::MqttConfig::Tls tls;  // keys ca_file, cert_file, key_file, tls_version, verify_hostname
-  // `swarmloc unit` stops when no connection was made within this long (0: waits forever);
-  // once connected it retries through any outage.
-  double connect_timeout_s = 30;
-  [[nodiscard]] transport::MqttCredentials credentials() const { return {username, password, password_file, tls}; }
-};
-
 struct UnitConfig {
   std::string unit;
   std::string swarm = "default";
   std::filesystem::path source;  // file it came from ("" when built in code)
-  TransportConfig transport;
+  transport::TransportConfig transport;  // transport/config.hpp, shared with base.yaml
 
-  Endpoint servo_endpoint{"sim", "", {}};
+  Endpoint servo_endpoint{EndpointScheme::sim, "", {}};
   int servo_id = 1;
   int zero_step = 2048;              // encoder step at 0 rad (thesis: 2037 S1, 2052 S2)
   std::uint32_t servo_profile_velocity = 0;  // 0.229 rpm units, 0 = as fast as it can
 
-  Endpoint lidar_endpoint{"sim", "", {}};
+  Endpoint lidar_endpoint{EndpointScheme::sim, "", {}};
   double lidar_rate_hz = 20.0;       // thesis §3.2.2
   bool require_schedule = true;      // fire only inside the base station's slots
-  sensors::LidarModel lidar_model;   // f⁻¹ and σ table (§3.4.2.1)
+  // f⁻¹ and σ table (§3.4.2.1), `lidar.model`; none: not characterized (a simulated unit
+  // takes its world's, real hardware the default model, lidar_model_or_default()).
+  std::optional<sensors::LidarModel> lidar_model;
   std::optional<GpioLineConfig> lidar_power_en;  // real hardware only; none: reset command instead
 
-  Endpoint camera_endpoint{"sim", "", {}};
+  Endpoint camera_endpoint{EndpointScheme::sim, "", {}};
   std::uint32_t camera_width = 1920, camera_height = 1080;
   double exposure_ms = 10.0;         // the image belongs to its mid-exposure instant (§3.3.1)
   // Calibrated driver stamp − mid-exposure (camera.latency_ms): t_image = stamp − latency.
@@ -140,6 +138,7 @@ struct UnitConfig {
   std::string sim_scenario;
   std::uint64_t sim_seed = 1;
 
+  [[nodiscard]] const sensors::LidarModel& lidar_model_or_default() const;
   [[nodiscard]] hal::Status validate() const;
 };
 

@@ -1,0 +1,50 @@
+// base.yaml: what the base station runs with. The keys, their defaults and ranges are in
+// docs/runtime.md ("base.yaml"); configs/base.yaml is a complete example. Every error names
+// the file, the line and the key ("base.yaml:4: rate_hz: must be in (0, 100]").
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "swarmloc/base/assignment.hpp"
+#include "swarmloc/estimator/config.hpp"
+#include "swarmloc/geometry/gaussian.hpp"
+#include "swarmloc/hal/result.hpp"
+#include "swarmloc/transport/config.hpp"
+
+namespace swarmloc::base {
+
+struct BaseUnit {
+  std::string id;
+  std::optional<geometry::PoseGaussian> pose;  // known (anchor) units
+  std::vector<std::string> targets;            // whom its LiDAR may point at (schedule);
+                                               // with assignment: whom it can detect
+};
+
+struct BaseConfig {
+  std::string swarm = "default";
+  std::filesystem::path source;
+  transport::TransportConfig transport;  // transport/config.hpp, shared with unit.yaml
+  estimator::EstimatorSelection estimator;
+  double rate_hz = 1.0;
+  double window_s = 60.0;
+  std::size_t max_measurements = 20000;
+  bool schedule_enabled = true;
+  double slot_s = 0.5;
+  int horizon_slots = 8;
+  AssignmentConfig assignment;
+  std::string time_source = "in_band";  // in_band | system (time.source)
+  double time_max_error_ms = 50.0;      // system: warn while the kernel's maxerror is larger
+  std::vector<BaseUnit> units;
+  std::vector<std::string> landmarks;
+
+  [[nodiscard]] hal::Status validate() const;
+};
+
+hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::string_view source);
+hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file);
+
+}  // namespace swarmloc::base
