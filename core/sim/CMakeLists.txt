@@ -13,6 +13,6 @@ target_include_directories(swarmloc_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_sim
   PUBLIC swarmloc_hal
-  PRIVATE swarmloc_estimator yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
+  PRIVATE swarmloc_config swarmloc_estimator yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
 swarmloc_target(swarmloc_sim)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_sim)

@@ -4,13 +4,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <fstream>
 #include <random>
 #include <set>
-#include <sstream>
 
 #include "faults_yaml.hpp"
-#include "yaml_reader.hpp"
+#include "swarmloc/config/yaml_reader.hpp"
 #include "swarmloc/estimator/config.hpp"
 
 namespace swarmloc::sim {
@@ -30,9 +28,20 @@ namespace {
 
 using hal::ErrorKind;
 
-using detail::ParseError;
+using config::ParseError;
 
-struct Ctx : detail::YamlReader {
+// The scenario's own shapes (positions, poses, ids, colours, noise) on top of the reader.
+struct Ctx : config::Reader {
+  double number_or(const YAML::Node& parent, const std::string& key, const std::string& path, double fallback) const {
+    const YAML::Node n = parent[key];
+    return n.IsDefined() ? number(n, path + "." + key) : fallback;
+  }
+  // A key that must be > 0; absent, the fallback (0: the key is required).
+  double positive(const YAML::Node& parent, const std::string& key, const std::string& path, double fallback) const {
+    const YAML::Node n = parent[key];
+    if (!n.IsDefined() && !(fallback > 0)) fail(parent, path + "." + key, "missing (a number > 0)");
+    return n.IsDefined() ? number(n, path + "." + key, config::Range::above(0)) : fallback;
+  }
   Vec2 vec2(const YAML::Node& n, const std::string& path) const {
     auto v = numbers(n, path, 2, "[x, y] in mm");
     return {v[0], v[1]};
@@ -205,10 +214,7 @@ Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
   return e;
 }
 
-Scenario parse(const Ctx& c, const YAML::Node& root) {
-  c.keys(root, "", {"name", "description", "seed", "world", "units", "landmarks", "robots", "trials", "swarm", "experiment",
-                    "estimator", "faults", "deployment"});
-  Scenario s;
+void parse_name(const Ctx& c, const YAML::Node& root, Scenario& s) {
   s.name = c.text(root["name"], "name");
   if (s.name.empty() || std::any_of(s.name.begin(), s.name.end(), [](char ch) {
         return !(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.');
@@ -216,76 +222,91 @@ Scenario parse(const Ctx& c, const YAML::Node& root) {
     c.fail(root["name"], "name", fmt::format("'{}' is not a scenario name ([A-Za-z0-9._-])", s.name));
   if (root["description"]) s.description = c.text(root["description"], "description");
   if (root["seed"]) s.seed = static_cast<std::uint64_t>(c.integer(root["seed"], "seed", 0, 2147483647));
-  if (const YAML::Node w = root["world"]) {
-    c.keys(w, "world", {"tile_mm", "room", "camera"});
-    if (w["tile_mm"] && std::abs(c.number(w["tile_mm"], "world.tile_mm") - kTileMm) > 1e-9)
-      c.fail(w["tile_mm"], "world.tile_mm", "the floor grid is the thesis's 304.8 mm tile");
-    if (const YAML::Node r = w["room"]) {
-      c.keys(r, "world.room", {"x_min", "y_min", "x_max", "y_max", "reflectance", "wall", "floor"});
-      s.room.x_min = c.number(r["x_min"], "world.room.x_min");
-      s.room.y_min = c.number(r["y_min"], "world.room.y_min");
-      s.room.x_max = c.number(r["x_max"], "world.room.x_max");
-      s.room.y_max = c.number(r["y_max"], "world.room.y_max");
-      if (s.room.x_max <= s.room.x_min || s.room.y_max <= s.room.y_min) c.fail(r, "world.room", "max must exceed min");
-      s.room.reflectance = c.positive(r, "reflectance", "world.room", s.room.reflectance);
-      if (r["wall"]) s.room.wall = c.colour(r["wall"], "world.room.wall");
-      if (r["floor"]) s.room.floor = c.colour(r["floor"], "world.room.floor");
-    }
-    if (const YAML::Node cam = w["camera"]) {
-      c.keys(cam, "world.camera", {"width", "height", "hfov_deg", "height_mm", "noise_sigma"});
-      if (cam["width"]) s.camera.width = static_cast<std::uint32_t>(c.integer(cam["width"], "world.camera.width", 16, 8192));
-      if (cam["height"]) s.camera.height = static_cast<std::uint32_t>(c.integer(cam["height"], "world.camera.height", 16, 8192));
-      if (s.camera.width % 2) c.fail(cam["width"], "world.camera.width", "must be even (UYVY pairs pixels)");
-      if (cam["hfov_deg"]) {
-        const double h = c.number(cam["hfov_deg"], "world.camera.hfov_deg");
-        if (h <= 1 || h >= 179) c.fail(cam["hfov_deg"], "world.camera.hfov_deg", "must be in (1, 179)");
-        s.camera.hfov_rad = h * std::numbers::pi / 180.0;
-      }
-      s.camera.height_mm = c.number_or(cam, "height_mm", "world.camera", s.camera.height_mm);
-      s.camera.noise_sigma = c.number_or(cam, "noise_sigma", "world.camera", s.camera.noise_sigma);
-    }
+}
+
+void parse_room(const Ctx& c, const YAML::Node& r, Room& room) {
+  c.keys(r, "world.room", {"x_min", "y_min", "x_max", "y_max", "reflectance", "wall", "floor"});
+  room.x_min = c.number(r["x_min"], "world.room.x_min");
+  room.y_min = c.number(r["y_min"], "world.room.y_min");
+  room.x_max = c.number(r["x_max"], "world.room.x_max");
+  room.y_max = c.number(r["y_max"], "world.room.y_max");
+  if (room.x_max <= room.x_min || room.y_max <= room.y_min) c.fail(r, "world.room", "max must exceed min");
+  room.reflectance = c.positive(r, "reflectance", "world.room", room.reflectance);
+  if (r["wall"]) room.wall = c.colour(r["wall"], "world.room.wall");
+  if (r["floor"]) room.floor = c.colour(r["floor"], "world.room.floor");
+}
+
+void parse_camera(const Ctx& c, const YAML::Node& cam, CameraModel& camera) {
+  c.keys(cam, "world.camera", {"width", "height", "hfov_deg", "height_mm", "noise_sigma"});
+  if (cam["width"]) camera.width = static_cast<std::uint32_t>(c.integer(cam["width"], "world.camera.width", 16, 8192));
+  if (cam["height"])
+    camera.height = static_cast<std::uint32_t>(c.integer(cam["height"], "world.camera.height", 16, 8192));
+  if (camera.width % 2) c.fail(cam["width"], "world.camera.width", "must be even (UYVY pairs pixels)");
+  if (cam["hfov_deg"]) {
+    const double h = c.number(cam["hfov_deg"], "world.camera.hfov_deg", config::Range{1, 179, true, true});
+    camera.hfov_rad = h * std::numbers::pi / 180.0;
   }
-  std::set<std::string> ids;
-  auto unique = [&](const YAML::Node& n, const std::string& path, const std::string& id) {
-    if (!ids.insert(id).second) c.fail(n, path, fmt::format("id '{}' used twice", id));
-  };
+  camera.height_mm = c.number_or(cam, "height_mm", "world.camera", camera.height_mm);
+  camera.noise_sigma = c.number_or(cam, "noise_sigma", "world.camera", camera.noise_sigma);
+}
+
+void parse_world(const Ctx& c, const YAML::Node& w, Scenario& s) {
+  if (!w) return;
+  c.keys(w, "world", {"tile_mm", "room", "camera"});
+  if (w["tile_mm"] && std::abs(c.number(w["tile_mm"], "world.tile_mm") - kTileMm) > 1e-9)
+    c.fail(w["tile_mm"], "world.tile_mm", "the floor grid is the thesis's 304.8 mm tile");
+  if (const YAML::Node r = w["room"]) parse_room(c, r, s.room);
+  if (const YAML::Node cam = w["camera"]) parse_camera(c, cam, s.camera);
+}
+
+// Unit and landmark ids share one name space (targets, carriers and experiments name either).
+struct Ids {
+  const Ctx& c;
+  std::set<std::string> seen;
+  void add(const YAML::Node& n, const std::string& path, const std::string& id) {
+    if (!seen.insert(id).second) c.fail(n, path, fmt::format("id '{}' used twice", id));
+  }
+};
+
+UnitSpec parse_unit(const Ctx& c, const YAML::Node& n, const std::string& p, Ids& ids) {
+  c.keys(n, p, {"id", "pose", "known", "colours", "radius_mm", "height_mm", "noise", "servo_zero_step",
+                "camera_latency_ms", "camera_latency_jitter_ms"});
+  UnitSpec u;
+  u.id = c.id(n["id"], p + ".id");
+  ids.add(n["id"], p + ".id", u.id);
+  if (n["pose"]) u.pose = c.pose(n["pose"], p + ".pose");
+  if (n["known"]) u.known = c.boolean(n["known"], p + ".known");
+  u.look = c.look(n, p);
+  u.noise = c.noise(n["noise"], p + ".noise");
+  if (n["servo_zero_step"])
+    u.noise.servo_zero_step = static_cast<int>(c.integer(n["servo_zero_step"], p + ".servo_zero_step", 0, 4095));
+  if (n["camera_latency_ms"])
+    u.noise.camera_latency_ms = c.number(n["camera_latency_ms"], p + ".camera_latency_ms", config::Range::closed(0, 500));
+  if (n["camera_latency_jitter_ms"])
+    u.noise.camera_latency_jitter_ms =
+        c.number(n["camera_latency_jitter_ms"], p + ".camera_latency_jitter_ms", config::Range::closed(0, 50));
+  return u;
+}
+
+LandmarkSpec parse_landmark(const Ctx& c, const YAML::Node& n, const std::string& p, Ids& ids) {
+  c.keys(n, p, {"id", "position", "colours", "radius_mm", "height_mm"});
+  LandmarkSpec l;
+  l.id = c.id(n["id"], p + ".id");
+  ids.add(n["id"], p + ".id", l.id);
+  if (n["position"]) l.position = c.vec2(n["position"], p + ".position");
+  l.look = c.look(n, p);
+  return l;
+}
+
+void parse_bodies(const Ctx& c, const YAML::Node& root, Scenario& s, Ids& ids) {
   if (const YAML::Node us = root["units"]) {
     if (!us.IsSequence()) c.fail(us, "units", "expected a list");
-    for (std::size_t i = 0; i < us.size(); ++i) {
-      const std::string p = fmt::format("units[{}]", i);
-      const YAML::Node n = us[i];
-      c.keys(n, p, {"id", "pose", "known", "colours", "radius_mm", "height_mm", "noise", "servo_zero_step",
-                    "camera_latency_ms", "camera_latency_jitter_ms"});
-      UnitSpec u;
-      u.id = c.id(n["id"], p + ".id");
-      unique(n["id"], p + ".id", u.id);
-      if (n["pose"]) u.pose = c.pose(n["pose"], p + ".pose");
-      if (n["known"]) u.known = c.boolean(n["known"], p + ".known");
-      u.look = c.look(n, p);
-      u.noise = c.noise(n["noise"], p + ".noise");
-      if (n["servo_zero_step"]) u.noise.servo_zero_step = c.integer(n["servo_zero_step"], p + ".servo_zero_step", 0, 4095);
-      u.noise.camera_latency_ms = c.number_or(n, "camera_latency_ms", p, u.noise.camera_latency_ms);
-      if (!(u.noise.camera_latency_ms >= 0 && u.noise.camera_latency_ms <= 500))
-        c.fail(n["camera_latency_ms"], p + ".camera_latency_ms", "must be in [0, 500] ms");
-      u.noise.camera_latency_jitter_ms = c.number_or(n, "camera_latency_jitter_ms", p, u.noise.camera_latency_jitter_ms);
-      if (!(u.noise.camera_latency_jitter_ms >= 0 && u.noise.camera_latency_jitter_ms <= 50))
-        c.fail(n["camera_latency_jitter_ms"], p + ".camera_latency_jitter_ms", "must be in [0, 50] ms");
-      s.units.push_back(std::move(u));
-    }
+    for (std::size_t i = 0; i < us.size(); ++i) s.units.push_back(parse_unit(c, us[i], fmt::format("units[{}]", i), ids));
   }
   if (const YAML::Node ls = root["landmarks"]) {
     if (!ls.IsSequence()) c.fail(ls, "landmarks", "expected a list");
-    for (std::size_t i = 0; i < ls.size(); ++i) {
-      const std::string p = fmt::format("landmarks[{}]", i);
-      const YAML::Node n = ls[i];
-      c.keys(n, p, {"id", "position", "colours", "radius_mm", "height_mm"});
-      LandmarkSpec l;
-      l.id = c.id(n["id"], p + ".id");
-      unique(n["id"], p + ".id", l.id);
-      if (n["position"]) l.position = c.vec2(n["position"], p + ".position");
-      l.look = c.look(n, p);
-      s.landmarks.push_back(std::move(l));
-    }
+    for (std::size_t i = 0; i < ls.size(); ++i)
+      s.landmarks.push_back(parse_landmark(c, ls[i], fmt::format("landmarks[{}]", i), ids));
   }
   if (const YAML::Node rs = root["robots"]) {
     if (!rs.IsSequence()) c.fail(rs, "robots", "expected a list");
@@ -293,123 +314,145 @@ Scenario parse(const Ctx& c, const YAML::Node& root) {
     for (std::size_t i = 0; i < rs.size(); ++i) {
       const std::string p = fmt::format("robots[{}]", i);
       RobotSpec r = parse_robot(c, rs[i], p);
-      if (!ids.count(r.carries)) c.fail(rs[i]["carries"], p + ".carries", fmt::format("'{}' is no unit or landmark", r.carries));
-      if (!carried.insert(r.carries).second) c.fail(rs[i]["carries"], p + ".carries", fmt::format("'{}' already rides a robot", r.carries));
+      const YAML::Node carries = rs[i]["carries"];
+      if (!ids.seen.count(r.carries)) c.fail(carries, p + ".carries", fmt::format("'{}' is no unit or landmark", r.carries));
+      if (!carried.insert(r.carries).second)
+        c.fail(carries, p + ".carries", fmt::format("'{}' already rides a robot", r.carries));
       s.robots.push_back(std::move(r));
     }
   }
-  if (const YAML::Node ts = root["trials"]) {
-    if (!ts.IsSequence()) c.fail(ts, "trials", "expected a list");
-    for (std::size_t i = 0; i < ts.size(); ++i) {
-      const std::string p = fmt::format("trials[{}]", i);
-      const YAML::Node n = ts[i];
-      c.keys(n, p, {"name", "poses", "approx_poses"});
-      Trial t;
-      t.name = c.id(n["name"], p + ".name");
-      for (const char* key : {"poses", "approx_poses"}) {
-        const YAML::Node m = n[key];
-        if (!m.IsDefined()) continue;
-        if (!m.IsMap()) c.fail(m, p + "." + key, "expected a map of unit id to [x, y, phi]");
-        for (const auto& kv : m) {
-          const std::string uid = kv.first.as<std::string>();
-          const std::string up = fmt::format("{}.{}.{}", p, key, uid);
-          if (std::none_of(s.units.begin(), s.units.end(), [&](const auto& u) { return u.id == uid; }))
-            c.fail(kv.first, up, "no such unit");
-          (std::string(key) == "poses" ? t.poses : t.approx_poses)[uid] = c.pose(kv.second, up);
-        }
-      }
-      s.trials.push_back(std::move(t));
+}
+
+Trial parse_trial(const Ctx& c, const YAML::Node& n, const std::string& p, const std::vector<UnitSpec>& units) {
+  c.keys(n, p, {"name", "poses", "approx_poses"});
+  Trial t;
+  t.name = c.id(n["name"], p + ".name");
+  for (const char* key : {"poses", "approx_poses"}) {
+    const YAML::Node m = n[key];
+    if (!m.IsDefined()) continue;
+    if (!m.IsMap()) c.fail(m, p + "." + key, "expected a map of unit id to [x, y, phi]");
+    for (const auto& kv : m) {
+      const std::string uid = c.text(kv.first, p + "." + key);
+      const std::string up = fmt::format("{}.{}.{}", p, key, uid);
+      if (std::none_of(units.begin(), units.end(), [&](const auto& u) { return u.id == uid; }))
+        c.fail(kv.first, up, "no such unit");
+      (std::string(key) == "poses" ? t.poses : t.approx_poses)[uid] = c.pose(kv.second, up);
     }
   }
-  if (const YAML::Node w = root["swarm"]) {
-    c.keys(w, "swarm", {"count", "known", "area", "speed_mm_s", "waypoints", "seed"});
-    SwarmSpec sw;
-    sw.count = c.integer(w["count"], "swarm.count", 2, 1000);
-    sw.known = c.integer(w["known"], "swarm.known", 1, sw.count - 1);
-    auto a = c.numbers(w["area"], "swarm.area", 4, "[x_min, y_min, x_max, y_max] in mm");
-    if (a[2] <= a[0] || a[3] <= a[1]) c.fail(w["area"], "swarm.area", "max must exceed min");
-    sw.x_min = a[0]; sw.y_min = a[1]; sw.x_max = a[2]; sw.y_max = a[3];
-    sw.speed_mm_s = c.positive(w, "speed_mm_s", "swarm", sw.speed_mm_s);
-    if (w["waypoints"]) sw.waypoints = c.integer(w["waypoints"], "swarm.waypoints", 2, 10000);
-    sw.seed = w["seed"] ? static_cast<std::uint64_t>(c.integer(w["seed"], "swarm.seed", 0, 2147483647)) : s.seed;
-    s.swarm = sw;
+  return t;
+}
+
+void parse_trials(const Ctx& c, const YAML::Node& ts, Scenario& s) {
+  if (!ts) return;
+  if (!ts.IsSequence()) c.fail(ts, "trials", "expected a list");
+  for (std::size_t i = 0; i < ts.size(); ++i) s.trials.push_back(parse_trial(c, ts[i], fmt::format("trials[{}]", i), s.units));
+}
+
+void parse_swarm(const Ctx& c, const YAML::Node& w, Scenario& s) {
+  if (!w) return;
+  c.keys(w, "swarm", {"count", "known", "area", "speed_mm_s", "waypoints", "seed"});
+  SwarmSpec sw;
+  sw.count = static_cast<int>(c.integer(w["count"], "swarm.count", 2, 1000));
+  sw.known = static_cast<int>(c.integer(w["known"], "swarm.known", 1, sw.count - 1));
+  auto a = c.numbers(w["area"], "swarm.area", 4, "[x_min, y_min, x_max, y_max] in mm");
+  if (a[2] <= a[0] || a[3] <= a[1]) c.fail(w["area"], "swarm.area", "max must exceed min");
+  sw.x_min = a[0];
+  sw.y_min = a[1];
+  sw.x_max = a[2];
+  sw.y_max = a[3];
+  sw.speed_mm_s = c.positive(w, "speed_mm_s", "swarm", sw.speed_mm_s);
+  if (w["waypoints"]) sw.waypoints = static_cast<int>(c.integer(w["waypoints"], "swarm.waypoints", 2, 10000));
+  sw.seed = w["seed"] ? static_cast<std::uint64_t>(c.integer(w["seed"], "swarm.seed", 0, 2147483647)) : s.seed;
+  s.swarm = sw;
+}
+
+void parse_estimator(const Ctx& c, const YAML::Node& est, Scenario& s) {
+  if (!est) return;
+  c.keys(est, "estimator", {"plugin", "params"});
+  EstimatorChoice choice;
+  choice.plugin = c.id(est["plugin"], "estimator.plugin");  // a library name: libswarmloc_estimator_<plugin>.so
+  if (const YAML::Node p = est["params"]; p && !p.IsNull()) {
+    if (!p.IsMap()) c.fail(p, "estimator.params", "expected a map of plugin parameters");
+    choice.params_json = estimator::yaml_to_json(p);
   }
-  if (const YAML::Node est = root["estimator"]) {
-    c.keys(est, "estimator", {"plugin", "params"});
-    EstimatorChoice choice;
-    choice.plugin = c.id(est["plugin"], "estimator.plugin");  // a library name: libswarmloc_estimator_<plugin>.so
-    if (const YAML::Node p = est["params"]; p && !p.IsNull()) {
-      if (!p.IsMap()) c.fail(p, "estimator.params", "expected a map of plugin parameters");
-      choice.params_json = estimator::yaml_to_json(p);
-    }
-    s.estimator = std::move(choice);
+  s.estimator = std::move(choice);
+}
+
+void parse_deployment(const Ctx& c, const YAML::Node& d, Scenario& s) {
+  if (!d) return;
+  if (d.IsScalar()) {
+    if (d.Scalar() != "ideal") c.fail(d, "deployment", "expected a map or 'ideal'");
+    s.deployment = DeploymentSpec::ideal();
+    return;
   }
-  if (const YAML::Node d = root["deployment"]) {
-    if (d.IsScalar()) {
-      if (d.as<std::string>() != "ideal") c.fail(d, "deployment", "expected a map or 'ideal'");
-      s.deployment = DeploymentSpec::ideal();
-    } else {
-      c.keys(d, "deployment", {"clock_offset_s", "clock_drift_ppm", "latency_ms", "jitter_ms", "loss"});
-      auto& dp = s.deployment;
-      auto bounded = [&](const char* key, double v, double hi) {
-        const double x = c.number_or(d, key, "deployment", v);
-        if (!(x >= 0 && x <= hi)) c.fail(d[key], std::string("deployment.") + key, fmt::format("must be in [0, {}]", hi));
-        return x;
-      };
-      dp.clock_offset_s = bounded("clock_offset_s", dp.clock_offset_s, 24 * 3600.0);
-      dp.clock_drift_ppm = bounded("clock_drift_ppm", dp.clock_drift_ppm, 1000.0);
-      dp.latency_ms = bounded("latency_ms", dp.latency_ms, 1000.0);
-      dp.jitter_ms = bounded("jitter_ms", dp.jitter_ms, 1000.0);
-      dp.loss = bounded("loss", dp.loss, 0.5);
-    }
-  }
-  if (const YAML::Node f = root["faults"]) {  // fault injection (faults.hpp)
-    auto list = detail::parse_fault_list(f, c.file);
-    if (!list) throw ParseError{list.error().message};
-    s.faults = std::move(list).value();
-    if (!s.swarm) {  // generated swarm units are named only when the world is built
-      std::vector<std::string> unit_ids;
-      for (const auto& u : s.units) unit_ids.push_back(u.id);
-      if (auto ok = check_fault_units(s.faults, unit_ids); !ok) throw ParseError{ok.error().message};
-    }
-  }
-  s.experiment = parse_experiment(c, root["experiment"]);
+  c.keys(d, "deployment", {"clock_offset_s", "clock_drift_ppm", "latency_ms", "jitter_ms", "loss"});
+  auto& dp = s.deployment;
+  auto bounded = [&](const char* key, double& v, double hi) {
+    if (d[key]) v = c.number(d[key], std::string("deployment.") + key, config::Range::closed(0, hi));
+  };
+  bounded("clock_offset_s", dp.clock_offset_s, 24 * 3600.0);
+  bounded("clock_drift_ppm", dp.clock_drift_ppm, 1000.0);
+  bounded("latency_ms", dp.latency_ms, 1000.0);
+  bounded("jitter_ms", dp.jitter_ms, 1000.0);
+  bounded("loss", dp.loss, 0.5);
+}
+
+void parse_faults_of(const Ctx& c, const YAML::Node& f, Scenario& s) {
+  if (!f) return;
+  s.faults = detail::parse_fault_list(c, f);  // fault injection (faults.hpp)
+  if (s.swarm) return;  // generated swarm units are named only when the world is built
+  std::vector<std::string> unit_ids;
+  for (const auto& u : s.units) unit_ids.push_back(u.id);
+  if (auto ok = check_fault_units(s.faults, unit_ids); !ok) throw ParseError{ok.error().message};
+}
+
+// The experiment names units, landmarks and robots declared above it.
+void check_experiment_refs(const Ctx& c, const YAML::Node& root, const Scenario& s, const Ids& ids) {
   const Experiment& e = s.experiment;
   auto exists = [&](const std::string& id, const char* key) {
-    if (!id.empty() && !ids.count(id)) c.fail(root["experiment"][key], std::string("experiment.") + key, fmt::format("'{}' is no unit or landmark", id));
+    if (!id.empty() && !ids.seen.count(id))
+      c.fail(root["experiment"][key], std::string("experiment.") + key, fmt::format("'{}' is no unit or landmark", id));
   };
   exists(e.landmark, "landmark");
   exists(e.known, "known");
   exists(e.unknown, "unknown");
   if (!e.robot.empty() && std::none_of(s.robots.begin(), s.robots.end(), [&](const auto& r) { return r.id == e.robot; }))
     c.fail(root["experiment"]["robot"], "experiment.robot", fmt::format("'{}' is no robot", e.robot));
+}
+
+Scenario parse(const Ctx& c, const YAML::Node& root) {
+  c.keys(root, "", {"name", "description", "seed", "world", "units", "landmarks", "robots", "trials", "swarm",
+                    "experiment", "estimator", "faults", "deployment"});
+  Scenario s;
+  Ids ids{c, {}};
+  parse_name(c, root, s);
+  parse_world(c, root["world"], s);
+  parse_bodies(c, root, s, ids);
+  parse_trials(c, root["trials"], s);
+  parse_swarm(c, root["swarm"], s);
+  parse_estimator(c, root["estimator"], s);
+  parse_deployment(c, root["deployment"], s);
+  parse_faults_of(c, root["faults"], s);
+  s.experiment = parse_experiment(c, root["experiment"]);
+  check_experiment_refs(c, root, s, ids);
   return s;
 }
 
 }  // namespace
 
 hal::Result<Scenario> parse_scenario(std::string_view yaml_text, const std::filesystem::path& name_for_errors) {
-  const Ctx c{{name_for_errors.string()}};
-  try {
-    const YAML::Node root = YAML::Load(std::string(yaml_text));
-    if (!root.IsMap()) return hal::make_error(ErrorKind::invalid_argument, c.file + ": expected a YAML map at the top");
-    Scenario s = parse(c, root);
-    s.file = name_for_errors;
-    return s;
-  } catch (const ParseError& e) {
-    return hal::make_error(ErrorKind::invalid_argument, e.message);
-  } catch (const YAML::Exception& e) {
-    return hal::make_error(ErrorKind::invalid_argument,
-                           fmt::format("{}:{}: YAML: {}", c.file, e.mark.line + 1, e.msg));
-  }
+  return config::parse_document<Scenario>(yaml_text, name_for_errors.string(),
+                                          [&](const config::Reader& r, const YAML::Node& root) {
+                                            Scenario s = parse(Ctx{r}, root);
+                                            s.file = name_for_errors;
+                                            return s;
+                                          });
 }
 
 hal::Result<Scenario> load_scenario(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) return hal::make_error(ErrorKind::not_found, fmt::format("{}: cannot open scenario file", file.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_scenario(ss.str(), file);
+  const auto text = config::read_text_file(file);
+  if (!text) return hal::make_error(ErrorKind::not_found, fmt::format("{}: cannot open scenario file", file.string()));
+  return parse_scenario(*text, file);
 }
 
 hal::Result<Scenario> find_scenario(std::string_view name_or_file, const std::vector<std::filesystem::path>& search_dirs) {

@@ -73,7 +73,7 @@ TEST_CASE("faults: a bad entry names the file, the index and the key") {
              Catch::Contains("f.yaml:2: faults[0].kind: 'melt' is no dynamixel fault (known: drop, corrupt"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: toaster, kind: drop}"),
              Catch::Contains("faults[0].device: 'toaster' is no device"));
-  CHECK_THAT(fault_error("{at: -1, unit: S1, device: lidar, kind: hang}"), Catch::Contains("faults[0].at: must be >= 0"));
+  CHECK_THAT(fault_error("{at: -1, unit: S1, device: lidar, kind: hang}"), Catch::Contains("f.yaml:2: faults[0].at: must be >= 0, got -1"));
   CHECK_THAT(fault_error("{at: x, unit: S1, device: lidar, kind: hang}"), Catch::Contains("faults[0].at: expected a number, got 'x'"));
   CHECK_THAT(fault_error("{unit: S1, device: lidar, kind: hang}"), Catch::Contains("faults[0].at: missing"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: unplug}"), Catch::Contains("faults[0].duration: missing"));
@@ -91,7 +91,7 @@ TEST_CASE("faults: a bad entry names the file, the index and the key") {
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: freeze}"),
              Catch::Contains("'freeze' is no camera fault (known: drop, unplug, queue-error, stall)"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: lidar, kind: hang, when: 3}"),
-             Catch::Contains("faults[0].when: unknown key"));
+             Catch::Contains("f.yaml:2: faults[0].when: unknown key (known: at, unit"));
   auto second = sim::parse_faults("faults:\n  - {at: 1, unit: S1, device: lidar, kind: hang}\n  - {at: 2, unit: S1, device: lidar}\n",
                                   "g.yaml");
   REQUIRE_FALSE(second.ok());

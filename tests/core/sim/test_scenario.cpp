@@ -103,6 +103,13 @@ TEST_CASE("scenario: errors name the file, the line and the key") {
   CHECK_THAT(error_of("name: x\nexperiment: {kind: inter_calibration, known: S1, unknown: S2, measurement_counts: [1]}\n"),
              Catch::Contains("experiment.known: 'S1' is no unit or landmark"));
   CHECK_THAT(error_of("name: x\nworld: {tile_mm: 300}\n"), Catch::Contains("world.tile_mm"));
+  CHECK_THAT(error_of("name: x\nworld:\n  camera: {hfov_deg: 200}\n"),
+             Catch::Contains("bad.yaml:3: world.camera.hfov_deg: must be in (1, 179), got 200"));
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, camera_latency_ms: 900}\n"),
+             Catch::Contains("bad.yaml:3: units[0].camera_latency_ms: must be in [0, 500], got 900"));
+  CHECK_THAT(error_of("name: x\ndeployment:\n  loss: 0.9\n"), Catch::Contains("bad.yaml:3: deployment.loss: must be in [0, 0.5]"));
+  CHECK_THAT(error_of("name: x\nworld:\n  room: {x_min: 0, y_min: 0, x_max: 1, y_max: 1, wal: red}\n"),
+             Catch::Contains("bad.yaml:3: world.room.wal: unknown key"));
   CHECK_THAT(error_of("name: x\nunits: [\n"), Catch::Contains("bad.yaml"));
   CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, pose: [0, 0, zero]}\n"), Catch::Contains("units[0].pose[2]: expected a number"));
   auto missing = find_scenario("no-such", {kDir});
