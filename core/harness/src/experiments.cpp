@@ -51,12 +51,8 @@ std::vector<Part> run_parts(std::size_t n, int threads, const std::function<Part
 
 HarnessOptions harness_options(const sim::Scenario& sc, const RunOptions& o, std::uint64_t seed) {
   HarnessOptions h;
-  h.plugin = o.plugin;
-  h.plugin_params = o.plugin_params;
+  static_cast<StackOptions&>(h) = o;
   h.seed = seed;
-  h.realtime = o.realtime;
-  h.camera_latency_calibrated = o.camera_latency_calibrated;
-  h.log = o.log;
   if (o.window_s > 0) h.window_s = o.window_s;
   h.deployment = o.deployment ? *o.deployment : sc.deployment;
   h.faults = sc.faults;  // the scenario's, then the run's (swarmloc sim --faults)

@@ -39,16 +39,33 @@ struct UnitPlan {
   bool require_schedule = true;
 };
 
-struct HarnessOptions {
-  std::string plugin = "gaussian";
-  std::string plugin_params = "{}";
-  std::uint64_t seed = 1;
+// What every simulated run of the stack is told, one Harness's and a whole scenario run's
+// alike (RunOptions adds how a scenario is run, HarnessOptions how one world is built).
+struct StackOptions {
+  // The base's estimator and its params (JSON). HarnessOptions: the plugin opened;
+  // RunOptions: empty = the scenario's `estimator:` (else gaussian), see resolve_estimator.
+  std::string plugin;
+  std::string plugin_params;
   bool realtime = false;
-  double exposure_ms = 10.0;
   // Each unit's camera.latency_ms is its camera's true stamp delay (exposure/2 + latency), as
   // if it had run `swarmloc camera latency`; false leaves it absent: the runtime believes the
   // driver's start-of-exposure flag, as every unit did before that calibration existed.
   bool camera_latency_calibrated = true;
+  runtime::LogSink log = runtime::null_sink();
+  // Injected at their world times while run_until steps (fault_injector.hpp); every fault
+  // must name a planned unit. RunOptions: on top of the scenario's `faults:`.
+  std::vector<sim::FaultSpec> faults;
+};
+
+// The seed and window are the run's own here (a scenario run may leave both to the scenario
+// and the experiment: RunOptions).
+struct HarnessOptions : StackOptions {
+  HarnessOptions() {
+    plugin = "gaussian";
+    plugin_params = "{}";
+  }
+  std::uint64_t seed = 1;
+  double exposure_ms = 10.0;
   double target_timeout_s = 20.0;
   // The base's sliding window (BaseConfig::window_s). The static experiments choose their own
   // measurement sets, so their window is unbounded; a moving swarm needs a short one, or
@@ -57,10 +74,6 @@ struct HarnessOptions {
   // The base re-chooses targets from its estimates (the moving swarm); plans then list every
   // target a unit can detect, in order of preference (the first ones are the initial plan).
   base::AssignmentConfig assignment;
-  runtime::LogSink log = runtime::null_sink();
-  // Injected at their world times while run_until steps (fault_injector.hpp); every fault
-  // must name a planned unit.
-  std::vector<sim::FaultSpec> faults;
   // Clocks and network of separate machines (scenario `deployment:`); ideal() = one clock.
   sim::DeploymentSpec deployment;
 };
@@ -143,15 +156,8 @@ class Harness {
   hal::TimePoint next_sync_sample_{};
 };
 
-struct RunOptions {
+struct RunOptions : StackOptions {
   std::optional<std::uint64_t> seed;  // overrides the scenario's
-  // The base's estimator: empty = the scenario's `estimator:` (else gaussian). A plugin other
-  // than the scenario's starts from empty params (the scenario's are for its own plugin);
-  // non-empty plugin_params replace the params either way.
-  std::string plugin;
-  std::string plugin_params;
-  bool realtime = false;
-  bool camera_latency_calibrated = true;  // HarnessOptions::camera_latency_calibrated
   // Smoke tests: keep every n-th grid position / trial / speed, and cap measurement counts.
   int subsample = 1;
   int max_measurements = 0;  // 0 = as the scenario says
@@ -160,9 +166,6 @@ struct RunOptions {
   // experiments, kSwarmWindowS for the moving swarm).
   double window_s = 0;
   std::function<void(double fraction, const std::string& what)> progress;
-  runtime::LogSink log = runtime::null_sink();
-  // Faults injected on top of the scenario's `faults:` (each trial's world gets them all).
-  std::vector<sim::FaultSpec> faults;
   // Overrides the scenario's `deployment:` (swarmloc sim --deployment ideal).
   std::optional<sim::DeploymentSpec> deployment;
 };
