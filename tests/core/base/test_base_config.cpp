@@ -101,3 +101,15 @@ TEST_CASE("the transport section is read and checked identically in unit.yaml an
     CHECK(without_place(ue.error().message) == without_place(be.error().message));
   }
 }
+
+TEST_CASE("the shipped configs/ files are accepted by the reader") {
+  const std::filesystem::path dir = std::filesystem::path(SWARMLOC_SOURCE_DIR) / "configs";
+  auto b = base::load_base_config(dir / "base.yaml");
+  INFO((b ? std::string() : b.error().message));
+  CHECK(b.ok());
+  for (const char* name : {"unit-S1.yaml", "unit-S2.yaml", "unit-jetson.yaml"}) {
+    auto u = runtime::load_unit_config(dir / name);
+    INFO(name << ": " << (u ? std::string() : u.error().message));
+    CHECK(u.ok());
+  }
+}
