@@ -6,6 +6,7 @@
 add_library(swarmloc_core INTERFACE)
 add_subdirectory(accuracy)
 add_subdirectory(base)
+add_subdirectory(config)
 add_subdirectory(control)
 add_subdirectory(estimation)
 add_subdirectory(estimator)
