@@ -155,3 +155,44 @@ TEST_CASE("render: the floor shows the 304.8 mm tile lines below the horizon, da
   cv::minMaxLoc(channels[1], nullptr, &max_sat);
   CHECK(max_sat < 60);
 }
+
+namespace {
+// FNV-1a over every byte of a frame.
+std::uint64_t checksum(const std::vector<std::uint8_t>& bytes) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (std::uint8_t b : bytes) h = (h ^ b) * 1099511628211ULL;
+  return h;
+}
+}  // namespace
+
+TEST_CASE("render: frames are pixel-identical to the recorded ones (tiles, occlusion, shading, noise, both formats)") {
+  // Recorded from the renderer before its painting primitives were shared with
+  // vision::render_scene: a refactoring of the renderer must not move one pixel.
+  World w = scene();
+  UnitSpec s2;
+  s2.id = "S2";
+  s2.pose = {700, 250, 0.35};
+  REQUIRE(w.add_unit(s2).ok());
+  struct Case {
+    const char* unit;
+    double head;
+    PixelFormat format;
+    std::uint64_t expected;
+  };
+  const Case cases[] = {
+      {"S1", 0.0, PixelFormat::bgr24, 0x9c29ee7a949685d5ULL},
+      {"S1", 0.0, PixelFormat::uyvy, 0xff9bd9987c97e24dULL},
+      {"S1", 0.3, PixelFormat::uyvy, 0x601779a40bbc1ba5ULL},
+      {"S1", -0.45, PixelFormat::bgr24, 0xf67f6e985e6588b9ULL},
+      {"S2", -0.2, PixelFormat::uyvy, 0xf792cadcc5ecd57fULL},
+      {"S2", 1.9, PixelFormat::bgr24, 0xba5d6dcec5a0b3c4ULL},
+  };
+  for (const Case& c : cases) {
+    const std::uint32_t bpp = c.format == PixelFormat::uyvy ? 2 : 3;
+    std::vector<std::uint8_t> buf(1920 * 1080 * bpp);
+    std::mt19937_64 rng(42);
+    REQUIRE(w.render(c.unit, c.head, buf, c.format, 1920 * bpp, rng).ok());
+    INFO(c.unit << " head " << c.head << " format " << swarmloc::hal::to_string(c.format));
+    CHECK(checksum(buf) == c.expected);
+  }
+}
