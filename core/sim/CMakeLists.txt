@@ -1,6 +1,7 @@
 # swarmloc_sim: the simulated world (units, robots, landmarks, floor, simulated time), the
 # geometry queries the device simulators need (LiDAR beam cast, camera render), the thesis
-# noise models, scenario files and the report writer.
+# noise models, scenario files and the report writer. The render paints with vision's
+# primitives (vision/paint.hpp).
 add_library(swarmloc_sim
   src/noise.cpp
   src/path.cpp
@@ -13,6 +14,6 @@ target_include_directories(swarmloc_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_sim
   PUBLIC swarmloc_hal
-  PRIVATE swarmloc_estimator yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
+  PRIVATE swarmloc_estimator swarmloc_vision yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
 swarmloc_target(swarmloc_sim)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_sim)

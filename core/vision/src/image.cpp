@@ -5,11 +5,9 @@
 #include <cmath>
 #include <string>
 
-namespace swarmloc::vision {
+#include "swarmloc/vision/paint.hpp"
 
-namespace {
-std::uint8_t sat8(int v) noexcept { return static_cast<std::uint8_t>(std::clamp(v, 0, 255)); }
-}  // namespace
+namespace swarmloc::vision {
 
 int bytes_per_pixel(PixelFormat f) noexcept {
   switch (f) {
@@ -61,23 +59,8 @@ hal::Result<ImageView> view_of(const hal::FrameView& frame) {
 }
 
 Bgr hsv_to_bgr(Hsv c) noexcept {
-  const double h = (c.h % 180) * 2.0 / 60.0;  // sector 0..6
-  const double s = c.s / 255.0;
-  const double v = c.v / 255.0;
-  const int sector = static_cast<int>(std::floor(h)) % 6;
-  const double f = h - std::floor(h);
-  const double p = v * (1 - s), q = v * (1 - s * f), tt = v * (1 - s * (1 - f));
-  double r = v, g = tt, b = p;
-  switch (sector) {
-    case 0: r = v; g = tt; b = p; break;
-    case 1: r = q; g = v; b = p; break;
-    case 2: r = p; g = v; b = tt; break;
-    case 3: r = p; g = q; b = v; break;
-    case 4: r = tt; g = p; b = v; break;
-    default: r = v; g = p; b = q; break;
-  }
-  return Bgr{sat8(static_cast<int>(std::lround(b * 255))), sat8(static_cast<int>(std::lround(g * 255))),
-             sat8(static_cast<int>(std::lround(r * 255)))};
+  const BgrF f = hsv_to_bgr(c.h % 180, c.s, c.v);
+  return Bgr{sat8(f.b), sat8(f.g), sat8(f.r)};
 }
 
 Yuv bgr_to_yuv(Bgr c) noexcept {
@@ -86,8 +69,7 @@ Yuv bgr_to_yuv(Bgr c) noexcept {
   const double y = 16 + 0.256788 * r + 0.504129 * g + 0.097906 * b;
   const double u = 128 - 0.148223 * r - 0.290993 * g + 0.439216 * b;
   const double v = 128 + 0.439216 * r - 0.367788 * g - 0.071427 * b;
-  return Yuv{sat8(static_cast<int>(std::lround(y))), sat8(static_cast<int>(std::lround(u))),
-             sat8(static_cast<int>(std::lround(v)))};
+  return Yuv{sat8(y), sat8(u), sat8(v)};
 }
 
 hal::Status HsvRange::validate(std::string_view name) const {

@@ -4,14 +4,12 @@
 #include <cmath>
 #include <string>
 
+#include "swarmloc/vision/paint.hpp"
 #include "swarmloc/vision/random.hpp"
 
 namespace swarmloc::vision {
 
 namespace {
-std::uint8_t sat8(double v) {
-  return static_cast<std::uint8_t>(std::clamp(static_cast<int>(std::lround(v)), 0, 255));
-}
 Bgr scale(Bgr c, double f) { return Bgr{sat8(c.b * f), sat8(c.g * f), sat8(c.r * f)}; }
 
 void fill_box(std::vector<Bgr>& row, int y, const ColourBox& b) {
@@ -72,8 +70,7 @@ hal::Result<ImageView> render_scene(const Scene& scene, PixelFormat format,
         for (int x = xa; x <= xb; ++x) {
           const double u = (x - l.cx) / half;  // pixel centre x is at x (see Detection)
           if (std::abs(u) > 1.0) continue;
-          const double lambert = std::sqrt(1.0 - u * u);
-          row[static_cast<std::size_t>(x)] = scale(base, 1.0 - l.shading + l.shading * lambert);
+          row[static_cast<std::size_t>(x)] = scale(base, cylinder_shade(u, l.shading));
         }
       }
     }

@@ -1,7 +1,8 @@
-// Synthetic camera frames with a two-colour cylindrical landmark, for the detector tests, the
-// benchmark and the world simulator: a known landmark centre/size, clutter of similar hues,
-// occluders and sensor noise, rendered into a caller-provided frame buffer in any of the
-// uncompressed camera formats.
+// Synthetic camera frames with a two-colour cylindrical landmark, for the detector tests and
+// the benchmark: a known landmark centre/size, clutter of similar hues, occluders and sensor
+// noise, rendered into a caller-provided frame buffer in any of the uncompressed camera
+// formats. (The world simulator's camera draws its 3-D room with sim::World::render, on the
+// same painting primitives: paint.hpp.)
 #pragma once
 
 #include <cstdint>
