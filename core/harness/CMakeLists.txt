@@ -4,7 +4,7 @@
 add_library(swarmloc_harness src/sim_devices.cpp src/harness.cpp src/experiments.cpp src/fault_injector.cpp)
 target_include_directories(swarmloc_harness PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_harness
-  PUBLIC swarmloc_runtime swarmloc_base swarmloc_sim swarmloc_dynamixel swarmloc_lidar_lite_v3
+  PUBLIC swarmloc_runtime swarmloc_base swarmloc_sim swarmloc_dynamixel swarmloc_lidar_lite_v3 swarmloc_camera_sim
          swarmloc_transport swarmloc_hal Threads::Threads
   PRIVATE fmt::fmt nlohmann_json::nlohmann_json)
 swarmloc_target(swarmloc_harness)

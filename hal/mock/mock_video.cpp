@@ -11,8 +11,12 @@ Error unplugged(const std::string& name) {
 }  // namespace
 
 MockVideoSource::MockVideoSource(Clock& clock, std::vector<VideoMode> modes,
-                                 FrameGenerator generator, std::string name)
-    : clock_(clock), modes_(std::move(modes)), generator_(std::move(generator)), name_(std::move(name)) {
+                                 FrameGenerator generator, std::string name, FrameTiming timing)
+    : clock_(clock),
+      modes_(std::move(modes)),
+      generator_(std::move(generator)),
+      name_(std::move(name)),
+      timing_(std::move(timing)) {
   for (auto c : {VideoControl::auto_exposure, VideoControl::exposure_absolute,
                  VideoControl::auto_white_balance, VideoControl::white_balance_temperature,
                  VideoControl::gain, VideoControl::brightness})
@@ -53,12 +57,37 @@ Status MockVideoSource::start(const VideoConfig& config) {
   interval_ = std::chrono::duration_cast<Duration>(
       std::chrono::duration<double>(double(config.interval.numerator) / config.interval.denominator));
   start_time_ = clock_.now();
-  delivered_ = 0;
-  have_sequence_ = false;
-  dropped_indices_.clear();
+  last_index_ = -1;
   streaming_ = true;
   ++starts_;
   return {};
+}
+
+TimePoint MockVideoSource::capture_locked(std::int64_t index) const {
+  return start_time_ + (index + timing_.first_capture) * interval_;
+}
+
+TimePoint MockVideoSource::arrival_locked(std::int64_t index) const {
+  const TimePoint t = capture_locked(index);
+  return timing_.arrival_delay ? t + std::max(Duration{}, timing_.arrival_delay(index)) : t;
+}
+
+// The newest frame in by `now` (last_index_ if none since): down from the newest captured one,
+// the first whose arrival is past.
+std::int64_t MockVideoSource::newest_arrived_locked(TimePoint now) const {
+  std::int64_t k = (now - start_time_) / interval_ - timing_.first_capture;
+  while (k > last_index_ && arrival_locked(k) > now) --k;
+  return std::max(k, last_index_);
+}
+
+// A blocking wait that found no frame returns at its deadline, like a poll() that saw nothing.
+Result<FrameView> MockVideoSource::wait_out(std::unique_lock<std::mutex>& lock, TimePoint now,
+                                            TimePoint deadline) {
+  if (now < deadline) {
+    lock.unlock();
+    clock_.sleep_until(deadline);
+  }
+  return make_error(ErrorKind::timeout, name_ + ": no frame before the deadline");
 }
 
 Result<FrameView> MockVideoSource::next_frame(TimePoint deadline) {
@@ -66,74 +95,45 @@ Result<FrameView> MockVideoSource::next_frame(TimePoint deadline) {
   if (disconnected_) return unplugged(name_);
   if (!streaming_) return make_error(ErrorKind::invalid_argument, name_ + ": not streaming");
   if (queue_error_) restart_stream_locked();
+  std::uint32_t lost = 0;  // since the previous frame handed out
   for (;;) {
     const TimePoint now = clock_.now();
-    if (stalled_) {
-      if (now < deadline) {
-        lock.unlock();
-        clock_.sleep_until(deadline);
-      }
-      return make_error(ErrorKind::timeout, name_ + ": no frame before the deadline");
+    if (stalled_) return wait_out(lock, now, deadline);
+    const std::int64_t newest = newest_arrived_locked(now);
+    if (newest == last_index_) {  // nothing new yet: wait for the next frame to arrive
+      const TimePoint next = arrival_locked(last_index_ + 1);
+      if (next > deadline) return wait_out(lock, now, deadline);
+      lock.unlock();
+      clock_.sleep_until(next);
+      lock.lock();
+      if (disconnected_) return unplugged(name_);
+      continue;
     }
-    // frame k (k >= 1) is captured at start + k * interval
-    const std::int64_t newest = (now - start_time_) / interval_;
-    if (newest > delivered_) {
-      // queued frames older than the newest are drained unprocessed; dropped ones never existed
-      for (std::int64_t k = delivered_ + 1; k <= newest; ++k) {
-        if (drop_pending_ > 0) {
-          --drop_pending_;
-          dropped_indices_.push_back(k);
-        }
-      }
-      std::int64_t pick = newest;
-      while (pick > delivered_ &&
-             std::find(dropped_indices_.begin(), dropped_indices_.end(), pick) != dropped_indices_.end())
-        --pick;
-      if (pick <= delivered_) {
-        delivered_ = newest;
-        continue;  // everything new was lost: wait for the next one
-      }
-      std::uint32_t skipped = 0;
-      for (std::int64_t k = delivered_ + 1; k < pick; ++k)
-        if (std::find(dropped_indices_.begin(), dropped_indices_.end(), k) == dropped_indices_.end()) ++skipped;
-      delivered_ = newest;
-      const auto seq = static_cast<std::uint32_t>(pick - 1);  // V4L2 sequences start at 0
-      const TimePoint t = start_time_ + pick * interval_;
-      SWARMLOC_TRY(generator_(seq, t, config_, frame_));
-      FrameView v;
-      v.data = frame_.data;
-      v.format = config_.format;
-      v.width = config_.width;
-      v.height = config_.height;
-      v.stride = frame_.stride;
-      v.timestamp = t;
-      v.sequence = seq;
-      // gaps in the sequence = frames lost; drained-but-existing frames are stale, not lost
-      const std::uint32_t gap = have_sequence_ ? seq - last_sequence_ - 1 : seq;
-      v.dropped_before = gap - skipped;
-      stats_.dropped += v.dropped_before;
-      stats_.skipped_stale += skipped;
-      ++stats_.frames;
-      last_sequence_ = seq;
-      have_sequence_ = true;
-      dropped_indices_.erase(std::remove_if(dropped_indices_.begin(), dropped_indices_.end(),
-                                            [&](std::int64_t k) { return k <= pick; }),
-                             dropped_indices_.end());
-      return v;
-    }
-    const TimePoint next = start_time_ + (delivered_ + 1) * interval_;
-    if (next > deadline) {
-      if (now < deadline) {
-        lock.unlock();
-        clock_.sleep_until(deadline);
-      }
-      return make_error(ErrorKind::timeout, name_ + ": no frame before the deadline");
-    }
-    lock.unlock();
-    clock_.sleep_until(next);
-    lock.lock();
-    if (disconnected_) return unplugged(name_);
+    // queued frames older than the newest are drained unprocessed
+    stats_.skipped_stale += static_cast<std::uint64_t>(newest - last_index_ - 1);
+    last_index_ = newest;
+    if (drop_pending_ == 0) return deliver_locked(newest, lost);
+    --drop_pending_;
+    ++lost;
+    ++stats_.dropped;
   }
+}
+
+Result<FrameView> MockVideoSource::deliver_locked(std::int64_t index, std::uint32_t lost) {
+  const auto seq = static_cast<std::uint32_t>(index);  // V4L2 sequences start at 0
+  SWARMLOC_TRY(generator_(seq, capture_locked(index), config_, frame_));
+  FrameView v;
+  v.data = frame_.data;
+  v.format = config_.format;
+  v.width = config_.width;
+  v.height = config_.height;
+  v.stride = frame_.stride;
+  v.timestamp = arrival_locked(index);
+  v.timestamp_source = timing_.timestamp_source;
+  v.sequence = seq;
+  v.dropped_before = lost;
+  ++stats_.frames;
+  return v;
 }
 
 void MockVideoSource::stop() {
@@ -146,9 +146,7 @@ void MockVideoSource::stop() {
 void MockVideoSource::restart_stream_locked() {
   queue_error_ = false;
   start_time_ = clock_.now();
-  delivered_ = 0;
-  have_sequence_ = false;
-  dropped_indices_.clear();
+  last_index_ = -1;
   ++stats_.stream_restarts;
 }
 
@@ -196,6 +194,14 @@ void MockVideoSource::stall() {
 void MockVideoSource::reconnect() {
   std::lock_guard lock(mutex_);
   disconnected_ = false;
+}
+bool MockVideoSource::disconnected() const {
+  std::lock_guard lock(mutex_);
+  return disconnected_;
+}
+bool MockVideoSource::stalled() const {
+  std::lock_guard lock(mutex_);
+  return stalled_;
 }
 bool MockVideoSource::streaming() const {
   std::lock_guard lock(mutex_);

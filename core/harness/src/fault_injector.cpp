@@ -147,8 +147,8 @@ hal::Status FaultInjector::inject(Harness& h, FaultRecord& r) {
       d.lidar_twin().inject({lidar::sim::FaultKind::nack_every, static_cast<std::uint64_t>(r.spec.every)});
       break;
     case FaultType::lidar_stuck_busy: d.lidar_twin().inject({lidar::sim::FaultKind::stuck_busy, 0}); break;
-    case FaultType::camera_drop: d.camera().drop_frames(n); break;
-    case FaultType::camera_unplug: d.camera().set_unplugged(true); break;
+    case FaultType::camera_drop: d.camera().drop_next(static_cast<std::uint32_t>(n)); break;
+    case FaultType::camera_unplug: d.camera().disconnect(); break;
     case FaultType::camera_queue_error: d.camera().queue_error(); break;
     case FaultType::camera_stall: d.camera().stall(); break;
     case FaultType::process_restart: SWARMLOC_TRY(h.restart_unit(r.spec.unit)); break;
@@ -158,7 +158,7 @@ hal::Status FaultInjector::inject(Harness& h, FaultRecord& r) {
 
 void FaultInjector::end(Harness& h, FaultRecord& r) {
   auto& d = h.devices(r.spec.unit);
-  if (r.spec.type == FaultType::camera_unplug) d.camera().set_unplugged(false);
+  if (r.spec.type == FaultType::camera_unplug) d.camera().reconnect();
   // The twin has no per-fault removal: this also disarms a hang/stuck-busy injected meanwhile.
   if (r.spec.type == FaultType::lidar_nack_every) d.lidar_twin().clear_faults();
 }

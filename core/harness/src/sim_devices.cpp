@@ -1,7 +1,5 @@
 #include "swarmloc/harness/sim_devices.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -21,144 +19,6 @@ using hal::ErrorKind;
 constexpr double kFiringWindowS = 0.060;
 
 }  // namespace
-
-// ---- camera ---------------------------------------------------------------------------------
-
-SimCamera::SimCamera(sim::World& world, hal::ManualClock& clock, std::string unit,
-                     std::function<double(hal::TimePoint)> head_angle_at, Timing timing, std::uint64_t seed)
-    : world_(world),
-      clock_(clock),
-      unit_(std::move(unit)),
-      head_angle_at_(std::move(head_angle_at)),
-      timing_(timing),
-      seed_(seed),
-      rng_(seed) {
-  using C = hal::VideoControl;
-  controls_[static_cast<std::size_t>(C::auto_exposure)] = 1;
-  controls_[static_cast<std::size_t>(C::exposure_absolute)] = static_cast<std::int32_t>(std::lround(timing_.exposure_ms * 10));
-  controls_[static_cast<std::size_t>(C::auto_white_balance)] = 1;
-  controls_[static_cast<std::size_t>(C::white_balance_temperature)] = 4600;
-}
-
-hal::Duration SimCamera::stamp_delay(std::int64_t index) const {
-  // Drawn from the frame's index, not in delivery order: a frame's stamp is the same whenever
-  // (and whether) the host asks for it.
-  std::mt19937_64 g(seed_ ^ (static_cast<std::uint64_t>(index) * 0x9e3779b97f4a7c15ULL));
-  const double jitter = timing_.latency_jitter_ms > 0 ? std::normal_distribution<double>(0.0, timing_.latency_jitter_ms)(g) : 0.0;
-  const double ms = timing_.exposure_ms / 2 + std::max(0.0, timing_.latency_ms + jitter);
-  return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(ms));
-}
-
-hal::Result<std::vector<hal::VideoMode>> SimCamera::modes() {
-  hal::VideoMode m;
-  m.format = hal::PixelFormat::uyvy;  // the See3CAM_130's uncompressed format
-  m.width = world_.camera().width;
-  m.height = world_.camera().height;
-  m.intervals = {{1, 30}};
-  return std::vector<hal::VideoMode>{m};
-}
-
-hal::Status SimCamera::start(const hal::VideoConfig& config) {
-  if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
-  if (config.width != world_.camera().width || config.height != world_.camera().height)
-    return hal::make_error(ErrorKind::unsupported,
-                           fmt::format("{}: {}x{} not offered (the world camera is {}x{})", describe(), config.width,
-                                       config.height, world_.camera().width, world_.camera().height));
-  config_ = config;
-  config_.format = hal::PixelFormat::uyvy;
-  buffer_.assign(static_cast<std::size_t>(config_.width) * config_.height * 2, 0);
-  streaming_ = true;
-  stalled_ = false;  // opened again: the driver submits its transfers anew
-  queue_error_pending_ = false;
-  restart_stream();
-  return {};
-}
-
-// STREAMON: a new frame grid from now, sequence numbers from 0 (as uvcvideo counts them).
-void SimCamera::restart_stream() {
-  start_ = clock_.now();
-  last_index_ = -1;
-  sequence_ = 0;
-}
-
-// A blocking wait that found no frame returns at its deadline.
-hal::Result<hal::FrameView> SimCamera::wait_out(hal::TimePoint deadline) {
-  if (deadline > clock_.now()) clock_.advance_to(deadline);
-  return hal::make_error(ErrorKind::timeout, describe() + ": no frame before the deadline");
-}
-
-hal::Result<hal::FrameView> SimCamera::next_frame(hal::TimePoint deadline) {
-  if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
-  if (!streaming_) return hal::make_error(ErrorKind::invalid_argument, describe() + ": not streaming");
-  if (stalled_) return wait_out(deadline);  // nothing arrives
-  if (queue_error_pending_) {  // EIO from DQBUF: STREAMOFF, every buffer queued again, STREAMON
-    queue_error_pending_ = false;
-    ++stats_.stream_restarts;
-    restart_stream();
-  }
-  const hal::Duration mean_delay =
-      std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(mean_stamp_delay_ms()));
-  auto delivered = [&](std::int64_t k) { return mid_exposure(k) + stamp_delay(k); };
-  std::int64_t index = 0;
-  for (;;) {
-    const auto now = clock_.now();
-    // The newest frame whose first payload has reached the host: from the mean delay one
-    // frame too late at most (the jitter is far below a frame), then back to the first one in.
-    index = std::max<std::int64_t>(-1, (now - start_ + kFrame - mean_delay) / kFrame);
-    while (index >= 0 && delivered(index) > now) --index;
-    if (index <= last_index_) {  // no new frame yet: wait for the next one
-      const hal::TimePoint next = delivered(last_index_ + 1);
-      if (next > deadline) return wait_out(deadline);
-      clock_.advance_to(next);
-      index = last_index_ + 1;
-    }
-    if (last_index_ >= 0 && index > last_index_ + 1) stats_.skipped_stale += static_cast<std::uint64_t>(index - last_index_ - 1);
-    last_index_ = index;
-    if (drop_pending_ == 0) break;
-    // A lost frame: it existed (its sequence number is gone) but never reaches the host.
-    --drop_pending_;
-    ++sequence_;
-    ++stats_.dropped;
-  }
-  // The image shows the head and the world at its mid-exposure instant, which is past by now.
-  const hal::TimePoint mid = mid_exposure(index);
-  const double head = head_angle_at_(mid);
-  const std::uint32_t stride = config_.width * 2;
-  world_.set_look_back(clock_.now() - mid);
-  const auto rendered = world_.render(unit_, head, buffer_, hal::PixelFormat::uyvy, stride, rng_);
-  world_.set_look_back({});
-  SWARMLOC_TRY(rendered);
-  ++stats_.frames;
-  hal::FrameView f;
-  f.data = buffer_;
-  f.format = hal::PixelFormat::uyvy;
-  f.width = config_.width;
-  f.height = config_.height;
-  f.stride = stride;
-  f.timestamp = delivered(index);  // uvcvideo: the host's time at the first payload
-  f.timestamp_source = hal::TimestampSource::start_of_exposure;  // what uvc_queue_init claims
-  f.sequence = ++sequence_;
-  return f;
-}
-
-hal::Status SimCamera::set_control(hal::VideoControl control, std::int32_t value) {
-  if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
-  const auto i = static_cast<std::size_t>(control);
-  if (i >= controls_.size()) return hal::make_error(ErrorKind::unsupported, describe() + ": no such control");
-  if (control == hal::VideoControl::exposure_absolute) {
-    if (value < 1) return hal::make_error(ErrorKind::invalid_argument, describe() + ": exposure below 100 us");
-    timing_.exposure_ms = value / 10.0;
-  }
-  controls_[i] = value;
-  return {};
-}
-
-hal::Result<std::int32_t> SimCamera::get_control(hal::VideoControl control) {
-  if (unplugged_) return hal::make_error(ErrorKind::disconnected, describe() + ": unplugged");
-  const auto i = static_cast<std::size_t>(control);
-  if (i >= controls_.size()) return hal::make_error(ErrorKind::unsupported, describe() + ": no such control");
-  return controls_[i];
-}
 
 // ---- LiDAR seam -----------------------------------------------------------------------------
 
@@ -204,15 +64,34 @@ SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, dou
   lidar_twin_.follow_power_line(power_);
   lidar_bus_ = std::make_unique<WorldLidarBus>(i2c_, [this] { on_acquire(); });
   lidar_ = std::make_unique<lidar::LidarLiteV3>(*lidar_bus_, clock_, lidar::LidarConfig{}, &power_);
-  SimCamera::Timing timing{exposure_ms, spec.noise.camera_latency_ms, spec.noise.camera_latency_jitter_ms};
-  camera_ = std::make_unique<SimCamera>(world, clock_, id_, [this](hal::TimePoint t) { return head_angle_at(t); }, timing,
-                                        seed ^ 0xca3e7a);
+  const camera::sim::UvcCameraSim::Timing timing{exposure_ms, spec.noise.camera_latency_ms,
+                                                 spec.noise.camera_latency_jitter_ms};
+  auto render = [this](std::uint32_t, hal::TimePoint mid, const hal::VideoConfig& c, hal::mock::MockFrame& out) {
+    return render_frame(mid, c, out);
+  };
+  camera_rng_.seed(seed ^ 0xca3e7a);
+  camera_ = std::make_unique<camera::sim::UvcCameraSim>(clock_, world.camera().width, world.camera().height,
+                                                        std::move(render), timing, seed ^ 0xca3e7a,
+                                                        "sim:camera " + id_);
+}
+
+hal::Status SimUnitDevices::render_frame(hal::TimePoint mid, const hal::VideoConfig& config,
+                                         hal::mock::MockFrame& out) {
+  // The image shows the head and the world at its mid-exposure instant, which is past by now.
+  const double head = head_angle_at(mid);
+  out.stride = config.width * 2;
+  out.data.resize(static_cast<std::size_t>(out.stride) * config.height);
+  world_.set_look_back(clock_.now() - mid);
+  const auto rendered = world_.render(id_, head, out.data, hal::PixelFormat::uyvy, out.stride, camera_rng_);
+  world_.set_look_back({});
+  return rendered;
 }
 
 runtime::UnitDevices SimUnitDevices::attach(const runtime::UnitConfig& config) {
   session_.reset();
   camera::VideoFactory open_node = [this]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
-    if (camera_->unplugged()) return hal::make_error(ErrorKind::not_found, camera_->describe() + ": no such device (unplugged)");
+    if (camera_->disconnected())
+      return hal::make_error(ErrorKind::not_found, camera_->describe() + ": no such device (unplugged)");
     return std::unique_ptr<hal::VideoSource>(std::make_unique<hal::BorrowedVideoSource>(*camera_));
   };
   session_ = std::make_unique<runtime::SessionVideoSource>(std::move(open_node), config, clock_);

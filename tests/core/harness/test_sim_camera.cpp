@@ -1,5 +1,6 @@
-// The camera twin's timing: frames stamped the way uvcvideo stamps them (first USB payload),
-// the offset known to the runtime only through its calibrated unit config.
+// The camera twin wired into a world unit (its own tests are in tests/devices/camera): frames
+// stamped the way uvcvideo stamps them (first USB payload), the offset known to the runtime
+// only through its calibrated unit config.
 #include <catch2/catch.hpp>
 
 #include <chrono>
@@ -51,22 +52,6 @@ TEST_CASE("sim camera: a frame is stamped exposure/2 + the camera latency after 
     CHECK(f->timestamp_source == hal::TimestampSource::start_of_exposure);  // what uvcvideo claims
   }
   CHECK(cam.mean_stamp_delay_ms() == Approx(45.0));
-}
-
-TEST_CASE("sim camera: the latency jitters per frame around its mean, the same for a frame however it is asked for") {
-  auto world = world_with_s1(25.0, 2.0);
-  harness::SimUnitDevices dev(world, *world.unit("S1"), 10.0, 7);
-  double sum = 0, sum2 = 0;
-  constexpr int n = 400;
-  for (int k = 0; k < n; ++k) {
-    const double ms = std::chrono::duration<double, std::milli>(dev.camera().stamp_delay(k)).count();
-    sum += ms;
-    sum2 += ms * ms;
-  }
-  const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
-  CHECK(mean == Approx(30.0).margin(0.4));
-  CHECK(sd == Approx(2.0).margin(0.4));
-  CHECK(dev.camera().stamp_delay(17) == dev.camera().stamp_delay(17));
 }
 
 TEST_CASE("harness: units get the calibrated camera.latency_ms by default, none when uncalibrated") {

@@ -156,12 +156,12 @@ TEST_CASE("a camera that goes away puts the unit in error and it recovers when t
   REQUIRE(rig.rt->configure().ok());
   REQUIRE(rig.rt->activate().ok());
   rig.run_for(1s);
-  rig.dev.camera().set_unplugged(true);
+  rig.dev.camera().disconnect();
   rig.run_for(1s);
   CHECK(rig.rt->state() == runtime::State::error);
   rig.run_for(2s);
   CHECK(rig.rt->state() == runtime::State::error);  // retries fail while unplugged
-  rig.dev.camera().set_unplugged(false);
+  rig.dev.camera().reconnect();
   rig.run_for(2s);
   CHECK(rig.rt->state() == runtime::State::active);
   CHECK(rig.rt->stats().recoveries == 1);

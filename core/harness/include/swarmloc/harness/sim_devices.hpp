@@ -1,7 +1,8 @@
 // The simulated hardware of one world unit, at each device's own protocol level, behind the
 // HAL mocks: the XL430 twin on a SimStream (1 Mbaud, Protocol 2.0 packets),
-// the LIDAR-Lite twin on a MockI2cBus with its POWER_EN line, and a camera that renders the
-// world from the head's current angle. The real drivers (dxl::Xl430, lidar::LidarLiteV3) talk
+// the LIDAR-Lite twin on a MockI2cBus with its POWER_EN line, and the camera twin
+// (camera::sim::UvcCameraSim) whose frames are the world rendered from the head's angle at
+// each frame's mid-exposure instant. The real drivers (dxl::Xl430, lidar::LidarLiteV3) talk
 // to them exactly as to hardware; the wiring to the world happens at two seams only:
 //   - before a render and before a LiDAR acquisition the servo twin's shaft angle is read and
 //     given to World::set_head_angle (the head the camera and the beam turn with);
@@ -10,7 +11,6 @@
 #pragma once
 
 #include <algorithm>
-#include <array>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "swarmloc/camera/sim/uvc_camera_sim.hpp"
 #include "swarmloc/dynamixel/bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_stream.hpp"
@@ -36,79 +37,6 @@
 namespace swarmloc::harness {
 
 inline constexpr std::uint32_t kServoBaud = 1'000'000;  // the thesis units' bus rate
-
-// The camera twin (and its V4L2 source): renders World::render for the newest frame delivered
-// by the deadline (older ones counted as skipped, as the V4L2 backend drains stale buffers). A frame is exposed around its mid-exposure instant on a 30 fps grid and
-// shows the world and the head there; it is stamped and handed out the way uvcvideo does it:
-// at the host's time when its first USB payload arrives, the end of exposure plus the camera's
-// latency later (per frame: latency_ms + N(0, jitter_ms²)), while the buffer claims
-// V4L2_BUF_FLAG_TSTAMP_SRC_SOE. The runtime learns the offset only from calibration.
-class SimCamera final : public hal::VideoSource {
- public:
-  struct Timing {
-    double exposure_ms = 10.0;
-    double latency_ms = 25.0;
-    double latency_jitter_ms = 2.0;
-  };
-  // head_angle_at(t): the head's angle (rad) at an instant no later than the clock's now.
-  SimCamera(sim::World& world, hal::ManualClock& clock, std::string unit,
-            std::function<double(hal::TimePoint)> head_angle_at, Timing timing, std::uint64_t seed);
-  hal::Result<std::vector<hal::VideoMode>> modes() override;
-  hal::Status start(const hal::VideoConfig& config) override;
-  hal::Result<hal::FrameView> next_frame(hal::TimePoint deadline) override;
-  void stop() override { streaming_ = false; }
-  // The UVC controls, kept as set (auto modes on at power-up); the exposure also sets the
-  // exposure the frames are timed with.
-  hal::Status set_control(hal::VideoControl control, std::int32_t value) override;
-  hal::Result<std::int32_t> get_control(hal::VideoControl control) override;
-  [[nodiscard]] hal::VideoStats stats() const override { return stats_; }
-  [[nodiscard]] std::string describe() const override { return "sim:camera " + unit_; }
-  void set_unplugged(bool on) { unplugged_ = on; }  // test face: the camera goes away
-  [[nodiscard]] bool unplugged() const { return unplugged_; }
-  // Test face: the next `n` frames are lost on the way (USB bandwidth, a full queue): their
-  // sequence numbers are used up, so the host sees the gap (VideoStats::dropped).
-  void drop_frames(int n) { drop_pending_ += std::max(0, n); }
-  // Test face: the capture queue goes into error. The next next_frame() does what the V4L2
-  // source does on VIDIOC_DQBUF's EIO: streaming restarted in place (VideoStats::
-  // stream_restarts), the frames in flight lost, sequence numbers from 0 again, the first new
-  // frame one exposure and latency after the restart.
-  void queue_error() { queue_error_pending_ = true; }
-  // Test face: frames stop without an unplug (uvcvideo after a USB transfer error): every
-  // next_frame() waits out its deadline and times out, until the device is stopped and
-  // started again (closed and reopened).
-  void stall() { stalled_ = true; }
-  [[nodiscard]] bool stalled() const { return stalled_; }
-  // Test face: the truth the driver's stamp is late by, stamp − mid-exposure, of frame `index`
-  // (exposure/2 + that frame's latency) and on average.
-  [[nodiscard]] hal::Duration stamp_delay(std::int64_t index) const;
-  [[nodiscard]] double mean_stamp_delay_ms() const { return timing_.exposure_ms / 2 + timing_.latency_ms; }
-
- private:
-  [[nodiscard]] hal::TimePoint mid_exposure(std::int64_t index) const { return start_ + index * kFrame; }
-  void restart_stream();
-  hal::Result<hal::FrameView> wait_out(hal::TimePoint deadline);
-  static constexpr hal::Duration kFrame = std::chrono::nanoseconds(33'333'333);  // ~30 fps (§3.2.1)
-
-  sim::World& world_;
-  hal::ManualClock& clock_;
-  std::string unit_;
-  std::function<double(hal::TimePoint)> head_angle_at_;
-  Timing timing_;
-  std::uint64_t seed_;
-  std::mt19937_64 rng_;
-  hal::VideoConfig config_;
-  bool streaming_ = false;
-  bool unplugged_ = false;
-  std::vector<std::uint8_t> buffer_;
-  std::uint32_t sequence_ = 0;
-  hal::TimePoint start_{};
-  std::int64_t last_index_ = -1;
-  int drop_pending_ = 0;
-  bool queue_error_pending_ = false;
-  bool stalled_ = false;
-  std::array<std::int32_t, 6> controls_{};  // by hal::VideoControl
-  hal::VideoStats stats_;
-};
 
 // The I2C seam between the LiDAR driver and its twin: forwards every transfer to the mock bus
 // and runs `on_acquire` just before an acquisition command reaches the twin.
@@ -163,7 +91,7 @@ class SimUnitDevices {
 
   [[nodiscard]] dxl::Xl430& servo() { return *servo_; }
   [[nodiscard]] lidar::LidarLiteV3& lidar() { return *lidar_; }
-  [[nodiscard]] SimCamera& camera() { return *camera_; }  // the device itself (its test faces)
+  [[nodiscard]] camera::sim::UvcCameraSim& camera() { return *camera_; }  // the twin (its test face)
   // The devices a unit process opens with `config`: the servo, the LiDAR and the camera
   // through a camera session (runtime::SessionVideoSource, as `swarmloc unit` opens a V4L2
   // camera), so the session's reopen after an unplug or a stall runs here too. Each call is a
@@ -192,6 +120,8 @@ class SimUnitDevices {
 
  private:
   void on_acquire();
+  // The camera twin's frame exposed around `mid`: the world and the head then.
+  hal::Status render_frame(hal::TimePoint mid, const hal::VideoConfig& config, hal::mock::MockFrame& out);
 
   sim::World& world_;
   hal::ManualClock& clock_;
@@ -210,7 +140,8 @@ class SimUnitDevices {
   hal::mock::MockGpioLine power_;
   std::unique_ptr<WorldLidarBus> lidar_bus_;
   std::unique_ptr<lidar::LidarLiteV3> lidar_;
-  std::unique_ptr<SimCamera> camera_;
+  std::mt19937_64 camera_rng_;  // the rendered frames' pixel noise
+  std::unique_ptr<camera::sim::UvcCameraSim> camera_;
   std::unique_ptr<runtime::SessionVideoSource> session_;
   std::deque<std::pair<hal::TimePoint, double>> head_history_;
   std::optional<double> last_fire_s_;

@@ -109,7 +109,7 @@ class World {
   // poses, beams and renders are that unit's now; nullptr (the default) is the world clock.
   void set_view_clock(const hal::Clock* clock) { view_ = clock; }
   // Looks at the world this long before the view clock's now: a camera frame delivered late
-  // shows the world at its mid-exposure instant (SimCamera). 0 = now.
+  // shows the world at its mid-exposure instant (the camera twin). 0 = now.
   void set_look_back(hal::Duration d) { look_back_ = d; }
   void advance(hal::Duration dt) { clock_->advance(dt); }
 
