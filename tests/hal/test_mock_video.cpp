@@ -119,3 +119,43 @@ TEST_CASE("mock video controls read back and unknown ones are unsupported") {
   cam.set_supported_controls({VideoControl::exposure_absolute});
   CHECK(cam.set_control(VideoControl::gain, 3).error().kind == ErrorKind::unsupported);
 }
+
+TEST_CASE("mock video: with an arrival delay a frame is handed out, stamped, when it reaches the host") {
+  ManualClock clock;
+  std::vector<TimePoint> captured;
+  auto record = [&](std::uint32_t seq, TimePoint t, const VideoConfig& c, mock::MockFrame& out) {
+    captured.push_back(t);
+    return fill(seq, t, c, out);
+  };
+  mock::FrameTiming timing{0, [](std::int64_t k) { return 20ms + k * 1ms; }, TimestampSource::end_of_frame};
+  mock::MockVideoSource cam(clock, one_mode(), record, "late", timing);
+  REQUIRE(cam.start(cfg()).ok());
+  const TimePoint t0 = clock.now();
+  CHECK(cam.next_frame(t0 + 19ms).error().kind == ErrorKind::timeout);  // exposed, not yet in
+  auto f = cam.next_frame(clock.now() + 1s);
+  REQUIRE(f.ok());
+  CHECK(f->sequence == 0);
+  CHECK(captured.back() == t0);  // first_capture 0: frame 0 at STREAMON
+  CHECK(f->timestamp == t0 + 20ms);
+  CHECK(clock.now() == t0 + 20ms);
+  CHECK(f->timestamp_source == TimestampSource::end_of_frame);
+  auto g = cam.next_frame(clock.now() + 1s);
+  REQUIRE(g.ok());
+  CHECK(g->timestamp == t0 + std::chrono::nanoseconds(33'333'333) + 21ms);
+}
+
+TEST_CASE("mock video: a lost frame is the one the host would have been handed, older queued ones stay stale") {
+  ManualClock clock;
+  mock::MockVideoSource cam(clock, one_mode(), fill);
+  REQUIRE(cam.start(cfg()).ok());
+  REQUIRE(cam.next_frame(clock.now() + 1s).ok());  // sequence 0
+  clock.advance(110ms);                             // 1, 2 and 3 are queued
+  cam.drop_next(1);
+  auto f = cam.next_frame(clock.now() + 1s);
+  REQUIRE(f.ok());
+  CHECK(f->sequence == 4);  // 3 was lost, the host waited for 4
+  CHECK(f->dropped_before == 1);
+  CHECK(cam.stats().skipped_stale == 2);
+  CHECK(cam.stats().dropped == 1);
+  CHECK_FALSE(cam.disconnected());
+}
