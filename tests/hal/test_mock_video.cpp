@@ -127,7 +127,8 @@ TEST_CASE("mock video: with an arrival delay a frame is handed out, stamped, whe
     captured.push_back(t);
     return fill(seq, t, c, out);
   };
-  mock::FrameTiming timing{0, [](std::int64_t k) { return 20ms + k * 1ms; }, TimestampSource::end_of_frame};
+  mock::FrameTiming timing{0, [](std::int64_t k) { return 20ms + k * 1ms; },
+                           TimestampSource::end_of_frame};
   mock::MockVideoSource cam(clock, one_mode(), record, "late", timing);
   REQUIRE(cam.start(cfg()).ok());
   const TimePoint t0 = clock.now();

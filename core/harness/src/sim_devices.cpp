@@ -66,13 +66,12 @@ SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, dou
   lidar_ = std::make_unique<lidar::LidarLiteV3>(*lidar_bus_, clock_, lidar::LidarConfig{}, &power_);
   const camera::sim::UvcCameraSim::Timing timing{exposure_ms, spec.noise.camera_latency_ms,
                                                  spec.noise.camera_latency_jitter_ms};
-  auto render = [this](std::uint32_t, hal::TimePoint mid, const hal::VideoConfig& c, hal::mock::MockFrame& out) {
-    return render_frame(mid, c, out);
-  };
+  auto render = [this](std::uint32_t, hal::TimePoint mid, const hal::VideoConfig& c,
+                       hal::mock::MockFrame& out) { return render_frame(mid, c, out); };
   camera_rng_.seed(seed ^ 0xca3e7a);
-  camera_ = std::make_unique<camera::sim::UvcCameraSim>(clock_, world.camera().width, world.camera().height,
-                                                        std::move(render), timing, seed ^ 0xca3e7a,
-                                                        "sim:camera " + id_);
+  camera_ = std::make_unique<camera::sim::UvcCameraSim>(
+      clock_, world.camera().width, world.camera().height, std::move(render), timing,
+      seed ^ 0xca3e7a, "sim:camera " + id_);
 }
 
 hal::Status SimUnitDevices::render_frame(hal::TimePoint mid, const hal::VideoConfig& config,
@@ -82,7 +81,8 @@ hal::Status SimUnitDevices::render_frame(hal::TimePoint mid, const hal::VideoCon
   out.stride = config.width * 2;
   out.data.resize(static_cast<std::size_t>(out.stride) * config.height);
   world_.set_look_back(clock_.now() - mid);
-  const auto rendered = world_.render(id_, head, out.data, hal::PixelFormat::uyvy, out.stride, camera_rng_);
+  const auto rendered =
+      world_.render(id_, head, out.data, hal::PixelFormat::uyvy, out.stride, camera_rng_);
   world_.set_look_back({});
   return rendered;
 }

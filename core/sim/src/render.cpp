@@ -20,7 +20,9 @@ namespace {
 using vision::BgrF;
 using vision::sat8;
 
-BgrF to_bgr(Hsv c, double value_scale = 1.0) { return vision::hsv_to_bgr(c.h, c.s, c.v, value_scale); }
+BgrF to_bgr(Hsv c, double value_scale = 1.0) {
+  return vision::hsv_to_bgr(c.h, c.s, c.v, value_scale);
+}
 
 // The thesis lab's floor: 304.8 mm (1 ft) tiles (§5.1.1 places the landmark on their grid),
 // their joints a few millimetres of slightly darker grout. Only the value drops, hue and the
@@ -35,7 +37,8 @@ constexpr double kCylinderEdgeDarkening = 0.4;
 
 // BT.601 limited range, what OpenCV's COLOR_YUV2BGR_UYVY inverts.
 std::array<std::uint8_t, 3> to_yuv(BgrF c) {
-  return {sat8(16 + 0.257 * c.r + 0.504 * c.g + 0.098 * c.b), sat8(128 - 0.148 * c.r - 0.291 * c.g + 0.439 * c.b),
+  return {sat8(16 + 0.257 * c.r + 0.504 * c.g + 0.098 * c.b),
+          sat8(128 - 0.148 * c.r - 0.291 * c.g + 0.439 * c.b),
           sat8(128 + 0.439 * c.r - 0.368 * c.g - 0.071 * c.b)};
 }
 
@@ -44,24 +47,30 @@ struct Frame {
   std::span<std::uint8_t> bytes;
   hal::PixelFormat format;
   std::uint32_t stride, width, height, bpp;
-  [[nodiscard]] std::uint8_t* row(std::uint32_t v) const { return bytes.data() + static_cast<std::size_t>(v) * stride; }
+  [[nodiscard]] std::uint8_t* row(std::uint32_t v) const {
+    return bytes.data() + static_cast<std::size_t>(v) * stride;
+  }
 };
 
-hal::Result<Frame> frame_of(std::span<std::uint8_t> buffer, hal::PixelFormat format, std::uint32_t stride,
-                            std::uint32_t W, std::uint32_t H) {
+hal::Result<Frame> frame_of(std::span<std::uint8_t> buffer, hal::PixelFormat format,
+                            std::uint32_t stride, std::uint32_t W, std::uint32_t H) {
   using hal::ErrorKind;
   std::uint32_t bpp = 0;
-  if (format == hal::PixelFormat::uyvy) bpp = 2;
-  else if (format == hal::PixelFormat::bgr24) bpp = 3;
+  if (format == hal::PixelFormat::uyvy)
+    bpp = 2;
+  else if (format == hal::PixelFormat::bgr24)
+    bpp = 3;
   else
-    return hal::make_error(ErrorKind::unsupported,
-                           fmt::format("render: pixel format {} unsupported (uyvy, bgr24)", hal::to_string(format)));
+    return hal::make_error(
+        ErrorKind::unsupported,
+        fmt::format("render: pixel format {} unsupported (uyvy, bgr24)", hal::to_string(format)));
   if (stride < W * bpp)
-    return hal::make_error(ErrorKind::invalid_argument, fmt::format("render: stride {} < {} bytes per row", stride, W * bpp));
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("render: stride {} < {} bytes per row", stride, W * bpp));
   if (buffer.size() < static_cast<std::size_t>(stride) * H)
     return hal::make_error(ErrorKind::invalid_argument,
-                           fmt::format("render: buffer of {} bytes, {}x{} needs {}", buffer.size(), W, H,
-                                       static_cast<std::size_t>(stride) * H));
+                           fmt::format("render: buffer of {} bytes, {}x{} needs {}", buffer.size(),
+                                       W, H, static_cast<std::size_t>(stride) * H));
   return Frame{buffer, format, stride, W, H, bpp};
 }
 
@@ -109,16 +118,19 @@ void paint_background(const Frame& fr, const Room& room, const View& view) {
 // pixel, and from row to row by dz/dv·(fwd + x_n·left). A line covers a pixel by the grout
 // width over the pixel's footprint across it, which fades the far lines instead of aliasing
 // them.
-void paint_row_lines(const Frame& fr, std::uint8_t* row, const View& view, int axis, double z, double dz_dv,
-                     BgrF floor_bgr) {
+void paint_row_lines(const Frame& fr, std::uint8_t* row, const View& view, int axis, double z,
+                     double dz_dv, BgrF floor_bgr) {
   const double W = fr.width, f = view.f, cx = view.cx;
-  const double dir_fwd[2] = {view.ca, view.sa}, dir_left[2] = {-view.sa, view.ca}, cam[2] = {view.x, view.y};
-  const double p0 = cam[axis] + z * dir_fwd[axis] + z * (cx - 0.5) / f * dir_left[axis];  // at u = 0
-  const double g = -z / f * dir_left[axis];                                           // per pixel
+  const double dir_fwd[2] = {view.ca, view.sa}, dir_left[2] = {-view.sa, view.ca},
+               cam[2] = {view.x, view.y};
+  const double p0 =
+      cam[axis] + z * dir_fwd[axis] + z * (cx - 0.5) / f * dir_left[axis];  // at u = 0
+  const double g = -z / f * dir_left[axis];                                 // per pixel
   const double span_lo = std::min(p0, p0 + g * W), span_hi = std::max(p0, p0 + g * W);
   // The row's footprint across the line, at its smallest (image centre) and largest (edge).
   const double foot_min = dz_dv * std::abs(dir_fwd[axis]);
-  const double foot_max = dz_dv * (std::abs(dir_fwd[axis]) + 0.5 * W / f * std::abs(dir_left[axis]));
+  const double foot_max =
+      dz_dv * (std::abs(dir_fwd[axis]) + 0.5 * W / f * std::abs(dir_left[axis]));
   if (kGroutMm / (std::abs(g) + foot_min) < kMinCoverage) return;
   const auto k0 = static_cast<long>(std::ceil((span_lo - foot_max) / kTileMm));
   const auto k1 = static_cast<long>(std::floor((span_hi + foot_max) / kTileMm));
@@ -139,8 +151,10 @@ void paint_row_lines(const Frame& fr, std::uint8_t* row, const View& view, int a
     if (coverage < kMinCoverage) continue;
     const double shade = 1.0 - kGroutDarkening * std::min(1.0, coverage);
     const BgrF grout{floor_bgr.b * shade, floor_bgr.g * shade, floor_bgr.r * shade};
-    const long first = std::max(0L, std::lround(u_lo)), last = std::min(static_cast<long>(fr.width) - 1, std::lround(u_hi) - 1);
-    for (long u = first; u <= last; ++u) put_pixel(row, static_cast<std::uint32_t>(u), fr.format, grout);
+    const long first = std::max(0L, std::lround(u_lo)),
+               last = std::min(static_cast<long>(fr.width) - 1, std::lround(u_hi) - 1);
+    for (long u = first; u <= last; ++u)
+      put_pixel(row, static_cast<std::uint32_t>(u), fr.format, grout);
   }
 }
 
@@ -150,7 +164,8 @@ void paint_floor_lines(const Frame& fr, const View& view, BgrF floor_bgr) {
     const double dv = v + 0.5 - view.cy;
     if (dv <= 0) continue;
     const double z = view.f * view.height_mm / dv, dz_dv = z / dv;
-    for (int axis = 0; axis < 2; ++axis) paint_row_lines(fr, fr.row(v), view, axis, z, dz_dv, floor_bgr);
+    for (int axis = 0; axis < 2; ++axis)
+      paint_row_lines(fr, fr.row(v), view, axis, z, dz_dv, floor_bgr);
   }
 }
 
@@ -168,7 +183,8 @@ void paint_cylinder(const Frame& fr, const View& view, const Item& it) {
   const double v_mid = cy - f * (0.5 * it.look->height_mm - h) / it.fwd;
   const double v_bot = cy + f * h / it.fwd;
   const long W = fr.width, H = fr.height;
-  const long u0 = std::max(0L, std::lround(uc - half)), u1 = std::min(W - 1, std::lround(uc + half));
+  const long u0 = std::max(0L, std::lround(uc - half)),
+             u1 = std::min(W - 1, std::lround(uc + half));
   const long r0 = std::max(0L, std::lround(v_top)), r1 = std::min(H - 1, std::lround(v_bot));
   if (u0 > u1 || r0 > r1) return;
   const long rm = std::lround(v_mid);
@@ -177,7 +193,8 @@ void paint_cylinder(const Frame& fr, const View& view, const Item& it) {
     const double shade = vision::cylinder_shade(xn, kCylinderEdgeDarkening);
     const BgrF top = to_bgr(it.look->top, shade), bottom = to_bgr(it.look->bottom, shade);
     for (long v = r0; v <= r1; ++v)
-      put_pixel(fr.row(static_cast<std::uint32_t>(v)), static_cast<std::uint32_t>(u), fr.format, v < rm ? top : bottom);
+      put_pixel(fr.row(static_cast<std::uint32_t>(v)), static_cast<std::uint32_t>(u), fr.format,
+                v < rm ? top : bottom);
   }
 }
 
@@ -197,15 +214,22 @@ void add_noise(const Frame& fr, const std::vector<std::int8_t>& noise, std::mt19
 
 }  // namespace
 
-hal::Status World::render(std::string_view id, double head_angle_rad, std::span<std::uint8_t> buffer,
-                          hal::PixelFormat format, std::uint32_t stride, std::mt19937_64& rng) const {
+hal::Status World::render(std::string_view id, double head_angle_rad,
+                          std::span<std::uint8_t> buffer, hal::PixelFormat format,
+                          std::uint32_t stride, std::mt19937_64& rng) const {
   auto frame = frame_of(buffer, format, stride, camera_.width, camera_.height);
   if (!frame) return std::move(frame).error();
   auto pose = unit_pose(id);
   if (!pose) return std::move(pose).error();
   const double a = pose->phi + head_angle_rad;
-  const View view{camera_.focal_px(), 0.5 * camera_.width, 0.5 * camera_.height, camera_.height_mm,
-                  pose->x, pose->y, std::cos(a), std::sin(a)};
+  const View view{camera_.focal_px(),
+                  0.5 * camera_.width,
+                  0.5 * camera_.height,
+                  camera_.height_mm,
+                  pose->x,
+                  pose->y,
+                  std::cos(a),
+                  std::sin(a)};
 
   paint_background(*frame, room_, view);
   paint_floor_lines(*frame, view, to_bgr(room_.floor));

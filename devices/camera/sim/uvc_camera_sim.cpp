@@ -49,7 +49,8 @@ hal::Duration UvcCameraSim::stamp_delay(std::int64_t index) const {
 hal::Status UvcCameraSim::set_control(hal::VideoControl control, std::int32_t value) {
   const bool exposure = control == hal::VideoControl::exposure_absolute;
   if (exposure && value < 1 && !mock_.disconnected())  // V4L2_CID_EXPOSURE_ABSOLUTE: 100 µs units
-    return hal::make_error(hal::ErrorKind::invalid_argument, describe() + ": exposure below 100 us");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           describe() + ": exposure below 100 us");
   SWARMLOC_TRY(mock_.set_control(control, value));
   if (exposure) exposure_ms_ = value / 10.0;
   return {};

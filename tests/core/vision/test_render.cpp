@@ -43,8 +43,10 @@ TEST_CASE("render_scene: frames are pixel-identical to the recorded ones in ever
     std::uint64_t expected;
   };
   const Case cases[] = {
-      {0.0, PixelFormat::bgr24, 0x85092e3cd7a57261ULL}, {0.0, PixelFormat::yuyv, 0x79017d23a0ce7935ULL},
-      {0.0, PixelFormat::uyvy, 0x6ae87deb24269f21ULL},  {3.0, PixelFormat::bgr24, 0xdb7ee49e60c063c2ULL},
+      {0.0, PixelFormat::bgr24, 0x85092e3cd7a57261ULL},
+      {0.0, PixelFormat::yuyv, 0x79017d23a0ce7935ULL},
+      {0.0, PixelFormat::uyvy, 0x6ae87deb24269f21ULL},
+      {3.0, PixelFormat::bgr24, 0xdb7ee49e60c063c2ULL},
       {3.0, PixelFormat::uyvy, 0xd85417d41c51f8e4ULL},
   };
   for (const Case& c : cases) {

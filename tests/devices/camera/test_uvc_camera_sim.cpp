@@ -21,8 +21,10 @@ struct Twin {
   std::vector<hal::TimePoint> mids;  // what the generator was asked to draw
   UvcCameraSim cam;
   explicit Twin(UvcCameraSim::Timing timing = {10.0, 40.0, 0.0})
-      : cam(clock, 64, 32,
-            [this](std::uint32_t seq, hal::TimePoint mid, const hal::VideoConfig& c, hal::mock::MockFrame& out) {
+      : cam(
+            clock, 64, 32,
+            [this](std::uint32_t seq, hal::TimePoint mid, const hal::VideoConfig& c,
+                   hal::mock::MockFrame& out) {
               mids.push_back(mid);
               out.stride = c.width * 2;
               out.data.assign(std::size_t{out.stride} * c.height, static_cast<std::uint8_t>(seq));
@@ -34,7 +36,9 @@ struct Twin {
 
 }  // namespace
 
-TEST_CASE("camera twin: a frame is stamped exposure/2 + the camera latency after its mid-exposure, and not handed out earlier") {
+TEST_CASE(
+    "camera twin: a frame is stamped exposure/2 + the camera latency after its mid-exposure, and "
+    "not handed out earlier") {
   Twin t;
   REQUIRE(t.cam.start(Twin::config()).ok());
   const hal::TimePoint t0 = t.clock.now();  // the first frame's mid-exposure
@@ -44,13 +48,15 @@ TEST_CASE("camera twin: a frame is stamped exposure/2 + the camera latency after
     CHECK(f->timestamp == t0 + k * kFrame + 45ms);  // 10 ms exposure / 2 + 40 ms
     CHECK(f->timestamp <= t.clock.now());           // the host has it only once it arrived
     CHECK(f->timestamp_source == hal::TimestampSource::start_of_exposure);  // what uvcvideo claims
-    CHECK(t.mids.back() == t0 + k * kFrame);        // the image is of its mid-exposure instant
+    CHECK(t.mids.back() == t0 + k * kFrame);  // the image is of its mid-exposure instant
     CHECK(f->sequence == static_cast<std::uint32_t>(k));
   }
   CHECK(t.cam.mean_stamp_delay_ms() == Approx(45.0));
 }
 
-TEST_CASE("camera twin: the latency jitters per frame around its mean, the same for a frame however it is asked for") {
+TEST_CASE(
+    "camera twin: the latency jitters per frame around its mean, the same for a frame however it "
+    "is asked for") {
   Twin t({10.0, 25.0, 2.0});
   double sum = 0, sum2 = 0;
   constexpr int n = 400;
@@ -72,11 +78,13 @@ TEST_CASE("camera twin: the latency jitters per frame around its mean, the same 
   }
 }
 
-TEST_CASE("camera twin: the exposure control times the frames, and an exposure below 100 us is refused") {
+TEST_CASE(
+    "camera twin: the exposure control times the frames, and an exposure below 100 us is refused") {
   Twin t;
   CHECK(t.cam.get_control(hal::VideoControl::exposure_absolute).value() == 100);  // 10 ms
-  CHECK(t.cam.get_control(hal::VideoControl::auto_exposure).value() == 1);        // auto at power-up
-  CHECK(t.cam.set_control(hal::VideoControl::exposure_absolute, 0).error().kind == hal::ErrorKind::invalid_argument);
+  CHECK(t.cam.get_control(hal::VideoControl::auto_exposure).value() == 1);  // auto at power-up
+  CHECK(t.cam.set_control(hal::VideoControl::exposure_absolute, 0).error().kind ==
+        hal::ErrorKind::invalid_argument);
   REQUIRE(t.cam.set_control(hal::VideoControl::exposure_absolute, 80).ok());
   CHECK(t.cam.mean_stamp_delay_ms() == Approx(44.0));
   REQUIRE(t.cam.start(Twin::config()).ok());
@@ -99,7 +107,8 @@ TEST_CASE("camera twin: one UYVY mode at its size at 30 fps, and no other size")
   CHECK(t.cam.start(bad).error().kind == hal::ErrorKind::unsupported);
 }
 
-TEST_CASE("camera twin: lost frames use up their sequence numbers and the host waits for the next one") {
+TEST_CASE(
+    "camera twin: lost frames use up their sequence numbers and the host waits for the next one") {
   Twin t;
   REQUIRE(t.cam.start(Twin::config()).ok());
   const hal::TimePoint t0 = t.clock.now();
@@ -114,7 +123,9 @@ TEST_CASE("camera twin: lost frames use up their sequence numbers and the host w
   CHECK(t.cam.stats().frames == 2);
 }
 
-TEST_CASE("camera twin: a slow consumer gets the newest frame that has arrived, older ones count as stale") {
+TEST_CASE(
+    "camera twin: a slow consumer gets the newest frame that has arrived, older ones count as "
+    "stale") {
   Twin t;
   REQUIRE(t.cam.start(Twin::config()).ok());
   const hal::TimePoint t0 = t.clock.now();
@@ -126,7 +137,9 @@ TEST_CASE("camera twin: a slow consumer gets the newest frame that has arrived, 
   CHECK(t.cam.stats().skipped_stale == 2);
 }
 
-TEST_CASE("camera twin: a queue error restarts streaming in place, the first new frame an exposure and latency later") {
+TEST_CASE(
+    "camera twin: a queue error restarts streaming in place, the first new frame an exposure and "
+    "latency later") {
   Twin t;
   REQUIRE(t.cam.start(Twin::config()).ok());
   REQUIRE(t.cam.next_frame(t.clock.now() + 1s).ok());
@@ -139,7 +152,8 @@ TEST_CASE("camera twin: a queue error restarts streaming in place, the first new
   CHECK(t.cam.stats().stream_restarts == 1);
 }
 
-TEST_CASE("camera twin: a stall times out at every deadline until the device is stopped and started") {
+TEST_CASE(
+    "camera twin: a stall times out at every deadline until the device is stopped and started") {
   Twin t;
   REQUIRE(t.cam.start(Twin::config()).ok());
   t.cam.stall();
@@ -155,14 +169,17 @@ TEST_CASE("camera twin: a stall times out at every deadline until the device is 
   CHECK(t.cam.next_frame(t.clock.now() + 1s).ok());
 }
 
-TEST_CASE("camera twin: unplugged, every call fails with disconnected until it is plugged back and started") {
+TEST_CASE(
+    "camera twin: unplugged, every call fails with disconnected until it is plugged back and "
+    "started") {
   Twin t;
   REQUIRE(t.cam.start(Twin::config()).ok());
   t.cam.disconnect();
   CHECK(t.cam.disconnected());
   CHECK(t.cam.next_frame(t.clock.now() + 1s).error().kind == hal::ErrorKind::disconnected);
   CHECK(t.cam.start(Twin::config()).error().kind == hal::ErrorKind::disconnected);
-  CHECK(t.cam.set_control(hal::VideoControl::exposure_absolute, 0).error().kind == hal::ErrorKind::disconnected);
+  CHECK(t.cam.set_control(hal::VideoControl::exposure_absolute, 0).error().kind ==
+        hal::ErrorKind::disconnected);
   t.cam.reconnect();
   CHECK_FALSE(t.cam.disconnected());
   REQUIRE(t.cam.start(Twin::config()).ok());

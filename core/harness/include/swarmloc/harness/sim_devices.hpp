@@ -121,7 +121,8 @@ class SimUnitDevices {
  private:
   void on_acquire();
   // The camera twin's frame exposed around `mid`: the world and the head then.
-  hal::Status render_frame(hal::TimePoint mid, const hal::VideoConfig& config, hal::mock::MockFrame& out);
+  hal::Status render_frame(hal::TimePoint mid, const hal::VideoConfig& config,
+                           hal::mock::MockFrame& out);
 
   sim::World& world_;
   hal::ManualClock& clock_;
