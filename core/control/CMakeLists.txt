@@ -2,6 +2,6 @@
 # with search, tracking, latency/velocity prediction and slew gating (§3.3.3, §6.3).
 add_library(swarmloc_control src/measurement_buffer.cpp src/servo_controller.cpp)
 target_include_directories(swarmloc_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(swarmloc_control PUBLIC swarmloc_hal swarmloc_vision swarmloc_dynamixel)
+target_link_libraries(swarmloc_control PUBLIC swarmloc_hal swarmloc_vision)
 swarmloc_target(swarmloc_control)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_control)

@@ -287,12 +287,12 @@ std::vector<std::vector<std::string>> lidar_groups(const std::vector<BaseUnit>& 
 }
 
 BaseStation::BaseStation(BaseConfig config, estimator::Estimator estimator, transport::Transport& transport,
-                         hal::Clock& clock, runtime::LogSink log)
+                         hal::Clock& clock, log::LogSink log, transport::EpochSource epochs)
     : config_(std::move(config)),
       estimator_(std::move(estimator)),
       transport_(transport),
       clock_(clock),
-      log_(log ? std::move(log) : runtime::null_sink()) {
+      log_(log ? std::move(log) : log::null_sink()) {
   for (const auto& u : config_.units) unit_ids_.insert(u.id);
   if (config_.assignment.enabled) {
     // Until the base has estimates, the plan is each unit's first candidates (its config
@@ -307,8 +307,7 @@ BaseStation::BaseStation(BaseConfig config, estimator::Estimator estimator, tran
     // Without assignment every unit may range any of its targets: whole units take turns.
     groups_ = lidar_groups(config_.units);
   }
-  epoch_ = static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  epoch_ = epochs();  // a restarted base is a new epoch: units re-sync (time_server.hpp)
   time_server_ = std::make_unique<timesync::TimeServer>(transport_, clock_, epoch_,
                                                         [this](const std::string& id) { return unit_ids_.count(id) > 0; });
 }
@@ -330,7 +329,7 @@ hal::Status BaseStation::start() {
                                                    : "LiDAR groups";
   if (config_.schedule_enabled && !config_.assignment.enabled)
     for (const auto& grp : groups_) lidar += fmt::format(" [{}]", fmt::join(grp, ","));
-  log_(runtime::LogLevel::info, "base",
+  log_(log::LogLevel::info, "base",
        fmt::format("started: {} units, estimator {}, {}", config_.units.size(), estimator_.name(), lidar));
   return {};
 }
@@ -398,7 +397,7 @@ hal::Result<estimation::Solution> BaseStation::solve_now() {
   auto s = estimator_.solve(problem);
   if (!s) {
     ++stats_.solve_failures;
-    log_(runtime::LogLevel::warn, "base", fmt::format("estimator {}: {}", estimator_.name(), s.error().describe()));
+    log_(log::LogLevel::warn, "base", fmt::format("estimator {}: {}", estimator_.name(), s.error().describe()));
     return s;
   }
   ++stats_.solves;

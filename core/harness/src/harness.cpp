@@ -203,7 +203,8 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
     if (auto s = cfg.validate(); !s) return std::move(s).error();
     runtime::UnitDevices dev = u->devices->attach(cfg);
     u->config = cfg;
-    u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint, *u->clock, h->options_.log);
+    u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint, *u->clock, h->options_.log,
+                                                         h->epochs_);
     h->units_.push_back(std::move(u));
   }
   for (const auto& spec : world.units()) {
@@ -236,7 +237,7 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
   if (!est) return std::move(est).error();
   h->base_endpoint_ = h->bus_->connect("base", 1 << 20, &world.clock());
   h->base_ = std::make_unique<base::BaseStation>(std::move(bc), std::move(est).value(), *h->base_endpoint_,
-                                                 world.clock(), h->options_.log);
+                                                 world.clock(), h->options_.log, h->epochs_);
   return h;
 }
 
@@ -310,7 +311,8 @@ hal::Status Harness::restart_unit(std::string_view id) {
     u->endpoint.reset();
     u->endpoint = bus_->connect(u->id, 4096, u->nic.get());
     runtime::UnitDevices dev = u->devices->attach(u->config);  // the new process opens the camera anew
-    u->runtime = std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, *u->clock, options_.log);
+    u->runtime =
+        std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, *u->clock, options_.log, epochs_);
     if (listener) u->runtime->set_measurement_listener(std::move(listener));
     SWARMLOC_TRY(in_unit_time(*u, [&]() -> hal::Status {
       auto configured = u->runtime->configure();

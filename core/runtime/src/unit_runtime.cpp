@@ -3,14 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 
 #include "swarmloc/camera/camera.hpp"
 #include "swarmloc/dynamixel/angle.hpp"
 #include "swarmloc/hal/linux/kernel_clock.hpp"
-#include "swarmloc/vision/image.hpp"
 
 namespace swarmloc::runtime {
 
@@ -19,15 +17,9 @@ namespace {
 using namespace std::chrono_literals;
 using hal::ErrorKind;
 
-hal::Duration period_of(double hz) {
-  return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / hz));
-}
-
 // A pending image waits at most this long for the LiDAR sample after it (two 20 Hz periods
 // plus the acquisition time); older ones are dropped as "no data".
 constexpr hal::Duration kPendingLimit = 300ms;
-// Consecutive encoder read failures before the unit declares a device error.
-constexpr int kEncoderFailuresForError = 5;
 // While the unit cannot measure for want of time sync or a schedule, it says why this often.
 constexpr hal::Duration kWaitingReminder = 30s;
 // Synced but no schedule slot for this long: the LiDAR is held and the log says so.
@@ -39,40 +31,55 @@ hal::Result<timesync::KernelClock> kernel_clock() {
   return timesync::KernelClock{s->synchronized, s->max_error_s, s->est_error_s, s->freq_ppm};
 }
 
+std::vector<std::string> target_ids(const UnitConfig& c) {
+  std::vector<std::string> ids;
+  for (const auto& t : c.targets) ids.push_back(t.id);
+  return ids;
+}
+
+VisitRules visit_rules(const UnitConfig& c) {
+  return VisitRules{c.lock_frames, c.readings_per_target, c.target_timeout_s};
+}
+
+hal::Duration ms(double v) {
+  return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(v));
+}
+
 }  // namespace
 
 std::string_view to_string(State s) noexcept {
   switch (s) {
-    case State::unconfigured: return "unconfigured";
-    case State::inactive: return "inactive";
-    case State::active: return "active";
-    case State::error: return "error";
-    case State::finished: return "finished";
+    case State::unconfigured:
+      return "unconfigured";
+    case State::inactive:
+      return "inactive";
+    case State::active:
+      return "active";
+    case State::error:
+      return "error";
+    case State::finished:
+      return "finished";
   }
   return "?";
 }
 
-std::string_view to_string(TargetPhase p) noexcept {
-  switch (p) {
-    case TargetPhase::search: return "search";
-    case TargetPhase::acquire: return "acquire";
-    case TargetPhase::measure: return "measure";
-  }
-  return "?";
-}
-
-UnitRuntime::UnitRuntime(UnitConfig config, UnitDevices devices, transport::Transport& transport, hal::Clock& clock,
-                         LogSink log)
+UnitRuntime::UnitRuntime(UnitConfig config, UnitDevices devices, transport::Transport& transport,
+                         hal::Clock& clock, LogSink log, transport::EpochSource epochs)
     : config_(std::move(config)),
       devices_(devices),
       transport_(transport),
       clock_(clock),
       log_(log ? std::move(log) : null_sink()),
-      angles_(config_.zero_step) {}
+      epochs_(epochs ? std::move(epochs) : transport::wall_clock_epochs()),
+      cycle_(target_ids(config_), visit_rules(config_)) {}
 
-UnitRuntime::~UnitRuntime() { stop(); }
+UnitRuntime::~UnitRuntime() {
+  stop();
+}
 
-void UnitRuntime::log(LogLevel level, const std::string& line) const { log_(level, config_.unit, line); }
+void UnitRuntime::log(LogLevel level, const std::string& line) const {
+  log_(level, config_.unit, line);
+}
 
 void UnitRuntime::transition(State to, std::string_view why) {
   log(to == State::error ? LogLevel::warn : LogLevel::info,
@@ -80,84 +87,104 @@ void UnitRuntime::transition(State to, std::string_view why) {
   state_ = to;
 }
 
-const std::string& UnitRuntime::current_target() const { return config_.targets[target_].id; }
+const std::string& UnitRuntime::current_target() const {
+  return cycle_.target_id();
+}
 
 hal::Status UnitRuntime::configure() {
   if (state_ != State::unconfigured)
-    return hal::make_error(ErrorKind::invalid_argument,
-                           fmt::format("unit {}: configure() in state {}", config_.unit, to_string(state_)));
+    return hal::make_error(
+        ErrorKind::invalid_argument,
+        fmt::format("unit {}: configure() in state {}", config_.unit, to_string(state_)));
   SWARMLOC_TRY(config_.validate());
   if (!devices_.servo || !devices_.lidar || !devices_.camera)
-    return hal::make_error(ErrorKind::invalid_argument, fmt::format("unit {}: servo, lidar and camera are all needed", config_.unit));
+    return hal::make_error(
+        ErrorKind::invalid_argument,
+        fmt::format("unit {}: servo, lidar and camera are all needed", config_.unit));
+  SWARMLOC_TRY(make_buffers());
+  SWARMLOC_TRY(make_detectors());
+  if (auto p = devices_.servo->probe(); !p)
+    return hal::make_error(p.error().kind,
+                           fmt::format("unit {}: servo: {}", config_.unit, p.error().describe()));
+  if (auto s = devices_.lidar->initialize(); !s)
+    return hal::make_error(s.error().kind,
+                           fmt::format("unit {}: lidar: {}", config_.unit, s.error().describe()));
+  SWARMLOC_TRY(subscribe());
+  // A new epoch per run: the base tells a restarted unit's seq 0 from a duplicate.
+  epoch_ = epochs_();
+  seq_ = 0;
+  SWARMLOC_TRY(start_time_source());
+  head_ = std::make_unique<Xl430HeadServo>(*devices_.servo);
+  controller_ = std::make_unique<control::ServoController>(*head_, encoder_, config_.controller);
+  transition(State::inactive,
+             fmt::format("{} targets, lidar {}, servo id {}", config_.targets.size(),
+                         devices_.lidar->address(), config_.servo_id));
+  return {};
+}
 
-  encoder_period_ = period_of(config_.encoder_rate_hz);
-  lidar_period_ = period_of(config_.lidar_rate_hz);
-  detector_period_ = period_of(config_.detector_rate_hz);
+hal::Status UnitRuntime::make_buffers() {
+  encoder_task_ = PeriodicTask(period_of(config_.encoder_rate_hz));
+  lidar_task_ = PeriodicTask(period_of(config_.lidar_rate_hz));
+  frame_task_ = PeriodicTask(period_of(config_.detector_rate_hz));
   control::BufferConfig enc;
   enc.period = control::kStepsPerRev;  // steps live on the circle
-  enc.max_gap = 3 * encoder_period_ + 5ms;
+  enc.max_gap = 3 * encoder_task_.period() + 5ms;
   control::BufferConfig lid;
-  lid.max_gap = lidar_period_ * 5 / 2;  // one missed reading is interpolated over, two are a dropout
+  // One missed reading is interpolated over, two are a dropout.
+  lid.max_gap = lidar_task_.period() * 5 / 2;
   auto e = control::MeasurementBuffer::create(enc);
   if (!e) return std::move(e).error();
   encoder_ = std::move(e).value();
   auto l = control::MeasurementBuffer::create(lid);
   if (!l) return std::move(l).error();
   lidar_ = std::move(l).value();
+  return {};
+}
 
+hal::Status UnitRuntime::make_detectors() {
   detectors_.clear();
   for (std::size_t i = 0; i < config_.targets.size(); ++i) {
     vision::ParticleDetectorConfig dc = config_.detector;
     dc.colours = config_.targets[i].colours;
     dc.seed = config_.detector.seed + 7919 * i;
     auto d = vision::ParticleDetector::create(dc);
-    if (!d) return hal::make_error(ErrorKind::invalid_argument,
-                                   fmt::format("unit {}: detector for target {}: {}", config_.unit, config_.targets[i].id, d.error().message));
+    if (!d)
+      return hal::make_error(ErrorKind::invalid_argument,
+                             fmt::format("unit {}: detector for target {}: {}", config_.unit,
+                                         config_.targets[i].id, d.error().message));
     detectors_.push_back(std::make_unique<vision::ParticleDetector>(std::move(d).value()));
   }
+  return {};
+}
 
-  if (auto p = devices_.servo->probe(); !p)
-    return hal::make_error(p.error().kind, fmt::format("unit {}: servo: {}", config_.unit, p.error().describe()));
-  if (auto s = devices_.lidar->initialize(); !s)
-    return hal::make_error(s.error().kind, fmt::format("unit {}: lidar: {}", config_.unit, s.error().describe()));
-
-  SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::schedule, config_.unit, [this](const transport::Message& m) {
-    const auto& s = std::get<transport::Schedule>(m);
-    slots_ = s.slots;
-    apply_assignment(slots_);
-    // A visit still searching blind gets the hint that arrived meanwhile (once per visit).
-    if (!visit_hinted_ && phase_ == TargetPhase::search && state_ == State::active) arm_search_hint();
-  }));
-  SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::pose, config_.unit, [this](const transport::Message& m) {
+hal::Status UnitRuntime::subscribe() {
+  using transport::MessageKind;
+  SWARMLOC_TRY(transport_.subscribe(
+      MessageKind::schedule, config_.unit, [this](const transport::Message& m) {
+        slots_ = std::get<transport::Schedule>(m).slots;
+        apply_assignment(slots_);
+        // A visit still searching blind gets the hint that arrived meanwhile (once per visit).
+        if (!cycle_.hinted() && cycle_.phase() == TargetPhase::search && state_ == State::active)
+          arm_search_hint();
+      }));
+  return transport_.subscribe(MessageKind::pose, config_.unit, [this](const transport::Message& m) {
     pose_ = std::get<transport::PoseEstimate>(m);
-  }));
-  // A new epoch per run: the base tells a restarted unit's seq 0 from a duplicate. Wall-clock
-  // microseconds order the runs of a process across restarts; within one process two runtimes
-  // configured in the same microsecond (a harness restarting a unit) still get distinct,
-  // increasing epochs.
-  static std::atomic<std::uint64_t> last_epoch{0};
-  const std::uint64_t now_us = static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
-  std::uint64_t prev = last_epoch.load(), next = 0;
-  do {
-    next = std::max(now_us, prev + 1);
-  } while (!last_epoch.compare_exchange_weak(prev, next));
-  epoch_ = next;
-  seq_ = 0;
+  });
+}
+
+hal::Status UnitRuntime::start_time_source() {
   if (config_.time.source == "system") {
-    time_ = std::make_unique<timesync::SystemTimeSource>(config_.time, clock_, hal::RealtimeClock::instance(), kernel_clock);
+    time_ = std::make_unique<timesync::SystemTimeSource>(
+        config_.time, clock_, hal::RealtimeClock::instance(), kernel_clock);
   } else {
     auto in_band = std::make_unique<timesync::InBandTimeSync>(
-        config_.time, config_.unit, epoch_, transport_, clock_, [this](const std::string& line) { log(LogLevel::warn, line); });
+        config_.time, config_.unit, epoch_, transport_, clock_,
+        [this](const std::string& line) { log(LogLevel::warn, line); });
     SWARMLOC_TRY(in_band->subscribe());
     time_ = std::move(in_band);
   }
-  sync_state_ = timesync::SyncState::waiting;
-  next_reminder_ = clock_.now();
-  head_ = std::make_unique<Xl430HeadServo>(*devices_.servo);
-  controller_ = std::make_unique<control::ServoController>(*head_, encoder_, config_.controller);
-  transition(State::inactive, fmt::format("{} targets, lidar {}, servo id {}", config_.targets.size(),
-                                          devices_.lidar->address(), config_.servo_id));
+  sync_.state = timesync::SyncState::waiting;
+  sync_.next_reminder = clock_.now();
   return {};
 }
 
@@ -173,15 +200,18 @@ hal::Status UnitRuntime::do_activate() {
   vc.height = config_.camera_height;
   SWARMLOC_TRY(devices_.camera->start(vc));
   const auto now = clock_.now();
-  next_encoder_ = next_lidar_ = now;
-  next_frame_ = now + encoder_period_;  // one encoder reading first: the controller needs it
+  encoder_task_.start_at(now);
+  lidar_task_.start_at(now);
+  frame_task_.start_at(
+      now + encoder_task_.period());  // one encoder reading first: the controller needs it
   return {};
 }
 
 hal::Status UnitRuntime::activate() {
   if (state_ != State::inactive)
-    return hal::make_error(ErrorKind::invalid_argument,
-                           fmt::format("unit {}: activate() in state {}", config_.unit, to_string(state_)));
+    return hal::make_error(
+        ErrorKind::invalid_argument,
+        fmt::format("unit {}: activate() in state {}", config_.unit, to_string(state_)));
   if (auto s = do_activate(); !s) {
     transition(State::error, s.error().describe());
     return s;
@@ -203,10 +233,33 @@ void UnitRuntime::stop() {
 void UnitRuntime::device_error(const hal::Error& e, std::string_view what) {
   ++stats_.device_errors;
   transition(State::error, fmt::format("{}: {}", what, e.describe()));
-  next_recovery_ = clock_.now();
+  recovery_.failed(clock_.now());
 }
 
-bool UnitRuntime::synced(hal::TimePoint t) const { return time_ && time_->state(t) == timesync::SyncState::synced; }
+hal::TimePoint UnitRuntime::recover(hal::TimePoint now) {
+  const auto r = recovery_.attempt(
+      now, [&] { return devices_.servo->clear_hardware_error(clock_); },
+      [&] { return do_activate(); });
+  if (r.rebooted) {
+    ++stats_.servo_reboots;
+    log(LogLevel::info, "servo rebooted: hardware error cleared");
+  }
+  if (!r.attempted) return recovery_.next_attempt();
+  if (!r.status) {
+    log(LogLevel::warn, fmt::format("recovery failed: {}", r.status.error().describe()));
+    return recovery_.next_attempt();
+  }
+  ++stats_.recoveries;
+  encoder_.clear();
+  lidar_.clear();
+  restart_cycle(cycle_.target());
+  transition(State::active, "recovered");
+  return clock_.now();
+}
+
+bool UnitRuntime::synced(hal::TimePoint t) const {
+  return time_ && time_->state(t) == timesync::SyncState::synced;
+}
 
 transport::SyncReport UnitRuntime::sync_report() const {
   return time_ ? time_->report(clock_.now()) : transport::SyncReport{};
@@ -223,20 +276,23 @@ std::optional<double> UnitRuntime::swarm_seconds(hal::TimePoint t) const {
 
 void UnitRuntime::watch_sync(hal::TimePoint now) {
   const auto state = time_->state(now);
-  const bool changed = state != sync_state_;
-  if (changed || (state != timesync::SyncState::synced && now >= next_reminder_)) {
-    log(state == timesync::SyncState::synced ? LogLevel::info : LogLevel::warn, time_->describe(now));
-    next_reminder_ = now + kWaitingReminder;
+  const bool changed = state != sync_.state;
+  if (changed || (state != timesync::SyncState::synced && now >= sync_.next_reminder)) {
+    log(state == timesync::SyncState::synced ? LogLevel::info : LogLevel::warn,
+        time_->describe(now));
+    sync_.next_reminder = now + kWaitingReminder;
   }
-  if (changed && state == timesync::SyncState::synced) synced_since_ = now;
-  sync_state_ = state;
+  if (changed && state == timesync::SyncState::synced) sync_.synced_since = now;
+  sync_.state = state;
   // Synced, the schedule required, and no slot has ever come: say why the LiDAR stays dark.
   if (state == timesync::SyncState::synced && config_.require_schedule && slots_.empty() &&
-      now - synced_since_ >= kNoScheduleGrace && now >= next_schedule_reminder_) {
-    log(LogLevel::warn, fmt::format("LiDAR held: no schedule from the base for swarm '{}' yet (lidar.require_schedule: "
-                                    "the LiDAR fires only inside the base's slots)",
-                                    config_.swarm));
-    next_schedule_reminder_ = now + kWaitingReminder;
+      now - sync_.synced_since >= kNoScheduleGrace && now >= sync_.next_schedule_reminder) {
+    log(LogLevel::warn,
+        fmt::format(
+            "LiDAR held: no schedule from the base for swarm '{}' yet (lidar.require_schedule: "
+            "the LiDAR fires only inside the base's slots)",
+            config_.swarm));
+    sync_.next_schedule_reminder = now + kWaitingReminder;
   }
 }
 
@@ -246,82 +302,38 @@ bool UnitRuntime::lidar_allowed(hal::TimePoint t) const {
   const auto swarm = swarm_seconds(t);
   if (!swarm) return false;
   const double s = *swarm;
-  const std::string& target = config_.targets[target_].id;
+  const std::string& target = cycle_.target_id();
   return std::any_of(slots_.begin(), slots_.end(), [&](const transport::ScheduleSlot& slot) {
     return slot.start <= s && s < slot.end && (slot.target.empty() || slot.target == target);
   });
 }
 
-void UnitRuntime::set_phase(TargetPhase p) {
-  if (p == phase_) return;
-  log(LogLevel::debug, fmt::format("{}: {} -> {}", current_target(), to_string(phase_), to_string(p)));
-  phase_ = p;
-}
-
 std::vector<std::string> UnitRuntime::active_targets() const {
-  std::vector<std::string> ids;
-  for (std::size_t i : active_) ids.push_back(config_.targets[i].id);
-  return ids;
+  return cycle_.active_ids();
 }
 
 void UnitRuntime::apply_assignment(const std::vector<transport::ScheduleSlot>& slots) {
-  std::vector<std::size_t> wanted;
-  bool unknown = false;
-  for (const auto& slot : slots) {
-    if (slot.target.empty()) continue;
-    std::size_t i = 0;
-    while (i < config_.targets.size() && config_.targets[i].id != slot.target) ++i;
-    if (i == config_.targets.size()) {
-      unknown = true;  // no colour model for it: this unit cannot find it
-      continue;
-    }
-    if (std::find(wanted.begin(), wanted.end(), i) == wanted.end()) wanted.push_back(i);
-  }
-  if (unknown) ++stats_.unknown_assigned;
-  if (wanted.empty()) {  // no named target (or none it knows): its own cycle over every target
-    for (std::size_t i = 0; i < config_.targets.size(); ++i) wanted.push_back(i);
-  }
-  // The same targets re-ranked (the base orders them by worth, which shifts from one
-  // assignment to the next) change nothing: the cycle keeps its order.
-  auto sorted = [](std::vector<std::size_t> v) {
-    std::sort(v.begin(), v.end());
-    return v;
-  };
-  if (sorted(wanted) == sorted(active_)) return;
-  active_ = std::move(wanted);
+  const auto a = cycle_.assign(slots);
+  if (a.unknown) ++stats_.unknown_assigned;
+  if (!a.changed) return;
   ++stats_.retargets;
   log(LogLevel::info, fmt::format("targets: {}", fmt::join(active_targets(), ", ")));
-  if (auto it = std::find(active_.begin(), active_.end(), target_); it != active_.end()) {
-    cycle_pos_ = static_cast<std::size_t>(it - active_.begin());  // the current visit goes on
-    return;
-  }
-  if (state_ == State::unconfigured) return;
-  cycle_pos_ = 0;
-  restart_cycle(active_.front());
-  detectors_[target_]->reset();
+  if (!a.visit_ended || state_ == State::unconfigured) return;
+  restart_cycle(cycle_.active().front());
+  detectors_[cycle_.target()]->reset();
 }
 
 void UnitRuntime::restart_cycle(std::size_t index) {
-  if (active_.empty())
-    for (std::size_t i = 0; i < config_.targets.size(); ++i) active_.push_back(i);
-  index %= config_.targets.size();
-  auto it = std::find(active_.begin(), active_.end(), index);
-  if (it == active_.end()) it = active_.begin();
-  cycle_pos_ = static_cast<std::size_t>(it - active_.begin());
-  target_ = *it;
-  readings_ = 0;
-  locked_ = 0;
+  cycle_.restart(index, clock_.now());
   pending_.clear();
-  phase_ = TargetPhase::search;
-  target_started_ = clock_.now();
-  visit_hinted_ = false;
   if (controller_) arm_search_hint();
 }
 
 void UnitRuntime::arm_search_hint() {
-  const std::string& id = config_.targets[target_].id;
-  auto slot = std::find_if(slots_.begin(), slots_.end(),
-                           [&](const transport::ScheduleSlot& s) { return s.target == id && s.hint; });
+  const std::string& id = cycle_.target_id();
+  auto slot = std::find_if(slots_.begin(), slots_.end(), [&](const transport::ScheduleSlot& s) {
+    return s.target == id && s.hint;
+  });
   if (slot == slots_.end()) {
     controller_->set_search_hint(std::nullopt);
     return;
@@ -332,7 +344,7 @@ void UnitRuntime::arm_search_hint() {
   h.goal_steps = config_.zero_step + slot->hint->bearing / dxl::kRadPerStep;
   h.sigma_rad = slot->hint->sigma;
   controller_->set_search_hint(h);
-  visit_hinted_ = true;
+  cycle_.mark_hinted();
 }
 
 void UnitRuntime::next_target(bool completed) {
@@ -340,15 +352,17 @@ void UnitRuntime::next_target(bool completed) {
     ++stats_.targets_completed;
   } else {
     ++stats_.targets_timed_out;
-    if (readings_ == 0)
-      log(LogLevel::info, fmt::format("{}: not found within {} s, next target", current_target(), config_.target_timeout_s));
+    if (cycle_.readings() == 0)
+      log(LogLevel::info, fmt::format("{}: not found within {} s, next target", current_target(),
+                                      config_.target_timeout_s));
     else
-      log(LogLevel::info, fmt::format("{}: {} of {} readings within {} s, next target", current_target(), readings_,
-                                      config_.readings_per_target, config_.target_timeout_s));
+      log(LogLevel::info,
+          fmt::format("{}: {} of {} readings within {} s, next target", current_target(),
+                      cycle_.readings(), config_.readings_per_target, config_.target_timeout_s));
   }
-  const std::size_t before = target_;
-  restart_cycle(active_[(cycle_pos_ + 1) % active_.size()]);
-  if (target_ != before) detectors_[target_]->reset();
+  const std::size_t before = cycle_.target();
+  restart_cycle(cycle_.next_in_cycle());
+  if (cycle_.target() != before) detectors_[cycle_.target()]->reset();
 }
 
 hal::Status UnitRuntime::sample_encoder(hal::TimePoint) {
@@ -357,39 +371,35 @@ hal::Status UnitRuntime::sample_encoder(hal::TimePoint) {
   if (pos) {
     const auto t = clock_.now();
     // Two reads within one clock tick (a simulated bus) carry no new information.
-    if (encoder_.empty() || t > encoder_.newest().t) s = encoder_.push(t, static_cast<double>(*pos));
+    if (encoder_.empty() || t > encoder_.newest().t)
+      s = encoder_.push(t, static_cast<double>(*pos));
   } else {
     s = std::move(pos).error();
   }
   if (s && devices_.servo->alert()) {
     // The status packet's alert bit: Hardware Error Status is non-zero. An overload or
     // overheating shutdown turns the torque off, so the head no longer follows its goal; the
-    // encoder still reads true, but nothing tracks. Only a REBOOT clears it (e-manual
-    // "Shutdown"); the recovery path does that and re-applies the configuration.
+    // encoder still reads true, but nothing tracks (recovery.hpp: only a REBOOT clears it).
     ++stats_.servo_hardware_errors;
-    servo_reboot_needed_ = true;
+    recovery_.servo_alert();
     auto hw = devices_.servo->hardware_error();
-    return hal::make_error(ErrorKind::protocol,
-                           fmt::format("hardware error status: {}", hw ? hw->describe() : "unreadable: " + hw.error().describe()));
+    return hal::make_error(
+        ErrorKind::protocol,
+        fmt::format("hardware error status: {}",
+                    hw ? hw->describe() : "unreadable: " + hw.error().describe()));
   }
-  if (!s) {
-    // One lost status packet is the bus's business (it retried already); a run of them is
-    // a servo that went away.
-    if (++encoder_failures_ >= kEncoderFailuresForError) {
-      encoder_failures_ = 0;
-      return s;
-    }
-    return {};
-  }
-  encoder_failures_ = 0;
+  if (!s) return recovery_.encoder_failed() ? s : hal::Status{};
+  recovery_.encoder_ok();
   ++stats_.encoder_samples;
   return {};
 }
 
 hal::Status UnitRuntime::sample_lidar(hal::TimePoint now) {
-  if (phase_ == TargetPhase::search) return {};  // nothing to range: do not light up the room
+  if (cycle_.phase() == TargetPhase::search)
+    return {};  // nothing to range: do not light up the room
   if (!lidar_allowed(now)) {
-    ++(synced(now) ? stats_.lidar_not_scheduled : stats_.lidar_unsynced);  // only a required schedule says no
+    ++(synced(now) ? stats_.lidar_not_scheduled
+                   : stats_.lidar_unsynced);  // only a required schedule says no
     return {};
   }
   auto m = devices_.lidar->measure();
@@ -410,54 +420,69 @@ hal::Status UnitRuntime::sample_lidar(hal::TimePoint now) {
   return lidar_.push(m->time, static_cast<double>(m->distance_cm), valid);
 }
 
-hal::Status UnitRuntime::process_frame(hal::TimePoint now) {
-  auto frame = devices_.camera->next_frame(now + 2 * detector_period_);
+hal::Result<std::optional<hal::FrameView>> UnitRuntime::take_frame(hal::TimePoint now) {
+  auto frame = devices_.camera->next_frame(now + 2 * frame_task_.period());
   if (!frame && frame.error().kind == ErrorKind::timeout) {
     // A late frame, or a camera gone silent: the session below counts them and reopens the
     // device when there are enough in a row (its error message then says so).
     ++stats_.frame_timeouts;
-    ++timeouts_in_a_row_;
+    ++frames_.timeouts_in_a_row;
     const auto reopens = devices_.camera->stats().timeout_reopens;
     if (reopens > stats_.camera_reopens) {
       stats_.camera_reopens = reopens;
       log(LogLevel::warn, fmt::format("camera: {}", frame.error().describe()));
     } else {
-      log(LogLevel::debug, fmt::format("camera: {} ({} in a row)", frame.error().describe(), timeouts_in_a_row_));
+      log(LogLevel::debug, fmt::format("camera: {} ({} in a row)", frame.error().describe(),
+                                       frames_.timeouts_in_a_row));
     }
-    return {};
+    return std::optional<hal::FrameView>{};
   }
   if (!frame) return std::move(frame).error();
-  if (timeouts_in_a_row_ >= 2)
-    log(LogLevel::info, fmt::format("camera: frames again after {} timeouts in a row", timeouts_in_a_row_));
-  timeouts_in_a_row_ = 0;
+  if (frames_.timeouts_in_a_row >= 2)
+    log(LogLevel::info,
+        fmt::format("camera: frames again after {} timeouts in a row", frames_.timeouts_in_a_row));
+  frames_.timeouts_in_a_row = 0;
   // A source hands each frame out once; this guards one that does not. Sequence numbers
   // start again at 0 after a stream restart or reopen, so the stamp decides too.
-  if (have_frame_ && frame->sequence == last_frame_sequence_ && frame->timestamp == last_frame_stamp_) return {};
-  have_frame_ = true;
-  last_frame_sequence_ = frame->sequence;
-  last_frame_stamp_ = frame->timestamp;
+  if (frames_.any && frame->sequence == frames_.sequence && frame->timestamp == frames_.stamp)
+    return std::optional<hal::FrameView>{};
+  frames_.any = true;
+  frames_.sequence = frame->sequence;
+  frames_.stamp = frame->timestamp;
+  return std::optional<hal::FrameView>{*frame};
+}
+
+hal::Status UnitRuntime::process_frame(hal::TimePoint now) {
+  auto frame = take_frame(now);
+  if (!frame) return std::move(frame).error();
+  if (!*frame) return {};
   ++stats_.frames;
-  auto image = vision::view_of(*frame);
+  auto image = vision::view_of(**frame);
   if (!image) return std::move(image).error();
   // The measurement belongs to the middle of the exposure (§3.3.1). uvcvideo stamps the first
   // USB payload, not the start of exposure its flag claims: only a calibrated offset
   // (camera.latency_ms) finds the middle; without one the flag is believed.
-  const auto ms = [](double v) { return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double, std::milli>(v)); };
-  const hal::TimePoint t_image =
-      camera::image_time(*frame, ms(config_.exposure_ms),
-                         config_.camera_latency_ms ? std::optional<hal::Duration>(ms(*config_.camera_latency_ms)) : std::nullopt);
+  const auto latency = config_.camera_latency_ms
+                           ? std::optional<hal::Duration>(ms(*config_.camera_latency_ms))
+                           : std::nullopt;
+  const hal::TimePoint t_image = camera::image_time(**frame, ms(config_.exposure_ms), latency);
   // The controller and the measurement read the encoder AT the image time: make sure a
   // sample after it exists (the 100 Hz task may be up to one period behind the frame).
   if (encoder_.empty() || encoder_.newest().t < t_image) {
     if (auto s = sample_encoder(now); !s) return s;
   }
-  auto& detector = *detectors_[target_];
-  auto det = detector.detect(*image, t_image);
+  return track(*image, t_image, now);
+}
+
+hal::Status UnitRuntime::track(const vision::ImageView& image, hal::TimePoint t_image,
+                               hal::TimePoint now) {
+  auto& detector = *detectors_[cycle_.target()];
+  auto det = detector.detect(image, t_image);
   if (!det) return std::move(det).error();
   // Until the target is locked, iterate on the same image (the thesis's detector keeps
   // iterating on the last image while no new one has arrived).
-  for (int k = 1; k < config_.acquire_iterations && phase_ != TargetPhase::measure; ++k) {
-    det = detector.detect(*image, t_image);
+  for (int k = 1; k < config_.acquire_iterations && cycle_.phase() != TargetPhase::measure; ++k) {
+    det = detector.detect(image, t_image);
     if (!det) return std::move(det).error();
   }
   if (det->detected) ++stats_.detections;
@@ -471,35 +496,30 @@ hal::Status UnitRuntime::process_frame(hal::TimePoint now) {
     log(LogLevel::debug, fmt::format("controller: {}", ctl.error().describe()));
     return {};
   }
-  if (!det->detected || ctl->mode != control::ControlMode::track) {
-    locked_ = 0;
-    if (ctl->mode == control::ControlMode::search) set_phase(TargetPhase::search);
-  } else {
-    const bool centred = std::abs(ctl->error_rad) < config_.lock_error_rad;
-    locked_ = centred ? locked_ + 1 : 0;
-    if (locked_ >= config_.lock_frames) {
-      set_phase(TargetPhase::measure);
-      pending_.push_back({t_image, ctl->error_rad, target_});
-    } else if (phase_ != TargetPhase::measure || !centred) {
-      set_phase(TargetPhase::acquire);
-    }
-  }
-  if (now - target_started_ > std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(config_.target_timeout_s)))
-    next_target(false);
+  const TargetPhase before = cycle_.phase();
+  const bool tracked = det->detected && ctl->mode == control::ControlMode::track;
+  const bool centred = std::abs(ctl->error_rad) < config_.lock_error_rad;
+  const bool measure = cycle_.observe(tracked, ctl->mode == control::ControlMode::search, centred);
+  if (cycle_.phase() != before)
+    log(LogLevel::debug, fmt::format("{}: {} -> {}", current_target(), to_string(before),
+                                     to_string(cycle_.phase())));
+  if (measure) pending_.push_back({t_image, ctl->error_rad, cycle_.target()});
+  if (cycle_.timed_out(now)) next_target(false);
   return {};
 }
 
 void UnitRuntime::resolve_pending(hal::TimePoint now) {
   while (!pending_.empty()) {
     const PendingImage p = pending_.front();
-    if (p.target != target_) {
+    if (p.target != cycle_.target()) {
       pending_.pop_front();
       continue;
     }
     const control::Lookup enc = encoder_.at(p.t);
     const control::Lookup lid = lidar_.at(p.t);
     const bool waiting = (!enc && enc.reason() == control::NoData::future) ||
-                         (!lid && (lid.reason() == control::NoData::future || lid.reason() == control::NoData::empty));
+                         (!lid && (lid.reason() == control::NoData::future ||
+                                   lid.reason() == control::NoData::empty));
     if (waiting && now - p.t < kPendingLimit) return;  // the sample after the image is yet to come
     pending_.pop_front();
     if (!enc || !lid) {
@@ -513,33 +533,39 @@ void UnitRuntime::resolve_pending(hal::TimePoint now) {
       ++stats_.measurements_unsynced;
       continue;
     }
-    const auto& target = config_.targets[p.target];
-    const auto& model = config_.lidar_model;
-    const double d_mm = model.to_mm(lid.value());                 // f⁻¹ (§3.4.2.1)
-    transport::Measurement m;
-    m.header.unit = config_.unit;
-    m.header.epoch = epoch_;
-    m.header.seq = seq_;
-    m.header.t = *t_swarm;
-    m.target = target.id;
-    m.rho = d_mm + target.radius_mm;                              // ρ = d + R (docs/estimation.md)
-    m.theta = dxl::wrap_angle((enc.value() - config_.zero_step) * dxl::kRadPerStep + p.bearing_rad);
-    m.sigma_rho = model.sigma_mm(d_mm);                           // σ_dM / k
-    m.sigma_theta = config_.angle_sigma_rad.at(d_mm);
-    if (auto s = transport_.publish(m); !s) {
-      ++stats_.publish_failures;
-      log(LogLevel::warn, fmt::format("publish: {}", s.error().describe()));
-      continue;
-    }
-    ++seq_;
-    ++stats_.measurements;
-    last_measurement_ = m;
-    if (listener_) listener_(m);
-    if (++readings_ >= config_.readings_per_target) {
+    if (!publish(p, enc.value(), lid.value(), *t_swarm)) continue;
+    if (cycle_.reading_published()) {
       next_target(true);
       return;
     }
   }
+}
+
+bool UnitRuntime::publish(const PendingImage& p, double encoder_steps, double lidar_cm,
+                          double t_swarm) {
+  const auto& target = config_.targets[p.target];
+  const auto& model = config_.lidar_model;
+  const double d_mm = model.to_mm(lidar_cm);  // f⁻¹ (§3.4.2.1)
+  transport::Measurement m;
+  m.header.unit = config_.unit;
+  m.header.epoch = epoch_;
+  m.header.seq = seq_;
+  m.header.t = t_swarm;
+  m.target = target.id;
+  m.rho = d_mm + target.radius_mm;  // ρ = d + R (docs/estimation.md)
+  m.theta = dxl::wrap_angle((encoder_steps - config_.zero_step) * dxl::kRadPerStep + p.bearing_rad);
+  m.sigma_rho = model.sigma_mm(d_mm);  // σ_dM / k
+  m.sigma_theta = config_.angle_sigma_rad.at(d_mm);
+  if (auto s = transport_.publish(m); !s) {
+    ++stats_.publish_failures;
+    log(LogLevel::warn, fmt::format("publish: {}", s.error().describe()));
+    return false;
+  }
+  ++seq_;
+  ++stats_.measurements;
+  last_measurement_ = m;
+  if (listener_) listener_(m);
+  return true;
 }
 
 hal::Result<hal::TimePoint> UnitRuntime::step() {
@@ -547,66 +573,44 @@ hal::Result<hal::TimePoint> UnitRuntime::step() {
   switch (state_) {
     case State::unconfigured:
     case State::finished:
-      return hal::make_error(ErrorKind::invalid_argument,
-                             fmt::format("unit {}: step() in state {}", config_.unit, to_string(state_)));
+      return hal::make_error(
+          ErrorKind::invalid_argument,
+          fmt::format("unit {}: step() in state {}", config_.unit, to_string(state_)));
     case State::inactive:
       transport_.poll(std::chrono::milliseconds(0));
       return std::min(now + 100ms, sync_step(now));
     case State::error:
       transport_.poll(std::chrono::milliseconds(0));
       (void)sync_step(now);
-      if (now >= next_recovery_) {
-        hal::Status s;
-        if (servo_reboot_needed_) {
-          s = devices_.servo->clear_hardware_error(clock_);
-          if (s) {
-            ++stats_.servo_reboots;
-            servo_reboot_needed_ = false;
-            log(LogLevel::info, "servo rebooted: hardware error cleared");
-          }
-        }
-        if (s) s = do_activate();  // the reboot reset RAM: mode, profile, torque again
-        if (s) {
-          ++stats_.recoveries;
-          encoder_.clear();
-          lidar_.clear();
-          restart_cycle(target_);
-          transition(State::active, "recovered");
-          return clock_.now();
-        } else {
-          log(LogLevel::warn, fmt::format("recovery failed: {}", s.error().describe()));
-          next_recovery_ = now + 1s;
-        }
-      }
-      return next_recovery_;
-    case State::active: break;
+      return recover(now);
+    case State::active:
+      break;
   }
+  return step_active(now);
+}
+
+hal::Result<hal::TimePoint> UnitRuntime::step_active(hal::TimePoint now) {
   transport_.poll(std::chrono::milliseconds(0));
   const hal::TimePoint next_sync = sync_step(now);
-  auto advance = [&](hal::TimePoint& next, hal::Duration period) {
-    next += period;
-    if (next <= now) next = now + period;  // fell behind: skip, do not burst
-  };
-  if (now >= next_encoder_) {
-    advance(next_encoder_, encoder_period_);
+  if (encoder_task_.take(now)) {
     if (auto s = sample_encoder(now); !s) {
       device_error(s.error(), "servo");
-      return next_recovery_;
+      return recovery_.next_attempt();
     }
   }
-  if (now >= next_lidar_) {
-    advance(next_lidar_, lidar_period_);
-    if (auto s = sample_lidar(clock_.now()); !s) log(LogLevel::debug, fmt::format("lidar buffer: {}", s.error().describe()));
+  if (lidar_task_.take(now)) {
+    if (auto s = sample_lidar(clock_.now()); !s)
+      log(LogLevel::debug, fmt::format("lidar buffer: {}", s.error().describe()));
   }
-  if (now >= next_frame_) {
-    advance(next_frame_, detector_period_);
+  if (frame_task_.take(now)) {
     if (auto s = process_frame(clock_.now()); !s) {
-      device_error(s.error(), servo_reboot_needed_ ? "servo" : "camera");  // the frame task reads the encoder too
-      return next_recovery_;
+      // The frame task reads the encoder too: an alert seen there is the servo's error.
+      device_error(s.error(), recovery_.reboot_needed() ? "servo" : "camera");
+      return recovery_.next_attempt();
     }
   }
   resolve_pending(clock_.now());
-  return std::min({next_encoder_, next_lidar_, next_frame_, next_sync});
+  return std::min({encoder_task_.next(), lidar_task_.next(), frame_task_.next(), next_sync});
 }
 
 hal::TimePoint UnitRuntime::sync_step(hal::TimePoint now) {

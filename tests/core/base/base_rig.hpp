@@ -14,11 +14,11 @@
 namespace swarmloc::test {
 
 inline std::unique_ptr<base::BaseStation> gaussian_base(const base::BaseConfig& cfg, transport::Transport& transport,
-                                                        hal::Clock& clock, runtime::LogSink log = {}) {
+                                                        hal::Clock& clock, log::LogSink log = {}) {
   auto est = estimator::Estimator::open("gaussian");
   REQUIRE(est.ok());
   return std::make_unique<base::BaseStation>(cfg, std::move(est).value(), transport, clock,
-                                             log ? std::move(log) : runtime::null_sink());
+                                             log ? std::move(log) : log::null_sink());
 }
 
 inline void record_schedules(transport::Transport& transport, const std::string& unit, std::vector<transport::Schedule>& out) {

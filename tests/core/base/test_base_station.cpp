@@ -102,7 +102,7 @@ TEST_CASE("the start line names the LiDAR turns the base will run") {
   auto ep = bus->connect("base");
   auto start_line = [&](const base::BaseConfig& cfg) {
     std::string line;
-    auto b = test::gaussian_base(cfg, *ep, clock, [&](runtime::LogLevel, std::string_view, std::string_view msg) {
+    auto b = test::gaussian_base(cfg, *ep, clock, [&](log::LogLevel, std::string_view, std::string_view msg) {
       if (msg.starts_with("started:")) line = msg;
     });
     REQUIRE(b->start().ok());

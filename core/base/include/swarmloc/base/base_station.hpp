@@ -41,8 +41,9 @@
 #include "swarmloc/estimator/config.hpp"
 #include "swarmloc/estimator/plugin.hpp"
 #include "swarmloc/hal/clock.hpp"
-#include "swarmloc/runtime/log.hpp"
+#include "swarmloc/log/log.hpp"
 #include "swarmloc/timesync/time_server.hpp"
+#include "swarmloc/transport/epoch.hpp"
 #include "swarmloc/transport/mqtt.hpp"
 #include "swarmloc/transport/sequence.hpp"
 #include "swarmloc/transport/transport.hpp"
@@ -127,8 +128,11 @@ struct BaseStats {
 
 class BaseStation {
  public:
+  // `epochs` names this run (transport/epoch.hpp): the wall clock for `swarmloc base`, a
+  // counted source in the simulator.
   BaseStation(BaseConfig config, estimator::Estimator estimator, transport::Transport& transport,
-              hal::Clock& clock, runtime::LogSink log = runtime::stderr_sink());
+              hal::Clock& clock, log::LogSink log = log::stderr_sink(),
+              transport::EpochSource epochs = transport::wall_clock_epochs());
 
   // `clock` is swarm time: every time the base sends or compares is on it.
   hal::Status start();  // subscribes to every unit's measurements and time requests
@@ -174,7 +178,7 @@ class BaseStation {
   estimator::Estimator estimator_;
   transport::Transport& transport_;
   hal::Clock& clock_;
-  runtime::LogSink log_;
+  log::LogSink log_;
   transport::SequenceTracker tracker_;
   std::deque<transport::Measurement> window_;
   std::vector<std::vector<std::string>> groups_;  // whole-unit LiDAR turns; only without assignment

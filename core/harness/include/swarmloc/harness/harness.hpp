@@ -28,6 +28,7 @@
 #include "swarmloc/sim/report.hpp"
 #include "swarmloc/sim/scenario.hpp"
 #include "swarmloc/sim/world.hpp"
+#include "swarmloc/transport/epoch.hpp"
 #include "swarmloc/transport/in_process.hpp"
 
 namespace swarmloc::harness {
@@ -138,6 +139,9 @@ class Harness {
   std::vector<std::unique_ptr<Unit>> units_;
   std::unique_ptr<transport::InProcessEndpoint> base_endpoint_;
   std::unique_ptr<base::BaseStation> base_;
+  // Every run's epoch, the base's and each unit's (a restarted one's too): counted, so a
+  // seeded simulation repeats exactly.
+  transport::EpochSource epochs_ = transport::counted_epochs();
   std::unique_ptr<FaultInjector> faults_;
   SyncErrors sync_errors_;
   hal::TimePoint next_sync_sample_{};

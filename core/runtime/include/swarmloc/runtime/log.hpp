@@ -1,22 +1,15 @@
-// A tiny log seam for the runtime and the base station (each transition logged).
-// Lines go to a sink the caller chooses: stderr for `swarmloc unit|base`, a silent or
-// collecting sink for `swarmloc sim` and the tests. No global logger.
+// The runtime's names for the log seam (core/log): UnitRuntime takes a runtime::LogSink, and
+// the apps and the harness that build one spell it so.
 #pragma once
 
-#include <functional>
-#include <string>
-#include <string_view>
+#include "swarmloc/log/log.hpp"
 
 namespace swarmloc::runtime {
 
-enum class LogLevel : unsigned char { debug, info, warn, error };
-std::string_view to_string(LogLevel l) noexcept;
-
-using LogSink = std::function<void(LogLevel, std::string_view who, std::string_view line)>;
-
-// "[info] S1: configure -> active" on stderr, for levels >= `min`.
-LogSink stderr_sink(LogLevel min = LogLevel::info);
-// Drops everything.
-LogSink null_sink();
+using log::LogLevel;
+using log::LogSink;
+using log::null_sink;
+using log::stderr_sink;
+using log::to_string;
 
 }  // namespace swarmloc::runtime

@@ -1,28 +1,7 @@
-// The per-unit pipeline: camera frame -> detector -> servo controller;
-// encoder (100 Hz) and LiDAR (20 Hz, only inside the base station's slots) samples into
-// time-stamped buffers; at the image's mid-exposure time: ρ = f⁻¹(LiDAR) + R (§3.4.2.1),
-// θ = encoder(t_image) + pixel bearing (§3.3.3), σρ/σθ from the unit's characterization
-// tables, target id, timestamp in swarm time, sequence number -> publish.
-//
-// Time (core/timesync swarm_time.hpp): every device time stays on the unit's clock; the image
-// time is converted to swarm time once, at publish, and schedule slots are read in swarm time.
-// Until the unit can tell swarm time (in-band exchanges with the base, or a disciplined system
-// clock) its LiDAR stays dark under the schedule and nothing is published; the log says so
-// ("waiting for time sync with base ...") when it starts waiting and every 30 s after.
-//
-// A unit with several targets cycles through them: search, acquire (lock_frames centred
-// detections), take K readings, next. A target not found within target_timeout is skipped.
-// Target selection: when the base's schedule slots name targets (its assignment, see
-// core/base assignment.hpp), the unit cycles through exactly those of its configured targets,
-// in the order named, finishing the current visit if that target stays named; slots that name
-// none leave it cycling through all its configured targets. A slot's pointing hint (the
-// base's expected bearing of the target) starts the visit's search there (servo_controller.hpp).
-//
-// Lifecycle (after ros2_control): unconfigured -configure-> inactive -activate->
-// active -(device error)-> error -recover-> active | -stop-> finished. Nothing is commanded
-// while inactive; every transition is logged. The runtime is driven by step(): it runs every
-// task due at the clock's time and returns when the next one is due, so `swarmloc unit`
-// sleeps on the SystemClock between steps and the simulator advances a ManualClock instead.
+// One unit's pipeline as a lifecycle (docs/runtime.md "Lifecycle"): camera frame -> detector
+// -> servo controller, encoder and LiDAR samples into time-stamped buffers, a measurement at
+// each locked image's time -> publish. It wires the devices to its parts (TargetCycle,
+// PeriodicTask, Recovery, the swarm-time source) and is driven by step().
 #pragma once
 
 #include <cstdint>
@@ -36,35 +15,25 @@
 #include "swarmloc/control/head_servo.hpp"
 #include "swarmloc/control/measurement_buffer.hpp"
 #include "swarmloc/control/servo_controller.hpp"
-#include "swarmloc/dynamixel/xl430.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/video.hpp"
 #include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
 #include "swarmloc/runtime/config.hpp"
 #include "swarmloc/runtime/log.hpp"
+#include "swarmloc/runtime/periodic_task.hpp"
+#include "swarmloc/runtime/recovery.hpp"
+#include "swarmloc/runtime/target_cycle.hpp"
+#include "swarmloc/runtime/xl430_head.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
+#include "swarmloc/transport/epoch.hpp"
 #include "swarmloc/transport/transport.hpp"
+#include "swarmloc/vision/image.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
 
 namespace swarmloc::runtime {
 
 enum class State : std::uint8_t { unconfigured, inactive, active, error, finished };
 std::string_view to_string(State s) noexcept;
-
-enum class TargetPhase : std::uint8_t { search, acquire, measure };
-std::string_view to_string(TargetPhase p) noexcept;
-
-// The XL430 as the controller's HeadServo (position mode, 0..4095).
-class Xl430HeadServo final : public control::HeadServo {
- public:
-  explicit Xl430HeadServo(dxl::Xl430& servo) : servo_(servo) {}
-  hal::Result<std::int32_t> present_position_steps() override { return servo_.present_position_steps(); }
-  hal::Status set_goal_position_steps(std::int32_t steps) override { return servo_.set_goal_position_steps(steps); }
-  [[nodiscard]] dxl::Xl430& device() { return servo_; }
-
- private:
-  dxl::Xl430& servo_;
-};
 
 struct UnitDevices {
   dxl::Xl430* servo = nullptr;
@@ -77,12 +46,12 @@ struct RuntimeStats {
   std::uint64_t detections = 0;
   std::uint64_t encoder_samples = 0;
   std::uint64_t lidar_readings = 0;
-  std::uint64_t lidar_invalid = 0;       // weak return, device-invalid, or taken while slewing
-  std::uint64_t lidar_not_scheduled = 0; // periods skipped: outside the base's slots
-  std::uint64_t measurements = 0;        // published
-  std::uint64_t measurements_dropped = 0;  // image times with no valid LiDAR/encoder data
-  std::uint64_t measurements_unsynced = 0; // readings dropped: no swarm time for their image time
-  std::uint64_t lidar_unsynced = 0;        // LiDAR periods skipped: no swarm time to read the slots in
+  std::uint64_t lidar_invalid = 0;          // weak return, device-invalid, or taken while slewing
+  std::uint64_t lidar_not_scheduled = 0;    // periods skipped: outside the base's slots
+  std::uint64_t measurements = 0;           // published
+  std::uint64_t measurements_dropped = 0;   // image times with no valid LiDAR/encoder data
+  std::uint64_t measurements_unsynced = 0;  // readings dropped: no swarm time for their image time
+  std::uint64_t lidar_unsynced = 0;  // LiDAR periods skipped: no swarm time to read the slots in
   std::uint64_t publish_failures = 0;
   std::uint64_t targets_completed = 0;
   std::uint64_t targets_timed_out = 0;
@@ -90,11 +59,11 @@ struct RuntimeStats {
   // the camera session decides when silence means a stalled camera and reopens it
   // (camera.reopen_after_timeouts); the unit goes on with its other tasks meanwhile.
   std::uint64_t frame_timeouts = 0;
-  std::uint64_t camera_reopens = 0;       // by the camera session after that many timeouts in a row
+  std::uint64_t camera_reopens = 0;  // by the camera session after that many timeouts in a row
   std::uint64_t device_errors = 0;
   std::uint64_t recoveries = 0;
-  std::uint64_t retargets = 0;            // target cycles changed by the base's assignment
-  std::uint64_t unknown_assigned = 0;     // schedules naming a target the config has no colours for
+  std::uint64_t retargets = 0;         // target cycles changed by the base's assignment
+  std::uint64_t unknown_assigned = 0;  // schedules naming a target the config has no colours for
   // The servo's alert bit (Hardware Error Status != 0, e.g. overload): the unit reboots it
   // (REBOOT is the only way out of a shutdown, e-manual "Shutdown") and re-applies its config.
   std::uint64_t servo_hardware_errors = 0;
@@ -110,8 +79,11 @@ struct RuntimeStats {
 
 class UnitRuntime {
  public:
-  UnitRuntime(UnitConfig config, UnitDevices devices, transport::Transport& transport, hal::Clock& clock,
-              LogSink log = stderr_sink());
+  // `epochs` names each run (transport/epoch.hpp): the wall clock for `swarmloc unit`; the
+  // simulator passes one counted source to a unit's every run, so a seeded run repeats.
+  UnitRuntime(UnitConfig config, UnitDevices devices, transport::Transport& transport,
+              hal::Clock& clock, LogSink log = stderr_sink(),
+              transport::EpochSource epochs = transport::wall_clock_epochs());
   ~UnitRuntime();
   UnitRuntime(const UnitRuntime&) = delete;
   UnitRuntime& operator=(const UnitRuntime&) = delete;
@@ -133,12 +105,16 @@ class UnitRuntime {
   [[nodiscard]] const RuntimeStats& stats() const noexcept { return stats_; }
   [[nodiscard]] const UnitConfig& config() const noexcept { return config_; }
   [[nodiscard]] const std::string& current_target() const;
-  [[nodiscard]] TargetPhase phase() const noexcept { return phase_; }
+  [[nodiscard]] TargetPhase phase() const noexcept { return cycle_.phase(); }
   [[nodiscard]] std::uint64_t epoch() const noexcept { return epoch_; }
   // The newest measurement this runtime published, if any (fault recovery watches it).
-  [[nodiscard]] const std::optional<transport::Measurement>& last_measurement() const noexcept { return last_measurement_; }
+  [[nodiscard]] const std::optional<transport::Measurement>& last_measurement() const noexcept {
+    return last_measurement_;
+  }
   // The newest pose of this unit the base station published, if any.
-  [[nodiscard]] const std::optional<transport::PoseEstimate>& last_pose() const noexcept { return pose_; }
+  [[nodiscard]] const std::optional<transport::PoseEstimate>& last_pose() const noexcept {
+    return pose_;
+  }
   // Whether the LiDAR may fire at `t` (always, when the config does not require a schedule).
   [[nodiscard]] bool lidar_allowed(hal::TimePoint t) const;
   // Swarm time: the state, the quality (as sent to the base), a local time converted (nullopt
@@ -159,29 +135,54 @@ class UnitRuntime {
     listener_ = std::move(listener);
   }
   // The listener, so a restarted runtime (the harness's process restart) keeps reporting.
-  [[nodiscard]] const std::function<void(const transport::Measurement&)>& measurement_listener() const {
+  [[nodiscard]] const std::function<void(const transport::Measurement&)>& measurement_listener()
+      const {
     return listener_;
   }
 
  private:
   struct PendingImage {
-    hal::TimePoint t;       // mid-exposure
-    double bearing_rad;     // pixel bearing from p_c
+    hal::TimePoint t;    // mid-exposure
+    double bearing_rad;  // pixel bearing from p_c
     std::size_t target;
+  };
+  // The newest frame taken, to tell a frame handed out twice; the deadlines missed in a row.
+  struct FrameWatch {
+    bool any = false;
+    std::uint32_t sequence = 0;
+    hal::TimePoint stamp{};
+    std::uint32_t timeouts_in_a_row = 0;
+  };
+  // What the log was last told about swarm time, and when it is to be reminded.
+  struct SyncWatch {
+    timesync::SyncState state = timesync::SyncState::waiting;
+    hal::TimePoint next_reminder{}, synced_since{}, next_schedule_reminder{};
   };
   void transition(State to, std::string_view why);
   void log(LogLevel level, const std::string& line) const;
+  hal::Status make_buffers();
+  hal::Status make_detectors();
+  hal::Status subscribe();
+  hal::Status start_time_source();
   void device_error(const hal::Error& e, std::string_view what);
   hal::Status do_activate();
+  // In error: a recovery attempt when due; returns when the unit wants stepping again.
+  hal::TimePoint recover(hal::TimePoint now);
+  hal::Result<hal::TimePoint> step_active(hal::TimePoint now);
   hal::Status sample_encoder(hal::TimePoint now);
   hal::Status sample_lidar(hal::TimePoint now);
   hal::Status process_frame(hal::TimePoint now);
+  // The next frame, or nullopt: none by its deadline (counted), or one seen before.
+  hal::Result<std::optional<hal::FrameView>> take_frame(hal::TimePoint now);
+  // The detector and the controller on one image; the target cycle follows.
+  hal::Status track(const vision::ImageView& image, hal::TimePoint t_image, hal::TimePoint now);
   void resolve_pending(hal::TimePoint now);
+  // A pending image with its samples and swarm time as a message; whether it was published.
+  bool publish(const PendingImage& p, double encoder_steps, double lidar_cm, double t_swarm);
   void next_target(bool completed);
   void apply_assignment(const std::vector<transport::ScheduleSlot>& slots);
   // Hands the controller the current target's pointing hint from the schedule (or none).
   void arm_search_hint();
-  void set_phase(TargetPhase p);
   [[nodiscard]] bool synced(hal::TimePoint t) const;
   // The swarm-time source's turn: sends what is due, logs state changes; returns when next due.
   hal::TimePoint sync_step(hal::TimePoint now);
@@ -192,44 +193,32 @@ class UnitRuntime {
   transport::Transport& transport_;
   hal::Clock& clock_;
   LogSink log_;
+  transport::EpochSource epochs_;
   State state_ = State::unconfigured;
+
   std::unique_ptr<Xl430HeadServo> head_;
   control::MeasurementBuffer encoder_;
   control::MeasurementBuffer lidar_;
   std::unique_ptr<control::ServoController> controller_;
   control::SlewGate slew_gate_;
   std::vector<std::unique_ptr<vision::ParticleDetector>> detectors_;
-  dxl::AngleMap angles_;
 
-  hal::Duration encoder_period_, lidar_period_, detector_period_;
-  hal::TimePoint next_encoder_{}, next_lidar_{}, next_frame_{}, next_recovery_{};
-
-  std::size_t target_ = 0;
-  TargetPhase phase_ = TargetPhase::search;
-  hal::TimePoint target_started_{};
-  int locked_ = 0;
-  int encoder_failures_ = 0;
-  bool servo_reboot_needed_ = false;  // a hardware error was seen: reboot before re-activating
-  int readings_ = 0;  // published for the current target visit
+  PeriodicTask encoder_task_, lidar_task_, frame_task_;
+  TargetCycle cycle_;
+  Recovery recovery_;
   std::deque<PendingImage> pending_;
+  FrameWatch frames_;
 
   std::vector<transport::ScheduleSlot> slots_;
   std::optional<transport::PoseEstimate> pose_;
-  std::optional<transport::Measurement> last_measurement_;
+  std::unique_ptr<timesync::SwarmTime> time_;
+  SyncWatch sync_;
+
   std::uint64_t epoch_ = 0;
   std::uint64_t seq_ = 0;
-  std::uint32_t last_frame_sequence_ = 0;
-  hal::TimePoint last_frame_stamp_{};
-  bool have_frame_ = false;
-  std::uint32_t timeouts_in_a_row_ = 0;
+  std::optional<transport::Measurement> last_measurement_;
   RuntimeStats stats_;
   std::function<void(const transport::Measurement&)> listener_;
-  std::vector<std::size_t> active_;  // indices into config_.targets, the cycle's order
-  std::size_t cycle_pos_ = 0;        // target_ == active_[cycle_pos_]
-  bool visit_hinted_ = false;        // the current visit's search was given a hint
-  std::unique_ptr<timesync::SwarmTime> time_;
-  timesync::SyncState sync_state_ = timesync::SyncState::waiting;
-  hal::TimePoint next_reminder_{}, synced_since_{}, next_schedule_reminder_{};
 };
 
 }  // namespace swarmloc::runtime

@@ -6,10 +6,10 @@
 #include <numbers>
 
 #include "swarmloc/control/servo_controller.hpp"
-#include "swarmloc/control/xl430_head.hpp"
 #include "swarmloc/dynamixel/bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_stream.hpp"
+#include "swarmloc/runtime/xl430_head.hpp"
 
 using namespace swarmloc;
 using namespace swarmloc::control;
@@ -27,7 +27,7 @@ TEST_CASE("track converges on a stationary target through the XL430 simulator") 
   dxl::Bus bus(stream, clock, opts);
   dxl::Xl430 xl(bus, 1);
   REQUIRE(xl.set_torque(true).ok());
-  Xl430HeadServo head(xl);
+  runtime::Xl430HeadServo head(xl);
 
   MeasurementBuffer encoder(BufferConfig{2s, 100ms, 1ms, 4096.0});
   ControllerConfig cfg;

@@ -1,17 +1,21 @@
-#include "swarmloc/runtime/log.hpp"
+#include "swarmloc/log/log.hpp"
 
 #include <fmt/format.h>
 
 #include <cstdio>
 
-namespace swarmloc::runtime {
+namespace swarmloc::log {
 
 std::string_view to_string(LogLevel l) noexcept {
   switch (l) {
-    case LogLevel::debug: return "debug";
-    case LogLevel::info: return "info";
-    case LogLevel::warn: return "warn";
-    case LogLevel::error: return "error";
+    case LogLevel::debug:
+      return "debug";
+    case LogLevel::info:
+      return "info";
+    case LogLevel::warn:
+      return "warn";
+    case LogLevel::error:
+      return "error";
   }
   return "?";
 }
@@ -27,4 +31,4 @@ LogSink null_sink() {
   return [](LogLevel, std::string_view, std::string_view) {};
 }
 
-}  // namespace swarmloc::runtime
+}  // namespace swarmloc::log
