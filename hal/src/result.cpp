@@ -32,6 +32,18 @@ std::string Error::describe() const {
   return s;
 }
 
+Error& Error::with_context(std::string_view context) & {
+  std::string prefixed;
+  prefixed.reserve(context.size() + 2 + message.size());
+  prefixed.append(context);
+  if (!message.empty()) {
+    prefixed += ": ";
+    prefixed += message;
+  }
+  message = std::move(prefixed);
+  return *this;
+}
+
 Error make_error(ErrorKind kind, std::string message) { return Error{kind, 0, std::move(message)}; }
 
 Error errno_error(std::string what, int err) {

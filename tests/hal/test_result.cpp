@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 #include <cerrno>
+#include <memory>
 
 #include "swarmloc/hal/result.hpp"
 
@@ -43,4 +44,109 @@ TEST_CASE("errno errors are classified and keep the system message") {
   auto e = errno_error("read /dev/i2c-1", EIO);
   CHECK(e.kind == ErrorKind::io);
   CHECK(e.describe().find("Input/output error") != std::string::npos);
+}
+
+namespace {
+// Counts copies and moves so a test can tell "moved" from "copied".
+struct Counted {
+  int copies = 0;
+  int moves = 0;
+  Counted() = default;
+  Counted(const Counted& o) : copies(o.copies + 1), moves(o.moves) {}
+  Counted(Counted&& o) noexcept : copies(o.copies), moves(o.moves + 1) {}
+  Counted& operator=(const Counted&) = delete;
+  Counted& operator=(Counted&&) = delete;
+};
+
+Result<Counted> counted(bool ok) {
+  if (!ok) return errno_error("read /dev/ttyUSB0", EIO);
+  return Counted{};
+}
+
+Result<int> through_assign(bool ok, int* copies) {
+  SWARMLOC_TRY_ASSIGN(auto c, counted(ok));
+  *copies = c.copies;
+  return c.moves;
+}
+
+Result<std::unique_ptr<int>> boxed(int v) {
+  if (v < 0) return make_error(ErrorKind::invalid_argument, "negative");
+  return std::make_unique<int>(v);
+}
+
+Result<int> unbox_twice(int a, int b) {
+  SWARMLOC_TRY_ASSIGN(auto first, boxed(a));
+  int second = 0;
+  SWARMLOC_TRY_ASSIGN(std::unique_ptr<int> p, boxed(b));  // two on consecutive lines
+  SWARMLOC_TRY_ASSIGN(second, Result<int>(*p));            // into an existing lvalue
+  return *first + second;
+}
+
+Status opened(int err) {
+  if (err != 0) return errno_error("open /dev/i2c-1", err);
+  return {};
+}
+
+Status bus_up(int err) {
+  SWARMLOC_TRY(opened(err).with_context("LIDAR-Lite at 0x62"));
+  return {};
+}
+}  // namespace
+
+TEST_CASE("with_context prefixes the message and keeps kind and errno") {
+  Error e = errno_error("open /dev/i2c-1", ENODEV);
+  Error& same = e.with_context("bus 1");
+  CHECK(&same == &e);  // an lvalue is edited in place
+  CHECK(e.kind == ErrorKind::disconnected);
+  CHECK(e.sys_errno == ENODEV);
+  CHECK(e.message == "bus 1: open /dev/i2c-1");
+  CHECK(e.describe() == "disconnected: bus 1: open /dev/i2c-1: No such device");
+
+  const Error original = make_error(ErrorKind::crc, "status packet");
+  const Error copy = original.with_context("ID 3");  // a const error is copied, not edited
+  CHECK(original.message == "status packet");
+  CHECK(copy.message == "ID 3: status packet");
+  CHECK(copy.kind == ErrorKind::crc);
+
+  CHECK(make_error(ErrorKind::timeout, "").with_context("camera").message == "camera");
+  Error moved = make_error(ErrorKind::busy, "port").with_context("dxl");
+  CHECK(moved.message == "dxl: port");
+}
+
+TEST_CASE("Result::with_context edits only errors and passes values through") {
+  auto bad = counted(false).with_context("servo");
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().kind == ErrorKind::io);
+  CHECK(bad.error().sys_errno == EIO);
+  CHECK(bad.error().message == "servo: read /dev/ttyUSB0");
+  auto good = counted(true).with_context("servo");
+  REQUIRE(good.ok());
+  CHECK(good->copies == 0);
+
+  auto st = bus_up(EREMOTEIO);
+  REQUIRE_FALSE(st.ok());
+  CHECK(st.error().kind == ErrorKind::nack);
+  CHECK(st.error().sys_errno == EREMOTEIO);
+  CHECK(st.error().message == "LIDAR-Lite at 0x62: open /dev/i2c-1");
+  CHECK(bus_up(0).ok());
+  CHECK(Status{}.with_context("unused").ok());
+}
+
+TEST_CASE("SWARMLOC_TRY_ASSIGN moves the value and propagates the error unchanged") {
+  int copies = -1;
+  auto moves = through_assign(true, &copies);
+  REQUIRE(moves.ok());
+  CHECK(copies == 0);
+  CHECK(*moves >= 1);
+  auto bad = through_assign(false, &copies);
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().kind == ErrorKind::io);
+  CHECK(bad.error().sys_errno == EIO);
+  CHECK(bad.error().message == "read /dev/ttyUSB0");
+
+  CHECK(*unbox_twice(2, 3) == 5);  // move-only values compile and arrive
+  auto neg = unbox_twice(2, -1);
+  REQUIRE_FALSE(neg.ok());
+  CHECK(neg.error().kind == ErrorKind::invalid_argument);
+  CHECK(neg.error().message == "negative");
 }

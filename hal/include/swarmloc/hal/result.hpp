@@ -33,6 +33,19 @@ struct Error {
 
   // "timeout: no reply from ID 3 within 4 ms" (+ ": <strerror>" when sys_errno is set).
   [[nodiscard]] std::string describe() const;
+
+  // The same error seen from the caller: the message becomes "<context>: <message>"; kind and
+  // sys_errno are kept, so a caller up the stack still classifies it and describe() still
+  // names the system error. On an lvalue this edits the error in place; on a const lvalue it
+  // returns an edited copy.
+  Error& with_context(std::string_view context) &;
+  [[nodiscard]] Error&& with_context(std::string_view context) && {
+    return std::move(with_context(context));
+  }
+  [[nodiscard]] Error with_context(std::string_view context) const& {
+    Error copy = *this;
+    return std::move(copy.with_context(context));
+  }
 };
 
 [[nodiscard]] Error make_error(ErrorKind kind, std::string message);
@@ -65,6 +78,13 @@ class [[nodiscard]] Result {
     return ok() ? std::get<0>(v_) : static_cast<T>(std::forward<U>(fallback));
   }
 
+  // An error gets "<context>: " in front of its message (Error::with_context); a value is
+  // passed on untouched (moved).
+  [[nodiscard]] Result with_context(std::string_view context) && {
+    if (!ok()) std::get<1>(v_).with_context(context);
+    return std::move(*this);
+  }
+
  private:
   std::variant<T, Error> v_;
 };
@@ -80,6 +100,11 @@ class [[nodiscard]] Result<void> {
   const Error& error() const& { assert(!ok()); return *error_; }
   Error&& error() && { assert(!ok()); return std::move(*error_); }
 
+  [[nodiscard]] Result with_context(std::string_view context) && {
+    if (error_) error_->with_context(context);
+    return std::move(*this);
+  }
+
  private:
   std::optional<Error> error_;
 };
@@ -88,9 +113,25 @@ using Status = Result<void>;
 
 }  // namespace swarmloc::hal
 
-// Propagate an error from an expression returning Result<...>.
+// Propagation (docs/architecture.md, "Errors"): both macros evaluate expr once, into a
+// temporary, and return its Error from the enclosing function when it failed. Add context with
+// Result::with_context inside expr: SWARMLOC_TRY(servo.probe().with_context("servo")).
+//
+// SWARMLOC_TRY(expr): expr returns any Result; its value, if any, is dropped.
 #define SWARMLOC_TRY(expr)                                   \
   do {                                                       \
     if (auto swarmloc_try_r_ = (expr); !swarmloc_try_r_.ok()) \
       return std::move(swarmloc_try_r_).error();             \
   } while (0)
+
+// SWARMLOC_TRY_ASSIGN(decl_or_lvalue, expr): expr returns Result<T>; on success its value is
+// moved (never copied) into `auto v`, `const Type v` or an existing lvalue. A statement, not an
+// expression: it cannot stand alone as the body of an unbraced if/else.
+#define SWARMLOC_TRY_ASSIGN(var, expr) \
+  SWARMLOC_TRY_ASSIGN_IMPL_(SWARMLOC_TRY_CAT_(swarmloc_try_v_, __COUNTER__), var, expr)
+#define SWARMLOC_TRY_CAT_(a, b) SWARMLOC_TRY_CAT2_(a, b)
+#define SWARMLOC_TRY_CAT2_(a, b) a##b
+#define SWARMLOC_TRY_ASSIGN_IMPL_(tmp, var, expr) \
+  auto tmp = (expr);                              \
+  if (!tmp.ok()) return std::move(tmp).error();   \
+  var = std::move(tmp).value()
