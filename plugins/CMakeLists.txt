@@ -1,14 +1,19 @@
 # Estimator plugins: each folder builds one shared library
-# libswarmloc_estimator_<name>.so into ${SWARMLOC_PLUGIN_BUILD_DIR}.
+# libswarmloc_estimator_<name>.so into ${SWARMLOC_PLUGIN_BUILD_DIR}. common/ (no CMakeLists)
+# holds the C ABI shim every plugin includes; example/ the third-party C example the tests
+# build against the ABI header alone (tests/plugins/gaussian).
+set(SWARMLOC_PLUGIN_COMMON_DIR ${CMAKE_CURRENT_SOURCE_DIR}/common)
 
 # swarmloc_add_plugin(<name> SOURCES ... [LIBS ...]): the MODULE library
-# libswarmloc_estimator_<name>.so, hidden visibility (only the C entry point is exported),
+# libswarmloc_estimator_<name>.so, hidden visibility (only the info symbol and the C entry
+# point are exported), common/abi_shim.hpp on the include path,
 # no undefined symbols, built into the plugin build dir and installed to the plugin dir.
 function(swarmloc_add_plugin name)
   cmake_parse_arguments(P "" "" "SOURCES;LIBS" ${ARGN})
   set(target swarmloc_estimator_${name})
   add_library(${target} MODULE ${P_SOURCES})
   target_link_libraries(${target} PRIVATE ${P_LIBS})
+  target_include_directories(${target} PRIVATE ${SWARMLOC_PLUGIN_COMMON_DIR})
   set_target_properties(${target} PROPERTIES
     PREFIX "lib"
     CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON

@@ -10,8 +10,8 @@ target_link_libraries(swarmloc_estimator_abi PUBLIC swarmloc_estimation PRIVATE 
 set_target_properties(swarmloc_estimator_abi PROPERTIES POSITION_INDEPENDENT_CODE ON)
 swarmloc_target(swarmloc_estimator_abi)
 
-add_library(swarmloc_estimator STATIC src/plugin.cpp src/problem_json.cpp src/config.cpp
-  src/calibration_json.cpp)
+add_library(swarmloc_estimator STATIC src/plugin.cpp src/elf_symbol.cpp src/problem_json.cpp
+  src/config.cpp src/calibration_json.cpp)
 target_link_libraries(swarmloc_estimator
   PUBLIC swarmloc_estimator_abi swarmloc_estimation nlohmann_json::nlohmann_json yaml-cpp
   PRIVATE fmt::fmt ${CMAKE_DL_LIBS})

@@ -10,12 +10,6 @@
 
 #include "swarmloc/estimator/estimator_abi.h"
 
-#if defined(__GNUC__)
-#define EXAMPLE_EXPORT __attribute__((visibility("default")))
-#else
-#define EXAMPLE_EXPORT
-#endif
-
 struct swl_estimator {
   double inflate;
   char error[160];
@@ -82,9 +76,14 @@ static int32_t example_solve(swl_estimator* e, const swl_problem* p, swl_solutio
 static const char* example_last_error(const swl_estimator* e) { return e ? e->error : g_error; }
 static void example_destroy(swl_estimator* e) { free(e); }
 
+/* Read by the loader from the file before it is loaded; the name is the file's <name>. */
+SWARMLOC_ESTIMATOR_DEFINE_INFO("example");
+
 static const swl_estimator_api example_api = {
     SWARMLOC_ESTIMATOR_ABI_VERSION, sizeof(swl_estimator_api), "example",
     "Third-party example: first measurement from a known unit, position only",
     example_create, example_solve, example_last_error, example_destroy};
 
-EXAMPLE_EXPORT const swl_estimator_api* swarmloc_estimator_api(void) { return &example_api; }
+SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_api* swarmloc_estimator_api(void) {
+  return &example_api;
+}

@@ -1,12 +1,12 @@
 # Loader test plugins: built in this test's build folder, never installed.
 set(_test_plugin_dir ${CMAKE_CURRENT_BINARY_DIR}/plugins)
-set(_variants echo nosym badabi failcreate badanswer)
+set(_variants echo nosym badabi failcreate badanswer noinfo badname)
 set(_i 0)
 set(_plugin_targets "")
 foreach(v IN LISTS _variants)
   set(t swarmloc_estimator_test_${v})
   add_library(${t} MODULE plugins/test_plugins.c)
-  target_compile_definitions(${t} PRIVATE VARIANT=${_i})
+  target_compile_definitions(${t} PRIVATE VARIANT=${_i} PLUGIN_NAME="test_${v}")
   # The ABI header alone: no swarmloc library is linked.
   target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/core/estimator/include)
   # C target: the project's warning set is C++-only, so the C equivalents are spelled here.

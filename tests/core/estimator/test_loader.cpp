@@ -2,8 +2,11 @@
 
 #include <dlfcn.h>
 #include <stdlib.h>
+#include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "swarmloc/estimator/plugin.hpp"
@@ -28,6 +31,31 @@ estimation::Problem two_units() {
   return p;
 }
 
+// Which test plugin's static initialiser ran last ("" when none did since the last call).
+std::string plugin_code_ran() {
+  const char* v = std::getenv("SWARMLOC_TEST_PLUGIN_RAN");
+  std::string ran = v ? v : "";
+  unsetenv("SWARMLOC_TEST_PLUGIN_RAN");
+  return ran;
+}
+
+// A private directory holding `contents` as libswarmloc_estimator_<name>.so.
+fs::path planted(const std::string& name, const std::string& contents) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("swarmloc_loader_" + name + "_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / plugin_file_name(name), std::ios::binary) << contents;
+  return dir;
+}
+
+std::string file_bytes(const fs::path& file, std::size_t n) {
+  std::ifstream in(file, std::ios::binary);
+  std::string s(n, '\0');
+  in.read(s.data(), static_cast<std::streamsize>(n));
+  s.resize(static_cast<std::size_t>(in.gcount()));
+  return s;
+}
+
 bool mapped(const fs::path& file) {
   void* h = dlopen(file.c_str(), RTLD_NOW | RTLD_NOLOAD);
   if (!h) return false;
@@ -37,9 +65,11 @@ bool mapped(const fs::path& file) {
 }  // namespace
 
 TEST_CASE("a plugin is found by name in the search path and solves") {
+  plugin_code_ran();
   auto est = Estimator::open("test_echo", "{}", test_dirs());
   REQUIRE(est.ok());
-  CHECK(est->name() == "test");
+  CHECK(plugin_code_ran() == "test_echo");  // the marker the refusal tests rely on works
+  CHECK(est->name() == "test_echo");
   CHECK(est->library().path() == kDir / "libswarmloc_estimator_test_echo.so");
   auto sol = est->solve(two_units());
   REQUIRE(sol.ok());
@@ -76,12 +106,76 @@ TEST_CASE("a plugin without the entry point is rejected naming the file and symb
   CHECK_FALSE(mapped(kDir / "libswarmloc_estimator_test_nosym.so"));  // closed again
 }
 
-TEST_CASE("an ABI version mismatch is rejected before any plugin function runs") {
+TEST_CASE("an ABI version mismatch is rejected before any plugin code runs") {
+  plugin_code_ran();
   auto lib = load_plugin("test_badabi", test_dirs());
   REQUIRE_FALSE(lib.ok());
   CHECK(lib.error().kind == hal::ErrorKind::unsupported);
-  CHECK_THAT(lib.error().message, Catch::Contains("ABI version 42"));
+  CHECK_THAT(lib.error().message,
+             Catch::Contains("ABI version " + std::to_string(SWARMLOC_ESTIMATOR_ABI_VERSION + 41)));
   CHECK_THAT(lib.error().message, Catch::Contains("test_badabi.so"));
+  CHECK(plugin_code_ran().empty());  // not even its static initialiser
+  CHECK_FALSE(mapped(kDir / "libswarmloc_estimator_test_badabi.so"));
+}
+
+TEST_CASE("a plugin without the info symbol is refused unloaded, naming the symbol") {
+  plugin_code_ran();
+  auto lib = load_plugin("test_noinfo", test_dirs());
+  REQUIRE_FALSE(lib.ok());
+  CHECK(lib.error().kind == hal::ErrorKind::not_found);
+  CHECK_THAT(lib.error().message, Catch::Contains(SWARMLOC_ESTIMATOR_INFO_SYMBOL));
+  CHECK_THAT(lib.error().message, Catch::Contains("test_noinfo.so"));
+  CHECK(plugin_code_ran().empty());
+}
+
+TEST_CASE("a plugin whose name is not its file's name is refused unloaded") {
+  plugin_code_ran();
+  auto lib = load_plugin("test_badname", test_dirs());
+  REQUIRE_FALSE(lib.ok());
+  CHECK(lib.error().kind == hal::ErrorKind::protocol);
+  CHECK_THAT(lib.error().message, Catch::Contains("'someone_else'"));
+  CHECK_THAT(lib.error().message, Catch::Contains("'test_badname'"));
+  CHECK_THAT(lib.error().message, Catch::Contains("libswarmloc_estimator_test_badname.so"));
+  CHECK(plugin_code_ran().empty());
+}
+
+TEST_CASE("a plugin renamed to another plugin's file name is refused") {
+  const auto echo = kDir / "libswarmloc_estimator_test_echo.so";
+  const auto dir = planted("renamed", file_bytes(echo, fs::file_size(echo)));
+  auto lib = load_plugin("renamed", {dir});
+  fs::remove_all(dir);
+  REQUIRE_FALSE(lib.ok());
+  CHECK_THAT(lib.error().message, Catch::Contains("'test_echo'"));
+  CHECK_THAT(lib.error().message, Catch::Contains("'renamed'"));
+}
+
+TEST_CASE("a path whose file name does not follow the plugin pattern is refused") {
+  const auto dir = planted("x", "whatever");
+  const auto odd = dir / "estimator.so";
+  fs::rename(dir / plugin_file_name("x"), odd);
+  auto lib = load_plugin(odd.string());
+  fs::remove_all(dir);
+  REQUIRE_FALSE(lib.ok());
+  CHECK(lib.error().kind == hal::ErrorKind::invalid_argument);
+  CHECK_THAT(lib.error().message, Catch::Contains("libswarmloc_estimator_<name>.so"));
+}
+
+TEST_CASE("a file that is not ELF, or is cut short, is refused without loading it") {
+  const auto text = planted("text", "#!/bin/sh\necho not a library\n");
+  auto lib = load_plugin("text", {text});
+  fs::remove_all(text);
+  REQUIRE_FALSE(lib.ok());
+  CHECK(lib.error().kind == hal::ErrorKind::protocol);
+  CHECK_THAT(lib.error().message, Catch::Contains("not an ELF file"));
+
+  // The ELF header alone: its section header table points past the end of the file.
+  const auto cut = planted("cut", file_bytes(kDir / "libswarmloc_estimator_test_echo.so", 64));
+  lib = load_plugin("cut", {cut});
+  fs::remove_all(cut);
+  REQUIRE_FALSE(lib.ok());
+  CHECK(lib.error().kind == hal::ErrorKind::protocol);
+  CHECK_THAT(lib.error().message, Catch::Contains("malformed ELF file"));
+  CHECK_THAT(lib.error().message, Catch::Contains("libswarmloc_estimator_cut.so"));
 }
 
 TEST_CASE("a failing create reports the plugin's own reason and the path") {

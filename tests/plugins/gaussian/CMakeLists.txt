@@ -1,6 +1,6 @@
 # Tests of the gaussian plugin through the loader (as the base station uses it), of the
-# `swarmloc estimate` / `swarmloc calibrate` commands end to end, and a third-party example
-# plugin built against the ABI header alone.
+# `swarmloc estimate` / `swarmloc calibrate` commands end to end, and the third-party example
+# plugin (plugins/example/) built against the ABI header alone.
 
 # "Install" the ABI header into a private include tree and build the example from that
 # tree only: no swarmloc include directory, no swarmloc library, a C compiler.
@@ -13,7 +13,8 @@ add_custom_command(
   DEPENDS ${PROJECT_SOURCE_DIR}/core/estimator/include/swarmloc/estimator/estimator_abi.h)
 add_custom_target(swarmloc_example_sdk DEPENDS ${_sdk}/swarmloc/estimator/estimator_abi.h)
 set(_example_dir ${CMAKE_CURRENT_BINARY_DIR}/third_party_plugins)
-add_library(swarmloc_estimator_example MODULE example/example_plugin.c)
+add_library(swarmloc_estimator_example MODULE
+  ${PROJECT_SOURCE_DIR}/plugins/example/example_plugin.c)
 add_dependencies(swarmloc_estimator_example swarmloc_example_sdk)
 target_include_directories(swarmloc_estimator_example PRIVATE ${_sdk})
 target_link_libraries(swarmloc_estimator_example PRIVATE m)

@@ -1,5 +1,8 @@
 /* Deliberately broken and minimal estimator plugins for the loader tests, in plain C against
- * estimator_abi.h alone. One source, one library per -DVARIANT. */
+ * estimator_abi.h alone. One source, one library per -DVARIANT; -DPLUGIN_NAME is the <name>
+ * of the library's file. Every variant marks, from a static initialiser, that its code ran:
+ * SWARMLOC_TEST_PLUGIN_RAN=<name> in the environment. */
+#define _POSIX_C_SOURCE 200112L /* setenv */
 #include <stdlib.h>
 #include <string.h>
 
@@ -11,6 +14,16 @@ struct swl_estimator {
 };
 
 static char g_create_error[128] = "";
+
+#if VARIANT == 6 /* badname: the file says test_badname */
+#define REPORTED_NAME "someone_else"
+#else
+#define REPORTED_NAME PLUGIN_NAME
+#endif
+
+__attribute__((constructor)) static void mark_loaded(void) {
+  setenv("SWARMLOC_TEST_PLUGIN_RAN", PLUGIN_NAME, 1);
+}
 
 static swl_estimator* create(const char* params_json) {
 #if VARIANT == 3 /* failcreate */
@@ -51,13 +64,19 @@ static int32_t solve(swl_estimator* e, const swl_problem* p, swl_solution* out) 
 static const char* last_error(const swl_estimator* e) { return e ? e->error : g_create_error; }
 static void destroy(swl_estimator* e) { free(e); }
 
-static const swl_estimator_api api = {
-#if VARIANT == 2 /* badabi */
-    SWARMLOC_ESTIMATOR_ABI_VERSION + 41u,
+#if VARIANT == 2 /* badabi: built for a later ABI, in the info and in the table */
+#define ABI_VERSION (SWARMLOC_ESTIMATOR_ABI_VERSION + 41u)
 #else
-    SWARMLOC_ESTIMATOR_ABI_VERSION,
+#define ABI_VERSION SWARMLOC_ESTIMATOR_ABI_VERSION
 #endif
-    sizeof(swl_estimator_api), "test", "loader test plugin", create, solve, last_error, destroy};
+
+#if VARIANT != 5 /* noinfo: an ABI version 1 plugin, the function table only */
+SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_info swarmloc_estimator_info = {
+    ABI_VERSION, sizeof(swl_estimator_info), REPORTED_NAME};
+#endif
+
+static const swl_estimator_api api = {ABI_VERSION, sizeof(swl_estimator_api), REPORTED_NAME,
+                                      "loader test plugin", create, solve, last_error, destroy};
 
 #if VARIANT != 1 /* nosym has no entry point */
 __attribute__((visibility("default"))) const swl_estimator_api* swarmloc_estimator_api(void) { return &api; }

@@ -1,8 +1,15 @@
-/* swarmloc estimator plugin ABI.
+/* swarmloc estimator plugin ABI, version 2.
  *
- * A plugin is a shared library libswarmloc_estimator_<name>.so exporting one C function,
- * swarmloc_estimator_api(), which returns a pointer to a static, versioned table of
- * functions. The loader checks abi_version and struct_size before calling anything else.
+ * A plugin is a shared library libswarmloc_estimator_<name>.so exporting two symbols:
+ *   - swarmloc_estimator_info, a const swl_estimator_info (ABI version, its own size, the
+ *     plugin's name). The loader reads it from the file, without loading the library, and
+ *     checks all three before dlopen: a plugin of another ABI version, or one whose name is
+ *     not the <name> of its file, never has any of its code run (not even static
+ *     initialisers). Define it with SWARMLOC_ESTIMATOR_DEFINE_INFO("<name>").
+ *   - swarmloc_estimator_api(), a C function returning a pointer to a static, versioned
+ *     table of functions. It is the first plugin function called; the loader checks the
+ *     table (version, size, name, no NULL function) before calling anything in it.
+ * Version 1 plugins had the table only; they are refused for the missing info symbol.
  *
  * Nothing C++-specific crosses this boundary: plain structs, arrays and C strings. The
  * caller owns every array; the plugin writes its answer into caller-allocated output arrays
@@ -21,8 +28,36 @@
 extern "C" {
 #endif
 
-#define SWARMLOC_ESTIMATOR_ABI_VERSION 1u
+#define SWARMLOC_ESTIMATOR_ABI_VERSION 2u
 #define SWARMLOC_ESTIMATOR_ENTRY_POINT "swarmloc_estimator_api"
+#define SWARMLOC_ESTIMATOR_INFO_SYMBOL "swarmloc_estimator_info"
+#define SWARMLOC_ESTIMATOR_NAME_MAX 64
+
+/* Plain data only (no pointers): the loader reads these bytes from the ELF file, where a
+ * pointer would still be an unapplied relocation. */
+typedef struct swl_estimator_info {
+  uint32_t abi_version; /* SWARMLOC_ESTIMATOR_ABI_VERSION; always the first field */
+  uint32_t struct_size; /* sizeof(swl_estimator_info) as the plugin was built */
+  char name[SWARMLOC_ESTIMATOR_NAME_MAX]; /* NUL-terminated; the <name> of the file name */
+} swl_estimator_info;
+
+#if defined(__GNUC__)
+#define SWARMLOC_ESTIMATOR_EXPORT __attribute__((visibility("default")))
+#else
+#define SWARMLOC_ESTIMATOR_EXPORT
+#endif
+
+/* Defines the exported swarmloc_estimator_info, in C and in C++ (where a namespace-scope
+ * const would otherwise have internal linkage). Use once, at file scope. */
+#ifdef __cplusplus
+#define SWARMLOC_ESTIMATOR_DEFINE_INFO(name_literal)                                  \
+  extern "C" SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_info swarmloc_estimator_info = { \
+      SWARMLOC_ESTIMATOR_ABI_VERSION, sizeof(swl_estimator_info), name_literal}
+#else
+#define SWARMLOC_ESTIMATOR_DEFINE_INFO(name_literal)                           \
+  SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_info swarmloc_estimator_info = { \
+      SWARMLOC_ESTIMATOR_ABI_VERSION, sizeof(swl_estimator_info), name_literal}
+#endif
 
 /* A unit (sensor) of the swarm. Known units have a pose (with covariance, row-major 3x3 over
  * x, y, phi; all zeros = exact); unknown units are to be estimated. */
@@ -92,7 +127,7 @@ typedef struct swl_estimator swl_estimator; /* opaque, owned by the plugin */
 typedef struct swl_estimator_api {
   uint32_t abi_version; /* SWARMLOC_ESTIMATOR_ABI_VERSION */
   uint32_t struct_size; /* sizeof(swl_estimator_api) as the plugin was built */
-  const char* name;
+  const char* name;     /* the same as swarmloc_estimator_info.name */
   const char* description;
   /* params_json: a JSON object (may be "{}" or NULL). Returns NULL on failure; the reason is
    * then available from last_error(NULL). */

@@ -1,11 +1,15 @@
-// Estimator plugins: a shared library
-// libswarmloc_estimator_<name>.so exporting swarmloc_estimator_api(), found by name in
+// Estimator plugins: a shared library libswarmloc_estimator_<name>.so exporting the data
+// symbol swarmloc_estimator_info and the function swarmloc_estimator_api() (estimator_abi.h),
+// found by name in
 //   1. each directory of $SWARMLOC_PLUGIN_PATH (colon-separated), in order,
 //   2. the build tree's plugin directory (SWARMLOC_PLUGIN_BUILD_DIR),
 //   3. the install directory (SWARMLOC_PLUGIN_INSTALL_DIR, <libdir>/swarmloc/plugins),
-// or given as a path (anything containing '/'). The ABI version and table size are checked
-// before any plugin function runs. The library stays loaded while any Estimator made from it
-// exists (each Estimator holds a shared reference to its PluginLibrary).
+// or given as a path (anything containing '/'). The ABI version, the info size and the name
+// (which must be the file's <name>) are read from the file and checked before it is dlopen'ed,
+// so a mismatching plugin runs no code at all, static initialisers included. The function
+// table (version, size, name, no NULL function) is checked after swarmloc_estimator_api()
+// returns and before any function in it is called. The library stays loaded while any
+// Estimator made from it exists (each Estimator holds a shared reference to its PluginLibrary).
 #pragma once
 
 #include <filesystem>
@@ -39,7 +43,8 @@ class PluginLibrary {
     return api_->description ? api_->description : "";
   }
 
-  // Opens one file: dlopen, find the entry point, check the table. Errors name the path.
+  // Opens one file: check its info, dlopen, find the entry point, check the table. Errors name
+  // the path.
   [[nodiscard]] static hal::Result<std::shared_ptr<const PluginLibrary>> open(
       const std::filesystem::path& file);
 
