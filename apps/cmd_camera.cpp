@@ -47,9 +47,8 @@ std::optional<PixelFormat> parse_format(const std::string& s) {
 
 camera::VideoFactory v4l2_factory(const std::string& path) {
   return [path]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
-    auto s = hal::sys::V4l2VideoSource::open(path);
-    if (!s) return std::move(s).error();
-    return std::unique_ptr<hal::VideoSource>(std::move(*s));
+    SWARMLOC_TRY_ASSIGN(auto s, hal::sys::V4l2VideoSource::open(path));
+    return std::unique_ptr<hal::VideoSource>(std::move(s));
   };
 }
 
@@ -426,28 +425,26 @@ hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::
   const std::string& target_id = cfg.targets[target].id;
   auto& servo = *dev.servo;
   auto& cam = *dev.camera;
-  auto named = [&](std::string_view what, const hal::Error& e) {
-    return hal::make_error(e.kind, fmt::format("{}: {}: {}", src, what, e.describe()));
-  };
-  if (auto p = servo.probe(); !p) return named("servo", p.error());
+  // "<config>: servo: <message>", kind and errno kept.
+  auto named = [&](std::string_view what) { return fmt::format("{}: {}", src, what); };
+  SWARMLOC_TRY(servo.probe().with_context(named("servo")));
   for (auto s : {servo.set_torque(false), servo.set_operating_mode(dxl::OperatingMode::position), servo.set_profile(0, 0),
                  servo.set_torque(true)})
-    if (!s) return named("servo", s.error());
+    SWARMLOC_TRY(std::move(s).with_context(named("servo")));
   cam.stop();
   hal::VideoConfig vc;
   vc.width = cfg.camera_width;
   vc.height = cfg.camera_height;
-  if (auto s = cam.start(vc); !s) return named("camera", s.error());
+  SWARMLOC_TRY(cam.start(vc).with_context(named("camera")));
   vision::ParticleDetectorConfig dc = cfg.detector;
   dc.colours = cfg.targets[target].colours;
-  auto detector = vision::ParticleDetector::create(dc);
-  if (!detector) return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("{}: targets[{}]: {}", src, target, detector.error().message));
+  SWARMLOC_TRY_ASSIGN(auto detector, vision::ParticleDetector::create(dc).with_context(
+                                         fmt::format("{}: targets[{}]", src, target)));
   control::BufferConfig bc;
   bc.period = control::kStepsPerRev;  // steps live on the circle
   bc.max_gap = 35ms;                  // three missed 100 Hz reads
   bc.max_age = 3s;
-  auto enc = control::MeasurementBuffer::create(bc);
-  if (!enc) return std::move(enc).error();
+  SWARMLOC_TRY_ASSIGN(auto enc, control::MeasurementBuffer::create(bc));
 
   // ω is measured over ±kSlope around the stamp: a 1-step (1.5 mrad) encoder quantum over
   // 50 ms is 0.03 rad/s, small beside the sweep speeds.
@@ -466,12 +463,12 @@ hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::
   std::vector<double> still;
   std::uint64_t frames = 0;
   const auto angle_at = [&](hal::TimePoint t) -> std::optional<double> {
-    auto l = enc->at(t);
+    auto l = enc.at(t);
     if (!l) return std::nullopt;
     return (l.value() - cfg.zero_step) * dxl::kRadPerStep;
   };
   const auto resolve = [&] {
-    while (!seen.empty() && !enc->empty() && enc->newest().t >= seen.front().stamp + kSlope) {
+    while (!seen.empty() && !enc.empty() && enc.newest().t >= seen.front().stamp + kSlope) {
       const Seen s = seen.front();
       seen.pop_front();
       const auto h = angle_at(s.stamp), h0 = angle_at(s.stamp - kSlope), h1 = angle_at(s.stamp + kSlope);
@@ -492,26 +489,25 @@ hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::
     hal::TimePoint next = clock.now();
     int settled = 0;
     while (clock.now() < end) {
-      auto p = servo.present_position_steps();
-      if (!p) return named("servo", p.error());
+      SWARMLOC_TRY_ASSIGN(const std::int32_t p,
+                          servo.present_position_steps().with_context(named("servo")));
       const auto t = clock.now();
-      if (enc->empty() || t > enc->newest().t) SWARMLOC_TRY(enc->push(t, static_cast<double>(*p)));
+      if (enc.empty() || t > enc.newest().t) SWARMLOC_TRY(enc.push(t, static_cast<double>(p)));
       next += kTick;
       auto f = cam.next_frame(std::max(next, clock.now()));
       if (f) {
         ++frames;
-        auto view = vision::view_of(*f);
-        if (!view) return named("camera", view.error());
+        SWARMLOC_TRY_ASSIGN(const auto view, vision::view_of(*f).with_context(named("camera")));
         hal::Result<vision::Detection> d = hal::make_error(hal::ErrorKind::not_found, "");
         // Several passes per frame: the particles settle on this image.
-        for (int k = 0; k < kPasses; ++k) d = detector->detect(*view, f->timestamp);
-        if (!d) return named("detector", d.error());
+        for (int k = 0; k < kPasses; ++k) d = detector.detect(view, f->timestamp);
+        if (!d) return std::move(d).error().with_context(named("detector"));
         if (d->detected) seen.push_back({f->timestamp, control::column_to_bearing_rad(cfg.controller, d->x), sweeping});
       } else if (f.error().kind != hal::ErrorKind::timeout) {
-        return named("camera", f.error());
+        return std::move(f).error().with_context(named("camera"));
       }
       resolve();
-      if (goal) settled = std::abs(*p - *goal) <= 2 ? settled + 1 : 0;
+      if (goal) settled = std::abs(p - *goal) <= 2 ? settled + 1 : 0;
       if (goal && settled >= 5) return {};
       clock.sleep_until(next);
     }
@@ -539,13 +535,13 @@ hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::
       const double v = v_deg * std::numbers::pi / 180;
       // Profile Velocity (112) is in 0.229 rpm units (e-manual); 0 = as fast as it can.
       const auto units = static_cast<std::uint32_t>(std::max(1L, std::lround(v / (0.229 * 2 * std::numbers::pi / 60))));
-      if (auto s = servo.set_profile(0, 0); !s) return named("servo", s.error());
-      if (auto s = servo.set_goal_position_steps(lo); !s) return named("servo", s.error());
+      SWARMLOC_TRY(servo.set_profile(0, 0).with_context(named("servo")));
+      SWARMLOC_TRY(servo.set_goal_position_steps(lo).with_context(named("servo")));
       SWARMLOC_TRY(run(false, lo, 5s));
-      if (auto s = servo.set_profile(units, 0); !s) return named("servo", s.error());
+      SWARMLOC_TRY(servo.set_profile(units, 0).with_context(named("servo")));
       const auto sweep_time = std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(4 * amp / v + 3));
       for (std::int32_t g : {hi, lo}) {
-        if (auto s = servo.set_goal_position_steps(g); !s) return named("servo", s.error());
+        SWARMLOC_TRY(servo.set_goal_position_steps(g).with_context(named("servo")));
         SWARMLOC_TRY(run(true, g, sweep_time));
       }
     }

@@ -205,10 +205,9 @@ Result<std::unique_ptr<GpioLine>> open_gpio_line(const std::string& chip, unsign
   if (chip.empty()) return make_error(ErrorKind::invalid_argument, "GPIO chip name is empty");
   if (consumer.empty())
     return make_error(ErrorKind::invalid_argument, "GPIO consumer label is empty");
-  auto path = find_gpio_chip(chip);
-  if (!path) return std::move(path).error();
+  SWARMLOC_TRY_ASSIGN(auto path, find_gpio_chip(chip));
   errno = 0;
-  gpiod_chip* c = gpiod_chip_open(path->c_str());
+  gpiod_chip* c = gpiod_chip_open(path.c_str());
   if (c == nullptr) {
     const int err = errno != 0 ? errno : ENOENT;
     if (err == ENOENT || err == ENODEV || err == ENOTTY)

@@ -104,9 +104,8 @@ class I2cDevBus final : public I2cBus {
     Status r = run(addr7, read, framing);
     if (!r) {
       std::fill(read.begin(), read.end(), std::uint8_t{0});  // never looks like valid data
-      auto e = std::move(r).error();
-      e.message = describe() + ": " + what(addr7, write.size(), read.size(), framing) + ": " + e.message;
-      return e;
+      return std::move(r).error().with_context(describe() + ": " +
+                                               what(addr7, write.size(), read.size(), framing));
     }
     return {};
   }
@@ -148,12 +147,11 @@ class I2cDevBus final : public I2cBus {
 
 Result<std::unique_ptr<I2cBus>> make_i2c_dev_bus(std::unique_ptr<I2cDevKernel> kernel) {
   if (!kernel) return make_error(ErrorKind::invalid_argument, "no i2c-dev kernel interface");
-  auto funcs = kernel->functionality();
-  if (!funcs) return std::move(funcs).error();
-  if ((*funcs & kI2cFuncI2c) == 0)
+  SWARMLOC_TRY_ASSIGN(auto funcs, kernel->functionality());
+  if ((funcs & kI2cFuncI2c) == 0)
     return make_error(ErrorKind::unsupported,
                       kernel->path() + " is an SMBus-only adapter: no plain I2C (I2C_RDWR) transfers");
-  return std::unique_ptr<I2cBus>(std::make_unique<I2cDevBus>(std::move(kernel), *funcs));
+  return std::unique_ptr<I2cBus>(std::make_unique<I2cDevBus>(std::move(kernel), funcs));
 }
 
 Result<std::unique_ptr<I2cBus>> open_i2c_dev(const std::string& path) {

@@ -198,9 +198,8 @@ Result<std::string> tty_kernel_name(const std::string& tty_path) {
 }
 
 Result<std::string> latency_timer_file(const std::string& tty_path, const std::string& sysfs_root) {
-  auto name = tty_kernel_name(tty_path);
-  if (!name) return std::move(name).error();
-  const std::string file = sysfs_root + "/bus/usb-serial/devices/" + *name + "/latency_timer";
+  SWARMLOC_TRY_ASSIGN(auto name, tty_kernel_name(tty_path));
+  const std::string file = sysfs_root + "/bus/usb-serial/devices/" + name + "/latency_timer";
   std::error_code ec;
   if (!std::filesystem::exists(file, ec))
     return make_error(ErrorKind::unsupported,
@@ -210,9 +209,8 @@ Result<std::string> latency_timer_file(const std::string& tty_path, const std::s
 
 // The USB device directory (the one holding bcdDevice) above an ftdi_sio tty in sysfs.
 Result<std::filesystem::path> ftdi_usb_device_dir(const std::string& tty_path, const std::string& sysfs_root) {
-  auto name = tty_kernel_name(tty_path);
-  if (!name) return std::move(name).error();
-  const std::filesystem::path port = std::filesystem::path(sysfs_root) / "bus/usb-serial/devices" / *name;
+  SWARMLOC_TRY_ASSIGN(auto name, tty_kernel_name(tty_path));
+  const std::filesystem::path port = std::filesystem::path(sysfs_root) / "bus/usb-serial/devices" / name;
   std::error_code ec;
   std::filesystem::path dir = std::filesystem::canonical(port, ec);
   if (ec) return make_error(ErrorKind::unsupported, tty_path + " is not an FTDI (ftdi_sio) port: no " + port.string());
@@ -293,12 +291,11 @@ std::string FtdiBaud::describe() const {
 
 Result<FtdiBaud> ftdi_baud(const std::string& tty_path, std::uint32_t requested, const std::string& sysfs_root) {
   if (requested == 0) return make_error(ErrorKind::invalid_argument, "baud rate 0 for " + tty_path);
-  auto dir = ftdi_usb_device_dir(tty_path, sysfs_root);
-  if (!dir) return std::move(dir).error();
-  const auto bcd = read_number(*dir / "bcdDevice", 16);
-  const auto interfaces = read_number(*dir / "bNumInterfaces", 10);
+  SWARMLOC_TRY_ASSIGN(auto dir, ftdi_usb_device_dir(tty_path, sysfs_root));
+  const auto bcd = read_number(dir / "bcdDevice", 16);
+  const auto interfaces = read_number(dir / "bNumInterfaces", 10);
   if (!bcd || !interfaces)
-    return make_error(ErrorKind::protocol, "cannot read bcdDevice/bNumInterfaces in " + dir->string());
+    return make_error(ErrorKind::protocol, "cannot read bcdDevice/bNumInterfaces in " + dir.string());
   auto chip = ftdi_chip_from_descriptor(static_cast<std::uint16_t>(*bcd), *interfaces);
   if (!chip) {
     std::array<char, 8> hex{};
@@ -316,10 +313,9 @@ Result<FtdiBaud> ftdi_baud(const std::string& tty_path, std::uint32_t requested,
 bool is_standard_baud(std::uint32_t baud) noexcept { return standard_baud_code(baud).has_value(); }
 
 Result<int> ftdi_latency_timer_ms(const std::string& tty_path, const std::string& sysfs_root) {
-  auto file = latency_timer_file(tty_path, sysfs_root);
-  if (!file) return std::move(file).error();
-  std::ifstream in(*file);
-  if (!in) return Error{ErrorKind::io, errno, "cannot read " + *file};
+  SWARMLOC_TRY_ASSIGN(auto file, latency_timer_file(tty_path, sysfs_root));
+  std::ifstream in(file);
+  if (!in) return Error{ErrorKind::io, errno, "cannot read " + file};
   std::string text;
   std::getline(in, text);
   char* end = nullptr;
@@ -327,7 +323,7 @@ Result<int> ftdi_latency_timer_ms(const std::string& tty_path, const std::string
   const long v = std::strtol(text.c_str(), &end, 10);
   if (text.empty() || errno != 0 || end == text.c_str() || (*end != '\0' && *end != '\n') ||
       v < 0 || v > 255)
-    return make_error(ErrorKind::protocol, *file + " holds '" + text + "', not a latency in 0..255 ms");
+    return make_error(ErrorKind::protocol, file + " holds '" + text + "', not a latency in 0..255 ms");
   return static_cast<int>(v);
 }
 
@@ -341,22 +337,21 @@ Status set_ftdi_latency_timer_ms(const std::string& tty_path, int latency_ms,
   if (latency_ms < 1 || latency_ms > 255)
     return make_error(ErrorKind::invalid_argument,
                       "ftdi latency " + std::to_string(latency_ms) + " ms is outside 1..255");
-  auto file = latency_timer_file(tty_path, sysfs_root);
-  if (!file) return std::move(file).error();
-  UniqueFd fd{::open(file->c_str(), O_WRONLY | O_CLOEXEC | O_TRUNC)};
+  SWARMLOC_TRY_ASSIGN(auto file, latency_timer_file(tty_path, sysfs_root));
+  UniqueFd fd{::open(file.c_str(), O_WRONLY | O_CLOEXEC | O_TRUNC)};
   if (!fd.valid()) {
     const int err = errno;
     if (err == EACCES)
       return Error{ErrorKind::io, err,
-                   "cannot write " + *file + " (needs root or the udev rule, see docs/udev.md)"};
-    return errno_error("cannot open " + *file, err);
+                   "cannot write " + file + " (needs root or the udev rule, see docs/udev.md)"};
+    return errno_error("cannot open " + file, err);
   }
   const std::string text = std::to_string(latency_ms) + "\n";
   for (;;) {
     const ssize_t n = ::write(fd.get(), text.data(), text.size());
     if (n == static_cast<ssize_t>(text.size())) return {};
     if (n < 0 && errno == EINTR) continue;
-    return errno_error("cannot write " + *file, n < 0 ? errno : EIO);
+    return errno_error("cannot write " + file, n < 0 ? errno : EIO);
   }
 }
 

@@ -456,7 +456,7 @@ Result<std::vector<V4l2DeviceInfo>> list_v4l2_devices(V4l2Sys& sys) {
     const std::string name = e.path().filename().string();
     if (name.rfind("video", 0) == 0) paths.push_back(e.path().string());
   }
-  if (ec) return make_error(ErrorKind::io, "cannot list /dev: " + ec.message());
+  if (ec) return Error{ErrorKind::io, ec.value(), "cannot list /dev"};
   std::sort(paths.begin(), paths.end());
   for (const auto& p : paths) {
     const int fd = sys.open(p.c_str(), O_RDWR | O_NONBLOCK);

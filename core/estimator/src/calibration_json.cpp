@@ -38,10 +38,7 @@ hal::Status only(const json& obj, const std::string& prefix, std::initializer_li
   return {};
 }
 
-#define SWL_NUM(var, ...)                 \
-  auto var##_r = num(__VA_ARGS__);        \
-  if (!var##_r) return std::move(var##_r).error(); \
-  const double var = *var##_r
+#define SWL_NUM(var, ...) SWARMLOC_TRY_ASSIGN(const double var, num(__VA_ARGS__))
 
 }  // namespace
 

@@ -109,9 +109,8 @@ hal::Result<Problem> problem_from_json(const json& root) {
   const json* measurements = array_field(root, "measurements", true, &err);
   if (!measurements) return err;
   {
-    auto t = number(root, "", "t", 0.0);
-    if (!t) return std::move(t).error();
-    p.t_s = *t;
+    SWARMLOC_TRY_ASSIGN(auto t, number(root, "", "t", 0.0));
+    p.t_s = t;
   }
 
   std::unordered_map<std::string, std::uint32_t> index;
@@ -127,26 +126,21 @@ hal::Result<Problem> problem_from_json(const json& root) {
     const std::string field = fmt::format("units[{}]", i);
     if (!u.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(u)));
     SWARMLOC_TRY(only_keys(u, field, {"id", "pose", "cov"}));
-    auto id = string_field(u, field, "id");
-    if (!id) return std::move(id).error();
-    SWARMLOC_TRY(add_id(*id, field, static_cast<std::uint32_t>(i)));
-    estimation::UnitSpec spec{*id, std::nullopt};
+    SWARMLOC_TRY_ASSIGN(auto id, string_field(u, field, "id"));
+    SWARMLOC_TRY(add_id(id, field, static_cast<std::uint32_t>(i)));
+    estimation::UnitSpec spec{id, std::nullopt};
     if (auto pose = u.find("pose"); pose != u.end()) {
       const std::string pf = field + ".pose";
       if (!pose->is_object()) return bad(pf, fmt::format("must be an object, got {}", type_name(*pose)));
       SWARMLOC_TRY(only_keys(*pose, pf, {"x", "y", "phi"}));
-      auto x = number(*pose, pf, "x");
-      if (!x) return std::move(x).error();
-      auto y = number(*pose, pf, "y");
-      if (!y) return std::move(y).error();
-      auto phi = number(*pose, pf, "phi");
-      if (!phi) return std::move(phi).error();
+      SWARMLOC_TRY_ASSIGN(auto x, number(*pose, pf, "x"));
+      SWARMLOC_TRY_ASSIGN(auto y, number(*pose, pf, "y"));
+      SWARMLOC_TRY_ASSIGN(auto phi, number(*pose, pf, "phi"));
       geometry::PoseGaussian g;
-      g.mean = {*x, *y, geometry::wrap_angle(*phi)};
+      g.mean = {x, y, geometry::wrap_angle(phi)};
       if (auto c = u.find("cov"); c != u.end()) {
-        auto m = cov3(*c, field + ".cov");
-        if (!m) return std::move(m).error();
-        g.cov = *m;
+        SWARMLOC_TRY_ASSIGN(auto m, cov3(*c, field + ".cov"));
+        g.cov = m;
       }
       spec.pose = g;
     } else if (u.contains("cov")) {
@@ -162,10 +156,9 @@ hal::Result<Problem> problem_from_json(const json& root) {
       const std::string field = fmt::format("landmarks[{}]", i);
       if (!l.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(l)));
       SWARMLOC_TRY(only_keys(l, field, {"id"}));
-      auto id = string_field(l, field, "id");
-      if (!id) return std::move(id).error();
-      SWARMLOC_TRY(add_id(*id, field, static_cast<std::uint32_t>(p.units.size() + i)));
-      p.landmarks.push_back({*id});
+      SWARMLOC_TRY_ASSIGN(auto id, string_field(l, field, "id"));
+      SWARMLOC_TRY(add_id(id, field, static_cast<std::uint32_t>(p.units.size() + i)));
+      p.landmarks.push_back({id});
     }
   }
 
@@ -175,34 +168,27 @@ hal::Result<Problem> problem_from_json(const json& root) {
     const std::string field = fmt::format("measurements[{}]", i);
     if (!m.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(m)));
     SWARMLOC_TRY(only_keys(m, field, {"from", "to", "rho", "theta", "sigma_rho", "sigma_theta", "t"}));
-    auto from = string_field(m, field, "from");
-    if (!from) return std::move(from).error();
-    auto to = string_field(m, field, "to");
-    if (!to) return std::move(to).error();
-    auto f = index.find(*from);
-    if (f == index.end()) return bad(field + ".from", fmt::format("unknown unit id '{}'", *from));
+    SWARMLOC_TRY_ASSIGN(auto from, string_field(m, field, "from"));
+    SWARMLOC_TRY_ASSIGN(auto to, string_field(m, field, "to"));
+    auto f = index.find(from);
+    if (f == index.end()) return bad(field + ".from", fmt::format("unknown unit id '{}'", from));
     if (f->second >= p.units.size())
-      return bad(field + ".from", fmt::format("'{}' is a landmark; only units measure", *from));
-    auto t = index.find(*to);
-    if (t == index.end()) return bad(field + ".to", fmt::format("unknown id '{}'", *to));
+      return bad(field + ".from", fmt::format("'{}' is a landmark; only units measure", from));
+    auto t = index.find(to);
+    if (t == index.end()) return bad(field + ".to", fmt::format("unknown id '{}'", to));
     estimation::Measurement meas;
     meas.from = f->second;
     meas.to = t->second;
-    auto rho = number(m, field, "rho");
-    if (!rho) return std::move(rho).error();
-    auto theta = number(m, field, "theta");
-    if (!theta) return std::move(theta).error();
-    auto sr = number(m, field, "sigma_rho");
-    if (!sr) return std::move(sr).error();
-    auto st = number(m, field, "sigma_theta");
-    if (!st) return std::move(st).error();
-    auto time = number(m, field, "t", 0.0);
-    if (!time) return std::move(time).error();
-    meas.rho_mm = *rho;
-    meas.theta_rad = geometry::wrap_angle(*theta);
-    meas.sigma_rho_mm = *sr;
-    meas.sigma_theta_rad = *st;
-    meas.t_s = *time;
+    SWARMLOC_TRY_ASSIGN(auto rho, number(m, field, "rho"));
+    SWARMLOC_TRY_ASSIGN(auto theta, number(m, field, "theta"));
+    SWARMLOC_TRY_ASSIGN(auto sr, number(m, field, "sigma_rho"));
+    SWARMLOC_TRY_ASSIGN(auto st, number(m, field, "sigma_theta"));
+    SWARMLOC_TRY_ASSIGN(auto time, number(m, field, "t", 0.0));
+    meas.rho_mm = rho;
+    meas.theta_rad = geometry::wrap_angle(theta);
+    meas.sigma_rho_mm = sr;
+    meas.sigma_theta_rad = st;
+    meas.t_s = time;
     p.measurements.push_back(meas);
   }
   SWARMLOC_TRY(estimation::validate(p));

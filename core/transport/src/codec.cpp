@@ -158,28 +158,23 @@ struct Reader {
 
 hal::Result<Header> read_header(const Reader& r) {
   Header h;
-  auto unit = r.text("unit");
-  if (!unit) return std::move(unit).error();
-  h.unit = std::move(*unit);
+  SWARMLOC_TRY_ASSIGN(auto unit, r.text("unit"));
+  h.unit = std::move(unit);
   if (r.j.contains("epoch")) {
-    auto epoch = r.count("epoch");
-    if (!epoch) return std::move(epoch).error();
-    h.epoch = *epoch;
+    SWARMLOC_TRY_ASSIGN(auto epoch, r.count("epoch"));
+    h.epoch = epoch;
   }
-  auto seq = r.count("seq");
-  if (!seq) return std::move(seq).error();
-  h.seq = *seq;
-  auto t = r.number("t");
-  if (!t) return std::move(t).error();
-  h.t = *t;
+  SWARMLOC_TRY_ASSIGN(auto seq, r.count("seq"));
+  h.seq = seq;
+  SWARMLOC_TRY_ASSIGN(auto t, r.number("t"));
+  h.t = t;
   return h;
 }
 
-#define SWARMLOC_READ(dst, expr)                          \
-  do {                                                    \
-    auto swarmloc_rd_ = (expr);                           \
-    if (!swarmloc_rd_) return std::move(swarmloc_rd_).error(); \
-    dst = std::move(*swarmloc_rd_);                       \
+// One statement (safe as an unbraced if's body): the value moved into dst, or return the error.
+#define SWARMLOC_READ(dst, expr) \
+  do {                           \
+    SWARMLOC_TRY_ASSIGN(dst, expr); \
   } while (0)
 
 hal::Result<Message> read_measurement(const Reader& r) {

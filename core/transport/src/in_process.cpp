@@ -34,11 +34,9 @@ void InProcessBus::set_network(const hal::Clock& clock, LinkModel link) {
 
 hal::Status InProcessBus::publish(const std::string& sender, const Message& message) {
   // Same bytes as on the wire: a message that would not survive MQTT does not survive here.
-  auto payload = encode(message);
-  if (!payload) return std::move(payload).error();
-  auto decoded = decode(*payload);
-  if (!decoded) return std::move(decoded).error();
-  auto shared = std::make_shared<const Message>(std::move(*decoded));
+  SWARMLOC_TRY_ASSIGN(auto payload, encode(message));
+  SWARMLOC_TRY_ASSIGN(auto decoded, decode(payload));
+  auto shared = std::make_shared<const Message>(std::move(decoded));
   const MessageKind kind = kind_of(*shared);
   const std::string& unit = header_of(*shared).unit;
   std::lock_guard lock(mutex_);

@@ -398,7 +398,7 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
   }
   if (auto s = configure_tls(impl->mosq, config); !s) {
     mosquitto_destroy(impl->mosq);
-    return s.error();
+    return std::move(s).error();
   }
   // A refused or unresolvable first attempt is not fatal: the network thread reports it and
   // keeps retrying with back-off, the same as after a lost connection.
@@ -431,8 +431,7 @@ MqttTransport::~MqttTransport() {
 }
 
 hal::Status MqttTransport::publish(const Message& message) {
-  auto payload = encode(message);
-  if (!payload) return std::move(payload).error();
+  SWARMLOC_TRY_ASSIGN(auto payload, encode(message));
   Impl& d = *impl_;
   std::lock_guard lock(d.mutex);
   const MessageKind kind = kind_of(message);
@@ -442,7 +441,7 @@ hal::Status MqttTransport::publish(const Message& message) {
     if (!d.is_connected)
       return hal::make_error(hal::ErrorKind::disconnected, fmt::format("mqtt: {}: not connected to the broker", to_string(kind)));
     const std::string topic = topic_for(d.config.swarm, header_of(message).unit, kind);
-    const int rc = mosquitto_publish(d.mosq, nullptr, topic.c_str(), static_cast<int>(payload->size()), payload->data(), 0, false);
+    const int rc = mosquitto_publish(d.mosq, nullptr, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 0, false);
     if (rc != MOSQ_ERR_SUCCESS) return mosq_error("publish " + topic, rc);
     ++d.stats.published;
     return {};
@@ -454,7 +453,7 @@ hal::Status MqttTransport::publish(const Message& message) {
     ++d.stats.outbox_dropped;
   }
   d.outbox.push_back(Impl::Pending{topic_for(d.config.swarm, header_of(message).unit, kind_of(message)),
-                                   std::move(*payload), -1});
+                                   std::move(payload), -1});
   if (d.is_connected) d.send_locked(d.outbox.back());
   ++d.stats.published;
   d.stats.outbox_size = d.outbox.size();

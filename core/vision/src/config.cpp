@@ -34,22 +34,19 @@ hal::Result<HsvRange> read_range(const YAML::Node& n, const std::string& key, Hs
       return bad_key(key + "." + k, "unknown key (hue, saturation, value)");
   }
   if (n["hue"]) {
-    auto p = read_pair(n["hue"], key + ".hue", 0, 179);
-    if (!p) return std::move(p).error();
-    r.h_min = static_cast<std::uint8_t>(p->first);
-    r.h_max = static_cast<std::uint8_t>(p->second);
+    SWARMLOC_TRY_ASSIGN(auto p, read_pair(n["hue"], key + ".hue", 0, 179));
+    r.h_min = static_cast<std::uint8_t>(p.first);
+    r.h_max = static_cast<std::uint8_t>(p.second);
   }
   if (n["saturation"]) {
-    auto p = read_pair(n["saturation"], key + ".saturation", 0, 255);
-    if (!p) return std::move(p).error();
-    r.s_min = static_cast<std::uint8_t>(p->first);
-    r.s_max = static_cast<std::uint8_t>(p->second);
+    SWARMLOC_TRY_ASSIGN(auto p, read_pair(n["saturation"], key + ".saturation", 0, 255));
+    r.s_min = static_cast<std::uint8_t>(p.first);
+    r.s_max = static_cast<std::uint8_t>(p.second);
   }
   if (n["value"]) {
-    auto p = read_pair(n["value"], key + ".value", 0, 255);
-    if (!p) return std::move(p).error();
-    r.v_min = static_cast<std::uint8_t>(p->first);
-    r.v_max = static_cast<std::uint8_t>(p->second);
+    SWARMLOC_TRY_ASSIGN(auto p, read_pair(n["value"], key + ".value", 0, 255));
+    r.v_min = static_cast<std::uint8_t>(p.first);
+    r.v_max = static_cast<std::uint8_t>(p.second);
   }
   SWARMLOC_TRY(r.validate(key));
   return r;
@@ -74,20 +71,17 @@ hal::Result<LandmarkColours> landmark_colours_from_yaml(const YAML::Node& landma
   LandmarkColours c;
   if (!landmark || landmark.IsNull()) return c;
   if (!landmark.IsMap()) return bad_key("landmark", "expected a map with upper and lower");
-  auto up = read_range(landmark["upper"], "landmark.upper", c.upper);
-  if (!up) return std::move(up).error();
-  auto lo = read_range(landmark["lower"], "landmark.lower", c.lower);
-  if (!lo) return std::move(lo).error();
-  c.upper = *up;
-  c.lower = *lo;
+  SWARMLOC_TRY_ASSIGN(auto up, read_range(landmark["upper"], "landmark.upper", c.upper));
+  SWARMLOC_TRY_ASSIGN(auto lo, read_range(landmark["lower"], "landmark.lower", c.lower));
+  c.upper = up;
+  c.lower = lo;
   return c;
 }
 
 hal::Result<ParticleDetectorConfig> particle_detector_config_from_yaml(const YAML::Node& landmark) {
   ParticleDetectorConfig cfg;
-  auto colours = landmark_colours_from_yaml(landmark);
-  if (!colours) return std::move(colours).error();
-  cfg.colours = *colours;
+  SWARMLOC_TRY_ASSIGN(auto colours, landmark_colours_from_yaml(landmark));
+  cfg.colours = colours;
   if (landmark && landmark.IsMap() && landmark["detector"]) {
     const YAML::Node d = landmark["detector"];
     const std::string p = "landmark.detector";
@@ -122,11 +116,7 @@ hal::Result<ParticleDetectorConfig> particle_detector_config_from_yaml(const YAM
     SWARMLOC_TRY(read_scalar(d, "detect_spread_size_ratio", p, cfg.detect_spread_size_ratio));
     SWARMLOC_TRY(read_scalar(d, "seed", p, cfg.seed));
   }
-  if (auto s = cfg.validate(); !s) {
-    hal::Error e = std::move(s).error();
-    e.message = "landmark: " + e.message;
-    return e;
-  }
+  SWARMLOC_TRY(cfg.validate().with_context("landmark"));
   return cfg;
 }
 

@@ -113,12 +113,11 @@ hal::Result<ImageView> render_scene(const Scene& scene, PixelFormat format,
 hal::Result<RenderedFrame> render_frame(const Scene& scene, PixelFormat format) {
   RenderedFrame f;
   f.bytes.resize(frame_bytes(scene, format));
-  auto v = render_scene(scene, format, f.bytes);
-  if (!v) return std::move(v).error();
+  SWARMLOC_TRY_ASSIGN(auto v, render_scene(scene, format, f.bytes));
   f.format = format;
   f.width = scene.width;
   f.height = scene.height;
-  f.stride = v->stride;
+  f.stride = v.stride;
   return f;
 }
 

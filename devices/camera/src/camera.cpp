@@ -45,15 +45,13 @@ hal::Status lock_colour_controls(hal::VideoSource& source, const ColourLock& loc
   SWARMLOC_TRY(source.set_control(VideoControl::auto_white_balance, 0));
   SWARMLOC_TRY(source.set_control(VideoControl::white_balance_temperature, lock.white_balance_k));
   // A driver may clamp or round a value without an error: read both back.
-  auto e = source.get_control(VideoControl::exposure_absolute);
-  if (!e) return std::move(e).error();
-  if (*e != lock.exposure_100us)
-    return hal::make_error(hal::ErrorKind::protocol, "camera: exposure reads back " + std::to_string(*e) +
+  SWARMLOC_TRY_ASSIGN(auto e, source.get_control(VideoControl::exposure_absolute));
+  if (e != lock.exposure_100us)
+    return hal::make_error(hal::ErrorKind::protocol, "camera: exposure reads back " + std::to_string(e) +
                                                          " after setting " + std::to_string(lock.exposure_100us));
-  auto wb = source.get_control(VideoControl::white_balance_temperature);
-  if (!wb) return std::move(wb).error();
-  if (*wb != lock.white_balance_k)
-    return hal::make_error(hal::ErrorKind::protocol, "camera: white balance reads back " + std::to_string(*wb) +
+  SWARMLOC_TRY_ASSIGN(auto wb, source.get_control(VideoControl::white_balance_temperature));
+  if (wb != lock.white_balance_k)
+    return hal::make_error(hal::ErrorKind::protocol, "camera: white balance reads back " + std::to_string(wb) +
                                                          " K after setting " + std::to_string(lock.white_balance_k) + " K");
   return {};
 }

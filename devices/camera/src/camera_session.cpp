@@ -32,22 +32,20 @@ hal::Status CameraSession::start_source() {
   close();
   timeouts_in_a_row_ = 0;
   last_attempt_ = clock_.now();
-  auto src = factory_();
-  if (!src) return std::move(src).error();
-  auto modes = (*src)->modes();  // enumerated at every (re)open: a replug may change the USB link
-  if (!modes) return std::move(modes).error();
-  auto cfg = choose_mode(*modes, config_.mode);
-  if (!cfg) return std::move(cfg).error();
-  cfg->buffer_count = config_.buffer_count;
+  SWARMLOC_TRY_ASSIGN(auto src, factory_());
+  // The modes are enumerated at every (re)open: a replug may change the USB link.
+  SWARMLOC_TRY_ASSIGN(auto modes, src->modes());
+  SWARMLOC_TRY_ASSIGN(auto cfg, choose_mode(modes, config_.mode));
+  cfg.buffer_count = config_.buffer_count;
   exposure_100us_ = 0;
   if (config_.colour_lock) {
-    SWARMLOC_TRY(lock_colour_controls(**src, *config_.colour_lock));
+    SWARMLOC_TRY(lock_colour_controls(*src, *config_.colour_lock));
     exposure_100us_ = config_.colour_lock->exposure_100us;
   }
-  SWARMLOC_TRY((*src)->start(*cfg));
-  source_ = std::move(*src);
-  modes_ = std::move(*modes);
-  video_ = *cfg;
+  SWARMLOC_TRY(src->start(cfg));
+  source_ = std::move(src);
+  modes_ = std::move(modes);
+  video_ = cfg;
   return {};
 }
 

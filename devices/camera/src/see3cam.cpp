@@ -37,9 +37,7 @@ hal::Result<std::array<std::uint8_t, kReportBytes>> See3Cam::exchange(std::span<
 
 hal::Result<See3CamFirmware> See3Cam::firmware_version() {
   const std::array<std::uint8_t, 1> req{kReadFirmwareVersion};
-  auto r = exchange(req);
-  if (!r) return std::move(r).error();
-  const auto& in = *r;
+  SWARMLOC_TRY_ASSIGN(const auto in, exchange(req));
   // qtcam getFirmWareVersion: [1] major, [2] minor, [3..4] SDK, [5..6] SVN, big-endian
   return See3CamFirmware{in[1], in[2], static_cast<std::uint16_t>((in[3] << 8) | in[4]),
                          static_cast<std::uint16_t>((in[5] << 8) | in[6])};
@@ -47,9 +45,7 @@ hal::Result<See3CamFirmware> See3Cam::firmware_version() {
 
 hal::Result<std::uint32_t> See3Cam::unique_id() {
   const std::array<std::uint8_t, 1> req{kGetUniqueId};
-  auto r = exchange(req);
-  if (!r) return std::move(r).error();
-  const auto& in = *r;
+  SWARMLOC_TRY_ASSIGN(const auto in, exchange(req));
   // qtcam getUniqueId: 32-bit id in [1..4], most significant byte first
   return (std::uint32_t{in[1]} << 24) | (std::uint32_t{in[2]} << 16) | (std::uint32_t{in[3]} << 8) | in[4];
 }

@@ -254,11 +254,10 @@ hal::Result<Reply> Bus::transact(std::uint8_t id, Instruction ins,
 hal::Result<PingInfo> Bus::ping(std::uint8_t id) {
   std::lock_guard lock(mutex_);
   SWARMLOC_TRY(check_id(id, false));
-  auto r = transact(id, Instruction::ping, {}, 3, Answer::ping_only);
-  if (!r) return std::move(r).error();
-  if (r->data.size() != 3) return r->check().error();
-  return PingInfo{id, static_cast<std::uint16_t>(get_le({r->data.data(), 2})), r->data[2],
-                  r->error};
+  SWARMLOC_TRY_ASSIGN(auto r, transact(id, Instruction::ping, {}, 3, Answer::ping_only));
+  if (r.data.size() != 3) return r.check().error();
+  return PingInfo{id, static_cast<std::uint16_t>(get_le({r.data.data(), 2})), r.data[2],
+                  r.error};
 }
 
 hal::Result<std::vector<PingInfo>> Bus::scan(std::uint8_t max_id) {

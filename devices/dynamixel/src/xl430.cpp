@@ -52,9 +52,8 @@ hal::Status Xl430::write(const Register& r, std::int64_t value) {
   last_error_ = ServoError::none;
   SWARMLOC_TRY(validate_write(r, value));
   if (r.area() == Area::eeprom) {
-    auto torque = read(reg::torque_enable);
-    if (!torque) return std::move(torque).error();
-    if (*torque != 0) {
+    SWARMLOC_TRY_ASSIGN(auto torque, read(reg::torque_enable));
+    if (torque != 0) {
       // Not sent: it is exactly what the servo would refuse with, so report that number.
       last_error_ = ServoError::access;
       return make_error(ErrorKind::invalid_argument,
@@ -84,9 +83,8 @@ hal::Status Xl430::set(std::string_view name, std::int64_t value) {
 hal::Status Xl430::set_torque(bool on) { return write(reg::torque_enable, on ? 1 : 0); }
 
 hal::Result<bool> Xl430::torque_enabled() {
-  auto v = read(reg::torque_enable);
-  if (!v) return std::move(v).error();
-  return *v != 0;
+  SWARMLOC_TRY_ASSIGN(auto v, read(reg::torque_enable));
+  return v != 0;
 }
 
 hal::Status Xl430::set_operating_mode(OperatingMode mode) {
@@ -94,18 +92,16 @@ hal::Status Xl430::set_operating_mode(OperatingMode mode) {
 }
 
 hal::Result<OperatingMode> Xl430::operating_mode() {
-  auto v = read(reg::operating_mode);
-  if (!v) return std::move(v).error();
-  if (!is_valid_operating_mode(*v))
+  SWARMLOC_TRY_ASSIGN(auto v, read(reg::operating_mode));
+  if (!is_valid_operating_mode(v))
     return make_error(ErrorKind::protocol, "ID " + std::to_string(id_) + " reports operating mode " +
-                                               std::to_string(*v) + ", which an XL430 does not have");
-  return static_cast<OperatingMode>(*v);
+                                               std::to_string(v) + ", which an XL430 does not have");
+  return static_cast<OperatingMode>(v);
 }
 
 hal::Status Xl430::set_goal_position_steps(std::int32_t steps) {
-  auto mode = operating_mode();
-  if (!mode) return std::move(mode).error();
-  if (*mode == OperatingMode::position && (steps < 0 || steps >= kStepsPerRevolution))
+  SWARMLOC_TRY_ASSIGN(auto mode, operating_mode());
+  if (mode == OperatingMode::position && (steps < 0 || steps >= kStepsPerRevolution))
     return make_error(ErrorKind::invalid_argument,
                       "goal_position " + std::to_string(steps) +
                           " is outside 0..4095 in position mode (use extended_position mode to "
@@ -114,15 +110,13 @@ hal::Status Xl430::set_goal_position_steps(std::int32_t steps) {
 }
 
 hal::Result<std::int32_t> Xl430::goal_position_steps() {
-  auto v = read(reg::goal_position);
-  if (!v) return std::move(v).error();
-  return static_cast<std::int32_t>(*v);
+  SWARMLOC_TRY_ASSIGN(auto v, read(reg::goal_position));
+  return static_cast<std::int32_t>(v);
 }
 
 hal::Result<std::int32_t> Xl430::present_position_steps() {
-  auto v = read(reg::present_position);
-  if (!v) return std::move(v).error();
-  return static_cast<std::int32_t>(*v);
+  SWARMLOC_TRY_ASSIGN(auto v, read(reg::present_position));
+  return static_cast<std::int32_t>(v);
 }
 
 hal::Result<Feedback> Xl430::feedback() {
@@ -132,23 +126,20 @@ hal::Result<Feedback> Xl430::feedback() {
 }
 
 hal::Status Xl430::set_goal_angle(double rad) {
-  auto mode = operating_mode();
-  if (!mode) return std::move(mode).error();
-  if (*mode == OperatingMode::position) return write(reg::goal_position, angles_.to_position_steps(rad));
-  if (*mode == OperatingMode::extended_position) {
-    auto here = present_position_steps();
-    if (!here) return std::move(here).error();
-    return write(reg::goal_position, angles_.extended_goal_steps(rad, *here));
+  SWARMLOC_TRY_ASSIGN(auto mode, operating_mode());
+  if (mode == OperatingMode::position) return write(reg::goal_position, angles_.to_position_steps(rad));
+  if (mode == OperatingMode::extended_position) {
+    SWARMLOC_TRY_ASSIGN(auto here, present_position_steps());
+    return write(reg::goal_position, angles_.extended_goal_steps(rad, here));
   }
   return make_error(ErrorKind::invalid_argument,
-                    "ID " + std::to_string(id_) + " is in " + std::string(to_string(*mode)) +
+                    "ID " + std::to_string(id_) + " is in " + std::string(to_string(mode)) +
                         " mode; a goal angle needs position or extended_position mode");
 }
 
 hal::Result<double> Xl430::present_angle() {
-  auto s = present_position_steps();
-  if (!s) return std::move(s).error();
-  return angles_.to_rad(*s);
+  SWARMLOC_TRY_ASSIGN(auto s, present_position_steps());
+  return angles_.to_rad(s);
 }
 
 hal::Status Xl430::set_profile(std::uint32_t velocity, std::uint32_t acceleration) {
@@ -178,9 +169,8 @@ hal::Result<PidGains> Xl430::position_pid() {
 }
 
 hal::Result<HardwareError> Xl430::hardware_error() {
-  auto v = read(reg::hardware_error_status);
-  if (!v) return std::move(v).error();
-  return HardwareError{static_cast<std::uint8_t>(*v)};
+  SWARMLOC_TRY_ASSIGN(auto v, read(reg::hardware_error_status));
+  return HardwareError{static_cast<std::uint8_t>(v)};
 }
 
 hal::Status Xl430::reboot() { return check_reply(bus_.reboot(id_), nullptr); }
