@@ -12,7 +12,7 @@ add_library(swarmloc_sim
 target_include_directories(swarmloc_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_sim
-  PUBLIC swarmloc_hal
-  PRIVATE swarmloc_estimator yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
+  PUBLIC swarmloc_hal nlohmann_json::nlohmann_json  # report.hpp's metrics are JSON values
+  PRIVATE swarmloc_estimator yaml-cpp fmt::fmt)
 swarmloc_target(swarmloc_sim)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_sim)

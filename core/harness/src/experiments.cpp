@@ -1,6 +1,8 @@
 // Scenario runners: the thesis experiments through the full simulated stack.
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -22,21 +24,22 @@ using transport::Measurement;
 
 hal::Duration secs(double s) { return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(s)); }
 
-// Everything one independent part of a run (a trial, a speed) produces; merged in order.
+// The records one independent part of a run (a trial, a speed) produces, merged in order; each
+// experiment's part adds its own results.
 struct Part {
   std::vector<sim::EstimateRecord> estimates;
   std::vector<sim::MeasurementRecord> measurements;
   std::vector<sim::UnitMarker> markers;
   std::vector<sim::InterCalibrationRow> rows;
   std::map<std::string, std::vector<sim::Vec2>> paths;
-  std::map<std::string, double> numbers;  // per-part metrics, merged by key
   RunSummary summary;
   std::optional<hal::Error> error;
 };
 
 // Runs fn(i) for i in [0, n) on up to `threads` threads; parts come back in index order.
-std::vector<Part> run_parts(std::size_t n, int threads, const std::function<Part(std::size_t)>& fn) {
-  std::vector<Part> parts(n);
+template <class P>
+std::vector<P> run_parts(std::size_t n, int threads, const std::function<P(std::size_t)>& fn) {
+  std::vector<P> parts(n);
   const auto workers = static_cast<std::size_t>(std::max(1, threads));
   std::atomic<std::size_t> next{0};
   auto work = [&] {
@@ -48,6 +51,34 @@ std::vector<Part> run_parts(std::size_t n, int threads, const std::function<Part
   for (auto& t : pool) t.join();
   return parts;
 }
+
+template <class P>
+void merge(sim::Report& report, std::vector<P>& parts, RunSummary& total) {
+  for (auto& p : parts) {
+    for (auto& e : p.estimates) report.add(std::move(e));
+    for (auto& m : p.measurements) report.add(std::move(m));
+    for (auto& m : p.markers) report.add(std::move(m));
+    for (auto& r : p.rows) report.add(std::move(r));
+    for (auto& [k, v] : p.paths) report.add_truth_path(k, std::move(v));
+    total.simulated_s += p.summary.simulated_s;
+    total.measurements += p.summary.measurements;
+    total.frames += p.summary.frames;
+    total.duplicates += p.summary.duplicates;
+    total.missing += p.summary.missing;
+    total.faults.insert(total.faults.end(), p.summary.faults.begin(), p.summary.faults.end());
+    total.sync_errors_s.insert(total.sync_errors_s.end(), p.summary.sync_errors_s.begin(), p.summary.sync_errors_s.end());
+    total.measurements_unsynced += p.summary.measurements_unsynced;
+    total.retransmitted += p.summary.retransmitted;
+  }
+}
+
+template <class P>
+std::optional<hal::Error> first_error(const std::vector<P>& parts) {
+  for (const auto& p : parts)
+    if (p.error) return p.error;
+  return std::nullopt;
+}
+
 
 HarnessOptions harness_options(const sim::Scenario& sc, const RunOptions& o, std::uint64_t seed) {
   HarnessOptions h;
@@ -138,38 +169,260 @@ RunSummary summarize(Harness& h, const sim::World& world) {
   return s;
 }
 
+// ---- report.json values -----------------------------------------------------------------------
+
+// report.json's per-unit, per-trial and per-speed maps have always carried fmt's "{:.6g}" (six
+// significant digits; an integral value is a JSON integer) and time_sync's errors "{:.4f}"; the
+// same text, parsed, keeps every report's values as they were. A non-finite value stays a
+// number here: the Report writes it as null and names it under "non_finite".
+nlohmann::json printed(double v, fmt::string_view spec = "{:.6g}") {
+  if (!std::isfinite(v)) return v;
+  return nlohmann::json::parse(fmt::format(fmt::runtime(spec), v));
+}
+
+using Values = std::map<std::string, double>;
+
+nlohmann::json printed(const Values& m) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [k, v] : m) j[k] = printed(v);
+  return j;
+}
+
+// Counts go to report.json as JSON numbers with a fraction ("12.0"), as they always have.
+double count(std::uint64_t n) { return static_cast<double>(n); }
+
+// §5.1: the median over grid positions within the working range of each estimator's RMSE (% of
+// the range).
+struct StationaryResult {
+  Values individual_rmse_pct;  // by unit
+  std::optional<double> collaborative_rmse_pct;
+  Values collaborative_rmse_pct_by_trial;
+};
+
+void to_json(nlohmann::json& j, const StationaryResult& r) {
+  j = {{"individual_rmse_pct", printed(r.individual_rmse_pct)},
+       {"collaborative_rmse_pct_by_trial", printed(r.collaborative_rmse_pct_by_trial)}};
+  if (r.collaborative_rmse_pct) j["collaborative_rmse_pct"] = *r.collaborative_rmse_pct;
+}
+
+// §5.3: the unknown unit's pose error from all its measurements, by trial.
+struct InterCalibrationResult {
+  Values position_error_mm, orientation_error_rad;
+};
+
+void to_json(nlohmann::json& j, const InterCalibrationResult& r) {
+  j = {{"position_error_mm", printed(r.position_error_mm)},
+       {"orientation_error_rad", printed(r.orientation_error_rad)}};
+}
+
+// §5.2: the share of 1 s bins with a tracked estimate, by speed ("100") and by speed and unit
+// ("100.S1"), and each unit's largest range it tracked at.
+struct TrackingResult {
+  Values tracked_fraction, tracked_fraction_by_unit, max_tracked_range_mm;
+};
+
+void to_json(nlohmann::json& j, const TrackingResult& r) {
+  j = {{"tracked_fraction", printed(r.tracked_fraction)},
+       {"tracked_fraction_by_unit", printed(r.tracked_fraction_by_unit)},
+       {"max_tracked_range_mm", printed(r.max_tracked_range_mm)}};
+}
+
+// Every estimate of the run against its truth.
+struct Score {
+  std::optional<double> position_rmse_mm;  // none without estimates
+  std::size_t estimates = 0;
+};
+
+Score score(const std::vector<sim::EstimateRecord>& estimates) {
+  double se = 0;
+  for (const auto& r : estimates) se += std::pow(r.estimate.x - r.truth.x, 2) + std::pow(r.estimate.y - r.truth.y, 2);
+  Score s;
+  s.estimates = estimates.size();
+  if (s.estimates) s.position_rmse_mm = std::sqrt(se / static_cast<double>(s.estimates));
+  return s;
+}
+
+void to_json(nlohmann::json& j, const Score& s) {
+  j = {{"estimates", count(s.estimates)}};
+  if (s.position_rmse_mm) j["position_rmse_mm"] = *s.position_rmse_mm;
+}
+
+// Fig. 3.1: each unknown unit's pose error from the whole window.
+struct NetworkResult {
+  Values position_error_mm, orientation_error_rad;  // by unit
+  std::size_t unresolved = 0;
+  Score score;
+};
+
+void to_json(nlohmann::json& j, const NetworkResult& r) {
+  j = r.score;
+  j["position_error_mm"] = printed(r.position_error_mm);
+  j["orientation_error_rad"] = printed(r.orientation_error_rad);
+  j["unresolved"] = count(r.unresolved);
+}
+
+// The moving swarm, scored every 5 s. The RMSE alone rewards an estimator that reports few
+// units: how many of the unknown units had an estimate at the scoring times, the median error,
+// and the share within 1 % of the range to the nearest unit (the thesis's accuracy band, §5.1).
+struct SwarmResult {
+  Score score;
+  double estimated_fraction = 0;
+  std::optional<double> median_error_mm, within_1pct_fraction;  // none without estimates
+  runtime::RuntimeStats units;  // where the units' time went, summed
+};
+
+void to_json(nlohmann::json& j, const SwarmResult& r) {
+  const auto& u = r.units;
+  j = r.score;
+  j.update({{"estimated_fraction", r.estimated_fraction},
+            {"searches", count(u.searches)},
+            {"hinted_searches", count(u.hinted_searches)},
+            {"hint_first_stop_hits", count(u.hint_first_stop_hits)},
+            {"visits_completed", count(u.targets_completed)},
+            {"visits_timed_out", count(u.targets_timed_out)},
+            {"detections", count(u.detections)},
+            {"encoder_samples", count(u.encoder_samples)},
+            {"lidar_readings", count(u.lidar_readings)},
+            {"lidar_invalid", count(u.lidar_invalid)},
+            {"lidar_not_scheduled", count(u.lidar_not_scheduled)},
+            {"measurements_dropped", count(u.measurements_dropped)}});
+  if (r.median_error_mm) j["median_error_mm"] = *r.median_error_mm;
+  if (r.within_1pct_fraction) j["within_1pct_fraction"] = *r.within_1pct_fraction;
+}
+
 // report.json "time_sync": how well the units told swarm time, against the simulator's truth.
-std::string sync_json(const sim::DeploymentSpec& d, const RunSummary& total) {
+nlohmann::json sync_json(const sim::DeploymentSpec& d, const RunSummary& total) {
   std::vector<double> abs_ms;
   for (double e : total.sync_errors_s) abs_ms.push_back(std::abs(e) * 1e3);
   std::sort(abs_ms.begin(), abs_ms.end());
   auto q = [&](double p) {
     return abs_ms.empty() ? 0.0 : abs_ms[std::min(abs_ms.size() - 1, static_cast<std::size_t>(p * static_cast<double>(abs_ms.size())))];
   };
-  return fmt::format(
-      "{{\"deployment\": {{\"clock_offset_s\": {}, \"clock_drift_ppm\": {}, \"latency_ms\": {}, \"jitter_ms\": {}, \"loss\": {}}}, "
-      "\"error_median_ms\": {:.4f}, \"error_p95_ms\": {:.4f}, \"error_max_ms\": {:.4f}, \"samples\": {}, "
-      "\"measurements_unsynced\": {}, \"retransmitted\": {}}}",
-      d.clock_offset_s, d.clock_drift_ppm, d.latency_ms, d.jitter_ms, d.loss, q(0.5), q(0.95),
-      abs_ms.empty() ? 0.0 : abs_ms.back(), abs_ms.size(), total.measurements_unsynced, total.retransmitted);
+  return {{"deployment",
+           {{"clock_offset_s", printed(d.clock_offset_s, "{}")},
+            {"clock_drift_ppm", printed(d.clock_drift_ppm, "{}")},
+            {"latency_ms", printed(d.latency_ms, "{}")},
+            {"jitter_ms", printed(d.jitter_ms, "{}")},
+            {"loss", printed(d.loss, "{}")}}},
+          {"error_median_ms", printed(q(0.5), "{:.4f}")},
+          {"error_p95_ms", printed(q(0.95), "{:.4f}")},
+          {"error_max_ms", printed(abs_ms.empty() ? 0.0 : abs_ms.back(), "{:.4f}")},
+          {"samples", abs_ms.size()},
+          {"measurements_unsynced", total.measurements_unsynced},
+          {"retransmitted", total.retransmitted}};
 }
 
-std::string json_map(const std::map<std::string, double>& m) {
-  std::string s = "{";
-  for (const auto& [k, v] : m) s += fmt::format("{}\"{}\": {:.6g}", s.size() > 1 ? ", " : "", k, v);
-  return s + "}";
+// What every run reports besides its experiment's own metrics.
+struct RunTotals {
+  const RunSummary& total;
+  bool faults_configured = false;  // the faults list is written even when none was injected
+  std::string plugin;
+  sim::DeploymentSpec deployment;
+};
+
+void to_json(nlohmann::json& j, const RunTotals& r) {
+  const auto& t = r.total;
+  j = {{"measurements", count(t.measurements)},
+       {"frames", count(t.frames)},
+       {"simulated_s", t.simulated_s},
+       {"duplicates", count(t.duplicates)},
+       {"missing", count(t.missing)},
+       {"plugin", r.plugin},
+       {"time_sync", sync_json(r.deployment, t)}};
+  if (r.faults_configured) {  // each fault, when the unit recovered, what it cost
+    j["faults"] = nlohmann::json::parse(faults_json(t.faults));
+    j["faults_injected"] = count(std::count_if(t.faults.begin(), t.faults.end(), [](const auto& f) { return f.injected; }));
+    j["faults_recovered"] = count(
+        std::count_if(t.faults.begin(), t.faults.end(), [](const auto& f) { return f.recovered_s.has_value(); }));
+  }
 }
+
+// What every runner needs of the run.
+struct Run {
+  const sim::Scenario& sc;
+  const RunOptions& o;
+  std::uint64_t seed;
+  int threads;
+
+  [[nodiscard]] int step() const { return std::max(1, o.subsample); }
+  // Every step-th trial (smoke runs keep fewer).
+  [[nodiscard]] std::vector<std::size_t> trial_indices() const {
+    std::vector<std::size_t> idx;
+    const std::size_t n = std::max<std::size_t>(1, sc.trials.size());
+    for (std::size_t i = 0; i < n; i += static_cast<std::size_t>(step())) idx.push_back(i);
+    return idx;
+  }
+  [[nodiscard]] std::string trial_name(std::size_t i) const { return sc.trials.empty() ? "trial-1" : sc.trials[i].name; }
+};
 
 // ---- §5.1 stationary grid ---------------------------------------------------------------------
 
-Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions& o, std::uint64_t seed,
-                      std::atomic<int>& done_positions, int total_positions) {
+using Readings = std::map<std::string, std::vector<Measurement>>;  // by unit
+
+// The estimates at one landmark position: one per measurement of each unit (eq. 4.18/4.35)
+// and, with several units, the i-th measurements of all of them together (eq. 4.41).
+void estimate_position(Harness& harness, const sim::World& world, const std::vector<UnitPlan>& plans, Readings& got,
+                       const std::string& landmark, sim::Vec2 pos, const std::string& trial_name,
+                       const std::string& group, Part& part) {
+  double mean_range = 0;
+  for (const auto& u : plans) mean_range += sim::distance(world.unit_pose(u.id)->position(), pos) / plans.size();
+  for (const auto& u : plans) {
+    const double range = sim::distance(world.unit_pose(u.id)->position(), pos);
+    for (const auto& m : got[u.id]) {
+      const std::vector<Measurement> one{m};
+      auto problem = harness.base().problem_of(one);
+      auto sol = harness.base().solve(one);
+      if (!sol) continue;
+      if (auto g = landmark_estimate(problem, *sol, landmark))
+        part.estimates.push_back(estimate_record(trial_name, group, u.id, landmark, m.header.t, pos, *g, range));
+    }
+  }
+  std::size_t n = SIZE_MAX;
+  for (const auto& u : plans) n = std::min(n, got[u.id].size());
+  for (std::size_t i = 0; i < n && plans.size() > 1; ++i) {
+    std::vector<Measurement> ms;
+    for (const auto& u : plans) ms.push_back(got[u.id][i]);
+    auto problem = harness.base().problem_of(ms);
+    auto sol = harness.base().solve(ms);
+    if (!sol) continue;
+    if (auto g = landmark_estimate(problem, *sol, landmark))
+      part.estimates.push_back(estimate_record(trial_name, group, "collaborative", landmark, ms[0].header.t, pos, *g, mean_range));
+  }
+}
+
+// Moves the landmark to `pos` and runs until every unit has its k readings of it.
+hal::Status measure_at(Harness& harness, sim::World& world, const std::vector<UnitPlan>& plans, Readings& got,
+                       const std::string& landmark, sim::Vec2 pos, int k) {
+  if (auto s = world.place_landmark(landmark, pos); !s) return s;
+  got.clear();
+  // The landmark moved: the base's window holds the previous position's readings, which
+  // the estimates below do not use; without this its once-a-second solve goes over every
+  // reading of the trial so far (quadratic in the grid size).
+  harness.base().clear_window();
+  // The operator moved the landmark: every unit takes a fresh set of K (§5.1.1).
+  for (const auto& u : plans) {
+    harness.set_paused(u.id, false);
+    harness.runtime(u.id).restart_cycle(0);
+  }
+  auto r = harness.run_until(
+      [&] {
+        return std::all_of(plans.begin(), plans.end(), [&](const UnitPlan& u) {
+          return static_cast<int>(got[u.id].size()) >= k;
+        });
+      },
+      30s);
+  if (!r) return std::move(r).error();
+  return {};
+}
+
+Part stationary_trial(const Run& run, std::size_t trial, std::atomic<int>& done_positions, int total_positions) {
+  const auto& [sc, o, seed, threads] = run;
   Part part;
   auto w = sc.build_world(trial);
   if (!w) return part.error = w.error(), part;
   sim::World& world = *w;
   const auto& e = sc.experiment;
-  const std::string trial_name = sc.trials.empty() ? "trial-1" : sc.trials[trial].name;
+  const std::string trial_name = run.trial_name(trial);
   int k = e.measurements_per_position;
   if (o.max_measurements > 0) k = std::min(k, o.max_measurements);
   std::vector<UnitPlan> plans;
@@ -180,7 +433,7 @@ Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptio
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
   add_markers(world, trial_name, part);
 
-  std::map<std::string, std::vector<Measurement>> got;
+  Readings got;
   for (const auto& u : plans)
     harness.runtime(u.id).set_measurement_listener([&got, &part, &world, &trial_name, &harness, k](const Measurement& m) {
       auto& mine = got[m.header.unit];
@@ -190,56 +443,12 @@ Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptio
       // K readings taken: this unit waits until the landmark is moved (§5.1.1).
       if (static_cast<int>(mine.size()) >= k) harness.set_paused(m.header.unit, true);
     });
-  const int step = std::max(1, o.subsample);
-  for (int iy = 0; iy < e.ny; iy += step) {
-    for (int ix = 0; ix < e.nx; ix += step) {
+  for (int iy = 0; iy < e.ny; iy += run.step()) {
+    for (int ix = 0; ix < e.nx; ix += run.step()) {
       const sim::Vec2 pos{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
-      if (auto s = world.place_landmark(e.landmark, pos); !s) return part.error = s.error(), part;
-      got.clear();
-      // The landmark moved: the base's window holds the previous position's readings, which
-      // the estimates below do not use; without this its once-a-second solve goes over every
-      // reading of the trial so far (quadratic in the grid size).
-      harness.base().clear_window();
-      // The operator moved the landmark: every unit takes a fresh set of K (§5.1.1).
-      for (const auto& u : plans) {
-        harness.set_paused(u.id, false);
-        harness.runtime(u.id).restart_cycle(0);
-      }
-      auto r = harness.run_until(
-          [&] {
-            return std::all_of(plans.begin(), plans.end(), [&](const UnitPlan& u) {
-              return static_cast<int>(got[u.id].size()) >= k;
-            });
-          },
-          30s);
-      if (!r) return part.error = r.error(), part;
+      if (auto s = measure_at(harness, world, plans, got, e.landmark, pos, k); !s) return part.error = s.error(), part;
       const std::string group = fmt::format("x{:02d}y{:02d}", ix, iy);
-      double mean_range = 0;
-      for (const auto& u : plans) mean_range += sim::distance(world.unit_pose(u.id)->position(), pos) / plans.size();
-      // Individual estimates (eq. 4.18/4.35): one per measurement of one unit.
-      for (const auto& u : plans) {
-        const double range = sim::distance(world.unit_pose(u.id)->position(), pos);
-        for (const auto& m : got[u.id]) {
-          const std::vector<Measurement> one{m};
-          auto problem = harness.base().problem_of(one);
-          auto sol = harness.base().solve(one);
-          if (!sol) continue;
-          if (auto g = landmark_estimate(problem, *sol, e.landmark))
-            part.estimates.push_back(estimate_record(trial_name, group, u.id, e.landmark, m.header.t, pos, *g, range));
-        }
-      }
-      // Collaborative (eq. 4.41): the k-th measurement of every unit together.
-      std::size_t n = SIZE_MAX;
-      for (const auto& u : plans) n = std::min(n, got[u.id].size());
-      for (std::size_t i = 0; i < n && plans.size() > 1; ++i) {
-        std::vector<Measurement> ms;
-        for (const auto& u : plans) ms.push_back(got[u.id][i]);
-        auto problem = harness.base().problem_of(ms);
-        auto sol = harness.base().solve(ms);
-        if (!sol) continue;
-        if (auto g = landmark_estimate(problem, *sol, e.landmark))
-          part.estimates.push_back(estimate_record(trial_name, group, "collaborative", e.landmark, ms[0].header.t, pos, *g, mean_range));
-      }
+      estimate_position(harness, world, plans, got, e.landmark, pos, trial_name, group, part);
       const int d = ++done_positions;
       if (o.progress) o.progress(static_cast<double>(d) / total_positions, fmt::format("{} {}", trial_name, group));
     }
@@ -248,16 +457,73 @@ Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptio
   return part;
 }
 
+hal::Result<StationaryResult> run_stationary(const Run& run, sim::Report& report, RunSummary& total) {
+  const auto& e = run.sc.experiment;
+  const int step = run.step();
+  const auto idx = run.trial_indices();
+  const int per_trial = ((e.nx + step - 1) / step) * ((e.ny + step - 1) / step);
+  std::atomic<int> done{0};
+  auto parts = run_parts<Part>(idx.size(), run.threads, [&](std::size_t i) {
+    return stationary_trial(run, idx[i], done, per_trial * static_cast<int>(idx.size()));
+  });
+  if (auto err = first_error(parts)) return *err;
+  merge(report, parts, total);
+  const auto rmse = sim::group_rmse(report.estimates());
+  StationaryResult r;
+  for (const auto& u : run.sc.units)
+    if (auto m = sim::median_rmse_pct(rmse, u.id, e.max_range_mm)) r.individual_rmse_pct[u.id] = *m;
+  r.collaborative_rmse_pct = sim::median_rmse_pct(rmse, "collaborative", e.max_range_mm);
+  for (std::size_t i : idx) {
+    const std::string name = run.trial_name(i);
+    std::vector<sim::GroupRmse> sub;
+    for (const auto& g : rmse)
+      if (g.trial == name) sub.push_back(g);
+    if (auto m = sim::median_rmse_pct(sub, "collaborative", e.max_range_mm)) r.collaborative_rmse_pct_by_trial[name] = *m;
+  }
+  return r;
+}
+
 // ---- §5.3 inter-calibration -------------------------------------------------------------------
 
-Part intercal_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions& o, std::uint64_t seed,
-                    std::atomic<int>& done_trials, int total) {
-  Part part;
+struct InterCalibrationTrial : Part {
+  // The first estimate from all the trial's measurements against the truth.
+  std::optional<double> position_error_mm, orientation_error_rad;
+};
+
+// Estimates the unknown unit's pose from each consecutive block of n measurement pairs.
+std::vector<sim::Pose2> block_estimates(Harness& harness, Readings& got, const sim::Experiment& e, int n,
+                                        std::size_t n_pairs, sim::Pose2 truth, double dist,
+                                        const std::string& trial_name, InterCalibrationTrial& part) {
+  std::vector<sim::Pose2> poses;
+  for (std::size_t c = 0; (c + 1) * static_cast<std::size_t>(n) <= n_pairs; ++c) {
+    std::vector<Measurement> ms;
+    for (std::size_t i = c * n; i < (c + 1) * n; ++i) {
+      ms.push_back(got[e.known][i]);
+      ms.push_back(got[e.unknown][i]);
+    }
+    auto problem = harness.base().problem_of(ms);
+    auto sol = harness.base().solve(ms);
+    if (!sol) continue;
+    auto u = unit_estimate(problem, *sol, e.unknown);
+    if (!u || u->resolution != estimation::Resolution::full_pose) continue;
+    poses.push_back({u->pose.mean.x_mm, u->pose.mean.y_mm, u->pose.mean.phi_rad});
+    auto rec = estimate_record(trial_name, fmt::format("N={}", n), std::string(harness.base().estimator_name()),
+                               e.unknown, ms.back().header.t, truth.position(), u->pose.position(), dist);
+    rec.truth_phi = truth.phi;
+    rec.estimate_phi = u->pose.mean.phi_rad;
+    part.estimates.push_back(rec);
+  }
+  return poses;
+}
+
+InterCalibrationTrial intercal_trial(const Run& run, std::size_t trial, std::atomic<int>& done_trials, int total) {
+  const auto& [sc, o, seed, threads] = run;
+  InterCalibrationTrial part;
   auto w = sc.build_world(trial);
   if (!w) return part.error = w.error(), part;
   sim::World& world = *w;
   const auto& e = sc.experiment;
-  const std::string trial_name = sc.trials.empty() ? "trial-1" : sc.trials[trial].name;
+  const std::string trial_name = run.trial_name(trial);
   int k = e.measurement_counts.empty() ? 100 : *std::max_element(e.measurement_counts.begin(), e.measurement_counts.end());
   if (o.max_measurements > 0) k = std::min(k, o.max_measurements);
   std::vector<UnitPlan> plans{{e.known, {e.unknown}, k, true}, {e.unknown, {e.known}, k, true}};
@@ -266,7 +532,7 @@ Part intercal_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions
   Harness& harness = **h;
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
   add_markers(world, trial_name, part);
-  std::map<std::string, std::vector<Measurement>> got;
+  Readings got;
   for (const auto& u : plans)
     harness.runtime(u.id).set_measurement_listener([&](const Measurement& m) {
       if (static_cast<int>(got[m.header.unit].size()) < k) {
@@ -284,29 +550,11 @@ Part intercal_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions
   for (int n : counts) {
     n = std::min(n, static_cast<int>(n_pairs));
     if (n <= 0) continue;
-    std::vector<sim::Pose2> poses;
-    for (std::size_t c = 0; (c + 1) * static_cast<std::size_t>(n) <= n_pairs; ++c) {
-      std::vector<Measurement> ms;
-      for (std::size_t i = c * n; i < (c + 1) * n; ++i) {
-        ms.push_back(got[e.known][i]);
-        ms.push_back(got[e.unknown][i]);
-      }
-      auto problem = harness.base().problem_of(ms);
-      auto sol = harness.base().solve(ms);
-      if (!sol) continue;
-      auto u = unit_estimate(problem, *sol, e.unknown);
-      if (!u || u->resolution != estimation::Resolution::full_pose) continue;
-      poses.push_back({u->pose.mean.x_mm, u->pose.mean.y_mm, u->pose.mean.phi_rad});
-      auto rec = estimate_record(trial_name, fmt::format("N={}", n), std::string(harness.base().estimator_name()),
-                                 e.unknown, ms.back().header.t, truth.position(), u->pose.position(), dist);
-      rec.truth_phi = truth.phi;
-      rec.estimate_phi = u->pose.mean.phi_rad;
-      part.estimates.push_back(rec);
-    }
+    const auto poses = block_estimates(harness, got, e, n, n_pairs, truth, dist, trial_name, part);
     part.rows.push_back(sim::inter_calibration_row(fmt::format("{} N={}", trial_name, n), poses, truth, dist));
     if (n == std::min(k, static_cast<int>(n_pairs)) && !poses.empty()) {
-      part.numbers["position_error_mm"] = sim::distance(poses.front().position(), truth.position());
-      part.numbers["orientation_error_rad"] = std::abs(sim::wrap_angle(poses.front().phi - truth.phi));
+      part.position_error_mm = sim::distance(poses.front().position(), truth.position());
+      part.orientation_error_rad = std::abs(sim::wrap_angle(poses.front().phi - truth.phi));
     }
   }
   part.summary = summarize(harness, world);
@@ -315,11 +563,55 @@ Part intercal_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions
   return part;
 }
 
+hal::Result<InterCalibrationResult> run_inter_calibration(const Run& run, sim::Report& report, RunSummary& total) {
+  const auto idx = run.trial_indices();
+  std::atomic<int> done{0};
+  auto parts = run_parts<InterCalibrationTrial>(idx.size(), run.threads, [&](std::size_t i) {
+    return intercal_trial(run, idx[i], done, static_cast<int>(idx.size()));
+  });
+  if (auto err = first_error(parts)) return *err;
+  InterCalibrationResult r;
+  for (std::size_t i = 0; i < idx.size(); ++i) {
+    const std::string name = run.trial_name(idx[i]);
+    if (parts[i].position_error_mm) r.position_error_mm[name] = *parts[i].position_error_mm;
+    if (parts[i].orientation_error_rad) r.orientation_error_rad[name] = *parts[i].orientation_error_rad;
+  }
+  merge(report, parts, total);
+  return r;
+}
+
 // ---- §5.2 tracking ----------------------------------------------------------------------------
 
-Part tracking_speed(const sim::Scenario& sc, double speed, const RunOptions& o, std::uint64_t seed,
-                    std::atomic<int>& done, int total) {
-  Part part;
+struct TrackingSpeed : Part {
+  double tracked_fraction = 0;           // of the 1 s bins, by any unit
+  Values tracked_fraction_by_unit;       // by unit
+  Values max_tracked_range_mm;           // by unit
+};
+
+// Which 1 s bins had a tracked estimate, by unit and by any, and the largest range tracked at.
+struct TrackedBins {
+  std::map<std::string, std::vector<char>> by_unit;
+  std::vector<char> any;
+  Values max_range;
+
+  TrackedBins(const std::vector<UnitPlan>& plans, std::size_t bins) : any(bins, 0) {
+    for (const auto& u : plans) by_unit[u.id].assign(bins, 0);
+  }
+  // Tracked: the estimate is within 3 % of range (≥ 10 cm) of the robot's landmark.
+  void add(const std::string& unit, std::size_t bin, double err, double range) {
+    if (bin >= any.size() || err > std::max(100.0, 0.03 * range)) return;
+    by_unit[unit][bin] = 1;
+    any[bin] = 1;
+    max_range[unit] = std::max(max_range[unit], range);
+  }
+  static double fraction(const std::vector<char>& v) {
+    return v.empty() ? 0.0 : static_cast<double>(std::count(v.begin(), v.end(), 1)) / v.size();
+  }
+};
+
+TrackingSpeed tracking_speed(const Run& run, double speed, std::atomic<int>& done, int total) {
+  const auto& [sc, o, seed, threads] = run;
+  TrackingSpeed part;
   auto w = sc.build_world(0, speed);
   if (!w) return part.error = w.error(), part;
   sim::World& world = *w;
@@ -344,11 +636,7 @@ Part tracking_speed(const sim::Scenario& sc, double speed, const RunOptions& o, 
   add_markers(world, trial_name, part);
   const double t0 = std::chrono::duration<double>(world.clock().now().time_since_epoch()).count() - world.time_s();
   auto truth_at = [&](double t_abs) { return carrier.path.pose_at(t_abs - t0 - carrier.start_s).apply(carrier.mount_mm); };
-  const auto bins = static_cast<std::size_t>(std::ceil(duration));
-  std::map<std::string, std::vector<char>> tracked;
-  std::vector<char> any(bins, 0);
-  std::map<std::string, double> max_range;
-  for (const auto& u : plans) tracked[u.id].assign(bins, 0);
+  TrackedBins tracked(plans, static_cast<std::size_t>(std::ceil(duration)));
   for (const auto& u : plans)
     harness.runtime(u.id).set_measurement_listener([&](const Measurement& m) {
       part.measurements.push_back(record_of(world, trial_name, m));
@@ -364,13 +652,7 @@ Part tracking_speed(const sim::Scenario& sc, double speed, const RunOptions& o, 
       const auto bin = static_cast<std::size_t>(std::max(0.0, t_rel));
       part.estimates.push_back(estimate_record(trial_name, fmt::format("t{:04d}", bin), m.header.unit, e.landmark,
                                                t_rel, truth, *g, range));
-      // Tracked: the estimate is within 3 % of range (≥ 10 cm) of the robot's landmark.
-      const double err = std::hypot(g->mean.x() - truth.x, g->mean.y() - truth.y);
-      if (bin < bins && err <= std::max(100.0, 0.03 * range)) {
-        tracked[m.header.unit][bin] = 1;
-        any[bin] = 1;
-        max_range[m.header.unit] = std::max(max_range[m.header.unit], range);
-      }
+      tracked.add(m.header.unit, bin, std::hypot(g->mean.x() - truth.x, g->mean.y() - truth.y), range);
     });
   double last_progress = 0;
   auto r = harness.run_until(
@@ -387,23 +669,144 @@ Part tracking_speed(const sim::Scenario& sc, double speed, const RunOptions& o, 
   std::vector<sim::Vec2> path;
   for (double t = 0; t <= duration; t += 0.5) path.push_back(carrier.path.pose_at(t - carrier.start_s).apply(carrier.mount_mm));
   part.paths[trial_name] = std::move(path);
-  const auto frac = [](const std::vector<char>& v) {
-    return v.empty() ? 0.0 : static_cast<double>(std::count(v.begin(), v.end(), 1)) / v.size();
-  };
-  part.numbers["tracked_fraction"] = frac(any);
+  part.tracked_fraction = TrackedBins::fraction(tracked.any);
   for (const auto& u : plans) {
-    part.numbers["tracked_fraction." + u.id] = frac(tracked[u.id]);
-    part.numbers["max_tracked_range_mm." + u.id] = max_range[u.id];
+    part.tracked_fraction_by_unit[u.id] = TrackedBins::fraction(tracked.by_unit[u.id]);
+    part.max_tracked_range_mm[u.id] = tracked.max_range[u.id];
   }
   part.summary = summarize(harness, world);
   ++done;
   return part;
 }
 
+hal::Result<TrackingResult> run_tracking(const Run& run, sim::Report& report, RunSummary& total) {
+  const auto& e = run.sc.experiment;
+  const std::vector<double> speeds = e.speeds_mm_s.empty() ? std::vector<double>{100.0} : e.speeds_mm_s;
+  std::atomic<int> done{0};
+  auto parts = run_parts<TrackingSpeed>(speeds.size(), run.threads, [&](std::size_t i) {
+    return tracking_speed(run, speeds[i], done, static_cast<int>(speeds.size()));
+  });
+  if (auto err = first_error(parts)) return *err;
+  TrackingResult r;
+  for (std::size_t i = 0; i < speeds.size(); ++i) {
+    const std::string key = fmt::format("{:.0f}", speeds[i]);
+    r.tracked_fraction[key] = parts[i].tracked_fraction;
+    for (const auto& [unit, v] : parts[i].tracked_fraction_by_unit) r.tracked_fraction_by_unit[key + "." + unit] = v;
+    for (const auto& [unit, v] : parts[i].max_tracked_range_mm) r.max_tracked_range_mm[key + "." + unit] = v;
+  }
+  merge(report, parts, total);
+  return r;
+}
+
 // ---- Fig. 3.1 network and the swarm -----------------------------------------------------------
 
-Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t seed) {
-  Part part;
+struct NetworkRun : Part {
+  Values position_error_mm, orientation_error_rad;  // a static network's, by unit
+  std::size_t unresolved = 0;                       // a static network's unknown units without an estimate
+  std::size_t unknown_units = 0;
+  runtime::RuntimeStats units;  // a swarm's, summed over its units
+};
+
+// Who measures whom: the network's neighbours within the working range (the operator's
+// plan). A swarm unit can detect every other unit (it has their colours) and the base
+// assigns it targets from its estimates as they move; its initial plan is its nearest ones
+// at deployment, the order its candidates are listed in.
+std::vector<UnitPlan> network_plans(const sim::World& world, const sim::Experiment& e, bool swarm, int k) {
+  std::vector<UnitPlan> plans;
+  for (const auto& u : world.units()) {
+    std::vector<std::pair<double, std::string>> near;
+    const auto p = world.unit_pose(u.id)->position();
+    for (const auto& v : world.units()) {
+      if (v.id == u.id) continue;
+      const double d = sim::distance(p, world.unit_pose(v.id)->position());
+      if (swarm || d <= e.max_range_mm) near.push_back({d, v.id});
+    }
+    std::sort(near.begin(), near.end());
+    UnitPlan plan{u.id, {}, k, true};
+    for (const auto& [d, id] : near) plan.targets.push_back(id);
+    if (!plan.targets.empty()) plans.push_back(std::move(plan));
+  }
+  return plans;
+}
+
+// Scores the base's estimate now: every unknown unit's against its truth at time t.
+void record_solution(Harness& harness, const sim::World& world, const std::string& trial_name, bool swarm, double t,
+                     Part& part) {
+  auto sol = harness.base().solve_now();
+  if (!sol) return;
+  const auto& problem = harness.base().last_problem();
+  for (const auto& spec : world.units()) {
+    if (spec.known) continue;
+    auto u = unit_estimate(problem, *sol, spec.id);
+    if (!u) continue;
+    const auto truth = *world.unit_pose(spec.id);
+    double nearest = 1e18;
+    for (const auto& a : world.units())
+      if (a.id != spec.id) nearest = std::min(nearest, sim::distance(truth.position(), world.unit_pose(a.id)->position()));
+    auto rec = estimate_record(trial_name, swarm ? fmt::format("t{:04.0f}", t) : spec.id, std::string(harness.base().estimator_name()),
+                               spec.id, t, truth.position(), u->pose.position(), nearest);
+    if (u->resolution == estimation::Resolution::full_pose) {
+      rec.truth_phi = truth.phi;
+      rec.estimate_phi = u->pose.mean.phi_rad;
+    }
+    part.estimates.push_back(rec);
+  }
+}
+
+// A swarm runs for `duration`, the base's estimate scored every 5 s against the truth then.
+hal::Result<bool> run_swarm_scored(Harness& harness, const sim::World& world, const RunOptions& o, double duration,
+                                   Part& part) {
+  double last_solve = 0;
+  return harness.run_until(
+      [&] {
+        const double t = world.time_s();
+        if (t - last_solve >= 5.0) {
+          last_solve = t;
+          record_solution(harness, world, "swarm", true, t, part);
+          if (o.progress) o.progress(t / duration, fmt::format("swarm t={:.0f}/{:.0f} s", t, duration));
+        }
+        return t >= duration;
+      },
+      secs(duration));
+}
+
+// A static network runs until every unit visited each of its targets `visits` times.
+hal::Result<bool> run_network_visits(Harness& harness, const sim::World& world, const RunOptions& o,
+                                     const std::vector<UnitPlan>& plans, int visits, double duration) {
+  std::size_t total_visits = 0;
+  for (const auto& p : plans) total_visits += p.targets.size() * static_cast<std::size_t>(visits);
+  double last_progress = 0;
+  return harness.run_until(
+      [&] {
+        const double t = world.time_s();
+        std::size_t visited = 0;
+        for (const auto& p : plans) {
+          const auto& st = harness.runtime(p.id).stats();
+          visited += std::min<std::size_t>(st.targets_completed + st.targets_timed_out, p.targets.size() * visits);
+        }
+        if (o.progress && t - last_progress >= 5.0) {
+          last_progress = t;
+          o.progress(static_cast<double>(visited) / std::max<std::size_t>(1, total_visits), fmt::format("network t={:.0f} s", t));
+        }
+        return visited >= total_visits;
+      },
+      secs(duration));
+}
+
+// A static network is scored once, on the whole window.
+void score_network(Harness& harness, const sim::World& world, NetworkRun& part) {
+  record_solution(harness, world, "network", false, world.time_s(), part);
+  for (const auto& rec : part.estimates) {
+    part.position_error_mm[rec.target] = std::hypot(rec.estimate.x - rec.truth.x, rec.estimate.y - rec.truth.y);
+    if (rec.estimate_phi) part.orientation_error_rad[rec.target] = std::abs(sim::wrap_angle(*rec.estimate_phi - *rec.truth_phi));
+  }
+  for (const auto& spec : world.units())
+    if (!spec.known && !unit_estimate(harness.base().last_problem(), *harness.base().last_solution(), spec.id)) ++part.unresolved;
+}
+
+NetworkRun network_run(const Run& run) {
+  const auto& [sc, o, seed, threads] = run;
+  NetworkRun part;
   auto w = sc.build_world(0);
   if (!w) return part.error = w.error(), part;
   sim::World& world = *w;
@@ -411,29 +814,7 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
   const bool swarm = e.kind == sim::ExperimentKind::swarm;
   const std::string trial_name = swarm ? "swarm" : "network";
   const int k = o.max_measurements > 0 ? std::min(10, o.max_measurements) : 10;
-  // Who measures whom: the network's neighbours within the working range (the operator's
-  // plan). A swarm unit can detect every other unit (it has their colours) and the base
-  // assigns it targets from its estimates as they move; its initial plan is its nearest ones
-  // at deployment, the order its candidates are listed in.
-  std::vector<UnitPlan> plans;
-  for (const auto& u : world.units()) {
-    std::vector<std::pair<double, std::string>> near;
-    const auto p = world.unit_pose(u.id)->position();
-    for (const auto& v : world.units())
-      if (v.id != u.id) {
-        const double d = sim::distance(p, world.unit_pose(v.id)->position());
-        if (d <= e.max_range_mm) near.push_back({d, v.id});
-      }
-    if (swarm) {
-      near.clear();
-      for (const auto& v : world.units())
-        if (v.id != u.id) near.push_back({sim::distance(p, world.unit_pose(v.id)->position()), v.id});
-    }
-    std::sort(near.begin(), near.end());
-    UnitPlan plan{u.id, {}, k, true};
-    for (const auto& [d, id] : near) plan.targets.push_back(id);
-    if (!plan.targets.empty()) plans.push_back(std::move(plan));
-  }
+  const auto plans = network_plans(world, e, swarm, k);
   auto ho = harness_options(sc, o, seed);
   // Moving units: the base forgets measurements older than the window (where a unit was).
   if (swarm && !(o.window_s > 0)) ho.window_s = kSwarmWindowS;
@@ -447,115 +828,60 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
   Harness& harness = **h;
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
   add_markers(world, trial_name, part);
-  part.numbers["unknown_units"] = static_cast<double>(
+  part.unknown_units = static_cast<std::size_t>(
       std::count_if(world.units().begin(), world.units().end(), [](const auto& u) { return !u.known; }));
   for (const auto& u : plans)
     harness.runtime(u.id).set_measurement_listener(
         [&](const Measurement& m) { part.measurements.push_back(record_of(world, trial_name, m)); });
-  const int visits = std::max(1, e.rounds / 10);
   double duration = swarm ? (e.duration_s > 0 ? e.duration_s : 120.0) : 900.0;
   if (o.subsample > 1 && swarm) duration /= o.subsample;
-  std::size_t total_visits = 0;
-  for (const auto& p : plans) total_visits += p.targets.size() * static_cast<std::size_t>(visits);
-  double last_solve = 0;
-  auto record_solution = [&](double t) {
-    auto sol = harness.base().solve_now();
-    if (!sol) return;
-    const auto& problem = harness.base().last_problem();
-    for (const auto& spec : world.units()) {
-      if (spec.known) continue;
-      auto u = unit_estimate(problem, *sol, spec.id);
-      if (!u) continue;
-      const auto truth = *world.unit_pose(spec.id);
-      double nearest = 1e18;
-      for (const auto& a : world.units())
-        if (a.id != spec.id) nearest = std::min(nearest, sim::distance(truth.position(), world.unit_pose(a.id)->position()));
-      auto rec = estimate_record(trial_name, swarm ? fmt::format("t{:04.0f}", t) : spec.id, std::string(harness.base().estimator_name()),
-                                 spec.id, t, truth.position(), u->pose.position(), nearest);
-      if (u->resolution == estimation::Resolution::full_pose) {
-        rec.truth_phi = truth.phi;
-        rec.estimate_phi = u->pose.mean.phi_rad;
-      }
-      part.estimates.push_back(rec);
-    }
-  };
-  auto r = harness.run_until(
-      [&] {
-        const double t = world.time_s();
-        if (swarm) {
-          if (t - last_solve >= 5.0) {  // the base's estimate every 5 s, scored against the truth then
-            last_solve = t;
-            record_solution(t);
-            if (o.progress) o.progress(t / duration, fmt::format("swarm t={:.0f}/{:.0f} s", t, duration));
-          }
-          return t >= duration;
-        }
-        std::size_t visited = 0;
-        for (const auto& p : plans) {
-          const auto& st = harness.runtime(p.id).stats();
-          visited += std::min<std::size_t>(st.targets_completed + st.targets_timed_out, p.targets.size() * visits);
-        }
-        if (o.progress && t - last_solve >= 5.0) {
-          last_solve = t;
-          o.progress(static_cast<double>(visited) / std::max<std::size_t>(1, total_visits), fmt::format("network t={:.0f} s", t));
-        }
-        return visited >= total_visits;
-      },
-      secs(duration));
+  auto r = swarm ? run_swarm_scored(harness, world, o, duration, part)
+                 : run_network_visits(harness, world, o, plans, std::max(1, e.rounds / 10), duration);
   if (!r) return part.error = r.error(), part;
-  // A swarm was scored every 5 s above; a static network once, on the whole window.
-  if (!swarm) {
-    record_solution(world.time_s());
-    for (const auto& rec : part.estimates) {
-      part.numbers["position_error_mm." + rec.target] = std::hypot(rec.estimate.x - rec.truth.x, rec.estimate.y - rec.truth.y);
-      if (rec.estimate_phi) part.numbers["orientation_error_rad." + rec.target] = std::abs(sim::wrap_angle(*rec.estimate_phi - *rec.truth_phi));
-    }
-    std::size_t unresolved = 0;
-    for (const auto& spec : world.units())
-      if (!spec.known && !unit_estimate(harness.base().last_problem(), *harness.base().last_solution(), spec.id)) ++unresolved;
-    part.numbers["unresolved"] = static_cast<double>(unresolved);
-  }
+  if (!swarm) score_network(harness, world, part);
   part.summary = summarize(harness, world);
-  if (swarm) {  // where the units' time went (the end-of-run log line)
-    const auto t = harness.runtime_totals();
-    part.numbers["searches"] = static_cast<double>(t.searches);
-    part.numbers["hinted_searches"] = static_cast<double>(t.hinted_searches);
-    part.numbers["hint_first_stop_hits"] = static_cast<double>(t.hint_first_stop_hits);
-    part.numbers["visits_completed"] = static_cast<double>(t.targets_completed);
-    part.numbers["visits_timed_out"] = static_cast<double>(t.targets_timed_out);
-    part.numbers["detections"] = static_cast<double>(t.detections);
-    part.numbers["encoder_samples"] = static_cast<double>(t.encoder_samples);
-    part.numbers["lidar_readings"] = static_cast<double>(t.lidar_readings);
-    part.numbers["lidar_invalid"] = static_cast<double>(t.lidar_invalid);
-    part.numbers["lidar_not_scheduled"] = static_cast<double>(t.lidar_not_scheduled);
-    part.numbers["measurements_dropped"] = static_cast<double>(t.measurements_dropped);
-  }
+  if (swarm) part.units = harness.runtime_totals();  // where the units' time went (the end-of-run log line)
   return part;
 }
 
-void merge(sim::Report& report, std::vector<Part>& parts, RunSummary& total) {
-  for (auto& p : parts) {
-    for (auto& e : p.estimates) report.add(std::move(e));
-    for (auto& m : p.measurements) report.add(std::move(m));
-    for (auto& m : p.markers) report.add(std::move(m));
-    for (auto& r : p.rows) report.add(std::move(r));
-    for (auto& [k, v] : p.paths) report.add_truth_path(k, std::move(v));
-    total.simulated_s += p.summary.simulated_s;
-    total.measurements += p.summary.measurements;
-    total.frames += p.summary.frames;
-    total.duplicates += p.summary.duplicates;
-    total.missing += p.summary.missing;
-    total.faults.insert(total.faults.end(), p.summary.faults.begin(), p.summary.faults.end());
-    total.sync_errors_s.insert(total.sync_errors_s.end(), p.summary.sync_errors_s.begin(), p.summary.sync_errors_s.end());
-    total.measurements_unsynced += p.summary.measurements_unsynced;
-    total.retransmitted += p.summary.retransmitted;
-  }
+hal::Result<NetworkResult> run_network(const Run& run, sim::Report& report, RunSummary& total) {
+  std::vector<NetworkRun> parts;
+  parts.push_back(network_run(run));
+  if (auto err = first_error(parts)) return *err;
+  NetworkResult r;
+  r.position_error_mm = parts[0].position_error_mm;
+  r.orientation_error_rad = parts[0].orientation_error_rad;
+  r.unresolved = parts[0].unresolved;
+  merge(report, parts, total);
+  r.score = score(report.estimates());
+  return r;
 }
 
-std::optional<hal::Error> first_error(const std::vector<Part>& parts) {
-  for (const auto& p : parts)
-    if (p.error) return p.error;
-  return std::nullopt;
+hal::Result<SwarmResult> run_swarm(const Run& run, sim::Report& report, RunSummary& total) {
+  std::vector<NetworkRun> parts;
+  parts.push_back(network_run(run));
+  if (auto err = first_error(parts)) return *err;
+  SwarmResult r;
+  r.units = parts[0].units;
+  const std::size_t unknown = parts[0].unknown_units;
+  merge(report, parts, total);
+  r.score = score(report.estimates());
+  std::set<std::string> instants;
+  std::vector<double> errors;
+  std::size_t within = 0;
+  for (const auto& e : report.estimates()) {
+    instants.insert(e.group);
+    errors.push_back(std::hypot(e.estimate.x - e.truth.x, e.estimate.y - e.truth.y));
+    if (errors.back() <= 0.01 * e.range_mm) ++within;
+  }
+  const std::size_t scored = instants.size() * unknown;
+  r.estimated_fraction = scored ? static_cast<double>(r.score.estimates) / static_cast<double>(scored) : 0.0;
+  if (!errors.empty()) {
+    std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2), errors.end());
+    r.median_error_mm = errors[errors.size() / 2];
+    r.within_1pct_fraction = static_cast<double>(within) / static_cast<double>(errors.size());
+  }
+  return r;
 }
 
 }  // namespace
@@ -567,7 +893,10 @@ sim::EstimatorChoice resolve_estimator(const sim::Scenario& sc, const RunOptions
   return c;
 }
 
-hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& options, sim::Report& report) {
+namespace {
+
+// The run's options with the estimator resolved, once it is known to load.
+hal::Result<RunOptions> with_estimator(const sim::Scenario& sc, const RunOptions& options) {
   RunOptions o = options;
   const auto chosen = resolve_estimator(sc, options);
   o.plugin = chosen.plugin;
@@ -579,153 +908,40 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
     if (!from_file) return std::move(est).error();
     return hal::make_error(est.error().kind, fmt::format("{}: estimator: {}", sc.file.string(), est.error().message));
   }
-  const std::uint64_t seed = o.seed.value_or(sc.seed);
-  const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return o;
+}
+
+// The experiment's own metrics into the report, or its error.
+template <class R>
+hal::Status report_metrics(hal::Result<R> r, sim::Report& report) {
+  if (!r) return std::move(r).error();
+  report.set_metrics(nlohmann::json(*r));
+  return {};
+}
+
+hal::Status run_experiment(const Run& run, sim::Report& report, RunSummary& total) {
+  switch (run.sc.experiment.kind) {
+    case sim::ExperimentKind::stationary_grid: return report_metrics(run_stationary(run, report, total), report);
+    case sim::ExperimentKind::inter_calibration: return report_metrics(run_inter_calibration(run, report, total), report);
+    case sim::ExperimentKind::tracking: return report_metrics(run_tracking(run, report, total), report);
+    case sim::ExperimentKind::network: return report_metrics(run_network(run, report, total), report);
+    case sim::ExperimentKind::swarm: return report_metrics(run_swarm(run, report, total), report);
+  }
+  return hal::make_error(ErrorKind::invalid_argument, "unknown experiment kind");
+}
+
+}  // namespace
+
+hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& options, sim::Report& report) {
+  auto o = with_estimator(sc, options);
+  if (!o) return std::move(o).error();
+  const int threads = o->threads > 0 ? o->threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const Run run{sc, *o, o->seed.value_or(sc.seed), threads};
   RunSummary total;
-  const auto& e = sc.experiment;
-  const int step = std::max(1, o.subsample);
-  auto trial_indices = [&] {
-    std::vector<std::size_t> idx;
-    const std::size_t n = std::max<std::size_t>(1, sc.trials.size());
-    for (std::size_t i = 0; i < n; i += static_cast<std::size_t>(step)) idx.push_back(i);
-    return idx;
-  };
-  switch (e.kind) {
-    case sim::ExperimentKind::stationary_grid: {
-      const auto idx = trial_indices();
-      const int per_trial = ((e.nx + step - 1) / step) * ((e.ny + step - 1) / step);
-      std::atomic<int> done{0};
-      auto parts = run_parts(idx.size(), threads, [&](std::size_t i) {
-        return stationary_trial(sc, idx[i], o, seed, done, per_trial * static_cast<int>(idx.size()));
-      });
-      if (auto err = first_error(parts)) return *err;
-      merge(report, parts, total);
-      const auto rmse = sim::group_rmse(report.estimates());
-      std::map<std::string, double> individual;
-      for (const auto& u : sc.units)
-        if (auto m = sim::median_rmse_pct(rmse, u.id, e.max_range_mm)) individual[u.id] = *m;
-      report.set_metric_json("individual_rmse_pct", json_map(individual));
-      if (auto m = sim::median_rmse_pct(rmse, "collaborative", e.max_range_mm)) report.set_metric("collaborative_rmse_pct", *m);
-      std::map<std::string, double> per_trial_collab;
-      for (std::size_t i = 0; i < idx.size(); ++i) {
-        const std::string name = sc.trials.empty() ? "trial-1" : sc.trials[idx[i]].name;
-        std::vector<sim::GroupRmse> sub;
-        for (const auto& g : rmse)
-          if (g.trial == name) sub.push_back(g);
-        if (auto m = sim::median_rmse_pct(sub, "collaborative", e.max_range_mm)) per_trial_collab[name] = *m;
-      }
-      report.set_metric_json("collaborative_rmse_pct_by_trial", json_map(per_trial_collab));
-      break;
-    }
-    case sim::ExperimentKind::inter_calibration: {
-      const auto idx = trial_indices();
-      std::atomic<int> done{0};
-      auto parts = run_parts(idx.size(), threads, [&](std::size_t i) {
-        return intercal_trial(sc, idx[i], o, seed, done, static_cast<int>(idx.size()));
-      });
-      if (auto err = first_error(parts)) return *err;
-      std::map<std::string, double> pos, ori;
-      for (std::size_t i = 0; i < idx.size(); ++i) {
-        const std::string name = sc.trials.empty() ? "trial-1" : sc.trials[idx[i]].name;
-        if (parts[i].numbers.count("position_error_mm")) pos[name] = parts[i].numbers["position_error_mm"];
-        if (parts[i].numbers.count("orientation_error_rad")) ori[name] = parts[i].numbers["orientation_error_rad"];
-      }
-      merge(report, parts, total);
-      report.set_metric_json("position_error_mm", json_map(pos));
-      report.set_metric_json("orientation_error_rad", json_map(ori));
-      break;
-    }
-    case sim::ExperimentKind::tracking: {
-      std::vector<double> speeds = e.speeds_mm_s.empty() ? std::vector<double>{100.0} : e.speeds_mm_s;
-      std::atomic<int> done{0};
-      auto parts = run_parts(speeds.size(), threads, [&](std::size_t i) {
-        return tracking_speed(sc, speeds[i], o, seed, done, static_cast<int>(speeds.size()));
-      });
-      if (auto err = first_error(parts)) return *err;
-      std::map<std::string, double> frac;
-      std::map<std::string, double> by_unit, ranges;
-      for (std::size_t i = 0; i < speeds.size(); ++i) {
-        const std::string key = fmt::format("{:.0f}", speeds[i]);
-        frac[key] = parts[i].numbers["tracked_fraction"];
-        for (const auto& [k, v] : parts[i].numbers) {
-          if (k.rfind("tracked_fraction.", 0) == 0) by_unit[key + "." + k.substr(17)] = v;
-          if (k.rfind("max_tracked_range_mm.", 0) == 0) ranges[key + "." + k.substr(21)] = v;
-        }
-      }
-      merge(report, parts, total);
-      report.set_metric_json("tracked_fraction", json_map(frac));
-      report.set_metric_json("tracked_fraction_by_unit", json_map(by_unit));
-      report.set_metric_json("max_tracked_range_mm", json_map(ranges));
-      break;
-    }
-    case sim::ExperimentKind::network:
-    case sim::ExperimentKind::swarm: {
-      std::vector<Part> parts;
-      parts.push_back(network_run(sc, o, seed));
-      if (auto err = first_error(parts)) return *err;
-      std::map<std::string, double> pos, ori;
-      for (const auto& [k, v] : parts[0].numbers) {
-        if (k.rfind("position_error_mm.", 0) == 0) pos[k.substr(18)] = v;
-        if (k.rfind("orientation_error_rad.", 0) == 0) ori[k.substr(22)] = v;
-      }
-      const double unresolved = parts[0].numbers["unresolved"];
-      const auto unknown = static_cast<std::size_t>(parts[0].numbers["unknown_units"]);
-      std::map<std::string, double> search;
-      for (const char* key : {"searches", "hinted_searches", "hint_first_stop_hits", "visits_completed", "visits_timed_out",
-                              "detections", "encoder_samples", "lidar_readings", "lidar_invalid", "lidar_not_scheduled", "measurements_dropped"})
-        if (parts[0].numbers.count(key)) search[key] = parts[0].numbers[key];
-      merge(report, parts, total);
-      if (e.kind == sim::ExperimentKind::network) {
-        report.set_metric_json("position_error_mm", json_map(pos));
-        report.set_metric_json("orientation_error_rad", json_map(ori));
-        report.set_metric("unresolved", unresolved);
-      }
-      double se = 0;
-      std::size_t n = 0;
-      for (const auto& r : report.estimates()) {
-        se += std::pow(r.estimate.x - r.truth.x, 2) + std::pow(r.estimate.y - r.truth.y, 2);
-        ++n;
-      }
-      if (n) report.set_metric("position_rmse_mm", std::sqrt(se / n));
-      report.set_metric("estimates", static_cast<double>(n));
-      if (e.kind == sim::ExperimentKind::swarm) {
-        // The RMSE alone rewards an estimator that reports few units: how many of the unknown
-        // units had an estimate at the scoring times, the median error, and the share within
-        // 1 % of the range to the nearest unit (the thesis's accuracy band, §5.1).
-        std::set<std::string> instants;
-        std::vector<double> errors;
-        std::size_t within = 0;
-        for (const auto& r : report.estimates()) {
-          instants.insert(r.group);
-          errors.push_back(std::hypot(r.estimate.x - r.truth.x, r.estimate.y - r.truth.y));
-          if (errors.back() <= 0.01 * r.range_mm) ++within;
-        }
-        const std::size_t scored = instants.size() * unknown;
-        report.set_metric("estimated_fraction", scored ? static_cast<double>(n) / static_cast<double>(scored) : 0.0);
-        for (const auto& [key, v] : search) report.set_metric(key, v);
-        if (!errors.empty()) {
-          std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2), errors.end());
-          report.set_metric("median_error_mm", errors[errors.size() / 2]);
-          report.set_metric("within_1pct_fraction", static_cast<double>(within) / static_cast<double>(errors.size()));
-        }
-      }
-      break;
-    }
-  }
-  report.set_metric("measurements", static_cast<double>(total.measurements));
-  report.set_metric("frames", static_cast<double>(total.frames));
-  report.set_metric("simulated_s", total.simulated_s);
-  report.set_metric("duplicates", static_cast<double>(total.duplicates));
-  report.set_metric("missing", static_cast<double>(total.missing));
-  if (!sc.faults.empty() || !o.faults.empty()) {  // each fault, when the unit recovered, what it cost
-    report.set_metric_json("faults", faults_json(total.faults));
-    report.set_metric("faults_injected", static_cast<double>(std::count_if(
-                                             total.faults.begin(), total.faults.end(), [](const auto& f) { return f.injected; })));
-    report.set_metric("faults_recovered", static_cast<double>(std::count_if(
-                                              total.faults.begin(), total.faults.end(), [](const auto& f) { return f.recovered_s.has_value(); })));
-  }
-  report.set_metric_json("plugin", fmt::format("\"{}\"", o.plugin));
-  report.set_metric_json("time_sync", sync_json(o.deployment ? *o.deployment : sc.deployment, total));
+  SWARMLOC_TRY(run_experiment(run, report, total));
+  const RunTotals totals{total, !sc.faults.empty() || !o->faults.empty(), o->plugin,
+                         o->deployment ? *o->deployment : sc.deployment};
+  report.set_metrics(nlohmann::json(totals));
   return total;
 }
 

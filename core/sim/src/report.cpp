@@ -183,14 +183,174 @@ std::string inter_calibration_table(const std::vector<InterCalibrationRow>& rows
   return s;
 }
 
-std::string Report::metrics_json() const {
-  nlohmann::json m = nlohmann::json::object();
-  for (const auto& [k, v] : numbers_) m[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-  for (const auto& [k, v] : json_) {
-    auto j = nlohmann::json::parse(v, nullptr, false);
-    m[k] = j.is_discarded() ? nlohmann::json(v) : j;
+void Report::set_metrics(const nlohmann::json& object) {
+  for (const auto& [k, v] : object.items()) metrics_[k] = v;
+}
+
+namespace {
+
+// Replaces every non-finite number under `j` by null, naming it under its dotted path.
+void null_non_finite(nlohmann::json& j, const std::string& path, nlohmann::json& named) {
+  if (j.is_number_float()) {
+    const double v = j.get<double>();
+    if (std::isfinite(v)) return;
+    named[path] = std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf";
+    j = nullptr;
+  } else if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it)
+      null_non_finite(it.value(), path.empty() ? it.key() : path + "." + it.key(), named);
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) null_non_finite(j[i], fmt::format("{}.{}", path, i), named);
   }
-  return nlohmann::json{{"scenario", scenario_}, {"metrics", m}}.dump(2);
+}
+
+std::string estimates_csv(const std::vector<EstimateRecord>& estimates) {
+  std::string csv =
+      "trial,group,estimator,target,t,true_x,true_y,est_x,est_y,true_phi,est_phi,cov_xx,cov_xy,cov_yy,range_mm,"
+      "error_mm\n";
+  for (const auto& e : estimates)
+    csv += fmt::format("{},{},{},{},{:.4f},{:.2f},{:.2f},{:.2f},{:.2f},{},{},{:.4g},{:.4g},{:.4g},{:.1f},{:.2f}\n",
+                       csv_escape(e.trial), csv_escape(e.group), csv_escape(e.estimator), csv_escape(e.target), e.t,
+                       e.truth.x, e.truth.y, e.estimate.x, e.estimate.y,
+                       e.truth_phi ? fmt::format("{:.5f}", *e.truth_phi) : "",
+                       e.estimate_phi ? fmt::format("{:.5f}", *e.estimate_phi) : "", e.cov[0], e.cov[1], e.cov[3],
+                       e.range_mm, distance(e.estimate, e.truth));
+  return csv;
+}
+
+std::string measurements_csv(const std::vector<MeasurementRecord>& measurements) {
+  std::string csv = "trial,from,to,t,rho,theta,sigma_rho,sigma_theta,true_rho,true_theta,error_rho,error_theta\n";
+  for (const auto& m : measurements)
+    csv += fmt::format("{},{},{},{:.4f},{:.2f},{:.5f},{:.3f},{:.5f},{:.2f},{:.5f},{:.2f},{:.5f}\n", csv_escape(m.trial),
+                       csv_escape(m.from), csv_escape(m.to), m.t, m.rho, m.theta, m.sigma_rho, m.sigma_theta, m.true_rho,
+                       m.true_theta, m.rho - m.true_rho, wrap_angle(m.theta - m.true_theta));
+  return csv;
+}
+
+// The estimators in order of first appearance, each with its plot colour.
+struct Legend {
+  std::vector<std::string> names;
+  std::vector<std::pair<std::string, std::string>> keyed;  // name, colour
+
+  explicit Legend(const std::vector<EstimateRecord>& estimates) {
+    for (const auto& e : estimates)
+      if (std::find(names.begin(), names.end(), e.estimator) == names.end()) names.push_back(e.estimator);
+    for (const auto& n : names) keyed.emplace_back(n, colour(n));
+  }
+  [[nodiscard]] const char* colour(const std::string& name) const {
+    return colour_of(name, static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin()));
+  }
+};
+
+// One trial's plotted data.
+struct TrialPlot {
+  const std::string& scenario;
+  const std::string& trial;
+  const std::vector<EstimateRecord>& estimates;
+  const std::vector<UnitMarker>& markers;
+  const std::vector<Vec2>* path;  // the truth path, when one was added
+  const Legend& legend;
+};
+
+// Equal axis scale over everything drawn, with a margin; the canvas and its span (mm).
+std::pair<Canvas, double> estimates_canvas(const TrialPlot& p) {
+  double x0 = std::numeric_limits<double>::max(), x1 = -x0, y0 = x0, y1 = -x0;
+  auto grow = [&](Vec2 q) {
+    x0 = std::min(x0, q.x); x1 = std::max(x1, q.x); y0 = std::min(y0, q.y); y1 = std::max(y1, q.y);
+  };
+  for (const auto& e : p.estimates)
+    if (e.trial == p.trial) { grow(e.truth); grow(e.estimate); }
+  for (const auto& u : p.markers)
+    if (u.trial == p.trial) grow(u.pose.position());
+  if (p.path)
+    for (auto q : *p.path) grow(q);
+  const double pad = 500, span = std::max(x1 - x0, y1 - y0) + 2 * pad;
+  return {Canvas{x0 - pad, x0 - pad + span, y0 - pad, y0 - pad + span, 800, 800, 60}, span};
+}
+
+std::string estimate_marks(const Canvas& c, const TrialPlot& p) {
+  std::string svg;
+  for (const auto& e : p.estimates) {
+    if (e.trial != p.trial) continue;
+    const char* col = p.legend.colour(e.estimator);
+    svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" fill=\"{}\"/>\n", c.sx(e.estimate.x), c.sy(e.estimate.y), col);
+    svg += ellipse(c, e.estimate, e.cov, col);
+    if (distance(e.estimate, e.truth) > 304.8)  // outliers joined to their truth, as in Figs. 5.3–5.6
+      svg += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-dasharray=\"4 3\"/>\n",
+                         c.sx(e.estimate.x), c.sy(e.estimate.y), c.sx(e.truth.x), c.sy(e.truth.y), col);
+  }
+  std::set<std::pair<double, double>> truths;
+  for (const auto& e : p.estimates)
+    if (e.trial == p.trial && !p.path) truths.insert({e.truth.x, e.truth.y});
+  for (const auto& [tx, ty] : truths)
+    svg += fmt::format("<path d=\"M{0:.1f} {1:.1f}h8M{2:.1f} {3:.1f}v8\" stroke=\"black\"/>\n", c.sx(tx) - 4, c.sy(ty),
+                       c.sx(tx), c.sy(ty) - 4);
+  return svg;
+}
+
+std::string unit_marks(const Canvas& c, const TrialPlot& p) {
+  std::string svg;
+  for (const auto& u : p.markers) {
+    if (u.trial != p.trial) continue;
+    const double px = c.sx(u.pose.x), py = c.sy(u.pose.y), L = 18;
+    svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"6\" fill=\"{}\" stroke=\"black\"/>"
+                       "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"black\" stroke-width=\"2\"/>"
+                       "<text x=\"{:.1f}\" y=\"{:.1f}\">{}</text>\n",
+                       px, py, u.known ? "#444" : "white", px, py, px + L * std::cos(u.pose.phi), py - L * std::sin(u.pose.phi),
+                       px + 8, py - 8, u.id);
+  }
+  return svg;
+}
+
+// Estimates vs truth, equal axis scale, tile grid, unit markers, 2σ ellipses.
+std::string estimates_svg(const TrialPlot& p) {
+  const auto [c, span] = estimates_canvas(p);
+  std::string svg = svg_header(c, fmt::format("{} {}: estimates vs truth (2σ ellipses)", p.scenario, p.trial));
+  svg += axes(c, "x (mm)", "y (mm)", 304.8 * std::max(1.0, std::round(span / 304.8 / 16)));
+  if (p.path) {
+    std::string pts;
+    for (auto q : *p.path) pts += fmt::format("{:.1f},{:.1f} ", c.sx(q.x), c.sy(q.y));
+    svg += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"black\" stroke-width=\"1.5\"/>\n", pts);
+  }
+  svg += estimate_marks(c, p);
+  svg += unit_marks(c, p);
+  return svg + legend(p.legend.keyed, c) + "</svg>\n";
+}
+
+// RMSE vs distance with the thesis's 0.25/0.5/0.75/1 % bounds, zoomed to 0..200 mm; empty
+// when no group of the trial repeats.
+std::string rmse_svg(const TrialPlot& p, const std::vector<GroupRmse>& rmse) {
+  std::vector<GroupRmse> rows;
+  for (const auto& g : rmse)
+    if (g.trial == p.trial && g.n > 1) rows.push_back(g);
+  if (rows.empty()) return "";
+  double rmax = 0;
+  for (const auto& g : rows) rmax = std::max(rmax, g.range_mm);
+  Canvas r{0, std::max(1000.0, std::ceil(rmax / 1000) * 1000), 0, 200, 800, 500, 60};
+  std::string s = svg_header(r, fmt::format("{} {}: position RMSE vs distance", p.scenario, p.trial));
+  s += axes(r, "distance to the sensor (mm)", "RMSE (mm)", 1000);
+  for (double pct : {0.25, 0.5, 0.75, 1.0}) {
+    const double xe = std::min(r.x1, 200.0 / (pct / 100));
+    s += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#888\" stroke-dasharray=\"6 4\"/>"
+                     "<text x=\"{:.1f}\" y=\"{:.1f}\" fill=\"#555\">{}%</text>\n",
+                     r.sx(0), r.sy(0), r.sx(xe), r.sy(xe * pct / 100), r.sx(xe) - 30, r.sy(xe * pct / 100) - 4, pct);
+  }
+  for (const auto& g : rows)
+    if (g.rmse_mm <= 200)
+      s += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"/>\n", r.sx(g.range_mm), r.sy(g.rmse_mm),
+                       p.legend.colour(g.estimator));
+  return s + legend(p.legend.keyed, r) + "</svg>\n";
+}
+
+}  // namespace
+
+std::string Report::metrics_json() const {
+  nlohmann::json m = metrics_;
+  nlohmann::json non_finite = nlohmann::json::object();
+  null_non_finite(m, "", non_finite);
+  nlohmann::json j{{"scenario", scenario_}, {"metrics", m}};
+  if (!non_finite.empty()) j["non_finite"] = std::move(non_finite);
+  return j.dump(2);
 }
 
 hal::Result<std::vector<std::filesystem::path>> Report::write(const std::filesystem::path& dir) const {
@@ -199,106 +359,19 @@ hal::Result<std::vector<std::filesystem::path>> Report::write(const std::filesys
   if (ec) return hal::make_error(ErrorKind::io, fmt::format("report: cannot create {}: {}", dir.string(), ec.message()));
   std::vector<std::filesystem::path> out;
   SWARMLOC_TRY(write_file(dir / "report.json", metrics_json() + "\n", out));
-
-  std::string csv = "trial,group,estimator,target,t,true_x,true_y,est_x,est_y,true_phi,est_phi,cov_xx,cov_xy,cov_yy,range_mm,error_mm\n";
-  for (const auto& e : estimates_)
-    csv += fmt::format("{},{},{},{},{:.4f},{:.2f},{:.2f},{:.2f},{:.2f},{},{},{:.4g},{:.4g},{:.4g},{:.1f},{:.2f}\n",
-                       csv_escape(e.trial), csv_escape(e.group), csv_escape(e.estimator), csv_escape(e.target), e.t,
-                       e.truth.x, e.truth.y, e.estimate.x, e.estimate.y,
-                       e.truth_phi ? fmt::format("{:.5f}", *e.truth_phi) : "",
-                       e.estimate_phi ? fmt::format("{:.5f}", *e.estimate_phi) : "", e.cov[0], e.cov[1], e.cov[3],
-                       e.range_mm, distance(e.estimate, e.truth));
-  SWARMLOC_TRY(write_file(dir / "estimates.csv", csv, out));
-  csv = "trial,from,to,t,rho,theta,sigma_rho,sigma_theta,true_rho,true_theta,error_rho,error_theta\n";
-  for (const auto& m : measurements_)
-    csv += fmt::format("{},{},{},{:.4f},{:.2f},{:.5f},{:.3f},{:.5f},{:.2f},{:.5f},{:.2f},{:.5f}\n", csv_escape(m.trial),
-                       csv_escape(m.from), csv_escape(m.to), m.t, m.rho, m.theta, m.sigma_rho, m.sigma_theta, m.true_rho,
-                       m.true_theta, m.rho - m.true_rho, wrap_angle(m.theta - m.true_theta));
-  SWARMLOC_TRY(write_file(dir / "measurements.csv", csv, out));
+  SWARMLOC_TRY(write_file(dir / "estimates.csv", estimates_csv(estimates_), out));
+  SWARMLOC_TRY(write_file(dir / "measurements.csv", measurements_csv(measurements_), out));
 
   std::set<std::string> trials;
   for (const auto& e : estimates_) trials.insert(e.trial);
-  std::vector<std::string> estimators;
-  for (const auto& e : estimates_)
-    if (std::find(estimators.begin(), estimators.end(), e.estimator) == estimators.end()) estimators.push_back(e.estimator);
-  auto est_colour = [&](const std::string& name) {
-    return colour_of(name, static_cast<std::size_t>(std::find(estimators.begin(), estimators.end(), name) - estimators.begin()));
-  };
-  std::vector<std::pair<std::string, std::string>> keyed;
-  for (const auto& e : estimators) keyed.emplace_back(e, est_colour(e));
+  const Legend keyed(estimates_);
   const auto rmse = group_rmse(estimates_);
-
   for (const auto& trial : trials) {
-    // Estimates vs truth, equal axis scale, tile grid, unit markers, 2σ ellipses.
-    double x0 = std::numeric_limits<double>::max(), x1 = -x0, y0 = x0, y1 = -x0;
-    auto grow = [&](Vec2 p) {
-      x0 = std::min(x0, p.x); x1 = std::max(x1, p.x); y0 = std::min(y0, p.y); y1 = std::max(y1, p.y);
-    };
-    for (const auto& e : estimates_)
-      if (e.trial == trial) { grow(e.truth); grow(e.estimate); }
-    for (const auto& u : markers_)
-      if (u.trial == trial) grow(u.pose.position());
-    if (paths_.count(trial))
-      for (auto p : paths_.at(trial)) grow(p);
-    const double pad = 500, span = std::max(x1 - x0, y1 - y0) + 2 * pad;
-    Canvas c{x0 - pad, x0 - pad + span, y0 - pad, y0 - pad + span, 800, 800, 60};
-    std::string svg = svg_header(c, fmt::format("{} {}: estimates vs truth (2σ ellipses)", scenario_, trial));
-    svg += axes(c, "x (mm)", "y (mm)", 304.8 * std::max(1.0, std::round(span / 304.8 / 16)));
-    if (paths_.count(trial)) {
-      std::string pts;
-      for (auto p : paths_.at(trial)) pts += fmt::format("{:.1f},{:.1f} ", c.sx(p.x), c.sy(p.y));
-      svg += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"black\" stroke-width=\"1.5\"/>\n", pts);
-    }
-    for (const auto& e : estimates_) {
-      if (e.trial != trial) continue;
-      const char* col = est_colour(e.estimator);
-      svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" fill=\"{}\"/>\n", c.sx(e.estimate.x), c.sy(e.estimate.y), col);
-      svg += ellipse(c, e.estimate, e.cov, col);
-      if (distance(e.estimate, e.truth) > 304.8)  // outliers joined to their truth, as in Figs. 5.3–5.6
-        svg += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-dasharray=\"4 3\"/>\n",
-                           c.sx(e.estimate.x), c.sy(e.estimate.y), c.sx(e.truth.x), c.sy(e.truth.y), col);
-    }
-    std::set<std::pair<double, double>> truths;
-    for (const auto& e : estimates_)
-      if (e.trial == trial && !paths_.count(trial)) truths.insert({e.truth.x, e.truth.y});
-    for (const auto& [tx, ty] : truths)
-      svg += fmt::format("<path d=\"M{0:.1f} {1:.1f}h8M{2:.1f} {3:.1f}v8\" stroke=\"black\"/>\n", c.sx(tx) - 4, c.sy(ty),
-                         c.sx(tx), c.sy(ty) - 4);
-    for (const auto& u : markers_) {
-      if (u.trial != trial) continue;
-      const double px = c.sx(u.pose.x), py = c.sy(u.pose.y), L = 18;
-      svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"6\" fill=\"{}\" stroke=\"black\"/>"
-                         "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"black\" stroke-width=\"2\"/>"
-                         "<text x=\"{:.1f}\" y=\"{:.1f}\">{}</text>\n",
-                         px, py, u.known ? "#444" : "white", px, py, px + L * std::cos(u.pose.phi), py - L * std::sin(u.pose.phi),
-                         px + 8, py - 8, u.id);
-    }
-    svg += legend(keyed, c) + "</svg>\n";
-    const std::string stem = paths_.count(trial) ? "tracking_" : "estimates_";
-    SWARMLOC_TRY(write_file(dir / (stem + trial + ".svg"), svg, out));
-
-    // RMSE vs distance with the thesis's 0.25/0.5/0.75/1 % bounds, zoomed to 0..200 mm.
-    std::vector<GroupRmse> rows;
-    for (const auto& g : rmse)
-      if (g.trial == trial && g.n > 1) rows.push_back(g);
-    if (rows.empty()) continue;
-    double rmax = 0;
-    for (const auto& g : rows) rmax = std::max(rmax, g.range_mm);
-    Canvas r{0, std::max(1000.0, std::ceil(rmax / 1000) * 1000), 0, 200, 800, 500, 60};
-    std::string s = svg_header(r, fmt::format("{} {}: position RMSE vs distance", scenario_, trial));
-    s += axes(r, "distance to the sensor (mm)", "RMSE (mm)", 1000);
-    for (double p : {0.25, 0.5, 0.75, 1.0}) {
-      const double xe = std::min(r.x1, 200.0 / (p / 100));
-      s += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#888\" stroke-dasharray=\"6 4\"/>"
-                       "<text x=\"{:.1f}\" y=\"{:.1f}\" fill=\"#555\">{}%</text>\n",
-                       r.sx(0), r.sy(0), r.sx(xe), r.sy(xe * p / 100), r.sx(xe) - 30, r.sy(xe * p / 100) - 4, p);
-    }
-    for (const auto& g : rows)
-      if (g.rmse_mm <= 200)
-        s += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"/>\n", r.sx(g.range_mm), r.sy(g.rmse_mm),
-                         est_colour(g.estimator));
-    s += legend(keyed, r) + "</svg>\n";
-    SWARMLOC_TRY(write_file(dir / ("rmse_" + trial + ".svg"), s, out));
+    const auto path = paths_.find(trial);
+    const TrialPlot plot{scenario_, trial, estimates_, markers_, path == paths_.end() ? nullptr : &path->second, keyed};
+    const std::string stem = plot.path ? "tracking_" : "estimates_";
+    SWARMLOC_TRY(write_file(dir / (stem + trial + ".svg"), estimates_svg(plot), out));
+    if (const auto s = rmse_svg(plot, rmse); !s.empty()) SWARMLOC_TRY(write_file(dir / ("rmse_" + trial + ".svg"), s, out));
   }
   if (!table_.empty()) SWARMLOC_TRY(write_file(dir / "inter_calibration.txt", inter_calibration_table(table_), out));
   return out;

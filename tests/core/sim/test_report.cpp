@@ -1,7 +1,9 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -56,7 +58,7 @@ TEST_CASE("report: writes report.json, CSVs and SVG plots a browser can open") {
   rep.add(MeasurementRecord{"trial-1", "S1", "L1", 0.5, 2010, 0.25, 12, 0.002, 2000, 0.249});
   rep.add(InterCalibrationRow{"trial-1", 1});
   rep.set_metric("individual_rmse_pct_S1", 0.61);
-  rep.set_metric_json("tracked_fraction", R"({"100": 0.95})");
+  rep.set_metric("tracked_fraction", nlohmann::json{{"100", 0.95}});
   const auto dir = std::filesystem::temp_directory_path() / "swarmloc-report-test";
   std::filesystem::remove_all(dir);
   auto files = rep.write(dir);
@@ -74,6 +76,35 @@ TEST_CASE("report: writes report.json, CSVs and SVG plots a browser can open") {
   CHECK_THAT(slurp(dir / "rmse_trial-1.svg"), Catch::Contains("0.25%"));
   CHECK_THAT(slurp(dir / "measurements.csv"), Catch::Contains("trial-1,S1,L1,0.5000,2010.00"));
   std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("report: a NaN or infinite metric is null in valid JSON and named under non_finite") {
+  Report rep("x");
+  rep.set_metric("collaborative_rmse_pct", std::nan(""));
+  rep.set_metric("tracked_fraction", nlohmann::json{{"100", 0.5}, {"150", std::numeric_limits<double>::infinity()}});
+  rep.set_metric("errors", nlohmann::json::array({1.0, -std::numeric_limits<double>::infinity()}));
+  rep.set_metric("estimates", 3.0);
+  const std::string text = rep.metrics_json();
+  CHECK(text.find("nan") == std::string::npos);
+  CHECK(text.find("inf\"") != std::string::npos);  // only as a reason, a JSON string
+  const auto j = nlohmann::json::parse(text);  // throws on invalid JSON
+  CHECK(j["metrics"]["collaborative_rmse_pct"].is_null());
+  CHECK(j["metrics"]["tracked_fraction"]["100"] == 0.5);
+  CHECK(j["metrics"]["tracked_fraction"]["150"].is_null());
+  CHECK(j["metrics"]["errors"][1].is_null());
+  CHECK(j["metrics"]["estimates"] == 3.0);
+  CHECK(j["non_finite"] == nlohmann::json{{"collaborative_rmse_pct", "nan"},
+                                          {"tracked_fraction.150", "inf"},
+                                          {"errors.1", "-inf"}});
+}
+
+TEST_CASE("report: finite metrics give no non_finite key") {
+  Report rep("x");
+  rep.set_metric("a", 1.5);
+  rep.set_metrics(nlohmann::json{{"b", {{"S1", 2}}}, {"c", "gaussian"}});
+  const auto j = nlohmann::json::parse(rep.metrics_json());
+  CHECK_FALSE(j.contains("non_finite"));
+  CHECK(j["metrics"] == nlohmann::json{{"a", 1.5}, {"b", {{"S1", 2}}}, {"c", "gaussian"}});
 }
 
 TEST_CASE("report: an unwritable directory is an error naming it") {

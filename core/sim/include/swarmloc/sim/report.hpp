@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/sim/types.hpp"
 
@@ -75,13 +77,21 @@ class Report {
   void add(MeasurementRecord m) { measurements_.push_back(std::move(m)); }
   void add(UnitMarker u) { markers_.push_back(std::move(u)); }
   void add(InterCalibrationRow r) { table_.push_back(std::move(r)); }
-  // Metrics go to report.json under "metrics" as given (JSON text of a value).
-  void set_metric(const std::string& key, double value) { numbers_[key] = value; }
-  void set_metric_json(const std::string& key, std::string json_value) { json_[key] = std::move(json_value); }
+  // Metrics go to report.json under "metrics", replacing one of the same key. A value may hold
+  // non-finite numbers: report.json has null in their place and names them in "non_finite"
+  // (see metrics_json()).
+  void set_metric(const std::string& key, double value) { metrics_[key] = value; }
+  void set_metric(const std::string& key, nlohmann::json value) { metrics_[key] = std::move(value); }
+  // Every member of a JSON object, as set_metric(member, value).
+  void set_metrics(const nlohmann::json& object);
   // A reference path drawn under the tracking plot of `trial` (the robot's true track).
   void add_truth_path(const std::string& trial, std::vector<Vec2> path) { paths_[trial] = std::move(path); }
 
-  // {"scenario": ..., "metrics": {...}} as JSON text.
+  // {"scenario": ..., "metrics": {...}} as JSON text. JSON has no NaN or infinity: a
+  // non-finite number is written as null (what a reader takes for "no value"), and a top-level
+  // "non_finite" object, present only then, maps its dotted path ("tracked_fraction.100") to
+  // "nan", "inf" or "-inf", so a null from an undefined result (0/0) can be told from an absent
+  // one.
   [[nodiscard]] std::string metrics_json() const;
 
   // Writes report.json, estimates.csv, measurements.csv, estimates_<trial>.svg,
@@ -98,8 +108,7 @@ class Report {
   std::vector<MeasurementRecord> measurements_;
   std::vector<UnitMarker> markers_;
   std::vector<InterCalibrationRow> table_;
-  std::map<std::string, double> numbers_;
-  std::map<std::string, std::string> json_;
+  nlohmann::json metrics_ = nlohmann::json::object();
   std::map<std::string, std::vector<Vec2>> paths_;
 };
 
