@@ -9,6 +9,7 @@
 
 #include "broker_watch.hpp"
 #include "cli.hpp"
+#include "signals.hpp"
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/hal/linux/kernel_clock.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
@@ -19,7 +20,6 @@ namespace swarmloc::app {
 namespace {
 
 constexpr const char* kCmd = "base";
-std::atomic<bool> g_stop{false};
 
 // Logs rejected messages as they happen (a spoofing unit or a stray one shows in the log, not
 // only in the final statistics), at most once a second per reason.
@@ -50,7 +50,6 @@ class RejectionLog {
   std::uint64_t spoofed_ = 0, invalid_ = 0, unknown_ = 0;
   std::chrono::steady_clock::time_point last_{};
 };
-void on_base_signal(int) { g_stop = true; }
 
 // A unit's sync state as it reported it (docs/runtime.md "Time").
 nlohmann::json sync_json(const timesync::UnitSyncInfo& i, double now_s) {
@@ -95,7 +94,8 @@ struct BaseOptions {
   bool quiet = false;
 };
 
-void run(const BaseOptions& o) {
+// base.yaml with the command line's estimator choice; exits on a usage error.
+base::BaseConfig load_config(const BaseOptions& o) {
   auto cfg = base::load_base_config(o.config);
   if (!cfg) {
     print_error(o.json, kCmd, cfg.error());
@@ -107,35 +107,74 @@ void run(const BaseOptions& o) {
     exit_with(kExitUsage);
   }
   cfg->estimator = *sel;
-  auto est = estimator::Estimator::open(sel->plugin, sel->params_json);
-  if (!est) {
-    print_error(o.json, kCmd, est.error());
-    exit_with(kExitFailure);
-  }
-  if (cfg->transport_kind != "mqtt") {
-    print_error(o.json, kCmd, "invalid_argument",
-                fmt::format("{}: transport.kind: a base process needs mqtt (in_process is for `swarmloc sim`)", o.config));
-    exit_with(kExitUsage);
-  }
+  return std::move(*cfg);
+}
+
+// The base's MQTT client settings, receive stamps on `clock`. Credentials and TLS files
+// (docs/security.md): a missing or unreadable file is named with its key.
+transport::MqttConfig mqtt_config(const BaseOptions& o, const base::BaseConfig& cfg, hal::Clock& clock) {
   transport::MqttConfig mc;
-  mc.host = cfg->host;
-  mc.port = cfg->port;
+  mc.host = cfg.host;
+  mc.port = cfg.port;
   mc.client_id = "base";
-  mc.swarm = cfg->swarm;
+  mc.swarm = cfg.swarm;
   mc.inbox_capacity = 1 << 16;
-  // Swarm time is this clock (docs/runtime.md "Time"): the monotonic clock, or the realtime
-  // clock a deployment disciplines with chrony or linuxptp. Receive stamps are taken on it too.
-  const bool system_time = cfg->time_source == "system";
-  hal::Clock& clock = system_time ? static_cast<hal::Clock&>(hal::RealtimeClock::instance())
-                                  : static_cast<hal::Clock&>(hal::SystemClock::instance());
   mc.receive_clock = &clock;
-  // Credentials and TLS files (docs/security.md): a missing or unreadable file is named with its key.
-  if (auto s = transport::apply_credentials(cfg->credentials, std::filesystem::path(o.config).parent_path(),
+  if (auto s = transport::apply_credentials(cfg.credentials, std::filesystem::path(o.config).parent_path(),
                                             o.config + ": transport", mc);
       !s) {
     print_error(o.json, kCmd, s.error());
     exit_with(kExitUsage);
   }
+  return mc;
+}
+
+// The end-of-run statistics (`--json`, and the error's details when the broker was never reached).
+nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation& station,
+                           const transport::TransportStats& ts, hal::Clock& clock) {
+  nlohmann::json units = nlohmann::json::object();
+  for (const auto& u : cfg.units) {
+    const auto s = station.sequences().stats(u.id, transport::MessageKind::measurement);
+    units[u.id] = {{"accepted", s.accepted}, {"duplicates", s.duplicates}, {"missing", s.missing},
+                   {"late", s.late},         {"restarts", s.restarts},     {"epoch", s.epoch}};
+    const auto& sync = station.time_server().units();
+    if (auto f = sync.find(u.id); f != sync.end()) units[u.id]["time_sync"] = sync_json(f->second, timesync::seconds_of(clock.now()));
+  }
+  const auto& st = station.stats();
+  // Dropped before the window, per reason (docs/security.md): payloads that fail validation,
+  // payloads whose unit is not their topic's (a unit speaking for another), units not in base.yaml.
+  const nlohmann::json rejected{{"invalid", ts.rejected - ts.spoofed}, {"spoofed", ts.spoofed}, {"unknown_unit", st.unknown_unit}};
+  nlohmann::json j{{"received", st.received},       {"accepted", st.accepted}, {"duplicates", st.duplicates},
+                   {"stale", st.stale},             {"unknown_unit", st.unknown_unit}, {"solves", st.solves},
+                   {"poses_published", st.poses_published}, {"schedules_published", st.schedules_published},
+                   {"connected", ts.connects > 0}, {"connects", ts.connects}, {"connect_failures", ts.connect_failures},
+                   {"rejected", rejected}, {"auth_failures", ts.auth_failures},
+                   {"tls_failures", ts.tls_failures}, {"units", units},
+                   {"time", {{"source", cfg.time_source}, {"epoch", station.epoch()},
+                             {"replies", station.time_server().replies()},
+                             {"unknown_unit", station.time_server().unknown()}}}};
+  if (!ts.last_connect_error.empty()) j["last_connect_error"] = ts.last_connect_error;
+  return j;
+}
+
+void run(const BaseOptions& o) {
+  const base::BaseConfig cfg = load_config(o);
+  auto est = estimator::Estimator::open(cfg.estimator.plugin, cfg.estimator.params_json);
+  if (!est) {
+    print_error(o.json, kCmd, est.error());
+    exit_with(kExitFailure);
+  }
+  if (cfg.transport_kind != "mqtt") {
+    print_error(o.json, kCmd, "invalid_argument",
+                fmt::format("{}: transport.kind: a base process needs mqtt (in_process is for `swarmloc sim`)", o.config));
+    exit_with(kExitUsage);
+  }
+  // Swarm time is this clock (docs/runtime.md "Time"): the monotonic clock, or the realtime
+  // clock a deployment disciplines with chrony or linuxptp. Receive stamps are taken on it too.
+  const bool system_time = cfg.time_source == "system";
+  hal::Clock& clock = system_time ? static_cast<hal::Clock&>(hal::RealtimeClock::instance())
+                                  : static_cast<hal::Clock&>(hal::SystemClock::instance());
+  const transport::MqttConfig mc = mqtt_config(o, cfg, clock);
   const auto log = o.quiet ? runtime::null_sink() : runtime::stderr_sink();
   if (!mc.username.empty() && !mc.tls.enabled())
     log(runtime::LogLevel::warn, "mqtt", "transport.username without transport.ca_file: the password crosses the network in clear text");
@@ -144,20 +183,19 @@ void run(const BaseOptions& o) {
     print_error(o.json, kCmd, mq.error());
     exit_with(kExitNoDevice);
   }
-  SystemTimeWatch system_watch(cfg->time_max_error_ms);
+  SystemTimeWatch system_watch(cfg.time_max_error_ms);
   if (system_time) system_watch.check(log, true);
-  base::BaseStation station(*cfg, std::move(est).value(), **mq, clock, log);
-  BrokerWatch watch(kCmd, mc, std::chrono::duration<double>(cfg->connect_timeout_s));
+  base::BaseStation station(cfg, std::move(est).value(), **mq, clock, log);
+  BrokerWatch watch(kCmd, mc, std::chrono::duration<double>(cfg.connect_timeout_s));
   RejectionLog rejections;
   if (auto s = station.start(); !s) {
     print_error(o.json, kCmd, s.error());
     exit_with(kExitFailure);
   }
-  std::signal(SIGINT, on_base_signal);
-  std::signal(SIGTERM, on_base_signal);
+  const auto& stop_requested = stop_on_signals();
   const auto end = o.duration_s > 0 ? clock.now() + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(o.duration_s))
                                     : hal::TimePoint::max();
-  while (!g_stop && clock.now() < end) {
+  while (!stop_requested && clock.now() < end) {
     const auto next = std::min(station.step(), end);
     // Wait on the transport, not on a sleep: measurements are taken in as they arrive.
     const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - clock.now());
@@ -173,29 +211,9 @@ void run(const BaseOptions& o) {
   }
   (*mq)->poll(std::chrono::milliseconds(0));
   rejections.check((*mq)->stats(), station.stats(), log, true);
-  nlohmann::json units = nlohmann::json::object();
-  for (const auto& u : cfg->units) {
-    const auto s = station.sequences().stats(u.id, transport::MessageKind::measurement);
-    units[u.id] = {{"accepted", s.accepted}, {"duplicates", s.duplicates}, {"missing", s.missing},
-                   {"late", s.late},         {"restarts", s.restarts},     {"epoch", s.epoch}};
-    const auto& sync = station.time_server().units();
-    if (auto f = sync.find(u.id); f != sync.end()) units[u.id]["time_sync"] = sync_json(f->second, timesync::seconds_of(clock.now()));
-  }
   const auto& st = station.stats();
   const auto ts = (*mq)->stats();
-  // Dropped before the window, per reason (docs/security.md): payloads that fail validation,
-  // payloads whose unit is not their topic's (a unit speaking for another), units not in base.yaml.
-  const nlohmann::json rejected{{"invalid", ts.rejected - ts.spoofed}, {"spoofed", ts.spoofed}, {"unknown_unit", st.unknown_unit}};
-  nlohmann::json j{{"received", st.received},       {"accepted", st.accepted}, {"duplicates", st.duplicates},
-                   {"stale", st.stale},             {"unknown_unit", st.unknown_unit}, {"solves", st.solves},
-                   {"poses_published", st.poses_published}, {"schedules_published", st.schedules_published},
-                   {"connected", ts.connects > 0}, {"connects", ts.connects}, {"connect_failures", ts.connect_failures},
-                   {"rejected", rejected}, {"auth_failures", ts.auth_failures},
-                   {"tls_failures", ts.tls_failures}, {"units", units},
-                   {"time", {{"source", cfg->time_source}, {"epoch", station.epoch()},
-                             {"replies", station.time_server().replies()},
-                             {"unknown_unit", station.time_server().unknown()}}}};
-  if (!ts.last_connect_error.empty()) j["last_connect_error"] = ts.last_connect_error;
+  const nlohmann::json j = run_summary(cfg, station, ts, clock);
   // A run that never reached the broker heard nothing and published nothing: exit 3, as when
   // transport.connect_timeout_s ends the wait, not 0 with empty statistics.
   if (auto e = watch.never_connected(**mq)) {

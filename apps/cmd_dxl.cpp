@@ -4,7 +4,6 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <ctime>
 #include <fmt/format.h>
 #include <iostream>
@@ -13,6 +12,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "signals.hpp"
 #include "swarmloc/dynamixel/bus.hpp"
 #include "swarmloc/dynamixel/control_table.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
@@ -170,9 +170,6 @@ double cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
 }
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop = true; }
-
 // An unanswered instruction (sync write, broadcast, Status Return Level < 2) is on its way
 // when write() returns; give it its wire time before the port is closed, so the next program
 // opening the port (which flushes it) cannot cut it off.
@@ -196,19 +193,7 @@ void print_ping(const Options& o, const dxl::PingInfo& p, json* list) {
   }
 }
 
-}  // namespace
-
-void register_dxl(CLI::App& root) {
-  auto o = std::make_shared<Options>();
-  auto* app = root.add_subcommand("dxl", "Dynamixel Protocol 2.0 bring-up: scan, read/write the control table, monitor, bench");
-  app->add_option("--port", o->port, "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID")->required();
-  app->add_option("--baud", o->baud, "baud rate (57600 is the XL430 factory setting)")->capture_default_str();
-  app->add_option("--timeout-ms", o->timeout_ms, "fixed reply timeout (default: computed from baud, sizes and latency)");
-  app->add_option("--retries", o->retries, "extra attempts after a timeout or corrupt reply")->capture_default_str()->check(CLI::Range(0, 20));
-  app->add_option("--latency-ms", o->latency_ms, "adapter latency (default: read from the FTDI latency timer)");
-  app->add_flag("--json", o->json, "machine-readable output");
-  app->require_subcommand(1);
-
+void add_scan(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* scan = app->add_subcommand("scan", "broadcast ping: list every servo on the bus");
   auto max_id = std::make_shared<int>(dxl::kMaxId);
   scan->add_option("--max-id", *max_id, "highest ID to wait for")->check(CLI::Range(0, 252));
@@ -224,7 +209,9 @@ void register_dxl(CLI::App& root) {
                 << ": check the servo power and the TTL cable, then try the other rates "
                    "(9600 57600 115200 1000000 2000000 3000000 4000000 4500000)\n";
   });
+}
 
+void add_ping(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* ping = app->add_subcommand("ping", "ping one servo");
   auto id_s = std::make_shared<std::string>();
   ping->add_option("ID", *id_s)->required();
@@ -235,7 +222,9 @@ void register_dxl(CLI::App& root) {
     if (!p) fail(*o, p.error());
     print_ping(*o, *p, nullptr);
   });
+}
 
+void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* read = app->add_subcommand("read", "read LEN bytes at ADDR");
   auto args = std::make_shared<std::vector<std::string>>();
   read->add_option("ID ADDR LEN", *args)->required()->expected(3);
@@ -256,7 +245,9 @@ void register_dxl(CLI::App& root) {
     if (o->json) print_json(j, true);
     else std::cout << j["value"].dump() << (item ? "  (" + std::string(item->name) + ")" : "") << "\n";
   });
+}
 
+void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* write = app->add_subcommand("write", "write VALUE (LEN = 1, 2 or 4 bytes) at ADDR");
   auto wargs = std::make_shared<std::vector<std::string>>();
   write->add_option("ID ADDR LEN VALUE", *wargs)->required()->expected(4);
@@ -279,7 +270,9 @@ void register_dxl(CLI::App& root) {
     if (o->json) print_json(j, true);
     else std::cout << "ok" << (r->confirmed ? "" : " (not confirmed: broadcast or status return level < 2)") << "\n";
   });
+}
 
+void add_get(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* get = app->add_subcommand("get", "read a control-table item by name");
   auto gargs = std::make_shared<std::vector<std::string>>();
   get->add_option("ID NAME", *gargs)->required()->expected(2);
@@ -307,7 +300,9 @@ void register_dxl(CLI::App& root) {
       if (auto b = dxl::baud_from_code(static_cast<std::uint8_t>(v))) std::cout << "  [" << *b << " baud]";
     std::cout << "\n";
   });
+}
 
+void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* set = app->add_subcommand("set", "write a control-table item by name (checks range and the EEPROM lock)");
   auto sargs = std::make_shared<std::vector<std::string>>();
   set->add_option("ID NAME VALUE", *sargs)->required()->expected(3);
@@ -331,7 +326,9 @@ void register_dxl(CLI::App& root) {
     if (o->json) print_json(j, true);
     else std::cout << item.name << " = " << value << physical(item, value) << "\n";
   });
+}
 
+void add_sync_read(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* sread = app->add_subcommand("sync-read", "read one item from several servos in one transaction");
   auto srargs = std::make_shared<std::vector<std::string>>();
   auto fast = std::make_shared<bool>(false);
@@ -374,7 +371,9 @@ void register_dxl(CLI::App& root) {
     }
     if (!all_ok) exit_with(kExitFailure);
   });
+}
 
+void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* swrite = app->add_subcommand("sync-write", "write one item on several servos: NAME ID=VALUE...");
   auto swargs = std::make_shared<std::vector<std::string>>();
   swrite->add_option("NAME ID=VALUE...", *swargs)->required()->expected(2, 253);
@@ -398,7 +397,9 @@ void register_dxl(CLI::App& root) {
     if (o->json) print_json(json{{"name", item.name}, {"count", items.size()}}, true);
     else std::cout << "ok (sync write is never answered; read back to check)\n";
   });
+}
 
+void add_reboot(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* reboot = app->add_subcommand("reboot", "reboot a servo (clears a hardware-error shutdown)");
   auto rid = std::make_shared<std::string>();
   reboot->add_option("ID", *rid)->required();
@@ -412,7 +413,34 @@ void register_dxl(CLI::App& root) {
     if (o->json) print_json(json{{"id", id}, {"rebooted", true}}, true);
     else std::cout << "ok\n";
   });
+}
 
+// One servo's line of `dxl monitor`, in the control table's units (e-manual: 0.229 rpm,
+// 0.1 %, 0.1 V per step).
+void print_sample(const Options& o, double t, const dxl::IdResult& res, const dxl::AngleMap& map) {
+  if (!res.reply.ok() || !res.reply->ok()) {
+    const std::string msg = res.reply.ok() ? res.reply->check().error().message : res.reply.error().describe();
+    if (o.json) print_json(json{{"t", t}, {"id", res.id}, {"error", res.reply.ok() ? "servo" : kind_name(res.reply.error())}, {"message", msg}}, true);
+    else std::cout << fmt::format("{:8.3f}  {:3}  {}\n", t, res.id, msg);
+    return;
+  }
+  const auto fb = dxl::decode_feedback(res.reply->data, res.reply->alert());
+  const double velocity_rpm = fb.velocity * dxl::reg::present_velocity.unit;
+  const double load_percent = fb.load * dxl::reg::present_load.unit;
+  const double voltage_v = fb.input_voltage * dxl::reg::present_input_voltage.unit;
+  if (o.json) {
+    print_json(json{{"t", t}, {"id", res.id}, {"position", fb.position}, {"angle_rad", map.to_rad(fb.position)},
+                    {"velocity_rpm", velocity_rpm}, {"load_percent", load_percent},
+                    {"temperature_c", fb.temperature}, {"voltage_v", voltage_v}, {"alert", fb.alert}},
+               true);
+  } else {
+    std::cout << fmt::format("{:8.3f}  {:3}  {:8}  {:10.4f}  {:13.2f}  {:7.1f}  {:7}  {:10.1f}{}\n", t, res.id,
+                             fb.position, map.to_rad(fb.position), velocity_rpm, load_percent, fb.temperature,
+                             voltage_v, fb.alert ? "  ALERT" : "");
+  }
+}
+
+void add_monitor(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* monitor = app->add_subcommand("monitor", "stream position/velocity/load/temperature/voltage");
   auto margs = std::make_shared<std::vector<std::string>>();
   auto rate = std::make_shared<double>(10.0);
@@ -428,43 +456,24 @@ void register_dxl(CLI::App& root) {
     for (const auto& s : *margs) ids.push_back(parse_id(*o, s));
     auto c = connect(*o);
     hal::Clock& clock = hal::SystemClock::instance();
-    g_stop = false;
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    const auto& stop_requested = stop_on_signals();
     const auto period = std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / *rate));
     auto next = clock.now();
     const auto t0 = next;
     if (!o->json) std::cout << "    t[s]   ID  position  angle[rad]  velocity[rpm]  load[%]  temp[C]  voltage[V]\n";
-    for (int n = 0; (*count == 0 || n < *count) && !g_stop; ++n) {
+    for (int n = 0; (*count == 0 || n < *count) && !stop_requested; ++n) {
       auto r = c.bus->sync_read(dxl::kFeedbackAddress, dxl::kFeedbackLength, ids);
       if (!r) fail(*o, r.error());
       const double t = std::chrono::duration<double>(clock.now() - t0).count();
-      for (const auto& res : *r) {
-        if (!res.reply.ok() || !res.reply->ok()) {
-          const std::string msg = res.reply.ok() ? res.reply->check().error().message : res.reply.error().describe();
-          if (o->json) print_json(json{{"t", t}, {"id", res.id}, {"error", res.reply.ok() ? "servo" : kind_name(res.reply.error())}, {"message", msg}}, true);
-          else std::cout << fmt::format("{:8.3f}  {:3}  {}\n", t, res.id, msg);
-          continue;
-        }
-        const auto fb = dxl::decode_feedback(res.reply->data, res.reply->alert());
-        const dxl::AngleMap map(*zero);
-        if (o->json) {
-          print_json(json{{"t", t}, {"id", res.id}, {"position", fb.position}, {"angle_rad", map.to_rad(fb.position)},
-                          {"velocity_rpm", fb.velocity * 0.229}, {"load_percent", fb.load * 0.1},
-                          {"temperature_c", fb.temperature}, {"voltage_v", fb.input_voltage * 0.1}, {"alert", fb.alert}},
-                     true);
-        } else {
-          std::cout << fmt::format("{:8.3f}  {:3}  {:8}  {:10.4f}  {:13.2f}  {:7.1f}  {:7}  {:10.1f}{}\n", t, res.id,
-                                   fb.position, map.to_rad(fb.position), fb.velocity * 0.229, fb.load * 0.1,
-                                   fb.temperature, fb.input_voltage * 0.1, fb.alert ? "  ALERT" : "");
-        }
-      }
+      for (const auto& res : *r) print_sample(*o, t, res, dxl::AngleMap(*zero));
       std::cout.flush();
       next += period;
       clock.sleep_until(next);
     }
   });
+}
 
+void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* bench = app->add_subcommand("bench", "round trips/s and CPU time per transaction");
   auto bargs = std::make_shared<std::vector<std::string>>();
   auto iterations = std::make_shared<int>(1000);
@@ -506,6 +515,31 @@ void register_dxl(CLI::App& root) {
     if (o->port.rfind("sim:", 0) == 0 && !o->json)
       std::cout << "(sim: runs the simulator in this process, so its CPU time is included)\n";
   });
+}
+
+}  // namespace
+
+void register_dxl(CLI::App& root) {
+  auto o = std::make_shared<Options>();
+  auto* app = root.add_subcommand("dxl", "Dynamixel Protocol 2.0 bring-up: scan, read/write the control table, monitor, bench");
+  app->add_option("--port", o->port, "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID")->required();
+  app->add_option("--baud", o->baud, "baud rate (57600 is the XL430 factory setting)")->capture_default_str();
+  app->add_option("--timeout-ms", o->timeout_ms, "fixed reply timeout (default: computed from baud, sizes and latency)");
+  app->add_option("--retries", o->retries, "extra attempts after a timeout or corrupt reply")->capture_default_str()->check(CLI::Range(0, 20));
+  app->add_option("--latency-ms", o->latency_ms, "adapter latency (default: read from the FTDI latency timer)");
+  app->add_flag("--json", o->json, "machine-readable output");
+  app->require_subcommand(1);
+  add_scan(app, o);
+  add_ping(app, o);
+  add_read(app, o);
+  add_write(app, o);
+  add_get(app, o);
+  add_set(app, o);
+  add_sync_read(app, o);
+  add_sync_write(app, o);
+  add_reboot(app, o);
+  add_monitor(app, o);
+  add_bench(app, o);
 }
 
 }  // namespace swarmloc::app

@@ -4,11 +4,11 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <iostream>
 #include <thread>
 
 #include "cli.hpp"
+#include "signals.hpp"
 #include "swarmloc/dynamixel/control_table.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_server.hpp"
@@ -16,11 +16,6 @@
 #include "swarmloc/hal/linux/serial_port.hpp"
 
 namespace swarmloc::app {
-
-namespace {
-std::atomic<bool> g_sim_stop{false};
-extern "C" void on_sim_signal(int) { g_sim_stop = true; }
-}  // namespace
 
 void register_dxl_sim(CLI::App& root) {
   struct Opts {
@@ -62,19 +57,17 @@ void register_dxl_sim(CLI::App& root) {
     if (!o->json)
       std::cerr << "swarmloc dxl-sim: " << o->ids.size() << " XL430 at " << o->baud
                 << " baud; try: swarmloc dxl --port " << pty->slave_path << " --baud " << o->baud << " scan\n";
-    g_sim_stop = false;
-    std::signal(SIGINT, on_sim_signal);
-    std::signal(SIGTERM, on_sim_signal);
+    auto& stop = stop_on_signals();
     std::thread timer;
     std::atomic<bool> done{false};
     if (o->duration_s > 0)
       timer = std::thread([&] {
         const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(o->duration_s);
         while (!done && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-        g_sim_stop = true;
+        stop = true;
       });
     dxl::sim::SimServer server(bus, *pty->master, hal::SystemClock::instance());
-    auto st = server.serve(g_sim_stop);
+    auto st = server.serve(stop);
     done = true;
     if (timer.joinable()) timer.join();
     if (!st) {

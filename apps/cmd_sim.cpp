@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -65,7 +66,8 @@ std::vector<std::filesystem::path> scenario_dirs() {
   return dirs;
 }
 
-void run(const SimOptions& o) {
+// The scenario with the run's fault choices applied; exits on a usage error.
+sim::Scenario load_scenario(const SimOptions& o) {
   auto scenario = sim::find_scenario(o.scenario, scenario_dirs());
   if (!scenario) {
     print_error(o.json, kCmd, scenario.error());
@@ -88,6 +90,10 @@ void run(const SimOptions& o) {
       exit_with(kExitUsage);
     }
   }
+  return std::move(*scenario);
+}
+
+harness::RunOptions run_options(const SimOptions& o) {
   harness::RunOptions ro;
   if (o.seed >= 0) ro.seed = static_cast<std::uint64_t>(o.seed);
   ro.plugin = o.plugin;
@@ -99,22 +105,68 @@ void run(const SimOptions& o) {
   ro.threads = o.threads;
   if (o.ideal_deployment) ro.deployment = sim::DeploymentSpec::ideal();
   if (o.verbose) ro.log = runtime::stderr_sink(runtime::LogLevel::info);
+  return ro;
+}
+
+// A progress bar on stderr, redrawn in place.
+std::function<void(double, const std::string&)> progress_bar(std::mutex& progress_mutex) {
+  return [&progress_mutex](double f, const std::string& what) {
+    std::lock_guard lock(progress_mutex);
+    const int width = 30;
+    const int fill = static_cast<int>(std::clamp(f, 0.0, 1.0) * width);
+    fmt::print(stderr, "\r  [{}{}] {:5.1f} %  {:<40}", std::string(static_cast<std::size_t>(fill), '#'),
+               std::string(static_cast<std::size_t>(width - fill), '.'), 100 * f, what.substr(0, 40));
+    std::fflush(stderr);
+  };
+}
+
+void print_faults(const nlohmann::json& faults) {
+  fmt::print("faults:\n");
+  for (const auto& f : faults) {
+    const std::string what = fmt::format("{} {} {}", f.value("unit", ""), f.value("device", ""), f.value("kind", ""));
+    if (!f.value("injected", false)) {
+      fmt::print("  {:>7.2f} s  {:<28} not reached (the run ended first)\n", f.value("at_s", 0.0), what);
+    } else if (f["recovered_s"].is_null()) {
+      fmt::print("  {:>7.2f} s  {:<28} NOT RECOVERED by the end of the run\n", f.value("injected_s", 0.0), what);
+    } else {
+      fmt::print("  {:>7.2f} s  {:<28} recovered after {:.2f} s, {} images dropped, base: {} missing, {} duplicates ({})\n",
+                 f.value("injected_s", 0.0), what, f.value("recovery_s", 0.0), f.value("images_dropped", 0),
+                 f.value("base_missing", 0), f.value("base_duplicates", 0), f.value("mechanism", ""));
+    }
+  }
+}
+
+void print_text(const SimOptions& o, const sim::Scenario& scenario, const harness::RunSummary& summary, double wall,
+                const sim::Report& report, const std::vector<std::filesystem::path>& files) {
+  const auto j = nlohmann::json::parse(report.metrics_json(), nullptr, false);
+  fmt::print("scenario {}: {:.0f} s simulated in {:.1f} s wall, {} measurements through the stack ({} frames)\n",
+             scenario.name, summary.simulated_s, wall, summary.measurements, summary.frames);
+  if (j.is_object() && j.contains("metrics"))
+    for (const auto& [k, v] : j["metrics"].items())
+      if (k != "measurements" && k != "frames" && k != "simulated_s" && k != "wall_s" && k != "faults")
+        fmt::print("  {:<28} {}\n", k, v.dump());
+  if (j.is_object() && j.contains("metrics") && j["metrics"].contains("faults")) print_faults(j["metrics"]["faults"]);
+  if (!o.out.empty()) {
+    fmt::print("report: {}\n", (std::filesystem::absolute(o.out) / "report.json").string());
+    for (const auto& f : files)
+      if (f.extension() == ".svg" || f.extension() == ".png" || f.extension() == ".txt") fmt::print("  plot/table: {}\n", f.string());
+  } else {
+    fmt::print("(no --out DIR given: no report or plots written)\n");
+  }
+}
+
+void run(const SimOptions& o) {
+  const sim::Scenario scenario = load_scenario(o);
+  harness::RunOptions ro = run_options(o);
   const bool tty = isatty(STDERR_FILENO) != 0 && !o.json;
   std::mutex progress_mutex;
   if (tty) {
-    ro.progress = [&progress_mutex](double f, const std::string& what) {
-      std::lock_guard lock(progress_mutex);
-      const int width = 30;
-      const int fill = static_cast<int>(std::clamp(f, 0.0, 1.0) * width);
-      fmt::print(stderr, "\r  [{}{}] {:5.1f} %  {:<40}", std::string(static_cast<std::size_t>(fill), '#'),
-                 std::string(static_cast<std::size_t>(width - fill), '.'), 100 * f, what.substr(0, 40));
-      std::fflush(stderr);
-    };
-    fmt::print(stderr, "swarmloc sim: {} - {}\n", scenario->name, scenario->description);
+    ro.progress = progress_bar(progress_mutex);
+    fmt::print(stderr, "swarmloc sim: {} - {}\n", scenario.name, scenario.description);
   }
-  sim::Report report(scenario->name);
+  sim::Report report(scenario.name);
   const auto wall0 = std::chrono::steady_clock::now();
-  auto summary = harness::run_scenario(*scenario, ro, report);
+  auto summary = harness::run_scenario(scenario, ro, report);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (tty) fmt::print(stderr, "\n");
   if (!summary) {
@@ -137,35 +189,7 @@ void run(const SimOptions& o) {
     print_json(j);
     return;
   }
-  const auto j = nlohmann::json::parse(report.metrics_json(), nullptr, false);
-  fmt::print("scenario {}: {:.0f} s simulated in {:.1f} s wall, {} measurements through the stack ({} frames)\n",
-             scenario->name, summary->simulated_s, wall, summary->measurements, summary->frames);
-  if (j.is_object() && j.contains("metrics"))
-    for (const auto& [k, v] : j["metrics"].items())
-      if (k != "measurements" && k != "frames" && k != "simulated_s" && k != "wall_s" && k != "faults")
-        fmt::print("  {:<28} {}\n", k, v.dump());
-  if (j.is_object() && j.contains("metrics") && j["metrics"].contains("faults")) {
-    fmt::print("faults:\n");
-    for (const auto& f : j["metrics"]["faults"]) {
-      const std::string what = fmt::format("{} {} {}", f.value("unit", ""), f.value("device", ""), f.value("kind", ""));
-      if (!f.value("injected", false)) {
-        fmt::print("  {:>7.2f} s  {:<28} not reached (the run ended first)\n", f.value("at_s", 0.0), what);
-      } else if (f["recovered_s"].is_null()) {
-        fmt::print("  {:>7.2f} s  {:<28} NOT RECOVERED by the end of the run\n", f.value("injected_s", 0.0), what);
-      } else {
-        fmt::print("  {:>7.2f} s  {:<28} recovered after {:.2f} s, {} images dropped, base: {} missing, {} duplicates ({})\n",
-                   f.value("injected_s", 0.0), what, f.value("recovery_s", 0.0), f.value("images_dropped", 0),
-                   f.value("base_missing", 0), f.value("base_duplicates", 0), f.value("mechanism", ""));
-      }
-    }
-  }
-  if (!o.out.empty()) {
-    fmt::print("report: {}\n", (std::filesystem::absolute(o.out) / "report.json").string());
-    for (const auto& f : files)
-      if (f.extension() == ".svg" || f.extension() == ".png" || f.extension() == ".txt") fmt::print("  plot/table: {}\n", f.string());
-  } else {
-    fmt::print("(no --out DIR given: no report or plots written)\n");
-  }
+  print_text(o, scenario, *summary, wall, report, files);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 
 #include "broker_watch.hpp"
 #include "cli.hpp"
+#include "signals.hpp"
 #include "swarmloc/hal/mapped_clock.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
@@ -29,8 +30,6 @@ namespace swarmloc::app {
 namespace {
 
 constexpr const char* kCmd = "unit";
-std::atomic<bool> g_stop{false};
-void on_unit_signal(int) { g_stop = true; }
 
 struct UnitOptions {
   std::string config;
@@ -60,10 +59,9 @@ std::vector<std::filesystem::path> scenario_dirs() {
   exit_with(code);
 }
 
-// Transport, lifecycle and the step loop: the same for simulated and real devices. `advance`
-// moves a simulated world's clock to the wall clock after every sleep (nothing for hardware).
-void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::UnitDevices devices, hal::Clock& clock,
-              const std::function<void()>& advance) {
+// The unit's MQTT client settings. Credentials and TLS files (docs/security.md): a missing or
+// unreadable file stops the unit here, naming the key and the file.
+transport::MqttConfig mqtt_config(const UnitOptions& o, const runtime::UnitConfig& cfg) {
   const std::string src = o.config;
   if (cfg.transport.kind != "mqtt")
     fail(o, hal::make_error(hal::ErrorKind::invalid_argument,
@@ -74,46 +72,15 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   mc.port = cfg.transport.port;
   mc.client_id = "unit-" + cfg.unit;
   mc.swarm = cfg.swarm;
-  // Credentials and TLS files (docs/security.md): a missing or unreadable file stops the unit
-  // here, naming the key and the file.
   if (auto s = transport::apply_credentials(cfg.transport.credentials(), cfg.source.parent_path(), src + ": transport", mc); !s)
     fail(o, s.error(), kExitUsage);
-  const auto log = o.quiet ? runtime::null_sink() : runtime::stderr_sink();
-  if (!mc.username.empty() && !mc.tls.enabled())
-    log(runtime::LogLevel::warn, "mqtt",
-        "transport.username without transport.ca_file: the password crosses the network in clear text");
-  auto mq = transport::MqttTransport::create(mc);
-  if (!mq) fail(o, mq.error(), kExitNoDevice);
-  auto* mqtt = mq->get();
-  std::unique_ptr<transport::Transport> transport = std::move(mq).value();
-  BrokerWatch watch(kCmd, mc, std::chrono::duration<double>(cfg.transport.connect_timeout_s));
+  return mc;
+}
 
-  runtime::UnitRuntime rt(cfg, devices, *transport, clock, log);
-  if (auto s = rt.configure(); !s) fail(o, s.error(), kExitFailure);
-  if (auto s = rt.activate(); !s) fail(o, s.error(), kExitFailure);
-  std::signal(SIGINT, on_unit_signal);
-  std::signal(SIGTERM, on_unit_signal);
-  auto& wall = hal::SystemClock::instance();
-  const auto end = o.duration_s > 0 ? wall.now() + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(o.duration_s))
-                                    : hal::TimePoint::max();
-  while (!g_stop && wall.now() < end &&
-         (o.max_measurements <= 0 || rt.stats().measurements < static_cast<std::uint64_t>(o.max_measurements))) {
-    auto next = rt.step();
-    if (!next) fail(o, next.error(), kExitFailure);
-    const auto wake = std::min({*next, end, wall.now() + std::chrono::milliseconds(50)});
-    if (wake > wall.now()) wall.sleep_until(wake);
-    advance();
-    // Each failed connection attempt is logged with host, port and reason. Refused credentials
-    // or a broker certificate that does not verify stop the unit before the first connection
-    // (a misconfigured unit says so), and so does no connection within
-    // transport.connect_timeout_s; after one it keeps retrying (an outage, a re-keyed broker).
-    if (auto stop = watch.check(*mqtt, log)) fail(o, stop->error, stop->exit_code);
-  }
-  // Everything published is handed to the broker before the process goes; a unit that never
-  // reached it has nothing to wait for (and an empty outbox is no proof of delivery).
-  const bool ever_connected = transport->stats().connects > 0;
-  const bool flushed = ever_connected && mqtt->flush(std::chrono::seconds(10));
-  rt.stop();
+// The end-of-run statistics (`--json`, and the error's details when delivery failed).
+nlohmann::json run_summary(const runtime::UnitConfig& cfg, const runtime::UnitRuntime& rt,
+                           const runtime::UnitDevices& devices, const transport::TransportStats& ts,
+                           bool ever_connected, bool flushed) {
   const auto& st = rt.stats();
   const auto sync = rt.sync_report();
   const auto* source = rt.swarm_time();
@@ -132,7 +99,6 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
     time["rejected"] = c.rejected;
     time["base_restarts"] = c.base_restarts;
   }
-  const auto ts = transport->stats();
   nlohmann::json j{{"unit", cfg.unit},         {"epoch", rt.epoch()},          {"measurements", st.measurements},
                    {"measurements_unsynced", st.measurements_unsynced}, {"lidar_unsynced", st.lidar_unsynced},
                    {"lidar_not_scheduled", st.lidar_not_scheduled}, {"time_sync", time},
@@ -148,6 +114,53 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   j["camera"] = {{"frames", cs.frames},           {"dropped", cs.dropped},
                  {"corrupt", cs.corrupt},         {"skipped_stale", cs.skipped_stale},
                  {"stream_restarts", cs.stream_restarts}, {"timeout_reopens", cs.timeout_reopens}};
+  return j;
+}
+
+// Transport, lifecycle and the step loop: the same for simulated and real devices. `advance`
+// moves a simulated world's clock to the wall clock after every sleep (nothing for hardware).
+void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::UnitDevices devices, hal::Clock& clock,
+              const std::function<void()>& advance) {
+  const transport::MqttConfig mc = mqtt_config(o, cfg);
+  const auto log = o.quiet ? runtime::null_sink() : runtime::stderr_sink();
+  if (!mc.username.empty() && !mc.tls.enabled())
+    log(runtime::LogLevel::warn, "mqtt",
+        "transport.username without transport.ca_file: the password crosses the network in clear text");
+  auto mq = transport::MqttTransport::create(mc);
+  if (!mq) fail(o, mq.error(), kExitNoDevice);
+  auto* mqtt = mq->get();
+  std::unique_ptr<transport::Transport> transport = std::move(mq).value();
+  BrokerWatch watch(kCmd, mc, std::chrono::duration<double>(cfg.transport.connect_timeout_s));
+
+  runtime::UnitRuntime rt(cfg, devices, *transport, clock, log);
+  if (auto s = rt.configure(); !s) fail(o, s.error(), kExitFailure);
+  if (auto s = rt.activate(); !s) fail(o, s.error(), kExitFailure);
+  const auto& stop_requested = stop_on_signals();
+  auto& wall = hal::SystemClock::instance();
+  const auto end = o.duration_s > 0 ? wall.now() + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(o.duration_s))
+                                    : hal::TimePoint::max();
+  while (!stop_requested && wall.now() < end &&
+         (o.max_measurements <= 0 || rt.stats().measurements < static_cast<std::uint64_t>(o.max_measurements))) {
+    auto next = rt.step();
+    if (!next) fail(o, next.error(), kExitFailure);
+    const auto wake = std::min({*next, end, wall.now() + std::chrono::milliseconds(50)});
+    if (wake > wall.now()) wall.sleep_until(wake);
+    advance();
+    // Each failed connection attempt is logged with host, port and reason. Refused credentials
+    // or a broker certificate that does not verify stop the unit before the first connection
+    // (a misconfigured unit says so), and so does no connection within
+    // transport.connect_timeout_s; after one it keeps retrying (an outage, a re-keyed broker).
+    if (auto stop = watch.check(*mqtt, log)) fail(o, stop->error, stop->exit_code);
+  }
+  // Everything published is handed to the broker before the process goes; a unit that never
+  // reached it has nothing to wait for (and an empty outbox is no proof of delivery).
+  const bool ever_connected = transport->stats().connects > 0;
+  const bool flushed = ever_connected && mqtt->flush(std::chrono::seconds(10));
+  rt.stop();
+  const auto& st = rt.stats();
+  const auto* source = rt.swarm_time();
+  const auto ts = transport->stats();
+  const nlohmann::json j = run_summary(cfg, rt, devices, ts, ever_connected, flushed);
   // Not delivered is a failed run: never connected exits 3 (like a device that cannot be
   // opened), connected but messages left unacknowledged exits 1.
   std::optional<hal::Error> undelivered = watch.never_connected(*mqtt);
