@@ -38,47 +38,69 @@ bool sight_blocked(double ax, double ay, double bx, double by, double px, double
   return std::hypot(ax + s * dx - px, ay + s * dy - py) < clearance;
 }
 
-std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedUnit>& units,
-                                                     const std::vector<NodeState>& given,
-                                                     const AssignmentConfig& c) {
-  const auto k = static_cast<std::size_t>(c.targets_per_unit);
-  std::vector<NodeState> nodes = given;
-  for (auto& n : nodes)
-    if (!n.known && n.has_position && n.sigma_mm > c.lost_sigma_mm) n.has_position = n.has_heading = false;  // lost
-  auto node = [&](const std::string& id) -> const NodeState* {
-    for (const auto& n : nodes)
+namespace {
+
+bool contains(const std::vector<std::string>& list, const std::string& id) {
+  return std::find(list.begin(), list.end(), id) != list.end();
+}
+
+using Plans = std::vector<std::vector<std::string>>;  // by unit, in `units` order
+
+// One assignment: the nodes as the base sees them (lost ones unplaced) and the three passes
+// over them (the header's ranking, coverage and bootstrap).
+class Assigner {
+ public:
+  Assigner(const std::vector<AssignedUnit>& units, const std::vector<NodeState>& given, const AssignmentConfig& c)
+      : units_(units), nodes_(given), c_(c), k_(static_cast<std::size_t>(c.targets_per_unit)) {
+    for (auto& n : nodes_)
+      if (!n.known && n.has_position && n.sigma_mm > c_.lost_sigma_mm) n.has_position = n.has_heading = false;  // lost
+  }
+
+  Plans run() {
+    Plans out(units_.size());
+    for (std::size_t i = 0; i < units_.size(); ++i) out[i] = ranked_plan(i);
+    coverage_pass(out);
+    bootstrap_pass(out);
+    return out;
+  }
+
+ private:
+  const NodeState* node(const std::string& id) const {
+    for (const auto& n : nodes_)
       if (n.id == id) return &n;
     return nullptr;
-  };
-  auto candidates_of = [&](const AssignedUnit& u) {
+  }
+
+  std::vector<std::string> candidates_of(const AssignedUnit& u) const {
     std::vector<std::string> ids = u.candidates;
     if (ids.empty())
-      for (const auto& n : nodes)
+      for (const auto& n : nodes_)
         if (n.id != u.id) ids.push_back(n.id);
     return ids;
-  };
-  auto contains = [](const std::vector<std::string>& list, const std::string& id) {
-    return std::find(list.begin(), list.end(), id) != list.end();
-  };
-  auto visible = [&](const NodeState& a, const NodeState& b) {
+  }
+
+  bool visible(const NodeState& a, const NodeState& b) const {
     const double d = std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
-    if (d < c.min_range_mm || d > c.max_range_mm) return false;
-    for (const auto& o : nodes)
+    if (d < c_.min_range_mm || d > c_.max_range_mm) return false;
+    for (const auto& o : nodes_)
       if (o.has_position && o.id != a.id && o.id != b.id &&
-          sight_blocked(a.x_mm, a.y_mm, b.x_mm, b.y_mm, o.x_mm, o.y_mm, c.clearance_mm))
+          sight_blocked(a.x_mm, a.y_mm, b.x_mm, b.y_mm, o.x_mm, o.y_mm, c_.clearance_mm))
         return false;
     return true;
-  };
+  }
+
   // The measurement's own position error at range d.
-  auto measurement_var = [&](double d) {
+  double measurement_var(double d) const {
     // the LIDAR-Lite's σ ≈ 2.5 cm below 5 m grows to ~10 cm beyond (at 8 m here).
-    const double s_rho = c.sigma_rho_mm * (1.0 + 3.0 * std::clamp((d - 5000.0) / 3000.0, 0.0, 1.0));
-    return s_rho * s_rho + std::pow(c.sigma_theta_rad * d, 2);
-  };
-  auto cost = [&](const NodeState& a, const NodeState& b) {
+    const double s_rho = c_.sigma_rho_mm * (1.0 + 3.0 * std::clamp((d - 5000.0) / 3000.0, 0.0, 1.0));
+    return s_rho * s_rho + std::pow(c_.sigma_theta_rad * d, 2);
+  }
+
+  double cost(const NodeState& a, const NodeState& b) const {
     const double d = std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
     return std::sqrt(measurement_var(d) + b.sigma_mm * b.sigma_mm);
-  };
+  }
+
   // What one reading a → b is worth: the information it brings each end that is estimated,
   // as for a scalar Gaussian, log(1 + σ²/r): σ² the end's position variance, r the reading's
   // error at that range plus the other end's variance. A reading places b only when a has a
@@ -86,43 +108,45 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
   // prior a uniform angle (variance π²/3) and the bearing error σ_θ² + (σ_a² + σ_b²)/d² (a far
   // target fixes a heading better, a near one pins a position better). No estimate is better
   // than one reading (σ ≥ σ_ρ); an anchor's is its given covariance.
-  auto benefit = [&](const NodeState& a, const NodeState& b) {
+  double reading_value(const NodeState& a, const NodeState& b) const {
     const double d = std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
     const double m = measurement_var(d);
-    auto var = [&](const NodeState& n) { return std::pow(n.known ? n.sigma_mm : std::max(n.sigma_mm, c.sigma_rho_mm), 2); };
+    auto var = [&](const NodeState& n) { return std::pow(n.known ? n.sigma_mm : std::max(n.sigma_mm, c_.sigma_rho_mm), 2); };
     const double va = var(a), vb = var(b);
     double g = 0;
     if (!a.known) {
       g += std::log1p(va / (m + vb));
       if (!a.has_heading) {
-        const double bearing_var = c.sigma_theta_rad * c.sigma_theta_rad + (va + vb) / std::max(d * d, 1.0);
+        const double bearing_var = c_.sigma_theta_rad * c_.sigma_theta_rad + (va + vb) / std::max(d * d, 1.0);
         g += std::log1p(std::numbers::pi * std::numbers::pi / 3.0 / bearing_var);
       }
     }
     if (!b.known && a.has_heading) g += std::log1p(vb / (m + va));
     return g;
-  };
+  }
+
   // A reading from a unit with a full pose is what starts, fixes or restores the other end.
-  auto covered = [&](const std::vector<std::vector<std::string>>& out, const std::string& id) {
-    for (std::size_t i = 0; i < units.size(); ++i) {
-      const NodeState* me = node(units[i].id);
+  bool covered(const Plans& out, const std::string& id) const {
+    for (std::size_t i = 0; i < units_.size(); ++i) {
+      const NodeState* me = node(units_[i].id);
       if (me && me->has_heading && contains(out[i], id)) return true;
     }
     return false;
-  };
+  }
 
-  std::vector<std::vector<std::string>> out(units.size());
-  for (std::size_t i = 0; i < units.size(); ++i) {
-    const AssignedUnit& u = units[i];
+  // Unit i's targets in view by what a reading is worth, its current ones favoured; empty for a
+  // unit the base cannot place (the bootstrap pass gives it its plan).
+  std::vector<std::string> ranked_plan(std::size_t i) const {
+    const AssignedUnit& u = units_[i];
     const NodeState* me = node(u.id);
-    if (!me || !me->has_position) continue;  // the bootstrap pass below gives it its plan
+    if (!me || !me->has_position) return {};
     std::vector<std::pair<double, std::string>> ranked;
     for (const auto& id : candidates_of(u)) {
       const NodeState* t = node(id);
       if (!t || !t->has_position || id == u.id || !visible(*me, *t)) continue;
-      double worth = benefit(*me, *t);
+      double worth = reading_value(*me, *t);
       if (!(worth > 0)) continue;  // an anchor ranging an anchor learns nothing
-      if (contains(u.current, id)) worth /= c.hysteresis;
+      if (contains(u.current, id)) worth /= c_.hysteresis;
       ranked.emplace_back(-worth, id);
     }
     std::sort(ranked.begin(), ranked.end());
@@ -131,32 +155,99 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
     std::string searching;
     for (const auto& id : u.current)
       if (const NodeState* t = node(id); t && !t->known && !t->has_position && searching.empty()) searching = id;
-    const std::size_t placed_slots = searching.empty() || !me->has_heading ? k : k - 1;
-    for (std::size_t r = 0; r < ranked.size() && r < placed_slots; ++r) out[i].push_back(ranked[r].second);
-    if (!searching.empty() && me->has_heading) out[i].push_back(searching);
+    const std::size_t placed_slots = searching.empty() || !me->has_heading ? k_ : k_ - 1;
+    std::vector<std::string> plan;
+    for (std::size_t r = 0; r < ranked.size() && r < placed_slots; ++r) plan.push_back(ranked[r].second);
+    if (!searching.empty() && me->has_heading) plan.push_back(searching);
     // Nothing worth ranging in view: better its old plan than an idle LiDAR.
-    if (out[i].empty()) out[i] = u.current;
-    if (out[i].size() > k) out[i].resize(k);
+    if (plan.empty()) plan = u.current;
+    if (plan.size() > k_) plan.resize(k_);
+    return plan;
+  }
+
+  // Adds `id` to a plan; a full plan's worst (last) choice makes way.
+  void give(std::vector<std::string>& plan, const std::string& id) const {
+    if (plan.size() >= k_) plan.back() = id;
+    else plan.push_back(id);
   }
 
   // Coverage: an estimated (not anchor) unit no full-pose unit measures loses its track first;
   // give it to the placed unit with a full pose that sees it best.
-  for (const auto& n : nodes) {
-    if (n.known || !n.has_position || covered(out, n.id)) continue;
-    double best = std::numeric_limits<double>::infinity();
-    std::size_t who = units.size();
-    for (std::size_t i = 0; i < units.size(); ++i) {
-      const NodeState* me = node(units[i].id);
-      if (!me || !me->has_heading || me->id == n.id) continue;
-      if (!contains(candidates_of(units[i]), n.id) || !visible(*me, n)) continue;
-      // The measuring end's own uncertainty carries into the target's estimate.
-      const double score = std::hypot(cost(*me, n), me->sigma_mm);
-      if (score < best) best = score, who = i;
+  void coverage_pass(Plans& out) const {
+    for (const auto& n : nodes_) {
+      if (n.known || !n.has_position || covered(out, n.id)) continue;
+      double best = std::numeric_limits<double>::infinity();
+      std::size_t who = units_.size();
+      for (std::size_t i = 0; i < units_.size(); ++i) {
+        const NodeState* me = node(units_[i].id);
+        if (!me || !me->has_heading || me->id == n.id) continue;
+        if (!contains(candidates_of(units_[i]), n.id) || !visible(*me, n)) continue;
+        // The measuring end's own uncertainty carries into the target's estimate.
+        const double score = std::hypot(cost(*me, n), me->sigma_mm);
+        if (score < best) best = score, who = i;
+      }
+      if (who != units_.size()) give(out[who], n.id);
     }
-    if (who == units.size()) continue;
-    auto& list = out[who];
-    if (list.size() >= k) list.back() = n.id;  // its worst choice makes way
-    else list.push_back(n.id);
+  }
+
+  bool has_unplaced_target(const std::vector<std::string>& plan) const {
+    return std::any_of(plan.begin(), plan.end(), [&](const std::string& id) {
+      const NodeState* t = node(id);
+      return t && !t->known && !t->has_position;
+    });
+  }
+
+  // A placed unit with a full pose, not searching for another unplaced one, that can detect n.
+  bool free_searcher(const Plans& out, std::size_t i, const NodeState& n) const {
+    const NodeState* me = node(units_[i].id);
+    return me && me->has_heading && me->id != n.id && !has_unplaced_target(out[i]) &&
+           contains(candidates_of(units_[i]), n.id);
+  }
+
+  // The unit searching for unplaced n (see bootstrap_pass), handing n to one if nobody is yet;
+  // units_.size() if none can.
+  std::size_t searcher_for(Plans& out, const NodeState& n) const {
+    const std::size_t none = units_.size();
+    for (std::size_t i = 0; i < units_.size(); ++i) {
+      const NodeState* me = node(units_[i].id);
+      if (me && me->has_heading && contains(out[i], n.id)) return i;  // already searching for it
+    }
+    std::size_t who = none, pick = none;
+    for (const auto& seen : n.ranged)
+      for (std::size_t i = 0; i < units_.size() && who == none; ++i)
+        if (units_[i].id == seen && free_searcher(out, i, n)) who = i;
+    std::tuple<double, std::size_t> best{std::numeric_limits<double>::infinity(), 0};
+    for (std::size_t i = 0; i < units_.size() && who == none; ++i) {
+      if (!free_searcher(out, i, n)) continue;
+      const NodeState* me = node(units_[i].id);
+      const auto cands = candidates_of(units_[i]);
+      const auto at = static_cast<std::size_t>(std::find(cands.begin(), cands.end(), n.id) - cands.begin());
+      const std::tuple<double, std::size_t> score{me->known ? -1.0 : me->sigma_mm, at};
+      if (score < best) best = score, pick = i;
+    }
+    if (who == none) who = pick;
+    if (who != none) give(out[who], n.id);
+    return who;
+  }
+
+  // The plan of unplaced unit i: its searcher first, then the placed nodes of its current
+  // plan, then its other placed candidates in the order it lists them. A reading of a placed
+  // node fixes its heading as soon as it has a position; until anything is placed it keeps
+  // its plan.
+  std::vector<std::string> unplaced_plan(std::size_t i, const std::string& searcher) const {
+    std::vector<std::string> list;
+    const auto cands = candidates_of(units_[i]);
+    auto add = [&](const std::string& id) {
+      const NodeState* t = node(id);
+      if (list.size() < k_ && t && t->has_position && id != units_[i].id && !contains(list, id) && contains(cands, id))
+        list.push_back(id);
+    };
+    if (!searcher.empty()) add(searcher);
+    for (const auto& id : units_[i].current) add(id);
+    for (const auto& id : cands) add(id);
+    std::vector<std::string> plan = list.empty() ? units_[i].current : list;
+    if (plan.size() > k_) plan.resize(k_);
+    return plan;
   }
 
   // Bootstrap: a unit the base cannot place gets a position only when a unit with a full pose
@@ -168,68 +259,33 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
   // equals the one that lists it earliest (its plan lists candidates nearest first at
   // deployment). The unplaced unit in turn ranges its searcher, so the two readings that
   // place it come together.
-  auto unplaced_target = [&](const std::vector<std::string>& list) {
-    return std::any_of(list.begin(), list.end(), [&](const std::string& id) {
-      const NodeState* t = node(id);
-      return t && !t->known && !t->has_position;
-    });
-  };
-  std::vector<std::string> searcher_of(units.size());
-  for (const auto& n : nodes) {
-    if (n.known || n.has_position) continue;
-    std::size_t who = units.size();
-    for (std::size_t i = 0; i < units.size() && who == units.size(); ++i) {
-      const NodeState* me = node(units[i].id);
-      if (me && me->has_heading && contains(out[i], n.id)) who = i;  // already searching for it
+  void bootstrap_pass(Plans& out) const {
+    std::vector<std::string> searcher_of(units_.size());
+    for (const auto& n : nodes_) {
+      if (n.known || n.has_position) continue;
+      const std::size_t who = searcher_for(out, n);
+      if (who == units_.size()) continue;
+      for (std::size_t j = 0; j < units_.size(); ++j)
+        if (units_[j].id == n.id) searcher_of[j] = units_[who].id;
     }
-    if (who == units.size()) {
-      auto free_searcher = [&](std::size_t i) {
-        const NodeState* me = node(units[i].id);
-        return me && me->has_heading && me->id != n.id && !unplaced_target(out[i]) && contains(candidates_of(units[i]), n.id);
-      };
-      for (const auto& seen : n.ranged)
-        for (std::size_t i = 0; i < units.size() && who == units.size(); ++i)
-          if (units[i].id == seen && free_searcher(i)) who = i;
-      std::size_t pick = units.size();
-      std::tuple<double, std::size_t> best{std::numeric_limits<double>::infinity(), 0};
-      for (std::size_t i = 0; i < units.size() && who == units.size(); ++i) {
-        if (!free_searcher(i)) continue;
-        const NodeState* me = node(units[i].id);
-        const auto cands = candidates_of(units[i]);
-        const auto at = static_cast<std::size_t>(std::find(cands.begin(), cands.end(), n.id) - cands.begin());
-        const std::tuple<double, std::size_t> score{me->known ? -1.0 : me->sigma_mm, at};
-        if (score < best) best = score, pick = i;
-      }
-      if (who == units.size()) who = pick;
-      if (who == units.size()) continue;
-      auto& list = out[who];
-      if (list.size() >= k) list.back() = n.id;
-      else list.push_back(n.id);
+    for (std::size_t i = 0; i < units_.size(); ++i) {
+      const NodeState* me = node(units_[i].id);
+      if (!me || !me->has_position) out[i] = unplaced_plan(i, searcher_of[i]);
     }
-    for (std::size_t j = 0; j < units.size(); ++j)
-      if (units[j].id == n.id) searcher_of[j] = units[who].id;
   }
-  // The plan of a unit the base cannot place: its searcher first, then the placed nodes of its
-  // current plan, then its other placed candidates in the order it lists them. A reading of a
-  // placed node fixes its heading as soon as it has a position; until anything is placed it
-  // keeps its plan.
-  for (std::size_t i = 0; i < units.size(); ++i) {
-    const NodeState* me = node(units[i].id);
-    if (me && me->has_position) continue;
-    std::vector<std::string> list;
-    auto add = [&](const std::string& id) {
-      const NodeState* t = node(id);
-      if (list.size() < k && t && t->has_position && id != units[i].id && !contains(list, id) &&
-          contains(candidates_of(units[i]), id))
-        list.push_back(id);
-    };
-    if (!searcher_of[i].empty()) add(searcher_of[i]);
-    for (const auto& id : units[i].current) add(id);
-    for (const auto& id : candidates_of(units[i])) add(id);
-    out[i] = list.empty() ? units[i].current : list;
-    if (out[i].size() > k) out[i].resize(k);
-  }
-  return out;
+
+  const std::vector<AssignedUnit>& units_;
+  std::vector<NodeState> nodes_;
+  const AssignmentConfig& c_;
+  std::size_t k_;
+};
+
+}  // namespace
+
+std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedUnit>& units,
+                                                     const std::vector<NodeState>& given,
+                                                     const AssignmentConfig& c) {
+  return Assigner(units, given, c).run();
 }
 
 }  // namespace swarmloc::base
