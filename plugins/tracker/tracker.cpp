@@ -312,101 +312,65 @@ void Tracker::constrain_lateral_speed(double dt, Eigen::VectorXd& x, Eigen::Matr
   }
 }
 
-void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
+Tracker::Ends Tracker::ends_of(const swl_problem& problem, const swl_measurement& m) const {
+  Ends e;
   const swl_unit& from_unit = problem.units[m.from];
-  const bool from_known = from_unit.known != 0;
-  const bool to_is_unit = m.to < problem.unit_count;
-  const bool to_known = to_is_unit && problem.units[m.to].known != 0;
-  const std::string to_key = node_key(problem, m.to);
-  const int from_track = from_known ? -1 : find(node_key(problem, m.from));
-  int to_track = to_known ? -1 : find(to_key);
-  if (from_track >= 0) {
-    // A heading that grew this vague between visits is no prior to linearise about: an EKF
-    // update would take any innovation, a quarter turn included. Start it afresh from this
-    // reading (eq. 4.49, below), as for a unit that never had one.
-    Track& t = tracks_[static_cast<std::size_t>(from_track)];
-    const int o = t.offset;
-    if (t.has_heading && !(p_(o + kPhi, o + kPhi) <= kHeadingLostSigma * kHeadingLostSigma)) {
-      t.has_heading = false;
-      ++stats_.headings_restarted;
-    }
+  e.from_known = from_unit.known != 0;
+  e.to_is_unit = m.to < problem.unit_count;
+  e.to_known = e.to_is_unit && problem.units[m.to].known != 0;
+  e.to_key = node_key(problem, m.to);
+  e.from_track = e.from_known ? -1 : find(node_key(problem, m.from));
+  e.to_track = e.to_known ? -1 : find(e.to_key);
+  if (e.from_known) {
+    e.from_pose = Eigen::Vector3d(from_unit.pose[0], from_unit.pose[1], from_unit.pose[2]);
+    e.from_cov = known_cov(from_unit);
+  } else if (e.from_track >= 0) {
+    set_from_indices(e);
+    e.from_pose = Eigen::Vector3d(x_(e.from_idx[0]), x_(e.from_idx[1]), x_(e.from_idx[2]));
+    e.from_cov = p_(std::vector<int>(e.from_idx.begin(), e.from_idx.end()),
+                    std::vector<int>(e.from_idx.begin(), e.from_idx.end()));
   }
+  return e;
+}
+
+void Tracker::set_from_indices(Ends& e) const {
+  const int o = tracks_[static_cast<std::size_t>(e.from_track)].offset;
+  e.from_idx = {o + kX, o + kY, o + kPhi};
+}
+
+void Tracker::restart_if_lost(int track) {
+  if (track < 0) return;
+  // A heading that grew this vague between visits is no prior to linearise about: an EKF
+  // update would take any innovation, a quarter turn included. Start it afresh from this
+  // reading (eq. 4.49, fix_heading), as for a unit that never had one.
+  Track& t = tracks_[static_cast<std::size_t>(track)];
+  const int o = t.offset;
+  if (t.has_heading && !(p_(o + kPhi, o + kPhi) <= kHeadingLostSigma * kHeadingLostSigma)) {
+    t.has_heading = false;
+    ++stats_.headings_restarted;
+  }
+}
+
+void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
+  Ends e = ends_of(problem, m);
+  restart_if_lost(e.from_track);
   const bool from_full =
-      from_known || (from_track >= 0 && tracks_[static_cast<std::size_t>(from_track)].has_heading);
-  const bool to_positioned = to_known || to_track >= 0;
-
-  // The measuring end as (x, y, φ) with its covariance and, when tracked, its state indices.
-  Eigen::Vector3d from_pose = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d from_cov = Eigen::Matrix3d::Zero();
-  std::array<int, 3> from_idx = {-1, -1, -1};
-  if (from_known) {
-    from_pose = Eigen::Vector3d(from_unit.pose[0], from_unit.pose[1], from_unit.pose[2]);
-    from_cov = known_cov(from_unit);
-  } else if (from_track >= 0) {
-    const int o = tracks_[static_cast<std::size_t>(from_track)].offset;
-    from_idx = {o + kX, o + kY, o + kPhi};
-    from_pose = Eigen::Vector3d(x_(o + kX), x_(o + kY), x_(o + kPhi));
-    from_cov = p_(std::vector<int>(from_idx.begin(), from_idx.end()),
-                  std::vector<int>(from_idx.begin(), from_idx.end()));
-  }
-
-  auto initialise_target = [&]() {
-    // Polar conversion (eq. 4.35) with its first-order covariance, and the cross-covariance
-    // with the measuring unit's state when that is tracked.
-    const double beta = from_pose.z() + m.theta;
-    const Eigen::Vector2d dir(std::cos(beta), std::sin(beta));
-    Eigen::Matrix<double, 2, 3> g;
-    g << 1, 0, -m.rho * dir.y(), 0, 1, m.rho * dir.x();
-    Eigen::Matrix2d jz;
-    jz << dir.x(), -m.rho * dir.y(), dir.y(), m.rho * dir.x();
-    const Eigen::Matrix2d r =
-        Eigen::Vector2d(m.sigma_rho * m.sigma_rho, m.sigma_theta * m.sigma_theta).asDiagonal();
-    const Eigen::Matrix2d cov = jz * r * jz.transpose() + g * from_cov * g.transpose();
-    Eigen::MatrixXd cross;
-    if (from_track >= 0) {
-      cross = g * p_(std::vector<int>(from_idx.begin(), from_idx.end()), Eigen::all);
-    }
-    add_track(to_key, to_is_unit, from_pose.head<2>() + m.rho * dir, cov, cross);
-  };
-
+      e.from_known || (e.from_track >= 0 && tracks_[static_cast<std::size_t>(e.from_track)].has_heading);
+  const bool to_positioned = e.to_known || e.to_track >= 0;
   if (from_full && !to_positioned) {
-    initialise_target();
+    initialise_target(m, e);
     ++stats_.fused;
     return;
   }
-  if (!from_known && from_track >= 0 && !from_full && to_positioned) {
-    // First bearing from a positioned unit to a positioned node fixes its heading (eq. 4.49).
-    Eigen::Vector2d target;
-    double target_var = 0.0;
-    if (to_known) {
-      target = {problem.units[m.to].pose[0], problem.units[m.to].pose[1]};
-      target_var = known_cov(problem.units[m.to]).topLeftCorner<2, 2>().trace();
-    } else {
-      const int o = tracks_[static_cast<std::size_t>(to_track)].offset;
-      target = x_.segment<2>(o);
-      target_var = p_.block<2, 2>(o, o).trace();
-    }
-    const Eigen::Vector2d d = target - from_pose.head<2>();
-    const double q = std::max(d.squaredNorm(), 1.0);
-    Track& t = tracks_[static_cast<std::size_t>(from_track)];
-    const int o = t.offset;
-    x_(o + kPhi) = wrap_angle(std::atan2(d.y(), d.x()) - m.theta);
-    p_.row(o + kPhi).setZero();
-    p_.col(o + kPhi).setZero();
-    p_.row(o + kOmega).setZero();
-    p_.col(o + kOmega).setZero();
-    // Conservative: the full position traces stand in for their lateral parts.
-    p_(o + kPhi, o + kPhi) = m.sigma_theta * m.sigma_theta + (from_cov.topLeftCorner<2, 2>().trace() + target_var) / q;
-    p_(o + kOmega, o + kOmega) = options_.initial_turn_sigma * options_.initial_turn_sigma;
-    t.has_heading = true;
-    placed_.push_back(t.key);
+  if (!e.from_known && e.from_track >= 0 && !from_full && to_positioned) {
+    fix_heading(problem, m, e);
     ++stats_.fused;
     return;
   }
   if (!from_full || !to_positioned) {
     // An untracked unit's second reading of a placed node may place it; otherwise the reading
     // waits (bootstrap_window_s) for an end to be placed.
-    if (!from_known && from_track < 0 && to_positioned && two_point(problem, m)) {
+    if (!e.from_known && e.from_track < 0 && to_positioned && two_point(problem, m)) {
       ++stats_.fused;
       return;
     }
@@ -414,20 +378,70 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
     ++stats_.unusable;
     return;
   }
+  update_range_bearing(problem, m, e);
+}
 
+void Tracker::initialise_target(const swl_measurement& m, const Ends& e) {
+  // Polar conversion (eq. 4.35) with its first-order covariance, and the cross-covariance
+  // with the measuring unit's state when that is tracked.
+  const double beta = e.from_pose.z() + m.theta;
+  const Eigen::Vector2d dir(std::cos(beta), std::sin(beta));
+  Eigen::Matrix<double, 2, 3> g;
+  g << 1, 0, -m.rho * dir.y(), 0, 1, m.rho * dir.x();
+  Eigen::Matrix2d jz;
+  jz << dir.x(), -m.rho * dir.y(), dir.y(), m.rho * dir.x();
+  const Eigen::Matrix2d r =
+      Eigen::Vector2d(m.sigma_rho * m.sigma_rho, m.sigma_theta * m.sigma_theta).asDiagonal();
+  const Eigen::Matrix2d cov = jz * r * jz.transpose() + g * e.from_cov * g.transpose();
+  Eigen::MatrixXd cross;
+  if (e.from_track >= 0) {
+    cross = g * p_(std::vector<int>(e.from_idx.begin(), e.from_idx.end()), Eigen::all);
+  }
+  add_track(e.to_key, e.to_is_unit, e.from_pose.head<2>() + m.rho * dir, cov, cross);
+}
+
+void Tracker::fix_heading(const swl_problem& problem, const swl_measurement& m, const Ends& e) {
+  // First bearing from a positioned unit to a positioned node fixes its heading (eq. 4.49).
+  Eigen::Vector2d target;
+  double target_var = 0.0;
+  if (e.to_known) {
+    target = {problem.units[m.to].pose[0], problem.units[m.to].pose[1]};
+    target_var = known_cov(problem.units[m.to]).topLeftCorner<2, 2>().trace();
+  } else {
+    const int o = tracks_[static_cast<std::size_t>(e.to_track)].offset;
+    target = x_.segment<2>(o);
+    target_var = p_.block<2, 2>(o, o).trace();
+  }
+  const Eigen::Vector2d d = target - e.from_pose.head<2>();
+  const double q = std::max(d.squaredNorm(), 1.0);
+  Track& t = tracks_[static_cast<std::size_t>(e.from_track)];
+  const int o = t.offset;
+  x_(o + kPhi) = wrap_angle(std::atan2(d.y(), d.x()) - m.theta);
+  p_.row(o + kPhi).setZero();
+  p_.col(o + kPhi).setZero();
+  p_.row(o + kOmega).setZero();
+  p_.col(o + kOmega).setZero();
+  // Conservative: the full position traces stand in for their lateral parts.
+  p_(o + kPhi, o + kPhi) = m.sigma_theta * m.sigma_theta + (e.from_cov.topLeftCorner<2, 2>().trace() + target_var) / q;
+  p_(o + kOmega, o + kOmega) = options_.initial_turn_sigma * options_.initial_turn_sigma;
+  t.has_heading = true;
+  placed_.push_back(t.key);
+}
+
+void Tracker::update_range_bearing(const swl_problem& problem, const swl_measurement& m, Ends& e) {
   // EKF update on (ρ, θ) over (x_i, y_i, φ_i, x_j, y_j).
   Eigen::Vector2d target;
   Eigen::Matrix2d target_cov = Eigen::Matrix2d::Zero();
   std::array<int, 2> to_idx = {-1, -1};
-  if (to_known) {
+  if (e.to_known) {
     target = {problem.units[m.to].pose[0], problem.units[m.to].pose[1]};
     target_cov = known_cov(problem.units[m.to]).topLeftCorner<2, 2>();
   } else {
-    const int o = tracks_[static_cast<std::size_t>(to_track)].offset;
+    const int o = tracks_[static_cast<std::size_t>(e.to_track)].offset;
     to_idx = {o + kX, o + kY};
     target = x_.segment<2>(o);
   }
-  const Eigen::Vector2d d = target - from_pose.head<2>();
+  const Eigen::Vector2d d = target - e.from_pose.head<2>();
   const double q = std::max(d.squaredNorm(), 1e-12);
   const double r = std::sqrt(q);
   Eigen::Matrix<double, 2, 5> h;
@@ -435,20 +449,16 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
       d.y() / q, -d.x() / q, -1.0, -d.y() / q, d.x() / q;
   Eigen::Matrix2d s =
       Eigen::Vector2d(m.sigma_rho * m.sigma_rho, m.sigma_theta * m.sigma_theta).asDiagonal();
-  if (from_known) s += h.leftCols<3>() * from_cov * h.leftCols<3>().transpose();
-  if (to_known) s += h.rightCols<2>() * target_cov * h.rightCols<2>().transpose();
+  if (e.from_known) s += h.leftCols<3>() * e.from_cov * h.leftCols<3>().transpose();
+  if (e.to_known) s += h.rightCols<2>() * target_cov * h.rightCols<2>().transpose();
+  // The tracked state entries the reading touches, and their columns of h.
   std::vector<int> idx;
   std::vector<int> col;
-  for (int k = 0; k < 3; ++k) {
-    if (from_idx[static_cast<std::size_t>(k)] >= 0) {
-      idx.push_back(from_idx[static_cast<std::size_t>(k)]);
+  for (int k = 0; k < 5; ++k) {
+    const int i = k < 3 ? e.from_idx[static_cast<std::size_t>(k)] : to_idx[static_cast<std::size_t>(k - 3)];
+    if (i >= 0) {
+      idx.push_back(i);
       col.push_back(k);
-    }
-  }
-  for (int k = 0; k < 2; ++k) {
-    if (to_idx[static_cast<std::size_t>(k)] >= 0) {
-      idx.push_back(to_idx[static_cast<std::size_t>(k)]);
-      col.push_back(3 + k);
     }
   }
   if (idx.empty()) {
@@ -459,29 +469,9 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
   const Eigen::MatrixXd pht = p_(Eigen::all, idx) * hl.transpose();  // n × 2
   s += hl * pht(idx, Eigen::all);
   const Eigen::Vector2d innovation(m.rho - r,
-                                   wrap_angle(m.theta - (std::atan2(d.y(), d.x()) - from_pose.z())));
+                                   wrap_angle(m.theta - (std::atan2(d.y(), d.x()) - e.from_pose.z())));
   const Eigen::Matrix2d s_inv = s.inverse();
-  const double d2 = innovation.dot(s_inv * innovation);
-  // Rejections count against the measured node only. A unit's own readings of an anchor do
-  // not clear them: one range and bearing leaves a unit a circle of (position, heading) pairs
-  // around the anchor, so a unit that slid along it keeps fusing its own readings while every
-  // anchor reading of it is gated (the swarm at seed 7: 30 in a row, 9 m off).
-  Track* blamed = to_track >= 0 ? &tracks_[static_cast<std::size_t>(to_track)] : nullptr;
-  if (!(d2 <= options_.gate)) {
-    ++stats_.gated;
-    if (blamed != nullptr && ++blamed->rejections >= options_.reinit_after) {
-      // The measured node's track disagrees with everything seen lately: restart it here.
-      remove_track(to_track);
-      if (from_track >= 0) {
-        const int f = find(node_key(problem, m.from));
-        const int o = tracks_[static_cast<std::size_t>(f)].offset;
-        from_idx = {o + kX, o + kY, o + kPhi};
-      }
-      initialise_target();
-      ++stats_.reinitialised;
-    }
-    return;
-  }
+  if (!gate(problem, m, e, innovation.dot(s_inv * innovation))) return;
   const Eigen::MatrixXd k = pht * s_inv;
   x_ += k * innovation;
   p_ -= k * s * k.transpose();
@@ -489,8 +479,28 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
   for (const Track& t : tracks_) {
     if (t.unit) x_(t.offset + kPhi) = wrap_angle(x_(t.offset + kPhi));
   }
-  if (blamed != nullptr) blamed->rejections = 0;
+  if (e.to_track >= 0) tracks_[static_cast<std::size_t>(e.to_track)].rejections = 0;
   ++stats_.fused;
+}
+
+bool Tracker::gate(const swl_problem& problem, const swl_measurement& m, Ends& e, double d2) {
+  if (d2 <= options_.gate) return true;
+  // Rejections count against the measured node only. A unit's own readings of an anchor do
+  // not clear them: one range and bearing leaves a unit a circle of (position, heading) pairs
+  // around the anchor, so a unit that slid along it keeps fusing its own readings while every
+  // anchor reading of it is gated (the swarm at seed 7: 30 in a row, 9 m off).
+  ++stats_.gated;
+  if (e.to_track >= 0 && ++tracks_[static_cast<std::size_t>(e.to_track)].rejections >= options_.reinit_after) {
+    // The measured node's track disagrees with everything seen lately: restart it here.
+    remove_track(e.to_track);
+    if (e.from_track >= 0) {
+      e.from_track = find(node_key(problem, m.from));
+      set_from_indices(e);
+    }
+    initialise_target(m, e);
+    ++stats_.reinitialised;
+  }
+  return false;
 }
 
 swl_measurement Tracker::aged(const swl_measurement& m, double age) const {

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -115,7 +116,30 @@ class Tracker {
   void advance(double dt, Eigen::VectorXd& x, Eigen::MatrixXd& p);
   // The nonholonomic pseudo-measurement over dt on each unit track with a heading.
   void constrain_lateral_speed(double dt, Eigen::VectorXd& x, Eigen::MatrixXd& p);
+  // One reading's ends as the filter sees them: known (an anchor), tracked (its track index)
+  // or neither, and the measuring end's pose, covariance and state indices (-1 untracked).
+  struct Ends {
+    bool from_known = false, to_is_unit = false, to_known = false;
+    std::string to_key;
+    int from_track = -1, to_track = -1;
+    Eigen::Vector3d from_pose = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d from_cov = Eigen::Matrix3d::Zero();
+    std::array<int, 3> from_idx = {-1, -1, -1};
+  };
   void process(const swl_problem& problem, const swl_measurement& m);
+  [[nodiscard]] Ends ends_of(const swl_problem& problem, const swl_measurement& m) const;
+  void set_from_indices(Ends& e) const;
+  // Drops a unit track's heading that grew too vague to linearise about.
+  void restart_if_lost(int track);
+  // A new track for the measured end, placed by the reading (the measuring end has a pose).
+  void initialise_target(const swl_measurement& m, const Ends& e);
+  // The measuring unit's first heading, from its bearing to a positioned node.
+  void fix_heading(const swl_problem& problem, const swl_measurement& m, const Ends& e);
+  // The EKF update with a reading between two positioned ends, gated.
+  void update_range_bearing(const swl_problem& problem, const swl_measurement& m, Ends& e);
+  // True when the innovation's squared Mahalanobis distance d2 passes the gate; a reject
+  // counts against the measured node's track and restarts it after Options::reinit_after.
+  bool gate(const swl_problem& problem, const swl_measurement& m, Ends& e, double d2);
   void keep(const swl_problem& problem, const swl_measurement& m);
   bool two_point(const swl_problem& problem, const swl_measurement& m);
   void replay(const swl_problem& problem);
