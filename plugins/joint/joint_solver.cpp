@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string_view>
 #include <unordered_map>
@@ -150,6 +151,175 @@ double circular_mean(const std::vector<double>& v) {
   return wrap_angle(std::atan2(s, c));
 }
 
+using Outgoing = std::vector<std::vector<std::uint32_t>>;  // measurement indices by measuring unit
+
+struct BearingLine {
+  Eigen::Vector2d origin;
+  double angle;
+  double sigma;  // lateral σ at the target, mm
+};
+
+// Candidate positions of each unpositioned node from this pass's readings, with their gates.
+struct PositionCandidates {
+  std::vector<std::vector<Eigen::Vector2d>> points;
+  std::vector<std::vector<double>> gates;
+  std::vector<std::vector<BearingLine>> lines;
+};
+
+// Bearing lines from two or more directions fix a point without any range: the answer
+// when the ranges disagree with no majority (one of two readings is an outlier).
+std::optional<Eigen::Vector2d> intersection(const std::vector<BearingLine>& lines) {
+  if (lines.size() < 2) return std::nullopt;
+  Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d b = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d shape = Eigen::Matrix2d::Zero();
+  for (const BearingLine& l : lines) {
+    const Eigen::Vector2d normal(-std::sin(l.angle), std::cos(l.angle));
+    const Eigen::Matrix2d nn = normal * normal.transpose();
+    a += nn / (l.sigma * l.sigma);
+    b += nn * l.origin / (l.sigma * l.sigma);
+    shape += nn;
+  }
+  // Lines within ~15° of each other intersect too vaguely to help.
+  if (shape.selfadjointView<Eigen::Lower>().eigenvalues().minCoeff() < 0.065 * static_cast<double>(lines.size())) {
+    return std::nullopt;
+  }
+  return a.ldlt().solve(b);
+}
+
+PositionCandidates position_candidates(const swl_problem& p, const std::vector<Node>& nodes) {
+  const std::size_t n = nodes.size();
+  PositionCandidates c{std::vector<std::vector<Eigen::Vector2d>>(n), std::vector<std::vector<double>>(n),
+                       std::vector<std::vector<BearingLine>>(n)};
+  for (std::uint32_t k = 0; k < p.measurement_count; ++k) {
+    const swl_measurement& m = p.measurements[k];
+    const Node& from = nodes[m.from];
+    if (!from.has_position || !from.has_heading || nodes[m.to].has_position) continue;
+    c.points[m.to].push_back(from.p + m.rho * direction(from.phi + m.theta));
+    // 4σ of this candidate plus slack for the error already in its source.
+    c.gates[m.to].push_back(4.0 * (m.sigma_rho + m.rho * m.sigma_theta) + 50.0);
+    c.lines[m.to].push_back({from.p, from.phi + m.theta, std::max(m.rho, 1.0) * m.sigma_theta});
+  }
+  for (std::size_t j = 0; j < n; ++j) {
+    if (auto x = intersection(c.lines[j])) {
+      c.points[j].push_back(*x);
+      c.gates[j].push_back(*std::max_element(c.gates[j].begin(), c.gates[j].end()));
+    }
+  }
+  return c;
+}
+
+// Step 1. Nodes with the most candidates go first (up to three: enough for a consensus), so
+// that a node is not started from a single, possibly outlying, reading while more are coming.
+bool place_positions(std::vector<Node>& nodes, const PositionCandidates& c) {
+  const auto point_distance = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return (a - b).norm(); };
+  std::size_t wanted = 0;
+  for (const auto& v : c.points) wanted = std::max(wanted, std::min<std::size_t>(v.size(), 3));
+  bool changed = false;
+  for (std::size_t j = 0; j < nodes.size(); ++j) {
+    if (c.points[j].empty() || c.points[j].size() < wanted) continue;
+    nodes[j].p = consensus(c.points[j], c.gates[j], point_distance, mean_point);
+    nodes[j].has_position = true;
+    changed = true;
+  }
+  return changed;
+}
+
+double angle_distance(double a, double b) { return std::abs(wrap_angle(a - b)); }
+
+// Step 2: the heading of positioned unit u from its readings `seen` of positioned nodes.
+double heading_of(const swl_problem& p, const std::vector<Node>& nodes, std::uint32_t u,
+                  const std::vector<std::uint32_t>& seen, const Outgoing& outgoing) {
+  std::vector<double> headings;
+  std::vector<double> gates;
+  // Inter-calibration with a unit that has a full pose and measured us back (eq. 4.49):
+  // φ_C = π + φ_i + θ_iC − θ_Ci uses no position, so the lateral error of our own
+  // position (large where chains from different anchors meet) does not leak into φ.
+  for (std::uint32_t k : seen) {
+    const swl_measurement& m = p.measurements[k];
+    if (m.to >= p.unit_count || !nodes[m.to].has_heading) continue;
+    for (std::uint32_t r : outgoing[m.to]) {
+      const swl_measurement& back = p.measurements[r];
+      if (back.to != u) continue;
+      headings.push_back(kPi + nodes[m.to].phi + back.theta - m.theta);
+      gates.push_back(4.0 * std::hypot(m.sigma_theta, back.sigma_theta) + 0.01);
+      break;
+    }
+  }
+  if (!headings.empty()) return consensus(headings, gates, angle_distance, circular_mean);
+  for (std::uint32_t k : seen) {
+    const swl_measurement& m = p.measurements[k];
+    const Eigen::Vector2d d = nodes[m.to].p - nodes[u].p;
+    headings.push_back(std::atan2(d.y(), d.x()) - m.theta);
+    gates.push_back(4.0 * m.sigma_theta + 100.0 / std::max(d.norm(), 100.0));
+  }
+  return consensus(headings, gates, angle_distance, circular_mean);
+}
+
+// Step 3, resection: the rigid transform taking unit u's frame points rho·(cos θ, sin θ) onto
+// the world positions of what it measured. False when all its targets are at one point
+// (rotation undetermined).
+bool resect(const swl_problem& p, std::vector<Node>& nodes, std::uint32_t u, const std::vector<std::uint32_t>& seen) {
+  Eigen::Vector2d q_mean = Eigen::Vector2d::Zero();
+  Eigen::Vector2d w_mean = Eigen::Vector2d::Zero();
+  for (std::uint32_t k : seen) {
+    const swl_measurement& m = p.measurements[k];
+    q_mean += m.rho * direction(m.theta);
+    w_mean += nodes[m.to].p;
+  }
+  q_mean /= static_cast<double>(seen.size());
+  w_mean /= static_cast<double>(seen.size());
+  double cross = 0.0;
+  double dot = 0.0;
+  double spread = 0.0;
+  for (std::uint32_t k : seen) {
+    const swl_measurement& m = p.measurements[k];
+    const Eigen::Vector2d q = m.rho * direction(m.theta) - q_mean;
+    const Eigen::Vector2d w = nodes[m.to].p - w_mean;
+    cross += q.x() * w.y() - q.y() * w.x();
+    dot += q.dot(w);
+    spread += w.squaredNorm();
+  }
+  if (spread < 1e-6) return false;
+  Node& unit = nodes[u];
+  unit.phi = wrap_angle(std::atan2(cross, dot));
+  const Eigen::Rotation2Dd rotation(unit.phi);
+  unit.p = w_mean - (rotation * q_mean);
+  unit.has_position = true;
+  unit.has_heading = true;
+  return true;
+}
+
+// Steps 2 and 3 for every unit without a heading that measured a positioned node. As in
+// step 1, positioned units with the most such readings (up to three) go first.
+bool fix_headings(const swl_problem& p, std::vector<Node>& nodes, const Outgoing& outgoing) {
+  std::vector<std::vector<std::uint32_t>> seen_by(p.unit_count);
+  std::size_t wanted_headings = 0;
+  for (std::uint32_t u = 0; u < p.unit_count; ++u) {
+    if (nodes[u].has_heading) continue;
+    for (std::uint32_t k : outgoing[u]) {
+      if (nodes[p.measurements[k].to].has_position) seen_by[u].push_back(k);
+    }
+    if (nodes[u].has_position) {
+      wanted_headings = std::max(wanted_headings, std::min<std::size_t>(seen_by[u].size(), 3));
+    }
+  }
+  bool changed = false;
+  for (std::uint32_t u = 0; u < p.unit_count; ++u) {
+    Node& unit = nodes[u];
+    const std::vector<std::uint32_t>& seen = seen_by[u];
+    if (unit.has_heading || seen.empty()) continue;
+    if (!unit.has_position) {
+      changed = resect(p, nodes, u, seen) || changed;
+    } else if (seen.size() >= wanted_headings) {
+      unit.phi = heading_of(p, nodes, u, seen, outgoing);
+      unit.has_heading = true;
+      changed = true;
+    }
+  }
+  return changed;
+}
+
 // Sequential initialiser (our own, not the gaussian plugin: no plugin loads another). It also
 // decides what is observable, by the same chain of reasoning as thesis Fig. 3.1:
 //  1. a node measured by a unit with a full pose gets a position (eq. 4.35);
@@ -159,151 +329,14 @@ double circular_mean(const std::vector<double>& v) {
 // Repeated until nothing changes. Several candidates for one value are combined by consensus
 // (above); Gauss-Newton then does the real fusion.
 void initialise(const swl_problem& p, std::vector<Node>& nodes) {
-  std::vector<std::vector<std::uint32_t>> outgoing(p.unit_count);
+  Outgoing outgoing(p.unit_count);
   for (std::uint32_t k = 0; k < p.measurement_count; ++k) {
     outgoing[p.measurements[k].from].push_back(k);
   }
-  const std::size_t n = nodes.size();
-  std::vector<std::vector<Eigen::Vector2d>> points(n);
-  std::vector<std::vector<double>> point_gates(n);
-  struct BearingLine {
-    Eigen::Vector2d origin;
-    double angle;
-    double sigma;  // lateral σ at the target, mm
-  };
-  std::vector<std::vector<BearingLine>> lines(n);
-  const auto point_distance = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return (a - b).norm();
-  };
-  const auto angle_distance = [](double a, double b) { return std::abs(wrap_angle(a - b)); };
   bool changed = true;
   while (changed) {
-    changed = false;
-    for (auto& v : points) v.clear();
-    for (auto& v : point_gates) v.clear();
-    for (auto& v : lines) v.clear();
-    for (std::uint32_t k = 0; k < p.measurement_count; ++k) {
-      const swl_measurement& m = p.measurements[k];
-      const Node& from = nodes[m.from];
-      if (!from.has_position || !from.has_heading || nodes[m.to].has_position) continue;
-      points[m.to].push_back(from.p + m.rho * direction(from.phi + m.theta));
-      // 4σ of this candidate plus slack for the error already in its source.
-      point_gates[m.to].push_back(4.0 * (m.sigma_rho + m.rho * m.sigma_theta) + 50.0);
-      lines[m.to].push_back({from.p, from.phi + m.theta, std::max(m.rho, 1.0) * m.sigma_theta});
-    }
-    // Bearing lines from two or more directions fix a point without any range: the answer
-    // when the ranges disagree with no majority (one of two readings is an outlier).
-    for (std::size_t j = 0; j < n; ++j) {
-      if (lines[j].size() < 2) continue;
-      Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
-      Eigen::Vector2d b = Eigen::Vector2d::Zero();
-      Eigen::Matrix2d shape = Eigen::Matrix2d::Zero();
-      for (const BearingLine& l : lines[j]) {
-        const Eigen::Vector2d normal(-std::sin(l.angle), std::cos(l.angle));
-        const Eigen::Matrix2d nn = normal * normal.transpose();
-        a += nn / (l.sigma * l.sigma);
-        b += nn * l.origin / (l.sigma * l.sigma);
-        shape += nn;
-      }
-      // Lines within ~15° of each other intersect too vaguely to help.
-      if (shape.selfadjointView<Eigen::Lower>().eigenvalues().minCoeff() <
-          0.065 * static_cast<double>(lines[j].size())) {
-        continue;
-      }
-      points[j].push_back(a.ldlt().solve(b));
-      point_gates[j].push_back(*std::max_element(point_gates[j].begin(), point_gates[j].end()));
-    }
-    // Nodes with the most candidates go first (up to three: enough for a consensus), so that
-    // a node is not started from a single, possibly outlying, reading while more are coming.
-    std::size_t wanted = 0;
-    for (const auto& v : points) wanted = std::max(wanted, std::min<std::size_t>(v.size(), 3));
-    for (std::size_t j = 0; j < n; ++j) {
-      if (points[j].empty() || points[j].size() < wanted) continue;
-      nodes[j].p = consensus(points[j], point_gates[j], point_distance, mean_point);
-      nodes[j].has_position = true;
-      changed = true;
-    }
-    std::vector<std::vector<std::uint32_t>> seen_by(p.unit_count);
-    std::size_t wanted_headings = 0;
-    for (std::uint32_t u = 0; u < p.unit_count; ++u) {
-      if (nodes[u].has_heading) continue;
-      for (std::uint32_t k : outgoing[u]) {
-        if (nodes[p.measurements[k].to].has_position) seen_by[u].push_back(k);
-      }
-      if (nodes[u].has_position) {
-        wanted_headings = std::max(wanted_headings, std::min<std::size_t>(seen_by[u].size(), 3));
-      }
-    }
-    for (std::uint32_t u = 0; u < p.unit_count; ++u) {
-      Node& unit = nodes[u];
-      if (unit.has_heading) continue;
-      const std::vector<std::uint32_t>& seen = seen_by[u];
-      if (seen.empty()) continue;
-      if (unit.has_position) {
-        if (seen.size() < wanted_headings) continue;
-        std::vector<double> headings;
-        std::vector<double> gates;
-        // Inter-calibration with a unit that has a full pose and measured us back (eq. 4.49):
-        // φ_C = π + φ_i + θ_iC − θ_Ci uses no position, so the lateral error of our own
-        // position (large where chains from different anchors meet) does not leak into φ.
-        for (std::uint32_t k : seen) {
-          const swl_measurement& m = p.measurements[k];
-          if (m.to >= p.unit_count || !nodes[m.to].has_heading) continue;
-          for (std::uint32_t r : outgoing[m.to]) {
-            const swl_measurement& back = p.measurements[r];
-            if (back.to != u) continue;
-            headings.push_back(kPi + nodes[m.to].phi + back.theta - m.theta);
-            gates.push_back(4.0 * std::hypot(m.sigma_theta, back.sigma_theta) + 0.01);
-            break;
-          }
-        }
-        if (!headings.empty()) {
-          unit.phi = consensus(headings, gates, angle_distance, circular_mean);
-          unit.has_heading = true;
-          changed = true;
-          continue;
-        }
-        for (std::uint32_t k : seen) {
-          const swl_measurement& m = p.measurements[k];
-          const Eigen::Vector2d d = nodes[m.to].p - unit.p;
-          headings.push_back(std::atan2(d.y(), d.x()) - m.theta);
-          gates.push_back(4.0 * m.sigma_theta + 100.0 / std::max(d.norm(), 100.0));
-        }
-        unit.phi = consensus(headings, gates, angle_distance, circular_mean);
-        unit.has_heading = true;
-        changed = true;
-        continue;
-      }
-      // Resection: rigid transform taking the unit-frame points rho·(cos θ, sin θ) onto the
-      // world positions of what it measured.
-      Eigen::Vector2d q_mean = Eigen::Vector2d::Zero();
-      Eigen::Vector2d w_mean = Eigen::Vector2d::Zero();
-      for (std::uint32_t k : seen) {
-        const swl_measurement& m = p.measurements[k];
-        q_mean += m.rho * direction(m.theta);
-        w_mean += nodes[m.to].p;
-      }
-      q_mean /= static_cast<double>(seen.size());
-      w_mean /= static_cast<double>(seen.size());
-      double cross = 0.0;
-      double dot = 0.0;
-      double spread = 0.0;
-      for (std::uint32_t k : seen) {
-        const swl_measurement& m = p.measurements[k];
-        const Eigen::Vector2d q = m.rho * direction(m.theta) - q_mean;
-        const Eigen::Vector2d w = nodes[m.to].p - w_mean;
-        cross += q.x() * w.y() - q.y() * w.x();
-        dot += q.dot(w);
-        spread += w.squaredNorm();
-      }
-      if (spread < 1e-6) continue;  // all targets at one point: rotation undetermined
-      unit.phi = wrap_angle(std::atan2(cross, dot));
-      const Eigen::Rotation2Dd rotation(unit.phi);
-      unit.p = w_mean - (rotation * q_mean);
-      unit.has_position = true;
-      unit.has_heading = true;
-      changed = true;
-    }
+    changed = place_positions(nodes, position_candidates(p, nodes));  // step 1
+    changed = fix_headings(p, nodes, outgoing) || changed;            // steps 2 and 3
   }
 }
 
@@ -653,16 +686,11 @@ bool parse_options(const char* params_json, Options& options, std::string& error
   return true;
 }
 
-bool solve(const swl_problem& p, const Options& options, swl_solution& out, std::string& error,
-           Report* report_out) {
-  Report report;
-  if (!validate(p, error)) return false;
-  if (out.units == nullptr && p.unit_count > 0) return error = "solution.units is NULL", false;
-  if (out.landmarks == nullptr && p.landmark_count > 0) {
-    return error = "solution.landmarks is NULL", false;
-  }
-  std::vector<Node> nodes(p.unit_count + p.landmark_count);
-  bool any_known = false;
+namespace {
+
+// The known units' poses: fixed without a covariance, else a prior. False (with `error`) on a
+// covariance that is not positive semi-definite.
+bool place_known_units(const swl_problem& p, std::vector<Node>& nodes, bool& any_known, std::string& error) {
   for (std::uint32_t i = 0; i < p.unit_count; ++i) {
     Node& node = nodes[i];
     node.is_unit = true;
@@ -690,40 +718,30 @@ bool solve(const swl_problem& p, const Options& options, swl_solution& out, std:
     node.prior_information = llt.solve(Eigen::Matrix3d::Identity());
   }
   for (std::uint32_t i = 0; i < p.landmark_count; ++i) nodes[p.unit_count + i].is_unit = false;
-  if (!any_known && p.unit_count > 0) {
-    // No unit known: the world frame is the frame of the named unit (thesis §3.1).
-    std::uint32_t gauge = 0;
-    if (!options.gauge_unit.empty()) {
-      gauge = p.unit_count;
-      for (std::uint32_t i = 0; i < p.unit_count; ++i) {
-        if (options.gauge_unit == p.units[i].id) gauge = i;
-      }
-      if (gauge == p.unit_count) {
-        error = "params.gauge: no unit with id \"" + options.gauge_unit + "\"";
-        return false;
-      }
+  return true;
+}
+
+// No unit known: the world frame is the frame of the named unit (thesis §3.1), the first
+// without a name.
+bool fix_gauge(const swl_problem& p, const Options& options, std::vector<Node>& nodes, std::string& error) {
+  std::uint32_t gauge = 0;
+  if (!options.gauge_unit.empty()) {
+    gauge = p.unit_count;
+    for (std::uint32_t i = 0; i < p.unit_count; ++i) {
+      if (options.gauge_unit == p.units[i].id) gauge = i;
     }
-    nodes[gauge].has_position = nodes[gauge].has_heading = nodes[gauge].fixed = true;
-    report.used_gauge = true;
+    if (gauge == p.unit_count) {
+      error = "params.gauge: no unit with id \"" + options.gauge_unit + "\"";
+      return false;
+    }
   }
-  initialise(p, nodes);
+  nodes[gauge].has_position = nodes[gauge].has_heading = nodes[gauge].fixed = true;
+  return true;
+}
 
-  Problem problem(p, nodes, options);
-  problem.build();
-  report.state_size = static_cast<std::uint32_t>(problem.size());
-  report.measurements_used = static_cast<std::uint32_t>(problem.factor_count());
-  report.initial_cost = problem.evaluate(options.loss, false);
-  // The Cauchy loss is not convex: settle on the convex Huber loss first so that a gross outlier
-  // in the initialisation cannot lock the solution into a wrong basin.
-  if (options.loss == Loss::kCauchy && !problem.minimise(Loss::kHuber, report, error)) return false;
-  if (!problem.minimise(options.loss, report, error)) return false;
-  SelectedInverse inverse;
-  if (options.compute_covariance &&
-      !problem.covariances(options.loss, inverse, report.measurements_downweighted, error)) {
-    return false;
-  }
-  report.final_cost = problem.evaluate(options.loss, false);
-
+// The nodes' estimates into `out`, with their marginal covariances when computed.
+void write_solution(const swl_problem& p, const std::vector<Node>& nodes, const Options& options,
+                    const SelectedInverse& inverse, swl_solution& out) {
   auto marginal = [&](int a, int b) {
     if (a < 0 || b < 0 || !options.compute_covariance) return 0.0;
     return inverse.at(a, b);
@@ -765,6 +783,43 @@ bool solve(const swl_problem& p, const Options& options, swl_solution& out, std:
       }
     }
   }
+}
+
+}  // namespace
+
+bool solve(const swl_problem& p, const Options& options, swl_solution& out, std::string& error,
+           Report* report_out) {
+  Report report;
+  if (!validate(p, error)) return false;
+  if (out.units == nullptr && p.unit_count > 0) return error = "solution.units is NULL", false;
+  if (out.landmarks == nullptr && p.landmark_count > 0) {
+    return error = "solution.landmarks is NULL", false;
+  }
+  std::vector<Node> nodes(p.unit_count + p.landmark_count);
+  bool any_known = false;
+  if (!place_known_units(p, nodes, any_known, error)) return false;
+  if (!any_known && p.unit_count > 0) {
+    if (!fix_gauge(p, options, nodes, error)) return false;
+    report.used_gauge = true;
+  }
+  initialise(p, nodes);
+
+  Problem problem(p, nodes, options);
+  problem.build();
+  report.state_size = static_cast<std::uint32_t>(problem.size());
+  report.measurements_used = static_cast<std::uint32_t>(problem.factor_count());
+  report.initial_cost = problem.evaluate(options.loss, false);
+  // The Cauchy loss is not convex: settle on the convex Huber loss first so that a gross outlier
+  // in the initialisation cannot lock the solution into a wrong basin.
+  if (options.loss == Loss::kCauchy && !problem.minimise(Loss::kHuber, report, error)) return false;
+  if (!problem.minimise(options.loss, report, error)) return false;
+  SelectedInverse inverse;
+  if (options.compute_covariance &&
+      !problem.covariances(options.loss, inverse, report.measurements_downweighted, error)) {
+    return false;
+  }
+  report.final_cost = problem.evaluate(options.loss, false);
+  write_solution(p, nodes, options, inverse, out);
   if (report_out != nullptr) *report_out = report;
   return true;
 }
