@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <limits>
 #include <unordered_map>
 
@@ -226,28 +227,31 @@ nlohmann::json truth_to_json(const Truth& truth, const Problem& problem) {
   return {{"units", units}, {"landmarks", landmarks}};
 }
 
-hal::Result<Bound> cramer_rao_bound(const Problem& p, const Truth& truth) {
-  if (truth.units.size() != p.units.size() || truth.landmarks.size() != p.landmarks.size()) {
-    return bad("truth does not match the problem's units and landmarks");
-  }
-  if (std::none_of(p.units.begin(), p.units.end(), [](const auto& u) { return u.pose.has_value(); })) {
-    return bad("problem: no known unit; the bound needs an anchor (an anchor-free network "
-               "has no absolute error)");
-  }
-  const Observability o = observability(p);
-  const std::size_t nodes = p.node_count();
-  std::vector<int> pos_var(nodes, -1);
-  std::vector<int> phi_var(p.units.size(), -1);
+namespace {
+
+// The bound's state: x, y of every resolved node that is not exact, and φ of each such unit
+// with a heading; -1 where a node has no such variable.
+struct StateIndex {
+  std::vector<int> pos_var, phi_var;
   int n = 0;
-  for (std::size_t i = 0; i < nodes; ++i) {
-    const bool unit = i < p.units.size();
-    const bool exact = unit && p.units[i].pose && p.units[i].pose->cov.isZero(0.0);
-    if (!o.position[i] || exact) continue;
-    pos_var[i] = n;
-    n += 2;
-    if (unit && o.heading[i]) phi_var[i] = n++;
+
+  StateIndex(const Problem& p, const Observability& o) : pos_var(p.node_count(), -1), phi_var(p.units.size(), -1) {
+    for (std::size_t i = 0; i < p.node_count(); ++i) {
+      const bool unit = i < p.units.size();
+      const bool exact = unit && p.units[i].pose && p.units[i].pose->cov.isZero(0.0);
+      if (!o.position[i] || exact) continue;
+      pos_var[i] = n;
+      n += 2;
+      if (unit && o.heading[i]) phi_var[i] = n++;
+    }
   }
-  Eigen::MatrixXd f = Eigen::MatrixXd::Zero(n, n);
+  [[nodiscard]] int y_var(std::size_t node) const { return pos_var[node] < 0 ? -1 : pos_var[node] + 1; }
+};
+
+// Fisher information of the measurements at the truth, plus the known units' priors.
+hal::Result<Eigen::MatrixXd> fisher_information(const Problem& p, const Truth& truth, const Observability& o,
+                                                const StateIndex& s) {
+  Eigen::MatrixXd f = Eigen::MatrixXd::Zero(s.n, s.n);
   for (const auto& m : p.measurements) {
     if (!(o.position[m.from] && o.heading[m.from] && o.position[m.to])) continue;
     const Eigen::Vector2d d = node_position(truth, p, m.to) - truth.units[m.from].position();
@@ -259,9 +263,8 @@ hal::Result<Bound> cramer_rao_bound(const Problem& p, const Truth& truth) {
     Eigen::Matrix<double, 2, 5> j;
     j << -d.x() / r, -d.y() / r, 0.0, d.x() / r, d.y() / r,  //
         d.y() / q, -d.x() / q, -1.0, -d.y() / q, d.x() / q;
-    const std::array<int, 5> var = {pos_var[m.from], pos_var[m.from] < 0 ? -1 : pos_var[m.from] + 1,
-                                    phi_var[m.from], pos_var[m.to],
-                                    pos_var[m.to] < 0 ? -1 : pos_var[m.to] + 1};
+    const std::array<int, 5> var = {s.pos_var[m.from], s.y_var(m.from), s.phi_var[m.from], s.pos_var[m.to],
+                                    s.y_var(m.to)};
     const Eigen::Vector2d w(1.0 / (m.sigma_rho_mm * m.sigma_rho_mm),
                             1.0 / (m.sigma_theta_rad * m.sigma_theta_rad));
     for (int a = 0; a < 5; ++a) {
@@ -274,51 +277,73 @@ hal::Result<Bound> cramer_rao_bound(const Problem& p, const Truth& truth) {
     }
   }
   for (std::size_t i = 0; i < p.units.size(); ++i) {
-    if (!p.units[i].pose || pos_var[i] < 0) continue;
+    if (!p.units[i].pose || s.pos_var[i] < 0) continue;
     const Eigen::Matrix3d info = floored(p.units[i].pose->cov).inverse();
-    const std::array<int, 3> var = {pos_var[i], pos_var[i] + 1, phi_var[i]};
+    const std::array<int, 3> var = {s.pos_var[i], s.pos_var[i] + 1, s.phi_var[i]};
     for (int a = 0; a < 3; ++a) {
       for (int b = 0; b < 3; ++b) f(var[static_cast<std::size_t>(a)], var[static_cast<std::size_t>(b)]) += info(a, b);
     }
   }
+  return f;
+}
+
+// F⁻¹, or an error when F is singular.
+hal::Result<Eigen::MatrixXd> inverse_of(const Eigen::MatrixXd& f) {
+  const auto n = f.rows();
+  if (n == 0) return Eigen::MatrixXd();
+  Eigen::LLT<Eigen::MatrixXd> llt(f);
+  // Relative pivot check: a rank-deficient F can still pass LLT by round-off.
+  const double scale = f.diagonal().maxCoeff();
+  bool singular = llt.info() != Eigen::Success;
+  if (!singular) {
+    const Eigen::MatrixXd l = llt.matrixL();
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (l(k, k) * l(k, k) < 1e-13 * scale) singular = true;
+    }
+  }
+  if (singular) {
+    return bad("Fisher information is singular: the measurement geometry does not determine "
+               "every resolved node (collinear or coincident nodes?)");
+  }
+  return Eigen::MatrixXd(llt.solve(Eigen::MatrixXd::Identity(n, n)));
+}
+
+}  // namespace
+
+hal::Result<Bound> cramer_rao_bound(const Problem& p, const Truth& truth) {
+  if (truth.units.size() != p.units.size() || truth.landmarks.size() != p.landmarks.size()) {
+    return bad("truth does not match the problem's units and landmarks");
+  }
+  if (std::none_of(p.units.begin(), p.units.end(), [](const auto& u) { return u.pose.has_value(); })) {
+    return bad("problem: no known unit; the bound needs an anchor (an anchor-free network "
+               "has no absolute error)");
+  }
+  const Observability o = observability(p);
+  const StateIndex s(p, o);
+  auto f = fisher_information(p, truth, o, s);
+  if (!f) return std::move(f).error();
+  auto crlb = inverse_of(*f);
+  if (!crlb) return std::move(crlb).error();
   Bound bound;
   bound.units.resize(p.units.size());
   bound.landmarks.resize(p.landmarks.size());
-  Eigen::MatrixXd crlb;
-  if (n > 0) {
-    Eigen::LLT<Eigen::MatrixXd> llt(f);
-    // Relative pivot check: a rank-deficient F can still pass LLT by round-off.
-    const double scale = f.diagonal().maxCoeff();
-    bool singular = llt.info() != Eigen::Success;
-    if (!singular) {
-      const Eigen::MatrixXd l = llt.matrixL();
-      for (int k = 0; k < n; ++k) {
-        if (l(k, k) * l(k, k) < 1e-13 * scale) singular = true;
-      }
-    }
-    if (singular) {
-      return bad("Fisher information is singular: the measurement geometry does not determine "
-                 "every resolved node (collinear or coincident nodes?)");
-    }
-    crlb = llt.solve(Eigen::MatrixXd::Identity(n, n));
-  }
-  for (std::size_t i = 0; i < nodes; ++i) {
+  for (std::size_t i = 0; i < p.node_count(); ++i) {
     const bool unit = i < p.units.size();
     NodeBound& b = unit ? bound.units[i] : bound.landmarks[i - p.units.size()];
     if (!o.position[i]) continue;
     b.resolution = unit && o.heading[i] ? Resolution::full_pose : Resolution::position_only;
-    if (pos_var[i] < 0) continue;  // exact anchor: zero bound
+    if (s.pos_var[i] < 0) continue;  // exact anchor: zero bound
     b.is_state = true;
-    const std::array<int, 3> var = {pos_var[i], pos_var[i] + 1, unit ? phi_var[i] : -1};
+    const std::array<int, 3> var = {s.pos_var[i], s.pos_var[i] + 1, unit ? s.phi_var[i] : -1};
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) {
         const int vr = var[static_cast<std::size_t>(r)];
         const int vc = var[static_cast<std::size_t>(c)];
-        if (vr >= 0 && vc >= 0) b.cov(r, c) = crlb(vr, vc);
+        if (vr >= 0 && vc >= 0) b.cov(r, c) = (*crlb)(vr, vc);
       }
     }
   }
-  bound.fisher = std::move(f);
+  bound.fisher = std::move(*f);
   return bound;
 }
 
@@ -357,24 +382,143 @@ Problem sample_problem(const Problem& topology, const Truth& truth, std::mt19937
   return p;
 }
 
+namespace {
+
+// One bounded node's errors over the trials.
+struct NodeAcc {
+  std::size_t node = 0;
+  bool landmark = false;
+  const NodeBound* bound = nullptr;
+  int resolved = 0;
+  double sq_pos = 0.0;
+  double sq_phi = 0.0;
+  double claimed = 0.0;
+  double nees = 0.0;
+  int nees_count = 0;
+  int nees_invalid = 0;
+};
+
+// Adds one trial's estimate of a's node when the estimator resolved it as far as the bound;
+// returns its NEES and degrees of freedom when its claimed covariance is positive definite.
+std::optional<std::pair<double, int>> accumulate(NodeAcc& a, const estimation::Solution& solution, const Truth& truth) {
+  const bool full = a.bound->resolution == Resolution::full_pose;
+  Eigen::Vector3d err = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  if (a.landmark) {
+    if (a.node >= solution.landmarks.size()) return std::nullopt;
+    const auto& e = solution.landmarks[a.node];
+    if (e.resolution == Resolution::unresolved) return std::nullopt;
+    err.head<2>() = e.position.mean - truth.landmarks[a.node];
+    cov.topLeftCorner<2, 2>() = e.position.cov;
+  } else {
+    if (a.node >= solution.units.size()) return std::nullopt;
+    const auto& e = solution.units[a.node];
+    if (e.resolution == Resolution::unresolved) return std::nullopt;
+    if (full && e.resolution != Resolution::full_pose) return std::nullopt;
+    const auto& tp = truth.units[a.node];
+    err = Eigen::Vector3d(e.pose.mean.x_mm - tp.x_mm, e.pose.mean.y_mm - tp.y_mm,
+                          full ? geometry::angle_diff(e.pose.mean.phi_rad, tp.phi_rad) : 0.0);
+    cov = e.pose.cov;
+  }
+  ++a.resolved;
+  a.sq_pos += err.head<2>().squaredNorm();
+  a.sq_phi += err.z() * err.z();
+  a.claimed += std::sqrt(std::max(0.0, cov(0, 0) + cov(1, 1)));
+  const int dof = full ? 3 : 2;
+  const Eigen::MatrixXd c = cov.topLeftCorner(dof, dof);
+  Eigen::LLT<Eigen::MatrixXd> llt(c);
+  if (llt.info() != Eigen::Success || !(c.diagonal().array() > 0.0).all()) {
+    ++a.nees_invalid;
+    return std::nullopt;
+  }
+  const Eigen::VectorXd e = err.head(dof);
+  const double nees = e.dot(llt.solve(e));
+  a.nees += nees;
+  ++a.nees_count;
+  return std::pair{nees, dof};
+}
+
+NodeStats node_stats(const NodeAcc& a, const Problem& topology) {
+  NodeStats s;
+  s.id = a.landmark ? topology.landmarks[a.node].id : topology.units[a.node].id;
+  s.is_landmark = a.landmark;
+  s.resolution = a.bound->resolution;
+  s.trials_resolved = a.resolved;
+  s.crlb_position_mm = std::sqrt(a.bound->cov(0, 0) + a.bound->cov(1, 1));
+  s.nees_dof = s.resolution == Resolution::full_pose ? 3 : 2;
+  s.nees_invalid = a.nees_invalid;
+  if (a.resolved > 0) {
+    s.rmse_position_mm = std::sqrt(a.sq_pos / a.resolved);
+    s.ratio_position = s.rmse_position_mm / s.crlb_position_mm;
+    s.claimed_position_mm = a.claimed / a.resolved;
+    if (s.resolution == Resolution::full_pose) {
+      s.rmse_phi_rad = std::sqrt(a.sq_phi / a.resolved);
+      s.crlb_phi_rad = std::sqrt(a.bound->cov(2, 2));
+      s.ratio_phi = s.rmse_phi_rad / s.crlb_phi_rad;
+    }
+  }
+  if (a.nees_count > 0) {
+    const double k = static_cast<double>(a.nees_count);
+    s.nees_mean = a.nees / k;
+    s.nees_low = chi2_quantile(0.025, k * s.nees_dof) / k;
+    s.nees_high = chi2_quantile(0.975, k * s.nees_dof) / k;
+  }
+  return s;
+}
+
+// The per-node statistics and the pooled ones over all nodes into `report`.
+void summarise(const std::vector<NodeAcc>& acc, const Problem& topology, Report& report) {
+  double sum_mse = 0.0;
+  double sum_trace = 0.0;
+  double sum_nees = 0.0;
+  double sum_dof = 0.0;
+  for (const NodeAcc& a : acc) {
+    NodeStats s = node_stats(a, topology);
+    if (a.resolved > 0) {
+      sum_mse += a.sq_pos / a.resolved;
+      sum_trace += a.bound->cov(0, 0) + a.bound->cov(1, 1);
+    }
+    if (a.nees_count > 0) {
+      if (s.nees_mean >= s.nees_low && s.nees_mean <= s.nees_high) ++report.nodes_nees_in_band;
+      sum_nees += a.nees;
+      sum_dof += static_cast<double>(a.nees_count) * s.nees_dof;
+    }
+    report.nodes.push_back(std::move(s));
+  }
+  if (!report.nodes.empty() && sum_trace > 0.0) {
+    const double count = static_cast<double>(report.nodes.size());
+    report.rmse_position_mm = std::sqrt(sum_mse / count);
+    report.crlb_position_mm = std::sqrt(sum_trace / count);
+    report.ratio_position = std::sqrt(sum_mse / sum_trace);
+  }
+  if (sum_dof > 0.0) {
+    report.nees_per_dof = sum_nees / sum_dof;
+    report.nees_per_dof_low = chi2_quantile(0.025, sum_dof) / sum_dof;
+    report.nees_per_dof_high = chi2_quantile(0.975, sum_dof) / sum_dof;
+  }
+}
+
+// The 95 % interval of the mean per-trial NEES/dof from the trial-to-trial spread.
+void nees_interval(const std::vector<double>& trial_nees_per_dof, Report& report) {
+  if (trial_nees_per_dof.size() <= 1) return;
+  const double k = static_cast<double>(trial_nees_per_dof.size());
+  double mean = 0.0;
+  for (double v : trial_nees_per_dof) mean += v / k;
+  double var = 0.0;
+  for (double v : trial_nees_per_dof) var += (v - mean) * (v - mean) / (k - 1.0);
+  const double half = 1.959964 * std::sqrt(var / k);
+  report.nees_per_dof_ci_low = mean - half;
+  report.nees_per_dof_ci_high = mean + half;
+}
+
+}  // namespace
+
 hal::Result<Report> run_monte_carlo(const Problem& topology, const Truth& truth,
                                     const SolveFn& solve, const MonteCarloOptions& options) {
   if (options.trials < 1) return bad("trials: must be >= 1");
   auto bound = cramer_rao_bound(topology, truth);
   if (!bound) return bound.error();
-  struct Acc {
-    std::size_t node = 0;
-    bool landmark = false;
-    const NodeBound* bound = nullptr;
-    int resolved = 0;
-    double sq_pos = 0.0;
-    double sq_phi = 0.0;
-    double claimed = 0.0;
-    double nees = 0.0;
-    int nees_count = 0;
-    int nees_invalid = 0;
-  };
-  std::vector<Acc> acc;
+  std::vector<NodeAcc> acc;
   for (std::size_t i = 0; i < topology.units.size(); ++i) {
     if (bound->units[i].is_state) acc.push_back({i, false, &bound->units[i]});
   }
@@ -394,107 +538,19 @@ hal::Result<Report> run_monte_carlo(const Problem& topology, const Truth& truth,
     }
     double trial_nees = 0.0;
     double trial_dof = 0.0;
-    for (Acc& a : acc) {
-      const bool full = a.bound->resolution == Resolution::full_pose;
-      Eigen::Vector3d err = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-      if (a.landmark) {
-        if (a.node >= solution->landmarks.size()) continue;
-        const auto& e = solution->landmarks[a.node];
-        if (e.resolution == Resolution::unresolved) continue;
-        err.head<2>() = e.position.mean - truth.landmarks[a.node];
-        cov.topLeftCorner<2, 2>() = e.position.cov;
-      } else {
-        if (a.node >= solution->units.size()) continue;
-        const auto& e = solution->units[a.node];
-        if (e.resolution == Resolution::unresolved) continue;
-        if (full && e.resolution != Resolution::full_pose) continue;
-        const auto& tp = truth.units[a.node];
-        err = Eigen::Vector3d(e.pose.mean.x_mm - tp.x_mm, e.pose.mean.y_mm - tp.y_mm,
-                              full ? geometry::angle_diff(e.pose.mean.phi_rad, tp.phi_rad) : 0.0);
-        cov = e.pose.cov;
+    for (NodeAcc& a : acc) {
+      if (const auto n = accumulate(a, *solution, truth)) {
+        trial_nees += n->first;
+        trial_dof += n->second;
       }
-      ++a.resolved;
-      a.sq_pos += err.head<2>().squaredNorm();
-      a.sq_phi += err.z() * err.z();
-      a.claimed += std::sqrt(std::max(0.0, cov(0, 0) + cov(1, 1)));
-      const int dof = full ? 3 : 2;
-      const Eigen::MatrixXd c = cov.topLeftCorner(dof, dof);
-      Eigen::LLT<Eigen::MatrixXd> llt(c);
-      if (llt.info() != Eigen::Success || !(c.diagonal().array() > 0.0).all()) {
-        ++a.nees_invalid;
-        continue;
-      }
-      const Eigen::VectorXd e = err.head(dof);
-      const double nees = e.dot(llt.solve(e));
-      a.nees += nees;
-      ++a.nees_count;
-      trial_nees += nees;
-      trial_dof += dof;
     }
     if (trial_dof > 0.0) trial_nees_per_dof.push_back(trial_nees / trial_dof);
   }
   if (report.failed_trials == options.trials) {
     return make_error(ErrorKind::protocol, "every trial failed; first: " + report.first_failure);
   }
-  double sum_mse = 0.0;
-  double sum_trace = 0.0;
-  double sum_nees = 0.0;
-  double sum_dof = 0.0;
-  for (const Acc& a : acc) {
-    NodeStats s;
-    s.id = a.landmark ? topology.landmarks[a.node].id : topology.units[a.node].id;
-    s.is_landmark = a.landmark;
-    s.resolution = a.bound->resolution;
-    s.trials_resolved = a.resolved;
-    s.crlb_position_mm = std::sqrt(a.bound->cov(0, 0) + a.bound->cov(1, 1));
-    s.nees_dof = s.resolution == Resolution::full_pose ? 3 : 2;
-    s.nees_invalid = a.nees_invalid;
-    if (a.resolved > 0) {
-      const double mse = a.sq_pos / a.resolved;
-      s.rmse_position_mm = std::sqrt(mse);
-      s.ratio_position = s.rmse_position_mm / s.crlb_position_mm;
-      s.claimed_position_mm = a.claimed / a.resolved;
-      sum_mse += mse;
-      sum_trace += a.bound->cov(0, 0) + a.bound->cov(1, 1);
-      if (s.resolution == Resolution::full_pose) {
-        s.rmse_phi_rad = std::sqrt(a.sq_phi / a.resolved);
-        s.crlb_phi_rad = std::sqrt(a.bound->cov(2, 2));
-        s.ratio_phi = s.rmse_phi_rad / s.crlb_phi_rad;
-      }
-    }
-    if (a.nees_count > 0) {
-      const double k = static_cast<double>(a.nees_count);
-      s.nees_mean = a.nees / k;
-      s.nees_low = chi2_quantile(0.025, k * s.nees_dof) / k;
-      s.nees_high = chi2_quantile(0.975, k * s.nees_dof) / k;
-      if (s.nees_mean >= s.nees_low && s.nees_mean <= s.nees_high) ++report.nodes_nees_in_band;
-      sum_nees += a.nees;
-      sum_dof += k * s.nees_dof;
-    }
-    report.nodes.push_back(std::move(s));
-  }
-  if (!report.nodes.empty() && sum_trace > 0.0) {
-    const double count = static_cast<double>(report.nodes.size());
-    report.rmse_position_mm = std::sqrt(sum_mse / count);
-    report.crlb_position_mm = std::sqrt(sum_trace / count);
-    report.ratio_position = std::sqrt(sum_mse / sum_trace);
-  }
-  if (trial_nees_per_dof.size() > 1) {
-    const double k = static_cast<double>(trial_nees_per_dof.size());
-    double mean = 0.0;
-    for (double v : trial_nees_per_dof) mean += v / k;
-    double var = 0.0;
-    for (double v : trial_nees_per_dof) var += (v - mean) * (v - mean) / (k - 1.0);
-    const double half = 1.959964 * std::sqrt(var / k);
-    report.nees_per_dof_ci_low = mean - half;
-    report.nees_per_dof_ci_high = mean + half;
-  }
-  if (sum_dof > 0.0) {
-    report.nees_per_dof = sum_nees / sum_dof;
-    report.nees_per_dof_low = chi2_quantile(0.025, sum_dof) / sum_dof;
-    report.nees_per_dof_high = chi2_quantile(0.975, sum_dof) / sum_dof;
-  }
+  summarise(acc, topology, report);
+  nees_interval(trial_nees_per_dof, report);
   return report;
 }
 

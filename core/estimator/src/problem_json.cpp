@@ -94,6 +94,97 @@ const json* array_field(const json& root, const char* key, bool required, hal::E
   return &*it;
 }
 
+using NodeIndex = std::unordered_map<std::string, std::uint32_t>;  // id → node (units, then landmarks)
+
+hal::Status add_id(NodeIndex& index, const std::string& id, const std::string& field, std::uint32_t node) {
+  auto [it, fresh] = index.emplace(id, node);
+  if (!fresh) return bad(field + ".id", fmt::format("duplicate id '{}'", id));
+  return {};
+}
+
+// A unit's {x, y, phi} pose and its optional 3x3 covariance (a known unit).
+hal::Result<geometry::PoseGaussian> known_pose(const json& u, const json& pose, const std::string& field) {
+  const std::string pf = field + ".pose";
+  if (!pose.is_object()) return bad(pf, fmt::format("must be an object, got {}", type_name(pose)));
+  SWARMLOC_TRY(only_keys(pose, pf, {"x", "y", "phi"}));
+  auto x = number(pose, pf, "x");
+  if (!x) return std::move(x).error();
+  auto y = number(pose, pf, "y");
+  if (!y) return std::move(y).error();
+  auto phi = number(pose, pf, "phi");
+  if (!phi) return std::move(phi).error();
+  geometry::PoseGaussian g;
+  g.mean = {*x, *y, geometry::wrap_angle(*phi)};
+  if (auto c = u.find("cov"); c != u.end()) {
+    auto m = cov3(*c, field + ".cov");
+    if (!m) return std::move(m).error();
+    g.cov = *m;
+  }
+  return g;
+}
+
+hal::Result<estimation::UnitSpec> unit_from_json(const json& u, const std::string& field, NodeIndex& index,
+                                                 std::uint32_t node) {
+  if (!u.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(u)));
+  SWARMLOC_TRY(only_keys(u, field, {"id", "pose", "cov"}));
+  auto id = string_field(u, field, "id");
+  if (!id) return std::move(id).error();
+  SWARMLOC_TRY(add_id(index, *id, field, node));
+  estimation::UnitSpec spec{*id, std::nullopt};
+  if (auto pose = u.find("pose"); pose != u.end()) {
+    auto g = known_pose(u, *pose, field);
+    if (!g) return std::move(g).error();
+    spec.pose = *g;
+  } else if (u.contains("cov")) {
+    return bad(field + ".cov", "given without a pose (only a known unit has a covariance)");
+  }
+  return spec;
+}
+
+hal::Result<estimation::LandmarkSpec> landmark_from_json(const json& l, const std::string& field, NodeIndex& index,
+                                                         std::uint32_t node) {
+  if (!l.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(l)));
+  SWARMLOC_TRY(only_keys(l, field, {"id"}));
+  auto id = string_field(l, field, "id");
+  if (!id) return std::move(id).error();
+  SWARMLOC_TRY(add_id(index, *id, field, node));
+  return estimation::LandmarkSpec{*id};
+}
+
+hal::Result<estimation::Measurement> measurement_from_json(const json& m, const std::string& field,
+                                                           const NodeIndex& index, std::size_t unit_count) {
+  if (!m.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(m)));
+  SWARMLOC_TRY(only_keys(m, field, {"from", "to", "rho", "theta", "sigma_rho", "sigma_theta", "t"}));
+  auto from = string_field(m, field, "from");
+  if (!from) return std::move(from).error();
+  auto to = string_field(m, field, "to");
+  if (!to) return std::move(to).error();
+  auto f = index.find(*from);
+  if (f == index.end()) return bad(field + ".from", fmt::format("unknown unit id '{}'", *from));
+  if (f->second >= unit_count) return bad(field + ".from", fmt::format("'{}' is a landmark; only units measure", *from));
+  auto t = index.find(*to);
+  if (t == index.end()) return bad(field + ".to", fmt::format("unknown id '{}'", *to));
+  estimation::Measurement meas;
+  meas.from = f->second;
+  meas.to = t->second;
+  auto rho = number(m, field, "rho");
+  if (!rho) return std::move(rho).error();
+  auto theta = number(m, field, "theta");
+  if (!theta) return std::move(theta).error();
+  auto sr = number(m, field, "sigma_rho");
+  if (!sr) return std::move(sr).error();
+  auto st = number(m, field, "sigma_theta");
+  if (!st) return std::move(st).error();
+  auto time = number(m, field, "t", 0.0);
+  if (!time) return std::move(time).error();
+  meas.rho_mm = *rho;
+  meas.theta_rad = geometry::wrap_angle(*theta);
+  meas.sigma_rho_mm = *sr;
+  meas.sigma_theta_rad = *st;
+  meas.t_s = *time;
+  return meas;
+}
+
 }  // namespace
 
 hal::Result<Problem> problem_from_json(const json& root) {
@@ -113,97 +204,27 @@ hal::Result<Problem> problem_from_json(const json& root) {
     if (!t) return std::move(t).error();
     p.t_s = *t;
   }
-
-  std::unordered_map<std::string, std::uint32_t> index;
-  auto add_id = [&](const std::string& id, const std::string& field, std::uint32_t node) -> hal::Status {
-    auto [it, fresh] = index.emplace(id, node);
-    if (!fresh) return bad(field + ".id", fmt::format("duplicate id '{}'", id));
-    return {};
-  };
-
+  NodeIndex index;
   p.units.reserve(units->size());
   for (std::size_t i = 0; i < units->size(); ++i) {
-    const json& u = (*units)[i];
-    const std::string field = fmt::format("units[{}]", i);
-    if (!u.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(u)));
-    SWARMLOC_TRY(only_keys(u, field, {"id", "pose", "cov"}));
-    auto id = string_field(u, field, "id");
-    if (!id) return std::move(id).error();
-    SWARMLOC_TRY(add_id(*id, field, static_cast<std::uint32_t>(i)));
-    estimation::UnitSpec spec{*id, std::nullopt};
-    if (auto pose = u.find("pose"); pose != u.end()) {
-      const std::string pf = field + ".pose";
-      if (!pose->is_object()) return bad(pf, fmt::format("must be an object, got {}", type_name(*pose)));
-      SWARMLOC_TRY(only_keys(*pose, pf, {"x", "y", "phi"}));
-      auto x = number(*pose, pf, "x");
-      if (!x) return std::move(x).error();
-      auto y = number(*pose, pf, "y");
-      if (!y) return std::move(y).error();
-      auto phi = number(*pose, pf, "phi");
-      if (!phi) return std::move(phi).error();
-      geometry::PoseGaussian g;
-      g.mean = {*x, *y, geometry::wrap_angle(*phi)};
-      if (auto c = u.find("cov"); c != u.end()) {
-        auto m = cov3(*c, field + ".cov");
-        if (!m) return std::move(m).error();
-        g.cov = *m;
-      }
-      spec.pose = g;
-    } else if (u.contains("cov")) {
-      return bad(field + ".cov", "given without a pose (only a known unit has a covariance)");
-    }
-    p.units.push_back(std::move(spec));
+    auto u = unit_from_json((*units)[i], fmt::format("units[{}]", i), index, static_cast<std::uint32_t>(i));
+    if (!u) return std::move(u).error();
+    p.units.push_back(std::move(*u));
   }
-
   if (landmarks) {
     p.landmarks.reserve(landmarks->size());
     for (std::size_t i = 0; i < landmarks->size(); ++i) {
-      const json& l = (*landmarks)[i];
-      const std::string field = fmt::format("landmarks[{}]", i);
-      if (!l.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(l)));
-      SWARMLOC_TRY(only_keys(l, field, {"id"}));
-      auto id = string_field(l, field, "id");
-      if (!id) return std::move(id).error();
-      SWARMLOC_TRY(add_id(*id, field, static_cast<std::uint32_t>(p.units.size() + i)));
-      p.landmarks.push_back({*id});
+      auto l = landmark_from_json((*landmarks)[i], fmt::format("landmarks[{}]", i), index,
+                                  static_cast<std::uint32_t>(p.units.size() + i));
+      if (!l) return std::move(l).error();
+      p.landmarks.push_back(std::move(*l));
     }
   }
-
   p.measurements.reserve(measurements->size());
   for (std::size_t i = 0; i < measurements->size(); ++i) {
-    const json& m = (*measurements)[i];
-    const std::string field = fmt::format("measurements[{}]", i);
-    if (!m.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(m)));
-    SWARMLOC_TRY(only_keys(m, field, {"from", "to", "rho", "theta", "sigma_rho", "sigma_theta", "t"}));
-    auto from = string_field(m, field, "from");
-    if (!from) return std::move(from).error();
-    auto to = string_field(m, field, "to");
-    if (!to) return std::move(to).error();
-    auto f = index.find(*from);
-    if (f == index.end()) return bad(field + ".from", fmt::format("unknown unit id '{}'", *from));
-    if (f->second >= p.units.size())
-      return bad(field + ".from", fmt::format("'{}' is a landmark; only units measure", *from));
-    auto t = index.find(*to);
-    if (t == index.end()) return bad(field + ".to", fmt::format("unknown id '{}'", *to));
-    estimation::Measurement meas;
-    meas.from = f->second;
-    meas.to = t->second;
-    auto rho = number(m, field, "rho");
-    if (!rho) return std::move(rho).error();
-    auto theta = number(m, field, "theta");
-    if (!theta) return std::move(theta).error();
-    auto sr = number(m, field, "sigma_rho");
-    if (!sr) return std::move(sr).error();
-    auto st = number(m, field, "sigma_theta");
-    if (!st) return std::move(st).error();
-    auto time = number(m, field, "t", 0.0);
-    if (!time) return std::move(time).error();
-    meas.rho_mm = *rho;
-    meas.theta_rad = geometry::wrap_angle(*theta);
-    meas.sigma_rho_mm = *sr;
-    meas.sigma_theta_rad = *st;
-    meas.t_s = *time;
-    p.measurements.push_back(meas);
+    auto m = measurement_from_json((*measurements)[i], fmt::format("measurements[{}]", i), index, p.units.size());
+    if (!m) return std::move(m).error();
+    p.measurements.push_back(*m);
   }
   SWARMLOC_TRY(estimation::validate(p));
   return p;

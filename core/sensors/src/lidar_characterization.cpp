@@ -108,6 +108,39 @@ hal::Result<std::vector<CharacterizationSample>> read_characterization_csv(const
   return read_characterization_csv(in, path.string());
 }
 
+namespace {
+
+// The readings at one true distance d (sorted here) against the fitted model; adds their
+// squared residuals to `sq`.
+DistanceStats distance_stats(double d, std::vector<double>& v, std::size_t invalid, const LidarModel& model,
+                             double& sq) {
+  DistanceStats st;
+  st.true_mm = d;
+  st.invalid = invalid;
+  st.n = v.size();
+  if (v.empty()) return st;
+  std::sort(v.begin(), v.end());
+  double sum = 0;
+  for (double x : v) sum += x;
+  st.mean_cm = sum / static_cast<double>(v.size());
+  double ss = 0;
+  for (double x : v) {
+    ss += (x - st.mean_cm) * (x - st.mean_cm);
+    const double r = x - model.reading_cm(d);
+    sq += r * r;
+  }
+  st.sd_cm = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0;
+  st.min_cm = v.front();
+  st.max_cm = v.back();
+  st.q1_cm = quantile(v, 0.25);
+  st.median_cm = quantile(v, 0.5);
+  st.q3_cm = quantile(v, 0.75);
+  st.residual_cm = st.mean_cm - model.reading_cm(d);
+  return st;
+}
+
+}  // namespace
+
 hal::Result<Characterization> characterize(std::span<const CharacterizationSample> samples,
                                            const CharacterizeOptions& options) {
   Characterization c;
@@ -150,35 +183,13 @@ hal::Result<Characterization> characterize(std::span<const CharacterizationSampl
   std::vector<InterpolatedTable::Point> sigma;
   double sq = 0;
   for (auto& [d, v] : by_distance) {
-    DistanceStats st;
-    st.true_mm = d;
-    st.invalid = invalid_at[d];
-    st.n = v.size();
-    if (!v.empty()) {
-      std::sort(v.begin(), v.end());
-      double sum = 0;
-      for (double x : v) sum += x;
-      st.mean_cm = sum / static_cast<double>(v.size());
-      double ss = 0;
-      for (double x : v) {
-        ss += (x - st.mean_cm) * (x - st.mean_cm);
-        const double r = x - c.model.reading_cm(d);
-        sq += r * r;
-      }
-      st.sd_cm = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0;
-      st.min_cm = v.front();
-      st.max_cm = v.back();
-      st.q1_cm = quantile(v, 0.25);
-      st.median_cm = quantile(v, 0.5);
-      st.q3_cm = quantile(v, 0.75);
-      st.residual_cm = st.mean_cm - c.model.reading_cm(d);
-      // An integer-cm sensor at one distance can read the same value every time: σ = 0
-      // would claim perfect knowledge, so the table keeps the resolution floor of the
-      // rounding (1 cm / √12).
-      if (v.size() >= options.min_readings_for_sigma)
-        sigma.push_back({d, std::max(st.sd_cm, 1.0 / std::sqrt(12.0))});
-    }
-    c.distances.push_back(st);
+    c.distances.push_back(distance_stats(d, v, invalid_at[d], c.model, sq));
+    const DistanceStats& st = c.distances.back();
+    // An integer-cm sensor at one distance can read the same value every time: σ = 0
+    // would claim perfect knowledge, so the table keeps the resolution floor of the
+    // rounding (1 cm / √12).
+    if (!v.empty() && v.size() >= options.min_readings_for_sigma)
+      sigma.push_back({d, std::max(st.sd_cm, 1.0 / std::sqrt(12.0))});
   }
   c.rms_residual_cm = std::sqrt(sq / nn);
   if (sigma.empty())
