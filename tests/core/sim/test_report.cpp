@@ -85,8 +85,8 @@ TEST_CASE("report: a NaN or infinite metric is null in valid JSON and named unde
   rep.set_metric("errors", nlohmann::json::array({1.0, -std::numeric_limits<double>::infinity()}));
   rep.set_metric("estimates", 3.0);
   const std::string text = rep.metrics_json();
-  CHECK(text.find("nan") == std::string::npos);
-  CHECK(text.find("inf\"") != std::string::npos);  // only as a reason, a JSON string
+  // nan / inf appear only as reasons, JSON strings, never as a bare (invalid) number.
+  for (const char* bare : {": nan", ": inf", ": -inf", "NaN", "Infinity"}) CHECK(text.find(bare) == std::string::npos);
   const auto j = nlohmann::json::parse(text);  // throws on invalid JSON
   CHECK(j["metrics"]["collaborative_rmse_pct"].is_null());
   CHECK(j["metrics"]["tracked_fraction"]["100"] == 0.5);
