@@ -22,6 +22,7 @@
 #include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
 #include "swarmloc/lidar_lite_v3/sim/lidar_lite_v3_sim.hpp"
 #include "swarmloc/sensors/lidar_characterization.hpp"
+#include "swarmloc/sensors/sensor_characterization.hpp"
 
 namespace swarmloc::app {
 
@@ -114,9 +115,10 @@ void open_session(const Options& o, Session& s) {
     s.sim_power = std::make_unique<hal::mock::MockGpioLine>(*s.clock, "sim POWER_EN");
     s.sim = std::make_unique<lidar::sim::LidarLiteV3Sim>(*s.clock, o.sim_unit == "S2" ? 0x5a22 : 0x5a11,
                                                          static_cast<std::uint64_t>(s.clock->now().time_since_epoch().count()));
-    if (o.sim_unit == "S1") s.sim->set_unit_model(lidar::sim::UnitModel::thesis_sensor1());
-    else if (o.sim_unit == "S2") s.sim->set_unit_model(lidar::sim::UnitModel::thesis_sensor2());
-    else throw CLI::ValidationError("--sim-unit", "'" + o.sim_unit + "' is not S1 or S2");
+    // The same unit definition the world simulator uses (configs/sensors/thesis-S*.yaml).
+    auto unit = sensors::thesis_characterization(o.sim_unit);
+    if (!unit) throw CLI::ValidationError("--sim-unit", unit.error().message);
+    s.sim->set_unit_model({unit->lidar.k, unit->lidar.b, unit->lidar.sigma_cm});
     s.sim->set_true_range_mm(o.sim_range_mm);
     s.sim->set_weak_return_probability(o.sim_weak);
     if (!o.sim_fault.empty()) s.sim->inject(parse_fault(o));

@@ -1,11 +1,24 @@
 # swarmloc_sensors: sensor models (LiDAR range model and its characterization fit; the
-# angular sigma table of §3.4.2.2 reuses InterpolatedTable). Hardware-free.
+# angular sigma table of §3.4.2.2 reuses InterpolatedTable; a unit's whole characterization
+# file). Hardware-free.
+#
+# The thesis units' characterizations are data, configs/sensors/thesis-S{1,2}.yaml, the one
+# source of "Sensor 1" and "Sensor 2": they are read into a generated .cpp here (and the
+# build reconfigures when they change), so no run has to find them on disk.
+set(_thesis_sensors ${PROJECT_SOURCE_DIR}/configs/sensors)
+foreach(_u S1 S2)
+  file(READ ${_thesis_sensors}/thesis-${_u}.yaml THESIS_${_u}_YAML)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_thesis_sensors}/thesis-${_u}.yaml)
+endforeach()
+configure_file(src/thesis_sensors.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/thesis_sensors.cpp @ONLY)
+
 file(GLOB _sensor_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(swarmloc_sensors ${_sensor_sources})
+add_library(swarmloc_sensors ${_sensor_sources} ${CMAKE_CURRENT_BINARY_DIR}/thesis_sensors.cpp)
 target_include_directories(swarmloc_sensors PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(swarmloc_sensors
-  PUBLIC swarmloc_hal
+  PUBLIC swarmloc_hal swarmloc_geometry
   PRIVATE yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
 swarmloc_target(swarmloc_sensors)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_sensors)

@@ -1,6 +1,6 @@
 # swarmloc_sim: the simulated world (units, robots, landmarks, floor, simulated time), the
 # geometry queries the device simulators need (LiDAR beam cast, camera render), the thesis
-# noise models, scenario files and the report writer.
+# noise (from the sensor characterizations of core/sensors), scenario files and the report writer.
 add_library(swarmloc_sim
   src/noise.cpp
   src/path.cpp
@@ -12,7 +12,7 @@ add_library(swarmloc_sim
 target_include_directories(swarmloc_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_sim
-  PUBLIC swarmloc_hal
-  PRIVATE swarmloc_estimator yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
+  PUBLIC swarmloc_hal swarmloc_sensors swarmloc_geometry
+  PRIVATE swarmloc_dynamixel swarmloc_estimator yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
 swarmloc_target(swarmloc_sim)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_sim)

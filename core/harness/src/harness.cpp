@@ -66,14 +66,9 @@ runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec
   c.controller.centre_column_px = (world.camera().width - 1) / 2.0;
   c.detector.seed = options.seed * 1000003 + std::hash<std::string>{}(unit.id) % 1000;
   // The unit's own characterization (§3.4.2): in simulation the twin follows the same model.
+  c.lidar_model = unit.noise.lidar;
   c.lidar_model.unit = unit.id;
-  c.lidar_model.k = unit.noise.lidar_k;
-  c.lidar_model.b = unit.noise.lidar_b_cm;
-  std::vector<sensors::InterpolatedTable::Point> rs, as;
-  for (const auto& [x, y] : unit.noise.lidar_sigma_cm.points()) rs.push_back({x, y});
-  for (const auto& [x, y] : unit.noise.angle_sigma_rad.points()) as.push_back({x, y});
-  if (auto t = sensors::InterpolatedTable::create(rs, "lidar sigma"); t && !rs.empty()) c.lidar_model.sigma_cm = *t;
-  if (auto t = sensors::InterpolatedTable::create(as, "angle sigma"); t && !as.empty()) c.angle_sigma_rad = *t;
+  c.angle_sigma_rad = unit.noise.angle.sigma_rad;
   for (const auto& id : plan.targets) {
     runtime::TargetConfig t;
     t.id = id;
@@ -212,7 +207,7 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
     if (spec.known) {
       auto p = world.unit_pose(spec.id);
       geometry::PoseGaussian g;
-      g.mean = {p->x, p->y, p->phi};
+      g.mean = *p;
       bu.pose = g;
     }
     for (const auto& plan : plans)

@@ -197,10 +197,7 @@ SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, dou
 
   i2c_.set_logging(false);  // a long run would otherwise keep every transfer
   i2c_.attach(lidar_twin_);
-  std::vector<std::pair<double, double>> sigma;
-  for (const auto& p : noise_.lidar_sigma_cm.points()) sigma.push_back(p);
-  if (sigma.empty()) sigma.push_back({0.0, 2.5});
-  lidar_twin_.set_unit_model(noise_.lidar_k, noise_.lidar_b_cm, sigma);
+  lidar_twin_.set_unit_model({noise_.lidar.k, noise_.lidar.b, noise_.lidar.sigma_cm});
   lidar_twin_.follow_power_line(power_);
   lidar_bus_ = std::make_unique<WorldLidarBus>(i2c_, [this] { on_acquire(); });
   lidar_ = std::make_unique<lidar::LidarLiteV3>(*lidar_bus_, clock_, lidar::LidarConfig{}, &power_);
@@ -222,12 +219,12 @@ runtime::UnitDevices SimUnitDevices::attach(const runtime::UnitConfig& config) {
 double SimUnitDevices::sync_head() {
   const auto now = clock_.now();
   sim_bus_.advance_to(now);
-  const double angle = (servo_twin_->present_position_steps() - zero_step_) * std::numbers::pi / 2048.0;
+  const double angle = (servo_twin_->present_position_steps() - zero_step_) * dxl::kRadPerStep;
   (void)world_.set_head_angle(id_, angle);
   if (!head_history_.empty() && head_history_.back().first == now) head_history_.back().second = angle;
   else head_history_.emplace_back(now, angle);
   while (head_history_.size() > 2 && now - head_history_.front().first > std::chrono::seconds(1)) head_history_.pop_front();
-  return sim::wrap_angle(angle);
+  return geometry::wrap_angle(angle);
 }
 
 double SimUnitDevices::head_angle_at(hal::TimePoint t) {
@@ -235,11 +232,11 @@ double SimUnitDevices::head_angle_at(hal::TimePoint t) {
   const auto after = std::lower_bound(head_history_.begin(), head_history_.end(), t,
                                       [](const auto& s, hal::TimePoint x) { return s.first < x; });
   if (after == head_history_.end()) return now_angle;
-  if (after == head_history_.begin() || after->first == t) return sim::wrap_angle(after->second);
+  if (after == head_history_.begin() || after->first == t) return geometry::wrap_angle(after->second);
   const auto& [t1, a1] = *after;
   const auto& [t0, a0] = *std::prev(after);
   const double w = std::chrono::duration<double>(t - t0).count() / std::chrono::duration<double>(t1 - t0).count();
-  return sim::wrap_angle(a0 + w * (a1 - a0));
+  return geometry::wrap_angle(a0 + w * (a1 - a0));
 }
 
 void SimUnitDevices::on_acquire() {

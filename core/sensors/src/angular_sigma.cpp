@@ -1,11 +1,13 @@
 #include "swarmloc/sensors/angular_sigma.hpp"
 
+#include "swarmloc/hal/units.hpp"
+#include "yaml_nodes.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <numbers>
 #include <sstream>
 
 namespace swarmloc::sensors {
@@ -13,8 +15,6 @@ namespace swarmloc::sensors {
 using hal::ErrorKind;
 
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 // Message text without a formatting library (this target links only hal and yaml-cpp).
 template <class... A>
@@ -24,14 +24,7 @@ std::string cat(const A&... parts) {
   return os.str();
 }
 
-// θ' = ((θ + π) mod 2π) − π (§3.4.2.2), floored so negatives wrap too. Kept local so this
-// library does not depend on core/geometry.
-double wrap(double a) {
-  double r = std::fmod(a + kPi, 2.0 * kPi);
-  if (r < 0.0) r += 2.0 * kPi;
-  r -= kPi;
-  return r >= kPi ? r - 2.0 * kPi : r;
-}
+using hal::wrap_angle;  // θ' = ((θ + π) mod 2π) − π (§3.4.2.2)
 
 struct CircularStats {
   double mean = 0.0;
@@ -51,11 +44,11 @@ hal::Result<CircularStats> circular_stats(std::span<const double> theta, std::st
     return hal::make_error(ErrorKind::invalid_argument,
                            cat(what, ": bearings spread over the whole circle have no mean"));
   CircularStats st;
-  st.mean = wrap(std::atan2(s, c));
+  st.mean = wrap_angle(std::atan2(s, c));
   if (theta.size() > 1) {
     double ss = 0.0;
     for (double t : theta) {
-      const double r = wrap(t - st.mean);
+      const double r = wrap_angle(t - st.mean);
       ss += r * r;
     }
     st.sample_sigma = std::sqrt(ss / static_cast<double>(theta.size() - 1));
@@ -89,28 +82,6 @@ hal::Result<BearingEstimate> AngularSigmaModel::estimate(std::span<const double>
   e.theta_rad = st->mean;
   e.variance_rad2 = sigma * sigma / static_cast<double>(e.n);  // eq. 3.6
   return e;
-}
-
-namespace {
-AngularSigmaModel thesis_model(std::string unit, std::vector<InterpolatedTable::Point> pts) {
-  AngularSigmaModel m;
-  m.unit = std::move(unit);
-  m.sigma_rad = InterpolatedTable::create(std::move(pts), "thesis angular sigma").value();
-  return m;
-}
-}  // namespace
-
-AngularSigmaModel AngularSigmaModel::thesis_sensor1() {
-  // Distances on the 609.6 mm tile grid of Fig. 3.18, σ per the text of §3.4.2.2.
-  return thesis_model("S1", {{304.8, 0.0045}, {609.6, 0.0024}, {1219.2, 0.0018}, {2438.4, 0.0019},
-                             {3657.6, 0.0020}, {4876.8, 0.0021}, {6096.0, 0.0023},
-                             {7315.2, 0.0026}, {8534.4, 0.0030}});
-}
-
-AngularSigmaModel AngularSigmaModel::thesis_sensor2() {
-  return thesis_model("S2", {{304.8, 0.0050}, {609.6, 0.0026}, {1219.2, 0.0019}, {2438.4, 0.0020},
-                             {3657.6, 0.0021}, {4876.8, 0.0022}, {6096.0, 0.0024},
-                             {7315.2, 0.0027}, {8534.4, 0.0030}});
 }
 
 hal::Result<AngularSigmaModel> characterize_angular(std::string unit,
@@ -155,17 +126,15 @@ std::string to_yaml(const AngularSigmaModel& m) {
   return std::string(out.c_str()) + "\n";
 }
 
-hal::Result<AngularSigmaModel> angular_sigma_from_yaml(const std::string& text, std::string_view source) {
+hal::Result<AngularSigmaModel> angular_sigma_from_node(const YAML::Node& root, const std::string& source,
+                                                     const std::string& prefix) {
   auto bad = [&](std::string_view key, std::string_view what) {
-    return hal::make_error(ErrorKind::invalid_argument, cat(source, ": ", key, ": ", what));
+    return hal::make_error(ErrorKind::invalid_argument, cat(source, ": ", prefix, key, ": ", what));
   };
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    return hal::make_error(ErrorKind::invalid_argument, cat(source, ": not valid YAML: ", e.what()));
+  if (!root.IsMap()) {
+    if (prefix.empty()) return bad("(document)", "must be a mapping {unit, sigma_rad}");
+    return bad("", "must be a mapping {sigma_rad}");
   }
-  if (!root.IsMap()) return bad("(document)", "must be a mapping {unit, sigma_rad}");
   AngularSigmaModel m;
   if (auto u = root["unit"]) {
     if (!u.IsScalar()) return bad("unit", "must be a string");
@@ -185,11 +154,25 @@ hal::Result<AngularSigmaModel> angular_sigma_from_yaml(const std::string& text, 
       return bad(key, "must hold two numbers");
     }
   }
-  auto t = InterpolatedTable::create(std::move(pts), cat(source, ": sigma_rad"));
+  auto t = InterpolatedTable::create(std::move(pts), cat(source, ": ", prefix, "sigma_rad"));
   if (!t) return std::move(t).error();
   m.sigma_rad = std::move(*t);
-  SWARMLOC_TRY(m.validate());
+  if (auto v = m.validate(); !v) {
+    hal::Error e = std::move(v).error();
+    e.message = cat(source, ": ", prefix, "sigma_rad: ", e.message);
+    return e;
+  }
   return m;
+}
+
+hal::Result<AngularSigmaModel> angular_sigma_from_yaml(const std::string& text, std::string_view source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return hal::make_error(ErrorKind::invalid_argument, cat(source, ": not valid YAML: ", e.what()));
+  }
+  return angular_sigma_from_node(root, std::string(source), "");
 }
 
 hal::Result<AngularSigmaModel> load_angular_sigma(const std::filesystem::path& path) {

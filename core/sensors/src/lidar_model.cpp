@@ -1,5 +1,7 @@
 #include "swarmloc/sensors/lidar_model.hpp"
 
+#include "yaml_nodes.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -39,31 +41,6 @@ hal::Result<RangeEstimate> LidarModel::estimate(std::span<const double> readings
   return e;
 }
 
-namespace {
-
-LidarModel make(std::string unit, double k, double b, std::vector<InterpolatedTable::Point> sigma) {
-  LidarModel m;
-  m.unit = std::move(unit);
-  m.k = k;
-  m.b = b;
-  m.sigma_cm = InterpolatedTable::create(std::move(sigma), "sigma_cm").value();
-  return m;
-}
-
-}  // namespace
-
-LidarModel LidarModel::thesis_sensor1() {
-  return make("S1", 0.1007, 2.6578,
-              {{404.8, 7.5}, {709.6, 3.0}, {1014.4, 1.3}, {2033.0, 1.7}, {3052.0, 2.1}, {4062.4, 3.0},
-               {5080.0, 2.6}, {6196.0, 4.2}, {7214.0, 3.6}, {8634.4, 5.5}, {10158.4, 5.0}});
-}
-
-LidarModel LidarModel::thesis_sensor2() {
-  return make("S2", 0.1004, -1.1067,
-              {{404.8, 6.5}, {709.6, 2.4}, {1014.4, 1.0}, {2033.0, 1.3}, {3052.0, 1.7}, {4062.4, 2.5},
-               {5080.0, 2.1}, {6196.0, 3.4}, {7214.0, 2.9}, {8634.4, 4.5}, {10158.4, 4.1}});
-}
-
 std::string to_yaml(const LidarModel& m) {
   YAML::Emitter out;
   out << YAML::Comment("LiDAR range model (thesis 3.4.2.1): d_M[cm] = k * d[mm] + b, sigma_cm by true mm");
@@ -79,18 +56,15 @@ std::string to_yaml(const LidarModel& m) {
   return std::string(out.c_str()) + "\n";
 }
 
-hal::Result<LidarModel> lidar_model_from_yaml(const std::string& text, std::string_view source) {
-  const std::string src(source);
+hal::Result<LidarModel> lidar_model_from_node(const YAML::Node& root, const std::string& src,
+                                              const std::string& prefix) {
   auto bad = [&](const std::string& key, const std::string& why) {
-    return make_error(ErrorKind::invalid_argument, src + ": key '" + key + "': " + why);
+    return make_error(ErrorKind::invalid_argument, src + ": key '" + prefix + key + "': " + why);
   };
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    return make_error(ErrorKind::invalid_argument, src + ": not valid YAML: " + e.what());
+  if (!root.IsMap()) {
+    if (prefix.empty()) return make_error(ErrorKind::invalid_argument, src + ": expected a mapping at the top level");
+    return bad(prefix.substr(0, prefix.size() - 1), "expected a mapping");
   }
-  if (!root.IsMap()) return make_error(ErrorKind::invalid_argument, src + ": expected a mapping at the top level");
   LidarModel m;
   try {
     if (root["unit"]) m.unit = root["unit"].as<std::string>();
@@ -113,11 +87,11 @@ hal::Result<LidarModel> lidar_model_from_yaml(const std::string& text, std::stri
     } else {
       return bad("sigma_cm", "must be a number or a list of [distance_mm, sigma_cm]");
     }
-    auto t = InterpolatedTable::create(std::move(pts), src + ": key 'sigma_cm'");
+    auto t = InterpolatedTable::create(std::move(pts), src + ": key '" + prefix + "sigma_cm'");
     if (!t) return std::move(t).error();
     m.sigma_cm = std::move(*t);
   } catch (const YAML::Exception& e) {
-    return make_error(ErrorKind::invalid_argument, src + ": " + e.what());
+    return make_error(ErrorKind::invalid_argument, src + ": " + (prefix.empty() ? "" : "key '" + prefix + "': ") + e.what());
   }
   if (auto v = m.validate(); !v) {
     hal::Error e = std::move(v).error();
@@ -127,12 +101,17 @@ hal::Result<LidarModel> lidar_model_from_yaml(const std::string& text, std::stri
   return m;
 }
 
+hal::Result<LidarModel> lidar_model_from_yaml(const std::string& text, std::string_view source) {
+  const std::string src(source);
+  auto root = parse_yaml(text, src);
+  if (!root) return std::move(root).error();
+  return lidar_model_from_node(*root, src, "");
+}
+
 hal::Result<LidarModel> load_lidar_model(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) return hal::errno_error("cannot open LiDAR model '" + path.string() + "'", errno);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return lidar_model_from_yaml(ss.str(), path.string());
+  auto text = read_text_file(path, "LiDAR model");
+  if (!text) return std::move(text).error();
+  return lidar_model_from_yaml(*text, path.string());
 }
 
 hal::Status save_lidar_model(const LidarModel& m, const std::filesystem::path& path) {

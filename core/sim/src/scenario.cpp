@@ -15,6 +15,11 @@
 
 namespace swarmloc::sim {
 
+using geometry::distance;
+using geometry::Pose2;
+using geometry::wrap_angle;
+
+
 std::string_view to_string(ExperimentKind k) noexcept {
   switch (k) {
     case ExperimentKind::stationary_grid: return "stationary_grid";
@@ -33,11 +38,11 @@ using hal::ErrorKind;
 using detail::ParseError;
 
 struct Ctx : detail::YamlReader {
-  Vec2 vec2(const YAML::Node& n, const std::string& path) const {
+  Eigen::Vector2d vec2(const YAML::Node& n, const std::string& path) const {
     auto v = numbers(n, path, 2, "[x, y] in mm");
     return {v[0], v[1]};
   }
-  Pose2 pose(const YAML::Node& n, const std::string& path) const {
+  geometry::Pose2 pose(const YAML::Node& n, const std::string& path) const {
     auto v = numbers(n, path, 3, "[x, y, phi] (mm, mm, rad)");
     return {v[0], v[1], v[2]};
   }
@@ -49,15 +54,15 @@ struct Ctx : detail::YamlReader {
     if (!ok) fail(n, path, fmt::format("'{}' is not an id (1-32 of [A-Za-z0-9_-])", s));
     return s;
   }
-  Table table(const YAML::Node& n, const std::string& path) const {
+  sensors::InterpolatedTable table(const YAML::Node& n, const std::string& path) const {
     if (!n.IsSequence()) fail(n, path, "expected a list of [distance_mm, sigma] pairs");
-    std::vector<std::pair<double, double>> pts;
+    std::vector<sensors::InterpolatedTable::Point> pts;
     for (std::size_t i = 0; i < n.size(); ++i) {
       auto p = numbers(n[i], fmt::format("{}[{}]", path, i), 2, "[distance_mm, sigma]");
       if (!(p[1] > 0)) fail(n[i], fmt::format("{}[{}]", path, i), "sigma must be > 0");
-      pts.emplace_back(p[0], p[1]);
+      pts.push_back({p[0], p[1]});
     }
-    auto t = Table::create(std::move(pts), path);
+    auto t = sensors::InterpolatedTable::create(std::move(pts), path);
     if (!t) fail(n, path, t.error().message);
     return *t;
   }
@@ -98,10 +103,10 @@ struct Ctx : detail::YamlReader {
       if (!p) fail(n["preset"], path + ".preset", p.error().message);
       u = *p;
     }
-    u.lidar_k = positive(n, "lidar_k", path, u.lidar_k);
-    u.lidar_b_cm = number_or(n, "lidar_b_cm", path, u.lidar_b_cm);
-    if (n["lidar_sigma_cm"]) u.lidar_sigma_cm = table(n["lidar_sigma_cm"], path + ".lidar_sigma_cm");
-    if (n["angle_sigma_rad"]) u.angle_sigma_rad = table(n["angle_sigma_rad"], path + ".angle_sigma_rad");
+    u.lidar.k = positive(n, "lidar_k", path, u.lidar.k);
+    u.lidar.b = number_or(n, "lidar_b_cm", path, u.lidar.b);
+    if (n["lidar_sigma_cm"]) u.lidar.sigma_cm = table(n["lidar_sigma_cm"], path + ".lidar_sigma_cm");
+    if (n["angle_sigma_rad"]) u.angle.sigma_rad = table(n["angle_sigma_rad"], path + ".angle_sigma_rad");
     u.weak_return_rate = number_or(n, "weak_return_rate", path, u.weak_return_rate);
     if (u.weak_return_rate < 0 || u.weak_return_rate > 1) fail(n["weak_return_rate"], path + ".weak_return_rate", "must be in [0, 1]");
     u.name = "custom";
@@ -132,7 +137,7 @@ RobotSpec parse_robot(const Ctx& c, const YAML::Node& n, const std::string& path
     const YAML::Node z = p["zigzag"];
     const std::string zp = pp + ".zigzag";
     c.keys(z, zp, {"start", "leg_mm", "step_mm", "legs"});
-    const Vec2 start = c.vec2(z["start"], zp + ".start");
+    const Eigen::Vector2d start = c.vec2(z["start"], zp + ".start");
     const double leg = c.positive(z, "leg_mm", zp, 0), step = c.positive(z, "step_mm", zp, 0);
     const int legs = c.integer(z["legs"], zp + ".legs", 1, 1000);
     auto path_or = Path::zigzag(start, leg, step, legs, r.profile);
@@ -471,7 +476,7 @@ hal::Result<World> Scenario::build_world(std::size_t trial, std::optional<double
       const auto n = kPalette.size(), ui = static_cast<std::size_t>(i);
       u.look.top = *colour_by_name(kPalette[ui % n]);
       u.look.bottom = *colour_by_name(kPalette[(ui % n + 1 + (ui / n) % (n - 1)) % n]);
-      u.noise = i % 2 ? thesis_sensor1() : thesis_sensor2();
+      u.noise = *noise_preset(i % 2 ? "thesis-S1" : "thesis-S2");
       u.known = i < swarm->known;
       if (u.known) {
         const double a = 2 * std::numbers::pi * i / swarm->known;
@@ -479,14 +484,14 @@ hal::Result<World> Scenario::build_world(std::size_t trial, std::optional<double
         u.pose = {cx + 0.45 * (swarm->x_max - swarm->x_min) * std::cos(a), cy + 0.45 * (swarm->y_max - swarm->y_min) * std::sin(a),
                   wrap_angle(a + std::numbers::pi)};
       } else {
-        std::vector<Vec2> wp;
+        std::vector<Eigen::Vector2d> wp;
         for (int k = 0; k < swarm->waypoints; ++k) wp.push_back({ux(rng), uy(rng)});
         SpeedProfile prof;
         prof.max_speed_mm_s = swarm->speed_mm_s;
         auto path = Path::create(std::move(wp), prof);
         if (!path) return std::move(path).error();
         u.carrier = Carrier{std::move(*path), {0.0, 0.0}, 0.0};
-        u.pose.phi = uphi(rng);
+        u.pose.phi_rad = uphi(rng);
       }
       SWARMLOC_TRY(w.add_unit(std::move(u)));
     }

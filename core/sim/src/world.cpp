@@ -7,7 +7,15 @@
 #include <cmath>
 #include <limits>
 
+#include "swarmloc/dynamixel/angle.hpp"
+
 namespace swarmloc::sim {
+
+using geometry::bearing;
+using geometry::distance;
+using geometry::Pose2;
+using geometry::wrap_angle;
+
 namespace {
 
 using hal::ErrorKind;
@@ -15,12 +23,12 @@ using hal::ErrorKind;
 constexpr int kSubRays = 21;                     // across the 0.008 rad beam
 constexpr double kLandmarkReflectance = 0.8;     // matte coloured paper
 constexpr double kWeakEnergy = 0.7 / (40.0 * 40.0);  // 70 % target at the 40 m rated range
-constexpr double kServoStepRad = std::numbers::pi / 2048.0;  // 4096 steps/rev (§3.4.2.2)
+constexpr double kServoStepRad = dxl::kRadPerStep;  // 4096 steps/rev (§3.4.2.2)
 
 // Smallest t > 0 with |o + t d - c| = r, or +inf.
-double ray_circle(Vec2 o, Vec2 d, Vec2 c, double r) {
-  const double ox = o.x - c.x, oy = o.y - c.y;
-  const double b = ox * d.x + oy * d.y;
+double ray_circle(Eigen::Vector2d o, Eigen::Vector2d d, Eigen::Vector2d c, double r) {
+  const double ox = o.x() - c.x(), oy = o.y() - c.y();
+  const double b = ox * d.x() + oy * d.y();
   const double cc = ox * ox + oy * oy - r * r;
   const double disc = b * b - cc;
   if (disc < 0) return std::numeric_limits<double>::infinity();
@@ -32,7 +40,7 @@ double ray_circle(Vec2 o, Vec2 d, Vec2 c, double r) {
 }
 
 // Distance to the room wall along d from inside, and the cosine of incidence.
-std::pair<double, double> ray_room(Vec2 o, Vec2 d, const Room& room) {
+std::pair<double, double> ray_room(Eigen::Vector2d o, Eigen::Vector2d d, const Room& room) {
   double best = std::numeric_limits<double>::infinity(), cosine = 1.0;
   auto consider = [&](double t, double c) {
     if (t > 1e-6 && t < best) {
@@ -40,10 +48,10 @@ std::pair<double, double> ray_room(Vec2 o, Vec2 d, const Room& room) {
       cosine = c;
     }
   };
-  if (d.x > 0) consider((room.x_max - o.x) / d.x, d.x);
-  if (d.x < 0) consider((room.x_min - o.x) / d.x, -d.x);
-  if (d.y > 0) consider((room.y_max - o.y) / d.y, d.y);
-  if (d.y < 0) consider((room.y_min - o.y) / d.y, -d.y);
+  if (d.x() > 0) consider((room.x_max - o.x()) / d.x(), d.x());
+  if (d.x() < 0) consider((room.x_min - o.x()) / d.x(), -d.x());
+  if (d.y() > 0) consider((room.y_max - o.y()) / d.y(), d.y());
+  if (d.y() < 0) consider((room.y_min - o.y()) / d.y(), -d.y());
   return {best, cosine};
 }
 
@@ -114,8 +122,8 @@ const UnitSpec* World::unit(std::string_view id) const {
   return it == units_.end() ? nullptr : &*it;
 }
 
-Vec2 World::carried_position(const Carrier& c, Vec2 /*fallback*/) const {
-  return c.path.pose_at(time_s() - c.start_s).apply(c.mount_mm);
+Eigen::Vector2d World::carried_position(const Carrier& c, Eigen::Vector2d /*fallback*/) const {
+  return c.path.pose_at(time_s() - c.start_s).to_world(c.mount_mm);
 }
 
 hal::Result<Pose2> World::unit_pose(std::string_view id) const {
@@ -123,18 +131,18 @@ hal::Result<Pose2> World::unit_pose(std::string_view id) const {
   if (!u) return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
   if (!u->carrier) return u->pose;
   const Pose2 robot = u->carrier->path.pose_at(time_s() - u->carrier->start_s);
-  const Vec2 p = robot.apply(u->carrier->mount_mm);
-  return Pose2{p.x, p.y, robot.phi};
+  const Eigen::Vector2d p = robot.to_world(u->carrier->mount_mm);
+  return Pose2{p.x(), p.y(), robot.phi_rad};
 }
 
-hal::Result<Vec2> World::landmark_position(std::string_view id) const {
+hal::Result<Eigen::Vector2d> World::landmark_position(std::string_view id) const {
   if (unit(id)) return unit_pose(id)->position();
   auto it = std::find_if(landmarks_.begin(), landmarks_.end(), [&](const auto& l) { return l.id == id; });
   if (it == landmarks_.end()) return hal::make_error(ErrorKind::not_found, fmt::format("landmark '{}' not in the world", id));
   return it->carrier ? carried_position(*it->carrier, it->position) : it->position;
 }
 
-hal::Status World::place_landmark(std::string_view id, Vec2 position) {
+hal::Status World::place_landmark(std::string_view id, Eigen::Vector2d position) {
   auto it = std::find_if(landmarks_.begin(), landmarks_.end(), [&](const auto& l) { return l.id == id; });
   if (it == landmarks_.end()) return hal::make_error(ErrorKind::not_found, fmt::format("landmark '{}' not in the world", id));
   if (it->carrier) return hal::make_error(ErrorKind::invalid_argument, fmt::format("landmark '{}' rides a robot", id));
@@ -187,15 +195,15 @@ std::vector<World::Cylinder> World::cylinders_except(std::string_view id) const 
 hal::Result<BeamResult> World::cast_beam(std::string_view id, double head_angle_rad) const {
   auto pose = unit_pose(id);
   if (!pose) return std::move(pose).error();
-  const Vec2 o = pose->position();
-  const double centre = pose->phi + head_angle_rad;
+  const Eigen::Vector2d o = pose->position();
+  const double centre = pose->phi_rad + head_angle_rad;
   const auto cyl = cylinders_except(id);
 
   BeamResult r;
   double e_sum = 0, e_range = 0, e_landmark = 0;
   for (int i = 0; i < kSubRays; ++i) {
     const double a = centre + kBeamDivergenceRad * (static_cast<double>(i) / (kSubRays - 1) - 0.5);
-    const Vec2 d{std::cos(a), std::sin(a)};
+    const Eigen::Vector2d d{std::cos(a), std::sin(a)};
     double best = std::numeric_limits<double>::infinity();
     const Cylinder* hit = nullptr;
     for (const auto& c : cyl) {
@@ -207,8 +215,8 @@ hal::Result<BeamResult> World::cast_beam(std::string_view id, double head_angle_
     }
     double cosine = 1.0, reflectance = kLandmarkReflectance;
     if (hit) {
-      const Vec2 p{o.x + best * d.x, o.y + best * d.y};
-      cosine = std::abs(((p.x - hit->c.x) * d.x + (p.y - hit->c.y) * d.y) / hit->look->radius_mm);
+      const Eigen::Vector2d p{o.x() + best * d.x(), o.y() + best * d.y()};
+      cosine = std::abs(((p.x() - hit->c.x()) * d.x() + (p.y() - hit->c.y()) * d.y()) / hit->look->radius_mm);
     } else {
       auto [t, c] = ray_room(o, d, room_);
       best = t;
@@ -247,7 +255,7 @@ hal::Result<BeamResult> World::cast_beam(std::string_view id, double head_angle_
     if (dist < 1.0) continue;
     const double tol = 0.5 * kBeamDivergenceRad + std::atan(other.look.radius_mm / dist);
     const bool we_aim = std::abs(wrap_angle(centre - bearing(o, op.position()))) < tol;
-    const bool they_aim = std::abs(wrap_angle(op.phi + heads[k] - bearing(op.position(), o))) < tol;
+    const bool they_aim = std::abs(wrap_angle(op.phi_rad + heads[k] - bearing(op.position(), o))) < tol;
     if (we_aim && they_aim) r.interfered = true;
   }
   return r;
@@ -263,7 +271,7 @@ hal::Result<double> World::true_range_mm(std::string_view id, double head_angle_
 int World::lidar_reading_cm(const UnitSpec& u, const BeamResult& beam, std::mt19937_64& rng) const {
   if (beam.weak) return 1;
   const double d = beam.range_mm;
-  double cm = u.noise.lidar_k * d + u.noise.lidar_b_cm;
+  double cm = u.noise.lidar.reading_cm(d);
   if (beam.interfered) {
     // The other unit's pulses correlate anywhere in the window: any value up to the truth.
     std::uniform_real_distribution<double> any(1.0, std::max(2.0, cm));
@@ -273,15 +281,15 @@ int World::lidar_reading_cm(const UnitSpec& u, const BeamResult& beam, std::mt19
     const double p = std::min(1.0, u.noise.weak_return_rate * std::pow(d / 5000.0, 2));
     if (std::bernoulli_distribution(p)(rng)) return 1;
   }
-  cm += std::normal_distribution<double>(0.0, u.noise.lidar_sigma_cm.at(d))(rng);
+  cm += std::normal_distribution<double>(0.0, u.noise.lidar.sigma_reading_cm(d))(rng);
   return std::max(1, static_cast<int>(std::lround(cm)));  // the LIDAR-Lite reports whole cm
 }
 
-std::optional<double> World::project_u(std::string_view id, double head_angle_rad, Vec2 point) const {
+std::optional<double> World::project_u(std::string_view id, double head_angle_rad, Eigen::Vector2d point) const {
   auto pose = unit_pose(id);
   if (!pose) return std::nullopt;
-  const double a = pose->phi + head_angle_rad;
-  const double dx = point.x - pose->x, dy = point.y - pose->y;
+  const double a = pose->phi_rad + head_angle_rad;
+  const double dx = point.x() - pose->x_mm, dy = point.y() - pose->y_mm;
   const double fwd = std::cos(a) * dx + std::sin(a) * dy;
   const double left = -std::sin(a) * dx + std::cos(a) * dy;
   if (fwd <= 1.0) return std::nullopt;
@@ -297,8 +305,8 @@ hal::Result<SyntheticMeasurement> synthesize_measurement(const World& world, std
   if (!target) return std::move(target).error();
   SyntheticMeasurement m;
   m.true_rho_mm = distance(pose->position(), *target);
-  m.true_theta_rad = wrap_angle(bearing(pose->position(), *target) - pose->phi);
-  m.sigma_theta_rad = u->noise.angle_sigma_rad.at(m.true_rho_mm);
+  m.true_theta_rad = wrap_angle(bearing(pose->position(), *target) - pose->phi_rad);
+  m.sigma_theta_rad = u->noise.angle.sigma_at(m.true_rho_mm);
   // The head settles at the detector's estimate; the encoder reports whole servo steps.
   const double head = m.true_theta_rad + std::normal_distribution<double>(0.0, m.sigma_theta_rad)(rng);
   m.theta_rad = wrap_angle(std::round(head / kServoStepRad) * kServoStepRad);

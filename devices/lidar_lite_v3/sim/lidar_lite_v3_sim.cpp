@@ -36,31 +36,7 @@ constexpr std::uint64_t kUnknownBias = std::numeric_limits<std::uint32_t>::max()
 constexpr std::uint8_t kHardwareVersion = 0x15;
 constexpr std::uint8_t kSoftwareVersion = 0x1c;
 
-double interpolate(const std::vector<std::pair<double, double>>& t, double x) {
-  if (t.empty()) return 0.0;
-  if (x <= t.front().first) return t.front().second;
-  if (x >= t.back().first) return t.back().second;
-  auto hi = std::lower_bound(t.begin(), t.end(), x, [](const auto& p, double v) { return p.first < v; });
-  auto lo = hi - 1;
-  const double f = (x - lo->first) / (hi->first - lo->first);
-  return lo->second + f * (hi->second - lo->second);
-}
-
 }  // namespace
-
-UnitModel UnitModel::thesis_sensor1() {
-  return {0.1007, 2.6578,
-          {{404.8, 7.5}, {709.6, 3.0}, {1014.4, 1.3}, {2033.0, 1.7}, {3052.0, 2.1}, {4062.4, 3.0},
-           {5080.0, 2.6}, {6196.0, 4.2}, {7214.0, 3.6}, {8634.4, 5.5}, {10158.4, 5.0}}};
-}
-
-UnitModel UnitModel::thesis_sensor2() {
-  return {0.1004, -1.1067,
-          {{404.8, 6.5}, {709.6, 2.4}, {1014.4, 1.0}, {2033.0, 1.3}, {3052.0, 1.7}, {4062.4, 2.5},
-           {5080.0, 2.1}, {6196.0, 3.4}, {7214.0, 2.9}, {8634.4, 4.5}, {10158.4, 4.1}}};
-}
-
-double UnitModel::sigma_at(double true_mm) const { return interpolate(sigma_cm, true_mm); }
 
 LidarLiteV3Sim::LidarLiteV3Sim(hal::Clock& clock, std::uint16_t serial, std::uint64_t seed)
     : RegisterFileTarget(reg::kDefaultAddress, AutoIncrement::msb_flag),
@@ -258,13 +234,8 @@ void LidarLiteV3Sim::set_true_range_mm(double mm) {
 }
 
 void LidarLiteV3Sim::set_unit_model(UnitModel model) {
-  std::sort(model.sigma_cm.begin(), model.sigma_cm.end());
   std::lock_guard lock(mutex_);
   model_ = std::move(model);
-}
-
-void LidarLiteV3Sim::set_unit_model(double k, double b, std::vector<std::pair<double, double>> sigma_cm) {
-  set_unit_model(UnitModel{k, b, std::move(sigma_cm)});
 }
 
 void LidarLiteV3Sim::set_weak_return_probability(double p) {

@@ -4,11 +4,12 @@
 #include <random>
 
 #include "swarmloc/sensors/angular_sigma.hpp"
+#include "swarmloc/sensors/sensor_characterization.hpp"
 
 using namespace swarmloc::sensors;
 
 TEST_CASE("angular sigma is interpolated by distance and held beyond the table") {
-  const auto m = AngularSigmaModel::thesis_sensor1();
+  const auto m = thesis_characterization("S1")->angle;
   REQUIRE(m.validate().ok());
   CHECK(m.sigma_at(1219.2) == Approx(0.0018));
   CHECK(m.sigma_at((1219.2 + 2438.4) / 2) == Approx(0.00185));
@@ -18,7 +19,7 @@ TEST_CASE("angular sigma is interpolated by distance and held beyond the table")
 }
 
 TEST_CASE("repeated bearings give the circular mean and sigma squared over N by eq. 3.6") {
-  const auto m = AngularSigmaModel::thesis_sensor2();
+  const auto m = thesis_characterization("S2")->angle;
   const std::vector<double> t{3.1405, -3.1405, 3.1400, -3.1400};
   auto e = m.estimate(t, 2438.4);
   REQUIRE(e.ok());
@@ -47,7 +48,7 @@ TEST_CASE("characterization computes sigma per distance from raw readings") {
 }
 
 TEST_CASE("angular sigma tables round-trip through YAML and bad ones name the key") {
-  const auto m = AngularSigmaModel::thesis_sensor1();
+  const auto m = thesis_characterization("S1")->angle;
   auto back = angular_sigma_from_yaml(to_yaml(m), "s1.yaml");
   REQUIRE(back.ok());
   CHECK(back->unit == "S1");

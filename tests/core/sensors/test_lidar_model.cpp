@@ -8,6 +8,7 @@
 #include "swarmloc/sensors/interpolated_table.hpp"
 #include "swarmloc/sensors/lidar_characterization.hpp"
 #include "swarmloc/sensors/lidar_model.hpp"
+#include "swarmloc/sensors/sensor_characterization.hpp"
 
 using namespace swarmloc::sensors;
 
@@ -32,13 +33,13 @@ TEST_CASE("sensors: interpolated table refuses unsorted, duplicate and non-finit
 }
 
 TEST_CASE("sensors: f and f^-1 of the thesis Sensor 1 model") {
-  const LidarModel m = LidarModel::thesis_sensor1();
+  const LidarModel m = thesis_characterization("S1")->lidar;
   CHECK(m.reading_cm(1000) == Approx(0.1007 * 1000 + 2.6578));
   CHECK(m.to_mm(m.reading_cm(2345.6)) == Approx(2345.6));
   CHECK(m.to_mm(200) == Approx((200 - 2.6578) / 0.1007));
   // σ in mm is σ in cm scaled by df^-1/dx = 1/k.
   CHECK(m.sigma_mm(1014.4) == Approx(m.sigma_reading_cm(1014.4) / 0.1007));
-  CHECK(LidarModel::thesis_sensor2().b == Approx(-1.1067));
+  CHECK(thesis_characterization("S2")->lidar.b == Approx(-1.1067));
 }
 
 TEST_CASE("sensors: N readings give mean (mu-b)/k and variance sigma^2/(k^2 N), rho adds the radius (eq. 3.5)") {
@@ -61,7 +62,7 @@ TEST_CASE("sensors: N readings give mean (mu-b)/k and variance sigma^2/(k^2 N), 
 }
 
 TEST_CASE("sensors: model YAML round-trips and bad files name the key") {
-  const LidarModel m = LidarModel::thesis_sensor2();
+  const LidarModel m = thesis_characterization("S2")->lidar;
   auto back = lidar_model_from_yaml(to_yaml(m));
   REQUIRE(back.ok());
   CHECK(back->unit == "S2");

@@ -11,28 +11,31 @@ World two_units(double dx) {
   World w;
   UnitSpec a;
   a.id = "S1";
-  a.noise = thesis_sensor1();
+  a.noise = *noise_preset("thesis-S1");
   UnitSpec b;
   b.id = "S2";
   b.pose = {dx, 0, std::numbers::pi};
-  b.noise = thesis_sensor2();
+  b.noise = *noise_preset("thesis-S2");
   REQUIRE(w.add_unit(a).ok());
   REQUIRE(w.add_unit(b).ok());
   return w;
 }
 }  // namespace
 
-TEST_CASE("sim: thesis noise tables interpolate linearly and S1 is noisier than S2") {
-  const auto s1 = thesis_sensor1(), s2 = thesis_sensor2();
-  CHECK(s1.lidar_sigma_cm.at(1014.4) == Approx(1.2));
-  CHECK(s1.lidar_sigma_cm.at(1507.2) == Approx(1.5).epsilon(0.01));
-  CHECK(s1.lidar_sigma_cm.at(0) == Approx(4.0));  // constant beyond the ends
+TEST_CASE("sim: thesis noise is the unit files' and S1 is noisier than S2") {
+  const auto s1 = *noise_preset("thesis-S1"), s2 = *noise_preset("thesis-S2");
+  // configs/sensors/thesis-S1.yaml: 1.3 cm at 1014.4 mm, 1.7 cm at 2033 mm, 7.5 cm at 404.8 mm.
+  CHECK(s1.lidar.sigma_reading_cm(1014.4) == Approx(1.3));
+  CHECK(s1.lidar.sigma_reading_cm(1507.2) == Approx(1.3 + 0.4 * 492.8 / 1018.6));
+  CHECK(s1.lidar.sigma_reading_cm(0) == Approx(7.5));  // constant beyond the ends
+  CHECK(s1.angle.sigma_at(1219.2) == Approx(0.0018));
+  CHECK(s1.weak_return_rate == Approx(0.01));
+  CHECK(s2.weak_return_rate == Approx(0.002));
   for (double d : {1000.0, 3000.0, 6000.0, 9000.0}) CHECK(s1.range_sigma_mm(d) > s2.range_sigma_mm(d));
   CHECK(s1.servo_zero_step == 2037);
   CHECK(s2.servo_zero_step == 2052);
   // f1(x) = 0.1007x + 2.6578 inverted.
   CHECK(s1.distance_mm_from_cm(0.1007 * 3000 + 2.6578) == Approx(3000));
-  CHECK_FALSE(Table::create({{1, 1}, {1, 2}}, "t").ok());
   CHECK_FALSE(noise_preset("S3").ok());
 }
 
@@ -102,7 +105,7 @@ TEST_CASE("sim: LiDAR readings follow d_M = k d + b with the unit's sigma, weak 
   CHECK(weak >= 3);
   CHECK(weak <= 35);
   CHECK(mean == Approx(0.1007 * 3000 + 2.6578).margin(0.3));
-  CHECK(sd == Approx(s1.noise.lidar_sigma_cm.at(3000)).epsilon(0.1));
+  CHECK(sd == Approx(s1.noise.lidar.sigma_reading_cm(3000)).epsilon(0.1));
   beam.weak = true;
   CHECK(w.lidar_reading_cm(s1, beam, rng) == 1);
 }
@@ -120,7 +123,7 @@ TEST_CASE("sim: synthetic measurements are unbiased within a few mm and quantize
     ++good;
     const double steps = m->theta_rad / (std::numbers::pi / 2048);
     CHECK(steps == Approx(std::round(steps)).margin(1e-6));
-    CHECK(m->sigma_rho_mm == Approx(thesis_sensor2().range_sigma_mm(m->rho_mm - kLandmarkRadiusMm)).epsilon(0.05));
+    CHECK(m->sigma_rho_mm == Approx(noise_preset("thesis-S2")->range_sigma_mm(m->rho_mm - kLandmarkRadiusMm)).epsilon(0.05));
   }
   CHECK(std::abs(err / good) < 6.0);
   CHECK(std::abs(synthesize_measurement(w, "S1", "S2", rng)->true_theta_rad) < 1e-12);
@@ -133,17 +136,17 @@ TEST_CASE("sim: a robot carries its landmark at (-220.8, 0) and stops to turn at
   auto path = Path::zigzag({0, 0}, 1000, 609.6, 3, prof);
   REQUIRE(path.ok());
   CHECK(path->waypoints().size() == 6);
-  CHECK(path->pose_at(0).phi == Approx(std::numbers::pi / 2));
+  CHECK(path->pose_at(0).phi_rad == Approx(std::numbers::pi / 2));
   // Accelerates, cruises at the maximum speed, never exceeds it.
   double vmax = 0;
   for (double t = 0; t < path->duration_s(); t += 0.1) vmax = std::max(vmax, path->speed_at(t));
   CHECK(vmax == Approx(100));
   // First leg: 1 s accel + 9 s cruise + 1 s decel = 11 s, then standing still at the corner.
-  CHECK(path->pose_at(11.0).y == Approx(1000).margin(1e-6));
+  CHECK(path->pose_at(11.0).y_mm == Approx(1000).margin(1e-6));
   CHECK(path->speed_at(11.2) == 0.0);
   const auto end = path->pose_at(1e6);
-  CHECK(end.x == Approx(1219.2));
-  CHECK(end.y == Approx(1000));
+  CHECK(end.x_mm == Approx(1219.2));
+  CHECK(end.y_mm == Approx(1000));
 
   World w;
   LandmarkSpec l;
@@ -151,16 +154,16 @@ TEST_CASE("sim: a robot carries its landmark at (-220.8, 0) and stops to turn at
   l.carrier = Carrier{*path, kRobotMountMm, 0.0};
   REQUIRE(w.add_landmark(l).ok());
   // Facing +y at the start, the landmark sits 220.8 mm behind the robot.
-  CHECK(w.landmark_position("L1")->y == Approx(-220.8));
+  CHECK(w.landmark_position("L1")->y() == Approx(-220.8));
   w.advance(std::chrono::seconds{5});
   CHECK(w.time_s() == Approx(5.0));
-  CHECK(w.landmark_position("L1")->y == Approx(path->pose_at(5).y - 220.8));
+  CHECK(w.landmark_position("L1")->y() == Approx(path->pose_at(5).y_mm - 220.8));
   // Seen from a unit's own clock 2 s ahead (Harness::in_unit_time), the robot is further on;
   // without it, the world clock again.
   swarmloc::hal::ManualClock unit_clock(w.clock().now() + std::chrono::seconds{2});
   w.set_view_clock(&unit_clock);
   CHECK(w.time_s() == Approx(7.0));
-  CHECK(w.landmark_position("L1")->y == Approx(path->pose_at(7).y - 220.8));
+  CHECK(w.landmark_position("L1")->y() == Approx(path->pose_at(7).y_mm - 220.8));
   w.set_view_clock(nullptr);
   CHECK(w.time_s() == Approx(5.0));
 }

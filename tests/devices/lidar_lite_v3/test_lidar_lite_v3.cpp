@@ -33,7 +33,7 @@ struct Rig {
   LidarLiteV3Sim sim{clock, 0xbeef, 7};
   Rig() {
     sim.follow_power_line(power);
-    sim.set_unit_model(UnitModel{0.1, 0.0, {{0.0, 0.0}}});  // noiseless unless a case says so
+    sim.set_unit_model(UnitModel{0.1, 0.0, hal::InterpolatedTable(0.0)});  // noiseless unless a case says so
     bus.attach(sim);
   }
   std::vector<std::string> log() const { return bus.log_strings(); }
@@ -574,7 +574,8 @@ TEST_CASE("lidar: while powered off or starting up the unit NACKs") {
 
 TEST_CASE("lidar: simulated noise follows the unit model (k, b, sigma)") {
   Rig r;
-  r.sim.set_unit_model(UnitModel::thesis_sensor1());
+  // Sensor 1's line (§3.4.2.1) with a σ table the twin interpolates: 2.052 cm at 3052 mm.
+  r.sim.set_unit_model(UnitModel{0.1007, 2.6578, *hal::InterpolatedTable::create({{2000.0, 1.0}, {4000.0, 3.0}})});
   r.sim.set_true_range_mm(3052.0);
   LidarLiteV3 dev(r.bus, r.clock);
   std::vector<double> v;
@@ -588,7 +589,7 @@ TEST_CASE("lidar: simulated noise follows the unit model (k, b, sigma)") {
   for (double x : v) ss += (x - mean) * (x - mean);
   const double sd = std::sqrt(ss / (v.size() - 1));
   CHECK(mean == Approx(0.1007 * 3052.0 + 2.6578).margin(0.4));
-  CHECK(sd == Approx(2.1).margin(0.35));
+  CHECK(sd == Approx(2.052).margin(0.35));
 }
 
 TEST_CASE("lidar: velocity and signal strength registers are read") {

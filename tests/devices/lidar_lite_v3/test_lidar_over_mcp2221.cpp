@@ -18,7 +18,7 @@ TEST_CASE("lidar over mcp2221: measurements, address change and recovery work th
   hal::mock::MockGpioLine power(clock, "POWER_EN");
   lidar::sim::LidarLiteV3Sim sim(clock, 0xabcd, 3);
   sim.follow_power_line(power);
-  sim.set_unit_model(lidar::sim::UnitModel{0.1, 0.0, {{0.0, 0.0}}});
+  sim.set_unit_model(lidar::sim::UnitModel{0.1, 0.0, hal::InterpolatedTable(0.0)});
   downstream.attach(sim);
   hal::mock::Mcp2221Emulator emu(downstream);
   hal::Mcp2221I2c bus(emu.make_device(), clock, "emulated");

@@ -32,12 +32,7 @@ struct AngularSigmaModel {
                                                       double distance_mm) const;
   [[nodiscard]] hal::Status validate() const;
 
-  // Defaults for the two thesis units. Fig. 3.20's values are only plotted, so these tables
-  // follow what the text states about it: beyond 500 mm no clear trend but a slight rise,
-  // "mostly within 0.002 rad", highest "about 0.003 rad", larger below the 500 mm minimum
-  // range. They are approximations, not thesis data; characterize a real unit instead.
-  static AngularSigmaModel thesis_sensor1();
-  static AngularSigmaModel thesis_sensor2();
+  // The thesis units' tables are data: thesis_characterization() (sensor_characterization.hpp).
 };
 
 // One characterization position: the true distance and the bearings read there.

@@ -8,13 +8,13 @@
 #include <span>
 #include <string>
 
+#include "swarmloc/geometry/thesis_constants.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/sensors/interpolated_table.hpp"
 
 namespace swarmloc::sensors {
 
-// Radius of the cylindrical landmark (diameter 106 mm, thesis §3.2.2).
-inline constexpr double kLandmarkRadiusMm = 53.0;
+using geometry::kLandmarkRadiusMm;
 
 struct RangeEstimate {
   std::size_t n = 0;          // readings used
@@ -43,10 +43,7 @@ struct LidarModel {
 
   [[nodiscard]] hal::Status validate() const;
 
-  // The thesis units (f1 = 0.1007x + 2.6578, f2 = 0.1004x − 1.1067). Their σ tables follow
-  // the shape described for Fig. 3.16; the values are approximations, not thesis data.
-  static LidarModel thesis_sensor1();
-  static LidarModel thesis_sensor2();
+  // The thesis units' models are data: thesis_characterization() (sensor_characterization.hpp).
 };
 
 // YAML: {unit, k, b, landmark_radius_mm, sigma_cm: [[mm, cm], ...]}.

@@ -13,25 +13,22 @@
 #include <vector>
 
 #include "swarmloc/hal/clock.hpp"
+#include "swarmloc/hal/interpolated_table.hpp"
 #include "swarmloc/hal/mock/mock_gpio.hpp"
 #include "swarmloc/hal/mock/mock_i2c.hpp"
 
 namespace swarmloc::lidar::sim {
 
-// The per-unit measurement model of thesis §3.4.2.1.
+// The per-unit measurement model of thesis §3.4.2.1, as plain data its owner fills in (the
+// simulator harness and `swarmloc lidar --sim` take it from the unit's characterization file):
+// the twin owns no unit's physics.
 struct UnitModel {
   double k = 0.1;  // cm per mm
   double b = 0.0;  // cm
-  // (true distance mm, σ cm), increasing distance; linearly interpolated, clamped at the ends.
-  std::vector<std::pair<double, double>> sigma_cm{{0.0, 0.0}};
+  // σ [cm] by true distance [mm]; linearly interpolated, held at the ends.
+  hal::InterpolatedTable sigma_cm{0.0};
 
-  // Sensor 1 and Sensor 2 of the thesis: f1 = 0.1007x + 2.6578, f2 = 0.1004x − 1.1067. The σ
-  // tables follow the shape described for Fig. 3.16 (large below 0.5 m, minimum near 1 m,
-  // rising with distance, local maxima near 4.06, 6.20 and 8.63 m; ≈2.5 cm below 5 m per the
-  // manual); the values are read off that description, not the thesis data.
-  static UnitModel thesis_sensor1();
-  static UnitModel thesis_sensor2();
-  [[nodiscard]] double sigma_at(double true_mm) const;
+  [[nodiscard]] double sigma_at(double true_mm) const { return sigma_cm.at(true_mm); }
 };
 
 enum class FaultKind : std::uint8_t {
@@ -66,7 +63,6 @@ class LidarLiteV3Sim final : public hal::mock::RegisterFileTarget {
   // --- test face ---
   void set_true_range_mm(double mm);
   void set_unit_model(UnitModel model);
-  void set_unit_model(double k, double b, std::vector<std::pair<double, double>> sigma_cm);
   // Probability that an acquisition is a weak return (reads 1 cm, STATUS invalid-signal).
   void set_weak_return_probability(double p);
   void inject(Fault fault);

@@ -1,19 +1,18 @@
-#include "swarmloc/sensors/interpolated_table.hpp"
+#include "swarmloc/hal/interpolated_table.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace swarmloc::sensors {
+namespace swarmloc::hal {
 
-hal::Result<InterpolatedTable> InterpolatedTable::create(std::vector<Point> points, std::string_view what) {
-  using hal::ErrorKind;
-  if (points.empty()) return hal::make_error(ErrorKind::invalid_argument, std::string(what) + ": no points");
+Result<InterpolatedTable> InterpolatedTable::create(std::vector<Point> points, std::string_view what) {
+  if (points.empty()) return make_error(ErrorKind::invalid_argument, std::string(what) + ": no points");
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (!std::isfinite(points[i].x) || !std::isfinite(points[i].y))
-      return hal::make_error(ErrorKind::invalid_argument,
+      return make_error(ErrorKind::invalid_argument,
                              std::string(what) + ": point " + std::to_string(i) + " is not finite");
     if (i > 0 && !(points[i].x > points[i - 1].x))
-      return hal::make_error(ErrorKind::invalid_argument,
+      return make_error(ErrorKind::invalid_argument,
                              std::string(what) + ": x must increase strictly (point " + std::to_string(i) +
                                  " at " + std::to_string(points[i].x) + " follows " +
                                  std::to_string(points[i - 1].x) + ")");
@@ -30,4 +29,4 @@ double InterpolatedTable::at(double x) const {
   return lo->y + f * (hi->y - lo->y);
 }
 
-}  // namespace swarmloc::sensors
+}  // namespace swarmloc::hal
