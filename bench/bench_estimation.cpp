@@ -5,6 +5,7 @@
 //   bench_estimation --write-problem /tmp/p.json && time swarmloc estimate --input /tmp/p.json --stats > /dev/null
 #include <benchmark/benchmark.h>
 
+#include <numbers>
 #include <cstring>
 #include <fstream>
 #include <iostream>
@@ -25,7 +26,7 @@ namespace {
 estimation::Problem grid_problem() {
   constexpr int kRows = 25, kCols = 40;
   std::mt19937 rng(42);
-  std::uniform_real_distribution<double> heading(-3.14159, 3.14159);
+  std::uniform_real_distribution<double> heading(-std::numbers::pi, std::numbers::pi);
   std::normal_distribution<double> n01(0.0, 1.0);
   std::vector<geometry::Pose2> truth;
   estimation::Problem p;

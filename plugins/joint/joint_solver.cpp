@@ -10,16 +10,15 @@
 #include <vector>
 
 #include "selected_inverse.hpp"
+#include "swarmloc/geometry/angle.hpp"
 
 namespace swarmloc::joint {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kTwoPi = 2.0 * kPi;
-
+using geometry::kPi;
 // Angles live in [-π, π) (thesis §4.3, after eq. 4.52); residuals are wrapped so that a bearing
 // of +3.14 against a prediction of -3.14 is a small error, not 2π.
-double wrap_angle(double a) { return a - kTwoPi * std::floor((a + kPi) / kTwoPi); }
+using geometry::wrap_angle;
 
 std::string describe_unit(const swl_problem& p, std::uint32_t i) {
   std::string s = "unit " + std::to_string(i);

@@ -9,13 +9,14 @@
 #include <unordered_set>
 #include <utility>
 
+#include "swarmloc/geometry/angle.hpp"
+
 namespace swarmloc::tracker {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
+using geometry::kPi;
 // Angles live in [-π, π) (thesis §4.3); innovations are wrapped.
-double wrap_angle(double a) { return a - 2.0 * kPi * std::floor((a + kPi) / (2.0 * kPi)); }
+using geometry::wrap_angle;
 
 // State layout within a track.
 constexpr int kX = 0;

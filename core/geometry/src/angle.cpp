@@ -7,17 +7,6 @@
 
 namespace swarmloc::geometry {
 
-double wrap_angle(double theta_rad) noexcept {
-  if (!std::isfinite(theta_rad)) return theta_rad;
-  // Floored modulo: fmod keeps the sign of the dividend, so shift negatives by one period.
-  double r = std::fmod(theta_rad + kPi, kTwoPi);
-  if (r < 0.0) r += kTwoPi;
-  r -= kPi;
-  // fmod can return exactly 2π − ε rounding to π after the shift; keep the half-open range.
-  if (r >= kPi) r -= kTwoPi;
-  return r;
-}
-
 AngleGaussian fuse_angles(std::span<const AngleGaussian> estimates) {
   assert(!estimates.empty());
   // The reference is the most certain estimate, so the wrapped residuals are small.

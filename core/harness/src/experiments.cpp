@@ -28,7 +28,7 @@ struct Part {
   std::vector<sim::MeasurementRecord> measurements;
   std::vector<sim::UnitMarker> markers;
   std::vector<sim::InterCalibrationRow> rows;
-  std::map<std::string, std::vector<sim::Vec2>> paths;
+  std::map<std::string, std::vector<Eigen::Vector2d>> paths;
   std::map<std::string, double> numbers;  // per-part metrics, merged by key
   RunSummary summary;
   std::optional<hal::Error> error;
@@ -77,8 +77,8 @@ sim::MeasurementRecord record_of(const sim::World& world, const std::string& tri
   const auto p = world.unit_pose(m.header.unit);
   const auto q = world.landmark_position(m.target);
   if (p && q) {
-    r.true_rho = sim::distance(p->position(), *q);
-    r.true_theta = sim::wrap_angle(sim::bearing(p->position(), *q) - p->phi);
+    r.true_rho = geometry::distance(p->position(), *q);
+    r.true_theta = geometry::wrap_angle(geometry::bearing(p->position(), *q) - p->phi_rad);
   }
   return r;
 }
@@ -103,7 +103,7 @@ std::optional<estimation::UnitEstimate> unit_estimate(const estimation::Problem&
 }
 
 sim::EstimateRecord estimate_record(std::string trial, std::string group, std::string estimator, std::string target,
-                                    double t, sim::Vec2 truth, const geometry::Gaussian2& g, double range) {
+                                    double t, Eigen::Vector2d truth, const geometry::Gaussian2& g, double range) {
   sim::EstimateRecord r;
   r.trial = std::move(trial);
   r.group = std::move(group);
@@ -193,7 +193,7 @@ Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptio
   const int step = std::max(1, o.subsample);
   for (int iy = 0; iy < e.ny; iy += step) {
     for (int ix = 0; ix < e.nx; ix += step) {
-      const sim::Vec2 pos{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
+      const Eigen::Vector2d pos{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
       if (auto s = world.place_landmark(e.landmark, pos); !s) return part.error = s.error(), part;
       got.clear();
       // The landmark moved: the base's window holds the previous position's readings, which
@@ -215,10 +215,10 @@ Part stationary_trial(const sim::Scenario& sc, std::size_t trial, const RunOptio
       if (!r) return part.error = r.error(), part;
       const std::string group = fmt::format("x{:02d}y{:02d}", ix, iy);
       double mean_range = 0;
-      for (const auto& u : plans) mean_range += sim::distance(world.unit_pose(u.id)->position(), pos) / plans.size();
+      for (const auto& u : plans) mean_range += geometry::distance(world.unit_pose(u.id)->position(), pos) / plans.size();
       // Individual estimates (eq. 4.18/4.35): one per measurement of one unit.
       for (const auto& u : plans) {
-        const double range = sim::distance(world.unit_pose(u.id)->position(), pos);
+        const double range = geometry::distance(world.unit_pose(u.id)->position(), pos);
         for (const auto& m : got[u.id]) {
           const std::vector<Measurement> one{m};
           auto problem = harness.base().problem_of(one);
@@ -278,13 +278,13 @@ Part intercal_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions
       [&] { return static_cast<int>(std::min(got[e.known].size(), got[e.unknown].size())) >= k; }, 600s);
   if (!r) return part.error = r.error(), part;
   const auto truth = *world.unit_pose(e.unknown);
-  const double dist = sim::distance(truth.position(), world.unit_pose(e.known)->position());
+  const double dist = geometry::distance(truth.position(), world.unit_pose(e.known)->position());
   const std::size_t n_pairs = std::min(got[e.known].size(), got[e.unknown].size());
   std::vector<int> counts = e.measurement_counts.empty() ? std::vector<int>{k} : e.measurement_counts;
   for (int n : counts) {
     n = std::min(n, static_cast<int>(n_pairs));
     if (n <= 0) continue;
-    std::vector<sim::Pose2> poses;
+    std::vector<geometry::Pose2> poses;
     for (std::size_t c = 0; (c + 1) * static_cast<std::size_t>(n) <= n_pairs; ++c) {
       std::vector<Measurement> ms;
       for (std::size_t i = c * n; i < (c + 1) * n; ++i) {
@@ -299,14 +299,14 @@ Part intercal_trial(const sim::Scenario& sc, std::size_t trial, const RunOptions
       poses.push_back({u->pose.mean.x_mm, u->pose.mean.y_mm, u->pose.mean.phi_rad});
       auto rec = estimate_record(trial_name, fmt::format("N={}", n), std::string(harness.base().estimator_name()),
                                  e.unknown, ms.back().header.t, truth.position(), u->pose.position(), dist);
-      rec.truth_phi = truth.phi;
+      rec.truth_phi = truth.phi_rad;
       rec.estimate_phi = u->pose.mean.phi_rad;
       part.estimates.push_back(rec);
     }
     part.rows.push_back(sim::inter_calibration_row(fmt::format("{} N={}", trial_name, n), poses, truth, dist));
     if (n == std::min(k, static_cast<int>(n_pairs)) && !poses.empty()) {
-      part.numbers["position_error_mm"] = sim::distance(poses.front().position(), truth.position());
-      part.numbers["orientation_error_rad"] = std::abs(sim::wrap_angle(poses.front().phi - truth.phi));
+      part.numbers["position_error_mm"] = geometry::distance(poses.front().position(), truth.position());
+      part.numbers["orientation_error_rad"] = std::abs(geometry::wrap_angle(poses.front().phi_rad - truth.phi_rad));
     }
   }
   part.summary = summarize(harness, world);
@@ -343,7 +343,7 @@ Part tracking_speed(const sim::Scenario& sc, double speed, const RunOptions& o, 
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
   add_markers(world, trial_name, part);
   const double t0 = std::chrono::duration<double>(world.clock().now().time_since_epoch()).count() - world.time_s();
-  auto truth_at = [&](double t_abs) { return carrier.path.pose_at(t_abs - t0 - carrier.start_s).apply(carrier.mount_mm); };
+  auto truth_at = [&](double t_abs) { return carrier.path.pose_at(t_abs - t0 - carrier.start_s).to_world(carrier.mount_mm); };
   const auto bins = static_cast<std::size_t>(std::ceil(duration));
   std::map<std::string, std::vector<char>> tracked;
   std::vector<char> any(bins, 0);
@@ -358,14 +358,14 @@ Part tracking_speed(const sim::Scenario& sc, double speed, const RunOptions& o, 
       if (!sol) return;
       auto g = landmark_estimate(problem, *sol, e.landmark);
       if (!g) return;
-      const sim::Vec2 truth = truth_at(m.header.t);
-      const double range = sim::distance(world.unit_pose(m.header.unit)->position(), truth);
+      const Eigen::Vector2d truth = truth_at(m.header.t);
+      const double range = geometry::distance(world.unit_pose(m.header.unit)->position(), truth);
       const double t_rel = m.header.t - t0;
       const auto bin = static_cast<std::size_t>(std::max(0.0, t_rel));
       part.estimates.push_back(estimate_record(trial_name, fmt::format("t{:04d}", bin), m.header.unit, e.landmark,
                                                t_rel, truth, *g, range));
       // Tracked: the estimate is within 3 % of range (≥ 10 cm) of the robot's landmark.
-      const double err = std::hypot(g->mean.x() - truth.x, g->mean.y() - truth.y);
+      const double err = std::hypot(g->mean.x() - truth.x(), g->mean.y() - truth.y());
       if (bin < bins && err <= std::max(100.0, 0.03 * range)) {
         tracked[m.header.unit][bin] = 1;
         any[bin] = 1;
@@ -384,8 +384,8 @@ Part tracking_speed(const sim::Scenario& sc, double speed, const RunOptions& o, 
       },
       secs(duration + 1));
   if (!r) return part.error = r.error(), part;
-  std::vector<sim::Vec2> path;
-  for (double t = 0; t <= duration; t += 0.5) path.push_back(carrier.path.pose_at(t - carrier.start_s).apply(carrier.mount_mm));
+  std::vector<Eigen::Vector2d> path;
+  for (double t = 0; t <= duration; t += 0.5) path.push_back(carrier.path.pose_at(t - carrier.start_s).to_world(carrier.mount_mm));
   part.paths[trial_name] = std::move(path);
   const auto frac = [](const std::vector<char>& v) {
     return v.empty() ? 0.0 : static_cast<double>(std::count(v.begin(), v.end(), 1)) / v.size();
@@ -421,13 +421,13 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
     const auto p = world.unit_pose(u.id)->position();
     for (const auto& v : world.units())
       if (v.id != u.id) {
-        const double d = sim::distance(p, world.unit_pose(v.id)->position());
+        const double d = geometry::distance(p, world.unit_pose(v.id)->position());
         if (d <= e.max_range_mm) near.push_back({d, v.id});
       }
     if (swarm) {
       near.clear();
       for (const auto& v : world.units())
-        if (v.id != u.id) near.push_back({sim::distance(p, world.unit_pose(v.id)->position()), v.id});
+        if (v.id != u.id) near.push_back({geometry::distance(p, world.unit_pose(v.id)->position()), v.id});
     }
     std::sort(near.begin(), near.end());
     UnitPlan plan{u.id, {}, k, true};
@@ -469,11 +469,11 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
       const auto truth = *world.unit_pose(spec.id);
       double nearest = 1e18;
       for (const auto& a : world.units())
-        if (a.id != spec.id) nearest = std::min(nearest, sim::distance(truth.position(), world.unit_pose(a.id)->position()));
+        if (a.id != spec.id) nearest = std::min(nearest, geometry::distance(truth.position(), world.unit_pose(a.id)->position()));
       auto rec = estimate_record(trial_name, swarm ? fmt::format("t{:04.0f}", t) : spec.id, std::string(harness.base().estimator_name()),
                                  spec.id, t, truth.position(), u->pose.position(), nearest);
       if (u->resolution == estimation::Resolution::full_pose) {
-        rec.truth_phi = truth.phi;
+        rec.truth_phi = truth.phi_rad;
         rec.estimate_phi = u->pose.mean.phi_rad;
       }
       part.estimates.push_back(rec);
@@ -507,8 +507,8 @@ Part network_run(const sim::Scenario& sc, const RunOptions& o, std::uint64_t see
   if (!swarm) {
     record_solution(world.time_s());
     for (const auto& rec : part.estimates) {
-      part.numbers["position_error_mm." + rec.target] = std::hypot(rec.estimate.x - rec.truth.x, rec.estimate.y - rec.truth.y);
-      if (rec.estimate_phi) part.numbers["orientation_error_rad." + rec.target] = std::abs(sim::wrap_angle(*rec.estimate_phi - *rec.truth_phi));
+      part.numbers["position_error_mm." + rec.target] = std::hypot(rec.estimate.x() - rec.truth.x(), rec.estimate.y() - rec.truth.y());
+      if (rec.estimate_phi) part.numbers["orientation_error_rad." + rec.target] = std::abs(geometry::wrap_angle(*rec.estimate_phi - *rec.truth_phi));
     }
     std::size_t unresolved = 0;
     for (const auto& spec : world.units())
@@ -683,7 +683,7 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
       double se = 0;
       std::size_t n = 0;
       for (const auto& r : report.estimates()) {
-        se += std::pow(r.estimate.x - r.truth.x, 2) + std::pow(r.estimate.y - r.truth.y, 2);
+        se += std::pow(r.estimate.x() - r.truth.x(), 2) + std::pow(r.estimate.y() - r.truth.y(), 2);
         ++n;
       }
       if (n) report.set_metric("position_rmse_mm", std::sqrt(se / n));
@@ -697,7 +697,7 @@ hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& 
         std::size_t within = 0;
         for (const auto& r : report.estimates()) {
           instants.insert(r.group);
-          errors.push_back(std::hypot(r.estimate.x - r.truth.x, r.estimate.y - r.truth.y));
+          errors.push_back(std::hypot(r.estimate.x() - r.truth.x(), r.estimate.y() - r.truth.y()));
           if (errors.back() <= 0.01 * r.range_mm) ++within;
         }
         const std::size_t scored = instants.size() * unknown;

@@ -103,7 +103,7 @@ hal::Status World::render(std::string_view id, double head_angle_rad, std::span<
   for (std::uint32_t v = 0; v < H; ++v)
     std::memcpy(buffer.data() + static_cast<std::size_t>(v) * stride, (v < cy ? wall_row : floor_row).data(), W * bpp);
 
-  const double a = pose->phi + head_angle_rad;
+  const double a = pose->phi_rad + head_angle_rad;
   const double ca = std::cos(a), sa = std::sin(a);
 
   // Floor tile lines x = k·T and y = k·T. Row v (pixel centre) sees the floor at forward
@@ -112,7 +112,7 @@ hal::Status World::render(std::string_view id, double head_angle_rad, std::span<
   // A line covers a pixel by the grout width over the pixel's footprint across it, which
   // fades the far lines instead of aliasing them.
   const Bgr floor_bgr = hsv_to_bgr(room_.floor);
-  const double dir_fwd[2] = {ca, sa}, dir_left[2] = {-sa, ca}, cam[2] = {pose->x, pose->y};
+  const double dir_fwd[2] = {ca, sa}, dir_left[2] = {-sa, ca}, cam[2] = {pose->x_mm, pose->y_mm};
   for (std::uint32_t v = static_cast<std::uint32_t>(std::ceil(cy)); v < H; ++v) {
     const double dv = v + 0.5 - cy;
     if (dv <= 0) continue;
@@ -158,7 +158,7 @@ hal::Status World::render(std::string_view id, double head_angle_rad, std::span<
   };
   std::vector<Item> items;
   for (const auto& c : cylinders_except(id)) {
-    const double dx = c.c.x - pose->x, dy = c.c.y - pose->y;
+    const double dx = c.c.x() - pose->x_mm, dy = c.c.y() - pose->y_mm;
     const double fwd = ca * dx + sa * dy, left = -sa * dx + ca * dy;
     if (fwd > c.look->radius_mm + 50.0) items.push_back({fwd, left, c.look});
   }

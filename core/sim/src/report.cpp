@@ -10,6 +10,11 @@
 #include <set>
 
 namespace swarmloc::sim {
+
+using geometry::distance;
+using geometry::Pose2;
+using geometry::wrap_angle;
+
 namespace {
 
 using hal::ErrorKind;
@@ -79,7 +84,7 @@ std::string legend(const std::vector<std::pair<std::string, std::string>>& entri
 }
 
 // 2σ ellipse of a 2x2 covariance (eigen-decomposition in closed form).
-std::string ellipse(const Canvas& c, Vec2 centre, const std::array<double, 4>& cov, const char* colour) {
+std::string ellipse(const Canvas& c, Eigen::Vector2d centre, const std::array<double, 4>& cov, const char* colour) {
   const double a = cov[0], b = 0.5 * (cov[1] + cov[2]), d = cov[3];
   if (!(a >= 0 && d >= 0) || a + d <= 0) return "";
   const double tr = 0.5 * (a + d), disc = std::sqrt(std::max(0.0, 0.25 * (a - d) * (a - d) + b * b));
@@ -88,8 +93,8 @@ std::string ellipse(const Canvas& c, Vec2 centre, const std::array<double, 4>& c
   return fmt::format(
       "<ellipse cx=\"{:.1f}\" cy=\"{:.1f}\" rx=\"{:.2f}\" ry=\"{:.2f}\" transform=\"rotate({:.2f} {:.1f} {:.1f})\" "
       "fill=\"none\" stroke=\"{}\" stroke-opacity=\"0.6\"/>\n",
-      c.sx(centre.x), c.sy(centre.y), 2 * std::sqrt(l1) * c.scale(), 2 * std::sqrt(l2) * c.scale(), -angle,
-      c.sx(centre.x), c.sy(centre.y), colour);
+      c.sx(centre.x()), c.sy(centre.y()), 2 * std::sqrt(l1) * c.scale(), 2 * std::sqrt(l2) * c.scale(), -angle,
+      c.sx(centre.x()), c.sy(centre.y()), colour);
 }
 
 hal::Status write_file(const std::filesystem::path& p, const std::string& text, std::vector<std::filesystem::path>& out) {
@@ -147,22 +152,22 @@ InterCalibrationRow inter_calibration_row(const std::string& trial, const std::v
   if (est.empty()) return r;
   double su = 0, sv = 0, ss = 0, sc = 0, se2 = 0, sphi2 = 0;
   for (const auto& p : est) {
-    su += p.x;
-    sv += p.y;
-    ss += std::sin(p.phi);
-    sc += std::cos(p.phi);
+    su += p.x_mm;
+    sv += p.y_mm;
+    ss += std::sin(p.phi_rad);
+    sc += std::cos(p.phi_rad);
     se2 += std::pow(distance(p.position(), truth.position()), 2);
-    sphi2 += std::pow(wrap_angle(p.phi - truth.phi), 2);
+    sphi2 += std::pow(wrap_angle(p.phi_rad - truth.phi_rad), 2);
   }
   const double n = static_cast<double>(est.size());
   r.u_mean = su / n;
   r.v_mean = sv / n;
-  r.u_err = r.u_mean - truth.x;  // eq. 5.3 on the average
-  r.v_err = r.v_mean - truth.y;
+  r.u_err = r.u_mean - truth.x_mm;  // eq. 5.3 on the average
+  r.v_err = r.v_mean - truth.y_mm;
   r.phi_mean = std::atan2(ss, sc);  // circular mean: never average angles across ±π
-  r.phi_err = wrap_angle(r.phi_mean - truth.phi);
+  r.phi_err = wrap_angle(r.phi_mean - truth.phi_rad);
   double var = 0;
-  for (const auto& p : est) var += std::pow(wrap_angle(p.phi - r.phi_mean), 2);
+  for (const auto& p : est) var += std::pow(wrap_angle(p.phi_rad - r.phi_mean), 2);
   r.phi_sigma = est.size() > 1 ? std::sqrt(var / (n - 1)) : 0.0;
   r.position_rmse_mm = std::sqrt(se2 / n);  // eq. 5.4
   r.phi_rmse = std::sqrt(sphi2 / n);
@@ -204,7 +209,7 @@ hal::Result<std::vector<std::filesystem::path>> Report::write(const std::filesys
   for (const auto& e : estimates_)
     csv += fmt::format("{},{},{},{},{:.4f},{:.2f},{:.2f},{:.2f},{:.2f},{},{},{:.4g},{:.4g},{:.4g},{:.1f},{:.2f}\n",
                        csv_escape(e.trial), csv_escape(e.group), csv_escape(e.estimator), csv_escape(e.target), e.t,
-                       e.truth.x, e.truth.y, e.estimate.x, e.estimate.y,
+                       e.truth.x(), e.truth.y(), e.estimate.x(), e.estimate.y(),
                        e.truth_phi ? fmt::format("{:.5f}", *e.truth_phi) : "",
                        e.estimate_phi ? fmt::format("{:.5f}", *e.estimate_phi) : "", e.cov[0], e.cov[1], e.cov[3],
                        e.range_mm, distance(e.estimate, e.truth));
@@ -231,8 +236,8 @@ hal::Result<std::vector<std::filesystem::path>> Report::write(const std::filesys
   for (const auto& trial : trials) {
     // Estimates vs truth, equal axis scale, tile grid, unit markers, 2σ ellipses.
     double x0 = std::numeric_limits<double>::max(), x1 = -x0, y0 = x0, y1 = -x0;
-    auto grow = [&](Vec2 p) {
-      x0 = std::min(x0, p.x); x1 = std::max(x1, p.x); y0 = std::min(y0, p.y); y1 = std::max(y1, p.y);
+    auto grow = [&](Eigen::Vector2d p) {
+      x0 = std::min(x0, p.x()); x1 = std::max(x1, p.x()); y0 = std::min(y0, p.y()); y1 = std::max(y1, p.y());
     };
     for (const auto& e : estimates_)
       if (e.trial == trial) { grow(e.truth); grow(e.estimate); }
@@ -246,31 +251,31 @@ hal::Result<std::vector<std::filesystem::path>> Report::write(const std::filesys
     svg += axes(c, "x (mm)", "y (mm)", 304.8 * std::max(1.0, std::round(span / 304.8 / 16)));
     if (paths_.count(trial)) {
       std::string pts;
-      for (auto p : paths_.at(trial)) pts += fmt::format("{:.1f},{:.1f} ", c.sx(p.x), c.sy(p.y));
+      for (auto p : paths_.at(trial)) pts += fmt::format("{:.1f},{:.1f} ", c.sx(p.x()), c.sy(p.y()));
       svg += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"black\" stroke-width=\"1.5\"/>\n", pts);
     }
     for (const auto& e : estimates_) {
       if (e.trial != trial) continue;
       const char* col = est_colour(e.estimator);
-      svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" fill=\"{}\"/>\n", c.sx(e.estimate.x), c.sy(e.estimate.y), col);
+      svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" fill=\"{}\"/>\n", c.sx(e.estimate.x()), c.sy(e.estimate.y()), col);
       svg += ellipse(c, e.estimate, e.cov, col);
       if (distance(e.estimate, e.truth) > 304.8)  // outliers joined to their truth, as in Figs. 5.3–5.6
         svg += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-dasharray=\"4 3\"/>\n",
-                           c.sx(e.estimate.x), c.sy(e.estimate.y), c.sx(e.truth.x), c.sy(e.truth.y), col);
+                           c.sx(e.estimate.x()), c.sy(e.estimate.y()), c.sx(e.truth.x()), c.sy(e.truth.y()), col);
     }
     std::set<std::pair<double, double>> truths;
     for (const auto& e : estimates_)
-      if (e.trial == trial && !paths_.count(trial)) truths.insert({e.truth.x, e.truth.y});
+      if (e.trial == trial && !paths_.count(trial)) truths.insert({e.truth.x(), e.truth.y()});
     for (const auto& [tx, ty] : truths)
       svg += fmt::format("<path d=\"M{0:.1f} {1:.1f}h8M{2:.1f} {3:.1f}v8\" stroke=\"black\"/>\n", c.sx(tx) - 4, c.sy(ty),
                          c.sx(tx), c.sy(ty) - 4);
     for (const auto& u : markers_) {
       if (u.trial != trial) continue;
-      const double px = c.sx(u.pose.x), py = c.sy(u.pose.y), L = 18;
+      const double px = c.sx(u.pose.x_mm), py = c.sy(u.pose.y_mm), L = 18;
       svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"6\" fill=\"{}\" stroke=\"black\"/>"
                          "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"black\" stroke-width=\"2\"/>"
                          "<text x=\"{:.1f}\" y=\"{:.1f}\">{}</text>\n",
-                         px, py, u.known ? "#444" : "white", px, py, px + L * std::cos(u.pose.phi), py - L * std::sin(u.pose.phi),
+                         px, py, u.known ? "#444" : "white", px, py, px + L * std::cos(u.pose.phi_rad), py - L * std::sin(u.pose.phi_rad),
                          px + 8, py - 8, u.id);
     }
     svg += legend(keyed, c) + "</svg>\n";

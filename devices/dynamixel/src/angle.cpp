@@ -5,21 +5,12 @@
 namespace swarmloc::dxl {
 
 namespace {
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 std::int64_t floor_mod(std::int64_t a, std::int64_t m) {
   const std::int64_t r = a % m;
   return r < 0 ? r + m : r;
 }
 }  // namespace
-
-double wrap_angle(double rad) noexcept {
-  double w = std::fmod(rad + std::numbers::pi, kTwoPi);
-  if (w < 0) w += kTwoPi;
-  w -= std::numbers::pi;
-  // fmod rounding can land exactly on +pi; the interval is half-open.
-  return w >= std::numbers::pi ? -std::numbers::pi : w;
-}
 
 double angle_difference(double a, double b) noexcept { return wrap_angle(a - b); }
 

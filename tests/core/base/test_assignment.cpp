@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <numbers>
 #include <algorithm>
 #include <cmath>
 
@@ -176,7 +177,7 @@ TEST_CASE("the base's assignment rides on the schedule: slots name the targets, 
     m.header = {"A2", 1, i, 1.0 + 0.1 * static_cast<double>(i)};
     m.target = "U1";
     m.rho = 1000;
-    m.theta = -3.14159;
+    m.theta = -std::numbers::pi;
     m.sigma_rho = 20;
     m.sigma_theta = 0.002;
     REQUIRE(a2_ep->publish(m).ok());

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <numbers>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -193,7 +194,7 @@ TEST_CASE("the base counts every measurement once, drops duplicates and publishe
   REQUIRE_FALSE(poses.empty());
   CHECK(poses.back().x == Approx(2000).margin(5));
   CHECK(poses.back().y == Approx(0).margin(5));
-  CHECK(std::abs(std::remainder(poses.back().phi - 3.14159265358979, 2 * 3.14159265358979)) < 0.01);
+  CHECK(std::abs(std::remainder(poses.back().phi - std::numbers::pi, 2 * std::numbers::pi)) < 0.01);
   CHECK(poses.back().has_orientation);
   REQUIRE_FALSE(schedules.empty());
   // S1 and S2 face each other: S2's slots never overlap S1's group and leave guards.
@@ -258,7 +259,7 @@ base::HintNode node(double x, double y, double phi, bool heading, double var_xy 
 }  // namespace
 
 TEST_CASE("pointing hint: the bearing is the target's direction in the unit's body frame") {
-  constexpr double pi = 3.14159265358979323846;
+  constexpr double pi = std::numbers::pi;
   // Unit at the origin facing +y; a target at (1000, 0) is to its right: -pi/2.
   auto h = base::pointing_hint(node(0, 0, pi / 2, true), node(1000, 0, 0, false), 150);
   REQUIRE(h);
@@ -275,7 +276,7 @@ TEST_CASE("pointing hint: the bearing is the target's direction in the unit's bo
 }
 
 TEST_CASE("pointing hint: sigma from the positions across the line of sight, the heading and the age") {
-  constexpr double pi = 3.14159265358979323846;
+  constexpr double pi = std::numbers::pi;
   // Target 100 mm (1σ) uncertain at 1000 mm: 0.1 rad. Only the across component counts:
   // the same uncertainty along the line of sight alone changes nothing.
   auto h = base::pointing_hint(node(0, 0, 0, true), node(1000, 0, 0, false, 100 * 100), 0);
@@ -303,7 +304,7 @@ TEST_CASE("pointing hint: left out without the unit's heading, at zero distance,
 }
 
 TEST_CASE("the base attaches a pointing hint to each assigned slot whose geometry it knows") {
-  constexpr double pi = 3.14159265358979323846;
+  constexpr double pi = std::numbers::pi;
   hal::ManualClock clock;
   auto bus = transport::InProcessBus::create();
   auto ep = bus->connect("base");

@@ -2,6 +2,8 @@
 // and a failed interpolation says why instead of returning a sentinel number.
 #include <catch2/catch.hpp>
 
+#include <numbers>
+
 #include "swarmloc/control/measurement_buffer.hpp"
 
 using namespace swarmloc::control;
@@ -60,13 +62,13 @@ TEST_CASE("angles interpolate the short way round the circle") {
   REQUIRE(steps.push(ms(1010), 6.0).ok());  // crossed 4095 -> 0: +12 steps, not -4084
   CHECK(steps.at(ms(1005)).value() == Approx(0.0).margin(1e-9));
   CHECK(steps.at(ms(1002)).value() == Approx(4092.4));
-  MeasurementBuffer rad(BufferConfig{2s, 100ms, 0ns, 2 * 3.141592653589793});
+  MeasurementBuffer rad(BufferConfig{2s, 100ms, 0ns, 2 * std::numbers::pi});
   REQUIRE(rad.push(ms(1000), 3.1).ok());
   REQUIRE(rad.push(ms(1010), -3.1).ok());  // stored wrapped as 3.183
   const double mid = rad.at(ms(1005)).value();
-  CHECK(mid == Approx(3.141592653589793).margin(1e-9));
+  CHECK(mid == Approx(std::numbers::pi).margin(1e-9));
   // rate is unwrapped too: +0.083 rad in 10 ms
-  CHECK(rad.rate_at(ms(1010), 10ms).value() == Approx((2 * 3.141592653589793 - 6.2) / 0.01));
+  CHECK(rad.rate_at(ms(1010), 10ms).value() == Approx((2 * std::numbers::pi - 6.2) / 0.01));
 }
 
 TEST_CASE("samples flagged invalid make the lookup invalid, not interpolated") {

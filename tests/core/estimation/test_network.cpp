@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 
+#include <numbers>
 #include <cmath>
 #include <random>
 
@@ -140,7 +141,7 @@ TEST_CASE("landmarks are placed from every posed unit that measured them") {
 TEST_CASE("a noise-free random network recovers the truth exactly") {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> pos(0.0, 20000.0);
-  std::uniform_real_distribution<double> ang(-3.14159, 3.14159);
+  std::uniform_real_distribution<double> ang(-std::numbers::pi, std::numbers::pi);
   World w;
   const int n = 60;
   for (int i = 0; i < n; ++i) w.add_unit("U" + std::to_string(i), {pos(rng), pos(rng), ang(rng)}, i < 3);

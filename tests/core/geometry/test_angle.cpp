@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <numbers>
 
 #include "swarmloc/geometry/angle.hpp"
 #include "swarmloc/geometry/pose2.hpp"
@@ -76,4 +77,20 @@ TEST_CASE("polar_to_world and world_to_polar are inverse by eq. 4.11 and 3.7") {
   // β = φ + θ = 4.4 rad, beyond π: the bearing back is wrapped.
   const RangeBearing r2{10.0, 3.0};
   CHECK(world_to_polar(s, polar_to_world(s, r2)).theta_rad == Approx(3.0));
+}
+
+TEST_CASE("geometry re-exports the one wrap_angle and pi of the HAL") {
+  CHECK(&wrap_angle == &swarmloc::hal::wrap_angle);
+  CHECK(kPi == std::numbers::pi);
+  CHECK(std::isnan(wrap_angle(std::nan(""))));
+}
+
+TEST_CASE("a pose maps points of its frame into the world, distance and bearing between points") {
+  const Pose2 robot{1000.0, 500.0, kPi / 2};  // facing +y
+  const Eigen::Vector2d mount = robot.to_world({-220.8, 0.0});  // the landmark behind it
+  CHECK(mount.x() == Approx(1000.0).margin(1e-9));
+  CHECK(mount.y() == Approx(500.0 - 220.8));
+  CHECK(distance(robot.position(), mount) == Approx(220.8));
+  CHECK(bearing(robot.position(), mount) == Approx(-kPi / 2));
+  CHECK(bearing({0.0, 0.0}, {-1.0, 0.0}) == Approx(kPi));  // not wrapped
 }

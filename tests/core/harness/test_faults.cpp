@@ -52,8 +52,8 @@ sim::FaultSpec fault(double at, sim::FaultType type) {
 
 struct Truth {  // the world from a clock time on
   double from_s;
-  sim::Pose2 unit;
-  sim::Vec2 landmark;
+  geometry::Pose2 unit;
+  Eigen::Vector2d landmark = Eigen::Vector2d::Zero();
 };
 
 struct Rig {
@@ -79,13 +79,13 @@ struct Rig {
     if (!r) FAIL(r.error().message);
   }
   // The world changes now: what was true before is no longer.
-  void move_landmark(sim::Vec2 to) {
+  void move_landmark(Eigen::Vector2d to) {
     REQUIRE(world.place_landmark("L1", to).ok());
     truth.push_back({clock_s(), truth.back().unit, to});
   }
   void turn_unit(double dphi) {
     auto p = truth.back().unit;
-    p.phi += dphi;
+    p.phi_rad += dphi;
     REQUIRE(world.set_unit_pose("S1", p).ok());
     truth.push_back({clock_s(), p, truth.back().landmark});
   }
@@ -118,8 +118,8 @@ struct Rig {
       CHECK(m.header.t > last_t);
       last_t = m.header.t;
       const Truth& w = truth_at(m.header.t);
-      const double rho = sim::distance(w.unit.position(), w.landmark);
-      const double theta = sim::wrap_angle(sim::bearing(w.unit.position(), w.landmark) - w.unit.phi);
+      const double rho = geometry::distance(w.unit.position(), w.landmark);
+      const double theta = geometry::wrap_angle(geometry::bearing(w.unit.position(), w.landmark) - w.unit.phi_rad);
       CHECK(m.rho == Approx(rho).margin(4 * m.sigma_rho + 20));
       CHECK(m.theta == Approx(theta).margin(0.012));
     }

@@ -85,7 +85,7 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   REQUIRE(m.contains("position_rmse_mm"));
   CHECK(m["estimates"].get<double>() >= 3);
   double best = 1e18;
-  for (const auto& r : report.estimates()) best = std::min(best, std::hypot(r.estimate.x - r.truth.x, r.estimate.y - r.truth.y));
+  for (const auto& r : report.estimates()) best = std::min(best, std::hypot(r.estimate.x() - r.truth.x(), r.estimate.y() - r.truth.y()));
   CHECK(best < 150.0);
   CHECK(m["position_rmse_mm"].get<double>() < 400.0);
   CHECK(m["plugin"] == "tracker");
@@ -104,7 +104,7 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   for (const auto& r : report.measurements()) {
     INFO(r.from << " -> " << r.to << " at " << r.t << ": rho " << r.rho << " (true " << r.true_rho << "), theta "
                 << r.theta << " (true " << r.true_theta << ")");
-    CHECK(std::abs(sim::wrap_angle(r.theta - r.true_theta)) < 0.05);
+    CHECK(std::abs(geometry::wrap_angle(r.theta - r.true_theta)) < 0.05);
     CHECK(r.rho - r.true_rho > -300.0);
     if (std::abs(r.rho - r.true_rho) > 150.0) ++long_reads;
   }

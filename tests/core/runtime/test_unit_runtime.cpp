@@ -134,10 +134,10 @@ TEST_CASE("measurements carry rho = f^-1(reading) + R and theta = encoder + pixe
   REQUIRE(rig.rt->activate().ok());
   rig.run_for(20s);
   REQUIRE(rig.got.size() >= 5);
-  const sim::Pose2 p = *rig.world.unit_pose("S1");
-  const sim::Vec2 l{3000, 600};
-  const double true_rho = sim::distance(p.position(), l);
-  const double true_theta = sim::wrap_angle(sim::bearing(p.position(), l) - p.phi);
+  const geometry::Pose2 p = *rig.world.unit_pose("S1");
+  const Eigen::Vector2d l{3000, 600};
+  const double true_rho = geometry::distance(p.position(), l);
+  const double true_theta = geometry::wrap_angle(geometry::bearing(p.position(), l) - p.phi_rad);
   std::uint64_t seq = rig.got.front().header.seq;
   for (const auto& m : rig.got) {
     CHECK(m.header.unit == "S1");

@@ -8,6 +8,7 @@
 #include "swarmloc/sim/report.hpp"
 
 using namespace swarmloc::sim;
+using swarmloc::geometry::Pose2;
 
 namespace {
 std::string slurp(const std::filesystem::path& p) {

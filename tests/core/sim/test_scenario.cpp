@@ -6,6 +6,10 @@
 #include "swarmloc/sim/scenario.hpp"
 
 using namespace swarmloc::sim;
+using swarmloc::geometry::bearing;
+using swarmloc::geometry::distance;
+using swarmloc::geometry::Pose2;
+using swarmloc::geometry::wrap_angle;
 
 namespace {
 const std::filesystem::path kDir = std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios";
@@ -32,13 +36,13 @@ TEST_CASE("scenario: thesis-5.1 carries the Table 5.1 poses and a 90-position gr
   auto s = find_scenario("thesis-5.1", {kDir});
   REQUIRE(s.ok());
   REQUIRE(s->trials.size() == 4);
-  CHECK(s->trials[3].poses.at("S2").y == Approx(2334.9));
-  CHECK(s->trials[0].approx_poses.at("S2").y == Approx(509.6));
+  CHECK(s->trials[3].poses.at("S2").y_mm == Approx(2334.9));
+  CHECK(s->trials[0].approx_poses.at("S2").y_mm == Approx(509.6));
   CHECK(s->experiment.kind == ExperimentKind::stationary_grid);
   CHECK(s->experiment.nx * s->experiment.ny == 90);
   auto w = s->build_world(1);
   REQUIRE(w.ok());
-  CHECK(w->unit_pose("S1")->phi == Approx(-0.0100));
+  CHECK(w->unit_pose("S1")->phi_rad == Approx(-0.0100));
   CHECK(w->unit("S1")->noise.servo_zero_step == 2037);
 }
 
@@ -56,8 +60,8 @@ TEST_CASE("scenario: thesis-5.3 reproduces the Table 5.3 ground-truth distances"
     REQUIRE(w.ok());
     const Pose2 s1 = *w->unit_pose("S1"), s2 = *w->unit_pose("S2");
     CHECK(distance(s1.position(), s2.position()) == Approx(expected[t]).margin(0.2));
-    if (t != 2) CHECK(wrap_angle(bearing(s1.position(), s2.position()) - s1.phi) == Approx(theta12[t]).margin(2e-3));
-    CHECK(wrap_angle(bearing(s2.position(), s1.position()) - s2.phi) == Approx(theta21[t]).margin(2e-3));
+    if (t != 2) CHECK(wrap_angle(bearing(s1.position(), s2.position()) - s1.phi_rad) == Approx(theta12[t]).margin(2e-3));
+    CHECK(wrap_angle(bearing(s2.position(), s1.position()) - s2.phi_rad) == Approx(theta21[t]).margin(2e-3));
   }
 }
 
@@ -69,7 +73,7 @@ TEST_CASE("scenario: thesis-5.2 puts the landmark on the zig-zag robot and honou
   REQUIRE(fast.ok());
   slow->advance(std::chrono::seconds{20});
   fast->advance(std::chrono::seconds{20});
-  const Vec2 start{914.4, -609.6 - 220.8};
+  const Eigen::Vector2d start{914.4, -609.6 - 220.8};
   CHECK(distance(*slow->landmark_position("L1"), start) < distance(*fast->landmark_position("L1"), start));
 }
 

@@ -12,26 +12,29 @@
 #include "swarmloc/sim/scenario.hpp"
 
 using namespace swarmloc::sim;
+using swarmloc::geometry::distance;
+using swarmloc::geometry::Pose2;
+using swarmloc::geometry::wrap_angle;
 
 namespace {
 
 struct Est {
-  Vec2 p;
+  Eigen::Vector2d p;
   double c[4];  // 2x2 covariance
 };
 
 Est polar(Pose2 s, const SyntheticMeasurement& m) {
-  const double a = s.phi + m.theta_rad, ca = std::cos(a), sa = std::sin(a);
+  const double a = s.phi_rad + m.theta_rad, ca = std::cos(a), sa = std::sin(a);
   const double j[4] = {ca, -m.rho_mm * sa, sa, m.rho_mm * ca};
   const double vr = m.sigma_rho_mm * m.sigma_rho_mm, vt = m.sigma_theta_rad * m.sigma_theta_rad;
-  Est e{{s.x + m.rho_mm * ca, s.y + m.rho_mm * sa}, {}};
+  Est e{{s.x_mm + m.rho_mm * ca, s.y_mm + m.rho_mm * sa}, {}};
   e.c[0] = j[0] * j[0] * vr + j[1] * j[1] * vt;
   e.c[1] = e.c[2] = j[0] * j[2] * vr + j[1] * j[3] * vt;
   e.c[3] = j[2] * j[2] * vr + j[3] * j[3] * vt;
   return e;
 }
 
-Vec2 fuse(const Est& a, const Est& b) {
+Eigen::Vector2d fuse(const Est& a, const Est& b) {
   auto inv = [](const double* c, double* o) {
     const double d = c[0] * c[3] - c[1] * c[2];
     o[0] = c[3] / d; o[1] = -c[1] / d; o[2] = -c[2] / d; o[3] = c[0] / d;
@@ -41,8 +44,8 @@ Vec2 fuse(const Est& a, const Est& b) {
   inv(b.c, ib);
   for (int i = 0; i < 4; ++i) s[i] = ia[i] + ib[i];
   inv(s, is);
-  const double rx = ia[0] * a.p.x + ia[1] * a.p.y + ib[0] * b.p.x + ib[1] * b.p.y;
-  const double ry = ia[2] * a.p.x + ia[3] * a.p.y + ib[2] * b.p.x + ib[3] * b.p.y;
+  const double rx = ia[0] * a.p.x() + ia[1] * a.p.y() + ib[0] * b.p.x() + ib[1] * b.p.y();
+  const double ry = ia[2] * a.p.x() + ia[3] * a.p.y() + ib[2] * b.p.x() + ib[3] * b.p.y();
   return {is[0] * rx + is[1] * ry, is[2] * rx + is[3] * ry};
 }
 
@@ -60,7 +63,7 @@ TEST_CASE("sim: thesis-5.1 noise gives the thesis's individual and collaborative
     const Pose2 s1 = *w->unit_pose("S1"), s2 = *w->unit_pose("S2");
     for (int ix = 0; ix < e.nx; ++ix) {
       for (int iy = 0; iy < e.ny; ++iy) {
-        const Vec2 truth{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
+        const Eigen::Vector2d truth{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
         REQUIRE(w->place_landmark(e.landmark, truth).ok());
         const std::string group = fmt::format("p{}-{}", ix, iy);
         const std::string trial = sc->trials[t].name;
@@ -115,9 +118,9 @@ TEST_CASE("sim: thesis-5.3 noise gives inter-calibration errors of the Table 5.4
       }
       const double w1 = 1 / (m12->sigma_rho_mm * m12->sigma_rho_mm), w2 = 1 / (m21->sigma_rho_mm * m21->sigma_rho_mm);
       const double rho = (w1 * m12->rho_mm + w2 * m21->rho_mm) / (w1 + w2);
-      const double a = s1.phi + m12->theta_rad;
-      est.push_back({s1.x + rho * std::cos(a), s1.y + rho * std::sin(a),
-                     wrap_angle(std::numbers::pi + s1.phi + m12->theta_rad - m21->theta_rad)});
+      const double a = s1.phi_rad + m12->theta_rad;
+      est.push_back({s1.x_mm + rho * std::cos(a), s1.y_mm + rho * std::sin(a),
+                     wrap_angle(std::numbers::pi + s1.phi_rad + m12->theta_rad - m21->theta_rad)});
     }
     rows.push_back(inter_calibration_row(sc->trials[t].name, est, s2, distance(s1.position(), s2.position())));
   }

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <numbers>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -131,8 +132,8 @@ TEST_CASE("a pointing hint that is not finite, out of range, has sigma <= 0 or n
     s.slots = {{"S1", 1.0, 2.0}, {std::move(target), 1.0, 2.0, h}};
     return encode(s);
   };
-  CHECK(encoded({3.14159, 0.1}).ok());
-  CHECK(encoded({-3.14159, 3.14159}).ok());  // sigma up to pi
+  CHECK(encoded({std::numbers::pi, 0.1}).ok());
+  CHECK(encoded({-std::numbers::pi, std::numbers::pi}).ok());  // sigma up to pi
   CHECK_THAT(encoded({std::nan(""), 0.1}).error().message, Catch::Contains("schedule.slots[1].hint.bearing: must be a finite number"));
   CHECK_THAT(encoded({4.0, 0.1}).error().message, Catch::Contains("schedule.slots[1].hint.bearing"));
   CHECK_THAT(encoded({0.5, 0.0}).error().message, Catch::Contains("schedule.slots[1].hint.sigma"));

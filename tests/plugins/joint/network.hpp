@@ -3,6 +3,7 @@
 // measurements drawn from the truth with the model of thesis eq. 4.6 / 4.7.
 #pragma once
 
+#include <numbers>
 #include <cmath>
 #include <random>
 #include <string>
@@ -12,7 +13,7 @@
 
 namespace swarmloc::test {
 
-constexpr double kPi = 3.14159265358979323846;
+constexpr double kPi = std::numbers::pi;
 
 inline double wrap(double a) { return a - 2.0 * kPi * std::floor((a + kPi) / (2.0 * kPi)); }
 

@@ -2,6 +2,7 @@
 // range-bearing measurements with Mahalanobis gating.
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
+#include <numbers>
 #include <cmath>
 #include <dlfcn.h>
 #include <random>
@@ -15,7 +16,7 @@ using swarmloc::tracker::Tracker;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+constexpr double kPi = std::numbers::pi;
 double wrap(double a) { return a - 2.0 * kPi * std::floor((a + kPi) / (2.0 * kPi)); }
 
 struct Pose {

@@ -6,12 +6,13 @@
 #include <cstdint>
 
 #include "swarmloc/control/measurement_buffer.hpp"
+#include "swarmloc/dynamixel/angle.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/result.hpp"
 
 namespace swarmloc::control {
 
-inline constexpr int kStepsPerRev = 4096;
+inline constexpr int kStepsPerRev = dxl::kStepsPerRevolution;
 
 class HeadServo {
  public:

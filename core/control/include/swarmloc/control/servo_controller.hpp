@@ -23,6 +23,7 @@
 #include <optional>
 
 #include "swarmloc/control/head_servo.hpp"
+#include "swarmloc/geometry/thesis_constants.hpp"
 #include "swarmloc/control/measurement_buffer.hpp"
 #include "swarmloc/vision/detector.hpp"
 
@@ -30,13 +31,13 @@ namespace swarmloc::control {
 
 struct ControllerConfig {
   int image_width = 1920;
-  double hfov_rad = 60.2 * 3.14159265358979323846 / 180.0;  // See3CAM_130 (thesis §3.2.1)
+  double hfov_rad = geometry::kCameraHfovRad;  // See3CAM_130 (thesis §3.2.1)
   double centre_column_px = 959.5;  // p_c, calibrated with the laser spot (thesis §3.4.1)
   // Servo steps grow counter-clockwise seen from above (XL430 horn up), image x grows to the
   // right (clockwise): a landmark right of p_c needs fewer steps.
   int image_x_to_steps_sign = -1;
   // search
-  double search_step_rad = 0.8 * 60.2 * 3.14159265358979323846 / 180.0;  // 20 % overlap
+  double search_step_rad = 0.8 * geometry::kCameraHfovRad;  // 20 % overlap
   Duration dwell = std::chrono::milliseconds(700);  // thesis: "stops for a while" to converge
   int settle_tolerance_steps = 3;
   // A hinted search covers ±hint_sigmas·σ around the hint before it sweeps blind (3σ: a

@@ -6,14 +6,15 @@
 #include <numbers>
 #include <span>
 
+#include "swarmloc/hal/units.hpp"
+
 namespace swarmloc::geometry {
 
-inline constexpr double kPi = std::numbers::pi;
-inline constexpr double kTwoPi = 2.0 * std::numbers::pi;
-
-// θ' = ((θ + π) mod 2π) − π, the thesis wrapping (§3.4.2.2), with a true (floored) modulo so
-// that negative inputs wrap too. The result is in [-π, π); +π maps to −π.
-[[nodiscard]] double wrap_angle(double theta_rad) noexcept;
+// π and θ' = ((θ + π) mod 2π) − π (§3.4.2.2), in [-π, π) with +π mapped to −π: one definition
+// for every layer, in the HAL's header so the device drivers below core share it.
+using hal::kPi;
+using hal::kTwoPi;
+using hal::wrap_angle;
 
 // Wrapped a − b: the signed shortest rotation from b to a, in [-π, π). The thesis example:
 // angle_diff(3π/4, −3π/4) = −π/2, not 3π/2.

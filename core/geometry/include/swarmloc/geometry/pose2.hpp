@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 
 #include "swarmloc/geometry/angle.hpp"
 
@@ -18,7 +19,20 @@ struct Pose2 {
   [[nodiscard]] static Pose2 from_vector(const Eigen::Vector3d& v) {
     return {v.x(), v.y(), wrap_angle(v.z())};
   }
+  // A point given in this pose's frame (mm), in the world frame.
+  [[nodiscard]] Eigen::Vector2d to_world(const Eigen::Vector2d& local) const {
+    const double c = std::cos(phi_rad), s = std::sin(phi_rad);
+    return {x_mm + c * local.x() - s * local.y(), y_mm + s * local.x() + c * local.y()};
+  }
 };
+
+// Euclidean distance (mm) and world-frame bearing (rad, from +x, not wrapped) between points.
+[[nodiscard]] inline double distance(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return std::hypot(a.x() - b.x(), a.y() - b.y());
+}
+[[nodiscard]] inline double bearing(const Eigen::Vector2d& from, const Eigen::Vector2d& to) {
+  return std::atan2(to.y() - from.y(), to.x() - from.x());
+}
 
 // Range ρ (mm) and bearing θ (rad, in the sensor frame) of a landmark.
 struct RangeBearing {

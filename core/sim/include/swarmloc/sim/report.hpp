@@ -11,8 +11,10 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
+#include "swarmloc/geometry/pose2.hpp"
 #include "swarmloc/hal/result.hpp"
-#include "swarmloc/sim/types.hpp"
 
 namespace swarmloc::sim {
 
@@ -22,7 +24,7 @@ struct EstimateRecord {
   std::string estimator;   // "S1", "S2" (individual), "collaborative", a plugin name...
   std::string target;      // the unit or landmark estimated
   double t = 0.0;
-  Vec2 truth{}, estimate{};
+  Eigen::Vector2d truth = Eigen::Vector2d::Zero(), estimate = Eigen::Vector2d::Zero();
   std::optional<double> truth_phi, estimate_phi;
   std::array<double, 4> cov{};  // 2x2 position covariance, row-major (mm²)
   double range_mm = 0.0;   // distance the % error is taken against
@@ -37,7 +39,7 @@ struct MeasurementRecord {
 
 struct UnitMarker {  // drawn on the estimate plots
   std::string trial, id;
-  Pose2 pose;
+  geometry::Pose2 pose;
   bool known = false;
 };
 
@@ -63,8 +65,9 @@ std::vector<GroupRmse> group_rmse(const std::vector<EstimateRecord>& estimates);
 std::optional<double> median_rmse_pct(const std::vector<GroupRmse>& rmse, const std::string& estimator,
                                       double max_range_mm = 8000.0);
 // Rows for the Table 5.4 format from repeated inter-calibrated poses of one unit (eq. 5.3, 5.4).
-InterCalibrationRow inter_calibration_row(const std::string& trial, const std::vector<Pose2>& estimates, Pose2 truth,
-                                          double distance_mm);
+InterCalibrationRow inter_calibration_row(const std::string& trial,
+                                          const std::vector<geometry::Pose2>& estimates,
+                                          geometry::Pose2 truth, double distance_mm);
 std::string inter_calibration_table(const std::vector<InterCalibrationRow>& rows);
 
 class Report {
@@ -79,7 +82,7 @@ class Report {
   void set_metric(const std::string& key, double value) { numbers_[key] = value; }
   void set_metric_json(const std::string& key, std::string json_value) { json_[key] = std::move(json_value); }
   // A reference path drawn under the tracking plot of `trial` (the robot's true track).
-  void add_truth_path(const std::string& trial, std::vector<Vec2> path) { paths_[trial] = std::move(path); }
+  void add_truth_path(const std::string& trial, std::vector<Eigen::Vector2d> path) { paths_[trial] = std::move(path); }
 
   // {"scenario": ..., "metrics": {...}} as JSON text.
   [[nodiscard]] std::string metrics_json() const;
@@ -100,7 +103,7 @@ class Report {
   std::vector<InterCalibrationRow> table_;
   std::map<std::string, double> numbers_;
   std::map<std::string, std::string> json_;
-  std::map<std::string, std::vector<Vec2>> paths_;
+  std::map<std::string, std::vector<Eigen::Vector2d>> paths_;
 };
 
 }  // namespace swarmloc::sim

@@ -17,16 +17,16 @@ namespace swarmloc::sim {
 
 struct Trial {
   std::string name;
-  std::map<std::string, Pose2> poses;         // calibrated poses (simulator truth), per unit
-  std::map<std::string, Pose2> approx_poses;  // what a person would read off the tiles (Table 5.1)
+  std::map<std::string, geometry::Pose2> poses;         // calibrated poses (simulator truth), per unit
+  std::map<std::string, geometry::Pose2> approx_poses;  // what a person would read off the tiles (Table 5.1)
 };
 
 struct RobotSpec {
   std::string id;
   std::string carries;  // a landmark or unit id
-  std::vector<Vec2> waypoints;
+  std::vector<Eigen::Vector2d> waypoints;
   SpeedProfile profile;
-  Vec2 mount_mm = kRobotMountMm;
+  Eigen::Vector2d mount_mm = kRobotMountMm;
 };
 
 enum class ExperimentKind { stationary_grid, tracking, inter_calibration, network, swarm };

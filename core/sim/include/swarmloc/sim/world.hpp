@@ -14,20 +14,23 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
+#include "swarmloc/geometry/pose2.hpp"
+#include "swarmloc/geometry/thesis_constants.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/hal/video.hpp"
 #include "swarmloc/sim/noise.hpp"
 #include "swarmloc/sim/path.hpp"
-#include "swarmloc/sim/types.hpp"
 
 namespace swarmloc::sim {
 
 // Thesis facts.
 inline constexpr double kTileMm = 304.8;
-inline constexpr double kLandmarkRadiusMm = 53.0;
-inline constexpr double kLandmarkHeightMm = 200.0;
-inline constexpr Vec2 kRobotMountMm{-220.8, 0.0};  // landmark on the Turtlebot (§5.2.1)
+using geometry::kLandmarkHeightMm;  // the landmark (§3.2.2)
+using geometry::kLandmarkRadiusMm;
+inline const Eigen::Vector2d kRobotMountMm{-220.8, 0.0};  // landmark on the Turtlebot (§5.2.1)
 inline constexpr double kBeamDivergenceRad = 0.008;  // LIDAR-Lite v3
 inline constexpr double kLidarMaxRangeMm = 40'000.0;
 // The world's clock is the base station's: a machine up for 12 h when the run starts, so a
@@ -50,13 +53,13 @@ struct LandmarkLook {
 
 struct Carrier {
   Path path;
-  Vec2 mount_mm = kRobotMountMm;  // where the landmark/unit sits in the robot frame
+  Eigen::Vector2d mount_mm = kRobotMountMm;  // where the landmark/unit sits in the robot frame
   double start_s = 0.0;           // world time the robot starts driving
 };
 
 struct UnitSpec {
   std::string id;
-  Pose2 pose;                     // used when not carried
+  geometry::Pose2 pose;                     // used when not carried
   std::optional<Carrier> carrier;
   LandmarkLook look;
   UnitNoise noise;
@@ -65,7 +68,7 @@ struct UnitSpec {
 
 struct LandmarkSpec {
   std::string id;
-  Vec2 position;
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();
   std::optional<Carrier> carrier;
   LandmarkLook look;
 };
@@ -80,7 +83,7 @@ struct Room {  // axis-aligned walls: what the LiDAR hits behind the landmarks
 struct CameraModel {
   std::uint32_t width = 1920;
   std::uint32_t height = 1080;
-  double hfov_rad = 60.2 * std::numbers::pi / 180.0;
+  double hfov_rad = geometry::kCameraHfovRad;
   double height_mm = 100.0;   // optical centre above the landmark base (landmarks centred in the image)
   double noise_sigma = 3.0;   // pixel noise, 8-bit levels
   [[nodiscard]] double focal_px() const { return 0.5 * width / std::tan(0.5 * hfov_rad); }
@@ -120,12 +123,12 @@ class World {
   [[nodiscard]] const UnitSpec* unit(std::string_view id) const;
 
   // True pose of a unit / position of any landmark (unit ids are landmark ids too) now.
-  [[nodiscard]] hal::Result<Pose2> unit_pose(std::string_view id) const;
-  [[nodiscard]] hal::Result<Vec2> landmark_position(std::string_view id) const;
+  [[nodiscard]] hal::Result<geometry::Pose2> unit_pose(std::string_view id) const;
+  [[nodiscard]] hal::Result<Eigen::Vector2d> landmark_position(std::string_view id) const;
   // Moves a standalone landmark (the §5.1 grid placement).
-  hal::Status place_landmark(std::string_view id, Vec2 position);
+  hal::Status place_landmark(std::string_view id, Eigen::Vector2d position);
   // A unit's pose without a carrier may be set directly (trials of one scenario).
-  hal::Status set_unit_pose(std::string_view id, Pose2 pose);
+  hal::Status set_unit_pose(std::string_view id, geometry::Pose2 pose);
 
   // Head state, written by the servo twin: angle in the unit frame and whether the LiDAR fires.
   // These three may be called from any thread while others query the world; adding
@@ -152,16 +155,16 @@ class World {
 
   // Pinhole projection of a landmark's centre for tests and the detector's ground truth:
   // horizontal pixel of the axis, or nullopt when behind the camera.
-  [[nodiscard]] std::optional<double> project_u(std::string_view unit, double head_angle_rad, Vec2 point) const;
+  [[nodiscard]] std::optional<double> project_u(std::string_view unit, double head_angle_rad, Eigen::Vector2d point) const;
 
  private:
   struct Cylinder {
     const std::string* id;
-    Vec2 c;
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
     const LandmarkLook* look;
   };
   std::vector<Cylinder> cylinders_except(std::string_view unit) const;
-  Vec2 carried_position(const Carrier& c, Vec2 fallback) const;
+  Eigen::Vector2d carried_position(const Carrier& c, Eigen::Vector2d fallback) const;
 
   Room room_;
   CameraModel camera_;

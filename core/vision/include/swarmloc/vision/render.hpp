@@ -9,15 +9,16 @@
 #include <span>
 #include <vector>
 
+#include "swarmloc/geometry/thesis_constants.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/vision/image.hpp"
 
 namespace swarmloc::vision {
 
-// Physical landmark of the thesis units (§3.2.2, §3.3.2): 106 mm diameter, ~200 mm high.
-inline constexpr double kLandmarkDiameterM = 0.106;
-inline constexpr double kLandmarkHeightM = 0.200;
-inline constexpr double kThesisHfovRad = 60.2 * 3.14159265358979323846 / 180.0;  // See3CAM_130
+// Physical landmark of the thesis units (§3.2.2, §3.3.2) and the See3CAM_130's field of view.
+inline constexpr double kLandmarkDiameterM = geometry::kLandmarkDiameterMm / 1000.0;
+inline constexpr double kLandmarkHeightM = geometry::kLandmarkHeightMm / 1000.0;
+inline constexpr double kThesisHfovRad = geometry::kCameraHfovRad;
 
 struct PixelSize {
   double width_px = 0;

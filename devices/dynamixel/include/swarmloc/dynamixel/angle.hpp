@@ -13,14 +13,16 @@
 #include <cstdint>
 #include <numbers>
 
+#include "swarmloc/hal/units.hpp"
+
 namespace swarmloc::dxl {
 
 inline constexpr std::int32_t kStepsPerRevolution = 4096;
 inline constexpr std::int32_t kDefaultZeroStep = 2048;
 inline constexpr double kRadPerStep = std::numbers::pi / 2048.0;
 
-// Wraps any finite angle to [-pi, pi).
-double wrap_angle(double rad) noexcept;
+// Wraps to [-pi, pi) (the one definition, hal/units.hpp).
+using hal::wrap_angle;
 // a - b on the circle, in [-pi, pi).
 double angle_difference(double a, double b) noexcept;
 
