@@ -1,7 +1,7 @@
 # swarmloc_sim: the simulated world (units, robots, landmarks, floor, simulated time), the
 # geometry queries the device simulators need (LiDAR beam cast, camera render), the thesis
-# noise models, scenario files and the report writer. The render paints with vision's
-# primitives (vision/paint.hpp).
+# noise (from the sensor characterizations of core/sensors), scenario files and the report
+# writer. The render paints with vision's primitives (vision/paint.hpp).
 add_library(swarmloc_sim
   src/noise.cpp
   src/path.cpp
@@ -13,7 +13,7 @@ add_library(swarmloc_sim
 target_include_directories(swarmloc_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_sim
-  PUBLIC swarmloc_hal nlohmann_json::nlohmann_json  # report.hpp's metrics are JSON values
-  PRIVATE swarmloc_config swarmloc_estimator swarmloc_vision yaml-cpp fmt::fmt)
+  PUBLIC swarmloc_hal swarmloc_sensors swarmloc_geometry nlohmann_json::nlohmann_json  # report.hpp's metrics are JSON values
+  PRIVATE swarmloc_config swarmloc_dynamixel swarmloc_estimator swarmloc_vision yaml-cpp fmt::fmt)
 swarmloc_target(swarmloc_sim)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_sim)

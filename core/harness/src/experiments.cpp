@@ -31,7 +31,7 @@ struct Part {
   std::vector<sim::MeasurementRecord> measurements;
   std::vector<sim::UnitMarker> markers;
   std::vector<sim::InterCalibrationRow> rows;
-  std::map<std::string, std::vector<sim::Vec2>> paths;
+  std::map<std::string, std::vector<Eigen::Vector2d>> paths;
   RunSummary summary;
   std::optional<hal::Error> error;
 };
@@ -104,8 +104,8 @@ sim::MeasurementRecord record_of(const sim::World& world, const std::string& tri
   const auto p = world.unit_pose(m.header.unit);
   const auto q = world.landmark_position(m.target);
   if (p && q) {
-    r.true_rho = sim::distance(p->position(), *q);
-    r.true_theta = sim::wrap_angle(sim::bearing(p->position(), *q) - p->phi);
+    r.true_rho = geometry::distance(p->position(), *q);
+    r.true_theta = geometry::wrap_angle(geometry::bearing(p->position(), *q) - p->phi_rad);
   }
   return r;
 }
@@ -130,7 +130,7 @@ std::optional<estimation::UnitEstimate> unit_estimate(const estimation::Problem&
 }
 
 sim::EstimateRecord estimate_record(std::string trial, std::string group, std::string estimator, std::string target,
-                                    double t, sim::Vec2 truth, const geometry::Gaussian2& g, double range) {
+                                    double t, Eigen::Vector2d truth, const geometry::Gaussian2& g, double range) {
   sim::EstimateRecord r;
   r.trial = std::move(trial);
   r.group = std::move(group);
@@ -231,7 +231,7 @@ struct Score {
 
 Score score(const std::vector<sim::EstimateRecord>& estimates) {
   double se = 0;
-  for (const auto& r : estimates) se += std::pow(r.estimate.x - r.truth.x, 2) + std::pow(r.estimate.y - r.truth.y, 2);
+  for (const auto& r : estimates) se += std::pow(r.estimate.x() - r.truth.x(), 2) + std::pow(r.estimate.y() - r.truth.y(), 2);
   Score s;
   s.estimates = estimates.size();
   if (s.estimates) s.position_rmse_mm = std::sqrt(se / static_cast<double>(s.estimates));
@@ -358,12 +358,12 @@ using Readings = std::map<std::string, std::vector<Measurement>>;  // by unit
 // The estimates at one landmark position: one per measurement of each unit (eq. 4.18/4.35)
 // and, with several units, the i-th measurements of all of them together (eq. 4.41).
 void estimate_position(Harness& harness, const sim::World& world, const std::vector<UnitPlan>& plans, Readings& got,
-                       const std::string& landmark, sim::Vec2 pos, const std::string& trial_name,
+                       const std::string& landmark, Eigen::Vector2d pos, const std::string& trial_name,
                        const std::string& group, Part& part) {
   double mean_range = 0;
-  for (const auto& u : plans) mean_range += sim::distance(world.unit_pose(u.id)->position(), pos) / plans.size();
+  for (const auto& u : plans) mean_range += geometry::distance(world.unit_pose(u.id)->position(), pos) / plans.size();
   for (const auto& u : plans) {
-    const double range = sim::distance(world.unit_pose(u.id)->position(), pos);
+    const double range = geometry::distance(world.unit_pose(u.id)->position(), pos);
     for (const auto& m : got[u.id]) {
       const std::vector<Measurement> one{m};
       auto problem = harness.base().problem_of(one);
@@ -388,7 +388,7 @@ void estimate_position(Harness& harness, const sim::World& world, const std::vec
 
 // Moves the landmark to `pos` and runs until every unit has its k readings of it.
 hal::Status measure_at(Harness& harness, sim::World& world, const std::vector<UnitPlan>& plans, Readings& got,
-                       const std::string& landmark, sim::Vec2 pos, int k) {
+                       const std::string& landmark, Eigen::Vector2d pos, int k) {
   if (auto s = world.place_landmark(landmark, pos); !s) return s;
   got.clear();
   // The landmark moved: the base's window holds the previous position's readings, which
@@ -441,7 +441,7 @@ Part stationary_trial(const Run& run, std::size_t trial, std::atomic<int>& done_
     });
   for (int iy = 0; iy < e.ny; iy += run.step()) {
     for (int ix = 0; ix < e.nx; ix += run.step()) {
-      const sim::Vec2 pos{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
+      const Eigen::Vector2d pos{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
       if (auto s = measure_at(harness, world, plans, got, e.landmark, pos, k); !s) return part.error = s.error(), part;
       const std::string group = fmt::format("x{:02d}y{:02d}", ix, iy);
       estimate_position(harness, world, plans, got, e.landmark, pos, trial_name, group, part);
@@ -487,10 +487,10 @@ struct InterCalibrationTrial : Part {
 };
 
 // Estimates the unknown unit's pose from each consecutive block of n measurement pairs.
-std::vector<sim::Pose2> block_estimates(Harness& harness, Readings& got, const sim::Experiment& e, int n,
-                                        std::size_t n_pairs, sim::Pose2 truth, double dist,
+std::vector<geometry::Pose2> block_estimates(Harness& harness, Readings& got, const sim::Experiment& e, int n,
+                                        std::size_t n_pairs, geometry::Pose2 truth, double dist,
                                         const std::string& trial_name, InterCalibrationTrial& part) {
-  std::vector<sim::Pose2> poses;
+  std::vector<geometry::Pose2> poses;
   for (std::size_t c = 0; (c + 1) * static_cast<std::size_t>(n) <= n_pairs; ++c) {
     std::vector<Measurement> ms;
     for (std::size_t i = c * n; i < (c + 1) * n; ++i) {
@@ -505,7 +505,7 @@ std::vector<sim::Pose2> block_estimates(Harness& harness, Readings& got, const s
     poses.push_back({u->pose.mean.x_mm, u->pose.mean.y_mm, u->pose.mean.phi_rad});
     auto rec = estimate_record(trial_name, fmt::format("N={}", n), std::string(harness.base().estimator_name()),
                                e.unknown, ms.back().header.t, truth.position(), u->pose.position(), dist);
-    rec.truth_phi = truth.phi;
+    rec.truth_phi = truth.phi_rad;
     rec.estimate_phi = u->pose.mean.phi_rad;
     part.estimates.push_back(rec);
   }
@@ -540,7 +540,7 @@ InterCalibrationTrial intercal_trial(const Run& run, std::size_t trial, std::ato
       [&] { return static_cast<int>(std::min(got[e.known].size(), got[e.unknown].size())) >= k; }, 600s);
   if (!r) return part.error = r.error(), part;
   const auto truth = *world.unit_pose(e.unknown);
-  const double dist = sim::distance(truth.position(), world.unit_pose(e.known)->position());
+  const double dist = geometry::distance(truth.position(), world.unit_pose(e.known)->position());
   const std::size_t n_pairs = std::min(got[e.known].size(), got[e.unknown].size());
   std::vector<int> counts = e.measurement_counts.empty() ? std::vector<int>{k} : e.measurement_counts;
   for (int n : counts) {
@@ -549,8 +549,8 @@ InterCalibrationTrial intercal_trial(const Run& run, std::size_t trial, std::ato
     const auto poses = block_estimates(harness, got, e, n, n_pairs, truth, dist, trial_name, part);
     part.rows.push_back(sim::inter_calibration_row(fmt::format("{} N={}", trial_name, n), poses, truth, dist));
     if (n == std::min(k, static_cast<int>(n_pairs)) && !poses.empty()) {
-      part.position_error_mm = sim::distance(poses.front().position(), truth.position());
-      part.orientation_error_rad = std::abs(sim::wrap_angle(poses.front().phi - truth.phi));
+      part.position_error_mm = geometry::distance(poses.front().position(), truth.position());
+      part.orientation_error_rad = std::abs(geometry::wrap_angle(poses.front().phi_rad - truth.phi_rad));
     }
   }
   part.summary = summarize(harness, world);
@@ -631,7 +631,7 @@ TrackingSpeed tracking_speed(const Run& run, double speed, std::atomic<int>& don
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
   add_markers(world, trial_name, part);
   const double t0 = std::chrono::duration<double>(world.clock().now().time_since_epoch()).count() - world.time_s();
-  auto truth_at = [&](double t_abs) { return carrier.path.pose_at(t_abs - t0 - carrier.start_s).apply(carrier.mount_mm); };
+  auto truth_at = [&](double t_abs) { return carrier.path.pose_at(t_abs - t0 - carrier.start_s).to_world(carrier.mount_mm); };
   TrackedBins tracked(plans, static_cast<std::size_t>(std::ceil(duration)));
   for (const auto& u : plans)
     harness.runtime(u.id).set_measurement_listener([&](const Measurement& m) {
@@ -642,13 +642,13 @@ TrackingSpeed tracking_speed(const Run& run, double speed, std::atomic<int>& don
       if (!sol) return;
       auto g = landmark_estimate(problem, *sol, e.landmark);
       if (!g) return;
-      const sim::Vec2 truth = truth_at(m.header.t);
-      const double range = sim::distance(world.unit_pose(m.header.unit)->position(), truth);
+      const Eigen::Vector2d truth = truth_at(m.header.t);
+      const double range = geometry::distance(world.unit_pose(m.header.unit)->position(), truth);
       const double t_rel = m.header.t - t0;
       const auto bin = static_cast<std::size_t>(std::max(0.0, t_rel));
       part.estimates.push_back(estimate_record(trial_name, fmt::format("t{:04d}", bin), m.header.unit, e.landmark,
                                                t_rel, truth, *g, range));
-      tracked.add(m.header.unit, bin, std::hypot(g->mean.x() - truth.x, g->mean.y() - truth.y), range);
+      tracked.add(m.header.unit, bin, std::hypot(g->mean.x() - truth.x(), g->mean.y() - truth.y()), range);
     });
   double last_progress = 0;
   auto r = harness.run_until(
@@ -662,8 +662,8 @@ TrackingSpeed tracking_speed(const Run& run, double speed, std::atomic<int>& don
       },
       secs(duration + 1));
   if (!r) return part.error = r.error(), part;
-  std::vector<sim::Vec2> path;
-  for (double t = 0; t <= duration; t += 0.5) path.push_back(carrier.path.pose_at(t - carrier.start_s).apply(carrier.mount_mm));
+  std::vector<Eigen::Vector2d> path;
+  for (double t = 0; t <= duration; t += 0.5) path.push_back(carrier.path.pose_at(t - carrier.start_s).to_world(carrier.mount_mm));
   part.paths[trial_name] = std::move(path);
   part.tracked_fraction = TrackedBins::fraction(tracked.any);
   for (const auto& u : plans) {
@@ -714,7 +714,7 @@ std::vector<UnitPlan> network_plans(const sim::World& world, const sim::Experime
     const auto p = world.unit_pose(u.id)->position();
     for (const auto& v : world.units()) {
       if (v.id == u.id) continue;
-      const double d = sim::distance(p, world.unit_pose(v.id)->position());
+      const double d = geometry::distance(p, world.unit_pose(v.id)->position());
       if (swarm || d <= e.max_range_mm) near.push_back({d, v.id});
     }
     std::sort(near.begin(), near.end());
@@ -738,11 +738,11 @@ void record_solution(Harness& harness, const sim::World& world, const std::strin
     const auto truth = *world.unit_pose(spec.id);
     double nearest = 1e18;
     for (const auto& a : world.units())
-      if (a.id != spec.id) nearest = std::min(nearest, sim::distance(truth.position(), world.unit_pose(a.id)->position()));
+      if (a.id != spec.id) nearest = std::min(nearest, geometry::distance(truth.position(), world.unit_pose(a.id)->position()));
     auto rec = estimate_record(trial_name, swarm ? fmt::format("t{:04.0f}", t) : spec.id, std::string(harness.base().estimator_name()),
                                spec.id, t, truth.position(), u->pose.position(), nearest);
     if (u->resolution == estimation::Resolution::full_pose) {
-      rec.truth_phi = truth.phi;
+      rec.truth_phi = truth.phi_rad;
       rec.estimate_phi = u->pose.mean.phi_rad;
     }
     part.estimates.push_back(rec);
@@ -793,8 +793,8 @@ hal::Result<bool> run_network_visits(Harness& harness, const sim::World& world, 
 void score_network(Harness& harness, const sim::World& world, NetworkRun& part) {
   record_solution(harness, world, "network", false, world.time_s(), part);
   for (const auto& rec : part.estimates) {
-    part.position_error_mm[rec.target] = std::hypot(rec.estimate.x - rec.truth.x, rec.estimate.y - rec.truth.y);
-    if (rec.estimate_phi) part.orientation_error_rad[rec.target] = std::abs(sim::wrap_angle(*rec.estimate_phi - *rec.truth_phi));
+    part.position_error_mm[rec.target] = std::hypot(rec.estimate.x() - rec.truth.x(), rec.estimate.y() - rec.truth.y());
+    if (rec.estimate_phi) part.orientation_error_rad[rec.target] = std::abs(geometry::wrap_angle(*rec.estimate_phi - *rec.truth_phi));
   }
   for (const auto& spec : world.units())
     if (!spec.known && !unit_estimate(harness.base().last_problem(), *harness.base().last_solution(), spec.id)) ++part.unresolved;
@@ -867,7 +867,7 @@ hal::Result<SwarmResult> run_swarm(const Run& run, sim::Report& report, RunSumma
   std::size_t within = 0;
   for (const auto& e : report.estimates()) {
     instants.insert(e.group);
-    errors.push_back(std::hypot(e.estimate.x - e.truth.x, e.estimate.y - e.truth.y));
+    errors.push_back(std::hypot(e.estimate.x() - e.truth.x(), e.estimate.y() - e.truth.y()));
     if (errors.back() <= 0.01 * e.range_mm) ++within;
   }
   const std::size_t scored = instants.size() * unknown;

@@ -221,13 +221,13 @@ hal::Status World::render(std::string_view id, double head_angle_rad,
   if (!frame) return std::move(frame).error();
   auto pose = unit_pose(id);
   if (!pose) return std::move(pose).error();
-  const double a = pose->phi + head_angle_rad;
+  const double a = pose->phi_rad + head_angle_rad;
   const View view{camera_.focal_px(),
                   0.5 * camera_.width,
                   0.5 * camera_.height,
                   camera_.height_mm,
-                  pose->x,
-                  pose->y,
+                  pose->x_mm,
+                  pose->y_mm,
                   std::cos(a),
                   std::sin(a)};
 
@@ -236,7 +236,7 @@ hal::Status World::render(std::string_view id, double head_angle_rad,
   // Cylinders, far to near so nearer ones cover farther ones.
   std::vector<Item> items;
   for (const auto& c : cylinders_except(id)) {
-    const double dx = c.c.x - pose->x, dy = c.c.y - pose->y;
+    const double dx = c.c.x() - pose->x_mm, dy = c.c.y() - pose->y_mm;
     const double fwd = view.ca * dx + view.sa * dy, left = -view.sa * dx + view.ca * dy;
     if (fwd > c.look->radius_mm + 50.0) items.push_back({fwd, left, c.look});
   }
