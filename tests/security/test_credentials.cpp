@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 #include <unistd.h>
 
+#include <cerrno>
 #include <filesystem>
 #include <fstream>
 
@@ -72,9 +73,14 @@ TEST_CASE("apply_credentials reads the password file relative to the config fold
   CHECK(out.tls.verify_hostname);
 
   SECTION("a missing password file is named with its key and full path") {
-    const auto e = error_of(transport::apply_credentials({"S1", "", "secrets/S2", {}}, d.path, "u.yaml: transport", out));
-    CHECK_THAT(e, Catch::Contains("u.yaml: transport.password_file: cannot read '" + (d.path / "secrets/S2").string() + "'"));
-    CHECK_THAT(e, Catch::Contains("No such file"));
+    const auto s = transport::apply_credentials({"S1", "", "secrets/S2", {}}, d.path, "u.yaml: transport", out);
+    REQUIRE_FALSE(s);
+    CHECK_THAT(s.error().message,
+               Catch::Contains("u.yaml: transport.password_file: cannot read '" + (d.path / "secrets/S2").string() + "'"));
+    // The system's text comes from sys_errno through describe(), not from the message.
+    CHECK(s.error().sys_errno == ENOENT);
+    CHECK_THAT(s.error().describe(), Catch::Contains("No such file"));
+    CHECK_THAT(s.error().message, !Catch::Contains("No such file"));
   }
   SECTION("an empty password file is refused") {
     d.write("secrets/empty", "\n");

@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 
 #include <cerrno>
-#include <cstring>
 #include <fstream>
 
 #include "swarmloc/transport/mqtt.hpp"
@@ -32,9 +31,10 @@ hal::Status readable(std::string_view where, std::string_view key, const std::fi
     return hal::make_error(ErrorKind::not_found, fmt::format("{}.{}: '{}' is a directory, not a file", where, key, p.string()));
   std::ifstream in(p);
   if (!in) {
+    // The errno goes into sys_errno, so describe() names it; the kind stays not_found.
     const int e = errno;
-    return hal::make_error(ErrorKind::not_found, fmt::format("{}.{}: cannot read '{}': {}", where, key, p.string(),
-                                                             std::strerror(e != 0 ? e : ENOENT)));
+    return hal::Error{ErrorKind::not_found, e != 0 ? e : ENOENT,
+                      fmt::format("{}.{}: cannot read '{}'", where, key, p.string())};
   }
   return {};
 }
