@@ -117,18 +117,15 @@ Status MockI2cBus::do_transfer(std::uint8_t addr7, std::span<const std::uint8_t>
   if (auto fault = take_fault(addr7))
     return make_error(*fault, "injected " + std::string(to_string(*fault)) + " on mock bus '" +
                                   name_ + "' (address " + hex_byte(addr7) + ")");
-  auto target = route(addr7);
-  if (!target) return std::move(target).error();
-  if (!write.empty()) SWARMLOC_TRY((*target)->on_write(addr7, write, !repeated_start));
+  SWARMLOC_TRY_ASSIGN(I2cTarget* target, route(addr7));
+  if (!write.empty()) SWARMLOC_TRY(target->on_write(addr7, write, !repeated_start));
   if (!read.empty()) {
     if (!repeated_start) {
       // A new transaction: the target must acknowledge its address again (it may have
       // locked up or changed address in between).
-      auto again = route(addr7);
-      if (!again) return std::move(again).error();
-      target = again;
+      SWARMLOC_TRY_ASSIGN(target, route(addr7));
     }
-    SWARMLOC_TRY((*target)->on_read(addr7, read, repeated_start));
+    SWARMLOC_TRY(target->on_read(addr7, read, repeated_start));
     entry.read.assign(read.begin(), read.end());
   }
   return {};

@@ -21,9 +21,8 @@ Result<std::size_t> ByteStream::read_some(std::span<std::uint8_t> buffer, TimePo
 }
 
 Status ByteStream::flush_input() {
-  auto r = do_flush_input();
-  if (!r) return std::move(r).error();
-  stats_.flushed_bytes += *r;
+  SWARMLOC_TRY_ASSIGN(const auto flushed, do_flush_input());
+  stats_.flushed_bytes += flushed;
   return {};
 }
 

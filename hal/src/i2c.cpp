@@ -22,15 +22,17 @@ Status read_registers(I2cBus& bus, std::uint8_t addr7, std::uint8_t reg,
 Result<std::uint8_t> read_register(I2cBus& bus, std::uint8_t addr7, std::uint8_t reg,
                                    Duration timeout, I2cFraming framing) {
   std::array<std::uint8_t, 1> value{};
-  if (auto r = read_registers(bus, addr7, reg, value, timeout, framing); !r) return std::move(r).error();
+  SWARMLOC_TRY(read_registers(bus, addr7, reg, value, timeout, framing));
   return value[0];
 }
 
 // ---- I2cDevice ---------------------------------------------------------------------------
 
+// Built only on the error path: a register read is too frequent to format a context for each.
 Error I2cDevice::in_context(Error e, const std::string& what) const {
-  e.message = name_ + " at " + hex_byte(addr7_) + ": " + what + e.message;
-  return e;
+  std::string context = name_ + " at " + hex_byte(addr7_);
+  if (!what.empty()) context += ": " + what;
+  return std::move(e.with_context(context));
 }
 
 Status I2cDevice::transfer(std::span<const std::uint8_t> write, std::span<std::uint8_t> read) {
@@ -45,7 +47,7 @@ Status I2cDevice::read_registers(std::uint8_t reg, std::span<std::uint8_t> out) 
     s = hal::read_registers(*bus_, addr7_, reg, out, timeout_, framing_);
     if (s || s.error().kind == ErrorKind::invalid_argument) break;
   }
-  if (!s) return in_context(std::move(s).error(), "reading register " + hex_byte(reg) + ": ");
+  if (!s) return in_context(std::move(s).error(), "reading register " + hex_byte(reg));
   return {};
 }
 
@@ -58,7 +60,7 @@ Result<std::uint8_t> I2cDevice::read_register(std::uint8_t reg) {
 Status I2cDevice::write_register(std::uint8_t reg, std::uint8_t value) {
   if (auto s = hal::write_register(*bus_, addr7_, reg, value, timeout_); !s)
     return in_context(std::move(s).error(),
-                      "writing " + hex_byte(value) + " to register " + hex_byte(reg) + ": ");
+                      "writing " + hex_byte(value) + " to register " + hex_byte(reg));
   return {};
 }
 

@@ -63,11 +63,10 @@ Result<Mcp2221I2c::Report> Mcp2221I2c::command(const Report& out, TimePoint dead
   for (;;) {
     const Duration left = std::max(deadline - clock_.now(), Duration{std::chrono::milliseconds{1}});
     auto n = device_->read(in, left);
-    if (!n) {
-      Error e = std::move(n).error();
-      e.message = describe() + ": no answer to command " + hex_byte(out[0]) + ": " + e.message;
-      return e;
-    }
+    // The context is formatted only on the error path (a command runs per transfer).
+    if (!n)
+      return std::move(n).error().with_context(describe() + ": no answer to command " +
+                                               hex_byte(out[0]));
     // A reply to an earlier, timed-out command may still be queued: skip it.
     if (*n >= 1 && in[0] == out[0]) return in;
     if (clock_.now() >= deadline)
@@ -79,9 +78,7 @@ Result<Mcp2221I2c::Report> Mcp2221I2c::command(const Report& out, TimePoint dead
 Result<Mcp2221Status> Mcp2221I2c::status() {
   Report out{};
   out[0] = mcp2221::kStatusSetParameters;
-  auto r = command(out, clock_.now() + std::chrono::milliseconds{50});
-  if (!r) return std::move(r).error();
-  const Report& in = *r;
+  SWARMLOC_TRY_ASSIGN(const Report in, command(out, clock_.now() + std::chrono::milliseconds{50}));
   Mcp2221Status s;
   s.cancel_result = in[2];
   s.speed_result = in[3];
@@ -100,8 +97,7 @@ Status Mcp2221I2c::cancel() {
   Report out{};
   out[0] = mcp2221::kStatusSetParameters;
   out[2] = mcp2221::kCancelTransfer;
-  auto r = command(out, clock_.now() + std::chrono::milliseconds{50});
-  if (!r) return std::move(r).error();
+  SWARMLOC_TRY(command(out, clock_.now() + std::chrono::milliseconds{50}));
   // "a few hundreds of microseconds" until the bus is released
   clock_.sleep_for(std::chrono::microseconds{500});
   return {};
@@ -110,34 +106,31 @@ Status Mcp2221I2c::cancel() {
 void Mcp2221I2c::cancel_quietly() { (void)cancel(); }
 
 Status Mcp2221I2c::set_speed_hz(std::uint32_t hz) {
-  auto div = speed_divider(hz);
-  if (!div) return std::move(div).error();
+  SWARMLOC_TRY_ASSIGN(const auto div, speed_divider(hz));
   Report out{};
   out[0] = mcp2221::kStatusSetParameters;
   out[3] = mcp2221::kSetSpeed;
-  out[4] = *div;
-  auto r = command(out, clock_.now() + std::chrono::milliseconds{50});
-  if (!r) return std::move(r).error();
-  if ((*r)[3] != mcp2221::kSpeedAccepted)
+  out[4] = div;
+  SWARMLOC_TRY_ASSIGN(const Report in, command(out, clock_.now() + std::chrono::milliseconds{50}));
+  if (in[3] != mcp2221::kSpeedAccepted)
     return make_error(ErrorKind::busy, describe() + ": speed not set (a transfer is in progress; cancel it first)");
   return {};
 }
 
 Status Mcp2221I2c::wait_write_done(std::uint8_t addr7, TimePoint deadline) {
   for (;;) {
-    auto s = status();
-    if (!s) return std::move(s).error();
-    if (s->address_nack) {
+    SWARMLOC_TRY_ASSIGN(const Mcp2221Status s, status());
+    if (s.address_nack) {
       cancel_quietly();
       return make_error(ErrorKind::nack, describe() + ": address " + hex_byte(addr7) + " not acknowledged");
     }
-    if (s->i2c_state == 0) return {};
+    if (s.i2c_state == 0) return {};
     if (clock_.now() >= deadline) {
       cancel_quietly();
       return make_error(ErrorKind::timeout, describe() + ": write to " + hex_byte(addr7) +
                                                 " not finished before the deadline (engine state " +
-                                                hex_byte(s->i2c_state) + ", SCL " + (s->scl_high ? "high" : "LOW") +
-                                                ", SDA " + (s->sda_high ? "high" : "LOW") + ")");
+                                                hex_byte(s.i2c_state) + ", SCL " + (s.scl_high ? "high" : "LOW") +
+                                                ", SDA " + (s.sda_high ? "high" : "LOW") + ")");
     }
     clock_.sleep_for(kPollInterval);
   }
@@ -151,9 +144,8 @@ Status Mcp2221I2c::write_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<c
     const std::size_t len = std::min(data.size() - sent, mcp2221::kMaxChunk);
     const Report out = write_report(cmd, addr7, static_cast<std::uint16_t>(data.size()), data.subspan(sent, len));
     for (;;) {
-      auto r = command(out, deadline);
-      if (!r) return std::move(r).error();
-      if ((*r)[1] == 0x00) break;
+      SWARMLOC_TRY_ASSIGN(const Report in, command(out, deadline));
+      if (in[1] == 0x00) break;
       // 0x01: the engine is still sending the previous chunk; offer this one again.
       if (clock_.now() >= deadline) {
         cancel_quietly();
@@ -171,9 +163,9 @@ Status Mcp2221I2c::write_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<c
 
 Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<std::uint8_t> out, TimePoint deadline) {
   if (out.size() > 0xffff) return make_error(ErrorKind::invalid_argument, describe() + ": read longer than 65535 bytes");
-  auto r = command(read_report(cmd, addr7, static_cast<std::uint16_t>(out.size())), deadline);
-  if (!r) return std::move(r).error();
-  if ((*r)[1] != 0x00) {
+  const Report request = read_report(cmd, addr7, static_cast<std::uint16_t>(out.size()));
+  SWARMLOC_TRY_ASSIGN(const Report started, command(request, deadline));
+  if (started[1] != 0x00) {
     cancel_quietly();
     return make_error(ErrorKind::busy, describe() + ": I2C engine busy, read from " + hex_byte(addr7) + " refused");
   }
@@ -181,9 +173,7 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
   Report get{};
   get[0] = mcp2221::kI2cGetData;
   while (got < out.size()) {
-    auto d = command(get, deadline);
-    if (!d) return std::move(d).error();
-    const Report& in = *d;
+    SWARMLOC_TRY_ASSIGN(const Report in, command(get, deadline));
     if (in[2] == mcp2221::kEngineAddressNack) {
       cancel_quietly();
       return make_error(ErrorKind::nack, describe() + ": address " + hex_byte(addr7) + " not acknowledged");
@@ -281,10 +271,9 @@ std::string explain_mcp2221_kernel_bindings(const std::vector<Mcp2221KernelBindi
 
 Result<std::unique_ptr<Mcp2221I2c>> open_mcp2221(HidEnumerator& hid, Clock& clock, std::string_view serial,
                                                  const std::filesystem::path& sysfs_root) {
-  auto list = hid.list(kMcp2221Vid, kMcp2221Pid);
-  if (!list) return std::move(list).error();
+  SWARMLOC_TRY_ASSIGN(const auto list, hid.list(kMcp2221Vid, kMcp2221Pid));
   std::vector<HidDeviceInfo> match;
-  for (const auto& d : *list)
+  for (const auto& d : list)
     if (serial.empty() || d.serial == serial) match.push_back(d);
   // The MCP2221 exposes its HID interface as interface 2 (0 and 1 are the CDC serial port).
   if (match.size() > 1) {
@@ -299,7 +288,7 @@ Result<std::unique_ptr<Mcp2221I2c>> open_mcp2221(HidEnumerator& hid, Clock& cloc
     msg += " found through hidapi";
     const auto bound = find_mcp2221_kernel_bindings(sysfs_root);
     if (!bound.empty()) msg += ": " + explain_mcp2221_kernel_bindings(bound);
-    else if (!list->empty()) msg += " (" + std::to_string(list->size()) + " present with other serials)";
+    else if (!list.empty()) msg += " (" + std::to_string(list.size()) + " present with other serials)";
     return make_error(ErrorKind::not_found, msg);
   }
   if (match.size() > 1) {
@@ -307,10 +296,9 @@ Result<std::unique_ptr<Mcp2221I2c>> open_mcp2221(HidEnumerator& hid, Clock& cloc
     for (const auto& d : match) msg += " '" + d.serial + "'";
     return make_error(ErrorKind::invalid_argument, msg);
   }
-  auto dev = hid.open(match.front());
-  if (!dev) return std::move(dev).error();
+  SWARMLOC_TRY_ASSIGN(auto dev, hid.open(match.front()));
   const std::string label = match.front().serial.empty() ? match.front().path : "SN " + match.front().serial;
-  return std::make_unique<Mcp2221I2c>(std::move(*dev), clock, label);
+  return std::make_unique<Mcp2221I2c>(std::move(dev), clock, label);
 }
 
 }  // namespace swarmloc::hal

@@ -150,16 +150,14 @@ Status LidarLiteV3::write_register(std::uint8_t r, std::uint8_t value) {
 
 Result<DeviceStatus> LidarLiteV3::read_status() {
   std::lock_guard lock(mutex_);
-  auto v = dev_.read_register(reg::kStatus);
-  if (!v) return std::move(v).error();
-  return DeviceStatus{*v};
+  SWARMLOC_TRY_ASSIGN(const auto v, dev_.read_register(reg::kStatus));
+  return DeviceStatus{v};
 }
 
 Result<std::uint16_t> LidarLiteV3::read_unit_id() {
   std::lock_guard lock(mutex_);
-  auto id = read_pair(reg::kUnitIdHigh);
-  if (!id) return std::move(id).error();
-  return static_cast<std::uint16_t>(((*id)[0] << 8) | (*id)[1]);
+  SWARMLOC_TRY_ASSIGN(const auto id, read_pair(reg::kUnitIdHigh));
+  return static_cast<std::uint16_t>((id[0] << 8) | id[1]);
 }
 
 Result<std::uint8_t> LidarLiteV3::read_signal_strength() {
@@ -169,9 +167,8 @@ Result<std::uint8_t> LidarLiteV3::read_signal_strength() {
 
 Result<std::int8_t> LidarLiteV3::read_velocity_cm() {
   std::lock_guard lock(mutex_);
-  auto v = dev_.read_register(reg::kVelocity);
-  if (!v) return std::move(v).error();
-  return static_cast<std::int8_t>(*v);
+  SWARMLOC_TRY_ASSIGN(const auto v, dev_.read_register(reg::kVelocity));
+  return static_cast<std::int8_t>(v);
 }
 
 // ---- probe / configuration -------------------------------------------------------------
@@ -180,22 +177,13 @@ Result<ProbeInfo> LidarLiteV3::probe() {
   std::lock_guard lock(mutex_);
   ProbeInfo info;
   info.address = dev_.address();
-  auto st = dev_.read_register(reg::kStatus);
-  if (!st) {
-    hal::Error e = std::move(st).error();
-    e.message = "no LIDAR-Lite v3 answers on " + dev_.bus().describe() + ": " + e.message;
-    return e;
-  }
-  info.status = DeviceStatus{*st};
-  auto id = read_pair(reg::kUnitIdHigh);
-  if (!id) return std::move(id).error();
-  info.unit_id = static_cast<std::uint16_t>(((*id)[0] << 8) | (*id)[1]);
-  auto hw = dev_.read_register(reg::kHardwareVersion);
-  if (!hw) return std::move(hw).error();
-  info.hardware_version = *hw;
-  auto sw = dev_.read_register(reg::kSoftwareVersion);
-  if (!sw) return std::move(sw).error();
-  info.software_version = *sw;
+  SWARMLOC_TRY_ASSIGN(const auto st, dev_.read_register(reg::kStatus).with_context(
+                                         "no LIDAR-Lite v3 answers on " + dev_.bus().describe()));
+  info.status = DeviceStatus{st};
+  SWARMLOC_TRY_ASSIGN(const auto id, read_pair(reg::kUnitIdHigh));
+  info.unit_id = static_cast<std::uint16_t>((id[0] << 8) | id[1]);
+  SWARMLOC_TRY_ASSIGN(info.hardware_version, dev_.read_register(reg::kHardwareVersion));
+  SWARMLOC_TRY_ASSIGN(info.software_version, dev_.read_register(reg::kSoftwareVersion));
   return info;
 }
 
@@ -267,9 +255,7 @@ Status LidarLiteV3::change_address_locked(std::uint8_t new_addr7, bool disable_d
     return make_error(ErrorKind::invalid_argument,
                       "LIDAR-Lite address " + hex_byte(new_addr7) +
                           " is not allowed: it must be an even 7-bit address in 0x08..0x76");
-  auto serial = read_pair(reg::kUnitIdHigh);
-  if (!serial) return std::move(serial).error();
-  const std::array<std::uint8_t, 2> id = *serial;
+  SWARMLOC_TRY_ASSIGN(const auto id, read_pair(reg::kUnitIdHigh));
   SWARMLOC_TRY(dev_.write_register(reg::kI2cIdHigh, id[0]));
   SWARMLOC_TRY(dev_.write_register(reg::kI2cIdLow, id[1]));
   SWARMLOC_TRY(dev_.write_register(reg::kI2cSecAddr, new_addr7));
@@ -281,10 +267,10 @@ Status LidarLiteV3::change_address_locked(std::uint8_t new_addr7, bool disable_d
     // "configure the non-default address first, then use it to write this register"
     if (auto s = dev_.write_register(reg::kI2cConfig, reg::kI2cConfigDisableDefault); !s) {
       dev_.set_address(old);
-      hal::Error e = std::move(s).error();
-      e.message = "the unit did not answer at its new address " + hex_byte(new_addr7) + " (serial " +
-                  hex_byte(id[0]) + hal::hex_digits(id[1]) + "): " + e.message;
-      return e;
+      // The address is restored first, so this one cannot be a SWARMLOC_TRY.
+      return std::move(s).error().with_context("the unit did not answer at its new address " +
+                                               hex_byte(new_addr7) + " (serial " + hex_byte(id[0]) +
+                                               hal::hex_digits(id[1]) + ")");
     }
   } else if (!dev_.read_register(reg::kStatus)) {
     dev_.set_address(old);
@@ -310,9 +296,8 @@ Status LidarLiteV3::wait_until_ready(DeviceStatus& status, TimePoint& ready_at, 
   polls_ = 0;
   for (;;) {
     ++polls_;
-    auto st = dev_.read_register(reg::kStatus);
-    if (!st) return std::move(st).error();
-    status = DeviceStatus{*st};
+    SWARMLOC_TRY_ASSIGN(const auto st, dev_.read_register(reg::kStatus));
+    status = DeviceStatus{st};
     ready_at = clock_.now();
     if (!status.busy()) return {};
     if (ready_at >= deadline)
@@ -344,12 +329,9 @@ Result<Measurement> LidarLiteV3::acquire(bool bias_correction) {
   } else {
     learned = std::min<Duration>(m.time - commanded, config_.busy_timeout / 2);
   }
-  auto d = read_pair(reg::kFullDelayHigh);
-  if (!d) return std::move(d).error();
-  m.distance_cm = static_cast<std::uint16_t>(((*d)[0] << 8) | (*d)[1]);
-  auto ss = dev_.read_register(reg::kSignalStrength);
-  if (!ss) return std::move(ss).error();
-  m.signal_strength = *ss;
+  SWARMLOC_TRY_ASSIGN(const auto d, read_pair(reg::kFullDelayHigh));
+  m.distance_cm = static_cast<std::uint16_t>((d[0] << 8) | d[1]);
+  SWARMLOC_TRY_ASSIGN(m.signal_strength, dev_.read_register(reg::kSignalStrength));
 
   if (m.status.process_error())
     m.reason = InvalidReason::process_error;
