@@ -160,13 +160,10 @@ hal::Result<Truth> truth_from_json(const nlohmann::json& j, const Problem& probl
       }
       if (have_unit[it->second]) return bad(where + ".id: duplicate '" + it->first + "'");
       if (!e.contains("pose")) return bad(where + ".pose: missing");
-      auto x = number_at(e.at("pose"), "x", where + ".pose");
-      auto y = number_at(e.at("pose"), "y", where + ".pose");
-      auto phi = number_at(e.at("pose"), "phi", where + ".pose");
-      if (!x) return x.error();
-      if (!y) return y.error();
-      if (!phi) return phi.error();
-      t.units[it->second] = {*x, *y, geometry::wrap_angle(*phi)};
+      SWARMLOC_TRY_ASSIGN(const double x, number_at(e.at("pose"), "x", where + ".pose"));
+      SWARMLOC_TRY_ASSIGN(const double y, number_at(e.at("pose"), "y", where + ".pose"));
+      SWARMLOC_TRY_ASSIGN(const double phi, number_at(e.at("pose"), "phi", where + ".pose"));
+      t.units[it->second] = {x, y, geometry::wrap_angle(phi)};
       have_unit[it->second] = true;
     }
   }
@@ -185,11 +182,9 @@ hal::Result<Truth> truth_from_json(const nlohmann::json& j, const Problem& probl
       }
       if (have_landmark[it->second]) return bad(where + ".id: duplicate '" + it->first + "'");
       if (!e.contains("position")) return bad(where + ".position: missing");
-      auto x = number_at(e.at("position"), "x", where + ".position");
-      auto y = number_at(e.at("position"), "y", where + ".position");
-      if (!x) return x.error();
-      if (!y) return y.error();
-      t.landmarks[it->second] = {*x, *y};
+      SWARMLOC_TRY_ASSIGN(const double x, number_at(e.at("position"), "x", where + ".position"));
+      SWARMLOC_TRY_ASSIGN(const double y, number_at(e.at("position"), "y", where + ".position"));
+      t.landmarks[it->second] = {x, y};
       have_landmark[it->second] = true;
     }
   }
@@ -320,10 +315,8 @@ hal::Result<Bound> cramer_rao_bound(const Problem& p, const Truth& truth) {
   }
   const Observability o = observability(p);
   const StateIndex s(p, o);
-  auto f = fisher_information(p, truth, o, s);
-  if (!f) return std::move(f).error();
-  auto crlb = inverse_of(*f);
-  if (!crlb) return std::move(crlb).error();
+  SWARMLOC_TRY_ASSIGN(Eigen::MatrixXd f, fisher_information(p, truth, o, s));
+  SWARMLOC_TRY_ASSIGN(const Eigen::MatrixXd crlb, inverse_of(f));
   Bound bound;
   bound.units.resize(p.units.size());
   bound.landmarks.resize(p.landmarks.size());
@@ -339,11 +332,11 @@ hal::Result<Bound> cramer_rao_bound(const Problem& p, const Truth& truth) {
       for (int c = 0; c < 3; ++c) {
         const int vr = var[static_cast<std::size_t>(r)];
         const int vc = var[static_cast<std::size_t>(c)];
-        if (vr >= 0 && vc >= 0) b.cov(r, c) = (*crlb)(vr, vc);
+        if (vr >= 0 && vc >= 0) b.cov(r, c) = crlb(vr, vc);
       }
     }
   }
-  bound.fisher = std::move(*f);
+  bound.fisher = std::move(f);
   return bound;
 }
 
@@ -516,14 +509,13 @@ void nees_interval(const std::vector<double>& trial_nees_per_dof, Report& report
 hal::Result<Report> run_monte_carlo(const Problem& topology, const Truth& truth,
                                     const SolveFn& solve, const MonteCarloOptions& options) {
   if (options.trials < 1) return bad("trials: must be >= 1");
-  auto bound = cramer_rao_bound(topology, truth);
-  if (!bound) return bound.error();
+  SWARMLOC_TRY_ASSIGN(const Bound bound, cramer_rao_bound(topology, truth));
   std::vector<NodeAcc> acc;
   for (std::size_t i = 0; i < topology.units.size(); ++i) {
-    if (bound->units[i].is_state) acc.push_back({i, false, &bound->units[i]});
+    if (bound.units[i].is_state) acc.push_back({i, false, &bound.units[i]});
   }
   for (std::size_t i = 0; i < topology.landmarks.size(); ++i) {
-    if (bound->landmarks[i].is_state) acc.push_back({i, true, &bound->landmarks[i]});
+    if (bound.landmarks[i].is_state) acc.push_back({i, true, &bound.landmarks[i]});
   }
   Report report;
   report.trials = options.trials;

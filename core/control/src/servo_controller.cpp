@@ -24,9 +24,8 @@ hal::Error bad(const std::string& what) {
 }  // namespace
 
 hal::Status sample_encoder(HeadServo& servo, MeasurementBuffer& encoder, const hal::Clock& clock) {
-  auto pos = servo.present_position_steps();
-  if (!pos) return std::move(pos).error();
-  return encoder.push(clock.now(), *pos);
+  SWARMLOC_TRY_ASSIGN(const auto pos, servo.present_position_steps());
+  return encoder.push(clock.now(), pos);
 }
 
 std::string_view to_string(ControlMode m) noexcept {

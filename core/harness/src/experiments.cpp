@@ -400,14 +400,13 @@ hal::Status measure_at(Harness& harness, sim::World& world, const std::vector<Un
     harness.set_paused(u.id, false);
     harness.runtime(u.id).restart_cycle(0);
   }
-  auto r = harness.run_until(
+  SWARMLOC_TRY(harness.run_until(
       [&] {
         return std::all_of(plans.begin(), plans.end(), [&](const UnitPlan& u) {
           return static_cast<int>(got[u.id].size()) >= k;
         });
       },
-      30s);
-  if (!r) return std::move(r).error();
+      30s));
   return {};
 }
 
@@ -902,7 +901,7 @@ hal::Result<RunOptions> with_estimator(const sim::Scenario& sc, const RunOptions
   const bool from_file = sc.estimator && options.plugin.empty() && options.plugin_params.empty();
   if (auto est = estimator::Estimator::open(o.plugin, o.plugin_params); !est) {
     if (!from_file) return std::move(est).error();
-    return hal::make_error(est.error().kind, fmt::format("{}: estimator: {}", sc.file.string(), est.error().message));
+    return std::move(est).error().with_context(sc.file.string() + ": estimator");
   }
   return o;
 }
@@ -910,8 +909,8 @@ hal::Result<RunOptions> with_estimator(const sim::Scenario& sc, const RunOptions
 // The experiment's own metrics into the report, or its error.
 template <class R>
 hal::Status report_metrics(hal::Result<R> r, sim::Report& report) {
-  if (!r) return std::move(r).error();
-  report.set_metrics(nlohmann::json(*r));
+  SWARMLOC_TRY_ASSIGN(const R metrics, std::move(r));
+  report.set_metrics(nlohmann::json(metrics));
   return {};
 }
 
@@ -929,14 +928,13 @@ hal::Status run_experiment(const Run& run, sim::Report& report, RunSummary& tota
 }  // namespace
 
 hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& options, sim::Report& report) {
-  auto o = with_estimator(sc, options);
-  if (!o) return std::move(o).error();
-  const int threads = o->threads > 0 ? o->threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const Run run{sc, *o, o->seed.value_or(sc.seed), threads};
+  SWARMLOC_TRY_ASSIGN(const RunOptions o, with_estimator(sc, options));
+  const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const Run run{sc, o, o.seed.value_or(sc.seed), threads};
   RunSummary total;
   SWARMLOC_TRY(run_experiment(run, report, total));
-  const RunTotals totals{total, !sc.faults.empty() || !o->faults.empty(), o->plugin,
-                         o->deployment ? *o->deployment : sc.deployment};
+  const RunTotals totals{total, !sc.faults.empty() || !o.faults.empty(), o.plugin,
+                         o.deployment ? *o.deployment : sc.deployment};
   report.set_metrics(nlohmann::json(totals));
   return total;
 }

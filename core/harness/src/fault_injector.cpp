@@ -171,9 +171,9 @@ hal::Status FaultInjector::on_step(Harness& h) {
       at_injection_[i] = counters(h, r.spec.unit);
       r.published_before = h.runtime(r.spec.unit).stats().measurements;
       if (auto s = inject(h, r); !s)
-        return hal::make_error(s.error().kind, fmt::format("{}: injecting {} {}: {}", r.spec.origin,
-                                                           sim::to_string(sim::device_of(r.spec.type)),
-                                                           sim::kind_name(r.spec.type), s.error().message));
+        return std::move(s).error().with_context(fmt::format("{}: injecting {} {}", r.spec.origin,
+                                                             sim::to_string(sim::device_of(r.spec.type)),
+                                                             sim::kind_name(r.spec.type)));
       r.injected = true;
       r.injected_s = now;
       r.ended_s = now + r.spec.duration_s;

@@ -195,7 +195,7 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
                                                   u->clock.get());
     u->endpoint = h->bus_->connect(plan.id, 4096, u->nic.get());
     auto cfg = unit_config_for(world, *spec, plan, h->options_);
-    if (auto s = cfg.validate(); !s) return std::move(s).error();
+    SWARMLOC_TRY(cfg.validate());
     runtime::UnitDevices dev = u->devices->attach(cfg);
     u->config = cfg;
     u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint, *u->clock, h->options_.log,
@@ -228,10 +228,10 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
     SWARMLOC_TRY(sim::check_fault_units(h->options_.faults, ids));
     h->faults_ = std::make_unique<FaultInjector>(h->options_.faults);
   }
-  auto est = estimator::Estimator::open(h->options_.plugin, h->options_.plugin_params);
-  if (!est) return std::move(est).error();
+  SWARMLOC_TRY_ASSIGN(auto est,
+                      estimator::Estimator::open(h->options_.plugin, h->options_.plugin_params));
   h->base_endpoint_ = h->bus_->connect("base", 1 << 20, &world.clock());
-  h->base_ = std::make_unique<base::BaseStation>(std::move(bc), std::move(est).value(), *h->base_endpoint_,
+  h->base_ = std::make_unique<base::BaseStation>(std::move(bc), std::move(est), *h->base_endpoint_,
                                                  world.clock(), h->options_.log, h->epochs_);
   return h;
 }
@@ -276,8 +276,7 @@ hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Dur
           r = u->runtime->step();
           return hal::Status{};
         });
-        if (!r) return std::move(r).error();
-        u->next = *r;
+        SWARMLOC_TRY_ASSIGN(u->next, std::move(r));
       }
       next = std::min(next, u->model.world_of(u->next));
     }

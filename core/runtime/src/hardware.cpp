@@ -28,9 +28,7 @@ hal::Error invalid(std::string_view what, const std::string& why) {
 // busy, io/EACCES, disconnected) and errno are kept, so describe() still ends in strerror and
 // the CLI's exit code still says what happened.
 hal::Error open_failed(std::string_view what, const Endpoint& e, const hal::Error& err) {
-  hal::Error out = err;
-  out.message = fmt::format("{}: {}: {}", what, e.str(), err.message);
-  return out;
+  return err.with_context(fmt::format("{}: {}", what, e.str()));
 }
 
 hal::Status only_params(const Endpoint& e, std::string_view what, std::initializer_list<std::string_view> allowed) {
@@ -65,14 +63,13 @@ hal::Result<SerialSettings> serial_settings(const Endpoint& e, std::string_view 
   SerialSettings s;
   if (e.params.count("baud")) {
     // XL430 baud rates run from 9600 to 4.5 Mbit/s (control table 8, codes 0..7).
-    auto b = integer_param(e, what, "baud", 9600, 4'500'000);
-    if (!b) return std::move(b).error();
-    s.baud = static_cast<std::uint32_t>(*b);
+    SWARMLOC_TRY_ASSIGN(const auto b, integer_param(e, what, "baud", 9600, 4'500'000));
+    s.baud = static_cast<std::uint32_t>(b);
   }
   if (e.params.count("latency_ms")) {
-    auto l = integer_param(e, what, "latency_ms", 1, 255);  // ftdi_sio latency_timer range
-    if (!l) return std::move(l).error();
-    s.ftdi_latency_ms = static_cast<int>(*l);
+    // 1..255 ms: the ftdi_sio latency_timer range
+    SWARMLOC_TRY_ASSIGN(const auto l, integer_param(e, what, "latency_ms", 1, 255));
+    s.ftdi_latency_ms = static_cast<int>(l);
   }
   return s;
 }
@@ -97,11 +94,9 @@ HardwareOpeners HardwareOpeners::linux_defaults() {
   };
   o.i2c = [](const std::string& path) { return hal::sys::open_i2c_dev(path); };
   o.mcp2221 = [](const std::string& serial_number, hal::Clock& clock) -> hal::Result<std::unique_ptr<hal::I2cBus>> {
-    auto hid = hal::sys::make_hidapi_enumerator();
-    if (!hid) return std::move(hid).error();
-    auto dev = hal::open_mcp2221(**hid, clock, serial_number);
-    if (!dev) return std::move(dev).error();
-    return std::unique_ptr<hal::I2cBus>(std::move(dev).value());
+    SWARMLOC_TRY_ASSIGN(auto hid, hal::sys::make_hidapi_enumerator());
+    SWARMLOC_TRY_ASSIGN(auto dev, hal::open_mcp2221(*hid, clock, serial_number));
+    return std::unique_ptr<hal::I2cBus>(std::move(dev));
   };
   o.gpio = [](const GpioLineConfig& g) {
     const hal::sys::GpioStart start = g.start == GpioStartLevel::on    ? hal::sys::GpioStart::active
@@ -110,9 +105,8 @@ HardwareOpeners HardwareOpeners::linux_defaults() {
     return hal::sys::open_gpio_line(g.chip, g.line, "swarmloc lidar POWER_EN", g.active_low, start);
   };
   o.video = [](const std::string& path) -> hal::Result<std::unique_ptr<hal::VideoSource>> {
-    auto v = hal::sys::V4l2VideoSource::open(path);
-    if (!v) return std::move(v).error();
-    return std::unique_ptr<hal::VideoSource>(std::move(v).value());
+    SWARMLOC_TRY_ASSIGN(auto v, hal::sys::V4l2VideoSource::open(path));
+    return std::unique_ptr<hal::VideoSource>(std::move(v));
   };
   return o;
 }
@@ -139,9 +133,8 @@ SessionVideoSource::SessionVideoSource(camera::VideoFactory factory, const UnitC
 
 hal::Result<std::vector<hal::VideoMode>> SessionVideoSource::modes() {
   if (session_.is_open()) return session_.modes();
-  auto src = factory_();
-  if (!src) return std::move(src).error();
-  return (*src)->modes();
+  SWARMLOC_TRY_ASSIGN(const auto src, factory_());
+  return src->modes();
 }
 
 hal::Status SessionVideoSource::start(const hal::VideoConfig&) {
@@ -177,17 +170,16 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
     const Endpoint& e = c.servo_endpoint;
     if (e.scheme != EndpointScheme::serial)
       return invalid(what, fmt::format("'{}': the XL430 is on a serial port (serial:/dev/...?baud=1000000)", e.str()));
-    auto s = serial_settings(e, what);
-    if (!s) return std::move(s).error();
+    SWARMLOC_TRY_ASSIGN(const SerialSettings s, serial_settings(e, what));
     if (c.servo_id < 0 || c.servo_id > 252)  // protocol 2.0 IDs 0..252 (253+ reserved, 254 broadcast)
       return invalid(src + ": servo.id", fmt::format("must be in 0..252, got {}", c.servo_id));
-    auto port = openers.serial(e.path, *s);
+    auto port = openers.serial(e.path, s);
     if (!port) return open_failed(what, e, port.error());
     d->serial_ = std::move(port).value();
     dxl::BusOptions bo;
-    bo.baud = s->baud;
+    bo.baud = s.baud;
     // Received bytes wait up to the FTDI latency timer in the adapter before the host sees them.
-    if (s->ftdi_latency_ms) bo.adapter_latency = std::chrono::milliseconds(*s->ftdi_latency_ms);
+    if (s.ftdi_latency_ms) bo.adapter_latency = std::chrono::milliseconds(*s.ftdi_latency_ms);
     d->bus_ = std::make_unique<dxl::Bus>(*d->serial_, clock, bo);
     d->servo_ = std::make_unique<dxl::Xl430>(*d->bus_, static_cast<std::uint8_t>(c.servo_id), dxl::AngleMap(c.zero_step));
   }
@@ -210,13 +202,8 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
     d->i2c_ = std::move(bus).value();
     if (c.lidar_power_en) {
       const auto& g = *c.lidar_power_en;
-      auto line = openers.gpio(g);
-      if (!line) {
-        hal::Error err = line.error();
-        err.message = fmt::format("{}: lidar.power_en: {} line {}: {}", src, g.chip, g.line, line.error().message);
-        return err;
-      }
-      d->power_en_ = std::move(line).value();
+      const std::string key = fmt::format("{}: lidar.power_en: {} line {}", src, g.chip, g.line);
+      SWARMLOC_TRY_ASSIGN(d->power_en_, openers.gpio(g).with_context(key));
     }
     d->lidar_ = std::make_unique<lidar::LidarLiteV3>(*d->i2c_, clock, lidar::LidarConfig{}, d->power_en_.get());
   }

@@ -26,9 +26,8 @@ constexpr hal::Duration kWaitingReminder = 30s;
 constexpr hal::Duration kNoScheduleGrace = 5s;
 
 hal::Result<timesync::KernelClock> kernel_clock() {
-  auto s = hal::sys::read_kernel_clock_status();
-  if (!s) return std::move(s).error();
-  return timesync::KernelClock{s->synchronized, s->max_error_s, s->est_error_s, s->freq_ppm};
+  SWARMLOC_TRY_ASSIGN(const auto s, hal::sys::read_kernel_clock_status());
+  return timesync::KernelClock{s.synchronized, s.max_error_s, s.est_error_s, s.freq_ppm};
 }
 
 std::vector<std::string> target_ids(const UnitConfig& c) {
@@ -103,12 +102,9 @@ hal::Status UnitRuntime::configure() {
         fmt::format("unit {}: servo, lidar and camera are all needed", config_.unit));
   SWARMLOC_TRY(make_buffers());
   SWARMLOC_TRY(make_detectors());
-  if (auto p = devices_.servo->probe(); !p)
-    return hal::make_error(p.error().kind,
-                           fmt::format("unit {}: servo: {}", config_.unit, p.error().describe()));
-  if (auto s = devices_.lidar->initialize(); !s)
-    return hal::make_error(s.error().kind,
-                           fmt::format("unit {}: lidar: {}", config_.unit, s.error().describe()));
+  SWARMLOC_TRY(devices_.servo->probe().with_context(fmt::format("unit {}: servo", config_.unit)));
+  SWARMLOC_TRY(
+      devices_.lidar->initialize().with_context(fmt::format("unit {}: lidar", config_.unit)));
   SWARMLOC_TRY(subscribe());
   // A new epoch per run: the base tells a restarted unit's seq 0 from a duplicate.
   epoch_ = epochs_();
@@ -132,12 +128,8 @@ hal::Status UnitRuntime::make_buffers() {
   control::BufferConfig lid;
   // One missed reading is interpolated over, two are a dropout.
   lid.max_gap = lidar_task_.period() * 5 / 2;
-  auto e = control::MeasurementBuffer::create(enc);
-  if (!e) return std::move(e).error();
-  encoder_ = std::move(e).value();
-  auto l = control::MeasurementBuffer::create(lid);
-  if (!l) return std::move(l).error();
-  lidar_ = std::move(l).value();
+  SWARMLOC_TRY_ASSIGN(encoder_, control::MeasurementBuffer::create(enc));
+  SWARMLOC_TRY_ASSIGN(lidar_, control::MeasurementBuffer::create(lid));
   return {};
 }
 
@@ -147,12 +139,10 @@ hal::Status UnitRuntime::make_detectors() {
     vision::ParticleDetectorConfig dc = config_.detector;
     dc.colours = config_.targets[i].colours;
     dc.seed = config_.detector.seed + 7919 * i;
-    auto d = vision::ParticleDetector::create(dc);
-    if (!d)
-      return hal::make_error(ErrorKind::invalid_argument,
-                             fmt::format("unit {}: detector for target {}: {}", config_.unit,
-                                         config_.targets[i].id, d.error().message));
-    detectors_.push_back(std::make_unique<vision::ParticleDetector>(std::move(d).value()));
+    SWARMLOC_TRY_ASSIGN(auto d, vision::ParticleDetector::create(dc).with_context(fmt::format(
+                                    "unit {}: detector for target {}", config_.unit,
+                                    config_.targets[i].id)));
+    detectors_.push_back(std::make_unique<vision::ParticleDetector>(std::move(d)));
   }
   return {};
 }
@@ -453,40 +443,36 @@ hal::Result<std::optional<hal::FrameView>> UnitRuntime::take_frame(hal::TimePoin
 }
 
 hal::Status UnitRuntime::process_frame(hal::TimePoint now) {
-  auto frame = take_frame(now);
-  if (!frame) return std::move(frame).error();
-  if (!*frame) return {};
+  SWARMLOC_TRY_ASSIGN(const auto frame, take_frame(now));
+  if (!frame) return {};
   ++stats_.frames;
-  auto image = vision::view_of(**frame);
-  if (!image) return std::move(image).error();
+  SWARMLOC_TRY_ASSIGN(const auto image, vision::view_of(*frame));
   // The measurement belongs to the middle of the exposure (§3.3.1). uvcvideo stamps the first
   // USB payload, not the start of exposure its flag claims: only a calibrated offset
   // (camera.latency_ms) finds the middle; without one the flag is believed.
   const auto latency = config_.camera_latency_ms
                            ? std::optional<hal::Duration>(ms(*config_.camera_latency_ms))
                            : std::nullopt;
-  const hal::TimePoint t_image = camera::image_time(**frame, ms(config_.exposure_ms), latency);
+  const hal::TimePoint t_image = camera::image_time(*frame, ms(config_.exposure_ms), latency);
   // The controller and the measurement read the encoder AT the image time: make sure a
   // sample after it exists (the 100 Hz task may be up to one period behind the frame).
   if (encoder_.empty() || encoder_.newest().t < t_image) {
     if (auto s = sample_encoder(now); !s) return s;
   }
-  return track(*image, t_image, now);
+  return track(image, t_image, now);
 }
 
 hal::Status UnitRuntime::track(const vision::ImageView& image, hal::TimePoint t_image,
                                hal::TimePoint now) {
   auto& detector = *detectors_[cycle_.target()];
-  auto det = detector.detect(image, t_image);
-  if (!det) return std::move(det).error();
+  SWARMLOC_TRY_ASSIGN(auto det, detector.detect(image, t_image));
   // Until the target is locked, iterate on the same image (the thesis's detector keeps
   // iterating on the last image while no new one has arrived).
   for (int k = 1; k < config_.acquire_iterations && cycle_.phase() != TargetPhase::measure; ++k) {
-    det = detector.detect(image, t_image);
-    if (!det) return std::move(det).error();
+    SWARMLOC_TRY_ASSIGN(det, detector.detect(image, t_image));
   }
-  if (det->detected) ++stats_.detections;
-  auto ctl = controller_->update(*det, now);
+  if (det.detected) ++stats_.detections;
+  auto ctl = controller_->update(det, now);
   const auto& searched = controller_->search_stats();
   stats_.searches = searched.searches;
   stats_.hinted_searches = searched.hinted;
@@ -497,7 +483,7 @@ hal::Status UnitRuntime::track(const vision::ImageView& image, hal::TimePoint t_
     return {};
   }
   const TargetPhase before = cycle_.phase();
-  const bool tracked = det->detected && ctl->mode == control::ControlMode::track;
+  const bool tracked = det.detected && ctl->mode == control::ControlMode::track;
   const bool centred = std::abs(ctl->error_rad) < config_.lock_error_rad;
   const bool measure = cycle_.observe(tracked, ctl->mode == control::ControlMode::search, centred);
   if (cycle_.phase() != before)
@@ -621,9 +607,8 @@ hal::TimePoint UnitRuntime::sync_step(hal::TimePoint now) {
 
 hal::Status UnitRuntime::run_until(hal::TimePoint until) {
   while (state_ != State::finished && clock_.now() < until) {
-    auto next = step();
-    if (!next) return std::move(next).error();
-    clock_.sleep_until(std::min(*next, until));
+    SWARMLOC_TRY_ASSIGN(const auto next, step());
+    clock_.sleep_until(std::min(next, until));
   }
   return {};
 }

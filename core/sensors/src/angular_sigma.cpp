@@ -74,12 +74,11 @@ hal::Result<BearingEstimate> AngularSigmaModel::estimate(std::span<const double>
     return hal::make_error(ErrorKind::invalid_argument, "bearing estimate: no readings");
   if (!std::isfinite(distance_mm))
     return hal::make_error(ErrorKind::invalid_argument, "bearing estimate: non-finite distance");
-  auto st = circular_stats(theta_rad, "bearing estimate");
-  if (!st) return std::move(st).error();
+  SWARMLOC_TRY_ASSIGN(const CircularStats st, circular_stats(theta_rad, "bearing estimate"));
   const double sigma = sigma_at(distance_mm);
   BearingEstimate e;
   e.n = theta_rad.size();
-  e.theta_rad = st->mean;
+  e.theta_rad = st.mean;
   e.variance_rad2 = sigma * sigma / static_cast<double>(e.n);  // eq. 3.6
   return e;
 }
@@ -101,18 +100,16 @@ hal::Result<AngularSigmaModel> characterize_angular(std::string unit,
     if (s->theta_rad.size() < std::max<std::size_t>(min_readings, 2))
       return hal::make_error(ErrorKind::invalid_argument,
                              cat(what, ": ", s->theta_rad.size(), " readings, at least ", std::max<std::size_t>(min_readings, 2), " needed"));
-    auto st = circular_stats(s->theta_rad, what);
-    if (!st) return std::move(st).error();
-    if (!(st->sample_sigma > 0.0))
+    SWARMLOC_TRY_ASSIGN(const CircularStats st, circular_stats(s->theta_rad, what));
+    if (!(st.sample_sigma > 0.0))
       return hal::make_error(ErrorKind::invalid_argument,
                              what + ": all readings equal, σ would be 0 (use more readings)");
-    pts.push_back({s->distance_mm, st->sample_sigma});
+    pts.push_back({s->distance_mm, st.sample_sigma});
   }
-  auto table = InterpolatedTable::create(std::move(pts), "angular characterization");
-  if (!table) return std::move(table).error();
   AngularSigmaModel m;
+  SWARMLOC_TRY_ASSIGN(m.sigma_rad,
+                      InterpolatedTable::create(std::move(pts), "angular characterization"));
   m.unit = std::move(unit);
-  m.sigma_rad = std::move(*table);
   return m;
 }
 
@@ -154,14 +151,10 @@ hal::Result<AngularSigmaModel> angular_sigma_from_node(const YAML::Node& root, c
       return bad(key, "must hold two numbers");
     }
   }
-  auto t = InterpolatedTable::create(std::move(pts), cat(source, ": ", prefix, "sigma_rad"));
-  if (!t) return std::move(t).error();
-  m.sigma_rad = std::move(*t);
-  if (auto v = m.validate(); !v) {
-    hal::Error e = std::move(v).error();
-    e.message = cat(source, ": ", prefix, "sigma_rad: ", e.message);
-    return e;
-  }
+  const std::string where = cat(source, ": ", prefix, "sigma_rad");
+  SWARMLOC_TRY_ASSIGN(m.sigma_rad, InterpolatedTable::create(std::move(pts), where));
+  if (auto v = m.validate(); !v)
+    return std::move(v).error().with_context(where);
   return m;
 }
 

@@ -196,9 +196,7 @@ hal::Result<Characterization> characterize(std::span<const CharacterizationSampl
     return make_error(ErrorKind::invalid_argument, "characterization: no distance has " +
                                                        std::to_string(options.min_readings_for_sigma) +
                                                        " valid readings to estimate sigma from");
-  auto t = InterpolatedTable::create(std::move(sigma), "sigma_cm");
-  if (!t) return std::move(t).error();
-  c.model.sigma_cm = std::move(*t);
+  SWARMLOC_TRY_ASSIGN(c.model.sigma_cm, InterpolatedTable::create(std::move(sigma), "sigma_cm"));
   return c;
 }
 

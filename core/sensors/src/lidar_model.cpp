@@ -87,31 +87,24 @@ hal::Result<LidarModel> lidar_model_from_node(const YAML::Node& root, const std:
     } else {
       return bad("sigma_cm", "must be a number or a list of [distance_mm, sigma_cm]");
     }
-    auto t = InterpolatedTable::create(std::move(pts), src + ": key '" + prefix + "sigma_cm'");
-    if (!t) return std::move(t).error();
-    m.sigma_cm = std::move(*t);
+    const std::string where = src + ": key '" + prefix + "sigma_cm'";
+    SWARMLOC_TRY_ASSIGN(m.sigma_cm, InterpolatedTable::create(std::move(pts), where));
   } catch (const YAML::Exception& e) {
     return make_error(ErrorKind::invalid_argument, src + ": " + (prefix.empty() ? "" : "key '" + prefix + "': ") + e.what());
   }
-  if (auto v = m.validate(); !v) {
-    hal::Error e = std::move(v).error();
-    e.message = src + ": " + e.message;
-    return e;
-  }
+  if (auto v = m.validate(); !v) return std::move(v).error().with_context(src);
   return m;
 }
 
 hal::Result<LidarModel> lidar_model_from_yaml(const std::string& text, std::string_view source) {
   const std::string src(source);
-  auto root = parse_yaml(text, src);
-  if (!root) return std::move(root).error();
-  return lidar_model_from_node(*root, src, "");
+  SWARMLOC_TRY_ASSIGN(const YAML::Node root, parse_yaml(text, src));
+  return lidar_model_from_node(root, src, "");
 }
 
 hal::Result<LidarModel> load_lidar_model(const std::filesystem::path& path) {
-  auto text = read_text_file(path, "LiDAR model");
-  if (!text) return std::move(text).error();
-  return lidar_model_from_yaml(*text, path.string());
+  SWARMLOC_TRY_ASSIGN(const auto text, read_text_file(path, "LiDAR model"));
+  return lidar_model_from_yaml(text, path.string());
 }
 
 hal::Status save_lidar_model(const LidarModel& m, const std::filesystem::path& path) {

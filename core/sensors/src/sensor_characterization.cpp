@@ -40,9 +40,7 @@ hal::Result<double> bounded(const YAML::Node& parent, const std::string& name,
 hal::Result<SensorCharacterization> characterization_from_yaml(const std::string& text,
                                                                std::string_view source) {
   const std::string src(source);
-  auto parsed = parse_yaml(text, src);
-  if (!parsed) return std::move(parsed).error();
-  const YAML::Node root = *parsed;
+  SWARMLOC_TRY_ASSIGN(const YAML::Node root, parse_yaml(text, src));
   if (!root.IsMap())
     return make_error(ErrorKind::invalid_argument, src + ": expected a mapping at the top level");
   for (const auto& kv : root) {
@@ -55,34 +53,28 @@ hal::Result<SensorCharacterization> characterization_from_yaml(const std::string
     return bad(src, "unit", "missing (a name such as S1)");
   c.unit = root["unit"].Scalar();
   if (!root["lidar"]) return bad(src, "lidar", "missing");
-  auto lidar = lidar_model_from_node(root["lidar"], src, "lidar.");
-  if (!lidar) return std::move(lidar).error();
-  c.lidar = std::move(*lidar);
+  SWARMLOC_TRY_ASSIGN(c.lidar, lidar_model_from_node(root["lidar"], src, "lidar."));
   c.lidar.unit = c.unit;
-  auto weak =
-      bounded(root["lidar"], "weak_return_rate", src, "lidar.weak_return_rate", 0.0, 1.0, 0.0);
-  if (!weak) return std::move(weak).error();
-  c.weak_return_rate = *weak;
+  SWARMLOC_TRY_ASSIGN(
+      c.weak_return_rate,
+      bounded(root["lidar"], "weak_return_rate", src, "lidar.weak_return_rate", 0.0, 1.0, 0.0));
   if (!root["angle"]) return bad(src, "angle", "missing");
-  auto angle = angular_sigma_from_node(root["angle"], src, "angle.");
-  if (!angle) return std::move(angle).error();
-  c.angle = std::move(*angle);
+  SWARMLOC_TRY_ASSIGN(c.angle, angular_sigma_from_node(root["angle"], src, "angle."));
   c.angle.unit = c.unit;
   if (!root["servo"] || !root["servo"].IsMap())
     return bad(src, "servo", "missing (a mapping {zero_step})");
   if (!root["servo"]["zero_step"]) return bad(src, "servo.zero_step", "missing");
-  auto zero = bounded(root["servo"], "zero_step", src, "servo.zero_step", 0.0, 4095.0, 2048.0);
-  if (!zero) return std::move(zero).error();
-  if (*zero != std::floor(*zero))
+  SWARMLOC_TRY_ASSIGN(const double zero, bounded(root["servo"], "zero_step", src, "servo.zero_step",
+                                                 0.0, 4095.0, 2048.0));
+  if (zero != std::floor(zero))
     return bad(src, "servo.zero_step", "must be a whole encoder step");
-  c.servo_zero_step = static_cast<int>(*zero);
+  c.servo_zero_step = static_cast<int>(zero);
   return c;
 }
 
 hal::Result<SensorCharacterization> load_characterization(const std::filesystem::path& path) {
-  auto text = read_text_file(path, "sensor characterization");
-  if (!text) return std::move(text).error();
-  return characterization_from_yaml(*text, path.string());
+  SWARMLOC_TRY_ASSIGN(const auto text, read_text_file(path, "sensor characterization"));
+  return characterization_from_yaml(text, path.string());
 }
 
 hal::Result<SensorCharacterization> thesis_characterization(std::string_view unit) {

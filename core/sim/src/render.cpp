@@ -217,32 +217,30 @@ void add_noise(const Frame& fr, const std::vector<std::int8_t>& noise, std::mt19
 hal::Status World::render(std::string_view id, double head_angle_rad,
                           std::span<std::uint8_t> buffer, hal::PixelFormat format,
                           std::uint32_t stride, std::mt19937_64& rng) const {
-  auto frame = frame_of(buffer, format, stride, camera_.width, camera_.height);
-  if (!frame) return std::move(frame).error();
-  auto pose = unit_pose(id);
-  if (!pose) return std::move(pose).error();
-  const double a = pose->phi_rad + head_angle_rad;
+  SWARMLOC_TRY_ASSIGN(auto frame, frame_of(buffer, format, stride, camera_.width, camera_.height));
+  SWARMLOC_TRY_ASSIGN(const auto pose, unit_pose(id));
+  const double a = pose.phi_rad + head_angle_rad;
   const View view{camera_.focal_px(),
                   0.5 * camera_.width,
                   0.5 * camera_.height,
                   camera_.height_mm,
-                  pose->x_mm,
-                  pose->y_mm,
+                  pose.x_mm,
+                  pose.y_mm,
                   std::cos(a),
                   std::sin(a)};
 
-  paint_background(*frame, room_, view);
-  paint_floor_lines(*frame, view, to_bgr(room_.floor));
+  paint_background(frame, room_, view);
+  paint_floor_lines(frame, view, to_bgr(room_.floor));
   // Cylinders, far to near so nearer ones cover farther ones.
   std::vector<Item> items;
   for (const auto& c : cylinders_except(id)) {
-    const double dx = c.c.x() - pose->x_mm, dy = c.c.y() - pose->y_mm;
+    const double dx = c.c.x() - pose.x_mm, dy = c.c.y() - pose.y_mm;
     const double fwd = view.ca * dx + view.sa * dy, left = -view.sa * dx + view.ca * dy;
     if (fwd > c.look->radius_mm + 50.0) items.push_back({fwd, left, c.look});
   }
   std::sort(items.begin(), items.end(), [](const Item& x, const Item& y) { return x.fwd > y.fwd; });
-  for (const Item& it : items) paint_cylinder(*frame, view, it);
-  if (camera_.noise_sigma > 0) add_noise(*frame, noise_, rng);
+  for (const Item& it : items) paint_cylinder(frame, view, it);
+  if (camera_.noise_sigma > 0) add_noise(frame, noise_, rng);
   return {};
 }
 

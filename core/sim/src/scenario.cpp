@@ -481,23 +481,18 @@ hal::Result<World> Scenario::build_world(std::size_t trial, std::optional<double
       if (r.carries != id) continue;
       SpeedProfile prof = r.profile;
       if (robot_speed_mm_s) prof.max_speed_mm_s = *robot_speed_mm_s;
-      auto path = Path::create(r.waypoints, prof);
-      if (!path) return std::move(path).error();
-      return std::optional<Carrier>(Carrier{std::move(*path), r.mount_mm, 0.0});
+      SWARMLOC_TRY_ASSIGN(auto path, Path::create(r.waypoints, prof));
+      return std::optional<Carrier>(Carrier{std::move(path), r.mount_mm, 0.0});
     }
     return std::optional<Carrier>{};
   };
   for (UnitSpec u : units) {
     if (t && t->poses.count(u.id)) u.pose = t->poses.at(u.id);
-    auto c = carrier_for(u.id);
-    if (!c) return std::move(c).error();
-    u.carrier = std::move(*c);
+    SWARMLOC_TRY_ASSIGN(u.carrier, carrier_for(u.id));
     SWARMLOC_TRY(w.add_unit(std::move(u)));
   }
   for (LandmarkSpec l : landmarks) {
-    auto c = carrier_for(l.id);
-    if (!c) return std::move(c).error();
-    l.carrier = std::move(*c);
+    SWARMLOC_TRY_ASSIGN(l.carrier, carrier_for(l.id));
     SWARMLOC_TRY(w.add_landmark(std::move(l)));
   }
   if (swarm) {
@@ -531,9 +526,8 @@ hal::Result<World> Scenario::build_world(std::size_t trial, std::optional<double
         for (int k = 0; k < swarm->waypoints; ++k) wp.push_back({ux(rng), uy(rng)});
         SpeedProfile prof;
         prof.max_speed_mm_s = swarm->speed_mm_s;
-        auto path = Path::create(std::move(wp), prof);
-        if (!path) return std::move(path).error();
-        u.carrier = Carrier{std::move(*path), {0.0, 0.0}, 0.0};
+        SWARMLOC_TRY_ASSIGN(auto path, Path::create(std::move(wp), prof));
+        u.carrier = Carrier{std::move(path), {0.0, 0.0}, 0.0};
         u.pose.phi_rad = uphi(rng);
       }
       SWARMLOC_TRY(w.add_unit(std::move(u)));

@@ -193,10 +193,9 @@ std::vector<World::Cylinder> World::cylinders_except(std::string_view id) const 
 }
 
 hal::Result<BeamResult> World::cast_beam(std::string_view id, double head_angle_rad) const {
-  auto pose = unit_pose(id);
-  if (!pose) return std::move(pose).error();
-  const Eigen::Vector2d o = pose->position();
-  const double centre = pose->phi_rad + head_angle_rad;
+  SWARMLOC_TRY_ASSIGN(const auto pose, unit_pose(id));
+  const Eigen::Vector2d o = pose.position();
+  const double centre = pose.phi_rad + head_angle_rad;
   const auto cyl = cylinders_except(id);
 
   BeamResult r;
@@ -262,10 +261,9 @@ hal::Result<BeamResult> World::cast_beam(std::string_view id, double head_angle_
 }
 
 hal::Result<double> World::true_range_mm(std::string_view id, double head_angle_rad) const {
-  auto b = cast_beam(id, head_angle_rad);
-  if (!b) return std::move(b).error();
-  if (b->weak) return hal::make_error(ErrorKind::timeout, fmt::format("unit '{}': no usable return (weak)", id));
-  return b->range_mm;
+  SWARMLOC_TRY_ASSIGN(const BeamResult b, cast_beam(id, head_angle_rad));
+  if (b.weak) return hal::make_error(ErrorKind::timeout, fmt::format("unit '{}': no usable return (weak)", id));
+  return b.range_mm;
 }
 
 int World::lidar_reading_cm(const UnitSpec& u, const BeamResult& beam, std::mt19937_64& rng) const {
@@ -301,18 +299,16 @@ hal::Result<SyntheticMeasurement> synthesize_measurement(const World& world, std
   const UnitSpec* u = world.unit(from);
   if (!u) return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", from));
   auto pose = world.unit_pose(from);
-  auto target = world.landmark_position(to);
-  if (!target) return std::move(target).error();
+  SWARMLOC_TRY_ASSIGN(const auto target, world.landmark_position(to));
   SyntheticMeasurement m;
-  m.true_rho_mm = distance(pose->position(), *target);
-  m.true_theta_rad = wrap_angle(bearing(pose->position(), *target) - pose->phi_rad);
+  m.true_rho_mm = distance(pose->position(), target);
+  m.true_theta_rad = wrap_angle(bearing(pose->position(), target) - pose->phi_rad);
   m.sigma_theta_rad = u->noise.angle.sigma_at(m.true_rho_mm);
   // The head settles at the detector's estimate; the encoder reports whole servo steps.
   const double head = m.true_theta_rad + std::normal_distribution<double>(0.0, m.sigma_theta_rad)(rng);
   m.theta_rad = wrap_angle(std::round(head / kServoStepRad) * kServoStepRad);
-  auto beam = world.cast_beam(from, m.theta_rad);
-  if (!beam) return std::move(beam).error();
-  const int cm = world.lidar_reading_cm(*u, *beam, rng);
+  SWARMLOC_TRY_ASSIGN(const BeamResult beam, world.cast_beam(from, m.theta_rad));
+  const int cm = world.lidar_reading_cm(*u, beam, rng);
   m.weak = cm <= 1;
   const double d_m = u->noise.distance_mm_from_cm(cm);
   const double radius = [&] {
