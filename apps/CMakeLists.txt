@@ -1,19 +1,20 @@
 # The `swarmloc` executable: one subcommand per apps/cmd_<name>.cpp file, each defining
-# `void register_<name>(CLI::App& root)`. The registration list is generated from the file
-# names so adding a subcommand touches no shared file.
-file(GLOB _cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-list(SORT _cmd_sources)
-set(_decls "")
-set(_calls "")
-foreach(src IN LISTS _cmd_sources)
-  get_filename_component(stem ${src} NAME_WE)
-  string(REGEX REPLACE "^cmd_" "" name ${stem})
-  string(APPEND _decls "void register_${name}(CLI::App& root);\n")
-  string(APPEND _calls "  register_${name}(root);\n")
-endforeach()
-configure_file(commands.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/commands.cpp @ONLY)
+# `void register_<name>(CLI::App& root)`; commands.cpp lists them (add a subcommand there).
+set(_cmd_sources
+  cmd_accuracy.cpp
+  cmd_base.cpp
+  cmd_calibrate.cpp
+  cmd_camera.cpp
+  cmd_detect.cpp
+  cmd_devices.cpp
+  cmd_dxl.cpp
+  cmd_dxl_sim.cpp
+  cmd_estimate.cpp
+  cmd_lidar.cpp
+  cmd_sim.cpp
+  cmd_unit.cpp)
 
-add_executable(swarmloc main.cpp cli.cpp ${_cmd_sources} ${CMAKE_CURRENT_BINARY_DIR}/commands.cpp)
+add_executable(swarmloc main.cpp cli.cpp commands.cpp ${_cmd_sources})
 target_include_directories(swarmloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarmloc PRIVATE swarmloc_hal swarmloc_hal_linux swarmloc_hal_mock
                       swarmloc_devices swarmloc_dynamixel_sim swarmloc_lidar_lite_v3_sim

@@ -1,10 +1,18 @@
 # Google Benchmark binaries (opt-in: -DSWARMLOC_BENCHMARKS=ON, or the `bench` preset).
-# Each bench/bench_<name>.cpp becomes one executable bench_<name> in ${PROJECT_BINARY_DIR}/bin.
+# Each bench/bench_<name>.cpp listed here becomes one executable bench_<name> in
+# ${PROJECT_BINARY_DIR}/bin.
 find_package(benchmark REQUIRED)
-file(GLOB _bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
-foreach(src IN LISTS _bench_sources)
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
+set(_benches
+  bench_detector
+  bench_dynamixel
+  bench_estimation
+  bench_joint
+  bench_lidar
+  bench_serial_pty
+  bench_sim
+  bench_timesync)
+foreach(name IN LISTS _benches)
+  add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE benchmark::benchmark swarmloc_core swarmloc_devices
                         swarmloc_dynamixel_sim swarmloc_lidar_lite_v3_sim swarmloc_hal swarmloc_hal_linux
                         swarmloc_hal_mock)

@@ -1,4 +1,1 @@
-file(GLOB _rules ${CMAKE_CURRENT_SOURCE_DIR}/*.rules)
-if(_rules)
-  install(FILES ${_rules} DESTINATION lib/udev/rules.d COMPONENT udev)
-endif()
+install(FILES 70-swarmloc.rules DESTINATION lib/udev/rules.d COMPONENT udev)

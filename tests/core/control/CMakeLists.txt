@@ -1,2 +1,3 @@
-file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-swarmloc_add_test(test_control SOURCES ${_sources} LIBS swarmloc_control swarmloc_vision)
+swarmloc_add_test(test_control
+  SOURCES test_closed_loop.cpp test_measurement_buffer.cpp test_servo_controller.cpp
+  LIBS swarmloc_control swarmloc_vision)

@@ -1,2 +1,3 @@
-file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-swarmloc_add_test(test_sensors SOURCES ${_sources} LIBS swarmloc_sensors)
+swarmloc_add_test(test_sensors
+  SOURCES test_lidar_model.cpp test_sensor_characterization.cpp
+  LIBS swarmloc_sensors)

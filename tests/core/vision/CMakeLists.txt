@@ -1,2 +1,3 @@
-file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-swarmloc_add_test(test_vision SOURCES ${_sources} LIBS swarmloc_vision opencv_imgproc)
+swarmloc_add_test(test_vision
+  SOURCES test_colour.cpp test_detector.cpp test_no_alloc.cpp test_render.cpp
+  LIBS swarmloc_vision opencv_imgproc)
