@@ -15,9 +15,9 @@ configure_file(src/thesis_sensors.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/thesis_sens
 add_library(swarmloc_sensors
   src/angular_sigma.cpp
   src/sensor_characterization.cpp
-  src/yaml_nodes.cpp
   src/lidar_characterization.cpp
   src/lidar_model.cpp
+  src/model_sections.cpp
   src/plot.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/thesis_sensors.cpp)
 target_include_directories(swarmloc_sensors PUBLIC
@@ -25,6 +25,6 @@ target_include_directories(swarmloc_sensors PUBLIC
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(swarmloc_sensors
   PUBLIC swarmloc_hal swarmloc_geometry
-  PRIVATE yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE swarmloc_config yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
 swarmloc_target(swarmloc_sensors)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_sensors)

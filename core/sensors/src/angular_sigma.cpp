@@ -1,7 +1,7 @@
 #include "swarmloc/sensors/angular_sigma.hpp"
 
 #include "swarmloc/hal/units.hpp"
-#include "yaml_nodes.hpp"
+#include "model_sections.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -126,61 +126,27 @@ std::string to_yaml(const AngularSigmaModel& m) {
   return std::string(out.c_str()) + "\n";
 }
 
-hal::Result<AngularSigmaModel> angular_sigma_from_node(const YAML::Node& root, const std::string& source,
-                                                     const std::string& prefix) {
-  auto bad = [&](std::string_view key, std::string_view what) {
-    return hal::make_error(ErrorKind::invalid_argument, cat(source, ": ", prefix, key, ": ", what));
-  };
-  if (!root.IsMap()) {
-    if (prefix.empty()) return bad("(document)", "must be a mapping {unit, sigma_rad}");
-    return bad("", "must be a mapping {sigma_rad}");
-  }
+AngularSigmaModel read_angular_sigma(const config::Section& s) {
   AngularSigmaModel m;
-  if (auto u = root["unit"]) {
-    if (!u.IsScalar()) return bad("unit", "must be a string");
-    m.unit = u.Scalar();
-  }
-  const auto table = root["sigma_rad"];
-  if (!table) return bad("sigma_rad", "missing");
-  if (!table.IsSequence() || table.size() == 0) return bad("sigma_rad", "must be a non-empty list of [mm, rad]");
-  std::vector<InterpolatedTable::Point> pts;
-  for (std::size_t i = 0; i < table.size(); ++i) {
-    const auto row = table[i];
-    const std::string key = cat("sigma_rad[", i, "]");
-    if (!row.IsSequence() || row.size() != 2) return bad(key, "must be [distance_mm, sigma_rad]");
-    try {
-      pts.push_back({row[0].as<double>(), row[1].as<double>()});
-    } catch (const YAML::Exception&) {
-      return bad(key, "must hold two numbers");
-    }
-  }
-  auto t = InterpolatedTable::create(std::move(pts), cat(source, ": ", prefix, "sigma_rad"));
-  if (!t) return std::move(t).error();
-  m.sigma_rad = std::move(*t);
-  if (auto v = m.validate(); !v) {
-    hal::Error e = std::move(v).error();
-    e.message = cat(source, ": ", prefix, "sigma_rad: ", e.message);
-    return e;
-  }
+  s.get("unit", m.unit);
+  m.sigma_rad = read_table(s, "sigma_rad", "[distance_mm, sigma_rad]");
+  if (auto v = m.validate(); !v)
+    s.reader().fail(s.at("sigma_rad"), s.path("sigma_rad"), v.error().message);
   return m;
 }
 
-hal::Result<AngularSigmaModel> angular_sigma_from_yaml(const std::string& text, std::string_view source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    return hal::make_error(ErrorKind::invalid_argument, cat(source, ": not valid YAML: ", e.what()));
-  }
-  return angular_sigma_from_node(root, std::string(source), "");
+hal::Result<AngularSigmaModel> angular_sigma_from_yaml(const std::string& text,
+                                                       std::string_view source) {
+  return config::parse_document<AngularSigmaModel>(
+      text, std::string(source), [](const config::Reader& r, const YAML::Node& root) {
+        return read_angular_sigma(config::Section(r, root, "", {"unit", "sigma_rad"}));
+      });
 }
 
 hal::Result<AngularSigmaModel> load_angular_sigma(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) return hal::make_error(ErrorKind::not_found, cat(path.string(), ": cannot open"));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return angular_sigma_from_yaml(ss.str(), path.string());
+  const auto text = config::read_text_file(path);
+  if (!text) return hal::make_error(ErrorKind::not_found, cat(path.string(), ": cannot open"));
+  return angular_sigma_from_yaml(*text, path.string());
 }
 
 }  // namespace swarmloc::sensors

@@ -1,9 +1,10 @@
 #include "swarmloc/sensors/lidar_model.hpp"
 
-#include "yaml_nodes.hpp"
+#include "model_sections.hpp"
 
 #include <yaml-cpp/yaml.h>
 
+#include <cerrno>
 #include <cmath>
 #include <fstream>
 #include <numeric>
@@ -56,61 +57,34 @@ std::string to_yaml(const LidarModel& m) {
   return std::string(out.c_str()) + "\n";
 }
 
-hal::Result<LidarModel> lidar_model_from_node(const YAML::Node& root, const std::string& src,
-                                              const std::string& prefix) {
-  auto bad = [&](const std::string& key, const std::string& why) {
-    return make_error(ErrorKind::invalid_argument, src + ": key '" + prefix + key + "': " + why);
-  };
-  if (!root.IsMap()) {
-    if (prefix.empty()) return make_error(ErrorKind::invalid_argument, src + ": expected a mapping at the top level");
-    return bad(prefix.substr(0, prefix.size() - 1), "expected a mapping");
-  }
+LidarModel read_lidar_model(const config::Section& s) {
   LidarModel m;
-  try {
-    if (root["unit"]) m.unit = root["unit"].as<std::string>();
-    if (!root["k"]) return bad("k", "missing");
-    m.k = root["k"].as<double>();
-    if (!root["b"]) return bad("b", "missing");
-    m.b = root["b"].as<double>();
-    if (root["landmark_radius_mm"]) m.landmark_radius_mm = root["landmark_radius_mm"].as<double>();
-    if (!root["sigma_cm"]) return bad("sigma_cm", "missing");
-    const YAML::Node s = root["sigma_cm"];
-    std::vector<InterpolatedTable::Point> pts;
-    if (s.IsScalar()) {
-      pts.push_back({0.0, s.as<double>()});
-    } else if (s.IsSequence()) {
-      for (std::size_t i = 0; i < s.size(); ++i) {
-        if (!s[i].IsSequence() || s[i].size() != 2)
-          return bad("sigma_cm", "entry " + std::to_string(i) + " must be [distance_mm, sigma_cm]");
-        pts.push_back({s[i][0].as<double>(), s[i][1].as<double>()});
-      }
-    } else {
-      return bad("sigma_cm", "must be a number or a list of [distance_mm, sigma_cm]");
-    }
-    auto t = InterpolatedTable::create(std::move(pts), src + ": key '" + prefix + "sigma_cm'");
-    if (!t) return std::move(t).error();
-    m.sigma_cm = std::move(*t);
-  } catch (const YAML::Exception& e) {
-    return make_error(ErrorKind::invalid_argument, src + ": " + (prefix.empty() ? "" : "key '" + prefix + "': ") + e.what());
-  }
-  if (auto v = m.validate(); !v) {
-    hal::Error e = std::move(v).error();
-    e.message = src + ": " + e.message;
-    return e;
-  }
+  s.get("unit", m.unit);
+  m.k = s.number("k", config::Range::above(0));
+  m.b = s.number("b");
+  s.get("landmark_radius_mm", m.landmark_radius_mm, config::Range::at_least(0));
+  s.require("sigma_cm");
+  // One number is a σ_dM constant over the whole range.
+  if (const YAML::Node one = s.at("sigma_cm"); one.IsScalar())
+    m.sigma_cm =
+        InterpolatedTable(s.reader().number(one, s.path("sigma_cm"), config::Range::above(0)));
+  else
+    m.sigma_cm = read_table(s, "sigma_cm", "[distance_mm, sigma_cm]");
+  if (auto v = m.validate(); !v) s.reader().fail(s.node(), s.path(), v.error().message);
   return m;
 }
 
 hal::Result<LidarModel> lidar_model_from_yaml(const std::string& text, std::string_view source) {
-  const std::string src(source);
-  auto root = parse_yaml(text, src);
-  if (!root) return std::move(root).error();
-  return lidar_model_from_node(*root, src, "");
+  return config::parse_document<LidarModel>(
+      text, std::string(source), [](const config::Reader& r, const YAML::Node& root) {
+        return read_lidar_model(
+            config::Section(r, root, "", {"unit", "k", "b", "landmark_radius_mm", "sigma_cm"}));
+      });
 }
 
 hal::Result<LidarModel> load_lidar_model(const std::filesystem::path& path) {
-  auto text = read_text_file(path, "LiDAR model");
-  if (!text) return std::move(text).error();
+  const auto text = config::read_text_file(path);
+  if (!text) return hal::errno_error("cannot open LiDAR model '" + path.string() + "'", errno);
   return lidar_model_from_yaml(*text, path.string());
 }
 

@@ -2,10 +2,11 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cerrno>
 #include <cmath>
 
 #include "thesis_sensors.hpp"
-#include "yaml_nodes.hpp"
+#include "model_sections.hpp"
 
 namespace swarmloc::sensors {
 
@@ -14,74 +15,39 @@ using hal::make_error;
 
 namespace {
 
-hal::Error bad(const std::string& src, const std::string& key, const std::string& why) {
-  return make_error(ErrorKind::invalid_argument, src + ": key '" + key + "': " + why);
-}
-
-// A number in [lo, hi] under `parent[name]`, `fallback` when absent.
-hal::Result<double> bounded(const YAML::Node& parent, const std::string& name,
-                            const std::string& src, const std::string& key, double lo, double hi,
-                            double fallback) {
-  const YAML::Node n = parent[name];
-  if (!n) return fallback;
-  double v = 0.0;
-  try {
-    v = n.as<double>();
-  } catch (const YAML::Exception&) {
-    return bad(src, key, "must be a number");
-  }
-  if (!std::isfinite(v) || v < lo || v > hi)
-    return bad(src, key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return v;
+SensorCharacterization read_characterization(const config::Reader& r, const YAML::Node& root) {
+  const config::Section doc(r, root, "", {"unit", "lidar", "angle", "servo"});
+  SensorCharacterization c;
+  c.unit = doc.text("unit", "a name such as S1");
+  doc.require("lidar");
+  const auto lidar =
+      doc.section("lidar", {"unit", "k", "b", "landmark_radius_mm", "sigma_cm", "weak_return_rate"});
+  c.lidar = read_lidar_model(lidar);
+  c.lidar.unit = c.unit;
+  lidar.get("weak_return_rate", c.weak_return_rate, config::Range::closed(0, 1));
+  doc.require("angle");
+  c.angle = read_angular_sigma(doc.section("angle", {"unit", "sigma_rad"}));
+  c.angle.unit = c.unit;
+  doc.require("servo", "a map {zero_step}");
+  const auto servo = doc.section("servo", {"zero_step"});
+  const double zero = servo.number("zero_step", config::Range::closed(0, 4095));
+  if (zero != std::floor(zero)) servo.fail("zero_step", "must be a whole encoder step");
+  c.servo_zero_step = static_cast<int>(zero);
+  return c;
 }
 
 }  // namespace
 
 hal::Result<SensorCharacterization> characterization_from_yaml(const std::string& text,
                                                                std::string_view source) {
-  const std::string src(source);
-  auto parsed = parse_yaml(text, src);
-  if (!parsed) return std::move(parsed).error();
-  const YAML::Node root = *parsed;
-  if (!root.IsMap())
-    return make_error(ErrorKind::invalid_argument, src + ": expected a mapping at the top level");
-  for (const auto& kv : root) {
-    const auto key = kv.first.as<std::string>();
-    if (key != "unit" && key != "lidar" && key != "angle" && key != "servo")
-      return bad(src, key, "unknown (known: unit, lidar, angle, servo)");
-  }
-  SensorCharacterization c;
-  if (!root["unit"] || !root["unit"].IsScalar())
-    return bad(src, "unit", "missing (a name such as S1)");
-  c.unit = root["unit"].Scalar();
-  if (!root["lidar"]) return bad(src, "lidar", "missing");
-  auto lidar = lidar_model_from_node(root["lidar"], src, "lidar.");
-  if (!lidar) return std::move(lidar).error();
-  c.lidar = std::move(*lidar);
-  c.lidar.unit = c.unit;
-  auto weak =
-      bounded(root["lidar"], "weak_return_rate", src, "lidar.weak_return_rate", 0.0, 1.0, 0.0);
-  if (!weak) return std::move(weak).error();
-  c.weak_return_rate = *weak;
-  if (!root["angle"]) return bad(src, "angle", "missing");
-  auto angle = angular_sigma_from_node(root["angle"], src, "angle.");
-  if (!angle) return std::move(angle).error();
-  c.angle = std::move(*angle);
-  c.angle.unit = c.unit;
-  if (!root["servo"] || !root["servo"].IsMap())
-    return bad(src, "servo", "missing (a mapping {zero_step})");
-  if (!root["servo"]["zero_step"]) return bad(src, "servo.zero_step", "missing");
-  auto zero = bounded(root["servo"], "zero_step", src, "servo.zero_step", 0.0, 4095.0, 2048.0);
-  if (!zero) return std::move(zero).error();
-  if (*zero != std::floor(*zero))
-    return bad(src, "servo.zero_step", "must be a whole encoder step");
-  c.servo_zero_step = static_cast<int>(*zero);
-  return c;
+  return config::parse_document<SensorCharacterization>(text, std::string(source),
+                                                        read_characterization);
 }
 
 hal::Result<SensorCharacterization> load_characterization(const std::filesystem::path& path) {
-  auto text = read_text_file(path, "sensor characterization");
-  if (!text) return std::move(text).error();
+  const auto text = config::read_text_file(path);
+  if (!text)
+    return hal::errno_error("cannot open sensor characterization '" + path.string() + "'", errno);
   return characterization_from_yaml(*text, path.string());
 }
 

@@ -74,14 +74,17 @@ TEST_CASE("sensors: model YAML round-trips and bad files name the key") {
   auto missing = lidar_model_from_yaml("k: 0.1\nsigma_cm: 2\n", "lidar-S9.yaml");
   REQUIRE_FALSE(missing.ok());
   CHECK(missing.error().message.find("lidar-S9.yaml") != std::string::npos);
-  CHECK(missing.error().message.find("'b'") != std::string::npos);
+  CHECK(missing.error().message == "lidar-S9.yaml: b: missing");
   auto negk = lidar_model_from_yaml("k: -0.1\nb: 0\nsigma_cm: 2\n");
   REQUIRE_FALSE(negk.ok());
-  CHECK(negk.error().message.find("k must be") != std::string::npos);
+  CHECK(negk.error().message.find("yaml:1: k: must be > 0") != std::string::npos);
   auto badsig = lidar_model_from_yaml("k: 0.1\nb: 0\nsigma_cm: [[1000, 2], [500, 3]]\n");
   REQUIRE_FALSE(badsig.ok());
-  CHECK(badsig.error().message.find("sigma_cm") != std::string::npos);
+  CHECK(badsig.error().message.find("yaml:3: sigma_cm") != std::string::npos);
   CHECK(lidar_model_from_yaml("k: 0.1\nb: 0\nsigma_cm: 2.5\n")->sigma_cm.at(1234) == 2.5);
+  auto unknown = lidar_model_from_yaml("k: 0.1\nb: 0\nsigma_cm: 2\nrate: 1\n", "l.yaml");
+  REQUIRE_FALSE(unknown.ok());
+  CHECK_THAT(unknown.error().message, Catch::StartsWith("l.yaml:4: rate: unknown key"));
 }
 
 namespace {

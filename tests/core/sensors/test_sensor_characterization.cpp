@@ -42,21 +42,21 @@ TEST_CASE(
 }
 
 TEST_CASE("sensors: characterization errors name the file and the key") {
-  CHECK(error_of(with(kGood, "k: 0.1, ", "")) == "unit.yaml: key 'lidar.k': missing");
+  CHECK(error_of(with(kGood, "k: 0.1, ", "")) == "unit.yaml:2: lidar.k: missing");
   CHECK_THAT(error_of(with(kGood, "[5000, 2.0]", "[400, 2.0]")),
-             Catch::Contains("unit.yaml: key 'lidar.sigma_cm'"));
+             Catch::StartsWith("unit.yaml:2: lidar.sigma_cm"));
   CHECK_THAT(error_of(with(kGood, "weak_return_rate: 0.05", "weak_return_rate: 2")),
-             Catch::Contains("unit.yaml: key 'lidar.weak_return_rate'"));
+             Catch::StartsWith("unit.yaml:2: lidar.weak_return_rate: must be in [0, 1]"));
   CHECK_THAT(error_of(with(kGood, "[5000, 0.002]", "[5000, -0.002]")),
-             Catch::Contains("unit.yaml: angle.sigma_rad"));
+             Catch::StartsWith("unit.yaml:3: angle.sigma_rad[1][1]: must be > 0"));
   CHECK(error_of(with(kGood, "angle: {sigma_rad: [[500, 0.004], [5000, 0.002]]}\n", "")) ==
-        "unit.yaml: key 'angle': missing");
+        "unit.yaml: angle: missing");
   CHECK_THAT(error_of(with(kGood, "zero_step: 2040", "zero_step: 5000")),
-             Catch::Contains("key 'servo.zero_step'"));
+             Catch::StartsWith("unit.yaml:4: servo.zero_step: must be in [0, 4095]"));
   CHECK_THAT(error_of(with(kGood, "zero_step: 2040", "zero_step: 2040.5")),
              Catch::Contains("whole encoder step"));
-  CHECK_THAT(error_of(kGood + "camera: {}\n"), Catch::Contains("key 'camera': unknown"));
-  CHECK_THAT(error_of("[1, 2]"), Catch::Contains("unit.yaml: expected a mapping"));
+  CHECK_THAT(error_of(kGood + "camera: {}\n"), Catch::StartsWith("unit.yaml:5: camera: unknown key"));
+  CHECK_THAT(error_of("[1, 2]"), Catch::StartsWith("unit.yaml:1: (top level): expected a map"));
 }
 
 TEST_CASE("sensors: the thesis units are the embedded files of configs/sensors") {

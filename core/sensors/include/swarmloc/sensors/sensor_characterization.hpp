@@ -30,7 +30,8 @@ struct SensorCharacterization {
   int servo_zero_step = 2048;     // encoder step at 0 rad, in [0, 4095]
 };
 
-// Errors name `source` and the key ("thesis-S1.yaml: key 'lidar.k': missing").
+// Errors name `source`, the line and the key ("thesis-S1.yaml:5: lidar.k: missing"); unknown
+// keys are refused.
 [[nodiscard]] hal::Result<SensorCharacterization> characterization_from_yaml(
     const std::string& text, std::string_view source);
 [[nodiscard]] hal::Result<SensorCharacterization> load_characterization(
