@@ -147,7 +147,7 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
                    {"connected", ts.connects > 0}, {"connects", ts.connects}, {"connect_failures", ts.connect_failures},
                    {"rejected", rejected}, {"auth_failures", ts.auth_failures},
                    {"tls_failures", ts.tls_failures}, {"units", units},
-                   {"time", {{"source", cfg.time_source}, {"epoch", station.epoch()},
+                   {"time", {{"source", timesync::to_string(cfg.time_source)}, {"epoch", station.epoch()},
                              {"replies", station.time_server().replies()},
                              {"unknown_unit", station.time_server().unknown()}}}};
   if (!ts.last_connect_error.empty()) j["last_connect_error"] = ts.last_connect_error;
@@ -168,7 +168,7 @@ void run(const BaseOptions& o) {
   }
   // Swarm time is this clock (docs/runtime.md "Time"): the monotonic clock, or the realtime
   // clock a deployment disciplines with chrony or linuxptp. Receive stamps are taken on it too.
-  const bool system_time = cfg.time_source == "system";
+  const bool system_time = cfg.time_source == timesync::TimeSource::system;
   hal::Clock& clock = system_time ? static_cast<hal::Clock&>(hal::RealtimeClock::instance())
                                   : static_cast<hal::Clock&>(hal::SystemClock::instance());
   const transport::MqttConfig mc = mqtt_config(o, cfg, clock);

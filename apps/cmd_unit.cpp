@@ -81,7 +81,7 @@ nlohmann::json run_summary(const runtime::UnitConfig& cfg, const runtime::UnitRu
   const auto& st = rt.stats();
   const auto sync = rt.sync_report();
   const auto* source = rt.swarm_time();
-  nlohmann::json time{{"source", cfg.time.source},
+  nlohmann::json time{{"source", timesync::to_string(cfg.time.source)},
                       {"state", timesync::to_string(rt.sync_state())},
                       {"offset_s", sync.offset_s},
                       {"sigma_ms", sync.sigma_s * 1e3},

@@ -19,8 +19,6 @@ hal::Status BaseConfig::validate() const {
   };
   if (!transport::is_valid_id(swarm)) return bad("swarm", fmt::format("'{}' is not a valid id", swarm));
   SWARMLOC_TRY(transport.validate(src));
-  if (time_source != "in_band" && time_source != "system")
-    return bad("time.source", fmt::format("'{}' unknown (in_band, system)", time_source));
   if (!(time_max_error_ms > 0)) return bad("time.max_error_ms", "must be > 0");
   if (!(rate_hz > 0 && rate_hz <= 100)) return bad("rate_hz", "must be in (0, 100]");
   if (!(window_s > 0)) return bad("window_s", "must be > 0");
@@ -58,7 +56,7 @@ using config::Section;
 
 void parse_time(const Section& root, BaseConfig& c) {
   const auto t = root.section("time", {"source", "max_error_ms"});
-  t.get("source", c.time_source);
+  t.get("source", c.time_source, timesync::kTimeSources);
   t.get("max_error_ms", c.time_max_error_ms);
 }
 

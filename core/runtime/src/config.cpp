@@ -271,7 +271,7 @@ void parse_targets(const Section& root, UnitConfig& c) {
 void parse_time(const Section& root, UnitConfig& c) {
   const auto t = root.section("time", {"source", "period_s", "warmup_period_s", "fast_period_s", "stale_after_s",
                                        "min_samples", "max_error_ms"});
-  t.get("source", c.time.source);
+  t.get("source", c.time.source, timesync::kTimeSources);
   t.get("period_s", c.time.period_s);
   t.get("fast_period_s", c.time.fast_period_s);
   t.get("warmup_period_s", c.time.warmup_period_s);

@@ -173,7 +173,7 @@ hal::Status UnitRuntime::subscribe() {
 }
 
 hal::Status UnitRuntime::start_time_source() {
-  if (config_.time.source == "system") {
+  if (config_.time.source == timesync::TimeSource::system) {
     time_ = std::make_unique<timesync::SystemTimeSource>(
         config_.time, clock_, hal::RealtimeClock::instance(), kernel_clock);
   } else {

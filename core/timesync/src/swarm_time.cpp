@@ -21,11 +21,14 @@ std::string_view to_string(SyncState s) noexcept {
   return "?";
 }
 
+std::string_view to_string(TimeSource source) noexcept {
+  return config::name_of(kTimeSources, source);
+}
+
 hal::Status TimeSyncConfig::validate(std::string_view where) const {
   auto bad = [&](std::string_view key, std::string_view why) {
     return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}.time.{}: {}", where, key, why));
   };
-  if (source != "in_band" && source != "system") return bad("source", fmt::format("'{}' unknown (in_band, system)", source));
   if (!(period_s >= 0.05 && period_s <= 60)) return bad("period_s", "must be in [0.05, 60]");
   if (!(fast_period_s >= 0.01 && fast_period_s <= period_s)) return bad("fast_period_s", "must be in [0.01, period_s]");
   if (!(warmup_period_s >= fast_period_s && warmup_period_s <= period_s))

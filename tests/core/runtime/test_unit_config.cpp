@@ -52,6 +52,15 @@ TEST_CASE("a complete unit.yaml is read with its endpoints, model and targets") 
   CHECK(c->targets[0].radius_mm == Approx(53.0));
 }
 
+TEST_CASE("time.source is read by name and printed by the same name") {
+  CHECK(parse_unit_config(kGood, "unit.yaml")->time.source == timesync::TimeSource::in_band);
+  auto c = parse_unit_config(kGood + std::string("time: {source: system}\n"), "unit.yaml");
+  REQUIRE(c.ok());
+  CHECK(c->time.source == timesync::TimeSource::system);
+  CHECK(timesync::to_string(c->time.source) == "system");
+  CHECK(timesync::to_string(timesync::TimeSource::in_band) == "in_band");
+}
+
 TEST_CASE("unit-config errors name the file, the line and the key") {
   struct Case {
     std::string text;
@@ -63,6 +72,7 @@ TEST_CASE("unit-config errors name the file, the line and the key") {
       {with("rate_hz: 20", "rate_hz: 20, speed: 3"), "unit.yaml:6: lidar.speed: unknown key"},
       {with("\"i2c:/dev/i2c-1\"", "\"spi:/dev/spidev0\""), "unit.yaml:6: lidar.endpoint: unknown endpoint scheme 'spi'"},
       {with("kind: mqtt", "kind: carrier-pigeon"), "unit.yaml:4: transport.kind: 'carrier-pigeon' unknown (in_process, mqtt)"},
+      {kGood + std::string("time: {source: gps}\n"), "unit.yaml:12: time.source: 'gps' unknown (in_band, system)"},
       {with("readings_per_target: 5", "readings_per_target: 0"), "unit.yaml:9: measure.readings_per_target"},
       {with("[[1000, 0.002], [8000, 0.003]]", "[[1000, 0.002], [800, 0.003]]"), "unit.yaml:8: angle_sigma_rad"},
       {with("id: S2", "id: S1"), "unit.yaml:11: targets[0].id: a unit cannot measure itself"},

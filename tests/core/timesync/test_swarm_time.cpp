@@ -132,7 +132,7 @@ TEST_CASE("time source system: swarm time is the realtime clock, only while the 
   hal::ManualClock realtime{hal::TimePoint{1'700'000'000s}};
   timesync::KernelClock k;
   timesync::TimeSyncConfig cfg;
-  cfg.source = "system";
+  cfg.source = timesync::TimeSource::system;
   cfg.max_error_ms = 50;
   timesync::SystemTimeSource src(cfg, local, realtime, [&]() -> hal::Result<timesync::KernelClock> { return k; });
   (void)src.step(local.now());

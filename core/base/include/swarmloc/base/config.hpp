@@ -13,6 +13,7 @@
 #include "swarmloc/estimator/config.hpp"
 #include "swarmloc/geometry/gaussian.hpp"
 #include "swarmloc/hal/result.hpp"
+#include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/transport/config.hpp"
 
 namespace swarmloc::base {
@@ -36,7 +37,7 @@ struct BaseConfig {
   double slot_s = 0.5;
   int horizon_slots = 8;
   AssignmentConfig assignment;
-  std::string time_source = "in_band";  // in_band | system (time.source)
+  timesync::TimeSource time_source = timesync::TimeSource::in_band;  // time.source
   double time_max_error_ms = 50.0;      // system: warn while the kernel's maxerror is larger
   std::vector<BaseUnit> units;
   std::vector<std::string> landmarks;

@@ -22,6 +22,7 @@
 #include <optional>
 #include <string>
 
+#include "swarmloc/config/yaml_reader.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/timesync/clock_sync.hpp"
@@ -29,8 +30,14 @@
 
 namespace swarmloc::timesync {
 
+// `time.source` of unit.yaml and base.yaml; the table is how it is read and printed.
+enum class TimeSource : std::uint8_t { in_band, system };
+inline constexpr config::Name<TimeSource> kTimeSources[] = {{"in_band", TimeSource::in_band},
+                                                            {"system", TimeSource::system}};
+std::string_view to_string(TimeSource source) noexcept;
+
 struct TimeSyncConfig {
-  std::string source = "in_band";  // in_band | system
+  TimeSource source = TimeSource::in_band;
   double period_s = 2.0;           // in_band: one exchange this often once the drift is learnt ...
   double warmup_period_s = 0.5;    // ... this often while it is (the first 64 accepted samples) ...
   double fast_period_s = 0.1;      // ... and this often until synced
