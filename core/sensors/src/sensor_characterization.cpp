@@ -20,8 +20,8 @@ SensorCharacterization read_characterization(const config::Reader& r, const YAML
   SensorCharacterization c;
   c.unit = doc.text("unit", "a name such as S1");
   doc.require("lidar");
-  const auto lidar =
-      doc.section("lidar", {"unit", "k", "b", "landmark_radius_mm", "sigma_cm", "weak_return_rate"});
+  const auto lidar = doc.section(
+      "lidar", {"unit", "k", "b", "landmark_radius_mm", "sigma_cm", "weak_return_rate"});
   c.lidar = read_lidar_model(lidar);
   c.lidar.unit = c.unit;
   lidar.get("weak_return_rate", c.weak_return_rate, config::Range::closed(0, 1));

@@ -55,7 +55,8 @@ TEST_CASE("sensors: characterization errors name the file and the key") {
              Catch::StartsWith("unit.yaml:4: servo.zero_step: must be in [0, 4095]"));
   CHECK_THAT(error_of(with(kGood, "zero_step: 2040", "zero_step: 2040.5")),
              Catch::Contains("whole encoder step"));
-  CHECK_THAT(error_of(kGood + "camera: {}\n"), Catch::StartsWith("unit.yaml:5: camera: unknown key"));
+  CHECK_THAT(error_of(kGood + "camera: {}\n"),
+             Catch::StartsWith("unit.yaml:5: camera: unknown key"));
   CHECK_THAT(error_of("[1, 2]"), Catch::StartsWith("unit.yaml:1: (top level): expected a map"));
 }
 
