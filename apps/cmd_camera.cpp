@@ -221,11 +221,8 @@ void cmd_info(bool json) {
   if (json) print_json({{"see3cam", arr}});
 }
 
-// Thesis §3.4.1: with a stationary landmark detected and the laser spot checked to sit on it
-// (turn the head step by step with `swarmloc dxl` until it does), the landmark's column is the
-// camera centre p_c the servo controller aims at.
-void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int frames, const std::string& config,
-                          bool write) {
+// The config file to read the landmark's colours from and write p_c into (empty: none yet).
+YAML::Node load_centre_config(const CommonOptions& o, const std::string& config) {
   YAML::Node root;
   if (!config.empty()) {
     try {
@@ -235,14 +232,14 @@ void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int 
       exit_with(kExitUsage);
     }
   }
-  auto cfg = vision::particle_detector_config_from_yaml(root["landmark"]);
-  if (!cfg) {
-    print_error(o.json, "camera calibrate-centre", cfg.error());
-    exit_with(kExitUsage);
-  }
-  vision::ParticleDetector det(*cfg);
+  return root;
+}
+
+// The landmark's column in each of `frames` frames it was detected in, after a warm-up, from
+// `image` or else the live camera; `width` is the frames' width.
+std::vector<double> centre_columns(const CommonOptions& o, const std::string& image, int frames,
+                                   vision::ParticleDetector& det, int& width) {
   std::vector<double> xs;
-  int width = 0;
   const auto feed = [&](const vision::ImageView& v, hal::TimePoint t) {
     auto d = det.detect(v, t);
     if (d && d->detected) xs.push_back(d->x);
@@ -277,6 +274,23 @@ void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int 
       else feed(*v, f->timestamp);
     }
   }
+  return xs;
+}
+
+// Thesis §3.4.1: with a stationary landmark detected and the laser spot checked to sit on it
+// (turn the head step by step with `swarmloc dxl` until it does), the landmark's column is the
+// camera centre p_c the servo controller aims at.
+void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int frames,
+                          const std::string& config, bool write) {
+  YAML::Node root = load_centre_config(o, config);
+  auto cfg = vision::particle_detector_config_from_yaml(root["landmark"]);
+  if (!cfg) {
+    print_error(o.json, "camera calibrate-centre", cfg.error());
+    exit_with(kExitUsage);
+  }
+  vision::ParticleDetector det(*cfg);
+  int width = 0;
+  const std::vector<double> xs = centre_columns(o, image, frames, det, width);
   if (xs.size() < static_cast<std::size_t>(std::max(1, frames / 2))) {
     print_error(o.json, "camera calibrate-centre", "not_found",
                 fmt::format("landmark detected in only {} of {} frames; check colours and lighting", xs.size(), frames));
@@ -307,7 +321,6 @@ void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int 
     fmt::print("p_c = {:.1f} px (sd {:.2f} px over {} frames){}\n", mean, sd, xs.size(),
                write ? " -> camera.centre_column_px in " + config : "");
 }
-
 
 // ---- camera latency -------------------------------------------------------------------------
 //
@@ -417,6 +430,161 @@ std::vector<std::filesystem::path> latency_scenario_dirs() {
   return {"scenarios", std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios"};
 }
 
+// One latency measurement's encoder history and detections, filled by run() and turned into
+// (ω, bearing) samples by resolve().
+class LatencyRecorder {
+ public:
+  // ω is measured over ±kSlope around the stamp: a 1-step (1.5 mrad) encoder quantum over
+  // 50 ms is 0.03 rad/s, small beside the sweep speeds.
+  static constexpr hal::Duration kTick = std::chrono::milliseconds{10};
+  static constexpr hal::Duration kSlope = std::chrono::milliseconds{50};
+
+  LatencyRecorder(const std::string& src, const runtime::UnitConfig& cfg, runtime::UnitDevices dev,
+                  hal::Clock& clock, vision::ParticleDetector& detector,
+                  control::MeasurementBuffer& enc)
+      : src_(src),
+        cfg_(cfg),
+        servo_(*dev.servo),
+        cam_(*dev.camera),
+        clock_(clock),
+        detector_(detector),
+        enc_(enc) {}
+
+  // Encoder at 100 Hz, every frame through the detector, until `done` or `timeout`.
+  hal::Status run(bool sweeping, std::optional<std::int32_t> goal, hal::Duration timeout);
+
+  const std::vector<LatencySample>& samples() const { return samples_; }
+  const std::vector<double>& still() const { return still_; }
+  std::uint64_t frames() const { return frames_; }
+
+ private:
+  // Detector passes per frame. The particles trail a landmark moving across the image and the
+  // trail reads as latency: in the simulator 1 pass gave +8.5 ms, 3 passes +2.6 ms, 10 passes
+  // within 0.1 ms of 40 passes.
+  static constexpr int kPasses = 10;
+  struct Seen {
+    hal::TimePoint stamp;
+    double pixel_bearing_rad;
+    bool sweeping;
+  };
+
+  std::string named(std::string_view what) const { return fmt::format("{}: {}", src_, what); }
+  std::optional<double> angle_at(hal::TimePoint t) const;
+  hal::Status detect_frame(bool sweeping, hal::TimePoint deadline);
+  void resolve();
+
+  const std::string& src_;
+  const runtime::UnitConfig& cfg_;
+  dxl::Xl430& servo_;
+  hal::VideoSource& cam_;
+  hal::Clock& clock_;
+  vision::ParticleDetector& detector_;
+  control::MeasurementBuffer& enc_;
+  std::deque<Seen> seen_;
+  std::vector<LatencySample> samples_;
+  std::vector<double> still_;
+  std::uint64_t frames_ = 0;
+};
+
+std::optional<double> LatencyRecorder::angle_at(hal::TimePoint t) const {
+  auto l = enc_.at(t);
+  if (!l) return std::nullopt;
+  return (l.value() - cfg_.zero_step) * dxl::kRadPerStep;
+}
+
+void LatencyRecorder::resolve() {
+  while (!seen_.empty() && !enc_.empty() && enc_.newest().t >= seen_.front().stamp + kSlope) {
+    const Seen s = seen_.front();
+    seen_.pop_front();
+    const auto h = angle_at(s.stamp), h0 = angle_at(s.stamp - kSlope),
+               h1 = angle_at(s.stamp + kSlope);
+    if (!h || !h0 || !h1) continue;
+    const double bearing = dxl::wrap_angle(*h + s.pixel_bearing_rad);
+    const double secs = std::chrono::duration<double>(kSlope).count();
+    const double w0 = dxl::wrap_angle(*h - *h0) / secs, w1 = dxl::wrap_angle(*h1 - *h) / secs;
+    if (!s.sweeping) {
+      still_.push_back(bearing);
+    } else if (std::abs(w1 - w0) < 0.15 * std::max(std::abs(w0), std::abs(w1)) &&
+               std::abs(w0 + w1) > 0.1) {
+      samples_.push_back(
+          {(w0 + w1) / 2, bearing});  // steady speed only: no turn-around in the window
+    }
+  }
+}
+
+// The next frame (waiting until `deadline`), through the detector; a timeout is no error.
+hal::Status LatencyRecorder::detect_frame(bool sweeping, hal::TimePoint deadline) {
+  auto f = cam_.next_frame(deadline);
+  if (f) {
+    ++frames_;
+    SWARMLOC_TRY_ASSIGN(const auto view, vision::view_of(*f).with_context(named("camera")));
+    hal::Result<vision::Detection> d = hal::make_error(hal::ErrorKind::not_found, "");
+    // Several passes per frame: the particles settle on this image.
+    for (int k = 0; k < kPasses; ++k) d = detector_.detect(view, f->timestamp);
+    if (!d) return std::move(d).error().with_context(named("detector"));
+    if (d->detected)
+      seen_.push_back(
+          {f->timestamp, control::column_to_bearing_rad(cfg_.controller, d->x), sweeping});
+  } else if (f.error().kind != hal::ErrorKind::timeout) {
+    return std::move(f).error().with_context(named("camera"));
+  }
+  return {};
+}
+
+hal::Status LatencyRecorder::run(bool sweeping, std::optional<std::int32_t> goal,
+                                 hal::Duration timeout) {
+  const auto end = clock_.now() + timeout;
+  hal::TimePoint next = clock_.now();
+  int settled = 0;
+  while (clock_.now() < end) {
+    SWARMLOC_TRY_ASSIGN(const std::int32_t p,
+                        servo_.present_position_steps().with_context(named("servo")));
+    const auto t = clock_.now();
+    if (enc_.empty() || t > enc_.newest().t) SWARMLOC_TRY(enc_.push(t, static_cast<double>(p)));
+    next += kTick;
+    SWARMLOC_TRY(detect_frame(sweeping, std::max(next, clock_.now())));
+    resolve();
+    if (goal) settled = std::abs(p - *goal) <= 2 ? settled + 1 : 0;
+    if (goal && settled >= 5) return {};
+    clock_.sleep_until(next);
+  }
+  if (goal)
+    return hal::make_error(hal::ErrorKind::timeout,
+                           fmt::format("{}: servo: goal step {} not reached", src_, *goal));
+  return {};
+}
+
+// Both directions at every speed, `o.sweeps` times, over ±o.sweep_deg around `centre`.
+hal::Status sweep_latency(const LatencyOptions& o, const runtime::UnitConfig& cfg,
+                          dxl::Xl430& servo, LatencyRecorder& rec, double centre) {
+  auto named = [&](std::string_view what) { return fmt::format("{}: {}", o.config, what); };
+  const double amp = o.sweep_deg * std::numbers::pi / 180;
+  const auto goal_steps = [&](double head_rad) {
+    return static_cast<std::int32_t>(
+        std::lround(cfg.zero_step + dxl::wrap_angle(head_rad) / dxl::kRadPerStep));
+  };
+  const std::int32_t lo = goal_steps(centre - amp), hi = goal_steps(centre + amp);
+  for (int round = 0; round < o.sweeps; ++round) {
+    for (double v_deg : o.speeds_deg_s) {
+      const double v = v_deg * std::numbers::pi / 180;
+      // Profile Velocity (112) is in 0.229 rpm units (e-manual); 0 = as fast as it can.
+      const auto units = static_cast<std::uint32_t>(
+          std::max(1L, std::lround(v / (0.229 * 2 * std::numbers::pi / 60))));
+      SWARMLOC_TRY(servo.set_profile(0, 0).with_context(named("servo")));
+      SWARMLOC_TRY(servo.set_goal_position_steps(lo).with_context(named("servo")));
+      SWARMLOC_TRY(rec.run(false, lo, std::chrono::seconds{5}));
+      SWARMLOC_TRY(servo.set_profile(units, 0).with_context(named("servo")));
+      const auto sweep_time =
+          std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(4 * amp / v + 3));
+      for (std::int32_t g : {hi, lo}) {
+        SWARMLOC_TRY(servo.set_goal_position_steps(g).with_context(named("servo")));
+        SWARMLOC_TRY(rec.run(true, g, sweep_time));
+      }
+    }
+  }
+  return {};
+}
+
 // The sweeps themselves, on whichever devices the config's endpoints chose.
 hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::UnitConfig& cfg, runtime::UnitDevices dev,
                                         hal::Clock& clock, std::size_t target) {
@@ -445,114 +613,30 @@ hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::
   bc.max_gap = 35ms;                  // three missed 100 Hz reads
   bc.max_age = 3s;
   SWARMLOC_TRY_ASSIGN(auto enc, control::MeasurementBuffer::create(bc));
-
-  // ω is measured over ±kSlope around the stamp: a 1-step (1.5 mrad) encoder quantum over
-  // 50 ms is 0.03 rad/s, small beside the sweep speeds.
-  constexpr hal::Duration kTick = 10ms, kSlope = 50ms;
-  // Detector passes per frame. The particles trail a landmark moving across the image and the
-  // trail reads as latency: in the simulator 1 pass gave +8.5 ms, 3 passes +2.6 ms, 10 passes
-  // within 0.1 ms of 40 passes.
-  constexpr int kPasses = 10;
-  struct Seen {
-    hal::TimePoint stamp;
-    double pixel_bearing_rad;
-    bool sweeping;
-  };
-  std::deque<Seen> seen;
-  std::vector<LatencySample> samples;
-  std::vector<double> still;
-  std::uint64_t frames = 0;
-  const auto angle_at = [&](hal::TimePoint t) -> std::optional<double> {
-    auto l = enc.at(t);
-    if (!l) return std::nullopt;
-    return (l.value() - cfg.zero_step) * dxl::kRadPerStep;
-  };
-  const auto resolve = [&] {
-    while (!seen.empty() && !enc.empty() && enc.newest().t >= seen.front().stamp + kSlope) {
-      const Seen s = seen.front();
-      seen.pop_front();
-      const auto h = angle_at(s.stamp), h0 = angle_at(s.stamp - kSlope), h1 = angle_at(s.stamp + kSlope);
-      if (!h || !h0 || !h1) continue;
-      const double bearing = dxl::wrap_angle(*h + s.pixel_bearing_rad);
-      const double secs = std::chrono::duration<double>(kSlope).count();
-      const double w0 = dxl::wrap_angle(*h - *h0) / secs, w1 = dxl::wrap_angle(*h1 - *h) / secs;
-      if (!s.sweeping) {
-        still.push_back(bearing);
-      } else if (std::abs(w1 - w0) < 0.15 * std::max(std::abs(w0), std::abs(w1)) && std::abs(w0 + w1) > 0.1) {
-        samples.push_back({(w0 + w1) / 2, bearing});  // steady speed only: no turn-around in the window
-      }
-    }
-  };
-  // Encoder at 100 Hz, every frame through the detector, until `done` or `timeout`.
-  const auto run = [&](bool sweeping, std::optional<std::int32_t> goal, hal::Duration timeout) -> hal::Status {
-    const auto end = clock.now() + timeout;
-    hal::TimePoint next = clock.now();
-    int settled = 0;
-    while (clock.now() < end) {
-      SWARMLOC_TRY_ASSIGN(const std::int32_t p,
-                          servo.present_position_steps().with_context(named("servo")));
-      const auto t = clock.now();
-      if (enc.empty() || t > enc.newest().t) SWARMLOC_TRY(enc.push(t, static_cast<double>(p)));
-      next += kTick;
-      auto f = cam.next_frame(std::max(next, clock.now()));
-      if (f) {
-        ++frames;
-        SWARMLOC_TRY_ASSIGN(const auto view, vision::view_of(*f).with_context(named("camera")));
-        hal::Result<vision::Detection> d = hal::make_error(hal::ErrorKind::not_found, "");
-        // Several passes per frame: the particles settle on this image.
-        for (int k = 0; k < kPasses; ++k) d = detector.detect(view, f->timestamp);
-        if (!d) return std::move(d).error().with_context(named("detector"));
-        if (d->detected) seen.push_back({f->timestamp, control::column_to_bearing_rad(cfg.controller, d->x), sweeping});
-      } else if (f.error().kind != hal::ErrorKind::timeout) {
-        return std::move(f).error().with_context(named("camera"));
-      }
-      resolve();
-      if (goal) settled = std::abs(p - *goal) <= 2 ? settled + 1 : 0;
-      if (goal && settled >= 5) return {};
-      clock.sleep_until(next);
-    }
-    if (goal) return hal::make_error(hal::ErrorKind::timeout, fmt::format("{}: servo: goal step {} not reached", src, *goal));
-    return {};
-  };
+  LatencyRecorder rec(src, cfg, dev, clock, detector, enc);
 
   // The landmark where the head stands: its bearing fixes the sweep's centre.
-  SWARMLOC_TRY(run(false, std::nullopt, 1500ms));
+  SWARMLOC_TRY(rec.run(false, std::nullopt, 1500ms));
+  const std::vector<double>& still = rec.still();
   if (still.size() < 10)
-    return hal::make_error(hal::ErrorKind::not_found,
-                           fmt::format("{}: target {} seen in {} of {} frames with the head still: it must be in view "
-                                       "(turn the head towards it, e.g. with `swarmloc dxl`), and lit",
-                                       src, target_id, still.size(), frames));
+    return hal::make_error(
+        hal::ErrorKind::not_found,
+        fmt::format("{}: target {} seen in {} of {} frames with the head still: it must be in view "
+                    "(turn the head towards it, e.g. with `swarmloc dxl`), and lit",
+                    src, target_id, still.size(), rec.frames()));
   double centre = 0;
   for (double b : still) centre += b;
   centre /= static_cast<double>(still.size());
-  const double amp = o.sweep_deg * std::numbers::pi / 180;
-  const auto goal_steps = [&](double head_rad) {
-    return static_cast<std::int32_t>(std::lround(cfg.zero_step + dxl::wrap_angle(head_rad) / dxl::kRadPerStep));
-  };
-  const std::int32_t lo = goal_steps(centre - amp), hi = goal_steps(centre + amp);
-  for (int round = 0; round < o.sweeps; ++round) {
-    for (double v_deg : o.speeds_deg_s) {
-      const double v = v_deg * std::numbers::pi / 180;
-      // Profile Velocity (112) is in 0.229 rpm units (e-manual); 0 = as fast as it can.
-      const auto units = static_cast<std::uint32_t>(std::max(1L, std::lround(v / (0.229 * 2 * std::numbers::pi / 60))));
-      SWARMLOC_TRY(servo.set_profile(0, 0).with_context(named("servo")));
-      SWARMLOC_TRY(servo.set_goal_position_steps(lo).with_context(named("servo")));
-      SWARMLOC_TRY(run(false, lo, 5s));
-      SWARMLOC_TRY(servo.set_profile(units, 0).with_context(named("servo")));
-      const auto sweep_time = std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(4 * amp / v + 3));
-      for (std::int32_t g : {hi, lo}) {
-        SWARMLOC_TRY(servo.set_goal_position_steps(g).with_context(named("servo")));
-        SWARMLOC_TRY(run(true, g, sweep_time));
-      }
-    }
-  }
-  SWARMLOC_TRY(run(false, std::nullopt, 2 * kSlope));  // the encoder after the last frames
+  SWARMLOC_TRY(sweep_latency(o, cfg, servo, rec, centre));
+  SWARMLOC_TRY(rec.run(false, std::nullopt,
+                       2 * LatencyRecorder::kSlope));  // the encoder after the last frames
   cam.stop();
-  auto fit = fit_latency(samples);
+  auto fit = fit_latency(rec.samples());
   if (!fit)
-    return hal::make_error(hal::ErrorKind::not_found,
-                           fmt::format("{}: target {} seen in only {} frames at a steady sweep speed; need 10", src, target_id,
-                                       samples.size()));
+    return hal::make_error(
+        hal::ErrorKind::not_found,
+        fmt::format("{}: target {} seen in only {} frames at a steady sweep speed; need 10", src,
+                    target_id, rec.samples().size()));
   return *fit;
 }
 
