@@ -306,10 +306,10 @@ Status V4l2VideoSource::restart_stream() {
   return {};
 }
 
-Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
-  if (!streaming_) return make_error(ErrorKind::invalid_argument, info_.path + ": not streaming");
-  bool restarted = false;
-  if (held_ >= 0) {  // the caller is done with the previous frame: give it back to the driver
+// The caller is done with the previous frame: give it back to the driver. `restarted` says
+// whether that took a restart of the stream.
+Status V4l2VideoSource::requeue_held(bool& restarted) {
+  if (held_ >= 0) {
     v4l2_buffer b{};
     b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     b.memory = V4L2_MEMORY_MMAP;
@@ -323,6 +323,64 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
       SWARMLOC_TRY(restart_stream());
     }
   }
+  return {};
+}
+
+// Drain: keep the newest buffer (`newest`, `got`), give the older ones straight back (never a
+// stale frame); `lost` counts the sequence gaps. `queue_error`: the queue is in error and
+// needs a restart (only when this call has not restarted it already, `restarted`).
+Status V4l2VideoSource::drain(bool restarted, v4l2_buffer& newest, bool& got, bool& queue_error,
+                              std::uint32_t& lost) {
+  std::uint32_t skipped = 0, corrupt = 0;
+  for (;;) {
+    v4l2_buffer b{};
+    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    b.memory = V4L2_MEMORY_MMAP;
+    if (sys_.ioctl(fd_, VIDIOC_DQBUF, &b) == -1) {
+      if (errno == EAGAIN) break;
+      const int err = errno;
+      // vb2 with q->error set: EIO from every DQBUF (and QBUF) until STREAMOFF. The buffer we
+      // hold comes back with the STREAMOFF of the restart, so it is not queued here.
+      if (err == EIO && !restarted) {
+        queue_error = true;
+        break;
+      }
+      if (got) {  // put back what we hold before reporting
+        sys_.ioctl(fd_, VIDIOC_QBUF, &newest);
+      }
+      return fail("VIDIOC_DQBUF", err);
+    }
+    if (have_sequence_ && b.sequence > last_sequence_ + 1) lost += b.sequence - last_sequence_ - 1;
+    last_sequence_ = b.sequence;
+    have_sequence_ = true;
+    // Delivered but unusable (the driver flagged it, or fewer bytes than a whole frame: the
+    // rest of the buffer holds an older frame's rows). Counted apart from sequence gaps.
+    if ((b.flags & V4L2_BUF_FLAG_ERROR) || b.bytesused < min_bytes_ || b.bytesused == 0) {
+      ++corrupt;
+      if (auto q = xioctl(VIDIOC_QBUF, &b, "VIDIOC_QBUF"); !q) {
+        if (got) sys_.ioctl(fd_, VIDIOC_QBUF, &newest);
+        stats_.corrupt += corrupt;
+        return std::move(q).error();
+      }
+      continue;
+    }
+    if (got) {
+      ++skipped;
+      SWARMLOC_TRY(xioctl(VIDIOC_QBUF, &newest, "VIDIOC_QBUF"));
+    }
+    newest = b;
+    got = true;
+  }
+  stats_.dropped += lost;
+  stats_.corrupt += corrupt;
+  stats_.skipped_stale += skipped;
+  return {};
+}
+
+Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
+  if (!streaming_) return make_error(ErrorKind::invalid_argument, info_.path + ": not streaming");
+  bool restarted = false;
+  SWARMLOC_TRY(requeue_held(restarted));
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - SystemClock::instance().now());
     pollfd p{fd_, POLLIN, 0};
@@ -334,52 +392,10 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
     if (r == 0) return make_error(ErrorKind::timeout, info_.path + ": no frame before the deadline");
     // POLLERR (uvcvideo on unplug) falls through: DQBUF finds the queue cancelled, and the
     // next ioctl on the unregistered node (our VIDIOC_QBUF) fails with ENODEV -> disconnected.
-    // Drain: keep the newest buffer, give the older ones straight back (never a stale frame).
     v4l2_buffer newest{};
     bool got = false, queue_error = false;
-    std::uint32_t skipped = 0, lost = 0, corrupt = 0;
-    for (;;) {
-      v4l2_buffer b{};
-      b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-      b.memory = V4L2_MEMORY_MMAP;
-      if (sys_.ioctl(fd_, VIDIOC_DQBUF, &b) == -1) {
-        if (errno == EAGAIN) break;
-        const int err = errno;
-        // vb2 with q->error set: EIO from every DQBUF (and QBUF) until STREAMOFF. The buffer we
-        // hold comes back with the STREAMOFF of the restart, so it is not queued here.
-        if (err == EIO && !restarted) {
-          queue_error = true;
-          break;
-        }
-        if (got) {  // put back what we hold before reporting
-          sys_.ioctl(fd_, VIDIOC_QBUF, &newest);
-        }
-        return fail("VIDIOC_DQBUF", err);
-      }
-      if (have_sequence_ && b.sequence > last_sequence_ + 1) lost += b.sequence - last_sequence_ - 1;
-      last_sequence_ = b.sequence;
-      have_sequence_ = true;
-      // Delivered but unusable (the driver flagged it, or fewer bytes than a whole frame: the
-      // rest of the buffer holds an older frame's rows). Counted apart from sequence gaps.
-      if ((b.flags & V4L2_BUF_FLAG_ERROR) || b.bytesused < min_bytes_ || b.bytesused == 0) {
-        ++corrupt;
-        if (auto q = xioctl(VIDIOC_QBUF, &b, "VIDIOC_QBUF"); !q) {
-          if (got) sys_.ioctl(fd_, VIDIOC_QBUF, &newest);
-          stats_.corrupt += corrupt;
-          return std::move(q).error();
-        }
-        continue;
-      }
-      if (got) {
-        ++skipped;
-        SWARMLOC_TRY(xioctl(VIDIOC_QBUF, &newest, "VIDIOC_QBUF"));
-      }
-      newest = b;
-      got = true;
-    }
-    stats_.dropped += lost;
-    stats_.corrupt += corrupt;
-    stats_.skipped_stale += skipped;
+    std::uint32_t lost = 0;
+    SWARMLOC_TRY(drain(restarted, newest, got, queue_error, lost));
     if (queue_error) {  // once per call: a queue that fails again right away is reported
       restarted = true;
       SWARMLOC_TRY(restart_stream());

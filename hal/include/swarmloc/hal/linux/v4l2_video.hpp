@@ -25,6 +25,7 @@
 #include "swarmloc/hal/video.hpp"
 
 struct pollfd;
+struct v4l2_buffer;
 
 namespace swarmloc::hal::sys {
 
@@ -83,6 +84,10 @@ class V4l2VideoSource final : public VideoSource {
   void release_buffers();
   Status restart_stream();
   Error fail(const char* what, int err);
+  // next_frame()'s steps: the previous frame's buffer back to the driver, then the drain.
+  Status requeue_held(bool& restarted);
+  Status drain(bool restarted, v4l2_buffer& newest, bool& got, bool& queue_error,
+               std::uint32_t& lost);
 
   struct Buffer {
     void* addr = nullptr;
