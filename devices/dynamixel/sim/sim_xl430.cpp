@@ -229,6 +229,42 @@ void SimXl430::after_write(std::uint16_t address, std::size_t) {
   }
 }
 
+std::optional<SimReply> SimXl430::read_instruction_locked(std::span<const std::uint8_t> p) {
+  if (p.size() != 4) return reply_locked(ServoError::data_length, {}, true, false);
+  const auto addr = static_cast<std::uint16_t>(p[0] | (p[1] << 8));
+  const auto len = static_cast<std::uint16_t>(p[2] | (p[3] << 8));
+  if (len == 0 || addr + len > kControlTableSize)
+    return reply_locked(ServoError::access, {}, true, false);
+  return reply_locked(ServoError::none, read_locked(addr, len), true, false);
+}
+
+std::optional<SimReply> SimXl430::factory_reset_locked(bool broadcast,
+                                                       std::span<const std::uint8_t> p,
+                                                       hal::TimePoint t) {
+  const std::uint8_t mode = p.empty() ? 0xFF : p[0];
+  if (broadcast && mode == 0xFF) return std::nullopt;  // ignored by X-series FW >= 42
+  if (mode != 0xFF && mode != 0x01 && mode != 0x02)
+    return reply_locked(ServoError::data_range, {}, false, false);
+  std::optional<SimReply> out = reply_locked(ServoError::none, {}, false, false);
+  reset_eeprom(mode != 0xFF, mode == 0x02);
+  reset_ram();
+  boot_until_ = t + boot_time_;
+  return out;
+}
+
+std::optional<SimReply> SimXl430::clear_locked(std::span<const std::uint8_t> p) {
+  static constexpr std::uint8_t kMultiTurn[] = {0x01, 0x44, 0x58, 0x4C, 0x22};
+  if (!std::equal(p.begin(), p.end(), std::begin(kMultiTurn), std::end(kMultiTurn)))
+    return reply_locked(ServoError::data_range, {}, false, false);
+  if (table_[reg::moving.address])
+    return reply_locked(ServoError::result_fail, {}, false, false);  // only while stopped
+  const double shift = std::floor(position_ / 4096.0) * 4096.0;
+  position_ -= shift;
+  put(reg::goal_position, get_signed(reg::goal_position) - static_cast<std::int64_t>(shift));
+  sync_present();
+  return reply_locked(ServoError::none, {}, false, false);
+}
+
 std::optional<SimReply> SimXl430::handle(Instruction ins, bool broadcast,
                                          std::span<const std::uint8_t> p, hal::TimePoint t) {
   Lock lock(mutex_);
@@ -242,19 +278,9 @@ std::optional<SimReply> SimXl430::handle(Instruction ins, bool broadcast,
       out = reply_locked(ServoError::none, params, true, true);
       break;
     }
-    case Instruction::read: {
-      if (p.size() != 4) {
-        out = reply_locked(ServoError::data_length, {}, true, false);
-        break;
-      }
-      const auto len = static_cast<std::uint16_t>(p[2] | (p[3] << 8));
-      if (len == 0 || addr() + len > kControlTableSize) {
-        out = reply_locked(ServoError::access, {}, true, false);
-        break;
-      }
-      out = reply_locked(ServoError::none, read_locked(addr(), len), true, false);
+    case Instruction::read:
+      out = read_instruction_locked(p);
       break;
-    }
     case Instruction::write: {
       const ServoError e = p.size() < 3 ? ServoError::data_length : write_locked(addr(), p.subspan(2), true);
       out = reply_locked(e, {}, false, false);
@@ -284,36 +310,13 @@ std::optional<SimReply> SimXl430::handle(Instruction ins, bool broadcast,
       boot_until_ = t + boot_time_;
       reset_ram();
       break;
-    case Instruction::factory_reset: {
-      const std::uint8_t mode = p.empty() ? 0xFF : p[0];
-      if (broadcast && mode == 0xFF) return std::nullopt;  // ignored by X-series FW >= 42
-      if (mode != 0xFF && mode != 0x01 && mode != 0x02) {
-        out = reply_locked(ServoError::data_range, {}, false, false);
-        break;
-      }
-      out = reply_locked(ServoError::none, {}, false, false);
-      reset_eeprom(mode != 0xFF, mode == 0x02);
-      reset_ram();
-      boot_until_ = t + boot_time_;
+    case Instruction::factory_reset:
+      // A broadcast is never answered: handle()'s nullopt below, as for the ignored one.
+      out = factory_reset_locked(broadcast, p, t);
       break;
-    }
-    case Instruction::clear: {
-      static constexpr std::uint8_t kMultiTurn[] = {0x01, 0x44, 0x58, 0x4C, 0x22};
-      if (!std::equal(p.begin(), p.end(), std::begin(kMultiTurn), std::end(kMultiTurn))) {
-        out = reply_locked(ServoError::data_range, {}, false, false);
-        break;
-      }
-      if (table_[reg::moving.address]) {
-        out = reply_locked(ServoError::result_fail, {}, false, false);  // only while stopped
-        break;
-      }
-      const double shift = std::floor(position_ / 4096.0) * 4096.0;
-      position_ -= shift;
-      put(reg::goal_position, get_signed(reg::goal_position) - static_cast<std::int64_t>(shift));
-      sync_present();
-      out = reply_locked(ServoError::none, {}, false, false);
+    case Instruction::clear:
+      out = clear_locked(p);
       break;
-    }
     default:
       out = reply_locked(ServoError::instruction, {}, false, false);
       break;

@@ -103,6 +103,11 @@ class SimXl430 {
   std::optional<SimReply> reply_locked(ServoError err, std::span<const std::uint8_t> params,
                                        bool is_read_or_ping, bool is_ping);
   std::vector<std::uint8_t> read_locked(std::uint16_t address, std::uint16_t length) const;
+  // handle()'s Read, Factory Reset and Clear instructions.
+  std::optional<SimReply> read_instruction_locked(std::span<const std::uint8_t> p);
+  std::optional<SimReply> factory_reset_locked(bool broadcast, std::span<const std::uint8_t> p,
+                                               hal::TimePoint t);
+  std::optional<SimReply> clear_locked(std::span<const std::uint8_t> p);
   std::uint8_t error_byte(ServoError e) const;
   void apply_faults(SimReply& r);
 
