@@ -528,6 +528,73 @@ void Tracker::keep(const swl_problem& problem, const swl_measurement& m) {
   pending_.push_back({node_key(problem, m.from), node_key(problem, m.to), m});
 }
 
+namespace {
+
+// A placed node two_point() places a unit from: its position and covariance, and its state
+// offset when it is tracked (its covariance then comes with the cross terms from p_).
+struct Target {
+  Eigen::Vector2d p;
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  int offset = -1;  // tracked: its state offset
+};
+
+// z = (ρa, θa, ρb, θb, Ax, Ay, Bx, By) → (x, y, φ).
+Eigen::Vector3d two_point_pose(const Eigen::Matrix<double, 8, 1>& z) {
+  const Eigen::Vector2d pa(z(0) * std::cos(z(1)), z(0) * std::sin(z(1)));
+  const Eigen::Vector2d pb(z(2) * std::cos(z(3)), z(2) * std::sin(z(3)));
+  const Eigen::Vector2d wa(z(4), z(5)), wb(z(6), z(7));
+  const double phi = wrap_angle(std::atan2(wb.y() - wa.y(), wb.x() - wa.x()) -
+                                std::atan2(pb.y() - pa.y(), pb.x() - pa.x()));
+  const Eigen::Rotation2Dd r(phi);
+  const Eigen::Vector2d p = 0.5 * ((wa - r * pa) + (wb - r * pb));
+  return Eigen::Vector3d(p.x(), p.y(), phi);
+}
+
+// ∂(x, y, φ)/∂z of two_point_pose() by central differences, the heading's wrapped.
+Eigen::Matrix<double, 3, 8> two_point_jacobian(const Eigen::Matrix<double, 8, 1>& z) {
+  Eigen::Matrix<double, 3, 8> j;
+  const Eigen::Matrix<double, 8, 1> step =
+      (Eigen::Matrix<double, 8, 1>() << 1e-2, 1e-6, 1e-2, 1e-6, 1e-2, 1e-2, 1e-2, 1e-2).finished();
+  for (int c = 0; c < 8; ++c) {
+    Eigen::Matrix<double, 8, 1> hi = z, lo = z;
+    hi(c) += step(c);
+    lo(c) -= step(c);
+    Eigen::Vector3d d = two_point_pose(hi) - two_point_pose(lo);
+    d.z() = wrap_angle(d.z());
+    j.col(c) = d / (2.0 * step(c));
+  }
+  return j;
+}
+
+// The placed pose's covariance, first order through `j` in the readings `m`, `mb` and the
+// targets, and its cross-covariance to the state `P` when a target is tracked.
+Eigen::Matrix3d two_point_cov(const Eigen::Matrix<double, 3, 8>& j, const swl_measurement& m,
+                              const swl_measurement& mb, const Target& a, const Target& b,
+                              const Eigen::MatrixXd& P, Eigen::MatrixXd& cross) {
+  const Eigen::Vector4d r(m.sigma_rho * m.sigma_rho, m.sigma_theta * m.sigma_theta,
+                          mb.sigma_rho * mb.sigma_rho, mb.sigma_theta * mb.sigma_theta);
+  Eigen::Matrix3d cov = j.leftCols<4>() * r.asDiagonal() * j.leftCols<4>().transpose();
+  std::vector<int> idx;
+  std::vector<int> col;
+  const Target* ts[2] = {&a, &b};
+  for (int e = 0; e < 2; ++e) {
+    if (ts[e]->offset >= 0) {
+      idx.insert(idx.end(), {ts[e]->offset + kX, ts[e]->offset + kY});
+      col.insert(col.end(), {4 + 2 * e, 5 + 2 * e});
+    } else {
+      cov += j.middleCols<2>(4 + 2 * e) * ts[e]->cov * j.middleCols<2>(4 + 2 * e).transpose();
+    }
+  }
+  if (!idx.empty()) {
+    const Eigen::MatrixXd jt = j(Eigen::all, col);
+    cov += jt * P(idx, idx) * jt.transpose();
+    cross = jt * P(idx, Eigen::all);
+  }
+  return cov;
+}
+
+}  // namespace
+
 // Places an untracked unit U from two of its own readings, `m` of node A now and a kept one
 // of another node B, when both are placed: in U's frame the two readings are the points
 // a = ρ_a(cos θ_a, sin θ_a) and b; the rigid motion taking (a, b) onto (A, B) is U's pose,
@@ -539,11 +606,6 @@ bool Tracker::two_point(const swl_problem& problem, const swl_measurement& m) {
   if (!(options_.bootstrap_window_s > 0.0)) return false;
   const std::string from = node_key(problem, m.from);
   const std::string a_key = node_key(problem, m.to);
-  struct Target {
-    Eigen::Vector2d p;
-    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    int offset = -1;  // tracked: its state offset
-  };
   auto target_of = [&](const std::string& key, std::uint32_t index, Target& t) {
     if (index < problem.unit_count && problem.units[index].known != 0) {
       t.p = {problem.units[index].pose[0], problem.units[index].pose[1]};
@@ -565,16 +627,6 @@ bool Tracker::two_point(const swl_problem& problem, const swl_measurement& m) {
     const auto bi = index_.find(it->to);
     if (bi == index_.end() || !target_of(it->to, bi->second, b)) continue;
     const swl_measurement mb = aged(it->m, m.t - it->m.t);
-    // z = (ρa, θa, ρb, θb, Ax, Ay, Bx, By) → (x, y, φ).
-    auto pose_of = [](const Eigen::Matrix<double, 8, 1>& z) {
-      const Eigen::Vector2d pa(z(0) * std::cos(z(1)), z(0) * std::sin(z(1)));
-      const Eigen::Vector2d pb(z(2) * std::cos(z(3)), z(2) * std::sin(z(3)));
-      const Eigen::Vector2d wa(z(4), z(5)), wb(z(6), z(7));
-      const double phi = wrap_angle(std::atan2(wb.y() - wa.y(), wb.x() - wa.x()) - std::atan2(pb.y() - pa.y(), pb.x() - pa.x()));
-      const Eigen::Rotation2Dd r(phi);
-      const Eigen::Vector2d p = 0.5 * ((wa - r * pa) + (wb - r * pb));
-      return Eigen::Vector3d(p.x(), p.y(), phi);
-    };
     Eigen::Matrix<double, 8, 1> z;
     z << m.rho, m.theta, mb.rho, mb.theta, a.p.x(), a.p.y(), b.p.x(), b.p.y();
     const double baseline = std::hypot(mb.rho * std::cos(mb.theta) - m.rho * std::cos(m.theta),
@@ -587,37 +639,10 @@ bool Tracker::two_point(const swl_problem& problem, const swl_measurement& m) {
                            std::pow(mb.rho * mb.sigma_theta, 2) + a.cov.trace() + b.cov.trace();
     const double dl = (b.p - a.p).norm() - baseline;
     if (dl * dl > 9.0 * len_var) continue;
-    const Eigen::Vector3d pose = pose_of(z);
-    Eigen::Matrix<double, 3, 8> j;
-    const Eigen::Matrix<double, 8, 1> step = (Eigen::Matrix<double, 8, 1>() << 1e-2, 1e-6, 1e-2, 1e-6, 1e-2, 1e-2, 1e-2, 1e-2).finished();
-    for (int c = 0; c < 8; ++c) {
-      Eigen::Matrix<double, 8, 1> hi = z, lo = z;
-      hi(c) += step(c);
-      lo(c) -= step(c);
-      Eigen::Vector3d d = pose_of(hi) - pose_of(lo);
-      d.z() = wrap_angle(d.z());
-      j.col(c) = d / (2.0 * step(c));
-    }
-    const Eigen::Vector4d r(m.sigma_rho * m.sigma_rho, m.sigma_theta * m.sigma_theta, mb.sigma_rho * mb.sigma_rho,
-                            mb.sigma_theta * mb.sigma_theta);
-    Eigen::Matrix3d cov = j.leftCols<4>() * r.asDiagonal() * j.leftCols<4>().transpose();
-    std::vector<int> idx;
-    std::vector<int> col;
-    const Target* ts[2] = {&a, &b};
-    for (int e = 0; e < 2; ++e) {
-      if (ts[e]->offset >= 0) {
-        idx.insert(idx.end(), {ts[e]->offset + kX, ts[e]->offset + kY});
-        col.insert(col.end(), {4 + 2 * e, 5 + 2 * e});
-      } else {
-        cov += j.middleCols<2>(4 + 2 * e) * ts[e]->cov * j.middleCols<2>(4 + 2 * e).transpose();
-      }
-    }
+    const Eigen::Vector3d pose = two_point_pose(z);
+    const Eigen::Matrix<double, 3, 8> j = two_point_jacobian(z);
     Eigen::MatrixXd cross;
-    if (!idx.empty()) {
-      const Eigen::MatrixXd jt = j(Eigen::all, col);
-      cov += jt * p_(idx, idx) * jt.transpose();
-      cross = jt * p_(idx, Eigen::all);
-    }
+    const Eigen::Matrix3d cov = two_point_cov(j, m, mb, a, b, p_, cross);
     pending_.erase(std::next(it).base());
     add_track(from, true, pose, cov, cross);
     ++stats_.bootstrapped;
@@ -655,6 +680,65 @@ void Tracker::replay(const swl_problem& problem) {
   placed_.clear();
 }
 
+namespace {
+
+// The measurements newer than `watermark` in time order (stable: ties keep the problem's
+// order); the others are counted in `stale`.
+std::vector<std::uint32_t> fresh_in_time_order(const swl_problem& problem, double watermark,
+                                               std::uint64_t& stale) {
+  std::vector<std::uint32_t> order;
+  for (std::uint32_t k = 0; k < problem.measurement_count; ++k) {
+    if (problem.measurements[k].t > watermark) {
+      order.push_back(k);
+    } else {
+      ++stale;
+    }
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return problem.measurements[a].t < problem.measurements[b].t;
+  });
+  return order;
+}
+
+// A unit's answer: a known unit its given pose; a tracked one (state offset `o` ≥ 0) its
+// state in `x`, `p`, with the heading when the track has one; else unresolved.
+swl_unit_estimate unit_estimate(const swl_unit& u, int o, bool has_heading,
+                                const Eigen::VectorXd& x, const Eigen::MatrixXd& p) {
+  swl_unit_estimate e{};
+  if (u.known != 0) {
+    e.resolution = SWL_FULL_POSE;
+    std::copy(u.pose, u.pose + 3, e.pose);
+    std::copy(u.cov, u.cov + 9, e.cov);
+    return e;
+  }
+  if (o < 0) return e;
+  e.resolution = has_heading ? SWL_FULL_POSE : SWL_POSITION_ONLY;
+  const std::array<int, 3> idx = {o + kX, o + kY, o + kPhi};
+  const int n = has_heading ? 3 : 2;
+  for (int r = 0; r < n; ++r) {
+    e.pose[r] = x(idx[static_cast<std::size_t>(r)]);
+    for (int c = 0; c < n; ++c)
+      e.cov[r * 3 + c] = p(idx[static_cast<std::size_t>(r)], idx[static_cast<std::size_t>(c)]);
+  }
+  return e;
+}
+
+// A landmark's answer: its tracked position (state offset `o` ≥ 0), else unresolved.
+swl_landmark_estimate landmark_estimate(int o, const Eigen::VectorXd& x, const Eigen::MatrixXd& p) {
+  swl_landmark_estimate e{};
+  if (o < 0) return e;
+  e.resolution = SWL_POSITION_ONLY;
+  e.position[0] = x(o + kX);
+  e.position[1] = x(o + kY);
+  e.cov[0] = p(o + kX, o + kX);
+  e.cov[1] = p(o + kX, o + kY);
+  e.cov[2] = p(o + kY, o + kX);
+  e.cov[3] = p(o + kY, o + kY);
+  return e;
+}
+
+}  // namespace
+
 bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& error) {
   if (!validate(problem, error)) return false;
   if ((problem.unit_count > 0 && out.units == nullptr) ||
@@ -670,17 +754,7 @@ bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& 
     const int t = find(node_key(problem, i));
     if (t >= 0) remove_track(t);
   }
-  std::vector<std::uint32_t> order;
-  for (std::uint32_t k = 0; k < problem.measurement_count; ++k) {
-    if (problem.measurements[k].t > watermark_) {
-      order.push_back(k);
-    } else {
-      ++stats_.stale;
-    }
-  }
-  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return problem.measurements[a].t < problem.measurements[b].t;
-  });
+  const std::vector<std::uint32_t> order = fresh_in_time_order(problem, watermark_, stats_.stale);
   double newest = watermark_;
   for (std::uint32_t k : order) {
     const swl_measurement& m = problem.measurements[k];
@@ -704,40 +778,15 @@ bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& 
   Eigen::MatrixXd p = p_;
   if (std::isfinite(time_)) advance(problem.t - time_, x, p);
   for (std::uint32_t i = 0; i < problem.unit_count; ++i) {
-    swl_unit_estimate& e = out.units[i];
-    e = swl_unit_estimate{};
     const swl_unit& u = problem.units[i];
-    if (u.known != 0) {
-      e.resolution = SWL_FULL_POSE;
-      std::copy(u.pose, u.pose + 3, e.pose);
-      std::copy(u.cov, u.cov + 9, e.cov);
-      continue;
-    }
-    const int t = find(node_key(problem, i));
-    if (t < 0) continue;
-    const Track& track = tracks_[static_cast<std::size_t>(t)];
-    const int o = track.offset;
-    e.resolution = track.has_heading ? SWL_FULL_POSE : SWL_POSITION_ONLY;
-    const std::array<int, 3> idx = {o + kX, o + kY, o + kPhi};
-    const int n = track.has_heading ? 3 : 2;
-    for (int r = 0; r < n; ++r) {
-      e.pose[r] = x(idx[static_cast<std::size_t>(r)]);
-      for (int c = 0; c < n; ++c) e.cov[r * 3 + c] = p(idx[static_cast<std::size_t>(r)], idx[static_cast<std::size_t>(c)]);
-    }
+    const int t = u.known != 0 ? -1 : find(node_key(problem, i));
+    const Track* track = t < 0 ? nullptr : &tracks_[static_cast<std::size_t>(t)];
+    out.units[i] = unit_estimate(u, track ? track->offset : -1, track && track->has_heading, x, p);
   }
   for (std::uint32_t i = 0; i < problem.landmark_count; ++i) {
-    swl_landmark_estimate& e = out.landmarks[i];
-    e = swl_landmark_estimate{};
     const int t = find(node_key(problem, problem.unit_count + i));
-    if (t < 0) continue;
-    const int o = tracks_[static_cast<std::size_t>(t)].offset;
-    e.resolution = SWL_POSITION_ONLY;
-    e.position[0] = x(o + kX);
-    e.position[1] = x(o + kY);
-    e.cov[0] = p(o + kX, o + kX);
-    e.cov[1] = p(o + kX, o + kY);
-    e.cov[2] = p(o + kY, o + kX);
-    e.cov[3] = p(o + kY, o + kY);
+    out.landmarks[i] =
+        landmark_estimate(t < 0 ? -1 : tracks_[static_cast<std::size_t>(t)].offset, x, p);
   }
   return true;
 }
