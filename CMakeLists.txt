@@ -42,6 +42,7 @@ add_subdirectory(hal)
 add_subdirectory(devices)
 add_subdirectory(core)
 add_subdirectory(plugins)
+add_subdirectory(sim)
 add_subdirectory(apps)
 add_subdirectory(udev)
 

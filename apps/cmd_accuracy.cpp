@@ -15,8 +15,8 @@
 #include "cli.hpp"
 #include "swarmloc/accuracy/accuracy.hpp"
 #include "swarmloc/accuracy/networks.hpp"
-#include "swarmloc/estimator/plugin.hpp"
-#include "swarmloc/estimator/problem_json.hpp"
+#include "swarmloc/plugin_host/plugin.hpp"
+#include "swarmloc/plugin_host/problem_json.hpp"
 
 namespace swarmloc::app {
 
@@ -97,7 +97,7 @@ void run(const AccuracyArgs& a) {
     }
     std::string text;
     if (!read_file(a.input, text)) fail(a, kExitNoDevice, "not_found", "cannot read " + a.input);
-    auto p = estimator::parse_problem(text);
+    auto p = plugin_host::parse_problem(text);
     if (!p) fail(a, kExitFailure, "invalid_argument", a.input + ": " + p.error().message);
     problem = std::move(p.value());
     if (!read_file(a.truth, text)) fail(a, kExitNoDevice, "not_found", "cannot read " + a.truth);
@@ -111,12 +111,12 @@ void run(const AccuracyArgs& a) {
     std::ofstream pj(std::filesystem::path(a.export_dir) / "problem.json");
     std::ofstream tj(std::filesystem::path(a.export_dir) / "truth.json");
     if (!pj || !tj) fail(a, kExitNoDevice, "io", "cannot write into " + a.export_dir);
-    pj << estimator::problem_to_json(problem).dump(2) << "\n";
+    pj << plugin_host::problem_to_json(problem).dump(2) << "\n";
     tj << accuracy::truth_to_json(truth, problem).dump(2) << "\n";
   }
-  auto opened = estimator::Estimator::open(a.plugin, a.params);
+  auto opened = plugin_host::Estimator::open(a.plugin, a.params);
   if (!opened) fail(a, kExitFailure, hal::to_string(opened.error().kind).data(), opened.error().describe());
-  auto est = std::make_shared<estimator::Estimator>(std::move(opened.value()));
+  auto est = std::make_shared<plugin_host::Estimator>(std::move(opened.value()));
   accuracy::MonteCarloOptions o;
   o.trials = a.trials;
   o.seed = a.seed;

@@ -101,7 +101,7 @@ base::BaseConfig load_config(const BaseOptions& o) {
     print_error(o.json, kCmd, cfg.error());
     exit_with(kExitUsage);
   }
-  auto sel = estimator::override_selection(cfg->estimator, o.plugin, o.params);
+  auto sel = plugin_host::override_selection(cfg->estimator, o.plugin, o.params);
   if (!sel) {
     print_error(o.json, kCmd, sel.error());
     exit_with(kExitUsage);
@@ -156,7 +156,7 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
 
 void run(const BaseOptions& o) {
   const base::BaseConfig cfg = load_config(o);
-  auto est = estimator::Estimator::open(cfg.estimator.plugin, cfg.estimator.params_json);
+  auto est = plugin_host::Estimator::open(cfg.estimator.plugin, cfg.estimator.params_json);
   if (!est) {
     print_error(o.json, kCmd, est.error());
     exit_with(kExitFailure);

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "cli.hpp"
-#include "swarmloc/estimator/calibration_json.hpp"
+#include "swarmloc/plugin_host/calibration_json.hpp"
 
 namespace swarmloc::app {
 
@@ -43,7 +43,7 @@ void register_calibrate(CLI::App& root) {
       }
       text.assign(std::istreambuf_iterator<char>(in), {});
     }
-    auto input = estimator::parse_calibration_input(text);
+    auto input = plugin_host::parse_calibration_input(text);
     if (!input) {
       print_error(o->json, kCmd, input.error());
       exit_with(kExitFailure);
@@ -54,7 +54,7 @@ void register_calibrate(CLI::App& root) {
       exit_with(kExitFailure);
     }
     if (o->json) {
-      print_json(estimator::calibration_result_to_json(*r));
+      print_json(plugin_host::calibration_result_to_json(*r));
       return;
     }
     const auto& p = r->pose.mean;

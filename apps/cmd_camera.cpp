@@ -17,7 +17,7 @@
 #include "cli.hpp"
 #include "swarmloc/camera/camera_session.hpp"
 #include "swarmloc/control/head_servo.hpp"
-#include "swarmloc/control/measurement_buffer.hpp"
+#include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/control/servo_controller.hpp"
 #include "swarmloc/dynamixel/angle.hpp"
 #include "swarmloc/harness/harness.hpp"
@@ -441,7 +441,7 @@ class LatencyRecorder {
 
   LatencyRecorder(const std::string& src, const runtime::UnitConfig& cfg, runtime::UnitDevices dev,
                   hal::Clock& clock, vision::ParticleDetector& detector,
-                  control::MeasurementBuffer& enc)
+                  sensing::MeasurementBuffer& enc)
       : src_(src),
         cfg_(cfg),
         servo_(*dev.servo),
@@ -479,7 +479,7 @@ class LatencyRecorder {
   hal::VideoSource& cam_;
   hal::Clock& clock_;
   vision::ParticleDetector& detector_;
-  control::MeasurementBuffer& enc_;
+  sensing::MeasurementBuffer& enc_;
   std::deque<Seen> seen_;
   std::vector<LatencySample> samples_;
   std::vector<double> still_;
@@ -608,11 +608,11 @@ hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::
   dc.colours = cfg.targets[target].colours;
   SWARMLOC_TRY_ASSIGN(auto detector, vision::ParticleDetector::create(dc).with_context(
                                          fmt::format("{}: targets[{}]", src, target)));
-  control::BufferConfig bc;
+  sensing::BufferConfig bc;
   bc.period = control::kStepsPerRev;  // steps live on the circle
   bc.max_gap = 35ms;                  // three missed 100 Hz reads
   bc.max_age = 3s;
-  SWARMLOC_TRY_ASSIGN(auto enc, control::MeasurementBuffer::create(bc));
+  SWARMLOC_TRY_ASSIGN(auto enc, sensing::MeasurementBuffer::create(bc));
   LatencyRecorder rec(src, cfg, dev, clock, detector, enc);
 
   // The landmark where the head stands: its bearing fixes the sweep's centre.

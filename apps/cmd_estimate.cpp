@@ -13,9 +13,9 @@
 #include <string>
 
 #include "cli.hpp"
-#include "swarmloc/estimator/config.hpp"
-#include "swarmloc/estimator/plugin.hpp"
-#include "swarmloc/estimator/problem_json.hpp"
+#include "swarmloc/plugin_host/config.hpp"
+#include "swarmloc/plugin_host/plugin.hpp"
+#include "swarmloc/plugin_host/problem_json.hpp"
 
 namespace swarmloc::app {
 
@@ -111,13 +111,13 @@ void register_estimate(CLI::App& root) {
       print_error(false, kCmd, "error", message);
       exit_with(code);
     };
-    estimator::EstimatorSelection sel;
+    plugin_host::EstimatorSelection sel;
     if (!o->config.empty()) {
-      auto s = estimator::estimator_selection_from_yaml_file(o->config);
+      auto s = plugin_host::estimator_selection_from_yaml_file(o->config);
       if (!s) fail(kExitFailure, s.error().message);
       sel = *s;
     }
-    auto chosen = estimator::override_selection(
+    auto chosen = plugin_host::override_selection(
         sel, o->plugin.empty() ? std::nullopt : std::optional<std::string>(o->plugin), o->params);
     if (!chosen) fail(kExitUsage, chosen.error().message);
 
@@ -125,12 +125,12 @@ void register_estimate(CLI::App& root) {
     std::string why;
     auto text = read_input(o->input, &why);
     if (!text) fail(kExitNoDevice, why);
-    auto problem = estimator::parse_problem(*text);
+    auto problem = plugin_host::parse_problem(*text);
     if (!problem) fail(kExitFailure, problem.error().message);
     const double parse_ms = ms_since(t0);
 
     const auto t1 = Clock::now();
-    auto est = estimator::Estimator::open(chosen->plugin, chosen->params_json);
+    auto est = plugin_host::Estimator::open(chosen->plugin, chosen->params_json);
     if (!est) fail(est.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice,
                    est.error().message);
     const double load_ms = ms_since(t1);
@@ -144,7 +144,7 @@ void register_estimate(CLI::App& root) {
     if (o->text)
       print_text(*problem, *solution, est->name());
     else
-      print_json(estimator::solution_to_json(est->name(), *problem, *solution), o->compact);
+      print_json(plugin_host::solution_to_json(est->name(), *problem, *solution), o->compact);
     std::cout.flush();
     const double write_ms = ms_since(t3);
     if (o->stats)

@@ -22,8 +22,8 @@
 #include "swarmloc/hal/mock/mock_i2c.hpp"
 #include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
 #include "swarmloc/lidar_lite_v3/sim/lidar_lite_v3_sim.hpp"
-#include "swarmloc/sensors/lidar_characterization.hpp"
-#include "swarmloc/sensors/sensor_characterization.hpp"
+#include "swarmloc/sensing/lidar_characterization.hpp"
+#include "swarmloc/sensing/sensor_characterization.hpp"
 
 namespace swarmloc::app {
 
@@ -116,7 +116,7 @@ void open_session(const Options& o, Session& s) {
     s.sim = std::make_unique<lidar::sim::LidarLiteV3Sim>(*s.clock, o.sim_unit == "S2" ? 0x5a22 : 0x5a11,
                                                          static_cast<std::uint64_t>(s.clock->now().time_since_epoch().count()));
     // The same unit definition the world simulator uses (configs/sensors/thesis-S*.yaml).
-    auto unit = sensors::thesis_characterization(o.sim_unit);
+    auto unit = sensing::thesis_characterization(o.sim_unit);
     if (!unit) throw CLI::ValidationError("--sim-unit", unit.error().message);
     s.sim->set_unit_model({unit->lidar.k, unit->lidar.b, unit->lidar.sigma_cm});
     s.sim->set_true_range_mm(o.sim_range_mm);
@@ -312,18 +312,18 @@ void do_set_address(const Options& o) {
 }
 
 void do_characterize(const Options& o) {
-  auto samples = sensors::read_characterization_csv(std::filesystem::path(o.csv));
+  auto samples = sensing::read_characterization_csv(std::filesystem::path(o.csv));
   if (!samples) fail(o, samples.error());
-  sensors::CharacterizeOptions co;
+  sensing::CharacterizeOptions co;
   co.unit = o.unit;
-  auto c = sensors::characterize(*samples, co);
+  auto c = sensing::characterize(*samples, co);
   if (!c) fail(o, c.error());
   if (!o.out.empty())
-    if (auto st = sensors::save_lidar_model(c->model, o.out); !st) fail(o, st.error());
+    if (auto st = sensing::save_lidar_model(c->model, o.out); !st) fail(o, st.error());
   std::string plot = o.plot;
   if (plot.empty() && !o.out.empty()) plot = std::filesystem::path(o.out).replace_extension(".svg").string();
   if (!plot.empty())
-    if (auto st = sensors::write_characterization_plot(*c, plot); !st) fail(o, st.error());
+    if (auto st = sensing::write_characterization_plot(*c, plot); !st) fail(o, st.error());
   if (o.json) {
     json d = json::array();
     for (const auto& x : c->distances)

@@ -13,8 +13,8 @@
 
 #include "swarmloc/estimation/calibration.hpp"
 #include "swarmloc/estimation/network.hpp"
-#include "swarmloc/estimator/plugin.hpp"
-#include "swarmloc/estimator/problem_json.hpp"
+#include "swarmloc/plugin_host/plugin.hpp"
+#include "swarmloc/plugin_host/problem_json.hpp"
 
 using namespace swarmloc;
 
@@ -81,7 +81,7 @@ void BM_NetworkSolve_1000Units_4000Measurements(benchmark::State& state) {
 BENCHMARK(BM_NetworkSolve_1000Units_4000Measurements)->Unit(benchmark::kMillisecond);
 
 void BM_GaussianPlugin_1000Units_4000Measurements(benchmark::State& state) {
-  auto est = estimator::Estimator::open("gaussian");
+  auto est = plugin_host::Estimator::open("gaussian");
   if (!est) {
     state.SkipWithError(est.error().message.c_str());
     return;
@@ -92,8 +92,8 @@ void BM_GaussianPlugin_1000Units_4000Measurements(benchmark::State& state) {
 BENCHMARK(BM_GaussianPlugin_1000Units_4000Measurements)->Unit(benchmark::kMillisecond);
 
 void BM_ParseProblemJson_4000Measurements(benchmark::State& state) {
-  const std::string text = estimator::problem_to_json(problem()).dump();
-  for (auto _ : state) benchmark::DoNotOptimize(estimator::parse_problem(text));
+  const std::string text = plugin_host::problem_to_json(problem()).dump();
+  for (auto _ : state) benchmark::DoNotOptimize(plugin_host::parse_problem(text));
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * text.size()));
 }
 BENCHMARK(BM_ParseProblemJson_4000Measurements)->Unit(benchmark::kMillisecond);
@@ -101,7 +101,7 @@ BENCHMARK(BM_ParseProblemJson_4000Measurements)->Unit(benchmark::kMillisecond);
 void BM_WriteSolutionJson_1000Units(benchmark::State& state) {
   const auto sol = estimation::solve_network(problem());
   for (auto _ : state)
-    benchmark::DoNotOptimize(estimator::solution_to_json("gaussian", problem(), sol).dump(2));
+    benchmark::DoNotOptimize(plugin_host::solution_to_json("gaussian", problem(), sol).dump(2));
 }
 BENCHMARK(BM_WriteSolutionJson_1000Units)->Unit(benchmark::kMillisecond);
 
@@ -131,7 +131,7 @@ BENCHMARK(BM_CalibrateSensorPose_20Points)->Unit(benchmark::kMicrosecond);
 int main(int argc, char** argv) {
   if (argc == 3 && std::strcmp(argv[1], "--write-problem") == 0) {
     std::ofstream out(argv[2]);
-    out << estimator::problem_to_json(problem()).dump() << "\n";
+    out << plugin_host::problem_to_json(problem()).dump() << "\n";
     if (!out) {
       std::cerr << "bench_estimation: cannot write " << argv[2] << "\n";
       return 1;

@@ -12,19 +12,19 @@
 
 #include "swarmloc/accuracy/accuracy.hpp"
 #include "swarmloc/accuracy/networks.hpp"
-#include "swarmloc/estimator/plugin.hpp"
+#include "swarmloc/plugin_host/plugin.hpp"
 
 using namespace swarmloc;
 
 namespace {
 
-estimator::Estimator open_or_skip(benchmark::State& state, std::string_view name,
+plugin_host::Estimator open_or_skip(benchmark::State& state, std::string_view name,
                                   std::string_view params, bool& ok) {
-  auto e = estimator::Estimator::open(name, params);
+  auto e = plugin_host::Estimator::open(name, params);
   ok = e.ok();
   if (!ok) {
     state.SkipWithError(e.error().describe().c_str());
-    return std::move(estimator::Estimator::open("joint").value());
+    return std::move(plugin_host::Estimator::open("joint").value());
   }
   return std::move(e.value());
 }
@@ -33,7 +33,7 @@ void BM_JointSolve(benchmark::State& state, const char* params) {
   const accuracy::Network net = accuracy::grid_network(40, 25, 2000.0, 65, 7);
   std::mt19937_64 rng(1);
   const estimation::Problem problem = accuracy::sample_problem(net.problem, net.truth, rng);
-  auto e = estimator::Estimator::open("joint", params);
+  auto e = plugin_host::Estimator::open("joint", params);
   if (!e) {
     state.SkipWithError(e.error().describe().c_str());
     return;
@@ -53,7 +53,7 @@ void BM_JointSolve(benchmark::State& state, const char* params) {
 void BM_Accuracy(benchmark::State& state, const accuracy::Network& net, const char* plugin,
                  const char* params, double outliers) {
   bool ok = false;
-  auto e = std::make_shared<estimator::Estimator>(open_or_skip(state, plugin, params, ok));
+  auto e = std::make_shared<plugin_host::Estimator>(open_or_skip(state, plugin, params, ok));
   if (!ok) return;
   accuracy::MonteCarloOptions o;
   o.trials = 500;

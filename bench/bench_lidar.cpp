@@ -13,7 +13,7 @@
 #include "swarmloc/hal/mock/mock_mcp2221.hpp"
 #include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
 #include "swarmloc/lidar_lite_v3/sim/lidar_lite_v3_sim.hpp"
-#include "swarmloc/sensors/sensor_characterization.hpp"
+#include "swarmloc/sensing/sensor_characterization.hpp"
 
 using namespace swarmloc;
 
@@ -21,7 +21,7 @@ namespace {
 
 void run(benchmark::State& state, hal::Clock& clock, hal::I2cBus& bus, lidar::sim::LidarLiteV3Sim& sim,
          lidar::Preset preset) {
-  const auto s1 = sensors::thesis_characterization("S1").value();
+  const auto s1 = sensing::thesis_characterization("S1").value();
   sim.set_unit_model({s1.lidar.k, s1.lidar.b, s1.lidar.sigma_cm});
   sim.set_true_range_mm(3000);
   lidar::LidarConfig cfg;

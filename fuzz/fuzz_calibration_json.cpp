@@ -1,14 +1,14 @@
-// `swarmloc calibrate` input reader (core/estimator calibration_json.hpp). Invariants: never
+// `swarmloc calibrate` input reader (core/plugin_host calibration_json.hpp). Invariants: never
 // throws or crashes; an accepted input has finite numbers and positive sigmas at every point.
 #include <cmath>
 
 #include "fuzz_input.hpp"
-#include "swarmloc/estimator/calibration_json.hpp"
+#include "swarmloc/plugin_host/calibration_json.hpp"
 
 using namespace swarmloc;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  auto c = estimator::parse_calibration_input(fuzz::as_text(data, size));
+  auto c = plugin_host::parse_calibration_input(fuzz::as_text(data, size));
   if (!c) {
     SWARMLOC_FUZZ_CHECK(!c.error().message.empty());
     return 0;

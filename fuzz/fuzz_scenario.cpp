@@ -1,4 +1,4 @@
-// Scenario YAML loader (core/sim scenario.hpp, parse_scenario). Invariants: never throws or
+// Scenario YAML loader (sim/world scenario.hpp, parse_scenario). Invariants: never throws or
 // crashes, and errors name the file.
 #include "fuzz_input.hpp"
 #include "swarmloc/sim/scenario.hpp"

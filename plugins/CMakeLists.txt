@@ -27,3 +27,11 @@ endfunction()
 add_subdirectory(gaussian)
 add_subdirectory(joint)
 add_subdirectory(tracker)
+
+# The estimator plugin ABI: one plain C header (include/swarmloc/estimator_abi.h), all a plugin
+# needs; installed so third parties build against it alone.
+add_library(swarmloc_estimator_abi_h INTERFACE)
+target_include_directories(swarmloc_estimator_abi_h INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+install(FILES include/swarmloc/estimator_abi.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/swarmloc)

@@ -4,7 +4,7 @@ add_library(swarmloc_runtime src/config.cpp src/unit_runtime.cpp src/target_cycl
   src/recovery.cpp src/hardware.cpp)
 target_include_directories(swarmloc_runtime PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_runtime
-  PUBLIC swarmloc_log swarmloc_hal swarmloc_control swarmloc_vision swarmloc_sensors swarmloc_transport swarmloc_timesync
+  PUBLIC swarmloc_log swarmloc_hal swarmloc_control swarmloc_vision swarmloc_sensing swarmloc_transport swarmloc_timesync
          swarmloc_dynamixel swarmloc_lidar_lite_v3 swarmloc_camera swarmloc_config yaml-cpp
   PRIVATE fmt::fmt)
 # hardware.cpp opens the Linux backends its endpoint strings name (i2c-dev, serial, GPIO, V4L2).

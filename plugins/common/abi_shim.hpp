@@ -22,7 +22,7 @@
 #include <memory>
 #include <string>
 
-#include "swarmloc/estimator/estimator_abi.h"
+#include "swarmloc/estimator_abi.h"
 
 namespace swarmloc::plugin_shim {
 

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "swarmloc/estimator/estimator_abi.h"
+#include "swarmloc/estimator_abi.h"
 
 struct swl_estimator {
   double inflate;

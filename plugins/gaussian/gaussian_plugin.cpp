@@ -12,7 +12,7 @@
 
 #include "abi_shim.hpp"
 #include "swarmloc/estimation/network.hpp"
-#include "swarmloc/estimator/abi_convert.hpp"
+#include "swarmloc/plugin_host/abi_convert.hpp"
 
 struct swl_estimator {
   swarmloc::estimation::NetworkOptions options;
@@ -54,13 +54,13 @@ struct GaussianImpl {
 
   static bool solve(swl_estimator& e, const swl_problem& problem, swl_solution& out,
                     std::string& error) {
-    auto p = swarmloc::estimator::problem_from_abi(problem);
+    auto p = swarmloc::plugin_host::problem_from_abi(problem);
     if (!p) {
       error = p.error().message;
       return false;
     }
     const auto solution = swarmloc::estimation::solve_network(*p, e.options);
-    swarmloc::estimator::solution_to_abi(solution, problem, out);
+    swarmloc::plugin_host::solution_to_abi(solution, problem, out);
     return true;
   }
 };

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string>
 
-#include "swarmloc/estimator/estimator_abi.h"
+#include "swarmloc/estimator_abi.h"
 
 namespace swarmloc::joint {
 

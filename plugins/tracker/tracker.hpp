@@ -20,7 +20,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "swarmloc/estimator/estimator_abi.h"
+#include "swarmloc/estimator_abi.h"
 
 namespace swarmloc::tracker {
 

@@ -16,7 +16,7 @@ endforeach()
 swarmloc_add_test(test_fuzz_corpus
   SOURCES test_fuzz_corpus.cpp ${_replay_sources}
   LIBS swarmloc_dynamixel swarmloc_hal swarmloc_transport swarmloc_runtime swarmloc_base
-       swarmloc_sim swarmloc_estimator)
+       swarmloc_sim swarmloc_plugin_host)
 target_include_directories(test_fuzz_corpus PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 target_compile_definitions(test_fuzz_corpus PRIVATE
   SWARMLOC_FUZZ_CORPUS_DIR="${PROJECT_SOURCE_DIR}/fuzz/corpus")

@@ -70,7 +70,7 @@ std::vector<std::vector<std::string>> lidar_groups(const std::vector<BaseUnit>& 
   return groups;
 }
 
-BaseStation::BaseStation(BaseConfig config, estimator::Estimator estimator, transport::Transport& transport,
+BaseStation::BaseStation(BaseConfig config, plugin_host::Estimator estimator, transport::Transport& transport,
                          hal::Clock& clock, log::LogSink log, transport::EpochSource epochs)
     : config_(std::move(config)),
       estimator_(std::move(estimator)),

@@ -135,7 +135,7 @@ BaseConfig parse_base(const config::Reader& r, const YAML::Node& doc) {
   parse_assignment(root, c);
   parse_units(root, c);
   if (root.has("landmarks")) c.landmarks = ids(r, root.at("landmarks"), "landmarks");
-  auto sel = estimator::estimator_selection_from_yaml(doc, r.file());
+  auto sel = plugin_host::estimator_selection_from_yaml(doc, r.file());
   if (!sel) throw config::ParseError{sel.error().message};
   c.estimator = std::move(sel).value();
   // Ranges and cross-key rules are validate()'s (also run on configs built in code); its

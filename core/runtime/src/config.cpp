@@ -131,8 +131,8 @@ void read_endpoint(const Section& s, Endpoint& out) {
 }
 
 // A σ over distance: one number (the same everywhere) or [[distance_mm, value], ...].
-sensors::InterpolatedTable read_table(const config::Reader& r, const YAML::Node& n, const std::string& key) {
-  std::vector<sensors::InterpolatedTable::Point> pts;
+sensing::InterpolatedTable read_table(const config::Reader& r, const YAML::Node& n, const std::string& key) {
+  std::vector<sensing::InterpolatedTable::Point> pts;
   if (n.IsScalar()) {
     pts.push_back({0.0, r.number(n, key, Range::above(0))});
   } else if (n.IsSequence()) {
@@ -145,7 +145,7 @@ sensors::InterpolatedTable read_table(const config::Reader& r, const YAML::Node&
   } else {
     r.fail(n, key, "expected a number or a list of [distance_mm, value]");
   }
-  auto t = sensors::InterpolatedTable::create(std::move(pts), key);
+  auto t = sensing::InterpolatedTable::create(std::move(pts), key);
   if (!t) r.fail(n, key, t.error().message);
   return std::move(t).value();
 }
@@ -158,8 +158,8 @@ void parse_servo(const Section& root, UnitConfig& c) {
   s.get("profile_velocity", c.servo_profile_velocity);
 }
 
-sensors::LidarModel parse_lidar_model(const Section& m) {
-  sensors::LidarModel model;
+sensing::LidarModel parse_lidar_model(const Section& m) {
+  sensing::LidarModel model;
   model.k = m.number("k", {}, "cm per mm of the fitted model");
   model.b = m.number("b", {}, "cm offset of the fitted model");
   m.get("landmark_radius_mm", model.landmark_radius_mm);
@@ -312,8 +312,8 @@ UnitConfig parse_unit(const config::Reader& r, const YAML::Node& doc) {
 
 }  // namespace
 
-const sensors::LidarModel& UnitConfig::lidar_model_or_default() const {
-  static const sensors::LidarModel kDefault;
+const sensing::LidarModel& UnitConfig::lidar_model_or_default() const {
+  static const sensing::LidarModel kDefault;
   return lidar_model ? *lidar_model : kDefault;
 }
 

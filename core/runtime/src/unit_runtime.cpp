@@ -122,14 +122,14 @@ hal::Status UnitRuntime::make_buffers() {
   encoder_task_ = PeriodicTask(period_of(config_.encoder_rate_hz));
   lidar_task_ = PeriodicTask(period_of(config_.lidar_rate_hz));
   frame_task_ = PeriodicTask(period_of(config_.detector_rate_hz));
-  control::BufferConfig enc;
+  sensing::BufferConfig enc;
   enc.period = control::kStepsPerRev;  // steps live on the circle
   enc.max_gap = 3 * encoder_task_.period() + 5ms;
-  control::BufferConfig lid;
+  sensing::BufferConfig lid;
   // One missed reading is interpolated over, two are a dropout.
   lid.max_gap = lidar_task_.period() * 5 / 2;
-  SWARMLOC_TRY_ASSIGN(encoder_, control::MeasurementBuffer::create(enc));
-  SWARMLOC_TRY_ASSIGN(lidar_, control::MeasurementBuffer::create(lid));
+  SWARMLOC_TRY_ASSIGN(encoder_, sensing::MeasurementBuffer::create(enc));
+  SWARMLOC_TRY_ASSIGN(lidar_, sensing::MeasurementBuffer::create(lid));
   return {};
 }
 
@@ -501,11 +501,11 @@ void UnitRuntime::resolve_pending(hal::TimePoint now) {
       pending_.pop_front();
       continue;
     }
-    const control::Lookup enc = encoder_.at(p.t);
-    const control::Lookup lid = lidar_.at(p.t);
-    const bool waiting = (!enc && enc.reason() == control::NoData::future) ||
-                         (!lid && (lid.reason() == control::NoData::future ||
-                                   lid.reason() == control::NoData::empty));
+    const sensing::Lookup enc = encoder_.at(p.t);
+    const sensing::Lookup lid = lidar_.at(p.t);
+    const bool waiting = (!enc && enc.reason() == sensing::NoData::future) ||
+                         (!lid && (lid.reason() == sensing::NoData::future ||
+                                   lid.reason() == sensing::NoData::empty));
     if (waiting && now - p.t < kPendingLimit) return;  // the sample after the image is yet to come
     pending_.pop_front();
     if (!enc || !lid) {

@@ -9,8 +9,8 @@
 
 #include "swarmloc/accuracy/accuracy.hpp"
 #include "swarmloc/accuracy/networks.hpp"
-#include "swarmloc/estimator/config.hpp"
-#include "swarmloc/estimator/plugin.hpp"
+#include "swarmloc/plugin_host/config.hpp"
+#include "swarmloc/plugin_host/plugin.hpp"
 
 using namespace swarmloc;
 using accuracy::Network;
@@ -18,7 +18,7 @@ using accuracy::Network;
 namespace {
 
 struct Loaded {
-  std::shared_ptr<estimator::Estimator> estimator;
+  std::shared_ptr<plugin_host::Estimator> estimator;
   accuracy::SolveFn solve() const {
     auto e = estimator;
     return [e](const estimation::Problem& p) { return e->solve(p); };
@@ -26,10 +26,10 @@ struct Loaded {
 };
 
 Loaded load(std::string_view name, std::string_view params = "{}") {
-  auto e = estimator::Estimator::open(name, params);
+  auto e = plugin_host::Estimator::open(name, params);
   INFO((e ? std::string() : e.error().describe()));
   REQUIRE(e.ok());
-  return {std::make_shared<estimator::Estimator>(std::move(e.value()))};
+  return {std::make_shared<plugin_host::Estimator>(std::move(e.value()))};
 }
 
 accuracy::Report monte_carlo(const Network& n, const Loaded& est, int trials, std::uint64_t seed,
@@ -106,9 +106,9 @@ TEST_CASE("the plugin is swapped through config with no rebuild of the rest") {
   for (const char* yaml : {"estimator: {plugin: joint, params: {loss: huber, loss_scale: 2.5}}",
                            "estimator: {plugin: tracker, params: {gate: 16}}"}) {
     INFO(yaml);
-    auto selection = estimator::estimator_selection_from_yaml(YAML::Load(yaml), "base.yaml");
+    auto selection = plugin_host::estimator_selection_from_yaml(YAML::Load(yaml), "base.yaml");
     REQUIRE(selection.ok());
-    auto e = estimator::Estimator::open(selection->plugin, selection->params_json);
+    auto e = plugin_host::Estimator::open(selection->plugin, selection->params_json);
     INFO((e ? std::string() : e.error().describe()));
     REQUIRE(e.ok());
     CHECK(e->name() == selection->plugin);
@@ -119,21 +119,21 @@ TEST_CASE("the plugin is swapped through config with no rebuild of the rest") {
     CHECK(s5.resolution == estimation::Resolution::full_pose);
     CHECK(std::hypot(s5.pose.mean.x_mm - 6000.0, s5.pose.mean.y_mm + 2000.0) < 200.0);
   }
-  auto bad = estimator::estimator_selection_from_yaml(
+  auto bad = plugin_host::estimator_selection_from_yaml(
       YAML::Load("estimator: {plugin: joint, params: {loss: tukey}}"), "base.yaml");
   REQUIRE(bad.ok());
-  auto refused = estimator::Estimator::open(bad->plugin, bad->params_json);
+  auto refused = plugin_host::Estimator::open(bad->plugin, bad->params_json);
   REQUIRE_FALSE(refused.ok());
   CHECK(refused.error().message.find("params.loss") != std::string::npos);
 }
 
 TEST_CASE("gaussian beside joint on the Fig. 3.1 network and the shared-heading case") {
-  auto gaussian = estimator::Estimator::open("gaussian");
+  auto gaussian = plugin_host::Estimator::open("gaussian");
   if (!gaussian) {
     WARN("gaussian plugin not available: " << gaussian.error().describe());
     return;
   }
-  const Loaded g{std::make_shared<estimator::Estimator>(std::move(gaussian.value()))};
+  const Loaded g{std::make_shared<plugin_host::Estimator>(std::move(gaussian.value()))};
   const Network fig = accuracy::fig31_network();
   const auto gj = monte_carlo(fig, load("joint"), 400, 31);
   const auto gg = monte_carlo(fig, g, 400, 31);
@@ -160,15 +160,15 @@ TEST_CASE("joint at the bound on a 50-unit random network, 500 trials", "[.slow]
   print("random50 joint cauchy, 5 % outliers", robust);
   CHECK(robust.failed_trials <= 2);
   CHECK(robust.rmse_position_mm <= 1.2 * r.rmse_position_mm);
-  auto gaussian = estimator::Estimator::open("gaussian");
+  auto gaussian = plugin_host::Estimator::open("gaussian");
   if (gaussian) {
-    const Loaded g{std::make_shared<estimator::Estimator>(std::move(gaussian.value()))};
+    const Loaded g{std::make_shared<plugin_host::Estimator>(std::move(gaussian.value()))};
     print("random50 gaussian", monte_carlo(n, g, 500, 99));
   }
 }
 
 TEST_CASE("on the two-unit problem of Table 5.4 (trial 1, N = 1) joint agrees with gaussian") {
-  auto gaussian = estimator::Estimator::open("gaussian");
+  auto gaussian = plugin_host::Estimator::open("gaussian");
   if (!gaussian) {
     WARN("gaussian plugin not available: " << gaussian.error().describe());
     return;
@@ -180,7 +180,7 @@ TEST_CASE("on the two-unit problem of Table 5.4 (trial 1, N = 1) joint agrees wi
   p.units[0].pose = geometry::PoseGaussian{{2571.6, 1079.4, -0.8113}, Eigen::Matrix3d::Zero()};
   p.units[1].id = "S2";
   p.measurements = {{0, 1, 2558.4, -2.3623, 28.75, 0.002, 0.0}, {1, 0, 2563.0, -0.3651, 20.0, 0.0025, 0.0}};
-  auto joint = estimator::Estimator::open("joint");
+  auto joint = plugin_host::Estimator::open("joint");
   REQUIRE(joint.ok());
   auto a = joint->solve(p);
   auto b = gaussian->solve(p);

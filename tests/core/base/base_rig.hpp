@@ -15,7 +15,7 @@ namespace swarmloc::test {
 
 inline std::unique_ptr<base::BaseStation> gaussian_base(const base::BaseConfig& cfg, transport::Transport& transport,
                                                         hal::Clock& clock, log::LogSink log = {}) {
-  auto est = estimator::Estimator::open("gaussian");
+  auto est = plugin_host::Estimator::open("gaussian");
   REQUIRE(est.ok());
   return std::make_unique<base::BaseStation>(cfg, std::move(est).value(), transport, clock,
                                              log ? std::move(log) : log::null_sink());

@@ -6,12 +6,12 @@
 # tree only: no swarmloc include directory, no swarmloc library, a C compiler.
 set(_sdk ${CMAKE_CURRENT_BINARY_DIR}/sdk/include)
 add_custom_command(
-  OUTPUT ${_sdk}/swarmloc/estimator/estimator_abi.h
+  OUTPUT ${_sdk}/swarmloc/estimator_abi.h
   COMMAND ${CMAKE_COMMAND} -E copy
-          ${PROJECT_SOURCE_DIR}/core/estimator/include/swarmloc/estimator/estimator_abi.h
-          ${_sdk}/swarmloc/estimator/estimator_abi.h
-  DEPENDS ${PROJECT_SOURCE_DIR}/core/estimator/include/swarmloc/estimator/estimator_abi.h)
-add_custom_target(swarmloc_example_sdk DEPENDS ${_sdk}/swarmloc/estimator/estimator_abi.h)
+          ${PROJECT_SOURCE_DIR}/plugins/include/swarmloc/estimator_abi.h
+          ${_sdk}/swarmloc/estimator_abi.h
+  DEPENDS ${PROJECT_SOURCE_DIR}/plugins/include/swarmloc/estimator_abi.h)
+add_custom_target(swarmloc_example_sdk DEPENDS ${_sdk}/swarmloc/estimator_abi.h)
 set(_example_dir ${CMAKE_CURRENT_BINARY_DIR}/third_party_plugins)
 add_library(swarmloc_estimator_example MODULE
   ${PROJECT_SOURCE_DIR}/plugins/example/example_plugin.c)
@@ -26,7 +26,7 @@ set_target_properties(swarmloc_estimator_example PROPERTIES PREFIX "lib"
   C_VISIBILITY_PRESET hidden LIBRARY_OUTPUT_DIRECTORY ${_example_dir})
 
 swarmloc_add_test(test_gaussian_plugin SOURCES test_gaussian_plugin.cpp
-  LIBS swarmloc_estimator)
+  LIBS swarmloc_plugin_host)
 add_dependencies(test_gaussian_plugin swarmloc_estimator_gaussian swarmloc_estimator_example)
 target_include_directories(test_gaussian_plugin PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/estimation)
 target_compile_definitions(test_gaussian_plugin PRIVATE
@@ -35,7 +35,7 @@ target_compile_definitions(test_gaussian_plugin PRIVATE
 
 if(TARGET swarmloc)
   swarmloc_add_test(test_cli_estimate SOURCES test_cli_estimate.cpp
-    LIBS swarmloc_estimator)
+    LIBS swarmloc_plugin_host)
   add_dependencies(test_cli_estimate swarmloc swarmloc_estimator_gaussian swarmloc_estimator_example)
   target_include_directories(test_cli_estimate PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/estimation)
   target_compile_definitions(test_cli_estimate PRIVATE

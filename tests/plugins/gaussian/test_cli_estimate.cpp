@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "swarmloc/estimator/problem_json.hpp"
+#include "swarmloc/plugin_host/problem_json.hpp"
 #include "thesis_tables.hpp"
 
 namespace fs = std::filesystem;

@@ -2,12 +2,12 @@
 
 #include <stdlib.h>
 
-#include "swarmloc/estimator/plugin.hpp"
-#include "swarmloc/estimator/problem_json.hpp"
+#include "swarmloc/plugin_host/plugin.hpp"
+#include "swarmloc/plugin_host/problem_json.hpp"
 #include "thesis_tables.hpp"
 
 using namespace swarmloc;
-using namespace swarmloc::estimator;
+using namespace swarmloc::plugin_host;
 
 namespace {
 const std::vector<std::filesystem::path> kDirs{SWARMLOC_PLUGIN_BUILD_DIR};

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "swarmloc/estimator/estimator_abi.h"
+#include "swarmloc/estimator_abi.h"
 
 namespace swarmloc::test {
 

@@ -19,8 +19,8 @@
 #include "swarmloc/base/assignment.hpp"
 #include "swarmloc/base/config.hpp"
 #include "swarmloc/estimation/problem.hpp"
-#include "swarmloc/estimator/config.hpp"
-#include "swarmloc/estimator/plugin.hpp"
+#include "swarmloc/plugin_host/config.hpp"
+#include "swarmloc/plugin_host/plugin.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/log/log.hpp"
 #include "swarmloc/timesync/time_server.hpp"
@@ -77,7 +77,7 @@ class BaseStation {
  public:
   // `epochs` names this run (transport/epoch.hpp): the wall clock for `swarmloc base`, a
   // counted source in the simulator.
-  BaseStation(BaseConfig config, estimator::Estimator estimator, transport::Transport& transport,
+  BaseStation(BaseConfig config, plugin_host::Estimator estimator, transport::Transport& transport,
               hal::Clock& clock, log::LogSink log = log::stderr_sink(),
               transport::EpochSource epochs = transport::wall_clock_epochs());
 
@@ -122,7 +122,7 @@ class BaseStation {
   [[nodiscard]] double seconds(hal::TimePoint t) const;
 
   BaseConfig config_;
-  estimator::Estimator estimator_;
+  plugin_host::Estimator estimator_;
   transport::Transport& transport_;
   hal::Clock& clock_;
   log::LogSink log_;

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "swarmloc/base/assignment.hpp"
-#include "swarmloc/estimator/config.hpp"
+#include "swarmloc/plugin_host/config.hpp"
 #include "swarmloc/geometry/gaussian.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
@@ -29,7 +29,7 @@ struct BaseConfig {
   std::string swarm = "default";
   std::filesystem::path source;
   transport::TransportConfig transport;  // transport/config.hpp, shared with unit.yaml
-  estimator::EstimatorSelection estimator;
+  plugin_host::EstimatorSelection estimator;
   double rate_hz = 1.0;
   double window_s = 60.0;
   std::size_t max_measurements = 20000;

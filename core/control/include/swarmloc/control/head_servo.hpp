@@ -5,12 +5,19 @@
 
 #include <cstdint>
 
-#include "swarmloc/control/measurement_buffer.hpp"
+#include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/dynamixel/angle.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/result.hpp"
 
 namespace swarmloc::control {
+
+using hal::Duration;
+using hal::TimePoint;
+using sensing::BufferConfig;
+using sensing::Lookup;
+using sensing::MeasurementBuffer;
+using sensing::NoData;
 
 inline constexpr int kStepsPerRev = dxl::kStepsPerRevolution;
 

@@ -24,10 +24,17 @@
 
 #include "swarmloc/control/head_servo.hpp"
 #include "swarmloc/geometry/thesis_constants.hpp"
-#include "swarmloc/control/measurement_buffer.hpp"
+#include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/vision/detector.hpp"
 
 namespace swarmloc::control {
+
+using hal::Duration;
+using hal::TimePoint;
+using sensing::BufferConfig;
+using sensing::Lookup;
+using sensing::MeasurementBuffer;
+using sensing::NoData;
 
 struct ControllerConfig {
   int image_width = 1920;

@@ -1,6 +1,6 @@
 // The collaborative-localization problem every estimator solves, in C++ form:
 // units (some with known poses), standalone landmarks and range-bearing measurements between
-// them. The JSON reader (swarmloc/estimator/problem_json.hpp) and the plugin ABI conversion
+// them. The JSON reader (swarmloc/plugin_host/problem_json.hpp) and the plugin ABI conversion
 // both produce and consume exactly these types.
 #pragma once
 

@@ -42,8 +42,8 @@
 #include "swarmloc/config/yaml_reader.hpp"
 #include "swarmloc/control/servo_controller.hpp"
 #include "swarmloc/hal/result.hpp"
-#include "swarmloc/sensors/interpolated_table.hpp"
-#include "swarmloc/sensors/lidar_model.hpp"
+#include "swarmloc/sensing/interpolated_table.hpp"
+#include "swarmloc/sensing/lidar_model.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/transport/config.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
@@ -88,7 +88,7 @@ struct TargetConfig {
   std::string id;
   vision::LandmarkColours colours;
   bool colours_given = false;  // false: a simulator may take them from its world's landmark
-  double radius_mm = sensors::kLandmarkRadiusMm;
+  double radius_mm = sensing::kLandmarkRadiusMm;
 };
 
 struct UnitConfig {
@@ -107,7 +107,7 @@ struct UnitConfig {
   bool require_schedule = true;      // fire only inside the base station's slots
   // f⁻¹ and σ table (§3.4.2.1), `lidar.model`; none: not characterized (a simulated unit
   // takes its world's, real hardware the default model, lidar_model_or_default()).
-  std::optional<sensors::LidarModel> lidar_model;
+  std::optional<sensing::LidarModel> lidar_model;
   std::optional<GpioLineConfig> lidar_power_en;  // real hardware only; none: reset command instead
 
   Endpoint camera_endpoint{EndpointScheme::sim, "", {}};
@@ -124,7 +124,7 @@ struct UnitConfig {
   vision::ParticleDetectorConfig detector;
   control::ControllerConfig controller;
 
-  sensors::InterpolatedTable angle_sigma_rad{0.002};  // σθ over distance (§3.4.2.2)
+  sensing::InterpolatedTable angle_sigma_rad{0.002};  // σθ over distance (§3.4.2.2)
 
   int readings_per_target = 10;      // K (§5.1.1: 10 per position)
   int lock_frames = 3;               // consecutive centred detections before measuring
@@ -138,7 +138,7 @@ struct UnitConfig {
   std::string sim_scenario;
   std::uint64_t sim_seed = 1;
 
-  [[nodiscard]] const sensors::LidarModel& lidar_model_or_default() const;
+  [[nodiscard]] const sensing::LidarModel& lidar_model_or_default() const;
   [[nodiscard]] hal::Status validate() const;
 };
 

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "swarmloc/control/head_servo.hpp"
-#include "swarmloc/control/measurement_buffer.hpp"
+#include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/control/servo_controller.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/video.hpp"
@@ -197,8 +197,8 @@ class UnitRuntime {
   State state_ = State::unconfigured;
 
   std::unique_ptr<Xl430HeadServo> head_;
-  control::MeasurementBuffer encoder_;
-  control::MeasurementBuffer lidar_;
+  sensing::MeasurementBuffer encoder_;
+  sensing::MeasurementBuffer lidar_;
   std::unique_ptr<control::ServoController> controller_;
   control::SlewGate slew_gate_;
   std::vector<std::unique_ptr<vision::ParticleDetector>> detectors_;
