@@ -37,7 +37,8 @@ struct BrokerStop {
 class BrokerWatch {
  public:
   // `connect_timeout`: how long to wait for the first connection, from now (zero: forever).
-  BrokerWatch(std::string component, const transport::MqttConfig& config, std::chrono::duration<double> connect_timeout)
+  BrokerWatch(std::string component, const transport::MqttConfig& config,
+              std::chrono::duration<double> connect_timeout)
       : component_(std::move(component)),
         username_(config.username),
         broker_(fmt::format("{}:{}", config.host, config.port)),
@@ -52,28 +53,37 @@ class BrokerWatch {
     if (s.connects > connects_seen_) {
       if (!logged_.empty())
         log(runtime::LogLevel::info, component_,
-            fmt::format("mqtt: connected to broker {} after {} failed attempt(s)", broker_, s.connect_failures - failures_at_connect_));
+            fmt::format("mqtt: connected to broker {} after {} failed attempt(s)", broker_,
+                        s.connect_failures - failures_at_connect_));
       connects_seen_ = s.connects;
       failures_at_connect_ = s.connect_failures;
       logged_.clear();
     }
     if (s.subscriptions_refused > 0)
-      return BrokerStop{hal::make_error(hal::ErrorKind::invalid_argument,
-                             fmt::format("mqtt: the broker refused the subscription to '{}'{}: its ACL must let {} read it",
-                                         s.last_refused_subscription,
-                                         s.subscriptions_refused > 1 ? fmt::format(" (and {} more)", s.subscriptions_refused - 1) : "",
-                                         username_.empty() ? std::string("this client") : "user '" + username_ + "'")),
-                        kExitFailure};
+      return BrokerStop{
+          hal::make_error(
+              hal::ErrorKind::invalid_argument,
+              fmt::format(
+                  "mqtt: the broker refused the subscription to '{}'{}: its ACL must let {} read "
+                  "it",
+                  s.last_refused_subscription,
+                  s.subscriptions_refused > 1
+                      ? fmt::format(" (and {} more)", s.subscriptions_refused - 1)
+                      : "",
+                  username_.empty() ? std::string("this client") : "user '" + username_ + "'")),
+          kExitFailure};
     if ((s.auth_failures > auth_seen_ || s.tls_failures > tls_seen_) && connects_seen_ == 0)
       return BrokerStop{hal::make_error(hal::ErrorKind::invalid_argument,
                                         fmt::format("mqtt: {}: {}",
-                                                    s.last_connect_error.rfind("TLS", 0) == 0 ? "TLS failed" : "authentication failed",
+                                                    s.last_connect_error.rfind("TLS", 0) == 0
+                                                        ? "TLS failed"
+                                                        : "authentication failed",
                                                     s.last_connect_error)),
                         kExitFailure};
     if (s.connect_failures > failures_seen_) {
       // Labelled by the counters since the previous failed attempt: the CONNACK or TLS callback
       // counts a refusal a moment before the network loop counts the attempt.
-      const std::string what = s.tls_failures > tls_seen_    ? "TLS failed: "
+      const std::string what = s.tls_failures > tls_seen_     ? "TLS failed: "
                                : s.auth_failures > auth_seen_ ? "authentication failed: "
                                                               : "";
       failures_seen_ = s.connect_failures;
@@ -83,20 +93,24 @@ class BrokerWatch {
       // apart (a unit waiting for its broker all night writes a line a minute, not one a second).
       const bool changed = s.last_connect_error != logged_;
       if (changed || now - logged_at_ >= repeat_after_) {
-        repeat_after_ = changed ? std::chrono::seconds(5) : std::min(2 * repeat_after_, std::chrono::seconds(60));
+        repeat_after_ = changed ? std::chrono::seconds(5)
+                                : std::min(2 * repeat_after_, std::chrono::seconds(60));
         const auto attempts = s.connect_failures - failures_at_connect_;
         log(runtime::LogLevel::warn, component_,
             fmt::format("mqtt: {}{} ({}retrying in {} s)", what, s.last_connect_error,
-                        attempts > 1 ? fmt::format("{} failed attempts, ", attempts) : "", s.retry_delay_s));
+                        attempts > 1 ? fmt::format("{} failed attempts, ", attempts) : "",
+                        s.retry_delay_s));
         logged_ = s.last_connect_error;
         logged_at_ = now;
       }
     }
     if (connects_seen_ == 0 && connect_timeout_.count() > 0 && now - started_ >= connect_timeout_)
-      return BrokerStop{hal::make_error(hal::ErrorKind::timeout,
-                                        fmt::format("mqtt: {}; no connection within transport.connect_timeout_s = {} s{}",
-                                                    reason(s), connect_timeout_.count(), attempts_note(s))),
-                        kExitNoDevice};
+      return BrokerStop{
+          hal::make_error(
+              hal::ErrorKind::timeout,
+              fmt::format("mqtt: {}; no connection within transport.connect_timeout_s = {} s{}",
+                          reason(s), connect_timeout_.count(), attempts_note(s))),
+          kExitNoDevice};
     return std::nullopt;
   }
 
@@ -104,8 +118,9 @@ class BrokerWatch {
   [[nodiscard]] std::optional<hal::Error> never_connected(const transport::MqttTransport& t) const {
     const auto s = t.stats();
     if (s.connects > 0) return std::nullopt;
-    return hal::make_error(hal::ErrorKind::disconnected,
-                           fmt::format("mqtt: never connected during this run: {}{}", reason(s), attempts_note(s)));
+    return hal::make_error(
+        hal::ErrorKind::disconnected,
+        fmt::format("mqtt: never connected during this run: {}{}", reason(s), attempts_note(s)));
   }
 
   [[nodiscard]] const std::string& broker() const { return broker_; }
@@ -113,7 +128,9 @@ class BrokerWatch {
  private:
   // The newest failure's reason, or (an attempt still pending) that the broker did not answer.
   std::string reason(const transport::TransportStats& s) const {
-    return s.last_connect_error.empty() ? fmt::format("cannot reach broker {}: timeout: no answer", broker_) : s.last_connect_error;
+    return s.last_connect_error.empty()
+               ? fmt::format("cannot reach broker {}: timeout: no answer", broker_)
+               : s.last_connect_error;
   }
   static std::string attempts_note(const transport::TransportStats& s) {
     return s.connect_failures > 0 ? fmt::format(" ({} failed attempts)", s.connect_failures) : "";

@@ -5,7 +5,9 @@
 
 namespace swarmloc::app {
 
-void exit_with(int code) { throw CLI::RuntimeError(code); }
+void exit_with(int code) {
+  throw CLI::RuntimeError(code);
+}
 
 void print_error(bool json, std::string_view command, std::string_view kind,
                  std::string_view message, const nlohmann::json& extra) {

@@ -46,22 +46,25 @@ bool read_file(const std::string& path, std::string& text) {
   return true;
 }
 
-[[noreturn]] void fail(const AccuracyArgs& a, int code, std::string_view kind, const std::string& message) {
+[[noreturn]] void fail(const AccuracyArgs& a, int code, std::string_view kind,
+                       const std::string& message) {
   print_error(a.json, kCommand, kind, message);
   exit_with(code);
 }
 
 void print_text(const AccuracyArgs& a, const accuracy::Report& r) {
-  std::cout << fmt::format("accuracy of '{}' over {} trials ({} failed) against the Cramér-Rao bound\n",
-                           a.plugin, r.trials, r.failed_trials);
+  std::cout << fmt::format(
+      "accuracy of '{}' over {} trials ({} failed) against the Cramér-Rao bound\n", a.plugin,
+      r.trials, r.failed_trials);
   if (r.failed_trials > 0) std::cout << "  first failure: " << r.first_failure << "\n";
-  std::cout << fmt::format("{:<10} {:>9} {:>9} {:>6} {:>9} {:>9} {:>9} {:>6} {:>7} {:>15}\n", "node",
-                           "RMSE mm", "√CRLB mm", "ratio", "claim mm", "φ RMSE", "√CRLB φ", "ratio",
-                           "NEES", "95 % band");
+  std::cout << fmt::format("{:<10} {:>9} {:>9} {:>6} {:>9} {:>9} {:>9} {:>6} {:>7} {:>15}\n",
+                           "node", "RMSE mm", "√CRLB mm", "ratio", "claim mm", "φ RMSE", "√CRLB φ",
+                           "ratio", "NEES", "95 % band");
   for (const auto& s : r.nodes) {
     const bool full = s.resolution == estimation::Resolution::full_pose;
     std::cout << fmt::format(
-        "{:<10} {:>9.2f} {:>9.2f} {:>6.3f} {:>9.2f} {:>9} {:>9} {:>6} {:>5.2f}/{} {:>6.2f}..{:<6.2f}{}\n",
+        "{:<10} {:>9.2f} {:>9.2f} {:>6.3f} {:>9.2f} {:>9} {:>9} {:>6} {:>5.2f}/{} "
+        "{:>6.2f}..{:<6.2f}{}\n",
         s.id, s.rmse_position_mm, s.crlb_position_mm, s.ratio_position, s.claimed_position_mm,
         full ? fmt::format("{:.5f}", s.rmse_phi_rad) : "-",
         full ? fmt::format("{:.5f}", s.crlb_phi_rad) : "-",
@@ -115,7 +118,8 @@ void run(const AccuracyArgs& a) {
     tj << accuracy::truth_to_json(truth, problem).dump(2) << "\n";
   }
   auto opened = plugin_host::Estimator::open(a.plugin, a.params);
-  if (!opened) fail(a, kExitFailure, hal::to_string(opened.error().kind).data(), opened.error().describe());
+  if (!opened)
+    fail(a, kExitFailure, hal::to_string(opened.error().kind).data(), opened.error().describe());
   auto est = std::make_shared<plugin_host::Estimator>(std::move(opened.value()));
   accuracy::MonteCarloOptions o;
   o.trials = a.trials;
@@ -123,7 +127,8 @@ void run(const AccuracyArgs& a) {
   o.outliers.fraction = a.outliers;
   auto report = accuracy::run_monte_carlo(
       problem, truth, [est](const estimation::Problem& p) { return est->solve(p); }, o);
-  if (!report) fail(a, kExitFailure, hal::to_string(report.error().kind).data(), report.error().describe());
+  if (!report)
+    fail(a, kExitFailure, hal::to_string(report.error().kind).data(), report.error().describe());
   if (a.json) {
     nlohmann::json j = accuracy::report_to_json(*report);
     j["estimator"] = a.plugin;
@@ -140,10 +145,13 @@ void run(const AccuracyArgs& a) {
 void register_accuracy(CLI::App& root) {
   auto args = std::make_shared<AccuracyArgs>();
   CLI::App* cmd = root.add_subcommand(
-      "accuracy", "Monte-Carlo an estimator plugin against the Cramér-Rao bound (RMSE/√CRLB, NEES)");
-  cmd->add_option("--input", args->input, "problem.json (docs/estimation.md); its ρ, θ are ignored");
+      "accuracy",
+      "Monte-Carlo an estimator plugin against the Cramér-Rao bound (RMSE/√CRLB, NEES)");
+  cmd->add_option("--input", args->input,
+                  "problem.json (docs/estimation.md); its ρ, θ are ignored");
   cmd->add_option("--truth", args->truth, "truth.json: true poses of units and landmarks by id");
-  cmd->add_option("--network", args->network, "built-in network instead of files: fig3.1, random50");
+  cmd->add_option("--network", args->network,
+                  "built-in network instead of files: fig3.1, random50");
   cmd->add_option("--export", args->export_dir, "also write the problem.json and truth.json used");
   cmd->add_option("--plugin", args->plugin, "estimator plugin name or path")->capture_default_str();
   cmd->add_option("--params", args->params, "plugin params, a JSON object")->capture_default_str();

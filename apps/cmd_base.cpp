@@ -25,21 +25,23 @@ constexpr const char* kCmd = "base";
 // only in the final statistics), at most once a second per reason.
 class RejectionLog {
  public:
-  void check(const transport::TransportStats& ts, const base::BaseStats& bs, const runtime::LogSink& log, bool now_anyway = false) {
+  void check(const transport::TransportStats& ts, const base::BaseStats& bs,
+             const runtime::LogSink& log, bool now_anyway = false) {
     const auto now = std::chrono::steady_clock::now();
     if (!now_anyway && now - last_ < std::chrono::seconds(1)) return;
     if (ts.spoofed > spoofed_)
       log(runtime::LogLevel::warn, "base",
-          fmt::format("dropped {} payload(s) whose unit is not their topic's ({} in all): {}", ts.spoofed - spoofed_, ts.spoofed,
-                      ts.last_rejection));
+          fmt::format("dropped {} payload(s) whose unit is not their topic's ({} in all): {}",
+                      ts.spoofed - spoofed_, ts.spoofed, ts.last_rejection));
     if (ts.rejected - ts.spoofed > invalid_)
       log(runtime::LogLevel::warn, "base",
-          fmt::format("dropped {} invalid payload(s) ({} in all), newest: {}", ts.rejected - ts.spoofed - invalid_,
-                      ts.rejected - ts.spoofed, ts.last_rejection));
+          fmt::format("dropped {} invalid payload(s) ({} in all), newest: {}",
+                      ts.rejected - ts.spoofed - invalid_, ts.rejected - ts.spoofed,
+                      ts.last_rejection));
     if (bs.unknown_unit > unknown_)
       log(runtime::LogLevel::warn, "base",
-          fmt::format("dropped {} measurement(s) from units not in the config ({} in all)", bs.unknown_unit - unknown_,
-                      bs.unknown_unit));
+          fmt::format("dropped {} measurement(s) from units not in the config ({} in all)",
+                      bs.unknown_unit - unknown_, bs.unknown_unit));
     spoofed_ = ts.spoofed;
     invalid_ = ts.rejected - ts.spoofed;
     unknown_ = bs.unknown_unit;
@@ -54,9 +56,15 @@ class RejectionLog {
 // A unit's sync state as it reported it (docs/runtime.md "Time").
 nlohmann::json sync_json(const timesync::UnitSyncInfo& i, double now_s) {
   const auto& r = i.report;
-  return {{"synced", r.synced},       {"offset_s", r.offset_s}, {"sigma_ms", r.sigma_s * 1e3},
-          {"rtt_ms", r.rtt_s * 1e3},  {"drift_ppm", r.drift_ppm}, {"sample_age_s", r.age_s},
-          {"samples", r.samples},     {"requests", i.requests}, {"last_request_age_s", now_s - i.last_request_s}};
+  return {{"synced", r.synced},
+          {"offset_s", r.offset_s},
+          {"sigma_ms", r.sigma_s * 1e3},
+          {"rtt_ms", r.rtt_s * 1e3},
+          {"drift_ppm", r.drift_ppm},
+          {"sample_age_s", r.age_s},
+          {"samples", r.samples},
+          {"requests", i.requests},
+          {"last_request_age_s", now_s - i.last_request_s}};
 }
 
 // `time: {source: system}`: the base's swarm time is only as good as the realtime clock's
@@ -74,11 +82,13 @@ class SystemTimeWatch {
       log(runtime::LogLevel::warn, "base", "time.source system: " + s.error().describe());
     else if (!s->synchronized)
       log(runtime::LogLevel::warn, "base",
-          "time.source system: the kernel reports the realtime clock unsynchronized (is chrony/ntpd/phc2sys running?)");
+          "time.source system: the kernel reports the realtime clock unsynchronized (is "
+          "chrony/ntpd/phc2sys running?)");
     else if (s->max_error_s * 1e3 > max_error_ms_)
       log(runtime::LogLevel::warn, "base",
-          fmt::format("time.source system: realtime clock max error {:.1f} ms > time.max_error_ms {:.1f}", s->max_error_s * 1e3,
-                      max_error_ms_));
+          fmt::format(
+              "time.source system: realtime clock max error {:.1f} ms > time.max_error_ms {:.1f}",
+              s->max_error_s * 1e3, max_error_ms_));
   }
 
  private:
@@ -111,7 +121,8 @@ base::BaseConfig load_config(const BaseOptions& o) {
 }
 
 // The base's MQTT client settings, receive stamps on `clock`.
-transport::MqttConfig mqtt_config(const BaseOptions& o, const base::BaseConfig& cfg, hal::Clock& clock) {
+transport::MqttConfig mqtt_config(const BaseOptions& o, const base::BaseConfig& cfg,
+                                  hal::Clock& clock) {
   transport::MqttConfig mc;
   mc.client_id = "base";
   mc.swarm = cfg.swarm;
@@ -119,7 +130,8 @@ transport::MqttConfig mqtt_config(const BaseOptions& o, const base::BaseConfig& 
   mc.receive_clock = &clock;
   // Broker, credentials and TLS files (docs/security.md): a missing or unreadable file is named
   // with its key.
-  if (auto s = cfg.transport.apply(std::filesystem::path(o.config).parent_path(), o.config, mc); !s) {
+  if (auto s = cfg.transport.apply(std::filesystem::path(o.config).parent_path(), o.config, mc);
+      !s) {
     print_error(o.json, kCmd, s.error());
     exit_with(kExitUsage);
   }
@@ -135,21 +147,35 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
     units[u.id] = {{"accepted", s.accepted}, {"duplicates", s.duplicates}, {"missing", s.missing},
                    {"late", s.late},         {"restarts", s.restarts},     {"epoch", s.epoch}};
     const auto& sync = station.time_server().units();
-    if (auto f = sync.find(u.id); f != sync.end()) units[u.id]["time_sync"] = sync_json(f->second, timesync::seconds_of(clock.now()));
+    if (auto f = sync.find(u.id); f != sync.end())
+      units[u.id]["time_sync"] = sync_json(f->second, timesync::seconds_of(clock.now()));
   }
   const auto& st = station.stats();
   // Dropped before the window, per reason (docs/security.md): payloads that fail validation,
   // payloads whose unit is not their topic's (a unit speaking for another), units not in base.yaml.
-  const nlohmann::json rejected{{"invalid", ts.rejected - ts.spoofed}, {"spoofed", ts.spoofed}, {"unknown_unit", st.unknown_unit}};
-  nlohmann::json j{{"received", st.received},       {"accepted", st.accepted}, {"duplicates", st.duplicates},
-                   {"stale", st.stale},             {"unknown_unit", st.unknown_unit}, {"solves", st.solves},
-                   {"poses_published", st.poses_published}, {"schedules_published", st.schedules_published},
-                   {"connected", ts.connects > 0}, {"connects", ts.connects}, {"connect_failures", ts.connect_failures},
-                   {"rejected", rejected}, {"auth_failures", ts.auth_failures},
-                   {"tls_failures", ts.tls_failures}, {"units", units},
-                   {"time", {{"source", timesync::to_string(cfg.time_source)}, {"epoch", station.epoch()},
-                             {"replies", station.time_server().replies()},
-                             {"unknown_unit", station.time_server().unknown()}}}};
+  const nlohmann::json rejected{{"invalid", ts.rejected - ts.spoofed},
+                                {"spoofed", ts.spoofed},
+                                {"unknown_unit", st.unknown_unit}};
+  nlohmann::json j{{"received", st.received},
+                   {"accepted", st.accepted},
+                   {"duplicates", st.duplicates},
+                   {"stale", st.stale},
+                   {"unknown_unit", st.unknown_unit},
+                   {"solves", st.solves},
+                   {"poses_published", st.poses_published},
+                   {"schedules_published", st.schedules_published},
+                   {"connected", ts.connects > 0},
+                   {"connects", ts.connects},
+                   {"connect_failures", ts.connect_failures},
+                   {"rejected", rejected},
+                   {"auth_failures", ts.auth_failures},
+                   {"tls_failures", ts.tls_failures},
+                   {"units", units},
+                   {"time",
+                    {{"source", timesync::to_string(cfg.time_source)},
+                     {"epoch", station.epoch()},
+                     {"replies", station.time_server().replies()},
+                     {"unknown_unit", station.time_server().unknown()}}}};
   if (!ts.last_connect_error.empty()) j["last_connect_error"] = ts.last_connect_error;
   return j;
 }
@@ -162,8 +188,11 @@ void run(const BaseOptions& o) {
     exit_with(kExitFailure);
   }
   if (cfg.transport.kind != transport::TransportKind::mqtt) {
-    print_error(o.json, kCmd, "invalid_argument",
-                fmt::format("{}: transport.kind: a base process needs mqtt (in_process is for `swarmloc sim`)", o.config));
+    print_error(
+        o.json, kCmd, "invalid_argument",
+        fmt::format(
+            "{}: transport.kind: a base process needs mqtt (in_process is for `swarmloc sim`)",
+            o.config));
     exit_with(kExitUsage);
   }
   // Swarm time is this clock (docs/runtime.md "Time"): the monotonic clock, or the realtime
@@ -174,7 +203,9 @@ void run(const BaseOptions& o) {
   const transport::MqttConfig mc = mqtt_config(o, cfg, clock);
   const auto log = o.quiet ? runtime::null_sink() : runtime::stderr_sink();
   if (!mc.username.empty() && !mc.tls.enabled())
-    log(runtime::LogLevel::warn, "mqtt", "transport.username without transport.ca_file: the password crosses the network in clear text");
+    log(runtime::LogLevel::warn, "mqtt",
+        "transport.username without transport.ca_file: the password crosses the network in clear "
+        "text");
   auto mq = transport::MqttTransport::create(mc);
   if (!mq) {
     print_error(o.json, kCmd, mq.error());
@@ -190,7 +221,8 @@ void run(const BaseOptions& o) {
     exit_with(kExitFailure);
   }
   const auto& stop_requested = stop_on_signals();
-  const auto end = o.duration_s > 0 ? clock.now() + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(o.duration_s))
+  const auto end = o.duration_s > 0 ? clock.now() + std::chrono::duration_cast<hal::Duration>(
+                                                        std::chrono::duration<double>(o.duration_s))
                                     : hal::TimePoint::max();
   while (!stop_requested && clock.now() < end) {
     const auto next = std::min(station.step(), end);
@@ -220,20 +252,26 @@ void run(const BaseOptions& o) {
   if (o.json)
     print_json(j, true);
   else
-    fmt::print("base: {} measurements accepted, {} duplicates dropped, {} estimator runs; rejected: {} invalid, {} spoofed, "
-               "{} from unknown units\n",
-               st.accepted, st.duplicates, st.solves, ts.rejected - ts.spoofed, ts.spoofed, st.unknown_unit);
+    fmt::print(
+        "base: {} measurements accepted, {} duplicates dropped, {} estimator runs; rejected: {} "
+        "invalid, {} spoofed, "
+        "{} from unknown units\n",
+        st.accepted, st.duplicates, st.solves, ts.rejected - ts.spoofed, ts.spoofed,
+        st.unknown_unit);
 }
 
 }  // namespace
 
 void register_base(CLI::App& root) {
   auto o = std::make_shared<BaseOptions>();
-  auto* cmd = root.add_subcommand(kCmd, "Run the base station (estimator plugin, poses, LiDAR schedule) on MQTT");
+  auto* cmd = root.add_subcommand(
+      kCmd, "Run the base station (estimator plugin, poses, LiDAR schedule) on MQTT");
   cmd->add_option("--config", o->config, "base.yaml")->required();
   cmd->add_option("--plugin", o->plugin, "Estimator plugin (overrides the config)");
-  cmd->add_option("--params", o->params, "Estimator params as a JSON object (overrides the config)");
-  cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (default: until SIGINT/SIGTERM)");
+  cmd->add_option("--params", o->params,
+                  "Estimator params as a JSON object (overrides the config)");
+  cmd->add_option("--duration", o->duration_s,
+                  "Stop after this many seconds (default: until SIGINT/SIGTERM)");
   cmd->add_flag("--json", o->json, "Print the final statistics as JSON");
   cmd->add_flag("-q,--quiet", o->quiet, "No log on stderr");
   cmd->callback([o] { run(*o); });

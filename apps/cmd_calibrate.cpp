@@ -70,14 +70,16 @@ void register_calibrate(CLI::App& root) {
       max_theta = std::max(max_theta, std::abs(e.theta_rad));
     }
     const double n = static_cast<double>(r->residuals.size());
-    fmt::print("pose       x {:.1f} mm   y {:.1f} mm   phi {:.4f} rad\n", p.x_mm, p.y_mm, p.phi_rad);
+    fmt::print("pose       x {:.1f} mm   y {:.1f} mm   phi {:.4f} rad\n", p.x_mm, p.y_mm,
+               p.phi_rad);
     fmt::print("sigma      x {:.2f} mm   y {:.2f} mm   phi {:.5f} rad\n", std::sqrt(c(0, 0)),
                std::sqrt(c(1, 1)), std::sqrt(c(2, 2)));
     fmt::print("converged  after {} iterations; Q = {:.2f} for {} degrees of freedom\n",
                r->iterations, r->cost, 2 * r->residuals.size() - 3);
-    fmt::print("residuals  rho rms {:.2f} mm (max {:.2f}); theta rms {:.5f} rad (max {:.5f}) over {} readings\n",
-               std::sqrt(ss_rho / n), max_rho, std::sqrt(ss_theta / n), max_theta,
-               r->residuals.size());
+    fmt::print(
+        "residuals  rho rms {:.2f} mm (max {:.2f}); theta rms {:.5f} rad (max {:.5f}) over {} "
+        "readings\n",
+        std::sqrt(ss_rho / n), max_rho, std::sqrt(ss_theta / n), max_theta, r->residuals.size());
   });
 }
 

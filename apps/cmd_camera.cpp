@@ -11,23 +11,23 @@
 #include <fstream>
 #include <memory>
 #include <numbers>
-#include <regex>
 #include <opencv2/imgcodecs.hpp>
+#include <regex>
 
 #include "cli.hpp"
 #include "swarmloc/camera/camera_session.hpp"
+#include "swarmloc/camera/see3cam.hpp"
 #include "swarmloc/control/head_servo.hpp"
-#include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/control/servo_controller.hpp"
 #include "swarmloc/dynamixel/angle.hpp"
+#include "swarmloc/hal/linux/usb_enum.hpp"
+#include "swarmloc/hal/linux/v4l2_video.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/runtime/config.hpp"
 #include "swarmloc/runtime/hardware.hpp"
+#include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/sim/scenario.hpp"
-#include "swarmloc/camera/see3cam.hpp"
-#include "swarmloc/hal/linux/usb_enum.hpp"
-#include "swarmloc/hal/linux/v4l2_video.hpp"
 #include "swarmloc/vision/config.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
 
@@ -39,8 +39,9 @@ using hal::PixelFormat;
 
 std::optional<PixelFormat> parse_format(const std::string& s) {
   for (auto f : {PixelFormat::uyvy, PixelFormat::yuyv, PixelFormat::mjpeg})
-    if (s == hal::to_string(f) || (s.size() == 4 && std::equal(s.begin(), s.end(), std::string(hal::to_string(f)).begin(),
-                                                             [](char a, char b) { return std::toupper(a) == b; })))
+    if (s == hal::to_string(f) ||
+        (s.size() == 4 && std::equal(s.begin(), s.end(), std::string(hal::to_string(f)).begin(),
+                                     [](char a, char b) { return std::toupper(a) == b; })))
       return f;
   return std::nullopt;
 }
@@ -73,8 +74,10 @@ camera::SessionConfig session_config(const CommonOptions& o) {
     if (!f) throw CLI::ValidationError("--format", "'" + o.format + "' is not UYVY, YUYV or MJPG");
     c.mode.formats = {*f};
   }
-  if (o.no_lock) c.colour_lock.reset();
-  else c.colour_lock = camera::ColourLock{o.exposure, o.white_balance};
+  if (o.no_lock)
+    c.colour_lock.reset();
+  else
+    c.colour_lock = camera::ColourLock{o.exposure, o.white_balance};
   return c;
 }
 
@@ -85,7 +88,8 @@ void add_common(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--height", o.height, "Frame height")->capture_default_str();
   cmd->add_option("--fps", o.fps, "Frame rate")->capture_default_str();
   cmd->add_option("--exposure", o.exposure, "Locked exposure, 100 us units")->capture_default_str();
-  cmd->add_option("--white-balance", o.white_balance, "Locked white balance, K")->capture_default_str();
+  cmd->add_option("--white-balance", o.white_balance, "Locked white balance, K")
+      ->capture_default_str();
   cmd->add_flag("--no-lock", o.no_lock, "Leave auto exposure / white balance on");
   cmd->add_flag("--json", o.json, "JSON output");
 }
@@ -122,7 +126,10 @@ void cmd_formats(const std::string& device, bool json) {
   for (const auto& m : *modes) {
     nlohmann::json fps = nlohmann::json::array();
     for (const auto& i : m.intervals) fps.push_back(i.fps());
-    arr.push_back({{"format", hal::to_string(m.format)}, {"width", m.width}, {"height", m.height}, {"fps", fps}});
+    arr.push_back({{"format", hal::to_string(m.format)},
+                   {"width", m.width},
+                   {"height", m.height},
+                   {"fps", fps}});
   }
   if (json) {
     print_json({{"device", device}, {"card", (*cam)->info().card}, {"modes", arr}});
@@ -143,14 +150,16 @@ void cmd_capture(const CommonOptions& o, int count, const std::string& out_dir) 
     print_error(o.json, "camera capture", "io", "cannot create " + out_dir + ": " + ec.message());
     exit_with(kExitFailure);
   }
-  camera::CameraSession cam(v4l2_factory(o.device), session_config(o), hal::SystemClock::instance());
+  camera::CameraSession cam(v4l2_factory(o.device), session_config(o),
+                            hal::SystemClock::instance());
   if (auto s = cam.open(); !s) {
     print_error(o.json, "camera capture", s.error());
     exit_with(kExitNoDevice);
   }
   const auto& vc = cam.video_config();
   if (!o.json)
-    fmt::print("{} {}x{} @ {:.2f} fps\n", hal::to_string(vc.format), vc.width, vc.height, vc.interval.fps());
+    fmt::print("{} {}x{} @ {:.2f} fps\n", hal::to_string(vc.format), vc.width, vc.height,
+               vc.interval.fps());
   cv::Mat bgr;
   for (int i = 0; i < count;) {
     auto f = cam.next_frame(hal::SystemClock::instance().now() + std::chrono::seconds(2));
@@ -171,22 +180,30 @@ void cmd_capture(const CommonOptions& o, int count, const std::string& out_dir) 
     const std::string file = fmt::format("{}/frame_{:06d}.png", out_dir, f->sequence);
     cv::imwrite(file, bgr);
     if (o.json)
-      print_json({{"file", file}, {"sequence", f->sequence}, {"timestamp_ns", f->timestamp.time_since_epoch().count()},
+      print_json({{"file", file},
+                  {"sequence", f->sequence},
+                  {"timestamp_ns", f->timestamp.time_since_epoch().count()},
                   {"dropped_before", f->dropped_before}},
                  true);
     ++i;
   }
   const auto st = cam.stats();
   if (o.json)
-    print_json({{"frames", st.frames}, {"dropped", st.dropped}, {"corrupt", st.corrupt},
-                {"skipped_stale", st.skipped_stale}, {"reconnects", cam.reconnects()},
-                {"stream_restarts", st.stream_restarts}, {"timeout_reopens", st.timeout_reopens}},
+    print_json({{"frames", st.frames},
+                {"dropped", st.dropped},
+                {"corrupt", st.corrupt},
+                {"skipped_stale", st.skipped_stale},
+                {"reconnects", cam.reconnects()},
+                {"stream_restarts", st.stream_restarts},
+                {"timeout_reopens", st.timeout_reopens}},
                true);
   else
-    fmt::print("{} frames written to {} ({} dropped, {} corrupt, {} stale skipped, {} reconnects, {} stream restarts, "
-               "{} reopens after timeouts)\n",
-               count, out_dir, st.dropped, st.corrupt, st.skipped_stale, cam.reconnects(), st.stream_restarts,
-               st.timeout_reopens);
+    fmt::print(
+        "{} frames written to {} ({} dropped, {} corrupt, {} stale skipped, {} reconnects, {} "
+        "stream restarts, "
+        "{} reopens after timeouts)\n",
+        count, out_dir, st.dropped, st.corrupt, st.skipped_stale, cam.reconnects(),
+        st.stream_restarts, st.timeout_reopens);
 }
 
 void cmd_info(bool json) {
@@ -210,13 +227,17 @@ void cmd_info(bool json) {
     camera::See3Cam cam(**dev);
     auto fw = cam.firmware_version();
     auto id = cam.unique_id();
-    nlohmann::json j{{"path", info.path}, {"product", info.product}, {"pid", fmt::format("{:04x}", info.product_id)}};
+    nlohmann::json j{{"path", info.path},
+                     {"product", info.product},
+                     {"pid", fmt::format("{:04x}", info.product_id)}};
     j["firmware"] = fw ? nlohmann::json(fw->to_string()) : nlohmann::json(fw.error().describe());
-    j["unique_id"] = id ? nlohmann::json(fmt::format("{:08x}", *id)) : nlohmann::json(id.error().describe());
+    j["unique_id"] =
+        id ? nlohmann::json(fmt::format("{:08x}", *id)) : nlohmann::json(id.error().describe());
     arr.push_back(j);
     if (!json)
-      fmt::print("{} {} (pid {:04x}): firmware {}, unique id {}\n", info.path, info.product, info.product_id,
-                 j["firmware"].get<std::string>(), j["unique_id"].get<std::string>());
+      fmt::print("{} {} (pid {:04x}): firmware {}, unique id {}\n", info.path, info.product,
+                 info.product_id, j["firmware"].get<std::string>(),
+                 j["unique_id"].get<std::string>());
   }
   if (json) print_json({{"see3cam", arr}});
 }
@@ -226,7 +247,8 @@ YAML::Node load_centre_config(const CommonOptions& o, const std::string& config)
   YAML::Node root;
   if (!config.empty()) {
     try {
-      root = std::filesystem::exists(config) ? YAML::LoadFile(config) : YAML::Node(YAML::NodeType::Map);
+      root = std::filesystem::exists(config) ? YAML::LoadFile(config)
+                                             : YAML::Node(YAML::NodeType::Map);
     } catch (const YAML::Exception& e) {
       print_error(o.json, "camera calibrate-centre", "invalid_argument", config + ": " + e.what());
       exit_with(kExitUsage);
@@ -252,11 +274,13 @@ std::vector<double> centre_columns(const CommonOptions& o, const std::string& im
       print_error(o.json, "camera calibrate-centre", img.error());
       exit_with(kExitNoDevice);
     }
-    const vision::ImageView v{img->data, PixelFormat::bgr24, img->cols, img->rows, static_cast<int>(img->step)};
+    const vision::ImageView v{img->data, PixelFormat::bgr24, img->cols, img->rows,
+                              static_cast<int>(img->step)};
     for (int i = 0; i < kWarmup; ++i) (void)det.detect(v, {});
     for (int i = 0; i < frames; ++i) feed(v, {});
   } else {
-    camera::CameraSession cam(v4l2_factory(o.device), session_config(o), hal::SystemClock::instance());
+    camera::CameraSession cam(v4l2_factory(o.device), session_config(o),
+                              hal::SystemClock::instance());
     if (auto s = cam.open(); !s) {
       print_error(o.json, "camera calibrate-centre", s.error());
       exit_with(kExitNoDevice);
@@ -268,10 +292,13 @@ std::vector<double> centre_columns(const CommonOptions& o, const std::string& im
       auto v = vision::view_of(*f);
       if (!v) {  // MJPEG: decode first
         if (!camera::decode_to_bgr(*f, bgr)) continue;
-        v = vision::ImageView{bgr.data, PixelFormat::bgr24, bgr.cols, bgr.rows, static_cast<int>(bgr.step)};
+        v = vision::ImageView{bgr.data, PixelFormat::bgr24, bgr.cols, bgr.rows,
+                              static_cast<int>(bgr.step)};
       }
-      if (i < kWarmup) (void)det.detect(*v, f->timestamp);
-      else feed(*v, f->timestamp);
+      if (i < kWarmup)
+        (void)det.detect(*v, f->timestamp);
+      else
+        feed(*v, f->timestamp);
     }
   }
   return xs;
@@ -293,7 +320,8 @@ void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int 
   const std::vector<double> xs = centre_columns(o, image, frames, det, width);
   if (xs.size() < static_cast<std::size_t>(std::max(1, frames / 2))) {
     print_error(o.json, "camera calibrate-centre", "not_found",
-                fmt::format("landmark detected in only {} of {} frames; check colours and lighting", xs.size(), frames));
+                fmt::format("landmark detected in only {} of {} frames; check colours and lighting",
+                            xs.size(), frames));
     exit_with(kExitFailure);
   }
   double mean = 0;
@@ -303,7 +331,8 @@ void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int 
   for (double x : xs) var += (x - mean) * (x - mean);
   const double sd = std::sqrt(var / static_cast<double>(xs.size()));
   if (write) {
-    if (config.empty()) throw CLI::ValidationError("--write", "needs --config FILE to write p_c into");
+    if (config.empty())
+      throw CLI::ValidationError("--write", "needs --config FILE to write p_c into");
     root["camera"]["centre_column_px"] = std::round(mean * 10) / 10;
     root["camera"]["image_width"] = width;
     std::ofstream out(config);
@@ -314,7 +343,10 @@ void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int 
     }
   }
   if (o.json)
-    print_json({{"centre_column_px", mean}, {"stddev_px", sd}, {"frames", xs.size()}, {"written", write},
+    print_json({{"centre_column_px", mean},
+                {"stddev_px", sd},
+                {"frames", xs.size()},
+                {"written", write},
                 {"config", config}},
                true);
   else
@@ -359,7 +391,9 @@ std::optional<LatencyFit> fit_latency(const std::vector<LatencySample>& s) {
   mw /= static_cast<double>(s.size());
   mb /= static_cast<double>(s.size());
   double sww = 0, swb = 0;
-  for (const auto& x : s) sww += (x.omega_rad_s - mw) * (x.omega_rad_s - mw), swb += (x.omega_rad_s - mw) * (x.bearing_rad - mb);
+  for (const auto& x : s)
+    sww += (x.omega_rad_s - mw) * (x.omega_rad_s - mw),
+        swb += (x.omega_rad_s - mw) * (x.bearing_rad - mb);
   if (!(sww > 0)) return std::nullopt;
   const double delta = swb / sww;
   double rss = 0;
@@ -390,14 +424,19 @@ hal::Status write_latency_key(const std::string& path, double latency_ms) {
     const std::string& l = lines[i];
     if (l.rfind("camera:", 0) != 0) continue;
     const auto rest = l.find_first_not_of(' ', 7);
-    if (rest != std::string::npos && l[rest] == '{') {  // flow map: camera: {endpoint: ..., exposure_ms: 10}
+    if (rest != std::string::npos &&
+        l[rest] == '{') {  // flow map: camera: {endpoint: ..., exposure_ms: 10}
       const auto close = l.find('}', rest);
       if (close == std::string::npos)
-        return hal::make_error(hal::ErrorKind::unsupported, path + ": camera: a flow map over several lines; add latency_ms: " + value + " by hand");
+        return hal::make_error(hal::ErrorKind::unsupported,
+                               path + ": camera: a flow map over several lines; add latency_ms: " +
+                                   value + " by hand");
       std::string body = l.substr(rest + 1, close - rest - 1);
       const std::regex key(R"((^|,)\s*latency_ms\s*:\s*[^,]*)");
-      if (std::regex_search(body, key)) body = std::regex_replace(body, key, "$1 latency_ms: " + value);
-      else body += ", latency_ms: " + value;
+      if (std::regex_search(body, key))
+        body = std::regex_replace(body, key, "$1 latency_ms: " + value);
+      else
+        body += ", latency_ms: " + value;
       lines[i] = l.substr(0, rest + 1) + body + l.substr(close);
     } else {  // block map: the key among the indented lines below
       std::size_t j = i + 1, insert_at = i + 1;
@@ -411,19 +450,23 @@ hal::Status write_latency_key(const std::string& path, double latency_ms) {
         insert_at = j + 1;
         if (lines[j].compare(ind, 11, "latency_ms:") == 0) {
           const auto hash = lines[j].find(" #");
-          lines[j] = pad + "latency_ms: " + value + (hash != std::string::npos ? lines[j].substr(hash) : "");
+          lines[j] = pad + "latency_ms: " + value +
+                     (hash != std::string::npos ? lines[j].substr(hash) : "");
           done = true;
           break;
         }
       }
-      if (!done) lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(insert_at), pad + "latency_ms: " + value);
+      if (!done)
+        lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(insert_at),
+                     pad + "latency_ms: " + value);
     }
     std::ofstream out(path, std::ios::trunc);
     for (const auto& x : lines) out << x << "\n";
     if (!out) return hal::make_error(hal::ErrorKind::io, path + ": cannot write");
     return {};
   }
-  return hal::make_error(hal::ErrorKind::not_found, path + ": no camera: section to write latency_ms into");
+  return hal::make_error(hal::ErrorKind::not_found,
+                         path + ": no camera: section to write latency_ms into");
 }
 
 std::vector<std::filesystem::path> latency_scenario_dirs() {
@@ -586,8 +629,9 @@ hal::Status sweep_latency(const LatencyOptions& o, const runtime::UnitConfig& cf
 }
 
 // The sweeps themselves, on whichever devices the config's endpoints chose.
-hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::UnitConfig& cfg, runtime::UnitDevices dev,
-                                        hal::Clock& clock, std::size_t target) {
+hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::UnitConfig& cfg,
+                                        runtime::UnitDevices dev, hal::Clock& clock,
+                                        std::size_t target) {
   using namespace std::chrono_literals;
   const std::string& src = o.config;
   const std::string& target_id = cfg.targets[target].id;
@@ -596,8 +640,8 @@ hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::
   // "<config>: servo: <message>", kind and errno kept.
   auto named = [&](std::string_view what) { return fmt::format("{}: {}", src, what); };
   SWARMLOC_TRY(servo.probe().with_context(named("servo")));
-  for (auto s : {servo.set_torque(false), servo.set_operating_mode(dxl::OperatingMode::position), servo.set_profile(0, 0),
-                 servo.set_torque(true)})
+  for (auto s : {servo.set_torque(false), servo.set_operating_mode(dxl::OperatingMode::position),
+                 servo.set_profile(0, 0), servo.set_torque(true)})
     SWARMLOC_TRY(std::move(s).with_context(named("servo")));
   cam.stop();
   hal::VideoConfig vc;
@@ -649,9 +693,11 @@ void cmd_latency(const LatencyOptions& o) {
   }
   std::size_t target = 0;
   if (!o.target.empty()) {
-    const auto it = std::find_if(cfg->targets.begin(), cfg->targets.end(), [&](const auto& t) { return t.id == o.target; });
+    const auto it = std::find_if(cfg->targets.begin(), cfg->targets.end(),
+                                 [&](const auto& t) { return t.id == o.target; });
     if (it == cfg->targets.end()) {
-      print_error(o.json, kCmd, "invalid_argument", fmt::format("{}: targets: no target '{}'", o.config, o.target));
+      print_error(o.json, kCmd, "invalid_argument",
+                  fmt::format("{}: targets: no target '{}'", o.config, o.target));
       exit_with(kExitUsage);
     }
     target = static_cast<std::size_t>(it - cfg->targets.begin());
@@ -668,7 +714,8 @@ void cmd_latency(const LatencyOptions& o) {
       print_error(o.json, kCmd, "invalid_argument", fmt::format("{}: {}: {}", o.config, key, why));
       exit_with(kExitUsage);
     };
-    if (cfg->sim_scenario.empty()) bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate");
+    if (cfg->sim_scenario.empty())
+      bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate");
     auto sc = sim::find_scenario(cfg->sim_scenario, latency_scenario_dirs());
     if (!sc) bad("sim.scenario", sc.error().message);
     auto world = sc->build_world(0);
@@ -705,22 +752,30 @@ void cmd_latency(const LatencyOptions& o) {
     }
   }
   if (o.json) {
-    print_json({{"latency_ms", fit->latency_ms}, {"sigma_ms", fit->sigma_ms}, {"theta0_rad", fit->theta0_rad},
-                {"residual_mrad", fit->residual_mrad}, {"samples", fit->samples}, {"target", cfg->targets[target].id},
-                {"written", o.write}, {"config", o.config}},
+    print_json({{"latency_ms", fit->latency_ms},
+                {"sigma_ms", fit->sigma_ms},
+                {"theta0_rad", fit->theta0_rad},
+                {"residual_mrad", fit->residual_mrad},
+                {"samples", fit->samples},
+                {"target", cfg->targets[target].id},
+                {"written", o.write},
+                {"config", o.config}},
                true);
   } else {
-    fmt::print("camera latency (driver stamp - mid-exposure) = {:.1f} ms (sigma {:.1f} ms) from {} frames of {} "
-               "(bearing residual {:.2f} mrad){}\n",
-               fit->latency_ms, fit->sigma_ms, fit->samples, cfg->targets[target].id, fit->residual_mrad,
-               o.write ? " -> camera.latency_ms in " + o.config : "");
+    fmt::print(
+        "camera latency (driver stamp - mid-exposure) = {:.1f} ms (sigma {:.1f} ms) from {} frames "
+        "of {} "
+        "(bearing residual {:.2f} mrad){}\n",
+        fit->latency_ms, fit->sigma_ms, fit->samples, cfg->targets[target].id, fit->residual_mrad,
+        o.write ? " -> camera.latency_ms in " + o.config : "");
   }
 }
 
 }  // namespace
 
 void register_camera(CLI::App& root) {
-  auto* cam = root.add_subcommand("camera", "Camera bring-up: list, formats, capture, See3CAM info, p_c calibration");
+  auto* cam = root.add_subcommand(
+      "camera", "Camera bring-up: list, formats, capture, See3CAM info, p_c calibration");
   cam->require_subcommand(1);
 
   auto list_json = std::make_shared<bool>(false);
@@ -729,7 +784,8 @@ void register_camera(CLI::App& root) {
   list->callback([list_json] { cmd_list(*list_json); });
 
   auto fo = std::make_shared<CommonOptions>();
-  auto* formats = cam->add_subcommand("formats", "Every format x size x frame rate the camera enumerates");
+  auto* formats =
+      cam->add_subcommand("formats", "Every format x size x frame rate the camera enumerates");
   formats->add_option("--device", fo->device, "V4L2 node")->capture_default_str();
   formats->add_flag("--json", fo->json, "JSON output");
   formats->callback([fo] { cmd_formats(fo->device, fo->json); });
@@ -739,7 +795,9 @@ void register_camera(CLI::App& root) {
   auto out = std::make_shared<std::string>();
   auto* capture = cam->add_subcommand("capture", "Write N frames as PNG with their timestamps");
   add_common(capture, *co);
-  capture->add_option("--count", *count, "Frames to write")->check(CLI::Range(1, 100000))->capture_default_str();
+  capture->add_option("--count", *count, "Frames to write")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   capture->add_option("--out", *out, "Output directory")->required();
   capture->callback([co, count, out] { cmd_capture(*co, *count, *out); });
 
@@ -755,39 +813,57 @@ void register_camera(CLI::App& root) {
     bool write = false;
   };
   auto k = std::make_shared<Calib>();
-  auto* calib = cam->add_subcommand("calibrate-centre",
-                                    "Find p_c (thesis §3.4.1): landmark stationary, laser spot on it");
+  auto* calib = cam->add_subcommand(
+      "calibrate-centre", "Find p_c (thesis §3.4.1): landmark stationary, laser spot on it");
   add_common(calib, *ko);
-  calib->add_option("--image", k->image, "Use a still image instead of the camera")->check(CLI::ExistingFile);
-  calib->add_option("--frames", k->frames, "Frames to average")->check(CLI::Range(1, 10000))->capture_default_str();
+  calib->add_option("--image", k->image, "Use a still image instead of the camera")
+      ->check(CLI::ExistingFile);
+  calib->add_option("--frames", k->frames, "Frames to average")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
   calib->add_option("--config", k->config, "Unit config (landmark colours; p_c is written here)");
   calib->add_flag("--write", k->write, "Write camera.centre_column_px into --config");
   calib->callback([ko, k] { cmd_calibrate_centre(*ko, k->image, k->frames, k->config, k->write); });
 
   auto lo = std::make_shared<LatencyOptions>();
-  auto* lat = cam->add_subcommand(
-      "latency",
-      "Calibrate camera.latency_ms, the offset from the driver's frame stamp to the image's mid-exposure instant");
+  auto* lat = cam->add_subcommand("latency",
+                                  "Calibrate camera.latency_ms, the offset from the driver's frame "
+                                  "stamp to the image's mid-exposure instant");
   lat->footer(
-      "Procedure: the head sweeps +-SWEEP degrees around a landmark (a target of the config) at each speed,\n"
-      "in both directions, while the encoder is read at 100 Hz and every frame goes through the detector.\n"
-      "The landmark's bearing at the frame's stamp, (enc(stamp) - zero_step)*kRadPerStep + pixel bearing,\n"
-      "reads theta0 + omega*latency: a least-squares fit over the sweep speeds omega gives the latency and\n"
-      "its sigma. Assumptions: the unit and the landmark stay still; the landmark is in view where the head\n"
-      "stands when the command starts (turn it there with `swarmloc dxl`) and within +-SWEEP of the centre\n"
-      "of the image; the servo keeps the profile speed; the lighting does not change. The result holds for\n"
-      "this camera, driver (uvcvideo hwtimestamps) and exposure: measure again after changing any of them.\n"
+      "Procedure: the head sweeps +-SWEEP degrees around a landmark (a target of the config) at "
+      "each speed,\n"
+      "in both directions, while the encoder is read at 100 Hz and every frame goes through the "
+      "detector.\n"
+      "The landmark's bearing at the frame's stamp, (enc(stamp) - zero_step)*kRadPerStep + pixel "
+      "bearing,\n"
+      "reads theta0 + omega*latency: a least-squares fit over the sweep speeds omega gives the "
+      "latency and\n"
+      "its sigma. Assumptions: the unit and the landmark stay still; the landmark is in view where "
+      "the head\n"
+      "stands when the command starts (turn it there with `swarmloc dxl`) and within +-SWEEP of "
+      "the centre\n"
+      "of the image; the servo keeps the profile speed; the lighting does not change. The result "
+      "holds for\n"
+      "this camera, driver (uvcvideo hwtimestamps) and exposure: measure again after changing any "
+      "of them.\n"
       "With sim: endpoints it runs on the simulated devices of the config's sim.scenario world.");
-  lat->add_option("--config", lo->config, "unit.yaml (endpoints, zero step, camera, targets)")->required()->check(CLI::ExistingFile);
-  lat->add_option("--target", lo->target, "Target id to sweep across (default: the config's first)");
-  lat->add_option("--sweep-deg", lo->sweep_deg, "Sweep amplitude, degrees either side of the landmark")
+  lat->add_option("--config", lo->config, "unit.yaml (endpoints, zero step, camera, targets)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  lat->add_option("--target", lo->target,
+                  "Target id to sweep across (default: the config's first)");
+  lat->add_option("--sweep-deg", lo->sweep_deg,
+                  "Sweep amplitude, degrees either side of the landmark")
       ->check(CLI::Range(2.0, 25.0))
       ->capture_default_str();
   lat->add_option("--speeds", lo->speeds_deg_s, "Sweep speeds, deg/s (XL430 profile velocity)")
       ->check(CLI::Range(2.0, 120.0))
       ->capture_default_str();
-  lat->add_option("--sweeps", lo->sweeps, "Back-and-forth sweeps per speed")->check(CLI::Range(1, 20))->capture_default_str();
-  lat->add_flag("--write", lo->write, "Write camera.latency_ms into --config (its comments and key order kept)");
+  lat->add_option("--sweeps", lo->sweeps, "Back-and-forth sweeps per speed")
+      ->check(CLI::Range(1, 20))
+      ->capture_default_str();
+  lat->add_flag("--write", lo->write,
+                "Write camera.latency_ms into --config (its comments and key order kept)");
   lat->add_flag("--json", lo->json, "JSON output");
   lat->callback([lo] { cmd_latency(*lo); });
 }

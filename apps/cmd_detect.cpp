@@ -66,7 +66,8 @@ void run_detect(const DetectOptions& o) {
                                static_cast<int>(img->step)};
   std::unique_ptr<vision::Detector> det;
   if (o.baseline)
-    det = std::make_unique<vision::OpenCvBaselineDetector>(vision::OpenCvBaselineConfig{cfg->colours});
+    det = std::make_unique<vision::OpenCvBaselineDetector>(
+        vision::OpenCvBaselineConfig{cfg->colours});
   else
     det = std::make_unique<vision::ParticleDetector>(*cfg);
   vision::Detection d;
@@ -80,16 +81,25 @@ void run_detect(const DetectOptions& o) {
     d = *r;
   }
   if (o.json) {
-    print_json({{"detected", d.detected}, {"x", d.x}, {"y", d.y}, {"spread", d.spread_px},
-                {"size", d.size_px}, {"support", d.support}, {"iterations", n},
-                {"detector", std::string(det->name())}, {"width", img->cols}, {"height", img->rows}},
+    print_json({{"detected", d.detected},
+                {"x", d.x},
+                {"y", d.y},
+                {"spread", d.spread_px},
+                {"size", d.size_px},
+                {"support", d.support},
+                {"iterations", n},
+                {"detector", std::string(det->name())},
+                {"width", img->cols},
+                {"height", img->rows}},
                true);
   } else if (d.detected) {
-    fmt::print("landmark at ({:.1f}, {:.1f}) px, spread {:.1f} px, size {:.1f} px ({} after {} iterations)\n",
-               d.x, d.y, d.spread_px, d.size_px, det->name(), n);
+    fmt::print(
+        "landmark at ({:.1f}, {:.1f}) px, spread {:.1f} px, size {:.1f} px ({} after {} "
+        "iterations)\n",
+        d.x, d.y, d.spread_px, d.size_px, det->name(), n);
   } else {
-    fmt::print("no landmark (spread {:.1f} px, {} matching samples; {} after {} iterations)\n", d.spread_px,
-               d.support, det->name(), n);
+    fmt::print("no landmark (spread {:.1f} px, {} matching samples; {} after {} iterations)\n",
+               d.spread_px, d.support, det->name(), n);
   }
   if (!d.detected) exit_with(kExitFailure);
 }
@@ -98,16 +108,25 @@ void run_detect(const DetectOptions& o) {
 
 void register_detect(CLI::App& root) {
   auto o = std::make_shared<DetectOptions>();
-  auto* cmd = root.add_subcommand("detect", "Find the two-colour landmark on a still image (thesis §3.3.2)");
-  cmd->add_option("--image", o->image, "Image file (PNG, JPEG, ...)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--config", o->config, "Unit config whose `landmark:` section sets colours and detector")
+  auto* cmd = root.add_subcommand("detect",
+                                  "Find the two-colour landmark on a still image (thesis §3.3.2)");
+  cmd->add_option("--image", o->image, "Image file (PNG, JPEG, ...)")
+      ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--upper-hue", o->upper_hue, "Hue of the upper section, OpenCV [0, 179]")->check(CLI::Range(0, 179));
-  cmd->add_option("--lower-hue", o->lower_hue, "Hue of the lower section, OpenCV [0, 179]")->check(CLI::Range(0, 179));
-  cmd->add_option("--hue-tolerance", o->hue_tolerance, "Half width of the hue ranges set by --*-hue")
+  cmd->add_option("--config", o->config,
+                  "Unit config whose `landmark:` section sets colours and detector")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--upper-hue", o->upper_hue, "Hue of the upper section, OpenCV [0, 179]")
+      ->check(CLI::Range(0, 179));
+  cmd->add_option("--lower-hue", o->lower_hue, "Hue of the lower section, OpenCV [0, 179]")
+      ->check(CLI::Range(0, 179));
+  cmd->add_option("--hue-tolerance", o->hue_tolerance,
+                  "Half width of the hue ranges set by --*-hue")
       ->check(CLI::Range(1, 89));
-  cmd->add_option("--iterations", o->iterations, "Detector steps on the image")->check(CLI::Range(1, 10000));
-  cmd->add_option("--particles", o->particles, "Number of particles (thesis: 4000)")->check(CLI::Range(10, 1000000));
+  cmd->add_option("--iterations", o->iterations, "Detector steps on the image")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--particles", o->particles, "Number of particles (thesis: 4000)")
+      ->check(CLI::Range(10, 1000000));
   cmd->add_option("--seed", o->seed, "Random seed (deterministic output)");
   cmd->add_flag("--baseline", o->baseline, "Use the OpenCV full-frame baseline instead");
   cmd->add_flag("--json", o->json, "Print {\"detected\", \"x\", \"y\", \"spread\", ...} in pixels");

@@ -17,7 +17,9 @@ namespace {
 using nlohmann::json;
 namespace sys = hal::sys;
 
-std::string hex4(std::uint16_t v) { return fmt::format("{:04x}", v); }
+std::string hex4(std::uint16_t v) {
+  return fmt::format("{:04x}", v);
+}
 
 struct Inventory {
   std::vector<hal::UsbDeviceInfo> usb;
@@ -64,40 +66,57 @@ json to_json(const Inventory& inv) {
   json j;
   j["usb"] = json::array();
   for (const auto& d : inv.usb)
-    j["usb"].push_back({{"vendor_id", hex4(d.vendor_id)}, {"product_id", hex4(d.product_id)},
-                        {"bus", d.bus}, {"address", d.address}, {"manufacturer", d.manufacturer},
-                        {"product", d.product}, {"serial", d.serial}, {"role", d.role},
+    j["usb"].push_back({{"vendor_id", hex4(d.vendor_id)},
+                        {"product_id", hex4(d.product_id)},
+                        {"bus", d.bus},
+                        {"address", d.address},
+                        {"manufacturer", d.manufacturer},
+                        {"product", d.product},
+                        {"serial", d.serial},
+                        {"role", d.role},
                         {"known", !d.role.empty()}});
   j["usb_error"] = inv.usb_error.empty() ? json(nullptr) : json(inv.usb_error);
   j["hid"] = json::array();
   for (const auto& d : inv.hid) {
     const auto role = hal::known_usb_name(d.vendor_id, d.product_id);
-    j["hid"].push_back({{"path", d.path}, {"vendor_id", hex4(d.vendor_id)},
-                        {"product_id", hex4(d.product_id)}, {"product", d.product},
-                        {"serial", d.serial}, {"interface", d.interface_number},
-                        {"role", role}, {"known", !role.empty()}});
+    j["hid"].push_back({{"path", d.path},
+                        {"vendor_id", hex4(d.vendor_id)},
+                        {"product_id", hex4(d.product_id)},
+                        {"product", d.product},
+                        {"serial", d.serial},
+                        {"interface", d.interface_number},
+                        {"role", role},
+                        {"known", !role.empty()}});
   }
   j["hid_error"] = inv.hid_error.empty() ? json(nullptr) : json(inv.hid_error);
   j["i2c"] = json::array();
   for (const auto& a : inv.i2c) j["i2c"].push_back({{"path", a.path}, {"name", a.name}});
   j["gpio"] = json::array();
   for (const auto& c : inv.gpio)
-    j["gpio"].push_back({{"path", c.path}, {"label", c.label},
+    j["gpio"].push_back({{"path", c.path},
+                         {"label", c.label},
                          {"lines", c.lines < 0 ? json(nullptr) : json(c.lines)}});
   j["video"] = json::array();
   for (const auto& v : inv.video)
-    j["video"].push_back({{"path", v.path}, {"name", v.name},
+    j["video"].push_back({{"path", v.path},
+                          {"name", v.name},
                           {"index", v.index < 0 ? json(nullptr) : json(v.index)},
-                          {"usb", ids_json(v.usb)}, {"role", v.role}, {"known", !v.role.empty()}});
+                          {"usb", ids_json(v.usb)},
+                          {"role", v.role},
+                          {"known", !v.role.empty()}});
   j["serial"] = json::array();
   for (const auto& s : inv.serial)
-    j["serial"].push_back({{"path", s.path}, {"driver", s.driver}, {"usb", ids_json(s.usb)},
-                           {"role", s.role}, {"known", !s.role.empty()},
+    j["serial"].push_back({{"path", s.path},
+                           {"driver", s.driver},
+                           {"usb", ids_json(s.usb)},
+                           {"role", s.role},
+                           {"known", !s.role.empty()},
                            {"latency_timer_ms", s.latency_ms ? json(*s.latency_ms) : json(nullptr)},
                            {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)}});
   j["links"] = json::array();
   for (const auto& l : inv.links)
-    j["links"].push_back({{"path", l.path}, {"target", l.target.empty() ? json(nullptr) : json(l.target)}});
+    j["links"].push_back(
+        {{"path", l.path}, {"target", l.target.empty() ? json(nullptr) : json(l.target)}});
   return j;
 }
 
@@ -126,7 +145,8 @@ void print_text(const Inventory& inv) {
   if (!inv.hid_error.empty()) fmt::print("  unavailable: {}\n", inv.hid_error);
   for (const auto& d : inv.hid)
     fmt::print("  {}  {}:{}  {}  interface {}{}\n", d.path, hex4(d.vendor_id), hex4(d.product_id),
-               d.product, d.interface_number, role_suffix(hal::known_usb_name(d.vendor_id, d.product_id)));
+               d.product, d.interface_number,
+               role_suffix(hal::known_usb_name(d.vendor_id, d.product_id)));
   heading("I2C buses (i2c-dev)", inv.i2c.empty());
   for (const auto& a : inv.i2c) fmt::print("  {}  {}\n", a.path, a.name);
   heading("GPIO chips", inv.gpio.empty());
@@ -148,7 +168,8 @@ void print_text(const Inventory& inv) {
     fmt::print("  {} -> {}\n", l.path, l.target.empty() ? "(dangling)" : l.target);
   std::fflush(stdout);  // warnings go after the listing, not interleaved by buffering
   for (const auto& s : inv.serial)
-    if (!s.warning.empty()) fmt::print(stderr, "swarmloc devices: warning: {}: {}\n", s.path, s.warning);
+    if (!s.warning.empty())
+      fmt::print(stderr, "swarmloc devices: warning: {}: {}\n", s.path, s.warning);
 }
 
 }  // namespace

@@ -1,11 +1,11 @@
 // `swarmloc dxl`: bring-up tool for Dynamixel Protocol 2.0 servos (XL430-W250-T) behind a U2D2,
 // or against the in-process simulator with --port sim:1,2. Thin: parse, wire, print.
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <ctime>
-#include <fmt/format.h>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -49,11 +49,16 @@ struct Connection {
 
 std::string_view kind_name(const hal::Error& e) {
   switch (e.kind) {
-    case ErrorKind::timeout: return "timeout";
-    case ErrorKind::crc: return "crc";
-    case ErrorKind::invalid_argument: return "usage";
-    case ErrorKind::not_found: return "usage";
-    default: return "io";
+    case ErrorKind::timeout:
+      return "timeout";
+    case ErrorKind::crc:
+      return "crc";
+    case ErrorKind::invalid_argument:
+      return "usage";
+    case ErrorKind::not_found:
+      return "usage";
+    default:
+      return "io";
   }
 }
 
@@ -93,7 +98,8 @@ std::uint8_t parse_id(const Options& o, const std::string& s, bool broadcast_ok 
   }
 }
 
-long long parse_num(const Options& o, const std::string& s, long long lo, long long hi, std::string_view what) {
+long long parse_num(const Options& o, const std::string& s, long long lo, long long hi,
+                    std::string_view what) {
   try {
     return parse_integer(s, lo, hi, what);
   } catch (const CLI::ValidationError& e) {
@@ -103,7 +109,9 @@ long long parse_num(const Options& o, const std::string& s, long long lo, long l
 
 const dxl::Register& parse_name(const Options& o, const std::string& name) {
   const dxl::Register* r = dxl::find_register(name);
-  if (!r) fail_usage(o, "no control-table item named '" + name + "' (e.g. present_position, torque_enable, id)");
+  if (!r)
+    fail_usage(
+        o, "no control-table item named '" + name + "' (e.g. present_position, torque_enable, id)");
   return *r;
 }
 
@@ -135,8 +143,9 @@ Connection connect(const Options& o) {
     if (auto ftdi = hal::sys::ftdi_baud(o.port, o.baud); ftdi.ok()) {
       c.wire_note = " (" + ftdi->describe() + ")";
       if (ftdi->off())
-        std::cerr << "swarmloc dxl: warning: " << o.port << " runs at " << ftdi->wire << " baud, not "
-                  << o.baud << ": " << ftdi->describe() << "; more than 2 % off, servos may not understand it\n";
+        std::cerr << "swarmloc dxl: warning: " << o.port << " runs at " << ftdi->wire
+                  << " baud, not " << o.baud << ": " << ftdi->describe()
+                  << "; more than 2 % off, servos may not understand it\n";
     }
     if (o.latency_ms >= 0) {
       bo.adapter_latency = std::chrono::milliseconds(o.latency_ms);
@@ -160,7 +169,8 @@ json value_json(const dxl::Reply& r, const dxl::Register* item) {
 }
 
 std::string physical(const dxl::Register& r, long long v) {
-  if (r.unit_name.empty() || r.unit == 1.0) return r.unit_name.empty() ? "" : fmt::format(" {}", r.unit_name);
+  if (r.unit_name.empty() || r.unit == 1.0)
+    return r.unit_name.empty() ? "" : fmt::format(" {}", r.unit_name);
   return fmt::format(" ({:.4g} {})", static_cast<double>(v) * r.unit, r.unit_name);
 }
 
@@ -203,7 +213,8 @@ void add_scan(CLI::App* app, const std::shared_ptr<Options>& o) {
     if (!r) fail(*o, r.error());
     json list = json::array();
     for (const auto& p : *r) print_ping(*o, p, o->json ? &list : nullptr);
-    if (o->json) print_json(list, true);
+    if (o->json)
+      print_json(list, true);
     else if (r->empty())
       std::cout << "no servo answered at " << o->baud << " baud" << c.wire_note
                 << ": check the servo power and the TTL cable, then try the other rates "
@@ -230,7 +241,8 @@ void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
   read->add_option("ID ADDR LEN", *args)->required()->expected(3);
   read->callback([o, args] {
     const auto id = parse_id(*o, (*args)[0]);
-    const auto addr = static_cast<std::uint16_t>(parse_num(*o, (*args)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
+    const auto addr = static_cast<std::uint16_t>(
+        parse_num(*o, (*args)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
     const auto len = static_cast<std::uint16_t>(parse_num(*o, (*args)[2], 1, 1000, "LEN"));
     auto c = connect(*o);
     auto r = c.bus->read(id, addr, len);
@@ -242,8 +254,10 @@ void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
     json j{{"id", id}, {"address", addr}, {"length", len}, {"value", value_json(*r, item)}};
     if (item) j["name"] = item->name;
     if (r->alert()) j["alert"] = true;
-    if (o->json) print_json(j, true);
-    else std::cout << j["value"].dump() << (item ? "  (" + std::string(item->name) + ")" : "") << "\n";
+    if (o->json)
+      print_json(j, true);
+    else
+      std::cout << j["value"].dump() << (item ? "  (" + std::string(item->name) + ")" : "") << "\n";
   });
 }
 
@@ -253,7 +267,8 @@ void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   write->add_option("ID ADDR LEN VALUE", *wargs)->required()->expected(4);
   write->callback([o, wargs] {
     const auto id = parse_id(*o, (*wargs)[0], true);
-    const auto addr = static_cast<std::uint16_t>(parse_num(*o, (*wargs)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
+    const auto addr = static_cast<std::uint16_t>(
+        parse_num(*o, (*wargs)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
     const auto len = parse_num(*o, (*wargs)[2], 1, 4, "LEN");
     if (len == 3) fail_usage(*o, "LEN must be 1, 2 or 4");
     const long long lo = -(1LL << (8 * len - 1)), hi = (1LL << (8 * len)) - 1;
@@ -266,9 +281,17 @@ void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
     if (!r->confirmed) let_request_leave(*c.bus);
     check_servo(*o, *r);
     warn_alert(*o, id, r->alert());
-    json j{{"id", id}, {"address", addr}, {"length", len}, {"value", value}, {"confirmed", r->confirmed}};
-    if (o->json) print_json(j, true);
-    else std::cout << "ok" << (r->confirmed ? "" : " (not confirmed: broadcast or status return level < 2)") << "\n";
+    json j{{"id", id},
+           {"address", addr},
+           {"length", len},
+           {"value", value},
+           {"confirmed", r->confirmed}};
+    if (o->json)
+      print_json(j, true);
+    else
+      std::cout << "ok"
+                << (r->confirmed ? "" : " (not confirmed: broadcast or status return level < 2)")
+                << "\n";
   });
 }
 
@@ -285,7 +308,11 @@ void add_get(CLI::App* app, const std::shared_ptr<Options>& o) {
     check_servo(*o, *r);
     warn_alert(*o, id, r->alert());
     const long long v = item.is_signed ? r->signed_value() : static_cast<long long>(r->value());
-    json j{{"id", id}, {"name", item.name}, {"address", item.address}, {"length", item.size}, {"value", v}};
+    json j{{"id", id},
+           {"name", item.name},
+           {"address", item.address},
+           {"length", item.size},
+           {"value", v}};
     if (r->alert()) j["alert"] = true;
     if (o->json) {
       print_json(j, true);
@@ -297,13 +324,15 @@ void add_get(CLI::App* app, const std::shared_ptr<Options>& o) {
     if (item.address == dxl::reg::operating_mode.address && dxl::is_valid_operating_mode(v))
       std::cout << "  [" << dxl::to_string(static_cast<dxl::OperatingMode>(v)) << "]";
     if (item.address == dxl::reg::baud_rate.address)
-      if (auto b = dxl::baud_from_code(static_cast<std::uint8_t>(v))) std::cout << "  [" << *b << " baud]";
+      if (auto b = dxl::baud_from_code(static_cast<std::uint8_t>(v)))
+        std::cout << "  [" << *b << " baud]";
     std::cout << "\n";
   });
 }
 
 void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
-  auto* set = app->add_subcommand("set", "write a control-table item by name (checks range and the EEPROM lock)");
+  auto* set = app->add_subcommand(
+      "set", "write a control-table item by name (checks range and the EEPROM lock)");
   auto sargs = std::make_shared<std::vector<std::string>>();
   set->add_option("ID NAME VALUE", *sargs)->required()->expected(3);
   set->callback([o, sargs] {
@@ -322,14 +351,21 @@ void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
       fail(*o, e);
     }
     warn_alert(*o, id, servo.alert());
-    json j{{"id", id}, {"name", item.name}, {"address", item.address}, {"length", item.size}, {"value", value}};
-    if (o->json) print_json(j, true);
-    else std::cout << item.name << " = " << value << physical(item, value) << "\n";
+    json j{{"id", id},
+           {"name", item.name},
+           {"address", item.address},
+           {"length", item.size},
+           {"value", value}};
+    if (o->json)
+      print_json(j, true);
+    else
+      std::cout << item.name << " = " << value << physical(item, value) << "\n";
   });
 }
 
 void add_sync_read(CLI::App* app, const std::shared_ptr<Options>& o) {
-  auto* sread = app->add_subcommand("sync-read", "read one item from several servos in one transaction");
+  auto* sread =
+      app->add_subcommand("sync-read", "read one item from several servos in one transaction");
   auto srargs = std::make_shared<std::vector<std::string>>();
   auto fast = std::make_shared<bool>(false);
   sread->add_option("NAME ID...", *srargs)->required()->expected(2, 253);
@@ -366,15 +402,17 @@ void add_sync_read(CLI::App* app, const std::shared_ptr<Options>& o) {
     } else {
       for (const auto& j : list)
         std::cout << fmt::format("ID {:3}  {}\n", j["id"].get<int>(),
-                                 j.contains("value") ? item.name.data() + std::string(" = ") + j["value"].dump()
-                                                     : j["message"].get<std::string>());
+                                 j.contains("value")
+                                     ? item.name.data() + std::string(" = ") + j["value"].dump()
+                                     : j["message"].get<std::string>());
     }
     if (!all_ok) exit_with(kExitFailure);
   });
 }
 
 void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
-  auto* swrite = app->add_subcommand("sync-write", "write one item on several servos: NAME ID=VALUE...");
+  auto* swrite =
+      app->add_subcommand("sync-write", "write one item on several servos: NAME ID=VALUE...");
   auto swargs = std::make_shared<std::vector<std::string>>();
   swrite->add_option("NAME ID=VALUE...", *swargs)->required()->expected(2, 253);
   swrite->callback([o, swargs] {
@@ -394,8 +432,10 @@ void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
     auto c = connect(*o);
     if (auto s = c.bus->sync_write(item.address, item.size, items); !s) fail(*o, s.error());
     let_request_leave(*c.bus);
-    if (o->json) print_json(json{{"name", item.name}, {"count", items.size()}}, true);
-    else std::cout << "ok (sync write is never answered; read back to check)\n";
+    if (o->json)
+      print_json(json{{"name", item.name}, {"count", items.size()}}, true);
+    else
+      std::cout << "ok (sync write is never answered; read back to check)\n";
   });
 }
 
@@ -410,8 +450,10 @@ void add_reboot(CLI::App* app, const std::shared_ptr<Options>& o) {
     if (!r) fail(*o, r.error());
     if (!r->confirmed) let_request_leave(*c.bus);
     check_servo(*o, *r);
-    if (o->json) print_json(json{{"id", id}, {"rebooted", true}}, true);
-    else std::cout << "ok\n";
+    if (o->json)
+      print_json(json{{"id", id}, {"rebooted", true}}, true);
+    else
+      std::cout << "ok\n";
   });
 }
 
@@ -419,9 +461,16 @@ void add_reboot(CLI::App* app, const std::shared_ptr<Options>& o) {
 // 0.1 %, 0.1 V per step).
 void print_sample(const Options& o, double t, const dxl::IdResult& res, const dxl::AngleMap& map) {
   if (!res.reply.ok() || !res.reply->ok()) {
-    const std::string msg = res.reply.ok() ? res.reply->check().error().message : res.reply.error().describe();
-    if (o.json) print_json(json{{"t", t}, {"id", res.id}, {"error", res.reply.ok() ? "servo" : kind_name(res.reply.error())}, {"message", msg}}, true);
-    else std::cout << fmt::format("{:8.3f}  {:3}  {}\n", t, res.id, msg);
+    const std::string msg =
+        res.reply.ok() ? res.reply->check().error().message : res.reply.error().describe();
+    if (o.json)
+      print_json(json{{"t", t},
+                      {"id", res.id},
+                      {"error", res.reply.ok() ? "servo" : kind_name(res.reply.error())},
+                      {"message", msg}},
+                 true);
+    else
+      std::cout << fmt::format("{:8.3f}  {:3}  {}\n", t, res.id, msg);
     return;
   }
   const auto fb = dxl::decode_feedback(res.reply->data, res.reply->alert());
@@ -429,27 +478,38 @@ void print_sample(const Options& o, double t, const dxl::IdResult& res, const dx
   const double load_percent = fb.load * dxl::reg::present_load.unit;
   const double voltage_v = fb.input_voltage * dxl::reg::present_input_voltage.unit;
   if (o.json) {
-    print_json(json{{"t", t}, {"id", res.id}, {"position", fb.position}, {"angle_rad", map.to_rad(fb.position)},
-                    {"velocity_rpm", velocity_rpm}, {"load_percent", load_percent},
-                    {"temperature_c", fb.temperature}, {"voltage_v", voltage_v}, {"alert", fb.alert}},
+    print_json(json{{"t", t},
+                    {"id", res.id},
+                    {"position", fb.position},
+                    {"angle_rad", map.to_rad(fb.position)},
+                    {"velocity_rpm", velocity_rpm},
+                    {"load_percent", load_percent},
+                    {"temperature_c", fb.temperature},
+                    {"voltage_v", voltage_v},
+                    {"alert", fb.alert}},
                true);
   } else {
-    std::cout << fmt::format("{:8.3f}  {:3}  {:8}  {:10.4f}  {:13.2f}  {:7.1f}  {:7}  {:10.1f}{}\n", t, res.id,
-                             fb.position, map.to_rad(fb.position), velocity_rpm, load_percent, fb.temperature,
-                             voltage_v, fb.alert ? "  ALERT" : "");
+    std::cout << fmt::format("{:8.3f}  {:3}  {:8}  {:10.4f}  {:13.2f}  {:7.1f}  {:7}  {:10.1f}{}\n",
+                             t, res.id, fb.position, map.to_rad(fb.position), velocity_rpm,
+                             load_percent, fb.temperature, voltage_v, fb.alert ? "  ALERT" : "");
   }
 }
 
 void add_monitor(CLI::App* app, const std::shared_ptr<Options>& o) {
-  auto* monitor = app->add_subcommand("monitor", "stream position/velocity/load/temperature/voltage");
+  auto* monitor =
+      app->add_subcommand("monitor", "stream position/velocity/load/temperature/voltage");
   auto margs = std::make_shared<std::vector<std::string>>();
   auto rate = std::make_shared<double>(10.0);
   auto count = std::make_shared<int>(0);
   auto zero = std::make_shared<int>(dxl::kDefaultZeroStep);
   monitor->add_option("ID...", *margs)->required()->expected(1, 253);
-  monitor->add_option("--zero-step", *zero, "encoder step of 0 rad (per-unit calibration, e.g. 2037)")
-      ->capture_default_str()->check(CLI::Range(0, 4095));
-  monitor->add_option("--rate-hz", *rate, "samples per second")->capture_default_str()->check(CLI::Range(0.1, 1000.0));
+  monitor
+      ->add_option("--zero-step", *zero, "encoder step of 0 rad (per-unit calibration, e.g. 2037)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 4095));
+  monitor->add_option("--rate-hz", *rate, "samples per second")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 1000.0));
   monitor->add_option("--count", *count, "stop after N samples (0 = until Ctrl-C)");
   monitor->callback([o, margs, rate, count, zero] {
     std::vector<std::uint8_t> ids;
@@ -457,10 +517,13 @@ void add_monitor(CLI::App* app, const std::shared_ptr<Options>& o) {
     auto c = connect(*o);
     hal::Clock& clock = hal::SystemClock::instance();
     const auto& stop_requested = stop_on_signals();
-    const auto period = std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / *rate));
+    const auto period =
+        std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / *rate));
     auto next = clock.now();
     const auto t0 = next;
-    if (!o->json) std::cout << "    t[s]   ID  position  angle[rad]  velocity[rpm]  load[%]  temp[C]  voltage[V]\n";
+    if (!o->json)
+      std::cout
+          << "    t[s]   ID  position  angle[rad]  velocity[rpm]  load[%]  temp[C]  voltage[V]\n";
     for (int n = 0; (*count == 0 || n < *count) && !stop_requested; ++n) {
       auto r = c.bus->sync_read(dxl::kFeedbackAddress, dxl::kFeedbackLength, ids);
       if (!r) fail(*o, r.error());
@@ -478,7 +541,9 @@ void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto bargs = std::make_shared<std::vector<std::string>>();
   auto iterations = std::make_shared<int>(1000);
   bench->add_option("ID...", *bargs)->required()->expected(1, 253);
-  bench->add_option("--count", *iterations, "transactions per measurement")->capture_default_str()->check(CLI::Range(1, 10000000));
+  bench->add_option("--count", *iterations, "transactions per measurement")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000000));
   bench->callback([o, bargs, iterations] {
     std::vector<std::uint8_t> ids;
     for (const auto& s : *bargs) ids.push_back(parse_id(*o, s));
@@ -493,11 +558,14 @@ void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
       const double wall = std::chrono::duration<double>(clock.now() - t0).count();
       const double cpu = cpu_seconds() - cpu0;
       const double n = *iterations;
-      json j{{"transaction", what}, {"count", *iterations}, {"failures", failures},
-             {"round_trips_per_s", n / wall}, {"wall_us", wall / n * 1e6}, {"cpu_us", cpu / n * 1e6}};
+      json j{{"transaction", what},       {"count", *iterations},
+             {"failures", failures},      {"round_trips_per_s", n / wall},
+             {"wall_us", wall / n * 1e6}, {"cpu_us", cpu / n * 1e6}};
       if (!o->json)
-        std::cout << fmt::format("{:28} {:9.0f} round trips/s  {:8.1f} us wall  {:6.2f} us CPU per transaction  ({} failed)\n",
-                                 what, n / wall, wall / n * 1e6, cpu / n * 1e6, failures);
+        std::cout << fmt::format(
+            "{:28} {:9.0f} round trips/s  {:8.1f} us wall  {:6.2f} us CPU per transaction  ({} "
+            "failed)\n",
+            what, n / wall, wall / n * 1e6, cpu / n * 1e6, failures);
       results.push_back(j);
     };
     measure("read 4 bytes ID " + std::to_string(ids[0]), [&] {
@@ -521,12 +589,20 @@ void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
 
 void register_dxl(CLI::App& root) {
   auto o = std::make_shared<Options>();
-  auto* app = root.add_subcommand("dxl", "Dynamixel Protocol 2.0 bring-up: scan, read/write the control table, monitor, bench");
-  app->add_option("--port", o->port, "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID")->required();
-  app->add_option("--baud", o->baud, "baud rate (57600 is the XL430 factory setting)")->capture_default_str();
-  app->add_option("--timeout-ms", o->timeout_ms, "fixed reply timeout (default: computed from baud, sizes and latency)");
-  app->add_option("--retries", o->retries, "extra attempts after a timeout or corrupt reply")->capture_default_str()->check(CLI::Range(0, 20));
-  app->add_option("--latency-ms", o->latency_ms, "adapter latency (default: read from the FTDI latency timer)");
+  auto* app = root.add_subcommand(
+      "dxl", "Dynamixel Protocol 2.0 bring-up: scan, read/write the control table, monitor, bench");
+  app->add_option("--port", o->port,
+                  "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID")
+      ->required();
+  app->add_option("--baud", o->baud, "baud rate (57600 is the XL430 factory setting)")
+      ->capture_default_str();
+  app->add_option("--timeout-ms", o->timeout_ms,
+                  "fixed reply timeout (default: computed from baud, sizes and latency)");
+  app->add_option("--retries", o->retries, "extra attempts after a timeout or corrupt reply")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 20));
+  app->add_option("--latency-ms", o->latency_ms,
+                  "adapter latency (default: read from the FTDI latency timer)");
   app->add_flag("--json", o->json, "machine-readable output");
   app->require_subcommand(1);
   add_scan(app, o);

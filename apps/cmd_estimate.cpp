@@ -42,7 +42,8 @@ std::optional<std::string> read_input(const std::string& path, std::string* why)
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-void print_text(const estimation::Problem& p, const estimation::Solution& s, std::string_view name) {
+void print_text(const estimation::Problem& p, const estimation::Solution& s,
+                std::string_view name) {
   fmt::print("estimator: {}\n", name);
   for (std::size_t i = 0; i < p.units.size(); ++i) {
     const auto& e = s.units[i];
@@ -50,13 +51,17 @@ void print_text(const estimation::Problem& p, const estimation::Solution& s, std
     const auto& c = e.pose.cov;
     switch (e.resolution) {
       case estimation::Resolution::full_pose:
-        fmt::print("unit {:<10} x {:10.1f} mm  y {:10.1f} mm  phi {:8.4f} rad   σ {:.1f} mm, {:.1f} mm, {:.4f} rad{}\n",
-                   id, e.pose.mean.x_mm, e.pose.mean.y_mm, e.pose.mean.phi_rad, std::sqrt(c(0, 0)),
-                   std::sqrt(c(1, 1)), std::sqrt(c(2, 2)), p.units[i].pose ? "  (known)" : "");
+        fmt::print(
+            "unit {:<10} x {:10.1f} mm  y {:10.1f} mm  phi {:8.4f} rad   σ {:.1f} mm, {:.1f} mm, "
+            "{:.4f} rad{}\n",
+            id, e.pose.mean.x_mm, e.pose.mean.y_mm, e.pose.mean.phi_rad, std::sqrt(c(0, 0)),
+            std::sqrt(c(1, 1)), std::sqrt(c(2, 2)), p.units[i].pose ? "  (known)" : "");
         break;
       case estimation::Resolution::position_only:
-        fmt::print("unit {:<10} x {:10.1f} mm  y {:10.1f} mm  phi     (unobservable)   σ {:.1f} mm, {:.1f} mm\n",
-                   id, e.pose.mean.x_mm, e.pose.mean.y_mm, std::sqrt(c(0, 0)), std::sqrt(c(1, 1)));
+        fmt::print(
+            "unit {:<10} x {:10.1f} mm  y {:10.1f} mm  phi     (unobservable)   σ {:.1f} mm, "
+            "{:.1f} mm\n",
+            id, e.pose.mean.x_mm, e.pose.mean.y_mm, std::sqrt(c(0, 0)), std::sqrt(c(1, 1)));
         break;
       case estimation::Resolution::unresolved:
         fmt::print("unit {:<10} unresolved\n", id);
@@ -100,7 +105,8 @@ void register_estimate(CLI::App& root) {
   cmd->add_option("--config", o->config,
                   "Base-station YAML whose `estimator: {plugin, params}` selects the plugin");
   cmd->add_option("--input", o->input, "Problem JSON file, or - for stdin (the default)");
-  cmd->add_flag("--json", o->json, "JSON output (the default; kept for symmetry with other commands)");
+  cmd->add_flag("--json", o->json,
+                "JSON output (the default; kept for symmetry with other commands)");
   cmd->add_flag("--text", o->text, "Human-readable table instead of JSON");
   cmd->add_flag("--compact", o->compact, "One-line JSON");
   cmd->add_flag("--stats", o->stats, "Print parse/solve/write times to stderr");
@@ -131,8 +137,9 @@ void register_estimate(CLI::App& root) {
 
     const auto t1 = Clock::now();
     auto est = plugin_host::Estimator::open(chosen->plugin, chosen->params_json);
-    if (!est) fail(est.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice,
-                   est.error().message);
+    if (!est)
+      fail(est.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice,
+           est.error().message);
     const double load_ms = ms_since(t1);
 
     const auto t2 = Clock::now();

@@ -88,19 +88,25 @@ lidar::sim::Fault parse_fault(const Options& o) {
   long long n = 0;
   if (kind != "stuck-busy") {
     if (eq == std::string::npos)
-      throw CLI::ValidationError("--sim-fault", "'" + o.sim_fault + "' needs =N (hang-after=N, nack-every=N)");
-    n = parse_integer(o.sim_fault.substr(eq + 1), kind == "nack-every" ? 1 : 0, 1'000'000'000, "--sim-fault");
+      throw CLI::ValidationError("--sim-fault",
+                                 "'" + o.sim_fault + "' needs =N (hang-after=N, nack-every=N)");
+    n = parse_integer(o.sim_fault.substr(eq + 1), kind == "nack-every" ? 1 : 0, 1'000'000'000,
+                      "--sim-fault");
   }
-  if (kind == "hang-after") return {lidar::sim::FaultKind::hang_after, static_cast<std::uint64_t>(n)};
-  if (kind == "nack-every") return {lidar::sim::FaultKind::nack_every, static_cast<std::uint64_t>(n)};
+  if (kind == "hang-after")
+    return {lidar::sim::FaultKind::hang_after, static_cast<std::uint64_t>(n)};
+  if (kind == "nack-every")
+    return {lidar::sim::FaultKind::nack_every, static_cast<std::uint64_t>(n)};
   if (kind == "stuck-busy") return {lidar::sim::FaultKind::stuck_busy, 0};
-  throw CLI::ValidationError("--sim-fault", "unknown fault '" + kind + "' (hang-after=N, nack-every=N, stuck-busy)");
+  throw CLI::ValidationError(
+      "--sim-fault", "unknown fault '" + kind + "' (hang-after=N, nack-every=N, stuck-busy)");
 }
 
 void open_session(const Options& o, Session& s) {
   const int backends = (o.bus.empty() ? 0 : 1) + (o.mcp2221 ? 1 : 0) + (o.sim ? 1 : 0);
   if (backends != 1)
-    throw CLI::ValidationError("lidar", "choose exactly one of --bus /dev/i2c-N, --mcp2221 [SERIAL], --sim");
+    throw CLI::ValidationError("lidar",
+                               "choose exactly one of --bus /dev/i2c-N, --mcp2221 [SERIAL], --sim");
   lidar::LidarConfig cfg;
   cfg.address = static_cast<std::uint8_t>(parse_integer(o.address, 0x08, 0x77, "--address"));
   auto preset = lidar::parse_preset(o.preset);
@@ -113,8 +119,9 @@ void open_session(const Options& o, Session& s) {
     s.sim_bus->set_bus_speed_hz(400'000);  // wire time as on a 400 kHz bus
     s.sim_bus->set_logging(false);
     s.sim_power = std::make_unique<hal::mock::MockGpioLine>(*s.clock, "sim POWER_EN");
-    s.sim = std::make_unique<lidar::sim::LidarLiteV3Sim>(*s.clock, o.sim_unit == "S2" ? 0x5a22 : 0x5a11,
-                                                         static_cast<std::uint64_t>(s.clock->now().time_since_epoch().count()));
+    s.sim = std::make_unique<lidar::sim::LidarLiteV3Sim>(
+        *s.clock, o.sim_unit == "S2" ? 0x5a22 : 0x5a11,
+        static_cast<std::uint64_t>(s.clock->now().time_since_epoch().count()));
     // The same unit definition the world simulator uses (configs/sensors/thesis-S*.yaml).
     auto unit = sensing::thesis_characterization(o.sim_unit);
     if (!unit) throw CLI::ValidationError("--sim-unit", unit.error().message);
@@ -144,8 +151,10 @@ void open_session(const Options& o, Session& s) {
   if (!o.power_gpio.empty() && !o.sim) {
     const auto colon = o.power_gpio.rfind(':');
     if (colon == std::string::npos || colon == 0)
-      throw CLI::ValidationError("--power-gpio", "'" + o.power_gpio + "' is not CHIP:LINE (e.g. gpiochip0:17)");
-    const auto line = static_cast<unsigned>(parse_integer(o.power_gpio.substr(colon + 1), 0, 1023, "--power-gpio"));
+      throw CLI::ValidationError("--power-gpio",
+                                 "'" + o.power_gpio + "' is not CHIP:LINE (e.g. gpiochip0:17)");
+    const auto line = static_cast<unsigned>(
+        parse_integer(o.power_gpio.substr(colon + 1), 0, 1023, "--power-gpio"));
     // Requested driving the unit on: the line never drops to its pull on the way.
     auto g = hal::sys::open_gpio_line(o.power_gpio.substr(0, colon), line, "swarmloc-lidar", false,
                                       hal::sys::GpioStart::active);
@@ -156,32 +165,41 @@ void open_session(const Options& o, Session& s) {
   s.dev = std::make_unique<lidar::LidarLiteV3>(*s.bus, *s.clock, cfg, s.power);
   s.dev->set_recovery_listener([json_out = o.json](const lidar::RecoveryEvent& e) {
     // Logged on stderr so --json stdout stays one object per line.
-    std::cerr << fmt::format("swarmloc lidar: recovery by {} after \"{}\": {}{}\n", to_string(e.kind), e.cause,
+    std::cerr << fmt::format("swarmloc lidar: recovery by {} after \"{}\": {}{}\n",
+                             to_string(e.kind), e.cause,
                              e.succeeded ? "unit back" : "FAILED: ", e.detail);
     (void)json_out;
   });
 }
 
 json status_json(const lidar::DeviceStatus& st) {
-  return {{"raw", st.raw},          {"busy", st.busy()},
-          {"healthy", st.healthy()}, {"invalid_signal", st.invalid_signal()},
-          {"signal_overflow", st.signal_overflow()}, {"reference_overflow", st.reference_overflow()},
-          {"secondary_return", st.secondary_return()}, {"process_error", st.process_error()}};
+  return {{"raw", st.raw},
+          {"busy", st.busy()},
+          {"healthy", st.healthy()},
+          {"invalid_signal", st.invalid_signal()},
+          {"signal_overflow", st.signal_overflow()},
+          {"reference_overflow", st.reference_overflow()},
+          {"secondary_return", st.secondary_return()},
+          {"process_error", st.process_error()}};
 }
 
 void do_probe(const Options& o, bool info) {
   Session s;
   open_session(o, s);
   if (s.power) {
-    // Power the unit (already requested active; a released POWER_EN would also power it, through its pull-up).
+    // Power the unit (already requested active; a released POWER_EN would also power it, through
+    // its pull-up).
     if (auto p = s.power->set_active(true); !p) fail(o, p.error(), kExitNoDevice);
     s.clock->sleep_for(s.dev->config().startup_time);
   }
   auto p = s.dev->probe();
   if (!p) fail(o, p.error(), kExitNoDevice);
-  json j{{"bus", s.bus->describe()},     {"address", hex_byte(p->address)},
-         {"unit_id", fmt::format("0x{:04x}", p->unit_id)}, {"status", status_json(p->status)},
-         {"hardware_version", p->hardware_version}, {"software_version", p->software_version}};
+  json j{{"bus", s.bus->describe()},
+         {"address", hex_byte(p->address)},
+         {"unit_id", fmt::format("0x{:04x}", p->unit_id)},
+         {"status", status_json(p->status)},
+         {"hardware_version", p->hardware_version},
+         {"software_version", p->software_version}};
   if (info) {
     json regs;
     for (auto [name, r] : {std::pair{"SIG_COUNT_VAL", lidar::reg::kSigCountVal},
@@ -200,24 +218,27 @@ void do_probe(const Options& o, bool info) {
     std::string matches = "custom";
     for (auto preset : lidar::all_presets()) {
       const auto pr = lidar::preset_registers(preset);
-      if (regs["SIG_COUNT_VAL"] == hex_byte(pr.sig_count_val) && regs["ACQ_CONFIG_REG"] == hex_byte(pr.acq_config) &&
+      if (regs["SIG_COUNT_VAL"] == hex_byte(pr.sig_count_val) &&
+          regs["ACQ_CONFIG_REG"] == hex_byte(pr.acq_config) &&
           regs["THRESHOLD_BYPASS"] == hex_byte(pr.threshold_bypass))
         matches = std::string(to_string(preset));
     }
     j["preset"] = matches;
     if (s.sim)
-      j["sim_acquisition_ms"] = std::chrono::duration<double, std::milli>(s.sim->acquisition_time(false)).count();
+      j["sim_acquisition_ms"] =
+          std::chrono::duration<double, std::milli>(s.sim->acquisition_time(false)).count();
   }
   if (o.json) {
     print_json(j, true);
     return;
   }
-  std::cout << fmt::format("LIDAR-Lite v3 at {} on {}\n  serial {}  hw {}  sw {}\n  status: {}\n", hex_byte(p->address),
-                           s.bus->describe(), j["unit_id"].get<std::string>(), p->hardware_version,
-                           p->software_version, p->status.describe());
+  std::cout << fmt::format("LIDAR-Lite v3 at {} on {}\n  serial {}  hw {}  sw {}\n  status: {}\n",
+                           hex_byte(p->address), s.bus->describe(), j["unit_id"].get<std::string>(),
+                           p->hardware_version, p->software_version, p->status.describe());
   if (info) {
     std::cout << "  preset: " << j["preset"].get<std::string>() << "\n";
-    for (auto& [k, v] : j["registers"].items()) std::cout << fmt::format("  {:<17} {}\n", k, v.get<std::string>());
+    for (auto& [k, v] : j["registers"].items())
+      std::cout << fmt::format("  {:<17} {}\n", k, v.get<std::string>());
   }
 }
 
@@ -227,15 +248,19 @@ void do_read(const Options& o) {
   if (auto st = s.dev->initialize(); !st) fail(o, st.error(), kExitNoDevice);
   std::ofstream rec;
   if (!o.record.empty()) {
-    if (!(o.truth_mm > 0)) throw CLI::ValidationError("--truth-mm", "--record needs the true distance --truth-mm MM (> 0)");
-    const bool fresh = !std::filesystem::exists(o.record) || std::filesystem::file_size(o.record) == 0;
+    if (!(o.truth_mm > 0))
+      throw CLI::ValidationError("--truth-mm",
+                                 "--record needs the true distance --truth-mm MM (> 0)");
+    const bool fresh =
+        !std::filesystem::exists(o.record) || std::filesystem::file_size(o.record) == 0;
     rec.open(o.record, std::ios::app);
     if (!rec) fail(o, hal::errno_error("cannot open '" + o.record + "'", errno), kExitFailure);
     if (fresh) rec << "true_mm,reading_cm,valid\n";
   }
   const hal::TimePoint start = s.clock->now();
-  const hal::Duration period =
-      o.rate_hz > 0 ? hal::Duration{static_cast<hal::Duration::rep>(1e9 / o.rate_hz)} : hal::Duration::zero();
+  const hal::Duration period = o.rate_hz > 0
+                                   ? hal::Duration{static_cast<hal::Duration::rep>(1e9 / o.rate_hz)}
+                                   : hal::Duration::zero();
   hal::TimePoint next = start;
   std::uint64_t got = 0, invalid = 0, errors = 0;
   hal::TimePoint last = start;
@@ -248,36 +273,51 @@ void do_read(const Options& o) {
     const double t = std::chrono::duration<double>(s.clock->now() - start).count();
     if (!m) {
       ++errors;
-      if (o.json) std::cout << json{{"t", t}, {"error", hal::to_string(m.error().kind)}, {"message", m.error().describe()}}.dump() << "\n";
-      else std::cerr << fmt::format("swarmloc lidar: {:.4f} s: {}\n", t, m.error().describe());
+      if (o.json)
+        std::cout << json{{"t", t},
+                          {"error", hal::to_string(m.error().kind)},
+                          {"message", m.error().describe()}}
+                         .dump()
+                  << "\n";
+      else
+        std::cerr << fmt::format("swarmloc lidar: {:.4f} s: {}\n", t, m.error().describe());
       continue;
     }
     ++got;
     last = m->time;
     if (!m->valid) ++invalid;
-    if (rec.is_open()) rec << fmt::format("{},{},{}\n", o.truth_mm, m->distance_cm, m->valid ? 1 : 0);
+    if (rec.is_open())
+      rec << fmt::format("{},{},{}\n", o.truth_mm, m->distance_cm, m->valid ? 1 : 0);
     const double tm = std::chrono::duration<double>(m->time - start).count();
     if (o.json) {
-      json j{{"t", tm}, {"distance_cm", m->distance_cm}, {"valid", m->valid},
-             {"signal_strength", m->signal_strength}, {"bias_corrected", m->bias_corrected}};
+      json j{{"t", tm},
+             {"distance_cm", m->distance_cm},
+             {"valid", m->valid},
+             {"signal_strength", m->signal_strength},
+             {"bias_corrected", m->bias_corrected}};
       if (!m->valid) j["reason"] = to_string(m->reason);
       std::cout << j.dump() << "\n";
     } else {
       std::cout << fmt::format("{:9.4f} s  {:5} cm  {:<20} strength {:3}{}\n", tm, m->distance_cm,
-                               m->valid ? "valid" : std::string(to_string(m->reason)), m->signal_strength,
-                               m->bias_corrected ? "  (bias corrected)" : "");
+                               m->valid ? "valid" : std::string(to_string(m->reason)),
+                               m->signal_strength, m->bias_corrected ? "  (bias corrected)" : "");
     }
   }
   const double elapsed = std::chrono::duration<double>(last - start).count();
   const double rate = elapsed > 0 ? static_cast<double>(got) / elapsed : 0.0;
   const auto st = s.dev->stats();
   if (o.json) {
-    std::cout << json{{"count", got}, {"rate_hz", rate}, {"invalid", invalid}, {"errors", errors},
-                      {"recoveries", st.recoveries}}.dump()
+    std::cout << json{{"count", got},
+                      {"rate_hz", rate},
+                      {"invalid", invalid},
+                      {"errors", errors},
+                      {"recoveries", st.recoveries}}
+                     .dump()
               << std::endl;
   } else {
-    std::cout << fmt::format("{} readings in {:.3f} s ({:.1f} Hz), {} invalid, {} errors, {} recoveries\n", got,
-                             elapsed, rate, invalid, errors, st.recoveries);
+    std::cout << fmt::format(
+        "{} readings in {:.3f} s ({:.1f} Hz), {} invalid, {} errors, {} recoveries\n", got, elapsed,
+        rate, invalid, errors, st.recoveries);
   }
   if (got == 0) exit_with(kExitFailure);
 }
@@ -290,11 +330,16 @@ void do_preset(const Options& o) {
   if (auto st = s.dev->apply_preset(*p); !st) fail(o, st.error());
   const auto r = lidar::preset_registers(*p);
   if (o.json) {
-    print_json({{"preset", to_string(*p)}, {"SIG_COUNT_VAL", hex_byte(r.sig_count_val)},
-                {"ACQ_CONFIG_REG", hex_byte(r.acq_config)}, {"THRESHOLD_BYPASS", hex_byte(r.threshold_bypass)}}, true);
+    print_json({{"preset", to_string(*p)},
+                {"SIG_COUNT_VAL", hex_byte(r.sig_count_val)},
+                {"ACQ_CONFIG_REG", hex_byte(r.acq_config)},
+                {"THRESHOLD_BYPASS", hex_byte(r.threshold_bypass)}},
+               true);
   } else {
-    std::cout << fmt::format("preset {}: SIG_COUNT_VAL={} ACQ_CONFIG_REG={} THRESHOLD_BYPASS={} (lost on power cycle)\n",
-                             to_string(*p), hex_byte(r.sig_count_val), hex_byte(r.acq_config), hex_byte(r.threshold_bypass));
+    std::cout << fmt::format(
+        "preset {}: SIG_COUNT_VAL={} ACQ_CONFIG_REG={} THRESHOLD_BYPASS={} (lost on power cycle)\n",
+        to_string(*p), hex_byte(r.sig_count_val), hex_byte(r.acq_config),
+        hex_byte(r.threshold_bypass));
   }
 }
 
@@ -304,10 +349,14 @@ void do_set_address(const Options& o) {
   open_session(o, s);
   if (auto st = s.dev->change_address(addr, !o.keep_default); !st) fail(o, st.error());
   if (o.json) {
-    print_json({{"address", hex_byte(addr)}, {"default_address_disabled", !o.keep_default}, {"volatile", true}}, true);
+    print_json({{"address", hex_byte(addr)},
+                {"default_address_disabled", !o.keep_default},
+                {"volatile", true}},
+               true);
   } else {
-    std::cout << fmt::format("unit now answers at {}{}; the change is lost on power cycle or reset\n", hex_byte(addr),
-                             o.keep_default ? " and 0x62" : " only");
+    std::cout << fmt::format(
+        "unit now answers at {}{}; the change is lost on power cycle or reset\n", hex_byte(addr),
+        o.keep_default ? " and 0x62" : " only");
   }
 }
 
@@ -321,28 +370,39 @@ void do_characterize(const Options& o) {
   if (!o.out.empty())
     if (auto st = sensing::save_lidar_model(c->model, o.out); !st) fail(o, st.error());
   std::string plot = o.plot;
-  if (plot.empty() && !o.out.empty()) plot = std::filesystem::path(o.out).replace_extension(".svg").string();
+  if (plot.empty() && !o.out.empty())
+    plot = std::filesystem::path(o.out).replace_extension(".svg").string();
   if (!plot.empty())
     if (auto st = sensing::write_characterization_plot(*c, plot); !st) fail(o, st.error());
   if (o.json) {
     json d = json::array();
     for (const auto& x : c->distances)
-      d.push_back({{"true_mm", x.true_mm}, {"n", x.n}, {"invalid", x.invalid}, {"mean_cm", x.mean_cm},
-                   {"sd_cm", x.sd_cm}, {"residual_cm", x.residual_cm}});
-    print_json({{"unit", c->model.unit}, {"k", c->model.k}, {"b", c->model.b}, {"samples", c->samples},
-                {"invalid", c->invalid}, {"rms_residual_cm", c->rms_residual_cm}, {"distances", d},
+      d.push_back({{"true_mm", x.true_mm},
+                   {"n", x.n},
+                   {"invalid", x.invalid},
+                   {"mean_cm", x.mean_cm},
+                   {"sd_cm", x.sd_cm},
+                   {"residual_cm", x.residual_cm}});
+    print_json({{"unit", c->model.unit},
+                {"k", c->model.k},
+                {"b", c->model.b},
+                {"samples", c->samples},
+                {"invalid", c->invalid},
+                {"rms_residual_cm", c->rms_residual_cm},
+                {"distances", d},
                 {"model_file", o.out.empty() ? json(nullptr) : json(o.out)},
                 {"plot_file", plot.empty() ? json(nullptr) : json(plot)}},
                true);
     return;
   }
-  std::cout << fmt::format("d_M[cm] = {:.5f} * d[mm] {} {:.4f}   ({} readings, {} invalid, rms residual {:.2f} cm)\n",
-                           c->model.k, c->model.b < 0 ? '-' : '+', std::abs(c->model.b), c->samples, c->invalid,
-                           c->rms_residual_cm);
+  std::cout << fmt::format(
+      "d_M[cm] = {:.5f} * d[mm] {} {:.4f}   ({} readings, {} invalid, rms residual {:.2f} cm)\n",
+      c->model.k, c->model.b < 0 ? '-' : '+', std::abs(c->model.b), c->samples, c->invalid,
+      c->rms_residual_cm);
   std::cout << "  true mm      n  invalid   mean cm   sigma cm  residual cm\n";
   for (const auto& x : c->distances)
-    std::cout << fmt::format("  {:8.1f} {:6} {:8} {:9.2f} {:10.2f} {:12.2f}\n", x.true_mm, x.n, x.invalid, x.mean_cm,
-                             x.sd_cm, x.residual_cm);
+    std::cout << fmt::format("  {:8.1f} {:6} {:8} {:9.2f} {:10.2f} {:12.2f}\n", x.true_mm, x.n,
+                             x.invalid, x.mean_cm, x.sd_cm, x.residual_cm);
   if (!o.out.empty()) std::cout << "model written to " << o.out << "\n";
   if (!plot.empty()) std::cout << "plot written to " << plot << "\n";
 }
@@ -350,52 +410,68 @@ void do_characterize(const Options& o) {
 }  // namespace
 
 void register_lidar(CLI::App& root) {
-  auto* cmd = root.add_subcommand("lidar", "Garmin LIDAR-Lite v3: probe, read, configure, re-address, characterize");
+  auto* cmd = root.add_subcommand(
+      "lidar", "Garmin LIDAR-Lite v3: probe, read, configure, re-address, characterize");
   auto o = std::make_shared<Options>();
   cmd->require_subcommand(1);
   cmd->add_option("--bus", o->bus, "Linux i2c-dev node, e.g. /dev/i2c-1");
-  cmd->add_option("--mcp2221", o->mcp2221, "MCP2221A USB-I2C bridge through hidapi (optional serial)")
+  cmd->add_option("--mcp2221", o->mcp2221,
+                  "MCP2221A USB-I2C bridge through hidapi (optional serial)")
       ->expected(0, 1);
   cmd->add_flag("--sim", o->sim, "Register-level simulated LIDAR-Lite on a mock bus");
   cmd->add_option("--address", o->address, "7-bit address of the unit (default 0x62)");
-  cmd->add_option("--power-gpio", o->power_gpio, "POWER_EN line as CHIP:LINE (e.g. gpiochip0:17) for recovery");
+  cmd->add_option("--power-gpio", o->power_gpio,
+                  "POWER_EN line as CHIP:LINE (e.g. gpiochip0:17) for recovery");
   cmd->add_option("--preset", o->preset, "Configuration applied when reading (default balanced)");
   cmd->add_flag("--json", o->json, "JSON output (one object per line for read)");
   cmd->add_option("--sim-range", o->sim_range_mm, "Simulator: true range in mm (default 2000)");
   cmd->add_option("--sim-unit", o->sim_unit, "Simulator: thesis unit model S1 or S2 (default S1)");
-  cmd->add_option("--sim-fault", o->sim_fault, "Simulator: hang-after=N | nack-every=N | stuck-busy");
-  cmd->add_option("--sim-weak", o->sim_weak, "Simulator: probability of a weak-return (1 cm) reading");
+  cmd->add_option("--sim-fault", o->sim_fault,
+                  "Simulator: hang-after=N | nack-every=N | stuck-busy");
+  cmd->add_option("--sim-weak", o->sim_weak,
+                  "Simulator: probability of a weak-return (1 cm) reading");
 
-  auto* probe = cmd->add_subcommand("probe", "Check that a unit answers: status, serial number, versions");
+  auto* probe =
+      cmd->add_subcommand("probe", "Check that a unit answers: status, serial number, versions");
   probe->callback([o] { do_probe(*o, false); });
   auto* info = cmd->add_subcommand("info", "probe plus the configuration registers");
   info->callback([o] { do_probe(*o, true); });
 
   auto* read = cmd->add_subcommand("read", "Take readings (bias-corrected once every 100)");
-  read->add_option("--count", o->count, "Number of readings (default 10)")->check(CLI::Range(1LL, 100'000'000LL));
-  read->add_option("--rate", o->rate_hz, "Readings per second (default: as fast as the unit allows)")
+  read->add_option("--count", o->count, "Number of readings (default 10)")
+      ->check(CLI::Range(1LL, 100'000'000LL));
+  read->add_option("--rate", o->rate_hz,
+                   "Readings per second (default: as fast as the unit allows)")
       ->check(CLI::Range(0.001, 2000.0));
   read->add_flag("--no-bias-correction", o->no_bias_correction, "Never correct the receiver bias");
   read->add_option("--record", o->record, "Append true_mm,reading_cm,valid rows to this CSV");
   read->add_option("--truth-mm", o->truth_mm, "True distance for --record, mm");
   read->callback([o] { do_read(*o); });
 
-  auto* preset = cmd->add_subcommand("preset", "Apply a configuration preset of the operating manual");
-  preset->add_option("NAME", o->preset_name,
-                     "balanced | short-range-high-speed | default-range-higher-speed | maximum-range | "
-                     "high-sensitivity | low-sensitivity (or 0..5)")
+  auto* preset =
+      cmd->add_subcommand("preset", "Apply a configuration preset of the operating manual");
+  preset
+      ->add_option(
+          "NAME", o->preset_name,
+          "balanced | short-range-high-speed | default-range-higher-speed | maximum-range | "
+          "high-sensitivity | low-sensitivity (or 0..5)")
       ->required();
   preset->callback([o] { do_preset(*o); });
 
-  auto* setaddr = cmd->add_subcommand("set-address", "Move the unit to another (even) address, by serial number");
+  auto* setaddr = cmd->add_subcommand("set-address",
+                                      "Move the unit to another (even) address, by serial number");
   setaddr->add_option("ADDR", o->new_address, "New 7-bit address, e.g. 0x64")->required();
   setaddr->add_flag("--keep-default", o->keep_default, "Keep answering 0x62 as well");
   setaddr->callback([o] { do_set_address(*o); });
 
-  auto* ch = cmd->add_subcommand("characterize", "Fit k, b and the sigma table from a recording (thesis 3.4.2.1)");
-  ch->add_option("CSV", o->csv, "Recording with columns true_mm,reading_cm[,valid]")->required()->check(CLI::ExistingFile);
+  auto* ch = cmd->add_subcommand("characterize",
+                                 "Fit k, b and the sigma table from a recording (thesis 3.4.2.1)");
+  ch->add_option("CSV", o->csv, "Recording with columns true_mm,reading_cm[,valid]")
+      ->required()
+      ->check(CLI::ExistingFile);
   ch->add_option("--out", o->out, "Write the model as YAML (e.g. lidar-S1.yaml)");
-  ch->add_option("--plot", o->plot, "Write the figure (.svg or .png; default: next to --out as .svg)");
+  ch->add_option("--plot", o->plot,
+                 "Write the figure (.svg or .png; default: next to --out as .svg)");
   ch->add_option("--unit", o->unit, "Unit name stored in the model (e.g. S1)");
   ch->callback([o] { do_characterize(*o); });
 }

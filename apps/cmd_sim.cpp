@@ -39,10 +39,11 @@ struct SimOptions {
   int max_measurements = 0;
   int threads = 0;
   bool verbose = false;
-  std::string faults;           // --faults FILE: added to the scenario's `faults:`
-  bool no_scenario_faults = false;  // --no-scenario-faults: the file's list replaces them
+  std::string faults;                         // --faults FILE: added to the scenario's `faults:`
+  bool no_scenario_faults = false;            // --no-scenario-faults: the file's list replaces them
   std::string camera_latency = "calibrated";  // --camera-latency
-  bool ideal_deployment = false;    // --ideal-deployment: one clock, no network (sim::DeploymentSpec::ideal)
+  bool ideal_deployment =
+      false;  // --ideal-deployment: one clock, no network (sim::DeploymentSpec::ideal)
 };
 
 // Where scenario names are looked up: $SWARMLOC_SCENARIO_PATH, ./scenarios, the source tree,
@@ -82,7 +83,8 @@ sim::Scenario load_scenario(const SimOptions& o) {
     }
     scenario->faults.insert(scenario->faults.end(), extra->begin(), extra->end());
   }
-  if (!scenario->swarm && !scenario->faults.empty()) {  // swarm unit ids exist once the world is built
+  if (!scenario->swarm &&
+      !scenario->faults.empty()) {  // swarm unit ids exist once the world is built
     std::vector<std::string> ids;
     for (const auto& u : scenario->units) ids.push_back(u.id);
     if (auto s = sim::check_fault_units(scenario->faults, ids); !s) {
@@ -114,8 +116,9 @@ std::function<void(double, const std::string&)> progress_bar(std::mutex& progres
     std::lock_guard lock(progress_mutex);
     const int width = 30;
     const int fill = static_cast<int>(std::clamp(f, 0.0, 1.0) * width);
-    fmt::print(stderr, "\r  [{}{}] {:5.1f} %  {:<40}", std::string(static_cast<std::size_t>(fill), '#'),
-               std::string(static_cast<std::size_t>(width - fill), '.'), 100 * f, what.substr(0, 40));
+    fmt::print(
+        stderr, "\r  [{}{}] {:5.1f} %  {:<40}", std::string(static_cast<std::size_t>(fill), '#'),
+        std::string(static_cast<std::size_t>(width - fill), '.'), 100 * f, what.substr(0, 40));
     std::fflush(stderr);
   };
 }
@@ -123,33 +126,45 @@ std::function<void(double, const std::string&)> progress_bar(std::mutex& progres
 void print_faults(const nlohmann::json& faults) {
   fmt::print("faults:\n");
   for (const auto& f : faults) {
-    const std::string what = fmt::format("{} {} {}", f.value("unit", ""), f.value("device", ""), f.value("kind", ""));
+    const std::string what =
+        fmt::format("{} {} {}", f.value("unit", ""), f.value("device", ""), f.value("kind", ""));
     if (!f.value("injected", false)) {
-      fmt::print("  {:>7.2f} s  {:<28} not reached (the run ended first)\n", f.value("at_s", 0.0), what);
+      fmt::print("  {:>7.2f} s  {:<28} not reached (the run ended first)\n", f.value("at_s", 0.0),
+                 what);
     } else if (f["recovered_s"].is_null()) {
-      fmt::print("  {:>7.2f} s  {:<28} NOT RECOVERED by the end of the run\n", f.value("injected_s", 0.0), what);
+      fmt::print("  {:>7.2f} s  {:<28} NOT RECOVERED by the end of the run\n",
+                 f.value("injected_s", 0.0), what);
     } else {
-      fmt::print("  {:>7.2f} s  {:<28} recovered after {:.2f} s, {} images dropped, base: {} missing, {} duplicates ({})\n",
-                 f.value("injected_s", 0.0), what, f.value("recovery_s", 0.0), f.value("images_dropped", 0),
-                 f.value("base_missing", 0), f.value("base_duplicates", 0), f.value("mechanism", ""));
+      fmt::print(
+          "  {:>7.2f} s  {:<28} recovered after {:.2f} s, {} images dropped, base: {} missing, {} "
+          "duplicates ({})\n",
+          f.value("injected_s", 0.0), what, f.value("recovery_s", 0.0),
+          f.value("images_dropped", 0), f.value("base_missing", 0), f.value("base_duplicates", 0),
+          f.value("mechanism", ""));
     }
   }
 }
 
-void print_text(const SimOptions& o, const sim::Scenario& scenario, const harness::RunSummary& summary, double wall,
-                const sim::Report& report, const std::vector<std::filesystem::path>& files) {
+void print_text(const SimOptions& o, const sim::Scenario& scenario,
+                const harness::RunSummary& summary, double wall, const sim::Report& report,
+                const std::vector<std::filesystem::path>& files) {
   const auto j = nlohmann::json::parse(report.metrics_json(), nullptr, false);
-  fmt::print("scenario {}: {:.0f} s simulated in {:.1f} s wall, {} measurements through the stack ({} frames)\n",
-             scenario.name, summary.simulated_s, wall, summary.measurements, summary.frames);
+  fmt::print(
+      "scenario {}: {:.0f} s simulated in {:.1f} s wall, {} measurements through the stack ({} "
+      "frames)\n",
+      scenario.name, summary.simulated_s, wall, summary.measurements, summary.frames);
   if (j.is_object() && j.contains("metrics"))
     for (const auto& [k, v] : j["metrics"].items())
-      if (k != "measurements" && k != "frames" && k != "simulated_s" && k != "wall_s" && k != "faults")
+      if (k != "measurements" && k != "frames" && k != "simulated_s" && k != "wall_s" &&
+          k != "faults")
         fmt::print("  {:<28} {}\n", k, v.dump());
-  if (j.is_object() && j.contains("metrics") && j["metrics"].contains("faults")) print_faults(j["metrics"]["faults"]);
+  if (j.is_object() && j.contains("metrics") && j["metrics"].contains("faults"))
+    print_faults(j["metrics"]["faults"]);
   if (!o.out.empty()) {
     fmt::print("report: {}\n", (std::filesystem::absolute(o.out) / "report.json").string());
     for (const auto& f : files)
-      if (f.extension() == ".svg" || f.extension() == ".png" || f.extension() == ".txt") fmt::print("  plot/table: {}\n", f.string());
+      if (f.extension() == ".svg" || f.extension() == ".png" || f.extension() == ".txt")
+        fmt::print("  plot/table: {}\n", f.string());
   } else {
     fmt::print("(no --out DIR given: no report or plots written)\n");
   }
@@ -167,7 +182,8 @@ void run(const SimOptions& o) {
   sim::Report report(scenario.name);
   const auto wall0 = std::chrono::steady_clock::now();
   auto summary = harness::run_scenario(scenario, ro, report);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (tty) fmt::print(stderr, "\n");
   if (!summary) {
     print_error(o.json, kCmd, summary.error());
@@ -196,30 +212,49 @@ void run(const SimOptions& o) {
 
 void register_sim(CLI::App& root) {
   auto o = std::make_shared<SimOptions>();
-  auto* cmd = root.add_subcommand(kCmd, "Run a scenario on simulated hardware through the whole stack (the main job)");
-  cmd->add_option("--scenario", o->scenario, "Scenario name (scenarios/<name>.yaml) or file")->required();
+  auto* cmd = root.add_subcommand(
+      kCmd, "Run a scenario on simulated hardware through the whole stack (the main job)");
+  cmd->add_option("--scenario", o->scenario, "Scenario name (scenarios/<name>.yaml) or file")
+      ->required();
   cmd->add_option("--out", o->out, "Directory for report.json, CSVs and plots");
-  cmd->add_option("--seed", o->seed, "Random seed (default: the scenario's)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--seed", o->seed, "Random seed (default: the scenario's)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", o->json, "Print the report.json metrics on stdout");
   cmd->add_flag("--realtime", o->realtime, "Pace simulated time to the wall clock");
-  cmd->add_option("--plugin", o->plugin, "Estimator plugin of the base station (gaussian, joint, tracker, ...; default: the scenario's estimator, else gaussian)");
-  cmd->add_option("--params", o->params, "Estimator parameters as a JSON object (default: the scenario's, for its plugin)");
-  cmd->add_option("--subsample", o->subsample, "Keep every n-th grid position/trial (quick looks, tests)")->check(CLI::PositiveNumber);
-  cmd->add_option("--max-measurements", o->max_measurements, "Cap measurements per position/pair (quick looks, tests)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--threads", o->threads, "Worker threads for independent trials (default: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--plugin", o->plugin,
+                  "Estimator plugin of the base station (gaussian, joint, tracker, ...; default: "
+                  "the scenario's estimator, else gaussian)");
+  cmd->add_option(
+      "--params", o->params,
+      "Estimator parameters as a JSON object (default: the scenario's, for its plugin)");
+  cmd->add_option("--subsample", o->subsample,
+                  "Keep every n-th grid position/trial (quick looks, tests)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-measurements", o->max_measurements,
+                  "Cap measurements per position/pair (quick looks, tests)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", o->threads,
+                  "Worker threads for independent trials (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--faults", o->faults,
-                  "YAML file with a 'faults:' list, added to the scenario's (docs/simulator.md, docs/reliability.md)");
-  cmd->add_option("--camera-latency", o->camera_latency,
-                  "calibrated: each unit's camera.latency_ms is its camera's true stamp delay, as after "
-                  "`swarmloc camera latency`; uncalibrated: absent, the runtime believes uvcvideo's start-of-exposure "
-                  "flag (the frames are then read an exposure plus the camera latency late)")
+                  "YAML file with a 'faults:' list, added to the scenario's (docs/simulator.md, "
+                  "docs/reliability.md)");
+  cmd->add_option(
+         "--camera-latency", o->camera_latency,
+         "calibrated: each unit's camera.latency_ms is its camera's true stamp delay, as after "
+         "`swarmloc camera latency`; uncalibrated: absent, the runtime believes uvcvideo's "
+         "start-of-exposure "
+         "flag (the frames are then read an exposure plus the camera latency late)")
       ->check(CLI::IsMember({"calibrated", "uncalibrated"}))
       ->capture_default_str();
   cmd->add_flag("--ideal-deployment", o->ideal_deployment,
-                "One clock for every unit and the base, no network delay (the test rig; for comparison with the "
+                "One clock for every unit and the base, no network delay (the test rig; for "
+                "comparison with the "
                 "scenario's `deployment:`, which by default models separate machines)");
-  cmd->add_flag("--no-scenario-faults", o->no_scenario_faults, "Ignore the scenario's own 'faults:' (with --faults: replace them)");
-  cmd->add_flag("-v,--verbose", o->verbose, "Log every unit's and the base station's transitions on stderr");
+  cmd->add_flag("--no-scenario-faults", o->no_scenario_faults,
+                "Ignore the scenario's own 'faults:' (with --faults: replace them)");
+  cmd->add_flag("-v,--verbose", o->verbose,
+                "Log every unit's and the base station's transitions on stderr");
   cmd->callback([o] { run(*o); });
 }
 

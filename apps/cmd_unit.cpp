@@ -3,8 +3,8 @@
 // `sim.scenario`: its devices keep time on this process's monotonic clock, the world is seen
 // at the realtime clock (the one clock separate processes, machines and time namespaces share),
 // so several unit processes see one world and talk to a real base station through a real broker
-// (the MQTT integration tests run three of these, each in its own time namespace). With serial:, i2c: /
-// mcp2221: and v4l2: endpoints it runs the real XL430, LIDAR-Lite and camera
+// (the MQTT integration tests run three of these, each in its own time namespace). With serial:,
+// i2c: / mcp2221: and v4l2: endpoints it runs the real XL430, LIDAR-Lite and camera
 // (runtime::HardwareDevices, configs/unit-jetson.yaml).
 #include <fmt/format.h>
 
@@ -46,7 +46,8 @@ struct UnitOptions {
 hal::MappedClock shared_world_view(sim::World& world, const hal::ManualClock& unit) {
   const hal::TimePoint start = world.clock().now();
   return hal::MappedClock(unit, [start](hal::TimePoint local) {
-    return start + hal::RealtimeClock::instance().now().time_since_epoch() + (local - hal::SystemClock::instance().now());
+    return start + hal::RealtimeClock::instance().now().time_since_epoch() +
+           (local - hal::SystemClock::instance().now());
   });
 }
 
@@ -64,13 +65,18 @@ std::vector<std::filesystem::path> scenario_dirs() {
 transport::MqttConfig mqtt_config(const UnitOptions& o, const runtime::UnitConfig& cfg) {
   const std::string src = o.config;
   if (cfg.transport.kind != transport::TransportKind::mqtt)
-    fail(o, hal::make_error(hal::ErrorKind::invalid_argument,
-                            fmt::format("{}: transport.kind: a unit process needs mqtt (in_process is for `swarmloc sim`)", src)),
+    fail(o,
+         hal::make_error(
+             hal::ErrorKind::invalid_argument,
+             fmt::format(
+                 "{}: transport.kind: a unit process needs mqtt (in_process is for `swarmloc sim`)",
+                 src)),
          kExitUsage);
   transport::MqttConfig mc;
   mc.client_id = "unit-" + cfg.unit;
   mc.swarm = cfg.swarm;
-  if (auto s = cfg.transport.apply(cfg.source.parent_path(), src, mc); !s) fail(o, s.error(), kExitUsage);
+  if (auto s = cfg.transport.apply(cfg.source.parent_path(), src, mc); !s)
+    fail(o, s.error(), kExitUsage);
   return mc;
 }
 
@@ -96,33 +102,48 @@ nlohmann::json run_summary(const runtime::UnitConfig& cfg, const runtime::UnitRu
     time["rejected"] = c.rejected;
     time["base_restarts"] = c.base_restarts;
   }
-  nlohmann::json j{{"unit", cfg.unit},         {"epoch", rt.epoch()},          {"measurements", st.measurements},
-                   {"measurements_unsynced", st.measurements_unsynced}, {"lidar_unsynced", st.lidar_unsynced},
-                   {"lidar_not_scheduled", st.lidar_not_scheduled}, {"time_sync", time},
-                   {"frames", st.frames},        {"lidar_readings", st.lidar_readings},
-                   {"device_errors", st.device_errors}, {"recoveries", st.recoveries},
-                   {"frame_timeouts", st.frame_timeouts}, {"camera_reopens", st.camera_reopens},
-                   {"connected", ever_connected}, {"connects", ts.connects}, {"connect_failures", ts.connect_failures},
-                   {"flushed", flushed},         {"unacknowledged", ts.outbox_size},
+  nlohmann::json j{{"unit", cfg.unit},
+                   {"epoch", rt.epoch()},
+                   {"measurements", st.measurements},
+                   {"measurements_unsynced", st.measurements_unsynced},
+                   {"lidar_unsynced", st.lidar_unsynced},
+                   {"lidar_not_scheduled", st.lidar_not_scheduled},
+                   {"time_sync", time},
+                   {"frames", st.frames},
+                   {"lidar_readings", st.lidar_readings},
+                   {"device_errors", st.device_errors},
+                   {"recoveries", st.recoveries},
+                   {"frame_timeouts", st.frame_timeouts},
+                   {"camera_reopens", st.camera_reopens},
+                   {"connected", ever_connected},
+                   {"connects", ts.connects},
+                   {"connect_failures", ts.connect_failures},
+                   {"flushed", flushed},
+                   {"unacknowledged", ts.outbox_size},
                    {"outbox_dropped", ts.outbox_dropped},
-                   {"auth_failures", ts.auth_failures}, {"tls_failures", ts.tls_failures}};
+                   {"auth_failures", ts.auth_failures},
+                   {"tls_failures", ts.tls_failures}};
   if (!ts.last_connect_error.empty()) j["last_connect_error"] = ts.last_connect_error;
   const auto cs = devices.camera->stats();
-  j["camera"] = {{"frames", cs.frames},           {"dropped", cs.dropped},
-                 {"corrupt", cs.corrupt},         {"skipped_stale", cs.skipped_stale},
-                 {"stream_restarts", cs.stream_restarts}, {"timeout_reopens", cs.timeout_reopens}};
+  j["camera"] = {{"frames", cs.frames},
+                 {"dropped", cs.dropped},
+                 {"corrupt", cs.corrupt},
+                 {"skipped_stale", cs.skipped_stale},
+                 {"stream_restarts", cs.stream_restarts},
+                 {"timeout_reopens", cs.timeout_reopens}};
   return j;
 }
 
 // Transport, lifecycle and the step loop: the same for simulated and real devices. `advance`
 // moves a simulated world's clock to the wall clock after every sleep (nothing for hardware).
-void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::UnitDevices devices, hal::Clock& clock,
-              const std::function<void()>& advance) {
+void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::UnitDevices devices,
+              hal::Clock& clock, const std::function<void()>& advance) {
   const transport::MqttConfig mc = mqtt_config(o, cfg);
   const auto log = o.quiet ? runtime::null_sink() : runtime::stderr_sink();
   if (!mc.username.empty() && !mc.tls.enabled())
     log(runtime::LogLevel::warn, "mqtt",
-        "transport.username without transport.ca_file: the password crosses the network in clear text");
+        "transport.username without transport.ca_file: the password crosses the network in clear "
+        "text");
   auto mq = transport::MqttTransport::create(mc);
   if (!mq) fail(o, mq.error(), kExitNoDevice);
   auto* mqtt = mq->get();
@@ -134,10 +155,12 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   if (auto s = rt.activate(); !s) fail(o, s.error(), kExitFailure);
   const auto& stop_requested = stop_on_signals();
   auto& wall = hal::SystemClock::instance();
-  const auto end = o.duration_s > 0 ? wall.now() + std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(o.duration_s))
+  const auto end = o.duration_s > 0 ? wall.now() + std::chrono::duration_cast<hal::Duration>(
+                                                       std::chrono::duration<double>(o.duration_s))
                                     : hal::TimePoint::max();
   while (!stop_requested && wall.now() < end &&
-         (o.max_measurements <= 0 || rt.stats().measurements < static_cast<std::uint64_t>(o.max_measurements))) {
+         (o.max_measurements <= 0 ||
+          rt.stats().measurements < static_cast<std::uint64_t>(o.max_measurements))) {
     auto next = rt.step();
     if (!next) fail(o, next.error(), kExitFailure);
     const auto wake = std::min({*next, end, wall.now() + std::chrono::milliseconds(50)});
@@ -162,14 +185,16 @@ void run_unit(const UnitOptions& o, const runtime::UnitConfig& cfg, runtime::Uni
   // opened), connected but messages left unacknowledged exits 1.
   std::optional<hal::Error> undelivered = watch.never_connected(*mqtt);
   if (!undelivered && !flushed)
-    undelivered = hal::make_error(hal::ErrorKind::timeout,
-                                  fmt::format("mqtt: {} message(s) not acknowledged by broker {} within 10 s after the run",
-                                              ts.outbox_size, watch.broker()));
+    undelivered = hal::make_error(
+        hal::ErrorKind::timeout,
+        fmt::format("mqtt: {} message(s) not acknowledged by broker {} within 10 s after the run",
+                    ts.outbox_size, watch.broker()));
   if (!o.json)
-    fmt::print("unit {}: {} measurements published ({} frames), {}; {}\n", cfg.unit, st.measurements, st.frames,
+    fmt::print("unit {}: {} measurements published ({} frames), {}; {}\n", cfg.unit,
+               st.measurements, st.frames,
                !ever_connected ? "never connected to the broker"
                : flushed       ? "outbox flushed"
-                               : fmt::format("outbox NOT flushed ({} unacknowledged)", ts.outbox_size),
+                         : fmt::format("outbox NOT flushed ({} unacknowledged)", ts.outbox_size),
                source ? source->describe(clock.now()) : "no time source");
   if (undelivered) {
     print_error(o.json, kCmd, hal::to_string(undelivered->kind), undelivered->describe(), j);
@@ -193,15 +218,20 @@ void run_hardware(const UnitOptions& o, const runtime::UnitConfig& cfg) {
 void run_simulated(const UnitOptions& o, runtime::UnitConfig cfg) {
   const std::string src = o.config;
   auto bad = [&](const std::string& key, const std::string& why) {
-    return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("{}: {}: {}", src, key, why));
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           fmt::format("{}: {}: {}", src, key, why));
   };
-  if (cfg.sim_scenario.empty()) fail(o, bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate"), kExitUsage);
+  if (cfg.sim_scenario.empty())
+    fail(o, bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate"),
+         kExitUsage);
   auto sc = sim::find_scenario(cfg.sim_scenario, scenario_dirs());
   if (!sc) fail(o, bad("sim.scenario", sc.error().message), kExitUsage);
   auto world = sc->build_world(0);
   if (!world) fail(o, world.error(), kExitFailure);
   const sim::UnitSpec* spec = world->unit(cfg.unit);
-  if (!spec) fail(o, bad("unit", fmt::format("'{}' is not a unit of scenario {}", cfg.unit, sc->name)), kExitUsage);
+  if (!spec)
+    fail(o, bad("unit", fmt::format("'{}' is not a unit of scenario {}", cfg.unit, sc->name)),
+         kExitUsage);
   // Colours not given in the config are the world's landmark looks (what an operator would write).
   harness::UnitPlan plan{cfg.unit, {}, cfg.readings_per_target, cfg.require_schedule};
   for (const auto& t : cfg.targets) plan.targets.push_back(t.id);
@@ -237,10 +267,13 @@ void run(const UnitOptions& o) {
 
 void register_unit(CLI::App& root) {
   auto o = std::make_shared<UnitOptions>();
-  auto* cmd = root.add_subcommand(kCmd, "Run one sensor unit's runtime (devices chosen by the config's endpoints)");
+  auto* cmd = root.add_subcommand(
+      kCmd, "Run one sensor unit's runtime (devices chosen by the config's endpoints)");
   cmd->add_option("--config", o->config, "unit.yaml")->required();
-  cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (default: until SIGINT/SIGTERM)");
-  cmd->add_option("--max-measurements", o->max_measurements, "Stop after publishing this many measurements");
+  cmd->add_option("--duration", o->duration_s,
+                  "Stop after this many seconds (default: until SIGINT/SIGTERM)");
+  cmd->add_option("--max-measurements", o->max_measurements,
+                  "Stop after publishing this many measurements");
   cmd->add_flag("--json", o->json, "Print the final statistics as JSON");
   cmd->add_flag("-q,--quiet", o->quiet, "No lifecycle log on stderr");
   cmd->callback([o] { run(*o); });

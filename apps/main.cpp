@@ -9,10 +9,9 @@ void register_all_commands(CLI::App& root);
 }
 
 int main(int argc, char** argv) {
-  CLI::App root{
-      "swarmloc " SWARMLOC_VERSION
-      " - collaborative localization for swarm sensor units\n"
-      "(camera + LIDAR-Lite v3 on a Dynamixel XL430 head; see README.md)"};
+  CLI::App root{"swarmloc " SWARMLOC_VERSION
+                " - collaborative localization for swarm sensor units\n"
+                "(camera + LIDAR-Lite v3 on a Dynamixel XL430 head; see README.md)"};
   root.set_version_flag("--version", SWARMLOC_VERSION);
   root.require_subcommand(1);
   root.fallthrough();

@@ -13,7 +13,9 @@ namespace swarmloc::app {
 inline std::atomic<bool> g_stop_requested{false};
 static_assert(std::atomic<bool>::is_always_lock_free);
 
-extern "C" inline void request_stop(int) { g_stop_requested = true; }
+extern "C" inline void request_stop(int) {
+  g_stop_requested = true;
+}
 
 // Clears the flag and routes SIGINT and SIGTERM to it; returns the flag to poll.
 inline std::atomic<bool>& stop_on_signals() {

@@ -48,7 +48,11 @@ void BM_ParticleDetector(benchmark::State& state) {
   state.counters["detected"] = d.detected ? 1 : 0;
   state.counters["support"] = d.support;
 }
-BENCHMARK(BM_ParticleDetector)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->Repetitions(5)
+BENCHMARK(BM_ParticleDetector)
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 
 void BM_OpenCvBaseline(benchmark::State& state) {
@@ -62,7 +66,10 @@ void BM_OpenCvBaseline(benchmark::State& state) {
   }
   state.counters["detected"] = d.detected ? 1 : 0;
 }
-BENCHMARK(BM_OpenCvBaseline)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_OpenCvBaseline)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 }  // namespace
 

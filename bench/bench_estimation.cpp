@@ -2,13 +2,14 @@
 // ≤ 10 ms on one core), the same through the plugin ABI, and the JSON contract both ways.
 // `bench_estimation --write-problem FILE` writes that problem as `swarmloc estimate` input,
 // for the end-to-end CLI timing (goal ≤ 100 ms including JSON):
-//   bench_estimation --write-problem /tmp/p.json && time swarmloc estimate --input /tmp/p.json --stats > /dev/null
+//   bench_estimation --write-problem /tmp/p.json && time swarmloc estimate --input /tmp/p.json
+//   --stats > /dev/null
 #include <benchmark/benchmark.h>
 
-#include <numbers>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <numbers>
 #include <random>
 
 #include "swarmloc/estimation/calibration.hpp"
@@ -42,9 +43,9 @@ estimation::Problem grid_problem() {
     for (auto [f, t] : {std::pair{a, b}, std::pair{b, a}}) {
       auto z = geometry::world_to_polar(truth[static_cast<std::size_t>(f)],
                                         truth[static_cast<std::size_t>(t)].position());
-      p.measurements.push_back({static_cast<std::uint32_t>(f), static_cast<std::uint32_t>(t),
-                                z.rho_mm + 25.0 * n01(rng),
-                                geometry::wrap_angle(z.theta_rad + 0.002 * n01(rng)), 25.0, 0.002, 0.0});
+      p.measurements.push_back(
+          {static_cast<std::uint32_t>(f), static_cast<std::uint32_t>(t), z.rho_mm + 25.0 * n01(rng),
+           geometry::wrap_angle(z.theta_rad + 0.002 * n01(rng)), 25.0, 0.002, 0.0});
     }
   };
   for (int r = 0; r < kRows; ++r)
@@ -122,7 +123,8 @@ void BM_CalibrateSensorPose_20Points(benchmark::State& state) {
       const auto z = geometry::world_to_polar(truth, x);
       pts.push_back({x, {z.rho_mm + 3.0, z.theta_rad - 0.001, 25.0, 0.002}});
     }
-  for (auto _ : state) benchmark::DoNotOptimize(estimation::calibrate_sensor_pose(pts, {-100, -100, 0}));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(estimation::calibrate_sensor_pose(pts, {-100, -100, 0}));
 }
 BENCHMARK(BM_CalibrateSensorPose_20Points)->Unit(benchmark::kMicrosecond);
 

@@ -19,7 +19,7 @@ using namespace swarmloc;
 namespace {
 
 plugin_host::Estimator open_or_skip(benchmark::State& state, std::string_view name,
-                                  std::string_view params, bool& ok) {
+                                    std::string_view params, bool& ok) {
   auto e = plugin_host::Estimator::open(name, params);
   ok = e.ok();
   if (!ok) {
@@ -95,17 +95,23 @@ BENCHMARK_CAPTURE(BM_JointSolve, grid1000_cauchy, R"({"loss": "cauchy"})")
     ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_CAPTURE(BM_Accuracy, fig31_joint, fig31(), "joint", "{}", 0.0)
-    ->Iterations(1)->Unit(benchmark::kMillisecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Accuracy, fig31_gaussian, fig31(), "gaussian", "{}", 0.0)
-    ->Iterations(1)->Unit(benchmark::kMillisecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Accuracy, random50_joint, random50(), "joint", "{}", 0.0)
-    ->Iterations(1)->Unit(benchmark::kMillisecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Accuracy, random50_joint_cauchy_5pct_outliers, random50(), "joint",
                   R"({"loss": "cauchy"})", 0.05)
-    ->Iterations(1)->Unit(benchmark::kMillisecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Accuracy, random50_gaussian, random50(), "gaussian", "{}", 0.0)
-    ->Iterations(1)->Unit(benchmark::kMillisecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Accuracy, random50_gaussian_5pct_outliers, random50(), "gaussian", "{}", 0.05)
-    ->Iterations(1)->Unit(benchmark::kMillisecond);
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

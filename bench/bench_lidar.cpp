@@ -19,8 +19,8 @@ using namespace swarmloc;
 
 namespace {
 
-void run(benchmark::State& state, hal::Clock& clock, hal::I2cBus& bus, lidar::sim::LidarLiteV3Sim& sim,
-         lidar::Preset preset) {
+void run(benchmark::State& state, hal::Clock& clock, hal::I2cBus& bus,
+         lidar::sim::LidarLiteV3Sim& sim, lidar::Preset preset) {
   const auto s1 = sensing::thesis_characterization("S1").value();
   sim.set_unit_model({s1.lidar.k, s1.lidar.b, s1.lidar.sigma_cm});
   sim.set_true_range_mm(3000);

@@ -45,8 +45,8 @@ void BM_PtyRoundTrip(benchmark::State& state) {
   std::vector<std::uint8_t> request(static_cast<std::size_t>(state.range(0)), 0x5A);
   std::vector<std::uint8_t> in(request.size());
   for (auto _ : state) {
-    if (!pty.client->write(request) || !read_exactly(*pty.master, in) ||
-        !pty.master->write(in) || !read_exactly(*pty.client, in)) {
+    if (!pty.client->write(request) || !read_exactly(*pty.master, in) || !pty.master->write(in) ||
+        !read_exactly(*pty.client, in)) {
       state.SkipWithError("pty round trip failed");
       break;
     }

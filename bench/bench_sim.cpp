@@ -15,7 +15,8 @@ using namespace swarmloc;
 namespace {
 
 sim::World fig31_world() {
-  auto s = sim::find_scenario("fig-3.1", {std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios"});
+  auto s =
+      sim::find_scenario("fig-3.1", {std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios"});
   return std::move(s->build_world()).value();
 }
 
@@ -85,7 +86,8 @@ void BM_InProcessPublishPoll(benchmark::State& state) {
   auto base = bus->connect("base");
   auto unit = bus->connect("S1");
   std::size_t n = 0;
-  (void)base->subscribe(transport::MessageKind::measurement, "", [&](const transport::Message&) { ++n; });
+  (void)base->subscribe(transport::MessageKind::measurement, "",
+                        [&](const transport::Message&) { ++n; });
   auto m = sample();
   for (auto _ : state) {
     ++m.header.seq;

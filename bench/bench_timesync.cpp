@@ -1,7 +1,7 @@
 // Swarm time: how close ClockSync gets to the base's clock, and what one sample costs.
 // Accuracy figures come out as counters (error_median_ms, error_p95_ms, error_max_ms): each
-// iteration runs a 30-minute link trial (exchanges at the client's pace, 100 ppm drift, the error read
-// just before each exchange) with a new seed, and the counters pool every iteration's errors.
+// iteration runs a 30-minute link trial (exchanges at the client's pace, 100 ppm drift, the error
+// read just before each exchange) with a new seed, and the counters pool every iteration's errors.
 //   Arg 0: leg jitter in ms (each leg 5 ms + U[0, jitter)): 10 gives 20 ms +- 10 ms round trips
 //   Arg 1: 1 = all jitter on the unit->base leg (asymmetric queueing)
 //   Arg 2: outlier percent (one leg held 200 ms more)

@@ -13,7 +13,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     SWARMLOC_FUZZ_CHECK(!c.error().message.empty());
     return 0;
   }
-  SWARMLOC_FUZZ_CHECK(std::isfinite(c->initial.x_mm) && std::isfinite(c->initial.y_mm) && std::isfinite(c->initial.phi_rad));
+  SWARMLOC_FUZZ_CHECK(std::isfinite(c->initial.x_mm) && std::isfinite(c->initial.y_mm) &&
+                      std::isfinite(c->initial.phi_rad));
   for (const auto& pt : c->points) {
     SWARMLOC_FUZZ_CHECK(pt.landmark_mm.allFinite());
     SWARMLOC_FUZZ_CHECK(std::isfinite(pt.z.rho_mm) && std::isfinite(pt.z.theta_rad));

@@ -21,7 +21,8 @@ class FuzzStream final : public hal::ByteStream {
 
  protected:
   hal::Status do_write(std::span<const std::uint8_t>) override { return {}; }
-  hal::Result<std::size_t> do_read_some(std::span<std::uint8_t> buffer, hal::TimePoint deadline) override {
+  hal::Result<std::size_t> do_read_some(std::span<std::uint8_t> buffer,
+                                        hal::TimePoint deadline) override {
     if (in_.empty() || buffer.empty()) {
       clock_.advance_to(deadline);
       return hal::make_error(hal::ErrorKind::timeout, "fuzz-stream: input used up");
@@ -49,8 +50,8 @@ void check_reply(const hal::Result<dxl::Reply>& r, std::uint8_t id, std::size_t 
   SWARMLOC_FUZZ_CHECK(r->data.size() == length);
 }
 
-void check_group(const hal::Result<std::vector<dxl::IdResult>>& r, std::span<const std::uint8_t> ids,
-                 std::span<const std::size_t> lengths) {
+void check_group(const hal::Result<std::vector<dxl::IdResult>>& r,
+                 std::span<const std::uint8_t> ids, std::span<const std::size_t> lengths) {
   if (!r) return;
   SWARMLOC_FUZZ_CHECK(r->size() == ids.size());
   for (std::size_t i = 0; i < ids.size(); ++i) {
@@ -82,7 +83,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (p) SWARMLOC_FUZZ_CHECK(p->id == id);
         break;
       }
-      case 1: check_reply(bus.read(id, 132, length), id, length); break;
+      case 1:
+        check_reply(bus.read(id, 132, length), id, length);
+        break;
       case 2: {
         const std::size_t lengths[] = {length, length, length};
         check_group(bus.sync_read(132, length, ids), ids, lengths);
@@ -104,8 +107,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         check_reply(bus.write(id, 116, value), id, 0);
         break;
       }
-      case 6: (void)bus.scan(3); break;
-      default: check_reply(bus.read(dxl::kBroadcastId, 132, length), dxl::kBroadcastId, length); break;
+      case 6:
+        (void)bus.scan(3);
+        break;
+      default:
+        check_reply(bus.read(dxl::kBroadcastId, 132, length), dxl::kBroadcastId, length);
+        break;
     }
   }
   return 0;

@@ -35,7 +35,8 @@ void check_frame(const dxl::FrameView& f, std::size_t max_length) {
   SWARMLOC_FUZZ_CHECK(len <= max_length && f.raw.size() == dxl::kHeaderSize + len);
   SWARMLOC_FUZZ_CHECK(f.instruction == f.raw[7]);
   SWARMLOC_FUZZ_CHECK(f.body.data() == f.raw.data() + 8 && f.body.size() == len - 3);
-  const std::uint16_t crc = static_cast<std::uint16_t>(f.raw[f.raw.size() - 2] | (f.raw[f.raw.size() - 1] << 8));
+  const std::uint16_t crc =
+      static_cast<std::uint16_t>(f.raw[f.raw.size() - 2] | (f.raw[f.raw.size() - 1] << 8));
   SWARMLOC_FUZZ_CHECK(dxl::crc16(f.raw.first(f.raw.size() - 2)) == crc);
 }
 
@@ -54,7 +55,8 @@ void check_status_round_trip(const dxl::FrameView& f) {
   SWARMLOC_FUZZ_CHECK(g->raw.size() == again.size());
   auto back = dxl::decode_status(*g);
   SWARMLOC_FUZZ_CHECK(back.ok());
-  SWARMLOC_FUZZ_CHECK(back->id == status->id && back->error == status->error && back->params == status->params);
+  SWARMLOC_FUZZ_CHECK(back->id == status->id && back->error == status->error &&
+                      back->params == status->params);
   SWARMLOC_FUZZ_CHECK(!p.next().has_value());
 }
 
@@ -78,7 +80,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     while (auto f = chunked.next()) {
       check_frame(*f, max_length);
       // The frame's bytes are a slice of the input.
-      SWARMLOC_FUZZ_CHECK(std::search(stream, stream + stream_size, f->raw.begin(), f->raw.end()) != stream + stream_size);
+      SWARMLOC_FUZZ_CHECK(std::search(stream, stream + stream_size, f->raw.begin(), f->raw.end()) !=
+                          stream + stream_size);
       check_status_round_trip(*f);
       seen_chunked.push_back({f->id, f->instruction, {f->raw.begin(), f->raw.end()}});
     }
@@ -88,7 +91,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::vector<Seen> seen_bytewise;
   for (std::size_t off = 0; off < stream_size; ++off) {
     bytewise.feed({stream + off, 1});
-    while (auto f = bytewise.next()) seen_bytewise.push_back({f->id, f->instruction, {f->raw.begin(), f->raw.end()}});
+    while (auto f = bytewise.next())
+      seen_bytewise.push_back({f->id, f->instruction, {f->raw.begin(), f->raw.end()}});
   }
   SWARMLOC_FUZZ_CHECK(seen_chunked == seen_bytewise);
   SWARMLOC_FUZZ_CHECK(chunked.stats().frames == seen_chunked.size());
@@ -96,14 +100,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // Every input byte is accounted for: in a frame, skipped as garbage, or still buffered.
   std::size_t in_frames = 0;
   for (const auto& s : seen_chunked) in_frames += s.raw.size();
-  SWARMLOC_FUZZ_CHECK(in_frames + chunked.stats().garbage_bytes + chunked.buffered() == stream_size);
+  SWARMLOC_FUZZ_CHECK(in_frames + chunked.stats().garbage_bytes + chunked.buffered() ==
+                      stream_size);
 
   // Stuffing round trip on the raw stream: unstuff(stuff(x)) == x, and the stuffed form never
   // holds FF FF FD followed by anything but FD.
   std::vector<std::uint8_t> stuffed;
   dxl::append_stuffed(stuffed, {stream, stream_size});
-  SWARMLOC_FUZZ_CHECK(dxl::unstuff(stuffed) == std::vector<std::uint8_t>(stream, stream + stream_size));
+  SWARMLOC_FUZZ_CHECK(dxl::unstuff(stuffed) ==
+                      std::vector<std::uint8_t>(stream, stream + stream_size));
   for (std::size_t i = 0; i + 3 < stuffed.size(); ++i)
-    if (stuffed[i] == 0xFF && stuffed[i + 1] == 0xFF && stuffed[i + 2] == 0xFD) SWARMLOC_FUZZ_CHECK(stuffed[i + 3] == 0xFD);
+    if (stuffed[i] == 0xFF && stuffed[i + 1] == 0xFF && stuffed[i + 2] == 0xFD)
+      SWARMLOC_FUZZ_CHECK(stuffed[i + 3] == 0xFD);
   return 0;
 }

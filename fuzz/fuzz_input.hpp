@@ -13,12 +13,12 @@
 namespace swarmloc::fuzz {
 
 // Aborts with a message when an invariant does not hold (assert() vanishes under NDEBUG).
-#define SWARMLOC_FUZZ_CHECK(cond)                                                              \
-  do {                                                                                         \
-    if (!(cond)) {                                                                             \
+#define SWARMLOC_FUZZ_CHECK(cond)                                                             \
+  do {                                                                                        \
+    if (!(cond)) {                                                                            \
       std::fprintf(stderr, "fuzz invariant failed: %s (%s:%d)\n", #cond, __FILE__, __LINE__); \
-      std::abort();                                                                            \
-    }                                                                                          \
+      std::abort();                                                                           \
+    }                                                                                         \
   } while (false)
 
 class Input {

@@ -74,12 +74,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     switch ((op >> 1) % 4) {
       case 0: {
         auto s = bus.transfer(0x62, write, read, std::chrono::milliseconds{20}, framing);
-        if (!s) SWARMLOC_FUZZ_CHECK(std::all_of(read.begin(), read.end(), [](std::uint8_t b) { return b == 0; }));
+        if (!s)
+          SWARMLOC_FUZZ_CHECK(
+              std::all_of(read.begin(), read.end(), [](std::uint8_t b) { return b == 0; }));
         break;
       }
-      case 1: (void)bus.status(); break;
-      case 2: (void)bus.cancel(); break;
-      default: (void)bus.set_speed_hz(100'000 + 1000U * (op % 200)); break;
+      case 1:
+        (void)bus.status();
+        break;
+      case 2:
+        (void)bus.cancel();
+        break;
+      default:
+        (void)bus.set_speed_hz(100'000 + 1000U * (op % 200));
+        break;
     }
   }
   return 0;

@@ -30,7 +30,8 @@ std::optional<std::uint16_t> read_hex16(const fs::path& file) {
   const std::string s = read_line(file);
   unsigned v = 0;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v, 16);
-  if (s.empty() || ec != std::errc{} || end != s.data() + s.size() || v > 0xFFFF) return std::nullopt;
+  if (s.empty() || ec != std::errc{} || end != s.data() + s.size() || v > 0xFFFF)
+    return std::nullopt;
   return static_cast<std::uint16_t>(v);
 }
 
@@ -62,7 +63,8 @@ std::optional<UsbIds> usb_ids_above(const fs::path& device_link) {
   std::error_code ec;
   fs::path dir = fs::canonical(device_link, ec);
   if (ec) return std::nullopt;
-  for (int up = 0; up < 5 && !dir.empty() && dir != dir.root_path(); ++up, dir = dir.parent_path()) {
+  for (int up = 0; up < 5 && !dir.empty() && dir != dir.root_path();
+       ++up, dir = dir.parent_path()) {
     if (fs::exists(dir / "idVendor", ec)) {
       auto vid = read_hex16(dir / "idVendor");
       auto pid = read_hex16(dir / "idProduct");
@@ -86,7 +88,8 @@ std::string path_in(const ScanRoots& roots, const std::string& name) {
 std::vector<I2cAdapterEntry> scan_i2c_adapters(const ScanRoots& roots) {
   std::vector<I2cAdapterEntry> out;
   for (const auto& name : dev_nodes(roots, std::regex{"i2c-[0-9]+"}))
-    out.push_back({path_in(roots, name), read_line(fs::path(roots.sysfs) / "class/i2c-dev" / name / "name")});
+    out.push_back(
+        {path_in(roots, name), read_line(fs::path(roots.sysfs) / "class/i2c-dev" / name / "name")});
   return out;
 }
 
@@ -114,7 +117,8 @@ std::vector<VideoNodeEntry> scan_video_nodes(const ScanRoots& roots) {
     e.name = read_line(sys / "name");
     const std::string index = read_line(sys / "index");
     int v = 0;
-    if (!index.empty() && std::from_chars(index.data(), index.data() + index.size(), v).ec == std::errc{})
+    if (!index.empty() &&
+        std::from_chars(index.data(), index.data() + index.size(), v).ec == std::errc{})
       e.index = v;
     e.usb = usb_ids_above(sys / "device");
     e.role = role_of(e.usb);
@@ -139,8 +143,8 @@ std::vector<SerialPortEntry> scan_serial_ports(const ScanRoots& roots) {
       if (*latency >= kFtdiDefaultLatencyMs)
         e.warning = "FTDI latency timer is " + std::to_string(*latency) +
                     " ms: every reply waits that long in the adapter; install the swarmloc udev "
-                    "rules or write 1 to " + roots.sysfs + "/bus/usb-serial/devices/" + name +
-                    "/latency_timer";
+                    "rules or write 1 to " +
+                    roots.sysfs + "/bus/usb-serial/devices/" + name + "/latency_timer";
     }
     out.push_back(std::move(e));
   }

@@ -17,7 +17,10 @@ class GpiodKernelLine final : public GpiodLineKernel {
  public:
   GpiodKernelLine(gpiod_chip* chip, gpiod_line* line, std::string consumer, bool active_low,
                   std::string name)
-      : chip_(chip), line_(line), consumer_(std::move(consumer)), active_low_(active_low),
+      : chip_(chip),
+        line_(line),
+        consumer_(std::move(consumer)),
+        active_low_(active_low),
         name_(std::move(name)) {}
   GpiodKernelLine(const GpiodKernelLine&) = delete;
   GpiodKernelLine& operator=(const GpiodKernelLine&) = delete;
@@ -27,7 +30,8 @@ class GpiodKernelLine final : public GpiodLineKernel {
   }
 
   Status request_as_is() override {
-    const gpiod_line_request_config config{consumer_.c_str(), GPIOD_LINE_REQUEST_DIRECTION_AS_IS, flags()};
+    const gpiod_line_request_config config{consumer_.c_str(), GPIOD_LINE_REQUEST_DIRECTION_AS_IS,
+                                           flags()};
     if (gpiod_line_request(line_, &config, 0) != 0) return request_error("as it is", errno);
     return {};
   }
@@ -41,7 +45,9 @@ class GpiodKernelLine final : public GpiodLineKernel {
       return errno_error("cannot set " + name_, errno);
     return {};
   }
-  Status set_input() override { return set_config(GPIOD_LINE_REQUEST_DIRECTION_INPUT, 0, "an input"); }
+  Status set_input() override {
+    return set_config(GPIOD_LINE_REQUEST_DIRECTION_INPUT, 0, "an input");
+  }
   Status set_output(bool active) override {
     return set_config(GPIOD_LINE_REQUEST_DIRECTION_OUTPUT, active ? 1 : 0, "an output");
   }
@@ -186,7 +192,8 @@ Result<std::string> find_gpio_chip(const std::string& chip, const GpioChipDirect
     } else {
       if (first_errno == 0) first_errno = l.error().sys_errno;
       const int err = l.error().sys_errno;
-      unreadable += (unreadable.empty() ? "" : "; ") + p + ": " + (err != 0 ? std::strerror(err) : l.error().message);
+      unreadable += (unreadable.empty() ? "" : "; ") + p + ": " +
+                    (err != 0 ? std::strerror(err) : l.error().message);
     }
   }
   std::string msg = "no GPIO chip '" + chip + "'";
@@ -213,17 +220,18 @@ Result<std::unique_ptr<GpioLine>> open_gpio_line(const std::string& chip, unsign
     if (err == ENOENT || err == ENODEV || err == ENOTTY)
       return Error{ErrorKind::not_found, err, "no GPIO chip '" + chip + "'"};
     if (err == EACCES)
-      return Error{ErrorKind::io, err,
-                   "cannot open GPIO chip '" + chip + "' (is the user in group gpio? see docs/udev.md)"};
+      return Error{
+          ErrorKind::io, err,
+          "cannot open GPIO chip '" + chip + "' (is the user in group gpio? see docs/udev.md)"};
     return errno_error("cannot open GPIO chip '" + chip + "'", err);
   }
   const unsigned lines = gpiod_chip_num_lines(c);
   const std::string chip_name = gpiod_chip_name(c);
   if (offset >= lines) {
     gpiod_chip_close(c);
-    return make_error(ErrorKind::invalid_argument,
-                      "GPIO line " + std::to_string(offset) + " is beyond " + chip_name + "'s " +
-                          std::to_string(lines) + " lines");
+    return make_error(ErrorKind::invalid_argument, "GPIO line " + std::to_string(offset) +
+                                                       " is beyond " + chip_name + "'s " +
+                                                       std::to_string(lines) + " lines");
   }
   gpiod_line* l = gpiod_chip_get_line(c, offset);
   if (l == nullptr) {

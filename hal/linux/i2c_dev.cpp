@@ -78,9 +78,9 @@ class I2cDevBus final : public I2cBus {
                   std::span<std::uint8_t> read, Duration timeout, I2cFraming framing) override {
     // 0x00-0x02 and 0x78-0x7f are reserved (general call, CBUS, HS-mode, 10-bit prefix).
     if (addr7 < 0x03 || addr7 > 0x77)
-      return make_error(ErrorKind::invalid_argument,
-                        "I2C address " + hex_byte(addr7) + " on " + kernel_->path() +
-                            " is outside 0x03..0x77");
+      return make_error(
+          ErrorKind::invalid_argument,
+          "I2C address " + hex_byte(addr7) + " on " + kernel_->path() + " is outside 0x03..0x77");
     if (write.size() > kI2cDevMaxMessageBytes || read.size() > kI2cDevMaxMessageBytes)
       return make_error(ErrorKind::invalid_argument,
                         "I2C message to " + hex_byte(addr7) + " longer than " +
@@ -126,9 +126,10 @@ class I2cDevBus final : public I2cBus {
   }
 
   static std::string what(std::uint8_t addr7, std::size_t w, std::size_t r, I2cFraming framing) {
-    std::string s = "transfer to " + hex_byte(addr7) + " (write " + std::to_string(w) +
-                    ", read " + std::to_string(r);
-    if (w > 0 && r > 0) s += framing == I2cFraming::stop_between ? ", stop between" : ", repeated start";
+    std::string s = "transfer to " + hex_byte(addr7) + " (write " + std::to_string(w) + ", read " +
+                    std::to_string(r);
+    if (w > 0 && r > 0)
+      s += framing == I2cFraming::stop_between ? ", stop between" : ", repeated start";
     return s + ")";
   }
 
@@ -143,8 +144,9 @@ Result<std::unique_ptr<I2cBus>> make_i2c_dev_bus(std::unique_ptr<I2cDevKernel> k
   if (!kernel) return make_error(ErrorKind::invalid_argument, "no i2c-dev kernel interface");
   SWARMLOC_TRY_ASSIGN(auto funcs, kernel->functionality());
   if ((funcs & kI2cFuncI2c) == 0)
-    return make_error(ErrorKind::unsupported,
-                      kernel->path() + " is an SMBus-only adapter: no plain I2C (I2C_RDWR) transfers");
+    return make_error(
+        ErrorKind::unsupported,
+        kernel->path() + " is an SMBus-only adapter: no plain I2C (I2C_RDWR) transfers");
   return std::unique_ptr<I2cBus>(std::make_unique<I2cDevBus>(std::move(kernel), funcs));
 }
 

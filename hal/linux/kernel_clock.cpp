@@ -17,7 +17,7 @@ Result<KernelClockStatus> read_kernel_clock_status() {
   s.synchronized = state != TIME_ERROR && (tx.status & STA_UNSYNC) == 0;
   s.max_error_s = static_cast<double>(tx.maxerror) * 1e-6;  // microseconds
   s.est_error_s = static_cast<double>(tx.esterror) * 1e-6;
-  s.freq_ppm = static_cast<double>(tx.freq) / 65536.0;      // ppm with a 16-bit fraction
+  s.freq_ppm = static_cast<double>(tx.freq) / 65536.0;  // ppm with a 16-bit fraction
   return s;
 }
 

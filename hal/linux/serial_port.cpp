@@ -127,7 +127,8 @@ class FdStream final : public ByteStream {
         return errno_error("poll on " + description_, errno);
       }
       if (r == 0)
-        return make_error(ErrorKind::timeout, "no bytes from " + description_ + " before the deadline");
+        return make_error(ErrorKind::timeout,
+                          "no bytes from " + description_ + " before the deadline");
       if ((p.revents & POLLNVAL) != 0)
         return make_error(ErrorKind::io, description_ + " is not open (POLLNVAL)");
       // POLLHUP may arrive together with the last bytes: read first, report the hang-up
@@ -147,7 +148,8 @@ class FdStream final : public ByteStream {
   Result<std::size_t> do_flush_input() override {
     int queued = 0;
     if (::ioctl(fd_.get(), FIONREAD, &queued) != 0) queued = 0;
-    if (::tcflush(fd_.get(), TCIFLUSH) != 0) return errno_error("tcflush on " + description_, errno);
+    if (::tcflush(fd_.get(), TCIFLUSH) != 0)
+      return errno_error("tcflush on " + description_, errno);
     // tcflush drops the line discipline's queue; drain what the driver pushed up meanwhile,
     // so no byte received before this call can be returned by a later read.
     std::size_t drained = 0;
@@ -180,12 +182,15 @@ class FdStream final : public ByteStream {
 
 Error open_errno(const std::string& path, int err) {
   switch (err) {
-    case ENOENT: return Error{ErrorKind::not_found, err, "no serial port " + path};
-    case EBUSY: return Error{ErrorKind::busy, err, "port in use: " + path + " (opened exclusively)"};
+    case ENOENT:
+      return Error{ErrorKind::not_found, err, "no serial port " + path};
+    case EBUSY:
+      return Error{ErrorKind::busy, err, "port in use: " + path + " (opened exclusively)"};
     case EACCES:
       return Error{ErrorKind::io, err,
                    "cannot open " + path + " (is the user in group dialout? see docs/udev.md)"};
-    default: return errno_error("cannot open " + path, err);
+    default:
+      return errno_error("cannot open " + path, err);
   }
 }
 
@@ -208,12 +213,16 @@ Result<std::string> latency_timer_file(const std::string& tty_path, const std::s
 }
 
 // The USB device directory (the one holding bcdDevice) above an ftdi_sio tty in sysfs.
-Result<std::filesystem::path> ftdi_usb_device_dir(const std::string& tty_path, const std::string& sysfs_root) {
+Result<std::filesystem::path> ftdi_usb_device_dir(const std::string& tty_path,
+                                                  const std::string& sysfs_root) {
   SWARMLOC_TRY_ASSIGN(auto name, tty_kernel_name(tty_path));
-  const std::filesystem::path port = std::filesystem::path(sysfs_root) / "bus/usb-serial/devices" / name;
+  const std::filesystem::path port =
+      std::filesystem::path(sysfs_root) / "bus/usb-serial/devices" / name;
   std::error_code ec;
   std::filesystem::path dir = std::filesystem::canonical(port, ec);
-  if (ec) return make_error(ErrorKind::unsupported, tty_path + " is not an FTDI (ftdi_sio) port: no " + port.string());
+  if (ec)
+    return make_error(ErrorKind::unsupported,
+                      tty_path + " is not an FTDI (ftdi_sio) port: no " + port.string());
   for (int up = 0; up < 4 && dir.has_parent_path() && dir != dir.root_path(); ++up) {
     dir = dir.parent_path();
     if (std::filesystem::exists(dir / "bcdDevice", ec)) return dir;
@@ -233,9 +242,12 @@ std::optional<unsigned> read_number(const std::filesystem::path& file, int base)
 }
 
 // DIV_ROUND_CLOSEST for positive values.
-std::uint64_t div_round_closest(std::uint64_t x, std::uint64_t d) { return (x + d / 2) / d; }
+std::uint64_t div_round_closest(std::uint64_t x, std::uint64_t d) {
+  return (x + d / 2) / d;
+}
 
-// Divisor in eighths, clamped to the 17 bits the chips take (ftdi_232bm/2232h_baud_base_to_divisor).
+// Divisor in eighths, clamped to the 17 bits the chips take
+// (ftdi_232bm/2232h_baud_base_to_divisor).
 std::uint32_t rate_from_eighths(std::uint64_t eighths_clock, std::uint32_t baud) {
   std::uint64_t divisor3 = div_round_closest(eighths_clock, baud);
   divisor3 = std::clamp<std::uint64_t>(divisor3, 1, 0x1FFFF);
@@ -248,14 +260,22 @@ std::optional<FtdiChip> ftdi_chip_from_descriptor(std::uint16_t bcd_device, unsi
   using enum FtdiBaudClock;
   if (interfaces > 1) {
     switch (bcd_device) {
-      case 0x0700: return FtdiChip{"FT2232H", hi_speed_12mhz};
-      case 0x0800: return FtdiChip{"FT4232H", hi_speed_12mhz};
-      case 0x2800: return FtdiChip{"FT2233HP", hi_speed_12mhz};
-      case 0x2900: return FtdiChip{"FT4233HP", hi_speed_12mhz};
-      case 0x3000: return FtdiChip{"FT2232HP", hi_speed_12mhz};
-      case 0x3100: return FtdiChip{"FT4232HP", hi_speed_12mhz};
-      case 0x3600: return FtdiChip{"FT4232HA", hi_speed_12mhz};
-      default: return FtdiChip{"FT2232C", bm_3mhz};
+      case 0x0700:
+        return FtdiChip{"FT2232H", hi_speed_12mhz};
+      case 0x0800:
+        return FtdiChip{"FT4232H", hi_speed_12mhz};
+      case 0x2800:
+        return FtdiChip{"FT2233HP", hi_speed_12mhz};
+      case 0x2900:
+        return FtdiChip{"FT4233HP", hi_speed_12mhz};
+      case 0x3000:
+        return FtdiChip{"FT2232HP", hi_speed_12mhz};
+      case 0x3100:
+        return FtdiChip{"FT4232HP", hi_speed_12mhz};
+      case 0x3600:
+        return FtdiChip{"FT4232HA", hi_speed_12mhz};
+      default:
+        return FtdiChip{"FT2232C", bm_3mhz};
     }
   }
   if (bcd_device == 0x3200) return FtdiChip{"FT233HP", hi_speed_12mhz};
@@ -270,8 +290,9 @@ std::optional<FtdiChip> ftdi_chip_from_descriptor(std::uint16_t bcd_device, unsi
 
 std::uint32_t ftdi_wire_baud(FtdiBaudClock clock, std::uint32_t requested) noexcept {
   // 3 MHz and 12 MHz in eighths of a divisor: rate = clock * 8 / divisor3.
-  constexpr std::uint64_t kBm = 24'000'000;   // 48 MHz / (2 * baud) in ftdi_232bm_baud_base_to_divisor
-  constexpr std::uint64_t kHs = 96'000'000;   // 8 * 120 MHz / (10 * baud) in ftdi_2232h_...
+  constexpr std::uint64_t kBm =
+      24'000'000;  // 48 MHz / (2 * baud) in ftdi_232bm_baud_base_to_divisor
+  constexpr std::uint64_t kHs = 96'000'000;  // 8 * 120 MHz / (10 * baud) in ftdi_2232h_...
   if (requested == 0) return 0;
   if (clock == FtdiBaudClock::bm_3mhz) {
     if (requested > 3'000'000) requested = 9600;  // "Baud rate too high!": ftdi_sio uses 9600
@@ -289,19 +310,21 @@ std::string FtdiBaud::describe() const {
   return buf.data();
 }
 
-Result<FtdiBaud> ftdi_baud(const std::string& tty_path, std::uint32_t requested, const std::string& sysfs_root) {
+Result<FtdiBaud> ftdi_baud(const std::string& tty_path, std::uint32_t requested,
+                           const std::string& sysfs_root) {
   if (requested == 0) return make_error(ErrorKind::invalid_argument, "baud rate 0 for " + tty_path);
   SWARMLOC_TRY_ASSIGN(auto dir, ftdi_usb_device_dir(tty_path, sysfs_root));
   const auto bcd = read_number(dir / "bcdDevice", 16);
   const auto interfaces = read_number(dir / "bNumInterfaces", 10);
   if (!bcd || !interfaces)
-    return make_error(ErrorKind::protocol, "cannot read bcdDevice/bNumInterfaces in " + dir.string());
+    return make_error(ErrorKind::protocol,
+                      "cannot read bcdDevice/bNumInterfaces in " + dir.string());
   auto chip = ftdi_chip_from_descriptor(static_cast<std::uint16_t>(*bcd), *interfaces);
   if (!chip) {
     std::array<char, 8> hex{};
     std::snprintf(hex.data(), hex.size(), "%04x", *bcd);
-    return make_error(ErrorKind::unsupported,
-                      tty_path + ": FTDI chip with bcdDevice " + hex.data() + " has no known divisor rules");
+    return make_error(ErrorKind::unsupported, tty_path + ": FTDI chip with bcdDevice " +
+                                                  hex.data() + " has no known divisor rules");
   }
   FtdiBaud b;
   b.chip = std::move(*chip);
@@ -310,7 +333,9 @@ Result<FtdiBaud> ftdi_baud(const std::string& tty_path, std::uint32_t requested,
   return b;
 }
 
-bool is_standard_baud(std::uint32_t baud) noexcept { return standard_baud_code(baud).has_value(); }
+bool is_standard_baud(std::uint32_t baud) noexcept {
+  return standard_baud_code(baud).has_value();
+}
 
 Result<int> ftdi_latency_timer_ms(const std::string& tty_path, const std::string& sysfs_root) {
   SWARMLOC_TRY_ASSIGN(auto file, latency_timer_file(tty_path, sysfs_root));
@@ -323,7 +348,8 @@ Result<int> ftdi_latency_timer_ms(const std::string& tty_path, const std::string
   const long v = std::strtol(text.c_str(), &end, 10);
   if (text.empty() || errno != 0 || end == text.c_str() || (*end != '\0' && *end != '\n') ||
       v < 0 || v > 255)
-    return make_error(ErrorKind::protocol, file + " holds '" + text + "', not a latency in 0..255 ms");
+    return make_error(ErrorKind::protocol,
+                      file + " holds '" + text + "', not a latency in 0..255 ms");
   return static_cast<int>(v);
 }
 
@@ -362,12 +388,11 @@ Status set_ftdi_latency_timer_ms(const std::string& tty_path, int latency_ms) {
 Result<std::unique_ptr<ByteStream>> open_serial_port(const std::string& path,
                                                      const SerialOptions& options) {
   if (path.empty()) return make_error(ErrorKind::invalid_argument, "serial port path is empty");
-  if (options.baud == 0)
-    return make_error(ErrorKind::invalid_argument, "baud rate 0 for " + path);
+  if (options.baud == 0) return make_error(ErrorKind::invalid_argument, "baud rate 0 for " + path);
   if (options.ftdi_latency_ms && (*options.ftdi_latency_ms < 1 || *options.ftdi_latency_ms > 255))
-    return make_error(ErrorKind::invalid_argument,
-                      "ftdi_latency_ms " + std::to_string(*options.ftdi_latency_ms) +
-                          " for " + path + " is outside 1..255");
+    return make_error(ErrorKind::invalid_argument, "ftdi_latency_ms " +
+                                                       std::to_string(*options.ftdi_latency_ms) +
+                                                       " for " + path + " is outside 1..255");
 
   // O_NONBLOCK: neither wait for carrier on open nor block in read/write (ppoll waits).
   UniqueFd fd{::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC)};
@@ -416,7 +441,8 @@ Result<std::unique_ptr<ByteStream>> open_serial_port(const std::string& path,
     return make_error(ErrorKind::unsupported, path + " runs at " + std::to_string(actual) +
                                                   " baud instead of the requested " +
                                                   std::to_string(options.baud));
-  if (options.ftdi_latency_ms) SWARMLOC_TRY(set_ftdi_latency_timer_ms(path, *options.ftdi_latency_ms));
+  if (options.ftdi_latency_ms)
+    SWARMLOC_TRY(set_ftdi_latency_timer_ms(path, *options.ftdi_latency_ms));
   // Whatever arrived before we configured the line belongs to nobody.
   if (::tcflush(fd.get(), TCIOFLUSH) != 0) return errno_error("tcflush on " + path, errno);
 
@@ -425,7 +451,8 @@ Result<std::unique_ptr<ByteStream>> open_serial_port(const std::string& path,
   // ftdi_sio wrote the requested rate back: the divisor's rounding is only seen by computing it.
   if (auto ftdi = ftdi_baud(path, actual); ftdi.ok()) {
     description += ", " + ftdi->describe();
-    if (ftdi->off()) description += " WARNING: more than 2 % from the requested rate, 8N1 framing may fail";
+    if (ftdi->off())
+      description += " WARNING: more than 2 % from the requested rate, 8N1 framing may fail";
   }
   return std::unique_ptr<ByteStream>(
       std::make_unique<FdStream>(std::move(fd), std::move(description), actual));

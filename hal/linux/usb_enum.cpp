@@ -63,13 +63,15 @@ int hid_timeout_ms(Duration timeout) noexcept {
 }
 
 HidFailure classify_hid_error(std::string_view text) noexcept {
-  const auto has = [text](std::string_view what) { return text.find(what) != std::string_view::npos; };
+  const auto has = [text](std::string_view what) {
+    return text.find(what) != std::string_view::npos;
+  };
   // poll(2)/read(2) hit by a signal: strerror(EINTR).
   if (has("Interrupted system call")) return HidFailure::interrupted;
   // hidraw on unplug: poll reports POLLERR/POLLHUP ("device disconnected"), read returns EIO
   // or ENODEV, a write EPIPE/ESHUTDOWN.
-  if (has("disconnect") || has("No such device") || has("Input/output error") || has("Broken pipe") ||
-      has("shutdown"))
+  if (has("disconnect") || has("No such device") || has("Input/output error") ||
+      has("Broken pipe") || has("shutdown"))
     return HidFailure::disconnected;
   return HidFailure::other;
 }
@@ -83,7 +85,9 @@ std::string read_sysfs_line(const std::string& file) {
   return s;
 }
 
-std::string libusb_text(int code) { return libusb_error_name(code); }
+std::string libusb_text(int code) {
+  return libusb_error_name(code);
+}
 
 class LibusbEnumerator final : public UsbEnumerator {
  public:
@@ -96,7 +100,8 @@ class LibusbEnumerator final : public UsbEnumerator {
     libusb_device** devices = nullptr;
     const ssize_t n = libusb_get_device_list(ctx_, &devices);
     if (n < 0)
-      return make_error(ErrorKind::io, "libusb_get_device_list: " + libusb_text(static_cast<int>(n)));
+      return make_error(ErrorKind::io,
+                        "libusb_get_device_list: " + libusb_text(static_cast<int>(n)));
     std::vector<UsbDeviceInfo> out;
     for (ssize_t i = 0; i < n; ++i) out.push_back(describe_device(devices[i]));
     libusb_free_device_list(devices, 1);
@@ -127,8 +132,9 @@ class LibusbEnumerator final : public UsbEnumerator {
       std::array<std::uint8_t, 8> ports{};
       const int np = libusb_get_port_numbers(dev, ports.data(), static_cast<int>(ports.size()));
       if (np >= 0) {
-        const std::string dir = "/sys/bus/usb/devices/" +
-                                usb_sysfs_name(info.bus, std::span(ports.data(), static_cast<std::size_t>(np))) + "/";
+        const std::string dir =
+            "/sys/bus/usb/devices/" +
+            usb_sysfs_name(info.bus, std::span(ports.data(), static_cast<std::size_t>(np))) + "/";
         info.manufacturer = read_sysfs_line(dir + "manufacturer");
         info.product = read_sysfs_line(dir + "product");
         info.serial = read_sysfs_line(dir + "serial");
@@ -140,7 +146,8 @@ class LibusbEnumerator final : public UsbEnumerator {
   static std::string string_descriptor(libusb_device_handle* h, std::uint8_t index) {
     if (index == 0) return {};
     std::array<unsigned char, 256> buf{};
-    const int n = libusb_get_string_descriptor_ascii(h, index, buf.data(), static_cast<int>(buf.size()));
+    const int n =
+        libusb_get_string_descriptor_ascii(h, index, buf.data(), static_cast<int>(buf.size()));
     if (n <= 0) return {};
     return std::string(reinterpret_cast<const char*>(buf.data()), static_cast<std::size_t>(n));
   }
@@ -161,7 +168,8 @@ class HidapiDevice final : public HidDevice {
   ~HidapiDevice() override { hid_close(dev_); }
 
   Status write(std::span<const std::uint8_t> report) override {
-    if (report.empty()) return make_error(ErrorKind::invalid_argument, "empty HID report for " + path_);
+    if (report.empty())
+      return make_error(ErrorKind::invalid_argument, "empty HID report for " + path_);
     const auto buf = hid_output_buffer(report);
     const int n = hid_write(dev_, buf.data(), buf.size());
     if (n < 0) return failure("hid_write");
@@ -172,15 +180,20 @@ class HidapiDevice final : public HidDevice {
   }
 
   Result<std::size_t> read(std::span<std::uint8_t> report, Duration timeout) override {
-    if (report.empty()) return make_error(ErrorKind::invalid_argument, "empty HID read buffer for " + path_);
+    if (report.empty())
+      return make_error(ErrorKind::invalid_argument, "empty HID read buffer for " + path_);
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     for (;;) {
-      const auto left = std::chrono::duration_cast<Duration>(deadline - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<Duration>(deadline - std::chrono::steady_clock::now());
       const int n = hid_read_timeout(dev_, report.data(), report.size(), hid_timeout_ms(left));
       if (n > 0) return static_cast<std::size_t>(n);
-      if (n == 0) return make_error(ErrorKind::timeout, "no input report from " + path_ + " in time");
+      if (n == 0)
+        return make_error(ErrorKind::timeout, "no input report from " + path_ + " in time");
       // A signal ends hidapi's poll with EINTR: wait again for what is left of the timeout.
-      if (classify_hid_error(hid_error_text(dev_)) == HidFailure::interrupted && left > Duration::zero()) continue;
+      if (classify_hid_error(hid_error_text(dev_)) == HidFailure::interrupted &&
+          left > Duration::zero())
+        continue;
       return failure("hid_read_timeout");
     }
   }
@@ -220,16 +233,19 @@ class HidapiEnumerator final : public HidEnumerator {
   }
 
   Result<std::unique_ptr<HidDevice>> open(const HidDeviceInfo& info) override {
-    if (info.path.empty()) return make_error(ErrorKind::invalid_argument, "HID device without a path");
+    if (info.path.empty())
+      return make_error(ErrorKind::invalid_argument, "HID device without a path");
     errno = 0;
     hid_device* dev = hid_open_path(info.path.c_str());
     if (dev == nullptr) {
       const int err = errno;
       const std::string text = hid_error_text(nullptr);
-      if (err == ENOENT) return Error{ErrorKind::not_found, 0, "no HID device " + info.path + ": " + text};
+      if (err == ENOENT)
+        return Error{ErrorKind::not_found, 0, "no HID device " + info.path + ": " + text};
       if (err == EACCES)
-        return Error{ErrorKind::io, 0, "cannot open " + info.path + ": " + text +
-                                           " (is the user in group plugdev? see docs/udev.md)"};
+        return Error{ErrorKind::io, 0,
+                     "cannot open " + info.path + ": " + text +
+                         " (is the user in group plugdev? see docs/udev.md)"};
       return Error{ErrorKind::io, 0, "cannot open " + info.path + ": " + text};
     }
     return std::unique_ptr<HidDevice>(std::make_unique<HidapiDevice>(dev, info.path));
@@ -247,8 +263,7 @@ Result<std::unique_ptr<UsbEnumerator>> make_libusb_enumerator() {
 
 Result<std::unique_ptr<HidEnumerator>> make_hidapi_enumerator() {
   // hid_init is idempotent; hid_exit is never called because other users may share hidapi.
-  if (hid_init() != 0)
-    return make_error(ErrorKind::io, "hid_init: " + hid_error_text(nullptr));
+  if (hid_init() != 0) return make_error(ErrorKind::io, "hid_init: " + hid_error_text(nullptr));
   return std::unique_ptr<HidEnumerator>(std::make_unique<HidapiEnumerator>());
 }
 

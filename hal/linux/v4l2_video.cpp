@@ -31,21 +31,30 @@ class KernelV4l2 final : public V4l2Sys {
     return ::mmap(nullptr, length, PROT_READ | PROT_WRITE, MAP_SHARED, fd, offset);
   }
   int munmap(void* addr, std::size_t length) override { return ::munmap(addr, length); }
-  int poll(pollfd* fds, unsigned nfds, int timeout_ms) override { return ::poll(fds, nfds, timeout_ms); }
+  int poll(pollfd* fds, unsigned nfds, int timeout_ms) override {
+    return ::poll(fds, nfds, timeout_ms);
+  }
 };
 
 std::string cstr(const std::uint8_t* s, std::size_t n) {
-  return std::string(reinterpret_cast<const char*>(s), strnlen(reinterpret_cast<const char*>(s), n));
+  return std::string(reinterpret_cast<const char*>(s),
+                     strnlen(reinterpret_cast<const char*>(s), n));
 }
 
 std::uint32_t control_id(VideoControl c) {
   switch (c) {
-    case VideoControl::auto_exposure: return V4L2_CID_EXPOSURE_AUTO;
-    case VideoControl::exposure_absolute: return V4L2_CID_EXPOSURE_ABSOLUTE;
-    case VideoControl::auto_white_balance: return V4L2_CID_AUTO_WHITE_BALANCE;
-    case VideoControl::white_balance_temperature: return V4L2_CID_WHITE_BALANCE_TEMPERATURE;
-    case VideoControl::gain: return V4L2_CID_GAIN;
-    case VideoControl::brightness: return V4L2_CID_BRIGHTNESS;
+    case VideoControl::auto_exposure:
+      return V4L2_CID_EXPOSURE_AUTO;
+    case VideoControl::exposure_absolute:
+      return V4L2_CID_EXPOSURE_ABSOLUTE;
+    case VideoControl::auto_white_balance:
+      return V4L2_CID_AUTO_WHITE_BALANCE;
+    case VideoControl::white_balance_temperature:
+      return V4L2_CID_WHITE_BALANCE_TEMPERATURE;
+    case VideoControl::gain:
+      return V4L2_CID_GAIN;
+    case VideoControl::brightness:
+      return V4L2_CID_BRIGHTNESS;
   }
   return 0;
 }
@@ -54,13 +63,16 @@ Result<V4l2DeviceInfo> query(V4l2Sys& sys, int fd, const std::string& path) {
   v4l2_capability cap{};
   if (sys.ioctl(fd, VIDIOC_QUERYCAP, &cap) == -1)
     return errno_error(path + ": VIDIOC_QUERYCAP (not a V4L2 device?)", errno);
-  const std::uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
+  const std::uint32_t caps =
+      (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
   V4l2DeviceInfo info{path, cstr(cap.card, sizeof cap.card), cstr(cap.driver, sizeof cap.driver),
                       cstr(cap.bus_info, sizeof cap.bus_info)};
   if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
-    return make_error(ErrorKind::unsupported, path + " (" + info.card + ") is not a video capture node");
+    return make_error(ErrorKind::unsupported,
+                      path + " (" + info.card + ") is not a video capture node");
   if (!(caps & V4L2_CAP_STREAMING))
-    return make_error(ErrorKind::unsupported, path + " (" + info.card + ") cannot stream (no mmap I/O)");
+    return make_error(ErrorKind::unsupported,
+                      path + " (" + info.card + ") cannot stream (no mmap I/O)");
   return info;
 }
 
@@ -73,11 +85,16 @@ V4l2Sys& kernel_v4l2() {
 
 std::uint32_t to_fourcc(PixelFormat f) noexcept {
   switch (f) {
-    case PixelFormat::yuyv: return V4L2_PIX_FMT_YUYV;
-    case PixelFormat::uyvy: return V4L2_PIX_FMT_UYVY;
-    case PixelFormat::mjpeg: return V4L2_PIX_FMT_MJPEG;
-    case PixelFormat::bgr24: return V4L2_PIX_FMT_BGR24;
-    case PixelFormat::gray8: return V4L2_PIX_FMT_GREY;
+    case PixelFormat::yuyv:
+      return V4L2_PIX_FMT_YUYV;
+    case PixelFormat::uyvy:
+      return V4L2_PIX_FMT_UYVY;
+    case PixelFormat::mjpeg:
+      return V4L2_PIX_FMT_MJPEG;
+    case PixelFormat::bgr24:
+      return V4L2_PIX_FMT_BGR24;
+    case PixelFormat::gray8:
+      return V4L2_PIX_FMT_GREY;
   }
   return 0;
 }
@@ -100,7 +117,8 @@ V4l2VideoSource::~V4l2VideoSource() {
   if (fd_ >= 0) sys_.close(fd_);
 }
 
-Result<std::unique_ptr<V4l2VideoSource>> V4l2VideoSource::open(const std::string& path, V4l2Sys& sys) {
+Result<std::unique_ptr<V4l2VideoSource>> V4l2VideoSource::open(const std::string& path,
+                                                               V4l2Sys& sys) {
   const int fd = sys.open(path.c_str(), O_RDWR | O_NONBLOCK);
   if (fd < 0) return errno_error("open " + path, errno);
   auto info = query(sys, fd, path);
@@ -116,7 +134,8 @@ std::string V4l2VideoSource::describe() const {
   if (streaming_) {
     char fps[32];
     std::snprintf(fps, sizeof fps, "%.2f", interval_.fps());
-    s += std::string(", ") + fps + " fps" + (interval_kept_ ? " (the driver's rate: no VIDIOC_S_PARM)" : "");
+    s += std::string(", ") + fps + " fps" +
+         (interval_kept_ ? " (the driver's rate: no VIDIOC_S_PARM)" : "");
   }
   return s;
 }
@@ -186,8 +205,9 @@ Result<std::vector<VideoMode>> V4l2VideoSource::modes() {
 Status V4l2VideoSource::start(const VideoConfig& config) {
   if (streaming_) return make_error(ErrorKind::busy, info_.path + ": already streaming");
   if (config.buffer_count < 3 || config.buffer_count > 32)
-    return make_error(ErrorKind::invalid_argument,
-                      info_.path + ": buffer_count must be in [3, 32] (one filling, one held, one queued)");
+    return make_error(
+        ErrorKind::invalid_argument,
+        info_.path + ": buffer_count must be in [3, 32] (one filling, one held, one queued)");
   const std::uint32_t fourcc = to_fourcc(config.format);
   v4l2_format fmt{};
   fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -198,12 +218,14 @@ Status V4l2VideoSource::start(const VideoConfig& config) {
   SWARMLOC_TRY(xioctl(VIDIOC_S_FMT, &fmt, "VIDIOC_S_FMT"));
   if (fmt.fmt.pix.pixelformat != fourcc || fmt.fmt.pix.width != config.width ||
       fmt.fmt.pix.height != config.height)
-    return make_error(ErrorKind::unsupported,
-                      info_.path + ": driver changed the requested " + std::string(to_string(config.format)) +
-                          " " + std::to_string(config.width) + "x" + std::to_string(config.height) + " to " +
-                          std::to_string(fmt.fmt.pix.width) + "x" + std::to_string(fmt.fmt.pix.height));
+    return make_error(
+        ErrorKind::unsupported,
+        info_.path + ": driver changed the requested " + std::string(to_string(config.format)) +
+            " " + std::to_string(config.width) + "x" + std::to_string(config.height) + " to " +
+            std::to_string(fmt.fmt.pix.width) + "x" + std::to_string(fmt.fmt.pix.height));
   stride_ = config.format == PixelFormat::mjpeg ? 0 : fmt.fmt.pix.bytesperline;
-  min_bytes_ = config.format == PixelFormat::mjpeg ? 0 : fmt.fmt.pix.bytesperline * fmt.fmt.pix.height;
+  min_bytes_ =
+      config.format == PixelFormat::mjpeg ? 0 : fmt.fmt.pix.bytesperline * fmt.fmt.pix.height;
 
   // S_PARM is optional for a capture driver (ENOTTY) and some refuse it (EINVAL): then the
   // driver's own rate stands. Otherwise the driver may round the interval: read it back.
@@ -221,9 +243,11 @@ Status V4l2VideoSource::start(const VideoConfig& config) {
   v4l2_streamparm got{};
   got.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   if (sys_.ioctl(fd_, VIDIOC_G_PARM, &got) == 0 && got.parm.capture.timeperframe.denominator != 0)
-    interval_ = {got.parm.capture.timeperframe.numerator, got.parm.capture.timeperframe.denominator};
+    interval_ = {got.parm.capture.timeperframe.numerator,
+                 got.parm.capture.timeperframe.denominator};
   else if (!interval_kept_)
-    interval_ = {parm.parm.capture.timeperframe.numerator, parm.parm.capture.timeperframe.denominator};
+    interval_ = {parm.parm.capture.timeperframe.numerator,
+                 parm.parm.capture.timeperframe.denominator};
 
   v4l2_requestbuffers req{};
   req.count = config.buffer_count;
@@ -236,14 +260,16 @@ Status V4l2VideoSource::start(const VideoConfig& config) {
     return e;
   };
   if (req.count < 3)
-    return undo(make_error(ErrorKind::unsupported,
-                           info_.path + ": driver granted only " + std::to_string(req.count) + " buffers (need 3)"));
+    return undo(make_error(
+        ErrorKind::unsupported,
+        info_.path + ": driver granted only " + std::to_string(req.count) + " buffers (need 3)"));
   for (std::uint32_t i = 0; i < req.count; ++i) {
     v4l2_buffer b{};
     b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     b.memory = V4L2_MEMORY_MMAP;
     b.index = i;
-    if (auto s = xioctl(VIDIOC_QUERYBUF, &b, "VIDIOC_QUERYBUF"); !s) return undo(std::move(s).error());
+    if (auto s = xioctl(VIDIOC_QUERYBUF, &b, "VIDIOC_QUERYBUF"); !s)
+      return undo(std::move(s).error());
     void* addr = sys_.mmap(b.length, fd_, static_cast<off_t>(b.m.offset));
     if (addr == MAP_FAILED) return undo(fail("mmap", errno));
     buffers_[i] = {addr, b.length};
@@ -256,7 +282,8 @@ Status V4l2VideoSource::start(const VideoConfig& config) {
     if (auto s = xioctl(VIDIOC_QBUF, &b, "VIDIOC_QBUF"); !s) return undo(std::move(s).error());
   }
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (auto s = xioctl(VIDIOC_STREAMON, &type, "VIDIOC_STREAMON"); !s) return undo(std::move(s).error());
+  if (auto s = xioctl(VIDIOC_STREAMON, &type, "VIDIOC_STREAMON"); !s)
+    return undo(std::move(s).error());
   streaming_ = true;
   config_ = config;
   held_ = -1;
@@ -284,7 +311,9 @@ void V4l2VideoSource::release_buffers() {
   held_ = -1;
 }
 
-void V4l2VideoSource::stop() { release_buffers(); }
+void V4l2VideoSource::stop() {
+  release_buffers();
+}
 
 // STREAMOFF clears vb2's error flag (__vb2_queue_cancel) and returns every buffer to us, so all
 // of them are queued again before STREAMON. On an unregistered node (unplugged) these ioctls
@@ -292,15 +321,18 @@ void V4l2VideoSource::stop() { release_buffers(); }
 Status V4l2VideoSource::restart_stream() {
   held_ = -1;
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (sys_.ioctl(fd_, VIDIOC_STREAMOFF, &type) == -1) return fail("VIDIOC_STREAMOFF (restart after EIO)", errno);
+  if (sys_.ioctl(fd_, VIDIOC_STREAMOFF, &type) == -1)
+    return fail("VIDIOC_STREAMOFF (restart after EIO)", errno);
   for (std::uint32_t i = 0; i < buffers_.size(); ++i) {
     v4l2_buffer b{};
     b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     b.memory = V4L2_MEMORY_MMAP;
     b.index = i;
-    if (sys_.ioctl(fd_, VIDIOC_QBUF, &b) == -1) return fail("VIDIOC_QBUF (restart after EIO)", errno);
+    if (sys_.ioctl(fd_, VIDIOC_QBUF, &b) == -1)
+      return fail("VIDIOC_QBUF (restart after EIO)", errno);
   }
-  if (sys_.ioctl(fd_, VIDIOC_STREAMON, &type) == -1) return fail("VIDIOC_STREAMON (restart after EIO)", errno);
+  if (sys_.ioctl(fd_, VIDIOC_STREAMON, &type) == -1)
+    return fail("VIDIOC_STREAMON (restart after EIO)", errno);
   have_sequence_ = false;  // drivers count sequence numbers from 0 again after STREAMON
   ++stats_.stream_restarts;
   return {};
@@ -382,14 +414,16 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
   bool restarted = false;
   SWARMLOC_TRY(requeue_held(restarted));
   for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - SystemClock::instance().now());
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - SystemClock::instance().now());
     pollfd p{fd_, POLLIN, 0};
     const int r = sys_.poll(&p, 1, static_cast<int>(std::max<std::int64_t>(0, left.count())));
     if (r == -1) {
       if (errno == EINTR) continue;
       return fail("poll", errno);
     }
-    if (r == 0) return make_error(ErrorKind::timeout, info_.path + ": no frame before the deadline");
+    if (r == 0)
+      return make_error(ErrorKind::timeout, info_.path + ": no frame before the deadline");
     // POLLERR (uvcvideo on unplug) falls through: DQBUF finds the queue cancelled, and the
     // next ioctl on the unregistered node (our VIDIOC_QBUF) fails with ENODEV -> disconnected.
     v4l2_buffer newest{};
@@ -408,8 +442,10 @@ Result<FrameView> V4l2VideoSource::next_frame(TimePoint deadline) {
     }
     if ((newest.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) != V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
       sys_.ioctl(fd_, VIDIOC_QBUF, &newest);
-      return make_error(ErrorKind::protocol,
-                        info_.path + ": buffer timestamps are not CLOCK_MONOTONIC; cannot pair with sensor times");
+      return make_error(
+          ErrorKind::protocol,
+          info_.path +
+              ": buffer timestamps are not CLOCK_MONOTONIC; cannot pair with sensor times");
     }
     soe_ = (newest.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) == V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
     held_ = static_cast<int>(newest.index);
@@ -435,7 +471,8 @@ Status V4l2VideoSource::set_control(VideoControl control, std::int32_t value) {
   v4l2_control c{};
   c.id = control_id(control);
   c.value = value;
-  if (control == VideoControl::auto_exposure)  // ours: 0 manual / 1 auto; UVC: 1 manual / 3 aperture priority
+  if (control ==
+      VideoControl::auto_exposure)  // ours: 0 manual / 1 auto; UVC: 1 manual / 3 aperture priority
     c.value = value ? V4L2_EXPOSURE_APERTURE_PRIORITY : V4L2_EXPOSURE_MANUAL;
   if (sys_.ioctl(fd_, VIDIOC_S_CTRL, &c) == -1) {
     const int err = errno;
@@ -445,9 +482,11 @@ Status V4l2VideoSource::set_control(VideoControl control, std::int32_t value) {
     v4l2_queryctrl q{};
     q.id = c.id;
     if (sys_.ioctl(fd_, VIDIOC_QUERYCTRL, &q) == -1 || (q.flags & V4L2_CTRL_FLAG_DISABLED))
-      return make_error(ErrorKind::unsupported, info_.path + ": control not supported by this camera");
+      return make_error(ErrorKind::unsupported,
+                        info_.path + ": control not supported by this camera");
     return Error{ErrorKind::invalid_argument, err,
-                 info_.path + ": " + cstr(q.name, sizeof q.name) + " does not accept the value " + std::to_string(c.value)};
+                 info_.path + ": " + cstr(q.name, sizeof q.name) + " does not accept the value " +
+                     std::to_string(c.value)};
   }
   return {};
 }
@@ -457,7 +496,9 @@ Result<std::int32_t> V4l2VideoSource::get_control(VideoControl control) {
   c.id = control_id(control);
   if (sys_.ioctl(fd_, VIDIOC_G_CTRL, &c) == -1) {
     const int err = errno;
-    if (err == EINVAL) return make_error(ErrorKind::unsupported, info_.path + ": control not supported by this camera");
+    if (err == EINVAL)
+      return make_error(ErrorKind::unsupported,
+                        info_.path + ": control not supported by this camera");
     return fail("VIDIOC_G_CTRL", err);
   }
   if (control == VideoControl::auto_exposure) return c.value == V4L2_EXPOSURE_MANUAL ? 0 : 1;

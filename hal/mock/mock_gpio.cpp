@@ -9,9 +9,12 @@ MockGpioLine::MockGpioLine(Clock& clock, std::string name, bool active_low, Line
 
 bool MockGpioLine::level_of(LineDrive d) const {
   switch (d) {
-    case LineDrive::driven_low: return false;
-    case LineDrive::driven_high: return true;
-    case LineDrive::released: return pull_ == LinePull::up;
+    case LineDrive::driven_low:
+      return false;
+    case LineDrive::driven_high:
+      return true;
+    case LineDrive::released:
+      return pull_ == LinePull::up;
   }
   return false;
 }
@@ -21,7 +24,9 @@ Status MockGpioLine::set_active(bool active) {
   return apply(high ? LineDrive::driven_high : LineDrive::driven_low);
 }
 
-Status MockGpioLine::release() { return apply(LineDrive::released); }
+Status MockGpioLine::release() {
+  return apply(LineDrive::released);
+}
 
 Status MockGpioLine::apply(LineDrive drive) {
   Listener listener;

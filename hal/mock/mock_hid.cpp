@@ -35,10 +35,11 @@ Result<std::size_t> MockHidDevice::read(std::span<std::uint8_t> report, Duration
   std::lock_guard lock(mutex_);
   if (disconnected_) return make_error(ErrorKind::disconnected, name_ + ": device disconnected");
   if (inputs_.empty())
-    return make_error(ErrorKind::timeout,
-                      name_ + ": no input report within " +
-                          std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count()) +
-                          " ms");
+    return make_error(
+        ErrorKind::timeout,
+        name_ + ": no input report within " +
+            std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count()) +
+            " ms");
   HidReport r = std::move(inputs_.front());
   inputs_.pop_front();
   const std::size_t n = std::min(r.size(), report.size());

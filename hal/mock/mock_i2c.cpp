@@ -28,7 +28,8 @@ std::string to_string(const I2cTransaction& t) {
     if (!s.empty()) s += t.repeated_start ? " Sr " : " P ";
     std::vector<std::uint8_t> shown = t.read;
     if (t.error) shown.clear();
-    s += "R " + a + " " + (t.error ? "(" + std::to_string(t.read_requested) + " bytes)" : hex_bytes(shown));
+    s += "R " + a + " " +
+         (t.error ? "(" + std::to_string(t.read_requested) + " bytes)" : hex_bytes(shown));
   }
   if (t.error) return s + " " + std::string(to_string(*t.error));
   return s + " P";
@@ -117,7 +118,7 @@ Status MockI2cBus::do_transfer(std::uint8_t addr7, std::span<const std::uint8_t>
   if (auto fault = take_fault(addr7))
     return make_error(*fault, "injected " + std::string(to_string(*fault)) + " on mock bus '" +
                                   name_ + "' (address " + hex_byte(addr7) + ")");
-  SWARMLOC_TRY_ASSIGN(I2cTarget* target, route(addr7));
+  SWARMLOC_TRY_ASSIGN(I2cTarget * target, route(addr7));
   if (!write.empty()) SWARMLOC_TRY(target->on_write(addr7, write, !repeated_start));
   if (!read.empty()) {
     if (!repeated_start) {
@@ -133,10 +134,13 @@ Status MockI2cBus::do_transfer(std::uint8_t addr7, std::span<const std::uint8_t>
 
 Status MockI2cBus::transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
                             std::span<std::uint8_t> read, Duration timeout, I2cFraming framing) {
-  if (addr7 > 0x7f) return make_error(ErrorKind::invalid_argument, "I2C address " + hex_byte(addr7) + " is not 7-bit");
+  if (addr7 > 0x7f)
+    return make_error(ErrorKind::invalid_argument,
+                      "I2C address " + hex_byte(addr7) + " is not 7-bit");
   if (timeout <= Duration::zero())
     return make_error(ErrorKind::invalid_argument, "I2C transfer timeout must be positive");
-  const bool repeated_start = framing == I2cFraming::repeated_start && !write.empty() && !read.empty();
+  const bool repeated_start =
+      framing == I2cFraming::repeated_start && !write.empty() && !read.empty();
   Status result;
   I2cTransaction entry;
   {
@@ -158,7 +162,8 @@ Status MockI2cBus::transfer(std::uint8_t addr7, std::span<const std::uint8_t> wr
   if (bus_speed_hz_ > 0) {
     // START + address byte per phase, 9 clocks per byte (8 data + ACK), STOP.
     const std::size_t phases = (write.empty() ? 0 : 1) + (read.empty() ? 0 : 1);
-    const std::size_t bits = (std::max<std::size_t>(phases, 1) * (9 + 2)) + 9 * (write.size() + read.size());
+    const std::size_t bits =
+        (std::max<std::size_t>(phases, 1) * (9 + 2)) + 9 * (write.size() + read.size());
     clock_.sleep_for(Duration{static_cast<Duration::rep>(bits * 1'000'000'000ULL / bus_speed_hz_)});
   }
   return result;
@@ -173,8 +178,12 @@ RegisterFileTarget::RegisterFileTarget(std::uint8_t addr7, AutoIncrement mode)
 
 std::uint8_t RegisterFileTarget::resolve(std::uint8_t pointer_byte, bool& increment) const {
   switch (mode_) {
-    case AutoIncrement::always: increment = true; return pointer_byte;
-    case AutoIncrement::never: increment = false; return pointer_byte;
+    case AutoIncrement::always:
+      increment = true;
+      return pointer_byte;
+    case AutoIncrement::never:
+      increment = false;
+      return pointer_byte;
     case AutoIncrement::msb_flag:
       increment = (pointer_byte & 0x80U) != 0;
       return static_cast<std::uint8_t>(pointer_byte & 0x7fU);
@@ -213,6 +222,8 @@ Status RegisterFileTarget::write_register(std::uint8_t r, std::uint8_t value) {
   return {};
 }
 
-std::uint8_t RegisterFileTarget::read_register(std::uint8_t r) { return regs_[r]; }
+std::uint8_t RegisterFileTarget::read_register(std::uint8_t r) {
+  return regs_[r];
+}
 
 }  // namespace swarmloc::hal::mock

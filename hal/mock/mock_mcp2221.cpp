@@ -12,7 +12,9 @@ namespace {
 constexpr Duration kBusTimeout = std::chrono::milliseconds{10};
 
 // Short reports read as zero-padded, as the chip sees a 64-byte report.
-std::uint8_t byte_at(std::span<const std::uint8_t> in, std::size_t i) { return i < in.size() ? in[i] : 0; }
+std::uint8_t byte_at(std::span<const std::uint8_t> in, std::size_t i) {
+  return i < in.size() ? in[i] : 0;
+}
 
 std::uint16_t length_at(std::span<const std::uint8_t> in) {
   return static_cast<std::uint16_t>(byte_at(in, 1) | (byte_at(in, 2) << 8));
@@ -25,12 +27,20 @@ std::vector<HidReport> Mcp2221Emulator::respond(std::span<const std::uint8_t> in
   HidReport out(kMcp2221ReportSize, 0);
   out[0] = in[0];
   switch (in[0]) {
-    case mcp2221::kStatusSetParameters: status_set_parameters(in, out); break;
+    case mcp2221::kStatusSetParameters:
+      status_set_parameters(in, out);
+      break;
     case mcp2221::kI2cWriteData:
-    case mcp2221::kI2cWriteDataNoStop: write_data(in, out); break;
+    case mcp2221::kI2cWriteDataNoStop:
+      write_data(in, out);
+      break;
     case mcp2221::kI2cReadData:
-    case mcp2221::kI2cReadDataRepeatedStart: read_data(in, out); break;
-    case mcp2221::kI2cGetData: get_data(out); break;
+    case mcp2221::kI2cReadDataRepeatedStart:
+      read_data(in, out);
+      break;
+    case mcp2221::kI2cGetData:
+      get_data(out);
+      break;
     default:
       // Unknown commands are echoed with an error code in byte 1.
       out[1] = 0x01;
@@ -70,7 +80,8 @@ void Mcp2221Emulator::write_data(std::span<const std::uint8_t> in, HidReport& ou
     write_addr_ = static_cast<std::uint8_t>(byte_at(in, 3) >> 1);
     write_cmd_ = in[0];
   }
-  const std::size_t chunk = std::min<std::size_t>(write_total_ - write_buf_.size(), mcp2221::kMaxChunk);
+  const std::size_t chunk =
+      std::min<std::size_t>(write_total_ - write_buf_.size(), mcp2221::kMaxChunk);
   for (std::size_t i = 0; i < chunk; ++i) write_buf_.push_back(byte_at(in, 4 + i));
   out[1] = 0x00;
   if (write_buf_.size() < write_total_) {
@@ -123,7 +134,8 @@ void Mcp2221Emulator::get_data(HidReport& out) {
   }
   const std::size_t n = std::min(read_buf_.size() - read_pos_, mcp2221::kMaxChunk);
   out[1] = 0x00;
-  out[2] = read_pos_ + n >= read_buf_.size() ? mcp2221::kEngineReadComplete : mcp2221::kEngineReadPartial;
+  out[2] = read_pos_ + n >= read_buf_.size() ? mcp2221::kEngineReadComplete
+                                             : mcp2221::kEngineReadPartial;
   out[3] = static_cast<std::uint8_t>(n);
   std::copy_n(read_buf_.begin() + static_cast<std::ptrdiff_t>(read_pos_), n, out.begin() + 4);
   read_pos_ += n;
@@ -131,8 +143,8 @@ void Mcp2221Emulator::get_data(HidReport& out) {
 }
 
 std::unique_ptr<MockHidDevice> Mcp2221Emulator::make_device(std::string name) {
-  return std::make_unique<MockHidDevice>([this](std::span<const std::uint8_t> r) { return respond(r); },
-                                         std::move(name));
+  return std::make_unique<MockHidDevice>(
+      [this](std::span<const std::uint8_t> r) { return respond(r); }, std::move(name));
 }
 
 }  // namespace swarmloc::hal::mock

@@ -42,7 +42,8 @@ Status MockVideoSource::start(const VideoConfig& config) {
   if (config.interval.numerator == 0 || config.interval.denominator == 0)
     return make_error(ErrorKind::invalid_argument, name_ + ": frame interval must be non-zero");
   const bool offered = std::any_of(modes_.begin(), modes_.end(), [&](const VideoMode& m) {
-    if (m.format != config.format || m.width != config.width || m.height != config.height) return false;
+    if (m.format != config.format || m.width != config.width || m.height != config.height)
+      return false;
     return std::any_of(m.intervals.begin(), m.intervals.end(), [&](const FrameInterval& i) {
       return std::uint64_t{i.numerator} * config.interval.denominator ==
              std::uint64_t{i.denominator} * config.interval.numerator;
@@ -54,8 +55,8 @@ Status MockVideoSource::start(const VideoConfig& config) {
                           std::to_string(config.width) + "x" + std::to_string(config.height) +
                           " @ " + std::to_string(config.interval.fps()) + " fps is not offered");
   config_ = config;
-  interval_ = std::chrono::duration_cast<Duration>(
-      std::chrono::duration<double>(double(config.interval.numerator) / config.interval.denominator));
+  interval_ = std::chrono::duration_cast<Duration>(std::chrono::duration<double>(
+      double(config.interval.numerator) / config.interval.denominator));
   start_time_ = clock_.now();
   last_index_ = -1;
   streaming_ = true;

@@ -10,7 +10,8 @@ Status ByteStream::write(std::span<const std::uint8_t> data) {
 }
 
 Result<std::size_t> ByteStream::read_some(std::span<std::uint8_t> buffer, TimePoint deadline) {
-  if (buffer.empty()) return make_error(ErrorKind::invalid_argument, "read_some into an empty buffer");
+  if (buffer.empty())
+    return make_error(ErrorKind::invalid_argument, "read_some into an empty buffer");
   auto r = do_read_some(buffer, deadline);
   if (r) {
     stats_.bytes_read += *r;

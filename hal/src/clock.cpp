@@ -37,7 +37,9 @@ TimePoint RealtimeClock::now() const {
   return TimePoint{Duration{static_cast<Duration::rep>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec}};
 }
 
-void RealtimeClock::sleep_until(TimePoint t) { sleep_until_on(CLOCK_REALTIME, t); }
+void RealtimeClock::sleep_until(TimePoint t) {
+  sleep_until_on(CLOCK_REALTIME, t);
+}
 
 RealtimeClock& RealtimeClock::instance() {
   static RealtimeClock clock;

@@ -10,9 +10,13 @@ namespace swarmloc::hal {
 
 namespace {
 
-constexpr std::uint8_t addr_write(std::uint8_t addr7) { return static_cast<std::uint8_t>(addr7 << 1); }
+constexpr std::uint8_t addr_write(std::uint8_t addr7) {
+  return static_cast<std::uint8_t>(addr7 << 1);
+}
 // The datasheet asks for the read bit set in the address byte of read commands.
-constexpr std::uint8_t addr_read(std::uint8_t addr7) { return static_cast<std::uint8_t>((addr7 << 1) | 1U); }
+constexpr std::uint8_t addr_read(std::uint8_t addr7) {
+  return static_cast<std::uint8_t>((addr7 << 1) | 1U);
+}
 
 // The chip needs a moment between a command and polling its result (the kernel driver
 // sleeps ~1 ms after each write chunk; polls are cheap).
@@ -30,14 +34,14 @@ std::string Mcp2221I2c::describe() const {
 Result<std::uint8_t> Mcp2221I2c::speed_divider(std::uint32_t hz) {
   // The divider is one byte; the kernel driver clamps the bus to 50..400 kHz.
   if (hz < 50'000 || hz > 400'000)
-    return make_error(ErrorKind::invalid_argument,
-                      "MCP2221 I2C speed " + std::to_string(hz) + " Hz is outside 50000..400000 Hz");
+    return make_error(ErrorKind::invalid_argument, "MCP2221 I2C speed " + std::to_string(hz) +
+                                                       " Hz is outside 50000..400000 Hz");
   return static_cast<std::uint8_t>(mcp2221::kClockHz / hz - 3);
 }
 
-std::array<std::uint8_t, kMcp2221ReportSize> Mcp2221I2c::write_report(std::uint8_t command, std::uint8_t addr7,
-                                                                      std::uint16_t total_length,
-                                                                      std::span<const std::uint8_t> chunk) {
+std::array<std::uint8_t, kMcp2221ReportSize> Mcp2221I2c::write_report(
+    std::uint8_t command, std::uint8_t addr7, std::uint16_t total_length,
+    std::span<const std::uint8_t> chunk) {
   Report r{};
   r[0] = command;
   r[1] = static_cast<std::uint8_t>(total_length & 0xff);
@@ -47,7 +51,8 @@ std::array<std::uint8_t, kMcp2221ReportSize> Mcp2221I2c::write_report(std::uint8
   return r;
 }
 
-std::array<std::uint8_t, kMcp2221ReportSize> Mcp2221I2c::read_report(std::uint8_t command, std::uint8_t addr7,
+std::array<std::uint8_t, kMcp2221ReportSize> Mcp2221I2c::read_report(std::uint8_t command,
+                                                                     std::uint8_t addr7,
                                                                      std::uint16_t length) {
   Report r{};
   r[0] = command;
@@ -70,8 +75,9 @@ Result<Mcp2221I2c::Report> Mcp2221I2c::command(const Report& out, TimePoint dead
     // A reply to an earlier, timed-out command may still be queued: skip it.
     if (*n >= 1 && in[0] == out[0]) return in;
     if (clock_.now() >= deadline)
-      return make_error(ErrorKind::protocol, describe() + ": answers to command " + hex_byte(out[0]) +
-                                                 " echo " + hex_byte(in[0]) + " instead");
+      return make_error(ErrorKind::protocol, describe() + ": answers to command " +
+                                                 hex_byte(out[0]) + " echo " + hex_byte(in[0]) +
+                                                 " instead");
   }
 }
 
@@ -103,7 +109,9 @@ Status Mcp2221I2c::cancel() {
   return {};
 }
 
-void Mcp2221I2c::cancel_quietly() { (void)cancel(); }
+void Mcp2221I2c::cancel_quietly() {
+  (void)cancel();
+}
 
 Status Mcp2221I2c::set_speed_hz(std::uint32_t hz) {
   SWARMLOC_TRY_ASSIGN(const auto div, speed_divider(hz));
@@ -113,7 +121,8 @@ Status Mcp2221I2c::set_speed_hz(std::uint32_t hz) {
   out[4] = div;
   SWARMLOC_TRY_ASSIGN(const Report in, command(out, clock_.now() + std::chrono::milliseconds{50}));
   if (in[3] != mcp2221::kSpeedAccepted)
-    return make_error(ErrorKind::busy, describe() + ": speed not set (a transfer is in progress; cancel it first)");
+    return make_error(ErrorKind::busy,
+                      describe() + ": speed not set (a transfer is in progress; cancel it first)");
   return {};
 }
 
@@ -122,34 +131,39 @@ Status Mcp2221I2c::wait_write_done(std::uint8_t addr7, TimePoint deadline) {
     SWARMLOC_TRY_ASSIGN(const Mcp2221Status s, status());
     if (s.address_nack) {
       cancel_quietly();
-      return make_error(ErrorKind::nack, describe() + ": address " + hex_byte(addr7) + " not acknowledged");
+      return make_error(ErrorKind::nack,
+                        describe() + ": address " + hex_byte(addr7) + " not acknowledged");
     }
     if (s.i2c_state == 0) return {};
     if (clock_.now() >= deadline) {
       cancel_quietly();
       return make_error(ErrorKind::timeout, describe() + ": write to " + hex_byte(addr7) +
                                                 " not finished before the deadline (engine state " +
-                                                hex_byte(s.i2c_state) + ", SCL " + (s.scl_high ? "high" : "LOW") +
-                                                ", SDA " + (s.sda_high ? "high" : "LOW") + ")");
+                                                hex_byte(s.i2c_state) + ", SCL " +
+                                                (s.scl_high ? "high" : "LOW") + ", SDA " +
+                                                (s.sda_high ? "high" : "LOW") + ")");
     }
     clock_.sleep_for(kPollInterval);
   }
 }
 
-Status Mcp2221I2c::write_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<const std::uint8_t> data,
-                               TimePoint deadline) {
-  if (data.size() > 0xffff) return make_error(ErrorKind::invalid_argument, describe() + ": write longer than 65535 bytes");
+Status Mcp2221I2c::write_phase(std::uint8_t cmd, std::uint8_t addr7,
+                               std::span<const std::uint8_t> data, TimePoint deadline) {
+  if (data.size() > 0xffff)
+    return make_error(ErrorKind::invalid_argument, describe() + ": write longer than 65535 bytes");
   std::size_t sent = 0;
   do {
     const std::size_t len = std::min(data.size() - sent, mcp2221::kMaxChunk);
-    const Report out = write_report(cmd, addr7, static_cast<std::uint16_t>(data.size()), data.subspan(sent, len));
+    const Report out =
+        write_report(cmd, addr7, static_cast<std::uint16_t>(data.size()), data.subspan(sent, len));
     for (;;) {
       SWARMLOC_TRY_ASSIGN(const Report in, command(out, deadline));
       if (in[1] == 0x00) break;
       // 0x01: the engine is still sending the previous chunk; offer this one again.
       if (clock_.now() >= deadline) {
         cancel_quietly();
-        return make_error(ErrorKind::busy, describe() + ": I2C engine busy, write to " + hex_byte(addr7) + " refused");
+        return make_error(ErrorKind::busy, describe() + ": I2C engine busy, write to " +
+                                               hex_byte(addr7) + " refused");
       }
       clock_.sleep_for(kPollInterval);
     }
@@ -161,13 +175,16 @@ Status Mcp2221I2c::write_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<c
   return {};
 }
 
-Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<std::uint8_t> out, TimePoint deadline) {
-  if (out.size() > 0xffff) return make_error(ErrorKind::invalid_argument, describe() + ": read longer than 65535 bytes");
+Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<std::uint8_t> out,
+                              TimePoint deadline) {
+  if (out.size() > 0xffff)
+    return make_error(ErrorKind::invalid_argument, describe() + ": read longer than 65535 bytes");
   const Report request = read_report(cmd, addr7, static_cast<std::uint16_t>(out.size()));
   SWARMLOC_TRY_ASSIGN(const Report started, command(request, deadline));
   if (started[1] != 0x00) {
     cancel_quietly();
-    return make_error(ErrorKind::busy, describe() + ": I2C engine busy, read from " + hex_byte(addr7) + " refused");
+    return make_error(ErrorKind::busy,
+                      describe() + ": I2C engine busy, read from " + hex_byte(addr7) + " refused");
   }
   std::size_t got = 0;
   Report get{};
@@ -176,13 +193,15 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
     SWARMLOC_TRY_ASSIGN(const Report in, command(get, deadline));
     if (in[2] == mcp2221::kEngineAddressNack) {
       cancel_quietly();
-      return make_error(ErrorKind::nack, describe() + ": address " + hex_byte(addr7) + " not acknowledged");
+      return make_error(ErrorKind::nack,
+                        describe() + ": address " + hex_byte(addr7) + " not acknowledged");
     }
     // A report that claims data but carries none (length byte 0) is "not there yet" too:
     // taking it as progress let a chip stuck answering 0x55/0 bytes spin this loop forever,
     // past the deadline (found by fuzz/fuzz_mcp2221.cpp).
-    const bool data_ready = in[1] == 0x00 && in[3] != 127 && in[3] != 0 &&
-                            (in[2] == mcp2221::kEngineReadComplete || in[2] == mcp2221::kEngineReadPartial);
+    const bool data_ready =
+        in[1] == 0x00 && in[3] != 127 && in[3] != 0 &&
+        (in[2] == mcp2221::kEngineReadComplete || in[2] == mcp2221::kEngineReadPartial);
     if (data_ready) {
       const std::size_t n = std::min<std::size_t>({in[3], out.size() - got, mcp2221::kMaxChunk});
       std::copy_n(in.begin() + 4, n, out.begin() + static_cast<std::ptrdiff_t>(got));
@@ -192,8 +211,9 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
     // 0x41 / 127: the data is not there yet.
     if (clock_.now() >= deadline) {
       cancel_quietly();
-      return make_error(ErrorKind::timeout, describe() + ": read from " + hex_byte(addr7) + " returned " +
-                                                std::to_string(got) + " of " + std::to_string(out.size()) +
+      return make_error(ErrorKind::timeout, describe() + ": read from " + hex_byte(addr7) +
+                                                " returned " + std::to_string(got) + " of " +
+                                                std::to_string(out.size()) +
                                                 " bytes before the deadline");
     }
     clock_.sleep_for(kPollInterval);
@@ -201,25 +221,30 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
   return {};
 }
 
-Status Mcp2221I2c::transfer(std::uint8_t addr7, std::span<const std::uint8_t> write, std::span<std::uint8_t> read,
-                            Duration timeout, I2cFraming framing) {
-  if (addr7 > 0x7f) return make_error(ErrorKind::invalid_argument, "I2C address " + hex_byte(addr7) + " is not 7-bit");
+Status Mcp2221I2c::transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
+                            std::span<std::uint8_t> read, Duration timeout, I2cFraming framing) {
+  if (addr7 > 0x7f)
+    return make_error(ErrorKind::invalid_argument,
+                      "I2C address " + hex_byte(addr7) + " is not 7-bit");
   const TimePoint deadline = clock_.now() + timeout;
   Status s;
   const bool combined = framing == I2cFraming::repeated_start && !write.empty() && !read.empty();
   if (!write.empty() || read.empty()) {
     // An empty write is an address probe: the MCP2221 sends the address and a STOP.
-    s = write_phase(combined ? mcp2221::kI2cWriteDataNoStop : mcp2221::kI2cWriteData, addr7, write, deadline);
+    s = write_phase(combined ? mcp2221::kI2cWriteDataNoStop : mcp2221::kI2cWriteData, addr7, write,
+                    deadline);
   }
   if (s && !read.empty())
-    s = read_phase(combined ? mcp2221::kI2cReadDataRepeatedStart : mcp2221::kI2cReadData, addr7, read, deadline);
+    s = read_phase(combined ? mcp2221::kI2cReadDataRepeatedStart : mcp2221::kI2cReadData, addr7,
+                   read, deadline);
   if (!s) std::fill(read.begin(), read.end(), std::uint8_t{0});
   return s;
 }
 
 // ---- discovery -------------------------------------------------------------------------
 
-std::vector<Mcp2221KernelBinding> find_mcp2221_kernel_bindings(const std::filesystem::path& sysfs_root) {
+std::vector<Mcp2221KernelBinding> find_mcp2221_kernel_bindings(
+    const std::filesystem::path& sysfs_root) {
   namespace fs = std::filesystem;
   std::vector<Mcp2221KernelBinding> out;
   std::error_code ec;
@@ -233,7 +258,8 @@ std::vector<Mcp2221KernelBinding> find_mcp2221_kernel_bindings(const std::filesy
       std::ifstream nf(e.path() / "name");
       std::string name;
       std::getline(nf, name);
-      if (name.find("MCP2221") != std::string::npos) adapters.push_back("/dev/" + e.path().filename().string());
+      if (name.find("MCP2221") != std::string::npos)
+        adapters.push_back("/dev/" + e.path().filename().string());
     }
   }
   std::sort(adapters.begin(), adapters.end());
@@ -246,7 +272,8 @@ std::vector<Mcp2221KernelBinding> find_mcp2221_kernel_bindings(const std::filesy
     b.i2c_devices = adapters;
     out.push_back(std::move(b));
   }
-  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.hid_id < b.hid_id; });
+  std::sort(out.begin(), out.end(),
+            [](const auto& a, const auto& b) { return a.hid_id < b.hid_id; });
   return out;
 }
 
@@ -269,7 +296,8 @@ std::string explain_mcp2221_kernel_bindings(const std::vector<Mcp2221KernelBindi
   return s;
 }
 
-Result<std::unique_ptr<Mcp2221I2c>> open_mcp2221(HidEnumerator& hid, Clock& clock, std::string_view serial,
+Result<std::unique_ptr<Mcp2221I2c>> open_mcp2221(HidEnumerator& hid, Clock& clock,
+                                                 std::string_view serial,
                                                  const std::filesystem::path& sysfs_root) {
   SWARMLOC_TRY_ASSIGN(const auto list, hid.list(kMcp2221Vid, kMcp2221Pid));
   std::vector<HidDeviceInfo> match;
@@ -287,8 +315,10 @@ Result<std::unique_ptr<Mcp2221I2c>> open_mcp2221(HidEnumerator& hid, Clock& cloc
     if (!serial.empty()) msg += " with serial '" + std::string(serial) + "'";
     msg += " found through hidapi";
     const auto bound = find_mcp2221_kernel_bindings(sysfs_root);
-    if (!bound.empty()) msg += ": " + explain_mcp2221_kernel_bindings(bound);
-    else if (!list.empty()) msg += " (" + std::to_string(list.size()) + " present with other serials)";
+    if (!bound.empty())
+      msg += ": " + explain_mcp2221_kernel_bindings(bound);
+    else if (!list.empty())
+      msg += " (" + std::to_string(list.size()) + " present with other serials)";
     return make_error(ErrorKind::not_found, msg);
   }
   if (match.size() > 1) {
@@ -297,7 +327,8 @@ Result<std::unique_ptr<Mcp2221I2c>> open_mcp2221(HidEnumerator& hid, Clock& cloc
     return make_error(ErrorKind::invalid_argument, msg);
   }
   SWARMLOC_TRY_ASSIGN(auto dev, hid.open(match.front()));
-  const std::string label = match.front().serial.empty() ? match.front().path : "SN " + match.front().serial;
+  const std::string label =
+      match.front().serial.empty() ? match.front().path : "SN " + match.front().serial;
   return std::make_unique<Mcp2221I2c>(std::move(dev), clock, label);
 }
 

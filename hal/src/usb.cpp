@@ -17,7 +17,9 @@ constexpr std::array<KnownUsbDevice, 7> kKnown{{
 }};
 }  // namespace
 
-std::span<const KnownUsbDevice> known_usb_devices() noexcept { return kKnown; }
+std::span<const KnownUsbDevice> known_usb_devices() noexcept {
+  return kKnown;
+}
 
 std::string_view known_usb_name(std::uint16_t vid, std::uint16_t pid) noexcept {
   for (const auto& d : kKnown)

@@ -81,20 +81,20 @@ struct AbiShim {
 
 // The exported swarmloc_estimator_info, the function table and swarmloc_estimator_api(), for
 // a plugin whose file is libswarmloc_estimator_<name_literal>.so. Use once, at file scope.
-#define SWARMLOC_ESTIMATOR_PLUGIN(Impl, name_literal, description_literal)                  \
-  SWARMLOC_ESTIMATOR_DEFINE_INFO(name_literal);                                             \
-  namespace {                                                                               \
-  const swl_estimator_api swarmloc_plugin_api_ = {                                          \
-      SWARMLOC_ESTIMATOR_ABI_VERSION,                                                       \
-      sizeof(swl_estimator_api),                                                            \
-      name_literal,                                                                         \
-      description_literal,                                                                  \
-      &::swarmloc::plugin_shim::AbiShim<Impl>::create,                                      \
-      &::swarmloc::plugin_shim::AbiShim<Impl>::solve,                                       \
-      &::swarmloc::plugin_shim::AbiShim<Impl>::last_error,                                  \
-      &::swarmloc::plugin_shim::AbiShim<Impl>::destroy,                                     \
-  };                                                                                        \
-  }                                                                                         \
+#define SWARMLOC_ESTIMATOR_PLUGIN(Impl, name_literal, description_literal)                     \
+  SWARMLOC_ESTIMATOR_DEFINE_INFO(name_literal);                                                \
+  namespace {                                                                                  \
+  const swl_estimator_api swarmloc_plugin_api_ = {                                             \
+      SWARMLOC_ESTIMATOR_ABI_VERSION,                                                          \
+      sizeof(swl_estimator_api),                                                               \
+      name_literal,                                                                            \
+      description_literal,                                                                     \
+      &::swarmloc::plugin_shim::AbiShim<Impl>::create,                                         \
+      &::swarmloc::plugin_shim::AbiShim<Impl>::solve,                                          \
+      &::swarmloc::plugin_shim::AbiShim<Impl>::last_error,                                     \
+      &::swarmloc::plugin_shim::AbiShim<Impl>::destroy,                                        \
+  };                                                                                           \
+  }                                                                                            \
   extern "C" SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_api* swarmloc_estimator_api(void) { \
-    return &swarmloc_plugin_api_;                                                           \
+    return &swarmloc_plugin_api_;                                                              \
   }

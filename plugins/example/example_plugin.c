@@ -73,16 +73,25 @@ static int32_t example_solve(swl_estimator* e, const swl_problem* p, swl_solutio
   return 0;
 }
 
-static const char* example_last_error(const swl_estimator* e) { return e ? e->error : g_error; }
-static void example_destroy(swl_estimator* e) { free(e); }
+static const char* example_last_error(const swl_estimator* e) {
+  return e ? e->error : g_error;
+}
+static void example_destroy(swl_estimator* e) {
+  free(e);
+}
 
 /* Read by the loader from the file before it is loaded; the name is the file's <name>. */
 SWARMLOC_ESTIMATOR_DEFINE_INFO("example");
 
 static const swl_estimator_api example_api = {
-    SWARMLOC_ESTIMATOR_ABI_VERSION, sizeof(swl_estimator_api), "example",
+    SWARMLOC_ESTIMATOR_ABI_VERSION,
+    sizeof(swl_estimator_api),
+    "example",
     "Third-party example: first measurement from a known unit, position only",
-    example_create, example_solve, example_last_error, example_destroy};
+    example_create,
+    example_solve,
+    example_last_error,
+    example_destroy};
 
 SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_api* swarmloc_estimator_api(void) {
   return &example_api;

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string_view>
 #include <unordered_map>
 #include <vector>
@@ -27,7 +27,9 @@ std::string describe_unit(const swl_problem& p, std::uint32_t i) {
   return s;
 }
 
-bool finite(double v) { return std::isfinite(v); }
+bool finite(double v) {
+  return std::isfinite(v);
+}
 
 bool validate(const swl_problem& p, std::string& error) {
   if (p.unit_count > 0 && p.units == nullptr) return error = "units is NULL", false;
@@ -104,7 +106,9 @@ struct Node {
   Eigen::Matrix3d prior_information = Eigen::Matrix3d::Zero();
 };
 
-Eigen::Vector2d direction(double angle) { return {std::cos(angle), std::sin(angle)}; }
+Eigen::Vector2d direction(double angle) {
+  return {std::cos(angle), std::sin(angle)};
+}
 
 // Consensus of candidate values: the candidate agreeing (within the gates) with the most others
 // wins, and the mean of those that agree with it is returned. A missed-landmark range or a
@@ -180,7 +184,8 @@ std::optional<Eigen::Vector2d> intersection(const std::vector<BearingLine>& line
     shape += nn;
   }
   // Lines within ~15° of each other intersect too vaguely to help.
-  if (shape.selfadjointView<Eigen::Lower>().eigenvalues().minCoeff() < 0.065 * static_cast<double>(lines.size())) {
+  if (shape.selfadjointView<Eigen::Lower>().eigenvalues().minCoeff() <
+      0.065 * static_cast<double>(lines.size())) {
     return std::nullopt;
   }
   return a.ldlt().solve(b);
@@ -188,7 +193,8 @@ std::optional<Eigen::Vector2d> intersection(const std::vector<BearingLine>& line
 
 PositionCandidates position_candidates(const swl_problem& p, const std::vector<Node>& nodes) {
   const std::size_t n = nodes.size();
-  PositionCandidates c{std::vector<std::vector<Eigen::Vector2d>>(n), std::vector<std::vector<double>>(n),
+  PositionCandidates c{std::vector<std::vector<Eigen::Vector2d>>(n),
+                       std::vector<std::vector<double>>(n),
                        std::vector<std::vector<BearingLine>>(n)};
   for (std::uint32_t k = 0; k < p.measurement_count; ++k) {
     const swl_measurement& m = p.measurements[k];
@@ -211,7 +217,9 @@ PositionCandidates position_candidates(const swl_problem& p, const std::vector<N
 // Step 1. Nodes with the most candidates go first (up to three: enough for a consensus), so
 // that a node is not started from a single, possibly outlying, reading while more are coming.
 bool place_positions(std::vector<Node>& nodes, const PositionCandidates& c) {
-  const auto point_distance = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return (a - b).norm(); };
+  const auto point_distance = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - b).norm();
+  };
   std::size_t wanted = 0;
   for (const auto& v : c.points) wanted = std::max(wanted, std::min<std::size_t>(v.size(), 3));
   bool changed = false;
@@ -224,7 +232,9 @@ bool place_positions(std::vector<Node>& nodes, const PositionCandidates& c) {
   return changed;
 }
 
-double angle_distance(double a, double b) { return std::abs(wrap_angle(a - b)); }
+double angle_distance(double a, double b) {
+  return std::abs(wrap_angle(a - b));
+}
 
 // Step 2: the heading of positioned unit u from its readings `seen` of positioned nodes.
 double heading_of(const swl_problem& p, const std::vector<Node>& nodes, std::uint32_t u,
@@ -258,7 +268,8 @@ double heading_of(const swl_problem& p, const std::vector<Node>& nodes, std::uin
 // Step 3, resection: the rigid transform taking unit u's frame points rho·(cos θ, sin θ) onto
 // the world positions of what it measured. False when all its targets are at one point
 // (rotation undetermined).
-bool resect(const swl_problem& p, std::vector<Node>& nodes, std::uint32_t u, const std::vector<std::uint32_t>& seen) {
+bool resect(const swl_problem& p, std::vector<Node>& nodes, std::uint32_t u,
+            const std::vector<std::uint32_t>& seen) {
   Eigen::Vector2d q_mean = Eigen::Vector2d::Zero();
   Eigen::Vector2d w_mean = Eigen::Vector2d::Zero();
   for (std::uint32_t k : seen) {
@@ -342,9 +353,12 @@ void initialise(const swl_problem& p, std::vector<Node>& nodes) {
 double robust_cost(Loss loss, double k, double r) {
   const double a = std::abs(r);
   switch (loss) {
-    case Loss::kNone: return r * r;
-    case Loss::kHuber: return a <= k ? r * r : 2.0 * k * a - k * k;
-    case Loss::kCauchy: return k * k * std::log1p(r * r / (k * k));
+    case Loss::kNone:
+      return r * r;
+    case Loss::kHuber:
+      return a <= k ? r * r : 2.0 * k * a - k * k;
+    case Loss::kCauchy:
+      return k * k * std::log1p(r * r / (k * k));
   }
   return r * r;
 }
@@ -353,9 +367,12 @@ double robust_cost(Loss loss, double k, double r) {
 double robust_weight(Loss loss, double k, double r) {
   const double a = std::abs(r);
   switch (loss) {
-    case Loss::kNone: return 1.0;
-    case Loss::kHuber: return a <= k ? 1.0 : k / a;
-    case Loss::kCauchy: return 1.0 / (1.0 + r * r / (k * k));
+    case Loss::kNone:
+      return 1.0;
+    case Loss::kHuber:
+      return a <= k ? 1.0 : k / a;
+    case Loss::kCauchy:
+      return 1.0 / (1.0 + r * r / (k * k));
   }
   return 1.0;
 }
@@ -374,9 +391,21 @@ struct PriorFactor {
   std::array<int, 6> slot{};
 };
 
-constexpr std::array<std::array<int, 2>, 15> kPairs5 = {{{0, 0}, {1, 0}, {1, 1}, {2, 0}, {2, 1},
-                                                         {2, 2}, {3, 0}, {3, 1}, {3, 2}, {3, 3},
-                                                         {4, 0}, {4, 1}, {4, 2}, {4, 3}, {4, 4}}};
+constexpr std::array<std::array<int, 2>, 15> kPairs5 = {{{0, 0},
+                                                         {1, 0},
+                                                         {1, 1},
+                                                         {2, 0},
+                                                         {2, 1},
+                                                         {2, 2},
+                                                         {3, 0},
+                                                         {3, 1},
+                                                         {3, 2},
+                                                         {3, 3},
+                                                         {4, 0},
+                                                         {4, 1},
+                                                         {4, 2},
+                                                         {4, 3},
+                                                         {4, 4}}};
 constexpr std::array<std::array<int, 2>, 6> kPairs3 = {
     {{0, 0}, {1, 0}, {1, 1}, {2, 0}, {2, 1}, {2, 2}}};
 
@@ -467,7 +496,8 @@ class Problem {
       if (!linearize) continue;
       const double w_rho = robust_weight(loss, k, r_rho) / (m.sigma_rho * m.sigma_rho);
       const double w_theta = robust_weight(loss, k, r_theta) / (m.sigma_theta * m.sigma_theta);
-      if (w_rho * m.sigma_rho * m.sigma_rho < 0.5 || w_theta * m.sigma_theta * m.sigma_theta < 0.5) {
+      if (w_rho * m.sigma_rho * m.sigma_rho < 0.5 ||
+          w_theta * m.sigma_theta * m.sigma_theta < 0.5) {
         ++down;
       }
       // Jacobians of the predicted range and bearing over (x_i, y_i, φ_i, x_j, y_j).
@@ -478,11 +508,13 @@ class Problem {
         if (f.slot[s] < 0) continue;
         const int a = kPairs5[s][0];
         const int c = kPairs5[s][1];
-        hv[f.slot[s]] += w_rho * j_rho[static_cast<std::size_t>(a)] * j_rho[static_cast<std::size_t>(c)] +
-                         w_theta * j_theta[static_cast<std::size_t>(a)] * j_theta[static_cast<std::size_t>(c)];
+        hv[f.slot[s]] +=
+            w_rho * j_rho[static_cast<std::size_t>(a)] * j_rho[static_cast<std::size_t>(c)] +
+            w_theta * j_theta[static_cast<std::size_t>(a)] * j_theta[static_cast<std::size_t>(c)];
       }
       for (std::size_t a = 0; a < 5; ++a) {
-        if (f.var[a] >= 0) b_(f.var[a]) += w_rho * j_rho[a] * e_rho + w_theta * j_theta[a] * e_theta;
+        if (f.var[a] >= 0)
+          b_(f.var[a]) += w_rho * j_rho[a] * e_rho + w_theta * j_theta[a] * e_theta;
       }
     }
     for (const PriorFactor& f : priors_) {
@@ -532,8 +564,7 @@ class Problem {
         continue;
       }
       const Eigen::VectorXd step = solver_.solve(b_);
-      const Eigen::VectorXd damping =
-          (damped.diagonal() - h_.diagonal()).cwiseProduct(step);
+      const Eigen::VectorXd damping = (damped.diagonal() - h_.diagonal()).cwiseProduct(step);
       const double predicted = step.dot(b_ + damping);
       saved = nodes_;
       apply(step);
@@ -546,8 +577,9 @@ class Problem {
         cost = evaluate(loss, true);
         double whitened = 0.0;
         for (int v = 0; v < size_; ++v) {
-          whitened = std::max(whitened, std::abs(step(v)) *
-                                            std::sqrt(h_.valuePtr()[diagonal_slot_[static_cast<std::size_t>(v)]]));
+          whitened = std::max(
+              whitened, std::abs(step(v)) *
+                            std::sqrt(h_.valuePtr()[diagonal_slot_[static_cast<std::size_t>(v)]]));
         }
         if (whitened < options_.step_tolerance || actual <= 1e-10 * (1.0 + cost)) break;
       } else {
@@ -589,8 +621,8 @@ class Problem {
       if ((node.pos_var >= 0 && (original == node.pos_var || original == node.pos_var + 1)) ||
           original == node.phi_var) {
         const char* id = i < p_.unit_count ? p_.units[i].id : p_.landmarks[i - p_.unit_count].id;
-        error = std::string("information matrix is singular: the geometry does not determine ") +
-                id;
+        error =
+            std::string("information matrix is singular: the geometry does not determine ") + id;
         return false;
       }
     }
@@ -689,7 +721,8 @@ namespace {
 
 // The known units' poses: fixed without a covariance, else a prior. False (with `error`) on a
 // covariance that is not positive semi-definite.
-bool place_known_units(const swl_problem& p, std::vector<Node>& nodes, bool& any_known, std::string& error) {
+bool place_known_units(const swl_problem& p, std::vector<Node>& nodes, bool& any_known,
+                       std::string& error) {
   for (std::uint32_t i = 0; i < p.unit_count; ++i) {
     Node& node = nodes[i];
     node.is_unit = true;
@@ -699,14 +732,16 @@ bool place_known_units(const swl_problem& p, std::vector<Node>& nodes, bool& any
     node.has_position = node.has_heading = true;
     node.p = {u.pose[0], u.pose[1]};
     node.phi = wrap_angle(u.pose[2]);
-    const Eigen::Matrix3d cov = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(u.cov);
+    const Eigen::Matrix3d cov =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(u.cov);
     if (cov.isZero(0.0)) {
       node.fixed = true;
       continue;
     }
     // A zero variance next to non-zero ones means "exact in that direction"; a tiny floor
     // (1 µm², 1 µrad²) keeps the prior invertible without changing any result measurably.
-    const Eigen::Matrix3d floored = cov + Eigen::Vector3d(1e-6, 1e-6, 1e-12).asDiagonal().toDenseMatrix();
+    const Eigen::Matrix3d floored =
+        cov + Eigen::Vector3d(1e-6, 1e-6, 1e-12).asDiagonal().toDenseMatrix();
     Eigen::LLT<Eigen::Matrix3d> llt(floored);
     if (llt.info() != Eigen::Success) {
       error = describe_unit(p, i) + ": cov is not positive semi-definite";
@@ -722,7 +757,8 @@ bool place_known_units(const swl_problem& p, std::vector<Node>& nodes, bool& any
 
 // No unit known: the world frame is the frame of the named unit (thesis §3.1), the first
 // without a name.
-bool fix_gauge(const swl_problem& p, const Options& options, std::vector<Node>& nodes, std::string& error) {
+bool fix_gauge(const swl_problem& p, const Options& options, std::vector<Node>& nodes,
+               std::string& error) {
   std::uint32_t gauge = 0;
   if (!options.gauge_unit.empty()) {
     gauge = p.unit_count;
@@ -763,7 +799,8 @@ void write_solution(const swl_problem& p, const std::vector<Node>& nodes, const 
     e.pose[2] = node.has_heading ? node.phi : 0.0;
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) {
-        e.cov[r * 3 + c] = marginal(var[static_cast<std::size_t>(r)], var[static_cast<std::size_t>(c)]);
+        e.cov[r * 3 + c] =
+            marginal(var[static_cast<std::size_t>(r)], var[static_cast<std::size_t>(c)]);
       }
     }
   }
@@ -778,7 +815,8 @@ void write_solution(const swl_problem& p, const std::vector<Node>& nodes, const 
     const std::array<int, 2> var = {node.pos_var, node.pos_var + 1};
     for (int r = 0; r < 2; ++r) {
       for (int c = 0; c < 2; ++c) {
-        e.cov[r * 2 + c] = marginal(var[static_cast<std::size_t>(r)], var[static_cast<std::size_t>(c)]);
+        e.cov[r * 2 + c] =
+            marginal(var[static_cast<std::size_t>(r)], var[static_cast<std::size_t>(c)]);
       }
     }
   }

@@ -29,7 +29,8 @@ class SelectedInverse {
     const auto& d = ldlt.vectorD();
     const int n = static_cast<int>(l.cols());
     perm_.resize(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) perm_[static_cast<std::size_t>(i)] = ldlt.permutationP().indices()(i);
+    for (int i = 0; i < n; ++i)
+      perm_[static_cast<std::size_t>(i)] = ldlt.permutationP().indices()(i);
     outer_.assign(l.outerIndexPtr(), l.outerIndexPtr() + n + 1);
     inner_.assign(l.innerIndexPtr(), l.innerIndexPtr() + outer_.back());
     const double* lx = l.valuePtr();
@@ -50,7 +51,8 @@ class SelectedInverse {
         continue;
       }
       const int last_row = inner_[static_cast<std::size_t>(end - 1)];
-      for (int a = 0; a < m; ++a) pos[static_cast<std::size_t>(inner_[static_cast<std::size_t>(begin + a)])] = a;
+      for (int a = 0; a < m; ++a)
+        pos[static_cast<std::size_t>(inner_[static_cast<std::size_t>(begin + a)])] = a;
       sum.assign(static_cast<std::size_t>(m), 0.0);
       // s_a = Σ_b L(r_b, j) Z(r_a, r_b) over the rows r of column j.
       for (int b = 0; b < m; ++b) {

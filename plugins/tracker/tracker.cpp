@@ -33,7 +33,8 @@ constexpr double kConstraintMaxHeadingSigma = 0.2;
 constexpr double kHeadingLostSigma = 0.5;
 
 bool validate(const swl_problem& p, std::string& error) {
-  if ((p.unit_count > 0 && p.units == nullptr) || (p.landmark_count > 0 && p.landmarks == nullptr) ||
+  if ((p.unit_count > 0 && p.units == nullptr) ||
+      (p.landmark_count > 0 && p.landmarks == nullptr) ||
       (p.measurement_count > 0 && p.measurements == nullptr)) {
     error = "problem arrays are NULL";
     return false;
@@ -43,7 +44,8 @@ bool validate(const swl_problem& p, std::string& error) {
   for (std::uint32_t i = 0; i < p.unit_count + p.landmark_count; ++i) {
     const bool unit = i < p.unit_count;
     const char* id = unit ? p.units[i].id : p.landmarks[i - p.unit_count].id;
-    const std::string where = unit ? "unit " + std::to_string(i) : "landmark " + std::to_string(i - p.unit_count);
+    const std::string where =
+        unit ? "unit " + std::to_string(i) : "landmark " + std::to_string(i - p.unit_count);
     if (id == nullptr || id[0] == '\0') return error = where + ": id is missing", false;
     if (!ids.insert(id).second) return error = where + " (" + id + "): duplicate id", false;
     if (!unit || p.units[i].known == 0) continue;
@@ -62,7 +64,8 @@ bool validate(const swl_problem& p, std::string& error) {
       return error = where + "to is not a unit or landmark index", false;
     }
     if (m.to == m.from) return error = where + "a unit cannot measure itself", false;
-    if (!std::isfinite(m.rho) || m.rho < 0.0) return error = where + "rho must be finite and >= 0", false;
+    if (!std::isfinite(m.rho) || m.rho < 0.0)
+      return error = where + "rho must be finite and >= 0", false;
     if (!std::isfinite(m.theta)) return error = where + "theta is not finite", false;
     if (!std::isfinite(m.sigma_rho) || !(m.sigma_rho > 0.0)) {
       return error = where + "sigma_rho must be finite and > 0", false;
@@ -173,7 +176,7 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       }
       continue;
     }
-    double* optional = key == "drop_sigma_mm"          ? &options.drop_sigma_mm
+    double* optional = key == "drop_sigma_mm"        ? &options.drop_sigma_mm
                        : key == "bootstrap_window_s" ? &options.bootstrap_window_s
                        : key == "nonholonomic_noise" ? &options.nonholonomic_noise
                                                      : nullptr;
@@ -185,7 +188,8 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       continue;
     }
     if (key == "reinit_after") {
-      if (!value.is_number_integer() || value.get<long long>() < 1 || value.get<long long>() > 1000000) {
+      if (!value.is_number_integer() || value.get<long long>() < 1 ||
+          value.get<long long>() > 1000000) {
         error = "params.reinit_after: expected an integer >= 1";
         return false;
       }
@@ -289,7 +293,8 @@ void Tracker::constrain_lateral_speed(double dt, Eigen::VectorXd& x, Eigen::Matr
     // Linearised about a heading that may be far off (an unseen turn), the update can as
     // well turn the heading back to front as put it right: no sideways speed holds either
     // way. Wait for the readings to pin the heading first.
-    if (!(p(o + kPhi, o + kPhi) <= kConstraintMaxHeadingSigma * kConstraintMaxHeadingSigma)) continue;
+    if (!(p(o + kPhi, o + kPhi) <= kConstraintMaxHeadingSigma * kConstraintMaxHeadingSigma))
+      continue;
     const double phi = x(o + kPhi), vx = x(o + kVx), vy = x(o + kVy);
     const double c = std::cos(phi), s = std::sin(phi);
     // h(x) = −vx·sin φ + vy·cos φ; ∂h/∂vx = −sin φ, ∂h/∂vy = cos φ, ∂h/∂φ = −(vx·cos φ + vy·sin φ).
@@ -356,7 +361,8 @@ void Tracker::process(const swl_problem& problem, const swl_measurement& m) {
   Ends e = ends_of(problem, m);
   restart_if_lost(e.from_track);
   const bool from_full =
-      e.from_known || (e.from_track >= 0 && tracks_[static_cast<std::size_t>(e.from_track)].has_heading);
+      e.from_known ||
+      (e.from_track >= 0 && tracks_[static_cast<std::size_t>(e.from_track)].has_heading);
   const bool to_positioned = e.to_known || e.to_track >= 0;
   if (from_full && !to_positioned) {
     initialise_target(m, e);
@@ -423,7 +429,8 @@ void Tracker::fix_heading(const swl_problem& problem, const swl_measurement& m, 
   p_.row(o + kOmega).setZero();
   p_.col(o + kOmega).setZero();
   // Conservative: the full position traces stand in for their lateral parts.
-  p_(o + kPhi, o + kPhi) = m.sigma_theta * m.sigma_theta + (e.from_cov.topLeftCorner<2, 2>().trace() + target_var) / q;
+  p_(o + kPhi, o + kPhi) =
+      m.sigma_theta * m.sigma_theta + (e.from_cov.topLeftCorner<2, 2>().trace() + target_var) / q;
   p_(o + kOmega, o + kOmega) = options_.initial_turn_sigma * options_.initial_turn_sigma;
   t.has_heading = true;
   placed_.push_back(t.key);
@@ -456,7 +463,8 @@ void Tracker::update_range_bearing(const swl_problem& problem, const swl_measure
   std::vector<int> idx;
   std::vector<int> col;
   for (int k = 0; k < 5; ++k) {
-    const int i = k < 3 ? e.from_idx[static_cast<std::size_t>(k)] : to_idx[static_cast<std::size_t>(k - 3)];
+    const int i =
+        k < 3 ? e.from_idx[static_cast<std::size_t>(k)] : to_idx[static_cast<std::size_t>(k - 3)];
     if (i >= 0) {
       idx.push_back(i);
       col.push_back(k);
@@ -469,8 +477,8 @@ void Tracker::update_range_bearing(const swl_problem& problem, const swl_measure
   const Eigen::MatrixXd hl = h(Eigen::all, col);
   const Eigen::MatrixXd pht = p_(Eigen::all, idx) * hl.transpose();  // n × 2
   s += hl * pht(idx, Eigen::all);
-  const Eigen::Vector2d innovation(m.rho - r,
-                                   wrap_angle(m.theta - (std::atan2(d.y(), d.x()) - e.from_pose.z())));
+  const Eigen::Vector2d innovation(
+      m.rho - r, wrap_angle(m.theta - (std::atan2(d.y(), d.x()) - e.from_pose.z())));
   const Eigen::Matrix2d s_inv = s.inverse();
   if (!gate(problem, m, e, innovation.dot(s_inv * innovation))) return;
   const Eigen::MatrixXd k = pht * s_inv;
@@ -491,7 +499,8 @@ bool Tracker::gate(const swl_problem& problem, const swl_measurement& m, Ends& e
   // around the anchor, so a unit that slid along it keeps fusing its own readings while every
   // anchor reading of it is gated (the swarm at seed 7: 30 in a row, 9 m off).
   ++stats_.gated;
-  if (e.to_track >= 0 && ++tracks_[static_cast<std::size_t>(e.to_track)].rejections >= options_.reinit_after) {
+  if (e.to_track >= 0 &&
+      ++tracks_[static_cast<std::size_t>(e.to_track)].rejections >= options_.reinit_after) {
     // The measured node's track disagrees with everything seen lately: restart it here.
     remove_track(e.to_track);
     if (e.from_track >= 0) {
@@ -511,11 +520,13 @@ swl_measurement Tracker::aged(const swl_measurement& m, double age) const {
   swl_measurement out = m;
   if (!(age > 0.0)) return out;
   const double q = options_.accel_noise;
-  const double v = options_.velocity_tau_s > 0.0 ? std::sqrt(q * options_.velocity_tau_s / 2.0) : options_.initial_speed_sigma;
+  const double v = options_.velocity_tau_s > 0.0 ? std::sqrt(q * options_.velocity_tau_s / 2.0)
+                                                 : options_.initial_speed_sigma;
   const double pos_var = q * age * age * age / 3.0 + v * v * age * age;
   const double head_var = options_.heading_noise * age * age * age / 3.0;
   out.sigma_rho = std::sqrt(m.sigma_rho * m.sigma_rho + 2.0 * pos_var);
-  out.sigma_theta = std::sqrt(m.sigma_theta * m.sigma_theta + 2.0 * pos_var / std::max(m.rho * m.rho, 1.0) + head_var);
+  out.sigma_theta = std::sqrt(m.sigma_theta * m.sigma_theta +
+                              2.0 * pos_var / std::max(m.rho * m.rho, 1.0) + head_var);
   return out;
 }
 
@@ -623,7 +634,8 @@ bool Tracker::two_point(const swl_problem& problem, const swl_measurement& m) {
   if (!target_of(a_key, m.to, a)) return false;
   // The newest kept reading by U of another placed node.
   for (auto it = pending_.rbegin(); it != pending_.rend(); ++it) {
-    if (it->from != from || it->to == a_key || m.t - it->m.t > options_.bootstrap_window_s) continue;
+    if (it->from != from || it->to == a_key || m.t - it->m.t > options_.bootstrap_window_s)
+      continue;
     const auto bi = index_.find(it->to);
     if (bi == index_.end() || !target_of(it->to, bi->second, b)) continue;
     const swl_measurement mb = aged(it->m, m.t - it->m.t);
@@ -635,7 +647,8 @@ bool Tracker::two_point(const swl_problem& problem, const swl_measurement& m) {
     if (baseline < kMinBaselineMm) continue;
     // The two readings must agree with the targets' distance: a wrong identification, or a
     // unit that turned between them, fails here (3σ).
-    const double len_var = m.sigma_rho * m.sigma_rho + mb.sigma_rho * mb.sigma_rho + std::pow(m.rho * m.sigma_theta, 2) +
+    const double len_var = m.sigma_rho * m.sigma_rho + mb.sigma_rho * mb.sigma_rho +
+                           std::pow(m.rho * m.sigma_theta, 2) +
                            std::pow(mb.rho * mb.sigma_theta, 2) + a.cov.trace() + b.cov.trace();
     const double dl = (b.p - a.p).norm() - baseline;
     if (dl * dl > 9.0 * len_var) continue;
@@ -668,7 +681,9 @@ void Tracker::replay(const swl_problem& problem) {
     });
     for (auto it = mine.rbegin(); it != mine.rend(); ++it) {
       const auto f = index_.find(it->from), t = index_.find(it->to);
-      if (f == index_.end() || t == index_.end() || f->second >= problem.unit_count || f->second == t->second) continue;  // gone from the problem
+      if (f == index_.end() || t == index_.end() || f->second >= problem.unit_count ||
+          f->second == t->second)
+        continue;  // gone from the problem
       swl_measurement m = aged(it->m, time_ - it->m.t);
       m.from = f->second;
       m.to = t->second;
@@ -747,7 +762,8 @@ bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& 
     return false;
   }
   index_.clear();
-  for (std::uint32_t i = 0; i < problem.unit_count + problem.landmark_count; ++i) index_[node_key(problem, i)] = i;
+  for (std::uint32_t i = 0; i < problem.unit_count + problem.landmark_count; ++i)
+    index_[node_key(problem, i)] = i;
   // A unit known in this problem is an anchor now, not a track.
   for (std::uint32_t i = 0; i < problem.unit_count; ++i) {
     if (problem.units[i].known == 0) continue;

@@ -26,8 +26,8 @@ namespace swarmloc::tracker {
 
 struct Options {
   // Continuous white-noise acceleration densities of the constant-velocity model.
-  double accel_noise = 2500.0;    // mm²/s³ (≈ 50 mm/s² over a second)
-  double heading_noise = 1e-3;    // rad²/s³
+  double accel_noise = 2500.0;         // mm²/s³ (≈ 50 mm/s² over a second)
+  double heading_noise = 1e-3;         // rad²/s³
   double initial_speed_sigma = 300.0;  // mm/s: a new track's velocity prior
   double initial_turn_sigma = 0.5;     // rad/s
   // Velocity mean reversion (0 = off, pure constant velocity): the velocity decays towards
@@ -66,16 +66,17 @@ bool parse_options(const char* params_json, Options& options, std::string& error
 
 struct Stats {
   std::uint64_t fused = 0;
-  std::uint64_t gated = 0;       // rejected by the Mahalanobis gate
-  std::uint64_t stale = 0;       // at or before the time already fused in an earlier call
-  std::uint64_t unusable = 0;    // neither end had enough state to use it (yet)
+  std::uint64_t gated = 0;     // rejected by the Mahalanobis gate
+  std::uint64_t stale = 0;     // at or before the time already fused in an earlier call
+  std::uint64_t unusable = 0;  // neither end had enough state to use it (yet)
   std::uint64_t reinitialised = 0;
-  std::uint64_t bootstrapped = 0;  // units placed by the two-point alignment
-  std::uint64_t replayed = 0;      // kept readings fused once an end was placed
-  std::uint64_t dropped = 0;       // tracks dropped past drop_sigma_mm
+  std::uint64_t bootstrapped = 0;        // units placed by the two-point alignment
+  std::uint64_t replayed = 0;            // kept readings fused once an end was placed
+  std::uint64_t dropped = 0;             // tracks dropped past drop_sigma_mm
   std::uint64_t headings_restarted = 0;  // a heading σ past 0.5 rad: restarted from a reading
-  std::uint64_t constraints = 0;     // nonholonomic pseudo-measurements fused
-  std::uint64_t constraints_gated = 0;  // ... and rejected by the gate (a heading far off the motion)
+  std::uint64_t constraints = 0;         // nonholonomic pseudo-measurements fused
+  std::uint64_t constraints_gated =
+      0;  // ... and rejected by the gate (a heading far off the motion)
 };
 
 class Tracker {

@@ -16,8 +16,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 extern char** environ;
@@ -32,9 +32,11 @@ struct Process {
 inline Process spawn(const std::vector<std::string>& args, const std::filesystem::path& out) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
   const std::string err = out.string() + ".err";
-  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
   std::vector<std::string> a = args;
   std::vector<char*> argv;
   for (auto& s : a) argv.push_back(s.data());
@@ -75,23 +77,29 @@ inline void kill_hard(const Process& p) {
 
 // base.yaml and unit-S1/S2/S3.yaml in `dir` for a three-unit swarm of the fig-3.1 world (S1 an
 // anchor, every unit ranging the other two) on the broker at 127.0.0.1:`port`.
-inline void write_three_unit_swarm(const std::filesystem::path& dir, const std::string& swarm, int port) {
-  const std::string transport = "transport: {kind: mqtt, host: 127.0.0.1, port: " + std::to_string(port) + "}\n";
+inline void write_three_unit_swarm(const std::filesystem::path& dir, const std::string& swarm,
+                                   int port) {
+  const std::string transport =
+      "transport: {kind: mqtt, host: 127.0.0.1, port: " + std::to_string(port) + "}\n";
   {
     std::ofstream b(dir / "base.yaml");
-    b << "swarm: " << swarm << "\n" << transport
+    b << "swarm: " << swarm << "\n"
+      << transport
       << "rate_hz: 1\nschedule: {slot_s: 0.5}\n"
          "units:\n"
          "  - {id: S1, known: true, pose: [0, 0, 0.6], targets: [S2, S3]}\n"
          "  - {id: S2, targets: [S1, S3]}\n"
          "  - {id: S3, targets: [S1, S2]}\n";
   }
-  const std::vector<std::pair<std::string, std::string>> units{
-      {"S1", "[{id: S2}, {id: S3}]"}, {"S2", "[{id: S1}, {id: S3}]"}, {"S3", "[{id: S1}, {id: S2}]"}};
+  const std::vector<std::pair<std::string, std::string>> units{{"S1", "[{id: S2}, {id: S3}]"},
+                                                               {"S2", "[{id: S1}, {id: S3}]"},
+                                                               {"S3", "[{id: S1}, {id: S2}]"}};
   for (const auto& [id, targets] : units) {
     std::ofstream u(dir / ("unit-" + id + ".yaml"));
-    u << "unit: " << id << "\nswarm: " << swarm << "\n" << transport
-      << "sim: {scenario: fig-3.1, seed: 3}\nmeasure: {readings_per_target: 5, target_timeout_s: 10}\n"
+    u << "unit: " << id << "\nswarm: " << swarm << "\n"
+      << transport
+      << "sim: {scenario: fig-3.1, seed: 3}\nmeasure: {readings_per_target: 5, target_timeout_s: "
+         "10}\n"
       << "detector: {particles: 2000}\ntargets: " << targets << "\n";
   }
 }
@@ -113,6 +121,8 @@ inline Run run_swarmloc(const std::string& args) {
   return r;
 }
 
-inline std::string swarmloc_binary() { return std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc"; }
+inline std::string swarmloc_binary() {
+  return std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc";
+}
 
 }  // namespace swarmloc::test

@@ -23,37 +23,47 @@
 namespace fs = std::filesystem;
 using namespace swarmloc::test;
 
-TEST_CASE("broker + base + 2 units: a unit SIGKILLed and restarted resumes under a new epoch, the base loses nothing of the new run") {
+TEST_CASE(
+    "broker + base + 2 units: a unit SIGKILLed and restarted resumes under a new epoch, the base "
+    "loses nothing of the new run") {
   Broker broker;
   if (Broker::binary().empty()) {
     WARN("SKIPPED: mosquitto binary not installed (scripts/install-deps installs it)");
     return;
   }
   REQUIRE(broker.start());
-  const fs::path dir = fs::temp_directory_path() / ("swarmloc-faults-mqtt-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("swarmloc-faults-mqtt-" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const std::string transport = "transport: {kind: mqtt, host: 127.0.0.1, port: " + std::to_string(broker.port()) + "}\n";
+  const std::string transport =
+      "transport: {kind: mqtt, host: 127.0.0.1, port: " + std::to_string(broker.port()) + "}\n";
   {
     std::ofstream b(dir / "base.yaml");
-    b << "swarm: ftest\n" << transport
+    b << "swarm: ftest\n"
+      << transport
       << "rate_hz: 1\nschedule: {slot_s: 0.5}\n"
          "units:\n"
          "  - {id: S1, known: true, pose: [0, 0, 0.6], targets: [S2]}\n"
          "  - {id: S2, targets: [S1]}\n";
   }
-  for (const auto& [id, target] : std::vector<std::pair<std::string, std::string>>{{"S1", "S2"}, {"S2", "S1"}}) {
+  for (const auto& [id, target] :
+       std::vector<std::pair<std::string, std::string>>{{"S1", "S2"}, {"S2", "S1"}}) {
     std::ofstream u(dir / ("unit-" + id + ".yaml"));
-    u << "unit: " << id << "\nswarm: ftest\n" << transport
-      << "sim: {scenario: fig-3.1, seed: 3}\nmeasure: {readings_per_target: 5, target_timeout_s: 10}\n"
+    u << "unit: " << id << "\nswarm: ftest\n"
+      << transport
+      << "sim: {scenario: fig-3.1, seed: 3}\nmeasure: {readings_per_target: 5, target_timeout_s: "
+         "10}\n"
       << "detector: {particles: 2000}\ntargets: [{id: " << target << "}]\n";
   }
   const std::string bin = swarmloc_binary();
   auto unit = [&](const std::string& id, int duration_s, const std::string& tag) {
-    return spawn({bin, "unit", "--config", (dir / ("unit-" + id + ".yaml")).string(), "--duration", std::to_string(duration_s),
-                  "--json", "-q"},
+    return spawn({bin, "unit", "--config", (dir / ("unit-" + id + ".yaml")).string(), "--duration",
+                  std::to_string(duration_s), "--json", "-q"},
                  dir / ("unit-" + id + tag + ".json"));
   };
-  auto base = spawn({bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "15", "--json", "-q"}, dir / "base.json");
+  auto base = spawn(
+      {bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "15", "--json", "-q"},
+      dir / "base.json");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   auto s1 = unit("S1", 12, "");
   auto s2_first = unit("S2", 12, "-first");
@@ -78,27 +88,35 @@ TEST_CASE("broker + base + 2 units: a unit SIGKILLed and restarted resumes under
   CHECK(s2["epoch"] == u2["epoch"]);
   CHECK(u2["flushed"] == true);
   CHECK(u2["measurements"].get<std::uint64_t>() >= 3);
-  CHECK(s2["missing"] == 0);     // of the current (new) epoch
+  CHECK(s2["missing"] == 0);  // of the current (new) epoch
   CHECK(s2["duplicates"] == 0);
   // accepted counts both runs: the new run's all, plus what the killed run delivered.
-  const auto first_run_delivered = s2["accepted"].get<std::uint64_t>() - u2["measurements"].get<std::uint64_t>();
+  const auto first_run_delivered =
+      s2["accepted"].get<std::uint64_t>() - u2["measurements"].get<std::uint64_t>();
   CHECK(s2["accepted"].get<std::uint64_t>() >= u2["measurements"].get<std::uint64_t>());
   CHECK(first_run_delivered >= 1);  // it had been measuring for 5 s before the kill
-  CHECK(b["accepted"] == b["units"]["S1"]["accepted"].get<std::uint64_t>() + s2["accepted"].get<std::uint64_t>());
+  CHECK(b["accepted"] ==
+        b["units"]["S1"]["accepted"].get<std::uint64_t>() + s2["accepted"].get<std::uint64_t>());
   fs::remove_all(dir);
 }
 
-TEST_CASE("swarmloc unit whose schedule subscription the broker refuses stops, naming the topic and the user") {
+TEST_CASE(
+    "swarmloc unit whose schedule subscription the broker refuses stops, naming the topic and the "
+    "user") {
   RefusingBroker broker;
-  const fs::path dir = fs::temp_directory_path() / ("swarmloc-refused-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("swarmloc-refused-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   {
     std::ofstream u(dir / "unit.yaml");
-    u << "unit: S1\nswarm: ftest\ntransport: {kind: mqtt, host: 127.0.0.1, port: " << broker.port() << "}\n"
+    u << "unit: S1\nswarm: ftest\ntransport: {kind: mqtt, host: 127.0.0.1, port: " << broker.port()
+      << "}\n"
       << "sim: {scenario: fig-3.1, seed: 3}\ndetector: {particles: 500}\ntargets: [{id: S2}]\n";
   }
   const auto t0 = std::chrono::steady_clock::now();
-  auto u = spawn({swarmloc_binary(), "unit", "--config", (dir / "unit.yaml").string(), "--duration", "20", "-q"}, dir / "unit.out");
+  auto u = spawn({swarmloc_binary(), "unit", "--config", (dir / "unit.yaml").string(), "--duration",
+                  "20", "-q"},
+                 dir / "unit.out");
   int st = 0;
   while (::waitpid(u.pid, &st, WNOHANG) != u.pid) {
     if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(15)) {

@@ -4,20 +4,21 @@
 
 #include "process.hpp"
 
+#include <sys/wait.h>
+#include <unistd.h>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace {
 
 using swarmloc::test::run_swarmloc;
 
 std::filesystem::path temp_dir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("swarmloc-test-" + name + "-" + std::to_string(::getpid()));
+  auto d = std::filesystem::temp_directory_path() /
+           ("swarmloc-test-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
@@ -27,7 +28,9 @@ std::filesystem::path temp_dir(const std::string& name) {
 
 TEST_CASE("swarmloc sim --json prints the scenario's metrics and writes the report") {
   const auto out = temp_dir("sim");
-  const auto r = run_swarmloc("sim --scenario thesis-5.3 --subsample 5 --max-measurements 4 --threads 1 --json --out " + out.string());
+  const auto r = run_swarmloc(
+      "sim --scenario thesis-5.3 --subsample 5 --max-measurements 4 --threads 1 --json --out " +
+      out.string());
   INFO(r.out);
   REQUIRE(r.code == 0);
   const auto j = nlohmann::json::parse(r.out);
@@ -40,8 +43,10 @@ TEST_CASE("swarmloc sim --json prints the scenario's metrics and writes the repo
   std::filesystem::remove_all(out);
 }
 
-TEST_CASE("swarmloc sim models separate machines by default and --ideal-deployment gives one clock") {
-  const std::string run = "sim --scenario thesis-5.3 --subsample 5 --max-measurements 4 --threads 1 --json";
+TEST_CASE(
+    "swarmloc sim models separate machines by default and --ideal-deployment gives one clock") {
+  const std::string run =
+      "sim --scenario thesis-5.3 --subsample 5 --max-measurements 4 --threads 1 --json";
   const auto apart = run_swarmloc(run);
   const auto one = run_swarmloc(run + " --ideal-deployment");
   INFO(apart.out << one.out);

@@ -35,12 +35,14 @@ TEST_CASE("broker + base + 3 units on loopback: a broker restart loses and dupli
   swarmloc::test::write_three_unit_swarm(dir, "itest", broker.port());
   const std::vector<std::string> units{"S1", "S2", "S3"};
   const std::string bin = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc";
-  auto base = spawn({bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "16", "--json", "-q"}, dir / "base.json");
+  auto base = spawn(
+      {bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "16", "--json", "-q"},
+      dir / "base.json");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   std::vector<Process> procs;
   for (const auto& id : units)
-    procs.push_back(spawn({bin, "unit", "--config", (dir / ("unit-" + id + ".yaml")).string(), "--duration", "11",
-                           "--json", "-q"},
+    procs.push_back(spawn({bin, "unit", "--config", (dir / ("unit-" + id + ".yaml")).string(),
+                           "--duration", "11", "--json", "-q"},
                           dir / ("unit-" + id + ".json")));
   std::this_thread::sleep_for(std::chrono::seconds(5));
   broker.stop();  // mid-run: units keep measuring into their outboxes

@@ -22,8 +22,12 @@ TEST_CASE("a manual clock moves only when told, and only forward") {
 TEST_CASE("a manual clock is safe to advance from several threads") {
   ManualClock clock;
   const auto t0 = clock.now();
-  std::thread a([&] { for (int i = 0; i < 1000; ++i) clock.advance(1us); });
-  std::thread b([&] { for (int i = 0; i < 1000; ++i) clock.advance(1us); });
+  std::thread a([&] {
+    for (int i = 0; i < 1000; ++i) clock.advance(1us);
+  });
+  std::thread b([&] {
+    for (int i = 0; i < 1000; ++i) clock.advance(1us);
+  });
   a.join();
   b.join();
   CHECK(clock.now() - t0 == 2000us);

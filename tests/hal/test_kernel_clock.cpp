@@ -10,6 +10,8 @@ TEST_CASE("the kernel's realtime-clock discipline reads without privilege and wi
   CHECK(s->max_error_s >= 0.0);
   CHECK(s->max_error_s <= 16.0);  // kernel/time/ntp.c caps maxerror at NTP_PHASE_LIMIT, 16 s
   CHECK(s->est_error_s >= 0.0);
-  CHECK(std::abs(s->freq_ppm) <= 500.0);  // MAXFREQ: the kernel refuses a larger frequency correction
-  if (!s->synchronized) WARN("this machine's realtime clock is not synchronized (no NTP/PTP daemon locked)");
+  CHECK(std::abs(s->freq_ppm) <=
+        500.0);  // MAXFREQ: the kernel refuses a larger frequency correction
+  if (!s->synchronized)
+    WARN("this machine's realtime clock is not synchronized (no NTP/PTP daemon locked)");
 }

@@ -30,7 +30,8 @@ struct FakeTree {
     fs::create_symlink(target, base / rel);
   }
   // A USB device 1-<port> with one interface, like drivers/usb/core does it.
-  fs::path usb_device(const std::string& port, const std::string& vid, const std::string& pid) const {
+  fs::path usb_device(const std::string& port, const std::string& vid,
+                      const std::string& pid) const {
     const fs::path dev = fs::path("sys/devices/pci0000:00/usb1") / ("1-" + port);
     file(dev / "idVendor", vid + "\n");
     file(dev / "idProduct", pid + "\n");
@@ -65,7 +66,8 @@ TEST_CASE_METHOD(FakeTree, "I2C adapters are listed in bus order with their sysf
   CHECK(list[1].name.empty());
 }
 
-TEST_CASE_METHOD(FakeTree, "a U2D2 serial port shows its driver, role and a 16 ms latency warning") {
+TEST_CASE_METHOD(FakeTree,
+                 "a U2D2 serial port shows its driver, role and a 16 ms latency warning") {
   const fs::path intf = usb_device("3", "0403", "6014");
   file(intf / "ttyUSB0/uevent", "");
   file("sys/bus/usb-serial/drivers/ftdi_sio/uevent", "");

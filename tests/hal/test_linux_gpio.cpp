@@ -1,7 +1,7 @@
 // The libgpiod backend's direction state machine through its seam, and its open errors.
 #include <algorithm>
-#include <cerrno>
 #include <catch2/catch.hpp>
+#include <cerrno>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -202,7 +202,8 @@ TEST_CASE("gpio chip by label: an unreadable chip before it does not hide the la
   CHECK(*p == "/dev/gpiochip2");
 }
 
-TEST_CASE("gpio chip by label: not found names the chips read and the ones that could not be, and why") {
+TEST_CASE(
+    "gpio chip by label: not found names the chips read and the ones that could not be, and why") {
   FakeChips chips;
   chips.labels = {{"/dev/gpiochip0", "max77620-gpio"}};
   chips.unreadable = {{"/dev/gpiochip1", EACCES}, {"/dev/gpiochip2", EBUSY}};

@@ -1,6 +1,6 @@
 // The i2c-dev backend through its kernel seam: what reaches I2C_RDWR, and what comes back.
-#include <cerrno>
 #include <catch2/catch.hpp>
+#include <cerrno>
 #include <deque>
 #include <vector>
 
@@ -21,7 +21,7 @@ struct Recorded {
 
 struct KernelLog {
   std::vector<std::vector<Recorded>> transactions;  // one entry per I2C_RDWR call
-  std::deque<int> fail_errno;                        // errno for the next rdwr calls (0 = ok)
+  std::deque<int> fail_errno;                       // errno for the next rdwr calls (0 = ok)
   std::uint8_t read_fill = 0xA5;
 };
 
@@ -32,8 +32,9 @@ class FakeKernel final : public I2cDevKernel {
   Status rdwr(std::span<const I2cMessage> messages) override {
     std::vector<Recorded> t;
     for (const auto& m : messages)
-      t.push_back({m.addr7, m.read, m.read ? std::vector<std::uint8_t>{}
-                                           : std::vector<std::uint8_t>(m.data.begin(), m.data.end()),
+      t.push_back({m.addr7, m.read,
+                   m.read ? std::vector<std::uint8_t>{}
+                          : std::vector<std::uint8_t>(m.data.begin(), m.data.end()),
                    m.data.size()});
     log_.transactions.push_back(t);
     if (!log_.fail_errno.empty()) {
@@ -58,7 +59,8 @@ class FakeKernel final : public I2cDevKernel {
   unsigned long funcs_;
 };
 
-std::unique_ptr<I2cBus> make_bus(KernelLog& log, unsigned long funcs = kI2cFuncI2c | kI2cFuncSmbusQuick) {
+std::unique_ptr<I2cBus> make_bus(KernelLog& log,
+                                 unsigned long funcs = kI2cFuncI2c | kI2cFuncSmbusQuick) {
   auto bus = make_i2c_dev_bus(std::make_unique<FakeKernel>(log, funcs));
   REQUIRE(bus.ok());
   return std::move(bus).value();
@@ -146,9 +148,10 @@ TEST_CASE("errno from I2C_RDWR maps to timeout, busy and disconnected") {
   KernelLog log;
   auto bus = make_bus(log);
   std::array<std::uint8_t, 1> out{};
-  const std::vector<std::pair<int, ErrorKind>> cases{
-      {ETIMEDOUT, ErrorKind::timeout}, {EAGAIN, ErrorKind::busy},
-      {ENODEV, ErrorKind::disconnected}, {EIO, ErrorKind::io}};
+  const std::vector<std::pair<int, ErrorKind>> cases{{ETIMEDOUT, ErrorKind::timeout},
+                                                     {EAGAIN, ErrorKind::busy},
+                                                     {ENODEV, ErrorKind::disconnected},
+                                                     {EIO, ErrorKind::io}};
   for (const auto& [err, kind] : cases) {
     log.fail_errno.push_back(err);
     auto r = bus->transfer(0x62, {}, out, 20ms, I2cFraming::stop_between);
@@ -186,7 +189,8 @@ TEST_CASE("an SMBus-only adapter is refused at open") {
   auto bus = make_i2c_dev_bus(std::make_unique<FakeKernel>(log, kI2cFuncSmbusQuick));
   REQUIRE_FALSE(bus.ok());
   CHECK(bus.error().kind == ErrorKind::unsupported);
-  CHECK_THAT(bus.error().message, Catch::Contains("SMBus-only") && Catch::Contains("/dev/i2c-fake"));
+  CHECK_THAT(bus.error().message,
+             Catch::Contains("SMBus-only") && Catch::Contains("/dev/i2c-fake"));
 }
 
 TEST_CASE("an address-only probe needs SMBus quick support, oversize messages are refused") {
@@ -212,7 +216,8 @@ TEST_CASE("opening an i2c-dev node that is not one gives an error naming it") {
   auto missing = open_i2c_dev("/dev/i2c-swarmloc-none");
   REQUIRE_FALSE(missing.ok());
   CHECK(missing.error().kind == ErrorKind::not_found);
-  CHECK_THAT(missing.error().message, Catch::Contains("/dev/i2c-swarmloc-none") && Catch::Contains("i2c-dev"));
+  CHECK_THAT(missing.error().message,
+             Catch::Contains("/dev/i2c-swarmloc-none") && Catch::Contains("i2c-dev"));
   auto not_i2c = open_i2c_dev("/dev/null");
   REQUIRE_FALSE(not_i2c.ok());
   CHECK(not_i2c.error().kind == ErrorKind::unsupported);

@@ -52,14 +52,15 @@ std::vector<std::string> split_fields(const std::string& line) {
 
 // Returns the rules, or throws std::runtime_error naming the line and what is wrong.
 std::vector<Rule> lint_rules(const std::string& text) {
-  static const std::set<std::string> match_only{"ACTION", "DEVPATH", "KERNEL", "KERNELS",
-                                                "SUBSYSTEM", "SUBSYSTEMS", "DRIVER", "DRIVERS",
-                                                "ATTRS", "TAGS", "RESULT", "CONST", "TEST", "PROGRAM"};
-  static const std::set<std::string> assign_only{"OWNER", "GROUP", "MODE", "RUN", "LABEL",
-                                                 "GOTO", "OPTIONS", "IMPORT", "SECLABEL"};
+  static const std::set<std::string> match_only{
+      "ACTION",  "DEVPATH", "KERNEL", "KERNELS", "SUBSYSTEM", "SUBSYSTEMS", "DRIVER",
+      "DRIVERS", "ATTRS",   "TAGS",   "RESULT",  "CONST",     "TEST",       "PROGRAM"};
+  static const std::set<std::string> assign_only{"OWNER", "GROUP",   "MODE",   "RUN",     "LABEL",
+                                                 "GOTO",  "OPTIONS", "IMPORT", "SECLABEL"};
   static const std::set<std::string> either{"NAME", "SYMLINK", "ENV", "TAG", "ATTR", "SYSCTL"};
   static const std::set<std::string> need_attr{"ATTR", "ATTRS", "ENV", "SYSCTL", "CONST"};
-  static const std::regex field{R"(^\s*([A-Z_]+)(\{([^}]+)\})?\s*(==|!=|\+=|-=|:=|=)\s*\"([^\"]*)\"\s*$)"};
+  static const std::regex field{
+      R"(^\s*([A-Z_]+)(\{([^}]+)\})?\s*(==|!=|\+=|-=|:=|=)\s*\"([^\"]*)\"\s*$)"};
 
   std::vector<Rule> rules;
   std::istringstream in(text);
@@ -84,7 +85,8 @@ std::vector<Rule> lint_rules(const std::string& text) {
     bool has_match = false, has_assign = false;
     for (const auto& f : split_fields(logical)) {
       std::smatch m;
-      if (!std::regex_match(f, m, field)) throw std::runtime_error(where + "cannot parse '" + f + "'");
+      if (!std::regex_match(f, m, field))
+        throw std::runtime_error(where + "cannot parse '" + f + "'");
       Assignment a{m[1], m[3], m[4], m[5]};
       const bool is_match = a.op == "==" || a.op == "!=";
       if (!match_only.count(a.key) && !assign_only.count(a.key) && !either.count(a.key))
@@ -97,7 +99,8 @@ std::vector<Rule> lint_rules(const std::string& text) {
         throw std::runtime_error(where + a.key + " needs {attribute}");
       if ((a.attr == "idVendor" || a.attr == "idProduct") &&
           !std::regex_match(a.value, std::regex{"[0-9a-f]{4}"}))
-        throw std::runtime_error(where + a.attr + " '" + a.value + "' is not 4 lower-case hex digits");
+        throw std::runtime_error(where + a.attr + " '" + a.value +
+                                 "' is not 4 lower-case hex digits");
       if (a.key == "MODE" && !std::regex_match(a.value, std::regex{"0?[0-7]{3}"}))
         throw std::runtime_error(where + "MODE '" + a.value + "' is not octal");
       (is_match ? has_match : has_assign) = true;
@@ -108,7 +111,8 @@ std::vector<Rule> lint_rules(const std::string& text) {
     rules.push_back(rule);
     logical.clear();
   }
-  if (!logical.empty()) throw std::runtime_error("line " + std::to_string(start) + ": dangling continuation");
+  if (!logical.empty())
+    throw std::runtime_error("line " + std::to_string(start) + ": dangling continuation");
   return rules;
 }
 
@@ -137,10 +141,14 @@ const Rule* find_rule(const std::vector<Rule>& rules, const std::string& symlink
 
 TEST_CASE("the lint rejects what udev would reject or silently ignore") {
   CHECK_NOTHROW(lint_rules("# comment\n\nSUBSYSTEM==\"tty\", \\\n  GROUP=\"dialout\"\n"));
-  CHECK_THROWS_WITH(lint_rules("SUBSYSTEM=\"tty\", GROUP=\"dialout\"\n"), Catch::Contains("only be matched"));
-  CHECK_THROWS_WITH(lint_rules("SUBSYSTEM==\"tty\", GROUP==\"dialout\"\n"), Catch::Contains("only be assigned"));
-  CHECK_THROWS_WITH(lint_rules("SUBSYSTEM==\"tty\" GROUP=\"dialout\"\n"), Catch::Contains("cannot parse"));
-  CHECK_THROWS_WITH(lint_rules("ATTRS{idVendor}==\"04D8\", MODE=\"0660\"\n"), Catch::Contains("lower-case"));
+  CHECK_THROWS_WITH(lint_rules("SUBSYSTEM=\"tty\", GROUP=\"dialout\"\n"),
+                    Catch::Contains("only be matched"));
+  CHECK_THROWS_WITH(lint_rules("SUBSYSTEM==\"tty\", GROUP==\"dialout\"\n"),
+                    Catch::Contains("only be assigned"));
+  CHECK_THROWS_WITH(lint_rules("SUBSYSTEM==\"tty\" GROUP=\"dialout\"\n"),
+                    Catch::Contains("cannot parse"));
+  CHECK_THROWS_WITH(lint_rules("ATTRS{idVendor}==\"04D8\", MODE=\"0660\"\n"),
+                    Catch::Contains("lower-case"));
   CHECK_THROWS_WITH(lint_rules("ATTRS==\"x\", MODE=\"0660\"\n"), Catch::Contains("{attribute}"));
   CHECK_THROWS_WITH(lint_rules("KERNEL==\"x\", MODE=\"rw\"\n"), Catch::Contains("octal"));
   CHECK_THROWS_WITH(lint_rules("KERNEL==\"x\", FOO=\"1\"\n"), Catch::Contains("unknown key"));

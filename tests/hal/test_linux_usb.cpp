@@ -48,11 +48,15 @@ TEST_CASE("HID read timeouts round up to milliseconds and never mean forever") {
   CHECK(hid_timeout_ms(std::chrono::hours{24 * 365 * 100}) == INT_MAX);
 }
 
-TEST_CASE("hidapi failures are told apart by hid_error's text: a signal is retried, an unplug is disconnected") {
+TEST_CASE(
+    "hidapi failures are told apart by hid_error's text: a signal is retried, an unplug is "
+    "disconnected") {
   CHECK(classify_hid_error("Interrupted system call") == HidFailure::interrupted);
-  CHECK(classify_hid_error("hid_read_timeout: unexpected poll error (device disconnected)") == HidFailure::disconnected);
+  CHECK(classify_hid_error("hid_read_timeout: unexpected poll error (device disconnected)") ==
+        HidFailure::disconnected);
   CHECK(classify_hid_error("No such device") == HidFailure::disconnected);
-  CHECK(classify_hid_error("Input/output error") == HidFailure::disconnected);  // hidraw read after unplug
+  CHECK(classify_hid_error("Input/output error") ==
+        HidFailure::disconnected);  // hidraw read after unplug
   CHECK(classify_hid_error("Broken pipe") == HidFailure::disconnected);
   CHECK(classify_hid_error("Permission denied") == HidFailure::other);
   CHECK(classify_hid_error("") == HidFailure::other);

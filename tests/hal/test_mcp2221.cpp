@@ -38,7 +38,9 @@ struct Bridge {
   }
 };
 
-HidReport prefix(const HidReport& r, std::size_t n) { return HidReport(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(n)); }
+HidReport prefix(const HidReport& r, std::size_t n) {
+  return HidReport(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(n));
+}
 
 }  // namespace
 
@@ -60,7 +62,9 @@ TEST_CASE("mcp2221: set_speed sends Status/Set Parameters with the divider") {
   CHECK(b.emu.divider() == 27);
 }
 
-TEST_CASE("mcp2221: a register write is one 0x90 report with length, 8-bit address and data, then a status poll") {
+TEST_CASE(
+    "mcp2221: a register write is one 0x90 report with length, 8-bit address and data, then a "
+    "status poll") {
   Bridge b;
   REQUIRE(write_register(*b.bus, 0x62, 0x00, 0x04, 10ms).ok());
   auto w = b.hid->written();
@@ -116,19 +120,22 @@ TEST_CASE("mcp2221: Get I2C Data is polled until the bytes are there") {
 // "read complete" but a data length of 0 made read_phase loop without ever checking its
 // deadline. Now it polls at the poll interval and gives up at the deadline like any other
 // not-ready answer.
-TEST_CASE("mcp2221: Get I2C Data answers with no bytes end in a timeout at the deadline, not a spin") {
+TEST_CASE(
+    "mcp2221: Get I2C Data answers with no bytes end in a timeout at the deadline, not a spin") {
   ManualClock clock;
   std::size_t polls = 0;
-  auto dev = std::make_unique<MockHidDevice>([&](std::span<const std::uint8_t> out) -> std::vector<HidReport> {
-    HidReport r(64, 0);
-    r[0] = out[0];
-    if (out[0] == 0x40) {
-      if (++polls > 10'000) return {};  // the old code never stopped: cut it off as a lost reply
-      r[2] = 0x55;  // read complete ...
-      r[3] = 0;     // ... with 0 data bytes
-    }
-    return {r};
-  });
+  auto dev = std::make_unique<MockHidDevice>(
+      [&](std::span<const std::uint8_t> out) -> std::vector<HidReport> {
+        HidReport r(64, 0);
+        r[0] = out[0];
+        if (out[0] == 0x40) {
+          if (++polls > 10'000)
+            return {};  // the old code never stopped: cut it off as a lost reply
+          r[2] = 0x55;  // read complete ...
+          r[3] = 0;     // ... with 0 data bytes
+        }
+        return {r};
+      });
   Mcp2221I2c bus(std::move(dev), clock, "stuck");
   std::array<std::uint8_t, 2> out{0xff, 0xff};
   const auto t0 = clock.now();

@@ -85,14 +85,14 @@ TEST_CASE("mock I2C: injected faults hit the chosen address after the skipped tr
   bus.attach(0x40, a);
   bus.attach(0x50, b);
   bus.inject(I2cBusFault{ErrorKind::timeout, 0x40, 1, 2});
-  CHECK(write_register(bus, 0x40, 0, 1, 1ms).ok());   // skipped
-  CHECK(write_register(bus, 0x50, 0, 1, 1ms).ok());   // other address untouched
+  CHECK(write_register(bus, 0x40, 0, 1, 1ms).ok());  // skipped
+  CHECK(write_register(bus, 0x50, 0, 1, 1ms).ok());  // other address untouched
   auto f1 = write_register(bus, 0x40, 0, 2, 1ms);
   auto f2 = write_register(bus, 0x40, 0, 3, 1ms);
   REQUIRE_FALSE(f1.ok());
   REQUIRE_FALSE(f2.ok());
   CHECK(f1.error().kind == ErrorKind::timeout);
-  CHECK(write_register(bus, 0x40, 0, 4, 1ms).ok());   // fault used up
+  CHECK(write_register(bus, 0x40, 0, 4, 1ms).ok());  // fault used up
   CHECK(a.reg(0) == 4);
 }
 

@@ -15,7 +15,9 @@ Status fill(std::uint32_t seq, TimePoint, const VideoConfig& c, mock::MockFrame&
   out.data.assign(std::size_t{out.stride} * c.height, static_cast<std::uint8_t>(seq));
   return {};
 }
-VideoConfig cfg() { return VideoConfig{PixelFormat::uyvy, 64, 32, {1, 30}, 4}; }
+VideoConfig cfg() {
+  return VideoConfig{PixelFormat::uyvy, 64, 32, {1, 30}, 4};
+}
 }  // namespace
 
 TEST_CASE("mock video delivers frames at the frame interval with monotonic timestamps") {
@@ -96,7 +98,8 @@ TEST_CASE("mock video: a queue error is cleared by a stream restart and frames f
   CHECK(cam.stats().stream_restarts == 1);
 }
 
-TEST_CASE("mock video: a stall times out at every deadline until the device is stopped and started") {
+TEST_CASE(
+    "mock video: a stall times out at every deadline until the device is stopped and started") {
   ManualClock clock;
   mock::MockVideoSource cam(clock, one_mode(), fill);
   REQUIRE(cam.start(cfg()).ok());
@@ -120,7 +123,8 @@ TEST_CASE("mock video controls read back and unknown ones are unsupported") {
   CHECK(cam.set_control(VideoControl::gain, 3).error().kind == ErrorKind::unsupported);
 }
 
-TEST_CASE("mock video: with an arrival delay a frame is handed out, stamped, when it reaches the host") {
+TEST_CASE(
+    "mock video: with an arrival delay a frame is handed out, stamped, when it reaches the host") {
   ManualClock clock;
   std::vector<TimePoint> captured;
   auto record = [&](std::uint32_t seq, TimePoint t, const VideoConfig& c, mock::MockFrame& out) {
@@ -145,12 +149,14 @@ TEST_CASE("mock video: with an arrival delay a frame is handed out, stamped, whe
   CHECK(g->timestamp == t0 + std::chrono::nanoseconds(33'333'333) + 21ms);
 }
 
-TEST_CASE("mock video: a lost frame is the one the host would have been handed, older queued ones stay stale") {
+TEST_CASE(
+    "mock video: a lost frame is the one the host would have been handed, older queued ones stay "
+    "stale") {
   ManualClock clock;
   mock::MockVideoSource cam(clock, one_mode(), fill);
   REQUIRE(cam.start(cfg()).ok());
   REQUIRE(cam.next_frame(clock.now() + 1s).ok());  // sequence 0
-  clock.advance(110ms);                             // 1, 2 and 3 are queued
+  clock.advance(110ms);                            // 1, 2 and 3 are queued
   cam.drop_next(1);
   auto f = cam.next_frame(clock.now() + 1s);
   REQUIRE(f.ok());

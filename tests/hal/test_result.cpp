@@ -78,7 +78,7 @@ Result<int> unbox_twice(int a, int b) {
   SWARMLOC_TRY_ASSIGN(auto first, boxed(a));
   int second = 0;
   SWARMLOC_TRY_ASSIGN(std::unique_ptr<int> p, boxed(b));  // two on consecutive lines
-  SWARMLOC_TRY_ASSIGN(second, Result<int>(*p));            // into an existing lvalue
+  SWARMLOC_TRY_ASSIGN(second, Result<int>(*p));           // into an existing lvalue
   return *first + second;
 }
 

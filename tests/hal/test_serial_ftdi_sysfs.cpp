@@ -41,7 +41,9 @@ struct FakeSysfs {
     return {std::istreambuf_iterator<char>(in), {}};
   }
   [[nodiscard]] std::string sys() const { return (root / "sys").string(); }
-  [[nodiscard]] std::string dev(const std::string& name) const { return (root / "dev" / name).string(); }
+  [[nodiscard]] std::string dev(const std::string& name) const {
+    return (root / "dev" / name).string();
+  }
   fs::path root;
   fs::path usb_device;
 };
@@ -106,8 +108,8 @@ TEST_CASE("the wire rate follows the FTDI divisor, which the termios read-back c
   // FT232H: 12 MHz / (n + k/8) from 1200 baud.
   CHECK(ftdi_wire_baud(FtdiBaudClock::hi_speed_12mhz, 1'000'000) == 1'000'000);
   CHECK(ftdi_wire_baud(FtdiBaudClock::hi_speed_12mhz, 4'500'000) == 4'571'429);  // 96/21 MHz
-  CHECK(ftdi_wire_baud(FtdiBaudClock::hi_speed_12mhz, 57'600) == 57'588);         // divisor 208.375
-  CHECK(ftdi_wire_baud(FtdiBaudClock::hi_speed_12mhz, 300) == 300);               // 3 MHz path below 1200
+  CHECK(ftdi_wire_baud(FtdiBaudClock::hi_speed_12mhz, 57'600) == 57'588);        // divisor 208.375
+  CHECK(ftdi_wire_baud(FtdiBaudClock::hi_speed_12mhz, 300) == 300);  // 3 MHz path below 1200
   // FT232R: 3 MHz / (n + k/8), at most 3 Mbaud; above that ftdi_sio falls back to 9600.
   CHECK(ftdi_wire_baud(FtdiBaudClock::bm_3mhz, 3'000'000) == 3'000'000);
   CHECK(ftdi_wire_baud(FtdiBaudClock::bm_3mhz, 2'000'000) == 2'000'000);  // divisor 1.5
@@ -121,7 +123,8 @@ TEST_CASE_METHOD(FakeSysfs, "an FTDI port reports the rate its chip's divisor re
   CHECK(u2d2->chip.name == "FT232H");
   CHECK(u2d2->wire == 4'571'429);
   CHECK_FALSE(u2d2->off());  // +1.6 %
-  CHECK_THAT(u2d2->describe(), Catch::Contains("FT232H") && Catch::Contains("4571429") && Catch::Contains("+1.6"));
+  CHECK_THAT(u2d2->describe(),
+             Catch::Contains("FT232H") && Catch::Contains("4571429") && Catch::Contains("+1.6"));
 
   set_descriptor("0600", " 1");  // an FT232R adapter
   auto slow = ftdi_baud(dev("ttyUSB7"), 2'500'000, sys());
@@ -135,7 +138,8 @@ TEST_CASE_METHOD(FakeSysfs, "an FTDI port reports the rate its chip's divisor re
   CHECK(fallback->off());
 }
 
-TEST_CASE_METHOD(FakeSysfs, "a port that is not ftdi_sio, or an unknown chip, has no divisor rate") {
+TEST_CASE_METHOD(FakeSysfs,
+                 "a port that is not ftdi_sio, or an unknown chip, has no divisor rate") {
   auto acm = ftdi_baud(dev("ttyACM0"), 57'600, sys());
   REQUIRE_FALSE(acm.ok());
   CHECK(acm.error().kind == ErrorKind::unsupported);

@@ -4,9 +4,9 @@
 
 #include <array>
 #include <atomic>
-#include <functional>
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <functional>
 #include <numeric>
 #include <string>
 #include <thread>
@@ -20,7 +20,9 @@ using namespace std::chrono_literals;
 
 namespace {
 
-TimePoint now() { return SystemClock::instance().now(); }
+TimePoint now() {
+  return SystemClock::instance().now();
+}
 
 std::span<const std::uint8_t> bytes(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
@@ -38,7 +40,9 @@ std::vector<std::uint8_t> read_exactly(ByteStream& s, std::size_t n, TimePoint d
   return out;
 }
 
-std::string as_string(const std::vector<std::uint8_t>& v) { return {v.begin(), v.end()}; }
+std::string as_string(const std::vector<std::uint8_t>& v) {
+  return {v.begin(), v.end()};
+}
 
 struct PtyFixture {
   PtyFixture() {
@@ -123,7 +127,8 @@ namespace {
 void ignore_signal(int) {}
 }  // namespace
 
-TEST_CASE_METHOD(PtyFixture, "a signal during a read neither ends it early nor loses the deadline") {
+TEST_CASE_METHOD(PtyFixture,
+                 "a signal during a read neither ends it early nor loses the deadline") {
   auto client = open_client();
   struct sigaction sa {};
   sa.sa_handler = ignore_signal;  // no SA_RESTART: ppoll returns EINTR
@@ -170,7 +175,8 @@ TEST_CASE("a hang-up of the far side is reported as disconnected") {
   CHECK(w.error().kind == ErrorKind::disconnected);
 }
 
-TEST_CASE_METHOD(PtyFixture, "a reader woken for a byte another reader took waits on, it is not a hang-up") {
+TEST_CASE_METHOD(PtyFixture,
+                 "a reader woken for a byte another reader took waits on, it is not a hang-up") {
   // Two descriptors on one tty share its input queue: both are woken for each byte, one
   // gets it and the other's read finds nothing, which with VMIN = VTIME = 0 returns 0.
   SerialOptions shared;
@@ -185,8 +191,10 @@ TEST_CASE_METHOD(PtyFixture, "a reader woken for a byte another reader took wait
     std::array<std::uint8_t, 4> buf{};
     while (!done) {
       auto r = s.read_some(buf, now() + 20ms);
-      if (r) received += static_cast<int>(*r);
-      else if (r.error().kind != ErrorKind::timeout) errs.push_back(r.error().describe());
+      if (r)
+        received += static_cast<int>(*r);
+      else if (r.error().kind != ErrorKind::timeout)
+        errs.push_back(r.error().describe());
     }
   };
   std::thread ta(reader, std::ref(*a), std::ref(errors[0]));
@@ -209,7 +217,8 @@ TEST_CASE_METHOD(PtyFixture, "a second exclusive open of the same port is busy: 
   auto second = open_serial_port(pty.slave_path);
   REQUIRE_FALSE(second.ok());
   CHECK(second.error().kind == ErrorKind::busy);
-  CHECK_THAT(second.error().message, Catch::Contains("port in use") && Catch::Contains(pty.slave_path));
+  CHECK_THAT(second.error().message,
+             Catch::Contains("port in use") && Catch::Contains(pty.slave_path));
   first.reset();
   CHECK(open_serial_port(pty.slave_path).ok());  // the lock goes with the descriptor
 }
@@ -260,7 +269,8 @@ TEST_CASE_METHOD(PtyFixture, "bytes sent before the client opened are not delive
   CHECK(client->read_some(buf, now() + 10ms).error().kind == ErrorKind::timeout);
 }
 
-TEST_CASE_METHOD(PtyFixture, "the simulator side waits without a hang-up before and between clients") {
+TEST_CASE_METHOD(PtyFixture,
+                 "the simulator side waits without a hang-up before and between clients") {
   std::array<std::uint8_t, 4> buf{};
   CHECK(pty.master->read_some(buf, now() + 5ms).error().kind == ErrorKind::timeout);
   {
@@ -284,7 +294,8 @@ TEST_CASE("opening a serial port that cannot be one gives an error naming it") {
   auto not_tty = open_serial_port("/dev/null");
   REQUIRE_FALSE(not_tty.ok());
   CHECK(not_tty.error().kind == ErrorKind::unsupported);
-  CHECK_THAT(not_tty.error().message, Catch::Contains("/dev/null") && Catch::Contains("not a terminal"));
+  CHECK_THAT(not_tty.error().message,
+             Catch::Contains("/dev/null") && Catch::Contains("not a terminal"));
 
   auto empty = open_serial_port("");
   REQUIRE_FALSE(empty.ok());
@@ -309,7 +320,8 @@ TEST_CASE_METHOD(PtyFixture, "bad serial options are refused before the port is 
   }
 }
 
-TEST_CASE_METHOD(PtyFixture, "an FTDI latency timer asked of a pty is unsupported, naming the port") {
+TEST_CASE_METHOD(PtyFixture,
+                 "an FTDI latency timer asked of a pty is unsupported, naming the port") {
   SerialOptions o;
   o.ftdi_latency_ms = 1;
   auto r = open_serial_port(pty.slave_path, o);

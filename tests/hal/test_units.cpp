@@ -11,11 +11,12 @@ using swarmloc::hal::wrap_angle;
 
 TEST_CASE("units: wrap_angle keeps the half-open range from -pi to pi") {
   CHECK(wrap_angle(0.0) == 0.0);
-  CHECK(wrap_angle(kPi) == -kPi);                   // +π is not in the range
-  CHECK(wrap_angle(-kPi) == -kPi);                  // −π is
+  CHECK(wrap_angle(kPi) == -kPi);   // +π is not in the range
+  CHECK(wrap_angle(-kPi) == -kPi);  // −π is
   // One ulp from ±π: the true result lies within an ulp of the ±π seam, so the rounded shift
   // may land on either side of it; either way inside the range and the same point on the circle.
-  for (double a : {std::nextafter(-kPi, -4.0), std::nextafter(kPi, 0.0), std::nextafter(kPi, 4.0)}) {
+  for (double a :
+       {std::nextafter(-kPi, -4.0), std::nextafter(kPi, 0.0), std::nextafter(kPi, 4.0)}) {
     const double w = wrap_angle(a);
     CHECK(w >= -kPi);
     CHECK(w < kPi);

@@ -1,11 +1,11 @@
 // The V4L2 backend against a fake driver beneath its system calls: buffer lifecycle (mmap,
 // QBUF/DQBUF, STREAMOFF + munmap on every path), drain-to-newest, sequence gaps, ENODEV,
 // a queue in error (EIO) restarted in place.
-#include <catch2/catch.hpp>
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <poll.h>
 #include <sys/mman.h>
+#include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <cerrno>
@@ -31,16 +31,18 @@ struct FakeDriver final : sys::V4l2Sys {
   // vb2's q->error: POLLERR, EIO from DQBUF and QBUF until STREAMOFF clears it.
   bool queue_error = false;
   bool error_again_on_streamon = false;  // a queue that fails again as soon as it restarts
-  bool unplug_with_eio = false;          // the driver set q->error before the node went away (gspca)
+  bool unplug_with_eio = false;  // the driver set q->error before the node went away (gspca)
   int streamons = 0;
-  int s_parm_errno = 0;                     // ENOTTY: a driver without S_PARM
-  v4l2_fract accepted_interval{1, 30};      // what G_PARM reports
-  std::map<std::uint32_t, std::uint32_t> short_by;   // buffer index -> bytes missing at DQBUF
-  std::map<std::uint32_t, bool> error_flag;          // buffer index -> V4L2_BUF_FLAG_ERROR at DQBUF
-  std::map<std::uint32_t, std::vector<int>> menus{{V4L2_CID_EXPOSURE_AUTO, {V4L2_EXPOSURE_MANUAL, V4L2_EXPOSURE_APERTURE_PRIORITY}}};
+  int s_parm_errno = 0;                             // ENOTTY: a driver without S_PARM
+  v4l2_fract accepted_interval{1, 30};              // what G_PARM reports
+  std::map<std::uint32_t, std::uint32_t> short_by;  // buffer index -> bytes missing at DQBUF
+  std::map<std::uint32_t, bool> error_flag;         // buffer index -> V4L2_BUF_FLAG_ERROR at DQBUF
+  std::map<std::uint32_t, std::vector<int>> menus{
+      {V4L2_CID_EXPOSURE_AUTO, {V4L2_EXPOSURE_MANUAL, V4L2_EXPOSURE_APERTURE_PRIORITY}}};
   int mapped = 0, streamoffs = 0, closed = 0;
   std::uint32_t ts_flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
-  std::map<std::uint32_t, int> ctrls{{V4L2_CID_EXPOSURE_ABSOLUTE, 156}, {V4L2_CID_EXPOSURE_AUTO, 3}};
+  std::map<std::uint32_t, int> ctrls{{V4L2_CID_EXPOSURE_ABSOLUTE, 156},
+                                     {V4L2_CID_EXPOSURE_AUTO, 3}};
 
   // The camera captures n frames into queued buffers; with none queued the frame is lost.
   void capture(int n) {
@@ -94,7 +96,8 @@ struct FakeDriver final : sys::V4l2Sys {
         auto* f = static_cast<v4l2_frmsizeenum*>(arg);
         if (f->index >= 2) return errno = EINVAL, -1;
         f->type = V4L2_FRMSIZE_TYPE_DISCRETE;
-        f->discrete = f->index == 0 ? v4l2_frmsize_discrete{1920, 1080} : v4l2_frmsize_discrete{64, 32};
+        f->discrete =
+            f->index == 0 ? v4l2_frmsize_discrete{1920, 1080} : v4l2_frmsize_discrete{64, 32};
         return 0;
       }
       case VIDIOC_ENUM_FRAMEINTERVALS: {
@@ -181,7 +184,8 @@ struct FakeDriver final : sys::V4l2Sys {
       case VIDIOC_S_CTRL: {
         auto* c = static_cast<v4l2_control*>(arg);
         if (!ctrls.count(c->id)) return errno = EINVAL, -1;
-        if (menus.count(c->id) && std::find(menus[c->id].begin(), menus[c->id].end(), c->value) == menus[c->id].end())
+        if (menus.count(c->id) &&
+            std::find(menus[c->id].begin(), menus[c->id].end(), c->value) == menus[c->id].end())
           return errno = EINVAL, -1;  // a menu item this camera does not offer
         ctrls[c->id] = c->value;
         return 0;
@@ -192,12 +196,15 @@ struct FakeDriver final : sys::V4l2Sys {
         c->value = ctrls[c->id];
         return 0;
       }
-      default: return errno = ENOTTY, -1;
+      default:
+        return errno = ENOTTY, -1;
     }
   }
 };
 
-VideoConfig small() { return VideoConfig{PixelFormat::uyvy, 64, 32, {1, 30}, 4}; }
+VideoConfig small() {
+  return VideoConfig{PixelFormat::uyvy, 64, 32, {1, 30}, 4};
+}
 
 }  // namespace
 
@@ -259,7 +266,8 @@ TEST_CASE("v4l2: sequence gaps are counted as dropped frames") {
   CHECK(cam->stats().dropped == 2);
 }
 
-TEST_CASE("v4l2: flagged and short buffers are counted as corrupt, not dropped, and never handed out") {
+TEST_CASE(
+    "v4l2: flagged and short buffers are counted as corrupt, not dropped, and never handed out") {
   FakeDriver drv;
   auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
   REQUIRE(cam->start(small()).ok());
@@ -308,7 +316,8 @@ TEST_CASE("v4l2: a driver without S_PARM keeps its own rate and says so") {
   CHECK_FALSE(cam->start(small()).ok());
 }
 
-TEST_CASE("v4l2: a menu value the camera does not offer is an invalid value, not a missing control") {
+TEST_CASE(
+    "v4l2: a menu value the camera does not offer is an invalid value, not a missing control") {
   FakeDriver drv;
   drv.menus[V4L2_CID_EXPOSURE_AUTO] = {V4L2_EXPOSURE_MANUAL};  // no aperture priority
   auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
@@ -364,14 +373,17 @@ TEST_CASE("v4l2: a queue in error (EIO) is restarted in place and frames flow ag
   // No buffer held: DQBUF meets it (poll says POLLERR).
   drv.capture(1);
   drv.queue_error = true;
-  REQUIRE(cam->next_frame(SystemClock::instance().now() + 100ms).error().kind == ErrorKind::timeout);
+  REQUIRE(cam->next_frame(SystemClock::instance().now() + 100ms).error().kind ==
+          ErrorKind::timeout);
   drv.capture(1);
   CHECK(cam->next_frame(SystemClock::instance().now() + 100ms).ok());
   CHECK(cam->stats().stream_restarts == 2);
   CHECK(drv.streamoffs == 2);
 }
 
-TEST_CASE("v4l2: a queue that fails again right after its restart is an I/O error, restarted once per call") {
+TEST_CASE(
+    "v4l2: a queue that fails again right after its restart is an I/O error, restarted once per "
+    "call") {
   FakeDriver drv;
   auto cam = std::move(sys::V4l2VideoSource::open("/dev/video0", drv).value());
   REQUIRE(cam->start(small()).ok());

@@ -1,6 +1,5 @@
 #include "secure_broker.hpp"
 
-#include <catch2/catch.hpp>
 #include <fcntl.h>
 #include <mosquitto.h>
 #include <pwd.h>
@@ -8,6 +7,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <chrono>
 #include <cstdlib>
@@ -37,7 +37,8 @@ std::string find_tool(const char* name) {
 bool run(std::vector<std::string> args, const fs::path& log) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND,
+                                   0644);
   posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
@@ -69,14 +70,22 @@ bool write_config(const fs::path& shipped, const fs::path& out, const fs::path& 
     std::istringstream ls(line);
     std::string key;
     ls >> key;
-    if (key == "listener") line = "listener " + std::to_string(port) + " 127.0.0.1";
-    else if (key == "cafile") line = "cafile " + (creds / "ca.crt").string();
-    else if (key == "certfile") line = "certfile " + (creds / "server.crt").string();
-    else if (key == "keyfile") line = "keyfile " + (creds / "server.key").string();
-    else if (key == "password_file") line = "password_file " + (creds / "passwd").string();
-    else if (key == "acl_file") line = "acl_file " + (dir / "acl").string();
-    else if (key == "persistence_location") line = "persistence_location " + dir.string() + "/";
-    else if (key == "log_dest") line = "log_dest stderr";
+    if (key == "listener")
+      line = "listener " + std::to_string(port) + " 127.0.0.1";
+    else if (key == "cafile")
+      line = "cafile " + (creds / "ca.crt").string();
+    else if (key == "certfile")
+      line = "certfile " + (creds / "server.crt").string();
+    else if (key == "keyfile")
+      line = "keyfile " + (creds / "server.key").string();
+    else if (key == "password_file")
+      line = "password_file " + (creds / "passwd").string();
+    else if (key == "acl_file")
+      line = "acl_file " + (dir / "acl").string();
+    else if (key == "persistence_location")
+      line = "persistence_location " + dir.string() + "/";
+    else if (key == "log_dest")
+      line = "log_dest stderr";
     o << line << "\n";
   }
   return true;
@@ -99,11 +108,12 @@ fs::path credentials_cache(std::string& error) {
   fs::remove_all(tmp, ec);
   fs::create_directories(tmp / "rogue", ec);
   const fs::path log = tmp / "setup.log";
-  if (!run({"/bin/bash", script.string(), "--out", (tmp / "creds").string(), "--host", "localhost", "S1", "S2", "S3", "S9"},
+  if (!run({"/bin/bash", script.string(), "--out", (tmp / "creds").string(), "--host", "localhost",
+            "S1", "S2", "S3", "S9"},
            log) ||
-      !run({find_tool("openssl"), "req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes",
-            "-keyout", (tmp / "rogue/ca.key").string(), "-out", (tmp / "rogue/ca.crt").string(), "-subj",
-            "/CN=rogue CA", "-days", "2"},
+      !run({find_tool("openssl"), "req", "-x509", "-newkey", "ec", "-pkeyopt",
+            "ec_paramgen_curve:prime256v1", "-nodes", "-keyout", (tmp / "rogue/ca.key").string(),
+            "-out", (tmp / "rogue/ca.crt").string(), "-subj", "/CN=rogue CA", "-days", "2"},
            log)) {
     error = "scripts/mqtt-credentials / openssl failed: " + slurp(log);
     return {};
@@ -139,8 +149,8 @@ SecureBroker::SecureBroker() {
     return;
   }
   fs::copy_file(fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.acl", dir_ / "acl", ec);
-  if (ec || !write_config(fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.conf", dir_ / "mosquitto.conf", dir_,
-                          port_)) {
+  if (ec || !write_config(fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.conf",
+                          dir_ / "mosquitto.conf", dir_, port_)) {
     error_ = "cannot copy the shipped deploy/mosquitto files";
     return;
   }
@@ -149,7 +159,8 @@ SecureBroker::SecureBroker() {
   if (::geteuid() == 0) {
     if (const passwd* pw = ::getpwnam("mosquitto")) {
       for (const auto& e : fs::recursive_directory_iterator(dir_))
-        if (::chown(e.path().c_str(), pw->pw_uid, pw->pw_gid) != 0) error_ = "chown " + e.path().string() + " failed";
+        if (::chown(e.path().c_str(), pw->pw_uid, pw->pw_gid) != 0)
+          error_ = "chown " + e.path().string() + " failed";
       if (::chown(dir_.c_str(), pw->pw_uid, pw->pw_gid) != 0) error_ = "chown failed";
     }
   }
@@ -168,7 +179,9 @@ std::string SecureBroker::password(const std::string& user) const {
   return line;
 }
 
-std::string SecureBroker::log() const { return slurp(dir_ / "broker.log"); }
+std::string SecureBroker::log() const {
+  return slurp(dir_ / "broker.log");
+}
 
 bool SecureBroker::start() {
   const std::string bin = find_tool("mosquitto");
@@ -176,7 +189,8 @@ bool SecureBroker::start() {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   const std::string log = (dir_ / "broker.log").string();
-  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND,
+                                   0644);
   posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
   std::string a0 = bin, a1 = "-c", a2 = (dir_ / "mosquitto.conf").string();
   char* argv[] = {a0.data(), a1.data(), a2.data(), nullptr};
@@ -206,16 +220,18 @@ void SecureBroker::stop() {
   pid_ = -1;
 }
 
-void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic, const std::string& payload) {
+void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic,
+                 const std::string& payload) {
   mosquitto_lib_init();
   mosquitto* m = mosquitto_new(nullptr, true, nullptr);
   REQUIRE(m);
   REQUIRE(mosquitto_username_pw_set(m, user.c_str(), b.password(user).c_str()) == MOSQ_ERR_SUCCESS);
-  REQUIRE(mosquitto_tls_set(m, b.ca_file().c_str(), nullptr, nullptr, nullptr, nullptr) == MOSQ_ERR_SUCCESS);
+  REQUIRE(mosquitto_tls_set(m, b.ca_file().c_str(), nullptr, nullptr, nullptr, nullptr) ==
+          MOSQ_ERR_SUCCESS);
   REQUIRE(mosquitto_connect(m, "localhost", b.port(), 5) == MOSQ_ERR_SUCCESS);
   int mid = 0;
-  REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1, false) ==
-          MOSQ_ERR_SUCCESS);
+  REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()),
+                            payload.data(), 1, false) == MOSQ_ERR_SUCCESS);
   for (int i = 0; i < 20; ++i) mosquitto_loop(m, 20, 1);  // CONNACK, PUBLISH, PUBACK
   mosquitto_disconnect(m);
   mosquitto_destroy(m);

@@ -45,6 +45,7 @@ class SecureBroker {
 // A raw libmosquitto client (TLS + `user`'s password) publishing an arbitrary payload on an
 // arbitrary topic at QoS 1: what a compromised unit could send, bypassing our encoder's
 // topic = unit rule.
-void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic, const std::string& payload);
+void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic,
+                 const std::string& payload);
 
 }  // namespace swarmloc::test

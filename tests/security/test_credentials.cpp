@@ -1,8 +1,8 @@
 // The broker-security keys of unit.yaml and base.yaml (docs/security.md): every mistake is
 // refused naming the file, the key and (for files) the path; the password is read from its
 // file and never appears in an error.
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cerrno>
 #include <filesystem>
@@ -37,7 +37,9 @@ struct TempDir {
   }
 };
 
-std::string error_of(const hal::Status& s) { return s ? std::string() : s.error().message; }
+std::string error_of(const hal::Status& s) {
+  return s ? std::string() : s.error().message;
+}
 
 const char* const kUnitRest =
     "sim: {scenario: fig-3.1}\n"
@@ -46,26 +48,38 @@ const char* const kUnitRest =
 }  // namespace
 
 TEST_CASE("check_credentials refuses inconsistent broker-security keys naming the key") {
-  const auto check = [](MqttCredentials c) { return error_of(transport::check_credentials(c, "u.yaml: transport")); };
+  const auto check = [](MqttCredentials c) {
+    return error_of(transport::check_credentials(c, "u.yaml: transport"));
+  };
   CHECK(check({}).empty());
   CHECK(check({"S1", "", "secrets/S1", {"ca.crt", "", "", "", true}}).empty());
-  CHECK_THAT(check({"S1", "pw", "secrets/S1", {}}), Catch::Contains("u.yaml: transport.password") && Catch::Contains("not both"));
+  CHECK_THAT(check({"S1", "pw", "secrets/S1", {}}),
+             Catch::Contains("u.yaml: transport.password") && Catch::Contains("not both"));
   CHECK_THAT(check({"", "", "secrets/S1", {}}), Catch::Contains("transport.username: missing"));
-  CHECK_THAT(check({"S1/#", "", "", {}}), Catch::Contains("transport.username") && Catch::Contains("topic level"));
-  CHECK_THAT(check({"S1", "", "", {"ca.crt", "S1.crt", "", "", true}}), Catch::Contains("transport.key_file"));
-  CHECK_THAT(check({"S1", "", "", {"ca.crt", "", "S1.key", "", true}}), Catch::Contains("transport.cert_file"));
-  CHECK_THAT(check({"S1", "", "", {"", "S1.crt", "S1.key", "", true}}), Catch::Contains("transport.ca_file: missing"));
-  CHECK_THAT(check({"S1", "", "", {"ca.crt", "", "", "sslv3", true}}), Catch::Contains("transport.tls_version: 'sslv3' unknown"));
-  CHECK_THAT(check({"S1", "", "", {"", "", "", "tlsv1.3", true}}), Catch::Contains("transport.ca_file: missing"));
+  CHECK_THAT(check({"S1/#", "", "", {}}),
+             Catch::Contains("transport.username") && Catch::Contains("topic level"));
+  CHECK_THAT(check({"S1", "", "", {"ca.crt", "S1.crt", "", "", true}}),
+             Catch::Contains("transport.key_file"));
+  CHECK_THAT(check({"S1", "", "", {"ca.crt", "", "S1.key", "", true}}),
+             Catch::Contains("transport.cert_file"));
+  CHECK_THAT(check({"S1", "", "", {"", "S1.crt", "S1.key", "", true}}),
+             Catch::Contains("transport.ca_file: missing"));
+  CHECK_THAT(check({"S1", "", "", {"ca.crt", "", "", "sslv3", true}}),
+             Catch::Contains("transport.tls_version: 'sslv3' unknown"));
+  CHECK_THAT(check({"S1", "", "", {"", "", "", "tlsv1.3", true}}),
+             Catch::Contains("transport.ca_file: missing"));
 }
 
-TEST_CASE("apply_credentials reads the password file relative to the config folder and checks every TLS file") {
+TEST_CASE(
+    "apply_credentials reads the password file relative to the config folder and checks every TLS "
+    "file") {
   TempDir d;
   d.write("secrets/S1", "s3cret-pass\r\nsecond line ignored\n");
   d.write("tls/ca.crt", "-----BEGIN CERTIFICATE-----\n");
   MqttConfig out;
-  REQUIRE(transport::apply_credentials({"S1", "", "secrets/S1", {"tls/ca.crt", "", "", "tlsv1.2", true}}, d.path,
-                                       "u.yaml: transport", out));
+  REQUIRE(transport::apply_credentials(
+      {"S1", "", "secrets/S1", {"tls/ca.crt", "", "", "tlsv1.2", true}}, d.path,
+      "u.yaml: transport", out));
   CHECK(out.username == "S1");
   CHECK(out.password == "s3cret-pass");
   CHECK(out.tls.ca_file == (d.path / "tls/ca.crt").string());
@@ -73,10 +87,11 @@ TEST_CASE("apply_credentials reads the password file relative to the config fold
   CHECK(out.tls.verify_hostname);
 
   SECTION("a missing password file is named with its key and full path") {
-    const auto s = transport::apply_credentials({"S1", "", "secrets/S2", {}}, d.path, "u.yaml: transport", out);
+    const auto s = transport::apply_credentials({"S1", "", "secrets/S2", {}}, d.path,
+                                                "u.yaml: transport", out);
     REQUIRE_FALSE(s);
-    CHECK_THAT(s.error().message,
-               Catch::Contains("u.yaml: transport.password_file: cannot read '" + (d.path / "secrets/S2").string() + "'"));
+    CHECK_THAT(s.error().message, Catch::Contains("u.yaml: transport.password_file: cannot read '" +
+                                                  (d.path / "secrets/S2").string() + "'"));
     // The system's text comes from sys_errno through describe(), not from the message.
     CHECK(s.error().sys_errno == ENOENT);
     CHECK_THAT(s.error().describe(), Catch::Contains("No such file"));
@@ -84,41 +99,52 @@ TEST_CASE("apply_credentials reads the password file relative to the config fold
   }
   SECTION("an empty password file is refused") {
     d.write("secrets/empty", "\n");
-    CHECK_THAT(error_of(transport::apply_credentials({"S1", "", "secrets/empty", {}}, d.path, "w", out)),
-               Catch::Contains("w.password_file") && Catch::Contains("is empty"));
+    CHECK_THAT(
+        error_of(transport::apply_credentials({"S1", "", "secrets/empty", {}}, d.path, "w", out)),
+        Catch::Contains("w.password_file") && Catch::Contains("is empty"));
   }
   SECTION("a directory is not a file") {
     CHECK_THAT(error_of(transport::apply_credentials({"S1", "", "secrets", {}}, d.path, "w", out)),
                Catch::Contains("w.password_file") && Catch::Contains("is a directory"));
   }
   SECTION("a missing CA, client certificate or key is named with its key") {
-    CHECK_THAT(error_of(transport::apply_credentials({"S1", "", "secrets/S1", {"tls/nope.crt", "", "", "", true}}, d.path, "w", out)),
+    CHECK_THAT(error_of(transport::apply_credentials(
+                   {"S1", "", "secrets/S1", {"tls/nope.crt", "", "", "", true}}, d.path, "w", out)),
                Catch::Contains("w.ca_file: cannot read") && Catch::Contains("tls/nope.crt"));
-    CHECK_THAT(error_of(transport::apply_credentials({"S1", "", "", {"tls/ca.crt", "tls/S1.crt", "tls/S1.key", "", true}}, d.path, "w", out)),
+    CHECK_THAT(error_of(transport::apply_credentials(
+                   {"S1", "", "", {"tls/ca.crt", "tls/S1.crt", "tls/S1.key", "", true}}, d.path,
+                   "w", out)),
                Catch::Contains("w.cert_file: cannot read"));
     d.write("tls/S1.crt", "x");
-    CHECK_THAT(error_of(transport::apply_credentials({"S1", "", "", {"tls/ca.crt", "tls/S1.crt", "tls/S1.key", "", true}}, d.path, "w", out)),
+    CHECK_THAT(error_of(transport::apply_credentials(
+                   {"S1", "", "", {"tls/ca.crt", "tls/S1.crt", "tls/S1.key", "", true}}, d.path,
+                   "w", out)),
                Catch::Contains("w.key_file: cannot read"));
   }
   SECTION("an absolute path is taken as it is") {
     MqttConfig o2;
-    REQUIRE(transport::apply_credentials({"S1", "", (d.path / "secrets/S1").string(), {}}, "/nonexistent", "w", o2));
+    REQUIRE(transport::apply_credentials({"S1", "", (d.path / "secrets/S1").string(), {}},
+                                         "/nonexistent", "w", o2));
     CHECK(o2.password == "s3cret-pass");
   }
   SECTION("no error message ever carries the password") {
-    const auto e = error_of(transport::apply_credentials({"S1", "s3cret-pass", "", {"tls/nope.crt", "", "", "", true}}, d.path, "w", out));
+    const auto e = error_of(transport::apply_credentials(
+        {"S1", "s3cret-pass", "", {"tls/nope.crt", "", "", "", true}}, d.path, "w", out));
     CHECK_FALSE(e.empty());
     CHECK_THAT(e, !Catch::Contains("s3cret-pass"));
   }
 }
 
-TEST_CASE("unit.yaml takes the broker-security keys under transport and refuses bad ones naming file and key") {
-  auto c = runtime::parse_unit_config(std::string("unit: S1\n"
-                                                  "transport: {kind: mqtt, host: broker.lab, port: 8883, username: S1,\n"
-                                                  "  password_file: secrets/S1, ca_file: ca.crt, cert_file: S1.crt,\n"
-                                                  "  key_file: S1.key, tls_version: tlsv1.3, verify_hostname: false}\n") +
-                                          kUnitRest,
-                                      "unit.yaml");
+TEST_CASE(
+    "unit.yaml takes the broker-security keys under transport and refuses bad ones naming file and "
+    "key") {
+  auto c = runtime::parse_unit_config(
+      std::string("unit: S1\n"
+                  "transport: {kind: mqtt, host: broker.lab, port: 8883, username: S1,\n"
+                  "  password_file: secrets/S1, ca_file: ca.crt, cert_file: S1.crt,\n"
+                  "  key_file: S1.key, tls_version: tlsv1.3, verify_hostname: false}\n") +
+          kUnitRest,
+      "unit.yaml");
   INFO((c ? std::string() : c.error().message));
   REQUIRE(c.ok());
   CHECK(c->transport.credentials.password_file == "secrets/S1");
@@ -131,25 +157,37 @@ TEST_CASE("unit.yaml takes the broker-security keys under transport and refuses 
   CHECK(cr.username == "S1");
   CHECK(cr.password_file == "secrets/S1");
 
-  auto bad = runtime::parse_unit_config(std::string("unit: S1\ntransport: {kind: mqtt, password_file: s}\n") + kUnitRest, "unit.yaml");
+  auto bad = runtime::parse_unit_config(
+      std::string("unit: S1\ntransport: {kind: mqtt, password_file: s}\n") + kUnitRest,
+      "unit.yaml");
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("unit.yaml:2: transport.username: missing"));
-  bad = runtime::parse_unit_config(std::string("unit: S1\ntransport: {kind: mqtt, tls_version: tlsv1.0, ca_file: c}\n") + kUnitRest, "unit.yaml");
+  bad = runtime::parse_unit_config(
+      std::string("unit: S1\ntransport: {kind: mqtt, tls_version: tlsv1.0, ca_file: c}\n") +
+          kUnitRest,
+      "unit.yaml");
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("unit.yaml:2: transport.tls_version"));
-  bad = runtime::parse_unit_config(std::string("unit: S1\ntransport: {kind: mqtt, verify_hostname: maybe}\n") + kUnitRest, "unit.yaml");
+  bad = runtime::parse_unit_config(
+      std::string("unit: S1\ntransport: {kind: mqtt, verify_hostname: maybe}\n") + kUnitRest,
+      "unit.yaml");
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("transport.verify_hostname"));
-  bad = runtime::parse_unit_config(std::string("unit: S1\ntransport: {kind: mqtt, cafile: c}\n") + kUnitRest, "unit.yaml");
+  bad = runtime::parse_unit_config(
+      std::string("unit: S1\ntransport: {kind: mqtt, cafile: c}\n") + kUnitRest, "unit.yaml");
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("transport.cafile: unknown key"));
 }
 
-TEST_CASE("base.yaml takes the broker-security keys under transport and refuses bad ones naming file and key") {
+TEST_CASE(
+    "base.yaml takes the broker-security keys under transport and refuses bad ones naming file and "
+    "key") {
   const std::string units = "units:\n  - {id: S1, known: true, pose: [0, 0, 0]}\n  - {id: S2}\n";
-  auto c = base::parse_base_config("transport: {kind: mqtt, username: base, password_file: secrets/base, ca_file: ca.crt,\n"
-                                   "  tls_version: tlsv1.2}\n" + units,
-                                   "base.yaml");
+  auto c = base::parse_base_config(
+      "transport: {kind: mqtt, username: base, password_file: secrets/base, ca_file: ca.crt,\n"
+      "  tls_version: tlsv1.2}\n" +
+          units,
+      "base.yaml");
   INFO((c ? std::string() : c.error().message));
   REQUIRE(c.ok());
   CHECK(c->transport.credentials.username == "base");
@@ -158,10 +196,14 @@ TEST_CASE("base.yaml takes the broker-security keys under transport and refuses 
   CHECK(c->transport.credentials.tls.version == "tlsv1.2");
   CHECK(c->transport.credentials.tls.verify_hostname);
 
-  auto bad = base::parse_base_config("transport: {kind: mqtt, username: base, password: a, password_file: b}\n" + units, "base.yaml");
+  auto bad = base::parse_base_config(
+      "transport: {kind: mqtt, username: base, password: a, password_file: b}\n" + units,
+      "base.yaml");
   REQUIRE_FALSE(bad.ok());
-  CHECK_THAT(bad.error().message, Catch::Contains("base.yaml:1: transport.password") && Catch::Contains("not both"));
-  bad = base::parse_base_config("transport: {kind: mqtt, cert_file: c.crt, ca_file: ca.crt}\n" + units, "base.yaml");
+  CHECK_THAT(bad.error().message,
+             Catch::Contains("base.yaml:1: transport.password") && Catch::Contains("not both"));
+  bad = base::parse_base_config(
+      "transport: {kind: mqtt, cert_file: c.crt, ca_file: ca.crt}\n" + units, "base.yaml");
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("base.yaml:1: transport.key_file"));
   bad = base::parse_base_config("transport: {kind: mqtt, keyfile: k}\n" + units, "base.yaml");

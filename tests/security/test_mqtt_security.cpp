@@ -2,8 +2,8 @@
 // threat model: who may connect (password, TLS with a verified broker certificate and host
 // name) and what an authenticated unit may do (ACL: its own measurement topic out, its own
 // pose and schedule in). The base side also refuses a payload whose unit is not its topic's.
-#include <catch2/catch.hpp>
 #include <mosquitto.h>
+#include <catch2/catch.hpp>
 
 #include <thread>
 
@@ -14,22 +14,23 @@
 
 using namespace swarmloc::transport;
 using namespace std::chrono_literals;
-using swarmloc::test::SecureBroker;
 using swarmloc::test::raw_publish;
+using swarmloc::test::SecureBroker;
 
 namespace {
 
-#define REQUIRE_SECURE_BROKER(b)                                                                   \
-  if (const auto missing = SecureBroker::missing_tool(); !missing.empty()) {                       \
-    WARN("SKIPPED: " << missing << " not installed (scripts/install-deps installs it)");           \
-    return;                                                                                        \
-  }                                                                                                \
-  INFO((b).setup_error());                                                                         \
+#define REQUIRE_SECURE_BROKER(b)                                                         \
+  if (const auto missing = SecureBroker::missing_tool(); !missing.empty()) {             \
+    WARN("SKIPPED: " << missing << " not installed (scripts/install-deps installs it)"); \
+    return;                                                                              \
+  }                                                                                      \
+  INFO((b).setup_error());                                                               \
   REQUIRE((b).start())
 
 const char* const kSwarm = "sec";
 
-MqttConfig config_for(const SecureBroker& b, const std::string& user, const std::string& client_id = "") {
+MqttConfig config_for(const SecureBroker& b, const std::string& user,
+                      const std::string& client_id = "") {
   MqttConfig c;
   c.host = "localhost";  // the name the server certificate carries
   c.port = b.port();
@@ -103,14 +104,17 @@ Schedule schedule(const std::string& unit, std::uint64_t seq) {
 
 }  // namespace
 
-TEST_CASE("an anonymous client is refused by the shipped broker, counted as an auth failure with the reason") {
+TEST_CASE(
+    "an anonymous client is refused by the shipped broker, counted as an auth failure with the "
+    "reason") {
   SecureBroker b;
   REQUIRE_SECURE_BROKER(b);
   auto t = make(config_for(b, ""));
   REQUIRE(wait_for([&] { return t->stats().auth_failures > 0; }, 3s));
   CHECK_FALSE(t->connected());
   CHECK(t->stats().connects == 0);
-  CHECK_THAT(t->stats().last_connect_error, Catch::Contains("anonymous") && Catch::Contains("not authori"));
+  CHECK_THAT(t->stats().last_connect_error,
+             Catch::Contains("anonymous") && Catch::Contains("not authori"));
 }
 
 TEST_CASE("a wrong password is refused and the error names the user but never the password") {
@@ -150,7 +154,8 @@ TEST_CASE("a client that trusts another CA fails TLS verification and never conn
   c.tls.ca_file = b.rogue_ca_file().string();
   auto t = make(c);
   REQUIRE(wait_for([&] { return t->stats().tls_failures > 0; }, 3s));
-  CHECK_THAT(t->stats().last_connect_error, Catch::Contains("certificate verify failed") && Catch::Contains("ca_file"));
+  CHECK_THAT(t->stats().last_connect_error,
+             Catch::Contains("certificate verify failed") && Catch::Contains("ca_file"));
   std::this_thread::sleep_for(300ms);
   CHECK(t->stats().connects == 0);
   CHECK(t->stats().auth_failures == 0);  // it never got as far as sending the password
@@ -169,7 +174,9 @@ TEST_CASE("a client without TLS gets nowhere: the shipped broker has no plaintex
   CHECK(t->stats().connects == 0);
 }
 
-TEST_CASE("the broker host name is verified: its certificate names localhost so 127.0.0.1 fails unless told not to check") {
+TEST_CASE(
+    "the broker host name is verified: its certificate names localhost so 127.0.0.1 fails unless "
+    "told not to check") {
   SecureBroker b;
   REQUIRE_SECURE_BROKER(b);
   auto c = config_for(b, "S1");
@@ -188,12 +195,15 @@ TEST_CASE("the broker host name is verified: its certificate names localhost so 
   CHECK(good->stats().tls_failures == 0);
 }
 
-TEST_CASE("ACL: a unit publishing on another unit's measurement topic is not delivered while its own arrive exactly once") {
+TEST_CASE(
+    "ACL: a unit publishing on another unit's measurement topic is not delivered while its own "
+    "arrive exactly once") {
   SecureBroker b;
   REQUIRE_SECURE_BROKER(b);
   auto base = make(config_for(b, "base"));
   std::vector<Measurement> got;
-  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
   REQUIRE(base->wait_connected(3s));
   auto s1 = make(config_for(b, "S1"));
   auto s2 = make(config_for(b, "S2"));
@@ -211,7 +221,8 @@ TEST_CASE("ACL: a unit publishing on another unit's measurement topic is not del
   // the forger cannot even tell it was dropped.
   REQUIRE(s1->flush(3s));
   REQUIRE(s2->flush(3s));
-  REQUIRE(poll_until(*base, [&] { return got.size() >= 20; }, 3s));
+  REQUIRE(poll_until(
+      *base, [&] { return got.size() >= 20; }, 3s));
   base->poll(300ms);  // anything late would show up now
   SequenceTracker tracker;
   std::map<std::string, int> per_unit;
@@ -252,7 +263,8 @@ TEST_CASE("ACL: a unit reads only its own pose and schedule and no unit's measur
   }
   REQUIRE(base->flush(3s));
   REQUIRE(s1->flush(3s));
-  REQUIRE(poll_until(*s2, [&] { return got.size() >= 6; }, 3s));
+  REQUIRE(poll_until(
+      *s2, [&] { return got.size() >= 6; }, 3s));
   s2->poll(300ms);
   int poses = 0, schedules = 0;
   for (const auto& m : got) {
@@ -287,15 +299,19 @@ TEST_CASE("ACL: a unit cannot write poses or schedules - not even its own") {
   auto base = make(config_for(b, "base"));
   REQUIRE(base->wait_connected(3s));
   REQUIRE(base->publish(pose("S1", 5)));
-  REQUIRE(poll_until(*s1, [&] { return got.size() == 1; }, 3s));
+  REQUIRE(poll_until(
+      *s1, [&] { return got.size() == 1; }, 3s));
 }
 
-TEST_CASE("a payload claiming unit S1 on S2's own topic passes the ACL but the base drops and counts it as spoofed") {
+TEST_CASE(
+    "a payload claiming unit S1 on S2's own topic passes the ACL but the base drops and counts it "
+    "as spoofed") {
   SecureBroker b;
   REQUIRE_SECURE_BROKER(b);
   auto base = make(config_for(b, "base"));
   std::vector<Measurement> got;
-  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
   REQUIRE(base->wait_connected(3s));
   auto payload = encode(meas("S1", 0, "S3"));
   REQUIRE(payload.ok());
@@ -303,11 +319,13 @@ TEST_CASE("a payload claiming unit S1 on S2's own topic passes the ACL but the b
   auto legit = encode(meas("S2", 0, "S3"));
   REQUIRE(legit.ok());
   raw_publish(b, "S2", std::string("swarmloc/") + kSwarm + "/S2/measurement", *legit);
-  REQUIRE(poll_until(*base, [&] { return got.size() == 1; }, 3s));
+  REQUIRE(poll_until(
+      *base, [&] { return got.size() == 1; }, 3s));
   REQUIRE(wait_for([&] { return base->stats().rejected == 1; }, 1s));
   CHECK(got[0].header.unit == "S2");
   CHECK(base->stats().spoofed == 1);
-  CHECK_THAT(base->stats().last_rejection, Catch::Contains("S1/measurement") && Catch::Contains("arrived on swarmloc/sec/S2"));
+  CHECK_THAT(base->stats().last_rejection,
+             Catch::Contains("S1/measurement") && Catch::Contains("arrived on swarmloc/sec/S2"));
   // A client id is no identity: the broker forces it to the user name (use_username_as_clientid),
   // so S2 connecting as client "S1" does not take over S1's session.
   auto s1 = make(config_for(b, "S1"));
@@ -324,28 +342,34 @@ TEST_CASE("ACL: time sync - a unit asks only as itself, and only the base can an
   REQUIRE_SECURE_BROKER(b);
   auto base = make(config_for(b, "base"));
   std::vector<TimeRequest> asked;
-  REQUIRE(base->subscribe(MessageKind::time_request, "", [&](const Message& m) { asked.push_back(std::get<TimeRequest>(m)); }));
+  REQUIRE(base->subscribe(MessageKind::time_request, "",
+                          [&](const Message& m) { asked.push_back(std::get<TimeRequest>(m)); }));
   auto s1 = make(config_for(b, "S1"));
   std::vector<TimeReply> answered;
-  REQUIRE(s1->subscribe(MessageKind::time_reply, "S1", [&](const Message& m) { answered.push_back(std::get<TimeReply>(m)); }));
+  REQUIRE(s1->subscribe(MessageKind::time_reply, "S1",
+                        [&](const Message& m) { answered.push_back(std::get<TimeReply>(m)); }));
   auto s2 = make(config_for(b, "S2"));
   std::vector<Message> overheard;
-  REQUIRE(s2->subscribe(MessageKind::time_reply, "S1", [&](const Message& m) { overheard.push_back(m); }));
+  REQUIRE(s2->subscribe(MessageKind::time_reply, "S1",
+                        [&](const Message& m) { overheard.push_back(m); }));
   REQUIRE(base->wait_connected(3s));
   REQUIRE(s1->wait_connected(3s));
   REQUIRE(s2->wait_connected(3s));
   REQUIRE(s1->publish(TimeRequest{{"S1", 1, 0, 0.0}, {}}));
-  REQUIRE(s2->publish(TimeRequest{{"S1", 1, 1, 0.0}, {}}));      // S2 asking as S1: the ACL drops it
-  REQUIRE(s2->publish(TimeReply{{"S1", 66, 0, 10.0}, 1, 0, 9.0}));  // S2 answering for the base: dropped
+  REQUIRE(s2->publish(TimeRequest{{"S1", 1, 1, 0.0}, {}}));  // S2 asking as S1: the ACL drops it
+  REQUIRE(s2->publish(
+      TimeReply{{"S1", 66, 0, 10.0}, 1, 0, 9.0}));  // S2 answering for the base: dropped
   REQUIRE(s1->flush(3s));
   REQUIRE(s2->flush(3s));
-  REQUIRE(poll_until(*base, [&] { return !asked.empty(); }, 3s));
+  REQUIRE(poll_until(
+      *base, [&] { return !asked.empty(); }, 3s));
   base->poll(300ms);
   REQUIRE(asked.size() == 1);
   CHECK(asked[0].header.seq == 0);
   CHECK(asked[0].header.received != swarmloc::hal::TimePoint{});  // stamped on the network thread
   REQUIRE(base->publish(TimeReply{{"S1", 77, 0, 20.0}, 1, 0, 19.5}));
-  REQUIRE(poll_until(*s1, [&] { return !answered.empty(); }, 3s));
+  REQUIRE(poll_until(
+      *s1, [&] { return !answered.empty(); }, 3s));
   s1->poll(300ms);
   REQUIRE(answered.size() == 1);
   CHECK(answered[0].header.epoch == 77);  // the base's, not S2's forged 66

@@ -56,7 +56,9 @@ class RefusingBroker {
     }
     return true;
   }
-  void send(int fd, std::vector<std::uint8_t> bytes) { (void)!::write(fd, bytes.data(), bytes.size()); }
+  void send(int fd, std::vector<std::uint8_t> bytes) {
+    (void)!::write(fd, bytes.data(), bytes.size());
+  }
   void serve() {
     int fd = -1;
     while (!stop_ && fd < 0) {
@@ -74,14 +76,21 @@ class RefusingBroker {
       std::vector<std::uint8_t> body(length);
       if (length > 0 && !read_exact(fd, body.data(), length)) break;
       switch (type & 0xf0) {
-        case 0x10: send(fd, {0x20, 0x02, 0x00, 0x00}); break;  // CONNECT -> CONNACK accepted
-        case 0x80:                                              // SUBSCRIBE -> SUBACK failure
+        case 0x10:
+          send(fd, {0x20, 0x02, 0x00, 0x00});
+          break;    // CONNECT -> CONNACK accepted
+        case 0x80:  // SUBSCRIBE -> SUBACK failure
           ++subscribes_;
           send(fd, {0x90, 0x03, body.at(0), body.at(1), 0x80});
           break;
-        case 0xc0: send(fd, {0xd0, 0x00}); break;  // PINGREQ -> PINGRESP
-        case 0xe0: stop_ = true; break;            // DISCONNECT
-        default: break;
+        case 0xc0:
+          send(fd, {0xd0, 0x00});
+          break;  // PINGREQ -> PINGRESP
+        case 0xe0:
+          stop_ = true;
+          break;  // DISCONNECT
+        default:
+          break;
       }
     }
     if (fd >= 0) ::close(fd);

@@ -10,7 +10,8 @@
 
 namespace swarmloc::test {
 
-inline void add_landmark(sim::World& w, std::string id, Eigen::Vector2d position, const char* top, const char* bottom) {
+inline void add_landmark(sim::World& w, std::string id, Eigen::Vector2d position, const char* top,
+                         const char* bottom) {
   sim::LandmarkSpec l;
   l.id = std::move(id);
   l.position = position;

@@ -3,8 +3,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <limits>
+#include <optional>
 #include <unordered_map>
 
 #include "swarmloc/geometry/angle.hpp"
@@ -17,9 +17,12 @@ using estimation::Resolution;
 using hal::ErrorKind;
 using hal::make_error;
 
-hal::Error bad(std::string message) { return make_error(ErrorKind::invalid_argument, std::move(message)); }
+hal::Error bad(std::string message) {
+  return make_error(ErrorKind::invalid_argument, std::move(message));
+}
 
-hal::Result<double> number_at(const nlohmann::json& obj, const char* key, const std::string& where) {
+hal::Result<double> number_at(const nlohmann::json& obj, const char* key,
+                              const std::string& where) {
   if (!obj.is_object() || !obj.contains(key)) return bad(where + "." + key + ": missing");
   const nlohmann::json& v = obj.at(key);
   if (!v.is_number()) return bad(where + "." + key + ": expected a number");
@@ -190,7 +193,8 @@ hal::Result<Truth> truth_from_json(const nlohmann::json& j, const Problem& probl
   }
   for (std::size_t i = 0; i < problem.units.size(); ++i) {
     if (have_unit[i]) continue;
-    if (!problem.units[i].pose) return bad("truth.units: no entry for unit '" + problem.units[i].id + "'");
+    if (!problem.units[i].pose)
+      return bad("truth.units: no entry for unit '" + problem.units[i].id + "'");
     t.units[i] = problem.units[i].pose->mean;
   }
   for (std::size_t i = 0; i < problem.landmarks.size(); ++i) {
@@ -216,8 +220,9 @@ nlohmann::json truth_to_json(const Truth& truth, const Problem& problem) {
   }
   nlohmann::json landmarks = nlohmann::json::array();
   for (std::size_t i = 0; i < problem.landmarks.size(); ++i) {
-    landmarks.push_back({{"id", problem.landmarks[i].id},
-                         {"position", {{"x", truth.landmarks[i].x()}, {"y", truth.landmarks[i].y()}}}});
+    landmarks.push_back(
+        {{"id", problem.landmarks[i].id},
+         {"position", {{"x", truth.landmarks[i].x()}, {"y", truth.landmarks[i].y()}}}});
   }
   return {{"units", units}, {"landmarks", landmarks}};
 }
@@ -230,7 +235,8 @@ struct StateIndex {
   std::vector<int> pos_var, phi_var;
   int n = 0;
 
-  StateIndex(const Problem& p, const Observability& o) : pos_var(p.node_count(), -1), phi_var(p.units.size(), -1) {
+  StateIndex(const Problem& p, const Observability& o)
+      : pos_var(p.node_count(), -1), phi_var(p.units.size(), -1) {
     for (std::size_t i = 0; i < p.node_count(); ++i) {
       const bool unit = i < p.units.size();
       const bool exact = unit && p.units[i].pose && p.units[i].pose->cov.isZero(0.0);
@@ -240,26 +246,29 @@ struct StateIndex {
       if (unit && o.heading[i]) phi_var[i] = n++;
     }
   }
-  [[nodiscard]] int y_var(std::size_t node) const { return pos_var[node] < 0 ? -1 : pos_var[node] + 1; }
+  [[nodiscard]] int y_var(std::size_t node) const {
+    return pos_var[node] < 0 ? -1 : pos_var[node] + 1;
+  }
 };
 
 // Fisher information of the measurements at the truth, plus the known units' priors.
-hal::Result<Eigen::MatrixXd> fisher_information(const Problem& p, const Truth& truth, const Observability& o,
-                                                const StateIndex& s) {
+hal::Result<Eigen::MatrixXd> fisher_information(const Problem& p, const Truth& truth,
+                                                const Observability& o, const StateIndex& s) {
   Eigen::MatrixXd f = Eigen::MatrixXd::Zero(s.n, s.n);
   for (const auto& m : p.measurements) {
     if (!(o.position[m.from] && o.heading[m.from] && o.position[m.to])) continue;
     const Eigen::Vector2d d = node_position(truth, p, m.to) - truth.units[m.from].position();
     const double q = d.squaredNorm();
-    if (q <= 0.0) return bad("truth: " + p.units[m.from].id + " and " + p.node_id(m.to) +
-                             " are at the same point");
+    if (q <= 0.0)
+      return bad("truth: " + p.units[m.from].id + " and " + p.node_id(m.to) +
+                 " are at the same point");
     const double r = std::sqrt(q);
     // ∂(ρ, θ)/∂(xᵢ, yᵢ, φᵢ, xⱼ, yⱼ) at the truth.
     Eigen::Matrix<double, 2, 5> j;
     j << -d.x() / r, -d.y() / r, 0.0, d.x() / r, d.y() / r,  //
         d.y() / q, -d.x() / q, -1.0, -d.y() / q, d.x() / q;
-    const std::array<int, 5> var = {s.pos_var[m.from], s.y_var(m.from), s.phi_var[m.from], s.pos_var[m.to],
-                                    s.y_var(m.to)};
+    const std::array<int, 5> var = {s.pos_var[m.from], s.y_var(m.from), s.phi_var[m.from],
+                                    s.pos_var[m.to], s.y_var(m.to)};
     const Eigen::Vector2d w(1.0 / (m.sigma_rho_mm * m.sigma_rho_mm),
                             1.0 / (m.sigma_theta_rad * m.sigma_theta_rad));
     for (int a = 0; a < 5; ++a) {
@@ -276,7 +285,8 @@ hal::Result<Eigen::MatrixXd> fisher_information(const Problem& p, const Truth& t
     const Eigen::Matrix3d info = floored(p.units[i].pose->cov).inverse();
     const std::array<int, 3> var = {s.pos_var[i], s.pos_var[i] + 1, s.phi_var[i]};
     for (int a = 0; a < 3; ++a) {
-      for (int b = 0; b < 3; ++b) f(var[static_cast<std::size_t>(a)], var[static_cast<std::size_t>(b)]) += info(a, b);
+      for (int b = 0; b < 3; ++b)
+        f(var[static_cast<std::size_t>(a)], var[static_cast<std::size_t>(b)]) += info(a, b);
     }
   }
   return f;
@@ -297,8 +307,9 @@ hal::Result<Eigen::MatrixXd> inverse_of(const Eigen::MatrixXd& f) {
     }
   }
   if (singular) {
-    return bad("Fisher information is singular: the measurement geometry does not determine "
-               "every resolved node (collinear or coincident nodes?)");
+    return bad(
+        "Fisher information is singular: the measurement geometry does not determine "
+        "every resolved node (collinear or coincident nodes?)");
   }
   return Eigen::MatrixXd(llt.solve(Eigen::MatrixXd::Identity(n, n)));
 }
@@ -309,9 +320,11 @@ hal::Result<Bound> cramer_rao_bound(const Problem& p, const Truth& truth) {
   if (truth.units.size() != p.units.size() || truth.landmarks.size() != p.landmarks.size()) {
     return bad("truth does not match the problem's units and landmarks");
   }
-  if (std::none_of(p.units.begin(), p.units.end(), [](const auto& u) { return u.pose.has_value(); })) {
-    return bad("problem: no known unit; the bound needs an anchor (an anchor-free network "
-               "has no absolute error)");
+  if (std::none_of(p.units.begin(), p.units.end(),
+                   [](const auto& u) { return u.pose.has_value(); })) {
+    return bad(
+        "problem: no known unit; the bound needs an anchor (an anchor-free network "
+        "has no absolute error)");
   }
   const Observability o = observability(p);
   const StateIndex s(p, o);
@@ -365,7 +378,8 @@ Problem sample_problem(const Problem& topology, const Truth& truth, std::mt19937
                                        m.sigma_theta_rad * n01(rng));
     if (outliers.fraction > 0.0 && u01(rng) < outliers.fraction) {
       if (u01(rng) < 0.5) {
-        m.rho_mm += outliers.missed_min_mm + (outliers.missed_max_mm - outliers.missed_min_mm) * u01(rng);
+        m.rho_mm +=
+            outliers.missed_min_mm + (outliers.missed_max_mm - outliers.missed_min_mm) * u01(rng);
       } else {
         m.rho_mm = outliers.weak_return_rho_mm;
       }
@@ -393,7 +407,8 @@ struct NodeAcc {
 
 // Adds one trial's estimate of a's node when the estimator resolved it as far as the bound;
 // returns its NEES and degrees of freedom when its claimed covariance is positive definite.
-std::optional<std::pair<double, int>> accumulate(NodeAcc& a, const estimation::Solution& solution, const Truth& truth) {
+std::optional<std::pair<double, int>> accumulate(NodeAcc& a, const estimation::Solution& solution,
+                                                 const Truth& truth) {
   const bool full = a.bound->resolution == Resolution::full_pose;
   Eigen::Vector3d err = Eigen::Vector3d::Zero();
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
@@ -549,18 +564,19 @@ hal::Result<Report> run_monte_carlo(const Problem& topology, const Truth& truth,
 nlohmann::json report_to_json(const Report& r) {
   nlohmann::json nodes = nlohmann::json::array();
   for (const NodeStats& s : r.nodes) {
-    nlohmann::json n = {{"id", s.id},
-                        {"kind", s.is_landmark ? "landmark" : "unit"},
-                        {"resolution", s.resolution == Resolution::full_pose ? "full_pose" : "position_only"},
-                        {"trials_resolved", s.trials_resolved},
-                        {"rmse_position_mm", s.rmse_position_mm},
-                        {"crlb_position_mm", s.crlb_position_mm},
-                        {"ratio_position", s.ratio_position},
-                        {"claimed_position_mm", s.claimed_position_mm},
-                        {"nees_mean", s.nees_mean},
-                        {"nees_dof", s.nees_dof},
-                        {"nees_band_95", {s.nees_low, s.nees_high}},
-                        {"nees_invalid", s.nees_invalid}};
+    nlohmann::json n = {
+        {"id", s.id},
+        {"kind", s.is_landmark ? "landmark" : "unit"},
+        {"resolution", s.resolution == Resolution::full_pose ? "full_pose" : "position_only"},
+        {"trials_resolved", s.trials_resolved},
+        {"rmse_position_mm", s.rmse_position_mm},
+        {"crlb_position_mm", s.crlb_position_mm},
+        {"ratio_position", s.ratio_position},
+        {"claimed_position_mm", s.claimed_position_mm},
+        {"nees_mean", s.nees_mean},
+        {"nees_dof", s.nees_dof},
+        {"nees_band_95", {s.nees_low, s.nees_high}},
+        {"nees_invalid", s.nees_invalid}};
     if (s.resolution == Resolution::full_pose) {
       n["rmse_phi_rad"] = s.rmse_phi_rad;
       n["crlb_phi_rad"] = s.crlb_phi_rad;

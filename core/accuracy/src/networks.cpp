@@ -173,7 +173,8 @@ Network shared_heading_network(double sigma_phi_rad, int landmarks, int repeats,
   Network n;
   add_unit(n, "K", {0.0, 0.0, 0.4}, true);
   // Position known to 1 mm: a proper prior, so K is a 3-dof state like any surveyed unit.
-  n.problem.units[0].pose->cov = Eigen::Vector3d(1.0, 1.0, sigma_phi_rad * sigma_phi_rad).asDiagonal();
+  n.problem.units[0].pose->cov =
+      Eigen::Vector3d(1.0, 1.0, sigma_phi_rad * sigma_phi_rad).asDiagonal();
   NoiseModel repeated = noise;
   repeated.repeats = repeats;
   for (int i = 0; i < landmarks; ++i) {

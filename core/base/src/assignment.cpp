@@ -12,12 +12,13 @@
 
 namespace swarmloc::base {
 
-
 hal::Status AssignmentConfig::validate(std::string_view source) const {
   auto bad = [&](const char* key, const std::string& why) {
-    return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("{}: assignment.{}: {}", source, key, why));
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           fmt::format("{}: assignment.{}: {}", source, key, why));
   };
-  if (targets_per_unit < 1 || targets_per_unit > 8) return bad("targets_per_unit", "must be in 1..8");
+  if (targets_per_unit < 1 || targets_per_unit > 8)
+    return bad("targets_per_unit", "must be in 1..8");
   if (!(period_s > 0)) return bad("period_s", "must be > 0");
   if (!(min_range_mm >= 0)) return bad("min_range_mm", "must be >= 0");
   if (!(max_range_mm > min_range_mm)) return bad("max_range_mm", "must exceed min_range_mm");
@@ -25,11 +26,13 @@ hal::Status AssignmentConfig::validate(std::string_view source) const {
   if (!(hysteresis > 0 && hysteresis <= 1)) return bad("hysteresis", "must be in (0, 1]");
   if (!(max_speed_mm_s >= 0)) return bad("max_speed_mm_s", "must be >= 0");
   if (!(lost_sigma_mm > 0)) return bad("lost_sigma_mm", "must be > 0");
-  if (!(sigma_rho_mm > 0) || !(sigma_theta_rad > 0)) return bad("sigma_rho_mm", "sigmas must be > 0");
+  if (!(sigma_rho_mm > 0) || !(sigma_theta_rad > 0))
+    return bad("sigma_rho_mm", "sigmas must be > 0");
   return {};
 }
 
-bool sight_blocked(double ax, double ay, double bx, double by, double px, double py, double clearance) {
+bool sight_blocked(double ax, double ay, double bx, double by, double px, double py,
+                   double clearance) {
   const double dx = bx - ax, dy = by - ay;
   const double len2 = dx * dx + dy * dy;
   if (len2 <= 0) return false;
@@ -50,10 +53,12 @@ using Plans = std::vector<std::vector<std::string>>;  // by unit, in `units` ord
 // over them (the header's ranking, coverage and bootstrap).
 class Assigner {
  public:
-  Assigner(const std::vector<AssignedUnit>& units, const std::vector<NodeState>& given, const AssignmentConfig& c)
+  Assigner(const std::vector<AssignedUnit>& units, const std::vector<NodeState>& given,
+           const AssignmentConfig& c)
       : units_(units), nodes_(given), c_(c), k_(static_cast<std::size_t>(c.targets_per_unit)) {
     for (auto& n : nodes_)
-      if (!n.known && n.has_position && n.sigma_mm > c_.lost_sigma_mm) n.has_position = n.has_heading = false;  // lost
+      if (!n.known && n.has_position && n.sigma_mm > c_.lost_sigma_mm)
+        n.has_position = n.has_heading = false;  // lost
   }
 
   Plans run() {
@@ -92,7 +97,8 @@ class Assigner {
   // The measurement's own position error at range d.
   double measurement_var(double d) const {
     // the LIDAR-Lite's σ ≈ 2.5 cm below 5 m grows to ~10 cm beyond (at 8 m here).
-    const double s_rho = c_.sigma_rho_mm * (1.0 + 3.0 * std::clamp((d - 5000.0) / 3000.0, 0.0, 1.0));
+    const double s_rho =
+        c_.sigma_rho_mm * (1.0 + 3.0 * std::clamp((d - 5000.0) / 3000.0, 0.0, 1.0));
     return s_rho * s_rho + std::pow(c_.sigma_theta_rad * d, 2);
   }
 
@@ -111,13 +117,16 @@ class Assigner {
   double reading_value(const NodeState& a, const NodeState& b) const {
     const double d = std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
     const double m = measurement_var(d);
-    auto var = [&](const NodeState& n) { return std::pow(n.known ? n.sigma_mm : std::max(n.sigma_mm, c_.sigma_rho_mm), 2); };
+    auto var = [&](const NodeState& n) {
+      return std::pow(n.known ? n.sigma_mm : std::max(n.sigma_mm, c_.sigma_rho_mm), 2);
+    };
     const double va = var(a), vb = var(b);
     double g = 0;
     if (!a.known) {
       g += std::log1p(va / (m + vb));
       if (!a.has_heading) {
-        const double bearing_var = c_.sigma_theta_rad * c_.sigma_theta_rad + (va + vb) / std::max(d * d, 1.0);
+        const double bearing_var =
+            c_.sigma_theta_rad * c_.sigma_theta_rad + (va + vb) / std::max(d * d, 1.0);
         g += std::log1p(std::numbers::pi * std::numbers::pi / 3.0 / bearing_var);
       }
     }
@@ -154,10 +163,12 @@ class Assigner {
     // in the runtime and the coverage pass below hands it on).
     std::string searching;
     for (const auto& id : u.current)
-      if (const NodeState* t = node(id); t && !t->known && !t->has_position && searching.empty()) searching = id;
+      if (const NodeState* t = node(id); t && !t->known && !t->has_position && searching.empty())
+        searching = id;
     const std::size_t placed_slots = searching.empty() || !me->has_heading ? k_ : k_ - 1;
     std::vector<std::string> plan;
-    for (std::size_t r = 0; r < ranked.size() && r < placed_slots; ++r) plan.push_back(ranked[r].second);
+    for (std::size_t r = 0; r < ranked.size() && r < placed_slots; ++r)
+      plan.push_back(ranked[r].second);
     if (!searching.empty() && me->has_heading) plan.push_back(searching);
     // Nothing worth ranging in view: better its old plan than an idle LiDAR.
     if (plan.empty()) plan = u.current;
@@ -167,8 +178,10 @@ class Assigner {
 
   // Adds `id` to a plan; a full plan's worst (last) choice makes way.
   void give(std::vector<std::string>& plan, const std::string& id) const {
-    if (plan.size() >= k_) plan.back() = id;
-    else plan.push_back(id);
+    if (plan.size() >= k_)
+      plan.back() = id;
+    else
+      plan.push_back(id);
   }
 
   // Coverage: an estimated (not anchor) unit no full-pose unit measures loses its track first;
@@ -221,7 +234,8 @@ class Assigner {
       if (!free_searcher(out, i, n)) continue;
       const NodeState* me = node(units_[i].id);
       const auto cands = candidates_of(units_[i]);
-      const auto at = static_cast<std::size_t>(std::find(cands.begin(), cands.end(), n.id) - cands.begin());
+      const auto at =
+          static_cast<std::size_t>(std::find(cands.begin(), cands.end(), n.id) - cands.begin());
       const std::tuple<double, std::size_t> score{me->known ? -1.0 : me->sigma_mm, at};
       if (score < best) best = score, pick = i;
     }
@@ -239,7 +253,8 @@ class Assigner {
     const auto cands = candidates_of(units_[i]);
     auto add = [&](const std::string& id) {
       const NodeState* t = node(id);
-      if (list.size() < k_ && t && t->has_position && id != units_[i].id && !contains(list, id) && contains(cands, id))
+      if (list.size() < k_ && t && t->has_position && id != units_[i].id && !contains(list, id) &&
+          contains(cands, id))
         list.push_back(id);
     };
     if (!searcher.empty()) add(searcher);

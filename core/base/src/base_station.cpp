@@ -25,7 +25,8 @@ hal::Duration secs(double s) {
 
 }  // namespace
 
-std::optional<transport::PointingHint> pointing_hint(const HintNode& unit, const HintNode& target, double max_speed_mm_s) {
+std::optional<transport::PointingHint> pointing_hint(const HintNode& unit, const HintNode& target,
+                                                     double max_speed_mm_s) {
   if (!unit.has_heading) return std::nullopt;  // a bearing in its frame needs its heading
   const double dx = target.x_mm - unit.x_mm, dy = target.y_mm - unit.y_mm;
   const double d2 = dx * dx + dy * dy;
@@ -40,7 +41,8 @@ std::optional<transport::PointingHint> pointing_hint(const HintNode& unit, const
                (jt * target.cov.topLeftCorner<2, 2>() * jt.transpose())(0, 0);
   // An estimate made age_s ago: either end may have driven max_speed·age since, across the
   // line of sight at worst (the same allowance the assignment ages its estimates with).
-  const double mu = max_speed_mm_s * std::max(0.0, unit.age_s), mt = max_speed_mm_s * std::max(0.0, target.age_s);
+  const double mu = max_speed_mm_s * std::max(0.0, unit.age_s),
+               mt = max_speed_mm_s * std::max(0.0, target.age_s);
   var += (mu * mu + mt * mt) / d2;
   // No hint is sharper than one encoder step (2π/4096), and a receiver refuses σ = 0.
   const double sigma = std::max(std::sqrt(std::max(0.0, var)), 2 * std::numbers::pi / 4096.0);
@@ -61,7 +63,8 @@ std::vector<std::vector<std::string>> lidar_groups(const std::vector<BaseUnit>& 
         clash = colour[j] == c && targets(units[i], units[j].id) && targets(units[j], units[i].id);
       if (!clash) {
         colour[i] = c;
-        if (static_cast<std::size_t>(c) >= groups.size()) groups.resize(static_cast<std::size_t>(c) + 1);
+        if (static_cast<std::size_t>(c) >= groups.size())
+          groups.resize(static_cast<std::size_t>(c) + 1);
         groups[static_cast<std::size_t>(c)].push_back(units[i].id);
         break;
       }
@@ -70,8 +73,9 @@ std::vector<std::vector<std::string>> lidar_groups(const std::vector<BaseUnit>& 
   return groups;
 }
 
-BaseStation::BaseStation(BaseConfig config, plugin_host::Estimator estimator, transport::Transport& transport,
-                         hal::Clock& clock, log::LogSink log, transport::EpochSource epochs)
+BaseStation::BaseStation(BaseConfig config, plugin_host::Estimator estimator,
+                         transport::Transport& transport, hal::Clock& clock, log::LogSink log,
+                         transport::EpochSource epochs)
     : config_(std::move(config)),
       estimator_(std::move(estimator)),
       transport_(transport),
@@ -83,38 +87,44 @@ BaseStation::BaseStation(BaseConfig config, plugin_host::Estimator estimator, tr
     // lists them in order of preference, e.g. nearest first at deployment).
     for (const auto& u : config_.units) {
       auto& first = assigned_[u.id];
-      first.assign(u.targets.begin(),
-                   u.targets.begin() + static_cast<std::ptrdiff_t>(std::min(
-                                           u.targets.size(), static_cast<std::size_t>(config_.assignment.targets_per_unit))));
+      first.assign(
+          u.targets.begin(),
+          u.targets.begin() + static_cast<std::ptrdiff_t>(std::min(
+                                  u.targets.size(),
+                                  static_cast<std::size_t>(config_.assignment.targets_per_unit))));
     }
   } else {
     // Without assignment every unit may range any of its targets: whole units take turns.
     groups_ = lidar_groups(config_.units);
   }
   epoch_ = epochs();  // a restarted base is a new epoch: units re-sync (time_server.hpp)
-  time_server_ = std::make_unique<timesync::TimeServer>(transport_, clock_, epoch_,
-                                                        [this](const std::string& id) { return unit_ids_.count(id) > 0; });
+  time_server_ = std::make_unique<timesync::TimeServer>(
+      transport_, clock_, epoch_,
+      [this](const std::string& id) { return unit_ids_.count(id) > 0; });
 }
 
-
-double BaseStation::seconds(hal::TimePoint t) const { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
+double BaseStation::seconds(hal::TimePoint t) const {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
 
 hal::Status BaseStation::start() {
-  SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::measurement, "", [this](const transport::Message& m) {
-    on_measurement(std::get<transport::Measurement>(m));
-  }));
+  SWARMLOC_TRY(transport_.subscribe(transport::MessageKind::measurement, "",
+                                    [this](const transport::Message& m) {
+                                      on_measurement(std::get<transport::Measurement>(m));
+                                    }));
   SWARMLOC_TRY(time_server_->start());
   const auto now = clock_.now();
   next_schedule_ = now;
   next_solve_ = now + secs(1.0 / config_.rate_hz);
   next_assignment_ = now + secs(config_.assignment.period_s);
-  std::string lidar = !config_.schedule_enabled  ? "LiDAR unscheduled"
+  std::string lidar = !config_.schedule_enabled    ? "LiDAR unscheduled"
                       : config_.assignment.enabled ? "LiDAR turns per assigned facing pair"
                                                    : "LiDAR groups";
   if (config_.schedule_enabled && !config_.assignment.enabled)
     for (const auto& grp : groups_) lidar += fmt::format(" [{}]", fmt::join(grp, ","));
   log_(log::LogLevel::info, "base",
-       fmt::format("started: {} units, estimator {}, {}", config_.units.size(), estimator_.name(), lidar));
+       fmt::format("started: {} units, estimator {}, {}", config_.units.size(), estimator_.name(),
+                   lidar));
   return {};
 }
 
@@ -151,7 +161,8 @@ estimation::Problem BaseStation::problem_of(const std::vector<transport::Measure
   }
   std::vector<std::string> landmarks = config_.landmarks;
   for (const auto& m : ms)
-    if (!index.count(m.target) && std::find(landmarks.begin(), landmarks.end(), m.target) == landmarks.end())
+    if (!index.count(m.target) &&
+        std::find(landmarks.begin(), landmarks.end(), m.target) == landmarks.end())
       landmarks.push_back(m.target);
   for (const auto& l : landmarks) {
     index[l] = static_cast<std::uint32_t>(p.units.size() + p.landmarks.size());
@@ -160,13 +171,15 @@ estimation::Problem BaseStation::problem_of(const std::vector<transport::Measure
   for (const auto& m : ms) {
     auto f = index.find(m.header.unit);
     if (f == index.end() || f->second >= p.units.size()) continue;
-    p.measurements.push_back({f->second, index.at(m.target), m.rho, m.theta, m.sigma_rho, m.sigma_theta, m.header.t});
+    p.measurements.push_back(
+        {f->second, index.at(m.target), m.rho, m.theta, m.sigma_rho, m.sigma_theta, m.header.t});
     p.t_s = std::max(p.t_s, m.header.t);
   }
   return p;
 }
 
-hal::Result<estimation::Solution> BaseStation::solve(const std::vector<transport::Measurement>& ms) {
+hal::Result<estimation::Solution> BaseStation::solve(
+    const std::vector<transport::Measurement>& ms) {
   return estimator_.solve(problem_of(ms));
 }
 
@@ -181,7 +194,8 @@ hal::Result<estimation::Solution> BaseStation::solve_now() {
   auto s = estimator_.solve(problem);
   if (!s) {
     ++stats_.solve_failures;
-    log_(log::LogLevel::warn, "base", fmt::format("estimator {}: {}", estimator_.name(), s.error().describe()));
+    log_(log::LogLevel::warn, "base",
+         fmt::format("estimator {}: {}", estimator_.name(), s.error().describe()));
     return s;
   }
   ++stats_.solves;
@@ -196,7 +210,8 @@ void BaseStation::remember_estimates(const estimation::Problem& p, const estimat
   const double t = seconds(clock_.now());
   for (std::size_t i = 0; i < p.units.size(); ++i) {
     if (s.units[i].resolution == estimation::Resolution::unresolved) continue;
-    seen_[p.units[i].id] = {s.units[i].pose, s.units[i].resolution == estimation::Resolution::full_pose, t};
+    seen_[p.units[i].id] = {s.units[i].pose,
+                            s.units[i].resolution == estimation::Resolution::full_pose, t};
   }
   // Landmarks too: a unit assigned to one gets a pointing hint towards it.
   for (std::size_t i = 0; i < p.landmarks.size() && i < s.landmarks.size(); ++i) {
@@ -211,11 +226,14 @@ void BaseStation::remember_estimates(const estimation::Problem& p, const estimat
 
 std::optional<HintNode> BaseStation::hint_node(const std::string& id, double now) const {
   for (const auto& u : config_.units)
-    if (u.id == id && u.pose) return HintNode{u.pose->mean.x_mm, u.pose->mean.y_mm, u.pose->mean.phi_rad, u.pose->cov, true, 0.0};
+    if (u.id == id && u.pose)
+      return HintNode{
+          u.pose->mean.x_mm, u.pose->mean.y_mm, u.pose->mean.phi_rad, u.pose->cov, true, 0.0};
   auto f = seen_.find(id);
   if (f == seen_.end()) return std::nullopt;
   const auto& g = f->second.pose;
-  return HintNode{g.mean.x_mm, g.mean.y_mm, g.mean.phi_rad, g.cov, f->second.has_heading, now - f->second.t};
+  return HintNode{g.mean.x_mm, g.mean.y_mm,           g.mean.phi_rad,
+                  g.cov,       f->second.has_heading, now - f->second.t};
 }
 
 void BaseStation::reassign() {
@@ -238,11 +256,13 @@ void BaseStation::reassign() {
       n.x_mm = f->second.pose.mean.x_mm;
       n.y_mm = f->second.pose.mean.y_mm;
       // An estimate the estimator no longer updates ages at the fastest the robots drive.
-      n.sigma_mm = std::hypot(std::sqrt(std::max(0.0, f->second.pose.cov.topLeftCorner<2, 2>().trace())),
-                              ac.max_speed_mm_s * (now - f->second.t));
+      n.sigma_mm =
+          std::hypot(std::sqrt(std::max(0.0, f->second.pose.cov.topLeftCorner<2, 2>().trace())),
+                     ac.max_speed_mm_s * (now - f->second.t));
     }
     for (auto m = window_.rbegin(); m != window_.rend(); ++m)
-      if (m->header.unit == u.id && std::find(n.ranged.begin(), n.ranged.end(), m->target) == n.ranged.end())
+      if (m->header.unit == u.id &&
+          std::find(n.ranged.begin(), n.ranged.end(), m->target) == n.ranged.end())
         n.ranged.push_back(m->target);
     nodes.push_back(n);
     auto cur = assigned_.find(u.id);
@@ -279,7 +299,8 @@ void BaseStation::publish_poses(const estimation::Problem& p, const estimation::
       for (int c = 0; c < 3; ++c) msg.cov[static_cast<std::size_t>(3 * r + c)] = e.pose.cov(r, c);
     if (!msg.has_orientation) {
       msg.phi = 0;
-      msg.cov = {e.pose.cov(0, 0), e.pose.cov(0, 1), 0, e.pose.cov(1, 0), e.pose.cov(1, 1), 0, 0, 0, 0};
+      msg.cov = {
+          e.pose.cov(0, 0), e.pose.cov(0, 1), 0, e.pose.cov(1, 0), e.pose.cov(1, 1), 0, 0, 0, 0};
     }
     if (transport_.publish(msg)) ++stats_.poses_published;
   }
@@ -300,7 +321,10 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
     const auto u = hint_node(unit, t), g = hint_node(target, t);
     if (u && g) h = pointing_hint(*u, *g, config_.assignment.max_speed_mm_s);
     ++(h ? stats_.hints_sent : stats_.hints_withheld);
-    if (!h) ++(!u || !u->has_heading ? stats_.hints_no_heading : !g ? stats_.hints_no_target : stats_.hints_too_vague);
+    if (!h)
+      ++(!u || !u->has_heading ? stats_.hints_no_heading
+         : !g                  ? stats_.hints_no_target
+                               : stats_.hints_too_vague);
     return hints[key] = h;
   };
   if (config_.assignment.enabled) {
@@ -324,16 +348,19 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
         const long long n = k0 + k;
         const double start = static_cast<double>(n) * slot;
         if (!mine) {
-          const auto turn =
-              static_cast<std::size_t>(std::find(listless.begin(), listless.end(), u.id) - listless.begin());
-          if (n % 2 == 1 && static_cast<std::size_t>((n / 2) % static_cast<long long>(listless.size())) == turn)
+          const auto turn = static_cast<std::size_t>(
+              std::find(listless.begin(), listless.end(), u.id) - listless.begin());
+          if (n % 2 == 1 &&
+              static_cast<std::size_t>((n / 2) % static_cast<long long>(listless.size())) == turn)
             per_unit[u.id].push_back({"", start, start + slot * (1.0 - kGuardFraction)});
           continue;
         }
         for (const auto& target : *mine) {
           const auto* theirs = targets_of(target);
-          const bool any = !theirs && std::find(listless.begin(), listless.end(), target) != listless.end();
-          const bool facing = any || (theirs && std::find(theirs->begin(), theirs->end(), u.id) != theirs->end());
+          const bool any =
+              !theirs && std::find(listless.begin(), listless.end(), target) != listless.end();
+          const bool facing =
+              any || (theirs && std::find(theirs->begin(), theirs->end(), u.id) != theirs->end());
           const int side = any ? 0 : (u.id < target ? 0 : 1);
           if (facing && (n + side) % 2 != 0) continue;
           const double end = start + slot * (facing ? 1.0 - kGuardFraction : 1.0);
@@ -345,7 +372,8 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
     // No assignment: whole-unit groups take turns, slot by slot.
     for (int k = 0; k < config_.horizon_slots; ++k) {
       const long long n = k0 + k;
-      const auto& group = groups_[static_cast<std::size_t>(n % static_cast<long long>(groups_.size()))];
+      const auto& group =
+          groups_[static_cast<std::size_t>(n % static_cast<long long>(groups_.size()))];
       const double start = static_cast<double>(n) * slot;
       // With a single group nobody faces anybody: the slots join up without guards.
       const double end = start + slot * (groups_.size() == 1 ? 1.0 : 1.0 - kGuardFraction);

@@ -17,35 +17,49 @@ hal::Status BaseConfig::validate() const {
   auto bad = [&](const std::string& key, const std::string& why) {
     return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}: {}", src, key, why));
   };
-  if (!transport::is_valid_id(swarm)) return bad("swarm", fmt::format("'{}' is not a valid id", swarm));
+  if (!transport::is_valid_id(swarm))
+    return bad("swarm", fmt::format("'{}' is not a valid id", swarm));
   SWARMLOC_TRY(transport.validate(src));
   if (!(time_max_error_ms > 0)) return bad("time.max_error_ms", "must be > 0");
   if (!(rate_hz > 0 && rate_hz <= 100)) return bad("rate_hz", "must be in (0, 100]");
   if (!(window_s > 0)) return bad("window_s", "must be > 0");
   if (max_measurements < 1) return bad("max_measurements", "must be >= 1");
-  if (!(slot_s > 0.02)) return bad("schedule.slot_s", "must be > 0.02 (a LiDAR reading takes up to 20 ms)");
+  if (!(slot_s > 0.02))
+    return bad("schedule.slot_s", "must be > 0.02 (a LiDAR reading takes up to 20 ms)");
   if (horizon_slots < 1 || horizon_slots > static_cast<int>(transport::kMaxScheduleSlots))
-    return bad("schedule.horizon_slots", fmt::format("must be in 1..{}", transport::kMaxScheduleSlots));
+    return bad("schedule.horizon_slots",
+               fmt::format("must be in 1..{}", transport::kMaxScheduleSlots));
   if (assignment.enabled) {
     SWARMLOC_TRY(assignment.validate(src));
     // One slot per assigned target per horizon slot must fit in one schedule message.
-    if (static_cast<std::size_t>(horizon_slots * assignment.targets_per_unit) > transport::kMaxScheduleSlots)
-      return bad("assignment.targets_per_unit", fmt::format("times schedule.horizon_slots must be at most {}", transport::kMaxScheduleSlots));
+    if (static_cast<std::size_t>(horizon_slots * assignment.targets_per_unit) >
+        transport::kMaxScheduleSlots)
+      return bad("assignment.targets_per_unit",
+                 fmt::format("times schedule.horizon_slots must be at most {}",
+                             transport::kMaxScheduleSlots));
   }
   if (units.empty()) return bad("units", "at least one unit is needed");
   std::set<std::string> ids;
   for (std::size_t i = 0; i < units.size(); ++i) {
-    if (!transport::is_valid_id(units[i].id)) return bad(fmt::format("units[{}].id", i), fmt::format("'{}' is not a valid id", units[i].id));
-    if (!ids.insert(units[i].id).second) return bad(fmt::format("units[{}].id", i), fmt::format("duplicate '{}'", units[i].id));
+    if (!transport::is_valid_id(units[i].id))
+      return bad(fmt::format("units[{}].id", i),
+                 fmt::format("'{}' is not a valid id", units[i].id));
+    if (!ids.insert(units[i].id).second)
+      return bad(fmt::format("units[{}].id", i), fmt::format("duplicate '{}'", units[i].id));
   }
   for (std::size_t i = 0; i < landmarks.size(); ++i) {
-    if (!transport::is_valid_id(landmarks[i])) return bad(fmt::format("landmarks[{}]", i), fmt::format("'{}' is not a valid id", landmarks[i]));
-    if (!ids.insert(landmarks[i]).second) return bad(fmt::format("landmarks[{}]", i), fmt::format("'{}' is already a unit or landmark", landmarks[i]));
+    if (!transport::is_valid_id(landmarks[i]))
+      return bad(fmt::format("landmarks[{}]", i),
+                 fmt::format("'{}' is not a valid id", landmarks[i]));
+    if (!ids.insert(landmarks[i]).second)
+      return bad(fmt::format("landmarks[{}]", i),
+                 fmt::format("'{}' is already a unit or landmark", landmarks[i]));
   }
   for (std::size_t i = 0; i < units.size(); ++i)
     for (std::size_t j = 0; j < units[i].targets.size(); ++j)
       if (!ids.count(units[i].targets[j]))
-        return bad(fmt::format("units[{}].targets[{}]", i, j), fmt::format("'{}' is neither a unit nor a landmark", units[i].targets[j]));
+        return bad(fmt::format("units[{}].targets[{}]", i, j),
+                   fmt::format("'{}' is neither a unit nor a landmark", units[i].targets[j]));
   return {};
 }
 
@@ -68,9 +82,9 @@ void parse_schedule(const Section& root, BaseConfig& c) {
 }
 
 void parse_assignment(const Section& root, BaseConfig& c) {
-  const auto a = root.section("assignment", {"enabled", "targets_per_unit", "period_s", "min_range_mm",
-                                             "max_range_mm", "clearance_mm", "hysteresis", "max_speed_mm_s",
-                                             "lost_sigma_mm"});
+  const auto a = root.section(
+      "assignment", {"enabled", "targets_per_unit", "period_s", "min_range_mm", "max_range_mm",
+                     "clearance_mm", "hysteresis", "max_speed_mm_s", "lost_sigma_mm"});
   if (!a.present()) return;
   auto& ac = c.assignment;
   ac.enabled = true;  // a section given turns it on unless it says enabled: false
@@ -85,10 +99,12 @@ void parse_assignment(const Section& root, BaseConfig& c) {
   a.get("lost_sigma_mm", ac.lost_sigma_mm);
 }
 
-std::vector<std::string> ids(const config::Reader& r, const YAML::Node& n, const std::string& path) {
+std::vector<std::string> ids(const config::Reader& r, const YAML::Node& n,
+                             const std::string& path) {
   if (!n.IsSequence()) r.fail(n, path, "expected a list of ids");
   std::vector<std::string> out;
-  for (std::size_t i = 0; i < n.size(); ++i) out.push_back(r.text(n[i], fmt::format("{}[{}]", path, i)));
+  for (std::size_t i = 0; i < n.size(); ++i)
+    out.push_back(r.text(n[i], fmt::format("{}[{}]", path, i)));
   return out;
 }
 
@@ -114,15 +130,17 @@ BaseUnit parse_unit(const Section& u) {
 
 void parse_units(const Section& root, BaseConfig& c) {
   const YAML::Node us = root.at("units");
-  if (!us.IsSequence()) root.fail("units", "missing or not a list of {id, known, pose, cov, targets}");
+  if (!us.IsSequence())
+    root.fail("units", "missing or not a list of {id, known, pose, cov, targets}");
   for (std::size_t i = 0; i < us.size(); ++i)
     c.units.push_back(parse_unit(Section(root.reader(), us[i], fmt::format("units[{}]", i),
                                          {"id", "known", "pose", "cov", "targets"})));
 }
 
 BaseConfig parse_base(const config::Reader& r, const YAML::Node& doc) {
-  const Section root(r, doc, "", {"swarm", "transport", "estimator", "rate_hz", "window_s", "max_measurements",
-                                  "schedule", "units", "landmarks", "assignment", "time"});
+  const Section root(r, doc, "",
+                     {"swarm", "transport", "estimator", "rate_hz", "window_s", "max_measurements",
+                      "schedule", "units", "landmarks", "assignment", "time"});
   BaseConfig c;
   c.source = r.file();
   root.get("swarm", c.swarm);
@@ -154,7 +172,8 @@ hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::strin
 
 hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file) {
   const auto text = config::read_text_file(file);
-  if (!text) return hal::errno_error(fmt::format("cannot open base config '{}'", file.string()), errno);
+  if (!text)
+    return hal::errno_error(fmt::format("cannot open base config '{}'", file.string()), errno);
   return parse_base_config(*text, file.string());
 }
 

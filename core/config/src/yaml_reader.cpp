@@ -41,7 +41,8 @@ YAML::Node nearest(const YAML::Node& root, std::string_view path, bool& found) {
       i = close + 1;
     } else {
       const auto end = path.find_first_of(".[", i);
-      const std::string key(path.substr(i, end == std::string_view::npos ? path.size() - i : end - i));
+      const std::string key(
+          path.substr(i, end == std::string_view::npos ? path.size() - i : end - i));
       if (!here.IsMap() || !here[key]) break;
       next.reset(here[key]);
       i = end == std::string_view::npos ? path.size() : end;
@@ -54,11 +55,14 @@ YAML::Node nearest(const YAML::Node& root, std::string_view path, bool& found) {
 
 bool is_key_path(std::string_view s) {
   return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '[' || c == ']';
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '[' ||
+           c == ']';
   });
 }
 
-std::string fmt_number(double v) { return fmt::format("{}", v); }
+std::string fmt_number(double v) {
+  return fmt::format("{}", v);
+}
 
 }  // namespace
 
@@ -79,7 +83,8 @@ std::string Range::str() const {
   if (no_lo && no_hi) return "finite";
   if (no_hi) return fmt::format("{} {}", lo_open ? ">" : ">=", fmt_number(lo));
   if (no_lo) return fmt::format("{} {}", hi_open ? "<" : "<=", fmt_number(hi));
-  return fmt::format("in {}{}, {}{}", lo_open ? "(" : "[", fmt_number(lo), fmt_number(hi), hi_open ? ")" : "]");
+  return fmt::format("in {}{}, {}{}", lo_open ? "(" : "[", fmt_number(lo), fmt_number(hi),
+                     hi_open ? ")" : "]");
 }
 
 std::string list_names(std::initializer_list<std::string_view> names) {
@@ -94,7 +99,8 @@ std::string Reader::where(const YAML::Node& n, std::string_view path) const {
   return line > 0 ? fmt::format("{}:{}: {}", file_, line, p) : fmt::format("{}: {}", file_, p);
 }
 
-std::string Reader::message(const YAML::Node& n, std::string_view path, std::string_view why) const {
+std::string Reader::message(const YAML::Node& n, std::string_view path,
+                            std::string_view why) const {
   return fmt::format("{}: {}", where(n, path), why);
 }
 
@@ -102,10 +108,12 @@ void Reader::fail(const YAML::Node& n, std::string_view path, std::string_view w
   throw ParseError{message(n, path, why)};
 }
 
-void Reader::keys(const YAML::Node& n, std::string_view path, std::initializer_list<std::string_view> allowed) const {
+void Reader::keys(const YAML::Node& n, std::string_view path,
+                  std::initializer_list<std::string_view> allowed) const {
   if (!n.IsMap()) fail(n, path, "expected a map");
   for (const auto& kv : n) {
-    if (!kv.first.IsScalar()) fail(kv.first, path, "a key must be a plain word, not a list or a map");
+    if (!kv.first.IsScalar())
+      fail(kv.first, path, "a key must be a plain word, not a list or a map");
     const auto k = kv.first.Scalar();
     if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
       fail(kv.first, join(path, k), fmt::format("unknown key (known: {})", list_names(allowed)));
@@ -122,11 +130,13 @@ double Reader::number(const YAML::Node& n, std::string_view path, Range range) c
     fail(n, path, fmt::format("expected a number, got '{}'", n.Scalar()));
   }
   if (!std::isfinite(v)) fail(n, path, "must be finite");
-  if (!range.contains(v)) fail(n, path, fmt::format("must be {}, got {}", range.str(), fmt_number(v)));
+  if (!range.contains(v))
+    fail(n, path, fmt::format("must be {}, got {}", range.str(), fmt_number(v)));
   return v;
 }
 
-long long Reader::integer(const YAML::Node& n, std::string_view path, long long lo, long long hi) const {
+long long Reader::integer(const YAML::Node& n, std::string_view path, long long lo,
+                          long long hi) const {
   if (!n.IsDefined()) fail(n, path, "missing");
   const auto bad = [&] { fail(n, path, fmt::format("expected an integer in [{}, {}]", lo, hi)); };
   if (!n.IsScalar()) bad();
@@ -171,15 +181,19 @@ bool Reader::boolean(const YAML::Node& n, std::string_view path) const {
     if (n.IsScalar()) return n.as<bool>();
   } catch (const YAML::Exception&) {
   }
-  fail(n, path, n.IsScalar() ? fmt::format("expected true or false, got '{}'", n.Scalar()) : "expected true or false");
+  fail(n, path,
+       n.IsScalar() ? fmt::format("expected true or false, got '{}'", n.Scalar())
+                    : "expected true or false");
 }
 
 std::vector<double> Reader::numbers(const YAML::Node& n, std::string_view path, std::size_t count,
                                     std::string_view shape) const {
   if (!n.IsDefined()) fail(n, path, "missing");
-  if (!n.IsSequence() || (count && n.size() != count)) fail(n, path, fmt::format("expected {}", shape));
+  if (!n.IsSequence() || (count && n.size() != count))
+    fail(n, path, fmt::format("expected {}", shape));
   std::vector<double> v;
-  for (std::size_t i = 0; i < n.size(); ++i) v.push_back(number(n[i], fmt::format("{}[{}]", path, i)));
+  for (std::size_t i = 0; i < n.size(); ++i)
+    v.push_back(number(n[i], fmt::format("{}[{}]", path, i)));
   return v;
 }
 
@@ -188,7 +202,8 @@ hal::Error Reader::locate(const YAML::Node& root, hal::Error e) const {
   if (e.message.rfind(prefix, 0) != 0) return e;
   const auto end = e.message.find(": ", prefix.size());
   if (end == std::string::npos) return e;
-  const std::string_view key = std::string_view(e.message).substr(prefix.size(), end - prefix.size());
+  const std::string_view key =
+      std::string_view(e.message).substr(prefix.size(), end - prefix.size());
   if (!is_key_path(key)) return e;
   bool found = false;
   const YAML::Node n = nearest(root, key, found);
@@ -216,16 +231,20 @@ YAML::Node Section::at(std::string_view key) const {
   return n[std::string(key)];
 }
 
-std::string Section::path(std::string_view key) const { return join(path_, key); }
+std::string Section::path(std::string_view key) const {
+  return join(path_, key);
+}
 
 void Section::fail(std::string_view key, std::string_view why) const {
   const YAML::Node n = at(key);
   // An absent key is blamed on its section's line; the document's first line says nothing.
-  if (!n.IsDefined() && path_.empty()) reader_.fail(YAML::Node(YAML::NodeType::Undefined), path(key), why);
+  if (!n.IsDefined() && path_.empty())
+    reader_.fail(YAML::Node(YAML::NodeType::Undefined), path(key), why);
   reader_.fail(n.IsDefined() ? n : node_, path(key), why);
 }
 
-Section Section::section(std::string_view key, std::initializer_list<std::string_view> allowed) const {
+Section Section::section(std::string_view key,
+                         std::initializer_list<std::string_view> allowed) const {
   return Section(reader_, at(key), path(key), allowed);
 }
 
@@ -246,7 +265,8 @@ void Section::get(std::string_view key, std::optional<double>& out, Range range)
 }
 
 void Section::require(std::string_view key, std::string_view hint) const {
-  if (!has(key)) fail(key, hint.empty() ? std::string("missing") : fmt::format("missing ({})", hint));
+  if (!has(key))
+    fail(key, hint.empty() ? std::string("missing") : fmt::format("missing ({})", hint));
 }
 
 std::string Section::text(std::string_view key, std::string_view hint) const {

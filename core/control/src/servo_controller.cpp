@@ -55,18 +55,19 @@ hal::Status ControllerConfig::validate() const {
 
 ServoController::ServoController(HeadServo& servo, const MeasurementBuffer& encoder,
                                  ControllerConfig config)
-    : servo_(servo),
-      encoder_(encoder),
-      config_(config) {}
+    : servo_(servo), encoder_(encoder), config_(config) {}
 
 double column_to_bearing_rad(const ControllerConfig& config, double p) {
   const double focal_px = (config.image_width / 2.0) / std::tan(config.hfov_rad / 2.0);
   const double c = (config.image_width - 1) / 2.0;  // optical axis (principal point)
-  const double b = std::atan((p - c) / focal_px) - std::atan((config.centre_column_px - c) / focal_px);
+  const double b =
+      std::atan((p - c) / focal_px) - std::atan((config.centre_column_px - c) / focal_px);
   return -b;  // image x to the right = clockwise = negative bearing
 }
 
-double ServoController::column_to_bearing_rad(double p) const { return control::column_to_bearing_rad(config_, p); }
+double ServoController::column_to_bearing_rad(double p) const {
+  return control::column_to_bearing_rad(config_, p);
+}
 
 int ServoController::search_steps_per_revolution() const {
   return static_cast<int>(std::ceil(2 * std::numbers::pi / config_.search_step_rad - 1e-9));
@@ -117,7 +118,8 @@ hal::Result<ControlStep> ServoController::update(const vision::Detection& d, hal
     }
     return track(d, now);
   }
-  if (mode_ == ControlMode::track && last_detection_ && now - *last_detection_ < config_.lost_timeout) {
+  if (mode_ == ControlMode::track && last_detection_ &&
+      now - *last_detection_ < config_.lost_timeout) {
     ControlStep hold;  // a short loss (occlusion, blur): hold the last goal
     hold.mode = ControlMode::track;
     hold.target_steps = theta_;
@@ -160,7 +162,8 @@ hal::Result<ControlStep> ServoController::track(const vision::Detection& d, hal:
   step.target_steps = theta_;
   double goal = z;  // the thesis: encoder at image time + error
   if (config_.predict) {
-    const double lead = std::chrono::duration<double>(now - filter_time_ + config_.command_latency).count();
+    const double lead =
+        std::chrono::duration<double>(now - filter_time_ + config_.command_latency).count();
     goal = theta_ + omega_ * lead;
   }
   SWARMLOC_TRY(command(wrap_goal(goal), step));

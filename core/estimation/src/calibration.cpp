@@ -1,9 +1,9 @@
 #include "swarmloc/estimation/calibration.hpp"
 
+#include <fmt/format.h>
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <cmath>
-#include <fmt/format.h>
 
 namespace swarmloc::estimation {
 
@@ -64,10 +64,14 @@ std::vector<CalibrationResidual> residuals(std::span<const CalibrationPoint> pts
 hal::Result<CalibrationResult> calibrate_sensor_pose(std::span<const CalibrationPoint> points,
                                                      const geometry::Pose2& initial_guess,
                                                      const CalibrationOptions& options) {
-  auto bad = [](std::string what) { return hal::make_error(ErrorKind::invalid_argument, std::move(what)); };
+  auto bad = [](std::string what) {
+    return hal::make_error(ErrorKind::invalid_argument, std::move(what));
+  };
   if (points.size() < 2)
-    return bad(fmt::format("calibration needs at least 2 landmark positions (3 unknowns, 2 "
-                           "equations each), got {}", points.size()));
+    return bad(
+        fmt::format("calibration needs at least 2 landmark positions (3 unknowns, 2 "
+                    "equations each), got {}",
+                    points.size()));
   for (std::size_t i = 0; i < points.size(); ++i) {
     const auto& p = points[i];
     if (!p.landmark_mm.allFinite() || !std::isfinite(p.z.rho_mm) || !std::isfinite(p.z.theta_rad))
@@ -75,7 +79,8 @@ hal::Result<CalibrationResult> calibrate_sensor_pose(std::span<const Calibration
     if (!(p.z.sigma_rho_mm > 0.0) || !std::isfinite(p.z.sigma_rho_mm))
       return bad(fmt::format("points[{}].sigma_rho: must be > 0, got {}", i, p.z.sigma_rho_mm));
     if (!(p.z.sigma_theta_rad > 0.0) || !std::isfinite(p.z.sigma_theta_rad))
-      return bad(fmt::format("points[{}].sigma_theta: must be > 0, got {}", i, p.z.sigma_theta_rad));
+      return bad(
+          fmt::format("points[{}].sigma_theta: must be > 0, got {}", i, p.z.sigma_theta_rad));
   }
   if (!std::isfinite(initial_guess.x_mm) || !std::isfinite(initial_guess.y_mm) ||
       !std::isfinite(initial_guess.phi_rad))
@@ -83,8 +88,10 @@ hal::Result<CalibrationResult> calibrate_sensor_pose(std::span<const Calibration
 
   auto check_layout = [&](const Linearisation& L) -> hal::Status {
     if (L.degenerate_point)
-      return bad(fmt::format("points[{}]: the landmark is at the sensor position; the bearing "
-                             "is undefined", L.bad_index));
+      return bad(
+          fmt::format("points[{}]: the landmark is at the sensor position; the bearing "
+                      "is undefined",
+                      L.bad_index));
     // Condition number of the normal matrix scaled to a unit diagonal (mm and rad differ by
     // orders of magnitude, so the raw one says nothing).
     const Eigen::Vector3d d = L.normal.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
@@ -93,9 +100,11 @@ hal::Result<CalibrationResult> calibrate_sensor_pose(std::span<const Calibration
     const double lo = es.eigenvalues().minCoeff();
     const double hi = es.eigenvalues().maxCoeff();
     if (!(lo > 0.0) || hi / lo > options.max_condition)
-      return bad(fmt::format("degenerate calibration layout: AᵀΣ⁻¹A is singular (condition {:.3g}); "
-                             "place the landmark at positions that are not all on one line "
-                             "through the sensor", lo > 0.0 ? hi / lo : INFINITY));
+      return bad(
+          fmt::format("degenerate calibration layout: AᵀΣ⁻¹A is singular (condition {:.3g}); "
+                      "place the landmark at positions that are not all on one line "
+                      "through the sensor",
+                      lo > 0.0 ? hi / lo : INFINITY));
     return {};
   };
 
@@ -112,7 +121,8 @@ hal::Result<CalibrationResult> calibrate_sensor_pose(std::span<const Calibration
     for (int halvings = 0;; ++halvings) {
       trial = {s.x_mm + delta.x(), s.y_mm + delta.y(), geometry::wrap_angle(s.phi_rad + delta.z())};
       LT = linearise(points, trial);
-      if ((!LT.degenerate_point && LT.cost <= L.cost * (1.0 + 1e-12) + 1e-12) || halvings >= 30) break;
+      if ((!LT.degenerate_point && LT.cost <= L.cost * (1.0 + 1e-12) + 1e-12) || halvings >= 30)
+        break;
       delta *= 0.5;
     }
     if (LT.degenerate_point) SWARMLOC_TRY(check_layout(LT));
@@ -136,8 +146,8 @@ hal::Result<CalibrationResult> calibrate_sensor_pose(std::span<const Calibration
   return hal::make_error(ErrorKind::timeout,
                          fmt::format("calibration did not converge in {} iterations (last pose "
                                      "{:.3f}, {:.3f}, {:.5f}); check the initial guess and the "
-                                     "landmark positions", options.max_iterations, s.x_mm, s.y_mm,
-                                     s.phi_rad));
+                                     "landmark positions",
+                                     options.max_iterations, s.x_mm, s.y_mm, s.phi_rad));
 }
 
 }  // namespace swarmloc::estimation

@@ -47,7 +47,8 @@ struct PairIndex {
   const std::vector<Pair>& pairs;
   std::vector<std::uint32_t> first;  // block of node j: [first[j], first[j + 1])
 
-  PairIndex(const std::vector<Pair>& sorted, std::size_t node_count) : pairs(sorted), first(node_count + 1, 0) {
+  PairIndex(const std::vector<Pair>& sorted, std::size_t node_count)
+      : pairs(sorted), first(node_count + 1, 0) {
     for (const auto& pr : pairs) ++first[pr.to + 1];
     std::partial_sum(first.begin(), first.end(), first.begin());
   }
@@ -55,7 +56,8 @@ struct PairIndex {
   [[nodiscard]] const Observation* find(std::uint32_t from, std::uint32_t to) const {
     auto b = pairs.begin() + first[to];
     auto e = pairs.begin() + first[to + 1];
-    auto it = std::lower_bound(b, e, from, [](const Pair& pr, std::uint32_t f) { return pr.from < f; });
+    auto it =
+        std::lower_bound(b, e, from, [](const Pair& pr, std::uint32_t f) { return pr.from < f; });
     return (it != e && it->from == from) ? &it->z : nullptr;
   }
 };
@@ -78,14 +80,16 @@ std::vector<std::uint32_t> wave_candidates(const std::vector<std::uint32_t>& fro
 
 // One wave: each candidate's pose from the posed units that measured it (eq. 4.47–4.49);
 // returns those that got a full pose, the next wave's frontier.
-std::vector<std::uint32_t> pose_wave(const std::vector<std::uint32_t>& candidates, const PairIndex& index,
-                                     const NetworkOptions& options, Solution& sol) {
+std::vector<std::uint32_t> pose_wave(const std::vector<std::uint32_t>& candidates,
+                                     const PairIndex& index, const NetworkOptions& options,
+                                     Solution& sol) {
   const auto n_units = sol.units.size();
   // Without refinement a unit sees only the poses known when the wave started.
   std::vector<char> posed_at_start;
   if (!options.refine_within_wave) {
     posed_at_start.resize(n_units);
-    for (std::uint32_t i = 0; i < n_units; ++i) posed_at_start[i] = sol.units[i].resolution == Resolution::full_pose;
+    for (std::uint32_t i = 0; i < n_units; ++i)
+      posed_at_start[i] = sol.units[i].resolution == Resolution::full_pose;
   }
   std::vector<std::uint32_t> next;
   std::vector<PairwiseLink> links;
@@ -93,11 +97,13 @@ std::vector<std::uint32_t> pose_wave(const std::vector<std::uint32_t>& candidate
     links.clear();
     for (auto i = index.first[c]; i < index.first[c + 1]; ++i) {
       const auto& pr = index.pairs[i];
-      const bool posed = options.refine_within_wave ? sol.units[pr.from].resolution == Resolution::full_pose
-                                                    : posed_at_start[pr.from] != 0;
+      const bool posed = options.refine_within_wave
+                             ? sol.units[pr.from].resolution == Resolution::full_pose
+                             : posed_at_start[pr.from] != 0;
       if (!posed) continue;
       const Observation* back = index.find(c, pr.from);
-      links.push_back({sol.units[pr.from].pose, pr.z, back ? std::optional<Observation>(*back) : std::nullopt});
+      links.push_back(
+          {sol.units[pr.from].pose, pr.z, back ? std::optional<Observation>(*back) : std::nullopt});
     }
     auto est = collaborative_pose(links);
     if (!est) continue;

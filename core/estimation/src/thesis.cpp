@@ -82,7 +82,8 @@ PoseGaussian inter_calibrate(const PoseGaussian& known, const Observation& k_to_
   const auto rho = merge_ranges(k_to_c.rho_mm, k_to_c.sigma_rho_mm, c_to_k.rho_mm,
                                 c_to_k.sigma_rho_mm);  // eq. 4.47
   const double beta = known.mean.phi_rad + k_to_c.theta_rad;
-  const auto pos = geometry::polar_to_world(known.mean, {rho.rho_mm, k_to_c.theta_rad});  // eq. 4.48
+  const auto pos =
+      geometry::polar_to_world(known.mean, {rho.rho_mm, k_to_c.theta_rad});  // eq. 4.48
   PoseGaussian out;
   out.mean = {pos.x(), pos.y(),
               geometry::wrap_angle(geometry::kPi + known.mean.phi_rad + k_to_c.theta_rad -

@@ -1,7 +1,7 @@
 #include "swarmloc/estimation/validate.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 #include <unordered_map>
 
 namespace swarmloc::estimation {
@@ -22,13 +22,15 @@ hal::Status validate(const Problem& problem) {
     auto field = [i] { return fmt::format("units[{}]", i); };
     if (u.id.empty()) return bad(field() + ".id", "must be a non-empty string");
     if (auto [it, fresh] = seen.emplace(u.id, i); !fresh)
-      return bad(field() + ".id", fmt::format("duplicate id '{}' (also units[{}])", u.id, it->second));
+      return bad(field() + ".id",
+                 fmt::format("duplicate id '{}' (also units[{}])", u.id, it->second));
     if (u.pose) {
       const auto& p = u.pose->mean;
       if (!std::isfinite(p.x_mm) || !std::isfinite(p.y_mm) || !std::isfinite(p.phi_rad))
         return bad(field() + ".pose", "must hold finite x, y and phi");
       if (!geometry::is_covariance(u.pose->cov))
-        return bad(field() + ".cov", "must be a finite symmetric positive semi-definite 3x3 matrix");
+        return bad(field() + ".cov",
+                   "must be a finite symmetric positive semi-definite 3x3 matrix");
     }
   }
   for (std::size_t i = 0; i < problem.landmarks.size(); ++i) {
@@ -48,12 +50,12 @@ hal::Status validate(const Problem& problem) {
     const auto f = [i] { return fmt::format("measurements[{}]", i); };
     if (m.from >= problem.units.size())
       return bad(f() + ".from", fmt::format("unit index {} out of range ({} units)", m.from,
-                                              problem.units.size()));
+                                            problem.units.size()));
     if (m.to >= nodes)
       return bad(f() + ".to", fmt::format("node index {} out of range ({} nodes)", m.to, nodes));
     if (m.from == m.to)
-      return bad(f() + ".to", fmt::format("a unit cannot measure itself ('{}')",
-                                            problem.units[m.from].id));
+      return bad(f() + ".to",
+                 fmt::format("a unit cannot measure itself ('{}')", problem.units[m.from].id));
     auto positive = [&](double v, const char* name) -> hal::Status {
       if (!std::isfinite(v)) return bad(f() + "." + name, "must be a finite number");
       if (v <= 0.0) return bad(f() + "." + name, fmt::format("must be > 0, got {}", v));

@@ -14,8 +14,7 @@ std::optional<Gaussian2> fuse_gaussians(std::span<const Gaussian2> estimates) {
   for (const auto& e : estimates) {
     if (e.cov.isZero(0.0)) return e;  // an exact estimate dominates every other
     Eigen::LDLT<Eigen::Matrix2d> ldlt(e.cov);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive() ||
-        ldlt.vectorD().minCoeff() <= 0.0)
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || ldlt.vectorD().minCoeff() <= 0.0)
       return std::nullopt;
     const Eigen::Matrix2d inv = ldlt.solve(Eigen::Matrix2d::Identity());
     info += inv;
@@ -49,8 +48,12 @@ double mahalanobis2(const Eigen::Matrix<double, N, N>& cov, const Eigen::Matrix<
 }
 }  // namespace
 
-bool is_covariance(const Eigen::Matrix2d& cov) { return is_cov<2>(cov); }
-bool is_covariance(const Eigen::Matrix3d& cov) { return is_cov<3>(cov); }
+bool is_covariance(const Eigen::Matrix2d& cov) {
+  return is_cov<2>(cov);
+}
+bool is_covariance(const Eigen::Matrix3d& cov) {
+  return is_cov<3>(cov);
+}
 
 double nees(const Gaussian2& estimate, const Eigen::Vector2d& truth) {
   return mahalanobis2<2>(estimate.cov, truth - estimate.mean);

@@ -1,7 +1,7 @@
 #include "swarmloc/plugin_host/abi_convert.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 
 #include "swarmloc/estimation/validate.hpp"
 
@@ -28,8 +28,8 @@ AbiProblem::AbiProblem(const estimation::Problem& p) {
   for (const auto& l : p.landmarks) landmarks_.push_back({l.id.c_str()});
   measurements_.reserve(p.measurements.size());
   for (const auto& m : p.measurements)
-    measurements_.push_back({m.from, m.to, m.rho_mm, m.theta_rad, m.sigma_rho_mm,
-                             m.sigma_theta_rad, m.t_s});
+    measurements_.push_back(
+        {m.from, m.to, m.rho_mm, m.theta_rad, m.sigma_rho_mm, m.sigma_theta_rad, m.t_s});
   problem_.unit_count = static_cast<std::uint32_t>(units_.size());
   problem_.units = units_.data();
   problem_.landmark_count = static_cast<std::uint32_t>(landmarks_.size());
@@ -125,8 +125,8 @@ hal::Result<estimation::Problem> problem_from_abi(const swl_problem& cp) {
   p.measurements.reserve(cp.measurement_count);
   for (std::uint32_t i = 0; i < cp.measurement_count; ++i) {
     const auto& m = cp.measurements[i];
-    p.measurements.push_back({m.from, m.to, m.rho, geometry::wrap_angle(m.theta), m.sigma_rho,
-                              m.sigma_theta, m.t});
+    p.measurements.push_back(
+        {m.from, m.to, m.rho, geometry::wrap_angle(m.theta), m.sigma_rho, m.sigma_theta, m.t});
   }
   SWARMLOC_TRY(estimation::validate(p));
   return p;
@@ -145,8 +145,8 @@ void solution_to_abi(const estimation::Solution& s, const swl_problem& problem, 
     cu.pose[2] = e.resolution == Resolution::full_pose ? e.pose.mean.phi_rad : 0.0;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c)
-        cu.cov[3 * r + c] = (e.resolution == Resolution::full_pose || (r < 2 && c < 2))
-                                ? e.pose.cov(r, c) : 0.0;
+        cu.cov[3 * r + c] =
+            (e.resolution == Resolution::full_pose || (r < 2 && c < 2)) ? e.pose.cov(r, c) : 0.0;
   }
   for (std::uint32_t i = 0; i < problem.landmark_count; ++i) {
     auto& cl = out.landmarks[i];

@@ -1,7 +1,7 @@
 #include "swarmloc/plugin_host/calibration_json.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 
 namespace swarmloc::plugin_host {
 
@@ -29,7 +29,8 @@ hal::Result<double> num(const json& obj, const std::string& prefix, const char* 
   return v;
 }
 
-hal::Status only(const json& obj, const std::string& prefix, std::initializer_list<std::string_view> keys) {
+hal::Status only(const json& obj, const std::string& prefix,
+                 std::initializer_list<std::string_view> keys) {
   for (const auto& [k, v] : obj.items()) {
     bool ok = false;
     for (auto a : keys) ok = ok || a == k;
@@ -111,14 +112,17 @@ json calibration_result_to_json(const estimation::CalibrationResult& r) {
   for (int i = 0; i < 3; ++i) cov.push_back({r.pose.cov(i, 0), r.pose.cov(i, 1), r.pose.cov(i, 2)});
   json res = json::array();
   for (const auto& e : r.residuals) res.push_back({{"rho", e.rho_mm}, {"theta", e.theta_rad}});
-  return {{"pose", {{"x", r.pose.mean.x_mm}, {"y", r.pose.mean.y_mm}, {"phi", r.pose.mean.phi_rad}}},
-          {"cov", cov},
-          {"sigma", {{"x", std::sqrt(r.pose.cov(0, 0))}, {"y", std::sqrt(r.pose.cov(1, 1))},
-                     {"phi", std::sqrt(r.pose.cov(2, 2))}}},
-          {"iterations", r.iterations},
-          {"cost", r.cost},
-          {"dof", static_cast<long long>(2 * r.residuals.size()) - 3},
-          {"residuals", res}};
+  return {
+      {"pose", {{"x", r.pose.mean.x_mm}, {"y", r.pose.mean.y_mm}, {"phi", r.pose.mean.phi_rad}}},
+      {"cov", cov},
+      {"sigma",
+       {{"x", std::sqrt(r.pose.cov(0, 0))},
+        {"y", std::sqrt(r.pose.cov(1, 1))},
+        {"phi", std::sqrt(r.pose.cov(2, 2))}}},
+      {"iterations", r.iterations},
+      {"cost", r.cost},
+      {"dof", static_cast<long long>(2 * r.residuals.size()) - 3},
+      {"residuals", res}};
 }
 
 }  // namespace swarmloc::plugin_host

@@ -71,9 +71,10 @@ std::string yaml_to_json(const YAML::Node& node) {
 }
 
 static hal::Result<EstimatorSelection> estimator_selection_throwing(const YAML::Node& root,
-                                                                   std::string_view source) {
+                                                                    std::string_view source) {
   auto bad = [&](std::string_view key, std::string_view what) {
-    return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}: {}", source, key, what));
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("{}: {}: {}", source, key, what));
   };
   EstimatorSelection sel;
   if (!root || !root.IsMap()) {
@@ -107,12 +108,15 @@ hal::Result<EstimatorSelection> estimator_selection_from_yaml(const YAML::Node& 
   try {
     return estimator_selection_throwing(root, source);
   } catch (const YAML::Exception& e) {
-    const std::string where = e.mark.is_null() ? std::string(source) : fmt::format("{}:{}", source, e.mark.line + 1);
-    return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: estimator: {}", where, e.msg));
+    const std::string where =
+        e.mark.is_null() ? std::string(source) : fmt::format("{}:{}", source, e.mark.line + 1);
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("{}: estimator: {}", where, e.msg));
   }
 }
 
-hal::Result<EstimatorSelection> estimator_selection_from_yaml_file(const std::filesystem::path& file) {
+hal::Result<EstimatorSelection> estimator_selection_from_yaml_file(
+    const std::filesystem::path& file) {
   YAML::Node root;
   try {
     root = YAML::LoadFile(file.string());

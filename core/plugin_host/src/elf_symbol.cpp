@@ -67,7 +67,7 @@ hal::Result<std::vector<ElfW(Shdr)>> section_headers(Bytes file) {
 // The symbol's bytes, found through the section that holds it.
 hal::Result<std::vector<unsigned char>> symbol_bytes(Bytes file,
                                                      const std::vector<ElfW(Shdr)>& sections,
-                                                     const ElfW(Sym)& sym) {
+                                                     const ElfW(Sym) & sym) {
   if (sym.st_shndx >= sections.size()) return malformed("symbol in a nonexistent section");
   const auto& sec = sections[sym.st_shndx];
   if (sec.sh_type == SHT_NOBITS)
@@ -85,8 +85,8 @@ hal::Result<std::vector<unsigned char>> find_symbol(Bytes file, std::string_view
   for (const auto& symtab : sections) {
     if (symtab.sh_type != SHT_DYNSYM) continue;
     if (symtab.sh_link >= sections.size()) return malformed("symbol table without strings");
-    const auto strings = slice(file, sections[symtab.sh_link].sh_offset,
-                               sections[symtab.sh_link].sh_size);
+    const auto strings =
+        slice(file, sections[symtab.sh_link].sh_offset, sections[symtab.sh_link].sh_size);
     if (!strings) return malformed("string table past the end of the file");
     for (std::uint64_t i = 0; i < symtab.sh_size / sizeof(ElfW(Sym)); ++i) {
       const auto sym = load<ElfW(Sym)>(file, symtab.sh_offset + i * sizeof(ElfW(Sym)));

@@ -61,9 +61,9 @@ hal::Result<std::string> name_from_file(const fs::path& file) {
   const std::string base = file.filename().string();
   if (base.size() <= kFilePrefix.size() + kFileSuffix.size() || !base.starts_with(kFilePrefix) ||
       !base.ends_with(kFileSuffix))
-    return hal::make_error(ErrorKind::invalid_argument,
-                           fmt::format("file name {} is not {}<name>{}", base, kFilePrefix,
-                                       kFileSuffix));
+    return hal::make_error(
+        ErrorKind::invalid_argument,
+        fmt::format("file name {} is not {}<name>{}", base, kFilePrefix, kFileSuffix));
   return base.substr(kFilePrefix.size(), base.size() - kFilePrefix.size() - kFileSuffix.size());
 }
 
@@ -85,9 +85,9 @@ hal::Status check_info(const fs::path& file, const std::string& expected_name) {
                                        SWARMLOC_ESTIMATOR_ABI_VERSION));
   swl_estimator_info info{};
   if (bytes.size() < sizeof info)
-    return hal::make_error(ErrorKind::unsupported,
-                           fmt::format("plugin info of {} bytes, expected at least {}",
-                                       bytes.size(), sizeof info));
+    return hal::make_error(
+        ErrorKind::unsupported,
+        fmt::format("plugin info of {} bytes, expected at least {}", bytes.size(), sizeof info));
   std::memcpy(&info, bytes.data(), sizeof info);
   if (info.struct_size < sizeof info)
     return hal::make_error(ErrorKind::unsupported,
@@ -110,8 +110,8 @@ hal::Status check_table(const swl_estimator_api* api, const std::string& expecte
   if (api->abi_version != SWARMLOC_ESTIMATOR_ABI_VERSION)
     return hal::make_error(ErrorKind::unsupported,
                            fmt::format("function table of ABI version {} (this swarmloc speaks "
-                                       "version {})", api->abi_version,
-                                       SWARMLOC_ESTIMATOR_ABI_VERSION));
+                                       "version {})",
+                                       api->abi_version, SWARMLOC_ESTIMATOR_ABI_VERSION));
   // A larger table is a newer minor revision with appended fields: still usable.
   if (api->struct_size < sizeof(swl_estimator_api))
     return hal::make_error(ErrorKind::unsupported,
@@ -146,10 +146,10 @@ hal::Result<std::shared_ptr<const PluginLibrary>> PluginLibrary::open(const fs::
   if (!sym) {
     const char* why = dlerror();
     dlclose(handle);
-    return hal::make_error(ErrorKind::not_found,
-                           fmt::format("{}: no entry point {}() ({})", context,
-                                       SWARMLOC_ESTIMATOR_ENTRY_POINT,
-                                       why ? why : "symbol is NULL"));
+    return hal::make_error(
+        ErrorKind::not_found,
+        fmt::format("{}: no entry point {}() ({})", context, SWARMLOC_ESTIMATOR_ENTRY_POINT,
+                    why ? why : "symbol is NULL"));
   }
   // POSIX guarantees a data pointer from dlsym converts to a function pointer; C++ needs the
   // conditionally-supported cast spelled out.
@@ -180,7 +180,8 @@ hal::Result<std::shared_ptr<const PluginLibrary>> load_plugin(std::string_view n
     if (!ok)
       return hal::make_error(ErrorKind::invalid_argument,
                              fmt::format("estimator plugin name '{}' has a character other than "
-                                         "letters, digits, '_' and '-'", name_or_path));
+                                         "letters, digits, '_' and '-'",
+                                         name_or_path));
   }
   const std::string file_name = plugin_file_name(name_or_path);
   std::string tried;
@@ -190,10 +191,11 @@ hal::Result<std::shared_ptr<const PluginLibrary>> load_plugin(std::string_view n
     if (fs::is_regular_file(candidate, ec)) return PluginLibrary::open(candidate);
     tried += fmt::format("{}{}", tried.empty() ? "" : ", ", dir.string());
   }
-  return hal::make_error(ErrorKind::not_found,
-                         fmt::format("estimator plugin '{}' not found: no {} in {} (set "
-                                     "SWARMLOC_PLUGIN_PATH to add directories)",
-                                     name_or_path, file_name, tried.empty() ? "(no directories)" : tried));
+  return hal::make_error(
+      ErrorKind::not_found,
+      fmt::format("estimator plugin '{}' not found: no {} in {} (set "
+                  "SWARMLOC_PLUGIN_PATH to add directories)",
+                  name_or_path, file_name, tried.empty() ? "(no directories)" : tried));
 }
 
 hal::Result<Estimator> Estimator::create(std::shared_ptr<const PluginLibrary> library,
@@ -202,10 +204,10 @@ hal::Result<Estimator> Estimator::create(std::shared_ptr<const PluginLibrary> li
   swl_estimator* instance = library->api().create(params.c_str());
   if (!instance) {
     const char* why = library->api().last_error(nullptr);
-    return hal::make_error(ErrorKind::invalid_argument,
-                           fmt::format("estimator plugin {}: create failed: {}",
-                                       library->path().string(),
-                                       why && *why ? why : "(no reason given)"));
+    return hal::make_error(
+        ErrorKind::invalid_argument,
+        fmt::format("estimator plugin {}: create failed: {}", library->path().string(),
+                    why && *why ? why : "(no reason given)"));
   }
   return Estimator(std::move(library), instance);
 }
@@ -231,7 +233,9 @@ Estimator& Estimator::operator=(Estimator&& other) noexcept {
   return *this;
 }
 
-Estimator::~Estimator() { reset(); }
+Estimator::~Estimator() {
+  reset();
+}
 
 void Estimator::reset() noexcept {
   // The instance goes first: its code lives in the library the shared_ptr may unload.
@@ -247,10 +251,9 @@ hal::Result<estimation::Solution> Estimator::solve(const estimation::Problem& pr
   const auto& api = library_->api();
   if (api.solve(instance_, in.get(), out.get()) != 0) {
     const char* why = api.last_error(instance_);
-    return hal::make_error(ErrorKind::io,
-                           fmt::format("estimator plugin {}: solve failed: {}",
-                                       library_->path().string(),
-                                       why && *why ? why : "(no reason given)"));
+    return hal::make_error(ErrorKind::io, fmt::format("estimator plugin {}: solve failed: {}",
+                                                      library_->path().string(),
+                                                      why && *why ? why : "(no reason given)"));
   }
   return out.to_solution(library_->path().string());
 }

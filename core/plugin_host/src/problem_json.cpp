@@ -1,7 +1,7 @@
 #include "swarmloc/plugin_host/problem_json.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 #include <initializer_list>
 #include <unordered_map>
 
@@ -20,7 +20,9 @@ hal::Error bad(const std::string& field, const std::string& what) {
   return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}", field, what));
 }
 
-const char* type_name(const json& j) { return j.type_name(); }
+const char* type_name(const json& j) {
+  return j.type_name();
+}
 
 hal::Status only_keys(const json& obj, const std::string& field,
                       std::initializer_list<std::string_view> allowed) {
@@ -94,16 +96,19 @@ const json* array_field(const json& root, const char* key, bool required, hal::E
   return &*it;
 }
 
-using NodeIndex = std::unordered_map<std::string, std::uint32_t>;  // id → node (units, then landmarks)
+using NodeIndex =
+    std::unordered_map<std::string, std::uint32_t>;  // id → node (units, then landmarks)
 
-hal::Status add_id(NodeIndex& index, const std::string& id, const std::string& field, std::uint32_t node) {
+hal::Status add_id(NodeIndex& index, const std::string& id, const std::string& field,
+                   std::uint32_t node) {
   auto [it, fresh] = index.emplace(id, node);
   if (!fresh) return bad(field + ".id", fmt::format("duplicate id '{}'", id));
   return {};
 }
 
 // A unit's {x, y, phi} pose and its optional 3x3 covariance (a known unit).
-hal::Result<geometry::PoseGaussian> known_pose(const json& u, const json& pose, const std::string& field) {
+hal::Result<geometry::PoseGaussian> known_pose(const json& u, const json& pose,
+                                               const std::string& field) {
   const std::string pf = field + ".pose";
   if (!pose.is_object()) return bad(pf, fmt::format("must be an object, got {}", type_name(pose)));
   SWARMLOC_TRY(only_keys(pose, pf, {"x", "y", "phi"}));
@@ -123,8 +128,8 @@ hal::Result<geometry::PoseGaussian> known_pose(const json& u, const json& pose, 
   return g;
 }
 
-hal::Result<estimation::UnitSpec> unit_from_json(const json& u, const std::string& field, NodeIndex& index,
-                                                 std::uint32_t node) {
+hal::Result<estimation::UnitSpec> unit_from_json(const json& u, const std::string& field,
+                                                 NodeIndex& index, std::uint32_t node) {
   if (!u.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(u)));
   SWARMLOC_TRY(only_keys(u, field, {"id", "pose", "cov"}));
   auto id = string_field(u, field, "id");
@@ -141,8 +146,8 @@ hal::Result<estimation::UnitSpec> unit_from_json(const json& u, const std::strin
   return spec;
 }
 
-hal::Result<estimation::LandmarkSpec> landmark_from_json(const json& l, const std::string& field, NodeIndex& index,
-                                                         std::uint32_t node) {
+hal::Result<estimation::LandmarkSpec> landmark_from_json(const json& l, const std::string& field,
+                                                         NodeIndex& index, std::uint32_t node) {
   if (!l.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(l)));
   SWARMLOC_TRY(only_keys(l, field, {"id"}));
   auto id = string_field(l, field, "id");
@@ -152,16 +157,19 @@ hal::Result<estimation::LandmarkSpec> landmark_from_json(const json& l, const st
 }
 
 hal::Result<estimation::Measurement> measurement_from_json(const json& m, const std::string& field,
-                                                           const NodeIndex& index, std::size_t unit_count) {
+                                                           const NodeIndex& index,
+                                                           std::size_t unit_count) {
   if (!m.is_object()) return bad(field, fmt::format("must be an object, got {}", type_name(m)));
-  SWARMLOC_TRY(only_keys(m, field, {"from", "to", "rho", "theta", "sigma_rho", "sigma_theta", "t"}));
+  SWARMLOC_TRY(
+      only_keys(m, field, {"from", "to", "rho", "theta", "sigma_rho", "sigma_theta", "t"}));
   auto from = string_field(m, field, "from");
   if (!from) return std::move(from).error();
   auto to = string_field(m, field, "to");
   if (!to) return std::move(to).error();
   auto f = index.find(*from);
   if (f == index.end()) return bad(field + ".from", fmt::format("unknown unit id '{}'", *from));
-  if (f->second >= unit_count) return bad(field + ".from", fmt::format("'{}' is a landmark; only units measure", *from));
+  if (f->second >= unit_count)
+    return bad(field + ".from", fmt::format("'{}' is a landmark; only units measure", *from));
   auto t = index.find(*to);
   if (t == index.end()) return bad(field + ".to", fmt::format("unknown id '{}'", *to));
   estimation::Measurement meas;
@@ -213,15 +221,17 @@ hal::Result<Problem> problem_from_json(const json& root) {
   if (landmarks) {
     p.landmarks.reserve(landmarks->size());
     for (std::size_t i = 0; i < landmarks->size(); ++i) {
-      SWARMLOC_TRY_ASSIGN(auto l, landmark_from_json((*landmarks)[i], fmt::format("landmarks[{}]", i),
-                                                     index, static_cast<std::uint32_t>(p.units.size() + i)));
+      SWARMLOC_TRY_ASSIGN(
+          auto l, landmark_from_json((*landmarks)[i], fmt::format("landmarks[{}]", i), index,
+                                     static_cast<std::uint32_t>(p.units.size() + i)));
       p.landmarks.push_back(std::move(l));
     }
   }
   p.measurements.reserve(measurements->size());
   for (std::size_t i = 0; i < measurements->size(); ++i) {
-    SWARMLOC_TRY_ASSIGN(auto m, measurement_from_json((*measurements)[i],
-                                                      fmt::format("measurements[{}]", i), index, p.units.size()));
+    SWARMLOC_TRY_ASSIGN(
+        auto m, measurement_from_json((*measurements)[i], fmt::format("measurements[{}]", i), index,
+                                      p.units.size()));
     p.measurements.push_back(m);
   }
   SWARMLOC_TRY(estimation::validate(p));
@@ -260,7 +270,8 @@ json problem_to_json(const Problem& problem) {
   for (const auto& u : problem.units) {
     json ju{{"id", u.id}};
     if (u.pose) {
-      ju["pose"] = {{"x", u.pose->mean.x_mm}, {"y", u.pose->mean.y_mm}, {"phi", u.pose->mean.phi_rad}};
+      ju["pose"] = {
+          {"x", u.pose->mean.x_mm}, {"y", u.pose->mean.y_mm}, {"phi", u.pose->mean.phi_rad}};
       if (!u.pose->cov.isZero(0.0)) ju["cov"] = matrix_json(u.pose->cov);
     }
     units.push_back(std::move(ju));
@@ -269,13 +280,17 @@ json problem_to_json(const Problem& problem) {
   for (const auto& l : problem.landmarks) landmarks.push_back({{"id", l.id}});
   json measurements = json::array();
   for (const auto& m : problem.measurements) {
-    json jm{{"from", problem.units[m.from].id}, {"to", problem.node_id(m.to)},
-            {"rho", m.rho_mm}, {"theta", m.theta_rad},
-            {"sigma_rho", m.sigma_rho_mm}, {"sigma_theta", m.sigma_theta_rad}};
+    json jm{{"from", problem.units[m.from].id},
+            {"to", problem.node_id(m.to)},
+            {"rho", m.rho_mm},
+            {"theta", m.theta_rad},
+            {"sigma_rho", m.sigma_rho_mm},
+            {"sigma_theta", m.sigma_theta_rad}};
     if (m.t_s != 0.0) jm["t"] = m.t_s;
     measurements.push_back(std::move(jm));
   }
-  json out{{"units", std::move(units)}, {"landmarks", std::move(landmarks)},
+  json out{{"units", std::move(units)},
+           {"landmarks", std::move(landmarks)},
            {"measurements", std::move(measurements)}};
   if (problem.t_s != 0.0) out["t"] = problem.t_s;
   return out;
@@ -291,10 +306,11 @@ json solution_to_json(std::string_view estimator_name, const Problem& problem,
     const auto& e = solution.units.at(i);
     const auto& id = problem.units[i].id;
     if (e.resolution == Resolution::full_pose) {
-      units.push_back({{"id", id},
-                       {"pose", {{"x", e.pose.mean.x_mm}, {"y", e.pose.mean.y_mm},
-                                 {"phi", e.pose.mean.phi_rad}}},
-                       {"cov", matrix_json(e.pose.cov)}});
+      units.push_back(
+          {{"id", id},
+           {"pose",
+            {{"x", e.pose.mean.x_mm}, {"y", e.pose.mean.y_mm}, {"phi", e.pose.mean.phi_rad}}},
+           {"cov", matrix_json(e.pose.cov)}});
     } else if (e.resolution == Resolution::position_only) {
       units.push_back({{"id", id},
                        {"pose", {{"x", e.pose.mean.x_mm}, {"y", e.pose.mean.y_mm}}},
@@ -314,8 +330,10 @@ json solution_to_json(std::string_view estimator_name, const Problem& problem,
                            {"cov", matrix_json(e.position.cov)}});
     }
   }
-  return {{"estimator", estimator_name}, {"units", std::move(units)},
-          {"landmarks", std::move(landmarks)}, {"unresolved", std::move(unresolved)}};
+  return {{"estimator", estimator_name},
+          {"units", std::move(units)},
+          {"landmarks", std::move(landmarks)},
+          {"unresolved", std::move(unresolved)}};
 }
 
 }  // namespace swarmloc::plugin_host

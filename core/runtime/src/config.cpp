@@ -19,7 +19,9 @@ using hal::ErrorKind;
 
 }  // namespace
 
-std::string_view to_string(EndpointScheme scheme) noexcept { return config::name_of(kEndpointSchemes, scheme); }
+std::string_view to_string(EndpointScheme scheme) noexcept {
+  return config::name_of(kEndpointSchemes, scheme);
+}
 
 std::string Endpoint::str() const {
   std::string s = std::string(to_string(scheme)) + ":" + path;
@@ -34,15 +36,21 @@ std::string Endpoint::str() const {
 hal::Result<Endpoint> parse_endpoint(std::string_view text, std::string_view what) {
   const auto colon = text.find(':');
   if (colon == std::string_view::npos)
-    return hal::make_error(ErrorKind::invalid_argument,
-                           fmt::format("{}: '{}' is not an endpoint (scheme:path, e.g. serial:/dev/ttyUSB0?baud=1000000, i2c:/dev/i2c-1, mcp2221:, v4l2:/dev/video0, sim:)", what, text));
+    return hal::make_error(
+        ErrorKind::invalid_argument,
+        fmt::format(
+            "{}: '{}' is not an endpoint (scheme:path, e.g. serial:/dev/ttyUSB0?baud=1000000, "
+            "i2c:/dev/i2c-1, mcp2221:, v4l2:/dev/video0, sim:)",
+            what, text));
   Endpoint e;
   const std::string_view scheme = text.substr(0, colon);
   const auto* known = std::find_if(std::begin(kEndpointSchemes), std::end(kEndpointSchemes),
                                    [&](const auto& n) { return n.name == scheme; });
   if (known == std::end(kEndpointSchemes))
-    return hal::make_error(ErrorKind::invalid_argument,
-                           fmt::format("{}: unknown endpoint scheme '{}' (serial, i2c, mcp2221, v4l2, sim)", what, scheme));
+    return hal::make_error(
+        ErrorKind::invalid_argument,
+        fmt::format("{}: unknown endpoint scheme '{}' (serial, i2c, mcp2221, v4l2, sim)", what,
+                    scheme));
   e.scheme = known->value;
   std::string_view rest = text.substr(colon + 1);
   const auto q = rest.find('?');
@@ -54,8 +62,9 @@ hal::Result<Endpoint> parse_endpoint(std::string_view text, std::string_view wha
       const std::string_view kv = query.substr(0, amp);
       const auto eq = kv.find('=');
       if (eq == std::string_view::npos || eq == 0)
-        return hal::make_error(ErrorKind::invalid_argument,
-                               fmt::format("{}: parameter '{}' in '{}' must be key=value", what, kv, text));
+        return hal::make_error(
+            ErrorKind::invalid_argument,
+            fmt::format("{}: parameter '{}' in '{}' must be key=value", what, kv, text));
       e.params[std::string(kv.substr(0, eq))] = std::string(kv.substr(eq + 1));
       if (amp == std::string_view::npos) break;
       query = query.substr(amp + 1);
@@ -73,28 +82,38 @@ hal::Status UnitConfig::validate() const {
   auto bad = [&](const std::string& key, const std::string& why) {
     return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}: {}", src, key, why));
   };
-  if (!transport::is_valid_id(unit)) return bad("unit", fmt::format("'{}' is not a valid id (1-32 of A-Z a-z 0-9 _ -)", unit));
-  if (!transport::is_valid_id(swarm)) return bad("swarm", fmt::format("'{}' is not a valid id", swarm));
+  if (!transport::is_valid_id(unit))
+    return bad("unit", fmt::format("'{}' is not a valid id (1-32 of A-Z a-z 0-9 _ -)", unit));
+  if (!transport::is_valid_id(swarm))
+    return bad("swarm", fmt::format("'{}' is not a valid id", swarm));
   SWARMLOC_TRY(transport.validate(src));
   if (servo_id < 0 || servo_id > 252) return bad("servo.id", "must be in 0..252");
   if (zero_step < 0 || zero_step > 4095) return bad("servo.zero_step", "must be in 0..4095");
-  if (!(lidar_rate_hz > 0 && lidar_rate_hz <= 500)) return bad("lidar.rate_hz", "must be in (0, 500]");
+  if (!(lidar_rate_hz > 0 && lidar_rate_hz <= 500))
+    return bad("lidar.rate_hz", "must be in (0, 500]");
   if (lidar_model)
     if (auto s = lidar_model->validate(); !s) return bad("lidar.model", s.error().message);
-  if (!(encoder_rate_hz > 0 && encoder_rate_hz <= 1000)) return bad("encoder_rate_hz", "must be in (0, 1000]");
-  if (!(detector_rate_hz > 0 && detector_rate_hz <= 120)) return bad("detector.rate_hz", "must be in (0, 120]");
-  if (acquire_iterations < 1 || acquire_iterations > 50) return bad("detector.acquire_iterations", "must be in 1..50");
+  if (!(encoder_rate_hz > 0 && encoder_rate_hz <= 1000))
+    return bad("encoder_rate_hz", "must be in (0, 1000]");
+  if (!(detector_rate_hz > 0 && detector_rate_hz <= 120))
+    return bad("detector.rate_hz", "must be in (0, 120]");
+  if (acquire_iterations < 1 || acquire_iterations > 50)
+    return bad("detector.acquire_iterations", "must be in 1..50");
   if (auto s = detector.validate(); !s) return bad("detector", s.error().message);
   if (auto s = controller.validate(); !s) return bad("controller", s.error().message);
-  if (camera_width < 16 || camera_height < 16) return bad("camera.width", "camera size must be at least 16x16");
+  if (camera_width < 16 || camera_height < 16)
+    return bad("camera.width", "camera size must be at least 16x16");
   // V4L2 exposure is in 100 µs units: below 0.1 ms the camera would be told 0 (no exposure).
-  if (!(exposure_ms >= 0.1 && exposure_ms < 1000)) return bad("camera.exposure_ms", "must be in [0.1, 1000) ms");
+  if (!(exposure_ms >= 0.1 && exposure_ms < 1000))
+    return bad("camera.exposure_ms", "must be in [0.1, 1000) ms");
   if (camera_reopen_after_timeouts < 0 || camera_reopen_after_timeouts > 1000)
-    return bad("camera.reopen_after_timeouts", "must be in 0..1000 (timeouts in a row before a reopen; 0 = never)");
+    return bad("camera.reopen_after_timeouts",
+               "must be in 0..1000 (timeouts in a row before a reopen; 0 = never)");
   // Stamp minus mid-exposure: negative would be a driver stamping before the exposure started;
   // beyond a second no camera delivers, it is a unit mistake (seconds for milliseconds).
   if (camera_latency_ms && !(*camera_latency_ms > -1000 && *camera_latency_ms < 1000))
-    return bad("camera.latency_ms", "must be in (-1000, 1000) ms (stamp minus mid-exposure, `swarmloc camera latency`)");
+    return bad("camera.latency_ms",
+               "must be in (-1000, 1000) ms (stamp minus mid-exposure, `swarmloc camera latency`)");
   if (readings_per_target < 1) return bad("measure.readings_per_target", "must be >= 1");
   if (lock_frames < 1) return bad("measure.lock_frames", "must be >= 1");
   if (!(lock_error_rad > 0)) return bad("measure.lock_error_rad", "must be > 0");
@@ -102,13 +121,16 @@ hal::Status UnitConfig::validate() const {
   if (targets.empty()) return bad("targets", "at least one target is needed");
   // TimeSyncConfig::validate("") says ".time.<key>: why": named "<src>: time.<key>" like the rest.
   if (auto t = time.validate(""); !t)
-    return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}", src, t.error().message.substr(1)));
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("{}: {}", src, t.error().message.substr(1)));
   std::set<std::string> seen;
   for (std::size_t i = 0; i < targets.size(); ++i) {
     const auto key = fmt::format("targets[{}]", i);
-    if (!transport::is_valid_id(targets[i].id)) return bad(key + ".id", fmt::format("'{}' is not a valid id", targets[i].id));
+    if (!transport::is_valid_id(targets[i].id))
+      return bad(key + ".id", fmt::format("'{}' is not a valid id", targets[i].id));
     if (targets[i].id == unit) return bad(key + ".id", "a unit cannot measure itself");
-    if (!seen.insert(targets[i].id).second) return bad(key + ".id", fmt::format("duplicate target '{}'", targets[i].id));
+    if (!seen.insert(targets[i].id).second)
+      return bad(key + ".id", fmt::format("duplicate target '{}'", targets[i].id));
     if (!(targets[i].radius_mm >= 0)) return bad(key + ".radius_mm", "must be >= 0");
     if (auto s = targets[i].colours.validate(); !s) return bad(key, s.error().message);
   }
@@ -131,7 +153,8 @@ void read_endpoint(const Section& s, Endpoint& out) {
 }
 
 // A σ over distance: one number (the same everywhere) or [[distance_mm, value], ...].
-sensing::InterpolatedTable read_table(const config::Reader& r, const YAML::Node& n, const std::string& key) {
+sensing::InterpolatedTable read_table(const config::Reader& r, const YAML::Node& n,
+                                      const std::string& key) {
   std::vector<sensing::InterpolatedTable::Point> pts;
   if (n.IsScalar()) {
     pts.push_back({0.0, r.number(n, key, Range::above(0))});
@@ -163,7 +186,8 @@ sensing::LidarModel parse_lidar_model(const Section& m) {
   model.k = m.number("k", {}, "cm per mm of the fitted model");
   model.b = m.number("b", {}, "cm offset of the fitted model");
   m.get("landmark_radius_mm", model.landmark_radius_mm);
-  if (m.has("sigma_cm")) model.sigma_cm = read_table(m.reader(), m.at("sigma_cm"), m.path("sigma_cm"));
+  if (m.has("sigma_cm"))
+    model.sigma_cm = read_table(m.reader(), m.at("sigma_cm"), m.path("sigma_cm"));
   return model;
 }
 
@@ -182,19 +206,22 @@ GpioLineConfig parse_power_en(const Section& g) {
 }
 
 void parse_lidar(const Section& root, UnitConfig& c) {
-  const auto l = root.section("lidar", {"endpoint", "rate_hz", "require_schedule", "model", "power_en"});
+  const auto l =
+      root.section("lidar", {"endpoint", "rate_hz", "require_schedule", "model", "power_en"});
   read_endpoint(l, c.lidar_endpoint);
   l.get("rate_hz", c.lidar_rate_hz);
   l.get("require_schedule", c.require_schedule);
-  if (const auto m = l.section("model", {"unit", "k", "b", "sigma_cm", "landmark_radius_mm"}); m.present())
+  if (const auto m = l.section("model", {"unit", "k", "b", "sigma_cm", "landmark_radius_mm"});
+      m.present())
     c.lidar_model = parse_lidar_model(m);
   if (const auto g = l.section("power_en", {"chip", "line", "active_low", "start"}); g.present())
     c.lidar_power_en = parse_power_en(g);
 }
 
 void parse_camera(const Section& root, UnitConfig& c) {
-  const auto cam = root.section("camera", {"endpoint", "width", "height", "exposure_ms", "latency_ms", "hfov_deg",
-                                           "centre_column_px", "reopen_after_timeouts"});
+  const auto cam =
+      root.section("camera", {"endpoint", "width", "height", "exposure_ms", "latency_ms",
+                              "hfov_deg", "centre_column_px", "reopen_after_timeouts"});
   if (!cam.present()) return;
   read_endpoint(cam, c.camera_endpoint);
   cam.get("width", c.camera_width);
@@ -211,8 +238,8 @@ void parse_camera(const Section& root, UnitConfig& c) {
 }
 
 void parse_detector(const Section& root, UnitConfig& c) {
-  const auto d = root.section("detector", {"rate_hz", "acquire_iterations", "particles", "seed", "detect_spread_px",
-                                           "min_support"});
+  const auto d = root.section("detector", {"rate_hz", "acquire_iterations", "particles", "seed",
+                                           "detect_spread_px", "min_support"});
   d.get("rate_hz", c.detector_rate_hz);
   d.get("acquire_iterations", c.acquire_iterations);
   d.get("particles", c.detector.particles);
@@ -222,7 +249,8 @@ void parse_detector(const Section& root, UnitConfig& c) {
 }
 
 void parse_controller(const Section& root, UnitConfig& c) {
-  const auto k = root.section("controller", {"dwell_ms", "search_step_deg", "predict", "lost_timeout_ms"});
+  const auto k =
+      root.section("controller", {"dwell_ms", "search_step_deg", "predict", "lost_timeout_ms"});
   if (!k.present()) return;
   using Ms = std::chrono::duration<double, std::milli>;
   double dwell_ms = Ms(c.controller.dwell).count();
@@ -238,7 +266,8 @@ void parse_controller(const Section& root, UnitConfig& c) {
 }
 
 void parse_measure(const Section& root, UnitConfig& c) {
-  const auto m = root.section("measure", {"readings_per_target", "lock_frames", "lock_error_rad", "target_timeout_s"});
+  const auto m = root.section(
+      "measure", {"readings_per_target", "lock_frames", "lock_error_rad", "target_timeout_s"});
   m.get("readings_per_target", c.readings_per_target);
   m.get("lock_frames", c.lock_frames);
   m.get("lock_error_rad", c.lock_error_rad);
@@ -269,8 +298,8 @@ void parse_targets(const Section& root, UnitConfig& c) {
 }
 
 void parse_time(const Section& root, UnitConfig& c) {
-  const auto t = root.section("time", {"source", "period_s", "warmup_period_s", "fast_period_s", "stale_after_s",
-                                       "min_samples", "max_error_ms"});
+  const auto t = root.section("time", {"source", "period_s", "warmup_period_s", "fast_period_s",
+                                       "stale_after_s", "min_samples", "max_error_ms"});
   t.get("source", c.time.source, timesync::kTimeSources);
   t.get("period_s", c.time.period_s);
   t.get("fast_period_s", c.time.fast_period_s);
@@ -283,8 +312,10 @@ void parse_time(const Section& root, UnitConfig& c) {
 }
 
 UnitConfig parse_unit(const config::Reader& r, const YAML::Node& doc) {
-  const Section root(r, doc, "", {"unit", "swarm", "transport", "servo", "lidar", "camera", "detector", "controller",
-                                  "angle_sigma_rad", "measure", "targets", "sim", "encoder_rate_hz", "time"});
+  const Section root(
+      r, doc, "",
+      {"unit", "swarm", "transport", "servo", "lidar", "camera", "detector", "controller",
+       "angle_sigma_rad", "measure", "targets", "sim", "encoder_rate_hz", "time"});
   UnitConfig c;
   c.source = r.file();
   c.unit = root.text("unit", "the unit's id, e.g. S1");
@@ -296,7 +327,8 @@ UnitConfig parse_unit(const config::Reader& r, const YAML::Node& doc) {
   parse_camera(root, c);
   parse_detector(root, c);
   parse_controller(root, c);
-  if (root.has("angle_sigma_rad")) c.angle_sigma_rad = read_table(r, root.at("angle_sigma_rad"), "angle_sigma_rad");
+  if (root.has("angle_sigma_rad"))
+    c.angle_sigma_rad = read_table(r, root.at("angle_sigma_rad"), "angle_sigma_rad");
   parse_measure(root, c);
   parse_targets(root, c);
   parse_time(root, c);
@@ -325,7 +357,8 @@ hal::Result<UnitConfig> parse_unit_config(std::string_view yaml_text, std::strin
 
 hal::Result<UnitConfig> load_unit_config(const std::filesystem::path& file) {
   const auto text = config::read_text_file(file);
-  if (!text) return hal::errno_error(fmt::format("cannot open unit config '{}'", file.string()), errno);
+  if (!text)
+    return hal::errno_error(fmt::format("cannot open unit config '{}'", file.string()), errno);
   return parse_unit_config(*text, file.string());
 }
 

@@ -18,7 +18,9 @@ namespace {
 
 using hal::ErrorKind;
 
-std::string source_of(const UnitConfig& c) { return c.source.empty() ? std::string("unit config") : c.source.string(); }
+std::string source_of(const UnitConfig& c) {
+  return c.source.empty() ? std::string("unit config") : c.source.string();
+}
 
 hal::Error invalid(std::string_view what, const std::string& why) {
   return hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: {}", what, why));
@@ -31,7 +33,8 @@ hal::Error open_failed(std::string_view what, const Endpoint& e, const hal::Erro
   return err.with_context(fmt::format("{}: {}", what, e.str()));
 }
 
-hal::Status only_params(const Endpoint& e, std::string_view what, std::initializer_list<std::string_view> allowed) {
+hal::Status only_params(const Endpoint& e, std::string_view what,
+                        std::initializer_list<std::string_view> allowed) {
   for (const auto& [k, v] : e.params) {
     bool ok = false;
     for (auto a : allowed) ok = ok || a == k;
@@ -45,14 +48,16 @@ hal::Status only_params(const Endpoint& e, std::string_view what, std::initializ
   return {};
 }
 
-hal::Result<long long> integer_param(const Endpoint& e, std::string_view what, const std::string& key, long long lo,
-                                     long long hi) {
+hal::Result<long long> integer_param(const Endpoint& e, std::string_view what,
+                                     const std::string& key, long long lo, long long hi) {
   const std::string& v = e.params.at(key);
   long long n = 0;
   const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
   if (ec != std::errc{} || end != v.data() + v.size() || v.empty())
     return invalid(what, fmt::format("'{}': {} must be an integer, got '{}'", e.str(), key, v));
-  if (n < lo || n > hi) return invalid(what, fmt::format("'{}': {} must be in {}..{}, got {}", e.str(), key, lo, hi, n));
+  if (n < lo || n > hi)
+    return invalid(what,
+                   fmt::format("'{}': {} must be in {}..{}, got {}", e.str(), key, lo, hi, n));
   return n;
 }
 
@@ -77,13 +82,18 @@ hal::Result<SerialSettings> serial_settings(const Endpoint& e, std::string_view 
 hal::Result<bool> all_simulated(const UnitConfig& c) {
   const bool servo = c.servo_endpoint.scheme == EndpointScheme::sim;
   const std::string src = source_of(c);
-  struct Key { const char* name; const Endpoint* e; };
-  for (const Key k : {Key{"lidar.endpoint", &c.lidar_endpoint}, Key{"camera.endpoint", &c.camera_endpoint}})
+  struct Key {
+    const char* name;
+    const Endpoint* e;
+  };
+  for (const Key k :
+       {Key{"lidar.endpoint", &c.lidar_endpoint}, Key{"camera.endpoint", &c.camera_endpoint}})
     if ((k.e->scheme == EndpointScheme::sim) != servo)
-      return hal::make_error(ErrorKind::invalid_argument,
-                             fmt::format("{}: {}: '{}' with servo.endpoint '{}': simulated and real devices cannot be "
-                                         "mixed (the simulated ones share one world); use sim: for all three or none",
-                                         src, k.name, k.e->str(), c.servo_endpoint.str()));
+      return hal::make_error(
+          ErrorKind::invalid_argument,
+          fmt::format("{}: {}: '{}' with servo.endpoint '{}': simulated and real devices cannot be "
+                      "mixed (the simulated ones share one world); use sim: for all three or none",
+                      src, k.name, k.e->str(), c.servo_endpoint.str()));
   return servo;
 }
 
@@ -93,15 +103,17 @@ HardwareOpeners HardwareOpeners::linux_defaults() {
     return hal::sys::open_serial_port(path, {s.baud, true, s.ftdi_latency_ms});
   };
   o.i2c = [](const std::string& path) { return hal::sys::open_i2c_dev(path); };
-  o.mcp2221 = [](const std::string& serial_number, hal::Clock& clock) -> hal::Result<std::unique_ptr<hal::I2cBus>> {
+  o.mcp2221 = [](const std::string& serial_number,
+                 hal::Clock& clock) -> hal::Result<std::unique_ptr<hal::I2cBus>> {
     SWARMLOC_TRY_ASSIGN(auto hid, hal::sys::make_hidapi_enumerator());
     SWARMLOC_TRY_ASSIGN(auto dev, hal::open_mcp2221(*hid, clock, serial_number));
     return std::unique_ptr<hal::I2cBus>(std::move(dev));
   };
   o.gpio = [](const GpioLineConfig& g) {
-    const hal::sys::GpioStart start = g.start == GpioStartLevel::on    ? hal::sys::GpioStart::active
-                                      : g.start == GpioStartLevel::off ? hal::sys::GpioStart::inactive
-                                                                       : hal::sys::GpioStart::as_is;
+    const hal::sys::GpioStart start = g.start == GpioStartLevel::on ? hal::sys::GpioStart::active
+                                      : g.start == GpioStartLevel::off
+                                          ? hal::sys::GpioStart::inactive
+                                          : hal::sys::GpioStart::as_is;
     return hal::sys::open_gpio_line(g.chip, g.line, "swarmloc lidar POWER_EN", g.active_low, start);
   };
   o.video = [](const std::string& path) -> hal::Result<std::unique_ptr<hal::VideoSource>> {
@@ -113,7 +125,8 @@ HardwareOpeners HardwareOpeners::linux_defaults() {
 
 // ---- SessionVideoSource ----
 
-SessionVideoSource::SessionVideoSource(camera::VideoFactory factory, const UnitConfig& config, hal::Clock& clock)
+SessionVideoSource::SessionVideoSource(camera::VideoFactory factory, const UnitConfig& config,
+                                       hal::Clock& clock)
     : factory_(factory),
       session_config_([&] {
         camera::SessionConfig sc;
@@ -121,15 +134,16 @@ SessionVideoSource::SessionVideoSource(camera::VideoFactory factory, const UnitC
         sc.mode.height = config.camera_height;
         sc.mode.formats = {hal::PixelFormat::uyvy, hal::PixelFormat::yuyv};
         camera::ColourLock lock;
-        lock.exposure_100us = static_cast<std::int32_t>(config.exposure_ms * 10.0 + 0.5);  // V4L2: 100 µs units
+        lock.exposure_100us =
+            static_cast<std::int32_t>(config.exposure_ms * 10.0 + 0.5);  // V4L2: 100 µs units
         sc.colour_lock = lock;
         sc.stamp_mid_exposure = false;  // the runtime moves the stamp itself (camera.latency_ms)
         sc.reopen_after_timeouts = config.camera_reopen_after_timeouts;
         return sc;
       }()),
       session_(std::move(factory), session_config_, clock),
-      describe_(fmt::format("camera session ({}x{}, exposure {} ms)", config.camera_width, config.camera_height,
-                            config.exposure_ms)) {}
+      describe_(fmt::format("camera session ({}x{}, exposure {} ms)", config.camera_width,
+                            config.camera_height, config.exposure_ms)) {}
 
 hal::Result<std::vector<hal::VideoMode>> SessionVideoSource::modes() {
   if (session_.is_open()) return session_.modes();
@@ -147,20 +161,24 @@ hal::Result<hal::FrameView> SessionVideoSource::next_frame(hal::TimePoint deadli
   return session_.next_frame(deadline);
 }
 
-void SessionVideoSource::stop() { session_.close(); }
+void SessionVideoSource::stop() {
+  session_.close();
+}
 
 hal::Status SessionVideoSource::set_control(hal::VideoControl, std::int32_t) {
-  return hal::make_error(ErrorKind::unsupported, "camera session: controls are locked by the session (camera.exposure_ms)");
+  return hal::make_error(ErrorKind::unsupported,
+                         "camera session: controls are locked by the session (camera.exposure_ms)");
 }
 
 hal::Result<std::int32_t> SessionVideoSource::get_control(hal::VideoControl) {
-  return hal::make_error(ErrorKind::unsupported, "camera session: controls are locked by the session (camera.exposure_ms)");
+  return hal::make_error(ErrorKind::unsupported,
+                         "camera session: controls are locked by the session (camera.exposure_ms)");
 }
 
 // ---- HardwareDevices ----
 
-hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitConfig& c, hal::Clock& clock,
-                                                                    const HardwareOpeners& openers) {
+hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(
+    const UnitConfig& c, hal::Clock& clock, const HardwareOpeners& openers) {
   const std::string src = source_of(c);
   std::unique_ptr<HardwareDevices> d(new HardwareDevices());
 
@@ -169,9 +187,12 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
     const std::string what = src + ": servo.endpoint";
     const Endpoint& e = c.servo_endpoint;
     if (e.scheme != EndpointScheme::serial)
-      return invalid(what, fmt::format("'{}': the XL430 is on a serial port (serial:/dev/...?baud=1000000)", e.str()));
+      return invalid(
+          what, fmt::format("'{}': the XL430 is on a serial port (serial:/dev/...?baud=1000000)",
+                            e.str()));
     SWARMLOC_TRY_ASSIGN(const SerialSettings s, serial_settings(e, what));
-    if (c.servo_id < 0 || c.servo_id > 252)  // protocol 2.0 IDs 0..252 (253+ reserved, 254 broadcast)
+    if (c.servo_id < 0 ||
+        c.servo_id > 252)  // protocol 2.0 IDs 0..252 (253+ reserved, 254 broadcast)
       return invalid(src + ": servo.id", fmt::format("must be in 0..252, got {}", c.servo_id));
     auto port = openers.serial(e.path, s);
     if (!port) return open_failed(what, e, port.error());
@@ -181,7 +202,8 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
     // Received bytes wait up to the FTDI latency timer in the adapter before the host sees them.
     if (s.ftdi_latency_ms) bo.adapter_latency = std::chrono::milliseconds(*s.ftdi_latency_ms);
     d->bus_ = std::make_unique<dxl::Bus>(*d->serial_, clock, bo);
-    d->servo_ = std::make_unique<dxl::Xl430>(*d->bus_, static_cast<std::uint8_t>(c.servo_id), dxl::AngleMap(c.zero_step));
+    d->servo_ = std::make_unique<dxl::Xl430>(*d->bus_, static_cast<std::uint8_t>(c.servo_id),
+                                             dxl::AngleMap(c.zero_step));
   }
 
   // LiDAR: i2c-dev or MCP2221 -> LIDAR-Lite v3 driver, POWER_EN on a GPIO line when given.
@@ -194,9 +216,13 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
       bus = openers.i2c(e.path);
     } else if (e.scheme == EndpointScheme::mcp2221) {
       SWARMLOC_TRY(only_params(e, what, {}));
-      bus = openers.mcp2221(e.path, clock);  // path = the adapter's USB serial number, empty = the only one
+      bus = openers.mcp2221(e.path,
+                            clock);  // path = the adapter's USB serial number, empty = the only one
     } else {
-      return invalid(what, fmt::format("'{}': the LIDAR-Lite is on an I2C bus (i2c:/dev/i2c-N or mcp2221:[serial])", e.str()));
+      return invalid(
+          what,
+          fmt::format("'{}': the LIDAR-Lite is on an I2C bus (i2c:/dev/i2c-N or mcp2221:[serial])",
+                      e.str()));
     }
     if (!bus) return open_failed(what, e, bus.error());
     d->i2c_ = std::move(bus).value();
@@ -205,7 +231,8 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
       const std::string key = fmt::format("{}: lidar.power_en: {} line {}", src, g.chip, g.line);
       SWARMLOC_TRY_ASSIGN(d->power_en_, openers.gpio(g).with_context(key));
     }
-    d->lidar_ = std::make_unique<lidar::LidarLiteV3>(*d->i2c_, clock, lidar::LidarConfig{}, d->power_en_.get());
+    d->lidar_ = std::make_unique<lidar::LidarLiteV3>(*d->i2c_, clock, lidar::LidarConfig{},
+                                                     d->power_en_.get());
   }
 
   // Camera: V4L2 device through a CameraSession. The device is opened once here so that a
@@ -213,7 +240,9 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
   {
     const std::string what = src + ": camera.endpoint";
     const Endpoint& e = c.camera_endpoint;
-    if (e.scheme != EndpointScheme::v4l2) return invalid(what, fmt::format("'{}': the camera is a V4L2 device (v4l2:/dev/videoN)", e.str()));
+    if (e.scheme != EndpointScheme::v4l2)
+      return invalid(what,
+                     fmt::format("'{}': the camera is a V4L2 device (v4l2:/dev/videoN)", e.str()));
     SWARMLOC_TRY(only_params(e, what, {}));
     auto probe = openers.video(e.path);
     if (!probe) return open_failed(what, e, probe.error());
@@ -227,7 +256,8 @@ hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(const UnitCo
     probe->reset();  // the session reopens it at activate()
     auto video = openers.video;
     const std::string path = e.path;
-    d->camera_ = std::make_unique<SessionVideoSource>([video, path] { return video(path); }, c, clock);
+    d->camera_ =
+        std::make_unique<SessionVideoSource>([video, path] { return video(path); }, c, clock);
   }
   return d;
 }

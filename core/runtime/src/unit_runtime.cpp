@@ -139,9 +139,9 @@ hal::Status UnitRuntime::make_detectors() {
     vision::ParticleDetectorConfig dc = config_.detector;
     dc.colours = config_.targets[i].colours;
     dc.seed = config_.detector.seed + 7919 * i;
-    SWARMLOC_TRY_ASSIGN(auto d, vision::ParticleDetector::create(dc).with_context(fmt::format(
-                                    "unit {}: detector for target {}", config_.unit,
-                                    config_.targets[i].id)));
+    SWARMLOC_TRY_ASSIGN(
+        auto d, vision::ParticleDetector::create(dc).with_context(fmt::format(
+                    "unit {}: detector for target {}", config_.unit, config_.targets[i].id)));
     detectors_.push_back(std::make_unique<vision::ParticleDetector>(std::move(d)));
   }
   return {};

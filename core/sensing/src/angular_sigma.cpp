@@ -1,7 +1,7 @@
 #include "swarmloc/sensing/angular_sigma.hpp"
 
-#include "swarmloc/hal/units.hpp"
 #include "model_sections.hpp"
+#include "swarmloc/hal/units.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -36,7 +36,8 @@ hal::Result<CircularStats> circular_stats(std::span<const double> theta, std::st
   double s = 0.0;
   double c = 0.0;
   for (double t : theta) {
-    if (!std::isfinite(t)) return hal::make_error(ErrorKind::invalid_argument, cat(what, ": a non-finite bearing"));
+    if (!std::isfinite(t))
+      return hal::make_error(ErrorKind::invalid_argument, cat(what, ": a non-finite bearing"));
     s += std::sin(t);
     c += std::cos(t);
   }
@@ -58,13 +59,16 @@ hal::Result<CircularStats> circular_stats(std::span<const double> theta, std::st
 
 }  // namespace
 
-double BearingEstimate::sigma_rad() const { return std::sqrt(variance_rad2); }
+double BearingEstimate::sigma_rad() const {
+  return std::sqrt(variance_rad2);
+}
 
 hal::Status AngularSigmaModel::validate() const {
   for (const auto& p : sigma_rad.points())
     if (!(p.y > 0.0) || !std::isfinite(p.y))
       return hal::make_error(ErrorKind::invalid_argument,
-                             cat("angular sigma table of ", unit.empty() ? "unit" : unit, ": σ at ", p.x, " mm must be > 0, got ", p.y));
+                             cat("angular sigma table of ", unit.empty() ? "unit" : unit, ": σ at ",
+                                 p.x, " mm must be > 0, got ", p.y));
   return {};
 }
 
@@ -90,8 +94,9 @@ hal::Result<AngularSigmaModel> characterize_angular(std::string unit,
     return hal::make_error(ErrorKind::invalid_argument, "angular characterization: no positions");
   std::vector<const AngularSample*> sorted;
   for (const auto& s : samples) sorted.push_back(&s);
-  std::sort(sorted.begin(), sorted.end(),
-            [](const AngularSample* a, const AngularSample* b) { return a->distance_mm < b->distance_mm; });
+  std::sort(sorted.begin(), sorted.end(), [](const AngularSample* a, const AngularSample* b) {
+    return a->distance_mm < b->distance_mm;
+  });
   std::vector<InterpolatedTable::Point> pts;
   for (const auto* s : sorted) {
     const std::string what = cat("angular characterization at ", s->distance_mm, " mm");
@@ -99,7 +104,8 @@ hal::Result<AngularSigmaModel> characterize_angular(std::string unit,
       return hal::make_error(ErrorKind::invalid_argument, what + ": distance must be > 0");
     if (s->theta_rad.size() < std::max<std::size_t>(min_readings, 2))
       return hal::make_error(ErrorKind::invalid_argument,
-                             cat(what, ": ", s->theta_rad.size(), " readings, at least ", std::max<std::size_t>(min_readings, 2), " needed"));
+                             cat(what, ": ", s->theta_rad.size(), " readings, at least ",
+                                 std::max<std::size_t>(min_readings, 2), " needed"));
     SWARMLOC_TRY_ASSIGN(const CircularStats st, circular_stats(s->theta_rad, what));
     if (!(st.sample_sigma > 0.0))
       return hal::make_error(ErrorKind::invalid_argument,

@@ -47,8 +47,8 @@ double quantile(const std::vector<double>& sorted, double q) {
 
 }  // namespace
 
-hal::Result<std::vector<CharacterizationSample>> read_characterization_csv(std::istream& in,
-                                                                           std::string_view source) {
+hal::Result<std::vector<CharacterizationSample>> read_characterization_csv(
+    std::istream& in, std::string_view source) {
   const std::string src(source);
   std::vector<CharacterizationSample> out;
   int col_true = 0, col_reading = 1, col_valid = -1;
@@ -66,35 +66,42 @@ hal::Result<std::vector<CharacterizationSample>> read_characterization_csv(std::
       col_true = col_reading = col_valid = -1;
       for (std::size_t i = 0; i < cells.size(); ++i) {
         if (cells[i] == "true_mm") col_true = static_cast<int>(i);
-        if (cells[i] == "reading_cm" || cells[i] == "distance_cm") col_reading = static_cast<int>(i);
+        if (cells[i] == "reading_cm" || cells[i] == "distance_cm")
+          col_reading = static_cast<int>(i);
         if (cells[i] == "valid") col_valid = static_cast<int>(i);
       }
       if (col_true < 0 || col_reading < 0)
         return make_error(ErrorKind::invalid_argument,
-                          src + ":" + std::to_string(lineno) + ": header must name columns true_mm and reading_cm");
+                          src + ":" + std::to_string(lineno) +
+                              ": header must name columns true_mm and reading_cm");
       continue;
     }
     const int need = std::max({col_true, col_reading, col_valid});
     if (static_cast<int>(cells.size()) <= need)
-      return make_error(ErrorKind::invalid_argument, src + ":" + std::to_string(lineno) + ": expected " +
-                                                         std::to_string(need + 1) + " columns, found " +
+      return make_error(ErrorKind::invalid_argument, src + ":" + std::to_string(lineno) +
+                                                         ": expected " + std::to_string(need + 1) +
+                                                         " columns, found " +
                                                          std::to_string(cells.size()));
     CharacterizationSample s;
     if (!parse_double(cells[static_cast<std::size_t>(col_true)], s.true_mm) || s.true_mm <= 0)
-      return make_error(ErrorKind::invalid_argument, src + ":" + std::to_string(lineno) + ": true_mm '" +
+      return make_error(ErrorKind::invalid_argument, src + ":" + std::to_string(lineno) +
+                                                         ": true_mm '" +
                                                          cells[static_cast<std::size_t>(col_true)] +
                                                          "' is not a positive number");
     if (!parse_double(cells[static_cast<std::size_t>(col_reading)], s.reading_cm))
-      return make_error(ErrorKind::invalid_argument, src + ":" + std::to_string(lineno) + ": reading_cm '" +
-                                                         cells[static_cast<std::size_t>(col_reading)] +
-                                                         "' is not a number");
+      return make_error(ErrorKind::invalid_argument,
+                        src + ":" + std::to_string(lineno) + ": reading_cm '" +
+                            cells[static_cast<std::size_t>(col_reading)] + "' is not a number");
     if (col_valid >= 0) {
       const std::string& v = cells[static_cast<std::size_t>(col_valid)];
-      if (v == "1" || v == "true") s.valid = true;
-      else if (v == "0" || v == "false") s.valid = false;
+      if (v == "1" || v == "true")
+        s.valid = true;
+      else if (v == "0" || v == "false")
+        s.valid = false;
       else
-        return make_error(ErrorKind::invalid_argument,
-                          src + ":" + std::to_string(lineno) + ": valid '" + v + "' must be 0/1 or true/false");
+        return make_error(
+            ErrorKind::invalid_argument,
+            src + ":" + std::to_string(lineno) + ": valid '" + v + "' must be 0/1 or true/false");
     }
     out.push_back(s);
   }
@@ -102,9 +109,12 @@ hal::Result<std::vector<CharacterizationSample>> read_characterization_csv(std::
   return out;
 }
 
-hal::Result<std::vector<CharacterizationSample>> read_characterization_csv(const std::filesystem::path& path) {
+hal::Result<std::vector<CharacterizationSample>> read_characterization_csv(
+    const std::filesystem::path& path) {
   std::ifstream in(path);
-  if (!in) return hal::errno_error("cannot open characterization recording '" + path.string() + "'", errno);
+  if (!in)
+    return hal::errno_error("cannot open characterization recording '" + path.string() + "'",
+                            errno);
   return read_characterization_csv(in, path.string());
 }
 
@@ -112,8 +122,8 @@ namespace {
 
 // The readings at one true distance d (sorted here) against the fitted model; adds their
 // squared residuals to `sq`.
-DistanceStats distance_stats(double d, std::vector<double>& v, std::size_t invalid, const LidarModel& model,
-                             double& sq) {
+DistanceStats distance_stats(double d, std::vector<double>& v, std::size_t invalid,
+                             const LidarModel& model, double& sq) {
   DistanceStats st;
   st.true_mm = d;
   st.invalid = invalid;
@@ -166,9 +176,10 @@ hal::Result<Characterization> characterize(std::span<const CharacterizationSampl
   std::size_t distinct = 0;
   for (const auto& [d, v] : by_distance) distinct += v.empty() ? 0 : 1;
   if (distinct < 2)
-    return make_error(ErrorKind::invalid_argument,
-                      "characterization needs valid readings at two or more distinct true distances (found " +
-                          std::to_string(distinct) + ")");
+    return make_error(
+        ErrorKind::invalid_argument,
+        "characterization needs valid readings at two or more distinct true distances (found " +
+            std::to_string(distinct) + ")");
   const double nn = static_cast<double>(n);
   const double denom = nn * sxx - sx * sx;
   c.model.k = (nn * sxy - sx * sy) / denom;
@@ -193,9 +204,10 @@ hal::Result<Characterization> characterize(std::span<const CharacterizationSampl
   }
   c.rms_residual_cm = std::sqrt(sq / nn);
   if (sigma.empty())
-    return make_error(ErrorKind::invalid_argument, "characterization: no distance has " +
-                                                       std::to_string(options.min_readings_for_sigma) +
-                                                       " valid readings to estimate sigma from");
+    return make_error(ErrorKind::invalid_argument,
+                      "characterization: no distance has " +
+                          std::to_string(options.min_readings_for_sigma) +
+                          " valid readings to estimate sigma from");
   SWARMLOC_TRY_ASSIGN(c.model.sigma_cm, InterpolatedTable::create(std::move(sigma), "sigma_cm"));
   return c;
 }

@@ -15,26 +15,33 @@ namespace swarmloc::sensing {
 using hal::ErrorKind;
 using hal::make_error;
 
-double RangeEstimate::sigma_mm() const { return std::sqrt(variance_mm2); }
+double RangeEstimate::sigma_mm() const {
+  return std::sqrt(variance_mm2);
+}
 
 hal::Status LidarModel::validate() const {
   const std::string who = "LiDAR model" + (unit.empty() ? std::string() : " '" + unit + "'");
-  if (!std::isfinite(k) || k <= 0) return make_error(ErrorKind::invalid_argument, who + ": k must be a positive number");
+  if (!std::isfinite(k) || k <= 0)
+    return make_error(ErrorKind::invalid_argument, who + ": k must be a positive number");
   if (!std::isfinite(b)) return make_error(ErrorKind::invalid_argument, who + ": b must be finite");
   if (!std::isfinite(landmark_radius_mm) || landmark_radius_mm < 0)
     return make_error(ErrorKind::invalid_argument, who + ": landmark_radius_mm must be >= 0");
   for (const auto& p : sigma_cm.points())
-    if (!(p.y > 0)) return make_error(ErrorKind::invalid_argument, who + ": sigma_cm values must be > 0");
+    if (!(p.y > 0))
+      return make_error(ErrorKind::invalid_argument, who + ": sigma_cm values must be > 0");
   return {};
 }
 
 hal::Result<RangeEstimate> LidarModel::estimate(std::span<const double> readings_cm) const {
-  if (readings_cm.empty()) return make_error(ErrorKind::invalid_argument, "range estimate: no readings");
+  if (readings_cm.empty())
+    return make_error(ErrorKind::invalid_argument, "range estimate: no readings");
   for (double r : readings_cm)
-    if (!std::isfinite(r)) return make_error(ErrorKind::invalid_argument, "range estimate: a reading is not finite");
+    if (!std::isfinite(r))
+      return make_error(ErrorKind::invalid_argument, "range estimate: a reading is not finite");
   RangeEstimate e;
   e.n = readings_cm.size();
-  e.mean_reading_cm = std::accumulate(readings_cm.begin(), readings_cm.end(), 0.0) / static_cast<double>(e.n);
+  e.mean_reading_cm =
+      std::accumulate(readings_cm.begin(), readings_cm.end(), 0.0) / static_cast<double>(e.n);
   e.distance_mm = to_mm(e.mean_reading_cm);  // eq. 3.5: μ_d = (μ − b)/k
   const double s = sigma_reading_cm(e.distance_mm);
   e.variance_mm2 = (s * s) / (k * k * static_cast<double>(e.n));  // σ_d² = σ_dM²/(k² N)
@@ -44,7 +51,8 @@ hal::Result<RangeEstimate> LidarModel::estimate(std::span<const double> readings
 
 std::string to_yaml(const LidarModel& m) {
   YAML::Emitter out;
-  out << YAML::Comment("LiDAR range model (thesis 3.4.2.1): d_M[cm] = k * d[mm] + b, sigma_cm by true mm");
+  out << YAML::Comment(
+      "LiDAR range model (thesis 3.4.2.1): d_M[cm] = k * d[mm] + b, sigma_cm by true mm");
   out << YAML::BeginMap;
   out << YAML::Key << "unit" << YAML::Value << m.unit;
   out << YAML::Key << "k" << YAML::Value << YAML::Precision(8) << m.k;
@@ -52,7 +60,8 @@ std::string to_yaml(const LidarModel& m) {
   out << YAML::Key << "landmark_radius_mm" << YAML::Value << m.landmark_radius_mm;
   out << YAML::Key << "sigma_cm" << YAML::Value << YAML::BeginSeq;
   for (const auto& p : m.sigma_cm.points())
-    out << YAML::Flow << YAML::BeginSeq << YAML::Precision(6) << p.x << YAML::Precision(5) << p.y << YAML::EndSeq;
+    out << YAML::Flow << YAML::BeginSeq << YAML::Precision(6) << p.x << YAML::Precision(5) << p.y
+        << YAML::EndSeq;
   out << YAML::EndSeq << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

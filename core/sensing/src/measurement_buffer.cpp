@@ -8,11 +8,16 @@ namespace swarmloc::sensing {
 
 std::string_view to_string(NoData reason) noexcept {
   switch (reason) {
-    case NoData::empty: return "empty";
-    case NoData::too_old: return "too old";
-    case NoData::future: return "future";
-    case NoData::gap: return "gap";
-    case NoData::invalid: return "invalid";
+    case NoData::empty:
+      return "empty";
+    case NoData::too_old:
+      return "too old";
+    case NoData::future:
+      return "future";
+    case NoData::gap:
+      return "gap";
+    case NoData::invalid:
+      return "invalid";
   }
   return "?";
 }
@@ -21,11 +26,14 @@ MeasurementBuffer::MeasurementBuffer(BufferConfig config) : config_(config) {}
 
 hal::Result<MeasurementBuffer> MeasurementBuffer::create(BufferConfig config) {
   if (config.max_age <= Duration::zero())
-    return hal::make_error(hal::ErrorKind::invalid_argument, "measurement buffer: max_age must be > 0");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "measurement buffer: max_age must be > 0");
   if (config.max_gap <= Duration::zero())
-    return hal::make_error(hal::ErrorKind::invalid_argument, "measurement buffer: max_gap must be > 0");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "measurement buffer: max_gap must be > 0");
   if (config.tolerance < Duration::zero())
-    return hal::make_error(hal::ErrorKind::invalid_argument, "measurement buffer: tolerance must be >= 0");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "measurement buffer: tolerance must be >= 0");
   if (!(config.period >= 0.0) || !std::isfinite(config.period))
     return hal::make_error(hal::ErrorKind::invalid_argument,
                            "measurement buffer: period must be finite and >= 0");

@@ -19,7 +19,8 @@ namespace {
 struct Rgb {
   int r, g, b;
 };
-constexpr Rgb kBlack{0, 0, 0}, kGrey{150, 150, 150}, kBlue{31, 119, 180}, kRed{214, 39, 40}, kLight{225, 225, 225};
+constexpr Rgb kBlack{0, 0, 0}, kGrey{150, 150, 150}, kBlue{31, 119, 180}, kRed{214, 39, 40},
+    kLight{225, 225, 225};
 
 class Canvas {
  public:
@@ -28,13 +29,16 @@ class Canvas {
   virtual void rect(double x, double y, double w, double h, Rgb stroke, bool fill, Rgb fill_c) = 0;
   virtual void dot(double x, double y, double r, Rgb c) = 0;
   // anchor: 0 start, 1 middle, 2 end; rotated = vertical text (y-axis labels)
-  virtual void text(double x, double y, const std::string& s, double size, int anchor, bool rotated = false) = 0;
+  virtual void text(double x, double y, const std::string& s, double size, int anchor,
+                    bool rotated = false) = 0;
 };
 
 std::string fmt_num(double v) {
   char buf[32];
-  if (std::fabs(v) >= 100 || v == std::floor(v)) std::snprintf(buf, sizeof buf, "%.0f", v);
-  else std::snprintf(buf, sizeof buf, "%.2g", v);
+  if (std::fabs(v) >= 100 || v == std::floor(v))
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  else
+    std::snprintf(buf, sizeof buf, "%.2g", v);
   return buf;
 }
 
@@ -51,27 +55,34 @@ class SvgCanvas final : public Canvas {
     return buf;
   }
   void line(double x1, double y1, double x2, double y2, Rgb c, double w) override {
-    out_ << "<line x1=\"" << x1 << "\" y1=\"" << y1 << "\" x2=\"" << x2 << "\" y2=\"" << y2 << "\" stroke=\""
-         << col(c) << "\" stroke-width=\"" << w << "\"/>\n";
+    out_ << "<line x1=\"" << x1 << "\" y1=\"" << y1 << "\" x2=\"" << x2 << "\" y2=\"" << y2
+         << "\" stroke=\"" << col(c) << "\" stroke-width=\"" << w << "\"/>\n";
   }
   void rect(double x, double y, double w, double h, Rgb stroke, bool fill, Rgb fill_c) override {
-    out_ << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << h << "\" stroke=\""
-         << col(stroke) << "\" fill=\"" << (fill ? col(fill_c) : std::string("none")) << "\"/>\n";
+    out_ << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << h
+         << "\" stroke=\"" << col(stroke) << "\" fill=\""
+         << (fill ? col(fill_c) : std::string("none")) << "\"/>\n";
   }
   void dot(double x, double y, double r, Rgb c) override {
-    out_ << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"" << r << "\" fill=\"" << col(c) << "\"/>\n";
+    out_ << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"" << r << "\" fill=\"" << col(c)
+         << "\"/>\n";
   }
-  void text(double x, double y, const std::string& s, double size, int anchor, bool rotated) override {
+  void text(double x, double y, const std::string& s, double size, int anchor,
+            bool rotated) override {
     static const char* anchors[] = {"start", "middle", "end"};
     out_ << "<text x=\"" << x << "\" y=\"" << y << "\" font-size=\"" << size << "\" text-anchor=\""
          << anchors[anchor] << "\"";
     if (rotated) out_ << " transform=\"rotate(-90 " << x << " " << y << ")\"";
     out_ << ">";
     for (char ch : s) {
-      if (ch == '<') out_ << "&lt;";
-      else if (ch == '>') out_ << "&gt;";
-      else if (ch == '&') out_ << "&amp;";
-      else out_ << ch;
+      if (ch == '<')
+        out_ << "&lt;";
+      else if (ch == '>')
+        out_ << "&gt;";
+      else if (ch == '&')
+        out_ << "&amp;";
+      else
+        out_ << ch;
     }
     out_ << "</text>\n";
   }
@@ -87,37 +98,47 @@ class SvgCanvas final : public Canvas {
 class PngCanvas final : public Canvas {
  public:
   PngCanvas(int w, int h) : img_(h, w, CV_8UC3, cv::Scalar(255, 255, 255)) {}
-  static cv::Scalar col(Rgb c) { return {static_cast<double>(c.b), static_cast<double>(c.g), static_cast<double>(c.r)}; }
-  static cv::Point pt(double x, double y) { return {static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y))}; }
+  static cv::Scalar col(Rgb c) {
+    return {static_cast<double>(c.b), static_cast<double>(c.g), static_cast<double>(c.r)};
+  }
+  static cv::Point pt(double x, double y) {
+    return {static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y))};
+  }
   void line(double x1, double y1, double x2, double y2, Rgb c, double w) override {
-    cv::line(img_, pt(x1, y1), pt(x2, y2), col(c), std::max(1, static_cast<int>(std::lround(w))), cv::LINE_AA);
+    cv::line(img_, pt(x1, y1), pt(x2, y2), col(c), std::max(1, static_cast<int>(std::lround(w))),
+             cv::LINE_AA);
   }
   void rect(double x, double y, double w, double h, Rgb stroke, bool fill, Rgb fill_c) override {
     if (fill) cv::rectangle(img_, pt(x, y), pt(x + w, y + h), col(fill_c), cv::FILLED);
     cv::rectangle(img_, pt(x, y), pt(x + w, y + h), col(stroke), 1);
   }
   void dot(double x, double y, double r, Rgb c) override {
-    cv::circle(img_, pt(x, y), std::max(1, static_cast<int>(std::lround(r))), col(c), cv::FILLED, cv::LINE_AA);
+    cv::circle(img_, pt(x, y), std::max(1, static_cast<int>(std::lround(r))), col(c), cv::FILLED,
+               cv::LINE_AA);
   }
-  void text(double x, double y, const std::string& s, double size, int anchor, bool rotated) override {
+  void text(double x, double y, const std::string& s, double size, int anchor,
+            bool rotated) override {
     const double scale = size / 30.0;
     int base = 0;
     const cv::Size sz = cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &base);
     if (!rotated) {
       const double dx = anchor == 0 ? 0 : anchor == 1 ? sz.width / 2.0 : sz.width;
-      cv::putText(img_, s, pt(x - dx, y), cv::FONT_HERSHEY_SIMPLEX, scale, col(kBlack), 1, cv::LINE_AA);
+      cv::putText(img_, s, pt(x - dx, y), cv::FONT_HERSHEY_SIMPLEX, scale, col(kBlack), 1,
+                  cv::LINE_AA);
       return;
     }
     // Render horizontally into a patch, rotate it, paste it.
     cv::Mat patch(sz.height + base + 2, sz.width + 2, CV_8UC3, cv::Scalar(255, 255, 255));
-    cv::putText(patch, s, {1, sz.height}, cv::FONT_HERSHEY_SIMPLEX, scale, col(kBlack), 1, cv::LINE_AA);
+    cv::putText(patch, s, {1, sz.height}, cv::FONT_HERSHEY_SIMPLEX, scale, col(kBlack), 1,
+                cv::LINE_AA);
     cv::Mat rot;
     cv::rotate(patch, rot, cv::ROTATE_90_COUNTERCLOCKWISE);
     const int x0 = static_cast<int>(x) - rot.cols;
     const int y0 = static_cast<int>(y) - rot.rows / 2;
     cv::Rect roi(x0, y0, rot.cols, rot.rows);
     roi &= cv::Rect(0, 0, img_.cols, img_.rows);
-    if (roi.area() > 0) rot(cv::Rect(roi.x - x0, roi.y - y0, roi.width, roi.height)).copyTo(img_(roi));
+    if (roi.area() > 0)
+      rot(cv::Rect(roi.x - x0, roi.y - y0, roi.width, roi.height)).copyTo(img_(roi));
   }
   const cv::Mat& image() const { return img_; }
 
@@ -178,13 +199,14 @@ void draw(Canvas& c, const Characterization& ch, int w, int h) {
                 ch.model.unit.empty() ? "characterization" : ch.model.unit.c_str(), ch.model.k,
                 ch.model.b < 0 ? '-' : '+', std::fabs(ch.model.b));
   frame(c, xa, ya, title, "true distance d [mm]", "reading d_M [cm]");
-  const double half = std::max(2.0, (xa.px1 - xa.px0) / std::max<std::size_t>(ch.distances.size(), 1) * 0.3);
+  const double half =
+      std::max(2.0, (xa.px1 - xa.px0) / std::max<std::size_t>(ch.distances.size(), 1) * 0.3);
   for (const auto& d : ch.distances) {
     if (d.n == 0) continue;
     const double x = xa.map(d.true_mm);
     c.line(x, ya.map(d.min_cm), x, ya.map(d.max_cm), kGrey, 1);
-    c.rect(x - half, ya.map(d.q3_cm), 2 * half, std::max(1.0, ya.map(d.q1_cm) - ya.map(d.q3_cm)), kBlue, true,
-           Rgb{198, 219, 239});
+    c.rect(x - half, ya.map(d.q3_cm), 2 * half, std::max(1.0, ya.map(d.q1_cm) - ya.map(d.q3_cm)),
+           kBlue, true, Rgb{198, 219, 239});
     c.line(x - half, ya.map(d.median_cm), x + half, ya.map(d.median_cm), kBlue, 2);
   }
   c.line(xa.map(0), ya.map(std::clamp(ch.model.reading_cm(0), 0.0, rmax)), xa.map(dmax),
@@ -196,7 +218,9 @@ void draw(Canvas& c, const Characterization& ch, int w, int h) {
   const DistanceStats* prev = nullptr;
   for (const auto& d : ch.distances) {
     if (d.n < 2) continue;
-    if (prev) c.line(xb.map(prev->true_mm), yb.map(prev->sd_cm), xb.map(d.true_mm), yb.map(d.sd_cm), kBlue, 1.5);
+    if (prev)
+      c.line(xb.map(prev->true_mm), yb.map(prev->sd_cm), xb.map(d.true_mm), yb.map(d.sd_cm), kBlue,
+             1.5);
     c.dot(xb.map(d.true_mm), yb.map(d.sd_cm), 3, kBlue);
     prev = &d;
   }
@@ -210,7 +234,8 @@ std::string characterization_svg(const Characterization& c) {
   return svg.finish();
 }
 
-hal::Status write_characterization_plot(const Characterization& c, const std::filesystem::path& path) {
+hal::Status write_characterization_plot(const Characterization& c,
+                                        const std::filesystem::path& path) {
   const std::string ext = path.extension().string();
   if (ext == ".svg") {
     std::ofstream out(path);
@@ -226,9 +251,11 @@ hal::Status write_characterization_plot(const Characterization& c, const std::fi
     try {
       ok = cv::imwrite(path.string(), png.image());
     } catch (const cv::Exception& e) {
-      return hal::make_error(hal::ErrorKind::io, "cannot write plot '" + path.string() + "': " + e.what());
+      return hal::make_error(hal::ErrorKind::io,
+                             "cannot write plot '" + path.string() + "': " + e.what());
     }
-    if (!ok) return hal::make_error(hal::ErrorKind::io, "cannot write plot '" + path.string() + "'");
+    if (!ok)
+      return hal::make_error(hal::ErrorKind::io, "cannot write plot '" + path.string() + "'");
     return {};
   }
   return hal::make_error(hal::ErrorKind::invalid_argument,

@@ -5,8 +5,8 @@
 #include <cerrno>
 #include <cmath>
 
-#include "thesis_sensors.hpp"
 #include "model_sections.hpp"
+#include "thesis_sensors.hpp"
 
 namespace swarmloc::sensing {
 

@@ -28,8 +28,8 @@ std::optional<double> ClockSync::newest_accepted() const {
 
 SampleVerdict ClockSync::add(const SyncSample& s) {
   const double delay = s.delay();
-  if (!std::isfinite(s.t1) || !std::isfinite(s.t2) || !std::isfinite(s.t3) || !std::isfinite(s.t4) || s.t4 < s.t1 ||
-      s.t3 < s.t2 || delay < -kNegativeDelaySlackS) {
+  if (!std::isfinite(s.t1) || !std::isfinite(s.t2) || !std::isfinite(s.t3) ||
+      !std::isfinite(s.t4) || s.t4 < s.t1 || s.t3 < s.t2 || delay < -kNegativeDelaySlackS) {
     ++rejected;
     return SampleVerdict::rejected_invalid;
   }
@@ -37,7 +37,8 @@ SampleVerdict ClockSync::add(const SyncSample& s) {
   while (delays_.size() > config_.rtt_history) delays_.pop_front();
   if (delays_.size() >= 4) {
     std::vector<double> sorted(delays_.begin(), delays_.end());
-    const auto k = static_cast<std::size_t>(std::floor(config_.rtt_percentile * static_cast<double>(sorted.size() - 1)));
+    const auto k = static_cast<std::size_t>(
+        std::floor(config_.rtt_percentile * static_cast<double>(sorted.size() - 1)));
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k), sorted.end());
     if (delay > sorted[k]) {
       ++rejected;
@@ -67,7 +68,8 @@ SampleVerdict ClockSync::add(const SyncSample& s) {
   disagreeing_.clear();
   samples_.push_back(s);
   while (samples_.size() > config_.window) samples_.pop_front();
-  while (!samples_.empty() && samples_.front().midpoint() < s.midpoint() - config_.window_s) samples_.pop_front();
+  while (!samples_.empty() && samples_.front().midpoint() < s.midpoint() - config_.window_s)
+    samples_.pop_front();
   newest_delay_ = std::max(0.0, delay);
   ++accepted;
   refit();
@@ -91,7 +93,8 @@ void ClockSync::refit() {
   double sw = 0, swx = 0, swxx = 0, swy = 0, swxy = 0;
   for (const auto& s : samples_) {
     const double excess = std::max(0.0, s.delay() - min_delay);
-    const double w = 1.0 / (config_.sample_floor_s * config_.sample_floor_s + excess * excess / 12.0);
+    const double w =
+        1.0 / (config_.sample_floor_s * config_.sample_floor_s + excess * excess / 12.0);
     const double x = s.midpoint() - t_ref, y = s.offset();
     sw += w;
     swx += w * x;
@@ -123,7 +126,9 @@ std::optional<double> ClockSync::to_client(double reference_s) const {
   return (reference_s - fit_->a + fit_->b * fit_->t_ref) / (1.0 + fit_->b);
 }
 
-double ClockSync::offset_at(double client_s) const { return fit_ ? predict(client_s) : 0.0; }
+double ClockSync::offset_at(double client_s) const {
+  return fit_ ? predict(client_s) : 0.0;
+}
 
 double ClockSync::sigma_at(double client_s) const {
   if (!fit_) return 0.0;

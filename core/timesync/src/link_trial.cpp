@@ -33,7 +33,8 @@ LinkTrialResult run_link_trial(const LinkTrialSpec& spec, const ClockSyncConfig&
       if (!r.synced_after_s) r.synced_after_s = tau;
     }
     double fwd = leg(true), back = leg(false);
-    if (spec.outlier_fraction > 0 && unit(rng) < spec.outlier_fraction) (unit(rng) < 0.5 ? fwd : back) += spec.outlier_s;
+    if (spec.outlier_fraction > 0 && unit(rng) < spec.outlier_fraction)
+      (unit(rng) < 0.5 ? fwd : back) += spec.outlier_s;
     SyncSample s;
     s.t1 = client(tau);
     s.t2 = reference(tau + fwd);
@@ -50,7 +51,8 @@ LinkTrialResult run_link_trial(const LinkTrialSpec& spec, const ClockSyncConfig&
 double abs_quantile(std::vector<double> errors, double q) {
   if (errors.empty()) return 0.0;
   for (auto& e : errors) e = std::abs(e);
-  const auto k = std::min(errors.size() - 1, static_cast<std::size_t>(q * static_cast<double>(errors.size())));
+  const auto k =
+      std::min(errors.size() - 1, static_cast<std::size_t>(q * static_cast<double>(errors.size())));
   std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(k), errors.end());
   return errors[k];
 }

@@ -11,9 +11,9 @@ TimeServer::TimeServer(transport::Transport& transport, hal::Clock& clock, std::
     : transport_(transport), clock_(clock), epoch_(epoch), known_(std::move(known)) {}
 
 hal::Status TimeServer::start() {
-  return transport_.subscribe(transport::MessageKind::time_request, "", [this](const transport::Message& m) {
-    on_request(std::get<transport::TimeRequest>(m));
-  });
+  return transport_.subscribe(
+      transport::MessageKind::time_request, "",
+      [this](const transport::Message& m) { on_request(std::get<transport::TimeRequest>(m)); });
 }
 
 void TimeServer::on_request(const transport::TimeRequest& r) {
@@ -23,7 +23,8 @@ void TimeServer::on_request(const transport::TimeRequest& r) {
   }
   // t2 is when the request came off the network, not when poll() got round to it: the wait in
   // the inbox is the base's business and must not count as either leg of the round trip.
-  const hal::TimePoint arrived = r.header.received != hal::TimePoint{} ? r.header.received : clock_.now();
+  const hal::TimePoint arrived =
+      r.header.received != hal::TimePoint{} ? r.header.received : clock_.now();
   transport::TimeReply reply;
   reply.request_epoch = r.header.epoch;
   reply.request_seq = r.header.seq;

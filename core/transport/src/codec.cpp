@@ -9,8 +9,8 @@
 namespace swarmloc::transport {
 namespace {
 
-using nlohmann::json;
 using hal::ErrorKind;
+using nlohmann::json;
 
 // Plausibility bounds: far beyond anything physical (LIDAR-Lite v3 reads at most 40 m),
 // tight enough that an overflowed or forged number is refused.
@@ -21,7 +21,8 @@ constexpr double kAngleSlack = 1e-9;
 // A crystal is ±100 ppm at worst; a fitted drift beyond ±10 % is no clock.
 constexpr double kMaxDriftPpm = 1e5;
 
-hal::Error bad(ErrorKind kind, std::string_view kind_name, std::string_view field, std::string why) {
+hal::Error bad(ErrorKind kind, std::string_view kind_name, std::string_view field,
+               std::string why) {
   return hal::make_error(kind, fmt::format("{}.{}: {}", kind_name, field, why));
 }
 
@@ -34,11 +35,13 @@ struct Checker {
   hal::Status id(std::string_view field, std::string_view v, bool allow_empty = false) const {
     if (allow_empty && v.empty()) return {};
     if (!is_valid_id(v))
-      return bad(error_kind, kind_name, field,
-                 fmt::format("'{}' is not an id (1-{} of [A-Za-z0-9_-])", v.substr(0, 40), kMaxIdLength));
+      return bad(
+          error_kind, kind_name, field,
+          fmt::format("'{}' is not an id (1-{} of [A-Za-z0-9_-])", v.substr(0, 40), kMaxIdLength));
     return {};
   }
-  hal::Status number(std::string_view field, double v, double lo, double hi, bool lo_open = false) const {
+  hal::Status number(std::string_view field, double v, double lo, double hi,
+                     bool lo_open = false) const {
     if (!std::isfinite(v)) return bad(error_kind, kind_name, field, "must be a finite number");
     if (v < lo || (lo_open && v == lo) || v > hi)
       return bad(error_kind, kind_name, field,
@@ -54,9 +57,11 @@ struct Checker {
 hal::Status check(const Checker& c, const Measurement& m) {
   SWARMLOC_TRY(c.header(m.header));
   SWARMLOC_TRY(c.id("target", m.target));
-  if (m.target == m.header.unit) return bad(c.error_kind, c.kind_name, "target", "a unit cannot measure itself");
+  if (m.target == m.header.unit)
+    return bad(c.error_kind, c.kind_name, "target", "a unit cannot measure itself");
   SWARMLOC_TRY(c.number("rho", m.rho, 0.0, kMaxRangeMm, true));
-  SWARMLOC_TRY(c.number("theta", m.theta, -std::numbers::pi - kAngleSlack, std::numbers::pi + kAngleSlack));
+  SWARMLOC_TRY(
+      c.number("theta", m.theta, -std::numbers::pi - kAngleSlack, std::numbers::pi + kAngleSlack));
   SWARMLOC_TRY(c.number("sigma_rho", m.sigma_rho, 0.0, kMaxRangeMm, true));
   return c.number("sigma_theta", m.sigma_theta, 0.0, 2 * std::numbers::pi, true);
 }
@@ -67,13 +72,16 @@ hal::Status check(const Checker& c, const PoseEstimate& p) {
   SWARMLOC_TRY(c.number("y", p.y, -kMaxCoordinateMm, kMaxCoordinateMm));
   const int n = p.has_orientation ? 3 : 2;
   if (p.has_orientation)
-    SWARMLOC_TRY(c.number("phi", p.phi, -std::numbers::pi - kAngleSlack, std::numbers::pi + kAngleSlack));
+    SWARMLOC_TRY(
+        c.number("phi", p.phi, -std::numbers::pi - kAngleSlack, std::numbers::pi + kAngleSlack));
   for (int r = 0; r < n; ++r) {
     for (int k = 0; k < n; ++k) {
       const double v = p.cov[static_cast<std::size_t>(r * 3 + k)];
       const std::string field = fmt::format("cov[{}][{}]", r, k);
-      if (!std::isfinite(v)) return bad(c.error_kind, c.kind_name, field, "must be a finite number");
-      if (r == k && v < 0) return bad(c.error_kind, c.kind_name, field, fmt::format("variance {} is negative", v));
+      if (!std::isfinite(v))
+        return bad(c.error_kind, c.kind_name, field, "must be a finite number");
+      if (r == k && v < 0)
+        return bad(c.error_kind, c.kind_name, field, fmt::format("variance {} is negative", v));
       const double w = p.cov[static_cast<std::size_t>(k * 3 + r)];
       if (std::abs(v - w) > 1e-9 * (1.0 + std::abs(v) + std::abs(w)))
         return bad(c.error_kind, c.kind_name, field, "covariance is not symmetric");
@@ -95,9 +103,10 @@ hal::Status check(const Checker& c, const Schedule& s) {
     SWARMLOC_TRY(c.number(prefix + ".end", slot.end, slot.start, kMaxTimeS, true));
     if (slot.hint) {
       if (slot.target.empty())
-        return bad(c.error_kind, c.kind_name, prefix + ".hint", "a pointing hint needs a named target");
-      SWARMLOC_TRY(c.number(prefix + ".hint.bearing", slot.hint->bearing, -std::numbers::pi - kAngleSlack,
-                            std::numbers::pi + kAngleSlack));
+        return bad(c.error_kind, c.kind_name, prefix + ".hint",
+                   "a pointing hint needs a named target");
+      SWARMLOC_TRY(c.number(prefix + ".hint.bearing", slot.hint->bearing,
+                            -std::numbers::pi - kAngleSlack, std::numbers::pi + kAngleSlack));
       // σ > π says nothing a blind search does not: the base leaves such a hint out.
       SWARMLOC_TRY(c.number(prefix + ".hint.sigma", slot.hint->sigma, 0.0, std::numbers::pi, true));
     }
@@ -172,8 +181,8 @@ hal::Result<Header> read_header(const Reader& r) {
 }
 
 // One statement (safe as an unbraced if's body): the value moved into dst, or return the error.
-#define SWARMLOC_READ(dst, expr) \
-  do {                           \
+#define SWARMLOC_READ(dst, expr)    \
+  do {                              \
     SWARMLOC_TRY_ASSIGN(dst, expr); \
   } while (0)
 
@@ -196,7 +205,8 @@ hal::Result<Message> read_pose(const Reader& r) {
   p.has_orientation = r.j.contains("phi");
   if (p.has_orientation) SWARMLOC_READ(p.phi, r.number("phi"));
   if (r.j.contains("known")) {
-    if (!r.j["known"].is_boolean()) return bad(ErrorKind::protocol, r.kind_name, "known", "must be true or false");
+    if (!r.j["known"].is_boolean())
+      return bad(ErrorKind::protocol, r.kind_name, "known", "must be true or false");
     p.known = r.j["known"].get<bool>();
   }
   auto it = r.j.find("cov");
@@ -208,7 +218,8 @@ hal::Result<Message> read_pose(const Reader& r) {
                            p.has_orientation ? "" : ", no phi given"));
   for (std::size_t i = 0; i < n * n; ++i) {
     const auto& v = (*it)[i];
-    if (!v.is_number()) return bad(ErrorKind::protocol, r.kind_name, fmt::format("cov[{}]", i), "must be a number");
+    if (!v.is_number())
+      return bad(ErrorKind::protocol, r.kind_name, fmt::format("cov[{}]", i), "must be a number");
     p.cov[(i / n) * 3 + i % n] = v.get<double>();
   }
   return Message{std::move(p)};
@@ -235,7 +246,9 @@ hal::Result<Message> read_schedule(const Reader& r) {
     // Optional within v1: a sender without hints omits it, and a receiver built before it
     // ignores the unknown key (decode() only reads the fields it knows).
     if (auto h = js.find("hint"); h != js.end()) {
-      if (!h->is_object()) return hal::make_error(ErrorKind::protocol, name + ".hint: must be an object {bearing, sigma}");
+      if (!h->is_object())
+        return hal::make_error(ErrorKind::protocol,
+                               name + ".hint: must be an object {bearing, sigma}");
       const std::string hint_name = name + ".hint";
       const Reader hr{*h, hint_name};
       PointingHint hint;
@@ -259,7 +272,8 @@ hal::Result<Message> read_time_request(const Reader& r) {
   SyncReport& s = q.sync;
   auto synced = it->find("synced");
   if (synced == it->end()) return sr.missing("synced");
-  if (!synced->is_boolean()) return bad(ErrorKind::protocol, name, "synced", "must be true or false");
+  if (!synced->is_boolean())
+    return bad(ErrorKind::protocol, name, "synced", "must be true or false");
   s.synced = synced->get<bool>();
   SWARMLOC_READ(s.offset_s, sr.number("offset_s"));
   SWARMLOC_READ(s.sigma_s, sr.number("sigma_s"));
@@ -336,8 +350,9 @@ json to_json(const TimeRequest& q) {
   json j;
   write_header(j, MessageKind::time_request, q.header);
   const SyncReport& s = q.sync;
-  j["sync"] = {{"synced", s.synced}, {"offset_s", s.offset_s}, {"sigma_s", s.sigma_s}, {"rtt_s", s.rtt_s},
-               {"drift_ppm", s.drift_ppm}, {"age_s", s.age_s}, {"samples", s.samples}};
+  j["sync"] = {{"synced", s.synced},  {"offset_s", s.offset_s},   {"sigma_s", s.sigma_s},
+               {"rtt_s", s.rtt_s},    {"drift_ppm", s.drift_ppm}, {"age_s", s.age_s},
+               {"samples", s.samples}};
   return j;
 }
 
@@ -368,8 +383,8 @@ hal::Result<std::string> encode(const Message& message) {
 
 hal::Result<Message> decode(std::string_view payload) {
   if (payload.size() > kMaxPayloadBytes)
-    return hal::make_error(ErrorKind::protocol,
-                           fmt::format("payload of {} bytes exceeds {} bytes", payload.size(), kMaxPayloadBytes));
+    return hal::make_error(ErrorKind::protocol, fmt::format("payload of {} bytes exceeds {} bytes",
+                                                            payload.size(), kMaxPayloadBytes));
   const json j = json::parse(payload.begin(), payload.end(), nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) return hal::make_error(ErrorKind::protocol, "payload is not valid JSON");
   if (!j.is_object()) return hal::make_error(ErrorKind::protocol, "payload is not a JSON object");
@@ -380,7 +395,8 @@ hal::Result<Message> decode(std::string_view payload) {
                            fmt::format("v: unsupported schema version {} (this build reads {})",
                                        v->dump(), kSchemaVersion));
   auto k = j.find("kind");
-  if (k == j.end() || !k->is_string()) return hal::make_error(ErrorKind::protocol, "kind: missing or not a string");
+  if (k == j.end() || !k->is_string())
+    return hal::make_error(ErrorKind::protocol, "kind: missing or not a string");
   const std::string kind = k->get<std::string>();
   hal::Result<Message> m = hal::make_error(ErrorKind::protocol, "");
   if (kind == "measurement") {
@@ -394,7 +410,8 @@ hal::Result<Message> decode(std::string_view payload) {
   } else if (kind == "time_reply") {
     m = read_time_reply(Reader{j, "time_reply"});
   } else {
-    return hal::make_error(ErrorKind::protocol, fmt::format("kind: unknown message kind '{}'", kind.substr(0, 40)));
+    return hal::make_error(ErrorKind::protocol,
+                           fmt::format("kind: unknown message kind '{}'", kind.substr(0, 40)));
   }
   if (!m) return m;
   SWARMLOC_TRY(check_any(ErrorKind::protocol, *m));

@@ -6,15 +6,19 @@
 
 namespace swarmloc::transport {
 
-std::string_view to_string(TransportKind kind) noexcept { return config::name_of(kTransportKinds, kind); }
+std::string_view to_string(TransportKind kind) noexcept {
+  return config::name_of(kTransportKinds, kind);
+}
 
 hal::Status TransportConfig::validate(std::string_view source) const {
   auto bad = [&](std::string_view key, std::string_view why) {
-    return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("{}: transport.{}: {}", source, key, why));
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           fmt::format("{}: transport.{}: {}", source, key, why));
   };
   if (port < 1 || port > 65535) return bad("port", "must be in 1..65535");
   if (!(connect_timeout_s >= 0 && std::isfinite(connect_timeout_s)))
-    return bad("connect_timeout_s", "must be >= 0 (seconds without a first connection; 0 = wait forever)");
+    return bad("connect_timeout_s",
+               "must be >= 0 (seconds without a first connection; 0 = wait forever)");
   return check_credentials(credentials, fmt::format("{}: transport", source));
 }
 
@@ -26,9 +30,9 @@ hal::Status TransportConfig::apply(const std::filesystem::path& config_dir, std:
 }
 
 TransportConfig parse_transport(const config::Section& root) {
-  const auto s = root.section("transport", {"kind", "host", "port", "connect_timeout_s", "username", "password",
-                                            "password_file", "ca_file", "cert_file", "key_file", "tls_version",
-                                            "verify_hostname"});
+  const auto s = root.section("transport", {"kind", "host", "port", "connect_timeout_s", "username",
+                                            "password", "password_file", "ca_file", "cert_file",
+                                            "key_file", "tls_version", "verify_hostname"});
   TransportConfig t;
   s.get("kind", t.kind, kTransportKinds);
   s.get("host", t.host);

@@ -6,10 +6,12 @@
 
 namespace swarmloc::transport {
 
-std::unique_ptr<InProcessEndpoint> InProcessBus::connect(std::string name, std::size_t inbox_capacity,
+std::unique_ptr<InProcessEndpoint> InProcessBus::connect(std::string name,
+                                                         std::size_t inbox_capacity,
                                                          const hal::Clock* receive_clock) {
-  std::unique_ptr<InProcessEndpoint> ep(new InProcessEndpoint(shared_from_this(), std::move(name),
-                                                              std::max<std::size_t>(inbox_capacity, 1), receive_clock));
+  std::unique_ptr<InProcessEndpoint> ep(
+      new InProcessEndpoint(shared_from_this(), std::move(name),
+                            std::max<std::size_t>(inbox_capacity, 1), receive_clock));
   std::lock_guard lock(mutex_);
   endpoints_.push_back(ep.get());
   return ep;
@@ -48,13 +50,15 @@ hal::Status InProcessBus::publish(const std::string& sender, const Message& mess
       continue;
     }
     double delay = link_.latency_s;
-    if (link_.jitter_s > 0) delay += std::uniform_real_distribution<double>(-link_.jitter_s, link_.jitter_s)(rng_);
+    if (link_.jitter_s > 0)
+      delay += std::uniform_real_distribution<double>(-link_.jitter_s, link_.jitter_s)(rng_);
     if (link_.loss > 0 && std::bernoulli_distribution(link_.loss)(rng_)) {
       delay += link_.retransmit_s;
       ++retransmitted_;
     }
-    hal::TimePoint due = network_clock_->now() + std::chrono::duration_cast<hal::Duration>(
-                                                     std::chrono::duration<double>(std::max(0.0, delay)));
+    hal::TimePoint due =
+        network_clock_->now() + std::chrono::duration_cast<hal::Duration>(
+                                    std::chrono::duration<double>(std::max(0.0, delay)));
     // One connection per pair delivers in order: a message never overtakes an earlier one.
     auto& last = link_last_[{sender, ep}];
     due = std::max(due, last);
@@ -87,15 +91,22 @@ void InProcessBus::detach(InProcessEndpoint* ep) {
   std::lock_guard lock(mutex_);
   endpoints_.erase(std::remove(endpoints_.begin(), endpoints_.end(), ep), endpoints_.end());
   // What was in flight to a process that is gone is gone with it.
-  for (auto it = held_.begin(); it != held_.end();) it = it->second.to == ep ? held_.erase(it) : std::next(it);
-  for (auto it = link_last_.begin(); it != link_last_.end();) it = it->first.second == ep ? link_last_.erase(it) : std::next(it);
+  for (auto it = held_.begin(); it != held_.end();)
+    it = it->second.to == ep ? held_.erase(it) : std::next(it);
+  for (auto it = link_last_.begin(); it != link_last_.end();)
+    it = it->first.second == ep ? link_last_.erase(it) : std::next(it);
 }
 
-InProcessEndpoint::InProcessEndpoint(std::shared_ptr<InProcessBus> bus, std::string name, std::size_t inbox_capacity,
-                                     const hal::Clock* receive_clock)
-    : bus_(std::move(bus)), name_(std::move(name)), inbox_capacity_(inbox_capacity), receive_clock_(receive_clock) {}
+InProcessEndpoint::InProcessEndpoint(std::shared_ptr<InProcessBus> bus, std::string name,
+                                     std::size_t inbox_capacity, const hal::Clock* receive_clock)
+    : bus_(std::move(bus)),
+      name_(std::move(name)),
+      inbox_capacity_(inbox_capacity),
+      receive_clock_(receive_clock) {}
 
-InProcessEndpoint::~InProcessEndpoint() { bus_->detach(this); }
+InProcessEndpoint::~InProcessEndpoint() {
+  bus_->detach(this);
+}
 
 hal::Status InProcessEndpoint::publish(const Message& message) {
   SWARMLOC_TRY(bus_->publish(name_, message));
@@ -104,10 +115,13 @@ hal::Status InProcessEndpoint::publish(const Message& message) {
   return {};
 }
 
-hal::Status InProcessEndpoint::subscribe(MessageKind kind, const std::string& unit, Handler handler) {
+hal::Status InProcessEndpoint::subscribe(MessageKind kind, const std::string& unit,
+                                         Handler handler) {
   if (!unit.empty() && !is_valid_id(unit))
-    return hal::make_error(hal::ErrorKind::invalid_argument, "subscribe: '" + unit + "' is not a unit id");
-  if (!handler) return hal::make_error(hal::ErrorKind::invalid_argument, "subscribe: empty handler");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "subscribe: '" + unit + "' is not a unit id");
+  if (!handler)
+    return hal::make_error(hal::ErrorKind::invalid_argument, "subscribe: empty handler");
   std::lock_guard lock(mutex_);
   subs_.push_back(Sub{kind, unit, std::move(handler)});
   return {};
@@ -115,8 +129,9 @@ hal::Status InProcessEndpoint::subscribe(MessageKind kind, const std::string& un
 
 bool InProcessEndpoint::wants(MessageKind kind, const std::string& unit) const {
   std::lock_guard lock(mutex_);
-  return std::any_of(subs_.begin(), subs_.end(),
-                     [&](const Sub& s) { return s.kind == kind && (s.unit.empty() || s.unit == unit); });
+  return std::any_of(subs_.begin(), subs_.end(), [&](const Sub& s) {
+    return s.kind == kind && (s.unit.empty() || s.unit == unit);
+  });
 }
 
 void InProcessEndpoint::enqueue(const std::shared_ptr<const Message>& m) {

@@ -6,11 +6,16 @@ namespace swarmloc::transport {
 
 std::string_view to_string(MessageKind kind) noexcept {
   switch (kind) {
-    case MessageKind::measurement: return "measurement";
-    case MessageKind::pose: return "pose";
-    case MessageKind::schedule: return "schedule";
-    case MessageKind::time_request: return "time_request";
-    case MessageKind::time_reply: return "time_reply";
+    case MessageKind::measurement:
+      return "measurement";
+    case MessageKind::pose:
+      return "pose";
+    case MessageKind::schedule:
+      return "schedule";
+    case MessageKind::time_request:
+      return "time_request";
+    case MessageKind::time_reply:
+      return "time_reply";
   }
   return "unknown";
 }

@@ -9,8 +9,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
-#include <cstring>
 #include <condition_variable>
+#include <cstring>
 #include <deque>
 #include <map>
 #include <mutex>
@@ -21,42 +21,54 @@
 
 namespace swarmloc::transport {
 
-bool mqtt_available() noexcept { return true; }
+bool mqtt_available() noexcept {
+  return true;
+}
 
 namespace {
 
 constexpr int kQos = 1;  // at least once; duplicates are filtered by (epoch, seq)
 
 hal::Error mosq_error(std::string what, int rc) {
-  const hal::ErrorKind kind = rc == MOSQ_ERR_NO_CONN || rc == MOSQ_ERR_CONN_LOST ? hal::ErrorKind::disconnected
-                              : rc == MOSQ_ERR_INVAL                             ? hal::ErrorKind::invalid_argument
-                                                                                 : hal::ErrorKind::io;
+  const hal::ErrorKind kind = rc == MOSQ_ERR_NO_CONN || rc == MOSQ_ERR_CONN_LOST
+                                  ? hal::ErrorKind::disconnected
+                              : rc == MOSQ_ERR_INVAL ? hal::ErrorKind::invalid_argument
+                                                     : hal::ErrorKind::io;
   return hal::make_error(kind, fmt::format("mqtt: {}: {}", what, mosquitto_strerror(rc)));
 }
 
 // An encrypted client key would make OpenSSL prompt on the terminal from the network thread;
 // refuse it instead (the key file must be unencrypted, readable only by the unit's user).
-int no_key_passphrase(char*, int, int, void*) { return 0; }
+int no_key_passphrase(char*, int, int, void*) {
+  return 0;
+}
 
 hal::Status configure_tls(mosquitto* mosq, const MqttConfig& config) {
   const auto& t = config.tls;
   if (!t.enabled()) {
     if (!t.cert_file.empty() || !t.key_file.empty() || !t.version.empty())
-      return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.tls.ca_file: missing: TLS settings given without the CA");
+      return hal::make_error(hal::ErrorKind::invalid_argument,
+                             "mqtt.tls.ca_file: missing: TLS settings given without the CA");
     return {};
   }
   if (t.cert_file.empty() != t.key_file.empty())
-    return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.tls: a client certificate needs both cert_file and key_file");
-  if (!t.version.empty() && t.version != "tlsv1.2" && t.version != "tlsv1.3")
     return hal::make_error(hal::ErrorKind::invalid_argument,
-                           fmt::format("mqtt.tls.version: '{}' unknown (tlsv1.2, tlsv1.3)", t.version));
-  int rc = mosquitto_tls_set(mosq, t.ca_file.c_str(), nullptr, t.cert_file.empty() ? nullptr : t.cert_file.c_str(),
+                           "mqtt.tls: a client certificate needs both cert_file and key_file");
+  if (!t.version.empty() && t.version != "tlsv1.2" && t.version != "tlsv1.3")
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        fmt::format("mqtt.tls.version: '{}' unknown (tlsv1.2, tlsv1.3)", t.version));
+  int rc = mosquitto_tls_set(mosq, t.ca_file.c_str(), nullptr,
+                             t.cert_file.empty() ? nullptr : t.cert_file.c_str(),
                              t.key_file.empty() ? nullptr : t.key_file.c_str(), no_key_passphrase);
   if (rc != MOSQ_ERR_SUCCESS)
-    return hal::make_error(hal::ErrorKind::invalid_argument,
-                           fmt::format("mqtt.tls: ca_file '{}'{}: {}", t.ca_file,
-                                       t.cert_file.empty() ? "" : fmt::format(", cert_file '{}', key_file '{}'", t.cert_file, t.key_file),
-                                       rc == MOSQ_ERR_INVAL ? "a file cannot be read" : mosquitto_strerror(rc)));
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        fmt::format("mqtt.tls: ca_file '{}'{}: {}", t.ca_file,
+                    t.cert_file.empty()
+                        ? ""
+                        : fmt::format(", cert_file '{}', key_file '{}'", t.cert_file, t.key_file),
+                    rc == MOSQ_ERR_INVAL ? "a file cannot be read" : mosquitto_strerror(rc)));
   // SSL_VERIFY_PEER (1): the handshake fails unless the broker's chain verifies against ca_file.
   rc = mosquitto_tls_opts_set(mosq, 1, t.version.empty() ? nullptr : t.version.c_str(), nullptr);
   if (rc != MOSQ_ERR_SUCCESS) return mosq_error("tls_opts_set", rc);
@@ -101,7 +113,8 @@ struct MqttTransport::Impl {
   std::mutex stop_mutex;
   std::condition_variable stop_cv;
   std::atomic<bool> attempt_connected{false};  // the current attempt got its CONNACK
-  std::atomic<int> disconnect_errno{0};       // errno as on_disconnect saw it (before libmosquitto closes the socket)
+  std::atomic<int> disconnect_errno{
+      0};  // errno as on_disconnect saw it (before libmosquitto closes the socket)
 
   // `rc`, `err`: the first attempt's (mosquitto_connect_async's return code and errno).
   void network_loop(int rc, int err) {
@@ -124,7 +137,8 @@ struct MqttTransport::Impl {
           }
           // A TCP connect nobody answers stays pending for minutes; a port that accepts but
           // is no broker never sends a CONNACK.
-          if (std::chrono::steady_clock::now() - started < std::chrono::seconds(std::max(1u, config.attempt_timeout_s)))
+          if (std::chrono::steady_clock::now() - started <
+              std::chrono::seconds(std::max(1u, config.attempt_timeout_s)))
             continue;
           timed_out = true;
         }
@@ -134,10 +148,12 @@ struct MqttTransport::Impl {
       if (lost) {
         delay = first_delay;  // an outage after a connection: try again soon
       } else {
-        note_attempt_failed(timed_out ? fmt::format("cannot reach broker {}:{}: timeout: no answer within {} s", config.host,
-                                                    config.port, std::max(1u, config.attempt_timeout_s))
-                                      : describe_failure(rc, err),
-                            rc == MOSQ_ERR_TLS, delay);
+        note_attempt_failed(
+            timed_out
+                ? fmt::format("cannot reach broker {}:{}: timeout: no answer within {} s",
+                              config.host, config.port, std::max(1u, config.attempt_timeout_s))
+                : describe_failure(rc, err),
+            rc == MOSQ_ERR_TLS, delay);
       }
       {
         std::unique_lock lock(stop_mutex);
@@ -187,15 +203,18 @@ struct MqttTransport::Impl {
       default:
         why = mosquitto_strerror(rc);
     }
-    if (!why.empty() && why[0] >= 'A' && why[0] <= 'Z' && (why.size() < 2 || (why[1] >= 'a' && why[1] <= 'z')))
-      why[0] = static_cast<char>(why[0] - 'A' + 'a');  // "Network is unreachable" reads as part of the sentence
+    if (!why.empty() && why[0] >= 'A' && why[0] <= 'Z' &&
+        (why.size() < 2 || (why[1] >= 'a' && why[1] <= 'z')))
+      why[0] = static_cast<char>(why[0] - 'A' +
+                                 'a');  // "Network is unreachable" reads as part of the sentence
     return fmt::format("cannot reach broker {}:{}: {}", config.host, config.port, why);
   }
 
   mutable std::mutex mutex;
   std::condition_variable changed;
   bool is_connected = false;
-  std::map<int, std::string> subscribing;  // message id -> topic, until its SUBACK (pending while non-empty)
+  std::map<int, std::string>
+      subscribing;  // message id -> topic, until its SUBACK (pending while non-empty)
   std::vector<Sub> subs;
   std::deque<Pending> outbox;
   std::deque<Message> inbox;
@@ -231,8 +250,9 @@ struct MqttTransport::Impl {
   // Both called with `mutex` held.
   void send_locked(Pending& p) {
     int mid = 0;
-    const int rc = mosquitto_publish(mosq, &mid, p.topic.c_str(), static_cast<int>(p.payload.size()),
-                                     p.payload.data(), kQos, false);
+    const int rc =
+        mosquitto_publish(mosq, &mid, p.topic.c_str(), static_cast<int>(p.payload.size()),
+                          p.payload.data(), kQos, false);
     p.mid = rc == MOSQ_ERR_SUCCESS ? mid : -1;  // on failure it is resent after the next connect
   }
   void subscribe_locked(const Sub& s) {
@@ -249,12 +269,15 @@ struct MqttTransport::Impl {
       const bool auth = rc == 4 || rc == 5;
       note_connect_error(
           auth, false,
-          auth ? fmt::format("broker {}:{} refused {}: {} (check transport.username and password_file against the "
+          auth ? fmt::format("broker {}:{} refused {}: {} (check transport.username and "
+                             "password_file against the "
                              "broker's password file)",
                              config.host, config.port,
-                             config.username.empty() ? std::string("an anonymous client") : "user '" + config.username + "'",
+                             config.username.empty() ? std::string("an anonymous client")
+                                                     : "user '" + config.username + "'",
                              mosquitto_connack_string(rc))
-               : fmt::format("broker {}:{} refused the connection: {}", config.host, config.port, mosquitto_connack_string(rc)));
+               : fmt::format("broker {}:{} refused the connection: {}", config.host, config.port,
+                             mosquitto_connack_string(rc)));
       changed.notify_all();
       return;
     }
@@ -281,7 +304,8 @@ struct MqttTransport::Impl {
   }
   void on_publish(int mid) {
     std::lock_guard lock(mutex);
-    auto it = std::find_if(outbox.begin(), outbox.end(), [&](const Pending& p) { return p.mid == mid; });
+    auto it =
+        std::find_if(outbox.begin(), outbox.end(), [&](const Pending& p) { return p.mid == mid; });
     if (it != outbox.end()) outbox.erase(it);
     stats.outbox_size = outbox.size();
     changed.notify_all();
@@ -303,18 +327,22 @@ struct MqttTransport::Impl {
   void on_log(int level, const char* text) {
     if (level != MOSQ_LOG_ERR || text == nullptr) return;
     const std::string_view t(text);
-    if (t.find("OpenSSL") == std::string_view::npos && t.find("TLS") == std::string_view::npos) return;
+    if (t.find("OpenSSL") == std::string_view::npos && t.find("TLS") == std::string_view::npos)
+      return;
     const bool verify = t.find("certificate verify failed") != std::string_view::npos;
-    note_connect_error(false, true,
-                       fmt::format("TLS with broker {}:{}: {}{}", config.host, config.port, t.substr(0, 200),
-                                   verify ? " (the broker's certificate is not signed by transport.ca_file, or does not "
-                                            "name the host)"
-                                          : ""));
+    note_connect_error(
+        false, true,
+        fmt::format(
+            "TLS with broker {}:{}: {}{}", config.host, config.port, t.substr(0, 200),
+            verify ? " (the broker's certificate is not signed by transport.ca_file, or does not "
+                     "name the host)"
+                   : ""));
   }
   void on_message(const mosquitto_message* msg) {
     // The receive time, first: the time exchange's t2/t4 must not include decoding or the wait
     // for the next poll().
-    const hal::TimePoint received = (config.receive_clock ? *config.receive_clock : hal::SystemClock::instance()).now();
+    const hal::TimePoint received =
+        (config.receive_clock ? *config.receive_clock : hal::SystemClock::instance()).now();
     const std::string_view topic = msg->topic ? msg->topic : "";
     const std::string_view payload(static_cast<const char*>(msg->payload),
                                    static_cast<std::size_t>(std::max(msg->payloadlen, 0)));
@@ -326,7 +354,8 @@ struct MqttTransport::Impl {
     } else {
       // The topic names the stream; a payload claiming another unit or kind is refused so a
       // client allowed on one topic cannot speak for another unit.
-      const std::string expected = topic_for(config.swarm, header_of(*decoded).unit, kind_of(*decoded));
+      const std::string expected =
+          topic_for(config.swarm, header_of(*decoded).unit, kind_of(*decoded));
       if (topic != expected) {
         reason = fmt::format("payload is for {} but arrived on {}", expected, topic.substr(0, 128));
         spoof = true;
@@ -350,23 +379,31 @@ struct MqttTransport::Impl {
 };
 
 namespace {
-MqttTransport::Impl* impl_of(void* obj) { return static_cast<MqttTransport::Impl*>(obj); }
+MqttTransport::Impl* impl_of(void* obj) {
+  return static_cast<MqttTransport::Impl*>(obj);
+}
 }  // namespace
 
 hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConfig& config) {
   if (!is_valid_id(config.client_id))
-    return hal::make_error(hal::ErrorKind::invalid_argument,
-                           fmt::format("mqtt.client_id: '{}' is not an id ([A-Za-z0-9_-], 1-32)", config.client_id));
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        fmt::format("mqtt.client_id: '{}' is not an id ([A-Za-z0-9_-], 1-32)", config.client_id));
   if (!is_valid_id(config.swarm))
-    return hal::make_error(hal::ErrorKind::invalid_argument,
-                           fmt::format("mqtt.swarm: '{}' is not an id ([A-Za-z0-9_-], 1-32)", config.swarm));
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        fmt::format("mqtt.swarm: '{}' is not an id ([A-Za-z0-9_-], 1-32)", config.swarm));
   if (config.port < 1 || config.port > 65535)
-    return hal::make_error(hal::ErrorKind::invalid_argument, fmt::format("mqtt.port: {} is not a TCP port", config.port));
-  if (config.host.empty()) return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.host: empty");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           fmt::format("mqtt.port: {} is not a TCP port", config.port));
+  if (config.host.empty())
+    return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.host: empty");
   if (config.outbox_capacity == 0 || config.inbox_capacity == 0)
-    return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.outbox_capacity/inbox_capacity: must be > 0");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "mqtt.outbox_capacity/inbox_capacity: must be > 0");
   if (config.keepalive_s < 5)
-    return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.keepalive_s: must be >= 5 (libmosquitto minimum)");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "mqtt.keepalive_s: must be >= 5 (libmosquitto minimum)");
 
   init_library_once();
   auto impl = std::make_unique<Impl>();
@@ -374,27 +411,34 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
   impl->mosq = mosquitto_new(config.client_id.c_str(), config.clean_session, impl.get());
   if (!impl->mosq) return hal::errno_error("mqtt: mosquitto_new", errno);
   mosquitto_int_option(impl->mosq, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V311);
-  mosquitto_connect_callback_set(impl->mosq, [](mosquitto*, void* obj, int rc) { impl_of(obj)->on_connect(rc); });
-  mosquitto_disconnect_callback_set(impl->mosq, [](mosquitto*, void* obj, int rc) { impl_of(obj)->on_disconnect(rc); });
-  mosquitto_publish_callback_set(impl->mosq, [](mosquitto*, void* obj, int mid) { impl_of(obj)->on_publish(mid); });
-  mosquitto_subscribe_callback_set(impl->mosq,
-                                   [](mosquitto*, void* obj, int mid, int qos_count, const int* granted) {
-                                     impl_of(obj)->on_subscribe(mid, qos_count, granted);
-                                   });
-  mosquitto_message_callback_set(
-      impl->mosq, [](mosquitto*, void* obj, const mosquitto_message* m) { impl_of(obj)->on_message(m); });
-  mosquitto_log_callback_set(impl->mosq,
-                             [](mosquitto*, void* obj, int level, const char* text) { impl_of(obj)->on_log(level, text); });
+  mosquitto_connect_callback_set(
+      impl->mosq, [](mosquitto*, void* obj, int rc) { impl_of(obj)->on_connect(rc); });
+  mosquitto_disconnect_callback_set(
+      impl->mosq, [](mosquitto*, void* obj, int rc) { impl_of(obj)->on_disconnect(rc); });
+  mosquitto_publish_callback_set(
+      impl->mosq, [](mosquitto*, void* obj, int mid) { impl_of(obj)->on_publish(mid); });
+  mosquitto_subscribe_callback_set(
+      impl->mosq, [](mosquitto*, void* obj, int mid, int qos_count, const int* granted) {
+        impl_of(obj)->on_subscribe(mid, qos_count, granted);
+      });
+  mosquitto_message_callback_set(impl->mosq, [](mosquitto*, void* obj, const mosquitto_message* m) {
+    impl_of(obj)->on_message(m);
+  });
+  mosquitto_log_callback_set(impl->mosq, [](mosquitto*, void* obj, int level, const char* text) {
+    impl_of(obj)->on_log(level, text);
+  });
   if (!config.username.empty()) {
-    const int rc = mosquitto_username_pw_set(impl->mosq, config.username.c_str(),
-                                             config.password.empty() ? nullptr : config.password.c_str());
+    const int rc =
+        mosquitto_username_pw_set(impl->mosq, config.username.c_str(),
+                                  config.password.empty() ? nullptr : config.password.c_str());
     if (rc != MOSQ_ERR_SUCCESS) {
       mosquitto_destroy(impl->mosq);
       return mosq_error("username_pw_set", rc);
     }
   } else if (!config.password.empty()) {
     mosquitto_destroy(impl->mosq);
-    return hal::make_error(hal::ErrorKind::invalid_argument, "mqtt.username: missing: a password needs a user name");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "mqtt.username: missing: a password needs a user name");
   }
   if (auto s = configure_tls(impl->mosq, config); !s) {
     mosquitto_destroy(impl->mosq);
@@ -403,7 +447,8 @@ hal::Result<std::unique_ptr<MqttTransport>> MqttTransport::create(const MqttConf
   // A refused or unresolvable first attempt is not fatal: the network thread reports it and
   // keeps retrying with back-off, the same as after a lost connection.
   errno = 0;
-  const int crc = mosquitto_connect_async(impl->mosq, config.host.c_str(), config.port, config.keepalive_s);
+  const int crc =
+      mosquitto_connect_async(impl->mosq, config.host.c_str(), config.port, config.keepalive_s);
   const int cerr = errno;
   if (crc == MOSQ_ERR_INVAL) {
     mosquitto_destroy(impl->mosq);
@@ -439,9 +484,11 @@ hal::Status MqttTransport::publish(const Message& message) {
     // A time exchange is worth something only now: QoS 0, never queued or resent (a request
     // resent after an outage would only measure the outage), and refused while disconnected.
     if (!d.is_connected)
-      return hal::make_error(hal::ErrorKind::disconnected, fmt::format("mqtt: {}: not connected to the broker", to_string(kind)));
+      return hal::make_error(hal::ErrorKind::disconnected,
+                             fmt::format("mqtt: {}: not connected to the broker", to_string(kind)));
     const std::string topic = topic_for(d.config.swarm, header_of(message).unit, kind);
-    const int rc = mosquitto_publish(d.mosq, nullptr, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 0, false);
+    const int rc = mosquitto_publish(d.mosq, nullptr, topic.c_str(),
+                                     static_cast<int>(payload.size()), payload.data(), 0, false);
     if (rc != MOSQ_ERR_SUCCESS) return mosq_error("publish " + topic, rc);
     ++d.stats.published;
     return {};
@@ -452,8 +499,9 @@ hal::Status MqttTransport::publish(const Message& message) {
     d.outbox.pop_front();
     ++d.stats.outbox_dropped;
   }
-  d.outbox.push_back(Impl::Pending{topic_for(d.config.swarm, header_of(message).unit, kind_of(message)),
-                                   std::move(payload), -1});
+  d.outbox.push_back(
+      Impl::Pending{topic_for(d.config.swarm, header_of(message).unit, kind_of(message)),
+                    std::move(payload), -1});
   if (d.is_connected) d.send_locked(d.outbox.back());
   ++d.stats.published;
   d.stats.outbox_size = d.outbox.size();
@@ -462,11 +510,14 @@ hal::Status MqttTransport::publish(const Message& message) {
 
 hal::Status MqttTransport::subscribe(MessageKind kind, const std::string& unit, Handler handler) {
   if (!unit.empty() && !is_valid_id(unit))
-    return hal::make_error(hal::ErrorKind::invalid_argument, "subscribe: '" + unit + "' is not a unit id");
-  if (!handler) return hal::make_error(hal::ErrorKind::invalid_argument, "subscribe: empty handler");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "subscribe: '" + unit + "' is not a unit id");
+  if (!handler)
+    return hal::make_error(hal::ErrorKind::invalid_argument, "subscribe: empty handler");
   Impl& d = *impl_;
   std::lock_guard lock(d.mutex);
-  d.subs.push_back(Impl::Sub{kind, unit, topic_for(d.config.swarm, unit.empty() ? "+" : unit, kind), std::move(handler)});
+  d.subs.push_back(Impl::Sub{kind, unit, topic_for(d.config.swarm, unit.empty() ? "+" : unit, kind),
+                             std::move(handler)});
   if (d.is_connected) d.subscribe_locked(d.subs.back());
   return {};
 }
@@ -477,7 +528,8 @@ std::size_t MqttTransport::poll(std::chrono::milliseconds max_wait) {
   std::vector<Impl::Sub> subs;
   {
     std::unique_lock lock(d.mutex);
-    if (d.inbox.empty() && max_wait.count() > 0) d.changed.wait_for(lock, max_wait, [&] { return !d.inbox.empty(); });
+    if (d.inbox.empty() && max_wait.count() > 0)
+      d.changed.wait_for(lock, max_wait, [&] { return !d.inbox.empty(); });
     batch.swap(d.inbox);
     subs = d.subs;
   }
@@ -514,12 +566,14 @@ TransportStats MqttTransport::stats() const {
 
 bool MqttTransport::wait_connected(std::chrono::milliseconds timeout) {
   std::unique_lock lock(impl_->mutex);
-  return impl_->changed.wait_for(lock, timeout, [&] { return impl_->is_connected && impl_->subscribing.empty(); });
+  return impl_->changed.wait_for(lock, timeout,
+                                 [&] { return impl_->is_connected && impl_->subscribing.empty(); });
 }
 
 bool MqttTransport::flush(std::chrono::milliseconds timeout) {
   std::unique_lock lock(impl_->mutex);
-  return impl_->changed.wait_for(lock, timeout, [&] { return impl_->stats.connects > 0 && impl_->outbox.empty(); });
+  return impl_->changed.wait_for(
+      lock, timeout, [&] { return impl_->stats.connects > 0 && impl_->outbox.empty(); });
 }
 
 }  // namespace swarmloc::transport

@@ -4,10 +4,14 @@ namespace swarmloc::transport {
 
 std::string_view to_string(Arrival a) noexcept {
   switch (a) {
-    case Arrival::fresh: return "fresh";
-    case Arrival::late: return "late";
-    case Arrival::duplicate: return "duplicate";
-    case Arrival::stale_epoch: return "stale_epoch";
+    case Arrival::fresh:
+      return "fresh";
+    case Arrival::late:
+      return "late";
+    case Arrival::duplicate:
+      return "duplicate";
+    case Arrival::stale_epoch:
+      return "stale_epoch";
   }
   return "unknown";
 }

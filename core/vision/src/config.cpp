@@ -12,8 +12,7 @@ hal::Error bad_key(const std::string& key, const std::string& why) {
 
 hal::Result<std::pair<int, int>> read_pair(const YAML::Node& n, const std::string& key, int lo,
                                            int hi) {
-  if (!n.IsSequence() || n.size() != 2)
-    return bad_key(key, "expected [min, max]");
+  if (!n.IsSequence() || n.size() != 2) return bad_key(key, "expected [min, max]");
   try {
     const int a = n[0].as<int>(), b = n[1].as<int>();
     if (a < lo || a > hi || b < lo || b > hi)
@@ -86,11 +85,24 @@ hal::Result<ParticleDetectorConfig> particle_detector_config_from_yaml(const YAM
     const YAML::Node d = landmark["detector"];
     const std::string p = "landmark.detector";
     if (!d.IsMap()) return bad_key(p, "expected a map");
-    static const char* const kKeys[] = {
-        "particles", "line_length_ratio", "samples_per_line", "min_half_separation_px",
-        "max_half_separation_px", "position_sigma_px", "position_sigma_size_ratio", "velocity_sigma_px", "velocity_damping",
-        "half_separation_log_sigma", "random_fraction", "hit_weight", "miss_weight", "border_px",
-        "min_support", "detect_spread_px", "detect_spread_size_ratio", "seed"};
+    static const char* const kKeys[] = {"particles",
+                                        "line_length_ratio",
+                                        "samples_per_line",
+                                        "min_half_separation_px",
+                                        "max_half_separation_px",
+                                        "position_sigma_px",
+                                        "position_sigma_size_ratio",
+                                        "velocity_sigma_px",
+                                        "velocity_damping",
+                                        "half_separation_log_sigma",
+                                        "random_fraction",
+                                        "hit_weight",
+                                        "miss_weight",
+                                        "border_px",
+                                        "min_support",
+                                        "detect_spread_px",
+                                        "detect_spread_size_ratio",
+                                        "seed"};
     for (const auto& kv : d) {
       const auto k = kv.first.as<std::string>();
       bool known = false;

@@ -11,11 +11,15 @@ namespace swarmloc::vision {
 
 int bytes_per_pixel(PixelFormat f) noexcept {
   switch (f) {
-    case PixelFormat::bgr24: return 3;
+    case PixelFormat::bgr24:
+      return 3;
     case PixelFormat::yuyv:
-    case PixelFormat::uyvy: return 2;
-    case PixelFormat::gray8: return 1;
-    case PixelFormat::mjpeg: return 0;
+    case PixelFormat::uyvy:
+      return 2;
+    case PixelFormat::gray8:
+      return 1;
+    case PixelFormat::mjpeg:
+      return 0;
   }
   return 0;
 }
@@ -27,16 +31,16 @@ hal::Status ImageView::validate(std::size_t size_bytes) const {
                            std::string("image format ") + std::string(hal::to_string(format)) +
                                " is compressed; decode it to BGR first");
   if (data == nullptr || width <= 0 || height <= 0)
-    return hal::make_error(hal::ErrorKind::invalid_argument,
-                           "image is empty (" + std::to_string(width) + "x" +
-                               std::to_string(height) + ")");
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        "image is empty (" + std::to_string(width) + "x" + std::to_string(height) + ")");
   if ((format == PixelFormat::yuyv || format == PixelFormat::uyvy) && (width % 2) != 0)
     return hal::make_error(hal::ErrorKind::invalid_argument,
                            "YUV 4:2:2 image width must be even, got " + std::to_string(width));
   if (stride < width * bpp)
-    return hal::make_error(hal::ErrorKind::invalid_argument,
-                           "image stride " + std::to_string(stride) + " < width*" +
-                               std::to_string(bpp));
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        "image stride " + std::to_string(stride) + " < width*" + std::to_string(bpp));
   const std::size_t need = static_cast<std::size_t>(stride) * static_cast<std::size_t>(height - 1) +
                            static_cast<std::size_t>(width * bpp);
   if (size_bytes < need)
@@ -52,8 +56,8 @@ hal::Result<ImageView> view_of(const hal::FrameView& frame) {
   v.format = frame.format;
   v.width = static_cast<int>(frame.width);
   v.height = static_cast<int>(frame.height);
-  v.stride = frame.stride != 0 ? static_cast<int>(frame.stride)
-                               : v.width * bytes_per_pixel(frame.format);
+  v.stride =
+      frame.stride != 0 ? static_cast<int>(frame.stride) : v.width * bytes_per_pixel(frame.format);
   SWARMLOC_TRY(v.validate(frame.data.size()));
   return v;
 }
@@ -79,13 +83,13 @@ hal::Status HsvRange::validate(std::string_view name) const {
                            n + ".hue: values must be in [0, 179] (OpenCV hue), got [" +
                                std::to_string(h_min) + ", " + std::to_string(h_max) + "]");
   if (s_min > s_max)
-    return hal::make_error(hal::ErrorKind::invalid_argument,
-                           n + ".saturation: min " + std::to_string(s_min) + " > max " +
-                               std::to_string(s_max));
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        n + ".saturation: min " + std::to_string(s_min) + " > max " + std::to_string(s_max));
   if (v_min > v_max)
-    return hal::make_error(hal::ErrorKind::invalid_argument,
-                           n + ".value: min " + std::to_string(v_min) + " > max " +
-                               std::to_string(v_max));
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        n + ".value: min " + std::to_string(v_min) + " > max " + std::to_string(v_max));
   return {};
 }
 

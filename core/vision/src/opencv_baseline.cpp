@@ -26,23 +26,22 @@ hal::Result<Detection> OpenCvBaselineDetector::detect(const ImageView& image,
   auto* data = const_cast<std::uint8_t*>(image.data);  // cv::Mat header only; never written
   switch (image.format) {
     case PixelFormat::bgr24:
-      cv::cvtColor(cv::Mat(image.height, image.width, CV_8UC3, data,
-                           static_cast<std::size_t>(image.stride)),
-                   hsv_, cv::COLOR_BGR2HSV);
+      cv::cvtColor(
+          cv::Mat(image.height, image.width, CV_8UC3, data, static_cast<std::size_t>(image.stride)),
+          hsv_, cv::COLOR_BGR2HSV);
       break;
     case PixelFormat::yuyv:
     case PixelFormat::uyvy:
-      cv::cvtColor(cv::Mat(image.height, image.width, CV_8UC2, data,
-                           static_cast<std::size_t>(image.stride)),
-                   bgr_,
-                   image.format == PixelFormat::yuyv ? cv::COLOR_YUV2BGR_YUYV
-                                                     : cv::COLOR_YUV2BGR_UYVY);
+      cv::cvtColor(
+          cv::Mat(image.height, image.width, CV_8UC2, data, static_cast<std::size_t>(image.stride)),
+          bgr_,
+          image.format == PixelFormat::yuyv ? cv::COLOR_YUV2BGR_YUYV : cv::COLOR_YUV2BGR_UYVY);
       cv::cvtColor(bgr_, hsv_, cv::COLOR_BGR2HSV);
       break;
     default:
-      return hal::make_error(hal::ErrorKind::unsupported,
-                             "opencv baseline: cannot read " +
-                                 std::string(hal::to_string(image.format)) + " frames");
+      return hal::make_error(
+          hal::ErrorKind::unsupported,
+          "opencv baseline: cannot read " + std::string(hal::to_string(image.format)) + " frames");
   }
   mask(config_.colours.upper, upper_);
   mask(config_.colours.lower, lower_);
@@ -66,8 +65,8 @@ hal::Result<Detection> OpenCvBaselineDetector::detect(const ImageView& image,
   for (const Blob& u : upper_blobs_) {
     for (const Blob& l : lower_blobs_) {
       if (u.area + l.area <= best_area) continue;
-      const int overlap = std::min(u.box.x + u.box.width, l.box.x + l.box.width) -
-                          std::max(u.box.x, l.box.x);
+      const int overlap =
+          std::min(u.box.x + u.box.width, l.box.x + l.box.width) - std::max(u.box.x, l.box.x);
       if (overlap < config_.min_overlap_ratio * std::min(u.box.width, l.box.width)) continue;
       const int gap = l.box.y - (u.box.y + u.box.height);
       if (gap < -1 || gap > std::max(2.0, config_.max_gap_ratio * u.box.height)) continue;

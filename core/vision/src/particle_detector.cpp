@@ -190,9 +190,15 @@ hal::Result<Detection> ParticleDetector::detect(const ImageView& image, hal::Tim
     predict(image.width, image.height);
   }
   switch (image.format) {
-    case PixelFormat::bgr24: weigh<PixelFormat::bgr24>(image); break;
-    case PixelFormat::yuyv: weigh<PixelFormat::yuyv>(image); break;
-    case PixelFormat::uyvy: weigh<PixelFormat::uyvy>(image); break;
+    case PixelFormat::bgr24:
+      weigh<PixelFormat::bgr24>(image);
+      break;
+    case PixelFormat::yuyv:
+      weigh<PixelFormat::yuyv>(image);
+      break;
+    case PixelFormat::uyvy:
+      weigh<PixelFormat::uyvy>(image);
+      break;
     default:
       return hal::make_error(hal::ErrorKind::unsupported,
                              std::string("particle detector: cannot sample ") +

@@ -10,7 +10,9 @@
 namespace swarmloc::vision {
 
 namespace {
-Bgr scale(Bgr c, double f) { return Bgr{sat8(c.b * f), sat8(c.g * f), sat8(c.r * f)}; }
+Bgr scale(Bgr c, double f) {
+  return Bgr{sat8(c.b * f), sat8(c.g * f), sat8(c.r * f)};
+}
 
 void fill_box(std::vector<Bgr>& row, int y, const ColourBox& b) {
   if (y < b.y || y >= b.y + b.h) return;
@@ -53,9 +55,8 @@ hal::Result<ImageView> render_scene(const Scene& scene, PixelFormat format,
     const double tex_y = scene.background_texture * std::cos(y * 0.017 - 0.7 * std::sin(y * 0.006));
     for (int x = 0; x < scene.width; ++x) {
       const double g = tex_y * tex_x[static_cast<std::size_t>(x)];
-      row[static_cast<std::size_t>(x)] = Bgr{sat8(scene.background.b + g),
-                                             sat8(scene.background.g + g),
-                                             sat8(scene.background.r + g)};
+      row[static_cast<std::size_t>(x)] = Bgr{
+          sat8(scene.background.b + g), sat8(scene.background.g + g), sat8(scene.background.r + g)};
     }
     for (const auto& b : scene.clutter) fill_box(row, y, b);
     if (scene.landmark) {
@@ -97,9 +98,15 @@ hal::Result<ImageView> render_scene(const Scene& scene, PixelFormat format,
       const auto u = static_cast<std::uint8_t>((a.u + b.u + 1) / 2);
       const auto v = static_cast<std::uint8_t>((a.v + b.v + 1) / 2);
       if (format == PixelFormat::yuyv) {
-        dst[0] = a.y; dst[1] = u; dst[2] = b.y; dst[3] = v;
+        dst[0] = a.y;
+        dst[1] = u;
+        dst[2] = b.y;
+        dst[3] = v;
       } else {
-        dst[0] = u; dst[1] = a.y; dst[2] = v; dst[3] = b.y;
+        dst[0] = u;
+        dst[1] = a.y;
+        dst[2] = v;
+        dst[3] = b.y;
       }
       dst += 4;
     }

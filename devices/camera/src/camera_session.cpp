@@ -5,7 +5,9 @@ namespace swarmloc::camera {
 CameraSession::CameraSession(VideoFactory factory, SessionConfig config, hal::Clock& clock)
     : factory_(std::move(factory)), config_(std::move(config)), clock_(clock) {}
 
-CameraSession::~CameraSession() { close(); }
+CameraSession::~CameraSession() {
+  close();
+}
 
 void CameraSession::close() {
   if (!source_) return;
@@ -66,7 +68,8 @@ hal::Result<hal::FrameView> CameraSession::next_frame(hal::TimePoint deadline) {
       // Plugged in but silent, and the driver says nothing more: close and open the node again
       // (a new STREAMON submits the transfers again; the modes are enumerated again).
       hal::Error e = std::move(f).error();
-      e.message += " (" + std::to_string(config_.reopen_after_timeouts) + " in a row: camera reopened)";
+      e.message +=
+          " (" + std::to_string(config_.reopen_after_timeouts) + " in a row: camera reopened)";
       ++timeout_reopens_;
       if (auto s = start_source(); !s) e.message += "; the reopen failed: " + s.error().describe();
       return e;
@@ -74,7 +77,8 @@ hal::Result<hal::FrameView> CameraSession::next_frame(hal::TimePoint deadline) {
     return std::move(f).error();
   }
   if (config_.stamp_mid_exposure && exposure_100us_ > 0)
-    f->timestamp = image_time(*f, std::chrono::microseconds(100LL * exposure_100us_), config_.latency);
+    f->timestamp =
+        image_time(*f, std::chrono::microseconds(100LL * exposure_100us_), config_.latency);
   return f;
 }
 

@@ -7,13 +7,16 @@ namespace swarmloc::camera {
 
 std::string See3CamFirmware::to_string() const {
   char buf[48];
-  std::snprintf(buf, sizeof buf, "%u.%u.%u.%u", unsigned{major}, unsigned{minor}, unsigned{sdk}, unsigned{svn});
+  std::snprintf(buf, sizeof buf, "%u.%u.%u.%u", unsigned{major}, unsigned{minor}, unsigned{sdk},
+                unsigned{svn});
   return buf;
 }
 
-hal::Result<std::array<std::uint8_t, kReportBytes>> See3Cam::exchange(std::span<const std::uint8_t> request) {
+hal::Result<std::array<std::uint8_t, kReportBytes>> See3Cam::exchange(
+    std::span<const std::uint8_t> request) {
   if (request.empty() || request.size() > kReportBytes)
-    return hal::make_error(hal::ErrorKind::invalid_argument, "see3cam: request must be 1..64 bytes");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "see3cam: request must be 1..64 bytes");
   std::array<std::uint8_t, kReportBytes> out{};
   std::copy(request.begin(), request.end(), out.begin());
   SWARMLOC_TRY(hid_.write(out));
@@ -47,7 +50,8 @@ hal::Result<std::uint32_t> See3Cam::unique_id() {
   const std::array<std::uint8_t, 1> req{kGetUniqueId};
   SWARMLOC_TRY_ASSIGN(const auto in, exchange(req));
   // qtcam getUniqueId: 32-bit id in [1..4], most significant byte first
-  return (std::uint32_t{in[1]} << 24) | (std::uint32_t{in[2]} << 16) | (std::uint32_t{in[3]} << 8) | in[4];
+  return (std::uint32_t{in[1]} << 24) | (std::uint32_t{in[2]} << 16) | (std::uint32_t{in[3]} << 8) |
+         in[4];
 }
 
 }  // namespace swarmloc::camera

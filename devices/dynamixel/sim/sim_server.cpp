@@ -8,7 +8,9 @@ namespace swarmloc::dxl::sim {
 SimServer::SimServer(SimBus& bus, hal::ByteStream& port, hal::Clock& clock)
     : bus_(bus), port_(port), clock_(clock) {}
 
-SimServer::~SimServer() { stop(); }
+SimServer::~SimServer() {
+  stop();
+}
 
 void SimServer::start() {
   if (thread_.joinable()) return;

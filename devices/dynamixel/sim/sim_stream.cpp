@@ -22,7 +22,8 @@ hal::Status SimStream::do_write(std::span<const std::uint8_t> data) {
   return {};
 }
 
-hal::Result<std::size_t> SimStream::do_read_some(std::span<std::uint8_t> buffer, hal::TimePoint deadline) {
+hal::Result<std::size_t> SimStream::do_read_some(std::span<std::uint8_t> buffer,
+                                                 hal::TimePoint deadline) {
   const hal::TimePoint now = clock_.now();
   if (babble_) {
     if (now >= deadline) return hal::make_error(hal::ErrorKind::timeout, "sim: read timed out");

@@ -78,7 +78,8 @@ void SimXl430::step_locked(double dt_s) {
     const auto mode = static_cast<OperatingMode>(get(reg::operating_mode));
     double v_des = 0;
     if (mode == OperatingMode::position || mode == OperatingMode::extended_position) {
-      if (const auto pv = get(reg::profile_velocity); pv > 0) vmax = std::min(vmax, pv * kStepsPerSPerVelUnit);
+      if (const auto pv = get(reg::profile_velocity); pv > 0)
+        vmax = std::min(vmax, pv * kStepsPerSPerVelUnit);
       const double err = static_cast<double>(get_signed(reg::goal_position)) - position_;
       const double omega = kBandwidthPerPGain * get(reg::position_p_gain);
       v_des = std::clamp(omega * err, -vmax, vmax);
@@ -88,7 +89,8 @@ void SimXl430::step_locked(double dt_s) {
       v_des = std::clamp(get_signed(reg::goal_velocity) * kStepsPerSPerVelUnit, -vlimit, vlimit);
     } else if (mode == OperatingMode::pwm) {
       const double limit = std::max<std::uint32_t>(get(reg::pwm_limit), 1);
-      v_des = std::clamp(static_cast<double>(get_signed(reg::goal_pwm)) / limit, -1.0, 1.0) * vlimit;
+      v_des =
+          std::clamp(static_cast<double>(get_signed(reg::goal_pwm)) / limit, -1.0, 1.0) * vlimit;
     }
     if (const auto pa = get(reg::profile_acceleration); pa > 0) {
       const double dv = pa * kStepsPerS2PerAccUnit * h;
@@ -142,8 +144,12 @@ void SimXl430::apply_faults(SimReply& r) {
   if (faults_.empty()) return;
   Fault& f = faults_.front();
   switch (f.kind) {
-    case FaultKind::drop: r.bytes.clear(); break;
-    case FaultKind::corrupt: r.bytes[r.bytes.size() - 3] ^= 0x5A; break;
+    case FaultKind::drop:
+      r.bytes.clear();
+      break;
+    case FaultKind::corrupt:
+      r.bytes[r.bytes.size() - 3] ^= 0x5A;
+      break;
     case FaultKind::corrupt_length:
       // LEN 40 on a short reply: what crashed DynamixelSDK's 11-byte buffer.
       r.bytes[5] = 40;
@@ -156,7 +162,9 @@ void SimXl430::apply_faults(SimReply& r) {
       r.bytes.insert(r.bytes.begin(), std::begin(kJunk), std::end(kJunk));
       break;
     }
-    case FaultKind::late: r.delay += f.delay; break;
+    case FaultKind::late:
+      r.delay += f.delay;
+      break;
   }
   if (--f.count <= 0) faults_.pop_front();
 }
@@ -178,7 +186,8 @@ std::vector<std::uint8_t> SimXl430::read_locked(std::uint16_t address, std::uint
   return {table_.begin() + address, table_.begin() + address + length};
 }
 
-ServoError SimXl430::write_locked(std::uint16_t address, std::span<const std::uint8_t> data, bool apply) {
+ServoError SimXl430::write_locked(std::uint16_t address, std::span<const std::uint8_t> data,
+                                  bool apply) {
   const std::size_t end = address + data.size();
   if (data.empty() || end > kControlTableSize) return ServoError::access;
   const bool torque = table_[reg::torque_enable.address] != 0;
@@ -189,15 +198,18 @@ ServoError SimXl430::write_locked(std::uint16_t address, std::span<const std::ui
     if (pos + r->size > end) return ServoError::data_length;
     if (r->area() == Area::eeprom && torque) return ServoError::access;  // EEPROM locked
     const auto bytes = data.subspan(pos - address, r->size);
-    const std::int64_t v = r->is_signed ? get_le_signed(bytes) : static_cast<std::int64_t>(get_le(bytes));
+    const std::int64_t v =
+        r->is_signed ? get_le_signed(bytes) : static_cast<std::int64_t>(get_le(bytes));
     if (v < r->min || v > r->max) return ServoError::data_range;
-    if (r->address == reg::operating_mode.address && !is_valid_operating_mode(v)) return ServoError::data_range;
+    if (r->address == reg::operating_mode.address && !is_valid_operating_mode(v))
+      return ServoError::data_range;
     if (r->address == reg::goal_position.address && mode == OperatingMode::position &&
         (v < get(reg::min_position_limit) || v > get(reg::max_position_limit)))
       return ServoError::data_limit;
     if (r->address == reg::goal_velocity.address && std::abs(v) > get(reg::velocity_limit))
       return ServoError::data_limit;
-    if (r->address == reg::goal_pwm.address && std::abs(v) > get(reg::pwm_limit)) return ServoError::data_limit;
+    if (r->address == reg::goal_pwm.address && std::abs(v) > get(reg::pwm_limit))
+      return ServoError::data_limit;
     if (r->address == reg::torque_enable.address && v == 1 &&
         (table_[reg::hardware_error_status.address] & table_[reg::shutdown.address]))
       return ServoError::result_fail;  // after a shutdown only REBOOT re-enables torque
@@ -217,9 +229,10 @@ void SimXl430::after_write(std::uint16_t address, std::size_t) {
   if (address == reg::operating_mode.address) {
     // e-manual: a mode change resets the gains to the mode's defaults, the profile to 0 and
     // Goal PWM to PWM Limit; Present Position is re-based.
-    for (const Register* r : {&reg::velocity_i_gain, &reg::velocity_p_gain, &reg::position_d_gain,
-                              &reg::position_i_gain, &reg::position_p_gain, &reg::feedforward_2nd_gain,
-                              &reg::feedforward_1st_gain, &reg::profile_velocity, &reg::profile_acceleration})
+    for (const Register* r :
+         {&reg::velocity_i_gain, &reg::velocity_p_gain, &reg::position_d_gain,
+          &reg::position_i_gain, &reg::position_p_gain, &reg::feedforward_2nd_gain,
+          &reg::feedforward_1st_gain, &reg::profile_velocity, &reg::profile_acceleration})
       put(*r, r->initial);
     put(reg::goal_pwm, get(reg::pwm_limit));
     if (static_cast<OperatingMode>(table_[reg::operating_mode.address]) == OperatingMode::position)
@@ -282,12 +295,14 @@ std::optional<SimReply> SimXl430::handle(Instruction ins, bool broadcast,
       out = read_instruction_locked(p);
       break;
     case Instruction::write: {
-      const ServoError e = p.size() < 3 ? ServoError::data_length : write_locked(addr(), p.subspan(2), true);
+      const ServoError e =
+          p.size() < 3 ? ServoError::data_length : write_locked(addr(), p.subspan(2), true);
       out = reply_locked(e, {}, false, false);
       break;
     }
     case Instruction::reg_write: {
-      ServoError e = p.size() < 3 ? ServoError::data_length : write_locked(addr(), p.subspan(2), false);
+      ServoError e =
+          p.size() < 3 ? ServoError::data_length : write_locked(addr(), p.subspan(2), false);
       if (e == ServoError::none) {
         registered_.emplace(addr(), std::vector<std::uint8_t>(p.begin() + 2, p.end()));
         table_[reg::registered_instruction.address] = 1;
@@ -335,8 +350,8 @@ std::optional<SimReply> SimXl430::handle_group_read(std::uint16_t address, std::
   return reply_locked(ServoError::none, read_locked(address, length), true, false);
 }
 
-std::optional<std::vector<std::uint8_t>> SimXl430::fast_slot(std::uint16_t address, std::uint16_t length,
-                                                             hal::TimePoint) {
+std::optional<std::vector<std::uint8_t>> SimXl430::fast_slot(std::uint16_t address,
+                                                             std::uint16_t length, hal::TimePoint) {
   Lock lock(mutex_);
   ++handled_;
   if (table_[reg::status_return_level.address] == 0) return std::nullopt;
@@ -370,8 +385,10 @@ void SimXl430::inject_hardware_error(std::uint8_t bits) {
   Lock lock(mutex_);
   table_[reg::hardware_error_status.address] |= bits;
   if (bits & hw_error::overheating)
-    table_[reg::present_temperature.address] = static_cast<std::uint8_t>(table_[reg::temperature_limit.address] + 1);
-  if (bits & hw_error::input_voltage) put(reg::present_input_voltage, 50);  // 5.0 V: below the 6.0 V limit
+    table_[reg::present_temperature.address] =
+        static_cast<std::uint8_t>(table_[reg::temperature_limit.address] + 1);
+  if (bits & hw_error::input_voltage)
+    put(reg::present_input_voltage, 50);  // 5.0 V: below the 6.0 V limit
   if (bits & table_[reg::shutdown.address]) {
     table_[reg::torque_enable.address] = 0;  // shutdown: torque off, output 0 %
     velocity_ = 0;
@@ -423,7 +440,8 @@ std::uint32_t SimXl430::peek(std::uint16_t address, std::uint8_t size) const {
 void SimXl430::poke(std::uint16_t address, std::uint8_t size, std::uint32_t value) {
   Lock lock(mutex_);
   if (address + size > kControlTableSize) return;
-  for (std::size_t i = 0; i < size; ++i) table_[address + i] = static_cast<std::uint8_t>(value >> (8 * i));
+  for (std::size_t i = 0; i < size; ++i)
+    table_[address + i] = static_cast<std::uint8_t>(value >> (8 * i));
   if (address <= reg::present_position.address && address + size > reg::present_position.address)
     position_ = static_cast<double>(get_signed(reg::present_position));
 }

@@ -12,7 +12,9 @@ std::int64_t floor_mod(std::int64_t a, std::int64_t m) {
 }
 }  // namespace
 
-double angle_difference(double a, double b) noexcept { return wrap_angle(a - b); }
+double angle_difference(double a, double b) noexcept {
+  return wrap_angle(a - b);
+}
 
 double AngleMap::to_rad(std::int64_t steps) const noexcept {
   // Wrap in integer steps first so a multi-turn reading loses no precision.
@@ -31,7 +33,8 @@ std::int32_t AngleMap::to_position_steps(double rad) const noexcept {
 
 std::int64_t AngleMap::extended_goal_steps(double rad, std::int64_t present_steps) const noexcept {
   const double here = to_rad(present_steps);
-  const auto delta = static_cast<std::int64_t>(std::llround(angle_difference(rad, here) / kRadPerStep));
+  const auto delta =
+      static_cast<std::int64_t>(std::llround(angle_difference(rad, here) / kRadPerStep));
   return present_steps + delta;
 }
 

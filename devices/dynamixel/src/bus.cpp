@@ -22,19 +22,24 @@ std::string ms_str(hal::Duration d) {
 }
 
 // Largest LEN a status packet with `params` parameters can have once stuffed.
-std::size_t max_status_len(std::size_t params) { return 4 + params + params / 3 + 1; }
+std::size_t max_status_len(std::size_t params) {
+  return 4 + params + params / 3 + 1;
+}
 // Wire size of such a packet (used for the timeout).
-std::size_t status_wire_bytes(std::size_t params) { return 7 + max_status_len(params); }
+std::size_t status_wire_bytes(std::size_t params) {
+  return 7 + max_status_len(params);
+}
 
 hal::Status check_id(std::uint8_t id, bool broadcast_ok) {
   if (id <= kMaxId || (broadcast_ok && id == kBroadcastId)) return {};
-  return make_error(ErrorKind::invalid_argument,
-                    "servo ID " + std::to_string(id) + " is not valid (0.." +
-                        std::to_string(kMaxId) + (broadcast_ok ? " or 254 broadcast)" : ")"));
+  return make_error(ErrorKind::invalid_argument, "servo ID " + std::to_string(id) +
+                                                     " is not valid (0.." + std::to_string(kMaxId) +
+                                                     (broadcast_ok ? " or 254 broadcast)" : ")"));
 }
 
 hal::Status check_unique(std::span<const std::uint8_t> ids, std::string_view what) {
-  if (ids.empty()) return make_error(ErrorKind::invalid_argument, std::string(what) + ": no IDs given");
+  if (ids.empty())
+    return make_error(ErrorKind::invalid_argument, std::string(what) + ": no IDs given");
   std::bitset<256> seen;
   for (auto id : ids) {
     SWARMLOC_TRY(check_id(id, false));
@@ -85,9 +90,12 @@ hal::TimePoint Bus::deadline_after_send(std::size_t reply_bytes, std::size_t rep
 
 bool Bus::answers(Answer a) const noexcept {
   switch (a) {
-    case Answer::ping_only: return true;
-    case Answer::ping_read: return options_.status_return_level >= 1;
-    case Answer::all: return options_.status_return_level >= 2;
+    case Answer::ping_only:
+      return true;
+    case Answer::ping_read:
+      return options_.status_return_level >= 1;
+    case Answer::all:
+      return options_.status_return_level >= 2;
   }
   return true;
 }
@@ -165,8 +173,8 @@ hal::Status Bus::collect(std::span<const Want> wants, std::vector<std::optional<
     }
   // None of the replies can be complete before the request and their bytes have crossed the
   // wire: sleep until then instead of waking up for every fragment (matters for group reads).
-  const hal::TimePoint earliest = last_send_time_ +
-                                  hal::Duration{wire_time_ns(last_request_bytes_ + min_bytes, options_.baud)};
+  const hal::TimePoint earliest =
+      last_send_time_ + hal::Duration{wire_time_ns(last_request_bytes_ + min_bytes, options_.baud)};
   // (A single reply comes in one piece on a healthy link: then the poll alone wakes us once.)
   if (remaining > 1 && clock_.now() + std::chrono::microseconds(50) < earliest)
     clock_.sleep_until(std::min(earliest, deadline));
@@ -240,7 +248,8 @@ hal::Result<Reply> Bus::transact(std::uint8_t id, Instruction ins,
                                               std::string(to_string(ins)) + " packet");
         continue;
       }
-      input_clean_ = corrupt == 0 && stats_.stray_packets == strays_before && parser_.buffered() == 0;
+      input_clean_ =
+          corrupt == 0 && stats_.stray_packets == strays_before && parser_.buffered() == 0;
       return std::move(*got[0]);
     }
     need_drain_ = true;
@@ -256,15 +265,14 @@ hal::Result<PingInfo> Bus::ping(std::uint8_t id) {
   SWARMLOC_TRY(check_id(id, false));
   SWARMLOC_TRY_ASSIGN(auto r, transact(id, Instruction::ping, {}, 3, Answer::ping_only));
   if (r.data.size() != 3) return r.check().error();
-  return PingInfo{id, static_cast<std::uint16_t>(get_le({r.data.data(), 2})), r.data[2],
-                  r.error};
+  return PingInfo{id, static_cast<std::uint16_t>(get_le({r.data.data(), 2})), r.data[2], r.error};
 }
 
 hal::Result<std::vector<PingInfo>> Bus::scan(std::uint8_t max_id) {
   std::lock_guard lock(mutex_);
   if (max_id > kMaxId)
-    return make_error(ErrorKind::invalid_argument,
-                      "scan: max ID " + std::to_string(max_id) + " is above " + std::to_string(kMaxId));
+    return make_error(ErrorKind::invalid_argument, "scan: max ID " + std::to_string(max_id) +
+                                                       " is above " + std::to_string(kMaxId));
   std::vector<PingInfo> found;
   std::bitset<256> seen;
   const int attempts = 1 + std::max(0, options_.retries);
@@ -286,7 +294,8 @@ hal::Result<std::vector<PingInfo>> Bus::scan(std::uint8_t max_id) {
           continue;
         }
         seen.set(f->id);
-        found.push_back(PingInfo{f->id, static_cast<std::uint16_t>(get_le({scratch_.params.data(), 2})),
+        found.push_back(PingInfo{f->id,
+                                 static_cast<std::uint16_t>(get_le({scratch_.params.data(), 2})),
                                  scratch_.params[2], scratch_.error});
       }
       if (clock_.now() >= deadline) break;
@@ -308,9 +317,9 @@ hal::Result<Reply> Bus::read(std::uint8_t id, std::uint16_t address, std::uint16
   std::lock_guard lock(mutex_);
   SWARMLOC_TRY(check_id(id, false));  // a broadcast Read is never answered
   if (length == 0 || length > kMaxPacketLength - 8)
-    return make_error(ErrorKind::invalid_argument,
-                      "read length " + std::to_string(length) + " is outside 1.." +
-                          std::to_string(kMaxPacketLength - 8));
+    return make_error(ErrorKind::invalid_argument, "read length " + std::to_string(length) +
+                                                       " is outside 1.." +
+                                                       std::to_string(kMaxPacketLength - 8));
   params_.clear();
   put_u16(params_, address);
   put_u16(params_, length);
@@ -373,13 +382,13 @@ hal::Result<Reply> Bus::clear_multi_turn(std::uint8_t id) {
 // IdResult is pushed; the variant always holds an initialised alternative.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-hal::Result<std::vector<IdResult>> Bus::group_read(Instruction ins, std::vector<BulkReadItem> items) {
+hal::Result<std::vector<IdResult>> Bus::group_read(Instruction ins,
+                                                   std::vector<BulkReadItem> items) {
   const bool fast = ins == Instruction::fast_sync_read;
   const bool bulk = ins == Instruction::bulk_read;
   std::vector<IdResult> results;
   results.reserve(items.size());
-  for (const auto& it : items)
-    results.push_back(IdResult{it.id, Reply{it.id, 0, {}, false}});
+  for (const auto& it : items) results.push_back(IdResult{it.id, Reply{it.id, 0, {}, false}});
   std::vector<std::size_t> pending(items.size());
   for (std::size_t i = 0; i < pending.size(); ++i) pending[i] = i;
 
@@ -450,7 +459,8 @@ hal::Status Bus::collect_fast(std::span<const Want> wants, std::uint16_t length,
   bool done = false;
   while (!done) {
     while (auto f = parser_.next()) {
-      if (f->id != kBroadcastId || f->instruction != static_cast<std::uint8_t>(Instruction::status) ||
+      if (f->id != kBroadcastId ||
+          f->instruction != static_cast<std::uint8_t>(Instruction::status) ||
           (f->body.size() + 2) % slot != 0) {
         ++stats_.stray_packets;
         continue;
@@ -543,10 +553,10 @@ hal::Status Bus::sync_write(std::uint16_t address, std::uint16_t length,
   put_u16(params_, length);
   for (const auto& it : items) {
     if (it.data.size() != length)
-      return make_error(ErrorKind::invalid_argument,
-                        "sync write: ID " + std::to_string(it.id) + " has " +
-                            std::to_string(it.data.size()) + " bytes, the item has " +
-                            std::to_string(length));
+      return make_error(ErrorKind::invalid_argument, "sync write: ID " + std::to_string(it.id) +
+                                                         " has " + std::to_string(it.data.size()) +
+                                                         " bytes, the item has " +
+                                                         std::to_string(length));
     params_.push_back(it.id);
     params_.insert(params_.end(), it.data.begin(), it.data.end());
   }

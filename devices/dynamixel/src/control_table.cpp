@@ -14,30 +14,65 @@ struct Table {
   std::vector<Register> items;
 
   Table() {
-    items = {reg::model_number,        reg::model_information,  reg::firmware_version,
-             reg::id,                  reg::baud_rate,          reg::return_delay_time,
-             reg::drive_mode,          reg::operating_mode,     reg::secondary_id,
-             reg::protocol_type,       reg::homing_offset,      reg::moving_threshold,
-             reg::temperature_limit,   reg::max_voltage_limit,  reg::min_voltage_limit,
-             reg::pwm_limit,           reg::velocity_limit,     reg::max_position_limit,
-             reg::min_position_limit,  reg::startup_configuration, reg::shutdown,
-             reg::torque_enable,       reg::led,                reg::status_return_level,
-             reg::registered_instruction, reg::hardware_error_status, reg::velocity_i_gain,
-             reg::velocity_p_gain,     reg::position_d_gain,    reg::position_i_gain,
-             reg::position_p_gain,     reg::feedforward_2nd_gain, reg::feedforward_1st_gain,
-             reg::bus_watchdog,        reg::goal_pwm,           reg::goal_velocity,
-             reg::profile_acceleration, reg::profile_velocity,  reg::goal_position,
-             reg::realtime_tick,       reg::moving,             reg::moving_status,
-             reg::present_pwm,         reg::present_load,       reg::present_velocity,
-             reg::present_position,    reg::velocity_trajectory, reg::position_trajectory,
-             reg::present_input_voltage, reg::present_temperature, reg::backup_ready};
+    items = {reg::model_number,
+             reg::model_information,
+             reg::firmware_version,
+             reg::id,
+             reg::baud_rate,
+             reg::return_delay_time,
+             reg::drive_mode,
+             reg::operating_mode,
+             reg::secondary_id,
+             reg::protocol_type,
+             reg::homing_offset,
+             reg::moving_threshold,
+             reg::temperature_limit,
+             reg::max_voltage_limit,
+             reg::min_voltage_limit,
+             reg::pwm_limit,
+             reg::velocity_limit,
+             reg::max_position_limit,
+             reg::min_position_limit,
+             reg::startup_configuration,
+             reg::shutdown,
+             reg::torque_enable,
+             reg::led,
+             reg::status_return_level,
+             reg::registered_instruction,
+             reg::hardware_error_status,
+             reg::velocity_i_gain,
+             reg::velocity_p_gain,
+             reg::position_d_gain,
+             reg::position_i_gain,
+             reg::position_p_gain,
+             reg::feedforward_2nd_gain,
+             reg::feedforward_1st_gain,
+             reg::bus_watchdog,
+             reg::goal_pwm,
+             reg::goal_velocity,
+             reg::profile_acceleration,
+             reg::profile_velocity,
+             reg::goal_position,
+             reg::realtime_tick,
+             reg::moving,
+             reg::moving_status,
+             reg::present_pwm,
+             reg::present_load,
+             reg::present_velocity,
+             reg::present_position,
+             reg::velocity_trajectory,
+             reg::position_trajectory,
+             reg::present_input_voltage,
+             reg::present_temperature,
+             reg::backup_ready};
     // Indirect Address n points at Indirect Data n by default (e-manual "Indirect Address").
     for (int n = 1; n <= 56; ++n) {
       const bool low = n <= 28;
       const auto addr = static_cast<std::uint16_t>(low ? 168 + 2 * (n - 1) : 578 + 2 * (n - 29));
       const auto data = static_cast<std::uint16_t>(low ? 224 + (n - 1) : 634 + (n - 29));
       names.push_back("indirect_address_" + std::to_string(n));
-      items.push_back(Register{names.back(), addr, 2, Access::read_write, false, 64, 661, data, 1, ""});
+      items.push_back(
+          Register{names.back(), addr, 2, Access::read_write, false, 64, 661, data, 1, ""});
       names.push_back("indirect_data_" + std::to_string(n));
       items.push_back(Register{names.back(), data, 1, Access::read_write, false, 0, 255, 0, 1, ""});
     }
@@ -53,7 +88,9 @@ const Table& table() {
 
 }  // namespace
 
-std::span<const Register> xl430_control_table() { return table().items; }
+std::span<const Register> xl430_control_table() {
+  return table().items;
+}
 
 const Register* find_register(std::string_view name) noexcept {
   for (const auto& r : table().items)
@@ -69,9 +106,9 @@ const Register* find_register_at(std::uint16_t address) noexcept {
 
 hal::Status validate_write(const Register& r, std::int64_t value) {
   if (!r.writable())
-    return hal::make_error(hal::ErrorKind::invalid_argument,
-                           std::string(r.name) + " (address " + std::to_string(r.address) +
-                               ") is read-only");
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        std::string(r.name) + " (address " + std::to_string(r.address) + ") is read-only");
   if (value < r.min || value > r.max)
     return hal::make_error(hal::ErrorKind::invalid_argument,
                            std::string(r.name) + " = " + std::to_string(value) + " is outside " +
@@ -88,15 +125,21 @@ hal::Status validate_write(const Register& r, std::int64_t value) {
 
 std::string_view to_string(OperatingMode m) noexcept {
   switch (m) {
-    case OperatingMode::velocity: return "velocity";
-    case OperatingMode::position: return "position";
-    case OperatingMode::extended_position: return "extended_position";
-    case OperatingMode::pwm: return "pwm";
+    case OperatingMode::velocity:
+      return "velocity";
+    case OperatingMode::position:
+      return "position";
+    case OperatingMode::extended_position:
+      return "extended_position";
+    case OperatingMode::pwm:
+      return "pwm";
   }
   return "unknown";
 }
 
-bool is_valid_operating_mode(std::int64_t v) noexcept { return v == 1 || v == 3 || v == 4 || v == 16; }
+bool is_valid_operating_mode(std::int64_t v) noexcept {
+  return v == 1 || v == 3 || v == 4 || v == 16;
+}
 
 std::string HardwareError::describe() const {
   if (bits == 0) return "none";

@@ -8,50 +8,80 @@ namespace swarmloc::dxl {
 
 std::string_view to_string(Instruction ins) noexcept {
   switch (ins) {
-    case Instruction::ping: return "ping";
-    case Instruction::read: return "read";
-    case Instruction::write: return "write";
-    case Instruction::reg_write: return "reg_write";
-    case Instruction::action: return "action";
-    case Instruction::factory_reset: return "factory_reset";
-    case Instruction::reboot: return "reboot";
-    case Instruction::clear: return "clear";
-    case Instruction::control_table_backup: return "control_table_backup";
-    case Instruction::status: return "status";
-    case Instruction::sync_read: return "sync_read";
-    case Instruction::sync_write: return "sync_write";
-    case Instruction::fast_sync_read: return "fast_sync_read";
-    case Instruction::bulk_read: return "bulk_read";
-    case Instruction::bulk_write: return "bulk_write";
-    case Instruction::fast_bulk_read: return "fast_bulk_read";
+    case Instruction::ping:
+      return "ping";
+    case Instruction::read:
+      return "read";
+    case Instruction::write:
+      return "write";
+    case Instruction::reg_write:
+      return "reg_write";
+    case Instruction::action:
+      return "action";
+    case Instruction::factory_reset:
+      return "factory_reset";
+    case Instruction::reboot:
+      return "reboot";
+    case Instruction::clear:
+      return "clear";
+    case Instruction::control_table_backup:
+      return "control_table_backup";
+    case Instruction::status:
+      return "status";
+    case Instruction::sync_read:
+      return "sync_read";
+    case Instruction::sync_write:
+      return "sync_write";
+    case Instruction::fast_sync_read:
+      return "fast_sync_read";
+    case Instruction::bulk_read:
+      return "bulk_read";
+    case Instruction::bulk_write:
+      return "bulk_write";
+    case Instruction::fast_bulk_read:
+      return "fast_bulk_read";
   }
   return "unknown instruction";
 }
 
 std::string_view to_string(ServoError e) noexcept {
   switch (e) {
-    case ServoError::none: return "OK";
-    case ServoError::result_fail: return "Result Fail";
-    case ServoError::instruction: return "Instruction Error";
-    case ServoError::crc: return "CRC Error";
-    case ServoError::data_range: return "Data Range Error";
-    case ServoError::data_length: return "Data Length Error";
-    case ServoError::data_limit: return "Data Limit Error";
-    case ServoError::access: return "Access Error";
+    case ServoError::none:
+      return "OK";
+    case ServoError::result_fail:
+      return "Result Fail";
+    case ServoError::instruction:
+      return "Instruction Error";
+    case ServoError::crc:
+      return "CRC Error";
+    case ServoError::data_range:
+      return "Data Range Error";
+    case ServoError::data_length:
+      return "Data Length Error";
+    case ServoError::data_limit:
+      return "Data Limit Error";
+    case ServoError::access:
+      return "Access Error";
   }
   return "unknown error";
 }
 
 std::string_view explain(ServoError e) noexcept {
   switch (e) {
-    case ServoError::none: return "the instruction was executed";
-    case ServoError::result_fail: return "the servo failed to process the instruction";
+    case ServoError::none:
+      return "the instruction was executed";
+    case ServoError::result_fail:
+      return "the servo failed to process the instruction";
     case ServoError::instruction:
       return "undefined instruction, or Action without a registered Reg Write";
-    case ServoError::crc: return "the servo received our packet with a CRC mismatch";
-    case ServoError::data_range: return "the value is outside the item's range";
-    case ServoError::data_length: return "the data is shorter than the control-table item";
-    case ServoError::data_limit: return "the value is outside the configured limit";
+    case ServoError::crc:
+      return "the servo received our packet with a CRC mismatch";
+    case ServoError::data_range:
+      return "the value is outside the item's range";
+    case ServoError::data_length:
+      return "the data is shorter than the control-table item";
+    case ServoError::data_limit:
+      return "the value is outside the configured limit";
     case ServoError::access:
       return "read-only or undefined address, or an EEPROM item written while torque is on";
   }
@@ -295,14 +325,13 @@ void decode_status_into(const FrameView& frame, StatusPacket& out) {
 
 hal::Result<StatusPacket> decode_status(const FrameView& frame) {
   if (frame.instruction != static_cast<std::uint8_t>(Instruction::status))
-    return hal::make_error(hal::ErrorKind::protocol,
-                           "frame from ID " + std::to_string(frame.id) +
-                               " is not a status packet (instruction " +
-                               std::to_string(frame.instruction) + ")");
+    return hal::make_error(hal::ErrorKind::protocol, "frame from ID " + std::to_string(frame.id) +
+                                                         " is not a status packet (instruction " +
+                                                         std::to_string(frame.instruction) + ")");
   if (frame.body.empty())
-    return hal::make_error(hal::ErrorKind::protocol,
-                           "status packet from ID " + std::to_string(frame.id) +
-                               " has no error byte");
+    return hal::make_error(
+        hal::ErrorKind::protocol,
+        "status packet from ID " + std::to_string(frame.id) + " has no error byte");
   StatusPacket p;
   decode_status_into(frame, p);
   return p;
@@ -312,8 +341,8 @@ std::string describe_error_byte(std::uint8_t error) {
   const auto e = static_cast<ServoError>(error & 0x7F);
   std::string s;
   if (e != ServoError::none || (error & kAlertBit) == 0) {
-    s = std::string(to_string(e)) + " (" + std::to_string(error & 0x7F) + "): " +
-        std::string(explain(e));
+    s = std::string(to_string(e)) + " (" + std::to_string(error & 0x7F) +
+        "): " + std::string(explain(e));
   }
   if (error & kAlertBit) {
     if (!s.empty()) s += "; ";
@@ -323,7 +352,7 @@ std::string describe_error_byte(std::uint8_t error) {
 }
 
 std::optional<std::uint32_t> baud_from_code(std::uint8_t code) noexcept {
-  static constexpr std::array<std::uint32_t, 8> kRates{9600,      57600,     115200,   1'000'000,
+  static constexpr std::array<std::uint32_t, 8> kRates{9600,      57600,     115200,    1'000'000,
                                                        2'000'000, 3'000'000, 4'000'000, 4'500'000};
   if (code >= kRates.size()) return std::nullopt;
   return kRates[code];

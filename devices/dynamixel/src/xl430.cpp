@@ -25,7 +25,8 @@ hal::Status Xl430::check_reply(const hal::Result<Reply>& r, const Register* item
   alert_ = r->alert();
   last_error_ = r->servo_error();
   if (r->ok()) return {};
-  std::string what = item ? std::string(item->name) + " (address " + std::to_string(item->address) + ")" : "";
+  std::string what =
+      item ? std::string(item->name) + " (address " + std::to_string(item->address) + ")" : "";
   auto e = r->check().error();
   if (!what.empty()) e.message += " [" + what + "]";
   return e;
@@ -70,17 +71,23 @@ hal::Status Xl430::write(const Register& r, std::int64_t value) {
 
 hal::Result<std::int64_t> Xl430::get(std::string_view name) {
   const Register* r = find_register(name);
-  if (!r) return make_error(ErrorKind::not_found, "no control-table item named '" + std::string(name) + "'");
+  if (!r)
+    return make_error(ErrorKind::not_found,
+                      "no control-table item named '" + std::string(name) + "'");
   return read(*r);
 }
 
 hal::Status Xl430::set(std::string_view name, std::int64_t value) {
   const Register* r = find_register(name);
-  if (!r) return make_error(ErrorKind::not_found, "no control-table item named '" + std::string(name) + "'");
+  if (!r)
+    return make_error(ErrorKind::not_found,
+                      "no control-table item named '" + std::string(name) + "'");
   return write(*r, value);
 }
 
-hal::Status Xl430::set_torque(bool on) { return write(reg::torque_enable, on ? 1 : 0); }
+hal::Status Xl430::set_torque(bool on) {
+  return write(reg::torque_enable, on ? 1 : 0);
+}
 
 hal::Result<bool> Xl430::torque_enabled() {
   SWARMLOC_TRY_ASSIGN(auto v, read(reg::torque_enable));
@@ -94,8 +101,9 @@ hal::Status Xl430::set_operating_mode(OperatingMode mode) {
 hal::Result<OperatingMode> Xl430::operating_mode() {
   SWARMLOC_TRY_ASSIGN(auto v, read(reg::operating_mode));
   if (!is_valid_operating_mode(v))
-    return make_error(ErrorKind::protocol, "ID " + std::to_string(id_) + " reports operating mode " +
-                                               std::to_string(v) + ", which an XL430 does not have");
+    return make_error(ErrorKind::protocol, "ID " + std::to_string(id_) +
+                                               " reports operating mode " + std::to_string(v) +
+                                               ", which an XL430 does not have");
   return static_cast<OperatingMode>(v);
 }
 
@@ -127,7 +135,8 @@ hal::Result<Feedback> Xl430::feedback() {
 
 hal::Status Xl430::set_goal_angle(double rad) {
   SWARMLOC_TRY_ASSIGN(auto mode, operating_mode());
-  if (mode == OperatingMode::position) return write(reg::goal_position, angles_.to_position_steps(rad));
+  if (mode == OperatingMode::position)
+    return write(reg::goal_position, angles_.to_position_steps(rad));
   if (mode == OperatingMode::extended_position) {
     SWARMLOC_TRY_ASSIGN(auto here, present_position_steps());
     return write(reg::goal_position, angles_.extended_goal_steps(rad, here));
@@ -173,7 +182,9 @@ hal::Result<HardwareError> Xl430::hardware_error() {
   return HardwareError{static_cast<std::uint8_t>(v)};
 }
 
-hal::Status Xl430::reboot() { return check_reply(bus_.reboot(id_), nullptr); }
+hal::Status Xl430::reboot() {
+  return check_reply(bus_.reboot(id_), nullptr);
+}
 
 hal::Status Xl430::clear_hardware_error(hal::Clock& clock, hal::Duration boot_timeout) {
   SWARMLOC_TRY(reboot());

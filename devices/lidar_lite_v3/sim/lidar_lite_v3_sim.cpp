@@ -43,9 +43,10 @@ LidarLiteV3Sim::LidarLiteV3Sim(hal::Clock& clock, std::uint16_t serial, std::uin
       clock_(clock),
       serial_(serial),
       rng_(seed) {
-  for (std::uint8_t r : {reg::kStatus, reg::kVelocity, reg::kPeakCorr, reg::kNoisePeak, reg::kSignalStrength,
-                         reg::kFullDelayHigh, reg::kFullDelayLow, reg::kLastDelayHigh, reg::kLastDelayLow,
-                         reg::kUnitIdHigh, reg::kUnitIdLow, reg::kHardwareVersion, reg::kSoftwareVersion})
+  for (std::uint8_t r :
+       {reg::kStatus, reg::kVelocity, reg::kPeakCorr, reg::kNoisePeak, reg::kSignalStrength,
+        reg::kFullDelayHigh, reg::kFullDelayLow, reg::kLastDelayHigh, reg::kLastDelayLow,
+        reg::kUnitIdHigh, reg::kUnitIdLow, reg::kHardwareVersion, reg::kSoftwareVersion})
     set_writable(r, false);
   load_defaults();
   ready_at_ = clock_.now();  // constructed "already powered and started"
@@ -72,7 +73,9 @@ void LidarLiteV3Sim::load_defaults() {
   since_correction_ = kUnknownBias;
 }
 
-bool LidarLiteV3Sim::starting_up() const { return clock_.now() < ready_at_; }
+bool LidarLiteV3Sim::starting_up() const {
+  return clock_.now() < ready_at_;
+}
 
 bool LidarLiteV3Sim::acknowledges(std::uint8_t addr7) const {
   std::lock_guard lock(mutex_);
@@ -86,12 +89,14 @@ Status LidarLiteV3Sim::count_transaction() {
   for (const Fault& f : faults_)
     if (f.kind == FaultKind::nack_every && f.n > 0 && transactions_ % f.n == 0) {
       ++stats_.nacks;
-      return make_error(ErrorKind::nack, "simulated LIDAR-Lite NACK (nack-every=" + std::to_string(f.n) + ")");
+      return make_error(ErrorKind::nack,
+                        "simulated LIDAR-Lite NACK (nack-every=" + std::to_string(f.n) + ")");
     }
   return {};
 }
 
-Status LidarLiteV3Sim::on_write(std::uint8_t addr7, std::span<const std::uint8_t> bytes, bool stop) {
+Status LidarLiteV3Sim::on_write(std::uint8_t addr7, std::span<const std::uint8_t> bytes,
+                                bool stop) {
   std::lock_guard lock(mutex_);
   SWARMLOC_TRY(count_transaction());
   // The device needs a STOP to latch the pointer; a write ended by a repeated START is lost.
@@ -99,7 +104,8 @@ Status LidarLiteV3Sim::on_write(std::uint8_t addr7, std::span<const std::uint8_t
   return RegisterFileTarget::on_write(addr7, bytes, stop);
 }
 
-Status LidarLiteV3Sim::on_read(std::uint8_t addr7, std::span<std::uint8_t> out, bool after_repeated_start) {
+Status LidarLiteV3Sim::on_read(std::uint8_t addr7, std::span<std::uint8_t> out,
+                               bool after_repeated_start) {
   std::lock_guard lock(mutex_);
   SWARMLOC_TRY(count_transaction());
   if (after_repeated_start) {
@@ -158,7 +164,8 @@ void LidarLiteV3Sim::finish_acquisition_if_due() {
   }
   const double d = pending_range_mm_;
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  const bool weak = d < kMinRangeMm || d > kMaxRangeMm || (weak_return_p_ > 0 && u(rng_) < weak_return_p_);
+  const bool weak =
+      d < kMinRangeMm || d > kMaxRangeMm || (weak_return_p_ > 0 && u(rng_) < weak_return_p_);
   std::uint8_t status = reg::kStatusHealth;
   std::uint16_t cm = 1;
   std::uint8_t strength = 0;
@@ -166,15 +173,18 @@ void LidarLiteV3Sim::finish_acquisition_if_due() {
     status |= reg::kStatusInvalidSignal;
     strength = static_cast<std::uint8_t>(2 + rng_() % 6);
   } else {
-    const double drift = std::min(kBiasDriftCapCm, kBiasDriftPerAcqCm * static_cast<double>(since_correction_));
+    const double drift =
+        std::min(kBiasDriftCapCm, kBiasDriftPerAcqCm * static_cast<double>(since_correction_));
     std::normal_distribution<double> noise(0.0, 1.0);
     const double reading = model_.k * d + model_.b + drift + model_.sigma_at(d) * noise(rng_);
     cm = static_cast<std::uint16_t>(std::clamp(std::lround(reading), 2L, 65535L));
     // Return strength falls with range; a close target saturates the receiver.
-    strength = static_cast<std::uint8_t>(std::clamp(255.0 * std::pow(2000.0 / d, 0.8), 10.0, 255.0));
+    strength =
+        static_cast<std::uint8_t>(std::clamp(255.0 * std::pow(2000.0 / d, 0.8), 10.0, 255.0));
     if (d < 300.0) status |= reg::kStatusSignalOverflow;
   }
-  const int velocity = std::clamp(static_cast<int>(cm) - static_cast<int>(last_distance_cm_), -128, 127);
+  const int velocity =
+      std::clamp(static_cast<int>(cm) - static_cast<int>(last_distance_cm_), -128, 127);
   set_reg(reg::kLastDelayHigh, reg(reg::kFullDelayHigh));
   set_reg(reg::kLastDelayLow, reg(reg::kFullDelayLow));
   set_reg(reg::kFullDelayHigh, static_cast<std::uint8_t>(cm >> 8));
@@ -199,7 +209,8 @@ Status LidarLiteV3Sim::write_register(std::uint8_t r, std::uint8_t value) {
       }
       return {};
     case reg::kI2cSecAddr: {
-      const std::uint16_t unlocked = static_cast<std::uint16_t>((reg(reg::kI2cIdHigh) << 8) | reg(reg::kI2cIdLow));
+      const std::uint16_t unlocked =
+          static_cast<std::uint16_t>((reg(reg::kI2cIdHigh) << 8) | reg(reg::kI2cIdLow));
       // Accepted only after the serial number was written back, and only even addresses.
       if (unlocked == serial_ && (value & 1U) == 0 && value >= 0x08 && value <= 0x77) {
         secondary_address_ = value;
@@ -246,12 +257,16 @@ void LidarLiteV3Sim::set_weak_return_probability(double p) {
 void LidarLiteV3Sim::inject(Fault fault) {
   std::lock_guard lock(mutex_);
   switch (fault.kind) {
-    case FaultKind::nack_every: faults_.push_back(fault); break;
+    case FaultKind::nack_every:
+      faults_.push_back(fault);
+      break;
     case FaultKind::hang_after:
       hang_armed_ = true;
       hang_countdown_ = fault.n;
       break;
-    case FaultKind::stuck_busy: stuck_busy_armed_ = true; break;
+    case FaultKind::stuck_busy:
+      stuck_busy_armed_ = true;
+      break;
   }
 }
 

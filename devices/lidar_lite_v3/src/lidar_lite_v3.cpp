@@ -14,8 +14,8 @@ using hal::make_error;
 namespace {
 
 constexpr std::array<Preset, 6> kPresets{
-    Preset::balanced,         Preset::short_range_high_speed, Preset::default_range_higher_speed,
-    Preset::maximum_range,    Preset::high_sensitivity,       Preset::low_sensitivity};
+    Preset::balanced,      Preset::short_range_high_speed, Preset::default_range_higher_speed,
+    Preset::maximum_range, Preset::high_sensitivity,       Preset::low_sensitivity};
 
 // The LIDAR-Lite's "no return" reading: a peak below the noise threshold is reported as 1 cm
 // (Garmin theory of operation); 0 is what a unit in its known bad state returns (PX4 ll40ls).
@@ -44,29 +44,43 @@ std::string DeviceStatus::describe() const {
 PresetRegisters preset_registers(Preset p) noexcept {
   // Garmin LIDARLite_Arduino_Library configure(): registers 0x02, 0x04, 0x1c in that order.
   switch (p) {
-    case Preset::balanced: return {0x80, 0x08, 0x00};
-    case Preset::short_range_high_speed: return {0x1d, 0x08, 0x00};
-    case Preset::default_range_higher_speed: return {0x80, 0x00, 0x00};
-    case Preset::maximum_range: return {0xff, 0x08, 0x00};
-    case Preset::high_sensitivity: return {0x80, 0x08, 0x80};
-    case Preset::low_sensitivity: return {0x80, 0x08, 0xb0};
+    case Preset::balanced:
+      return {0x80, 0x08, 0x00};
+    case Preset::short_range_high_speed:
+      return {0x1d, 0x08, 0x00};
+    case Preset::default_range_higher_speed:
+      return {0x80, 0x00, 0x00};
+    case Preset::maximum_range:
+      return {0xff, 0x08, 0x00};
+    case Preset::high_sensitivity:
+      return {0x80, 0x08, 0x80};
+    case Preset::low_sensitivity:
+      return {0x80, 0x08, 0xb0};
   }
   return {0x80, 0x08, 0x00};
 }
 
 std::string_view to_string(Preset p) noexcept {
   switch (p) {
-    case Preset::balanced: return "balanced";
-    case Preset::short_range_high_speed: return "short-range-high-speed";
-    case Preset::default_range_higher_speed: return "default-range-higher-speed";
-    case Preset::maximum_range: return "maximum-range";
-    case Preset::high_sensitivity: return "high-sensitivity";
-    case Preset::low_sensitivity: return "low-sensitivity";
+    case Preset::balanced:
+      return "balanced";
+    case Preset::short_range_high_speed:
+      return "short-range-high-speed";
+    case Preset::default_range_higher_speed:
+      return "default-range-higher-speed";
+    case Preset::maximum_range:
+      return "maximum-range";
+    case Preset::high_sensitivity:
+      return "high-sensitivity";
+    case Preset::low_sensitivity:
+      return "low-sensitivity";
   }
   return "?";
 }
 
-std::span<const Preset> all_presets() noexcept { return kPresets; }
+std::span<const Preset> all_presets() noexcept {
+  return kPresets;
+}
 
 Result<Preset> parse_preset(std::string_view name) {
   for (Preset p : kPresets)
@@ -74,21 +88,28 @@ Result<Preset> parse_preset(std::string_view name) {
   if (name == "default") return Preset::balanced;
   unsigned n = 0;
   const auto [ptr, ec] = std::from_chars(name.data(), name.data() + name.size(), n);
-  if (ec == std::errc{} && ptr == name.data() + name.size() && n < kPresets.size()) return kPresets[n];
+  if (ec == std::errc{} && ptr == name.data() + name.size() && n < kPresets.size())
+    return kPresets[n];
   std::string known;
   for (Preset p : kPresets) known += (known.empty() ? "" : ", ") + std::string(to_string(p));
-  return make_error(ErrorKind::invalid_argument,
-                    "unknown LIDAR-Lite preset '" + std::string(name) + "' (known: " + known + ", or 0..5)");
+  return make_error(ErrorKind::invalid_argument, "unknown LIDAR-Lite preset '" + std::string(name) +
+                                                     "' (known: " + known + ", or 0..5)");
 }
 
 std::string_view to_string(InvalidReason r) noexcept {
   switch (r) {
-    case InvalidReason::none: return "none";
-    case InvalidReason::invalid_signal: return "invalid-signal";
-    case InvalidReason::weak_return: return "weak-return";
-    case InvalidReason::low_signal_strength: return "low-signal-strength";
-    case InvalidReason::process_error: return "process-error";
-    case InvalidReason::unhealthy: return "unhealthy";
+    case InvalidReason::none:
+      return "none";
+    case InvalidReason::invalid_signal:
+      return "invalid-signal";
+    case InvalidReason::weak_return:
+      return "weak-return";
+    case InvalidReason::low_signal_strength:
+      return "low-signal-strength";
+    case InvalidReason::process_error:
+      return "process-error";
+    case InvalidReason::unhealthy:
+      return "unhealthy";
   }
   return "?";
 }
@@ -98,11 +119,14 @@ std::string_view to_string(RecoveryEvent::Kind k) noexcept {
 }
 
 Status validate(const LidarConfig& c) {
-  auto bad = [](const std::string& m) { return make_error(ErrorKind::invalid_argument, "LIDAR-Lite config: " + m); };
+  auto bad = [](const std::string& m) {
+    return make_error(ErrorKind::invalid_argument, "LIDAR-Lite config: " + m);
+  };
   if (c.address < 0x08 || c.address > 0x77)
     return bad("address " + hex_byte(c.address) + " is outside the 7-bit range 0x08..0x77");
   if (c.address != reg::kDefaultAddress && (c.address & 1U) != 0)
-    return bad("address " + hex_byte(c.address) + " is odd; the LIDAR-Lite v3 only takes even addresses");
+    return bad("address " + hex_byte(c.address) +
+               " is odd; the LIDAR-Lite v3 only takes even addresses");
   if (c.bias_correction_period == 0) return bad("bias_correction_period must be >= 1");
   if (c.io_timeout <= Duration::zero()) return bad("io_timeout must be positive");
   if (c.busy_timeout <= Duration::zero()) return bad("busy_timeout must be positive");
@@ -177,8 +201,9 @@ Result<ProbeInfo> LidarLiteV3::probe() {
   std::lock_guard lock(mutex_);
   ProbeInfo info;
   info.address = dev_.address();
-  SWARMLOC_TRY_ASSIGN(const auto st, dev_.read_register(reg::kStatus).with_context(
-                                         "no LIDAR-Lite v3 answers on " + dev_.bus().describe()));
+  SWARMLOC_TRY_ASSIGN(const auto st,
+                      dev_.read_register(reg::kStatus)
+                          .with_context("no LIDAR-Lite v3 answers on " + dev_.bus().describe()));
   info.status = DeviceStatus{st};
   SWARMLOC_TRY_ASSIGN(const auto id, read_pair(reg::kUnitIdHigh));
   info.unit_id = static_cast<std::uint16_t>((id[0] << 8) | id[1]);
@@ -237,7 +262,8 @@ Status LidarLiteV3::reset() {
 Status LidarLiteV3::apply_preset(Preset p) {
   std::lock_guard lock(mutex_);
   SWARMLOC_TRY(write_preset(p, std::nullopt));
-  learned_busy_[0] = learned_busy_[1] = Duration::zero();  // the acquisition time changes with the preset
+  learned_busy_[0] = learned_busy_[1] =
+      Duration::zero();  // the acquisition time changes with the preset
   config_.preset = p;
   config_.threshold_bypass.reset();
   return {};
@@ -274,7 +300,8 @@ Status LidarLiteV3::change_address_locked(std::uint8_t new_addr7, bool disable_d
     }
   } else if (!dev_.read_register(reg::kStatus)) {
     dev_.set_address(old);
-    return make_error(ErrorKind::nack, "the unit did not answer at its new address " + hex_byte(new_addr7));
+    return make_error(ErrorKind::nack,
+                      "the unit did not answer at its new address " + hex_byte(new_addr7));
   }
   return {};
 }
@@ -290,7 +317,8 @@ Status LidarLiteV3::change_address(std::uint8_t new_addr7, bool disable_default)
 
 // ---- acquisition -----------------------------------------------------------------------
 
-Status LidarLiteV3::wait_until_ready(DeviceStatus& status, TimePoint& ready_at, TimePoint first_poll) {
+Status LidarLiteV3::wait_until_ready(DeviceStatus& status, TimePoint& ready_at,
+                                     TimePoint first_poll) {
   const TimePoint deadline = clock_.now() + config_.busy_timeout;
   if (first_poll > clock_.now()) clock_.sleep_until(std::min(first_poll, deadline));
   polls_ = 0;
@@ -301,22 +329,27 @@ Status LidarLiteV3::wait_until_ready(DeviceStatus& status, TimePoint& ready_at, 
     ready_at = clock_.now();
     if (!status.busy()) return {};
     if (ready_at >= deadline)
-      return make_error(ErrorKind::timeout,
-                        "LIDAR-Lite at " + hex_byte(dev_.address()) + ": busy bit still set " +
-                            std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(config_.busy_timeout).count()) +
-                            " ms after the acquisition command (STATUS " + hex_byte(status.raw) + ")");
+      return make_error(
+          ErrorKind::timeout,
+          "LIDAR-Lite at " + hex_byte(dev_.address()) + ": busy bit still set " +
+              std::to_string(
+                  std::chrono::duration_cast<std::chrono::milliseconds>(config_.busy_timeout)
+                      .count()) +
+              " ms after the acquisition command (STATUS " + hex_byte(status.raw) + ")");
     clock_.sleep_for(config_.busy_poll_interval);
   }
 }
 
 Result<Measurement> LidarLiteV3::acquire(bool bias_correction) {
-  SWARMLOC_TRY(dev_.write_register(reg::kAcqCommand, bias_correction ? reg::kCmdMeasureWithCorrection
-                                                                     : reg::kCmdMeasureNoCorrection));
+  SWARMLOC_TRY(dev_.write_register(reg::kAcqCommand, bias_correction
+                                                         ? reg::kCmdMeasureWithCorrection
+                                                         : reg::kCmdMeasureNoCorrection));
   Measurement m;
   m.bias_corrected = bias_correction;
   const TimePoint commanded = clock_.now();
   Duration& learned = learned_busy_[bias_correction ? 1 : 0];
-  const TimePoint first_poll = config_.adaptive_first_poll ? commanded + learned * 9 / 10 : commanded;
+  const TimePoint first_poll =
+      config_.adaptive_first_poll ? commanded + learned * 9 / 10 : commanded;
   if (auto w = wait_until_ready(m.status, m.time, first_poll); !w) {
     learned = Duration::zero();
     return std::move(w).error();
@@ -347,7 +380,9 @@ Result<Measurement> LidarLiteV3::acquire(bool bias_correction) {
   return m;
 }
 
-Result<Measurement> LidarLiteV3::measure() { return measure_then_notify(std::nullopt); }
+Result<Measurement> LidarLiteV3::measure() {
+  return measure_then_notify(std::nullopt);
+}
 
 Result<Measurement> LidarLiteV3::measure(bool bias_correction) {
   return measure_then_notify(bias_correction);
@@ -437,12 +472,14 @@ Status LidarLiteV3::power_cycle(std::string cause) {
   {
     std::lock_guard lock(mutex_);
     if (power_ == nullptr)
-      return make_error(ErrorKind::unsupported,
-                        "LIDAR-Lite at " + hex_byte(dev_.address()) + ": no POWER_EN line configured");
+      return make_error(ErrorKind::unsupported, "LIDAR-Lite at " + hex_byte(dev_.address()) +
+                                                    ": no POWER_EN line configured");
     ev = recover(cause);
   }
   notify(ev);
-  if (!ev->succeeded) return make_error(ErrorKind::io, "power cycle did not bring the LIDAR-Lite back: " + ev->detail);
+  if (!ev->succeeded)
+    return make_error(ErrorKind::io,
+                      "power cycle did not bring the LIDAR-Lite back: " + ev->detail);
   return {};
 }
 

@@ -50,11 +50,11 @@ typedef struct swl_estimator_info {
 /* Defines the exported swarmloc_estimator_info, in C and in C++ (where a namespace-scope
  * const would otherwise have internal linkage). Use once, at file scope. */
 #ifdef __cplusplus
-#define SWARMLOC_ESTIMATOR_DEFINE_INFO(name_literal)                                  \
+#define SWARMLOC_ESTIMATOR_DEFINE_INFO(name_literal)                                        \
   extern "C" SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_info swarmloc_estimator_info = { \
       SWARMLOC_ESTIMATOR_ABI_VERSION, sizeof(swl_estimator_info), name_literal}
 #else
-#define SWARMLOC_ESTIMATOR_DEFINE_INFO(name_literal)                           \
+#define SWARMLOC_ESTIMATOR_DEFINE_INFO(name_literal)                             \
   SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_info swarmloc_estimator_info = { \
       SWARMLOC_ESTIMATOR_ABI_VERSION, sizeof(swl_estimator_info), name_literal}
 #endif

@@ -22,7 +22,9 @@ using hal::ErrorKind;
 using namespace std::chrono_literals;
 using transport::Measurement;
 
-hal::Duration secs(double s) { return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(s)); }
+hal::Duration secs(double s) {
+  return std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(s));
+}
 
 // The records one independent part of a run (a trial, a speed) produces, merged in order; each
 // experiment's part adds its own results.
@@ -66,7 +68,8 @@ void merge(sim::Report& report, std::vector<P>& parts, RunSummary& total) {
     total.duplicates += p.summary.duplicates;
     total.missing += p.summary.missing;
     total.faults.insert(total.faults.end(), p.summary.faults.begin(), p.summary.faults.end());
-    total.sync_errors_s.insert(total.sync_errors_s.end(), p.summary.sync_errors_s.begin(), p.summary.sync_errors_s.end());
+    total.sync_errors_s.insert(total.sync_errors_s.end(), p.summary.sync_errors_s.begin(),
+                               p.summary.sync_errors_s.end());
     total.measurements_unsynced += p.summary.measurements_unsynced;
     total.retransmitted += p.summary.retransmitted;
   }
@@ -79,7 +82,6 @@ std::optional<hal::Error> first_error(const std::vector<P>& parts) {
   return std::nullopt;
 }
 
-
 HarnessOptions harness_options(const sim::Scenario& sc, const RunOptions& o, std::uint64_t seed) {
   HarnessOptions h;
   static_cast<StackOptions&>(h) = o;
@@ -91,7 +93,8 @@ HarnessOptions harness_options(const sim::Scenario& sc, const RunOptions& o, std
   return h;
 }
 
-sim::MeasurementRecord record_of(const sim::World& world, const std::string& trial, const Measurement& m) {
+sim::MeasurementRecord record_of(const sim::World& world, const std::string& trial,
+                                 const Measurement& m) {
   sim::MeasurementRecord r;
   r.trial = trial;
   r.from = m.header.unit;
@@ -111,7 +114,8 @@ sim::MeasurementRecord record_of(const sim::World& world, const std::string& tri
 }
 
 // The landmark estimate of `id` in a solution, if resolved.
-std::optional<geometry::Gaussian2> landmark_estimate(const estimation::Problem& p, const estimation::Solution& s,
+std::optional<geometry::Gaussian2> landmark_estimate(const estimation::Problem& p,
+                                                     const estimation::Solution& s,
                                                      const std::string& id) {
   for (std::size_t i = 0; i < p.landmarks.size(); ++i)
     if (p.landmarks[i].id == id && s.landmarks[i].resolution != estimation::Resolution::unresolved)
@@ -122,15 +126,18 @@ std::optional<geometry::Gaussian2> landmark_estimate(const estimation::Problem& 
   return std::nullopt;
 }
 
-std::optional<estimation::UnitEstimate> unit_estimate(const estimation::Problem& p, const estimation::Solution& s,
+std::optional<estimation::UnitEstimate> unit_estimate(const estimation::Problem& p,
+                                                      const estimation::Solution& s,
                                                       const std::string& id) {
   for (std::size_t i = 0; i < p.units.size(); ++i)
-    if (p.units[i].id == id && s.units[i].resolution != estimation::Resolution::unresolved) return s.units[i];
+    if (p.units[i].id == id && s.units[i].resolution != estimation::Resolution::unresolved)
+      return s.units[i];
   return std::nullopt;
 }
 
-sim::EstimateRecord estimate_record(std::string trial, std::string group, std::string estimator, std::string target,
-                                    double t, Eigen::Vector2d truth, const geometry::Gaussian2& g, double range) {
+sim::EstimateRecord estimate_record(std::string trial, std::string group, std::string estimator,
+                                    std::string target, double t, Eigen::Vector2d truth,
+                                    const geometry::Gaussian2& g, double range) {
   sim::EstimateRecord r;
   r.trial = std::move(trial);
   r.group = std::move(group);
@@ -145,7 +152,8 @@ sim::EstimateRecord estimate_record(std::string trial, std::string group, std::s
 }
 
 void add_markers(const sim::World& world, const std::string& trial, Part& part) {
-  for (const auto& u : world.units()) part.markers.push_back({trial, u.id, *world.unit_pose(u.id), u.known});
+  for (const auto& u : world.units())
+    part.markers.push_back({trial, u.id, *world.unit_pose(u.id), u.known});
 }
 
 RunSummary summarize(Harness& h, const sim::World& world) {
@@ -185,7 +193,9 @@ nlohmann::json printed(const Values& m) {
 }
 
 // Counts go to report.json as JSON numbers with a fraction ("12.0"), as they always have.
-double count(std::uint64_t n) { return static_cast<double>(n); }
+double count(std::uint64_t n) {
+  return static_cast<double>(n);
+}
 
 // §5.1: the median over grid positions within the working range of each estimator's RMSE (% of
 // the range).
@@ -231,7 +241,8 @@ struct Score {
 
 Score score(const std::vector<sim::EstimateRecord>& estimates) {
   double se = 0;
-  for (const auto& r : estimates) se += std::pow(r.estimate.x() - r.truth.x(), 2) + std::pow(r.estimate.y() - r.truth.y(), 2);
+  for (const auto& r : estimates)
+    se += std::pow(r.estimate.x() - r.truth.x(), 2) + std::pow(r.estimate.y() - r.truth.y(), 2);
   Score s;
   s.estimates = estimates.size();
   if (s.estimates) s.position_rmse_mm = std::sqrt(se / static_cast<double>(s.estimates));
@@ -292,7 +303,10 @@ nlohmann::json sync_json(const sim::DeploymentSpec& d, const RunSummary& total) 
   for (double e : total.sync_errors_s) abs_ms.push_back(std::abs(e) * 1e3);
   std::sort(abs_ms.begin(), abs_ms.end());
   auto q = [&](double p) {
-    return abs_ms.empty() ? 0.0 : abs_ms[std::min(abs_ms.size() - 1, static_cast<std::size_t>(p * static_cast<double>(abs_ms.size())))];
+    return abs_ms.empty()
+               ? 0.0
+               : abs_ms[std::min(abs_ms.size() - 1,
+                                 static_cast<std::size_t>(p * static_cast<double>(abs_ms.size())))];
   };
   return {{"deployment",
            {{"clock_offset_s", printed(d.clock_offset_s, "{}")},
@@ -327,9 +341,10 @@ void to_json(nlohmann::json& j, const RunTotals& r) {
        {"time_sync", sync_json(r.deployment, t)}};
   if (r.faults_configured) {  // each fault, when the unit recovered, what it cost
     j["faults"] = nlohmann::json::parse(faults_json(t.faults));
-    j["faults_injected"] = count(std::count_if(t.faults.begin(), t.faults.end(), [](const auto& f) { return f.injected; }));
-    j["faults_recovered"] = count(
-        std::count_if(t.faults.begin(), t.faults.end(), [](const auto& f) { return f.recovered_s.has_value(); }));
+    j["faults_injected"] = count(
+        std::count_if(t.faults.begin(), t.faults.end(), [](const auto& f) { return f.injected; }));
+    j["faults_recovered"] = count(std::count_if(
+        t.faults.begin(), t.faults.end(), [](const auto& f) { return f.recovered_s.has_value(); }));
   }
 }
 
@@ -348,7 +363,9 @@ struct Run {
     for (std::size_t i = 0; i < n; i += static_cast<std::size_t>(step())) idx.push_back(i);
     return idx;
   }
-  [[nodiscard]] std::string trial_name(std::size_t i) const { return sc.trials.empty() ? "trial-1" : sc.trials[i].name; }
+  [[nodiscard]] std::string trial_name(std::size_t i) const {
+    return sc.trials.empty() ? "trial-1" : sc.trials[i].name;
+  }
 };
 
 // ---- §5.1 stationary grid ---------------------------------------------------------------------
@@ -357,11 +374,13 @@ using Readings = std::map<std::string, std::vector<Measurement>>;  // by unit
 
 // The estimates at one landmark position: one per measurement of each unit (eq. 4.18/4.35)
 // and, with several units, the i-th measurements of all of them together (eq. 4.41).
-void estimate_position(Harness& harness, const sim::World& world, const std::vector<UnitPlan>& plans, Readings& got,
-                       const std::string& landmark, Eigen::Vector2d pos, const std::string& trial_name,
-                       const std::string& group, Part& part) {
+void estimate_position(Harness& harness, const sim::World& world,
+                       const std::vector<UnitPlan>& plans, Readings& got,
+                       const std::string& landmark, Eigen::Vector2d pos,
+                       const std::string& trial_name, const std::string& group, Part& part) {
   double mean_range = 0;
-  for (const auto& u : plans) mean_range += geometry::distance(world.unit_pose(u.id)->position(), pos) / plans.size();
+  for (const auto& u : plans)
+    mean_range += geometry::distance(world.unit_pose(u.id)->position(), pos) / plans.size();
   for (const auto& u : plans) {
     const double range = geometry::distance(world.unit_pose(u.id)->position(), pos);
     for (const auto& m : got[u.id]) {
@@ -370,7 +389,8 @@ void estimate_position(Harness& harness, const sim::World& world, const std::vec
       auto sol = harness.base().solve(one);
       if (!sol) continue;
       if (auto g = landmark_estimate(problem, *sol, landmark))
-        part.estimates.push_back(estimate_record(trial_name, group, u.id, landmark, m.header.t, pos, *g, range));
+        part.estimates.push_back(
+            estimate_record(trial_name, group, u.id, landmark, m.header.t, pos, *g, range));
     }
   }
   std::size_t n = SIZE_MAX;
@@ -382,13 +402,14 @@ void estimate_position(Harness& harness, const sim::World& world, const std::vec
     auto sol = harness.base().solve(ms);
     if (!sol) continue;
     if (auto g = landmark_estimate(problem, *sol, landmark))
-      part.estimates.push_back(estimate_record(trial_name, group, "collaborative", landmark, ms[0].header.t, pos, *g, mean_range));
+      part.estimates.push_back(estimate_record(trial_name, group, "collaborative", landmark,
+                                               ms[0].header.t, pos, *g, mean_range));
   }
 }
 
 // Moves the landmark to `pos` and runs until every unit has its k readings of it.
-hal::Status measure_at(Harness& harness, sim::World& world, const std::vector<UnitPlan>& plans, Readings& got,
-                       const std::string& landmark, Eigen::Vector2d pos, int k) {
+hal::Status measure_at(Harness& harness, sim::World& world, const std::vector<UnitPlan>& plans,
+                       Readings& got, const std::string& landmark, Eigen::Vector2d pos, int k) {
   if (auto s = world.place_landmark(landmark, pos); !s) return s;
   got.clear();
   // The landmark moved: the base's window holds the previous position's readings, which
@@ -410,7 +431,8 @@ hal::Status measure_at(Harness& harness, sim::World& world, const std::vector<Un
   return {};
 }
 
-Part stationary_trial(const Run& run, std::size_t trial, std::atomic<int>& done_positions, int total_positions) {
+Part stationary_trial(const Run& run, std::size_t trial, std::atomic<int>& done_positions,
+                      int total_positions) {
   const auto& [sc, o, seed, threads] = run;
   Part part;
   auto w = sc.build_world(trial);
@@ -430,29 +452,34 @@ Part stationary_trial(const Run& run, std::size_t trial, std::atomic<int>& done_
 
   Readings got;
   for (const auto& u : plans)
-    harness.runtime(u.id).set_measurement_listener([&got, &part, &world, &trial_name, &harness, k](const Measurement& m) {
-      auto& mine = got[m.header.unit];
-      if (static_cast<int>(mine.size()) >= k) return;
-      mine.push_back(m);
-      part.measurements.push_back(record_of(world, trial_name, m));
-      // K readings taken: this unit waits until the landmark is moved (§5.1.1).
-      if (static_cast<int>(mine.size()) >= k) harness.set_paused(m.header.unit, true);
-    });
+    harness.runtime(u.id).set_measurement_listener(
+        [&got, &part, &world, &trial_name, &harness, k](const Measurement& m) {
+          auto& mine = got[m.header.unit];
+          if (static_cast<int>(mine.size()) >= k) return;
+          mine.push_back(m);
+          part.measurements.push_back(record_of(world, trial_name, m));
+          // K readings taken: this unit waits until the landmark is moved (§5.1.1).
+          if (static_cast<int>(mine.size()) >= k) harness.set_paused(m.header.unit, true);
+        });
   for (int iy = 0; iy < e.ny; iy += run.step()) {
     for (int ix = 0; ix < e.nx; ix += run.step()) {
       const Eigen::Vector2d pos{e.x0 + ix * e.dx, e.y0 + iy * e.dy};
-      if (auto s = measure_at(harness, world, plans, got, e.landmark, pos, k); !s) return part.error = s.error(), part;
+      if (auto s = measure_at(harness, world, plans, got, e.landmark, pos, k); !s)
+        return part.error = s.error(), part;
       const std::string group = fmt::format("x{:02d}y{:02d}", ix, iy);
       estimate_position(harness, world, plans, got, e.landmark, pos, trial_name, group, part);
       const int d = ++done_positions;
-      if (o.progress) o.progress(static_cast<double>(d) / total_positions, fmt::format("{} {}", trial_name, group));
+      if (o.progress)
+        o.progress(static_cast<double>(d) / total_positions,
+                   fmt::format("{} {}", trial_name, group));
     }
   }
   part.summary = summarize(harness, world);
   return part;
 }
 
-hal::Result<StationaryResult> run_stationary(const Run& run, sim::Report& report, RunSummary& total) {
+hal::Result<StationaryResult> run_stationary(const Run& run, sim::Report& report,
+                                             RunSummary& total) {
   const auto& e = run.sc.experiment;
   const int step = run.step();
   const auto idx = run.trial_indices();
@@ -473,7 +500,8 @@ hal::Result<StationaryResult> run_stationary(const Run& run, sim::Report& report
     std::vector<sim::GroupRmse> sub;
     for (const auto& g : rmse)
       if (g.trial == name) sub.push_back(g);
-    if (auto m = sim::median_rmse_pct(sub, "collaborative", e.max_range_mm)) r.collaborative_rmse_pct_by_trial[name] = *m;
+    if (auto m = sim::median_rmse_pct(sub, "collaborative", e.max_range_mm))
+      r.collaborative_rmse_pct_by_trial[name] = *m;
   }
   return r;
 }
@@ -486,9 +514,11 @@ struct InterCalibrationTrial : Part {
 };
 
 // Estimates the unknown unit's pose from each consecutive block of n measurement pairs.
-std::vector<geometry::Pose2> block_estimates(Harness& harness, Readings& got, const sim::Experiment& e, int n,
-                                        std::size_t n_pairs, geometry::Pose2 truth, double dist,
-                                        const std::string& trial_name, InterCalibrationTrial& part) {
+std::vector<geometry::Pose2> block_estimates(Harness& harness, Readings& got,
+                                             const sim::Experiment& e, int n, std::size_t n_pairs,
+                                             geometry::Pose2 truth, double dist,
+                                             const std::string& trial_name,
+                                             InterCalibrationTrial& part) {
   std::vector<geometry::Pose2> poses;
   for (std::size_t c = 0; (c + 1) * static_cast<std::size_t>(n) <= n_pairs; ++c) {
     std::vector<Measurement> ms;
@@ -502,8 +532,9 @@ std::vector<geometry::Pose2> block_estimates(Harness& harness, Readings& got, co
     auto u = unit_estimate(problem, *sol, e.unknown);
     if (!u || u->resolution != estimation::Resolution::full_pose) continue;
     poses.push_back({u->pose.mean.x_mm, u->pose.mean.y_mm, u->pose.mean.phi_rad});
-    auto rec = estimate_record(trial_name, fmt::format("N={}", n), std::string(harness.base().estimator_name()),
-                               e.unknown, ms.back().header.t, truth.position(), u->pose.position(), dist);
+    auto rec = estimate_record(trial_name, fmt::format("N={}", n),
+                               std::string(harness.base().estimator_name()), e.unknown,
+                               ms.back().header.t, truth.position(), u->pose.position(), dist);
     rec.truth_phi = truth.phi_rad;
     rec.estimate_phi = u->pose.mean.phi_rad;
     part.estimates.push_back(rec);
@@ -511,7 +542,8 @@ std::vector<geometry::Pose2> block_estimates(Harness& harness, Readings& got, co
   return poses;
 }
 
-InterCalibrationTrial intercal_trial(const Run& run, std::size_t trial, std::atomic<int>& done_trials, int total) {
+InterCalibrationTrial intercal_trial(const Run& run, std::size_t trial,
+                                     std::atomic<int>& done_trials, int total) {
   const auto& [sc, o, seed, threads] = run;
   InterCalibrationTrial part;
   auto w = sc.build_world(trial);
@@ -519,7 +551,9 @@ InterCalibrationTrial intercal_trial(const Run& run, std::size_t trial, std::ato
   sim::World& world = *w;
   const auto& e = sc.experiment;
   const std::string trial_name = run.trial_name(trial);
-  int k = e.measurement_counts.empty() ? 100 : *std::max_element(e.measurement_counts.begin(), e.measurement_counts.end());
+  int k = e.measurement_counts.empty()
+              ? 100
+              : *std::max_element(e.measurement_counts.begin(), e.measurement_counts.end());
   if (o.max_measurements > 0) k = std::min(k, o.max_measurements);
   std::vector<UnitPlan> plans{{e.known, {e.unknown}, k, true}, {e.unknown, {e.known}, k, true}};
   auto h = Harness::create(world, plans, harness_options(sc, o, seed + 37 * trial));
@@ -536,20 +570,24 @@ InterCalibrationTrial intercal_trial(const Run& run, std::size_t trial, std::ato
       }
     });
   auto r = harness.run_until(
-      [&] { return static_cast<int>(std::min(got[e.known].size(), got[e.unknown].size())) >= k; }, 600s);
+      [&] { return static_cast<int>(std::min(got[e.known].size(), got[e.unknown].size())) >= k; },
+      600s);
   if (!r) return part.error = r.error(), part;
   const auto truth = *world.unit_pose(e.unknown);
   const double dist = geometry::distance(truth.position(), world.unit_pose(e.known)->position());
   const std::size_t n_pairs = std::min(got[e.known].size(), got[e.unknown].size());
-  std::vector<int> counts = e.measurement_counts.empty() ? std::vector<int>{k} : e.measurement_counts;
+  std::vector<int> counts =
+      e.measurement_counts.empty() ? std::vector<int>{k} : e.measurement_counts;
   for (int n : counts) {
     n = std::min(n, static_cast<int>(n_pairs));
     if (n <= 0) continue;
     const auto poses = block_estimates(harness, got, e, n, n_pairs, truth, dist, trial_name, part);
-    part.rows.push_back(sim::inter_calibration_row(fmt::format("{} N={}", trial_name, n), poses, truth, dist));
+    part.rows.push_back(
+        sim::inter_calibration_row(fmt::format("{} N={}", trial_name, n), poses, truth, dist));
     if (n == std::min(k, static_cast<int>(n_pairs)) && !poses.empty()) {
       part.position_error_mm = geometry::distance(poses.front().position(), truth.position());
-      part.orientation_error_rad = std::abs(geometry::wrap_angle(poses.front().phi_rad - truth.phi_rad));
+      part.orientation_error_rad =
+          std::abs(geometry::wrap_angle(poses.front().phi_rad - truth.phi_rad));
     }
   }
   part.summary = summarize(harness, world);
@@ -558,7 +596,8 @@ InterCalibrationTrial intercal_trial(const Run& run, std::size_t trial, std::ato
   return part;
 }
 
-hal::Result<InterCalibrationResult> run_inter_calibration(const Run& run, sim::Report& report, RunSummary& total) {
+hal::Result<InterCalibrationResult> run_inter_calibration(const Run& run, sim::Report& report,
+                                                          RunSummary& total) {
   const auto idx = run.trial_indices();
   std::atomic<int> done{0};
   auto parts = run_parts<InterCalibrationTrial>(idx.size(), run.threads, [&](std::size_t i) {
@@ -569,7 +608,8 @@ hal::Result<InterCalibrationResult> run_inter_calibration(const Run& run, sim::R
   for (std::size_t i = 0; i < idx.size(); ++i) {
     const std::string name = run.trial_name(idx[i]);
     if (parts[i].position_error_mm) r.position_error_mm[name] = *parts[i].position_error_mm;
-    if (parts[i].orientation_error_rad) r.orientation_error_rad[name] = *parts[i].orientation_error_rad;
+    if (parts[i].orientation_error_rad)
+      r.orientation_error_rad[name] = *parts[i].orientation_error_rad;
   }
   merge(report, parts, total);
   return r;
@@ -578,9 +618,9 @@ hal::Result<InterCalibrationResult> run_inter_calibration(const Run& run, sim::R
 // ---- §5.2 tracking ----------------------------------------------------------------------------
 
 struct TrackingSpeed : Part {
-  double tracked_fraction = 0;           // of the 1 s bins, by any unit
-  Values tracked_fraction_by_unit;       // by unit
-  Values max_tracked_range_mm;           // by unit
+  double tracked_fraction = 0;      // of the 1 s bins, by any unit
+  Values tracked_fraction_by_unit;  // by unit
+  Values max_tracked_range_mm;      // by unit
 };
 
 // Which 1 s bins had a tracked estimate, by unit and by any, and the largest range tracked at.
@@ -616,7 +656,9 @@ TrackingSpeed tracking_speed(const Run& run, double speed, std::atomic<int>& don
   for (const auto& l : world.landmarks())
     if (l.id == e.landmark) lm = &l;
   if (!lm || !lm->carrier) {
-    part.error = hal::make_error(ErrorKind::invalid_argument, fmt::format("{}: tracking needs landmark '{}' on a robot", sc.name, e.landmark));
+    part.error = hal::make_error(
+        ErrorKind::invalid_argument,
+        fmt::format("{}: tracking needs landmark '{}' on a robot", sc.name, e.landmark));
     return part;
   }
   const sim::Carrier carrier = *lm->carrier;
@@ -624,13 +666,17 @@ TrackingSpeed tracking_speed(const Run& run, double speed, std::atomic<int>& don
   if (o.subsample > 1) duration /= o.subsample;
   std::vector<UnitPlan> plans;
   for (const auto& u : world.units()) plans.push_back({u.id, {e.landmark}, 1 << 30, true});
-  auto h = Harness::create(world, plans, harness_options(sc, o, seed + static_cast<std::uint64_t>(speed)));
+  auto h = Harness::create(world, plans,
+                           harness_options(sc, o, seed + static_cast<std::uint64_t>(speed)));
   if (!h) return part.error = h.error(), part;
   Harness& harness = **h;
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
   add_markers(world, trial_name, part);
-  const double t0 = std::chrono::duration<double>(world.clock().now().time_since_epoch()).count() - world.time_s();
-  auto truth_at = [&](double t_abs) { return carrier.path.pose_at(t_abs - t0 - carrier.start_s).to_world(carrier.mount_mm); };
+  const double t0 = std::chrono::duration<double>(world.clock().now().time_since_epoch()).count() -
+                    world.time_s();
+  auto truth_at = [&](double t_abs) {
+    return carrier.path.pose_at(t_abs - t0 - carrier.start_s).to_world(carrier.mount_mm);
+  };
   TrackedBins tracked(plans, static_cast<std::size_t>(std::ceil(duration)));
   for (const auto& u : plans)
     harness.runtime(u.id).set_measurement_listener([&](const Measurement& m) {
@@ -645,9 +691,10 @@ TrackingSpeed tracking_speed(const Run& run, double speed, std::atomic<int>& don
       const double range = geometry::distance(world.unit_pose(m.header.unit)->position(), truth);
       const double t_rel = m.header.t - t0;
       const auto bin = static_cast<std::size_t>(std::max(0.0, t_rel));
-      part.estimates.push_back(estimate_record(trial_name, fmt::format("t{:04d}", bin), m.header.unit, e.landmark,
-                                               t_rel, truth, *g, range));
-      tracked.add(m.header.unit, bin, std::hypot(g->mean.x() - truth.x(), g->mean.y() - truth.y()), range);
+      part.estimates.push_back(estimate_record(trial_name, fmt::format("t{:04d}", bin),
+                                               m.header.unit, e.landmark, t_rel, truth, *g, range));
+      tracked.add(m.header.unit, bin, std::hypot(g->mean.x() - truth.x(), g->mean.y() - truth.y()),
+                  range);
     });
   double last_progress = 0;
   auto r = harness.run_until(
@@ -655,14 +702,16 @@ TrackingSpeed tracking_speed(const Run& run, double speed, std::atomic<int>& don
         const double t = world.time_s();
         if (o.progress && t - last_progress > 5) {
           last_progress = t;
-          o.progress((done + t / duration) / total, fmt::format("{} t={:.0f}/{:.0f} s", trial_name, t, duration));
+          o.progress((done + t / duration) / total,
+                     fmt::format("{} t={:.0f}/{:.0f} s", trial_name, t, duration));
         }
         return t >= duration;
       },
       secs(duration + 1));
   if (!r) return part.error = r.error(), part;
   std::vector<Eigen::Vector2d> path;
-  for (double t = 0; t <= duration; t += 0.5) path.push_back(carrier.path.pose_at(t - carrier.start_s).to_world(carrier.mount_mm));
+  for (double t = 0; t <= duration; t += 0.5)
+    path.push_back(carrier.path.pose_at(t - carrier.start_s).to_world(carrier.mount_mm));
   part.paths[trial_name] = std::move(path);
   part.tracked_fraction = TrackedBins::fraction(tracked.any);
   for (const auto& u : plans) {
@@ -676,7 +725,8 @@ TrackingSpeed tracking_speed(const Run& run, double speed, std::atomic<int>& don
 
 hal::Result<TrackingResult> run_tracking(const Run& run, sim::Report& report, RunSummary& total) {
   const auto& e = run.sc.experiment;
-  const std::vector<double> speeds = e.speeds_mm_s.empty() ? std::vector<double>{100.0} : e.speeds_mm_s;
+  const std::vector<double> speeds =
+      e.speeds_mm_s.empty() ? std::vector<double>{100.0} : e.speeds_mm_s;
   std::atomic<int> done{0};
   auto parts = run_parts<TrackingSpeed>(speeds.size(), run.threads, [&](std::size_t i) {
     return tracking_speed(run, speeds[i], done, static_cast<int>(speeds.size()));
@@ -686,8 +736,10 @@ hal::Result<TrackingResult> run_tracking(const Run& run, sim::Report& report, Ru
   for (std::size_t i = 0; i < speeds.size(); ++i) {
     const std::string key = fmt::format("{:.0f}", speeds[i]);
     r.tracked_fraction[key] = parts[i].tracked_fraction;
-    for (const auto& [unit, v] : parts[i].tracked_fraction_by_unit) r.tracked_fraction_by_unit[key + "." + unit] = v;
-    for (const auto& [unit, v] : parts[i].max_tracked_range_mm) r.max_tracked_range_mm[key + "." + unit] = v;
+    for (const auto& [unit, v] : parts[i].tracked_fraction_by_unit)
+      r.tracked_fraction_by_unit[key + "." + unit] = v;
+    for (const auto& [unit, v] : parts[i].max_tracked_range_mm)
+      r.max_tracked_range_mm[key + "." + unit] = v;
   }
   merge(report, parts, total);
   return r;
@@ -697,7 +749,7 @@ hal::Result<TrackingResult> run_tracking(const Run& run, sim::Report& report, Ru
 
 struct NetworkRun : Part {
   Values position_error_mm, orientation_error_rad;  // a static network's, by unit
-  std::size_t unresolved = 0;                       // a static network's unknown units without an estimate
+  std::size_t unresolved = 0;  // a static network's unknown units without an estimate
   std::size_t unknown_units = 0;
   runtime::RuntimeStats units;  // a swarm's, summed over its units
 };
@@ -706,7 +758,8 @@ struct NetworkRun : Part {
 // plan). A swarm unit can detect every other unit (it has their colours) and the base
 // assigns it targets from its estimates as they move; its initial plan is its nearest ones
 // at deployment, the order its candidates are listed in.
-std::vector<UnitPlan> network_plans(const sim::World& world, const sim::Experiment& e, bool swarm, int k) {
+std::vector<UnitPlan> network_plans(const sim::World& world, const sim::Experiment& e, bool swarm,
+                                    int k) {
   std::vector<UnitPlan> plans;
   for (const auto& u : world.units()) {
     std::vector<std::pair<double, std::string>> near;
@@ -725,8 +778,8 @@ std::vector<UnitPlan> network_plans(const sim::World& world, const sim::Experime
 }
 
 // Scores the base's estimate now: every unknown unit's against its truth at time t.
-void record_solution(Harness& harness, const sim::World& world, const std::string& trial_name, bool swarm, double t,
-                     Part& part) {
+void record_solution(Harness& harness, const sim::World& world, const std::string& trial_name,
+                     bool swarm, double t, Part& part) {
   auto sol = harness.base().solve_now();
   if (!sol) return;
   const auto& problem = harness.base().last_problem();
@@ -737,9 +790,12 @@ void record_solution(Harness& harness, const sim::World& world, const std::strin
     const auto truth = *world.unit_pose(spec.id);
     double nearest = 1e18;
     for (const auto& a : world.units())
-      if (a.id != spec.id) nearest = std::min(nearest, geometry::distance(truth.position(), world.unit_pose(a.id)->position()));
-    auto rec = estimate_record(trial_name, swarm ? fmt::format("t{:04.0f}", t) : spec.id, std::string(harness.base().estimator_name()),
-                               spec.id, t, truth.position(), u->pose.position(), nearest);
+      if (a.id != spec.id)
+        nearest = std::min(nearest,
+                           geometry::distance(truth.position(), world.unit_pose(a.id)->position()));
+    auto rec = estimate_record(trial_name, swarm ? fmt::format("t{:04.0f}", t) : spec.id,
+                               std::string(harness.base().estimator_name()), spec.id, t,
+                               truth.position(), u->pose.position(), nearest);
     if (u->resolution == estimation::Resolution::full_pose) {
       rec.truth_phi = truth.phi_rad;
       rec.estimate_phi = u->pose.mean.phi_rad;
@@ -749,8 +805,8 @@ void record_solution(Harness& harness, const sim::World& world, const std::strin
 }
 
 // A swarm runs for `duration`, the base's estimate scored every 5 s against the truth then.
-hal::Result<bool> run_swarm_scored(Harness& harness, const sim::World& world, const RunOptions& o, double duration,
-                                   Part& part) {
+hal::Result<bool> run_swarm_scored(Harness& harness, const sim::World& world, const RunOptions& o,
+                                   double duration, Part& part) {
   double last_solve = 0;
   return harness.run_until(
       [&] {
@@ -758,7 +814,8 @@ hal::Result<bool> run_swarm_scored(Harness& harness, const sim::World& world, co
         if (t - last_solve >= 5.0) {
           last_solve = t;
           record_solution(harness, world, "swarm", true, t, part);
-          if (o.progress) o.progress(t / duration, fmt::format("swarm t={:.0f}/{:.0f} s", t, duration));
+          if (o.progress)
+            o.progress(t / duration, fmt::format("swarm t={:.0f}/{:.0f} s", t, duration));
         }
         return t >= duration;
       },
@@ -767,7 +824,8 @@ hal::Result<bool> run_swarm_scored(Harness& harness, const sim::World& world, co
 
 // A static network runs until every unit visited each of its targets `visits` times.
 hal::Result<bool> run_network_visits(Harness& harness, const sim::World& world, const RunOptions& o,
-                                     const std::vector<UnitPlan>& plans, int visits, double duration) {
+                                     const std::vector<UnitPlan>& plans, int visits,
+                                     double duration) {
   std::size_t total_visits = 0;
   for (const auto& p : plans) total_visits += p.targets.size() * static_cast<std::size_t>(visits);
   double last_progress = 0;
@@ -777,11 +835,13 @@ hal::Result<bool> run_network_visits(Harness& harness, const sim::World& world, 
         std::size_t visited = 0;
         for (const auto& p : plans) {
           const auto& st = harness.runtime(p.id).stats();
-          visited += std::min<std::size_t>(st.targets_completed + st.targets_timed_out, p.targets.size() * visits);
+          visited += std::min<std::size_t>(st.targets_completed + st.targets_timed_out,
+                                           p.targets.size() * visits);
         }
         if (o.progress && t - last_progress >= 5.0) {
           last_progress = t;
-          o.progress(static_cast<double>(visited) / std::max<std::size_t>(1, total_visits), fmt::format("network t={:.0f} s", t));
+          o.progress(static_cast<double>(visited) / std::max<std::size_t>(1, total_visits),
+                     fmt::format("network t={:.0f} s", t));
         }
         return visited >= total_visits;
       },
@@ -792,11 +852,16 @@ hal::Result<bool> run_network_visits(Harness& harness, const sim::World& world, 
 void score_network(Harness& harness, const sim::World& world, NetworkRun& part) {
   record_solution(harness, world, "network", false, world.time_s(), part);
   for (const auto& rec : part.estimates) {
-    part.position_error_mm[rec.target] = std::hypot(rec.estimate.x() - rec.truth.x(), rec.estimate.y() - rec.truth.y());
-    if (rec.estimate_phi) part.orientation_error_rad[rec.target] = std::abs(geometry::wrap_angle(*rec.estimate_phi - *rec.truth_phi));
+    part.position_error_mm[rec.target] =
+        std::hypot(rec.estimate.x() - rec.truth.x(), rec.estimate.y() - rec.truth.y());
+    if (rec.estimate_phi)
+      part.orientation_error_rad[rec.target] =
+          std::abs(geometry::wrap_angle(*rec.estimate_phi - *rec.truth_phi));
   }
   for (const auto& spec : world.units())
-    if (!spec.known && !unit_estimate(harness.base().last_problem(), *harness.base().last_solution(), spec.id)) ++part.unresolved;
+    if (!spec.known &&
+        !unit_estimate(harness.base().last_problem(), *harness.base().last_solution(), spec.id))
+      ++part.unresolved;
 }
 
 NetworkRun network_run(const Run& run) {
@@ -823,19 +888,22 @@ NetworkRun network_run(const Run& run) {
   Harness& harness = **h;
   if (auto s = harness.start(); !s) return part.error = s.error(), part;
   add_markers(world, trial_name, part);
-  part.unknown_units = static_cast<std::size_t>(
-      std::count_if(world.units().begin(), world.units().end(), [](const auto& u) { return !u.known; }));
+  part.unknown_units = static_cast<std::size_t>(std::count_if(
+      world.units().begin(), world.units().end(), [](const auto& u) { return !u.known; }));
   for (const auto& u : plans)
-    harness.runtime(u.id).set_measurement_listener(
-        [&](const Measurement& m) { part.measurements.push_back(record_of(world, trial_name, m)); });
+    harness.runtime(u.id).set_measurement_listener([&](const Measurement& m) {
+      part.measurements.push_back(record_of(world, trial_name, m));
+    });
   double duration = swarm ? (e.duration_s > 0 ? e.duration_s : 120.0) : 900.0;
   if (o.subsample > 1 && swarm) duration /= o.subsample;
-  auto r = swarm ? run_swarm_scored(harness, world, o, duration, part)
-                 : run_network_visits(harness, world, o, plans, std::max(1, e.rounds / 10), duration);
+  auto r = swarm
+               ? run_swarm_scored(harness, world, o, duration, part)
+               : run_network_visits(harness, world, o, plans, std::max(1, e.rounds / 10), duration);
   if (!r) return part.error = r.error(), part;
   if (!swarm) score_network(harness, world, part);
   part.summary = summarize(harness, world);
-  if (swarm) part.units = harness.runtime_totals();  // where the units' time went (the end-of-run log line)
+  if (swarm)
+    part.units = harness.runtime_totals();  // where the units' time went (the end-of-run log line)
   return part;
 }
 
@@ -870,9 +938,11 @@ hal::Result<SwarmResult> run_swarm(const Run& run, sim::Report& report, RunSumma
     if (errors.back() <= 0.01 * e.range_mm) ++within;
   }
   const std::size_t scored = instants.size() * unknown;
-  r.estimated_fraction = scored ? static_cast<double>(r.score.estimates) / static_cast<double>(scored) : 0.0;
+  r.estimated_fraction =
+      scored ? static_cast<double>(r.score.estimates) / static_cast<double>(scored) : 0.0;
   if (!errors.empty()) {
-    std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2), errors.end());
+    std::nth_element(errors.begin(),
+                     errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2), errors.end());
     r.median_error_mm = errors[errors.size() / 2];
     r.within_1pct_fraction = static_cast<double>(within) / static_cast<double>(errors.size());
   }
@@ -916,20 +986,28 @@ hal::Status report_metrics(hal::Result<R> r, sim::Report& report) {
 
 hal::Status run_experiment(const Run& run, sim::Report& report, RunSummary& total) {
   switch (run.sc.experiment.kind) {
-    case sim::ExperimentKind::stationary_grid: return report_metrics(run_stationary(run, report, total), report);
-    case sim::ExperimentKind::inter_calibration: return report_metrics(run_inter_calibration(run, report, total), report);
-    case sim::ExperimentKind::tracking: return report_metrics(run_tracking(run, report, total), report);
-    case sim::ExperimentKind::network: return report_metrics(run_network(run, report, total), report);
-    case sim::ExperimentKind::swarm: return report_metrics(run_swarm(run, report, total), report);
+    case sim::ExperimentKind::stationary_grid:
+      return report_metrics(run_stationary(run, report, total), report);
+    case sim::ExperimentKind::inter_calibration:
+      return report_metrics(run_inter_calibration(run, report, total), report);
+    case sim::ExperimentKind::tracking:
+      return report_metrics(run_tracking(run, report, total), report);
+    case sim::ExperimentKind::network:
+      return report_metrics(run_network(run, report, total), report);
+    case sim::ExperimentKind::swarm:
+      return report_metrics(run_swarm(run, report, total), report);
   }
   return hal::make_error(ErrorKind::invalid_argument, "unknown experiment kind");
 }
 
 }  // namespace
 
-hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& options, sim::Report& report) {
+hal::Result<RunSummary> run_scenario(const sim::Scenario& sc, const RunOptions& options,
+                                     sim::Report& report) {
   SWARMLOC_TRY_ASSIGN(const RunOptions o, with_estimator(sc, options));
-  const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = o.threads > 0
+                          ? o.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const Run run{sc, o, o.seed.value_or(sc.seed), threads};
   RunSummary total;
   SWARMLOC_TRY(run_experiment(run, report, total));

@@ -20,13 +20,15 @@ using namespace std::chrono_literals;
 
 hal::TimePoint ClockModel::local_of(hal::TimePoint world) const {
   const auto since = (world - w0).count();
-  const auto skew = static_cast<hal::Duration::rep>(std::llround(drift * static_cast<double>(since)));
+  const auto skew =
+      static_cast<hal::Duration::rep>(std::llround(drift * static_cast<double>(since)));
   return world + offset + hal::Duration{skew};
 }
 
 hal::TimePoint ClockModel::world_of(hal::TimePoint local) const {
   const auto d = static_cast<double>((local - w0 - offset).count());
-  hal::TimePoint w = w0 + hal::Duration{static_cast<hal::Duration::rep>(std::ceil(d / (1.0 + drift)))};
+  hal::TimePoint w =
+      w0 + hal::Duration{static_cast<hal::Duration::rep>(std::ceil(d / (1.0 + drift)))};
   while (local_of(w) < local) w += hal::Duration{1};  // rounding: never short of `local`
   return w;
 }
@@ -45,8 +47,8 @@ vision::HsvRange colour_range(const sim::Hsv& c) {
   return r;
 }
 
-runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec& unit, const UnitPlan& plan,
-                                    const HarnessOptions& options) {
+runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec& unit,
+                                    const UnitPlan& plan, const HarnessOptions& options) {
   runtime::UnitConfig c;
   c.unit = unit.id;
   c.servo_endpoint = {runtime::EndpointScheme::sim, "", {}};
@@ -58,7 +60,8 @@ runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec
   c.target_timeout_s = options.target_timeout_s;
   c.exposure_ms = options.exposure_ms;
   if (options.camera_latency_calibrated)
-    c.camera_latency_ms = options.exposure_ms / 2 + unit.noise.camera_latency_ms;  // what `camera latency` finds
+    c.camera_latency_ms =
+        options.exposure_ms / 2 + unit.noise.camera_latency_ms;  // what `camera latency` finds
   c.camera_width = world.camera().width;
   c.camera_height = world.camera().height;
   c.controller.image_width = static_cast<int>(world.camera().width);
@@ -95,8 +98,9 @@ struct Harness::Unit {
   // every other unit's time: 20 units sampled their encoders at 29 Hz instead of 100.
   std::unique_ptr<hal::ManualClock> clock;
   ClockModel model;                       // its clock against the world's (the base's)
-  std::unique_ptr<hal::MappedClock> nic;       // its clock at the world's now: receive stamps
-  std::unique_ptr<hal::MappedClock> world_view;  // the world at its clock's now: what its devices see
+  std::unique_ptr<hal::MappedClock> nic;  // its clock at the world's now: receive stamps
+  std::unique_ptr<hal::MappedClock>
+      world_view;  // the world at its clock's now: what its devices see
   std::unique_ptr<SimUnitDevices> devices;
   std::unique_ptr<transport::InProcessEndpoint> endpoint;
   std::unique_ptr<runtime::UnitRuntime> runtime;
@@ -120,13 +124,16 @@ Harness::~Harness() {
   if (units_.empty()) return;
   const auto t = runtime_totals();
   const base::BaseStats b = base_ ? base_->stats() : base::BaseStats{};
-  options_.log(runtime::LogLevel::info, "harness",
-               fmt::format("searches: {}, {} at a pointing hint ({} found at the hinted stop, {} went on blind); "
-                           "visits: {} completed, {} timed out; base: {} hints sent, {} withheld ({} without the unit's "
-                           "heading, {} without the target's position, {} too vague)",
-                           t.searches, t.hinted_searches, t.hint_first_stop_hits, t.hint_fallbacks, t.targets_completed,
-                           t.targets_timed_out, b.hints_sent, b.hints_withheld, b.hints_no_heading, b.hints_no_target,
-                           b.hints_too_vague));
+  options_.log(
+      runtime::LogLevel::info, "harness",
+      fmt::format(
+          "searches: {}, {} at a pointing hint ({} found at the hinted stop, {} went on blind); "
+          "visits: {} completed, {} timed out; base: {} hints sent, {} withheld ({} without the "
+          "unit's "
+          "heading, {} without the target's position, {} too vague)",
+          t.searches, t.hinted_searches, t.hint_first_stop_hits, t.hint_fallbacks,
+          t.targets_completed, t.targets_timed_out, b.hints_sent, b.hints_withheld,
+          b.hints_no_heading, b.hints_no_target, b.hints_too_vague));
 }
 
 runtime::RuntimeStats Harness::runtime_totals() const {
@@ -160,7 +167,8 @@ runtime::RuntimeStats Harness::runtime_totals() const {
   return t;
 }
 
-hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::vector<UnitPlan> plans,
+hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world,
+                                                      std::vector<UnitPlan> plans,
                                                       HarnessOptions options) {
   std::unique_ptr<Harness> h(new Harness(world, std::move(options)));
   base::BaseConfig bc;
@@ -173,33 +181,39 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world, std::ve
   std::mt19937_64 clock_rng(h->options_.seed * 0x9e3779b97f4a7c15ULL + 0x5c10c);
   std::uniform_real_distribution<double> unit_interval(-1.0, 1.0);
   if (dep.latency_ms > 0 || dep.jitter_ms > 0 || dep.loss > 0)
-    h->bus_->set_network(world.clock(), transport::LinkModel{dep.latency_ms * 1e-3, dep.jitter_ms * 1e-3, dep.loss, 0.2,
-                                                             h->options_.seed * 31 + 7});
+    h->bus_->set_network(world.clock(),
+                         transport::LinkModel{dep.latency_ms * 1e-3, dep.jitter_ms * 1e-3, dep.loss,
+                                              0.2, h->options_.seed * 31 + 7});
   std::uint64_t k = 0;
   for (const auto& plan : plans) {
     const sim::UnitSpec* spec = world.unit(plan.id);
-    if (!spec) return hal::make_error(ErrorKind::not_found, fmt::format("harness: unit '{}' not in the world", plan.id));
+    if (!spec)
+      return hal::make_error(ErrorKind::not_found,
+                             fmt::format("harness: unit '{}' not in the world", plan.id));
     auto u = std::make_unique<Unit>();
     u->id = plan.id;
     // Two draws per unit whatever the deployment, so a unit's offset does not depend on
     // whether drift is modelled.
     const double offset_draw = unit_interval(clock_rng), drift_draw = unit_interval(clock_rng);
     u->model.w0 = world.clock().now();
-    u->model.offset = std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(offset_draw * dep.clock_offset_s));
+    u->model.offset = std::chrono::duration_cast<hal::Duration>(
+        std::chrono::duration<double>(offset_draw * dep.clock_offset_s));
     u->model.drift = drift_draw * dep.clock_drift_ppm * 1e-6;
     u->clock = std::make_unique<hal::ManualClock>(u->model.local_of(world.clock().now()));
     const ClockModel model = u->model;
-    u->nic = std::make_unique<hal::MappedClock>(world.clock(), [model](hal::TimePoint w) { return model.local_of(w); });
-    u->world_view = std::make_unique<hal::MappedClock>(*u->clock, [model](hal::TimePoint l) { return model.world_of(l); });
-    u->devices = std::make_unique<SimUnitDevices>(world, *spec, h->options_.exposure_ms, h->options_.seed * 7777 + ++k,
-                                                  u->clock.get());
+    u->nic = std::make_unique<hal::MappedClock>(
+        world.clock(), [model](hal::TimePoint w) { return model.local_of(w); });
+    u->world_view = std::make_unique<hal::MappedClock>(
+        *u->clock, [model](hal::TimePoint l) { return model.world_of(l); });
+    u->devices = std::make_unique<SimUnitDevices>(world, *spec, h->options_.exposure_ms,
+                                                  h->options_.seed * 7777 + ++k, u->clock.get());
     u->endpoint = h->bus_->connect(plan.id, 4096, u->nic.get());
     auto cfg = unit_config_for(world, *spec, plan, h->options_);
     SWARMLOC_TRY(cfg.validate());
     runtime::UnitDevices dev = u->devices->attach(cfg);
     u->config = cfg;
-    u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint, *u->clock, h->options_.log,
-                                                         h->epochs_);
+    u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint,
+                                                        *u->clock, h->options_.log, h->epochs_);
     h->units_.push_back(std::move(u));
   }
   for (const auto& spec : world.units()) {
@@ -304,9 +318,10 @@ hal::Status Harness::restart_unit(std::string_view id) {
     u->runtime.reset();  // the old process is gone, its endpoint with it
     u->endpoint.reset();
     u->endpoint = bus_->connect(u->id, 4096, u->nic.get());
-    runtime::UnitDevices dev = u->devices->attach(u->config);  // the new process opens the camera anew
-    u->runtime =
-        std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, *u->clock, options_.log, epochs_);
+    runtime::UnitDevices dev =
+        u->devices->attach(u->config);  // the new process opens the camera anew
+    u->runtime = std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, *u->clock,
+                                                        options_.log, epochs_);
     if (listener) u->runtime->set_measurement_listener(std::move(listener));
     SWARMLOC_TRY(in_unit_time(*u, [&]() -> hal::Status {
       auto configured = u->runtime->configure();
@@ -315,7 +330,8 @@ hal::Status Harness::restart_unit(std::string_view id) {
     u->next = u->clock->now();
     return {};
   }
-  return hal::make_error(ErrorKind::not_found, fmt::format("harness: restart of unit '{}': no such unit", id));
+  return hal::make_error(ErrorKind::not_found,
+                         fmt::format("harness: restart of unit '{}': no such unit", id));
 }
 
 void Harness::sample_sync_errors() {

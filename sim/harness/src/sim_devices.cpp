@@ -23,17 +23,19 @@ constexpr double kFiringWindowS = 0.060;
 // ---- LiDAR seam -----------------------------------------------------------------------------
 
 hal::Status WorldLidarBus::transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
-                                    std::span<std::uint8_t> read, hal::Duration timeout, hal::I2cFraming framing) {
+                                    std::span<std::uint8_t> read, hal::Duration timeout,
+                                    hal::I2cFraming framing) {
   if (write.size() == 2 && write[0] == lidar::reg::kAcqCommand &&
-      (write[1] == lidar::reg::kCmdMeasureNoCorrection || write[1] == lidar::reg::kCmdMeasureWithCorrection))
+      (write[1] == lidar::reg::kCmdMeasureNoCorrection ||
+       write[1] == lidar::reg::kCmdMeasureWithCorrection))
     on_acquire_();
   return inner_.transfer(addr7, write, read, timeout, framing);
 }
 
 // ---- one unit -------------------------------------------------------------------------------
 
-SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms, std::uint64_t seed,
-                               hal::ManualClock* clock)
+SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms,
+                               std::uint64_t seed, hal::ManualClock* clock)
     : world_(world),
       clock_(clock ? *clock : world.clock()),
       id_(spec.id),
@@ -88,7 +90,8 @@ runtime::UnitDevices SimUnitDevices::attach(const runtime::UnitConfig& config) {
   session_.reset();
   camera::VideoFactory open_node = [this]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
     if (camera_->disconnected())
-      return hal::make_error(ErrorKind::not_found, camera_->describe() + ": no such device (unplugged)");
+      return hal::make_error(ErrorKind::not_found,
+                             camera_->describe() + ": no such device (unplugged)");
     return std::unique_ptr<hal::VideoSource>(std::make_unique<hal::BorrowedVideoSource>(*camera_));
   };
   session_ = std::make_unique<runtime::SessionVideoSource>(std::move(open_node), config, clock_);
@@ -100,9 +103,12 @@ double SimUnitDevices::sync_head() {
   sim_bus_.advance_to(now);
   const double angle = (servo_twin_->present_position_steps() - zero_step_) * dxl::kRadPerStep;
   (void)world_.set_head_angle(id_, angle);
-  if (!head_history_.empty() && head_history_.back().first == now) head_history_.back().second = angle;
-  else head_history_.emplace_back(now, angle);
-  while (head_history_.size() > 2 && now - head_history_.front().first > std::chrono::seconds(1)) head_history_.pop_front();
+  if (!head_history_.empty() && head_history_.back().first == now)
+    head_history_.back().second = angle;
+  else
+    head_history_.emplace_back(now, angle);
+  while (head_history_.size() > 2 && now - head_history_.front().first > std::chrono::seconds(1))
+    head_history_.pop_front();
   return geometry::wrap_angle(angle);
 }
 
@@ -111,10 +117,12 @@ double SimUnitDevices::head_angle_at(hal::TimePoint t) {
   const auto after = std::lower_bound(head_history_.begin(), head_history_.end(), t,
                                       [](const auto& s, hal::TimePoint x) { return s.first < x; });
   if (after == head_history_.end()) return now_angle;
-  if (after == head_history_.begin() || after->first == t) return geometry::wrap_angle(after->second);
+  if (after == head_history_.begin() || after->first == t)
+    return geometry::wrap_angle(after->second);
   const auto& [t1, a1] = *after;
   const auto& [t0, a0] = *std::prev(after);
-  const double w = std::chrono::duration<double>(t - t0).count() / std::chrono::duration<double>(t1 - t0).count();
+  const double w = std::chrono::duration<double>(t - t0).count() /
+                   std::chrono::duration<double>(t1 - t0).count();
   return geometry::wrap_angle(a0 + w * (a1 - a0));
 }
 
@@ -124,7 +132,8 @@ void SimUnitDevices::on_acquire() {
   const double now_s = world_.time_s();
   const double head = sync_head();
   for (auto* p : peers_)
-    (void)world_.set_lidar_firing(p->id(), p->last_fire_s() && now_s - *p->last_fire_s() < kFiringWindowS);
+    (void)world_.set_lidar_firing(p->id(),
+                                  p->last_fire_s() && now_s - *p->last_fire_s() < kFiringWindowS);
   last_fire_s_ = now_s;
   ++acquisitions_;
   auto beam = world_.cast_beam(id_, head);
@@ -140,7 +149,8 @@ void SimUnitDevices::on_acquire() {
     weak = std::min(1.0, noise_.weak_return_rate * std::pow(range / 5000.0, 2));
   }
   lidar_twin_.set_weak_return_probability(weak);
-  lidar_twin_.set_true_range_mm(std::clamp(range, lidar::sim::LidarLiteV3Sim::kMinRangeMm, lidar::sim::LidarLiteV3Sim::kMaxRangeMm));
+  lidar_twin_.set_true_range_mm(std::clamp(range, lidar::sim::LidarLiteV3Sim::kMinRangeMm,
+                                           lidar::sim::LidarLiteV3Sim::kMaxRangeMm));
 }
 
 }  // namespace swarmloc::harness

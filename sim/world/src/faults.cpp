@@ -59,17 +59,20 @@ const KindInfo& kind_of(const config::Reader& r, const YAML::Node& n, const std:
     if (c.name == kind) return c;
   }
   if (!device_known)
-    r.fail(n["device"], p + ".device", fmt::format("'{}' is no device (dynamixel, lidar, camera, process)", device));
-  r.fail(n["kind"], p + ".kind", fmt::format("'{}' is no {} fault (known: {})", kind, device, kinds_of_device));
+    r.fail(n["device"], p + ".device",
+           fmt::format("'{}' is no device (dynamixel, lidar, camera, process)", device));
+  r.fail(n["kind"], p + ".kind",
+         fmt::format("'{}' is no {} fault (known: {})", kind, device, kinds_of_device));
 }
 
 // The keys only some kinds take: refused where the kind has no use for them, required where
 // it needs them.
-void parse_kind_keys(const config::Reader& r, const YAML::Node& n, const std::string& p, const KindInfo& k,
-                     FaultSpec& f) {
+void parse_kind_keys(const config::Reader& r, const YAML::Node& n, const std::string& p,
+                     const KindInfo& k, FaultSpec& f) {
   auto refuse = [&](const char* key, bool used) {
     if (n[key] && !used)
-      r.fail(n[key], p + "." + key, fmt::format("not used by a {} {} fault", to_string(k.device), k.name));
+      r.fail(n[key], p + "." + key,
+             fmt::format("not used by a {} {} fault", to_string(k.device), k.name));
   };
   refuse("count", k.count);
   refuse("duration", k.duration);
@@ -92,7 +95,9 @@ void parse_kind_keys(const config::Reader& r, const YAML::Node& n, const std::st
 
 FaultSpec parse_entry(const config::Reader& r, const YAML::Node& n, std::size_t index) {
   const std::string p = fmt::format("faults[{}]", index);
-  if (!n.IsMap()) r.fail(n, p, "expected a map like {at: 12.0, unit: S2, device: dynamixel, kind: corrupt, count: 5}");
+  if (!n.IsMap())
+    r.fail(n, p,
+           "expected a map like {at: 12.0, unit: S2, device: dynamixel, kind: corrupt, count: 5}");
   r.keys(n, p, {"at", "unit", "device", "kind", "count", "duration", "delay_ms", "every"});
   for (const char* required : {"at", "unit", "device", "kind"})
     if (!n[required]) r.fail(n, p + "." + required, "missing");
@@ -111,35 +116,47 @@ FaultSpec parse_entry(const config::Reader& r, const YAML::Node& n, std::size_t 
 
 std::string_view to_string(FaultDevice d) noexcept {
   switch (d) {
-    case FaultDevice::dynamixel: return "dynamixel";
-    case FaultDevice::lidar: return "lidar";
-    case FaultDevice::camera: return "camera";
-    case FaultDevice::process: return "process";
+    case FaultDevice::dynamixel:
+      return "dynamixel";
+    case FaultDevice::lidar:
+      return "lidar";
+    case FaultDevice::camera:
+      return "camera";
+    case FaultDevice::process:
+      return "process";
   }
   return "?";
 }
 
-std::string_view kind_name(FaultType t) noexcept { return info(t).name; }
-FaultDevice device_of(FaultType t) noexcept { return info(t).device; }
+std::string_view kind_name(FaultType t) noexcept {
+  return info(t).name;
+}
+FaultDevice device_of(FaultType t) noexcept {
+  return info(t).device;
+}
 
 namespace detail {
 
 std::vector<FaultSpec> parse_fault_list(const config::Reader& r, const YAML::Node& list) {
-  if (!list.IsSequence()) r.fail(list, "faults", "expected a list of {at, unit, device, kind, ...}");
+  if (!list.IsSequence())
+    r.fail(list, "faults", "expected a list of {at, unit, device, kind, ...}");
   std::vector<FaultSpec> out;
   for (std::size_t i = 0; i < list.size(); ++i) out.push_back(parse_entry(r, list[i], i));
   // Applied in time order; equal times keep the order written.
-  std::stable_sort(out.begin(), out.end(), [](const FaultSpec& a, const FaultSpec& b) { return a.at_s < b.at_s; });
+  std::stable_sort(out.begin(), out.end(),
+                   [](const FaultSpec& a, const FaultSpec& b) { return a.at_s < b.at_s; });
   return out;
 }
 
 }  // namespace detail
 
-hal::Result<std::vector<FaultSpec>> parse_faults(std::string_view yaml_text, const std::filesystem::path& name_for_errors) {
+hal::Result<std::vector<FaultSpec>> parse_faults(std::string_view yaml_text,
+                                                 const std::filesystem::path& name_for_errors) {
   const std::string file = name_for_errors.string();
   return config::parse_document<std::vector<FaultSpec>>(
       yaml_text, file, [&](const config::Reader& r, const YAML::Node& root) {
-        if (!root["faults"]) throw config::ParseError{file + ": expected a YAML map with a 'faults:' list"};
+        if (!root["faults"])
+          throw config::ParseError{file + ": expected a YAML map with a 'faults:' list"};
         r.keys(root, "", {"faults"});  // a faults file holds only `faults:`
         return detail::parse_fault_list(r, root["faults"]);
       });
@@ -147,17 +164,22 @@ hal::Result<std::vector<FaultSpec>> parse_faults(std::string_view yaml_text, con
 
 hal::Result<std::vector<FaultSpec>> load_faults(const std::filesystem::path& file) {
   const auto text = config::read_text_file(file);
-  if (!text) return hal::make_error(ErrorKind::not_found, fmt::format("{}: cannot open faults file", file.string()));
+  if (!text)
+    return hal::make_error(ErrorKind::not_found,
+                           fmt::format("{}: cannot open faults file", file.string()));
   return parse_faults(*text, file);
 }
 
-hal::Status check_fault_units(const std::vector<FaultSpec>& faults, const std::vector<std::string>& unit_ids) {
+hal::Status check_fault_units(const std::vector<FaultSpec>& faults,
+                              const std::vector<std::string>& unit_ids) {
   for (const auto& f : faults)
     if (std::find(unit_ids.begin(), unit_ids.end(), f.unit) == unit_ids.end()) {
       std::string list;
       for (const auto& u : unit_ids) list += (list.empty() ? "" : ", ") + u;
-      return hal::make_error(ErrorKind::invalid_argument,
-                             fmt::format("{}.unit: '{}' is not a measuring unit of the scenario (units: {})", f.origin, f.unit, list));
+      return hal::make_error(
+          ErrorKind::invalid_argument,
+          fmt::format("{}.unit: '{}' is not a measuring unit of the scenario (units: {})", f.origin,
+                      f.unit, list));
     }
   return {};
 }

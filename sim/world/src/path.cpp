@@ -14,14 +14,17 @@ using geometry::wrap_angle;
 
 hal::Result<Path> Path::create(std::vector<Eigen::Vector2d> waypoints, SpeedProfile profile) {
   using hal::ErrorKind;
-  if (waypoints.size() < 2) return hal::make_error(ErrorKind::invalid_argument, "path.waypoints: at least two needed");
-  if (!(profile.max_speed_mm_s > 0) || !(profile.accel_mm_s2 > 0) || !(profile.turn_rate_rad_s > 0) ||
-      !(profile.dwell_s >= 0))
-    return hal::make_error(ErrorKind::invalid_argument,
-                           "path: max_speed_mm_s, accel_mm_s2 and turn_rate_rad_s must be > 0, dwell_s >= 0");
+  if (waypoints.size() < 2)
+    return hal::make_error(ErrorKind::invalid_argument, "path.waypoints: at least two needed");
+  if (!(profile.max_speed_mm_s > 0) || !(profile.accel_mm_s2 > 0) ||
+      !(profile.turn_rate_rad_s > 0) || !(profile.dwell_s >= 0))
+    return hal::make_error(
+        ErrorKind::invalid_argument,
+        "path: max_speed_mm_s, accel_mm_s2 and turn_rate_rad_s must be > 0, dwell_s >= 0");
   for (std::size_t i = 1; i < waypoints.size(); ++i)
     if (distance(waypoints[i], waypoints[i - 1]) < 1e-6)
-      return hal::make_error(ErrorKind::invalid_argument, fmt::format("path.waypoints[{}]: repeats the previous point", i));
+      return hal::make_error(ErrorKind::invalid_argument,
+                             fmt::format("path.waypoints[{}]: repeats the previous point", i));
 
   Path p;
   p.waypoints_ = std::move(waypoints);
@@ -70,9 +73,11 @@ hal::Result<Path> Path::create(std::vector<Eigen::Vector2d> waypoints, SpeedProf
   return p;
 }
 
-hal::Result<Path> Path::zigzag(Eigen::Vector2d start, double leg_mm, double step_mm, int legs, SpeedProfile profile) {
+hal::Result<Path> Path::zigzag(Eigen::Vector2d start, double leg_mm, double step_mm, int legs,
+                               SpeedProfile profile) {
   if (legs < 1 || !(leg_mm > 0) || !(step_mm > 0))
-    return hal::make_error(hal::ErrorKind::invalid_argument, "zigzag: legs >= 1, leg_mm > 0 and step_mm > 0 needed");
+    return hal::make_error(hal::ErrorKind::invalid_argument,
+                           "zigzag: legs >= 1, leg_mm > 0 and step_mm > 0 needed");
   std::vector<Eigen::Vector2d> w{start};
   Eigen::Vector2d p = start;
   for (int i = 0; i < legs; ++i) {
@@ -101,31 +106,38 @@ double covered(double tau, double len, double v, double t_acc, double a, double 
 Pose2 Path::pose_at(double t_s) const {
   if (segments_.empty()) return {};
   if (t_s <= 0) return segments_.front().from;
-  auto it = std::lower_bound(segments_.begin(), segments_.end(), t_s, [](const Segment& s, double t) { return s.t1 < t; });
+  auto it = std::lower_bound(segments_.begin(), segments_.end(), t_s,
+                             [](const Segment& s, double t) { return s.t1 < t; });
   if (it == segments_.end()) {
     const Eigen::Vector2d end = waypoints_.back();
-    return Pose2{end.x(), end.y(), segments_.back().kind == Segment::drive ? bearing(segments_.back().from.position(), end)
-                                                                            : segments_.back().from.phi_rad};
+    return Pose2{end.x(), end.y(),
+                 segments_.back().kind == Segment::drive
+                     ? bearing(segments_.back().from.position(), end)
+                     : segments_.back().from.phi_rad};
   }
   const Segment& s = *it;
   const double tau = t_s - s.t0;
   switch (s.kind) {
-    case Segment::dwell: return s.from;
+    case Segment::dwell:
+      return s.from;
     case Segment::turn: {
       const double f = std::clamp(tau / (s.t1 - s.t0), 0.0, 1.0);
-      return Pose2{s.from.x_mm, s.from.y_mm, wrap_angle(s.from.phi_rad + f * (s.heading_to - s.from.phi_rad))};
+      return Pose2{s.from.x_mm, s.from.y_mm,
+                   wrap_angle(s.from.phi_rad + f * (s.heading_to - s.from.phi_rad))};
     }
     case Segment::drive: {
       const double d = covered(tau, s.length, s.v_peak, s.t_acc, profile_.accel_mm_s2, s.t1 - s.t0);
       const double f = s.length > 0 ? d / s.length : 1.0;
-      return Pose2{s.from.x_mm + f * (s.to.x() - s.from.x_mm), s.from.y_mm + f * (s.to.y() - s.from.y_mm), s.from.phi_rad};
+      return Pose2{s.from.x_mm + f * (s.to.x() - s.from.x_mm),
+                   s.from.y_mm + f * (s.to.y() - s.from.y_mm), s.from.phi_rad};
     }
   }
   return s.from;
 }
 
 double Path::speed_at(double t_s) const {
-  auto it = std::lower_bound(segments_.begin(), segments_.end(), t_s, [](const Segment& s, double t) { return s.t1 < t; });
+  auto it = std::lower_bound(segments_.begin(), segments_.end(), t_s,
+                             [](const Segment& s, double t) { return s.t1 < t; });
   if (it == segments_.end() || t_s < 0 || it->kind != Segment::drive) return 0.0;
   const double tau = t_s - it->t0, duration = it->t1 - it->t0;
   if (tau < it->t_acc) return profile_.accel_mm_s2 * tau;

@@ -220,14 +220,8 @@ hal::Status World::render(std::string_view id, double head_angle_rad,
   SWARMLOC_TRY_ASSIGN(auto frame, frame_of(buffer, format, stride, camera_.width, camera_.height));
   SWARMLOC_TRY_ASSIGN(const auto pose, unit_pose(id));
   const double a = pose.phi_rad + head_angle_rad;
-  const View view{camera_.focal_px(),
-                  0.5 * camera_.width,
-                  0.5 * camera_.height,
-                  camera_.height_mm,
-                  pose.x_mm,
-                  pose.y_mm,
-                  std::cos(a),
-                  std::sin(a)};
+  const View view{camera_.focal_px(), 0.5 * camera_.width, 0.5 * camera_.height, camera_.height_mm,
+                  pose.x_mm,          pose.y_mm,           std::cos(a),          std::sin(a)};
 
   paint_background(frame, room_, view);
   paint_floor_lines(frame, view, to_bgr(room_.floor));

@@ -17,14 +17,18 @@ using geometry::distance;
 using geometry::Pose2;
 using geometry::wrap_angle;
 
-
 std::string_view to_string(ExperimentKind k) noexcept {
   switch (k) {
-    case ExperimentKind::stationary_grid: return "stationary_grid";
-    case ExperimentKind::tracking: return "tracking";
-    case ExperimentKind::inter_calibration: return "inter_calibration";
-    case ExperimentKind::network: return "network";
-    case ExperimentKind::swarm: return "swarm";
+    case ExperimentKind::stationary_grid:
+      return "stationary_grid";
+    case ExperimentKind::tracking:
+      return "tracking";
+    case ExperimentKind::inter_calibration:
+      return "inter_calibration";
+    case ExperimentKind::network:
+      return "network";
+    case ExperimentKind::swarm:
+      return "swarm";
   }
   return "unknown";
 }
@@ -37,12 +41,14 @@ using config::ParseError;
 
 // The scenario's own shapes (positions, poses, ids, colours, noise) on top of the reader.
 struct Ctx : config::Reader {
-  double number_or(const YAML::Node& parent, const std::string& key, const std::string& path, double fallback) const {
+  double number_or(const YAML::Node& parent, const std::string& key, const std::string& path,
+                   double fallback) const {
     const YAML::Node n = parent[key];
     return n.IsDefined() ? number(n, path + "." + key) : fallback;
   }
   // A key that must be > 0; absent, the fallback (0: the key is required).
-  double positive(const YAML::Node& parent, const std::string& key, const std::string& path, double fallback) const {
+  double positive(const YAML::Node& parent, const std::string& key, const std::string& path,
+                  double fallback) const {
     const YAML::Node n = parent[key];
     if (!n.IsDefined() && !(fallback > 0)) fail(parent, path + "." + key, "missing (a number > 0)");
     return n.IsDefined() ? number(n, path + "." + key, config::Range::above(0)) : fallback;
@@ -105,7 +111,9 @@ struct Ctx : config::Reader {
       if (!p) fail(n, path, p.error().message);
       return *p;
     }
-    keys(n, path, {"preset", "lidar_k", "lidar_b_cm", "lidar_sigma_cm", "angle_sigma_rad", "weak_return_rate"});
+    keys(n, path,
+         {"preset", "lidar_k", "lidar_b_cm", "lidar_sigma_cm", "angle_sigma_rad",
+          "weak_return_rate"});
     UnitNoise u = *noise_preset("thesis-S2");
     if (n["preset"]) {
       auto p = noise_preset(text(n["preset"], path + ".preset"));
@@ -114,10 +122,13 @@ struct Ctx : config::Reader {
     }
     u.lidar.k = positive(n, "lidar_k", path, u.lidar.k);
     u.lidar.b = number_or(n, "lidar_b_cm", path, u.lidar.b);
-    if (n["lidar_sigma_cm"]) u.lidar.sigma_cm = table(n["lidar_sigma_cm"], path + ".lidar_sigma_cm");
-    if (n["angle_sigma_rad"]) u.angle.sigma_rad = table(n["angle_sigma_rad"], path + ".angle_sigma_rad");
+    if (n["lidar_sigma_cm"])
+      u.lidar.sigma_cm = table(n["lidar_sigma_cm"], path + ".lidar_sigma_cm");
+    if (n["angle_sigma_rad"])
+      u.angle.sigma_rad = table(n["angle_sigma_rad"], path + ".angle_sigma_rad");
     u.weak_return_rate = number_or(n, "weak_return_rate", path, u.weak_return_rate);
-    if (u.weak_return_rate < 0 || u.weak_return_rate > 1) fail(n["weak_return_rate"], path + ".weak_return_rate", "must be in [0, 1]");
+    if (u.weak_return_rate < 0 || u.weak_return_rate > 1)
+      fail(n["weak_return_rate"], path + ".weak_return_rate", "must be in [0, 1]");
     u.name = "custom";
     return u;
   }
@@ -132,7 +143,8 @@ RobotSpec parse_robot(const Ctx& c, const YAML::Node& n, const std::string& path
   const YAML::Node p = n["path"];
   const std::string pp = path + ".path";
   if (!p.IsDefined()) c.fail(n, pp, "missing");
-  c.keys(p, pp, {"waypoints", "zigzag", "max_speed_mm_s", "accel_mm_s2", "turn_rate_rad_s", "dwell_s"});
+  c.keys(p, pp,
+         {"waypoints", "zigzag", "max_speed_mm_s", "accel_mm_s2", "turn_rate_rad_s", "dwell_s"});
   r.profile.max_speed_mm_s = c.positive(p, "max_speed_mm_s", pp, r.profile.max_speed_mm_s);
   r.profile.accel_mm_s2 = c.positive(p, "accel_mm_s2", pp, r.profile.accel_mm_s2);
   r.profile.turn_rate_rad_s = c.positive(p, "turn_rate_rad_s", pp, r.profile.turn_rate_rad_s);
@@ -141,7 +153,8 @@ RobotSpec parse_robot(const Ctx& c, const YAML::Node& n, const std::string& path
   if (p["waypoints"]) {
     const YAML::Node w = p["waypoints"];
     if (!w.IsSequence()) c.fail(w, pp + ".waypoints", "expected a list of [x, y]");
-    for (std::size_t i = 0; i < w.size(); ++i) r.waypoints.push_back(c.vec2(w[i], fmt::format("{}.waypoints[{}]", pp, i)));
+    for (std::size_t i = 0; i < w.size(); ++i)
+      r.waypoints.push_back(c.vec2(w[i], fmt::format("{}.waypoints[{}]", pp, i)));
   } else if (p["zigzag"]) {
     const YAML::Node z = p["zigzag"];
     const std::string zp = pp + ".zigzag";
@@ -164,15 +177,26 @@ Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
   const std::string path = "experiment";
   Experiment e;
   if (!n.IsDefined()) return e;
-  c.keys(n, path, {"kind", "landmark", "grid", "measurements_per_position", "max_range_mm", "robot", "speeds_mm_s",
-                   "sample_hz", "known", "unknown", "measurement_counts", "rounds", "duration_s"});
+  c.keys(n, path,
+         {"kind", "landmark", "grid", "measurements_per_position", "max_range_mm", "robot",
+          "speeds_mm_s", "sample_hz", "known", "unknown", "measurement_counts", "rounds",
+          "duration_s"});
   const std::string kind = c.text(n["kind"], path + ".kind");
-  if (kind == "stationary_grid") e.kind = ExperimentKind::stationary_grid;
-  else if (kind == "tracking") e.kind = ExperimentKind::tracking;
-  else if (kind == "inter_calibration") e.kind = ExperimentKind::inter_calibration;
-  else if (kind == "network") e.kind = ExperimentKind::network;
-  else if (kind == "swarm") e.kind = ExperimentKind::swarm;
-  else c.fail(n["kind"], path + ".kind", fmt::format("'{}' unknown (stationary_grid, tracking, inter_calibration, network, swarm)", kind));
+  if (kind == "stationary_grid")
+    e.kind = ExperimentKind::stationary_grid;
+  else if (kind == "tracking")
+    e.kind = ExperimentKind::tracking;
+  else if (kind == "inter_calibration")
+    e.kind = ExperimentKind::inter_calibration;
+  else if (kind == "network")
+    e.kind = ExperimentKind::network;
+  else if (kind == "swarm")
+    e.kind = ExperimentKind::swarm;
+  else
+    c.fail(
+        n["kind"], path + ".kind",
+        fmt::format("'{}' unknown (stationary_grid, tracking, inter_calibration, network, swarm)",
+                    kind));
   if (n["landmark"]) e.landmark = c.id(n["landmark"], path + ".landmark");
   if (n["grid"]) {
     const YAML::Node g = n["grid"];
@@ -184,11 +208,14 @@ Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
     e.nx = c.integer(g["nx"], path + ".grid.nx", 1, 1000);
     e.ny = c.integer(g["ny"], path + ".grid.ny", 1, 1000);
   }
-  if (n["measurements_per_position"]) e.measurements_per_position = c.integer(n["measurements_per_position"], path + ".measurements_per_position", 1, 100000);
+  if (n["measurements_per_position"])
+    e.measurements_per_position =
+        c.integer(n["measurements_per_position"], path + ".measurements_per_position", 1, 100000);
   e.max_range_mm = c.positive(n, "max_range_mm", path, e.max_range_mm);
   if (n["robot"]) e.robot = c.id(n["robot"], path + ".robot");
   if (n["speeds_mm_s"]) {
-    e.speeds_mm_s = c.numbers(n["speeds_mm_s"], path + ".speeds_mm_s", 0, "a list of speeds in mm/s");
+    e.speeds_mm_s =
+        c.numbers(n["speeds_mm_s"], path + ".speeds_mm_s", 0, "a list of speeds in mm/s");
     for (double s : e.speeds_mm_s)
       if (!(s > 0)) c.fail(n["speeds_mm_s"], path + ".speeds_mm_s", "speeds must be > 0");
   }
@@ -199,7 +226,8 @@ Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
     const YAML::Node m = n["measurement_counts"];
     if (!m.IsSequence()) c.fail(m, path + ".measurement_counts", "expected a list of integers");
     for (std::size_t i = 0; i < m.size(); ++i)
-      e.measurement_counts.push_back(c.integer(m[i], fmt::format("{}.measurement_counts[{}]", path, i), 1, 1000000));
+      e.measurement_counts.push_back(
+          c.integer(m[i], fmt::format("{}.measurement_counts[{}]", path, i), 1, 1000000));
   }
   if (n["rounds"]) e.rounds = c.integer(n["rounds"], path + ".rounds", 1, 1000000);
   e.duration_s = c.number_or(n, "duration_s", path, 0.0);
@@ -208,13 +236,21 @@ Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
     if (!ok) c.fail(n, path, fmt::format("kind {} needs {}", kind, what));
   };
   switch (e.kind) {
-    case ExperimentKind::stationary_grid: need(!e.landmark.empty() && e.nx > 0, "landmark and grid"); break;
-    case ExperimentKind::tracking: need(!e.robot.empty() && !e.speeds_mm_s.empty(), "robot and speeds_mm_s"); break;
-    case ExperimentKind::inter_calibration:
-      need(!e.known.empty() && !e.unknown.empty() && !e.measurement_counts.empty(), "known, unknown and measurement_counts");
+    case ExperimentKind::stationary_grid:
+      need(!e.landmark.empty() && e.nx > 0, "landmark and grid");
       break;
-    case ExperimentKind::network: break;
-    case ExperimentKind::swarm: need(e.duration_s > 0, "duration_s > 0"); break;
+    case ExperimentKind::tracking:
+      need(!e.robot.empty() && !e.speeds_mm_s.empty(), "robot and speeds_mm_s");
+      break;
+    case ExperimentKind::inter_calibration:
+      need(!e.known.empty() && !e.unknown.empty() && !e.measurement_counts.empty(),
+           "known, unknown and measurement_counts");
+      break;
+    case ExperimentKind::network:
+      break;
+    case ExperimentKind::swarm:
+      need(e.duration_s > 0, "duration_s > 0");
+      break;
   }
   return e;
 }
@@ -222,11 +258,14 @@ Experiment parse_experiment(const Ctx& c, const YAML::Node& n) {
 void parse_name(const Ctx& c, const YAML::Node& root, Scenario& s) {
   s.name = c.text(root["name"], "name");
   if (s.name.empty() || std::any_of(s.name.begin(), s.name.end(), [](char ch) {
-        return !(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.');
+        return !(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' ||
+                 ch == '.');
       }))
-    c.fail(root["name"], "name", fmt::format("'{}' is not a scenario name ([A-Za-z0-9._-])", s.name));
+    c.fail(root["name"], "name",
+           fmt::format("'{}' is not a scenario name ([A-Za-z0-9._-])", s.name));
   if (root["description"]) s.description = c.text(root["description"], "description");
-  if (root["seed"]) s.seed = static_cast<std::uint64_t>(c.integer(root["seed"], "seed", 0, 2147483647));
+  if (root["seed"])
+    s.seed = static_cast<std::uint64_t>(c.integer(root["seed"], "seed", 0, 2147483647));
 }
 
 void parse_room(const Ctx& c, const YAML::Node& r, Room& room) {
@@ -235,7 +274,8 @@ void parse_room(const Ctx& c, const YAML::Node& r, Room& room) {
   room.y_min = c.number(r["y_min"], "world.room.y_min");
   room.x_max = c.number(r["x_max"], "world.room.x_max");
   room.y_max = c.number(r["y_max"], "world.room.y_max");
-  if (room.x_max <= room.x_min || room.y_max <= room.y_min) c.fail(r, "world.room", "max must exceed min");
+  if (room.x_max <= room.x_min || room.y_max <= room.y_min)
+    c.fail(r, "world.room", "max must exceed min");
   room.reflectance = c.positive(r, "reflectance", "world.room", room.reflectance);
   if (r["wall"]) room.wall = c.colour(r["wall"], "world.room.wall");
   if (r["floor"]) room.floor = c.colour(r["floor"], "world.room.floor");
@@ -243,12 +283,17 @@ void parse_room(const Ctx& c, const YAML::Node& r, Room& room) {
 
 void parse_camera(const Ctx& c, const YAML::Node& cam, CameraModel& camera) {
   c.keys(cam, "world.camera", {"width", "height", "hfov_deg", "height_mm", "noise_sigma"});
-  if (cam["width"]) camera.width = static_cast<std::uint32_t>(c.integer(cam["width"], "world.camera.width", 16, 8192));
+  if (cam["width"])
+    camera.width =
+        static_cast<std::uint32_t>(c.integer(cam["width"], "world.camera.width", 16, 8192));
   if (cam["height"])
-    camera.height = static_cast<std::uint32_t>(c.integer(cam["height"], "world.camera.height", 16, 8192));
-  if (camera.width % 2) c.fail(cam["width"], "world.camera.width", "must be even (UYVY pairs pixels)");
+    camera.height =
+        static_cast<std::uint32_t>(c.integer(cam["height"], "world.camera.height", 16, 8192));
+  if (camera.width % 2)
+    c.fail(cam["width"], "world.camera.width", "must be even (UYVY pairs pixels)");
   if (cam["hfov_deg"]) {
-    const double h = c.number(cam["hfov_deg"], "world.camera.hfov_deg", config::Range{1, 179, true, true});
+    const double h =
+        c.number(cam["hfov_deg"], "world.camera.hfov_deg", config::Range{1, 179, true, true});
     camera.hfov_rad = h * std::numbers::pi / 180.0;
   }
   camera.height_mm = c.number_or(cam, "height_mm", "world.camera", camera.height_mm);
@@ -274,8 +319,9 @@ struct Ids {
 };
 
 UnitSpec parse_unit(const Ctx& c, const YAML::Node& n, const std::string& p, Ids& ids) {
-  c.keys(n, p, {"id", "pose", "known", "colours", "radius_mm", "height_mm", "noise", "servo_zero_step",
-                "camera_latency_ms", "camera_latency_jitter_ms"});
+  c.keys(n, p,
+         {"id", "pose", "known", "colours", "radius_mm", "height_mm", "noise", "servo_zero_step",
+          "camera_latency_ms", "camera_latency_jitter_ms"});
   UnitSpec u;
   u.id = c.id(n["id"], p + ".id");
   ids.add(n["id"], p + ".id", u.id);
@@ -284,12 +330,15 @@ UnitSpec parse_unit(const Ctx& c, const YAML::Node& n, const std::string& p, Ids
   u.look = c.look(n, p);
   u.noise = c.noise(n["noise"], p + ".noise");
   if (n["servo_zero_step"])
-    u.noise.servo_zero_step = static_cast<int>(c.integer(n["servo_zero_step"], p + ".servo_zero_step", 0, 4095));
+    u.noise.servo_zero_step =
+        static_cast<int>(c.integer(n["servo_zero_step"], p + ".servo_zero_step", 0, 4095));
   if (n["camera_latency_ms"])
-    u.noise.camera_latency_ms = c.number(n["camera_latency_ms"], p + ".camera_latency_ms", config::Range::closed(0, 500));
+    u.noise.camera_latency_ms =
+        c.number(n["camera_latency_ms"], p + ".camera_latency_ms", config::Range::closed(0, 500));
   if (n["camera_latency_jitter_ms"])
     u.noise.camera_latency_jitter_ms =
-        c.number(n["camera_latency_jitter_ms"], p + ".camera_latency_jitter_ms", config::Range::closed(0, 50));
+        c.number(n["camera_latency_jitter_ms"], p + ".camera_latency_jitter_ms",
+                 config::Range::closed(0, 50));
   return u;
 }
 
@@ -306,7 +355,8 @@ LandmarkSpec parse_landmark(const Ctx& c, const YAML::Node& n, const std::string
 void parse_bodies(const Ctx& c, const YAML::Node& root, Scenario& s, Ids& ids) {
   if (const YAML::Node us = root["units"]) {
     if (!us.IsSequence()) c.fail(us, "units", "expected a list");
-    for (std::size_t i = 0; i < us.size(); ++i) s.units.push_back(parse_unit(c, us[i], fmt::format("units[{}]", i), ids));
+    for (std::size_t i = 0; i < us.size(); ++i)
+      s.units.push_back(parse_unit(c, us[i], fmt::format("units[{}]", i), ids));
   }
   if (const YAML::Node ls = root["landmarks"]) {
     if (!ls.IsSequence()) c.fail(ls, "landmarks", "expected a list");
@@ -320,7 +370,8 @@ void parse_bodies(const Ctx& c, const YAML::Node& root, Scenario& s, Ids& ids) {
       const std::string p = fmt::format("robots[{}]", i);
       RobotSpec r = parse_robot(c, rs[i], p);
       const YAML::Node carries = rs[i]["carries"];
-      if (!ids.seen.count(r.carries)) c.fail(carries, p + ".carries", fmt::format("'{}' is no unit or landmark", r.carries));
+      if (!ids.seen.count(r.carries))
+        c.fail(carries, p + ".carries", fmt::format("'{}' is no unit or landmark", r.carries));
       if (!carried.insert(r.carries).second)
         c.fail(carries, p + ".carries", fmt::format("'{}' already rides a robot", r.carries));
       s.robots.push_back(std::move(r));
@@ -328,7 +379,8 @@ void parse_bodies(const Ctx& c, const YAML::Node& root, Scenario& s, Ids& ids) {
   }
 }
 
-Trial parse_trial(const Ctx& c, const YAML::Node& n, const std::string& p, const std::vector<UnitSpec>& units) {
+Trial parse_trial(const Ctx& c, const YAML::Node& n, const std::string& p,
+                  const std::vector<UnitSpec>& units) {
   c.keys(n, p, {"name", "poses", "approx_poses"});
   Trial t;
   t.name = c.id(n["name"], p + ".name");
@@ -350,7 +402,8 @@ Trial parse_trial(const Ctx& c, const YAML::Node& n, const std::string& p, const
 void parse_trials(const Ctx& c, const YAML::Node& ts, Scenario& s) {
   if (!ts) return;
   if (!ts.IsSequence()) c.fail(ts, "trials", "expected a list");
-  for (std::size_t i = 0; i < ts.size(); ++i) s.trials.push_back(parse_trial(c, ts[i], fmt::format("trials[{}]", i), s.units));
+  for (std::size_t i = 0; i < ts.size(); ++i)
+    s.trials.push_back(parse_trial(c, ts[i], fmt::format("trials[{}]", i), s.units));
 }
 
 void parse_swarm(const Ctx& c, const YAML::Node& w, Scenario& s) {
@@ -366,8 +419,11 @@ void parse_swarm(const Ctx& c, const YAML::Node& w, Scenario& s) {
   sw.x_max = a[2];
   sw.y_max = a[3];
   sw.speed_mm_s = c.positive(w, "speed_mm_s", "swarm", sw.speed_mm_s);
-  if (w["waypoints"]) sw.waypoints = static_cast<int>(c.integer(w["waypoints"], "swarm.waypoints", 2, 10000));
-  sw.seed = w["seed"] ? static_cast<std::uint64_t>(c.integer(w["seed"], "swarm.seed", 0, 2147483647)) : s.seed;
+  if (w["waypoints"])
+    sw.waypoints = static_cast<int>(c.integer(w["waypoints"], "swarm.waypoints", 2, 10000));
+  sw.seed = w["seed"]
+                ? static_cast<std::uint64_t>(c.integer(w["seed"], "swarm.seed", 0, 2147483647))
+                : s.seed;
   s.swarm = sw;
 }
 
@@ -375,7 +431,8 @@ void parse_estimator(const Ctx& c, const YAML::Node& est, Scenario& s) {
   if (!est) return;
   c.keys(est, "estimator", {"plugin", "params"});
   EstimatorChoice choice;
-  choice.plugin = c.id(est["plugin"], "estimator.plugin");  // a library name: libswarmloc_estimator_<plugin>.so
+  choice.plugin =
+      c.id(est["plugin"], "estimator.plugin");  // a library name: libswarmloc_estimator_<plugin>.so
   if (const YAML::Node p = est["params"]; p && !p.IsNull()) {
     if (!p.IsMap()) c.fail(p, "estimator.params", "expected a map of plugin parameters");
     choice.params_json = plugin_host::yaml_to_json(p);
@@ -393,7 +450,8 @@ void parse_deployment(const Ctx& c, const YAML::Node& d, Scenario& s) {
   c.keys(d, "deployment", {"clock_offset_s", "clock_drift_ppm", "latency_ms", "jitter_ms", "loss"});
   auto& dp = s.deployment;
   auto bounded = [&](const char* key, double& v, double hi) {
-    if (d[key]) v = c.number(d[key], std::string("deployment.") + key, config::Range::closed(0, hi));
+    if (d[key])
+      v = c.number(d[key], std::string("deployment.") + key, config::Range::closed(0, hi));
   };
   bounded("clock_offset_s", dp.clock_offset_s, 24 * 3600.0);
   bounded("clock_drift_ppm", dp.clock_drift_ppm, 1000.0);
@@ -412,22 +470,27 @@ void parse_faults_of(const Ctx& c, const YAML::Node& f, Scenario& s) {
 }
 
 // The experiment names units, landmarks and robots declared above it.
-void check_experiment_refs(const Ctx& c, const YAML::Node& root, const Scenario& s, const Ids& ids) {
+void check_experiment_refs(const Ctx& c, const YAML::Node& root, const Scenario& s,
+                           const Ids& ids) {
   const Experiment& e = s.experiment;
   auto exists = [&](const std::string& id, const char* key) {
     if (!id.empty() && !ids.seen.count(id))
-      c.fail(root["experiment"][key], std::string("experiment.") + key, fmt::format("'{}' is no unit or landmark", id));
+      c.fail(root["experiment"][key], std::string("experiment.") + key,
+             fmt::format("'{}' is no unit or landmark", id));
   };
   exists(e.landmark, "landmark");
   exists(e.known, "known");
   exists(e.unknown, "unknown");
-  if (!e.robot.empty() && std::none_of(s.robots.begin(), s.robots.end(), [&](const auto& r) { return r.id == e.robot; }))
-    c.fail(root["experiment"]["robot"], "experiment.robot", fmt::format("'{}' is no robot", e.robot));
+  if (!e.robot.empty() && std::none_of(s.robots.begin(), s.robots.end(),
+                                       [&](const auto& r) { return r.id == e.robot; }))
+    c.fail(root["experiment"]["robot"], "experiment.robot",
+           fmt::format("'{}' is no robot", e.robot));
 }
 
 Scenario parse(const Ctx& c, const YAML::Node& root) {
-  c.keys(root, "", {"name", "description", "seed", "world", "units", "landmarks", "robots", "trials", "swarm",
-                    "experiment", "estimator", "faults", "deployment"});
+  c.keys(root, "",
+         {"name", "description", "seed", "world", "units", "landmarks", "robots", "trials", "swarm",
+          "experiment", "estimator", "faults", "deployment"});
   Scenario s;
   Ids ids{c, {}};
   parse_name(c, root, s);
@@ -445,7 +508,8 @@ Scenario parse(const Ctx& c, const YAML::Node& root) {
 
 }  // namespace
 
-hal::Result<Scenario> parse_scenario(std::string_view yaml_text, const std::filesystem::path& name_for_errors) {
+hal::Result<Scenario> parse_scenario(std::string_view yaml_text,
+                                     const std::filesystem::path& name_for_errors) {
   return config::parse_document<Scenario>(yaml_text, name_for_errors.string(),
                                           [&](const config::Reader& r, const YAML::Node& root) {
                                             Scenario s = parse(Ctx{r}, root);
@@ -456,11 +520,14 @@ hal::Result<Scenario> parse_scenario(std::string_view yaml_text, const std::file
 
 hal::Result<Scenario> load_scenario(const std::filesystem::path& file) {
   const auto text = config::read_text_file(file);
-  if (!text) return hal::make_error(ErrorKind::not_found, fmt::format("{}: cannot open scenario file", file.string()));
+  if (!text)
+    return hal::make_error(ErrorKind::not_found,
+                           fmt::format("{}: cannot open scenario file", file.string()));
   return parse_scenario(*text, file);
 }
 
-hal::Result<Scenario> find_scenario(std::string_view name_or_file, const std::vector<std::filesystem::path>& search_dirs) {
+hal::Result<Scenario> find_scenario(std::string_view name_or_file,
+                                    const std::vector<std::filesystem::path>& search_dirs) {
   const std::filesystem::path p(name_or_file);
   std::error_code ec;
   if (std::filesystem::is_regular_file(p, ec)) return load_scenario(p);
@@ -470,10 +537,13 @@ hal::Result<Scenario> find_scenario(std::string_view name_or_file, const std::ve
     if (std::filesystem::is_regular_file(f, ec)) return load_scenario(f);
     looked += (looked.empty() ? "" : ", ") + f.string();
   }
-  return hal::make_error(ErrorKind::not_found, fmt::format("scenario '{}' not found (looked in: {})", name_or_file, looked));
+  return hal::make_error(
+      ErrorKind::not_found,
+      fmt::format("scenario '{}' not found (looked in: {})", name_or_file, looked));
 }
 
-hal::Result<World> Scenario::build_world(std::size_t trial, std::optional<double> robot_speed_mm_s) const {
+hal::Result<World> Scenario::build_world(std::size_t trial,
+                                         std::optional<double> robot_speed_mm_s) const {
   World w(room, camera);
   const Trial* t = trials.empty() ? nullptr : &trials[std::min(trial, trials.size() - 1)];
   auto carrier_for = [&](const std::string& id) -> hal::Result<std::optional<Carrier>> {
@@ -499,15 +569,16 @@ hal::Result<World> Scenario::build_world(std::size_t trial, std::optional<double
     // Generated swarm: the first `known` units stand still as anchors on a ring, the rest
     // drive random waypoint tours through the area.
     std::mt19937_64 rng(swarm->seed);
-    std::uniform_real_distribution<double> ux(swarm->x_min, swarm->x_max), uy(swarm->y_min, swarm->y_max),
-        uphi(-std::numbers::pi, std::numbers::pi);
+    std::uniform_real_distribution<double> ux(swarm->x_min, swarm->x_max),
+        uy(swarm->y_min, swarm->y_max), uphi(-std::numbers::pi, std::numbers::pi);
     // Every unit's (top, bottom) pair is distinct and never one colour twice: a single-colour
     // landmark's detector locks onto the lower half of any landmark with that colour below
     // (a same-coloured block half the height, seen as one twice as far), and the swarm's
     // first palette measured 13-16 % of its readings on the wrong unit that way. Orange sits
     // 12 hue units from red, too near for the ±5 colour boxes under shading: left out.
     // 6 colours give 30 distinct ordered pairs; beyond that, pairs repeat.
-    static constexpr std::array<const char*, 6> kPalette{"red", "green", "blue", "yellow", "magenta", "cyan"};
+    static constexpr std::array<const char*, 6> kPalette{"red",    "green",   "blue",
+                                                         "yellow", "magenta", "cyan"};
     for (int i = 0; i < swarm->count; ++i) {
       UnitSpec u;
       u.id = fmt::format("U{:02d}", i + 1);
@@ -518,8 +589,10 @@ hal::Result<World> Scenario::build_world(std::size_t trial, std::optional<double
       u.known = i < swarm->known;
       if (u.known) {
         const double a = 2 * std::numbers::pi * i / swarm->known;
-        const double cx = 0.5 * (swarm->x_min + swarm->x_max), cy = 0.5 * (swarm->y_min + swarm->y_max);
-        u.pose = {cx + 0.45 * (swarm->x_max - swarm->x_min) * std::cos(a), cy + 0.45 * (swarm->y_max - swarm->y_min) * std::sin(a),
+        const double cx = 0.5 * (swarm->x_min + swarm->x_max),
+                     cy = 0.5 * (swarm->y_min + swarm->y_max);
+        u.pose = {cx + 0.45 * (swarm->x_max - swarm->x_min) * std::cos(a),
+                  cy + 0.45 * (swarm->y_max - swarm->y_min) * std::sin(a),
                   wrap_angle(a + std::numbers::pi)};
       } else {
         std::vector<Eigen::Vector2d> wp;

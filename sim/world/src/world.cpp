@@ -20,10 +20,10 @@ namespace {
 
 using hal::ErrorKind;
 
-constexpr int kSubRays = 21;                     // across the 0.008 rad beam
-constexpr double kLandmarkReflectance = 0.8;     // matte coloured paper
+constexpr int kSubRays = 21;                         // across the 0.008 rad beam
+constexpr double kLandmarkReflectance = 0.8;         // matte coloured paper
 constexpr double kWeakEnergy = 0.7 / (40.0 * 40.0);  // 70 % target at the 40 m rated range
-constexpr double kServoStepRad = dxl::kRadPerStep;  // 4096 steps/rev (§3.4.2.2)
+constexpr double kServoStepRad = dxl::kRadPerStep;   // 4096 steps/rev (§3.4.2.2)
 
 // Smallest t > 0 with |o + t d - c| = r, or +inf.
 double ray_circle(Eigen::Vector2d o, Eigen::Vector2d d, Eigen::Vector2d c, double r) {
@@ -74,12 +74,18 @@ hal::Result<Hsv> colour_by_name(std::string_view name) {
                                                   {"pink", {168, 160, 230}}}};
   for (const auto& c : kColours)
     if (c.name == name) return c.hsv;
-  return hal::make_error(ErrorKind::not_found,
-                         fmt::format("colour '{}' unknown (red, orange, yellow, green, cyan, blue, purple, magenta, pink)", name));
+  return hal::make_error(
+      ErrorKind::not_found,
+      fmt::format(
+          "colour '{}' unknown (red, orange, yellow, green, cyan, blue, purple, magenta, pink)",
+          name));
 }
 
 World::World(Room room, CameraModel camera)
-    : room_(room), camera_(camera), clock_(std::make_unique<hal::ManualClock>(hal::TimePoint{kWorldClockStart})), start_(clock_->now()),
+    : room_(room),
+      camera_(camera),
+      clock_(std::make_unique<hal::ManualClock>(hal::TimePoint{kWorldClockStart})),
+      start_(clock_->now()),
       head_mutex_(std::make_unique<std::mutex>()) {
   // Pixel noise is read from a fixed table at a random offset per row: a frame gets fresh
   // looking noise for the cost of one add per byte (a frame must render in a few ms).
@@ -90,10 +96,12 @@ World::World(Room room, CameraModel camera)
 }
 
 double World::time_s() const {
-  return std::chrono::duration<double>((view_ ? view_->now() : clock_->now()) - look_back_ - start_).count();
+  return std::chrono::duration<double>((view_ ? view_->now() : clock_->now()) - look_back_ - start_)
+      .count();
 }
 
-static bool id_taken(const std::vector<UnitSpec>& u, const std::vector<LandmarkSpec>& l, std::string_view id) {
+static bool id_taken(const std::vector<UnitSpec>& u, const std::vector<LandmarkSpec>& l,
+                     std::string_view id) {
   return std::any_of(u.begin(), u.end(), [&](const auto& x) { return x.id == id; }) ||
          std::any_of(l.begin(), l.end(), [&](const auto& x) { return x.id == id; });
 }
@@ -101,7 +109,8 @@ static bool id_taken(const std::vector<UnitSpec>& u, const std::vector<LandmarkS
 hal::Status World::add_unit(UnitSpec unit) {
   if (unit.id.empty()) return hal::make_error(ErrorKind::invalid_argument, "unit: empty id");
   if (id_taken(units_, landmarks_, unit.id))
-    return hal::make_error(ErrorKind::invalid_argument, fmt::format("unit '{}': id already used", unit.id));
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("unit '{}': id already used", unit.id));
   units_.push_back(std::move(unit));
   std::lock_guard lock(*head_mutex_);
   head_angle_.push_back(0.0);
@@ -110,9 +119,11 @@ hal::Status World::add_unit(UnitSpec unit) {
 }
 
 hal::Status World::add_landmark(LandmarkSpec landmark) {
-  if (landmark.id.empty()) return hal::make_error(ErrorKind::invalid_argument, "landmark: empty id");
+  if (landmark.id.empty())
+    return hal::make_error(ErrorKind::invalid_argument, "landmark: empty id");
   if (id_taken(units_, landmarks_, landmark.id))
-    return hal::make_error(ErrorKind::invalid_argument, fmt::format("landmark '{}': id already used", landmark.id));
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("landmark '{}': id already used", landmark.id));
   landmarks_.push_back(std::move(landmark));
   return {};
 }
@@ -128,7 +139,8 @@ Eigen::Vector2d World::carried_position(const Carrier& c, Eigen::Vector2d /*fall
 
 hal::Result<Pose2> World::unit_pose(std::string_view id) const {
   const UnitSpec* u = unit(id);
-  if (!u) return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
+  if (!u)
+    return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
   if (!u->carrier) return u->pose;
   const Pose2 robot = u->carrier->path.pose_at(time_s() - u->carrier->start_s);
   const Eigen::Vector2d p = robot.to_world(u->carrier->mount_mm);
@@ -137,31 +149,41 @@ hal::Result<Pose2> World::unit_pose(std::string_view id) const {
 
 hal::Result<Eigen::Vector2d> World::landmark_position(std::string_view id) const {
   if (unit(id)) return unit_pose(id)->position();
-  auto it = std::find_if(landmarks_.begin(), landmarks_.end(), [&](const auto& l) { return l.id == id; });
-  if (it == landmarks_.end()) return hal::make_error(ErrorKind::not_found, fmt::format("landmark '{}' not in the world", id));
+  auto it =
+      std::find_if(landmarks_.begin(), landmarks_.end(), [&](const auto& l) { return l.id == id; });
+  if (it == landmarks_.end())
+    return hal::make_error(ErrorKind::not_found, fmt::format("landmark '{}' not in the world", id));
   return it->carrier ? carried_position(*it->carrier, it->position) : it->position;
 }
 
 hal::Status World::place_landmark(std::string_view id, Eigen::Vector2d position) {
-  auto it = std::find_if(landmarks_.begin(), landmarks_.end(), [&](const auto& l) { return l.id == id; });
-  if (it == landmarks_.end()) return hal::make_error(ErrorKind::not_found, fmt::format("landmark '{}' not in the world", id));
-  if (it->carrier) return hal::make_error(ErrorKind::invalid_argument, fmt::format("landmark '{}' rides a robot", id));
+  auto it =
+      std::find_if(landmarks_.begin(), landmarks_.end(), [&](const auto& l) { return l.id == id; });
+  if (it == landmarks_.end())
+    return hal::make_error(ErrorKind::not_found, fmt::format("landmark '{}' not in the world", id));
+  if (it->carrier)
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("landmark '{}' rides a robot", id));
   it->position = position;
   return {};
 }
 
 hal::Status World::set_unit_pose(std::string_view id, Pose2 pose) {
   auto it = std::find_if(units_.begin(), units_.end(), [&](const auto& u) { return u.id == id; });
-  if (it == units_.end()) return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
-  if (it->carrier) return hal::make_error(ErrorKind::invalid_argument, fmt::format("unit '{}' rides a robot", id));
+  if (it == units_.end())
+    return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
+  if (it->carrier)
+    return hal::make_error(ErrorKind::invalid_argument, fmt::format("unit '{}' rides a robot", id));
   it->pose = pose;
   return {};
 }
 
 hal::Status World::set_head_angle(std::string_view id, double angle_rad) {
   const UnitSpec* u = unit(id);
-  if (!u) return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
-  if (!std::isfinite(angle_rad)) return hal::make_error(ErrorKind::invalid_argument, "head angle: not finite");
+  if (!u)
+    return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
+  if (!std::isfinite(angle_rad))
+    return hal::make_error(ErrorKind::invalid_argument, "head angle: not finite");
   std::lock_guard lock(*head_mutex_);
   head_angle_[static_cast<std::size_t>(u - units_.data())] = wrap_angle(angle_rad);
   return {};
@@ -169,7 +191,8 @@ hal::Status World::set_head_angle(std::string_view id, double angle_rad) {
 
 hal::Status World::set_lidar_firing(std::string_view id, bool firing) {
   const UnitSpec* u = unit(id);
-  if (!u) return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
+  if (!u)
+    return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", id));
   std::lock_guard lock(*head_mutex_);
   firing_[static_cast<std::size_t>(u - units_.data())] = firing;
   return {};
@@ -188,7 +211,8 @@ std::vector<World::Cylinder> World::cylinders_except(std::string_view id) const 
   for (const auto& u : units_)
     if (u.id != id) out.push_back({&u.id, unit_pose(u.id)->position(), &u.look});
   for (const auto& l : landmarks_)
-    out.push_back({&l.id, l.carrier ? carried_position(*l.carrier, l.position) : l.position, &l.look});
+    out.push_back(
+        {&l.id, l.carrier ? carried_position(*l.carrier, l.position) : l.position, &l.look});
   return out;
 }
 
@@ -215,7 +239,8 @@ hal::Result<BeamResult> World::cast_beam(std::string_view id, double head_angle_
     double cosine = 1.0, reflectance = kLandmarkReflectance;
     if (hit) {
       const Eigen::Vector2d p{o.x() + best * d.x(), o.y() + best * d.y()};
-      cosine = std::abs(((p.x() - hit->c.x()) * d.x() + (p.y() - hit->c.y()) * d.y()) / hit->look->radius_mm);
+      cosine = std::abs(((p.x() - hit->c.x()) * d.x() + (p.y() - hit->c.y()) * d.y()) /
+                        hit->look->radius_mm);
     } else {
       auto [t, c] = ray_room(o, d, room_);
       best = t;
@@ -254,7 +279,8 @@ hal::Result<BeamResult> World::cast_beam(std::string_view id, double head_angle_
     if (dist < 1.0) continue;
     const double tol = 0.5 * kBeamDivergenceRad + std::atan(other.look.radius_mm / dist);
     const bool we_aim = std::abs(wrap_angle(centre - bearing(o, op.position()))) < tol;
-    const bool they_aim = std::abs(wrap_angle(op.phi_rad + heads[k] - bearing(op.position(), o))) < tol;
+    const bool they_aim =
+        std::abs(wrap_angle(op.phi_rad + heads[k] - bearing(op.position(), o))) < tol;
     if (we_aim && they_aim) r.interfered = true;
   }
   return r;
@@ -262,7 +288,9 @@ hal::Result<BeamResult> World::cast_beam(std::string_view id, double head_angle_
 
 hal::Result<double> World::true_range_mm(std::string_view id, double head_angle_rad) const {
   SWARMLOC_TRY_ASSIGN(const BeamResult b, cast_beam(id, head_angle_rad));
-  if (b.weak) return hal::make_error(ErrorKind::timeout, fmt::format("unit '{}': no usable return (weak)", id));
+  if (b.weak)
+    return hal::make_error(ErrorKind::timeout,
+                           fmt::format("unit '{}': no usable return (weak)", id));
   return b.range_mm;
 }
 
@@ -283,7 +311,8 @@ int World::lidar_reading_cm(const UnitSpec& u, const BeamResult& beam, std::mt19
   return std::max(1, static_cast<int>(std::lround(cm)));  // the LIDAR-Lite reports whole cm
 }
 
-std::optional<double> World::project_u(std::string_view id, double head_angle_rad, Eigen::Vector2d point) const {
+std::optional<double> World::project_u(std::string_view id, double head_angle_rad,
+                                       Eigen::Vector2d point) const {
   auto pose = unit_pose(id);
   if (!pose) return std::nullopt;
   const double a = pose->phi_rad + head_angle_rad;
@@ -295,9 +324,11 @@ std::optional<double> World::project_u(std::string_view id, double head_angle_ra
 }
 
 hal::Result<SyntheticMeasurement> synthesize_measurement(const World& world, std::string_view from,
-                                                         std::string_view to, std::mt19937_64& rng) {
+                                                         std::string_view to,
+                                                         std::mt19937_64& rng) {
   const UnitSpec* u = world.unit(from);
-  if (!u) return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", from));
+  if (!u)
+    return hal::make_error(ErrorKind::not_found, fmt::format("unit '{}' not in the world", from));
   auto pose = world.unit_pose(from);
   SWARMLOC_TRY_ASSIGN(const auto target, world.landmark_position(to));
   SyntheticMeasurement m;
@@ -305,7 +336,8 @@ hal::Result<SyntheticMeasurement> synthesize_measurement(const World& world, std
   m.true_theta_rad = wrap_angle(bearing(pose->position(), target) - pose->phi_rad);
   m.sigma_theta_rad = u->noise.angle.sigma_at(m.true_rho_mm);
   // The head settles at the detector's estimate; the encoder reports whole servo steps.
-  const double head = m.true_theta_rad + std::normal_distribution<double>(0.0, m.sigma_theta_rad)(rng);
+  const double head =
+      m.true_theta_rad + std::normal_distribution<double>(0.0, m.sigma_theta_rad)(rng);
   m.theta_rad = wrap_angle(std::round(head / kServoStepRad) * kServoStepRad);
   SWARMLOC_TRY_ASSIGN(const BeamResult beam, world.cast_beam(from, m.theta_rad));
   const int cm = world.lidar_reading_cm(*u, beam, rng);

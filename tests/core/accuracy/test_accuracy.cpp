@@ -52,7 +52,8 @@ accuracy::SolveFn polar_estimator(double cov_scale) {
     sol.units[0].pose.mean = k;
     sol.landmarks.resize(1);
     sol.landmarks[0].resolution = Resolution::position_only;
-    sol.landmarks[0].position.mean = k.position() + rho * Eigen::Vector2d(std::cos(bearing), std::sin(bearing));
+    sol.landmarks[0].position.mean =
+        k.position() + rho * Eigen::Vector2d(std::cos(bearing), std::sin(bearing));
     sol.landmarks[0].position.cov = cov_scale * j * r * j.transpose();
     return sol;
   };
@@ -129,7 +130,8 @@ TEST_CASE("fresh draws scatter around the truth with the stated sigma, priors in
     const double e = p.measurements[0].rho_mm - rho;
     sum += e;
     sum_sq += e * e;
-    const double dphi = geometry::angle_diff(p.units[0].pose->mean.phi_rad, n.truth.units[0].phi_rad);
+    const double dphi =
+        geometry::angle_diff(p.units[0].pose->mean.phi_rad, n.truth.units[0].phi_rad);
     phi_sq += dphi * dphi;
     CHECK(std::abs(p.units[0].pose->mean.x_mm) < 6.0);  // 1 mm position prior
   }
@@ -157,7 +159,8 @@ TEST_CASE("outliers are injected at the requested rate, as long misses and 1 cm 
   CHECK(missed > 0);
 }
 
-TEST_CASE("an estimator at the bound scores ratio 1 and NEES 2, an overconfident one fails the band") {
+TEST_CASE(
+    "an estimator at the bound scores ratio 1 and NEES 2, an overconfident one fails the band") {
   const Network n = single_landmark(4);
   accuracy::MonteCarloOptions o;
   o.trials = 2000;

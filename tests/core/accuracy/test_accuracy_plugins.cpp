@@ -3,9 +3,9 @@
 //
 // The ≥ 500-trial targets on the 50-unit network are hidden here ("[.slow]": run with
 //   test_accuracy_plugins "[slow]") and measured by bench_joint; the default suite stays fast.
+#include <yaml-cpp/yaml.h>
 #include <catch2/catch.hpp>
 #include <iostream>
-#include <yaml-cpp/yaml.h>
 
 #include "swarmloc/accuracy/accuracy.hpp"
 #include "swarmloc/accuracy/networks.hpp"
@@ -47,10 +47,10 @@ accuracy::Report monte_carlo(const Network& n, const Loaded& est, int trials, st
 void print(std::string_view label, const accuracy::Report& r) {
   std::cout << label << ": RMSE/sqrt(CRLB) " << r.ratio_position << ", NEES/dof " << r.nees_per_dof
             << " (95 % chi2 band " << r.nees_per_dof_low << " .. " << r.nees_per_dof_high
-            << ", trial-spread CI " << r.nees_per_dof_ci_low << " .. " << r.nees_per_dof_ci_high << "), "
-            << r.nodes_nees_in_band << "/" << r.nodes.size() << " nodes in band, "
-            << r.failed_trials << " failed" << (r.failed_trials > 0 ? " (" + r.first_failure + ")" : "")
-            << "\n";
+            << ", trial-spread CI " << r.nees_per_dof_ci_low << " .. " << r.nees_per_dof_ci_high
+            << "), " << r.nodes_nees_in_band << "/" << r.nodes.size() << " nodes in band, "
+            << r.failed_trials << " failed"
+            << (r.failed_trials > 0 ? " (" + r.first_failure + ")" : "") << "\n";
 }
 
 }  // namespace
@@ -94,7 +94,8 @@ TEST_CASE("robust joint with 5 % outliers stays within 1.2x of its outlier-free 
   const auto robust = monte_carlo(n, load("joint", R"({"loss": "cauchy"})"), 200, 8, 0.05);
   const auto plain = monte_carlo(n, load("joint"), 200, 8, 0.05);
   std::cout << "fig3.1 x5, 5 % outliers: clean " << clean.rmse_position_mm << " mm, cauchy "
-            << robust.rmse_position_mm << " mm, least squares " << plain.rmse_position_mm << " mm\n";
+            << robust.rmse_position_mm << " mm, least squares " << plain.rmse_position_mm
+            << " mm\n";
   CHECK(robust.rmse_position_mm < 1.2 * clean.rmse_position_mm);
   CHECK(plain.rmse_position_mm > 2.0 * clean.rmse_position_mm);
 }
@@ -179,7 +180,8 @@ TEST_CASE("on the two-unit problem of Table 5.4 (trial 1, N = 1) joint agrees wi
   p.units[0].id = "S1";
   p.units[0].pose = geometry::PoseGaussian{{2571.6, 1079.4, -0.8113}, Eigen::Matrix3d::Zero()};
   p.units[1].id = "S2";
-  p.measurements = {{0, 1, 2558.4, -2.3623, 28.75, 0.002, 0.0}, {1, 0, 2563.0, -0.3651, 20.0, 0.0025, 0.0}};
+  p.measurements = {{0, 1, 2558.4, -2.3623, 28.75, 0.002, 0.0},
+                    {1, 0, 2563.0, -0.3651, 20.0, 0.0025, 0.0}};
   auto joint = plugin_host::Estimator::open("joint");
   REQUIRE(joint.ok());
   auto a = joint->solve(p);
@@ -196,7 +198,8 @@ TEST_CASE("on the two-unit problem of Table 5.4 (trial 1, N = 1) joint agrees wi
   CHECK(ja.mean.y_mm == Approx(1161.5).margin(1.5));
   CHECK(ja.mean.phi_rad == Approx(0.3330).margin(2e-4));
   for (int r = 0; r < 2; ++r) {
-    for (int c = 0; c < 2; ++c) CHECK(ja.cov(r, c) == Approx(gb.cov(r, c)).epsilon(1e-3).margin(1e-9));
+    for (int c = 0; c < 2; ++c)
+      CHECK(ja.cov(r, c) == Approx(gb.cov(r, c)).epsilon(1e-3).margin(1e-9));
   }
   CHECK(ja.cov(2, 2) == Approx(gb.cov(2, 2)).epsilon(1e-3));
 }

@@ -13,7 +13,8 @@
 
 namespace swarmloc::test {
 
-inline std::unique_ptr<base::BaseStation> gaussian_base(const base::BaseConfig& cfg, transport::Transport& transport,
+inline std::unique_ptr<base::BaseStation> gaussian_base(const base::BaseConfig& cfg,
+                                                        transport::Transport& transport,
                                                         hal::Clock& clock, log::LogSink log = {}) {
   auto est = plugin_host::Estimator::open("gaussian");
   REQUIRE(est.ok());
@@ -21,10 +22,14 @@ inline std::unique_ptr<base::BaseStation> gaussian_base(const base::BaseConfig& 
                                              log ? std::move(log) : log::null_sink());
 }
 
-inline void record_schedules(transport::Transport& transport, const std::string& unit, std::vector<transport::Schedule>& out) {
-  REQUIRE(transport.subscribe(transport::MessageKind::schedule, unit, [&out](const transport::Message& m) {
-                     out.push_back(std::get<transport::Schedule>(m));
-                   }).ok());
+inline void record_schedules(transport::Transport& transport, const std::string& unit,
+                             std::vector<transport::Schedule>& out) {
+  REQUIRE(transport
+              .subscribe(transport::MessageKind::schedule, unit,
+                         [&out](const transport::Message& m) {
+                           out.push_back(std::get<transport::Schedule>(m));
+                         })
+              .ok());
 }
 
 }  // namespace swarmloc::test

@@ -27,22 +27,25 @@ TEST_CASE("base.yaml: an unknown key and a bad value name the file, the line and
   const std::string head = "swarm: lab\nrate_hz: 1\nschedule:\n  slot_s: 0.5\n";
   CHECK(error_of(head + "  slots: 3\nunits: [{id: S1}]\n") ==
         "base.yaml:5: schedule.slots: unknown key (known: slot_s, horizon_slots, enabled)");
-  CHECK(error_of(head + "units:\n  - {id: S1}\n  - {id: S1}\n") == "base.yaml:7: units[1].id: duplicate 'S1'");
+  CHECK(error_of(head + "units:\n  - {id: S1}\n  - {id: S1}\n") ==
+        "base.yaml:7: units[1].id: duplicate 'S1'");
   CHECK(error_of("schedule:\n  slot_s: 0.01\nunits: [{id: S1}]\n") ==
         "base.yaml:2: schedule.slot_s: must be > 0.02 (a LiDAR reading takes up to 20 ms)");
   CHECK(error_of(head + "units:\n  - {id: S1, known: yes, pose: [0, 0]}\n") ==
         "base.yaml:6: units[0].pose: expected [x_mm, y_mm, phi_rad]");
   CHECK(error_of(head + "units:\n  - {id: S1}\nlandmarks: [L1, S1]\n") ==
         "base.yaml:7: landmarks[1]: 'S1' is already a unit or landmark");
-  CHECK(error_of("units: [{id: S1}]\ntime: {source: gps}\n") == "base.yaml:2: time.source: 'gps' unknown (in_band, system)");
+  CHECK(error_of("units: [{id: S1}]\ntime: {source: gps}\n") ==
+        "base.yaml:2: time.source: 'gps' unknown (in_band, system)");
   CHECK_THAT(error_of("max_measurements: -3\nunits: [{id: S1}]\n"),
              Catch::StartsWith("base.yaml:1: max_measurements: expected an integer >= 0"));
 }
 
 TEST_CASE("base.yaml: every default is the struct's, units and landmarks are read in order") {
-  auto c = base::parse_base_config("units:\n  - {id: S1, pose: [1, 2, 0.5], cov: [1, 4, 0.01], targets: [S2]}\n"
-                                   "  - {id: S2, known: false, pose: [9, 9, 9]}\nlandmarks: [L1]\n",
-                                   "base.yaml");
+  auto c = base::parse_base_config(
+      "units:\n  - {id: S1, pose: [1, 2, 0.5], cov: [1, 4, 0.01], targets: [S2]}\n"
+      "  - {id: S2, known: false, pose: [9, 9, 9]}\nlandmarks: [L1]\n",
+      "base.yaml");
   REQUIRE(c.ok());
   const base::BaseConfig d;
   CHECK(c->rate_hz == d.rate_hz);
@@ -60,12 +63,17 @@ TEST_CASE("base.yaml: every default is the struct's, units and landmarks are rea
 
 TEST_CASE("the transport section is read and checked identically in unit.yaml and base.yaml") {
   auto unit = [](const std::string& t) {
-    return runtime::parse_unit_config("unit: S1\ntransport: " + t + "\ntargets: [{id: S2}]\n", "x.yaml");
+    return runtime::parse_unit_config("unit: S1\ntransport: " + t + "\ntargets: [{id: S2}]\n",
+                                      "x.yaml");
   };
-  auto base = [](const std::string& t) { return base::parse_base_config("transport: " + t + "\nunits: [{id: S1}]\n", "x.yaml"); };
+  auto base = [](const std::string& t) {
+    return base::parse_base_config("transport: " + t + "\nunits: [{id: S1}]\n", "x.yaml");
+  };
   const std::string good =
-      "{kind: mqtt, host: broker.lab, port: 8883, connect_timeout_s: 5, username: S1, password_file: secrets/S1, "
-      "ca_file: ca.crt, cert_file: S1.crt, key_file: S1.key, tls_version: tlsv1.3, verify_hostname: false}";
+      "{kind: mqtt, host: broker.lab, port: 8883, connect_timeout_s: 5, username: S1, "
+      "password_file: secrets/S1, "
+      "ca_file: ca.crt, cert_file: S1.crt, key_file: S1.key, tls_version: tlsv1.3, "
+      "verify_hostname: false}";
   auto u = unit(good);
   auto b = base(good);
   REQUIRE(u.ok());
@@ -88,9 +96,10 @@ TEST_CASE("the transport section is read and checked identically in unit.yaml an
   CHECK(bt.credentials.tls.version == ut.credentials.tls.version);
   CHECK_FALSE(bt.credentials.tls.verify_hostname);
   CHECK_FALSE(ut.credentials.tls.verify_hostname);
-  for (const std::string bad : {"{kind: pigeon}", "{port: 0}", "{port: http}", "{connect_timeout_s: -1}", "{hots: x}",
-                                "{password: p}", "{cert_file: c.crt, ca_file: ca.crt}", "{tls_version: sslv3, ca_file: c}",
-                                "{verify_hostname: maybe}", "[mqtt]"}) {
+  for (const std::string bad :
+       {"{kind: pigeon}", "{port: 0}", "{port: http}", "{connect_timeout_s: -1}", "{hots: x}",
+        "{password: p}", "{cert_file: c.crt, ca_file: ca.crt}", "{tls_version: sslv3, ca_file: c}",
+        "{verify_hostname: maybe}", "[mqtt]"}) {
     INFO(bad);
     auto ue = unit(bad);
     auto be = base(bad);

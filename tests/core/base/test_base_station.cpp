@@ -1,20 +1,21 @@
 #include <catch2/catch.hpp>
 
-#include <numbers>
 #include <cmath>
 #include <map>
 #include <memory>
+#include <numbers>
 
+#include "base_rig.hpp"
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/transport/in_process.hpp"
-#include "base_rig.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
 
 namespace {
 
-base::BaseUnit unit(std::string id, std::vector<std::string> targets, std::optional<geometry::Pose2> pose = std::nullopt) {
+base::BaseUnit unit(std::string id, std::vector<std::string> targets,
+                    std::optional<geometry::Pose2> pose = std::nullopt) {
   base::BaseUnit u;
   u.id = std::move(id);
   u.targets = std::move(targets);
@@ -22,8 +23,8 @@ base::BaseUnit unit(std::string id, std::vector<std::string> targets, std::optio
   return u;
 }
 
-transport::Measurement meas(std::string from, std::string to, std::uint64_t seq, double rho, double theta,
-                            std::uint64_t epoch = 1) {
+transport::Measurement meas(std::string from, std::string to, std::uint64_t seq, double rho,
+                            double theta, std::uint64_t epoch = 1) {
   transport::Measurement m;
   m.header = {std::move(from), epoch, seq, 10.0 + 0.1 * static_cast<double>(seq)};
   m.target = std::move(to);
@@ -37,7 +38,8 @@ transport::Measurement meas(std::string from, std::string to, std::uint64_t seq,
 }  // namespace
 
 TEST_CASE("LiDAR groups: units that aim at each other never share a group") {
-  const auto g = base::lidar_groups({unit("S1", {"S2"}), unit("S2", {"S1"}), unit("S3", {"L1"}), unit("S4", {"S3"})});
+  const auto g = base::lidar_groups(
+      {unit("S1", {"S2"}), unit("S2", {"S1"}), unit("S3", {"L1"}), unit("S4", {"S3"})});
   REQUIRE(g.size() == 2);
   CHECK(g[0] == std::vector<std::string>{"S1", "S3", "S4"});
   CHECK(g[1] == std::vector<std::string>{"S2"});
@@ -45,7 +47,9 @@ TEST_CASE("LiDAR groups: units that aim at each other never share a group") {
   CHECK(base::lidar_groups({unit("S1", {"L1"}), unit("S2", {"L1"})}).size() == 1);
 }
 
-TEST_CASE("assigned schedule: a pair that ranges each other takes turns, every other target is open all the time") {
+TEST_CASE(
+    "assigned schedule: a pair that ranges each other takes turns, every other target is open all "
+    "the time") {
   hal::ManualClock clock;
   auto bus = transport::InProcessBus::create();
   auto ep = bus->connect("base");
@@ -54,7 +58,8 @@ TEST_CASE("assigned schedule: a pair that ranges each other takes turns, every o
   cfg.assignment.targets_per_unit = 2;
   // S1 and S2 range each other; S1 ranges S3, which does not range it back; S3 ranges S4, and
   // S4 has no list (it cycles over everything, so it may face anyone); S5 has no list either.
-  cfg.units = {unit("S1", {"S2", "S3"}), unit("S2", {"S1"}), unit("S3", {"S4"}), unit("S4", {}), unit("S5", {})};
+  cfg.units = {unit("S1", {"S2", "S3"}), unit("S2", {"S1"}), unit("S3", {"S4"}), unit("S4", {}),
+               unit("S5", {})};
   auto b = test::gaussian_base(cfg, *ep, clock);
   std::map<std::string, std::vector<transport::Schedule>> got;
   std::vector<std::unique_ptr<transport::InProcessEndpoint>> eps;
@@ -72,7 +77,8 @@ TEST_CASE("assigned schedule: a pair that ranges each other takes turns, every o
       if (s.target == target) out.push_back(s);
     return out;
   };
-  auto overlap = [](const std::vector<transport::ScheduleSlot>& a, const std::vector<transport::ScheduleSlot>& c) {
+  auto overlap = [](const std::vector<transport::ScheduleSlot>& a,
+                    const std::vector<transport::ScheduleSlot>& c) {
     for (const auto& x : a)
       for (const auto& y : c)
         if (x.start < y.end && y.start < x.end) return true;
@@ -103,9 +109,10 @@ TEST_CASE("the start line names the LiDAR turns the base will run") {
   auto ep = bus->connect("base");
   auto start_line = [&](const base::BaseConfig& cfg) {
     std::string line;
-    auto b = test::gaussian_base(cfg, *ep, clock, [&](log::LogLevel, std::string_view, std::string_view msg) {
-      if (msg.starts_with("started:")) line = msg;
-    });
+    auto b = test::gaussian_base(cfg, *ep, clock,
+                                 [&](log::LogLevel, std::string_view, std::string_view msg) {
+                                   if (msg.starts_with("started:")) line = msg;
+                                 });
     REQUIRE(b->start().ok());
     return line;
   };
@@ -129,9 +136,11 @@ TEST_CASE("base.yaml errors name the file and key") {
   CHECK_THAT(r2.error().message, Catch::Contains("units[0].targets[0]"));
   auto r3 = base::parse_base_config("rate_hz: fast\nunits: [{id: S1}]\n", "base.yaml");
   REQUIRE_FALSE(r3.ok());
-  CHECK_THAT(r3.error().message, Catch::Contains("base.yaml:1: rate_hz: expected a number, got 'fast'"));
+  CHECK_THAT(r3.error().message,
+             Catch::Contains("base.yaml:1: rate_hz: expected a number, got 'fast'"));
   auto ok = base::parse_base_config(
-      "swarm: lab\nestimator: {plugin: joint}\nschedule: {slot_s: 0.25}\nunits: [{id: S1, pose: [0, 0, 0], targets: [S2]}, {id: S2}]\n",
+      "swarm: lab\nestimator: {plugin: joint}\nschedule: {slot_s: 0.25}\nunits: [{id: S1, pose: "
+      "[0, 0, 0], targets: [S2]}, {id: S2}]\n",
       "base.yaml");
   REQUIRE(ok.ok());
   CHECK(ok->estimator.plugin == "joint");
@@ -140,26 +149,31 @@ TEST_CASE("base.yaml errors name the file and key") {
   CHECK(ok->slot_s == Approx(0.25));
 }
 
-TEST_CASE("base.yaml transport.connect_timeout_s: 30 s unless given, 0 waits forever, a bad value names file and key") {
+TEST_CASE(
+    "base.yaml transport.connect_timeout_s: 30 s unless given, 0 waits forever, a bad value names "
+    "file and key") {
   const std::string units = "units: [{id: S1}]\n";
   auto d = base::parse_base_config(units, "base.yaml");
   REQUIRE(d.ok());
   CHECK(d->transport.connect_timeout_s == Approx(30.0));
-  auto z = base::parse_base_config("transport: {kind: mqtt, connect_timeout_s: 0}\n" + units, "base.yaml");
+  auto z = base::parse_base_config("transport: {kind: mqtt, connect_timeout_s: 0}\n" + units,
+                                   "base.yaml");
   REQUIRE(z.ok());
   CHECK(z->transport.connect_timeout_s == 0.0);
   auto f = base::parse_base_config("transport: {connect_timeout_s: 2.5}\n" + units, "base.yaml");
   REQUIRE(f.ok());
   CHECK(f->transport.connect_timeout_s == Approx(2.5));
   for (const std::string bad : {"-1", "soon", ".inf", "[1, 2]"}) {
-    auto c = base::parse_base_config("transport: {connect_timeout_s: " + bad + "}\n" + units, "base.yaml");
+    auto c = base::parse_base_config("transport: {connect_timeout_s: " + bad + "}\n" + units,
+                                     "base.yaml");
     INFO(bad);
     REQUIRE_FALSE(c.ok());
     CHECK_THAT(c.error().message, Catch::Contains("base.yaml:1: transport.connect_timeout_s"));
   }
 }
 
-TEST_CASE("the base counts every measurement once, drops duplicates and publishes poses and schedules") {
+TEST_CASE(
+    "the base counts every measurement once, drops duplicates and publishes poses and schedules") {
   hal::ManualClock clock;
   auto bus = transport::InProcessBus::create();
   auto ep = bus->connect("base");
@@ -171,9 +185,12 @@ TEST_CASE("the base counts every measurement once, drops duplicates and publishe
   REQUIRE(b.start().ok());
   std::vector<transport::PoseEstimate> poses;
   std::vector<transport::Schedule> schedules;
-  REQUIRE(unit_ep->subscribe(transport::MessageKind::pose, "S2", [&](const transport::Message& m) {
-                   poses.push_back(std::get<transport::PoseEstimate>(m));
-                 }).ok());
+  REQUIRE(unit_ep
+              ->subscribe(transport::MessageKind::pose, "S2",
+                          [&](const transport::Message& m) {
+                            poses.push_back(std::get<transport::PoseEstimate>(m));
+                          })
+              .ok());
   test::record_schedules(*unit_ep, "S2", schedules);
   // S2 stands at (2000, 0) facing -x: S1 sees it at 0 rad, S2 sees S1 at 0 rad.
   for (std::uint64_t i = 0; i < 5; ++i) {
@@ -227,25 +244,32 @@ TEST_CASE("the base's sliding window forgets measurements older than window_s be
 
 // Regressions found by fuzz/fuzz_base_config.cpp (inputs kept in fuzz/corpus/base_config/):
 // both used to throw out of parse_base_config and terminate `swarmloc base`.
-TEST_CASE("base config: estimator params that are not UTF-8 are an error naming the file, not a crash") {
-  const std::string yaml = "estimator:\n  plugin: gaussian\n  params: {refine\x92\xa0: true}\nunits: [{id: S1, known: true, pose: [0, 0, 0]}]\n";
+TEST_CASE(
+    "base config: estimator params that are not UTF-8 are an error naming the file, not a crash") {
+  const std::string yaml =
+      "estimator:\n  plugin: gaussian\n  params: {refine\x92\xa0: true}\nunits: [{id: S1, known: "
+      "true, pose: [0, 0, 0]}]\n";
   auto r = base::parse_base_config(yaml, "base.yaml");
   REQUIRE_FALSE(r.ok());
   CHECK(r.error().kind == hal::ErrorKind::invalid_argument);
-  CHECK_THAT(r.error().message, Catch::StartsWith("base.yaml:3: estimator: params must be UTF-8 text"));
+  CHECK_THAT(r.error().message,
+             Catch::StartsWith("base.yaml:3: estimator: params must be UTF-8 text"));
 }
 
-TEST_CASE("base config: a mapping used as a key is an error naming the file and line, not a crash") {
+TEST_CASE(
+    "base config: a mapping used as a key is an error naming the file and line, not a crash") {
   auto r = base::parse_base_config("units: [{id: S1}]\n? {a: 1}\n: 2\n", "base.yaml");
   REQUIRE_FALSE(r.ok());
-  CHECK(r.error().message == "base.yaml:2: (top level): a key must be a plain word, not a list or a map");
+  CHECK(r.error().message ==
+        "base.yaml:2: (top level): a key must be a plain word, not a list or a map");
 }
 
 // ---- pointing hints: where each assigned target should be, seen from the unit ----------------
 
 namespace {
 
-base::HintNode node(double x, double y, double phi, bool heading, double var_xy = 0, double var_phi = 0, double age = 0) {
+base::HintNode node(double x, double y, double phi, bool heading, double var_xy = 0,
+                    double var_phi = 0, double age = 0) {
   base::HintNode n;
   n.x_mm = x;
   n.y_mm = y;
@@ -275,7 +299,8 @@ TEST_CASE("pointing hint: the bearing is the target's direction in the unit's bo
   CHECK(h->bearing == Approx(pi / 2));
 }
 
-TEST_CASE("pointing hint: sigma from the positions across the line of sight, the heading and the age") {
+TEST_CASE(
+    "pointing hint: sigma from the positions across the line of sight, the heading and the age") {
   constexpr double pi = std::numbers::pi;
   // Target 100 mm (1σ) uncertain at 1000 mm: 0.1 rad. Only the across component counts:
   // the same uncertainty along the line of sight alone changes nothing.
@@ -286,7 +311,8 @@ TEST_CASE("pointing hint: sigma from the positions across the line of sight, the
   along.cov(0, 0) = 300 * 300;
   CHECK(base::pointing_hint(node(0, 0, 0, true), along, 0)->sigma == Approx(2 * pi / 4096));
   // The unit's own position counts the same way, its heading one for one.
-  h = base::pointing_hint(node(0, 0, 0, true, 100 * 100, 0.05 * 0.05), node(1000, 0, 0, false, 100 * 100), 0);
+  h = base::pointing_hint(node(0, 0, 0, true, 100 * 100, 0.05 * 0.05),
+                          node(1000, 0, 0, false, 100 * 100), 0);
   REQUIRE(h);
   CHECK(h->sigma == Approx(std::sqrt(0.01 + 0.01 + 0.0025)));
   // An estimate 2 s old of robots driving up to 150 mm/s: 300 mm across at each end.
@@ -295,7 +321,9 @@ TEST_CASE("pointing hint: sigma from the positions across the line of sight, the
   CHECK(h->sigma == Approx(std::sqrt(2.0) * 300 / 3000));
 }
 
-TEST_CASE("pointing hint: left out without the unit's heading, at zero distance, or when too vague to help") {
+TEST_CASE(
+    "pointing hint: left out without the unit's heading, at zero distance, or when too vague to "
+    "help") {
   CHECK_FALSE(base::pointing_hint(node(0, 0, 0, false), node(1000, 0, 0, false), 150));
   CHECK_FALSE(base::pointing_hint(node(0, 0, 0, true), node(0, 0, 0, false), 150));
   // 800 mm across at 600 mm: no better than a blind search.
@@ -313,8 +341,8 @@ TEST_CASE("the base attaches a pointing hint to each assigned slot whose geometr
   cfg.assignment.enabled = true;
   cfg.assignment.targets_per_unit = 2;
   // S1 known at the origin facing +y, S2 known at (1000, 0); S3 not placed yet.
-  cfg.units = {unit("S1", {"S2", "S3"}, geometry::Pose2{0, 0, pi / 2}), unit("S2", {"S1"}, geometry::Pose2{1000, 0, pi}),
-               unit("S3", {"S1"})};
+  cfg.units = {unit("S1", {"S2", "S3"}, geometry::Pose2{0, 0, pi / 2}),
+               unit("S2", {"S1"}, geometry::Pose2{1000, 0, pi}), unit("S3", {"S1"})};
   auto base_station = test::gaussian_base(cfg, *ep, clock);
   base::BaseStation& b = *base_station;
   std::vector<transport::Schedule> schedules;

@@ -25,19 +25,21 @@ struct Thing {
 
 // A small config through the same calls the real parsers make.
 hal::Result<Thing> parse(const std::string& text) {
-  return config::parse_document<Thing>(text, "t.yaml", [](const config::Reader& r, const YAML::Node& doc) {
-    const Section root(r, doc, "", {"name", "thing"});
-    Thing t;
-    t.name = root.text("name", "a word");
-    const auto s = root.section("thing", {"rate_hz", "count", "on", "colour", "latency_ms", "seed"});
-    s.get("rate_hz", t.rate_hz, Range::open_closed(0, 500));
-    s.get("count", t.count, 1, 10);
-    s.get("on", t.on);
-    s.get("colour", t.colour, kColours);
-    s.get("latency_ms", t.latency_ms);
-    s.get("seed", t.seed);
-    return t;
-  });
+  return config::parse_document<Thing>(
+      text, "t.yaml", [](const config::Reader& r, const YAML::Node& doc) {
+        const Section root(r, doc, "", {"name", "thing"});
+        Thing t;
+        t.name = root.text("name", "a word");
+        const auto s =
+            root.section("thing", {"rate_hz", "count", "on", "colour", "latency_ms", "seed"});
+        s.get("rate_hz", t.rate_hz, Range::open_closed(0, 500));
+        s.get("count", t.count, 1, 10);
+        s.get("on", t.on);
+        s.get("colour", t.colour, kColours);
+        s.get("latency_ms", t.latency_ms);
+        s.get("seed", t.seed);
+        return t;
+      });
 }
 
 std::string error_of(const std::string& text) {
@@ -50,8 +52,9 @@ std::string error_of(const std::string& text) {
 }  // namespace
 
 TEST_CASE("config reader: present keys are read, absent ones keep the struct's defaults") {
-  auto all = parse("name: a\nthing:\n  rate_hz: 20\n  count: 4\n  on: true\n  colour: green\n  latency_ms: 2.5\n"
-                   "  seed: 18446744073709551615\n");
+  auto all = parse(
+      "name: a\nthing:\n  rate_hz: 20\n  count: 4\n  on: true\n  colour: green\n  latency_ms: 2.5\n"
+      "  seed: 18446744073709551615\n");
   REQUIRE(all.ok());
   CHECK(all->rate_hz == 20.0);
   CHECK(all->count == 4);
@@ -76,20 +79,28 @@ TEST_CASE("config reader: an unknown key names file, line and key path and lists
 }
 
 TEST_CASE("config reader: a wrong type names file, line and key and what was expected") {
-  CHECK(error_of("name: a\nthing: {rate_hz: fast}\n") == "t.yaml:2: thing.rate_hz: expected a number, got 'fast'");
-  CHECK(error_of("name: a\nthing: {on: maybe}\n") == "t.yaml:2: thing.on: expected true or false, got 'maybe'");
+  CHECK(error_of("name: a\nthing: {rate_hz: fast}\n") ==
+        "t.yaml:2: thing.rate_hz: expected a number, got 'fast'");
+  CHECK(error_of("name: a\nthing: {on: maybe}\n") ==
+        "t.yaml:2: thing.on: expected true or false, got 'maybe'");
   CHECK(error_of("name: [a, b]\n") == "t.yaml:1: name: expected a string");
-  CHECK(error_of("name: a\nthing: {colour: blue}\n") == "t.yaml:2: thing.colour: 'blue' unknown (red, green)");
-  CHECK(error_of("name: a\nthing: {seed: -1}\n") == "t.yaml:2: thing.seed: expected an integer >= 0");
+  CHECK(error_of("name: a\nthing: {colour: blue}\n") ==
+        "t.yaml:2: thing.colour: 'blue' unknown (red, green)");
+  CHECK(error_of("name: a\nthing: {seed: -1}\n") ==
+        "t.yaml:2: thing.seed: expected an integer >= 0");
   CHECK(error_of("name: a\nthing: [1, 2]\n") == "t.yaml:2: thing: expected a map");
   CHECK(error_of("name: a\nthing: {rate_hz: .nan}\n") == "t.yaml:2: thing.rate_hz: must be finite");
 }
 
 TEST_CASE("config reader: a value out of its range names the range and the value") {
-  CHECK(error_of("name: a\nthing: {rate_hz: 0}\n") == "t.yaml:2: thing.rate_hz: must be in (0, 500], got 0");
-  CHECK(error_of("name: a\nthing: {rate_hz: 501}\n") == "t.yaml:2: thing.rate_hz: must be in (0, 500], got 501");
-  CHECK(error_of("name: a\nthing: {count: 11}\n") == "t.yaml:2: thing.count: expected an integer in [1, 10]");
-  CHECK(error_of("name: a\nthing: {count: 2.5}\n") == "t.yaml:2: thing.count: expected an integer in [1, 10]");
+  CHECK(error_of("name: a\nthing: {rate_hz: 0}\n") ==
+        "t.yaml:2: thing.rate_hz: must be in (0, 500], got 0");
+  CHECK(error_of("name: a\nthing: {rate_hz: 501}\n") ==
+        "t.yaml:2: thing.rate_hz: must be in (0, 500], got 501");
+  CHECK(error_of("name: a\nthing: {count: 11}\n") ==
+        "t.yaml:2: thing.count: expected an integer in [1, 10]");
+  CHECK(error_of("name: a\nthing: {count: 2.5}\n") ==
+        "t.yaml:2: thing.count: expected an integer in [1, 10]");
   CHECK(Range::at_least(0).str() == ">= 0");
   CHECK(Range::above(0).str() == "> 0");
   CHECK(Range::closed_open(0.1, 1000).str() == "in [0.1, 1000)");
@@ -98,7 +109,8 @@ TEST_CASE("config reader: a value out of its range names the range and the value
 }
 
 TEST_CASE("config reader: a missing required key is named with its section's line and a hint") {
-  CHECK(error_of("thing: {}\n") == "t.yaml: name: missing (a word)");  // top level: no line of its own
+  CHECK(error_of("thing: {}\n") ==
+        "t.yaml: name: missing (a word)");  // top level: no line of its own
   config::Reader r("m.yaml");
   const YAML::Node doc = YAML::Load("a: 1\nsub:\n  x: 2\n");
   const Section sub(r, doc["sub"], "sub", {"x", "y"});
@@ -111,18 +123,23 @@ TEST_CASE("config reader: a missing required key is named with its section's lin
 }
 
 TEST_CASE("config reader: bad YAML and a mapping used as a key are errors, never exceptions") {
-  CHECK_THAT(error_of("name: a\nthing: {rate_hz: [\n"), Catch::StartsWith("t.yaml:") && Catch::Contains("YAML"));
-  CHECK(error_of("? {a: 1}\n: 2\n") == "t.yaml:1: (top level): a key must be a plain word, not a list or a map");
+  CHECK_THAT(error_of("name: a\nthing: {rate_hz: [\n"),
+             Catch::StartsWith("t.yaml:") && Catch::Contains("YAML"));
+  CHECK(error_of("? {a: 1}\n: 2\n") ==
+        "t.yaml:1: (top level): a key must be a plain word, not a list or a map");
   CHECK(error_of("- 1\n- 2\n") == "t.yaml:1: (top level): expected a map of keys");
 }
 
 TEST_CASE("config reader: locate gives a validator's key the line it has in the document") {
   const config::Reader r("v.yaml");
   const YAML::Node doc = YAML::Load("a: 1\nlist:\n  - {id: x}\n  - {id: y, z: 2}\nsub: {k: 3}\n");
-  auto at = [&](const std::string& msg) { return r.locate(doc, hal::make_error(hal::ErrorKind::invalid_argument, msg)).message; };
+  auto at = [&](const std::string& msg) {
+    return r.locate(doc, hal::make_error(hal::ErrorKind::invalid_argument, msg)).message;
+  };
   CHECK(at("v.yaml: list[1].id: duplicate") == "v.yaml:4: list[1].id: duplicate");
   CHECK(at("v.yaml: sub.k: too big") == "v.yaml:5: sub.k: too big");
-  CHECK(at("v.yaml: sub.absent: missing") == "v.yaml:5: sub.absent: missing");  // its section's line
+  CHECK(at("v.yaml: sub.absent: missing") ==
+        "v.yaml:5: sub.absent: missing");  // its section's line
   CHECK(at("v.yaml: nowhere: at least one is needed") == "v.yaml: nowhere: at least one is needed");
   CHECK(at("other.yaml: a: not this file") == "other.yaml: a: not this file");
   CHECK(at("v.yaml: not a key path: why") == "v.yaml: not a key path: why");

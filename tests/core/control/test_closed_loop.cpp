@@ -16,7 +16,9 @@ namespace {
 class SlewServo final : public HeadServo {
  public:
   explicit SlewServo(double p) : pos(p), goal(p) {}
-  hal::Result<std::int32_t> present_position_steps() override { return static_cast<std::int32_t>(std::lround(pos)); }
+  hal::Result<std::int32_t> present_position_steps() override {
+    return static_cast<std::int32_t>(std::lround(pos));
+  }
   hal::Status set_goal_position_steps(std::int32_t s) override { return goal = s, hal::Status{}; }
   void step(double dt) { pos += std::clamp(goal - pos, -1500 * dt, 1500 * dt); }
   double pos, goal;
@@ -72,6 +74,6 @@ TEST_CASE("closed loop: rendered frames -> particle detector -> controller centr
     clock.advance(10ms);
   }
   CHECK(ctl.mode() == ControlMode::track);
-  CHECK(std::abs(servo.pos - target) <= 3.0);     // steps: 0.26 deg
+  CHECK(std::abs(servo.pos - target) <= 3.0);            // steps: 0.26 deg
   CHECK(std::abs(last_x - cfg.centre_column_px) < 3.0);  // the landmark sits on p_c
 }

@@ -27,7 +27,8 @@ double wrap_half(double d) {
 // (like the XL430, it does not take the short way across 4095 -> 0).
 class SimServo final : public HeadServo {
  public:
-  explicit SimServo(double start, double speed_steps_per_s = 1500) : pos_(start), goal_(start), speed_(speed_steps_per_s) {}
+  explicit SimServo(double start, double speed_steps_per_s = 1500)
+      : pos_(start), goal_(start), speed_(speed_steps_per_s) {}
   hal::Result<std::int32_t> present_position_steps() override {
     return static_cast<std::int32_t>(std::lround(pos_));
   }
@@ -59,9 +60,12 @@ struct Harness {
   hal::Duration latency = 40ms;  // detector processing time
   int converge_frames = 3;       // frames the landmark must be in view before it is detected
   int frames_in_view = 0;
-  struct Pending { vision::Detection d; hal::TimePoint ready; };
+  struct Pending {
+    vision::Detection d;
+    hal::TimePoint ready;
+  };
   std::deque<Pending> pending;
-  std::vector<double> errors;    // |head - target| at each frame, steps
+  std::vector<double> errors;  // |head - target| at each frame, steps
 
   Harness(double head, double target, ControllerConfig c = make_config())
       : servo(head), cfg(c), ctl(servo, encoder, c), target_steps(target) {}
@@ -217,7 +221,10 @@ TEST_CASE("the slew gate marks readings taken while the head turns as invalid") 
       ++moving;
       CHECK_FALSE(ok);
     }
-    if (!slewing && [&] { auto l = h.encoder.rate_at(h.clock.now() - 10ms, 50ms); return l.ok() && std::abs(l.value()) < 1; }()) {
+    if (!slewing && [&] {
+          auto l = h.encoder.rate_at(h.clock.now() - 10ms, 50ms);
+          return l.ok() && std::abs(l.value()) < 1;
+        }()) {
       ++still;
       CHECK(ok);
     }
@@ -255,7 +262,8 @@ std::optional<hal::Duration> time_to_track(Harness& h, hal::Duration limit) {
 
 }  // namespace
 
-TEST_CASE("pointing hint: the search goes straight to the hinted bearing and finds the target there") {
+TEST_CASE(
+    "pointing hint: the search goes straight to the hinted bearing and finds the target there") {
   Harness h(1000, 1000 + 2048);  // directly behind: the blind sweep's worst case
   h.ctl.set_search_hint(SearchHint{1000 + 2048 + 30, 0.05});  // 2.6 deg off, well inside the view
   const auto hinted = time_to_track(h, 10s);
@@ -277,7 +285,9 @@ TEST_CASE("pointing hint: the search goes straight to the hinted bearing and fin
   CHECK(*hinted < *without / 2);  // one slew instead of four stops with their dwells
 }
 
-TEST_CASE("pointing hint: unseen at the hint, the search tries +-1, +-2 steps around it, then sweeps blind") {
+TEST_CASE(
+    "pointing hint: unseen at the hint, the search tries +-1, +-2 steps around it, then sweeps "
+    "blind") {
   Harness h(2048, 0);
   h.converge_frames = 1 << 30;  // the detector never fires: watch the whole plan
   const double c = 1000, sigma = 0.5;
@@ -299,7 +309,9 @@ TEST_CASE("pointing hint: unseen at the hint, the search tries +-1, +-2 steps ar
     CHECK(std::abs(std::abs(wrap_half(h.servo.goals[i] - h.servo.goals[i - 1])) - s) <= 1.0);
 }
 
-TEST_CASE("pointing hint: a wrong hint still finds the target within the hinted stops plus one revolution") {
+TEST_CASE(
+    "pointing hint: a wrong hint still finds the target within the hinted stops plus one "
+    "revolution") {
   // The target is opposite the hint: the hinted region (±1 step for σ = 0.1) is searched in
   // vain, then the blind sweep from there covers the circle: never lost for good.
   // (Target at the 0/4095 endpoint, which the position-mode head does not slew across.)
@@ -325,7 +337,9 @@ TEST_CASE("pointing hint: even a hinted bearing already in the image is slewed o
   CHECK(h.servo.goals.front() == 2048 + 150);
 }
 
-TEST_CASE("pointing hint: a vague hint's alternating sweep is capped at one revolution, no hint changes nothing") {
+TEST_CASE(
+    "pointing hint: a vague hint's alternating sweep is capped at one revolution, no hint changes "
+    "nothing") {
   Harness h(2048, 2048);
   const int n = h.ctl.search_steps_per_revolution();
   CHECK(h.ctl.hinted_stops(0.01) == 3);  // the hint and one step either side at least
@@ -355,7 +369,7 @@ TEST_CASE("pointing hint: a hint ends the track hold on the previous target at o
   REQUIRE(h.ctl.mode() == ControlMode::track);
   vision::Detection lost;
   lost.timestamp = h.clock.now();
-  h.ctl.set_search_hint(SearchHint{3000, 0.05});  // the next visit's target, elsewhere
+  h.ctl.set_search_hint(SearchHint{3000, 0.05});      // the next visit's target, elsewhere
   auto r = h.ctl.update(lost, h.clock.now() + 50ms);  // within lost_timeout
   REQUIRE(r.ok());
   CHECK(r->mode == ControlMode::search);
@@ -363,7 +377,9 @@ TEST_CASE("pointing hint: a hint ends the track hold on the previous target at o
   CHECK(*r->goal_steps == 3000);
 }
 
-TEST_CASE("pointing hint: a target found without searching spends the hint, a later loss searches blind") {
+TEST_CASE(
+    "pointing hint: a target found without searching spends the hint, a later loss searches "
+    "blind") {
   Harness h(2048, 2048 + 100);
   h.run_for(1s);
   REQUIRE(h.ctl.mode() == ControlMode::track);

@@ -9,8 +9,8 @@ using namespace swarmloc::estimation;
 
 namespace {
 // The landmark on a 609.6 mm tile grid in front of the unit (thesis §3.4.3 / Fig. 3.18).
-std::vector<CalibrationPoint> layout(const geometry::Pose2& truth, std::mt19937* rng, int repeats = 1,
-                                     double sr = 25.0, double st = 0.002) {
+std::vector<CalibrationPoint> layout(const geometry::Pose2& truth, std::mt19937* rng,
+                                     int repeats = 1, double sr = 25.0, double st = 0.002) {
   std::vector<CalibrationPoint> pts;
   std::normal_distribution<double> n01(0.0, 1.0);
   for (int i = 1; i <= 4; ++i)

@@ -2,8 +2,8 @@
 
 #include <Eigen/LU>
 
-#include <numbers>
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "swarmloc/estimation/network.hpp"
@@ -30,9 +30,8 @@ struct World {
   // Noise-free unless rng is given.
   void measure(std::uint32_t from, std::uint32_t to, double sr = 20.0, double st = 0.002,
                std::mt19937* rng = nullptr) {
-    const Eigen::Vector2d target = problem.is_landmark(to)
-                                       ? landmarks[to - problem.units.size()]
-                                       : truth[to].position();
+    const Eigen::Vector2d target =
+        problem.is_landmark(to) ? landmarks[to - problem.units.size()] : truth[to].position();
     auto z = geometry::world_to_polar(truth[from], target);
     if (rng) {
       std::normal_distribution<double> n(0.0, 1.0);
@@ -88,12 +87,13 @@ TEST_CASE("Fig. 3.1 network: S2 and S3 first with S3 improved by S2, then S5") {
   CHECK(plain.units[1].pose.cov == sol.units[1].pose.cov);  // S2 is visited first either way
 }
 
-TEST_CASE("units without a usable path are unresolved and units never measuring get a position only") {
+TEST_CASE(
+    "units without a usable path are unresolved and units never measuring get a position only") {
   auto w = fig_3_1();
   const auto s6 = w.add_unit("S6", {-2000.0, 0.0, 1.0}, false);  // seen by S1, measures nothing
   const auto s7 = w.add_unit("S7", {-4000.0, 0.0, 1.0}, false);  // seen only by S6
   const auto s8 = w.add_unit("S8", {0.0, -3000.0, 1.0}, false);  // measures S1, seen by none
-  w.add_unit("S9", {9000.0, 9000.0, 0.0}, false);                 // isolated
+  w.add_unit("S9", {9000.0, 9000.0, 0.0}, false);                // isolated
   w.measure(0, s6);
   w.measure(s6, s7);  // S6 has no pose: cannot place S7
   w.measure(s8, 0);
@@ -109,8 +109,8 @@ TEST_CASE("units without a usable path are unresolved and units never measuring 
 TEST_CASE("a position-only unit gets its orientation when a later posed unit is measured back") {
   auto w = fig_3_1();
   const auto s6 = w.add_unit("S6", {4000.0, 1000.0, 0.7}, false);
-  w.measure(0, s6);      // S1 sees S6 (wave 1), S6 does not see S1
-  w.mutual(1, s6);       // S2 (wave 1) and S6 see each other
+  w.measure(0, s6);  // S1 sees S6 (wave 1), S6 does not see S1
+  w.mutual(1, s6);   // S2 (wave 1) and S6 see each other
   NetworkTrace trace;
   const auto sol = solve_network(w.problem, {.refine_within_wave = false}, &trace);
   REQUIRE(sol.units[s6].resolution == Resolution::full_pose);
@@ -132,8 +132,8 @@ TEST_CASE("landmarks are placed from every posed unit that measured them") {
   CHECK(sol.landmarks[0].position.mean.y() == Approx(1500.0));
   // Two views: less uncertain than S1's alone (eq. 4.41).
   const auto& m1 = w.problem.measurements[w.problem.measurements.size() - 2];
-  const auto single = individual_position(*w.problem.units[0].pose,
-                                          {m1.rho_mm, m1.theta_rad, m1.sigma_rho_mm, m1.sigma_theta_rad});
+  const auto single = individual_position(
+      *w.problem.units[0].pose, {m1.rho_mm, m1.theta_rad, m1.sigma_rho_mm, m1.sigma_theta_rad});
   CHECK(sol.landmarks[0].position.cov.determinant() < single.cov.determinant());
   CHECK(sol.landmarks[1].resolution == Resolution::unresolved);
 }
@@ -144,7 +144,8 @@ TEST_CASE("a noise-free random network recovers the truth exactly") {
   std::uniform_real_distribution<double> ang(-std::numbers::pi, std::numbers::pi);
   World w;
   const int n = 60;
-  for (int i = 0; i < n; ++i) w.add_unit("U" + std::to_string(i), {pos(rng), pos(rng), ang(rng)}, i < 3);
+  for (int i = 0; i < n; ++i)
+    w.add_unit("U" + std::to_string(i), {pos(rng), pos(rng), ang(rng)}, i < 3);
   for (std::uint32_t a = 0; a < n; ++a)
     for (std::uint32_t b = a + 1; b < n; ++b)
       if ((w.truth[a].position() - w.truth[b].position()).norm() < 5000.0) w.mutual(a, b);
@@ -155,7 +156,8 @@ TEST_CASE("a noise-free random network recovers the truth exactly") {
     if (e.resolution != Resolution::full_pose) continue;
     ++resolved;
     CHECK((e.pose.mean.position() - w.truth[static_cast<std::size_t>(i)].position()).norm() < 1e-6);
-    CHECK(std::abs(geometry::angle_diff(e.pose.mean.phi_rad, w.truth[static_cast<std::size_t>(i)].phi_rad)) < 1e-9);
+    CHECK(std::abs(geometry::angle_diff(e.pose.mean.phi_rad,
+                                        w.truth[static_cast<std::size_t>(i)].phi_rad)) < 1e-9);
   }
   CHECK(resolved > n / 2);
 }
@@ -177,7 +179,8 @@ TEST_CASE("repeated measurements of one pair are merged before the scheme runs")
   const auto many = solve_network(w.problem);
   const auto single = solve_network(one.problem);
   // σ²/N: a hundred samples give a hundred times less variance.
-  CHECK(many.units[1].pose.cov(2, 2) == Approx(single.units[1].pose.cov(2, 2) / 100.0).epsilon(1e-6));
+  CHECK(many.units[1].pose.cov(2, 2) ==
+        Approx(single.units[1].pose.cov(2, 2) / 100.0).epsilon(1e-6));
   CHECK(many.units[1].pose.cov.topLeftCorner<2, 2>().trace() ==
         Approx(single.units[1].pose.cov.topLeftCorner<2, 2>().trace() / 100.0).epsilon(1e-3));
 }

@@ -32,7 +32,8 @@ TEST_CASE("Table 5.4 N=1 rows: inter-calibrated pose of Sensor 2 matches to roun
     const auto s2 = inter_calibrate(s1, k_to_c, c_to_k);
     CHECK(s2.mean.x_mm == Approx(r.u).margin(thesis::position_tolerance_mm(r)));
     CHECK(s2.mean.y_mm == Approx(r.v).margin(thesis::position_tolerance_mm(r)));
-    CHECK(geometry::angle_diff(s2.mean.phi_rad, r.phi) == Approx(0.0).margin(thesis::kPhiTolerance));
+    CHECK(geometry::angle_diff(s2.mean.phi_rad, r.phi) ==
+          Approx(0.0).margin(thesis::kPhiTolerance));
   }
 }
 
@@ -49,8 +50,8 @@ TEST_CASE("Table 5.2 trial 3 as printed does not reproduce Table 5.3 or 5.4") {
   CHECK(std::abs(printed.rho_mm - truth.rho) > 50.0);
   const Observation k_to_c{r.rho_12, r.theta_12, thesis::kSigmaRho12, thesis::kSigmaTheta};
   const Observation c_to_k{r.rho_21, r.theta_21, thesis::sigma_rho_21(r), thesis::kSigmaTheta};
-  const auto wrong = inter_calibrate(exact(r.s1_x, thesis::kTable52Trial3PrintedY, r.s1_phi),
-                                     k_to_c, c_to_k);
+  const auto wrong =
+      inter_calibrate(exact(r.s1_x, thesis::kTable52Trial3PrintedY, r.s1_phi), k_to_c, c_to_k);
   CHECK(std::abs(wrong.mean.y_mm - r.v) > 170.0);
 }
 
@@ -86,10 +87,11 @@ TEST_CASE("inter-calibration covariance blocks are eq. 4.48 and eq. 4.52") {
   CHECK(merged.var_mm2 == Approx(400.0 * 900.0 / 1300.0));
   const double beta = 0.3;
   Eigen::Matrix2d Jg;
-  Jg << std::cos(beta), -merged.rho_mm * std::sin(beta), std::sin(beta), merged.rho_mm * std::cos(beta);
-  const Eigen::Matrix2d pos = Jg * Eigen::Vector2d(merged.var_mm2, 4e-6 + 1e-6).asDiagonal() *
-                                  Jg.transpose() +
-                              Eigen::Matrix2d(Eigen::Vector2d(4.0, 9.0).asDiagonal());
+  Jg << std::cos(beta), -merged.rho_mm * std::sin(beta), std::sin(beta),
+      merged.rho_mm * std::cos(beta);
+  const Eigen::Matrix2d pos =
+      Jg * Eigen::Vector2d(merged.var_mm2, 4e-6 + 1e-6).asDiagonal() * Jg.transpose() +
+      Eigen::Matrix2d(Eigen::Vector2d(4.0, 9.0).asDiagonal());
   CHECK((c.cov.topLeftCorner<2, 2>() - pos).norm() < 1e-9 * pos.norm());
   CHECK(c.cov(2, 2) == Approx(4e-6 + 1e-6 + 9e-6));
   CHECK(c.mean.phi_rad == Approx(geometry::wrap_angle(kPi + 0.2 + 0.1 + 2.9)));
@@ -98,12 +100,14 @@ TEST_CASE("inter-calibration covariance blocks are eq. 4.48 and eq. 4.52") {
 TEST_CASE("collaborative pose fuses per-link estimates by eq. 4.54 and eq. 4.56") {
   // C at (1000, 1000, 2.0); three exact known units measure it and are measured back.
   const geometry::Pose2 truth{1000.0, 1000.0, 2.0};
-  const std::array<geometry::Pose2, 3> known{{{0.0, 0.0, 0.3}, {3000.0, 0.0, 2.0}, {0.0, 2500.0, -1.0}}};
+  const std::array<geometry::Pose2, 3> known{
+      {{0.0, 0.0, 0.3}, {3000.0, 0.0, 2.0}, {0.0, 2500.0, -1.0}}};
   std::vector<PairwiseLink> links;
   for (const auto& k : known) {
     const auto kc = geometry::world_to_polar(k, truth.position());
     const auto ck = geometry::world_to_polar(truth, k.position());
-    links.push_back({exact(k.x_mm, k.y_mm, k.phi_rad), {kc.rho_mm, kc.theta_rad, 10.0, 0.002},
+    links.push_back({exact(k.x_mm, k.y_mm, k.phi_rad),
+                     {kc.rho_mm, kc.theta_rad, 10.0, 0.002},
                      Observation{ck.rho_mm, ck.theta_rad, 15.0, 0.003}});
   }
   const auto est = collaborative_pose(links);
@@ -140,10 +144,11 @@ TEST_CASE("orientations straddling +-pi fuse to +-pi and not to 0") {
   for (int i = 0; i < 2; ++i) {
     const auto kc = geometry::world_to_polar(known[static_cast<std::size_t>(i)], truth.position());
     const auto ck = geometry::world_to_polar(truth, known[static_cast<std::size_t>(i)].position());
-    links.push_back({exact(known[static_cast<std::size_t>(i)].x_mm, known[static_cast<std::size_t>(i)].y_mm,
-                           known[static_cast<std::size_t>(i)].phi_rad),
-                     {kc.rho_mm, kc.theta_rad, 10.0, 0.002},
-                     Observation{ck.rho_mm, ck.theta_rad + skew[static_cast<std::size_t>(i)], 10.0, 0.002}});
+    links.push_back(
+        {exact(known[static_cast<std::size_t>(i)].x_mm, known[static_cast<std::size_t>(i)].y_mm,
+               known[static_cast<std::size_t>(i)].phi_rad),
+         {kc.rho_mm, kc.theta_rad, 10.0, 0.002},
+         Observation{ck.rho_mm, ck.theta_rad + skew[static_cast<std::size_t>(i)], 10.0, 0.002}});
   }
   const auto est = collaborative_pose(links);
   REQUIRE(est);

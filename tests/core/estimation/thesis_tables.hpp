@@ -17,11 +17,11 @@ namespace thesis {
 
 struct InterCalibrationRow {
   int trial;
-  double s1_x, s1_y, s1_phi;        // Table 5.2, Sensor 1 (Trial 3 corrected)
-  double s2_x, s2_y, s2_phi;        // Table 5.2, Sensor 2 (calibrated "truth")
-  double rho_12, rho_21, rho_m12;   // Table 5.5, N = 1: ρm<1,2>, ρm<2,1>, merged ρm{1,2}
-  double theta_12, theta_21;        // Table 5.6, N = 1
-  double u, v, phi;                 // Table 5.4, N = 1: inter-calibrated pose of Sensor 2
+  double s1_x, s1_y, s1_phi;       // Table 5.2, Sensor 1 (Trial 3 corrected)
+  double s2_x, s2_y, s2_phi;       // Table 5.2, Sensor 2 (calibrated "truth")
+  double rho_12, rho_21, rho_m12;  // Table 5.5, N = 1: ρm<1,2>, ρm<2,1>, merged ρm{1,2}
+  double theta_12, theta_21;       // Table 5.6, N = 1
+  double u, v, phi;                // Table 5.4, N = 1: inter-calibrated pose of Sensor 2
 };
 
 inline constexpr double kTable52Trial3PrintedY = 1539.0;
@@ -29,8 +29,8 @@ inline constexpr double kTable52Trial3PrintedY = 1539.0;
 inline constexpr std::array<InterCalibrationRow, 5> kRows{{
     {1, 2571.6, 1079.4, -0.8113, 11.2, 1151.5, 0.3435, 2558.4, 2563.0, 2561.5, -2.3623, -0.3651,
      11.5, 1161.5, 0.3330},
-    {2, 3480.8, 2540.9, -1.8989, 6.4, 1160.6, 0.3371, 3720.1, 3747.8, 3737.4, -0.8652, 0.0414,
-     6.5, 1163.3, 0.3361},
+    {2, 3480.8, 2540.9, -1.8989, 6.4, 1160.6, 0.3371, 3720.1, 3747.8, 3737.4, -0.8652, 0.0414, 6.5,
+     1163.3, 0.3361},
     {3, 4621.5, 1359.0, -2.4650, 131.8, 95.8, -1.0644, 4673.2, 4653.8, 4659.9, -0.4034, 1.3376,
      134.3, 102.1, -1.0645},
     {4, 6752.7, 889.9, -2.1762, 124.5, 102.8, -1.0685, 6758.2, 6664.9, 6686.4, -0.8483, 1.1842,
@@ -65,7 +65,9 @@ inline constexpr double kSigmaTheta = 0.002;  // "mostly within 0.002 rad" (§3.
 // pose may differ from the printed one by half a unit of each, propagated: position by
 // 0.05 (S1) + 0.05 (ρm) + 0.05 (output) + ρ·(0.5e-4 + 0.5e-4) (φ1 and θ<1,2> turn the ray);
 // orientation by 3 × 0.5e-4 (φ1, θ<1,2>, θ<2,1>) + 0.5e-4 (output).
-inline double position_tolerance_mm(const InterCalibrationRow& r) { return 0.15 + r.rho_m12 * 1e-4; }
+inline double position_tolerance_mm(const InterCalibrationRow& r) {
+  return 0.15 + r.rho_m12 * 1e-4;
+}
 inline constexpr double kPhiTolerance = 2e-4;
 
 }  // namespace thesis

@@ -86,7 +86,7 @@ TEST_CASE("geometry re-exports the one wrap_angle and pi of the HAL") {
 }
 
 TEST_CASE("a pose maps points of its frame into the world, distance and bearing between points") {
-  const Pose2 robot{1000.0, 500.0, kPi / 2};  // facing +y
+  const Pose2 robot{1000.0, 500.0, kPi / 2};                    // facing +y
   const Eigen::Vector2d mount = robot.to_world({-220.8, 0.0});  // the landmark behind it
   CHECK(mount.x() == Approx(1000.0).margin(1e-9));
   CHECK(mount.y() == Approx(500.0 - 220.8));

@@ -65,6 +65,7 @@ TEST_CASE("estimator params that are not UTF-8 are refused naming the file and l
   auto root = YAML::Load("estimator:\n  plugin: joint\n  params: {name: \"caf\xe9\"}\n");
   auto sel = estimator_selection_from_yaml(root, "base.yaml");
   REQUIRE_FALSE(sel.ok());
-  CHECK_THAT(sel.error().message, Catch::StartsWith("base.yaml:3: estimator: params must be UTF-8 text"));
+  CHECK_THAT(sel.error().message,
+             Catch::StartsWith("base.yaml:3: estimator: params must be UTF-8 text"));
   CHECK_THROWS_AS(yaml_to_json(root["estimator"]["params"]), YAML::Exception);
 }

@@ -18,7 +18,9 @@ namespace fs = std::filesystem;
 namespace {
 const fs::path kDir{SWARMLOC_TEST_PLUGIN_DIR};
 
-std::vector<fs::path> test_dirs() { return {"/nonexistent/swarmloc", kDir}; }
+std::vector<fs::path> test_dirs() {
+  return {"/nonexistent/swarmloc", kDir};
+}
 
 estimation::Problem two_units() {
   estimation::Problem p;
@@ -41,8 +43,8 @@ std::string plugin_code_ran() {
 
 // A private directory holding `contents` as libswarmloc_estimator_<name>.so.
 fs::path planted(const std::string& name, const std::string& contents) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("swarmloc_loader_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("swarmloc_loader_" + name + "_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   std::ofstream(dir / plugin_file_name(name), std::ios::binary) << contents;
   return dir;

@@ -36,7 +36,10 @@ TEST_CASE("track converges on a stationary target through the XL430 simulator") 
   const double target = 2048 + 0.25 * steps_per_rad;  // 14 deg left
   const double focal = 960 / std::tan(cfg.hfov_rad / 2);
 
-  struct Pending { vision::Detection d; hal::TimePoint ready; };
+  struct Pending {
+    vision::Detection d;
+    hal::TimePoint ready;
+  };
   std::deque<Pending> pending;
   auto next_frame = clock.now();
   const auto end = clock.now() + 3s;

@@ -24,15 +24,21 @@ using Catch::Contains;
 
 namespace {
 
-runtime::UnitConfig config_from(const std::string& servo, const std::string& lidar, const std::string& camera,
-                                const std::string& extra_lidar = "") {
-  const std::string yaml = "unit: S1\n"
-                           "servo: {endpoint: \"" + servo + "\", id: 1, zero_step: 2037}\n"
-                           "lidar: {endpoint: \"" + lidar + "\", require_schedule: false, model: {k: 0.1007, b: 2.6578}" +
-                           extra_lidar + "}\n"
-                           "camera: {endpoint: \"" + camera + "\", width: 64, height: 48, exposure_ms: 8}\n"
-                           "detector: {rate_hz: 10, particles: 200}\n"
-                           "targets:\n  - {id: S2, upper: {hue: [84, 96]}, lower: {hue: [149, 161]}}\n";
+runtime::UnitConfig config_from(const std::string& servo, const std::string& lidar,
+                                const std::string& camera, const std::string& extra_lidar = "") {
+  const std::string yaml =
+      "unit: S1\n"
+      "servo: {endpoint: \"" +
+      servo +
+      "\", id: 1, zero_step: 2037}\n"
+      "lidar: {endpoint: \"" +
+      lidar + "\", require_schedule: false, model: {k: 0.1007, b: 2.6578}" + extra_lidar +
+      "}\n"
+      "camera: {endpoint: \"" +
+      camera +
+      "\", width: 64, height: 48, exposure_ms: 8}\n"
+      "detector: {rate_hz: 10, particles: 200}\n"
+      "targets:\n  - {id: S2, upper: {hue: [84, 96]}, lower: {hue: [149, 161]}}\n";
   auto c = runtime::parse_unit_config(yaml, "unit.yaml");
   REQUIRE(c.ok());
   return std::move(c).value();
@@ -43,7 +49,8 @@ std::vector<hal::VideoMode> small_modes(hal::PixelFormat f = hal::PixelFormat::u
 }
 
 // A grey UYVY picture: nothing for the detector to find, which is all the wiring test needs.
-hal::Status grey(std::uint32_t, hal::TimePoint, const hal::VideoConfig& c, hal::mock::MockFrame& out) {
+hal::Status grey(std::uint32_t, hal::TimePoint, const hal::VideoConfig& c,
+                 hal::mock::MockFrame& out) {
   out.stride = c.width * 2;
   out.data.assign(static_cast<std::size_t>(out.stride) * c.height, 128);
   return {};
@@ -82,16 +89,19 @@ struct Bench {
       bus->attach(lidar_twin);
       return std::unique_ptr<hal::I2cBus>(std::move(bus));
     };
-    openers.video = [this](const std::string& path) -> hal::Result<std::unique_ptr<hal::VideoSource>> {
+    openers.video =
+        [this](const std::string& path) -> hal::Result<std::unique_ptr<hal::VideoSource>> {
       video_path = path;
       ++video_opens;
       // The generator lives exactly as long as the source: its token tells a test when the
       // unit has closed (destroyed) the camera, after which last_camera dangles.
       auto token = std::make_shared<int>(0);
       camera_alive = token;
-      hal::mock::FrameGenerator gen = [g = grey, token](std::uint32_t seq, hal::TimePoint t, const hal::VideoConfig& c,
-                                                        hal::mock::MockFrame& out) { return g(seq, t, c, out); };
-      auto v = std::make_unique<hal::mock::MockVideoSource>(clock, small_modes(), std::move(gen), path);
+      hal::mock::FrameGenerator gen =
+          [g = grey, token](std::uint32_t seq, hal::TimePoint t, const hal::VideoConfig& c,
+                            hal::mock::MockFrame& out) { return g(seq, t, c, out); };
+      auto v =
+          std::make_unique<hal::mock::MockVideoSource>(clock, small_modes(), std::move(gen), path);
       last_camera = v.get();
       return std::unique_ptr<hal::VideoSource>(std::move(v));
     };
@@ -103,7 +113,8 @@ struct Bench {
 }  // namespace
 
 TEST_CASE("serial endpoint parameters: baud and FTDI latency, checked") {
-  auto e = runtime::parse_endpoint("serial:/dev/ttyUSB0?baud=1000000&latency_ms=1", "servo.endpoint");
+  auto e =
+      runtime::parse_endpoint("serial:/dev/ttyUSB0?baud=1000000&latency_ms=1", "servo.endpoint");
   REQUIRE(e.ok());
   auto s = runtime::serial_settings(*e, "unit.yaml: servo.endpoint");
   REQUIRE(s.ok());
@@ -124,7 +135,8 @@ TEST_CASE("serial endpoint parameters: baud and FTDI latency, checked") {
   };
   for (const auto& [text, why] : bad) {
     INFO(text);
-    auto s2 = runtime::serial_settings(*runtime::parse_endpoint(text, "x"), "unit.yaml: servo.endpoint");
+    auto s2 =
+        runtime::serial_settings(*runtime::parse_endpoint(text, "x"), "unit.yaml: servo.endpoint");
     REQUIRE_FALSE(s2.ok());
     CHECK_THAT(s2.error().message, Contains("unit.yaml: servo.endpoint") && Contains(why));
   }
@@ -132,17 +144,20 @@ TEST_CASE("serial endpoint parameters: baud and FTDI latency, checked") {
 
 TEST_CASE("sim: for all three devices or for none") {
   CHECK(*runtime::all_simulated(config_from("sim:", "sim:", "sim:")));
-  CHECK_FALSE(*runtime::all_simulated(config_from("serial:/dev/ttyUSB0", "i2c:/dev/i2c-1", "v4l2:/dev/video0")));
+  CHECK_FALSE(*runtime::all_simulated(
+      config_from("serial:/dev/ttyUSB0", "i2c:/dev/i2c-1", "v4l2:/dev/video0")));
   auto mixed = runtime::all_simulated(config_from("serial:/dev/ttyUSB0", "i2c:/dev/i2c-1", "sim:"));
   REQUIRE_FALSE(mixed.ok());
-  CHECK_THAT(mixed.error().message, Contains("unit.yaml: camera.endpoint") && Contains("cannot be mixed"));
+  CHECK_THAT(mixed.error().message,
+             Contains("unit.yaml: camera.endpoint") && Contains("cannot be mixed"));
   auto mixed2 = runtime::all_simulated(config_from("sim:", "mcp2221:", "sim:"));
   REQUIRE_FALSE(mixed2.ok());
   CHECK_THAT(mixed2.error().message, Contains("lidar.endpoint"));
 }
 
 TEST_CASE("lidar.power_en names a GPIO line and its errors name the key") {
-  auto c = config_from("sim:", "sim:", "sim:", ", power_en: {chip: gpiochip0, line: 17, active_low: true}");
+  auto c = config_from(
+      "sim:", "sim:", "sim:", ", power_en: {chip: gpiochip0, line: 17, active_low: true}");
   REQUIRE(c.lidar_power_en);
   CHECK(c.lidar_power_en->chip == "gpiochip0");
   CHECK(c.lidar_power_en->line == 17);
@@ -156,18 +171,21 @@ TEST_CASE("lidar.power_en names a GPIO line and its errors name the key") {
   };
   for (const auto& [g, key] : bad) {
     INFO(g);
-    const std::string yaml = std::string("unit: S1\nlidar: {endpoint: \"i2c:/dev/i2c-1\", model: {k: 0.1, b: 2}, power_en: ") + g +
-                             "}\ntargets: [{id: S2}]\n";
+    const std::string yaml =
+        std::string(
+            "unit: S1\nlidar: {endpoint: \"i2c:/dev/i2c-1\", model: {k: 0.1, b: 2}, power_en: ") +
+        g + "}\ntargets: [{id: S2}]\n";
     auto r = runtime::parse_unit_config(yaml, "unit.yaml");
     REQUIRE_FALSE(r.ok());
-    CHECK_THAT(r.error().message, Contains(std::string("unit.yaml:2: ") + key));  // lidar: is line 2
+    CHECK_THAT(r.error().message,
+               Contains(std::string("unit.yaml:2: ") + key));  // lidar: is line 2
   }
 }
 
 TEST_CASE("the serial endpoint opens the termios port and the XL430 answers through it") {
   Bench b;
-  auto hw = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "i2c:/dev/i2c-7", "v4l2:/dev/video3"), b.clock,
-                                           b.openers);
+  auto hw = runtime::HardwareDevices::open(
+      config_from(b.servo_endpoint(), "i2c:/dev/i2c-7", "v4l2:/dev/video3"), b.clock, b.openers);
   REQUIRE(hw.ok());
   CHECK(b.i2c_path == "/dev/i2c-7");
   CHECK(b.video_path == "/dev/video3");
@@ -180,7 +198,8 @@ TEST_CASE("the serial endpoint opens the termios port and the XL430 answers thro
   CHECK(b.twin->peek(dxl::reg::torque_enable.address, 1) == 1);
 }
 
-TEST_CASE("the wired devices run the unit runtime: configure pings and initializes, activate streams") {
+TEST_CASE(
+    "the wired devices run the unit runtime: configure pings and initializes, activate streams") {
   Bench b;
   auto cfg = config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video0");
   auto hw = runtime::HardwareDevices::open(cfg, b.clock, b.openers);
@@ -227,7 +246,9 @@ TEST_CASE("camera frames keep the start-of-exposure stamp: the runtime adds expo
   REQUIRE(f.ok());
   // The mock stamps frame n at start + n/30 s; with a shift the stamp would be 4 ms later.
   const auto since_start = f->timestamp.time_since_epoch();
-  CHECK(since_start % std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / 30)) < 1ms);
+  CHECK(since_start %
+            std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / 30)) <
+        1ms);
   CHECK(f->format == hal::PixelFormat::uyvy);
   // Unplugged and back: the session reopens on its own.
   cam->disconnect();
@@ -249,79 +270,93 @@ TEST_CASE("open failures name the config key and the device") {
   Bench b;
   SECTION("a nonexistent V4L2 node (the real backend)") {
     b.openers.video = runtime::HardwareOpeners::linux_defaults().video;
-    auto hw = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video99"), b.clock,
-                                             b.openers);
+    auto hw = runtime::HardwareDevices::open(
+        config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video99"), b.clock, b.openers);
     REQUIRE_FALSE(hw.ok());
     CHECK(hw.error().kind == hal::ErrorKind::not_found);
-    CHECK_THAT(hw.error().message, Contains("unit.yaml: camera.endpoint") && Contains("/dev/video99"));
+    CHECK_THAT(hw.error().message,
+               Contains("unit.yaml: camera.endpoint") && Contains("/dev/video99"));
   }
   SECTION("a camera without an uncompressed mode the detector can sample") {
-    b.openers.video = [&](const std::string& path) -> hal::Result<std::unique_ptr<hal::VideoSource>> {
-      return std::unique_ptr<hal::VideoSource>(
-          std::make_unique<hal::mock::MockVideoSource>(b.clock, small_modes(hal::PixelFormat::mjpeg), grey, path));
+    b.openers.video =
+        [&](const std::string& path) -> hal::Result<std::unique_ptr<hal::VideoSource>> {
+      return std::unique_ptr<hal::VideoSource>(std::make_unique<hal::mock::MockVideoSource>(
+          b.clock, small_modes(hal::PixelFormat::mjpeg), grey, path));
     };
-    auto hw = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video0"), b.clock,
-                                             b.openers);
+    auto hw = runtime::HardwareDevices::open(
+        config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video0"), b.clock, b.openers);
     REQUIRE_FALSE(hw.ok());
-    CHECK_THAT(hw.error().message, Contains("unit.yaml: camera.endpoint") && Contains("v4l2:/dev/video0"));
+    CHECK_THAT(hw.error().message,
+               Contains("unit.yaml: camera.endpoint") && Contains("v4l2:/dev/video0"));
   }
   SECTION("a nonexistent serial port (the real termios backend)") {
-    auto hw = runtime::HardwareDevices::open(config_from("serial:/dev/swarmloc-nope?baud=1000000", "i2c:/dev/i2c-1", "v4l2:/dev/video0"),
-                                             b.clock, b.openers);
+    auto hw = runtime::HardwareDevices::open(
+        config_from("serial:/dev/swarmloc-nope?baud=1000000", "i2c:/dev/i2c-1", "v4l2:/dev/video0"),
+        b.clock, b.openers);
     REQUIRE_FALSE(hw.ok());
     CHECK(hw.error().kind == hal::ErrorKind::not_found);
-    CHECK_THAT(hw.error().message, Contains("unit.yaml: servo.endpoint") && Contains("/dev/swarmloc-nope"));
+    CHECK_THAT(hw.error().message,
+               Contains("unit.yaml: servo.endpoint") && Contains("/dev/swarmloc-nope"));
   }
   SECTION("a serial port already in use (exclusive open)") {
     auto first = hal::sys::open_serial_port(b.pty.slave_path, {1'000'000, true, std::nullopt});
     REQUIRE(first.ok());
-    auto hw = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video0"), b.clock,
-                                             b.openers);
+    auto hw = runtime::HardwareDevices::open(
+        config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video0"), b.clock, b.openers);
     REQUIRE_FALSE(hw.ok());
     CHECK(hw.error().kind == hal::ErrorKind::busy);
     CHECK_THAT(hw.error().message, Contains("servo.endpoint") && Contains(b.pty.slave_path));
   }
   SECTION("a nonexistent i2c-dev node (the real backend)") {
     b.openers.i2c = runtime::HardwareOpeners::linux_defaults().i2c;
-    auto hw = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "i2c:/dev/i2c-99", "v4l2:/dev/video0"), b.clock,
-                                             b.openers);
+    auto hw = runtime::HardwareDevices::open(
+        config_from(b.servo_endpoint(), "i2c:/dev/i2c-99", "v4l2:/dev/video0"), b.clock, b.openers);
     REQUIRE_FALSE(hw.ok());
     CHECK(hw.error().kind == hal::ErrorKind::not_found);
-    CHECK_THAT(hw.error().message, Contains("unit.yaml: lidar.endpoint") && Contains("/dev/i2c-99"));
+    CHECK_THAT(hw.error().message,
+               Contains("unit.yaml: lidar.endpoint") && Contains("/dev/i2c-99"));
   }
   SECTION("the MCP2221 endpoint goes to its opener with the serial number") {
     std::string asked;
-    b.openers.mcp2221 = [&](const std::string& serial, hal::Clock&) -> hal::Result<std::unique_ptr<hal::I2cBus>> {
+    b.openers.mcp2221 = [&](const std::string& serial,
+                            hal::Clock&) -> hal::Result<std::unique_ptr<hal::I2cBus>> {
       asked = serial;
       return hal::make_error(hal::ErrorKind::not_found, "no MCP2221 with serial " + serial);
     };
-    auto hw = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "mcp2221:0001234", "v4l2:/dev/video0"), b.clock,
-                                             b.openers);
+    auto hw = runtime::HardwareDevices::open(
+        config_from(b.servo_endpoint(), "mcp2221:0001234", "v4l2:/dev/video0"), b.clock, b.openers);
     REQUIRE_FALSE(hw.ok());
     CHECK(asked == "0001234");
-    CHECK_THAT(hw.error().message, Contains("unit.yaml: lidar.endpoint") && Contains("mcp2221:0001234"));
+    CHECK_THAT(hw.error().message,
+               Contains("unit.yaml: lidar.endpoint") && Contains("mcp2221:0001234"));
   }
   SECTION("a POWER_EN line that cannot be had") {
-    b.openers.gpio = [](const runtime::GpioLineConfig& g) -> hal::Result<std::unique_ptr<hal::GpioLine>> {
-      return hal::make_error(hal::ErrorKind::busy, "line " + std::to_string(g.line) + " held by 'sysfs'");
+    b.openers.gpio =
+        [](const runtime::GpioLineConfig& g) -> hal::Result<std::unique_ptr<hal::GpioLine>> {
+      return hal::make_error(hal::ErrorKind::busy,
+                             "line " + std::to_string(g.line) + " held by 'sysfs'");
     };
-    auto hw = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video0",
-                                                         ", power_en: {chip: gpiochip0, line: 17}"),
-                                             b.clock, b.openers);
+    auto hw = runtime::HardwareDevices::open(
+        config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video0",
+                    ", power_en: {chip: gpiochip0, line: 17}"),
+        b.clock, b.openers);
     REQUIRE_FALSE(hw.ok());
     CHECK(hw.error().kind == hal::ErrorKind::busy);
-    CHECK_THAT(hw.error().message, Contains("unit.yaml: lidar.power_en") && Contains("gpiochip0 line 17"));
+    CHECK_THAT(hw.error().message,
+               Contains("unit.yaml: lidar.power_en") && Contains("gpiochip0 line 17"));
   }
   SECTION("a POWER_EN line, when given, is handed to the LIDAR-Lite driver") {
     hal::mock::MockGpioLine* line = nullptr;
-    b.openers.gpio = [&](const runtime::GpioLineConfig& g) -> hal::Result<std::unique_ptr<hal::GpioLine>> {
+    b.openers.gpio =
+        [&](const runtime::GpioLineConfig& g) -> hal::Result<std::unique_ptr<hal::GpioLine>> {
       auto l = std::make_unique<hal::mock::MockGpioLine>(b.clock, g.chip, g.active_low);
       line = l.get();
       return std::unique_ptr<hal::GpioLine>(std::move(l));
     };
-    auto hw = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video0",
-                                                         ", power_en: {chip: gpiochip2, line: 5}"),
-                                             b.clock, b.openers);
+    auto hw = runtime::HardwareDevices::open(
+        config_from(b.servo_endpoint(), "i2c:/dev/i2c-1", "v4l2:/dev/video0",
+                    ", power_en: {chip: gpiochip2, line: 5}"),
+        b.clock, b.openers);
     REQUIRE(hw.ok());
     REQUIRE(line);
     CHECK(line->describe() == "gpiochip2");
@@ -335,17 +370,21 @@ TEST_CASE("open failures name the config key and the device") {
     CHECK((*hw)->lidar().stats().recoveries == 1);
   }
   SECTION("wrong schemes for a device") {
-    auto hw = runtime::HardwareDevices::open(config_from("i2c:/dev/i2c-1", "i2c:/dev/i2c-1", "v4l2:/dev/video0"), b.clock,
-                                             b.openers);
+    auto hw = runtime::HardwareDevices::open(
+        config_from("i2c:/dev/i2c-1", "i2c:/dev/i2c-1", "v4l2:/dev/video0"), b.clock, b.openers);
     REQUIRE_FALSE(hw.ok());
-    CHECK_THAT(hw.error().message, Contains("unit.yaml: servo.endpoint") && Contains("serial port"));
-    auto hw2 = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "v4l2:/dev/video0", "v4l2:/dev/video0"), b.clock,
-                                              b.openers);
+    CHECK_THAT(hw.error().message,
+               Contains("unit.yaml: servo.endpoint") && Contains("serial port"));
+    auto hw2 = runtime::HardwareDevices::open(
+        config_from(b.servo_endpoint(), "v4l2:/dev/video0", "v4l2:/dev/video0"), b.clock,
+        b.openers);
     REQUIRE_FALSE(hw2.ok());
     CHECK_THAT(hw2.error().message, Contains("unit.yaml: lidar.endpoint") && Contains("I2C bus"));
-    auto hw3 = runtime::HardwareDevices::open(config_from(b.servo_endpoint(), "i2c:/dev/i2c-1?speed=400k", "v4l2:/dev/video0"),
-                                              b.clock, b.openers);
+    auto hw3 = runtime::HardwareDevices::open(
+        config_from(b.servo_endpoint(), "i2c:/dev/i2c-1?speed=400k", "v4l2:/dev/video0"), b.clock,
+        b.openers);
     REQUIRE_FALSE(hw3.ok());
-    CHECK_THAT(hw3.error().message, Contains("lidar.endpoint") && Contains("unknown parameter 'speed'"));
+    CHECK_THAT(hw3.error().message,
+               Contains("lidar.endpoint") && Contains("unknown parameter 'speed'"));
   }
 }

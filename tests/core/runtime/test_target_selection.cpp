@@ -4,13 +4,13 @@
 
 #include <cmath>
 
+#include "support/sim_world.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/runtime/unit_runtime.hpp"
 #include "swarmloc/sim/world.hpp"
 #include "swarmloc/timesync/time_server.hpp"
 #include "swarmloc/transport/in_process.hpp"
-#include "support/sim_world.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -29,7 +29,8 @@ sim::World two_landmarks() {
   REQUIRE(w.add_unit(u).ok());
   test::add_landmark(w, "L1", {3000, 300}, "red", "blue");
   test::add_landmark(w, "L2", {2500, -900}, "green", "yellow");
-  test::add_landmark(w, "L3", {-2500, -1500}, "orange", "purple");  // behind the unit, to its right: the blind sweep's long way round
+  test::add_landmark(w, "L3", {-2500, -1500}, "orange",
+                     "purple");  // behind the unit, to its right: the blind sweep's long way round
   return w;
 }
 
@@ -49,16 +50,21 @@ struct Rig {
     harness::HarnessOptions ho;
     harness::UnitPlan plan{"S1", std::move(targets), 3, true};
     auto cfg = harness::unit_config_for(world, *world.unit("S1"), plan, ho);
-    rt = std::make_unique<runtime::UnitRuntime>(cfg, runtime::UnitDevices{&dev.servo(), &dev.lidar(), &dev.camera()}, *ep,
-                                                world.clock(), runtime::null_sink());
+    rt = std::make_unique<runtime::UnitRuntime>(
+        cfg, runtime::UnitDevices{&dev.servo(), &dev.lidar(), &dev.camera()}, *ep, world.clock(),
+        runtime::null_sink());
     REQUIRE(time_server.start().ok());
-    REQUIRE(base->subscribe(transport::MessageKind::measurement, "", [this](const transport::Message& m) {
-                  got.push_back(std::get<transport::Measurement>(m));
-                }).ok());
+    REQUIRE(base->subscribe(transport::MessageKind::measurement, "",
+                            [this](const transport::Message& m) {
+                              got.push_back(std::get<transport::Measurement>(m));
+                            })
+                .ok());
     REQUIRE(rt->configure().ok());
     REQUIRE(rt->activate().ok());
   }
-  [[nodiscard]] double now_s() { return std::chrono::duration<double>(world.clock().now().time_since_epoch()).count(); }
+  [[nodiscard]] double now_s() {
+    return std::chrono::duration<double>(world.clock().now().time_since_epoch()).count();
+  }
   // The base's schedule: one open window, one slot per named target ("" = any target).
   void schedule(const std::vector<std::string>& targets, double length_s = 60) {
     transport::Schedule s;
@@ -93,7 +99,9 @@ TEST_CASE("target selection: slots naming no target leave the unit cycling throu
   CHECK(rig.rt->stats().retargets == 0);
 }
 
-TEST_CASE("target selection: the targets the schedule names become the unit's cycle, and only they are measured") {
+TEST_CASE(
+    "target selection: the targets the schedule names become the unit's cycle, and only they are "
+    "measured") {
   Rig rig;
   rig.schedule({"L2"});
   rig.run_for(100ms);
@@ -136,7 +144,9 @@ TEST_CASE("target selection: a named target the unit has no colours for is count
   CHECK(rig.rt->stats().unknown_assigned == 2);
 }
 
-TEST_CASE("target selection: a slot's pointing hint starts the search at the target, sooner than a blind sweep") {
+TEST_CASE(
+    "target selection: a slot's pointing hint starts the search at the target, sooner than a blind "
+    "sweep") {
   // L3 stands at (-2500, -1500) of S1 (at the origin, facing +x): bearing -2.60 rad. The
   // base's hint is a little off (0.08 rad), as an estimate would be.
   const double bearing = std::atan2(-1500.0, -2500.0) + 0.08;
@@ -164,7 +174,9 @@ TEST_CASE("target selection: a slot's pointing hint starts the search at the tar
   CHECK(blind.searches >= 1);
 }
 
-TEST_CASE("target selection: a hint that arrives while the visit searches blind restarts the search there") {
+TEST_CASE(
+    "target selection: a hint that arrives while the visit searches blind restarts the search "
+    "there") {
   const double bearing = std::atan2(-1500.0, -2500.0);
   Rig rig({"L1", "L2", "L3"});
   const double t0 = rig.now_s();
@@ -183,7 +195,9 @@ TEST_CASE("target selection: a hint that arrives while the visit searches blind 
   CHECK(rig.rt->stats().hinted_searches == 1);
 }
 
-TEST_CASE("target selection: the same targets re-ranked by the base change nothing, the cycle keeps its order") {
+TEST_CASE(
+    "target selection: the same targets re-ranked by the base change nothing, the cycle keeps its "
+    "order") {
   Rig rig({"L1", "L2", "L3"});
   rig.schedule({"L1", "L2"});
   rig.run_for(100ms);

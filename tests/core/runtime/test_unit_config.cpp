@@ -68,18 +68,26 @@ TEST_CASE("unit-config errors name the file, the line and the key") {
   };
   const std::vector<Case> cases{
       {with("k: 0.1007", "k: fast"), "unit.yaml:6: lidar.model.k: expected a number, got 'fast'"},
-      {with("zero_step: 2037", "zero_step: 5000"), "unit.yaml:5: servo.zero_step: must be in 0..4095"},
+      {with("zero_step: 2037", "zero_step: 5000"),
+       "unit.yaml:5: servo.zero_step: must be in 0..4095"},
       {with("rate_hz: 20", "rate_hz: 20, speed: 3"), "unit.yaml:6: lidar.speed: unknown key"},
-      {with("\"i2c:/dev/i2c-1\"", "\"spi:/dev/spidev0\""), "unit.yaml:6: lidar.endpoint: unknown endpoint scheme 'spi'"},
-      {with("kind: mqtt", "kind: carrier-pigeon"), "unit.yaml:4: transport.kind: 'carrier-pigeon' unknown (in_process, mqtt)"},
-      {kGood + std::string("time: {source: gps}\n"), "unit.yaml:12: time.source: 'gps' unknown (in_band, system)"},
-      {with("readings_per_target: 5", "readings_per_target: 0"), "unit.yaml:9: measure.readings_per_target"},
-      {with("[[1000, 0.002], [8000, 0.003]]", "[[1000, 0.002], [800, 0.003]]"), "unit.yaml:8: angle_sigma_rad"},
+      {with("\"i2c:/dev/i2c-1\"", "\"spi:/dev/spidev0\""),
+       "unit.yaml:6: lidar.endpoint: unknown endpoint scheme 'spi'"},
+      {with("kind: mqtt", "kind: carrier-pigeon"),
+       "unit.yaml:4: transport.kind: 'carrier-pigeon' unknown (in_process, mqtt)"},
+      {kGood + std::string("time: {source: gps}\n"),
+       "unit.yaml:12: time.source: 'gps' unknown (in_band, system)"},
+      {with("readings_per_target: 5", "readings_per_target: 0"),
+       "unit.yaml:9: measure.readings_per_target"},
+      {with("[[1000, 0.002], [8000, 0.003]]", "[[1000, 0.002], [800, 0.003]]"),
+       "unit.yaml:8: angle_sigma_rad"},
       {with("id: S2", "id: S1"), "unit.yaml:11: targets[0].id: a unit cannot measure itself"},
       {with("hue: [84, 96]", "hue: [84, 300]"), "unit.yaml:11: targets[0]"},
       {with("unit: S1", "unit: S/1"), "unit.yaml:2: unit"},
-      {with("exposure_ms: 8", "exposure_ms: 0"), "unit.yaml:7: camera.exposure_ms"},  // no exposure at all
-      {with("exposure_ms: 8", "exposure_ms: 0.04"), "unit.yaml:7: camera.exposure_ms"},  // 0 in 100 µs units
+      {with("exposure_ms: 8", "exposure_ms: 0"),
+       "unit.yaml:7: camera.exposure_ms"},  // no exposure at all
+      {with("exposure_ms: 8", "exposure_ms: 0.04"),
+       "unit.yaml:7: camera.exposure_ms"},  // 0 in 100 µs units
   };
   for (const auto& c : cases) {
     auto r = parse_unit_config(c.text, "unit.yaml");
@@ -93,12 +101,14 @@ TEST_CASE("camera.latency_ms is absent until calibrated, read when given, refuse
   auto d = parse_unit_config(kGood, "unit.yaml");
   REQUIRE(d.ok());
   CHECK_FALSE(d->camera_latency_ms.has_value());
-  auto c = parse_unit_config(with("exposure_ms: 8", "exposure_ms: 8, latency_ms: 29.5"), "unit.yaml");
+  auto c =
+      parse_unit_config(with("exposure_ms: 8", "exposure_ms: 8, latency_ms: 29.5"), "unit.yaml");
   REQUIRE(c.ok());
   REQUIRE(c->camera_latency_ms.has_value());
   CHECK(*c->camera_latency_ms == Approx(29.5));
   for (const std::string bad : {"30000", "late", ".inf"}) {
-    auto r = parse_unit_config(with("exposure_ms: 8", "exposure_ms: 8, latency_ms: " + bad), "unit.yaml");
+    auto r = parse_unit_config(with("exposure_ms: 8", "exposure_ms: 8, latency_ms: " + bad),
+                               "unit.yaml");
     INFO(bad);
     REQUIRE_FALSE(r.ok());
     CHECK_THAT(r.error().message, Catch::Contains("unit.yaml:7: camera.latency_ms"));
@@ -114,18 +124,23 @@ TEST_CASE("a unit config without targets or unit id is refused") {
   CHECK_THAT(r2.error().message, Catch::Contains("u.yaml: unit"));
 }
 
-TEST_CASE("transport.connect_timeout_s: 30 s unless given, 0 waits forever, a bad value names file and key") {
+TEST_CASE(
+    "transport.connect_timeout_s: 30 s unless given, 0 waits forever, a bad value names file and "
+    "key") {
   auto d = parse_unit_config(kGood, "unit.yaml");
   REQUIRE(d.ok());
   CHECK(d->transport.connect_timeout_s == Approx(30.0));
-  for (const auto& [text, seconds] : std::vector<std::pair<std::string, double>>{{"0", 0.0}, {"2.5", 2.5}, {"600", 600.0}}) {
-    auto c = parse_unit_config(with("port: 1884}", "port: 1884, connect_timeout_s: " + text + "}"), "unit.yaml");
+  for (const auto& [text, seconds] :
+       std::vector<std::pair<std::string, double>>{{"0", 0.0}, {"2.5", 2.5}, {"600", 600.0}}) {
+    auto c = parse_unit_config(with("port: 1884}", "port: 1884, connect_timeout_s: " + text + "}"),
+                               "unit.yaml");
     INFO(text);
     REQUIRE(c.ok());
     CHECK(c->transport.connect_timeout_s == Approx(seconds));
   }
   for (const std::string bad : {"-1", "soon", ".nan", "[1, 2]"}) {
-    auto c = parse_unit_config(with("port: 1884}", "port: 1884, connect_timeout_s: " + bad + "}"), "unit.yaml");
+    auto c = parse_unit_config(with("port: 1884}", "port: 1884, connect_timeout_s: " + bad + "}"),
+                               "unit.yaml");
     INFO(bad);
     REQUIRE_FALSE(c.ok());
     CHECK_THAT(c.error().message, Catch::Contains("unit.yaml:4: transport.connect_timeout_s"));
@@ -146,32 +161,45 @@ TEST_CASE("endpoint strings: scheme, path and parameters") {
   CHECK_FALSE(runtime::parse_endpoint("serial:/dev/x?baud", "x").ok());
 }
 
-// Regression found by fuzz/fuzz_unit_config.cpp (fuzz/corpus/unit_config/regression-mapping-as-key.yaml):
-// yaml-cpp threw a bad conversion out of parse_unit_config and `swarmloc unit` terminated.
-TEST_CASE("unit config: a mapping used as a key is an error naming the file and line, not a crash") {
-  auto r = parse_unit_config("unit: S1\nswarm: lab\ntransport: {kind: mqtt, {hue: [149, 161]}, radius_mm: 53}\n", "unit.yaml");
+// Regression found by fuzz/fuzz_unit_config.cpp
+// (fuzz/corpus/unit_config/regression-mapping-as-key.yaml): yaml-cpp threw a bad conversion out of
+// parse_unit_config and `swarmloc unit` terminated.
+TEST_CASE(
+    "unit config: a mapping used as a key is an error naming the file and line, not a crash") {
+  auto r = parse_unit_config(
+      "unit: S1\nswarm: lab\ntransport: {kind: mqtt, {hue: [149, 161]}, radius_mm: 53}\n",
+      "unit.yaml");
   REQUIRE_FALSE(r.ok());
   CHECK(r.error().kind == hal::ErrorKind::invalid_argument);
   CHECK_THAT(r.error().message, Catch::StartsWith("unit.yaml:3: "));
 }
 
-TEST_CASE("lidar.power_en.start: on unless given, as_is and off read, anything else names file and key") {
+TEST_CASE(
+    "lidar.power_en.start: on unless given, as_is and off read, anything else names file and key") {
   const std::string pe = "sigma_cm: [[500, 4], [1000, 2], [8000, 6]]}}";
-  auto d = parse_unit_config(with(pe, pe.substr(0, pe.size() - 1) + ", power_en: {chip: gpiochip0, line: 17}}"), "unit.yaml");
+  auto d = parse_unit_config(
+      with(pe, pe.substr(0, pe.size() - 1) + ", power_en: {chip: gpiochip0, line: 17}}"),
+      "unit.yaml");
   REQUIRE(d.ok());
   REQUIRE(d->lidar_power_en);
   CHECK(d->lidar_power_en->start == runtime::GpioStartLevel::on);
   for (const auto& [text, level] : std::vector<std::pair<std::string, runtime::GpioStartLevel>>{
-           {"on", runtime::GpioStartLevel::on}, {"off", runtime::GpioStartLevel::off}, {"as_is", runtime::GpioStartLevel::as_is}}) {
+           {"on", runtime::GpioStartLevel::on},
+           {"off", runtime::GpioStartLevel::off},
+           {"as_is", runtime::GpioStartLevel::as_is}}) {
     auto c = parse_unit_config(
-        with(pe, pe.substr(0, pe.size() - 1) + ", power_en: {chip: gpiochip0, line: 17, start: " + text + "}}"), "unit.yaml");
+        with(pe, pe.substr(0, pe.size() - 1) +
+                     ", power_en: {chip: gpiochip0, line: 17, start: " + text + "}}"),
+        "unit.yaml");
     INFO(text);
     REQUIRE(c.ok());
     CHECK(c->lidar_power_en->start == level);
   }
   for (const std::string bad : {"high", "1", "[on]", "ON"}) {
     auto c = parse_unit_config(
-        with(pe, pe.substr(0, pe.size() - 1) + ", power_en: {chip: gpiochip0, line: 17, start: " + bad + "}}"), "unit.yaml");
+        with(pe, pe.substr(0, pe.size() - 1) +
+                     ", power_en: {chip: gpiochip0, line: 17, start: " + bad + "}}"),
+        "unit.yaml");
     INFO(bad);
     REQUIRE_FALSE(c.ok());
     CHECK_THAT(c.error().message, Catch::Contains("unit.yaml:6: lidar.power_en.start"));
@@ -182,14 +210,19 @@ TEST_CASE("camera.reopen_after_timeouts: 5 unless given, 0 never, a bad value na
   auto d = parse_unit_config(kGood, "unit.yaml");
   REQUIRE(d.ok());
   CHECK(d->camera_reopen_after_timeouts == 5);
-  for (const auto& [text, n] : std::vector<std::pair<std::string, int>>{{"0", 0}, {"1", 1}, {"12", 12}}) {
-    auto c = parse_unit_config(with("exposure_ms: 8}", "exposure_ms: 8, reopen_after_timeouts: " + text + "}"), "unit.yaml");
+  for (const auto& [text, n] :
+       std::vector<std::pair<std::string, int>>{{"0", 0}, {"1", 1}, {"12", 12}}) {
+    auto c = parse_unit_config(
+        with("exposure_ms: 8}", "exposure_ms: 8, reopen_after_timeouts: " + text + "}"),
+        "unit.yaml");
     INFO(text);
     REQUIRE(c.ok());
     CHECK(c->camera_reopen_after_timeouts == n);
   }
   for (const std::string bad : {"-1", "2.5", "often", "100000"}) {
-    auto c = parse_unit_config(with("exposure_ms: 8}", "exposure_ms: 8, reopen_after_timeouts: " + bad + "}"), "unit.yaml");
+    auto c = parse_unit_config(
+        with("exposure_ms: 8}", "exposure_ms: 8, reopen_after_timeouts: " + bad + "}"),
+        "unit.yaml");
     INFO(bad);
     REQUIRE_FALSE(c.ok());
     CHECK_THAT(c.error().message, Catch::Contains("unit.yaml:7: camera.reopen_after_timeouts"));

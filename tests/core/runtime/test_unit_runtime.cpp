@@ -4,13 +4,13 @@
 
 #include <cmath>
 
+#include "support/sim_world.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/runtime/unit_runtime.hpp"
 #include "swarmloc/sim/world.hpp"
 #include "swarmloc/timesync/time_server.hpp"
 #include "swarmloc/transport/in_process.hpp"
-#include "support/sim_world.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -40,7 +40,8 @@ struct Collecting {
     };
   }
   bool has(std::string_view s) const {
-    return std::any_of(lines.begin(), lines.end(), [&](const std::string& l) { return l.find(s) != std::string::npos; });
+    return std::any_of(lines.begin(), lines.end(),
+                       [&](const std::string& l) { return l.find(s) != std::string::npos; });
   }
 };
 
@@ -61,12 +62,15 @@ struct Rig {
     harness::HarnessOptions ho;
     harness::UnitPlan plan{"S1", {"L1"}, k, require_schedule};
     auto cfg = harness::unit_config_for(world, *world.unit("S1"), plan, ho);
-    rt = std::make_unique<runtime::UnitRuntime>(cfg, runtime::UnitDevices{&dev.servo(), &dev.lidar(), &dev.camera()}, *ep,
-                                                world.clock(), log.sink());
+    rt = std::make_unique<runtime::UnitRuntime>(
+        cfg, runtime::UnitDevices{&dev.servo(), &dev.lidar(), &dev.camera()}, *ep, world.clock(),
+        log.sink());
     if (base_answers_time) REQUIRE(time_server.start().ok());
-    REQUIRE(base->subscribe(transport::MessageKind::measurement, "", [this](const transport::Message& m) {
-                  got.push_back(std::get<transport::Measurement>(m));
-                }).ok());
+    REQUIRE(base->subscribe(transport::MessageKind::measurement, "",
+                            [this](const transport::Message& m) {
+                              got.push_back(std::get<transport::Measurement>(m));
+                            })
+                .ok());
   }
   void run_for(hal::Duration d) {
     const auto until = world.clock().now() + d;
@@ -90,7 +94,9 @@ struct Rig {
 
 }  // namespace
 
-TEST_CASE("lifecycle: configure then activate then stop with each transition logged and no step before configure") {
+TEST_CASE(
+    "lifecycle: configure then activate then stop with each transition logged and no step before "
+    "configure") {
   Rig rig;
   CHECK(rig.rt->state() == runtime::State::unconfigured);
   CHECK_FALSE(rig.rt->step().ok());
@@ -128,7 +134,9 @@ TEST_CASE("the LiDAR never fires outside the base station's slots") {
   CHECK(rig.dev.acquisitions() <= fired + 1);
 }
 
-TEST_CASE("measurements carry rho = f^-1(reading) + R and theta = encoder + pixel bearing at the image time") {
+TEST_CASE(
+    "measurements carry rho = f^-1(reading) + R and theta = encoder + pixel bearing at the image "
+    "time") {
   Rig rig(false, 5);
   REQUIRE(rig.rt->configure().ok());
   REQUIRE(rig.rt->activate().ok());
@@ -151,7 +159,8 @@ TEST_CASE("measurements carry rho = f^-1(reading) + R and theta = encoder + pixe
   CHECK(rig.rt->stats().targets_completed >= 1);  // K = 5 readings, then the (only) target again
 }
 
-TEST_CASE("a camera that goes away puts the unit in error and it recovers when the camera is back") {
+TEST_CASE(
+    "a camera that goes away puts the unit in error and it recovers when the camera is back") {
   Rig rig(false);
   REQUIRE(rig.rt->configure().ok());
   REQUIRE(rig.rt->activate().ok());
@@ -169,7 +178,9 @@ TEST_CASE("a camera that goes away puts the unit in error and it recovers when t
   CHECK(rig.log.has("error -> active: recovered"));
 }
 
-TEST_CASE("without swarm time the unit does not fire or publish, says it waits for the base, and measures once synced") {
+TEST_CASE(
+    "without swarm time the unit does not fire or publish, says it waits for the base, and "
+    "measures once synced") {
   Rig rig(true, 5, /*base_answers_time=*/false);
   REQUIRE(rig.rt->configure().ok());
   REQUIRE(rig.rt->activate().ok());
@@ -190,12 +201,14 @@ TEST_CASE("without swarm time the unit does not fire or publish, says it waits f
   CHECK(std::abs(rig.got.back().header.t - rig.now_s()) < 1.0);
 }
 
-TEST_CASE("a unit without a required schedule still publishes nothing without swarm time: its readings are counted as unsynced") {
+TEST_CASE(
+    "a unit without a required schedule still publishes nothing without swarm time: its readings "
+    "are counted as unsynced") {
   Rig rig(false, 5, /*base_answers_time=*/false);
   REQUIRE(rig.rt->configure().ok());
   REQUIRE(rig.rt->activate().ok());
   rig.run_for(5s);
-  CHECK(rig.dev.acquisitions() > 0);  // it ranges ...
+  CHECK(rig.dev.acquisitions() > 0);                 // it ranges ...
   CHECK(rig.rt->stats().measurements_unsynced > 0);  // ... but drops what it cannot stamp
   CHECK(rig.rt->stats().measurements == 0);
   CHECK(rig.got.empty());

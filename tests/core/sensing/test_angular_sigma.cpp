@@ -53,7 +53,8 @@ TEST_CASE("angular sigma tables round-trip through YAML and bad ones name the ke
   REQUIRE(back.ok());
   CHECK(back->unit == "S1");
   CHECK(back->sigma_rad == m.sigma_rad);
-  auto bad = angular_sigma_from_yaml("unit: S1\nsigma_rad: [[100, 0.002], [50, 0.003]]\n", "s1.yaml");
+  auto bad =
+      angular_sigma_from_yaml("unit: S1\nsigma_rad: [[100, 0.002], [50, 0.003]]\n", "s1.yaml");
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("s1.yaml"));
   auto neg = angular_sigma_from_yaml("sigma_rad: [[100, -0.002]]\n", "s2.yaml");

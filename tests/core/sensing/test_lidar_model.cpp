@@ -42,7 +42,9 @@ TEST_CASE("sensors: f and f^-1 of the thesis Sensor 1 model") {
   CHECK(thesis_characterization("S2")->lidar.b == Approx(-1.1067));
 }
 
-TEST_CASE("sensors: N readings give mean (mu-b)/k and variance sigma^2/(k^2 N), rho adds the radius (eq. 3.5)") {
+TEST_CASE(
+    "sensors: N readings give mean (mu-b)/k and variance sigma^2/(k^2 N), rho adds the radius (eq. "
+    "3.5)") {
   LidarModel m;
   m.k = 0.1;
   m.b = 2.0;
@@ -90,8 +92,8 @@ TEST_CASE("sensors: model YAML round-trips and bad files name the key") {
 namespace {
 
 // A synthetic characterization with known k, b and σ(d), integer-cm readings like the LiDAR.
-std::vector<CharacterizationSample> synthetic(double k, double b, double (*sigma)(double), int per_distance,
-                                              unsigned seed, int weak_every = 0) {
+std::vector<CharacterizationSample> synthetic(double k, double b, double (*sigma)(double),
+                                              int per_distance, unsigned seed, int weak_every = 0) {
   std::mt19937 rng(seed);
   std::vector<CharacterizationSample> out;
   int count = 0;
@@ -109,7 +111,9 @@ std::vector<CharacterizationSample> synthetic(double k, double b, double (*sigma
   return out;
 }
 
-double sigma_shape(double d) { return 2.0 + d / 2500.0; }
+double sigma_shape(double d) {
+  return 2.0 + d / 2500.0;
+}
 
 }  // namespace
 
@@ -125,7 +129,8 @@ TEST_CASE("sensors: characterization recovers known k, b and sigma from syntheti
   for (double d : {1014.4, 5000.0, 9000.0})
     CHECK(c->model.sigma_cm.at(d) == Approx(sigma_shape(d)).epsilon(0.12));
   double expected_ms = 0;  // mean square residual: σ² plus the 1/12 cm² of integer rounding
-  for (int tile = 1; tile <= 33; ++tile) expected_ms += std::pow(sigma_shape(100.0 + 304.8 * tile), 2) + 1.0 / 12;
+  for (int tile = 1; tile <= 33; ++tile)
+    expected_ms += std::pow(sigma_shape(100.0 + 304.8 * tile), 2) + 1.0 / 12;
   CHECK(c->rms_residual_cm == Approx(std::sqrt(expected_ms / 33)).epsilon(0.05));
   for (const auto& d : c->distances) CHECK(std::fabs(d.residual_cm) < 1.0);
 }
@@ -152,8 +157,11 @@ TEST_CASE("sensors: a constant integer reading keeps the rounding floor as sigma
   CHECK(c->model.sigma_cm.at(1500) == Approx(1.0 / std::sqrt(12.0)));
 }
 
-TEST_CASE("sensors: characterization CSV with header, comments, valid column, errors name the line") {
-  std::istringstream in("# recorded with swarmloc lidar read --record\ntrue_mm,reading_cm,valid\n404.8,43,1\n404.8,1,0\n\n709.6, 74 ,1\n");
+TEST_CASE(
+    "sensors: characterization CSV with header, comments, valid column, errors name the line") {
+  std::istringstream in(
+      "# recorded with swarmloc lidar read "
+      "--record\ntrue_mm,reading_cm,valid\n404.8,43,1\n404.8,1,0\n\n709.6, 74 ,1\n");
   auto s = read_characterization_csv(in, "rec.csv");
   REQUIRE(s.ok());
   REQUIRE(s->size() == 3);

@@ -10,7 +10,9 @@ using namespace swarmloc::sensing;
 using namespace std::chrono_literals;
 
 namespace {
-TimePoint ms(long long v) { return TimePoint{std::chrono::milliseconds(v)}; }
+TimePoint ms(long long v) {
+  return TimePoint{std::chrono::milliseconds(v)};
+}
 }  // namespace
 
 TEST_CASE("at(t) interpolates linearly between the neighbouring samples") {

@@ -6,19 +6,23 @@
 
 using namespace swarmloc::timesync;
 
-TEST_CASE("20 ms +- 10 ms round trips and a 100 ppm crystal: the 95th percentile error stays under 1 ms") {
+TEST_CASE(
+    "20 ms +- 10 ms round trips and a 100 ppm crystal: the 95th percentile error stays under 1 "
+    "ms") {
   LinkTrialSpec spec;  // 5 + U[0,10) ms each leg, 100 ppm, an exchange every 2 s, 30 min
   const auto r = run_link_trial(spec);
   REQUIRE(r.synced_after_s);
   CHECK(*r.synced_after_s <= 5.0);  // 8 samples at the fast period (some rejected), then one period
   REQUIRE(r.errors_s.size() > 800);
-  INFO("median " << abs_quantile(r.errors_s, 0.5) * 1e3 << " ms, p95 " << abs_quantile(r.errors_s, 0.95) * 1e3 << " ms");
+  INFO("median " << abs_quantile(r.errors_s, 0.5) * 1e3 << " ms, p95 "
+                 << abs_quantile(r.errors_s, 0.95) * 1e3 << " ms");
   CHECK(abs_quantile(r.errors_s, 0.95) <= 1e-3);
   CHECK(abs_quantile(r.errors_s, 0.5) <= 0.3e-3);
   CHECK(r.rejected > 0);  // the percentile filter is at work
 }
 
-TEST_CASE("the drift is fitted: without it a 100 ppm clock would be 0.2 ms off after every 2 s period") {
+TEST_CASE(
+    "the drift is fitted: without it a 100 ppm clock would be 0.2 ms off after every 2 s period") {
   ClockSync sync;
   LinkTrialSpec spec;
   spec.drift_ppm = 100;
@@ -63,7 +67,9 @@ TEST_CASE("outlier round trips (one leg held 200 ms) are rejected, not averaged 
   CHECK(abs_quantile(r.errors_s, 0.95) <= 1e-3);
 }
 
-TEST_CASE("a step of the reference clock (a base restarted elsewhere) is followed after step_confirm samples") {
+TEST_CASE(
+    "a step of the reference clock (a base restarted elsewhere) is followed after step_confirm "
+    "samples") {
   LinkTrialSpec spec;
   spec.step_at_s = 300.0;
   spec.step_s = -5000.0;
@@ -74,13 +80,15 @@ TEST_CASE("a step of the reference clock (a base restarted elsewhere) is followe
   CHECK(abs_quantile(tail, 0.95) <= 1e-3);
 }
 
-TEST_CASE("a sample whose times run backwards is refused, and nothing is synced before min_samples") {
+TEST_CASE(
+    "a sample whose times run backwards is refused, and nothing is synced before min_samples") {
   ClockSync sync;
   CHECK(sync.add({10.0, 20.0, 20.001, 9.0}) == SampleVerdict::rejected_invalid);  // t4 < t1
   CHECK(sync.add({10.0, 20.0, 19.0, 10.1}) == SampleVerdict::rejected_invalid);   // t3 < t2
   CHECK_FALSE(sync.has_fit());
   CHECK_FALSE(sync.to_reference(10.0));
-  for (int i = 0; i < 7; ++i) CHECK(sync.add({10.0 + i, 20.005 + i, 20.006 + i, 10.011 + i}) == SampleVerdict::accepted);
+  for (int i = 0; i < 7; ++i)
+    CHECK(sync.add({10.0 + i, 20.005 + i, 20.006 + i, 10.011 + i}) == SampleVerdict::accepted);
   CHECK(sync.has_fit());
   CHECK_FALSE(sync.synced());  // 7 of min_samples 8
   CHECK(sync.add({17.0, 27.005, 27.006, 17.011}) == SampleVerdict::accepted);

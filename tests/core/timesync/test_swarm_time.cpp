@@ -22,11 +22,12 @@ hal::MappedClock offset_clock(const hal::ManualClock& world, hal::Duration offse
 struct Link {
   hal::ManualClock world{hal::TimePoint{20000s}};
   std::shared_ptr<transport::InProcessBus> bus = transport::InProcessBus::create();
-  hal::MappedClock unit_clock = offset_clock(world, -std::chrono::duration_cast<hal::Duration>(3h));  // booted 3 h after the base
+  hal::MappedClock unit_clock = offset_clock(
+      world, -std::chrono::duration_cast<hal::Duration>(3h));  // booted 3 h after the base
   std::unique_ptr<transport::InProcessEndpoint> unit_ep = bus->connect("S1", 4096, &unit_clock);
   std::vector<std::string> notices;
-  timesync::InBandTimeSync sync{{}, "S1", 5, *unit_ep, unit_clock,
-                                [this](const std::string& n) { notices.push_back(n); }};
+  timesync::InBandTimeSync sync{
+      {}, "S1", 5, *unit_ep, unit_clock, [this](const std::string& n) { notices.push_back(n); }};
 
   Link() {
     bus->set_network(world, transport::LinkModel{0.008, 0.004, 0.0, 0.2, 3});
@@ -49,13 +50,16 @@ struct Link {
 
 }  // namespace
 
-TEST_CASE("a unit 3 h behind the base syncs over an 8 +- 4 ms link within seconds, and the base sees its report") {
+TEST_CASE(
+    "a unit 3 h behind the base syncs over an 8 +- 4 ms link within seconds, and the base sees its "
+    "report") {
   Link link;
   auto base_ep = link.bus->connect("base", 4096, &link.world);
   timesync::TimeServer server(*base_ep, link.world, 77);
   REQUIRE(server.start().ok());
   CHECK(link.sync.state(link.unit_clock.now()) == timesync::SyncState::waiting);
-  CHECK_THAT(link.sync.describe(link.unit_clock.now()), Catch::Contains("waiting for time sync with base"));
+  CHECK_THAT(link.sync.describe(link.unit_clock.now()),
+             Catch::Contains("waiting for time sync with base"));
   link.run(3s, *base_ep);
   REQUIRE(link.sync.state(link.unit_clock.now()) == timesync::SyncState::synced);
   link.run(20s, *base_ep);
@@ -69,7 +73,9 @@ TEST_CASE("a unit 3 h behind the base syncs over an 8 +- 4 ms link within second
   CHECK(server.replies() == link.sync.counters().replies);
 }
 
-TEST_CASE("a base restart (a new epoch, another clock) is detected and the unit re-syncs to the new base") {
+TEST_CASE(
+    "a base restart (a new epoch, another clock) is detected and the unit re-syncs to the new "
+    "base") {
   Link link;
   {
     auto base_ep = link.bus->connect("base", 4096, &link.world);
@@ -101,10 +107,13 @@ TEST_CASE("no base: the unit keeps asking, stays unsynced and says it has had no
   CHECK_THAT(link.sync.describe(link.unit_clock.now()), Catch::Contains("no reply yet to"));
 }
 
-TEST_CASE("replies are refused from a base that does not know the unit, and go stale when the base goes silent") {
+TEST_CASE(
+    "replies are refused from a base that does not know the unit, and go stale when the base goes "
+    "silent") {
   Link link;
   auto base_ep = link.bus->connect("base", 4096, &link.world);
-  timesync::TimeServer stranger(*base_ep, link.world, 9, [](const std::string& id) { return id == "S9"; });
+  timesync::TimeServer stranger(*base_ep, link.world, 9,
+                                [](const std::string& id) { return id == "S9"; });
   REQUIRE(stranger.start().ok());
   link.run(2s, *base_ep);
   CHECK(stranger.unknown() > 0);
@@ -127,14 +136,17 @@ TEST_CASE("an accepted fit goes stale after stale_after_s without a good reply")
   CHECK_THAT(link.sync.describe(link.unit_clock.now()), Catch::Contains("stale"));
 }
 
-TEST_CASE("time source system: swarm time is the realtime clock, only while the kernel reports it synchronized") {
+TEST_CASE(
+    "time source system: swarm time is the realtime clock, only while the kernel reports it "
+    "synchronized") {
   hal::ManualClock local{hal::TimePoint{100s}};
   hal::ManualClock realtime{hal::TimePoint{1'700'000'000s}};
   timesync::KernelClock k;
   timesync::TimeSyncConfig cfg;
   cfg.source = timesync::TimeSource::system;
   cfg.max_error_ms = 50;
-  timesync::SystemTimeSource src(cfg, local, realtime, [&]() -> hal::Result<timesync::KernelClock> { return k; });
+  timesync::SystemTimeSource src(cfg, local, realtime,
+                                 [&]() -> hal::Result<timesync::KernelClock> { return k; });
   (void)src.step(local.now());
   CHECK(src.state(local.now()) == timesync::SyncState::waiting);
   CHECK_THAT(src.describe(local.now()), Catch::Contains("unsynchronized"));

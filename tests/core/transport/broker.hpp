@@ -2,8 +2,8 @@
 // stop/start keeps queued QoS 1 messages (as a deployed broker would).
 #pragma once
 
-#include <string>
 #include <sys/types.h>
+#include <string>
 
 namespace swarmloc::test {
 

@@ -1,9 +1,9 @@
 #include <catch2/catch.hpp>
 
-#include <numbers>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "swarmloc/transport/codec.hpp"
 
@@ -23,7 +23,9 @@ Measurement sample_measurement() {
   return m;
 }
 
-std::string sample_json() { return *encode(sample_measurement()); }
+std::string sample_json() {
+  return *encode(sample_measurement());
+}
 
 std::string with(const std::string& field, const json& value) {
   json j = json::parse(sample_json());
@@ -103,13 +105,15 @@ TEST_CASE("schedule slots round-trip, an empty target means any target") {
 TEST_CASE("a schedule slot's pointing hint round-trips, and a slot without one stays without") {
   Schedule s;
   s.header = {"S2", 0, 5, 10.0};
-  s.slots = {{"S1", 10.0, 10.5, PointingHint{-1.5707963, 0.05}}, {"L1", 10.0, 10.5}, {"", 11.0, 12.0}};
+  s.slots = {
+      {"S1", 10.0, 10.5, PointingHint{-1.5707963, 0.05}}, {"L1", 10.0, 10.5}, {"", 11.0, 12.0}};
   const auto text = encode(s);
   REQUIRE(text.ok());
   const json j = json::parse(*text);
   CHECK(j["slots"][0]["hint"]["bearing"] == Approx(-1.5707963));
   CHECK(j["slots"][0]["hint"]["sigma"] == Approx(0.05));
-  CHECK_FALSE(j["slots"][1].contains("hint"));  // absent, not null: old receivers see what they always saw
+  CHECK_FALSE(
+      j["slots"][1].contains("hint"));  // absent, not null: old receivers see what they always saw
   auto back = decode(*text);
   REQUIRE(back.ok());
   const auto& r = std::get<Schedule>(*back);
@@ -120,12 +124,15 @@ TEST_CASE("a schedule slot's pointing hint round-trips, and a slot without one s
   CHECK_FALSE(r.slots[1].hint.has_value());
   CHECK_FALSE(r.slots[2].hint.has_value());
   // A v1 payload written before hints existed decodes as it always did.
-  auto old = decode(R"({"v":1,"kind":"schedule","unit":"S2","epoch":3,"seq":1,"t":2.0,"slots":[{"target":"S1","start":3.0,"end":3.5}]})");
+  auto old = decode(
+      R"({"v":1,"kind":"schedule","unit":"S2","epoch":3,"seq":1,"t":2.0,"slots":[{"target":"S1","start":3.0,"end":3.5}]})");
   REQUIRE(old.ok());
   CHECK_FALSE(std::get<Schedule>(*old).slots[0].hint.has_value());
 }
 
-TEST_CASE("a pointing hint that is not finite, out of range, has sigma <= 0 or no target is rejected, naming it") {
+TEST_CASE(
+    "a pointing hint that is not finite, out of range, has sigma <= 0 or no target is rejected, "
+    "naming it") {
   auto encoded = [](PointingHint h, std::string target = "S1") {
     Schedule s;
     s.header = {"S2", 0, 0, 1.0};
@@ -134,17 +141,21 @@ TEST_CASE("a pointing hint that is not finite, out of range, has sigma <= 0 or n
   };
   CHECK(encoded({std::numbers::pi, 0.1}).ok());
   CHECK(encoded({-std::numbers::pi, std::numbers::pi}).ok());  // sigma up to pi
-  CHECK_THAT(encoded({std::nan(""), 0.1}).error().message, Catch::Contains("schedule.slots[1].hint.bearing: must be a finite number"));
-  CHECK_THAT(encoded({4.0, 0.1}).error().message, Catch::Contains("schedule.slots[1].hint.bearing"));
+  CHECK_THAT(encoded({std::nan(""), 0.1}).error().message,
+             Catch::Contains("schedule.slots[1].hint.bearing: must be a finite number"));
+  CHECK_THAT(encoded({4.0, 0.1}).error().message,
+             Catch::Contains("schedule.slots[1].hint.bearing"));
   CHECK_THAT(encoded({0.5, 0.0}).error().message, Catch::Contains("schedule.slots[1].hint.sigma"));
   CHECK_THAT(encoded({0.5, -0.2}).error().message, Catch::Contains("schedule.slots[1].hint.sigma"));
   CHECK_THAT(encoded({0.5, std::numeric_limits<double>::infinity()}).error().message,
              Catch::Contains("schedule.slots[1].hint.sigma: must be a finite number"));
   CHECK_THAT(encoded({0.5, 4.0}).error().message, Catch::Contains("schedule.slots[1].hint.sigma"));
-  CHECK_THAT(encoded({0.5, 0.1}, "").error().message, Catch::Contains("schedule.slots[1].hint: a pointing hint needs a named target"));
+  CHECK_THAT(encoded({0.5, 0.1}, "").error().message,
+             Catch::Contains("schedule.slots[1].hint: a pointing hint needs a named target"));
   // The same on the receiving side, as protocol errors.
   auto payload = [](const json& hint) {
-    json j = json::parse(R"({"v":1,"kind":"schedule","unit":"S2","seq":1,"t":2.0,"slots":[{"target":"S1","start":3.0,"end":3.5}]})");
+    json j = json::parse(
+        R"({"v":1,"kind":"schedule","unit":"S2","seq":1,"t":2.0,"slots":[{"target":"S1","start":3.0,"end":3.5}]})");
     j["slots"][0]["hint"] = hint;
     return decode(j.dump());
   };
@@ -153,11 +164,14 @@ TEST_CASE("a pointing hint that is not finite, out of range, has sigma <= 0 or n
   REQUIRE_FALSE(r.ok());
   CHECK(r.error().kind == swarmloc::hal::ErrorKind::protocol);
   CHECK_THAT(r.error().message, Catch::Contains("schedule.slots[0].hint.sigma"));
-  CHECK_THAT(payload({{"bearing", 0.2}}).error().message, Catch::Contains("schedule.slots[0].hint.sigma: missing"));
+  CHECK_THAT(payload({{"bearing", 0.2}}).error().message,
+             Catch::Contains("schedule.slots[0].hint.sigma: missing"));
   CHECK_THAT(payload({{"bearing", "left"}, {"sigma", 0.1}}).error().message,
              Catch::Contains("schedule.slots[0].hint.bearing: must be a number"));
-  CHECK_THAT(payload(json::array({0.2, 0.1})).error().message, Catch::Contains("schedule.slots[0].hint: must be an object"));
-  CHECK_THAT(payload({{"bearing", -7.0}, {"sigma", 0.1}}).error().message, Catch::Contains("schedule.slots[0].hint.bearing"));
+  CHECK_THAT(payload(json::array({0.2, 0.1})).error().message,
+             Catch::Contains("schedule.slots[0].hint: must be an object"));
+  CHECK_THAT(payload({{"bearing", -7.0}, {"sigma", 0.1}}).error().message,
+             Catch::Contains("schedule.slots[0].hint.bearing"));
 }
 
 TEST_CASE("decode rejects other schema versions with the version in the reason") {
@@ -170,19 +184,25 @@ TEST_CASE("decode rejects other schema versions with the version in the reason")
 
 TEST_CASE("decode names the missing or mistyped field") {
   CHECK_THAT(decode(without("rho")).error().message, Catch::Contains("measurement.rho: missing"));
-  CHECK_THAT(decode(with("rho", "far")).error().message, Catch::Contains("measurement.rho: must be a number"));
-  CHECK_THAT(decode(with("seq", -1)).error().message, Catch::Contains("measurement.seq: must be a non-negative integer"));
+  CHECK_THAT(decode(with("rho", "far")).error().message,
+             Catch::Contains("measurement.rho: must be a number"));
+  CHECK_THAT(decode(with("seq", -1)).error().message,
+             Catch::Contains("measurement.seq: must be a non-negative integer"));
   CHECK_THAT(decode(with("seq", 1.5)).error().message, Catch::Contains("measurement.seq"));
-  CHECK_THAT(decode(with("kind", "telemetry")).error().message, Catch::Contains("unknown message kind"));
+  CHECK_THAT(decode(with("kind", "telemetry")).error().message,
+             Catch::Contains("unknown message kind"));
 }
 
 TEST_CASE("decode rejects bad ids, impossible numbers and oversize payloads") {
   CHECK_THAT(decode(with("unit", "S1/../x")).error().message, Catch::Contains("measurement.unit"));
   CHECK_THAT(decode(with("unit", "")).error().message, Catch::Contains("measurement.unit"));
   CHECK_THAT(decode(with("target", "#")).error().message, Catch::Contains("measurement.target"));
-  CHECK_THAT(decode(with("target", "S1")).error().message, Catch::Contains("cannot measure itself"));
-  CHECK_THAT(decode(with("sigma_rho", 0.0)).error().message, Catch::Contains("measurement.sigma_rho"));
-  CHECK_THAT(decode(with("sigma_theta", -0.1)).error().message, Catch::Contains("measurement.sigma_theta"));
+  CHECK_THAT(decode(with("target", "S1")).error().message,
+             Catch::Contains("cannot measure itself"));
+  CHECK_THAT(decode(with("sigma_rho", 0.0)).error().message,
+             Catch::Contains("measurement.sigma_rho"));
+  CHECK_THAT(decode(with("sigma_theta", -0.1)).error().message,
+             Catch::Contains("measurement.sigma_theta"));
   CHECK_THAT(decode(with("theta", 7.0)).error().message, Catch::Contains("measurement.theta"));
   CHECK_THAT(decode(with("rho", 1e300)).error().message, Catch::Contains("measurement.rho"));
   CHECK_THAT(decode("{\"v\":1,").error().message, Catch::Contains("not valid JSON"));
@@ -213,7 +233,8 @@ TEST_CASE("pose covariance must be symmetric with non-negative variances and the
   p.cov = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   json j = json::parse(*encode(p));
   j["cov"] = json::array({1, 0, 0, 1});  // 2x2 but phi present
-  CHECK_THAT(decode(j.dump()).error().message, Catch::Contains("pose.cov: must be an array of 9 numbers"));
+  CHECK_THAT(decode(j.dump()).error().message,
+             Catch::Contains("pose.cov: must be an array of 9 numbers"));
 }
 
 TEST_CASE("schedule with too many slots or an inverted slot is rejected") {
@@ -233,7 +254,8 @@ TEST_CASE("topics follow swarmloc/<swarm>/<unit>/<kind>") {
   CHECK_FALSE(is_valid_id(std::string(33, 'a')));
 }
 
-TEST_CASE("time request and reply survive encode and decode, the receive stamp never crosses the wire") {
+TEST_CASE(
+    "time request and reply survive encode and decode, the receive stamp never crosses the wire") {
   TimeRequest q;
   q.header = {"S2", 7, 3, 0.0};
   q.header.received = swarmloc::hal::TimePoint{std::chrono::seconds{99}};
@@ -265,7 +287,9 @@ TEST_CASE("time request and reply survive encode and decode, the receive stamp n
   CHECK(rr.header.t == 5021.250731);
 }
 
-TEST_CASE("a time reply sent before its request arrived, or a sync report with a negative sigma, is refused") {
+TEST_CASE(
+    "a time reply sent before its request arrived, or a sync report with a negative sigma, is "
+    "refused") {
   TimeReply r;
   r.header = {"S2", 99, 12, 10.0};
   r.t2 = 10.5;  // t2 > t3

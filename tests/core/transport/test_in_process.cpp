@@ -25,9 +25,12 @@ TEST_CASE("in-process: the base receives every unit's measurements, only inside 
   auto s1 = bus->connect("S1");
   auto s2 = bus->connect("S2");
   std::vector<std::string> got;
-  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) {
-    got.push_back(header_of(m).unit + ":" + std::to_string(header_of(m).seq));
-  }).ok());
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&](const Message& m) {
+                            got.push_back(header_of(m).unit + ":" +
+                                          std::to_string(header_of(m).seq));
+                          })
+              .ok());
   REQUIRE(s1->publish(meas("S1", 0)).ok());
   REQUIRE(s2->publish(meas("S2", 0)).ok());
   REQUIRE(s1->publish(meas("S1", 1)).ok());
@@ -44,9 +47,9 @@ TEST_CASE("in-process: a unit subscription only sees its own unit's stream") {
   auto s2 = bus->connect("S2");
   int poses = 0;
   REQUIRE(s2->subscribe(MessageKind::pose, "S2", [&](const Message& m) {
-    CHECK(header_of(m).unit == "S2");
-    ++poses;
-  }).ok());
+              CHECK(header_of(m).unit == "S2");
+              ++poses;
+            }).ok());
   PoseEstimate p;
   p.cov = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   p.header = {"S1", 0, 0, 1.0};
@@ -72,7 +75,9 @@ TEST_CASE("in-process: a full inbox drops the oldest and counts it") {
   auto bus = InProcessBus::create();
   auto base = bus->connect("base", 2);
   std::vector<std::uint64_t> seqs;
-  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) { seqs.push_back(header_of(m).seq); }).ok());
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&](const Message& m) { seqs.push_back(header_of(m).seq); })
+              .ok());
   auto s1 = bus->connect("S1");
   for (std::uint64_t i = 0; i < 5; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
   base->poll(std::chrono::milliseconds{0});
@@ -86,19 +91,23 @@ TEST_CASE("in-process: a handler may publish while being polled") {
   auto s1 = bus->connect("S1");
   int schedules = 0;
   REQUIRE(s1->subscribe(MessageKind::schedule, "S1", [&](const Message&) { ++schedules; }).ok());
-  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) {
-    Schedule s;
-    s.header = {header_of(m).unit, 0, header_of(m).seq, 2.0};
-    s.slots = {{"", 2.0, 3.0}};
-    REQUIRE(base->publish(s).ok());
-  }).ok());
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&](const Message& m) {
+                            Schedule s;
+                            s.header = {header_of(m).unit, 0, header_of(m).seq, 2.0};
+                            s.slots = {{"", 2.0, 3.0}};
+                            REQUIRE(base->publish(s).ok());
+                          })
+              .ok());
   REQUIRE(s1->publish(meas("S1", 0)).ok());
   base->poll(std::chrono::milliseconds{0});
   s1->poll(std::chrono::milliseconds{0});
   CHECK(schedules == 1);
 }
 
-TEST_CASE("in-process network: deliveries are held for the latency, in order per pair, stamped on arrival") {
+TEST_CASE(
+    "in-process network: deliveries are held for the latency, in order per pair, stamped on "
+    "arrival") {
   using namespace std::chrono_literals;
   swarmloc::hal::ManualClock net{swarmloc::hal::TimePoint{100s}};
   swarmloc::hal::ManualClock base_clock{swarmloc::hal::TimePoint{5000s}};
@@ -108,10 +117,12 @@ TEST_CASE("in-process network: deliveries are held for the latency, in order per
   auto s1 = bus->connect("S1");
   std::vector<std::uint64_t> seqs;
   std::vector<swarmloc::hal::TimePoint> stamps;
-  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) {
-    seqs.push_back(header_of(m).seq);
-    stamps.push_back(header_of(m).received);
-  }).ok());
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&](const Message& m) {
+                            seqs.push_back(header_of(m).seq);
+                            stamps.push_back(header_of(m).received);
+                          })
+              .ok());
   for (std::uint64_t i = 0; i < 50; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
   CHECK(bus->release_due() == 0);  // nothing arrives at once
   REQUIRE(bus->next_due());
@@ -120,7 +131,8 @@ TEST_CASE("in-process network: deliveries are held for the latency, in order per
   CHECK(base->poll(0ms) == 0);
   while (auto due = bus->next_due()) {
     net.advance_to(*due);
-    base_clock.advance_to(swarmloc::hal::TimePoint{5000s} + (*due - swarmloc::hal::TimePoint{100s}));
+    base_clock.advance_to(swarmloc::hal::TimePoint{5000s} +
+                          (*due - swarmloc::hal::TimePoint{100s}));
     bus->release_due();
   }
   CHECK(base->poll(0ms) == 50);
@@ -132,7 +144,9 @@ TEST_CASE("in-process network: deliveries are held for the latency, in order per
   CHECK(stamps.back() <= swarmloc::hal::TimePoint{5000s} + 14ms);
 }
 
-TEST_CASE("in-process network: a lost segment arrives a retransmission later, and a closed endpoint's deliveries die") {
+TEST_CASE(
+    "in-process network: a lost segment arrives a retransmission later, and a closed endpoint's "
+    "deliveries die") {
   using namespace std::chrono_literals;
   swarmloc::hal::ManualClock net;
   auto bus = InProcessBus::create();

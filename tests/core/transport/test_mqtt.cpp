@@ -1,6 +1,6 @@
 // Integration tests against a real Mosquitto broker started per test case on loopback.
-#include <catch2/catch.hpp>
 #include <mosquitto.h>
+#include <catch2/catch.hpp>
 
 #include <map>
 #include <set>
@@ -17,14 +17,15 @@ using swarmloc::test::Broker;
 
 namespace {
 
-#define REQUIRE_BROKER(b)                                                                          \
-  if (Broker::binary().empty()) {                                                                  \
-    WARN("SKIPPED: mosquitto binary not installed (scripts/install-deps installs it)");            \
-    return;                                                                                        \
-  }                                                                                                \
+#define REQUIRE_BROKER(b)                                                               \
+  if (Broker::binary().empty()) {                                                       \
+    WARN("SKIPPED: mosquitto binary not installed (scripts/install-deps installs it)"); \
+    return;                                                                             \
+  }                                                                                     \
   REQUIRE((b).start())
 
-std::unique_ptr<MqttTransport> client(const Broker& b, const std::string& id, std::size_t outbox = 1024) {
+std::unique_ptr<MqttTransport> client(const Broker& b, const std::string& id,
+                                      std::size_t outbox = 1024) {
   MqttConfig c;
   c.port = b.port();
   c.client_id = id;
@@ -63,8 +64,8 @@ void raw_publish(int port, const std::string& topic, const std::string& payload)
   REQUIRE(m);
   REQUIRE(mosquitto_connect(m, "127.0.0.1", port, 10) == MOSQ_ERR_SUCCESS);
   int mid = 0;
-  REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1, false) ==
-          MOSQ_ERR_SUCCESS);
+  REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()),
+                            payload.data(), 1, false) == MOSQ_ERR_SUCCESS);
   for (int i = 0; i < 20; ++i) mosquitto_loop(m, 10, 1);
   mosquitto_disconnect(m);
   mosquitto_destroy(m);
@@ -83,7 +84,8 @@ TEST_CASE("mqtt: a config with a bad client id or port is refused, naming the ke
 
 namespace {
 
-std::unique_ptr<MqttTransport> unreachable(const std::string& host, int port, unsigned attempt_timeout_s = 10) {
+std::unique_ptr<MqttTransport> unreachable(const std::string& host, int port,
+                                           unsigned attempt_timeout_s = 10) {
   MqttConfig c;
   c.host = host;
   c.port = port;
@@ -107,12 +109,15 @@ bool wait_for(Pred pred, std::chrono::milliseconds timeout) {
 
 }  // namespace
 
-TEST_CASE("mqtt: a refused connection is counted with host, port and 'connection refused', and retried with a growing back-off") {
+TEST_CASE(
+    "mqtt: a refused connection is counted with host, port and 'connection refused', and retried "
+    "with a growing back-off") {
   swarmloc::test::UnreachablePort closed;
   auto t = unreachable("127.0.0.1", closed.port());
   REQUIRE(wait_for([&] { return t->stats().connect_failures >= 1; }, 1s));
   const auto first = t->stats();
-  CHECK(first.last_connect_error == "cannot reach broker 127.0.0.1:" + std::to_string(closed.port()) + ": connection refused");
+  CHECK(first.last_connect_error ==
+        "cannot reach broker 127.0.0.1:" + std::to_string(closed.port()) + ": connection refused");
   CHECK(first.retry_delay_s == 1);
   CHECK(first.connects == 0);
   CHECK(first.auth_failures == 0);
@@ -130,17 +135,21 @@ TEST_CASE("mqtt: a host name that does not resolve is reported as an unknown hos
   INFO(e);
   CHECK_THAT(e, Catch::StartsWith("cannot reach broker no-such-host.invalid:1883: "));
   // NXDOMAIN from a resolver; without one (an offline machine) the lookup itself fails.
-  CHECK_THAT(e, Catch::Contains("unknown host 'no-such-host.invalid'") || Catch::Contains("DNS lookup of 'no-such-host.invalid' failed"));
+  CHECK_THAT(e, Catch::Contains("unknown host 'no-such-host.invalid'") ||
+                    Catch::Contains("DNS lookup of 'no-such-host.invalid' failed"));
 }
 
-TEST_CASE("mqtt: a port that accepts but never answers CONNECT is a timeout after attempt_timeout_s, then retried") {
+TEST_CASE(
+    "mqtt: a port that accepts but never answers CONNECT is a timeout after attempt_timeout_s, "
+    "then retried") {
   swarmloc::test::UnreachablePort silent(true);
   auto t = unreachable("127.0.0.1", silent.port(), 1);
   std::this_thread::sleep_for(500ms);
   CHECK(t->stats().connect_failures == 0);  // still waiting for the CONNACK
   REQUIRE(wait_for([&] { return t->stats().connect_failures >= 1; }, 3s));
   CHECK(t->stats().last_connect_error ==
-        "cannot reach broker 127.0.0.1:" + std::to_string(silent.port()) + ": timeout: no answer within 1 s");
+        "cannot reach broker 127.0.0.1:" + std::to_string(silent.port()) +
+            ": timeout: no answer within 1 s");
   REQUIRE(wait_for([&] { return t->stats().connect_failures >= 2; }, 4s));
   CHECK(t->stats().connects == 0);
 }
@@ -152,7 +161,9 @@ TEST_CASE("mqtt: flush() is false for a client that never connected, even with n
   CHECK(t->stats().outbox_size == 0);
 }
 
-TEST_CASE("mqtt: flush() is false while what was published during an outage is unacknowledged, true once it is") {
+TEST_CASE(
+    "mqtt: flush() is false while what was published during an outage is unacknowledged, true once "
+    "it is") {
   Broker broker;
   REQUIRE_BROKER(broker);
   auto s1 = client(broker, "S1");
@@ -175,13 +186,16 @@ TEST_CASE("mqtt: measurements from a unit reach the base on swarmloc/<swarm>/<un
   REQUIRE_BROKER(broker);
   auto base = client(broker, "base");
   std::vector<Measurement> got;
-  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }).ok());
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&](const Message& m) { got.push_back(std::get<Measurement>(m)); })
+              .ok());
   REQUIRE(base->wait_connected(3s));
   auto s1 = client(broker, "S1");
   REQUIRE(s1->wait_connected(3s));
   for (std::uint64_t i = 0; i < 5; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
   REQUIRE(s1->flush(3s));
-  REQUIRE(poll_until(*base, [&] { return got.size() == 5; }, 3s));
+  REQUIRE(poll_until(
+      *base, [&] { return got.size() == 5; }, 3s));
   CHECK(got[4].header.seq == 4);
   CHECK(got[4].rho == 1504.0);
   CHECK(s1->stats().outbox_size == 0);
@@ -194,27 +208,34 @@ TEST_CASE("mqtt: an invalid payload or one spoofing another unit's topic is drop
   int delivered = 0;
   REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message&) { ++delivered; }).ok());
   REQUIRE(base->wait_connected(3s));
-  raw_publish(broker.port(), "swarmloc/test/S1/measurement", "{\"v\": 1, \"kind\": \"measurement\"");
-  // A well-formed S2 measurement sent on S1's topic.
   raw_publish(broker.port(), "swarmloc/test/S1/measurement",
-              R"({"v":1,"kind":"measurement","unit":"S2","seq":0,"t":1,"target":"L1","rho":1000,"theta":0,"sigma_rho":10,"sigma_theta":0.002})");
-  REQUIRE(poll_until(*base, [&] { return base->stats().rejected == 2; }, 3s));
+              "{\"v\": 1, \"kind\": \"measurement\"");
+  // A well-formed S2 measurement sent on S1's topic.
+  raw_publish(
+      broker.port(), "swarmloc/test/S1/measurement",
+      R"({"v":1,"kind":"measurement","unit":"S2","seq":0,"t":1,"target":"L1","rho":1000,"theta":0,"sigma_rho":10,"sigma_theta":0.002})");
+  REQUIRE(poll_until(
+      *base, [&] { return base->stats().rejected == 2; }, 3s));
   CHECK(delivered == 0);
-  CHECK_THAT(base->stats().last_rejection, Catch::Contains("arrived on swarmloc/test/S1/measurement"));
+  CHECK_THAT(base->stats().last_rejection,
+             Catch::Contains("arrived on swarmloc/test/S1/measurement"));
 }
 
-TEST_CASE("mqtt: broker stopped and restarted mid-run, the base sees every measurement exactly once") {
+TEST_CASE(
+    "mqtt: broker stopped and restarted mid-run, the base sees every measurement exactly once") {
   Broker broker;
   REQUIRE_BROKER(broker);
   auto base = client(broker, "base");
   SequenceTracker tracker;
   std::map<std::string, std::set<std::uint64_t>> seen;
-  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) {
-    if (is_new(tracker.observe(m))) {
-      const auto& h = header_of(m);
-      CHECK(seen[h.unit].insert(h.seq).second);
-    }
-  }).ok());
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&](const Message& m) {
+                            if (is_new(tracker.observe(m))) {
+                              const auto& h = header_of(m);
+                              CHECK(seen[h.unit].insert(h.seq).second);
+                            }
+                          })
+              .ok());
   REQUIRE(base->wait_connected(3s));
   const std::vector<std::string> ids{"U1", "U2", "U3"};
   std::vector<std::unique_ptr<MqttTransport>> units;
@@ -237,11 +258,14 @@ TEST_CASE("mqtt: broker stopped and restarted mid-run, the base sees every measu
   publish_phase(2);
   for (auto& u : units) REQUIRE(u->flush(6s));
   const std::size_t total = 3 * kPerPhase;
-  const bool all = poll_until(*base, [&] {
-    std::size_t n = 0;
-    for (const auto& [k, v] : seen) n += v.size();
-    return n == ids.size() * total;
-  }, 6s);
+  const bool all = poll_until(
+      *base,
+      [&] {
+        std::size_t n = 0;
+        for (const auto& [k, v] : seen) n += v.size();
+        return n == ids.size() * total;
+      },
+      6s);
   const auto t = tracker.totals();
   INFO("accepted " << t.accepted << " duplicates " << t.duplicates << " missing " << t.missing
                    << " base connects " << base->stats().connects);
@@ -259,7 +283,9 @@ TEST_CASE("mqtt: a long outage overflows the bounded outbox, the loss shows as a
   REQUIRE_BROKER(broker);
   auto base = client(broker, "base");
   SequenceTracker tracker;
-  REQUIRE(base->subscribe(MessageKind::measurement, "", [&](const Message& m) { tracker.observe(m); }).ok());
+  REQUIRE(
+      base->subscribe(MessageKind::measurement, "", [&](const Message& m) { tracker.observe(m); })
+          .ok());
   REQUIRE(base->wait_connected(3s));
   auto s1 = client(broker, "S1", 5);
   REQUIRE(s1->wait_connected(3s));
@@ -268,15 +294,18 @@ TEST_CASE("mqtt: a long outage overflows the bounded outbox, the loss shows as a
   broker.stop();
   // Messages handed to libmosquitto before it notices the outage are kept and resent by it
   // too; wait until the client knows, so all ten go only to the bounded outbox.
-  REQUIRE(poll_until(*s1, [&] { return !s1->connected(); }, 3s));
+  REQUIRE(poll_until(
+      *s1, [&] { return !s1->connected(); }, 3s));
   for (std::uint64_t i = 1; i <= 10; ++i) REQUIRE(s1->publish(meas("S1", i)).ok());
   CHECK(s1->stats().outbox_dropped == 5);
   CHECK(s1->stats().outbox_size == 5);
   REQUIRE(broker.start());
   REQUIRE(s1->flush(6s));
-  const bool all = poll_until(*base, [&] { return tracker.totals().accepted == 6; }, 6s);
-  INFO("accepted " << tracker.totals().accepted << ", base connects " << base->stats().connects << ", s1 connects "
-                   << s1->stats().connects << ", s1 outbox " << s1->stats().outbox_size);
+  const bool all = poll_until(
+      *base, [&] { return tracker.totals().accepted == 6; }, 6s);
+  INFO("accepted " << tracker.totals().accepted << ", base connects " << base->stats().connects
+                   << ", s1 connects " << s1->stats().connects << ", s1 outbox "
+                   << s1->stats().outbox_size);
   REQUIRE(all);
   const auto s = tracker.stats("S1", MessageKind::measurement);
   CHECK(s.missing == 5);  // seq 1..5 were dropped by the outbox

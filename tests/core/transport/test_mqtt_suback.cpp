@@ -20,7 +20,8 @@ TEST_CASE("mqtt: a subscription the broker refuses (SUBACK 0x80) is counted and 
   auto& mqtt = **t;
   REQUIRE(mqtt.subscribe(MessageKind::schedule, "U1", [](const Message&) {}).ok());
   const auto end = std::chrono::steady_clock::now() + 5s;
-  while (mqtt.stats().subscriptions_refused == 0 && std::chrono::steady_clock::now() < end) mqtt.poll(20ms);
+  while (mqtt.stats().subscriptions_refused == 0 && std::chrono::steady_clock::now() < end)
+    mqtt.poll(20ms);
   const auto s = mqtt.stats();
   CHECK(broker.subscribes() == 1);
   CHECK(s.connects == 1);

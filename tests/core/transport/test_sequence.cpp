@@ -5,12 +5,15 @@
 using namespace swarmloc::transport;
 
 namespace {
-Header h(std::uint64_t seq, std::uint64_t epoch = 1, const char* unit = "S1") { return Header{unit, epoch, seq, 0.0}; }
+Header h(std::uint64_t seq, std::uint64_t epoch = 1, const char* unit = "S1") {
+  return Header{unit, epoch, seq, 0.0};
+}
 }  // namespace
 
 TEST_CASE("in-order stream has no gaps and no duplicates") {
   SequenceTracker t;
-  for (std::uint64_t i = 0; i < 10; ++i) CHECK(t.observe(MessageKind::measurement, h(i)) == Arrival::fresh);
+  for (std::uint64_t i = 0; i < 10; ++i)
+    CHECK(t.observe(MessageKind::measurement, h(i)) == Arrival::fresh);
   const auto s = t.stats("S1", MessageKind::measurement);
   CHECK(s.accepted == 10);
   CHECK(s.missing == 0);

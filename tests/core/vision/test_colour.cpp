@@ -14,12 +14,13 @@ TEST_CASE("bgr_to_hsv is bit-exact with cv::cvtColor(COLOR_BGR2HSV)") {
   for (int i = 0; i < bgr.rows; ++i)
     for (int j = 0; j < bgr.cols; ++j) {
       const auto r = rng.next();
-      bgr.at<cv::Vec3b>(i, j) = cv::Vec3b(static_cast<uchar>(r), static_cast<uchar>(r >> 8),
-                                          static_cast<uchar>(r >> 16));
+      bgr.at<cv::Vec3b>(i, j) =
+          cv::Vec3b(static_cast<uchar>(r), static_cast<uchar>(r >> 8), static_cast<uchar>(r >> 16));
     }
   // plus the greys and the pure hues, where the integer tables have their edge cases
   for (int j = 0; j < 256; ++j) {
-    bgr.at<cv::Vec3b>(0, j) = cv::Vec3b(static_cast<uchar>(j), static_cast<uchar>(j), static_cast<uchar>(j));
+    bgr.at<cv::Vec3b>(0, j) =
+        cv::Vec3b(static_cast<uchar>(j), static_cast<uchar>(j), static_cast<uchar>(j));
     bgr.at<cv::Vec3b>(1, j) = cv::Vec3b(0, 0, static_cast<uchar>(j));
     bgr.at<cv::Vec3b>(2, j) = cv::Vec3b(static_cast<uchar>(j), 0, 255);
   }
@@ -74,7 +75,8 @@ TEST_CASE("bgr_to_yuv round-trips through yuv_to_bgr within quantisation") {
                 static_cast<std::uint8_t>(r >> 16)};
     const Yuv y = bgr_to_yuv(c);
     const Bgr back = yuv_to_bgr(y.y, y.u, y.v);
-    worst = std::max({worst, std::abs(back.b - c.b), std::abs(back.g - c.g), std::abs(back.r - c.r)});
+    worst =
+        std::max({worst, std::abs(back.b - c.b), std::abs(back.g - c.g), std::abs(back.r - c.r)});
   }
   CHECK(worst <= 3);
 }

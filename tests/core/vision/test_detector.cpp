@@ -1,9 +1,9 @@
 // The particle detector of thesis §3.3.2 and the OpenCV baseline on synthetic frames: a
 // rendered two-colour cylinder at known pixel positions and sizes (0.5-8 m at the thesis's
 // 60.2 deg FOV), clutter of the same hues, sensor noise and occlusion.
+#include <yaml-cpp/yaml.h>
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <yaml-cpp/yaml.h>
 
 #include "swarmloc/vision/config.hpp"
 #include "swarmloc/vision/opencv_baseline.hpp"
@@ -20,9 +20,9 @@ namespace {
 std::vector<ColourBox> clutter() {
   const Bgr green = hsv_to_bgr({62, 190, 170}), red = hsv_to_bgr({2, 200, 180});
   const Bgr red2 = hsv_to_bgr({176, 210, 160});
-  return {{100, 100, 160, 90, green},  {1500, 120, 120, 200, red},  {300, 800, 80, 80, red2},
-          {1300, 820, 90, 60, green},  {1391, 820, 90, 60, red},     // side by side
-          {700, 950, 300, 40, green},  {1700, 600, 60, 300, red}};
+  return {{100, 100, 160, 90, green}, {1500, 120, 120, 200, red}, {300, 800, 80, 80, red2},
+          {1300, 820, 90, 60, green}, {1391, 820, 90, 60, red},  // side by side
+          {700, 950, 300, 40, green}, {1700, 600, 60, 300, red}};
 }
 
 Scene scene_at(double distance_m, double cx, double cy, std::uint64_t seed = 1,
@@ -41,7 +41,9 @@ Scene scene_at(double distance_m, double cx, double cy, std::uint64_t seed = 1,
   return s;
 }
 
-TimePoint frame_time(int k) { return TimePoint{std::chrono::milliseconds(33 * k)}; }
+TimePoint frame_time(int k) {
+  return TimePoint{std::chrono::milliseconds(33 * k)};
+}
 
 // Runs `iterations` detector steps on one frame (the thesis reuses the last image when no new
 // one has arrived) and returns the last output.
@@ -65,11 +67,16 @@ TEST_CASE("landmark_size_px follows the pinhole model at the thesis FOV") {
   CHECK(landmark_size_px(0.5).height_px == Approx(16 * at8.height_px));
 }
 
-TEST_CASE("particle detector finds the centre within 2 px from 0.5 to 8 m, with clutter and noise") {
-  struct Case { double distance; double cx, cy; PixelFormat format; };
+TEST_CASE(
+    "particle detector finds the centre within 2 px from 0.5 to 8 m, with clutter and noise") {
+  struct Case {
+    double distance;
+    double cx, cy;
+    PixelFormat format;
+  };
   const Case cases[] = {
-      {0.5, 960, 540, PixelFormat::uyvy},   {1.0, 700.3, 480.6, PixelFormat::bgr24},
-      {2.0, 1210.5, 610.2, PixelFormat::yuyv}, {4.0, 420.8, 300.4, PixelFormat::uyvy},
+      {0.5, 960, 540, PixelFormat::uyvy},       {1.0, 700.3, 480.6, PixelFormat::bgr24},
+      {2.0, 1210.5, 610.2, PixelFormat::yuyv},  {4.0, 420.8, 300.4, PixelFormat::uyvy},
       {6.0, 1620.2, 700.7, PixelFormat::bgr24}, {8.0, 1000.6, 520.3, PixelFormat::uyvy}};
   for (const auto& c : cases) {
     CAPTURE(c.distance, c.cx, c.cy, to_string(c.format));
@@ -127,8 +134,8 @@ TEST_CASE("the landmark is reacquired within a few frames after a full occlusion
   const double cx = 1100, cy = 600;
   Scene visible = scene_at(3.0, cx, cy, 21);
   Scene hidden = visible;
-  hidden.occluders.push_back({static_cast<int>(cx) - 60, static_cast<int>(cy) - 100, 120, 200,
-                              Bgr{60, 70, 80}});
+  hidden.occluders.push_back(
+      {static_cast<int>(cx) - 60, static_cast<int>(cy) - 100, 120, 200, Bgr{60, 70, 80}});
   auto fv = render_frame(visible, PixelFormat::uyvy);
   auto fh = render_frame(hidden, PixelFormat::uyvy);
   REQUIRE(fv.ok());
@@ -175,8 +182,10 @@ TEST_CASE("a landmark moving across the image stays tracked") {
     auto f = render_frame(s, PixelFormat::uyvy);
     REQUIRE(f.ok());
     const Detection d = run(det, f->view(), 1, 30 + k);
-    if (!d.detected) ++lost;
-    else worst = std::max(worst, std::abs(d.x - s.landmark->cx));
+    if (!d.detected)
+      ++lost;
+    else
+      worst = std::max(worst, std::abs(d.x - s.landmark->cx));
   }
   CHECK(lost == 0);
   CHECK(worst < 8.0);  // lags the target by about a frame's motion at most

@@ -62,7 +62,9 @@ class ClampingCamera final : public hal::VideoSource {
     if (c == hal::VideoControl::white_balance_temperature) v = std::clamp(v, 2800, 6500);
     return inner_.set_control(c, v);
   }
-  hal::Result<std::int32_t> get_control(hal::VideoControl c) override { return inner_.get_control(c); }
+  hal::Result<std::int32_t> get_control(hal::VideoControl c) override {
+    return inner_.get_control(c);
+  }
   [[nodiscard]] hal::VideoStats stats() const override { return inner_.stats(); }
   [[nodiscard]] std::string describe() const override { return "clamping " + inner_.describe(); }
 
@@ -87,7 +89,8 @@ TEST_CASE("mid_exposure adds half the exposure to the start-of-exposure stamp") 
   CHECK(mid_exposure(soe, 150) == soe + 7500us);  // 15 ms exposure
 }
 
-TEST_CASE("image_time believes the driver's timestamp-source flag only without a calibrated latency") {
+TEST_CASE(
+    "image_time believes the driver's timestamp-source flag only without a calibrated latency") {
   hal::FrameView f;
   f.timestamp = hal::TimePoint{10s};
   f.timestamp_source = hal::TimestampSource::start_of_exposure;
@@ -143,8 +146,10 @@ TEST_CASE("decode_to_bgr refuses a short frame instead of decoding rows it does 
 }
 
 TEST_CASE("load_image_bgr names a missing or undecodable file") {
-  CHECK_THAT(load_image_bgr("/nonexistent/frame.png").error().message, Catch::Contains("/nonexistent/frame.png"));
-  CHECK(load_image_bgr(SWARMLOC_SOURCE_DIR "/CMakeLists.txt").error().kind == hal::ErrorKind::invalid_argument);
+  CHECK_THAT(load_image_bgr("/nonexistent/frame.png").error().message,
+             Catch::Contains("/nonexistent/frame.png"));
+  CHECK(load_image_bgr(SWARMLOC_SOURCE_DIR "/CMakeLists.txt").error().kind ==
+        hal::ErrorKind::invalid_argument);
 }
 
 namespace {
@@ -160,7 +165,10 @@ std::vector<hal::mock::HidReport> see3cam_responder(std::span<const std::uint8_t
     r[5] = 0x30;
     r[6] = 0x39;
   } else if (req[0] == kGetUniqueId) {
-    r[1] = 0xde; r[2] = 0xad; r[3] = 0xbe; r[4] = 0xef;
+    r[1] = 0xde;
+    r[2] = 0xad;
+    r[3] = 0xbe;
+    r[4] = 0xef;
   }
   return {r};
 }

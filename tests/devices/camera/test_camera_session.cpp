@@ -14,7 +14,8 @@ namespace {
 // unplugs and replugs.
 using Borrowed = hal::BorrowedVideoSource;
 
-hal::Status fill(std::uint32_t, hal::TimePoint, const hal::VideoConfig& c, hal::mock::MockFrame& f) {
+hal::Status fill(std::uint32_t, hal::TimePoint, const hal::VideoConfig& c,
+                 hal::mock::MockFrame& f) {
   f.stride = c.width * 2;
   f.data.assign(std::size_t{f.stride} * c.height, 0x80);
   return {};
@@ -45,7 +46,8 @@ TEST_CASE("camera session picks a mode, stamps mid-exposure and survives an unpl
   auto f = cam.next_frame(clock.now() + 1s);
   REQUIRE(f.ok());
   // mock frames are stamped at capture start; the session moves them by exposure / 2 = 10 ms
-  const auto frame_time = std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / 30));
+  const auto frame_time =
+      std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(1.0 / 30));
   CHECK(f->timestamp == opened + frame_time + 10ms);
 
   mock.disconnect();
@@ -81,13 +83,15 @@ struct OneMock {
 };
 }  // namespace
 
-TEST_CASE("camera session: a stalled camera is reopened after reopen_after_timeouts timeouts in a row") {
+TEST_CASE(
+    "camera session: a stalled camera is reopened after reopen_after_timeouts timeouts in a row") {
   OneMock m;
   CameraSession cam(m.factory, m.config(3), m.clock);
   REQUIRE(cam.open().ok());
   REQUIRE(cam.next_frame(m.clock.now() + 1s).ok());
   m.mock.stall();
-  for (int i = 0; i < 2; ++i) CHECK(cam.next_frame(m.clock.now() + 100ms).error().kind == hal::ErrorKind::timeout);
+  for (int i = 0; i < 2; ++i)
+    CHECK(cam.next_frame(m.clock.now() + 100ms).error().kind == hal::ErrorKind::timeout);
   CHECK(m.mock.start_count() == 1);
   auto third = cam.next_frame(m.clock.now() + 100ms);
   REQUIRE_FALSE(third.ok());
@@ -118,11 +122,14 @@ TEST_CASE("camera session: reopen_after_timeouts 0 never reopens") {
   CameraSession cam(m.factory, m.config(0), m.clock);
   REQUIRE(cam.open().ok());
   m.mock.stall();
-  for (int i = 0; i < 20; ++i) CHECK(cam.next_frame(m.clock.now() + 100ms).error().kind == hal::ErrorKind::timeout);
+  for (int i = 0; i < 20; ++i)
+    CHECK(cam.next_frame(m.clock.now() + 100ms).error().kind == hal::ErrorKind::timeout);
   CHECK(m.mock.start_count() == 1);
 }
 
-TEST_CASE("camera session: a queue error is restarted in place by the source, counted, and not a reopen") {
+TEST_CASE(
+    "camera session: a queue error is restarted in place by the source, counted, and not a "
+    "reopen") {
   OneMock m;
   CameraSession cam(m.factory, m.config(3), m.clock);
   REQUIRE(cam.open().ok());

@@ -67,7 +67,7 @@ TEST_CASE("extended goal picks the multi-turn step nearest to the present positi
 }
 
 TEST_CASE("position-mode moves across the 4095/0 endpoint go the long way round") {
-  CHECK(crosses_endpoint(4000, 100));   // short way: +196 steps over the endpoint
+  CHECK(crosses_endpoint(4000, 100));  // short way: +196 steps over the endpoint
   CHECK(crosses_endpoint(100, 4000));
   CHECK_FALSE(crosses_endpoint(1000, 3000));
   CHECK_FALSE(crosses_endpoint(2048, 2048));

@@ -31,7 +31,8 @@ TEST_CASE("ping returns model and firmware, the reply arrives after wire time an
   CHECK(p->firmware == 46);
   CHECK_FALSE(p->alert());
   // 10-byte request + 500 us default Return Delay Time + 14-byte reply, at 57600 baud.
-  const Duration expected = Duration{wire_time_ns(10, 57600)} + 500us + Duration{wire_time_ns(14, 57600)};
+  const Duration expected =
+      Duration{wire_time_ns(10, 57600)} + 500us + Duration{wire_time_ns(14, 57600)};
   CHECK(f.clock.now() - t0 == expected);
   CHECK(f.stream.last_written() == hex("FF FF FD 00 01 03 00 01 19 4E"));
 }
@@ -179,7 +180,8 @@ TEST_CASE("read, write and the servo's refusals") {
   auto w = f.bus.write(1, reg::goal_position.address, le32(1500));
   REQUIRE(w.ok());
   CHECK(w->ok());
-  CHECK(f.stream.last_written() == encode_instruction(1, Instruction::write, hex("74 00 DC 05 00 00")));
+  CHECK(f.stream.last_written() ==
+        encode_instruction(1, Instruction::write, hex("74 00 DC 05 00 00")));
   auto r = f.bus.read(1, reg::goal_position.address, 4);
   REQUIRE(r.ok());
   CHECK(r->value() == 1500);
@@ -332,7 +334,8 @@ TEST_CASE("sync read retries only the IDs whose reply was lost") {
   REQUIRE(r.ok());
   CHECK((*r)[0].reply.ok());
   CHECK((*r)[1].reply.ok());
-  CHECK(f.stream.last_written() == encode_instruction(kBroadcastId, Instruction::sync_read, hex("84 00 04 00 02")));
+  CHECK(f.stream.last_written() ==
+        encode_instruction(kBroadcastId, Instruction::sync_read, hex("84 00 04 00 02")));
 }
 
 TEST_CASE("fast sync read parses the combined reply slot by slot") {
@@ -353,7 +356,9 @@ TEST_CASE("fast sync read parses the combined reply slot by slot") {
 TEST_CASE("fast sync read decodes the e-manual's reply bytes exactly") {
   SimFixture f(std::vector<std::uint8_t>{});
   // Reply of the doc example (166, 2079, 1023), with running CRCs between slots.
-  const Bytes reply = hex("FF FF FD 00 FE 19 00 55 00 03 A6 00 00 00 84 08 00 07 1F 08 00 00 16 CA 00 04 FF 03 00 00 D1 9E");
+  const Bytes reply =
+      hex("FF FF FD 00 FE 19 00 55 00 03 A6 00 00 00 84 08 00 07 1F 08 00 00 16 CA 00 04 FF 03 00 "
+          "00 D1 9E");
   f.stream.push_bytes(reply, f.clock.now() + 10ms);  // after the request is sent
   const std::uint8_t ids[] = {3, 7, 4};
   BusOptions o = f.options;
@@ -387,7 +392,8 @@ TEST_CASE("bulk read reads different items from different servos") {
                                 {2, reg::present_temperature.address, 1}};
   auto r = f.bus.bulk_read(items);
   REQUIRE(r.ok());
-  CHECK(f.stream.last_written() == hex("FF FF FD 00 FE 0D 00 92 01 90 00 02 00 02 92 00 01 00 1A 05"));
+  CHECK(f.stream.last_written() ==
+        hex("FF FF FD 00 FE 0D 00 92 01 90 00 02 00 02 92 00 01 00 1A 05"));
   CHECK((*r)[0].reply->value() == 118);
   CHECK((*r)[1].reply->value() == 41);
   const BulkReadItem dup[] = {{1, 144, 2}, {1, 146, 1}};

@@ -68,7 +68,8 @@ struct PtySim {
     auto p = swarmloc::hal::sys::open_pty_master();
     REQUIRE(p.ok());
     pty = std::move(*p);
-    server = std::make_unique<sim::SimServer>(bus, *pty.master, swarmloc::hal::SystemClock::instance());
+    server =
+        std::make_unique<sim::SimServer>(bus, *pty.master, swarmloc::hal::SystemClock::instance());
     server->start();
   }
   ~PtySim() { server->stop(); }
@@ -107,7 +108,11 @@ TEST_CASE("dxl ping of a missing servo fails with a timeout error object") {
 TEST_CASE("dxl read and get report id, address, length, value and name") {
   auto r = run({"dxl", "--port", "sim:1", "--json", "read", "1", "132", "4"});
   REQUIRE(r.code == 0);
-  CHECK(r.j() == json{{"id", 1}, {"address", 132}, {"length", 4}, {"value", 2048}, {"name", "present_position"}});
+  CHECK(r.j() == json{{"id", 1},
+                      {"address", 132},
+                      {"length", 4},
+                      {"value", 2048},
+                      {"name", "present_position"}});
   auto g = run({"dxl", "--port", "sim:1", "--json", "get", "1", "return_delay_time"});
   REQUIRE(g.code == 0);
   CHECK(g.j()["value"] == 250);
@@ -170,8 +175,8 @@ TEST_CASE("dxl reboot clears a hardware error and the alert is shown beside the 
   auto g = sim.dxl({"get", "2", "present_position"});
   REQUIRE(g.code == 0);
   CHECK(g.j()["alert"] == true);
-  auto text = run({"dxl", "--port", sim.pty.slave_path, "--baud", "1000000", "--timeout-ms", "500", "get", "2",
-                   "hardware_error_status"});
+  auto text = run({"dxl", "--port", sim.pty.slave_path, "--baud", "1000000", "--timeout-ms", "500",
+                   "get", "2", "hardware_error_status"});
   CHECK(text.out.find("overload") != std::string::npos);
   CHECK(text.err.find("alert") != std::string::npos);
   REQUIRE(sim.dxl({"reboot", "2"}).code == 0);
@@ -179,7 +184,8 @@ TEST_CASE("dxl reboot clears a hardware error and the alert is shown beside the 
 }
 
 TEST_CASE("dxl monitor and bench run against the simulator") {
-  auto m = run({"dxl", "--port", "sim:1", "--json", "monitor", "1", "--rate-hz", "200", "--count", "3"});
+  auto m =
+      run({"dxl", "--port", "sim:1", "--json", "monitor", "1", "--rate-hz", "200", "--count", "3"});
   REQUIRE(m.code == 0);
   std::istringstream lines(m.out);
   std::string line;
@@ -191,7 +197,8 @@ TEST_CASE("dxl monitor and bench run against the simulator") {
     ++n;
   }
   CHECK(n == 3);
-  auto b = run({"dxl", "--port", "sim:1,2", "--baud", "1000000", "--json", "bench", "1", "2", "--count", "20"});
+  auto b = run({"dxl", "--port", "sim:1,2", "--baud", "1000000", "--json", "bench", "1", "2",
+                "--count", "20"});
   REQUIRE(b.code == 0);
   CHECK(b.j().size() == 2);
   CHECK(b.j()[0]["failures"] == 0);
@@ -200,7 +207,8 @@ TEST_CASE("dxl monitor and bench run against the simulator") {
 
 TEST_CASE("dxl opens its port exclusively") {
   PtySim sim;
-  auto held = swarmloc::hal::sys::open_serial_port(sim.pty.slave_path, {1000000, true, std::nullopt});
+  auto held =
+      swarmloc::hal::sys::open_serial_port(sim.pty.slave_path, {1000000, true, std::nullopt});
   REQUIRE(held.ok());
   auto r = sim.dxl({"ping", "1"});
   CHECK(r.code == swarmloc::app::kExitNoDevice);

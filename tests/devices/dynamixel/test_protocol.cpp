@@ -26,7 +26,8 @@ TEST_CASE("crc16 is CRC-16/UMTS with the standard check value") {
 TEST_CASE("instruction packets match the e-manual examples byte for byte") {
   CHECK(encode(1, Instruction::ping) == hex("FF FF FD 00 01 03 00 01 19 4E"));
   CHECK(encode(kBroadcastId, Instruction::ping) == hex("FF FF FD 00 FE 03 00 01 31 42"));
-  CHECK(encode(1, Instruction::read, "84 00 04 00") == hex("FF FF FD 00 01 07 00 02 84 00 04 00 1D 15"));
+  CHECK(encode(1, Instruction::read, "84 00 04 00") ==
+        hex("FF FF FD 00 01 07 00 02 84 00 04 00 1D 15"));
   CHECK(encode(1, Instruction::write, "74 00 00 02 00 00") ==
         hex("FF FF FD 00 01 09 00 03 74 00 00 02 00 00 CA 89"));
   CHECK(encode(1, Instruction::reg_write, "68 00 C8 00 00 00") ==
@@ -38,8 +39,9 @@ TEST_CASE("instruction packets match the e-manual examples byte for byte") {
         hex("FF FF FD 00 01 08 00 10 01 44 58 4C 22 B1 DC"));
   CHECK(encode(kBroadcastId, Instruction::sync_read, "84 00 04 00 01 02") ==
         hex("FF FF FD 00 FE 09 00 82 84 00 04 00 01 02 CE FA"));
-  CHECK(encode(kBroadcastId, Instruction::sync_write, "74 00 04 00 01 96 00 00 00 02 AA 00 00 00") ==
-        hex("FF FF FD 00 FE 11 00 83 74 00 04 00 01 96 00 00 00 02 AA 00 00 00 82 87"));
+  CHECK(
+      encode(kBroadcastId, Instruction::sync_write, "74 00 04 00 01 96 00 00 00 02 AA 00 00 00") ==
+      hex("FF FF FD 00 FE 11 00 83 74 00 04 00 01 96 00 00 00 02 AA 00 00 00 82 87"));
   CHECK(encode(kBroadcastId, Instruction::bulk_read, "01 90 00 02 00 02 92 00 01 00") ==
         hex("FF FF FD 00 FE 0D 00 92 01 90 00 02 00 02 92 00 01 00 1A 05"));
   CHECK(encode(kBroadcastId, Instruction::bulk_write, "01 20 00 02 00 A0 00 02 1F 00 01 00 50") ==
@@ -100,7 +102,7 @@ TEST_CASE("parser resynchronises after garbage, a truncated packet and a CRC fai
   FrameParser p;
   const Bytes good = hex("FF FF FD 00 01 08 00 55 00 A6 00 00 00 8C C0");
   Bytes stream = hex("00 13 FF 42 FF FF 10");       // garbage with lone FFs
-  Bytes truncated(good.begin(), good.begin() + 9);    // a reply cut short
+  Bytes truncated(good.begin(), good.begin() + 9);  // a reply cut short
   stream.insert(stream.end(), truncated.begin(), truncated.end());
   Bytes bad_crc = good;
   bad_crc[10] ^= 0x01;
@@ -136,7 +138,8 @@ TEST_CASE("parser finds a packet that arrives one byte at a time, and two packet
   CHECK_FALSE(p.next());
 }
 
-TEST_CASE("a corrupt length field is rejected before any body is read and the next packet is found") {
+TEST_CASE(
+    "a corrupt length field is rejected before any body is read and the next packet is found") {
   // DynamixelSDK reads LEN+7 bytes into an 11-byte stack buffer before checking the CRC.
   Bytes stream = encode_status(1, 0, {});
   stream[5] = 40;  // LEN 40 on an 11-byte packet

@@ -106,7 +106,8 @@ TEST_CASE("pty: sync read, fast sync read, bulk read, sync write and bulk write"
   auto fr = f.bus->fast_sync_read(reg::goal_position.address, 4, ids);
   REQUIRE(fr.ok());
   CHECK((*fr)[1].reply->value() == 200);
-  const BulkWriteItem bw[] = {{1, reg::led.address, {1}}, {3, reg::goal_position.address, le32(333)}};
+  const BulkWriteItem bw[] = {{1, reg::led.address, {1}},
+                              {3, reg::goal_position.address, le32(333)}};
   REQUIRE(f.bus->bulk_write(bw).ok());
   const BulkReadItem br[] = {{1, reg::led.address, 1}, {3, reg::goal_position.address, 4}};
   auto b = f.bus->bulk_read(br);

@@ -34,7 +34,8 @@ struct Rig {
   LidarLiteV3Sim sim{clock, 0xbeef, 7};
   Rig() {
     sim.follow_power_line(power);
-    sim.set_unit_model(UnitModel{0.1, 0.0, hal::InterpolatedTable(0.0)});  // noiseless unless a case says so
+    sim.set_unit_model(
+        UnitModel{0.1, 0.0, hal::InterpolatedTable(0.0)});  // noiseless unless a case says so
     bus.attach(sim);
   }
   std::vector<std::string> log() const { return bus.log_strings(); }
@@ -46,7 +47,9 @@ bool contains(const std::vector<std::string>& log, const std::string& s) {
 
 }  // namespace
 
-TEST_CASE("lidar: a measurement is command burst, STATUS polls, 2-byte read from 0x8f, all STOP-separated") {
+TEST_CASE(
+    "lidar: a measurement is command burst, STATUS polls, 2-byte read from 0x8f, all "
+    "STOP-separated") {
   Rig r;
   r.sim.set_true_range_mm(3000);
   LidarLiteV3 dev(r.bus, r.clock);
@@ -80,7 +83,9 @@ TEST_CASE("lidar: busy polling waits out the simulated acquisition time on the c
   CHECK(std::count(log.begin(), log.end(), "W 62 [01] P R 62 [21] P") >= 5);
 }
 
-TEST_CASE("lidar: after the first measurement the driver sleeps the learned busy time and polls only a few times") {
+TEST_CASE(
+    "lidar: after the first measurement the driver sleeps the learned busy time and polls only a "
+    "few times") {
   Rig r;
   r.sim.set_true_range_mm(2000);
   LidarLiteV3 dev(r.bus, r.clock);
@@ -91,7 +96,8 @@ TEST_CASE("lidar: after the first measurement the driver sleeps the learned busy
     CHECK(m->distance_cm >= 200);  // + the receiver bias until the first correction
     CHECK(m->distance_cm <= 202);
     const auto log = r.log();
-    return std::count_if(log.begin(), log.end(), [](const std::string& s) { return s.rfind("W 62 [01] P", 0) == 0; });
+    return std::count_if(log.begin(), log.end(),
+                         [](const std::string& s) { return s.rfind("W 62 [01] P", 0) == 0; });
   };
   const auto first = polls_of_next(false);
   CHECK(first >= 10);
@@ -110,7 +116,8 @@ TEST_CASE("lidar: after the first measurement the driver sleeps the learned busy
   r.bus.clear_log();
   REQUIRE(dev2.measure(false).ok());
   const auto log = r.log();
-  CHECK(std::count_if(log.begin(), log.end(), [](const std::string& s) { return s.rfind("W 62 [01] P", 0) == 0; }) >= 10);
+  CHECK(std::count_if(log.begin(), log.end(),
+                      [](const std::string& s) { return s.rfind("W 62 [01] P", 0) == 0; }) >= 10);
 }
 
 namespace {
@@ -413,7 +420,8 @@ TEST_CASE("lidar: two units on one bus are separated by powering one at a time")
   CHECK(d2.probe()->unit_id == 0x2222);
 }
 
-TEST_CASE("lidar: reset returns the unit to its defaults and the driver re-applies its configuration") {
+TEST_CASE(
+    "lidar: reset returns the unit to its defaults and the driver re-applies its configuration") {
   Rig r;
   LidarConfig cfg;
   cfg.preset = Preset::maximum_range;
@@ -591,10 +599,12 @@ TEST_CASE("lidar: occasional NACKs on reads are retried, without retries they ar
       }
     }
     const auto acquisitions = r.sim.stats().acquisitions;
-    INFO(failed << " failed, " << acquisitions << " acquisitions, " << r.sim.stats().nacks << " NACKs");
+    INFO(failed << " failed, " << acquisitions << " acquisitions, " << r.sim.stats().nacks
+                << " NACKs");
     CHECK(dev.stats().measurements == acquisitions);  // every read NACK was retried
     CHECK(dev.stats().measurements + static_cast<std::uint64_t>(failed) == 30);
-    CHECK(failed < 12);  // one transaction in 7 NACKed, the command being one of ~3-4 per measurement
+    CHECK(failed <
+          12);  // one transaction in 7 NACKed, the command being one of ~3-4 per measurement
     CHECK(r.sim.stats().nacks > 20);
   }
   SECTION("with no retries they fail, and are counted") {
@@ -631,7 +641,8 @@ TEST_CASE("lidar: while powered off or starting up the unit NACKs") {
 TEST_CASE("lidar: simulated noise follows the unit model (k, b, sigma)") {
   Rig r;
   // Sensor 1's line (§3.4.2.1) with a σ table the twin interpolates: 2.052 cm at 3052 mm.
-  r.sim.set_unit_model(UnitModel{0.1007, 2.6578, *hal::InterpolatedTable::create({{2000.0, 1.0}, {4000.0, 3.0}})});
+  r.sim.set_unit_model(
+      UnitModel{0.1007, 2.6578, *hal::InterpolatedTable::create({{2000.0, 1.0}, {4000.0, 3.0}})});
   r.sim.set_true_range_mm(3052.0);
   LidarLiteV3 dev(r.bus, r.clock);
   std::vector<double> v;

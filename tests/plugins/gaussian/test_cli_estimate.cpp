@@ -36,7 +36,9 @@ fs::path tmp(const std::string& name) {
   return fs::path(SWARMLOC_TEST_TMP) / name;
 }
 
-void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+void write(const fs::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+}
 
 // Runs `env swarmloc args < stdin_file` and collects its output.
 Run run(const std::string& args, const std::string& stdin_text = "", const std::string& env = "") {
@@ -131,7 +133,9 @@ TEST_CASE("estimate rejects bad input with one stderr line naming the field") {
   CHECK(r.code != 0);
   CHECK_THAT(r.err, Catch::Contains("units[2].id: duplicate id 'S2'"));
 
-  r = run("estimate", R"({"units": [{"id": "S1", "pose": {"x": 1e400, "y": 0, "phi": 0}}], "measurements": []})");
+  r = run(
+      "estimate",
+      R"({"units": [{"id": "S1", "pose": {"x": 1e400, "y": 0, "phi": 0}}], "measurements": []})");
   CHECK(r.code != 0);
   CHECK_THAT(r.err, Catch::Contains("non-finite"));
 
@@ -158,7 +162,8 @@ TEST_CASE("estimate selects the plugin from the base-station config and --plugin
   auto r = run("estimate --compact --config '" + cfg.string() + "'", kExample, env);
   REQUIRE(r.code == 0);
   CHECK(json::parse(r.out)["estimator"] == "example");
-  r = run("estimate --compact --plugin gaussian --params '{}' --config '" + cfg.string() + "'", kExample, env);
+  r = run("estimate --compact --plugin gaussian --params '{}' --config '" + cfg.string() + "'",
+          kExample, env);
   REQUIRE(r.code == 0);
   CHECK(json::parse(r.out)["estimator"] == "gaussian");
   write(cfg, "estimator:\n  plugin: [a, b]\n");
@@ -169,13 +174,22 @@ TEST_CASE("estimate selects the plugin from the base-station config and --plugin
 
 TEST_CASE("estimate reproduces Table 5.4 row 3 from the corrected Table 5.2 pose") {
   const auto& row = thesis::kRows[2];
-  json p{{"units", {{{"id", "S1"}, {"pose", {{"x", row.s1_x}, {"y", row.s1_y}, {"phi", row.s1_phi}}}},
-                    {{"id", "S2"}}}},
+  json p{{"units",
+          {{{"id", "S1"}, {"pose", {{"x", row.s1_x}, {"y", row.s1_y}, {"phi", row.s1_phi}}}},
+           {{"id", "S2"}}}},
          {"measurements",
-          {{{"from", "S1"}, {"to", "S2"}, {"rho", row.rho_12}, {"theta", row.theta_12},
-            {"sigma_rho", thesis::kSigmaRho12}, {"sigma_theta", thesis::kSigmaTheta}},
-           {{"from", "S2"}, {"to", "S1"}, {"rho", row.rho_21}, {"theta", row.theta_21},
-            {"sigma_rho", thesis::sigma_rho_21(row)}, {"sigma_theta", thesis::kSigmaTheta}}}}};
+          {{{"from", "S1"},
+            {"to", "S2"},
+            {"rho", row.rho_12},
+            {"theta", row.theta_12},
+            {"sigma_rho", thesis::kSigmaRho12},
+            {"sigma_theta", thesis::kSigmaTheta}},
+           {{"from", "S2"},
+            {"to", "S1"},
+            {"rho", row.rho_21},
+            {"theta", row.theta_21},
+            {"sigma_rho", thesis::sigma_rho_21(row)},
+            {"sigma_theta", thesis::kSigmaTheta}}}}};
   const auto r = run("estimate", p.dump());
   REQUIRE(r.code == 0);
   const auto s2 = json::parse(r.out)["units"][1]["pose"];
@@ -195,8 +209,10 @@ TEST_CASE("calibrate solves a layout and reports pose, covariance and residuals"
                      {"rho", std::hypot(x - u, y - v)},
                      {"theta", std::atan2(y - v, x - u) - phi}});
     }
-  json in{{"initial", {{"x", -100}, {"y", -100}, {"phi", 0}}}, {"sigma_rho", 25.0},
-          {"sigma_theta", 0.002}, {"points", pts}};
+  json in{{"initial", {{"x", -100}, {"y", -100}, {"phi", 0}}},
+          {"sigma_rho", 25.0},
+          {"sigma_theta", 0.002},
+          {"points", pts}};
   const auto f = tmp("calib.json");
   write(f, in.dump());
   auto r = run("calibrate --json --input '" + f.string() + "'");

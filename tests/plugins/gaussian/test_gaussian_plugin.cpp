@@ -18,8 +18,10 @@ estimation::Problem table_5_4_problem(const thesis::InterCalibrationRow& r) {
   s1.mean = {r.s1_x, r.s1_y, r.s1_phi};
   p.units.push_back({"S1", s1});
   p.units.push_back({"S2", std::nullopt});
-  p.measurements.push_back({0, 1, r.rho_12, r.theta_12, thesis::kSigmaRho12, thesis::kSigmaTheta, 0});
-  p.measurements.push_back({1, 0, r.rho_21, r.theta_21, thesis::sigma_rho_21(r), thesis::kSigmaTheta, 0});
+  p.measurements.push_back(
+      {0, 1, r.rho_12, r.theta_12, thesis::kSigmaRho12, thesis::kSigmaTheta, 0});
+  p.measurements.push_back(
+      {1, 0, r.rho_21, r.theta_21, thesis::sigma_rho_21(r), thesis::kSigmaTheta, 0});
   return p;
 }
 }  // namespace
@@ -36,7 +38,8 @@ TEST_CASE("the gaussian plugin loads by name and reproduces Table 5.4 N=1") {
     REQUIRE(s2.resolution == estimation::Resolution::full_pose);
     CHECK(s2.pose.mean.x_mm == Approx(r.u).margin(thesis::position_tolerance_mm(r)));
     CHECK(s2.pose.mean.y_mm == Approx(r.v).margin(thesis::position_tolerance_mm(r)));
-    CHECK(geometry::angle_diff(s2.pose.mean.phi_rad, r.phi) == Approx(0.0).margin(thesis::kPhiTolerance));
+    CHECK(geometry::angle_diff(s2.pose.mean.phi_rad, r.phi) ==
+          Approx(0.0).margin(thesis::kPhiTolerance));
     // eq. 4.52 with an exact Sensor 1: σθ<1,2>² + σθ<2,1>².
     CHECK(s2.pose.cov(2, 2) == Approx(2 * thesis::kSigmaTheta * thesis::kSigmaTheta));
   }
@@ -86,8 +89,9 @@ TEST_CASE("a third-party plugin built against the header alone loads from SWARML
   auto sol = est->solve(p);
   REQUIRE(sol.ok());
   REQUIRE(sol->units[1].resolution == estimation::Resolution::position_only);
-  const auto x = geometry::polar_to_world({thesis::kRows[0].s1_x, thesis::kRows[0].s1_y, thesis::kRows[0].s1_phi},
-                                          {thesis::kRows[0].rho_12, thesis::kRows[0].theta_12});
+  const auto x = geometry::polar_to_world(
+      {thesis::kRows[0].s1_x, thesis::kRows[0].s1_y, thesis::kRows[0].s1_phi},
+      {thesis::kRows[0].rho_12, thesis::kRows[0].theta_12});
   CHECK(sol->units[1].pose.mean.x_mm == Approx(x.x()));
   CHECK(sol->units[1].pose.mean.y_mm == Approx(x.y()));
   // Its create errors come through the loader like any plugin's.

@@ -3,8 +3,8 @@
 // measurements drawn from the truth with the model of thesis eq. 4.6 / 4.7.
 #pragma once
 
-#include <numbers>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -15,7 +15,9 @@ namespace swarmloc::test {
 
 constexpr double kPi = std::numbers::pi;
 
-inline double wrap(double a) { return a - 2.0 * kPi * std::floor((a + kPi) / (2.0 * kPi)); }
+inline double wrap(double a) {
+  return a - 2.0 * kPi * std::floor((a + kPi) / (2.0 * kPi));
+}
 
 struct TruePose {
   double x, y, phi;

@@ -1,9 +1,9 @@
 // The `joint` MAP estimator, driven through its C++ solver and, at the end, as a
 // plugin loaded by name.
+#include <dlfcn.h>
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <dlfcn.h>
 #include <random>
 #include <string>
 
@@ -63,8 +63,12 @@ Eigen::MatrixXd dense_fisher(const Network& net) {
         Network plus = net;
         Network minus = net;
         const double h = k == 2 ? 1e-6 : 1e-3;
-        double* pp = k == 0 ? &plus.truth[node].x : k == 1 ? &plus.truth[node].y : &plus.truth[node].phi;
-        double* pm = k == 0 ? &minus.truth[node].x : k == 1 ? &minus.truth[node].y : &minus.truth[node].phi;
+        double* pp = k == 0   ? &plus.truth[node].x
+                     : k == 1 ? &plus.truth[node].y
+                              : &plus.truth[node].phi;
+        double* pm = k == 0   ? &minus.truth[node].x
+                     : k == 1 ? &minus.truth[node].y
+                              : &minus.truth[node].phi;
         *pp += h;
         *pm -= h;
         Eigen::Vector2d d = predict(plus, e) - predict(minus, e);
@@ -72,9 +76,9 @@ Eigen::MatrixXd dense_fisher(const Network& net) {
         j.col(var[node] + k) = d / (2.0 * h);
       }
     }
-    const Eigen::Matrix2d r_inv =
-        Eigen::Vector2d(1.0 / (net.sigma_rho * net.sigma_rho),
-                        1.0 / (net.sigma_theta * net.sigma_theta)).asDiagonal();
+    const Eigen::Matrix2d r_inv = Eigen::Vector2d(1.0 / (net.sigma_rho * net.sigma_rho),
+                                                  1.0 / (net.sigma_theta * net.sigma_theta))
+                                      .asDiagonal();
     f += j.transpose() * r_inv * j;
   }
   return f;
@@ -122,7 +126,8 @@ TEST_CASE("marginal covariances equal the inverse Fisher information at the trut
   }
 }
 
-TEST_CASE("two-unit inter-calibration agrees with thesis eq. 4.47-4.52 (Table 5.4, trial 1, N = 1)") {
+TEST_CASE(
+    "two-unit inter-calibration agrees with thesis eq. 4.47-4.52 (Table 5.4, trial 1, N = 1)") {
   // Table 5.2 trial 1: Sensor 1 at [2571.6, 1079.4, -0.8113]; Table 5.5/5.6 N = 1 readings.
   // σ chosen so that eq. 4.47 merges the two ranges to Table 5.5's 2561.5 mm.
   Network net;
@@ -133,7 +138,8 @@ TEST_CASE("two-unit inter-calibration agrees with thesis eq. 4.47-4.52 (Table 5.
   const double s21 = 20.0;
   const double st12 = 0.002;
   const double st21 = 0.0025;
-  in.measurements = {{0, 1, 2558.4, -2.3623, s12, st12, 0.0}, {1, 0, 2563.0, -0.3651, s21, st21, 0.0}};
+  in.measurements = {{0, 1, 2558.4, -2.3623, s12, st12, 0.0},
+                     {1, 0, 2563.0, -0.3651, s21, st21, 0.0}};
   in.finish();
   solve_ok(in, Options{});
   const swl_unit_estimate& e = in.unit_estimates[1];
@@ -167,7 +173,7 @@ TEST_CASE("two-unit inter-calibration agrees with thesis eq. 4.47-4.52 (Table 5.
 
 TEST_CASE("headings and bearings across +-pi are handled on the circle") {
   Network net;
-  net.add_unit("A", {0.0, 0.0, 3.1405}, true);       // just below +π
+  net.add_unit("A", {0.0, 0.0, 3.1405}, true);         // just below +π
   net.add_unit("B", {-3000.0, 10.0, -3.1405}, false);  // just above -π
   net.add_unit("C", {-3000.0, -2500.0, 3.1411}, false);
   net.mutual(0, 1);
@@ -220,9 +226,9 @@ TEST_CASE("with no unit known the solution is in the frame of the named gauge un
 TEST_CASE("units seen but blind get position only, unconnected nodes stay unresolved") {
   Network net;
   net.add_unit("K", {0, 0, 0}, true);
-  net.add_unit("Blind", {2000, 500, 1.0}, false);  // measured, measures nothing
-  net.add_unit("Far", {9000, 9000, 0.0}, false);   // nothing at all
-  net.add_unit("Res", {-1500, 2000, -0.7}, false); // only measures K and L1: resection
+  net.add_unit("Blind", {2000, 500, 1.0}, false);   // measured, measures nothing
+  net.add_unit("Far", {9000, 9000, 0.0}, false);    // nothing at all
+  net.add_unit("Res", {-1500, 2000, -0.7}, false);  // only measures K and L1: resection
   net.add_landmark("L1", 1000, -1200);
   net.add_landmark("L2", 50000, 0);
   net.edges = {{0, 1}, {0, 4}, {3, 0}, {3, 4}};
@@ -292,8 +298,9 @@ TEST_CASE("robust loss rejects a missed-landmark range and a 1 cm weak return") 
   solve_ok(huber, options_from(R"({"loss": "huber"})"));
   double huber_err = 0.0;
   for (unsigned i : {1u, 2u, 4u}) {
-    huber_err = std::max(huber_err, std::hypot(huber.unit_estimates[i].pose[0] - clean.unit_estimates[i].pose[0],
-                                               huber.unit_estimates[i].pose[1] - clean.unit_estimates[i].pose[1]));
+    huber_err = std::max(
+        huber_err, std::hypot(huber.unit_estimates[i].pose[0] - clean.unit_estimates[i].pose[0],
+                              huber.unit_estimates[i].pose[1] - clean.unit_estimates[i].pose[1]));
   }
   CHECK(huber_err < plain_err / 4.0);
 }
@@ -360,18 +367,22 @@ TEST_CASE("bad input is refused with the offending field named") {
 }
 
 TEST_CASE("the plugin loads by file name and answers through the C ABI") {
-  const std::string path = std::string(SWARMLOC_BINARY_DIR) + "/plugins/libswarmloc_estimator_joint.so";
+  const std::string path =
+      std::string(SWARMLOC_BINARY_DIR) + "/plugins/libswarmloc_estimator_joint.so";
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   INFO(path << ": " << (handle == nullptr ? dlerror() : ""));
   REQUIRE(handle != nullptr);
-  auto entry = reinterpret_cast<swl_estimator_entry_fn>(dlsym(handle, SWARMLOC_ESTIMATOR_ENTRY_POINT));
+  auto entry =
+      reinterpret_cast<swl_estimator_entry_fn>(dlsym(handle, SWARMLOC_ESTIMATOR_ENTRY_POINT));
   REQUIRE(entry != nullptr);
   const swl_estimator_api* api = entry();
   CHECK(api->abi_version == SWARMLOC_ESTIMATOR_ABI_VERSION);
   CHECK(api->struct_size == sizeof(swl_estimator_api));
   CHECK(std::string(api->name) == "joint");
   // Only the entry point is exported.
-  CHECK(dlsym(handle, "_ZN8swarmloc5joint5solveERK11swl_problemRKNS0_7OptionsER12swl_solutionRNSt7__cxx1112basic_stringIcSt11char_traitsIcESaIcEEEPNS0_6ReportE") == nullptr);
+  CHECK(dlsym(handle,
+              "_ZN8swarmloc5joint5solveERK11swl_problemRKNS0_7OptionsER12swl_solutionRNSt7__"
+              "cxx1112basic_stringIcSt11char_traitsIcESaIcEEEPNS0_6ReportE") == nullptr);
 
   CHECK(api->create(R"({"loss": "nope"})") == nullptr);
   CHECK(std::string(api->last_error(nullptr)).find("params.loss") != std::string::npos);

@@ -1,10 +1,10 @@
 // The `tracker` estimator: a stacked constant-velocity EKF over timestamped
 // range-bearing measurements with Mahalanobis gating.
+#include <dlfcn.h>
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
-#include <numbers>
 #include <cmath>
-#include <dlfcn.h>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -17,7 +17,9 @@ using swarmloc::tracker::Tracker;
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-double wrap(double a) { return a - 2.0 * kPi * std::floor((a + kPi) / (2.0 * kPi)); }
+double wrap(double a) {
+  return a - 2.0 * kPi * std::floor((a + kPi) / (2.0 * kPi));
+}
 
 struct Pose {
   double x, y, phi;
@@ -49,7 +51,8 @@ struct Scene {
     // A unit driving a slow arc while turning at 0.05 rad/s.
     return {2500.0 - 80.0 * t, 4000.0 + 50.0 * t, wrap(-1.0 + 0.05 * t)};
   }
-  void add(unsigned from, unsigned to, const Pose& a, const Pose& b, double t, std::mt19937_64* rng) {
+  void add(unsigned from, unsigned to, const Pose& a, const Pose& b, double t,
+           std::mt19937_64* rng) {
     std::normal_distribution<double> n01(0.0, 1.0);
     swl_measurement m{};
     m.from = from;
@@ -77,8 +80,13 @@ struct Scene {
     }
   }
   swl_problem& view(double t) {
-    problem = {3, units.data(), 1, landmarks.data(), static_cast<uint32_t>(measurements.size()),
-               measurements.data(), t};
+    problem = {3,
+               units.data(),
+               1,
+               landmarks.data(),
+               static_cast<uint32_t>(measurements.size()),
+               measurements.data(),
+               t};
     solution = {unit_out.data(), landmark_out.data()};
     return problem;
   }
@@ -173,7 +181,8 @@ TEST_CASE("feeding overlapping windows fuses each measurement once, as one batch
     solve_ok(incremental, windowed, std::min(start + 4.0, 12.0));
   }
   CHECK(incremental.stats().fused == batch.stats().fused);
-  CHECK(windowed.landmark_out[0].position[0] == Approx(all.landmark_out[0].position[0]).margin(1e-6));
+  CHECK(windowed.landmark_out[0].position[0] ==
+        Approx(all.landmark_out[0].position[0]).margin(1e-6));
   CHECK(windowed.unit_out[2].pose[2] == Approx(all.unit_out[2].pose[2]).margin(1e-9));
 }
 
@@ -221,7 +230,8 @@ TEST_CASE("a track started on an outlier is restarted after repeated rejections"
   solve_ok(tracker, s, 5.0);
   CHECK(tracker.stats().reinitialised == 1);
   const Pose truth = Scene::landmark_at(5.0);
-  CHECK(std::hypot(s.landmark_out[0].position[0] - truth.x, s.landmark_out[0].position[1] - truth.y) < 5.0);
+  CHECK(std::hypot(s.landmark_out[0].position[0] - truth.x,
+                   s.landmark_out[0].position[1] - truth.y) < 5.0);
 }
 
 TEST_CASE("nodes nobody can see are unresolved, a unit seen but blind is position only") {
@@ -254,11 +264,13 @@ TEST_CASE("tracker input and params errors name the field") {
 }
 
 TEST_CASE("the tracker plugin loads by file name and keeps state between calls") {
-  const std::string path = std::string(SWARMLOC_BINARY_DIR) + "/plugins/libswarmloc_estimator_tracker.so";
+  const std::string path =
+      std::string(SWARMLOC_BINARY_DIR) + "/plugins/libswarmloc_estimator_tracker.so";
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   INFO(path);
   REQUIRE(handle != nullptr);
-  auto entry = reinterpret_cast<swl_estimator_entry_fn>(dlsym(handle, SWARMLOC_ESTIMATOR_ENTRY_POINT));
+  auto entry =
+      reinterpret_cast<swl_estimator_entry_fn>(dlsym(handle, SWARMLOC_ESTIMATOR_ENTRY_POINT));
   REQUIRE(entry != nullptr);
   const swl_estimator_api* api = entry();
   CHECK(api->abi_version == SWARMLOC_ESTIMATOR_ABI_VERSION);
@@ -278,7 +290,8 @@ TEST_CASE("the tracker plugin loads by file name and keeps state between calls")
   dlclose(handle);
 }
 
-TEST_CASE("with velocity mean reversion a starved track travels at most v·tau instead of coasting on") {
+TEST_CASE(
+    "with velocity mean reversion a starved track travels at most v·tau instead of coasting on") {
   Scene s;
   s.record(0.0, 10.0, nullptr);
   Options damped;
@@ -293,8 +306,9 @@ TEST_CASE("with velocity mean reversion a starved track travels at most v·tau i
   const double cv_travel = s.landmark_out[0].position[0] - x0;
   solve_ok(ou, s, 49.95);
   const double ou_travel = s.landmark_out[0].position[0] - x0_ou;
-  CHECK(cv_travel == Approx(4000.0).margin(50.0));                    // 40 s at 100 mm/s
-  CHECK(ou_travel == Approx(100.0 * 8.0 * (1 - std::exp(-5.0))).margin(60.0));  // v·τ·(1 − e^(−40/8))
+  CHECK(cv_travel == Approx(4000.0).margin(50.0));  // 40 s at 100 mm/s
+  CHECK(ou_travel ==
+        Approx(100.0 * 8.0 * (1 - std::exp(-5.0))).margin(60.0));  // v·τ·(1 − e^(−40/8))
   std::string error;
   Options o;
   CHECK_FALSE(swarmloc::tracker::parse_options(R"({"velocity_tau_s": -1})", o, error));
@@ -303,7 +317,9 @@ TEST_CASE("with velocity mean reversion a starved track travels at most v·tau i
   CHECK(o.velocity_tau_s == 8.0);
 }
 
-TEST_CASE("an untracked unit that ranges two placed units is placed with its heading (two-point alignment)") {
+TEST_CASE(
+    "an untracked unit that ranges two placed units is placed with its heading (two-point "
+    "alignment)") {
   Scene s;
   const Pose u{1800.0, 3000.0, 0.7};
   std::mt19937_64 rng(5);
@@ -348,7 +364,8 @@ TEST_CASE("two readings that disagree with the targets' distance do not place a 
   CHECK(late.unit_out[2].resolution == SWL_UNRESOLVED);
 }
 
-TEST_CASE("a unit's reading kept before anyone placed it fixes its heading once someone does (replay)") {
+TEST_CASE(
+    "a unit's reading kept before anyone placed it fixes its heading once someone does (replay)") {
   const Pose u{1800.0, 3000.0, 0.7};
   for (double window : {3.0, 0.0}) {
     Scene s;
@@ -389,7 +406,8 @@ TEST_CASE("a track starved past drop_sigma_mm is dropped: unresolved, not a gues
   CHECK(error == "params.drop_sigma_mm: expected a finite number >= 0 (0 turns it off)");
   CHECK_FALSE(swarmloc::tracker::parse_options(R"({"bootstrap_window_s": "3"})", o, error));
   CHECK(error == "params.bootstrap_window_s: expected a finite number >= 0 (0 turns it off)");
-  REQUIRE(swarmloc::tracker::parse_options(R"({"bootstrap_window_s": 0, "drop_sigma_mm": 2000})", o, error));
+  REQUIRE(swarmloc::tracker::parse_options(R"({"bootstrap_window_s": 0, "drop_sigma_mm": 2000})", o,
+                                           error));
   CHECK(o.bootstrap_window_s == 0.0);
   CHECK(o.drop_sigma_mm == 2000.0);
 }
@@ -399,7 +417,8 @@ namespace {
 // A differential-drive robot (the swarm's): it drives along its heading at 100 mm/s and turns
 // on the spot at 0.6 rad/s, here a quarter turn at t = 20 s.
 Pose diff_drive_at(double t) {
-  const double phi0 = 0.3, turn = kPi / 2, rate = 0.6, t_turn = 20.0, t_turned = t_turn + turn / rate;
+  const double phi0 = 0.3, turn = kPi / 2, rate = 0.6, t_turn = 20.0,
+               t_turned = t_turn + turn / rate;
   const double x0 = 1500.0, y0 = 1500.0, v = 100.0;
   if (t <= t_turn) return {x0 + v * t * std::cos(phi0), y0 + v * t * std::sin(phi0), phi0};
   const double xt = x0 + v * t_turn * std::cos(phi0), yt = y0 + v * t_turn * std::sin(phi0);
@@ -450,15 +469,18 @@ GapErrors visit_gaps(const Options& o) {
 
 }  // namespace
 
-TEST_CASE("a differential-drive unit holds its line between visits with the nonholonomic constraint, turns included") {
+TEST_CASE(
+    "a differential-drive unit holds its line between visits with the nonholonomic constraint, "
+    "turns included") {
   Options free;
   free.velocity_tau_s = 20.0;
   free.heading_noise = 0.1;  // the swarm's: heading free enough for 0.6 rad/s turns
   Options drive = free;
   drive.nonholonomic_noise = 1000.0;
   const GapErrors a = visit_gaps(free), b = visit_gaps(drive);
-  INFO("without: " << a.position_rms << " mm, " << a.heading_rms << " rad; with: " << b.position_rms << " mm, "
-                   << b.heading_rms << " rad, " << b.last_position << " mm after the turn");
+  INFO("without: " << a.position_rms << " mm, " << a.heading_rms << " rad; with: " << b.position_rms
+                   << " mm, " << b.heading_rms << " rad, " << b.last_position
+                   << " mm after the turn");
   // Between visits the free heading and velocity wander apart (the model lets the robot slide
   // sideways); tied together the track keeps to its line. (Here 157 mm without, 69 mm with.)
   CHECK(b.position_rms < 0.6 * a.position_rms);
@@ -471,14 +493,17 @@ TEST_CASE("a differential-drive unit holds its line between visits with the nonh
   CHECK(error == "params.nonholonomic_noise: expected a finite number >= 0 (0 turns it off)");
 }
 
-TEST_CASE("a unit that slid round an anchor is restarted by the readings of it, though its own keep fusing") {
+TEST_CASE(
+    "a unit that slid round an anchor is restarted by the readings of it, though its own keep "
+    "fusing") {
   // One range and bearing from U to the anchor S1 fits a whole circle of (position, heading)
   // around S1. U's track sits at W on that circle, a quarter turn from the truth P: its own
   // readings of S1 fit W as well as P, and only S2's readings of U tell them apart.
   Scene s;
   const Pose s1 = s.known(0);
   const Pose p{2000.0, 2500.0, 0.4};
-  const double r = std::hypot(p.x - s1.x, p.y - s1.y), a = std::atan2(p.y - s1.y, p.x - s1.x) + kPi / 2;
+  const double r = std::hypot(p.x - s1.x, p.y - s1.y),
+               a = std::atan2(p.y - s1.y, p.x - s1.x) + kPi / 2;
   const Pose w{s1.x + r * std::cos(a), s1.y + r * std::sin(a), wrap(p.phi + kPi / 2)};
   std::mt19937_64 rng(12);
   for (double t = 0.0; t < 2.0; t += 0.1) {  // S1 took something at W for U (a wrong look)
@@ -501,7 +526,9 @@ TEST_CASE("a unit that slid round an anchor is restarted by the readings of it, 
   CHECK(std::abs(wrap(e.pose[2] - p.phi)) < 0.05);
 }
 
-TEST_CASE("a heading grown vague between visits restarts from the next reading, a quarter turn included") {
+TEST_CASE(
+    "a heading grown vague between visits restarts from the next reading, a quarter turn "
+    "included") {
   Scene s;
   const Pose before{2000.0, 2500.0, 0.4}, after{2000.0, 2500.0, 0.4 + kPi / 2};
   std::mt19937_64 rng(13);
@@ -527,7 +554,8 @@ TEST_CASE("a heading grown vague between visits restarts from the next reading, 
   CHECK(tracker.stats().gated <= 1);
 }
 
-TEST_CASE("the nonholonomic constraint waits for a pinned heading: none through a long unseen gap") {
+TEST_CASE(
+    "the nonholonomic constraint waits for a pinned heading: none through a long unseen gap") {
   // About a heading σ past 0.2 rad the update could turn a heading back to front (no sideways
   // speed holds either way), so it is skipped until readings pin the heading again.
   Options o;

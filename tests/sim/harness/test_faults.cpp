@@ -11,9 +11,9 @@
 #include <chrono>
 #include <cmath>
 
+#include "support/sim_world.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/sim/world.hpp"
-#include "support/sim_world.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -70,10 +70,13 @@ struct Rig {
     if (!made) FAIL(made.error().message);
     h = std::move(made).value();
     REQUIRE(h->start().ok());
-    h->runtime("S1").set_measurement_listener([this](const transport::Measurement& m) { got.push_back(m); });
+    h->runtime("S1").set_measurement_listener(
+        [this](const transport::Measurement& m) { got.push_back(m); });
     truth.push_back({clock_s(), *world.unit_pose("S1"), {kLandmarkX, kLandmarkY}});
   }
-  double clock_s() { return std::chrono::duration<double>(world.clock().now().time_since_epoch()).count(); }
+  double clock_s() {
+    return std::chrono::duration<double>(world.clock().now().time_since_epoch()).count();
+  }
   void run_to(double world_s) {
     auto r = h->run_until([&] { return world.time_s() >= world_s; }, 1h);
     if (!r) FAIL(r.error().message);
@@ -97,7 +100,8 @@ struct Rig {
   }
   std::size_t published_after(double world_s) {
     const double offset = clock_s() - world.time_s();
-    return static_cast<std::size_t>(std::count_if(got.begin(), got.end(), [&](const auto& m) { return m.header.t - offset > world_s; }));
+    return static_cast<std::size_t>(std::count_if(
+        got.begin(), got.end(), [&](const auto& m) { return m.header.t - offset > world_s; }));
   }
   // Every measurement against the truth at its own image time; per epoch consecutive sequence
   // numbers and strictly increasing timestamps.
@@ -119,7 +123,8 @@ struct Rig {
       last_t = m.header.t;
       const Truth& w = truth_at(m.header.t);
       const double rho = geometry::distance(w.unit.position(), w.landmark);
-      const double theta = geometry::wrap_angle(geometry::bearing(w.unit.position(), w.landmark) - w.unit.phi_rad);
+      const double theta =
+          geometry::wrap_angle(geometry::bearing(w.unit.position(), w.landmark) - w.unit.phi_rad);
       CHECK(m.rho == Approx(rho).margin(4 * m.sigma_rho + 20));
       CHECK(m.theta == Approx(theta).margin(0.012));
     }
@@ -147,33 +152,43 @@ struct Rig {
 
 }  // namespace
 
-TEST_CASE("fault: dropped, corrupt, garbled and late Dynamixel replies are retried by the bus, never read stale") {
-  const auto kind = GENERATE(sim::FaultType::dxl_drop, sim::FaultType::dxl_corrupt, sim::FaultType::dxl_corrupt_length,
-                             sim::FaultType::dxl_garbage, sim::FaultType::dxl_late);
+TEST_CASE(
+    "fault: dropped, corrupt, garbled and late Dynamixel replies are retried by the bus, never "
+    "read stale") {
+  const auto kind = GENERATE(sim::FaultType::dxl_drop, sim::FaultType::dxl_corrupt,
+                             sim::FaultType::dxl_corrupt_length, sim::FaultType::dxl_garbage,
+                             sim::FaultType::dxl_late);
   INFO(sim::kind_name(kind));
   auto f = fault(3.0, kind);
   f.count = 5;
-  f.delay_ms = 6;  // past the ~5 ms reply window at 1 Mbaud: the reply arrives after the retry went out
+  f.delay_ms =
+      6;  // past the ~5 ms reply window at 1 Mbaud: the reply arrives after the retry went out
   Rig rig({f});
   rig.run_to(2.99);
-  rig.turn_unit(0.04);  // the head must move at the fault: an encoder value from before it is wrong after
+  rig.turn_unit(
+      0.04);  // the head must move at the fault: an encoder value from before it is wrong after
   rig.run_to(6.0);
   const auto& r = rig.record();
   CHECK(*r.recovery_s() < 1.5);
   const auto bus = rig.h->devices("S1").servo_bus().stats();
   INFO(r.mechanism);
   if (kind == sim::FaultType::dxl_garbage)
-    CHECK(bus.drained_bytes + bus.corrupt_replies + bus.stray_packets > 0);  // skipped past the junk
+    CHECK(bus.drained_bytes + bus.corrupt_replies + bus.stray_packets >
+          0);  // skipped past the junk
   else
     CHECK(bus.retries >= 2);  // 5 bad replies: one read failed outright, others were retried
-  CHECK(rig.h->runtime("S1").stats().device_errors == 0);  // below the 5-in-a-row servo-gone threshold
+  CHECK(rig.h->runtime("S1").stats().device_errors ==
+        0);  // below the 5-in-a-row servo-gone threshold
   CHECK(rig.published_after(3.5) >= 5);
   rig.check_measurements();
   rig.check_base();
 }
 
-TEST_CASE("fault: a servo overload shutdown is noticed by its alert bit, the servo rebooted and re-configured") {
-  const auto kind = GENERATE(sim::FaultType::dxl_overload, sim::FaultType::dxl_overheat);  // both Shutdown bits
+TEST_CASE(
+    "fault: a servo overload shutdown is noticed by its alert bit, the servo rebooted and "
+    "re-configured") {
+  const auto kind =
+      GENERATE(sim::FaultType::dxl_overload, sim::FaultType::dxl_overheat);  // both Shutdown bits
   INFO(sim::kind_name(kind));
   Rig rig({fault(3.0, kind)});
   rig.run_to(2.99);
@@ -194,12 +209,15 @@ TEST_CASE("fault: a servo overload shutdown is noticed by its alert bit, the ser
   rig.check_base();
 }
 
-TEST_CASE("fault: a locked-up LiDAR is power-cycled through POWER_EN and no reading from before it passes as fresh") {
+TEST_CASE(
+    "fault: a locked-up LiDAR is power-cycled through POWER_EN and no reading from before it "
+    "passes as fresh") {
   const auto kind = GENERATE(sim::FaultType::lidar_hang, sim::FaultType::lidar_stuck_busy);
   INFO(sim::kind_name(kind));
   Rig rig({fault(3.0, kind)});
   rig.run_to(3.0);
-  // Radially away by 600 mm (same bearing): a pre-lock-up reading reported later reads 600 mm short.
+  // Radially away by 600 mm (same bearing): a pre-lock-up reading reported later reads 600 mm
+  // short.
   const double k = (std::hypot(kLandmarkX, kLandmarkY) + 600) / std::hypot(kLandmarkX, kLandmarkY);
   rig.move_landmark({kLandmarkX * k, kLandmarkY * k});
   rig.run_to(7.0);
@@ -251,7 +269,8 @@ TEST_CASE("fault: lost camera frames leave a sequence gap and the unit measures 
   rig.check_base();
 }
 
-TEST_CASE("fault: frames lost for longer than the frame wait are timeouts, counted, not a device error") {
+TEST_CASE(
+    "fault: frames lost for longer than the frame wait are timeouts, counted, not a device error") {
   auto f = fault(3.0, sim::FaultType::camera_drop);
   f.count = 12;  // 400 ms: two frame waits go by without a frame
   Rig rig({f});
@@ -267,7 +286,9 @@ TEST_CASE("fault: frames lost for longer than the frame wait are timeouts, count
   rig.check_base();
 }
 
-TEST_CASE("fault: a capture queue error (EIO) restarts streaming in place, the unit never leaves active") {
+TEST_CASE(
+    "fault: a capture queue error (EIO) restarts streaming in place, the unit never leaves "
+    "active") {
   Rig rig({fault(3.0, sim::FaultType::camera_queue_error)});
   rig.run_to(2.99);
   rig.turn_unit(-0.03);
@@ -275,7 +296,8 @@ TEST_CASE("fault: a capture queue error (EIO) restarts streaming in place, the u
   const auto& r = rig.record();
   const auto& rt = rig.h->runtime("S1");
   CHECK(rig.h->devices("S1").camera().stats().stream_restarts == 1);
-  CHECK(rig.h->devices("S1").session()->stats().stream_restarts == 1);  // what `unit --json` reports
+  CHECK(rig.h->devices("S1").session()->stats().stream_restarts ==
+        1);  // what `unit --json` reports
   CHECK(rt.stats().device_errors == 0);
   CHECK(rt.stats().recoveries == 0);
   CHECK_THAT(r.mechanism, Catch::Contains("1 stream restarts, 0 unit recoveries"));
@@ -285,7 +307,9 @@ TEST_CASE("fault: a capture queue error (EIO) restarts streaming in place, the u
   rig.check_base();
 }
 
-TEST_CASE("fault: a camera that stalls without an unplug is reopened by the camera session after its timeouts in a row") {
+TEST_CASE(
+    "fault: a camera that stalls without an unplug is reopened by the camera session after its "
+    "timeouts in a row") {
   Rig rig({fault(3.0, sim::FaultType::camera_stall)});
   rig.run_to(3.0);
   rig.turn_unit(0.04);  // it comes back to a changed scene
@@ -310,7 +334,9 @@ TEST_CASE("fault: a camera that stalls without an unplug is reopened by the came
   rig.check_base();
 }
 
-TEST_CASE("fault: an unplugged camera puts the unit in error, and it reconnects by itself once replugged") {
+TEST_CASE(
+    "fault: an unplugged camera puts the unit in error, and it reconnects by itself once "
+    "replugged") {
   auto f = fault(3.0, sim::FaultType::camera_unplug);
   f.duration_s = 1.5;
   Rig rig({f});
@@ -329,7 +355,9 @@ TEST_CASE("fault: an unplugged camera puts the unit in error, and it reconnects 
   rig.check_base();
 }
 
-TEST_CASE("fault: a unit process killed and restarted comes back under a new epoch, the base loses nothing it published") {
+TEST_CASE(
+    "fault: a unit process killed and restarted comes back under a new epoch, the base loses "
+    "nothing it published") {
   Rig rig({fault(3.0, sim::FaultType::process_restart)});
   rig.run_to(2.99);
   const std::uint64_t epoch0 = rig.h->runtime("S1").epoch();
@@ -340,7 +368,8 @@ TEST_CASE("fault: a unit process killed and restarted comes back under a new epo
   rig.run_to(9.0);
   const auto& r = rig.record();
   CHECK(rig.h->runtime("S1").epoch() > epoch0);
-  CHECK(rig.h->runtime("S1").stats().measurements + before == rig.got.size());  // the listener survived the restart
+  CHECK(rig.h->runtime("S1").stats().measurements + before ==
+        rig.got.size());  // the listener survived the restart
   CHECK_THAT(r.mechanism, Catch::Contains("base saw 1 restart(s)"));
   CHECK(*r.recovery_s() < 5.0);  // re-configure, the next schedule from the base, re-acquire
   rig.check_measurements();
@@ -362,7 +391,8 @@ TEST_CASE("fault: the report lists each fault, when its unit recovered and what 
   CHECK_FALSE(j.find(R"("recovered_s":null)") != std::string::npos);
 }
 
-TEST_CASE("fault: a fault on a unit the harness does not run is refused, naming where it was written") {
+TEST_CASE(
+    "fault: a fault on a unit the harness does not run is refused, naming where it was written") {
   sim::World world = small_world();
   harness::HarnessOptions o;
   auto f = fault(1.0, sim::FaultType::lidar_hang);
@@ -371,5 +401,6 @@ TEST_CASE("fault: a fault on a unit the harness does not run is refused, naming 
   o.faults = {f};
   auto h = harness::Harness::create(world, {{"S1", {"L1"}, 10, true}}, o);
   REQUIRE_FALSE(h.ok());
-  CHECK_THAT(h.error().message, Catch::Contains("x.yaml: faults[2].unit: 'S7' is not a measuring unit"));
+  CHECK_THAT(h.error().message,
+             Catch::Contains("x.yaml: faults[2].unit: 'S7' is not a measuring unit"));
 }

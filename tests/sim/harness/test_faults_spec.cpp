@@ -58,7 +58,8 @@ TEST_CASE("faults: every device and kind of the scenario syntax parses, sorted b
   CHECK(s->faults[8].type == sim::FaultType::process_restart);
   CHECK(sim::kind_name(s->faults[4].type) == "corrupt-length");
   auto camera = sim::parse_faults(
-      "faults:\n  - {at: 1, unit: S1, device: camera, kind: queue-error}\n  - {at: 2, unit: S1, device: camera, kind: stall}\n",
+      "faults:\n  - {at: 1, unit: S1, device: camera, kind: queue-error}\n  - {at: 2, unit: S1, "
+      "device: camera, kind: stall}\n",
       "c.yaml");
   if (!camera) FAIL(camera.error().message);
   REQUIRE(camera->size() == 2);
@@ -70,42 +71,56 @@ TEST_CASE("faults: every device and kind of the scenario syntax parses, sorted b
 
 TEST_CASE("faults: a bad entry names the file, the index and the key") {
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: dynamixel, kind: melt}"),
-             Catch::Contains("f.yaml:2: faults[0].kind: 'melt' is no dynamixel fault (known: drop, corrupt"));
+             Catch::Contains(
+                 "f.yaml:2: faults[0].kind: 'melt' is no dynamixel fault (known: drop, corrupt"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: toaster, kind: drop}"),
              Catch::Contains("faults[0].device: 'toaster' is no device"));
-  CHECK_THAT(fault_error("{at: -1, unit: S1, device: lidar, kind: hang}"), Catch::Contains("f.yaml:2: faults[0].at: must be >= 0, got -1"));
-  CHECK_THAT(fault_error("{at: x, unit: S1, device: lidar, kind: hang}"), Catch::Contains("faults[0].at: expected a number, got 'x'"));
-  CHECK_THAT(fault_error("{unit: S1, device: lidar, kind: hang}"), Catch::Contains("faults[0].at: missing"));
-  CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: unplug}"), Catch::Contains("faults[0].duration: missing"));
+  CHECK_THAT(fault_error("{at: -1, unit: S1, device: lidar, kind: hang}"),
+             Catch::Contains("f.yaml:2: faults[0].at: must be >= 0, got -1"));
+  CHECK_THAT(fault_error("{at: x, unit: S1, device: lidar, kind: hang}"),
+             Catch::Contains("faults[0].at: expected a number, got 'x'"));
+  CHECK_THAT(fault_error("{unit: S1, device: lidar, kind: hang}"),
+             Catch::Contains("faults[0].at: missing"));
+  CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: unplug}"),
+             Catch::Contains("faults[0].duration: missing"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: lidar, kind: hang, count: 2}"),
              Catch::Contains("faults[0].count: not used by a lidar hang fault"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: dynamixel, kind: drop, count: 0}"),
              Catch::Contains("faults[0].count: expected an integer in [1, 1000000]"));
-  CHECK_THAT(fault_error("{at: 1, unit: S1, device: dynamixel, kind: late}"), Catch::Contains("faults[0].delay_ms: missing"));
+  CHECK_THAT(fault_error("{at: 1, unit: S1, device: dynamixel, kind: late}"),
+             Catch::Contains("faults[0].delay_ms: missing"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: lidar, kind: nack-every, duration: 1}"),
              Catch::Contains("faults[0].every: missing"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: stall, duration: 2}"),
              Catch::Contains("faults[0].duration: not used by a camera stall fault"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: queue-error, count: 2}"),
              Catch::Contains("faults[0].count: not used by a camera queue-error fault"));
-  CHECK_THAT(fault_error("{at: 1, unit: S1, device: camera, kind: freeze}"),
-             Catch::Contains("'freeze' is no camera fault (known: drop, unplug, queue-error, stall)"));
+  CHECK_THAT(
+      fault_error("{at: 1, unit: S1, device: camera, kind: freeze}"),
+      Catch::Contains("'freeze' is no camera fault (known: drop, unplug, queue-error, stall)"));
   CHECK_THAT(fault_error("{at: 1, unit: S1, device: lidar, kind: hang, when: 3}"),
              Catch::Contains("f.yaml:2: faults[0].when: unknown key (known: at, unit"));
-  auto second = sim::parse_faults("faults:\n  - {at: 1, unit: S1, device: lidar, kind: hang}\n  - {at: 2, unit: S1, device: lidar}\n",
-                                  "g.yaml");
+  auto second = sim::parse_faults(
+      "faults:\n  - {at: 1, unit: S1, device: lidar, kind: hang}\n  - {at: 2, unit: S1, device: "
+      "lidar}\n",
+      "g.yaml");
   REQUIRE_FALSE(second.ok());
   CHECK_THAT(second.error().message, Catch::Contains("g.yaml:3: faults[1].kind: missing"));
   auto top = sim::parse_faults("fault:\n  - {at: 1}\n", "h.yaml");
   REQUIRE_FALSE(top.ok());
-  CHECK_THAT(top.error().message, Catch::Contains("h.yaml: expected a YAML map with a 'faults:' list"));
+  CHECK_THAT(top.error().message,
+             Catch::Contains("h.yaml: expected a YAML map with a 'faults:' list"));
 }
 
 TEST_CASE("faults: a fault on a unit the scenario does not have names the unit key") {
-  auto s = sim::parse_scenario(std::string(kScenario) + "faults:\n  - {at: 1, unit: S9, device: lidar, kind: hang}\n", "tiny.yaml");
+  auto s = sim::parse_scenario(
+      std::string(kScenario) + "faults:\n  - {at: 1, unit: S9, device: lidar, kind: hang}\n",
+      "tiny.yaml");
   REQUIRE_FALSE(s.ok());
-  CHECK_THAT(s.error().message, Catch::Contains("tiny.yaml: faults[0].unit: 'S9' is not a measuring unit of the scenario (units: S1, S2)"));
+  CHECK_THAT(s.error().message, Catch::Contains("tiny.yaml: faults[0].unit: 'S9' is not a "
+                                                "measuring unit of the scenario (units: S1, S2)"));
   auto f = sim::load_faults("/nonexistent/faults.yaml");
   REQUIRE_FALSE(f.ok());
-  CHECK_THAT(f.error().message, Catch::Contains("/nonexistent/faults.yaml: cannot open faults file"));
+  CHECK_THAT(f.error().message,
+             Catch::Contains("/nonexistent/faults.yaml: cannot open faults file"));
 }

@@ -6,14 +6,16 @@
 #include <cmath>
 #include <string>
 
+#include "support/sim_world.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/sim/world.hpp"
-#include "support/sim_world.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
 
-TEST_CASE("harness: eight units each sample their encoder at 100 Hz and see 10 frames a second, as one unit alone does") {
+TEST_CASE(
+    "harness: eight units each sample their encoder at 100 Hz and see 10 frames a second, as one "
+    "unit alone does") {
   sim::CameraModel cam;
   cam.width = 320;
   cam.height = 180;
@@ -41,7 +43,8 @@ TEST_CASE("harness: eight units each sample their encoder at 100 Hz and see 10 f
   REQUIRE(run_s == Approx(3.0).margin(0.01));
   for (const auto& p : plans) {
     const auto& s = h.runtime(p.id).stats();
-    INFO(p.id << ": " << s.encoder_samples << " encoder samples, " << s.frames << " frames in " << run_s << " s");
+    INFO(p.id << ": " << s.encoder_samples << " encoder samples, " << s.frames << " frames in "
+              << run_s << " s");
     // With one clock shared by all, every unit's bus transactions and LiDAR acquisitions took
     // everyone's time: these eight sampled their encoders at 85-90 Hz, twenty units at 29 Hz.
     CHECK(static_cast<double>(s.encoder_samples) >= 0.95 * 100.0 * run_s);

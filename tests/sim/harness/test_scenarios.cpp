@@ -18,16 +18,20 @@ using namespace swarmloc;
 namespace {
 
 sim::Scenario scenario(const std::string& name) {
-  auto s = sim::load_scenario(std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios" / (name + ".yaml"));
+  auto s = sim::load_scenario(std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios" /
+                              (name + ".yaml"));
   REQUIRE(s.ok());
   return std::move(s).value();
 }
 
-nlohmann::json metrics(const sim::Report& r) { return nlohmann::json::parse(r.metrics_json())["metrics"]; }
+nlohmann::json metrics(const sim::Report& r) {
+  return nlohmann::json::parse(r.metrics_json())["metrics"];
+}
 
 }  // namespace
 
-TEST_CASE("thesis-5.3 (one trial, 10 pairs): S2 is inter-calibrated against S1 to Table 5.4's order") {
+TEST_CASE(
+    "thesis-5.3 (one trial, 10 pairs): S2 is inter-calibrated against S1 to Table 5.4's order") {
   auto sc = scenario("thesis-5.3");
   harness::RunOptions o;
   o.subsample = 5;  // trial-1 only
@@ -39,13 +43,15 @@ TEST_CASE("thesis-5.3 (one trial, 10 pairs): S2 is inter-calibrated against S1 t
   const auto m = metrics(report);
   INFO(m.dump());
   REQUIRE(m["position_error_mm"].contains("trial-1"));
-  CHECK(m["position_error_mm"]["trial-1"].get<double>() < 60.0);   // Table 5.4: tens of mm at 2.6 m
+  CHECK(m["position_error_mm"]["trial-1"].get<double>() < 60.0);  // Table 5.4: tens of mm at 2.6 m
   CHECK(m["orientation_error_rad"]["trial-1"].get<double>() < 0.03);
   CHECK(s->measurements >= 20);
   CHECK(s->duplicates == 0);
 }
 
-TEST_CASE("thesis-5.1 (4 positions from 0.75 to 8 m with 3 readings): individual and collaborative RMSE within thesis bounds") {
+TEST_CASE(
+    "thesis-5.1 (4 positions from 0.75 to 8 m with 3 readings): individual and collaborative RMSE "
+    "within thesis bounds") {
   auto sc = scenario("thesis-5.1");
   sc.experiment.ny = 1;  // one row: x0 + {0, 4, 8, 12} x 609.6 mm
   harness::RunOptions o;
@@ -85,7 +91,8 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   REQUIRE(m.contains("position_rmse_mm"));
   CHECK(m["estimates"].get<double>() >= 3);
   double best = 1e18;
-  for (const auto& r : report.estimates()) best = std::min(best, std::hypot(r.estimate.x() - r.truth.x(), r.estimate.y() - r.truth.y()));
+  for (const auto& r : report.estimates())
+    best = std::min(best, std::hypot(r.estimate.x() - r.truth.x(), r.estimate.y() - r.truth.y()));
   CHECK(best < 150.0);
   CHECK(m["position_rmse_mm"].get<double>() < 400.0);
   CHECK(m["plugin"] == "tracker");
@@ -102,19 +109,23 @@ TEST_CASE("swarm (5 units, 20 s): the base localizes moving units through its sl
   // §5.1.2), but at the bearing of that cylinder, and such readings are rare.
   std::size_t long_reads = 0;
   for (const auto& r : report.measurements()) {
-    INFO(r.from << " -> " << r.to << " at " << r.t << ": rho " << r.rho << " (true " << r.true_rho << "), theta "
-                << r.theta << " (true " << r.true_theta << ")");
+    INFO(r.from << " -> " << r.to << " at " << r.t << ": rho " << r.rho << " (true " << r.true_rho
+                << "), theta " << r.theta << " (true " << r.true_theta << ")");
     CHECK(std::abs(geometry::wrap_angle(r.theta - r.true_theta)) < 0.05);
     CHECK(r.rho - r.true_rho > -300.0);
     if (std::abs(r.rho - r.true_rho) > 150.0) ++long_reads;
   }
-  CHECK(static_cast<double>(long_reads) <= 0.05 * static_cast<double>(report.measurements().size()));
+  CHECK(static_cast<double>(long_reads) <=
+        0.05 * static_cast<double>(report.measurements().size()));
   CHECK(s->duplicates == 0);
 }
 
-TEST_CASE("fig-3.1 on separate machines, clocks 12 h apart and 20 ms round trips: synced within 2 ms and localized as on one clock") {
+TEST_CASE(
+    "fig-3.1 on separate machines, clocks 12 h apart and 20 ms round trips: synced within 2 ms and "
+    "localized as on one clock") {
   auto sc = scenario("fig-3.1");
-  sc.experiment.rounds = 1;  // ~16 s simulated on a 640x360 camera: cheap enough for the sanitizer builds
+  sc.experiment.rounds =
+      1;  // ~16 s simulated on a 640x360 camera: cheap enough for the sanitizer builds
   sc.camera.width = 640;
   sc.camera.height = 360;
   sim::DeploymentSpec far;
@@ -147,7 +158,8 @@ TEST_CASE("fig-3.1 on separate machines, clocks 12 h apart and 20 ms round trips
   CHECK(apart["measurements"].get<double>() >= 0.8 * one_clock["measurements"].get<double>());
   for (const char* id : {"S2", "S3", "S5"}) {
     CHECK(apart["position_error_mm"][id].get<double>() < 40.0);
-    CHECK(apart["position_error_mm"][id].get<double>() < one_clock["position_error_mm"][id].get<double>() + 25.0);
+    CHECK(apart["position_error_mm"][id].get<double>() <
+          one_clock["position_error_mm"][id].get<double>() + 25.0);
   }
 }
 
@@ -158,7 +170,8 @@ sim::Scenario tiny_swarm(double duration_s) {
   auto s = sim::parse_scenario(
       "name: tiny\nworld:\n  camera: {width: 320, height: 180}\n"
       "swarm: {count: 2, known: 1, area: [0, 0, 3000, 3000], speed_mm_s: 100, waypoints: 3}\n"
-      "experiment: {kind: swarm, duration_s: " + std::to_string(duration_s) + "}\n",
+      "experiment: {kind: swarm, duration_s: " +
+          std::to_string(duration_s) + "}\n",
       "tiny.yaml");
   REQUIRE(s.ok());
   return std::move(s).value();
@@ -178,12 +191,15 @@ double run_wall_s(const sim::Scenario& sc, bool realtime, harness::RunSummary& s
 }
 }  // namespace
 
-TEST_CASE("realtime pacing: a paced run takes its simulated time on the wall clock, an unpaced one runs faster") {
+TEST_CASE(
+    "realtime pacing: a paced run takes its simulated time on the wall clock, an unpaced one runs "
+    "faster") {
   const auto sc = tiny_swarm(1.5);
   harness::RunSummary fast, paced;
   const double wall_fast = run_wall_s(sc, false, fast);
   const double wall_paced = run_wall_s(sc, true, paced);
-  INFO("fast " << wall_fast << " s wall, paced " << wall_paced << " s wall for " << paced.simulated_s << " s simulated");
+  INFO("fast " << wall_fast << " s wall, paced " << wall_paced << " s wall for "
+               << paced.simulated_s << " s simulated");
   REQUIRE(paced.simulated_s == Approx(1.5).margin(0.05));
   CHECK(wall_paced >= 0.95 * paced.simulated_s);  // never ahead of the wall clock
   CHECK(wall_paced <= paced.simulated_s + 1.0);   // and not far behind it (a loaded CI machine)
@@ -191,7 +207,9 @@ TEST_CASE("realtime pacing: a paced run takes its simulated time on the wall clo
   CHECK(paced.frames > 0);
 }
 
-TEST_CASE("the scenario estimator key chooses the base plugin, the command line overrides it, a bad one names file and key") {
+TEST_CASE(
+    "the scenario estimator key chooses the base plugin, the command line overrides it, a bad one "
+    "names file and key") {
   auto sc = tiny_swarm(0.5);
   sc.estimator = sim::EstimatorChoice{"tracker", R"({"accel_noise": 3000})"};
   harness::RunOptions o;

@@ -6,11 +6,11 @@
 #include <chrono>
 #include <cmath>
 
+#include "support/sim_world.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/sim/scenario.hpp"
 #include "swarmloc/sim/world.hpp"
-#include "support/sim_world.hpp"
 
 using namespace swarmloc;
 using namespace std::chrono_literals;
@@ -37,7 +37,9 @@ sim::World world_with_s1(double latency_ms, double jitter_ms) {
 
 }  // namespace
 
-TEST_CASE("sim camera: a frame is stamped exposure/2 + the camera latency after its mid-exposure, and not handed out earlier") {
+TEST_CASE(
+    "sim camera: a frame is stamped exposure/2 + the camera latency after its mid-exposure, and "
+    "not handed out earlier") {
   auto world = world_with_s1(40.0, 0.0);
   harness::SimUnitDevices dev(world, *world.unit("S1"), 10.0, 7);
   auto& cam = dev.camera();
@@ -48,13 +50,14 @@ TEST_CASE("sim camera: a frame is stamped exposure/2 + the camera latency after 
     auto f = cam.next_frame(dev.clock().now() + 1s);
     REQUIRE(f.ok());
     CHECK(f->timestamp == t0 + k * kFrame + 45ms);  // 10 ms exposure / 2 + 40 ms
-    CHECK(f->timestamp <= dev.clock().now());        // the host has it only once it arrived
+    CHECK(f->timestamp <= dev.clock().now());       // the host has it only once it arrived
     CHECK(f->timestamp_source == hal::TimestampSource::start_of_exposure);  // what uvcvideo claims
   }
   CHECK(cam.mean_stamp_delay_ms() == Approx(45.0));
 }
 
-TEST_CASE("harness: units get the calibrated camera.latency_ms by default, none when uncalibrated") {
+TEST_CASE(
+    "harness: units get the calibrated camera.latency_ms by default, none when uncalibrated") {
   auto world = world_with_s1(25.0, 2.0);
   const harness::UnitPlan plan{"S1", {"L1"}, 10, true};
   harness::HarnessOptions o;
@@ -63,16 +66,19 @@ TEST_CASE("harness: units get the calibrated camera.latency_ms by default, none 
   REQUIRE(calibrated.camera_latency_ms.has_value());
   CHECK(*calibrated.camera_latency_ms == Approx(4.0 + 25.0));  // what `camera latency` measures
   o.camera_latency_calibrated = false;
-  CHECK_FALSE(harness::unit_config_for(world, *world.unit("S1"), plan, o).camera_latency_ms.has_value());
+  CHECK_FALSE(
+      harness::unit_config_for(world, *world.unit("S1"), plan, o).camera_latency_ms.has_value());
 }
 
 TEST_CASE("scenario: a unit's camera latency is read, and an impossible one names its key") {
-  const std::string ok = "name: x\nunits:\n  - {id: S1, camera_latency_ms: 31, camera_latency_jitter_ms: 0.5}\n";
+  const std::string ok =
+      "name: x\nunits:\n  - {id: S1, camera_latency_ms: 31, camera_latency_jitter_ms: 0.5}\n";
   auto s = sim::parse_scenario(ok, "s.yaml");
   REQUIRE(s.ok());
   CHECK(s->units[0].noise.camera_latency_ms == Approx(31.0));
   CHECK(s->units[0].noise.camera_latency_jitter_ms == Approx(0.5));
-  auto bad = sim::parse_scenario("name: x\nunits:\n  - {id: S1, camera_latency_ms: -4}\n", "s.yaml");
+  auto bad =
+      sim::parse_scenario("name: x\nunits:\n  - {id: S1, camera_latency_ms: -4}\n", "s.yaml");
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("units[0].camera_latency_ms"));
 }

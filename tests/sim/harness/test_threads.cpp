@@ -25,7 +25,8 @@ struct Run {
 };
 
 Run run_thesis_5_1(int threads) {
-  auto loaded = sim::load_scenario(std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios" / "thesis-5.1.yaml");
+  auto loaded = sim::load_scenario(std::filesystem::path(SWARMLOC_SOURCE_DIR) / "scenarios" /
+                                   "thesis-5.1.yaml");
   REQUIRE(loaded.ok());
   auto sc = std::move(loaded).value();
   // Small enough for the TSan job: one row of three positions (two kept by the subsample), a

@@ -62,9 +62,10 @@ TEST_CASE("render: landmarks appear where the pinhole model puts them, with both
   const double u_side = *w.project_u("S1", 0.0, {3000, -600});
   CHECK(u_side == Approx(960 + f * 600 / 3000));
   const int us = static_cast<int>(u_side);
-  const int top_row = static_cast<int>(540 - f * 50 / 3000.0), bottom_row = static_cast<int>(540 + f * 50 / 3000.0);
-  CHECK(hue_diff(hsv_at(img, us, top_row)[0], 0) <= 4);        // red top
-  CHECK(hue_diff(hsv_at(img, us, bottom_row)[0], 118) <= 4);   // blue bottom
+  const int top_row = static_cast<int>(540 - f * 50 / 3000.0),
+            bottom_row = static_cast<int>(540 + f * 50 / 3000.0);
+  CHECK(hue_diff(hsv_at(img, us, top_row)[0], 0) <= 4);       // red top
+  CHECK(hue_diff(hsv_at(img, us, bottom_row)[0], 118) <= 4);  // blue bottom
   // Background above the horizon is the wall, not a landmark colour.
   CHECK(hsv_at(img, 100, 100)[1] < 80);
 }
@@ -107,13 +108,18 @@ TEST_CASE("render: a too-small buffer, short stride or unsupported format is ref
   World w = scene();
   std::mt19937_64 rng(4);
   std::vector<std::uint8_t> small(100);
-  CHECK_THAT(w.render("S1", 0, small, PixelFormat::bgr24, 1920 * 3, rng).error().message, Catch::Contains("buffer"));
+  CHECK_THAT(w.render("S1", 0, small, PixelFormat::bgr24, 1920 * 3, rng).error().message,
+             Catch::Contains("buffer"));
   std::vector<std::uint8_t> buf(1920 * 1080 * 3);
-  CHECK_THAT(w.render("S1", 0, buf, PixelFormat::bgr24, 100, rng).error().message, Catch::Contains("stride"));
-  CHECK_THAT(w.render("S1", 0, buf, PixelFormat::mjpeg, 1920 * 3, rng).error().message, Catch::Contains("unsupported"));
+  CHECK_THAT(w.render("S1", 0, buf, PixelFormat::bgr24, 100, rng).error().message,
+             Catch::Contains("stride"));
+  CHECK_THAT(w.render("S1", 0, buf, PixelFormat::mjpeg, 1920 * 3, rng).error().message,
+             Catch::Contains("unsupported"));
 }
 
-TEST_CASE("render: the floor shows the 304.8 mm tile lines below the horizon, darker but no landmark colour") {
+TEST_CASE(
+    "render: the floor shows the 304.8 mm tile lines below the horizon, darker but no landmark "
+    "colour") {
   CameraModel cam;
   cam.noise_sigma = 0.0;
   World w(Room{}, cam);
@@ -165,7 +171,9 @@ std::uint64_t checksum(const std::vector<std::uint8_t>& bytes) {
 }
 }  // namespace
 
-TEST_CASE("render: frames are pixel-identical to the recorded ones (tiles, occlusion, shading, noise, both formats)") {
+TEST_CASE(
+    "render: frames are pixel-identical to the recorded ones (tiles, occlusion, shading, noise, "
+    "both formats)") {
   // Recorded from the renderer before its painting primitives were shared with
   // vision::render_scene: a refactoring of the renderer must not move one pixel.
   World w = scene();

@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -36,7 +36,8 @@ TEST_CASE("report: RMSE per position and the median percentage within the workin
   CHECK_FALSE(median_rmse_pct(g, "S2").has_value());
 }
 
-TEST_CASE("report: the Table 5.4 row uses the average pose, the circular mean angle and eq. 5.4 RMSE") {
+TEST_CASE(
+    "report: the Table 5.4 row uses the average pose, the circular mean angle and eq. 5.4 RMSE") {
   const Pose2 truth{100, 200, 3.1};
   std::vector<Pose2> est{{110, 200, 3.13}, {90, 210, -3.13}};  // angles straddle ±π
   const auto r = inter_calibration_row("trial-1", est, truth, 5000);
@@ -54,8 +55,17 @@ TEST_CASE("report: writes report.json, CSVs and SVG plots a browser can open") {
   Report rep("thesis-5.1");
   rep.add(UnitMarker{"trial-1", "S1", {-91.6, -104.2, -0.0074}, true});
   for (int i = 0; i < 3; ++i)
-    rep.add(EstimateRecord{"trial-1", "p1", i ? "S1" : "collaborative", "L1", 0, {2000, 500}, {2000.0 + i, 505}, {}, {},
-                           {100, 10, 10, 400}, 2000});
+    rep.add(EstimateRecord{"trial-1",
+                           "p1",
+                           i ? "S1" : "collaborative",
+                           "L1",
+                           0,
+                           {2000, 500},
+                           {2000.0 + i, 505},
+                           {},
+                           {},
+                           {100, 10, 10, 400},
+                           2000});
   rep.add(MeasurementRecord{"trial-1", "S1", "L1", 0.5, 2010, 0.25, 12, 0.002, 2000, 0.249});
   rep.add(InterCalibrationRow{"trial-1", 1});
   rep.set_metric("individual_rmse_pct_S1", 0.61);
@@ -64,8 +74,8 @@ TEST_CASE("report: writes report.json, CSVs and SVG plots a browser can open") {
   std::filesystem::remove_all(dir);
   auto files = rep.write(dir);
   REQUIRE(files.ok());
-  for (const char* f : {"report.json", "estimates.csv", "measurements.csv", "estimates_trial-1.svg", "rmse_trial-1.svg",
-                        "inter_calibration.txt"})
+  for (const char* f : {"report.json", "estimates.csv", "measurements.csv", "estimates_trial-1.svg",
+                        "rmse_trial-1.svg", "inter_calibration.txt"})
     CHECK(std::filesystem::exists(dir / f));
   const auto j = nlohmann::json::parse(slurp(dir / "report.json"));
   CHECK(j["scenario"] == "thesis-5.1");
@@ -82,12 +92,14 @@ TEST_CASE("report: writes report.json, CSVs and SVG plots a browser can open") {
 TEST_CASE("report: a NaN or infinite metric is null in valid JSON and named under non_finite") {
   Report rep("x");
   rep.set_metric("collaborative_rmse_pct", std::nan(""));
-  rep.set_metric("tracked_fraction", nlohmann::json{{"100", 0.5}, {"150", std::numeric_limits<double>::infinity()}});
+  rep.set_metric("tracked_fraction",
+                 nlohmann::json{{"100", 0.5}, {"150", std::numeric_limits<double>::infinity()}});
   rep.set_metric("errors", nlohmann::json::array({1.0, -std::numeric_limits<double>::infinity()}));
   rep.set_metric("estimates", 3.0);
   const std::string text = rep.metrics_json();
   // nan / inf appear only as reasons, JSON strings, never as a bare (invalid) number.
-  for (const char* bare : {": nan", ": inf", ": -inf", "NaN", "Infinity"}) CHECK(text.find(bare) == std::string::npos);
+  for (const char* bare : {": nan", ": inf", ": -inf", "NaN", "Infinity"})
+    CHECK(text.find(bare) == std::string::npos);
   const auto j = nlohmann::json::parse(text);  // throws on invalid JSON
   CHECK(j["metrics"]["collaborative_rmse_pct"].is_null());
   CHECK(j["metrics"]["tracked_fraction"]["100"] == 0.5);

@@ -60,8 +60,11 @@ TEST_CASE("scenario: thesis-5.3 reproduces the Table 5.3 ground-truth distances"
     REQUIRE(w.ok());
     const Pose2 s1 = *w->unit_pose("S1"), s2 = *w->unit_pose("S2");
     CHECK(distance(s1.position(), s2.position()) == Approx(expected[t]).margin(0.2));
-    if (t != 2) CHECK(wrap_angle(bearing(s1.position(), s2.position()) - s1.phi_rad) == Approx(theta12[t]).margin(2e-3));
-    CHECK(wrap_angle(bearing(s2.position(), s1.position()) - s2.phi_rad) == Approx(theta21[t]).margin(2e-3));
+    if (t != 2)
+      CHECK(wrap_angle(bearing(s1.position(), s2.position()) - s1.phi_rad) ==
+            Approx(theta12[t]).margin(2e-3));
+    CHECK(wrap_angle(bearing(s2.position(), s1.position()) - s2.phi_rad) ==
+          Approx(theta21[t]).margin(2e-3));
   }
 }
 
@@ -74,7 +77,8 @@ TEST_CASE("scenario: thesis-5.2 puts the landmark on the zig-zag robot and honou
   slow->advance(std::chrono::seconds{20});
   fast->advance(std::chrono::seconds{20});
   const Eigen::Vector2d start{914.4, -609.6 - 220.8};
-  CHECK(distance(*slow->landmark_position("L1"), start) < distance(*fast->landmark_position("L1"), start));
+  CHECK(distance(*slow->landmark_position("L1"), start) <
+        distance(*fast->landmark_position("L1"), start));
 }
 
 TEST_CASE("scenario: the swarm block generates units, the first ones known and static") {
@@ -100,29 +104,40 @@ TEST_CASE("scenario: errors name the file, the line and the key") {
   CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, pose: [1, 2]}\n"),
              Catch::Contains("bad.yaml:3: units[0].pose: expected [x, y, phi]"));
   CHECK_THAT(error_of("name: x\nunitz: []\n"), Catch::Contains("bad.yaml:2: unitz: unknown key"));
-  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, noise: thesis-S7}\n"), Catch::Contains("units[0].noise: noise preset 'thesis-S7' unknown"));
-  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1}\n  - {id: S1}\n"), Catch::Contains("units[1].id: id 'S1' used twice"));
-  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, colours: [red, mauve]}\n"), Catch::Contains("units[0].colours[1]: colour 'mauve' unknown"));
-  CHECK_THAT(error_of("name: x\nexperiment: {kind: tracking}\n"), Catch::Contains("experiment: kind tracking needs robot"));
-  CHECK_THAT(error_of("name: x\nexperiment: {kind: inter_calibration, known: S1, unknown: S2, measurement_counts: [1]}\n"),
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, noise: thesis-S7}\n"),
+             Catch::Contains("units[0].noise: noise preset 'thesis-S7' unknown"));
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1}\n  - {id: S1}\n"),
+             Catch::Contains("units[1].id: id 'S1' used twice"));
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, colours: [red, mauve]}\n"),
+             Catch::Contains("units[0].colours[1]: colour 'mauve' unknown"));
+  CHECK_THAT(error_of("name: x\nexperiment: {kind: tracking}\n"),
+             Catch::Contains("experiment: kind tracking needs robot"));
+  CHECK_THAT(error_of("name: x\nexperiment: {kind: inter_calibration, known: S1, unknown: S2, "
+                      "measurement_counts: [1]}\n"),
              Catch::Contains("experiment.known: 'S1' is no unit or landmark"));
   CHECK_THAT(error_of("name: x\nworld: {tile_mm: 300}\n"), Catch::Contains("world.tile_mm"));
   CHECK_THAT(error_of("name: x\nworld:\n  camera: {hfov_deg: 200}\n"),
              Catch::Contains("bad.yaml:3: world.camera.hfov_deg: must be in (1, 179), got 200"));
-  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, camera_latency_ms: 900}\n"),
-             Catch::Contains("bad.yaml:3: units[0].camera_latency_ms: must be in [0, 500], got 900"));
-  CHECK_THAT(error_of("name: x\ndeployment:\n  loss: 0.9\n"), Catch::Contains("bad.yaml:3: deployment.loss: must be in [0, 0.5]"));
-  CHECK_THAT(error_of("name: x\nworld:\n  room: {x_min: 0, y_min: 0, x_max: 1, y_max: 1, wal: red}\n"),
-             Catch::Contains("bad.yaml:3: world.room.wal: unknown key"));
+  CHECK_THAT(
+      error_of("name: x\nunits:\n  - {id: S1, camera_latency_ms: 900}\n"),
+      Catch::Contains("bad.yaml:3: units[0].camera_latency_ms: must be in [0, 500], got 900"));
+  CHECK_THAT(error_of("name: x\ndeployment:\n  loss: 0.9\n"),
+             Catch::Contains("bad.yaml:3: deployment.loss: must be in [0, 0.5]"));
+  CHECK_THAT(
+      error_of("name: x\nworld:\n  room: {x_min: 0, y_min: 0, x_max: 1, y_max: 1, wal: red}\n"),
+      Catch::Contains("bad.yaml:3: world.room.wal: unknown key"));
   CHECK_THAT(error_of("name: x\nunits: [\n"), Catch::Contains("bad.yaml"));
-  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, pose: [0, 0, zero]}\n"), Catch::Contains("units[0].pose[2]: expected a number"));
+  CHECK_THAT(error_of("name: x\nunits:\n  - {id: S1, pose: [0, 0, zero]}\n"),
+             Catch::Contains("units[0].pose[2]: expected a number"));
   auto missing = find_scenario("no-such", {kDir});
   REQUIRE_FALSE(missing.ok());
   CHECK_THAT(missing.error().message, Catch::Contains("no-such.yaml"));
 }
 
 TEST_CASE("scenario: the estimator key selects the base's plugin and its params as JSON") {
-  auto s = parse_scenario("name: x\nestimator:\n  plugin: tracker\n  params: {accel_noise: 4000, reinit_after: 3}\n", "e.yaml");
+  auto s = parse_scenario(
+      "name: x\nestimator:\n  plugin: tracker\n  params: {accel_noise: 4000, reinit_after: 3}\n",
+      "e.yaml");
   REQUIRE(s.ok());
   REQUIRE(s->estimator.has_value());
   CHECK(s->estimator->plugin == "tracker");
@@ -136,13 +151,18 @@ TEST_CASE("scenario: the estimator key selects the base's plugin and its params 
 }
 
 TEST_CASE("scenario: a bad estimator key names the file, the line and the key") {
-  CHECK_THAT(error_of("name: x\nestimator: {params: {}}\n"), Catch::Contains("bad.yaml: estimator.plugin: missing"));
-  CHECK_THAT(error_of("name: x\nestimator: {plugin: tracker, gate: 3}\n"), Catch::Contains("bad.yaml:2: estimator.gate: unknown key"));
-  CHECK_THAT(error_of("name: x\nestimator: {plugin: [a, b]}\n"), Catch::Contains("estimator.plugin: expected a string"));
-  CHECK_THAT(error_of("name: x\nestimator: {plugin: ../evil}\n"), Catch::Contains("estimator.plugin: '../evil' is not an id"));
+  CHECK_THAT(error_of("name: x\nestimator: {params: {}}\n"),
+             Catch::Contains("bad.yaml: estimator.plugin: missing"));
+  CHECK_THAT(error_of("name: x\nestimator: {plugin: tracker, gate: 3}\n"),
+             Catch::Contains("bad.yaml:2: estimator.gate: unknown key"));
+  CHECK_THAT(error_of("name: x\nestimator: {plugin: [a, b]}\n"),
+             Catch::Contains("estimator.plugin: expected a string"));
+  CHECK_THAT(error_of("name: x\nestimator: {plugin: ../evil}\n"),
+             Catch::Contains("estimator.plugin: '../evil' is not an id"));
   CHECK_THAT(error_of("name: x\nestimator: {plugin: tracker, params: [1, 2]}\n"),
              Catch::Contains("estimator.params: expected a map of plugin parameters"));
-  CHECK_THAT(error_of("name: x\nestimator: tracker\n"), Catch::Contains("bad.yaml:2: estimator: expected a map"));
+  CHECK_THAT(error_of("name: x\nestimator: tracker\n"),
+             Catch::Contains("bad.yaml:2: estimator: expected a map"));
 }
 
 TEST_CASE("scenario: swarm.yaml selects the tracker, the estimator for moving units") {

@@ -5,8 +5,8 @@
 // only; the project's estimators live in core/estimation.
 #include <catch2/catch.hpp>
 
-#include <filesystem>
 #include <fmt/format.h>
+#include <filesystem>
 
 #include "swarmloc/sim/report.hpp"
 #include "swarmloc/sim/scenario.hpp"
@@ -37,7 +37,10 @@ Est polar(Pose2 s, const SyntheticMeasurement& m) {
 Eigen::Vector2d fuse(const Est& a, const Est& b) {
   auto inv = [](const double* c, double* o) {
     const double d = c[0] * c[3] - c[1] * c[2];
-    o[0] = c[3] / d; o[1] = -c[1] / d; o[2] = -c[2] / d; o[3] = c[0] / d;
+    o[0] = c[3] / d;
+    o[1] = -c[1] / d;
+    o[2] = -c[2] / d;
+    o[3] = c[0] / d;
   };
   double ia[4], ib[4], s[4], is[4];
   inv(a.c, ia);
@@ -76,13 +79,24 @@ TEST_CASE("sim: thesis-5.1 noise gives the thesis's individual and collaborative
           const double r1 = distance(s1.position(), truth), r2 = distance(s2.position(), truth);
           recs.push_back({trial, group, "S1", "L1", 0, truth, e1.p, {}, {}, {}, r1});
           recs.push_back({trial, group, "S2", "L1", 0, truth, e2.p, {}, {}, {}, r2});
-          recs.push_back({trial, group, "collaborative", "L1", 0, truth, fuse(e1, e2), {}, {}, {}, 0.5 * (r1 + r2)});
+          recs.push_back({trial,
+                          group,
+                          "collaborative",
+                          "L1",
+                          0,
+                          truth,
+                          fuse(e1, e2),
+                          {},
+                          {},
+                          {},
+                          0.5 * (r1 + r2)});
         }
       }
     }
   }
   const auto g = group_rmse(recs);
-  const double p1 = *median_rmse_pct(g, "S1"), p2 = *median_rmse_pct(g, "S2"), pc = *median_rmse_pct(g, "collaborative");
+  const double p1 = *median_rmse_pct(g, "S1"), p2 = *median_rmse_pct(g, "S2"),
+               pc = *median_rmse_pct(g, "collaborative");
   INFO("median RMSE % of range: S1 " << p1 << ", S2 " << p2 << ", collaborative " << pc);
   CHECK(p1 >= 0.5);
   CHECK(p1 <= 1.0);
@@ -91,7 +105,8 @@ TEST_CASE("sim: thesis-5.1 noise gives the thesis's individual and collaborative
   CHECK(pc < std::min(p1, p2));
   CHECK(pc >= 0.2);
   CHECK(pc <= 0.5);
-  WARN("thesis-5.1 synthetic: median individual RMSE S1 " << p1 << " %, S2 " << p2 << " %, collaborative " << pc << " %");
+  WARN("thesis-5.1 synthetic: median individual RMSE S1 " << p1 << " %, S2 " << p2
+                                                          << " %, collaborative " << pc << " %");
 }
 
 TEST_CASE("sim: thesis-5.3 noise gives inter-calibration errors of the Table 5.4 order") {
@@ -116,13 +131,15 @@ TEST_CASE("sim: thesis-5.3 noise gives inter-calibration errors of the Table 5.4
         --k;
         continue;
       }
-      const double w1 = 1 / (m12->sigma_rho_mm * m12->sigma_rho_mm), w2 = 1 / (m21->sigma_rho_mm * m21->sigma_rho_mm);
+      const double w1 = 1 / (m12->sigma_rho_mm * m12->sigma_rho_mm),
+                   w2 = 1 / (m21->sigma_rho_mm * m21->sigma_rho_mm);
       const double rho = (w1 * m12->rho_mm + w2 * m21->rho_mm) / (w1 + w2);
       const double a = s1.phi_rad + m12->theta_rad;
       est.push_back({s1.x_mm + rho * std::cos(a), s1.y_mm + rho * std::sin(a),
                      wrap_angle(std::numbers::pi + s1.phi_rad + m12->theta_rad - m21->theta_rad)});
     }
-    rows.push_back(inter_calibration_row(sc->trials[t].name, est, s2, distance(s1.position(), s2.position())));
+    rows.push_back(
+        inter_calibration_row(sc->trials[t].name, est, s2, distance(s1.position(), s2.position())));
   }
   WARN("thesis-5.3 synthetic, N = 100:\n" << inter_calibration_table(rows));
   // Within the 8 m working range. One synthetic reading per side, no tracking: with the

@@ -31,7 +31,8 @@ TEST_CASE("sim: thesis noise is the unit files' and S1 is noisier than S2") {
   CHECK(s1.angle.sigma_at(1219.2) == Approx(0.0018));
   CHECK(s1.weak_return_rate == Approx(0.01));
   CHECK(s2.weak_return_rate == Approx(0.002));
-  for (double d : {1000.0, 3000.0, 6000.0, 9000.0}) CHECK(s1.range_sigma_mm(d) > s2.range_sigma_mm(d));
+  for (double d : {1000.0, 3000.0, 6000.0, 9000.0})
+    CHECK(s1.range_sigma_mm(d) > s2.range_sigma_mm(d));
   CHECK(s1.servo_zero_step == 2037);
   CHECK(s2.servo_zero_step == 2052);
   // f1(x) = 0.1007x + 2.6578 inverted.
@@ -83,7 +84,8 @@ TEST_CASE("sim: two LiDARs firing straight at each other interfere, one at a tim
   CHECK_FALSE(w.cast_beam("S1", 0.0)->interfered);
 }
 
-TEST_CASE("sim: LiDAR readings follow d_M = k d + b with the unit's sigma, weak returns read 1 cm") {
+TEST_CASE(
+    "sim: LiDAR readings follow d_M = k d + b with the unit's sigma, weak returns read 1 cm") {
   World w = two_units(3053);
   const UnitSpec& s1 = *w.unit("S1");
   auto beam = *w.cast_beam("S1", 0.0);
@@ -123,7 +125,9 @@ TEST_CASE("sim: synthetic measurements are unbiased within a few mm and quantize
     ++good;
     const double steps = m->theta_rad / (std::numbers::pi / 2048);
     CHECK(steps == Approx(std::round(steps)).margin(1e-6));
-    CHECK(m->sigma_rho_mm == Approx(noise_preset("thesis-S2")->range_sigma_mm(m->rho_mm - kLandmarkRadiusMm)).epsilon(0.05));
+    CHECK(m->sigma_rho_mm ==
+          Approx(noise_preset("thesis-S2")->range_sigma_mm(m->rho_mm - kLandmarkRadiusMm))
+              .epsilon(0.05));
   }
   CHECK(std::abs(err / good) < 6.0);
   CHECK(std::abs(synthesize_measurement(w, "S1", "S2", rng)->true_theta_rad) < 1e-12);

@@ -42,7 +42,8 @@ class RealtimeClock final : public Clock {
 // simulation runs as fast as the CPU allows and tests are deterministic. Thread-safe.
 class ManualClock final : public Clock {
  public:
-  explicit ManualClock(TimePoint start = TimePoint{std::chrono::seconds{1}}) : now_ns_(start.time_since_epoch().count()) {}
+  explicit ManualClock(TimePoint start = TimePoint{std::chrono::seconds{1}})
+      : now_ns_(start.time_since_epoch().count()) {}
   [[nodiscard]] TimePoint now() const override { return TimePoint{Duration{now_ns_.load()}}; }
   void sleep_until(TimePoint t) override { advance_to(t); }
   void advance(Duration d) { now_ns_ += d.count(); }

@@ -13,6 +13,8 @@ namespace swarmloc::hal {
 }
 
 // "0x62": addresses, registers, command and status bytes in messages.
-[[nodiscard]] inline std::string hex_byte(std::uint8_t v) { return "0x" + hex_digits(v); }
+[[nodiscard]] inline std::string hex_byte(std::uint8_t v) {
+  return "0x" + hex_digits(v);
+}
 
 }  // namespace swarmloc::hal

@@ -27,8 +27,7 @@ class I2cBus {
   // caller must treat `read` as garbage unless the result is ok. No default framing: a
   // device that forbids repeated START (LIDAR-Lite v3) must never get one by omission.
   virtual Status transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
-                          std::span<std::uint8_t> read, Duration timeout,
-                          I2cFraming framing) = 0;
+                          std::span<std::uint8_t> read, Duration timeout, I2cFraming framing) = 0;
   // "i2c-dev /dev/i2c-1", "mock", "mcp2221 SN 0001234": for messages and logs.
   [[nodiscard]] virtual std::string describe() const = 0;
 };

@@ -24,7 +24,8 @@ class InterpolatedTable {
   explicit InterpolatedTable(double constant = 0.0) : points_{{0.0, constant}} {}
   // Points must be finite with strictly increasing x (they are not re-sorted: an unsorted
   // table is a data error worth reporting). `what` names the table in errors.
-  static Result<InterpolatedTable> create(std::vector<Point> points, std::string_view what = "table");
+  static Result<InterpolatedTable> create(std::vector<Point> points,
+                                          std::string_view what = "table");
 
   [[nodiscard]] double at(double x) const;
   [[nodiscard]] std::span<const Point> points() const { return points_; }

@@ -12,7 +12,8 @@ namespace swarmloc::hal {
 
 class MappedClock final : public Clock {
  public:
-  MappedClock(const Clock& source, std::function<TimePoint(TimePoint)> map) : source_(source), map_(std::move(map)) {}
+  MappedClock(const Clock& source, std::function<TimePoint(TimePoint)> map)
+      : source_(source), map_(std::move(map)) {}
   [[nodiscard]] TimePoint now() const override { return map_(source_.now()); }
   void sleep_until(TimePoint) override {}
 

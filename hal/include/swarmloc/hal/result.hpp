@@ -56,22 +56,37 @@ struct Error {
 template <class T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : v_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  Result(T value) : v_(std::move(value)) {}      // NOLINT(google-explicit-constructor)
   Result(Error error) : v_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
 
   [[nodiscard]] bool ok() const noexcept { return v_.index() == 0; }
   explicit operator bool() const noexcept { return ok(); }
 
-  T& value() & { assert(ok()); return std::get<0>(v_); }
-  const T& value() const& { assert(ok()); return std::get<0>(v_); }
-  T&& value() && { assert(ok()); return std::get<0>(std::move(v_)); }
+  T& value() & {
+    assert(ok());
+    return std::get<0>(v_);
+  }
+  const T& value() const& {
+    assert(ok());
+    return std::get<0>(v_);
+  }
+  T&& value() && {
+    assert(ok());
+    return std::get<0>(std::move(v_));
+  }
   T* operator->() { return &value(); }
   const T* operator->() const { return &value(); }
   T& operator*() & { return value(); }
   const T& operator*() const& { return value(); }
 
-  const Error& error() const& { assert(!ok()); return std::get<1>(v_); }
-  Error&& error() && { assert(!ok()); return std::get<1>(std::move(v_)); }
+  const Error& error() const& {
+    assert(!ok());
+    return std::get<1>(v_);
+  }
+  Error&& error() && {
+    assert(!ok());
+    return std::get<1>(std::move(v_));
+  }
 
   template <class U>
   T value_or(U&& fallback) const& {
@@ -97,8 +112,14 @@ class [[nodiscard]] Result<void> {
 
   [[nodiscard]] bool ok() const noexcept { return !error_.has_value(); }
   explicit operator bool() const noexcept { return ok(); }
-  const Error& error() const& { assert(!ok()); return *error_; }
-  Error&& error() && { assert(!ok()); return std::move(*error_); }
+  const Error& error() const& {
+    assert(!ok());
+    return *error_;
+  }
+  Error&& error() && {
+    assert(!ok());
+    return std::move(*error_);
+  }
 
   [[nodiscard]] Result with_context(std::string_view context) && {
     if (error_) error_->with_context(context);
@@ -118,10 +139,10 @@ using Status = Result<void>;
 // Result::with_context inside expr: SWARMLOC_TRY(servo.probe().with_context("servo")).
 //
 // SWARMLOC_TRY(expr): expr returns any Result; its value, if any, is dropped.
-#define SWARMLOC_TRY(expr)                                   \
-  do {                                                       \
+#define SWARMLOC_TRY(expr)                                    \
+  do {                                                        \
     if (auto swarmloc_try_r_ = (expr); !swarmloc_try_r_.ok()) \
-      return std::move(swarmloc_try_r_).error();             \
+      return std::move(swarmloc_try_r_).error();              \
   } while (0)
 
 // SWARMLOC_TRY_ASSIGN(decl_or_lvalue, expr): expr returns Result<T>; on success its value is

@@ -15,7 +15,7 @@ enum class PixelFormat : std::uint8_t { yuyv, uyvy, mjpeg, bgr24, gray8 };
 std::string_view to_string(PixelFormat f) noexcept;
 
 struct FrameInterval {
-  std::uint32_t numerator = 1;     // seconds per frame = numerator / denominator
+  std::uint32_t numerator = 1;  // seconds per frame = numerator / denominator
   std::uint32_t denominator = 30;
   [[nodiscard]] double fps() const { return numerator ? double(denominator) / numerator : 0.0; }
 };
@@ -48,26 +48,26 @@ struct FrameView {
   PixelFormat format = PixelFormat::yuyv;
   std::uint32_t width = 0;
   std::uint32_t height = 0;
-  std::uint32_t stride = 0;       // bytes per row (0 for compressed formats)
-  TimePoint timestamp{};          // kernel monotonic time (uvcvideo: first USB payload received)
+  std::uint32_t stride = 0;  // bytes per row (0 for compressed formats)
+  TimePoint timestamp{};     // kernel monotonic time (uvcvideo: first USB payload received)
   TimestampSource timestamp_source = TimestampSource::start_of_exposure;  // the driver's claim
-  std::uint32_t sequence = 0;     // driver sequence number
+  std::uint32_t sequence = 0;                                             // driver sequence number
   std::uint32_t dropped_before = 0;  // frames lost since the previous frame handed out
 };
 
 enum class VideoControl : std::uint8_t {
-  auto_exposure,               // 0 = manual, 1 = auto
-  exposure_absolute,           // 100 µs units (V4L2_CID_EXPOSURE_ABSOLUTE)
-  auto_white_balance,          // 0 / 1
-  white_balance_temperature,   // kelvin
+  auto_exposure,              // 0 = manual, 1 = auto
+  exposure_absolute,          // 100 µs units (V4L2_CID_EXPOSURE_ABSOLUTE)
+  auto_white_balance,         // 0 / 1
+  white_balance_temperature,  // kelvin
   gain,
   brightness,
 };
 
 struct VideoStats {
   std::uint64_t frames = 0;
-  std::uint64_t dropped = 0;        // from sequence gaps: frames the driver never delivered
-  std::uint64_t corrupt = 0;        // delivered but unusable: V4L2_BUF_FLAG_ERROR or short (bytesused)
+  std::uint64_t dropped = 0;  // from sequence gaps: frames the driver never delivered
+  std::uint64_t corrupt = 0;  // delivered but unusable: V4L2_BUF_FLAG_ERROR or short (bytesused)
   std::uint64_t skipped_stale = 0;  // queued frames drained unprocessed in favour of a newer one
   // The queue went into error (VIDIOC_DQBUF: EIO) and streaming was restarted in place:
   // VIDIOC_STREAMOFF, every buffer queued again, VIDIOC_STREAMON.

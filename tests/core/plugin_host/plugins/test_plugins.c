@@ -61,8 +61,12 @@ static int32_t solve(swl_estimator* e, const swl_problem* p, swl_solution* out) 
 #endif
 }
 
-static const char* last_error(const swl_estimator* e) { return e ? e->error : g_create_error; }
-static void destroy(swl_estimator* e) { free(e); }
+static const char* last_error(const swl_estimator* e) {
+  return e ? e->error : g_create_error;
+}
+static void destroy(swl_estimator* e) {
+  free(e);
+}
 
 #if VARIANT == 2 /* badabi: built for a later ABI, in the info and in the table */
 #define ABI_VERSION (SWARMLOC_ESTIMATOR_ABI_VERSION + 41u)
@@ -75,11 +79,17 @@ SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_info swarmloc_estimator_info = {
     ABI_VERSION, sizeof(swl_estimator_info), REPORTED_NAME};
 #endif
 
-static const swl_estimator_api api = {ABI_VERSION, sizeof(swl_estimator_api), REPORTED_NAME,
-                                      "loader test plugin", create, solve, last_error, destroy};
+static const swl_estimator_api api = {ABI_VERSION,   sizeof(swl_estimator_api),
+                                      REPORTED_NAME, "loader test plugin",
+                                      create,        solve,
+                                      last_error,    destroy};
 
 #if VARIANT != 1 /* nosym has no entry point */
-__attribute__((visibility("default"))) const swl_estimator_api* swarmloc_estimator_api(void) { return &api; }
+__attribute__((visibility("default"))) const swl_estimator_api* swarmloc_estimator_api(void) {
+  return &api;
+}
 #else
-__attribute__((visibility("default"))) const swl_estimator_api* some_other_name(void) { return &api; }
+__attribute__((visibility("default"))) const swl_estimator_api* some_other_name(void) {
+  return &api;
+}
 #endif

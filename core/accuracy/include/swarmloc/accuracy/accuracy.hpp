@@ -45,7 +45,7 @@ struct Truth {
 // heading; a unit that sees two positioned nodes gets both). Exact known units are not states.
 struct NodeBound {
   estimation::Resolution resolution = estimation::Resolution::unresolved;
-  bool is_state = false;          // false for exact known units and unresolved nodes
+  bool is_state = false;  // false for exact known units and unresolved nodes
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();  // 2x2 top-left for positions
 };
 
@@ -107,7 +107,7 @@ struct Report {
   int trials = 0;
   int failed_trials = 0;
   std::string first_failure;
-  std::vector<NodeStats> nodes;  // bounded units (in problem order), then bounded landmarks
+  std::vector<NodeStats> nodes;   // bounded units (in problem order), then bounded landmarks
   double rmse_position_mm = 0.0;  // over every bounded node: √(Σ MSE / count)
   double crlb_position_mm = 0.0;  // √(Σ trace / count)
   double ratio_position = 0.0;

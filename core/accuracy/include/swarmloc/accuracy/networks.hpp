@@ -41,9 +41,9 @@ struct NoiseModel {
 [[nodiscard]] Network grid_network(int cols, int rows, double spacing_mm, int extra_pairs,
                                    std::uint64_t seed, const NoiseModel& noise = {});
 
-// The thesis's shared-heading point (§4.1, the σφ term of eq. 4.18): one unit K at a position known to 1 mm whose
-// heading is known only to σφ, measuring `landmarks` landmarks `repeats` times each. Every
-// bearing K takes shares K's heading error, so repeating them cannot shrink it.
+// The thesis's shared-heading point (§4.1, the σφ term of eq. 4.18): one unit K at a position known
+// to 1 mm whose heading is known only to σφ, measuring `landmarks` landmarks `repeats` times each.
+// Every bearing K takes shares K's heading error, so repeating them cannot shrink it.
 [[nodiscard]] Network shared_heading_network(double sigma_phi_rad, int landmarks, int repeats,
                                              const NoiseModel& noise = {});
 

@@ -45,16 +45,17 @@ struct AssignmentConfig {
   bool enabled = false;
   int targets_per_unit = 3;
   double period_s = 5.0;
-  double min_range_mm = 500.0;   // LIDAR-Lite v3 working range 0.5–40 m; the thesis uses ≤ 8 m
+  double min_range_mm = 500.0;  // LIDAR-Lite v3 working range 0.5–40 m; the thesis uses ≤ 8 m
   double max_range_mm = 8000.0;
-  double clearance_mm = 150.0;   // a sight line closer than this to another landmark is blocked
-  double hysteresis = 0.7;       // a current target's cost is scaled by this when compared
-  double max_speed_mm_s = 150.0; // ages an estimate that stopped being updated (thesis robots ≤ 0.15 m/s)
+  double clearance_mm = 150.0;  // a sight line closer than this to another landmark is blocked
+  double hysteresis = 0.7;      // a current target's cost is scaled by this when compared
+  double max_speed_mm_s =
+      150.0;  // ages an estimate that stopped being updated (thesis robots ≤ 0.15 m/s)
   // An estimated node this uncertain (σ, aged) is lost: no search can be aimed at it nor its
   // range judged, so it is treated as unplaced (the bootstrap has it searched for). A quarter
   // of the 8 m working range.
   double lost_sigma_mm = 2000.0;
-  double sigma_rho_mm = 25.0;    // measurement model of the cost
+  double sigma_rho_mm = 25.0;  // measurement model of the cost
   double sigma_theta_rad = 0.002;
 
   [[nodiscard]] hal::Status validate(std::string_view source) const;
@@ -63,11 +64,11 @@ struct AssignmentConfig {
 // What the base knows about one node when it assigns.
 struct NodeState {
   std::string id;
-  bool known = false;          // an anchor: its pose is given
+  bool known = false;  // an anchor: its pose is given
   bool has_position = false;
-  bool has_heading = false;    // full pose (it can be the measuring end of a useful reading)
+  bool has_heading = false;  // full pose (it can be the measuring end of a useful reading)
   double x_mm = 0, y_mm = 0;
-  double sigma_mm = 0;         // sqrt(trace of the position covariance), aged
+  double sigma_mm = 0;  // sqrt(trace of the position covariance), aged
   // Whom it ranged lately (the base's window), newest first: proof that it sees them, and is
   // in their range, whether or not anyone can place it.
   std::vector<std::string> ranged;
@@ -86,6 +87,7 @@ std::vector<std::vector<std::string>> assign_targets(const std::vector<AssignedU
                                                      const AssignmentConfig& config);
 
 // True when the segment a–b passes within `clearance` of point p (strictly between the ends).
-bool sight_blocked(double ax, double ay, double bx, double by, double px, double py, double clearance);
+bool sight_blocked(double ax, double ay, double bx, double by, double px, double py,
+                   double clearance);
 
 }  // namespace swarmloc::base

@@ -19,10 +19,10 @@
 #include "swarmloc/base/assignment.hpp"
 #include "swarmloc/base/config.hpp"
 #include "swarmloc/estimation/problem.hpp"
-#include "swarmloc/plugin_host/config.hpp"
-#include "swarmloc/plugin_host/plugin.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/log/log.hpp"
+#include "swarmloc/plugin_host/config.hpp"
+#include "swarmloc/plugin_host/plugin.hpp"
 #include "swarmloc/timesync/time_server.hpp"
 #include "swarmloc/transport/epoch.hpp"
 #include "swarmloc/transport/mqtt.hpp"
@@ -50,24 +50,26 @@ inline constexpr double kMaxHintSigmaRad = 1.0;
 // bearing = atan2(target - unit) - phi_unit, wrapped to [-pi, pi); σ to first order from both
 // position covariances across the line of sight / distance, the unit's heading variance and
 // cross terms, plus max_speed·age of motion of either end across the line of sight; floored
-// at one encoder step. nullopt without the unit's heading, at zero distance, or σ > kMaxHintSigmaRad.
-std::optional<transport::PointingHint> pointing_hint(const HintNode& unit, const HintNode& target, double max_speed_mm_s);
+// at one encoder step. nullopt without the unit's heading, at zero distance, or σ >
+// kMaxHintSigmaRad.
+std::optional<transport::PointingHint> pointing_hint(const HintNode& unit, const HintNode& target,
+                                                     double max_speed_mm_s);
 
 struct BaseStats {
   std::uint64_t received = 0;
   std::uint64_t accepted = 0;
   std::uint64_t duplicates = 0;
   std::uint64_t stale = 0;
-  std::uint64_t unknown_unit = 0;   // a measurement from a unit not in the config: dropped
+  std::uint64_t unknown_unit = 0;  // a measurement from a unit not in the config: dropped
   std::uint64_t solves = 0;
   std::uint64_t solve_failures = 0;
   std::uint64_t poses_published = 0;
   std::uint64_t schedules_published = 0;
   std::uint64_t window_evicted = 0;
-  std::uint64_t assignments = 0;     // assignment rounds run
-  std::uint64_t retargets = 0;       // units whose target list changed in a round
-  std::uint64_t hints_sent = 0;      // (unit, assigned target) pairs of a schedule with a pointing hint
-  std::uint64_t hints_withheld = 0;  // ... without, because:
+  std::uint64_t assignments = 0;  // assignment rounds run
+  std::uint64_t retargets = 0;    // units whose target list changed in a round
+  std::uint64_t hints_sent = 0;  // (unit, assigned target) pairs of a schedule with a pointing hint
+  std::uint64_t hints_withheld = 0;    // ... without, because:
   std::uint64_t hints_no_heading = 0;  //   the base has no full pose of the unit
   std::uint64_t hints_no_target = 0;   //   ... no position of the target
   std::uint64_t hints_too_vague = 0;   //   sigma > kMaxHintSigmaRad (or the two coincide)
@@ -91,7 +93,8 @@ class BaseStation {
   // The estimator on any measurement set (the simulator's per-position estimates).
   hal::Result<estimation::Solution> solve(const std::vector<transport::Measurement>& measurements);
   // The problem the window makes (units of the config + landmarks named or seen).
-  [[nodiscard]] estimation::Problem problem_of(const std::vector<transport::Measurement>& measurements) const;
+  [[nodiscard]] estimation::Problem problem_of(
+      const std::vector<transport::Measurement>& measurements) const;
 
   [[nodiscard]] const std::deque<transport::Measurement>& window() const { return window_; }
   [[nodiscard]] const BaseStats& stats() const { return stats_; }
@@ -105,10 +108,14 @@ class BaseStation {
   [[nodiscard]] const BaseConfig& config() const { return config_; }
   [[nodiscard]] std::string_view estimator_name() const { return estimator_.name(); }
   // Every accepted measurement (the simulator records them).
-  void set_measurement_listener(std::function<void(const transport::Measurement&)> l) { listener_ = std::move(l); }
+  void set_measurement_listener(std::function<void(const transport::Measurement&)> l) {
+    listener_ = std::move(l);
+  }
   void clear_window() { window_.clear(); }
   // The targets each unit is told to range now (assignment enabled), by unit id.
-  [[nodiscard]] const std::map<std::string, std::vector<std::string>>& assignment() const { return assigned_; }
+  [[nodiscard]] const std::map<std::string, std::vector<std::string>>& assignment() const {
+    return assigned_;
+  }
   // Runs an assignment round now (also done every assignment.period_s by step()).
   void reassign();
 
@@ -137,7 +144,8 @@ class BaseStation {
   BaseStats stats_;
   std::unique_ptr<timesync::TimeServer> time_server_;
   std::function<void(const transport::Measurement&)> listener_;
-  // Assignment: the newest estimate of every unit and landmark and when it was made (s), the lists sent.
+  // Assignment: the newest estimate of every unit and landmark and when it was made (s), the lists
+  // sent.
   struct Seen {
     geometry::PoseGaussian pose;
     bool has_heading = false;

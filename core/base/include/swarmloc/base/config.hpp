@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "swarmloc/base/assignment.hpp"
-#include "swarmloc/plugin_host/config.hpp"
 #include "swarmloc/geometry/gaussian.hpp"
 #include "swarmloc/hal/result.hpp"
+#include "swarmloc/plugin_host/config.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/transport/config.hpp"
 
@@ -38,7 +38,7 @@ struct BaseConfig {
   int horizon_slots = 8;
   AssignmentConfig assignment;
   timesync::TimeSource time_source = timesync::TimeSource::in_band;  // time.source
-  double time_max_error_ms = 50.0;      // system: warn while the kernel's maxerror is larger
+  double time_max_error_ms = 50.0;  // system: warn while the kernel's maxerror is larger
   std::vector<BaseUnit> units;
   std::vector<std::string> landmarks;
 

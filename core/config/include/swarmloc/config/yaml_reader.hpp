@@ -14,8 +14,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <concepts>
-#include <filesystem>
 #include <cstdint>
+#include <filesystem>
 #include <initializer_list>
 #include <limits>
 #include <optional>
@@ -72,23 +72,27 @@ class Reader {
   // "<file>:<line>: <path>" (no line for a node that is not in the document).
   [[nodiscard]] std::string where(const YAML::Node& n, std::string_view path) const;
   // "<file>:<line>: <path>: <why>".
-  [[nodiscard]] std::string message(const YAML::Node& n, std::string_view path, std::string_view why) const;
+  [[nodiscard]] std::string message(const YAML::Node& n, std::string_view path,
+                                    std::string_view why) const;
   [[noreturn]] void fail(const YAML::Node& n, std::string_view path, std::string_view why) const;
 
   // `n` must be a map whose keys are all in `allowed`.
-  void keys(const YAML::Node& n, std::string_view path, std::initializer_list<std::string_view> allowed) const;
+  void keys(const YAML::Node& n, std::string_view path,
+            std::initializer_list<std::string_view> allowed) const;
 
   // Typed reads of a node that must be there ("missing" otherwise).
   [[nodiscard]] double number(const YAML::Node& n, std::string_view path, Range range = {}) const;
-  [[nodiscard]] long long integer(const YAML::Node& n, std::string_view path, long long lo, long long hi) const;
+  [[nodiscard]] long long integer(const YAML::Node& n, std::string_view path, long long lo,
+                                  long long hi) const;
   [[nodiscard]] std::uint64_t unsigned_integer(const YAML::Node& n, std::string_view path) const;
   [[nodiscard]] std::string text(const YAML::Node& n, std::string_view path) const;
   [[nodiscard]] bool boolean(const YAML::Node& n, std::string_view path) const;
   // A list of `count` numbers (any length when 0); `shape` says what is expected.
-  [[nodiscard]] std::vector<double> numbers(const YAML::Node& n, std::string_view path, std::size_t count,
-                                            std::string_view shape) const;
+  [[nodiscard]] std::vector<double> numbers(const YAML::Node& n, std::string_view path,
+                                            std::size_t count, std::string_view shape) const;
   template <class E, std::size_t N>
-  [[nodiscard]] E choice(const YAML::Node& n, std::string_view path, const Name<E> (&table)[N]) const {
+  [[nodiscard]] E choice(const YAML::Node& n, std::string_view path,
+                         const Name<E> (&table)[N]) const {
     const std::string s = text(n, path);
     std::string names;
     for (const auto& t : table) {
@@ -123,15 +127,17 @@ class Section {
   [[nodiscard]] const Reader& reader() const { return reader_; }
   [[noreturn]] void fail(std::string_view key, std::string_view why) const;
 
-  [[nodiscard]] Section section(std::string_view key, std::initializer_list<std::string_view> allowed) const;
+  [[nodiscard]] Section section(std::string_view key,
+                                std::initializer_list<std::string_view> allowed) const;
 
   void get(std::string_view key, std::string& out) const;
   void get(std::string_view key, bool& out) const;
   void get(std::string_view key, double& out, Range range = {}) const;
   void get(std::string_view key, std::optional<double>& out, Range range = {}) const;
   template <std::integral T>
-    requires(!std::same_as<T, bool>)
-  void get(std::string_view key, T& out, long long lo = lowest<T>(), long long hi = highest<T>()) const {
+  requires(!std::same_as<T, bool>) void get(std::string_view key, T& out,
+                                            long long lo = lowest<T>(),
+                                            long long hi = highest<T>()) const {
     if (!has(key)) return;
     if constexpr (std::same_as<T, std::uint64_t>)
       out = reader_.unsigned_integer(at(key), path(key));
@@ -145,7 +151,8 @@ class Section {
 
   // Required keys: "missing (<hint>)" when absent.
   [[nodiscard]] std::string text(std::string_view key, std::string_view hint = {}) const;
-  [[nodiscard]] double number(std::string_view key, Range range = {}, std::string_view hint = {}) const;
+  [[nodiscard]] double number(std::string_view key, Range range = {},
+                              std::string_view hint = {}) const;
   void require(std::string_view key, std::string_view hint = {}) const;
 
  private:
@@ -155,7 +162,8 @@ class Section {
   }
   template <class T>
   static constexpr long long highest() {
-    return std::numeric_limits<T>::max() > static_cast<unsigned long long>(std::numeric_limits<long long>::max())
+    return std::numeric_limits<T>::max() >
+                   static_cast<unsigned long long>(std::numeric_limits<long long>::max())
                ? std::numeric_limits<long long>::max()
                : static_cast<long long>(std::numeric_limits<T>::max());
   }
@@ -181,7 +189,8 @@ hal::Result<T> parse_document(std::string_view text, const std::string& file, F&
   } catch (const ParseError& e) {
     return hal::make_error(hal::ErrorKind::invalid_argument, e.message);
   } catch (const YAML::Exception& e) {
-    const std::string where = e.mark.is_null() ? file : file + ":" + std::to_string(e.mark.line + 1);
+    const std::string where =
+        e.mark.is_null() ? file : file + ":" + std::to_string(e.mark.line + 1);
     return hal::make_error(hal::ErrorKind::invalid_argument, where + ": YAML: " + e.msg);
   }
 }

@@ -5,10 +5,10 @@
 
 #include <cstdint>
 
-#include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/dynamixel/angle.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/result.hpp"
+#include "swarmloc/sensing/measurement_buffer.hpp"
 
 namespace swarmloc::control {
 

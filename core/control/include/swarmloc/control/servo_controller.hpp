@@ -56,7 +56,7 @@ struct ControllerConfig {
   double alpha = 0.6;
   double beta = 0.15;
   Duration command_latency = std::chrono::milliseconds(20);  // bus write + servo response
-  int deadband_steps = 1;  // smaller corrections are not sent
+  int deadband_steps = 1;                                    // smaller corrections are not sent
 
   [[nodiscard]] hal::Status validate() const;
 };
@@ -129,11 +129,11 @@ class ServoController {
   bool search_slewing_ = false;
   std::optional<hal::TimePoint> settled_at_;
   std::int32_t search_goal_ = 0;
-  int search_dir_ = 1;               // +1 counter-clockwise; a fallback after a hint may go -1
-  std::optional<SearchHint> hint_;   // for the next search
-  double hint_centre_ = 0;           // steps, the running hinted search's centre
-  int hint_stops_ = 0;               // its number of stops
-  int hint_stop_ = -1;               // index of the current hinted stop; -1: blind
+  int search_dir_ = 1;              // +1 counter-clockwise; a fallback after a hint may go -1
+  std::optional<SearchHint> hint_;  // for the next search
+  double hint_centre_ = 0;          // steps, the running hinted search's centre
+  int hint_stops_ = 0;              // its number of stops
+  int hint_stop_ = -1;              // index of the current hinted stop; -1: blind
   SearchStats stats_;
 };
 

@@ -19,7 +19,7 @@ namespace swarmloc::estimation {
 
 struct CalibrationPoint {
   Eigen::Vector2d landmark_mm = Eigen::Vector2d::Zero();  // known landmark position x_i
-  Observation z;                                         // measured ρ_i, θ_i and σ's
+  Observation z;                                          // measured ρ_i, θ_i and σ's
 };
 
 struct CalibrationOptions {

@@ -14,7 +14,8 @@
 //  4. Landmarks are placed last from every posed unit that measured them (eq. 4.35, 4.41).
 //  5. Whatever is left has no usable path to a known unit: unresolved.
 // Note: fusing estimates that share an ancestor as if independent is the thesis' scheme; its
-// covariances are over-confident in deep networks (docs/estimators.md). The joint plugin is the fix.
+// covariances are over-confident in deep networks (docs/estimators.md). The joint plugin is the
+// fix.
 #pragma once
 
 #include <cstdint>

@@ -78,6 +78,7 @@ struct CollaborativePose {
 // and eq. 4.56 (orientation: inverse-variance fusion of the per-link φ on the circle). The
 // cross-covariance is propagated through both linear fusions (links independent). nullopt
 // when there is no link or the fused position information is singular.
-[[nodiscard]] std::optional<CollaborativePose> collaborative_pose(std::span<const PairwiseLink> links);
+[[nodiscard]] std::optional<CollaborativePose> collaborative_pose(
+    std::span<const PairwiseLink> links);
 
 }  // namespace swarmloc::estimation

@@ -34,7 +34,8 @@ struct EstimatorSelection {
 // Applies command-line overrides: a non-empty plugin replaces the config's; params (if given)
 // must be a JSON object and replace the config's params.
 [[nodiscard]] hal::Result<EstimatorSelection> override_selection(
-    EstimatorSelection base, std::optional<std::string> plugin, std::optional<std::string> params_json);
+    EstimatorSelection base, std::optional<std::string> plugin,
+    std::optional<std::string> params_json);
 
 // A YAML node as JSON text (plain scalars typed as YAML 1.2 core: null, bool, int, float,
 // else string; quoted scalars stay strings).

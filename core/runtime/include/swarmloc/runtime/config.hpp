@@ -25,7 +25,8 @@
 //   targets:
 //     - {id: S2, upper: {hue: [84, 96]}, lower: {hue: [149, 161]}, radius_mm: 53}
 //   sim: {scenario: fig-3.1, seed: 1}                         # worlds for sim: endpoints
-//   time: {source: in_band, period_s: 2, warmup_period_s: 0.5, fast_period_s: 0.1, stale_after_s: 60,
+//   time: {source: in_band, period_s: 2, warmup_period_s: 0.5, fast_period_s: 0.1, stale_after_s:
+//   60,
 //          min_samples: 8}
 //         # or {source: system, max_error_ms: 50} (swarm_time.hpp, docs/runtime.md "Time")
 //
@@ -52,14 +53,16 @@ namespace swarmloc::runtime {
 
 // Which backend an endpoint string selects (hardware.hpp opens each; sim: the simulator's).
 enum class EndpointScheme : std::uint8_t { serial, i2c, mcp2221, v4l2, sim };
-inline constexpr config::Name<EndpointScheme> kEndpointSchemes[] = {{"serial", EndpointScheme::serial},
-                                                                   {"i2c", EndpointScheme::i2c},
-                                                                   {"mcp2221", EndpointScheme::mcp2221},
-                                                                   {"v4l2", EndpointScheme::v4l2},
-                                                                   {"sim", EndpointScheme::sim}};
+inline constexpr config::Name<EndpointScheme> kEndpointSchemes[] = {
+    {"serial", EndpointScheme::serial},
+    {"i2c", EndpointScheme::i2c},
+    {"mcp2221", EndpointScheme::mcp2221},
+    {"v4l2", EndpointScheme::v4l2},
+    {"sim", EndpointScheme::sim}};
 std::string_view to_string(EndpointScheme scheme) noexcept;
 
-// "serial:/dev/swarmloc/dxl?baud=1000000" -> {scheme serial, path /dev/swarmloc/dxl, {baud: 1000000}}
+// "serial:/dev/swarmloc/dxl?baud=1000000" -> {scheme serial, path /dev/swarmloc/dxl, {baud:
+// 1000000}}
 struct Endpoint {
   EndpointScheme scheme = EndpointScheme::sim;
   std::string path;
@@ -94,17 +97,17 @@ struct TargetConfig {
 struct UnitConfig {
   std::string unit;
   std::string swarm = "default";
-  std::filesystem::path source;  // file it came from ("" when built in code)
+  std::filesystem::path source;          // file it came from ("" when built in code)
   transport::TransportConfig transport;  // transport/config.hpp, shared with base.yaml
 
   Endpoint servo_endpoint{EndpointScheme::sim, "", {}};
   int servo_id = 1;
-  int zero_step = 2048;              // encoder step at 0 rad (thesis: 2037 S1, 2052 S2)
+  int zero_step = 2048;                      // encoder step at 0 rad (thesis: 2037 S1, 2052 S2)
   std::uint32_t servo_profile_velocity = 0;  // 0.229 rpm units, 0 = as fast as it can
 
   Endpoint lidar_endpoint{EndpointScheme::sim, "", {}};
-  double lidar_rate_hz = 20.0;       // thesis §3.2.2
-  bool require_schedule = true;      // fire only inside the base station's slots
+  double lidar_rate_hz = 20.0;   // thesis §3.2.2
+  bool require_schedule = true;  // fire only inside the base station's slots
   // f⁻¹ and σ table (§3.4.2.1), `lidar.model`; none: not characterized (a simulated unit
   // takes its world's, real hardware the default model, lidar_model_or_default()).
   std::optional<sensing::LidarModel> lidar_model;
@@ -112,27 +115,27 @@ struct UnitConfig {
 
   Endpoint camera_endpoint{EndpointScheme::sim, "", {}};
   std::uint32_t camera_width = 1920, camera_height = 1080;
-  double exposure_ms = 10.0;         // the image belongs to its mid-exposure instant (§3.3.1)
+  double exposure_ms = 10.0;  // the image belongs to its mid-exposure instant (§3.3.1)
   // Calibrated driver stamp − mid-exposure (camera.latency_ms): t_image = stamp − latency.
   std::optional<double> camera_latency_ms;
   int camera_reopen_after_timeouts = 5;  // camera.reopen_after_timeouts (CameraSession); 0: never
 
-  double encoder_rate_hz = 100.0;    // XL430 feedback rate used in the thesis
-  double detector_rate_hz = 10.0;    // thesis: detector at 10 Hz
-  int acquire_iterations = 3;        // detector passes per frame until locked (the thesis
-                                     // iterates on the last image while no new one arrived)
+  double encoder_rate_hz = 100.0;  // XL430 feedback rate used in the thesis
+  double detector_rate_hz = 10.0;  // thesis: detector at 10 Hz
+  int acquire_iterations = 3;      // detector passes per frame until locked (the thesis
+                                   // iterates on the last image while no new one arrived)
   vision::ParticleDetectorConfig detector;
   control::ControllerConfig controller;
 
   sensing::InterpolatedTable angle_sigma_rad{0.002};  // σθ over distance (§3.4.2.2)
 
-  int readings_per_target = 10;      // K (§5.1.1: 10 per position)
-  int lock_frames = 3;               // consecutive centred detections before measuring
-  double lock_error_rad = 0.004;     // "centred": |bearing from p_c| below this
-  double target_timeout_s = 30.0;    // give up on a target not found in this time
+  int readings_per_target = 10;    // K (§5.1.1: 10 per position)
+  int lock_frames = 3;             // consecutive centred detections before measuring
+  double lock_error_rad = 0.004;   // "centred": |bearing from p_c| below this
+  double target_timeout_s = 30.0;  // give up on a target not found in this time
   std::vector<TargetConfig> targets;
 
-  timesync::TimeSyncConfig time;     // how this unit tells swarm time
+  timesync::TimeSyncConfig time;  // how this unit tells swarm time
 
   // sim: endpoints in `swarmloc unit` simulate this scenario's world for this unit.
   std::string sim_scenario;

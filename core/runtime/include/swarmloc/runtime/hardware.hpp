@@ -1,11 +1,13 @@
 // The real device backends behind a unit.yaml's endpoints, chosen at run time from the
 // config:
 //
-//   servo.endpoint  serial:/dev/swarmloc/dxl?baud=1000000[&latency_ms=1]  termios -> dxl::Bus -> Xl430
-//   lidar.endpoint  i2c:/dev/i2c-1                    i2c-dev  -> LidarLiteV3 (+ lidar.power_en GPIO)
+//   servo.endpoint  serial:/dev/swarmloc/dxl?baud=1000000[&latency_ms=1]  termios -> dxl::Bus ->
+//   Xl430 lidar.endpoint  i2c:/dev/i2c-1                    i2c-dev  -> LidarLiteV3 (+
+//   lidar.power_en GPIO)
 //                   mcp2221:[SERIAL]                  MCP2221 over hidraw -> LidarLiteV3
 //   camera.endpoint v4l2:/dev/video0                  V4L2 -> camera::CameraSession (mode choice,
-//                                                      exposure/white-balance lock, reopen after unplug)
+//                                                      exposure/white-balance lock, reopen after
+//                                                      unplug)
 //
 // Every open failure names the config file, the key and the device:
 //   "unit.yaml: camera.endpoint: v4l2:/dev/video99: not_found: ...".
@@ -33,8 +35,8 @@ namespace swarmloc::runtime {
 
 // What a serial endpoint's parameters mean (parsed and checked by serial_settings).
 struct SerialSettings {
-  std::uint32_t baud = 57600;         // XL430 factory default; the thesis units run 1 Mbaud
-  std::optional<int> ftdi_latency_ms; // U2D2: 1 ms (the ftdi_sio default of 16 ms costs a period)
+  std::uint32_t baud = 57600;          // XL430 factory default; the thesis units run 1 Mbaud
+  std::optional<int> ftdi_latency_ms;  // U2D2: 1 ms (the ftdi_sio default of 16 ms costs a period)
 };
 // serial endpoint -> settings; errors name `what` (e.g. "unit.yaml: servo.endpoint").
 hal::Result<SerialSettings> serial_settings(const Endpoint& e, std::string_view what);
@@ -46,9 +48,13 @@ hal::Result<bool> all_simulated(const UnitConfig& config);
 // The backends, each replaceable. Defaults: open_serial_port, open_i2c_dev, hidapi + open_mcp2221,
 // open_gpio_line, V4l2VideoSource::open.
 struct HardwareOpeners {
-  std::function<hal::Result<std::unique_ptr<hal::ByteStream>>(const std::string& path, const SerialSettings&)> serial;
+  std::function<hal::Result<std::unique_ptr<hal::ByteStream>>(const std::string& path,
+                                                              const SerialSettings&)>
+      serial;
   std::function<hal::Result<std::unique_ptr<hal::I2cBus>>(const std::string& path)> i2c;
-  std::function<hal::Result<std::unique_ptr<hal::I2cBus>>(const std::string& serial, hal::Clock& clock)> mcp2221;
+  std::function<hal::Result<std::unique_ptr<hal::I2cBus>>(const std::string& serial,
+                                                          hal::Clock& clock)>
+      mcp2221;
   std::function<hal::Result<std::unique_ptr<hal::GpioLine>>(const GpioLineConfig& line)> gpio;
   std::function<hal::Result<std::unique_ptr<hal::VideoSource>>(const std::string& path)> video;
   static HardwareOpeners linux_defaults();
@@ -82,8 +88,9 @@ class SessionVideoSource final : public hal::VideoSource {
 // command anything (UnitRuntime::configure() pings and initializes).
 class HardwareDevices {
  public:
-  static hal::Result<std::unique_ptr<HardwareDevices>> open(const UnitConfig& config, hal::Clock& clock,
-                                                            const HardwareOpeners& openers = HardwareOpeners::linux_defaults());
+  static hal::Result<std::unique_ptr<HardwareDevices>> open(
+      const UnitConfig& config, hal::Clock& clock,
+      const HardwareOpeners& openers = HardwareOpeners::linux_defaults());
   [[nodiscard]] UnitDevices devices() { return {servo_.get(), lidar_.get(), camera_.get()}; }
   [[nodiscard]] dxl::Xl430& servo() { return *servo_; }
   [[nodiscard]] lidar::LidarLiteV3& lidar() { return *lidar_; }

@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "swarmloc/control/head_servo.hpp"
-#include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/control/servo_controller.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/video.hpp"
@@ -24,6 +23,7 @@
 #include "swarmloc/runtime/recovery.hpp"
 #include "swarmloc/runtime/target_cycle.hpp"
 #include "swarmloc/runtime/xl430_head.hpp"
+#include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/transport/epoch.hpp"
 #include "swarmloc/transport/transport.hpp"

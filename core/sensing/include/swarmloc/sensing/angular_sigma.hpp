@@ -23,7 +23,7 @@ struct BearingEstimate {
 };
 
 struct AngularSigmaModel {
-  std::string unit;                   // "S1"
+  std::string unit;                    // "S1"
   InterpolatedTable sigma_rad{0.002};  // σθ [rad] of one reading vs distance [mm]
 
   [[nodiscard]] double sigma_at(double distance_mm) const { return sigma_rad.at(distance_mm); }
@@ -43,14 +43,13 @@ struct AngularSample {
 
 // σθ per distance = sample standard deviation (N − 1) of the readings about their circular
 // mean; distances must be distinct, each with at least `min_readings` readings.
-[[nodiscard]] hal::Result<AngularSigmaModel> characterize_angular(std::string unit,
-                                                                  std::span<const AngularSample> samples,
-                                                                  std::size_t min_readings = 2);
+[[nodiscard]] hal::Result<AngularSigmaModel> characterize_angular(
+    std::string unit, std::span<const AngularSample> samples, std::size_t min_readings = 2);
 
 // YAML: {unit, sigma_rad: [[mm, rad], ...]}.
 [[nodiscard]] std::string to_yaml(const AngularSigmaModel& m);
-[[nodiscard]] hal::Result<AngularSigmaModel> angular_sigma_from_yaml(const std::string& text,
-                                                                     std::string_view source = "yaml");
+[[nodiscard]] hal::Result<AngularSigmaModel> angular_sigma_from_yaml(
+    const std::string& text, std::string_view source = "yaml");
 [[nodiscard]] hal::Result<AngularSigmaModel> load_angular_sigma(const std::filesystem::path& path);
 
 }  // namespace swarmloc::sensing

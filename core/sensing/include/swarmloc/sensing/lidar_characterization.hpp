@@ -33,11 +33,11 @@ struct DistanceStats {
   std::size_t n = 0;        // valid readings
   std::size_t invalid = 0;  // dropped: marked invalid, or <= the no-return reading (1 cm)
   double mean_cm = 0;
-  double sd_cm = 0;         // sample standard deviation (n − 1); 0 when n < 2
+  double sd_cm = 0;  // sample standard deviation (n − 1); 0 when n < 2
   double min_cm = 0;
   double max_cm = 0;
   double q1_cm = 0, median_cm = 0, q3_cm = 0;  // for the box plot
-  double residual_cm = 0;   // mean − f(true)
+  double residual_cm = 0;                      // mean − f(true)
 };
 
 struct Characterization {
@@ -58,8 +58,8 @@ struct CharacterizeOptions {
 // Least-squares fit of d_M = k·d + b over every valid reading (the thesis fits the readings,
 // not the per-distance means), σ per distance from the readings. Needs >= 2 distinct
 // distances.
-[[nodiscard]] hal::Result<Characterization> characterize(std::span<const CharacterizationSample> samples,
-                                                         const CharacterizeOptions& options = {});
+[[nodiscard]] hal::Result<Characterization> characterize(
+    std::span<const CharacterizationSample> samples, const CharacterizeOptions& options = {});
 
 // Writes the two-panel figure; the extension (.svg or .png) picks the format.
 [[nodiscard]] hal::Status write_characterization_plot(const Characterization& c,

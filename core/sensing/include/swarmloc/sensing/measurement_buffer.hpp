@@ -20,18 +20,18 @@ using hal::Duration;
 using hal::TimePoint;
 
 enum class NoData : std::uint8_t {
-  empty,     // nothing stored yet
-  too_old,   // t is before the oldest stored sample (evicted by age, or before the first)
-  future,    // t is after the newest sample: it has not been measured yet
-  gap,       // the samples around t are further apart than max_gap (a dropout)
-  invalid,   // the nearest sample was flagged invalid (e.g. taken while the head slewed)
+  empty,    // nothing stored yet
+  too_old,  // t is before the oldest stored sample (evicted by age, or before the first)
+  future,   // t is after the newest sample: it has not been measured yet
+  gap,      // the samples around t are further apart than max_gap (a dropout)
+  invalid,  // the nearest sample was flagged invalid (e.g. taken while the head slewed)
 };
 std::string_view to_string(NoData reason) noexcept;
 
 struct BufferConfig {
-  Duration max_age = std::chrono::seconds(2);          // samples older than newest - max_age go
-  Duration max_gap = std::chrono::milliseconds(120);   // > 2 LiDAR periods at 20 Hz
-  Duration tolerance = std::chrono::microseconds(500); // t this close past the newest is "now"
+  Duration max_age = std::chrono::seconds(2);           // samples older than newest - max_age go
+  Duration max_gap = std::chrono::milliseconds(120);    // > 2 LiDAR periods at 20 Hz
+  Duration tolerance = std::chrono::microseconds(500);  // t this close past the newest is "now"
   double period = 0.0;  // 0: plain linear; > 0: values live on a circle of this period
 };
 
@@ -42,7 +42,7 @@ class Lookup {
   static Lookup none(NoData why) { return Lookup(why); }
   [[nodiscard]] bool ok() const noexcept { return ok_; }
   explicit operator bool() const noexcept { return ok_; }
-  [[nodiscard]] double value() const noexcept { return value_; }  // only when ok()
+  [[nodiscard]] double value() const noexcept { return value_; }    // only when ok()
   [[nodiscard]] NoData reason() const noexcept { return reason_; }  // only when !ok()
 
  private:

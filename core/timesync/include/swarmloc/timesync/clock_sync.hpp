@@ -33,19 +33,25 @@ struct SyncSample {
 };
 
 struct ClockSyncConfig {
-  std::size_t window = 128;         // accepted samples kept in the fit ...
-  double window_s = 600.0;          // ... none older than this (client clock)
-  std::size_t rtt_history = 32;     // round trips (accepted or not) the percentile is taken over
-  double rtt_percentile = 0.5;      // accept a sample whose δ is at most this quantile of them
-  std::size_t min_samples = 8;      // accepted samples before synced()
-  double drift_prior_ppm = 100.0;   // 1-sigma prior of the drift (a crystal's tolerance)
-  double sample_floor_s = 0.3e-3;   // a sample's weight is 1/(floor² + excess delay²/12)
-  double step_slack_s = 0.002;      // beyond δ/2 + 4σ + this off the fit, a sample disagrees
-  int step_confirm = 3;             // consecutive disagreeing samples that mean a step
+  std::size_t window = 128;        // accepted samples kept in the fit ...
+  double window_s = 600.0;         // ... none older than this (client clock)
+  std::size_t rtt_history = 32;    // round trips (accepted or not) the percentile is taken over
+  double rtt_percentile = 0.5;     // accept a sample whose δ is at most this quantile of them
+  std::size_t min_samples = 8;     // accepted samples before synced()
+  double drift_prior_ppm = 100.0;  // 1-sigma prior of the drift (a crystal's tolerance)
+  double sample_floor_s = 0.3e-3;  // a sample's weight is 1/(floor² + excess delay²/12)
+  double step_slack_s = 0.002;     // beyond δ/2 + 4σ + this off the fit, a sample disagrees
+  int step_confirm = 3;            // consecutive disagreeing samples that mean a step
 };
 
 // rejected_outlier: off the fit beyond its δ/2 bound (one of step_confirm before a step).
-enum class SampleVerdict : std::uint8_t { accepted, rejected_delay, rejected_invalid, rejected_outlier, step };
+enum class SampleVerdict : std::uint8_t {
+  accepted,
+  rejected_delay,
+  rejected_invalid,
+  rejected_outlier,
+  step
+};
 
 class ClockSync {
  public:
@@ -54,7 +60,9 @@ class ClockSync {
   SampleVerdict add(const SyncSample& s);
   void reset();
 
-  [[nodiscard]] bool synced() const { return fit_.has_value() && samples_.size() >= config_.min_samples; }
+  [[nodiscard]] bool synced() const {
+    return fit_.has_value() && samples_.size() >= config_.min_samples;
+  }
   [[nodiscard]] bool has_fit() const { return fit_.has_value(); }
   // Reference time of a client time, and back (nullopt before the first accepted sample).
   [[nodiscard]] std::optional<double> to_reference(double client_s) const;
@@ -75,7 +83,9 @@ class ClockSync {
     double var_a = 0, var_b = 0, cov_ab = 0;
   };
   void refit();
-  [[nodiscard]] double predict(double client_s) const { return fit_->a + fit_->b * (client_s - fit_->t_ref); }
+  [[nodiscard]] double predict(double client_s) const {
+    return fit_->a + fit_->b * (client_s - fit_->t_ref);
+  }
 
   ClockSyncConfig config_;
   std::deque<SyncSample> samples_;  // accepted, oldest first

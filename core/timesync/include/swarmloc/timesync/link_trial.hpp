@@ -22,8 +22,8 @@ struct LinkTrialSpec {
   bool one_sided = false;         // ... or all of 2x this on the client->reference leg only
   double outlier_fraction = 0.0;  // exchanges whose one leg is delayed by outlier_s more
   double outlier_s = 0.2;
-  double hold_s = 0.0005;         // reference's time between receive and reply
-  ExchangePace pace;              // as InBandTimeSync asks
+  double hold_s = 0.0005;  // reference's time between receive and reply
+  ExchangePace pace;       // as InBandTimeSync asks
   double duration_s = 1800.0;
   std::optional<double> step_at_s;  // the reference clock jumps by step_s at this time
   double step_s = 0.0;
@@ -31,7 +31,7 @@ struct LinkTrialSpec {
 };
 
 struct LinkTrialResult {
-  std::vector<double> errors_s;   // estimate − truth before each exchange, once synced
+  std::vector<double> errors_s;          // estimate − truth before each exchange, once synced
   std::optional<double> synced_after_s;  // trial time of the first synced reading
   std::uint64_t accepted = 0, rejected = 0, steps = 0;
 };

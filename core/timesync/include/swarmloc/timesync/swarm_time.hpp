@@ -5,8 +5,9 @@
 // measurement is published; schedule slots are compared in swarm time against the converted
 // local time, so the newest fit applies to them too. Two sources (unit.yaml `time:`):
 //   - in_band (default): a time_request every `period_s` (every `fast_period_s` until synced,
-//     every `warmup_period_s` while the drift is learnt), answered by the base's TimeServer; ClockSync fits offset and drift (clock_sync.hpp).
-//     A reply from a new base epoch (the base restarted) starts the fit again.
+//     every `warmup_period_s` while the drift is learnt), answered by the base's TimeServer;
+//     ClockSync fits offset and drift (clock_sync.hpp). A reply from a new base epoch (the base
+//     restarted) starts the fit again.
 //   - system: the deployment disciplines every machine's realtime clock (chrony, linuxptp); swarm
 //     time is CLOCK_REALTIME, valid only while the kernel reports it synchronized within
 //     `max_error_ms` (adjtimex). The base must then run with `time: {source: system}` too.
@@ -38,14 +39,16 @@ std::string_view to_string(TimeSource source) noexcept;
 
 struct TimeSyncConfig {
   TimeSource source = TimeSource::in_band;
-  double period_s = 2.0;           // in_band: one exchange this often once the drift is learnt ...
-  double warmup_period_s = 0.5;    // ... this often while it is (the first 64 accepted samples) ...
-  double fast_period_s = 0.1;      // ... and this often until synced
-  double stale_after_s = 60.0;     // in_band: no accepted sample for this long = not synced
-  double max_error_ms = 50.0;      // system: the kernel's maxerror must be at most this
-  ClockSyncConfig fit;             // min_samples etc. (clock_sync.hpp)
+  double period_s = 2.0;         // in_band: one exchange this often once the drift is learnt ...
+  double warmup_period_s = 0.5;  // ... this often while it is (the first 64 accepted samples) ...
+  double fast_period_s = 0.1;    // ... and this often until synced
+  double stale_after_s = 60.0;   // in_band: no accepted sample for this long = not synced
+  double max_error_ms = 50.0;    // system: the kernel's maxerror must be at most this
+  ClockSyncConfig fit;           // min_samples etc. (clock_sync.hpp)
 
-  [[nodiscard]] ExchangePace pace() const { return {fast_period_s, warmup_period_s, ExchangePace{}.warmup_samples, period_s}; }
+  [[nodiscard]] ExchangePace pace() const {
+    return {fast_period_s, warmup_period_s, ExchangePace{}.warmup_samples, period_s};
+  }
   // Errors read "<where>.time.<key>: <why>".
   [[nodiscard]] hal::Status validate(std::string_view where) const;
 };
@@ -54,12 +57,12 @@ enum class SyncState : std::uint8_t { waiting, synced, stale };
 std::string_view to_string(SyncState s) noexcept;
 
 struct SyncCounters {
-  std::uint64_t requests = 0;       // time_requests sent
-  std::uint64_t replies = 0;        // replies matched to a request of this run
-  std::uint64_t unmatched = 0;      // replies to an earlier run or an unknown/expired request
+  std::uint64_t requests = 0;   // time_requests sent
+  std::uint64_t replies = 0;    // replies matched to a request of this run
+  std::uint64_t unmatched = 0;  // replies to an earlier run or an unknown/expired request
   std::uint64_t accepted = 0, rejected = 0;  // samples, by ClockSync
-  std::uint64_t steps = 0;          // the fit restarted on a reference step
-  std::uint64_t base_restarts = 0;  // a reply from a new base epoch
+  std::uint64_t steps = 0;                   // the fit restarted on a reference step
+  std::uint64_t base_restarts = 0;           // a reply from a new base epoch
 };
 
 class SwarmTime {
@@ -83,8 +86,9 @@ class InBandTimeSync final : public SwarmTime {
  public:
   // `epoch` is the unit's run (replies to an earlier run are ignored). `notice` gets one line
   // per event a person should see (base restarted, reference stepped).
-  InBandTimeSync(TimeSyncConfig config, std::string unit, std::uint64_t epoch, transport::Transport& transport,
-                 hal::Clock& clock, std::function<void(const std::string&)> notice = {});
+  InBandTimeSync(TimeSyncConfig config, std::string unit, std::uint64_t epoch,
+                 transport::Transport& transport, hal::Clock& clock,
+                 std::function<void(const std::string&)> notice = {});
   hal::Status subscribe();  // to this unit's time_reply
 
   hal::TimePoint step(hal::TimePoint now) override;
@@ -122,7 +126,8 @@ using KernelClockReader = std::function<hal::Result<KernelClock>()>;
 
 class SystemTimeSource final : public SwarmTime {
  public:
-  SystemTimeSource(TimeSyncConfig config, hal::Clock& local, const hal::Clock& realtime, KernelClockReader kernel);
+  SystemTimeSource(TimeSyncConfig config, hal::Clock& local, const hal::Clock& realtime,
+                   KernelClockReader kernel);
 
   hal::TimePoint step(hal::TimePoint now) override;  // re-reads the kernel's status once a second
   [[nodiscard]] SyncState state(hal::TimePoint now) const override;
@@ -146,9 +151,12 @@ class SystemTimeSource final : public SwarmTime {
 };
 
 // Seconds of a TimePoint (its count since the clock's epoch).
-inline double seconds_of(hal::TimePoint t) { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
+inline double seconds_of(hal::TimePoint t) {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
 inline hal::TimePoint time_point_of(double s) {
-  return hal::TimePoint{std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(s))};
+  return hal::TimePoint{
+      std::chrono::duration_cast<hal::Duration>(std::chrono::duration<double>(s))};
 }
 
 }  // namespace swarmloc::timesync

@@ -18,7 +18,7 @@ namespace swarmloc::timesync {
 struct UnitSyncInfo {
   transport::SyncReport report;  // as the unit sent it in its newest request
   std::uint64_t requests = 0;
-  double last_request_s = 0;     // base clock
+  double last_request_s = 0;  // base clock
 };
 
 class TimeServer {

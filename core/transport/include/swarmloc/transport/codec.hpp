@@ -4,10 +4,12 @@
 //    "target": "S2", "rho": 2558.4, "theta": -2.3623, "sigma_rho": 10.0, "sigma_theta": 0.002}
 //   {"v": 1, "kind": "pose", "unit": "S2", ..., "x": 1, "y": 2, "phi": 0.3,
 //    "cov": [9 numbers] (or [4 numbers] when "phi" is absent), "known": false}
-//   {"v": 1, "kind": "schedule", "unit": "S2", ..., "slots": [{"target": "S1", "start": 3.0, "end": 3.5,
+//   {"v": 1, "kind": "schedule", "unit": "S2", ..., "slots": [{"target": "S1", "start": 3.0,
+//   "end": 3.5,
 //    "hint": {"bearing": -1.5708, "sigma": 0.05}}]}          ("target" and "hint" optional)
 //   {"v": 1, "kind": "time_request", "unit": "S2", "epoch": 7, "seq": 3, "t": 0,
-//    "sync": {"synced": false, "offset_s": 0, "sigma_s": 0, "rtt_s": 0, "drift_ppm": 0, "age_s": 0, "samples": 0}}
+//    "sync": {"synced": false, "offset_s": 0, "sigma_s": 0, "rtt_s": 0, "drift_ppm": 0, "age_s": 0,
+//    "samples": 0}}
 //   {"v": 1, "kind": "time_reply", "unit": "S2", "epoch": 99, "seq": 12, "t": 5021.250731,
 //    "request_epoch": 7, "request_seq": 3, "t2": 5021.250702}
 //

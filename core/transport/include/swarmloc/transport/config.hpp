@@ -19,8 +19,8 @@ namespace swarmloc::transport {
 // in_process: the simulator's bus (`swarmloc sim`); mqtt: a broker between processes.
 enum class TransportKind : std::uint8_t { in_process, mqtt };
 
-inline constexpr config::Name<TransportKind> kTransportKinds[] = {{"in_process", TransportKind::in_process},
-                                                                 {"mqtt", TransportKind::mqtt}};
+inline constexpr config::Name<TransportKind> kTransportKinds[] = {
+    {"in_process", TransportKind::in_process}, {"mqtt", TransportKind::mqtt}};
 std::string_view to_string(TransportKind kind) noexcept;
 
 struct TransportConfig {

@@ -70,16 +70,18 @@ class InProcessEndpoint final : public Transport {
 
 // The network between endpoints (docs/simulator.md, `deployment:`).
 struct LinkModel {
-  double latency_s = 0.0;       // one way
-  double jitter_s = 0.0;        // uniform in ±jitter around the latency (never below 0)
-  double loss = 0.0;            // probability a delivery needs a retransmission
-  double retransmit_s = 0.2;    // the retransmission's extra delay (Linux's minimum TCP RTO)
+  double latency_s = 0.0;     // one way
+  double jitter_s = 0.0;      // uniform in ±jitter around the latency (never below 0)
+  double loss = 0.0;          // probability a delivery needs a retransmission
+  double retransmit_s = 0.2;  // the retransmission's extra delay (Linux's minimum TCP RTO)
   std::uint64_t seed = 1;
 };
 
 class InProcessBus : public std::enable_shared_from_this<InProcessBus> {
  public:
-  static std::shared_ptr<InProcessBus> create() { return std::shared_ptr<InProcessBus>(new InProcessBus()); }
+  static std::shared_ptr<InProcessBus> create() {
+    return std::shared_ptr<InProcessBus>(new InProcessBus());
+  }
   // A new endpoint; it sees every message published on the bus after it subscribes
   // (including its own). `inbox_capacity` bounds its queue; overflow drops the oldest.
   // `receive_clock`, if given, stamps every message it receives (Header::received).

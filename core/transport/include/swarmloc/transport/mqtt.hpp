@@ -45,28 +45,31 @@ namespace swarmloc::transport {
 struct MqttConfig {
   std::string host = "127.0.0.1";
   int port = 1883;
-  std::string client_id;              // unique per client, an id (see is_valid_id)
-  std::string swarm = "default";      // topic level 2
+  std::string client_id;          // unique per client, an id (see is_valid_id)
+  std::string swarm = "default";  // topic level 2
   int keepalive_s = 10;
   bool clean_session = false;
-  std::size_t outbox_capacity = 1024; // unacknowledged messages kept; beyond: oldest dropped, counted
+  std::size_t outbox_capacity =
+      1024;  // unacknowledged messages kept; beyond: oldest dropped, counted
   std::size_t inbox_capacity = 4096;  // received, not yet polled; beyond: oldest dropped, counted
-  unsigned reconnect_delay_s = 1;     // back-off before the first retry, doubled per failed attempt ...
-  unsigned reconnect_delay_max_s = 4; // ... up to this (whole seconds); back to the first after a connection
+  unsigned reconnect_delay_s =
+      1;  // back-off before the first retry, doubled per failed attempt ...
+  unsigned reconnect_delay_max_s =
+      4;  // ... up to this (whole seconds); back to the first after a connection
   // A connection attempt still without the broker's CONNACK after this long (a TCP SYN nobody
   // answers, a port that accepts but is no MQTT broker) is abandoned as a timeout and retried.
   unsigned attempt_timeout_s = 10;
   // Stamps every received message (Header::received) on the network thread; nullptr = the
   // monotonic clock. A base on `time: {source: system}` passes the realtime clock.
   const hal::Clock* receive_clock = nullptr;
-  std::string username;               // optional broker credentials
-  std::string password;               // never logged, never in an error message
+  std::string username;  // optional broker credentials
+  std::string password;  // never logged, never in an error message
   struct Tls {
-    std::string ca_file;              // PEM CA the broker's certificate must chain to; set = TLS on
-    std::string cert_file;            // optional client certificate (PEM) ...
-    std::string key_file;             // ... and its unencrypted key (PEM): both or neither
-    std::string version;              // "tlsv1.2" | "tlsv1.3" | "" (libmosquitto default: 1.2 and up)
-    bool verify_hostname = true;      // the certificate must name `host` (subjectAltName)
+    std::string ca_file;          // PEM CA the broker's certificate must chain to; set = TLS on
+    std::string cert_file;        // optional client certificate (PEM) ...
+    std::string key_file;         // ... and its unencrypted key (PEM): both or neither
+    std::string version;          // "tlsv1.2" | "tlsv1.3" | "" (libmosquitto default: 1.2 and up)
+    bool verify_hostname = true;  // the certificate must name `host` (subjectAltName)
     [[nodiscard]] bool enabled() const { return !ca_file.empty(); }
   } tls;
 };
@@ -97,8 +100,9 @@ hal::Status check_credentials(const MqttCredentials& credentials, std::string_vi
 // folder), checks every file can be read, reads the password from password_file (first line,
 // trailing CR/LF removed, must not be empty) and fills `out`'s username, password and tls.
 // A failure names the key and the file, never the password.
-hal::Status apply_credentials(const MqttCredentials& credentials, const std::filesystem::path& config_dir,
-                              std::string_view where, MqttConfig& out);
+hal::Status apply_credentials(const MqttCredentials& credentials,
+                              const std::filesystem::path& config_dir, std::string_view where,
+                              MqttConfig& out);
 
 // Whether this build has the MQTT backend (libmosquitto was found at configure time).
 bool mqtt_available() noexcept;

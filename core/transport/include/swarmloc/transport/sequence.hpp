@@ -18,25 +18,27 @@
 namespace swarmloc::transport {
 
 enum class Arrival : std::uint8_t {
-  fresh,       // next in order, or ahead of it (the skipped numbers become open gaps)
-  late,        // fills an open gap: new data, arrived out of order
-  duplicate,   // already seen: drop it
-  stale_epoch, // from an epoch older than the stream's current one: drop it
+  fresh,        // next in order, or ahead of it (the skipped numbers become open gaps)
+  late,         // fills an open gap: new data, arrived out of order
+  duplicate,    // already seen: drop it
+  stale_epoch,  // from an epoch older than the stream's current one: drop it
 };
 std::string_view to_string(Arrival a) noexcept;
 
 // True when the message carries data not seen before and should be processed.
-constexpr bool is_new(Arrival a) noexcept { return a == Arrival::fresh || a == Arrival::late; }
+constexpr bool is_new(Arrival a) noexcept {
+  return a == Arrival::fresh || a == Arrival::late;
+}
 
 struct StreamStats {
   std::uint64_t epoch = 0;
-  std::uint64_t accepted = 0;     // fresh + late
+  std::uint64_t accepted = 0;  // fresh + late
   std::uint64_t late = 0;
   std::uint64_t duplicates = 0;
-  std::uint64_t stale = 0;        // stale_epoch arrivals
-  std::uint64_t missing = 0;      // gaps still open now (seq numbers never received)
-  std::uint64_t abandoned = 0;    // gaps given up: too old for the window, or their epoch ended
-  std::uint64_t restarts = 0;     // epoch changes seen after the first message
+  std::uint64_t stale = 0;      // stale_epoch arrivals
+  std::uint64_t missing = 0;    // gaps still open now (seq numbers never received)
+  std::uint64_t abandoned = 0;  // gaps given up: too old for the window, or their epoch ended
+  std::uint64_t restarts = 0;   // epoch changes seen after the first message
   std::uint64_t next_expected = 0;
 };
 

@@ -20,20 +20,22 @@ namespace swarmloc::transport {
 using Handler = std::function<void(const Message&)>;
 
 struct TransportStats {
-  std::uint64_t published = 0;      // accepted by publish()
-  std::uint64_t delivered = 0;      // handed to handlers by poll()
-  std::uint64_t rejected = 0;       // received payloads that failed decode (dropped, counted)
-  std::uint64_t inbox_dropped = 0;  // received but dropped because the inbox was full
-  std::uint64_t outbox_dropped = 0; // oldest unsent messages dropped because the outbox was full
-  std::uint64_t outbox_size = 0;    // published, not yet acknowledged by the broker
-  std::uint64_t connects = 0;       // successful (re)connections
-  std::string last_rejection;       // reason of the newest rejected payload
-  std::uint64_t spoofed = 0;        // rejected: payload's unit/kind is not its topic's (part of `rejected`)
-  std::uint64_t auth_failures = 0;  // connections the broker refused for the credentials (CONNACK 4/5)
-  std::uint64_t tls_failures = 0;   // TLS errors while connecting (certificate not verified, ...)
-  std::string last_connect_error;   // why the newest failed connection attempt failed (no secrets)
+  std::uint64_t published = 0;       // accepted by publish()
+  std::uint64_t delivered = 0;       // handed to handlers by poll()
+  std::uint64_t rejected = 0;        // received payloads that failed decode (dropped, counted)
+  std::uint64_t inbox_dropped = 0;   // received but dropped because the inbox was full
+  std::uint64_t outbox_dropped = 0;  // oldest unsent messages dropped because the outbox was full
+  std::uint64_t outbox_size = 0;     // published, not yet acknowledged by the broker
+  std::uint64_t connects = 0;        // successful (re)connections
+  std::string last_rejection;        // reason of the newest rejected payload
+  std::uint64_t spoofed =
+      0;  // rejected: payload's unit/kind is not its topic's (part of `rejected`)
+  std::uint64_t auth_failures =
+      0;  // connections the broker refused for the credentials (CONNACK 4/5)
+  std::uint64_t tls_failures = 0;  // TLS errors while connecting (certificate not verified, ...)
+  std::string last_connect_error;  // why the newest failed connection attempt failed (no secrets)
   std::uint64_t connect_failures = 0;  // connection attempts that did not end in a connection
-  unsigned retry_delay_s = 0;       // back-off before the next attempt (while not connected)
+  unsigned retry_delay_s = 0;          // back-off before the next attempt (while not connected)
   // Subscriptions the broker refused (SUBACK 0x80, MQTT 3.1.1 §3.9.3: its ACL may not let this
   // client read the topic; Mosquitto's acl_file filters deliveries instead, other brokers refuse).
   std::uint64_t subscriptions_refused = 0;

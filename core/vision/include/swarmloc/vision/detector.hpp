@@ -22,14 +22,14 @@ struct LandmarkColours {
 // the top-left pixel.
 struct Detection {
   bool detected = false;
-  double x = 0.0;          // landmark centre (colour transition), px
+  double x = 0.0;  // landmark centre (colour transition), px
   double y = 0.0;
   double spread_px = 0.0;  // sqrt(var_x + var_y) of the (weighted) samples
   // Apparent size, proportional to the landmark's height (0 = n/a). Particle detector: mean
   // separation 2d of the matching sample lines (about half the height); baseline: distance
   // between the two sections' centroids (half the height).
   double size_px = 0.0;
-  int support = 0;         // samples (particles or pixels) that matched the colour model
+  int support = 0;             // samples (particles or pixels) that matched the colour model
   hal::TimePoint timestamp{};  // the frame's timestamp, passed through
 };
 

@@ -60,7 +60,8 @@ inline constexpr HsvTables kHsvTables = [] {
   return t;
 }();
 inline int hsv_saturation(int v, int diff) noexcept {
-  return (diff * kHsvTables.sdiv[static_cast<std::size_t>(v)] + (1 << (kHsvShift - 1))) >> kHsvShift;
+  return (diff * kHsvTables.sdiv[static_cast<std::size_t>(v)] + (1 << (kHsvShift - 1))) >>
+         kHsvShift;
 }
 inline int hsv_hue(int b, int g, int r, int v, int diff) noexcept {
   int h;
@@ -125,7 +126,8 @@ struct Yuv {
       const std::uint8_t g = row[x];
       return Bgr{g, g, g};
     }
-    case PixelFormat::mjpeg: break;
+    case PixelFormat::mjpeg:
+      break;
   }
   return Bgr{};
 }

@@ -25,26 +25,26 @@
 namespace swarmloc::vision {
 
 struct ParticleDetectorConfig {
-  int particles = 4000;                 // thesis: 4000 samples
+  int particles = 4000;  // thesis: 4000 samples
   LandmarkColours colours{};
   double line_length_ratio = 0.5;       // sample-line length / separation 2d (chosen empirically)
   int samples_per_line = 8;             // pixels read along each line
   double min_half_separation_px = 2.0;  // d range: covers 0.5-8 m at 60.2 deg HFOV, 1080p
   double max_half_separation_px = 260.0;
-  double position_sigma_px = 4.0;       // diffusion per frame: "large variances are added"
+  double position_sigma_px = 4.0;  // diffusion per frame: "large variances are added"
   // ... plus this fraction of the particle's half separation: with constant weights the cloud
   // only spreads over the landmark by diffusion, so a near (large) landmark needs larger steps
   // for the mean to settle on its centre within a few frames.
   double position_sigma_size_ratio = 0.4;
   double velocity_sigma_px = 3.0;
-  double velocity_damping = 0.7;        // keeps velocities bounded while the target is lost
+  double velocity_damping = 0.7;  // keeps velocities bounded while the target is lost
   double half_separation_log_sigma = 0.08;
-  double random_fraction = 0.02;        // re-drawn uniformly each frame (reacquisition)
-  double hit_weight = 1.0;              // constant weights (thesis Fig. 3.10)
+  double random_fraction = 0.02;  // re-drawn uniformly each frame (reacquisition)
+  double hit_weight = 1.0;        // constant weights (thesis Fig. 3.10)
   double miss_weight = 1e-4;
-  int border_px = 2;                    // particles reflect at this in-frame boundary
-  int min_support = 20;                 // particles that must match to call it detected
-  double detect_spread_px = 25.0;       // detected if spread <= max(this, ratio * size)
+  int border_px = 2;               // particles reflect at this in-frame boundary
+  int min_support = 20;            // particles that must match to call it detected
+  double detect_spread_px = 25.0;  // detected if spread <= max(this, ratio * size)
   double detect_spread_size_ratio = 1.0;
   std::uint64_t seed = 1;
 
@@ -83,7 +83,7 @@ class ParticleDetector final : public Detector {
   std::vector<Particle> scratch_;
   std::vector<double> weights_;
   std::vector<std::uint8_t> hit_;
-  int width_ = 0;   // size the particles were initialised for (0 = not yet)
+  int width_ = 0;  // size the particles were initialised for (0 = not yet)
   int height_ = 0;
 };
 

@@ -41,8 +41,8 @@ class Rng {
   // generator call instead of a log, a sqrt and a sine.
   float normal() noexcept {
     const std::uint64_t r = next();
-    const auto sum = static_cast<float>((r & 0xffff) + ((r >> 16) & 0xffff) +
-                                        ((r >> 32) & 0xffff) + (r >> 48));
+    const auto sum =
+        static_cast<float>((r & 0xffff) + ((r >> 16) & 0xffff) + ((r >> 32) & 0xffff) + (r >> 48));
     // mean 4 * 32767.5, variance 4 * (65536^2 - 1) / 12
     return (sum - 131070.0f) * (1.0f / 37837.2f);
   }

@@ -33,10 +33,10 @@ struct PixelSize {
 struct RenderedLandmark {
   double cx = 960, cy = 540;  // the colour transition at the middle of the cylinder, px
   double width_px = 40;
-  double height_px = 76;      // both sections together
+  double height_px = 76;                   // both sections together
   Bgr upper = hsv_to_bgr({60, 200, 200});  // green over red (thesis Fig. 3.11)
   Bgr lower = hsv_to_bgr({0, 200, 190});
-  double shading = 0.35;      // darkening towards the silhouette edges (cylinder, Lambertian)
+  double shading = 0.35;  // darkening towards the silhouette edges (cylinder, Lambertian)
 };
 
 struct ColourBox {
@@ -49,7 +49,7 @@ struct Scene {
   int height = 1080;
   Bgr background{110, 115, 120};
   double background_texture = 18;  // amplitude of a low-saturation grey pattern
-  std::vector<ColourBox> clutter;   // drawn behind the landmark
+  std::vector<ColourBox> clutter;  // drawn behind the landmark
   std::optional<RenderedLandmark> landmark;
   std::vector<ColourBox> occluders;  // drawn in front of the landmark
   double noise_sigma = 0;            // Gaussian sensor noise per channel, 8-bit units
@@ -70,7 +70,9 @@ struct RenderedFrame {
   std::vector<std::uint8_t> bytes;
   PixelFormat format = PixelFormat::bgr24;
   int width = 0, height = 0, stride = 0;
-  [[nodiscard]] ImageView view() const { return ImageView{bytes.data(), format, width, height, stride}; }
+  [[nodiscard]] ImageView view() const {
+    return ImageView{bytes.data(), format, width, height, stride};
+  }
 };
 hal::Result<RenderedFrame> render_frame(const Scene& scene, PixelFormat format);
 

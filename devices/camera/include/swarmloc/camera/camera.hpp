@@ -28,7 +28,7 @@ hal::Result<hal::VideoConfig> choose_mode(const std::vector<hal::VideoMode>& mod
                                           const ModeRequest& request);
 
 struct ColourLock {
-  std::int32_t exposure_100us = 150;   // 15 ms: below a 30 fps frame time
+  std::int32_t exposure_100us = 150;  // 15 ms: below a 30 fps frame time
   std::int32_t white_balance_k = 4600;
 };
 // Manual exposure and white balance with the given values, read back to confirm.

@@ -4,8 +4,8 @@
 // Verified only against qtcam's source, not a device: see docs/bringup-camera.md.
 #pragma once
 
-#include <cstdint>
 #include <array>
+#include <cstdint>
 #include <span>
 #include <string>
 
@@ -35,7 +35,8 @@ class See3Cam {
   hal::Result<std::uint32_t> unique_id();
   // One command/reply exchange: sends [cmd bytes...] and waits (really: until `timeout`) for the
   // reply whose byte 0 is request[0]; other reports (stale replies) are skipped.
-  hal::Result<std::array<std::uint8_t, kReportBytes>> exchange(std::span<const std::uint8_t> request);
+  hal::Result<std::array<std::uint8_t, kReportBytes>> exchange(
+      std::span<const std::uint8_t> request);
 
  private:
   hal::HidDevice& hid_;

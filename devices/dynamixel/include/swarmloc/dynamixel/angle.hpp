@@ -39,7 +39,8 @@ class AngleMap {
   // Goal Position in 0..4095 for a bearing (position mode), rounded to the nearest step.
   [[nodiscard]] std::int32_t to_position_steps(double rad) const noexcept;
   // Multi-turn goal for a bearing, the one nearest to `present_steps` (extended mode).
-  [[nodiscard]] std::int64_t extended_goal_steps(double rad, std::int64_t present_steps) const noexcept;
+  [[nodiscard]] std::int64_t extended_goal_steps(double rad,
+                                                 std::int64_t present_steps) const noexcept;
   // Steps to add to a reading to turn by `delta_rad` (the tracking controller's update).
   [[nodiscard]] static std::int32_t steps_for(double delta_rad) noexcept;
 

@@ -47,9 +47,9 @@ struct BusOptions {
 
 struct PingInfo {
   std::uint8_t id = 0;
-  std::uint16_t model = 0;    // 1060 for the XL430-W250
+  std::uint16_t model = 0;  // 1060 for the XL430-W250
   std::uint8_t firmware = 0;
-  std::uint8_t error = 0;     // error byte of the reply (the alert bit may be set)
+  std::uint8_t error = 0;  // error byte of the reply (the alert bit may be set)
   [[nodiscard]] bool alert() const noexcept { return (error & kAlertBit) != 0; }
 };
 
@@ -153,8 +153,9 @@ class Bus {
   };
   enum class Answer { all, ping_read, ping_only };
 
-  hal::Result<Reply> transact(std::uint8_t id, Instruction ins, std::span<const std::uint8_t> params,
-                              std::size_t reply_params, Answer answered_at);
+  hal::Result<Reply> transact(std::uint8_t id, Instruction ins,
+                              std::span<const std::uint8_t> params, std::size_t reply_params,
+                              Answer answered_at);
   // Sync/Fast Sync (all items share address and length) or Bulk Read, retrying only the IDs
   // whose reply was missing or corrupt.
   hal::Result<std::vector<IdResult>> group_read(Instruction ins, std::vector<BulkReadItem> items);

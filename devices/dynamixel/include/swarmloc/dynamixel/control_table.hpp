@@ -18,16 +18,18 @@ enum class Area : std::uint8_t { eeprom, ram };
 struct Register {
   std::string_view name;  // snake_case, as used on the command line ("present_position")
   std::uint16_t address;
-  std::uint8_t size;      // bytes: 1, 2 or 4
+  std::uint8_t size;  // bytes: 1, 2 or 4
   Access access;
   bool is_signed;
-  std::int64_t min;       // valid range of a write (widest over operating modes)
+  std::int64_t min;  // valid range of a write (widest over operating modes)
   std::int64_t max;
-  std::int64_t initial;   // factory value (what the simulator starts with)
-  double unit;            // physical value of one count, in `unit_name`
+  std::int64_t initial;  // factory value (what the simulator starts with)
+  double unit;           // physical value of one count, in `unit_name`
   std::string_view unit_name;
 
-  [[nodiscard]] constexpr Area area() const noexcept { return address < 64 ? Area::eeprom : Area::ram; }
+  [[nodiscard]] constexpr Area area() const noexcept {
+    return address < 64 ? Area::eeprom : Area::ram;
+  }
   [[nodiscard]] constexpr bool writable() const noexcept { return access == Access::read_write; }
   [[nodiscard]] constexpr std::uint16_t end() const noexcept { return address + size; }
 };

@@ -16,8 +16,8 @@
 namespace swarmloc::dxl {
 
 inline constexpr std::uint8_t kBroadcastId = 0xFE;
-inline constexpr std::uint8_t kMaxId = 252;  // 0xFD and 0xFF are never IDs (header bytes)
-inline constexpr std::size_t kHeaderSize = 7;  // FF FF FD 00 ID LEN_L LEN_H
+inline constexpr std::uint8_t kMaxId = 252;        // 0xFD and 0xFF are never IDs (header bytes)
+inline constexpr std::size_t kHeaderSize = 7;      // FF FF FD 00 ID LEN_L LEN_H
 inline constexpr std::size_t kMinStatusSize = 11;  // header + INST + ERR + CRC
 // LEN counts instruction, parameters and CRC; the SDK's RXPACKET_MAX_LEN is 1024 as well.
 inline constexpr std::size_t kMaxPacketLength = 1024;
@@ -47,16 +47,16 @@ std::string_view to_string(Instruction ins) noexcept;
 inline constexpr std::uint8_t kAlertBit = 0x80;
 enum class ServoError : std::uint8_t {
   none = 0,
-  result_fail = 1,   // failed to process the instruction
-  instruction = 2,   // undefined instruction, or Action without Reg Write
-  crc = 3,           // the servo saw a CRC mismatch in our packet
-  data_range = 4,    // value outside min/max
-  data_length = 5,   // write shorter than the item
-  data_limit = 6,    // value outside the configured limit
-  access = 7,        // read-only/undefined address, or EEPROM written while torque is on
+  result_fail = 1,  // failed to process the instruction
+  instruction = 2,  // undefined instruction, or Action without Reg Write
+  crc = 3,          // the servo saw a CRC mismatch in our packet
+  data_range = 4,   // value outside min/max
+  data_length = 5,  // write shorter than the item
+  data_limit = 6,   // value outside the configured limit
+  access = 7,       // read-only/undefined address, or EEPROM written while torque is on
 };
-std::string_view to_string(ServoError e) noexcept;     // "Access Error"
-std::string_view explain(ServoError e) noexcept;       // one sentence for humans
+std::string_view to_string(ServoError e) noexcept;  // "Access Error"
+std::string_view explain(ServoError e) noexcept;    // one sentence for humans
 
 // Factory Reset (0x06) option byte.
 enum class ResetMode : std::uint8_t { all = 0xFF, keep_id = 0x01, keep_id_and_baud = 0x02 };
@@ -102,7 +102,7 @@ struct ParserStats {
   std::uint64_t frames = 0;
   std::uint64_t garbage_bytes = 0;  // bytes skipped while looking for a header
   std::uint64_t crc_errors = 0;
-  std::uint64_t bad_headers = 0;    // header found but reserved/ID/LEN impossible
+  std::uint64_t bad_headers = 0;  // header found but reserved/ID/LEN impossible
 };
 
 // Streaming parser. It finds FF FF FD 00 (never FF FF FD FD), validates ID and LEN against
@@ -155,9 +155,11 @@ std::string describe_error_byte(std::uint8_t error);
 
 // Time one byte takes on the wire: 1 start + 8 data + 1 stop bit.
 inline constexpr std::int64_t wire_time_ns(std::size_t bytes, std::uint32_t baud) noexcept {
-  return baud == 0 ? 0
-                   : static_cast<std::int64_t>((static_cast<unsigned long long>(bytes) * 10ULL *
-                                                1'000'000'000ULL + baud - 1) / baud);
+  return baud == 0
+             ? 0
+             : static_cast<std::int64_t>(
+                   (static_cast<unsigned long long>(bytes) * 10ULL * 1'000'000'000ULL + baud - 1) /
+                   baud);
 }
 
 // Baud Rate (8) register codes of the X series; nullopt for an unknown code or rate.

@@ -19,11 +19,11 @@ struct PidGains {
 
 // Present state read in one transaction (addresses 126..146).
 struct Feedback {
-  std::int16_t load = 0;          // 0.1 %
-  std::int32_t velocity = 0;      // 0.229 rpm
-  std::int32_t position = 0;      // steps
+  std::int16_t load = 0;            // 0.1 %
+  std::int32_t velocity = 0;        // 0.229 rpm
+  std::int32_t position = 0;        // steps
   std::uint16_t input_voltage = 0;  // 0.1 V
-  std::uint8_t temperature = 0;   // degC
+  std::uint8_t temperature = 0;     // degC
   bool alert = false;
 };
 inline constexpr std::uint16_t kFeedbackAddress = 126;

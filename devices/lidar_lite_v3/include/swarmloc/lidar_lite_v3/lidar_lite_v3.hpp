@@ -36,7 +36,9 @@ using hal::TimePoint;
 struct DeviceStatus {
   std::uint8_t raw = 0;
   [[nodiscard]] bool busy() const { return (raw & reg::kStatusBusy) != 0; }
-  [[nodiscard]] bool reference_overflow() const { return (raw & reg::kStatusReferenceOverflow) != 0; }
+  [[nodiscard]] bool reference_overflow() const {
+    return (raw & reg::kStatusReferenceOverflow) != 0;
+  }
   [[nodiscard]] bool signal_overflow() const { return (raw & reg::kStatusSignalOverflow) != 0; }
   [[nodiscard]] bool invalid_signal() const { return (raw & reg::kStatusInvalidSignal) != 0; }
   [[nodiscard]] bool secondary_return() const { return (raw & reg::kStatusSecondaryReturn) != 0; }
@@ -79,7 +81,7 @@ enum class InvalidReason : std::uint8_t {
 [[nodiscard]] std::string_view to_string(InvalidReason r) noexcept;
 
 struct Measurement {
-  TimePoint time{};            // when STATUS reported the acquisition finished
+  TimePoint time{};  // when STATUS reported the acquisition finished
   std::uint16_t distance_cm = 0;
   bool valid = false;
   InvalidReason reason = InvalidReason::none;
@@ -100,9 +102,9 @@ struct RecoveryEvent {
   enum class Kind : std::uint8_t { power_cycle, reset };
   TimePoint time{};
   Kind kind = Kind::power_cycle;
-  std::string cause;    // the error that triggered it
+  std::string cause;  // the error that triggered it
   bool succeeded = false;
-  std::string detail;   // why re-initialisation failed, when it did
+  std::string detail;  // why re-initialisation failed, when it did
 };
 [[nodiscard]] std::string_view to_string(RecoveryEvent::Kind k) noexcept;
 
@@ -120,7 +122,7 @@ struct LidarConfig {
   // Longest acquisition (maximum-range preset, weak target) is a few ms; KDRV budgets ~20 ms.
   Duration busy_timeout = std::chrono::milliseconds{30};
   Duration busy_poll_interval = std::chrono::microseconds{100};
-  Duration startup_time = std::chrono::milliseconds{22};  // "re-initialization takes ~22 ms"
+  Duration startup_time = std::chrono::milliseconds{22};    // "re-initialization takes ~22 ms"
   Duration power_off_time = std::chrono::milliseconds{20};  // hold POWER_EN low this long
   unsigned failures_before_recovery = 3;  // consecutive failures that trigger a recovery
   // Extra attempts for a failed register read (reads are idempotent until the next
@@ -141,7 +143,7 @@ struct LidarStats {
   std::uint64_t bias_corrections = 0;  // acquisitions with receiver bias correction
   std::uint64_t failures = 0;          // measure() calls that returned an error
   std::uint64_t consecutive_failures = 0;
-  std::uint64_t recoveries = 0;        // recovery attempts (power cycles or resets)
+  std::uint64_t recoveries = 0;  // recovery attempts (power cycles or resets)
 };
 
 class LidarLiteV3 {
@@ -211,7 +213,7 @@ class LidarLiteV3 {
   hal::Clock& clock_;
   LidarConfig config_;
   hal::GpioLine* power_;
-  hal::I2cDevice dev_;  // the unit's current address, STOP-between framing, io_timeout
+  hal::I2cDevice dev_;             // the unit's current address, STOP-between framing, io_timeout
   unsigned since_correction_ = 0;  // 0 = the next scheduled acquisition is corrected
   std::array<Duration, 2> learned_busy_{};  // busy time estimate without / with bias correction
   unsigned polls_ = 0;                      // STATUS reads of the current acquisition

@@ -12,8 +12,8 @@ namespace swarmloc::lidar::reg {
 // The factory address (8-bit 0xc4 write / 0xc5 read).
 inline constexpr std::uint8_t kDefaultAddress = 0x62;
 
-inline constexpr std::uint8_t kAcqCommand = 0x00;                // ACQ_COMMAND (write only)
-inline constexpr std::uint8_t kCmdReset = 0x00;                  // all defaults, incl. the address
+inline constexpr std::uint8_t kAcqCommand = 0x00;  // ACQ_COMMAND (write only)
+inline constexpr std::uint8_t kCmdReset = 0x00;    // all defaults, incl. the address
 inline constexpr std::uint8_t kCmdMeasureNoCorrection = 0x03;
 inline constexpr std::uint8_t kCmdMeasureWithCorrection = 0x04;  // with receiver bias correction
 
@@ -23,7 +23,7 @@ inline constexpr std::uint8_t kStatusReferenceOverflow = 1U << 1;
 inline constexpr std::uint8_t kStatusSignalOverflow = 1U << 2;
 inline constexpr std::uint8_t kStatusInvalidSignal = 1U << 3;  // 1 = peak not detected
 inline constexpr std::uint8_t kStatusSecondaryReturn = 1U << 4;
-inline constexpr std::uint8_t kStatusHealth = 1U << 5;         // 1 = reference and receiver bias ok
+inline constexpr std::uint8_t kStatusHealth = 1U << 5;  // 1 = reference and receiver bias ok
 inline constexpr std::uint8_t kStatusProcessError = 1U << 6;
 
 inline constexpr std::uint8_t kSigCountVal = 0x02;   // SIG_COUNT_VAL: max acq. count, default 0x80
@@ -50,15 +50,15 @@ inline constexpr std::uint8_t kUnitIdLow = 0x17;       // UNIT_ID_LOW
 inline constexpr std::uint8_t kI2cIdHigh = 0x18;       // I2C_ID_HIGH: the serial here unlocks 0x1a
 inline constexpr std::uint8_t kI2cIdLow = 0x19;        // I2C_ID_LOW
 inline constexpr std::uint8_t kI2cSecAddr = 0x1a;      // I2C_SEC_ADDR: new 7-bit address, even only
-inline constexpr std::uint8_t kThresholdBypass = 0x1c;  // THRESHOLD_BYPASS
-inline constexpr std::uint8_t kI2cConfig = 0x1e;        // I2C_CONFIG
+inline constexpr std::uint8_t kThresholdBypass = 0x1c;             // THRESHOLD_BYPASS
+inline constexpr std::uint8_t kI2cConfig = 0x1e;                   // I2C_CONFIG
 inline constexpr std::uint8_t kI2cConfigDisableDefault = 1U << 3;  // answer only the new address
-inline constexpr std::uint8_t kCommand = 0x40;          // COMMAND (test mode)
+inline constexpr std::uint8_t kCommand = 0x40;                     // COMMAND (test mode)
 // 0x41 and 0x4f are not in the v3 register list; PX4's ll40ls and ArduPilot read them.
 inline constexpr std::uint8_t kHardwareVersion = 0x41;
-inline constexpr std::uint8_t kMeasureDelay = 0x45;     // MEASURE_DELAY
+inline constexpr std::uint8_t kMeasureDelay = 0x45;  // MEASURE_DELAY
 inline constexpr std::uint8_t kSoftwareVersion = 0x4f;
-inline constexpr std::uint8_t kPowerControl = 0x65;     // POWER_CONTROL
+inline constexpr std::uint8_t kPowerControl = 0x65;  // POWER_CONTROL
 
 // Manual, I2C protocol description: bit 7 of the register pointer requests auto-increment for
 // multi-byte access; the distance is read as two bytes from 0x8f, high byte first.

@@ -28,26 +28,26 @@ struct I2cAdapterEntry {
 };
 
 struct GpioChipEntry {
-  std::string path;  // /dev/gpiochip0
-  std::string label; // from libgpiod when the chip can be opened, else empty
-  int lines = -1;    // -1 when unknown
+  std::string path;   // /dev/gpiochip0
+  std::string label;  // from libgpiod when the chip can be opened, else empty
+  int lines = -1;     // -1 when unknown
 };
 
 struct VideoNodeEntry {
-  std::string path;          // /dev/video0
-  std::string name;          // /sys/class/video4linux/video0/name
-  int index = -1;            // .../index: 0 is the capture node of a UVC camera
-  std::optional<UsbIds> usb; // of the USB device above it, when there is one
-  std::string role;          // known_usb_name, empty if unknown
+  std::string path;           // /dev/video0
+  std::string name;           // /sys/class/video4linux/video0/name
+  int index = -1;             // .../index: 0 is the capture node of a UVC camera
+  std::optional<UsbIds> usb;  // of the USB device above it, when there is one
+  std::string role;           // known_usb_name, empty if unknown
 };
 
 struct SerialPortEntry {
-  std::string path;                // /dev/ttyUSB0
-  std::string driver;              // ftdi_sio, cdc_acm, ...
+  std::string path;    // /dev/ttyUSB0
+  std::string driver;  // ftdi_sio, cdc_acm, ...
   std::optional<UsbIds> usb;
   std::string role;
-  std::optional<int> latency_ms;   // ftdi_sio only
-  std::string warning;             // non-empty when the port will be slow (latency 16 ms)
+  std::optional<int> latency_ms;  // ftdi_sio only
+  std::string warning;            // non-empty when the port will be slow (latency 16 ms)
 };
 
 struct SymlinkEntry {

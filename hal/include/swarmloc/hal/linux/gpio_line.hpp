@@ -59,7 +59,8 @@ const GpioChipDirectory& kernel_gpio_chips();
 
 // The device node `chip` names: a number N is /dev/gpiochipN, a path is itself, "gpiochipN" is
 // /dev/gpiochipN when that node exists; anything else is a label, matched against every chip.
-Result<std::string> find_gpio_chip(const std::string& chip, const GpioChipDirectory& chips = kernel_gpio_chips());
+Result<std::string> find_gpio_chip(const std::string& chip,
+                                   const GpioChipDirectory& chips = kernel_gpio_chips());
 
 // ---- The seam: the libgpiod calls on one line, so the request and direction sequence is
 // tested without a gpiochip. Values are logical (active-low inversion is done by libgpiod).
@@ -68,13 +69,13 @@ Result<std::string> find_gpio_chip(const std::string& chip, const GpioChipDirect
 class GpiodLineKernel {
  public:
   virtual ~GpiodLineKernel() = default;
-  virtual Status request_as_is() = 0;                   // gpiod_line_request, DIRECTION_AS_IS
-  virtual Status request_output(bool active) = 0;       // gpiod_line_request_output_flags
-  virtual Status set_value(bool active) = 0;            // gpiod_line_set_value
-  virtual Status set_input() = 0;                       // gpiod_line_set_config, DIRECTION_INPUT
-  virtual Status set_output(bool active) = 0;           // gpiod_line_set_config, DIRECTION_OUTPUT
-  [[nodiscard]] virtual bool is_output() const = 0;     // gpiod_line_direction of the held line
-  [[nodiscard]] virtual std::string name() const = 0;   // "gpiochip0 line 17 (active-low)"
+  virtual Status request_as_is() = 0;                  // gpiod_line_request, DIRECTION_AS_IS
+  virtual Status request_output(bool active) = 0;      // gpiod_line_request_output_flags
+  virtual Status set_value(bool active) = 0;           // gpiod_line_set_value
+  virtual Status set_input() = 0;                      // gpiod_line_set_config, DIRECTION_INPUT
+  virtual Status set_output(bool active) = 0;          // gpiod_line_set_config, DIRECTION_OUTPUT
+  [[nodiscard]] virtual bool is_output() const = 0;    // gpiod_line_direction of the held line
+  [[nodiscard]] virtual std::string name() const = 0;  // "gpiochip0 line 17 (active-low)"
 };
 
 // The backend over any seam; requests the line as `start` says before returning.

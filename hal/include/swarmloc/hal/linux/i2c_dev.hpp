@@ -29,9 +29,9 @@ Result<std::unique_ptr<I2cBus>> open_i2c_dev(const std::string& path);
 // checks and errno mapping are tested without an adapter. ----
 
 // Adapter functionality bits (linux/i2c.h I2C_FUNC_*), the ones the backend looks at.
-inline constexpr unsigned long kI2cFuncI2c = 0x00000001;           // I2C_FUNC_I2C: I2C_RDWR works
-inline constexpr unsigned long kI2cFuncNoStart = 0x00000010;       // I2C_FUNC_NOSTART
-inline constexpr unsigned long kI2cFuncSmbusQuick = 0x00010000;    // I2C_FUNC_SMBUS_QUICK
+inline constexpr unsigned long kI2cFuncI2c = 0x00000001;         // I2C_FUNC_I2C: I2C_RDWR works
+inline constexpr unsigned long kI2cFuncNoStart = 0x00000010;     // I2C_FUNC_NOSTART
+inline constexpr unsigned long kI2cFuncSmbusQuick = 0x00010000;  // I2C_FUNC_SMBUS_QUICK
 
 // One struct i2c_msg: `data.size()` bytes written to, or read from, `addr7`.
 struct I2cMessage {
@@ -43,7 +43,7 @@ struct I2cMessage {
 class I2cDevKernel {
  public:
   virtual ~I2cDevKernel() = default;
-  virtual Result<unsigned long> functionality() = 0;          // ioctl I2C_FUNCS
+  virtual Result<unsigned long> functionality() = 0;  // ioctl I2C_FUNCS
   // ioctl I2C_RDWR: the messages as one combined transaction (repeated STARTs, one STOP).
   virtual Status rdwr(std::span<const I2cMessage> messages) = 0;
   [[nodiscard]] virtual std::string path() const = 0;

@@ -14,9 +14,9 @@
 namespace swarmloc::hal::sys {
 
 struct SerialOptions {
-  std::uint32_t baud = 57600;           // any rate: standard Bxxx, else termios2 BOTHER
-  bool exclusive = true;                // TIOCEXCL + flock(LOCK_EX|LOCK_NB): 2nd user -> busy "port in use"
-  std::optional<int> ftdi_latency_ms;   // set the ftdi_sio latency timer via sysfs when given
+  std::uint32_t baud = 57600;  // any rate: standard Bxxx, else termios2 BOTHER
+  bool exclusive = true;       // TIOCEXCL + flock(LOCK_EX|LOCK_NB): 2nd user -> busy "port in use"
+  std::optional<int> ftdi_latency_ms;  // set the ftdi_sio latency timer via sysfs when given
 };
 
 // Opens `path` raw 8N1 (no flow control, no line processing, no modem control) at
@@ -64,7 +64,9 @@ struct FtdiBaud {
   FtdiChip chip;
   std::uint32_t requested = 0;
   std::uint32_t wire = 0;  // what the divisor gives
-  [[nodiscard]] double error() const { return (double(wire) - double(requested)) / double(requested); }
+  [[nodiscard]] double error() const {
+    return (double(wire) - double(requested)) / double(requested);
+  }
   // More than 2 % off: 8N1 framing starts to fail (half a bit over ten bits, both ends' error).
   [[nodiscard]] bool off() const { return error() > 0.02 || error() < -0.02; }
   [[nodiscard]] std::string describe() const;  // "FT232H divisor gives 4571429 baud (+1.6 %)"
@@ -79,7 +81,10 @@ Result<FtdiBaud> ftdi_baud(const std::string& tty_path, std::uint32_t requested,
 // rate back and fails when the driver set something else.
 [[nodiscard]] bool is_standard_baud(std::uint32_t baud) noexcept;
 
-struct PtyPair { std::unique_ptr<ByteStream> master; std::string slave_path; };
+struct PtyPair {
+  std::unique_ptr<ByteStream> master;
+  std::string slave_path;
+};
 // A pseudo-terminal: the master side as a ByteStream (for simulators), the slave path to
 // open with open_serial_port (raw mode set on the master so bytes pass untouched).
 // The master keeps one slave descriptor open of its own so that the simulator neither sees a

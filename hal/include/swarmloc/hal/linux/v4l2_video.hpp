@@ -33,7 +33,7 @@ struct V4l2Sys {
   virtual ~V4l2Sys() = default;
   virtual int open(const char* path, int flags) = 0;
   virtual int close(int fd) = 0;
-  virtual int ioctl(int fd, unsigned long request, void* arg) = 0;  // returns -1 + errno
+  virtual int ioctl(int fd, unsigned long request, void* arg) = 0;   // returns -1 + errno
   virtual void* mmap(std::size_t length, int fd, off_t offset) = 0;  // MAP_FAILED on error
   virtual int munmap(void* addr, std::size_t length) = 0;
   virtual int poll(pollfd* fds, unsigned nfds, int timeout_ms) = 0;
@@ -56,7 +56,7 @@ class V4l2VideoSource final : public VideoSource {
  public:
   // Opens `path` (O_RDWR | O_NONBLOCK) and checks it is a streaming capture device.
   static Result<std::unique_ptr<V4l2VideoSource>> open(const std::string& path,
-                                                      V4l2Sys& sys = kernel_v4l2());
+                                                       V4l2Sys& sys = kernel_v4l2());
   ~V4l2VideoSource() override;
   V4l2VideoSource(const V4l2VideoSource&) = delete;
   V4l2VideoSource& operator=(const V4l2VideoSource&) = delete;

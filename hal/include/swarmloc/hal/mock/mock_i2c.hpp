@@ -30,7 +30,8 @@ class I2cTarget {
   // error NACKs the data (the bus reports `nack`).
   virtual Status on_write(std::uint8_t addr7, std::span<const std::uint8_t> bytes, bool stop) = 0;
   // Fills `out` after addr+R. `after_repeated_start` tells a target that cannot handle it.
-  virtual Status on_read(std::uint8_t addr7, std::span<std::uint8_t> out, bool after_repeated_start) = 0;
+  virtual Status on_read(std::uint8_t addr7, std::span<std::uint8_t> out,
+                         bool after_repeated_start) = 0;
 };
 
 // One logged transfer.
@@ -125,7 +126,8 @@ class RegisterFileTarget : public I2cTarget {
 
   [[nodiscard]] bool acknowledges(std::uint8_t addr7) const override { return addr7 == address_; }
   Status on_write(std::uint8_t addr7, std::span<const std::uint8_t> bytes, bool stop) override;
-  Status on_read(std::uint8_t addr7, std::span<std::uint8_t> out, bool after_repeated_start) override;
+  Status on_read(std::uint8_t addr7, std::span<std::uint8_t> out,
+                 bool after_repeated_start) override;
 
   // --- test / subclass face ---
   [[nodiscard]] std::uint8_t address() const { return address_; }

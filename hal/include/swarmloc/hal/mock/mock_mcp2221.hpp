@@ -34,7 +34,7 @@ class Mcp2221Emulator {
   void status_set_parameters(std::span<const std::uint8_t> in, HidReport& out);
   void write_data(std::span<const std::uint8_t> in, HidReport& out);  // 0x90 / 0x94
   void read_data(std::span<const std::uint8_t> in, HidReport& out);   // 0x91 / 0x93
-  void get_data(HidReport& out);                                       // 0x40
+  void get_data(HidReport& out);                                      // 0x40
 
   I2cBus& bus_;
   std::uint8_t divider_ = 117;  // 100 kHz after power-up

@@ -31,14 +31,14 @@ struct MockFrame {
 };
 
 // Writes frame number `sequence` (captured at `t`) for `config` into `out`.
-using FrameGenerator =
-    std::function<Status(std::uint32_t sequence, TimePoint t, const VideoConfig& config, MockFrame& out)>;
+using FrameGenerator = std::function<Status(std::uint32_t sequence, TimePoint t,
+                                            const VideoConfig& config, MockFrame& out)>;
 
 // When frame `index` (0, 1, ... from STREAMON) is captured and when the host has it. It is
 // captured at STREAMON + (index + first_capture) x interval and reaches the host, stamped
 // with that instant, arrival_delay(index) later (never earlier than its capture).
 struct FrameTiming {
-  std::int64_t first_capture = 1;  // in intervals after STREAMON
+  std::int64_t first_capture = 1;                             // in intervals after STREAMON
   std::function<Duration(std::int64_t index)> arrival_delay;  // empty: at its capture
   TimestampSource timestamp_source = TimestampSource::start_of_exposure;  // what the driver claims
 };
@@ -61,10 +61,10 @@ class MockVideoSource final : public VideoSource {
   // The next frames the host would be handed are lost on the way (no free buffer, USB
   // bandwidth): their sequence numbers are used up and the host waits for the following one.
   void drop_next(std::uint32_t frames);
-  void disconnect();                     // unplugged: everything fails with `disconnected`
-  void reconnect();                      // plugged back in: stopped, start() works again
-  void queue_error();                    // the next DQBUF fails with EIO: a stream restart clears it
-  void stall();                          // no more frames until stop() and start()
+  void disconnect();   // unplugged: everything fails with `disconnected`
+  void reconnect();    // plugged back in: stopped, start() works again
+  void queue_error();  // the next DQBUF fails with EIO: a stream restart clears it
+  void stall();        // no more frames until stop() and start()
   [[nodiscard]] bool disconnected() const;
   [[nodiscard]] bool stalled() const;
   [[nodiscard]] bool streaming() const;

@@ -23,8 +23,8 @@ class Harness;
 struct FaultRecord {
   sim::FaultSpec spec;
   bool injected = false;
-  double injected_s = 0;              // simulated time it was applied
-  double ended_s = 0;                 // the fault itself over (injected + duration for unplug / NACK storm)
+  double injected_s = 0;  // simulated time it was applied
+  double ended_s = 0;     // the fault itself over (injected + duration for unplug / NACK storm)
   std::optional<double> recovered_s;  // first measurement published from an image after ended_s
   // Image times the unit had to drop between injection and recovery (no valid LiDAR/encoder
   // data at them): what the fault destroyed before it became a measurement.
@@ -32,7 +32,7 @@ struct FaultRecord {
   std::uint64_t published_before = 0;  // the unit's measurements before the fault
   std::uint64_t base_missing = 0;      // sequence gaps the base saw open up, injection..recovery
   std::uint64_t base_duplicates = 0;
-  std::string mechanism;               // what recovered it, with counters ("bus: 3 retries ...")
+  std::string mechanism;  // what recovered it, with counters ("bus: 3 retries ...")
   [[nodiscard]] std::optional<double> recovery_s() const {
     return recovered_s ? std::optional<double>(*recovered_s - injected_s) : std::nullopt;
   }
@@ -59,8 +59,10 @@ class FaultInjector {
 
  private:
   struct Counters {  // the recovery mechanisms' counters at injection
-    std::uint64_t bus_retries = 0, bus_timeouts = 0, bus_corrupt = 0, bus_stray = 0, bus_drained = 0;
-    std::uint64_t servo_reboots = 0, runtime_recoveries = 0, lidar_recoveries = 0, lidar_failures = 0;
+    std::uint64_t bus_retries = 0, bus_timeouts = 0, bus_corrupt = 0, bus_stray = 0,
+                  bus_drained = 0;
+    std::uint64_t servo_reboots = 0, runtime_recoveries = 0, lidar_recoveries = 0,
+                  lidar_failures = 0;
     std::uint64_t camera_dropped = 0, camera_restarts = 0, camera_reopens = 0, frame_timeouts = 0;
     std::uint64_t dropped = 0, base_missing = 0, base_duplicates = 0, base_restarts = 0;
     std::uint64_t epoch = 0;

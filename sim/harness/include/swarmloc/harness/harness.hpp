@@ -99,15 +99,16 @@ struct SyncErrors {
 
 // The unit.yaml a world unit would have: its characterization (LiDAR model and σ tables from
 // its noise preset, the zero step), the targets' colour models from their looks.
-runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec& unit, const UnitPlan& plan,
-                                    const HarnessOptions& options);
+runtime::UnitConfig unit_config_for(const sim::World& world, const sim::UnitSpec& unit,
+                                    const UnitPlan& plan, const HarnessOptions& options);
 // The colour box the detector uses for a landmark colour (hue ±5, a saturation/value floor).
 vision::HsvRange colour_range(const sim::Hsv& c);
 
 class Harness {
  public:
   // Builds devices and runtimes for the planned units (others stay passive landmarks).
-  static hal::Result<std::unique_ptr<Harness>> create(sim::World& world, std::vector<UnitPlan> plans,
+  static hal::Result<std::unique_ptr<Harness>> create(sim::World& world,
+                                                      std::vector<UnitPlan> plans,
                                                       HarnessOptions options);
   ~Harness();
 
@@ -199,6 +200,7 @@ inline constexpr double kSwarmTargetTimeoutS = 12.0;
 sim::EstimatorChoice resolve_estimator(const sim::Scenario& scenario, const RunOptions& options);
 
 // Runs the scenario's experiment through the full stack and fills `report`.
-hal::Result<RunSummary> run_scenario(const sim::Scenario& scenario, const RunOptions& options, sim::Report& report);
+hal::Result<RunSummary> run_scenario(const sim::Scenario& scenario, const RunOptions& options,
+                                     sim::Report& report);
 
 }  // namespace swarmloc::harness

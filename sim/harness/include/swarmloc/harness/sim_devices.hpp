@@ -44,8 +44,9 @@ class WorldLidarBus final : public hal::I2cBus {
  public:
   WorldLidarBus(hal::I2cBus& inner, std::function<void()> on_acquire)
       : inner_(inner), on_acquire_(std::move(on_acquire)) {}
-  hal::Status transfer(std::uint8_t addr7, std::span<const std::uint8_t> write, std::span<std::uint8_t> read,
-                       hal::Duration timeout, hal::I2cFraming framing) override;
+  hal::Status transfer(std::uint8_t addr7, std::span<const std::uint8_t> write,
+                       std::span<std::uint8_t> read, hal::Duration timeout,
+                       hal::I2cFraming framing) override;
   [[nodiscard]] std::string describe() const override { return inner_.describe(); }
 
  private:
@@ -63,7 +64,8 @@ class HeadSamplingStream final : public hal::ByteStream {
 
  protected:
   hal::Status do_write(std::span<const std::uint8_t> data) override { return inner_.write(data); }
-  hal::Result<std::size_t> do_read_some(std::span<std::uint8_t> buffer, hal::TimePoint deadline) override {
+  hal::Result<std::size_t> do_read_some(std::span<std::uint8_t> buffer,
+                                        hal::TimePoint deadline) override {
     auto r = inner_.read_some(buffer, deadline);
     after_read_();
     return r;
@@ -84,14 +86,16 @@ class HeadSamplingStream final : public hal::ByteStream {
 // so one unit's I/O does not take the others' time (their hardware runs in parallel).
 class SimUnitDevices {
  public:
-  SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms, std::uint64_t seed,
-                 hal::ManualClock* clock = nullptr);
+  SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms,
+                 std::uint64_t seed, hal::ManualClock* clock = nullptr);
   SimUnitDevices(const SimUnitDevices&) = delete;
   SimUnitDevices& operator=(const SimUnitDevices&) = delete;
 
   [[nodiscard]] dxl::Xl430& servo() { return *servo_; }
   [[nodiscard]] lidar::LidarLiteV3& lidar() { return *lidar_; }
-  [[nodiscard]] camera::sim::UvcCameraSim& camera() { return *camera_; }  // the twin (its test face)
+  [[nodiscard]] camera::sim::UvcCameraSim& camera() {
+    return *camera_;
+  }  // the twin (its test face)
   // The devices a unit process opens with `config`: the servo, the LiDAR and the camera
   // through a camera session (runtime::SessionVideoSource, as `swarmloc unit` opens a V4L2
   // camera), so the session's reopen after an unplug or a stall runs here too. Each call is a
@@ -102,7 +106,7 @@ class SimUnitDevices {
   [[nodiscard]] dxl::sim::SimXl430& servo_twin() { return *servo_twin_; }
   [[nodiscard]] lidar::sim::LidarLiteV3Sim& lidar_twin() { return lidar_twin_; }
   [[nodiscard]] hal::mock::MockI2cBus& i2c() { return i2c_; }
-  [[nodiscard]] dxl::Bus& servo_bus() { return *bus_; }  // its retry/timeout counters
+  [[nodiscard]] dxl::Bus& servo_bus() { return *bus_; }       // its retry/timeout counters
   [[nodiscard]] hal::ManualClock& clock() { return clock_; }  // the clock its devices keep time on
 
   // Advances the servo twin to now and gives its shaft angle to the world; returns it (rad).

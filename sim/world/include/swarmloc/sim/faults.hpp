@@ -27,9 +27,9 @@ enum class FaultType : std::uint8_t {
   dxl_overload,        // Hardware Error Status: overload (a Shutdown bit: torque off, alert set)
   dxl_overheat,        // Hardware Error Status: overheating (also a Shutdown bit)
   // lidar
-  lidar_hang,          // stops answering until power-cycled
-  lidar_nack_every,    // every `every`-th transaction NACKed, for `duration_s`
-  lidar_stuck_busy,    // the busy bit never clears until reset or power cycle
+  lidar_hang,        // stops answering until power-cycled
+  lidar_nack_every,  // every `every`-th transaction NACKed, for `duration_s`
+  lidar_stuck_busy,  // the busy bit never clears until reset or power cycle
   // camera
   camera_drop,         // the next `count` frames never reach the host
   camera_unplug,       // the device disappears for `duration_s`, then comes back
@@ -38,28 +38,30 @@ enum class FaultType : std::uint8_t {
   camera_stall,        // frames stop without an unplug (uvcvideo after a USB transfer error:
                        // no URB resubmitted) until the device is closed and opened again
   // process
-  process_restart,     // the unit's runtime is destroyed and a new one started (new epoch)
+  process_restart,  // the unit's runtime is destroyed and a new one started (new epoch)
 };
 // The `kind:` spelling ("corrupt-length", "nack-every", ...).
 std::string_view kind_name(FaultType t) noexcept;
 FaultDevice device_of(FaultType t) noexcept;
 
 struct FaultSpec {
-  double at_s = 0;         // simulated seconds since the world started
+  double at_s = 0;  // simulated seconds since the world started
   std::string unit;
   FaultType type = FaultType::dxl_drop;
-  int count = 1;           // dynamixel replies / camera frames affected
-  double duration_s = 0;   // camera unplug, LiDAR NACK storm
-  double delay_ms = 0;     // dynamixel late replies
-  int every = 2;           // LiDAR nack-every
+  int count = 1;          // dynamixel replies / camera frames affected
+  double duration_s = 0;  // camera unplug, LiDAR NACK storm
+  double delay_ms = 0;    // dynamixel late replies
+  int every = 2;          // LiDAR nack-every
   // Where it was written, for errors found later (an unknown unit): "file: faults[3]".
   std::string origin;
 };
 
 // A YAML text holding a map with a `faults:` list (the `--faults FILE` format).
-hal::Result<std::vector<FaultSpec>> parse_faults(std::string_view yaml_text, const std::filesystem::path& name_for_errors);
+hal::Result<std::vector<FaultSpec>> parse_faults(std::string_view yaml_text,
+                                                 const std::filesystem::path& name_for_errors);
 hal::Result<std::vector<FaultSpec>> load_faults(const std::filesystem::path& file);
 // A fault naming a unit not in `unit_ids` is an error naming its origin and the `unit` key.
-hal::Status check_fault_units(const std::vector<FaultSpec>& faults, const std::vector<std::string>& unit_ids);
+hal::Status check_fault_units(const std::vector<FaultSpec>& faults,
+                              const std::vector<std::string>& unit_ids);
 
 }  // namespace swarmloc::sim

@@ -27,10 +27,11 @@ class Path {
   static hal::Result<Path> create(std::vector<Eigen::Vector2d> waypoints, SpeedProfile profile);
   // The §5.2 zig-zag along the floor tile lines: legs of `leg_mm` along +y / -y alternately,
   // joined by steps of `step_mm` along +x, starting at `start`.
-  static hal::Result<Path> zigzag(Eigen::Vector2d start, double leg_mm, double step_mm, int legs, SpeedProfile profile);
+  static hal::Result<Path> zigzag(Eigen::Vector2d start, double leg_mm, double step_mm, int legs,
+                                  SpeedProfile profile);
 
-  [[nodiscard]] geometry::Pose2 pose_at(double t_s) const;     // clamps to the ends
-  [[nodiscard]] double speed_at(double t_s) const;   // mm/s along the path
+  [[nodiscard]] geometry::Pose2 pose_at(double t_s) const;  // clamps to the ends
+  [[nodiscard]] double speed_at(double t_s) const;          // mm/s along the path
   [[nodiscard]] double duration_s() const { return segments_.empty() ? 0.0 : segments_.back().t1; }
   [[nodiscard]] const std::vector<Eigen::Vector2d>& waypoints() const { return waypoints_; }
   [[nodiscard]] const SpeedProfile& profile() const { return profile_; }
@@ -40,7 +41,7 @@ class Path {
     enum Kind { dwell, turn, drive } kind;
     double t0, t1;
     geometry::Pose2 from;
-    double heading_to = 0.0;  // turn: final heading
+    double heading_to = 0.0;                       // turn: final heading
     Eigen::Vector2d to = Eigen::Vector2d::Zero();  // drive: end point
     double length = 0.0;
     double v_peak = 0.0, t_acc = 0.0;

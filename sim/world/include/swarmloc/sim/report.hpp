@@ -20,15 +20,15 @@
 namespace swarmloc::sim {
 
 struct EstimateRecord {
-  std::string trial;       // e.g. "trial-1" or "speed-100"
-  std::string group;       // what repeats: a grid position "p17", a time step, ...
-  std::string estimator;   // "S1", "S2" (individual), "collaborative", a plugin name...
-  std::string target;      // the unit or landmark estimated
+  std::string trial;      // e.g. "trial-1" or "speed-100"
+  std::string group;      // what repeats: a grid position "p17", a time step, ...
+  std::string estimator;  // "S1", "S2" (individual), "collaborative", a plugin name...
+  std::string target;     // the unit or landmark estimated
   double t = 0.0;
   Eigen::Vector2d truth = Eigen::Vector2d::Zero(), estimate = Eigen::Vector2d::Zero();
   std::optional<double> truth_phi, estimate_phi;
   std::array<double, 4> cov{};  // 2x2 position covariance, row-major (mm²)
-  double range_mm = 0.0;   // distance the % error is taken against
+  double range_mm = 0.0;        // distance the % error is taken against
 };
 
 struct MeasurementRecord {
@@ -63,8 +63,8 @@ struct GroupRmse {
 std::vector<GroupRmse> group_rmse(const std::vector<EstimateRecord>& estimates);
 // Median of RMSE / range [%] over groups of `estimator` with range <= max_range_mm (the
 // thesis's working range of 8 m); nullopt without any such group.
-std::optional<double> median_rmse_pct(const std::vector<GroupRmse>& rmse, const std::string& estimator,
-                                      double max_range_mm = 8000.0);
+std::optional<double> median_rmse_pct(const std::vector<GroupRmse>& rmse,
+                                      const std::string& estimator, double max_range_mm = 8000.0);
 // Rows for the Table 5.4 format from repeated inter-calibrated poses of one unit (eq. 5.3, 5.4).
 InterCalibrationRow inter_calibration_row(const std::string& trial,
                                           const std::vector<geometry::Pose2>& estimates,
@@ -83,11 +83,15 @@ class Report {
   // non-finite numbers: report.json has null in their place and names them in "non_finite"
   // (see metrics_json()).
   void set_metric(const std::string& key, double value) { metrics_[key] = value; }
-  void set_metric(const std::string& key, nlohmann::json value) { metrics_[key] = std::move(value); }
+  void set_metric(const std::string& key, nlohmann::json value) {
+    metrics_[key] = std::move(value);
+  }
   // Every member of a JSON object, as set_metric(member, value).
   void set_metrics(const nlohmann::json& object);
   // A reference path drawn under the tracking plot of `trial` (the robot's true track).
-  void add_truth_path(const std::string& trial, std::vector<Eigen::Vector2d> path) { paths_[trial] = std::move(path); }
+  void add_truth_path(const std::string& trial, std::vector<Eigen::Vector2d> path) {
+    paths_[trial] = std::move(path);
+  }
 
   // {"scenario": ..., "metrics": {...}} as JSON text. JSON has no NaN or infinity: a
   // non-finite number is written as null (what a reader takes for "no value"), and a top-level

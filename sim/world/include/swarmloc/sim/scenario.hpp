@@ -17,8 +17,9 @@ namespace swarmloc::sim {
 
 struct Trial {
   std::string name;
-  std::map<std::string, geometry::Pose2> poses;         // calibrated poses (simulator truth), per unit
-  std::map<std::string, geometry::Pose2> approx_poses;  // what a person would read off the tiles (Table 5.1)
+  std::map<std::string, geometry::Pose2> poses;  // calibrated poses (simulator truth), per unit
+  std::map<std::string, geometry::Pose2>
+      approx_poses;  // what a person would read off the tiles (Table 5.1)
 };
 
 struct RobotSpec {
@@ -75,7 +76,8 @@ struct DeploymentSpec {
   double loss = 0.002;
   static DeploymentSpec ideal() { return {0, 0, 0, 0, 0}; }
   [[nodiscard]] bool is_ideal() const {
-    return clock_offset_s == 0 && clock_drift_ppm == 0 && latency_ms == 0 && jitter_ms == 0 && loss == 0;
+    return clock_offset_s == 0 && clock_drift_ppm == 0 && latency_ms == 0 && jitter_ms == 0 &&
+           loss == 0;
   }
 };
 
@@ -105,13 +107,15 @@ struct Scenario {
   Experiment experiment;
 
   // A world at trial `trial` (index into trials; ignored when there are none).
-  [[nodiscard]] hal::Result<World> build_world(std::size_t trial = 0,
-                                               std::optional<double> robot_speed_mm_s = std::nullopt) const;
+  [[nodiscard]] hal::Result<World> build_world(
+      std::size_t trial = 0, std::optional<double> robot_speed_mm_s = std::nullopt) const;
 };
 
 hal::Result<Scenario> load_scenario(const std::filesystem::path& file);
-hal::Result<Scenario> parse_scenario(std::string_view yaml_text, const std::filesystem::path& name_for_errors);
+hal::Result<Scenario> parse_scenario(std::string_view yaml_text,
+                                     const std::filesystem::path& name_for_errors);
 // NAME (looked up as <dir>/NAME.yaml in `search_dirs`) or a path to a file.
-hal::Result<Scenario> find_scenario(std::string_view name_or_file, const std::vector<std::filesystem::path>& search_dirs);
+hal::Result<Scenario> find_scenario(std::string_view name_or_file,
+                                    const std::vector<std::filesystem::path>& search_dirs);
 
 }  // namespace swarmloc::sim

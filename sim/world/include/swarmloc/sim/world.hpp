@@ -31,7 +31,7 @@ inline constexpr double kTileMm = 304.8;
 using geometry::kLandmarkHeightMm;  // the landmark (§3.2.2)
 using geometry::kLandmarkRadiusMm;
 inline const Eigen::Vector2d kRobotMountMm{-220.8, 0.0};  // landmark on the Turtlebot (§5.2.1)
-inline constexpr double kBeamDivergenceRad = 0.008;  // LIDAR-Lite v3
+inline constexpr double kBeamDivergenceRad = 0.008;       // LIDAR-Lite v3
 inline constexpr double kLidarMaxRangeMm = 40'000.0;
 // The world's clock is the base station's: a machine up for 12 h when the run starts, so a
 // unit's clock may be hours behind it as well as ahead (HarnessOptions::deployment) and still
@@ -42,7 +42,8 @@ inline constexpr hal::Duration kWorldClockStart = std::chrono::hours{12};
 struct Hsv {
   int h = 0, s = 255, v = 200;
 };
-hal::Result<Hsv> colour_by_name(std::string_view name);  // red, orange, yellow, green, cyan, blue, magenta, ...
+hal::Result<Hsv> colour_by_name(
+    std::string_view name);  // red, orange, yellow, green, cyan, blue, magenta, ...
 
 struct LandmarkLook {
   Hsv top{0, 230, 200};       // upper section
@@ -54,16 +55,16 @@ struct LandmarkLook {
 struct Carrier {
   Path path;
   Eigen::Vector2d mount_mm = kRobotMountMm;  // where the landmark/unit sits in the robot frame
-  double start_s = 0.0;           // world time the robot starts driving
+  double start_s = 0.0;                      // world time the robot starts driving
 };
 
 struct UnitSpec {
   std::string id;
-  geometry::Pose2 pose;                     // used when not carried
+  geometry::Pose2 pose;  // used when not carried
   std::optional<Carrier> carrier;
   LandmarkLook look;
   UnitNoise noise;
-  bool known = false;             // pose given to the base station (an anchor)
+  bool known = false;  // pose given to the base station (an anchor)
 };
 
 struct LandmarkSpec {
@@ -84,18 +85,19 @@ struct CameraModel {
   std::uint32_t width = 1920;
   std::uint32_t height = 1080;
   double hfov_rad = geometry::kCameraHfovRad;
-  double height_mm = 100.0;   // optical centre above the landmark base (landmarks centred in the image)
-  double noise_sigma = 3.0;   // pixel noise, 8-bit levels
+  double height_mm =
+      100.0;  // optical centre above the landmark base (landmarks centred in the image)
+  double noise_sigma = 3.0;  // pixel noise, 8-bit levels
   [[nodiscard]] double focal_px() const { return 0.5 * width / std::tan(0.5 * hfov_rad); }
 };
 
 struct BeamResult {
-  bool weak = false;          // too little light came back: the LiDAR reads 1 cm
-  bool interfered = false;    // another unit's LiDAR fires straight back at this one (§5.3.1)
-  double range_mm = 0.0;      // to the reflecting surface(s), energy-weighted across the beam
+  bool weak = false;               // too little light came back: the LiDAR reads 1 cm
+  bool interfered = false;         // another unit's LiDAR fires straight back at this one (§5.3.1)
+  double range_mm = 0.0;           // to the reflecting surface(s), energy-weighted across the beam
   double landmark_fraction = 0.0;  // share of returned energy from the hit landmark
-  double energy = 0.0;        // relative to a 100 % reflector filling the beam at 1 m
-  std::string hit;            // id of the landmark/unit the beam centre hits, "" for a wall
+  double energy = 0.0;             // relative to a 100 % reflector filling the beam at 1 m
+  std::string hit;                 // id of the landmark/unit the beam centre hits, "" for a wall
 };
 
 class World {
@@ -106,7 +108,7 @@ class World {
   hal::Status add_landmark(LandmarkSpec landmark);
 
   [[nodiscard]] hal::ManualClock& clock() { return *clock_; }
-  [[nodiscard]] double time_s() const;            // since the world started, at the view clock
+  [[nodiscard]] double time_s() const;  // since the world started, at the view clock
   // The instant the world is looked at. A harness that gives each unit its own clock (its
   // device I/O takes that unit's time, not everyone's) points this at the unit it steps, so
   // poses, beams and renders are that unit's now; nullptr (the default) is the world clock.
@@ -141,12 +143,15 @@ class World {
   // divergence sampled by sub-rays; each finds its nearest surface (landmark cylinders
   // other than the unit's own, else the room wall); the range is the return-energy-weighted
   // mix, so a beam half on the landmark and half on the wall reads long (§5.1.2).
-  [[nodiscard]] hal::Result<BeamResult> cast_beam(std::string_view unit, double head_angle_rad) const;
-  [[nodiscard]] hal::Result<double> true_range_mm(std::string_view unit, double head_angle_rad) const;
+  [[nodiscard]] hal::Result<BeamResult> cast_beam(std::string_view unit,
+                                                  double head_angle_rad) const;
+  [[nodiscard]] hal::Result<double> true_range_mm(std::string_view unit,
+                                                  double head_angle_rad) const;
 
   // The raw LIDAR-Lite reading [cm] the unit's LiDAR gives for this beam (eq. 3.1 model,
   // weak return -> 1 cm, interference -> a random wrong value).
-  [[nodiscard]] int lidar_reading_cm(const UnitSpec& unit, const BeamResult& beam, std::mt19937_64& rng) const;
+  [[nodiscard]] int lidar_reading_cm(const UnitSpec& unit, const BeamResult& beam,
+                                     std::mt19937_64& rng) const;
 
   // Renders the unit's camera view at head angle `head_angle_rad` into a caller buffer
   // (uyvy: 2 bytes/pixel, bgr24: 3 bytes/pixel; stride >= width * bpp; size >= stride * height).
@@ -155,7 +160,8 @@ class World {
 
   // Pinhole projection of a landmark's centre for tests and the detector's ground truth:
   // horizontal pixel of the axis, or nullopt when behind the camera.
-  [[nodiscard]] std::optional<double> project_u(std::string_view unit, double head_angle_rad, Eigen::Vector2d point) const;
+  [[nodiscard]] std::optional<double> project_u(std::string_view unit, double head_angle_rad,
+                                                Eigen::Vector2d point) const;
 
  private:
   struct Cylinder {
@@ -184,7 +190,7 @@ class World {
 // bearing plus angular error, the beam is cast from there (so partial hits and their bias
 // happen), the reading goes through the unit's LiDAR model and is mapped back to mm.
 struct SyntheticMeasurement {
-  double rho_mm = 0.0;        // d_m + R: centre to centre
+  double rho_mm = 0.0;  // d_m + R: centre to centre
   double theta_rad = 0.0;
   double sigma_rho_mm = 0.0;
   double sigma_theta_rad = 0.0;

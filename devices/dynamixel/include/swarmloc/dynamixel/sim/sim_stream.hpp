@@ -25,12 +25,15 @@ class SimStream final : public hal::ByteStream {
   void set_babble(bool on) { babble_ = on; }
   void set_baud(std::uint32_t baud) { baud_ = baud; }
   [[nodiscard]] std::uint32_t baud() const noexcept { return baud_; }
-  [[nodiscard]] const std::vector<std::uint8_t>& last_written() const noexcept { return last_written_; }
+  [[nodiscard]] const std::vector<std::uint8_t>& last_written() const noexcept {
+    return last_written_;
+  }
   [[nodiscard]] std::string describe() const override { return "sim:dynamixel"; }
 
  protected:
   hal::Status do_write(std::span<const std::uint8_t> data) override;
-  hal::Result<std::size_t> do_read_some(std::span<std::uint8_t> buffer, hal::TimePoint deadline) override;
+  hal::Result<std::size_t> do_read_some(std::span<std::uint8_t> buffer,
+                                        hal::TimePoint deadline) override;
   hal::Result<std::size_t> do_flush_input() override;
 
  private:

@@ -31,8 +31,8 @@ enum class FaultKind : std::uint8_t {
 
 struct Fault {
   FaultKind kind = FaultKind::drop;
-  int count = 1;             // how many consecutive replies it affects
-  hal::Duration delay{};     // for `late`
+  int count = 1;          // how many consecutive replies it affects
+  hal::Duration delay{};  // for `late`
 };
 
 // A status packet the servo sends, with the time it waits before sending it.
@@ -54,8 +54,8 @@ class SimXl430 {
   void advance_to(hal::TimePoint t);
   // Executes one instruction addressed to this servo (or broadcast) received at `t`.
   // Returns the status packet to send, if any (after Status Return Level and faults).
-  std::optional<SimReply> handle(Instruction ins, bool broadcast, std::span<const std::uint8_t> params,
-                                 hal::TimePoint t);
+  std::optional<SimReply> handle(Instruction ins, bool broadcast,
+                                 std::span<const std::uint8_t> params, hal::TimePoint t);
   // Status packet for one item of a Sync/Bulk Read.
   std::optional<SimReply> handle_group_read(std::uint16_t address, std::uint16_t length,
                                             hal::TimePoint t);
@@ -114,8 +114,8 @@ class SimXl430 {
   mutable std::mutex mutex_;
   std::array<std::uint8_t, kControlTableSize> table_{};
   std::uint8_t firmware_;
-  double position_ = 2048.0;   // steps, continuous
-  double velocity_ = 0.0;      // steps/s
+  double position_ = 2048.0;  // steps, continuous
+  double velocity_ = 0.0;     // steps/s
   std::optional<hal::TimePoint> last_time_;
   hal::TimePoint boot_until_{};
   hal::Duration boot_time_{std::chrono::milliseconds(50)};

@@ -58,7 +58,8 @@ class LidarLiteV3Sim final : public hal::mock::RegisterFileTarget {
   // --- bus face ---
   [[nodiscard]] bool acknowledges(std::uint8_t addr7) const override;
   hal::Status on_write(std::uint8_t addr7, std::span<const std::uint8_t> bytes, bool stop) override;
-  hal::Status on_read(std::uint8_t addr7, std::span<std::uint8_t> out, bool after_repeated_start) override;
+  hal::Status on_read(std::uint8_t addr7, std::span<std::uint8_t> out,
+                      bool after_repeated_start) override;
 
   // --- test face ---
   void set_true_range_mm(double mm);
