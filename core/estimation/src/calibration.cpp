@@ -59,88 +59,114 @@ std::vector<CalibrationResidual> residuals(std::span<const CalibrationPoint> pts
   return out;
 }
 
-}  // namespace
+hal::Error bad_input(std::string what) {
+  return hal::make_error(ErrorKind::invalid_argument, std::move(what));
+}
 
-hal::Result<CalibrationResult> calibrate_sensor_pose(std::span<const CalibrationPoint> points,
-                                                     const geometry::Pose2& initial_guess,
-                                                     const CalibrationOptions& options) {
-  auto bad = [](std::string what) {
-    return hal::make_error(ErrorKind::invalid_argument, std::move(what));
-  };
+hal::Status validate_inputs(std::span<const CalibrationPoint> points,
+                            const geometry::Pose2& initial_guess) {
   if (points.size() < 2)
-    return bad(
+    return bad_input(
         fmt::format("calibration needs at least 2 landmark positions (3 unknowns, 2 "
                     "equations each), got {}",
                     points.size()));
   for (std::size_t i = 0; i < points.size(); ++i) {
     const auto& p = points[i];
     if (!p.landmark_mm.allFinite() || !std::isfinite(p.z.rho_mm) || !std::isfinite(p.z.theta_rad))
-      return bad(fmt::format("points[{}]: non-finite landmark position or measurement", i));
+      return bad_input(fmt::format("points[{}]: non-finite landmark position or measurement", i));
     if (!(p.z.sigma_rho_mm > 0.0) || !std::isfinite(p.z.sigma_rho_mm))
-      return bad(fmt::format("points[{}].sigma_rho: must be > 0, got {}", i, p.z.sigma_rho_mm));
+      return bad_input(
+          fmt::format("points[{}].sigma_rho: must be > 0, got {}", i, p.z.sigma_rho_mm));
     if (!(p.z.sigma_theta_rad > 0.0) || !std::isfinite(p.z.sigma_theta_rad))
-      return bad(
+      return bad_input(
           fmt::format("points[{}].sigma_theta: must be > 0, got {}", i, p.z.sigma_theta_rad));
   }
   if (!std::isfinite(initial_guess.x_mm) || !std::isfinite(initial_guess.y_mm) ||
       !std::isfinite(initial_guess.phi_rad))
-    return bad("initial guess: must be finite");
+    return bad_input("initial guess: must be finite");
+  return {};
+}
 
-  auto check_layout = [&](const Linearisation& L) -> hal::Status {
-    if (L.degenerate_point)
-      return bad(
-          fmt::format("points[{}]: the landmark is at the sensor position; the bearing "
-                      "is undefined",
-                      L.bad_index));
-    // Condition number of the normal matrix scaled to a unit diagonal (mm and rad differ by
-    // orders of magnitude, so the raw one says nothing).
-    const Eigen::Vector3d d = L.normal.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
-    const Eigen::Matrix3d scaled = d.asDiagonal() * L.normal * d.asDiagonal();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scaled, Eigen::EigenvaluesOnly);
-    const double lo = es.eigenvalues().minCoeff();
-    const double hi = es.eigenvalues().maxCoeff();
-    if (!(lo > 0.0) || hi / lo > options.max_condition)
-      return bad(
-          fmt::format("degenerate calibration layout: AᵀΣ⁻¹A is singular (condition {:.3g}); "
-                      "place the landmark at positions that are not all on one line "
-                      "through the sensor",
-                      lo > 0.0 ? hi / lo : INFINITY));
-    return {};
-  };
+hal::Status check_layout(const Linearisation& L, const CalibrationOptions& options) {
+  if (L.degenerate_point)
+    return bad_input(
+        fmt::format("points[{}]: the landmark is at the sensor position; the bearing "
+                    "is undefined",
+                    L.bad_index));
+  // Condition number of the normal matrix scaled to a unit diagonal (mm and rad differ by
+  // orders of magnitude, so the raw one says nothing).
+  const Eigen::Vector3d d = L.normal.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  const Eigen::Matrix3d scaled = d.asDiagonal() * L.normal * d.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scaled, Eigen::EigenvaluesOnly);
+  const double lo = es.eigenvalues().minCoeff();
+  const double hi = es.eigenvalues().maxCoeff();
+  if (!(lo > 0.0) || hi / lo > options.max_condition)
+    return bad_input(
+        fmt::format("degenerate calibration layout: AᵀΣ⁻¹A is singular (condition {:.3g}); "
+                    "place the landmark at positions that are not all on one line "
+                    "through the sensor",
+                    lo > 0.0 ? hi / lo : INFINITY));
+  return {};
+}
+
+struct Step {
+  Eigen::Vector3d delta;  // the step taken, possibly halved
+  geometry::Pose2 trial;  // the pose it leads to
+  Linearisation LT;       // the linearisation at trial
+};
+
+// One Gauss-Newton step from s.
+Step gauss_newton_step(std::span<const CalibrationPoint> points, const geometry::Pose2& s,
+                       const Linearisation& L) {
+  Eigen::LDLT<Eigen::Matrix3d> ldlt(L.normal);
+  Eigen::Vector3d delta = ldlt.solve(L.rhs);  // (AᵀΣ⁻¹A)⁻¹ AᵀΣ⁻¹ (r − r_g), eq. 3.10/3.11
+  // Halve a step that raises Q: a guess far off is still pulled in.
+  geometry::Pose2 trial;
+  Linearisation LT;
+  for (int halvings = 0;; ++halvings) {
+    trial = {s.x_mm + delta.x(), s.y_mm + delta.y(), geometry::wrap_angle(s.phi_rad + delta.z())};
+    LT = linearise(points, trial);
+    if ((!LT.degenerate_point && LT.cost <= L.cost * (1.0 + 1e-12) + 1e-12) || halvings >= 30)
+      break;
+    delta *= 0.5;
+  }
+  return {delta, trial, LT};
+}
+
+CalibrationResult converged_result(std::span<const CalibrationPoint> points,
+                                   const geometry::Pose2& s, const Linearisation& L, int it) {
+  CalibrationResult r;
+  r.pose.mean = s;
+  Eigen::LDLT<Eigen::Matrix3d> final_ldlt(L.normal);
+  r.pose.cov = final_ldlt.solve(Eigen::Matrix3d::Identity());  // (AᵀΣ⁻¹A)⁻¹
+  r.pose.cov = 0.5 * (r.pose.cov + r.pose.cov.transpose());
+  r.iterations = it;
+  r.cost = L.cost;
+  r.residuals = residuals(points, s);
+  return r;
+}
+
+}  // namespace
+
+hal::Result<CalibrationResult> calibrate_sensor_pose(std::span<const CalibrationPoint> points,
+                                                     const geometry::Pose2& initial_guess,
+                                                     const CalibrationOptions& options) {
+  SWARMLOC_TRY(validate_inputs(points, initial_guess));
 
   geometry::Pose2 s = initial_guess;
   s.phi_rad = geometry::wrap_angle(s.phi_rad);
   Linearisation L = linearise(points, s);
-  SWARMLOC_TRY(check_layout(L));
+  SWARMLOC_TRY(check_layout(L, options));
   for (int it = 1; it <= options.max_iterations; ++it) {
-    Eigen::LDLT<Eigen::Matrix3d> ldlt(L.normal);
-    Eigen::Vector3d delta = ldlt.solve(L.rhs);  // (AᵀΣ⁻¹A)⁻¹ AᵀΣ⁻¹ (r − r_g), eq. 3.10/3.11
-    // Halve a step that raises Q: a guess far off is still pulled in.
-    geometry::Pose2 trial;
-    Linearisation LT;
-    for (int halvings = 0;; ++halvings) {
-      trial = {s.x_mm + delta.x(), s.y_mm + delta.y(), geometry::wrap_angle(s.phi_rad + delta.z())};
-      LT = linearise(points, trial);
-      if ((!LT.degenerate_point && LT.cost <= L.cost * (1.0 + 1e-12) + 1e-12) || halvings >= 30)
-        break;
-      delta *= 0.5;
-    }
-    if (LT.degenerate_point) SWARMLOC_TRY(check_layout(LT));
+    const auto [delta, trial, LT] = gauss_newton_step(points, s, L);
+    if (LT.degenerate_point) SWARMLOC_TRY(check_layout(LT, options));
     s = trial;
     L = LT;
     if (std::abs(delta.x()) < options.position_tolerance_mm &&
         std::abs(delta.y()) < options.position_tolerance_mm &&
         std::abs(delta.z()) < options.angle_tolerance_rad) {
-      SWARMLOC_TRY(check_layout(L));
-      CalibrationResult r;
-      r.pose.mean = s;
-      Eigen::LDLT<Eigen::Matrix3d> final_ldlt(L.normal);
-      r.pose.cov = final_ldlt.solve(Eigen::Matrix3d::Identity());  // (AᵀΣ⁻¹A)⁻¹
-      r.pose.cov = 0.5 * (r.pose.cov + r.pose.cov.transpose());
-      r.iterations = it;
-      r.cost = L.cost;
-      r.residuals = residuals(points, s);
-      return r;
+      SWARMLOC_TRY(check_layout(L, options));
+      return converged_result(points, s, L, it);
     }
   }
   return hal::make_error(ErrorKind::timeout,
