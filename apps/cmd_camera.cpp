@@ -684,63 +684,102 @@ hal::Result<LatencyFit> measure_latency(const LatencyOptions& o, const runtime::
   return *fit;
 }
 
+constexpr const char* kLatencyCmd = "camera latency";
+
+// The index of --target among the config's targets (the first when --target is not given).
+std::size_t latency_target(const LatencyOptions& o, const runtime::UnitConfig& cfg) {
+  std::size_t target = 0;
+  if (!o.target.empty()) {
+    const auto it = std::find_if(cfg.targets.begin(), cfg.targets.end(),
+                                 [&](const auto& t) { return t.id == o.target; });
+    if (it == cfg.targets.end()) {
+      print_error(o.json, kLatencyCmd, "invalid_argument",
+                  fmt::format("{}: targets: no target '{}'", o.config, o.target));
+      exit_with(kExitUsage);
+    }
+    target = static_cast<std::size_t>(it - cfg.targets.begin());
+  }
+  return target;
+}
+
+// The unit's simulated devices in the world of sim.scenario, on the world clock.
+hal::Result<LatencyFit> latency_on_sim(const LatencyOptions& o, runtime::UnitConfig& cfg,
+                                       std::size_t target) {
+  constexpr const char* kCmd = kLatencyCmd;
+  auto bad = [&](const std::string& key, const std::string& why) {
+    print_error(o.json, kCmd, "invalid_argument", fmt::format("{}: {}: {}", o.config, key, why));
+    exit_with(kExitUsage);
+  };
+  if (cfg.sim_scenario.empty())
+    bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate");
+  auto sc = sim::find_scenario(cfg.sim_scenario, latency_scenario_dirs());
+  if (!sc) bad("sim.scenario", sc.error().message);
+  auto world = sc->build_world(0);
+  if (!world) {
+    print_error(o.json, kCmd, world.error());
+    exit_with(kExitFailure);
+  }
+  const sim::UnitSpec* spec = world->unit(cfg.unit);
+  if (!spec) bad("unit", fmt::format("'{}' is not a unit of scenario {}", cfg.unit, sc->name));
+  harness::UnitPlan plan{cfg.unit, {}, cfg.readings_per_target, cfg.require_schedule};
+  for (const auto& t : cfg.targets) plan.targets.push_back(t.id);
+  const auto from_world = harness::unit_config_for(*world, *spec, plan, {});
+  for (std::size_t i = 0; i < cfg.targets.size(); ++i)
+    if (!cfg.targets[i].colours_given) cfg.targets[i].colours = from_world.targets[i].colours;
+  harness::SimUnitDevices devices(*world, *spec, cfg.exposure_ms, cfg.sim_seed);
+  return measure_latency(o, cfg, devices.attach(cfg), world->clock(), target);
+}
+
+hal::Result<LatencyFit> latency_on_hardware(const LatencyOptions& o, const runtime::UnitConfig& cfg,
+                                            std::size_t target) {
+  auto& clock = hal::SystemClock::instance();
+  auto hw = runtime::HardwareDevices::open(cfg, clock);
+  if (!hw) {
+    print_error(o.json, kLatencyCmd, hw.error());
+    exit_with(hw.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice);
+  }
+  return measure_latency(o, cfg, (*hw)->devices(), clock, target);
+}
+
+void print_latency(const LatencyOptions& o, const LatencyFit& fit, const std::string& target_id) {
+  if (o.json) {
+    print_json({{"latency_ms", fit.latency_ms},
+                {"sigma_ms", fit.sigma_ms},
+                {"theta0_rad", fit.theta0_rad},
+                {"residual_mrad", fit.residual_mrad},
+                {"samples", fit.samples},
+                {"target", target_id},
+                {"written", o.write},
+                {"config", o.config}},
+               true);
+  } else {
+    fmt::print(
+        "camera latency (driver stamp - mid-exposure) = {:.1f} ms (sigma {:.1f} ms) from {} frames "
+        "of {} "
+        "(bearing residual {:.2f} mrad){}\n",
+        fit.latency_ms, fit.sigma_ms, fit.samples, target_id, fit.residual_mrad,
+        o.write ? " -> camera.latency_ms in " + o.config : "");
+  }
+}
+
 void cmd_latency(const LatencyOptions& o) {
-  constexpr const char* kCmd = "camera latency";
+  constexpr const char* kCmd = kLatencyCmd;
   auto cfg = runtime::load_unit_config(o.config);
   if (!cfg) {
     print_error(o.json, kCmd, cfg.error());
     exit_with(kExitUsage);
   }
-  std::size_t target = 0;
-  if (!o.target.empty()) {
-    const auto it = std::find_if(cfg->targets.begin(), cfg->targets.end(),
-                                 [&](const auto& t) { return t.id == o.target; });
-    if (it == cfg->targets.end()) {
-      print_error(o.json, kCmd, "invalid_argument",
-                  fmt::format("{}: targets: no target '{}'", o.config, o.target));
-      exit_with(kExitUsage);
-    }
-    target = static_cast<std::size_t>(it - cfg->targets.begin());
-  }
+  const std::size_t target = latency_target(o, *cfg);
   auto simulated = runtime::all_simulated(*cfg);
   if (!simulated) {
     print_error(o.json, kCmd, simulated.error());
     exit_with(kExitUsage);
   }
   hal::Result<LatencyFit> fit = hal::make_error(hal::ErrorKind::unsupported, "");
-  if (*simulated) {
-    // The unit's simulated devices in the world of sim.scenario, on the world clock.
-    auto bad = [&](const std::string& key, const std::string& why) {
-      print_error(o.json, kCmd, "invalid_argument", fmt::format("{}: {}: {}", o.config, key, why));
-      exit_with(kExitUsage);
-    };
-    if (cfg->sim_scenario.empty())
-      bad("sim.scenario", "sim: endpoints need the scenario whose world to simulate");
-    auto sc = sim::find_scenario(cfg->sim_scenario, latency_scenario_dirs());
-    if (!sc) bad("sim.scenario", sc.error().message);
-    auto world = sc->build_world(0);
-    if (!world) {
-      print_error(o.json, kCmd, world.error());
-      exit_with(kExitFailure);
-    }
-    const sim::UnitSpec* spec = world->unit(cfg->unit);
-    if (!spec) bad("unit", fmt::format("'{}' is not a unit of scenario {}", cfg->unit, sc->name));
-    harness::UnitPlan plan{cfg->unit, {}, cfg->readings_per_target, cfg->require_schedule};
-    for (const auto& t : cfg->targets) plan.targets.push_back(t.id);
-    const auto from_world = harness::unit_config_for(*world, *spec, plan, {});
-    for (std::size_t i = 0; i < cfg->targets.size(); ++i)
-      if (!cfg->targets[i].colours_given) cfg->targets[i].colours = from_world.targets[i].colours;
-    harness::SimUnitDevices devices(*world, *spec, cfg->exposure_ms, cfg->sim_seed);
-    fit = measure_latency(o, *cfg, devices.attach(*cfg), world->clock(), target);
-  } else {
-    auto& clock = hal::SystemClock::instance();
-    auto hw = runtime::HardwareDevices::open(*cfg, clock);
-    if (!hw) {
-      print_error(o.json, kCmd, hw.error());
-      exit_with(hw.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice);
-    }
-    fit = measure_latency(o, *cfg, (*hw)->devices(), clock, target);
-  }
+  if (*simulated)
+    fit = latency_on_sim(o, *cfg, target);
+  else
+    fit = latency_on_hardware(o, *cfg, target);
   if (!fit) {
     print_error(o.json, kCmd, fit.error());
     exit_with(fit.error().kind == hal::ErrorKind::not_found ? kExitFailure : kExitNoDevice);
@@ -751,33 +790,11 @@ void cmd_latency(const LatencyOptions& o) {
       exit_with(kExitFailure);
     }
   }
-  if (o.json) {
-    print_json({{"latency_ms", fit->latency_ms},
-                {"sigma_ms", fit->sigma_ms},
-                {"theta0_rad", fit->theta0_rad},
-                {"residual_mrad", fit->residual_mrad},
-                {"samples", fit->samples},
-                {"target", cfg->targets[target].id},
-                {"written", o.write},
-                {"config", o.config}},
-               true);
-  } else {
-    fmt::print(
-        "camera latency (driver stamp - mid-exposure) = {:.1f} ms (sigma {:.1f} ms) from {} frames "
-        "of {} "
-        "(bearing residual {:.2f} mrad){}\n",
-        fit->latency_ms, fit->sigma_ms, fit->samples, cfg->targets[target].id, fit->residual_mrad,
-        o.write ? " -> camera.latency_ms in " + o.config : "");
-  }
+  print_latency(o, *fit, cfg->targets[target].id);
 }
 
-}  // namespace
-
-void register_camera(CLI::App& root) {
-  auto* cam = root.add_subcommand(
-      "camera", "Camera bring-up: list, formats, capture, See3CAM info, p_c calibration");
-  cam->require_subcommand(1);
-
+// list, formats, capture and info: the bring-up subcommands.
+void add_bring_up_commands(CLI::App* cam) {
   auto list_json = std::make_shared<bool>(false);
   auto* list = cam->add_subcommand("list", "V4L2 capture devices");
   list->add_flag("--json", *list_json, "JSON output");
@@ -805,7 +822,9 @@ void register_camera(CLI::App& root) {
   auto* info = cam->add_subcommand("info", "See3CAM firmware version and unique id over HID");
   info->add_flag("--json", *info_json, "JSON output");
   info->callback([info_json] { cmd_info(*info_json); });
+}
 
+void add_calibrate_centre_command(CLI::App* cam) {
   auto ko = std::make_shared<CommonOptions>();
   struct Calib {
     std::string image, config;
@@ -824,7 +843,9 @@ void register_camera(CLI::App& root) {
   calib->add_option("--config", k->config, "Unit config (landmark colours; p_c is written here)");
   calib->add_flag("--write", k->write, "Write camera.centre_column_px into --config");
   calib->callback([ko, k] { cmd_calibrate_centre(*ko, k->image, k->frames, k->config, k->write); });
+}
 
+void add_latency_command(CLI::App* cam) {
   auto lo = std::make_shared<LatencyOptions>();
   auto* lat = cam->add_subcommand("latency",
                                   "Calibrate camera.latency_ms, the offset from the driver's frame "
@@ -866,6 +887,17 @@ void register_camera(CLI::App& root) {
                 "Write camera.latency_ms into --config (its comments and key order kept)");
   lat->add_flag("--json", lo->json, "JSON output");
   lat->callback([lo] { cmd_latency(*lo); });
+}
+
+}  // namespace
+
+void register_camera(CLI::App& root) {
+  auto* cam = root.add_subcommand(
+      "camera", "Camera bring-up: list, formats, capture, See3CAM info, p_c calibration");
+  cam->require_subcommand(1);
+  add_bring_up_commands(cam);
+  add_calibrate_centre_command(cam);
+  add_latency_command(cam);
 }
 
 }  // namespace swarmloc::app
