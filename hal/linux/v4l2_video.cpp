@@ -202,12 +202,7 @@ Result<std::vector<VideoMode>> V4l2VideoSource::modes() {
   return out;
 }
 
-Status V4l2VideoSource::start(const VideoConfig& config) {
-  if (streaming_) return make_error(ErrorKind::busy, info_.path + ": already streaming");
-  if (config.buffer_count < 3 || config.buffer_count > 32)
-    return make_error(
-        ErrorKind::invalid_argument,
-        info_.path + ": buffer_count must be in [3, 32] (one filling, one held, one queued)");
+Status V4l2VideoSource::set_format(const VideoConfig& config) {
   const std::uint32_t fourcc = to_fourcc(config.format);
   v4l2_format fmt{};
   fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -226,7 +221,10 @@ Status V4l2VideoSource::start(const VideoConfig& config) {
   stride_ = config.format == PixelFormat::mjpeg ? 0 : fmt.fmt.pix.bytesperline;
   min_bytes_ =
       config.format == PixelFormat::mjpeg ? 0 : fmt.fmt.pix.bytesperline * fmt.fmt.pix.height;
+  return {};
+}
 
+Status V4l2VideoSource::set_interval(const VideoConfig& config) {
   // S_PARM is optional for a capture driver (ENOTTY) and some refuse it (EINVAL): then the
   // driver's own rate stands. Otherwise the driver may round the interval: read it back.
   v4l2_streamparm parm{};
@@ -248,7 +246,10 @@ Status V4l2VideoSource::start(const VideoConfig& config) {
   else if (!interval_kept_)
     interval_ = {parm.parm.capture.timeperframe.numerator,
                  parm.parm.capture.timeperframe.denominator};
+  return {};
+}
 
+Status V4l2VideoSource::map_buffers(const VideoConfig& config) {
   v4l2_requestbuffers req{};
   req.count = config.buffer_count;
   req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -281,9 +282,23 @@ Status V4l2VideoSource::start(const VideoConfig& config) {
     b.index = i;
     if (auto s = xioctl(VIDIOC_QBUF, &b, "VIDIOC_QBUF"); !s) return undo(std::move(s).error());
   }
+  return {};
+}
+
+Status V4l2VideoSource::start(const VideoConfig& config) {
+  if (streaming_) return make_error(ErrorKind::busy, info_.path + ": already streaming");
+  if (config.buffer_count < 3 || config.buffer_count > 32)
+    return make_error(
+        ErrorKind::invalid_argument,
+        info_.path + ": buffer_count must be in [3, 32] (one filling, one held, one queued)");
+  SWARMLOC_TRY(set_format(config));
+  SWARMLOC_TRY(set_interval(config));
+  SWARMLOC_TRY(map_buffers(config));
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (auto s = xioctl(VIDIOC_STREAMON, &type, "VIDIOC_STREAMON"); !s)
-    return undo(std::move(s).error());
+  if (auto s = xioctl(VIDIOC_STREAMON, &type, "VIDIOC_STREAMON"); !s) {
+    release_buffers();
+    return std::move(s).error();
+  }
   streaming_ = true;
   config_ = config;
   held_ = -1;

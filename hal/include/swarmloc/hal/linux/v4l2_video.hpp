@@ -84,6 +84,11 @@ class V4l2VideoSource final : public VideoSource {
   void release_buffers();
   Status restart_stream();
   Error fail(const char* what, int err);
+  // start()'s steps: S_FMT, then S_PARM/G_PARM, then REQBUFS + mmap + QBUF of every buffer
+  // (released again when one fails).
+  Status set_format(const VideoConfig& config);
+  Status set_interval(const VideoConfig& config);
+  Status map_buffers(const VideoConfig& config);
   // next_frame()'s steps: the previous frame's buffer back to the driver, then the drain.
   Status requeue_held(bool& restarted);
   Status drain(bool restarted, v4l2_buffer& newest, bool& got, bool& queue_error,
