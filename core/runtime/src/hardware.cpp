@@ -177,88 +177,95 @@ hal::Result<std::int32_t> SessionVideoSource::get_control(hal::VideoControl) {
 
 // ---- HardwareDevices ----
 
+// Servo: termios port -> Dynamixel protocol 2.0 bus -> XL430 (servo.id).
+hal::Status HardwareDevices::open_servo(const UnitConfig& c, const std::string& src,
+                                        hal::Clock& clock, const HardwareOpeners& openers) {
+  const std::string what = src + ": servo.endpoint";
+  const Endpoint& e = c.servo_endpoint;
+  if (e.scheme != EndpointScheme::serial)
+    return invalid(
+        what,
+        fmt::format("'{}': the XL430 is on a serial port (serial:/dev/...?baud=1000000)", e.str()));
+  SWARMLOC_TRY_ASSIGN(const SerialSettings s, serial_settings(e, what));
+  if (c.servo_id < 0 || c.servo_id > 252)  // protocol 2.0 IDs 0..252 (253+ reserved, 254 broadcast)
+    return invalid(src + ": servo.id", fmt::format("must be in 0..252, got {}", c.servo_id));
+  auto port = openers.serial(e.path, s);
+  if (!port) return open_failed(what, e, port.error());
+  serial_ = std::move(port).value();
+  dxl::BusOptions bo;
+  bo.baud = s.baud;
+  // Received bytes wait up to the FTDI latency timer in the adapter before the host sees them.
+  if (s.ftdi_latency_ms) bo.adapter_latency = std::chrono::milliseconds(*s.ftdi_latency_ms);
+  bus_ = std::make_unique<dxl::Bus>(*serial_, clock, bo);
+  servo_ = std::make_unique<dxl::Xl430>(*bus_, static_cast<std::uint8_t>(c.servo_id),
+                                        dxl::AngleMap(c.zero_step));
+  return {};
+}
+
+// LiDAR: i2c-dev or MCP2221 -> LIDAR-Lite v3 driver, POWER_EN on a GPIO line when given.
+hal::Status HardwareDevices::open_lidar(const UnitConfig& c, const std::string& src,
+                                        hal::Clock& clock, const HardwareOpeners& openers) {
+  const std::string what = src + ": lidar.endpoint";
+  const Endpoint& e = c.lidar_endpoint;
+  hal::Result<std::unique_ptr<hal::I2cBus>> bus = invalid(what, "unset");
+  if (e.scheme == EndpointScheme::i2c) {
+    SWARMLOC_TRY(only_params(e, what, {}));
+    bus = openers.i2c(e.path);
+  } else if (e.scheme == EndpointScheme::mcp2221) {
+    SWARMLOC_TRY(only_params(e, what, {}));
+    bus = openers.mcp2221(e.path,
+                          clock);  // path = the adapter's USB serial number, empty = the only one
+  } else {
+    return invalid(
+        what,
+        fmt::format("'{}': the LIDAR-Lite is on an I2C bus (i2c:/dev/i2c-N or mcp2221:[serial])",
+                    e.str()));
+  }
+  if (!bus) return open_failed(what, e, bus.error());
+  i2c_ = std::move(bus).value();
+  if (c.lidar_power_en) {
+    const auto& g = *c.lidar_power_en;
+    const std::string key = fmt::format("{}: lidar.power_en: {} line {}", src, g.chip, g.line);
+    SWARMLOC_TRY_ASSIGN(power_en_, openers.gpio(g).with_context(key));
+  }
+  lidar_ =
+      std::make_unique<lidar::LidarLiteV3>(*i2c_, clock, lidar::LidarConfig{}, power_en_.get());
+  return {};
+}
+
+// Camera: V4L2 device through a CameraSession. The device is opened once here so that a
+// wrong path fails at start-up naming camera.endpoint, not at the first frame.
+hal::Status HardwareDevices::open_camera(const UnitConfig& c, const std::string& src,
+                                         hal::Clock& clock, const HardwareOpeners& openers) {
+  const std::string what = src + ": camera.endpoint";
+  const Endpoint& e = c.camera_endpoint;
+  if (e.scheme != EndpointScheme::v4l2)
+    return invalid(what,
+                   fmt::format("'{}': the camera is a V4L2 device (v4l2:/dev/videoN)", e.str()));
+  SWARMLOC_TRY(only_params(e, what, {}));
+  auto probe = openers.video(e.path);
+  if (!probe) return open_failed(what, e, probe.error());
+  auto modes = (*probe)->modes();
+  if (!modes) return open_failed(what, e, modes.error());
+  camera::ModeRequest req;
+  req.width = c.camera_width;
+  req.height = c.camera_height;
+  req.formats = {hal::PixelFormat::uyvy, hal::PixelFormat::yuyv};
+  if (auto m = camera::choose_mode(*modes, req); !m) return open_failed(what, e, m.error());
+  probe->reset();  // the session reopens it at activate()
+  auto video = openers.video;
+  const std::string path = e.path;
+  camera_ = std::make_unique<SessionVideoSource>([video, path] { return video(path); }, c, clock);
+  return {};
+}
+
 hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(
     const UnitConfig& c, hal::Clock& clock, const HardwareOpeners& openers) {
   const std::string src = source_of(c);
   std::unique_ptr<HardwareDevices> d(new HardwareDevices());
-
-  // Servo: termios port -> Dynamixel protocol 2.0 bus -> XL430 (servo.id).
-  {
-    const std::string what = src + ": servo.endpoint";
-    const Endpoint& e = c.servo_endpoint;
-    if (e.scheme != EndpointScheme::serial)
-      return invalid(
-          what, fmt::format("'{}': the XL430 is on a serial port (serial:/dev/...?baud=1000000)",
-                            e.str()));
-    SWARMLOC_TRY_ASSIGN(const SerialSettings s, serial_settings(e, what));
-    if (c.servo_id < 0 ||
-        c.servo_id > 252)  // protocol 2.0 IDs 0..252 (253+ reserved, 254 broadcast)
-      return invalid(src + ": servo.id", fmt::format("must be in 0..252, got {}", c.servo_id));
-    auto port = openers.serial(e.path, s);
-    if (!port) return open_failed(what, e, port.error());
-    d->serial_ = std::move(port).value();
-    dxl::BusOptions bo;
-    bo.baud = s.baud;
-    // Received bytes wait up to the FTDI latency timer in the adapter before the host sees them.
-    if (s.ftdi_latency_ms) bo.adapter_latency = std::chrono::milliseconds(*s.ftdi_latency_ms);
-    d->bus_ = std::make_unique<dxl::Bus>(*d->serial_, clock, bo);
-    d->servo_ = std::make_unique<dxl::Xl430>(*d->bus_, static_cast<std::uint8_t>(c.servo_id),
-                                             dxl::AngleMap(c.zero_step));
-  }
-
-  // LiDAR: i2c-dev or MCP2221 -> LIDAR-Lite v3 driver, POWER_EN on a GPIO line when given.
-  {
-    const std::string what = src + ": lidar.endpoint";
-    const Endpoint& e = c.lidar_endpoint;
-    hal::Result<std::unique_ptr<hal::I2cBus>> bus = invalid(what, "unset");
-    if (e.scheme == EndpointScheme::i2c) {
-      SWARMLOC_TRY(only_params(e, what, {}));
-      bus = openers.i2c(e.path);
-    } else if (e.scheme == EndpointScheme::mcp2221) {
-      SWARMLOC_TRY(only_params(e, what, {}));
-      bus = openers.mcp2221(e.path,
-                            clock);  // path = the adapter's USB serial number, empty = the only one
-    } else {
-      return invalid(
-          what,
-          fmt::format("'{}': the LIDAR-Lite is on an I2C bus (i2c:/dev/i2c-N or mcp2221:[serial])",
-                      e.str()));
-    }
-    if (!bus) return open_failed(what, e, bus.error());
-    d->i2c_ = std::move(bus).value();
-    if (c.lidar_power_en) {
-      const auto& g = *c.lidar_power_en;
-      const std::string key = fmt::format("{}: lidar.power_en: {} line {}", src, g.chip, g.line);
-      SWARMLOC_TRY_ASSIGN(d->power_en_, openers.gpio(g).with_context(key));
-    }
-    d->lidar_ = std::make_unique<lidar::LidarLiteV3>(*d->i2c_, clock, lidar::LidarConfig{},
-                                                     d->power_en_.get());
-  }
-
-  // Camera: V4L2 device through a CameraSession. The device is opened once here so that a
-  // wrong path fails at start-up naming camera.endpoint, not at the first frame.
-  {
-    const std::string what = src + ": camera.endpoint";
-    const Endpoint& e = c.camera_endpoint;
-    if (e.scheme != EndpointScheme::v4l2)
-      return invalid(what,
-                     fmt::format("'{}': the camera is a V4L2 device (v4l2:/dev/videoN)", e.str()));
-    SWARMLOC_TRY(only_params(e, what, {}));
-    auto probe = openers.video(e.path);
-    if (!probe) return open_failed(what, e, probe.error());
-    auto modes = (*probe)->modes();
-    if (!modes) return open_failed(what, e, modes.error());
-    camera::ModeRequest req;
-    req.width = c.camera_width;
-    req.height = c.camera_height;
-    req.formats = {hal::PixelFormat::uyvy, hal::PixelFormat::yuyv};
-    if (auto m = camera::choose_mode(*modes, req); !m) return open_failed(what, e, m.error());
-    probe->reset();  // the session reopens it at activate()
-    auto video = openers.video;
-    const std::string path = e.path;
-    d->camera_ =
-        std::make_unique<SessionVideoSource>([video, path] { return video(path); }, c, clock);
-  }
+  SWARMLOC_TRY(d->open_servo(c, src, clock, openers));
+  SWARMLOC_TRY(d->open_lidar(c, src, clock, openers));
+  SWARMLOC_TRY(d->open_camera(c, src, clock, openers));
   return d;
 }
 

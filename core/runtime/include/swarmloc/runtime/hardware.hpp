@@ -98,6 +98,13 @@ class HardwareDevices {
 
  private:
   HardwareDevices() = default;
+  // open()'s steps, in this order; src names the config in errors.
+  hal::Status open_servo(const UnitConfig& c, const std::string& src, hal::Clock& clock,
+                         const HardwareOpeners& openers);
+  hal::Status open_lidar(const UnitConfig& c, const std::string& src, hal::Clock& clock,
+                         const HardwareOpeners& openers);
+  hal::Status open_camera(const UnitConfig& c, const std::string& src, hal::Clock& clock,
+                          const HardwareOpeners& openers);
   std::unique_ptr<hal::ByteStream> serial_;
   std::unique_ptr<dxl::Bus> bus_;
   std::unique_ptr<dxl::Xl430> servo_;
