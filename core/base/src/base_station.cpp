@@ -306,80 +306,93 @@ void BaseStation::publish_poses(const estimation::Problem& p, const estimation::
   }
 }
 
+// Each assigned (unit, target) pair's pointing hint, worked out once per schedule.
+std::optional<transport::PointingHint> BaseStation::cached_hint(HintCache& hints,
+                                                                const std::string& unit,
+                                                                const std::string& target,
+                                                                double t) {
+  const auto key = std::pair{unit, target};
+  if (auto f = hints.find(key); f != hints.end()) return f->second;
+  std::optional<transport::PointingHint> h;
+  const auto u = hint_node(unit, t), g = hint_node(target, t);
+  if (u && g) h = pointing_hint(*u, *g, config_.assignment.max_speed_mm_s);
+  ++(h ? stats_.hints_sent : stats_.hints_withheld);
+  if (!h)
+    ++(!u || !u->has_heading ? stats_.hints_no_heading
+       : !g                  ? stats_.hints_no_target
+                             : stats_.hints_too_vague);
+  return hints[key] = h;
+}
+
+void BaseStation::assigned_schedules(double t, long long k0, SlotsByUnit& per_unit) {
+  const double slot = config_.slot_s;
+  HintCache hints;
+  // Targets assigned: only a pair that ranges each other can face each other (§5.3.1; a
+  // unit's LiDAR fires only at its current target). Such a pair takes turns, slot by slot
+  // (the lower id the even slots), each slot's end a guard; every other target is open in
+  // every slot. Whole-unit groups would close a unit's LiDAR for all its targets whenever
+  // any one of them faces it (four groups: 25 % of the time for every target).
+  // A unit with no list fires at any of its targets, so it may face anyone: it gets the odd
+  // slots, one such unit at a time, and whoever ranges it the even ones.
+  auto targets_of = [&](const std::string& id) -> const std::vector<std::string>* {
+    auto a = assigned_.find(id);
+    return a == assigned_.end() || a->second.empty() ? nullptr : &a->second;
+  };
+  std::vector<std::string> listless;
+  for (const auto& u : config_.units)
+    if (!targets_of(u.id)) listless.push_back(u.id);
+  for (const auto& u : config_.units) {
+    const auto* mine = targets_of(u.id);
+    for (int k = 0; k < config_.horizon_slots; ++k) {
+      const long long n = k0 + k;
+      const double start = static_cast<double>(n) * slot;
+      if (!mine) {
+        const auto turn = static_cast<std::size_t>(
+            std::find(listless.begin(), listless.end(), u.id) - listless.begin());
+        if (n % 2 == 1 &&
+            static_cast<std::size_t>((n / 2) % static_cast<long long>(listless.size())) == turn)
+          per_unit[u.id].push_back({"", start, start + slot * (1.0 - kGuardFraction)});
+        continue;
+      }
+      for (const auto& target : *mine) {
+        const auto* theirs = targets_of(target);
+        const bool any =
+            !theirs && std::find(listless.begin(), listless.end(), target) != listless.end();
+        const bool facing =
+            any || (theirs && std::find(theirs->begin(), theirs->end(), u.id) != theirs->end());
+        const int side = any ? 0 : (u.id < target ? 0 : 1);
+        if (facing && (n + side) % 2 != 0) continue;
+        const double end = start + slot * (facing ? 1.0 - kGuardFraction : 1.0);
+        per_unit[u.id].push_back({target, start, end, cached_hint(hints, u.id, target, t)});
+      }
+    }
+  }
+}
+
+void BaseStation::group_schedules(long long k0, SlotsByUnit& per_unit) {
+  const double slot = config_.slot_s;
+  // No assignment: whole-unit groups take turns, slot by slot.
+  for (int k = 0; k < config_.horizon_slots; ++k) {
+    const long long n = k0 + k;
+    const auto& group =
+        groups_[static_cast<std::size_t>(n % static_cast<long long>(groups_.size()))];
+    const double start = static_cast<double>(n) * slot;
+    // With a single group nobody faces anybody: the slots join up without guards.
+    const double end = start + slot * (groups_.size() == 1 ? 1.0 : 1.0 - kGuardFraction);
+    for (const auto& id : group) per_unit[id].push_back({"", start, end});
+  }
+}
+
 void BaseStation::publish_schedules(hal::TimePoint now) {
   if (!config_.schedule_enabled || (!config_.assignment.enabled && groups_.empty())) return;
   const double t = seconds(now);
   const double slot = config_.slot_s;
   const auto k0 = static_cast<long long>(std::floor(t / slot));
-  std::map<std::string, std::vector<transport::ScheduleSlot>> per_unit;
-  // Each assigned (unit, target) pair's pointing hint, worked out once per schedule.
-  std::map<std::pair<std::string, std::string>, std::optional<transport::PointingHint>> hints;
-  auto hint_for = [&](const std::string& unit, const std::string& target) {
-    const auto key = std::pair{unit, target};
-    if (auto f = hints.find(key); f != hints.end()) return f->second;
-    std::optional<transport::PointingHint> h;
-    const auto u = hint_node(unit, t), g = hint_node(target, t);
-    if (u && g) h = pointing_hint(*u, *g, config_.assignment.max_speed_mm_s);
-    ++(h ? stats_.hints_sent : stats_.hints_withheld);
-    if (!h)
-      ++(!u || !u->has_heading ? stats_.hints_no_heading
-         : !g                  ? stats_.hints_no_target
-                               : stats_.hints_too_vague);
-    return hints[key] = h;
-  };
-  if (config_.assignment.enabled) {
-    // Targets assigned: only a pair that ranges each other can face each other (§5.3.1; a
-    // unit's LiDAR fires only at its current target). Such a pair takes turns, slot by slot
-    // (the lower id the even slots), each slot's end a guard; every other target is open in
-    // every slot. Whole-unit groups would close a unit's LiDAR for all its targets whenever
-    // any one of them faces it (four groups: 25 % of the time for every target).
-    // A unit with no list fires at any of its targets, so it may face anyone: it gets the odd
-    // slots, one such unit at a time, and whoever ranges it the even ones.
-    auto targets_of = [&](const std::string& id) -> const std::vector<std::string>* {
-      auto a = assigned_.find(id);
-      return a == assigned_.end() || a->second.empty() ? nullptr : &a->second;
-    };
-    std::vector<std::string> listless;
-    for (const auto& u : config_.units)
-      if (!targets_of(u.id)) listless.push_back(u.id);
-    for (const auto& u : config_.units) {
-      const auto* mine = targets_of(u.id);
-      for (int k = 0; k < config_.horizon_slots; ++k) {
-        const long long n = k0 + k;
-        const double start = static_cast<double>(n) * slot;
-        if (!mine) {
-          const auto turn = static_cast<std::size_t>(
-              std::find(listless.begin(), listless.end(), u.id) - listless.begin());
-          if (n % 2 == 1 &&
-              static_cast<std::size_t>((n / 2) % static_cast<long long>(listless.size())) == turn)
-            per_unit[u.id].push_back({"", start, start + slot * (1.0 - kGuardFraction)});
-          continue;
-        }
-        for (const auto& target : *mine) {
-          const auto* theirs = targets_of(target);
-          const bool any =
-              !theirs && std::find(listless.begin(), listless.end(), target) != listless.end();
-          const bool facing =
-              any || (theirs && std::find(theirs->begin(), theirs->end(), u.id) != theirs->end());
-          const int side = any ? 0 : (u.id < target ? 0 : 1);
-          if (facing && (n + side) % 2 != 0) continue;
-          const double end = start + slot * (facing ? 1.0 - kGuardFraction : 1.0);
-          per_unit[u.id].push_back({target, start, end, hint_for(u.id, target)});
-        }
-      }
-    }
-  } else {
-    // No assignment: whole-unit groups take turns, slot by slot.
-    for (int k = 0; k < config_.horizon_slots; ++k) {
-      const long long n = k0 + k;
-      const auto& group =
-          groups_[static_cast<std::size_t>(n % static_cast<long long>(groups_.size()))];
-      const double start = static_cast<double>(n) * slot;
-      // With a single group nobody faces anybody: the slots join up without guards.
-      const double end = start + slot * (groups_.size() == 1 ? 1.0 : 1.0 - kGuardFraction);
-      for (const auto& id : group) per_unit[id].push_back({"", start, end});
-    }
-  }
+  SlotsByUnit per_unit;
+  if (config_.assignment.enabled)
+    assigned_schedules(t, k0, per_unit);
+  else
+    group_schedules(k0, per_unit);
   for (auto& [id, slots] : per_unit) {
     transport::Schedule s;
     s.header = {id, epoch_, schedule_seq_++, t};

@@ -122,6 +122,14 @@ class BaseStation {
  private:
   void on_measurement(const transport::Measurement& m);
   void publish_schedules(hal::TimePoint now);
+  // publish_schedules()'s steps: the slots of every unit, from the assignment or the groups.
+  using SlotsByUnit = std::map<std::string, std::vector<transport::ScheduleSlot>>;
+  using HintCache =
+      std::map<std::pair<std::string, std::string>, std::optional<transport::PointingHint>>;
+  void assigned_schedules(double t, long long k0, SlotsByUnit& per_unit);
+  void group_schedules(long long k0, SlotsByUnit& per_unit);
+  std::optional<transport::PointingHint> cached_hint(HintCache& hints, const std::string& unit,
+                                                     const std::string& target, double t);
   void publish_poses(const estimation::Problem& p, const estimation::Solution& s);
   void remember_estimates(const estimation::Problem& p, const estimation::Solution& s);
   // A known unit's given pose, else the newest estimate of a unit or landmark (seen_).
