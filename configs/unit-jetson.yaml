@@ -9,7 +9,7 @@ transport: {kind: mqtt, host: 192.168.1.10, port: 1883}   # the base station's b
 # /dev/swarmloc/dxl: the udev rule (udev/70-swarmloc.rules) names the U2D2 and sets its FTDI
 # latency timer to 1 ms; latency_ms=1 here sets it too when sysfs is writable, and tells the
 # bus to budget it in every reply window.
-servo: {endpoint: "serial:/dev/swarmloc/dxl?baud=1000000&latency_ms=1", id: 1, zero_step: 2037}
+servo: {endpoint: "serial:/dev/swarmloc/dxl?baud=1000000&latency_ms=1", id: 1}
 lidar:
   endpoint: "i2c:/dev/i2c-1"        # on a desk: "mcp2221:" (the only MCP2221) or "mcp2221:<serial>"
   rate_hz: 20
@@ -17,17 +17,16 @@ lidar:
   # POWER_EN (internal pull-up: released = on); the driver power-cycles a locked-up unit.
   # Which line: `gpioinfo`; it must not be claimed by another consumer.
   power_en: {chip: gpiochip0, line: 79, active_low: false}
-  model:
-    k: 0.1007
-    b: 2.6578
-    sigma_cm: [[300, 4.0], [1014, 1.6], [2500, 2.2], [4062, 3.0], [5000, 2.6], [6196, 4.2], [7500, 3.6], [8634, 5.5]]
 # Exposure and white balance are locked at start (colour model of the detector); an unplugged
 # camera is reopened once a second without restarting the unit. Before the first run, with a
 # landmark in view: `swarmloc camera latency --config unit-jetson.yaml --write` adds
 # camera.latency_ms (uvcvideo's stamp is an exposure plus the camera's latency late).
 camera: {endpoint: "v4l2:/dev/video0", width: 1920, height: 1080, exposure_ms: 10}
 detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}
-angle_sigma_rad: [[500, 0.003], [2000, 0.002], [6000, 0.0022], [8000, 0.003]]
+# LiDAR model, σ tables and zero step: the thesis's Sensor 1 (configs/sensors/thesis-S1.yaml).
+# A unit of your own: its own characterization file here (same keys, docs/runtime.md), or
+# lidar.model from `swarmloc lidar characterize` plus angle_sigma_rad.
+characterization: thesis-S1
 measure: {readings_per_target: 10, lock_frames: 3, lock_error_rad: 0.004, target_timeout_s: 30}
 # On hardware the colours must be given: hue/saturation/value ranges of the landmark's two
 # bands as the detector sees them under the locked exposure (docs/bringup-camera.md).

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <set>
 
+#include "swarmloc/sensing/sensor_characterization.hpp"
 #include "swarmloc/transport/messages.hpp"
 #include "swarmloc/vision/config.hpp"
 
@@ -311,11 +312,34 @@ void parse_time(const Section& root, UnitConfig& c) {
   c.time.fit.min_samples = static_cast<std::size_t>(min_samples);
 }
 
+// `characterization:` names the unit's sensor characterization, a thesis unit by name
+// ("thesis-S1", "thesis-S2": the data in configs/sensors/, built in) or a file relative to this
+// one. It gives the LiDAR model, the angle σ table and the zero step; `servo.zero_step` given
+// here still wins (the servo can be remounted), and the model and table may not be given twice.
+void parse_characterization(const Section& root, UnitConfig& c) {
+  if (!root.has("characterization")) return;
+  const std::string what = root.text("characterization", "thesis-S1, thesis-S2 or a file");
+  hal::Result<sensing::SensorCharacterization> ch =
+      what.rfind("thesis-", 0) == 0
+          ? sensing::thesis_characterization(what)
+          : sensing::load_characterization(c.source.empty() ? std::filesystem::path(what)
+                                                            : c.source.parent_path() / what);
+  if (!ch) root.fail("characterization", ch.error().describe());
+  if (c.lidar_model)
+    root.fail("characterization", "given with lidar.model: the model comes from one of them");
+  if (root.has("angle_sigma_rad"))
+    root.fail("characterization", "given with angle_sigma_rad: the table comes from one of them");
+  c.lidar_model = ch->lidar;
+  c.angle_sigma_rad = ch->angle.sigma_rad;
+  const auto servo = root.at("servo");
+  if (!servo.IsMap() || !servo["zero_step"]) c.zero_step = ch->servo_zero_step;
+}
+
 UnitConfig parse_unit(const config::Reader& r, const YAML::Node& doc) {
-  const Section root(
-      r, doc, "",
-      {"unit", "swarm", "transport", "servo", "lidar", "camera", "detector", "controller",
-       "angle_sigma_rad", "measure", "targets", "sim", "encoder_rate_hz", "time"});
+  const Section root(r, doc, "",
+                     {"unit", "swarm", "transport", "servo", "lidar", "camera", "detector",
+                      "controller", "angle_sigma_rad", "characterization", "measure", "targets",
+                      "sim", "encoder_rate_hz", "time"});
   UnitConfig c;
   c.source = r.file();
   c.unit = root.text("unit", "the unit's id, e.g. S1");
@@ -329,6 +353,7 @@ UnitConfig parse_unit(const config::Reader& r, const YAML::Node& doc) {
   parse_controller(root, c);
   if (root.has("angle_sigma_rad"))
     c.angle_sigma_rad = read_table(r, root.at("angle_sigma_rad"), "angle_sigma_rad");
+  parse_characterization(root, c);
   parse_measure(root, c);
   parse_targets(root, c);
   parse_time(root, c);

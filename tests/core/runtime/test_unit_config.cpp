@@ -1,6 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <fstream>
+
 #include "swarmloc/runtime/config.hpp"
+#include "swarmloc/sensing/sensor_characterization.hpp"
 
 using namespace swarmloc;
 using runtime::parse_unit_config;
@@ -226,5 +230,72 @@ TEST_CASE("camera.reopen_after_timeouts: 5 unless given, 0 never, a bad value na
     INFO(bad);
     REQUIRE_FALSE(c.ok());
     CHECK_THAT(c.error().message, Catch::Contains("unit.yaml:7: camera.reopen_after_timeouts"));
+  }
+}
+
+TEST_CASE(
+    "characterization: names the thesis unit the simulator uses, or a file beside unit.yaml") {
+  const std::string base = with(
+      "lidar: {endpoint: \"i2c:/dev/i2c-1\", rate_hz: 20, model: {k: 0.1007, b: 2.6578, sigma_cm: "
+      "[[500, 4], [1000, 2], [8000, 6]]}}\n",
+      "lidar: {endpoint: \"i2c:/dev/i2c-1\", rate_hz: 20}\n");
+  std::string no_table = base;
+  no_table.erase(no_table.find("angle_sigma_rad:"),
+                 std::string("angle_sigma_rad: [[1000, 0.002], [8000, 0.003]]\n").size());
+  const auto thesis = sensing::thesis_characterization("S2");
+  REQUIRE(thesis.ok());
+
+  SECTION("a thesis unit by name: its model, its angle table, and its zero step unless given") {
+    std::string y = no_table + "characterization: thesis-S2\n";
+    y.replace(y.find(", zero_step: 2037"), std::string(", zero_step: 2037").size(), "");
+    auto c = parse_unit_config(y, "unit.yaml");
+    REQUIRE(c.ok());
+    REQUIRE(c->lidar_model.has_value());
+    CHECK(c->lidar_model->k == thesis->lidar.k);
+    CHECK(c->lidar_model->b == thesis->lidar.b);
+    CHECK(c->lidar_model->unit == "S1");  // the unit it runs on, as for an inline model
+    for (double d : {404.8, 1014.4, 5000.0, 8634.4}) {
+      CHECK(c->lidar_model->sigma_cm.at(d) == thesis->lidar.sigma_cm.at(d));
+      CHECK(c->angle_sigma_rad.at(d) == thesis->angle.sigma_rad.at(d));
+    }
+    CHECK(c->zero_step == thesis->servo_zero_step);
+  }
+  SECTION("servo.zero_step given in unit.yaml wins") {
+    auto c = parse_unit_config(no_table + "characterization: thesis-S2\n", "unit.yaml");
+    REQUIRE(c.ok());
+    CHECK(c->zero_step == 2037);
+  }
+  SECTION("a file relative to unit.yaml") {
+    const auto dir = std::filesystem::temp_directory_path() / "swarmloc-test-characterization";
+    std::filesystem::create_directories(dir / "sensors");
+    {
+      std::ofstream f(dir / "sensors" / "mine.yaml");
+      f << "unit: mine\nlidar: {k: 0.1, b: 1.5, sigma_cm: [[500, 2.5], [8000, 2.5]], "
+           "weak_return_rate: 0}\n"
+           "angle: {sigma_rad: [[500, 0.004], [5000, 0.002]]}\nservo: {zero_step: 2040}\n";
+    }
+    auto c = parse_unit_config(no_table + "characterization: sensors/mine.yaml\n",
+                               (dir / "unit.yaml").string());
+    REQUIRE(c.ok());
+    CHECK(c->lidar_model->k == Approx(0.1));
+    CHECK(c->lidar_model->sigma_cm.at(3000) == Approx(2.5));
+    CHECK(c->angle_sigma_rad.at(500) == Approx(0.004));
+    std::filesystem::remove_all(dir);
+  }
+  SECTION("given twice, or unreadable, it is refused with the line and the key") {
+    auto twice =
+        parse_unit_config(kGood + std::string("characterization: thesis-S1\n"), "unit.yaml");
+    REQUIRE_FALSE(twice.ok());
+    CHECK_THAT(twice.error().message, Catch::StartsWith("unit.yaml:") &&
+                                          Catch::Contains("characterization:") &&
+                                          Catch::Contains("lidar.model"));
+    auto missing =
+        parse_unit_config(no_table + "characterization: nowhere.yaml\n", "/tmp/unit.yaml");
+    REQUIRE_FALSE(missing.ok());
+    CHECK_THAT(missing.error().message,
+               Catch::Contains("characterization:") && Catch::Contains("nowhere.yaml"));
+    auto unknown = parse_unit_config(no_table + "characterization: thesis-S9\n", "unit.yaml");
+    REQUIRE_FALSE(unknown.ok());
+    CHECK_THAT(unknown.error().message, Catch::Contains("S9"));
   }
 }

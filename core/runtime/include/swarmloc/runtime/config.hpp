@@ -21,13 +21,15 @@
 //            reopen_after_timeouts: 5}  # timeouts in a row before a camera is reopened; 0: never
 //   detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}
 //   angle_sigma_rad: [[1000, 0.002], [8000, 0.003]]
+//   # or, instead of lidar.model and angle_sigma_rad (and the default for servo.zero_step):
+//   characterization: thesis-S1   # thesis-S1, thesis-S2 (configs/sensors/, built in) or a file
+//                                 # of the same keys, relative to this one
 //   measure: {readings_per_target: 10, lock_frames: 3, lock_error_rad: 0.004, target_timeout_s: 30}
 //   targets:
 //     - {id: S2, upper: {hue: [84, 96]}, lower: {hue: [149, 161]}, radius_mm: 53}
 //   sim: {scenario: fig-3.1, seed: 1}                         # worlds for sim: endpoints
-//   time: {source: in_band, period_s: 2, warmup_period_s: 0.5, fast_period_s: 0.1, stale_after_s:
-//   60,
-//          min_samples: 8}
+//   time: {source: in_band, period_s: 2, warmup_period_s: 0.5, fast_period_s: 0.1,
+//          stale_after_s: 60, min_samples: 8}
 //         # or {source: system, max_error_ms: 50} (swarm_time.hpp, docs/runtime.md "Time")
 //
 // Every error names the file, the line and the key ("unit.yaml:5: lidar.model.k: expected a
