@@ -15,9 +15,9 @@ using hal::Status;
 namespace {
 
 // Rate model. The manual gives ~270 Hz typical update rate with default settings, ~650 Hz
-// in fast mode and >1000 Hz at short range only (facts §0.2); busy time grows with the
-// maximum acquisition count (SIG_COUNT_VAL). These constants reproduce those figures with
-// the presets: 0x80 -> ~2.6 ms, 0x1d -> ~0.8 ms, quick termination at 0x80 -> ~1.5 ms.
+// in fast mode and >1000 Hz at short range only (datasheet, "Update rate"); busy time grows with
+// the maximum acquisition count (SIG_COUNT_VAL). These constants reproduce those figures with the
+// presets: 0x80 -> ~2.6 ms, 0x1d -> ~0.8 ms, quick termination at 0x80 -> ~1.5 ms.
 constexpr hal::Duration kAcqOverhead = std::chrono::microseconds{300};
 constexpr hal::Duration kPerAcquisitionCount = std::chrono::microseconds{18};
 constexpr hal::Duration kBiasCorrectionTime = std::chrono::microseconds{400};
