@@ -144,12 +144,14 @@ hal::Result<std::shared_ptr<const PluginLibrary>> PluginLibrary::open(const fs::
   dlerror();
   void* sym = dlsym(handle, SWARMLOC_ESTIMATOR_ENTRY_POINT);
   if (!sym) {
-    const char* why = dlerror();
+    // Copied before dlclose: the text dlerror() points at belongs to libdl, and the next dl
+    // call (dlclose) frees it.
+    const char* err = dlerror();
+    const std::string why = err ? err : "symbol is NULL";
     dlclose(handle);
     return hal::make_error(
         ErrorKind::not_found,
-        fmt::format("{}: no entry point {}() ({})", context, SWARMLOC_ESTIMATOR_ENTRY_POINT,
-                    why ? why : "symbol is NULL"));
+        fmt::format("{}: no entry point {}() ({})", context, SWARMLOC_ESTIMATOR_ENTRY_POINT, why));
   }
   // POSIX guarantees a data pointer from dlsym converts to a function pointer; C++ needs the
   // conditionally-supported cast spelled out.
