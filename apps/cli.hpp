@@ -14,8 +14,9 @@ namespace swarmloc::app {
 enum ExitCode : int {
   kExitOk = 0,
   kExitFailure = 1,   // the operation failed (device error, bad input data)
-  kExitUsage = 2,     // bad command line (CLI11 also uses 2 here... see main.cpp)
+  kExitUsage = 2,     // bad command line or config (CLI11's own parse errors map here too)
   kExitNoDevice = 3,  // the device or file could not be opened, or the MQTT broker never reached
+  kExitNotFound = 4,  // the command ran and found nothing: no landmark (`detect`), no servo (`scan`)
 };
 
 // Ends the subcommand with `code` (caught in main; CLI11 prints nothing for it).
