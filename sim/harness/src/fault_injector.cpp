@@ -22,8 +22,10 @@ double clock_offset_s(Harness& h) {
   return seconds(h.world().clock().now().time_since_epoch()) - h.world().time_s();
 }
 
+// Rounded up: truncated, a fault due a fraction of a nanosecond after the world's time (1.0 s
+// read back as 0.9999999999) would be due "now" for ever, and the harness would never advance.
 hal::TimePoint at(Harness& h, double world_s) {
-  return h.world().clock().now() + std::chrono::duration_cast<hal::Duration>(
+  return h.world().clock().now() + std::chrono::ceil<hal::Duration>(
                                        std::chrono::duration<double>(world_s - h.world().time_s()));
 }
 

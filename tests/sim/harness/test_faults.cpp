@@ -404,3 +404,10 @@ TEST_CASE(
   CHECK_THAT(h.error().message,
              Catch::Contains("x.yaml: faults[2].unit: 'S7' is not a measuring unit"));
 }
+
+TEST_CASE("fault: a unit process restarted before its first measurement starts measuring") {
+  Rig rig({fault(1.0, sim::FaultType::process_restart)});
+  rig.run_to(9.0);
+  CHECK(rig.h->runtime("S1").epoch() > 0);
+  CHECK(rig.published_after(1.0) >= 5);
+}
