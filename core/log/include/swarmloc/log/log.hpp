@@ -19,4 +19,9 @@ LogSink stderr_sink(LogLevel min = LogLevel::info);
 // Drops everything.
 LogSink null_sink();
 
+// `text` with every control character (bytes 0x00-0x1f and 0x7f: newlines, carriage returns,
+// terminal escape sequences) written as \n, \r, \t or \xNN, so a field taken from a network
+// payload cannot forge log lines or drive the operator's terminal. stderr_sink applies it.
+std::string printable(std::string_view text);
+
 }  // namespace swarmloc::log

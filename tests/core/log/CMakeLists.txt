@@ -1,0 +1,1 @@
+swarmloc_add_test(test_log SOURCES test_log.cpp LIBS swarmloc_log)
