@@ -62,8 +62,8 @@ hal::Status check(const Checker& c, const Measurement& m) {
   SWARMLOC_TRY(c.number("rho", m.rho, 0.0, kMaxRangeMm, true));
   SWARMLOC_TRY(
       c.number("theta", m.theta, -std::numbers::pi - kAngleSlack, std::numbers::pi + kAngleSlack));
-  SWARMLOC_TRY(c.number("sigma_rho", m.sigma_rho, 0.0, kMaxRangeMm, true));
-  return c.number("sigma_theta", m.sigma_theta, 0.0, 2 * std::numbers::pi, true);
+  SWARMLOC_TRY(c.number("sigma_rho", m.sigma_rho, kMinSigmaRhoMm, kMaxSigmaRhoMm));
+  return c.number("sigma_theta", m.sigma_theta, kMinSigmaThetaRad, kMaxSigmaThetaRad);
 }
 
 hal::Status check(const Checker& c, const PoseEstimate& p) {
@@ -209,6 +209,11 @@ hal::Result<Message> read_pose(const Reader& r) {
       return bad(ErrorKind::protocol, r.kind_name, "known", "must be true or false");
     p.known = r.j["known"].get<bool>();
   }
+  if (r.j.contains("stale")) {
+    if (!r.j["stale"].is_boolean())
+      return bad(ErrorKind::protocol, r.kind_name, "stale", "must be true or false");
+    p.stale = r.j["stale"].get<bool>();
+  }
   auto it = r.j.find("cov");
   if (it == r.j.end()) return r.missing("cov");
   const std::size_t n = p.has_orientation ? 3 : 2;
@@ -329,6 +334,7 @@ json to_json(const PoseEstimate& p) {
     for (std::size_t c = 0; c < n; ++c) cov.push_back(p.cov[r * 3 + c]);
   j["cov"] = std::move(cov);
   j["known"] = p.known;
+  if (p.stale) j["stale"] = true;
   return j;
 }
 

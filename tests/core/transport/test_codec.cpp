@@ -211,6 +211,20 @@ TEST_CASE("decode rejects bad ids, impossible numbers and oversize payloads") {
   CHECK_THAT(decode(huge).error().message, Catch::Contains("exceeds"));
 }
 
+TEST_CASE("decode bounds sigma to physically meaningful values (1e-300 poisoned the estimate)") {
+  CHECK_THAT(decode(with("sigma_rho", 1e-300)).error().message,
+             Catch::Contains("measurement.sigma_rho: 1e-300 is outside [0.1, 10000]"));
+  CHECK_THAT(decode(with("sigma_theta", 1e-300)).error().message,
+             Catch::Contains("measurement.sigma_theta"));
+  CHECK_THAT(decode(with("sigma_rho", 2e4)).error().message,
+             Catch::Contains("measurement.sigma_rho"));
+  CHECK_THAT(decode(with("sigma_theta", 4.0)).error().message,
+             Catch::Contains("measurement.sigma_theta"));
+  CHECK(decode(with("sigma_rho", kMinSigmaRhoMm)).ok());
+  CHECK(decode(with("sigma_theta", kMinSigmaThetaRad)).ok());
+  CHECK(decode(with("sigma_rho", kMaxSigmaRhoMm)).ok());
+}
+
 TEST_CASE("encode refuses a non-finite number and names it") {
   auto m = sample_measurement();
   m.rho = std::numeric_limits<double>::quiet_NaN();

@@ -29,6 +29,14 @@ inline constexpr int kSchemaVersion = 1;
 inline constexpr std::size_t kMaxPayloadBytes = 8192;
 inline constexpr std::size_t kMaxIdLength = 32;
 inline constexpr std::size_t kMaxScheduleSlots = 64;
+// A measurement's standard deviations must be physically meaningful: no range sensor is better
+// than 0.1 mm or worth using worse than 10 m, no bearing better than 1e-5 rad (0.1 mm at 10 m)
+// or worse than pi. Outside these a weight 1/sigma^2 is either noise or overwhelms every other
+// measurement (sigma 1e-300 made the whole estimate NaN).
+inline constexpr double kMinSigmaRhoMm = 0.1;
+inline constexpr double kMaxSigmaRhoMm = 10'000.0;
+inline constexpr double kMinSigmaThetaRad = 1e-5;
+inline constexpr double kMaxSigmaThetaRad = 3.141592653589793;
 
 enum class MessageKind : std::uint8_t { measurement, pose, schedule, time_request, time_reply };
 std::string_view to_string(MessageKind kind) noexcept;
@@ -66,6 +74,9 @@ struct PoseEstimate {
   std::array<double, 9>
       cov{};           // row-major 3x3 over (x, y, phi); 2x2 block only when !has_orientation
   bool known = false;  // true for an anchor unit whose pose was given, not estimated
+  // The estimator's latest result for this unit was not finite: this is the last good pose,
+  // sent again with its own (older) time t. Optional within schema v1 ("stale": true).
+  bool stale = false;
 };
 
 // Where the base expects a slot's target, seen from the unit (the moving swarm): the
