@@ -67,8 +67,10 @@ hal::Result<estimation::Solution> AbiSolution::to_solution(std::string_view plug
     if (cu.resolution == SWL_UNRESOLVED) continue;
     if (cu.resolution != SWL_POSITION_ONLY && cu.resolution != SWL_FULL_POSE)
       return broken(fmt::format("resolution code {} for unit {}", cu.resolution, i));
-    if (!finite(cu.pose, 3) || !finite(cu.cov, 9))
-      return broken(fmt::format("a non-finite pose or covariance for unit {}", i));
+    if (!finite(cu.pose, 3) || !finite(cu.cov, 9)) {
+      e.non_finite = true;  // this unit only: one bad reading must not blank the whole swarm
+      continue;
+    }
     e.resolution = static_cast<Resolution>(cu.resolution);
     e.pose.mean = {cu.pose[0], cu.pose[1], geometry::wrap_angle(cu.pose[2])};
     for (int r = 0; r < 3; ++r)
@@ -85,8 +87,10 @@ hal::Result<estimation::Solution> AbiSolution::to_solution(std::string_view plug
     if (cl.resolution == SWL_UNRESOLVED) continue;
     if (cl.resolution != SWL_POSITION_ONLY)
       return broken(fmt::format("resolution code {} for landmark {}", cl.resolution, i));
-    if (!finite(cl.position, 2) || !finite(cl.cov, 4))
-      return broken(fmt::format("a non-finite position or covariance for landmark {}", i));
+    if (!finite(cl.position, 2) || !finite(cl.cov, 4)) {
+      e.non_finite = true;
+      continue;
+    }
     e.resolution = Resolution::position_only;
     e.position.mean = {cl.position[0], cl.position[1]};
     e.position.cov << cl.cov[0], cl.cov[1], cl.cov[2], cl.cov[3];

@@ -196,6 +196,18 @@ TEST_CASE("a plugin answer with a bad resolution code is a protocol error") {
   CHECK_THAT(sol.error().message, Catch::Contains("resolution code 7"));
 }
 
+TEST_CASE("a plugin's non-finite pose marks that unit only; the other units of the solve stand") {
+  auto est = Estimator::open("test_nonfinite", "{}", test_dirs());
+  REQUIRE(est.ok());
+  REQUIRE(est->solve(two_units()).ok());  // the first answer is finite
+  auto sol = est->solve(two_units());
+  REQUIRE(sol.ok());
+  CHECK(sol->units[0].resolution == estimation::Resolution::full_pose);
+  CHECK_FALSE(sol->units[0].non_finite);
+  CHECK(sol->units[1].resolution == estimation::Resolution::unresolved);
+  CHECK(sol->units[1].non_finite);
+}
+
 TEST_CASE("a failing solve reports the plugin's last_error") {
   auto est = Estimator::open("test_echo", "{}", test_dirs());
   REQUIRE(est.ok());

@@ -3,6 +3,7 @@
  * of the library's file. Every variant marks, from a static initialiser, that its code ran:
  * SWARMLOC_TEST_PLUGIN_RAN=<name> in the environment. */
 #define _POSIX_C_SOURCE 200112L /* setenv */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -57,6 +58,18 @@ static int32_t solve(swl_estimator* e, const swl_problem* p, swl_solution* out) 
     for (k = 0; k < 3; ++k) out->units[i].pose[k] = p->units[i].pose[k];
     for (k = 0; k < 9; ++k) out->units[i].cov[k] = p->units[i].cov[k];
   }
+#if VARIANT == 7 /* nonfinite: the first unit not known comes back at (100, 200, 0.5) on the \
+                     first call, NaN on every later one (sigma 1e-300 did that) */
+  for (i = 0; i < p->unit_count; ++i) {
+    if (p->units[i].known) continue;
+    out->units[i].resolution = SWL_FULL_POSE;
+    out->units[i].pose[0] = e->calls == 1 ? 100.0 : NAN;
+    out->units[i].pose[1] = 200.0;
+    out->units[i].pose[2] = 0.5;
+    for (k = 0; k < 9; ++k) out->units[i].cov[k] = k % 4 == 0 ? 1.0 : 0.0;
+    break;
+  }
+#endif
   return 0;
 #endif
 }

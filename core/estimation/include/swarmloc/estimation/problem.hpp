@@ -59,11 +59,15 @@ struct UnitEstimate {
   Resolution resolution = Resolution::unresolved;
   // For position_only, pose.mean.phi_rad is 0 and the φ row/column of cov are zero.
   geometry::PoseGaussian pose;
+  // The estimator returned a NaN or infinite pose: `resolution` is unresolved, `pose` unset.
+  // The other units of the same solution stand (the base counts it and publishes nothing new).
+  bool non_finite = false;
 };
 
 struct LandmarkEstimate {
   Resolution resolution = Resolution::unresolved;  // unresolved or position_only
   geometry::Gaussian2 position;
+  bool non_finite = false;  // as UnitEstimate::non_finite
 };
 
 // Index-aligned with Problem::units and Problem::landmarks.
