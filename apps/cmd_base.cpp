@@ -144,8 +144,11 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
   nlohmann::json units = nlohmann::json::object();
   for (const auto& u : cfg.units) {
     const auto s = station.sequences().stats(u.id, transport::MessageKind::measurement);
-    units[u.id] = {{"accepted", s.accepted}, {"duplicates", s.duplicates}, {"missing", s.missing},
-                   {"late", s.late},         {"restarts", s.restarts},     {"epoch", s.epoch}};
+    units[u.id] = {{"accepted", s.accepted},       {"duplicates", s.duplicates},
+                   {"missing", s.missing},         {"late", s.late},
+                   {"restarts", s.restarts},       {"epoch", s.epoch},
+                   {"implausible", s.implausible}, {"resyncs", s.resyncs},
+                   {"abandoned", s.abandoned}};
     const auto& sync = station.time_server().units();
     if (auto f = sync.find(u.id); f != sync.end())
       units[u.id]["time_sync"] = sync_json(f->second, timesync::seconds_of(clock.now()));
@@ -160,9 +163,13 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
                    {"accepted", st.accepted},
                    {"duplicates", st.duplicates},
                    {"stale", st.stale},
+                   {"implausible", st.implausible},
+                   {"future", st.future},
+                   {"too_old", st.too_old},
                    {"unknown_unit", st.unknown_unit},
                    {"solves", st.solves},
                    {"poses_published", st.poses_published},
+                   {"non_finite", st.non_finite},
                    {"schedules_published", st.schedules_published},
                    {"connected", ts.connects > 0},
                    {"connects", ts.connects},

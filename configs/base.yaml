@@ -7,6 +7,7 @@ estimator:
 rate_hz: 1                  # estimator runs per second
 window_s: 60                # measurements older than this leave the window
 max_measurements: 20000
+max_future_s: 1             # drop measurements stamped further ahead of the base's time
 schedule: {slot_s: 0.5, horizon_slots: 8, enabled: true}
 units:
   - {id: S1, known: true, pose: [0, 0, 0.6], targets: [S2, S3]}

@@ -143,6 +143,30 @@ void BaseStation::on_measurement(const transport::Measurement& m) {
     ++stats_.stale;
     return;
   }
+  if (a == transport::Arrival::implausible) {
+    ++stats_.implausible;
+    const auto n = tracker_.stats(m.header.unit, transport::MessageKind::measurement).implausible;
+    if ((n & (n - 1)) == 0)  // the 1st, 2nd, 4th, ...: a flood cannot flood the log
+      log_(log::LogLevel::warn, "base",
+           fmt::format("{}: dropped a measurement with an implausible sequence number {} or "
+                       "epoch {} ({} so far; see docs/reliability.md)",
+                       m.header.unit, m.header.seq, m.header.epoch, n));
+    return;
+  }
+  const double now = seconds(clock_.now());
+  if (m.header.t > now + config_.max_future_s) {
+    const auto n = ++stats_.future;
+    if ((n & (n - 1)) == 0)
+      log_(log::LogLevel::warn, "base",
+           fmt::format("{}: dropped a measurement stamped {:.3f} s ahead of the base's swarm time "
+                       "(max_future_s {}; {} so far): is the unit's time sync right?",
+                       m.header.unit, m.header.t - now, config_.max_future_s, n));
+    return;
+  }
+  if (m.header.t < now - config_.window_s) {  // it would leave the window at the next solve
+    ++stats_.too_old;
+    return;
+  }
   ++stats_.accepted;
   window_.push_back(m);
   while (window_.size() > config_.max_measurements) {
@@ -206,16 +230,25 @@ hal::Result<estimation::Solution> BaseStation::solve_now() {
   return s;
 }
 
+// Whatever the plugin returned: a NaN or infinite pose is never published as an estimate.
+static bool finite(const geometry::PoseGaussian& g) {
+  return std::isfinite(g.mean.x_mm) && std::isfinite(g.mean.y_mm) &&
+         std::isfinite(g.mean.phi_rad) && g.cov.allFinite();
+}
+
 void BaseStation::remember_estimates(const estimation::Problem& p, const estimation::Solution& s) {
   const double t = seconds(clock_.now());
   for (std::size_t i = 0; i < p.units.size(); ++i) {
-    if (s.units[i].resolution == estimation::Resolution::unresolved) continue;
+    if (s.units[i].resolution == estimation::Resolution::unresolved || !finite(s.units[i].pose))
+      continue;
     seen_[p.units[i].id] = {s.units[i].pose,
                             s.units[i].resolution == estimation::Resolution::full_pose, t};
   }
   // Landmarks too: a unit assigned to one gets a pointing hint towards it.
   for (std::size_t i = 0; i < p.landmarks.size() && i < s.landmarks.size(); ++i) {
-    if (s.landmarks[i].resolution == estimation::Resolution::unresolved) continue;
+    if (s.landmarks[i].resolution == estimation::Resolution::unresolved ||
+        !s.landmarks[i].position.mean.allFinite() || !s.landmarks[i].position.cov.allFinite())
+      continue;
     geometry::PoseGaussian g;
     g.mean = {s.landmarks[i].position.mean.x(), s.landmarks[i].position.mean.y(), 0.0};
     g.cov = Eigen::Matrix3d::Zero();
@@ -284,9 +317,31 @@ void BaseStation::reassign() {
   next_schedule_ = clock_.now();
 }
 
+// The unit's last good pose again, flagged stale with its own time, instead of a non-finite one.
+void BaseStation::refuse_non_finite(const std::string& id) {
+  const auto n = ++stats_.non_finite;
+  if ((n & (n - 1)) == 0)
+    log_(log::LogLevel::warn, "base",
+         fmt::format("estimator {}: a non-finite pose for {} was not published ({} so far); "
+                     "{}",
+                     estimator_.name(), id, n,
+                     last_good_.count(id) ? "its last good pose is sent again, flagged stale"
+                                          : "it has no good pose yet"));
+  auto f = last_good_.find(id);
+  if (f == last_good_.end()) return;
+  transport::PoseEstimate msg = f->second;
+  msg.header.seq = pose_seq_++;
+  msg.stale = true;
+  if (transport_.publish(msg)) ++stats_.poses_published;
+}
+
 void BaseStation::publish_poses(const estimation::Problem& p, const estimation::Solution& s) {
   for (std::size_t i = 0; i < p.units.size(); ++i) {
     const auto& e = s.units[i];
+    if (e.non_finite || (e.resolution != estimation::Resolution::unresolved && !finite(e.pose))) {
+      refuse_non_finite(p.units[i].id);
+      continue;
+    }
     if (e.resolution == estimation::Resolution::unresolved) continue;
     transport::PoseEstimate msg;
     msg.header = {p.units[i].id, epoch_, pose_seq_++, seconds(clock_.now())};
@@ -302,6 +357,7 @@ void BaseStation::publish_poses(const estimation::Problem& p, const estimation::
       msg.cov = {
           e.pose.cov(0, 0), e.pose.cov(0, 1), 0, e.pose.cov(1, 0), e.pose.cov(1, 1), 0, 0, 0, 0};
     }
+    last_good_[p.units[i].id] = msg;
     if (transport_.publish(msg)) ++stats_.poses_published;
   }
 }

@@ -39,6 +39,8 @@ TEST_CASE("base.yaml: an unknown key and a bad value name the file, the line and
         "base.yaml:2: time.source: 'gps' unknown (in_band, system)");
   CHECK_THAT(error_of("max_measurements: -3\nunits: [{id: S1}]\n"),
              Catch::StartsWith("base.yaml:1: max_measurements: expected an integer >= 0"));
+  CHECK(error_of("max_future_s: 0\nunits: [{id: S1}]\n") ==
+        "base.yaml: max_future_s: must be in (0, 3600]");
 }
 
 TEST_CASE("base.yaml: every default is the struct's, units and landmarks are read in order") {
@@ -50,6 +52,7 @@ TEST_CASE("base.yaml: every default is the struct's, units and landmarks are rea
   const base::BaseConfig d;
   CHECK(c->rate_hz == d.rate_hz);
   CHECK(c->window_s == d.window_s);
+  CHECK(c->max_future_s == 1.0);
   CHECK(c->transport.kind == transport::TransportKind::in_process);
   CHECK_FALSE(c->assignment.enabled);
   REQUIRE(c->units.size() == 2);

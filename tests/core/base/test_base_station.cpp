@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -7,6 +8,7 @@
 
 #include "base_rig.hpp"
 #include "swarmloc/base/base_station.hpp"
+#include "swarmloc/transport/codec.hpp"
 #include "swarmloc/transport/in_process.hpp"
 
 using namespace swarmloc;
@@ -219,7 +221,7 @@ TEST_CASE(
 }
 
 TEST_CASE("the base's sliding window forgets measurements older than window_s before it solves") {
-  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{13}});
   auto bus = transport::InProcessBus::create();
   auto ep = bus->connect("base");
   auto unit_ep = bus->connect("S1");
@@ -233,13 +235,115 @@ TEST_CASE("the base's sliding window forgets measurements older than window_s be
   REQUIRE(unit_ep->publish(meas("S1", "S2", 30, 3000, 0.0)).ok());  // t = 13.0 s
   ep->poll(0ms);
   REQUIRE(b.window().size() == 2);
-  clock.advance(4500ms);  // now 14.5 s: the horizon is 11.5 s
+  clock.advance(1500ms);  // now 14.5 s: the horizon is 11.5 s
   auto s = b.solve_now();
   REQUIRE(s.ok());
   REQUIRE(b.window().size() == 1);
   CHECK(b.window().front().header.seq == 30);
   CHECK(b.stats().window_evicted == 1);
   CHECK(b.last_problem().measurements.size() == 1);
+}
+
+TEST_CASE(
+    "a unit's bogus sequence number is dropped, logged and counted; its real next ones "
+    "are accepted") {
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  base::BaseConfig cfg;
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
+  std::vector<std::string> lines;
+  auto base_station = test::gaussian_base(
+      cfg, *ep, clock, [&](auto, auto, std::string_view m) { lines.emplace_back(m); });
+  REQUIRE(base_station->start().ok());
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 0, 2000, 0.0)).ok());
+  REQUIRE(unit_ep->publish(meas("S1", "S2", std::uint64_t{1} << 63, 2000, 0.0)).ok());
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 0, 2000, 0.0, ~std::uint64_t{0})).ok());
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 1, 2000, 0.0)).ok());
+  ep->poll(0ms);
+  CHECK(base_station->stats().implausible == 2);
+  CHECK(base_station->stats().accepted == 2);
+  CHECK(base_station->stats().duplicates == 0);
+  CHECK(base_station->window().size() == 2);
+  const auto n = std::count_if(lines.begin(), lines.end(), [](const std::string& l) {
+    return l.find("S1: dropped a measurement with an implausible sequence number") == 0;
+  });
+  CHECK(n == 2);
+}
+
+TEST_CASE(
+    "a non-finite pose from the estimator is not published: counted, logged, the last "
+    "good pose sent again flagged stale, the other units unharmed") {
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  std::vector<transport::PoseEstimate> poses;
+  REQUIRE(unit_ep
+              ->subscribe(transport::MessageKind::pose, "",
+                          [&](const transport::Message& m) {
+                            poses.push_back(std::get<transport::PoseEstimate>(m));
+                          })
+              .ok());
+  base::BaseConfig cfg;
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
+  auto est = plugin_host::Estimator::open("test_nonfinite", "{}", {SWARMLOC_TEST_PLUGIN_DIR});
+  REQUIRE(est.ok());
+  std::vector<std::string> lines;
+  base::BaseStation b(cfg, std::move(est).value(), *ep, clock,
+                      [&](auto, auto, std::string_view m) { lines.emplace_back(m); });
+  REQUIRE(b.start().ok());
+  REQUIRE(b.solve_now().ok());  // S1 known; S2 at (100, 200, 0.5)
+  clock.advance(1s);
+  REQUIRE(b.solve_now().ok());  // S2 NaN from now on
+  REQUIRE(b.solve_now().ok());
+  bus->release_due();
+  unit_ep->poll(0ms);
+  CHECK(b.stats().non_finite == 2);
+  std::vector<transport::PoseEstimate> s1, s2;
+  for (const auto& p : poses) (p.header.unit == "S1" ? s1 : s2).push_back(p);
+  CHECK(s1.size() == 3);  // the other unit: every solve
+  REQUIRE(s2.size() == 3);
+  CHECK_FALSE(s2[0].stale);
+  for (std::size_t k = 1; k < 3; ++k) {
+    CHECK(s2[k].stale);
+    CHECK(s2[k].x == 100.0);
+    CHECK(s2[k].header.t == s2[0].header.t);  // its own time: 1 s old, not now
+    CHECK(s2[k].header.seq > s2[k - 1].header.seq);
+  }
+  CHECK(std::count_if(lines.begin(), lines.end(), [](const std::string& l) {
+          return l.find("a non-finite pose for S2 was not published") != std::string::npos;
+        }) == 2);
+  auto decoded = transport::decode(transport::encode(transport::Message{s2[1]}).value());
+  REQUIRE(decoded.ok());
+  CHECK(std::get<transport::PoseEstimate>(*decoded).stale);
+}
+
+TEST_CASE("a measurement stamped in the future is dropped and counted, and cannot stop the window "
+          "from ageing") {
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  base::BaseConfig cfg;
+  cfg.window_s = 5;
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
+  auto b = test::gaussian_base(cfg, *ep, clock);
+  REQUIRE(b->start().ok());
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 250, 2000, 0.0)).ok());  // t = 35 s: 25 s ahead
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 0, 2000, 0.0)).ok());    // t = 10 s: now
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 5, 2000, 0.0)).ok());    // t = 10.5 s
+  ep->poll(0ms);
+  CHECK(b->stats().future == 1);
+  CHECK(b->window().size() == 2);
+  clock.advance(6s);  // now 16 s: both are older than window_s
+  REQUIRE(unit_ep->publish(meas("S1", "S2", 1, 2000, 0.0)).ok());  // t = 10.1 s on arrival at 16
+  ep->poll(0ms);
+  CHECK(b->stats().too_old == 1);
+  (void)b->solve_now();
+  CHECK(b->window().empty());
+  CHECK(b->stats().window_evicted == 2);
 }
 
 // Regressions found by fuzz/fuzz_base_config.cpp (inputs kept in fuzz/corpus/base_config/):

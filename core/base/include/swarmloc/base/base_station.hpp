@@ -60,10 +60,14 @@ struct BaseStats {
   std::uint64_t accepted = 0;
   std::uint64_t duplicates = 0;
   std::uint64_t stale = 0;
+  std::uint64_t implausible = 0;   // a sequence jump or an epoch no sender makes: dropped
+  std::uint64_t future = 0;   // stamped more than max_future_s ahead of the base's time
+  std::uint64_t too_old = 0;  // stamped before the window already when it arrived
   std::uint64_t unknown_unit = 0;  // a measurement from a unit not in the config: dropped
   std::uint64_t solves = 0;
   std::uint64_t solve_failures = 0;
   std::uint64_t poses_published = 0;
+  std::uint64_t non_finite = 0;  // unit poses the estimator returned NaN/inf: not published
   std::uint64_t schedules_published = 0;
   std::uint64_t window_evicted = 0;
   std::uint64_t assignments = 0;  // assignment rounds run
@@ -131,6 +135,7 @@ class BaseStation {
   std::optional<transport::PointingHint> cached_hint(HintCache& hints, const std::string& unit,
                                                      const std::string& target, double t);
   void publish_poses(const estimation::Problem& p, const estimation::Solution& s);
+  void refuse_non_finite(const std::string& id);
   void remember_estimates(const estimation::Problem& p, const estimation::Solution& s);
   // A known unit's given pose, else the newest estimate of a unit or landmark (seen_).
   [[nodiscard]] std::optional<HintNode> hint_node(const std::string& id, double now) const;
@@ -160,6 +165,7 @@ class BaseStation {
     double t = 0;
   };
   std::map<std::string, Seen> seen_;
+  std::map<std::string, transport::PoseEstimate> last_good_;  // per unit, its last finite pose
   std::map<std::string, std::vector<std::string>> assigned_;
   hal::TimePoint next_assignment_{};
 };

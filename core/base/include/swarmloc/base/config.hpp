@@ -33,6 +33,9 @@ struct BaseConfig {
   double rate_hz = 1.0;
   double window_s = 60.0;
   std::size_t max_measurements = 20000;
+  // A measurement stamped further ahead of the base's swarm time is rejected (a unit's clock
+  // gone wrong, or a forged time that would keep the window from ever ageing out).
+  double max_future_s = 1.0;
   bool schedule_enabled = true;
   double slot_s = 0.5;
   int horizon_slots = 8;
