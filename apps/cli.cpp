@@ -1,7 +1,12 @@
 #include "cli.hpp"
 
+#include <fmt/format.h>
+
+#include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <limits>
+#include <optional>
 
 namespace swarmloc::app {
 
@@ -47,6 +52,68 @@ long long parse_integer(std::string_view text, long long lo, long long hi, std::
     throw CLI::ValidationError(std::string(what), "'" + s + "' is outside " + std::to_string(lo) +
                                                       ".." + std::to_string(hi));
   return v;
+}
+
+namespace {
+
+// The number in `text`, or nullopt (with nothing else after it).
+std::optional<double> as_number(const std::string& text) {
+  std::size_t used = 0;
+  try {
+    const double v = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(v)) return v;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
+std::string with_unit(double v, std::string_view unit) {
+  return unit.empty() ? fmt::format("{:g}", v) : fmt::format("{:g} {}", v, unit);
+}
+
+}  // namespace
+
+CLI::Validator non_negative(std::string_view unit) {
+  const std::string u{unit};
+  return CLI::Validator(
+      [u](std::string& text) -> std::string {
+        const auto v = as_number(text);
+        if (!v) return "'" + text + "' is not a number";
+        if (*v < 0.0) return fmt::format("{} is negative; must be >= {}", text, with_unit(0, u));
+        return {};
+      },
+      u.empty() ? "NUMBER >= 0" : "NUMBER >= 0 (" + u + ")");
+}
+
+CLI::Validator in_range(double lo, double hi, std::string_view unit) {
+  const std::string u{unit};
+  return CLI::Validator(
+      [lo, hi, u](std::string& text) -> std::string {
+        const auto v = as_number(text);
+        if (!v) return "'" + text + "' is not a number";
+        if (*v < lo || *v > hi)
+          return fmt::format("{} is outside {}..{}", text, with_unit(lo, ""), with_unit(hi, u));
+        return {};
+      },
+      fmt::format("NUMBER in {}..{}", with_unit(lo, ""), with_unit(hi, u)));
+}
+
+CLI::Validator whole_number(long long lo, long long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        try {
+          parse_integer(text, lo, hi, "");
+        } catch (const CLI::ValidationError&) {
+          const auto v = as_number(text);
+          if (v && *v == std::floor(*v) &&
+              (*v < static_cast<double>(lo) || *v > static_cast<double>(hi)))
+            return fmt::format("{} is outside {}..{}", text, lo, hi);
+          if (v) return fmt::format("{} is not a whole number in {}..{}", text, lo, hi);
+          return fmt::format("'{}' is not a whole number", text);
+        }
+        return {};
+      },
+      fmt::format("INT in {}..{}", lo, hi));
 }
 
 }  // namespace swarmloc::app

@@ -158,10 +158,12 @@ void register_accuracy(CLI::App& root) {
   cmd->add_option("--trials", args->trials, "Monte-Carlo trials")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
-  cmd->add_option("--seed", args->seed, "random seed")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "random seed")
+      ->check(whole_number(0, kMaxSeed))
+      ->capture_default_str();
   cmd->add_option("--outliers", args->outliers,
                   "fraction of ranges replaced by outliers (missed landmark, 1 cm weak return)")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(in_range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_flag("--json", args->json, "one JSON report on stdout");
   cmd->callback([args] { run(*args); });

@@ -271,7 +271,8 @@ void register_base(CLI::App& root) {
   cmd->add_option("--params", o->params,
                   "Estimator params as a JSON object (overrides the config)");
   cmd->add_option("--duration", o->duration_s,
-                  "Stop after this many seconds (default: until SIGINT/SIGTERM)");
+                  "Stop after this many seconds (default: until SIGINT/SIGTERM)")
+      ->check(non_negative("s"));
   cmd->add_flag("--json", o->json, "Print the final statistics as JSON");
   cmd->add_flag("-q,--quiet", o->quiet, "No log on stderr");
   cmd->callback([o] { run(*o); });

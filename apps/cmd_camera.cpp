@@ -875,10 +875,10 @@ void add_latency_command(CLI::App* cam) {
                   "Target id to sweep across (default: the config's first)");
   lat->add_option("--sweep-deg", lo->sweep_deg,
                   "Sweep amplitude, degrees either side of the landmark")
-      ->check(CLI::Range(2.0, 25.0))
+      ->check(in_range(2.0, 25.0))
       ->capture_default_str();
   lat->add_option("--speeds", lo->speeds_deg_s, "Sweep speeds, deg/s (XL430 profile velocity)")
-      ->check(CLI::Range(2.0, 120.0))
+      ->check(in_range(2.0, 120.0))
       ->capture_default_str();
   lat->add_option("--sweeps", lo->sweeps, "Back-and-forth sweeps per speed")
       ->check(CLI::Range(1, 20))

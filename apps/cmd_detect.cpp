@@ -127,7 +127,8 @@ void register_detect(CLI::App& root) {
       ->check(CLI::Range(1, 10000));
   cmd->add_option("--particles", o->particles, "Number of particles (thesis: 4000)")
       ->check(CLI::Range(10, 1000000));
-  cmd->add_option("--seed", o->seed, "Random seed (deterministic output)");
+  cmd->add_option("--seed", o->seed, "Random seed (deterministic output)")
+      ->check(whole_number(0, kMaxSeed));
   cmd->add_flag("--baseline", o->baseline, "Use the OpenCV full-frame baseline instead");
   cmd->add_flag("--json", o->json, "Print {\"detected\", \"x\", \"y\", \"spread\", ...} in pixels");
   cmd->callback([o] { run_detect(*o); });

@@ -218,7 +218,7 @@ void register_sim(CLI::App& root) {
       ->required();
   cmd->add_option("--out", o->out, "Directory for report.json, CSVs and plots");
   cmd->add_option("--seed", o->seed, "Random seed (default: the scenario's)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, kMaxSeed));
   cmd->add_flag("--json", o->json, "Print the report.json metrics on stdout");
   cmd->add_flag("--realtime", o->realtime, "Pace simulated time to the wall clock");
   cmd->add_option("--plugin", o->plugin,
@@ -229,13 +229,13 @@ void register_sim(CLI::App& root) {
       "Estimator parameters as a JSON object (default: the scenario's, for its plugin)");
   cmd->add_option("--subsample", o->subsample,
                   "Keep every n-th grid position/trial (quick looks, tests)")
-      ->check(CLI::PositiveNumber);
+      ->check(whole_number(1, 1000000));
   cmd->add_option("--max-measurements", o->max_measurements,
                   "Cap measurements per position/pair (quick looks, tests)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, 1000000000));
   cmd->add_option("--threads", o->threads,
                   "Worker threads for independent trials (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, 4096));
   cmd->add_option("--faults", o->faults,
                   "YAML file with a 'faults:' list, added to the scenario's (docs/simulator.md, "
                   "docs/reliability.md)");

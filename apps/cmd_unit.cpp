@@ -271,7 +271,8 @@ void register_unit(CLI::App& root) {
       kCmd, "Run one sensor unit's runtime (devices chosen by the config's endpoints)");
   cmd->add_option("--config", o->config, "unit.yaml")->required();
   cmd->add_option("--duration", o->duration_s,
-                  "Stop after this many seconds (default: until SIGINT/SIGTERM)");
+                  "Stop after this many seconds (default: until SIGINT/SIGTERM)")
+      ->check(non_negative("s"));
   cmd->add_option("--max-measurements", o->max_measurements,
                   "Stop after publishing this many measurements");
   cmd->add_flag("--json", o->json, "Print the final statistics as JSON");

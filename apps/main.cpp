@@ -21,7 +21,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::RuntimeError& e) {
     return e.get_exit_code();
   } catch (const CLI::ParseError& e) {
-    return root.exit(e);
+    // CLI11's own codes (105 for a failed check, ...) are usage errors: exit 2.
+    const int code = root.exit(e);
+    return code == 0 ? swarmloc::app::kExitOk : swarmloc::app::kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "swarmloc: " << e.what() << std::endl;
     return swarmloc::app::kExitFailure;
