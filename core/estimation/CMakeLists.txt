@@ -4,6 +4,7 @@
 # angular σ(d) table of §3.4.2.2. Eigen only; position independent so plugins can link it.
 add_library(swarmloc_estimation STATIC
   src/calibration.cpp
+  src/chi2.cpp
   src/network.cpp
   src/thesis.cpp
   src/validate.cpp)

@@ -7,6 +7,7 @@
 #include <optional>
 #include <unordered_map>
 
+#include "swarmloc/estimation/chi2.hpp"
 #include "swarmloc/geometry/angle.hpp"
 
 namespace swarmloc::accuracy {
@@ -80,41 +81,6 @@ Eigen::Vector2d node_position(const Truth& t, const Problem& p, std::uint32_t no
   return t.units[node].position();
 }
 
-// Regularized lower incomplete gamma P(a, x): series below a + 1, Lentz continued fraction
-// for the complement above.
-double gamma_p(double a, double x) {
-  if (x <= 0.0) return 0.0;
-  const double log_prefix = -x + a * std::log(x) - std::lgamma(a);
-  if (x < a + 1.0) {
-    double term = 1.0 / a;
-    double sum = term;
-    for (int n = 1; n < 100000; ++n) {
-      term *= x / (a + n);
-      sum += term;
-      if (std::abs(term) < std::abs(sum) * 1e-15) break;
-    }
-    return std::min(1.0, sum * std::exp(log_prefix));
-  }
-  constexpr double kTiny = 1e-300;
-  double b = x + 1.0 - a;
-  double c = 1.0 / kTiny;
-  double d = 1.0 / b;
-  double h = d;
-  for (int i = 1; i < 100000; ++i) {
-    const double an = -i * (i - a);
-    b += 2.0;
-    d = an * d + b;
-    if (std::abs(d) < kTiny) d = kTiny;
-    c = b + an / c;
-    if (std::abs(c) < kTiny) c = kTiny;
-    d = 1.0 / d;
-    const double delta = d * c;
-    h *= delta;
-    if (std::abs(delta - 1.0) < 1e-15) break;
-  }
-  return std::max(0.0, 1.0 - std::exp(log_prefix) * h);
-}
-
 }  // namespace
 
 double chi2_quantile(double probability, double dof) {
@@ -125,7 +91,7 @@ double chi2_quantile(double probability, double dof) {
   double hi = dof + 40.0 * std::sqrt(2.0 * dof) + 100.0;
   for (int i = 0; i < 200; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (gamma_p(0.5 * dof, 0.5 * mid) < probability ? lo : hi) = mid;
+    (estimation::gamma_p(0.5 * dof, 0.5 * mid) < probability ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
 }

@@ -5,6 +5,8 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
+#include "swarmloc/estimation/chi2.hpp"
+
 namespace swarmloc::estimation {
 
 using hal::ErrorKind;
@@ -146,7 +148,95 @@ CalibrationResult converged_result(std::span<const CalibrationPoint> points,
   return r;
 }
 
+// A unit mistake that makes honest readings contradict their σ's: the factors that undo it.
+struct UnitMistake {
+  const char* cause;
+  double rho_scale;
+  double theta_scale;
+};
+
+constexpr double kDegree = geometry::kPi / 180.0;
+constexpr UnitMistake kUnitMistakes[] = {
+    {"theta looks like degrees, not radians", 1.0, kDegree},
+    {"rho looks like metres, not millimetres", 1000.0, 1.0},
+    {"rho looks like centimetres, not millimetres", 10.0, 1.0},
+    {"theta looks like degrees and rho like metres", 1000.0, kDegree},
+};
+
+// The p-value of a refit with a unit mistake undone, σ's kept (a default σ given in the
+// right unit) or scaled with their readings (σ in the same wrong unit); the better of the two.
+double p_value_undone(std::span<const CalibrationPoint> points, const geometry::Pose2& initial,
+                      const CalibrationOptions& options, const UnitMistake& m) {
+  double best = 0.0;
+  for (const bool scale_sigma : {false, true}) {
+    std::vector<CalibrationPoint> fixed(points.begin(), points.end());
+    for (auto& p : fixed) {
+      p.z.rho_mm *= m.rho_scale;
+      p.z.theta_rad = geometry::wrap_angle(p.z.theta_rad * m.theta_scale);
+      if (scale_sigma) {
+        p.z.sigma_rho_mm *= m.rho_scale;
+        p.z.sigma_theta_rad *= m.theta_scale;
+      }
+    }
+    auto r = calibrate_sensor_pose(fixed, initial, options);
+    if (!r) continue;
+    const auto dof = static_cast<double>(2 * fixed.size()) - 3.0;
+    best = std::max(best, chi2_upper_tail(r->cost, dof));
+  }
+  return best;
+}
+
+// No unit mistake explains the data: one point dominating Q (a misread or misplaced
+// landmark), or residuals larger than the σ's claim throughout.
+std::string other_cause(std::span<const CalibrationPoint> points, const CalibrationResult& r,
+                        const CalibrationFit& fit) {
+  std::size_t worst = 0;
+  double worst_q = -1.0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double er = r.residuals[i].rho_mm / points[i].z.sigma_rho_mm;
+    const double et = r.residuals[i].theta_rad / points[i].z.sigma_theta_rad;
+    if (er * er + et * et > worst_q) worst_q = er * er + et * et, worst = i;
+  }
+  if (worst_q > 0.5 * fit.cost)
+    return fmt::format(
+        "points[{}] alone contributes {:.0f} % of Q (residual rho {:.4g} mm, theta {:.4g} rad): "
+        "a misread reading or a misplaced landmark?",
+        worst, 100.0 * worst_q / fit.cost, r.residuals[worst].rho_mm, r.residuals[worst].theta_rad);
+  const double n = static_cast<double>(points.size());
+  return fmt::format(
+      "the residuals are {:.3g} times the claimed sigma_rho and {:.3g} times the claimed "
+      "sigma_theta (rms): the sigma's are too small, or the readings are biased",
+      std::sqrt(fit.cost_rho / n), std::sqrt(fit.cost_theta / n));
+}
+
 }  // namespace
+
+CalibrationFit test_calibration_fit(std::span<const CalibrationPoint> points,
+                                    const geometry::Pose2& initial_guess,
+                                    const CalibrationOptions& options,
+                                    const CalibrationResult& result, double significance) {
+  CalibrationFit fit;
+  fit.cost = result.cost;
+  fit.dof = static_cast<int>(2 * result.residuals.size()) - 3;
+  for (std::size_t i = 0; i < points.size() && i < result.residuals.size(); ++i) {
+    const double er = result.residuals[i].rho_mm / points[i].z.sigma_rho_mm;
+    const double et = result.residuals[i].theta_rad / points[i].z.sigma_theta_rad;
+    fit.cost_rho += er * er;
+    fit.cost_theta += et * et;
+  }
+  fit.p_value = fit.dof > 0 ? chi2_upper_tail(fit.cost, fit.dof) : 1.0;
+  fit.consistent = fit.p_value >= significance;
+  if (fit.consistent || points.size() != result.residuals.size()) return fit;
+  for (const auto& m : kUnitMistakes) {
+    const double p = p_value_undone(points, initial_guess, options, m);
+    if (p >= significance) {
+      fit.likely_cause = fmt::format("{} (undone, the fit is consistent: p = {:.2g})", m.cause, p);
+      return fit;
+    }
+  }
+  fit.likely_cause = other_cause(points, result, fit);
+  return fit;
+}
 
 hal::Result<CalibrationResult> calibrate_sensor_pose(std::span<const CalibrationPoint> points,
                                                      const geometry::Pose2& initial_guess,

@@ -102,7 +102,9 @@ hal::Result<CalibrationInput> parse_calibration_input(std::string_view text) {
     if (rho <= 0) return bad(f + ".rho", fmt::format("must be > 0, got {}", rho));
     if (sr <= 0) return bad(f + ".sigma_rho", fmt::format("must be > 0, got {}", sr));
     if (st <= 0) return bad(f + ".sigma_theta", fmt::format("must be > 0, got {}", st));
-    in.points.push_back({{lx, ly}, {rho, geometry::wrap_angle(theta), sr, st}});
+    // θ as given, not wrapped: the solver wraps its residuals, and an unwrapped θ in degrees
+    // can still be recognised as such by the χ² test (test_calibration_fit).
+    in.points.push_back({{lx, ly}, {rho, theta, sr, st}});
   }
   return in;
 }
@@ -123,6 +125,18 @@ json calibration_result_to_json(const estimation::CalibrationResult& r) {
       {"cost", r.cost},
       {"dof", static_cast<long long>(2 * r.residuals.size()) - 3},
       {"residuals", res}};
+}
+
+json calibration_fit_to_json(const estimation::CalibrationFit& fit, double significance) {
+  json j{{"cost", fit.cost},
+         {"dof", fit.dof},
+         {"p_value", fit.p_value},
+         {"significance", significance},
+         {"cost_rho", fit.cost_rho},
+         {"cost_theta", fit.cost_theta},
+         {"consistent", fit.consistent}};
+  if (!fit.likely_cause.empty()) j["likely_cause"] = fit.likely_cause;
+  return j;
 }
 
 }  // namespace swarmloc::plugin_host

@@ -3,6 +3,7 @@
 #include <random>
 
 #include "swarmloc/estimation/calibration.hpp"
+#include "swarmloc/estimation/chi2.hpp"
 
 using namespace swarmloc;
 using namespace swarmloc::estimation;
@@ -109,4 +110,69 @@ TEST_CASE("calibration that cannot converge in the allowed iterations says so") 
   REQUIRE_FALSE(r.ok());
   CHECK(r.error().kind == hal::ErrorKind::timeout);
   CHECK_THAT(r.error().message, Catch::Contains("did not converge in 1 iterations"));
+}
+
+TEST_CASE("chi-square tail probabilities match tabulated values") {
+  // χ² tables: P(χ²_37 ≥ 52.19) = 0.05, P(χ²_1 ≥ 3.841) = 0.05, P(χ²_10 ≥ 29.59) = 0.001.
+  CHECK(chi2_upper_tail(52.192, 37) == Approx(0.05).epsilon(1e-3));
+  CHECK(chi2_upper_tail(3.8415, 1) == Approx(0.05).epsilon(1e-3));
+  CHECK(chi2_upper_tail(29.588, 10) == Approx(0.001).epsilon(1e-3));
+  CHECK(chi2_upper_tail(0.0, 5) == 1.0);
+  // Far in the tail the digits survive (1 − P would be 0).
+  const double tiny = chi2_upper_tail(400.0, 37);
+  CHECK(tiny > 0.0);
+  CHECK(tiny < 1e-50);
+  CHECK(gamma_p(3.0, 2.0) + gamma_q(3.0, 2.0) == Approx(1.0));
+}
+
+TEST_CASE("honest calibration readings pass the chi-square test") {
+  std::mt19937 rng(5);
+  const geometry::Pose2 truth{-92.5, -96.4, -0.0100};
+  const auto pts = layout(truth, &rng, 2);
+  auto r = calibrate_sensor_pose(pts, {-100.0, -100.0, 0.0});
+  REQUIRE(r.ok());
+  const auto fit = test_calibration_fit(pts, {-100.0, -100.0, 0.0}, {}, *r);
+  CHECK(fit.dof == 77);
+  CHECK(fit.consistent);
+  CHECK(fit.p_value > 1e-3);
+  CHECK(fit.cost_rho + fit.cost_theta == Approx(fit.cost).epsilon(1e-9));
+  CHECK(fit.likely_cause.empty());
+}
+
+TEST_CASE("calibration readings in the wrong unit fail the chi-square test and say which") {
+  std::mt19937 rng(7);
+  const geometry::Pose2 truth{-92.5, -96.4, -0.0100};
+  const geometry::Pose2 guess{-100.0, -100.0, 0.0};
+  auto check_cause = [&](std::vector<CalibrationPoint> pts, const std::string& cause) {
+    auto r = calibrate_sensor_pose(pts, guess);
+    REQUIRE(r.ok());  // it converges: only the χ² test can tell
+    const auto fit = test_calibration_fit(pts, guess, {}, *r);
+    CHECK_FALSE(fit.consistent);
+    CHECK(fit.p_value < 1e-100);
+    CHECK_THAT(fit.likely_cause, Catch::Contains(cause));
+  };
+  SECTION("theta in degrees") {
+    auto pts = layout(truth, &rng);
+    for (auto& p : pts) p.z.theta_rad *= 180.0 / geometry::kPi;
+    check_cause(pts, "theta looks like degrees");
+  }
+  SECTION("rho in metres") {
+    auto pts = layout(truth, &rng);
+    for (auto& p : pts) p.z.rho_mm /= 1000.0;
+    check_cause(pts, "rho looks like metres");
+  }
+  SECTION("one landmark misplaced by a tile") {
+    auto pts = layout(truth, &rng);
+    pts[3].landmark_mm.x() += 609.6;
+    check_cause(pts, "points[3] alone contributes");
+  }
+  SECTION("sigma five times too small") {
+    auto pts = layout(truth, &rng);
+    for (auto& p : pts) p.z.sigma_rho_mm /= 5.0, p.z.sigma_theta_rad /= 5.0;
+    auto r = calibrate_sensor_pose(pts, guess);
+    REQUIRE(r.ok());
+    const auto fit = test_calibration_fit(pts, guess, {}, *r);
+    CHECK_FALSE(fit.consistent);
+    CHECK_THAT(fit.likely_cause, Catch::Contains("sigma's are too small"));
+  }
 }

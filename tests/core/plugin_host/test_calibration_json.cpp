@@ -28,7 +28,7 @@ TEST_CASE("calibration input parses with per-point sigma overriding the defaults
   REQUIRE(in->points.size() == 2);
   CHECK(in->points[0].z.sigma_rho_mm == 25.0);
   CHECK(in->points[1].z.sigma_rho_mm == 30.0);
-  CHECK(in->points[1].z.theta_rad == Approx(7.0 - 2 * geometry::kPi));  // wrapped
+  CHECK(in->points[1].z.theta_rad == 7.0);  // as given: the solver wraps its residuals
   CHECK(in->options.max_iterations == 100);
 }
 

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "swarmloc/estimation/thesis.hpp"
@@ -49,5 +50,29 @@ struct CalibrationResult {
 [[nodiscard]] hal::Result<CalibrationResult> calibrate_sensor_pose(
     std::span<const CalibrationPoint> points, const geometry::Pose2& initial_guess,
     const CalibrationOptions& options = {});
+
+// The χ² test of a calibration: if the readings are Gaussian with the σ they claim (the model
+// of §3.4.3), Q is χ² with 2N − 3 degrees of freedom. A p-value below the significance says
+// the data contradict the model, and then the likely cause is searched for by refitting with
+// the usual unit mistakes undone (θ in degrees, ρ in metres or centimetres); failing that, the
+// point that dominates Q or the factor by which the σ's are too small is named.
+struct CalibrationFit {
+  double cost = 0.0;         // Q
+  int dof = 0;               // 2N − 3
+  double p_value = 1.0;      // P(χ²_dof ≥ Q)
+  double cost_rho = 0.0;     // the ρ and θ parts of Q
+  double cost_theta = 0.0;   //
+  bool consistent = true;    // p_value ≥ significance
+  std::string likely_cause;  // empty when consistent
+};
+
+// Rejects a correct model (and σ's) with probability `significance`; the unit mistakes give
+// p-values below 1e-100, so 1e-3 separates them from honest σ's with room to spare.
+inline constexpr double kDefaultCalibrationSignificance = 1e-3;
+
+[[nodiscard]] CalibrationFit test_calibration_fit(
+    std::span<const CalibrationPoint> points, const geometry::Pose2& initial_guess,
+    const CalibrationOptions& options, const CalibrationResult& result,
+    double significance = kDefaultCalibrationSignificance);
 
 }  // namespace swarmloc::estimation

@@ -31,4 +31,9 @@ struct CalibrationInput {
 //  "residuals": [{"rho", "theta"}...]}
 [[nodiscard]] nlohmann::json calibration_result_to_json(const estimation::CalibrationResult& r);
 
+// The χ² test: {"cost", "dof", "p_value", "significance", "cost_rho", "cost_theta",
+// "consistent", "likely_cause" (only when not consistent)}.
+[[nodiscard]] nlohmann::json calibration_fit_to_json(const estimation::CalibrationFit& fit,
+                                                     double significance);
+
 }  // namespace swarmloc::plugin_host
