@@ -12,6 +12,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 #include "cli.hpp"
 #include "swarmloc/plugin_host/config.hpp"
 #include "swarmloc/plugin_host/plugin.hpp"
@@ -30,6 +32,11 @@ double ms_since(Clock::time_point t0) {
 // The whole input, from a file or (for "-" or nothing) stdin.
 std::optional<std::string> read_input(const std::string& path, std::string* why) {
   if (path.empty() || path == "-") {
+    // A user who typed `swarmloc estimate` alone would otherwise see nothing happen.
+    if (::isatty(STDIN_FILENO))
+      std::cerr << "swarmloc estimate: reading the problem from stdin (Ctrl-D to end; --help for "
+                   "the format)"
+                << std::endl;
     std::ostringstream ss;
     ss << std::cin.rdbuf();
     return ss.str();
@@ -132,7 +139,7 @@ void register_estimate(CLI::App& root) {
     auto text = read_input(o->input, &why);
     if (!text) fail(kExitNoDevice, why);
     auto problem = plugin_host::parse_problem(*text);
-    if (!problem) fail(kExitFailure, problem.error().message);
+    if (!problem) fail(kExitUsage, problem.error().message);
     const double parse_ms = ms_since(t0);
 
     const auto t1 = Clock::now();

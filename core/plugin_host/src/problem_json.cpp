@@ -156,6 +156,45 @@ hal::Result<estimation::LandmarkSpec> landmark_from_json(const json& l, const st
   return estimation::LandmarkSpec{*id};
 }
 
+// Values no sensor of a unit produces in the contract's units (mm, rad), each with the unit
+// mistake that produces them. The bounds: a bearing is wrapped to [−π, π]; the LIDAR-Lite v3
+// and the camera range from 10s of cm to 40 m (LIDAR-Lite v3 manual, "Specifications"), so
+// 10 mm..100 m holds every real range with a margin; no sensor of the unit is better than
+// 0.1 mm in range, and a bearing σ of 1 rad (57°) is the whole field of view.
+hal::Status plausible_units(const std::string& field, double rho, double theta, double sr,
+                            double st) {
+  constexpr double kRad = 180.0 / geometry::kPi;
+  if (std::abs(theta) > geometry::kPi + 1e-9)
+    return bad(field + ".theta",
+               fmt::format("{:g} is outside [-pi, pi]: bearings are in radians; degrees? "
+                           "({:g} degrees would be {:.4f} rad)",
+                           theta, theta, theta / kRad));
+  if (rho > 0.0 && rho < 10.0)
+    return bad(field + ".rho",
+               fmt::format("{:g} mm is below 10 mm: ranges are in millimetres; metres? ({:g} m "
+                           "would be {:g} mm)",
+                           rho, rho, rho * 1000.0));
+  if (rho > 100000.0)
+    return bad(field + ".rho",
+               fmt::format("{:g} mm is beyond 100 m: ranges are in millimetres; micrometres? "
+                           "({:g} um would be {:g} mm)",
+                           rho, rho, rho / 1000.0));
+  if (sr > 0.0 && sr < 0.1)
+    return bad(field + ".sigma_rho",
+               fmt::format("{:g} mm is below 0.1 mm: sigma_rho is in millimetres; metres? "
+                           "({:g} m would be {:g} mm)",
+                           sr, sr, sr * 1000.0));
+  if (sr > 100000.0)
+    return bad(field + ".sigma_rho",
+               fmt::format("{:g} mm is beyond 100 m: sigma_rho is in millimetres", sr));
+  if (st >= 1.0)
+    return bad(field + ".sigma_theta",
+               fmt::format("{:g} rad is 1 rad or more: sigma_theta is in radians; degrees? "
+                           "({:g} degrees would be {:.4g} rad)",
+                           st, st, st / kRad));
+  return {};
+}
+
 hal::Result<estimation::Measurement> measurement_from_json(const json& m, const std::string& field,
                                                            const NodeIndex& index,
                                                            std::size_t unit_count) {
@@ -185,6 +224,7 @@ hal::Result<estimation::Measurement> measurement_from_json(const json& m, const 
   if (!st) return std::move(st).error();
   auto time = number(m, field, "t", 0.0);
   if (!time) return std::move(time).error();
+  SWARMLOC_TRY(plausible_units(field, *rho, *theta, *sr, *st));
   meas.rho_mm = *rho;
   meas.theta_rad = geometry::wrap_angle(*theta);
   meas.sigma_rho_mm = *sr;

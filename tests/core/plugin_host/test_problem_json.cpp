@@ -146,12 +146,48 @@ TEST_CASE("non-finite numbers are rejected") {
   CHECK(error_of(j) == "units[0].pose.x: must be a finite number");
 }
 
-TEST_CASE("measurement bearings are wrapped on input") {
+TEST_CASE("measurement bearings of exactly plus or minus pi are accepted and wrapped") {
   json j = json::parse(kExample);
-  j["measurements"][0]["theta"] = 4.0;
+  j["measurements"][0]["theta"] = geometry::kPi;
   auto p = problem_from_json(j);
   REQUIRE(p.ok());
-  CHECK(p->measurements[0].theta_rad == Approx(4.0 - 2 * geometry::kPi));
+  CHECK(std::abs(p->measurements[0].theta_rad) == Approx(geometry::kPi));
+  j["measurements"][0]["theta"] = -geometry::kPi;
+  CHECK(problem_from_json(j).ok());
+}
+
+TEST_CASE("values in the wrong unit are rejected naming the field and the likely mistake") {
+  json j = json::parse(kExample);
+  auto with = [&](const char* key, double v) {
+    json k = j;
+    k["measurements"][0][key] = v;
+    return error_of(k);
+  };
+  CHECK_THAT(with("theta", 4.0),
+             Catch::StartsWith("measurements[0].theta: 4 is outside [-pi, pi]"));
+  CHECK_THAT(with("theta", 57.3), Catch::Contains("degrees? (57.3 degrees would be 1.0001 rad)"));
+  CHECK_THAT(with("theta", -135.0), Catch::Contains("degrees?"));
+  CHECK_THAT(with("rho", 2.5584),
+             Catch::StartsWith("measurements[0].rho: 2.5584 mm is below 10 mm"));
+  CHECK_THAT(with("rho", 2.5584), Catch::Contains("metres? (2.5584 m would be 2558.4 mm)"));
+  CHECK_THAT(with("rho", 2.5e6),
+             Catch::StartsWith("measurements[0].rho: 2.5e+06 mm is beyond 100 m"));
+  CHECK_THAT(with("sigma_rho", 0.025),
+             Catch::StartsWith("measurements[0].sigma_rho: 0.025 mm is below 0.1 mm"));
+  CHECK_THAT(with("sigma_rho", 0.025), Catch::Contains("metres? (0.025 m would be 25 mm)"));
+  CHECK_THAT(with("sigma_theta", 2.0),
+             Catch::StartsWith("measurements[0].sigma_theta: 2 rad is 1 rad or more"));
+  CHECK_THAT(with("sigma_theta", 2.0), Catch::Contains("degrees?"));
+  // The bounds themselves are fine.
+  json k = j;
+  k["measurements"][0]["rho"] = 10.0;
+  k["measurements"][0]["sigma_rho"] = 0.1;
+  k["measurements"][0]["sigma_theta"] = 0.99;
+  CHECK(problem_from_json(k).ok());
+  // A second measurement is named by its index.
+  k["measurements"].push_back(j["measurements"][0]);
+  k["measurements"][1]["theta"] = 90.0;
+  CHECK_THAT(error_of(k), Catch::StartsWith("measurements[1].theta:"));
 }
 
 TEST_CASE("the solution JSON follows the contract") {
