@@ -366,7 +366,10 @@ void do_characterize(const Options& o) {
   sensing::CharacterizeOptions co;
   co.unit = o.unit;
   auto c = sensing::characterize(*samples, co);
-  if (!c) fail(o, c.error());
+  // Data that cannot be a LIDAR-Lite recording (a column in the wrong unit) are rejected input.
+  if (!c)
+    fail(o, c.error(),
+         c.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitFailure);
   if (!o.out.empty())
     if (auto st = sensing::save_lidar_model(c->model, o.out); !st) fail(o, st.error());
   std::string plot = o.plot;
@@ -442,7 +445,7 @@ void register_lidar(CLI::App& root) {
       ->check(CLI::Range(1LL, 100'000'000LL));
   read->add_option("--rate", o->rate_hz,
                    "Readings per second (default: as fast as the unit allows)")
-      ->check(CLI::Range(0.001, 2000.0));
+      ->check(in_range(0.001, 2000.0));
   read->add_flag("--no-bias-correction", o->no_bias_correction, "Never correct the receiver bias");
   read->add_option("--record", o->record, "Append true_mm,reading_cm,valid rows to this CSV");
   read->add_option("--truth-mm", o->truth_mm, "True distance for --record, mm");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -149,6 +150,31 @@ DistanceStats distance_stats(double d, std::vector<double>& v, std::size_t inval
   return st;
 }
 
+// A LIDAR-Lite v3 reads about 1 cm per 10 mm (thesis §3.4.2.1: k = 0.0996..0.1007 for the
+// three units), so a slope far from 0.1 cm/mm is a column in the wrong unit, not a sensor.
+hal::Status check_slope_units(double k) {
+  constexpr double kNominal = 0.1;  // cm per mm
+  const double ratio = k / kNominal;
+  if (ratio > 1.0 / 3.0 && ratio < 3.0) return {};
+  std::string cause;
+  if (ratio >= 3.0 && ratio < 30.0)
+    cause = "true_mm looks like centimetres (or reading_cm like millimetres)";
+  else if (ratio >= 300.0 && ratio < 3000.0)
+    cause = "true_mm looks like metres";
+  else if (ratio > 1.0 / 30.0 && ratio <= 1.0 / 3.0)
+    cause = "reading_cm looks like decimetres (or true_mm like tenths of a millimetre)";
+  else if (ratio > 1.0 / 300.0 && ratio <= 1.0 / 30.0)
+    cause = "reading_cm looks like metres";
+  else
+    cause = "check the units of both columns";
+  char what[160];
+  std::snprintf(what, sizeof what,
+                "characterization: fitted k = %.4g cm per mm, %.3g times the LIDAR-Lite's ~0.1 "
+                "(1 cm per 10 mm): ",
+                k, ratio);
+  return make_error(ErrorKind::invalid_argument, what + cause);
+}
+
 }  // namespace
 
 hal::Result<Characterization> characterize(std::span<const CharacterizationSample> samples,
@@ -190,6 +216,7 @@ hal::Result<Characterization> characterize(std::span<const CharacterizationSampl
     return make_error(ErrorKind::invalid_argument,
                       "characterization: fitted k = " + std::to_string(c.model.k) +
                           " is not positive; are the true_mm and reading_cm columns swapped?");
+  SWARMLOC_TRY(check_slope_units(c.model.k));
 
   std::vector<InterpolatedTable::Point> sigma;
   double sq = 0;

@@ -211,3 +211,21 @@ TEST_CASE("sensors: the characterization plot is written as SVG and PNG") {
   REQUIRE_FALSE(bad.ok());
   CHECK(bad.error().message.find(".svg or .png") != std::string::npos);
 }
+
+TEST_CASE("sensors: characterization names a column given in the wrong unit") {
+  auto error_for = [](double true_scale, double reading_scale) {
+    auto samples = synthetic(0.1007, 2.6578, sigma_shape, 20, 7, 0);
+    for (auto& s : samples) s.true_mm *= true_scale, s.reading_cm *= reading_scale;
+    auto c = characterize(samples);
+    REQUIRE_FALSE(c.ok());
+    CHECK(c.error().kind == swarmloc::hal::ErrorKind::invalid_argument);
+    return c.error().message;
+  };
+  CHECK_THAT(error_for(0.1, 1.0), Catch::Contains("true_mm looks like centimetres"));
+  CHECK_THAT(error_for(0.1, 1.0), Catch::Contains("fitted k = 1.00"));
+  CHECK_THAT(error_for(0.001, 1.0), Catch::Contains("true_mm looks like metres"));
+  CHECK_THAT(error_for(1.0, 0.01), Catch::Contains("reading_cm looks like metres"));
+  // The thesis units' slopes (0.0996..0.1007) are accepted, with room for another unit.
+  auto ok = synthetic(0.08, 2.0, sigma_shape, 20, 7, 0);
+  CHECK(characterize(ok).ok());
+}
