@@ -37,7 +37,8 @@ void register_dxl_sim(CLI::App& root) {
                   "Return Delay Time of every servo (0..508 us)")
       ->check(CLI::Range(0, 508))
       ->capture_default_str();
-  app->add_option("--duration-s", o->duration_s, "stop after this many seconds (0 = until Ctrl-C)");
+  app->add_option("--duration-s", o->duration_s, "stop after this many seconds (0 = until Ctrl-C)")
+      ->check(non_negative("s"));
   app->add_flag("--json", o->json, "print {\"port\": PATH} instead of text");
   app->callback([o] {
     const auto code = dxl::code_from_baud(o->baud);
@@ -80,6 +81,9 @@ void register_dxl_sim(CLI::App& root) {
         stop = true;
       });
     dxl::sim::SimServer server(bus, *pty->master, hal::SystemClock::instance());
+    // Servos answer only a host at their Baud Rate (address 8), so a wrong --baud is silence,
+    // as with real ones (docs/bringup-dynamixel.md, "wrong baud").
+    server.set_line_baud(pty->slave_baud);
     auto st = server.serve(stop);
     done = true;
     if (timer.joinable()) timer.join();

@@ -486,6 +486,11 @@ Result<PtyPair> open_pty_master() {
   if (!keep.valid()) return errno_error("cannot open pty slave " + slave_path, errno);
 
   PtyPair pair;
+  const int master_fd = master.get();
+  pair.slave_baud = [master_fd] {
+    std::uint32_t baud = 0;
+    return detail::read_line_speed(master_fd, baud) == 0 ? baud : 0U;
+  };
   pair.master = std::make_unique<FdStream>(std::move(master), "pty master of " + slave_path, 0,
                                            std::move(keep));
   pair.slave_path = std::move(slave_path);

@@ -34,7 +34,8 @@ hal::Status SimServer::serve(const std::atomic<bool>& stop) {
     }
     bytes_in_ += *r;
     const hal::TimePoint arrived = clock_.now();
-    for (auto& reply : bus_.receive({buf.data(), *r}, arrived)) {
+    const std::uint32_t line_baud = line_baud_ ? line_baud_() : 0;
+    for (auto& reply : bus_.receive({buf.data(), *r}, arrived, line_baud)) {
       clock_.sleep_until(reply.ready);
       SWARMLOC_TRY(port_.write(reply.bytes));
       ++replies_;

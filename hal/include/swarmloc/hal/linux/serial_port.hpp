@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -84,6 +85,10 @@ Result<FtdiBaud> ftdi_baud(const std::string& tty_path, std::uint32_t requested,
 struct PtyPair {
   std::unique_ptr<ByteStream> master;
   std::string slave_path;
+  // The line speed the slave's client set (0 if unreadable). Linux applies termios requests
+  // on a pty master to the slave's tty (tty_mode_ioctl's real_tty), so the simulator on the
+  // master sees the baud rate the driver chose. Valid while `master` lives.
+  std::function<std::uint32_t()> slave_baud;
 };
 // A pseudo-terminal: the master side as a ByteStream (for simulators), the slave path to
 // open with open_serial_port (raw mode set on the master so bytes pass untouched).

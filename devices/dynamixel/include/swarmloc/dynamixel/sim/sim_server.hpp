@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <thread>
 
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
@@ -25,6 +26,13 @@ class SimServer {
   SimServer(const SimServer&) = delete;
   SimServer& operator=(const SimServer&) = delete;
 
+  // The host's line speed, asked for every chunk of bytes (e.g. PtyPair::slave_baud): a servo
+  // whose Baud Rate item differs hears only noise and stays silent, as on a real bus. Without
+  // it (or when it returns 0) every servo hears the host. Set before start().
+  void set_line_baud(std::function<std::uint32_t()> line_baud) {
+    line_baud_ = std::move(line_baud);
+  }
+
   // Runs serve() in a background thread until stop() (or destruction).
   void start();
   void stop();
@@ -36,6 +44,7 @@ class SimServer {
   SimBus& bus_;
   hal::ByteStream& port_;
   hal::Clock& clock_;
+  std::function<std::uint32_t()> line_baud_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> bytes_in_{0};
   std::atomic<std::uint64_t> replies_{0};
