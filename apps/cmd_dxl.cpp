@@ -8,6 +8,7 @@
 #include <ctime>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -115,7 +116,19 @@ const dxl::Register& parse_name(const Options& o, const std::string& name) {
   return *r;
 }
 
+// "9600, 57600, ..., 4500000": the XL430's Baud Rate codes 0..7 (e-manual, address 8).
+std::string xl430_rates() {
+  std::string list;
+  for (std::uint8_t code = 0; auto b = dxl::baud_from_code(code); ++code)
+    list += (list.empty() ? "" : ", ") + std::to_string(*b);
+  return list;
+}
+
 Connection connect(const Options& o) {
+  // An XL430 listens at one of eight rates only; any other is certain silence.
+  if (!dxl::code_from_baud(o.baud))
+    fail_usage(o, "--baud " + std::to_string(o.baud) + " is not an XL430 rate (one of " +
+                      xl430_rates() + ")");
   Connection c;
   hal::Clock& clock = hal::SystemClock::instance();
   BusOptions bo;
@@ -330,16 +343,38 @@ void add_get(CLI::App* app, const std::shared_ptr<Options>& o) {
   });
 }
 
+// Two servos on one ID both answer every packet to it, and the replies collide on the wire
+// (e-manual, ID: "a unique ID is required"); the collision is easy to make and hard to undo
+// (both then need the cable pulled from one of them), so a taken ID is refused.
+void refuse_taken_id(const Options& o, Bus& bus, std::uint8_t id, std::uint8_t new_id) {
+  auto p = bus.ping(new_id);
+  if (!p && p.error().kind == ErrorKind::timeout) return;  // nobody there: the ID is free
+  const std::string who =
+      p ? "a servo (model " + std::to_string(p->model) + ") already answers at ID " +
+              std::to_string(new_id)
+        : "something answers at ID " + std::to_string(new_id) + " (" + p.error().describe() + ")";
+  fail_usage(o, "refusing to set ID " + std::to_string(id) + " to " + std::to_string(new_id) +
+                    ": " + who +
+                    "; two servos on one ID garble every reply. Choose a free ID (`scan` lists "
+                    "the taken ones), or add --force");
+}
+
 void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* set = app->add_subcommand(
       "set", "write a control-table item by name (checks range and the EEPROM lock)");
   auto sargs = std::make_shared<std::vector<std::string>>();
   set->add_option("ID NAME VALUE", *sargs)->required()->expected(3);
-  set->callback([o, sargs] {
+  auto force = std::make_shared<bool>(false);
+  set->add_flag("--force", *force,
+                "set id even when a servo already answers at the new ID (two servos on one ID "
+                "garble every reply to it)");
+  set->callback([o, sargs, force] {
     const auto id = parse_id(*o, (*sargs)[0]);
     const auto& item = parse_name(*o, (*sargs)[1]);
     const auto value = parse_num(*o, (*sargs)[2], item.min, item.max, item.name);
     auto c = connect(*o);
+    if (item.address == dxl::reg::id.address && value != id && !*force)
+      refuse_taken_id(*o, *c.bus, id, static_cast<std::uint8_t>(value));
     dxl::Xl430 servo(*c.bus, id);
     if (auto s = servo.write(item, value); !s) {
       const auto& e = s.error();
@@ -356,10 +391,19 @@ void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
            {"address", item.address},
            {"length", item.size},
            {"value", value}};
-    if (o->json)
+    // The servo switches rate as soon as it has answered: say what the next command needs.
+    std::optional<std::uint32_t> next_baud;
+    if (item.address == dxl::reg::baud_rate.address)
+      next_baud = dxl::baud_from_code(static_cast<std::uint8_t>(value));
+    if (next_baud) j["next_baud"] = *next_baud;
+    if (o->json) {
       print_json(j, true);
-    else
-      std::cout << item.name << " = " << value << physical(item, value) << "\n";
+      return;
+    }
+    std::cout << item.name << " = " << value << physical(item, value) << "\n";
+    if (next_baud)
+      std::cout << "ID " << int(id) << " now listens at " << *next_baud
+                << " baud: run the next command with --baud " << *next_baud << "\n";
   });
 }
 
@@ -410,6 +454,24 @@ void add_sync_read(CLI::App* app, const std::shared_ptr<Options>& o) {
   });
 }
 
+// `set` reads torque_enable before an EEPROM write; a sync write to a locked EEPROM item is
+// dropped by the servo without a status packet, so the same check is made for every ID.
+void refuse_locked_eeprom(const Options& o, Bus& bus, const dxl::Register& item,
+                          const std::vector<dxl::SyncWriteItem>& items) {
+  std::string locked;
+  for (const auto& it : items) {
+    dxl::Xl430 servo(bus, it.id);
+    auto torque = servo.read(dxl::reg::torque_enable);
+    if (!torque) fail(o, torque.error());
+    if (*torque != 0) locked += (locked.empty() ? "" : ", ") + std::to_string(it.id);
+  }
+  if (!locked.empty())
+    fail_usage(o, "refusing to sync-write " + std::string(item.name) + " (EEPROM, address " +
+                      std::to_string(item.address) + "): torque is on at ID " + locked +
+                      ", so the EEPROM is locked and the servo would drop the write without a "
+                      "word; set torque_enable 0 first");
+}
+
 void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* swrite =
       app->add_subcommand("sync-write", "write one item on several servos: NAME ID=VALUE...");
@@ -426,10 +488,14 @@ void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
       dxl::SyncWriteItem it;
       it.id = parse_id(*o, a.substr(0, eq));
       const auto v = parse_num(*o, a.substr(eq + 1), item.min, item.max, item.name);
+      // The checks of `set` (an XL430 operating mode, ...): no servo answers a sync write, so
+      // a value it refuses would be lost without a word.
+      if (auto st = dxl::validate_write(item, v); !st) fail_usage(*o, st.error().message);
       dxl::put_le(it.data, static_cast<std::uint32_t>(v), item.size);
       items.push_back(std::move(it));
     }
     auto c = connect(*o);
+    if (item.area() == dxl::Area::eeprom) refuse_locked_eeprom(*o, *c.bus, item, items);
     if (auto s = c.bus->sync_write(item.address, item.size, items); !s) fail(*o, s.error());
     let_request_leave(*c.bus);
     if (o->json)
@@ -509,7 +575,7 @@ void add_monitor(CLI::App* app, const std::shared_ptr<Options>& o) {
       ->check(CLI::Range(0, 4095));
   monitor->add_option("--rate-hz", *rate, "samples per second")
       ->capture_default_str()
-      ->check(CLI::Range(0.1, 1000.0));
+      ->check(in_range(0.1, 1000.0));
   monitor->add_option("--count", *count, "stop after N samples (0 = until Ctrl-C)");
   monitor->callback([o, margs, rate, count, zero] {
     std::vector<std::uint8_t> ids;

@@ -60,7 +60,7 @@ struct PtySim {
   sim::SimBus bus;
   swarmloc::hal::sys::PtyPair pty;
   std::unique_ptr<sim::SimServer> server;
-  PtySim() {
+  explicit PtySim(bool model_baud = false) {
     for (std::uint8_t id : {1, 2}) {
       auto& s = bus.add(id);
       s.poke(reg::baud_rate.address, 1, 3);  // 1 Mbit/s
@@ -70,6 +70,7 @@ struct PtySim {
     pty = std::move(*p);
     server =
         std::make_unique<sim::SimServer>(bus, *pty.master, swarmloc::hal::SystemClock::instance());
+    if (model_baud) server->set_line_baud(pty.slave_baud);
     server->start();
   }
   ~PtySim() { server->stop(); }
@@ -214,4 +215,76 @@ TEST_CASE("dxl opens its port exclusively") {
   CHECK(r.code == swarmloc::app::kExitNoDevice);
   CHECK(r.j()["error"] == "io");
   CHECK(r.j()["message"].get<std::string>().find("in use") != std::string::npos);
+}
+
+TEST_CASE("dxl refuses a baud rate no XL430 has and lists the valid ones") {
+  auto r = run({"dxl", "--port", "sim:1", "--baud", "12345", "ping", "1"});
+  CHECK(r.code == swarmloc::app::kExitUsage);
+  CHECK_THAT(r.err, Catch::Contains("--baud 12345 is not an XL430 rate (one of 9600, 57600, "
+                                    "115200, 1000000, 2000000, 3000000, 4000000, 4500000)"));
+}
+
+TEST_CASE("dxl set id refuses an ID another servo answers at, unless --force") {
+  auto r = run({"dxl", "--port", "sim:1,2", "set", "1", "id", "2"});
+  CHECK(r.code == swarmloc::app::kExitUsage);
+  CHECK_THAT(r.err, Catch::Contains("refusing to set ID 1 to 2: a servo (model 1060) already "
+                                    "answers at ID 2"));
+  CHECK_THAT(r.err, Catch::Contains("--force"));
+  auto j = run({"dxl", "--port", "sim:1,2", "--json", "set", "1", "id", "2"});
+  CHECK(j.j()["error"] == "usage");
+  CHECK(run({"dxl", "--port", "sim:1,2", "set", "1", "id", "3"}).code == 0);
+  CHECK(run({"dxl", "--port", "sim:1,2", "set", "1", "id", "1"}).code == 0);  // unchanged
+  CHECK(run({"dxl", "--port", "sim:1,2", "set", "--force", "1", "id", "2"}).code == 0);
+}
+
+TEST_CASE("dxl set baud_rate says which --baud the next command needs") {
+  auto r = run({"dxl", "--port", "sim:1", "set", "1", "baud_rate", "3"});
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Catch::Contains("ID 1 now listens at 1000000 baud: run the next command "
+                                    "with --baud 1000000"));
+  auto j = run({"dxl", "--port", "sim:1", "--json", "set", "1", "baud_rate", "1"});
+  REQUIRE(j.code == 0);
+  CHECK(j.j()["next_baud"] == 57600);
+  auto other = run({"dxl", "--port", "sim:1", "--json", "set", "1", "return_delay_time", "0"});
+  CHECK_FALSE(other.j().contains("next_baud"));
+}
+
+TEST_CASE("dxl sync-write makes the checks of set") {
+  auto mode = run({"dxl", "--port", "sim:1,2", "sync-write", "operating_mode", "1=3", "2=2"});
+  CHECK(mode.code == swarmloc::app::kExitUsage);
+  CHECK_THAT(mode.err, Catch::Contains("operating_mode = 2 is not an XL430 mode"));
+  PtySim sim;
+  REQUIRE(sim.dxl({"set", "2", "torque_enable", "1"}).code == 0);
+  auto locked = sim.dxl({"sync-write", "return_delay_time", "1=10", "2=10"});
+  CHECK(locked.code == swarmloc::app::kExitUsage);
+  CHECK_THAT(locked.j()["message"].get<std::string>(),
+             Catch::Contains("torque is on at ID 2, so the EEPROM is locked"));
+  CHECK(sim.bus.servo(1)->peek(reg::return_delay_time.address, 1) == 250);  // nothing sent
+  REQUIRE(sim.dxl({"set", "2", "torque_enable", "0"}).code == 0);
+  REQUIRE(sim.dxl({"sync-write", "return_delay_time", "1=10", "2=10"}).code == 0);
+  // An unanswered write needs a read to confirm it.
+  auto back = sim.dxl({"sync-read", "return_delay_time", "1", "2"});
+  CHECK(back.j() == json::array({{{"id", 1}, {"value", 10}}, {{"id", 2}, {"value", 10}}}));
+}
+
+TEST_CASE("the pty simulator answers only a host at the servo's baud rate") {
+  PtySim sim(true);  // servos at 1 Mbit/s
+  auto at = [&](const std::string& baud, std::vector<std::string> cmd) {
+    std::vector<std::string> a{"dxl",          "--port", sim.pty.slave_path, "--baud", baud,
+                               "--timeout-ms", "200",    "--retries",        "0",      "--json"};
+    a.insert(a.end(), cmd.begin(), cmd.end());
+    return run(a);
+  };
+  CHECK(at("1000000", {"ping", "1"}).code == 0);
+  auto wrong = at("57600", {"ping", "1"});
+  CHECK(wrong.code != 0);
+  CHECK(wrong.j()["error"] == "timeout");
+  // Move ID 1 to 57600: now it is the other way round (the reply to the set still comes at
+  // the old rate).
+  auto set = at("1000000", {"set", "1", "baud_rate", "1"});
+  REQUIRE(set.code == 0);
+  CHECK(set.j()["next_baud"] == 57600);
+  CHECK(at("57600", {"ping", "1"}).code == 0);
+  CHECK(at("1000000", {"ping", "1"}).code != 0);
+  CHECK(at("1000000", {"ping", "2"}).code == 0);
 }
