@@ -41,3 +41,7 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_broker_reach SOURCES test_broker_reach.cpp LIBS nlohmann_json::nlohmann_json LABELS mqtt THREADS)
 add_dependencies(test_broker_reach swarmloc)
 endif()
+# Nonsense input refused with the reason (units, ranges, seeds), calibrate's chi-square test,
+# dxl-sim's baud-rate model: the real executable.
+swarmloc_add_test(test_inputs_cli SOURCES test_inputs_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_inputs_cli swarmloc)
