@@ -12,6 +12,7 @@ add_library(swarmloc_hal
   src/byte_stream.cpp
   src/clock.cpp
   src/i2c.cpp
+  src/i2c_trace.cpp
   src/interpolated_table.cpp
   src/mcp2221_i2c.cpp
   src/result.cpp

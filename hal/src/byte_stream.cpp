@@ -5,7 +5,10 @@ namespace swarmloc::hal {
 Status ByteStream::write(std::span<const std::uint8_t> data) {
   if (data.empty()) return {};
   auto r = do_write(data);
-  if (r) stats_.bytes_written += data.size();
+  if (r) {
+    stats_.bytes_written += data.size();
+    if (trace_) trace_(TraceDirection::tx, data);
+  }
   return r;
 }
 
@@ -15,6 +18,7 @@ Result<std::size_t> ByteStream::read_some(std::span<std::uint8_t> buffer, TimePo
   auto r = do_read_some(buffer, deadline);
   if (r) {
     stats_.bytes_read += *r;
+    if (trace_) trace_(TraceDirection::rx, buffer.first(*r));
   } else if (r.error().kind == ErrorKind::timeout) {
     ++stats_.read_timeouts;
   }

@@ -2,6 +2,7 @@ swarmloc_add_test(test_hal
   SOURCES
     test_clock.cpp
     test_i2c_device.cpp
+    test_i2c_trace.cpp
     test_kernel_clock.cpp
     test_linux_device_scan.cpp
     test_linux_gpio.cpp

@@ -4,8 +4,10 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
+#include <utility>
 
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/result.hpp"
@@ -18,6 +20,12 @@ struct StreamStats {
   std::uint64_t read_timeouts = 0;
   std::uint64_t flushed_bytes = 0;  // bytes discarded by flush_input, when the backend knows
 };
+
+// Which way a traced chunk went: handed to the driver (tx) or received from it (rx).
+enum class TraceDirection : std::uint8_t { tx, rx };
+// Sees every chunk a stream writes or reads, in wire order: the hook under `--trace`, so a
+// protocol decoder or a hex dump can watch any program's port without the program's help.
+using ByteTrace = std::function<void(TraceDirection, std::span<const std::uint8_t>)>;
 
 class ByteStream {
  public:
@@ -35,6 +43,10 @@ class ByteStream {
   [[nodiscard]] const StreamStats& stats() const noexcept { return stats_; }
   [[nodiscard]] virtual std::string describe() const = 0;
 
+  // Called after every successful write (tx, the whole buffer) and read_some (rx, the bytes
+  // stored); bytes discarded by flush_input are never seen. An empty function turns it off.
+  void set_trace(ByteTrace trace) { trace_ = std::move(trace); }
+
  protected:
   virtual Status do_write(std::span<const std::uint8_t> data) = 0;
   virtual Result<std::size_t> do_read_some(std::span<std::uint8_t> buffer, TimePoint deadline) = 0;
@@ -42,6 +54,7 @@ class ByteStream {
 
  private:
   StreamStats stats_;
+  ByteTrace trace_;
 };
 
 }  // namespace swarmloc::hal
