@@ -6,7 +6,8 @@ add_library(swarmloc_dynamixel
   src/bus.cpp
   src/control_table.cpp
   src/angle.cpp
-  src/xl430.cpp)
+  src/xl430.cpp
+  src/trace.cpp)
 target_include_directories(swarmloc_dynamixel PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cstdio>
 #include <deque>
+#include <utility>
 #include <vector>
+
+#include "swarmloc/dynamixel/protocol.hpp"
 
 namespace swarmloc::dxl {
 
@@ -102,6 +105,73 @@ const Register* find_register_at(std::uint16_t address) noexcept {
   for (const auto& r : table().items)
     if (r.address == address) return &r;
   return nullptr;
+}
+
+std::optional<std::int64_t> item_value(const Register& r, std::span<const std::uint8_t> block,
+                                       std::uint16_t block_address) noexcept {
+  if (r.address < block_address || r.end() > block_address + block.size()) return std::nullopt;
+  const auto bytes = block.subspan(r.address - block_address, r.size);
+  return r.is_signed ? get_le_signed(bytes) : static_cast<std::int64_t>(get_le(bytes));
+}
+
+bool has_physical_unit(const Register& r) noexcept {
+  return !r.unit_name.empty() && r.unit_name != "code" && r.unit_name != "mode" &&
+         r.unit_name != "bits";
+}
+
+namespace {
+
+// Names of set bits, "a, b" ("none" for 0), from a table of {bit, name}.
+std::string bit_names(std::int64_t value,
+                      std::span<const std::pair<std::uint8_t, const char*>> bits) {
+  std::string s;
+  for (const auto& [bit, name] : bits)
+    if (value & bit) s += (s.empty() ? "" : ", ") + std::string(name);
+  return s.empty() ? "none" : s;
+}
+
+}  // namespace
+
+std::string meaning(const Register& r, std::int64_t v) {
+  // Shutdown (63) shares Hardware Error Status's bit layout (e-manual "Shutdown").
+  static constexpr std::pair<std::uint8_t, const char*> kErrorBits[] = {
+      {hw_error::input_voltage, "input voltage"},
+      {hw_error::overheating, "overheating"},
+      {hw_error::motor_encoder, "motor encoder"},
+      {hw_error::electrical_shock, "electrical shock"},
+      {hw_error::overload, "overload"}};
+  // Drive Mode (10): bit 0 direction, bit 2 profile, bit 3 torque on by goal update.
+  static constexpr std::pair<std::uint8_t, const char*> kDriveBits[] = {
+      {0x01, "reverse"}, {0x04, "time-based profile"}, {0x08, "torque on by goal update"}};
+  switch (r.address) {
+    case reg::model_number.address:
+      return v == reg::model_number.initial ? "XL430-W250" : "not an XL430-W250";
+    case reg::baud_rate.address:
+      if (auto b = baud_from_code(static_cast<std::uint8_t>(v)); b && v >= 0)
+        return std::to_string(*b) + " baud";
+      return "not an X-series baud code";
+    case reg::drive_mode.address:
+      return bit_names(v, kDriveBits);
+    case reg::operating_mode.address:
+      return is_valid_operating_mode(v) ? std::string(to_string(static_cast<OperatingMode>(v)))
+                                        : "not an XL430 mode";
+    case reg::secondary_id.address:
+      return v > kMaxId ? "disabled" : "";
+    case reg::protocol_type.address:
+      return v == 1 ? "Protocol 1.0" : v == 2 ? "Protocol 2.0" : "";
+    case reg::shutdown.address:
+      return "torque off on: " + bit_names(v, kErrorBits);
+    case reg::torque_enable.address:
+      return v ? "on (EEPROM locked)" : "off";
+    case reg::status_return_level.address:
+      return v == 0 ? "ping only" : v == 1 ? "ping and read" : "every instruction";
+    case reg::hardware_error_status.address:
+      return HardwareError{static_cast<std::uint8_t>(v)}.describe();
+    case reg::bus_watchdog.address:
+      return v == 0 ? "off" : v < 0 ? "expired (write 0 to clear)" : "";
+    default:
+      return "";
+  }
 }
 
 hal::Status validate_write(const Register& r, std::int64_t value) {

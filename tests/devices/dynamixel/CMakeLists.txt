@@ -2,7 +2,7 @@
 # simulated stream with a ManualClock (deterministic); test_dxl_pty runs the same driver
 # through the real termios backend against the simulator on a pseudo-terminal.
 swarmloc_add_test(test_dxl
-  SOURCES test_protocol.cpp test_bus.cpp test_xl430.cpp test_angle.cpp
+  SOURCES test_protocol.cpp test_bus.cpp test_xl430.cpp test_angle.cpp test_trace.cpp
   LIBS swarmloc_dynamixel swarmloc_dynamixel_sim)
 swarmloc_add_test(test_dxl_pty
   SOURCES test_pty.cpp

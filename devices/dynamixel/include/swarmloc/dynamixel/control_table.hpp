@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -102,6 +103,17 @@ inline constexpr std::uint16_t kControlTableSize = 662;
 const Register* find_register(std::string_view name) noexcept;
 // The item that starts at `address`, or nullptr.
 const Register* find_register_at(std::uint16_t address) noexcept;
+
+// The item's value inside `block`, the bytes of one read starting at `block_address`
+// (sign-extended for signed items); nullopt when the block does not cover the item.
+std::optional<std::int64_t> item_value(const Register& r, std::span<const std::uint8_t> block,
+                                       std::uint16_t block_address) noexcept;
+// True when `unit_name` is a physical unit (value x unit means something: rpm, V, ms, ...);
+// false for plain numbers, codes, modes and bit fields.
+bool has_physical_unit(const Register& r) noexcept;
+// What a value means for the items whose numbers are codes (e-manual): "57600 baud",
+// "position", the hardware error bits, ...; "" for every other item.
+std::string meaning(const Register& r, std::int64_t value);
 
 // Checks a value against the item's access and range; the error names the item.
 hal::Status validate_write(const Register& r, std::int64_t value);
