@@ -17,6 +17,7 @@
 #include "swarmloc/dynamixel/control_table.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_stream.hpp"
+#include "swarmloc/dynamixel/trace.hpp"
 #include "swarmloc/dynamixel/xl430.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/linux/serial_port.hpp"
@@ -38,6 +39,7 @@ struct Options {
   int retries = 2;
   int latency_ms = -1;
   bool json = false;
+  bool trace = false;
 };
 
 struct Connection {
@@ -115,7 +117,20 @@ const dxl::Register& parse_name(const Options& o, const std::string& name) {
   return *r;
 }
 
+// --trace: every packet on stderr, stamped from the first connection of this process.
+void start_trace(hal::ByteStream& stream) {
+  hal::Clock& clock = hal::SystemClock::instance();
+  static const hal::TimePoint origin = clock.now();
+  dxl::trace_packets(stream, clock, origin, [](const std::string& line) {
+    std::cerr << line << std::endl;  // flushed: the last packet before a hang is the one to see
+  });
+}
+
 Connection connect(const Options& o) {
+  if (o.port.empty())
+    fail_usage(o,
+               "--port is required: a serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) "
+               "or sim:ID,ID");
   Connection c;
   hal::Clock& clock = hal::SystemClock::instance();
   BusOptions bo;
@@ -158,6 +173,7 @@ Connection connect(const Options& o) {
                      "/sys/bus/usb-serial/devices/<ttyUSBn>/latency_timer\n";
     }
   }
+  if (o.trace) start_trace(*c.stream);
   c.bus = std::make_unique<Bus>(*c.stream, clock, bo);
   return c;
 }
@@ -203,11 +219,80 @@ void print_ping(const Options& o, const dxl::PingInfo& p, json* list) {
   }
 }
 
+// The Baud Rate (8) item's rates, code 0..7.
+std::vector<std::uint32_t> xl430_bauds() {
+  std::vector<std::uint32_t> rates;
+  for (std::uint8_t code = 0; auto b = dxl::baud_from_code(code); ++code) rates.push_back(*b);
+  return rates;
+}
+
+// `scan --all-bauds`: one broadcast ping per rate. Each servo answers in its ID's slot (e-manual
+// "Ping": devices answer in their arranged order), so a rate costs the slots up to --max-id
+// (at 9600 baud 15 ms per ID, at 1 Mbit/s 0.6 ms), never one ping per ID.
+void scan_all_bauds(const Options& o, std::uint8_t max_id) {
+  const auto t0 = std::chrono::steady_clock::now();
+  json list = json::array();
+  std::vector<std::uint32_t> answered;  // the rates at which some servo answered
+  Connection sim;  // sim: one bus whose servos keep --baud; only the line rate changes
+  if (o.port.rfind("sim:", 0) == 0) sim = connect(o);
+  for (const std::uint32_t baud : xl430_bauds()) {
+    Options ob = o;
+    ob.baud = baud;
+    Connection real;
+    if (sim.bus) {
+      static_cast<dxl::sim::SimStream&>(*sim.stream).set_baud(baud);
+      auto bo = sim.bus->options();
+      bo.baud = baud;
+      sim.bus->set_options(bo);
+    } else {
+      // An adapter that cannot make a rate (4.5 Mbit/s on some) is skipped, not fatal.
+      auto probe = hal::sys::open_serial_port(o.port, {baud, true, std::nullopt});
+      if (!probe && probe.error().kind == ErrorKind::unsupported) {
+        std::cerr << "swarmloc dxl: " << baud << " baud skipped: " << probe.error().describe()
+                  << "\n";
+        continue;
+      }
+      if (!probe) fail(o, probe.error(), kExitNoDevice);
+      probe->reset();  // closed: connect() opens it again, with the latency checks
+      real = connect(ob);
+    }
+    Bus& bus = sim.bus ? *sim.bus : *real.bus;
+    auto r = bus.scan(max_id);
+    if (!r) fail(o, r.error());
+    if (!o.json) std::cout << fmt::format("{:>8} baud{}\n", baud, r->empty() ? "  -" : "");
+    for (const auto& p : *r) {
+      if (!o.json) std::cout << "    ";
+      print_ping(ob, p, o.json ? &list : nullptr);
+      if (o.json) list.back()["baud"] = baud;
+    }
+    if (!r->empty()) answered.push_back(baud);
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (o.json)
+    print_json(list, true);
+  else if (answered.empty())
+    std::cout << fmt::format(
+        "no servo answered at any XL430 rate ({:.1f} s): check the servo "
+        "power and the TTL cable, or a servo set to Protocol 1.0\n",
+        s);
+  else
+    std::cout << fmt::format("({:.1f} s) use --baud {} for the servos found\n", s,
+                             answered.size() == 1 ? std::to_string(answered[0]) : "RATE");
+  if (answered.empty()) exit_with(kExitNotFound);
+}
+
 void add_scan(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* scan = app->add_subcommand("scan", "broadcast ping: list every servo on the bus");
   auto max_id = std::make_shared<int>(dxl::kMaxId);
-  scan->add_option("--max-id", *max_id, "highest ID to wait for")->check(CLI::Range(0, 252));
-  scan->callback([o, max_id] {
+  auto all_bauds = std::make_shared<bool>(false);
+  scan->add_option("--max-id", *max_id, "highest ID to wait for")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 252));
+  scan->add_flag("--all-bauds", *all_bauds,
+                 "scan every XL430 rate (9600 57600 115200 1M 2M 3M 4M 4.5M) instead of --baud "
+                 "(sim: the simulated servos stay at --baud)");
+  scan->callback([o, max_id, all_bauds] {
+    if (*all_bauds) return scan_all_bauds(*o, static_cast<std::uint8_t>(*max_id));
     auto c = connect(*o);
     auto r = c.bus->scan(static_cast<std::uint8_t>(*max_id));
     if (!r) fail(*o, r.error());
@@ -218,7 +303,9 @@ void add_scan(CLI::App* app, const std::shared_ptr<Options>& o) {
     else if (r->empty())
       std::cout << "no servo answered at " << o->baud << " baud" << c.wire_note
                 << ": check the servo power and the TTL cable, then try the other rates "
-                   "(9600 57600 115200 1000000 2000000 3000000 4000000 4500000)\n";
+                   "(9600 57600 115200 1000000 2000000 3000000 4000000 4500000) or "
+                   "scan --all-bauds\n";
+    if (r->empty()) exit_with(kExitNotFound);
   });
 }
 
@@ -585,6 +672,147 @@ void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
   });
 }
 
+// The value of `v` counts of `r` in its unit, rounded to 6 significant digits so that
+// 120 x 0.1 V prints as 12, not 12.000000000000002.
+double physical_value(const dxl::Register& r, std::int64_t v) {
+  return std::stod(fmt::format("{:.6g}", static_cast<double>(v) * r.unit));
+}
+
+// "0.229 rpm", "2 us", "pulse"; "" for plain numbers, codes, modes and bit fields.
+std::string unit_text(const dxl::Register& r) {
+  if (!dxl::has_physical_unit(r)) return "";
+  return r.unit == 1.0 ? std::string(r.unit_name) : fmt::format("{} {}", r.unit, r.unit_name);
+}
+
+// The values an enumerated item (a code or a mode) can take, with their meaning.
+json item_values(const dxl::Register& r) {
+  if (r.unit_name != "code" && r.unit_name != "mode") return nullptr;
+  json values = json::array();
+  for (std::int64_t v = r.min; v <= r.max; ++v)
+    if (auto m = dxl::meaning(r, v); m.rfind("not ", 0) != 0)
+      values.push_back({{"value", v}, {"meaning", m}});
+  return values;
+}
+
+json item_json(const dxl::Register& r) {
+  const bool rw = r.writable();
+  return {{"name", r.name},
+          {"address", r.address},
+          {"size", r.size},
+          {"access", rw ? "RW" : "R"},
+          {"area", r.area() == dxl::Area::eeprom ? "EEPROM" : "RAM"},
+          {"signed", r.is_signed},
+          // A range and a factory value belong to what can be written; read-only items are
+          // identity or measurements.
+          {"min", rw ? json(r.min) : json(nullptr)},
+          {"max", rw ? json(r.max) : json(nullptr)},
+          {"default", rw ? json(r.initial) : json(nullptr)},
+          {"unit", dxl::has_physical_unit(r) ? json(r.unit_name) : json(nullptr)},
+          {"unit_scale", dxl::has_physical_unit(r) ? json(r.unit) : json(nullptr)},
+          {"values", item_values(r)}};
+}
+
+void add_items(CLI::App* app, const std::shared_ptr<Options>& o) {
+  auto* items = app->add_subcommand(
+      "items", "list every XL430 control-table item: address, size, access, range, unit");
+  items->callback([o] {
+    const auto table = dxl::xl430_control_table();
+    if (o->json) {
+      json list = json::array();
+      for (const auto& r : table) list.push_back(item_json(r));
+      print_json(list, true);
+      return;
+    }
+    std::cout << fmt::format("{:>4} {:>4}  {:<6}  {:<2}  {:<23} {:<19} {:>7}  {}\n", "ADDR", "SIZE",
+                             "AREA", "RW", "NAME", "RANGE", "DEFAULT", "UNIT");
+    for (const auto& r : table) {
+      const bool rw = r.writable();
+      std::string line =
+          fmt::format("{:>4} {:>4}  {:<6}  {:<2}  {:<23} {:<19} {:>7}  {}", r.address, r.size,
+                      r.area() == dxl::Area::eeprom ? "EEPROM" : "RAM", rw ? "RW" : "R", r.name,
+                      rw ? fmt::format("{}..{}", r.min, r.max) : "-",
+                      rw ? std::to_string(r.initial) : "-", unit_text(r));
+      line.erase(line.find_last_not_of(' ') + 1);
+      std::cout << line << "\n";
+    }
+    for (const auto& r : table) {
+      const json values = item_values(r);
+      if (values.is_null()) continue;
+      std::string line;
+      for (const auto& v : values)
+        line += fmt::format("{}{} {}", line.empty() ? "" : ", ", v["value"].get<int>(),
+                            v["meaning"].get<std::string>());
+      std::cout << r.name << ": " << line << "\n";
+    }
+    std::cout << "EEPROM items (0..63) are writable only while torque_enable = 0; "
+                 "signed items are two's complement.\n";
+  });
+}
+
+// The table as the blocks one read each can fetch: items closer than 16 bytes share a block
+// (the reserved bytes between them read as 0), so EEPROM+RAM is one read and the two Indirect
+// Address/Data ranges are one read each.
+std::vector<std::pair<std::uint16_t, std::uint16_t>> table_blocks() {
+  std::vector<std::pair<std::uint16_t, std::uint16_t>> blocks;  // [start, end)
+  for (const auto& r : dxl::xl430_control_table()) {
+    if (!blocks.empty() && r.address <= blocks.back().second + 16)
+      blocks.back().second = std::max(blocks.back().second, r.end());
+    else
+      blocks.emplace_back(r.address, r.end());
+  }
+  return blocks;
+}
+
+void print_dump_item(const dxl::Register& r, std::int64_t v, json* list) {
+  const bool phys = dxl::has_physical_unit(r);
+  const std::string m = dxl::meaning(r, v);
+  if (list) {
+    list->push_back({{"name", r.name},
+                     {"address", r.address},
+                     {"size", r.size},
+                     {"value", v},
+                     {"physical", phys ? json(physical_value(r, v)) : json(nullptr)},
+                     {"unit", phys ? json(r.unit_name) : json(nullptr)},
+                     {"meaning", m.empty() ? json(nullptr) : json(m)}});
+    return;
+  }
+  std::string shown = phys ? fmt::format("{} {}", physical_value(r, v), r.unit_name) : "";
+  if (!m.empty()) shown += (shown.empty() ? "" : "  ") + ("[" + m + "]");
+  std::string line = fmt::format("{:>4}  {:<23} {:>11}  {}", r.address, r.name, v, shown);
+  line.erase(line.find_last_not_of(' ') + 1);
+  std::cout << line << "\n";
+}
+
+void add_dump(CLI::App* app, const std::shared_ptr<Options>& o) {
+  auto* dump = app->add_subcommand(
+      "dump", "read and decode every control-table item of one servo (three block reads)");
+  auto id_s = std::make_shared<std::string>();
+  dump->add_option("ID", *id_s, "servo ID (0..252)")->required();
+  dump->callback([o, id_s] {
+    const auto id = parse_id(*o, *id_s);
+    auto c = connect(*o);
+    json items = json::array();
+    bool alert = false;
+    if (!o->json)
+      std::cout << fmt::format("{:>4}  {:<23} {:>11}  {}\n", "ADDR", "NAME", "VALUE", "MEANING");
+    for (const auto& [start, end] : table_blocks()) {
+      auto r = c.bus->read(id, start, static_cast<std::uint16_t>(end - start));
+      if (!r) fail(*o, r.error());
+      check_servo(*o, *r);
+      alert = alert || r->alert();
+      for (const auto& item : dxl::xl430_control_table())
+        if (auto v = dxl::item_value(item, r->data, start))
+          print_dump_item(item, *v, o->json ? &items : nullptr);
+    }
+    warn_alert(*o, id, alert);
+    if (o->json) {
+      json j{{"id", id}, {"items", items}};
+      if (alert) j["alert"] = true;
+      print_json(j, true);
+    }
+  });
+}
+
 }  // namespace
 
 void register_dxl(CLI::App& root) {
@@ -592,8 +820,8 @@ void register_dxl(CLI::App& root) {
   auto* app = root.add_subcommand(
       "dxl", "Dynamixel Protocol 2.0 bring-up: scan, read/write the control table, monitor, bench");
   app->add_option("--port", o->port,
-                  "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID")
-      ->required();
+                  "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID; needed "
+                  "by every command but items");
   app->add_option("--baud", o->baud, "baud rate (57600 is the XL430 factory setting)")
       ->capture_default_str();
   app->add_option("--timeout-ms", o->timeout_ms,
@@ -604,6 +832,8 @@ void register_dxl(CLI::App& root) {
   app->add_option("--latency-ms", o->latency_ms,
                   "adapter latency (default: read from the FTDI latency timer)");
   app->add_flag("--json", o->json, "machine-readable output");
+  app->add_flag("--trace", o->trace,
+                "hex dump of every packet sent and received on stderr, with time and header");
   app->require_subcommand(1);
   add_scan(app, o);
   add_ping(app, o);
@@ -616,6 +846,8 @@ void register_dxl(CLI::App& root) {
   add_reboot(app, o);
   add_monitor(app, o);
   add_bench(app, o);
+  add_items(app, o);
+  add_dump(app, o);
 }
 
 }  // namespace swarmloc::app
