@@ -4,6 +4,8 @@
 // register-level simulator on the mock bus.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +16,7 @@
 
 #include "cli.hpp"
 #include "swarmloc/hal/hex.hpp"
+#include "swarmloc/hal/i2c_trace.hpp"
 #include "swarmloc/hal/linux/gpio_line.hpp"
 #include "swarmloc/hal/linux/i2c_dev.hpp"
 #include "swarmloc/hal/linux/usb_enum.hpp"
@@ -32,6 +35,10 @@ namespace {
 using hal::hex_byte;
 using nlohmann::json;
 constexpr const char* kCmd = "lidar";
+// `lidar scan` range: 0x00-0x07 and 0x78-0x7f are reserved by the I2C specification.
+constexpr int kScanFirst = 0x08;
+constexpr int kScanLast = 0x77;
+constexpr hal::Duration kScanTimeout = std::chrono::milliseconds(25);
 
 struct Options {
   std::string bus;
@@ -41,6 +48,7 @@ struct Options {
   std::string power_gpio;
   std::string preset = "balanced";
   bool json = false;
+  bool trace = false;
   // sim
   double sim_range_mm = 2000.0;
   std::string sim_unit = "S1";
@@ -61,6 +69,8 @@ struct Options {
   std::string out;
   std::string plot;
   std::string unit;
+  // scan
+  std::string probe = "auto";
 };
 
 [[noreturn]] void fail(const Options& o, const hal::Error& e, int code = kExitFailure) {
@@ -77,6 +87,7 @@ struct Session {
   std::unique_ptr<hal::mock::MockI2cBus> sim_bus;
   std::unique_ptr<hal::mock::MockGpioLine> sim_power;
   std::unique_ptr<lidar::sim::LidarLiteV3Sim> sim;
+  std::unique_ptr<hal::TracingI2cBus> trace_bus;  // --trace: wraps the bus chosen above
   hal::I2cBus* bus = nullptr;
   hal::GpioLine* power = nullptr;
   std::unique_ptr<lidar::LidarLiteV3> dev;
@@ -161,6 +172,12 @@ void open_session(const Options& o, Session& s) {
     if (!g) fail(o, g.error(), kExitNoDevice);
     s.owned_power = std::move(*g);
     s.power = s.owned_power.get();
+  }
+  if (o.trace) {
+    static const hal::TimePoint origin = s.clock->now();
+    s.trace_bus = std::make_unique<hal::TracingI2cBus>(*s.bus, *s.clock,
+                                                       hal::print_i2c_trace(std::cerr, origin));
+    s.bus = s.trace_bus.get();
   }
   s.dev = std::make_unique<lidar::LidarLiteV3>(*s.bus, *s.clock, cfg, s.power);
   s.dev->set_recovery_listener([json_out = o.json](const lidar::RecoveryEvent& e) {
@@ -407,6 +424,106 @@ void do_characterize(const Options& o) {
   if (!plot.empty()) std::cout << "plot written to " << plot << "\n";
 }
 
+// How `lidar scan` probes one address. As i2c-tools' i2cdetect in its default mode: a quick
+// write (START, address+W, STOP: no data byte, so nothing can be written; a LIDAR-Lite v3
+// needs a register and a value in one burst to change anything) everywhere except 0x30-0x37
+// and 0x50-0x5f, where EEPROMs live that a quick write can corrupt (AT24RF08) or
+// write-protect: there a one-byte read, which only returns the byte at the device's pointer.
+enum class ProbeKind { quick_write, read_byte };
+
+ProbeKind probe_for(std::string_view mode, std::uint8_t addr) {
+  if (mode == "quick") return ProbeKind::quick_write;
+  if (mode == "read") return ProbeKind::read_byte;
+  const bool eeprom_range = (addr >= 0x30 && addr <= 0x37) || (addr >= 0x50 && addr <= 0x5f);
+  return eeprom_range ? ProbeKind::read_byte : ProbeKind::quick_write;
+}
+
+std::string scan_note(const Options& o, std::uint8_t addr) {
+  if (addr == lidar::reg::kDefaultAddress) return "LIDAR-Lite v3 default address";
+  if (addr == parse_integer(o.address, 0x08, 0x77, "--address")) return "--address";
+  return "";
+}
+
+// The i2cdetect table: "--" no answer, the address in hex where a device acknowledged.
+void print_scan_grid(const std::vector<std::uint8_t>& found) {
+  std::cout << "     0  1  2  3  4  5  6  7  8  9  a  b  c  d  e  f\n";
+  for (int row = 0; row < 0x80; row += 0x10) {
+    std::cout << fmt::format("{:02x}:", row);
+    for (int a = row; a < row + 0x10 && a <= kScanLast; ++a) {
+      if (a < kScanFirst)
+        std::cout << "   ";
+      else if (std::find(found.begin(), found.end(), a) != found.end())
+        std::cout << " " << hal::hex_digits(static_cast<std::uint8_t>(a));
+      else
+        std::cout << " --";
+    }
+    std::cout << "\n";
+  }
+}
+
+void do_scan(const Options& o) {
+  if (o.probe != "auto" && o.probe != "quick" && o.probe != "read")
+    throw CLI::ValidationError("--probe", "'" + o.probe + "' is not auto, quick or read");
+  Session s;
+  open_session(o, s);
+  if (s.power) {
+    if (auto p = s.power->set_active(true); !p) fail(o, p.error(), kExitNoDevice);
+    s.clock->sleep_for(s.dev->config().startup_time);
+  }
+  std::vector<std::uint8_t> found;
+  json list = json::array();
+  std::optional<hal::Error> other;  // the first failure that was not a NACK
+  int failures = 0;
+  bool quick_unsupported = false;
+  for (int a = kScanFirst; a <= kScanLast; ++a) {
+    const auto addr = static_cast<std::uint8_t>(a);
+    auto kind = probe_for(o.probe, addr);
+    if (kind == ProbeKind::quick_write && quick_unsupported) kind = ProbeKind::read_byte;
+    std::array<std::uint8_t, 1> byte{};
+    auto read =
+        kind == ProbeKind::read_byte ? std::span<std::uint8_t>(byte) : std::span<std::uint8_t>();
+    auto st = s.bus->transfer(addr, {}, read, kScanTimeout, hal::I2cFraming::stop_between);
+    if (!st && st.error().kind == hal::ErrorKind::unsupported && kind == ProbeKind::quick_write &&
+        o.probe == "auto") {
+      // Some adapters cannot send an address alone; i2cdetect then reads a byte as well.
+      quick_unsupported = true;
+      kind = ProbeKind::read_byte;
+      st = s.bus->transfer(addr, {}, byte, kScanTimeout, hal::I2cFraming::stop_between);
+    }
+    if (st) {
+      found.push_back(addr);
+      const std::string note = scan_note(o, addr);
+      list.push_back({{"address", hex_byte(addr)},
+                      {"probe", kind == ProbeKind::read_byte ? "read_byte" : "quick_write"},
+                      {"note", note.empty() ? json(nullptr) : json(note)}});
+    } else if (st.error().kind != hal::ErrorKind::nack) {
+      ++failures;
+      if (!other) other = st.error();
+    }
+  }
+  if (found.empty() && failures == kScanLast - kScanFirst + 1)
+    fail(o, other->with_context("no address could be probed"), kExitNoDevice);
+  if (o.json) {
+    print_json({{"bus", s.bus->describe()}, {"probe", o.probe}, {"found", list}}, true);
+  } else {
+    print_scan_grid(found);
+    for (const auto& j : list)
+      if (!j["note"].is_null())
+        std::cout << j["address"].get<std::string>() << "  " << j["note"].get<std::string>()
+                  << "\n";
+    const char* how = o.probe == "read"    ? "read-byte probes"
+                      : o.probe == "quick" ? "quick-write probes"
+                      : quick_unsupported  ? "read-byte probes (the adapter cannot quick-write)"
+                                           : "quick writes (read byte at 0x30-0x37, 0x50-0x5f)";
+    std::cout << fmt::format("{} of {} addresses acknowledged on {}; {}\n", found.size(),
+                             kScanLast - kScanFirst + 1, s.bus->describe(), how);
+  }
+  if (other && !o.json)
+    std::cerr << "swarmloc lidar: warning: " << failures << " probe(s) failed other than by a "
+              << "NACK, e.g. " << other->describe() << "\n";
+  if (found.empty()) exit_with(kExitNotFound);
+}
+
 }  // namespace
 
 void register_lidar(CLI::App& root) {
@@ -424,6 +541,8 @@ void register_lidar(CLI::App& root) {
                   "POWER_EN line as CHIP:LINE (e.g. gpiochip0:17) for recovery");
   cmd->add_option("--preset", o->preset, "Configuration applied when reading (default balanced)");
   cmd->add_flag("--json", o->json, "JSON output (one object per line for read)");
+  cmd->add_flag("--trace", o->trace,
+                "print every I2C transfer on stderr: address, bytes written and read, result");
   cmd->add_option("--sim-range", o->sim_range_mm, "Simulator: true range in mm (default 2000)");
   cmd->add_option("--sim-unit", o->sim_unit, "Simulator: thesis unit model S1 or S2 (default S1)");
   cmd->add_option("--sim-fault", o->sim_fault,
@@ -474,6 +593,15 @@ void register_lidar(CLI::App& root) {
                  "Write the figure (.svg or .png; default: next to --out as .svg)");
   ch->add_option("--unit", o->unit, "Unit name stored in the model (e.g. S1)");
   ch->callback([o] { do_characterize(*o); });
+
+  auto* scan = cmd->add_subcommand(
+      "scan",
+      "List the 7-bit addresses that acknowledge (0x08-0x77, like i2cdetect); exit 4 if none");
+  scan->add_option("--probe", o->probe,
+                   "auto: quick write, read byte at 0x30-0x37/0x50-0x5f (i2cdetect's default); "
+                   "quick; read")
+      ->capture_default_str();
+  scan->callback([o] { do_scan(*o); });
 }
 
 }  // namespace swarmloc::app
