@@ -42,5 +42,6 @@ swarmloc_add_test(test_broker_reach SOURCES test_broker_reach.cpp LIBS nlohmann_
 add_dependencies(test_broker_reach swarmloc)
 endif()
 # `lidar scan` (i2cdetect-style) and `lidar --trace` on the simulated bus.
-swarmloc_add_test(test_lidar_scan_cli SOURCES test_lidar_scan_cli.cpp LIBS nlohmann_json::nlohmann_json)
+swarmloc_add_test(test_lidar_scan_cli
+  SOURCES test_lidar_scan_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_lidar_scan_cli swarmloc)
