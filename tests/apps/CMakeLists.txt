@@ -45,3 +45,7 @@ endif()
 # dxl-sim's baud-rate model: the real executable.
 swarmloc_add_test(test_inputs_cli SOURCES test_inputs_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_inputs_cli swarmloc)
+# `lidar scan` (i2cdetect-style) and `lidar --trace` on the simulated bus.
+swarmloc_add_test(test_lidar_scan_cli
+  SOURCES test_lidar_scan_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_lidar_scan_cli swarmloc)
