@@ -14,11 +14,37 @@ set(_cmd_sources
   cmd_sim.cpp
   cmd_unit.cpp)
 
-add_executable(swarmloc main.cpp cli.cpp commands.cpp ${_cmd_sources})
+# The commit the binary is built from, for report.json's provenance: read at configure time,
+# and CMake re-configures when the checkout's HEAD moves (a commit, a checkout), so it stays
+# true without a rebuild of anything but build_info.cpp.
+set(SWARMLOC_GIT_COMMIT unknown)
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} -C ${PROJECT_SOURCE_DIR} rev-parse HEAD
+                  OUTPUT_VARIABLE _head OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE _head_rc ERROR_QUIET)
+  if(_head_rc EQUAL 0 AND _head MATCHES "^[0-9a-f]+$")
+    set(SWARMLOC_GIT_COMMIT ${_head})
+    execute_process(COMMAND ${GIT_EXECUTABLE} -C ${PROJECT_SOURCE_DIR} diff-index --quiet HEAD --
+                    RESULT_VARIABLE _dirty ERROR_QUIET)
+    if(NOT _dirty EQUAL 0)
+      string(APPEND SWARMLOC_GIT_COMMIT "-dirty")
+    endif()
+    execute_process(COMMAND ${GIT_EXECUTABLE} -C ${PROJECT_SOURCE_DIR} rev-parse --absolute-git-dir
+                    OUTPUT_VARIABLE _git_dir OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(EXISTS "${_git_dir}/logs/HEAD")
+      set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_git_dir}/logs/HEAD")
+    endif()
+  endif()
+endif()
+configure_file(build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp @ONLY)
+
+add_executable(swarmloc main.cpp cli.cpp commands.cpp ${_cmd_sources}
+               ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 target_include_directories(swarmloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarmloc PRIVATE swarmloc_hal swarmloc_hal_linux swarmloc_hal_mock
                       swarmloc_devices swarmloc_dynamixel_sim swarmloc_lidar_lite_v3_sim
-                      swarmloc_core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+                      swarmloc_core swarmloc_jsonfmt CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(swarmloc PRIVATE
   SWARMLOC_VERSION="${PROJECT_VERSION}"
   SWARMLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <iostream>
 
+#include "swarmloc/jsonfmt/jsonfmt.hpp"
+
 namespace swarmloc::app {
 
 void exit_with(int code) {
@@ -15,7 +17,7 @@ void print_error(bool json, std::string_view command, std::string_view kind,
     nlohmann::json j{{"error", kind}, {"message", message}};
     if (extra.is_object())
       for (auto& [k, v] : extra.items()) j[k] = v;
-    std::cout << j.dump() << std::endl;
+    std::cout << jsonfmt::dump(std::move(j)) << std::endl;
   } else {
     std::cerr << "swarmloc " << command << ": " << message << std::endl;
   }
@@ -26,7 +28,11 @@ void print_error(bool json, std::string_view command, const hal::Error& error) {
 }
 
 void print_json(const nlohmann::json& j, bool compact) {
-  std::cout << (compact ? j.dump() : j.dump(2)) << std::endl;
+  std::cout << json_text(j, compact) << std::endl;
+}
+
+std::string json_text(const nlohmann::json& j, bool compact) {
+  return jsonfmt::dump(j, compact ? -1 : 2);
 }
 
 long long parse_integer(std::string_view text, long long lo, long long hi, std::string_view what) {

@@ -16,7 +16,8 @@ enum ExitCode : int {
   kExitFailure = 1,   // the operation failed (device error, bad input data)
   kExitUsage = 2,     // bad command line or config (CLI11's own parse errors map here too)
   kExitNoDevice = 3,  // the device or file could not be opened, or the MQTT broker never reached
-  kExitNotFound = 4,  // the command ran and found nothing: no landmark (`detect`), no servo (`scan`)
+  kExitNotFound =
+      4,  // the command ran and found nothing: no landmark (`detect`), no servo (`scan`)
 };
 
 // Ends the subcommand with `code` (caught in main; CLI11 prints nothing for it).
@@ -28,8 +29,11 @@ void print_error(bool json, std::string_view command, std::string_view kind,
                  std::string_view message, const nlohmann::json& extra = nullptr);
 void print_error(bool json, std::string_view command, const hal::Error& error);
 
-// Pretty JSON for --json output (one object per line when `compact`).
+// Pretty JSON for --json output (one object per line when `compact`), numbers spelled as
+// docs/cli.md "JSON conventions" says (jsonfmt: integers stay integers, no float noise).
 void print_json(const nlohmann::json& j, bool compact = false);
+// The same text without printing it (for a line written with other output).
+std::string json_text(const nlohmann::json& j, bool compact = true);
 
 // Parses "0x62", "98", "0b1100010" into an integer in [lo, hi]; throws CLI::ValidationError.
 long long parse_integer(std::string_view text, long long lo, long long hi, std::string_view what);

@@ -12,6 +12,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "build_info.hpp"
 #include "cli.hpp"
 #include "swarmloc/accuracy/accuracy.hpp"
 #include "swarmloc/accuracy/networks.hpp"
@@ -89,14 +90,14 @@ void run(const AccuracyArgs& a) {
     } else if (a.network == "random50") {
       n = accuracy::random_network(50, 4);
     } else {
-      fail(a, kExitUsage, "invalid_argument",
+      fail(a, kExitUsage, "usage",
            "--network: unknown network '" + a.network + "' (known: fig3.1, random50)");
     }
     problem = std::move(n.problem);
     truth = std::move(n.truth);
   } else {
     if (a.input.empty() || a.truth.empty()) {
-      fail(a, kExitUsage, "invalid_argument", "give --input and --truth, or --network");
+      fail(a, kExitUsage, "usage", "give --input and --truth, or --network");
     }
     std::string text;
     if (!read_file(a.input, text)) fail(a, kExitNoDevice, "not_found", "cannot read " + a.input);
@@ -134,6 +135,17 @@ void run(const AccuracyArgs& a) {
     j["estimator"] = a.plugin;
     j["seed"] = a.seed;
     j["outlier_fraction"] = a.outliers;
+    j["provenance"] = {
+        {"swarmloc_version", version()},
+        {"git_commit", git_commit()},
+        {"network", a.network.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.network)},
+        {"input", a.input.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.input)},
+        {"truth", a.truth.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.truth)},
+        {"plugin", a.plugin},
+        {"params", nlohmann::json::parse(a.params, nullptr, false)},
+        {"trials", a.trials},
+        {"seed", a.seed},
+        {"outliers", a.outliers}};
     print_json(j);
   } else {
     print_text(a, *report);

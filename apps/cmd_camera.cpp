@@ -229,7 +229,7 @@ void cmd_info(bool json) {
     auto id = cam.unique_id();
     nlohmann::json j{{"path", info.path},
                      {"product", info.product},
-                     {"pid", fmt::format("{:04x}", info.product_id)}};
+                     {"product_id", fmt::format("{:04x}", info.product_id)}};
     j["firmware"] = fw ? nlohmann::json(fw->to_string()) : nlohmann::json(fw.error().describe());
     j["unique_id"] =
         id ? nlohmann::json(fmt::format("{:08x}", *id)) : nlohmann::json(id.error().describe());

@@ -47,19 +47,9 @@ struct Connection {
   std::string wire_note;  // FTDI: " (FT232H divisor gives ... baud)", else empty
 };
 
+// The error's own kind (timeout, crc, not_found, disconnected, ...; docs/cli.md "Errors").
 std::string_view kind_name(const hal::Error& e) {
-  switch (e.kind) {
-    case ErrorKind::timeout:
-      return "timeout";
-    case ErrorKind::crc:
-      return "crc";
-    case ErrorKind::invalid_argument:
-      return "usage";
-    case ErrorKind::not_found:
-      return "usage";
-    default:
-      return "io";
-  }
+  return hal::to_string(e.kind);
 }
 
 [[noreturn]] void fail(const Options& o, const hal::Error& e, int code = kExitFailure) {

@@ -1,4 +1,4 @@
-// `swarmloc estimate`: one estimation problem in (JSON, docs/estimation.md), one solution out, with
+// `swarmloc estimate`: one estimation problem in (JSON, docs/cli.md), one solution out, with
 // the estimator plugin chosen by --plugin, by the base-station config, or the default.
 #include <fmt/format.h>
 

@@ -274,10 +274,9 @@ void do_read(const Options& o) {
     if (!m) {
       ++errors;
       if (o.json)
-        std::cout << json{{"t", t},
-                          {"error", hal::to_string(m.error().kind)},
-                          {"message", m.error().describe()}}
-                         .dump()
+        std::cout << json_text(json{{"t", t},
+                                    {"error", hal::to_string(m.error().kind)},
+                                    {"message", m.error().describe()}})
                   << "\n";
       else
         std::cerr << fmt::format("swarmloc lidar: {:.4f} s: {}\n", t, m.error().describe());
@@ -296,7 +295,7 @@ void do_read(const Options& o) {
              {"signal_strength", m->signal_strength},
              {"bias_corrected", m->bias_corrected}};
       if (!m->valid) j["reason"] = to_string(m->reason);
-      std::cout << j.dump() << "\n";
+      std::cout << json_text(j) << "\n";
     } else {
       std::cout << fmt::format("{:9.4f} s  {:5} cm  {:<20} strength {:3}{}\n", tm, m->distance_cm,
                                m->valid ? "valid" : std::string(to_string(m->reason)),
@@ -307,12 +306,11 @@ void do_read(const Options& o) {
   const double rate = elapsed > 0 ? static_cast<double>(got) / elapsed : 0.0;
   const auto st = s.dev->stats();
   if (o.json) {
-    std::cout << json{{"count", got},
-                      {"rate_hz", rate},
-                      {"invalid", invalid},
-                      {"errors", errors},
-                      {"recoveries", st.recoveries}}
-                     .dump()
+    std::cout << json_text(json{{"count", got},
+                                {"rate_hz", rate},
+                                {"invalid", invalid},
+                                {"errors", errors},
+                                {"recoveries", st.recoveries}})
               << std::endl;
   } else {
     std::cout << fmt::format(

@@ -10,11 +10,13 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <iostream>
 #include <memory>
 #include <mutex>
 
+#include "build_info.hpp"
 #include "cli.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/sim/faults.hpp"
@@ -110,6 +112,47 @@ harness::RunOptions run_options(const SimOptions& o) {
   return ro;
 }
 
+std::string file_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// report.json's "provenance": what reproduces the run from the report alone (the scenario and
+// fault files are copied in, so an edited or absent file does not lose the run).
+nlohmann::json provenance(const SimOptions& o, const sim::Scenario& sc,
+                          const harness::RunOptions& ro) {
+  const auto est = harness::resolve_estimator(sc, ro);
+  const std::uint64_t seed = ro.seed.value_or(sc.seed);
+  auto params = nlohmann::json::parse(est.params_json, nullptr, false);
+  std::string command =
+      fmt::format("swarmloc sim --scenario {} --seed {} --plugin {} --params '{}'", o.scenario,
+                  seed, est.plugin, params.dump());
+  if (o.subsample != 1) command += fmt::format(" --subsample {}", o.subsample);
+  if (o.max_measurements) command += fmt::format(" --max-measurements {}", o.max_measurements);
+  if (!o.faults.empty()) command += " --faults " + o.faults;
+  if (o.no_scenario_faults) command += " --no-scenario-faults";
+  if (o.camera_latency != "calibrated") command += " --camera-latency " + o.camera_latency;
+  if (o.ideal_deployment) command += " --ideal-deployment";
+  nlohmann::json j{
+      {"swarmloc_version", version()},
+      {"git_commit", git_commit()},
+      {"command", command},
+      {"scenario_file", std::filesystem::absolute(sc.file).string()},
+      {"scenario_yaml", file_text(sc.file)},
+      {"seed", seed},
+      {"plugin", est.plugin},
+      {"params", params},
+      {"subsample", o.subsample},
+      {"max_measurements", o.max_measurements},
+      {"threads", ro.threads},
+      {"faults_file", o.faults.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.faults)},
+      {"scenario_faults", !o.no_scenario_faults},
+      {"camera_latency", o.camera_latency},
+      {"deployment", o.ideal_deployment ? "ideal" : "scenario"}};
+  if (!o.faults.empty()) j["faults_yaml"] = file_text(o.faults);
+  return j;
+}
+
 // A progress bar on stderr, redrawn in place.
 std::function<void(double, const std::string&)> progress_bar(std::mutex& progress_mutex) {
   return [&progress_mutex](double f, const std::string& what) {
@@ -180,6 +223,7 @@ void run(const SimOptions& o) {
     fmt::print(stderr, "swarmloc sim: {} - {}\n", scenario.name, scenario.description);
   }
   sim::Report report(scenario.name);
+  report.set_provenance(provenance(o, scenario, ro));
   const auto wall0 = std::chrono::steady_clock::now();
   auto summary = harness::run_scenario(scenario, ro, report);
   const double wall =

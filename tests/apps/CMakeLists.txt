@@ -1,6 +1,9 @@
 # Tests that run the `swarmloc` executable itself (exit codes, --json output, processes).
 swarmloc_add_test(test_sim_cli SOURCES test_sim_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_sim_cli swarmloc swarmloc_estimator_gaussian)
+# docs/cli.md's JSON conventions on real runs: integers, no float noise, error kinds, provenance.
+swarmloc_add_test(test_json_cli SOURCES test_json_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_json_cli swarmloc swarmloc_estimator_gaussian swarmloc_estimator_joint)
 swarmloc_add_test(test_camera_latency_cli SOURCES test_camera_latency_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_camera_latency_cli swarmloc)
 if(MOSQUITTO_FOUND)

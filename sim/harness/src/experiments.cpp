@@ -175,13 +175,13 @@ RunSummary summarize(Harness& h, const sim::World& world) {
 
 // ---- report.json values -----------------------------------------------------------------------
 
-// report.json's per-unit, per-trial and per-speed maps have always carried fmt's "{:.6g}" (six
-// significant digits; an integral value is a JSON integer) and time_sync's errors "{:.4f}"; the
-// same text, parsed, keeps every report's values as they were. A non-finite value stays a
-// number here: the Report writes it as null and names it under "non_finite".
-nlohmann::json printed(double v, fmt::string_view spec = "{:.6g}") {
+// report.json's per-unit, per-trial and per-speed maps carry six significant digits (fmt's
+// "{:.6g}") and time_sync's errors four decimals ("{:.4f}"), always as JSON numbers with a
+// fraction, whole or not (docs/cli.md, "JSON conventions"). A non-finite value stays a number
+// here: the Report writes it as null and names it under "non_finite".
+double printed(double v, fmt::string_view spec = "{:.6g}") {
   if (!std::isfinite(v)) return v;
-  return nlohmann::json::parse(fmt::format(fmt::runtime(spec), v));
+  return std::stod(fmt::format(fmt::runtime(spec), v));
 }
 
 using Values = std::map<std::string, double>;
@@ -192,9 +192,9 @@ nlohmann::json printed(const Values& m) {
   return j;
 }
 
-// Counts go to report.json as JSON numbers with a fraction ("12.0"), as they always have.
-double count(std::uint64_t n) {
-  return static_cast<double>(n);
+// Counts go to report.json as JSON integers.
+std::uint64_t count(std::uint64_t n) {
+  return n;
 }
 
 // §5.1: the median over grid positions within the working range of each estimator's RMSE (% of

@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "swarmloc/jsonfmt/jsonfmt.hpp"
+
 namespace swarmloc::sim {
 
 using geometry::distance;
@@ -402,9 +404,11 @@ std::string Report::metrics_json() const {
   nlohmann::json m = metrics_;
   nlohmann::json non_finite = nlohmann::json::object();
   null_non_finite(m, "", non_finite);
-  nlohmann::json j{{"scenario", scenario_}, {"metrics", m}};
+  nlohmann::json j{{"schema_version", kReportSchemaVersion}, {"scenario", scenario_}};
+  if (!provenance_.is_null()) j["provenance"] = provenance_;
+  j["metrics"] = std::move(m);
   if (!non_finite.empty()) j["non_finite"] = std::move(non_finite);
-  return j.dump(2);
+  return jsonfmt::dump(std::move(j), 2);
 }
 
 hal::Result<std::vector<std::filesystem::path>> Report::write(

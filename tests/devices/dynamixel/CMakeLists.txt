@@ -12,6 +12,6 @@ swarmloc_add_test(test_dxl_pty
 # the subcommand's own sources so it does not depend on every other subcommand.
 swarmloc_add_test(test_dxl_cli
   SOURCES test_cli.cpp ${PROJECT_SOURCE_DIR}/apps/cmd_dxl.cpp ${PROJECT_SOURCE_DIR}/apps/cli.cpp
-  LIBS swarmloc_dynamixel swarmloc_dynamixel_sim swarmloc_hal swarmloc_hal_linux CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
+  LIBS swarmloc_dynamixel swarmloc_dynamixel_sim swarmloc_hal swarmloc_hal_linux swarmloc_jsonfmt CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   THREADS)
 target_include_directories(test_dxl_cli PRIVATE ${PROJECT_SOURCE_DIR}/apps)

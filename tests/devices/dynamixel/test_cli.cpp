@@ -212,6 +212,6 @@ TEST_CASE("dxl opens its port exclusively") {
   REQUIRE(held.ok());
   auto r = sim.dxl({"ping", "1"});
   CHECK(r.code == swarmloc::app::kExitNoDevice);
-  CHECK(r.j()["error"] == "io");
+  CHECK(r.j()["error"] == "busy");
   CHECK(r.j()["message"].get<std::string>().find("in use") != std::string::npos);
 }

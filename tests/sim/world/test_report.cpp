@@ -126,3 +126,15 @@ TEST_CASE("report: an unwritable directory is an error naming it") {
   REQUIRE_FALSE(r.ok());
   CHECK_THAT(r.error().message, Catch::Contains("/proc/swarmloc-cannot-write-here"));
 }
+
+TEST_CASE("report: report.json has its schema version and the provenance it was given") {
+  Report rep("x");
+  CHECK_FALSE(nlohmann::json::parse(rep.metrics_json()).contains("provenance"));
+  rep.set_provenance({{"seed", 7}, {"plugin", "gaussian"}});
+  rep.set_metric("ratio", 0.1 + 0.2);
+  const auto j = nlohmann::json::parse(rep.metrics_json());
+  CHECK(j["schema_version"] == swarmloc::sim::kReportSchemaVersion);
+  CHECK(j["provenance"]["seed"] == 7);
+  CHECK(rep.metrics_json().find("0.30000000000000004") == std::string::npos);  // jsonfmt
+  CHECK(j["metrics"]["ratio"] == 0.3);
+}

@@ -71,6 +71,10 @@ InterCalibrationRow inter_calibration_row(const std::string& trial,
                                           geometry::Pose2 truth, double distance_mm);
 std::string inter_calibration_table(const std::vector<InterCalibrationRow>& rows);
 
+// report.json's layout version: raised when a key is renamed or removed or changes its type or
+// unit (adding a key keeps it). 2: counts are JSON integers, "provenance" added.
+inline constexpr int kReportSchemaVersion = 2;
+
 class Report {
  public:
   explicit Report(std::string scenario) : scenario_(std::move(scenario)) {}
@@ -88,15 +92,19 @@ class Report {
   }
   // Every member of a JSON object, as set_metric(member, value).
   void set_metrics(const nlohmann::json& object);
+  // What the run was made from (version, commit, scenario, seed, estimator, options), written
+  // to report.json as "provenance" (docs/cli.md, "sim").
+  void set_provenance(nlohmann::json provenance) { provenance_ = std::move(provenance); }
   // A reference path drawn under the tracking plot of `trial` (the robot's true track).
   void add_truth_path(const std::string& trial, std::vector<Eigen::Vector2d> path) {
     paths_[trial] = std::move(path);
   }
 
-  // {"scenario": ..., "metrics": {...}} as JSON text. JSON has no NaN or infinity: a
-  // non-finite number is written as null (what a reader takes for "no value"), and a top-level
-  // "non_finite" object, present only then, maps its dotted path ("tracked_fraction.100") to
-  // "nan", "inf" or "-inf", so a null from an undefined result (0/0) can be told from an absent
+  // {"schema_version": kReportSchemaVersion, "scenario": ..., "provenance": {...} (when set),
+  // "metrics": {...}} as JSON text, numbers spelled by jsonfmt (no float noise). JSON has no NaN or
+  // infinity: a non-finite number is written as null (what a reader takes for "no value"), and a
+  // top-level "non_finite" object, present only then, maps its dotted path ("tracked_fraction.100")
+  // to "nan", "inf" or "-inf", so a null from an undefined result (0/0) can be told from an absent
   // one.
   [[nodiscard]] std::string metrics_json() const;
 
@@ -115,6 +123,7 @@ class Report {
   std::vector<UnitMarker> markers_;
   std::vector<InterCalibrationRow> table_;
   nlohmann::json metrics_ = nlohmann::json::object();
+  nlohmann::json provenance_;
   std::map<std::string, std::vector<Eigen::Vector2d>> paths_;
 };
 

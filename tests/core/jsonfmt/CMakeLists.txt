@@ -1,0 +1,1 @@
+swarmloc_add_test(test_jsonfmt SOURCES test_jsonfmt.cpp LIBS swarmloc_jsonfmt)
