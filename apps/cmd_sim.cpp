@@ -117,6 +117,16 @@ std::string file_text(const std::filesystem::path& path) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
+// `s` as one word of a POSIX shell command line.
+std::string shell_word(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                        "0123456789_./:=,+-") == std::string::npos)
+    return s;
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
 // report.json's "provenance": what reproduces the run from the report alone (the scenario and
 // fault files are copied in, so an edited or absent file does not lose the run).
 nlohmann::json provenance(const SimOptions& o, const sim::Scenario& sc,
@@ -125,11 +135,11 @@ nlohmann::json provenance(const SimOptions& o, const sim::Scenario& sc,
   const std::uint64_t seed = ro.seed.value_or(sc.seed);
   auto params = nlohmann::json::parse(est.params_json, nullptr, false);
   std::string command =
-      fmt::format("swarmloc sim --scenario {} --seed {} --plugin {} --params '{}'", o.scenario,
-                  seed, est.plugin, params.dump());
+      fmt::format("swarmloc sim --scenario {} --seed {} --plugin {} --params {}",
+                  shell_word(o.scenario), seed, shell_word(est.plugin), shell_word(params.dump()));
   if (o.subsample != 1) command += fmt::format(" --subsample {}", o.subsample);
   if (o.max_measurements) command += fmt::format(" --max-measurements {}", o.max_measurements);
-  if (!o.faults.empty()) command += " --faults " + o.faults;
+  if (!o.faults.empty()) command += " --faults " + shell_word(o.faults);
   if (o.no_scenario_faults) command += " --no-scenario-faults";
   if (o.camera_latency != "calibrated") command += " --camera-latency " + o.camera_latency;
   if (o.ideal_deployment) command += " --ideal-deployment";
