@@ -14,7 +14,7 @@ set(_cmd_sources
   cmd_sim.cpp
   cmd_unit.cpp)
 
-add_executable(swarmloc main.cpp cli.cpp commands.cpp ${_cmd_sources})
+add_executable(swarmloc main.cpp cli.cpp commands.cpp unit_devices.cpp ${_cmd_sources})
 target_include_directories(swarmloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarmloc PRIVATE swarmloc_hal swarmloc_hal_linux swarmloc_hal_mock
                       swarmloc_devices swarmloc_dynamixel_sim swarmloc_lidar_lite_v3_sim

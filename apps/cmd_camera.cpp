@@ -2,21 +2,19 @@
 // (V4L2 + See3CAM HID), the camera-centre calibration of thesis §3.4.1, and the calibration of
 // the driver's frame-stamp offset with the unit's own head and a landmark.
 #include <fmt/core.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
-#include <regex>
 
 #include "cli.hpp"
 #include "swarmloc/camera/camera_session.hpp"
 #include "swarmloc/camera/see3cam.hpp"
+#include "swarmloc/config/yaml_edit.hpp"
 #include "swarmloc/control/head_servo.hpp"
 #include "swarmloc/control/servo_controller.hpp"
 #include "swarmloc/dynamixel/angle.hpp"
@@ -28,8 +26,8 @@
 #include "swarmloc/runtime/hardware.hpp"
 #include "swarmloc/sensing/measurement_buffer.hpp"
 #include "swarmloc/sim/scenario.hpp"
-#include "swarmloc/vision/config.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
+#include "unit_devices.hpp"
 
 namespace swarmloc::app {
 
@@ -54,6 +52,7 @@ camera::VideoFactory v4l2_factory(const std::string& path) {
 }
 
 struct CommonOptions {
+  std::string config;
   std::string device = "/dev/video0";
   std::string format;
   std::uint32_t width = 1920, height = 1080;
@@ -81,13 +80,40 @@ camera::SessionConfig session_config(const CommonOptions& o) {
   return c;
 }
 
-void add_common(CLI::App* cmd, CommonOptions& o) {
-  cmd->add_option("--device", o.device, "V4L2 node")->capture_default_str();
+// --config: the options not given on the command line from the unit's camera: section.
+void apply_camera_config(const CLI::App& cmd, CommonOptions& o, const runtime::UnitConfig& cfg) {
+  const CameraSettings s = camera_settings(cfg);
+  if (!given(cmd, "--device")) o.device = s.device;
+  if (!given(cmd, "--width")) o.width = s.width;
+  if (!given(cmd, "--height")) o.height = s.height;
+  if (!given(cmd, "--exposure")) o.exposure = s.exposure_100us;
+}
+
+// The unit config of --config (none without it), its camera: section applied to `o`.
+std::optional<runtime::UnitConfig> with_unit_camera(const CLI::App& cmd, CommonOptions& o) {
+  if (o.config.empty()) return std::nullopt;
+  auto cfg = load_unit_or_exit("camera " + cmd.get_name(), o.config, o.json);
+  apply_camera_config(cmd, o, cfg);
+  return cfg;
+}
+
+void add_device_option(CLI::App* cmd, CommonOptions& o) {
+  cmd->add_option("--device", o.device, "V4L2 node" + config_default("camera.endpoint v4l2:PATH"))
+      ->capture_default_str();
+}
+
+void add_common(CLI::App* cmd, CommonOptions& o, std::string_view config_help) {
+  cmd->add_option("--config", o.config, std::string(config_help))->check(CLI::ExistingFile);
+  add_device_option(cmd, o);
   cmd->add_option("--format", o.format, "UYVY, YUYV or MJPG (default: best enumerated)");
-  cmd->add_option("--width", o.width, "Frame width")->capture_default_str();
-  cmd->add_option("--height", o.height, "Frame height")->capture_default_str();
+  cmd->add_option("--width", o.width, "Frame width" + config_default("camera.width"))
+      ->capture_default_str();
+  cmd->add_option("--height", o.height, "Frame height" + config_default("camera.height"))
+      ->capture_default_str();
   cmd->add_option("--fps", o.fps, "Frame rate")->capture_default_str();
-  cmd->add_option("--exposure", o.exposure, "Locked exposure, 100 us units")->capture_default_str();
+  cmd->add_option("--exposure", o.exposure,
+                  "Locked exposure, 100 us units" + config_default("camera.exposure_ms x 10"))
+      ->capture_default_str();
   cmd->add_option("--white-balance", o.white_balance, "Locked white balance, K")
       ->capture_default_str();
   cmd->add_flag("--no-lock", o.no_lock, "Leave auto exposure / white balance on");
@@ -242,19 +268,39 @@ void cmd_info(bool json) {
   if (json) print_json({{"see3cam", arr}});
 }
 
-// The config file to read the landmark's colours from and write p_c into (empty: none yet).
-YAML::Node load_centre_config(const CommonOptions& o, const std::string& config) {
-  YAML::Node root;
-  if (!config.empty()) {
-    try {
-      root = std::filesystem::exists(config) ? YAML::LoadFile(config)
-                                             : YAML::Node(YAML::NodeType::Map);
-    } catch (const YAML::Exception& e) {
-      print_error(o.json, "camera calibrate-centre", "invalid_argument", config + ": " + e.what());
-      exit_with(kExitUsage);
-    }
+constexpr const char* kCentreCmd = "camera calibrate-centre";
+
+// The detector calibrate-centre runs: the unit's detector: settings and the colours of
+// --target (else landmark:, else the first target) with --config, else the built-in ones.
+vision::ParticleDetectorConfig centre_detector(const CommonOptions& o,
+                                               const std::optional<runtime::UnitConfig>& unit,
+                                               const std::string& target) {
+  if (!unit) {
+    if (!target.empty())
+      throw CLI::ValidationError("--target", "needs --config unit.yaml (a target of its targets:)");
+    return {};
   }
-  return root;
+  vision::ParticleDetectorConfig cfg = unit->detector;
+  auto look = landmark_to_look_for(*unit, target);
+  if (!look) {
+    print_error(o.json, kCentreCmd, look.error());
+    exit_with(kExitUsage);
+  }
+  cfg.colours = look->colours;
+  return cfg;
+}
+
+// p_c and the width it was measured at into camera: of unit.yaml, in place (comments and key
+// order kept, config/yaml_edit.hpp); refused unless `swarmloc unit` reads the result.
+hal::Status write_centre(const std::string& config, double centre_px, int width) {
+  return config::set_scalars_in_file(
+      config,
+      {{"camera", "centre_column_px", fmt::format("{:.1f}", centre_px)},
+       {"camera", "image_width", fmt::format("{}", width)}},
+      [&](const std::string& text) -> hal::Status {
+        SWARMLOC_TRY(runtime::parse_unit_config(text, config));
+        return {};
+      });
 }
 
 // The landmark's column in each of `frames` frames it was detected in, after a warm-up, from
@@ -307,15 +353,13 @@ std::vector<double> centre_columns(const CommonOptions& o, const std::string& im
 // Thesis §3.4.1: with a stationary landmark detected and the laser spot checked to sit on it
 // (turn the head step by step with `swarmloc dxl` until it does), the landmark's column is the
 // camera centre p_c the servo controller aims at.
-void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int frames,
-                          const std::string& config, bool write) {
-  YAML::Node root = load_centre_config(o, config);
-  auto cfg = vision::particle_detector_config_from_yaml(root["landmark"]);
-  if (!cfg) {
-    print_error(o.json, "camera calibrate-centre", cfg.error());
-    exit_with(kExitUsage);
-  }
-  vision::ParticleDetector det(*cfg);
+void cmd_calibrate_centre(const CLI::App& cmd, CommonOptions& o, const std::string& image,
+                          int frames, const std::string& target, bool write) {
+  const std::string& config = o.config;
+  if (write && config.empty())
+    throw CLI::ValidationError("--write", "needs --config unit.yaml to write p_c into");
+  const auto unit = with_unit_camera(cmd, o);
+  vision::ParticleDetector det(centre_detector(o, unit, target));
   int width = 0;
   const std::vector<double> xs = centre_columns(o, image, frames, det, width);
   if (xs.size() < static_cast<std::size_t>(std::max(1, frames / 2))) {
@@ -331,27 +375,22 @@ void cmd_calibrate_centre(const CommonOptions& o, const std::string& image, int 
   for (double x : xs) var += (x - mean) * (x - mean);
   const double sd = std::sqrt(var / static_cast<double>(xs.size()));
   if (write) {
-    if (config.empty())
-      throw CLI::ValidationError("--write", "needs --config FILE to write p_c into");
-    root["camera"]["centre_column_px"] = std::round(mean * 10) / 10;
-    root["camera"]["image_width"] = width;
-    std::ofstream out(config);
-    out << YAML::Dump(root) << "\n";
-    if (!out) {
-      print_error(o.json, "camera calibrate-centre", "io", "cannot write " + config);
-      exit_with(kExitFailure);
+    if (auto s = write_centre(config, mean, width); !s) {
+      print_error(o.json, kCentreCmd, s.error());
+      exit_with(s.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitFailure);
     }
   }
   if (o.json)
     print_json({{"centre_column_px", mean},
                 {"stddev_px", sd},
                 {"frames", xs.size()},
+                {"image_width", width},
                 {"written", write},
                 {"config", config}},
                true);
   else
-    fmt::print("p_c = {:.1f} px (sd {:.2f} px over {} frames){}\n", mean, sd, xs.size(),
-               write ? " -> camera.centre_column_px in " + config : "");
+    fmt::print("p_c = {:.1f} px (sd {:.2f} px over {} frames of {} px){}\n", mean, sd, xs.size(),
+               width, write ? " -> camera.centre_column_px, camera.image_width in " + config : "");
 }
 
 // ---- camera latency -------------------------------------------------------------------------
@@ -411,62 +450,15 @@ std::optional<LatencyFit> fit_latency(const std::vector<LatencySample>& s) {
   return f;
 }
 
-// Rewrites camera.latency_ms in place (its line, or a new one under `camera:`), keeping every
-// other line, comment and the key order of the file as the operator wrote it.
+// camera.latency_ms into unit.yaml in place (comments and key order kept,
+// config/yaml_edit.hpp); refused unless `swarmloc unit` reads the result.
 hal::Status write_latency_key(const std::string& path, double latency_ms) {
-  std::ifstream in(path);
-  if (!in) return hal::make_error(hal::ErrorKind::not_found, path + ": cannot read");
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
-  const std::string value = fmt::format("{:.1f}", latency_ms);
-  const auto indent_of = [](const std::string& l) { return l.find_first_not_of(' '); };
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    const std::string& l = lines[i];
-    if (l.rfind("camera:", 0) != 0) continue;
-    const auto rest = l.find_first_not_of(' ', 7);
-    if (rest != std::string::npos &&
-        l[rest] == '{') {  // flow map: camera: {endpoint: ..., exposure_ms: 10}
-      const auto close = l.find('}', rest);
-      if (close == std::string::npos)
-        return hal::make_error(hal::ErrorKind::unsupported,
-                               path + ": camera: a flow map over several lines; add latency_ms: " +
-                                   value + " by hand");
-      std::string body = l.substr(rest + 1, close - rest - 1);
-      const std::regex key(R"((^|,)\s*latency_ms\s*:\s*[^,]*)");
-      if (std::regex_search(body, key))
-        body = std::regex_replace(body, key, "$1 latency_ms: " + value);
-      else
-        body += ", latency_ms: " + value;
-      lines[i] = l.substr(0, rest + 1) + body + l.substr(close);
-    } else {  // block map: the key among the indented lines below
-      std::size_t j = i + 1, insert_at = i + 1;
-      std::string pad = "  ";
-      bool done = false;
-      for (; j < lines.size(); ++j) {
-        const auto ind = indent_of(lines[j]);
-        if (ind == std::string::npos || lines[j][ind] == '#') continue;
-        if (ind == 0) break;
-        pad = lines[j].substr(0, ind);
-        insert_at = j + 1;
-        if (lines[j].compare(ind, 11, "latency_ms:") == 0) {
-          const auto hash = lines[j].find(" #");
-          lines[j] = pad + "latency_ms: " + value +
-                     (hash != std::string::npos ? lines[j].substr(hash) : "");
-          done = true;
-          break;
-        }
-      }
-      if (!done)
-        lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(insert_at),
-                     pad + "latency_ms: " + value);
-    }
-    std::ofstream out(path, std::ios::trunc);
-    for (const auto& x : lines) out << x << "\n";
-    if (!out) return hal::make_error(hal::ErrorKind::io, path + ": cannot write");
-    return {};
-  }
-  return hal::make_error(hal::ErrorKind::not_found,
-                         path + ": no camera: section to write latency_ms into");
+  return config::set_scalars_in_file(path,
+                                     {{"camera", "latency_ms", fmt::format("{:.1f}", latency_ms)}},
+                                     [&](const std::string& text) -> hal::Status {
+                                       SWARMLOC_TRY(runtime::parse_unit_config(text, path));
+                                       return {};
+                                     });
 }
 
 std::vector<std::filesystem::path> latency_scenario_dirs() {
@@ -803,20 +795,28 @@ void add_bring_up_commands(CLI::App* cam) {
   auto fo = std::make_shared<CommonOptions>();
   auto* formats =
       cam->add_subcommand("formats", "Every format x size x frame rate the camera enumerates");
-  formats->add_option("--device", fo->device, "V4L2 node")->capture_default_str();
+  formats->add_option("--config", fo->config, "unit.yaml: --device from its camera.endpoint")
+      ->check(CLI::ExistingFile);
+  add_device_option(formats, *fo);
   formats->add_flag("--json", fo->json, "JSON output");
-  formats->callback([fo] { cmd_formats(fo->device, fo->json); });
+  formats->callback([fo, formats] {
+    (void)with_unit_camera(*formats, *fo);
+    cmd_formats(fo->device, fo->json);
+  });
 
   auto co = std::make_shared<CommonOptions>();
   auto count = std::make_shared<int>(10);
   auto out = std::make_shared<std::string>();
   auto* capture = cam->add_subcommand("capture", "Write N frames as PNG with their timestamps");
-  add_common(capture, *co);
+  add_common(capture, *co, "unit.yaml: --device, --width, --height, --exposure from its camera:");
   capture->add_option("--count", *count, "Frames to write")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   capture->add_option("--out", *out, "Output directory")->required();
-  capture->callback([co, count, out] { cmd_capture(*co, *count, *out); });
+  capture->callback([co, count, out, capture] {
+    (void)with_unit_camera(*capture, *co);
+    cmd_capture(*co, *count, *out);
+  });
 
   auto info_json = std::make_shared<bool>(false);
   auto* info = cam->add_subcommand("info", "See3CAM firmware version and unique id over HID");
@@ -827,22 +827,30 @@ void add_bring_up_commands(CLI::App* cam) {
 void add_calibrate_centre_command(CLI::App* cam) {
   auto ko = std::make_shared<CommonOptions>();
   struct Calib {
-    std::string image, config;
+    std::string image, target;
     int frames = 30;
     bool write = false;
   };
   auto k = std::make_shared<Calib>();
   auto* calib = cam->add_subcommand(
       "calibrate-centre", "Find p_c (thesis §3.4.1): landmark stationary, laser spot on it");
-  add_common(calib, *ko);
+  add_common(calib, *ko,
+             "unit.yaml (read as `swarmloc unit` reads it): the camera: options, its detector: "
+             "settings and landmark colours; --write puts p_c here");
   calib->add_option("--image", k->image, "Use a still image instead of the camera")
       ->check(CLI::ExistingFile);
   calib->add_option("--frames", k->frames, "Frames to average")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
-  calib->add_option("--config", k->config, "Unit config (landmark colours; p_c is written here)");
-  calib->add_flag("--write", k->write, "Write camera.centre_column_px into --config");
-  calib->callback([ko, k] { cmd_calibrate_centre(*ko, k->image, k->frames, k->config, k->write); });
+  calib->add_option("--target", k->target,
+                    "Look for this target's colours (default: the config's landmark:, else its "
+                    "first target)");
+  calib->add_flag("--write", k->write,
+                  "Write camera.centre_column_px and camera.image_width into --config (its "
+                  "comments and key order kept; a second --write updates them)");
+  calib->callback([ko, k, calib] {
+    cmd_calibrate_centre(*calib, *ko, k->image, k->frames, k->target, k->write);
+  });
 }
 
 void add_latency_command(CLI::App* cam) {

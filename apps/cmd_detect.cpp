@@ -1,16 +1,15 @@
 // swarmloc detect --image FILE: the thesis §3.3.2 particle detector (or the OpenCV baseline) on
 // one still image, iterating on the same frame as the thesis does when no new frame arrives.
 #include <fmt/core.h>
-#include <yaml-cpp/yaml.h>
 
 #include <memory>
 #include <optional>
 
 #include "cli.hpp"
 #include "swarmloc/camera/camera.hpp"
-#include "swarmloc/vision/config.hpp"
 #include "swarmloc/vision/opencv_baseline.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
+#include "unit_devices.hpp"
 
 namespace swarmloc::app {
 
@@ -19,6 +18,7 @@ namespace {
 struct DetectOptions {
   std::string image;
   std::string config;
+  std::string target;
   std::optional<int> upper_hue, lower_hue;
   int hue_tolerance = 12;
   int iterations = 30;
@@ -34,26 +34,41 @@ vision::HsvRange around(vision::HsvRange r, int hue, int tol) {
   return r;
 }
 
+// The detector settings and colours: the unit's (`detector:`, and the colours of --target,
+// landmark: or the first target) with --config, else the built-in ones; `from` says whose.
+std::optional<vision::ParticleDetectorConfig> detector_config(const DetectOptions& o,
+                                                              std::string& from) {
+  vision::ParticleDetectorConfig cfg;
+  from = "built-in default";
+  if (o.config.empty()) {
+    if (!o.target.empty()) {
+      print_error(o.json, "detect", "invalid_argument", "--target needs --config unit.yaml");
+      exit_with(kExitUsage);
+    }
+    return cfg;
+  }
+  const auto unit = load_unit_or_exit("detect", o.config, o.json);
+  cfg = unit.detector;
+  auto look = landmark_to_look_for(unit, o.target);
+  if (look) {
+    cfg.colours = look->colours;
+    from = look->from + " of " + o.config;
+  } else if (!(o.upper_hue && o.lower_hue) || !o.target.empty()) {
+    print_error(o.json, "detect", look.error());
+    exit_with(kExitUsage);
+  }
+  return cfg;
+}
+
 void run_detect(const DetectOptions& o) {
   auto img = camera::load_image_bgr(o.image);
   if (!img) {
     print_error(o.json, "detect", img.error());
     exit_with(kExitNoDevice);
   }
-  YAML::Node landmark;
-  if (!o.config.empty()) {
-    try {
-      landmark = YAML::LoadFile(o.config)["landmark"];
-    } catch (const YAML::Exception& e) {
-      print_error(o.json, "detect", "invalid_argument", o.config + ": " + e.what());
-      exit_with(kExitUsage);
-    }
-  }
-  auto cfg = vision::particle_detector_config_from_yaml(landmark);
-  if (!cfg) {
-    print_error(o.json, "detect", cfg.error());
-    exit_with(kExitUsage);
-  }
+  std::string from;
+  auto cfg = detector_config(o, from);
+  if (o.upper_hue || o.lower_hue) from += ", hue from the command line";
   if (o.upper_hue) cfg->colours.upper = around(cfg->colours.upper, *o.upper_hue, o.hue_tolerance);
   if (o.lower_hue) cfg->colours.lower = around(cfg->colours.lower, *o.lower_hue, o.hue_tolerance);
   if (o.particles) cfg->particles = *o.particles;
@@ -89,19 +104,36 @@ void run_detect(const DetectOptions& o) {
                 {"support", d.support},
                 {"iterations", n},
                 {"detector", std::string(det->name())},
+                {"colours_from", from},
                 {"width", img->cols},
                 {"height", img->rows}},
                true);
   } else if (d.detected) {
     fmt::print(
         "landmark at ({:.1f}, {:.1f}) px, spread {:.1f} px, size {:.1f} px ({} after {} "
-        "iterations)\n",
-        d.x, d.y, d.spread_px, d.size_px, det->name(), n);
+        "iterations; colours: {})\n",
+        d.x, d.y, d.spread_px, d.size_px, det->name(), n, from);
   } else {
-    fmt::print("no landmark (spread {:.1f} px, {} matching samples; {} after {} iterations)\n",
-               d.spread_px, d.support, det->name(), n);
+    fmt::print(
+        "no landmark (spread {:.1f} px, {} matching samples; {} after {} iterations; colours: "
+        "{})\n",
+        d.spread_px, d.support, det->name(), n, from);
   }
   if (!d.detected) exit_with(kExitFailure);
+}
+
+// The defaults --help shows: the built-in colours and the detector settings a unit.yaml can set.
+std::string detect_footer() {
+  const vision::LandmarkColours c;
+  const vision::ParticleDetectorConfig d;
+  return fmt::format(
+      "Colours: with --config, those of --target ID, else of the config's landmark: section, else "
+      "of its\nfirst target. Without --config the built-in landmark (green over red, thesis Fig. "
+      "3.11):\n  upper: {}\n  lower: {}   (hue in OpenCV's [0, 179]; min > max wraps across "
+      "179 -> 0)\n--upper-hue/--lower-hue replace a band's hue by HUE +- --hue-tolerance.\n"
+      "Detector: the config's detector: section, else particles {}, seed {}, min_support {}, "
+      "detect_spread_px {}\n(every setting: docs/runtime.md, \"unit.yaml keys\").",
+      describe(c.upper), describe(c.lower), d.particles, d.seed, d.min_support, d.detect_spread_px);
 }
 
 }  // namespace
@@ -110,24 +142,33 @@ void register_detect(CLI::App& root) {
   auto o = std::make_shared<DetectOptions>();
   auto* cmd = root.add_subcommand("detect",
                                   "Find the two-colour landmark on a still image (thesis §3.3.2)");
+  cmd->footer(detect_footer());
   cmd->add_option("--image", o->image, "Image file (PNG, JPEG, ...)")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--config", o->config,
-                  "Unit config whose `landmark:` section sets colours and detector")
+                  "unit.yaml (read as `swarmloc unit` reads it): its detector: settings and "
+                  "landmark colours")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--target", o->target,
+                  "Look for this target's colours (a targets: id of --config)");
   cmd->add_option("--upper-hue", o->upper_hue, "Hue of the upper section, OpenCV [0, 179]")
       ->check(CLI::Range(0, 179));
   cmd->add_option("--lower-hue", o->lower_hue, "Hue of the lower section, OpenCV [0, 179]")
       ->check(CLI::Range(0, 179));
   cmd->add_option("--hue-tolerance", o->hue_tolerance,
                   "Half width of the hue ranges set by --*-hue")
+      ->capture_default_str()
       ->check(CLI::Range(1, 89));
   cmd->add_option("--iterations", o->iterations, "Detector steps on the image")
+      ->capture_default_str()
       ->check(CLI::Range(1, 10000));
-  cmd->add_option("--particles", o->particles, "Number of particles (thesis: 4000)")
+  cmd->add_option("--particles", o->particles,
+                  "Number of particles (default: detector.particles of --config, else 4000 as in "
+                  "the thesis)")
       ->check(CLI::Range(10, 1000000));
-  cmd->add_option("--seed", o->seed, "Random seed (deterministic output)");
+  cmd->add_option("--seed", o->seed,
+                  "Random seed, deterministic output (default: detector.seed of --config, else 1)");
   cmd->add_flag("--baseline", o->baseline, "Use the OpenCV full-frame baseline instead");
   cmd->add_flag("--json", o->json, "Print {\"detected\", \"x\", \"y\", \"spread\", ...} in pixels");
   cmd->callback([o] { run_detect(*o); });

@@ -8,6 +8,7 @@
 #include <ctime>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@
 #include "swarmloc/dynamixel/xl430.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/linux/serial_port.hpp"
+#include "unit_devices.hpp"
 
 namespace swarmloc::app {
 
@@ -32,12 +34,15 @@ using json = nlohmann::json;
 constexpr std::string_view kCmd = "dxl";
 
 struct Options {
+  std::string config;
   std::string port;
   std::uint32_t baud = 57600;
   int timeout_ms = -1;
   int retries = 2;
   int latency_ms = -1;
   bool json = false;
+  // From --config: servo.id for a command whose ID was left out, servo.zero_step for monitor.
+  std::optional<int> unit_id, unit_zero_step;
 };
 
 struct Connection {
@@ -105,6 +110,33 @@ long long parse_num(const Options& o, const std::string& s, long long lo, long l
   } catch (const CLI::ValidationError& e) {
     fail_usage(o, e.what());
   }
+}
+
+// A one-servo command's positionals with the ID in front: the user's, or servo.id of
+// --config when it was left out (`n`: how many there are with the ID).
+std::vector<std::string> with_id(const Options& o, std::vector<std::string> args, std::size_t n) {
+  if (args.size() + 1 != n) return args;
+  if (!o.unit_id)
+    fail_usage(o, "the servo ID is missing: give it, or --config unit.yaml to use its servo.id");
+  args.insert(args.begin(), std::to_string(*o.unit_id));
+  return args;
+}
+
+// --config: the options not given on the command line from the unit's servo: section.
+void apply_unit_config(const CLI::App& app, Options& o) {
+  if (o.config.empty()) {
+    if (o.port.empty())
+      fail_usage(o, "--port is required (a serial port or sim:ID), or --config unit.yaml");
+    return;
+  }
+  const auto cfg = load_unit_or_exit(kCmd, o.config, o.json);
+  auto s = servo_settings(cfg);
+  if (!s) fail(o, s.error(), kExitUsage);
+  if (!given(app, "--port")) o.port = s->port;
+  if (!given(app, "--baud")) o.baud = s->baud;
+  if (!given(app, "--latency-ms") && s->latency_ms) o.latency_ms = *s->latency_ms;
+  o.unit_id = s->id;
+  o.unit_zero_step = s->zero_step;
 }
 
 const dxl::Register& parse_name(const Options& o, const std::string& name) {
@@ -224,10 +256,10 @@ void add_scan(CLI::App* app, const std::shared_ptr<Options>& o) {
 
 void add_ping(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* ping = app->add_subcommand("ping", "ping one servo");
-  auto id_s = std::make_shared<std::string>();
-  ping->add_option("ID", *id_s)->required();
+  auto id_s = std::make_shared<std::vector<std::string>>();
+  ping->add_option("ID", *id_s, "servo ID" + config_default("servo.id"))->expected(1);
   ping->callback([o, id_s] {
-    const auto id = parse_id(*o, *id_s);
+    const auto id = parse_id(*o, with_id(*o, *id_s, 1)[0]);
     auto c = connect(*o);
     auto p = c.bus->ping(id);
     if (!p) fail(*o, p.error());
@@ -238,8 +270,11 @@ void add_ping(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* read = app->add_subcommand("read", "read LEN bytes at ADDR");
   auto args = std::make_shared<std::vector<std::string>>();
-  read->add_option("ID ADDR LEN", *args)->required()->expected(3);
+  read->add_option("ID ADDR LEN", *args, "ID may be left out with --config (servo.id)")
+      ->required()
+      ->expected(2, 3);
   read->callback([o, args] {
+    *args = with_id(*o, *args, 3);
     const auto id = parse_id(*o, (*args)[0]);
     const auto addr = static_cast<std::uint16_t>(
         parse_num(*o, (*args)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
@@ -264,8 +299,11 @@ void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* write = app->add_subcommand("write", "write VALUE (LEN = 1, 2 or 4 bytes) at ADDR");
   auto wargs = std::make_shared<std::vector<std::string>>();
-  write->add_option("ID ADDR LEN VALUE", *wargs)->required()->expected(4);
+  write->add_option("ID ADDR LEN VALUE", *wargs, "ID may be left out with --config (servo.id)")
+      ->required()
+      ->expected(3, 4);
   write->callback([o, wargs] {
+    *wargs = with_id(*o, *wargs, 4);
     const auto id = parse_id(*o, (*wargs)[0], true);
     const auto addr = static_cast<std::uint16_t>(
         parse_num(*o, (*wargs)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
@@ -298,8 +336,11 @@ void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_get(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* get = app->add_subcommand("get", "read a control-table item by name");
   auto gargs = std::make_shared<std::vector<std::string>>();
-  get->add_option("ID NAME", *gargs)->required()->expected(2);
+  get->add_option("ID NAME", *gargs, "ID may be left out with --config (servo.id)")
+      ->required()
+      ->expected(1, 2);
   get->callback([o, gargs] {
+    *gargs = with_id(*o, *gargs, 2);
     const auto id = parse_id(*o, (*gargs)[0]);
     const auto& item = parse_name(*o, (*gargs)[1]);
     auto c = connect(*o);
@@ -334,8 +375,11 @@ void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* set = app->add_subcommand(
       "set", "write a control-table item by name (checks range and the EEPROM lock)");
   auto sargs = std::make_shared<std::vector<std::string>>();
-  set->add_option("ID NAME VALUE", *sargs)->required()->expected(3);
+  set->add_option("ID NAME VALUE", *sargs, "ID may be left out with --config (servo.id)")
+      ->required()
+      ->expected(2, 3);
   set->callback([o, sargs] {
+    *sargs = with_id(*o, *sargs, 3);
     const auto id = parse_id(*o, (*sargs)[0]);
     const auto& item = parse_name(*o, (*sargs)[1]);
     const auto value = parse_num(*o, (*sargs)[2], item.min, item.max, item.name);
@@ -441,10 +485,10 @@ void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
 
 void add_reboot(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* reboot = app->add_subcommand("reboot", "reboot a servo (clears a hardware-error shutdown)");
-  auto rid = std::make_shared<std::string>();
-  reboot->add_option("ID", *rid)->required();
+  auto rid = std::make_shared<std::vector<std::string>>();
+  reboot->add_option("ID", *rid, "servo ID" + config_default("servo.id"))->expected(1);
   reboot->callback([o, rid] {
-    const auto id = parse_id(*o, *rid, true);
+    const auto id = parse_id(*o, with_id(*o, *rid, 1)[0], true);
     auto c = connect(*o);
     auto r = c.bus->reboot(id);
     if (!r) fail(*o, r.error());
@@ -502,18 +546,22 @@ void add_monitor(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto rate = std::make_shared<double>(10.0);
   auto count = std::make_shared<int>(0);
   auto zero = std::make_shared<int>(dxl::kDefaultZeroStep);
-  monitor->add_option("ID...", *margs)->required()->expected(1, 253);
+  monitor->add_option("ID...", *margs, "servo IDs" + config_default("servo.id"))->expected(1, 253);
   monitor
-      ->add_option("--zero-step", *zero, "encoder step of 0 rad (per-unit calibration, e.g. 2037)")
+      ->add_option("--zero-step", *zero,
+                   "encoder step of 0 rad (per-unit calibration, e.g. 2037)" +
+                       config_default("servo.zero_step or its characterization"))
       ->capture_default_str()
       ->check(CLI::Range(0, 4095));
   monitor->add_option("--rate-hz", *rate, "samples per second")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 1000.0));
   monitor->add_option("--count", *count, "stop after N samples (0 = until Ctrl-C)");
-  monitor->callback([o, margs, rate, count, zero] {
+  monitor->callback([o, margs, rate, count, zero, monitor] {
     std::vector<std::uint8_t> ids;
-    for (const auto& s : *margs) ids.push_back(parse_id(*o, s));
+    for (const auto& s : margs->empty() ? with_id(*o, {}, 1) : *margs)
+      ids.push_back(parse_id(*o, s));
+    if (!given(*monitor, "--zero-step") && o->unit_zero_step) *zero = *o->unit_zero_step;
     auto c = connect(*o);
     hal::Clock& clock = hal::SystemClock::instance();
     const auto& stop_requested = stop_on_signals();
@@ -540,13 +588,14 @@ void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* bench = app->add_subcommand("bench", "round trips/s and CPU time per transaction");
   auto bargs = std::make_shared<std::vector<std::string>>();
   auto iterations = std::make_shared<int>(1000);
-  bench->add_option("ID...", *bargs)->required()->expected(1, 253);
+  bench->add_option("ID...", *bargs, "servo IDs" + config_default("servo.id"))->expected(1, 253);
   bench->add_option("--count", *iterations, "transactions per measurement")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000000));
   bench->callback([o, bargs, iterations] {
     std::vector<std::uint8_t> ids;
-    for (const auto& s : *bargs) ids.push_back(parse_id(*o, s));
+    for (const auto& s : bargs->empty() ? with_id(*o, {}, 1) : *bargs)
+      ids.push_back(parse_id(*o, s));
     auto c = connect(*o);
     hal::Clock& clock = hal::SystemClock::instance();
     json results = json::array();
@@ -591,10 +640,16 @@ void register_dxl(CLI::App& root) {
   auto o = std::make_shared<Options>();
   auto* app = root.add_subcommand(
       "dxl", "Dynamixel Protocol 2.0 bring-up: scan, read/write the control table, monitor, bench");
+  app->add_option("--config", o->config,
+                  "unit.yaml: --port, --baud, --latency-ms and the servo ID from its servo: "
+                  "section (options given here win)")
+      ->check(CLI::ExistingFile);
   app->add_option("--port", o->port,
-                  "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID")
-      ->required();
-  app->add_option("--baud", o->baud, "baud rate (57600 is the XL430 factory setting)")
+                  "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID" +
+                      config_default("servo.endpoint's path, sim:<servo.id> for sim:"));
+  app->add_option("--baud", o->baud,
+                  "baud rate (57600 is the XL430 factory setting)" +
+                      config_default("servo.endpoint's ?baud="))
       ->capture_default_str();
   app->add_option("--timeout-ms", o->timeout_ms,
                   "fixed reply timeout (default: computed from baud, sizes and latency)");
@@ -602,9 +657,12 @@ void register_dxl(CLI::App& root) {
       ->capture_default_str()
       ->check(CLI::Range(0, 20));
   app->add_option("--latency-ms", o->latency_ms,
-                  "adapter latency (default: read from the FTDI latency timer)");
+                  "adapter latency (default: read from the FTDI latency timer)" +
+                      config_default("servo.endpoint's &latency_ms="));
   app->add_flag("--json", o->json, "machine-readable output");
   app->require_subcommand(1);
+  // Runs once the command line is parsed (after --help), before the subcommand's callback.
+  app->parse_complete_callback([app, o] { apply_unit_config(*app, *o); });
   add_scan(app, o);
   add_ping(app, o);
   add_read(app, o);

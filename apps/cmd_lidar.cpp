@@ -24,6 +24,7 @@
 #include "swarmloc/lidar_lite_v3/sim/lidar_lite_v3_sim.hpp"
 #include "swarmloc/sensing/lidar_characterization.hpp"
 #include "swarmloc/sensing/sensor_characterization.hpp"
+#include "unit_devices.hpp"
 
 namespace swarmloc::app {
 
@@ -34,11 +35,13 @@ using nlohmann::json;
 constexpr const char* kCmd = "lidar";
 
 struct Options {
+  std::string config;
   std::string bus;
   std::optional<std::string> mcp2221;  // serial, possibly empty
   bool sim = false;
   std::string address = "0x62";
   std::string power_gpio;
+  bool power_active_low = false;  // lidar.power_en.active_low of --config
   std::string preset = "balanced";
   bool json = false;
   // sim
@@ -82,6 +85,25 @@ struct Session {
   std::unique_ptr<lidar::LidarLiteV3> dev;
 };
 
+// --config: the options not given on the command line from the unit's lidar: section. A
+// backend given here (--bus, --mcp2221, --sim) replaces lidar.endpoint as a whole.
+void apply_unit_config(const CLI::App& app, Options& o) {
+  if (o.config.empty()) return;
+  const auto cfg = load_unit_or_exit(kCmd, o.config, o.json);
+  auto s = lidar_settings(cfg);
+  if (!s) fail(o, s.error(), kExitUsage);
+  if (!given(app, "--bus") && !given(app, "--mcp2221") && !given(app, "--sim")) {
+    o.bus = s->bus;
+    o.mcp2221 = s->mcp2221;
+    o.sim = s->sim;
+  }
+  if (!given(app, "--address")) o.address = hex_byte(s->address);
+  if (!given(app, "--power-gpio") && s->power_en) {
+    o.power_gpio = fmt::format("{}:{}", s->power_en->chip, s->power_en->line);
+    o.power_active_low = s->power_en->active_low;
+  }
+}
+
 lidar::sim::Fault parse_fault(const Options& o) {
   const auto eq = o.sim_fault.find('=');
   const std::string kind = o.sim_fault.substr(0, eq);
@@ -106,7 +128,8 @@ void open_session(const Options& o, Session& s) {
   const int backends = (o.bus.empty() ? 0 : 1) + (o.mcp2221 ? 1 : 0) + (o.sim ? 1 : 0);
   if (backends != 1)
     throw CLI::ValidationError("lidar",
-                               "choose exactly one of --bus /dev/i2c-N, --mcp2221 [SERIAL], --sim");
+                               "choose exactly one of --bus /dev/i2c-N, --mcp2221 [SERIAL], --sim "
+                               "(or --config unit.yaml for its lidar.endpoint)");
   lidar::LidarConfig cfg;
   cfg.address = static_cast<std::uint8_t>(parse_integer(o.address, 0x08, 0x77, "--address"));
   auto preset = lidar::parse_preset(o.preset);
@@ -156,8 +179,8 @@ void open_session(const Options& o, Session& s) {
     const auto line = static_cast<unsigned>(
         parse_integer(o.power_gpio.substr(colon + 1), 0, 1023, "--power-gpio"));
     // Requested driving the unit on: the line never drops to its pull on the way.
-    auto g = hal::sys::open_gpio_line(o.power_gpio.substr(0, colon), line, "swarmloc-lidar", false,
-                                      hal::sys::GpioStart::active);
+    auto g = hal::sys::open_gpio_line(o.power_gpio.substr(0, colon), line, "swarmloc-lidar",
+                                      o.power_active_low, hal::sys::GpioStart::active);
     if (!g) fail(o, g.error(), kExitNoDevice);
     s.owned_power = std::move(*g);
     s.power = s.owned_power.get();
@@ -414,14 +437,28 @@ void register_lidar(CLI::App& root) {
       "lidar", "Garmin LIDAR-Lite v3: probe, read, configure, re-address, characterize");
   auto o = std::make_shared<Options>();
   cmd->require_subcommand(1);
-  cmd->add_option("--bus", o->bus, "Linux i2c-dev node, e.g. /dev/i2c-1");
+  cmd->add_option("--config", o->config,
+                  "unit.yaml: the backend, --address and --power-gpio from its lidar: section "
+                  "(options given here win)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option(
+      "--bus", o->bus,
+      "Linux i2c-dev node, e.g. /dev/i2c-1" + config_default("lidar.endpoint i2c:PATH"));
   cmd->add_option("--mcp2221", o->mcp2221,
-                  "MCP2221A USB-I2C bridge through hidapi (optional serial)")
+                  "MCP2221A USB-I2C bridge through hidapi (optional serial)" +
+                      config_default("lidar.endpoint mcp2221:[SERIAL]"))
       ->expected(0, 1);
-  cmd->add_flag("--sim", o->sim, "Register-level simulated LIDAR-Lite on a mock bus");
-  cmd->add_option("--address", o->address, "7-bit address of the unit (default 0x62)");
+  cmd->add_flag(
+      "--sim", o->sim,
+      "Register-level simulated LIDAR-Lite on a mock bus" + config_default("lidar.endpoint sim:"));
+  cmd->add_option(
+      "--address", o->address,
+      "7-bit address of the unit (default 0x62" + config_default("lidar.address") + ")");
   cmd->add_option("--power-gpio", o->power_gpio,
-                  "POWER_EN line as CHIP:LINE (e.g. gpiochip0:17) for recovery");
+                  "POWER_EN line as CHIP:LINE (e.g. gpiochip0:17) for recovery" +
+                      config_default("lidar.power_en"));
+  // Runs once the command line is parsed (after --help), before the subcommand's callback.
+  cmd->parse_complete_callback([cmd, o] { apply_unit_config(*cmd, *o); });
   cmd->add_option("--preset", o->preset, "Configuration applied when reading (default balanced)");
   cmd->add_flag("--json", o->json, "JSON output (one object per line for read)");
   cmd->add_option("--sim-range", o->sim_range_mm, "Simulator: true range in mm (default 2000)");

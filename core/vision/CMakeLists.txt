@@ -1,6 +1,6 @@
 # swarmloc_vision: landmark detection (thesis §3.3.2) and the synthetic-frame renderer.
 add_library(swarmloc_vision
-  src/image.cpp src/paint.cpp src/particle_detector.cpp src/opencv_baseline.cpp src/render.cpp src/config.cpp)
+  src/image.cpp src/paint.cpp src/particle_detector.cpp src/opencv_baseline.cpp src/render.cpp)
 target_include_directories(swarmloc_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(swarmloc_vision
   PUBLIC swarmloc_hal swarmloc_geometry opencv_core yaml-cpp

@@ -3,6 +3,10 @@ swarmloc_add_test(test_sim_cli SOURCES test_sim_cli.cpp LIBS nlohmann_json::nloh
 add_dependencies(test_sim_cli swarmloc swarmloc_estimator_gaussian)
 swarmloc_add_test(test_camera_latency_cli SOURCES test_camera_latency_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_camera_latency_cli swarmloc)
+# One unit.yaml through calibrate-centre --write, unit, detect, dxl and lidar --config.
+swarmloc_add_test(test_unit_config_cli SOURCES test_unit_config_cli.cpp
+  LIBS swarmloc_vision opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+add_dependencies(test_unit_config_cli swarmloc)
 if(MOSQUITTO_FOUND)
 # The three whole-swarm process tests below run threads (libmosquitto's, in every process) but
 # are not THREADS: they count what a fixed stretch of wall-clock time delivers, and at TSan's

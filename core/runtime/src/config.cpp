@@ -8,9 +8,9 @@
 #include <numbers>
 #include <set>
 
+#include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
 #include "swarmloc/sensing/sensor_characterization.hpp"
 #include "swarmloc/transport/messages.hpp"
-#include "swarmloc/vision/config.hpp"
 
 namespace swarmloc::runtime {
 
@@ -94,6 +94,9 @@ hal::Status UnitConfig::validate() const {
     return bad("lidar.rate_hz", "must be in (0, 500]");
   if (lidar_model)
     if (auto s = lidar_model->validate(); !s) return bad("lidar.model", s.error().message);
+  lidar::LidarConfig lidar_config;
+  lidar_config.address = lidar_address;
+  if (auto s = lidar::validate(lidar_config); !s) return bad("lidar.address", s.error().message);
   if (!(encoder_rate_hz > 0 && encoder_rate_hz <= 1000))
     return bad("encoder_rate_hz", "must be in (0, 1000]");
   if (!(detector_rate_hz > 0 && detector_rate_hz <= 120))
@@ -101,9 +104,18 @@ hal::Status UnitConfig::validate() const {
   if (acquire_iterations < 1 || acquire_iterations > 50)
     return bad("detector.acquire_iterations", "must be in 1..50");
   if (auto s = detector.validate(); !s) return bad("detector", s.error().message);
+  if (landmark)
+    if (auto s = landmark->validate(); !s) return bad("landmark", s.error().message);
   if (auto s = controller.validate(); !s) return bad("controller", s.error().message);
   if (camera_width < 16 || camera_height < 16)
     return bad("camera.width", "camera size must be at least 16x16");
+  // p_c is a column of the frames it was measured on: at another width it aims elsewhere.
+  if (camera_image_width && *camera_image_width != camera_width)
+    return bad("camera.image_width",
+               fmt::format("p_c (camera.centre_column_px) was measured on {} px wide frames but "
+                           "camera.width is {}: measure it again at this width (swarmloc camera "
+                           "calibrate-centre --config ... --write)",
+                           *camera_image_width, camera_width));
   // V4L2 exposure is in 100 µs units: below 0.1 ms the camera would be told 0 (no exposure).
   if (!(exposure_ms >= 0.1 && exposure_ms < 1000))
     return bad("camera.exposure_ms", "must be in [0.1, 1000) ms");
@@ -207,9 +219,10 @@ GpioLineConfig parse_power_en(const Section& g) {
 }
 
 void parse_lidar(const Section& root, UnitConfig& c) {
-  const auto l =
-      root.section("lidar", {"endpoint", "rate_hz", "require_schedule", "model", "power_en"});
+  const auto l = root.section(
+      "lidar", {"endpoint", "address", "rate_hz", "require_schedule", "model", "power_en"});
   read_endpoint(l, c.lidar_endpoint);
+  l.get("address", c.lidar_address, 0x08, 0x77);  // 7-bit I2C addresses (LIDAR-Lite manual)
   l.get("rate_hz", c.lidar_rate_hz);
   l.get("require_schedule", c.require_schedule);
   if (const auto m = l.section("model", {"unit", "k", "b", "sigma_cm", "landmark_radius_mm"});
@@ -220,9 +233,9 @@ void parse_lidar(const Section& root, UnitConfig& c) {
 }
 
 void parse_camera(const Section& root, UnitConfig& c) {
-  const auto cam =
-      root.section("camera", {"endpoint", "width", "height", "exposure_ms", "latency_ms",
-                              "hfov_deg", "centre_column_px", "reopen_after_timeouts"});
+  const auto cam = root.section(
+      "camera", {"endpoint", "width", "height", "exposure_ms", "latency_ms", "hfov_deg",
+                 "centre_column_px", "image_width", "reopen_after_timeouts"});
   if (!cam.present()) return;
   read_endpoint(cam, c.camera_endpoint);
   cam.get("width", c.camera_width);
@@ -235,18 +248,98 @@ void parse_camera(const Section& root, UnitConfig& c) {
   c.controller.hfov_rad = hfov_deg * std::numbers::pi / 180.0;
   c.controller.centre_column_px = (c.camera_width - 1) / 2.0;
   cam.get("centre_column_px", c.controller.centre_column_px);
+  if (cam.has("image_width")) {
+    std::uint32_t w = 0;
+    cam.get("image_width", w, 16, 100'000);
+    c.camera_image_width = w;
+  }
   c.controller.image_width = static_cast<int>(c.camera_width);
 }
 
+// The runtime's detector rate and passes, and every setting of the particle detector
+// (vision::ParticleDetectorConfig, thesis §3.3.2): the unit and the bring-up tools (`detect`,
+// `camera calibrate-centre`, `camera latency`) run the same detector.
 void parse_detector(const Section& root, UnitConfig& c) {
-  const auto d = root.section("detector", {"rate_hz", "acquire_iterations", "particles", "seed",
-                                           "detect_spread_px", "min_support"});
+  const auto d = root.section("detector", {"rate_hz",
+                                           "acquire_iterations",
+                                           "particles",
+                                           "seed",
+                                           "detect_spread_px",
+                                           "min_support",
+                                           "line_length_ratio",
+                                           "samples_per_line",
+                                           "min_half_separation_px",
+                                           "max_half_separation_px",
+                                           "position_sigma_px",
+                                           "position_sigma_size_ratio",
+                                           "velocity_sigma_px",
+                                           "velocity_damping",
+                                           "half_separation_log_sigma",
+                                           "random_fraction",
+                                           "hit_weight",
+                                           "miss_weight",
+                                           "border_px",
+                                           "detect_spread_size_ratio"});
+  auto& p = c.detector;
   d.get("rate_hz", c.detector_rate_hz);
   d.get("acquire_iterations", c.acquire_iterations);
-  d.get("particles", c.detector.particles);
-  d.get("seed", c.detector.seed);
-  d.get("detect_spread_px", c.detector.detect_spread_px);
-  d.get("min_support", c.detector.min_support);
+  d.get("particles", p.particles);
+  d.get("seed", p.seed);
+  d.get("detect_spread_px", p.detect_spread_px);
+  d.get("min_support", p.min_support);
+  d.get("line_length_ratio", p.line_length_ratio);
+  d.get("samples_per_line", p.samples_per_line);
+  d.get("min_half_separation_px", p.min_half_separation_px);
+  d.get("max_half_separation_px", p.max_half_separation_px);
+  d.get("position_sigma_px", p.position_sigma_px);
+  d.get("position_sigma_size_ratio", p.position_sigma_size_ratio);
+  d.get("velocity_sigma_px", p.velocity_sigma_px);
+  d.get("velocity_damping", p.velocity_damping);
+  d.get("half_separation_log_sigma", p.half_separation_log_sigma);
+  d.get("random_fraction", p.random_fraction);
+  d.get("hit_weight", p.hit_weight);
+  d.get("miss_weight", p.miss_weight);
+  d.get("border_px", p.border_px);
+  d.get("detect_spread_size_ratio", p.detect_spread_size_ratio);
+}
+
+// {hue: [min, max], saturation: [min, max], value: [min, max]}, OpenCV's HSV: hue in [0, 179]
+// (min > max wraps across 179 -> 0: red is [170, 8]), saturation and value in [0, 255]. A key
+// left out keeps the default's range.
+void read_hsv(const Section& parent, std::string_view key, vision::HsvRange& r) {
+  const auto s = parent.section(key, {"hue", "saturation", "value"});
+  const auto pair = [&](std::string_view k, long long hi, std::uint8_t& lo_out,
+                        std::uint8_t& hi_out) {
+    if (!s.has(k)) return;
+    const YAML::Node n = s.at(k);
+    const std::string p = s.path(k);
+    if (!n.IsSequence() || n.size() != 2)
+      s.reader().fail(n, p, fmt::format("expected [min, max] with values in [0, {}]", hi));
+    lo_out = static_cast<std::uint8_t>(s.reader().integer(n[0], p + "[0]", 0, hi));
+    hi_out = static_cast<std::uint8_t>(s.reader().integer(n[1], p + "[1]", 0, hi));
+  };
+  pair("hue", 179, r.h_min, r.h_max);
+  pair("saturation", 255, r.s_min, r.s_max);
+  pair("value", 255, r.v_min, r.v_max);
+  if (auto v = r.validate(s.path()); !v) s.reader().fail(s.node(), s.path(), v.error().message);
+}
+
+// The two bands of a landmark (`upper`, `lower` of a target or of `landmark:`).
+vision::LandmarkColours read_colours(const Section& s) {
+  vision::LandmarkColours c;
+  read_hsv(s, "upper", c.upper);
+  read_hsv(s, "lower", c.lower);
+  return c;
+}
+
+void parse_landmark(const Section& root, UnitConfig& c) {
+  const auto l = root.section("landmark", {"upper", "lower", "detector"});
+  if (!l.present()) return;
+  if (l.has("detector"))
+    l.fail("detector",
+           "the detector settings are the top-level `detector:` section (one place for the unit "
+           "and the bring-up tools): move them there");
+  c.landmark = read_colours(l);
 }
 
 void parse_controller(const Section& root, UnitConfig& c) {
@@ -279,12 +372,7 @@ TargetConfig parse_target(const Section& t) {
   TargetConfig out;
   out.id = t.text("id");
   t.get("radius_mm", out.radius_mm);
-  YAML::Node colours;
-  if (t.has("upper")) colours["upper"] = t.at("upper");
-  if (t.has("lower")) colours["lower"] = t.at("lower");
-  auto col = vision::landmark_colours_from_yaml(colours);
-  if (!col) t.reader().fail(t.node(), t.path(), col.error().message);
-  out.colours = *col;
+  out.colours = read_colours(t);
   out.colours_given = t.has("upper") || t.has("lower");
   return out;
 }
@@ -338,8 +426,8 @@ void parse_characterization(const Section& root, UnitConfig& c) {
 UnitConfig parse_unit(const config::Reader& r, const YAML::Node& doc) {
   const Section root(r, doc, "",
                      {"unit", "swarm", "transport", "servo", "lidar", "camera", "detector",
-                      "controller", "angle_sigma_rad", "characterization", "measure", "targets",
-                      "sim", "encoder_rate_hz", "time"});
+                      "landmark", "controller", "angle_sigma_rad", "characterization", "measure",
+                      "targets", "sim", "encoder_rate_hz", "time"});
   UnitConfig c;
   c.source = r.file();
   c.unit = root.text("unit", "the unit's id, e.g. S1");
@@ -350,6 +438,7 @@ UnitConfig parse_unit(const config::Reader& r, const YAML::Node& doc) {
   parse_lidar(root, c);
   parse_camera(root, c);
   parse_detector(root, c);
+  parse_landmark(root, c);
   parse_controller(root, c);
   if (root.has("angle_sigma_rad"))
     c.angle_sigma_rad = read_table(r, root.at("angle_sigma_rad"), "angle_sigma_rad");

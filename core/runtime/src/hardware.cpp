@@ -228,8 +228,9 @@ hal::Status HardwareDevices::open_lidar(const UnitConfig& c, const std::string& 
     const std::string key = fmt::format("{}: lidar.power_en: {} line {}", src, g.chip, g.line);
     SWARMLOC_TRY_ASSIGN(power_en_, openers.gpio(g).with_context(key));
   }
-  lidar_ =
-      std::make_unique<lidar::LidarLiteV3>(*i2c_, clock, lidar::LidarConfig{}, power_en_.get());
+  lidar::LidarConfig lc;
+  lc.address = c.lidar_address;  // lidar.address: the driver programs a non-default one
+  lidar_ = std::make_unique<lidar::LidarLiteV3>(*i2c_, clock, lc, power_en_.get());
   return {};
 }
 

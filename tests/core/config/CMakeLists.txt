@@ -1,1 +1,1 @@
-swarmloc_add_test(test_config SOURCES test_yaml_reader.cpp LIBS swarmloc_config)
+swarmloc_add_test(test_config SOURCES test_yaml_reader.cpp test_yaml_edit.cpp LIBS swarmloc_config)

@@ -299,3 +299,92 @@ TEST_CASE(
     CHECK_THAT(unknown.error().message, Catch::Contains("S9"));
   }
 }
+
+TEST_CASE(
+    "the loader reads what camera calibrate-centre writes: p_c and the width it was taken at") {
+  auto c = parse_unit_config(
+      with("exposure_ms: 8", "exposure_ms: 8, centre_column_px: 1003.5, image_width: 1920"),
+      "unit.yaml");
+  INFO((c.ok() ? std::string() : c.error().message));
+  REQUIRE(c.ok());
+  CHECK(c->controller.centre_column_px == Approx(1003.5));
+  REQUIRE(c->camera_image_width.has_value());
+  CHECK(*c->camera_image_width == 1920);
+  // p_c measured on other frames than the unit runs at would aim elsewhere.
+  auto other = parse_unit_config(
+      with("exposure_ms: 8", "exposure_ms: 8, centre_column_px: 320.0, image_width: 640"),
+      "unit.yaml");
+  REQUIRE_FALSE(other.ok());
+  CHECK_THAT(other.error().message,
+             Catch::Contains("unit.yaml:7: camera.image_width: p_c (camera.centre_column_px) was "
+                             "measured on 640 px wide frames but camera.width is 1920"));
+}
+
+TEST_CASE("landmark: holds the bring-up tools' colours, checked like a target's") {
+  auto c = parse_unit_config(kGood + std::string("landmark:\n  upper: {hue: [100, 130], "
+                                                 "value: [40, 255]}\n  lower: {hue: [15, 35]}\n"),
+                             "unit.yaml");
+  INFO((c.ok() ? std::string() : c.error().message));
+  REQUIRE(c.ok());
+  REQUIRE(c->landmark.has_value());
+  CHECK(c->landmark->upper.h_min == 100);
+  CHECK(c->landmark->upper.v_min == 40);
+  CHECK(c->landmark->upper.s_min == swarmloc::vision::LandmarkColours{}.upper.s_min);  // default
+  CHECK(c->landmark->lower.h_max == 35);
+  CHECK_FALSE(parse_unit_config(kGood, "unit.yaml")->landmark.has_value());
+  struct Case {
+    std::string text, message;
+  };
+  const std::vector<Case> cases{
+      {"landmark:\n  uper: {hue: [100, 130]}\n", "unit.yaml:13: landmark.uper: unknown key"},
+      {"landmark:\n  lower: {hew: [1, 2]}\n", "unit.yaml:13: landmark.lower.hew: unknown key"},
+      {"landmark:\n  upper: {hue: [10, 200]}\n",
+       "unit.yaml:13: landmark.upper.hue[1]: expected an integer in [0, 179]"},
+      {"landmark:\n  upper: {saturation: 90}\n",
+       "unit.yaml:13: landmark.upper.saturation: expected [min, max]"},
+      {"landmark:\n  detector: {particles: 100}\n",
+       "unit.yaml:13: landmark.detector: the detector settings are the top-level `detector:`"},
+  };
+  for (const auto& k : cases) {
+    auto r = parse_unit_config(kGood + k.text, "unit.yaml");
+    INFO(k.text);
+    REQUIRE_FALSE(r.ok());
+    CHECK_THAT(r.error().message, Catch::StartsWith(k.message));
+  }
+  // A target's colours go through the same reader, with the target's own key path.
+  auto t = parse_unit_config(with("upper: {hue: [84, 96]}", "upper: {hue: [84, 96], sat: [1, 2]}"),
+                             "unit.yaml");
+  REQUIRE_FALSE(t.ok());
+  CHECK_THAT(t.error().message, Catch::StartsWith("unit.yaml:11: targets[0].upper.sat: unknown"));
+}
+
+TEST_CASE("detector: takes every particle detector setting, lidar.address the unit's address") {
+  auto c = parse_unit_config(kGood + std::string("detector: {particles: 2000, seed: 9, "
+                                                 "hit_weight: 0.9, border_px: 4, "
+                                                 "detect_spread_size_ratio: 0.5}\n"),
+                             "unit.yaml");
+  INFO((c.ok() ? std::string() : c.error().message));
+  REQUIRE(c.ok());
+  CHECK(c->detector.particles == 2000);
+  CHECK(c->detector.seed == 9);
+  CHECK(c->detector.hit_weight == Approx(0.9));
+  CHECK(c->detector.border_px == 4);
+  CHECK(c->detector.detect_spread_size_ratio == Approx(0.5));
+  auto bad = parse_unit_config(kGood + std::string("detector: {particles: 1}\n"), "unit.yaml");
+  REQUIRE_FALSE(bad.ok());
+  CHECK_THAT(bad.error().message,
+             Catch::Contains("unit.yaml:12: detector: ") && Catch::Contains("particles"));
+
+  CHECK(parse_unit_config(kGood, "unit.yaml")->lidar_address == 0x62);
+  auto a = parse_unit_config(with("rate_hz: 20", "rate_hz: 20, address: 0x64"), "unit.yaml");
+  REQUIRE(a.ok());
+  CHECK(a->lidar_address == 0x64);
+  auto odd = parse_unit_config(with("rate_hz: 20", "rate_hz: 20, address: 0x63"), "unit.yaml");
+  REQUIRE_FALSE(odd.ok());
+  CHECK_THAT(odd.error().message,
+             Catch::Contains("unit.yaml:6: lidar.address: ") && Catch::Contains("odd"));
+  auto far = parse_unit_config(with("rate_hz: 20", "rate_hz: 20, address: 0x80"), "unit.yaml");
+  REQUIRE_FALSE(far.ok());
+  CHECK_THAT(far.error().message,
+             Catch::Contains("unit.yaml:6: lidar.address: expected an integer"));
+}

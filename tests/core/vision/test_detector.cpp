@@ -1,11 +1,9 @@
 // The particle detector of thesis §3.3.2 and the OpenCV baseline on synthetic frames: a
 // rendered two-colour cylinder at known pixel positions and sizes (0.5-8 m at the thesis's
 // 60.2 deg FOV), clutter of the same hues, sensor noise and occlusion.
-#include <yaml-cpp/yaml.h>
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "swarmloc/vision/config.hpp"
 #include "swarmloc/vision/opencv_baseline.hpp"
 #include "swarmloc/vision/particle_detector.hpp"
 #include "swarmloc/vision/render.hpp"
@@ -249,30 +247,4 @@ TEST_CASE("detector configuration validates every setting") {
   c.min_half_separation_px = 50;
   c.max_half_separation_px = 10;
   CHECK_FALSE(c.validate().ok());
-}
-
-TEST_CASE("landmark colours and detector settings come from the unit config") {
-  const YAML::Node n = YAML::Load(R"(
-upper: {hue: [100, 130], saturation: [80, 255], value: [40, 255]}
-lower: {hue: [15, 35]}
-detector: {particles: 2000, seed: 9, detect_spread_px: 30})");
-  auto cfg = particle_detector_config_from_yaml(n);
-  REQUIRE(cfg.ok());
-  CHECK(cfg->colours.upper.h_min == 100);
-  CHECK(cfg->colours.upper.v_min == 40);
-  CHECK(cfg->colours.lower.h_max == 35);
-  CHECK(cfg->colours.lower.s_min == LandmarkColours{}.lower.s_min);  // untouched default
-  CHECK(cfg->particles == 2000);
-  CHECK(cfg->seed == 9);
-
-  CHECK(particle_detector_config_from_yaml(YAML::Node{}).ok());  // no landmark key: defaults
-  auto bad_hue = particle_detector_config_from_yaml(YAML::Load("upper: {hue: [10, 200]}"));
-  REQUIRE_FALSE(bad_hue.ok());
-  CHECK_THAT(bad_hue.error().message, Catch::Contains("landmark.upper.hue"));
-  auto unknown = particle_detector_config_from_yaml(YAML::Load("lower: {hew: [1, 2]}"));
-  CHECK_THAT(unknown.error().message, Catch::Contains("landmark.lower.hew"));
-  auto bad_n = particle_detector_config_from_yaml(YAML::Load("detector: {particles: lots}"));
-  CHECK_THAT(bad_n.error().message, Catch::Contains("landmark.detector.particles"));
-  auto bad_v = particle_detector_config_from_yaml(YAML::Load("detector: {particles: 1}"));
-  CHECK_THAT(bad_v.error().message, Catch::Contains("particles"));
 }

@@ -10,6 +10,7 @@
 //              # ca_file: ca.crt, [cert_file, key_file, tls_version, verify_hostname]
 //   servo:  {endpoint: "serial:/dev/swarmloc/dxl?baud=1000000", id: 1, zero_step: 2037}
 //   lidar:  {endpoint: "i2c:/dev/i2c-1", rate_hz: 20, require_schedule: true,
+//            address: 0x62,   # 7-bit, even; another is programmed by serial number at start
 //            model: {k: 0.1007, b: 2.6578, sigma_cm: [[500, 4], [1000, 2], ...]},
 //            power_en: {chip: gpiochip0, line: 17, active_low: false, start: on}}   # optional
 //            # start: the level POWER_EN is requested at: on (default: unit powered), off
@@ -18,8 +19,14 @@
 //            latency_ms: 30.2,   # driver stamp − mid-exposure, from `swarmloc camera latency`;
 //            # absent: the driver's timestamp-source flag is believed (SOE: stamp + exposure/2),
 //            # which for uvcvideo is an exposure plus the camera's latency late (bringup-camera.md)
-//            reopen_after_timeouts: 5}  # timeouts in a row before a camera is reopened; 0: never
-//   detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}
+//            reopen_after_timeouts: 5,  # timeouts in a row before a camera is reopened; 0: never
+//            hfov_deg: 60.2, centre_column_px: 959.5,  # p_c, `swarmloc camera calibrate-centre`
+//            image_width: 1920}  # the frame width p_c was measured on: must be camera.width
+//   detector: {rate_hz: 10, acquire_iterations: 3, particles: 4000}   # and every setting of
+//             # vision::ParticleDetectorConfig: seed, min_support, detect_spread_px, ...
+//   landmark: {upper: {hue: [45, 80], saturation: [90, 255], value: [50, 255]},
+//              lower: {hue: [170, 8]}}   # optional: the landmark `swarmloc detect` and
+//             # `camera calibrate-centre` look for without --target (default: the first target's)
 //   angle_sigma_rad: [[1000, 0.002], [8000, 0.003]]
 //   # or, instead of lidar.model and angle_sigma_rad (and the default for servo.zero_step):
 //   characterization: thesis-S1   # thesis-S1, thesis-S2 (configs/sensors/, built in) or a file
@@ -114,6 +121,7 @@ struct UnitConfig {
   // takes its world's, real hardware the default model, lidar_model_or_default()).
   std::optional<sensing::LidarModel> lidar_model;
   std::optional<GpioLineConfig> lidar_power_en;  // real hardware only; none: reset command instead
+  std::uint8_t lidar_address = 0x62;             // lidar.address (manual: 0x62 unless re-addressed)
 
   Endpoint camera_endpoint{EndpointScheme::sim, "", {}};
   std::uint32_t camera_width = 1920, camera_height = 1080;
@@ -121,12 +129,18 @@ struct UnitConfig {
   // Calibrated driver stamp − mid-exposure (camera.latency_ms): t_image = stamp − latency.
   std::optional<double> camera_latency_ms;
   int camera_reopen_after_timeouts = 5;  // camera.reopen_after_timeouts (CameraSession); 0: never
+  // camera.image_width: the width of the frames camera.centre_column_px was measured on
+  // (written with it by `camera calibrate-centre --write`); a p_c is a column of that width.
+  std::optional<std::uint32_t> camera_image_width;
 
-  double encoder_rate_hz = 100.0;  // XL430 feedback rate used in the thesis
-  double detector_rate_hz = 10.0;  // thesis: detector at 10 Hz
-  int acquire_iterations = 3;      // detector passes per frame until locked (the thesis
-                                   // iterates on the last image while no new one arrived)
-  vision::ParticleDetectorConfig detector;
+  double encoder_rate_hz = 100.0;           // XL430 feedback rate used in the thesis
+  double detector_rate_hz = 10.0;           // thesis: detector at 10 Hz
+  int acquire_iterations = 3;               // detector passes per frame until locked (the thesis
+                                            // iterates on the last image while no new one arrived)
+  vision::ParticleDetectorConfig detector;  // `detector:` (colours: per target, below)
+  // `landmark:`: the colours the bring-up tools look for without --target (none: the first
+  // target's); the runtime itself looks for each target's.
+  std::optional<vision::LandmarkColours> landmark;
   control::ControllerConfig controller;
 
   sensing::InterpolatedTable angle_sigma_rad{0.002};  // σθ over distance (§3.4.2.2)
