@@ -333,13 +333,13 @@ vision::LandmarkColours read_colours(const Section& s) {
 }
 
 void parse_landmark(const Section& root, UnitConfig& c) {
-  const auto l = root.section("landmark", {"upper", "lower", "detector"});
-  if (!l.present()) return;
-  if (l.has("detector"))
-    l.fail("detector",
-           "the detector settings are the top-level `detector:` section (one place for the unit "
-           "and the bring-up tools): move them there");
-  c.landmark = read_colours(l);
+  const YAML::Node n = root.at("landmark");
+  if (n.IsMap() && n["detector"])
+    root.reader().fail(n["detector"], "landmark.detector",
+                       "the detector settings are the top-level `detector:` section (one place "
+                       "for the unit and the bring-up tools): move them there");
+  const auto l = root.section("landmark", {"upper", "lower"});
+  if (l.present()) c.landmark = read_colours(l);
 }
 
 void parse_controller(const Section& root, UnitConfig& c) {

@@ -9,9 +9,12 @@ swarmloc_add_test(test_dxl_pty
   LIBS swarmloc_dynamixel swarmloc_dynamixel_sim swarmloc_hal_linux
   THREADS)
 # `swarmloc dxl` end to end, against the in-process simulator and the pty simulator. Builds
-# the subcommand's own sources so it does not depend on every other subcommand.
+# the subcommand's own sources (and the --config helper, apps/unit_devices) so it does not
+# depend on every other subcommand.
 swarmloc_add_test(test_dxl_cli
   SOURCES test_cli.cpp ${PROJECT_SOURCE_DIR}/apps/cmd_dxl.cpp ${PROJECT_SOURCE_DIR}/apps/cli.cpp
-  LIBS swarmloc_dynamixel swarmloc_dynamixel_sim swarmloc_hal swarmloc_hal_linux CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
+          ${PROJECT_SOURCE_DIR}/apps/unit_devices.cpp
+  LIBS swarmloc_dynamixel swarmloc_dynamixel_sim swarmloc_hal swarmloc_hal_linux swarmloc_runtime
+       CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   THREADS)
 target_include_directories(test_dxl_cli PRIVATE ${PROJECT_SOURCE_DIR}/apps)
