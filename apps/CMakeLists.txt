@@ -39,7 +39,7 @@ if(GIT_FOUND)
 endif()
 configure_file(build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp @ONLY)
 
-add_executable(swarmloc main.cpp cli.cpp commands.cpp ${_cmd_sources}
+add_executable(swarmloc main.cpp cli.cpp commands.cpp unit_devices.cpp ${_cmd_sources}
                ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 target_include_directories(swarmloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarmloc PRIVATE swarmloc_hal swarmloc_hal_linux swarmloc_hal_mock

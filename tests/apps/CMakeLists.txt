@@ -6,6 +6,10 @@ swarmloc_add_test(test_json_cli SOURCES test_json_cli.cpp LIBS nlohmann_json::nl
 add_dependencies(test_json_cli swarmloc swarmloc_estimator_gaussian swarmloc_estimator_joint)
 swarmloc_add_test(test_camera_latency_cli SOURCES test_camera_latency_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_camera_latency_cli swarmloc)
+# One unit.yaml through calibrate-centre --write, unit, detect, dxl and lidar --config.
+swarmloc_add_test(test_unit_config_cli SOURCES test_unit_config_cli.cpp
+  LIBS swarmloc_vision opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+add_dependencies(test_unit_config_cli swarmloc)
 if(MOSQUITTO_FOUND)
 # The three whole-swarm process tests below run threads (libmosquitto's, in every process) but
 # are not THREADS: they count what a fixed stretch of wall-clock time delivers, and at TSan's
