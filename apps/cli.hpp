@@ -10,14 +10,30 @@
 
 namespace swarmloc::app {
 
-// Exit codes shared by every subcommand.
+// Exit codes shared by every subcommand: the same error gets the same code in every command.
 enum ExitCode : int {
   kExitOk = 0,
-  kExitFailure = 1,   // the operation failed (device error, bad input data)
-  kExitUsage = 2,     // bad command line or config (CLI11's own parse errors map here too)
-  kExitNoDevice = 3,  // the device or file could not be opened, or the MQTT broker never reached
+  kExitFailure = 1,  // the operation failed (device error, a file whose contents are bad)
+  // Bad command line or config (CLI11's own parse errors map here too): an option value, a
+  // config or input file named that is missing or unreadable, an --out that cannot be written,
+  // an estimator plugin that cannot be found, loaded or given its params.
+  kExitUsage = 2,
+  kExitNoDevice = 3,  // a device could not be opened, or the MQTT broker was never reached
   kExitNotFound = 4,  // the command ran and found nothing: no landmark (`detect`), no servo (`scan`)
 };
+
+// The exit-code table for `swarmloc --help` (docs/cli.md has the same table) and the one-line
+// form every subcommand's --help ends with.
+extern const char* const kExitCodeTable;
+extern const char* const kExitCodeLine;
+
+// Ends every help text under `app` (its subcommands' too) with kExitCodeLine, an existing footer
+// kept above it; an empty list is not shown as a default ("ID... INT=[]").
+void finish_help(CLI::App& app);
+
+// The exit code for a CLI11 parse error, after printing it: 0 for --help/--version, else
+// kExitUsage. A missing or unknown subcommand says so and lists the valid ones.
+int exit_for_parse_error(CLI::App& root, const CLI::ParseError& e);
 
 // Ends the subcommand with `code` (caught in main; CLI11 prints nothing for it).
 [[noreturn]] void exit_with(int code);

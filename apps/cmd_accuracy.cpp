@@ -1,6 +1,6 @@
 // `swarmloc accuracy`: how close an estimator plugin comes to the Cramér–Rao bound.
 //   swarmloc accuracy --input problem.json --truth truth.json --plugin P --trials N [--json]
-//   swarmloc accuracy --network fig3.1|random50 --plugin P --trials N [--export DIR]
+//   swarmloc accuracy --network fig-3.1|random50 --plugin P --trials N [--export DIR]
 // Re-draws every measurement (and every known unit's prior) from the truth with the σ the
 // problem states, solves each draw with the plugin, and reports per node the RMSE, √CRLB,
 // their ratio and the mean NEES with its 95 % χ² band. truth.json is documented in
@@ -84,13 +84,13 @@ void run(const AccuracyArgs& a) {
   accuracy::Truth truth;
   if (!a.network.empty()) {
     accuracy::Network n;
-    if (a.network == "fig3.1") {
+    if (a.network == "fig-3.1" || a.network == "fig3.1") {  // the scenario's spelling, or short
       n = accuracy::fig31_network();
     } else if (a.network == "random50") {
       n = accuracy::random_network(50, 4);
     } else {
       fail(a, kExitUsage, "invalid_argument",
-           "--network: unknown network '" + a.network + "' (known: fig3.1, random50)");
+           "--network: unknown network '" + a.network + "' (known: fig-3.1, random50)");
     }
     problem = std::move(n.problem);
     truth = std::move(n.truth);
@@ -99,11 +99,11 @@ void run(const AccuracyArgs& a) {
       fail(a, kExitUsage, "invalid_argument", "give --input and --truth, or --network");
     }
     std::string text;
-    if (!read_file(a.input, text)) fail(a, kExitNoDevice, "not_found", "cannot read " + a.input);
+    if (!read_file(a.input, text)) fail(a, kExitUsage, "not_found", "cannot read " + a.input);
     auto p = plugin_host::parse_problem(text);
     if (!p) fail(a, kExitFailure, "invalid_argument", a.input + ": " + p.error().message);
     problem = std::move(p.value());
-    if (!read_file(a.truth, text)) fail(a, kExitNoDevice, "not_found", "cannot read " + a.truth);
+    if (!read_file(a.truth, text)) fail(a, kExitUsage, "not_found", "cannot read " + a.truth);
     auto t = accuracy::parse_truth(text, problem);
     if (!t) fail(a, kExitFailure, "invalid_argument", a.truth + ": " + t.error().message);
     truth = std::move(t.value());
@@ -113,13 +113,13 @@ void run(const AccuracyArgs& a) {
     std::filesystem::create_directories(a.export_dir, ec);
     std::ofstream pj(std::filesystem::path(a.export_dir) / "problem.json");
     std::ofstream tj(std::filesystem::path(a.export_dir) / "truth.json");
-    if (!pj || !tj) fail(a, kExitNoDevice, "io", "cannot write into " + a.export_dir);
+    if (!pj || !tj) fail(a, kExitUsage, "io", "cannot write into " + a.export_dir);
     pj << plugin_host::problem_to_json(problem).dump(2) << "\n";
     tj << accuracy::truth_to_json(truth, problem).dump(2) << "\n";
   }
   auto opened = plugin_host::Estimator::open(a.plugin, a.params);
   if (!opened)
-    fail(a, kExitFailure, hal::to_string(opened.error().kind).data(), opened.error().describe());
+    fail(a, kExitUsage, hal::to_string(opened.error().kind).data(), opened.error().describe());
   auto est = std::make_shared<plugin_host::Estimator>(std::move(opened.value()));
   accuracy::MonteCarloOptions o;
   o.trials = a.trials;
@@ -151,7 +151,7 @@ void register_accuracy(CLI::App& root) {
                   "problem.json (docs/estimation.md); its ρ, θ are ignored");
   cmd->add_option("--truth", args->truth, "truth.json: true poses of units and landmarks by id");
   cmd->add_option("--network", args->network,
-                  "built-in network instead of files: fig3.1, random50");
+                  "built-in network instead of files: fig-3.1 (thesis Fig. 3.1), random50");
   cmd->add_option("--export", args->export_dir, "also write the problem.json and truth.json used");
   cmd->add_option("--plugin", args->plugin, "estimator plugin name or path")->capture_default_str();
   cmd->add_option("--params", args->params, "plugin params, a JSON object")->capture_default_str();

@@ -183,9 +183,9 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
 void run(const BaseOptions& o) {
   const base::BaseConfig cfg = load_config(o);
   auto est = plugin_host::Estimator::open(cfg.estimator.plugin, cfg.estimator.params_json);
-  if (!est) {
+  if (!est) {  // the plugin named by --plugin or the config: a usage/config error
     print_error(o.json, kCmd, est.error());
-    exit_with(kExitFailure);
+    exit_with(kExitUsage);
   }
   if (cfg.transport.kind != transport::TransportKind::mqtt) {
     print_error(

@@ -39,7 +39,7 @@ void register_calibrate(CLI::App& root) {
       std::ifstream in(o->input, std::ios::binary);
       if (!in) {
         print_error(o->json, kCmd, "not_found", fmt::format("--input: cannot open {}", o->input));
-        exit_with(kExitNoDevice);
+        exit_with(kExitUsage);
       }
       text.assign(std::istreambuf_iterator<char>(in), {});
     }

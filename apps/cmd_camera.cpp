@@ -148,7 +148,7 @@ void cmd_capture(const CommonOptions& o, int count, const std::string& out_dir) 
   std::filesystem::create_directories(out_dir, ec);
   if (ec) {
     print_error(o.json, "camera capture", "io", "cannot create " + out_dir + ": " + ec.message());
-    exit_with(kExitFailure);
+    exit_with(kExitUsage);
   }
   camera::CameraSession cam(v4l2_factory(o.device), session_config(o),
                             hal::SystemClock::instance());
@@ -271,8 +271,8 @@ std::vector<double> centre_columns(const CommonOptions& o, const std::string& im
   if (!image.empty()) {
     auto img = camera::load_image_bgr(image);
     if (!img) {
-      print_error(o.json, "camera calibrate-centre", img.error());
-      exit_with(kExitNoDevice);
+      print_error(o.json, "camera calibrate-centre", img.error());  // exists, not an image
+      exit_with(kExitFailure);
     }
     const vision::ImageView v{img->data, PixelFormat::bgr24, img->cols, img->rows,
                               static_cast<int>(img->step)};

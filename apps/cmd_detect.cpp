@@ -37,8 +37,8 @@ vision::HsvRange around(vision::HsvRange r, int hue, int tol) {
 void run_detect(const DetectOptions& o) {
   auto img = camera::load_image_bgr(o.image);
   if (!img) {
-    print_error(o.json, "detect", img.error());
-    exit_with(kExitNoDevice);
+    print_error(o.json, "detect", img.error());  // exists (--image is checked) but not an image
+    exit_with(kExitFailure);
   }
   YAML::Node landmark;
   if (!o.config.empty()) {
@@ -101,7 +101,7 @@ void run_detect(const DetectOptions& o) {
     fmt::print("no landmark (spread {:.1f} px, {} matching samples; {} after {} iterations)\n",
                d.spread_px, d.support, det->name(), n);
   }
-  if (!d.detected) exit_with(kExitFailure);
+  if (!d.detected) exit_with(kExitNotFound);
 }
 
 }  // namespace

@@ -219,13 +219,16 @@ void add_scan(CLI::App* app, const std::shared_ptr<Options>& o) {
       std::cout << "no servo answered at " << o->baud << " baud" << c.wire_note
                 << ": check the servo power and the TTL cable, then try the other rates "
                    "(9600 57600 115200 1000000 2000000 3000000 4000000 4500000)\n";
+    if (r->empty()) exit_with(kExitNotFound);
   });
 }
 
 void add_ping(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* ping = app->add_subcommand("ping", "ping one servo");
   auto id_s = std::make_shared<std::string>();
-  ping->add_option("ID", *id_s)->required();
+  ping->add_option("ID", *id_s, "servo ID, 0..252 (`scan` lists them)")
+      ->required()
+      ->type_name("INT");
   ping->callback([o, id_s] {
     const auto id = parse_id(*o, *id_s);
     auto c = connect(*o);
@@ -238,7 +241,11 @@ void add_ping(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* read = app->add_subcommand("read", "read LEN bytes at ADDR");
   auto args = std::make_shared<std::vector<std::string>>();
-  read->add_option("ID ADDR LEN", *args)->required()->expected(3);
+  read->add_option("ID ADDR LEN", *args,
+                   "servo ID (0..252), control-table address, number of bytes (decimal or 0x..)")
+      ->required()
+      ->expected(3)
+      ->type_name("INT");
   read->callback([o, args] {
     const auto id = parse_id(*o, (*args)[0]);
     const auto addr = static_cast<std::uint16_t>(
@@ -264,7 +271,13 @@ void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* write = app->add_subcommand("write", "write VALUE (LEN = 1, 2 or 4 bytes) at ADDR");
   auto wargs = std::make_shared<std::vector<std::string>>();
-  write->add_option("ID ADDR LEN VALUE", *wargs)->required()->expected(4);
+  write
+      ->add_option("ID ADDR LEN VALUE", *wargs,
+                   "servo ID (0..252, 254 broadcast), control-table address, 1, 2 or 4 bytes, "
+                   "the value (decimal or 0x..)")
+      ->required()
+      ->expected(4)
+      ->type_name("INT");
   write->callback([o, wargs] {
     const auto id = parse_id(*o, (*wargs)[0], true);
     const auto addr = static_cast<std::uint16_t>(
@@ -298,7 +311,10 @@ void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_get(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* get = app->add_subcommand("get", "read a control-table item by name");
   auto gargs = std::make_shared<std::vector<std::string>>();
-  get->add_option("ID NAME", *gargs)->required()->expected(2);
+  get->add_option("ID NAME", *gargs,
+                  "servo ID (0..252) and control-table item (e.g. present_position, id)")
+      ->required()
+      ->expected(2);
   get->callback([o, gargs] {
     const auto id = parse_id(*o, (*gargs)[0]);
     const auto& item = parse_name(*o, (*gargs)[1]);
@@ -334,7 +350,10 @@ void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* set = app->add_subcommand(
       "set", "write a control-table item by name (checks range and the EEPROM lock)");
   auto sargs = std::make_shared<std::vector<std::string>>();
-  set->add_option("ID NAME VALUE", *sargs)->required()->expected(3);
+  set->add_option("ID NAME VALUE", *sargs,
+                  "servo ID (0..252), control-table item (e.g. torque_enable) and its value")
+      ->required()
+      ->expected(3);
   set->callback([o, sargs] {
     const auto id = parse_id(*o, (*sargs)[0]);
     const auto& item = parse_name(*o, (*sargs)[1]);
@@ -368,7 +387,11 @@ void add_sync_read(CLI::App* app, const std::shared_ptr<Options>& o) {
       app->add_subcommand("sync-read", "read one item from several servos in one transaction");
   auto srargs = std::make_shared<std::vector<std::string>>();
   auto fast = std::make_shared<bool>(false);
-  sread->add_option("NAME ID...", *srargs)->required()->expected(2, 253);
+  sread
+      ->add_option("NAME ID...", *srargs,
+                   "control-table item (e.g. present_position), then one or more servo IDs")
+      ->required()
+      ->expected(2, 253);
   sread->add_flag("--fast", *fast, "use Fast Sync Read (0x8A, firmware 45+)");
   sread->callback([o, srargs, fast] {
     const auto& item = parse_name(*o, (*srargs)[0]);
@@ -414,7 +437,11 @@ void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* swrite =
       app->add_subcommand("sync-write", "write one item on several servos: NAME ID=VALUE...");
   auto swargs = std::make_shared<std::vector<std::string>>();
-  swrite->add_option("NAME ID=VALUE...", *swargs)->required()->expected(2, 253);
+  swrite
+      ->add_option("NAME ID=VALUE...", *swargs,
+                   "control-table item (e.g. goal_position), then ID=VALUE for each servo")
+      ->required()
+      ->expected(2, 253);
   swrite->callback([o, swargs] {
     const auto& item = parse_name(*o, (*swargs)[0]);
     if (!item.writable()) fail_usage(*o, std::string(item.name) + " is read-only");
@@ -442,7 +469,9 @@ void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_reboot(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* reboot = app->add_subcommand("reboot", "reboot a servo (clears a hardware-error shutdown)");
   auto rid = std::make_shared<std::string>();
-  reboot->add_option("ID", *rid)->required();
+  reboot->add_option("ID", *rid, "servo ID, 0..252 (254: every servo)")
+      ->required()
+      ->type_name("INT");
   reboot->callback([o, rid] {
     const auto id = parse_id(*o, *rid, true);
     auto c = connect(*o);
@@ -502,7 +531,10 @@ void add_monitor(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto rate = std::make_shared<double>(10.0);
   auto count = std::make_shared<int>(0);
   auto zero = std::make_shared<int>(dxl::kDefaultZeroStep);
-  monitor->add_option("ID...", *margs)->required()->expected(1, 253);
+  monitor->add_option("ID...", *margs, "one or more servo IDs (0..252)")
+      ->required()
+      ->expected(1, 253)
+      ->type_name("INT");
   monitor
       ->add_option("--zero-step", *zero, "encoder step of 0 rad (per-unit calibration, e.g. 2037)")
       ->capture_default_str()
@@ -540,7 +572,10 @@ void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* bench = app->add_subcommand("bench", "round trips/s and CPU time per transaction");
   auto bargs = std::make_shared<std::vector<std::string>>();
   auto iterations = std::make_shared<int>(1000);
-  bench->add_option("ID...", *bargs)->required()->expected(1, 253);
+  bench->add_option("ID...", *bargs, "one or more servo IDs (0..252)")
+      ->required()
+      ->expected(1, 253)
+      ->type_name("INT");
   bench->add_option("--count", *iterations, "transactions per measurement")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000000));
@@ -597,12 +632,14 @@ void register_dxl(CLI::App& root) {
   app->add_option("--baud", o->baud, "baud rate (57600 is the XL430 factory setting)")
       ->capture_default_str();
   app->add_option("--timeout-ms", o->timeout_ms,
-                  "fixed reply timeout (default: computed from baud, sizes and latency)");
+                  "fixed reply timeout (default: computed from baud, sizes and latency)")
+      ->default_str("");
   app->add_option("--retries", o->retries, "extra attempts after a timeout or corrupt reply")
       ->capture_default_str()
       ->check(CLI::Range(0, 20));
   app->add_option("--latency-ms", o->latency_ms,
-                  "adapter latency (default: read from the FTDI latency timer)");
+                  "adapter latency (default: read from the FTDI latency timer)")
+      ->default_str("");
   app->add_flag("--json", o->json, "machine-readable output");
   app->require_subcommand(1);
   add_scan(app, o);

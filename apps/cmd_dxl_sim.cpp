@@ -37,7 +37,7 @@ void register_dxl_sim(CLI::App& root) {
                   "Return Delay Time of every servo (0..508 us)")
       ->check(CLI::Range(0, 508))
       ->capture_default_str();
-  app->add_option("--duration-s", o->duration_s, "stop after this many seconds (0 = until Ctrl-C)");
+  app->add_option("--duration", o->duration_s, "stop after this many seconds (0 = until Ctrl-C)");
   app->add_flag("--json", o->json, "print {\"port\": PATH} instead of text");
   app->callback([o] {
     const auto code = dxl::code_from_baud(o->baud);

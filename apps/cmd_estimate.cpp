@@ -120,7 +120,7 @@ void register_estimate(CLI::App& root) {
     plugin_host::EstimatorSelection sel;
     if (!o->config.empty()) {
       auto s = plugin_host::estimator_selection_from_yaml_file(o->config);
-      if (!s) fail(kExitFailure, s.error().message);
+      if (!s) fail(kExitUsage, s.error().message);
       sel = *s;
     }
     auto chosen = plugin_host::override_selection(
@@ -130,16 +130,15 @@ void register_estimate(CLI::App& root) {
     const auto t0 = Clock::now();
     std::string why;
     auto text = read_input(o->input, &why);
-    if (!text) fail(kExitNoDevice, why);
+    if (!text) fail(kExitUsage, why);
     auto problem = plugin_host::parse_problem(*text);
     if (!problem) fail(kExitFailure, problem.error().message);
     const double parse_ms = ms_since(t0);
 
     const auto t1 = Clock::now();
     auto est = plugin_host::Estimator::open(chosen->plugin, chosen->params_json);
-    if (!est)
-      fail(est.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice,
-           est.error().message);
+    // Not found, not loadable or refusing its params: the plugin named by --plugin or --config.
+    if (!est) fail(kExitUsage, est.error().message);
     const double load_ms = ms_since(t1);
 
     const auto t2 = Clock::now();

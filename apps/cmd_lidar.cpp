@@ -243,6 +243,9 @@ void do_probe(const Options& o, bool info) {
 }
 
 void do_read(const Options& o) {
+  // One reading per line as it is taken, also into a pipe (`lidar read | tee`) or a file: a
+  // stdout that is not a terminal is otherwise block-buffered (before any output: C11 7.21.5.6).
+  std::setvbuf(stdout, nullptr, _IOLBF, BUFSIZ);
   Session s;
   open_session(o, s);
   if (auto st = s.dev->initialize(); !st) fail(o, st.error(), kExitNoDevice);
@@ -254,7 +257,7 @@ void do_read(const Options& o) {
     const bool fresh =
         !std::filesystem::exists(o.record) || std::filesystem::file_size(o.record) == 0;
     rec.open(o.record, std::ios::app);
-    if (!rec) fail(o, hal::errno_error("cannot open '" + o.record + "'", errno), kExitFailure);
+    if (!rec) fail(o, hal::errno_error("cannot open '" + o.record + "'", errno), kExitUsage);
     if (fresh) rec << "true_mm,reading_cm,valid\n";
   }
   const hal::TimePoint start = s.clock->now();
@@ -455,12 +458,15 @@ void register_lidar(CLI::App& root) {
           "NAME", o->preset_name,
           "balanced | short-range-high-speed | default-range-higher-speed | maximum-range | "
           "high-sensitivity | low-sensitivity (or 0..5)")
-      ->required();
+      ->required()
+      ->type_name("NAME");
   preset->callback([o] { do_preset(*o); });
 
   auto* setaddr = cmd->add_subcommand("set-address",
                                       "Move the unit to another (even) address, by serial number");
-  setaddr->add_option("ADDR", o->new_address, "New 7-bit address, e.g. 0x64")->required();
+  setaddr->add_option("ADDR", o->new_address, "New 7-bit address, e.g. 0x64")
+      ->required()
+      ->type_name("INT");
   setaddr->add_flag("--keep-default", o->keep_default, "Keep answering 0x62 as well");
   setaddr->callback([o] { do_set_address(*o); });
 
@@ -468,6 +474,7 @@ void register_lidar(CLI::App& root) {
                                  "Fit k, b and the sigma table from a recording (thesis 3.4.2.1)");
   ch->add_option("CSV", o->csv, "Recording with columns true_mm,reading_cm[,valid]")
       ->required()
+      ->type_name("FILE")
       ->check(CLI::ExistingFile);
   ch->add_option("--out", o->out, "Write the model as YAML (e.g. lidar-S1.yaml)");
   ch->add_option("--plot", o->plot,

@@ -8,15 +8,18 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <thread>
 
 #include "cli.hpp"
 #include "swarmloc/harness/harness.hpp"
+#include "swarmloc/plugin_host/plugin.hpp"
 #include "swarmloc/sim/faults.hpp"
 #include "swarmloc/sim/report.hpp"
 #include "swarmloc/sim/scenario.hpp"
@@ -44,6 +47,7 @@ struct SimOptions {
   std::string camera_latency = "calibrated";  // --camera-latency
   bool ideal_deployment =
       false;  // --ideal-deployment: one clock, no network (sim::DeploymentSpec::ideal)
+  double progress_interval_s = 5;  // --progress-interval: stderr not a terminal, 0 = none
 };
 
 // Where scenario names are looked up: $SWARMLOC_SCENARIO_PATH, ./scenarios, the source tree,
@@ -110,17 +114,110 @@ harness::RunOptions run_options(const SimOptions& o) {
   return ro;
 }
 
-// A progress bar on stderr, redrawn in place.
-std::function<void(double, const std::string&)> progress_bar(std::mutex& progress_mutex) {
-  return [&progress_mutex](double f, const std::string& what) {
-    std::lock_guard lock(progress_mutex);
+// "1:05" or "1:02:05" for a duration in seconds.
+std::string clock_time(double s) {
+  const auto t = static_cast<long long>(std::max(0.0, s) + 0.5);
+  if (t >= 3600) return fmt::format("{}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60);
+  return fmt::format("{}:{:02}", t / 60, t % 60);
+}
+
+// The run's progress on stderr with elapsed time and ETA (elapsed scaled by the fraction left):
+// a bar redrawn in place on a terminal; otherwise, for a log or CI, one line every `interval_s`
+// of wall time from a thread of its own, so a long step between two reports still shows.
+class Progress {
+ public:
+  Progress(bool tty, double interval_s) : tty_(tty) {
+    if (!tty_ && interval_s > 0)
+      thread_ = std::thread([this, interval_s] { print_lines(interval_s); });
+  }
+  ~Progress() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    if (thread_.joinable()) thread_.join();
+    if (tty_ && drawn_) fmt::print(stderr, "\n");
+  }
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+
+  // For harness::RunOptions::progress (called from the trial threads).
+  void report(double f, const std::string& what) {
+    std::lock_guard lock(mutex_);
+    fraction_ = std::clamp(f, 0.0, 1.0);
+    what_ = what;
+    if (!tty_) return;
     const int width = 30;
-    const int fill = static_cast<int>(std::clamp(f, 0.0, 1.0) * width);
-    fmt::print(
-        stderr, "\r  [{}{}] {:5.1f} %  {:<40}", std::string(static_cast<std::size_t>(fill), '#'),
-        std::string(static_cast<std::size_t>(width - fill), '.'), 100 * f, what.substr(0, 40));
+    const int fill = static_cast<int>(fraction_ * width);
+    fmt::print(stderr, "\r  [{}{}] {:5.1f} %  {}  {:<32}",
+               std::string(static_cast<std::size_t>(fill), '#'),
+               std::string(static_cast<std::size_t>(width - fill), '.'), 100 * fraction_, times(),
+               what_.substr(0, 32));
     std::fflush(stderr);
-  };
+    drawn_ = true;
+  }
+
+ private:
+  // "0:42 elapsed, ETA 1:05" (no ETA before the first percent: it would be noise).
+  std::string times() const {
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    const std::string eta =
+        fraction_ >= 0.01 ? clock_time(elapsed * (1 - fraction_) / fraction_) : "?";
+    return fmt::format("{} elapsed, ETA {}", clock_time(elapsed), eta);
+  }
+  void print_lines(double interval_s) {
+    std::unique_lock lock(mutex_);
+    const auto period = std::chrono::duration<double>(interval_s);
+    while (!wake_.wait_for(lock, period, [this] { return stop_; })) {
+      fmt::print(stderr, "swarmloc sim: {:5.1f} %  {}{}\n", 100 * fraction_, times(),
+                 what_.empty() ? "" : "  (" + what_ + ")");
+      std::fflush(stderr);
+    }
+  }
+
+  using Clock = std::chrono::steady_clock;
+  const bool tty_;
+  const Clock::time_point start_ = Clock::now();
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  double fraction_ = 0;
+  std::string what_;
+  bool stop_ = false;
+  bool drawn_ = false;
+  std::thread thread_;
+};
+
+// --out must be a directory the report can go into, checked before the run (a long run must
+// not be lost to a typo in the path).
+void check_out_dir(const SimOptions& o) {
+  if (o.out.empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  std::string why;
+  if (ec)
+    why = "cannot create the directory: " + ec.message();
+  else if (!std::filesystem::is_directory(o.out, ec))
+    why = "not a directory";
+  else if (::access(o.out.c_str(), W_OK | X_OK) != 0)
+    why = "the directory is not writable";
+  if (why.empty()) return;
+  print_error(o.json, kCmd, "io", fmt::format("--out {}: {}", o.out, why));
+  exit_with(kExitUsage);
+}
+
+// The estimator plugin the run will use, loaded once before the run: a plugin that cannot be
+// found or refuses its params is a usage error, as in `estimate`, `accuracy` and `base`.
+void check_plugin(const SimOptions& o, const sim::Scenario& scenario,
+                  const harness::RunOptions& ro) {
+  const auto chosen = harness::resolve_estimator(scenario, ro);
+  auto est = plugin_host::Estimator::open(chosen.plugin, chosen.params_json);
+  if (est) return;
+  hal::Error e = est.error();
+  if (scenario.estimator && o.plugin.empty() && o.params.empty())
+    e.with_context(scenario.file.string() + ": estimator");  // not typed: say where it is from
+  print_error(o.json, kCmd, e);
+  exit_with(kExitUsage);
 }
 
 void print_faults(const nlohmann::json& faults) {
@@ -173,18 +270,19 @@ void print_text(const SimOptions& o, const sim::Scenario& scenario,
 void run(const SimOptions& o) {
   const sim::Scenario scenario = load_scenario(o);
   harness::RunOptions ro = run_options(o);
+  check_out_dir(o);
+  check_plugin(o, scenario, ro);
   const bool tty = isatty(STDERR_FILENO) != 0 && !o.json;
-  std::mutex progress_mutex;
-  if (tty) {
-    ro.progress = progress_bar(progress_mutex);
-    fmt::print(stderr, "swarmloc sim: {} - {}\n", scenario.name, scenario.description);
-  }
+  if (tty) fmt::print(stderr, "swarmloc sim: {} - {}\n", scenario.name, scenario.description);
   sim::Report report(scenario.name);
   const auto wall0 = std::chrono::steady_clock::now();
-  auto summary = harness::run_scenario(scenario, ro, report);
+  auto summary = [&] {
+    Progress progress(tty, o.progress_interval_s);
+    ro.progress = [&progress](double f, const std::string& what) { progress.report(f, what); };
+    return harness::run_scenario(scenario, ro, report);
+  }();
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  if (tty) fmt::print(stderr, "\n");
   if (!summary) {
     print_error(o.json, kCmd, summary.error());
     exit_with(kExitFailure);
@@ -218,7 +316,8 @@ void register_sim(CLI::App& root) {
       ->required();
   cmd->add_option("--out", o->out, "Directory for report.json, CSVs and plots");
   cmd->add_option("--seed", o->seed, "Random seed (default: the scenario's)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::NonNegativeNumber)
+      ->default_str("");
   cmd->add_flag("--json", o->json, "Print the report.json metrics on stdout");
   cmd->add_flag("--realtime", o->realtime, "Pace simulated time to the wall clock");
   cmd->add_option("--plugin", o->plugin,
@@ -253,6 +352,9 @@ void register_sim(CLI::App& root) {
                 "scenario's `deployment:`, which by default models separate machines)");
   cmd->add_flag("--no-scenario-faults", o->no_scenario_faults,
                 "Ignore the scenario's own 'faults:' (with --faults: replace them)");
+  cmd->add_option("--progress-interval", o->progress_interval_s,
+                  "Seconds between progress lines on stderr when it is not a terminal (0: none)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("-v,--verbose", o->verbose,
                 "Log every unit's and the base station's transitions on stderr");
   cmd->callback([o] { run(*o); });

@@ -1,8 +1,8 @@
 # Sensor unit S1 on its Jetson with the real devices (thesis §3.2): XL430-W250 on the U2D2,
 # LIDAR-Lite v3 on the Jetson's I2C bus with POWER_EN on a GPIO line, See3CAM_130 over UVC.
 #   swarmloc unit --config configs/unit-jetson.yaml
-# Check the devices first: `swarmloc devices`, `swarmloc camera modes /dev/video0`,
-# `swarmloc dxl ping --port /dev/swarmloc/dxl --baud 1000000`. docs/runtime.md, "Real hardware".
+# Check the devices first: `swarmloc devices`, `swarmloc camera formats --device /dev/video0`,
+# `swarmloc dxl --port /dev/swarmloc/dxl --baud 1000000 ping 1`. docs/runtime.md, "Real hardware".
 unit: S1
 swarm: lab
 transport: {kind: mqtt, host: 192.168.1.10, port: 1883}   # the base station's broker

@@ -1,6 +1,7 @@
 # Sensor 1 of the thesis (the Jetson Nano unit), its characterization of §3.4.2. The one
-# definition of this unit: the simulator's noise, the LiDAR twin of `swarmloc lidar --sim S1`
-# and the unit's own range/bearing model are all read from this file (embedded at build time).
+# definition of this unit: the simulator's noise, the LiDAR twin of
+# `swarmloc lidar --sim --sim-unit S1` and the unit's own range/bearing model are all read from
+# this file (embedded at build time).
 unit: S1
 lidar:
   # §3.4.2.1: d_M[cm] = k * d[mm] + b, the fitted line f1(x) = 0.1007x + 2.6578 (Fig. 3.15a).

@@ -1,6 +1,7 @@
 # Sensor 2 of the thesis (the Jetson TX2 unit), its characterization of §3.4.2. The one
-# definition of this unit: the simulator's noise, the LiDAR twin of `swarmloc lidar --sim S2`
-# and the unit's own range/bearing model are all read from this file (embedded at build time).
+# definition of this unit: the simulator's noise, the LiDAR twin of
+# `swarmloc lidar --sim --sim-unit S2` and the unit's own range/bearing model are all read from
+# this file (embedded at build time).
 unit: S2
 lidar:
   # §3.4.2.1: d_M[cm] = k * d[mm] + b, the fitted line f2(x) = 0.1004x - 1.1067 (Fig. 3.15b).

@@ -3,6 +3,9 @@ swarmloc_add_test(test_sim_cli SOURCES test_sim_cli.cpp LIBS nlohmann_json::nloh
 add_dependencies(test_sim_cli swarmloc swarmloc_estimator_gaussian)
 swarmloc_add_test(test_camera_latency_cli SOURCES test_camera_latency_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_camera_latency_cli swarmloc)
+# The conventions every command shares: exit codes, unknown commands, help, progress, streaming.
+swarmloc_add_test(test_cli_conventions SOURCES test_cli_conventions.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_cli_conventions swarmloc swarmloc_estimator_gaussian)
 if(MOSQUITTO_FOUND)
 # The three whole-swarm process tests below run threads (libmosquitto's, in every process) but
 # are not THREADS: they count what a fixed stretch of wall-clock time delivers, and at TSan's
