@@ -63,8 +63,8 @@ std::optional<vision::ParticleDetectorConfig> detector_config(const DetectOption
 void run_detect(const DetectOptions& o) {
   auto img = camera::load_image_bgr(o.image);
   if (!img) {
-    print_error(o.json, "detect", img.error());
-    exit_with(kExitNoDevice);
+    print_error(o.json, "detect", img.error());  // exists (--image is checked) but not an image
+    exit_with(kExitFailure);
   }
   std::string from;
   auto cfg = detector_config(o, from);
@@ -119,7 +119,7 @@ void run_detect(const DetectOptions& o) {
         "{})\n",
         d.spread_px, d.support, det->name(), n, from);
   }
-  if (!d.detected) exit_with(kExitFailure);
+  if (!d.detected) exit_with(kExitNotFound);
 }
 
 // The defaults --help shows: the built-in colours and the detector settings a unit.yaml can set.

@@ -346,7 +346,9 @@ void add_scan(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_ping(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* ping = app->add_subcommand("ping", "ping one servo");
   auto id_s = std::make_shared<std::vector<std::string>>();
-  ping->add_option("ID", *id_s, "servo ID" + config_default("servo.id"))->expected(1);
+  ping->add_option("ID", *id_s, "servo ID, 0..252 (`scan` lists them)" + config_default("servo.id"))
+      ->expected(1)
+      ->type_name("INT");
   ping->callback([o, id_s] {
     const auto id = parse_id(*o, with_id(*o, *id_s, 1)[0]);
     auto c = connect(*o);
@@ -359,9 +361,12 @@ void add_ping(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* read = app->add_subcommand("read", "read LEN bytes at ADDR");
   auto args = std::make_shared<std::vector<std::string>>();
-  read->add_option("ID ADDR LEN", *args, "ID may be left out with --config (servo.id)")
+  read->add_option("ID ADDR LEN", *args,
+                   "servo ID (0..252; may be left out with --config: servo.id), control-table "
+                   "address, number of bytes (decimal or 0x..)")
       ->required()
-      ->expected(2, 3);
+      ->expected(2, 3)
+      ->type_name("INT");
   read->callback([o, args] {
     *args = with_id(*o, *args, 3);
     const auto id = parse_id(*o, (*args)[0]);
@@ -388,9 +393,13 @@ void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* write = app->add_subcommand("write", "write VALUE (LEN = 1, 2 or 4 bytes) at ADDR");
   auto wargs = std::make_shared<std::vector<std::string>>();
-  write->add_option("ID ADDR LEN VALUE", *wargs, "ID may be left out with --config (servo.id)")
+  write
+      ->add_option("ID ADDR LEN VALUE", *wargs,
+                    "servo ID (0..252, 254 broadcast; may be left out with --config: servo.id), "
+                    "control-table address, 1, 2 or 4 bytes, the value (decimal or 0x..)")
       ->required()
-      ->expected(3, 4);
+      ->expected(3, 4)
+      ->type_name("INT");
   write->callback([o, wargs] {
     *wargs = with_id(*o, *wargs, 4);
     const auto id = parse_id(*o, (*wargs)[0], true);
@@ -425,7 +434,9 @@ void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_get(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* get = app->add_subcommand("get", "read a control-table item by name");
   auto gargs = std::make_shared<std::vector<std::string>>();
-  get->add_option("ID NAME", *gargs, "ID may be left out with --config (servo.id)")
+  get->add_option("ID NAME", *gargs,
+                  "servo ID (0..252; may be left out with --config: servo.id) and control-table "
+                  "item (e.g. present_position, id)")
       ->required()
       ->expected(1, 2);
   get->callback([o, gargs] {
@@ -480,7 +491,9 @@ void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* set = app->add_subcommand(
       "set", "write a control-table item by name (checks range and the EEPROM lock)");
   auto sargs = std::make_shared<std::vector<std::string>>();
-  set->add_option("ID NAME VALUE", *sargs, "ID may be left out with --config (servo.id)")
+  set->add_option("ID NAME VALUE", *sargs, 
+                  "servo ID (0..252; may be left out with --config: servo.id), control-table "
+                  "item (e.g. torque_enable) and its value")
       ->required()
       ->expected(2, 3);
   auto force = std::make_shared<bool>(false);
@@ -532,7 +545,11 @@ void add_sync_read(CLI::App* app, const std::shared_ptr<Options>& o) {
       app->add_subcommand("sync-read", "read one item from several servos in one transaction");
   auto srargs = std::make_shared<std::vector<std::string>>();
   auto fast = std::make_shared<bool>(false);
-  sread->add_option("NAME ID...", *srargs)->required()->expected(2, 253);
+  sread
+      ->add_option("NAME ID...", *srargs,
+                   "control-table item (e.g. present_position), then one or more servo IDs")
+      ->required()
+      ->expected(2, 253);
   sread->add_flag("--fast", *fast, "use Fast Sync Read (0x8A, firmware 45+)");
   sread->callback([o, srargs, fast] {
     const auto& item = parse_name(*o, (*srargs)[0]);
@@ -596,7 +613,11 @@ void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* swrite =
       app->add_subcommand("sync-write", "write one item on several servos: NAME ID=VALUE...");
   auto swargs = std::make_shared<std::vector<std::string>>();
-  swrite->add_option("NAME ID=VALUE...", *swargs)->required()->expected(2, 253);
+  swrite
+      ->add_option("NAME ID=VALUE...", *swargs,
+                   "control-table item (e.g. goal_position), then ID=VALUE for each servo")
+      ->required()
+      ->expected(2, 253);
   swrite->callback([o, swargs] {
     const auto& item = parse_name(*o, (*swargs)[0]);
     if (!item.writable()) fail_usage(*o, std::string(item.name) + " is read-only");
@@ -628,7 +649,9 @@ void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_reboot(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* reboot = app->add_subcommand("reboot", "reboot a servo (clears a hardware-error shutdown)");
   auto rid = std::make_shared<std::vector<std::string>>();
-  reboot->add_option("ID", *rid, "servo ID" + config_default("servo.id"))->expected(1);
+  reboot->add_option("ID", *rid, "servo ID, 0..252 (254: every servo)" + config_default("servo.id"))
+      ->expected(1)
+      ->type_name("INT");
   reboot->callback([o, rid] {
     const auto id = parse_id(*o, with_id(*o, *rid, 1)[0], true);
     auto c = connect(*o);
@@ -688,7 +711,9 @@ void add_monitor(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto rate = std::make_shared<double>(10.0);
   auto count = std::make_shared<int>(0);
   auto zero = std::make_shared<int>(dxl::kDefaultZeroStep);
-  monitor->add_option("ID...", *margs, "servo IDs" + config_default("servo.id"))->expected(1, 253);
+  monitor->add_option("ID...", *margs, "one or more servo IDs (0..252)" + config_default("servo.id"))
+      ->expected(1, 253)
+      ->type_name("INT");
   monitor
       ->add_option("--zero-step", *zero,
                    "encoder step of 0 rad (per-unit calibration, e.g. 2037)" +
@@ -730,7 +755,9 @@ void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* bench = app->add_subcommand("bench", "round trips/s and CPU time per transaction");
   auto bargs = std::make_shared<std::vector<std::string>>();
   auto iterations = std::make_shared<int>(1000);
-  bench->add_option("ID...", *bargs, "servo IDs" + config_default("servo.id"))->expected(1, 253);
+  bench->add_option("ID...", *bargs, "one or more servo IDs (0..252)" + config_default("servo.id"))
+      ->expected(1, 253)
+      ->type_name("INT");
   bench->add_option("--count", *iterations, "transactions per measurement")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000000));
@@ -936,13 +963,15 @@ void register_dxl(CLI::App& root) {
                       config_default("servo.endpoint's ?baud="))
       ->capture_default_str();
   app->add_option("--timeout-ms", o->timeout_ms,
-                  "fixed reply timeout (default: computed from baud, sizes and latency)");
+                  "fixed reply timeout (default: computed from baud, sizes and latency)")
+      ->default_str("");
   app->add_option("--retries", o->retries, "extra attempts after a timeout or corrupt reply")
       ->capture_default_str()
       ->check(CLI::Range(0, 20));
   app->add_option("--latency-ms", o->latency_ms,
                   "adapter latency (default: read from the FTDI latency timer)" +
-                      config_default("servo.endpoint's &latency_ms="));
+                      config_default("servo.endpoint's &latency_ms="))
+      ->default_str("");
   app->add_flag("--json", o->json, "machine-readable output");
   app->add_flag("--trace", o->trace,
                 "hex dump of every packet sent and received on stderr, with time and header");

@@ -183,7 +183,7 @@ TEST_CASE("negative durations and impossible seeds are refused with the reason, 
   const std::vector<Case> cases{
       {"unit --config none.yaml --duration -1", "--duration: -1 is negative; must be >= 0 s"},
       {"base --config none.yaml --duration -5", "--duration: -5 is negative; must be >= 0 s"},
-      {"dxl-sim --duration-s -1", "--duration-s: -1 is negative; must be >= 0 s"},
+      {"dxl-sim --duration -1", "--duration: -1 is negative; must be >= 0 s"},
       {"sim --scenario fig-3.1 --seed 1e23", "--seed: 1e23 is outside 0..9223372036854775807"},
       {"sim --scenario fig-3.1 --seed 2.5", "--seed: 2.5 is not a whole number"},
       {"sim --scenario fig-3.1 --threads -1", "--threads: -1 is outside 0..4096"},
@@ -216,7 +216,7 @@ TEST_CASE("lidar characterize refuses truth given in centimetres and says so") {
 TEST_CASE("dxl-sim answers only at its servos' baud rate, like real servos") {
   const auto dir = temp_dir("dxl-sim");
   const auto sim = swarmloc::test::spawn({swarmloc::test::swarmloc_binary(), "dxl-sim", "--ids",
-                                          "1", "--baud", "1000000", "--json", "--duration-s", "60"},
+                                          "1", "--baud", "1000000", "--json", "--duration", "60"},
                                          dir / "sim.out");
   std::string port;
   for (int i = 0; i < 500 && port.empty(); ++i) {

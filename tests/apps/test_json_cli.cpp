@@ -168,7 +168,7 @@ TEST_CASE("sim --json prints report.json's document with its provenance") {
 }
 
 TEST_CASE("accuracy --json: counts are integers, provenance present, no float noise") {
-  const auto j = parse(run_quiet("accuracy --network fig3.1 --trials 20 --json"));
+  const auto j = parse(run_quiet("accuracy --network fig-3.1 --trials 20 --json"));
   check_integers(j, {"trials", "failed_trials", "seed"});
   check_integers(j["network"], {"nodes", "nodes_nees_in_band"});
   for (const auto& n : j["nodes"]) check_integers(n, {"trials_resolved", "nees_dof"});
