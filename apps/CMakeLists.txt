@@ -15,6 +15,8 @@ set(_cmd_sources
   cmd_unit.cpp)
 
 add_executable(swarmloc main.cpp cli.cpp commands.cpp ${_cmd_sources})
+# Shared by several subcommands: `unit --check`, and the camera tools' sources (sim: among them).
+target_sources(swarmloc PRIVATE unit_check.cpp camera_source.cpp)
 target_include_directories(swarmloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarmloc PRIVATE swarmloc_hal swarmloc_hal_linux swarmloc_hal_mock
                       swarmloc_devices swarmloc_dynamixel_sim swarmloc_lidar_lite_v3_sim

@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <regex>
 
+#include "camera_source.hpp"
 #include "cli.hpp"
 #include "swarmloc/camera/camera_session.hpp"
 #include "swarmloc/camera/see3cam.hpp"
@@ -46,13 +47,6 @@ std::optional<PixelFormat> parse_format(const std::string& s) {
   return std::nullopt;
 }
 
-camera::VideoFactory v4l2_factory(const std::string& path) {
-  return [path]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
-    SWARMLOC_TRY_ASSIGN(auto s, hal::sys::V4l2VideoSource::open(path));
-    return std::unique_ptr<hal::VideoSource>(std::move(s));
-  };
-}
-
 struct CommonOptions {
   std::string device = "/dev/video0";
   std::string format;
@@ -82,7 +76,8 @@ camera::SessionConfig session_config(const CommonOptions& o) {
 }
 
 void add_common(CLI::App* cmd, CommonOptions& o) {
-  cmd->add_option("--device", o.device, "V4L2 node")->capture_default_str();
+  cmd->add_option("--device", o.device, "V4L2 node, or sim: (the simulated camera)")
+      ->capture_default_str();
   cmd->add_option("--format", o.format, "UYVY, YUYV or MJPG (default: best enumerated)");
   cmd->add_option("--width", o.width, "Frame width")->capture_default_str();
   cmd->add_option("--height", o.height, "Frame height")->capture_default_str();
@@ -111,7 +106,39 @@ void cmd_list(bool json) {
   for (const auto& d : *devs) fmt::print("{}  {} ({}, {})\n", d.path, d.card, d.driver, d.bus_info);
 }
 
+// `--device sim:`: the simulated camera's one mode (camera_source.hpp).
+void cmd_formats_sim(const std::string& device, bool json) {
+  auto cam = camera_factory(device)();
+  if (!cam) {
+    print_error(json, "camera formats", cam.error());
+    exit_with(kExitUsage);
+  }
+  auto modes = (*cam)->modes();
+  if (!modes) {
+    print_error(json, "camera formats", modes.error());
+    exit_with(kExitFailure);
+  }
+  nlohmann::json arr = nlohmann::json::array();
+  if (!json) fmt::print("simulated camera (bench)\n");
+  for (const auto& m : *modes) {
+    nlohmann::json fps = nlohmann::json::array();
+    std::string rates;
+    for (const auto& i : m.intervals) {
+      fps.push_back(i.fps());
+      rates += fmt::format(" {:.2f}", i.fps());
+    }
+    arr.push_back({{"format", hal::to_string(m.format)},
+                   {"width", m.width},
+                   {"height", m.height},
+                   {"fps", fps}});
+    if (!json)
+      fmt::print("  {} {}x{} fps:{}\n", hal::to_string(m.format), m.width, m.height, rates);
+  }
+  if (json) print_json({{"device", device}, {"card", "simulated camera"}, {"modes", arr}});
+}
+
 void cmd_formats(const std::string& device, bool json) {
+  if (is_sim_camera(device)) return cmd_formats_sim(device, json);
   auto cam = hal::sys::V4l2VideoSource::open(device);
   if (!cam) {
     print_error(json, "camera formats", cam.error());
@@ -150,7 +177,7 @@ void cmd_capture(const CommonOptions& o, int count, const std::string& out_dir) 
     print_error(o.json, "camera capture", "io", "cannot create " + out_dir + ": " + ec.message());
     exit_with(kExitFailure);
   }
-  camera::CameraSession cam(v4l2_factory(o.device), session_config(o),
+  camera::CameraSession cam(camera_factory(o.device, {}, o.width, o.height), session_config(o),
                             hal::SystemClock::instance());
   if (auto s = cam.open(); !s) {
     print_error(o.json, "camera capture", s.error());
@@ -279,8 +306,8 @@ std::vector<double> centre_columns(const CommonOptions& o, const std::string& im
     for (int i = 0; i < kWarmup; ++i) (void)det.detect(v, {});
     for (int i = 0; i < frames; ++i) feed(v, {});
   } else {
-    camera::CameraSession cam(v4l2_factory(o.device), session_config(o),
-                              hal::SystemClock::instance());
+    camera::CameraSession cam(camera_factory(o.device, det.config().colours, o.width, o.height),
+                              session_config(o), hal::SystemClock::instance());
     if (auto s = cam.open(); !s) {
       print_error(o.json, "camera calibrate-centre", s.error());
       exit_with(kExitNoDevice);
@@ -803,7 +830,8 @@ void add_bring_up_commands(CLI::App* cam) {
   auto fo = std::make_shared<CommonOptions>();
   auto* formats =
       cam->add_subcommand("formats", "Every format x size x frame rate the camera enumerates");
-  formats->add_option("--device", fo->device, "V4L2 node")->capture_default_str();
+  formats->add_option("--device", fo->device, "V4L2 node, or sim: (the simulated camera)")
+      ->capture_default_str();
   formats->add_flag("--json", fo->json, "JSON output");
   formats->callback([fo] { cmd_formats(fo->device, fo->json); });
 

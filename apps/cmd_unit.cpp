@@ -17,6 +17,7 @@
 #include "cli.hpp"
 #include "signals.hpp"
 #include "swarmloc/hal/mapped_clock.hpp"
+#include "swarmloc/harness/bench.hpp"
 #include "swarmloc/harness/harness.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
 #include "swarmloc/runtime/config.hpp"
@@ -24,6 +25,7 @@
 #include "swarmloc/runtime/unit_runtime.hpp"
 #include "swarmloc/sim/scenario.hpp"
 #include "swarmloc/transport/mqtt.hpp"
+#include "unit_check.hpp"
 
 namespace swarmloc::app {
 
@@ -37,6 +39,7 @@ struct UnitOptions {
   long long max_measurements = 0;
   bool json = false;
   bool quiet = false;
+  bool check = false;
 };
 
 // The instant a `swarmloc unit` process looks at its simulated world: the realtime clock's
@@ -215,6 +218,26 @@ void run_hardware(const UnitOptions& o, const runtime::UnitConfig& cfg) {
   run_unit(o, cfg, (*hw)->devices(), clock, [] {});
 }
 
+// sim: endpoints without sim.scenario: each simulated device alone on the bench
+// (harness/bench.hpp), the others real; all on the monotonic clock, as real devices keep it.
+void run_bench(const UnitOptions& o, const runtime::UnitConfig& cfg) {
+  auto& clock = hal::SystemClock::instance();
+  auto hw = runtime::HardwareDevices::open(cfg, clock);
+  if (!hw) {
+    const auto k = hw.error().kind;
+    fail(o, hw.error(), k == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice);
+  }
+  auto bench = harness::BenchDevices::create(cfg, clock);
+  if (!bench) fail(o, bench.error().with_context(o.config), kExitUsage);
+  auto devices = (*hw)->devices();
+  const auto sim = (*bench)->devices().attach(cfg);
+  using runtime::EndpointScheme;
+  if (cfg.servo_endpoint.scheme == EndpointScheme::sim) devices.servo = sim.servo;
+  if (cfg.lidar_endpoint.scheme == EndpointScheme::sim) devices.lidar = sim.lidar;
+  if (cfg.camera_endpoint.scheme == EndpointScheme::sim) devices.camera = sim.camera;
+  run_unit(o, cfg, devices, clock, [] {});
+}
+
 void run_simulated(const UnitOptions& o, runtime::UnitConfig cfg) {
   const std::string src = o.config;
   auto bad = [&](const std::string& key, const std::string& why) {
@@ -252,13 +275,24 @@ void run_simulated(const UnitOptions& o, runtime::UnitConfig cfg) {
 }
 
 void run(const UnitOptions& o) {
+  if (o.check) {
+    if (o.duration_s != 0 || o.max_measurements != 0)
+      fail(o,
+           hal::make_error(hal::ErrorKind::invalid_argument,
+                           "--check opens and probes the devices once and never runs the unit: "
+                           "drop --duration / --max-measurements"),
+           kExitUsage);
+    exit_with(run_unit_check(o.config, o.json));
+  }
   auto cfg = runtime::load_unit_config(o.config);
   if (!cfg) fail(o, cfg.error(), kExitUsage);
-  // sim: for all three, or real backends for all three (the simulated ones share one world).
-  auto simulated = runtime::all_simulated(*cfg);
-  if (!simulated) fail(o, simulated.error(), kExitUsage);
-  if (*simulated)
+  // All sim: with sim.scenario: that world; sim: without it: alone on the bench; none: real.
+  auto mode = runtime::simulation_of(*cfg);
+  if (!mode) fail(o, mode.error(), kExitUsage);
+  if (*mode == runtime::Simulation::world)
     run_simulated(o, std::move(cfg).value());
+  else if (*mode == runtime::Simulation::bench)
+    run_bench(o, *cfg);
   else
     run_hardware(o, *cfg);
 }
@@ -276,6 +310,10 @@ void register_unit(CLI::App& root) {
                   "Stop after publishing this many measurements");
   cmd->add_flag("--json", o->json, "Print the final statistics as JSON");
   cmd->add_flag("-q,--quiet", o->quiet, "No lifecycle log on stderr");
+  cmd->add_flag("--check", o->check,
+                "Check the config and every device, broker and time source once, print a "
+                "checklist (ok / FAIL and what to do), exit 0 only if all pass; never runs the "
+                "unit");
   cmd->callback([o] { run(*o); });
 }
 

@@ -41,3 +41,15 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_broker_reach SOURCES test_broker_reach.cpp LIBS nlohmann_json::nlohmann_json LABELS mqtt THREADS)
 add_dependencies(test_broker_reach swarmloc)
 endif()
+if(MOSQUITTO_FOUND)
+# `swarmloc unit --check` and bench units against a private broker (and a refused port).
+swarmloc_add_test(test_unit_check
+  SOURCES test_unit_check.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS mqtt)
+target_include_directories(test_unit_check PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
+add_dependencies(test_unit_check swarmloc)
+endif()
+# The camera tools' `--device sim:` (detect, camera formats).
+swarmloc_add_test(test_camera_sim_cli SOURCES test_camera_sim_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_camera_sim_cli swarmloc)

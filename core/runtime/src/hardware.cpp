@@ -97,6 +97,27 @@ hal::Result<bool> all_simulated(const UnitConfig& c) {
   return servo;
 }
 
+hal::Result<Simulation> simulation_of(const UnitConfig& c) {
+  const Endpoint* endpoints[] = {&c.servo_endpoint, &c.lidar_endpoint, &c.camera_endpoint};
+  const char* keys[] = {"servo.endpoint", "lidar.endpoint", "camera.endpoint"};
+  int simulated = 0;
+  for (const auto* e : endpoints) simulated += e->scheme == EndpointScheme::sim ? 1 : 0;
+  if (simulated == 0) return Simulation::none;
+  if (c.sim_scenario.empty()) return Simulation::bench;
+  if (simulated == 3) return Simulation::world;
+  for (int i = 0; i < 3; ++i)
+    if (endpoints[i]->scheme != EndpointScheme::sim)
+      return hal::make_error(
+          ErrorKind::invalid_argument,
+          fmt::format("{}: {}: '{}' with sim.scenario '{}': the devices of a simulated world "
+                      "share it (its camera and LiDAR look where its servo points), so none "
+                      "of them can be real; remove sim.scenario to run each sim: device alone "
+                      "before a fixed landmark (docs/runtime.md \"Simulated devices\"), or use "
+                      "sim: for all three",
+                      source_of(c), keys[i], endpoints[i]->str(), c.sim_scenario));
+  return Simulation::world;  // not reached: some endpoint is real
+}
+
 HardwareOpeners HardwareOpeners::linux_defaults() {
   HardwareOpeners o;
   o.serial = [](const std::string& path, const SerialSettings& s) {
@@ -261,12 +282,38 @@ hal::Status HardwareDevices::open_camera(const UnitConfig& c, const std::string&
 
 hal::Result<std::unique_ptr<HardwareDevices>> HardwareDevices::open(
     const UnitConfig& c, hal::Clock& clock, const HardwareOpeners& openers) {
+  auto opened = open_each(c, clock, openers);
+  for (auto* e : {&opened.servo, &opened.lidar, &opened.camera})
+    if (*e) return std::move(**e);
+  return std::move(opened.devices);
+}
+
+HardwareDevices::Opened HardwareDevices::open_each(const UnitConfig& c, hal::Clock& clock,
+                                                   const HardwareOpeners& openers) {
   const std::string src = source_of(c);
-  std::unique_ptr<HardwareDevices> d(new HardwareDevices());
-  SWARMLOC_TRY(d->open_servo(c, src, clock, openers));
-  SWARMLOC_TRY(d->open_lidar(c, src, clock, openers));
-  SWARMLOC_TRY(d->open_camera(c, src, clock, openers));
-  return d;
+  Opened r;
+  r.devices.reset(new HardwareDevices());
+  auto& d = *r.devices;
+  if (c.servo_endpoint.scheme != EndpointScheme::sim)
+    if (auto s = d.open_servo(c, src, clock, openers); !s) {
+      r.servo = s.error();
+      d.servo_.reset();
+      d.bus_.reset();
+      d.serial_.reset();
+    }
+  if (c.lidar_endpoint.scheme != EndpointScheme::sim)
+    if (auto s = d.open_lidar(c, src, clock, openers); !s) {
+      r.lidar = s.error();
+      d.lidar_.reset();
+      d.power_en_.reset();
+      d.i2c_.reset();
+    }
+  if (c.camera_endpoint.scheme != EndpointScheme::sim)
+    if (auto s = d.open_camera(c, src, clock, openers); !s) {
+      r.camera = s.error();
+      d.camera_.reset();
+    }
+  return r;
 }
 
 }  // namespace swarmloc::runtime

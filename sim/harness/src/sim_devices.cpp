@@ -35,14 +35,14 @@ hal::Status WorldLidarBus::transfer(std::uint8_t addr7, std::span<const std::uin
 // ---- one unit -------------------------------------------------------------------------------
 
 SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms,
-                               std::uint64_t seed, hal::ManualClock* clock)
+                               std::uint64_t seed, hal::Clock* clock, std::uint8_t servo_id)
     : world_(world),
-      clock_(clock ? *clock : world.clock()),
+      clock_(clock ? *clock : static_cast<hal::Clock&>(world.clock())),
       id_(spec.id),
       zero_step_(spec.noise.servo_zero_step),
       noise_(spec.noise),
       rng_(seed),
-      servo_twin_(&sim_bus_.add(1)),
+      servo_twin_(&sim_bus_.add(servo_id)),
       i2c_(clock_, "sim:" + spec.id),
       lidar_twin_(clock_, static_cast<std::uint16_t>(0x5a00 + (seed & 0xff)), seed ^ 0x11d4),
       power_(clock_, "sim:POWER_EN " + spec.id) {
@@ -55,7 +55,7 @@ SimUnitDevices::SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, dou
   bo.adapter_latency = 1ms;  // U2D2 with the udev latency rule
   sampled_stream_ = std::make_unique<HeadSamplingStream>(*stream_, [this] { (void)sync_head(); });
   bus_ = std::make_unique<dxl::Bus>(*sampled_stream_, clock_, bo);
-  servo_ = std::make_unique<dxl::Xl430>(*bus_, 1, dxl::AngleMap(zero_step_));
+  servo_ = std::make_unique<dxl::Xl430>(*bus_, servo_id, dxl::AngleMap(zero_step_));
 
   i2c_.set_logging(false);  // a long run would otherwise keep every transfer
   i2c_.attach(lidar_twin_);

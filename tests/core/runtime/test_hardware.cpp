@@ -155,6 +155,43 @@ TEST_CASE("sim: for all three devices or for none") {
   CHECK_THAT(mixed2.error().message, Contains("lidar.endpoint"));
 }
 
+TEST_CASE("simulation_of: real devices, a scenario's world, or sim: devices on the bench") {
+  using runtime::Simulation;
+  CHECK(*runtime::simulation_of(config_from("serial:/dev/ttyUSB0", "i2c:/dev/i2c-1",
+                                            "v4l2:/dev/video0")) == Simulation::none);
+  // Without sim.scenario every sim: device stands alone, beside real ones or not.
+  CHECK(*runtime::simulation_of(config_from("serial:/dev/ttyUSB0", "i2c:/dev/i2c-1", "sim:")) ==
+        Simulation::bench);
+  CHECK(*runtime::simulation_of(config_from("sim:", "sim:", "sim:")) == Simulation::bench);
+  auto world = config_from("sim:", "sim:", "sim:");
+  world.sim_scenario = "fig-3.1";
+  CHECK(*runtime::simulation_of(world) == Simulation::world);
+  // A world's devices share it: a real one among them is refused, naming the key and why.
+  world.lidar_endpoint = *runtime::parse_endpoint("mcp2221:", "lidar.endpoint");
+  auto mixed = runtime::simulation_of(world);
+  REQUIRE_FALSE(mixed.ok());
+  CHECK_THAT(mixed.error().message, Contains("unit.yaml: lidar.endpoint: 'mcp2221:'") &&
+                                        Contains("sim.scenario 'fig-3.1'") &&
+                                        Contains("remove sim.scenario"));
+}
+
+TEST_CASE("open_each opens every real device on its own and keeps each failure") {
+  hal::ManualClock clock;
+  auto opened = runtime::HardwareDevices::open_each(
+      config_from("serial:/dev/swarmloc-no-such-tty", "i2c:/dev/swarmloc-no-such-i2c", "sim:"),
+      clock);
+  REQUIRE(opened.servo);
+  CHECK(opened.servo->kind == hal::ErrorKind::not_found);
+  CHECK_THAT(opened.servo->message, Contains("servo.endpoint"));
+  REQUIRE(opened.lidar);  // the servo's failure did not hide it
+  CHECK_THAT(opened.lidar->message, Contains("lidar.endpoint"));
+  CHECK_FALSE(opened.camera);  // sim: is the caller's
+  const auto d = opened.devices->devices();
+  CHECK(d.servo == nullptr);
+  CHECK(d.lidar == nullptr);
+  CHECK(d.camera == nullptr);
+}
+
 TEST_CASE("lidar.power_en names a GPIO line and its errors name the key") {
   auto c = config_from(
       "sim:", "sim:", "sim:", ", power_en: {chip: gpiochip0, line: 17, active_low: true}");

@@ -27,7 +27,8 @@
 //   measure: {readings_per_target: 10, lock_frames: 3, lock_error_rad: 0.004, target_timeout_s: 30}
 //   targets:
 //     - {id: S2, upper: {hue: [84, 96]}, lower: {hue: [149, 161]}, radius_mm: 53}
-//   sim: {scenario: fig-3.1, seed: 1}                         # worlds for sim: endpoints
+//   sim: {scenario: fig-3.1, seed: 1}   # the world of sim: endpoints (all three); without it
+//                                       # each sim: device stands alone (hardware.hpp)
 //   time: {source: in_band, period_s: 2, warmup_period_s: 0.5, fast_period_s: 0.1,
 //          stale_after_s: 60, min_samples: 8}
 //         # or {source: system, max_error_ms: 50} (swarm_time.hpp, docs/runtime.md "Time")
@@ -139,7 +140,8 @@ struct UnitConfig {
 
   timesync::TimeSyncConfig time;  // how this unit tells swarm time
 
-  // sim: endpoints in `swarmloc unit` simulate this scenario's world for this unit.
+  // sim: endpoints in `swarmloc unit` simulate this scenario's world for this unit (all three
+  // sim:); empty: each sim: device stands alone on the bench (runtime::simulation_of).
   std::string sim_scenario;
   std::uint64_t sim_seed = 1;
 

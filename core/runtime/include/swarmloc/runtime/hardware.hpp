@@ -16,6 +16,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -42,8 +43,20 @@ struct SerialSettings {
 hal::Result<SerialSettings> serial_settings(const Endpoint& e, std::string_view what);
 
 // All endpoints sim: -> true; all real -> false; a mix is an error naming the first key that
-// differs from servo.endpoint (the simulated devices share one world, real ones none).
+// differs from servo.endpoint (`camera latency`: the simulated devices share one world).
+// `swarmloc unit` uses simulation_of below, which allows sim: devices beside real ones.
 hal::Result<bool> all_simulated(const UnitConfig& config);
+
+// How `swarmloc unit` simulates a unit's devices (docs/runtime.md "Simulated devices"):
+//   none   every endpoint is real;
+//   world  all three sim: and sim.scenario set: that world's twins of the unit, which share it
+//          (the world's camera and LiDAR look where the world's servo points);
+//   bench  sim: without sim.scenario, for any of the three: each such device stands alone
+//          before a fixed landmark (harness/bench.hpp), beside the real others.
+// A real endpoint beside sim.scenario is an error naming the key and saying why: a world's
+// simulated camera and LiDAR cannot follow a real servo, nor the world's servo a real camera.
+enum class Simulation : std::uint8_t { none, world, bench };
+hal::Result<Simulation> simulation_of(const UnitConfig& config);
 
 // The backends, each replaceable. Defaults: open_serial_port, open_i2c_dev, hidapi + open_mcp2221,
 // open_gpio_line, V4l2VideoSource::open.
@@ -88,9 +101,16 @@ class SessionVideoSource final : public hal::VideoSource {
 // command anything (UnitRuntime::configure() pings and initializes).
 class HardwareDevices {
  public:
+  // The real devices among the endpoints; a sim: endpoint's device is left out (null in
+  // devices(), for the caller's simulated one). Stops at the first that fails.
   static hal::Result<std::unique_ptr<HardwareDevices>> open(
       const UnitConfig& config, hal::Clock& clock,
       const HardwareOpeners& openers = HardwareOpeners::linux_defaults());
+  // Each real device on its own, so that `unit --check` names every failure, not only the
+  // first: a device that failed is null in devices() and its error is kept.
+  struct Opened;
+  static Opened open_each(const UnitConfig& config, hal::Clock& clock,
+                          const HardwareOpeners& openers = HardwareOpeners::linux_defaults());
   [[nodiscard]] UnitDevices devices() { return {servo_.get(), lidar_.get(), camera_.get()}; }
   [[nodiscard]] dxl::Xl430& servo() { return *servo_; }
   [[nodiscard]] lidar::LidarLiteV3& lidar() { return *lidar_; }
@@ -112,6 +132,11 @@ class HardwareDevices {
   std::unique_ptr<hal::GpioLine> power_en_;
   std::unique_ptr<lidar::LidarLiteV3> lidar_;
   std::unique_ptr<SessionVideoSource> camera_;
+};
+
+struct HardwareDevices::Opened {
+  std::unique_ptr<HardwareDevices> devices;
+  std::optional<hal::Error> servo, lidar, camera;  // why each failed (none: opened or sim:)
 };
 
 }  // namespace swarmloc::runtime

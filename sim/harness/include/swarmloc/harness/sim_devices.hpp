@@ -83,11 +83,13 @@ class HeadSamplingStream final : public hal::ByteStream {
 // Everything simulated for one unit, plus the real drivers on top of it. Its devices keep
 // time on `clock` (default: the world clock). Device I/O blocks: a bus transaction or a wait
 // for a frame sleeps on that clock. A harness running many units gives each its own clock,
-// so one unit's I/O does not take the others' time (their hardware runs in parallel).
+// so one unit's I/O does not take the others' time (their hardware runs in parallel). A
+// stand-alone device beside real ones (the bench, bench.hpp) keeps the system clock, as they do.
+// The servo twin answers as `servo_id` (the unit's servo.id) at 1 Mbaud.
 class SimUnitDevices {
  public:
   SimUnitDevices(sim::World& world, const sim::UnitSpec& spec, double exposure_ms,
-                 std::uint64_t seed, hal::ManualClock* clock = nullptr);
+                 std::uint64_t seed, hal::Clock* clock = nullptr, std::uint8_t servo_id = 1);
   SimUnitDevices(const SimUnitDevices&) = delete;
   SimUnitDevices& operator=(const SimUnitDevices&) = delete;
 
@@ -106,8 +108,8 @@ class SimUnitDevices {
   [[nodiscard]] dxl::sim::SimXl430& servo_twin() { return *servo_twin_; }
   [[nodiscard]] lidar::sim::LidarLiteV3Sim& lidar_twin() { return lidar_twin_; }
   [[nodiscard]] hal::mock::MockI2cBus& i2c() { return i2c_; }
-  [[nodiscard]] dxl::Bus& servo_bus() { return *bus_; }       // its retry/timeout counters
-  [[nodiscard]] hal::ManualClock& clock() { return clock_; }  // the clock its devices keep time on
+  [[nodiscard]] dxl::Bus& servo_bus() { return *bus_; }  // its retry/timeout counters
+  [[nodiscard]] hal::Clock& clock() { return clock_; }   // the clock its devices keep time on
 
   // Advances the servo twin to now and gives its shaft angle to the world; returns it (rad).
   // Every call is kept (a second's worth) for head_angle_at.
@@ -129,7 +131,7 @@ class SimUnitDevices {
                            hal::mock::MockFrame& out);
 
   sim::World& world_;
-  hal::ManualClock& clock_;
+  hal::Clock& clock_;
   std::string id_;
   int zero_step_;
   sim::UnitNoise noise_;
