@@ -11,6 +11,7 @@
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
 
+#include "camera_source.hpp"
 #include "cli.hpp"
 #include "swarmloc/camera/camera_session.hpp"
 #include "swarmloc/camera/see3cam.hpp"
@@ -42,13 +43,6 @@ std::optional<PixelFormat> parse_format(const std::string& s) {
                                      [](char a, char b) { return std::toupper(a) == b; })))
       return f;
   return std::nullopt;
-}
-
-camera::VideoFactory v4l2_factory(const std::string& path) {
-  return [path]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
-    SWARMLOC_TRY_ASSIGN(auto s, hal::sys::V4l2VideoSource::open(path));
-    return std::unique_ptr<hal::VideoSource>(std::move(s));
-  };
 }
 
 struct CommonOptions {
@@ -98,7 +92,7 @@ std::optional<runtime::UnitConfig> with_unit_camera(const CLI::App& cmd, CommonO
 }
 
 void add_device_option(CLI::App* cmd, CommonOptions& o) {
-  cmd->add_option("--device", o.device, "V4L2 node" + config_default("camera.endpoint v4l2:PATH"))
+  cmd->add_option("--device", o.device, "V4L2 node, or sim: (the simulated camera)" + config_default("camera.endpoint v4l2:PATH"))
       ->capture_default_str();
 }
 
@@ -137,7 +131,39 @@ void cmd_list(bool json) {
   for (const auto& d : *devs) fmt::print("{}  {} ({}, {})\n", d.path, d.card, d.driver, d.bus_info);
 }
 
+// `--device sim:`: the simulated camera's one mode (camera_source.hpp).
+void cmd_formats_sim(const std::string& device, bool json) {
+  auto cam = camera_factory(device)();
+  if (!cam) {
+    print_error(json, "camera formats", cam.error());
+    exit_with(kExitUsage);
+  }
+  auto modes = (*cam)->modes();
+  if (!modes) {
+    print_error(json, "camera formats", modes.error());
+    exit_with(kExitFailure);
+  }
+  nlohmann::json arr = nlohmann::json::array();
+  if (!json) fmt::print("simulated camera (bench)\n");
+  for (const auto& m : *modes) {
+    nlohmann::json fps = nlohmann::json::array();
+    std::string rates;
+    for (const auto& i : m.intervals) {
+      fps.push_back(i.fps());
+      rates += fmt::format(" {:.2f}", i.fps());
+    }
+    arr.push_back({{"format", hal::to_string(m.format)},
+                   {"width", m.width},
+                   {"height", m.height},
+                   {"fps", fps}});
+    if (!json)
+      fmt::print("  {} {}x{} fps:{}\n", hal::to_string(m.format), m.width, m.height, rates);
+  }
+  if (json) print_json({{"device", device}, {"card", "simulated camera"}, {"modes", arr}});
+}
+
 void cmd_formats(const std::string& device, bool json) {
+  if (is_sim_camera(device)) return cmd_formats_sim(device, json);
   auto cam = hal::sys::V4l2VideoSource::open(device);
   if (!cam) {
     print_error(json, "camera formats", cam.error());
@@ -176,7 +202,7 @@ void cmd_capture(const CommonOptions& o, int count, const std::string& out_dir) 
     print_error(o.json, "camera capture", "io", "cannot create " + out_dir + ": " + ec.message());
     exit_with(kExitUsage);
   }
-  camera::CameraSession cam(v4l2_factory(o.device), session_config(o),
+  camera::CameraSession cam(camera_factory(o.device, {}, o.width, o.height), session_config(o),
                             hal::SystemClock::instance());
   if (auto s = cam.open(); !s) {
     print_error(o.json, "camera capture", s.error());
@@ -325,8 +351,8 @@ std::vector<double> centre_columns(const CommonOptions& o, const std::string& im
     for (int i = 0; i < kWarmup; ++i) (void)det.detect(v, {});
     for (int i = 0; i < frames; ++i) feed(v, {});
   } else {
-    camera::CameraSession cam(v4l2_factory(o.device), session_config(o),
-                              hal::SystemClock::instance());
+    camera::CameraSession cam(camera_factory(o.device, det.config().colours, o.width, o.height),
+                              session_config(o), hal::SystemClock::instance());
     if (auto s = cam.open(); !s) {
       print_error(o.json, "camera calibrate-centre", s.error());
       exit_with(kExitNoDevice);
