@@ -26,6 +26,6 @@ target_include_directories(swarmloc_sensing PUBLIC
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(swarmloc_sensing
   PUBLIC swarmloc_hal swarmloc_geometry
-  PRIVATE swarmloc_config yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE swarmloc_config swarmloc_plot yaml-cpp fmt::fmt)
 swarmloc_target(swarmloc_sensing)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_sensing)

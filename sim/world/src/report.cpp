@@ -1,5 +1,7 @@
 #include "swarmloc/sim/report.hpp"
 
+#include "report_figures.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -18,100 +20,6 @@ using geometry::wrap_angle;
 namespace {
 
 using hal::ErrorKind;
-
-const char* colour_of(const std::string& estimator, std::size_t index) {
-  static constexpr const char* kPalette[] = {"#2ca02c", "#1f77b4", "#9467bd",
-                                             "#ff7f0e", "#8c564b", "#17becf"};
-  if (estimator == "collaborative") return "#d62728";  // red, as in the thesis figures
-  return kPalette[index % std::size(kPalette)];
-}
-
-// Plot frame mapping data coordinates to an SVG canvas.
-struct Canvas {
-  double x0, x1, y0, y1;  // data range
-  double w = 800, h = 600, m = 60;
-  [[nodiscard]] double sx(double x) const { return m + (x - x0) / (x1 - x0) * (w - 2 * m); }
-  [[nodiscard]] double sy(double y) const { return h - m - (y - y0) / (y1 - y0) * (h - 2 * m); }
-  [[nodiscard]] double scale() const { return (w - 2 * m) / (x1 - x0); }
-};
-
-std::string svg_header(const Canvas& c, const std::string& title) {
-  return fmt::format(
-      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" "
-      "font-family=\"sans-serif\" font-size=\"12\">\n"
-      "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{}\" y=\"20\" "
-      "font-size=\"15\">{}</text>\n",
-      c.w, c.h, c.m, title);
-}
-
-std::string axes(const Canvas& c, const std::string& xlabel, const std::string& ylabel,
-                 double tick) {
-  std::string s;
-  // Grid lines at every tick; a label only every `every`-th line so labels stay >= 55 px
-  // apart. Ticks are integer multiples (no accumulated rounding: 0 prints as 0).
-  const double tick_px = std::abs(c.sx(tick) - c.sx(0.0));
-  const long every = std::max(1L, static_cast<long>(std::ceil(55.0 / std::max(tick_px, 1e-9))));
-  const auto label = [](double v) {
-    return std::abs(v) < 1e-6 ? 0.0 : std::round(v * 10.0) / 10.0;
-  };
-  for (long k = static_cast<long>(std::ceil(c.x0 / tick)); k * tick <= c.x1 + 1e-9; ++k) {
-    const double x = k * tick;
-    s += fmt::format(
-        "<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#ddd\"/>\n",
-        c.sx(x), c.sy(c.y0), c.sy(c.y1));
-    if (k % every == 0)
-      s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\">{:g}</text>\n",
-                       c.sx(x), c.sy(c.y0) + 15, label(x));
-  }
-  for (long k = static_cast<long>(std::ceil(c.y0 / tick)); k * tick <= c.y1 + 1e-9; ++k) {
-    const double y = k * tick;
-    s += fmt::format(
-        "<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#ddd\"/>\n",
-        c.sx(c.x0), c.sy(y), c.sx(c.x1));
-    if (k % every == 0)
-      s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\">{:g}</text>\n",
-                       c.sx(c.x0) - 4, c.sy(y), label(y));
-  }
-  s += fmt::format(
-      "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"black\"/>\n", c.m,
-      c.m, c.w - 2 * c.m, c.h - 2 * c.m);
-  s += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", c.w / 2, c.h - 15,
-                   xlabel);
-  s += fmt::format(
-      "<text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">{}</text>\n",
-      c.h / 2, c.h / 2, ylabel);
-  return s;
-}
-
-std::string legend(const std::vector<std::pair<std::string, std::string>>& entries,
-                   const Canvas& c) {
-  std::string s;
-  double y = c.m + 15;
-  for (const auto& [name, colour] : entries) {
-    s += fmt::format(
-        "<circle cx=\"{}\" cy=\"{}\" r=\"4\" fill=\"{}\"/><text x=\"{}\" y=\"{}\">{}</text>\n",
-        c.w - c.m - 110, y - 4, colour, c.w - c.m - 100, y, name);
-    y += 16;
-  }
-  return s;
-}
-
-// 2σ ellipse of a 2x2 covariance (eigen-decomposition in closed form).
-std::string ellipse(const Canvas& c, Eigen::Vector2d centre, const std::array<double, 4>& cov,
-                    const char* colour) {
-  const double a = cov[0], b = 0.5 * (cov[1] + cov[2]), d = cov[3];
-  if (!(a >= 0 && d >= 0) || a + d <= 0) return "";
-  const double tr = 0.5 * (a + d),
-               disc = std::sqrt(std::max(0.0, 0.25 * (a - d) * (a - d) + b * b));
-  const double l1 = tr + disc, l2 = std::max(0.0, tr - disc);
-  const double angle = 0.5 * std::atan2(2 * b, a - d) * 180.0 / std::numbers::pi;
-  return fmt::format(
-      "<ellipse cx=\"{:.1f}\" cy=\"{:.1f}\" rx=\"{:.2f}\" ry=\"{:.2f}\" transform=\"rotate({:.2f} "
-      "{:.1f} {:.1f})\" "
-      "fill=\"none\" stroke=\"{}\" stroke-opacity=\"0.6\"/>\n",
-      c.sx(centre.x()), c.sy(centre.y()), 2 * std::sqrt(l1) * c.scale(),
-      2 * std::sqrt(l2) * c.scale(), -angle, c.sx(centre.x()), c.sy(centre.y()), colour);
-}
 
 hal::Status write_file(const std::filesystem::path& p, const std::string& text,
                        std::vector<std::filesystem::path>& out) {
@@ -261,141 +169,6 @@ std::string measurements_csv(const std::vector<MeasurementRecord>& measurements)
   return csv;
 }
 
-// The estimators in order of first appearance, each with its plot colour.
-struct Legend {
-  std::vector<std::string> names;
-  std::vector<std::pair<std::string, std::string>> keyed;  // name, colour
-
-  explicit Legend(const std::vector<EstimateRecord>& estimates) {
-    for (const auto& e : estimates)
-      if (std::find(names.begin(), names.end(), e.estimator) == names.end())
-        names.push_back(e.estimator);
-    for (const auto& n : names) keyed.emplace_back(n, colour(n));
-  }
-  [[nodiscard]] const char* colour(const std::string& name) const {
-    return colour_of(name, static_cast<std::size_t>(std::find(names.begin(), names.end(), name) -
-                                                    names.begin()));
-  }
-};
-
-// One trial's plotted data.
-struct TrialPlot {
-  const std::string& scenario;
-  const std::string& trial;
-  const std::vector<EstimateRecord>& estimates;
-  const std::vector<UnitMarker>& markers;
-  const std::vector<Eigen::Vector2d>* path;  // the truth path, when one was added
-  const Legend& legend;
-};
-
-// Equal axis scale over everything drawn, with a margin; the canvas and its span (mm).
-std::pair<Canvas, double> estimates_canvas(const TrialPlot& p) {
-  double x0 = std::numeric_limits<double>::max(), x1 = -x0, y0 = x0, y1 = -x0;
-  auto grow = [&](const Eigen::Vector2d& q) {
-    x0 = std::min(x0, q.x());
-    x1 = std::max(x1, q.x());
-    y0 = std::min(y0, q.y());
-    y1 = std::max(y1, q.y());
-  };
-  for (const auto& e : p.estimates)
-    if (e.trial == p.trial) {
-      grow(e.truth);
-      grow(e.estimate);
-    }
-  for (const auto& u : p.markers)
-    if (u.trial == p.trial) grow(u.pose.position());
-  if (p.path)
-    for (auto q : *p.path) grow(q);
-  const double pad = 500, span = std::max(x1 - x0, y1 - y0) + 2 * pad;
-  return {Canvas{x0 - pad, x0 - pad + span, y0 - pad, y0 - pad + span, 800, 800, 60}, span};
-}
-
-std::string estimate_marks(const Canvas& c, const TrialPlot& p) {
-  std::string svg;
-  for (const auto& e : p.estimates) {
-    if (e.trial != p.trial) continue;
-    const char* col = p.legend.colour(e.estimator);
-    svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" fill=\"{}\"/>\n",
-                       c.sx(e.estimate.x()), c.sy(e.estimate.y()), col);
-    svg += ellipse(c, e.estimate, e.cov, col);
-    if (geometry::distance(e.estimate, e.truth) >
-        304.8)  // outliers joined to their truth, as in Figs. 5.3–5.6
-      svg += fmt::format(
-          "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" "
-          "stroke-dasharray=\"4 3\"/>\n",
-          c.sx(e.estimate.x()), c.sy(e.estimate.y()), c.sx(e.truth.x()), c.sy(e.truth.y()), col);
-  }
-  std::set<std::pair<double, double>> truths;
-  for (const auto& e : p.estimates)
-    if (e.trial == p.trial && !p.path) truths.insert({e.truth.x(), e.truth.y()});
-  for (const auto& [tx, ty] : truths)
-    svg += fmt::format("<path d=\"M{0:.1f} {1:.1f}h8M{2:.1f} {3:.1f}v8\" stroke=\"black\"/>\n",
-                       c.sx(tx) - 4, c.sy(ty), c.sx(tx), c.sy(ty) - 4);
-  return svg;
-}
-
-std::string unit_marks(const Canvas& c, const TrialPlot& p) {
-  std::string svg;
-  for (const auto& u : p.markers) {
-    if (u.trial != p.trial) continue;
-    const double px = c.sx(u.pose.x_mm), py = c.sy(u.pose.y_mm), L = 18;
-    svg += fmt::format(
-        "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"6\" fill=\"{}\" stroke=\"black\"/>"
-        "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"black\" "
-        "stroke-width=\"2\"/>"
-        "<text x=\"{:.1f}\" y=\"{:.1f}\">{}</text>\n",
-        px, py, u.known ? "#444" : "white", px, py, px + L * std::cos(u.pose.phi_rad),
-        py - L * std::sin(u.pose.phi_rad), px + 8, py - 8, u.id);
-  }
-  return svg;
-}
-
-// Estimates vs truth, equal axis scale, tile grid, unit markers, 2σ ellipses.
-std::string estimates_svg(const TrialPlot& p) {
-  const auto [c, span] = estimates_canvas(p);
-  std::string svg =
-      svg_header(c, fmt::format("{} {}: estimates vs truth (2σ ellipses)", p.scenario, p.trial));
-  svg += axes(c, "x (mm)", "y (mm)", 304.8 * std::max(1.0, std::round(span / 304.8 / 16)));
-  if (p.path) {
-    std::string pts;
-    for (auto q : *p.path) pts += fmt::format("{:.1f},{:.1f} ", c.sx(q.x()), c.sy(q.y()));
-    svg += fmt::format(
-        "<polyline points=\"{}\" fill=\"none\" stroke=\"black\" stroke-width=\"1.5\"/>\n", pts);
-  }
-  svg += estimate_marks(c, p);
-  svg += unit_marks(c, p);
-  return svg + legend(p.legend.keyed, c) + "</svg>\n";
-}
-
-// RMSE vs distance with the thesis's 0.25/0.5/0.75/1 % bounds, zoomed to 0..200 mm; empty
-// when no group of the trial repeats.
-std::string rmse_svg(const TrialPlot& p, const std::vector<GroupRmse>& rmse) {
-  std::vector<GroupRmse> rows;
-  for (const auto& g : rmse)
-    if (g.trial == p.trial && g.n > 1) rows.push_back(g);
-  if (rows.empty()) return "";
-  double rmax = 0;
-  for (const auto& g : rows) rmax = std::max(rmax, g.range_mm);
-  Canvas r{0, std::max(1000.0, std::ceil(rmax / 1000) * 1000), 0, 200, 800, 500, 60};
-  std::string s =
-      svg_header(r, fmt::format("{} {}: position RMSE vs distance", p.scenario, p.trial));
-  s += axes(r, "distance to the sensor (mm)", "RMSE (mm)", 1000);
-  for (double pct : {0.25, 0.5, 0.75, 1.0}) {
-    const double xe = std::min(r.x1, 200.0 / (pct / 100));
-    s += fmt::format(
-        "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#888\" "
-        "stroke-dasharray=\"6 4\"/>"
-        "<text x=\"{:.1f}\" y=\"{:.1f}\" fill=\"#555\">{}%</text>\n",
-        r.sx(0), r.sy(0), r.sx(xe), r.sy(xe * pct / 100), r.sx(xe) - 30, r.sy(xe * pct / 100) - 4,
-        pct);
-  }
-  for (const auto& g : rows)
-    if (g.rmse_mm <= 200)
-      s += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"/>\n",
-                       r.sx(g.range_mm), r.sy(g.rmse_mm), p.legend.colour(g.estimator));
-  return s + legend(p.legend.keyed, r) + "</svg>\n";
-}
-
 }  // namespace
 
 std::string Report::metrics_json() const {
@@ -419,20 +192,8 @@ hal::Result<std::vector<std::filesystem::path>> Report::write(
   SWARMLOC_TRY(write_file(dir / "estimates.csv", estimates_csv(estimates_), out));
   SWARMLOC_TRY(write_file(dir / "measurements.csv", measurements_csv(measurements_), out));
 
-  std::set<std::string> trials;
-  for (const auto& e : estimates_) trials.insert(e.trial);
-  const Legend keyed(estimates_);
-  const auto rmse = group_rmse(estimates_);
-  for (const auto& trial : trials) {
-    const auto path = paths_.find(trial);
-    const TrialPlot plot{
-        scenario_, trial, estimates_, markers_, path == paths_.end() ? nullptr : &path->second,
-        keyed};
-    const std::string stem = plot.path ? "tracking_" : "estimates_";
-    SWARMLOC_TRY(write_file(dir / (stem + trial + ".svg"), estimates_svg(plot), out));
-    if (const auto s = rmse_svg(plot, rmse); !s.empty())
-      SWARMLOC_TRY(write_file(dir / ("rmse_" + trial + ".svg"), s, out));
-  }
+  SWARMLOC_TRY(write_figures(
+      {scenario_, estimates_, measurements_, markers_, table_, paths_}, dir, out));
   if (!table_.empty())
     SWARMLOC_TRY(write_file(dir / "inter_calibration.txt", inter_calibration_table(table_), out));
   return out;

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "swarmloc/sim/report.hpp"
 
 using namespace swarmloc::sim;
@@ -84,7 +86,7 @@ TEST_CASE("report: writes report.json, CSVs and SVG plots a browser can open") {
   const std::string svg = slurp(dir / "estimates_trial-1.svg");
   CHECK_THAT(svg, Catch::StartsWith("<svg"));
   CHECK_THAT(svg, Catch::Contains("<ellipse"));
-  CHECK_THAT(slurp(dir / "rmse_trial-1.svg"), Catch::Contains("0.25%"));
+  CHECK_THAT(slurp(dir / "rmse_trial-1.svg"), Catch::Contains("0.25 %"));
   CHECK_THAT(slurp(dir / "measurements.csv"), Catch::Contains("trial-1,S1,L1,0.5000,2010.00"));
   std::filesystem::remove_all(dir);
 }
@@ -125,4 +127,106 @@ TEST_CASE("report: an unwritable directory is an error naming it") {
   auto r = rep.write("/proc/swarmloc-cannot-write-here");
   REQUIRE_FALSE(r.ok());
   CHECK_THAT(r.error().message, Catch::Contains("/proc/swarmloc-cannot-write-here"));
+}
+
+namespace {
+
+std::uint32_t be32(const std::string& s, std::size_t at) {
+  std::uint32_t v = 0;
+  for (std::size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<unsigned char>(s[at + i]);
+  return v;
+}
+
+// Two units and a 3 x 2 grid with ~10 mm errors, as in §5.1.
+Report stationary_report() {
+  Report rep("thesis-5.1");
+  rep.add(UnitMarker{"trial-1", "S1", {-91.6, -104.2, 0}, true});
+  rep.add(UnitMarker{"trial-1", "S2", {-91.0, 498.2, 0}, true});
+  for (int gx = 0; gx < 3; ++gx)
+    for (int gy = 0; gy < 2; ++gy)
+      for (const char* est : {"S1", "S2", "collaborative"})
+        for (int i = 0; i < 3; ++i) {
+          const Eigen::Vector2d truth{662.6 + 609.6 * gx, -251.8 + 609.6 * gy};
+          rep.add(EstimateRecord{"trial-1", fmt::format("x{}y{}", gx, gy), est, "L1", 0, truth,
+                                 truth + Eigen::Vector2d{8.0 - 4 * i, 3.0 * i}, {}, {},
+                                 {25, 0, 0, 16}, 1000});
+        }
+  rep.add(MeasurementRecord{"trial-1", "S1", "L1", 0.5, 2010, 0.25, 12, 0.002, 2000, 0.249});
+  return rep;
+}
+
+}  // namespace
+
+TEST_CASE("report: every figure is written as SVG and as a valid PNG beside it") {
+  const auto dir = std::filesystem::temp_directory_path() / "swarmloc-report-png-test";
+  std::filesystem::remove_all(dir);
+  auto files = stationary_report().write(dir);
+  REQUIRE(files.ok());
+  int svgs = 0;
+  for (const auto& f : *files) {
+    if (f.extension() != ".svg") continue;
+    ++svgs;
+    auto png = f;
+    png.replace_extension(".png");
+    REQUIRE(std::filesystem::exists(png));
+    const std::string bytes = slurp(png);
+    REQUIRE(bytes.size() > 24);
+    CHECK(bytes.substr(0, 8) == "\x89PNG\r\n\x1a\n");
+    CHECK(be32(bytes, 16) >= 1000);  // width, at twice the SVG's pixels
+    CHECK(be32(bytes, 20) >= 600);
+  }
+  CHECK(svgs == 2);  // estimates_trial-1, rmse_trial-1
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("report: the estimates figure states its magnification and has a legend entry per mark") {
+  const auto dir = std::filesystem::temp_directory_path() / "swarmloc-report-map-test";
+  std::filesystem::remove_all(dir);
+  REQUIRE(stationary_report().write(dir).ok());
+  const std::string svg = slurp(dir / "estimates_trial-1.svg");
+  // ~10 mm errors and 2σ, true positions a few hundred mm apart on this small figure: ×10.
+  CHECK_THAT(svg, Catch::Contains("errors and 2σ ellipses magnified ×10"));
+  const auto legend = svg.find("<g class=\"legend\">");
+  REQUIRE(legend != std::string::npos);
+  for (const char* entry : {">S1 estimate (error ×10)<", ">S2 estimate (error ×10)<",
+                            ">collaborative estimate (error ×10)<", ">2σ ellipse ×10<",
+                            ">true position<", ">known unit, heading<"})
+    CHECK(svg.find(entry, legend) != std::string::npos);
+  // Ticks are round numbers, never multiples of the 304.8 mm tile.
+  CHECK(svg.find(">609.6<") == std::string::npos);
+  CHECK(svg.find(">304.8<") == std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("report: the magnification is a 1-2-5 factor from the 90th-percentile error") {
+  std::vector<EstimateRecord> recs(10);
+  std::vector<const EstimateRecord*> ptrs;
+  for (int i = 0; i < 10; ++i) {
+    recs[i].estimate = {i < 9 ? 10.0 : 2000.0, 0};  // the last is an outlier: ignored
+    ptrs.push_back(&recs[i]);
+  }
+  // 0.45 · 609.6 / 10 = 27.4 → 20.
+  CHECK(error_magnification(ptrs, 609.6) == 20);
+  // A 2σ semi-axis larger than the error sets the size: 2·sqrt(400) = 40 → 6.9 → 5.
+  for (auto& r : recs) r.cov = {400, 0, 0, 100};
+  CHECK(error_magnification(ptrs, 609.6) == 5);
+  // Errors already visible: not magnified.
+  CHECK(error_magnification(ptrs, 20) == 1);
+}
+
+TEST_CASE("report: RMSE vs distance has one panel per sensor with several y ticks and a legend") {
+  const auto dir = std::filesystem::temp_directory_path() / "swarmloc-report-rmse-test";
+  std::filesystem::remove_all(dir);
+  REQUIRE(stationary_report().write(dir).ok());
+  const std::string svg = slurp(dir / "rmse_trial-1.svg");
+  CHECK_THAT(svg, Catch::Contains("(a) S1"));
+  CHECK_THAT(svg, Catch::Contains("(b) S2"));
+  for (const char* tick : {">0<", ">50<", ">100<", ">150<", ">200<"})
+    CHECK_THAT(svg, Catch::Contains(tick));
+  const auto legend = svg.find("<g class=\"legend\">");
+  REQUIRE(legend != std::string::npos);
+  CHECK(svg.find(">S1 alone<", legend) != std::string::npos);
+  CHECK(svg.find(">collaborative (both sensors)<", legend) != std::string::npos);
+  CHECK(svg.find(">0.25, 0.5, 0.75, 1 % of distance<", legend) != std::string::npos);
+  std::filesystem::remove_all(dir);
 }

@@ -1,7 +1,8 @@
-// Scenario reports: report.json (metrics), CSVs of every estimate and measurement, SVG plots
-// (estimates vs truth with 2σ covariance ellipses as in thesis Figs. 5.3–5.6, RMSE vs
-// distance with the 0.25–1 % bounds of Figs. 5.7–5.10, tracking traces as in Fig. 5.23)
-// and a Table 5.4-style text table of inter-calibration results.
+// Scenario reports: report.json (metrics), CSVs of every estimate and measurement, figures as
+// SVG and PNG (estimates vs truth with magnified errors and 2σ covariance ellipses as in
+// thesis Figs. 3.1 and 5.3–5.6, RMSE vs distance per sensor with the 0.25–1 % bounds of
+// Figs. 5.7–5.10, the inter-calibration RMSE of Fig. 5.28, tracking traces as in Fig. 5.23,
+// the error over time of a moving target or swarm) and a Table 5.4-style text table.
 #pragma once
 
 #include <array>
@@ -71,6 +72,10 @@ InterCalibrationRow inter_calibration_row(const std::string& trial,
                                           geometry::Pose2 truth, double distance_mm);
 std::string inter_calibration_table(const std::vector<InterCalibrationRow>& rows);
 
+// The factor the map figures magnify errors and 2σ ellipses by: a 1-2-5 number that makes the
+// 90th-percentile error (or 2σ semi-axis) about 0.45 of the spacing between true positions.
+[[nodiscard]] double error_magnification(const std::vector<const EstimateRecord*>& estimates, double spacing_mm);
+
 class Report {
  public:
   explicit Report(std::string scenario) : scenario_(std::move(scenario)) {}
@@ -100,9 +105,10 @@ class Report {
   // one.
   [[nodiscard]] std::string metrics_json() const;
 
-  // Writes report.json, estimates.csv, measurements.csv, estimates_<trial>.svg,
-  // rmse_<trial>.svg (when groups repeat), tracking_<trial>.svg (when a truth path was
-  // given), inter_calibration.txt (when rows were added). Returns the files written.
+  // Writes report.json, estimates.csv, measurements.csv and, each as .svg and .png,
+  // estimates_<trial> (tracking_<trial> when a truth path was given), rmse_<trial> (a still
+  // target, per sensor), error_<trial> (a moving target or swarm), rmse_inter_calibration
+  // and inter_calibration.txt (when rows were added). Returns the files written.
   hal::Result<std::vector<std::filesystem::path>> write(const std::filesystem::path& dir) const;
 
   [[nodiscard]] const std::vector<EstimateRecord>& estimates() const { return estimates_; }
