@@ -190,9 +190,9 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
 void run(const BaseOptions& o) {
   const base::BaseConfig cfg = load_config(o);
   auto est = plugin_host::Estimator::open(cfg.estimator.plugin, cfg.estimator.params_json);
-  if (!est) {
+  if (!est) {  // the plugin named by --plugin or the config: a usage/config error
     print_error(o.json, kCmd, est.error());
-    exit_with(kExitFailure);
+    exit_with(kExitUsage);
   }
   if (cfg.transport.kind != transport::TransportKind::mqtt) {
     print_error(
@@ -278,7 +278,8 @@ void register_base(CLI::App& root) {
   cmd->add_option("--params", o->params,
                   "Estimator params as a JSON object (overrides the config)");
   cmd->add_option("--duration", o->duration_s,
-                  "Stop after this many seconds (default: until SIGINT/SIGTERM)");
+                  "Stop after this many seconds (default: until SIGINT/SIGTERM)")
+      ->check(non_negative("s"));
   cmd->add_flag("--json", o->json, "Print the final statistics as JSON");
   cmd->add_flag("-q,--quiet", o->quiet, "No log on stderr");
   cmd->callback([o] { run(*o); });

@@ -8,6 +8,7 @@
 #include <ctime>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,9 +18,11 @@
 #include "swarmloc/dynamixel/control_table.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_stream.hpp"
+#include "swarmloc/dynamixel/trace.hpp"
 #include "swarmloc/dynamixel/xl430.hpp"
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/linux/serial_port.hpp"
+#include "unit_devices.hpp"
 
 namespace swarmloc::app {
 
@@ -32,12 +35,16 @@ using json = nlohmann::json;
 constexpr std::string_view kCmd = "dxl";
 
 struct Options {
+  std::string config;
   std::string port;
   std::uint32_t baud = 57600;
   int timeout_ms = -1;
   int retries = 2;
   int latency_ms = -1;
   bool json = false;
+  bool trace = false;
+  // From --config: servo.id for a command whose ID was left out, servo.zero_step for monitor.
+  std::optional<int> unit_id, unit_zero_step;
 };
 
 struct Connection {
@@ -47,19 +54,9 @@ struct Connection {
   std::string wire_note;  // FTDI: " (FT232H divisor gives ... baud)", else empty
 };
 
+// The error's own kind (timeout, crc, not_found, disconnected, ...; docs/cli.md "Errors").
 std::string_view kind_name(const hal::Error& e) {
-  switch (e.kind) {
-    case ErrorKind::timeout:
-      return "timeout";
-    case ErrorKind::crc:
-      return "crc";
-    case ErrorKind::invalid_argument:
-      return "usage";
-    case ErrorKind::not_found:
-      return "usage";
-    default:
-      return "io";
-  }
+  return hal::to_string(e.kind);
 }
 
 [[noreturn]] void fail(const Options& o, const hal::Error& e, int code = kExitFailure) {
@@ -107,6 +104,33 @@ long long parse_num(const Options& o, const std::string& s, long long lo, long l
   }
 }
 
+// A one-servo command's positionals with the ID in front: the user's, or servo.id of
+// --config when it was left out (`n`: how many there are with the ID).
+std::vector<std::string> with_id(const Options& o, std::vector<std::string> args, std::size_t n) {
+  if (args.size() + 1 != n) return args;
+  if (!o.unit_id)
+    fail_usage(o, "the servo ID is missing: give it, or --config unit.yaml to use its servo.id");
+  args.insert(args.begin(), std::to_string(*o.unit_id));
+  return args;
+}
+
+// --config: the options not given on the command line from the unit's servo: section.
+void apply_unit_config(const CLI::App& app, Options& o) {
+  if (o.config.empty()) {
+    if (o.port.empty())
+      fail_usage(o, "--port is required (a serial port or sim:ID), or --config unit.yaml");
+    return;
+  }
+  const auto cfg = load_unit_or_exit(kCmd, o.config, o.json);
+  auto s = servo_settings(cfg);
+  if (!s) fail(o, s.error(), kExitUsage);
+  if (!given(app, "--port")) o.port = s->port;
+  if (!given(app, "--baud")) o.baud = s->baud;
+  if (!given(app, "--latency-ms") && s->latency_ms) o.latency_ms = *s->latency_ms;
+  o.unit_id = s->id;
+  o.unit_zero_step = s->zero_step;
+}
+
 const dxl::Register& parse_name(const Options& o, const std::string& name) {
   const dxl::Register* r = dxl::find_register(name);
   if (!r)
@@ -115,7 +139,32 @@ const dxl::Register& parse_name(const Options& o, const std::string& name) {
   return *r;
 }
 
+// "9600, 57600, ..., 4500000": the XL430's Baud Rate codes 0..7 (e-manual, address 8).
+std::string xl430_rates() {
+  std::string list;
+  for (std::uint8_t code = 0; auto b = dxl::baud_from_code(code); ++code)
+    list += (list.empty() ? "" : ", ") + std::to_string(*b);
+  return list;
+}
+
+// --trace: every packet on stderr, stamped from the first connection of this process.
+void start_trace(hal::ByteStream& stream) {
+  hal::Clock& clock = hal::SystemClock::instance();
+  static const hal::TimePoint origin = clock.now();
+  dxl::trace_packets(stream, clock, origin, [](const std::string& line) {
+    std::cerr << line << std::endl;  // flushed: the last packet before a hang is the one to see
+  });
+}
+
 Connection connect(const Options& o) {
+  if (o.port.empty())
+    fail_usage(o,
+               "--port is required: a serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) "
+               "or sim:ID,ID");
+  // An XL430 listens at one of eight rates only; any other is certain silence.
+  if (!dxl::code_from_baud(o.baud))
+    fail_usage(o, "--baud " + std::to_string(o.baud) + " is not an XL430 rate (one of " +
+                      xl430_rates() + ")");
   Connection c;
   hal::Clock& clock = hal::SystemClock::instance();
   BusOptions bo;
@@ -158,6 +207,7 @@ Connection connect(const Options& o) {
                      "/sys/bus/usb-serial/devices/<ttyUSBn>/latency_timer\n";
     }
   }
+  if (o.trace) start_trace(*c.stream);
   c.bus = std::make_unique<Bus>(*c.stream, clock, bo);
   return c;
 }
@@ -203,11 +253,80 @@ void print_ping(const Options& o, const dxl::PingInfo& p, json* list) {
   }
 }
 
+// The Baud Rate (8) item's rates, code 0..7.
+std::vector<std::uint32_t> xl430_bauds() {
+  std::vector<std::uint32_t> rates;
+  for (std::uint8_t code = 0; auto b = dxl::baud_from_code(code); ++code) rates.push_back(*b);
+  return rates;
+}
+
+// `scan --all-bauds`: one broadcast ping per rate. Each servo answers in its ID's slot (e-manual
+// "Ping": devices answer in their arranged order), so a rate costs the slots up to --max-id
+// (at 9600 baud 15 ms per ID, at 1 Mbit/s 0.6 ms), never one ping per ID.
+void scan_all_bauds(const Options& o, std::uint8_t max_id) {
+  const auto t0 = std::chrono::steady_clock::now();
+  json list = json::array();
+  std::vector<std::uint32_t> answered;  // the rates at which some servo answered
+  Connection sim;  // sim: one bus whose servos keep --baud; only the line rate changes
+  if (o.port.rfind("sim:", 0) == 0) sim = connect(o);
+  for (const std::uint32_t baud : xl430_bauds()) {
+    Options ob = o;
+    ob.baud = baud;
+    Connection real;
+    if (sim.bus) {
+      static_cast<dxl::sim::SimStream&>(*sim.stream).set_baud(baud);
+      auto bo = sim.bus->options();
+      bo.baud = baud;
+      sim.bus->set_options(bo);
+    } else {
+      // An adapter that cannot make a rate (4.5 Mbit/s on some) is skipped, not fatal.
+      auto probe = hal::sys::open_serial_port(o.port, {baud, true, std::nullopt});
+      if (!probe && probe.error().kind == ErrorKind::unsupported) {
+        std::cerr << "swarmloc dxl: " << baud << " baud skipped: " << probe.error().describe()
+                  << "\n";
+        continue;
+      }
+      if (!probe) fail(o, probe.error(), kExitNoDevice);
+      probe->reset();  // closed: connect() opens it again, with the latency checks
+      real = connect(ob);
+    }
+    Bus& bus = sim.bus ? *sim.bus : *real.bus;
+    auto r = bus.scan(max_id);
+    if (!r) fail(o, r.error());
+    if (!o.json) std::cout << fmt::format("{:>8} baud{}\n", baud, r->empty() ? "  -" : "");
+    for (const auto& p : *r) {
+      if (!o.json) std::cout << "    ";
+      print_ping(ob, p, o.json ? &list : nullptr);
+      if (o.json) list.back()["baud"] = baud;
+    }
+    if (!r->empty()) answered.push_back(baud);
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (o.json)
+    print_json(list, true);
+  else if (answered.empty())
+    std::cout << fmt::format(
+        "no servo answered at any XL430 rate ({:.1f} s): check the servo "
+        "power and the TTL cable, or a servo set to Protocol 1.0\n",
+        s);
+  else
+    std::cout << fmt::format("({:.1f} s) use --baud {} for the servos found\n", s,
+                             answered.size() == 1 ? std::to_string(answered[0]) : "RATE");
+  if (answered.empty()) exit_with(kExitNotFound);
+}
+
 void add_scan(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* scan = app->add_subcommand("scan", "broadcast ping: list every servo on the bus");
   auto max_id = std::make_shared<int>(dxl::kMaxId);
-  scan->add_option("--max-id", *max_id, "highest ID to wait for")->check(CLI::Range(0, 252));
-  scan->callback([o, max_id] {
+  auto all_bauds = std::make_shared<bool>(false);
+  scan->add_option("--max-id", *max_id, "highest ID to wait for")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 252));
+  scan->add_flag("--all-bauds", *all_bauds,
+                 "scan every XL430 rate (9600 57600 115200 1M 2M 3M 4M 4.5M) instead of --baud "
+                 "(sim: the simulated servos stay at --baud)");
+  scan->callback([o, max_id, all_bauds] {
+    if (*all_bauds) return scan_all_bauds(*o, static_cast<std::uint8_t>(*max_id));
     auto c = connect(*o);
     auto r = c.bus->scan(static_cast<std::uint8_t>(*max_id));
     if (!r) fail(*o, r.error());
@@ -218,16 +337,20 @@ void add_scan(CLI::App* app, const std::shared_ptr<Options>& o) {
     else if (r->empty())
       std::cout << "no servo answered at " << o->baud << " baud" << c.wire_note
                 << ": check the servo power and the TTL cable, then try the other rates "
-                   "(9600 57600 115200 1000000 2000000 3000000 4000000 4500000)\n";
+                   "(9600 57600 115200 1000000 2000000 3000000 4000000 4500000) or "
+                   "scan --all-bauds\n";
+    if (r->empty()) exit_with(kExitNotFound);
   });
 }
 
 void add_ping(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* ping = app->add_subcommand("ping", "ping one servo");
-  auto id_s = std::make_shared<std::string>();
-  ping->add_option("ID", *id_s)->required();
+  auto id_s = std::make_shared<std::vector<std::string>>();
+  ping->add_option("ID", *id_s, "servo ID, 0..252 (`scan` lists them)" + config_default("servo.id"))
+      ->expected(1)
+      ->type_name("INT");
   ping->callback([o, id_s] {
-    const auto id = parse_id(*o, *id_s);
+    const auto id = parse_id(*o, with_id(*o, *id_s, 1)[0]);
     auto c = connect(*o);
     auto p = c.bus->ping(id);
     if (!p) fail(*o, p.error());
@@ -238,8 +361,14 @@ void add_ping(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* read = app->add_subcommand("read", "read LEN bytes at ADDR");
   auto args = std::make_shared<std::vector<std::string>>();
-  read->add_option("ID ADDR LEN", *args)->required()->expected(3);
+  read->add_option("ID ADDR LEN", *args,
+                   "servo ID (0..252; may be left out with --config: servo.id), control-table "
+                   "address, number of bytes (decimal or 0x..)")
+      ->required()
+      ->expected(2, 3)
+      ->type_name("INT");
   read->callback([o, args] {
+    *args = with_id(*o, *args, 3);
     const auto id = parse_id(*o, (*args)[0]);
     const auto addr = static_cast<std::uint16_t>(
         parse_num(*o, (*args)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
@@ -264,8 +393,15 @@ void add_read(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* write = app->add_subcommand("write", "write VALUE (LEN = 1, 2 or 4 bytes) at ADDR");
   auto wargs = std::make_shared<std::vector<std::string>>();
-  write->add_option("ID ADDR LEN VALUE", *wargs)->required()->expected(4);
+  write
+      ->add_option("ID ADDR LEN VALUE", *wargs,
+                    "servo ID (0..252, 254 broadcast; may be left out with --config: servo.id), "
+                    "control-table address, 1, 2 or 4 bytes, the value (decimal or 0x..)")
+      ->required()
+      ->expected(3, 4)
+      ->type_name("INT");
   write->callback([o, wargs] {
+    *wargs = with_id(*o, *wargs, 4);
     const auto id = parse_id(*o, (*wargs)[0], true);
     const auto addr = static_cast<std::uint16_t>(
         parse_num(*o, (*wargs)[1], 0, dxl::kControlTableSize - 1, "ADDR"));
@@ -298,8 +434,13 @@ void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
 void add_get(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* get = app->add_subcommand("get", "read a control-table item by name");
   auto gargs = std::make_shared<std::vector<std::string>>();
-  get->add_option("ID NAME", *gargs)->required()->expected(2);
+  get->add_option("ID NAME", *gargs,
+                  "servo ID (0..252; may be left out with --config: servo.id) and control-table "
+                  "item (e.g. present_position, id)")
+      ->required()
+      ->expected(1, 2);
   get->callback([o, gargs] {
+    *gargs = with_id(*o, *gargs, 2);
     const auto id = parse_id(*o, (*gargs)[0]);
     const auto& item = parse_name(*o, (*gargs)[1]);
     auto c = connect(*o);
@@ -330,16 +471,43 @@ void add_get(CLI::App* app, const std::shared_ptr<Options>& o) {
   });
 }
 
+// Two servos on one ID both answer every packet to it, and the replies collide on the wire
+// (e-manual, ID: "a unique ID is required"); the collision is easy to make and hard to undo
+// (both then need the cable pulled from one of them), so a taken ID is refused.
+void refuse_taken_id(const Options& o, Bus& bus, std::uint8_t id, std::uint8_t new_id) {
+  auto p = bus.ping(new_id);
+  if (!p && p.error().kind == ErrorKind::timeout) return;  // nobody there: the ID is free
+  const std::string who =
+      p ? "a servo (model " + std::to_string(p->model) + ") already answers at ID " +
+              std::to_string(new_id)
+        : "something answers at ID " + std::to_string(new_id) + " (" + p.error().describe() + ")";
+  fail_usage(o, "refusing to set ID " + std::to_string(id) + " to " + std::to_string(new_id) +
+                    ": " + who +
+                    "; two servos on one ID garble every reply. Choose a free ID (`scan` lists "
+                    "the taken ones), or add --force");
+}
+
 void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* set = app->add_subcommand(
       "set", "write a control-table item by name (checks range and the EEPROM lock)");
   auto sargs = std::make_shared<std::vector<std::string>>();
-  set->add_option("ID NAME VALUE", *sargs)->required()->expected(3);
-  set->callback([o, sargs] {
+  set->add_option("ID NAME VALUE", *sargs, 
+                  "servo ID (0..252; may be left out with --config: servo.id), control-table "
+                  "item (e.g. torque_enable) and its value")
+      ->required()
+      ->expected(2, 3);
+  auto force = std::make_shared<bool>(false);
+  set->add_flag("--force", *force,
+                "set id even when a servo already answers at the new ID (two servos on one ID "
+                "garble every reply to it)");
+  set->callback([o, sargs, force] {
+    *sargs = with_id(*o, *sargs, 3);
     const auto id = parse_id(*o, (*sargs)[0]);
     const auto& item = parse_name(*o, (*sargs)[1]);
     const auto value = parse_num(*o, (*sargs)[2], item.min, item.max, item.name);
     auto c = connect(*o);
+    if (item.address == dxl::reg::id.address && value != id && !*force)
+      refuse_taken_id(*o, *c.bus, id, static_cast<std::uint8_t>(value));
     dxl::Xl430 servo(*c.bus, id);
     if (auto s = servo.write(item, value); !s) {
       const auto& e = s.error();
@@ -356,10 +524,19 @@ void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
            {"address", item.address},
            {"length", item.size},
            {"value", value}};
-    if (o->json)
+    // The servo switches rate as soon as it has answered: say what the next command needs.
+    std::optional<std::uint32_t> next_baud;
+    if (item.address == dxl::reg::baud_rate.address)
+      next_baud = dxl::baud_from_code(static_cast<std::uint8_t>(value));
+    if (next_baud) j["next_baud"] = *next_baud;
+    if (o->json) {
       print_json(j, true);
-    else
-      std::cout << item.name << " = " << value << physical(item, value) << "\n";
+      return;
+    }
+    std::cout << item.name << " = " << value << physical(item, value) << "\n";
+    if (next_baud)
+      std::cout << "ID " << int(id) << " now listens at " << *next_baud
+                << " baud: run the next command with --baud " << *next_baud << "\n";
   });
 }
 
@@ -368,7 +545,11 @@ void add_sync_read(CLI::App* app, const std::shared_ptr<Options>& o) {
       app->add_subcommand("sync-read", "read one item from several servos in one transaction");
   auto srargs = std::make_shared<std::vector<std::string>>();
   auto fast = std::make_shared<bool>(false);
-  sread->add_option("NAME ID...", *srargs)->required()->expected(2, 253);
+  sread
+      ->add_option("NAME ID...", *srargs,
+                   "control-table item (e.g. present_position), then one or more servo IDs")
+      ->required()
+      ->expected(2, 253);
   sread->add_flag("--fast", *fast, "use Fast Sync Read (0x8A, firmware 45+)");
   sread->callback([o, srargs, fast] {
     const auto& item = parse_name(*o, (*srargs)[0]);
@@ -410,11 +591,33 @@ void add_sync_read(CLI::App* app, const std::shared_ptr<Options>& o) {
   });
 }
 
+// `set` reads torque_enable before an EEPROM write; a sync write to a locked EEPROM item is
+// dropped by the servo without a status packet, so the same check is made for every ID.
+void refuse_locked_eeprom(const Options& o, Bus& bus, const dxl::Register& item,
+                          const std::vector<dxl::SyncWriteItem>& items) {
+  std::string locked;
+  for (const auto& it : items) {
+    dxl::Xl430 servo(bus, it.id);
+    auto torque = servo.read(dxl::reg::torque_enable);
+    if (!torque) fail(o, torque.error());
+    if (*torque != 0) locked += (locked.empty() ? "" : ", ") + std::to_string(it.id);
+  }
+  if (!locked.empty())
+    fail_usage(o, "refusing to sync-write " + std::string(item.name) + " (EEPROM, address " +
+                      std::to_string(item.address) + "): torque is on at ID " + locked +
+                      ", so the EEPROM is locked and the servo would drop the write without a "
+                      "word; set torque_enable 0 first");
+}
+
 void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* swrite =
       app->add_subcommand("sync-write", "write one item on several servos: NAME ID=VALUE...");
   auto swargs = std::make_shared<std::vector<std::string>>();
-  swrite->add_option("NAME ID=VALUE...", *swargs)->required()->expected(2, 253);
+  swrite
+      ->add_option("NAME ID=VALUE...", *swargs,
+                   "control-table item (e.g. goal_position), then ID=VALUE for each servo")
+      ->required()
+      ->expected(2, 253);
   swrite->callback([o, swargs] {
     const auto& item = parse_name(*o, (*swargs)[0]);
     if (!item.writable()) fail_usage(*o, std::string(item.name) + " is read-only");
@@ -426,10 +629,14 @@ void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
       dxl::SyncWriteItem it;
       it.id = parse_id(*o, a.substr(0, eq));
       const auto v = parse_num(*o, a.substr(eq + 1), item.min, item.max, item.name);
+      // The checks of `set` (an XL430 operating mode, ...): no servo answers a sync write, so
+      // a value it refuses would be lost without a word.
+      if (auto st = dxl::validate_write(item, v); !st) fail_usage(*o, st.error().message);
       dxl::put_le(it.data, static_cast<std::uint32_t>(v), item.size);
       items.push_back(std::move(it));
     }
     auto c = connect(*o);
+    if (item.area() == dxl::Area::eeprom) refuse_locked_eeprom(*o, *c.bus, item, items);
     if (auto s = c.bus->sync_write(item.address, item.size, items); !s) fail(*o, s.error());
     let_request_leave(*c.bus);
     if (o->json)
@@ -441,10 +648,12 @@ void add_sync_write(CLI::App* app, const std::shared_ptr<Options>& o) {
 
 void add_reboot(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* reboot = app->add_subcommand("reboot", "reboot a servo (clears a hardware-error shutdown)");
-  auto rid = std::make_shared<std::string>();
-  reboot->add_option("ID", *rid)->required();
+  auto rid = std::make_shared<std::vector<std::string>>();
+  reboot->add_option("ID", *rid, "servo ID, 0..252 (254: every servo)" + config_default("servo.id"))
+      ->expected(1)
+      ->type_name("INT");
   reboot->callback([o, rid] {
-    const auto id = parse_id(*o, *rid, true);
+    const auto id = parse_id(*o, with_id(*o, *rid, 1)[0], true);
     auto c = connect(*o);
     auto r = c.bus->reboot(id);
     if (!r) fail(*o, r.error());
@@ -502,18 +711,24 @@ void add_monitor(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto rate = std::make_shared<double>(10.0);
   auto count = std::make_shared<int>(0);
   auto zero = std::make_shared<int>(dxl::kDefaultZeroStep);
-  monitor->add_option("ID...", *margs)->required()->expected(1, 253);
+  monitor->add_option("ID...", *margs, "one or more servo IDs (0..252)" + config_default("servo.id"))
+      ->expected(1, 253)
+      ->type_name("INT");
   monitor
-      ->add_option("--zero-step", *zero, "encoder step of 0 rad (per-unit calibration, e.g. 2037)")
+      ->add_option("--zero-step", *zero,
+                   "encoder step of 0 rad (per-unit calibration, e.g. 2037)" +
+                       config_default("servo.zero_step or its characterization"))
       ->capture_default_str()
       ->check(CLI::Range(0, 4095));
   monitor->add_option("--rate-hz", *rate, "samples per second")
       ->capture_default_str()
-      ->check(CLI::Range(0.1, 1000.0));
+      ->check(in_range(0.1, 1000.0));
   monitor->add_option("--count", *count, "stop after N samples (0 = until Ctrl-C)");
-  monitor->callback([o, margs, rate, count, zero] {
+  monitor->callback([o, margs, rate, count, zero, monitor] {
     std::vector<std::uint8_t> ids;
-    for (const auto& s : *margs) ids.push_back(parse_id(*o, s));
+    for (const auto& s : margs->empty() ? with_id(*o, {}, 1) : *margs)
+      ids.push_back(parse_id(*o, s));
+    if (!given(*monitor, "--zero-step") && o->unit_zero_step) *zero = *o->unit_zero_step;
     auto c = connect(*o);
     hal::Clock& clock = hal::SystemClock::instance();
     const auto& stop_requested = stop_on_signals();
@@ -540,13 +755,16 @@ void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* bench = app->add_subcommand("bench", "round trips/s and CPU time per transaction");
   auto bargs = std::make_shared<std::vector<std::string>>();
   auto iterations = std::make_shared<int>(1000);
-  bench->add_option("ID...", *bargs)->required()->expected(1, 253);
+  bench->add_option("ID...", *bargs, "one or more servo IDs (0..252)" + config_default("servo.id"))
+      ->expected(1, 253)
+      ->type_name("INT");
   bench->add_option("--count", *iterations, "transactions per measurement")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000000));
   bench->callback([o, bargs, iterations] {
     std::vector<std::uint8_t> ids;
-    for (const auto& s : *bargs) ids.push_back(parse_id(*o, s));
+    for (const auto& s : bargs->empty() ? with_id(*o, {}, 1) : *bargs)
+      ids.push_back(parse_id(*o, s));
     auto c = connect(*o);
     hal::Clock& clock = hal::SystemClock::instance();
     json results = json::array();
@@ -585,26 +803,181 @@ void add_bench(CLI::App* app, const std::shared_ptr<Options>& o) {
   });
 }
 
+// The value of `v` counts of `r` in its unit, rounded to 6 significant digits so that
+// 120 x 0.1 V prints as 12, not 12.000000000000002.
+double physical_value(const dxl::Register& r, std::int64_t v) {
+  return std::stod(fmt::format("{:.6g}", static_cast<double>(v) * r.unit));
+}
+
+// "0.229 rpm", "2 us", "pulse"; "" for plain numbers, codes, modes and bit fields.
+std::string unit_text(const dxl::Register& r) {
+  if (!dxl::has_physical_unit(r)) return "";
+  return r.unit == 1.0 ? std::string(r.unit_name) : fmt::format("{} {}", r.unit, r.unit_name);
+}
+
+// The values an enumerated item (a code or a mode) can take, with their meaning.
+json item_values(const dxl::Register& r) {
+  if (r.unit_name != "code" && r.unit_name != "mode") return nullptr;
+  json values = json::array();
+  for (std::int64_t v = r.min; v <= r.max; ++v)
+    if (auto m = dxl::meaning(r, v); m.rfind("not ", 0) != 0)
+      values.push_back({{"value", v}, {"meaning", m}});
+  return values;
+}
+
+json item_json(const dxl::Register& r) {
+  const bool rw = r.writable();
+  return {{"name", r.name},
+          {"address", r.address},
+          {"size", r.size},
+          {"access", rw ? "RW" : "R"},
+          {"area", r.area() == dxl::Area::eeprom ? "EEPROM" : "RAM"},
+          {"signed", r.is_signed},
+          // A range and a factory value belong to what can be written; read-only items are
+          // identity or measurements.
+          {"min", rw ? json(r.min) : json(nullptr)},
+          {"max", rw ? json(r.max) : json(nullptr)},
+          {"default", rw ? json(r.initial) : json(nullptr)},
+          {"unit", dxl::has_physical_unit(r) ? json(r.unit_name) : json(nullptr)},
+          {"unit_scale", dxl::has_physical_unit(r) ? json(r.unit) : json(nullptr)},
+          {"values", item_values(r)}};
+}
+
+void add_items(CLI::App* app, const std::shared_ptr<Options>& o) {
+  auto* items = app->add_subcommand(
+      "items", "list every XL430 control-table item: address, size, access, range, unit");
+  items->callback([o] {
+    const auto table = dxl::xl430_control_table();
+    if (o->json) {
+      json list = json::array();
+      for (const auto& r : table) list.push_back(item_json(r));
+      print_json(list, true);
+      return;
+    }
+    std::cout << fmt::format("{:>4} {:>4}  {:<6}  {:<2}  {:<23} {:<19} {:>7}  {}\n", "ADDR", "SIZE",
+                             "AREA", "RW", "NAME", "RANGE", "DEFAULT", "UNIT");
+    for (const auto& r : table) {
+      const bool rw = r.writable();
+      std::string line =
+          fmt::format("{:>4} {:>4}  {:<6}  {:<2}  {:<23} {:<19} {:>7}  {}", r.address, r.size,
+                      r.area() == dxl::Area::eeprom ? "EEPROM" : "RAM", rw ? "RW" : "R", r.name,
+                      rw ? fmt::format("{}..{}", r.min, r.max) : "-",
+                      rw ? std::to_string(r.initial) : "-", unit_text(r));
+      line.erase(line.find_last_not_of(' ') + 1);
+      std::cout << line << "\n";
+    }
+    for (const auto& r : table) {
+      const json values = item_values(r);
+      if (values.is_null()) continue;
+      std::string line;
+      for (const auto& v : values)
+        line += fmt::format("{}{} {}", line.empty() ? "" : ", ", v["value"].get<int>(),
+                            v["meaning"].get<std::string>());
+      std::cout << r.name << ": " << line << "\n";
+    }
+    std::cout << "EEPROM items (0..63) are writable only while torque_enable = 0; "
+                 "signed items are two's complement.\n";
+  });
+}
+
+// The table as the blocks one read each can fetch: items closer than 16 bytes share a block
+// (the reserved bytes between them read as 0), so EEPROM+RAM is one read and the two Indirect
+// Address/Data ranges are one read each.
+std::vector<std::pair<std::uint16_t, std::uint16_t>> table_blocks() {
+  std::vector<std::pair<std::uint16_t, std::uint16_t>> blocks;  // [start, end)
+  for (const auto& r : dxl::xl430_control_table()) {
+    if (!blocks.empty() && r.address <= blocks.back().second + 16)
+      blocks.back().second = std::max(blocks.back().second, r.end());
+    else
+      blocks.emplace_back(r.address, r.end());
+  }
+  return blocks;
+}
+
+void print_dump_item(const dxl::Register& r, std::int64_t v, json* list) {
+  const bool phys = dxl::has_physical_unit(r);
+  const std::string m = dxl::meaning(r, v);
+  if (list) {
+    list->push_back({{"name", r.name},
+                     {"address", r.address},
+                     {"size", r.size},
+                     {"value", v},
+                     {"physical", phys ? json(physical_value(r, v)) : json(nullptr)},
+                     {"unit", phys ? json(r.unit_name) : json(nullptr)},
+                     {"meaning", m.empty() ? json(nullptr) : json(m)}});
+    return;
+  }
+  std::string shown = phys ? fmt::format("{} {}", physical_value(r, v), r.unit_name) : "";
+  if (!m.empty()) shown += (shown.empty() ? "" : "  ") + ("[" + m + "]");
+  std::string line = fmt::format("{:>4}  {:<23} {:>11}  {}", r.address, r.name, v, shown);
+  line.erase(line.find_last_not_of(' ') + 1);
+  std::cout << line << "\n";
+}
+
+void add_dump(CLI::App* app, const std::shared_ptr<Options>& o) {
+  auto* dump = app->add_subcommand(
+      "dump", "read and decode every control-table item of one servo (three block reads)");
+  auto id_s = std::make_shared<std::string>();
+  dump->add_option("ID", *id_s, "servo ID (0..252)")->required();
+  dump->callback([o, id_s] {
+    const auto id = parse_id(*o, *id_s);
+    auto c = connect(*o);
+    json items = json::array();
+    bool alert = false;
+    if (!o->json)
+      std::cout << fmt::format("{:>4}  {:<23} {:>11}  {}\n", "ADDR", "NAME", "VALUE", "MEANING");
+    for (const auto& [start, end] : table_blocks()) {
+      auto r = c.bus->read(id, start, static_cast<std::uint16_t>(end - start));
+      if (!r) fail(*o, r.error());
+      check_servo(*o, *r);
+      alert = alert || r->alert();
+      for (const auto& item : dxl::xl430_control_table())
+        if (auto v = dxl::item_value(item, r->data, start))
+          print_dump_item(item, *v, o->json ? &items : nullptr);
+    }
+    warn_alert(*o, id, alert);
+    if (o->json) {
+      json j{{"id", id}, {"items", items}};
+      if (alert) j["alert"] = true;
+      print_json(j, true);
+    }
+  });
+}
+
 }  // namespace
 
 void register_dxl(CLI::App& root) {
   auto o = std::make_shared<Options>();
   auto* app = root.add_subcommand(
       "dxl", "Dynamixel Protocol 2.0 bring-up: scan, read/write the control table, monitor, bench");
+  app->add_option("--config", o->config,
+                  "unit.yaml: --port, --baud, --latency-ms and the servo ID from its servo: "
+                  "section (options given here win)")
+      ->check(CLI::ExistingFile);
   app->add_option("--port", o->port,
-                  "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID")
-      ->required();
-  app->add_option("--baud", o->baud, "baud rate (57600 is the XL430 factory setting)")
+                  "serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) or sim:ID,ID; needed "
+                  "by every command but items" +
+                      config_default("servo.endpoint's path, sim:<servo.id> for sim:"));
+  app->add_option("--baud", o->baud,
+                  "baud rate (57600 is the XL430 factory setting)" +
+                      config_default("servo.endpoint's ?baud="))
       ->capture_default_str();
   app->add_option("--timeout-ms", o->timeout_ms,
-                  "fixed reply timeout (default: computed from baud, sizes and latency)");
+                  "fixed reply timeout (default: computed from baud, sizes and latency)")
+      ->default_str("");
   app->add_option("--retries", o->retries, "extra attempts after a timeout or corrupt reply")
       ->capture_default_str()
       ->check(CLI::Range(0, 20));
   app->add_option("--latency-ms", o->latency_ms,
-                  "adapter latency (default: read from the FTDI latency timer)");
+                  "adapter latency (default: read from the FTDI latency timer)" +
+                      config_default("servo.endpoint's &latency_ms="))
+      ->default_str("");
   app->add_flag("--json", o->json, "machine-readable output");
+  app->add_flag("--trace", o->trace,
+                "hex dump of every packet sent and received on stderr, with time and header");
   app->require_subcommand(1);
+  // Runs once the command line is parsed (after --help), before the subcommand's callback.
+  app->parse_complete_callback([app, o] { apply_unit_config(*app, *o); });
   add_scan(app, o);
   add_ping(app, o);
   add_read(app, o);
@@ -616,6 +989,8 @@ void register_dxl(CLI::App& root) {
   add_reboot(app, o);
   add_monitor(app, o);
   add_bench(app, o);
+  add_items(app, o);
+  add_dump(app, o);
 }
 
 }  // namespace swarmloc::app

@@ -1,4 +1,4 @@
-// `swarmloc estimate`: one estimation problem in (JSON, docs/estimation.md), one solution out, with
+// `swarmloc estimate`: one estimation problem in (JSON, docs/cli.md), one solution out, with
 // the estimator plugin chosen by --plugin, by the base-station config, or the default.
 #include <fmt/format.h>
 
@@ -11,6 +11,8 @@
 #include <optional>
 #include <sstream>
 #include <string>
+
+#include <unistd.h>
 
 #include "cli.hpp"
 #include "swarmloc/plugin_host/config.hpp"
@@ -30,6 +32,11 @@ double ms_since(Clock::time_point t0) {
 // The whole input, from a file or (for "-" or nothing) stdin.
 std::optional<std::string> read_input(const std::string& path, std::string* why) {
   if (path.empty() || path == "-") {
+    // A user who typed `swarmloc estimate` alone would otherwise see nothing happen.
+    if (::isatty(STDIN_FILENO))
+      std::cerr << "swarmloc estimate: reading the problem from stdin (Ctrl-D to end; --help for "
+                   "the format)"
+                << std::endl;
     std::ostringstream ss;
     ss << std::cin.rdbuf();
     return ss.str();
@@ -120,7 +127,7 @@ void register_estimate(CLI::App& root) {
     plugin_host::EstimatorSelection sel;
     if (!o->config.empty()) {
       auto s = plugin_host::estimator_selection_from_yaml_file(o->config);
-      if (!s) fail(kExitFailure, s.error().message);
+      if (!s) fail(kExitUsage, s.error().message);
       sel = *s;
     }
     auto chosen = plugin_host::override_selection(
@@ -130,16 +137,15 @@ void register_estimate(CLI::App& root) {
     const auto t0 = Clock::now();
     std::string why;
     auto text = read_input(o->input, &why);
-    if (!text) fail(kExitNoDevice, why);
+    if (!text) fail(kExitUsage, why);
     auto problem = plugin_host::parse_problem(*text);
-    if (!problem) fail(kExitFailure, problem.error().message);
+    if (!problem) fail(kExitUsage, problem.error().message);
     const double parse_ms = ms_since(t0);
 
     const auto t1 = Clock::now();
     auto est = plugin_host::Estimator::open(chosen->plugin, chosen->params_json);
-    if (!est)
-      fail(est.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitNoDevice,
-           est.error().message);
+    // Not found, not loadable or refusing its params: the plugin named by --plugin or --config.
+    if (!est) fail(kExitUsage, est.error().message);
     const double load_ms = ms_since(t1);
 
     const auto t2 = Clock::now();

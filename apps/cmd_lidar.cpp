@@ -4,6 +4,8 @@
 // register-level simulator on the mock bus.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +16,7 @@
 
 #include "cli.hpp"
 #include "swarmloc/hal/hex.hpp"
+#include "swarmloc/hal/i2c_trace.hpp"
 #include "swarmloc/hal/linux/gpio_line.hpp"
 #include "swarmloc/hal/linux/i2c_dev.hpp"
 #include "swarmloc/hal/linux/usb_enum.hpp"
@@ -24,6 +27,7 @@
 #include "swarmloc/lidar_lite_v3/sim/lidar_lite_v3_sim.hpp"
 #include "swarmloc/sensing/lidar_characterization.hpp"
 #include "swarmloc/sensing/sensor_characterization.hpp"
+#include "unit_devices.hpp"
 
 namespace swarmloc::app {
 
@@ -32,15 +36,22 @@ namespace {
 using hal::hex_byte;
 using nlohmann::json;
 constexpr const char* kCmd = "lidar";
+// `lidar scan` range: 0x00-0x07 and 0x78-0x7f are reserved by the I2C specification.
+constexpr int kScanFirst = 0x08;
+constexpr int kScanLast = 0x77;
+constexpr hal::Duration kScanTimeout = std::chrono::milliseconds(25);
 
 struct Options {
+  std::string config;
   std::string bus;
   std::optional<std::string> mcp2221;  // serial, possibly empty
   bool sim = false;
   std::string address = "0x62";
   std::string power_gpio;
+  bool power_active_low = false;  // lidar.power_en.active_low of --config
   std::string preset = "balanced";
   bool json = false;
+  bool trace = false;
   // sim
   double sim_range_mm = 2000.0;
   std::string sim_unit = "S1";
@@ -61,6 +72,8 @@ struct Options {
   std::string out;
   std::string plot;
   std::string unit;
+  // scan
+  std::string probe = "auto";
 };
 
 [[noreturn]] void fail(const Options& o, const hal::Error& e, int code = kExitFailure) {
@@ -77,10 +90,30 @@ struct Session {
   std::unique_ptr<hal::mock::MockI2cBus> sim_bus;
   std::unique_ptr<hal::mock::MockGpioLine> sim_power;
   std::unique_ptr<lidar::sim::LidarLiteV3Sim> sim;
+  std::unique_ptr<hal::TracingI2cBus> trace_bus;  // --trace: wraps the bus chosen above
   hal::I2cBus* bus = nullptr;
   hal::GpioLine* power = nullptr;
   std::unique_ptr<lidar::LidarLiteV3> dev;
 };
+
+// --config: the options not given on the command line from the unit's lidar: section. A
+// backend given here (--bus, --mcp2221, --sim) replaces lidar.endpoint as a whole.
+void apply_unit_config(const CLI::App& app, Options& o) {
+  if (o.config.empty()) return;
+  const auto cfg = load_unit_or_exit(kCmd, o.config, o.json);
+  auto s = lidar_settings(cfg);
+  if (!s) fail(o, s.error(), kExitUsage);
+  if (!given(app, "--bus") && !given(app, "--mcp2221") && !given(app, "--sim")) {
+    o.bus = s->bus;
+    o.mcp2221 = s->mcp2221;
+    o.sim = s->sim;
+  }
+  if (!given(app, "--address")) o.address = hex_byte(s->address);
+  if (!given(app, "--power-gpio") && s->power_en) {
+    o.power_gpio = fmt::format("{}:{}", s->power_en->chip, s->power_en->line);
+    o.power_active_low = s->power_en->active_low;
+  }
+}
 
 lidar::sim::Fault parse_fault(const Options& o) {
   const auto eq = o.sim_fault.find('=');
@@ -106,7 +139,8 @@ void open_session(const Options& o, Session& s) {
   const int backends = (o.bus.empty() ? 0 : 1) + (o.mcp2221 ? 1 : 0) + (o.sim ? 1 : 0);
   if (backends != 1)
     throw CLI::ValidationError("lidar",
-                               "choose exactly one of --bus /dev/i2c-N, --mcp2221 [SERIAL], --sim");
+                               "choose exactly one of --bus /dev/i2c-N, --mcp2221 [SERIAL], --sim "
+                               "(or --config unit.yaml for its lidar.endpoint)");
   lidar::LidarConfig cfg;
   cfg.address = static_cast<std::uint8_t>(parse_integer(o.address, 0x08, 0x77, "--address"));
   auto preset = lidar::parse_preset(o.preset);
@@ -156,11 +190,17 @@ void open_session(const Options& o, Session& s) {
     const auto line = static_cast<unsigned>(
         parse_integer(o.power_gpio.substr(colon + 1), 0, 1023, "--power-gpio"));
     // Requested driving the unit on: the line never drops to its pull on the way.
-    auto g = hal::sys::open_gpio_line(o.power_gpio.substr(0, colon), line, "swarmloc-lidar", false,
-                                      hal::sys::GpioStart::active);
+    auto g = hal::sys::open_gpio_line(o.power_gpio.substr(0, colon), line, "swarmloc-lidar",
+                                      o.power_active_low, hal::sys::GpioStart::active);
     if (!g) fail(o, g.error(), kExitNoDevice);
     s.owned_power = std::move(*g);
     s.power = s.owned_power.get();
+  }
+  if (o.trace) {
+    static const hal::TimePoint origin = s.clock->now();
+    s.trace_bus = std::make_unique<hal::TracingI2cBus>(*s.bus, *s.clock,
+                                                       hal::print_i2c_trace(std::cerr, origin));
+    s.bus = s.trace_bus.get();
   }
   s.dev = std::make_unique<lidar::LidarLiteV3>(*s.bus, *s.clock, cfg, s.power);
   s.dev->set_recovery_listener([json_out = o.json](const lidar::RecoveryEvent& e) {
@@ -243,6 +283,9 @@ void do_probe(const Options& o, bool info) {
 }
 
 void do_read(const Options& o) {
+  // One reading per line as it is taken, also into a pipe (`lidar read | tee`) or a file: a
+  // stdout that is not a terminal is otherwise block-buffered (before any output: C11 7.21.5.6).
+  std::setvbuf(stdout, nullptr, _IOLBF, BUFSIZ);
   Session s;
   open_session(o, s);
   if (auto st = s.dev->initialize(); !st) fail(o, st.error(), kExitNoDevice);
@@ -254,7 +297,7 @@ void do_read(const Options& o) {
     const bool fresh =
         !std::filesystem::exists(o.record) || std::filesystem::file_size(o.record) == 0;
     rec.open(o.record, std::ios::app);
-    if (!rec) fail(o, hal::errno_error("cannot open '" + o.record + "'", errno), kExitFailure);
+    if (!rec) fail(o, hal::errno_error("cannot open '" + o.record + "'", errno), kExitUsage);
     if (fresh) rec << "true_mm,reading_cm,valid\n";
   }
   const hal::TimePoint start = s.clock->now();
@@ -274,10 +317,9 @@ void do_read(const Options& o) {
     if (!m) {
       ++errors;
       if (o.json)
-        std::cout << json{{"t", t},
-                          {"error", hal::to_string(m.error().kind)},
-                          {"message", m.error().describe()}}
-                         .dump()
+        std::cout << json_text(json{{"t", t},
+                                    {"error", hal::to_string(m.error().kind)},
+                                    {"message", m.error().describe()}})
                   << "\n";
       else
         std::cerr << fmt::format("swarmloc lidar: {:.4f} s: {}\n", t, m.error().describe());
@@ -296,7 +338,7 @@ void do_read(const Options& o) {
              {"signal_strength", m->signal_strength},
              {"bias_corrected", m->bias_corrected}};
       if (!m->valid) j["reason"] = to_string(m->reason);
-      std::cout << j.dump() << "\n";
+      std::cout << json_text(j) << "\n";
     } else {
       std::cout << fmt::format("{:9.4f} s  {:5} cm  {:<20} strength {:3}{}\n", tm, m->distance_cm,
                                m->valid ? "valid" : std::string(to_string(m->reason)),
@@ -307,12 +349,11 @@ void do_read(const Options& o) {
   const double rate = elapsed > 0 ? static_cast<double>(got) / elapsed : 0.0;
   const auto st = s.dev->stats();
   if (o.json) {
-    std::cout << json{{"count", got},
-                      {"rate_hz", rate},
-                      {"invalid", invalid},
-                      {"errors", errors},
-                      {"recoveries", st.recoveries}}
-                     .dump()
+    std::cout << json_text(json{{"count", got},
+                                {"rate_hz", rate},
+                                {"invalid", invalid},
+                                {"errors", errors},
+                                {"recoveries", st.recoveries}})
               << std::endl;
   } else {
     std::cout << fmt::format(
@@ -366,7 +407,10 @@ void do_characterize(const Options& o) {
   sensing::CharacterizeOptions co;
   co.unit = o.unit;
   auto c = sensing::characterize(*samples, co);
-  if (!c) fail(o, c.error());
+  // Data that cannot be a LIDAR-Lite recording (a column in the wrong unit) are rejected input.
+  if (!c)
+    fail(o, c.error(),
+         c.error().kind == hal::ErrorKind::invalid_argument ? kExitUsage : kExitFailure);
   if (!o.out.empty())
     if (auto st = sensing::save_lidar_model(c->model, o.out); !st) fail(o, st.error());
   std::string plot = o.plot;
@@ -407,6 +451,106 @@ void do_characterize(const Options& o) {
   if (!plot.empty()) std::cout << "plot written to " << plot << "\n";
 }
 
+// How `lidar scan` probes one address. As i2c-tools' i2cdetect in its default mode: a quick
+// write (START, address+W, STOP: no data byte, so nothing can be written; a LIDAR-Lite v3
+// needs a register and a value in one burst to change anything) everywhere except 0x30-0x37
+// and 0x50-0x5f, where EEPROMs live that a quick write can corrupt (AT24RF08) or
+// write-protect: there a one-byte read, which only returns the byte at the device's pointer.
+enum class ProbeKind { quick_write, read_byte };
+
+ProbeKind probe_for(std::string_view mode, std::uint8_t addr) {
+  if (mode == "quick") return ProbeKind::quick_write;
+  if (mode == "read") return ProbeKind::read_byte;
+  const bool eeprom_range = (addr >= 0x30 && addr <= 0x37) || (addr >= 0x50 && addr <= 0x5f);
+  return eeprom_range ? ProbeKind::read_byte : ProbeKind::quick_write;
+}
+
+std::string scan_note(const Options& o, std::uint8_t addr) {
+  if (addr == lidar::reg::kDefaultAddress) return "LIDAR-Lite v3 default address";
+  if (addr == parse_integer(o.address, 0x08, 0x77, "--address")) return "--address";
+  return "";
+}
+
+// The i2cdetect table: "--" no answer, the address in hex where a device acknowledged.
+void print_scan_grid(const std::vector<std::uint8_t>& found) {
+  std::cout << "     0  1  2  3  4  5  6  7  8  9  a  b  c  d  e  f\n";
+  for (int row = 0; row < 0x80; row += 0x10) {
+    std::cout << fmt::format("{:02x}:", row);
+    for (int a = row; a < row + 0x10 && a <= kScanLast; ++a) {
+      if (a < kScanFirst)
+        std::cout << "   ";
+      else if (std::find(found.begin(), found.end(), a) != found.end())
+        std::cout << " " << hal::hex_digits(static_cast<std::uint8_t>(a));
+      else
+        std::cout << " --";
+    }
+    std::cout << "\n";
+  }
+}
+
+void do_scan(const Options& o) {
+  if (o.probe != "auto" && o.probe != "quick" && o.probe != "read")
+    throw CLI::ValidationError("--probe", "'" + o.probe + "' is not auto, quick or read");
+  Session s;
+  open_session(o, s);
+  if (s.power) {
+    if (auto p = s.power->set_active(true); !p) fail(o, p.error(), kExitNoDevice);
+    s.clock->sleep_for(s.dev->config().startup_time);
+  }
+  std::vector<std::uint8_t> found;
+  json list = json::array();
+  std::optional<hal::Error> other;  // the first failure that was not a NACK
+  int failures = 0;
+  bool quick_unsupported = false;
+  for (int a = kScanFirst; a <= kScanLast; ++a) {
+    const auto addr = static_cast<std::uint8_t>(a);
+    auto kind = probe_for(o.probe, addr);
+    if (kind == ProbeKind::quick_write && quick_unsupported) kind = ProbeKind::read_byte;
+    std::array<std::uint8_t, 1> byte{};
+    auto read =
+        kind == ProbeKind::read_byte ? std::span<std::uint8_t>(byte) : std::span<std::uint8_t>();
+    auto st = s.bus->transfer(addr, {}, read, kScanTimeout, hal::I2cFraming::stop_between);
+    if (!st && st.error().kind == hal::ErrorKind::unsupported && kind == ProbeKind::quick_write &&
+        o.probe == "auto") {
+      // Some adapters cannot send an address alone; i2cdetect then reads a byte as well.
+      quick_unsupported = true;
+      kind = ProbeKind::read_byte;
+      st = s.bus->transfer(addr, {}, byte, kScanTimeout, hal::I2cFraming::stop_between);
+    }
+    if (st) {
+      found.push_back(addr);
+      const std::string note = scan_note(o, addr);
+      list.push_back({{"address", hex_byte(addr)},
+                      {"probe", kind == ProbeKind::read_byte ? "read_byte" : "quick_write"},
+                      {"note", note.empty() ? json(nullptr) : json(note)}});
+    } else if (st.error().kind != hal::ErrorKind::nack) {
+      ++failures;
+      if (!other) other = st.error();
+    }
+  }
+  if (found.empty() && failures == kScanLast - kScanFirst + 1)
+    fail(o, other->with_context("no address could be probed"), kExitNoDevice);
+  if (o.json) {
+    print_json({{"bus", s.bus->describe()}, {"probe", o.probe}, {"found", list}}, true);
+  } else {
+    print_scan_grid(found);
+    for (const auto& j : list)
+      if (!j["note"].is_null())
+        std::cout << j["address"].get<std::string>() << "  " << j["note"].get<std::string>()
+                  << "\n";
+    const char* how = o.probe == "read"    ? "read-byte probes"
+                      : o.probe == "quick" ? "quick-write probes"
+                      : quick_unsupported  ? "read-byte probes (the adapter cannot quick-write)"
+                                           : "quick writes (read byte at 0x30-0x37, 0x50-0x5f)";
+    std::cout << fmt::format("{} of {} addresses acknowledged on {}; {}\n", found.size(),
+                             kScanLast - kScanFirst + 1, s.bus->describe(), how);
+  }
+  if (other && !o.json)
+    std::cerr << "swarmloc lidar: warning: " << failures << " probe(s) failed other than by a "
+              << "NACK, e.g. " << other->describe() << "\n";
+  if (found.empty()) exit_with(kExitNotFound);
+}
+
 }  // namespace
 
 void register_lidar(CLI::App& root) {
@@ -414,16 +558,32 @@ void register_lidar(CLI::App& root) {
       "lidar", "Garmin LIDAR-Lite v3: probe, read, configure, re-address, characterize");
   auto o = std::make_shared<Options>();
   cmd->require_subcommand(1);
-  cmd->add_option("--bus", o->bus, "Linux i2c-dev node, e.g. /dev/i2c-1");
+  cmd->add_option("--config", o->config,
+                  "unit.yaml: the backend, --address and --power-gpio from its lidar: section "
+                  "(options given here win)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option(
+      "--bus", o->bus,
+      "Linux i2c-dev node, e.g. /dev/i2c-1" + config_default("lidar.endpoint i2c:PATH"));
   cmd->add_option("--mcp2221", o->mcp2221,
-                  "MCP2221A USB-I2C bridge through hidapi (optional serial)")
+                  "MCP2221A USB-I2C bridge through hidapi (optional serial)" +
+                      config_default("lidar.endpoint mcp2221:[SERIAL]"))
       ->expected(0, 1);
-  cmd->add_flag("--sim", o->sim, "Register-level simulated LIDAR-Lite on a mock bus");
-  cmd->add_option("--address", o->address, "7-bit address of the unit (default 0x62)");
+  cmd->add_flag(
+      "--sim", o->sim,
+      "Register-level simulated LIDAR-Lite on a mock bus" + config_default("lidar.endpoint sim:"));
+  cmd->add_option(
+      "--address", o->address,
+      "7-bit address of the unit (default 0x62" + config_default("lidar.address") + ")");
   cmd->add_option("--power-gpio", o->power_gpio,
-                  "POWER_EN line as CHIP:LINE (e.g. gpiochip0:17) for recovery");
+                  "POWER_EN line as CHIP:LINE (e.g. gpiochip0:17) for recovery" +
+                      config_default("lidar.power_en"));
+  // Runs once the command line is parsed (after --help), before the subcommand's callback.
+  cmd->parse_complete_callback([cmd, o] { apply_unit_config(*cmd, *o); });
   cmd->add_option("--preset", o->preset, "Configuration applied when reading (default balanced)");
   cmd->add_flag("--json", o->json, "JSON output (one object per line for read)");
+  cmd->add_flag("--trace", o->trace,
+                "print every I2C transfer on stderr: address, bytes written and read, result");
   cmd->add_option("--sim-range", o->sim_range_mm, "Simulator: true range in mm (default 2000)");
   cmd->add_option("--sim-unit", o->sim_unit, "Simulator: thesis unit model S1 or S2 (default S1)");
   cmd->add_option("--sim-fault", o->sim_fault,
@@ -442,7 +602,7 @@ void register_lidar(CLI::App& root) {
       ->check(CLI::Range(1LL, 100'000'000LL));
   read->add_option("--rate", o->rate_hz,
                    "Readings per second (default: as fast as the unit allows)")
-      ->check(CLI::Range(0.001, 2000.0));
+      ->check(in_range(0.001, 2000.0));
   read->add_flag("--no-bias-correction", o->no_bias_correction, "Never correct the receiver bias");
   read->add_option("--record", o->record, "Append true_mm,reading_cm,valid rows to this CSV");
   read->add_option("--truth-mm", o->truth_mm, "True distance for --record, mm");
@@ -455,12 +615,15 @@ void register_lidar(CLI::App& root) {
           "NAME", o->preset_name,
           "balanced | short-range-high-speed | default-range-higher-speed | maximum-range | "
           "high-sensitivity | low-sensitivity (or 0..5)")
-      ->required();
+      ->required()
+      ->type_name("NAME");
   preset->callback([o] { do_preset(*o); });
 
   auto* setaddr = cmd->add_subcommand("set-address",
                                       "Move the unit to another (even) address, by serial number");
-  setaddr->add_option("ADDR", o->new_address, "New 7-bit address, e.g. 0x64")->required();
+  setaddr->add_option("ADDR", o->new_address, "New 7-bit address, e.g. 0x64")
+      ->required()
+      ->type_name("INT");
   setaddr->add_flag("--keep-default", o->keep_default, "Keep answering 0x62 as well");
   setaddr->callback([o] { do_set_address(*o); });
 
@@ -468,12 +631,22 @@ void register_lidar(CLI::App& root) {
                                  "Fit k, b and the sigma table from a recording (thesis 3.4.2.1)");
   ch->add_option("CSV", o->csv, "Recording with columns true_mm,reading_cm[,valid]")
       ->required()
+      ->type_name("FILE")
       ->check(CLI::ExistingFile);
   ch->add_option("--out", o->out, "Write the model as YAML (e.g. lidar-S1.yaml)");
   ch->add_option("--plot", o->plot,
                  "Write the figure (.svg or .png; default: next to --out as .svg)");
   ch->add_option("--unit", o->unit, "Unit name stored in the model (e.g. S1)");
   ch->callback([o] { do_characterize(*o); });
+
+  auto* scan = cmd->add_subcommand(
+      "scan",
+      "List the 7-bit addresses that acknowledge (0x08-0x77, like i2cdetect); exit 4 if none");
+  scan->add_option("--probe", o->probe,
+                   "auto: quick write, read byte at 0x30-0x37/0x50-0x5f (i2cdetect's default); "
+                   "quick; read")
+      ->capture_default_str();
+  scan->callback([o] { do_scan(*o); });
 }
 
 }  // namespace swarmloc::app

@@ -1,8 +1,18 @@
 # Tests that run the `swarmloc` executable itself (exit codes, --json output, processes).
 swarmloc_add_test(test_sim_cli SOURCES test_sim_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_sim_cli swarmloc swarmloc_estimator_gaussian)
+# docs/cli.md's JSON conventions on real runs: integers, no float noise, error kinds, provenance.
+swarmloc_add_test(test_json_cli SOURCES test_json_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_json_cli swarmloc swarmloc_estimator_gaussian swarmloc_estimator_joint)
 swarmloc_add_test(test_camera_latency_cli SOURCES test_camera_latency_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_camera_latency_cli swarmloc)
+# One unit.yaml through calibrate-centre --write, unit, detect, dxl and lidar --config.
+swarmloc_add_test(test_unit_config_cli SOURCES test_unit_config_cli.cpp
+  LIBS swarmloc_vision opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+add_dependencies(test_unit_config_cli swarmloc)
+# The conventions every command shares: exit codes, unknown commands, help, progress, streaming.
+swarmloc_add_test(test_cli_conventions SOURCES test_cli_conventions.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_cli_conventions swarmloc swarmloc_estimator_gaussian)
 if(MOSQUITTO_FOUND)
 # The three whole-swarm process tests below run threads (libmosquitto's, in every process) but
 # are not THREADS: they count what a fixed stretch of wall-clock time delivers, and at TSan's
@@ -41,3 +51,23 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_broker_reach SOURCES test_broker_reach.cpp LIBS nlohmann_json::nlohmann_json LABELS mqtt THREADS)
 add_dependencies(test_broker_reach swarmloc)
 endif()
+# Nonsense input refused with the reason (units, ranges, seeds), calibrate's chi-square test,
+# dxl-sim's baud-rate model: the real executable.
+swarmloc_add_test(test_inputs_cli SOURCES test_inputs_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_inputs_cli swarmloc)
+# `lidar scan` (i2cdetect-style) and `lidar --trace` on the simulated bus.
+swarmloc_add_test(test_lidar_scan_cli
+  SOURCES test_lidar_scan_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_lidar_scan_cli swarmloc)
+if(MOSQUITTO_FOUND)
+# `swarmloc unit --check` and bench units against a private broker (and a refused port).
+swarmloc_add_test(test_unit_check
+  SOURCES test_unit_check.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS mqtt)
+target_include_directories(test_unit_check PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
+add_dependencies(test_unit_check swarmloc)
+endif()
+# The camera tools' `--device sim:` (detect, camera formats).
+swarmloc_add_test(test_camera_sim_cli SOURCES test_camera_sim_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_camera_sim_cli swarmloc)
