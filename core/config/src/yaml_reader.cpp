@@ -228,7 +228,9 @@ bool Section::has(std::string_view key) const {
 YAML::Node Section::at(std::string_view key) const {
   if (!present()) return YAML::Node(YAML::NodeType::Undefined);
   const YAML::Node& n = node_;
-  return n[std::string(key)];
+  const YAML::Node v =
+      n[std::string(key)];  // absent: yaml-cpp's invalid node, whose IsMap() throws
+  return v.IsDefined() ? v : YAML::Node(YAML::NodeType::Undefined);
 }
 
 std::string Section::path(std::string_view key) const {
