@@ -88,9 +88,16 @@ std::unique_ptr<MqttTransport> make(const MqttConfig& c) {
   return std::move(t).value();
 }
 
+// The base on `time: in_band` keeps swarm time on its monotonic clock; this test plays units
+// that have synced to it (on this machine, the same CLOCK_MONOTONIC), so their readings are
+// stamped now: the base refuses one from the future or from before its window.
+double swarm_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
 Measurement meas(const std::string& unit, std::uint64_t seq, const std::string& target) {
   Measurement m;
-  m.header = {unit, 11, seq, 1.0 + 0.1 * static_cast<double>(seq)};
+  m.header = {unit, 11, seq, swarm_now() - 0.5 + 0.01 * static_cast<double>(seq)};
   m.target = target;
   m.rho = 2000.0 + static_cast<double>(seq);
   m.theta = 0.1;

@@ -134,6 +134,17 @@ void BaseStation::on_measurement(const transport::Measurement& m) {
     ++stats_.unknown_unit;
     return;
   }
+  // Before the sequence tracker: a message refused for its time must not move its stream.
+  const double now = seconds(clock_.now());
+  if (m.header.t > now + config_.max_future_s) {
+    const auto n = ++stats_.future;
+    if ((n & (n - 1)) == 0)
+      log_(log::LogLevel::warn, "base",
+           fmt::format("{}: dropped a measurement stamped {:.3f} s ahead of the base's swarm time "
+                       "(max_future_s {}; {} so far): is the unit's time sync right?",
+                       m.header.unit, m.header.t - now, config_.max_future_s, n));
+    return;
+  }
   const auto a = tracker_.observe(transport::MessageKind::measurement, m.header);
   if (a == transport::Arrival::duplicate) {
     ++stats_.duplicates;
@@ -151,16 +162,6 @@ void BaseStation::on_measurement(const transport::Measurement& m) {
            fmt::format("{}: dropped a measurement with an implausible sequence number {} or "
                        "epoch {} ({} so far; see docs/reliability.md)",
                        m.header.unit, m.header.seq, m.header.epoch, n));
-    return;
-  }
-  const double now = seconds(clock_.now());
-  if (m.header.t > now + config_.max_future_s) {
-    const auto n = ++stats_.future;
-    if ((n & (n - 1)) == 0)
-      log_(log::LogLevel::warn, "base",
-           fmt::format("{}: dropped a measurement stamped {:.3f} s ahead of the base's swarm time "
-                       "(max_future_s {}; {} so far): is the unit's time sync right?",
-                       m.header.unit, m.header.t - now, config_.max_future_s, n));
     return;
   }
   if (m.header.t < now - config_.window_s) {  // it would leave the window at the next solve

@@ -40,7 +40,7 @@ TEST_CASE("base.yaml: an unknown key and a bad value name the file, the line and
   CHECK_THAT(error_of("max_measurements: -3\nunits: [{id: S1}]\n"),
              Catch::StartsWith("base.yaml:1: max_measurements: expected an integer >= 0"));
   CHECK(error_of("max_future_s: 0\nunits: [{id: S1}]\n") ==
-        "base.yaml: max_future_s: must be in (0, 3600]");
+        "base.yaml:1: max_future_s: must be in (0, 3600]");
 }
 
 TEST_CASE("base.yaml: every default is the struct's, units and landmarks are read in order") {

@@ -176,7 +176,7 @@ TEST_CASE(
 
 TEST_CASE(
     "the base counts every measurement once, drops duplicates and publishes poses and schedules") {
-  hal::ManualClock clock;
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});  // the readings' own time
   auto bus = transport::InProcessBus::create();
   auto ep = bus->connect("base");
   auto unit_ep = bus->connect("S2");
@@ -245,7 +245,7 @@ TEST_CASE("the base's sliding window forgets measurements older than window_s be
 }
 
 TEST_CASE(
-    "a unit's bogus sequence number is dropped, logged and counted; its real next ones "
+    "a unit's bogus sequence number is dropped, logged and counted, its real next ones "
     "are accepted") {
   hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
   auto bus = transport::InProcessBus::create();
@@ -258,7 +258,9 @@ TEST_CASE(
       cfg, *ep, clock, [&](auto, auto, std::string_view m) { lines.emplace_back(m); });
   REQUIRE(base_station->start().ok());
   REQUIRE(unit_ep->publish(meas("S1", "S2", 0, 2000, 0.0)).ok());
-  REQUIRE(unit_ep->publish(meas("S1", "S2", std::uint64_t{1} << 63, 2000, 0.0)).ok());
+  auto far = meas("S1", "S2", std::uint64_t{1} << 63, 2000, 0.0);
+  far.header.t = 10.0;
+  REQUIRE(unit_ep->publish(far).ok());
   REQUIRE(unit_ep->publish(meas("S1", "S2", 0, 2000, 0.0, ~std::uint64_t{0})).ok());
   REQUIRE(unit_ep->publish(meas("S1", "S2", 1, 2000, 0.0)).ok());
   ep->poll(0ms);
@@ -320,8 +322,9 @@ TEST_CASE(
   CHECK(std::get<transport::PoseEstimate>(*decoded).stale);
 }
 
-TEST_CASE("a measurement stamped in the future is dropped and counted, and cannot stop the window "
-          "from ageing") {
+TEST_CASE(
+    "a measurement stamped in the future is dropped and counted, and cannot stop the window "
+    "from ageing") {
   hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
   auto bus = transport::InProcessBus::create();
   auto ep = bus->connect("base");
