@@ -116,11 +116,7 @@ std::vector<std::string> with_id(const Options& o, std::vector<std::string> args
 
 // --config: the options not given on the command line from the unit's servo: section.
 void apply_unit_config(const CLI::App& app, Options& o) {
-  if (o.config.empty()) {
-    if (o.port.empty())
-      fail_usage(o, "--port is required (a serial port or sim:ID), or --config unit.yaml");
-    return;
-  }
+  if (o.config.empty()) return;  // --port is checked by the commands that connect
   const auto cfg = load_unit_or_exit(kCmd, o.config, o.json);
   auto s = servo_settings(cfg);
   if (!s) fail(o, s.error(), kExitUsage);
@@ -160,7 +156,7 @@ Connection connect(const Options& o) {
   if (o.port.empty())
     fail_usage(o,
                "--port is required: a serial port (/dev/ttyUSB0, /dev/swarmloc/dxl, a pty) "
-               "or sim:ID,ID");
+               "or sim:ID,ID, or --config unit.yaml");
   // An XL430 listens at one of eight rates only; any other is certain silence.
   if (!dxl::code_from_baud(o.baud))
     fail_usage(o, "--baud " + std::to_string(o.baud) + " is not an XL430 rate (one of " +
@@ -395,8 +391,8 @@ void add_write(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto wargs = std::make_shared<std::vector<std::string>>();
   write
       ->add_option("ID ADDR LEN VALUE", *wargs,
-                    "servo ID (0..252, 254 broadcast; may be left out with --config: servo.id), "
-                    "control-table address, 1, 2 or 4 bytes, the value (decimal or 0x..)")
+                   "servo ID (0..252, 254 broadcast; may be left out with --config: servo.id), "
+                   "control-table address, 1, 2 or 4 bytes, the value (decimal or 0x..)")
       ->required()
       ->expected(3, 4)
       ->type_name("INT");
@@ -491,7 +487,7 @@ void add_set(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* set = app->add_subcommand(
       "set", "write a control-table item by name (checks range and the EEPROM lock)");
   auto sargs = std::make_shared<std::vector<std::string>>();
-  set->add_option("ID NAME VALUE", *sargs, 
+  set->add_option("ID NAME VALUE", *sargs,
                   "servo ID (0..252; may be left out with --config: servo.id), control-table "
                   "item (e.g. torque_enable) and its value")
       ->required()
@@ -711,7 +707,8 @@ void add_monitor(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto rate = std::make_shared<double>(10.0);
   auto count = std::make_shared<int>(0);
   auto zero = std::make_shared<int>(dxl::kDefaultZeroStep);
-  monitor->add_option("ID...", *margs, "one or more servo IDs (0..252)" + config_default("servo.id"))
+  monitor
+      ->add_option("ID...", *margs, "one or more servo IDs (0..252)" + config_default("servo.id"))
       ->expected(1, 253)
       ->type_name("INT");
   monitor
