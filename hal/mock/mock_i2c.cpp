@@ -7,29 +7,16 @@
 
 namespace swarmloc::hal::mock {
 
-namespace {
-
-std::string hex_bytes(const std::vector<std::uint8_t>& bytes) {
-  std::string s = "[";
-  for (std::size_t i = 0; i < bytes.size(); ++i) {
-    if (i) s += ' ';
-    s += hex_digits(bytes[i]);
-  }
-  return s + "]";
-}
-
-}  // namespace
-
 std::string to_string(const I2cTransaction& t) {
   std::string s;
   const std::string a = hex_digits(t.addr7);
-  if (!t.written.empty() || t.read_requested == 0) s += "W " + a + " " + hex_bytes(t.written);
+  if (!t.written.empty() || t.read_requested == 0) s += "W " + a + " " + hex_list(t.written);
   if (t.read_requested > 0) {
     if (!s.empty()) s += t.repeated_start ? " Sr " : " P ";
     std::vector<std::uint8_t> shown = t.read;
     if (t.error) shown.clear();
     s += "R " + a + " " +
-         (t.error ? "(" + std::to_string(t.read_requested) + " bytes)" : hex_bytes(shown));
+         (t.error ? "(" + std::to_string(t.read_requested) + " bytes)" : hex_list(shown));
   }
   if (t.error) return s + " " + std::string(to_string(*t.error));
   return s + " P";

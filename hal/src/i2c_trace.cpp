@@ -7,30 +7,17 @@
 
 namespace swarmloc::hal {
 
-namespace {
-
-std::string bytes_list(std::span<const std::uint8_t> bytes) {
-  std::string s = "[";
-  for (std::size_t i = 0; i < bytes.size(); ++i) {
-    if (i) s += ' ';
-    s += hex_digits(bytes[i]);
-  }
-  return s + "]";
-}
-
-}  // namespace
-
 std::string describe(const I2cTraceEvent& e) {
   std::string s = hex_byte(e.addr7);
   const bool has_write = !e.written.empty() || e.read_requested == 0;
-  if (has_write) s += " W " + bytes_list(e.written);
+  if (has_write) s += " W " + hex_list(e.written);
   if (e.read_requested > 0) {
     if (has_write) s += e.framing == I2cFraming::repeated_start ? " Sr" : " P";
     s += " R ";
     if (e.error)
       s += "(" + std::to_string(e.read_requested) + (e.read_requested == 1 ? " byte)" : " bytes)");
     else
-      s += bytes_list(e.read);
+      s += hex_list(e.read);
   }
   if (e.error) return s + " " + e.error->describe();
   return s + " P";

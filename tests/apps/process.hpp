@@ -104,13 +104,14 @@ inline void write_three_unit_swarm(const std::filesystem::path& dir, const std::
   }
 }
 
-// `swarmloc ARGS 2>&1` through the shell: its exit code and everything it printed.
+// `swarmloc ARGS 2>&1` through the shell: its exit code and everything it printed
+// (`redirect` " 2>/dev/null": stdout only).
 struct Run {
   int code = -1;
   std::string out;
 };
-inline Run run_swarmloc(const std::string& args) {
-  const std::string cmd = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc " + args + " 2>&1";
+inline Run run_swarmloc(const std::string& args, const std::string& redirect = " 2>&1") {
+  const std::string cmd = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc " + args + redirect;
   Run r;
   FILE* p = ::popen(cmd.c_str(), "r");
   REQUIRE(p != nullptr);

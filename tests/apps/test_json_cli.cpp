@@ -24,20 +24,9 @@ namespace {
 using nlohmann::json;
 
 // `swarmloc ARGS` with stderr dropped (progress and logs are not part of the JSON contract).
-struct Output {
-  int code = -1;
-  std::string out;
-};
+using Output = swarmloc::test::Run;
 Output run_quiet(const std::string& args) {
-  const std::string cmd = swarmloc::test::swarmloc_binary() + " " + args + " 2>/dev/null";
-  Output r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-  const int st = ::pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
+  return swarmloc::test::run_swarmloc(args, " 2>/dev/null");
 }
 
 json parse(const Output& r) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 
 namespace swarmloc::hal {
@@ -15,6 +16,16 @@ namespace swarmloc::hal {
 // "0x62": addresses, registers, command and status bytes in messages.
 [[nodiscard]] inline std::string hex_byte(std::uint8_t v) {
   return "0x" + hex_digits(v);
+}
+
+// "[00 04]": a transfer's bytes, as bus logs and traces print them.
+[[nodiscard]] inline std::string hex_list(std::span<const std::uint8_t> bytes) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    if (i) s += ' ';
+    s += hex_digits(bytes[i]);
+  }
+  return s + "]";
 }
 
 }  // namespace swarmloc::hal
