@@ -52,18 +52,18 @@ camera::VideoFactory camera_factory(const std::string& device,
     };
   // Shared by the factory's copies (a session keeps one): one bench, however often it opens.
   auto bench = std::make_shared<std::shared_ptr<harness::BenchDevices>>();
-  return [device, colours, width, height,
-          bench]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
-    if (device != kSimCamera)
-      return hal::make_error(hal::ErrorKind::invalid_argument,
-                             "--device '" + device +
-                                 "': the simulated camera is spelled sim: (no parameters)");
-    if (!*bench) {
-      SWARMLOC_TRY_ASSIGN(*bench, harness::BenchDevices::for_camera(
-                                      colours, width, height, hal::SystemClock::instance()));
-    }
-    return std::unique_ptr<hal::VideoSource>(std::make_unique<BenchCamera>(*bench));
-  };
+  return
+      [device, colours, width, height, bench]() -> hal::Result<std::unique_ptr<hal::VideoSource>> {
+        if (device != kSimCamera)
+          return hal::make_error(
+              hal::ErrorKind::invalid_argument,
+              "--device '" + device + "': the simulated camera is spelled sim: (no parameters)");
+        if (!*bench) {
+          SWARMLOC_TRY_ASSIGN(*bench, harness::BenchDevices::for_camera(
+                                          colours, width, height, hal::SystemClock::instance()));
+        }
+        return std::unique_ptr<hal::VideoSource>(std::make_unique<BenchCamera>(*bench));
+      };
 }
 
 }  // namespace swarmloc::app

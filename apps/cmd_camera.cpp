@@ -92,7 +92,9 @@ std::optional<runtime::UnitConfig> with_unit_camera(const CLI::App& cmd, CommonO
 }
 
 void add_device_option(CLI::App* cmd, CommonOptions& o) {
-  cmd->add_option("--device", o.device, "V4L2 node, or sim: (the simulated camera)" + config_default("camera.endpoint v4l2:PATH"))
+  cmd->add_option(
+         "--device", o.device,
+         "V4L2 node, or sim: (the simulated camera)" + config_default("camera.endpoint v4l2:PATH"))
       ->capture_default_str();
 }
 

@@ -71,8 +71,7 @@ bool simulated(const runtime::Endpoint& e) {
 
 // "the simulated XL430 (bench)" / "(world fig-3.1)": where a sim: device lives.
 std::string sim_where(const Unit& u) {
-  return u.mode == runtime::Simulation::world ? "world " + u.cfg.sim_scenario
-                                              : u.bench->describe();
+  return u.mode == runtime::Simulation::world ? "world " + u.cfg.sim_scenario : u.bench->describe();
 }
 
 int code_for(const hal::Error& e) {
@@ -94,8 +93,8 @@ std::optional<hal::Error> open_world(Unit& u) {
     return hal::make_error(ErrorKind::invalid_argument,
                            fmt::format("{}: unit: '{}' is not a unit of scenario {}",
                                        u.cfg.source.string(), u.cfg.unit, sc->name));
-  u.world_devices = std::make_unique<harness::SimUnitDevices>(*u.world, *spec, u.cfg.exposure_ms,
-                                                              u.cfg.sim_seed);
+  u.world_devices =
+      std::make_unique<harness::SimUnitDevices>(*u.world, *spec, u.cfg.exposure_ms, u.cfg.sim_seed);
   u.clock = &u.world_devices->clock();
   u.devices = u.world_devices->attach(u.cfg);
   return std::nullopt;
@@ -142,9 +141,10 @@ std::string servo_where(const Unit& u) {
 std::string dxl_scan_hint(const Unit& u) {
   const auto& e = u.cfg.servo_endpoint;
   auto s = runtime::serial_settings(e, "servo.endpoint");
-  return fmt::format("`swarmloc dxl --port {} --baud {} scan` lists the IDs that answer (docs/"
-                     "bringup-dynamixel.md)",
-                     e.path, s ? s->baud : 57600);
+  return fmt::format(
+      "`swarmloc dxl --port {} --baud {} scan` lists the IDs that answer (docs/"
+      "bringup-dynamixel.md)",
+      e.path, s ? s->baud : 57600);
 }
 
 std::string servo_open_remedy(const Unit& u, const hal::Error& e) {
@@ -157,9 +157,10 @@ std::string servo_open_remedy(const Unit& u, const hal::Error& e) {
       return fmt::format("another process holds {} (a running `swarmloc unit`? `fuser {}`)", path,
                          path);
     case ErrorKind::not_found:
-      return fmt::format("plug the U2D2 in and check the path: `ls -l {}` (the udev rule makes "
-                         "/dev/swarmloc/dxl, docs/udev.md)",
-                         path);
+      return fmt::format(
+          "plug the U2D2 in and check the path: `ls -l {}` (the udev rule makes "
+          "/dev/swarmloc/dxl, docs/udev.md)",
+          path);
     default:
       return fmt::format("check the permissions of {} (group dialout, docs/udev.md)", path);
   }
@@ -186,8 +187,8 @@ void check_servo(Checklist& c, Unit& u) {
            remedy);
     return;
   }
-  const std::string what = fmt::format("{}: XL430-W250 (model {}, firmware {})", servo_where(u),
-                                       p->model, p->firmware);
+  const std::string what =
+      fmt::format("{}: XL430-W250 (model {}, firmware {})", servo_where(u), p->model, p->firmware);
   if (p->alert())
     c.fail("servo", kExitNoDevice, what + ", hardware error alert set",
            fmt::format("read it with `swarmloc dxl --port {} get {} hardware_error_status`, fix "
@@ -216,9 +217,11 @@ std::string lidar_remedy(const Unit& u, const hal::Error& e) {
   if (e.kind == ErrorKind::not_found) return "plug the MCP2221 in (or name its serial number)";
   if (e.kind == ErrorKind::busy) return "another process holds the bus or the POWER_EN line";
   const std::string bus = ep.scheme == EndpointScheme::i2c ? "--bus " + ep.path : "--mcp2221";
-  return fmt::format("check the LiDAR's 5 V (4.75-5.5 V), its SDA/SCL wires and the 680 uF "
-                     "capacitor across the supply (docs/bringup-lidar.md); `swarmloc lidar {} probe` talks to it alone",
-                     bus);
+  return fmt::format(
+      "check the LiDAR's 5 V (4.75-5.5 V), its SDA/SCL wires and the 680 uF "
+      "capacitor across the supply (docs/bringup-lidar.md); `swarmloc lidar {} probe` talks to it "
+      "alone",
+      bus);
 }
 
 void check_lidar(Checklist& c, Unit& u) {
@@ -273,9 +276,10 @@ std::string camera_remedy(const Unit& u, const hal::Error& e) {
     return "fix camera.endpoint as the message says (docs/runtime.md \"Real hardware\")";
   if (e.kind == ErrorKind::busy)
     return fmt::format("another process streams from {} (`fuser {}`)", path, path);
-  return fmt::format("check the USB cable and `swarmloc camera list`; `swarmloc camera formats "
-                     "--device {}` shows the modes it has (docs/bringup-camera.md)",
-                     path);
+  return fmt::format(
+      "check the USB cable and `swarmloc camera list`; `swarmloc camera formats "
+      "--device {}` shows the modes it has (docs/bringup-camera.md)",
+      path);
 }
 
 void check_camera(Checklist& c, Unit& u) {
@@ -300,9 +304,8 @@ void check_camera(Checklist& c, Unit& u) {
     return;
   }
   const double ms = std::chrono::duration<double, std::milli>(u.clock->now() - t0).count();
-  const std::string what =
-      fmt::format("{}: one {}x{} {} frame in {:.0f} ms", camera_where(u), f->width, f->height,
-                  hal::to_string(f->format), ms);
+  const std::string what = fmt::format("{}: one {}x{} {} frame in {:.0f} ms", camera_where(u),
+                                       f->width, f->height, hal::to_string(f->format), ms);
   const bool size_ok = f->width == cfg.camera_width && f->height == cfg.camera_height;
   cam.stop();
   if (size_ok)
@@ -345,9 +348,8 @@ void check_broker(Checklist& c, const runtime::UnitConfig& cfg) {
     return;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const double limit_s = cfg.transport.connect_timeout_s > 0
-                             ? std::min(5.0, cfg.transport.connect_timeout_s)
-                             : 5.0;
+  const double limit_s =
+      cfg.transport.connect_timeout_s > 0 ? std::min(5.0, cfg.transport.connect_timeout_s) : 5.0;
   while (!(*t)->connected() && (*t)->stats().connect_failures == 0 &&
          std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(limit_s))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -13,8 +13,8 @@ using namespace swarmloc::test;
 using Catch::Contains;
 
 TEST_CASE("detect --device sim: finds the bench landmark on the middle column") {
-  const auto r = run_swarmloc(
-      "detect --device sim: --width 640 --height 480 --iterations 15 --seed 3 --json");
+  const auto r =
+      run_swarmloc("detect --device sim: --width 640 --height 480 --iterations 15 --seed 3 --json");
   INFO(r.out);
   REQUIRE(r.code == 0);
   const auto j = nlohmann::json::parse(r.out.substr(r.out.rfind('{')));

@@ -175,7 +175,8 @@ TEST_CASE("Every help ends with the exit codes and describes every positional") 
   CHECK(commands.size() > 25);
   // A positional's entry: "  NAME TYPE[ x N][ REQUIRED]  description", the description on
   // the same line or (a long name) on the next, indented.
-  const std::regex entry("([A-Z][A-Z.=]*(?: [A-Z][A-Z.=]*)*) (INT|UINT|FLOAT|TEXT|FILE|NAME)\\b(.*)");
+  const std::regex entry(
+      "([A-Z][A-Z.=]*(?: [A-Z][A-Z.=]*)*) (INT|UINT|FLOAT|TEXT|FILE|NAME)\\b(.*)");
   for (const auto& c : commands) {
     const auto r = run_swarmloc(c + " --help");
     INFO("swarmloc " << c << " --help\n" << r.out);
@@ -271,7 +272,8 @@ TEST_CASE("Every command line in configs/ and docs/ names existing commands") {
         auto r = run_swarmloc(args + " --help </dev/null");
         // CLI11 checks an existing file before --help: an example's unit.yaml is not here.
         std::smatch nf;
-        for (int i = 0; i < 3 && std::regex_search(r.out, nf, std::regex("File does not exist: (\\S+)"));
+        for (int i = 0;
+             i < 3 && std::regex_search(r.out, nf, std::regex("File does not exist: (\\S+)"));
              ++i) {
           for (auto& w : words)
             if (w == nf[1].str()) w = "/dev/null";
@@ -385,8 +387,8 @@ TEST_CASE("swarmloc sim on a terminal draws a bar with elapsed time and ETA") {
 
 TEST_CASE("swarmloc lidar read writes each reading as it is taken, also into a file") {
   const auto dir = temp_dir("lidar-lines");
-  const auto p = swarmloc::test::spawn({swarmloc::test::swarmloc_binary(), "lidar", "--sim",
-                                        "read", "--count", "40", "--rate", "10"},
+  const auto p = swarmloc::test::spawn({swarmloc::test::swarmloc_binary(), "lidar", "--sim", "read",
+                                        "--count", "40", "--rate", "10"},
                                        dir / "read.out");
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   // Still running (40 readings at 10 Hz take 4 s), and the first readings are in the file.

@@ -65,8 +65,9 @@ TEST_CASE("unit --check passes on a fully simulated unit.yaml, in a world and on
   REQUIRE(broker.start());
   TempDir dir;
   // fig-3.1's cameras are 1920x1080, the bench's what camera.width/height ask for.
-  const auto world = write_unit(dir.path, "world.yaml", broker.port(), "sim:", "sim:", "sim:",
-                                "sim: {scenario: fig-3.1, seed: 1}\n", 1920, 1080);
+  const auto world =
+      write_unit(dir.path, "world.yaml", broker.port(),
+                 "sim:", "sim:", "sim:", "sim: {scenario: fig-3.1, seed: 1}\n", 1920, 1080);
   const auto bench = write_unit(dir.path, "bench.yaml", broker.port(), "sim:", "sim:", "sim:", "");
   for (const auto& f : {world, bench}) {
     const auto r = run_swarmloc("unit --check --json --config " + f.string());
@@ -88,8 +89,9 @@ TEST_CASE("unit --check passes on a fully simulated unit.yaml, in a world and on
                Contains(f == world ? "1920x1080" : "640x480"));
   }
   // A camera size the world's camera does not have fails, saying which it has.
-  const auto wrong = write_unit(dir.path, "wrong.yaml", broker.port(), "sim:", "sim:", "sim:",
-                                "sim: {scenario: fig-3.1, seed: 1}\n", 640, 480);
+  const auto wrong =
+      write_unit(dir.path, "wrong.yaml", broker.port(),
+                 "sim:", "sim:", "sim:", "sim: {scenario: fig-3.1, seed: 1}\n", 640, 480);
   const auto w = run_swarmloc("unit --check --config " + wrong.string());
   CHECK(w.code == 3);
   CHECK_THAT(w.out, Contains("FAIL  camera") && Contains("simulated camera is 1920x1080"));
@@ -104,14 +106,15 @@ TEST_CASE("unit --check names a missing device and what to do, and checks the ot
   Broker broker;
   REQUIRE(broker.start());
   TempDir dir;
-  const auto f = write_unit(dir.path, "unit.yaml", broker.port(), "serial:/dev/swarmloc-no-such-tty",
-                            "sim:", "sim:", "");
+  const auto f = write_unit(dir.path, "unit.yaml", broker.port(),
+                            "serial:/dev/swarmloc-no-such-tty", "sim:", "sim:", "");
   const auto r = run_swarmloc("unit --check --config " + f.string());
   INFO(r.out);
   CHECK(r.code == 3);
   CHECK_THAT(r.out, Contains("FAIL  servo") && Contains("/dev/swarmloc-no-such-tty") &&
                         Contains("-> plug the U2D2 in"));
-  CHECK_THAT(r.out, Contains("ok    lidar") && Contains("ok    camera") && Contains("ok    broker"));
+  CHECK_THAT(r.out,
+             Contains("ok    lidar") && Contains("ok    camera") && Contains("ok    broker"));
   CHECK_THAT(r.out, Contains("1 of 7 checks failed (exit 3)"));
   const auto j = json_of(run_swarmloc("unit --check --json --config " + f.string()).out);
   CHECK(j.at("ok") == false);
@@ -123,8 +126,8 @@ TEST_CASE("unit --check names a missing device and what to do, and checks the ot
 TEST_CASE("unit --check: an invalid config and a real device beside sim.scenario exit 2") {
   TempDir dir;
   UnreachablePort closed;
-  const auto bad = write_unit(dir.path, "bad.yaml", closed.port(), "sim:", "sim:", "sim:",
-                              "camera_typo: 1\n");
+  const auto bad =
+      write_unit(dir.path, "bad.yaml", closed.port(), "sim:", "sim:", "sim:", "camera_typo: 1\n");
   auto r = run_swarmloc("unit --check --config " + bad.string());
   INFO(r.out);
   CHECK(r.code == 2);
@@ -155,8 +158,9 @@ TEST_CASE("unit --check fails the broker item when nothing listens, and never ru
   CHECK(run_swarmloc("unit --check --duration 5 --config " + f.string()).code == 2);
 }
 
-TEST_CASE("a unit whose sim: devices stand alone on the bench runs, and a missing real one "
-          "stops it naming the key") {
+TEST_CASE(
+    "a unit whose sim: devices stand alone on the bench runs, and a missing real one "
+    "stops it naming the key") {
   Broker broker;
   REQUIRE(broker.start());
   TempDir dir;

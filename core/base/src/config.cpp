@@ -24,7 +24,8 @@ hal::Status BaseConfig::validate() const {
   if (!(rate_hz > 0 && rate_hz <= 100)) return bad("rate_hz", "must be in (0, 100]");
   if (!(window_s > 0)) return bad("window_s", "must be > 0");
   if (max_measurements < 1) return bad("max_measurements", "must be >= 1");
-  if (!(max_future_s > 0 && max_future_s <= 3600)) return bad("max_future_s", "must be in (0, 3600]");
+  if (!(max_future_s > 0 && max_future_s <= 3600))
+    return bad("max_future_s", "must be in (0, 3600]");
   if (!(slot_s > 0.02))
     return bad("schedule.slot_s", "must be > 0.02 (a LiDAR reading takes up to 20 ms)");
   if (horizon_slots < 1 || horizon_slots > static_cast<int>(transport::kMaxScheduleSlots))
@@ -140,8 +141,8 @@ void parse_units(const Section& root, BaseConfig& c) {
 
 BaseConfig parse_base(const config::Reader& r, const YAML::Node& doc) {
   const Section root(r, doc, "",
-                     {"swarm", "transport", "estimator", "rate_hz", "window_s", "max_measurements", "max_future_s",
-                      "schedule", "units", "landmarks", "assignment", "time"});
+                     {"swarm", "transport", "estimator", "rate_hz", "window_s", "max_measurements",
+                      "max_future_s", "schedule", "units", "landmarks", "assignment", "time"});
   BaseConfig c;
   c.source = r.file();
   root.get("swarm", c.swarm);

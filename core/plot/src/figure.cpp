@@ -234,8 +234,9 @@ class CairoCanvas final : public Canvas {
     select_font(cr_, size, bold);
     cairo_text_extents_t ext;
     cairo_text_extents(cr_, s.c_str(), &ext);
-    const double dx = a == Anchor::start ? 0 : a == Anchor::middle ? ext.x_advance / 2
-                                                                   : ext.x_advance;
+    const double dx = a == Anchor::start    ? 0
+                      : a == Anchor::middle ? ext.x_advance / 2
+                                            : ext.x_advance;
     cairo_save(cr_);
     cairo_translate(cr_, p.x, p.y);
     if (rotated) cairo_rotate(cr_, -std::numbers::pi / 2);
@@ -260,8 +261,7 @@ class CairoCanvas final : public Canvas {
     for (std::size_t i = 1; i < pts.size(); ++i) cairo_line_to(cr_, pts[i].x, pts[i].y);
   }
   void apply(const Stroke& s) {
-    cairo_set_source_rgba(cr_, s.colour.r / 255.0, s.colour.g / 255.0, s.colour.b / 255.0,
-                          s.alpha);
+    cairo_set_source_rgba(cr_, s.colour.r / 255.0, s.colour.g / 255.0, s.colour.b / 255.0, s.alpha);
     cairo_set_line_width(cr_, s.width);
     cairo_set_line_join(cr_, CAIRO_LINE_JOIN_ROUND);
     if (s.dashed) {
@@ -388,9 +388,9 @@ void Axes::frame(Canvas& c, const std::string& title, const std::string& xlabel,
     c.text({box_.x - 8, py + 4}, label, kTick, Anchor::end);
   }
   const Stroke edge{kBlack};
-  c.polygon({{box_.x, box_.y}, {box_.x + box_.w, box_.y}, {box_.x + box_.w, bottom},
-             {box_.x, bottom}},
-            std::nullopt, 1, &edge);
+  c.polygon(
+      {{box_.x, box_.y}, {box_.x + box_.w, box_.y}, {box_.x + box_.w, bottom}, {box_.x, bottom}},
+      std::nullopt, 1, &edge);
   c.text({box_.x + box_.w / 2, bottom + 40}, xlabel, kLabel, Anchor::middle);
   c.text({box_.x - 8 - widest - 10, box_.y + box_.h / 2}, ylabel, kLabel, Anchor::middle, kBlack,
          true);
@@ -443,8 +443,7 @@ hal::Status write_png(const std::filesystem::path& path, int width, int height, 
       cairo_image_surface_create(CAIRO_FORMAT_RGB24, static_cast<int>(width * kPngScale),
                                  static_cast<int>(height * kPngScale)),
       cairo_surface_destroy);
-  std::unique_ptr<cairo_t, decltype(&cairo_destroy)> cr(cairo_create(surface.get()),
-                                                        cairo_destroy);
+  std::unique_ptr<cairo_t, decltype(&cairo_destroy)> cr(cairo_create(surface.get()), cairo_destroy);
   cairo_scale(cr.get(), kPngScale, kPngScale);
   cairo_set_source_rgb(cr.get(), 1, 1, 1);
   cairo_paint(cr.get());
@@ -453,9 +452,9 @@ hal::Status write_png(const std::filesystem::path& path, int width, int height, 
   cairo_surface_flush(surface.get());
   if (const auto st = cairo_surface_write_to_png(surface.get(), path.c_str());
       st != CAIRO_STATUS_SUCCESS)
-    return hal::make_error(hal::ErrorKind::io, fmt::format("cannot write figure '{}': {}",
-                                                           path.string(),
-                                                           cairo_status_to_string(st)));
+    return hal::make_error(
+        hal::ErrorKind::io,
+        fmt::format("cannot write figure '{}': {}", path.string(), cairo_status_to_string(st)));
   return {};
 }
 

@@ -30,8 +30,8 @@ void draw_boxes(Canvas& c, const Axes& ax, const Characterization& ch) {
     c.line({x, ax.map(0, d.min_cm).y}, {x, ax.map(0, d.max_cm).y}, {plot::kGrey});
     const double top = ax.map(0, d.q3_cm).y, bottom = std::max(top + 1, ax.map(0, d.q1_cm).y);
     const plot::Stroke edge{kBlue};
-    c.polygon({{x - half, top}, {x + half, top}, {x + half, bottom}, {x - half, bottom}},
-              kBoxFill, 1.0, &edge);
+    c.polygon({{x - half, top}, {x + half, top}, {x + half, bottom}, {x - half, bottom}}, kBoxFill,
+              1.0, &edge);
     const double med = ax.map(0, d.median_cm).y;
     c.line({x - half, med}, {x + half, med}, {kBlue, 2});
   }
@@ -82,8 +82,7 @@ std::string characterization_svg(const Characterization& c) {
 
 hal::Status write_characterization_plot(const Characterization& c,
                                         const std::filesystem::path& path) {
-  return plot::write_figure_file(path, kWidth, kHeight,
-                                 [&](Canvas& canvas) { draw(canvas, c); });
+  return plot::write_figure_file(path, kWidth, kHeight, [&](Canvas& canvas) { draw(canvas, c); });
 }
 
 }  // namespace swarmloc::sensing

@@ -60,10 +60,9 @@ hal::Result<std::unique_ptr<BenchDevices>> BenchDevices::build(const std::string
   if (config.servo_id < 0 || config.servo_id > 252)
     return hal::make_error(hal::ErrorKind::invalid_argument,
                            fmt::format("servo.id: must be in 0..252, got {}", config.servo_id));
-  b->devices_ =
-      std::make_unique<SimUnitDevices>(b->world_, *b->world_.unit(unit), config.exposure_ms,
-                                       config.sim_seed, &clock,
-                                       static_cast<std::uint8_t>(config.servo_id));
+  b->devices_ = std::make_unique<SimUnitDevices>(b->world_, *b->world_.unit(unit),
+                                                 config.exposure_ms, config.sim_seed, &clock,
+                                                 static_cast<std::uint8_t>(config.servo_id));
   b->landmark_ = landmark;
   return b;
 }

@@ -196,8 +196,8 @@ hal::Result<std::vector<std::filesystem::path>> Report::write(
   SWARMLOC_TRY(write_file(dir / "estimates.csv", estimates_csv(estimates_), out));
   SWARMLOC_TRY(write_file(dir / "measurements.csv", measurements_csv(measurements_), out));
 
-  SWARMLOC_TRY(write_figures(
-      {scenario_, estimates_, measurements_, markers_, table_, paths_}, dir, out));
+  SWARMLOC_TRY(
+      write_figures({scenario_, estimates_, measurements_, markers_, table_, paths_}, dir, out));
   if (!table_.empty())
     SWARMLOC_TRY(write_file(dir / "inter_calibration.txt", inter_calibration_table(table_), out));
   return out;

@@ -29,7 +29,7 @@ using plot::Rgb;
 using plot::Stroke;
 using plot::Style;
 
-constexpr double kOutlierMm = 304.8;  // one tile: the thesis's outlier threshold (§5.1.2)
+constexpr double kOutlierMm = 304.8;        // one tile: the thesis's outlier threshold (§5.1.2)
 constexpr Rgb kCollaborative{214, 39, 40};  // red, as in the thesis figures
 
 // The estimators in order of first appearance, each with its colour: the first unit green,
@@ -249,7 +249,8 @@ std::vector<LegendEntry> map_legend(const MapInputs& m, double k, std::size_t ou
   if (outliers)
     l.push_back({fmt::format("outlier > {:g} mm: true place (ring),", kOutlierMm),
                  {Mark::ring, plot::kGrey, 3.5}});
-  if (outliers) l.push_back({"  dashed to its truth, not magnified", {Mark::dashed_line, plot::kGrey, 6}});
+  if (outliers)
+    l.push_back({"  dashed to its truth, not magnified", {Mark::dashed_line, plot::kGrey, 6}});
   bool known = false, unknown = false;
   for (const auto* u : m.units) (u->known ? known : unknown) = true;
   const std::string when = m.moving ? " at the start" : "";
@@ -270,22 +271,22 @@ hal::Status write_map(const MapInputs& m, const std::filesystem::path& stem,
                   "{:g}·(estimate − truth)",
                   k, k)
             : "errors and 2σ ellipses to scale (×1)";
-  SWARMLOC_TRY_ASSIGN(auto files, plot::write_figure(stem, l.width, l.height, [&](Canvas& c) {
-                        const Axes ax(l.box, l.x, l.y, true);
-                        c.text({ax.box().x, 24}, title, 15, Anchor::start, plot::kBlack, false,
-                               true);
-                        c.text({ax.box().x, 46}, note, 13, Anchor::start, {160, 20, 20});
-                        ax.frame(c, "", "x (mm)", "y (mm)");
-                        ax.clip(c);
-                        draw_truths(c, ax, m);
-                        auto legend = draw_links(c, ax, m);
-                        const std::size_t outliers = draw_estimates(c, ax, m, k);
-                        draw_units(c, ax, m);
-                        c.unclip();
-                        auto entries = map_legend(m, k, outliers);
-                        entries.insert(entries.end(), legend.begin(), legend.end());
-                        plot::draw_legend(c, ax.box().x + ax.box().w + 18, ax.box().y, entries);
-                      }));
+  SWARMLOC_TRY_ASSIGN(
+      auto files, plot::write_figure(stem, l.width, l.height, [&](Canvas& c) {
+        const Axes ax(l.box, l.x, l.y, true);
+        c.text({ax.box().x, 24}, title, 15, Anchor::start, plot::kBlack, false, true);
+        c.text({ax.box().x, 46}, note, 13, Anchor::start, {160, 20, 20});
+        ax.frame(c, "", "x (mm)", "y (mm)");
+        ax.clip(c);
+        draw_truths(c, ax, m);
+        auto legend = draw_links(c, ax, m);
+        const std::size_t outliers = draw_estimates(c, ax, m, k);
+        draw_units(c, ax, m);
+        c.unclip();
+        auto entries = map_legend(m, k, outliers);
+        entries.insert(entries.end(), legend.begin(), legend.end());
+        plot::draw_legend(c, ax.box().x + ax.box().w + 18, ax.box().y, entries);
+      }));
   out.insert(out.end(), files.begin(), files.end());
   return {};
 }
@@ -298,8 +299,8 @@ void draw_bounds(Canvas& c, const Axes& ax, const std::vector<double>& pcts) {
     const double xe = std::min(ax.x().hi, ax.y().hi / (pct / 100));
     const Point a = ax.map(0, 0), b = ax.map(xe, xe * pct / 100);
     c.line(a, b, s);
-    c.text({b.x - 4, b.y + (xe < ax.x().hi ? 14 : -5)}, fmt::format("{:g} %", pct), 11,
-           Anchor::end, {90, 90, 90});
+    c.text({b.x - 4, b.y + (xe < ax.x().hi ? 14 : -5)}, fmt::format("{:g} %", pct), 11, Anchor::end,
+           {90, 90, 90});
   }
 }
 
@@ -360,8 +361,8 @@ hal::Status write_rmse_panels(const FigureInputs& in, const Palette& palette,
   const int height = static_cast<int>(top + panels.size() * (ph + gap));
   SWARMLOC_TRY_ASSIGN(
       auto files, plot::write_figure(stem, 1060, height, [&](Canvas& c) {
-        c.text({85, 26}, fmt::format("{} {}: position RMSE vs distance to each sensor",
-                                     in.scenario, trial),
+        c.text({85, 26},
+               fmt::format("{} {}: position RMSE vs distance to each sensor", in.scenario, trial),
                15, Anchor::start, plot::kBlack, false, true);
         for (std::size_t i = 0; i < panels.size(); ++i) {
           const Axes ax({85, top + i * (ph + gap), 680, ph}, xr, yr);
@@ -380,10 +381,10 @@ hal::Status write_rmse_panels(const FigureInputs& in, const Palette& palette,
           for (const auto& q : p.pts) series.insert(q.series);
           for (const auto& n : palette.names())
             if (series.count(n))
-              l.push_back({n == "collaborative" ? "collaborative (both sensors)"
-                                                : fmt::format("{} alone", n),
-                           {n == "collaborative" ? Mark::square : Mark::dot, palette.colour(n),
-                            3.5}});
+              l.push_back(
+                  {n == "collaborative" ? "collaborative (both sensors)"
+                                        : fmt::format("{} alone", n),
+                   {n == "collaborative" ? Mark::square : Mark::dot, palette.colour(n), 3.5}});
           l.push_back({"0.25, 0.5, 0.75, 1 % of distance", {Mark::dashed_line, plot::kGrey, 6}});
           if (above)
             l.push_back({fmt::format("{} RMSE above 200 mm (at the top)", above),
@@ -468,10 +469,8 @@ hal::Status write_error_over_time(const MapInputs& m, const std::filesystem::pat
     by_target[e->target].push_back(e);
     by_time[e->t].push_back(error_mm(*e));
   }
-  const std::size_t above =
-      static_cast<std::size_t>(std::count_if(all.begin(), all.end(), [&](double v) {
-        return v > ytop;
-      }));
+  const std::size_t above = static_cast<std::size_t>(
+      std::count_if(all.begin(), all.end(), [&](double v) { return v > ytop; }));
   SWARMLOC_TRY_ASSIGN(
       auto files, plot::write_figure(stem, 1040, 470, [&](Canvas& c) {
         const Axes ax({85, 60, 660, 340}, xr, yr);
@@ -508,9 +507,9 @@ hal::Status write_error_over_time(const MapInputs& m, const std::filesystem::pat
         }
         c.unclip();
         if (above)
-          l.push_back({fmt::format("{} of {} errors above {:g} mm (clipped)", above, all.size(),
-                                   ytop),
-                       {Mark::line, plot::kWhite, 1}});
+          l.push_back(
+              {fmt::format("{} of {} errors above {:g} mm (clipped)", above, all.size(), ytop),
+               {Mark::line, plot::kWhite, 1}});
         plot::draw_legend(c, ax.box().x + ax.box().w + 15, ax.box().y, l);
       }));
   out.insert(out.end(), files.begin(), files.end());
@@ -519,8 +518,7 @@ hal::Status write_error_over_time(const MapInputs& m, const std::filesystem::pat
 
 }  // namespace
 
-double error_magnification(const std::vector<const EstimateRecord*>& estimates,
-                           double spacing_mm) {
+double error_magnification(const std::vector<const EstimateRecord*>& estimates, double spacing_mm) {
   std::vector<double> sizes;
   for (const auto* e : estimates) {
     if (error_mm(*e) > kOutlierMm) continue;

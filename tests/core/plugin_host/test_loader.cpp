@@ -196,7 +196,7 @@ TEST_CASE("a plugin answer with a bad resolution code is a protocol error") {
   CHECK_THAT(sol.error().message, Catch::Contains("resolution code 7"));
 }
 
-TEST_CASE("a plugin's non-finite pose marks that unit only; the other units of the solve stand") {
+TEST_CASE("a plugin's non-finite pose marks that unit only, the other units of the solve stand") {
   auto est = Estimator::open("test_nonfinite", "{}", test_dirs());
   REQUIRE(est.ok());
   REQUIRE(est->solve(two_units()).ok());  // the first answer is finite

@@ -147,7 +147,7 @@ TEST_CASE("estimate rejects bad input with one stderr line naming the field") {
 
 TEST_CASE("estimate names the plugin file and the search path when a plugin is missing") {
   const auto r = run("estimate --plugin does_not_exist", kExample);
-  CHECK(r.code == 3);
+  CHECK(r.code == 2);  // a plugin that cannot be found is a usage error in every command
   CHECK_THAT(r.err, Catch::Contains("libswarmloc_estimator_does_not_exist.so"));
   CHECK_THAT(r.err, Catch::Contains("SWARMLOC_PLUGIN_PATH"));
   const auto p = run("estimate --params '{\"nope\": 1}'", kExample);

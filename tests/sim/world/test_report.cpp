@@ -159,9 +159,17 @@ Report stationary_report() {
       for (const char* est : {"S1", "S2", "collaborative"})
         for (int i = 0; i < 3; ++i) {
           const Eigen::Vector2d truth{662.6 + 609.6 * gx, -251.8 + 609.6 * gy};
-          rep.add(EstimateRecord{"trial-1", fmt::format("x{}y{}", gx, gy), est, "L1", 0, truth,
-                                 truth + Eigen::Vector2d{8.0 - 4 * i, 3.0 * i}, {}, {},
-                                 {25, 0, 0, 16}, 1000});
+          rep.add(EstimateRecord{"trial-1",
+                                 fmt::format("x{}y{}", gx, gy),
+                                 est,
+                                 "L1",
+                                 0,
+                                 truth,
+                                 truth + Eigen::Vector2d{8.0 - 4 * i, 3.0 * i},
+                                 {},
+                                 {},
+                                 {25, 0, 0, 16},
+                                 1000});
         }
   rep.add(MeasurementRecord{"trial-1", "S1", "L1", 0.5, 2010, 0.25, 12, 0.002, 2000, 0.249});
   return rep;

@@ -61,8 +61,8 @@ struct BaseStats {
   std::uint64_t duplicates = 0;
   std::uint64_t stale = 0;
   std::uint64_t implausible = 0;   // a sequence jump or an epoch no sender makes: dropped
-  std::uint64_t future = 0;   // stamped more than max_future_s ahead of the base's time
-  std::uint64_t too_old = 0;  // stamped before the window already when it arrived
+  std::uint64_t future = 0;        // stamped more than max_future_s ahead of the base's time
+  std::uint64_t too_old = 0;       // stamped before the window already when it arrived
   std::uint64_t unknown_unit = 0;  // a measurement from a unit not in the config: dropped
   std::uint64_t solves = 0;
   std::uint64_t solve_failures = 0;

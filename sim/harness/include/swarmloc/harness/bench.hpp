@@ -27,7 +27,7 @@
 
 namespace swarmloc::harness {
 
-inline constexpr double kBenchRangeMm = 2000.0;  // unit centre to landmark centre
+inline constexpr double kBenchRangeMm = 2000.0;         // unit centre to landmark centre
 inline constexpr const char* kBenchLandmark = "bench";  // the landmark's id without a target
 
 // A look the detector finds with these colours (the inverse of colour_range: the middle hue of

@@ -78,7 +78,8 @@ inline constexpr int kReportSchemaVersion = 2;
 
 // The factor the map figures magnify errors and 2σ ellipses by: a 1-2-5 number that makes the
 // 90th-percentile error (or 2σ semi-axis) about 0.45 of the spacing between true positions.
-[[nodiscard]] double error_magnification(const std::vector<const EstimateRecord*>& estimates, double spacing_mm);
+[[nodiscard]] double error_magnification(const std::vector<const EstimateRecord*>& estimates,
+                                         double spacing_mm);
 
 class Report {
  public:
