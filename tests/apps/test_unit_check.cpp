@@ -178,3 +178,31 @@ TEST_CASE(
   CHECK_THAT(r.out, Contains("servo.endpoint") && Contains("/dev/swarmloc-no-such-tty"));
   CHECK_THAT(r.out, !Contains("cannot be mixed"));
 }
+
+TEST_CASE("the bring-up flow: calibrate-centre --write on the simulated camera, then unit --check "
+          "reads the same file and passes") {
+  Broker broker;
+  REQUIRE(broker.start());
+  TempDir dir;
+  const auto f = write_unit(dir.path, "unit.yaml", broker.port(), "sim:", "sim:", "sim:",
+                            "landmark: {upper: {hue: [100, 120]}, lower: {hue: [15, 35]}}\n");
+  const auto c = run_swarmloc("camera calibrate-centre --config " + f.string() +
+                              " --frames 5 --write --json");
+  INFO(c.out);
+  REQUIRE(c.code == 0);
+  const auto cj = json_of(c.out);
+  CHECK(cj.at("written") == true);
+  CHECK(cj.at("image_width") == 640);
+  // The bench camera's landmark stands straight ahead: p_c is the image's centre column.
+  CHECK(cj.at("centre_column_px").get<double>() == Approx(320).margin(3));
+  std::ifstream in(f);
+  const std::string written{std::istreambuf_iterator<char>(in), {}};
+  CHECK_THAT(written, Contains("centre_column_px: ") && Contains("image_width: 640"));
+
+  const auto r = run_swarmloc("unit --check --json --config " + f.string());
+  INFO(r.out);
+  CHECK(r.code == 0);
+  const auto j = json_of(r.out);
+  CHECK(j.at("ok") == true);
+  CHECK(item(j, "config").at("ok") == true);
+}
