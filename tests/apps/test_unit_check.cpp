@@ -179,15 +179,16 @@ TEST_CASE(
   CHECK_THAT(r.out, !Contains("cannot be mixed"));
 }
 
-TEST_CASE("the bring-up flow: calibrate-centre --write on the simulated camera, then unit --check "
-          "reads the same file and passes") {
+TEST_CASE(
+    "the bring-up flow: calibrate-centre --write on the simulated camera, then unit --check "
+    "reads the same file and passes") {
   Broker broker;
   REQUIRE(broker.start());
   TempDir dir;
   const auto f = write_unit(dir.path, "unit.yaml", broker.port(), "sim:", "sim:", "sim:",
                             "landmark: {upper: {hue: [100, 120]}, lower: {hue: [15, 35]}}\n");
-  const auto c = run_swarmloc("camera calibrate-centre --config " + f.string() +
-                              " --frames 5 --write --json");
+  const auto c =
+      run_swarmloc("camera calibrate-centre --config " + f.string() + " --frames 5 --write --json");
   INFO(c.out);
   REQUIRE(c.code == 0);
   const auto cj = json_of(c.out);
