@@ -16,6 +16,7 @@
 #include "cli.hpp"
 #include "swarmloc/accuracy/accuracy.hpp"
 #include "swarmloc/accuracy/networks.hpp"
+#include "swarmloc/config/yaml_reader.hpp"
 #include "swarmloc/plugin_host/plugin.hpp"
 #include "swarmloc/plugin_host/problem_json.hpp"
 
@@ -38,12 +39,14 @@ struct AccuracyArgs {
 
 constexpr const char* kCommand = "accuracy";
 
-bool read_file(const std::string& path, std::string& text) {
-  std::ifstream in(path);
-  if (!in) return false;
-  std::ostringstream s;
-  s << in.rdbuf();
-  text = s.str();
+// A problem or truth file, at most kMaxProblemBytes of a regular file; false and `why` if not.
+bool read_file(const std::string& path, std::string& text, std::string& why) {
+  auto t = config::read_text_file(path, plugin_host::kMaxProblemBytes);
+  if (!t) {
+    why = t.error().with_context("cannot read " + path).describe();
+    return false;
+  }
+  text = std::move(t).value();
   return true;
 }
 
@@ -100,11 +103,12 @@ void run(const AccuracyArgs& a) {
       fail(a, kExitUsage, "usage", "give --input and --truth, or --network");
     }
     std::string text;
-    if (!read_file(a.input, text)) fail(a, kExitUsage, "not_found", "cannot read " + a.input);
+    std::string why;
+    if (!read_file(a.input, text, why)) fail(a, kExitUsage, "not_found", why);
     auto p = plugin_host::parse_problem(text);
     if (!p) fail(a, kExitFailure, "invalid_argument", a.input + ": " + p.error().message);
     problem = std::move(p.value());
-    if (!read_file(a.truth, text)) fail(a, kExitUsage, "not_found", "cannot read " + a.truth);
+    if (!read_file(a.truth, text, why)) fail(a, kExitUsage, "not_found", why);
     auto t = accuracy::parse_truth(text, problem);
     if (!t) fail(a, kExitFailure, "invalid_argument", a.truth + ": " + t.error().message);
     truth = std::move(t.value());

@@ -2,6 +2,7 @@
 // the estimator plugin chosen by --plugin, by the base-station config, or the default.
 #include <fmt/format.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include <unistd.h>
 
 #include "cli.hpp"
+#include "swarmloc/config/yaml_reader.hpp"
 #include "swarmloc/plugin_host/config.hpp"
 #include "swarmloc/plugin_host/plugin.hpp"
 #include "swarmloc/plugin_host/problem_json.hpp"
@@ -29,24 +31,33 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// The whole input, from a file or (for "-" or nothing) stdin.
+// The whole input, from a file or (for "-" or nothing) stdin, at most kMaxProblemBytes: a
+// regular file (not /dev/zero, a FIFO or a directory), or that much of stdin.
 std::optional<std::string> read_input(const std::string& path, std::string* why) {
+  constexpr std::size_t kMax = plugin_host::kMaxProblemBytes;
   if (path.empty() || path == "-") {
     // A user who typed `swarmloc estimate` alone would otherwise see nothing happen.
     if (::isatty(STDIN_FILENO))
       std::cerr << "swarmloc estimate: reading the problem from stdin (Ctrl-D to end; --help for "
                    "the format)"
                 << std::endl;
-    std::ostringstream ss;
-    ss << std::cin.rdbuf();
-    return ss.str();
+    std::string text;
+    std::array<char, 65536> buf{};
+    while (std::cin.read(buf.data(), buf.size()) || std::cin.gcount() > 0) {
+      text.append(buf.data(), static_cast<std::size_t>(std::cin.gcount()));
+      if (text.size() > kMax) {
+        *why = fmt::format("stdin: more than the {} MiB a problem may have", kMax >> 20);
+        return std::nullopt;
+      }
+    }
+    return text;
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    *why = fmt::format("--input: cannot open {}", path);
+  auto text = config::read_text_file(path, kMax);
+  if (!text) {
+    *why = text.error().with_context("--input " + path).describe();
     return std::nullopt;
   }
-  return std::string(std::istreambuf_iterator<char>(in), {});
+  return std::move(text).value();
 }
 
 void print_text(const estimation::Problem& p, const estimation::Solution& s,

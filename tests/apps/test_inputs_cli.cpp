@@ -241,3 +241,30 @@ TEST_CASE("dxl-sim answers only at its servos' baud rate, like real servos") {
   ::waitpid(sim.pid, &st, 0);
   fs::remove_all(dir);
 }
+
+TEST_CASE("estimate and base refuse inputs that are not files or too large, quoting nothing") {
+  const auto d = temp_dir("sizes");
+  const auto zero = run_swarmloc("estimate --input /dev/zero");
+  CHECK(zero.code == 2);
+  CHECK_THAT(zero.out, Catch::Contains("--input /dev/zero: not a regular file"));
+  const auto dir = run_swarmloc("estimate --input " + d.string());
+  CHECK(dir.code == 2);
+  CHECK_THAT(dir.out, Catch::Contains("a directory, not a file"));
+  // 100 000 units: refused at once, naming the limit (it used to run for minutes).
+  std::string units = "{\"units\": [";
+  for (int i = 0; i < 100000; ++i)
+    units += (i ? ",{\"id\":\"U" : "{\"id\":\"U") + std::to_string(i) + "\"}";
+  const auto big = write_file(d, "big.json", units + "], \"measurements\": []}");
+  const auto r = run_swarmloc("estimate --plugin joint --input " + big.string());
+  CHECK(r.code == 2);
+  CHECK_THAT(r.out, Catch::Contains("100000 units and landmarks, more than the 10000"));
+  // A config that is a device, or too large, names the file and never prints its contents.
+  const auto b = run_swarmloc("base --config /dev/zero");
+  CHECK(b.code == 2);
+  CHECK_THAT(b.out, Catch::Contains("/dev/zero") && Catch::Contains("not a regular file"));
+  const auto huge = write_file(d, "huge.yaml", "units: [" + std::string(2 << 20, ' ') + "]\n");
+  const auto h = run_swarmloc("base --config " + huge.string());
+  CHECK(h.code == 2);
+  CHECK_THAT(h.out, Catch::Contains("more than the 1024 KiB"));
+  fs::remove_all(d);
+}

@@ -175,7 +175,7 @@ hal::Result<std::string> set_scalar(std::string_view text, const std::string& fi
 hal::Status set_scalars_in_file(const std::string& path, const std::vector<ScalarEdit>& edits,
                                 const std::function<hal::Status(const std::string&)>& check) {
   auto text = read_text_file(path);
-  if (!text) return hal::errno_error(fmt::format("cannot read '{}'", path), errno);
+  if (!text) return text.error().with_context(fmt::format("cannot read '{}'", path));
   for (const auto& e : edits) {
     SWARMLOC_TRY_ASSIGN(auto edited, set_scalar(*text, path, e.section, e.key, e.value));
     text = std::move(edited);

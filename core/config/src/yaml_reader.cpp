@@ -1,5 +1,9 @@
 #include "swarmloc/config/yaml_reader.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -66,12 +70,39 @@ std::string fmt_number(double v) {
 
 }  // namespace
 
-std::optional<std::string> read_text_file(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) return std::nullopt;
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+hal::Result<std::string> read_text_file(const std::filesystem::path& file, std::size_t max_bytes) {
+  // O_NONBLOCK: opening a FIFO with no writer must not hang; it is refused below.
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) return hal::errno_error("", errno);  // the caller says what it opened
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) return hal::errno_error("", errno);
+  if (!S_ISREG(st.st_mode))
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        S_ISDIR(st.st_mode) ? "a directory, not a file" : "not a regular file (a device or FIFO)");
+  const auto too_big = [&](std::uint64_t n) {
+    return hal::make_error(
+        hal::ErrorKind::invalid_argument,
+        fmt::format("{} bytes, more than the {} KiB such a file may have", n, max_bytes >> 10));
+  };
+  if (static_cast<std::uint64_t>(st.st_size) > max_bytes)
+    return too_big(static_cast<std::uint64_t>(st.st_size));
+  // Read to the end, whatever st_size said (procfs files say 0), stopping past the limit.
+  std::string text;
+  char buf[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return hal::errno_error("read failed", errno);
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > max_bytes) return too_big(text.size());
+  }
+  return text;
 }
 
 bool Range::contains(double v) const {

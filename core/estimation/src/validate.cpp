@@ -12,7 +12,20 @@ hal::Error bad(std::string field, std::string what) {
 }
 }  // namespace
 
+hal::Status check_size(std::size_t nodes, std::size_t measurements) {
+  if (nodes > kMaxNodes)
+    return bad("units", fmt::format("{} units and landmarks, more than the {} one problem may have "
+                                    "(docs/estimation.md, \"Size limit\")",
+                                    nodes, kMaxNodes));
+  if (measurements > kMaxMeasurements)
+    return bad("measurements", fmt::format("{} measurements, more than the {} one problem may have "
+                                           "(docs/estimation.md, \"Size limit\")",
+                                           measurements, kMaxMeasurements));
+  return {};
+}
+
 hal::Status validate(const Problem& problem) {
+  SWARMLOC_TRY(check_size(problem.node_count(), problem.measurements.size()));
   std::unordered_map<std::string_view, std::size_t> seen;
   seen.reserve(problem.node_count());
   for (std::size_t i = 0; i < problem.units.size(); ++i) {

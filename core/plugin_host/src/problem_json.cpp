@@ -251,6 +251,9 @@ hal::Result<Problem> problem_from_json(const json& root) {
     SWARMLOC_TRY_ASSIGN(auto t, number(root, "", "t", 0.0));
     p.t_s = t;
   }
+  // Before any element is read: a 100 000-unit problem is refused at once, not after parsing.
+  SWARMLOC_TRY(estimation::check_size(units->size() + (landmarks ? landmarks->size() : 0),
+                                      measurements->size()));
   NodeIndex index;
   p.units.reserve(units->size());
   for (std::size_t i = 0; i < units->size(); ++i) {
@@ -279,6 +282,10 @@ hal::Result<Problem> problem_from_json(const json& root) {
 }
 
 hal::Result<Problem> parse_problem(std::string_view text) {
+  if (text.size() > kMaxProblemBytes)
+    return hal::make_error(ErrorKind::invalid_argument,
+                           fmt::format("problem: {} bytes, more than the {} MiB a problem may have",
+                                       text.size(), kMaxProblemBytes >> 20));
   json j;
   try {
     j = json::parse(text.begin(), text.end());

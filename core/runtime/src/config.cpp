@@ -472,7 +472,7 @@ hal::Result<UnitConfig> parse_unit_config(std::string_view yaml_text, std::strin
 hal::Result<UnitConfig> load_unit_config(const std::filesystem::path& file) {
   const auto text = config::read_text_file(file);
   if (!text)
-    return hal::errno_error(fmt::format("cannot open unit config '{}'", file.string()), errno);
+    return text.error().with_context(fmt::format("cannot open unit config '{}'", file.string()));
   return parse_unit_config(*text, file.string());
 }
 

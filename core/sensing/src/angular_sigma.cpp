@@ -148,7 +148,7 @@ hal::Result<AngularSigmaModel> angular_sigma_from_yaml(const std::string& text,
 
 hal::Result<AngularSigmaModel> load_angular_sigma(const std::filesystem::path& path) {
   const auto text = config::read_text_file(path);
-  if (!text) return hal::make_error(ErrorKind::not_found, cat(path.string(), ": cannot open"));
+  if (!text) return text.error().with_context(cat(path.string(), ": cannot open"));
   return angular_sigma_from_yaml(*text, path.string());
 }
 

@@ -93,7 +93,7 @@ hal::Result<LidarModel> lidar_model_from_yaml(const std::string& text, std::stri
 
 hal::Result<LidarModel> load_lidar_model(const std::filesystem::path& path) {
   const auto text = config::read_text_file(path);
-  if (!text) return hal::errno_error("cannot open LiDAR model '" + path.string() + "'", errno);
+  if (!text) return text.error().with_context("cannot open LiDAR model '" + path.string() + "'");
   return lidar_model_from_yaml(*text, path.string());
 }
 

@@ -47,7 +47,7 @@ hal::Result<SensorCharacterization> characterization_from_yaml(const std::string
 hal::Result<SensorCharacterization> load_characterization(const std::filesystem::path& path) {
   const auto text = config::read_text_file(path);
   if (!text)
-    return hal::errno_error("cannot open sensor characterization '" + path.string() + "'", errno);
+    return text.error().with_context("cannot open sensor characterization '" + path.string() + "'");
   return characterization_from_yaml(*text, path.string());
 }
 

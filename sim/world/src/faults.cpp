@@ -165,8 +165,7 @@ hal::Result<std::vector<FaultSpec>> parse_faults(std::string_view yaml_text,
 hal::Result<std::vector<FaultSpec>> load_faults(const std::filesystem::path& file) {
   const auto text = config::read_text_file(file);
   if (!text)
-    return hal::make_error(ErrorKind::not_found,
-                           fmt::format("{}: cannot open faults file", file.string()));
+    return text.error().with_context(fmt::format("{}: cannot open faults file", file.string()));
   return parse_faults(*text, file);
 }
 

@@ -521,8 +521,7 @@ hal::Result<Scenario> parse_scenario(std::string_view yaml_text,
 hal::Result<Scenario> load_scenario(const std::filesystem::path& file) {
   const auto text = config::read_text_file(file);
   if (!text)
-    return hal::make_error(ErrorKind::not_found,
-                           fmt::format("{}: cannot open scenario file", file.string()));
+    return text.error().with_context(fmt::format("{}: cannot open scenario file", file.string()));
   return parse_scenario(*text, file);
 }
 

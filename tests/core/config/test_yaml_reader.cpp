@@ -1,6 +1,12 @@
+#include <sys/stat.h>
+#include <unistd.h>
 #include <catch2/catch.hpp>
 
+#include <cerrno>
+#include <filesystem>
+#include <fstream>
 #include <optional>
+#include <string>
 
 #include "swarmloc/config/yaml_reader.hpp"
 
@@ -143,4 +149,42 @@ TEST_CASE("config reader: locate gives a validator's key the line it has in the 
   CHECK(at("v.yaml: nowhere: at least one is needed") == "v.yaml: nowhere: at least one is needed");
   CHECK(at("other.yaml: a: not this file") == "other.yaml: a: not this file");
   CHECK(at("v.yaml: not a key path: why") == "v.yaml: not a key path: why");
+}
+
+TEST_CASE("read_text_file reads regular files only, up to its limit, without quoting them") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("swarmloc-read-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path small = dir / "small.yaml";
+  std::ofstream(small) << "a: 1\n";
+  auto ok = config::read_text_file(small);
+  REQUIRE(ok.ok());
+  CHECK(*ok == "a: 1\n");
+  // procfs files are regular with st_size 0: read to their end all the same.
+  auto proc = config::read_text_file("/proc/self/status");
+  REQUIRE(proc.ok());
+  CHECK_THAT(*proc, Catch::Contains("Name:"));
+
+  auto zero = config::read_text_file("/dev/zero");
+  REQUIRE_FALSE(zero.ok());
+  CHECK(zero.error().message == "not a regular file (a device or FIFO)");
+  auto d = config::read_text_file(dir);
+  REQUIRE_FALSE(d.ok());
+  CHECK(d.error().message == "a directory, not a file");
+  const fs::path fifo = dir / "fifo";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  auto f = config::read_text_file(fifo);  // no writer: must not block
+  REQUIRE_FALSE(f.ok());
+  CHECK(f.error().kind == hal::ErrorKind::invalid_argument);
+
+  const fs::path big = dir / "big.yaml";
+  std::ofstream(big) << "secret: " << std::string(config::kMaxConfigBytes, 'x') << "\n";
+  auto b = config::read_text_file(big);
+  REQUIRE_FALSE(b.ok());
+  CHECK_THAT(b.error().message, Catch::Contains("more than the 1024 KiB"));
+  CHECK_THAT(b.error().message, !Catch::Contains("secret"));
+  auto none = config::read_text_file(dir / "absent.yaml");
+  REQUIRE_FALSE(none.ok());
+  CHECK(none.error().sys_errno == ENOENT);
+  fs::remove_all(dir);
 }

@@ -3,6 +3,7 @@
 #include <limits>
 #include <string>
 
+#include "swarmloc/estimation/validate.hpp"
 #include "swarmloc/plugin_host/problem_json.hpp"
 
 using namespace swarmloc;
@@ -211,4 +212,20 @@ TEST_CASE("the solution JSON follows the contract") {
   CHECK(j["units"][1]["cov"][0].size() == 2);
   CHECK(j["landmarks"].empty());
   CHECK(j["unresolved"] == json::array({"L1"}));
+}
+
+TEST_CASE("a problem beyond the size limit is refused before its elements are read") {
+  json units = json::array();
+  for (std::size_t i = 0; i <= estimation::kMaxNodes; ++i) units.push_back(json::object());
+  // The elements are not even objects with an id: the size is checked first.
+  CHECK_THAT(error_of({{"units", units}, {"measurements", json::array()}}),
+             Catch::Contains("10001 units and landmarks, more than the 10000"));
+  json ms = json::array();
+  for (std::size_t i = 0; i <= estimation::kMaxMeasurements; ++i) ms.push_back(0);
+  CHECK_THAT(error_of({{"units", json::array()}, {"measurements", ms}}),
+             Catch::Contains("100001 measurements, more than the 100000"));
+  // The text itself: more than kMaxProblemBytes is refused unparsed.
+  auto big = parse_problem(std::string(kMaxProblemBytes + 1, ' '));
+  REQUIRE_FALSE(big.ok());
+  CHECK_THAT(big.error().message, Catch::Contains("more than the 64 MiB"));
 }

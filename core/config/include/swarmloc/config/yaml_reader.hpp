@@ -172,9 +172,16 @@ class Section {
   std::string path_;
 };
 
-// The whole file, or nullopt when it cannot be opened (errno says why): each loader names
-// what it is in its own error.
-[[nodiscard]] std::optional<std::string> read_text_file(const std::filesystem::path& file);
+// The largest config, scenario, fault list or characterization file read (the shipped ones are
+// under 3 KB): a bigger file, or /dev/zero, is refused before it is read, not after it has
+// filled the memory.
+inline constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;
+
+// The whole file, if it is a regular file (not a device, FIFO or directory) of at most
+// `max_bytes`. The error says why in a few words, never quoting the file; each loader puts
+// what the file is in front of it.
+[[nodiscard]] hal::Result<std::string> read_text_file(const std::filesystem::path& file,
+                                                      std::size_t max_bytes = kMaxConfigBytes);
 
 // Loads `text` as one YAML document named `file` in errors, checks its top level is a map
 // and runs `parse(reader, root)`. A ParseError, and any exception of yaml-cpp (a mapping used

@@ -11,6 +11,10 @@
 
 namespace swarmloc::plugin_host {
 
+// The largest problem text read: 64 MiB holds the largest problem validate() accepts (10 000
+// nodes, 100 000 measurements at ~150 bytes each) several times over.
+inline constexpr std::size_t kMaxProblemBytes = std::size_t{64} << 20;
+
 // Parses and validates a problem. Unknown keys are rejected (a misspelt "sigma_rh0" must not
 // pass silently). Measurement angles are wrapped to [-π, π).
 [[nodiscard]] hal::Result<estimation::Problem> parse_problem(std::string_view text);
