@@ -167,6 +167,7 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
                    {"future", st.future},
                    {"too_old", st.too_old},
                    {"unknown_unit", st.unknown_unit},
+                   {"unknown_target", st.unknown_target},
                    {"solves", st.solves},
                    {"poses_published", st.poses_published},
                    {"non_finite", st.non_finite},

@@ -8,6 +8,7 @@ rate_hz: 1                  # estimator runs per second
 window_s: 60                # measurements older than this leave the window
 max_measurements: 20000
 max_future_s: 1             # drop measurements stamped further ahead of the base's time
+max_new_landmarks: 16       # target ids not in units/landmarks located at a time, at most
 schedule: {slot_s: 0.5, horizon_slots: 8, enabled: true}
 units:
   - {id: S1, known: true, pose: [0, 0, 0.6], targets: [S2, S3]}

@@ -82,6 +82,8 @@ BaseStation::BaseStation(BaseConfig config, plugin_host::Estimator estimator,
       clock_(clock),
       log_(log ? std::move(log) : log::null_sink()) {
   for (const auto& u : config_.units) unit_ids_.insert(u.id);
+  known_targets_ = unit_ids_;
+  known_targets_.insert(config_.landmarks.begin(), config_.landmarks.end());
   if (config_.assignment.enabled) {
     // Until the base has estimates, the plan is each unit's first candidates (its config
     // lists them in order of preference, e.g. nearest first at deployment).
@@ -168,13 +170,35 @@ void BaseStation::on_measurement(const transport::Measurement& m) {
     ++stats_.too_old;
     return;
   }
+  if (!known_targets_.count(m.target) && !new_targets_.count(m.target) &&
+      new_targets_.size() >= config_.max_new_landmarks) {
+    const auto n = ++stats_.unknown_target;
+    if ((n & (n - 1)) == 0)
+      log_(log::LogLevel::warn, "base",
+           fmt::format("{}: dropped a measurement of '{}', neither a unit nor a landmark of the "
+                       "config, with {} such targets in the window already (max_new_landmarks; "
+                       "{} dropped so far)",
+                       m.header.unit, m.target, new_targets_.size(), n));
+    return;
+  }
   ++stats_.accepted;
-  window_.push_back(m);
+  push_window(m);
   while (window_.size() > config_.max_measurements) {
-    window_.pop_front();
+    pop_window();
     ++stats_.window_evicted;
   }
   if (listener_) listener_(m);
+}
+
+void BaseStation::push_window(const transport::Measurement& m) {
+  if (!known_targets_.count(m.target)) ++new_targets_[m.target];
+  window_.push_back(m);
+}
+
+void BaseStation::pop_window() {
+  const auto it = new_targets_.find(window_.front().target);
+  if (it != new_targets_.end() && --it->second == 0) new_targets_.erase(it);
+  window_.pop_front();
 }
 
 estimation::Problem BaseStation::problem_of(const std::vector<transport::Measurement>& ms) const {
@@ -211,7 +235,7 @@ hal::Result<estimation::Solution> BaseStation::solve(
 hal::Result<estimation::Solution> BaseStation::solve_now() {
   const double horizon = seconds(clock_.now()) - config_.window_s;
   while (!window_.empty() && window_.front().header.t < horizon) {
-    window_.pop_front();
+    pop_window();
     ++stats_.window_evicted;
   }
   std::vector<transport::Measurement> ms(window_.begin(), window_.end());

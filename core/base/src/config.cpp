@@ -6,6 +6,7 @@
 #include <set>
 
 #include "swarmloc/config/yaml_reader.hpp"
+#include "swarmloc/estimation/validate.hpp"
 #include "swarmloc/transport/messages.hpp"
 
 namespace swarmloc::base {
@@ -26,6 +27,13 @@ hal::Status BaseConfig::validate() const {
   if (max_measurements < 1) return bad("max_measurements", "must be >= 1");
   if (!(max_future_s > 0 && max_future_s <= 3600))
     return bad("max_future_s", "must be in (0, 3600]");
+  if (max_new_landmarks > 1000) return bad("max_new_landmarks", "must be in 0..1000");
+  if (units.size() + landmarks.size() + max_new_landmarks > estimation::kMaxNodes)
+    return bad(
+        "units",
+        fmt::format("{} units, {} landmarks and max_new_landmarks {}: more than the {} "
+                    "nodes one problem may have",
+                    units.size(), landmarks.size(), max_new_landmarks, estimation::kMaxNodes));
   if (!(slot_s > 0.02))
     return bad("schedule.slot_s", "must be > 0.02 (a LiDAR reading takes up to 20 ms)");
   if (horizon_slots < 1 || horizon_slots > static_cast<int>(transport::kMaxScheduleSlots))
@@ -140,9 +148,10 @@ void parse_units(const Section& root, BaseConfig& c) {
 }
 
 BaseConfig parse_base(const config::Reader& r, const YAML::Node& doc) {
-  const Section root(r, doc, "",
-                     {"swarm", "transport", "estimator", "rate_hz", "window_s", "max_measurements",
-                      "max_future_s", "schedule", "units", "landmarks", "assignment", "time"});
+  const Section root(
+      r, doc, "",
+      {"swarm", "transport", "estimator", "rate_hz", "window_s", "max_measurements", "max_future_s",
+       "max_new_landmarks", "schedule", "units", "landmarks", "assignment", "time"});
   BaseConfig c;
   c.source = r.file();
   root.get("swarm", c.swarm);
@@ -150,6 +159,7 @@ BaseConfig parse_base(const config::Reader& r, const YAML::Node& doc) {
   root.get("window_s", c.window_s);
   root.get("max_measurements", c.max_measurements);
   root.get("max_future_s", c.max_future_s);
+  root.get("max_new_landmarks", c.max_new_landmarks);
   c.transport = transport::parse_transport(root);
   parse_time(root, c);
   parse_schedule(root, c);
@@ -176,7 +186,7 @@ hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::strin
 hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file) {
   const auto text = config::read_text_file(file);
   if (!text)
-    return hal::errno_error(fmt::format("cannot open base config '{}'", file.string()), errno);
+    return text.error().with_context(fmt::format("cannot open base config '{}'", file.string()));
   return parse_base_config(*text, file.string());
 }
 

@@ -41,6 +41,8 @@ TEST_CASE("base.yaml: an unknown key and a bad value name the file, the line and
              Catch::StartsWith("base.yaml:1: max_measurements: expected an integer >= 0"));
   CHECK(error_of("max_future_s: 0\nunits: [{id: S1}]\n") ==
         "base.yaml:1: max_future_s: must be in (0, 3600]");
+  CHECK(error_of("max_new_landmarks: 5000\nunits: [{id: S1}]\n") ==
+        "base.yaml:1: max_new_landmarks: must be in 0..1000");
 }
 
 TEST_CASE("base.yaml: every default is the struct's, units and landmarks are read in order") {
@@ -53,6 +55,7 @@ TEST_CASE("base.yaml: every default is the struct's, units and landmarks are rea
   CHECK(c->rate_hz == d.rate_hz);
   CHECK(c->window_s == d.window_s);
   CHECK(c->max_future_s == 1.0);
+  CHECK(c->max_new_landmarks == 16);
   CHECK(c->transport.kind == transport::TransportKind::in_process);
   CHECK_FALSE(c->assignment.enabled);
   REQUIRE(c->units.size() == 2);

@@ -480,3 +480,48 @@ TEST_CASE("the base attaches a pointing hint to each assigned slot whose geometr
   CHECK(b.stats().hints_too_vague == 0);
   CHECK(b.stats().hints_sent == 2);
 }
+
+TEST_CASE("made-up target ids become landmarks only up to max_new_landmarks at a time") {
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  base::BaseConfig cfg;
+  cfg.window_s = 5;
+  cfg.max_new_landmarks = 3;
+  cfg.landmarks = {"L1"};
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
+  std::vector<std::string> lines;
+  auto b = test::gaussian_base(cfg, *ep, clock,
+                               [&](auto, auto, std::string_view m) { lines.emplace_back(m); });
+  REQUIRE(b->start().ok());
+  std::uint64_t seq = 0;
+  auto send = [&](const std::string& target) {
+    auto m = meas("S1", target, seq++, 2000, 0.0);
+    m.header.t = 10.0;
+    REQUIRE(unit_ep->publish(m).ok());
+  };
+  send("S2");                                                   // a unit
+  send("L1");                                                   // a config landmark
+  for (int i = 0; i < 500; ++i) send("X" + std::to_string(i));  // a flood of made-up ids
+  send("X1");  // one already admitted: still accepted
+  ep->poll(0ms);
+  CHECK(b->stats().accepted == 2 + 3 + 1);
+  CHECK(b->stats().unknown_target == 497);
+  CHECK(b->last_problem().landmarks.size() <= 4);
+  (void)b->solve_now();
+  CHECK(b->last_problem().landmarks.size() == 4);  // L1 and X0..X2
+  const auto n = std::count_if(lines.begin(), lines.end(), [](const std::string& l) {
+    return l.find("dropped a measurement of 'X") != std::string::npos;
+  });
+  CHECK(n == 9);  // the 1st, 2nd, 4th, ... 256th: a flood cannot flood the log
+  // Once the admitted ones leave the window, new ids are admitted again.
+  clock.advance(6s);
+  (void)b->solve_now();
+  auto m = meas("S1", "Y1", seq++, 2000, 0.0);
+  m.header.t = 16.0;
+  REQUIRE(unit_ep->publish(m).ok());
+  ep->poll(0ms);
+  CHECK(b->stats().unknown_target == 497);
+  CHECK(b->window().size() == 1);
+}

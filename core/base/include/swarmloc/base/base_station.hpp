@@ -60,10 +60,11 @@ struct BaseStats {
   std::uint64_t accepted = 0;
   std::uint64_t duplicates = 0;
   std::uint64_t stale = 0;
-  std::uint64_t implausible = 0;   // a sequence jump or an epoch no sender makes: dropped
-  std::uint64_t future = 0;        // stamped more than max_future_s ahead of the base's time
-  std::uint64_t too_old = 0;       // stamped before the window already when it arrived
-  std::uint64_t unknown_unit = 0;  // a measurement from a unit not in the config: dropped
+  std::uint64_t implausible = 0;     // a sequence jump or an epoch no sender makes: dropped
+  std::uint64_t future = 0;          // stamped more than max_future_s ahead of the base's time
+  std::uint64_t too_old = 0;         // stamped before the window already when it arrived
+  std::uint64_t unknown_unit = 0;    // a measurement from a unit not in the config: dropped
+  std::uint64_t unknown_target = 0;  // a new target id beyond max_new_landmarks: dropped
   std::uint64_t solves = 0;
   std::uint64_t solve_failures = 0;
   std::uint64_t poses_published = 0;
@@ -148,6 +149,11 @@ class BaseStation {
   log::LogSink log_;
   transport::SequenceTracker tracker_;
   std::deque<transport::Measurement> window_;
+  // Measurements in the window per target that is neither a unit nor a config landmark.
+  std::map<std::string, std::size_t> new_targets_;
+  std::set<std::string> known_targets_;  // units and config landmarks
+  void push_window(const transport::Measurement& m);
+  void pop_window();
   std::vector<std::vector<std::string>> groups_;  // whole-unit LiDAR turns; only without assignment
   std::set<std::string> unit_ids_;
   hal::TimePoint next_solve_{}, next_schedule_{};

@@ -36,6 +36,10 @@ struct BaseConfig {
   // A measurement stamped further ahead of the base's swarm time is rejected (a unit's clock
   // gone wrong, or a forged time that would keep the window from ever ageing out).
   double max_future_s = 1.0;
+  // Target ids that are neither a unit nor one of `landmarks` become landmarks to locate, at
+  // most this many at a time in the window: more are dropped and counted (unknown_target), so
+  // made-up ids cannot grow every solve without bound.
+  std::size_t max_new_landmarks = 16;
   bool schedule_enabled = true;
   double slot_s = 0.5;
   int horizon_slots = 8;
