@@ -14,7 +14,7 @@ add_library(swarmloc_plugin_host STATIC src/plugin.cpp src/elf_symbol.cpp src/pr
   src/config.cpp src/calibration_json.cpp)
 target_link_libraries(swarmloc_plugin_host
   PUBLIC swarmloc_estimator_abi swarmloc_estimation nlohmann_json::nlohmann_json yaml-cpp
-  PRIVATE fmt::fmt ${CMAKE_DL_LIBS})
+  PRIVATE swarmloc_config fmt::fmt ${CMAKE_DL_LIBS})
 target_compile_definitions(swarmloc_plugin_host PRIVATE
   SWARMLOC_PLUGIN_BUILD_DIR="${SWARMLOC_PLUGIN_BUILD_DIR}"
   SWARMLOC_PLUGIN_INSTALL_DIR="${SWARMLOC_PLUGIN_INSTALL_DIR}")

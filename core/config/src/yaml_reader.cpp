@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <fmt/format.h>
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
 
 #include <algorithm>
 #include <cctype>
@@ -105,6 +107,46 @@ hal::Result<std::string> read_text_file(const std::filesystem::path& file, std::
   return text;
 }
 
+namespace {
+
+// Walks the parser's events only, building nothing: the first alias stops it.
+class AliasFinder final : public YAML::EventHandler {
+ public:
+  std::optional<YAML::Mark> alias;
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override {
+    if (!alias) alias = mark;
+  }
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+}  // namespace
+
+YAML::Node load_yaml(std::string_view text, const std::string& file) {
+  {
+    std::istringstream in{std::string(text)};
+    YAML::Parser parser(in);
+    AliasFinder finder;
+    while (!finder.alias && parser.HandleNextDocument(finder)) {
+    }
+    if (finder.alias)
+      throw ParseError{
+          fmt::format("{}:{}: YAML aliases (*name) are not accepted: write the value "
+                      "out (an alias can multiply a small file into gigabytes)",
+                      file, finder.alias->line + 1)};
+  }
+  return YAML::Load(std::string(text));
+}
+
 bool Range::contains(double v) const {
   return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
 }
@@ -146,8 +188,16 @@ void Reader::keys(const YAML::Node& n, std::string_view path,
     if (!kv.first.IsScalar())
       fail(kv.first, path, "a key must be a plain word, not a list or a map");
     const auto k = kv.first.Scalar();
-    if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
-      fail(kv.first, join(path, k), fmt::format("unknown key (known: {})", list_names(allowed)));
+    if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
+      // A misspelt key is named; anything else (a password file, /etc/shadow given as a
+      // config) is not quoted back: the error may end up in a log.
+      if (k.size() <= 64 && is_key_path(k))
+        fail(kv.first, join(path, k), fmt::format("unknown key (known: {})", list_names(allowed)));
+      fail(kv.first, path.empty() ? "(top level)" : path,
+           fmt::format("a key that is not a name ({} characters, not shown): is this the file "
+                       "you meant? (known keys: {})",
+                       k.size(), list_names(allowed)));
+    }
   }
 }
 

@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
+#include "swarmloc/config/yaml_reader.hpp"
+
 namespace swarmloc::plugin_host {
 
 using hal::ErrorKind;
@@ -117,11 +119,13 @@ hal::Result<EstimatorSelection> estimator_selection_from_yaml(const YAML::Node& 
 
 hal::Result<EstimatorSelection> estimator_selection_from_yaml_file(
     const std::filesystem::path& file) {
+  auto text = config::read_text_file(file);
+  if (!text) return text.error().with_context(fmt::format("{}: cannot open", file.string()));
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::BadFile&) {
-    return hal::make_error(ErrorKind::not_found, fmt::format("{}: cannot open", file.string()));
+    root = config::load_yaml(*text, file.string());
+  } catch (const config::ParseError& e) {
+    return hal::make_error(ErrorKind::invalid_argument, e.message);
   } catch (const YAML::Exception& e) {
     return hal::make_error(ErrorKind::invalid_argument,
                            fmt::format("{}: not valid YAML: {}", file.string(), e.what()));

@@ -188,3 +188,29 @@ TEST_CASE("read_text_file reads regular files only, up to its limit, without quo
   CHECK(none.error().sys_errno == ENOENT);
   fs::remove_all(dir);
 }
+
+TEST_CASE("an alias is refused before the tree is built, naming file and line: no alias bomb") {
+  auto r = parse("name: a\nthing: &t {count: 2}\n");  // an anchor alone is harmless
+  REQUIRE(r.ok());
+  auto a = parse("name: &n a\nthing: {count: 2, colour: *n}\n");
+  REQUIRE_FALSE(a.ok());
+  CHECK_THAT(a.error().message, Catch::StartsWith("t.yaml:2: YAML aliases (*name) are not"));
+  // Nine nested aliases of nine: 9^8 nodes from a few hundred bytes, refused at once.
+  std::string bomb = "name: x\nthing:\n  a: &a [x, x, x, x, x, x, x, x, x]\n";
+  char prev = 'a';
+  for (char n = 'b'; n <= 'h'; ++n, ++prev) {
+    bomb += std::string("  ") + n + ": &" + n + " [";
+    for (int i = 0; i < 9; ++i) bomb += std::string(i ? ", *" : "*") + prev;
+    bomb += "]\n";
+  }
+  auto b = parse(bomb);
+  REQUIRE_FALSE(b.ok());
+  CHECK_THAT(b.error().message, Catch::Contains("t.yaml:4: YAML aliases"));
+}
+
+TEST_CASE("an error about a file that is not YAML config never quotes the file") {
+  auto r = parse("root:x:0:0:secret-hash:19000:0:99999:7:::\ndaemon:*:19000\n");
+  REQUIRE_FALSE(r.ok());
+  CHECK_THAT(r.error().message, !Catch::Contains("secret"));
+  CHECK_THAT(r.error().message, Catch::StartsWith("t.yaml:"));
+}

@@ -183,6 +183,11 @@ inline constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;
 [[nodiscard]] hal::Result<std::string> read_text_file(const std::filesystem::path& file,
                                                       std::size_t max_bytes = kMaxConfigBytes);
 
+// `text` as one YAML document. Aliases (`*name`) are refused, ParseError naming the file and
+// the line: no config needs them, and nine nested aliases make a 400-byte file gigabytes
+// (an "alias bomb") once anything walks the tree. yaml-cpp's own exceptions pass through.
+[[nodiscard]] YAML::Node load_yaml(std::string_view text, const std::string& file);
+
 // Loads `text` as one YAML document named `file` in errors, checks its top level is a map
 // and runs `parse(reader, root)`. A ParseError, and any exception of yaml-cpp (a mapping used
 // as a key, bad syntax), becomes an invalid_argument error naming the file and the line.
@@ -190,7 +195,7 @@ template <class T, class F>
 hal::Result<T> parse_document(std::string_view text, const std::string& file, F&& parse) {
   const Reader reader(file);
   try {
-    const YAML::Node root = YAML::Load(std::string(text));
+    const YAML::Node root = load_yaml(text, file);
     if (!root.IsMap()) reader.fail(root, "(top level)", "expected a map of keys");
     return parse(reader, root);
   } catch (const ParseError& e) {
