@@ -268,3 +268,33 @@ TEST_CASE("estimate and base refuse inputs that are not files or too large, quot
   CHECK_THAT(h.out, Catch::Contains("more than the 1024 KiB"));
   fs::remove_all(d);
 }
+
+TEST_CASE("an alias bomb in base.yaml and a timeout of 1e300 s are refused naming the key") {
+  const auto d = temp_dir("bomb");
+  // 380 bytes that became 4 GB in 30 s as estimator params.
+  std::string bomb =
+      "estimator:\n  plugin: gaussian\n  params:\n    a: &a [x, x, x, x, x, x, x, x, x]\n";
+  char prev = 'a';
+  for (char n = 'b'; n <= 'h'; ++n, ++prev) {
+    bomb += std::string("    ") + n + ": &" + n + " [";
+    for (int i = 0; i < 9; ++i) bomb += std::string(i ? ", *" : "*") + prev;
+    bomb += "]\n";
+  }
+  const auto b = write_file(d, "base.yaml", bomb + "units: [{id: S1}]\n");
+  const auto r = run_swarmloc("base --config " + b.string());
+  CHECK(r.code == 2);
+  CHECK_THAT(r.out, Catch::Contains("base.yaml:5: YAML aliases (*name) are not accepted"));
+  const auto e = run_swarmloc("estimate --config " + b.string() + " --input /dev/null");
+  CHECK(e.code == 2);
+  CHECK_THAT(e.out, Catch::Contains("YAML aliases"));
+  const auto u =
+      write_file(d, "unit.yaml",
+                 "unit: S1\nswarm: s\nservo: {endpoint: \"sim:\", id: 1}\n"
+                 "lidar: {endpoint: \"sim:\"}\ncamera: {endpoint: \"sim:\"}\n"
+                 "measure: {target_timeout_s: 1e300}\n"
+                 "targets: [{id: S2, upper: {hue: [100, 120]}, lower: {hue: [15, 35]}}]\n");
+  const auto c = run_swarmloc("unit --check --config " + u.string());
+  CHECK(c.code == 2);
+  CHECK_THAT(c.out, Catch::Contains("measure.target_timeout_s: must be in (0, 3600] s"));
+  fs::remove_all(d);
+}

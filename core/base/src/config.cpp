@@ -21,9 +21,10 @@ hal::Status BaseConfig::validate() const {
   if (!transport::is_valid_id(swarm))
     return bad("swarm", fmt::format("'{}' is not a valid id", swarm));
   SWARMLOC_TRY(transport.validate(src));
-  if (!(time_max_error_ms > 0)) return bad("time.max_error_ms", "must be > 0");
+  if (!(time_max_error_ms > 0 && time_max_error_ms <= 60000))
+    return bad("time.max_error_ms", "must be in (0, 60000] ms");
   if (!(rate_hz > 0 && rate_hz <= 100)) return bad("rate_hz", "must be in (0, 100]");
-  if (!(window_s > 0)) return bad("window_s", "must be > 0");
+  if (!(window_s > 0 && window_s <= 86400)) return bad("window_s", "must be in (0, 86400] s");
   if (max_measurements < 1) return bad("max_measurements", "must be >= 1");
   if (!(max_future_s > 0 && max_future_s <= 3600))
     return bad("max_future_s", "must be in (0, 3600]");
@@ -36,6 +37,7 @@ hal::Status BaseConfig::validate() const {
                     units.size(), landmarks.size(), max_new_landmarks, estimation::kMaxNodes));
   if (!(slot_s > 0.02))
     return bad("schedule.slot_s", "must be > 0.02 (a LiDAR reading takes up to 20 ms)");
+  if (!(slot_s <= 60)) return bad("schedule.slot_s", "must be at most 60 s");
   if (horizon_slots < 1 || horizon_slots > static_cast<int>(transport::kMaxScheduleSlots))
     return bad("schedule.horizon_slots",
                fmt::format("must be in 1..{}", transport::kMaxScheduleSlots));

@@ -130,7 +130,8 @@ hal::Status UnitConfig::validate() const {
   if (readings_per_target < 1) return bad("measure.readings_per_target", "must be >= 1");
   if (lock_frames < 1) return bad("measure.lock_frames", "must be >= 1");
   if (!(lock_error_rad > 0)) return bad("measure.lock_error_rad", "must be > 0");
-  if (!(target_timeout_s > 0)) return bad("measure.target_timeout_s", "must be > 0");
+  if (!(target_timeout_s > 0 && target_timeout_s <= 3600))
+    return bad("measure.target_timeout_s", "must be in (0, 3600] s");
   if (targets.empty()) return bad("targets", "at least one target is needed");
   // TimeSyncConfig::validate("") says ".time.<key>: why": named "<src>: time.<key>" like the rest.
   if (auto t = time.validate(""); !t)

@@ -38,9 +38,10 @@ hal::Status TimeSyncConfig::validate(std::string_view where) const {
     return bad("fast_period_s", "must be in [0.01, period_s]");
   if (!(warmup_period_s >= fast_period_s && warmup_period_s <= period_s))
     return bad("warmup_period_s", "must be in [fast_period_s, period_s]");
-  if (!(stale_after_s >= 2 * period_s))
-    return bad("stale_after_s", "must be at least 2 x period_s");
-  if (!(max_error_ms > 0)) return bad("max_error_ms", "must be > 0");
+  if (!(stale_after_s >= 2 * period_s && stale_after_s <= 86400))
+    return bad("stale_after_s", "must be at least 2 x period_s and at most 86400 s");
+  if (!(max_error_ms > 0 && max_error_ms <= 60000))
+    return bad("max_error_ms", "must be in (0, 60000] ms");
   if (fit.min_samples < 1 || fit.min_samples > fit.window)
     return bad("min_samples", fmt::format("must be in 1..{}", fit.window));
   return {};
