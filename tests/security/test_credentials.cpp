@@ -103,6 +103,15 @@ TEST_CASE(
         error_of(transport::apply_credentials({"S1", "", "secrets/empty", {}}, d.path, "w", out)),
         Catch::Contains("w.password_file") && Catch::Contains("is empty"));
   }
+  SECTION("a device or an oversized file is refused unread (/dev/zero read gigabytes)") {
+    CHECK_THAT(
+        error_of(transport::apply_credentials({"S1", "", "/dev/zero", {}}, d.path, "w", out)),
+        Catch::Contains("w.password_file") && Catch::Contains("not a regular file"));
+    d.write("secrets/huge", std::string(5000, 'p'));
+    CHECK_THAT(
+        error_of(transport::apply_credentials({"S1", "", "secrets/huge", {}}, d.path, "w", out)),
+        Catch::Contains("w.password_file") && Catch::Contains("more than the 4 KiB"));
+  }
   SECTION("a directory is not a file") {
     CHECK_THAT(error_of(transport::apply_credentials({"S1", "", "secrets", {}}, d.path, "w", out)),
                Catch::Contains("w.password_file") && Catch::Contains("is a directory"));

@@ -6,11 +6,14 @@
 #include <cerrno>
 #include <fstream>
 
+#include "swarmloc/config/yaml_reader.hpp"
 #include "swarmloc/transport/mqtt.hpp"
 
 namespace swarmloc::transport {
 
 namespace {
+
+constexpr std::size_t kMaxPasswordFileBytes = 4096;
 
 using hal::ErrorKind;
 
@@ -79,9 +82,12 @@ hal::Status apply_credentials(const MqttCredentials& c, const std::filesystem::p
   if (!c.password_file.empty()) {
     const auto p = resolve(c.password_file, config_dir);
     SWARMLOC_TRY(readable(where, "password_file", p));
-    std::ifstream in(p);
-    std::string line;
-    std::getline(in, line);
+    // A regular file of at most 4 KiB: /dev/zero as a password file read gigabytes.
+    auto text = config::read_text_file(p, kMaxPasswordFileBytes);
+    if (!text)
+      return text.error().with_context(
+          fmt::format("{}.password_file: cannot read '{}'", where, p.string()));
+    std::string line = text->substr(0, text->find('\n'));
     while (!line.empty() && (line.back() == '\r' || line.back() == '\n')) line.pop_back();
     if (line.empty())
       return hal::make_error(
