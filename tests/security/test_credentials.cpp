@@ -1,12 +1,18 @@
 // The broker-security keys of unit.yaml and base.yaml (docs/security.md): every mistake is
 // refused naming the file, the key and (for files) the path; the password is read from its
 // file and never appears in an error.
+#include <sys/wait.h>
 #include <unistd.h>
 #include <catch2/catch.hpp>
 
 #include <cerrno>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
 
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/runtime/config.hpp"
@@ -218,4 +224,92 @@ TEST_CASE(
   bad = base::parse_base_config("transport: {kind: mqtt, keyfile: k}\n" + units, "base.yaml");
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("base.yaml:1: transport.keyfile: unknown key"));
+}
+
+namespace {
+
+// `scripts/mqtt-credentials ARGS` into `dir`, stdout and stderr in `out`; its exit code.
+int credentials(const fs::path& dir, const std::string& args, std::string& out) {
+  const std::string cmd = "/bin/bash " + std::string(SWARMLOC_SOURCE_DIR) +
+                          "/scripts/mqtt-credentials --out " + dir.string() + " " + args + " 2>&1";
+  out.clear();
+  FILE* p = ::popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int st = ::pclose(p);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+std::string slurp(const fs::path& f) {
+  std::ifstream in(f);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// The user names of a mosquitto password file, in order.
+std::string users_of(const fs::path& passwd) {
+  std::istringstream in(slurp(passwd));
+  std::string line, users;
+  while (std::getline(in, line))
+    users += (users.empty() ? "" : " ") + line.substr(0, line.find(':'));
+  return users;
+}
+
+bool have_tools() {
+  return std::system("command -v openssl >/dev/null && command -v mosquitto_passwd >/dev/null") ==
+         0;
+}
+
+}  // namespace
+
+TEST_CASE("mqtt-credentials adds, rotates and revokes one unit and keeps every other credential") {
+  if (!have_tools()) {
+    WARN("openssl or mosquitto_passwd missing (scripts/install-deps): not run");
+    return;
+  }
+  TempDir d;
+  const fs::path dir = d.path / "secrets";
+  std::string out;
+  REQUIRE(credentials(dir, "--host localhost S1 S2", out) == 0);
+  const std::string s1 = slurp(dir / "passwords/S1"), s2 = slurp(dir / "passwords/S2");
+  const std::string cert = slurp(dir / "server.crt");
+  CHECK(users_of(dir / "passwd") == "base S1 S2");
+
+  // Adding one unit keeps the others' passwords and the server certificate.
+  INFO(out);
+  REQUIRE(credentials(dir, "S3", out) == 0);
+  CHECK(users_of(dir / "passwd") == "base S1 S2 S3");
+  CHECK(slurp(dir / "passwords/S1") == s1);
+  CHECK(slurp(dir / "passwords/S2") == s2);
+  CHECK(slurp(dir / "server.crt") == cert);
+  CHECK_THAT(out, Catch::Contains("server certificate kept (DNS:localhost)"));
+
+  // --rotate S3 S3 (as the red team ran it) changes S3's password only.
+  const std::string s3 = slurp(dir / "passwords/S3");
+  REQUIRE(credentials(dir, "--rotate S3 S3", out) == 0);
+  CHECK(slurp(dir / "passwords/S3") != s3);
+  CHECK(slurp(dir / "passwords/S1") == s1);
+  CHECK(users_of(dir / "passwd") == "base S1 S2 S3");
+
+  // --revoke removes one unit; the others stay.
+  REQUIRE(credentials(dir, "--revoke S2", out) == 0);
+  CHECK(users_of(dir / "passwd") == "base S1 S3");
+  CHECK_FALSE(fs::exists(dir / "passwords/S2"));
+  CHECK(slurp(dir / "passwords/S1") == s1);
+
+  // Refused, changing nothing: an id twice, added and revoked, an unknown revoke, a new --host
+  // list without --reissue-server.
+  const std::string passwd = slurp(dir / "passwd");
+  for (const std::string bad : {"S4 S4", "--revoke S3 S3", "--revoke S9", "--host other S4"}) {
+    INFO(bad);
+    CHECK(credentials(dir, bad, out) == 2);
+    CHECK(slurp(dir / "passwd") == passwd);
+    CHECK(slurp(dir / "server.crt") == cert);
+  }
+  CHECK_THAT(out, Catch::Contains("add --reissue-server"));
+  // Asked for, the certificate is re-issued for the new names; the passwords stay.
+  REQUIRE(credentials(dir, "--host other --reissue-server", out) == 0);
+  CHECK(slurp(dir / "server.crt") != cert);
+  CHECK_THAT(out, Catch::Contains("server certificate for DNS:other"));
+  CHECK(slurp(dir / "passwords/S1") == s1);
 }
