@@ -221,7 +221,7 @@ void SecureBroker::stop() {
 }
 
 void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic,
-                 const std::string& payload) {
+                 const std::string& payload, bool retain) {
   mosquitto_lib_init();
   mosquitto* m = mosquitto_new(nullptr, true, nullptr);
   REQUIRE(m);
@@ -231,7 +231,7 @@ void raw_publish(const SecureBroker& b, const std::string& user, const std::stri
   REQUIRE(mosquitto_connect(m, "localhost", b.port(), 5) == MOSQ_ERR_SUCCESS);
   int mid = 0;
   REQUIRE(mosquitto_publish(m, &mid, topic.c_str(), static_cast<int>(payload.size()),
-                            payload.data(), 1, false) == MOSQ_ERR_SUCCESS);
+                            payload.data(), 1, retain) == MOSQ_ERR_SUCCESS);
   for (int i = 0; i < 20; ++i) mosquitto_loop(m, 20, 1);  // CONNACK, PUBLISH, PUBACK
   mosquitto_disconnect(m);
   mosquitto_destroy(m);

@@ -44,8 +44,8 @@ class SecureBroker {
 
 // A raw libmosquitto client (TLS + `user`'s password) publishing an arbitrary payload on an
 // arbitrary topic at QoS 1: what a compromised unit could send, bypassing our encoder's
-// topic = unit rule.
+// topic = unit rule. `retain`: with the retain flag set.
 void raw_publish(const SecureBroker& b, const std::string& user, const std::string& topic,
-                 const std::string& payload);
+                 const std::string& payload, bool retain = false);
 
 }  // namespace swarmloc::test

@@ -337,6 +337,28 @@ TEST_CASE(
   CHECK(s1->stats().connects == 1);
 }
 
+TEST_CASE("a retained message is refused by the broker and never replays into a new base") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  auto payload = encode(meas("S1", 0, "S2"));
+  REQUIRE(payload.ok());
+  const std::string topic = std::string("swarmloc/") + kSwarm + "/S1/measurement";
+  raw_publish(b, "S1", topic, *payload, /*retain=*/true);
+  // A base started afterwards would get a stored retained message at once on subscribing.
+  auto base = make(config_for(b, "base"));
+  std::vector<Measurement> got;
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
+  REQUIRE(base->wait_connected(3s));
+  (void)poll_until(
+      *base, [&] { return !got.empty(); }, 1s);
+  CHECK(got.empty());
+  // The same message without the retain flag goes through: only retaining is refused.
+  raw_publish(b, "S1", topic, *payload);
+  REQUIRE(poll_until(
+      *base, [&] { return got.size() == 1; }, 3s));
+}
+
 TEST_CASE("ACL: time sync - a unit asks only as itself, and only the base can answer it") {
   SecureBroker b;
   REQUIRE_SECURE_BROKER(b);
