@@ -246,11 +246,11 @@ std::vector<LegendEntry> map_legend(const MapInputs& m, double k, std::size_t ou
     l.push_back({"true track of each unit", {Mark::line, plot::kGrey, 6}});
   else
     l.push_back({"true position", {Mark::plus, plot::kBlack, 5}});
-  if (outliers)
-    l.push_back({fmt::format("outlier > {:g} mm: true place (ring),", kOutlierMm),
+  if (outliers) {
+    l.push_back({fmt::format("outlier (error > {:g} mm), not magnified", kOutlierMm),
                  {Mark::ring, plot::kGrey, 3.5}});
-  if (outliers)
-    l.push_back({"  dashed to its truth, not magnified", {Mark::dashed_line, plot::kGrey, 6}});
+    l.push_back({"from an outlier to its true position", {Mark::dashed_line, plot::kGrey, 6}});
+  }
   bool known = false, unknown = false;
   for (const auto* u : m.units) (u->known ? known : unknown) = true;
   const std::string when = m.moving ? " at the start" : "";
@@ -271,8 +271,15 @@ hal::Status write_map(const MapInputs& m, const std::filesystem::path& stem,
                   "{:g}·(estimate − truth)",
                   k, k)
             : "errors and 2σ ellipses to scale (×1)";
+  // Wide enough for the legend's longest row (a long estimator name, the outlier entry).
+  const auto n_outliers = static_cast<std::size_t>(
+      std::count_if(m.estimates.begin(), m.estimates.end(),
+                    [](const auto* e) { return error_mm(*e) > kOutlierMm; }));
+  const int width =
+      std::max(l.width, static_cast<int>(l.box.x + l.box.w + 18 +
+                                         plot::legend_width(map_legend(m, k, n_outliers)) + 12));
   SWARMLOC_TRY_ASSIGN(
-      auto files, plot::write_figure(stem, l.width, l.height, [&](Canvas& c) {
+      auto files, plot::write_figure(stem, width, l.height, [&](Canvas& c) {
         const Axes ax(l.box, l.x, l.y, true);
         c.text({ax.box().x, 24}, title, 15, Anchor::start, plot::kBlack, false, true);
         c.text({ax.box().x, 46}, note, 13, Anchor::start, {160, 20, 20});
@@ -431,7 +438,8 @@ hal::Status write_intercal_rmse(const FigureInputs& in, const std::filesystem::p
         std::vector<LegendEntry> l;
         for (const auto& n : order) {
           draw_rmse_points(c, ax, by_n[n], palette);
-          l.push_back({fmt::format("{} measurements per estimate", n.substr(n.find('=') + 1)),
+          const std::string count = n.substr(n.find('=') + 1);
+          l.push_back({fmt::format("{} measurement{} per estimate", count, count == "1" ? "" : "s"),
                        {Mark::dot, palette.colour(n), 3.5}});
         }
         l.push_back({"0.5 and 1 % of distance", {Mark::dashed_line, plot::kGrey, 6}});
@@ -471,8 +479,14 @@ hal::Status write_error_over_time(const MapInputs& m, const std::filesystem::pat
   }
   const std::size_t above = static_cast<std::size_t>(
       std::count_if(all.begin(), all.end(), [&](double v) { return v > ytop; }));
+  const LegendEntry clipped{
+      fmt::format("{} of {} errors above {:g} mm: at the top edge", above, all.size(), ytop),
+      {Mark::line, plot::kWhite, 1}};
+  // Wide enough for the longest legend row beside the 660 px plot (the clipped note can be).
+  const int width =
+      std::max(1040, static_cast<int>(85 + 660 + 15 + plot::legend_width({clipped}) + 20));
   SWARMLOC_TRY_ASSIGN(
-      auto files, plot::write_figure(stem, 1040, 470, [&](Canvas& c) {
+      auto files, plot::write_figure(stem, width, 470, [&](Canvas& c) {
         const Axes ax({85, 60, 660, 340}, xr, yr);
         ax.frame(c, fmt::format("{} {}: position error over time", m.in.scenario, m.trial),
                  "time (s)", "position error (mm)");
@@ -506,10 +520,7 @@ hal::Status write_error_over_time(const MapInputs& m, const std::filesystem::pat
               l.push_back({fmt::format("{} estimate", n), {Mark::dot, m.palette.colour(n), 3}});
         }
         c.unclip();
-        if (above)
-          l.push_back(
-              {fmt::format("{} of {} errors above {:g} mm (clipped)", above, all.size(), ytop),
-               {Mark::line, plot::kWhite, 1}});
+        if (above) l.push_back(clipped);
         plot::draw_legend(c, ax.box().x + ax.box().w + 15, ax.box().y, l);
       }));
   out.insert(out.end(), files.begin(), files.end());

@@ -250,3 +250,32 @@ TEST_CASE("report: RMSE vs distance has one panel per sensor with several y tick
   CHECK(svg.find(">0.25, 0.5, 0.75, 1 % of distance<", legend) != std::string::npos);
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("report: an outlier gets its own legend rows and the figure widens to hold them") {
+  const auto dir = std::filesystem::temp_directory_path() / "swarmloc-report-outlier-test";
+  std::filesystem::remove_all(dir);
+  Report rep = stationary_report();
+  const std::string long_name = "collaborative-with-a-long-estimator-name";
+  const Eigen::Vector2d truth{662.6, -251.8};
+  rep.add(EstimateRecord{"trial-1",
+                         "x0y0",
+                         long_name,
+                         "L1",
+                         0,
+                         truth,
+                         truth + Eigen::Vector2d{900, 0},
+                         {},
+                         {},
+                         {25, 0, 0, 16},
+                         1000});
+  REQUIRE(rep.write(dir).ok());
+  const std::string svg = slurp(dir / "estimates_trial-1.svg");
+  CHECK_THAT(svg, Catch::Contains(">outlier (error &gt; 304.8 mm), not magnified<") ||
+                      Catch::Contains(">outlier (error > 304.8 mm), not magnified<"));
+  CHECK_THAT(svg, Catch::Contains(">from an outlier to its true position<"));
+  // The legend row of the long name fits: the figure is wider than the default 1145 px.
+  const auto at = svg.find("width=\"");
+  REQUIRE(at != std::string::npos);
+  CHECK(std::stoi(svg.substr(at + 7)) > 1145);
+  std::filesystem::remove_all(dir);
+}
