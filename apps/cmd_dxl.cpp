@@ -915,7 +915,7 @@ void add_dump(CLI::App* app, const std::shared_ptr<Options>& o) {
   auto* dump = app->add_subcommand(
       "dump", "read and decode every control-table item of one servo (three block reads)");
   auto id_s = std::make_shared<std::string>();
-  dump->add_option("ID", *id_s, "servo ID (0..252)")->required();
+  dump->add_option("ID", *id_s, "servo ID (0..252)")->required()->type_name("INT");
   dump->callback([o, id_s] {
     const auto id = parse_id(*o, *id_s);
     auto c = connect(*o);
