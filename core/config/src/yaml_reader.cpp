@@ -136,8 +136,9 @@ YAML::Node load_yaml(std::string_view text, const std::string& file) {
     std::istringstream in{std::string(text)};
     YAML::Parser parser(in);
     AliasFinder finder;
-    while (!finder.alias && parser.HandleNextDocument(finder)) {
-    }
+    // The first document only, as YAML::Load reads: yaml-cpp's HandleNextDocument can report
+    // one more document for ever on some malformed input after a "---" (found by fuzzing).
+    parser.HandleNextDocument(finder);
     if (finder.alias)
       throw ParseError{
           fmt::format("{}:{}: YAML aliases (*name) are not accepted: write the value "

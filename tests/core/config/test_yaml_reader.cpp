@@ -214,3 +214,23 @@ TEST_CASE("an error about a file that is not YAML config never quotes the file")
   CHECK_THAT(r.error().message, !Catch::Contains("secret"));
   CHECK_THAT(r.error().message, Catch::StartsWith("t.yaml:"));
 }
+
+// Regressions found by fuzz/fuzz_{base,unit}_config.cpp and fuzz_scenario.cpp (inputs kept in
+// fuzz/corpus/*/regression-document-loop.yaml): the alias check walked documents until yaml-cpp
+// said there were no more, and after a malformed "---" it never did (a 10 s fuzzer timeout).
+TEST_CASE("load_yaml ends on malformed multi-document input found by the fuzzers") {
+  for (const char* target : {"base_config", "scenario", "unit_config"}) {
+    const std::filesystem::path f = std::filesystem::path(SWARMLOC_SOURCE_DIR) / "fuzz/corpus" /
+                                    target / "regression-document-loop.yaml";
+    INFO(f);
+    auto text = config::read_text_file(f);
+    REQUIRE(text.ok());
+    // Whatever it makes of the text (a node, a ParseError, a YAML exception): it returns.
+    try {
+      (void)config::load_yaml(*text, f.string());
+    } catch (const config::ParseError&) {
+    } catch (const YAML::Exception&) {
+    }
+    SUCCEED("returned");
+  }
+}
