@@ -7,14 +7,11 @@
 #include <sstream>
 
 #include "cli.hpp"
+#include "dxl_cli_run.hpp"
 #include "swarmloc/dynamixel/control_table.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_server.hpp"
 #include "swarmloc/hal/linux/serial_port.hpp"
-
-namespace swarmloc::app {
-void register_dxl(CLI::App& root);
-}
 
 namespace {
 
@@ -22,37 +19,10 @@ using nlohmann::json;
 using namespace swarmloc::dxl;
 using namespace std::chrono_literals;
 
-struct Run {
-  int code = 0;
-  std::string out;
-  std::string err;
-  [[nodiscard]] json j() const { return json::parse(out); }
-};
+using Run = swarmloc::test::DxlRun;
 
 Run run(std::vector<std::string> args) {
-  args.insert(args.begin(), "swarmloc");
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  CLI::App root;
-  root.require_subcommand(1);
-  root.fallthrough();
-  swarmloc::app::register_dxl(root);
-  std::ostringstream out, err;
-  auto* old_out = std::cout.rdbuf(out.rdbuf());
-  auto* old_err = std::cerr.rdbuf(err.rdbuf());
-  Run r;
-  try {
-    root.parse(static_cast<int>(argv.size()), argv.data());
-  } catch (const CLI::RuntimeError& e) {
-    r.code = e.get_exit_code();
-  } catch (const CLI::ParseError& e) {
-    r.code = root.exit(e, out, err);
-  }
-  std::cout.rdbuf(old_out);
-  std::cerr.rdbuf(old_err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
+  return swarmloc::test::run_dxl(std::move(args));
 }
 
 // The simulator on a pty, so state persists across invocations (as with `swarmloc dxl-sim`).
