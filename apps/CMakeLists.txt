@@ -11,6 +11,7 @@ set(_cmd_sources
   cmd_dxl_sim.cpp
   cmd_estimate.cpp
   cmd_lidar.cpp
+  cmd_replay.cpp
   cmd_sim.cpp
   cmd_unit.cpp)
 

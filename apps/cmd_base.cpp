@@ -5,13 +5,16 @@
 
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <memory>
 
 #include "broker_watch.hpp"
+#include "build_info.hpp"
 #include "cli.hpp"
 #include "signals.hpp"
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/hal/linux/kernel_clock.hpp"
+#include "swarmloc/record/recording_transport.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/transport/mqtt.hpp"
 
@@ -102,6 +105,7 @@ struct BaseOptions {
   double duration_s = 0;
   bool json = false;
   bool quiet = false;
+  std::string record;  // --record FILE: the base station's log (docs/replay.md)
 };
 
 // base.yaml with the command line's estimator choice; exits on a usage error.
@@ -221,7 +225,30 @@ void run(const BaseOptions& o) {
   }
   SystemTimeWatch system_watch(cfg.time_max_error_ms);
   if (system_time) system_watch.check(log, true);
-  base::BaseStation station(cfg, std::move(est).value(), **mq, clock, log);
+  // --record: everything the base takes in and sends out, for `swarmloc replay`.
+  std::shared_ptr<record::LogWriter> recorder;
+  std::unique_ptr<record::RecordingTransport> recording;
+  if (!o.record.empty()) {
+    auto w = record::LogWriter::create(o.record);
+    if (!w) {
+      print_error(o.json, kCmd, w.error());
+      exit_with(kExitUsage);
+    }
+    recorder = std::move(w).value();
+    auto header = recorder->header({{"source", "base"},
+                                    {"swarmloc_version", version()},
+                                    {"config_file", std::filesystem::absolute(o.config).string()},
+                                    {"t0_ns", record::to_ns(clock.now())},
+                                    {"base", base::base_config_json(cfg)}});
+    if (!header) {
+      print_error(o.json, kCmd, header.error());
+      exit_with(kExitUsage);
+    }
+    recording = std::make_unique<record::RecordingTransport>(**mq, clock, recorder);
+  }
+  transport::Transport& link = recording ? static_cast<transport::Transport&>(*recording) : **mq;
+  base::BaseStation station(cfg, std::move(est).value(), link, clock, log);
+  std::uint64_t record_failures_logged = 0;
   BrokerWatch watch(kCmd, mc, std::chrono::duration<double>(cfg.transport.connect_timeout_s));
   RejectionLog rejections;
   if (auto s = station.start(); !s) {
@@ -245,12 +272,23 @@ void run(const BaseOptions& o) {
     }
     rejections.check((*mq)->stats(), station.stats(), log);
     if (system_time) system_watch.check(log);
+    if (recorder && recorder->failures() > record_failures_logged) {
+      if (record_failures_logged == 0)  // once: a full disk would say it for every record
+        log(runtime::LogLevel::error, "record",
+            recorder->last_error()->describe() + " (the base goes on; the log misses records)");
+      record_failures_logged = recorder->failures();
+    }
   }
+  if (recorder) (void)recorder->write({{"type", "end"}, {"t_ns", record::to_ns(clock.now())}});
   (*mq)->poll(std::chrono::milliseconds(0));
   rejections.check((*mq)->stats(), station.stats(), log, true);
   const auto& st = station.stats();
   const auto ts = (*mq)->stats();
-  const nlohmann::json j = run_summary(cfg, station, ts, clock);
+  nlohmann::json j = run_summary(cfg, station, ts, clock);
+  if (recorder)
+    j["record"] = {{"file", std::filesystem::absolute(o.record).string()},
+                   {"records", recorder->records()},
+                   {"failures", recorder->failures()}};
   // A run that never reached the broker heard nothing and published nothing: exit 3, as when
   // transport.connect_timeout_s ends the wait, not 0 with empty statistics.
   if (auto e = watch.never_connected(**mq)) {
@@ -281,6 +319,9 @@ void register_base(CLI::App& root) {
   cmd->add_option("--duration", o->duration_s,
                   "Stop after this many seconds (default: until SIGINT/SIGTERM)")
       ->check(non_negative("s"));
+  cmd->add_option("--record", o->record,
+                  "Write the base station's log to FILE: every measurement taken in, every pose "
+                  "and schedule sent (for `swarmloc replay`; docs/replay.md)");
   cmd->add_flag("--json", o->json, "Print the final statistics as JSON");
   cmd->add_flag("-q,--quiet", o->quiet, "No log on stderr");
   cmd->callback([o] { run(*o); });

@@ -327,6 +327,12 @@ void run(const SimOptions& o) {
   check_plugin(o, scenario, ro);
   const bool tty = isatty(STDERR_FILENO) != 0 && !o.json;
   if (tty) fmt::print(stderr, "swarmloc sim: {} - {}\n", scenario.name, scenario.description);
+  // The base station's log, for `swarmloc replay` and `compare` (one base station's loop:
+  // the network and swarm experiments).
+  const auto kind = scenario.experiment.kind;
+  if (!o.out.empty() &&
+      (kind == sim::ExperimentKind::network || kind == sim::ExperimentKind::swarm))
+    ro.record = std::filesystem::path(o.out) / "log.jsonl";
   sim::Report report(scenario.name);
   report.set_provenance(provenance(o, scenario, ro));
   const auto wall0 = std::chrono::steady_clock::now();

@@ -15,13 +15,15 @@ void register_dxl(CLI::App& root);
 void register_dxl_sim(CLI::App& root);
 void register_estimate(CLI::App& root);
 void register_lidar(CLI::App& root);
+void register_replay(CLI::App& root);
 void register_sim(CLI::App& root);
 void register_unit(CLI::App& root);
 
 void register_all_commands(CLI::App& root) {
-  for (auto* reg : {register_accuracy, register_base, register_calibrate, register_camera,
-                    register_detect, register_devices, register_dxl, register_dxl_sim,
-                    register_estimate, register_lidar, register_sim, register_unit})
+  for (auto* reg :
+       {register_accuracy, register_base, register_calibrate, register_camera, register_detect,
+        register_devices, register_dxl, register_dxl_sim, register_estimate, register_lidar,
+        register_replay, register_sim, register_unit})
     reg(root);
 }
 

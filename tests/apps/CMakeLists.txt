@@ -2,6 +2,10 @@
 swarmloc_add_test(test_sim_cli SOURCES test_sim_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_sim_cli swarmloc swarmloc_estimator_gaussian)
 # docs/cli.md's JSON conventions on real runs: integers, no float noise, error kinds, provenance.
+# `swarmloc replay` and `compare` on the checked-in log (tests/data/swarm-small.log.jsonl).
+swarmloc_add_test(test_replay_cli SOURCES test_replay_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_replay_cli swarmloc swarmloc_estimator_gaussian swarmloc_estimator_joint
+  swarmloc_estimator_tracker)
 swarmloc_add_test(test_json_cli SOURCES test_json_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_json_cli swarmloc swarmloc_estimator_gaussian swarmloc_estimator_joint)
 swarmloc_add_test(test_camera_latency_cli SOURCES test_camera_latency_cli.cpp LIBS nlohmann_json::nlohmann_json)
@@ -24,7 +28,7 @@ swarmloc_add_test(test_sim_cli_mqtt
   LIBS nlohmann_json::nlohmann_json
   LABELS integration)
 target_include_directories(test_sim_cli_mqtt PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport)
-add_dependencies(test_sim_cli_mqtt swarmloc swarmloc_estimator_gaussian)
+add_dependencies(test_sim_cli_mqtt swarmloc swarmloc_estimator_gaussian swarmloc_estimator_joint)
 endif()
 if(MOSQUITTO_FOUND)
 # A `swarmloc unit` process SIGKILLed and restarted mid-run (new epoch, nothing of the

@@ -35,9 +35,9 @@ TEST_CASE("broker + base + 3 units on loopback: a broker restart loses and dupli
   swarmloc::test::write_three_unit_swarm(dir, "itest", broker.port());
   const std::vector<std::string> units{"S1", "S2", "S3"};
   const std::string bin = std::string(SWARMLOC_BINARY_DIR) + "/bin/swarmloc";
-  auto base = spawn(
-      {bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "16", "--json", "-q"},
-      dir / "base.json");
+  auto base = spawn({bin, "base", "--config", (dir / "base.yaml").string(), "--duration", "16",
+                     "--json", "-q", "--record", (dir / "base.log.jsonl").string()},
+                    dir / "base.json");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   std::vector<Process> procs;
   for (const auto& id : units)
@@ -69,5 +69,22 @@ TEST_CASE("broker + base + 3 units on loopback: a broker restart loses and dupli
   CHECK(published >= 10);
   CHECK(b["accepted"] == published);
   CHECK(b["connects"].get<int>() >= 2);  // it did reconnect after the restart
+
+  // The base's log: every measurement it took in, replayed through its estimator and another.
+  CHECK(b["record"]["failures"] == 0);
+  CHECK(b["record"]["records"].get<std::uint64_t>() > published);
+  for (const char* plugin : {"gaussian", "joint"}) {
+    const auto r = swarmloc::test::run_swarmloc("replay --json --plugin " + std::string(plugin) +
+                                                    " --log " + (dir / "base.log.jsonl").string(),
+                                                " 2>/dev/null");
+    INFO(r.out);
+    REQUIRE(r.code == 0);
+    const auto j = nlohmann::json::parse(r.out)["metrics"]["replay"];
+    CHECK(j["plugin"] == plugin);
+    CHECK(j["received"] == published);
+    CHECK(j["accepted"] == published);
+    CHECK(j["solves"].get<int>() >= 10);  // 1 Hz over the 16 s run
+    CHECK(j["truncated"] == false);
+  }
   fs::remove_all(dir);
 }

@@ -192,4 +192,44 @@ hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file) {
   return parse_base_config(*text, file.string());
 }
 
+nlohmann::json base_config_json(const BaseConfig& c) {
+  using nlohmann::json;
+  json units = json::array();
+  for (const auto& u : c.units) {
+    json ju = {{"id", u.id}, {"known", u.pose.has_value()}, {"targets", u.targets}};
+    if (u.pose) {
+      const auto& g = *u.pose;
+      ju["pose"] = {g.mean.x_mm, g.mean.y_mm, g.mean.phi_rad};
+      ju["cov"] = {g.cov(0, 0), g.cov(1, 1), g.cov(2, 2)};
+    }
+    units.push_back(std::move(ju));
+  }
+  const auto& a = c.assignment;
+  return {
+      {"swarm", c.swarm},
+      {"estimator",
+       {{"plugin", c.estimator.plugin},
+        {"params", json::parse(c.estimator.params_json, nullptr, false)}}},
+      {"rate_hz", c.rate_hz},
+      // A static network's window is unbounded in the simulator (1e6 s): a day is as good.
+      {"window_s", std::min(c.window_s, 86400.0)},
+      {"max_measurements", c.max_measurements},
+      {"max_future_s", c.max_future_s},
+      {"max_new_landmarks", c.max_new_landmarks},
+      {"schedule",
+       {{"slot_s", c.slot_s}, {"horizon_slots", c.horizon_slots}, {"enabled", c.schedule_enabled}}},
+      {"assignment",
+       {{"enabled", a.enabled},
+        {"targets_per_unit", a.targets_per_unit},
+        {"period_s", a.period_s},
+        {"min_range_mm", a.min_range_mm},
+        {"max_range_mm", a.max_range_mm},
+        {"clearance_mm", a.clearance_mm},
+        {"hysteresis", a.hysteresis},
+        {"max_speed_mm_s", a.max_speed_mm_s},
+        {"lost_sigma_mm", a.lost_sigma_mm}}},
+      {"units", units},
+      {"landmarks", c.landmarks}};
+}
+
 }  // namespace swarmloc::base

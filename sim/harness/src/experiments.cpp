@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "swarmloc/harness/harness.hpp"
+#include "swarmloc/harness/scoring.hpp"
 
 namespace swarmloc::harness {
 
@@ -777,43 +778,32 @@ std::vector<UnitPlan> network_plans(const sim::World& world, const sim::Experime
   return plans;
 }
 
-// Scores the base's estimate now: every unknown unit's against its truth at time t.
+// Scores the base's estimate now: every unknown unit's against its truth at time t (and tells
+// the log, so a replay scores at the same instants against the same truth).
 void record_solution(Harness& harness, const sim::World& world, const std::string& trial_name,
-                     bool swarm, double t, Part& part) {
+                     bool swarm, double t, Part& part, record::LogWriter* log) {
+  const record::Truth truth = truth_of(world);
+  if (log) (void)log->truth("score", world.now(), truth);
   auto sol = harness.base().solve_now();
   if (!sol) return;
-  const auto& problem = harness.base().last_problem();
-  for (const auto& spec : world.units()) {
-    if (spec.known) continue;
-    auto u = unit_estimate(problem, *sol, spec.id);
-    if (!u) continue;
-    const auto truth = *world.unit_pose(spec.id);
-    double nearest = 1e18;
-    for (const auto& a : world.units())
-      if (a.id != spec.id)
-        nearest = std::min(nearest,
-                           geometry::distance(truth.position(), world.unit_pose(a.id)->position()));
-    auto rec = estimate_record(trial_name, swarm ? fmt::format("t{:04.0f}", t) : spec.id,
-                               std::string(harness.base().estimator_name()), spec.id, t,
-                               truth.position(), u->pose.position(), nearest);
-    if (u->resolution == estimation::Resolution::full_pose) {
-      rec.truth_phi = truth.phi_rad;
-      rec.estimate_phi = u->pose.mean.phi_rad;
-    }
-    part.estimates.push_back(rec);
-  }
+  std::vector<std::string> unknown;
+  for (const auto& spec : world.units())
+    if (!spec.known) unknown.push_back(spec.id);
+  auto records = score_solution(harness.base().last_problem(), *sol, truth.units, unknown,
+                                trial_name, swarm, t, std::string(harness.base().estimator_name()));
+  for (auto& r : records) part.estimates.push_back(std::move(r));
 }
 
 // A swarm runs for `duration`, the base's estimate scored every 5 s against the truth then.
 hal::Result<bool> run_swarm_scored(Harness& harness, const sim::World& world, const RunOptions& o,
-                                   double duration, Part& part) {
+                                   double duration, Part& part, record::LogWriter* log) {
   double last_solve = 0;
   return harness.run_until(
       [&] {
         const double t = world.time_s();
         if (t - last_solve >= 5.0) {
           last_solve = t;
-          record_solution(harness, world, "swarm", true, t, part);
+          record_solution(harness, world, "swarm", true, t, part, log);
           if (o.progress)
             o.progress(t / duration, fmt::format("swarm t={:.0f}/{:.0f} s", t, duration));
         }
@@ -849,8 +839,9 @@ hal::Result<bool> run_network_visits(Harness& harness, const sim::World& world, 
 }
 
 // A static network is scored once, on the whole window.
-void score_network(Harness& harness, const sim::World& world, NetworkRun& part) {
-  record_solution(harness, world, "network", false, world.time_s(), part);
+void score_network(Harness& harness, const sim::World& world, NetworkRun& part,
+                   record::LogWriter* log) {
+  record_solution(harness, world, "network", false, world.time_s(), part, log);
   for (const auto& rec : part.estimates) {
     part.position_error_mm[rec.target] =
         std::hypot(rec.estimate.x() - rec.truth.x(), rec.estimate.y() - rec.truth.y());
@@ -883,6 +874,14 @@ NetworkRun network_run(const Run& run) {
     ho.assignment.max_range_mm = e.max_range_mm;
     ho.target_timeout_s = kSwarmTargetTimeoutS;
   }
+  if (!o.record.empty()) {
+    auto log = record::LogWriter::create(o.record);
+    if (!log) return part.error = log.error(), part;
+    ho.record = std::move(log).value();
+    ho.record_header = {
+        {"scenario", sc.name}, {"experiment", swarm ? "swarm" : "network"}, {"seed", seed}};
+  }
+  record::LogWriter* log = ho.record.get();
   auto h = Harness::create(world, plans, ho);
   if (!h) return part.error = h.error(), part;
   Harness& harness = **h;
@@ -893,14 +892,19 @@ NetworkRun network_run(const Run& run) {
   for (const auto& u : plans)
     harness.runtime(u.id).set_measurement_listener([&](const Measurement& m) {
       part.measurements.push_back(record_of(world, trial_name, m));
+      if (log) (void)log->truth("truth", world.now(), truth_of(world));
     });
   double duration = swarm ? (e.duration_s > 0 ? e.duration_s : 120.0) : 900.0;
   if (o.subsample > 1 && swarm) duration /= o.subsample;
   auto r = swarm
-               ? run_swarm_scored(harness, world, o, duration, part)
+               ? run_swarm_scored(harness, world, o, duration, part, log)
                : run_network_visits(harness, world, o, plans, std::max(1, e.rounds / 10), duration);
   if (!r) return part.error = r.error(), part;
-  if (!swarm) score_network(harness, world, part);
+  if (!swarm) score_network(harness, world, part, log);
+  if (log) {
+    (void)log->write({{"type", "end"}, {"t_ns", record::to_ns(world.clock().now())}});
+    if (auto err = log->last_error()) return part.error = *err, part;
+  }
   part.summary = summarize(harness, world);
   if (swarm)
     part.units = harness.runtime_totals();  // where the units' time went (the end-of-run log line)
@@ -928,24 +932,11 @@ hal::Result<SwarmResult> run_swarm(const Run& run, sim::Report& report, RunSumma
   r.units = parts[0].units;
   const std::size_t unknown = parts[0].unknown_units;
   merge(report, parts, total);
-  r.score = score(report.estimates());
-  std::set<std::string> instants;
-  std::vector<double> errors;
-  std::size_t within = 0;
-  for (const auto& e : report.estimates()) {
-    instants.insert(e.group);
-    errors.push_back(std::hypot(e.estimate.x() - e.truth.x(), e.estimate.y() - e.truth.y()));
-    if (errors.back() <= 0.01 * e.range_mm) ++within;
-  }
-  const std::size_t scored = instants.size() * unknown;
-  r.estimated_fraction =
-      scored ? static_cast<double>(r.score.estimates) / static_cast<double>(scored) : 0.0;
-  if (!errors.empty()) {
-    std::nth_element(errors.begin(),
-                     errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2), errors.end());
-    r.median_error_mm = errors[errors.size() / 2];
-    r.within_1pct_fraction = static_cast<double>(within) / static_cast<double>(errors.size());
-  }
+  const SwarmScore s = swarm_score(report.estimates(), unknown);
+  r.score = {s.position_rmse_mm, s.estimates};
+  r.estimated_fraction = s.estimated_fraction;
+  r.median_error_mm = s.median_error_mm;
+  r.within_1pct_fraction = s.within_1pct_fraction;
   return r;
 }
 

@@ -167,6 +167,15 @@ runtime::RuntimeStats Harness::runtime_totals() const {
   return t;
 }
 
+record::Truth truth_of(const sim::World& world) {
+  record::Truth t;
+  for (const auto& u : world.units())
+    if (auto p = world.unit_pose(u.id)) t.units[u.id] = *p;
+  for (const auto& l : world.landmarks())
+    if (auto p = world.landmark_position(l.id)) t.landmarks[l.id] = *p;
+  return t;
+}
+
 hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world,
                                                       std::vector<UnitPlan> plans,
                                                       HarnessOptions options) {
@@ -245,7 +254,19 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world,
   SWARMLOC_TRY_ASSIGN(auto est,
                       plugin_host::Estimator::open(h->options_.plugin, h->options_.plugin_params));
   h->base_endpoint_ = h->bus_->connect("base", 1 << 20, &world.clock());
-  h->base_ = std::make_unique<base::BaseStation>(std::move(bc), std::move(est), *h->base_endpoint_,
+  transport::Transport* base_transport = h->base_endpoint_.get();
+  if (const auto& log = h->options_.record) {
+    bc.estimator = {h->options_.plugin, h->options_.plugin_params};
+    nlohmann::json fields = h->options_.record_header;
+    fields["source"] = "sim";
+    fields["t0_ns"] = record::to_ns(world.start());
+    fields["base"] = base::base_config_json(bc);
+    SWARMLOC_TRY(log->header(fields));
+    h->recording_ =
+        std::make_unique<record::RecordingTransport>(*h->base_endpoint_, world.clock(), log);
+    base_transport = h->recording_.get();
+  }
+  h->base_ = std::make_unique<base::BaseStation>(std::move(bc), std::move(est), *base_transport,
                                                  world.clock(), h->options_.log, h->epochs_);
   return h;
 }

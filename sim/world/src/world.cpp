@@ -95,9 +95,12 @@ World::World(Room room, CameraModel camera)
   for (auto& v : noise_) v = static_cast<std::int8_t>(std::clamp(std::lround(n(rng)), -100L, 100L));
 }
 
+hal::TimePoint World::now() const {
+  return (view_ ? view_->now() : clock_->now()) - look_back_;
+}
+
 double World::time_s() const {
-  return std::chrono::duration<double>((view_ ? view_->now() : clock_->now()) - look_back_ - start_)
-      .count();
+  return std::chrono::duration<double>(now() - start_).count();
 }
 
 static bool id_taken(const std::vector<UnitSpec>& u, const std::vector<LandmarkSpec>& l,

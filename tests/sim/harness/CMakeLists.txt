@@ -1,4 +1,4 @@
-swarmloc_add_test(test_harness SOURCES test_scenarios.cpp test_harness_clock.cpp test_sim_camera.cpp test_bench.cpp LIBS swarmloc_harness nlohmann_json::nlohmann_json)
+swarmloc_add_test(test_harness SOURCES test_scenarios.cpp test_harness_clock.cpp test_sim_camera.cpp test_bench.cpp test_replay.cpp LIBS swarmloc_harness nlohmann_json::nlohmann_json)
 add_dependencies(test_harness swarmloc_estimator_gaussian swarmloc_estimator_tracker)
 # Faults injected end to end, and their scenario / --faults syntax.
 swarmloc_add_test(test_faults SOURCES test_faults.cpp test_faults_spec.cpp LIBS swarmloc_harness)

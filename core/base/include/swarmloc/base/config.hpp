@@ -9,6 +9,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "swarmloc/base/assignment.hpp"
 #include "swarmloc/geometry/gaussian.hpp"
 #include "swarmloc/hal/result.hpp"
@@ -54,5 +56,11 @@ struct BaseConfig {
 
 hal::Result<BaseConfig> parse_base_config(std::string_view yaml_text, std::string_view source);
 hal::Result<BaseConfig> load_base_config(const std::filesystem::path& file);
+
+// The config as a base.yaml document in JSON (YAML's flow form, so parse_base_config reads it
+// back), without `transport` and `time` (where the base ran, not what it computed): the header
+// of a base station's log, from which `swarmloc replay` rebuilds the base. A known unit's
+// covariance is written as its diagonal, as base.yaml has it.
+[[nodiscard]] nlohmann::json base_config_json(const BaseConfig& config);
 
 }  // namespace swarmloc::base

@@ -24,6 +24,8 @@
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/harness/fault_injector.hpp"
 #include "swarmloc/harness/sim_devices.hpp"
+#include "swarmloc/record/log.hpp"
+#include "swarmloc/record/recording_transport.hpp"
 #include "swarmloc/runtime/unit_runtime.hpp"
 #include "swarmloc/sim/report.hpp"
 #include "swarmloc/sim/scenario.hpp"
@@ -77,7 +79,15 @@ struct HarnessOptions : StackOptions {
   base::AssignmentConfig assignment;
   // Clocks and network of separate machines (scenario `deployment:`); ideal() = one clock.
   sim::DeploymentSpec deployment;
+  // The base station's log (record/log.hpp): when set, create() writes its header (the base's
+  // config and estimator, `record_header`'s fields, the world's start) and the base runs on a
+  // RecordingTransport. The runner adds the truth records.
+  std::shared_ptr<record::LogWriter> record;
+  nlohmann::json record_header = nlohmann::json::object();
 };
+
+// The true poses of every unit and standalone landmark, at the world's view instant.
+[[nodiscard]] record::Truth truth_of(const sim::World& world);
 
 // A unit's clock against the world's (the base's): local = w + offset + drift·(w − w0).
 struct ClockModel {
@@ -152,6 +162,7 @@ class Harness {
   std::shared_ptr<transport::InProcessBus> bus_;
   std::vector<std::unique_ptr<Unit>> units_;
   std::unique_ptr<transport::InProcessEndpoint> base_endpoint_;
+  std::unique_ptr<record::RecordingTransport> recording_;  // over base_endpoint_, when recording
   std::unique_ptr<base::BaseStation> base_;
   // Every run's epoch, the base's and each unit's (a restarted one's too): counted, so a
   // seeded simulation repeats exactly.
@@ -173,6 +184,9 @@ struct RunOptions : StackOptions {
   std::function<void(double fraction, const std::string& what)> progress;
   // Overrides the scenario's `deployment:` (swarmloc sim --deployment ideal).
   std::optional<sim::DeploymentSpec> deployment;
+  // Writes the base station's log here (network and swarm experiments: the runs of one base
+  // station's loop; the others are batches of independent trials). Empty: none.
+  std::filesystem::path record;
 };
 
 struct RunSummary {

@@ -109,6 +109,10 @@ class World {
 
   [[nodiscard]] hal::ManualClock& clock() { return *clock_; }
   [[nodiscard]] double time_s() const;  // since the world started, at the view clock
+  // The instant the world is looked at (the view clock's now less the look-back), on the world
+  // clock, and the world clock's reading when the world started.
+  [[nodiscard]] hal::TimePoint now() const;
+  [[nodiscard]] hal::TimePoint start() const { return start_; }
   // The instant the world is looked at. A harness that gives each unit its own clock (its
   // device I/O takes that unit's time, not everyone's) points this at the unit it steps, so
   // poses, beams and renders are that unit's now; nullptr (the default) is the world clock.

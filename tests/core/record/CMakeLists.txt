@@ -1,0 +1,1 @@
+swarmloc_add_test(test_record SOURCES test_log.cpp LIBS swarmloc_record)
