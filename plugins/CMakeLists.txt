@@ -26,6 +26,7 @@ endfunction()
 # One folder per plugin; a new plugin adds its folder here.
 add_subdirectory(gaussian)
 add_subdirectory(joint)
+add_subdirectory(smoother)
 add_subdirectory(tracker)
 
 # The estimator plugin ABI: one plain C header (include/swarmloc/estimator_abi.h), all a plugin

@@ -10,6 +10,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "json_params.hpp"
 #include "selected_inverse.hpp"
 #include "swarmloc/geometry/angle.hpp"
 
@@ -350,32 +351,11 @@ void initialise(const swl_problem& p, std::vector<Node>& nodes) {
   }
 }
 
-double robust_cost(Loss loss, double k, double r) {
-  const double a = std::abs(r);
-  switch (loss) {
-    case Loss::kNone:
-      return r * r;
-    case Loss::kHuber:
-      return a <= k ? r * r : 2.0 * k * a - k * k;
-    case Loss::kCauchy:
-      return k * k * std::log1p(r * r / (k * k));
-  }
-  return r * r;
-}
-
-// IRLS weight w(r) = ρ'(r) / 2r for the costs above (ρ(r) = r² near 0).
-double robust_weight(Loss loss, double k, double r) {
-  const double a = std::abs(r);
-  switch (loss) {
-    case Loss::kNone:
-      return 1.0;
-    case Loss::kHuber:
-      return a <= k ? 1.0 : k / a;
-    case Loss::kCauchy:
-      return 1.0 / (1.0 + r * r / (k * k));
-  }
-  return 1.0;
-}
+using plugin_common::Ldlt;
+using plugin_common::robust_cost;
+using plugin_common::robust_weight;
+using plugin_common::SelectedInverse;
+using plugin_common::SparseMatrix;
 
 // One range-bearing factor: the five state entries it touches (x_i, y_i, φ_i, x_j, y_j; -1
 // where fixed) and where each lower-triangle product lands in H's value array.
@@ -663,22 +643,12 @@ class Problem {
 
 bool parse_options(const char* params_json, Options& options, std::string& error) {
   options = Options{};
-  if (params_json == nullptr || params_json[0] == '\0') return true;
-  const nlohmann::json j = nlohmann::json::parse(params_json, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) {
-    error = "params: not a JSON object";
-    return false;
-  }
+  nlohmann::json j;
+  if (!plugin_common::params_object(params_json, j, error)) return false;
   for (const auto& [key, value] : j.items()) {
     if (key == "loss") {
-      const std::string name = value.is_string() ? value.get<std::string>() : "";
-      if (name == "none") {
-        options.loss = Loss::kNone;
-      } else if (name == "huber") {
-        options.loss = Loss::kHuber;
-      } else if (name == "cauchy") {
-        options.loss = Loss::kCauchy;
-      } else {
+      if (!value.is_string() ||
+          !plugin_common::parse_loss(value.get<std::string>(), options.loss)) {
         error = "params.loss: expected \"none\", \"huber\" or \"cauchy\"";
         return false;
       }

@@ -10,11 +10,12 @@
 #include <cstdint>
 #include <string>
 
+#include "robust_loss.hpp"
 #include "swarmloc/estimator_abi.h"
 
 namespace swarmloc::joint {
 
-enum class Loss { kNone, kHuber, kCauchy };
+using Loss = plugin_common::Loss;
 
 struct Options {
   Loss loss = Loss::kNone;

@@ -9,7 +9,10 @@
 #include <unordered_set>
 #include <utility>
 
+#include "json_params.hpp"
+#include "problem_check.hpp"
 #include "swarmloc/geometry/angle.hpp"
+#include "two_point.hpp"
 
 namespace swarmloc::tracker {
 namespace {
@@ -32,56 +35,9 @@ constexpr double kConstraintMaxHeadingSigma = 0.2;
 // A unit's heading σ beyond which its next reading restarts the heading (rad).
 constexpr double kHeadingLostSigma = 0.5;
 
-bool validate(const swl_problem& p, std::string& error) {
-  if ((p.unit_count > 0 && p.units == nullptr) ||
-      (p.landmark_count > 0 && p.landmarks == nullptr) ||
-      (p.measurement_count > 0 && p.measurements == nullptr)) {
-    error = "problem arrays are NULL";
-    return false;
-  }
-  if (!std::isfinite(p.t)) return error = "problem t is not finite", false;
-  std::unordered_set<std::string> ids;
-  for (std::uint32_t i = 0; i < p.unit_count + p.landmark_count; ++i) {
-    const bool unit = i < p.unit_count;
-    const char* id = unit ? p.units[i].id : p.landmarks[i - p.unit_count].id;
-    const std::string where =
-        unit ? "unit " + std::to_string(i) : "landmark " + std::to_string(i - p.unit_count);
-    if (id == nullptr || id[0] == '\0') return error = where + ": id is missing", false;
-    if (!ids.insert(id).second) return error = where + " (" + id + "): duplicate id", false;
-    if (!unit || p.units[i].known == 0) continue;
-    for (double v : p.units[i].pose) {
-      if (!std::isfinite(v)) return error = where + " (" + id + "): pose is not finite", false;
-    }
-    for (double v : p.units[i].cov) {
-      if (!std::isfinite(v)) return error = where + " (" + id + "): cov is not finite", false;
-    }
-  }
-  for (std::uint32_t k = 0; k < p.measurement_count; ++k) {
-    const swl_measurement& m = p.measurements[k];
-    const std::string where = "measurement " + std::to_string(k) + ": ";
-    if (m.from >= p.unit_count) return error = where + "from is not a unit index", false;
-    if (m.to >= p.unit_count + p.landmark_count) {
-      return error = where + "to is not a unit or landmark index", false;
-    }
-    if (m.to == m.from) return error = where + "a unit cannot measure itself", false;
-    if (!std::isfinite(m.rho) || m.rho < 0.0)
-      return error = where + "rho must be finite and >= 0", false;
-    if (!std::isfinite(m.theta)) return error = where + "theta is not finite", false;
-    if (!std::isfinite(m.sigma_rho) || !(m.sigma_rho > 0.0)) {
-      return error = where + "sigma_rho must be finite and > 0", false;
-    }
-    if (!std::isfinite(m.sigma_theta) || !(m.sigma_theta > 0.0)) {
-      return error = where + "sigma_theta must be finite and > 0", false;
-    }
-    if (!std::isfinite(m.t)) return error = where + "t is not finite", false;
-  }
-  return true;
-}
-
-std::string node_key(const swl_problem& p, std::uint32_t node) {
-  return node < p.unit_count ? "u:" + std::string(p.units[node].id)
-                             : "l:" + std::string(p.landmarks[node - p.unit_count].id);
-}
+using plugin_common::node_key;
+using plugin_common::nonnegative_number;
+using plugin_common::positive_number;
 
 Eigen::Matrix3d known_cov(const swl_unit& u) {
   return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(u.cov);
@@ -135,32 +91,12 @@ void predict_state(const Tracks& tracks, const Options& o, double dt, Eigen::Vec
   }
 }
 
-bool nonnegative_number(const nlohmann::json& v, double& out) {
-  if (!v.is_number()) return false;
-  const double d = v.get<double>();
-  if (!std::isfinite(d) || d < 0.0) return false;
-  out = d;
-  return true;
-}
-
-bool positive_number(const nlohmann::json& v, double& out) {
-  if (!v.is_number()) return false;
-  const double d = v.get<double>();
-  if (!std::isfinite(d) || !(d > 0.0)) return false;
-  out = d;
-  return true;
-}
-
 }  // namespace
 
 bool parse_options(const char* params_json, Options& options, std::string& error) {
   options = Options{};
-  if (params_json == nullptr || params_json[0] == '\0') return true;
-  const nlohmann::json j = nlohmann::json::parse(params_json, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) {
-    error = "params: not a JSON object";
-    return false;
-  }
+  nlohmann::json j;
+  if (!plugin_common::params_object(params_json, j, error)) return false;
   for (const auto& [key, value] : j.items()) {
     double* target = nullptr;
     if (key == "accel_noise") target = &options.accel_noise;
@@ -549,17 +485,7 @@ struct Target {
   int offset = -1;  // tracked: its state offset
 };
 
-// z = (ρa, θa, ρb, θb, Ax, Ay, Bx, By) → (x, y, φ).
-Eigen::Vector3d two_point_pose(const Eigen::Matrix<double, 8, 1>& z) {
-  const Eigen::Vector2d pa(z(0) * std::cos(z(1)), z(0) * std::sin(z(1)));
-  const Eigen::Vector2d pb(z(2) * std::cos(z(3)), z(2) * std::sin(z(3)));
-  const Eigen::Vector2d wa(z(4), z(5)), wb(z(6), z(7));
-  const double phi = wrap_angle(std::atan2(wb.y() - wa.y(), wb.x() - wa.x()) -
-                                std::atan2(pb.y() - pa.y(), pb.x() - pa.x()));
-  const Eigen::Rotation2Dd r(phi);
-  const Eigen::Vector2d p = 0.5 * ((wa - r * pa) + (wb - r * pb));
-  return Eigen::Vector3d(p.x(), p.y(), phi);
-}
+using plugin_common::two_point_pose;
 
 // ∂(x, y, φ)/∂z of two_point_pose() by central differences, the heading's wrapped.
 Eigen::Matrix<double, 3, 8> two_point_jacobian(const Eigen::Matrix<double, 8, 1>& z) {
@@ -755,7 +681,7 @@ swl_landmark_estimate landmark_estimate(int o, const Eigen::VectorXd& x, const E
 }  // namespace
 
 bool Tracker::solve(const swl_problem& problem, swl_solution& out, std::string& error) {
-  if (!validate(problem, error)) return false;
+  if (!plugin_common::validate_problem(problem, error)) return false;
   if ((problem.unit_count > 0 && out.units == nullptr) ||
       (problem.landmark_count > 0 && out.landmarks == nullptr)) {
     error = "solution arrays are NULL";

@@ -105,7 +105,8 @@ TEST_CASE("the plugin is swapped through config with no rebuild of the rest") {
   std::mt19937_64 rng(1);
   const auto problem = accuracy::sample_problem(n.problem, n.truth, rng);
   for (const char* yaml : {"estimator: {plugin: joint, params: {loss: huber, loss_scale: 2.5}}",
-                           "estimator: {plugin: tracker, params: {gate: 16}}"}) {
+                           "estimator: {plugin: tracker, params: {gate: 16}}",
+                           "estimator: {plugin: smoother, params: {loss: huber}}"}) {
     INFO(yaml);
     auto selection = plugin_host::estimator_selection_from_yaml(YAML::Load(yaml), "base.yaml");
     REQUIRE(selection.ok());

@@ -15,7 +15,7 @@
 #include <algorithm>
 #include <vector>
 
-namespace swarmloc::joint {
+namespace swarmloc::plugin_common {
 
 using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
 using Ldlt = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>>;
@@ -105,4 +105,4 @@ class SelectedInverse {
   std::vector<double> diag_;
 };
 
-}  // namespace swarmloc::joint
+}  // namespace swarmloc::plugin_common

@@ -1,0 +1,150 @@
+// Fixed-lag smoother for the moving swarm: a sliding-window maximum-a-posteriori estimate of
+// every unknown unit's states (x, y, φ, forward speed v) at its measurement times within the
+// last Options::window_s seconds, plus the standalone landmarks' positions, re-linearized at
+// every solve (Strasdat et al., "Visual SLAM: Why filter?": re-linearizing a window beats
+// filtering per unit of compute; GTSAM's BatchFixedLagSmoother is the model).
+//
+// Factors: wrapped range-bearing readings (thesis eqs. 4.35/4.49, robust loss and gate as in
+// `joint`), a motion factor between a unit's consecutive states (the robot drives along its
+// heading at speed v and never sideways: differential drive; heading and speed random walks),
+// the known units' poses as priors, and a marginalization prior (Schur complement) on what
+// states leaving the window knew, so nothing learnt is thrown away.
+//
+// Internal C++ interface of the `smoother` plugin; only the C ABI crosses the .so boundary.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "robust_loss.hpp"
+#include "swarmloc/estimator_abi.h"
+
+namespace swarmloc::smoother {
+
+using plugin_common::Loss;
+
+struct Options {
+  // States older than this (s, before the newest measurement) are marginalized into the prior.
+  double window_s = 5.0;
+  // Readings of one unit this close in time (s) share one state of it.
+  double merge_s = 0.01;
+  // Random-walk densities of the motion model between consecutive states dt apart:
+  double speed_noise = 2e4;     // mm²/s³: Var(Δv) = q·dt (a robot stops and starts)
+  double heading_noise = 0.1;   // rad²/s: Var(Δφ) = q·dt (on-the-spot turns)
+  double along_noise = 400.0;   // mm²/s: position along the heading beyond v·dt
+  double lateral_noise = 25.0;  // mm²/s: sideways slip (differential drive: none)
+  // A unit's first state: speed prior around 0 (mm/s), and the heading's (rad) while nothing
+  // has fixed it.
+  double initial_speed_sigma = 150.0;
+  // The robots drive forwards: a speed below zero costs (v/10 mm/s)². Without it a heading off
+  // by π with v < 0 explains the motion as well as the truth.
+  bool forward_only = true;
+  Loss loss = Loss::kHuber;
+  double loss_scale = 3.0;  // in measurement σ
+  // A reading whose squared whitened residual (2 dof), σ grown by gate_slack_mm of the ends'
+  // own uncertainty, exceeds this is rejected for the solve: a reading of the wrong unit.
+  double gate = 13.82;
+  double gate_slack_mm = 100.0;
+  int max_iterations = 10;
+  // A reading of a placed target implying a heading this far (rad) from the state's, agreed by
+  // another reading of the same unit and consistent in range, re-seeds the heading before the
+  // solve: Gauss-Newton cannot climb back from a heading π off.
+  double reseed_heading_rad = 0.5;
+  // A unit whose position σ at the output time exceeds this (mm; 0 = never) is unresolved.
+  double drop_sigma_mm = 1500.0;
+};
+
+// Parses a params JSON object (keys as the Options fields; "loss": "none"/"huber"/"cauchy").
+// Unknown keys are errors naming the key.
+bool parse_options(const char* params_json, Options& options, std::string& error);
+
+struct Stats {
+  std::uint64_t solves = 0;
+  std::uint64_t measurements = 0;           // distinct readings taken in
+  std::uint64_t duplicates = 0;             // seen again in an overlapping window
+  std::uint64_t stale = 0;                  // older than the marginalized horizon
+  std::uint64_t rejected = 0;               // distinct readings the gate rejected at least once
+  std::uint64_t rejected_now = 0;           // rejected in the last solve
+  std::uint64_t outliers_marginalized = 0;  // marginalized while rejected: never used
+  std::uint64_t marginalized_states = 0;
+  std::uint64_t headings_reseeded = 0;
+  std::uint64_t bootstrapped = 0;  // units placed by two of their own readings
+  std::uint64_t iterations = 0;    // Gauss-Newton iterations, all solves
+  std::uint32_t variables = 0;     // in the last solve
+  std::uint32_t prior_variables = 0;
+};
+
+class Smoother {
+ public:
+  explicit Smoother(Options options) : options_(options) {}
+
+  // Takes in the problem's readings not seen before, solves the window, marginalizes what left
+  // it and writes every node's estimate at problem.t (the newest state predicted forward).
+  bool solve(const swl_problem& problem, swl_solution& out, std::string& error);
+
+  [[nodiscard]] const Stats& stats() const { return stats_; }
+
+  enum class Kind { kUnit, kAnchor, kLandmark };
+  struct State {
+    std::uint64_t id = 0;
+    double t = 0.0;
+    Eigen::Vector4d x = Eigen::Vector4d::Zero();  // unit: x, y, φ, v; anchor x, y, φ; landmark x, y
+    int var = -1;                                 // first variable in this solve, -1 fixed
+    bool head_prior = false;  // a chain's first state with nothing before it: weak priors
+  };
+  struct Node {
+    Kind kind = Kind::kUnit;
+    bool has_heading = false;  // a unit: a reading of its own fixed its heading
+    bool fixed = false;        // an anchor known exactly: no variables
+    Eigen::Vector3d prior_mean = Eigen::Vector3d::Zero();  // an anchor's given pose
+    Eigen::Matrix3d prior_information = Eigen::Matrix3d::Zero();
+    std::vector<State> states;  // by time; one for anchors and landmarks
+  };
+  struct Reading {
+    std::string from, to;  // node keys
+    swl_measurement m{};
+    std::uint64_t s_from = 0, s_to = 0;  // state ids, 0 until both ends are placed
+    bool rejected = false;
+    bool ever_rejected = false;
+  };
+
+ private:
+  struct VarRef {
+    std::uint64_t state;
+    int component;
+  };
+  struct Prior {
+    std::vector<VarRef> vars;
+    Eigen::MatrixXd h;
+    Eigen::VectorXd g;   // minus the gradient at x0
+    Eigen::VectorXd x0;  // linearization point
+  };
+
+  void reset();
+  bool sync_known_units(const swl_problem& problem);
+  void take_in(const swl_problem& problem);
+  void place_nodes();
+  bool two_point(const std::string& unit, double t);
+  void attach_states();
+  void reseed_headings();
+  [[nodiscard]] bool pose_at(const std::string& key, double t, Eigen::Vector3d& pose) const;
+  std::uint64_t state_at(const std::string& key, double t);
+  Node& new_unit(const std::string& key, const Eigen::Vector3d& pose, double t, bool heading);
+
+  std::map<std::string, Node> nodes_;
+  std::vector<Reading> readings_;
+  std::unordered_map<std::string, double> seen_;  // keys of readings taken in → their t
+  Prior prior_;
+  double horizon_ = -std::numeric_limits<double>::infinity();
+  std::uint64_t next_id_ = 1;
+  Options options_;
+  Stats stats_;
+  friend class Solver;
+};
+
+}  // namespace swarmloc::smoother

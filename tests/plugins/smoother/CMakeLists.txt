@@ -1,0 +1,2 @@
+swarmloc_add_test(test_smoother SOURCES test_smoother.cpp LIBS swarmloc_smoother ${CMAKE_DL_LIBS})
+add_dependencies(test_smoother swarmloc_estimator_smoother)
