@@ -146,24 +146,23 @@ std::string table(const std::vector<Entry>& entries) {
   for (const auto& e : entries) {
     const auto& s = e.stats;
     const std::string nees =
-        s.nees_per_dof ? fmt::format("{:.2f} [{:.2f}, {:.2f}]{}", *s.nees_per_dof, *s.nees_low,
-                                     *s.nees_high,
-                                     *s.nees_per_dof >= *s.nees_low && *s.nees_per_dof <= *s.nees_high
-                                         ? ""
-                                         : " !")
-                       : std::string("-");
-    t += fmt::format("{:<14} {:>8} {:>8} {:>8} {:>6.1f}% {:>9.3f} {:>9} {:>22} {:>9.2f}\n",
-                     e.label, value_or_dash(s.score.position_rmse_mm),
-                     value_or_dash(s.score.median_error_mm), value_or_dash(s.p95_error_mm),
-                     100 * s.gross_fraction, s.score.estimated_fraction,
-                     value_or_dash(s.score.within_1pct_fraction, "{:.3f}"), nees,
-                     mean_ms(e.result.solve_s));
+        s.nees_per_dof
+            ? fmt::format(
+                  "{:.2f} [{:.2f}, {:.2f}]{}", *s.nees_per_dof, *s.nees_low, *s.nees_high,
+                  *s.nees_per_dof >= *s.nees_low && *s.nees_per_dof <= *s.nees_high ? "" : " !")
+            : std::string("-");
+    t += fmt::format(
+        "{:<14} {:>8} {:>8} {:>8} {:>6.1f}% {:>9.3f} {:>9} {:>22} {:>9.2f}\n", e.label,
+        value_or_dash(s.score.position_rmse_mm), value_or_dash(s.score.median_error_mm),
+        value_or_dash(s.p95_error_mm), 100 * s.gross_fraction, s.score.estimated_fraction,
+        value_or_dash(s.score.within_1pct_fraction, "{:.3f}"), nees, mean_ms(e.result.solve_s));
   }
-  t += "errors in mm over every unknown unit at every scoring instant; '!' = NEES outside its band\n";
+  t += "errors in mm over every unknown unit at every scoring instant; '!' = NEES outside its "
+       "band\n";
   return t;
 }
 
-constexpr plot::Rgb kColours[] = {{31, 119, 180}, {214, 39, 40},  {44, 160, 44},
+constexpr plot::Rgb kColours[] = {{31, 119, 180},  {214, 39, 40},  {44, 160, 44},
                                   {148, 103, 189}, {255, 127, 14}, {140, 86, 75}};
 
 double quantile(std::vector<double> v, double q) {
@@ -274,8 +273,8 @@ void compare(const ReplayCliOptions& o) {
       print_error(o.json, "compare", figs.error());
       exit_with(kExitFailure);
     }
-    for (const auto& [name, body] :
-         {std::pair{"compare.json", jsonfmt::dump(doc, 2) + "\n"}, std::pair{"compare.txt", text}}) {
+    for (const auto& [name, body] : {std::pair{"compare.json", jsonfmt::dump(doc, 2) + "\n"},
+                                     std::pair{"compare.txt", text}}) {
       std::ofstream f(dir / name);
       f << body;
       if (!f) {
@@ -293,8 +292,7 @@ void compare(const ReplayCliOptions& o) {
   fmt::print("{} ({}, {:.0f} s of log)\n{}", o.log, scenario, entries.front().result.duration_s,
              text);
   if (!o.out.empty())
-    fmt::print("figure: {}\n",
-               (std::filesystem::absolute(o.out) / "compare_error.svg").string());
+    fmt::print("figure: {}\n", (std::filesystem::absolute(o.out) / "compare_error.svg").string());
 }
 
 }  // namespace
@@ -317,8 +315,7 @@ void register_replay(CLI::App& root) {
   auto* cmp = root.add_subcommand(
       "compare", "Replay one log through several estimators and compare them side by side");
   cmp->add_option("--log", c->log, "A log with the truth (log.jsonl of `sim --out`)")->required();
-  cmp->add_option("--plugin", c->plugins, "An estimator to compare (give two or more)")
-      ->required();
+  cmp->add_option("--plugin", c->plugins, "An estimator to compare (give two or more)")->required();
   cmp->add_option("--params-for", c->params_for,
                   "PLUGIN=JSON: that plugin's params (default: the log's for its own plugin, "
                   "else {})");

@@ -8,6 +8,7 @@ set(_benches
   bench_estimation
   bench_joint
   bench_lidar
+  bench_replay
   bench_sequence
   bench_serial_pty
   bench_sim

@@ -1,9 +1,9 @@
 // `swarmloc replay` and `swarmloc compare` as a user runs them, on the checked-in log of a small
 // simulated swarm (tests/data/swarm-small.log.jsonl): reports, the side-by-side table, figures,
 // and the errors of a bad log or a bad option.
+#include <unistd.h>
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -19,7 +19,8 @@ namespace {
 const fs::path kLog = fs::path(SWARMLOC_SOURCE_DIR) / "tests/data/swarm-small.log.jsonl";
 
 fs::path temp_dir(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("swarmloc-replay-" + name + "-" + std::to_string(::getpid()));
+  auto d =
+      fs::temp_directory_path() / ("swarmloc-replay-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

@@ -3,9 +3,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <fmt/format.h>
 #include <cerrno>
 #include <cmath>
-#include <fmt/format.h>
 
 #include "swarmloc/transport/codec.hpp"
 
@@ -46,13 +46,14 @@ hal::Result<Truth> truth_of(const json& record) {
   Truth t;
   for (const char* key : {"units", "landmarks"}) {
     if (!record.contains(key)) continue;
-    if (!record[key].is_object()) return hal::make_error(ErrorKind::protocol, fmt::format("'{}': not an object", key));
+    if (!record[key].is_object())
+      return hal::make_error(ErrorKind::protocol, fmt::format("'{}': not an object", key));
     const bool unit = std::string_view(key) == "units";
     for (const auto& [id, v] : record[key].items()) {
       const auto n = numbers(v, unit ? 3 : 2);
       if (!n)
-        return hal::make_error(ErrorKind::protocol,
-                               fmt::format("'{}.{}': not {} finite numbers", key, id, unit ? 3 : 2));
+        return hal::make_error(ErrorKind::protocol, fmt::format("'{}.{}': not {} finite numbers",
+                                                                key, id, unit ? 3 : 2));
       if (unit)
         t.units[id] = {(*n)[0], (*n)[1], (*n)[2]};
       else
@@ -95,8 +96,8 @@ hal::Status LogWriter::write_line(std::string line) {
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       ++failures_;
-      last_error_ = hal::errno_error("cannot write the log '" + path_.string() + "'",
-                                     n < 0 ? errno : ENOSPC);
+      last_error_ =
+          hal::errno_error("cannot write the log '" + path_.string() + "'", n < 0 ? errno : ENOSPC);
       return *last_error_;
     }
     done += static_cast<std::size_t>(n);
@@ -115,8 +116,7 @@ hal::Status LogWriter::header(const nlohmann::json& fields) {
 hal::Status LogWriter::message(std::string_view type, hal::TimePoint t,
                                const transport::Message& m) {
   SWARMLOC_TRY_ASSIGN(const std::string payload, transport::encode(m));
-  return write_line(
-      fmt::format(R"({{"type":"{}","t_ns":{},"msg":{}}})", type, to_ns(t), payload));
+  return write_line(fmt::format(R"({{"type":"{}","t_ns":{},"msg":{}}})", type, to_ns(t), payload));
 }
 
 hal::Status LogWriter::truth(std::string_view type, hal::TimePoint t, const Truth& truth) {
@@ -153,10 +153,10 @@ std::optional<hal::Error> LogWriter::last_error() const {
 hal::Result<LogReader> LogReader::open(const std::filesystem::path& file) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec))
-    return hal::make_error(ErrorKind::not_found,
-                           fmt::format("log '{}': {}", file.string(),
-                                       std::filesystem::exists(file, ec) ? "not a regular file"
-                                                                         : "no such file"));
+    return hal::make_error(
+        ErrorKind::not_found,
+        fmt::format("log '{}': {}", file.string(),
+                    std::filesystem::exists(file, ec) ? "not a regular file" : "no such file"));
   LogReader r;
   r.path_ = file;
   r.size_ = std::filesystem::file_size(file, ec);
@@ -196,7 +196,8 @@ hal::Result<std::optional<LogRecord>> LogReader::next() {
     return hal::make_error(ErrorKind::protocol,
                            fmt::format("{}:{}: {}", path_.string(), line_, why));
   };
-  if (line.size() > kMaxLineBytes) return bad(fmt::format("record longer than {} bytes", kMaxLineBytes));
+  if (line.size() > kMaxLineBytes)
+    return bad(fmt::format("record longer than {} bytes", kMaxLineBytes));
   LogRecord r;
   r.line = line_;
   r.body = json::parse(line, nullptr, false);

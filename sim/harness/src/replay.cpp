@@ -259,8 +259,8 @@ hal::Result<ReplayResult> replay_log(const std::filesystem::path& log,
   if (!h.contains("base") || !h["base"].is_object())
     return hal::make_error(ErrorKind::protocol,
                            fmt::format("{}:1: header: no 'base' config", log.string()));
-  SWARMLOC_TRY_ASSIGN(auto cfg, base::parse_base_config(h["base"].dump(),
-                                                        log.string() + ": header 'base'"));
+  SWARMLOC_TRY_ASSIGN(auto cfg,
+                      base::parse_base_config(h["base"].dump(), log.string() + ": header 'base'"));
   const auto sel = chosen_estimator(cfg, options);
   SWARMLOC_TRY_ASSIGN(auto est, plugin_host::Estimator::open(sel.plugin, sel.params_json));
   cfg.estimator = sel;
@@ -323,9 +323,10 @@ nlohmann::json replay_metrics(const ReplayResult& r) {
       {"solve_failures", b.solve_failures},
       {"solve_ms_mean", solve.empty() ? 0.0 : 1e3 * sum / static_cast<double>(solve.size())},
       {"solve_ms_p95",
-       solve.empty() ? 0.0
-                     : 1e3 * solve[std::min(solve.size() - 1,
-                                            static_cast<std::size_t>(0.95 * solve.size()))]},
+       solve.empty()
+           ? 0.0
+           : 1e3 *
+                 solve[std::min(solve.size() - 1, static_cast<std::size_t>(0.95 * solve.size()))]},
       {"log_s", r.duration_s},
       {"wall_s", r.wall_s},
       {"truncated", r.truncated}};

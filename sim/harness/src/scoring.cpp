@@ -13,10 +13,12 @@
 
 namespace swarmloc::harness {
 
-std::vector<sim::EstimateRecord> score_solution(
-    const estimation::Problem& problem, const estimation::Solution& solution,
-    const std::map<std::string, geometry::Pose2>& truth, const std::vector<std::string>& unknown,
-    const std::string& trial, bool swarm, double t, const std::string& estimator) {
+std::vector<sim::EstimateRecord> score_solution(const estimation::Problem& problem,
+                                                const estimation::Solution& solution,
+                                                const std::map<std::string, geometry::Pose2>& truth,
+                                                const std::vector<std::string>& unknown,
+                                                const std::string& trial, bool swarm, double t,
+                                                const std::string& estimator) {
   std::vector<sim::EstimateRecord> out;
   for (const auto& id : unknown) {
     const auto it = truth.find(id);
@@ -30,8 +32,7 @@ std::vector<sim::EstimateRecord> score_solution(
     const geometry::Pose2& p = it->second;
     double nearest = 1e18;
     for (const auto& [other, q] : truth)
-      if (other != id)
-        nearest = std::min(nearest, std::hypot(p.x_mm - q.x_mm, p.y_mm - q.y_mm));
+      if (other != id) nearest = std::min(nearest, std::hypot(p.x_mm - q.x_mm, p.y_mm - q.y_mm));
     sim::EstimateRecord r;
     r.trial = trial;
     r.group = swarm ? fmt::format("t{:04.0f}", t) : id;
@@ -99,8 +100,8 @@ ErrorStats error_stats(const std::vector<sim::EstimateRecord>& estimates,
     }
   }
   std::sort(errors.begin(), errors.end());
-  s.p95_error_mm = errors[std::min(errors.size() - 1,
-                                   static_cast<std::size_t>(0.95 * static_cast<double>(errors.size())))];
+  s.p95_error_mm = errors[std::min(
+      errors.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(errors.size())))];
   s.gross_fraction = static_cast<double>(gross) / static_cast<double>(errors.size());
   if (s.nees_samples) {
     const double dof = 2.0 * static_cast<double>(s.nees_samples);

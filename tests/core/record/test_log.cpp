@@ -1,10 +1,10 @@
 // The base station's log: records read back as written, a writer killed mid-run leaves every
 // record it wrote readable, bad lines are named, and the recording transport logs what the
 // base took in and sent.
-#include <catch2/catch.hpp>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -20,8 +20,8 @@ using namespace swarmloc::record;
 namespace {
 
 std::filesystem::path temp_file(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() /
-             ("swarmloc-log-" + std::to_string(::getpid()));
+  auto dir =
+      std::filesystem::temp_directory_path() / ("swarmloc-log-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   return dir / name;
 }
@@ -103,10 +103,12 @@ TEST_CASE("log: a writer killed with SIGKILL mid-run leaves every record it wrot
       (void)(*w)->message("rx", from_ns(static_cast<std::int64_t>(i) * 1000),
                           meas("S1", i, static_cast<double>(i)));
   }
-  // Until the file holds a few thousand records, then kill it wherever it is.
-  for (int i = 0; i < 2000; ++i) {
+  // Until the file holds a few thousand records (on a loaded machine the child may take a
+  // while to start), then kill it wherever it is.
+  for (int i = 0; i < 30000; ++i) {
     std::error_code ec;
-    if (std::filesystem::file_size(file, ec) > 500000) break;
+    const auto size = std::filesystem::file_size(file, ec);  // (uintmax_t)-1 when absent
+    if (!ec && size > 500000) break;
     ::usleep(1000);
   }
   ::kill(child, SIGKILL);
@@ -114,6 +116,7 @@ TEST_CASE("log: a writer killed with SIGKILL mid-run leaves every record it wrot
   ::waitpid(child, &status, 0);
   REQUIRE(WIFSIGNALED(status));
   auto r = LogReader::open(file);
+  INFO((r.ok() ? std::string() : r.error().describe()));
   REQUIRE(r.ok());
   std::uint64_t n = 0;
   while (true) {
@@ -172,8 +175,9 @@ TEST_CASE("log: a bad record in the middle is an error naming the file and the l
   REQUIRE(!bad2.ok());
   CHECK(bad2.error().message.find("bad.jsonl:2: rx record:") != std::string::npos);
 
-  write_all(file, "{\"type\":\"header\",\"format\":\"swarmloc-log\",\"version\":1}\n"
-                  "{\"type\":\"end\"}\n");
+  write_all(file,
+            "{\"type\":\"header\",\"format\":\"swarmloc-log\",\"version\":1}\n"
+            "{\"type\":\"end\"}\n");
   auto r3 = LogReader::open(file);
   REQUIRE(r3.ok());
   auto bad3 = r3->next();

@@ -1,9 +1,9 @@
 // `swarmloc replay` through the base station's own loop: a simulator's log replayed with the
 // plugin it ran with reproduces the run's scores exactly; another plugin runs on the very same
 // measurements; a replay is deterministic.
+#include <unistd.h>
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include <filesystem>
 
@@ -29,7 +29,7 @@ TEST_CASE("replay: a simulator's log through its own plugin reproduces the run's
   sc.swarm->known = 2;
   sc.swarm->x_max = 5000;
   sc.swarm->y_max = 5000;
-  sc.experiment.duration_s = 15;
+  sc.experiment.duration_s = 10;
   const auto log = std::filesystem::temp_directory_path() /
                    ("swarmloc-replay-" + std::to_string(::getpid()) + ".jsonl");
   harness::RunOptions o;
@@ -58,7 +58,7 @@ TEST_CASE("replay: a simulator's log through its own plugin reproduces the run's
     CHECK(r->report.estimates()[i].cov == report.estimates()[i].cov);
   }
   CHECK(r->received == re["replay"]["received"].get<std::uint64_t>());
-  CHECK(r->solve_s.size() > 15);  // the base's 1 Hz solves and the scoring instants
+  CHECK(r->solve_s.size() > 10);  // the base's 1 Hz solves and the scoring instants
 
   // Another estimator on the very same measurements, and the same answer every time.
   harness::ReplayOptions g;

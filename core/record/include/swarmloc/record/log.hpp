@@ -79,10 +79,10 @@ class LogWriter {
 
 // One record as read back.
 struct LogRecord {
-  std::string type;           // "rx", "tx", "truth", "score", "end", ...
-  std::size_t line = 0;       // 1-based, for messages
-  std::int64_t t_ns = 0;      // every record but the header has one
-  nlohmann::json body;        // the whole record
+  std::string type;                           // "rx", "tx", "truth", "score", "end", ...
+  std::size_t line = 0;                       // 1-based, for messages
+  std::int64_t t_ns = 0;                      // every record but the header has one
+  nlohmann::json body;                        // the whole record
   std::optional<transport::Message> message;  // rx and tx, decoded by the wire codec
   std::optional<Truth> truth;                 // truth and score
 };

@@ -15,8 +15,7 @@ namespace swarmloc::record {
 
 class RecordingTransport : public transport::Transport {
  public:
-  RecordingTransport(transport::Transport& inner, hal::Clock& clock,
-                     std::shared_ptr<LogWriter> log)
+  RecordingTransport(transport::Transport& inner, hal::Clock& clock, std::shared_ptr<LogWriter> log)
       : inner_(inner), clock_(clock), log_(std::move(log)) {}
 
   hal::Status publish(const transport::Message& message) override;

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "swarmloc/base/base_station.hpp"
-#include "swarmloc/harness/scoring.hpp"
 #include "swarmloc/hal/result.hpp"
+#include "swarmloc/harness/scoring.hpp"
 #include "swarmloc/sim/report.hpp"
 
 namespace swarmloc::harness {
