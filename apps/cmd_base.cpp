@@ -149,6 +149,9 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
                    {"restarts", s.restarts},       {"epoch", s.epoch},
                    {"implausible", s.implausible}, {"resyncs", s.resyncs},
                    {"abandoned", s.abandoned}};
+    const auto& full = station.stats().window_full_by_unit;
+    const auto lost = full.find(u.id);
+    units[u.id]["window_full"] = lost == full.end() ? 0 : lost->second;
     const auto& sync = station.time_server().units();
     if (auto f = sync.find(u.id); f != sync.end())
       units[u.id]["time_sync"] = sync_json(f->second, timesync::seconds_of(clock.now()));
@@ -168,6 +171,7 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
                    {"too_old", st.too_old},
                    {"unknown_unit", st.unknown_unit},
                    {"unknown_target", st.unknown_target},
+                   {"window_full", st.window_full},
                    {"solves", st.solves},
                    {"poses_published", st.poses_published},
                    {"non_finite", st.non_finite},

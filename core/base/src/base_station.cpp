@@ -183,22 +183,71 @@ void BaseStation::on_measurement(const transport::Measurement& m) {
   }
   ++stats_.accepted;
   push_window(m);
-  while (window_.size() > config_.max_measurements) {
-    pop_window();
-    ++stats_.window_evicted;
-  }
+  while (window_size_ > config_.max_measurements) evict_for_cap();
   if (listener_) listener_(m);
 }
 
 void BaseStation::push_window(const transport::Measurement& m) {
   if (!known_targets_.count(m.target)) ++new_targets_[m.target];
-  window_.push_back(m);
+  const auto it = window_.try_emplace(m.header.unit).first;
+  auto& q = it->second;
+  if (!q.empty()) shares_.erase({q.size(), q.front().order, &it->first});
+  q.push_back({next_order_++, m});
+  shares_.insert({q.size(), q.front().order, &it->first});
+  ++window_size_;
 }
 
-void BaseStation::pop_window() {
-  const auto it = new_targets_.find(window_.front().target);
+void BaseStation::pop_window(const std::string& unit, std::deque<Held>& q) {
+  shares_.erase({q.size(), q.front().order, &unit});
+  const auto it = new_targets_.find(q.front().m.target);
   if (it != new_targets_.end() && --it->second == 0) new_targets_.erase(it);
-  window_.pop_front();
+  q.pop_front();
+  --window_size_;
+  if (!q.empty()) shares_.insert({q.size(), q.front().order, &unit});
+}
+
+// The window holds max_measurements: the unit holding the most gives up its oldest. A unit
+// within its share (max_measurements / the units sending) never loses a measurement to
+// another's flood; the loss is counted per unit and logged (the 1st, 2nd, 4th, ... per unit).
+void BaseStation::evict_for_cap() {
+  const std::string& unit = *shares_.begin()->unit;
+  auto& q = window_.at(unit);
+  const std::size_t held = q.size();
+  pop_window(unit, q);
+  ++stats_.window_evicted;
+  ++stats_.window_full;
+  const auto n = ++stats_.window_full_by_unit[unit];
+  if ((n & (n - 1)) == 0)
+    log_(log::LogLevel::warn, "base",
+         fmt::format("{}: the window is full (max_measurements {}): dropped this unit's oldest "
+                     "measurement, it holds the most ({} of {}; {} dropped so far); the other "
+                     "units keep theirs",
+                     unit, config_.max_measurements, held, window_size_ + 1, n));
+}
+
+std::vector<transport::Measurement> BaseStation::window() const {
+  std::vector<const Held*> all;
+  all.reserve(window_size_);
+  for (const auto& [unit, q] : window_)
+    for (const auto& h : q) all.push_back(&h);
+  std::sort(all.begin(), all.end(),
+            [](const Held* a, const Held* b) { return a->order < b->order; });
+  std::vector<transport::Measurement> ms;
+  ms.reserve(all.size());
+  for (const Held* h : all) ms.push_back(h->m);
+  return ms;
+}
+
+std::size_t BaseStation::window_share(const std::string& unit) const {
+  const auto it = window_.find(unit);
+  return it == window_.end() ? 0 : it->second.size();
+}
+
+void BaseStation::clear_window() {
+  window_.clear();
+  shares_.clear();
+  new_targets_.clear();
+  window_size_ = 0;
 }
 
 estimation::Problem BaseStation::problem_of(const std::vector<transport::Measurement>& ms) const {
@@ -234,11 +283,12 @@ hal::Result<estimation::Solution> BaseStation::solve(
 
 hal::Result<estimation::Solution> BaseStation::solve_now() {
   const double horizon = seconds(clock_.now()) - config_.window_s;
-  while (!window_.empty() && window_.front().header.t < horizon) {
-    pop_window();
-    ++stats_.window_evicted;
-  }
-  std::vector<transport::Measurement> ms(window_.begin(), window_.end());
+  for (auto& [unit, q] : window_)
+    while (!q.empty() && q.front().m.header.t < horizon) {
+      pop_window(unit, q);
+      ++stats_.window_evicted;
+    }
+  const std::vector<transport::Measurement> ms = window();
   auto problem = problem_of(ms);
   auto s = estimator_.solve(problem);
   if (!s) {
@@ -318,10 +368,10 @@ void BaseStation::reassign() {
           std::hypot(std::sqrt(std::max(0.0, f->second.pose.cov.topLeftCorner<2, 2>().trace())),
                      ac.max_speed_mm_s * (now - f->second.t));
     }
-    for (auto m = window_.rbegin(); m != window_.rend(); ++m)
-      if (m->header.unit == u.id &&
-          std::find(n.ranged.begin(), n.ranged.end(), m->target) == n.ranged.end())
-        n.ranged.push_back(m->target);
+    if (auto w = window_.find(u.id); w != window_.end())
+      for (auto h = w->second.rbegin(); h != w->second.rend(); ++h)
+        if (std::find(n.ranged.begin(), n.ranged.end(), h->m.target) == n.ranged.end())
+          n.ranged.push_back(h->m.target);
     nodes.push_back(n);
     auto cur = assigned_.find(u.id);
     units.push_back({u.id, u.targets, cur != assigned_.end() ? cur->second : u.targets});

@@ -525,3 +525,73 @@ TEST_CASE("made-up target ids become landmarks only up to max_new_landmarks at a
   CHECK(b->stats().unknown_target == 497);
   CHECK(b->window().size() == 1);
 }
+
+TEST_CASE(
+    "a full window evicts from the unit holding the most: one unit's flood costs the others "
+    "nothing, and its loss is counted and logged") {
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  base::BaseConfig cfg;
+  cfg.max_measurements = 100;
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"}),
+               unit("S3", {"S1"})};
+  std::vector<std::string> lines;
+  auto b = test::gaussian_base(cfg, *ep, clock,
+                               [&](auto, auto, std::string_view m) { lines.emplace_back(m); });
+  REQUIRE(b->start().ok());
+  auto send = [&](const std::string& from, std::uint64_t seq) {
+    auto m = meas(from, "S1", seq, 2000, 0.0);
+    if (from == "S1") m.target = "S2";
+    m.header.t = 10.0;
+    REQUIRE(unit_ep->publish(m).ok());
+  };
+  // S2 and S3 report 20 each, in turns with S1, which then floods: 1000 readings.
+  for (std::uint64_t i = 0; i < 20; ++i) {
+    send("S2", i);
+    send("S3", i);
+    send("S1", i);
+  }
+  for (std::uint64_t i = 20; i < 1000; ++i) send("S1", i);
+  ep->poll(0ms);
+  const auto window = b->window();
+  auto held = [&](const std::string& u) {
+    return std::count_if(window.begin(), window.end(),
+                         [&](const transport::Measurement& m) { return m.header.unit == u; });
+  };
+  CHECK(window.size() == 100);
+  CHECK(held("S2") == 20);  // oldest-first eviction had left S2 and S3 none
+  CHECK(held("S3") == 20);
+  CHECK(held("S1") == 60);
+  CHECK(b->window_share("S1") == 60);
+  // S1 kept its newest, in arrival order.
+  std::vector<std::uint64_t> s1;
+  for (const auto& m : window)
+    if (m.header.unit == "S1") s1.push_back(m.header.seq);
+  REQUIRE(s1.size() == 60);
+  CHECK(s1.front() == 940);
+  CHECK(std::adjacent_find(s1.begin(), s1.end(), [](auto a, auto c) { return c != a + 1; }) ==
+        s1.end());
+  CHECK(b->stats().window_full == 940);
+  CHECK(b->stats().window_evicted == 940);
+  CHECK(b->stats().window_full_by_unit.at("S1") == 940);
+  CHECK(b->stats().window_full_by_unit.count("S2") == 0);
+  const auto n = std::count_if(lines.begin(), lines.end(), [](const std::string& l) {
+    return l.find("S1: the window is full (max_measurements 100): dropped this unit's oldest") == 0;
+  });
+  CHECK(n == 10);  // the 1st, 2nd, 4th, ... 512th
+  // Two units filling the window alike share it equally, each losing its own oldest.
+  clock.advance(1s);
+  b->clear_window();
+  for (std::uint64_t i = 0; i < 60; ++i) {
+    send("S2", 20 + i);
+    send("S3", 20 + i);
+  }
+  ep->poll(0ms);
+  const auto even = b->window();
+  REQUIRE(even.size() == 100);
+  CHECK(even.front().header.seq == 20 + 10);
+  CHECK(b->window_share("S2") == 50);
+  CHECK(b->window_share("S3") == 50);
+}

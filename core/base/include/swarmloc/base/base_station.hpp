@@ -70,7 +70,11 @@ struct BaseStats {
   std::uint64_t poses_published = 0;
   std::uint64_t non_finite = 0;  // unit poses the estimator returned NaN/inf: not published
   std::uint64_t schedules_published = 0;
-  std::uint64_t window_evicted = 0;
+  std::uint64_t window_evicted = 0;  // left the window: older than window_s, or it was full
+  // Evicted because the window held max_measurements: always the oldest of the unit holding
+  // the most, so one unit's flood costs that unit alone. In all, and per unit id.
+  std::uint64_t window_full = 0;
+  std::map<std::string, std::uint64_t> window_full_by_unit;
   std::uint64_t assignments = 0;  // assignment rounds run
   std::uint64_t retargets = 0;    // units whose target list changed in a round
   std::uint64_t hints_sent = 0;  // (unit, assigned target) pairs of a schedule with a pointing hint
@@ -101,7 +105,11 @@ class BaseStation {
   [[nodiscard]] estimation::Problem problem_of(
       const std::vector<transport::Measurement>& measurements) const;
 
-  [[nodiscard]] const std::deque<transport::Measurement>& window() const { return window_; }
+  // The window's measurements in the order they arrived.
+  [[nodiscard]] std::vector<transport::Measurement> window() const;
+  [[nodiscard]] std::size_t window_size() const { return window_size_; }
+  // How many of the window's measurements are `unit`'s.
+  [[nodiscard]] std::size_t window_share(const std::string& unit) const;
   [[nodiscard]] const BaseStats& stats() const { return stats_; }
   // The swarm-time responder: each unit's sync state as it reported it in its newest request,
   // replies sent, requests from units not in the config.
@@ -116,7 +124,7 @@ class BaseStation {
   void set_measurement_listener(std::function<void(const transport::Measurement&)> l) {
     listener_ = std::move(l);
   }
-  void clear_window() { window_.clear(); }
+  void clear_window();
   // The targets each unit is told to range now (assignment enabled), by unit id.
   [[nodiscard]] const std::map<std::string, std::vector<std::string>>& assignment() const {
     return assigned_;
@@ -148,12 +156,34 @@ class BaseStation {
   hal::Clock& clock_;
   log::LogSink log_;
   transport::SequenceTracker tracker_;
-  std::deque<transport::Measurement> window_;
+  // The window, per unit, each in arrival order; `order` numbers arrivals across units. Kept
+  // per unit so that a full window evicts from the unit holding the most in O(log units), and
+  // a flooding unit pushes out its own measurements, not the others'.
+  struct Held {
+    std::uint64_t order = 0;
+    transport::Measurement m;
+  };
+  std::map<std::string, std::deque<Held>> window_;
+  std::size_t window_size_ = 0;
+  std::uint64_t next_order_ = 0;
+  // Units with measurements in the window, the one to evict from first: the most held, among
+  // equals the one whose oldest arrived first (so equal shares evict oldest first overall).
+  struct Share {
+    std::size_t held;
+    std::uint64_t oldest;
+    const std::string* unit;  // a key of window_
+    bool operator<(const Share& o) const {
+      return held != o.held ? held > o.held : oldest < o.oldest;
+    }
+  };
+  std::set<Share> shares_;
   // Measurements in the window per target that is neither a unit nor a config landmark.
   std::map<std::string, std::size_t> new_targets_;
   std::set<std::string> known_targets_;  // units and config landmarks
   void push_window(const transport::Measurement& m);
-  void pop_window();
+  // Removes the oldest measurement of `unit`'s window (`q`, not empty).
+  void pop_window(const std::string& unit, std::deque<Held>& q);
+  void evict_for_cap();
   std::vector<std::vector<std::string>> groups_;  // whole-unit LiDAR turns; only without assignment
   std::set<std::string> unit_ids_;
   hal::TimePoint next_solve_{}, next_schedule_{};
