@@ -41,6 +41,7 @@ class BrokerWatch {
               std::chrono::duration<double> connect_timeout)
       : component_(std::move(component)),
         username_(config.username),
+        client_id_(config.client_id),
         broker_(fmt::format("{}:{}", config.host, config.port)),
         connect_timeout_(connect_timeout),
         started_(std::chrono::steady_clock::now()) {}
@@ -58,6 +59,21 @@ class BrokerWatch {
       connects_seen_ = s.connects;
       failures_at_connect_ = s.connect_failures;
       logged_.clear();
+    }
+    if (s.takeovers > takeovers_seen_) {
+      takeovers_seen_ = s.takeovers;
+      // One can be a broker restarted faster than the reconnect delay; from the 2nd on (then
+      // the 4th, 8th, ...) another process is connecting with this client id.
+      const auto n = s.takeovers;
+      if (n >= 2 && (n & (n - 1)) == 0)
+        log(runtime::LogLevel::warn, component_,
+            fmt::format(
+                "mqtt: another client with this id took over the session: broker {} "
+                "closed the connection and accepted '{}' again at once, {} times. Is "
+                "a second process running with the same id{}? The two take the "
+                "session from each other and each loses what arrives meanwhile",
+                broker_, client_id_, n,
+                username_.empty() ? std::string() : fmt::format(" (user '{}')", username_)));
     }
     if (s.subscriptions_refused > 0)
       return BrokerStop{
@@ -138,11 +154,12 @@ class BrokerWatch {
 
   std::string component_;
   std::string username_;  // named in the refused-subscription error (the ACL's user)
-  std::string broker_;    // host:port
+  std::string client_id_;
+  std::string broker_;  // host:port
   std::chrono::duration<double> connect_timeout_;
   std::chrono::steady_clock::time_point started_;
   std::uint64_t connects_seen_ = 0, failures_seen_ = 0, failures_at_connect_ = 0;
-  std::uint64_t auth_seen_ = 0, tls_seen_ = 0;
+  std::uint64_t auth_seen_ = 0, tls_seen_ = 0, takeovers_seen_ = 0;
   std::string logged_;  // the reason last logged ("" since the last connection)
   std::chrono::steady_clock::time_point logged_at_{};
   std::chrono::seconds repeat_after_{5};

@@ -148,7 +148,7 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
                    {"missing", s.missing},         {"late", s.late},
                    {"restarts", s.restarts},       {"epoch", s.epoch},
                    {"implausible", s.implausible}, {"resyncs", s.resyncs},
-                   {"abandoned", s.abandoned}};
+                   {"abandoned", s.abandoned},     {"interleaved", s.interleaved}};
     const auto& full = station.stats().window_full_by_unit;
     const auto lost = full.find(u.id);
     units[u.id]["window_full"] = lost == full.end() ? 0 : lost->second;
@@ -166,6 +166,7 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
                    {"accepted", st.accepted},
                    {"duplicates", st.duplicates},
                    {"stale", st.stale},
+                   {"interleaved", st.interleaved},
                    {"implausible", st.implausible},
                    {"future", st.future},
                    {"too_old", st.too_old},

@@ -51,6 +51,16 @@ if(MOSQUITTO_FOUND)
 swarmloc_add_test(test_broker_reach SOURCES test_broker_reach.cpp LIBS nlohmann_json::nlohmann_json LABELS mqtt THREADS)
 add_dependencies(test_broker_reach swarmloc)
 endif()
+if(MOSQUITTO_FOUND)
+# What the apps' BrokerWatch logs about the connection: a session taken over by a client with
+# the same id, a broker restart (a private broker, tests/core/transport/broker.hpp).
+swarmloc_add_test(test_broker_watch
+  SOURCES test_broker_watch.cpp ${PROJECT_SOURCE_DIR}/tests/core/transport/broker.cpp
+  LIBS swarmloc_transport swarmloc_runtime CLI11::CLI11 nlohmann_json::nlohmann_json
+  LABELS mqtt THREADS)
+target_include_directories(test_broker_watch PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/transport
+                           ${PROJECT_SOURCE_DIR}/apps)
+endif()
 # Nonsense input refused with the reason (units, ranges, seeds), calibrate's chi-square test,
 # dxl-sim's baud-rate model: the real executable.
 swarmloc_add_test(test_inputs_cli SOURCES test_inputs_cli.cpp LIBS nlohmann_json::nlohmann_json)

@@ -154,6 +154,20 @@ void BaseStation::on_measurement(const transport::Measurement& m) {
   }
   if (a == transport::Arrival::stale_epoch) {
     ++stats_.stale;
+    const auto st = tracker_.stats(m.header.unit, transport::MessageKind::measurement);
+    if (st.interleaved > interleaved_seen_[m.header.unit]) {
+      interleaved_seen_[m.header.unit] = st.interleaved;
+      ++stats_.interleaved;
+      // A restart leaves a straggler or two; from the 4th on (then the 8th, 16th, ...) it is
+      // two live runs, and the older one's readings are all lost.
+      const auto n = st.interleaved;
+      if (n >= 4 && (n & (n - 1)) == 0)
+        log_(log::LogLevel::warn, "base",
+             fmt::format("{}: two runs of this unit send at once (epoch {} keeps arriving "
+                         "between those of the newer epoch {}, {} times): two processes run as "
+                         "unit {}? Only the newer run's measurements are used; stop one",
+                         m.header.unit, m.header.epoch, st.epoch, n, m.header.unit));
+    }
     return;
   }
   if (a == transport::Arrival::implausible) {

@@ -115,6 +115,9 @@ struct MqttTransport::Impl {
   std::atomic<bool> attempt_connected{false};  // the current attempt got its CONNACK
   std::atomic<int> disconnect_errno{
       0};  // errno as on_disconnect saw it (before libmosquitto closes the socket)
+  // The broker closed an established connection (the socket read EOF: MOSQ_ERR_CONN_LOST);
+  // whether it was taken over shows in the next attempt (on_connect, note_attempt_failed).
+  std::atomic<bool> closed_by_broker{false};
 
   // `rc`, `err`: the first attempt's (mosquitto_connect_async's return code and errno).
   void network_loop(int rc, int err) {
@@ -237,6 +240,7 @@ struct MqttTransport::Impl {
   // The network loop's verdict on an attempt; the reason from the CONNACK or the TLS log, when
   // there was one, is more precise than the loop's return code and is kept.
   void note_attempt_failed(std::string reason, bool tls, unsigned next_delay_s) {
+    closed_by_broker = false;  // the broker is gone (restarting), not serving another client
     std::lock_guard lock(error_mutex);
     ++connect_failures;
     retry_delay_s = next_delay_s;
@@ -266,6 +270,7 @@ struct MqttTransport::Impl {
       // MQTT 3.1.1 CONNACK 4 = bad user name or password, 5 = not authorised (mosquitto 2.0
       // answers 5 for both an anonymous client and a wrong password). libmosquitto drops the
       // connection and retries after the back-off; the reason is kept for the operator.
+      closed_by_broker = false;
       const bool auth = rc == 4 || rc == 5;
       note_connect_error(
           auth, false,
@@ -289,6 +294,7 @@ struct MqttTransport::Impl {
     std::lock_guard lock(mutex);
     is_connected = true;
     ++stats.connects;
+    if (closed_by_broker.exchange(false)) ++stats.takeovers;
     subscribing.clear();
     for (const Sub& s : subs) subscribe_locked(s);
     // Everything not yet acknowledged goes again: at least once across the outage.
@@ -297,6 +303,7 @@ struct MqttTransport::Impl {
   }
   void on_disconnect(int rc) {
     if (rc == MOSQ_ERR_ERRNO) disconnect_errno = errno;
+    closed_by_broker = rc == MOSQ_ERR_CONN_LOST && attempt_connected && !stopping;
     std::lock_guard lock(mutex);
     is_connected = false;
     for (Pending& p : outbox) p.mid = -1;

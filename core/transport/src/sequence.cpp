@@ -107,8 +107,11 @@ Arrival SequenceTracker::observe(MessageKind kind, const Header& header) {
     ++st.implausible;
     return Arrival::implausible;
   }
+  const bool after_current = s.last_epoch == st.epoch;
+  s.last_epoch = header.epoch;
   if (s.started && header.epoch < st.epoch) {
     ++st.stale;
+    if (after_current) ++st.interleaved;
     return Arrival::stale_epoch;
   }
   const bool new_run = !s.started || header.epoch > st.epoch;
@@ -172,6 +175,7 @@ StreamStats SequenceTracker::totals() const {
     t.missing += s.stats.missing;
     t.abandoned += s.stats.abandoned;
     t.restarts += s.stats.restarts;
+    t.interleaved += s.stats.interleaved;
   }
   return t;
 }

@@ -595,3 +595,45 @@ TEST_CASE(
   CHECK(b->window_share("S2") == 50);
   CHECK(b->window_share("S3") == 50);
 }
+
+TEST_CASE(
+    "two processes with one unit id: the base warns naming the unit once their epochs keep "
+    "alternating, and counts it, a restart stays quiet") {
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  base::BaseConfig cfg;
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
+  std::vector<std::string> lines;
+  auto b = test::gaussian_base(cfg, *ep, clock,
+                               [&](auto, auto, std::string_view m) { lines.emplace_back(m); });
+  REQUIRE(b->start().ok());
+  auto send = [&](const std::string& from, std::uint64_t seq, std::uint64_t epoch) {
+    auto m = meas(from, from == "S1" ? "S2" : "S1", seq, 2000, 0.0, epoch);
+    m.header.t = 10.0;
+    REQUIRE(unit_ep->publish(m).ok());
+  };
+  // S1 restarts: run 1, run 2, one straggler of run 1.
+  send("S1", 0, 1);
+  send("S1", 0, 2);
+  send("S1", 1, 1);
+  send("S1", 1, 2);
+  // S2 runs twice at once: runs 100 and 200 alternate.
+  for (std::uint64_t i = 0; i < 10; ++i) {
+    send("S2", i, 100);
+    send("S2", i, 200);
+  }
+  ep->poll(0ms);
+  CHECK(b->stats().interleaved == 1 + 9);
+  CHECK(b->sequences().stats("S2", transport::MessageKind::measurement).interleaved == 9);
+  std::vector<std::string> warned;
+  std::copy_if(lines.begin(), lines.end(), std::back_inserter(warned),
+               [](const std::string& l) { return l.find("two runs of this unit") != l.npos; });
+  REQUIRE(warned.size() == 2);  // the 4th and the 8th
+  CHECK(warned[0] ==
+        "S2: two runs of this unit send at once (epoch 100 keeps arriving between those of the "
+        "newer epoch 200, 4 times): two processes run as unit S2? Only the newer run's "
+        "measurements are used; stop one");
+  CHECK(b->stats().accepted == 3 + 11);  // S1: 1:0, 2:0, 2:1; S2: 100:0 and run 200
+}

@@ -27,3 +27,12 @@ class Broker {
 };
 
 }  // namespace swarmloc::test
+
+// In a Catch2 test case: skips it (with a warning) when mosquitto is not installed, else
+// starts the broker `b` (a swarmloc::test::Broker in scope as `Broker`).
+#define REQUIRE_BROKER(b)                                                               \
+  if (Broker::binary().empty()) {                                                       \
+    WARN("SKIPPED: mosquitto binary not installed (scripts/install-deps installs it)"); \
+    return;                                                                             \
+  }                                                                                     \
+  REQUIRE((b).start())

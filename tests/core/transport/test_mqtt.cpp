@@ -17,13 +17,6 @@ using swarmloc::test::Broker;
 
 namespace {
 
-#define REQUIRE_BROKER(b)                                                               \
-  if (Broker::binary().empty()) {                                                       \
-    WARN("SKIPPED: mosquitto binary not installed (scripts/install-deps installs it)"); \
-    return;                                                                             \
-  }                                                                                     \
-  REQUIRE((b).start())
-
 std::unique_ptr<MqttTransport> client(const Broker& b, const std::string& id,
                                       std::size_t outbox = 1024) {
   MqttConfig c;

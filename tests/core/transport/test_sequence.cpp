@@ -57,6 +57,31 @@ TEST_CASE("a restarted sender (new epoch) starts over, the old epoch's straggler
   CHECK(t.stats("S1", MessageKind::measurement).stale == 1);
 }
 
+TEST_CASE(
+    "two senders with one id: every return to the older epoch after the newer one counts as "
+    "interleaved, a restart's straggler once") {
+  SequenceTracker t;
+  // A restart: run 5 ends, run 6 starts, one of run 5's arrives late. Once, not more.
+  t.observe(MessageKind::measurement, h(0, 5));
+  t.observe(MessageKind::measurement, h(1, 5));
+  t.observe(MessageKind::measurement, h(0, 6));
+  CHECK(t.observe(MessageKind::measurement, h(2, 5)) == Arrival::stale_epoch);
+  CHECK(t.observe(MessageKind::measurement, h(1, 6)) == Arrival::fresh);
+  CHECK(t.stats("S1", MessageKind::measurement).interleaved == 1);
+  // Two processes as S2: runs 8 and 9 alternate; run 8's back-to-back ones count once.
+  for (std::uint64_t i = 0; i < 10; ++i) {
+    t.observe(MessageKind::measurement, h(i, 8, "S2"));
+    t.observe(MessageKind::measurement, h(i, 9, "S2"));
+  }
+  t.observe(MessageKind::measurement, h(10, 8, "S2"));
+  t.observe(MessageKind::measurement, h(11, 8, "S2"));
+  const auto s2 = t.stats("S2", MessageKind::measurement);
+  CHECK(s2.interleaved == 10);  // run 8's 2nd to 11th, each after one of run 9; not its 12th
+  CHECK(s2.stale == 11);
+  CHECK(s2.restarts == 1);
+  CHECK(t.totals().interleaved == 11);
+}
+
 TEST_CASE("a jump further than the window abandons what falls out of it, keeps the rest open") {
   SequenceRules r;
   r.window = 128;

@@ -60,6 +60,9 @@ struct BaseStats {
   std::uint64_t accepted = 0;
   std::uint64_t duplicates = 0;
   std::uint64_t stale = 0;
+  // Stale arrivals between those of the newer epoch: two processes with one unit id
+  // (StreamStats::interleaved), summed over units.
+  std::uint64_t interleaved = 0;
   std::uint64_t implausible = 0;     // a sequence jump or an epoch no sender makes: dropped
   std::uint64_t future = 0;          // stamped more than max_future_s ahead of the base's time
   std::uint64_t too_old = 0;         // stamped before the window already when it arrived
@@ -156,6 +159,7 @@ class BaseStation {
   hal::Clock& clock_;
   log::LogSink log_;
   transport::SequenceTracker tracker_;
+  std::map<std::string, std::uint64_t> interleaved_seen_;  // per unit, as last logged
   // The window, per unit, each in arrival order; `order` numbers arrivals across units. Kept
   // per unit so that a full window evicts from the unit holding the most in O(log units), and
   // a flooding unit pushes out its own measurements, not the others'.

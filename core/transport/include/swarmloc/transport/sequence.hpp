@@ -43,6 +43,10 @@ struct StreamStats {
   std::uint64_t missing = 0;      // gaps still open now (seq numbers never received)
   std::uint64_t abandoned = 0;    // gaps given up: older than the window, or their epoch ended
   std::uint64_t restarts = 0;     // epoch changes seen after the first message
+  // Stale-epoch arrivals right after one of the current epoch: the older run still sends while
+  // the newer one does, i.e. two processes run with one unit id. A restart leaves at most a
+  // straggler or two; a second process adds one each time their streams alternate.
+  std::uint64_t interleaved = 0;
   std::uint64_t next_expected = 0;
 };
 
@@ -87,7 +91,8 @@ class SequenceTracker {
     // Bit (seq % window) for seq in [next_expected - window, next_expected): 1 = received or
     // not a gap, 0 = open gap.
     std::vector<std::uint64_t> seen;
-    std::uint64_t run_start = 0;  // a run of consecutive numbers past an implausible jump
+    std::uint64_t last_epoch = 0;  // the previous plausible arrival's
+    std::uint64_t run_start = 0;   // a run of consecutive numbers past an implausible jump
     std::uint32_t run_length = 0;
   };
   void reset(Stream& s, std::uint64_t seq) const;

@@ -27,7 +27,13 @@ struct TransportStats {
   std::uint64_t outbox_dropped = 0;  // oldest unsent messages dropped because the outbox was full
   std::uint64_t outbox_size = 0;     // published, not yet acknowledged by the broker
   std::uint64_t connects = 0;        // successful (re)connections
-  std::string last_rejection;        // reason of the newest rejected payload
+  // Connections the broker closed although it stayed up: the very next attempt was accepted at
+  // once. An MQTT 3.1.1 broker ends a session that way when another client connects with the
+  // same client id; two processes with one id take the session from each other again and
+  // again. A broker restart refuses the next attempt, so it is not counted (but one faster
+  // than the reconnect delay would be, once).
+  std::uint64_t takeovers = 0;
+  std::string last_rejection;  // reason of the newest rejected payload
   std::uint64_t spoofed =
       0;  // rejected: payload's unit/kind is not its topic's (part of `rejected`)
   std::uint64_t auth_failures =
