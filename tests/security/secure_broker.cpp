@@ -59,19 +59,23 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-// The shipped config with this broker's paths and port; every other line as shipped.
-bool write_config(const fs::path& shipped, const fs::path& out, const fs::path& dir, int port) {
+// The shipped config with this broker's paths and ports (its listeners in order); every other
+// line as shipped.
+bool write_config(const fs::path& shipped, const fs::path& out, const fs::path& dir,
+                  const std::vector<int>& ports) {
   std::ifstream in(shipped);
   if (!in) return false;
   std::ofstream o(out);
   const fs::path creds = dir / "creds";
   std::string line;
+  std::size_t listeners = 0;
   while (std::getline(in, line)) {
     std::istringstream ls(line);
     std::string key;
     ls >> key;
+    if (key == "listener" && listeners >= ports.size()) return false;  // one more than we know
     if (key == "listener")
-      line = "listener " + std::to_string(port) + " 127.0.0.1";
+      line = "listener " + std::to_string(ports[listeners++]) + " 127.0.0.1";
     else if (key == "cafile")
       line = "cafile " + (creds / "ca.crt").string();
     else if (key == "certfile")
@@ -88,7 +92,7 @@ bool write_config(const fs::path& shipped, const fs::path& out, const fs::path& 
       line = "log_dest stderr";
     o << line << "\n";
   }
-  return true;
+  return listeners == ports.size();
 }
 
 // Credentials from the shipped script, made once per build tree and script version (making
@@ -101,7 +105,7 @@ fs::path credentials_cache(std::string& error) {
   const auto stamp = std::to_string(fs::file_size(script, ec)) + "-" +
                      std::to_string(fs::last_write_time(script, ec).time_since_epoch().count());
   const fs::path root = fs::path(SWARMLOC_BINARY_DIR) / "tests/security";
-  const fs::path cache = root / ("credentials-" + stamp);
+  const fs::path cache = root / ("credentials-certs-" + stamp);
   if (fs::exists(cache / "rogue/ca.crt")) return cache;
   fs::create_directories(root, ec);
   const fs::path tmp = root / ("credentials-tmp-" + std::to_string(::getpid()));
@@ -109,7 +113,7 @@ fs::path credentials_cache(std::string& error) {
   fs::create_directories(tmp / "rogue", ec);
   const fs::path log = tmp / "setup.log";
   if (!run({"/bin/bash", script.string(), "--out", (tmp / "creds").string(), "--host", "localhost",
-            "S1", "S2", "S3", "S9"},
+            "--client-certs", "S1", "S2", "S3", "S9"},
            log) ||
       !run({find_tool("openssl"), "req", "-x509", "-newkey", "ec", "-pkeyopt",
             "ec_paramgen_curve:prime256v1", "-nodes", "-keyout", (tmp / "rogue/ca.key").string(),
@@ -140,6 +144,8 @@ SecureBroker::SecureBroker() {
   }
   dir_ = tmpl;
   port_ = free_port();
+  do cert_port_ = free_port();
+  while (cert_port_ == port_);
   std::error_code ec;
   const fs::path cache = credentials_cache(error_);
   if (cache.empty()) return;
@@ -150,7 +156,7 @@ SecureBroker::SecureBroker() {
   }
   fs::copy_file(fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.acl", dir_ / "acl", ec);
   if (ec || !write_config(fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.conf",
-                          dir_ / "mosquitto.conf", dir_, port_)) {
+                          dir_ / "mosquitto.conf", dir_, {port_, cert_port_})) {
     error_ = "cannot copy the shipped deploy/mosquitto files";
     return;
   }
@@ -201,7 +207,7 @@ bool SecureBroker::start() {
     return false;
   }
   for (int i = 0; i < 300; ++i) {  // up to 3 s
-    if (accepts(port_)) return true;
+    if (accepts(port_) && accepts(cert_port_)) return true;
     int st = 0;
     if (::waitpid(pid_, &st, WNOHANG) == pid_) {  // exited: bad config, unreadable file
       pid_ = -1;

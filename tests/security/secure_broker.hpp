@@ -1,8 +1,9 @@
-// Test helper: a private Mosquitto broker on a free 127.0.0.1 port started from the SHIPPED
-// deploy/mosquitto/swarmloc.conf and swarmloc.acl (only paths and the port rewritten), with
-// credentials made by the shipped scripts/mqtt-credentials in a temp dir: a CA, a server
-// certificate for "localhost" only, passwords for the base and units S1, S2, S3, S9 — and a
-// second, unrelated CA ("rogue") that a client may wrongly trust.
+// Test helper: a private Mosquitto broker on free 127.0.0.1 ports started from the SHIPPED
+// deploy/mosquitto/swarmloc.conf and swarmloc.acl (only paths and the ports rewritten: the
+// password listener on port(), the client-certificate one on cert_port()), with credentials
+// made by the shipped scripts/mqtt-credentials in a temp dir: a CA, a server certificate for
+// "localhost" only, passwords and client certificates for the base and units S1, S2, S3, S9 —
+// and a second, unrelated CA ("rogue") that a client may wrongly trust.
 #pragma once
 
 #include <sys/types.h>
@@ -25,6 +26,13 @@ class SecureBroker {
   void stop();
 
   [[nodiscard]] int port() const { return port_; }
+  [[nodiscard]] int cert_port() const { return cert_port_; }
+  [[nodiscard]] std::filesystem::path client_cert(const std::string& user) const {
+    return dir_ / "creds" / "clients" / (user + ".crt");
+  }
+  [[nodiscard]] std::filesystem::path client_key(const std::string& user) const {
+    return dir_ / "creds" / "clients" / (user + ".key");
+  }
   [[nodiscard]] const std::filesystem::path& dir() const { return dir_; }
   [[nodiscard]] std::filesystem::path ca_file() const { return dir_ / "creds" / "ca.crt"; }
   [[nodiscard]] std::filesystem::path rogue_ca_file() const { return dir_ / "rogue" / "ca.crt"; }
@@ -38,7 +46,7 @@ class SecureBroker {
  private:
   std::filesystem::path dir_;
   std::string error_;
-  int port_ = 0;
+  int port_ = 0, cert_port_ = 0;
   pid_t pid_ = -1;
 };
 

@@ -85,6 +85,16 @@ Measurement meas(const std::string& unit, std::uint64_t seq, const std::string& 
   return m;
 }
 
+// The base, connected, collecting every unit's measurements into `got`.
+std::unique_ptr<MqttTransport> measurement_sink(const SecureBroker& b,
+                                                std::vector<Measurement>& got) {
+  auto base = make(config_for(b, "base"));
+  REQUIRE(base->subscribe(MessageKind::measurement, "",
+                          [&got](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
+  REQUIRE(base->wait_connected(3s));
+  return base;
+}
+
 PoseEstimate pose(const std::string& unit, std::uint64_t seq) {
   PoseEstimate p;
   p.header = {unit, 3, seq, 2.0};
@@ -200,11 +210,8 @@ TEST_CASE(
     "arrive exactly once") {
   SecureBroker b;
   REQUIRE_SECURE_BROKER(b);
-  auto base = make(config_for(b, "base"));
   std::vector<Measurement> got;
-  REQUIRE(base->subscribe(MessageKind::measurement, "",
-                          [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
-  REQUIRE(base->wait_connected(3s));
+  auto base = measurement_sink(b, got);
   auto s1 = make(config_for(b, "S1"));
   auto s2 = make(config_for(b, "S2"));
   REQUIRE(s1->wait_connected(3s));
@@ -308,11 +315,8 @@ TEST_CASE(
     "as spoofed") {
   SecureBroker b;
   REQUIRE_SECURE_BROKER(b);
-  auto base = make(config_for(b, "base"));
   std::vector<Measurement> got;
-  REQUIRE(base->subscribe(MessageKind::measurement, "",
-                          [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
-  REQUIRE(base->wait_connected(3s));
+  auto base = measurement_sink(b, got);
   auto payload = encode(meas("S1", 0, "S3"));
   REQUIRE(payload.ok());
   raw_publish(b, "S2", std::string("swarmloc/") + kSwarm + "/S2/measurement", *payload);
@@ -345,11 +349,8 @@ TEST_CASE("a retained message is refused by the broker and never replays into a 
   const std::string topic = std::string("swarmloc/") + kSwarm + "/S1/measurement";
   raw_publish(b, "S1", topic, *payload, /*retain=*/true);
   // A base started afterwards would get a stored retained message at once on subscribing.
-  auto base = make(config_for(b, "base"));
   std::vector<Measurement> got;
-  REQUIRE(base->subscribe(MessageKind::measurement, "",
-                          [&](const Message& m) { got.push_back(std::get<Measurement>(m)); }));
-  REQUIRE(base->wait_connected(3s));
+  auto base = measurement_sink(b, got);
   (void)poll_until(
       *base, [&] { return !got.empty(); }, 1s);
   CHECK(got.empty());
@@ -397,4 +398,50 @@ TEST_CASE("ACL: time sync - a unit asks only as itself, and only the base can an
   CHECK(answered[0].header.epoch == 77);  // the base's, not S2's forged 66
   s2->poll(300ms);
   CHECK(overheard.empty());
+}
+
+TEST_CASE(
+    "client certificates: on the certificate listener the certificate is the identity, so S2's "
+    "certificate with S1's password acts as S2, and no certificate gets nowhere") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  std::vector<Measurement> got;
+  auto base = measurement_sink(b, got);
+  // S2's certificate and key, but S1's user name and password.
+  auto c = config_for(b, "S1", "S1-impostor");
+  c.port = b.cert_port();
+  c.tls.cert_file = b.client_cert("S2").string();
+  c.tls.key_file = b.client_key("S2").string();
+  auto impostor = make(c);
+  REQUIRE(impostor->wait_connected(3s));
+  auto forged = meas("S1", 0, "S3");
+  forged.rho = 999.0;
+  REQUIRE(impostor->publish(forged));  // on S1's topic: S2 may not write it
+  // Its publish on S2's topic is delivered: the session is S2's.
+  REQUIRE(impostor->publish(meas("S2", 0, "S3")));
+  REQUIRE(impostor->flush(3s));
+  REQUIRE(poll_until(
+      *base, [&] { return !got.empty(); }, 3s));
+  base->poll(300ms);
+  REQUIRE(got.size() == 1);
+  CHECK(got[0].header.unit == "S2");
+  CHECK(got[0].rho != 999.0);
+  // S1's own certificate is S1.
+  auto s1c = config_for(b, "", "S1-cert");
+  s1c.port = b.cert_port();
+  s1c.tls.cert_file = b.client_cert("S1").string();
+  s1c.tls.key_file = b.client_key("S1").string();
+  auto s1 = make(s1c);
+  REQUIRE(s1->wait_connected(3s));
+  REQUIRE(s1->publish(meas("S1", 0, "S3")));
+  REQUIRE(poll_until(
+      *base, [&] { return got.size() == 2; }, 3s));
+  CHECK(got[1].header.unit == "S1");
+  // Without a certificate the certificate listener refuses the handshake, even with the right
+  // password.
+  auto bare = config_for(b, "S1", "S1-bare");
+  bare.port = b.cert_port();
+  auto none = make(bare);
+  REQUIRE(wait_for([&] { return none->stats().connect_failures >= 1; }, 5s));
+  CHECK(none->stats().connects == 0);
 }
