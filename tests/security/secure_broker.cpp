@@ -105,7 +105,11 @@ fs::path credentials_cache(std::string& error) {
   const auto stamp = std::to_string(fs::file_size(script, ec)) + "-" +
                      std::to_string(fs::last_write_time(script, ec).time_since_epoch().count());
   const fs::path root = fs::path(SWARMLOC_BINARY_DIR) / "tests/security";
-  const fs::path cache = root / ("credentials-certs-" + stamp);
+  const std::string acl =
+      (fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.acl").string();
+  const auto acl_stamp = std::to_string(fs::file_size(acl, ec)) + "-" +
+                         std::to_string(fs::last_write_time(acl, ec).time_since_epoch().count());
+  const fs::path cache = root / ("credentials-certs-" + stamp + "-" + acl_stamp);
   if (fs::exists(cache / "rogue/ca.crt")) return cache;
   fs::create_directories(root, ec);
   const fs::path tmp = root / ("credentials-tmp-" + std::to_string(::getpid()));
@@ -113,7 +117,7 @@ fs::path credentials_cache(std::string& error) {
   fs::create_directories(tmp / "rogue", ec);
   const fs::path log = tmp / "setup.log";
   if (!run({"/bin/bash", script.string(), "--out", (tmp / "creds").string(), "--host", "localhost",
-            "--client-certs", "S1", "S2", "S3", "S9"},
+            "--swarm", "sec", "--client-certs", "S1", "S2", "S3", "S9"},
            log) ||
       !run({find_tool("openssl"), "req", "-x509", "-newkey", "ec", "-pkeyopt",
             "ec_paramgen_curve:prime256v1", "-nodes", "-keyout", (tmp / "rogue/ca.key").string(),
@@ -154,7 +158,8 @@ SecureBroker::SecureBroker() {
     error_ = "cannot copy " + cache.string() + ": " + ec.message();
     return;
   }
-  fs::copy_file(fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.acl", dir_ / "acl", ec);
+  // The ACL as the script writes it from deploy/mosquitto/swarmloc.acl, for swarm "sec".
+  fs::copy_file(dir_ / "creds" / "acl", dir_ / "acl", ec);
   if (ec || !write_config(fs::path(SWARMLOC_SOURCE_DIR) / "deploy/mosquitto/swarmloc.conf",
                           dir_ / "mosquitto.conf", dir_, {port_, cert_port_})) {
     error_ = "cannot copy the shipped deploy/mosquitto files";

@@ -1,8 +1,9 @@
 // Test helper: a private Mosquitto broker on free 127.0.0.1 ports started from the SHIPPED
-// deploy/mosquitto/swarmloc.conf and swarmloc.acl (only paths and the ports rewritten: the
-// password listener on port(), the client-certificate one on cert_port()), with credentials
-// made by the shipped scripts/mqtt-credentials in a temp dir: a CA, a server certificate for
-// "localhost" only, passwords and client certificates for the base and units S1, S2, S3, S9 —
+// deploy/mosquitto/swarmloc.conf (only paths and the ports rewritten: the password listener on
+// port(), the client-certificate one on cert_port()), with credentials and the ACL made by the
+// shipped scripts/mqtt-credentials for swarm "sec" (from deploy/mosquitto/swarmloc.acl) in a
+// temp dir: a CA, a server certificate for "localhost" only, passwords and client certificates
+// for the base and units S1, S2, S3, S9 —
 // and a second, unrelated CA ("rogue") that a client may wrongly trust.
 #pragma once
 

@@ -274,6 +274,13 @@ TEST_CASE("mqtt-credentials adds, rotates and revokes one unit and keeps every o
   const std::string s1 = slurp(dir / "passwords/S1"), s2 = slurp(dir / "passwords/S2");
   const std::string cert = slurp(dir / "server.crt");
   CHECK(users_of(dir / "passwd") == "base S1 S2");
+  // The ACL: the shipped template for swarm "default", no '+' or template left at swarm level.
+  const std::string acl = slurp(dir / "acl");
+  CHECK_THAT(acl, Catch::Contains("pattern write swarmloc/default/%u/measurement") &&
+                      Catch::Contains("topic read swarmloc/default/+/measurement"));
+  CHECK(acl.find("@SWARM@") == std::string::npos);
+  CHECK(acl.find("swarmloc/+/") == std::string::npos);
+  CHECK(slurp(dir / "swarm") == "default\n");
 
   // Adding one unit keeps the others' passwords and the server certificate.
   INFO(out);
@@ -300,13 +307,22 @@ TEST_CASE("mqtt-credentials adds, rotates and revokes one unit and keeps every o
   // Refused, changing nothing: an id twice, added and revoked, an unknown revoke, a new --host
   // list without --reissue-server.
   const std::string passwd = slurp(dir / "passwd");
-  for (const std::string bad : {"S4 S4", "--revoke S3 S3", "--revoke S9", "--host other S4"}) {
+  for (const std::string bad : {"S4 S4", "--revoke S3 S3", "--revoke S9", "--swarm lab S4",
+                                "--swarm a/b", "--host other S4"}) {
     INFO(bad);
     CHECK(credentials(dir, bad, out) == 2);
     CHECK(slurp(dir / "passwd") == passwd);
     CHECK(slurp(dir / "server.crt") == cert);
   }
   CHECK_THAT(out, Catch::Contains("add --reissue-server"));
+  CHECK(slurp(dir / "acl") == acl);  // the swarm stays the one of the first run
+  CHECK(credentials(dir, "--swarm lab", out) == 2);
+  CHECK_THAT(out, Catch::Contains("is for swarm 'default'"));
+  REQUIRE(credentials(dir, "--swarm default S4", out) == 0);
+  TempDir lab;
+  REQUIRE(credentials(lab.path / "s", "--host localhost --swarm lab S1", out) == 0);
+  CHECK_THAT(slurp(lab.path / "s/acl"),
+             Catch::Contains("pattern write swarmloc/lab/%u/measurement"));
   // Asked for, the certificate is re-issued for the new names; the passwords stay.
   REQUIRE(credentials(dir, "--host other --reissue-server", out) == 0);
   CHECK(slurp(dir / "server.crt") != cert);

@@ -445,3 +445,39 @@ TEST_CASE(
   REQUIRE(wait_for([&] { return none->stats().connect_failures >= 1; }, 5s));
   CHECK(none->stats().connects == 0);
 }
+
+TEST_CASE(
+    "ACL: the swarm is fixed by the credentials, so a unit cannot write or read another swarm's "
+    "topics") {
+  SecureBroker b;
+  REQUIRE_SECURE_BROKER(b);
+  // The base and S1 both configured for swarm "other"; the broker's credentials are for "sec".
+  // (One client per user at a time: the broker forces the client id to the user name.)
+  auto other_base_c = config_for(b, "base");
+  other_base_c.swarm = "other";
+  auto other_base = make(other_base_c);
+  std::vector<Message> got;
+  REQUIRE(other_base->subscribe(MessageKind::measurement, "",
+                                [&](const Message& m) { got.push_back(m); }));
+  REQUIRE(other_base->wait_connected(3s));
+  auto s1c = config_for(b, "S1");
+  s1c.swarm = "other";
+  auto s1_other = make(s1c);
+  REQUIRE(s1_other->wait_connected(3s));
+  for (std::uint64_t i = 0; i < 5; ++i)
+    REQUIRE(s1_other->publish(meas("S1", i, "S2")));  // swarmloc/other/S1/measurement
+  REQUIRE(s1_other->flush(3s));
+  other_base->poll(500ms);
+  CHECK(got.empty());  // with a '+' swarm level in the ACL, all 5 arrived
+  CHECK(other_base->stats().connects == 1);
+  other_base.reset();
+  s1_other.reset();
+  // The same users in their own swarm: delivered.
+  std::vector<Measurement> sec;
+  auto base = measurement_sink(b, sec);
+  auto s1 = make(config_for(b, "S1"));
+  REQUIRE(s1->wait_connected(3s));
+  for (std::uint64_t i = 0; i < 5; ++i) REQUIRE(s1->publish(meas("S1", i, "S2")));
+  REQUIRE(poll_until(
+      *base, [&] { return sec.size() == 5; }, 3s));
+}
