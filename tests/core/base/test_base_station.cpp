@@ -525,3 +525,115 @@ TEST_CASE("made-up target ids become landmarks only up to max_new_landmarks at a
   CHECK(b->stats().unknown_target == 497);
   CHECK(b->window().size() == 1);
 }
+
+TEST_CASE(
+    "a full window evicts from the unit holding the most: one unit's flood costs the others "
+    "nothing, and its loss is counted and logged") {
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  base::BaseConfig cfg;
+  cfg.max_measurements = 100;
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"}),
+               unit("S3", {"S1"})};
+  std::vector<std::string> lines;
+  auto b = test::gaussian_base(cfg, *ep, clock,
+                               [&](auto, auto, std::string_view m) { lines.emplace_back(m); });
+  REQUIRE(b->start().ok());
+  auto send = [&](const std::string& from, std::uint64_t seq) {
+    auto m = meas(from, "S1", seq, 2000, 0.0);
+    if (from == "S1") m.target = "S2";
+    m.header.t = 10.0;
+    REQUIRE(unit_ep->publish(m).ok());
+  };
+  // S2 and S3 report 20 each, in turns with S1, which then floods: 1000 readings.
+  for (std::uint64_t i = 0; i < 20; ++i) {
+    send("S2", i);
+    send("S3", i);
+    send("S1", i);
+  }
+  for (std::uint64_t i = 20; i < 1000; ++i) send("S1", i);
+  ep->poll(0ms);
+  const auto window = b->window();
+  auto held = [&](const std::string& u) {
+    return std::count_if(window.begin(), window.end(),
+                         [&](const transport::Measurement& m) { return m.header.unit == u; });
+  };
+  CHECK(window.size() == 100);
+  CHECK(held("S2") == 20);  // oldest-first eviction had left S2 and S3 none
+  CHECK(held("S3") == 20);
+  CHECK(held("S1") == 60);
+  CHECK(b->window_share("S1") == 60);
+  // S1 kept its newest, in arrival order.
+  std::vector<std::uint64_t> s1;
+  for (const auto& m : window)
+    if (m.header.unit == "S1") s1.push_back(m.header.seq);
+  REQUIRE(s1.size() == 60);
+  CHECK(s1.front() == 940);
+  CHECK(std::adjacent_find(s1.begin(), s1.end(), [](auto a, auto c) { return c != a + 1; }) ==
+        s1.end());
+  CHECK(b->stats().window_full == 940);
+  CHECK(b->stats().window_evicted == 940);
+  CHECK(b->stats().window_full_by_unit.at("S1") == 940);
+  CHECK(b->stats().window_full_by_unit.count("S2") == 0);
+  const auto n = std::count_if(lines.begin(), lines.end(), [](const std::string& l) {
+    return l.find("S1: the window is full (max_measurements 100): dropped this unit's oldest") == 0;
+  });
+  CHECK(n == 10);  // the 1st, 2nd, 4th, ... 512th
+  // Two units filling the window alike share it equally, each losing its own oldest.
+  clock.advance(1s);
+  b->clear_window();
+  for (std::uint64_t i = 0; i < 60; ++i) {
+    send("S2", 20 + i);
+    send("S3", 20 + i);
+  }
+  ep->poll(0ms);
+  const auto even = b->window();
+  REQUIRE(even.size() == 100);
+  CHECK(even.front().header.seq == 20 + 10);
+  CHECK(b->window_share("S2") == 50);
+  CHECK(b->window_share("S3") == 50);
+}
+
+TEST_CASE(
+    "two processes with one unit id: the base warns naming the unit once their epochs keep "
+    "alternating, and counts it, a restart stays quiet") {
+  hal::ManualClock clock(hal::TimePoint{std::chrono::seconds{10}});
+  auto bus = transport::InProcessBus::create();
+  auto ep = bus->connect("base");
+  auto unit_ep = bus->connect("S1");
+  base::BaseConfig cfg;
+  cfg.units = {unit("S1", {"S2"}, geometry::Pose2{0, 0, 0}), unit("S2", {"S1"})};
+  std::vector<std::string> lines;
+  auto b = test::gaussian_base(cfg, *ep, clock,
+                               [&](auto, auto, std::string_view m) { lines.emplace_back(m); });
+  REQUIRE(b->start().ok());
+  auto send = [&](const std::string& from, std::uint64_t seq, std::uint64_t epoch) {
+    auto m = meas(from, from == "S1" ? "S2" : "S1", seq, 2000, 0.0, epoch);
+    m.header.t = 10.0;
+    REQUIRE(unit_ep->publish(m).ok());
+  };
+  // S1 restarts: run 1, run 2, one straggler of run 1.
+  send("S1", 0, 1);
+  send("S1", 0, 2);
+  send("S1", 1, 1);
+  send("S1", 1, 2);
+  // S2 runs twice at once: runs 100 and 200 alternate.
+  for (std::uint64_t i = 0; i < 10; ++i) {
+    send("S2", i, 100);
+    send("S2", i, 200);
+  }
+  ep->poll(0ms);
+  CHECK(b->stats().interleaved == 1 + 9);
+  CHECK(b->sequences().stats("S2", transport::MessageKind::measurement).interleaved == 9);
+  std::vector<std::string> warned;
+  std::copy_if(lines.begin(), lines.end(), std::back_inserter(warned),
+               [](const std::string& l) { return l.find("two runs of this unit") != l.npos; });
+  REQUIRE(warned.size() == 2);  // the 4th and the 8th
+  CHECK(warned[0] ==
+        "S2: two runs of this unit send at once (epoch 100 keeps arriving between those of the "
+        "newer epoch 200, 4 times): two processes run as unit S2? Only the newer run's "
+        "measurements are used; stop one");
+  CHECK(b->stats().accepted == 3 + 11);  // S1: 1:0, 2:0, 2:1; S2: 100:0 and run 200
+}
