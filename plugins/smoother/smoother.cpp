@@ -88,6 +88,7 @@ bool parse_options(const char* params_json, Options& options, std::string& error
     double* optional = key == "merge_s"         ? &options.merge_s
                        : key == "gate_slack_mm" ? &options.gate_slack_mm
                        : key == "drop_sigma_mm" ? &options.drop_sigma_mm
+                       : key == "reinit_span_s" ? &options.reinit_span_s
                                                 : nullptr;
     if (optional != nullptr) {
       if (!plugin_common::nonnegative_number(value, *optional)) {
@@ -115,11 +116,18 @@ bool parse_options(const char* params_json, Options& options, std::string& error
         return false;
       }
       options.max_iterations = value.get<int>();
+    } else if (key == "reinit_after") {
+      if (!value.is_number_integer() || value.get<long long>() < 0 ||
+          value.get<long long>() > 1000000) {
+        error = "params.reinit_after: expected an integer in [0, 1000000]";
+        return false;
+      }
+      options.reinit_after = value.get<int>();
     } else {
       error = "params." + key + ": unknown parameter (known: window_s, merge_s, speed_noise, " +
               "heading_noise, along_noise, lateral_noise, initial_speed_sigma, forward_only, " +
               "loss, loss_scale, gate, gate_slack_mm, max_iterations, reseed_heading_rad, " +
-              "drop_sigma_mm)";
+              "drop_sigma_mm, reinit_after, reinit_span_s)";
       return false;
     }
   }
@@ -706,14 +714,92 @@ bool Smoother::two_point(const std::string& unit, double t) {
   return false;
 }
 
+// Options::reinit_after: the last solve's gate verdicts on the readings of the last
+// reinit_span_s seconds, per node. The node with the largest rejected share goes first, and
+// the readings it shared no longer count against the others: a unit read only by a lost one
+// is not lost itself.
+void Smoother::replace_lost_units() {
+  if (options_.reinit_after <= 0) return;
+  double newest = -std::numeric_limits<double>::infinity();
+  for (const Reading& r : readings_) newest = std::max(newest, r.m.t);
+  std::unordered_set<std::string> removed;
+  for (;;) {
+    struct Count {
+      int used = 0, rejected = 0;
+    };
+    std::map<std::string, Count> counts;
+    for (const Reading& r : readings_) {
+      if (r.s_from == 0 || r.m.t < newest - options_.reinit_span_s) continue;
+      if (removed.count(r.from) || removed.count(r.to)) continue;
+      for (const std::string* k : {&r.from, &r.to}) {
+        Count& c = counts[*k];
+        ++c.used;
+        if (r.rejected) ++c.rejected;
+      }
+    }
+    const std::string* worst = nullptr;
+    double worst_share = 0.5;
+    for (const auto& [key, c] : counts) {
+      const auto it = nodes_.find(key);
+      if (it == nodes_.end() || it->second.kind == Kind::kAnchor) continue;
+      const double share = static_cast<double>(c.rejected) / c.used;
+      if (c.rejected >= options_.reinit_after && share > worst_share) {
+        worst = &key;
+        worst_share = share;
+      }
+    }
+    if (worst == nullptr) return;
+    const std::string key = *worst;
+    remove_node(key);
+    removed.insert(key);
+    ++stats_.replaced;
+  }
+}
+
+// Removes a node's states: they leave the marginalization prior by the Schur complement (what
+// the prior knew of the others through them stays, as if they had been marginalized), and its
+// readings wait to be attached again once place_nodes has placed it anew.
+void Smoother::remove_node(const std::string& key) {
+  Node& node = nodes_.at(key);
+  std::unordered_set<std::uint64_t> ids;
+  for (const State& s : node.states) ids.insert(s.id);
+  std::vector<int> keep, drop;
+  for (std::size_t i = 0; i < prior_.vars.size(); ++i)
+    (ids.count(prior_.vars[i].state) ? drop : keep).push_back(static_cast<int>(i));
+  if (!drop.empty()) {
+    const auto nk = static_cast<Eigen::Index>(keep.size());
+    const Eigen::MatrixXd hkk = prior_.h(keep, keep), hkd = prior_.h(keep, drop);
+    Eigen::MatrixXd hdd = prior_.h(drop, drop);
+    // The dropped block may be only semi-definite (a heading nothing fixed): a tiny ridge.
+    hdd.diagonal().array() += 1e-9 * (1.0 + hdd.diagonal().cwiseAbs().maxCoeff());
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(hdd);
+    Prior p;
+    p.h = hkk - hkd * ldlt.solve(hkd.transpose());
+    p.h = 0.5 * (p.h + p.h.transpose()).eval();
+    p.g = prior_.g(keep) - hkd * ldlt.solve(Eigen::VectorXd(prior_.g(drop)));
+    p.x0 = prior_.x0(keep);
+    p.vars.reserve(static_cast<std::size_t>(nk));
+    for (int i : keep) p.vars.push_back(prior_.vars[static_cast<std::size_t>(i)]);
+    prior_ = std::move(p);
+  }
+  nodes_.erase(key);
+  for (Reading& r : readings_) {
+    if (r.from != key && r.to != key) continue;
+    r.s_from = r.s_to = 0;
+    r.rejected = false;
+  }
+}
+
 // Gives nodes nobody has placed yet a first value, by the chain of thesis Fig. 3.1: a node
 // read by a node with a full pose gets a position (eq. 4.35); a positioned unit reading a
 // positioned node gets its heading (eq. 4.49); an unplaced unit reading two placed nodes gets
-// its pose (two_point). Repeated while anything changes.
+// its pose (two_point). Newest readings first: a node placed again (replace_lost_units) must
+// not be placed by the old reading that lost it. Repeated while anything changes.
 void Smoother::place_nodes() {
   for (int round = 0; round < 8; ++round) {
     bool changed = false;
-    for (const Reading& r : readings_) {
+    for (auto rit = readings_.rbegin(); rit != readings_.rend(); ++rit) {
+      const Reading& r = *rit;
       if (r.s_from != 0) continue;
       const auto f = nodes_.find(r.from);
       const bool from_placed = f != nodes_.end();
@@ -813,6 +899,7 @@ bool Smoother::solve(const swl_problem& problem, swl_solution& out, std::string&
   }
   ++stats_.solves;
   take_in(problem);
+  replace_lost_units();
   place_nodes();
   attach_states();
   reseed_headings();

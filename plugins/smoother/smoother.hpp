@@ -34,10 +34,12 @@ struct Options {
   // Readings of one unit this close in time (s) share one state of it.
   double merge_s = 0.01;
   // Random-walk densities of the motion model between consecutive states dt apart:
-  double speed_noise = 2e4;     // mm²/s³: Var(Δv) = q·dt (a robot stops and starts)
-  double heading_noise = 0.1;   // rad²/s: Var(Δφ) = q·dt (on-the-spot turns)
-  double along_noise = 400.0;   // mm²/s: position along the heading beyond v·dt
-  double lateral_noise = 25.0;  // mm²/s: sideways slip (differential drive: none)
+  double speed_noise = 2e4;    // mm²/s³: Var(Δv) = q·dt (a robot stops and starts)
+  double heading_noise = 0.1;  // rad²/s: Var(Δφ) = q·dt (on-the-spot turns)
+  // Along and lateral are wider than a robot's slip: they also absorb the readings' timing
+  // and the unmodelled start of a turn (tuned on replayed swarm logs, docs/estimators.md).
+  double along_noise = 4000.0;   // mm²/s: position along the heading beyond v·dt
+  double lateral_noise = 250.0;  // mm²/s: sideways slip (differential drive: none)
   // A unit's first state: speed prior around 0 (mm/s), and the heading's (rad) while nothing
   // has fixed it.
   double initial_speed_sigma = 150.0;
@@ -57,6 +59,13 @@ struct Options {
   double reseed_heading_rad = 0.5;
   // A unit whose position σ at the output time exceeds this (mm; 0 = never) is unresolved.
   double drop_sigma_mm = 1500.0;
+  // A unit (or landmark) with at least this many readings of the last reinit_span_s seconds
+  // rejected by the last solve, more than half of its readings there, is lost (placed on an
+  // outlier, or by a unit with a wrong heading): the gate would reject its correct readings
+  // forever. Its variables are removed (marginalized out of the prior) and it is placed again
+  // from its newest readings. 0 = never.
+  int reinit_after = 4;
+  double reinit_span_s = 2.0;
 };
 
 // Parses a params JSON object (keys as the Options fields; "loss": "none"/"huber"/"cauchy").
@@ -74,6 +83,7 @@ struct Stats {
   std::uint64_t marginalized_states = 0;
   std::uint64_t headings_reseeded = 0;
   std::uint64_t bootstrapped = 0;  // units placed by two of their own readings
+  std::uint64_t replaced = 0;      // lost units removed and placed again (Options::reinit_after)
   std::uint64_t iterations = 0;    // Gauss-Newton iterations, all solves
   std::uint32_t variables = 0;     // in the last solve
   std::uint32_t prior_variables = 0;
@@ -128,6 +138,8 @@ class Smoother {
   void reset();
   bool sync_known_units(const swl_problem& problem);
   void take_in(const swl_problem& problem);
+  void replace_lost_units();
+  void remove_node(const std::string& key);
   void place_nodes();
   bool two_point(const std::string& unit, double t);
   void attach_states();

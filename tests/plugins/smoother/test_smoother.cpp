@@ -164,6 +164,12 @@ TEST_CASE("smoother params: defaults, every key checked, unknown keys named") {
   CHECK_FALSE(swarmloc::smoother::parse_options(R"({"windows": 1})", o, error));
   CHECK(error.find("params.windows") != std::string::npos);
   CHECK_FALSE(swarmloc::smoother::parse_options("[1]", o, error));
+  CHECK(
+      swarmloc::smoother::parse_options(R"({"reinit_after": 0, "reinit_span_s": 1.5})", o, error));
+  CHECK(o.reinit_after == 0);
+  CHECK(o.reinit_span_s == 1.5);
+  CHECK_FALSE(swarmloc::smoother::parse_options(R"({"reinit_after": -1})", o, error));
+  CHECK(error.find("params.reinit_after") != std::string::npos);
 }
 
 TEST_CASE("overlapping windows take each reading in once") {
@@ -241,6 +247,9 @@ TEST_CASE("a reading of the wrong unit is rejected by the gate and counted") {
     Options o;
     o.gate = 1e12;
     o.loss = swarmloc::smoother::Loss::kNone;
+    // A motion model as tight as the scene's straight drive: the pull shows in full.
+    o.along_noise = 400.0;
+    o.lateral_noise = 25.0;
     Smoother sm{o};
     double worst = 0.0;
     for (double t = 1.0; t <= 10.0; t += 1.0) {
@@ -249,6 +258,37 @@ TEST_CASE("a reading of the wrong unit is rejected by the gate and counted") {
     }
     CHECK(sm.stats().rejected == 0);
     CHECK(worst > 100.0);
+  }
+}
+
+TEST_CASE("a unit placed on an outlier is placed again from its newest readings") {
+  // U's first readings are S1 mistaking another unit 2.5 m away for it, a visit of 3 s: U is
+  // placed there, and the outliers are all its window knows. The correct readings after them
+  // fail the gate against that placement: U is removed and placed again from them, counted.
+  Scene s([](double t) { return Pose{2000.0 + 100.0 * t, 2500.0, 0.3}; });
+  s.record(3.0, 16.0);
+  const Pose other{4000.0, 1000.0, 0.0};
+  std::vector<swl_measurement> first;
+  for (double t = 0.0; t < 2.9; t += 0.2) first.push_back(s.reading(0, 3, s.known(0), other, t));
+  s.all.insert(s.all.begin(), first.begin(), first.end());
+  SECTION("re-placed") {
+    Smoother sm{Options{}};
+    solve_ok(sm, s, 2.9);
+    INFO("error at the outlier's placement " << s.position_error(2.9));
+    CHECK(s.position_error(2.9) > 2000.0);
+    for (double t = 4.0; t <= 16.0; t += 1.0) solve_ok(sm, s, t);
+    INFO("error " << s.position_error(16.0) << " replaced " << sm.stats().replaced);
+    CHECK(sm.stats().replaced >= 1);
+    CHECK(s.position_error(16.0) < 60.0);
+    CHECK(s.heading_error(16.0) < 0.02);
+  }
+  SECTION("reinit_after 0 never re-places") {
+    Options o;
+    o.reinit_after = 0;
+    Smoother sm{o};
+    solve_ok(sm, s, 2.9);
+    for (double t = 4.0; t <= 16.0; t += 1.0) solve_ok(sm, s, t);
+    CHECK(sm.stats().replaced == 0);
   }
 }
 
