@@ -11,6 +11,7 @@ set(_benches
   bench_sequence
   bench_serial_pty
   bench_sim
+  bench_smoother
   bench_timesync)
 foreach(name IN LISTS _benches)
   add_executable(${name} ${name}.cpp)
