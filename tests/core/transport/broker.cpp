@@ -50,6 +50,7 @@ bool Broker::start() {
       << "persistence true\n"
       << "persistence_location " << dir_ << "/\n"
       << "log_dest none\n";
+    if (autosave_s_ >= 0) f << "autosave_interval " << autosave_s_ << "\n";
   }
   std::string a0 = bin, a1 = "-c", a2 = conf;
   char* argv[] = {a0.data(), a1.data(), a2.data(), nullptr};
@@ -65,8 +66,16 @@ bool Broker::start() {
 }
 
 void Broker::stop() {
+  end(SIGTERM);
+}
+
+void Broker::kill() {
+  end(SIGKILL);
+}
+
+void Broker::end(int signal) {
   if (pid_ <= 0) return;
-  ::kill(pid_, SIGTERM);
+  ::kill(pid_, signal);
   int status = 0;
   ::waitpid(pid_, &status, 0);
   pid_ = -1;

@@ -18,12 +18,18 @@ class Broker {
   static std::string binary();
   bool start();  // true once it accepts connections
   void stop();   // SIGTERM (broker writes its persistence file) and wait
+  void kill();   // SIGKILL (a crash: only what it saved before is kept) and wait
+  // Seconds between the broker's saves of its in-memory database (mosquitto's
+  // autosave_interval; 0 = only at exit; unset: mosquitto's default, 1800). Before start().
+  void set_autosave_interval(int seconds) { autosave_s_ = seconds; }
   [[nodiscard]] int port() const { return port_; }
 
  private:
   std::string dir_;
   int port_ = 0;
   pid_t pid_ = -1;
+  int autosave_s_ = -1;
+  void end(int signal);
 };
 
 }  // namespace swarmloc::test

@@ -271,6 +271,46 @@ TEST_CASE(
   CHECK(all);
 }
 
+// The base is away (its session kept, clean_session false), a unit's measurements are
+// acknowledged by the broker and queued for the base, and the broker is SIGKILLed 2.5 s later.
+// Mosquitto keeps what it had saved: with deploy/mosquitto's autosave_interval of 1 s every
+// acknowledged measurement older than that survives; with saves only at exit, none does.
+TEST_CASE("mqtt: a broker killed with SIGKILL keeps what it acknowledged an autosave before") {
+  constexpr std::uint64_t kSent = 50;
+  for (const int autosave_s : {1, 0}) {
+    DYNAMIC_SECTION("autosave_interval " << autosave_s) {
+      Broker broker;
+      broker.set_autosave_interval(autosave_s);
+      REQUIRE_BROKER(broker);
+      {
+        auto base = client(broker, "base");
+        REQUIRE(base->subscribe(MessageKind::measurement, "", [](const Message&) {}).ok());
+        REQUIRE(base->wait_connected(3s));
+        for (int i = 0; i < 15; ++i) base->poll(20ms);  // its SUBACK in: the session holds it
+      }
+      auto unit = client(broker, "U1");
+      REQUIRE(unit->wait_connected(3s));
+      for (std::uint64_t i = 0; i < kSent; ++i) REQUIRE(unit->publish(meas("U1", i)).ok());
+      REQUIRE(unit->flush(3s));  // every one acknowledged (PUBACK) by the broker
+      std::this_thread::sleep_for(2500ms);
+      broker.kill();
+      REQUIRE(broker.start());
+      auto base = client(broker, "base");
+      std::set<std::uint64_t> got;
+      REQUIRE(base->subscribe(MessageKind::measurement, "",
+                              [&](const Message& m) { got.insert(header_of(m).seq); })
+                  .ok());
+      REQUIRE(base->wait_connected(3s));
+      poll_until(
+          *base, [&] { return got.size() == kSent; }, 3s);
+      if (autosave_s == 1)
+        CHECK(got.size() == kSent);
+      else
+        CHECK(got.empty());  // the crash took every queued message: what autosave prevents
+    }
+  }
+}
+
 TEST_CASE("mqtt: a long outage overflows the bounded outbox, the loss shows as a gap") {
   Broker broker;
   REQUIRE_BROKER(broker);
