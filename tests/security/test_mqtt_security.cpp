@@ -481,3 +481,27 @@ TEST_CASE(
   REQUIRE(poll_until(
       *base, [&] { return sec.size() == 5; }, 3s));
 }
+
+// A broker restarted under a connected unit (TLS, password) is an outage, not a refusal: the
+// unit's attempts while it is down fail to reach it ("connection refused"), none is counted as
+// an authentication or TLS failure (which would stop a unit that never connected, and label the
+// log line "authentication failed"), and it reconnects.
+TEST_CASE("a broker restart under a TLS unit is counted as an outage, never as an auth failure") {
+  SecureBroker broker;
+  REQUIRE_SECURE_BROKER(broker);
+  auto unit = make(config_for(broker, "S1"));
+  REQUIRE(unit->wait_connected(3s));
+  broker.stop();
+  REQUIRE(wait_for([&] { return !unit->connected(); }, 5s));
+  std::this_thread::sleep_for(2500ms);  // reconnect attempts while it is down
+  INFO("while down: " << unit->stats().connect_failures << " failed attempts, "
+                      << unit->stats().last_connect_error);
+  REQUIRE(broker.start());
+  REQUIRE(wait_for([&] { return unit->stats().connects >= 2; }, 8s));
+  const auto s = unit->stats();
+  INFO("last_connect_error: " << s.last_connect_error << "; broker log: " << broker.log());
+  CHECK(s.auth_failures == 0);
+  CHECK(s.tls_failures == 0);
+  CHECK(s.last_connect_error.find("refused user") == std::string::npos);
+  CHECK(s.last_connect_error.find("cannot reach broker") != std::string::npos);
+}
