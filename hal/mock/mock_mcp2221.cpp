@@ -75,6 +75,12 @@ void Mcp2221Emulator::status_set_parameters(std::span<const std::uint8_t> in, Hi
 }
 
 void Mcp2221Emulator::write_data(std::span<const std::uint8_t> in, HidReport& out) {
+  if (write_buf_.empty()) write_lengths_.push_back(length_at(in));
+  if (write_buf_.empty() && length_at(in) == 0) {  // no data byte: not a transfer it makes
+    out[1] = 0x01;
+    out[2] = state_;
+    return;
+  }
   if (write_buf_.empty()) {
     write_total_ = length_at(in);
     write_addr_ = static_cast<std::uint8_t>(byte_at(in, 3) >> 1);
@@ -91,15 +97,32 @@ void Mcp2221Emulator::write_data(std::span<const std::uint8_t> in, HidReport& ou
   if (write_cmd_ == mcp2221::kI2cWriteDataNoStop) {
     held_write_ = write_buf_;
     held_addr_ = write_addr_;
+  } else if (fail_write_state_ != 0) {
+    state_ = fail_write_state_;  // stays there until a cancel
+    fail_write_state_ = 0;
+    write_buf_.clear();
+    return;
   } else {
     auto s = bus_.transfer(write_addr_, write_buf_, {}, kBusTimeout, I2cFraming::stop_between);
-    address_nack_ = !s && s.error().kind == ErrorKind::nack;
+    const bool nack = !s && s.error().kind == ErrorKind::nack;
+    write_buf_.clear();
+    if (nack && nack_in_state_only_) {
+      state_ = mcp2221::kEngineAddressNack;
+      return;
+    }
+    address_nack_ = nack;
   }
   write_buf_.clear();
   state_ = 0;
 }
 
 void Mcp2221Emulator::read_data(std::span<const std::uint8_t> in, HidReport& out) {
+  if (busy_reads_ > 0) {
+    --busy_reads_;
+    out[1] = 0x01;
+    out[2] = 0x41;  // still sending the write before it
+    return;
+  }
   const auto addr = static_cast<std::uint8_t>(byte_at(in, 3) >> 1);
   read_buf_.assign(length_at(in), 0);
   read_pos_ = 0;

@@ -21,6 +21,29 @@ constexpr std::uint8_t addr_read(std::uint8_t addr7) {
 // The chip needs a moment between a command and polling its result (the kernel driver
 // sleeps ~1 ms after each write chunk; polls are cheap).
 constexpr Duration kPollInterval = std::chrono::microseconds{200};
+// A read request refused while the engine finishes the previous transfer is offered again after
+// this long (Linux hid-mcp2221 returns EAGAIN and the I2C core retries the transfer).
+constexpr Duration kBusyRetry = std::chrono::milliseconds{1};
+
+// What an engine state byte says went wrong, or "" when it is no failure (idle, or still busy).
+// 0x25 is an address NACK, the four time-outs are the engine's own (hid-mcp2221 maps the same
+// bytes to ENXIO and ETIMEDOUT).
+const char* engine_failure(std::uint8_t state) {
+  switch (state) {
+    case mcp2221::kEngineAddressNack:
+      return "address NACK";
+    case mcp2221::kEngineStartTimeout:
+      return "START timeout";
+    case mcp2221::kEngineAddressTimeout:
+      return "address timeout";
+    case mcp2221::kEngineDataTimeout:
+      return "data timeout";
+    case mcp2221::kEngineStopTimeout:
+      return "STOP timeout";
+    default:
+      return "";
+  }
+}
 
 }  // namespace
 
@@ -126,14 +149,24 @@ Status Mcp2221I2c::set_speed_hz(std::uint32_t hz) {
   return {};
 }
 
+Status Mcp2221I2c::engine_error(std::uint8_t state, std::uint8_t addr7, const char* what) {
+  cancel_quietly();
+  if (state == mcp2221::kEngineAddressNack)
+    return make_error(ErrorKind::nack,
+                      describe() + ": address " + hex_byte(addr7) + " not acknowledged");
+  return make_error(ErrorKind::timeout, describe() + ": " + what + " " + hex_byte(addr7) +
+                                            ": the I2C engine reports a " + engine_failure(state) +
+                                            " (state " + hex_byte(state) + ")");
+}
+
 Status Mcp2221I2c::wait_write_done(std::uint8_t addr7, TimePoint deadline) {
   for (;;) {
     SWARMLOC_TRY_ASSIGN(const Mcp2221Status s, status());
-    if (s.address_nack) {
-      cancel_quietly();
-      return make_error(ErrorKind::nack,
-                        describe() + ": address " + hex_byte(addr7) + " not acknowledged");
-    }
+    // The NACK flag (byte 20) or the engine state byte: firmware sets either, and a failed
+    // transfer leaves the engine in its failure state instead of returning to idle, so
+    // waiting for idle would wait out the deadline and report a timeout for a NACK.
+    if (s.address_nack) return engine_error(mcp2221::kEngineAddressNack, addr7, "write to");
+    if (*engine_failure(s.i2c_state)) return engine_error(s.i2c_state, addr7, "write to");
     if (s.i2c_state == 0) return {};
     if (clock_.now() >= deadline) {
       cancel_quietly();
@@ -159,6 +192,8 @@ Status Mcp2221I2c::write_phase(std::uint8_t cmd, std::uint8_t addr7,
     for (;;) {
       SWARMLOC_TRY_ASSIGN(const Report in, command(out, deadline));
       if (in[1] == 0x00) break;
+      // Refused: byte 2 is the engine state; a failure state ends the transfer at once.
+      if (*engine_failure(in[2])) return engine_error(in[2], addr7, "write to");
       // 0x01: the engine is still sending the previous chunk; offer this one again.
       if (clock_.now() >= deadline) {
         cancel_quietly();
@@ -180,22 +215,25 @@ Status Mcp2221I2c::read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<st
   if (out.size() > 0xffff)
     return make_error(ErrorKind::invalid_argument, describe() + ": read longer than 65535 bytes");
   const Report request = read_report(cmd, addr7, static_cast<std::uint16_t>(out.size()));
-  SWARMLOC_TRY_ASSIGN(const Report started, command(request, deadline));
-  if (started[1] != 0x00) {
-    cancel_quietly();
-    return make_error(ErrorKind::busy,
-                      describe() + ": I2C engine busy, read from " + hex_byte(addr7) + " refused");
+  for (;;) {
+    SWARMLOC_TRY_ASSIGN(const Report started, command(request, deadline));
+    if (started[1] == 0x00) break;
+    if (*engine_failure(started[2])) return engine_error(started[2], addr7, "read from");
+    // Still finishing the write before it (the repeated-START read follows a write without
+    // STOP at once): offer the request again a moment later, as the kernel's retry does.
+    if (clock_.now() >= deadline) {
+      cancel_quietly();
+      return make_error(ErrorKind::busy, describe() + ": I2C engine busy, read from " +
+                                             hex_byte(addr7) + " refused until the deadline");
+    }
+    clock_.sleep_for(kBusyRetry);
   }
   std::size_t got = 0;
   Report get{};
   get[0] = mcp2221::kI2cGetData;
   while (got < out.size()) {
     SWARMLOC_TRY_ASSIGN(const Report in, command(get, deadline));
-    if (in[2] == mcp2221::kEngineAddressNack) {
-      cancel_quietly();
-      return make_error(ErrorKind::nack,
-                        describe() + ": address " + hex_byte(addr7) + " not acknowledged");
-    }
+    if (*engine_failure(in[2])) return engine_error(in[2], addr7, "read from");
     // A report that claims data but carries none (length byte 0) is "not there yet" too:
     // taking it as progress let a chip stuck answering 0x55/0 bytes spin this loop forever,
     // past the deadline (found by fuzz/fuzz_mcp2221.cpp).
@@ -229,11 +267,17 @@ Status Mcp2221I2c::transfer(std::uint8_t addr7, std::span<const std::uint8_t> wr
   const TimePoint deadline = clock_.now() + timeout;
   Status s;
   const bool combined = framing == I2cFraming::repeated_start && !write.empty() && !read.empty();
-  if (!write.empty() || read.empty()) {
-    // An empty write is an address probe: the MCP2221 sends the address and a STOP.
+  if (write.empty() && read.empty()) {
+    // An address probe. The chip's write and read commands carry at least one data byte
+    // (datasheet, I2C Write Data: length 1..65535), so the probe reads one byte and drops it:
+    // the address phase is the same, and a read moves no register (a written byte would be
+    // taken as a register pointer).
+    std::array<std::uint8_t, 1> dummy{};
+    return read_phase(mcp2221::kI2cReadData, addr7, dummy, deadline);
+  }
+  if (!write.empty())
     s = write_phase(combined ? mcp2221::kI2cWriteDataNoStop : mcp2221::kI2cWriteData, addr7, write,
                     deadline);
-  }
   if (s && !read.empty())
     s = read_phase(combined ? mcp2221::kI2cReadDataRepeatedStart : mcp2221::kI2cReadData, addr7,
                    read, deadline);

@@ -2,6 +2,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "swarmloc/hal/hex.hpp"
 #include "swarmloc/hal/mcp2221_i2c.hpp"
 #include "swarmloc/hal/mock/mock_hid.hpp"
 #include "swarmloc/hal/mock/mock_i2c.hpp"
@@ -307,4 +308,65 @@ TEST_CASE("mock HID: records written reports, answers through the responder, fai
   dev.fail_next_write();
   CHECK_FALSE(dev.write(report).ok());
   CHECK(dev.write(report).ok());
+}
+
+TEST_CASE("mcp2221: a NACK shown only in the engine state byte is a nack at once, not a timeout") {
+  Bridge b;
+  b.emu.nack_in_state_only(true);
+  const auto t0 = b.clock.now();
+  auto s = write_register(*b.bus, 0x30, 0x00, 0x01, 50ms);
+  REQUIRE_FALSE(s.ok());
+  CHECK(s.error().kind == ErrorKind::nack);
+  CHECK_THAT(s.error().message, Catch::Contains("0x30 not acknowledged"));
+  CHECK(b.clock.now() - t0 < 5ms);  // not the 50 ms deadline waited out
+  CHECK(b.emu.cancels() == 1);      // the engine freed for the next transfer
+  CHECK(write_register(*b.bus, 0x62, 0x00, 0x01, 10ms).ok());
+}
+
+TEST_CASE("mcp2221: the engine's own time-outs are reported at once, naming the state") {
+  for (const std::uint8_t state :
+       {std::uint8_t{0x12}, std::uint8_t{0x23}, std::uint8_t{0x44}, std::uint8_t{0x62}}) {
+    Bridge b;
+    b.emu.fail_next_write(state);
+    const auto t0 = b.clock.now();
+    auto s = write_register(*b.bus, 0x62, 0x00, 0x04, 50ms);
+    INFO((s.ok() ? std::string("ok") : s.error().message));
+    REQUIRE_FALSE(s.ok());
+    CHECK(s.error().kind == ErrorKind::timeout);
+    CHECK_THAT(s.error().message, Catch::Contains("I2C engine reports a"));
+    CHECK_THAT(s.error().message, Catch::Contains(hex_byte(state)));
+    CHECK(b.clock.now() - t0 < 5ms);
+    CHECK(b.emu.cancels() == 1);
+    CHECK(write_register(*b.bus, 0x62, 0x00, 0x04, 10ms).ok());
+  }
+}
+
+TEST_CASE("mcp2221: a read request refused as busy is offered again, as the kernel retries") {
+  Bridge b;
+  b.target.set_reg(0x0f, 0x12);
+  b.target.set_reg(0x10, 0x34);
+  b.emu.busy_read_requests(3);
+  std::array<std::uint8_t, 1> reg{0x8f};
+  std::array<std::uint8_t, 2> out{};
+  auto s = b.bus->transfer(0x62, reg, out, 20ms, I2cFraming::repeated_start);
+  INFO((s.ok() ? std::string("ok") : s.error().message));
+  REQUIRE(s.ok());
+  CHECK(out == std::array<std::uint8_t, 2>{0x12, 0x34});
+  CHECK(b.emu.cancels() == 0);
+  // Refused past the deadline: a busy error, and the engine is cancelled.
+  b.emu.busy_read_requests(1000);
+  auto t = b.bus->transfer(0x62, reg, out, 5ms, I2cFraming::repeated_start);
+  REQUIRE_FALSE(t.ok());
+  CHECK(t.error().kind == ErrorKind::busy);
+  CHECK(b.emu.cancels() == 1);
+}
+
+TEST_CASE("mcp2221: an address probe sends no zero-length write and tells ACK from NACK") {
+  Bridge b;
+  CHECK(b.bus->transfer(0x62, {}, {}, 10ms, I2cFraming::stop_between).ok());
+  auto absent = b.bus->transfer(0x30, {}, {}, 10ms, I2cFraming::stop_between);
+  REQUIRE_FALSE(absent.ok());
+  CHECK(absent.error().kind == ErrorKind::nack);
+  for (const auto len : b.emu.write_lengths()) CHECK(len > 0);
+  CHECK(b.target.reg(0x00) == 0);  // the probe changed no register
 }

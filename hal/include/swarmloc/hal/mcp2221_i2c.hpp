@@ -42,6 +42,13 @@ inline constexpr std::uint8_t kStatusAddressNack = 0x40;  // response byte 20 ma
 inline constexpr std::uint8_t kEngineReadComplete = 0x55;
 inline constexpr std::uint8_t kEngineReadPartial = 0x54;
 inline constexpr std::uint8_t kEngineAddressNack = 0x25;
+// The engine's own time-outs (datasheet, the I2C state byte; Linux hid-mcp2221 maps them to
+// ETIMEDOUT): START, address, data and STOP not completed on the bus (SCL held low, a target
+// stretching the clock for ever).
+inline constexpr std::uint8_t kEngineStartTimeout = 0x12;
+inline constexpr std::uint8_t kEngineAddressTimeout = 0x23;
+inline constexpr std::uint8_t kEngineDataTimeout = 0x44;
+inline constexpr std::uint8_t kEngineStopTimeout = 0x62;
 inline constexpr std::size_t kMaxChunk = 60;  // data bytes per report
 inline constexpr std::uint32_t kClockHz = 12'000'000;
 }  // namespace mcp2221
@@ -90,6 +97,9 @@ class Mcp2221I2c final : public I2cBus {
   Status read_phase(std::uint8_t cmd, std::uint8_t addr7, std::span<std::uint8_t> out,
                     TimePoint deadline);
   Status wait_write_done(std::uint8_t addr7, TimePoint deadline);
+  // The error for an engine failure state (NACK, or one of the engine's time-outs), after
+  // cancelling the transfer so the bus is free for the next one.
+  Status engine_error(std::uint8_t state, std::uint8_t addr7, const char* what);
   void cancel_quietly();
 
   std::unique_ptr<HidDevice> device_;

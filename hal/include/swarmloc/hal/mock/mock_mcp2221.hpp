@@ -26,6 +26,18 @@ class Mcp2221Emulator {
   // --- test face ---
   // The next `n` Get I2C Data commands answer "not ready yet" (0x41) before the data.
   void delay_read_data(unsigned n) { not_ready_ = n; }
+  // A write's address NACK shows in the engine state byte (0x25) only, not in the NACK flag
+  // of the status report's byte 20 (the kernel driver checks both; so must the driver).
+  void nack_in_state_only(bool on) { nack_in_state_only_ = on; }
+  // The next write with STOP ends in this engine state (a time-out: 0x12, 0x23, 0x44, 0x62)
+  // instead of reaching the bus; the engine stays there until cancelled.
+  void fail_next_write(std::uint8_t state) { fail_write_state_ = state; }
+  // The next `n` read requests are refused as busy (byte 1 0x01, engine state 0x41), as the
+  // chip does while it still finishes the transfer before.
+  void busy_read_requests(unsigned n) { busy_reads_ = n; }
+  // The length field of every I2C write command received (0x90 / 0x94), in order. The chip
+  // takes 1..65535: a zero-length write is refused (byte 1 0x01) and counted here too.
+  [[nodiscard]] const std::vector<std::uint16_t>& write_lengths() const { return write_lengths_; }
   [[nodiscard]] std::uint8_t divider() const { return divider_; }
   [[nodiscard]] unsigned cancels() const { return cancels_; }
 
@@ -52,6 +64,10 @@ class Mcp2221Emulator {
   bool read_pending_ = false;
   unsigned not_ready_ = 0;
   unsigned cancels_ = 0;
+  bool nack_in_state_only_ = false;
+  std::uint8_t fail_write_state_ = 0;
+  unsigned busy_reads_ = 0;
+  std::vector<std::uint16_t> write_lengths_;
 };
 
 }  // namespace swarmloc::hal::mock
