@@ -2,7 +2,9 @@
 // See3CAM HID protocol against a HID double answering like qtcam says the camera does.
 #include <algorithm>
 #include <catch2/catch.hpp>
+
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "swarmloc/camera/camera.hpp"
 #include "swarmloc/camera/see3cam.hpp"
@@ -201,4 +203,45 @@ TEST_CASE("See3CAM skips a stale reply and times out when the camera stays silen
   CHECK_THAT(r.error().message, Catch::Contains("0x41"));
   hid.disconnect();
   CHECK(cam.firmware_version().error().kind == hal::ErrorKind::disconnected);
+}
+
+namespace {
+// A camera whose firmware takes `delay` to answer (busy reconfiguring the sensor), on the real
+// clock as hidraw's read timeout is.
+class SlowSee3Cam : public hal::HidDevice {
+ public:
+  explicit SlowSee3Cam(std::chrono::milliseconds delay) : delay_(delay) {}
+  hal::Status write(std::span<const std::uint8_t> report) override {
+    request_.assign(report.begin(), report.end());
+    due_ = std::chrono::steady_clock::now() + delay_;
+    return {};
+  }
+  hal::Result<std::size_t> read(std::span<std::uint8_t> report, hal::Duration timeout) override {
+    const auto now = std::chrono::steady_clock::now();
+    if (request_.empty() || now + timeout < due_) {
+      std::this_thread::sleep_for(timeout);
+      return hal::make_error(hal::ErrorKind::timeout, "no report");
+    }
+    std::this_thread::sleep_until(due_);
+    const auto r = see3cam_responder(request_);
+    request_.clear();
+    std::copy(r[0].begin(), r[0].end(), report.begin());
+    return r[0].size();
+  }
+  [[nodiscard]] std::string describe() const override { return "slow see3cam"; }
+
+ private:
+  std::chrono::milliseconds delay_;
+  std::vector<std::uint8_t> request_;
+  std::chrono::steady_clock::time_point due_{};
+};
+}  // namespace
+
+TEST_CASE("See3CAM waits as long as e-con's application for a reply the firmware is slow with") {
+  SlowSee3Cam hid(800ms);  // longer than a 500 ms wait, within qtcam's 2 s
+  See3Cam cam(hid);
+  auto id = cam.unique_id();
+  INFO((id.ok() ? std::string() : id.error().message));
+  REQUIRE(id.ok());
+  CHECK(*id == 0xdeadbeefu);
 }

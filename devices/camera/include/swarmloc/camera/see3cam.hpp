@@ -27,9 +27,15 @@ struct See3CamFirmware {
   [[nodiscard]] std::string to_string() const;  // "major.minor.sdk.svn", as qtcam shows it
 };
 
+// How long a reply is waited for: e-con's own application (qtcam, uvccamera.h TIMEOUT) waits
+// 2 s for every HID reply; the firmware answers within milliseconds when idle, but may take
+// longer while it reconfigures the sensor (a stream starting), and a shorter wait would then
+// report a camera that answers as one that does not.
+inline constexpr hal::Duration kSee3CamReplyTimeout = std::chrono::milliseconds(2000);
+
 class See3Cam {
  public:
-  explicit See3Cam(hal::HidDevice& hid, hal::Duration timeout = std::chrono::milliseconds(500))
+  explicit See3Cam(hal::HidDevice& hid, hal::Duration timeout = kSee3CamReplyTimeout)
       : hid_(hid), timeout_(timeout) {}
   hal::Result<See3CamFirmware> firmware_version();
   hal::Result<std::uint32_t> unique_id();
