@@ -52,5 +52,12 @@ target_compile_definitions(swarmloc PRIVATE
   SWARMLOC_VERSION="${PROJECT_VERSION}"
   SWARMLOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 swarmloc_target(swarmloc)
+# The optimization level of the `swarmloc` sources themselves, after the build type's: -O0 in
+# the sanitizer builds (CMakePresets.json). These files are thin (parse, wire, run: the work is
+# in the libraries, which keep the build type's level), but each includes CLI11, whose
+# header-only validators and formatters cost every file 9 CPU-s of codegen at -O1 under ASan
+# against about 3 at -O0. Empty: the build type's level.
+set(SWARMLOC_APPS_OPTIMIZE "" CACHE STRING "Optimization flag for the swarmloc executable's own sources (e.g. -O0); empty = the build type's")
+target_compile_options(swarmloc PRIVATE ${SWARMLOC_APPS_OPTIMIZE})
 set_target_properties(swarmloc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 install(TARGETS swarmloc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -20,7 +20,7 @@
 #include <optional>
 #include <string>
 
-#include "cli.hpp"
+#include "output.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/runtime/log.hpp"
 #include "swarmloc/transport/mqtt.hpp"

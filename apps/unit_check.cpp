@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "cli.hpp"
+#include "output.hpp"
 #include "swarmloc/hal/linux/kernel_clock.hpp"
 #include "swarmloc/harness/bench.hpp"
 #include "swarmloc/harness/sim_devices.hpp"

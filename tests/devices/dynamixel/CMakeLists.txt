@@ -12,7 +12,7 @@ swarmloc_add_test(test_dxl_pty
 # the subcommand's own sources (and the --config helper, apps/unit_devices) so it does not
 # depend on every other subcommand.
 swarmloc_add_test(test_dxl_cli
-  SOURCES test_cli.cpp test_cli_bringup.cpp
+  SOURCES test_cli.cpp test_cli_bringup.cpp dxl_cli_run.cpp
     ${PROJECT_SOURCE_DIR}/apps/cmd_dxl.cpp ${PROJECT_SOURCE_DIR}/apps/cli.cpp
     ${PROJECT_SOURCE_DIR}/apps/unit_devices.cpp
   LIBS swarmloc_dynamixel swarmloc_dynamixel_sim swarmloc_hal swarmloc_hal_linux swarmloc_runtime

@@ -1,13 +1,12 @@
 // `swarmloc dxl` end to end: JSON contract, exit codes and the messages of the bring-up guide.
 #include <catch2/catch.hpp>
 
-#include <CLI/CLI.hpp>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "cli.hpp"
 #include "dxl_cli_run.hpp"
+#include "output.hpp"
 #include "swarmloc/dynamixel/control_table.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_server.hpp"

@@ -2,13 +2,12 @@
 // scan over every rate, the packet trace) end to end, in process.
 #include <catch2/catch.hpp>
 
-#include <CLI/CLI.hpp>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "cli.hpp"
 #include "dxl_cli_run.hpp"
+#include "output.hpp"
 #include "swarmloc/dynamixel/control_table.hpp"
 #include "swarmloc/dynamixel/sim/sim_bus.hpp"
 #include "swarmloc/dynamixel/sim/sim_server.hpp"
