@@ -25,6 +25,30 @@ inline bool positive_number(const nlohmann::json& v, double& out) {
   return true;
 }
 
+// params.<key> as an integer in [lo, hi] into `out`; false with `error` naming the key and the
+// range otherwise (out untouched).
+inline bool integer_param(const std::string& key, const nlohmann::json& v, long long lo,
+                          long long hi, int& out, std::string& error) {
+  if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi) {
+    error = "params." + key + ": expected an integer in [" + std::to_string(lo) + ", " +
+            std::to_string(hi) + "]";
+    return false;
+  }
+  out = static_cast<int>(v.get<long long>());
+  return true;
+}
+
+// params.<key> as true or false into `out`; false with `error` naming the key otherwise.
+inline bool boolean_param(const std::string& key, const nlohmann::json& v, bool& out,
+                          std::string& error) {
+  if (!v.is_boolean()) {
+    error = "params." + key + ": expected true or false";
+    return false;
+  }
+  out = v.get<bool>();
+  return true;
+}
+
 // The params JSON object of create() into `j` (NULL or "" is {}); false with `error` on
 // anything that is not a JSON object.
 inline bool params_object(const char* params_json, nlohmann::json& j, std::string& error) {

@@ -660,12 +660,8 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       }
       options.loss_scale = value.get<double>();
     } else if (key == "max_iterations") {
-      if (!value.is_number_integer() || value.get<long long>() < 1 ||
-          value.get<long long>() > 10000) {
-        error = "params.max_iterations: expected an integer in [1, 10000]";
+      if (!plugin_common::integer_param(key, value, 1, 10000, options.max_iterations, error))
         return false;
-      }
-      options.max_iterations = value.get<int>();
     } else if (key == "gauge") {
       if (!value.is_string() || value.get<std::string>().empty()) {
         error = "params.gauge: expected a unit id";
@@ -673,11 +669,8 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       }
       options.gauge_unit = value.get<std::string>();
     } else if (key == "covariance") {
-      if (!value.is_boolean()) {
-        error = "params.covariance: expected true or false";
+      if (!plugin_common::boolean_param(key, value, options.compute_covariance, error))
         return false;
-      }
-      options.compute_covariance = value.get<bool>();
     } else {
       error = "params." + key + ": unknown parameter (known: loss, loss_scale, " +
               "max_iterations, gauge, covariance)";

@@ -104,25 +104,13 @@ bool parse_options(const char* params_json, Options& options, std::string& error
         return false;
       }
     } else if (key == "forward_only") {
-      if (!value.is_boolean()) {
-        error = "params.forward_only: expected true or false";
-        return false;
-      }
-      options.forward_only = value.get<bool>();
+      if (!plugin_common::boolean_param(key, value, options.forward_only, error)) return false;
     } else if (key == "max_iterations") {
-      if (!value.is_number_integer() || value.get<long long>() < 1 ||
-          value.get<long long>() > 1000) {
-        error = "params.max_iterations: expected an integer in [1, 1000]";
+      if (!plugin_common::integer_param(key, value, 1, 1000, options.max_iterations, error))
         return false;
-      }
-      options.max_iterations = value.get<int>();
     } else if (key == "reinit_after") {
-      if (!value.is_number_integer() || value.get<long long>() < 0 ||
-          value.get<long long>() > 1000000) {
-        error = "params.reinit_after: expected an integer in [0, 1000000]";
+      if (!plugin_common::integer_param(key, value, 0, 1000000, options.reinit_after, error))
         return false;
-      }
-      options.reinit_after = value.get<int>();
     } else {
       error = "params." + key + ": unknown parameter (known: window_s, merge_s, speed_noise, " +
               "heading_noise, along_noise, lateral_noise, initial_speed_sigma, forward_only, " +

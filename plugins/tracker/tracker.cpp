@@ -124,12 +124,8 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       continue;
     }
     if (key == "reinit_after") {
-      if (!value.is_number_integer() || value.get<long long>() < 1 ||
-          value.get<long long>() > 1000000) {
-        error = "params.reinit_after: expected an integer >= 1";
+      if (!plugin_common::integer_param(key, value, 1, 1000000, options.reinit_after, error))
         return false;
-      }
-      options.reinit_after = value.get<int>();
       continue;
     }
     error = "params." + key + ": unknown parameter (known: accel_noise, heading_noise, " +
