@@ -268,7 +268,7 @@ void run(const BaseOptions& o) {
     const auto next = std::min(station.step(), end);
     // Wait on the transport, not on a sleep: measurements are taken in as they arrive.
     const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - clock.now());
-    (*mq)->poll(std::clamp(wait, std::chrono::milliseconds(0), std::chrono::milliseconds(100)));
+    link.poll(std::clamp(wait, std::chrono::milliseconds(0), std::chrono::milliseconds(100)));
     // The unit's rules (broker_watch.hpp): unreachable reasons logged, refused credentials and
     // no connection within transport.connect_timeout_s stop the base before its first connection.
     if (auto stop = watch.check(**mq, log)) {
@@ -285,7 +285,7 @@ void run(const BaseOptions& o) {
     }
   }
   if (recorder) (void)recorder->write({{"type", "end"}, {"t_ns", record::to_ns(clock.now())}});
-  (*mq)->poll(std::chrono::milliseconds(0));
+  link.poll(std::chrono::milliseconds(0));
   rejections.check((*mq)->stats(), station.stats(), log, true);
   const auto& st = station.stats();
   const auto ts = (*mq)->stats();

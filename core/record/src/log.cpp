@@ -113,9 +113,12 @@ hal::Status LogWriter::header(const nlohmann::json& fields) {
   return write_line(h.dump());
 }
 
-hal::Status LogWriter::message(std::string_view type, hal::TimePoint t,
-                               const transport::Message& m) {
+hal::Status LogWriter::message(std::string_view type, hal::TimePoint t, const transport::Message& m,
+                               std::optional<std::uint64_t> poll) {
   SWARMLOC_TRY_ASSIGN(const std::string payload, transport::encode(m));
+  if (poll)
+    return write_line(fmt::format(R"({{"type":"{}","t_ns":{},"poll":{},"msg":{}}})", type, to_ns(t),
+                                  *poll, payload));
   return write_line(fmt::format(R"({{"type":"{}","t_ns":{},"msg":{}}})", type, to_ns(t), payload));
 }
 
@@ -215,6 +218,11 @@ hal::Result<std::optional<LogRecord>> LogReader::next() {
   if (!r.body.contains("t_ns") || !r.body["t_ns"].is_number_integer())
     return bad(fmt::format("{} record: 't_ns' must be an integer", r.type));
   r.t_ns = r.body["t_ns"].get<std::int64_t>();
+  if (r.body.contains("poll")) {
+    if (!r.body["poll"].is_number_unsigned())
+      return bad(fmt::format("{} record: 'poll' must be an unsigned integer", r.type));
+    r.poll = r.body["poll"].get<std::uint64_t>();
+  }
   if (r.type == "rx" || r.type == "tx") {
     if (!r.body.contains("msg") || !r.body["msg"].is_object())
       return bad(fmt::format("{} record: 'msg' must be an object", r.type));

@@ -17,7 +17,7 @@ hal::Status RecordingTransport::subscribe(MessageKind kind, const std::string& u
                                           transport::Handler handler) {
   if (kind != MessageKind::measurement) return inner_.subscribe(kind, unit, std::move(handler));
   return inner_.subscribe(kind, unit, [this, h = std::move(handler)](const transport::Message& m) {
-    (void)log_->message("rx", clock_.now(), m);
+    (void)log_->message("rx", clock_.now(), m, polls_);
     h(m);
   });
 }

@@ -184,7 +184,7 @@ class Replayer {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
     return next;
   }
-  // Measurements the base took in at one instant are handed over together; its step at that
+  // Measurements one poll of the base took in are handed over together; its step at that
   // instant polls them, then does what falls due then (as in the step that read them).
   void flush() {
     if (!pending_) return;
@@ -194,10 +194,13 @@ class Replayer {
   }
   void on_rx(const record::LogRecord& rec) {
     const auto t = record::from_ns(rec.t_ns);
-    if (pending_ && *pending_ != t) flush();
+    // One group per poll of the base (two polls may share an instant); a log without poll
+    // numbers groups by instant.
+    if (pending_ && (*pending_ != t || rec.poll != pending_poll_)) flush();
     if (!pending_) {
       advance(t, false);
       pending_ = t;
+      pending_poll_ = rec.poll;
     }
     const auto& m = std::get<transport::Measurement>(*rec.message);
     ++out_.received;
@@ -247,6 +250,7 @@ class Replayer {
   RecentTruth truths_;
   hal::TimePoint next_due_{};
   std::optional<hal::TimePoint> pending_;
+  std::optional<std::uint64_t> pending_poll_;
 };
 
 }  // namespace

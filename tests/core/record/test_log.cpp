@@ -236,17 +236,23 @@ TEST_CASE("recording transport: logs every measurement the base takes in and wha
   p.phi = 0.5;
   p.cov = {1, 0, 0, 0, 1, 0, 0, 0, 0.01};
   REQUIRE(rec.publish(p).ok());
+  // A second poll at the same instant: its reading is numbered apart from the first two.
+  REQUIRE(s1->publish(meas("S1", 2, 5.0)).ok());
+  CHECK(rec.poll(std::chrono::milliseconds(0)) == 1);
   auto r = LogReader::open(file);
   REQUIRE(r.ok());
   std::vector<std::string> types;
   std::vector<std::int64_t> times;
+  std::vector<std::uint64_t> polls;
   while (true) {
     auto x = r->next();
     REQUIRE(x.ok());
     if (!x->has_value()) break;
     types.push_back((*x)->type);
     times.push_back((*x)->t_ns);
+    polls.push_back((*x)->poll.value_or(0));
   }
-  CHECK(types == std::vector<std::string>{"rx", "rx", "tx"});
-  CHECK(times == std::vector<std::int64_t>{5'250'000'000, 5'250'000'000, 5'250'000'000});
+  CHECK(types == std::vector<std::string>{"rx", "rx", "tx", "rx"});
+  CHECK(times == std::vector<std::int64_t>(4, 5'250'000'000));
+  CHECK(polls == std::vector<std::uint64_t>{1, 1, 0, 2});  // tx records carry none
 }

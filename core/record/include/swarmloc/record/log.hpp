@@ -54,8 +54,11 @@ class LogWriter {
 
   // The first record: {"type": "header", "format": "swarmloc-log", "version": 1, ...fields}.
   hal::Status header(const nlohmann::json& fields);
-  // A message the base station received ("rx") or sent ("tx"), at time t on its clock.
-  hal::Status message(std::string_view type, hal::TimePoint t, const transport::Message& m);
+  // A message the base station received ("rx") or sent ("tx"), at time t on its clock. `poll`:
+  // which of the base's transport polls handed it over (rx), so a replay hands over together
+  // exactly what one poll did, even when two polls fall on the same nanosecond.
+  hal::Status message(std::string_view type, hal::TimePoint t, const transport::Message& m,
+                      std::optional<std::uint64_t> poll = std::nullopt);
   // The simulator's ground truth at t: {"type": "truth"} at each measurement, {"type":
   // "score"} where the simulator scored the base's estimate.
   hal::Status truth(std::string_view type, hal::TimePoint t, const Truth& truth);
@@ -82,6 +85,7 @@ struct LogRecord {
   std::string type;                           // "rx", "tx", "truth", "score", "end", ...
   std::size_t line = 0;                       // 1-based, for messages
   std::int64_t t_ns = 0;                      // every record but the header has one
+  std::optional<std::uint64_t> poll;          // rx: the base's transport poll that handed it over
   nlohmann::json body;                        // the whole record
   std::optional<transport::Message> message;  // rx and tx, decoded by the wire codec
   std::optional<Truth> truth;                 // truth and score
