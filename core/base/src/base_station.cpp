@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 
@@ -252,6 +253,15 @@ std::vector<transport::Measurement> BaseStation::window() const {
   return ms;
 }
 
+std::vector<transport::Measurement> BaseStation::window_since(double t_s) const {
+  std::vector<transport::Measurement> ms;
+  // Each unit's queue is in arrival order: walk back from its newest arrival to the first
+  // one stamped before t_s (a late arrival older than that ends the walk early).
+  for (const auto& [unit, q] : window_)
+    for (auto it = q.rbegin(); it != q.rend() && it->m.header.t >= t_s; ++it) ms.push_back(it->m);
+  return ms;
+}
+
 std::size_t BaseStation::window_share(const std::string& unit) const {
   const auto it = window_.find(unit);
   return it == window_.end() ? 0 : it->second.size();
@@ -304,6 +314,7 @@ hal::Result<estimation::Solution> BaseStation::solve_now() {
     }
   const std::vector<transport::Measurement> ms = window();
   auto problem = problem_of(ms);
+  const auto wall0 = std::chrono::steady_clock::now();
   auto s = estimator_.solve(problem);
   if (!s) {
     ++stats_.solve_failures;
@@ -312,6 +323,7 @@ hal::Result<estimation::Solution> BaseStation::solve_now() {
     return s;
   }
   ++stats_.solves;
+  last_solve_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   last_problem_ = problem;
   last_ = *s;
   publish_poses(problem, *s);
@@ -538,6 +550,7 @@ void BaseStation::publish_schedules(hal::TimePoint now) {
     assigned_schedules(t, k0, per_unit);
   else
     group_schedules(k0, per_unit);
+  last_schedules_ = per_unit;
   for (auto& [id, slots] : per_unit) {
     transport::Schedule s;
     s.header = {id, epoch_, schedule_seq_++, t};

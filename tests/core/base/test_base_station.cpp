@@ -16,25 +16,13 @@ using namespace std::chrono_literals;
 
 namespace {
 
-base::BaseUnit unit(std::string id, std::vector<std::string> targets,
-                    std::optional<geometry::Pose2> pose = std::nullopt) {
-  base::BaseUnit u;
-  u.id = std::move(id);
-  u.targets = std::move(targets);
-  if (pose) u.pose = geometry::PoseGaussian{*pose, Eigen::Matrix3d::Zero()};
-  return u;
-}
+using test::unit;
 
+// Stamped 10.0 s + 0.1 s per sequence number.
 transport::Measurement meas(std::string from, std::string to, std::uint64_t seq, double rho,
                             double theta, std::uint64_t epoch = 1) {
-  transport::Measurement m;
-  m.header = {std::move(from), epoch, seq, 10.0 + 0.1 * static_cast<double>(seq)};
-  m.target = std::move(to);
-  m.rho = rho;
-  m.theta = theta;
-  m.sigma_rho = 20;
-  m.sigma_theta = 0.002;
-  return m;
+  return test::measurement(std::move(from), std::move(to), seq, rho, theta,
+                           10.0 + 0.1 * static_cast<double>(seq), epoch);
 }
 
 }  // namespace

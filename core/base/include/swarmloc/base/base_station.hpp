@@ -123,6 +123,21 @@ class BaseStation {
   [[nodiscard]] const estimation::Problem& last_problem() const { return last_problem_; }
   [[nodiscard]] const BaseConfig& config() const { return config_; }
   [[nodiscard]] std::string_view estimator_name() const { return estimator_.name(); }
+  // Wall time of the newest successful estimator run (s; 0 before the first).
+  [[nodiscard]] double last_solve_s() const { return last_solve_s_; }
+  // The newest pose published of each unit (a unit whose estimate went non-finite keeps its
+  // last finite one), by unit id: what a subscriber to the poses last received.
+  [[nodiscard]] const std::map<std::string, transport::PoseEstimate>& published_poses() const {
+    return last_good_;
+  }
+  // The slots of the schedules published last, by unit id (a unit with no slot is absent).
+  [[nodiscard]] const std::map<std::string, std::vector<transport::ScheduleSlot>>&
+  published_schedules() const {
+    return last_schedules_;
+  }
+  // The window's measurements stamped at or after `t_s` (base clock), newest first per unit:
+  // the recent ones without copying the whole window.
+  [[nodiscard]] std::vector<transport::Measurement> window_since(double t_s) const;
   // Every accepted measurement (the simulator records them).
   void set_measurement_listener(std::function<void(const transport::Measurement&)> l) {
     listener_ = std::move(l);
@@ -207,6 +222,8 @@ class BaseStation {
   std::map<std::string, Seen> seen_;
   std::map<std::string, transport::PoseEstimate> last_good_;  // per unit, its last finite pose
   std::map<std::string, std::vector<std::string>> assigned_;
+  std::map<std::string, std::vector<transport::ScheduleSlot>> last_schedules_;
+  double last_solve_s_ = 0;
   hal::TimePoint next_assignment_{};
 };
 
