@@ -35,6 +35,10 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Threads REQUIRED)
+# core/view: the browser view's HTTP server, Debian's libcpp-httplib-dev (cmake/FindHttplib.cmake
+# says why this one and how it is found): the target httplib::httplib.
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+find_package(Httplib 0.11 REQUIRED)
 
 # Plugins are found at run time in the build tree first.
 set(SWARMLOC_PLUGIN_BUILD_DIR "${PROJECT_BINARY_DIR}/plugins")
