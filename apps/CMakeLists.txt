@@ -44,6 +44,8 @@ add_executable(swarmloc main.cpp cli.cpp commands.cpp unit_devices.cpp ${_cmd_so
                ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 # Shared by several subcommands: `unit --check`, and the camera tools' sources (sim: among them).
 target_sources(swarmloc PRIVATE unit_check.cpp camera_source.cpp)
+# base, sim and replay: --view (core/view).
+target_sources(swarmloc PRIVATE view_cli.cpp)
 target_include_directories(swarmloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarmloc PRIVATE swarmloc_hal swarmloc_hal_linux swarmloc_hal_mock
                       swarmloc_devices swarmloc_dynamixel_sim swarmloc_lidar_lite_v3_sim

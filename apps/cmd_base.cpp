@@ -17,6 +17,7 @@
 #include "swarmloc/record/recording_transport.hpp"
 #include "swarmloc/timesync/swarm_time.hpp"
 #include "swarmloc/transport/mqtt.hpp"
+#include "view_cli.hpp"
 
 namespace swarmloc::app {
 
@@ -56,20 +57,6 @@ class RejectionLog {
   std::chrono::steady_clock::time_point last_{};
 };
 
-// A unit's sync state as it reported it (docs/runtime.md "Time").
-nlohmann::json sync_json(const timesync::UnitSyncInfo& i, double now_s) {
-  const auto& r = i.report;
-  return {{"synced", r.synced},
-          {"offset_s", r.offset_s},
-          {"sigma_ms", r.sigma_s * 1e3},
-          {"rtt_ms", r.rtt_s * 1e3},
-          {"drift_ppm", r.drift_ppm},
-          {"sample_age_s", r.age_s},
-          {"samples", r.samples},
-          {"requests", i.requests},
-          {"last_request_age_s", now_s - i.last_request_s}};
-}
-
 // `time: {source: system}`: the base's swarm time is only as good as the realtime clock's
 // discipline. Says so when the kernel reports it unsynchronized or looser than max_error_ms
 // (the units then refuse to measure, so the base must say why nothing arrives).
@@ -106,6 +93,7 @@ struct BaseOptions {
   bool json = false;
   bool quiet = false;
   std::string record;  // --record FILE: the base station's log (docs/replay.md)
+  ViewCliOptions view;
 };
 
 // base.yaml with the command line's estimator choice; exits on a usage error.
@@ -158,7 +146,7 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
     units[u.id]["window_full"] = lost == full.end() ? 0 : lost->second;
     const auto& sync = station.time_server().units();
     if (auto f = sync.find(u.id); f != sync.end())
-      units[u.id]["time_sync"] = sync_json(f->second, timesync::seconds_of(clock.now()));
+      units[u.id]["time_sync"] = view::sync_json(f->second, timesync::seconds_of(clock.now()));
   }
   const auto& st = station.stats();
   // Dropped before the window, per reason (docs/security.md): payloads that fail validation,
@@ -199,6 +187,8 @@ nlohmann::json run_summary(const base::BaseConfig& cfg, const base::BaseStation&
 
 void run(const BaseOptions& o) {
   const base::BaseConfig cfg = load_config(o);
+  // --view first: a bad address is a usage error before anything is connected.
+  const auto viewer = ViewFeed::start(o.view, kCmd, o.json);
   auto est = plugin_host::Estimator::open(cfg.estimator.plugin, cfg.estimator.params_json);
   if (!est) {  // the plugin named by --plugin or the config: a usage/config error
     print_error(o.json, kCmd, est.error());
@@ -277,6 +267,18 @@ void run(const BaseOptions& o) {
     }
     rejections.check((*mq)->stats(), station.stats(), log);
     if (system_time) system_watch.check(log);
+    if (viewer && viewer->due()) {
+      const auto ts = (*mq)->stats();
+      view::SnapshotExtras ex;
+      ex.source = "base";
+      ex.now_s = timesync::seconds_of(clock.now());
+      ex.transport = {{"connected", (*mq)->connected()},
+                      {"connects", ts.connects},
+                      {"inbox_dropped", ts.inbox_dropped},
+                      {"rejected_invalid", ts.rejected - ts.spoofed},
+                      {"rejected_spoofed", ts.spoofed}};
+      viewer->publish(station, ex);
+    }
     if (recorder && recorder->failures() > record_failures_logged) {
       if (record_failures_logged == 0)  // once: a full disk would say it for every record
         log(runtime::LogLevel::error, "record",
@@ -329,6 +331,7 @@ void register_base(CLI::App& root) {
                   "and schedule sent (for `swarmloc replay`; docs/replay.md)");
   cmd->add_flag("--json", o->json, "Print the final statistics as JSON");
   cmd->add_flag("-q,--quiet", o->quiet, "No log on stderr");
+  add_view_options(cmd, o->view);
   cmd->callback([o] { run(*o); });
 }
 

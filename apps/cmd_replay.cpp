@@ -17,6 +17,7 @@
 #include "swarmloc/harness/replay.hpp"
 #include "swarmloc/jsonfmt/jsonfmt.hpp"
 #include "swarmloc/plot/figure.hpp"
+#include "view_cli.hpp"
 
 namespace swarmloc::app {
 
@@ -28,6 +29,8 @@ struct ReplayCliOptions {
   std::string log, plugin, params, out;
   std::vector<std::string> plugins, params_for;
   bool json = false;
+  bool realtime = false;
+  ViewCliOptions view;
 };
 
 // --out must be a directory the report can go into, checked before the run.
@@ -67,6 +70,21 @@ void replay(const ReplayCliOptions& o) {
   harness::ReplayOptions ro;
   ro.plugin = o.plugin;
   ro.params_json = o.params;
+  ro.realtime = o.realtime;
+  // --view: the replayed base station, with the simulator's truth where the log has it.
+  const std::shared_ptr<ViewFeed> viewer = ViewFeed::start(o.view, "replay", o.json);
+  if (viewer)
+    ro.on_step = [viewer](const base::BaseStation& b, double now_s, const record::Truth* truth) {
+      if (!viewer->due()) return;
+      view::SnapshotExtras ex;
+      ex.source = "replay";
+      ex.now_s = now_s;
+      if (truth) {
+        ex.truth_units = truth->units;
+        ex.truth_landmarks = truth->landmarks;
+      }
+      viewer->publish(b, ex);
+    };
   auto r = run_replay("replay", o.json, o.log, ro);
   r.report.set_provenance({{"command", "swarmloc replay"},
                            {"log", std::filesystem::absolute(o.log).string()},
@@ -309,6 +327,9 @@ void register_replay(CLI::App& root) {
   cmd->add_option("--out", o->out,
                   "Directory for report.json, estimates.csv, measurements.csv and the figures");
   cmd->add_flag("--json", o->json, "Print the report.json metrics on stdout");
+  cmd->add_flag("--realtime", o->realtime,
+                "Pace log time to the wall clock (to watch it with --view)");
+  add_view_options(cmd, o->view);
   cmd->callback([o] { replay(*o); });
 
   auto c = std::make_shared<ReplayCliOptions>();

@@ -25,6 +25,8 @@
 #include "swarmloc/sim/faults.hpp"
 #include "swarmloc/sim/report.hpp"
 #include "swarmloc/sim/scenario.hpp"
+#include "swarmloc/timesync/swarm_time.hpp"
+#include "view_cli.hpp"
 
 namespace swarmloc::app {
 
@@ -50,6 +52,7 @@ struct SimOptions {
   bool ideal_deployment =
       false;  // --ideal-deployment: one clock, no network (sim::DeploymentSpec::ideal)
   double progress_interval_s = 5;  // --progress-interval: stderr not a terminal, 0 = none
+  ViewCliOptions view;
 };
 
 // Where scenario names are looked up: $SWARMLOC_SCENARIO_PATH, ./scenarios, the source tree,
@@ -320,11 +323,58 @@ void print_text(const SimOptions& o, const sim::Scenario& scenario,
   }
 }
 
+// What the simulator knows beyond the base station: the truth, and each unit runtime's state.
+view::SnapshotExtras sim_extras(harness::Harness& h) {
+  view::SnapshotExtras ex;
+  ex.source = "sim";
+  ex.now_s = timesync::seconds_of(h.world().clock().now());  // the base's clock is the world's
+  auto truth = harness::truth_of(h.world());
+  ex.truth_units = std::move(truth.units);
+  ex.truth_landmarks = std::move(truth.landmarks);
+  for (const auto& id : h.unit_ids()) {
+    const auto& rt = h.runtime(id);
+    const auto& st = rt.stats();
+    ex.runtime[id] = {{"state", std::string(runtime::to_string(rt.state()))},
+                      {"time", std::string(timesync::to_string(rt.sync_state()))},
+                      {"frames", st.frames},
+                      {"detections", st.detections},
+                      {"measurements", st.measurements},
+                      {"dropped", st.measurements_dropped},
+                      {"unsynced", st.measurements_unsynced},
+                      {"not_scheduled", st.lidar_not_scheduled},
+                      {"targets_done", st.targets_completed},
+                      {"timed_out", st.targets_timed_out},
+                      {"device_errors", st.device_errors}};
+  }
+  return ex;
+}
+
+// --view: the swarm and network experiments run one base station's loop to watch; the
+// others are batches of independent trials, each with a base station of its own.
+std::shared_ptr<ViewFeed> start_view(const SimOptions& o, const sim::Scenario& scenario,
+                                     harness::RunOptions& ro) {
+  if (o.view.address.empty()) return nullptr;
+  const auto kind = scenario.experiment.kind;
+  if (kind != sim::ExperimentKind::network && kind != sim::ExperimentKind::swarm) {
+    print_error(o.json, kCmd, "invalid_argument",
+                fmt::format("--view: scenario {} runs independent trials, each with its own base "
+                            "station; the view watches the swarm and network experiments",
+                            scenario.name));
+    exit_with(kExitUsage);
+  }
+  std::shared_ptr<ViewFeed> feed = ViewFeed::start(o.view, kCmd, o.json);
+  ro.on_step = [feed](harness::Harness& h) {
+    if (feed->due()) feed->publish(h.base(), sim_extras(h));
+  };
+  return feed;
+}
+
 void run(const SimOptions& o) {
   const sim::Scenario scenario = load_scenario(o);
   harness::RunOptions ro = run_options(o);
   check_out_dir(o);
   check_plugin(o, scenario, ro);
+  const auto viewer = start_view(o, scenario, ro);
   const bool tty = isatty(STDERR_FILENO) != 0 && !o.json;
   if (tty) fmt::print(stderr, "swarmloc sim: {} - {}\n", scenario.name, scenario.description);
   // The base station's log, for `swarmloc replay` and `compare` (one base station's loop:
@@ -417,6 +467,7 @@ void register_sim(CLI::App& root) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("-v,--verbose", o->verbose,
                 "Log every unit's and the base station's transitions on stderr");
+  add_view_options(cmd, o->view);
   cmd->callback([o] { run(*o); });
 }
 

@@ -85,3 +85,10 @@ endif()
 # The camera tools' `--device sim:` (detect, camera formats).
 swarmloc_add_test(test_camera_sim_cli SOURCES test_camera_sim_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_camera_sim_cli swarmloc)
+# --view on the real executable: its option errors, and the view end to end, `sim --view`
+# loaded by headless Chromium (WARN and nothing checked without it). Not THREADS, though the
+# process serves from a thread pool: like the whole-swarm process tests it runs against the
+# wall clock; the server's threads run under TSan in test_view_server.
+swarmloc_add_test(test_view_cli SOURCES test_view_cli.cpp LIBS nlohmann_json::nlohmann_json
+  LABELS integration)
+add_dependencies(test_view_cli swarmloc swarmloc_estimator_gaussian swarmloc_estimator_tracker)

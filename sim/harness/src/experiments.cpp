@@ -867,6 +867,7 @@ NetworkRun network_run(const Run& run) {
   const int k = o.max_measurements > 0 ? std::min(10, o.max_measurements) : 10;
   const auto plans = network_plans(world, e, swarm, k);
   auto ho = harness_options(sc, o, seed);
+  ho.on_step = o.on_step;  // one base station's loop: the live view may watch it
   // Moving units: the base forgets measurements older than the window (where a unit was).
   if (swarm && !(o.window_s > 0)) ho.window_s = kSwarmWindowS;
   if (swarm) {

@@ -316,6 +316,7 @@ hal::Result<bool> Harness::run_until(const std::function<bool()>& done, hal::Dur
       next = std::min(next, u->model.world_of(u->next));
     }
     if (const auto d = bus_->next_due()) next = std::min(next, *d);
+    if (options_.on_step) options_.on_step(*this);
     if (options_.realtime) {
       std::this_thread::sleep_until(wall0 + (std::max(next, clock.now()) - sim0));
     }

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <deque>
 #include <optional>
+#include <thread>
 
 #include "swarmloc/geometry/angle.hpp"
 #include "swarmloc/hal/clock.hpp"
@@ -117,8 +118,13 @@ sim::MeasurementRecord measurement_record(const std::string& trial, double t,
 class Replayer {
  public:
   Replayer(record::LogReader reader, base::BaseConfig cfg, plugin_host::Estimator est,
-           ReplayResult& out, std::function<void(double, double)> progress)
-      : reader_(std::move(reader)), out_(out), progress_(std::move(progress)) {
+           ReplayResult& out, std::function<void(double, double)> progress,
+           const ReplayOptions& options)
+      : reader_(std::move(reader)),
+        out_(out),
+        progress_(std::move(progress)),
+        realtime_(options.realtime),
+        on_step_(options.on_step) {
     const json& h = reader_.header();
     t0_ns_ = h.value("t0_ns", std::int64_t{0});
     out_.scenario = h.value("scenario", "");
@@ -170,7 +176,7 @@ class Replayer {
   // The base's steps that fall due before `t` (and at `t` when inclusive).
   void advance(hal::TimePoint t, bool inclusive) {
     while (next_due_ < t || (inclusive && next_due_ == t)) {
-      clock_.advance_to(next_due_);
+      move_to(next_due_);
       next_due_ = step();
     }
   }
@@ -182,13 +188,24 @@ class Replayer {
     if (base_->stats().solves + base_->stats().solve_failures != before)
       out_.solve_s.push_back(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
+    if (on_step_)
+      on_step_(*base_, std::chrono::duration<double>(clock_.now().time_since_epoch()).count(),
+               truths_.nearest(record::to_ns(clock_.now())));
     return next;
+  }
+  // The base's clock to `t`, after the wall clock got there first when paced.
+  void move_to(hal::TimePoint t) {
+    if (realtime_) {
+      if (!paced_from_) paced_from_ = std::pair{std::chrono::steady_clock::now(), clock_.now()};
+      std::this_thread::sleep_until(paced_from_->first + (t - paced_from_->second));
+    }
+    clock_.advance_to(t);
   }
   // Measurements the base took in at one instant are handed over together; its step at that
   // instant polls them, then does what falls due then (as in the step that read them).
   void flush() {
     if (!pending_) return;
-    clock_.advance_to(*pending_);
+    move_to(*pending_);
     next_due_ = step();
     pending_.reset();
   }
@@ -212,7 +229,7 @@ class Replayer {
     flush();
     const auto t = record::from_ns(rec.t_ns);
     advance(t, false);
-    clock_.advance_to(t);
+    move_to(t);
     if (!markers_done_) add_markers(*rec.truth);
     const auto w0 = std::chrono::steady_clock::now();
     auto sol = base_->solve_now();
@@ -247,6 +264,9 @@ class Replayer {
   RecentTruth truths_;
   hal::TimePoint next_due_{};
   std::optional<hal::TimePoint> pending_;
+  bool realtime_ = false;
+  std::optional<std::pair<std::chrono::steady_clock::time_point, hal::TimePoint>> paced_from_;
+  std::function<void(const base::BaseStation&, double now_s, const record::Truth*)> on_step_;
 };
 
 }  // namespace
@@ -273,7 +293,7 @@ hal::Result<ReplayResult> replay_log(const std::filesystem::path& log,
     progress = [&options](double f, double t) {
       options.progress(f, fmt::format("replay t={:.0f} s", t));
     };
-  Replayer r(std::move(reader), std::move(cfg), std::move(est), out, std::move(progress));
+  Replayer r(std::move(reader), std::move(cfg), std::move(est), out, std::move(progress), options);
   SWARMLOC_TRY(r.run());
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   out.report.set_metrics(replay_metrics(out));

@@ -35,6 +35,8 @@
 
 namespace swarmloc::harness {
 
+class Harness;
+
 struct UnitPlan {
   std::string id;
   std::vector<std::string> targets;  // unit or landmark ids, in visiting order
@@ -84,6 +86,9 @@ struct HarnessOptions : StackOptions {
   // RecordingTransport. The runner adds the truth records.
   std::shared_ptr<record::LogWriter> record;
   nlohmann::json record_header = nlohmann::json::object();
+  // Called on the run's thread after every step of run_until (units and base stepped, before
+  // the clock moves on): `swarmloc sim --view` reads the base station and the runtimes here.
+  std::function<void(Harness&)> on_step;
 };
 
 // The true poses of every unit and standalone landmark, at the world's view instant.
@@ -187,6 +192,9 @@ struct RunOptions : StackOptions {
   // Writes the base station's log here (network and swarm experiments: the runs of one base
   // station's loop; the others are batches of independent trials). Empty: none.
   std::filesystem::path record;
+  // HarnessOptions::on_step of the network and swarm experiments (one base station's loop);
+  // the batches of independent trials never call it.
+  std::function<void(Harness&)> on_step;
 };
 
 struct RunSummary {

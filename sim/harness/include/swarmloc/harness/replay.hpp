@@ -16,6 +16,7 @@
 #include "swarmloc/base/base_station.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/harness/scoring.hpp"
+#include "swarmloc/record/log.hpp"
 #include "swarmloc/sim/report.hpp"
 
 namespace swarmloc::harness {
@@ -25,6 +26,11 @@ struct ReplayOptions {
   // A JSON object; empty: the log's params when the plugin is the log's, else {}.
   std::string params_json;
   std::function<void(double fraction, const std::string& what)> progress;
+  // Paces log time to the wall clock (`swarmloc replay --realtime`, for the live view).
+  bool realtime = false;
+  // Called after every step of the base's loop with the log's truth nearest that instant
+  // (null without): `swarmloc replay --view` reads the base station here.
+  std::function<void(const base::BaseStation&, double now_s, const record::Truth*)> on_step;
 };
 
 struct ReplayResult {
