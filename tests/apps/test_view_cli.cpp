@@ -32,20 +32,21 @@ std::string chromium() {
   return {};
 }
 
-// `chromium --headless ARGS URL`, stdout; as root (CI) Chromium needs --no-sandbox.
+// `chromium --headless ARGS URL`, its stdout; as root (CI) Chromium needs --no-sandbox. Its
+// output goes to a file, not a pipe: a helper process Chromium leaves behind may hold a pipe
+// open for ever. `timeout`: Chromium's own --timeout runs on its virtual time, which a page
+// whose server went away (it retries its event stream) never lets run out.
 std::string run_chromium(const std::string& bin, const std::string& args, const std::string& url,
                          const fs::path& dir) {
-  const std::string cmd = bin + " --headless=new --no-sandbox --disable-gpu --no-first-run " +
-                          "--user-data-dir=" + (dir / "chromium-profile").string() + " " + args +
-                          " '" + url + "' 2>" + (dir / "chromium.err").string();
-  std::string out;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  char buf[65536];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  ::pclose(p);
-  return out;
+  const fs::path out = dir / "chromium.out";
+  const std::string cmd =
+      "timeout -k 5 30 " + bin + " --headless=new --no-sandbox --disable-gpu --no-first-run " +
+      "--user-data-dir=" + (dir / "chromium-profile").string() + " " + args + " '" + url + "' >" +
+      out.string() + " 2>" + (dir / "chromium.err").string() + " </dev/null";
+  const int rc = std::system(cmd.c_str());
+  INFO(cmd << ": " << swarmloc::test::slurp(dir / "chromium.err").substr(0, 2000));
+  CHECK(rc == 0);
+  return swarmloc::test::slurp(out);
 }
 
 struct ShownUnit {
@@ -94,9 +95,16 @@ TEST_CASE("view in a browser: sim --view shows every unit where the base publish
       fs::temp_directory_path() / ("swarmloc_view_browser_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  // swarm-small: six units, two known, paced to the wall clock; ended (SIGKILL) once the page
-  // was read: its log is written record by record.
-  const std::string scenario = std::string(SWARMLOC_SOURCE_DIR) + "/tests/data/swarm-small.yaml";
+  // swarm-small (six units, two known) paced to the wall clock, its 30 s made 120 so that it
+  // outlasts a slow machine's Chromium; ended (SIGKILL) once the page was read: its log is
+  // written record by record.
+  std::string yaml =
+      swarmloc::test::slurp(std::string(SWARMLOC_SOURCE_DIR) + "/tests/data/swarm-small.yaml");
+  const auto at = yaml.find("duration_s: 30");
+  REQUIRE(at != std::string::npos);
+  yaml.replace(at, 14, "duration_s: 120");
+  const std::string scenario = (dir / "swarm-small-long.yaml").string();
+  std::ofstream(scenario) << yaml;
   auto sim = swarmloc::test::spawn(
       {swarmloc::test::swarmloc_binary(), "sim", "--scenario", scenario, "--realtime", "--view",
        "127.0.0.1:0", "--out", (dir / "out").string(), "--json"},
@@ -129,7 +137,9 @@ TEST_CASE("view in a browser: sim --view shows every unit where the base publish
         }));
   };
   std::size_t before = 0;
-  for (int i = 0; i < 200 && (before = published()) < 3; ++i) std::this_thread::sleep_for(100ms);
+  const auto until = std::chrono::steady_clock::now() + 25s;
+  while ((before = published()) < 3 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(100ms);
   REQUIRE(before >= 3);
 
   // The DOM once the page drew 6 snapshots from its event stream (?frames=6 then closes it,
