@@ -1,6 +1,8 @@
 // The conventions every `swarmloc` command shares, checked on the executable: one exit-code
 // table, unknown commands named with the valid ones, every positional described, the commands
 // the docs and configs recommend exist, progress on stderr, output that streams.
+#include <array>
+#include <atomic>
 #include <catch2/catch.hpp>
 
 #include "process.hpp"
@@ -62,6 +64,38 @@ std::vector<std::string> subcommands(const std::string& args) {
       names.push_back(m[1]);
   }
   return names;
+}
+
+// `swarmloc WORDS --help` for the docs' command lines, safe to run from several threads (no
+// Catch assertion inside): its exit code and output, and the words it ran with. CLI11 checks an
+// existing file before --help, so an example's unit.yaml that is not here becomes /dev/null.
+struct HelpRun {
+  int code = -1;
+  std::string out;
+  std::vector<std::string> words;
+};
+
+HelpRun help_of(std::vector<std::string> words) {
+  HelpRun r;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    std::string args;
+    for (const auto& w : words) args += (args.empty() ? "" : " ") + w;
+    const std::string cmd =
+        swarmloc::test::swarmloc_binary() + " " + args + " --help </dev/null 2>&1";
+    r.out.clear();
+    FILE* p = ::popen(cmd.c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf{};
+    while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+    const int st = ::pclose(p);
+    r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    std::smatch nf;
+    if (!std::regex_search(r.out, nf, std::regex("File does not exist: (\\S+)"))) break;
+    for (auto& w : words)
+      if (w == nf[1].str()) w = "/dev/null";
+  }
+  r.words = std::move(words);
+  return r;
 }
 
 }  // namespace
@@ -243,6 +277,12 @@ TEST_CASE("Every command line in configs/ and docs/ names existing commands") {
   const std::regex mention(
       "`swarmloc ([a-z][a-z-]*)((?:\\s[^`]*)?)`|^\\s*(?:\\$ )?swarmloc ([a-z][a-z-]*)(\\s.*)?$");
   std::set<std::string> checked;
+  struct HelpCase {
+    fs::path file;
+    std::string args;
+    std::vector<std::string> words;
+  };
+  std::vector<HelpCase> cases;
   for (const auto& f : files) {
     std::ifstream in(f);
     for (std::string line; std::getline(in, line);) {
@@ -269,18 +309,26 @@ TEST_CASE("Every command line in configs/ and docs/ names existing commands") {
         std::string args;
         for (const auto& w : words) args += (args.empty() ? "" : " ") + w;
         if (!checked.insert(args).second) continue;
-        auto r = run_swarmloc(args + " --help </dev/null");
-        // CLI11 checks an existing file before --help: an example's unit.yaml is not here.
-        std::smatch nf;
-        for (int i = 0;
-             i < 3 && std::regex_search(r.out, nf, std::regex("File does not exist: (\\S+)"));
-             ++i) {
-          for (auto& w : words)
-            if (w == nf[1].str()) w = "/dev/null";
-          std::string again;
-          for (const auto& w : words) again += (again.empty() ? "" : " ") + w;
-          r = run_swarmloc(again + " --help </dev/null");
-        }
+        cases.push_back({f, args, words});
+      }
+    }
+  }
+  // Each command's --help in its own process, four at a time (under the sanitizers one start
+  // takes about a second, and the docs name well over a hundred command lines).
+  std::vector<HelpRun> runs(cases.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t k; (k = next++) < cases.size();) runs[k] = help_of(cases[k].words);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < 4; ++t) pool.emplace_back(work);
+  for (auto& t : pool) t.join();
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const auto& [f, args, words_given] = cases[k];
+    const auto& r = runs[k];
+    const auto& words = r.words;
+    {
+      {
         INFO(f.string() << ": swarmloc " << args << "\n" << r.out.substr(0, 600));
         CHECK(r.code == 0);
         // The command the help is for: "Usage: swarmloc camera [OPTIONS] SUBCOMMAND".
@@ -390,10 +438,14 @@ TEST_CASE("swarmloc lidar read writes each reading as it is taken, also into a f
   const auto p = swarmloc::test::spawn({swarmloc::test::swarmloc_binary(), "lidar", "--sim", "read",
                                         "--count", "40", "--rate", "10"},
                                        dir / "read.out");
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  // Still running (40 readings at 10 Hz take 4 s), and the first readings are in the file.
+  // The first readings reach the file while it still runs (40 readings at 10 Hz take 4 s):
+  // wait for five of them, up to 3 s, for a start that is slow under the sanitizers.
+  std::string early;
+  for (int i = 0; i < 30 && std::count(early.begin(), early.end(), '\n') < 5; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    early = swarmloc::test::slurp(dir / "read.out");
+  }
   CHECK(::waitpid(p.pid, nullptr, WNOHANG) == 0);
-  const std::string early = swarmloc::test::slurp(dir / "read.out");
   INFO(early);
   CHECK(std::count(early.begin(), early.end(), '\n') >= 5);
   CHECK_THAT(early, Catch::Contains(" cm "));
