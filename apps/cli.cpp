@@ -2,8 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <optional>
@@ -184,6 +186,22 @@ CLI::Validator whole_number(long long lo, long long hi) {
         return {};
       },
       fmt::format("INT in {}..{}", lo, hi));
+}
+
+void check_out_dir(std::string_view cmd, bool json_out, const std::string& out) {
+  if (out.empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  std::string why;
+  if (ec)
+    why = "cannot create the directory: " + ec.message();
+  else if (!std::filesystem::is_directory(out, ec))
+    why = "not a directory";
+  else if (::access(out.c_str(), W_OK | X_OK) != 0)
+    why = "the directory is not writable";
+  if (why.empty()) return;
+  print_error(json_out, cmd, "io", fmt::format("--out {}: {}", out, why));
+  exit_with(kExitUsage);
 }
 
 }  // namespace swarmloc::app

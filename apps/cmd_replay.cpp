@@ -33,23 +33,6 @@ struct ReplayCliOptions {
   ViewCliOptions view;
 };
 
-// --out must be a directory the report can go into, checked before the run.
-void check_out_dir(std::string_view cmd, bool json_out, const std::string& out) {
-  if (out.empty()) return;
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  std::string why;
-  if (ec)
-    why = "cannot create the directory: " + ec.message();
-  else if (!std::filesystem::is_directory(out, ec))
-    why = "not a directory";
-  else if (::access(out.c_str(), W_OK | X_OK) != 0)
-    why = "the directory is not writable";
-  if (why.empty()) return;
-  print_error(json_out, cmd, "io", fmt::format("--out {}: {}", out, why));
-  exit_with(kExitUsage);
-}
-
 // A log that cannot be read is bad input (exit 2); a plugin that cannot be opened, too.
 harness::ReplayResult run_replay(std::string_view cmd, bool json_out, const std::string& log,
                                  const harness::ReplayOptions& ro) {

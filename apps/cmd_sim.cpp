@@ -244,24 +244,6 @@ class Progress {
   std::thread thread_;
 };
 
-// --out must be a directory the report can go into, checked before the run (a long run must
-// not be lost to a typo in the path).
-void check_out_dir(const SimOptions& o) {
-  if (o.out.empty()) return;
-  std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
-  std::string why;
-  if (ec)
-    why = "cannot create the directory: " + ec.message();
-  else if (!std::filesystem::is_directory(o.out, ec))
-    why = "not a directory";
-  else if (::access(o.out.c_str(), W_OK | X_OK) != 0)
-    why = "the directory is not writable";
-  if (why.empty()) return;
-  print_error(o.json, kCmd, "io", fmt::format("--out {}: {}", o.out, why));
-  exit_with(kExitUsage);
-}
-
 // The estimator plugin the run will use, loaded once before the run: a plugin that cannot be
 // found or refuses its params is a usage error, as in `estimate`, `accuracy` and `base`.
 void check_plugin(const SimOptions& o, const sim::Scenario& scenario,
@@ -372,7 +354,7 @@ std::shared_ptr<ViewFeed> start_view(const SimOptions& o, const sim::Scenario& s
 void run(const SimOptions& o) {
   const sim::Scenario scenario = load_scenario(o);
   harness::RunOptions ro = run_options(o);
-  check_out_dir(o);
+  check_out_dir(kCmd, o.json, o.out);
   check_plugin(o, scenario, ro);
   const auto viewer = start_view(o, scenario, ro);
   const bool tty = isatty(STDERR_FILENO) != 0 && !o.json;

@@ -37,6 +37,10 @@ void print_error(bool json, std::string_view command, std::string_view kind,
                  std::string_view message, const nlohmann::json& extra = nullptr);
 void print_error(bool json, std::string_view command, const hal::Error& error);
 
+// --out DIR must be a directory a report can go into, checked before a long run so that a typo
+// in the path loses nothing: created if missing, else exit 2 naming the option and the reason.
+void check_out_dir(std::string_view command, bool json, const std::string& out);
+
 // Pretty JSON for --json output (one object per line when `compact`), numbers spelled as
 // docs/cli.md "JSON conventions" says (jsonfmt: integers stay integers, no float noise).
 void print_json(const nlohmann::json& j, bool compact = false);
