@@ -165,8 +165,9 @@ TEST_CASE(
     ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
   };
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; std::chrono::steady_clock::now() - t0 < 1500ms; ++i) {
+  // 60 calls at 50 Hz: about 1.2 s, four times the write timeout, so the stuck stream ends
+  // while the loop still publishes.
+  for (int i = 0; i < 60; ++i) {
     std::string snap = R"({"seq":)" + std::to_string(i) + R"(,"pad":")" + big + "\"}";
     const auto w0 = std::chrono::steady_clock::now();
     const double c0 = thread_ms();
@@ -188,10 +189,11 @@ TEST_CASE(
        << cpu_ms.size() << " calls: CPU median " << pct(cpu_ms, 0.5) << " ms, p95 "
        << pct(cpu_ms, 0.95) << " ms; wall median " << pct(wall_ms, 0.5) << " ms, p95 "
        << pct(wall_ms, 0.95) << " ms, max " << pct(wall_ms, 1.0) << " ms");
-  CHECK(cpu_ms.size() >= 40);
-  // Never the write timeout (300 ms): the loop did not wait for the stuck client. (The CPU
-  // figures above are for the note, not asserted: under TSan a call costs ten times as much.)
-  CHECK(pct(wall_ms, 1.0) < 100.0);
+  // Never the write timeout (300 ms): the loop did not wait for the stuck client. The bound
+  // leaves room for a loaded machine's preemption (sanitizer suites run two tests per core);
+  // the CPU figures above are for the note, not asserted: under TSan a call costs ten times
+  // as much.
+  CHECK(pct(wall_ms, 1.0) < 250.0);
   // The healthy client got snapshots all along, the newest among them.
   CHECK(events_in(healthy->received()) >= 10);
   // And the server stops promptly, the stuck client notwithstanding.
