@@ -10,6 +10,12 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <optional>
+#include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "swarmloc/sim/world.hpp"
 #include "swarmloc/vision/paint.hpp"
@@ -74,21 +80,31 @@ hal::Result<Frame> frame_of(std::span<std::uint8_t> buffer, hal::PixelFormat for
   return Frame{buffer, format, stride, W, H, bpp};
 }
 
-void put_pixel(std::uint8_t* row, std::uint32_t u, hal::PixelFormat f, BgrF c) {
+// A colour in the frame's pixel format, converted once for the many pixels it paints: BGR, or
+// Y, U, V.
+struct Pixel {
+  std::array<std::uint8_t, 3> c;
+};
+
+Pixel pixel_of(hal::PixelFormat f, BgrF c) {
+  if (f == hal::PixelFormat::bgr24) return {{sat8(c.b), sat8(c.g), sat8(c.r)}};
+  return {to_yuv(c)};
+}
+
+void put_pixel(std::uint8_t* row, std::uint32_t u, hal::PixelFormat f, Pixel px) {
   if (f == hal::PixelFormat::bgr24) {
     std::uint8_t* p = row + 3 * u;
-    p[0] = sat8(c.b);
-    p[1] = sat8(c.g);
-    p[2] = sat8(c.r);
+    p[0] = px.c[0];
+    p[1] = px.c[1];
+    p[2] = px.c[2];
   } else {  // uyvy: U0 Y0 V0 Y1 per pixel pair; chroma written by the even pixel
-    const auto yuv = to_yuv(c);
     std::uint8_t* p = row + 2 * (u & ~1u);
     if ((u & 1u) == 0) {
-      p[0] = yuv[1];
-      p[1] = yuv[0];
-      p[2] = yuv[2];
+      p[0] = px.c[1];
+      p[1] = px.c[0];
+      p[2] = px.c[2];
     } else {
-      p[3] = yuv[0];
+      p[3] = px.c[0];
     }
   }
 }
@@ -102,15 +118,21 @@ struct View {
   double ca, sa;     // cos/sin of the axis' bearing
 };
 
-// Background: wall above the horizon, floor below.
-void paint_background(const Frame& fr, const Room& room, const View& view) {
-  std::vector<std::uint8_t> wall_row(fr.width * fr.bpp), floor_row(fr.width * fr.bpp);
+// Background: wall above the horizon, floor below, one template row of each.
+struct Background {
+  std::vector<std::uint8_t> wall, floor;
+};
+
+Background background_of(const Frame& fr, const Room& room) {
+  Background bg{std::vector<std::uint8_t>(fr.width * fr.bpp),
+                std::vector<std::uint8_t>(fr.width * fr.bpp)};
+  const Pixel wall = pixel_of(fr.format, to_bgr(room.wall)),
+              floor = pixel_of(fr.format, to_bgr(room.floor));
   for (std::uint32_t u = 0; u < fr.width; ++u) {
-    put_pixel(wall_row.data(), u, fr.format, to_bgr(room.wall));
-    put_pixel(floor_row.data(), u, fr.format, to_bgr(room.floor));
+    put_pixel(bg.wall.data(), u, fr.format, wall);
+    put_pixel(bg.floor.data(), u, fr.format, floor);
   }
-  for (std::uint32_t v = 0; v < fr.height; ++v)
-    std::memcpy(fr.row(v), (v < view.cy ? wall_row : floor_row).data(), fr.width * fr.bpp);
+  return bg;
 }
 
 // One floor row's tile lines along one axis (x = k·T or y = k·T). Row v (pixel centre) sees
@@ -150,7 +172,8 @@ void paint_row_lines(const Frame& fr, std::uint8_t* row, const View& view, int a
     const double coverage = kGroutMm / (std::abs(g) + foot);
     if (coverage < kMinCoverage) continue;
     const double shade = 1.0 - kGroutDarkening * std::min(1.0, coverage);
-    const BgrF grout{floor_bgr.b * shade, floor_bgr.g * shade, floor_bgr.r * shade};
+    const Pixel grout =
+        pixel_of(fr.format, {floor_bgr.b * shade, floor_bgr.g * shade, floor_bgr.r * shade});
     const long first = std::max(0L, std::lround(u_lo)),
                last = std::min(static_cast<long>(fr.width) - 1, std::lround(u_hi) - 1);
     for (long u = first; u <= last; ++u)
@@ -158,15 +181,14 @@ void paint_row_lines(const Frame& fr, std::uint8_t* row, const View& view, int a
   }
 }
 
-// Floor tile lines, row by row below the horizon: row v sees the floor at z = f·h / (v + ½ − cy).
-void paint_floor_lines(const Frame& fr, const View& view, BgrF floor_bgr) {
-  for (std::uint32_t v = static_cast<std::uint32_t>(std::ceil(view.cy)); v < fr.height; ++v) {
-    const double dv = v + 0.5 - view.cy;
-    if (dv <= 0) continue;
-    const double z = view.f * view.height_mm / dv, dz_dv = z / dv;
-    for (int axis = 0; axis < 2; ++axis)
-      paint_row_lines(fr, fr.row(v), view, axis, z, dz_dv, floor_bgr);
-  }
+// Floor tile lines on one row below the horizon: row v sees the floor at
+// z = f·h / (v + ½ − cy).
+void paint_floor_lines(const Frame& fr, std::uint32_t v, const View& view, BgrF floor_bgr) {
+  const double dv = v + 0.5 - view.cy;
+  if (v < static_cast<std::uint32_t>(std::ceil(view.cy)) || dv <= 0) return;
+  const double z = view.f * view.height_mm / dv, dz_dv = z / dv;
+  for (int axis = 0; axis < 2; ++axis)
+    paint_row_lines(fr, fr.row(v), view, axis, z, dz_dv, floor_bgr);
 }
 
 // A landmark in camera coordinates: forward and to the left of the optical centre, mm.
@@ -175,7 +197,14 @@ struct Item {
   const LandmarkLook* look;
 };
 
-void paint_cylinder(const Frame& fr, const View& view, const Item& it) {
+// A landmark's screen rectangle (columns u0..u1, rows r0..r1, the top colour above row rm) and
+// its flat-shaded colours, column by column.
+struct ScreenCylinder {
+  long u0, u1, r0, r1, rm;
+  std::vector<Pixel> top, bottom;  // [u − u0]
+};
+
+std::optional<ScreenCylinder> cylinder_of(const Frame& fr, const View& view, const Item& it) {
   const double f = view.f, cx = view.cx, cy = view.cy, h = view.height_mm;
   const double uc = cx - f * it.left / it.fwd;
   const double half = f * it.look->radius_mm / it.fwd;
@@ -183,36 +212,52 @@ void paint_cylinder(const Frame& fr, const View& view, const Item& it) {
   const double v_mid = cy - f * (0.5 * it.look->height_mm - h) / it.fwd;
   const double v_bot = cy + f * h / it.fwd;
   const long W = fr.width, H = fr.height;
-  const long u0 = std::max(0L, std::lround(uc - half)),
-             u1 = std::min(W - 1, std::lround(uc + half));
-  const long r0 = std::max(0L, std::lround(v_top)), r1 = std::min(H - 1, std::lround(v_bot));
-  if (u0 > u1 || r0 > r1) return;
-  const long rm = std::lround(v_mid);
-  for (long u = u0; u <= u1; ++u) {
+  ScreenCylinder c{std::max(0L, std::lround(uc - half)),
+                   std::min(W - 1, std::lround(uc + half)),
+                   std::max(0L, std::lround(v_top)),
+                   std::min(H - 1, std::lround(v_bot)),
+                   std::lround(v_mid),
+                   {},
+                   {}};
+  if (c.u0 > c.u1 || c.r0 > c.r1) return std::nullopt;
+  for (long u = c.u0; u <= c.u1; ++u) {
     const double xn = std::clamp((static_cast<double>(u) - uc) / half, -1.0, 1.0);
     const double shade = vision::cylinder_shade(xn, kCylinderEdgeDarkening);
-    const BgrF top = to_bgr(it.look->top, shade), bottom = to_bgr(it.look->bottom, shade);
-    for (long v = r0; v <= r1; ++v)
-      put_pixel(fr.row(static_cast<std::uint32_t>(v)), static_cast<std::uint32_t>(u), fr.format,
-                v < rm ? top : bottom);
+    c.top.push_back(pixel_of(fr.format, to_bgr(it.look->top, shade)));
+    c.bottom.push_back(pixel_of(fr.format, to_bgr(it.look->bottom, shade)));
   }
+  return c;
 }
 
-// Sensor noise: one saturating add per byte from the precomputed table, at a random offset
-// per row.
-void add_noise(const Frame& fr, const std::vector<std::int8_t>& noise, std::mt19937_64& rng) {
-  std::uniform_int_distribution<std::size_t> offset(0, (1u << 16) - 1);
-  for (std::uint32_t v = 0; v < fr.height; ++v) {
-    std::uint8_t* row = fr.row(v);
-    const std::int8_t* n = noise.data() + offset(rng);
-    for (std::uint32_t i = 0; i < fr.width * fr.bpp; ++i) {
-      const int x = row[i] + n[i];
-      row[i] = static_cast<std::uint8_t>(x < 0 ? 0 : (x > 255 ? 255 : x));
-    }
-  }
+void paint_cylinder(const Frame& fr, std::uint32_t v, const ScreenCylinder& c) {
+  const long row = v;
+  if (row < c.r0 || row > c.r1) return;
+  const std::vector<Pixel>& colours = row < c.rm ? c.top : c.bottom;
+  std::uint8_t* p = fr.row(v);
+  for (long u = c.u0; u <= c.u1; ++u)
+    put_pixel(p, static_cast<std::uint32_t>(u), fr.format, colours[u - c.u0]);
 }
 
 }  // namespace
+
+void add_noise_row(std::uint8_t* row, const std::int8_t* noise, std::size_t n) noexcept {
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  // Both moved to signed bytes (x − 128 by flipping the top bit), one saturating signed add
+  // clamps to [−128, 127], and flipping back is the clamp to [0, 255] of the scalar loop.
+  const __m128i bias = _mm_set1_epi8(static_cast<char>(0x80));
+  for (; i + 16 <= n; i += 16) {
+    auto* p = reinterpret_cast<__m128i*>(row + i);
+    const __m128i x = _mm_xor_si128(_mm_loadu_si128(p), bias);
+    const __m128i d = _mm_loadu_si128(reinterpret_cast<const __m128i*>(noise + i));
+    _mm_storeu_si128(p, _mm_xor_si128(_mm_adds_epi8(x, d), bias));
+  }
+#endif
+  for (; i < n; ++i) {
+    const int x = row[i] + noise[i];
+    row[i] = static_cast<std::uint8_t>(x < 0 ? 0 : (x > 255 ? 255 : x));
+  }
+}
 
 hal::Status World::render(std::string_view id, double head_angle_rad,
                           std::span<std::uint8_t> buffer, hal::PixelFormat format,
@@ -223,8 +268,6 @@ hal::Status World::render(std::string_view id, double head_angle_rad,
   const View view{camera_.focal_px(), 0.5 * camera_.width, 0.5 * camera_.height, camera_.height_mm,
                   pose.x_mm,          pose.y_mm,           std::cos(a),          std::sin(a)};
 
-  paint_background(frame, room_, view);
-  paint_floor_lines(frame, view, to_bgr(room_.floor));
   // Cylinders, far to near so nearer ones cover farther ones.
   std::vector<Item> items;
   for (const auto& c : cylinders_except(id)) {
@@ -233,8 +276,23 @@ hal::Status World::render(std::string_view id, double head_angle_rad,
     if (fwd > c.look->radius_mm + 50.0) items.push_back({fwd, left, c.look});
   }
   std::sort(items.begin(), items.end(), [](const Item& x, const Item& y) { return x.fwd > y.fwd; });
-  for (const Item& it : items) paint_cylinder(frame, view, it);
-  if (camera_.noise_sigma > 0) add_noise(frame, noise_, rng);
+  std::vector<ScreenCylinder> cylinders;
+  for (const Item& it : items)
+    if (auto c = cylinder_of(frame, view, it)) cylinders.push_back(std::move(*c));
+  // Row by row, every layer while the row is in cache: background, tile lines, cylinders, then
+  // the sensor noise (one saturating add per byte from the precomputed table, at a random
+  // offset per row).
+  const Background bg = background_of(frame, room_);
+  const BgrF floor_bgr = to_bgr(room_.floor);
+  std::uniform_int_distribution<std::size_t> offset(0, (1u << 16) - 1);
+  const std::size_t row_bytes = std::size_t{frame.width} * frame.bpp;
+  for (std::uint32_t v = 0; v < frame.height; ++v) {
+    std::memcpy(frame.row(v), (v < view.cy ? bg.wall : bg.floor).data(), row_bytes);
+    paint_floor_lines(frame, v, view, floor_bgr);
+    for (const ScreenCylinder& c : cylinders) paint_cylinder(frame, v, c);
+    if (camera_.noise_sigma > 0)
+      add_noise_row(frame.row(v), noise_.data() + offset(rng), row_bytes);
+  }
   return {};
 }
 

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <vector>
 
 #include "swarmloc/sim/world.hpp"
@@ -203,4 +204,31 @@ TEST_CASE(
     INFO(c.unit << " head " << c.head << " format " << swarmloc::hal::to_string(c.format));
     CHECK(checksum(buf) == c.expected);
   }
+}
+
+TEST_CASE(
+    "render: the pixel noise is the clamped sum for every byte and noise value, at any "
+    "length and alignment") {
+  // Every (byte, noise) pair once: 256 × 256 values, then the same from odd starts and
+  // lengths so the 16-byte steps and the scalar tail both meet every pair.
+  std::vector<std::uint8_t> bytes;
+  std::vector<std::int8_t> noise;
+  for (int x = 0; x < 256; ++x)
+    for (int d = -128; d < 128; ++d) {
+      bytes.push_back(static_cast<std::uint8_t>(x));
+      noise.push_back(static_cast<std::int8_t>(d));
+    }
+  for (const std::size_t start : {std::size_t{0}, std::size_t{1}, std::size_t{7}})
+    for (const std::size_t len : {bytes.size() - start, std::size_t{15}, std::size_t{33}}) {
+      INFO("start " << start << ", length " << len);
+      std::vector<std::uint8_t> row = bytes;
+      add_noise_row(row.data() + start, noise.data() + start, len);
+      std::size_t wrong = 0;
+      for (std::size_t i = 0; i < row.size(); ++i) {
+        const int sum = bytes[i] + noise[i];
+        const int want = (i < start || i >= start + len) ? bytes[i] : std::clamp(sum, 0, 255);
+        wrong += row[i] != want;
+      }
+      CHECK(wrong == 0);
+    }
 }

@@ -202,6 +202,10 @@ struct SyntheticMeasurement {
   double true_rho_mm = 0.0;
   double true_theta_rad = 0.0;
 };
+// The camera twin's sensor noise on one row of bytes: row[i] = clamp(row[i] + noise[i], 0, 255)
+// for i < n (render() adds it to every row; 16 bytes per instruction where SSE2 exists).
+void add_noise_row(std::uint8_t* row, const std::int8_t* noise, std::size_t n) noexcept;
+
 hal::Result<SyntheticMeasurement> synthesize_measurement(const World& world, std::string_view from,
                                                          std::string_view to, std::mt19937_64& rng);
 
