@@ -425,7 +425,9 @@ void register_sim(CLI::App& root) {
                   "Cap measurements per position/pair (quick looks, tests)")
       ->check(whole_number(0, 1000000000));
   cmd->add_option("--threads", o->threads,
-                  "Worker threads for independent trials (default: all cores)")
+                  "Worker threads: a scenario's independent trials, else one run's frame rows and "
+                  "detector particles; the results are the same for any count (default: all "
+                  "cores)")
       ->check(whole_number(0, 4096));
   cmd->add_option("--faults", o->faults,
                   "YAML file with a 'faults:' list, added to the scenario's (docs/simulator.md, "

@@ -14,7 +14,7 @@ add_library(swarmloc_sim
 target_include_directories(swarmloc_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(swarmloc_sim
-  PUBLIC swarmloc_hal swarmloc_sensing swarmloc_geometry nlohmann_json::nlohmann_json  # report.hpp's metrics are JSON values
+  PUBLIC swarmloc_hal swarmloc_sensing swarmloc_geometry swarmloc_parallel nlohmann_json::nlohmann_json  # report.hpp's metrics are JSON values
   PRIVATE swarmloc_config swarmloc_dynamixel swarmloc_jsonfmt swarmloc_plugin_host swarmloc_vision swarmloc_plot yaml-cpp fmt::fmt)
 swarmloc_target(swarmloc_sim)
 target_link_libraries(swarmloc_core INTERFACE swarmloc_sim)

@@ -143,8 +143,14 @@ hal::Status UnitRuntime::make_detectors() {
         auto d, vision::ParticleDetector::create(dc).with_context(fmt::format(
                     "unit {}: detector for target {}", config_.unit, config_.targets[i].id)));
     detectors_.push_back(std::make_unique<vision::ParticleDetector>(std::move(d)));
+    detectors_.back()->set_pool(detector_pool_);
   }
   return {};
+}
+
+void UnitRuntime::set_detector_pool(parallel::Pool* pool) {
+  detector_pool_ = pool;
+  for (auto& d : detectors_) d->set_pool(pool);
 }
 
 hal::Status UnitRuntime::subscribe() {

@@ -119,6 +119,13 @@ void ParticleDetector::predict(int width, int height) {
 
 template <PixelFormat F>
 void ParticleDetector::weigh(const ImageView& image) {
+  parallel::for_each(pool_, particles_.size(), [&](std::size_t first, std::size_t end) {
+    weigh_range<F>(image, first, end);
+  });
+}
+
+template <PixelFormat F>
+void ParticleDetector::weigh_range(const ImageView& image, std::size_t first, std::size_t end) {
   ImageView img = image;
   img.format = F;  // lets the compiler fold pixel_bgr's switch
   const HsvRange up = config_.colours.upper;
@@ -126,8 +133,7 @@ void ParticleDetector::weigh(const ImageView& image) {
   const int k = config_.samples_per_line;
   const auto ratio = static_cast<float>(config_.line_length_ratio);
   const auto wmax = static_cast<float>(img.width - 1), hmax = static_cast<float>(img.height - 1);
-  const std::size_t n = particles_.size();
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = first; i < end; ++i) {
     const Particle& p = particles_[i];
     const float half_len = ratio * p.d;  // line length = ratio * 2d
     const float fx0 = p.x - half_len, fx1 = p.x + half_len;

@@ -867,6 +867,9 @@ NetworkRun network_run(const Run& run) {
   const int k = o.max_measurements > 0 ? std::min(10, o.max_measurements) : 10;
   const auto plans = network_plans(world, e, swarm, k);
   auto ho = harness_options(sc, o, seed);
+  // One run: its threads paint the frames and weigh the particles (the trial-parallel
+  // experiments spend theirs on trials instead).
+  ho.threads = threads;
   ho.on_step = o.on_step;  // one base station's loop: the live view may watch it
   // Moving units: the base forgets measurements older than the window (where a unit was).
   if (swarm && !(o.window_s > 0)) ho.window_s = kSwarmWindowS;

@@ -193,6 +193,7 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world,
     h->bus_->set_network(world.clock(),
                          transport::LinkModel{dep.latency_ms * 1e-3, dep.jitter_ms * 1e-3, dep.loss,
                                               0.2, h->options_.seed * 31 + 7});
+  if (h->options_.threads > 1) h->pool_ = std::make_unique<parallel::Pool>(h->options_.threads);
   std::uint64_t k = 0;
   for (const auto& plan : plans) {
     const sim::UnitSpec* spec = world.unit(plan.id);
@@ -223,6 +224,8 @@ hal::Result<std::unique_ptr<Harness>> Harness::create(sim::World& world,
     u->config = cfg;
     u->runtime = std::make_unique<runtime::UnitRuntime>(std::move(cfg), dev, *u->endpoint,
                                                         *u->clock, h->options_.log, h->epochs_);
+    u->devices->set_render_pool(h->pool_.get());
+    u->runtime->set_detector_pool(h->pool_.get());
     h->units_.push_back(std::move(u));
   }
   for (const auto& spec : world.units()) {
@@ -345,6 +348,7 @@ hal::Status Harness::restart_unit(std::string_view id) {
     u->runtime = std::make_unique<runtime::UnitRuntime>(u->config, dev, *u->endpoint, *u->clock,
                                                         options_.log, epochs_);
     if (listener) u->runtime->set_measurement_listener(std::move(listener));
+    u->runtime->set_detector_pool(pool_.get());
     SWARMLOC_TRY(in_unit_time(*u, [&]() -> hal::Status {
       auto configured = u->runtime->configure();
       return configured ? u->runtime->activate() : configured;

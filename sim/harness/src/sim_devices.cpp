@@ -80,8 +80,8 @@ hal::Status SimUnitDevices::render_frame(hal::TimePoint mid, const hal::VideoCon
   out.stride = config.width * 2;
   out.data.resize(static_cast<std::size_t>(out.stride) * config.height);
   world_.set_look_back(clock_.now() - mid);
-  const auto rendered =
-      world_.render(id_, head, out.data, hal::PixelFormat::uyvy, out.stride, camera_rng_);
+  const auto rendered = world_.render(id_, head, out.data, hal::PixelFormat::uyvy, out.stride,
+                                      camera_rng_, render_pool_);
   world_.set_look_back({});
   return rendered;
 }

@@ -238,6 +238,29 @@ void paint_cylinder(const Frame& fr, std::uint32_t v, const ScreenCylinder& c) {
     put_pixel(p, static_cast<std::uint32_t>(u), fr.format, colours[u - c.u0]);
 }
 
+// Everything a row is painted from.
+struct Layers {
+  const Frame& frame;
+  const View& view;
+  const Background& bg;
+  BgrF floor;
+  const std::vector<ScreenCylinder>& cylinders;
+  const std::vector<std::size_t>& noise_offsets;  // per row; empty: no noise
+  const std::vector<std::int8_t>& noise;
+};
+
+void paint_rows(const Layers& l, std::uint32_t first, std::uint32_t end) {
+  const Frame fr = l.frame;
+  const std::size_t row_bytes = std::size_t{fr.width} * fr.bpp;
+  for (std::uint32_t v = first; v < end; ++v) {
+    std::memcpy(fr.row(v), (v < l.view.cy ? l.bg.wall : l.bg.floor).data(), row_bytes);
+    paint_floor_lines(fr, v, l.view, l.floor);
+    for (const ScreenCylinder& c : l.cylinders) paint_cylinder(fr, v, c);
+    if (!l.noise_offsets.empty())
+      add_noise_row(fr.row(v), l.noise.data() + l.noise_offsets[v], row_bytes);
+  }
+}
+
 }  // namespace
 
 void add_noise_row(std::uint8_t* row, const std::int8_t* noise, std::size_t n) noexcept {
@@ -261,7 +284,7 @@ void add_noise_row(std::uint8_t* row, const std::int8_t* noise, std::size_t n) n
 
 hal::Status World::render(std::string_view id, double head_angle_rad,
                           std::span<std::uint8_t> buffer, hal::PixelFormat format,
-                          std::uint32_t stride, std::mt19937_64& rng) const {
+                          std::uint32_t stride, std::mt19937_64& rng, parallel::Pool* pool) const {
   SWARMLOC_TRY_ASSIGN(auto frame, frame_of(buffer, format, stride, camera_.width, camera_.height));
   SWARMLOC_TRY_ASSIGN(const auto pose, unit_pose(id));
   const double a = pose.phi_rad + head_angle_rad;
@@ -281,18 +304,19 @@ hal::Status World::render(std::string_view id, double head_angle_rad,
     if (auto c = cylinder_of(frame, view, it)) cylinders.push_back(std::move(*c));
   // Row by row, every layer while the row is in cache: background, tile lines, cylinders, then
   // the sensor noise (one saturating add per byte from the precomputed table, at a random
-  // offset per row).
+  // offset per row, all drawn first so that the rows can be painted in any order).
   const Background bg = background_of(frame, room_);
   const BgrF floor_bgr = to_bgr(room_.floor);
-  std::uniform_int_distribution<std::size_t> offset(0, (1u << 16) - 1);
-  const std::size_t row_bytes = std::size_t{frame.width} * frame.bpp;
-  for (std::uint32_t v = 0; v < frame.height; ++v) {
-    std::memcpy(frame.row(v), (v < view.cy ? bg.wall : bg.floor).data(), row_bytes);
-    paint_floor_lines(frame, v, view, floor_bgr);
-    for (const ScreenCylinder& c : cylinders) paint_cylinder(frame, v, c);
-    if (camera_.noise_sigma > 0)
-      add_noise_row(frame.row(v), noise_.data() + offset(rng), row_bytes);
+  std::vector<std::size_t> offsets;
+  if (camera_.noise_sigma > 0) {
+    std::uniform_int_distribution<std::size_t> offset(0, (1u << 16) - 1);
+    offsets.resize(frame.height);
+    for (auto& o : offsets) o = offset(rng);
   }
+  const Layers layers{frame, view, bg, floor_bgr, cylinders, offsets, noise_};
+  parallel::for_each(pool, frame.height, [&layers](std::size_t first, std::size_t end) {
+    paint_rows(layers, static_cast<std::uint32_t>(first), static_cast<std::uint32_t>(end));
+  });
   return {};
 }
 

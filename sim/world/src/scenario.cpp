@@ -578,9 +578,11 @@ hal::Result<World> Scenario::build_world(std::size_t trial,
     // 6 colours give 30 distinct ordered pairs; beyond that, pairs repeat.
     static constexpr std::array<const char*, 6> kPalette{"red",    "green",   "blue",
                                                          "yellow", "magenta", "cyan"};
+    // U01..U99, or as many digits as the count has (U001..U100), so ids sort as numbers.
+    const int digits = std::max(2, static_cast<int>(std::to_string(swarm->count).size()));
     for (int i = 0; i < swarm->count; ++i) {
       UnitSpec u;
-      u.id = fmt::format("U{:02d}", i + 1);
+      u.id = fmt::format("U{:0{}d}", i + 1, digits);
       const auto n = kPalette.size(), ui = static_cast<std::size_t>(i);
       u.look.top = *colour_by_name(kPalette[ui % n]);
       u.look.bottom = *colour_by_name(kPalette[(ui % n + 1 + (ui / n) % (n - 1)) % n]);

@@ -5,4 +5,4 @@ swarmloc_add_test(test_faults SOURCES test_faults.cpp test_faults_spec.cpp LIBS 
 add_dependencies(test_faults swarmloc_estimator_gaussian)
 # The scenario runner's worker pool (threads > 1), on its own for the TSan job.
 swarmloc_add_test(test_harness_threads SOURCES test_threads.cpp LIBS swarmloc_harness nlohmann_json::nlohmann_json THREADS)
-add_dependencies(test_harness_threads swarmloc_estimator_gaussian)
+add_dependencies(test_harness_threads swarmloc_estimator_gaussian swarmloc_estimator_tracker)

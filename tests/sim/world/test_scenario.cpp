@@ -22,7 +22,8 @@ std::string error_of(const std::string& yaml) {
 }  // namespace
 
 TEST_CASE("scenario: every shipped scenario loads and builds its world") {
-  for (const char* name : {"thesis-5.1", "thesis-5.2", "thesis-5.3", "fig-3.1", "swarm"}) {
+  for (const char* name :
+       {"thesis-5.1", "thesis-5.2", "thesis-5.3", "fig-3.1", "swarm", "swarm-100"}) {
     INFO(name);
     auto s = find_scenario(name, {kDir});
     if (!s) FAIL(s.error().message);
@@ -170,4 +171,18 @@ TEST_CASE("scenario: swarm.yaml selects the tracker, the estimator for moving un
   REQUIRE(s.ok());
   REQUIRE(s->estimator.has_value());
   CHECK(s->estimator->plugin == "tracker");
+}
+
+TEST_CASE("scenario: swarm-100 is a hundred units at the swarm's density, 16 anchors, U001-U100") {
+  auto s = find_scenario("swarm-100", {kDir});
+  REQUIRE(s.ok());
+  auto w = s->build_world();
+  REQUIRE(w.ok());
+  REQUIRE(w->units().size() == 100);
+  int known = 0;
+  for (const auto& u : w->units()) known += u.known ? 1 : 0;
+  CHECK(known == 16);
+  CHECK(w->units().front().id == "U001");
+  CHECK(w->units().back().id == "U100");
+  CHECK(s->experiment.max_range_mm == 8000);
 }

@@ -17,6 +17,7 @@
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/video.hpp"
 #include "swarmloc/lidar_lite_v3/lidar_lite_v3.hpp"
+#include "swarmloc/parallel/pool.hpp"
 #include "swarmloc/runtime/config.hpp"
 #include "swarmloc/runtime/log.hpp"
 #include "swarmloc/runtime/periodic_task.hpp"
@@ -134,6 +135,10 @@ class UnitRuntime {
   void set_measurement_listener(std::function<void(const transport::Measurement&)> listener) {
     listener_ = std::move(listener);
   }
+  // The detectors weigh their particles on the pool's threads (the simulator's, which steps
+  // one unit at a time); nullptr, the default, on the runtime's own thread. The same
+  // detections either way.
+  void set_detector_pool(parallel::Pool* pool);
   // The listener, so a restarted runtime (the harness's process restart) keeps reporting.
   [[nodiscard]] const std::function<void(const transport::Measurement&)>& measurement_listener()
       const {
@@ -202,6 +207,7 @@ class UnitRuntime {
   std::unique_ptr<control::ServoController> controller_;
   control::SlewGate slew_gate_;
   std::vector<std::unique_ptr<vision::ParticleDetector>> detectors_;
+  parallel::Pool* detector_pool_ = nullptr;
 
   PeriodicTask encoder_task_, lidar_task_, frame_task_;
   TargetCycle cycle_;

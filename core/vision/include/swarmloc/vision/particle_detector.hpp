@@ -19,6 +19,7 @@
 #include <span>
 #include <vector>
 
+#include "swarmloc/parallel/pool.hpp"
 #include "swarmloc/vision/detector.hpp"
 #include "swarmloc/vision/random.hpp"
 
@@ -67,12 +68,19 @@ class ParticleDetector final : public Detector {
   void reset() override;
   [[nodiscard]] std::string_view name() const override { return "particle"; }
 
+  // The particles are weighed on the pool's threads (nullptr: on the caller's). The detections
+  // are the same either way: each particle's weight is its own pixels' alone.
+  void set_pool(parallel::Pool* pool) noexcept { pool_ = pool; }
+
   [[nodiscard]] std::span<const Particle> particles() const { return particles_; }
   [[nodiscard]] const ParticleDetectorConfig& config() const { return config_; }
 
  private:
   template <PixelFormat F>
   void weigh(const ImageView& image);
+  // Weighs particles [first, end): the chunk one thread of weigh() takes.
+  template <PixelFormat F>
+  void weigh_range(const ImageView& image, std::size_t first, std::size_t end);
   void predict(int width, int height);
   void resample(int width, int height);
   void draw_uniform(Particle& p, int width, int height);
@@ -85,6 +93,7 @@ class ParticleDetector final : public Detector {
   std::vector<std::uint8_t> hit_;
   int width_ = 0;  // size the particles were initialised for (0 = not yet)
   int height_ = 0;
+  parallel::Pool* pool_ = nullptr;
 };
 
 }  // namespace swarmloc::vision

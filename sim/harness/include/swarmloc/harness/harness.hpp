@@ -70,6 +70,10 @@ struct HarnessOptions : StackOptions {
     plugin_params = "{}";
   }
   std::uint64_t seed = 1;
+  // Threads that paint each frame's rows and weigh each detector's particles, the stepping
+  // thread among them (1: that one alone). The units are still stepped one at a time, so the
+  // run is the same for any count.
+  int threads = 1;
   double exposure_ms = 10.0;
   double target_timeout_s = 20.0;
   // The base's sliding window (BaseConfig::window_s). The static experiments choose their own
@@ -164,6 +168,8 @@ class Harness {
   hal::Status in_unit_time(Unit& u, const std::function<hal::Status()>& work);
   sim::World& world_;
   HarnessOptions options_;
+  // The frame and detector threads (HarnessOptions::threads > 1); outlives the units.
+  std::unique_ptr<parallel::Pool> pool_;
   std::shared_ptr<transport::InProcessBus> bus_;
   std::vector<std::unique_ptr<Unit>> units_;
   std::unique_ptr<transport::InProcessEndpoint> base_endpoint_;

@@ -123,6 +123,9 @@ class SimUnitDevices {
   void set_peers(std::vector<SimUnitDevices*> peers) { peers_ = std::move(peers); }
   [[nodiscard]] const std::string& id() const { return id_; }
   [[nodiscard]] std::uint64_t acquisitions() const { return acquisitions_; }
+  // The camera twin paints its frames' rows on the pool's threads (nullptr: on the caller's);
+  // the frames are the same byte for byte.
+  void set_render_pool(parallel::Pool* pool) noexcept { render_pool_ = pool; }
 
  private:
   void on_acquire();
@@ -154,6 +157,7 @@ class SimUnitDevices {
   std::optional<double> last_fire_s_;
   std::vector<SimUnitDevices*> peers_;
   std::uint64_t acquisitions_ = 0;
+  parallel::Pool* render_pool_ = nullptr;
 };
 
 }  // namespace swarmloc::harness

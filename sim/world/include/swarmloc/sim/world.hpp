@@ -21,6 +21,7 @@
 #include "swarmloc/hal/clock.hpp"
 #include "swarmloc/hal/result.hpp"
 #include "swarmloc/hal/video.hpp"
+#include "swarmloc/parallel/pool.hpp"
 #include "swarmloc/sim/noise.hpp"
 #include "swarmloc/sim/path.hpp"
 
@@ -159,8 +160,11 @@ class World {
 
   // Renders the unit's camera view at head angle `head_angle_rad` into a caller buffer
   // (uyvy: 2 bytes/pixel, bgr24: 3 bytes/pixel; stride >= width * bpp; size >= stride * height).
+  // With a pool, its threads paint the rows; the frame is the same byte for byte (the noise's
+  // row offsets are drawn from `rng` first, in row order).
   hal::Status render(std::string_view unit, double head_angle_rad, std::span<std::uint8_t> buffer,
-                     hal::PixelFormat format, std::uint32_t stride, std::mt19937_64& rng) const;
+                     hal::PixelFormat format, std::uint32_t stride, std::mt19937_64& rng,
+                     parallel::Pool* pool = nullptr) const;
 
   // Pinhole projection of a landmark's centre for tests and the detector's ground truth:
   // horizontal pixel of the axis, or nullopt when behind the camera.

@@ -1,0 +1,1 @@
+swarmloc_add_test(test_parallel SOURCES test_pool.cpp LIBS swarmloc_parallel THREADS)
