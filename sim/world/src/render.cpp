@@ -1,8 +1,9 @@
 // Camera twin: a pinhole view (60.2° HFOV, 1920x1080) of the landmarks as flat-shaded
 // cylinders with their two colour sections, nearest drawn last (occlusion), over a wall /
 // floor background with the floor's 304.8 mm tile lines, with pixel noise. Only each
-// cylinder's screen rectangle and the pixels the tile lines cross are drawn, so a frame costs
-// a few milliseconds. Colours and shading are vision's painting primitives (paint.hpp), which
+// cylinder's screen rectangle and the pixels the tile lines cross are drawn, row by row with
+// every layer while the row is in cache, so a 1080p frame costs about 0.4 ms; a pool's threads
+// can share the rows. Colours and shading are vision's painting primitives (paint.hpp), which
 // the detector's synthetic scenes use too.
 #include <fmt/format.h>
 
