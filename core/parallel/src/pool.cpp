@@ -15,7 +15,9 @@ std::size_t Pool::bound(std::size_t n, std::size_t c) noexcept {
 }
 
 Pool::Pool(int threads) {
-  for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { work(); });
+  // A loop has at most kChunks chunks: more threads than that would only wait.
+  const int n = std::min(threads, static_cast<int>(kChunks));
+  for (int i = 1; i < n; ++i) workers_.emplace_back([this] { work(); });
 }
 
 Pool::~Pool() {

@@ -62,6 +62,16 @@ TEST_CASE("pool: every index is visited exactly once, by the workers too, for 1 
   }
 }
 
+TEST_CASE("pool: more threads than a loop has chunks are not started") {
+  Pool pool(4096);
+  CHECK(pool.threads() == static_cast<int>(Pool::kChunks));
+  std::atomic<std::size_t> sum{0};
+  pool.for_each(1000, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) sum += i;
+  });
+  CHECK(sum.load() == 999 * 1000 / 2);
+}
+
 TEST_CASE("pool: the workers do take chunks (two threads run at once)") {
   Pool pool(2);
   std::set<std::thread::id> ids;

@@ -31,7 +31,8 @@ class Pool {
 
   using Body = std::function<void(std::size_t begin, std::size_t end)>;
 
-  // `threads` counts the caller: threads − 1 workers are started (none for 0 or 1).
+  // `threads` counts the caller: threads − 1 workers are started (none for 0 or 1, at most
+  // kChunks − 1).
   explicit Pool(int threads);
   ~Pool();
   Pool(const Pool&) = delete;
