@@ -19,6 +19,7 @@
 
 #include "apps/process.hpp"
 #include "support/http_client.hpp"
+#include "support/unreachable_port.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -198,16 +199,8 @@ TEST_CASE("view options: a bad address, port or token file is a usage error nami
   }
   const std::string log = std::string(SWARMLOC_SOURCE_DIR) + "/tests/data/swarm-small.log.jsonl";
   const std::string base = "base --config " + (dir / "base.yaml").string();
-  // A port something listens on already.
-  const int busy = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  REQUIRE(::bind(busy, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
-  REQUIRE(::listen(busy, 1) == 0);
-  REQUIRE(::getsockname(busy, reinterpret_cast<sockaddr*>(&a), &len) == 0);
-  const std::string in_use = "127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  const swarmloc::test::UnreachablePort busy(true);  // a port something listens on already
+  const std::string in_use = "127.0.0.1:" + std::to_string(busy.port());
   const std::vector<std::pair<std::string, std::string>> cases{
       {"sim --scenario fig-3.1 --view 8080", "--view '8080': no port"},
       {"sim --scenario fig-3.1 --view 127.0.0.1:99999", "--view '127.0.0.1:99999': the port"},
@@ -226,6 +219,5 @@ TEST_CASE("view options: a bad address, port or token file is a usage error nami
     CHECK(r.code == 2);
     CHECK(r.out.find(says) != std::string::npos);
   }
-  ::close(busy);
   fs::remove_all(dir);
 }

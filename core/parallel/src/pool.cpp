@@ -5,6 +5,15 @@
 
 namespace swarmloc::parallel {
 
+namespace {
+
+// Every chunk of [0, n) in order on the caller: no workers, or a loop of one chunk.
+void run_serial(std::size_t n, const Pool::Body& fn) {
+  for (std::size_t c = 0; c < Pool::chunks(n); ++c) fn(Pool::bound(n, c), Pool::bound(n, c + 1));
+}
+
+}  // namespace
+
 std::size_t Pool::chunks(std::size_t n) noexcept {
   return std::min(n, kChunks);
 }
@@ -59,10 +68,7 @@ void Pool::work() {
 }
 
 void Pool::for_each(std::size_t n, const Body& fn) {
-  if (workers_.empty() || chunks(n) < 2) {
-    for (std::size_t c = 0; c < chunks(n); ++c) fn(bound(n, c), bound(n, c + 1));
-    return;
-  }
+  if (workers_.empty() || chunks(n) < 2) return run_serial(n, fn);
   std::unique_lock lock(mutex_);
   body_ = &fn;
   n_ = n;
@@ -80,7 +86,7 @@ void Pool::for_each(std::size_t n, const Body& fn) {
 
 void for_each(Pool* pool, std::size_t n, const Pool::Body& fn) {
   if (pool != nullptr) return pool->for_each(n, fn);
-  for (std::size_t c = 0; c < Pool::chunks(n); ++c) fn(Pool::bound(n, c), Pool::bound(n, c + 1));
+  run_serial(n, fn);
 }
 
 }  // namespace swarmloc::parallel

@@ -48,7 +48,7 @@ class Pool {
 
  private:
   void work();
-  // Takes and runs chunks of the current loop until none is left; true if it ran any.
+  // Takes and runs chunks of the current loop until none is left.
   void run_chunks(std::unique_lock<std::mutex>& lock);
 
   std::vector<std::thread> workers_;
