@@ -162,5 +162,6 @@ void BM_SmootherSolve(benchmark::State& state) {
 
 BENCHMARK(BM_SmootherSolve)->Arg(20)->Iterations(60)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SmootherSolve)->Arg(50)->Iterations(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SmootherSolve)->Arg(200)->Iterations(3)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -13,6 +13,11 @@
 //   };
 //   SWARMLOC_ESTIMATOR_PLUGIN(JointImpl, "joint", "what it does");
 //
+// An Impl that also defines
+//     static bool smoothed(swl_estimator& e, double t, const swl_problem& problem,
+//                          swl_solution& out, std::string& error);
+// gets the table's optional smoothed() (its estimate at a past time t); the others leave it NULL.
+//
 // No exception leaves a plugin function: each one catches everything and reports it through
 // last_error (docs/plugins.md).
 #pragma once
@@ -70,6 +75,35 @@ struct AbiShim {
     return 1;
   }
 
+  static int32_t smoothed(Estimator* e, double t, const swl_problem* problem,
+                          swl_solution* out) noexcept {
+    if (e == nullptr) return 1;
+    try {
+      e->last_error.clear();
+      if (problem == nullptr || out == nullptr || (problem->unit_count > 0 && !out->units) ||
+          (problem->landmark_count > 0 && !out->landmarks)) {
+        e->last_error = Impl::error_prefix + std::string("smoothed: NULL problem or output arrays");
+        return 1;
+      }
+      std::string error;
+      if (Impl::smoothed(*e, t, *problem, *out, error)) return 0;
+      e->last_error = Impl::error_prefix + error;
+    } catch (const std::exception& ex) {
+      e->last_error = Impl::error_prefix + std::string(ex.what());
+    } catch (...) {
+      e->last_error = Impl::error_prefix + std::string("unknown exception");
+    }
+    return 1;
+  }
+  // The table's entry: smoothed() when Impl defines it, else NULL.
+  static constexpr auto smoothed_entry() {
+    using Fn = int32_t (*)(Estimator*, double, const swl_problem*, swl_solution*);
+    if constexpr (requires { &Impl::smoothed; })
+      return Fn{&smoothed};
+    else
+      return Fn{nullptr};
+  }
+
   static const char* last_error(const Estimator* e) noexcept {
     return e == nullptr ? create_error().c_str() : e->last_error.c_str();
   }
@@ -93,6 +127,7 @@ struct AbiShim {
       &::swarmloc::plugin_shim::AbiShim<Impl>::solve,                                          \
       &::swarmloc::plugin_shim::AbiShim<Impl>::last_error,                                     \
       &::swarmloc::plugin_shim::AbiShim<Impl>::destroy,                                        \
+      ::swarmloc::plugin_shim::AbiShim<Impl>::smoothed_entry(),                                \
   };                                                                                           \
   }                                                                                            \
   extern "C" SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_api* swarmloc_estimator_api(void) { \

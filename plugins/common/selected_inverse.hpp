@@ -8,29 +8,52 @@
 //   Z(i,j) = -Σ_{k ∈ struct(L:,j)} L(k,j) Z(i,k)
 //   Z(j,j) = 1/D(j) - Σ_{k ∈ struct(L:,j)} L(k,j) Z(k,j)
 // Every Z(i,k) needed is in the pattern: struct(L:,j) is a clique of the filled graph.
+// Column j needs only the columns after it: a caller that wants a few variables' marginals
+// orders them last (compute_tail) and pays for those columns alone.
 #pragma once
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <utility>
 #include <vector>
 
 namespace swarmloc::plugin_common {
 
 using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
 using Ldlt = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>>;
+// A factor of a matrix the caller permuted itself (P H Pᵀ), for compute_tail.
+using NaturalLdlt = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>>;
 
 class SelectedInverse {
  public:
   // `ldlt` must hold a successful factorization. Returns false if a pivot is not positive
   // (the matrix is not positive definite: a direction of the state is not observed).
   bool compute(const Ldlt& ldlt) {
-    const SparseMatrix& l = ldlt.matrixL().nestedExpression();
-    const auto& d = ldlt.vectorD();
-    const int n = static_cast<int>(l.cols());
-    perm_.resize(static_cast<std::size_t>(n));
+    const int n = static_cast<int>(ldlt.matrixL().nestedExpression().cols());
+    std::vector<int> perm(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i)
-      perm_[static_cast<std::size_t>(i)] = ldlt.permutationP().indices()(i);
+      perm[static_cast<std::size_t>(i)] = ldlt.permutationP().indices()(i);
+    return run(ldlt.matrixL().nestedExpression(), ldlt.vectorD(), std::move(perm), 0);
+  }
+
+  // `ldlt` factors P H Pᵀ in natural order, perm[i] = P's image of variable i. Computes only
+  // the permuted columns from `first` on: at(a, b) is then valid where both a and b are
+  // variables P put there. False as compute, for any pivot of the whole factor.
+  bool compute_tail(const NaturalLdlt& ldlt, std::vector<int> perm, int first) {
+    if (!(ldlt.vectorD().array() > 0.0).all()) return false;
+    return run(ldlt.matrixL().nestedExpression(), ldlt.vectorD(), std::move(perm), first);
+  }
+
+  // (H⁻¹)(a, b) in the original (unpermuted) numbering; (a, b) must be a nonzero of H.
+  [[nodiscard]] double at(int a, int b) const {
+    return permuted(perm_[static_cast<std::size_t>(a)], perm_[static_cast<std::size_t>(b)]);
+  }
+
+ private:
+  bool run(const SparseMatrix& l, const Eigen::VectorXd& d, std::vector<int> perm, int first) {
+    const int n = static_cast<int>(l.cols());
+    perm_ = std::move(perm);
     outer_.assign(l.outerIndexPtr(), l.outerIndexPtr() + n + 1);
     inner_.assign(l.innerIndexPtr(), l.innerIndexPtr() + outer_.back());
     const double* lx = l.valuePtr();
@@ -40,7 +63,7 @@ class SelectedInverse {
     // map, so each needed Z(i, k) is read by scanning column k once instead of searching.
     std::vector<int> pos(static_cast<std::size_t>(n), -1);
     std::vector<double> sum;
-    for (int j = n - 1; j >= 0; --j) {
+    for (int j = n - 1; j >= first; --j) {
       const double dj = d(j);
       if (!(dj > 0.0)) return false;
       const int begin = outer_[static_cast<std::size_t>(j)];
@@ -82,12 +105,6 @@ class SelectedInverse {
     return true;
   }
 
-  // (H⁻¹)(a, b) in the original (unpermuted) numbering; (a, b) must be a nonzero of H.
-  [[nodiscard]] double at(int a, int b) const {
-    return permuted(perm_[static_cast<std::size_t>(a)], perm_[static_cast<std::size_t>(b)]);
-  }
-
- private:
   [[nodiscard]] double permuted(int r, int c) const {
     if (r == c) return diag_[static_cast<std::size_t>(r)];
     if (r < c) std::swap(r, c);

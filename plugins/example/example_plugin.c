@@ -91,7 +91,8 @@ static const swl_estimator_api example_api = {
     example_create,
     example_solve,
     example_last_error,
-    example_destroy};
+    example_destroy,
+    NULL /* smoothed: optional, this estimator keeps no past */};
 
 SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_api* swarmloc_estimator_api(void) {
   return &example_api;

@@ -69,6 +69,7 @@ bool parse_options(const char* params_json, Options& options, std::string& error
   if (!plugin_common::params_object(params_json, j, error)) return false;
   for (const auto& [key, value] : j.items()) {
     double* positive = key == "window_s"              ? &options.window_s
+                       : key == "state_interval_s"    ? &options.state_interval_s
                        : key == "speed_noise"         ? &options.speed_noise
                        : key == "heading_noise"       ? &options.heading_noise
                        : key == "along_noise"         ? &options.along_noise
@@ -85,8 +86,7 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       }
       continue;
     }
-    double* optional = key == "merge_s"         ? &options.merge_s
-                       : key == "gate_slack_mm" ? &options.gate_slack_mm
+    double* optional = key == "gate_slack_mm"   ? &options.gate_slack_mm
                        : key == "drop_sigma_mm" ? &options.drop_sigma_mm
                        : key == "reinit_span_s" ? &options.reinit_span_s
                                                 : nullptr;
@@ -112,7 +112,8 @@ bool parse_options(const char* params_json, Options& options, std::string& error
       if (!plugin_common::integer_param(key, value, 0, 1000000, options.reinit_after, error))
         return false;
     } else {
-      error = "params." + key + ": unknown parameter (known: window_s, merge_s, speed_noise, " +
+      error = "params." + key + ": unknown parameter (known: window_s, state_interval_s, " +
+              "speed_noise, " +
               "heading_noise, along_noise, lateral_noise, initial_speed_sigma, forward_only, " +
               "loss, loss_scale, gate, gate_slack_mm, max_iterations, reseed_heading_rad, " +
               "drop_sigma_mm, reinit_after, reinit_span_s)";
@@ -178,8 +179,8 @@ class Solver {
         }
     }
     for (Smoother::Reading& r : s_.readings_) {
-      if (r.s_from == 0 || r.rejected) continue;
-      if (only && !only->count(r.s_from) && !only->count(r.s_to)) continue;
+      if (!r.placed() || r.rejected) continue;
+      if (only && !r.touches(*only)) continue;
       reading_factor(r, nullptr);
     }
     for (auto& [key, node] : s_.nodes_) {
@@ -260,12 +261,37 @@ class Solver {
     return true;
   }
 
-  // Marginal covariances of the states (selected inverse of H at the solution).
+  // Marginal covariances of the states the output reads (each unit's newest, the landmarks):
+  // a selected inverse of H at the solution over the factor's last columns alone, with those
+  // states eliminated last (AMD order for the rest).
   bool covariances() {
     if (size_ == 0) return false;
-    Ldlt ldlt;
-    ldlt.compute(h_);
-    return ldlt.info() == Eigen::Success && inverse_.compute(ldlt);
+    std::vector<char> out(static_cast<std::size_t>(size_), 0);
+    for (const auto& [key, node] : s_.nodes_) {
+      if (node.kind == Smoother::Kind::kAnchor || node.states.empty()) continue;
+      const Smoother::State& st = node.states.back();
+      for (int c = 0; c < dim(node); ++c) out[static_cast<std::size_t>(st.var + c)] = 1;
+    }
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> amd;  // new → old
+    Eigen::AMDOrdering<int>()(h_, amd);
+    std::vector<int> order;  // elimination order, old indices
+    order.reserve(static_cast<std::size_t>(size_));
+    for (char last : {0, 1})
+      for (int k = 0; k < size_; ++k)
+        if (out[static_cast<std::size_t>(amd.indices()(k))] == last)
+          order.push_back(amd.indices()(k));
+    std::vector<int> perm(static_cast<std::size_t>(size_));  // old → new
+    for (int k = 0; k < size_; ++k)
+      perm[static_cast<std::size_t>(order[static_cast<std::size_t>(k)])] = k;
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> p(size_);
+    for (int i = 0; i < size_; ++i) p.indices()(i) = perm[static_cast<std::size_t>(i)];
+    SparseMatrix hp(size_, size_);
+    hp.selfadjointView<Eigen::Lower>() = h_.selfadjointView<Eigen::Lower>().twistedBy(p);
+    plugin_common::NaturalLdlt ldlt;
+    ldlt.compute(hp);
+    const auto tail = static_cast<int>(std::count(out.begin(), out.end(), 1));
+    return ldlt.info() == Eigen::Success &&
+           inverse_.compute_tail(ldlt, std::move(perm), size_ - tail);
   }
   [[nodiscard]] double cov(int a, int b) const { return inverse_.at(a, b); }
 
@@ -310,11 +336,7 @@ class Solver {
   template <class F>
   void for_each_factor_state(const std::unordered_set<std::uint64_t>* only, F&& f) {
     for (const Smoother::Reading& r : s_.readings_) {
-      if (r.s_from == 0 || r.rejected) continue;
-      if (only->count(r.s_from) || only->count(r.s_to)) {
-        f(r.s_from);
-        f(r.s_to);
-      }
+      if (r.placed() && !r.rejected && r.touches(*only)) r.each_state(f);
     }
     for (auto& [key, node] : s_.nodes_) {
       if (node.kind != Smoother::Kind::kUnit) continue;
@@ -357,17 +379,42 @@ class Solver {
   static Eigen::Vector2d position(const Smoother::State& st) { return st.x.head<2>(); }
 
  public:
-  // Range-bearing reading (eqs. 4.35/4.49): ρ = |p_to − p_from|, θ = atan2(p_to − p_from) − φ_from.
+  // A reading's end at its time: the pose interpolated linearly between its two states (the
+  // heading along the shorter way round), and for each of the two states the weight of its
+  // x, y, φ in that pose and their variables (-1: fixed, or no second state).
+  struct EndPose {
+    Eigen::Vector3d pose;
+    std::array<double, 2> w{};
+    std::array<int, 2> var{-1, -1};
+  };
+  EndPose end_pose(const Smoother::End& at) {
+    EndPose p;
+    const Smoother::State& a = state(at.s0);
+    const bool fixed = node_of(at.s0).fixed;
+    p.pose = a.x.head<3>();
+    p.w = {1.0 - at.alpha, at.alpha};
+    p.var[0] = fixed ? -1 : a.var;
+    if (at.s1 != 0) {
+      const Smoother::State& b = state(at.s1);
+      p.pose.head<2>() += at.alpha * (b.x.head<2>() - a.x.head<2>());
+      p.pose.z() = wrap_angle(a.x(kPhi) + at.alpha * wrap_angle(b.x(kPhi) - a.x(kPhi)));
+      p.var[1] = b.var;
+    }
+    return p;
+  }
+
+  // Range-bearing reading (eqs. 4.35/4.49): ρ = |p_to − p_from|, θ = atan2(p_to − p_from) − φ_from,
+  // each end's pose interpolated between its states at the reading's time.
   // With `gate_d2` set, only the squared whitened residual with the gate's slack is computed.
   void reading_factor(const Smoother::Reading& r, double* gate_d2) {
-    const Smoother::State& a = state(r.s_from);
-    const Smoother::State& b = state(r.s_to);
-    const Eigen::Vector2d d = position(b) - position(a);
+    const EndPose a = end_pose(r.from_at);
+    const EndPose b = end_pose(r.to_at);
+    const Eigen::Vector2d d = b.pose.head<2>() - a.pose.head<2>();
     const double q = std::max(d.squaredNorm(), 1e-6);
     const double rho = std::sqrt(q);
     const swl_measurement& m = r.m;
     const Eigen::Vector2d e(m.rho - rho,
-                            wrap_angle(m.theta - (std::atan2(d.y(), d.x()) - a.x(kPhi))));
+                            wrap_angle(m.theta - (std::atan2(d.y(), d.x()) - a.pose.z())));
     if (gate_d2 != nullptr) {
       const double slack = o_.gate_slack_mm * o_.gate_slack_mm;
       *gate_d2 = e(0) * e(0) / (m.sigma_rho * m.sigma_rho + slack) +
@@ -382,14 +429,26 @@ class Solver {
     const Eigen::Vector2d info(
         plugin_common::robust_weight(o_.loss, k, w(0)) / (m.sigma_rho * m.sigma_rho),
         plugin_common::robust_weight(o_.loss, k, w(1)) / (m.sigma_theta * m.sigma_theta));
-    const bool fa = node_of(r.s_from).fixed, fb = node_of(r.s_to).fixed;
-    const std::array<int, 5> idx = {fa ? -1 : a.var + kX, fa ? -1 : a.var + kY,
-                                    fa ? -1 : a.var + kPhi, fb ? -1 : b.var + kX,
-                                    fb ? -1 : b.var + kY};
-    Eigen::Matrix<double, 2, 5> j;
-    j << -d.x() / rho, -d.y() / rho, 0.0, d.x() / rho, d.y() / rho,  //
-        d.y() / q, -d.x() / q, -1.0, -d.y() / q, d.x() / q;
-    add<2, 5>(idx, j, e, info);
+    // ∂h/∂(x, y, φ) of the measuring end and ∂h/∂(x, y) of the target, spread over each end's
+    // two states by their interpolation weights.
+    Eigen::Matrix<double, 2, 3> jf;
+    jf << -d.x() / rho, -d.y() / rho, 0.0,  //
+        d.y() / q, -d.x() / q, -1.0;
+    Eigen::Matrix2d jt;
+    jt << d.x() / rho, d.y() / rho,  //
+        -d.y() / q, d.x() / q;
+    std::array<int, 10> idx{};
+    Eigen::Matrix<double, 2, 10> j;
+    for (int s = 0; s < 2; ++s) {
+      const auto si = static_cast<std::size_t>(s);
+      for (int c = 0; c < 3; ++c)
+        idx[si * 3 + static_cast<std::size_t>(c)] = a.var[si] < 0 ? -1 : a.var[si] + c;
+      for (int c = 0; c < 2; ++c)
+        idx[6 + si * 2 + static_cast<std::size_t>(c)] = b.var[si] < 0 ? -1 : b.var[si] + c;
+      j.block<2, 3>(0, 3 * s) = a.w[si] * jf;
+      j.block<2, 2>(0, 6 + 2 * s) = b.w[si] * jt;
+    }
+    add<2, 10>(idx, j, e, info);
   }
 
  private:
@@ -494,7 +553,7 @@ class Solver {
   bool gate() {
     bool changed = false;
     for (Smoother::Reading& r : s_.readings_) {
-      if (r.s_from == 0) continue;
+      if (!r.placed()) continue;
       double d2 = 0.0;
       reading_factor(r, &d2);
       const bool reject = !(d2 <= o_.gate);
@@ -595,7 +654,9 @@ void Smoother::take_in(const swl_problem& problem) {
   std::vector<Reading> fresh;
   for (std::uint32_t k = 0; k < problem.measurement_count; ++k) {
     const swl_measurement& m = problem.measurements[k];
-    if (m.t < horizon_) {
+    // Older than the marginalized horizon, or between a unit's state that left the window and
+    // the next: what it would have told is no longer in a variable.
+    if (grid_floor(m.t) < horizon_) {
       ++stats_.stale;
       continue;
     }
@@ -624,9 +685,17 @@ bool Smoother::pose_at(const std::string& key, double t, Eigen::Vector3d& pose) 
     if (n.kind == Kind::kLandmark) pose.z() = 0.0;
     return true;
   }
-  // The state nearest in time, moved along its heading at its speed.
+  // Between two states: interpolated as the reading factor does; else the state nearest in
+  // time, moved along its heading at its speed.
   const auto later = std::lower_bound(n.states.begin(), n.states.end(), t,
                                       [](const State& s, double v) { return s.t < v; });
+  if (later != n.states.begin() && later != n.states.end() && later->t > std::prev(later)->t) {
+    const State& a = *std::prev(later);
+    const double alpha = (t - a.t) / (later->t - a.t);
+    pose.head<2>() = a.x.head<2>() + alpha * (later->x.head<2>() - a.x.head<2>());
+    pose.z() = wrap_angle(a.x(kPhi) + alpha * wrap_angle(later->x(kPhi) - a.x(kPhi)));
+    return true;
+  }
   const State* s = later == n.states.end() ? &n.states.back() : &*later;
   if (later != n.states.begin() &&
       (later == n.states.end() || t - std::prev(later)->t < later->t - t))
@@ -642,21 +711,25 @@ Smoother::Node& Smoother::new_unit(const std::string& key, const Eigen::Vector3d
   Node& n = nodes_[key];
   n.kind = key.rfind("l:", 0) == 0 ? Kind::kLandmark : Kind::kUnit;
   n.has_heading = heading;
-  State s{next_id_++, t, Eigen::Vector4d::Zero(), -1, true};
+  // A unit's states lie on the grid: placed at the grid time before t (it moves a few cm).
+  State s{next_id_++, n.kind == Kind::kUnit ? grid_floor(t) : t, Eigen::Vector4d::Zero(), -1, true};
   s.x.head<3>() = pose;
   if (n.kind == Kind::kLandmark) s.x.z() = 0.0;
   n.states = {s};
   return n;
 }
 
-std::uint64_t Smoother::state_at(const std::string& key, double t) {
-  Node& n = nodes_.at(key);
-  if (n.kind != Kind::kUnit) return n.states.front().id;
-  auto later = std::lower_bound(n.states.begin(), n.states.end(), t,
+double Smoother::grid_floor(double t) const {
+  const double step = options_.state_interval_s;
+  return step * std::floor(t / step + 1e-9);
+}
+
+// The unit's state at grid time t, made (from the pose its chain implies there) if missing.
+std::uint64_t Smoother::state_on_grid(Node& n, const std::string& key, double t) {
+  constexpr double kSame = 1e-9;
+  auto later = std::lower_bound(n.states.begin(), n.states.end(), t - kSame,
                                 [](const State& s, double v) { return s.t < v; });
-  if (later != n.states.end() && later->t - t <= options_.merge_s) return later->id;
-  if (later != n.states.begin() && t - std::prev(later)->t <= options_.merge_s)
-    return std::prev(later)->id;
+  if (later != n.states.end() && later->t - t <= kSame) return later->id;
   const State* near = later == n.states.end() ? &n.states.back() : &*later;
   Eigen::Vector3d pose = near->x.head<3>();
   if (!pose_at(key, t, pose)) pose = near->x.head<3>();
@@ -664,10 +737,25 @@ std::uint64_t Smoother::state_at(const std::string& key, double t) {
   s.x << pose, near->x(kV);
   if (later == n.states.begin()) {
     // A new first state: the chain's weak priors move to it.
-    s.head_prior = true;
+    s.head_prior = later->head_prior;
     later->head_prior = false;
   }
   return n.states.insert(later, s)->id;
+}
+
+// Where node `key` is at time t: an anchor's or landmark's one state; a unit between the
+// grid states before and after t.
+Smoother::End Smoother::end_at(const std::string& key, double t) {
+  Node& n = nodes_.at(key);
+  if (n.kind != Kind::kUnit) return {n.states.front().id, 0, 0.0};
+  const double t0 = grid_floor(t);
+  const double alpha = std::clamp((t - t0) / options_.state_interval_s, 0.0, 1.0);
+  End e{state_on_grid(n, key, t0), 0, 0.0};
+  if (alpha > 1e-6) {
+    e.s1 = state_on_grid(n, key, t0 + options_.state_interval_s);
+    e.alpha = alpha;
+  }
+  return e;
 }
 
 // Places `unit` from two of its readings near time t of two placed nodes (two_point.hpp);
@@ -717,7 +805,7 @@ void Smoother::replace_lost_units() {
     };
     std::map<std::string, Count> counts;
     for (const Reading& r : readings_) {
-      if (r.s_from == 0 || r.m.t < newest - options_.reinit_span_s) continue;
+      if (!r.placed() || r.m.t < newest - options_.reinit_span_s) continue;
       if (removed.count(r.from) || removed.count(r.to)) continue;
       for (const std::string* k : {&r.from, &r.to}) {
         Count& c = counts[*k];
@@ -773,7 +861,7 @@ void Smoother::remove_node(const std::string& key) {
   nodes_.erase(key);
   for (Reading& r : readings_) {
     if (r.from != key && r.to != key) continue;
-    r.s_from = r.s_to = 0;
+    r.from_at = r.to_at = End{};
     r.rejected = false;
   }
 }
@@ -788,7 +876,7 @@ void Smoother::place_nodes() {
     bool changed = false;
     for (auto rit = readings_.rbegin(); rit != readings_.rend(); ++rit) {
       const Reading& r = *rit;
-      if (r.s_from != 0) continue;
+      if (r.placed()) continue;
       const auto f = nodes_.find(r.from);
       const bool from_placed = f != nodes_.end();
       const bool to_placed = nodes_.count(r.to) > 0;
@@ -815,9 +903,9 @@ void Smoother::place_nodes() {
 
 void Smoother::attach_states() {
   for (Reading& r : readings_) {
-    if (r.s_from != 0 || !nodes_.count(r.from) || !nodes_.count(r.to)) continue;
-    r.s_from = state_at(r.from, r.m.t);
-    r.s_to = state_at(r.to, r.m.t);
+    if (r.placed() || !nodes_.count(r.from) || !nodes_.count(r.to)) continue;
+    r.from_at = end_at(r.from, r.m.t);
+    r.to_at = end_at(r.to, r.m.t);
   }
 }
 
@@ -826,23 +914,22 @@ void Smoother::attach_states() {
 // in time, each consistent in range with its target, agree on another heading, the unit's
 // states from the older of the two on are given the heading their nearest such reading implies.
 void Smoother::reseed_headings() {
-  std::unordered_map<std::uint64_t, std::pair<Node*, State*>> states;
-  for (auto& [key, node] : nodes_)
-    for (State& s : node.states) states[s.id] = {&node, &s};
   struct Implied {
     double t, phi;
   };
   std::map<std::string, std::vector<Implied>> by_unit;
   for (const Reading& r : readings_) {
-    if (r.s_from == 0) continue;
-    auto [fn, fs] = states.at(r.s_from);
-    if (fn->kind != Kind::kUnit || !fn->has_heading) continue;
-    const State* ts = states.at(r.s_to).second;
-    const Eigen::Vector2d d = ts->x.head<2>() - fs->x.head<2>();
+    if (!r.placed()) continue;
+    const Node& from = nodes_.at(r.from);
+    Eigen::Vector3d pf, pt;
+    if (from.kind != Kind::kUnit || !from.has_heading || !pose_at(r.from, r.m.t, pf) ||
+        !pose_at(r.to, r.m.t, pt))
+      continue;
+    const Eigen::Vector2d d = pt.head<2>() - pf.head<2>();
     const double range_slack = 3.0 * r.m.sigma_rho + 3.0 * options_.gate_slack_mm;
     if (std::abs(d.norm() - r.m.rho) > range_slack) continue;
     const double phi = wrap_angle(std::atan2(d.y(), d.x()) - r.m.theta);
-    if (std::abs(wrap_angle(phi - fs->x(kPhi))) > options_.reseed_heading_rad)
+    if (std::abs(wrap_angle(phi - pf.z())) > options_.reseed_heading_rad)
       by_unit[r.from].push_back({r.m.t, phi});
   }
   for (auto& [key, implied] : by_unit) {
@@ -856,7 +943,7 @@ void Smoother::reseed_headings() {
     if (other == nullptr) continue;
     Node& n = nodes_.at(key);
     for (State& s : n.states) {
-      if (s.t < other->t - options_.merge_s) continue;
+      if (s.t < grid_floor(other->t)) continue;
       const Implied* best = &newest;
       for (const Implied& i : implied)
         if (i.t >= other->t && std::abs(i.t - s.t) < std::abs(best->t - s.t)) best = &i;
@@ -919,7 +1006,10 @@ bool Smoother::solve(const swl_problem& problem, swl_solution& out, std::string&
     if (it == nodes_.end() || it->second.states.empty() || !have_cov) continue;
     const Node& n = it->second;
     const State& s = n.states.back();
-    const double tau = std::max(problem.t - s.t, 0.0);
+    // The newest grid state may lie up to one interval past problem.t: tau is then negative,
+    // and the motion model's noise is added for |tau| all the same.
+    const double tau = problem.t - s.t;
+    const double span = std::abs(tau);
     const double phi = s.x(kPhi), v = s.x(kV), c = std::cos(phi), sn = std::sin(phi);
     Eigen::Matrix4d sigma;
     for (int r = 0; r < 4; ++r)
@@ -928,11 +1018,11 @@ bool Smoother::solve(const swl_problem& problem, swl_solution& out, std::string&
     j << 1, 0, -v * tau * sn, tau * c, 0, 1, v * tau * c, tau * sn, 0, 0, 1, 0;
     Eigen::Matrix3d p = j * sigma * j.transpose();
     const Eigen::Rotation2Dd rot(phi);
-    const Eigen::Vector2d qd(q_along * tau + options_.speed_noise * tau * tau * tau / 3.0,
-                             q_lat * tau);
+    const Eigen::Vector2d qd(q_along * span + options_.speed_noise * span * span * span / 3.0,
+                             q_lat * span);
     p.topLeftCorner<2, 2>() +=
         rot.toRotationMatrix() * qd.asDiagonal() * rot.toRotationMatrix().transpose();
-    p(2, 2) += options_.heading_noise * tau;
+    p(2, 2) += options_.heading_noise * span;
     if (options_.drop_sigma_mm > 0.0 && !(std::sqrt(p(0, 0) + p(1, 1)) <= options_.drop_sigma_mm))
       continue;
     swl_unit_estimate& e = out.units[i];
@@ -975,13 +1065,44 @@ bool Smoother::solve(const swl_problem& problem, swl_solution& out, std::string&
   }
   if (horizon > horizon_) {
     std::erase_if(readings_, [&](const Reading& r) {
-      const bool gone =
-          leaving.count(r.s_from) || leaving.count(r.s_to) || (r.s_from == 0 && r.m.t < horizon);
+      const bool gone = r.touches(leaving) || (!r.placed() && grid_floor(r.m.t) < horizon);
       if (gone && r.rejected) ++stats_.outliers_marginalized;
       return gone;
     });
     horizon_ = horizon;
     std::erase_if(seen_, [&](const auto& kv) { return kv.second < horizon_; });
+  }
+  return true;
+}
+
+bool Smoother::smoothed(const swl_problem& problem, double t, swl_solution& out,
+                        std::string& error) const {
+  if (!plugin_common::validate_problem(problem, error)) return false;
+  for (std::uint32_t i = 0; i < problem.unit_count; ++i) {
+    const swl_unit& u = problem.units[i];
+    out.units[i] = u.known != 0 ? known_estimate(u) : swl_unit_estimate{};
+    if (u.known != 0) continue;
+    const std::string key = plugin_common::node_key(problem, i);
+    const auto it = nodes_.find(key);
+    Eigen::Vector3d pose;
+    // Before the unit's oldest state left in the window, what it knew is in the prior only.
+    if (it == nodes_.end() || it->second.states.empty() || t < it->second.states.front().t - 1e-9 ||
+        !pose_at(key, t, pose))
+      continue;
+    swl_unit_estimate& e = out.units[i];
+    e.resolution = it->second.has_heading ? SWL_FULL_POSE : SWL_POSITION_ONLY;
+    e.pose[0] = pose.x();
+    e.pose[1] = pose.y();
+    e.pose[2] = it->second.has_heading ? pose.z() : 0.0;
+  }
+  for (std::uint32_t i = 0; i < problem.landmark_count; ++i) {
+    out.landmarks[i] = swl_landmark_estimate{};
+    const auto it = nodes_.find(plugin_common::node_key(problem, problem.unit_count + i));
+    if (it == nodes_.end() || it->second.states.empty()) continue;
+    swl_landmark_estimate& e = out.landmarks[i];
+    e.resolution = SWL_POSITION_ONLY;
+    e.position[0] = it->second.states.front().x(kX);
+    e.position[1] = it->second.states.front().x(kY);
   }
   return true;
 }

@@ -1,8 +1,9 @@
 // Fixed-lag smoother for the moving swarm: a sliding-window maximum-a-posteriori estimate of
-// every unknown unit's states (x, y, φ, forward speed v) at its measurement times within the
-// last Options::window_s seconds, plus the standalone landmarks' positions, re-linearized at
-// every solve (Strasdat et al., "Visual SLAM: Why filter?": re-linearizing a window beats
-// filtering per unit of compute; GTSAM's BatchFixedLagSmoother is the model).
+// every unknown unit's states (x, y, φ, forward speed v) on a grid of times
+// Options::state_interval_s apart within the last Options::window_s seconds, plus the standalone
+// landmarks' positions, re-linearized at every solve (Strasdat et al., "Visual SLAM: Why filter?":
+// re-linearizing a window beats filtering per unit of compute; GTSAM's BatchFixedLagSmoother is the
+// model).
 //
 // Factors: wrapped range-bearing readings (thesis eqs. 4.35/4.49, robust loss and gate as in
 // `joint`), a motion factor between a unit's consecutive states (the robot drives along its
@@ -19,6 +20,7 @@
 #include <map>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "robust_loss.hpp"
@@ -31,8 +33,10 @@ using plugin_common::Loss;
 struct Options {
   // States older than this (s, before the newest measurement) are marginalized into the prior.
   double window_s = 5.0;
-  // Readings of one unit this close in time (s) share one state of it.
-  double merge_s = 0.01;
+  // A unit's states lie on a grid of times this far apart (s); a reading between two of them
+  // sees the unit's pose interpolated linearly between them. Finer follows turns closer and
+  // costs more: the window holds window_s / state_interval_s states per unit.
+  double state_interval_s = 0.5;
   // Random-walk densities of the motion model between consecutive states dt apart:
   double speed_noise = 2e4;    // mm²/s³: Var(Δv) = q·dt (a robot stops and starts)
   double heading_noise = 0.1;  // rad²/s: Var(Δφ) = q·dt (on-the-spot turns)
@@ -97,6 +101,13 @@ class Smoother {
   // it and writes every node's estimate at problem.t (the newest state predicted forward).
   bool solve(const swl_problem& problem, swl_solution& out, std::string& error);
 
+  // The window's estimate at a past time t (the smoothed, non-causal answer): each unit's pose
+  // interpolated between its states around t, as the reading factors see it; landmarks as
+  // solved. Unresolved where the unit has no state at or before t left (marginalized, or not
+  // yet placed then). Covariances are not computed (zeros). Changes nothing. False only for a
+  // problem that fails validation.
+  bool smoothed(const swl_problem& problem, double t, swl_solution& out, std::string& error) const;
+
   [[nodiscard]] const Stats& stats() const { return stats_; }
 
   enum class Kind { kUnit, kAnchor, kLandmark };
@@ -115,12 +126,28 @@ class Smoother {
     Eigen::Matrix3d prior_information = Eigen::Matrix3d::Zero();
     std::vector<State> states;  // by time; one for anchors and landmarks
   };
+  // Where a reading's end is: between states s0 and s1 (ids; s1 = 0 when the reading is at
+  // s0's time, or the end is an anchor or landmark) at fraction alpha of the interval.
+  struct End {
+    std::uint64_t s0 = 0, s1 = 0;
+    double alpha = 0.0;
+  };
   struct Reading {
     std::string from, to;  // node keys
     swl_measurement m{};
-    std::uint64_t s_from = 0, s_to = 0;  // state ids, 0 until both ends are placed
+    End from_at, to_at;  // s0 = 0 until both ends are placed
     bool rejected = false;
     bool ever_rejected = false;
+    [[nodiscard]] bool placed() const { return from_at.s0 != 0; }
+    [[nodiscard]] bool touches(const std::unordered_set<std::uint64_t>& ids) const {
+      return ids.count(from_at.s0) || ids.count(from_at.s1) || ids.count(to_at.s0) ||
+             ids.count(to_at.s1);
+    }
+    template <class F>
+    void each_state(F&& f) const {
+      for (std::uint64_t id : {from_at.s0, from_at.s1, to_at.s0, to_at.s1})
+        if (id != 0) f(id);
+    }
   };
 
  private:
@@ -145,7 +172,9 @@ class Smoother {
   void attach_states();
   void reseed_headings();
   [[nodiscard]] bool pose_at(const std::string& key, double t, Eigen::Vector3d& pose) const;
-  std::uint64_t state_at(const std::string& key, double t);
+  End end_at(const std::string& key, double t);
+  std::uint64_t state_on_grid(Node& n, const std::string& key, double t);
+  [[nodiscard]] double grid_floor(double t) const;
   Node& new_unit(const std::string& key, const Eigen::Vector3d& pose, double t, bool heading);
 
   std::map<std::string, Node> nodes_;

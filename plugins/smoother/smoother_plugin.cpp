@@ -28,6 +28,11 @@ struct SmootherImpl {
                     std::string& error) {
     return e.smoother.solve(problem, out, error);
   }
+
+  static bool smoothed(swl_estimator& e, double t, const swl_problem& problem, swl_solution& out,
+                       std::string& error) {
+    return e.smoother.smoothed(problem, t, out, error);
+  }
 };
 
 }  // namespace

@@ -112,11 +112,12 @@ hal::Status check_table(const swl_estimator_api* api, const std::string& expecte
                            fmt::format("function table of ABI version {} (this swarmloc speaks "
                                        "version {})",
                                        api->abi_version, SWARMLOC_ESTIMATOR_ABI_VERSION));
-  // A larger table is a newer minor revision with appended fields: still usable.
-  if (api->struct_size < sizeof(swl_estimator_api))
+  // A larger table is a newer minor revision with appended fields: still usable. A smaller one
+  // down to the base size lacks optional fields only (smoothed): they are read as NULL.
+  if (api->struct_size < SWARMLOC_ESTIMATOR_API_BASE_SIZE)
     return hal::make_error(ErrorKind::unsupported,
                            fmt::format("function table of {} bytes, expected at least {}",
-                                       api->struct_size, sizeof(swl_estimator_api)));
+                                       api->struct_size, SWARMLOC_ESTIMATOR_API_BASE_SIZE));
   if (!api->name || api->name != expected_name)
     return hal::make_error(ErrorKind::protocol,
                            fmt::format("function table name '{}' is not the info name '{}'",
@@ -254,6 +255,25 @@ hal::Result<estimation::Solution> Estimator::solve(const estimation::Problem& pr
   if (api.solve(instance_, in.get(), out.get()) != 0) {
     const char* why = api.last_error(instance_);
     return hal::make_error(ErrorKind::io, fmt::format("estimator plugin {}: solve failed: {}",
+                                                      library_->path().string(),
+                                                      why && *why ? why : "(no reason given)"));
+  }
+  return out.to_solution(library_->path().string());
+}
+
+hal::Result<estimation::Solution> Estimator::smoothed(const estimation::Problem& problem,
+                                                      double t_s) {
+  const auto fn = library_->smoothed();
+  if (!fn)
+    return hal::make_error(
+        ErrorKind::unsupported,
+        fmt::format("estimator plugin {} gives no smoothed estimates", library_->path().string()));
+  SWARMLOC_TRY(estimation::validate(problem));
+  AbiProblem in(problem);
+  AbiSolution out(problem.units.size(), problem.landmarks.size());
+  if (fn(instance_, t_s, in.get(), out.get()) != 0) {
+    const char* why = library_->api().last_error(instance_);
+    return hal::make_error(ErrorKind::io, fmt::format("estimator plugin {}: smoothed failed: {}",
                                                       library_->path().string(),
                                                       why && *why ? why : "(no reason given)"));
   }

@@ -22,6 +22,7 @@
 #ifndef SWARMLOC_ESTIMATOR_ABI_H
 #define SWARMLOC_ESTIMATOR_ABI_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #ifdef __cplusplus
@@ -139,7 +140,21 @@ typedef struct swl_estimator_api {
    * "" when there was none. */
   const char* (*last_error)(const swl_estimator* estimator);
   void (*destroy)(swl_estimator* estimator);
+  /* Optional: NULL, or missing from a table whose struct_size ends before it (a plugin built
+   * before it was added). The estimate at a past time t, from every measurement solve() has
+   * taken in so far: a smoother's non-causal answer, for post-hoc analysis (`swarmloc replay`
+   * scores it beside solve()'s). problem is the last one solved (its units and landmarks
+   * index out, its measurements are not read); out as for solve(), a node the estimator no
+   * longer holds at t (t before its window) SWL_UNRESOLVED; cov may be all zeros (not
+   * computed). Returns 0 on success, non-zero on failure (reason from last_error). Must not
+   * change what later solve() calls return. */
+  int32_t (*smoothed)(swl_estimator* estimator, double t, const swl_problem* problem,
+                      swl_solution* out);
 } swl_estimator_api;
+
+/* The size of a version-2 table without the optional fields after destroy: the smallest
+ * table a loader accepts. */
+#define SWARMLOC_ESTIMATOR_API_BASE_SIZE (offsetof(swl_estimator_api, smoothed))
 
 typedef const swl_estimator_api* (*swl_estimator_entry_fn)(void);
 

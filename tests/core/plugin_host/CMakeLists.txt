@@ -1,6 +1,7 @@
 # Loader test plugins: built in this test's build folder, never installed.
 set(_test_plugin_dir ${CMAKE_CURRENT_BINARY_DIR}/plugins)
-set(_variants echo nosym badabi failcreate badanswer noinfo badname nonfinite)
+set(_variants echo nosym badabi failcreate badanswer noinfo badname nonfinite oldtable smoothing
+  shorttable)
 set(_i 0)
 set(_plugin_targets "")
 foreach(v IN LISTS _variants)

@@ -208,6 +208,36 @@ TEST_CASE("a plugin's non-finite pose marks that unit only, the other units of t
   CHECK(sol->units[1].non_finite);
 }
 
+TEST_CASE("smoothed(): called with its time where the table has it, refused where not") {
+  auto est = Estimator::open("test_smoothing", "{}", test_dirs());
+  REQUIRE(est.ok());
+  CHECK(est->has_smoothed());
+  REQUIRE(est->solve(two_units()).ok());
+  auto sol = est->smoothed(two_units(), 12.5);
+  REQUIRE(sol.ok());
+  CHECK(sol->units[1].resolution == estimation::Resolution::position_only);
+  CHECK(sol->units[1].pose.mean.x_mm == 12.5);
+  CHECK(sol->units[1].pose.mean.y_mm == 1.0);  // the instance's state: one solve so far
+  auto echo = Estimator::open("test_echo", "{}", test_dirs());
+  REQUIRE(echo.ok());
+  CHECK_FALSE(echo->has_smoothed());
+  auto none = echo->smoothed(two_units(), 1.0);
+  REQUIRE_FALSE(none.ok());
+  CHECK(none.error().kind == hal::ErrorKind::unsupported);
+  CHECK_THAT(none.error().message, Catch::Contains("no smoothed estimates"));
+}
+
+TEST_CASE("a table that predates smoothed() loads and solves, and one cut shorter is refused") {
+  auto old = Estimator::open("test_oldtable", "{}", test_dirs());
+  REQUIRE(old.ok());
+  CHECK_FALSE(old->has_smoothed());  // its table ends before the field: never read
+  CHECK(old->solve(two_units()).ok());
+  auto cut = load_plugin("test_shorttable", test_dirs());
+  REQUIRE_FALSE(cut.ok());
+  CHECK(cut.error().kind == hal::ErrorKind::unsupported);
+  CHECK_THAT(cut.error().message, Catch::Contains("function table of"));
+}
+
 TEST_CASE("a failing solve reports the plugin's last_error") {
   auto est = Estimator::open("test_echo", "{}", test_dirs());
   REQUIRE(est.ok());

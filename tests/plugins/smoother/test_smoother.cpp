@@ -6,10 +6,12 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <numeric>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "selected_inverse.hpp"
 #include "smoother.hpp"
 
 using swarmloc::smoother::Options;
@@ -293,9 +295,9 @@ TEST_CASE("a unit placed on an outlier is placed again from its newest readings"
 }
 
 TEST_CASE("marginalization keeps the estimate consistent over a long run (NEES in the chi2 band)") {
-  // A unit driving a slow arc, 120 s. A 3 s window marginalizes about 2000 states over the run;
-  // what they knew lives on in the prior, so the estimate matches a window that never slides
-  // (the whole run, 1000 s) and its claimed covariance matches its errors.
+  // A unit driving a slow arc, 120 s. A 3 s window marginalizes one state every
+  // state_interval_s over the run; what they knew lives on in the prior, so the estimate matches a
+  // window that never slides (the whole run, 1000 s) and its claimed covariance matches its errors.
   Scene s([](double t) {
     const double w = 0.05;
     return Pose{3000.0 + 2000.0 * std::sin(w * t), 2500.0 - 2000.0 * std::cos(w * t) + 2000.0,
@@ -332,7 +334,7 @@ TEST_CASE("marginalization keeps the estimate consistent over a long run (NEES i
   nees /= n;
   INFO("mean position NEES " << nees << " over " << n << " solves (ideal 2); sliding vs whole-run "
                              << worst_gap << " mm, covariance " << worst_cov_ratio);
-  CHECK(sliding.stats().marginalized_states > 1000);
+  CHECK(sliding.stats().marginalized_states > 0.9 * (120.0 - 3.0) / o.state_interval_s);
   CHECK(sliding.stats().prior_variables > 0);
   CHECK(batch.stats().marginalized_states == 0);
   CHECK(worst_gap < 1.0);
@@ -342,4 +344,85 @@ TEST_CASE("marginalization keeps the estimate consistent over a long run (NEES i
   // the band is wider below.
   CHECK(nees > 0.5);
   CHECK(nees < 3.5);
+}
+
+TEST_CASE("the smoothed estimate of a past instant uses the readings after it") {
+  // U turns on the spot from 6.0 to 8.6 s, seen throughout. At 7 s the causal estimate has
+  // only the turn's start; asked again at 10 s for 7 s, the smoother has both sides of it.
+  Scene s(turning_path);
+  s.sigma_theta = 0.01;
+  s.record(0.0, 12.0);
+  Smoother sm{Options{}};
+  std::string error;
+  for (double t = 1.0; t <= 7.0; t += 1.0) solve_ok(sm, s, t);
+  const Pose truth = turning_path(7.0);
+  const double causal = std::hypot(s.out[3].pose[0] - truth.x, s.out[3].pose[1] - truth.y) +
+                        1000.0 * std::abs(wrap(s.out[3].pose[2] - truth.phi));
+  for (double t = 8.0; t <= 10.0; t += 1.0) solve_ok(sm, s, t);
+  std::vector<swl_unit_estimate> past(4);
+  swl_solution out{past.data(), nullptr};
+  REQUIRE(sm.smoothed(s.view(10.0), 7.0, out, error));
+  REQUIRE(past[3].resolution == SWL_FULL_POSE);
+  CHECK(past[0].resolution == SWL_FULL_POSE);  // a known unit, echoed
+  const double smoothed = std::hypot(past[3].pose[0] - truth.x, past[3].pose[1] - truth.y) +
+                          1000.0 * std::abs(wrap(past[3].pose[2] - truth.phi));
+  INFO("causal " << causal << ", smoothed " << smoothed << " (mm + 1000 × rad)");
+  CHECK(smoothed < 40.0);
+  CHECK(smoothed < causal);
+  // 7 s is still in the 5 s window at 10 s; 2 s has been marginalized: nothing held there.
+  REQUIRE(sm.smoothed(s.view(10.0), 2.0, out, error));
+  CHECK(past[3].resolution == SWL_UNRESOLVED);
+  // Asking changes nothing: the next solve is the one a smoother never asked gives.
+  Smoother twin{Options{}};
+  for (double t = 1.0; t <= 11.0; t += 1.0) solve_ok(twin, s, t);
+  const auto expected = s.out[3];
+  solve_ok(sm, s, 11.0);
+  CHECK(s.out[3].pose[0] == expected.pose[0]);
+  CHECK(s.out[3].pose[2] == expected.pose[2]);
+}
+
+TEST_CASE("the selected inverse over the last columns equals the dense inverse there") {
+  // A random sparse SPD matrix (a chain plus random couplings), the last k variables ordered
+  // last: their block of H⁻¹ from compute_tail against the dense inverse.
+  using swarmloc::plugin_common::SparseMatrix;
+  const int n = 60, k = 8;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, n - 1);
+  Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i + 1 < n; ++i) dense(i + 1, i) = dense(i, i + 1) = u(rng);
+  for (int e = 0; e < 40; ++e) {
+    const int a = pick(rng), b = pick(rng);
+    if (a != b) dense(a, b) = dense(b, a) = u(rng);
+  }
+  for (int i = 0; i < n; ++i) dense(i, i) = dense.row(i).cwiseAbs().sum() + 1.0;
+  // The original numbering shuffled, so that "last" is not simply the matrix's last rows.
+  std::vector<int> perm(n);  // original → elimination position
+  std::iota(perm.begin(), perm.end(), 0);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> p(n);
+  for (int i = 0; i < n; ++i) p.indices()(i) = perm[static_cast<std::size_t>(i)];
+  const SparseMatrix h = dense.sparseView();
+  SparseMatrix hp(n, n);
+  hp.selfadjointView<Eigen::Lower>() = h.selfadjointView<Eigen::Lower>().twistedBy(p);
+  swarmloc::plugin_common::NaturalLdlt ldlt;
+  ldlt.compute(hp);
+  REQUIRE(ldlt.info() == Eigen::Success);
+  swarmloc::plugin_common::SelectedInverse inv;
+  REQUIRE(inv.compute_tail(ldlt, perm, n - k));
+  const Eigen::MatrixXd full = dense.inverse();
+  std::vector<int> tail;
+  for (int i = 0; i < n; ++i)
+    if (perm[static_cast<std::size_t>(i)] >= n - k) tail.push_back(i);
+  REQUIRE(tail.size() == static_cast<std::size_t>(k));
+  double worst = 0.0;
+  for (int a : tail)
+    for (int b : tail) worst = std::max(worst, std::abs(inv.at(a, b) - full(a, b)));
+  CHECK(worst < 1e-12);
+  // Not positive definite: refused.
+  dense(3, 3) = -1.0;
+  const SparseMatrix bad = dense.sparseView();
+  hp.selfadjointView<Eigen::Lower>() = bad.selfadjointView<Eigen::Lower>().twistedBy(p);
+  ldlt.compute(hp);
+  CHECK_FALSE(inv.compute_tail(ldlt, perm, n - k));
 }

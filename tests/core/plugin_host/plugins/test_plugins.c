@@ -92,10 +92,33 @@ SWARMLOC_ESTIMATOR_EXPORT const swl_estimator_info swarmloc_estimator_info = {
     ABI_VERSION, sizeof(swl_estimator_info), REPORTED_NAME};
 #endif
 
-static const swl_estimator_api api = {ABI_VERSION,   sizeof(swl_estimator_api),
-                                      REPORTED_NAME, "loader test plugin",
-                                      create,        solve,
-                                      last_error,    destroy};
+#if VARIANT == 9 /* smoothing: smoothed() puts every unit not known at (t, calls) */
+static int32_t smoothed(swl_estimator* e, double t, const swl_problem* p, swl_solution* out) {
+  uint32_t i;
+  for (i = 0; i < p->unit_count; ++i) {
+    if (p->units[i].known) continue;
+    out->units[i].resolution = SWL_POSITION_ONLY;
+    out->units[i].pose[0] = t;
+    out->units[i].pose[1] = e->calls;
+  }
+  return 0;
+}
+#define SMOOTHED smoothed
+#else
+#define SMOOTHED NULL
+#endif
+
+#if VARIANT == 8 /* oldtable: built before smoothed() was appended to the table */
+#define TABLE_SIZE SWARMLOC_ESTIMATOR_API_BASE_SIZE
+#elif VARIANT == 10 /* shorttable: a table cut inside its required fields */
+#define TABLE_SIZE (SWARMLOC_ESTIMATOR_API_BASE_SIZE - 1)
+#else
+#define TABLE_SIZE sizeof(swl_estimator_api)
+#endif
+
+static const swl_estimator_api api = {ABI_VERSION,          TABLE_SIZE, REPORTED_NAME,
+                                      "loader test plugin", create,     solve,
+                                      last_error,           destroy,    SMOOTHED};
 
 #if VARIANT != 1 /* nosym has no entry point */
 __attribute__((visibility("default"))) const swl_estimator_api* swarmloc_estimator_api(void) {

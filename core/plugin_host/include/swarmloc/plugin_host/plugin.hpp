@@ -12,6 +12,7 @@
 // Estimator made from it exists (each Estimator holds a shared reference to its PluginLibrary).
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -38,6 +39,13 @@ class PluginLibrary {
 
   [[nodiscard]] const std::filesystem::path& path() const { return path_; }
   [[nodiscard]] const swl_estimator_api& api() const { return *api_; }
+  // The table's optional smoothed(), NULL when the plugin has none or its table predates it.
+  using SmoothedFn = decltype(swl_estimator_api::smoothed);
+  [[nodiscard]] SmoothedFn smoothed() const {
+    return api_->struct_size >= offsetof(swl_estimator_api, smoothed) + sizeof(SmoothedFn)
+               ? api_->smoothed
+               : nullptr;
+  }
   [[nodiscard]] std::string_view name() const { return api_->name; }
   [[nodiscard]] std::string_view description() const {
     return api_->description ? api_->description : "";
@@ -84,6 +92,13 @@ class Estimator {
 
   // Validates the problem, hands it to the plugin, checks and converts its answer.
   [[nodiscard]] hal::Result<estimation::Solution> solve(const estimation::Problem& problem);
+  // Whether the plugin answers smoothed().
+  [[nodiscard]] bool has_smoothed() const { return library_->smoothed() != nullptr; }
+  // The plugin's estimate at a past time t_s from everything it has taken in (a smoother's
+  // non-causal answer), for the units and landmarks of `problem` (the last one solved).
+  // Errors: unsupported when the plugin has no smoothed(); its failure, as solve's.
+  [[nodiscard]] hal::Result<estimation::Solution> smoothed(const estimation::Problem& problem,
+                                                           double t_s);
 
   [[nodiscard]] std::string_view name() const { return library_->name(); }
   [[nodiscard]] const PluginLibrary& library() const { return *library_; }
