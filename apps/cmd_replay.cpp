@@ -107,7 +107,21 @@ struct Entry {
   std::string label;  // the plugin, "#2" added when one is given twice
   harness::ReplayResult result;
   harness::ErrorStats stats;
+  std::optional<harness::ErrorStats> smoothed;  // the estimator gives smoothed estimates
 };
+
+void put_stats(json& j, const harness::ErrorStats& s) {
+  const auto put = [&](const char* k, const std::optional<double>& v) {
+    j[k] = v ? json(*v) : json(nullptr);
+  };
+  j["estimates"] = s.score.estimates;
+  j["estimated_fraction"] = s.score.estimated_fraction;
+  j["gross_error_fraction"] = s.gross_fraction;
+  put("position_rmse_mm", s.score.position_rmse_mm);
+  put("median_error_mm", s.score.median_error_mm);
+  put("p95_error_mm", s.p95_error_mm);
+  put("within_1pct_fraction", s.score.within_1pct_fraction);
+}
 
 double mean_ms(const std::vector<double>& s) {
   if (s.empty()) return 0;
@@ -121,22 +135,21 @@ json entry_json(const Entry& e) {
   json j = {{"estimator", e.label},
             {"plugin", e.result.plugin},
             {"params", json::parse(e.result.params_json, nullptr, false)},
-            {"estimates", s.score.estimates},
-            {"estimated_fraction", s.score.estimated_fraction},
-            {"gross_error_fraction", s.gross_fraction},
             {"solves", e.result.solve_s.size()},
             {"solve_ms_mean", mean_ms(e.result.solve_s)},
             {"wall_s", e.result.wall_s}};
+  put_stats(j, s);
   const auto put = [&](const char* k, const std::optional<double>& v) {
     j[k] = v ? json(*v) : json(nullptr);
   };
-  put("position_rmse_mm", s.score.position_rmse_mm);
-  put("median_error_mm", s.score.median_error_mm);
-  put("p95_error_mm", s.p95_error_mm);
-  put("within_1pct_fraction", s.score.within_1pct_fraction);
   put("nees_per_dof", s.nees_per_dof);
   put("nees_low", s.nees_low);
   put("nees_high", s.nees_high);
+  if (e.smoothed) {
+    json sm = json::object();
+    put_stats(sm, *e.smoothed);
+    j["smoothed"] = sm;
+  }
   return j;
 }
 
@@ -144,22 +157,31 @@ std::string table(const std::vector<Entry>& entries) {
   std::string t = fmt::format("{:<14} {:>8} {:>8} {:>8} {:>7} {:>9} {:>9} {:>22} {:>9}\n",
                               "estimator", "RMSE", "median", "p95", ">300mm", "estimated",
                               "within1%", "NEES/dof [95% band]", "solve ms");
-  for (const auto& e : entries) {
-    const auto& s = e.stats;
+  const auto row = [&](const std::string& label, const harness::ErrorStats& s,
+                       const std::string& solve_ms) {
     const std::string nees =
         s.nees_per_dof
             ? fmt::format(
                   "{:.2f} [{:.2f}, {:.2f}]{}", *s.nees_per_dof, *s.nees_low, *s.nees_high,
                   *s.nees_per_dof >= *s.nees_low && *s.nees_per_dof <= *s.nees_high ? "" : " !")
             : std::string("-");
-    t += fmt::format(
-        "{:<14} {:>8} {:>8} {:>8} {:>6.1f}% {:>9.3f} {:>9} {:>22} {:>9.2f}\n", e.label,
-        value_or_dash(s.score.position_rmse_mm), value_or_dash(s.score.median_error_mm),
-        value_or_dash(s.p95_error_mm), 100 * s.gross_fraction, s.score.estimated_fraction,
-        value_or_dash(s.score.within_1pct_fraction, "{:.3f}"), nees, mean_ms(e.result.solve_s));
+    t += fmt::format("{:<14} {:>8} {:>8} {:>8} {:>6.1f}% {:>9.3f} {:>9} {:>22} {:>9}\n", label,
+                     value_or_dash(s.score.position_rmse_mm),
+                     value_or_dash(s.score.median_error_mm), value_or_dash(s.p95_error_mm),
+                     100 * s.gross_fraction, s.score.estimated_fraction,
+                     value_or_dash(s.score.within_1pct_fraction, "{:.3f}"), nees, solve_ms);
+  };
+  bool any_smoothed = false;
+  for (const auto& e : entries) {
+    row(e.label, e.stats, fmt::format("{:.2f}", mean_ms(e.result.solve_s)));
+    if (e.smoothed) row("  smoothed", *e.smoothed, "-");
+    any_smoothed = any_smoothed || e.smoothed;
   }
   t += "errors in mm over every unknown unit at every scoring instant; '!' = NEES outside its "
        "band\n";
+  if (any_smoothed)
+    t += "smoothed: the estimator's last answer for each past instant before it left its "
+         "window (non-causal)\n";
   return t;
 }
 
@@ -256,6 +278,8 @@ void compare(const ReplayCliOptions& o) {
       exit_with(kExitUsage);
     }
     e.stats = harness::error_stats(e.result.report.estimates(), e.result.unknown_units);
+    if (e.result.has_smoothed)
+      e.smoothed = harness::error_stats(e.result.smoothed, e.result.unknown_units);
     entries.push_back(std::move(e));
   }
   json rows = json::array();

@@ -102,6 +102,37 @@ TEST_CASE("swarmloc compare puts estimators side by side in a table, JSON and a 
   fs::remove_all(out);
 }
 
+TEST_CASE(
+    "swarmloc replay and compare score a smoother's smoothed answers beside its causal ones") {
+  const auto r =
+      run_swarmloc("replay --json --log " + kLog.string() + " --plugin smoother", " 2>/dev/null");
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  const auto m = nlohmann::json::parse(r.out)["metrics"];
+  REQUIRE(m.contains("smoothed"));
+  const auto& sm = m["smoothed"];
+  CHECK(sm["estimates"].get<int>() >= 5);
+  // Each past instant again with the readings after it: closer than the answer at the time.
+  CHECK(sm["median_error_mm"].get<double>() < m["median_error_mm"].get<double>());
+  CHECK(sm["estimated_fraction"].get<double>() >= m["estimated_fraction"].get<double>());
+  // An estimator without smoothed() has no such section.
+  const auto t = nlohmann::json::parse(
+      run_swarmloc("replay --json --log " + kLog.string(), " 2>/dev/null").out)["metrics"];
+  CHECK_FALSE(t.contains("smoothed"));
+
+  const auto c =
+      run_swarmloc("compare --json --log " + kLog.string() + " --plugin tracker --plugin smoother",
+                   " 2>/dev/null");
+  REQUIRE(c.code == 0);
+  const auto j = nlohmann::json::parse(c.out);
+  CHECK_FALSE(j["estimators"][0].contains("smoothed"));
+  REQUIRE(j["estimators"][1].contains("smoothed"));
+  CHECK(j["estimators"][1]["smoothed"]["median_error_mm"] == sm["median_error_mm"]);
+  const auto text =
+      run_swarmloc("compare --log " + kLog.string() + " --plugin tracker --plugin smoother");
+  CHECK(text.out.find("  smoothed") != std::string::npos);
+}
+
 TEST_CASE("swarmloc replay: a torn last record is reported, a bad record names its line") {
   const auto dir = temp_dir("bad");
   std::string text = read_all(kLog);

@@ -135,6 +135,8 @@ class Replayer {
       if (!u.pose) unknown_.push_back(u.id);
     out_.unknown_units = unknown_.size();
     known_ = cfg.units;
+    smoothing_ = est.has_smoothed();
+    out_.has_smoothed = smoothing_;
     clock_.advance_to(record::from_ns(t0_ns_));
     base_ = std::make_unique<base::BaseStation>(std::move(cfg), std::move(est), transport_, clock_,
                                                 log::null_sink(), transport::counted_epochs());
@@ -166,6 +168,7 @@ class Replayer {
       }
     }
     flush();
+    score_smoothed();
     out_.truncated = reader_.truncated();
     out_.duration_s = static_cast<double>(last_ns - t0_ns_) * 1e-9;
     out_.stats = base_->stats();
@@ -184,10 +187,12 @@ class Replayer {
   hal::TimePoint step() {
     const auto before = base_->stats().solves + base_->stats().solve_failures;
     const auto w0 = std::chrono::steady_clock::now();
+    const auto solves = base_->stats().solves;
     const auto next = base_->step();
     if (base_->stats().solves + base_->stats().solve_failures != before)
       out_.solve_s.push_back(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
+    if (base_->stats().solves != solves) ask_smoothed();
     if (on_step_)
       on_step_(*base_, std::chrono::duration<double>(clock_.now().time_since_epoch()).count(),
                truths_.nearest(record::to_ns(clock_.now())));
@@ -239,12 +244,52 @@ class Replayer {
     out_.solve_s.push_back(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
     ++out_.scored_instants;
-    if (!sol) return {};
     const double ts = static_cast<double>(rec.t_ns - t0_ns_) * 1e-9;
+    if (smoothing_ && swarm_)
+      instants_.push_back({ts, static_cast<double>(rec.t_ns) * 1e-9, rec.truth->units, {}, true});
+    if (!sol) return {};
     for (auto& r : score_solution(base_->last_problem(), *sol, rec.truth->units, unknown_, trial_,
                                   swarm_, ts, std::string(base_->estimator_name())))
       out_.report.add(std::move(r));
+    ask_smoothed();
     return {};
+  }
+  // After a solve: every scoring instant still open is asked for again. A unit's newest
+  // resolved answer stands; an instant closes when the estimator no longer resolves any unit
+  // there (it left the window) or kSmoothedMaxLagS after it.
+  void ask_smoothed() {
+    if (!smoothing_) return;
+    const double now = std::chrono::duration<double>(clock_.now().time_since_epoch()).count();
+    for (auto& in : instants_) {
+      if (!in.open) continue;
+      if (now - in.t_clock > kSmoothedMaxLagS) {
+        in.open = false;
+        continue;
+      }
+      auto sol = base_->estimator().smoothed(base_->last_problem(), in.t_clock);
+      if (!sol) continue;
+      const auto& units = base_->last_problem().units;
+      bool any = false;
+      for (std::size_t i = 0; i < units.size(); ++i) {
+        if (sol->units[i].resolution == estimation::Resolution::unresolved) continue;
+        in.best[units[i].id] = sol->units[i];
+        any = true;
+      }
+      if (!any && !in.best.empty()) in.open = false;
+    }
+  }
+  // The smoothed answers, scored as the causal ones are.
+  void score_smoothed() {
+    const estimation::Problem& p = base_->last_problem();
+    for (const auto& in : instants_) {
+      estimation::Solution sol;
+      sol.units.resize(p.units.size());
+      for (std::size_t i = 0; i < p.units.size(); ++i)
+        if (auto it = in.best.find(p.units[i].id); it != in.best.end()) sol.units[i] = it->second;
+      for (auto& r : score_solution(p, sol, in.truth, unknown_, trial_, swarm_, in.t,
+                                    std::string(base_->estimator_name())))
+        out_.smoothed.push_back(std::move(r));
+    }
   }
   void add_markers(const record::Truth& truth) {
     markers_done_ = true;
@@ -265,6 +310,14 @@ class Replayer {
   std::vector<std::string> unknown_;
   std::vector<base::BaseUnit> known_;  // every unit of the config, in its order
   RecentTruth truths_;
+  struct Instant {
+    double t, t_clock;  // world seconds (the scores' t) and the base's clock seconds
+    std::map<std::string, geometry::Pose2> truth;
+    std::map<std::string, estimation::UnitEstimate> best;  // each unit's newest smoothed answer
+    bool open;
+  };
+  bool smoothing_ = false;
+  std::vector<Instant> instants_;
   hal::TimePoint next_due_{};
   std::optional<hal::TimePoint> pending_;
   std::optional<std::uint64_t> pending_poll_;
@@ -329,6 +382,17 @@ nlohmann::json replay_metrics(const ReplayResult& r) {
     j["position_error_mm"] = pos;
     j["orientation_error_rad"] = phi;
     j["unresolved"] = r.unknown_units - std::min(r.unknown_units, n);
+  }
+  if (r.experiment == "swarm" && r.has_smoothed) {
+    const ErrorStats s = error_stats(r.smoothed, r.unknown_units);
+    json sm = {{"estimates", s.score.estimates},
+               {"estimated_fraction", s.score.estimated_fraction},
+               {"gross_error_fraction", s.gross_fraction}};
+    if (s.score.position_rmse_mm) sm["position_rmse_mm"] = *s.score.position_rmse_mm;
+    if (s.score.median_error_mm) sm["median_error_mm"] = *s.score.median_error_mm;
+    if (s.p95_error_mm) sm["p95_error_mm"] = *s.p95_error_mm;
+    if (s.score.within_1pct_fraction) sm["within_1pct_fraction"] = *s.score.within_1pct_fraction;
+    j["smoothed"] = sm;
   }
   std::vector<double> solve = r.solve_s;
   std::sort(solve.begin(), solve.end());

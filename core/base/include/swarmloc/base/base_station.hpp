@@ -123,6 +123,8 @@ class BaseStation {
   [[nodiscard]] const estimation::Problem& last_problem() const { return last_problem_; }
   [[nodiscard]] const BaseConfig& config() const { return config_; }
   [[nodiscard]] std::string_view estimator_name() const { return estimator_.name(); }
+  // The estimator itself (`swarmloc replay` asks it for smoothed estimates between solves).
+  [[nodiscard]] plugin_host::Estimator& estimator() { return estimator_; }
   // Wall time of the newest successful estimator run (s; 0 before the first).
   [[nodiscard]] double last_solve_s() const { return last_solve_s_; }
   // The newest pose published of each unit (a unit whose estimate went non-finite keeps its

@@ -45,7 +45,15 @@ struct ReplayResult {
   base::BaseStats stats;
   std::vector<double> solve_s;  // wall time of each estimator run (the base's solve)
   double wall_s = 0;
+  // With an estimator that gives smoothed estimates (estimator_abi.h smoothed()) and a log
+  // with the truth: at each scoring instant, the estimator's last answer for that past instant
+  // before it left its window (the non-causal, smoothed error; covariances not computed).
+  bool has_smoothed = false;
+  std::vector<sim::EstimateRecord> smoothed;
 };
+
+// A scoring instant is asked for again after each solve up to this long after it (log s).
+inline constexpr double kSmoothedMaxLagS = 30.0;
 
 // Runs the log through the chosen estimator. Errors: a log that cannot be read (naming the
 // file and line) or an estimator that cannot be opened.
