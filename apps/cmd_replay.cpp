@@ -81,6 +81,17 @@ void replay(const ReplayCliOptions& o) {
       exit_with(kExitFailure);
     }
     files = std::move(w).value();
+    if (r.has_smoothed) {
+      // The smoothed answers, in estimates.csv's columns (no covariance: zeros).
+      const auto path = std::filesystem::path(o.out) / "estimates_smoothed.csv";
+      std::ofstream f(path);
+      f << sim::estimates_csv(r.smoothed);
+      if (!f) {
+        print_error(o.json, "replay", "io", fmt::format("cannot write '{}'", path.string()));
+        exit_with(kExitFailure);
+      }
+      files.push_back(path);
+    }
   }
   auto j = json::parse(r.report.metrics_json(), nullptr, false);
   if (o.json) {

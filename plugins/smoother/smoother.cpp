@@ -1059,8 +1059,11 @@ bool Smoother::solve(const swl_problem& problem, swl_solution& out, std::string&
   }
   if (!leaving.empty()) {
     solver.marginalize(leaving);
-    for (auto& [key, node] : nodes_)
+    for (auto& [key, node] : nodes_) {
+      for (const State& s : node.states)
+        if (leaving.count(s.id)) node.gone = s;  // by time: the newest leaving ends up here
       std::erase_if(node.states, [&](const State& s) { return leaving.count(s.id) > 0; });
+    }
     stats_.marginalized_states += leaving.size();
   }
   if (horizon > horizon_) {
@@ -1085,15 +1088,27 @@ bool Smoother::smoothed(const swl_problem& problem, double t, swl_solution& out,
     const std::string key = plugin_common::node_key(problem, i);
     const auto it = nodes_.find(key);
     Eigen::Vector3d pose;
-    // Before the unit's oldest state left in the window, what it knew is in the prior only.
-    if (it == nodes_.end() || it->second.states.empty() || t < it->second.states.front().t - 1e-9 ||
-        !pose_at(key, t, pose))
+    if (t < horizon_ || it == nodes_.end() || it->second.states.empty()) continue;
+    const Node& n = it->second;
+    // After its newest state by more than an interval, the answer would be a guess along its
+    // last heading (the causal output, with its growing covariance, covers that).
+    if (t > n.states.back().t + options_.state_interval_s) continue;
+    if (t < n.states.front().t - 1e-9) {
+      // Between the newest marginalized state and the oldest kept one.
+      if (!n.gone || t < n.gone->t - 1e-9) continue;
+      const State& a = *n.gone;
+      const State& b = n.states.front();
+      const double alpha = (t - a.t) / std::max(b.t - a.t, 1e-9);
+      pose.head<2>() = a.x.head<2>() + alpha * (b.x.head<2>() - a.x.head<2>());
+      pose.z() = wrap_angle(a.x(kPhi) + alpha * wrap_angle(b.x(kPhi) - a.x(kPhi)));
+    } else if (!pose_at(key, t, pose)) {
       continue;
+    }
     swl_unit_estimate& e = out.units[i];
-    e.resolution = it->second.has_heading ? SWL_FULL_POSE : SWL_POSITION_ONLY;
+    e.resolution = n.has_heading ? SWL_FULL_POSE : SWL_POSITION_ONLY;
     e.pose[0] = pose.x();
     e.pose[1] = pose.y();
-    e.pose[2] = it->second.has_heading ? pose.z() : 0.0;
+    e.pose[2] = n.has_heading ? pose.z() : 0.0;
   }
   for (std::uint32_t i = 0; i < problem.landmark_count; ++i) {
     out.landmarks[i] = swl_landmark_estimate{};

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -102,9 +103,12 @@ class Smoother {
   bool solve(const swl_problem& problem, swl_solution& out, std::string& error);
 
   // The window's estimate at a past time t (the smoothed, non-causal answer): each unit's pose
-  // interpolated between its states around t, as the reading factors see it; landmarks as
-  // solved. Unresolved where the unit has no state at or before t left (marginalized, or not
-  // yet placed then). Covariances are not computed (zeros). Changes nothing. False only for a
+  // interpolated between its states around t (the newest marginalized one included), as the
+  // reading factors see it; landmarks as solved. Every unknown unit is unresolved once t is
+  // older than the marginalized horizon (the instant left the window); before that, a unit is
+  // unresolved where it has no state at or before t (it was not placed then, or was placed
+  // again since: replaced) or none within state_interval_s after it. Covariances are not
+  // computed (zeros). Changes nothing. False only for a
   // problem that fails validation.
   bool smoothed(const swl_problem& problem, double t, swl_solution& out, std::string& error) const;
 
@@ -125,6 +129,9 @@ class Smoother {
     Eigen::Vector3d prior_mean = Eigen::Vector3d::Zero();  // an anchor's given pose
     Eigen::Matrix3d prior_information = Eigen::Matrix3d::Zero();
     std::vector<State> states;  // by time; one for anchors and landmarks
+    // A unit's newest state marginalized so far, as it was then: the smoothed answer between
+    // it and the oldest state left in the window is interpolated from it.
+    std::optional<State> gone;
   };
   // Where a reading's end is: between states s0 and s1 (ids; s1 = 0 when the reading is at
   // s0's time, or the end is an anchor or landmark) at fraction alpha of the interval.

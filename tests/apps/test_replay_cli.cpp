@@ -114,7 +114,9 @@ TEST_CASE(
   CHECK(sm["estimates"].get<int>() >= 5);
   // Each past instant again with the readings after it: closer than the answer at the time.
   CHECK(sm["median_error_mm"].get<double>() < m["median_error_mm"].get<double>());
-  CHECK(sm["estimated_fraction"].get<double>() >= m["estimated_fraction"].get<double>());
+  CHECK(sm["position_rmse_mm"].get<double>() < m["position_rmse_mm"].get<double>());
+  // A unit known only by extrapolation at an instant has no smoothed answer there.
+  CHECK(sm["estimated_fraction"].get<double>() > 0.8 * m["estimated_fraction"].get<double>());
   // An estimator without smoothed() has no such section.
   const auto t = nlohmann::json::parse(
       run_swarmloc("replay --json --log " + kLog.string(), " 2>/dev/null").out)["metrics"];

@@ -254,9 +254,9 @@ class Replayer {
     ask_smoothed();
     return {};
   }
-  // After a solve: every scoring instant still open is asked for again. A unit's newest
-  // resolved answer stands; an instant closes when the estimator no longer resolves any unit
-  // there (it left the window) or kSmoothedMaxLagS after it.
+  // After a solve: every scoring instant still open is asked for again. Each unit's newest
+  // answer stands; an instant closes when the estimator no longer resolves any unit there (it
+  // left the window) or kSmoothedMaxLagS after it.
   void ask_smoothed() {
     if (!smoothing_) return;
     const double now = std::chrono::duration<double>(clock_.now().time_since_epoch()).count();
@@ -269,13 +269,24 @@ class Replayer {
       auto sol = base_->estimator().smoothed(base_->last_problem(), in.t_clock);
       if (!sol) continue;
       const auto& units = base_->last_problem().units;
+      // The known units are echoed: only the others tell whether the instant is still held.
       bool any = false;
-      for (std::size_t i = 0; i < units.size(); ++i) {
-        if (sol->units[i].resolution == estimation::Resolution::unresolved) continue;
-        in.best[units[i].id] = sol->units[i];
-        any = true;
+      for (std::size_t i = 0; i < units.size(); ++i)
+        any = any ||
+              (!units[i].pose && sol->units[i].resolution != estimation::Resolution::unresolved);
+      if (!any) {
+        if (!in.best.empty()) in.open = false;
+        continue;
       }
-      if (!any && !in.best.empty()) in.open = false;
+      // While the instant is still in the window, a unit the estimator stops resolving there
+      // was withdrawn (found lost and placed again): its earlier answer goes too.
+      for (std::size_t i = 0; i < units.size(); ++i) {
+        if (units[i].pose) continue;
+        if (sol->units[i].resolution == estimation::Resolution::unresolved)
+          in.best.erase(units[i].id);
+        else
+          in.best[units[i].id] = sol->units[i];
+      }
     }
   }
   // The smoothed answers, scored as the causal ones are.

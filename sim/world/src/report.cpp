@@ -144,6 +144,19 @@ void null_non_finite(nlohmann::json& j, const std::string& path, nlohmann::json&
   }
 }
 
+std::string measurements_csv(const std::vector<MeasurementRecord>& measurements) {
+  std::string csv =
+      "trial,from,to,t,rho,theta,sigma_rho,sigma_theta,true_rho,true_theta,error_rho,error_theta\n";
+  for (const auto& m : measurements)
+    csv += fmt::format("{},{},{},{:.4f},{:.2f},{:.5f},{:.3f},{:.5f},{:.2f},{:.5f},{:.2f},{:.5f}\n",
+                       csv_escape(m.trial), csv_escape(m.from), csv_escape(m.to), m.t, m.rho,
+                       m.theta, m.sigma_rho, m.sigma_theta, m.true_rho, m.true_theta,
+                       m.rho - m.true_rho, wrap_angle(m.theta - m.true_theta));
+  return csv;
+}
+
+}  // namespace
+
 std::string estimates_csv(const std::vector<EstimateRecord>& estimates) {
   std::string csv =
       "trial,group,estimator,target,t,true_x,true_y,est_x,est_y,true_phi,est_phi,cov_xx,cov_xy,cov_"
@@ -159,19 +172,6 @@ std::string estimates_csv(const std::vector<EstimateRecord>& estimates) {
         e.range_mm, geometry::distance(e.estimate, e.truth));
   return csv;
 }
-
-std::string measurements_csv(const std::vector<MeasurementRecord>& measurements) {
-  std::string csv =
-      "trial,from,to,t,rho,theta,sigma_rho,sigma_theta,true_rho,true_theta,error_rho,error_theta\n";
-  for (const auto& m : measurements)
-    csv += fmt::format("{},{},{},{:.4f},{:.2f},{:.5f},{:.3f},{:.5f},{:.2f},{:.5f},{:.2f},{:.5f}\n",
-                       csv_escape(m.trial), csv_escape(m.from), csv_escape(m.to), m.t, m.rho,
-                       m.theta, m.sigma_rho, m.sigma_theta, m.true_rho, m.true_theta,
-                       m.rho - m.true_rho, wrap_angle(m.theta - m.true_theta));
-  return csv;
-}
-
-}  // namespace
 
 std::string Report::metrics_json() const {
   nlohmann::json m = metrics_;

@@ -81,6 +81,9 @@ inline constexpr int kReportSchemaVersion = 2;
 [[nodiscard]] double error_magnification(const std::vector<const EstimateRecord*>& estimates,
                                          double spacing_mm);
 
+// estimates.csv: one row per estimate record, with its error (the columns of docs/simulator.md).
+[[nodiscard]] std::string estimates_csv(const std::vector<EstimateRecord>& estimates);
+
 class Report {
  public:
   explicit Report(std::string scenario) : scenario_(std::move(scenario)) {}
