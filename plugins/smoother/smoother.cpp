@@ -249,7 +249,7 @@ class Solver {
           for (SparseMatrix::InnerIterator e(h, k); e; ++e)
             if (e.row() == e.col())
               whitened = std::max(whitened, std::abs(step(e.row())) * std::sqrt(e.value()));
-        if (whitened < 1e-3 || gain <= 1e-9 * (1.0 + cost)) break;
+        if (whitened < 1e-2 || gain <= 1e-6 * (1.0 + cost)) break;
       } else {
         restore(saved);
         lambda *= 10.0;
