@@ -55,17 +55,21 @@ struct AbiShim {
     return nullptr;
   }
 
-  static int32_t solve(Estimator* e, const swl_problem* problem, swl_solution* out) noexcept {
+  // The barrier of solve() and smoothed(): arguments checked, last_error set on failure, no
+  // exception out. `call(error)` runs the Impl's function.
+  template <class Call>
+  static int32_t guarded(Estimator* e, const char* what, const swl_problem* problem,
+                         swl_solution* out, Call&& call) noexcept {
     if (e == nullptr) return 1;
     try {
       e->last_error.clear();
       if (problem == nullptr || out == nullptr || (problem->unit_count > 0 && !out->units) ||
           (problem->landmark_count > 0 && !out->landmarks)) {
-        e->last_error = Impl::error_prefix + std::string("solve: NULL problem or output arrays");
+        e->last_error = Impl::error_prefix + std::string(what) + ": NULL problem or output arrays";
         return 1;
       }
       std::string error;
-      if (Impl::solve(*e, *problem, *out, error)) return 0;
+      if (call(error)) return 0;
       e->last_error = Impl::error_prefix + error;
     } catch (const std::exception& ex) {
       e->last_error = Impl::error_prefix + std::string(ex.what());
@@ -75,26 +79,18 @@ struct AbiShim {
     return 1;
   }
 
+  static int32_t solve(Estimator* e, const swl_problem* problem, swl_solution* out) noexcept {
+    return guarded(e, "solve", problem, out,
+                   [&](std::string& error) { return Impl::solve(*e, *problem, *out, error); });
+  }
+
   static int32_t smoothed(Estimator* e, double t, const swl_problem* problem,
                           swl_solution* out) noexcept {
-    if (e == nullptr) return 1;
-    try {
-      e->last_error.clear();
-      if (problem == nullptr || out == nullptr || (problem->unit_count > 0 && !out->units) ||
-          (problem->landmark_count > 0 && !out->landmarks)) {
-        e->last_error = Impl::error_prefix + std::string("smoothed: NULL problem or output arrays");
-        return 1;
-      }
-      std::string error;
-      if (Impl::smoothed(*e, t, *problem, *out, error)) return 0;
-      e->last_error = Impl::error_prefix + error;
-    } catch (const std::exception& ex) {
-      e->last_error = Impl::error_prefix + std::string(ex.what());
-    } catch (...) {
-      e->last_error = Impl::error_prefix + std::string("unknown exception");
-    }
-    return 1;
+    return guarded(e, "smoothed", problem, out, [&](std::string& error) {
+      return Impl::smoothed(*e, t, *problem, *out, error);
+    });
   }
+
   // The table's entry: smoothed() when Impl defines it, else NULL.
   static constexpr auto smoothed_entry() {
     using Fn = int32_t (*)(Estimator*, double, const swl_problem*, swl_solution*);

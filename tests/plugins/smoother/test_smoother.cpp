@@ -143,6 +143,14 @@ TEST_CASE("the smoother plugin loads by file name, names bad params and keeps st
   CHECK(api->solve(est, &s.problem, &s.solution) != 0);
   CHECK(std::string(api->last_error(est)).find("measurement 0") != std::string::npos);
   CHECK(api->solve(est, nullptr, &s.solution) != 0);
+  // The optional smoothed(): in the table, through the same barrier.
+  REQUIRE(api->struct_size >= sizeof(swl_estimator_api));
+  REQUIRE(api->smoothed != nullptr);
+  CHECK(api->smoothed(est, 3.0, &s.view(4.0), &s.solution) == 0);
+  CHECK(s.out[3].resolution == SWL_FULL_POSE);
+  CHECK(std::hypot(s.out[3].pose[0] - turning_path(3.0).x, s.out[3].pose[1] - 2000.0) < 60.0);
+  CHECK(api->smoothed(est, 3.0, nullptr, &s.solution) != 0);
+  CHECK(std::string(api->last_error(est)).find("smoothed: NULL") != std::string::npos);
   api->destroy(est);
   dlclose(handle);
 }
