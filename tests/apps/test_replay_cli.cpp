@@ -104,14 +104,21 @@ TEST_CASE("swarmloc compare puts estimators side by side in a table, JSON and a 
 
 TEST_CASE(
     "swarmloc replay and compare score a smoother's smoothed answers beside its causal ones") {
-  const auto r =
-      run_swarmloc("replay --json --log " + kLog.string() + " --plugin smoother", " 2>/dev/null");
+  const auto out = temp_dir("smoothed");
+  const auto r = run_swarmloc(
+      "replay --json --log " + kLog.string() + " --plugin smoother --out " + out.string(),
+      " 2>/dev/null");
   INFO(r.out);
   REQUIRE(r.code == 0);
   const auto m = nlohmann::json::parse(r.out)["metrics"];
   REQUIRE(m.contains("smoothed"));
   const auto& sm = m["smoothed"];
   CHECK(sm["estimates"].get<int>() >= 5);
+  // One row per smoothed answer, in estimates.csv's columns.
+  const std::string csv = read_all(out / "estimates_smoothed.csv");
+  CHECK(csv.rfind("trial,group,estimator,target,t,", 0) == 0);
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == sm["estimates"].get<int>() + 1);
+  fs::remove_all(out);
   // Each past instant again with the readings after it: closer than the answer at the time.
   CHECK(sm["median_error_mm"].get<double>() < m["median_error_mm"].get<double>());
   CHECK(sm["position_rmse_mm"].get<double>() < m["position_rmse_mm"].get<double>());
