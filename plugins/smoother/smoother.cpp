@@ -113,10 +113,9 @@ bool parse_options(const char* params_json, Options& options, std::string& error
         return false;
     } else {
       error = "params." + key + ": unknown parameter (known: window_s, state_interval_s, " +
-              "speed_noise, " +
-              "heading_noise, along_noise, lateral_noise, initial_speed_sigma, forward_only, " +
-              "loss, loss_scale, gate, gate_slack_mm, max_iterations, reseed_heading_rad, " +
-              "drop_sigma_mm, reinit_after, reinit_span_s)";
+              "speed_noise, heading_noise, along_noise, lateral_noise, initial_speed_sigma, " +
+              "forward_only, loss, loss_scale, gate, gate_slack_mm, max_iterations, " +
+              "reseed_heading_rad, drop_sigma_mm, reinit_after, reinit_span_s)";
       return false;
     }
   }
@@ -375,8 +374,6 @@ class Solver {
     }
   }
 
-  // The position of a state as (x, y) and its variables (-1 where fixed).
-  static Eigen::Vector2d position(const Smoother::State& st) { return st.x.head<2>(); }
 
  public:
   // A reading's end at its time: the pose interpolated linearly between its two states (the
