@@ -374,7 +374,6 @@ class Solver {
     }
   }
 
-
  public:
   // A reading's end at its time: the pose interpolated linearly between its two states (the
   // heading along the shorter way round), and for each of the two states the weight of its

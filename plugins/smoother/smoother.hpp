@@ -40,7 +40,7 @@ struct Options {
   double state_interval_s = 0.5;
   // Random-walk densities of the motion model between consecutive states dt apart:
   double speed_noise = 5000.0;  // mm²/s³: Var(Δv) = q·dt (a robot stops and starts)
-  double heading_noise = 0.1;  // rad²/s: Var(Δφ) = q·dt (on-the-spot turns)
+  double heading_noise = 0.1;   // rad²/s: Var(Δφ) = q·dt (on-the-spot turns)
   // Along and lateral are wider than a robot's slip: they also absorb the readings' timing
   // and the unmodelled start of a turn (tuned on replayed swarm logs, docs/estimators.md).
   double along_noise = 4000.0;   // mm²/s: position along the heading beyond v·dt
