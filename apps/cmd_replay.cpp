@@ -121,19 +121,6 @@ struct Entry {
   std::optional<harness::ErrorStats> smoothed;  // the estimator gives smoothed estimates
 };
 
-void put_stats(json& j, const harness::ErrorStats& s) {
-  const auto put = [&](const char* k, const std::optional<double>& v) {
-    j[k] = v ? json(*v) : json(nullptr);
-  };
-  j["estimates"] = s.score.estimates;
-  j["estimated_fraction"] = s.score.estimated_fraction;
-  j["gross_error_fraction"] = s.gross_fraction;
-  put("position_rmse_mm", s.score.position_rmse_mm);
-  put("median_error_mm", s.score.median_error_mm);
-  put("p95_error_mm", s.p95_error_mm);
-  put("within_1pct_fraction", s.score.within_1pct_fraction);
-}
-
 double mean_ms(const std::vector<double>& s) {
   if (s.empty()) return 0;
   double sum = 0;
@@ -149,18 +136,14 @@ json entry_json(const Entry& e) {
             {"solves", e.result.solve_s.size()},
             {"solve_ms_mean", mean_ms(e.result.solve_s)},
             {"wall_s", e.result.wall_s}};
-  put_stats(j, s);
+  j.update(harness::error_stats_json(s));
   const auto put = [&](const char* k, const std::optional<double>& v) {
     j[k] = v ? json(*v) : json(nullptr);
   };
   put("nees_per_dof", s.nees_per_dof);
   put("nees_low", s.nees_low);
   put("nees_high", s.nees_high);
-  if (e.smoothed) {
-    json sm = json::object();
-    put_stats(sm, *e.smoothed);
-    j["smoothed"] = sm;
-  }
+  if (e.smoothed) j["smoothed"] = harness::error_stats_json(*e.smoothed);
   return j;
 }
 

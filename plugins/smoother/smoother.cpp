@@ -61,6 +61,15 @@ Eigen::Vector2d heading_vector(double phi) {
   return {std::cos(phi), std::sin(phi)};
 }
 
+// A unit's pose at fraction alpha of the way from state a to state b: the position linearly,
+// the heading the shorter way round (the model of the reading factors between grid states).
+Eigen::Vector3d interpolate(const Smoother::State& a, const Smoother::State& b, double alpha) {
+  Eigen::Vector3d pose;
+  pose.head<2>() = a.x.head<2>() + alpha * (b.x.head<2>() - a.x.head<2>());
+  pose.z() = wrap_angle(a.x(kPhi) + alpha * wrap_angle(b.x(kPhi) - a.x(kPhi)));
+  return pose;
+}
+
 }  // namespace
 
 bool parse_options(const char* params_json, Options& options, std::string& error) {
@@ -392,8 +401,7 @@ class Solver {
     p.var[0] = fixed ? -1 : a.var;
     if (at.s1 != 0) {
       const Smoother::State& b = state(at.s1);
-      p.pose.head<2>() += at.alpha * (b.x.head<2>() - a.x.head<2>());
-      p.pose.z() = wrap_angle(a.x(kPhi) + at.alpha * wrap_angle(b.x(kPhi) - a.x(kPhi)));
+      p.pose = interpolate(a, b, at.alpha);
       p.var[1] = b.var;
     }
     return p;
@@ -687,9 +695,7 @@ bool Smoother::pose_at(const std::string& key, double t, Eigen::Vector3d& pose) 
                                       [](const State& s, double v) { return s.t < v; });
   if (later != n.states.begin() && later != n.states.end() && later->t > std::prev(later)->t) {
     const State& a = *std::prev(later);
-    const double alpha = (t - a.t) / (later->t - a.t);
-    pose.head<2>() = a.x.head<2>() + alpha * (later->x.head<2>() - a.x.head<2>());
-    pose.z() = wrap_angle(a.x(kPhi) + alpha * wrap_angle(later->x(kPhi) - a.x(kPhi)));
+    pose = interpolate(a, *later, (t - a.t) / (later->t - a.t));
     return true;
   }
   const State* s = later == n.states.end() ? &n.states.back() : &*later;
@@ -1094,9 +1100,7 @@ bool Smoother::smoothed(const swl_problem& problem, double t, swl_solution& out,
       if (!n.gone || t < n.gone->t - 1e-9) continue;
       const State& a = *n.gone;
       const State& b = n.states.front();
-      const double alpha = (t - a.t) / std::max(b.t - a.t, 1e-9);
-      pose.head<2>() = a.x.head<2>() + alpha * (b.x.head<2>() - a.x.head<2>());
-      pose.z() = wrap_angle(a.x(kPhi) + alpha * wrap_angle(b.x(kPhi) - a.x(kPhi)));
+      pose = interpolate(a, b, (t - a.t) / std::max(b.t - a.t, 1e-9));
     } else if (!pose_at(key, t, pose)) {
       continue;
     }

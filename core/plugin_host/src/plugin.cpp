@@ -247,18 +247,27 @@ void Estimator::reset() noexcept {
   library_.reset();
 }
 
-hal::Result<estimation::Solution> Estimator::solve(const estimation::Problem& problem) {
+// Validates the problem, converts it, runs `call` (the plugin's solve or smoothed) and converts
+// and checks its answer; a failing call reports the plugin's last_error, naming `what`.
+template <class Call>
+hal::Result<estimation::Solution> Estimator::call_plugin(const estimation::Problem& problem,
+                                                         const char* what, Call&& call) {
   SWARMLOC_TRY(estimation::validate(problem));
   AbiProblem in(problem);
   AbiSolution out(problem.units.size(), problem.landmarks.size());
-  const auto& api = library_->api();
-  if (api.solve(instance_, in.get(), out.get()) != 0) {
-    const char* why = api.last_error(instance_);
-    return hal::make_error(ErrorKind::io, fmt::format("estimator plugin {}: solve failed: {}",
-                                                      library_->path().string(),
-                                                      why && *why ? why : "(no reason given)"));
+  if (call(in.get(), out.get()) != 0) {
+    const char* why = library_->api().last_error(instance_);
+    return hal::make_error(
+        ErrorKind::io, fmt::format("estimator plugin {}: {} failed: {}", library_->path().string(),
+                                   what, why && *why ? why : "(no reason given)"));
   }
   return out.to_solution(library_->path().string());
+}
+
+hal::Result<estimation::Solution> Estimator::solve(const estimation::Problem& problem) {
+  return call_plugin(problem, "solve", [&](const swl_problem* in, swl_solution* out) {
+    return library_->api().solve(instance_, in, out);
+  });
 }
 
 hal::Result<estimation::Solution> Estimator::smoothed(const estimation::Problem& problem,
@@ -268,16 +277,9 @@ hal::Result<estimation::Solution> Estimator::smoothed(const estimation::Problem&
     return hal::make_error(
         ErrorKind::unsupported,
         fmt::format("estimator plugin {} gives no smoothed estimates", library_->path().string()));
-  SWARMLOC_TRY(estimation::validate(problem));
-  AbiProblem in(problem);
-  AbiSolution out(problem.units.size(), problem.landmarks.size());
-  if (fn(instance_, t_s, in.get(), out.get()) != 0) {
-    const char* why = library_->api().last_error(instance_);
-    return hal::make_error(ErrorKind::io, fmt::format("estimator plugin {}: smoothed failed: {}",
-                                                      library_->path().string(),
-                                                      why && *why ? why : "(no reason given)"));
-  }
-  return out.to_solution(library_->path().string());
+  return call_plugin(problem, "smoothed", [&](const swl_problem* in, swl_solution* out) {
+    return fn(instance_, t_s, in, out);
+  });
 }
 
 }  // namespace swarmloc::plugin_host

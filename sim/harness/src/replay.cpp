@@ -185,11 +185,10 @@ class Replayer {
   }
   // One step of the base's loop, timing the estimator run it may make.
   hal::TimePoint step() {
-    const auto before = base_->stats().solves + base_->stats().solve_failures;
+    const auto solves = base_->stats().solves, failures = base_->stats().solve_failures;
     const auto w0 = std::chrono::steady_clock::now();
-    const auto solves = base_->stats().solves;
     const auto next = base_->step();
-    if (base_->stats().solves + base_->stats().solve_failures != before)
+    if (base_->stats().solves != solves || base_->stats().solve_failures != failures)
       out_.solve_s.push_back(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
     if (base_->stats().solves != solves) ask_smoothed();
@@ -395,14 +394,9 @@ nlohmann::json replay_metrics(const ReplayResult& r) {
     j["unresolved"] = r.unknown_units - std::min(r.unknown_units, n);
   }
   if (r.experiment == "swarm" && r.has_smoothed) {
-    const ErrorStats s = error_stats(r.smoothed, r.unknown_units);
-    json sm = {{"estimates", s.score.estimates},
-               {"estimated_fraction", s.score.estimated_fraction},
-               {"gross_error_fraction", s.gross_fraction}};
-    if (s.score.position_rmse_mm) sm["position_rmse_mm"] = *s.score.position_rmse_mm;
-    if (s.score.median_error_mm) sm["median_error_mm"] = *s.score.median_error_mm;
-    if (s.p95_error_mm) sm["p95_error_mm"] = *s.p95_error_mm;
-    if (s.score.within_1pct_fraction) sm["within_1pct_fraction"] = *s.score.within_1pct_fraction;
+    // As the causal score above: a value without estimates is left out, not null.
+    json sm = error_stats_json(error_stats(r.smoothed, r.unknown_units));
+    for (auto it = sm.begin(); it != sm.end();) it = it->is_null() ? sm.erase(it) : std::next(it);
     j["smoothed"] = sm;
   }
   std::vector<double> solve = r.solve_s;

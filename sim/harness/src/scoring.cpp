@@ -112,4 +112,17 @@ ErrorStats error_stats(const std::vector<sim::EstimateRecord>& estimates,
   return s;
 }
 
+nlohmann::json error_stats_json(const ErrorStats& s) {
+  const auto value = [](const std::optional<double>& v) {
+    return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+  };
+  return {{"estimates", s.score.estimates},
+          {"estimated_fraction", s.score.estimated_fraction},
+          {"gross_error_fraction", s.gross_fraction},
+          {"position_rmse_mm", value(s.score.position_rmse_mm)},
+          {"median_error_mm", value(s.score.median_error_mm)},
+          {"p95_error_mm", value(s.p95_error_mm)},
+          {"within_1pct_fraction", value(s.score.within_1pct_fraction)}};
+}
+
 }  // namespace swarmloc::harness

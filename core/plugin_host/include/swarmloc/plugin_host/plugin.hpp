@@ -107,6 +107,9 @@ class Estimator {
   Estimator(std::shared_ptr<const PluginLibrary> library, swl_estimator* instance)
       : library_(std::move(library)), instance_(instance) {}
   void reset() noexcept;
+  template <class Call>
+  hal::Result<estimation::Solution> call_plugin(const estimation::Problem& problem,
+                                                const char* what, Call&& call);
   std::shared_ptr<const PluginLibrary> library_;
   swl_estimator* instance_ = nullptr;
 };

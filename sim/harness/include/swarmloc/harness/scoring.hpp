@@ -52,4 +52,9 @@ inline constexpr double kGrossErrorMm = 300.0;
 [[nodiscard]] ErrorStats error_stats(const std::vector<sim::EstimateRecord>& estimates,
                                      std::size_t unknown_units);
 
+// The error keys of `s` as JSON (docs/cli.md, compare): estimates, estimated_fraction,
+// gross_error_fraction, position_rmse_mm, median_error_mm, p95_error_mm, within_1pct_fraction;
+// null where there were no estimates. Not the NEES.
+[[nodiscard]] nlohmann::json error_stats_json(const ErrorStats& s);
+
 }  // namespace swarmloc::harness
